@@ -1,0 +1,37 @@
+"""drivefreq — frequency-domain analysis of robot servo drives.
+
+Physical models (Good, Sweet & Strobel 1985) as transfer functions, measured
+frequency responses, describing functions, and the comparison of the two.
+
+Importing drivefreq does not import matplotlib, click or python-control; the
+python-control objects are built when asked for (``to_control()``,
+``state_space()``, ``transfer_function()``).
+"""
+
+from ._version import __version__
+from .errors import DataError, DrivefreqError, FitError, ParameterError
+from .frf import FRF
+from .lti import Mode, Rational
+from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_axes
+from .notation import FactoredTF, factor, format_factored, parse
+
+__all__ = [
+    "__version__",
+    "DrivefreqError",
+    "ParameterError",
+    "DataError",
+    "FitError",
+    "FRF",
+    "Mode",
+    "Rational",
+    "TwoInertiaDrive",
+    "FirstOrderAxis",
+    "Axis",
+    "AXES",
+    "get_axis",
+    "load_axes",
+    "FactoredTF",
+    "parse",
+    "factor",
+    "format_factored",
+]

@@ -1,0 +1,115 @@
+"""Small validation helpers shared by the data objects (private).
+
+Each helper returns the cleaned value or raises :class:`ParameterError` with a
+message that names the parameter, its value and the rule, e.g.
+``stiffness=-3.0 must be finite and > 0 N·m/rad``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__: list[str] = []
+
+
+def _fmt_unit(unit: str) -> str:
+    return f" {unit}" if unit else ""
+
+
+def real_scalar(name: str, value: Any, *, unit: str = "") -> float:
+    """Return *value* as a finite Python float or raise ParameterError."""
+    if isinstance(value, bool):
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name}={x!r} must be finite{_fmt_unit(unit)}")
+    return x
+
+
+def positive(name: str, value: Any, *, unit: str = "") -> float:
+    """A finite float > 0."""
+    x = real_scalar(name, value, unit=unit)
+    if not x > 0.0:
+        raise ParameterError(f"{name}={x!r} must be finite and > 0{_fmt_unit(unit)}")
+    return x
+
+
+def nonnegative(name: str, value: Any, *, unit: str = "") -> float:
+    """A finite float >= 0."""
+    x = real_scalar(name, value, unit=unit)
+    if not x >= 0.0:
+        raise ParameterError(f"{name}={x!r} must be finite and >= 0{_fmt_unit(unit)}")
+    return x
+
+
+def in_range(name: str, value: Any, lo: float, hi: float, *, unit: str = "",
+             lo_open: bool = False, hi_open: bool = False) -> float:
+    """A finite float in the interval [lo, hi] (ends open on request)."""
+    x = real_scalar(name, value, unit=unit)
+    ok_lo = x > lo if lo_open else x >= lo
+    ok_hi = x < hi if hi_open else x <= hi
+    if not (ok_lo and ok_hi):
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        raise ParameterError(f"{name}={x!r} must lie in {left}{lo:g}, {hi:g}{right}{_fmt_unit(unit)}")
+    return x
+
+
+def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
+    """An integer >= minimum (bools rejected)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+    if value < minimum:
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+    return int(value)
+
+
+def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
+                 allow_empty: bool = False) -> np.ndarray:
+    """A read-only, C-contiguous copy of *value* with finite entries."""
+    try:
+        arr = np.array(value, dtype=dtype, copy=True)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be an array of {dtype.__name__} values") from None
+    if arr.ndim != ndim:
+        raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
+    if not allow_empty and arr.size == 0:
+        raise ParameterError(f"{name} must not be empty")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
+        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad]!r} must be finite")
+    arr = np.ascontiguousarray(arr)
+    arr.setflags(write=False)
+    return arr
+
+
+def frequencies_hz(name: str, value: Any) -> np.ndarray:
+    """A read-only 1-D array of finite frequencies >= 0 Hz (scalars accepted)."""
+    arr = frozen_array(name, np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else value)
+    if np.any(arr < 0):
+        bad = int(np.flatnonzero(arr < 0)[0])
+        raise ParameterError(f"{name}[{bad}]={arr[bad]!r} must be >= 0 Hz")
+    return arr
+
+
+def _is_numeric(value: Any) -> bool:
+    try:
+        np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def choice(name: str, value: Any, options: tuple[str, ...] | list[str]) -> str:
+    """One of a fixed set of strings."""
+    if value not in options:
+        raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}")
+    return value

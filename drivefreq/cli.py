@@ -1,0 +1,218 @@
+"""The ``drivefreq`` command line (the only module that imports click).
+
+Exit codes: 0 success, 1 a computation failed, 2 bad input (unknown axis, bad
+file, bad option). Errors are one line on stderr, never a traceback; set
+``DRIVEFREQ_DEBUG=1`` to see the traceback of an unexpected internal error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import traceback
+from pathlib import Path
+from typing import Any
+
+import click
+
+from . import __version__
+from .errors import DataError, DrivefreqError, FitError, ParameterError
+
+__all__ = ["main", "cli"]
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+# ----------------------------------------------------------------- helpers
+def _json_default(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
+
+
+def _clean(obj: Any) -> Any:
+    """Replace non-finite floats by None so the output is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def echo_json(obj: Any) -> None:
+    """Print one strict-JSON object on stdout."""
+    click.echo(json.dumps(_clean(json.loads(json.dumps(obj, default=_json_default))), indent=2,
+                          ensure_ascii=False, allow_nan=False))
+
+
+def _load_extra_axes(axes_file: Path | None) -> dict[str, Any]:
+    if axes_file is None:
+        return {}
+    from .models import load_axes
+
+    return load_axes(axes_file)
+
+
+def _resolve_axis(name: str, axes_file: Path | None) -> Any:
+    from .models import get_axis
+
+    return get_axis(name, _load_extra_axes(axes_file))
+
+
+axes_file_option = click.option(
+    "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
+    help="TOML or JSON file with user-defined axes ([axes.NAME] tables; see README).")
+
+
+def _fmt(x: float | None, spec: str = ".4g") -> str:
+    return "—" if x is None else format(x, spec)
+
+
+# ----------------------------------------------------------------- commands
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="drivefreq")
+@click.option("--quiet", "-q", is_flag=True, help="Print only results and errors (no progress, no notes).")
+@click.pass_context
+def cli(ctx: click.Context, quiet: bool) -> None:
+    """drivefreq — frequency-domain analysis of robot servo drives.
+
+    Physical models after Good, Sweet & Strobel (1985), simulated and real
+    FRFs, describing functions, and the model-vs-measurement loop. SI units;
+    frequencies in Hz.
+    """
+    ctx.ensure_object(dict)
+    ctx.obj["quiet"] = quiet
+
+
+@cli.command("axes")
+@axes_file_option
+def axes_cmd(axes_file: Path | None) -> None:
+    """List the axis presets (and user axes from --axes-file), one line each."""
+    from .models import AXES
+
+    table = dict(AXES)
+    table.update(_load_extra_axes(axes_file))
+    width = max(len(n) for n in table)
+    for name, axis in table.items():
+        click.echo(f"{name:<{width}}  {axis.model.structure:<11}  {axis.description}")
+
+
+_TF_CHANNELS = {
+    "wm/ic": ("motor-velocity", "current"),
+    "wl/ic": ("load-velocity", "current"),
+    "wm/tl": ("motor-velocity", "load-torque"),
+    "wl/tl": ("load-velocity", "load-torque"),
+}
+
+
+def _drive_summary(axis: Any) -> dict[str, Any]:
+    model = axis.model
+    tfs = {}
+    for key, (out, inp) in _TF_CHANNELS.items():
+        tfs[key] = {"output": out, "input": inp, "factored": model.factored(out, inp).format(),
+                    "dc_gain": model.dc_gain(out, inp)}
+    extra = {}
+    if hasattr(model, "antiresonance"):
+        extra["antiresonances"] = [model.antiresonance().as_dict()]
+    return {
+        "axis": axis.name,
+        "model": model.structure,
+        "description": axis.description,
+        "source": axis.source,
+        "parameters": model.parameters(),
+        "units": dict(model.units),
+        "transfer_functions": tfs,
+        "modes": [m.as_dict() for m in model.modes()],
+        **extra,
+    }
+
+
+#: Summaries of the structural models, by --model name: function(axis) -> dict.
+_STRUCTURAL_SUMMARIES: dict[str, Any] = {}
+
+
+def _summary_for(axis: Any, structure: str | None) -> dict[str, Any]:
+    if structure is None or structure == axis.model.structure:
+        return _drive_summary(axis)
+    if structure == "two-inertia":
+        raise ParameterError(f"axis {axis.name!r} is a {axis.model.structure} axis; "
+                             "--model two-inertia needs a resonant axis")
+    builder = _STRUCTURAL_SUMMARIES.get(structure)
+    if builder is None:
+        raise ParameterError(f"--model {structure} is not available")
+    return builder(axis)
+
+
+@cli.command("model")
+@click.option("--axis", "axis_name", required=True, help="Axis name (see `drivefreq axes`).")
+@click.option("--model", "model_name", type=click.Choice(["two-inertia", "four-dof", "sway-yaw"]),
+              default=None, help="Model structure; default: the axis's own (two-inertia or first-order).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
+@axes_file_option
+def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: Path | None) -> None:
+    """Parameters, factored transfer functions, DC gains and modes of an axis."""
+    summary = _summary_for(_resolve_axis(axis_name, axes_file), model_name)
+    if as_json:
+        echo_json(summary)
+        return
+    click.echo(f"axis {summary['axis']}: {summary['model']} model — {summary['description']}")
+    click.echo(f"  source: {summary['source']}")
+    click.echo("  parameters:")
+    for name, value in summary["parameters"].items():
+        click.echo(f"    {name:<18} {value:<12.6g} {summary['units'].get(name, '')}")
+    click.echo("  transfer functions (paper notation K(a)[z,w], a and w in rad/s):")
+    for key, tf in summary["transfer_functions"].items():
+        click.echo(f"    {key:<6} = {tf['factored']:<40} DC gain {tf['dc_gain']:.4g}")
+    click.echo("  modes:")
+    for m in summary["modes"]:
+        click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}   "
+                   f"tau {_fmt(m['tau_s'])} s")
+    for m in summary.get("antiresonances", []):
+        click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
+
+
+# --------------------------------------------------------------- entry point
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (used by the console script)."""
+    try:
+        cli.main(args=argv, prog_name="drivefreq", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.exceptions.Abort:
+        click.echo("drivefreq: aborted", err=True)
+        return EXIT_FAILED
+    except click.UsageError as exc:
+        cmd = exc.ctx.command_path if exc.ctx is not None else "drivefreq"
+        click.echo(f"{cmd}: error: {exc.format_message()} (see '{cmd} --help')", err=True)
+        return EXIT_BAD_INPUT
+    except click.ClickException as exc:
+        click.echo(f"drivefreq: error: {exc.format_message()}", err=True)
+        return EXIT_BAD_INPUT
+    except (ParameterError, DataError) as exc:
+        click.echo(f"drivefreq: error: {exc}", err=True)
+        return EXIT_BAD_INPUT
+    except (FitError, DrivefreqError) as exc:
+        click.echo(f"drivefreq: failed: {exc}", err=True)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        click.echo("drivefreq: interrupted", err=True)
+        return 130
+    except OSError as exc:
+        name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        click.echo(f"drivefreq: error:{name} {exc.strerror or exc}", err=True)
+        return EXIT_FAILED
+    except Exception as exc:  # a bug: say so in one line, keep the traceback on request
+        if os.environ.get("DRIVEFREQ_DEBUG"):
+            traceback.print_exc()
+        click.echo(f"drivefreq: internal error: {type(exc).__name__}: {exc} "
+                   "(a bug; rerun with DRIVEFREQ_DEBUG=1 for the traceback)", err=True)
+        return EXIT_FAILED
+    return EXIT_OK
+

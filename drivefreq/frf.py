@@ -1,0 +1,307 @@
+"""The frequency response function (FRF) data object.
+
+An :class:`FRF` is a measured or computed frequency response: complex values
+``h`` of "output per input" at frequencies ``f_hz``, with optional coherence,
+standard uncertainty and metadata. It is immutable; every transformation
+returns a new object.
+
+Conventions
+-----------
+- ``h = Y(jω)/U(jω)`` in SI units of output per input (for example rad/s per A
+  for ``current → motor-velocity``); time dependence ``exp(+jωt)``, so a pure
+  delay τ is ``exp(-jωτ)``.
+- ``std`` is the standard uncertainty of the complex value,
+  ``sqrt(E|ĥ - h|²)``; for circular errors the real and the imaginary part
+  each carry ``std/√2``.
+- Without ``std``, :meth:`FRF.uncertainty` derives it from ``coherence`` and
+  ``n_averages`` (Bendat & Piersol, *Random Data*, 4th ed., eq. 9.73):
+  the normalized random error of ``|H1|`` and the standard deviation of its
+  phase are both ``ε = sqrt(1-γ²)/(|γ| sqrt(2 n_d))``, so
+  ``std = |h| · sqrt(2) · ε``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from . import _validate as v
+from . import quantities
+from .errors import DataError, ParameterError
+
+__all__ = ["FRF"]
+
+
+def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
+    if value is None:
+        return MappingProxyType({})
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"metadata must be a mapping of str to str, got {type(value).__name__}")
+    out: dict[str, str] = {}
+    for key, val in value.items():
+        if not isinstance(key, str) or not key:
+            raise ParameterError(f"metadata key {key!r} must be a non-empty string")
+        out[key] = str(val)
+    return MappingProxyType(out)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class FRF:
+    """A frequency response function: ``h(f) = output/input``.
+
+    Parameters
+    ----------
+    f_hz : array_like, shape (n,)
+        Frequencies in Hz, finite, >= 0 and strictly increasing.
+    h : array_like of complex, shape (n,)
+        Response in SI units of output per input (see :func:`frf_unit`).
+    input : str
+        Input quantity (:data:`drivefreq.quantities.INPUTS`), e.g. ``"current"``.
+    output : str
+        Output quantity, e.g. ``"motor-velocity"`` (see :mod:`drivefreq.quantities`).
+    coherence : array_like, shape (n,), optional
+        Ordinary coherence γ² in [0, 1].
+    std : array_like, shape (n,), optional
+        Standard uncertainty of the complex value, ``sqrt(E|ĥ-h|²)``, >= 0,
+        same unit as ``h``.
+    n_averages : int, optional
+        Number of (independent) averages behind the estimate; with
+        ``coherence`` it gives the uncertainty when ``std`` is absent.
+    metadata : mapping of str to str, optional
+        Free-form provenance (``source``, ``amplitude_pct``, ``seed``, ...).
+
+    Raises
+    ------
+    ParameterError
+        If an array has the wrong shape, a value is not finite, frequencies are
+        negative or not increasing, coherence is outside [0, 1], std < 0, or a
+        quantity name is unknown.
+
+    Examples
+    --------
+    >>> frf = FRF(f_hz=[1.0, 2.0], h=[1 + 1j, 0.5j], input="current", output="motor-velocity")
+    >>> frf.unit
+    'rad/s/A'
+    >>> frf.to_output("motor-angle").h.round(4)
+    array([0.1592-0.1592j, 0.0398+0.j    ])
+    """
+
+    f_hz: np.ndarray
+    h: np.ndarray
+    input: str = "current"
+    output: str = "motor-velocity"
+    coherence: np.ndarray | None = None
+    std: np.ndarray | None = None
+    n_averages: int | None = None
+    metadata: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        f = v.frozen_array("f_hz", self.f_hz)
+        if np.any(f < 0):
+            i = int(np.flatnonzero(f < 0)[0])
+            raise ParameterError(f"f_hz[{i}]={f[i]!r} must be >= 0 Hz")
+        if f.size > 1 and np.any(np.diff(f) <= 0):
+            i = int(np.flatnonzero(np.diff(f) <= 0)[0]) + 1
+            raise ParameterError(f"f_hz[{i}]={f[i]!r} is not greater than the previous {f[i - 1]!r}; "
+                                 "frequencies must be strictly increasing")
+        h = v.frozen_array("h", self.h, dtype=complex)
+        if h.shape != f.shape:
+            raise ParameterError(f"h has shape {h.shape} but f_hz has shape {f.shape}; they must match")
+        object.__setattr__(self, "f_hz", f)
+        object.__setattr__(self, "h", h)
+        object.__setattr__(self, "input", quantities.check_input(self.input))
+        object.__setattr__(self, "output", quantities.check_output(self.output))
+        if self.coherence is not None:
+            coh = v.frozen_array("coherence", self.coherence)
+            if coh.shape != f.shape:
+                raise ParameterError(f"coherence has shape {coh.shape} but f_hz has shape {f.shape}; they must match")
+            if np.any((coh < 0) | (coh > 1)):
+                i = int(np.flatnonzero((coh < 0) | (coh > 1))[0])
+                raise ParameterError(f"coherence[{i}]={coh[i]!r} must lie in [0, 1]")
+            object.__setattr__(self, "coherence", coh)
+        if self.std is not None:
+            std = v.frozen_array("std", self.std)
+            if std.shape != f.shape:
+                raise ParameterError(f"std has shape {std.shape} but f_hz has shape {f.shape}; they must match")
+            if np.any(std < 0):
+                i = int(np.flatnonzero(std < 0)[0])
+                raise ParameterError(f"std[{i}]={std[i]!r} must be >= 0")
+            object.__setattr__(self, "std", std)
+        if self.n_averages is not None:
+            object.__setattr__(self, "n_averages", v.positive_int("n_averages", self.n_averages))
+        object.__setattr__(self, "metadata", _frozen_mapping(self.metadata))
+
+    # ------------------------------------------------------------------ views
+    def __len__(self) -> int:
+        return int(self.f_hz.size)
+
+    def __repr__(self) -> str:
+        extra = []
+        if self.coherence is not None:
+            extra.append("coherence")
+        if self.std is not None:
+            extra.append("std")
+        if self.n_averages is not None:
+            extra.append(f"n_averages={self.n_averages}")
+        span = f"{self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz" if len(self) else "empty"
+        more = (", " + ", ".join(extra)) if extra else ""
+        return f"FRF({self.input} → {self.output}, {len(self)} lines, {span}{more})"
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Angular frequencies ``2π f_hz`` in rad/s."""
+        return 2.0 * np.pi * self.f_hz
+
+    @property
+    def unit(self) -> str:
+        """Unit of ``h``, output unit per input unit."""
+        return quantities.frf_unit(self.output, self.input)
+
+    @property
+    def mag_db(self) -> np.ndarray:
+        """Magnitude ``20 log10 |h|`` in dB (of the SI value)."""
+        with np.errstate(divide="ignore"):
+            return 20.0 * np.log10(np.abs(self.h))
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Phase in degrees, unwrapped along frequency, starting in (-180, 180]."""
+        return np.degrees(np.unwrap(np.angle(self.h)))
+
+    @property
+    def amplitude_pct(self) -> float | None:
+        """Excitation level in % of the current limit, from ``metadata['amplitude_pct']``."""
+        raw = self.metadata.get("amplitude_pct")
+        if raw is None:
+            return None
+        try:
+            value = float(raw)
+        except ValueError:
+            raise DataError(f"metadata amplitude_pct={raw!r} is not a number") from None
+        if not math.isfinite(value) or value < 0:
+            raise DataError(f"metadata amplitude_pct={raw!r} must be a finite number >= 0")
+        return value
+
+    # ------------------------------------------------------------ uncertainty
+    def uncertainty(self) -> np.ndarray | None:
+        """Standard uncertainty of the complex value at each line, or None.
+
+        ``std`` if present; otherwise derived from ``coherence`` and
+        ``n_averages`` (module docstring, Bendat & Piersol eq. 9.73):
+        ``std = |h| sqrt((1-γ²) / (γ² n_d))``. Lines with zero coherence get
+        ``inf``. Returns None when neither route is available.
+        """
+        if self.std is not None:
+            return self.std
+        if self.coherence is None or self.n_averages is None:
+            return None
+        coh = self.coherence
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = np.sqrt((1.0 - coh) / (coh * self.n_averages))
+        rel = np.where(coh > 0, rel, np.inf)
+        return np.abs(self.h) * rel
+
+    # ---------------------------------------------------------- transforms
+    def replace(self, **changes: Any) -> FRF:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    def between(self, f_lo_hz: float, f_hi_hz: float) -> FRF:
+        """The lines with ``f_lo_hz <= f_hz <= f_hi_hz`` as a new FRF.
+
+        Raises
+        ------
+        ParameterError
+            If the band is empty or inverted.
+        """
+        lo = v.nonnegative("f_lo_hz", f_lo_hz, unit="Hz")
+        hi = v.nonnegative("f_hi_hz", f_hi_hz, unit="Hz")
+        if hi < lo:
+            raise ParameterError(f"f_hi_hz={hi!r} must be >= f_lo_hz={lo!r}")
+        keep = (self.f_hz >= lo) & (self.f_hz <= hi)
+        if not np.any(keep):
+            raise ParameterError(f"no line of this FRF ({self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz) lies in "
+                                 f"[{lo:g}, {hi:g}] Hz")
+        return self._select(keep)
+
+    def _select(self, keep: np.ndarray) -> FRF:
+        return dataclasses.replace(
+            self,
+            f_hz=self.f_hz[keep],
+            h=self.h[keep],
+            coherence=None if self.coherence is None else self.coherence[keep],
+            std=None if self.std is None else self.std[keep],
+        )
+
+    def to_output(self, output: str) -> FRF:
+        """Convert between angle, velocity and acceleration at the same location.
+
+        Multiplies ``h`` (and ``std``) by ``(jω)^n`` where ``n`` is the change
+        of derivative order, e.g. ``motor-velocity → motor-angle`` divides by
+        ``jω``. Coherence is unchanged (it is invariant to a deterministic
+        filter on the output).
+
+        Raises
+        ------
+        ParameterError
+            If the two outputs are not of the same location, or a division by
+            ``jω`` would meet the line at 0 Hz.
+        """
+        quantities.check_output(output)
+        if output == self.output:
+            return self
+        loc_a, loc_b = quantities.location(self.output), quantities.location(output)
+        if loc_a is None or loc_a != loc_b:
+            raise ParameterError(f"cannot convert output {self.output!r} to {output!r}: only angle, velocity "
+                                 "and acceleration of the same location convert into each other")
+        n = quantities.derivative_order(output) - quantities.derivative_order(self.output)  # type: ignore[operator]
+        if n < 0 and np.any(self.f_hz == 0):
+            raise ParameterError(f"cannot convert {self.output!r} to {output!r}: it divides by jω and the FRF "
+                                 "has a line at 0 Hz; drop it first with .between()")
+        factor = (1j * self.omega) ** n
+        return dataclasses.replace(
+            self, output=output, h=self.h * factor,
+            std=None if self.std is None else self.std * np.abs(factor),
+        )
+
+    def to_control(self) -> Any:
+        """This FRF as a :class:`control.FrequencyResponseData` (ω in rad/s).
+
+        The system is named after the FRF and carries the input and output
+        quantity names.
+        """
+        import control  # imported here: python-control imports matplotlib
+
+        return control.frd(self.h, self.omega, inputs=[self.input], outputs=[self.output])
+
+    @classmethod
+    def from_lti(cls, sys: Any, f_hz: Any, *, input: str, output: str, input_index: int = 0,
+                 output_index: int = 0, metadata: Mapping[str, str] | None = None) -> FRF:
+        """Evaluate a python-control LTI system (or anything with ``__call__(s)``) at ``f_hz``.
+
+        Parameters
+        ----------
+        sys : control.LTI
+            A continuous-time system; ``sys(s)`` is evaluated at ``s = j 2π f_hz``.
+        f_hz : array_like
+            Frequencies in Hz.
+        input, output : str
+            Quantity names of the selected channel.
+        input_index, output_index : int
+            Which channel of a MIMO system.
+        """
+        f = v.frequencies_hz("f_hz", f_hz)
+        s = 2j * np.pi * f
+        try:
+            resp = np.asarray(sys(s, squeeze=False))
+        except TypeError:
+            resp = np.asarray(sys(s))
+        if resp.ndim == 3:
+            resp = resp[output_index, input_index, :]
+        return cls(f_hz=f, h=resp.reshape(f.shape), input=input, output=output, metadata=metadata or {})

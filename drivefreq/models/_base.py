@@ -1,0 +1,162 @@
+"""The shared interface of drivefreq's linear models (private).
+
+A model is a frozen dataclass of physical parameters that also knows its
+state-space matrices. :class:`LinearModel` turns those into everything else:
+per-channel transfer functions, frequency responses as :class:`~drivefreq.FRF`,
+python-control objects, DC gains and modes. Subclasses provide
+
+- ``inputs`` / ``outputs`` — quantity names of the columns of B and rows of C;
+- ``_abcd()`` — ``(A, B, C, D)`` as float arrays;
+- optionally ``_rational_native(i_out, i_in)`` — a closed-form transfer
+  function for a native channel (otherwise computed from A, B, C, D);
+- ``modes()``.
+
+Outputs that differ from a native output by a derivative (``motor-angle`` from
+``motor-velocity``) are served by multiplying with ``s^n``.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .. import _validate as v
+from .. import quantities
+from ..errors import ParameterError
+from ..frf import FRF
+from ..lti import Mode, Rational, ss_response, ss_to_rational
+from ..notation import FactoredTF, factor
+
+__all__: list[str] = []
+
+
+class LinearModel:
+    """Mixin giving a state-space model its transfer functions and responses."""
+
+    inputs: ClassVar[tuple[str, ...]] = ()
+    outputs: ClassVar[tuple[str, ...]] = ()
+    #: Names of the state variables (for python-control), same order as A.
+    states: ClassVar[tuple[str, ...]] = ()
+    #: Short name of the model structure (``two-inertia``, ...).
+    structure: ClassVar[str] = ""
+
+    # -- to be provided -------------------------------------------------
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
+
+    def _rational_native(self, i_out: int, i_in: int) -> Rational:
+        a, b, c, d = self.matrices
+        return ss_to_rational(a, b[:, i_in], c[i_out, :], d[i_out, i_in]).minreal()
+
+    def modes(self) -> tuple[Mode, ...]:  # pragma: no cover
+        raise NotImplementedError
+
+    # -- derived -------------------------------------------------------
+    @cached_property
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """State-space matrices ``(A, B, C, D)`` (read-only float arrays, SI units)."""
+        out = []
+        for m in self._abcd():
+            m = np.array(m, dtype=float)
+            m.setflags(write=False)
+            out.append(m)
+        return tuple(out)  # type: ignore[return-value]
+
+    def _channel(self, output: str, input: str) -> tuple[int, int, int]:
+        """(native output row, input column, extra derivative order) of a channel."""
+        if input not in self.inputs:
+            raise ParameterError(f"input={input!r} is not an input of the {self.structure} model; "
+                                 f"use one of {', '.join(self.inputs)}")
+        j = self.inputs.index(input)
+        if output in self.outputs:
+            return self.outputs.index(output), j, 0
+        quantities.check_output(output)
+        loc = quantities.location(output)
+        if loc is not None:
+            for i, name in enumerate(self.outputs):
+                if quantities.location(name) == loc and quantities.derivative_order(name) is not None:
+                    n = quantities.derivative_order(output) - quantities.derivative_order(name)  # type: ignore[operator]
+                    return i, j, n
+        raise ParameterError(f"output={output!r} is not an output of the {self.structure} model; "
+                             f"use one of {', '.join(self.available_outputs())}")
+
+    def available_outputs(self) -> tuple[str, ...]:
+        """Native outputs plus their angle/velocity/acceleration relatives."""
+        names: list[str] = []
+        for name in self.outputs:
+            if quantities.derivative_order(name) is None:
+                names.append(name)
+            else:
+                names += [quantities.with_order(name, k) for k in (0, 1, 2)]
+        return tuple(dict.fromkeys(names))
+
+    def rational(self, output: str, input: str) -> Rational:
+        """Transfer function of one channel as polynomials (no python-control needed)."""
+        i, j, n = self._channel(output, input)
+        g = self._rational_native(i, j)
+        if n > 0:
+            return Rational(np.polymul(g.num, np.r_[1.0, np.zeros(n)]), g.den)
+        if n < 0:
+            return Rational(g.num, np.polymul(g.den, np.r_[1.0, np.zeros(-n)]))
+        return g
+
+    def transfer_function(self, output: str, input: str) -> Any:
+        """One channel as a :class:`control.TransferFunction` (SI units, s in rad/s)."""
+        return self.rational(output, input).to_control(input=input, output=output)
+
+    def factored(self, output: str, input: str) -> FactoredTF:
+        """One channel in the paper's ``K(a)[z,w]`` notation (:mod:`drivefreq.notation`)."""
+        return factor(self.rational(output, input))
+
+    def state_space(self) -> Any:
+        """The MIMO model as a :class:`control.StateSpace` with named signals."""
+        import control
+
+        a, b, c, d = self.matrices
+        return control.ss(a, b, c, d, inputs=list(self.inputs), outputs=list(self.outputs),
+                          states=list(self.states) or None, name=self.structure)
+
+    def response(self, f_hz: Any) -> np.ndarray:
+        """Native MIMO response, shape ``(n_outputs, n_inputs, n_f)``."""
+        f = v.frequencies_hz("f_hz", f_hz)
+        return ss_response(*self.matrices, 2j * np.pi * f)
+
+    def frequency_response(self, f_hz: Any, *, output: str, input: str = "current") -> FRF:
+        """Response of one channel at ``f_hz`` as an :class:`~drivefreq.FRF`.
+
+        Parameters
+        ----------
+        f_hz : array_like
+            Frequencies in Hz (>= 0, strictly increasing).
+        output : str
+            Output quantity, e.g. ``"motor-velocity"`` or ``"motor-angle"``.
+        input : str
+            Input quantity, default ``"current"``.
+        """
+        f = v.frequencies_hz("f_hz", f_hz)
+        i, j, n = self._channel(output, input)
+        s = 2j * np.pi * f
+        if n < 0 and np.any(f == 0):
+            raise ParameterError(f"output={output!r} integrates {self.outputs[i]!r}: f_hz must not contain 0")
+        h = ss_response(*self.matrices, s)[i, j, :] * s**n
+        return FRF(f_hz=f, h=h, input=input, output=output,
+                   metadata={"source": f"model:{self.structure}"})
+
+    def dc_gain(self, output: str, input: str = "current") -> float:
+        """Static gain of a channel (``inf`` if it integrates)."""
+        return self.rational(output, input).dc_gain
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A in rad/s, sorted by magnitude."""
+        p = np.linalg.eigvals(self.matrices[0])
+        return p[np.argsort(np.abs(p), kind="stable")]
+
+    def mode(self, name: str) -> Mode:
+        """The mode called *name* (``torsional``, ``sway``, ...)."""
+        for m in self.modes():
+            if m.name == name:
+                return m
+        raise ParameterError(f"the {self.structure} model has no mode {name!r}; "
+                             f"it has {', '.join(m.name for m in self.modes())}")
