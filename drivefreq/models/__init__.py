@@ -7,7 +7,21 @@
 """
 
 from .first_order import FirstOrderAxis
+from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
 from .presets import AXES, Axis, get_axis, load_axes
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
 
-__all__ = ["TwoInertiaDrive", "FirstOrderAxis", "PAPER_SYMBOLS", "Axis", "AXES", "get_axis", "load_axes"]
+__all__ = [
+    "TwoInertiaDrive",
+    "FirstOrderAxis",
+    "PAPER_SYMBOLS",
+    "Axis",
+    "AXES",
+    "get_axis",
+    "load_axes",
+    "StructuralMode",
+    "TimeDelay",
+    "CurrentLoopLag",
+    "WithEffects",
+    "parse_effect",
+]

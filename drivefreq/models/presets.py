@@ -20,11 +20,17 @@ Presets (``drivefreq axes`` lists them):
     choice. The bend axis (chain-rod drive, heavily damped) is a plausible
     first-order lag at 52 rad/s; the paper shows no numbers for it.
 
+Current limits (the paper gives none; amplitudes are in % of them): 10 A on
+the base axis (9.85 N·m at the motor, 985 N·m at the base through N = 100),
+8 A upper arm, 6 A forearm, 3 A on the wrist axes — plausible for the
+motor sizes implied by the inertias.
+
 A parameter file (TOML or JSON) defines more axes::
 
     [axes.gantry-x]                 # JSON: {"axes": {"gantry-x": {...}}}
     model = "two-inertia"           # or "first-order"
     description = "gantry x axis"   # optional
+    current_limit_a = 12.0          # optional, A (default 10)
     inertia_motor = 2.0e-3          # kg·m²  (the paper's symbols Jm, Jl, Bm,
     inertia_load = 1.5e-3           # Bl, k, c, Kt, N are accepted as aliases)
     damping_motor = 0.02
@@ -42,6 +48,7 @@ from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from .. import _validate as v
 from ..errors import DataError, ParameterError
 from .first_order import FirstOrderAxis
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
@@ -65,12 +72,25 @@ class Axis:
         One line for listings.
     source : str
         Provenance of the numbers (paper equation, plausible choice, or file).
+    current_limit_a : float
+        Current (torque) limit of the servo amplifier in A; excitation levels
+        and describing-function amplitudes are given in percent of it
+        (paper Fig. 9). Default 10 A.
     """
 
     name: str
     model: TwoInertiaDrive | FirstOrderAxis
     description: str = ""
     source: str = ""
+    current_limit_a: float = 10.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "current_limit_a", v.positive("current_limit_a", self.current_limit_a, unit="A"))
+
+    @property
+    def torque_limit_nm(self) -> float:
+        """Motor torque limit ``Kt · current_limit_a`` in N·m."""
+        return self.model.torque_constant * self.current_limit_a
 
 
 def _presets() -> dict[str, Axis]:
@@ -88,15 +108,15 @@ def _presets() -> dict[str, Axis]:
     twist = FirstOrderAxis(inertia_motor=3.0e-5, inertia_load=1.0e-5, damping_motor=2.976e-3,
                            damping_load=0.0, torque_constant=0.1, gear_ratio=80.0)
     return {
-        "base": Axis(name="base", model=base, description="base rotation, resonant two-inertia drive (paper eq. 3)",
+        "base": Axis(name="base", model=base, current_limit_a=10.0, description="base rotation, resonant two-inertia drive (paper eq. 3)",
                      source="Good, Sweet & Strobel 1985, eq. 3; parameter set of the reference sheet"),
-        "upper-arm": Axis(name="upper-arm", model=upper, description="upper arm, resonant two-inertia drive (~8 Hz)",
+        "upper-arm": Axis(name="upper-arm", model=upper, current_limit_a=8.0, description="upper arm, resonant two-inertia drive (~8 Hz)",
                           source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3"),
-        "forearm": Axis(name="forearm", model=fore, description="forearm, resonant two-inertia drive (~12 Hz)",
+        "forearm": Axis(name="forearm", model=fore, current_limit_a=6.0, description="forearm, resonant two-inertia drive (~12 Hz)",
                         source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3"),
-        "wrist-bend": Axis(name="wrist-bend", model=bend, description="wrist bend, first-order lag (52 rad/s)",
+        "wrist-bend": Axis(name="wrist-bend", model=bend, current_limit_a=3.0, description="wrist bend, first-order lag (52 rad/s)",
                            source="plausible first-order lag (paper eq. 4; no numbers given)"),
-        "wrist-twist": Axis(name="wrist-twist", model=twist, description="wrist twist, first-order lag (74.4 rad/s, eq. 5)",
+        "wrist-twist": Axis(name="wrist-twist", model=twist, current_limit_a=3.0, description="wrist twist, first-order lag (74.4 rad/s, eq. 5)",
                             source="Good, Sweet & Strobel 1985, eq. 5 (pole); gain chosen"),
     }
 
@@ -142,6 +162,9 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     description = spec.pop("description", "")
     if not isinstance(description, str):
         raise DataError(f"{prefix}{key}.description must be a string")
+    limit = spec.pop("current_limit_a", 10.0)
+    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0:
+        raise DataError(f"{prefix}{key}.current_limit_a={limit!r} must be a number > 0 (A)")
     cls = _MODELS[model_name]
     allowed = [f.name for f in fields(cls)]
     kwargs: dict[str, Any] = {}
@@ -163,6 +186,7 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     except ParameterError as exc:
         raise DataError(f"{prefix}{key}: {exc}") from None
     return Axis(name=name, model=model, description=description or f"user axis ({model_name})",
+                current_limit_a=float(limit),
                 source=f"parameter file {where}" if where else "user parameters")
 
 
