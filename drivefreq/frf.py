@@ -105,10 +105,10 @@ class FRF:
         f = v.frozen_array("f_hz", self.f_hz)
         if np.any(f < 0):
             i = int(np.flatnonzero(f < 0)[0])
-            raise ParameterError(f"f_hz[{i}]={f[i]!r} must be >= 0 Hz")
+            raise ParameterError(f"f_hz[{i}]={float(f[i])!r} must be >= 0 Hz")
         if f.size > 1 and np.any(np.diff(f) <= 0):
             i = int(np.flatnonzero(np.diff(f) <= 0)[0]) + 1
-            raise ParameterError(f"f_hz[{i}]={f[i]!r} is not greater than the previous {f[i - 1]!r}; "
+            raise ParameterError(f"f_hz[{i}]={float(f[i])!r} is not greater than the previous {float(f[i - 1])!r}; "
                                  "frequencies must be strictly increasing")
         h = v.frozen_array("h", self.h, dtype=complex)
         if h.shape != f.shape:
@@ -123,7 +123,7 @@ class FRF:
                 raise ParameterError(f"coherence has shape {coh.shape} but f_hz has shape {f.shape}; they must match")
             if np.any((coh < 0) | (coh > 1)):
                 i = int(np.flatnonzero((coh < 0) | (coh > 1))[0])
-                raise ParameterError(f"coherence[{i}]={coh[i]!r} must lie in [0, 1]")
+                raise ParameterError(f"coherence[{i}]={float(coh[i])!r} must lie in [0, 1]")
             object.__setattr__(self, "coherence", coh)
         if self.std is not None:
             std = v.frozen_array("std", self.std)
@@ -131,7 +131,7 @@ class FRF:
                 raise ParameterError(f"std has shape {std.shape} but f_hz has shape {f.shape}; they must match")
             if np.any(std < 0):
                 i = int(np.flatnonzero(std < 0)[0])
-                raise ParameterError(f"std[{i}]={std[i]!r} must be >= 0")
+                raise ParameterError(f"std[{i}]={float(std[i])!r} must be >= 0")
             object.__setattr__(self, "std", std)
         if self.n_averages is not None:
             object.__setattr__(self, "n_averages", v.positive_int("n_averages", self.n_averages))

@@ -127,13 +127,11 @@ class FactoredTF:
         fmt = _number_formatter(digits)
         num = _format_product(fmt, self.gain, max(self.s_power, 0), self.num_real, self.num_quad, lead=True)
         den_power = max(-self.s_power, 0)
-        n_den = den_power + len(self.den_real) + len(self.den_quad)
-        if n_den == 0:
+        n_parts = (1 if den_power else 0) + len(self.den_real) + len(self.den_quad)
+        if n_parts == 0:
             return num
         den = _format_product(fmt, 1.0, den_power, self.den_real, self.den_quad, lead=False)
-        if n_den == 1 and not den.startswith("s"):
-            return f"{num}/{den}"
-        return f"{num}/({den})"
+        return f"{num}/{den}" if n_parts == 1 else f"{num}/({den})"
 
     def __str__(self) -> str:
         return self.format()
