@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import traceback
 from pathlib import Path
 from typing import Any
@@ -69,6 +70,48 @@ def _resolve_axis(name: str, axes_file: Path | None) -> Any:
 axes_file_option = click.option(
     "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
     help="TOML or JSON file with user-defined axes ([axes.NAME] tables; see README).")
+
+
+class _Progress:
+    """A progress callback ``(done, total)`` for library functions.
+
+    Draws a click progress bar on stderr only when stderr is a terminal and
+    ``--quiet`` is off; otherwise it does nothing. Use as a context manager::
+
+        with _progress(ctx, "simulating") as cb:
+            result = compute(..., progress=cb)
+    """
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label = label
+        self.enabled = enabled
+        self._bar: Any = None
+        self._done = 0
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total <= 0:
+            return
+        if self._bar is None:
+            self._bar = click.progressbar(length=total, label=self.label, file=sys.stderr)
+            self._bar.__enter__()
+        step = max(0, min(done, total) - self._done)
+        if step:
+            self._bar.update(step)
+            self._done += step
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+            self._bar = None
+
+
+def _progress(ctx: click.Context | None, label: str) -> _Progress:
+    """A progress callback that is live only on a terminal and without --quiet."""
+    quiet = bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
+    return _Progress(label, enabled=(not quiet) and sys.stderr.isatty())
 
 
 def _fmt(x: float | None, spec: str = ".4g") -> str:

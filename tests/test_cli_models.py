@@ -96,3 +96,21 @@ def test_internal_errors_are_one_line_not_a_traceback(capsys, monkeypatch):
     monkeypatch.setattr(cli, "_drive_summary", boom)
     code, _, err = run(capsys, "model", "--axis", "base")
     assert code == 1 and "internal error: ZeroDivisionError: oops" in err and "Traceback" not in err
+
+
+def test_progress_callback_is_silent_off_a_terminal(capsys):
+    from drivefreq.cli import _Progress
+
+    with _Progress("work", enabled=False) as cb:
+        for i in range(5):
+            cb(i + 1, 5)
+    assert capsys.readouterr().err == ""
+
+
+def test_progress_callback_draws_a_bar_when_enabled(capsys):
+    from drivefreq.cli import _Progress
+
+    with _Progress("work", enabled=True) as cb:
+        for i in range(5):
+            cb(i + 1, 5)
+    assert "work" in capsys.readouterr().err
