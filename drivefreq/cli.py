@@ -221,11 +221,108 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
 
 
+def _default_report_name(axis_name: str) -> Path:
+    safe = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in axis_name)
+    return Path(f"drivefreq-{safe}.html")
+
+
+def _command_line(ctx: click.Context) -> str:
+    import shlex
+
+    root = ctx.find_root().obj or {}
+    argv = root.get("argv")
+    return "drivefreq " + shlex.join(argv) if argv is not None else "drivefreq"
+
+
+@cli.command("bode")
+@click.option("--axis", "axis_name", required=True, help="Axis name (see `drivefreq axes`).")
+@click.option("--out", "out", type=click.Path(path_type=Path), default=None,
+              help="HTML report file to write; default drivefreq-<axis>.html in the current directory. "
+                   "Replaced atomically; never one of the --data files.")
+@click.option("--data", "data_files", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="Measured FRF file (CSV: f_hz in Hz, complex h in SI units of output per input; see "
+                   "README). Repeatable. Without --data the report uses a simulated random-excitation test.")
+@click.option("--model", "model_name", type=click.Choice(["two-inertia", "first-order"]), default=None,
+              help="Model structure to report on and compare; default: the axis's own.")
+@click.option("--effect", "effect_specs", multiple=True, metavar="NAME:key=value,...",
+              help="Add a linear effect to the model, e.g. structural-mode:f_hz=14,zeta=0.04 (f_hz in Hz), "
+                   "time-delay:delay_s=0.002 (s), current-loop-lag:fc_hz=200 (Hz). Repeatable.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed (integer >= 0) of the simulated default measurement; same seed, same report.")
+@click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
+@click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
+@axes_file_option
+@click.pass_context
+def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: tuple[Path, ...],
+             model_name: str | None, effect_specs: tuple[str, ...], seed: int, open_browser: bool,
+             verbose: bool, axes_file: Path | None) -> None:
+    """Write the self-contained HTML Bode report of an axis.
+
+    Model vs measurement (magnitude, phase in degrees, coherence; frequency in
+    Hz), where and why the model fails, describing functions, structural
+    modes, parameters and provenance. Prints the report's path at the end.
+    """
+    import time
+
+    t_start = time.perf_counter()
+    from .report.html import render_html, write_html
+    from .report.job import StageTimer, bode_report
+
+    def on_stage(st: Any) -> None:
+        if verbose:
+            click.echo(f"  {st.name:<24} {st.seconds:6.2f} s", err=True)
+
+    timer = StageTimer(on_stage=on_stage)
+    timer.record("import report modules", time.perf_counter() - t_start)
+    with timer.stage("read inputs"):
+        axis = _resolve_axis(axis_name, axes_file)
+        model = _bode_model(axis, model_name, effect_specs)
+        out_path = out if out is not None else _default_report_name(axis.name)
+        inputs = list(data_files) + ([axes_file] if axes_file is not None else [])
+        data = _read_frf_files(data_files)
+    report = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed,
+                         command=_command_line(ctx), timer=timer,
+                         progress=lambda label: _progress(ctx, label))
+    with timer.stage("html"):
+        text = render_html(report)
+    with timer.stage("write"):
+        written = write_html(out_path, text, inputs=inputs)
+    if verbose:
+        click.echo(f"  {'total':<24} {time.perf_counter() - t_start:6.2f} s", err=True)
+    click.echo(str(written))
+    if open_browser:
+        import webbrowser
+
+        webbrowser.open(written.resolve().as_uri())
+
+
+def _bode_model(axis: Any, model_name: str | None, effect_specs: tuple[str, ...]) -> Any:
+    from .models import WithEffects, parse_effect
+
+    model = axis.model
+    if model_name is not None and model_name != model.structure:
+        if model_name == "first-order" and hasattr(model, "rigid"):
+            model = model.rigid()
+        else:
+            raise ParameterError(f"--model {model_name} does not fit axis {axis.name!r}, a "
+                                 f"{model.structure} axis")
+    if effect_specs:
+        model = WithEffects(model=model, effects=tuple(parse_effect(s) for s in effect_specs))
+    return model
+
+
+def _read_frf_files(paths: tuple[Path, ...]) -> list[Any]:
+    if not paths:
+        return []
+    raise ParameterError("--data needs the FRF file reader (drivefreq.measure), which is not available yet")
+
+
 # --------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (used by the console script)."""
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        cli.main(args=argv, prog_name="drivefreq", standalone_mode=False)
+        cli.main(args=args, prog_name="drivefreq", standalone_mode=False, obj={"argv": args})
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except click.exceptions.Abort:

@@ -1,0 +1,178 @@
+"""The report's figures: matplotlib drawings returned as inline SVG.
+
+Every function takes result objects (FRFs, models, comparison results) and
+returns a :class:`~drivefreq.report.content.Figure` with deterministic SVG
+(:mod:`drivefreq.report._svg`). Conventions of all plots:
+
+- frequency axes are logarithmic, in **Hz**, labelled with plain numbers
+  (1, 2, 5, 10, 20, 50 …);
+- magnitudes in dB of the SI value (``20 log10 |h|``, the unit is in the
+  axis label);
+- phase in degrees, unwrapped along frequency; a measurement is put on the
+  same 360° branch as the model it is compared with (its phase is the
+  model's plus the unwrapped difference), so noise at low coherence does not
+  throw it a full turn away;
+- legends sit outside the data area (above the panels).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib import ticker
+from markupsafe import Markup
+
+from .. import quantities
+from ..frf import FRF
+from ._svg import render_svg
+from .content import Figure
+
+__all__ = ["bode_figure", "measurement_phase_deg", "BAND_SIGMA"]
+
+#: Half-width of the plotted confidence band in standard deviations (≈ 95 %
+#: for a Gaussian error of each component).
+BAND_SIGMA = 1.96
+
+_MODEL_COLORS = ("#1b1f24", "#1f5fa8", "#6a4c93", "#00798c", "#8c564b")
+_MEAS_COLORS = ("#d1495b", "#e08e0b", "#2e7d32", "#b05cc2", "#5b6470")
+
+
+def _hz_axis(ax: Any) -> None:
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}"))
+    ax.xaxis.set_minor_locator(ticker.LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+
+
+def _phase_axis(ax: Any) -> None:
+    ax.yaxis.set_major_locator(ticker.MaxNLocator(nbins=6, steps=[1, 1.5, 3, 4.5, 9, 10]))
+
+
+def nice_quantity(name: str) -> str:
+    """``motor-velocity`` → ``motor velocity``."""
+    return name.replace("-", " ")
+
+
+def channel_label(frf: FRF) -> str:
+    """``motor velocity / current``."""
+    return f"{nice_quantity(frf.output)} / {nice_quantity(frf.input)}"
+
+
+def _wrap_rad(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def measurement_phase_deg(frf: FRF, reference: FRF | None = None) -> np.ndarray:
+    """Unwrapped phase of *frf* in degrees, on the branch of *reference*.
+
+    Without a reference: ``frf.phase_deg`` (unwrapped from the first line,
+    which lies in (-180, 180]). With one: the reference's unwrapped phase
+    (interpolated in log frequency at the lines of *frf*) plus the unwrapped
+    phase difference, so the two curves are never a spurious 360° apart.
+    """
+    if reference is None:
+        return frf.phase_deg
+    ref = np.interp(np.log(np.maximum(frf.f_hz, 1e-300)), np.log(np.maximum(reference.f_hz, 1e-300)),
+                    np.unwrap(np.angle(reference.h)))
+    delta = np.unwrap(_wrap_rad(np.angle(frf.h) - ref))
+    return np.degrees(ref + delta)
+
+
+def _db(x: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return 20.0 * np.log10(x)
+
+
+def _limits_from_lines(ax: Any, margin: float = 0.06) -> None:
+    """Y limits from the plotted lines only (confidence bands may run off the axes)."""
+    values = [np.asarray(line.get_ydata(), float) for line in ax.get_lines()]
+    finite = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.zeros(0)
+    if finite.size == 0:
+        return
+    lo, hi = float(finite.min()), float(finite.max())
+    pad = margin * (hi - lo) if hi > lo else 1.0
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
+                measurements: Sequence[tuple[str, FRF]] = (), caption: str,
+                title: str | None = None) -> Figure:
+    """Magnitude, phase and (when a measurement has it) coherence vs frequency.
+
+    Parameters
+    ----------
+    key : str
+        Figure key (unique in the report).
+    models : sequence of (label, FRF)
+        Model responses, drawn as lines (the first one is the phase reference
+        for the measurements).
+    measurements : sequence of (label, FRF)
+        Measured FRFs, drawn with their confidence band (``±BAND_SIGMA``
+        standard deviations of each component: ``σ/√2`` in magnitude and
+        ``σ/(√2 |h|)`` rad in phase, where ``σ = frf.uncertainty()``) and,
+        when present, their coherence in a third panel.
+    caption : str
+        Caption under the figure (plain text).
+    title : str, optional
+        Panel title; default the channel of the first curve.
+    """
+    curves = list(models) + list(measurements)
+    if not curves:
+        raise ValueError("bode_figure needs at least one model or measurement")
+    first = curves[0][1]
+    title = title or channel_label(first)
+    unit = quantities.frf_unit(first.output, first.input)
+    with_coh = any(m.coherence is not None for _, m in measurements)
+    reference = models[0][1] if models else None
+
+    def draw(fig: Any) -> None:
+        ratios = [3, 2, 1.1] if with_coh else [3, 2]
+        axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
+        ax_mag, ax_ph = axes[0], axes[1]
+        for i, (label, frf) in enumerate(measurements):
+            color = _MEAS_COLORS[i % len(_MEAS_COLORS)]
+            mag = np.abs(frf.h)
+            ph = measurement_phase_deg(frf, reference)
+            std = frf.uncertainty()
+            if std is not None:
+                s = BAND_SIGMA * np.asarray(std) / np.sqrt(2.0)
+                lo = np.where(mag - s > 0, mag - s, np.nan)
+                ax_mag.fill_between(frf.f_hz, _db(np.where(np.isnan(lo), mag * 1e-3, lo)), _db(mag + s),
+                                    color=color, alpha=0.18, linewidth=0, label=f"{label}: 95 % band")
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    dph = np.degrees(np.minimum(s / mag, np.pi))
+                ax_ph.fill_between(frf.f_hz, ph - dph, ph + dph, color=color, alpha=0.18, linewidth=0)
+            ax_mag.plot(frf.f_hz, _db(mag), color=color, linewidth=1.0, label=label)
+            ax_ph.plot(frf.f_hz, ph, color=color, linewidth=1.0)
+            if with_coh and frf.coherence is not None:
+                axes[2].plot(frf.f_hz, frf.coherence, color=color, linewidth=1.0)
+        for i, (label, frf) in enumerate(models):
+            color = _MODEL_COLORS[i % len(_MODEL_COLORS)]
+            style = "-" if i == 0 else (0, (5, 2))
+            ax_mag.plot(frf.f_hz, frf.mag_db, color=color, linestyle=style, linewidth=1.6, label=label)
+            ax_ph.plot(frf.f_hz, frf.phase_deg, color=color, linestyle=style, linewidth=1.6)
+        _limits_from_lines(ax_mag)
+        _limits_from_lines(ax_ph)
+        ax_mag.set_ylabel(f"magnitude (dB re 1 {unit})")
+        ax_mag.set_title(title, loc="left")
+        ax_ph.set_ylabel("phase (°)")
+        _phase_axis(ax_ph)
+        if with_coh:
+            axes[2].set_ylabel("coherence γ²")
+            axes[2].set_ylim(0.0, 1.05)
+            axes[2].yaxis.set_major_locator(ticker.FixedLocator([0.0, 0.5, 1.0]))
+        for ax in axes:
+            _hz_axis(ax)
+        axes[-1].set_xlabel("frequency (Hz)")
+        f_lo = min(float(c[1].f_hz[c[1].f_hz > 0][0]) for c in curves)
+        f_hi = max(float(c[1].f_hz[-1]) for c in curves)
+        axes[-1].set_xlim(f_lo, f_hi)
+        handles, labels = ax_mag.get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside upper center", ncols=min(len(labels), 4), frameon=False)
+
+    height = 6.4 if with_coh else 5.2
+    svg = render_svg(draw, key=key, label=f"Bode plot: {title}", size_in=(9.0, height))
+    return Figure(key=key, caption=caption, svg=Markup(svg))

@@ -1,0 +1,261 @@
+"""Section builders: result objects in, one display-ready :class:`Section` out.
+
+Each function here takes the objects the library computes (an
+:class:`~drivefreq.models.Axis`, models, :class:`~drivefreq.FRF` s, comparison
+results, describing functions, structural models), formats numbers, draws
+the figures and returns a :class:`~drivefreq.report.content.Section`. The
+templates only lay the result out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import quantities
+from ..errors import ParameterError
+from ..frf import FRF
+from ..lti import Mode
+from .content import Provenance, Section, Table
+from .figures import bode_figure, channel_label, nice_quantity
+
+__all__ = ["summary_section", "bode_section", "parameters_section", "fmt", "transfer_function_rows",
+           "DEFAULT_F_HZ"]
+
+#: Frequencies of model-only plots: 0.5–100 Hz, 600 log-spaced lines (the
+#: paper's models are valid to 50 Hz; a little beyond shows the trend).
+DEFAULT_F_HZ = np.logspace(np.log10(0.5), 2.0, 600)
+
+
+def fmt(x: float | None, digits: int = 4) -> str:
+    """A number for a table: ``digits`` significant digits, ``—`` for None, ``∞`` for inf."""
+    if x is None:
+        return "—"
+    x = float(x)
+    if math.isnan(x):
+        return "—"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    text = f"{x:.{digits}g}"
+    if "e" in text:
+        mant, exp = text.split("e")
+        text = f"{mant}·10^{int(exp)}"
+    return text.replace("-", "−")
+
+
+def _channels(model: Any) -> list[tuple[str, str]]:
+    return [(out, inp) for inp in model.inputs for out in model.outputs if out != "shaft-twist"]
+
+
+def _short(name: str) -> str:
+    """Paper-style channel symbol: motor-velocity → Wm, current → Ic."""
+    table = {"motor-velocity": "Wm", "load-velocity": "Wl", "current": "Ic", "load-torque": "Tl",
+             "motor-angle": "θm", "load-angle": "θl"}
+    return table.get(name, nice_quantity(name))
+
+
+def transfer_function_rows(model: Any) -> list[tuple[str, str, str, str]]:
+    """``(channel, factored form, DC gain, unit)`` for every output/input pair of a drive model.
+
+    The factored form is in the paper's notation (:mod:`drivefreq.notation`,
+    ``a`` and ``w`` in rad/s). Effects in the current path
+    (:class:`~drivefreq.models.WithEffects`) multiply in; a time delay is
+    shown as a factor ``exp(−sτ)`` after the rational part.
+    """
+    from ..notation import factor
+
+    base = getattr(model, "model", model)
+    rows = []
+    for out, inp in _channels(base):
+        g = base.rational(out, inp)
+        delay = 0.0
+        if inp == "current":
+            for e in getattr(model, "effects", ()):
+                r = e.rational()
+                if r is None:
+                    delay += float(getattr(e, "delay_s", 0.0))
+                else:
+                    g = g * r
+        text = factor(g).format()
+        if delay:
+            text += f" · exp(−s·{fmt(delay, 3)} s)"
+        rows.append((f"{_short(out)}/{_short(inp)}  ({nice_quantity(out)} per {nice_quantity(inp)})", text,
+                     fmt(g.dc_gain), quantities.frf_unit(out, inp)))
+    return rows
+
+
+def _mode_rows(mode_sets: Sequence[tuple[str, Sequence[Mode]]]) -> list[tuple[str, ...]]:
+    rows = []
+    for source, modes in mode_sets:
+        for m in modes:
+            rows.append((m.name, source, fmt(m.f_hz), fmt(m.zeta, 3), fmt(m.tau_s)))
+    return rows
+
+
+def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+                    verdict: Mapping[str, str] | None = None) -> Section:
+    """Section 1: what was analysed and the headline result.
+
+    Parameters
+    ----------
+    axis : Axis
+        The axis (name, description, source, current limit).
+    model : LinearModel or WithEffects
+        The model the report is about; its factored transfer functions and DC
+        gains are listed.
+    mode_sets : sequence of (model label, modes)
+        Modes to tabulate (e.g. the drive model's rigid-body and torsional
+        modes, the four-DOF model's sway and yaw). Default: the model's own.
+    verdict : mapping, optional
+        ``{"kind": "ok" | "bad", "text": ..., "suggestion": ...}`` from the
+        comparison (section 3/4 data); omitted when nothing was compared.
+    """
+    structure = getattr(model, "structure", "model")
+    facts = [
+        ("axis", f"{axis.name} — {axis.description}" if axis.description else axis.name),
+        ("model", structure),
+        ("parameters from", axis.source or "—"),
+        ("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} N·m "
+                          "at the motor)"),
+    ]
+    tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
+               rows=tuple(transfer_function_rows(model)), numeric=(False, False, True, False),
+               caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.")
+    if not mode_sets:
+        mode_sets = [(structure, model.modes())]
+    modes = Table(columns=("mode", "model", "f (Hz)", "ζ", "τ (s)"), rows=tuple(_mode_rows(mode_sets)),
+                  numeric=(False, False, True, True, True),
+                  caption="f natural frequency, ζ damping ratio, τ time constant of a real pole.")
+    anti = []
+    base = getattr(model, "model", model)
+    if hasattr(base, "antiresonance"):
+        a = base.antiresonance()
+        anti.append(f"anti-resonance of Wm/Ic (motor side): {fmt(a.f_hz)} Hz, ζ {fmt(a.zeta, 3)}")
+    lead = ("What was analysed and the headline result: the drive model's transfer functions in the paper's "
+            "notation, its modes and, when a measurement was compared, whether the model explains it.")
+    return Section(id="summary", title="Summary", lead=lead,
+                   context={"facts": facts, "transfer_functions": tf, "modes": modes, "notes": anti,
+                            "verdict": dict(verdict) if verdict else None})
+
+
+def _group_by_channel(frfs: Sequence[FRF]) -> list[list[FRF]]:
+    groups: dict[tuple[str, str], list[FRF]] = {}
+    for frf in frfs:
+        groups.setdefault((frf.output, frf.input), []).append(frf)
+    return list(groups.values())
+
+
+def measurement_label(frf: FRF, index: int) -> str:
+    """Legend label of a measured FRF: its source/file and amplitude."""
+    src = frf.metadata.get("label") or frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
+    amp = frf.metadata.get("amplitude_pct")
+    return f"{src} ({amp} % of limit)" if amp else str(src)
+
+
+def _grid_for(frfs: Sequence[FRF]) -> np.ndarray:
+    f = np.concatenate([x.f_hz[x.f_hz > 0] for x in frfs])
+    lo, hi = float(f.min()), float(f.max())
+    return np.logspace(np.log10(lo), np.log10(hi), 600)
+
+
+def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] = (), *,
+                 outputs: Sequence[str] = ("motor-velocity", "load-velocity"),
+                 f_hz: Any = None) -> Section:
+    """Section 2: Bode plots of the model(s) against the measurement(s).
+
+    Parameters
+    ----------
+    models : sequence of (label, model)
+        Models with ``frequency_response(f_hz, output=, input=)``; the first is
+        the reference (its phase branch is used for the measurements).
+    measurements : sequence of FRF
+        One figure per measured channel (output, input), with every FRF of
+        that channel (e.g. several amplitudes) and the model at 600 lines over
+        the measured range. Without measurements, one model-only figure per
+        entry of *outputs* (from ``current``) over *f_hz*.
+    outputs : sequence of str
+        Model-only case: which outputs to plot.
+    f_hz : array_like, optional
+        Model-only case: frequencies in Hz (default :data:`DEFAULT_F_HZ`).
+    """
+    if not models:
+        raise ParameterError("bode_section needs at least one model")
+    figures = []
+    if measurements:
+        index = {id(m): i for i, m in enumerate(measurements)}
+        for group in _group_by_channel(measurements):
+            grid = _grid_for(group)
+            ch = group[0]
+            curves = [(label, m.frequency_response(grid, output=ch.output, input=ch.input)) for label, m in models]
+            meas = [(measurement_label(frf, index[id(frf)]), frf) for frf in group]
+            side = quantities.location(ch.output) or ch.output
+            key = f"bode-{ch.output}-{ch.input}"
+            figures.append(bode_figure(key, models=curves, measurements=meas, caption=(
+                f"{channel_label(ch)}: model and measurement with its 95 % confidence band"
+                + (" and coherence" if any(f.coherence is not None for f in group) else "")
+                + f" ({side} side).")))
+    else:
+        grid = DEFAULT_F_HZ if f_hz is None else np.asarray(f_hz, float)
+        base = models[0][1]
+        for out in outputs:
+            try:
+                curves = [(label, m.frequency_response(grid, output=out, input="current")) for label, m in models]
+            except ParameterError:
+                continue
+            key = f"bode-{out}-current"
+            figures.append(bode_figure(key, models=curves, caption=(
+                f"{nice_quantity(out)} per current: model response (no measurement given).")))
+        if not figures:
+            raise ParameterError(f"none of the outputs {', '.join(outputs)} is an output of the "
+                                 f"{getattr(base, 'structure', 'given')} model")
+    lead = ("Magnitude and phase of the frequency response, frequency in Hz. "
+            + ("The measurement is drawn with its 95 % confidence band; where coherence is low the band is wide "
+               "and the measurement says little." if measurements else
+               "No measurement was given, so only the model is shown."))
+    return Section(id="bode", title="Bode plots: model and measurement", lead=lead, context={"figures": figures})
+
+
+def parameters_section(model: Any, provenance: Provenance, *, std: Mapping[str, float] | None = None,
+                       title_note: str = "") -> Section:
+    """Section 7: the model's parameters and where everything came from.
+
+    Parameters
+    ----------
+    model : LinearModel or WithEffects
+        ``parameters()`` and ``units`` give the rows; effects add theirs.
+    provenance : Provenance
+        Version, command line, seed, input files (sha256), metadata.
+    std : mapping, optional
+        Standard deviation of fitted parameters by name (from a fit).
+    """
+    from ..models.two_inertia import PAPER_SYMBOLS
+
+    std = dict(std or {})
+    base = getattr(model, "model", model)
+    rows = []
+    units = getattr(base, "units", {})
+    for name, value in base.parameters().items():
+        rows.append((name, PAPER_SYMBOLS.get(name, ""), fmt(value), fmt(std.get(name)), units.get(name, "")))
+    for effect in getattr(model, "effects", ()):
+        for name, value in effect.parameters().items():
+            key = f"{effect.name}.{name}"
+            rows.append((key, "", fmt(value), fmt(std.get(key)), effect.units.get(name, "")))
+    params = Table(columns=("parameter", "symbol", "value", "std", "unit"), rows=tuple(rows),
+                   numeric=(False, False, True, True, False),
+                   caption="SI units, referred to the motor shaft. std is given for fitted parameters only.")
+    inputs = Table(columns=("file", "sha256", "bytes"),
+                   rows=tuple((f.name, f.sha256, str(f.size_bytes)) for f in provenance.inputs),
+                   numeric=(False, False, True))
+    meta = Table(columns=("key", "value"), rows=provenance.metadata)
+    facts = [("drivefreq version", provenance.version),
+             ("command", provenance.command or "—"),
+             ("seed", "—" if provenance.seed is None else str(provenance.seed))]
+    lead = ("The numbers behind the report: the model's parameters (with their standard deviation where they "
+            "were fitted) and the provenance — input files with their sha256, metadata, seed and version — so "
+            "the report can be reproduced." + (f" {title_note}" if title_note else ""))
+    return Section(id="parameters", title="Parameters and provenance", lead=lead,
+                   context={"parameters": params, "facts": facts, "inputs": inputs, "metadata": meta,
+                            "notes": list(provenance.notes)})
