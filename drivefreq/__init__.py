@@ -13,6 +13,7 @@ from .errors import DataError, DrivefreqError, FitError, ParameterError
 from .frf import FRF
 from .lti import Mode, Rational
 from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_axes
+from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimensional, base_four_dof
 from .notation import FactoredTF, factor, format_factored, parse
 
 __all__ = [
@@ -30,6 +31,11 @@ __all__ = [
     "AXES",
     "get_axis",
     "load_axes",
+    "SwayYaw",
+    "SwayYawNondimensional",
+    "FOREARM_SWAY_YAW",
+    "FourDofDrive",
+    "base_four_dof",
     "FactoredTF",
     "parse",
     "factor",

@@ -138,6 +138,79 @@ def _drive_summary(axis: Any) -> dict[str, Any]:
 _STRUCTURAL_SUMMARIES: dict[str, Any] = {}
 
 
+def _channels_summary(model: Any, channels: dict[str, tuple[str, str]]) -> dict[str, Any]:
+    return {key: {"output": out, "input": inp, "factored": model.factored(out, inp).format(),
+                  "dc_gain": model.dc_gain(out, inp) + 0.0} for key, (out, inp) in channels.items()}
+
+
+def _structural_mode(mode: Any, **extra: Any) -> dict[str, Any]:
+    d = mode.as_dict()
+    if mode.shape is not None:
+        d["shape"] = list(mode.shape)
+    d.update(extra)
+    return d
+
+
+_FOUR_DOF_CHANNELS = {
+    **_TF_CHANNELS,
+    "ab/ic": ("base-acceleration", "current"),
+    "aw/fw": ("wrist-acceleration", "wrist-force"),
+    "xs/fw": ("sway-displacement", "wrist-force"),
+}
+
+
+def _four_dof_summary(axis: Any) -> dict[str, Any]:
+    from .models import four_dof_for_axis
+
+    model = four_dof_for_axis(axis.name)
+    energy = model.strain_energy_fractions()
+    return {
+        "axis": axis.name,
+        "model": model.structure,
+        "description": "motor, base, forearm sway and yaw (paper Fig. 4)",
+        "source": "drive: the axis preset; forearm: the reference sheet's sway/yaw set with a chosen scale "
+                  "(see drivefreq.models.four_dof.base_four_dof)",
+        "parameters": model.parameters(),
+        "units": dict(model.units),
+        "transfer_functions": _channels_summary(model, _FOUR_DOF_CHANNELS),
+        "modes": [_structural_mode(m, strain_energy=energy.get(m.name)) for m in model.modes()],
+        "shape_coordinates": ["motor-angle/N", "base-angle", "sway-displacement/a", "yaw-angle"],
+        "fixed_base_modes": [m.as_dict() for m in model.forearm.modes()],
+    }
+
+
+_SWAY_YAW_CHANNELS = {
+    "yaw/thb": ("yaw-angle", "base-angle"),
+    "sway/thb": ("sway-displacement", "base-angle"),
+    "wrist/thb": ("wrist-displacement", "base-angle"),
+}
+
+
+def _sway_yaw_summary(axis: Any) -> dict[str, Any]:
+    from .models import four_dof_for_axis
+
+    model = four_dof_for_axis(axis.name).forearm
+    nd = model.nondimensional()
+    f_nd = nd.natural_frequencies()
+    return {
+        "axis": axis.name,
+        "model": model.structure,
+        "description": "forearm sway/yaw sub-system, base rotation as input (paper eq. 6–7)",
+        "source": "reference sheet's nondimensional set (paper 0.9/2.7, 0.045/0.14) with the scale of "
+                  "the four-dof preset",
+        "parameters": model.parameters(),
+        "units": dict(model.units),
+        "nondimensional": nd.symbols(),
+        "transfer_functions": _channels_summary(model, _SWAY_YAW_CHANNELS),
+        "modes": [_structural_mode(m, f_nondimensional=f_nd[m.name]) for m in model.modes()],
+        "shape_coordinates": ["sway-displacement/a / yaw-angle", "1"],
+    }
+
+
+_STRUCTURAL_SUMMARIES["four-dof"] = _four_dof_summary
+_STRUCTURAL_SUMMARIES["sway-yaw"] = _sway_yaw_summary
+
+
 def _summary_for(axis: Any, structure: str | None) -> dict[str, Any]:
     if structure is None or structure == axis.model.structure:
         return _drive_summary(axis)
@@ -167,13 +240,23 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
     click.echo("  parameters:")
     for name, value in summary["parameters"].items():
         click.echo(f"    {name:<18} {value:<12.6g} {summary['units'].get(name, '')}")
+    if summary.get("nondimensional"):
+        click.echo("  nondimensional (paper eq. 6–7; omega0 in rad/s):")
+        click.echo("    " + "  ".join(f"{name} {value:.6g}" for name, value in summary["nondimensional"].items()))
     click.echo("  transfer functions (paper notation K(a)[z,w], a and w in rad/s):")
     for key, tf in summary["transfer_functions"].items():
         click.echo(f"    {key:<6} = {tf['factored']:<40} DC gain {tf['dc_gain']:.4g}")
     click.echo("  modes:")
     for m in summary["modes"]:
+        shape = ""
+        if m.get("shape") is not None:
+            shape = "   shape (" + ", ".join(f"{x:.3g}" for x in m["shape"]) + ")"
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}   "
-                   f"tau {_fmt(m['tau_s'])} s")
+                   f"tau {_fmt(m['tau_s'])} s{shape}")
+    if summary.get("shape_coordinates"):
+        click.echo(f"    (mode shapes in {', '.join(summary['shape_coordinates'])})")
+    for m in summary.get("fixed_base_modes", []):
+        click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (base held fixed)")
     for m in summary.get("antiresonances", []):
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
 

@@ -169,7 +169,7 @@ def ss_to_rational(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -
     # spurious zeros at 1e16 rad/s.
     ak_b = b.copy()
     for k in range(n - 1):
-        markov = float(c @ ak_b)
+        markov = float((c @ ak_b)[0, 0])
         scale = np.linalg.norm(c) * np.linalg.norm(ak_b) + 1e-300
         if abs(markov) > 1e-11 * scale:
             break

@@ -15,7 +15,8 @@ Outputs
     and ``yaw`` take the kinds ``angle`` [rad], ``velocity`` [rad/s] and
     ``acceleration`` [rad/s²]; translational locations ``wrist`` and ``sway``
     take ``displacement`` [m], ``velocity`` [m/s] and ``acceleration``
-    [m/s²]. Besides these: ``shaft-twist`` [rad] (motor angle minus load
+    [m/s²]; ``station`` is the lateral motion at a station along the forearm
+    (its position is stated in the FRF metadata, ``station_m``). Besides these: ``shaft-twist`` [rad] (motor angle minus load
     angle, motor side) and ``current`` [A] (measured current).
 
 Two outputs at the same location differ by a power of ``jω``: velocity is
@@ -61,6 +62,7 @@ OUTPUT_LOCATIONS: dict[str, str] = {
     "yaw": "rotational",
     "wrist": "translational",
     "sway": "translational",
+    "station": "translational",
 }
 
 _SPECIAL_OUTPUTS: dict[str, str] = {"shaft-twist": "rad", "current": "A"}
@@ -102,7 +104,7 @@ def check_output(name: object, *, what: str = "output") -> str:
     raise ParameterError(
         f"{what}={name!r} is not a known output quantity; use <location>-<kind> with location in "
         f"{', '.join(OUTPUT_LOCATIONS)} (kinds angle|velocity|acceleration, or "
-        f"displacement|velocity|acceleration for wrist and sway), or one of {', '.join(_SPECIAL_OUTPUTS)}"
+        f"displacement|velocity|acceleration for wrist, sway and station), or one of {', '.join(_SPECIAL_OUTPUTS)}"
     )
 
 

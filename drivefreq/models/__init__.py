@@ -2,12 +2,20 @@
 
 - :class:`TwoInertiaDrive` — motor + compliant harmonic drive + load (paper eq. 2).
 - :class:`FirstOrderAxis` — the non-resonant axis (eq. 4).
+- :class:`SwayYaw`, :class:`SwayYawNondimensional` — the forearm sway/yaw
+  sub-system (eq. 6–7), with the sheet's :data:`FOREARM_SWAY_YAW`.
+- :class:`FourDofDrive` — motor, base, forearm sway and yaw (Fig. 4), with the
+  base-axis preset :func:`base_four_dof`.
 - Axis presets (:data:`AXES`, :func:`get_axis`) and user axes from files
   (:func:`load_axes`).
 """
 
 from .first_order import FirstOrderAxis
+from .four_dof import FOUR_DOF_AXES, FourDofDrive, base_four_dof, four_dof_for_axis
 from .presets import AXES, Axis, get_axis, load_axes
+from .sway_yaw import FOREARM_SWAY_YAW, SWAY_YAW_SYMBOLS, SwayYaw, SwayYawNondimensional
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
 
-__all__ = ["TwoInertiaDrive", "FirstOrderAxis", "PAPER_SYMBOLS", "Axis", "AXES", "get_axis", "load_axes"]
+__all__ = ["TwoInertiaDrive", "FirstOrderAxis", "PAPER_SYMBOLS", "Axis", "AXES", "get_axis", "load_axes",
+           "SwayYaw", "SwayYawNondimensional", "FOREARM_SWAY_YAW", "SWAY_YAW_SYMBOLS",
+           "FourDofDrive", "base_four_dof", "four_dof_for_axis", "FOUR_DOF_AXES"]
