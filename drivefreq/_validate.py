@@ -85,7 +85,7 @@ def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
         raise ParameterError(f"{name} must not be empty")
     if not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
-        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad]!r} must be finite")
+        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad].item()!r} must be finite")
     arr = np.ascontiguousarray(arr)
     arr.setflags(write=False)
     return arr
@@ -96,7 +96,7 @@ def frequencies_hz(name: str, value: Any) -> np.ndarray:
     arr = frozen_array(name, np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else value)
     if np.any(arr < 0):
         bad = int(np.flatnonzero(arr < 0)[0])
-        raise ParameterError(f"{name}[{bad}]={arr[bad]!r} must be >= 0 Hz")
+        raise ParameterError(f"{name}[{bad}]={arr[bad].item()!r} must be >= 0 Hz")
     return arr
 
 

@@ -63,7 +63,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import ParameterError
 from ..frf import FRF
-from ..lti import Mode, Rational, ss_response
+from ..lti import Mode, Rational
 from ._base import LinearModel
 from ._mechanical import classify_modes
 
@@ -253,14 +253,15 @@ class _SwayYawBase(LinearModel):
     def station_response(self, f_hz: Any, station: float) -> FRF:
         """Frequency response of :meth:`station_rational` as an :class:`~drivefreq.FRF`.
 
+        Evaluates the closed form (eq. 7), which stays accurate where the
+        station barely moves (near a node, or ``x ∝ ω²`` at low frequency).
+
         The output quantity is ``station-displacement``; the station is in the
         metadata (``station_m``, in the model's length unit).
         """
         f = v.frequencies_hz("f_hz", f_hz)
+        h = self.station_rational(station).response(f)
         y = self._check_station(station)
-        a, b, c, d = self.matrices
-        row = (c[0] + y * c[1]).reshape(1, -1)                     # X = x + y θ
-        h = ss_response(a, b, row, np.zeros((1, 1)), 2j * np.pi * f)[0, 0, :]
         return FRF(f_hz=f, h=h, input="base-angle", output="station-displacement",
                    metadata={"source": f"model:{self.structure}", "station_m": repr(y)})
 
