@@ -96,7 +96,7 @@ def frequencies_hz(name: str, value: Any) -> np.ndarray:
     arr = frozen_array(name, np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else value)
     if np.any(arr < 0):
         bad = int(np.flatnonzero(arr < 0)[0])
-        raise ParameterError(f"{name}[{bad}]={arr[bad].item()!r} must be >= 0 Hz")
+        raise ParameterError(f"{name}[{bad}]={float(arr[bad])!r} must be >= 0 Hz")
     return arr
 
 

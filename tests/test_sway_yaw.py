@@ -242,7 +242,8 @@ def test_dimensional_to_nondimensional_and_back(model):
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.floats(-1.0, 1.0), st.floats(0.1, 1.0), st.floats(0.0, 1.0), st.floats(0.1, 10.0),
+# B is 0 or >= 1e-6: a subnormal B underflows A·B to 0, and A is then lost (float range, not physics)
+@given(st.floats(-1.0, 1.0), st.floats(0.1, 1.0), st.one_of(st.just(0.0), st.floats(1e-6, 1.0)), st.floats(0.1, 10.0),
        st.floats(0.0, 5.0), st.floats(1.0, 100.0), st.floats(0.1, 100.0), st.floats(0.1, 3.0))
 def test_nondimensional_to_dimensional_and_back(cbar, rbar, b, k, a_ratio, f0, mass, length):
     nd = SwayYawNondimensional(offset_cm_ratio=cbar, radius_of_gyration_ratio=rbar, torsional_damping_number=b,

@@ -11,11 +11,31 @@
 """
 
 from .first_order import FirstOrderAxis
+from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
 from .four_dof import FOUR_DOF_AXES, FourDofDrive, base_four_dof, four_dof_for_axis
 from .presets import AXES, Axis, get_axis, load_axes
 from .sway_yaw import FOREARM_SWAY_YAW, SWAY_YAW_SYMBOLS, SwayYaw, SwayYawNondimensional
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
 
-__all__ = ["TwoInertiaDrive", "FirstOrderAxis", "PAPER_SYMBOLS", "Axis", "AXES", "get_axis", "load_axes",
-           "SwayYaw", "SwayYawNondimensional", "FOREARM_SWAY_YAW", "SWAY_YAW_SYMBOLS",
-           "FourDofDrive", "base_four_dof", "four_dof_for_axis", "FOUR_DOF_AXES"]
+__all__ = [
+    "TwoInertiaDrive",
+    "FirstOrderAxis",
+    "PAPER_SYMBOLS",
+    "Axis",
+    "AXES",
+    "get_axis",
+    "load_axes",
+    "StructuralMode",
+    "TimeDelay",
+    "CurrentLoopLag",
+    "WithEffects",
+    "parse_effect",
+    "SwayYaw",
+    "SwayYawNondimensional",
+    "FOREARM_SWAY_YAW",
+    "SWAY_YAW_SYMBOLS",
+    "FourDofDrive",
+    "base_four_dof",
+    "four_dof_for_axis",
+    "FOUR_DOF_AXES",
+]
