@@ -13,6 +13,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drivefreq import FOREARM_SWAY_YAW, FourDofDrive, ParameterError, base_four_dof
 from drivefreq.models import AXES, four_dof_for_axis
@@ -117,6 +119,30 @@ def test_poles_of_modes_are_eigenvalues_of_the_state_matrix():
     assert poles.size == 7
     for m in MODEL.modes():
         assert np.min(np.abs(poles - m.pole)) < 1e-9 * abs(m.pole)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(st.floats(0.05, 1.5), st.floats(0.3, 3.0), st.floats(0.3, 3.0), st.floats(0.0, 3.0))
+def test_every_parameter_set_has_the_four_named_modes(mu, stiff_x, stiff_z, damp):
+    fa = FOREARM_SWAY_YAW.dimensional(mass=10 * mu, length_wrist=1.0)
+    fa = dataclasses.replace(fa, stiffness_lateral=fa.stiffness_lateral * stiff_x,
+                             stiffness_torsional=fa.stiffness_torsional * stiff_z,
+                             damping_lateral=fa.damping_lateral * damp, damping_torsional=fa.damping_torsional * damp)
+    model = FourDofDrive(drive=MODEL.drive, forearm=fa)
+    modes = model.modes()
+    assert sorted(m.name for m in modes) == ["rigid-body", "sway", "torsional", "yaw"]
+    poles = model.poles()
+    # each complex mode pole is an eigenvalue; the product of all |poles| is
+    # det(A) up to sign — every pole is used exactly once
+    prod = 1.0
+    for m in modes:
+        if m.name == "rigid-body":
+            prod *= abs(m.pole)
+        else:
+            prod *= (2 * np.pi * m.f_hz) ** 2
+            if m.zeta < 1:
+                assert np.min(np.abs(poles - m.pole)) < 1e-8 * abs(m.pole)
+    assert prod == pytest.approx(abs(np.prod(poles)), rel=1e-8)
 
 
 # ------------------------------------------------- reduction to eq. 2
@@ -308,3 +334,15 @@ def test_unknown_channels_are_rejected():
     with pytest.raises(ParameterError, match="output='station-displacement' is not an output of the four-dof"):
         MODEL.frequency_response([1.0], output="station-displacement", input="wrist-force")
 
+
+
+def test_state_space_agrees_with_python_control():
+    sys = MODEL.state_space()
+    assert list(sys.input_labels) == list(MODEL.inputs) and list(sys.output_labels) == list(MODEL.outputs)
+    f = np.array([1.0, 9.0, 14.0, 40.0])
+    resp = sys(2j * np.pi * f)                      # (outputs, inputs, f) from python-control
+    np.testing.assert_allclose(resp, MODEL.response(f), rtol=1e-10)  # same matrices, two solvers
+    g = MODEL.transfer_function("wrist-acceleration", "wrist-force")
+    np.testing.assert_allclose(g(2j * np.pi * f),
+                               MODEL.frequency_response(f, output="wrist-acceleration", input="wrist-force").h,
+                               rtol=1e-7)           # polynomial form, as in the channel test above

@@ -76,14 +76,23 @@ dimensional_models = st.builds(
     positive, positive, positive, positive, positive, positive, positive, positive)
 
 
-def relerr(a, b):
-    return np.max(np.abs(a - b) / np.abs(b))
+def agrees(a, b, scale, rtol):
+    """|a − b| ≤ rtol·|b| + 1e-13·scale at every frequency.
+
+    The oracle (a 2×2 solve) is exact to roundoff *relative to the solution
+    vector*, ~1e-16·‖(x, aθ)‖; a component far smaller than that vector (sway
+    with c ≈ 0, or x ∝ ω² at low frequency) cannot be checked elementwise below
+    that level, hence the absolute floor of 1e-13 (≈ 500 ulp) of ``scale``.
+    """
+    return bool(np.all(np.abs(a - b) <= rtol * np.abs(b) + 1e-13 * scale))
 
 
 # --------------------------------------------- (a) independent derivation
 def check_against_lagrangian(model: SwayYaw) -> None:
     q = solve_lagrangian(physical(model), F_HZ)
-    wrist = q[0] + model.length_wrist * q[1]
+    a = model.length_wrist
+    wrist = q[0] + a * q[1]
+    scale = np.hypot(np.abs(q[0]), a * np.abs(q[1]))
     # 1e-9: the closed forms (eq. 6–7) and the direct 2×2 solve agree to
     # roundoff (~1e-13); 1e-9 leaves room for the p→s conversion at 500 Hz.
     # The state-space realization gets 1e-7: at low frequency the sway output
@@ -92,19 +101,28 @@ def check_against_lagrangian(model: SwayYaw) -> None:
     for out, ref in (("sway-displacement", q[0]), ("yaw-angle", q[1]), ("wrist-displacement", wrist)):
         closed = model.rational(out, "base-angle").response(F_HZ)
         state_space = model.frequency_response(F_HZ, output=out, input="base-angle").h
-        assert relerr(closed, ref) < 1e-9, out
-        assert relerr(state_space, ref) < 1e-7, out
-    for y in (-0.7 * model.length_wrist, 0.0, 0.4 * model.length_wrist, model.offset_cm, 1.3):
+        assert agrees(closed, ref, scale, 1e-9), out
+        assert agrees(state_space, ref, scale, 1e-7), out
+    for y in (-0.7 * a, 0.0, 0.4 * a, model.offset_cm, 1.3):
         ref = q[0] + y * q[1]
-        assert relerr(model.station_rational(y).response(F_HZ), ref) < 1e-9, y
-        assert relerr(model.station_response(F_HZ, y).h, ref) < 1e-9, y
+        big = scale * max(1.0, abs(y) / a)
+        assert agrees(model.station_rational(y).response(F_HZ), ref, big, 1e-9), y
+        assert agrees(model.station_response(F_HZ, y).h, ref, big, 1e-9), y
 
 
 def test_preset_transfer_functions_match_lagrangian_solution():
     check_against_lagrangian(FOREARM_SWAY_YAW.dimensional(mass=6.0, length_wrist=1.0))
 
 
-@settings(max_examples=25, deadline=None)
+@pytest.mark.parametrize("offset", [0.0, 4e-6, -0.3])
+def test_centre_of_mass_at_or_behind_o_matches_lagrangian_solution(offset):
+    # c = 0 decouples sway (x ≡ 0); tiny c makes x tiny against θ; c < 0 puts G behind O
+    check_against_lagrangian(SwayYaw(mass=10.0, radius_of_gyration=0.3, offset_cm=offset, length_wrist=1.0,
+                                     stiffness_lateral=3e4, damping_lateral=40.0, stiffness_torsional=3e4,
+                                     damping_torsional=30.0))
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(dimensional_models)
 def test_eq6_eq7_match_lagrangian_solution_for_random_parameters(model):
     check_against_lagrangian(model)
@@ -230,7 +248,7 @@ def test_overdamped_modes_are_reported_with_zeta_above_one():
 
 
 # ------------------------------------------------------- (d) round trips
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(dimensional_models)
 def test_dimensional_to_nondimensional_and_back(model):
     nd = model.nondimensional()
@@ -241,7 +259,7 @@ def test_dimensional_to_nondimensional_and_back(model):
         assert getattr(back, name) == pytest.approx(value, rel=1e-12), name  # roundoff
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 # B is 0 or >= 1e-6: a subnormal B underflows A·B to 0, and A is then lost (float range, not physics)
 @given(st.floats(-1.0, 1.0), st.floats(0.1, 1.0), st.one_of(st.just(0.0), st.floats(1e-6, 1.0)), st.floats(0.1, 10.0),
        st.floats(0.0, 5.0), st.floats(1.0, 100.0), st.floats(0.1, 100.0), st.floats(0.1, 3.0))
