@@ -348,7 +348,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
     import time
 
     t_start = time.perf_counter()
-    from .report.html import render_html, write_html
+    from .report.html import check_output_path, render_html, write_html
     from .report.job import StageTimer, bode_report
 
     def on_stage(st: Any) -> None:
@@ -362,6 +362,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
         model = _bode_model(axis, model_name, effect_specs)
         out_path = out if out is not None else _default_report_name(axis.name)
         inputs = list(data_files) + ([axes_file] if axes_file is not None else [])
+        check_output_path(out_path, inputs=inputs)
         data = _read_frf_files(data_files)
     report = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed,
                          command=_command_line(ctx), timer=timer,

@@ -109,7 +109,13 @@ def test_bode_bad_input_is_one_line_with_exit_2(capsys, args, match):
     assert match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
-def test_bode_out_to_a_directory_is_exit_2(capsys, tmp_path):
+def test_bode_out_to_a_directory_is_exit_2_before_any_computation(capsys, tmp_path, monkeypatch):
+    import drivefreq.report.job as job
+
+    def must_not_run(*a, **k):
+        raise AssertionError("the report was computed before the output path was checked")
+
+    monkeypatch.setattr(job, "build_report", must_not_run)
     code, _, err = run(capsys, "bode", "--axis", "base", "--out", str(tmp_path))
     assert code == 2 and "is a directory" in err and len(err.strip().splitlines()) == 1
 

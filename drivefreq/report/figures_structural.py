@@ -29,16 +29,19 @@ _MODE_COLORS = {"rigid-body": "#5b6470", "torsional": "#1f5fa8", "sway": "#d1495
 
 
 def _mark_modes(ax: Any, modes: Sequence[Any], *, label_axis: bool) -> None:
-    """Dotted vertical lines at the modes' natural frequencies, named at the top."""
+    """Dotted vertical lines at the modes' natural frequencies (named in the legend, not over the data)."""
     for m in modes:
         if m.f_hz is None:
             continue
         color = _MODE_COLORS.get(m.name, "#5b6470")
-        ax.axvline(m.f_hz, color=color, linestyle=":", linewidth=1.1, zorder=1)
-        if label_axis:
-            ax.annotate(f"{m.name} {m.f_hz:.3g} Hz", xy=(m.f_hz, 1.0), xycoords=("data", "axes fraction"),
-                        xytext=(3, -3), textcoords="offset points", ha="left", va="top", fontsize=8.5,
-                        color=color, rotation=90)
+        ax.axvline(m.f_hz, color=color, linestyle=":", linewidth=1.3, zorder=1,
+                   label=f"{m.name} mode {m.f_hz:.3g} Hz" if label_axis else None)
+
+
+def _legend_below(fig: Any, ax: Any) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    if labels:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), frameon=False)
 
 
 def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, modes: Sequence[Any] = (),
@@ -81,10 +84,9 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
             top = ax_mag.secondary_xaxis("top", functions=(lambda x: x / f0, lambda x: x * f0))
             top.set_xlabel(f"normalized frequency ω/ω0 (ω0/2π = {f0:.3g} Hz)")
             _hz_axis_secondary(top)
-        handles, labels = ax_mag.get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), frameon=False)
+        _legend_below(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 5.6))
+    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 5.8))
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -130,13 +132,13 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
                 ax.annotate(label, xy=(yb, d), xytext=(0, 8 if d >= 0 else -14), textcoords="offset points",
                             ha="center", fontsize=8.5)
             if theta and span[0] <= -ratio / theta <= span[1]:
-                ax.annotate("node", xy=(-ratio / theta, 0.0), xytext=(0, -16), textcoords="offset points",
+                ax.annotate("node", xy=(-ratio / theta, 0.0), xytext=(0, 12), textcoords="offset points",
                             ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": "#5b6470"})
             ax.set_title(f"{m.name}: {m.f_hz:.3g} Hz, ζ {m.zeta:.2g}   (x/(aθ) = {ratio:+.3g})", loc="left")
-            ax.set_xlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)")
-            ax.set_xlim(span[0] - 0.05, span[1] + 0.05)
+            ax.set_xlim(span[0] - 0.12, span[1] + 0.12)
             ax.set_ylim(-1.35, 1.35)
         axes[0].set_ylabel("lateral displacement (normalized)")
+        fig.supxlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)", fontsize=10)
 
     svg = render_svg(draw, key=key, label="sway and yaw mode shapes", size_in=(9.0, 3.6))
     return Figure(key=key, caption=caption, svg=Markup(svg))
@@ -165,6 +167,7 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
             _hz_axis(ax)
         ax_ph.set_xlabel("frequency (Hz)")
         ax_ph.set_xlim(float(frf.f_hz[0]), float(frf.f_hz[-1]))
+        _legend_below(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.0))
+    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.3))
     return Figure(key=key, caption=caption, svg=Markup(svg))

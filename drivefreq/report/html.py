@@ -28,7 +28,7 @@ from .._resources import templates_dir
 from ..errors import ParameterError
 from .content import Report
 
-__all__ = ["render_html", "write_html"]
+__all__ = ["render_html", "write_html", "check_output_path"]
 
 
 @lru_cache(maxsize=1)
@@ -67,6 +67,32 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
+def check_output_path(path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
+    """Check that a report can be written to *path* (before spending time on it).
+
+    Raises
+    ------
+    ParameterError
+        If *path* is a directory, its directory is missing, it exists and is
+        not writable, or it is one of the *inputs*.
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise ParameterError(f"output {out} is a directory; give a file name, e.g. {out / 'report.html'}")
+    for inp in inputs:
+        if _same_file(out, Path(inp)):
+            raise ParameterError(f"output {out} is an input file of this report ({inp}); "
+                                 "refusing to overwrite it, choose another --out")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(f"output {out}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError(f"output {out}: directory {parent} is not writable (permission denied)")
+    if out.exists() and not os.access(out, os.W_OK):
+        raise ParameterError(f"output {out} is not writable (permission denied)")
+    return out
+
+
 def write_html(path: str | Path, text: str, *, inputs: Iterable[str | Path] = ()) -> Path:
     """Write *text* to *path* atomically (temporary file + rename).
 
@@ -91,18 +117,8 @@ def write_html(path: str | Path, text: str, *, inputs: Iterable[str | Path] = ()
         If *path* is a directory, its directory is missing or not writable, or
         it is one of the *inputs*.
     """
-    out = Path(path)
-    if out.is_dir():
-        raise ParameterError(f"output {out} is a directory; give a file name, e.g. {out / 'report.html'}")
-    for inp in inputs:
-        if _same_file(out, Path(inp)):
-            raise ParameterError(f"output {out} is an input file of this report ({inp}); "
-                                 "refusing to overwrite it, choose another --out")
+    out = check_output_path(path, inputs=inputs)
     parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"output {out}: directory {parent} does not exist")
-    if out.exists() and not os.access(out, os.W_OK):
-        raise ParameterError(f"output {out} is not writable (permission denied)")
     data = text.encode("utf-8")
     try:
         fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{out.name}.", suffix=".tmp")

@@ -103,8 +103,23 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         raise ParameterError(f"seed={seed!r} must be an integer >= 0")
     with timer.stage("model"):
         model = axis.model if model is None else model
-        mode_sets = [(getattr(model, "structure", "model"), tuple(model.modes()))]
+    omitted: list[tuple[str, str]] = []
+    with timer.stage("structural models"):
+        sway_yaw, four_dof = _structural(axis, omitted)
     with timer.stage("sections"):
-        report = build_report(axis, model=model, measurements=data, mode_sets=mode_sets, input_files=data_files,
-                              command=command, seed=None if data else seed)
+        report = build_report(axis, model=model, measurements=data, sway_yaw=sway_yaw, four_dof=four_dof,
+                              omitted=omitted, input_files=data_files, command=command,
+                              seed=None if data else seed)
     return report
+
+
+def _structural(axis: Any, omitted: list[tuple[str, str]]) -> tuple[Any, Any]:
+    """The forearm sway/yaw model and the four-DOF model of *axis*, if it has them."""
+    from ..models import FOREARM_SWAY_YAW
+    from ..models.four_dof import FOUR_DOF_AXES, four_dof_for_axis
+
+    if axis.name not in FOUR_DOF_AXES:
+        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
+                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
+        return None, None
+    return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)

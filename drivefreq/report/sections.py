@@ -96,7 +96,8 @@ def _mode_rows(mode_sets: Sequence[tuple[str, Sequence[Mode]]]) -> list[tuple[st
 
 
 def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                    verdict: Mapping[str, str] | None = None) -> Section:
+                    verdict: Mapping[str, str] | None = None,
+                    omitted: Sequence[tuple[str, str]] = ()) -> Section:
     """Section 1: what was analysed and the headline result.
 
     Parameters
@@ -112,6 +113,8 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
     verdict : mapping, optional
         ``{"kind": "ok" | "bad", "text": ..., "suggestion": ...}`` from the
         comparison (section 3/4 data); omitted when nothing was compared.
+    omitted : sequence of (section, reason)
+        Sections not in this report and why.
     """
     structure = getattr(model, "structure", "model")
     facts = [
@@ -138,7 +141,8 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
             "notation, its modes and, when a measurement was compared, whether the model explains it.")
     return Section(id="summary", title="Summary", lead=lead,
                    context={"facts": facts, "transfer_functions": tf, "modes": modes, "notes": anti,
-                            "verdict": dict(verdict) if verdict else None})
+                            "verdict": dict(verdict) if verdict else None,
+                            "omitted": [(str(a), str(b)) for a, b in omitted]})
 
 
 def _group_by_channel(frfs: Sequence[FRF]) -> list[list[FRF]]:
