@@ -48,7 +48,7 @@ RC: dict[str, Any] = {
     "legend.framealpha": 0.85,
     "legend.edgecolor": "#c8ced6",
     "axes.grid": True,
-    "axes.grid.which": "both",
+    "axes.grid.which": "major",
     "grid.color": "#dfe3e8",
     "grid.linewidth": 0.6,
     "axes.edgecolor": "#5b6470",
@@ -101,8 +101,9 @@ def render_svg(draw: Callable[[Figure], None], *, key: str, label: str,
     Parameters
     ----------
     draw : callable
-        Receives an empty constrained-layout :class:`~matplotlib.figure.Figure`
-        and draws on it.
+        Receives an empty :class:`~matplotlib.figure.Figure` and draws on it
+        (lay the axes out with :func:`drivefreq.report._plot.grid`: fixed
+        margins in inches, several times faster than constrained layout).
     key : str
         Unique key of the figure in the report (letters, digits, ``-``);
         prefixes every id.
@@ -114,7 +115,7 @@ def render_svg(draw: Callable[[Figure], None], *, key: str, label: str,
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9-]*", key):
         raise ValueError(f"figure key {key!r} must be letters, digits and '-', starting with a letter")
     with matplotlib.rc_context(RC):
-        fig = Figure(figsize=size_in, layout="constrained")
+        fig = Figure(figsize=size_in)
         draw(fig)
         buf = io.StringIO()
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})

@@ -12,7 +12,7 @@ returns a :class:`~drivefreq.report.content.Figure` with deterministic SVG
   same 360° branch as the model it is compared with (its phase is the
   model's plus the unwrapped difference), so noise at low coherence does not
   throw it a full turn away;
-- legends sit outside the data area (above the panels).
+- legends sit outside the data area (above or below the panels).
 """
 
 from __future__ import annotations
@@ -26,29 +26,15 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
+from ._plot import MEAS_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_top, limits_from_lines, phase_axis
 from ._svg import render_svg
 from .content import Figure
 
-__all__ = ["bode_figure", "measurement_phase_deg", "BAND_SIGMA"]
+__all__ = ["bode_figure", "measurement_phase_deg", "channel_label", "nice_quantity", "BAND_SIGMA"]
 
 #: Half-width of the plotted confidence band in standard deviations (≈ 95 %
 #: for a Gaussian error of each component).
 BAND_SIGMA = 1.96
-
-_MODEL_COLORS = ("#1b1f24", "#1f5fa8", "#6a4c93", "#00798c", "#8c564b")
-_MEAS_COLORS = ("#d1495b", "#e08e0b", "#2e7d32", "#b05cc2", "#5b6470")
-
-
-def _hz_axis(ax: Any) -> None:
-    ax.set_xscale("log")
-    ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}"))
-    ax.xaxis.set_minor_locator(ticker.LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
-    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
-
-
-def _phase_axis(ax: Any) -> None:
-    ax.yaxis.set_major_locator(ticker.MaxNLocator(nbins=6, steps=[1, 1.5, 3, 4.5, 9, 10]))
 
 
 def nice_quantity(name: str) -> str:
@@ -81,20 +67,11 @@ def measurement_phase_deg(frf: FRF, reference: FRF | None = None) -> np.ndarray:
     return np.degrees(ref + delta)
 
 
-def _db(x: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore"):
-        return 20.0 * np.log10(x)
-
-
-def _limits_from_lines(ax: Any, margin: float = 0.06) -> None:
-    """Y limits from the plotted lines only (confidence bands may run off the axes)."""
-    values = [np.asarray(line.get_ydata(), float) for line in ax.get_lines()]
-    finite = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.zeros(0)
-    if finite.size == 0:
-        return
-    lo, hi = float(finite.min()), float(finite.max())
-    pad = margin * (hi - lo) if hi > lo else 1.0
-    ax.set_ylim(lo - pad, hi + pad)
+def f_range(frfs: Sequence[FRF]) -> tuple[float, float]:
+    """Lowest positive and highest frequency of several FRFs, Hz."""
+    lo = min(float(x.f_hz[x.f_hz > 0][0]) for x in frfs)
+    hi = max(float(x.f_hz[-1]) for x in frfs)
+    return lo, hi
 
 
 def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
@@ -127,52 +104,51 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
     unit = quantities.frf_unit(first.output, first.input)
     with_coh = any(m.coherence is not None for _, m in measurements)
     reference = models[0][1] if models else None
+    f_lo, f_hi = f_range([c[1] for c in curves])
+    n_labels = len(models) + 2 * len(measurements)
+    top = 0.3 + 0.22 * ((n_labels + 3) // 4)
 
     def draw(fig: Any) -> None:
         ratios = [3, 2, 1.1] if with_coh else [3, 2]
-        axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
+        axes = grid(fig, len(ratios), 1, height_ratios=ratios, sharex=True, top=top)[:, 0]
         ax_mag, ax_ph = axes[0], axes[1]
         for i, (label, frf) in enumerate(measurements):
-            color = _MEAS_COLORS[i % len(_MEAS_COLORS)]
+            color = MEAS_COLORS[i % len(MEAS_COLORS)]
             mag = np.abs(frf.h)
             ph = measurement_phase_deg(frf, reference)
             std = frf.uncertainty()
             if std is not None:
                 s = BAND_SIGMA * np.asarray(std) / np.sqrt(2.0)
-                lo = np.where(mag - s > 0, mag - s, np.nan)
-                ax_mag.fill_between(frf.f_hz, _db(np.where(np.isnan(lo), mag * 1e-3, lo)), _db(mag + s),
-                                    color=color, alpha=0.18, linewidth=0, label=f"{label}: 95 % band")
+                lo = np.where(mag - s > 0, mag - s, mag * 1e-3)
+                ax_mag.fill_between(frf.f_hz, db(lo), db(mag + s), color=color, alpha=0.2, linewidth=0,
+                                    label=f"{label}: 95 % band")
                 with np.errstate(divide="ignore", invalid="ignore"):
                     dph = np.degrees(np.minimum(s / mag, np.pi))
-                ax_ph.fill_between(frf.f_hz, ph - dph, ph + dph, color=color, alpha=0.18, linewidth=0)
-            ax_mag.plot(frf.f_hz, _db(mag), color=color, linewidth=1.0, label=label)
+                ax_ph.fill_between(frf.f_hz, ph - dph, ph + dph, color=color, alpha=0.2, linewidth=0)
+            ax_mag.plot(frf.f_hz, db(mag), color=color, linewidth=1.0, label=label)
             ax_ph.plot(frf.f_hz, ph, color=color, linewidth=1.0)
             if with_coh and frf.coherence is not None:
                 axes[2].plot(frf.f_hz, frf.coherence, color=color, linewidth=1.0)
         for i, (label, frf) in enumerate(models):
-            color = _MODEL_COLORS[i % len(_MODEL_COLORS)]
+            color = MODEL_COLORS[i % len(MODEL_COLORS)]
             style = "-" if i == 0 else (0, (5, 2))
             ax_mag.plot(frf.f_hz, frf.mag_db, color=color, linestyle=style, linewidth=1.6, label=label)
             ax_ph.plot(frf.f_hz, frf.phase_deg, color=color, linestyle=style, linewidth=1.6)
-        _limits_from_lines(ax_mag)
-        _limits_from_lines(ax_ph)
+        limits_from_lines(ax_mag)
+        limits_from_lines(ax_ph)
         ax_mag.set_ylabel(f"magnitude (dB re 1 {unit})")
         ax_mag.set_title(title, loc="left")
         ax_ph.set_ylabel("phase (°)")
-        _phase_axis(ax_ph)
+        phase_axis(ax_ph)
         if with_coh:
             axes[2].set_ylabel("coherence γ²")
             axes[2].set_ylim(0.0, 1.05)
             axes[2].yaxis.set_major_locator(ticker.FixedLocator([0.0, 0.5, 1.0]))
         for ax in axes:
-            _hz_axis(ax)
+            hz_axis(ax, f_lo, f_hi)
         axes[-1].set_xlabel("frequency (Hz)")
-        f_lo = min(float(c[1].f_hz[c[1].f_hz > 0][0]) for c in curves)
-        f_hi = max(float(c[1].f_hz[-1]) for c in curves)
-        axes[-1].set_xlim(f_lo, f_hi)
-        handles, labels = ax_mag.get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside upper center", ncols=min(len(labels), 4), frameon=False)
+        legend_top(fig, ax_mag)
 
-    height = 6.4 if with_coh else 5.2
+    height = (6.2 if with_coh else 5.0) + top - 0.35
     svg = render_svg(draw, key=key, label=f"Bode plot: {title}", size_in=(9.0, height))
     return Figure(key=key, caption=caption, svg=Markup(svg))

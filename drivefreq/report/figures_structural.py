@@ -6,8 +6,9 @@
   paper's normalized frequency ``ω/ω0``).
 - :func:`mode_shape_figure` — the undamped sway and yaw mode shapes as the
   lateral displacement along the (rigid) forearm (Fig. 7).
-- :func:`accelerance_figure` — the four-DOF model's wrist acceleration per
-  wrist force (the impact-hammer test of Fig. 3), with its modes marked.
+- :func:`accelerance_figure` — one model FRF with its modes marked, e.g. the
+  four-DOF model's wrist acceleration per wrist force (the impact-hammer
+  test of Fig. 3).
 """
 
 from __future__ import annotations
@@ -16,32 +17,17 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from matplotlib import ticker
 from markupsafe import Markup
 
+from .. import quantities
 from ..frf import FRF
+from ._plot import MODE_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_bottom, limits_from_lines, mark_modes
+from ._plot import phase_axis
 from ._svg import render_svg
 from .content import Figure
-from .figures import _MODEL_COLORS, _db, _hz_axis, _limits_from_lines, _phase_axis
 
 __all__ = ["station_response_figure", "mode_shape_figure", "accelerance_figure"]
-
-_MODE_COLORS = {"rigid-body": "#5b6470", "torsional": "#1f5fa8", "sway": "#d1495b", "yaw": "#2e7d32"}
-
-
-def _mark_modes(ax: Any, modes: Sequence[Any], *, label_axis: bool) -> None:
-    """Dotted vertical lines at the modes' natural frequencies (named in the legend, not over the data)."""
-    for m in modes:
-        if m.f_hz is None:
-            continue
-        color = _MODE_COLORS.get(m.name, "#5b6470")
-        ax.axvline(m.f_hz, color=color, linestyle=":", linewidth=1.3, zorder=1,
-                   label=f"{m.name} mode {m.f_hz:.3g} Hz" if label_axis else None)
-
-
-def _legend_below(fig: Any, ax: Any) -> None:
-    handles, labels = ax.get_legend_handles_labels()
-    if labels:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), frameon=False)
 
 
 def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, modes: Sequence[Any] = (),
@@ -59,43 +45,37 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
     reference_frequency_hz : float, optional
         ``ω0/2π``; adds a top axis in the paper's normalized frequency ``ω/ω0``.
     """
+    f = stations[0][1].f_hz
+    f_lo, f_hi = float(f[0]), float(f[-1])
+
     def draw(fig: Any) -> None:
-        ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.7, bottom=0.95)[:, 0]
         for i, (label, frf) in enumerate(stations):
             h = frf.h / frf.h[0].real if frf.h[0].real != 0 else frf.h
-            color = _MODEL_COLORS[i % len(_MODEL_COLORS)]
-            ax_mag.plot(frf.f_hz, _db(np.abs(h)), color=color, label=label)
+            color = MODEL_COLORS[i % len(MODEL_COLORS)]
+            ax_mag.plot(frf.f_hz, db(np.abs(h)), color=color, label=label)
             ax_ph.plot(frf.f_hz, np.degrees(np.unwrap(np.angle(h))), color=color)
-        _limits_from_lines(ax_mag)
-        _limits_from_lines(ax_ph)
-        _mark_modes(ax_mag, modes, label_axis=True)
-        _mark_modes(ax_ph, modes, label_axis=False)
+        limits_from_lines(ax_mag)
+        limits_from_lines(ax_ph)
+        mark_modes(ax_mag, modes, label=True)
+        mark_modes(ax_ph, modes, label=False)
         ax_mag.set_ylabel("magnitude (dB, DC gain = 0 dB)")
-        ax_mag.set_title("lateral displacement per base rotation, normalized", loc="left")
         ax_ph.set_ylabel("phase (°)")
-        _phase_axis(ax_ph)
+        phase_axis(ax_ph)
         for ax in (ax_mag, ax_ph):
-            _hz_axis(ax)
+            hz_axis(ax, f_lo, f_hi)
         ax_ph.set_xlabel("frequency (Hz)")
-        f = stations[0][1].f_hz
-        ax_ph.set_xlim(float(f[0]), float(f[-1]))
         if reference_frequency_hz:
             f0 = float(reference_frequency_hz)
             top = ax_mag.secondary_xaxis("top", functions=(lambda x: x / f0, lambda x: x * f0))
-            top.set_xlabel(f"normalized frequency ω/ω0 (ω0/2π = {f0:.3g} Hz)")
-            _hz_axis_secondary(top)
-        _legend_below(fig, ax_mag)
+            top.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+            top.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}"))
+            top.xaxis.set_minor_locator(ticker.NullLocator())
+            top.set_xlabel(f"normalized frequency ω/ω0  (ω0/2π = {f0:.3g} Hz)")
+        legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 5.8))
+    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 6.0))
     return Figure(key=key, caption=caption, svg=Markup(svg))
-
-
-def _hz_axis_secondary(ax: Any) -> None:
-    from matplotlib import ticker
-
-    ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}"))
-    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
 
 
 def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tuple[str, float]],
@@ -117,17 +97,18 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
     y = np.linspace(span[0], span[1], 200)
 
     def draw(fig: Any) -> None:
-        axes = fig.subplots(1, len(modes), sharey=True, squeeze=False)[0]
+        axes = grid(fig, 1, len(modes), sharey=True, top=0.35, bottom=0.62, wgap=0.35)[0]
         for ax, m in zip(axes, modes):
             ratio, theta = m.shape
-            disp = ratio + theta * y if theta else np.full_like(y, ratio)
-            disp = disp / np.max(np.abs(disp))
-            color = _MODE_COLORS.get(m.name, "#1f5fa8")
+            raw = ratio + theta * y
+            scale = float(np.max(np.abs(raw)))
+            disp = raw / scale
+            color = MODE_COLORS.get(m.name, "#1f5fa8")
             ax.axhline(0.0, color="#5b6470", linewidth=0.9, linestyle=(0, (4, 3)))
             ax.plot(y, disp, color=color, linewidth=2.2)
             ax.fill_between(y, 0.0, disp, color=color, alpha=0.12, linewidth=0)
             for label, yb in stations:
-                d = (ratio + theta * yb) / np.max(np.abs(ratio + theta * y)) if theta else disp[0]
+                d = (ratio + theta * yb) / scale
                 ax.plot([yb], [d], "o", color=color, markersize=5)
                 ax.annotate(label, xy=(yb, d), xytext=(0, 8 if d >= 0 else -14), textcoords="offset points",
                             ha="center", fontsize=8.5)
@@ -138,7 +119,7 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
             ax.set_xlim(span[0] - 0.12, span[1] + 0.12)
             ax.set_ylim(-1.35, 1.35)
         axes[0].set_ylabel("lateral displacement (normalized)")
-        fig.supxlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)", fontsize=10)
+        fig.supxlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)", fontsize=10, y=0.02)
 
     svg = render_svg(draw, key=key, label="sway and yaw mode shapes", size_in=(9.0, 3.6))
     return Figure(key=key, caption=caption, svg=Markup(svg))
@@ -147,27 +128,25 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
 def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption: str,
                        title: str = "wrist acceleration per wrist force") -> Figure:
     """Magnitude and phase of one model FRF with its modes marked (paper Fig. 3)."""
-    from .. import quantities
-
     unit = quantities.frf_unit(frf.output, frf.input)
+    f_lo, f_hi = float(frf.f_hz[0]), float(frf.f_hz[-1])
 
     def draw(fig: Any) -> None:
-        ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
-        ax_mag.plot(frf.f_hz, frf.mag_db, color=_MODEL_COLORS[0])
-        ax_ph.plot(frf.f_hz, frf.phase_deg, color=_MODEL_COLORS[0])
-        _limits_from_lines(ax_mag)
-        _limits_from_lines(ax_ph)
-        _mark_modes(ax_mag, modes, label_axis=True)
-        _mark_modes(ax_ph, modes, label_axis=False)
+        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.35, bottom=0.95)[:, 0]
+        ax_mag.plot(frf.f_hz, frf.mag_db, color=MODEL_COLORS[0], label="four-DOF model")
+        ax_ph.plot(frf.f_hz, frf.phase_deg, color=MODEL_COLORS[0])
+        limits_from_lines(ax_mag)
+        limits_from_lines(ax_ph)
+        mark_modes(ax_mag, modes, label=True)
+        mark_modes(ax_ph, modes, label=False)
         ax_mag.set_ylabel(f"magnitude (dB re 1 {unit})")
         ax_mag.set_title(title, loc="left")
         ax_ph.set_ylabel("phase (°)")
-        _phase_axis(ax_ph)
+        phase_axis(ax_ph)
         for ax in (ax_mag, ax_ph):
-            _hz_axis(ax)
+            hz_axis(ax, f_lo, f_hi)
         ax_ph.set_xlabel("frequency (Hz)")
-        ax_ph.set_xlim(float(frf.f_hz[0]), float(frf.f_hz[-1]))
-        _legend_below(fig, ax_mag)
+        legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.3))
+    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.4))
     return Figure(key=key, caption=caption, svg=Markup(svg))
