@@ -325,8 +325,9 @@ def _command_line(ctx: click.Context) -> str:
 @click.option("--data", "data_files", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
               help="Measured FRF file (CSV: f_hz in Hz, complex h in SI units of output per input; see "
                    "README). Repeatable. Without --data the report uses a simulated random-excitation test.")
-@click.option("--model", "model_name", type=click.Choice(["two-inertia", "first-order"]), default=None,
-              help="Model structure to report on and compare; default: the axis's own.")
+@click.option("--model", "model_name", type=click.Choice(["two-inertia", "first-order", "four-dof"]),
+              default=None, help="Model structure to report on and compare: the axis's own (default), its "
+                                 "rigid first-order approximation, or the four-DOF drive + forearm model.")
 @click.option("--effect", "effect_specs", multiple=True, metavar="NAME:key=value,...",
               help="Add a linear effect to the model, e.g. structural-mode:f_hz=14,zeta=0.04 (f_hz in Hz), "
                    "time-delay:delay_s=0.002 (s), current-loop-lag:fc_hz=200 (Hz). Repeatable.")
@@ -387,6 +388,10 @@ def _bode_model(axis: Any, model_name: str | None, effect_specs: tuple[str, ...]
     if model_name is not None and model_name != model.structure:
         if model_name == "first-order" and hasattr(model, "rigid"):
             model = model.rigid()
+        elif model_name == "four-dof":
+            from .models.four_dof import four_dof_for_axis
+
+            model = four_dof_for_axis(axis.name)
         else:
             raise ParameterError(f"--model {model_name} does not fit axis {axis.name!r}, a "
                                  f"{model.structure} axis")

@@ -46,8 +46,14 @@ def fmt(x: float | None, digits: int = 4) -> str:
     return text.replace("-", "−")
 
 
+_DRIVE_OUTPUTS = ("motor-velocity", "load-velocity")
+_DRIVE_INPUTS = ("current", "load-torque")
+
+
 def _channels(model: Any) -> list[tuple[str, str]]:
-    return [(out, inp) for inp in model.inputs for out in model.outputs if out != "shaft-twist"]
+    """The drive channels of eq. 2 (Wm, Wl per Ic, Tl) that the model has."""
+    return [(out, inp) for inp in _DRIVE_INPUTS if inp in model.inputs
+            for out in _DRIVE_OUTPUTS if out in model.outputs]
 
 
 def _short(name: str) -> str:
@@ -235,14 +241,16 @@ def parameters_section(model: Any, provenance: Provenance, *, std: Mapping[str, 
     std : mapping, optional
         Standard deviation of fitted parameters by name (from a fit).
     """
+    from ..models.sway_yaw import SWAY_YAW_SYMBOLS
     from ..models.two_inertia import PAPER_SYMBOLS
 
+    symbols = {**SWAY_YAW_SYMBOLS, **PAPER_SYMBOLS, "base_inertia": "J_b"}
     std = dict(std or {})
     base = getattr(model, "model", model)
     rows = []
     units = getattr(base, "units", {})
     for name, value in base.parameters().items():
-        rows.append((name, PAPER_SYMBOLS.get(name, ""), fmt(value), fmt(std.get(name)), units.get(name, "")))
+        rows.append((name, symbols.get(name, ""), fmt(value), fmt(std.get(name)), units.get(name, "")))
     for effect in getattr(model, "effects", ()):
         for name, value in effect.parameters().items():
             key = f"{effect.name}.{name}"
