@@ -59,6 +59,24 @@ def hz_axis(ax: Any, f_lo: float, f_hi: float, *, labels: bool = True) -> None:
                                          linewidths=0.5, zorder=0), autolim=False)
 
 
+def plain_log(ax: Any, which: str = "x") -> None:
+    """Logarithmic axis labelled with plain numbers (0.1, 1, 10) instead of powers of ten."""
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+    axis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0,)))
+    axis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}"))
+    axis.set_minor_formatter(ticker.NullFormatter())
+
+
+def ratio_unit(unit: str) -> str:
+    """``rad/s/rad/s`` → ``1``; other units unchanged."""
+    parts = unit.split("/")
+    half = len(parts) // 2
+    if len(parts) % 2 == 0 and parts[:half] == parts[half:]:
+        return "1"
+    return unit
+
+
 def phase_axis(ax: Any) -> None:
     """Phase ticks at multiples of 15, 30, 45 or 90 degrees."""
     ax.yaxis.set_major_locator(ticker.MaxNLocator(nbins=6, steps=[1, 1.5, 3, 4.5, 9, 10]))
