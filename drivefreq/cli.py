@@ -365,11 +365,11 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
         inputs = list(data_files) + ([axes_file] if axes_file is not None else [])
         check_output_path(out_path, inputs=inputs)
         data = _read_frf_files(data_files)
-    report = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed,
-                         command=_command_line(ctx), timer=timer,
-                         progress=lambda label: _progress(ctx, label))
+    job = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed,
+                      command=_command_line(ctx), timer=timer,
+                      progress=lambda label: _progress(ctx, label))
     with timer.stage("html"):
-        text = render_html(report)
+        text = render_html(job.report)
     with timer.stage("write"):
         written = write_html(out_path, text, inputs=inputs)
     if verbose:
@@ -379,6 +379,8 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
         import webbrowser
 
         webbrowser.open(written.resolve().as_uri())
+    if job.failures:
+        raise FitError(f"{job.failures[0]} (the report {written} was written without the sections it feeds)")
 
 
 def _bode_model(axis: Any, model_name: str | None, effect_specs: tuple[str, ...]) -> Any:

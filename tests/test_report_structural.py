@@ -57,7 +57,7 @@ def test_structural_section_needs_both_models():
 def test_an_axis_without_structural_data_says_why_the_section_is_missing():
     from drivefreq.report.job import bode_report
 
-    rep = bode_report(get_axis("wrist-twist"))
+    rep = bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
     assert "no sway/yaw or four-DOF model" in omitted["Structural modes"]

@@ -11,13 +11,14 @@ Not imported by ``import drivefreq``; import it explicitly::
     from drivefreq.report import write_report
 """
 
-from .build import build_report, write_report
+from .build import build_report, write_compare_report, write_report
 from .content import SECTION_IDS, Figure, InputFile, Provenance, Report, Section, Table
 from .html import render_html, write_html
 
 __all__ = [
     "build_report",
     "write_report",
+    "write_compare_report",
     "render_html",
     "write_html",
     "Report",

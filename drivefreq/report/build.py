@@ -1,11 +1,17 @@
 """Assemble a whole report from result objects: :func:`build_report`, :func:`write_report`.
 
-Every argument is a result object the library computed (models, FRFs,
-comparison results, describing functions, structural models); each present
-group becomes its section, in the order of
-:data:`~drivefreq.report.content.SECTION_IDS`. A section whose inputs are
-absent is left out, and the summary lists it under "not in this report"
-with the reason given in *omitted*.
+Every argument is a result object the library computed — models, FRFs, the
+comparison's model ladder, a describing-function map, structural models —
+and each present group becomes its section, in the order of
+:data:`~drivefreq.report.content.SECTION_IDS`:
+
+1. summary (always), 2. Bode plots (always), 3. where the model fails and
+4. what is missing (with ``ladder``), 5. describing functions (with
+``describing``), 6. structural modes (with ``sway_yaw`` and ``four_dof``),
+7. parameters and provenance (always).
+
+A section whose inputs are absent is left out; the summary lists the
+sections of *omitted* with their reasons.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from .content import InputFile, Provenance, Report, Section
 from .html import render_html, write_html
 from .sections import bode_section, measurement_label, parameters_section, summary_section
 
-__all__ = ["build_report", "write_report"]
+__all__ = ["build_report", "write_report", "write_compare_report"]
 
 
 def _metadata(measurements: Sequence[FRF]) -> tuple[tuple[str, str], ...]:
@@ -35,27 +41,38 @@ def _metadata(measurements: Sequence[FRF]) -> tuple[tuple[str, str], ...]:
 
 
 def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
-                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+                 ladder: Any = None, bands: Sequence[Any] | None = None,
+                 describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
                  sway_yaw: Any = None, four_dof: Any = None,
+                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
                  omitted: Sequence[tuple[str, str]] = (),
                  input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
                  notes: Sequence[str] = (), title: str | None = None) -> Report:
-    """A :class:`Report` of *axis* (and its model) against *measurements*.
+    """A :class:`Report` from result objects.
 
     Parameters
     ----------
     axis : Axis
         The axis the report is about.
     model : LinearModel or WithEffects, optional
-        The model compared; default ``axis.model``.
+        The model under test; default ``axis.model``.
     measurements : sequence of FRF
         Measured (or simulated-measurement) FRFs; empty for a model-only report.
+    ladder : Ladder, optional
+        The comparison (:func:`drivefreq.analysis.ladder` or
+        ``compare(...).ladder``) of the model with *measurements*; gives
+        sections 3 and 4, the verdict and the fitted parameters.
+    bands : sequence of FailingBand, optional
+        Failing bands of the ladder's first step (default: the ladder's
+        diagnosis bands when the ladder has one step; else computed with
+        :func:`drivefreq.analysis.failing_bands`).
+    describing : DescribingFunctionMap, optional
+        ``G(jω; a)`` → section 5, with *nonlinear_drive* for its elements.
+    sway_yaw, four_dof : models, optional
+        Both given → section 6 (structural modes).
     mode_sets : sequence of (label, modes)
         Modes for the summary table (default: the model's, plus the four-DOF
         model's when given).
-    sway_yaw, four_dof : models, optional
-        The forearm sway/yaw sub-system and the four-DOF model; both given →
-        section 6 (structural modes).
     omitted : sequence of (section, reason)
         Sections left out and why (listed in the summary).
     input_files : sequence of paths
@@ -68,6 +85,12 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         Extra provenance notes.
     title : str, optional
         Default ``drivefreq report — axis <name>``.
+
+    Raises
+    ------
+    ParameterError
+        If a measurement is not an FRF, only one of *sway_yaw*/*four_dof* is
+        given, or a ladder comes without measurements.
     """
     model = axis.model if model is None else model
     measurements = tuple(measurements)
@@ -76,29 +99,57 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
             raise ParameterError(f"measurements[{i}] must be an FRF, got {type(m).__name__}")
     if (sway_yaw is None) != (four_dof is None):
         raise ParameterError("sway_yaw and four_dof go together: give both for the structural section, or neither")
+    if ladder is not None and not measurements:
+        raise ParameterError("a ladder (comparison) needs the measurements it was fitted to")
     provenance = Provenance(version=__version__, command=command, seed=seed,
                             inputs=tuple(InputFile.from_path(p) for p in input_files),
                             metadata=_metadata(measurements), notes=tuple(notes))
     if not mode_sets:
         mode_sets = [(getattr(model, "structure", "model"), tuple(model.modes()))]
-        if four_dof is not None:
+        if four_dof is not None and getattr(model, "structure", "") != four_dof.structure:
             mode_sets.append((four_dof.structure, tuple(four_dof.modes())))
-    omitted = list(omitted)
     sections: list[Section] = []
-    sections.append(bode_section([(f"model ({getattr(model, 'structure', 'model')})", model)], measurements))
+    fitted = []
+    verdict = None
+    if ladder is not None:
+        steps = list(ladder.steps)
+        fitted.append((f"fitted {steps[-1].model}", steps[-1].fit))
+    sections.append(bode_section([(f"model ({getattr(model, 'structure', 'model')})", model)], measurements,
+                                 fitted=fitted))
+    if ladder is not None:
+        from .section_analysis import errors_section, missing_section
+        from .section_analysis import verdict as make_verdict
+
+        steps = list(ladder.steps)
+        if bands is None:
+            if len(steps) == 1:
+                bands = ladder.diagnosis.bands
+            else:
+                from ..analysis import failing_bands
+
+                bands = failing_bands(steps[0].fit.statistics.lines)
+        sections.append(errors_section(steps[0].fit, bands, final=steps[-1].fit))
+        sections.append(missing_section(ladder, measurements))
+        verdict = make_verdict(ladder)
+    if describing is not None:
+        from .section_describing import describing_section
+
+        sections.append(describing_section(describing, nonlinear_drive, description=nonlinear_description))
     if four_dof is not None:
         from .section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))
-    sections.append(parameters_section(model, provenance))
-    summary = summary_section(axis, model, mode_sets=mode_sets, omitted=omitted)
+    sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit))
+    summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, omitted=list(omitted))
     return Report(title=title or f"drivefreq report — axis {axis.name}",
                   subtitle=axis.description, sections=(summary, *sections), provenance=provenance)
 
 
 def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
-                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+                 ladder: Any = None, bands: Sequence[Any] | None = None,
+                 describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
                  sway_yaw: Any = None, four_dof: Any = None,
+                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
                  omitted: Sequence[tuple[str, str]] = (),
                  input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
                  notes: Sequence[str] = (), title: str | None = None) -> Path:
@@ -107,7 +158,56 @@ def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements
     *path* must not be one of *input_files* (an input is never overwritten).
     Returns the path written.
     """
-    report = build_report(axis, model=model, measurements=measurements, mode_sets=mode_sets,
-                          sway_yaw=sway_yaw, four_dof=four_dof, omitted=omitted, input_files=input_files,
-                          command=command, seed=seed, notes=notes, title=title)
+    report = build_report(axis, model=model, measurements=measurements, ladder=ladder, bands=bands,
+                          describing=describing, nonlinear_drive=nonlinear_drive,
+                          nonlinear_description=nonlinear_description, sway_yaw=sway_yaw, four_dof=four_dof,
+                          mode_sets=mode_sets, omitted=omitted, input_files=input_files, command=command,
+                          seed=seed, notes=notes, title=title)
     return write_html(path, render_html(report), inputs=input_files)
+
+
+def _frf_files(frfs: Sequence[FRF]) -> list[str]:
+    """Names of existing files the FRFs say they came from (metadata ``source`` or ``file``)."""
+    out: list[str] = []
+    for frf in frfs:
+        for key in ("file", "source"):
+            name = frf.metadata.get(key)
+            if name and Path(name).is_file() and name not in out:
+                out.append(name)
+                break
+    return out
+
+
+def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None, command: str = "",
+                         input_files: Sequence[str | Path] | None = None) -> Path:
+    """The report of ``drivefreq compare ... --out``: a comparison written atomically to *path*.
+
+    Parameters
+    ----------
+    comparison : Comparison
+        From :func:`drivefreq.analysis.compare` (its ``ladder`` and the
+        measured FRFs of its fits).
+    path : str or Path
+        The HTML file; never one of the input files.
+    axis : Axis, optional
+        The axis, if known; without it the summary describes the fitted model
+        under test (the ladder's first step).
+    command : str
+        The command line, for the provenance.
+    input_files : sequence of paths, optional
+        The FRF files; default: the FRFs' metadata ``file``/``source`` where
+        that names an existing file.
+    """
+    ladder = comparison.ladder
+    first = ladder.steps[0].fit
+    frfs = tuple(first.frfs)
+    files = _frf_files(frfs) if input_files is None else list(input_files)
+    if axis is None:
+        from types import SimpleNamespace
+
+        axis = SimpleNamespace(name=f"fitted {first.structure}", description="comparison of measured FRFs with a "
+                               f"fitted {first.structure} model", source="fitted to the measured FRFs",
+                               current_limit_a=None, torque_limit_nm=None, model=first.model)
+    title = f"drivefreq comparison — {first.structure} model vs {len(frfs)} measured FRF(s)"
+    return write_report(path, axis, model=first.model if axis.model is None else axis.model, measurements=frfs,
+                        ladder=ladder, input_files=files, command=command, title=title)

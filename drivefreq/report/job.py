@@ -1,29 +1,79 @@
 """The main job behind ``drivefreq bode``: compute everything, build the report.
 
-:func:`bode_report` runs the stages of the report in order, timing each one
-with a :class:`StageTimer` (``drivefreq bode --verbose`` prints the times).
-Each stage produces result objects; the section builders of
-:mod:`drivefreq.report.sections` turn them into sections.
+:func:`bode_report` runs the stages in order, timing each with a
+:class:`StageTimer` (``drivefreq bode --verbose`` prints the times):
+
+1. *model* — the model under test (the axis's, or the one given);
+2. *simulated test* — without ``--data``: the embedded default measurement,
+   a random-excitation test of the axis's **nonlinear** drive (hardening
+   spring, Coulomb friction, current limiter; :mod:`drivefreq.nonlinear`)
+   on the simulated test rig (:mod:`drivefreq.measure`) at two levels, H1
+   estimates of motor velocity and load angle with coherence and
+   uncertainty (:data:`DEFAULT_TEST`);
+3. *comparison* — fit, failing bands and the greedy model ladder
+   (:func:`drivefreq.analysis.compare`);
+4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
+   simulation, with distortion (:data:`DEFAULT_DESCRIBING`);
+5. *structural models* — the sway/yaw and four-DOF models of the axis;
+6. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
+
+A stage whose library is missing from this installation, or that does not
+apply to the axis (no nonlinear or structural preset), is left out and the
+report's summary says so and why.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParameterError
+import numpy as np
+
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from .build import build_report
 from .content import Report
 
-__all__ = ["StageTime", "StageTimer", "bode_report", "Progress"]
+__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "default_measurement", "default_describing",
+           "DEFAULT_TEST", "DEFAULT_DESCRIBING"]
 
-#: A progress callback ``progress(done, total)``.
-Progress = Callable[[int, int], None]
+#: The embedded default measurement (all values chosen, see the notes):
+#: band-limited white current, 0–50 Hz (the paper's model validity range), at
+#: 5 % RMS of the current limit — the nonlinear preset's nominal level, where
+#: its random-input equivalent is the linear preset — and at 20 %, where
+#: Coulomb friction has faded and the spring has stiffened, so that the two
+#: FRFs differ as the paper's measurements at several levels do; 30 s each
+#: at 2 kHz, Welch H1 with 4096-sample Hann segments (0.49 Hz lines, about 28
+#: averages with half overlap); the rig's default sensors (measurement noise
+#: on tachometer and accelerometer).
+DEFAULT_TEST: dict[str, Any] = {
+    "levels_pct": (5.0, 20.0),
+    "duration_s": 30.0,
+    "fs_hz": 2000.0,
+    "f_lo_hz": 0.0,
+    "f_hi_hz": 50.0,
+    "nperseg": 4096,
+    "outputs": ("motor-velocity", "load-angle"),
+}
+
+#: The describing-function map of section 5 (chosen to follow the paper's
+#: Fig. 9): the velocity servo driven by sines of 3, 10, 30 and 100 % of the
+#: current limit, 60–1000 rad/s (9.5–159 Hz) at 30 log-spaced frequencies,
+#: by sine-dwell simulation so that the distortion is known.
+DEFAULT_DESCRIBING: dict[str, Any] = {
+    "amplitudes_pct": (3.0, 10.0, 30.0, 100.0),
+    "f_hz": tuple(np.logspace(np.log10(60.0 / (2 * np.pi)), np.log10(1000.0 / (2 * np.pi)), 30)),
+    "method": "simulate",
+}
+
+#: A progress factory: ``progress(label)`` gives a context manager yielding a
+#: ``(done, total)`` callback (the CLI's progress bar), or None.
+ProgressFactory = Callable[[str], Any]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,10 +101,7 @@ class StageTimer:
         try:
             yield
         finally:
-            st = StageTime(name=name, seconds=time.perf_counter() - t0)
-            self._times.append(st)
-            if self._on_stage is not None:
-                self._on_stage(st)
+            self.record(name, time.perf_counter() - t0)
 
     def record(self, name: str, seconds: float) -> None:
         """Add a stage timed elsewhere."""
@@ -72,54 +119,208 @@ class StageTimer:
         return sum(t.seconds for t in self._times)
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class BodeJob:
+    """What :func:`bode_report` made.
+
+    Attributes
+    ----------
+    report : Report
+    failures : tuple of str
+        Computations that failed (the report is complete apart from the
+        sections they feed, and says so); empty when everything worked.
+    """
+
+    report: Report
+    failures: tuple[str, ...] = ()
+
+
+def _available(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _bar(progress: ProgressFactory | None, label: str) -> Any:
+    return progress(label) if progress is not None else nullcontext(None)
+
+
+def _nonlinear_axis(axis: Any) -> Any:
+    from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
+
+    return get_nonlinear_axis(axis.name) if axis.name in NONLINEAR_AXIS_NAMES else None
+
+
+def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
+                        ) -> tuple[list[FRF], str]:
+    """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
+
+    The truth plant is the axis's nonlinear drive when it has a nonlinear
+    preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
+    model. Each level is simulated with its own seeds, spawned from *seed*
+    (``numpy.random.SeedSequence``), so the result depends only on *seed*.
+    """
+    from ..measure import Rig, random_noise, welch_frf
+    from ..measure.pipeline import default_sensors
+
+    t = DEFAULT_TEST
+    fs = float(t["fs_hz"])
+    n = int(round(t["duration_s"] * fs))
+    nl = _nonlinear_axis(axis) if _available("drivefreq.nonlinear") else None
+    plant = nl.drive if nl is not None else axis.model
+    truth = "nonlinear drive (" + nl.description + ")" if nl is not None else f"linear {axis.model.structure} model"
+    rig = Rig(plant=plant, sensors=default_sensors(axis, structure="two-inertia"))
+    levels = tuple(t["levels_pct"])
+    seeds = np.random.SeedSequence(int(seed)).spawn(2 * len(levels))
+    frfs: list[FRF] = []
+    total = len(levels) * n
+    for k, level in enumerate(levels):
+        rng_exc, rng_noise = np.random.default_rng(seeds[2 * k]), np.random.default_rng(seeds[2 * k + 1])
+        exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=t["f_lo_hz"], f_hi_hz=t["f_hi_hz"], rng=rng_exc,
+                           amplitude_pct=level, current_limit_a=axis.current_limit_a)
+        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)), total))
+        rec = rig.run(exc, rng=rng_noise, progress=sub)
+        u = rec.channel(rig.command_name)
+        for sensor in rig.sensors:
+            if sensor.quantity not in t["outputs"]:
+                continue
+            meta = {"source": "simulated test", "label": f"simulated test, {level:g} % RMS",
+                    "truth": truth, "axis": axis.name, "excitation": "random",
+                    "amplitude_pct": f"{level:g}", "current_limit_a": repr(float(axis.current_limit_a)),
+                    "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
+                    "duration_s": repr(float(t["duration_s"])), "fs_hz": repr(fs), "sensor": sensor.name}
+            frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
+                                  f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta))
+    frfs.sort(key=lambda f: (t["outputs"].index(f.output), float(f.metadata["amplitude_pct"])))
+    note = (f"Default measurement (no --data): simulated random-excitation test of the {truth}; band-limited "
+            f"white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at {', '.join(f'{x:g}' for x in levels)} % RMS of "
+            f"the {axis.current_limit_a:g} A limit, {t['duration_s']:g} s each at {fs:g} Hz, Welch H1 with "
+            f"{t['nperseg']}-sample Hann segments; seed {seed}.")
+    return frfs, note
+
+
+def default_describing(axis: Any, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:
+    """``(map, nonlinear drive, description)`` of section 5 for *axis* (:data:`DEFAULT_DESCRIBING`), or Nones."""
+    from ..nonlinear import describing_function_map
+
+    nl = _nonlinear_axis(axis)
+    if nl is None:
+        return None, None, ""
+    d = DEFAULT_DESCRIBING
+    frac = None if progress is None else (lambda x: progress(int(round(1000 * x)), 1000))
+    dfmap = describing_function_map(nl.servo, np.asarray(d["f_hz"]), list(d["amplitudes_pct"]), method=d["method"],
+                                    progress=frac)
+    return dfmap, nl.drive, f"{nl.description} ({nl.source})"
+
+
+def _structural(axis: Any) -> tuple[Any, Any]:
+    from ..models import FOREARM_SWAY_YAW
+    from ..models.four_dof import FOUR_DOF_AXES, four_dof_for_axis
+
+    if axis.name not in FOUR_DOF_AXES:
+        return None, None
+    return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)
+
+
+def _compare_args(model: Any) -> tuple[str, list[str]]:
+    """The analysis structure name and the effects to add for the model under test."""
+    from ..models.effects import format_effect
+
+    base = getattr(model, "model", model)
+    effects = [format_effect(e) for e in getattr(model, "effects", ())]
+    return base.structure, effects
+
+
 def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
-                timer: StageTimer | None = None,
-                progress: Callable[[str], Any] | None = None) -> Report:
-    """The report of ``drivefreq bode``.
+                timer: StageTimer | None = None, progress: ProgressFactory | None = None) -> BodeJob:
+    """The report of ``drivefreq bode`` (module docstring).
+
+    A computation that fails (a fit that does not converge) does not stop
+    the job: its sections are left out, the summary says why, and the
+    failure is returned in :attr:`BodeJob.failures`.
 
     Parameters
     ----------
     axis : Axis
         The axis.
     model : LinearModel or WithEffects, optional
-        The model to report on and compare; default ``axis.model``.
+        The model under test; default ``axis.model``. Its structure is fitted
+        to the measurement and its effects are added as the ladder's first
+        steps.
     data : sequence of FRF
-        The user's measured FRFs (``--data``). Empty: the embedded default.
+        The user's measured FRFs (``--data``). Empty: the default measurement.
     data_files : sequence of paths
         The files *data* was read from (hashed into the provenance).
     seed : int
-        Seed of the simulated default measurement.
+        Seed of the default measurement (integer >= 0).
     command : str
         The command line (provenance).
     timer : StageTimer, optional
         Receives the time of each stage.
     progress : callable, optional
-        ``progress(label)`` returns a context manager yielding a
-        ``(done, total)`` callback for long steps (the CLI's progress bar).
+        ``progress(label)`` → context manager yielding a ``(done, total)``
+        callback, for the long stages.
+
+    Raises
+    ------
+    ParameterError
+        If *seed* is not an integer >= 0.
     """
     timer = timer or StageTimer()
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed={seed!r} must be an integer >= 0")
+    seed = int(seed)
+    omitted: list[tuple[str, str]] = []
+    notes: list[str] = []
+    failures: list[str] = []
     with timer.stage("model"):
         model = axis.model if model is None else model
-    omitted: list[tuple[str, str]] = []
+    measurements = list(data)
+    if not measurements:
+        if _available("drivefreq.measure"):
+            with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
+                measurements, note = default_measurement(axis, seed=seed, progress=cb)
+            notes.append(note)
+        else:
+            omitted.append(("Measurement", "no --data was given and the simulated test rig (drivefreq.measure) is "
+                                           "not in this installation"))
+    ladder = None
+    if measurements:
+        if _available("drivefreq.analysis"):
+            from ..analysis.compare import compare
+
+            structure, add = _compare_args(model)
+            with timer.stage("comparison"):
+                try:
+                    ladder = compare(measurements, structure, add=add, refine=True).ladder
+                except FitError as exc:
+                    failures.append(f"comparison: {exc}")
+                    omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
+        else:
+            omitted.append(("Where the model fails; What is missing",
+                            "the comparison (drivefreq.analysis) is not in this installation"))
+    dfmap = drive = None
+    nl_desc = ""
+    if _available("drivefreq.nonlinear"):
+        with timer.stage("describing functions"), _bar(progress, "describing functions") as cb:
+            dfmap, drive, nl_desc = default_describing(axis, progress=cb)
+        if dfmap is None:
+            omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
+    else:
+        omitted.append(("Describing functions", "the nonlinear drive models (drivefreq.nonlinear) are not in "
+                                                "this installation"))
     with timer.stage("structural models"):
-        sway_yaw, four_dof = _structural(axis, omitted)
-    with timer.stage("sections"):
-        report = build_report(axis, model=model, measurements=data, sway_yaw=sway_yaw, four_dof=four_dof,
-                              omitted=omitted, input_files=data_files, command=command,
-                              seed=None if data else seed)
-    return report
+        sway_yaw, four_dof = _structural(axis)
+    if four_dof is None:
+        from ..models.four_dof import FOUR_DOF_AXES
 
-
-def _structural(axis: Any, omitted: list[tuple[str, str]]) -> tuple[Any, Any]:
-    """The forearm sway/yaw model and the four-DOF model of *axis*, if it has them."""
-    from ..models import FOREARM_SWAY_YAW
-    from ..models.four_dof import FOUR_DOF_AXES, four_dof_for_axis
-
-    if axis.name not in FOUR_DOF_AXES:
         omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
                                             f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
-        return None, None
-    return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)
+    with timer.stage("sections"):
+        report = build_report(axis, model=model, measurements=measurements, ladder=ladder,
+                              describing=dfmap, nonlinear_drive=drive, nonlinear_description=nl_desc,
+                              sway_yaw=sway_yaw, four_dof=four_dof, omitted=omitted,
+                              input_files=data_files, command=command, seed=None if data else seed, notes=notes)
+    return BodeJob(report=report, failures=tuple(failures))

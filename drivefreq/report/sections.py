@@ -127,9 +127,10 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
         ("axis", f"{axis.name} — {axis.description}" if axis.description else axis.name),
         ("model", structure),
         ("parameters from", axis.source or "—"),
-        ("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} N·m "
-                          "at the motor)"),
     ]
+    if getattr(axis, "current_limit_a", None) is not None:
+        facts.append(("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} "
+                                       "N·m at the motor)"))
     tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
                rows=tuple(transfer_function_rows(model)), numeric=(False, False, True, False),
                caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.")
@@ -172,6 +173,7 @@ def _grid_for(frfs: Sequence[FRF]) -> np.ndarray:
 
 
 def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] = (), *,
+                 fitted: Sequence[tuple[str, Any]] = (),
                  outputs: Sequence[str] = ("motor-velocity", "load-velocity"),
                  f_hz: Any = None) -> Section:
     """Section 2: Bode plots of the model(s) against the measurement(s).
@@ -186,6 +188,10 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
         that channel (e.g. several amplitudes) and the model at 600 lines over
         the measured range. Without measurements, one model-only figure per
         entry of *outputs* (from ``current``) over *f_hz*.
+    fitted : sequence of (label, FitResult)
+        Fitted models (:mod:`drivefreq.analysis`), drawn at the level of each
+        measured FRF (``fit.predict``): one curve per excitation level when
+        the channel was measured at several.
     outputs : sequence of str
         Model-only case: which outputs to plot.
     f_hz : array_like, optional
@@ -200,6 +206,13 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
             grid = _grid_for(group)
             ch = group[0]
             curves = [(label, m.frequency_response(grid, output=ch.output, input=ch.input)) for label, m in models]
+            for label, fit in fitted:
+                from .section_analysis import fitted_curve
+
+                for frf in group:
+                    amp = frf.metadata.get("amplitude_pct")
+                    tag = f"{label} at {amp} %" if len(group) > 1 and amp else label
+                    curves.append((tag, fitted_curve(fit, frf, grid)))
             meas = [(measurement_label(frf, index[id(frf)]), frf) for frf in group]
             side = quantities.location(ch.output) or ch.output
             key = f"bode-{ch.output}-{ch.input}"
@@ -228,36 +241,51 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
     return Section(id="bode", title="Bode plots: model and measurement", lead=lead, context={"figures": figures})
 
 
-def parameters_section(model: Any, provenance: Provenance, *, std: Mapping[str, float] | None = None,
-                       title_note: str = "") -> Section:
-    """Section 7: the model's parameters and where everything came from.
-
-    Parameters
-    ----------
-    model : LinearModel or WithEffects
-        ``parameters()`` and ``units`` give the rows; effects add theirs.
-    provenance : Provenance
-        Version, command line, seed, input files (sha256), metadata.
-    std : mapping, optional
-        Standard deviation of fitted parameters by name (from a fit).
-    """
+def _model_parameter_rows(model: Any) -> list[tuple[str, ...]]:
     from ..models.sway_yaw import SWAY_YAW_SYMBOLS
     from ..models.two_inertia import PAPER_SYMBOLS
 
     symbols = {**SWAY_YAW_SYMBOLS, **PAPER_SYMBOLS, "base_inertia": "J_b"}
-    std = dict(std or {})
     base = getattr(model, "model", model)
     rows = []
     units = getattr(base, "units", {})
     for name, value in base.parameters().items():
-        rows.append((name, symbols.get(name, ""), fmt(value), fmt(std.get(name)), units.get(name, "")))
+        rows.append((name, symbols.get(name, ""), fmt(value), units.get(name, "")))
     for effect in getattr(model, "effects", ()):
         for name, value in effect.parameters().items():
-            key = f"{effect.name}.{name}"
-            rows.append((key, "", fmt(value), fmt(std.get(key)), effect.units.get(name, "")))
-    params = Table(columns=("parameter", "symbol", "value", "std", "unit"), rows=tuple(rows),
-                   numeric=(False, False, True, True, False),
-                   caption="SI units, referred to the motor shaft. std is given for fitted parameters only.")
+            rows.append((f"{effect.name}.{name}", "", fmt(value), effect.units.get(name, "")))
+    return rows
+
+
+def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None) -> Section:
+    """Section 7: the parameters and where everything came from.
+
+    Parameters
+    ----------
+    model : LinearModel or WithEffects
+        The model of the axis (its ``parameters()`` and ``units``); with a fit
+        these are the preset values shown next to the fitted ones.
+    provenance : Provenance
+        Version, command line, seed, input files (sha256), metadata.
+    fit : FitResult, optional
+        The final fit (:mod:`drivefreq.analysis`): its parameters with their
+        standard deviations.
+    """
+    if fit is not None:
+        from .section_analysis import fitted_parameter_rows
+
+        base = getattr(model, "model", model)
+        preset = base.parameters() if hasattr(base, "parameters") else {}
+        params = Table(columns=("parameter", "fitted value", "std", "unit", "model value", "note"),
+                       rows=tuple(fitted_parameter_rows(fit, preset=preset)),
+                       numeric=(False, True, True, False, True, False),
+                       caption=(f"The final fitted model ({fit.structure}); SI units, referred to the motor shaft, "
+                                "frequencies in Hz. std is the standard error (— when the parameter is held or not "
+                                "identifiable). " + (fit.scale_note or "")))
+    else:
+        params = Table(columns=("parameter", "symbol", "value", "unit"), rows=tuple(_model_parameter_rows(model)),
+                       numeric=(False, False, True, False),
+                       caption="SI units, referred to the motor shaft. Nothing was fitted.")
     inputs = Table(columns=("file", "sha256", "bytes"),
                    rows=tuple((f.name, f.sha256, str(f.size_bytes)) for f in provenance.inputs),
                    numeric=(False, False, True))
@@ -265,9 +293,9 @@ def parameters_section(model: Any, provenance: Provenance, *, std: Mapping[str, 
     facts = [("drivefreq version", provenance.version),
              ("command", provenance.command or "—"),
              ("seed", "—" if provenance.seed is None else str(provenance.seed))]
-    lead = ("The numbers behind the report: the model's parameters (with their standard deviation where they "
-            "were fitted) and the provenance — input files with their sha256, metadata, seed and version — so "
-            "the report can be reproduced." + (f" {title_note}" if title_note else ""))
+    lead = ("The numbers behind the report: the parameters (with their standard deviation where they were "
+            "fitted) and the provenance — input files with their sha256, metadata, seed and version — so the "
+            "report can be reproduced.")
     return Section(id="parameters", title="Parameters and provenance", lead=lead,
                    context={"parameters": params, "facts": facts, "inputs": inputs, "metadata": meta,
                             "notes": list(provenance.notes)})
