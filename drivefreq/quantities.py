@@ -8,7 +8,8 @@ Inputs
     ``torque`` [N·m] (motor torque), ``load-torque`` [N·m] (external torque
     on the load), ``wrist-force`` [N] (lateral force at the wrist),
     ``base-angle`` [rad] (prescribed base rotation, the input of the sway/yaw
-    sub-system).
+    sub-system), ``velocity-command`` [rad/s] (velocity reference of a
+    velocity servo).
 
 Outputs
     ``<location>-<kind>``. Rotational locations ``motor``, ``load``, ``base``
@@ -46,6 +47,7 @@ INPUTS: dict[str, str] = {
     "load-torque": "N·m",
     "wrist-force": "N",
     "base-angle": "rad",
+    "velocity-command": "rad/s",
 }
 
 _ROT_KINDS = ("angle", "velocity", "acceleration")
