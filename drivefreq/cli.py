@@ -304,6 +304,97 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
 
 
+# ------------------------------------------------------------ sidf (issue 4)
+def _amplitude_list(text: str) -> list[float]:
+    """Parse ``--amplitudes 3,10,30,100`` (percent of the current limit, each > 0)."""
+    out = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            value = float(part)
+        except ValueError:
+            raise ParameterError(f"--amplitudes {text!r}: {part!r} is not a number; give percentages of the current "
+                                 "limit separated by commas, e.g. 3,10,30,100") from None
+        if not (math.isfinite(value) and value > 0):
+            raise ParameterError(f"--amplitudes {text!r}: {part!r} must be a finite percentage > 0")
+        out.append(value)
+    return out
+
+
+@cli.command("sidf")
+@click.option("--axis", "axis_name", required=True, help="Axis with a nonlinear preset (base).")
+@click.option("--amplitudes", default="3,10,30,100", show_default=True,
+              help="Input amplitudes in percent of the current limit, comma separated.")
+@click.option("--method", type=click.Choice(["balance", "simulate"]), default="balance", show_default=True,
+              help="Harmonic balance (fast) or sine-dwell simulation (also reports distortion).")
+@click.option("--closed-loop", is_flag=True,
+              help="The velocity servo (velocity-command input) instead of the open-loop drive (current command).")
+@click.option("--f-min-hz", type=float, default=1.0, show_default=True, help="Lowest frequency, Hz.")
+@click.option("--f-max-hz", type=float, default=100.0, show_default=True, help="Highest frequency, Hz.")
+@click.option("--n-freq", type=int, default=40, show_default=True, help="Log-spaced frequencies.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
+@click.pass_context
+def sidf_cmd(ctx: click.Context, axis_name: str, amplitudes: str, method: str, closed_loop: bool, f_min_hz: float,
+             f_max_hz: float, n_freq: int, as_json: bool) -> None:
+    """Sinusoidal-input describing function G(jw; a) of an axis's nonlinear drive (paper Fig. 9)."""
+    import numpy as np
+
+    from .nonlinear import describing_function_map, get_nonlinear_axis
+
+    amps = _amplitude_list(amplitudes)
+    for name, value in (("--f-min-hz", f_min_hz), ("--f-max-hz", f_max_hz)):
+        if not (math.isfinite(value) and value > 0):
+            raise ParameterError(f"{name}={value!r} must be a finite frequency > 0 Hz")
+    if not f_min_hz < f_max_hz:
+        raise ParameterError(f"--f-min-hz={f_min_hz:g} must be less than --f-max-hz={f_max_hz:g}")
+    if n_freq < 2:
+        raise ParameterError(f"--n-freq={n_freq} must be >= 2")
+    axis = get_nonlinear_axis(axis_name)
+    model = axis.servo if closed_loop else axis.drive
+    f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n_freq)
+    stderr = click.get_text_stream("stderr")
+    show = method == "simulate" and not ctx.obj.get("quiet") and stderr.isatty()
+    with click.progressbar(length=1000, label="sine dwell", file=stderr) if show else _NoBar() as bar:
+        done = [0]
+
+        def progress(fraction: float) -> None:
+            step = int(fraction * 1000) - done[0]
+            if step > 0:
+                bar.update(step)
+                done[0] += step
+
+        dfm = describing_function_map(model, f, amps, method=method, progress=progress if show else None)
+    if as_json:
+        echo_json({"axis": axis.name, **dfm.to_dict()})
+        return
+    loop = "velocity servo, velocity-command input" if closed_loop else "open-loop drive, current-command input"
+    click.echo(f"axis {axis.name}: describing function G(jw; a) by {method} ({loop}), "
+               f"{dfm.output} per {dfm.input} [{dfm.unit}]")
+    picks = np.unique(np.linspace(0, f.size - 1, min(f.size, 9)).round().astype(int))
+    click.echo("  a %     " + "".join(f"{f[j]:>14.3g}" for j in picks) + "   (Hz)")
+    for i, a in enumerate(dfm.amplitudes_pct):
+        cells = []
+        for j in picks:
+            mag, ph = dfm.mag_db[i, j], dfm.phase_deg[i, j]
+            cells.append(f"{mag:7.1f}/{ph:5.0f}" if np.isfinite(mag) else f"{'stuck':>13}")
+        click.echo(f"  {a:<8g}" + "".join(f"{c:>14}" for c in cells))
+    click.echo("  (magnitude dB / phase deg)")
+    if dfm.thd is not None:
+        worst = np.nanmax(dfm.thd, axis=1)
+        click.echo("  max distortion: " + ", ".join(f"{a:g} %: {100 * w:.1f} %" for a, w in zip(dfm.amplitudes_pct, worst)))
+
+
+class _NoBar:
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, n: int) -> None:
+        return None
+
+
 # --------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (used by the console script)."""

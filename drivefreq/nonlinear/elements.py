@@ -58,7 +58,7 @@ def _levels(name: str, value: Any) -> np.ndarray:
         raise ParameterError(f"{name}={value!r} must be finite")
     if np.any(arr < 0):
         bad = arr[arr < 0].ravel()[0]
-        raise ParameterError(f"{name}={bad!r} must be >= 0")
+        raise ParameterError(f"{name}={float(bad)!r} must be >= 0")
     return arr
 
 
@@ -70,7 +70,7 @@ def _sat_sidf_unit(ratio: np.ndarray) -> np.ndarray:
 
 def _ratio(limit: float, amplitude: np.ndarray) -> np.ndarray:
     """``limit/A`` with ``A = 0`` mapped to ``inf`` (inside the linear range)."""
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         return np.where(amplitude > 0, limit / np.where(amplitude > 0, amplitude, 1.0), np.inf)
 
 
@@ -207,7 +207,7 @@ class Friction:
     def sidf(self, amplitude: Any) -> np.ndarray:
         """Equivalent viscous damping for a sinusoidal velocity of amplitude ``V`` (N·m·s/rad)."""
         a = _levels("amplitude", amplitude)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             inv = np.where(a > 0, 1.0 / np.where(a > 0, a, 1.0), np.inf)
         dry = self.coulomb_torque
         out = self.viscous_damping + (4.0 / np.pi) * dry * inv if dry > 0 else self.viscous_damping + 0.0 * a
@@ -221,7 +221,7 @@ class Friction:
         from scipy.special import erfcx
 
         s = _levels("rms", rms)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             inv = np.where(s > 0, 1.0 / np.where(s > 0, s, 1.0), np.inf)
         out = self.viscous_damping + _SQRT_2_PI * self.coulomb_torque * inv if self.coulomb_torque > 0 \
             else self.viscous_damping + 0.0 * s
@@ -238,15 +238,16 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(64)
 def _stribeck_j(z: np.ndarray) -> np.ndarray:
     """``J(z) = ∫₀^{π/2} sin θ · exp(−z sin θ) dθ`` for z >= 0.
 
-    Closed form ``1 − (π/2)(I₁(z) − L₁(z))`` up to z = 8 (there the cancellation
-    costs < 1e-13 relative); beyond, 64-point Gauss–Legendre on
+    Closed form ``1 − (π/2)(I₁(z) − L₁(z))`` up to z = 2 (beyond, the
+    cancellation between the growing I₁ and L₁ costs digits); there,
+    64-point Gauss–Legendre on
     ``[0, min(π/2, 60/z)]`` (the rest is below e^{-38} relative).
     """
     from scipy.special import iv, modstruve
 
     z = np.asarray(z, dtype=float)
     out = np.empty_like(z)
-    small = z <= 8.0
+    small = z <= 2.0
     zs = z[small]
     out[small] = 1.0 - (np.pi / 2.0) * (iv(1, zs) - modstruve(1, zs))
     zl = z[~small]
