@@ -248,7 +248,7 @@ def _stribeck_j(z: np.ndarray) -> np.ndarray:
     z = np.asarray(z, dtype=float)
     out = np.empty_like(z)
     small = z <= 2.0
-    zs = z[small]
+    zs = np.where(z[small] < 1e-200, 0.0, z[small])     # scipy's Struve function fails on denormals
     out[small] = 1.0 - (np.pi / 2.0) * (iv(1, zs) - modstruve(1, zs))
     zl = z[~small]
     if zl.size:

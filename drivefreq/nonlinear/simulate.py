@@ -22,8 +22,8 @@ nonsmooth mechanics) with the friction law treated implicitly. With
   velocity, so friction never adds energy. Breakaway happens at ``Fs``.
 - The Stribeck part of the kinetic friction ``F(|v|)`` is lagged one step.
 - Viscous damping and the diagonal part of ``c`` are trapezoidal (implicit,
-  second order); the coupling part of ``c`` (a 1e-3 effect per step for the
-  base axis) is explicit.
+  second order); the coupling part of ``c`` uses the other inertia's
+  velocity extrapolated to the midpoint, ``1.5 ω − 0.5 ω_prev`` (second order).
 - Spring and forcing are evaluated at the midpoint (Störmer–Verlet, second
   order, no energy drift); the current command is the exact first-order-hold
   value at the midpoint.
@@ -122,10 +122,15 @@ class _Consts:
         return i if self.limit is None else self.slope * o.clip(i, self.limit)
 
 
-def _step(k: _Consts, o: Any, x: Any, wm: Any, wl: Any, z: Any, wmp: Any, u: Any, r0: Any, rm: Any,
+def _step(k: _Consts, o: Any, x: Any, wm: Any, wl: Any, z: Any, wmp: Any, wlp: Any, u: Any, r0: Any, rm: Any,
           r1: Any) -> tuple[Any, Any, Any, Any, Any]:
-    """One drift–kick–drift step; returns ``(Δθ, ωm, ωl, z, i_mid)`` at the end of the step."""
+    """One drift–kick–drift step; returns ``(Δθ, ωm, ωl, z, i_mid)`` at the end of the step.
+
+    ``wmp``, ``wlp`` are the velocities one step earlier (for the midpoint extrapolation).
+    """
     h = k.h
+    wme = 1.5 * wm - 0.5 * wmp
+    wle = 1.5 * wl - 0.5 * wlp
     xh = x + h * (wm - wl)
     if k.cubic:
         tau = xh * (k.k1 + k.k3 * (xh * xh))
@@ -133,7 +138,7 @@ def _step(k: _Consts, o: Any, x: Any, wm: Any, wl: Any, z: Any, wmp: Any, u: Any
         tau = k.k2 * xh + k.dk * o.clip(xh, k.xb)
     if k.closed:
         zh = z + h * (r0 - wm)
-        i = u + k.kp * (rm - (1.5 * wm - 0.5 * wmp)) + k.ki * zh
+        i = u + k.kp * (rm - wme) + k.ki * zh
     else:
         zh = z
         i = u
@@ -141,9 +146,9 @@ def _step(k: _Consts, o: Any, x: Any, wm: Any, wl: Any, z: Any, wmp: Any, u: Any
         i = k.slope * o.clip(i, k.limit)
     dtau = k.dt * tau
     kin = k.kinm if k.sdm is None else k.kinm + k.sdm * o.exp(-o.abs(wm) * k.ivm)
-    wm1 = o.kick(k.jm * wm + k.ktdt * i + (k.cdt * wl - dtau), k.thrm, kin, k.invm)
+    wm1 = o.kick(k.jm * wm + k.ktdt * i + (k.cdt * wle - dtau), k.thrm, kin, k.invm)
     kin = k.kinl if k.sdl is None else k.kinl + k.sdl * o.exp(-o.abs(wl) * k.ivl)
-    wl1 = o.kick(k.jl * wl + (dtau + k.cdt * wm), k.thrl, kin, k.invl)
+    wl1 = o.kick(k.jl * wl + (dtau + k.cdt * wme), k.thrl, kin, k.invl)
     x1 = xh + h * (wm1 - wl1)
     z1 = zh + h * (r1 - wm1) if k.closed else z
     return x1, wm1, wl1, z1, i
@@ -203,7 +208,7 @@ def _run_scalar(k: _Consts, u: list[float], r: list[float], m: int, wm: float, w
     o = _ScalarOps
     n = len(u)
     wms, wls, xs, cur = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
-    wmp = wm
+    wmp, wlp = wm, wl
     fr = [(j / m, (j + 0.5) / m, (j + 1) / m) for j in range(m)]
     for s in range(n):
         wms[s], wls[s], xs[s] = wm, wl, x
@@ -212,8 +217,9 @@ def _run_scalar(k: _Consts, u: list[float], r: list[float], m: int, wm: float, w
             break
         u0, du, q0, dq = u[s], u[s + 1] - u[s], r[s], r[s + 1] - r[s]
         for fa, fm, fb in fr:
-            x, wm1, wl, z, _ = _step(k, o, x, wm, wl, z, wmp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq, q0 + fb * dq)
-            wmp, wm = wm, wm1
+            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq,
+                                      q0 + fb * dq)
+            wmp, wm, wlp, wl = wm, wm1, wl, wl1
     return wms, wls, xs, cur
 
 
@@ -222,7 +228,7 @@ def _run_numpy(k: _Consts, u: np.ndarray, r: np.ndarray, m: int, wm0: float, wl0
     o = _NumpyOps
     n_rec, n = u.shape
     wm, wl, x, z = (np.full(n_rec, val) for val in (wm0, wl0, x0, z0))
-    wmp = wm.copy()
+    wmp, wlp = wm.copy(), wl.copy()
     out = [np.empty((n_rec, n)) for _ in range(4)]
     fr = [(j / m, (j + 0.5) / m, (j + 1) / m) for j in range(m)]
     for s in range(n):
@@ -232,8 +238,9 @@ def _run_numpy(k: _Consts, u: np.ndarray, r: np.ndarray, m: int, wm0: float, wl0
             break
         u0, du, q0, dq = u[:, s], u[:, s + 1] - u[:, s], r[:, s], r[:, s + 1] - r[:, s]
         for fa, fm, fb in fr:
-            x, wm1, wl, z, _ = _step(k, o, x, wm, wl, z, wmp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq, q0 + fb * dq)
-            wmp, wm = wm, wm1
+            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq,
+                                      q0 + fb * dq)
+            wmp, wm, wlp, wl = wm, wm1, wl, wl1
     return out
 
 
@@ -329,11 +336,12 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
     n_cases = f_hz.size
     omega = 2.0 * np.pi * f_hz
     if initial is None:
-        wm, wl, x, z, wmp = (np.zeros(n_cases) for _ in range(5))
+        wm, wl, x, z, wmp, wlp = (np.zeros(n_cases) for _ in range(6))
     else:
         wm, wl, x = (np.imag(initial[key]) for key in ("motor-velocity", "load-velocity", "shaft-twist"))
         z = np.imag(initial["integrator"]) if model.closed_loop else np.zeros(n_cases)
-        wmp = np.imag(initial["motor-velocity"] * np.exp(-1j * omega * dt))
+        back = np.exp(-1j * omega * dt)
+        wmp, wlp = np.imag(initial["motor-velocity"] * back), np.imag(initial["load-velocity"] * back)
     use_r = input == "velocity-command"
     two_pi_n = 2.0 * np.pi / n_per
     stop = settle + m
@@ -352,11 +360,11 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
         drive = amplitude * np.sin((jn + 0.5) * two_pi_n)
         if use_r:
             r1 = amplitude * np.sin((jn + 1) * two_pi_n)
-            x, wm1, wl, z, _ = _step(k, o, x, wm, wl, z, wmp, zero, r0, drive, r1)
+            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, zero, r0, drive, r1)
             r0 = r1
         else:
-            x, wm1, wl, z, _ = _step(k, o, x, wm, wl, z, wmp, drive, zero, zero, zero)
-        wmp, wm = wm, wm1
+            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, drive, zero, zero, zero)
+        wmp, wm, wlp, wl = wm, wm1, wl, wl1
         if n + 1 >= first:
             inside = (n + 1 >= settle) & (n + 1 < stop)
             ph = (jn + 1) * two_pi_n
