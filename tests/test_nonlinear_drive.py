@@ -105,7 +105,7 @@ def test_drive_at_rest_stays_exactly_at_rest_below_breakaway():
 def test_stiction_keeps_a_sliding_drive_sliding_below_breakaway():
     d = frictional_drive(friction_motor=Friction(viscous_damping=5e-3, coulomb_torque=0.05, breakaway_torque=0.08,
                                                  stribeck_velocity=0.5), friction_load=Friction(viscous_damping=1e-3))
-    cmd = np.full(3000, 0.07)                   # between Fc and Fs
+    cmd = np.full(8000, 0.07)                   # between Fc and Fs (8 s: 20 time constants)
     cmd[:100] = 0.2                             # a kick above breakaway first
     out = d.simulate(cmd, fs_hz=1000.0)
     assert np.all(out["motor-velocity"][100:] > 0)
