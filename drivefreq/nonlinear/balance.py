@@ -154,29 +154,43 @@ def solve_balance(model: Any, omega: np.ndarray, amplitude: np.ndarray, *, input
     sys = _System(model, omega, amplitude, input)
     d = model.drive
     # friction-free (viscous only) response: start of the iteration and scale of the floors
-    free = (np.ones_like(omega) if d.limiter is None else np.full_like(omega, d.limiter.slope),
-            np.full_like(omega, d.friction_motor.viscous_damping), np.full_like(omega, d.friction_load.viscous_damping),
-            np.full_like(omega, d.spring.linear_stiffness))
-    a0 = np.array([np.abs(q) for q in sys.solve(free)])
+    a0 = np.array([np.abs(q) for q in sys.solve(_free_gains(d, omega))])
 
     y, at_floor, converged, it = newton_log(lambda yv, idx: sys.subset(idx).amplitudes(yv), a0, tol=tol,
                                             max_iter=max_iter)
     # Where the equations have several solutions (the jump of the hardening spring) Newton from the
-    # friction-free start can stall between them: restart those cases from the solution at the next
-    # lower frequency of the same amplitude (the branch an upward sine sweep follows).
-    for _ in range(3):
+    # friction-free start can stall between them. Those cases are continued from a converged case
+    # (same amplitude, next lower frequency: the branch an upward sine sweep follows), stepping
+    # frequency and amplitude geometrically towards the target and re-solving at each step; with no
+    # converged case at all, from half the frequency at the same amplitude (again an upward sweep).
+    def solve(om: np.ndarray, am: np.ndarray, y_start: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        sub = _System(model, om, am, input)
+        a_free = np.array([np.abs(q) for q in sub.solve(_free_gains(d, om))])
+        return newton_log(lambda yv, idx: sub.subset(idx).amplitudes(yv), a_free, tol=tol, max_iter=max_iter,
+                          y0=y_start)[:3]
+
+    for _ in range(2):
         bad = np.flatnonzero(~converged)
         if bad.size == 0:
             break
         src = np.array([_neighbour(i, omega, amplitude, converged) for i in bad])
-        keep = src >= 0
-        if not keep.any():
+        om0, am0 = omega[src], amplitude[src]
+        y_start = y[:, src].copy()
+        lone = src < 0
+        if lone.any():
+            om0[lone], am0[lone] = 0.5 * omega[bad[lone]], amplitude[bad[lone]]
+            y_start[:, lone], _, ok = solve(om0[lone], am0[lone], None)
+            if not ok.all():
+                keep = ~lone
+                keep[np.flatnonzero(lone)[ok]] = True
+                bad, om0, am0, y_start = bad[keep], om0[keep], am0[keep], y_start[:, keep]
+        if bad.size == 0:
             break
-        bad, src = bad[keep], src[keep]
-        sub = sys.subset(bad)
-        yb, fb, cb, _ = newton_log(lambda yv, idx: sub.subset(idx).amplitudes(yv), a0[:, bad], tol=tol,
-                                   max_iter=max_iter, y0=y[:, src])
-        y[:, bad], at_floor[:, bad], converged[bad] = yb, fb, cb
+        steps = 12
+        for k in range(1, steps + 1):
+            w = k / steps
+            y_start, fb, cb = solve(om0 ** (1 - w) * omega[bad] ** w, am0 ** (1 - w) * amplitude[bad] ** w, y_start)
+        y[:, bad], at_floor[:, bad], converged[bad] = y_start, fb, cb
     amp = np.exp(y)
     amp[1:3] = np.where(at_floor[1:3], 0.0, amp[1:3])
     gains = sys.gains(np.where(amp > 0, amp, 0.0))
@@ -256,12 +270,25 @@ def newton_log(amplitudes: Any, a0: np.ndarray, *, tol: float, max_iter: int, fl
     return y, at_floor, converged, it
 
 
+def _free_gains(d: Any, omega: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Gains of the drive without its amplitude-dependent parts (limiter slope, viscous friction, k1)."""
+    return (np.full_like(omega, 1.0 if d.limiter is None else d.limiter.slope),
+            np.full_like(omega, d.friction_motor.viscous_damping), np.full_like(omega, d.friction_load.viscous_damping),
+            np.full_like(omega, d.spring.linear_stiffness))
+
+
 def _neighbour(i: int, omega: np.ndarray, amplitude: np.ndarray, converged: np.ndarray) -> int:
-    """Index of the converged case of the same amplitude nearest below ``omega[i]`` (else above; -1 if none)."""
-    same = np.flatnonzero((amplitude == amplitude[i]) & converged)
-    if same.size == 0:
+    """A converged case to continue case ``i`` from (-1 if none).
+
+    Preferably the same amplitude at the nearest lower frequency, else the same frequency at the
+    nearest lower amplitude, else the nearest converged case in log frequency and amplitude.
+    """
+    ok = np.flatnonzero(converged)
+    if ok.size == 0:
         return -1
-    below = same[omega[same] < omega[i]]
-    if below.size:
-        return int(below[np.argmax(omega[below])])
-    return int(same[np.argmin(omega[same])])
+    for same, key in ((amplitude[ok] == amplitude[i], omega), (omega[ok] == omega[i], amplitude)):
+        cand = ok[same & (key[ok] < key[i])]
+        if cand.size:
+            return int(cand[np.argmax(key[cand])])
+    dist = np.abs(np.log(omega[ok] / omega[i])) + np.abs(np.log(amplitude[ok] / amplitude[i]))
+    return int(ok[np.argmin(dist)])

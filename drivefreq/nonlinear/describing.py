@@ -196,7 +196,7 @@ def input_amplitudes(model: Any, amplitudes_pct: Any, *, input: str | None = Non
     inp = _default_input(model, input)
     a = v.frozen_array("amplitudes_pct", np.atleast_1d(np.asarray(amplitudes_pct, dtype=float)))
     if np.any(a <= 0):
-        raise ParameterError(f"amplitudes_pct={a[a <= 0][0]!r} must be > 0 (percent of the current limit)")
+        raise ParameterError(f"amplitudes_pct={float(a[a <= 0][0])!r} must be > 0 (percent of the current limit)")
     limit = model.current_limit_a
     if not np.isfinite(limit):
         raise ParameterError("the drive has no current limiter, so amplitudes in percent of the limit are undefined")
@@ -243,7 +243,7 @@ def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
     inp = _default_input(model, input)
     f = v.frozen_array("f_hz", np.atleast_1d(np.asarray(f_hz, dtype=float)))
     if np.any(f <= 0):
-        raise ParameterError(f"f_hz={f[f <= 0][0]!r} must be > 0 Hz")
+        raise ParameterError(f"f_hz={float(f[f <= 0][0])!r} must be > 0 Hz")
     a_pct = v.frozen_array("amplitudes_pct", np.atleast_1d(np.asarray(amplitudes_pct, dtype=float)))
     amp = input_amplitudes(model, a_pct, input=inp)
     ff, aa = np.meshgrid(f, amp)
