@@ -15,6 +15,8 @@ from .lti import Mode, Rational
 from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_axes
 from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimensional, base_four_dof
 from .notation import FactoredTF, factor, format_factored, parse
+from .nonlinear import (DescribingFunctionMap, EquivalentLinear, NonlinearDrive, VelocityServo,
+                        describing_function_map, equivalent_linear, get_nonlinear_axis)
 
 __all__ = [
     "__version__",
@@ -40,4 +42,11 @@ __all__ = [
     "parse",
     "factor",
     "format_factored",
+    "NonlinearDrive",
+    "VelocityServo",
+    "get_nonlinear_axis",
+    "describing_function_map",
+    "DescribingFunctionMap",
+    "equivalent_linear",
+    "EquivalentLinear",
 ]

@@ -352,7 +352,7 @@ def sidf_cmd(ctx: click.Context, axis_name: str, amplitudes: str, method: str, c
     axis = get_nonlinear_axis(axis_name)
     model = axis.servo if closed_loop else axis.drive
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n_freq)
-    stderr = click.get_text_stream("stderr")
+    stderr = sys.stderr
     show = method == "simulate" and not ctx.obj.get("quiet") and stderr.isatty()
     with click.progressbar(length=1000, label="sine dwell", file=stderr) if show else _NoBar() as bar:
         done = [0]
