@@ -96,7 +96,7 @@ def test_sine_dwell_agrees_with_an_independent_ode_solver():
 
 
 def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
-    f = np.array([1.3, 9.0, 60.0, 9.0])
+    f = np.array([4.0, 9.0, 60.0, 9.0])
     amp = np.array([1.0, 3.0, 6.0, 0.5])
     sol = solve_balance(DRIVE, 2 * np.pi * f, amp)
     init = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity, "shaft-twist": sol.shaft_twist}
@@ -114,11 +114,19 @@ def test_map_cases_do_not_depend_on_the_rest_of_the_grid(open_maps):
     np.testing.assert_allclose(alone.g[0, 0], dwell.g[2, 5], rtol=1e-12)
 
 
+def test_default_dwell_settings_grow_the_window_for_low_frequencies():
+    assert DwellSettings.for_frequencies([1.0, 100.0]) == DwellSettings()
+    low = DwellSettings.for_frequencies([0.2, 10.0])
+    assert low.measure_steps == 3 * 3600
+    n, dt, _ = low.plan(np.array([0.2]))
+    assert dt[0] <= low.max_step_s
+
+
 def test_dwell_settings_give_whole_periods_of_whole_steps():
     s = DwellSettings()
     f = np.logspace(0, 2, 40)
     n, dt, settle = s.plan(f)
-    assert np.all(s.measure_steps % n == 0) and np.all(settle % n == 0)
+    assert np.all(s.measure_steps % n == 0) and np.all(settle >= s.min_settle_periods * n)
     np.testing.assert_allclose(n * dt * f, 1.0, rtol=1e-12)
     assert np.all(dt <= s.max_step_s) and np.all(n >= s.min_steps_per_period)
     assert np.all(s.measure_steps // n >= s.min_measure_periods)
@@ -239,7 +247,8 @@ def test_map_object_converts_to_frf_and_json(open_maps):
     (lambda: input_amplitudes(NonlinearDrive(inertia_motor=1, inertia_load=1, torque_constant=1,
                                              spring=CubicSpring(linear_stiffness=1)), [10]),
      r"no current limiter"),
-    (lambda: describing_function_map(DRIVE, [0.01], [10], method="simulate"), r"f_hz=0.01 is too low"),
+    (lambda: describing_function_map(DRIVE, [0.01], [10], method="simulate", settings=DwellSettings()),
+     r"f_hz=0.01 is too low"),
     (lambda: DwellSettings(step_s=1e-3, max_step_s=1e-4), r"max_step_s=0.0001 must be >= step_s=0.001"),
     (lambda: DwellSettings(measure_steps=7), r"measure_steps=7 must be an integer >= 16"),
     (lambda: DwellSettings(measure_steps=64, min_steps_per_period=64, min_measure_periods=2).plan(np.ones(1)),

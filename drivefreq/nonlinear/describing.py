@@ -222,7 +222,8 @@ def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
         Default ``"current"`` for the drive, ``"velocity-command"`` for the servo.
     output : {"motor-velocity", "load-velocity", "shaft-twist"}
     settings : DwellSettings, optional
-        Sine-dwell options (``method="simulate"``).
+        Sine-dwell options (``method="simulate"``); default
+        :meth:`DwellSettings.for_frequencies` of ``f_hz``.
     progress : callable, optional
         Called with the completed fraction (0–1) during a simulation.
 
@@ -260,7 +261,7 @@ def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
             ref = aa.ravel() if inp == "velocity-command" else 0.0
             init["integrator"] = (ref - sol.motor_velocity) / (1j * omega)
         res = sine_dwell_batch(model, ff.ravel(), aa.ravel(), input=inp, output=output, initial=init,
-                               settings=settings or DwellSettings(), progress=progress)
+                               settings=settings or DwellSettings.for_frequencies(f), progress=progress)
         y, thd = res["h1"], res["thd"].reshape(ff.shape)
     g = (y / aa.ravel()).reshape(ff.shape)
     return DescribingFunctionMap(amplitudes_pct=a_pct, f_hz=f, g=g, thd=thd, method=method,

@@ -254,18 +254,20 @@ class DwellSettings:
     for every harmonic below ``N/2``). ``P`` is the largest divisor giving a
     step ``T·P/measure_steps <= step_s`` with ``N >= min_steps_per_period``
     (at least ``min_measure_periods``). Before the window the case settles
-    for ``max(settle_s, min_settle_periods·T)``, rounded up to whole periods,
+    for ``max(settle_s, min_settle_periods·T)`` (rounded up to whole steps),
     starting from the harmonic-balance solution (so only the mismatch between
     the describing-function solution and the true orbit has to decay).
 
     Parameters
     ----------
     measure_steps : int
-        Steps in the measurement window (default 7200 = 2⁵·3²·5², many divisors).
+        Steps in the measurement window (default 3600 = 2⁴·3²·5², many divisors).
     step_s : float
-        Target step, s (default 1e-4).
+        Target step, s (default 2e-4: ``ω·dt <= 0.02`` for the 60–90 rad/s
+        drive modes; the base-axis map is then within 0.1 dB / 0.3° of a run
+        with an 8 times smaller step, see ``tests/bench/bench_sidf.py``).
     max_step_s : float
-        Largest step accepted at low frequencies, s (default 5e-4).
+        Largest step accepted at low frequencies, s (default 1e-3).
     min_steps_per_period : int
         Default 100.
     min_measure_periods : int
@@ -277,9 +279,9 @@ class DwellSettings:
         Default 1.
     """
 
-    measure_steps: int = 7200
-    step_s: float = 1e-4
-    max_step_s: float = 5e-4
+    measure_steps: int = 3600
+    step_s: float = 2e-4
+    max_step_s: float = 1e-3
     min_steps_per_period: int = 100
     min_measure_periods: int = 2
     settle_s: float = 0.4
@@ -295,6 +297,14 @@ class DwellSettings:
             object.__setattr__(self, name, v.positive_int(name, getattr(self, name), minimum=minimum))
         if self.max_step_s < self.step_s:
             raise ParameterError(f"max_step_s={self.max_step_s!r} must be >= step_s={self.step_s!r} s")
+
+    @classmethod
+    def for_frequencies(cls, f_hz: Any) -> DwellSettings:
+        """The defaults, with ``measure_steps`` raised (in multiples of 3600) until the lowest frequency fits."""
+        base = cls()
+        f_min = float(np.min(f_hz))
+        need = base.min_measure_periods / (f_min * base.max_step_s)
+        return cls(measure_steps=base.measure_steps * max(1, math.ceil(need / base.measure_steps - 1e-12)))
 
     def plan(self, f_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per case: steps per period ``N``, step ``dt`` (s) and settle steps ``S``."""
@@ -315,8 +325,8 @@ class DwellSettings:
             periods[i] = p
         n = m // periods
         dt = 1.0 / (f_hz * n)
-        settle_periods = np.maximum(np.ceil(self.settle_s * f_hz - 1e-9), self.min_settle_periods).astype(np.int64)
-        return n, dt, settle_periods * n
+        settle = np.maximum(np.ceil(self.settle_s / dt - 1e-9), self.min_settle_periods * n).astype(np.int64)
+        return n, dt, settle
 
 
 def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, input: str, output: str,

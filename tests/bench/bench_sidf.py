@@ -76,7 +76,7 @@ def _compare(a, b, mask=None) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline-cases", type=int, default=6, help="cases timed with solve_ivp (>= 6)")
+    parser.add_argument("--baseline-cases", type=int, default=12, help="cases timed with solve_ivp (>= 6)")
     args = parser.parse_args()
     n_base = max(6, args.baseline_cases)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpu, "
