@@ -19,7 +19,8 @@
 from .balance import BalanceSolution, solve_balance
 from .describing import DescribingFunctionMap, describing_function_map, input_amplitudes
 from .drive import PLANT_OUTPUTS, NonlinearDrive, VelocityServo
-from .elements import Backlash, CubicSpring, Friction, PiecewiseLinearSpring, Saturation
+from .compliance import Backlash, CubicSpring, PiecewiseLinearSpring
+from .elements import Friction, Saturation
 from .equivalent import EquivalentLinear, equivalent_linear
 from .numerical import first_harmonic_gain, gaussian_gain
 from .presets import NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, NONLINEAR_AXIS_NAMES, NonlinearAxis, get_nonlinear_axis

@@ -39,7 +39,8 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
-from .elements import CubicSpring, Friction, PiecewiseLinearSpring, Saturation
+from .compliance import CubicSpring, PiecewiseLinearSpring
+from .elements import Friction, Saturation
 
 __all__ = ["NonlinearDrive", "VelocityServo", "PLANT_OUTPUTS"]
 

@@ -122,7 +122,8 @@ class _Servo:
 
 def _linear_system(eq: EquivalentLinear, omega: np.ndarray) -> _System:
     from .drive import NonlinearDrive
-    from .elements import CubicSpring, Friction
+    from .compliance import CubicSpring
+    from .elements import Friction
 
     m = eq.mechanics
     drive = NonlinearDrive(inertia_motor=m.inertia_motor, inertia_load=m.inertia_load,

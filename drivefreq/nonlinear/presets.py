@@ -61,7 +61,8 @@ from ..errors import ParameterError
 from ..models.presets import AXES, Axis
 from ..models.two_inertia import TwoInertiaDrive
 from .drive import NonlinearDrive, VelocityServo
-from .elements import CubicSpring, Friction, Saturation
+from .compliance import CubicSpring
+from .elements import Friction, Saturation
 
 __all__ = ["NonlinearAxis", "get_nonlinear_axis", "NONLINEAR_AXIS_NAMES", "NOMINAL_RMS_PCT", "NOMINAL_BAND_HZ"]
 
