@@ -178,9 +178,11 @@ def test_command_is_a_first_order_hold():
     d = frictional_drive()
     rng = np.random.default_rng(5)
     cmd = rng.standard_normal(400) * 0.3
+    cmd[0] = 0.0                                # the same (flat) ramp from t = -1/fs at both rates
     coarse = d.simulate(cmd, fs_hz=1000.0, max_step_s=2.5e-4)          # 4 internal steps per sample
     fine_cmd = np.interp(np.arange(1597) / 4.0, np.arange(400), cmd)     # the same ramps, sampled 4x
     fine = d.simulate(fine_cmd, fs_hz=4000.0, max_step_s=2.5e-4)       # 1 internal step per sample
+    assert np.any(coarse["motor-velocity"])
     for key in ("motor-velocity", "load-velocity", "shaft-twist"):
         np.testing.assert_allclose(coarse[key], fine[key][::4], rtol=0,
                                    atol=1e-12 * np.abs(coarse[key]).max())
@@ -189,11 +191,27 @@ def test_command_is_a_first_order_hold():
 def test_outputs_follow_the_plant_protocol():
     d = frictional_drive()
     cmd = np.linspace(-12.0, 12.0, 50)
-    out = d.simulate(cmd, fs_hz=500.0, initial={"motor-velocity": 1.5})
+    out = d.simulate(cmd, fs_hz=500.0)
     assert tuple(out) == d.outputs == PLANT_OUTPUTS == ("motor-velocity", "load-velocity", "shaft-twist", "current")
     assert all(v.shape == cmd.shape for v in out.values())
-    assert out["motor-velocity"][0] == 1.5 and out["shaft-twist"][0] == 0.0
     np.testing.assert_array_equal(out["current"], np.clip(cmd, -5.0, 5.0))   # after the limiter
+
+
+def test_linear_drive_follows_the_rig_hold_convention_like_lsim():
+    # the command ramps from 0 at t = -1/fs to its first sample (rig convention); scipy's lsim
+    # with linear interpolation on the extended record is the exact answer for a linear drive
+    from scipy.signal import lsim
+
+    fs = 1000.0
+    rng = np.random.default_rng(9)
+    cmd = rng.standard_normal(300)
+    out = linear_drive().simulate(cmd, fs_hz=fs, max_step_s=5e-5)
+    a, b, c, _ = LIN.matrices
+    t = np.arange(-1, cmd.size) / fs
+    _, y, _ = lsim((a, b[:, :1], c, np.zeros((3, 1))), np.r_[0.0, cmd], t - t[0], interp=True)
+    for i, key in enumerate(("motor-velocity", "load-velocity", "shaft-twist")):
+        # second-order scheme at 20 steps per sample: 1e-5 of the signal scale
+        np.testing.assert_allclose(out[key], y[1:, i], rtol=0, atol=1e-5 * np.abs(y[:, i]).max())
 
 
 def test_servo_integral_action_removes_the_friction_error():

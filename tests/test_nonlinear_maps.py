@@ -66,10 +66,20 @@ def test_balance_sticks_exactly_below_the_coulomb_threshold(f_hz):
                        friction_motor=Friction(viscous_damping=1e-2, coulomb_torque=0.1))
     threshold = 4 * 0.1 / np.pi
     amp = threshold * np.array([0.98, 1.02])
-    sol = solve_balance(d, np.full(2, 2 * np.pi * f_hz), amp)
+    sol = solve_balance(d, np.full(2, f_hz), amp)
     assert sol.converged.all()
     assert sol.stuck_motor.tolist() == [True, False]
     assert sol.motor_velocity[0] == 0 and abs(sol.motor_velocity[1]) > 0
+    assert not sol.motor_velocity.flags.writeable and not sol.gains["spring"].flags.writeable
+
+
+def test_below_breakaway_both_methods_report_a_stuck_drive():
+    # 0.5 % of 10 A: Kt·i = 0.049 N·m < Fc = 0.17 N·m, the motor never moves
+    for method in ("balance", "simulate"):
+        m = describing_function_map(DRIVE, [2.0, 20.0], [0.5], method=method)
+        assert np.all(m.g == 0) and np.all(np.isneginf(m.mag_db)) and np.all(np.isnan(m.phase_deg))
+        if m.thd is not None:
+            assert np.all(np.isnan(m.thd))
 
 
 def test_sine_dwell_agrees_with_an_independent_ode_solver():
@@ -98,7 +108,7 @@ def test_sine_dwell_agrees_with_an_independent_ode_solver():
 def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
     f = np.array([4.0, 9.0, 60.0, 9.0])
     amp = np.array([1.0, 3.0, 6.0, 0.5])
-    sol = solve_balance(DRIVE, 2 * np.pi * f, amp)
+    sol = solve_balance(DRIVE, f, amp)
     init = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity, "shaft-twist": sol.shaft_twist}
     kw = dict(input="current", output="motor-velocity", settings=DwellSettings())
     batch = sine_dwell_batch(DRIVE, f, amp, initial=init, **kw)
@@ -139,7 +149,7 @@ def test_open_loop_dc_gain_rises_with_amplitude_as_coulomb_damping_fades(open_ma
         low = np.abs(m.g[:, 0])                 # 1 Hz, below the rigid-body corner
         assert np.all(np.diff(low) > 0)
         assert low[-1] / low[0] > 2.0           # the paper saw 300 % gain variations
-    sol = solve_balance(DRIVE, np.full(4, 2 * np.pi), input_amplitudes(DRIVE, [3, 10, 30, 100]))
+    sol = solve_balance(DRIVE, np.full(4, 1.0), input_amplitudes(DRIVE, [3, 10, 30, 100]))
     assert np.all(np.diff(sol.gains["friction-motor"]) < 0)
 
 
@@ -171,7 +181,7 @@ def test_closed_loop_poles_of_the_equivalent_linear_system_lose_damping(resonanc
     d = DRIVE
     for i, a in enumerate(balance.amplitudes_pct):
         f_res, _ = _resonance(balance, i)
-        sol = solve_balance(SERVO, np.array([2 * np.pi * f_res]), input_amplitudes(SERVO, [a]),
+        sol = solve_balance(SERVO, [f_res], input_amplitudes(SERVO, [a]),
                             input="velocity-command")
         n, bm, bl, k = (float(sol.gains[key][0]) for key in ("limiter", "friction-motor", "friction-load", "spring"))
         eq = LIN.__class__(inertia_motor=d.inertia_motor, inertia_load=d.inertia_load, damping_motor=bm,
@@ -243,6 +253,9 @@ def test_map_object_converts_to_frf_and_json(open_maps):
      r"input='velocity-command' needs a VelocityServo"),
     (lambda: solve_balance(DRIVE, np.ones(1), np.ones(1), input="velocity-command"),
      r"input='velocity-command' needs a VelocityServo"),
+    (lambda: solve_balance(DRIVE, [1.0, 2.0], [1.0]), r"f_hz has shape \(2,\) but amplitude has \(1,\)"),
+    (lambda: solve_balance(DRIVE, [0.0], [1.0]), r"f_hz must be > 0 Hz and amplitude >= 0"),
+    (lambda: solve_balance(DRIVE, [1.0], [1.0], input="torque"), r"input='torque' must be one of"),
     (lambda: describing_function_map(DRIVE, [1.0], [10], input="torque"), r"input='torque' must be one of"),
     (lambda: input_amplitudes(NonlinearDrive(inertia_motor=1, inertia_load=1, torque_constant=1,
                                              spring=CubicSpring(linear_stiffness=1)), [10]),

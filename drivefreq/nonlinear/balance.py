@@ -28,11 +28,14 @@ to 0 (infinite equivalent damping).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
+from .. import _validate as v
 from ..errors import ParameterError
 
 __all__ = ["BalanceSolution", "solve_balance", "newton_log"]
@@ -50,7 +53,7 @@ class BalanceSolution:
         Complex amplitudes (convention ``Im(X e^{jωt})`` for an input
         ``Im(A e^{jωt})``) of the limiter input (A), the velocities (rad/s) and
         the twist (rad).
-    gains : dict of str to ndarray
+    gains : mapping of str to ndarray
         The describing-function gains at the solution: ``limiter`` (1),
         ``friction-motor``, ``friction-load`` (N·m·s/rad), ``spring`` (N·m/rad).
     converged : ndarray of bool
@@ -65,7 +68,7 @@ class BalanceSolution:
     motor_velocity: np.ndarray
     load_velocity: np.ndarray
     shaft_twist: np.ndarray
-    gains: dict[str, np.ndarray]
+    gains: Mapping[str, np.ndarray]
     converged: np.ndarray
     stuck_motor: np.ndarray
     stuck_load: np.ndarray
@@ -130,15 +133,15 @@ class _System:
         return sub
 
 
-def solve_balance(model: Any, omega: np.ndarray, amplitude: np.ndarray, *, input: str = "current",
+def solve_balance(model: Any, f_hz: Any, amplitude: Any, *, input: str = "current",
                   tol: float = 1e-10, max_iter: int = 60) -> BalanceSolution:
-    """Solve the harmonic balance for each case ``(omega[i], amplitude[i])``.
+    """Solve the harmonic balance for each case ``(f_hz[i], amplitude[i])``.
 
     Parameters
     ----------
     model : NonlinearDrive or VelocityServo
-    omega : ndarray, shape (n,)
-        Angular frequencies in rad/s (> 0).
+    f_hz : array_like, shape (n,)
+        Frequencies in Hz (> 0).
     amplitude : ndarray, shape (n,)
         Input amplitude: current command (A) for ``input="current"`` (the
         servo: injected current), velocity reference (rad/s) for
@@ -148,9 +151,26 @@ def solve_balance(model: Any, omega: np.ndarray, amplitude: np.ndarray, *, input
         Convergence on the log-amplitude residual (relative amplitude error).
     max_iter : int
         Newton iterations.
+
+    Returns
+    -------
+    BalanceSolution
+        Read-only arrays, one entry per case.
+
+    Raises
+    ------
+    ParameterError
+        Frequencies not > 0, amplitudes not >= 0, shapes that differ, or
+        ``input="velocity-command"`` for the open-loop drive.
     """
-    omega = np.asarray(omega, dtype=float)
-    amplitude = np.asarray(amplitude, dtype=float)
+    f = v.frozen_array("f_hz", np.atleast_1d(np.asarray(f_hz, dtype=float)))
+    amplitude = v.frozen_array("amplitude", np.atleast_1d(np.asarray(amplitude, dtype=float)))
+    if f.shape != amplitude.shape:
+        raise ParameterError(f"f_hz has shape {f.shape} but amplitude has {amplitude.shape}; they must match")
+    if np.any(f <= 0) or np.any(amplitude < 0):
+        raise ParameterError("f_hz must be > 0 Hz and amplitude >= 0 for every case")
+    v.choice("input", input, ("current", "velocity-command"))
+    omega = 2.0 * np.pi * f
     sys = _System(model, omega, amplitude, input)
     d = model.drive
     # friction-free (viscous only) response: start of the iteration and scale of the floors
@@ -196,10 +216,14 @@ def solve_balance(model: Any, omega: np.ndarray, amplitude: np.ndarray, *, input
     gains = sys.gains(np.where(amp > 0, amp, 0.0))
     sol = sys.solve(gains)
     stuck_m, stuck_l = at_floor[1], at_floor[2]
-    return BalanceSolution(
-        limiter_input=sol[0], motor_velocity=np.where(stuck_m, 0.0, sol[1]), load_velocity=np.where(stuck_l, 0.0, sol[2]),
-        shaft_twist=sol[3], converged=converged, stuck_motor=stuck_m, stuck_load=stuck_l, iterations=it,
-        gains={"limiter": gains[0], "friction-motor": gains[1], "friction-load": gains[2], "spring": gains[3]})
+    arrays = dict(limiter_input=sol[0], motor_velocity=np.where(stuck_m, 0.0, sol[1]),
+                  load_velocity=np.where(stuck_l, 0.0, sol[2]), shaft_twist=sol[3], converged=converged,
+                  stuck_motor=stuck_m, stuck_load=stuck_l)
+    names = ("limiter", "friction-motor", "friction-load", "spring")
+    gains_ro = {name: np.array(g, dtype=float) for name, g in zip(names, gains)}
+    for arr in (*arrays.values(), *gains_ro.values()):
+        arr.setflags(write=False)
+    return BalanceSolution(**arrays, iterations=it, gains=MappingProxyType(gains_ro))
 
 
 def newton_log(amplitudes: Any, a0: np.ndarray, *, tol: float, max_iter: int, floor_ratio: float = 1e-8,

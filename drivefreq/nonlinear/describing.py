@@ -127,8 +127,8 @@ class DescribingFunctionMap:
 
     @property
     def phase_deg(self) -> np.ndarray:
-        """Phase of ``G`` in degrees, unwrapped along frequency."""
-        return np.degrees(np.unwrap(np.angle(self.g), axis=1))
+        """Phase of ``G`` in degrees, unwrapped along frequency (NaN where stuck)."""
+        return np.where(self.g == 0, np.nan, np.degrees(np.unwrap(np.angle(self.g), axis=1)))
 
     @property
     def unit(self) -> str:
@@ -249,7 +249,7 @@ def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
     amp = input_amplitudes(model, a_pct, input=inp)
     ff, aa = np.meshgrid(f, amp)
     omega = 2.0 * np.pi * ff.ravel()
-    sol = solve_balance(model, omega, aa.ravel(), input=inp)
+    sol = solve_balance(model, ff.ravel(), aa.ravel(), input=inp)
     thd = None
     if method == "balance":
         y = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity,

@@ -21,7 +21,10 @@ Both follow the time-domain plant protocol of the test rig (:mod:`drivefreq.meas
     outputs: tuple[str, ...]
     simulate(current_a, *, fs_hz) -> dict[str, np.ndarray]
 
-with the command interpreted as a first-order hold between samples. For the
+with the command interpreted as a first-order hold between samples, ramping
+from 0 at ``t = −1/fs_hz`` (where the plant is at rest, or in its
+``initial`` state) to the first sample — the rig's convention, so linear and
+nonlinear plants agree. For the
 open-loop drive the command is the current command. For the servo it is the
 current *injected* at the controller output (added to the PI's demand ahead
 of the limiter), the usual way to measure a drive with its loop closed; the
@@ -138,8 +141,9 @@ class NonlinearDrive:
         fs_hz : float
             Sample rate in Hz.
         initial : dict, optional
-            Initial ``motor-velocity``, ``load-velocity`` (rad/s) and
-            ``shaft-twist`` (rad); default at rest with no twist.
+            State at ``t = −1/fs_hz``, when the command ramp starts from 0:
+            ``motor-velocity``, ``load-velocity`` (rad/s) and ``shaft-twist``
+            (rad); default at rest with no twist.
         max_step_s : float, optional
             Override :attr:`max_step_s`; the step used is ``1/(fs_hz·m)`` with
             the smallest integer ``m`` that keeps it at or below this.
@@ -148,7 +152,7 @@ class NonlinearDrive:
         -------
         dict of str to ndarray
             :attr:`outputs` → arrays shaped like ``current_a``, sampled at the
-            command's instants (index 0 is the initial state).
+            command's instants ``t = k/fs_hz``.
         """
         from .simulate import simulate_records
 

@@ -27,7 +27,9 @@ response function for a given (small) signal level" (Fig. 2).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -56,7 +58,7 @@ class EquivalentLinear:
         the limiter).
     limiter_gain : float
         RIDF of the current limiter (1 without limiter).
-    rms : dict of str to float
+    rms : mapping of str to float
         Self-consistent RMS values: ``limiter-input`` (A), ``motor-velocity``,
         ``load-velocity`` (rad/s), ``shaft-twist`` (rad).
     excitation_rms : float
@@ -75,7 +77,7 @@ class EquivalentLinear:
     model: TwoInertiaDrive
     mechanics: TwoInertiaDrive
     limiter_gain: float
-    rms: dict[str, float]
+    rms: Mapping[str, float]
     excitation_rms: float
     input: str
     band_hz: tuple[float, float]
@@ -226,8 +228,8 @@ def equivalent_linear(model: Any, excitation_rms: float, *, input: str = "curren
     return EquivalentLinear(
         model=TwoInertiaDrive(torque_constant=d.torque_constant * n, **common),
         mechanics=TwoInertiaDrive(torque_constant=d.torque_constant, **common),
-        limiter_gain=n, rms=dict(zip(("limiter-input", "motor-velocity", "load-velocity", "shaft-twist"),
-                                     (float(s) for s in sig))),
+        limiter_gain=n, rms=MappingProxyType(dict(zip(("limiter-input", "motor-velocity", "load-velocity",
+                                                       "shaft-twist"), (float(s) for s in sig)))),
         excitation_rms=level, input=input, band_hz=(lo, hi),
         proportional_gain=model.proportional_gain if closed else None,
         integral_gain=model.integral_gain if closed else None, iterations=it)

@@ -195,11 +195,14 @@ def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_comma
     dt = 1.0 / (fs * m)
     wm0, wl0, x0, z0 = _initial(initial, closed)
     k = _Consts(model, dt)
+    # the rig's convention: the command ramps from 0 at t = -1/fs (state `initial` there) to its first sample
+    pad = np.zeros(u.shape[:-1] + (1,))
+    u, r = np.concatenate([pad, u], axis=-1), np.concatenate([pad, r], axis=-1)
     if u.ndim == 1:
         cols = _run_scalar(k, u.tolist(), r.tolist(), m, wm0, wl0, x0, z0)
-        out = [np.array(c) for c in cols]
+        out = [np.array(c[1:]) for c in cols]
     else:
-        out = _run_numpy(k, u, r, m, wm0, wl0, x0, z0)
+        out = [c[:, 1:] for c in _run_numpy(k, u, r, m, wm0, wl0, x0, z0)]
     return dict(zip(model.outputs, out))
 
 

@@ -110,7 +110,7 @@ def main() -> None:
     base_times, diffs = [], []
     for j, i in picks:
         f, a = F_HZ[j], amps[i]
-        sol = solve_balance(drive, np.array([2 * np.pi * f]), np.array([a]))
+        sol = solve_balance(drive, [f], [a])
         init = {"motor-velocity": sol.motor_velocity[0], "load-velocity": sol.load_velocity[0],
                 "shaft-twist": sol.shaft_twist[0]}
         g, secs = _baseline_case(drive, f, a, init, settle[j] * dt[j], settings.measure_steps * dt[j],
