@@ -22,8 +22,17 @@ all (frequency, amplitude) cases at once.
 A friction whose amplitude falls to the floor (``1e-8`` of the
 friction-free response) with the residual still pointing down is *stuck*:
 the describing-function equation has no moving solution (for pure Coulomb
-friction, ``Kt·n·U < 4 Fc/π`` at that frequency), and the amplitude is set
+friction, ``Kt·n·U < 4 Fc/π`` at any frequency), and the amplitude is set
 to 0 (infinite equivalent damping).
+
+Several solutions: at large amplitude the hardening spring bends the
+resonance over and the equations have up to three solutions in a band of
+frequencies (the jump phenomenon). Newton from the friction-free start may
+stall there; such cases are continued from the converged case of the same
+amplitude at the next lower frequency, in small geometric steps of frequency
+— the branch an upward sine sweep follows (with no converged case, from half
+the frequency). The sine-dwell simulation starts from this solution, so both
+methods report the same branch when it is stable.
 """
 
 from __future__ import annotations

@@ -28,9 +28,14 @@ Two methods
     Sine-dwell simulation (:mod:`.simulate`): all cases integrated together,
     started from the balance solution, settled, then the first harmonic taken
     over a whole number of periods. Also reports the distortion ``thd``: RMS of
-    everything in the output except its mean and fundamental (harmonics, and
-    any subharmonic or unsettled rest) relative to the fundamental's RMS —
-    where it is large, the describing-function hypothesis fails.
+    everything in the signal except its mean and fundamental (harmonics, and
+    any subharmonic or unsettled rest) relative to the fundamental's RMS, for
+    the output and the motor velocity, whichever is larger — where it is
+    large, the describing-function hypothesis fails. Where the harmonic
+    balance has several solutions (the jump of the hardening spring at large
+    amplitude), both methods follow the branch of an upward frequency sweep
+    (:mod:`.balance`), so those cases depend on their lower-frequency
+    neighbours in the grid; elsewhere every case is independent of the rest.
 """
 
 from __future__ import annotations
@@ -68,8 +73,11 @@ class DescribingFunctionMap:
         (convention ``exp(+jωt)``, like :class:`~drivefreq.FRF`); 0 where the
         drive is stuck.
     thd : ndarray, shape (n_a, n_f), or None
-        Distortion of the output (ratio, not percent; NaN where the output is
-        zero); None for ``method="balance"``.
+        Distortion (a ratio, not percent; NaN where the drive is stuck): the
+        larger of the output's and the motor velocity's (the signal at the
+        friction and in the servo loop; a filtered output such as the load
+        velocity can look clean while the hypothesis fails at the motor).
+        None for ``method="balance"``.
     method : {"balance", "simulate"}
     closed_loop : bool
         True for the velocity servo.

@@ -8,10 +8,10 @@ nonsmooth mechanics) with the friction law treated implicitly. With
 
     Δθ½  = Δθ + h (ωm − ωl)                       drift to the midpoint
     T_k  = spring(Δθ½);  i = sat(i_c(t + h))        forces at the midpoint
-    pm   = (Jm − h(Bm+c)) ωm + dt (Kt i − T_k + c ωl)
+    pm   = (Jm − h(Bm+c)) ωm + dt (Kt i − T_k + c ω̃l)      ω̃ = 1.5 ω − 0.5 ω_prev
     ωm'  = 0                                    if |pm| <= dt·Fs        (stick)
          = (pm − dt·F(|ωm|)·sgn pm) / (Jm + h(Bm+c))  otherwise        (slip)
-    (the same for the load with pl = (Jl − h(Bl+c)) ωl + dt (T_k + c ωm))
+    (the same for the load with pl = (Jl − h(Bl+c)) ωl + dt (T_k + c ω̃m))
     Δθ'  = Δθ½ + h (ωm' − ωl')                    drift to the end
 
 - The Coulomb term is the exact solution of the implicit step for the
@@ -34,6 +34,12 @@ nonsmooth mechanics) with the friction law treated implicitly. With
 Away from stick–slip events the step is second order; at events first order
 (an event is resolved to one step). The smooth dynamics are slow compared with
 the step (``ω·dt <= 0.02`` for the 60–90 rad/s drive modes at ``dt = 2e-4``).
+
+Sampled commands (:func:`simulate_records`) follow the test rig's
+convention: the command is the first-order hold of its samples, ramping from
+0 at ``t = −1/fs`` (where the state is the initial one) to the first sample;
+the internal step is ``1/(fs·m)`` with the smallest ``m`` keeping it at or
+below the drive's ``max_step_s``.
 
 Batching
 --------
