@@ -22,7 +22,7 @@ Base axis (:func:`get_nonlinear_axis` ``("base")``)
     4× its nominal value, the paper's "gain variations of 300 percent". The
     Coulomb torque then follows from the nominal condition
     ``B + sqrt(2/π)·Fc/σ_v = Bm`` with the preset's motor-velocity RMS σ_v at
-    the nominal level: ``Fc ≈ 0.149 N·m``, 1.5 % of the 9.85 N·m torque
+    the nominal level: ``Fc ≈ 0.166 N·m``, 1.7 % of the 9.85 N·m torque
     limit, so a 3 % sine still breaks the motor away (as in Fig. 9, whose
     lowest level is a few percent). No Stribeck term (the paper's model is
     viscous plus Coulomb).
@@ -33,7 +33,7 @@ Base axis (:func:`get_nonlinear_axis` ``("base")``)
 
     *Spring.* Cubic, ``k1·x + k3·x³``. ``k3`` makes the SIDF stiffness at the
     reference twist ``x_ref = (Jl/(Jm+Jl))·T_limit/k`` — the twist that passes
-    the load's share of a full-torque acceleration, 2.46 rad at the motor
+    the load's share of a full-torque acceleration, 2.48 rad at the motor
     (25 mrad at the base) — equal to ``1.96·k1``: the torsional frequency is
     then 40 % higher, the paper's largest shift. ``k1`` is set slightly
     below the preset's ``k`` so that the RIDF stiffness ``k1 + 3 k3 σ_x²`` at
@@ -44,9 +44,12 @@ Base axis (:func:`get_nonlinear_axis` ``("base")``)
     controls must utilize relatively low gains, to avoid excitation of drive
     system resonances"): rigid-body velocity bandwidth ``Kp·Kt/(Jm+Jl)`` =
     15 rad/s, a quarter of the 60 rad/s torsional mode. With it the
-    closed-loop torsional poles lie at 50–80 rad/s, inside Fig. 9's
-    60–1000 rad/s, and — as in the paper — lose damping and gain frequency
-    as the amplitude rises.
+    closed-loop torsional poles of the equivalent linear system move from
+    about 57 rad/s (ζ 0.37) at 10 % to 88 rad/s (ζ 0.22) at 100 % of the
+    limit, overlapping Fig. 9's 60–1000 rad/s, and — as in the paper — lose
+    damping and gain frequency as the amplitude rises. (A stiffer loop,
+    ``Kp >= 0.1``, holds the motor so firmly that the friction no longer
+    matters to those poles and the trend reverses.)
 """
 
 from __future__ import annotations
