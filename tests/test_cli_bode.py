@@ -20,66 +20,114 @@ def run(capsys, *args):
 
 
 @pytest.fixture(scope="module")
-def default_report(tmp_path_factory):
-    """The default report, written once into a fresh current directory."""
-    cwd = tmp_path_factory.mktemp("cwd")
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        code = main(["--quiet", "bode", "--axis", "base"])
-    finally:
-        os.chdir(old)
-    assert code == 0
-    return cwd / "drivefreq-base.html"
+def default_runs(tmp_path_factory):
+    """The main job run twice with the same arguments, as a user runs it, each in a fresh current directory."""
+    runs = []
+    for k, extra in enumerate((["--verbose"], ["--verbose"])):
+        cwd = tmp_path_factory.mktemp(f"cwd{k}")
+        old = os.getcwd()
+        os.chdir(cwd)
+        try:
+            import contextlib
+            import io
+
+            out, err = io.StringIO(), io.StringIO()
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                code = main(["bode", "--axis", "base", "--seed", "3", *extra])
+        finally:
+            os.chdir(old)
+        runs.append({"code": code, "out": out.getvalue(), "err": err.getvalue(), "cwd": cwd,
+                     "file": cwd / "drivefreq-base.html"})
+    return runs
 
 
-def test_bode_writes_drivefreq_axis_html_in_the_current_directory(default_report):
-    assert default_report.is_file()
-    assert default_report.name == "drivefreq-base.html"
+@pytest.fixture()
+def light(monkeypatch):
+    """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
+    import drivefreq.report.job as job
+
+    monkeypatch.setattr(job, "default_measurement", lambda axis, seed=0, progress=None: ([], "no test"))
+    monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 
-def test_default_report_is_under_3_mb_and_self_contained(default_report):
-    assert default_report.stat().st_size < 3_000_000
-    s = parse(default_report.read_text(encoding="utf-8"))
+def test_bode_writes_drivefreq_axis_html_in_the_current_directory(default_runs):
+    run0 = default_runs[0]
+    assert run0["code"] == 0, run0["err"]
+    assert run0["file"].is_file()
+    assert run0["out"].strip().splitlines()[-1] == "drivefreq-base.html"  # the path, printed at the end
+
+
+def test_default_report_is_under_3_mb_and_self_contained(default_runs):
+    f = default_runs[0]["file"]
+    assert f.stat().st_size < 3_000_000
+    s = parse(f.read_text(encoding="utf-8"))
     assert s.external_references() == [] and s.scripts == 0
     assert all(n == 1 for n in s.figures.values()) and s.svg_outside_figures == 0
 
 
-def test_bode_prints_the_path_at_the_end_and_stage_times_with_verbose(capsys, tmp_path):
-    out_file = tmp_path / "r.html"
-    code, out, err = run(capsys, "bode", "--axis", "base", "--out", str(out_file), "--verbose")
-    assert code == 0
-    assert out.strip().splitlines()[-1] == str(out_file)
+def test_verbose_prints_the_time_of_each_stage(default_runs):
+    err = default_runs[0]["err"]
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
     names = [n.strip() for n, _ in stages]
-    assert names[-1] == "total" and {"model", "html", "write"} <= set(names)
+    assert names[-1] == "total" and {"model", "sections", "html", "write"} <= set(names)
     parts = sum(float(t) for n, t in stages if n.strip() != "total")
     total = float(stages[-1][1])
-    # the stages cover the command: their sum is the total up to rounding (0.01 s per printed stage)
+    # the stages cover the command: their sum is the total up to rounding (0.005 s per printed stage)
     assert parts <= total + 0.01 * len(stages)
+    assert total > 0.5 * parts
 
 
-def test_bode_is_silent_on_stderr_without_verbose(capsys, tmp_path):
+def test_without_verbose_nothing_goes_to_stderr(capsys, tmp_path, light):
     code, out, err = run(capsys, "bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
-    assert code == 0 and err == ""
+    assert code == 0 and err == "" and out.strip() == str(tmp_path / "r.html")
 
 
-def test_same_seed_gives_byte_identical_report(capsys, tmp_path):
-    a, b = tmp_path / "a.html", tmp_path / "b.html"
-    assert run(capsys, "bode", "--axis", "base", "--seed", "3", "--out", str(a))[0] == 0
-    assert run(capsys, "bode", "--axis", "base", "--seed", "3", "--out", str(b))[0] == 0
-    ta, tb = a.read_text(encoding="utf-8"), b.read_text(encoding="utf-8")
-    # the command line (with its --out) is part of the provenance: compare with it normalized
-    assert ta.replace(str(a), "OUT") == tb.replace(str(b), "OUT")
+def test_same_seed_gives_a_byte_identical_report(default_runs):
+    a, b = (r["file"].read_bytes() for r in default_runs)
+    assert a == b
 
 
-def test_bode_report_names_the_command_line(capsys, tmp_path):
+def test_bode_report_names_the_command_line_and_seed(default_runs):
+    text = default_runs[0]["file"].read_text(encoding="utf-8")
+    assert "drivefreq bode --axis base --seed 3 --verbose" in text
+
+
+def test_a_different_seed_gives_different_data(capsys, tmp_path, default_runs):
+    pytest.importorskip("drivefreq.measure")
     out_file = tmp_path / "r.html"
-    run(capsys, "bode", "--axis", "base", "--out", str(out_file), "--seed", "4")
-    assert f"drivefreq bode --axis base --out {out_file} --seed 4" in out_file.read_text(encoding="utf-8")
+    assert run(capsys, "--quiet", "bode", "--axis", "base", "--seed", "4", "--out", str(out_file))[0] == 0
+
+    def bode_figure(text):
+        m = re.search(r'<figure id="bode-motor-velocity-current">.*?</figure>', text, flags=re.S)
+        assert m, "no motor-side Bode figure"
+        return m.group(0)
+
+    a = bode_figure(default_runs[0]["file"].read_text(encoding="utf-8"))
+    b = bode_figure(out_file.read_text(encoding="utf-8"))
+    assert a != b  # the simulated measurement (and so its curve) depends on the seed
 
 
-def test_bode_with_an_effect_shows_it_in_the_transfer_function(capsys, tmp_path):
+def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch):
+    pytest.importorskip("drivefreq.measure")
+    pytest.importorskip("drivefreq.analysis")
+    import drivefreq.analysis.compare as comparison
+    from drivefreq.errors import FitError
+
+    def no_convergence(*a, **k):
+        raise FitError("the two-inertia fit did not converge from 12 starts")
+
+    monkeypatch.setattr(comparison, "compare", no_convergence)
+    out_file = tmp_path / "r.html"
+    code, out, err = run(capsys, "bode", "--axis", "base", "--out", str(out_file))
+    assert code == 1 and len(err.strip().splitlines()) == 1
+    assert "comparison: the two-inertia fit did not converge" in err and str(out_file) in err
+    assert out.strip() == str(out_file)
+    text = out_file.read_text(encoding="utf-8")
+    assert "the comparison failed: the two-inertia fit did not converge" in text
+    assert "errors" not in parse(text).sections
+
+
+def test_bode_with_an_effect_shows_it_in_the_transfer_function(capsys, tmp_path, light):
     out_file = tmp_path / "r.html"
     code, _, err = run(capsys, "bode", "--axis", "base", "--effect", "time-delay:delay_s=0.002",
                        "--out", str(out_file))
@@ -87,7 +135,7 @@ def test_bode_with_an_effect_shows_it_in_the_transfer_function(capsys, tmp_path)
     assert "exp(−s·0.002 s)" in out_file.read_text(encoding="utf-8")
 
 
-def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(capsys, tmp_path):
+def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(capsys, tmp_path, light):
     out_file = tmp_path / "r.html"
     code, _, err = run(capsys, "bode", "--axis", "base", "--model", "first-order", "--out", str(out_file))
     assert code == 0, err
@@ -143,7 +191,7 @@ def test_bode_failure_in_a_computation_is_exit_1(capsys, tmp_path, monkeypatch):
     assert not (tmp_path / "r.html").exists()
 
 
-def test_bode_open_hands_the_file_to_the_browser(capsys, tmp_path, monkeypatch):
+def test_bode_open_hands_the_file_to_the_browser(capsys, tmp_path, monkeypatch, light):
     import webbrowser
 
     opened = []
@@ -153,7 +201,7 @@ def test_bode_open_hands_the_file_to_the_browser(capsys, tmp_path, monkeypatch):
     assert code == 0 and opened == [out_file.resolve().as_uri()]
 
 
-def test_default_name_is_made_safe_for_odd_axis_names(capsys, tmp_path, monkeypatch):
+def test_default_name_is_made_safe_for_odd_axis_names(capsys, tmp_path, monkeypatch, light):
     axes = tmp_path / "axes.toml"
     axes.write_text('[axes."gantry/x y"]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
                     'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
