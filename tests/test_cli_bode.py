@@ -110,7 +110,7 @@ def test_a_different_seed_gives_different_data(capsys, tmp_path, default_runs):
 def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch):
     pytest.importorskip("drivefreq.measure")
     pytest.importorskip("drivefreq.analysis")
-    import drivefreq.analysis.compare as comparison
+    import drivefreq.analysis as comparison
     from drivefreq.errors import FitError
 
     def no_convergence(*a, **k):

@@ -289,7 +289,7 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     ladder = None
     if measurements:
         if _available("drivefreq.analysis"):
-            from ..analysis.compare import compare
+            from ..analysis import compare
 
             structure, add = _compare_args(model)
             with timer.stage("comparison"):
