@@ -354,7 +354,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
 
     def on_stage(st: Any) -> None:
         if verbose:
-            click.echo(f"  {st.name:<24} {st.seconds:6.2f} s", err=True)
+            click.echo(f"  {st.name:<32} {st.seconds:6.2f} s", err=True)
 
     timer = StageTimer(on_stage=on_stage)
     timer.record("import report modules", time.perf_counter() - t_start)
@@ -373,7 +373,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
     with timer.stage("write"):
         written = write_html(out_path, text, inputs=inputs)
     if verbose:
-        click.echo(f"  {'total':<24} {time.perf_counter() - t_start:6.2f} s", err=True)
+        click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)
     click.echo(str(written))
     if open_browser:
         import webbrowser

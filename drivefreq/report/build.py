@@ -45,7 +45,7 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
                  describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
                  sway_yaw: Any = None, four_dof: Any = None,
                  mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                 omitted: Sequence[tuple[str, str]] = (),
+                 omitted: Sequence[tuple[str, str]] = (), prebuilt: Sequence[Section] = (),
                  input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
                  notes: Sequence[str] = (), title: str | None = None) -> Report:
     """A :class:`Report` from result objects.
@@ -75,6 +75,9 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         model's when given).
     omitted : sequence of (section, reason)
         Sections left out and why (listed in the summary).
+    prebuilt : sequence of Section
+        Sections 5 or 6 already built (e.g. in another process); used as they
+        are instead of building them from *describing* / *four_dof*.
     input_files : sequence of paths
         Files the report was made from; hashed (sha256) into the provenance.
     command : str
@@ -131,11 +134,19 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         sections.append(errors_section(steps[0].fit, bands, final=steps[-1].fit))
         sections.append(missing_section(ladder, measurements))
         verdict = make_verdict(ladder)
-    if describing is not None:
+    pre = {s.id: s for s in prebuilt}
+    unknown = sorted(set(pre) - {"describing", "structural"})
+    if unknown:
+        raise ParameterError(f"prebuilt sections must be 'describing' or 'structural', got {', '.join(unknown)}")
+    if "describing" in pre:
+        sections.append(pre["describing"])
+    elif describing is not None:
         from .section_describing import describing_section
 
         sections.append(describing_section(describing, nonlinear_drive, description=nonlinear_description))
-    if four_dof is not None:
+    if "structural" in pre:
+        sections.append(pre["structural"])
+    elif four_dof is not None:
         from .section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))

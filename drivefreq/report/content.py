@@ -116,6 +116,11 @@ class Section:
             raise ParameterError(f"section id={self.id!r} must be one of {', '.join(SECTION_IDS)}")
         object.__setattr__(self, "context", MappingProxyType(dict(self.context)))
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the read-only context view does not pickle; rebuild from a plain dict
+        # (sections are built in a worker process by drivefreq.report.job)
+        return (_section, (self.id, self.title, self.lead, dict(self.context)))
+
     @property
     def template(self) -> str:
         return f"section_{self.id}.html.j2"
@@ -130,6 +135,10 @@ class Section:
             elif isinstance(value, (list, tuple)):
                 out += [x for x in value if isinstance(x, Figure)]
         return tuple(out)
+
+
+def _section(id: str, title: str, lead: str, context: dict[str, Any]) -> Section:
+    return Section(id=id, title=title, lead=lead, context=context)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

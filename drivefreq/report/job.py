@@ -223,6 +223,80 @@ def _structural(axis: Any) -> tuple[Any, Any]:
     return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)
 
 
+def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+    """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
+
+    They depend only on the axis (not on the measurement), so
+    :func:`bode_report` builds them in a second process while the first
+    simulates the test and runs the comparison.
+    """
+    sections: list[Any] = []
+    omitted: list[tuple[str, str]] = []
+    times: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    if _available("drivefreq.nonlinear"):
+        dfmap, drive, desc = default_describing(axis)
+        if dfmap is None:
+            omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
+        else:
+            from .section_describing import describing_section
+
+            sections.append(describing_section(dfmap, drive, description=desc))
+    else:
+        omitted.append(("Describing functions", "the nonlinear drive models (drivefreq.nonlinear) are not in "
+                                                "this installation"))
+    times.append(("describing functions", time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    sway_yaw, four_dof = _structural(axis)
+    if four_dof is None:
+        from ..models.four_dof import FOUR_DOF_AXES
+
+        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
+                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
+    else:
+        from .section_structural import structural_section
+
+        sections.append(structural_section(sway_yaw, four_dof))
+    times.append(("structural modes", time.perf_counter() - t0))
+    return sections, omitted, times
+
+
+class _Side:
+    """:func:`side_sections` in a second (spawned) process, or inline when that cannot start."""
+
+    def __init__(self, axis: Any, parallel: bool) -> None:
+        self._axis = axis
+        self._future = None
+        self._pool = None
+        if parallel:
+            try:
+                import multiprocessing
+                from concurrent.futures import ProcessPoolExecutor
+
+                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+                self._future = self._pool.submit(side_sections, axis)
+            except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: do it inline
+                self._shutdown()
+
+    def _shutdown(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
+        self._future = None
+
+    @property
+    def parallel(self) -> bool:
+        return self._future is not None
+
+    def result(self) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+        if self._future is None:
+            return side_sections(self._axis)
+        try:
+            return self._future.result()
+        finally:
+            self._shutdown()
+
+
 def _compare_args(model: Any) -> tuple[str, list[str]]:
     """The analysis structure name and the effects to add for the model under test."""
     from ..models.effects import format_effect
@@ -234,7 +308,8 @@ def _compare_args(model: Any) -> tuple[str, list[str]]:
 
 def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
-                timer: StageTimer | None = None, progress: ProgressFactory | None = None) -> BodeJob:
+                timer: StageTimer | None = None, progress: ProgressFactory | None = None,
+                parallel: bool = True) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -262,6 +337,10 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     progress : callable, optional
         ``progress(label)`` → context manager yielding a ``(done, total)``
         callback, for the long stages.
+    parallel : bool
+        Build sections 5 and 6 in a second process (:func:`side_sections`)
+        while this one simulates and compares; the report is the same either
+        way. Their stage times are then reported with "(parallel)".
 
     Raises
     ------
@@ -277,6 +356,9 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     failures: list[str] = []
     with timer.stage("model"):
         model = axis.model if model is None else model
+        # a second process pays off only when this one has a test to simulate or a comparison to run
+        side = _Side(axis, parallel and (bool(data) or _available("drivefreq.measure")))
+        sway_yaw, four_dof = _structural(axis)  # cheap; the summary lists their modes
     measurements = list(data)
     if not measurements:
         if _available("drivefreq.measure"):
@@ -301,26 +383,14 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         else:
             omitted.append(("Where the model fails; What is missing",
                             "the comparison (drivefreq.analysis) is not in this installation"))
-    dfmap = drive = None
-    nl_desc = ""
-    if _available("drivefreq.nonlinear"):
-        with timer.stage("describing functions"), _bar(progress, "describing functions") as cb:
-            dfmap, drive, nl_desc = default_describing(axis, progress=cb)
-        if dfmap is None:
-            omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
-    else:
-        omitted.append(("Describing functions", "the nonlinear drive models (drivefreq.nonlinear) are not in "
-                                                "this installation"))
-    with timer.stage("structural models"):
-        sway_yaw, four_dof = _structural(axis)
-    if four_dof is None:
-        from ..models.four_dof import FOUR_DOF_AXES
-
-        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
-                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
+    in_parallel = side.parallel
+    with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
+        prebuilt, side_omitted, side_times = side.result()
+    if in_parallel:
+        for name, seconds in side_times:
+            timer.record(f"{name} (parallel)", seconds)
     with timer.stage("sections"):
-        report = build_report(axis, model=model, measurements=measurements, ladder=ladder,
-                              describing=dfmap, nonlinear_drive=drive, nonlinear_description=nl_desc,
-                              sway_yaw=sway_yaw, four_dof=four_dof, omitted=omitted,
+        report = build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
+                              four_dof=four_dof, omitted=omitted + side_omitted, prebuilt=prebuilt,
                               input_files=data_files, command=command, seed=None if data else seed, notes=notes)
     return BodeJob(report=report, failures=tuple(failures))

@@ -1,0 +1,49 @@
+"""The bode job: stage timer, sections built in a second process, prebuilt sections."""
+
+from __future__ import annotations
+
+import pytest
+
+from drivefreq import get_axis
+from drivefreq.errors import ParameterError
+
+pytest.importorskip("drivefreq.report")
+from drivefreq.report import build_report, render_html  # noqa: E402
+from drivefreq.report.job import StageTimer, _Side, bode_report, side_sections  # noqa: E402
+
+
+def test_sections_built_in_a_second_process_equal_those_built_inline():
+    axis = get_axis("base")
+    side = _Side(axis, parallel=True)
+    assert side.parallel
+    remote = side.result()
+    local = side_sections(axis)
+    assert [s.id for s in remote[0]] == [s.id for s in local[0]]
+    assert remote[1] == local[1]
+    for a, b in zip(remote[0], local[0]):
+        assert [f.svg for f in a.figures] == [f.svg for f in b.figures]  # deterministic across processes
+    assert not side.parallel  # the worker process is gone after the result
+
+
+def test_prebuilt_sections_are_used_as_given_and_others_rejected():
+    axis = get_axis("base")
+    sections, _, _ = side_sections(axis)
+    structural = [s for s in sections if s.id == "structural"]
+    rep = build_report(axis, prebuilt=structural)
+    assert rep.section("structural") is structural[0]
+    summary = rep.section("summary")
+    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing' or 'structural', got summary"):
+        build_report(axis, prebuilt=[summary])
+
+
+def test_bode_report_times_every_stage_and_rejects_a_bad_seed():
+    timer = StageTimer()
+    job = bode_report(get_axis("wrist-twist"), timer=timer, parallel=False)
+    names = [t.name for t in timer.times]
+    assert names[0] == "model" and names[-1] == "sections"
+    assert all(t.seconds >= 0 for t in timer.times)
+    assert abs(timer.total_s - sum(t.seconds for t in timer.times)) < 1e-12
+    assert "<svg" in render_html(job.report)
+    for bad in (-1, 1.5, True, "3"):
+        with pytest.raises(ParameterError, match="seed=.* must be an integer >= 0"):
+            bode_report(get_axis("wrist-twist"), seed=bad)
