@@ -51,3 +51,47 @@ def test_velocity_loop_pi_design_meets_its_crossover():
     _, _, _, wc = control.margin(c * plant)
     # |C P(j wc)| = 1 by construction; margin() finds the crossover by root finding (1e-6 relative)
     assert abs(wc / (2 * 3.141592653589793) - 5.0) < 1e-3
+
+
+def _needs(*modules: str) -> None:
+    for m in modules:
+        pytest.importorskip(m)
+
+
+def test_base_axis_bode_example_writes_the_report(tmp_path):
+    _needs("drivefreq.measure", "drivefreq.analysis", "drivefreq.nonlinear")
+    out = tmp_path / "r.html"
+    text = run_example("base_axis_bode.py", "--out", str(out), cwd=tmp_path).stdout
+    assert out.is_file() and out.stat().st_size < 3_000_000
+    assert "6. 7 sections" in text  # all seven sections: nothing is missing for the base axis
+
+
+def test_hidden_effect_walkthrough_finds_the_hidden_mode_and_the_error_falls():
+    _needs("drivefreq.measure", "drivefreq.analysis")
+    text = run_example("hidden_effect_walkthrough.py", "--f-hz", "14").stdout
+    lines = text.splitlines()
+    top = next(ln for ln in lines if ln.strip().startswith("1. ") and "chi2/line" in ln)
+    assert "structural-mode" in top and "(suggested)" in top  # the top-ranked candidate is the hidden mode
+    fitted_f = float(top.split("structural mode at")[1].split("Hz")[0])
+    assert abs(fitted_f - 14.0) < 0.5  # found near the 14 Hz hidden in the truth plant
+    final = next(ln for ln in lines if ln.startswith("4. "))
+    before, after = (float(x) for x in final.split("chi2 per line")[1].split(",")[0].split("->"))
+    # the hidden mode explains the data: the error falls by more than 10x, to the noise level
+    assert after < before / 10 and "within noise" in final
+
+
+def test_real_bench_example_runs_or_skips_cleanly(tmp_path):
+    out = tmp_path / "bench.html"
+    data = ROOT.parent / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+    if data.is_file():
+        _needs("drivefreq.measure", "drivefreq.analysis")
+    proc = run_example("real_bench.py", "--out", str(out), cwd=tmp_path)
+    if not data.is_file():
+        assert proc.stdout.startswith("skipped:")
+        return
+    assert out.is_file() and "3. report ->" in proc.stdout
+
+
+def test_real_bench_example_skips_when_the_data_are_missing(tmp_path):
+    proc = run_example("real_bench.py", "--data", str(tmp_path / "missing.mat"), cwd=tmp_path)
+    assert proc.stdout.startswith("skipped:") and "missing.mat" in proc.stdout
