@@ -333,12 +333,15 @@ def _command_line(ctx: click.Context) -> str:
                    "time-delay:delay_s=0.002 (s), current-loop-lag:fc_hz=200 (Hz). Repeatable.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed (integer >= 0) of the simulated default measurement; same seed, same report.")
+@click.option("--ladder", "refine", is_flag=True,
+              help="Refine the model greedily (add the top suggestion, refit, repeat) until it is within noise; "
+                   "slower. Default: fit once and rank the suggestions.")
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
 @axes_file_option
 @click.pass_context
 def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: tuple[Path, ...],
-             model_name: str | None, effect_specs: tuple[str, ...], seed: int, open_browser: bool,
+             model_name: str | None, effect_specs: tuple[str, ...], seed: int, refine: bool, open_browser: bool,
              verbose: bool, axes_file: Path | None) -> None:
     """Write the self-contained HTML Bode report of an axis.
 
@@ -365,7 +368,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
         inputs = list(data_files) + ([axes_file] if axes_file is not None else [])
         check_output_path(out_path, inputs=inputs)
         data = _read_frf_files(data_files)
-    job = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed,
+    job = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed, refine=refine,
                       command=_command_line(ctx), timer=timer,
                       progress=lambda label: _progress(ctx, label))
     with timer.stage("html"):

@@ -10,8 +10,8 @@
    on the simulated test rig (:mod:`drivefreq.measure`) at two levels, H1
    estimates of motor velocity and load angle with coherence and
    uncertainty (:data:`DEFAULT_TEST`);
-3. *comparison* — fit, failing bands and the greedy model ladder
-   (:func:`drivefreq.analysis.compare`);
+3. *comparison* — fit, failing bands, ranked suggestions (and, with
+   ``refine=True``, the greedy model ladder; :func:`drivefreq.analysis.compare`);
 4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
    simulation, with distortion (:data:`DEFAULT_DESCRIBING`);
 5. *structural models* — the sway/yaw and four-DOF models of the axis;
@@ -309,7 +309,7 @@ def _compare_args(model: Any) -> tuple[str, list[str]]:
 def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                parallel: bool = True) -> BodeJob:
+                refine: bool = False, parallel: bool = True) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -337,6 +337,11 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     progress : callable, optional
         ``progress(label)`` → context manager yielding a ``(done, total)``
         callback, for the long stages.
+    refine : bool
+        Let the model ladder add the top suggestion until the model is within
+        noise (:func:`drivefreq.analysis.compare` with ``refine=True``;
+        slower). Default: fit, diagnose and show the ranked suggestions, the
+        top one as the next rung of the ladder.
     parallel : bool
         Build sections 5 and 6 in a second process (:func:`side_sections`)
         while this one simulates and compares; the report is the same either
@@ -376,7 +381,7 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
             structure, add = _compare_args(model)
             with timer.stage("comparison"):
                 try:
-                    ladder = compare(measurements, structure, add=add, refine=True).ladder
+                    ladder = compare(measurements, structure, add=add, refine=refine).ladder
                 except FitError as exc:
                     failures.append(f"comparison: {exc}")
                     omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))

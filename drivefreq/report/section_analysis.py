@@ -150,33 +150,46 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
                   rows=tuple(added_rows), numeric=(False, False, False, True, True, False))
     diag = ladder.diagnosis
     cand_rows = []
-    for s in getattr(diag, "candidates", ()):
-        cand_rows.append((s.effect, s.description, f"{fmt(s.chi2_before, 3)} → {fmt(s.chi2_after, 3)}",
-                          f"{fmt(s.rms_db_before, 3)} → {fmt(s.rms_db_after, 3)}", fmt(s.delta_criterion, 3),
-                          "yes" if s.earns_place else f"no: {s.remark}" if getattr(s, "remark", "") else "no"))
-    candidates = Table(columns=("effect", "fitted", "χ² per line", "RMS (dB)", f"Δ{diag.criterion.upper()}",
-                                "earns its place"),
-                       rows=tuple(cand_rows), numeric=(False, False, True, True, True, False))
+    for rank, c in enumerate(getattr(diag, "candidates", ()), start=1):
+        params = "; ".join(
+            f"{k} = {fmt(val, 4)}" + ("" if c.stds.get(k) is None else f" ± {fmt(c.stds[k], 2)}")
+            for k, val in c.parameters.items())
+        cand_rows.append((str(rank), c.effect, c.description, params or "—",
+                          f"{fmt(c.chi2_before, 3)} → {fmt(c.chi2_after, 3)}",
+                          f"{fmt(c.rms_db_before, 3)} → {fmt(c.rms_db_after, 3)}", fmt(c.delta_criterion, 3),
+                          "suggested" if c.earns_place else (f"no: {c.remark}" if getattr(c, "remark", "") else "no")))
+    candidates = Table(columns=("rank", "effect", "fitted", "parameters", "χ² per line", "RMS (dB)",
+                                f"Δ{diag.criterion.upper()}", "verdict"),
+                       rows=tuple(cand_rows), numeric=(True, False, False, False, True, True, True, False),
+                       caption=(f"Every candidate effect added in turn to the {steps[-1].model} model and refitted, "
+                                f"ranked by the change of the information criterion ({diag.criterion.upper()}, "
+                                "negative is better); suggested only if it earns its place."))
+    for c in getattr(diag, "suggestions", ()):
+        if c.explanation and c.effect not in [e for e, _ in explanations]:
+            explanations.append((c.effect, c.explanation))
     threshold = steps[-1].fit.statistics.chi2_threshold
-    labels = [s.model if i == 0 else f"+ {s.added}" for i, s in enumerate(steps)]
-    figures = [ladder_figure("missing-ladder", list(zip(labels, [s.fit.statistics.chi2_per_line for s in steps])),
+    rungs = [(s.model if i == 0 else f"+ {s.added}", s.fit) for i, s in enumerate(steps)]
+    top = diag.suggestions[0] if getattr(diag, "suggestions", ()) else None
+    if top is not None:
+        rungs.append((f"+ {top.effect} (suggested)", top.fit))
+    figures = [ladder_figure("missing-ladder", [(lab, f.statistics.chi2_per_line) for lab, f in rungs],
                              threshold=threshold, caption=(
-        "χ² per line of each step of the model ladder (logarithmic): each step adds one effect and refits "
-        "everything. Below the dashed line the model explains the measurement within its noise."))]
-    if measurements and len(steps) > 1:
+        "χ² per line of each rung of the model ladder (logarithmic): each rung adds one effect and refits "
+        "everything; the last rung is the top suggestion when one earns its place. Below the dashed line the "
+        "model explains the measurement within its noise."))]
+    if measurements and len(rungs) > 1:
         frf = measurements[0]
         pos = frf.f_hz[frf.f_hz > 0]
         grid_f = np.logspace(np.log10(pos[0]), np.log10(pos[-1]), 400)
-        curves = [(f"step {i}: {lab}", fitted_curve(s.fit, frf, grid_f)) for i, (lab, s) in enumerate(zip(labels,
-                                                                                                        steps))]
+        curves = [(f"{i}: {lab}", fitted_curve(f, frf, grid_f)) for i, (lab, f) in enumerate(rungs)]
         figures.append(bode_figure("missing-steps", models=curves, measurements=[(measurement_label(frf, 0), frf)],
-                                   caption=(f"{channel_label(frf)}: the fitted model of every ladder step against "
+                                   caption=(f"{channel_label(frf)}: the fitted model of every rung against "
                                             "the measurement.")))
     lead = ("What the model lacks: effects are added one at a time, the whole model is refitted, and an effect "
             "stays only if it lowers the error by more than its extra parameters are worth.")
     return Section(id="missing", title="What is missing", lead=lead, context={
         "added": added, "explanations": explanations, "candidates": candidates, "figures": figures,
-        "message": diag.message, "stopped": ladder.stopped,
+        "message": diag.message, "stopped": ladder.stopped, "greedy": any(s.how == "greedy" for s in steps),
         "final": steps[-1].model})
 
 
@@ -189,16 +202,21 @@ def verdict(ladder: Any) -> dict[str, str]:
     text = (f"The {first.structure} model {'explains' if ok else 'does not explain'} the measurement within its "
             f"noise: χ² per line {fmt(st.chi2_per_line, 3)} (within noise up to {fmt(st.chi2_threshold, 3)}), "
             f"RMS error {fmt(st.rms_db, 2)} dB and {fmt(st.rms_deg, 2)}°.")
+    parts = []
     if len(steps) > 1:
-        effect = _effect_of(steps[1])
-        what = effect.describe() if effect is not None and hasattr(effect, "describe") else steps[1].added
         sl = last.statistics
-        suggestion = (f"Top suggestion: add {steps[1].added} ({what}). After {len(steps) - 1} step(s) the "
-                      f"{last.structure} model reaches χ² per line {fmt(sl.chi2_per_line, 3)}"
-                      f"{' — within noise' if sl.within_noise else ''}.")
-    else:
-        suggestion = ladder.diagnosis.message
-    return {"kind": "ok" if ok else "bad", "text": text, "suggestion": suggestion}
+        added = ", ".join(s.added for s in steps[1:] if s.added)
+        parts.append(f"With {added} added, the {last.structure} model reaches χ² per line "
+                     f"{fmt(sl.chi2_per_line, 3)}{' — within noise' if sl.within_noise else ''}.")
+    sugg = getattr(ladder.diagnosis, "suggestions", ())
+    if sugg:
+        top = sugg[0]
+        parts.append(f"Top suggestion: add {top.effect} ({top.description}): χ² per line "
+                     f"{fmt(top.chi2_before, 3)} → {fmt(top.chi2_after, 3)}, RMS {fmt(top.rms_db_before, 2)} → "
+                     f"{fmt(top.rms_db_after, 2)} dB.")
+    elif not last.statistics.within_noise:
+        parts.append(ladder.diagnosis.message)
+    return {"kind": "ok" if ok else "bad", "text": text, "suggestion": " ".join(parts)}
 
 
 def fitted_parameter_rows(fit: Any, *, preset: Mapping[str, float] | None = None) -> list[tuple[str, ...]]:
