@@ -9,20 +9,23 @@ from drivefreq.errors import ParameterError
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.report import build_report, render_html  # noqa: E402
-from drivefreq.report.job import StageTimer, _Side, bode_report, side_sections  # noqa: E402
+from drivefreq.report.job import StageTimer, _Worker, bode_report, side_sections  # noqa: E402
 
 
 def test_sections_built_in_a_second_process_equal_those_built_inline():
     axis = get_axis("base")
-    side = _Side(axis, parallel=True)
-    assert side.parallel
-    remote = side.result()
+    worker = _Worker(True)
+    assert worker.parallel
+    try:
+        remote = worker.submit(side_sections, axis).result()
+    finally:
+        worker.close()
     local = side_sections(axis)
     assert [s.id for s in remote[0]] == [s.id for s in local[0]]
     assert remote[1] == local[1]
     for a, b in zip(remote[0], local[0]):
         assert [f.svg for f in a.figures] == [f.svg for f in b.figures]  # deterministic across processes
-    assert not side.parallel  # the worker process is gone after the result
+    assert not worker.parallel  # closed
 
 
 def test_prebuilt_sections_are_used_as_given_and_others_rejected():

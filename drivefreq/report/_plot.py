@@ -98,21 +98,39 @@ def limits_from_lines(ax: Any, margin: float = 0.06) -> None:
     ax.set_ylim(lo - pad, hi + pad)
 
 
+def legend_columns(fig: Any, labels: Sequence[str], ncols: int) -> int:
+    """Columns so that a one-row-per-``ncols`` legend fits the figure width.
+
+    Entry width estimated as the handle (0.55 in) plus 0.065 in per
+    character at the 8.5 pt legend font plus 0.3 in of spacing (measured on
+    DejaVu Sans; generous, so the legend never runs off the figure).
+    """
+    width = fig.get_size_inches()[0] - 0.3
+    widest = max((0.55 + 0.065 * len(lab) + 0.3) for lab in labels)
+    return max(1, min(ncols, len(labels), int(width // widest)))
+
+
+def legend_rows(labels_count: int, longest: int, width_in: float = 9.0, ncols: int = 4) -> int:
+    """Rows the legend will take (for reserving the margin): see :func:`legend_columns`."""
+    per_row = max(1, min(ncols, int((width_in - 0.3) // (0.55 + 0.065 * longest + 0.3))))
+    return -(-labels_count // per_row)
+
+
 def legend_top(fig: Any, ax: Any, *, ncols: int = 4, handles: Any = None, labels: Any = None) -> None:
     """The legend of *ax* in the figure's top margin, centred, outside every axes."""
     if handles is None:
         handles, labels = ax.get_legend_handles_labels()
     if labels:
-        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0), ncols=min(len(labels), ncols),
-                   frameon=False, borderaxespad=0.3)
+        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0),
+                   ncols=legend_columns(fig, labels, ncols), frameon=False, borderaxespad=0.3)
 
 
 def legend_bottom(fig: Any, ax: Any, *, ncols: int = 4) -> None:
     """The legend of *ax* in the figure's bottom margin, below the x label."""
     handles, labels = ax.get_legend_handles_labels()
     if labels:
-        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncols=min(len(labels), ncols),
-                   frameon=False, borderaxespad=0.3)
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.0),
+                   ncols=legend_columns(fig, labels, ncols), frameon=False, borderaxespad=0.3)
 
 
 def mark_modes(ax: Any, modes: Sequence[Any], *, label: bool) -> None:

@@ -26,7 +26,7 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MEAS_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_top, limits_from_lines, phase_axis
+from ._plot import MEAS_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
 from ._svg import render_svg
 from .content import Figure
 
@@ -105,8 +105,10 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
     with_coh = any(m.coherence is not None for _, m in measurements)
     reference = models[0][1] if models else None
     f_lo, f_hi = f_range([c[1] for c in curves])
-    n_labels = len(models) + 2 * len(measurements)
-    top = 0.3 + 0.22 * ((n_labels + 3) // 4)
+    band_label = "shaded: 95 % confidence band"
+    labels = [c[0] for c in curves] + ([band_label] if any(m.uncertainty() is not None for _, m in measurements)
+                                        else [])
+    top = 0.3 + 0.22 * legend_rows(len(labels), max(len(x) for x in labels))
 
     def draw(fig: Any) -> None:
         ratios = [3, 2, 1.1] if with_coh else [3, 2]
@@ -120,8 +122,7 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
             if std is not None:
                 s = BAND_SIGMA * np.asarray(std) / np.sqrt(2.0)
                 lo = np.where(mag - s > 0, mag - s, mag * 1e-3)
-                ax_mag.fill_between(frf.f_hz, db(lo), db(mag + s), color=color, alpha=0.2, linewidth=0,
-                                    label=f"{label}: 95 % band")
+                ax_mag.fill_between(frf.f_hz, db(lo), db(mag + s), color=color, alpha=0.2, linewidth=0)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     dph = np.degrees(np.minimum(s / mag, np.pi))
                 ax_ph.fill_between(frf.f_hz, ph - dph, ph + dph, color=color, alpha=0.2, linewidth=0)
@@ -147,7 +148,13 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
         for ax in axes:
             hz_axis(ax, f_lo, f_hi)
         axes[-1].set_xlabel("frequency (Hz)")
-        legend_top(fig, ax_mag)
+        handles, names = ax_mag.get_legend_handles_labels()
+        if band_label in labels:
+            from matplotlib.patches import Patch
+
+            handles.append(Patch(facecolor="#9aa3ad", alpha=0.35, linewidth=0))
+            names.append(band_label)
+        legend_top(fig, ax_mag, handles=handles, labels=names)
 
     height = (6.2 if with_coh else 5.0) + top - 0.35
     svg = render_svg(draw, key=key, label=f"Bode plot: {title}", size_in=(9.0, height))

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib import ticker
 from markupsafe import Markup
 
-from ._plot import MEAS_COLORS, grid, hz_axis, legend_top, plain_log
+from ._plot import MEAS_COLORS, grid, hz_axis, legend_rows, legend_top, plain_log
 from ._svg import render_svg
 from .content import Figure
 
@@ -44,10 +44,11 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[tuple[str, Any
     n = len(channels)
     all_f = np.concatenate([np.asarray(le.f_hz, float) for _, group in channels for _, le in group])
     f_lo, f_hi = float(all_f[all_f > 0].min()), float(all_f.max())
-    n_labels = max(len(g) for _, g in channels) + (1 if after else 0) + 1
+    names = ["failing band (numbered, see table)", "|z| = 1: error equal to the noise"]
+    names += [label for label, _ in channels[0][1]] + (["after the ladder's last step"] if after else [])
+    top = 0.3 + 0.22 * legend_rows(len(names), max(len(x) for x in names))
 
     def draw(fig: Any) -> None:
-        top = 0.3 + 0.22 * ((n_labels + 3) // 4)
         axes = grid(fig, n, 1, sharex=True, top=top, hgap=0.45)[:, 0]
         handles: dict[str, Any] = {}
         for ax, (title, group) in zip(axes, channels):
@@ -80,9 +81,8 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[tuple[str, Any
         axes[-1].set_xlabel("frequency (Hz)")
         legend_top(fig, axes[0], handles=list(handles.values()), labels=list(handles.keys()))
 
-    top_in = 0.3 + 0.22 * ((n_labels + 3) // 4)
     svg = render_svg(draw, key=key, label="normalized model error vs frequency",
-                     size_in=(9.0, 0.9 + top_in + 2.6 * n))
+                     size_in=(9.0, 0.9 + top + 2.6 * n))
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -101,7 +101,7 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float]], *, threshold: fl
     y = np.array([c for _, c in steps], float)
 
     def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=0.6, bottom=1.25, left=0.95)[0, 0]
+        ax = grid(fig, 1, 1, top=0.6, bottom=0.6 if len(steps) <= 3 else 1.25, left=0.95)[0, 0]
         ax.plot(x, y, color="#1f5fa8", linewidth=1.6, marker="o", markersize=6, label="χ² per line")
         for xi, yi in zip(x, y):
             ax.annotate(f"{yi:.3g}", xy=(xi, yi), xytext=(6, 4), textcoords="offset points", fontsize=9)
@@ -113,12 +113,14 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float]], *, threshold: fl
         hi = max(float(np.nanmax(y)), threshold or 0.0)
         ax.set_ylim(lo / 1.6, hi * 1.6)
         ax.set_xticks(x)
-        ax.set_xticklabels([label for label, _ in steps], rotation=12, ha="right", fontsize=8.5)
+        few = len(steps) <= 3
+        ax.set_xticklabels([label for label, _ in steps], rotation=0 if few else 12, ha="center" if few else "right",
+                           fontsize=8.5)
         ax.xaxis.set_minor_locator(ticker.NullLocator())
-        ax.set_xlim(-0.4, len(steps) - 0.6)
+        ax.set_xlim(-0.5, len(steps) - 0.5)
         ax.set_ylabel("χ² per line")
         ax.set_title("the model ladder: error at each step", loc="left")
         legend_top(fig, ax, ncols=2)
 
-    svg = render_svg(draw, key=key, label="model ladder", size_in=(9.0, 3.6))
+    svg = render_svg(draw, key=key, label="model ladder", size_in=(9.0, 3.0 if len(steps) <= 3 else 3.6))
     return Figure(key=key, caption=caption, svg=Markup(svg))

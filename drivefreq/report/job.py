@@ -152,14 +152,19 @@ def _nonlinear_axis(axis: Any) -> Any:
     return get_nonlinear_axis(axis.name) if axis.name in NONLINEAR_AXIS_NAMES else None
 
 
-def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
-                        ) -> tuple[list[FRF], str]:
-    """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
+def _truth(axis: Any) -> tuple[Any, str]:
+    nl = _nonlinear_axis(axis) if _available("drivefreq.nonlinear") else None
+    if nl is not None:
+        return nl.drive, "nonlinear drive (" + nl.description + ")"
+    return axis.model, f"linear {axis.model.structure} model"
 
-    The truth plant is the axis's nonlinear drive when it has a nonlinear
-    preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
-    model. Each level is simulated with its own seeds, spawned from *seed*
-    (``numpy.random.SeedSequence``), so the result depends only on *seed*.
+
+def measure_level(axis: Any, level_pct: float, seeds: tuple[Any, Any], *,
+                  progress: Callable[[int, int], None] | None = None) -> list[FRF]:
+    """One level of the default measurement: the FRFs of :data:`DEFAULT_TEST` at *level_pct* % RMS.
+
+    *seeds* are the ``SeedSequence`` s of the excitation and of the sensor
+    noise (see :func:`default_measurement`).
     """
     from ..measure import Rig, random_noise, welch_frf
     from ..measure.pipeline import default_sensors
@@ -167,37 +172,78 @@ def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, in
     t = DEFAULT_TEST
     fs = float(t["fs_hz"])
     n = int(round(t["duration_s"] * fs))
-    nl = _nonlinear_axis(axis) if _available("drivefreq.nonlinear") else None
-    plant = nl.drive if nl is not None else axis.model
-    truth = "nonlinear drive (" + nl.description + ")" if nl is not None else f"linear {axis.model.structure} model"
+    plant, truth = _truth(axis)
     rig = Rig(plant=plant, sensors=default_sensors(axis, structure="two-inertia"))
-    levels = tuple(t["levels_pct"])
+    exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=t["f_lo_hz"], f_hi_hz=t["f_hi_hz"],
+                       rng=np.random.default_rng(seeds[0]), amplitude_pct=level_pct,
+                       current_limit_a=axis.current_limit_a)
+    rec = rig.run(exc, rng=np.random.default_rng(seeds[1]), progress=progress)
+    u = rec.channel(rig.command_name)
+    frfs = []
+    for sensor in rig.sensors:
+        if sensor.quantity not in t["outputs"]:
+            continue
+        meta = {"source": "simulated test", "label": f"simulated test, {level_pct:g} % RMS",
+                "truth": truth, "axis": axis.name, "excitation": "random",
+                "amplitude_pct": f"{level_pct:g}", "current_limit_a": repr(float(axis.current_limit_a)),
+                "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
+                "duration_s": repr(float(t["duration_s"])), "fs_hz": repr(fs), "sensor": sensor.name}
+        frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
+                              f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta))
+    return frfs
+
+
+def _pack(frfs: list[FRF]) -> list[dict[str, Any]]:
+    """FRFs as plain dicts (their read-only metadata view does not pickle)."""
+    return [{"f_hz": f.f_hz, "h": f.h, "input": f.input, "output": f.output, "coherence": f.coherence,
+             "std": f.std, "n_averages": f.n_averages, "metadata": dict(f.metadata)} for f in frfs]
+
+
+def _measure_level_packed(axis: Any, level_pct: float, seeds: tuple[Any, Any]) -> list[dict[str, Any]]:
+    """:func:`measure_level` for the second process."""
+    return _pack(measure_level(axis, level_pct, seeds))
+
+
+def _level_seeds(seed: int) -> list[tuple[Any, Any]]:
+    """(excitation, noise) ``SeedSequence`` pairs of the default levels, spawned from *seed*."""
+    levels = DEFAULT_TEST["levels_pct"]
     seeds = np.random.SeedSequence(int(seed)).spawn(2 * len(levels))
+    return [(seeds[2 * k], seeds[2 * k + 1]) for k in range(len(levels))]
+
+
+def _measurement_note(axis: Any, seed: int) -> str:
+    t = DEFAULT_TEST
+    return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
+            f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
+            f"{', '.join(f'{x:g}' for x in t['levels_pct'])} % RMS of the {axis.current_limit_a:g} A limit, "
+            f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
+            f"seed {seed}.")
+
+
+def _sorted(frfs: list[FRF]) -> list[FRF]:
+    outputs = DEFAULT_TEST["outputs"]
+    return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+
+
+def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
+                        ) -> tuple[list[FRF], str]:
+    """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
+
+    The truth plant is the axis's nonlinear drive when it has a nonlinear
+    preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
+    model. Each level gets its own two seeds (excitation, sensor noise),
+    spawned from *seed* (``numpy.random.SeedSequence``), so the result
+    depends only on *seed*, whichever process simulates which level
+    (:func:`bode_report` runs the first level in a second process).
+    """
+    levels = DEFAULT_TEST["levels_pct"]
+    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
     frfs: list[FRF] = []
-    total = len(levels) * n
-    for k, level in enumerate(levels):
-        rng_exc, rng_noise = np.random.default_rng(seeds[2 * k]), np.random.default_rng(seeds[2 * k + 1])
-        exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=t["f_lo_hz"], f_hi_hz=t["f_hi_hz"], rng=rng_exc,
-                           amplitude_pct=level, current_limit_a=axis.current_limit_a)
-        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)), total))
-        rec = rig.run(exc, rng=rng_noise, progress=sub)
-        u = rec.channel(rig.command_name)
-        for sensor in rig.sensors:
-            if sensor.quantity not in t["outputs"]:
-                continue
-            meta = {"source": "simulated test", "label": f"simulated test, {level:g} % RMS",
-                    "truth": truth, "axis": axis.name, "excitation": "random",
-                    "amplitude_pct": f"{level:g}", "current_limit_a": repr(float(axis.current_limit_a)),
-                    "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
-                    "duration_s": repr(float(t["duration_s"])), "fs_hz": repr(fs), "sensor": sensor.name}
-            frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
-                                  f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta))
-    frfs.sort(key=lambda f: (t["outputs"].index(f.output), float(f.metadata["amplitude_pct"])))
-    note = (f"Default measurement (no --data): simulated random-excitation test of the {truth}; band-limited "
-            f"white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at {', '.join(f'{x:g}' for x in levels)} % RMS of "
-            f"the {axis.current_limit_a:g} A limit, {t['duration_s']:g} s each at {fs:g} Hz, Welch H1 with "
-            f"{t['nperseg']}-sample Hann segments; seed {seed}.")
-    return frfs, note
+    for k, (level, pair) in enumerate(zip(levels, _level_seeds(seed))):
+        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)),
+                                                                          len(levels) * n))
+        frfs += measure_level(axis, level, pair, progress=sub)
+    return _sorted(frfs), _measurement_note(axis, seed)
 
 
 def default_describing(axis: Any, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:
@@ -261,40 +307,47 @@ def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tup
     return sections, omitted, times
 
 
-class _Side:
-    """:func:`side_sections` in a second (spawned) process, or inline when that cannot start."""
+class _Done:
+    """A finished "future" (the inline fallback of :class:`_Worker`)."""
 
-    def __init__(self, axis: Any, parallel: bool) -> None:
-        self._axis = axis
-        self._future = None
+    def __init__(self, value: Any) -> None:
+        self._value = value
+
+    def result(self) -> Any:
+        return self._value
+
+
+class _Worker:
+    """A second (spawned) process for independent parts of the job; inline when it cannot start.
+
+    Jobs run in submission order, one at a time. The results are the same as
+    inline (every random number comes from seeds passed along).
+    """
+
+    def __init__(self, enabled: bool) -> None:
         self._pool = None
-        if parallel:
+        if enabled:
             try:
                 import multiprocessing
                 from concurrent.futures import ProcessPoolExecutor
 
                 self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-                self._future = self._pool.submit(side_sections, axis)
-            except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: do it inline
-                self._shutdown()
-
-    def _shutdown(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-        self._pool = None
-        self._future = None
+            except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: run inline
+                self._pool = None
 
     @property
     def parallel(self) -> bool:
-        return self._future is not None
+        return self._pool is not None
 
-    def result(self) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-        if self._future is None:
-            return side_sections(self._axis)
-        try:
-            return self._future.result()
-        finally:
-            self._shutdown()
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        if self._pool is None:
+            return _Done(fn(*args))
+        return self._pool.submit(fn, *args)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
 
 def _compare_args(model: Any) -> tuple[str, list[str]]:
@@ -356,22 +409,43 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed={seed!r} must be an integer >= 0")
     seed = int(seed)
+    # a second process pays off only when this one has a test to simulate or a comparison to run
+    worker = _Worker(parallel and (bool(data) or _available("drivefreq.measure")))
+    try:
+        return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
+    finally:
+        worker.close()
+
+
+def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
+          timer: StageTimer, progress: ProgressFactory | None, refine: bool, worker: _Worker) -> BodeJob:
     omitted: list[tuple[str, str]] = []
     notes: list[str] = []
     failures: list[str] = []
     with timer.stage("model"):
         model = axis.model if model is None else model
-        # a second process pays off only when this one has a test to simulate or a comparison to run
-        side = _Side(axis, parallel and (bool(data) or _available("drivefreq.measure")))
         sway_yaw, four_dof = _structural(axis)  # cheap; the summary lists their modes
     measurements = list(data)
-    if not measurements:
-        if _available("drivefreq.measure"):
-            with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-                measurements, note = default_measurement(axis, seed=seed, progress=cb)
-            notes.append(note)
-        else:
-            omitted.append(("Measurement", "no --data was given and the simulated test rig (drivefreq.measure) is "
+    in_parallel = worker.parallel
+    simulate = not measurements and _available("drivefreq.measure")
+    side = None
+    if simulate and in_parallel:
+        # the second process simulates the first level, then builds sections 5-6; this one the other levels
+        levels, pairs = DEFAULT_TEST["levels_pct"], _level_seeds(seed)
+        with timer.stage("simulated test"):
+            first = worker.submit(_measure_level_packed, axis, levels[0], pairs[0])
+            side = worker.submit(side_sections, axis)
+            frfs = [f for level, pair in zip(levels[1:], pairs[1:]) for f in measure_level(axis, level, pair)]
+            measurements = _sorted(frfs + [FRF(**d) for d in first.result()])
+        notes.append(_measurement_note(axis, seed))
+    elif simulate:
+        with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
+            measurements, note = default_measurement(axis, seed=seed, progress=cb)
+        notes.append(note)
+    if in_parallel and side is None:
+        side = worker.submit(side_sections, axis)
+    if not measurements and not _available("drivefreq.measure"):
+        omitted.append(("Measurement", "no --data was given and the simulated test rig (drivefreq.measure) is "
                                            "not in this installation"))
     ladder = None
     if measurements:
@@ -388,9 +462,8 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         else:
             omitted.append(("Where the model fails; What is missing",
                             "the comparison (drivefreq.analysis) is not in this installation"))
-    in_parallel = side.parallel
     with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
-        prebuilt, side_omitted, side_times = side.result()
+        prebuilt, side_omitted, side_times = side.result() if side is not None else side_sections(axis)
     if in_parallel:
         for name, seconds in side_times:
             timer.record(f"{name} (parallel)", seconds)

@@ -42,8 +42,11 @@ def fmt(x: float | None, digits: int = 4) -> str:
     text = f"{x:.{digits}g}"
     if "e" in text:
         mant, exp = text.split("e")
-        text = f"{mant}·10^{int(exp)}"
+        text = f"{mant}·10{str(int(exp)).translate(_SUPERSCRIPT)}"
     return text.replace("-", "−")
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 _DRIVE_OUTPUTS = ("motor-velocity", "load-velocity")
@@ -161,7 +164,9 @@ def _group_by_channel(frfs: Sequence[FRF]) -> list[list[FRF]]:
 
 def measurement_label(frf: FRF, index: int) -> str:
     """Legend label of a measured FRF: its source/file and amplitude."""
-    src = frf.metadata.get("label") or frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
+    if frf.metadata.get("label"):
+        return str(frf.metadata["label"])
+    src = frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
     amp = frf.metadata.get("amplitude_pct")
     return f"{src} ({amp} % of limit)" if amp else str(src)
 
@@ -209,10 +214,13 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
             for label, fit in fitted:
                 from .section_analysis import fitted_curve
 
-                for frf in group:
-                    amp = frf.metadata.get("amplitude_pct")
-                    tag = f"{label} at {amp} %" if len(group) > 1 and amp else label
-                    curves.append((tag, fitted_curve(fit, frf, grid)))
+                per_level = [fitted_curve(fit, frf, grid) for frf in group]
+                if all(np.allclose(c.h, per_level[0].h, rtol=1e-12, atol=0) for c in per_level[1:]):
+                    curves.append((label, per_level[0]))  # a linear fit: one curve for every level
+                else:
+                    for frf, c in zip(group, per_level):
+                        amp = frf.metadata.get("amplitude_pct")
+                        curves.append((f"{label} at {amp} %" if amp else label, c))
             meas = [(measurement_label(frf, index[id(frf)]), frf) for frf in group]
             side = quantities.location(ch.output) or ch.output
             key = f"bode-{ch.output}-{ch.input}"
