@@ -65,6 +65,16 @@ def test_default_report_is_under_3_mb_and_self_contained(default_runs):
     assert all(n == 1 for n in s.figures.values()) and s.svg_outside_figures == 0
 
 
+def test_default_report_has_all_seven_sections_when_every_part_is_installed(default_runs):
+    for module in ("drivefreq.measure", "drivefreq.analysis", "drivefreq.nonlinear"):
+        pytest.importorskip(module)
+    from drivefreq.report import SECTION_IDS
+
+    text = default_runs[0]["file"].read_text(encoding="utf-8")
+    assert parse(text).sections == list(SECTION_IDS)
+    assert "Not in this report" not in text
+
+
 def test_verbose_prints_the_time_of_each_stage(default_runs):
     err = default_runs[0]["err"]
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
