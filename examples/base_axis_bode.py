@@ -7,8 +7,8 @@ kind of file the command writes (``drivefreq-base.html``).
 2. A simulated random-excitation test of the *nonlinear* base drive
    (hardening spring, Coulomb friction, current limiter) at two levels:
    the "measurement".
-3. The comparison: fit the two-inertia model, find where it fails, refine
-   with the model ladder.
+3. The comparison: fit the two-inertia model, find where it fails, rank
+   the effects that would help (the top one is the next rung of the ladder).
 4. The describing functions of the velocity servo (paper Fig. 9).
 5. The structural models (sway/yaw, four-DOF).
 6. The report: build it from those result objects and write it atomically.
@@ -50,12 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     # 3. the comparison (drivefreq.analysis)
     from drivefreq.analysis import compare
 
-    comparison = compare(frfs, "two-inertia", refine=True)
+    comparison = compare(frfs, "two-inertia")           # fit, failing bands, ranked suggestions
     for step in comparison.ladder.steps:
         st = step.fit.statistics
         print(f"3. {step.model:<44} chi2/line {st.chi2_per_line:8.3g}  RMS {st.rms_db:.3g} dB"
               f"  {'within noise' if st.within_noise else ''}")
     print(f"   {comparison.diagnosis.message}")
+    for s in comparison.diagnosis.suggestions:
+        print(f"   suggested: {s.effect:<18} {s.description}: chi2/line {s.chi2_before:.3g} -> {s.chi2_after:.3g}")
 
     # 4. describing functions of the servo (sine dwell)
     dfmap, drive, description = default_describing(axis)

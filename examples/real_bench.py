@@ -52,8 +52,9 @@ def main(argv: list[str] | None = None) -> int:
         frf = est.frf.to_output(velocity)
         frf = frf.replace(metadata={**frf.metadata, "file": str(args.data), "label": f"bench, {velocity}"})
         frfs.append(frf)
-        spikes = [q for q in est.quality.channels if not q.clean] if hasattr(est.quality, "channels") else []
-        print(f"   {frf!r}" + (f"; quality: {'; '.join(q.describe() for q in spikes)}" if spikes else ""))
+        print(f"   {frf!r}")
+    for line in est.quality.lines():           # spikes and dropouts found in the recording's channels
+        print(f"   quality: {line}")
 
     comparison = compare(frfs, "two-inertia", refine=True)
     for step in comparison.ladder.steps:

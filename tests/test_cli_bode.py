@@ -5,9 +5,12 @@ from __future__ import annotations
 import os
 import re
 
+import numpy as np
+
 import pytest
 
 from _htmlcheck import parse
+from _bode_run import default_run
 from drivefreq.cli import main
 
 pytest.importorskip("drivefreq.report")
@@ -20,25 +23,16 @@ def run(capsys, *args):
 
 
 @pytest.fixture(scope="module")
-def default_runs(tmp_path_factory):
-    """The main job run twice with the same arguments, as a user runs it, each in a fresh current directory."""
-    runs = []
-    for k, extra in enumerate((["--verbose"], ["--verbose"])):
-        cwd = tmp_path_factory.mktemp(f"cwd{k}")
-        old = os.getcwd()
-        os.chdir(cwd)
-        try:
-            import contextlib
-            import io
+def default_runs():
+    """The main job as a user runs it (shared with the screenshot test), and the same job again through
+    the library in one process (no second process): the two reports must be byte-identical."""
+    first = default_run()
+    from drivefreq import get_axis
+    from drivefreq.report import render_html
+    from drivefreq.report.job import bode_report
 
-            out, err = io.StringIO(), io.StringIO()
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-                code = main(["bode", "--axis", "base", "--seed", "3", *extra])
-        finally:
-            os.chdir(old)
-        runs.append({"code": code, "out": out.getvalue(), "err": err.getvalue(), "cwd": cwd,
-                     "file": cwd / "drivefreq-base.html"})
-    return runs
+    second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=False).report)
+    return [first, {"text": second}]
 
 
 @pytest.fixture()
@@ -46,7 +40,8 @@ def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
     import drivefreq.report.job as job
 
-    monkeypatch.setattr(job, "default_measurement", lambda axis, seed=0, progress=None: ([], "no test"))
+    available = job._available
+    monkeypatch.setattr(job, "_available", lambda module: module != "drivefreq.measure" and available(module))
     monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 
@@ -94,28 +89,26 @@ def test_without_verbose_nothing_goes_to_stderr(capsys, tmp_path, light):
 
 
 def test_same_seed_gives_a_byte_identical_report(default_runs):
-    a, b = (r["file"].read_bytes() for r in default_runs)
-    assert a == b
+    a = default_runs[0]["file"].read_bytes()
+    assert a == default_runs[1]["text"].encode("utf-8")
 
 
 def test_bode_report_names_the_command_line_and_seed(default_runs):
     text = default_runs[0]["file"].read_text(encoding="utf-8")
-    assert "drivefreq bode --axis base --seed 3 --verbose" in text
+    assert default_runs[0]["command"] in text
 
 
-def test_a_different_seed_gives_different_data(capsys, tmp_path, default_runs):
+def test_a_different_seed_gives_different_data():
     pytest.importorskip("drivefreq.measure")
-    out_file = tmp_path / "r.html"
-    assert run(capsys, "--quiet", "bode", "--axis", "base", "--seed", "4", "--out", str(out_file))[0] == 0
+    from drivefreq import get_axis
+    from drivefreq.report.job import DEFAULT_TEST, _level_seeds, measure_level
 
-    def bode_figure(text):
-        m = re.search(r'<figure id="bode-motor-velocity-current">.*?</figure>', text, flags=re.S)
-        assert m, "no motor-side Bode figure"
-        return m.group(0)
-
-    a = bode_figure(default_runs[0]["file"].read_text(encoding="utf-8"))
-    b = bode_figure(out_file.read_text(encoding="utf-8"))
-    assert a != b  # the simulated measurement (and so its curve) depends on the seed
+    axis, level = get_axis("base"), DEFAULT_TEST["levels_pct"][0]
+    a = measure_level(axis, level, _level_seeds(3)[0])
+    b = measure_level(axis, level, _level_seeds(4)[0])
+    again = measure_level(axis, level, _level_seeds(3)[0])
+    assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
+    assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
 
 
 def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch):
@@ -189,7 +182,7 @@ def test_bode_never_overwrites_its_input_file(capsys, tmp_path):
     assert axes.read_text() == before
 
 
-def test_bode_failure_in_a_computation_is_exit_1(capsys, tmp_path, monkeypatch):
+def test_bode_failure_in_a_computation_is_exit_1(capsys, tmp_path, monkeypatch, light):
     from drivefreq.errors import FitError
     import drivefreq.report.job as job
 

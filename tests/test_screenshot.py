@@ -22,7 +22,11 @@ def test_default_report_renders_in_headless_chromium(tmp_path):
     import matplotlib.image as mpimg
     import numpy as np
 
-    assert shot.main(["--out-dir", str(tmp_path), "--width", "1200"]) == 0
+    from _bode_run import default_run
+
+    run = default_run()  # the main job's report (shared with test_cli_bode)
+    assert run["code"] == 0, run["err"]
+    assert shot.main(["--html", str(run["file"]), "--out-dir", str(tmp_path), "--width", "1200"]) == 0
     img = mpimg.imread(tmp_path / "page.png")[..., :3]
     assert img.shape[1] == 1200
     ink = (img < 0.6).any(axis=2)
