@@ -207,6 +207,62 @@ class FRF:
         rel = np.where(coh > 0, rel, np.inf)
         return np.abs(self.h) * rel
 
+    def confidence_radius(self, *, level: float = 0.95) -> np.ndarray | None:
+        """Radius of the circular confidence region around each complex value, or None.
+
+        The error of an averaged FRF estimate is circular complex Gaussian.
+        With ``n = n_averages`` averages the region with probability
+        *level* is ``|h_true - h| <= r`` with
+        ``r² = std² · n/(n-1) · F_{2, 2n-2}(level)``, the F-distribution
+        region of Goodman (1965) for H1 as given by Bendat & Piersol,
+        *Random Data*, 4th ed., §9.2 (the F quantile accounts for the
+        coherence, or the noise variance, being estimated from the same
+        data); ``F_{2,d}(p) = (d/2)((1-p)^(-2/d) - 1)``. For a
+        periodic estimate, whose ``std`` comes from the spread of ``n``
+        periods, the exact radius is ``std · sqrt(F_{2,2n-2})``; the factor
+        ``sqrt(n/(n-1))`` then errs on the safe side. Without
+        ``n_averages`` the large-sample radius ``std · sqrt(-ln(1-level))``
+        is used; with ``n_averages = 1`` the radius is infinite.
+
+        Parameters
+        ----------
+        level : float
+            Probability in (0, 1), default 0.95.
+        """
+        p = v.in_range("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
+        std = self.uncertainty()
+        if std is None:
+            return None
+        n = self.n_averages
+        if n is None:
+            return std * math.sqrt(-math.log1p(-p))
+        if n == 1:
+            return np.full(std.shape, np.inf)
+        d = 2.0 * n - 2.0
+        f_quantile = d / 2.0 * ((1.0 - p) ** (-2.0 / d) - 1.0)
+        return std * math.sqrt(f_quantile * n / (n - 1.0))
+
+    def covers(self, reference: Any, *, level: float = 0.95) -> np.ndarray:
+        """Per line: does *reference* (an FRF at the same lines, or complex values) lie in the confidence region?
+
+        Raises
+        ------
+        ParameterError
+            If this FRF has no uncertainty, or *reference* has other lines or shape.
+        """
+        radius = self.confidence_radius(level=level)
+        if radius is None:
+            raise ParameterError("this FRF has no uncertainty (neither std nor coherence with n_averages)")
+        if isinstance(reference, FRF):
+            if reference.f_hz.shape != self.f_hz.shape or not np.array_equal(reference.f_hz, self.f_hz):
+                raise ParameterError("the reference FRF must have exactly the same lines (f_hz)")
+            ref = reference.h
+        else:
+            ref = np.asarray(reference, dtype=complex)
+            if ref.shape != self.h.shape:
+                raise ParameterError(f"reference has shape {ref.shape}, the FRF {self.h.shape}")
+        return np.abs(ref - self.h) <= radius
+
     # ---------------------------------------------------------- transforms
     def replace(self, **changes: Any) -> FRF:
         """A copy with some fields changed (``dataclasses.replace``)."""

@@ -1,0 +1,50 @@
+"""Measured-style FRFs: excitation signals, a simulated test rig, FRF estimation and file I/O.
+
+- Excitation signals (:mod:`.excitation`): band-limited Gaussian random,
+  multisine (full, odd, odd-odd grids), periodic chirp, stepped sine, impact.
+- The simulated test rig (:mod:`.rig`): any drivefreq linear model,
+  python-control LTI system or :class:`TimeDomainPlant`, hidden effects,
+  sensors (:mod:`.sensors`), exact simulation.
+- Estimation: Welch H1/H2/Hv with coherence and uncertainty
+  (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
+- Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
+  (:mod:`.recording_io`, :mod:`.frf_io`).
+"""
+
+from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
+from .excitation import Excitation, SineStep, impact, multisine, periodic_chirp, random_noise, stepped_sine
+from .periodic import LineLevels, PeriodicFRF, periodic_frf
+from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
+from .recording import Recording
+from .rig import Rig, TimeDomainPlant, butterworth, hold_factor
+from .sensors import Accelerometer, CurrentSensor, Tachometer
+
+__all__ = [
+    "Excitation",
+    "SineStep",
+    "random_noise",
+    "multisine",
+    "periodic_chirp",
+    "stepped_sine",
+    "impact",
+    "Rig",
+    "TimeDomainPlant",
+    "butterworth",
+    "hold_factor",
+    "CurrentSensor",
+    "Tachometer",
+    "Accelerometer",
+    "welch_frf",
+    "stepped_sine_frf",
+    "make_window",
+    "equivalent_averages",
+    "periodic_frf",
+    "PeriodicFRF",
+    "LineLevels",
+    "Recording",
+    "check_quality",
+    "find_spikes",
+    "find_held_runs",
+    "QualityReport",
+    "ChannelQuality",
+]

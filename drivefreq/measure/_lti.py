@@ -1,0 +1,325 @@
+"""Exact sampled simulation of a linear system driven by a sampled command (private).
+
+The hold
+--------
+The command samples ``u[k]`` at ``t_k = k/fs`` are joined by straight lines
+(first-order hold, FOH). Before the first sample the command ramps from 0 at
+``t = -1/fs``; the system is at rest until then. For this continuous command
+the sampled outputs are exact up to rounding: each step is integrated with
+the matrix exponential of an augmented matrix that carries the input ramp,
+so nothing is approximated between samples. In particular no half-sample
+delay appears (a zero-order hold would add ``exp(-jω/(2 fs))``, a fake
+0.25 ms delay at 2 kHz). The FRF of the sampled data is the system's
+``G(jω)`` times the hold's ``sinc²(f/fs)`` (real, no phase), −0.018 dB at
+50 Hz for fs = 2 kHz.
+
+Delays
+------
+A delay ``τ = (m + α)/fs`` (integer ``m``, ``0 <= α < 1``) is exact too. The
+integer part shifts the command by ``m`` samples. The delayed command
+``u(t - τ)`` is still piecewise linear, but its corners fall at the fraction
+``α`` inside each step; the step is therefore integrated in two exact
+pieces, ``[0, αT]`` and ``[αT, T]``, which makes the update depend on three
+command samples instead of two::
+
+    x[k+1] = Φ x[k] + g₋ w[k-1] + g₀ w[k] + g₊ w[k+1],   w[k] = u[k-m]
+    y[k]   = C x[k] + D (α w[k-1] + (1-α) w[k])
+
+Recurrence
+----------
+The recurrence is run by compiled filters, never a Python loop over
+samples: in modal coordinates ``Φ = V Λ V⁻¹`` each real pole or complex pole
+pair becomes one real first- or second-order section, and each output is
+the sum of its sections, each computed by ``scipy.signal.lfilter`` (parallel
+form). The record is processed in chunks with the filter states carried
+over, so memory stays proportional to the record, not to the number of
+states. When ``V`` is ill-conditioned (repeated poles, e.g. a double
+integrator), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
+triangular recurrence is solved state by state (back substitution), each
+state again by ``lfilter``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__: list[str] = []
+
+#: Samples per chunk of the compiled recurrence (memory of the temporaries).
+_CHUNK = 1 << 16
+#: Above this condition number of the eigenvector matrix, the Schur route is used.
+_MAX_COND = 1e8
+
+
+@dataclass(frozen=True, eq=False)
+class SS:
+    """A continuous single-input state-space system ``ẋ = A x + b u, y = C x + d u``.
+
+    ``a`` (n, n), ``b`` (n,), ``c`` (p, n), ``d`` (p,); ``n`` may be 0.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+
+    def __post_init__(self) -> None:
+        a = np.array(self.a, dtype=float).reshape(np.shape(self.a) if np.size(self.a) else (0, 0))
+        n = a.shape[0]
+        if a.ndim != 2 or a.shape != (n, n):
+            raise ParameterError(f"A must be square, got shape {a.shape}")
+        b = np.array(self.b, dtype=float).reshape(n)
+        c = np.array(self.c, dtype=float).reshape(-1, n) if n else np.zeros((np.size(self.d), 0))
+        d = np.array(self.d, dtype=float).reshape(c.shape[0])
+        for name, m in (("A", a), ("B", b), ("C", c), ("D", d)):
+            if not np.all(np.isfinite(m)):
+                raise ParameterError(f"the state-space matrix {name} has non-finite entries")
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "c", c)
+        object.__setattr__(self, "d", d)
+
+    @property
+    def n_states(self) -> int:
+        return int(self.a.shape[0])
+
+    @property
+    def n_outputs(self) -> int:
+        return int(self.c.shape[0])
+
+    def response(self, f_hz: np.ndarray) -> np.ndarray:
+        """``C (sI-A)⁻¹ b + d`` at ``s = j2πf``, shape (p, n_f)."""
+        s = 2j * np.pi * np.atleast_1d(np.asarray(f_hz, float))
+        n = self.n_states
+        if n == 0:
+            return np.repeat(self.d[:, None].astype(complex), s.size, axis=1)
+        m = s[:, None, None] * np.eye(n) - self.a[None]
+        x = np.linalg.solve(m, np.broadcast_to(self.b[:, None], (s.size, n, 1)))[..., 0]
+        return self.c @ x.T + self.d[:, None]
+
+
+def rational_ss(num: np.ndarray, den: np.ndarray) -> SS:
+    """A proper rational ``num(s)/den(s)`` (highest power first) in controllable canonical form."""
+    num = np.trim_zeros(np.atleast_1d(np.asarray(num, float)), "f")
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, float)), "f")
+    if den.size == 0:
+        raise ParameterError("the denominator must not be the zero polynomial")
+    if num.size > den.size:
+        raise ParameterError(f"the transfer function is improper (numerator degree {num.size - 1} > "
+                             f"denominator degree {den.size - 1}); it cannot be simulated")
+    num, den = num / den[0], den / den[0]
+    n = den.size - 1
+    num = np.r_[np.zeros(den.size - max(num.size, 1)), num] if num.size else np.zeros(den.size)
+    d = num[0]
+    rest = num[1:] - d * den[1:]                  # strictly proper remainder, length n
+    a = np.zeros((n, n))
+    if n:
+        a[0, :] = -den[1:]
+        a[1:, :-1] = np.eye(n - 1)
+    b = np.zeros(n)
+    if n:
+        b[0] = 1.0
+    return SS(a, b, rest.reshape(1, n), np.array([d]))
+
+
+def series(first: SS, second: SS) -> SS:
+    """``second ∘ first``: the single output of *first* drives *second* (p outputs)."""
+    if first.n_outputs != 1:
+        raise ParameterError("series(): the first system must have one output")
+    n1, n2 = first.n_states, second.n_states
+    a = np.zeros((n1 + n2, n1 + n2))
+    a[:n1, :n1] = first.a
+    a[n1:, :n1] = np.outer(second.b, first.c[0])
+    a[n1:, n1:] = second.a
+    b = np.r_[first.b, second.b * first.d[0]]
+    c = np.hstack([np.outer(second.d, first.c[0]), second.c])
+    d = second.d * first.d[0]
+    return SS(a, b, c, d)
+
+
+def stack_outputs(systems: list[SS]) -> SS:
+    """Block-diagonal union of single-input systems sharing the input (outputs concatenated)."""
+    n = sum(s.n_states for s in systems)
+    a = np.zeros((n, n))
+    c = np.zeros((sum(s.n_outputs for s in systems), n))
+    b, d = [], []
+    i = j = 0
+    for s in systems:
+        a[i:i + s.n_states, i:i + s.n_states] = s.a
+        c[j:j + s.n_outputs, i:i + s.n_states] = s.c
+        b.append(s.b)
+        d.append(s.d)
+        i += s.n_states
+        j += s.n_outputs
+    return SS(a, np.concatenate(b) if b else np.zeros(0), c, np.concatenate(d))
+
+
+def with_derivative(sys: SS, order: int, *, what: str) -> SS:
+    """The *order*-th time derivative (order > 0) or integral (order < 0) of each output.
+
+    A derivative ``C A^k x`` exists exactly when the feedthrough it would need
+    vanishes (``d = 0``, ``C A^j b = 0`` for ``j < order-1``); an integral
+    adds one integrator state per output and order.
+    """
+    if order == 0:
+        return sys
+    if order > 0:
+        c, d = sys.c, sys.d
+        for _ in range(order):
+            if np.any(np.abs(d) > 0):
+                raise ParameterError(f"{what} needs the time derivative of the command (the channel has "
+                                     "direct feedthrough); it cannot be simulated from a sampled command")
+            c, d = c @ sys.a, c @ sys.b
+        return SS(sys.a, sys.b, c, d)
+    out = sys
+    for _ in range(-order):
+        p, n = out.n_outputs, out.n_states
+        a = np.zeros((n + p, n + p))
+        a[:n, :n] = out.a
+        a[n:, :n] = out.c
+        b = np.r_[out.b, out.d]
+        c = np.hstack([np.zeros((p, n)), np.eye(p)])
+        out = SS(a, b, c, np.zeros(p))
+    return out
+
+
+# ------------------------------------------------------------ discretization
+def _ramp_integrals(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(e^{Ah}, Γ0, Γ1)`` with ``Γ0 = ∫₀ʰ e^{Aσ} b dσ`` and ``Γ1 = ∫₀ʰ e^{A(h-s)} b s ds``."""
+    from scipy.linalg import expm
+
+    n = a.shape[0]
+    m = np.zeros((n + 2, n + 2))
+    m[:n, :n] = a
+    m[:n, n] = b
+    m[n, n + 1] = 1.0
+    e = expm(m * h)
+    return e[:n, :n], e[:n, n], e[:n, n + 1]
+
+
+def discretize(sys: SS, *, fs_hz: float, alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``Φ`` and the input taps ``[g₊, g₀, g₋]`` (n, 3) of the exact FOH update (module docstring)."""
+    t = 1.0 / fs_hz
+    a, b = sys.a, sys.b
+    n = sys.n_states
+    if alpha == 0.0:
+        phi, g0, g1 = _ramp_integrals(a, b, t)
+        return phi, np.column_stack([g1 / t, g0 - g1 / t, np.zeros(n)])
+    h1, h2 = alpha * t, (1.0 - alpha) * t
+    e1, p1, q1 = _ramp_integrals(a, b, h1)
+    e2, p2, q2 = _ramp_integrals(a, b, h2)
+    p1, q1 = e2 @ p1, e2 @ q1 / h1          # first piece, carried to the end of the step
+    q2 = q2 / h2
+    g_minus = alpha * (p1 - q1)
+    g_zero = (1.0 - alpha) * (p1 - q1) + (q1 + p2 - q2) + alpha * q2
+    g_plus = (1.0 - alpha) * q2
+    return e2 @ e1, np.column_stack([g_plus, g_zero, g_minus])
+
+
+# ---------------------------------------------------------------- simulation
+def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
+             progress: Callable[[float], None] | None = None) -> list[np.ndarray]:
+    """Sampled outputs of *sys* for the FOH command *u* (module docstring), one new array per output."""
+    from scipy.signal import lfilter
+
+    u = np.ascontiguousarray(u, dtype=float)
+    n_samples = u.size
+    steps = delay_s * fs_hz
+    m = int(np.floor(steps + 1e-9))
+    alpha = float(steps - m)
+    if alpha < 1e-9:
+        alpha = 0.0
+    if m == 0:
+        w = u
+    else:
+        w = np.zeros(n_samples)
+        if m < n_samples:
+            w[m:] = u[:n_samples - m]
+    y = [np.zeros(n_samples) for _ in range(sys.n_outputs)]
+    if sys.n_states:
+        phi, taps = discretize(sys, fs_hz=fs_hz, alpha=alpha)
+        lam, vec = np.linalg.eig(phi)
+        if np.linalg.cond(vec) <= _MAX_COND:
+            _run_modal(lfilter, lam, vec, taps, sys.c, w, y, progress)
+        else:
+            _run_schur(lfilter, phi, taps, sys.c, w, y, progress)
+    elif progress is not None:
+        progress(1.0)
+    if np.any(sys.d):
+        held = (1.0 - alpha) * w
+        if alpha:
+            held[1:] += alpha * w[:-1]
+        for o in range(sys.n_outputs):
+            if sys.d[o]:
+                y[o] += sys.d[o] * held
+    return y
+
+
+def _sections(lam: np.ndarray, vec: np.ndarray, taps: np.ndarray, c: np.ndarray) -> list[list[tuple]]:
+    """Per output, the real parallel sections ``(b, a)`` of the modal form."""
+    h = np.linalg.solve(vec, taps.astype(complex))          # (n, 3) taps in modal coordinates
+    cv = c @ vec                                            # (p, n)
+    out: list[list[tuple]] = [[] for _ in range(c.shape[0])]
+    for i, li in enumerate(lam):
+        if li.imag < 0 and abs(li.imag) > 1e-13 * max(1.0, abs(li)):
+            continue                                        # the conjugate partner carries it
+        real = abs(li.imag) <= 1e-13 * max(1.0, abs(li))
+        for o in range(c.shape[0]):
+            g = cv[o, i] * h[i]
+            if real:
+                out[o].append((g.real, np.array([1.0, -li.real])))
+            else:
+                lc = np.conj(li)
+                num = np.array([g[0], g[1] - lc * g[0], g[2] - lc * g[1], -lc * g[2]])
+                out[o].append((2.0 * num.real, np.array([1.0, -2.0 * li.real, abs(li) ** 2])))
+    return out
+
+
+def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
+    sections = _sections(lam, vec, taps, c)
+    states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
+    n = w.size
+    for start in range(0, n, _CHUNK):
+        stop = min(n, start + _CHUNK)
+        chunk = w[start:stop]
+        for o, secs in enumerate(sections):
+            acc = y[o][start:stop]
+            for s, (bb, aa) in enumerate(secs):
+                part, states[o][s] = lfilter(bb, aa, chunk, zi=states[o][s])
+                acc += part
+        if progress is not None:
+            progress(stop / n)
+
+
+def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:
+    from scipy.linalg import schur
+
+    tri, z = schur(phi, output="complex")
+    h = z.conj().T @ taps.astype(complex)                   # (n, 3)
+    cz = c @ z                                              # (p, n)
+    n_states = tri.shape[0]
+    zi_in = [np.zeros(2, complex) for _ in range(n_states)]
+    zi_cp = [np.zeros(1, complex) for _ in range(n_states)]
+    n = w.size
+    for start in range(0, n, _CHUNK):
+        stop = min(n, start + _CHUNK)
+        chunk = w[start:stop].astype(complex)
+        s = np.zeros((n_states, stop - start), complex)
+        for i in range(n_states - 1, -1, -1):
+            den = np.array([1.0, -tri[i, i]])
+            part, zi_in[i] = lfilter(h[i], den, chunk, zi=zi_in[i])
+            if i < n_states - 1:
+                coupling = tri[i, i + 1:] @ s[i + 1:]
+                cp, zi_cp[i] = lfilter(np.array([0.0, 1.0]), den, coupling, zi=zi_cp[i])
+                part = part + cp
+            s[i] = part
+        block = (cz @ s).real
+        for o in range(len(y)):
+            y[o][start:stop] += block[o]
+        if progress is not None:
+            progress(stop / n)

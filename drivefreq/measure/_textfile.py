@@ -1,0 +1,84 @@
+"""Shared pieces of the strict text readers (private): file access, header lines, numbers.
+
+Every problem becomes a :class:`~drivefreq.errors.DataError` whose message
+starts with ``<file> line <n>:`` and states the rule that was broken.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ..errors import DataError, ParameterError
+
+__all__: list[str] = []
+
+#: A decimal number as written by Python's ``repr(float)`` and by spreadsheets (no NaN/inf words).
+NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+#: ``# key: value`` header lines.
+HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
+KEY = re.compile(r"[A-Za-z0-9_.\-]+")
+
+
+def read_bytes(path: str | Path, *, what: str) -> tuple[str, bytes]:
+    """``(name for messages, content)``; a missing or unreadable file is a DataError."""
+    p = Path(path)
+    where = str(p)
+    try:
+        return where, p.read_bytes()
+    except FileNotFoundError:
+        raise DataError(f"{where}: no such {what} file") from None
+    except IsADirectoryError:
+        raise DataError(f"{where}: is a directory, not a {what} file") from None
+    except OSError as exc:
+        raise DataError(f"{where}: cannot read ({exc.strerror or exc})") from None
+
+
+def decode(raw: bytes, where: str) -> list[str]:
+    """The lines of a UTF-8 text (``\\n`` or ``\\r\\n`` line ends), or a DataError naming the line."""
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise DataError(f"{where} line {line}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    lines = text.split("\n")
+    return [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
+
+
+def header(line: str, lineno: int, where: str) -> tuple[str, str]:
+    """``(key, value)`` of a ``# key: value`` line, stripped."""
+    m = HEADER.fullmatch(line.strip())
+    if m is None:
+        raise DataError(f"{where} line {lineno}: {line.strip()[:60]!r} is not a '# key: value' header line")
+    key, value = m.group(1), m.group(2).strip()
+    if not value:
+        raise DataError(f"{where} line {lineno}: header {key!r} has an empty value")
+    return key, value
+
+
+def number(field: str, lineno: int, where: str, column: str) -> float:
+    """A finite float in plain decimal notation, else a DataError naming line and column."""
+    text = field.strip()
+    if NUMBER.fullmatch(text) is None:
+        low = text.lower()
+        if low in ("nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"):
+            raise DataError(f"{where} line {lineno}: {column}={text!r} is not allowed; values must be finite numbers")
+        raise DataError(f"{where} line {lineno}: {column}={text[:40]!r} is not a number")
+    value = float(text)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise DataError(f"{where} line {lineno}: {column}={text[:40]!r} overflows; values must be finite numbers")
+    return value
+
+
+def check_meta(key: object, value: object) -> tuple[str, str]:
+    """A metadata entry that survives a ``# key: value`` line unchanged, else ParameterError."""
+    if not isinstance(key, str) or KEY.fullmatch(key) is None:
+        raise ParameterError(f"metadata key {key!r} must consist of letters, digits, '_', '.', '-' to be written "
+                             "to a file")
+    text = str(value)
+    if not text or text != text.strip() or "\n" in text or "\r" in text:
+        raise ParameterError(f"metadata {key}={text!r} must be a non-empty single line without surrounding "
+                             "spaces to be written to a file")
+    return key, text

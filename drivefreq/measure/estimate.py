@@ -1,0 +1,311 @@
+"""FRF estimation from input/output records: Welch H1/H2/Hv and stepped sine.
+
+Conventions
+-----------
+Spectra follow scipy.signal: the cross spectrum is the conjugate FFT of the
+input times the FFT of the output, ``S_uy = E[U* Y]``. Then
+
+- ``H1 = S_uy / S_uu`` (unbiased by output noise; the default),
+- ``H2 = S_yy / S_yu`` with ``S_yu = conj(S_uy)`` (unbiased by input noise),
+- ``Hv`` the total-least-squares estimate between the two,
+  ``(S_yy - S_uu + sqrt((S_uu - S_yy)² + 4|S_uy|²)) / (2 S_yu)``,
+- coherence ``γ² = |S_uy|² / (S_uu S_yy)``.
+
+Uncertainty (Bendat & Piersol, *Random Data*, 4th ed., 2010, eq. 9.73 and
+§9.2.4): the standard uncertainty of the complex estimate is
+``std = |H| sqrt((1-γ²)/(γ² n_d))``, computed for H1 as the equal
+``sqrt(S_yy (1-γ²)/(S_uu n_d))``, which stays finite where γ² = 0; for H2
+and Hv the same expression in ``|H|`` is used (B&P derive it for H1). With
+overlapping segments the averages are not independent; ``n_d`` is the
+equivalent number of independent averages of Welch (1967),
+``K / (1 + 2 Σ_j (1 - j/K) ρ_j²)`` with ``ρ_j`` the window's overlap
+correlation (Hann, 50 %: ``n_d ≈ K/1.06``). ``FRF.n_averages`` holds
+``floor(n_d)``, so the file format's coherence → uncertainty route stays
+honest.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any, Literal
+
+import numpy as np
+
+from .. import _validate as v
+from ..errors import DataError, ParameterError
+from ..frf import FRF
+
+__all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
+
+Window = Literal["hann", "hamming", "blackman", "boxcar"]
+Estimator = Literal["H1", "H2", "Hv"]
+Detrend = Literal["none", "mean", "linear"]
+
+#: Samples transformed per block of segments (bounds the memory of the FFT temporaries).
+_BLOCK_SAMPLES = 1 << 18
+
+
+def make_window(name: Window, n: int) -> np.ndarray:
+    """A periodic (DFT-even) window of *n* samples, as ``scipy.signal.get_window`` builds it."""
+    v.choice("window", name, ("hann", "hamming", "blackman", "boxcar"))
+    x = 2 * np.pi * np.arange(n) / n
+    if name == "hann":
+        return 0.5 - 0.5 * np.cos(x)
+    if name == "hamming":
+        return 0.54 - 0.46 * np.cos(x)
+    if name == "blackman":
+        return 0.42 - 0.5 * np.cos(x) + 0.08 * np.cos(2 * x)
+    return np.ones(n)
+
+
+def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
+    """Welch's equivalent number of independent averages of *n_segments* overlapping segments."""
+    n = w.size
+    energy = float(np.dot(w, w))
+    total = 0.0
+    for j in range(1, n_segments):
+        shift = j * step
+        if shift >= n:
+            break
+        rho = float(np.dot(w[:n - shift], w[shift:])) / energy
+        total += (1.0 - j / n_segments) * rho**2
+    return n_segments / (1.0 + 2.0 * total)
+
+
+def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    u = np.asarray(u, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if u.ndim != 1 or y.ndim != 1:
+        raise ParameterError(f"u and y must be 1-D, got shapes {u.shape} and {y.shape}")
+    if u.size != y.size:
+        raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
+    for name, x in (("u", u), ("y", y)):
+        bad = ~np.isfinite(x)
+        if np.any(bad):
+            raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
+                            f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
+                            "(Recording.select) or repair it yourself")
+    return u, y
+
+
+def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
+              window: Window = "hann", estimator: Estimator = "H1", detrend: Detrend = "mean",
+              input: str = "current", output: str = "motor-velocity", f_lo_hz: float | None = None,
+              f_hi_hz: float | None = None, metadata: Mapping[str, str] | None = None,
+              progress: Callable[[float], None] | None = None) -> FRF:
+    """Welch-averaged FRF estimate with coherence and standard uncertainty.
+
+    Parameters
+    ----------
+    u, y : array_like, shape (n,)
+        Input (e.g. commanded current, A) and output samples (SI units).
+    fs_hz : float
+        Sample rate in Hz.
+    nperseg : int
+        Segment length in samples, 8 <= nperseg <= n (no padding).
+    noverlap : int, optional
+        Overlap of consecutive segments in samples, ``0 <= noverlap < nperseg``;
+        default ``nperseg // 2``. Samples after the last whole segment are
+        not used (their count is in ``metadata['unused_samples']``).
+    window : {"hann", "hamming", "blackman", "boxcar"}
+        Periodic window (boxcar for impact tests).
+    estimator : {"H1", "H2", "Hv"}
+        Module docstring.
+    detrend : {"none", "mean", "linear"}
+        Removed from each segment before windowing. With a detrend the DC
+        line carries no information and is not reported.
+    input, output : str
+        Quantity names of the FRF.
+    f_lo_hz, f_hi_hz : float, optional
+        Report only the lines in this band (default: all lines from
+        ``fs/nperseg`` (or 0 without detrend) to Nyquist).
+    metadata : mapping, optional
+        Added to the FRF's metadata.
+    progress : callable, optional
+        Called with the fraction done (0..1) after each block of segments.
+
+    Returns
+    -------
+    FRF
+        ``h``, ``coherence``, ``std``, ``n_averages = floor(n_d)``.
+
+    Raises
+    ------
+    ParameterError
+        Bad sizes or options (``nperseg`` larger than the record, overlap
+        out of range, an empty band).
+    DataError
+        Missing samples, or no input power at a reported line.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> u = rng.standard_normal(8192)
+    >>> y = 2.0 * u                                  # a pure gain
+    >>> frf = welch_frf(u, y, fs_hz=1000.0, nperseg=256)
+    >>> bool(np.allclose(frf.h, 2.0)), bool(np.allclose(frf.coherence, 1.0))
+    (True, True)
+    """
+    fs = v.positive("fs_hz", fs_hz, unit="Hz")
+    u, y = _pair(u, y)
+    n = u.size
+    nper = v.positive_int("nperseg", nperseg, minimum=8)
+    if nper > n:
+        raise ParameterError(f"nperseg={nper} > the record's {n} samples; drivefreq does not pad: "
+                             "choose a shorter segment")
+    nover = nper // 2 if noverlap is None else noverlap
+    if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
+        raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")
+    v.choice("estimator", estimator, ("H1", "H2", "Hv"))
+    v.choice("detrend", detrend, ("none", "mean", "linear"))
+    w = make_window(window, nper)
+    step = nper - int(nover)
+    k_seg = (n - nper) // step + 1
+    unused = n - ((k_seg - 1) * step + nper)
+
+    f_all = np.arange(nper // 2 + 1) * (fs / nper)
+    keep = np.ones(f_all.size, bool)
+    if detrend != "none":
+        keep[0] = False
+    if f_lo_hz is not None:
+        keep &= f_all >= v.nonnegative("f_lo_hz", f_lo_hz, unit="Hz")
+    if f_hi_hz is not None:
+        keep &= f_all <= v.nonnegative("f_hi_hz", f_hi_hz, unit="Hz")
+    if not np.any(keep):
+        raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
+                             f"requested band [{f_lo_hz}, {f_hi_hz}] Hz")
+
+    suu = np.zeros(f_all.size)
+    syy = np.zeros(f_all.size)
+    suy = np.zeros(f_all.size, complex)
+    seg_u = np.lib.stride_tricks.sliding_window_view(u, nper)[::step]
+    seg_y = np.lib.stride_tricks.sliding_window_view(y, nper)[::step]
+    per_block = max(1, min(k_seg, _BLOCK_SAMPLES // nper))
+    tc = np.arange(nper) - (nper - 1) / 2.0
+    # buffers reused from block to block: fewer fresh pages, less memory traffic
+    buf = np.empty((per_block, nper))
+    spec = [np.empty((per_block, f_all.size), complex) for _ in range(2)]
+    acc = np.empty(f_all.size)
+    for b0 in range(0, k_seg, per_block):
+        b1 = min(k_seg, b0 + per_block)
+        rows = b1 - b0
+        for seg, out in ((seg_u[b0:b1], spec[0]), (seg_y[b0:b1], spec[1])):
+            work = buf[:rows]
+            if detrend == "none":
+                np.multiply(seg, w, out=work)
+            else:
+                np.subtract(seg, seg.mean(axis=1, keepdims=True), out=work)
+                if detrend == "linear":
+                    work -= np.outer(work @ tc / np.dot(tc, tc), tc)
+                work *= w
+            np.fft.rfft(work, axis=1, out=out[:rows])
+        su, sy = spec[0][:rows], spec[1][:rows]
+        ur, ui, yr, yi = su.real, su.imag, sy.real, sy.imag
+        suu += np.einsum("ij,ij->j", ur, ur, out=acc)
+        suu += np.einsum("ij,ij->j", ui, ui, out=acc)
+        syy += np.einsum("ij,ij->j", yr, yr, out=acc)
+        syy += np.einsum("ij,ij->j", yi, yi, out=acc)
+        suy.real += np.einsum("ij,ij->j", ur, yr, out=acc)
+        suy.real += np.einsum("ij,ij->j", ui, yi, out=acc)
+        suy.imag += np.einsum("ij,ij->j", ur, yi, out=acc)
+        suy.imag -= np.einsum("ij,ij->j", ui, yr, out=acc)
+        if progress is not None:
+            progress(b1 / k_seg)
+
+    f = f_all[keep]
+    suu, syy, suy = suu[keep], syy[keep], suy[keep]
+    if np.any(suu <= 0):
+        bad = f[np.flatnonzero(suu <= 0)[0]]
+        raise DataError(f"the input has no power at f={bad:g} Hz, so the FRF is undefined there; "
+                        "restrict the band with f_lo_hz/f_hi_hz")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        coh = np.where(syy > 0, (suy.real**2 + suy.imag**2) / (suu * syy), 0.0)
+    coh = np.clip(coh, 0.0, 1.0)          # rounding can push |S_uy|² a hair above S_uu S_yy
+    n_d = equivalent_averages(w, k_seg, step)
+    if estimator == "H1":
+        h = suy / suu
+        std = np.sqrt(syy * (1.0 - coh) / (suu * n_d))
+    else:
+        if np.any(suy == 0):
+            bad = f[np.flatnonzero(suy == 0)[0]]
+            raise DataError(f"the cross spectrum is zero at f={bad:g} Hz; {estimator} is undefined there (use H1)")
+        syu = np.conj(suy)
+        if estimator == "H2":
+            h = syy / syu
+        else:
+            h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
+        with np.errstate(divide="ignore"):
+            std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / (coh * n_d), np.inf))
+        if not np.all(np.isfinite(std)):
+            raise DataError(f"{estimator}: zero coherence at f={f[np.flatnonzero(~np.isfinite(std))[0]]:g} Hz")
+    meta = {"estimator": estimator, "method": "welch", "window": window, "nperseg": str(nper),
+            "noverlap": str(int(nover)), "n_segments": str(k_seg), "n_equivalent": f"{n_d:.6g}",
+            "unused_samples": str(unused), "detrend": detrend, "fs_hz": repr(fs)}
+    meta.update(metadata or {})
+    return FRF(f_hz=f, h=h, input=input, output=output, coherence=coh, std=std,
+               n_averages=max(1, math.floor(n_d)), metadata=meta)
+
+
+def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "current",
+                     output: str = "motor-velocity", metadata: Mapping[str, str] | None = None) -> FRF:
+    """FRF of a stepped-sine test by a least-squares sine fit per step.
+
+    For each step the measured part of input and output is fitted with
+    ``a cos ωt + b sin ωt + c`` (the three-parameter sine fit of IEEE Std
+    1057), exact for any window length; ``H = (a_y - j b_y)/(a_u - j b_u)``.
+    The standard uncertainty comes from the fit residuals (variance
+    ``σ²``): ``E|Â - A|² ≈ 4σ²/L`` for ``L`` samples, combined for output
+    and input to first order.
+
+    Parameters
+    ----------
+    u, y : array_like
+        Input and output records.
+    steps : Excitation or sequence of SineStep
+        The steps (``Excitation.steps`` of :func:`stepped_sine`).
+    fs_hz : float
+        Sample rate in Hz.
+
+    Returns
+    -------
+    FRF
+        One line per step, sorted by frequency, with ``std``.
+
+    Raises
+    ------
+    ParameterError
+        A step outside the record, or two steps at the same frequency.
+    """
+    fs = v.positive("fs_hz", fs_hz, unit="Hz")
+    u, y = _pair(u, y)
+    steps = getattr(steps, "steps", steps)
+    if not steps:
+        raise ParameterError("steps must hold at least one SineStep (Excitation.steps of a stepped sine)")
+    rows = []
+    for st in steps:
+        a = st.start + st.settle_samples
+        b = a + st.measure_samples
+        if b > u.size or a < 0:
+            raise ParameterError(f"the step at {st.f_hz:g} Hz covers samples {a}:{b}, outside the record "
+                                 f"of {u.size} samples")
+        t = np.arange(a, b) / fs
+        om = 2 * np.pi * st.f_hz
+        basis = np.column_stack([np.cos(om * t), np.sin(om * t), np.ones(t.size)])
+        coef, *_ = np.linalg.lstsq(basis, np.column_stack([u[a:b], y[a:b]]), rcond=None)
+        resid = np.column_stack([u[a:b], y[a:b]]) - basis @ coef
+        var = np.sum(resid**2, axis=0) / max(1, t.size - 3)
+        cu, cy = coef[0, 0] - 1j * coef[1, 0], coef[0, 1] - 1j * coef[1, 1]
+        if cu == 0:
+            raise DataError(f"the input has no component at the step frequency {st.f_hz:g} Hz")
+        h = cy / cu
+        std = math.sqrt(4 * var[1] / t.size + abs(h) ** 2 * 4 * var[0] / t.size) / abs(cu)
+        rows.append((st.f_hz, h, std))
+    rows.sort(key=lambda r: r[0])
+    f = np.array([r[0] for r in rows])
+    if np.any(np.diff(f) <= 0):
+        raise ParameterError(f"two steps share the frequency {f[np.flatnonzero(np.diff(f) <= 0)[0]]:g} Hz")
+    meta = {"method": "stepped-sine", "fs_hz": repr(fs), "n_steps": str(len(rows))}
+    meta.update(metadata or {})
+    return FRF(f_hz=f, h=np.array([r[1] for r in rows]), std=np.array([r[2] for r in rows]),
+               input=input, output=output, metadata=meta)

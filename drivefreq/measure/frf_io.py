@@ -1,0 +1,205 @@
+"""The FRF CSV file format, version 1 (documented in the README).
+
+::
+
+    # format: drivefreq-frf 1
+    # input: current
+    # output: motor-velocity
+    # n_averages: 127
+    # amplitude_pct: 20
+    f_hz,re,im,coherence
+    0.9765625,23.85,-8.004,0.992
+
+- Line 1 is exactly ``# format: drivefreq-frf 1``.
+- Header lines ``# key: value`` follow: ``input`` and ``output`` (quantity
+  names, required), ``n_averages`` (integer >= 1, optional),
+  ``amplitude_pct`` (number >= 0, optional); any other key is metadata.
+  Keys are letters, digits, ``_ . -``; each key once; no other lines.
+- The column line: ``f_hz,re,im`` then optionally ``coherence``, then
+  optionally ``std``, in that order.
+- Data rows: that many plain decimal numbers, comma-separated. ``f_hz``
+  strictly increasing and >= 0; ``coherence`` in [0, 1]; ``std`` >= 0; no
+  NaN or infinity; at least one row. Blank lines only at the end.
+
+Reading is strict: each violation is a :class:`~drivefreq.errors.DataError`
+``<file> line <n>: <what> <rule>``. Writing uses ``repr`` of each float (the
+shortest text that reads back to the same double), so writing then reading
+gives identical values.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import quantities
+from ..errors import DataError, ParameterError
+from ..frf import FRF
+from . import _textfile as tf
+
+__all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT"]
+
+#: The first line of every FRF CSV file of this version.
+FRF_FORMAT = "# format: drivefreq-frf 1"
+_LAYOUTS = (("f_hz", "re", "im"), ("f_hz", "re", "im", "coherence"), ("f_hz", "re", "im", "std"),
+            ("f_hz", "re", "im", "coherence", "std"))
+_RESERVED = ("format", "input", "output", "n_averages")
+
+
+def format_frf(frf: FRF) -> str:
+    """The text of *frf* in FRF CSV format version 1.
+
+    Raises
+    ------
+    ParameterError
+        If a metadata key or value cannot be written as a header line, or
+        metadata uses a reserved key (``format``, ``input``, ``output``,
+        ``n_averages``).
+    """
+    if not isinstance(frf, FRF):
+        raise ParameterError(f"format_frf needs an FRF, got {type(frf).__name__}")
+    lines = [FRF_FORMAT, f"# input: {frf.input}", f"# output: {frf.output}"]
+    if frf.n_averages is not None:
+        lines.append(f"# n_averages: {frf.n_averages}")
+    for key, value in frf.metadata.items():
+        if key in _RESERVED:
+            raise ParameterError(f"metadata key {key!r} is reserved by the file format")
+        key, value = tf.check_meta(key, value)
+        if key == "amplitude_pct":
+            frf.amplitude_pct  # validates the number
+        lines.append(f"# {key}: {value}")
+    cols = [frf.f_hz, frf.h.real, frf.h.imag]
+    names = ["f_hz", "re", "im"]
+    if frf.coherence is not None:
+        cols.append(frf.coherence)
+        names.append("coherence")
+    if frf.std is not None:
+        cols.append(frf.std)
+        names.append("std")
+    lines.append(",".join(names))
+    table = np.column_stack(cols).tolist()
+    lines.extend(",".join(map(repr, row)) for row in table)
+    return "\n".join(lines) + "\n"
+
+
+def write_frf(frf: FRF, path: str | Path) -> Path:
+    """Write *frf* to *path* (UTF-8, ``\\n`` line ends); returns the path."""
+    p = Path(path)
+    p.write_text(format_frf(frf), encoding="utf-8", newline="\n")
+    return p
+
+
+def read_frf(path: str | Path) -> FRF:
+    """Read an FRF CSV file (version 1, module docstring).
+
+    Raises
+    ------
+    DataError
+        Missing or unreadable file, not UTF-8, or any rule of the format
+        broken; the message names the file, the line and the rule.
+    """
+    where, raw = tf.read_bytes(path, what="FRF")
+    return parse_frf(raw, where=where)
+
+
+def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
+    """Parse FRF CSV text or bytes; *where* names the source in messages."""
+    lines = tf.decode(content.encode("utf-8") if isinstance(content, str) else content, where)
+    while lines and not lines[-1].strip():
+        lines.pop()
+    if not lines:
+        raise DataError(f"{where}: empty file; an FRF file starts with {FRF_FORMAT!r}")
+    first = lines[0].strip()
+    m = tf.HEADER.fullmatch(first)
+    if m is None or m.group(1) != "format":
+        raise DataError(f"{where} line 1: expected {FRF_FORMAT!r}, got {first[:60]!r}")
+    fmt = m.group(2).strip()
+    if fmt != "drivefreq-frf 1":
+        if fmt.startswith("drivefreq-frf"):
+            raise DataError(f"{where} line 1: format version {fmt[len('drivefreq-frf'):].strip()!r} is not "
+                            "supported; this reader reads version 1")
+        raise DataError(f"{where} line 1: format {fmt[:40]!r} is not an FRF file; expected {FRF_FORMAT!r}")
+    head: dict[str, tuple[str, int]] = {}
+    i = 1
+    while i < len(lines) and lines[i].lstrip().startswith("#"):
+        key, value = tf.header(lines[i], i + 1, where)
+        if key in head or key == "format":
+            raise DataError(f"{where} line {i + 1}: header {key!r} appears twice (first on line "
+                            f"{head.get(key, ('', 1))[1]})")
+        head[key] = (value, i + 1)
+        i += 1
+    if i >= len(lines):
+        raise DataError(f"{where}: no column line after the header; expected 'f_hz,re,im[,coherence][,std]'")
+    if not lines[i].strip():
+        raise DataError(f"{where} line {i + 1}: blank line; the column line must follow the header")
+    columns = tuple(c.strip() for c in lines[i].split(","))
+    if columns not in _LAYOUTS:
+        raise DataError(f"{where} line {i + 1}: columns {','.join(columns)[:60]!r} are not one of "
+                        f"{'; '.join(','.join(c) for c in _LAYOUTS)}")
+    col_line = i + 1
+    for name in ("input", "output"):
+        if name not in head:
+            raise DataError(f"{where}: missing header line '# {name}: ...' (before line {col_line})")
+    inp, inp_line = head.pop("input")
+    out, out_line = head.pop("output")
+    try:
+        quantities.check_input(inp)
+    except ParameterError as exc:
+        raise DataError(f"{where} line {inp_line}: {exc}") from None
+    try:
+        quantities.check_output(out)
+    except ParameterError as exc:
+        raise DataError(f"{where} line {out_line}: {exc}") from None
+    n_avg = None
+    if "n_averages" in head:
+        text, ln = head.pop("n_averages")
+        if not (text.isascii() and text.isdigit() and len(text) <= 18) or int(text) < 1:
+            raise DataError(f"{where} line {ln}: n_averages={text[:40]!r} must be an integer >= 1")
+        n_avg = int(text)
+    if "amplitude_pct" in head:
+        text, ln = head["amplitude_pct"]
+        if tf.NUMBER.fullmatch(text) is None or float(text) < 0 or not np.isfinite(float(text)):
+            raise DataError(f"{where} line {ln}: amplitude_pct={text[:40]!r} must be a number >= 0")
+    rows = _rows(lines, col_line, columns, where)
+    data = np.array(rows)
+    col = {name: data[:, j] for j, name in enumerate(columns)}
+    try:
+        return FRF(f_hz=col["f_hz"], h=col["re"] + 1j * col["im"], input=inp, output=out,
+                   coherence=col.get("coherence"), std=col.get("std"), n_averages=n_avg,
+                   metadata={k: val for k, (val, _) in head.items()})
+    except ParameterError as exc:  # every rule is checked above; this keeps the reader's promise
+        raise DataError(f"{where}: {exc}") from None
+
+
+def _rows(lines: list[str], col_line: int, columns: tuple[str, ...], where: str) -> list[list[float]]:
+    rows: list[list[float]] = []
+    ncol = len(columns)
+    prev = None
+    for idx in range(col_line, len(lines)):
+        ln = idx + 1
+        text = lines[idx]
+        if not text.strip():
+            raise DataError(f"{where} line {ln}: blank line inside the data; only trailing blank lines are allowed")
+        if text.lstrip().startswith("#"):
+            raise DataError(f"{where} line {ln}: header lines must come before the column line")
+        fields = text.split(",")
+        if len(fields) != ncol:
+            raise DataError(f"{where} line {ln}: {len(fields)} fields, expected {ncol} ({','.join(columns)})")
+        row = [tf.number(fv, ln, where, name) for fv, name in zip(fields, columns)]
+        f = row[0]
+        if f < 0:
+            raise DataError(f"{where} line {ln}: f_hz={f!r} must be >= 0")
+        if prev is not None and not f > prev:
+            raise DataError(f"{where} line {ln}: f_hz={f!r} is not greater than the previous {prev!r}; "
+                            "frequencies must be strictly increasing")
+        prev = f
+        for name, val in zip(columns[3:], row[3:]):
+            if name == "coherence" and not 0.0 <= val <= 1.0:
+                raise DataError(f"{where} line {ln}: coherence={val!r} must lie in [0, 1]")
+            if name == "std" and val < 0:
+                raise DataError(f"{where} line {ln}: std={val!r} must be >= 0")
+        rows.append(row)
+    if not rows:
+        raise DataError(f"{where}: no data rows after the column line (line {col_line})")
+    return rows

@@ -1,0 +1,442 @@
+"""The simulated test rig: drive a plant with an excitation, record sensor channels.
+
+Plants
+------
+- any drivefreq linear model (a :class:`~drivefreq.models._base.LinearModel`:
+  ``matrices`` = (A, B, C, D), ``inputs``, ``outputs``), also wrapped in
+  :class:`~drivefreq.models.WithEffects`;
+- any continuous python-control LTI system (its signal labels must be
+  quantity names, or name the outputs with ``plant_outputs``);
+- any :class:`TimeDomainPlant` (the nonlinear drive of the describing-function
+  work plugs in here).
+
+Linear plants are simulated exactly for the command's first-order hold, with
+hidden effects, sensor dynamics and the anti-alias filter composed in
+continuous time (:mod:`drivefreq.measure._lti`). A time delay is exact:
+integer-sample shift plus an exact fractional part.
+
+Hidden effects (``hidden=``, the linear effects of
+:mod:`drivefreq.models.effects`) go into the *truth* plant's current path,
+so users can make data with a known answer. The measured current sees the
+delay and the current-loop lag (it is the motor's current), not a
+structural mode.
+
+The time-domain plant protocol
+------------------------------
+::
+
+    class TimeDomainPlant(Protocol):
+        outputs: tuple[str, ...]     # quantity names it produces, e.g. ("motor-velocity", "current")
+        def simulate(self, current_a: np.ndarray, *, fs_hz: float) -> dict[str, np.ndarray]: ...
+
+``simulate`` receives the current command sampled at ``fs_hz`` and returns,
+for each name in ``outputs``, an array of the same length sampled at the
+same instants. The command is the piecewise-linear (first-order-hold)
+interpolation of the samples, ramping from 0 at ``t = -1/fs_hz``; the plant
+is at rest before that (the convention of the linear simulation, so linear
+and nonlinear results agree). A ``current`` output, if present, is used as
+the measured current (e.g. after a current limiter). For such plants, hidden
+effects filter the command before ``simulate`` and the sensor filters act
+on the returned samples, both through the same hold (exact at the samples
+only for piecewise-linear signals; the error is that of the hold, e.g.
+−0.02 dB at 50 Hz for fs = 2 kHz).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from .. import _validate as v
+from .. import quantities
+from ..errors import ParameterError
+from ..frf import FRF
+from ..models.effects import CurrentLoopLag, Effect, TimeDelay, WithEffects, format_effect
+from . import _lti
+from ._arrays import owned
+from .excitation import Excitation, as_generator
+from .recording import Recording
+from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _quantize
+
+__all__ = ["TimeDomainPlant", "Rig", "butterworth", "hold_factor"]
+
+
+@runtime_checkable
+class TimeDomainPlant(Protocol):
+    """A plant simulated in the time domain (module docstring for the contract)."""
+
+    outputs: tuple[str, ...]
+
+    def simulate(self, current_a: np.ndarray, *, fs_hz: float) -> dict[str, np.ndarray]:
+        """Outputs (quantity name → samples, same length) for the FOH command *current_a*."""
+        ...
+
+
+def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(num, den)`` of an analog Butterworth low-pass of *order* with −3 dB at *fc_hz*."""
+    n = v.positive_int("anti_alias_order", order)
+    wc = 2 * np.pi * v.positive("anti_alias_hz", fc_hz, unit="Hz")
+    k = np.arange(1, n + 1)
+    poles = wc * np.exp(1j * np.pi * (2 * k + n - 1) / (2 * n))
+    return np.array([wc**n]), np.real(np.poly(poles))
+
+
+@dataclass(frozen=True, eq=False)
+class _Linear:
+    core: _lti.SS                  # command input column -> native outputs
+    names: tuple[str, ...]         # quantity names of the native outputs
+    structure: str
+
+
+@dataclass(frozen=True, eq=False)
+class _CurrentPath:
+    prefilter: _lti.SS | None      # rational effects before the plant
+    lag: _lti.SS | None            # current-loop lag (seen by the measured current)
+    delay_s: float
+
+
+def _identity() -> _lti.SS:
+    return _lti.SS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.ones(1))
+
+
+def _chain(systems: Sequence[_lti.SS | None]) -> _lti.SS | None:
+    out = None
+    for s in systems:
+        if s is not None:
+            out = s if out is None else _lti.series(out, s)
+    return out
+
+
+def _current_path(effects: Sequence[Effect]) -> _CurrentPath:
+    pre, lag, delay = [], [], 0.0
+    for e in effects:
+        if isinstance(e, TimeDelay):
+            delay += e.delay_s
+            continue
+        r = e.rational()
+        if r is None:
+            raise ParameterError(f"effect {e.name!r} has no rational form and is not a delay; the rig cannot "
+                                 "simulate it")
+        ss = _lti.rational_ss(r.num, r.den)
+        pre.append(ss)
+        if isinstance(e, CurrentLoopLag):
+            lag.append(ss)
+    return _CurrentPath(prefilter=_chain(pre), lag=_chain(lag), delay_s=delay)
+
+
+def _from_control(sys: Any, input: str, plant_outputs: tuple[str, ...] | None) -> _Linear:
+    import control
+
+    ss = control.ss(sys)
+    if not ss.isctime():
+        raise ParameterError("the python-control system must be continuous-time (dt=0)")
+    labels_in, labels_out = list(ss.input_labels), list(ss.output_labels)
+    if input in labels_in:
+        j = labels_in.index(input)
+    elif ss.ninputs == 1:
+        j = 0
+    else:
+        raise ParameterError(f"the python-control system has inputs {labels_in}; name one {input!r}")
+    names = tuple(plant_outputs) if plant_outputs is not None else tuple(labels_out)
+    if len(names) != ss.noutputs:
+        raise ParameterError(f"plant_outputs names {len(names)} outputs, the system has {ss.noutputs}")
+    for q in names:
+        try:
+            quantities.check_output(q)
+        except ParameterError:
+            raise ParameterError(f"output {q!r} of the python-control system is not a quantity name; give "
+                                 "Rig(plant_outputs=('motor-velocity', ...))") from None
+    a, b, c, d = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
+    return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=names, structure="python-control")
+
+
+def _adapt(plant: Any, input: str, plant_outputs: tuple[str, ...] | None) -> tuple[Any, tuple[Effect, ...]]:
+    """(_Linear or TimeDomainPlant, effects of a WithEffects wrapper)."""
+    effects: tuple[Effect, ...] = ()
+    if isinstance(plant, WithEffects):
+        effects, plant = plant.effects, plant.model
+    if hasattr(plant, "matrices") and hasattr(plant, "inputs") and hasattr(plant, "outputs"):
+        if input not in plant.inputs:
+            raise ParameterError(f"input={input!r} is not an input of the {plant.structure} model; use one of "
+                                 f"{', '.join(plant.inputs)}")
+        a, b, c, d = plant.matrices
+        j = plant.inputs.index(input)
+        return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs),
+                       structure=plant.structure), effects
+    if type(plant).__module__.split(".")[0] == "control":
+        return _from_control(plant, input, plant_outputs), effects
+    if isinstance(plant, TimeDomainPlant):
+        if effects:
+            raise ParameterError("wrap time-domain plants' effects with Rig(hidden=...), not WithEffects")
+        return plant, effects
+    raise ParameterError(f"plant of type {type(plant).__name__} is neither a drivefreq linear model, a "
+                         "python-control LTI system nor a TimeDomainPlant (outputs + simulate())")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Rig:
+    """A test rig around a plant.
+
+    Parameters
+    ----------
+    plant : LinearModel, WithEffects, control.LTI or TimeDomainPlant
+        The truth plant (module docstring).
+    sensors : tuple of CurrentSensor, Tachometer, Accelerometer
+        The recorded channels besides the command (default: a noise-free
+        tachometer). Names must be unique.
+    hidden : tuple of Effect
+        Linear effects added to the truth plant's current path.
+    input : str
+        The plant input the command drives (default ``current``; hidden
+        effects need ``current``).
+    command_name : str
+        Channel name of the recorded command (default ``i_cmd``).
+    anti_alias_hz : float, optional
+        Corner of an analog Butterworth anti-alias filter on every sensor
+        channel (not on the digital command), below ``fs/2``.
+    anti_alias_order : int
+        Its order (default 4).
+    plant_outputs : tuple of str, optional
+        Quantity names of a python-control system's outputs.
+    """
+
+    plant: Any
+    sensors: tuple[Sensor, ...] = field(default_factory=lambda: (Tachometer(),))
+    hidden: tuple[Effect, ...] = ()
+    input: str = "current"
+    command_name: str = "i_cmd"
+    anti_alias_hz: float | None = None
+    anti_alias_order: int = 4
+    plant_outputs: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        quantities.check_input(self.input)
+        sensors = tuple(self.sensors)
+        names = [self.command_name] + [s.name for s in sensors]
+        for s in sensors:
+            if not isinstance(s, (CurrentSensor, Tachometer, Accelerometer)):
+                raise ParameterError(f"sensors must be CurrentSensor, Tachometer or Accelerometer, got "
+                                     f"{type(s).__name__}")
+        if len(set(names)) != len(names):
+            raise ParameterError(f"channel names must be unique, got {names}")
+        hidden = tuple(self.hidden)
+        for e in hidden:
+            if not isinstance(e, Effect):
+                raise ParameterError(f"hidden must hold Effect objects, got {type(e).__name__}")
+        target, effects = _adapt(self.plant, self.input, self.plant_outputs)
+        if (effects or hidden) and self.input != "current":
+            raise ParameterError(f"hidden effects sit in the current path; input={self.input!r} cannot take them")
+        if self.anti_alias_hz is not None:
+            butterworth(self.anti_alias_order, self.anti_alias_hz)
+        object.__setattr__(self, "sensors", sensors)
+        object.__setattr__(self, "hidden", hidden)
+        object.__setattr__(self, "_target", target)
+        object.__setattr__(self, "_path", _current_path(effects + hidden))
+        object.__setattr__(self, "_effects", effects + hidden)
+
+    # ------------------------------------------------------------ structure
+    @property
+    def is_linear(self) -> bool:
+        """True for linear plants (exact simulation, :meth:`response` available)."""
+        return isinstance(self._target, _Linear)
+
+    def _sensor(self, name: str) -> Sensor:
+        for s in self.sensors:
+            if s.name == name:
+                return s
+        raise ParameterError(f"no sensor {name!r}; the rig has {', '.join(s.name for s in self.sensors)}")
+
+    def _aa(self) -> _lti.SS | None:
+        if self.anti_alias_hz is None:
+            return None
+        return _lti.rational_ss(*butterworth(self.anti_alias_order, self.anti_alias_hz))
+
+    def _row(self, quantity: str) -> _lti.SS:
+        lin: _Linear = self._target
+        names = lin.names
+        if quantity in names:
+            i, n = names.index(quantity), 0
+        else:
+            loc, order = quantities.location(quantity), quantities.derivative_order(quantity)
+            for i, name in enumerate(names):
+                if loc is not None and quantities.location(name) == loc and quantities.derivative_order(name) is not None:
+                    n = order - quantities.derivative_order(name)
+                    break
+            else:
+                raise ParameterError(f"the {lin.structure} plant has no output {quantity!r} (its outputs: "
+                                     f"{', '.join(names)})")
+        core = lin.core
+        row = _lti.SS(core.a, core.b, core.c[i:i + 1], core.d[i:i + 1])
+        return _lti.with_derivative(row, n, what=f"output {quantity!r}")
+
+    def _signal_system(self, sensor: Sensor) -> _lti.SS:
+        """Continuous system from the command to the sensor's noise-free reading (linear plants)."""
+        path: _CurrentPath = self._path
+        lin: _Linear = self._target
+        if isinstance(sensor, CurrentSensor):
+            if "current" in lin.names:
+                sig = _chain([path.prefilter, self._row("current")])
+            else:
+                sig = path.lag or _identity()
+        elif isinstance(sensor, Tachometer):
+            sig = _chain([path.prefilter, self._row("motor-velocity")])
+        else:
+            acc = self._row(f"{sensor.location}-acceleration")
+            sig = _chain([path.prefilter, acc, _lti.rational_ss(*sensor.integrator())])
+        return _chain([sig, self._aa()])
+
+    def response(self, f_hz: Any, *, sensor: str) -> FRF:
+        """Noise-free continuous response from the command to a sensor's reading.
+
+        Includes hidden effects, the delay, the sensor's dynamics (leaky
+        integrators) and the anti-alias filter, not the hold's
+        ``sinc²(f/fs)``. Linear plants only.
+        """
+        if not self.is_linear:
+            raise ParameterError("response() needs a linear plant; a time-domain plant has no transfer function")
+        s = self._sensor(sensor)
+        f = v.frequencies_hz("f_hz", f_hz)
+        h = self._signal_system(s).response(f)[0] * np.exp(-2j * np.pi * f * self._path.delay_s)
+        return FRF(f_hz=f, h=h, input=self.input, output=s.quantity,
+                   metadata={"source": f"rig:{self._structure()}"})
+
+    def _structure(self) -> str:
+        base = self._target.structure if self.is_linear else type(self._target).__name__
+        return "+".join([base] + [e.name for e in self._effects])
+
+    # ------------------------------------------------------------ simulation
+    def run(self, excitation: Excitation, *, rng: np.random.Generator | int,
+            progress: Callable[[float], None] | None = None) -> Recording:
+        """Drive the plant with *excitation* and record the command and every sensor.
+
+        Parameters
+        ----------
+        excitation : Excitation
+            The command (its ``quantity`` must be the rig's ``input``).
+        rng : numpy.random.Generator or int
+            Source of the sensor noise (drawn sensor by sensor, in order).
+        progress : callable, optional
+            Called with the fraction done (0..1).
+
+        Returns
+        -------
+        Recording
+            Channels ``command_name`` and one per sensor, with quantities and
+            metadata (plant, hidden effects, excitation design, seed).
+        """
+        if not isinstance(excitation, Excitation):
+            raise ParameterError(f"excitation must be an Excitation, got {type(excitation).__name__}")
+        if excitation.quantity != self.input:
+            raise ParameterError(f"the excitation drives {excitation.quantity!r} but the rig's input is "
+                                 f"{self.input!r}")
+        gen = as_generator(rng)
+        fs = excitation.fs_hz
+        if self.anti_alias_hz is not None and self.anti_alias_hz >= fs / 2:
+            raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
+        cmd = excitation.values
+        n_parts = max(1, len(self.sensors))
+        done = [0]
+
+        def part_progress(frac: float) -> None:
+            if progress is not None:
+                progress(min(1.0, (done[0] + frac) / n_parts))
+
+        signals = self._simulate_linear(cmd, fs, part_progress, done) if self.is_linear \
+            else self._simulate_time_domain(cmd, fs)
+        channels = {self.command_name: cmd}
+        qty = {self.command_name: self.input}
+        for s in self.sensors:
+            x = signals[s.name]
+            if isinstance(s, Accelerometer):
+                if s.noise or s.bias:
+                    x += self._accel_noise(s, cmd.size, fs, gen)
+                x = _quantize(x, s.quantization)
+            elif isinstance(s, Tachometer):
+                x = s.finish(x, gen, fs_hz=fs)
+            else:
+                x = s.finish(x, gen)
+            channels[s.name] = owned(x)
+            qty[s.name] = s.quantity
+        if progress is not None:
+            progress(1.0)
+        meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
+        meta.update({"excitation": excitation.kind, "plant": self._structure(), "fs_hz": repr(fs),
+                     "source": "simulated"})
+        if self._effects:
+            meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
+        if isinstance(rng, (int, np.integer)):
+            meta["seed"] = str(int(rng))
+        return Recording(channels=channels, fs_hz=fs, quantities=qty, metadata=meta, source="simulated")
+
+    def _simulate_linear(self, cmd: np.ndarray, fs: float, progress: Callable[[float], None],
+                         done: list[int]) -> dict[str, np.ndarray]:
+        out = {}
+        for s in self.sensors:
+            out[s.name] = _lti.simulate(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
+                                        progress=progress)[0]
+            done[0] += 1
+        return out
+
+    def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:
+        plant = self._target
+        path: _CurrentPath = self._path
+        drive = cmd
+        if path.prefilter is not None or path.delay_s:
+            drive = _lti.simulate(path.prefilter or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
+        raw = plant.simulate(drive, fs_hz=fs)
+        produced = {}
+        for name in plant.outputs:
+            arr = np.array(raw.get(name) if isinstance(raw, dict) else None, dtype=float)
+            if arr.shape != cmd.shape or not np.all(np.isfinite(arr)):
+                raise ParameterError(f"{type(plant).__name__}.simulate() must return a finite array of "
+                                     f"{cmd.size} samples for output {name!r}")
+            produced[name] = arr
+        aa = self._aa()
+        out = {}
+        for s in self.sensors:
+            if isinstance(s, CurrentSensor):
+                if "current" in produced:
+                    x = produced["current"]
+                else:
+                    x = _lti.simulate(path.lag or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
+            elif isinstance(s, Tachometer):
+                if "motor-velocity" not in produced:
+                    raise ParameterError(f"the tachometer needs 'motor-velocity'; the plant gives "
+                                         f"{', '.join(produced)}")
+                x = produced["motor-velocity"]
+            else:
+                x = self._accel_from_samples(s, produced, fs)
+            out[s.name] = x.copy() if aa is None else _lti.simulate(aa, x, fs_hz=fs)[0]
+        return out
+
+    @staticmethod
+    def _accel_from_samples(s: Accelerometer, produced: dict[str, np.ndarray], fs: float) -> np.ndarray:
+        num, den = s.integrator()
+        m = s.integrations
+        for order in (2, 1, 0):
+            name = quantities.with_order(f"{s.location}-acceleration", order)
+            if name in produced and 2 - order <= m:
+                num_k = np.r_[num, np.zeros(2 - order)]          # times s^(2-order)
+                return _lti.simulate(_lti.rational_ss(num_k, den), produced[name], fs_hz=fs)[0]
+        raise ParameterError(f"the accelerometer at {s.location!r} recording {s.record!r} needs "
+                             f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
+                             f"gives {', '.join(produced)}")
+
+    @staticmethod
+    def _accel_noise(s: Accelerometer, n: int, fs: float, gen: np.random.Generator) -> np.ndarray:
+        raw = s.bias + s.noise * gen.standard_normal(n, dtype=np.float32).astype(float)
+        return _lti.simulate(_lti.rational_ss(*s.integrator()), raw, fs_hz=fs)[0]
+
+
+def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:
+    """``sinc²(f/fs)``: the first-order hold's (real) factor on the FRF of simulated sampled data.
+
+    The rig's sampled response to a command is exact for the command's
+    piecewise-linear interpolation; relative to the continuous ``G(jω)`` the
+    sampled FRF is ``G(jω) · sinc²(f/fs)`` (plus aliases, negligible for a
+    band-limited command): no phase, −0.018 dB at 50 Hz for fs = 2 kHz.
+    """
+    return np.sinc(v.frequencies_hz("f_hz", f_hz) / v.positive("fs_hz", fs_hz, unit="Hz")) ** 2
