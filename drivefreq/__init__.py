@@ -15,6 +15,8 @@ from .lti import Mode, Rational
 from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_axes
 from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimensional, base_four_dof
 from .notation import FactoredTF, factor, format_factored, parse
+from .measure import (Excitation, Recording, Rig, TimeDomainPlant, frf_from_recording, periodic_frf, read_frf,
+                      read_recording, simulate_test, welch_frf, write_frf, write_recording)
 
 __all__ = [
     "__version__",
@@ -36,6 +38,18 @@ __all__ = [
     "FOREARM_SWAY_YAW",
     "FourDofDrive",
     "base_four_dof",
+    "Excitation",
+    "Rig",
+    "TimeDomainPlant",
+    "Recording",
+    "welch_frf",
+    "periodic_frf",
+    "simulate_test",
+    "frf_from_recording",
+    "read_frf",
+    "write_frf",
+    "read_recording",
+    "write_recording",
     "FactoredTF",
     "parse",
     "factor",

@@ -304,6 +304,136 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
 
 
+# ------------------------------------------------------- measure and frf
+def _is_quiet(ctx: click.Context) -> bool:
+    return bool(ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
+
+
+def _frf_summary(path: Path, frf: Any) -> str:
+    import numpy as np
+
+    what = frf.metadata.get("method", "")
+    extra = f", median coherence {float(np.median(frf.coherence)):.3f}" if frf.coherence is not None else ""
+    return (f"wrote {path}: {frf.input} → {frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz, "
+            f"{what} estimate from {frf.n_averages} averages{extra}")
+
+
+@cli.command("measure")
+@click.option("--axis", "axis_name", required=True, help="Axis name (see `drivefreq axes`).")
+@click.option("--model", "model_name", type=click.Choice(["two-inertia", "four-dof"]), default=None,
+              help="Truth model; default: the axis's own.")
+@click.option("--hidden", "hidden", multiple=True, metavar="EFFECT:key=value,...",
+              help="Effect hidden in the truth plant (repeatable), e.g. time-delay:delay_s=0.002, "
+                   "structural-mode:f_hz=14,zeta=0.04, current-loop-lag:fc_hz=80.")
+@click.option("--excitation", type=click.Choice(["random", "multisine", "chirp", "impact"]), default="random",
+              show_default=True, help="Excitation signal.")
+@click.option("--amplitude-pct", type=float, default=20.0, show_default=True,
+              help="Level in % of the axis's current limit (RMS for random, peak otherwise).")
+@click.option("--duration-s", type=float, default=60.0, show_default=True, help="Record length in s.")
+@click.option("--fs-hz", type=float, default=2000.0, show_default=True, help="Sample rate in Hz.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of excitation and sensor noise.")
+@click.option("--output", "output_q", default="motor-velocity", show_default=True,
+              help="Measured quantity: motor-velocity (tachometer), current, or the accelerometer's "
+                   "(load-angle; wrist-acceleration for four-dof).")
+@click.option("--f-max-hz", type=float, default=200.0, show_default=True, help="Top of the excitation band, Hz.")
+@click.option("--nperseg", type=int, default=4096, show_default=True,
+              help="Segment length (random) or impact interval (impact), samples.")
+@click.option("--period-samples", type=int, default=4096, show_default=True,
+              help="Period length of multisine and chirp, samples.")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="FRF CSV file to write (format in the README).")
+@click.option("--time-series", "time_series", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="Also write the recording (.csv, .npz or .mat).")
+@axes_file_option
+@click.pass_context
+def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidden: tuple[str, ...],
+                excitation: str, amplitude_pct: float, duration_s: float, fs_hz: float, seed: int,
+                output_q: str, f_max_hz: float, nperseg: int, period_samples: int, out: Path,
+                time_series: Path | None, axes_file: Path | None) -> None:
+    """Simulate a frequency-response test of an axis and write the estimated FRF.
+
+    The truth plant is the axis model (or its four-DOF model) with the
+    --hidden effects; the rig records commanded and measured current,
+    tachometer and accelerometer with sensor noise (README, "Simulated
+    tests"); the FRF is commanded current → --output.
+    """
+    from .measure import write_recording
+    from .measure.frf_io import write_frf
+    from .measure.pipeline import simulate_test
+    from .models import parse_effect
+
+    axis = _resolve_axis(axis_name, axes_file)
+    effects = tuple(parse_effect(h) for h in hidden)
+    if seed < 0:
+        raise ParameterError(f"--seed {seed} must be >= 0")
+    with _progress(ctx, "simulating") as cb:
+        result = simulate_test(axis, model=model_name, hidden=effects, excitation=excitation,
+                               amplitude_pct=amplitude_pct, duration_s=duration_s, fs_hz=fs_hz, seed=seed,
+                               output=output_q, f_max_hz=f_max_hz, nperseg=nperseg,
+                               period_samples=period_samples, progress=cb)
+    write_frf(result.frf, out)
+    if time_series is not None:
+        write_recording(result.recording, time_series)
+    if not _is_quiet(ctx):
+        click.echo(_frf_summary(out, result.frf))
+        if result.periodic is not None and result.periodic.nonexcited is not None:
+            levels = result.periodic.levels_db()
+            click.echo("  non-excited lines (dB re excited output): " +
+                       ", ".join(f"{k} {val:.1f}" for k, val in levels.items()))
+        if time_series is not None:
+            click.echo(f"wrote {time_series}: {len(result.recording.channels)} channels × "
+                       f"{len(result.recording)} samples at {result.recording.fs_hz:g} Hz")
+
+
+@cli.command("frf")
+@click.argument("recording", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--input", "input_ch", required=True, help="Input channel (a leading '-' flips its sign).")
+@click.option("--output", "output_ch", required=True, help="Output channel (a leading '-' flips its sign).")
+@click.option("--output-quantity", default=None,
+              help="What the output channel records: angle|velocity|acceleration (motor side unless the "
+                   "recording says otherwise) or a full name such as load-angle.")
+@click.option("--input-quantity", default=None, help="Input quantity (default: as recorded, else current).")
+@click.option("--fs-hz", type=float, default=None, help="Sample rate in Hz (if the file has none, or to check it).")
+@click.option("--period-samples", type=int, default=None,
+              help="Samples per period: use the per-period estimator for periodic excitation.")
+@click.option("--drop-periods", type=int, default=0, show_default=True,
+              help="Periods dropped at the start (transient), periodic estimator.")
+@click.option("--nperseg", type=int, default=4096, show_default=True, help="Welch segment length, samples.")
+@click.option("--estimator", type=click.Choice(["H1", "H2", "Hv"]), default="H1", show_default=True,
+              help="Welch estimator.")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="FRF CSV file to write.")
+@click.pass_context
+def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, output_quantity: str | None,
+            input_quantity: str | None, fs_hz: float | None, period_samples: int | None, drop_periods: int,
+            nperseg: int, estimator: str, out: Path) -> None:
+    """Estimate an FRF from a recording (.csv, .npz, .mat) and write it as FRF CSV.
+
+    Spikes and dropouts of every channel are reported on stderr (never
+    removed); their counts for the two channels used go into the file's
+    metadata.
+    """
+    from .measure import read_recording
+    from .measure.frf_io import write_frf
+    from .measure.pipeline import frf_from_recording
+
+    rec = read_recording(recording, fs_hz=fs_hz)
+    with _progress(ctx, "estimating") as cb:
+        result = frf_from_recording(rec, input=input_ch, output=output_ch, input_quantity=input_quantity,
+                                    output_quantity=output_quantity, period_samples=period_samples,
+                                    drop_periods=drop_periods, nperseg=nperseg, estimator=estimator,
+                                    progress=cb)
+    write_frf(result.frf, out)
+    if not _is_quiet(ctx):
+        used = {rec.split_sign(input_ch)[0]: "input", rec.split_sign(output_ch)[0]: "output"}
+        for cq in result.quality.channels:
+            if not cq.clean:
+                role = f" (the {used[cq.name]})" if cq.name in used else ""
+                click.echo(f"drivefreq: note: {recording}: channel {cq.describe(rec.fs_hz)}{role}; "
+                           "not removed", err=True)
+        click.echo(_frf_summary(out, result.frf))
+
+
 # --------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (used by the console script)."""

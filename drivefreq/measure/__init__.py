@@ -11,11 +11,14 @@
   (:mod:`.recording_io`, :mod:`.frf_io`).
 """
 
+from .frf_io import FRF_FORMAT, format_frf, parse_frf, read_frf, write_frf
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
 from .excitation import Excitation, SineStep, impact, multisine, periodic_chirp, random_noise, stepped_sine
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
+from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, simulate_test
 from .recording import Recording
+from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .rig import Rig, TimeDomainPlant, butterworth, hold_factor
 from .sensors import Accelerometer, CurrentSensor, Tachometer
 
@@ -42,6 +45,18 @@ __all__ = [
     "PeriodicFRF",
     "LineLevels",
     "Recording",
+    "read_recording",
+    "write_recording",
+    "RECORDING_FORMAT",
+    "read_frf",
+    "write_frf",
+    "format_frf",
+    "parse_frf",
+    "FRF_FORMAT",
+    "simulate_test",
+    "SimulatedTest",
+    "frf_from_recording",
+    "RecordingFRF",
     "check_quality",
     "find_spikes",
     "find_held_runs",

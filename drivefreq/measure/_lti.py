@@ -51,9 +51,11 @@ from ..errors import ParameterError
 __all__: list[str] = []
 
 #: Samples per chunk of the compiled recurrence (memory of the temporaries).
-_CHUNK = 1 << 16
+_CHUNK = 1 << 18
 #: Above this condition number of the eigenvector matrix, the Schur route is used.
 _MAX_COND = 1e8
+#: Largest order for which the sections of an output are merged into one filter (see ``_combine``).
+_MAX_COMBINED_ORDER = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,7 +225,7 @@ def discretize(sys: SS, *, fs_hz: float, alpha: float = 0.0) -> tuple[np.ndarray
 
 # ---------------------------------------------------------------- simulation
 def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
-             progress: Callable[[float], None] | None = None) -> list[np.ndarray]:
+             progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
     """Sampled outputs of *sys* for the FOH command *u* (module docstring), one new array per output."""
     from scipy.signal import lfilter
 
@@ -249,7 +251,7 @@ def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
         else:
             _run_schur(lfilter, phi, taps, sys.c, w, y, progress)
     elif progress is not None:
-        progress(1.0)
+        progress(n_samples, n_samples)
     if np.any(sys.d):
         held = (1.0 - alpha) * w
         if alpha:
@@ -280,8 +282,41 @@ def _sections(lam: np.ndarray, vec: np.ndarray, taps: np.ndarray, c: np.ndarray)
     return out
 
 
+def _combine(secs: list[tuple]) -> list[tuple]:
+    """The parallel sections of one output as a single filter, when that is safe; else unchanged.
+
+    One recurrence of order n costs about as much as one of order 1 or 2
+    (memory-bound), so combining saves time for low orders. The combined
+    polynomials are used only when the order is at most
+    ``_MAX_COMBINED_ORDER`` and their response on the unit circle equals the
+    parallel form's to 1e-10 (relative to its peak); otherwise the parallel
+    form is kept.
+    """
+    order = sum(len(aa) - 1 for _, aa in secs)
+    if len(secs) < 2 or order > _MAX_COMBINED_ORDER:
+        return secs
+    den = np.ones(1)
+    for _, aa in secs:
+        den = np.convolve(den, aa)
+    num = np.zeros(max(len(bb) + order - len(aa) + 1 for bb, aa in secs))
+    for i, (bb, _) in enumerate(secs):
+        rest = np.ones(1)
+        for j, (_, aj) in enumerate(secs):
+            if j != i:
+                rest = np.convolve(rest, aj)
+        term = np.convolve(bb, rest)
+        num[:term.size] += term
+    q = np.exp(-1j * np.linspace(0.0, np.pi, 257))
+    q = np.concatenate([q, np.exp(-1j * np.angle(np.concatenate([np.roots(aa[::-1]) for _, aa in secs])))])
+    par = sum(np.polyval(bb[::-1], q) / np.polyval(aa[::-1], q) for bb, aa in secs)
+    comb = np.polyval(num[::-1], q) / np.polyval(den[::-1], q)
+    if np.max(np.abs(comb - par)) <= 1e-10 * np.max(np.abs(par)):
+        return [(num, den)]
+    return secs
+
+
 def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
-    sections = _sections(lam, vec, taps, c)
+    sections = [_combine(secs) for secs in _sections(lam, vec, taps, c)]
     states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
     n = w.size
     for start in range(0, n, _CHUNK):
@@ -293,7 +328,7 @@ def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
                 part, states[o][s] = lfilter(bb, aa, chunk, zi=states[o][s])
                 acc += part
         if progress is not None:
-            progress(stop / n)
+            progress(stop, n)
 
 
 def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:
@@ -322,4 +357,4 @@ def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:
         for o in range(len(y)):
             y[o][start:stop] += block[o]
         if progress is not None:
-            progress(stop / n)
+            progress(stop, n)

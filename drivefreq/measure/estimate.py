@@ -73,6 +73,49 @@ def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
     return n_segments / (1.0 + 2.0 * total)
 
 
+def _leakage_kernel(w: np.ndarray) -> tuple[np.ndarray, float]:
+    """Smoothing kernel of a window over neighbouring lines and the noise factor of its bias estimate.
+
+    A windowed segment's spectrum is ``Σ_m A_m X[k+m]/Σ|A|`` with ``A_m``
+    the window's DFT (3 taps for Hann and Hamming, 5 for Blackman, 1 for
+    boxcar). With uncorrelated spectral lines, ``E[U_w* Y_w]/E|U_w|²`` is
+    then ``Σ_m K_m H[k+m]`` with ``K_m = |A_m|²/Σ|A|²``: the estimate is the
+    true FRF smoothed over neighbouring lines, a bias ``Σ_m K_m H[k+m] - H[k]``
+    near sharp resonances. Returns ``K`` (odd length, centred) and
+    ``c = dᵀ R d`` with ``d = K - δ``, ``R_{mn} = ρ(m-n)`` the correlation of
+    the noise between lines, so that noise alone gives ``E|b̂|² = c σ²``.
+    """
+    a = np.fft.fft(w)
+    mag = np.abs(a)
+    taps = np.flatnonzero(mag > 1e-9 * mag[0])
+    m_max = int(max(min(t, w.size - t) for t in taps))
+    idx = np.arange(-m_max, m_max + 1)
+    coef = a[idx % w.size]
+    kernel = np.abs(coef) ** 2 / np.sum(np.abs(coef) ** 2)
+    d = kernel.copy()
+    d[m_max] -= 1.0
+    lags = np.arange(-2 * m_max, 2 * m_max + 1)
+    rho = {int(lag): float(np.real(np.sum(coef[max(0, -lag):coef.size - max(0, lag)] *
+                                          np.conj(coef[max(0, lag):coef.size - max(0, -lag)])))
+                           / np.sum(np.abs(coef) ** 2)) for lag in lags}
+    c = float(sum(d[i] * d[j] * rho[i - j] for i in range(d.size) for j in range(d.size)))
+    return kernel, c
+
+
+def _with_leakage(h: np.ndarray, std: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``sqrt(σ² + max(0, |b̂|² - c σ²))``: the random uncertainty plus the estimated window bias b̂."""
+    kernel, c = _leakage_kernel(w)
+    m = kernel.size // 2
+    if m == 0 or h.size <= 2 * m:
+        return std
+    smooth = np.convolve(h, kernel[::-1], mode="valid")          # Σ_j K_j h[k+j] at interior lines
+    bias = np.zeros(h.size)
+    with np.errstate(invalid="ignore"):
+        b2 = np.abs(smooth - h[m:h.size - m]) ** 2 - c * std[m:h.size - m] ** 2
+    bias[m:h.size - m] = np.where(np.isfinite(b2), np.maximum(b2, 0.0), 0.0)
+    return np.sqrt(std**2 + bias)
+
+
 def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -93,7 +136,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
               window: Window = "hann", estimator: Estimator = "H1", detrend: Detrend = "mean",
               input: str = "current", output: str = "motor-velocity", f_lo_hz: float | None = None,
               f_hi_hz: float | None = None, metadata: Mapping[str, str] | None = None,
-              progress: Callable[[float], None] | None = None) -> FRF:
+              progress: Callable[[int, int], None] | None = None) -> FRF:
     """Welch-averaged FRF estimate with coherence and standard uncertainty.
 
     Parameters
@@ -123,7 +166,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     metadata : mapping, optional
         Added to the FRF's metadata.
     progress : callable, optional
-        Called with the fraction done (0..1) after each block of segments.
+        Called as ``progress(done, total)`` (segments) after each block of segments.
 
     Returns
     -------
@@ -183,24 +226,30 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     seg_y = np.lib.stride_tricks.sliding_window_view(y, nper)[::step]
     per_block = max(1, min(k_seg, _BLOCK_SAMPLES // nper))
     tc = np.arange(nper) - (nper - 1) / 2.0
-    # buffers reused from block to block: fewer fresh pages, less memory traffic
-    buf = np.empty((per_block, nper))
-    spec = [np.empty((per_block, f_all.size), complex) for _ in range(2)]
+    # Buffers reused from block to block: fewer fresh pages, less memory traffic. Both channels
+    # go through one FFT call; the mean of a segment is removed after the FFT, at the few
+    # lines where the window's own spectrum is not zero (exact: the DFT is linear).
+    buf = np.empty((2, per_block, nper))
+    spec = np.empty((2, per_block, f_all.size), complex)
     acc = np.empty(f_all.size)
+    w_spec = np.fft.rfft(w)
+    w_lines = np.flatnonzero(np.abs(w_spec) > 1e-12 * np.abs(w_spec[0]))
     for b0 in range(0, k_seg, per_block):
         b1 = min(k_seg, b0 + per_block)
         rows = b1 - b0
-        for seg, out in ((seg_u[b0:b1], spec[0]), (seg_y[b0:b1], spec[1])):
-            work = buf[:rows]
-            if detrend == "none":
-                np.multiply(seg, w, out=work)
-            else:
-                np.subtract(seg, seg.mean(axis=1, keepdims=True), out=work)
-                if detrend == "linear":
-                    work -= np.outer(work @ tc / np.dot(tc, tc), tc)
-                work *= w
-            np.fft.rfft(work, axis=1, out=out[:rows])
-        su, sy = spec[0][:rows], spec[1][:rows]
+        work = buf[:, :rows]
+        np.multiply(seg_u[b0:b1], w, out=work[0])
+        np.multiply(seg_y[b0:b1], w, out=work[1])
+        if detrend == "linear":
+            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
+                slope = seg @ tc / np.dot(tc, tc)
+                work[ch] -= np.outer(slope, tc * w)
+        out = spec[:, :rows]
+        np.fft.rfft(work, axis=2, out=out)
+        if detrend != "none":
+            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
+                out[ch][:, w_lines] -= np.outer(seg.mean(axis=1), w_spec[w_lines])
+        su, sy = out[0], out[1]
         ur, ui, yr, yi = su.real, su.imag, sy.real, sy.imag
         suu += np.einsum("ij,ij->j", ur, ur, out=acc)
         suu += np.einsum("ij,ij->j", ui, ui, out=acc)
@@ -211,34 +260,35 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         suy.imag += np.einsum("ij,ij->j", ur, yi, out=acc)
         suy.imag -= np.einsum("ij,ij->j", ui, yr, out=acc)
         if progress is not None:
-            progress(b1 / k_seg)
+            progress(b1, k_seg)
 
-    f = f_all[keep]
-    suu, syy, suy = suu[keep], syy[keep], suy[keep]
-    if np.any(suu <= 0):
-        bad = f[np.flatnonzero(suu <= 0)[0]]
+    sel = np.flatnonzero(keep)
+    if np.any(suu[sel] <= 0):
+        bad = f_all[sel[np.flatnonzero(suu[sel] <= 0)[0]]]
         raise DataError(f"the input has no power at f={bad:g} Hz, so the FRF is undefined there; "
                         "restrict the band with f_lo_hz/f_hi_hz")
     with np.errstate(divide="ignore", invalid="ignore"):
         coh = np.where(syy > 0, (suy.real**2 + suy.imag**2) / (suu * syy), 0.0)
-    coh = np.clip(coh, 0.0, 1.0)          # rounding can push |S_uy|² a hair above S_uu S_yy
-    n_d = equivalent_averages(w, k_seg, step)
-    if estimator == "H1":
-        h = suy / suu
-        std = np.sqrt(syy * (1.0 - coh) / (suu * n_d))
-    else:
-        if np.any(suy == 0):
-            bad = f[np.flatnonzero(suy == 0)[0]]
-            raise DataError(f"the cross spectrum is zero at f={bad:g} Hz; {estimator} is undefined there (use H1)")
-        syu = np.conj(suy)
-        if estimator == "H2":
-            h = syy / syu
+        coh = np.clip(coh, 0.0, 1.0)          # rounding can push |S_uy|² a hair above S_uu S_yy
+        n_d = equivalent_averages(w, k_seg, step)
+        if estimator == "H1":
+            h = suy / suu
+            std = np.sqrt(syy * (1.0 - coh) / (suu * n_d))
         else:
-            h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
-        with np.errstate(divide="ignore"):
+            if np.any(suy[sel] == 0):
+                bad = f_all[sel[np.flatnonzero(suy[sel] == 0)[0]]]
+                raise DataError(f"the cross spectrum is zero at f={bad:g} Hz; {estimator} is undefined there "
+                                "(use H1)")
+            syu = np.conj(suy)
+            if estimator == "H2":
+                h = syy / syu
+            else:
+                h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
             std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / (coh * n_d), np.inf))
-        if not np.all(np.isfinite(std)):
-            raise DataError(f"{estimator}: zero coherence at f={f[np.flatnonzero(~np.isfinite(std))[0]]:g} Hz")
+        if not np.all(np.isfinite(std[sel])):
+            raise DataError(f"{estimator}: zero coherence at f={f_all[sel][~np.isfinite(std[sel])][0]:g} Hz")
+        std = _with_leakage(h, std, w)
+    f, h, coh, std = f_all[sel], h[sel], coh[sel], std[sel]
     meta = {"estimator": estimator, "method": "welch", "window": window, "nperseg": str(nper),
             "noverlap": str(int(nover)), "n_segments": str(k_seg), "n_equivalent": f"{n_d:.6g}",
             "unused_samples": str(unused), "detrend": detrend, "fs_hz": repr(fs)}

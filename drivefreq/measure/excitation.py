@@ -451,7 +451,7 @@ def impact(*, fs_hz: float, n_impacts: int, interval_samples: int, width_s: floa
             raise ParameterError("amplitude_spread > 0 needs rng= (a numpy Generator or an int seed)")
         gains = 1.0 + spread * as_generator(rng).standard_normal(count)
     tk = np.arange(interval) / fs - 2.0 / fs
-    pulse = np.where((tk >= 0) & (tk <= width), np.sin(np.pi * np.clip(tk, 0, width) / width), 0.0)
+    pulse = np.where((tk > 0) & (tk < width), np.sin(np.pi * np.clip(tk, 0, width) / width), 0.0)
     values = (gains[:, None] * (level * pulse)[None, :]).ravel()
     meta.update(width_s=repr(width), interval_s=repr(interval / fs))
     return Excitation(kind="impact", values=values, fs_hz=fs, quantity=quantity, segment_samples=interval,

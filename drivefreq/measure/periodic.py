@@ -174,9 +174,12 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
         lines = np.unique(np.asarray(excited_lines, dtype=np.int64))
         if lines.size == 0 or lines[0] < 1 or lines[-1] >= n_lines:
             raise ParameterError(f"excited_lines must be line numbers in [1, {n_lines - 1}]")
-        if np.any(ubar[lines] == 0):
-            bad = int(lines[np.flatnonzero(ubar[lines] == 0)[0]])
-            raise DataError(f"the input has no power at line {bad} ({bad * fs / p:g} Hz)")
+        floor = 1e-12 * float(np.max(np.abs(ubar[1:]))) if n_lines > 1 else 0.0
+        weak = np.abs(ubar[lines]) <= floor                 # rounding level of the largest line
+        if np.any(weak):
+            bad = int(lines[np.flatnonzero(weak)[0]])
+            raise DataError(f"the input has no power at line {bad} ({bad * fs / p:g} Hz): below 1e-12 of its "
+                            "largest line")
     du, dy = uk - ubar, yk - ybar
     var_u = np.sum(np.abs(du) ** 2, axis=0) / (r - 1)
     var_y = np.sum(np.abs(dy) ** 2, axis=0) / (r - 1)

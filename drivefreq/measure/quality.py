@@ -17,6 +17,9 @@ Spike
       ``(4 (x[k-1] + x[k+1]) - (x[k-2] + x[k+2])) / 6``, which follows a
       smooth, oversampled signal closely, so that what is left is noise
       (for white noise the residual has 1.39 times its standard deviation).
+      A single wrong sample also moves the residuals of its neighbours
+      (weights 4/6 and 1/6), so only the largest residual within two
+      samples counts.
 
     The default threshold, 10 σ̂, is a choice: a Gaussian deviation that
     large has a probability of about 1e-23, so noise alone never reaches
@@ -161,7 +164,12 @@ def find_spikes(x: np.ndarray, *, period_samples: int | None = None, skip_period
     sigma = _robust_sigma(r[ok]) if np.any(ok) else 0.0
     scale = float(np.nanmax(np.abs(x))) if np.any(np.isfinite(x)) else 0.0
     floor = 1e-9 * max(scale, 1e-300)
-    hits = np.flatnonzero(ok & (np.abs(r) > thr * max(sigma, floor))) + 2
+    mag = np.where(ok, np.abs(r), 0.0)
+    cand = np.flatnonzero(mag > thr * max(sigma, floor))
+    # one wrong sample also moves its neighbours' residuals (weights 4/6 and 1/6): keep the local maxima
+    padded = np.pad(mag, 2)
+    local = np.max(np.stack([padded[cand + j] for j in range(5)]), axis=0) if cand.size else mag[cand]
+    hits = cand[mag[cand] >= local] + 2
     return hits, sigma, "cubic"
 
 

@@ -68,15 +68,16 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
     given = None if fs_hz is None else v.positive("fs_hz", fs_hz, unit="Hz")
     where, raw = tf.read_bytes(path, what="recording")
     suffix = Path(path).suffix.lower()
+    first_line = None
     if suffix == ".csv":
-        channels, head, fs_file, qty, meta = _parse_csv(raw, where)
+        channels, head, fs_file, qty, meta, first_line = _parse_csv(raw, where)
     elif suffix == ".npz":
         channels, head, fs_file, qty, meta = _vectors(_load_npz(raw, where), where)
     elif suffix == ".mat":
         channels, head, fs_file, qty, meta = _vectors(_load_mat(raw, where), where)
     else:
         raise DataError(f"{where}: recordings must end in .csv, .npz or .mat, not {suffix or '(no suffix)'!r}")
-    fs = _sample_rate(given, head, fs_file, channels.pop("t_s", None), where)
+    fs = _sample_rate(given, head, fs_file, channels.pop("t_s", None), where, first_line)
     if not channels:
         raise DataError(f"{where}: no channels besides t_s")
     meta.setdefault("source", where)
@@ -87,7 +88,7 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
 
 
 # ------------------------------------------------------------------- CSV
-def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, dict]:
+def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, dict, int]:
     lines = tf.decode(raw, where)
     while lines and not lines[-1].strip():
         lines.pop()
@@ -147,7 +148,7 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     for name, q in qty.items():
         if name == "t_s":
             raise DataError(f"{where}: t_s holds time stamps; it has no quantity")
-    return channels, "fs_hz header", fs_head, qty, meta
+    return channels, "fs_hz header", fs_head, qty, meta, i + 2
 
 
 # ------------------------------------------------------------- NPZ / MAT
@@ -242,14 +243,14 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
 
 
 def _sample_rate(given: float | None, how: str, from_file: float | None, t_s: np.ndarray | None,
-                 where: str) -> float:
+                 where: str, first_line: int | None) -> float:
     sources: list[tuple[str, float]] = []
     if given is not None:
         sources.append(("fs_hz argument (--fs-hz)", given))
     if from_file is not None:
         sources.append((how, from_file))
     if t_s is not None:
-        sources.append(("t_s column", _rate_from_times(t_s, where)))
+        sources.append(("t_s column", _rate_from_times(t_s, where, first_line)))
     if not sources:
         raise DataError(f"{where}: no sample rate; add a t_s column, an fs_hz (or fs) value, or pass fs_hz "
                         "(--fs-hz)")
@@ -261,18 +262,21 @@ def _sample_rate(given: float | None, how: str, from_file: float | None, t_s: np
     return fs0
 
 
-def _rate_from_times(t: np.ndarray, where: str) -> float:
+def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float:
+    def at(k: int) -> str:
+        return f"{where} line {first_line + k}" if first_line is not None else f"{where}: sample {k}"
+
     if not np.all(np.isfinite(t)):
-        raise DataError(f"{where}: t_s has missing time stamps (sample {int(np.flatnonzero(~np.isfinite(t))[0])})")
-    span = t[-1] - t[0]
+        raise DataError(f"{at(int(np.flatnonzero(~np.isfinite(t))[0]))}: t_s has missing time stamps")
+    span = float(t[-1] - t[0])
     if not span > 0:
-        raise DataError(f"{where}: t_s must increase (first {t[0]!r}, last {t[-1]!r})")
+        raise DataError(f"{where}: t_s must increase (first {float(t[0])!r}, last {float(t[-1])!r})")
     fs = (t.size - 1) / span
     dev = np.abs(t - (t[0] + np.arange(t.size) / fs)) * fs
     if np.any(dev > 0.01):
         k = int(np.flatnonzero(dev > 0.01)[0])
-        raise DataError(f"{where}: t_s is not uniformly sampled: sample {k} (t_s={t[k]!r}) is "
-                        f"{dev[k]:.3g} sample periods off the grid of {fs:.9g} Hz (rule: within 1 %)")
+        raise DataError(f"{at(k)}: t_s={float(t[k])!r} is {dev[k]:.3g} sample periods off the uniform grid of "
+                        f"{fs:.9g} Hz; t_s is not uniformly sampled (rule: within 1 % of a period)")
     return float(fs)
 
 

@@ -215,11 +215,11 @@ class Rig:
     def __post_init__(self) -> None:
         quantities.check_input(self.input)
         sensors = tuple(self.sensors)
-        names = [self.command_name] + [s.name for s in sensors]
         for s in sensors:
             if not isinstance(s, (CurrentSensor, Tachometer, Accelerometer)):
                 raise ParameterError(f"sensors must be CurrentSensor, Tachometer or Accelerometer, got "
                                      f"{type(s).__name__}")
+        names = [self.command_name] + [s.name for s in sensors]
         if len(set(names)) != len(names):
             raise ParameterError(f"channel names must be unique, got {names}")
         hidden = tuple(self.hidden)
@@ -309,7 +309,7 @@ class Rig:
 
     # ------------------------------------------------------------ simulation
     def run(self, excitation: Excitation, *, rng: np.random.Generator | int,
-            progress: Callable[[float], None] | None = None) -> Recording:
+            progress: Callable[[int, int], None] | None = None) -> Recording:
         """Drive the plant with *excitation* and record the command and every sensor.
 
         Parameters
@@ -319,7 +319,7 @@ class Rig:
         rng : numpy.random.Generator or int
             Source of the sensor noise (drawn sensor by sensor, in order).
         progress : callable, optional
-            Called with the fraction done (0..1).
+            Called as ``progress(done, total)`` (samples simulated over all sensors).
 
         Returns
         -------
@@ -337,15 +337,8 @@ class Rig:
         if self.anti_alias_hz is not None and self.anti_alias_hz >= fs / 2:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
-        n_parts = max(1, len(self.sensors))
-        done = [0]
-
-        def part_progress(frac: float) -> None:
-            if progress is not None:
-                progress(min(1.0, (done[0] + frac) / n_parts))
-
-        signals = self._simulate_linear(cmd, fs, part_progress, done) if self.is_linear \
-            else self._simulate_time_domain(cmd, fs)
+        total = max(1, len(self.sensors)) * cmd.size
+        signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
         channels = {self.command_name: cmd}
         qty = {self.command_name: self.input}
         for s in self.sensors:
@@ -361,23 +354,25 @@ class Rig:
             channels[s.name] = owned(x)
             qty[s.name] = s.quantity
         if progress is not None:
-            progress(1.0)
+            progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
-        meta.update({"excitation": excitation.kind, "plant": self._structure(), "fs_hz": repr(fs),
-                     "source": "simulated"})
+        meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated"})
         if self._effects:
             meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
         if isinstance(rng, (int, np.integer)):
             meta["seed"] = str(int(rng))
         return Recording(channels=channels, fs_hz=fs, quantities=qty, metadata=meta, source="simulated")
 
-    def _simulate_linear(self, cmd: np.ndarray, fs: float, progress: Callable[[float], None],
-                         done: list[int]) -> dict[str, np.ndarray]:
+    def _simulate_linear(self, cmd: np.ndarray, fs: float,
+                         progress: Callable[[int, int], None] | None) -> dict[str, np.ndarray]:
         out = {}
-        for s in self.sensors:
+        n, total = cmd.size, len(self.sensors) * cmd.size
+        for k, s in enumerate(self.sensors):
+            def part(done: int, _: int, k: int = k) -> None:
+                if progress is not None:
+                    progress(k * n + done, total)
             out[s.name] = _lti.simulate(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                        progress=progress)[0]
-            done[0] += 1
+                                        progress=part)[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:

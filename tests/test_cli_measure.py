@@ -1,0 +1,149 @@
+"""CLI: `drivefreq measure` and `drivefreq frf` (exit codes, files, reports, progress)."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import drivefreq as df
+from drivefreq.cli import main
+from drivefreq.measure import hold_factor, read_frf, read_recording
+
+ROOT = Path(__file__).resolve().parents[1]
+KULEUVEN = ROOT / ".." / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+SHORT = ["--duration-s", "12", "--fs-hz", "1000", "--nperseg", "1024", "--period-samples", "1000",
+         "--f-max-hz", "100"]
+
+
+def run(capsys, *args):
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("excitation,method", [("random", "welch"), ("multisine", "periodic"),
+                                               ("chirp", "periodic"), ("impact", "welch")])
+def test_measure_writes_an_frf_for_each_excitation(capsys, tmp_path, excitation, method):
+    out = tmp_path / "frf.csv"
+    code, stdout, err = run(capsys, "measure", "--axis", "base", "--excitation", excitation, "--seed", 3,
+                            "--out", out, *SHORT)
+    assert code == 0 and err == "", err
+    frf = read_frf(out)
+    assert (frf.input, frf.output) == ("current", "motor-velocity")
+    assert frf.metadata["method"] == method and frf.metadata["seed"] == "3"
+    assert frf.metadata["excitation"] == excitation and frf.amplitude_pct == 20.0
+    assert f"wrote {out}" in stdout
+    # the sampled-data truth: the model times the first-order hold's sinc²(f/fs) (0.8 % at 50 Hz, 1 kHz),
+    # which matters here because the default sensors are quiet
+    model = df.get_axis("base").model.frequency_response(frf.f_hz, output="motor-velocity").h
+    truth = model * hold_factor(frf.f_hz, 1000.0)
+    band = (frf.coherence > 0.9) & (frf.f_hz >= 2) & (frf.f_hz <= 50)
+    assert band.sum() > 10
+    assert np.mean(frf.covers(truth, level=0.99)[band]) >= 0.9
+
+
+def test_measure_with_hidden_delay_and_time_series_round_trip(capsys, tmp_path):
+    out, rec_path = tmp_path / "frf.csv", tmp_path / "rec.npz"
+    code, _, err = run(capsys, "measure", "--axis", "base", "--hidden", "time-delay:delay_s=0.004",
+                       "--out", out, "--time-series", rec_path, *SHORT)
+    assert code == 0, err
+    frf = read_frf(out)
+    assert frf.metadata["hidden"] == "time-delay:delay_s=0.004"
+    rec = read_recording(rec_path)
+    assert set(rec.names) == {"i_cmd", "i_meas", "tach", "accel"} and rec.quantity("accel") == "load-angle"
+    # the recording gives the same FRF through `drivefreq frf`
+    again = tmp_path / "again.csv"
+    code, _, err = run(capsys, "frf", rec_path, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+                       "--out", again)
+    assert code == 0, err
+    b = read_frf(again).between(frf.f_hz[0], frf.f_hz[-1])
+    np.testing.assert_allclose(b.h, frf.h, rtol=1e-12)
+    # the measured current removes the delay: H(i_meas → tach)/H(i_cmd → tach) = exp(+jωτ)
+    code, _, _ = run(capsys, "frf", rec_path, "--input", "i_meas", "--output", "tach", "--nperseg", 1024,
+                     "--out", again)
+    ratio = read_frf(again).between(2.0, 20.0)
+    ref = frf.between(2.0, 20.0)
+    phase = np.unwrap(np.angle(ratio.h / ref.h))
+    assert np.polyfit(ratio.omega, phase, 1)[0] == pytest.approx(0.004, rel=0.05)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".mat"])
+def test_measure_time_series_formats(capsys, tmp_path, suffix):
+    rec_path = tmp_path / f"rec{suffix}"
+    code, out, err = run(capsys, "measure", "--axis", "wrist-twist", "--out", tmp_path / "f.csv",
+                         "--time-series", rec_path, "--duration-s", 3, "--fs-hz", 1000, "--nperseg", 512,
+                         "--f-max-hz", 100)
+    assert code == 0, err
+    rec = read_recording(rec_path)
+    assert rec.fs_hz == 1000.0 and len(rec) == 3000
+
+
+def test_measure_four_dof_model_at_the_wrist(capsys, tmp_path):
+    out = tmp_path / "w.csv"
+    code, _, err = run(capsys, "measure", "--axis", "base", "--model", "four-dof", "--output", "wrist-acceleration",
+                       "--out", out, *SHORT)
+    assert code == 0, err
+    frf = read_frf(out)
+    assert frf.output == "wrist-acceleration" and frf.metadata["model"] == "four-dof"
+
+
+def test_measure_shows_a_progress_bar_on_a_terminal(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
+    assert code == 0 and "simulating" in err
+    code, _, err = run(capsys, "--quiet", "measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
+    assert code == 0 and err == ""
+
+
+@pytest.mark.parametrize("args,match", [
+    (["measure", "--axis", "nope", "--out", "x.csv"], "axis='nope' is not known"),
+    (["measure", "--axis", "base", "--hidden", "backlash:gap=1", "--out", "x.csv"], "not a linear effect"),
+    (["measure", "--axis", "base", "--hidden", "time-delay", "--out", "x.csv"], "needs delay_s"),
+    (["measure", "--axis", "base", "--output", "yaw-angle", "--out", "x.csv"], "output='yaw-angle' is not measured"),
+    (["measure", "--axis", "wrist-twist", "--model", "two-inertia", "--out", "x.csv"], "needs a resonant axis"),
+    (["measure", "--axis", "upper-arm", "--model", "four-dof", "--out", "x.csv"], "has no four-DOF"),
+    (["measure", "--axis", "base", "--excitation", "multisine", "--duration-s", "2", "--out", "x.csv"],
+     "at least 3 are needed"),
+    (["measure", "--axis", "base", "--nperseg", "100000", "--duration-s", "1", "--out", "x.csv"], "does not pad"),
+    (["measure", "--axis", "base", "--f-max-hz", "1500", "--out", "x.csv"], "below the Nyquist"),
+    (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed -1 must be >= 0"),
+])
+def test_measure_bad_input_is_one_line_with_exit_2(capsys, tmp_path, monkeypatch, args, match):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, *args)
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_frf_bad_input_is_one_line_with_exit_2(capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t_s,a,b\n0,1,2\n0.001,x,3\n")
+    code, _, err = run(capsys, "frf", bad, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
+    assert code == 2 and f"{bad} line 3: a='x' is not a number" in err
+    good = tmp_path / "good.csv"
+    good.write_text("t_s,a,b\n" + "".join(f"{k / 100},{np.sin(k)},{np.cos(k)}\n" for k in range(300)))
+    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "c", "--out", tmp_path / "o.csv")
+    assert code == 2 and "no channel 'c'; the recording has a, b" in err
+    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
+    assert code == 2 and "has no stated quantity" in err
+    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+                       "--out", tmp_path / "o.csv")
+    assert code == 2 and "nperseg=4096 > the record's 300 samples" in err
+    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+                       "--nperseg", 64, "--out", tmp_path / "o.csv")
+    assert code == 0 and read_frf(tmp_path / "o.csv").output == "motor-velocity"
+
+
+@pytest.mark.skipif(not KULEUVEN.is_file(), reason="../shared/data/twomass-kuleuven is absent")
+def test_frf_on_the_kuleuven_recording_reports_spikes(capsys, tmp_path):
+    out = tmp_path / "load.csv"
+    code, stdout, err = run(capsys, "frf", KULEUVEN, "--input", "iq_refx", "--output", "-theta_my",
+                            "--output-quantity", "load-angle", "--period-samples", 2500, "--drop-periods", 1,
+                            "--out", out)
+    assert code == 0
+    assert "channel iq_adx:" in err and "spike samples" in err and "not removed" in err
+    assert "theta_my" not in err                       # clean channels are not mentioned
+    frf = read_frf(out)
+    assert frf.output == "load-angle" and len(frf) == 240 and frf.n_averages == 19
+    assert frf.metadata["output_channel"] == "-theta_my"
+    assert frf.metadata["quality.output"] == "0 spikes, 0 missing, 0 held"

@@ -1,0 +1,244 @@
+"""The simulated rig: sensors, anti-alias filter, time-domain plants, recordings, and rejected setups."""
+
+import numpy as np
+import pytest
+
+import drivefreq as df
+from drivefreq import ParameterError
+from drivefreq.measure import (Accelerometer, CurrentSensor, Excitation, Rig, Tachometer, TimeDomainPlant,
+                               butterworth, impact, multisine, periodic_frf, random_noise, welch_frf)
+from drivefreq.measure import _lti
+from drivefreq.models import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
+
+FS = 2000.0
+BASE = df.get_axis("base").model
+FOUR = df.models.four_dof_for_axis("base")
+
+
+def _multisine(n_periods=3, f_hi=200.0, seed=1):
+    return multisine(fs_hz=FS, period_samples=2000, n_periods=n_periods, f_lo_hz=1.0, f_hi_hz=f_hi,
+                     amplitude_a=2.0, rng=seed)
+
+
+def _periodic(rec, out, exc, drop=1):
+    return periodic_frf(rec.channel("i_cmd"), rec.channel(out), fs_hz=FS, period_samples=exc.period_samples,
+                        drop_periods=drop, excited_lines=exc.excited_lines).frf
+
+
+def test_sensor_noise_has_its_standard_deviation_and_is_seeded():
+    exc = random_noise(fs_hz=FS, n_samples=1 << 15, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    sensors = (CurrentSensor(noise_a=0.03), Tachometer(noise_rad_s=0.2))
+    noisy = Rig(plant=BASE, sensors=sensors).run(exc, rng=5)
+    clean = Rig(plant=BASE, sensors=(CurrentSensor(), Tachometer())).run(exc, rng=5)
+    for name, sd in (("i_meas", 0.03), ("tach", 0.2)):
+        resid = noisy.channel(name) - clean.channel(name)
+        assert np.std(resid) == pytest.approx(sd, rel=0.02)    # 32768 samples: sd of the sd ≈ 0.4 %
+    again = Rig(plant=BASE, sensors=sensors).run(exc, rng=5)
+    np.testing.assert_array_equal(again.channel("tach"), noisy.channel("tach"))
+    np.testing.assert_array_equal(clean.channel("i_meas"), exc.values)    # ideal current loop
+
+
+def test_recording_carries_quantities_and_provenance():
+    exc = random_noise(fs_hz=FS, n_samples=1024, f_hi_hz=200.0, amplitude_pct=10.0, current_limit_a=10.0, rng=0)
+    rec = Rig(plant=BASE, hidden=(TimeDelay(delay_s=0.001),),
+              sensors=(Tachometer(), Accelerometer())).run(exc, rng=3)
+    assert dict(rec.quantities) == {"i_cmd": "current", "tach": "motor-velocity", "accel": "load-angle"}
+    assert rec.metadata["seed"] == "3" and rec.metadata["excitation"] == "random"
+    assert rec.metadata["hidden"] == "time-delay:delay_s=0.001"
+    assert rec.metadata["excitation.amplitude_pct"] == "10.0"
+
+
+def test_quantization_rounds_to_the_step():
+    exc = random_noise(fs_hz=FS, n_samples=4096, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    rec = Rig(plant=BASE, sensors=(Tachometer(quantization_rad_s=0.5),)).run(exc, rng=0)
+    x = rec.channel("tach")
+    np.testing.assert_allclose(x / 0.5, np.round(x / 0.5), atol=1e-12)
+    assert len(np.unique(x)) > 10
+
+
+def test_tachometer_ripple_is_a_position_dependent_modulation():
+    exc = Excitation(kind="random", values=np.full(20000, 0.5), fs_hz=FS)     # spins up to a steady speed
+    plain = Rig(plant=BASE).run(exc, rng=0).channel("tach")
+    rip = Rig(plant=BASE, sensors=(Tachometer(ripple_fraction=0.02, ripple_per_rev=8),)).run(exc, rng=0)
+    rel = rip.channel("tach")[-5000:] / plain[-5000:] - 1.0
+    assert np.max(rel) == pytest.approx(0.02, rel=0.01) and np.min(rel) == pytest.approx(-0.02, rel=0.01)
+
+
+def test_integrated_accelerometer_has_the_leaky_integrators_response():
+    acc = Accelerometer(location="load", record="angle", highpass_hz=0.2)
+    rig = Rig(plant=BASE, sensors=(acc,))
+    f = np.array([0.5, 2.0, 10.0, 40.0])
+    wh = 2 * np.pi * 0.2
+    s = 2j * np.pi * f
+    expected = BASE.frequency_response(f, output="load-angle").h * (s / (s + wh)) ** 2
+    np.testing.assert_allclose(rig.response(f, sensor="accel").h, expected, rtol=1e-10)
+    # a simulated estimate agrees; a 2 Hz corner lets the integrators' transient (time constant
+    # 0.08 s) die out in the dropped first 2 s
+    fast = Rig(plant=BASE, sensors=(Accelerometer(highpass_hz=2.0),))
+    exc = _multisine(n_periods=4, f_hi=100.0)
+    frf = _periodic(fast.run(exc, rng=0), "accel", exc, drop=2)
+    want = fast.response(frf.f_hz, sensor="accel").h * _hold(frf.f_hz)
+    np.testing.assert_allclose(frf.h, want, rtol=1e-4)    # aliases of the held command: ~3e-6 up to 100 Hz
+
+
+def _hold(f):
+    from drivefreq.measure import hold_factor
+
+    return hold_factor(f, FS)
+
+
+def test_accelerometer_bias_gives_an_offset_not_a_drift():
+    exc = Excitation(kind="random", values=np.zeros(40000), fs_hz=FS)
+    x = Rig(plant=BASE, sensors=(Accelerometer(bias=0.1, highpass_hz=0.5),)).run(exc, rng=0).channel("accel")
+    wh = 2 * np.pi * 0.5
+    assert x[-1] == pytest.approx(0.1 / wh**2, rel=1e-3)     # DC gain of 1/(s+ωh)², settled after 20 s
+    assert abs(x[-1] - x[-2000]) < 1e-4 * abs(x[-1])
+
+
+def test_wrist_accelerometer_on_the_four_dof_model():
+    rig = Rig(plant=FOUR, sensors=(Accelerometer(location="wrist", record="acceleration"),))
+    f = np.array([5.0, 14.6, 39.4])
+    np.testing.assert_allclose(rig.response(f, sensor="accel").h,
+                               FOUR.frequency_response(f, output="wrist-acceleration").h, rtol=1e-9)
+
+
+def test_four_dof_impact_at_the_wrist():
+    exc = impact(fs_hz=FS, n_impacts=12, interval_samples=8192, width_s=0.002, amplitude_a=100.0,
+                 quantity="wrist-force")
+    rig = Rig(plant=FOUR, input="wrist-force", sensors=(Accelerometer(location="wrist", record="acceleration"),))
+    rec = rig.run(exc, rng=0)
+    frf = welch_frf(rec.channel("i_cmd"), rec.channel("accel"), fs_hz=FS, nperseg=8192, noverlap=0,
+                    window="boxcar", detrend="none", f_lo_hz=2.0, f_hi_hz=50.0, input="wrist-force",
+                    output="wrist-acceleration")
+    model = FOUR.frequency_response(frf.f_hz, output="wrist-acceleration", input="wrist-force").h
+    # noise-free impacts: exact except the ring-down left at the end of each 4 s interval (< 1e-3)
+    np.testing.assert_allclose(frf.h, model * _hold(frf.f_hz), rtol=2e-3)
+
+
+def test_anti_alias_filter_appears_in_the_command_to_sensor_frf():
+    rig = Rig(plant=BASE, anti_alias_hz=400.0)
+    f = np.array([10.0, 100.0, 400.0])
+    num, den = butterworth(4, 400.0)
+    aa = np.polyval(num, 2j * np.pi * f) / np.polyval(den, 2j * np.pi * f)
+    np.testing.assert_allclose(rig.response(f, sensor="tach").h,
+                               BASE.frequency_response(f, output="motor-velocity").h * aa, rtol=1e-10)
+    assert abs(aa[2]) == pytest.approx(2**-0.5, rel=1e-12)        # −3 dB at the corner
+
+
+def test_measured_current_sees_delay_and_loop_lag_but_not_a_structural_mode():
+    effects = (CurrentLoopLag(fc_hz=100.0), StructuralMode(f_hz=14.0), TimeDelay(delay_s=0.0015))
+    rig = Rig(plant=WithEffects(model=BASE, effects=effects), sensors=(CurrentSensor(),))
+    f = np.array([5.0, 14.0, 100.0])
+    lag = CurrentLoopLag(fc_hz=100.0).factor(f) * np.exp(-2j * np.pi * f * 0.0015)
+    np.testing.assert_allclose(rig.response(f, sensor="i_meas").h, lag, rtol=1e-12)
+    # so H from measured current to speed removes delay and lag
+    exc = _multisine(n_periods=3, f_hi=100.0)
+    rec = Rig(plant=WithEffects(model=BASE, effects=effects), sensors=(CurrentSensor(), Tachometer())).run(exc, rng=0)
+    a = periodic_frf(rec.channel("i_meas"), rec.channel("tach"), fs_hz=FS, period_samples=2000, drop_periods=1,
+                     excited_lines=exc.excited_lines).frf
+    expected = BASE.frequency_response(a.f_hz, output="motor-velocity").h * StructuralMode(f_hz=14.0).factor(a.f_hz)
+    np.testing.assert_allclose(a.h, expected, rtol=2e-3)   # the hold factors of both channels largely cancel
+
+
+class _LinearInDisguise:
+    """A TimeDomainPlant that runs the exact linear simulation itself: the protocol's plumbing test."""
+
+    outputs = ("motor-velocity", "load-velocity")
+
+    def simulate(self, current_a, *, fs_hz):
+        a, b, c, d = BASE.matrices
+        y = _lti.simulate(_lti.SS(a, b[:, 0], c[:2], d[:2, 0]), current_a, fs_hz=fs_hz)
+        return {"motor-velocity": y[0], "load-velocity": y[1]}
+
+
+def test_time_domain_plant_plugs_in_like_a_linear_model():
+    plant = _LinearInDisguise()
+    assert isinstance(plant, TimeDomainPlant)
+    exc = random_noise(fs_hz=FS, n_samples=8192, f_hi_hz=200.0, amplitude_a=1.0, rng=2)
+    lin = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.1), CurrentSensor(noise_a=0.01)),
+              hidden=(TimeDelay(delay_s=0.002),)).run(exc, rng=4)
+    td = Rig(plant=plant, sensors=(Tachometer(noise_rad_s=0.1), CurrentSensor(noise_a=0.01)),
+             hidden=(TimeDelay(delay_s=0.002),)).run(exc, rng=4)
+    for name in ("tach", "i_meas"):
+        np.testing.assert_allclose(td.channel(name), lin.channel(name), rtol=0,
+                                   atol=1e-9 * np.max(np.abs(lin.channel(name))))
+    assert not Rig(plant=plant).is_linear
+
+
+def test_time_domain_plant_accelerometer_from_velocity():
+    rig_td = Rig(plant=_LinearInDisguise(), sensors=(Accelerometer(record="velocity"),))
+    rig_lin = Rig(plant=BASE, sensors=(Accelerometer(record="velocity"),))
+    exc = random_noise(fs_hz=FS, n_samples=8192, f_hi_hz=100.0, amplitude_a=1.0, rng=3)
+    a = rig_td.run(exc, rng=0).channel("accel")
+    b = rig_lin.run(exc, rng=0).channel("accel")
+    # the time-domain route filters the sampled load velocity through the hold: close, not exact
+    assert np.max(np.abs(a - b)) < 1e-2 * np.max(np.abs(b))
+
+
+# ------------------------------------------------------------------- errors
+class _Broken:
+    outputs = ("motor-velocity",)
+
+    def simulate(self, current_a, *, fs_hz):
+        return {"motor-velocity": np.zeros(3)}
+
+
+def test_rejected_rig_setups():
+    with pytest.raises(ParameterError, match="channel names must be unique"):
+        Rig(plant=BASE, sensors=(Tachometer(), Tachometer()))
+    with pytest.raises(ParameterError, match="sensors must be"):
+        Rig(plant=BASE, sensors=("tach",))
+    with pytest.raises(ParameterError, match="hidden must hold Effect"):
+        Rig(plant=BASE, hidden=("time-delay",))
+    with pytest.raises(ParameterError, match="cannot take them"):
+        Rig(plant=FOUR, input="wrist-force", hidden=(TimeDelay(delay_s=0.001),))
+    with pytest.raises(ParameterError, match="not an input of the four-dof model"):
+        Rig(plant=FOUR, input="base-angle")
+    with pytest.raises(ParameterError, match="neither a drivefreq linear model"):
+        Rig(plant=object())
+    with pytest.raises(ParameterError, match="not WithEffects"):
+        Rig(plant=WithEffects(model=_LinearInDisguise(), effects=(TimeDelay(delay_s=0.001),)))
+    with pytest.raises(ParameterError, match="anti_alias_hz"):
+        Rig(plant=BASE, anti_alias_hz=-1.0)
+
+
+def test_rejected_runs():
+    exc = random_noise(fs_hz=FS, n_samples=256, f_hi_hz=100.0, amplitude_a=1.0, rng=0)
+    with pytest.raises(ParameterError, match="must be below fs/2"):
+        Rig(plant=BASE, anti_alias_hz=1500.0).run(exc, rng=0)
+    with pytest.raises(ParameterError, match="must be an Excitation"):
+        Rig(plant=BASE).run(np.ones(10), rng=0)
+    with pytest.raises(ParameterError, match="must return a finite array of 256 samples"):
+        Rig(plant=_Broken()).run(exc, rng=0)
+    with pytest.raises(ParameterError, match="tachometer needs 'motor-velocity'"):
+        Rig(plant=_NoSpeed()).run(exc, rng=0)
+    with pytest.raises(ParameterError, match="needs load-acceleration"):
+        Rig(plant=_NoSpeed(), sensors=(Accelerometer(record="acceleration"),)).run(exc, rng=0)
+    with pytest.raises(ParameterError, match="has no output 'wrist-acceleration'"):
+        Rig(plant=BASE, sensors=(Accelerometer(location="wrist"),)).run(exc, rng=0)
+    with pytest.raises(ParameterError, match="needs a linear plant"):
+        Rig(plant=_LinearInDisguise()).response([1.0], sensor="tach")
+    with pytest.raises(ParameterError, match="no sensor 'accel'"):
+        Rig(plant=BASE).response([1.0], sensor="accel")
+
+
+class _NoSpeed:
+    outputs = ("load-angle",)
+
+    def simulate(self, current_a, *, fs_hz):
+        return {"load-angle": np.zeros(np.size(current_a))}
+
+
+def test_rejected_sensor_settings():
+    with pytest.raises(ParameterError, match="leading '-'"):
+        Tachometer(name="-tach")
+    with pytest.raises(ParameterError, match="ripple_per_rev"):
+        Tachometer(ripple_fraction=0.1)
+    with pytest.raises(ParameterError, match="noise_a=-1.0"):
+        CurrentSensor(noise_a=-1.0)
+    with pytest.raises(ParameterError, match="location='elbow'"):
+        Accelerometer(location="elbow")
+    with pytest.raises(ParameterError, match="record='jerk'"):
+        Accelerometer(record="jerk")
+    with pytest.raises(ParameterError, match="quantization=0.0"):
+        Accelerometer(quantization=0.0)
