@@ -12,7 +12,7 @@ import pytest
 import drivefreq as df
 from drivefreq import ParameterError
 from drivefreq.measure import _lti
-from drivefreq.measure import (Excitation, Rig, Tachometer, hold_factor, multisine, periodic_frf,
+from drivefreq.measure import (Excitation, Rig, hold_factor, multisine, periodic_frf,
                                random_noise)
 from drivefreq.models import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
 

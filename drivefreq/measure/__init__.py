@@ -1,10 +1,10 @@
 """Measured-style FRFs: excitation signals, a simulated test rig, FRF estimation and file I/O.
 
-- Excitation signals (:mod:`.excitation`): band-limited Gaussian random,
+- Excitation signals (:mod:`.signals`, data object in :mod:`.excitation`): band-limited Gaussian random,
   multisine (full, odd, odd-odd grids), periodic chirp, stepped sine, impact.
 - The simulated test rig (:mod:`.rig`): any drivefreq linear model,
-  python-control LTI system or :class:`TimeDomainPlant`, hidden effects,
-  sensors (:mod:`.sensors`), exact simulation.
+  python-control LTI system or :class:`TimeDomainPlant`, hidden effects
+  (:mod:`.plants`), sensors (:mod:`.sensors`), exact simulation.
 - Estimation: Welch H1/H2/Hv with coherence and uncertainty
   (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
 - Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
@@ -13,14 +13,16 @@
 
 from .frf_io import FRF_FORMAT, format_frf, parse_frf, read_frf, write_frf
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
-from .excitation import Excitation, SineStep, impact, multisine, periodic_chirp, random_noise, stepped_sine
+from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
 from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, simulate_test
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
-from .rig import Rig, TimeDomainPlant, butterworth, hold_factor
+from .plants import butterworth
+from .rig import Rig, TimeDomainPlant, hold_factor
 from .sensors import Accelerometer, CurrentSensor, Tachometer
+from .signals import impact, multisine, periodic_chirp, random_noise, stepped_sine
 
 __all__ = [
     "Excitation",

@@ -30,12 +30,13 @@ from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
 from .estimate import Estimator, Window, welch_frf
-from .excitation import Excitation, impact, multisine, periodic_chirp, random_noise
+from .excitation import Excitation
 from .periodic import PeriodicFRF, periodic_frf
 from .quality import QualityReport
 from .recording import Recording
 from .rig import Rig
 from .sensors import Accelerometer, CurrentSensor, Tachometer
+from .signals import impact, multisine, periodic_chirp, random_noise
 
 __all__ = ["SimulatedTest", "simulate_test", "RecordingFRF", "frf_from_recording", "resolve_quantity",
            "default_sensors"]

@@ -44,7 +44,8 @@ only for piecewise-linear signals; the error is that of the hold, e.g.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -54,12 +55,13 @@ from .. import _validate as v
 from .. import quantities
 from ..errors import ParameterError
 from ..frf import FRF
-from ..models.effects import CurrentLoopLag, Effect, TimeDelay, WithEffects, format_effect
+from ..models.effects import Effect, format_effect
 from . import _lti
+from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _identity, butterworth
 from ._arrays import owned
 from .excitation import Excitation, as_generator
 from .recording import Recording
-from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _quantize
+from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer
 
 __all__ = ["TimeDomainPlant", "Rig", "butterworth", "hold_factor"]
 
@@ -73,107 +75,6 @@ class TimeDomainPlant(Protocol):
     def simulate(self, current_a: np.ndarray, *, fs_hz: float) -> dict[str, np.ndarray]:
         """Outputs (quantity name → samples, same length) for the FOH command *current_a*."""
         ...
-
-
-def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(num, den)`` of an analog Butterworth low-pass of *order* with −3 dB at *fc_hz*."""
-    n = v.positive_int("anti_alias_order", order)
-    wc = 2 * np.pi * v.positive("anti_alias_hz", fc_hz, unit="Hz")
-    k = np.arange(1, n + 1)
-    poles = wc * np.exp(1j * np.pi * (2 * k + n - 1) / (2 * n))
-    return np.array([wc**n]), np.real(np.poly(poles))
-
-
-@dataclass(frozen=True, eq=False)
-class _Linear:
-    core: _lti.SS                  # command input column -> native outputs
-    names: tuple[str, ...]         # quantity names of the native outputs
-    structure: str
-
-
-@dataclass(frozen=True, eq=False)
-class _CurrentPath:
-    prefilter: _lti.SS | None      # rational effects before the plant
-    lag: _lti.SS | None            # current-loop lag (seen by the measured current)
-    delay_s: float
-
-
-def _identity() -> _lti.SS:
-    return _lti.SS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.ones(1))
-
-
-def _chain(systems: Sequence[_lti.SS | None]) -> _lti.SS | None:
-    out = None
-    for s in systems:
-        if s is not None:
-            out = s if out is None else _lti.series(out, s)
-    return out
-
-
-def _current_path(effects: Sequence[Effect]) -> _CurrentPath:
-    pre, lag, delay = [], [], 0.0
-    for e in effects:
-        if isinstance(e, TimeDelay):
-            delay += e.delay_s
-            continue
-        r = e.rational()
-        if r is None:
-            raise ParameterError(f"effect {e.name!r} has no rational form and is not a delay; the rig cannot "
-                                 "simulate it")
-        ss = _lti.rational_ss(r.num, r.den)
-        pre.append(ss)
-        if isinstance(e, CurrentLoopLag):
-            lag.append(ss)
-    return _CurrentPath(prefilter=_chain(pre), lag=_chain(lag), delay_s=delay)
-
-
-def _from_control(sys: Any, input: str, plant_outputs: tuple[str, ...] | None) -> _Linear:
-    import control
-
-    ss = control.ss(sys)
-    if not ss.isctime():
-        raise ParameterError("the python-control system must be continuous-time (dt=0)")
-    labels_in, labels_out = list(ss.input_labels), list(ss.output_labels)
-    if input in labels_in:
-        j = labels_in.index(input)
-    elif ss.ninputs == 1:
-        j = 0
-    else:
-        raise ParameterError(f"the python-control system has inputs {labels_in}; name one {input!r}")
-    names = tuple(plant_outputs) if plant_outputs is not None else tuple(labels_out)
-    if len(names) != ss.noutputs:
-        raise ParameterError(f"plant_outputs names {len(names)} outputs, the system has {ss.noutputs}")
-    for q in names:
-        try:
-            quantities.check_output(q)
-        except ParameterError:
-            raise ParameterError(f"output {q!r} of the python-control system is not a quantity name; give "
-                                 "Rig(plant_outputs=('motor-velocity', ...))") from None
-    a, b, c, d = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
-    return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=names, structure="python-control")
-
-
-def _adapt(plant: Any, input: str, plant_outputs: tuple[str, ...] | None) -> tuple[Any, tuple[Effect, ...]]:
-    """(_Linear or TimeDomainPlant, effects of a WithEffects wrapper)."""
-    effects: tuple[Effect, ...] = ()
-    if isinstance(plant, WithEffects):
-        effects, plant = plant.effects, plant.model
-    if hasattr(plant, "matrices") and hasattr(plant, "inputs") and hasattr(plant, "outputs"):
-        if input not in plant.inputs:
-            raise ParameterError(f"input={input!r} is not an input of the {plant.structure} model; use one of "
-                                 f"{', '.join(plant.inputs)}")
-        a, b, c, d = plant.matrices
-        j = plant.inputs.index(input)
-        return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs),
-                       structure=plant.structure), effects
-    if type(plant).__module__.split(".")[0] == "control":
-        return _from_control(plant, input, plant_outputs), effects
-    if isinstance(plant, TimeDomainPlant):
-        if effects:
-            raise ParameterError("wrap time-domain plants' effects with Rig(hidden=...), not WithEffects")
-        return plant, effects
-    raise ParameterError(f"plant of type {type(plant).__name__} is neither a drivefreq linear model, a "
-                         "python-control LTI system nor a TimeDomainPlant (outputs + simulate())")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -338,20 +239,17 @@ class Rig:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
-        signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
+        # The noise is drawn (sensor by sensor, in order: deterministic) in a second thread while
+        # the compiled recurrences run; both release the GIL.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            draws = pool.submit(self._draw_noise, gen, cmd.size)
+            signals = self._simulate_linear(cmd, fs, progress) if self.is_linear \
+                else self._simulate_time_domain(cmd, fs)
+            noise = draws.result()
         channels = {self.command_name: cmd}
         qty = {self.command_name: self.input}
         for s in self.sensors:
-            x = signals[s.name]
-            if isinstance(s, Accelerometer):
-                if s.noise or s.bias:
-                    x += self._accel_noise(s, cmd.size, fs, gen)
-                x = _quantize(x, s.quantization)
-            elif isinstance(s, Tachometer):
-                x = s.finish(x, gen, fs_hz=fs)
-            else:
-                x = s.finish(x, gen)
-            channels[s.name] = owned(x)
+            channels[s.name] = owned(s.finish(signals[s.name], noise.get(s.name), fs_hz=fs))
             qty[s.name] = s.quantity
         if progress is not None:
             progress(total, total)
@@ -420,10 +318,9 @@ class Rig:
                              f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
                              f"gives {', '.join(produced)}")
 
-    @staticmethod
-    def _accel_noise(s: Accelerometer, n: int, fs: float, gen: np.random.Generator) -> np.ndarray:
-        raw = s.bias + s.noise * gen.standard_normal(n, dtype=np.float32).astype(float)
-        return _lti.simulate(_lti.rational_ss(*s.integrator()), raw, fs_hz=fs)[0]
+    def _draw_noise(self, gen: np.random.Generator, n: int) -> dict[str, np.ndarray]:
+        """Unit-variance white noise (float32: a noise sample needs no more) for each noisy sensor."""
+        return {s.name: gen.standard_normal(n, dtype=np.float32) for s in self.sensors if s.noise_sd > 0}
 
 
 def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:

@@ -73,10 +73,18 @@ class CurrentSensor:
     def quantity(self) -> str:
         return "current"
 
-    def finish(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Noise and quantization on the true current *x* (modified in place)."""
-        if self.noise_a:
-            x += self.noise_a * rng.standard_normal(x.size, dtype=np.float32)
+    @property
+    def noise_sd(self) -> float:
+        """Standard deviation of the white noise (A)."""
+        return self.noise_a
+
+    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
+        """Noise (*unit_noise*: unit-variance samples, or None) and quantization on the true current *x*.
+
+        *x* is modified in place.
+        """
+        if unit_noise is not None:
+            x += self.noise_a * unit_noise
         return _quantize(x, self.quantization_a)
 
 
@@ -120,13 +128,18 @@ class Tachometer:
     def quantity(self) -> str:
         return "motor-velocity"
 
-    def finish(self, x: np.ndarray, rng: np.random.Generator, *, fs_hz: float) -> np.ndarray:
+    @property
+    def noise_sd(self) -> float:
+        """Standard deviation of the white noise (rad/s)."""
+        return self.noise_rad_s
+
+    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
         """Ripple, noise and quantization on the true velocity *x* (modified in place)."""
         if self.ripple_fraction:
             theta = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) / fs_hz)])
             x *= 1.0 + self.ripple_fraction * np.sin(self.ripple_per_rev * theta)
-        if self.noise_rad_s:
-            x += self.noise_rad_s * rng.standard_normal(x.size, dtype=np.float32)
+        if unit_noise is not None:
+            x += self.noise_rad_s * unit_noise
         return _quantize(x, self.quantization_rad_s)
 
 
@@ -189,6 +202,22 @@ class Accelerometer:
     def quantity(self) -> str:
         """Quantity of the recorded channel, e.g. ``load-angle`` or ``wrist-displacement``."""
         return quantities.with_order(f"{self.location}-acceleration", 2 - self.integrations)
+
+    @property
+    def noise_sd(self) -> float:
+        """Standard deviation of the white acceleration noise."""
+        return self.noise
+
+    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
+        """Bias and noise, both through the integrators, then quantization, on the true reading *x*."""
+        if unit_noise is not None or self.bias:
+            from . import _lti
+
+            raw = np.full(x.size, self.bias)
+            if unit_noise is not None:
+                raw += self.noise * unit_noise
+            x += _lti.simulate(_lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
+        return _quantize(x, self.quantization)
 
     def integrator(self) -> tuple[np.ndarray, np.ndarray]:
         """``(num, den)`` of the integration filter ``1/(s + ωh)^m`` (highest power first)."""
