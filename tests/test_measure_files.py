@@ -237,8 +237,17 @@ def test_unknown_suffix_and_broken_binaries_are_data_errors(tmp_path):
         read_recording(_write(tmp_path, b"garbage", "r.mat"))
     with pytest.raises(DataError, match="v7.3"):
         read_recording(_write(tmp_path, b"MATLAB 7.3 MAT-file" + b" " * 200, "r.mat"))
-    with pytest.raises(DataError, match="not a readable .mat file"):
+    with pytest.raises(DataError, match="no endian indicator"):
         read_recording(_write(tmp_path, b"MATLAB 5.0 MAT-file".ljust(128, b" ") + b"\x01" * 40, "r.mat"))
+    # structurally sound, but the first matrix claims 3 values and holds 1: scipy's own error
+    import struct
+
+    raw = bytearray(write_recording(_recording(), tmp_path / "ok.mat").read_bytes())
+    dims = 128 + 8 + 16 + 8            # the first matrix's dimensions (after its flags)
+    assert struct.unpack("<ii", raw[dims:dims + 8]) == (1, 1)
+    raw[dims:dims + 4] = struct.pack("<i", 3)
+    with pytest.raises(DataError, match="not a readable .mat file"):
+        read_recording(_write(tmp_path, bytes(raw), "r.mat"))
 
 
 def test_npz_channels_are_the_longest_vectors_and_fs_comes_from_a_scalar(tmp_path):
@@ -337,3 +346,39 @@ def test_readers_raise_only_data_errors_on_damaged_binaries(tmp_path, cut, flip,
             read_recording(path)
         except DataError:
             pass
+
+
+def _first_matrix_data_tag(raw: bytes) -> int:
+    """Byte offset of the data part's tag in the first matrix of an uncompressed little-endian MAT file."""
+    import struct
+
+    pos = 128 + 8                      # inside the first miMATRIX element
+    for _ in range(3):                 # flags, dimensions, name
+        word, count = struct.unpack("<II", raw[pos:pos + 8])
+        pos += 8 if word >> 16 else 8 + (count + 7) // 8 * 8
+    return pos
+
+
+@pytest.mark.parametrize("bad_type", [147, 44297, 0])
+def test_damaged_mat_tags_are_data_errors_not_crashes(tmp_path, bad_type):
+    # scipy.io.loadmat dies with a segmentation fault on these (found by the fuzz test above)
+    import struct
+
+    raw = bytearray(write_recording(_recording(), tmp_path / "r.mat").read_bytes())
+    pos = _first_matrix_data_tag(bytes(raw))
+    raw[pos:pos + 4] = struct.pack("<I", bad_type)
+    (tmp_path / "bad.mat").write_bytes(bytes(raw))
+    with pytest.raises(DataError, match=r"bad\.mat.*(unknown data type|needs 1 numeric data part)"):
+        read_recording(tmp_path / "bad.mat")
+
+
+def test_complex_flag_without_imaginary_part_is_a_data_error(tmp_path):
+    import struct
+
+    raw = bytearray(write_recording(_recording(), tmp_path / "r.mat").read_bytes())
+    flags = 128 + 8 + 8                # the first matrix's array-flags word
+    word = struct.unpack("<I", raw[flags:flags + 4])[0] | 0x0800
+    raw[flags:flags + 4] = struct.pack("<I", word)
+    (tmp_path / "bad.mat").write_bytes(bytes(raw))
+    with pytest.raises(DataError, match="needs 2 numeric data part"):
+        read_recording(tmp_path / "bad.mat")

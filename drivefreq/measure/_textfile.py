@@ -7,7 +7,6 @@ starts with ``<file> line <n>:`` and states the rule that was broken.
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 from ..errors import DataError, ParameterError
 
@@ -18,20 +17,6 @@ NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 #: ``# key: value`` header lines.
 HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
 KEY = re.compile(r"[A-Za-z0-9_.\-]+")
-
-
-def read_bytes(path: str | Path, *, what: str) -> tuple[str, bytes]:
-    """``(name for messages, content)``; a missing or unreadable file is a DataError."""
-    p = Path(path)
-    where = str(p)
-    try:
-        return where, p.read_bytes()
-    except FileNotFoundError:
-        raise DataError(f"{where}: no such {what} file") from None
-    except IsADirectoryError:
-        raise DataError(f"{where}: is a directory, not a {what} file") from None
-    except OSError as exc:
-        raise DataError(f"{where}: cannot read ({exc.strerror or exc})") from None
 
 
 def decode(raw: bytes, where: str) -> list[str]:

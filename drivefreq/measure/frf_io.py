@@ -36,6 +36,7 @@ import numpy as np
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
+from .._files import read_bytes
 from . import _textfile as tf
 
 __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT"]
@@ -99,7 +100,7 @@ def read_frf(path: str | Path) -> FRF:
         Missing or unreadable file, not UTF-8, or any rule of the format
         broken; the message names the file, the line and the rule.
     """
-    where, raw = tf.read_bytes(path, what="FRF")
+    where, raw = read_bytes(path, what="FRF")
     return parse_frf(raw, where=where)
 
 

@@ -37,7 +37,9 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import DataError, ParameterError
+from .._files import read_bytes
 from . import _textfile as tf
+from ._matcheck import check_mat_v5
 from .recording import Recording
 
 __all__ = ["read_recording", "write_recording", "RECORDING_FORMAT"]
@@ -66,7 +68,7 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
         file (and the line, for CSV) and the rule.
     """
     given = None if fs_hz is None else v.positive("fs_hz", fs_hz, unit="Hz")
-    where, raw = tf.read_bytes(path, what="recording")
+    where, raw = read_bytes(path, what="recording")
     suffix = Path(path).suffix.lower()
     first_line = None
     if suffix == ".csv":
@@ -173,6 +175,7 @@ def _load_mat(raw: bytes, where: str) -> dict[str, Any]:
         raise DataError(f"{where}: MATLAB v7.3 (HDF5) files are not supported; save with -v7")
     if not head.startswith(b"MATLAB 5.0 MAT-file") or len(raw) < 128:
         raise DataError(f"{where}: not a MATLAB v5/v6/v7 .mat file (header must start with 'MATLAB 5.0 MAT-file')")
+    check_mat_v5(raw, where)          # scipy.io crashes (segfault) on some damaged tags
     from scipy.io import loadmat
 
     with warnings.catch_warnings(record=True) as caught:

@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _validate as v
+from .._files import read_bytes
 from ..errors import DataError, ParameterError
 from .first_order import FirstOrderAxis
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
@@ -205,15 +206,7 @@ def load_axes(path: str | Path) -> dict[str, Axis]:
         has a missing, unknown or invalid parameter (named by its key).
     """
     path = Path(path)
-    where = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise DataError(f"{where}: no such parameter file") from None
-    except IsADirectoryError:
-        raise DataError(f"{where}: is a directory, not a parameter file") from None
-    except OSError as exc:
-        raise DataError(f"{where}: cannot read ({exc.strerror})") from None
+    where, raw = read_bytes(path, what="parameter")
     suffix = path.suffix.lower()
     try:
         text = raw.decode("utf-8")
