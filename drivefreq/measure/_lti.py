@@ -33,7 +33,9 @@ pair becomes one real first- or second-order section, and each output is
 the sum of its sections, each computed by ``scipy.signal.lfilter`` (parallel
 form). The record is processed in chunks with the filter states carried
 over, so memory stays proportional to the record, not to the number of
-states. When ``V`` is ill-conditioned (repeated poles, e.g. a double
+states. Long vectors are never handed to BLAS (``einsum`` instead): a
+threaded BLAS call leaves worker threads spinning for a while, which on a
+2-core machine halves the speed of everything that follows. When ``V`` is ill-conditioned (repeated poles, e.g. a double
 integrator), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
 triangular recurrence is solved state by state (back substitution), each
 state again by ``lfilter``.
@@ -191,10 +193,42 @@ def with_derivative(sys: SS, order: int, *, what: str) -> SS:
 
 
 # ------------------------------------------------------------ discretization
+#: Padé [13/13] coefficients and the norm bound θ13 of Higham (2005), Table 2.3 / eq. (2.4).
+_PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
+           129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
+           40840800.0, 960960.0, 16380.0, 182.0, 1.0)
+_THETA13 = 5.371920351148152
+
+
+def expm(a: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring with a Padé [13/13] approximant.
+
+    N. J. Higham, "The scaling and squaring method for the matrix exponential
+    revisited", SIAM J. Matrix Anal. Appl. 26 (2005) 1179–1193, Algorithm 2.3
+    (always degree 13, which costs a few extra products for small norms).
+    Written with numpy's ``matmul``/``solve`` because ``scipy.linalg.expm``
+    wakes OpenBLAS worker threads that then spin for about 50 ms, taking the
+    second core from the recurrences that follow.
+    """
+    a = np.asarray(a, dtype=float)
+    norm = float(np.max(np.sum(np.abs(a), axis=0))) if a.size else 0.0
+    squarings = max(0, int(np.ceil(np.log2(norm / _THETA13)))) if norm > _THETA13 else 0
+    a = a / 2.0**squarings
+    c = _PADE13
+    ident = np.eye(a.shape[0])
+    a2 = a @ a
+    a4 = a2 @ a2
+    a6 = a2 @ a4
+    u = a @ (a6 @ (c[13] * a6 + c[11] * a4 + c[9] * a2) + c[7] * a6 + c[5] * a4 + c[3] * a2 + c[1] * ident)
+    v = a6 @ (c[12] * a6 + c[10] * a4 + c[8] * a2) + c[6] * a6 + c[4] * a4 + c[2] * a2 + c[0] * ident
+    r = np.linalg.solve(v - u, v + u)
+    for _ in range(squarings):
+        r = r @ r
+    return r
+
+
 def _ramp_integrals(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(e^{Ah}, Γ0, Γ1)`` with ``Γ0 = ∫₀ʰ e^{Aσ} b dσ`` and ``Γ1 = ∫₀ʰ e^{A(h-s)} b s ds``."""
-    from scipy.linalg import expm
-
     n = a.shape[0]
     m = np.zeros((n + 2, n + 2))
     m[:n, :n] = a
@@ -349,11 +383,11 @@ def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:
             den = np.array([1.0, -tri[i, i]])
             part, zi_in[i] = lfilter(h[i], den, chunk, zi=zi_in[i])
             if i < n_states - 1:
-                coupling = tri[i, i + 1:] @ s[i + 1:]
+                coupling = np.einsum("j,jk->k", tri[i, i + 1:], s[i + 1:])
                 cp, zi_cp[i] = lfilter(np.array([0.0, 1.0]), den, coupling, zi=zi_cp[i])
                 part = part + cp
             s[i] = part
-        block = (cz @ s).real
+        block = np.einsum("oj,jk->ok", cz, s).real
         for o in range(len(y)):
             y[o][start:stop] += block[o]
         if progress is not None:

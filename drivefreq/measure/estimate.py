@@ -35,16 +35,13 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, ParameterError
 from ..frf import FRF
+from ._spectra import averaged_spectra
 
 __all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
 
 Window = Literal["hann", "hamming", "blackman", "boxcar"]
 Estimator = Literal["H1", "H2", "Hv"]
 Detrend = Literal["none", "mean", "linear"]
-
-#: Samples transformed per block of segments (bounds the memory of the FFT temporaries).
-_BLOCK_SAMPLES = 1 << 18
-
 
 def make_window(name: Window, n: int) -> np.ndarray:
     """A periodic (DFT-even) window of *n* samples, as ``scipy.signal.get_window`` builds it."""
@@ -62,13 +59,13 @@ def make_window(name: Window, n: int) -> np.ndarray:
 def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
     """Welch's equivalent number of independent averages of *n_segments* overlapping segments."""
     n = w.size
-    energy = float(np.dot(w, w))
+    energy = float(np.einsum("i,i->", w, w))
     total = 0.0
     for j in range(1, n_segments):
         shift = j * step
         if shift >= n:
             break
-        rho = float(np.dot(w[:n - shift], w[shift:])) / energy
+        rho = float(np.einsum("i,i->", w[:n - shift], w[shift:])) / energy
         total += (1.0 - j / n_segments) * rho**2
     return n_segments / (1.0 + 2.0 * total)
 
@@ -219,48 +216,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
                              f"requested band [{f_lo_hz}, {f_hi_hz}] Hz")
 
-    suu = np.zeros(f_all.size)
-    syy = np.zeros(f_all.size)
-    suy = np.zeros(f_all.size, complex)
-    seg_u = np.lib.stride_tricks.sliding_window_view(u, nper)[::step]
-    seg_y = np.lib.stride_tricks.sliding_window_view(y, nper)[::step]
-    per_block = max(1, min(k_seg, _BLOCK_SAMPLES // nper))
-    tc = np.arange(nper) - (nper - 1) / 2.0
-    # Buffers reused from block to block: fewer fresh pages, less memory traffic. Both channels
-    # go through one FFT call; the mean of a segment is removed after the FFT, at the few
-    # lines where the window's own spectrum is not zero (exact: the DFT is linear).
-    buf = np.empty((2, per_block, nper))
-    spec = np.empty((2, per_block, f_all.size), complex)
-    acc = np.empty(f_all.size)
-    w_spec = np.fft.rfft(w)
-    w_lines = np.flatnonzero(np.abs(w_spec) > 1e-12 * np.abs(w_spec[0]))
-    for b0 in range(0, k_seg, per_block):
-        b1 = min(k_seg, b0 + per_block)
-        rows = b1 - b0
-        work = buf[:, :rows]
-        np.multiply(seg_u[b0:b1], w, out=work[0])
-        np.multiply(seg_y[b0:b1], w, out=work[1])
-        if detrend == "linear":
-            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
-                slope = seg @ tc / np.dot(tc, tc)
-                work[ch] -= np.outer(slope, tc * w)
-        out = spec[:, :rows]
-        np.fft.rfft(work, axis=2, out=out)
-        if detrend != "none":
-            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
-                out[ch][:, w_lines] -= np.outer(seg.mean(axis=1), w_spec[w_lines])
-        su, sy = out[0], out[1]
-        ur, ui, yr, yi = su.real, su.imag, sy.real, sy.imag
-        suu += np.einsum("ij,ij->j", ur, ur, out=acc)
-        suu += np.einsum("ij,ij->j", ui, ui, out=acc)
-        syy += np.einsum("ij,ij->j", yr, yr, out=acc)
-        syy += np.einsum("ij,ij->j", yi, yi, out=acc)
-        suy.real += np.einsum("ij,ij->j", ur, yr, out=acc)
-        suy.real += np.einsum("ij,ij->j", ui, yi, out=acc)
-        suy.imag += np.einsum("ij,ij->j", ur, yi, out=acc)
-        suy.imag -= np.einsum("ij,ij->j", ui, yr, out=acc)
-        if progress is not None:
-            progress(b1, k_seg)
+    suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, progress=progress)
 
     sel = np.flatnonzero(keep)
     if np.any(suu[sel] <= 0):

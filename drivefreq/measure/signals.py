@@ -81,7 +81,7 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     spec.real[k_lo:k_hi + 1] = draws[0]
     spec.imag[k_lo:k_hi + 1] = draws[1]
     x = np.fft.irfft(spec, n).astype(float)
-    x *= amp / np.sqrt(np.dot(x, x) / n)
+    x *= amp / np.sqrt(np.einsum("i,i->", x, x) / n)   # einsum, not BLAS: no spinning BLAS threads
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
     return Excitation(kind="random", values=owned(x), fs_hz=fs, quantity=quantity, metadata=meta)
 
