@@ -35,8 +35,8 @@ form). The record is processed in chunks with the filter states carried
 over, so memory stays proportional to the record, not to the number of
 states. Long vectors are never handed to BLAS (``einsum`` instead): a
 threaded BLAS call leaves worker threads spinning for a while, which on a
-2-core machine halves the speed of everything that follows. When ``V`` is ill-conditioned (repeated poles, e.g. a double
-integrator), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
+2-core machine halves the speed of everything that follows. When ``V`` is ill-conditioned (repeated or nearly repeated poles, e.g. a
+double integrator or two equal leaky integrators), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
 triangular recurrence is solved state by state (back substitution), each
 state again by ``lfilter``.
 """
@@ -54,8 +54,10 @@ __all__: list[str] = []
 
 #: Samples per chunk of the compiled recurrence (memory of the temporaries).
 _CHUNK = 1 << 18
-#: Above this condition number of the eigenvector matrix, the Schur route is used.
-_MAX_COND = 1e8
+#: Above this condition number of the eigenvector matrix, the Schur route is used. The parallel form
+#: loses about cond² × 1e-16 near repeated poles (the accelerometer's two equal leaky integrators reach
+#: cond ≈ 7e6, and 4e-5 error); below 1e5 the loss is negligible (the four-DOF model has 4e3).
+_MAX_COND = 1e5
 #: Largest order for which the sections of an output are merged into one filter (see ``_combine``).
 _MAX_COMBINED_ORDER = 4
 
