@@ -340,6 +340,8 @@ def _frf_summary(path: Path, frf: Any) -> str:
               help="Segment length (random) or impact interval (impact), samples.")
 @click.option("--period-samples", type=int, default=4096, show_default=True,
               help="Period length of multisine and chirp, samples.")
+@click.option("--grid", type=click.Choice(["full", "odd", "odd-odd"]), default="full", show_default=True,
+              help="Excited lines of the multisine (odd-odd leaves lines free to show distortion).")
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path, dir_okay=False),
               help="FRF CSV file to write (format in the README).")
 @click.option("--time-series", "time_series", type=click.Path(path_type=Path, dir_okay=False), default=None,
@@ -348,7 +350,7 @@ def _frf_summary(path: Path, frf: Any) -> str:
 @click.pass_context
 def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidden: tuple[str, ...],
                 excitation: str, amplitude_pct: float, duration_s: float, fs_hz: float, seed: int,
-                output_q: str, f_max_hz: float, nperseg: int, period_samples: int, out: Path,
+                output_q: str, f_max_hz: float, nperseg: int, period_samples: int, grid: str, out: Path,
                 time_series: Path | None, axes_file: Path | None) -> None:
     """Simulate a frequency-response test of an axis and write the estimated FRF.
 
@@ -370,7 +372,7 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
         result = simulate_test(axis, model=model_name, hidden=effects, excitation=excitation,
                                amplitude_pct=amplitude_pct, duration_s=duration_s, fs_hz=fs_hz, seed=seed,
                                output=output_q, f_max_hz=f_max_hz, nperseg=nperseg,
-                               period_samples=period_samples, progress=cb)
+                               period_samples=period_samples, grid=grid, progress=cb)
     write_frf(result.frf, out)
     if time_series is not None:
         write_recording(result.recording, time_series)

@@ -147,3 +147,10 @@ def test_frf_on_the_kuleuven_recording_reports_spikes(capsys, tmp_path):
     assert frf.output == "load-angle" and len(frf) == 240 and frf.n_averages == 19
     assert frf.metadata["output_channel"] == "-theta_my"
     assert frf.metadata["quality.output"] == "0 spikes, 0 missing, 0 held"
+
+
+def test_measure_odd_odd_multisine_prints_the_free_line_levels(capsys, tmp_path):
+    code, out, err = run(capsys, "measure", "--axis", "base", "--excitation", "multisine", "--grid", "odd-odd",
+                         "--out", tmp_path / "f.csv", *SHORT)
+    assert code == 0, err
+    assert "non-excited lines (dB re excited output): noise" in out and "odd" in out and "even" in out

@@ -252,3 +252,28 @@ def test_stepped_sine_errors():
         stepped_sine_frf(exc.values, exc.values, twice, fs_hz=FS)
     with pytest.raises(DataError, match="no component"):
         stepped_sine_frf(np.zeros(len(exc)), exc.values, exc, fs_hz=FS)
+
+
+def test_confidence_radius_uses_the_f_quantile():
+    stats = pytest.importorskip("scipy.stats")
+    base = dict(f_hz=[1.0, 2.0], h=[1.0 + 0j, 2.0j], std=[0.1, 0.2])
+    frf = df.FRF(**base, n_averages=10)
+    expected = np.array([0.1, 0.2]) * np.sqrt(stats.f.ppf(0.95, 2, 18) * 10 / 9)
+    np.testing.assert_allclose(frf.confidence_radius(level=0.95), expected, rtol=1e-10)
+    big = df.FRF(**base)           # no n_averages: the large-sample circular Gaussian region
+    np.testing.assert_allclose(big.confidence_radius(level=0.9), np.array([0.1, 0.2]) * np.sqrt(-np.log(0.1)))
+    assert np.all(np.isinf(df.FRF(**base, n_averages=1).confidence_radius()))
+    assert df.FRF(f_hz=[1.0], h=[1.0]).confidence_radius() is None
+    assert frf.covers(frf).all() and not frf.covers(frf.h + 1.0).any()
+
+
+def test_covers_rejects_what_it_cannot_compare():
+    frf = df.FRF(f_hz=[1.0, 2.0], h=[1.0, 2.0], std=[0.1, 0.1])
+    with pytest.raises(ParameterError, match="has no uncertainty"):
+        df.FRF(f_hz=[1.0], h=[1.0]).covers([1.0])
+    with pytest.raises(ParameterError, match="exactly the same lines"):
+        frf.covers(df.FRF(f_hz=[1.0, 3.0], h=[1.0, 2.0]))
+    with pytest.raises(ParameterError, match=r"reference has shape \(3,\)"):
+        frf.covers([1.0, 2.0, 3.0])
+    with pytest.raises(ParameterError, match="level=1.5"):
+        frf.confidence_radius(level=1.5)

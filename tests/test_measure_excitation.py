@@ -112,7 +112,8 @@ def test_random_noise_rms_and_band_hold_for_any_design(n, seed, lo, width):
     assert exc.rms == pytest.approx(0.7, rel=1e-9)
     f = np.fft.rfftfreq(n, 1 / FS)
     spec = np.abs(np.fft.rfft(exc.values)) ** 2
-    assert spec[(f < lo) | (f > hi)].sum() <= 1e-10 * spec.sum()
+    tol = 1e-9 * FS / n                     # band edges are inclusive up to rounding of k·fs/n
+    assert spec[(f < lo - tol) | (f > hi + tol)].sum() <= 1e-10 * spec.sum()
 
 
 # ------------------------------------------------------------------- errors

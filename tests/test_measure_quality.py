@@ -50,7 +50,7 @@ def test_held_values_and_missing_samples_are_dropouts():
     q = check_quality({"a": x}, fs_hz=10.0)["a"]
     assert q.held == ((20, 15),) and q.missing.tolist() == [60]
     assert q.n_dropout_samples == 16 and not q.clean
-    assert "1 runs of held values" in q.describe(10.0) and "missing samples (NaN)" in q.describe(10.0)
+    assert "1 run of held values (15 samples)" in q.describe(10.0) and "1 missing sample (NaN)" in q.describe(10.0)
     assert find_held_runs(np.ones(50)) == ()          # a constant channel (a setting) is not a dropout
 
 

@@ -226,3 +226,25 @@ def test_excitation_must_drive_the_rig_input():
     exc = Excitation(kind="impact", values=np.ones(8), fs_hz=FS, quantity="wrist-force")
     with pytest.raises(ParameterError, match="rig's input"):
         Rig(plant=BASE).run(exc, rng=0)
+
+
+def test_near_repeated_poles_stay_exact():
+    # the integrated accelerometer: two equal leaky integrators behind the plant (cond(V) ≈ 7e6)
+    from drivefreq.measure import Accelerometer
+
+    rig = Rig(plant=BASE, sensors=(Accelerometer(highpass_hz=2.0),))
+    sys_ss = rig._signal_system(rig.sensors[0])
+    u = _command(4000, seed=6)
+    y = _lti.simulate(sys_ss, u, fs_hz=FS)[0]
+    ref = _forced(sys_ss, u, FS)[0]
+    np.testing.assert_allclose(y, ref, rtol=0, atol=1e-9 * np.max(np.abs(ref)))
+
+
+def test_own_matrix_exponential_matches_scipy():
+    from scipy.linalg import expm as scipy_expm
+
+    rng = np.random.default_rng(0)
+    for scale in (1e-4, 1e-2, 1.0, 30.0):
+        a = scale * rng.standard_normal((6, 6))
+        # scaling and squaring: relative error grows mildly with the norm (Higham 2005)
+        np.testing.assert_allclose(_lti.expm(a), scipy_expm(a), rtol=1e-10, atol=1e-13 * np.abs(scipy_expm(a)).max())

@@ -148,50 +148,22 @@ def series(first: SS, second: SS) -> SS:
     return SS(a, b, c, d)
 
 
-def stack_outputs(systems: list[SS]) -> SS:
-    """Block-diagonal union of single-input systems sharing the input (outputs concatenated)."""
-    n = sum(s.n_states for s in systems)
-    a = np.zeros((n, n))
-    c = np.zeros((sum(s.n_outputs for s in systems), n))
-    b, d = [], []
-    i = j = 0
-    for s in systems:
-        a[i:i + s.n_states, i:i + s.n_states] = s.a
-        c[j:j + s.n_outputs, i:i + s.n_states] = s.c
-        b.append(s.b)
-        d.append(s.d)
-        i += s.n_states
-        j += s.n_outputs
-    return SS(a, np.concatenate(b) if b else np.zeros(0), c, np.concatenate(d))
-
-
 def with_derivative(sys: SS, order: int, *, what: str) -> SS:
-    """The *order*-th time derivative (order > 0) or integral (order < 0) of each output.
+    """The *order*-th time derivative (order >= 0) of each output.
 
     A derivative ``C A^k x`` exists exactly when the feedthrough it would need
-    vanishes (``d = 0``, ``C A^j b = 0`` for ``j < order-1``); an integral
-    adds one integrator state per output and order.
+    vanishes (``d = 0``, ``C A^j b = 0`` for ``j < order-1``).
     """
-    if order == 0:
-        return sys
-    if order > 0:
-        c, d = sys.c, sys.d
-        for _ in range(order):
-            if np.any(np.abs(d) > 0):
-                raise ParameterError(f"{what} needs the time derivative of the command (the channel has "
-                                     "direct feedthrough); it cannot be simulated from a sampled command")
-            c, d = c @ sys.a, c @ sys.b
-        return SS(sys.a, sys.b, c, d)
-    out = sys
-    for _ in range(-order):
-        p, n = out.n_outputs, out.n_states
-        a = np.zeros((n + p, n + p))
-        a[:n, :n] = out.a
-        a[n:, :n] = out.c
-        b = np.r_[out.b, out.d]
-        c = np.hstack([np.zeros((p, n)), np.eye(p)])
-        out = SS(a, b, c, np.zeros(p))
-    return out
+    if order < 0:
+        raise ParameterError(f"{what} would need the integral of a plant output; record a velocity or "
+                             "acceleration instead")
+    c, d = sys.c, sys.d
+    for _ in range(order):
+        if np.any(np.abs(d) > 0):
+            raise ParameterError(f"{what} needs the time derivative of the command (the channel has "
+                                 "direct feedthrough); it cannot be simulated from a sampled command")
+        c, d = c @ sys.a, c @ sys.b
+    return SS(sys.a, sys.b, c, d)
 
 
 # ------------------------------------------------------------ discretization

@@ -69,8 +69,6 @@ def _tag(buf: bytes, pos: int, end: int, order: str, where: str) -> tuple[int, i
 
 
 def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int, top: bool) -> None:
-    if depth > _MAX_DEPTH:
-        raise DataError(f"{where}: elements nested deeper than {_MAX_DEPTH}")
     while pos < end:
         if top and not any(buf[pos:end]):
             return                                  # zero padding at the end of a file

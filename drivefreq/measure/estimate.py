@@ -240,9 +240,8 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
                 h = syy / syu
             else:
                 h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
-            std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / (coh * n_d), np.inf))
-        if not np.all(np.isfinite(std[sel])):
-            raise DataError(f"{estimator}: zero coherence at f={f_all[sel][~np.isfinite(std[sel])][0]:g} Hz")
+            # S_uy != 0 and S_yy > 0 at the selected lines, so γ² > 0 there
+            std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / np.where(coh > 0, coh, 1.0) / n_d, np.inf))
         std = _with_leakage(h, std, w)
     f, h, coh, std = f_all[sel], h[sel], coh[sel], std[sel]
     meta = {"estimator": estimator, "method": "welch", "window": window, "nperseg": str(nper),

@@ -112,7 +112,7 @@ def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None
                   hidden: Sequence[Effect] = (), excitation: ExcitationKind = "random",
                   amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
                   output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
-                  period_samples: int = 4096,
+                  period_samples: int = 4096, grid: Literal["full", "odd", "odd-odd"] = "full",
                   progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
     """Simulate a frequency-response test of *axis* and estimate its FRF.
 
@@ -147,6 +147,8 @@ def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None
         Upper edge of the excitation band (below ``fs_hz/2``).
     nperseg, period_samples : int
         Segment length (random, impact) and period length (multisine, chirp).
+    grid : {"full", "odd", "odd-odd"}
+        Excited lines of the multisine.
     progress : callable, optional
         ``progress(done, total)`` of the simulation.
 
@@ -184,7 +186,7 @@ def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None
                                  "3 are needed (one is dropped as transient)")
         if excitation == "multisine":
             exc = multisine(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=f_lo, f_hi_hz=f_max_hz,
-                            rng=rng_exc, **level)
+                            grid=grid, rng=rng_exc, **level)
         else:
             exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=f_lo, f_hi_hz=f_max_hz,
                                  **level)

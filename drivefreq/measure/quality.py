@@ -90,16 +90,19 @@ class ChannelQuality:
         parts = []
         if self.spikes.size:
             first = int(self.spikes[0])
-            parts.append(f"{self.spikes.size} spike samples (> {self.spike_threshold:g} σ̂ from the "
+            parts.append(f"{self.spikes.size} spike sample{'s' if self.spikes.size != 1 else ''} "
+                         f"(> {self.spike_threshold:g} σ̂ from the "
                          f"{'periodic pattern' if self.method == 'periodic' else 'cubic through the neighbours'}, "
                          f"σ̂ = {self.spike_sigma:.3g}), first at sample {first} (t = {first / fs_hz:.6g} s)")
         if self.missing.size:
             first = int(self.missing[0])
-            parts.append(f"{self.missing.size} missing samples (NaN), first at sample {first}")
+            parts.append(f"{self.missing.size} missing sample{'s' if self.missing.size != 1 else ''} (NaN), "
+                         f"first at sample {first}")
         if self.held:
             start, length = self.held[0]
-            parts.append(f"{len(self.held)} runs of held values ({self.n_dropout_samples - self.missing.size} "
-                         f"samples), first at sample {start} ({length} samples)")
+            parts.append(f"{len(self.held)} run{'s' if len(self.held) != 1 else ''} of held values "
+                         f"({self.n_dropout_samples - self.missing.size} samples), first at sample {start} "
+                         f"({length} samples)")
         body = "; ".join(parts) if parts else "no spikes or dropouts"
         return f"{self.name}: {body}; range [{self.min_value:.6g}, {self.max_value:.6g}]"
 

@@ -162,14 +162,6 @@ class Recording:
         return dataclasses.replace(self, channels={k: a[start:stop] for k, a in self.channels.items()},
                                    metadata=meta)
 
-    def with_channels(self, extra: Mapping[str, Any], *, quantities: Mapping[str, str] | None = None) -> Recording:
-        """A copy with channels added (or replaced)."""
-        chans = dict(self.channels)
-        chans.update(extra)
-        qty = dict(self.quantities)
-        qty.update(quantities or {})
-        return dataclasses.replace(self, channels=chans, quantities=qty)
-
     def quality(self, channels: Any = None, *, period_samples: int | None = None, skip_periods: int = 0,
                 spike_threshold: float = 10.0, min_held_samples: int = 10) -> Any:
         """Spikes and dropouts of the channels (all by default); see :func:`check_quality`."""
