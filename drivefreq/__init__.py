@@ -17,6 +17,8 @@ from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimension
 from .notation import FactoredTF, factor, format_factored, parse
 from .measure import (Excitation, Recording, Rig, TimeDomainPlant, frf_from_recording, periodic_frf, read_frf,
                       read_recording, simulate_test, welch_frf, write_frf, write_recording)
+from .nonlinear import (DescribingFunctionMap, EquivalentLinear, NonlinearDrive, VelocityServo,
+                        describing_function_map, equivalent_linear, get_nonlinear_axis)
 
 __all__ = [
     "__version__",
@@ -54,4 +56,11 @@ __all__ = [
     "parse",
     "factor",
     "format_factored",
+    "NonlinearDrive",
+    "VelocityServo",
+    "get_nonlinear_axis",
+    "describing_function_map",
+    "DescribingFunctionMap",
+    "equivalent_linear",
+    "EquivalentLinear",
 ]

@@ -242,3 +242,17 @@ def test_rejected_sensor_settings():
         Accelerometer(record="jerk")
     with pytest.raises(ParameterError, match="quantization=0.0"):
         Accelerometer(quantization=0.0)
+
+
+def test_the_nonlinear_drive_plugs_into_the_rig():
+    """The nonlinear drive (issue 4) follows the TimeDomainPlant protocol of this rig."""
+    nl = df.get_nonlinear_axis("base")
+    assert isinstance(nl.drive, TimeDomainPlant)
+    limit = nl.axis.current_limit_a
+    exc = random_noise(fs_hz=FS, n_samples=8192, f_hi_hz=100.0, amplitude_pct=60.0, current_limit_a=limit, rng=1)
+    rec = Rig(plant=nl.drive, sensors=(CurrentSensor(), Tachometer(noise_rad_s=0.05))).run(exc, rng=2)
+    assert not Rig(plant=nl.drive).is_linear
+    i_meas = rec.channel("i_meas")
+    assert np.max(np.abs(i_meas)) <= limit * (1 + 1e-12)          # the limiter's current is the measured one
+    assert np.max(np.abs(exc.values)) > limit                        # ... and the command exceeded it
+    assert np.all(np.isfinite(rec.channel("tach")))
