@@ -21,7 +21,16 @@ equivalent number of independent averages of Welch (1967),
 ``K / (1 + 2 Σ_j (1 - j/K) ρ_j²)`` with ``ρ_j`` the window's overlap
 correlation (Hann, 50 %: ``n_d ≈ K/1.06``). ``FRF.n_averages`` holds
 ``floor(n_d)``, so the file format's coherence → uncertainty route stays
-honest.
+honest for the random error.
+
+Leakage: a windowed estimate is the true FRF smoothed over neighbouring
+lines (weights 1/6, 2/3, 1/6 for Hann; derived in :func:`_leakage_kernel`),
+a bias near sharp resonances that the random error above does not contain.
+``std`` adds an estimate of it, ``|b̂|² - c σ²`` (clipped at 0), with ``b̂``
+the same smoothing applied to the estimate and ``c σ²`` its expected value
+from noise alone. Without it, the 95 % region of a 2048-sample Hann
+estimate of the base axis misses the truth at 13–25 % of the lines near the
+anti-resonance; with it, the coverage is 94–95 % (tests).
 """
 
 from __future__ import annotations
