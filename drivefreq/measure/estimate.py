@@ -29,8 +29,9 @@ a bias near sharp resonances that the random error above does not contain.
 ``std`` adds an estimate of it, ``|b̂|² - c σ²`` (clipped at 0), with ``b̂``
 the same smoothing applied to the estimate and ``c σ²`` its expected value
 from noise alone. Without it, the 95 % region of a 2048-sample Hann
-estimate of the base axis misses the truth at 13–25 % of the lines near the
-anti-resonance; with it, the coverage is 94–95 % (tests).
+estimate of the base axis (2 kHz, 1–50 Hz, coherence > 0.9) covers the
+truth at only 73–83 % of the lines, the misses crowded below 15 Hz; with
+it, at 94–95 % (tests).
 """
 
 from __future__ import annotations
