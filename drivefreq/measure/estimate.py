@@ -31,7 +31,8 @@ the same smoothing applied to the estimate and ``c σ²`` its expected value
 from noise alone. Without it, the 95 % region of a 2048-sample Hann
 estimate of the base axis (2 kHz, 1–50 Hz, coherence > 0.9) covers the
 truth at only 73–83 % of the lines, the misses crowded below 15 Hz; with
-it, at 94–95 % (tests).
+it, at 88–100 % per record (mean 94 %), and about 95 % with 4096-sample
+segments (tests).
 """
 
 from __future__ import annotations
