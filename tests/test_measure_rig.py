@@ -200,6 +200,8 @@ def test_rejected_rig_setups():
         Rig(plant=WithEffects(model=_LinearInDisguise(), effects=(TimeDelay(delay_s=0.001),)))
     with pytest.raises(ParameterError, match="anti_alias_hz"):
         Rig(plant=BASE, anti_alias_hz=-1.0)
+    with pytest.raises(ParameterError, match="sensor name='-cmd'"):
+        Rig(plant=BASE, command_name="-cmd")
 
 
 def test_rejected_runs():

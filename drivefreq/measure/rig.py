@@ -61,9 +61,9 @@ from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _ident
 from ._arrays import owned
 from .excitation import Excitation, as_generator
 from .recording import Recording
-from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer
+from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
 
-__all__ = ["TimeDomainPlant", "Rig", "butterworth", "hold_factor"]
+__all__ = ["TimeDomainPlant", "Rig", "hold_factor"]
 
 
 @runtime_checkable
@@ -115,6 +115,7 @@ class Rig:
 
     def __post_init__(self) -> None:
         quantities.check_input(self.input)
+        _name(self.command_name)
         sensors = tuple(self.sensors)
         for s in sensors:
             if not isinstance(s, (CurrentSensor, Tachometer, Accelerometer)):
