@@ -11,7 +11,6 @@ thread scheduling.
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -74,6 +73,8 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     groups = [list(range(k, len(starts), _THREADS)) for k in range(_THREADS)] if len(starts) > 1 \
         else [list(range(len(starts)))]
     if progress is None and len(groups) > 1:
+        from concurrent.futures import ThreadPoolExecutor  # here: a 10 ms import
+
         with ThreadPoolExecutor(max_workers=len(groups)) as pool:
             parts = list(pool.map(run, groups))
         by_block = {i: r for g, rs in zip(groups, parts) for i, r in zip(g, rs)}

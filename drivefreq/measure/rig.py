@@ -45,7 +45,6 @@ only for piecewise-linear signals; the error is that of the hold, e.g.
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -240,6 +239,8 @@ class Rig:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
+        from concurrent.futures import ThreadPoolExecutor  # here: a 10 ms import
+
         # The noise is drawn (sensor by sensor, in order: deterministic) in a second thread while
         # the compiled recurrences run; both release the GIL.
         with ThreadPoolExecutor(max_workers=1) as pool:
