@@ -150,8 +150,10 @@ def _format_product(fmt, gain: float, s_power: int, reals, quads, *, lead: bool)
         parts.append(fmt(float(gain)))
     if s_power:
         parts.append("s" if s_power == 1 else f"s^{s_power}")
-    items = [(abs(a), f"({fmt(float(a))})") for a in reals] + \
-            [(w, f"[{fmt(float(z))},{fmt(float(w))}]") for z, w in quads]
+    # Sort by the value as written (then real before quadratic), so that
+    # formatting the parse of a formatted string gives the same string.
+    items = [((abs(float(fmt(float(a)))), 0), f"({fmt(float(a))})") for a in reals] + \
+            [((float(fmt(float(w))), 1), f"[{fmt(float(z))},{fmt(float(w))}]") for z, w in quads]
     items.sort(key=lambda t: t[0])
     parts += [text for _, text in items]
     return "".join(parts)

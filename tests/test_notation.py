@@ -159,3 +159,12 @@ def test_bad_arguments_are_rejected():
         factor("26.7/(20.7)")
     with pytest.raises(ParameterError, match="digits=0 must be an integer >= 1"):
         parse("1/(2)").format(digits=0)
+
+
+def test_format_orders_ties_by_the_written_value():
+    # a real factor at 0.0500001 and a quadratic at 0.05 both print as 0.05 at 4 digits;
+    # the order must follow the printed value so that formatting is idempotent
+    f = FactoredTF(gain=1.0, num_real=(0.0500001,), num_quad=((0.5, 0.05),))
+    text = f.format(digits=4)
+    assert text == "1(0.05)[0.5,0.05]"
+    assert parse(text).format(digits=4) == text
