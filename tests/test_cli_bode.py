@@ -232,3 +232,47 @@ def test_every_option_of_every_command_has_help_and_units_where_physical(capsys)
     texts = {p.opts[0]: p.help for p in bode.params if isinstance(p, click.Option)}
     assert "Hz" in texts["--data"] and "Hz" in texts["--effect"] and "(s)" in texts["--effect"]
     assert "seconds" in texts["--verbose"]
+
+
+@pytest.fixture()
+def frf_file(tmp_path):
+    """An FRF CSV written by drivefreq.measure: the base model plus seeded 2 % noise (test data)."""
+    measure = pytest.importorskip("drivefreq.measure")
+    from drivefreq import get_axis
+
+    f = np.linspace(1.0, 50.0, 99)
+    frf = get_axis("base").model.frequency_response(f, output="motor-velocity")
+    rng = np.random.default_rng(8)
+    std = 0.02 * np.abs(frf.h)
+    frf = frf.replace(h=frf.h + std / np.sqrt(2) * (rng.standard_normal(99) + 1j * rng.standard_normal(99)),
+                      std=std, metadata={"operator": "<script>alert(1)</script>"})
+    return measure.write_frf(frf, tmp_path / "bench frf.csv")
+
+
+def test_bode_with_data_reports_the_file_its_hash_and_escapes_its_metadata(capsys, tmp_path, frf_file, light):
+    import hashlib
+
+    out_file = tmp_path / "r.html"
+    code, out, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
+    assert code == 0, err
+    text = out_file.read_text(encoding="utf-8")
+    assert hashlib.sha256(frf_file.read_bytes()).hexdigest() in text
+    assert "bench frf.csv" in text
+    assert "<script>alert(1)</script>" not in text and "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    s = parse(text)
+    assert s.scripts == 0 and "bode-motor-velocity-current" in s.figures
+
+
+def test_bode_refuses_to_write_over_its_data_file(capsys, frf_file, light):
+    before = frf_file.read_bytes()
+    code, _, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(frf_file))
+    assert code == 2 and "refusing to overwrite" in err and len(err.strip().splitlines()) == 1
+    assert frf_file.read_bytes() == before
+
+
+def test_bode_with_a_malformed_data_file_names_the_file_with_exit_2(capsys, tmp_path):
+    pytest.importorskip("drivefreq.measure")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("this is not an FRF file\n1,2,3\n")
+    code, _, err = run(capsys, "bode", "--axis", "base", "--data", str(bad), "--out", str(tmp_path / "r.html"))
+    assert code == 2 and str(bad) in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
