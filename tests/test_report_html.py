@@ -154,3 +154,15 @@ def test_report_section_lookup_names_the_missing_section():
     assert rep.section("summary").id == "summary"
     with pytest.raises(ParameterError, match="the report has no section 'describing'"):
         rep.section("describing")
+
+
+def test_a_report_without_an_axis_describes_the_fitted_model():
+    from drivefreq.errors import ParameterError as PE
+
+    model = get_axis("base").model
+    rep = build_report(None, model=model, measurements=[_measured(2)])
+    facts = dict(rep.section("summary").context["facts"])
+    assert "fitted to the measured FRFs" in facts["model"] and "axis" not in facts
+    assert rep.title == "drivefreq report — two-inertia model"
+    with pytest.raises(PE, match="build_report needs an axis or a model"):
+        build_report(None)

@@ -52,8 +52,9 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
 
     Parameters
     ----------
-    axis : Axis
-        The axis the report is about.
+    axis : Axis or None
+        The axis the report is about; None for a comparison of measured FRFs
+        without an axis (then *model* is required: the fitted model under test).
     model : LinearModel or WithEffects, optional
         The model under test; default ``axis.model``.
     measurements : sequence of FRF
@@ -95,6 +96,8 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         If a measurement is not an FRF, only one of *sway_yaw*/*four_dof* is
         given, or a ladder comes without measurements.
     """
+    if axis is None and model is None:
+        raise ParameterError("build_report needs an axis or a model")
     model = axis.model if model is None else model
     measurements = tuple(measurements)
     for i, m in enumerate(measurements):
@@ -117,8 +120,8 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     if ladder is not None:
         steps = list(ladder.steps)
         fitted.append((f"fitted {steps[-1].model}", steps[-1].fit))
-    sections.append(bode_section([(f"model ({getattr(model, 'structure', 'model')})", model)], measurements,
-                                 fitted=fitted))
+    label = f"{'fitted ' if axis is None else 'model '}({getattr(model, 'structure', 'model')})"
+    sections.append(bode_section([(label, model)], measurements, fitted=fitted))
     if ladder is not None:
         from .section_analysis import errors_section, missing_section
         from .section_analysis import verdict as make_verdict
@@ -152,8 +155,12 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         sections.append(structural_section(sway_yaw, four_dof))
     sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit))
     summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, omitted=list(omitted))
-    return Report(title=title or f"drivefreq report — axis {axis.name}",
-                  subtitle=axis.description, sections=(summary, *sections), provenance=provenance)
+    if axis is None:
+        default_title, subtitle = f"drivefreq report — {getattr(model, 'structure', 'model')} model", ""
+    else:
+        default_title, subtitle = f"drivefreq report — axis {axis.name}", axis.description
+    return Report(title=title or default_title, subtitle=subtitle, sections=(summary, *sections),
+                  provenance=provenance)
 
 
 def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
@@ -213,12 +220,6 @@ def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None,
     first = ladder.steps[0].fit
     frfs = tuple(first.frfs)
     files = _frf_files(frfs) if input_files is None else list(input_files)
-    if axis is None:
-        from types import SimpleNamespace
-
-        axis = SimpleNamespace(name=f"fitted {first.structure}", description="comparison of measured FRFs with a "
-                               f"fitted {first.structure} model", source="fitted to the measured FRFs",
-                               current_limit_a=None, torque_limit_nm=None, model=first.model)
     title = f"drivefreq comparison — {first.structure} model vs {len(frfs)} measured FRF(s)"
-    return write_report(path, axis, model=first.model if axis.model is None else axis.model, measurements=frfs,
+    return write_report(path, axis, model=first.model if axis is None else axis.model, measurements=frfs,
                         ladder=ladder, input_files=files, command=command, title=title)

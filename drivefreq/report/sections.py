@@ -111,8 +111,9 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
 
     Parameters
     ----------
-    axis : Axis
-        The axis (name, description, source, current limit).
+    axis : Axis or None
+        The axis (name, description, source, current limit); None for a
+        comparison of measured FRFs with a fitted model (no axis).
     model : LinearModel or WithEffects
         The model the report is about; its factored transfer functions and DC
         gains are listed.
@@ -126,12 +127,16 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
         Sections not in this report and why.
     """
     structure = getattr(model, "structure", "model")
-    facts = [
-        ("axis", f"{axis.name} — {axis.description}" if axis.description else axis.name),
-        ("model", structure),
-        ("parameters from", axis.source or "—"),
-    ]
-    if getattr(axis, "current_limit_a", None) is not None:
+    if axis is None:
+        facts = [("model", f"{structure}, its parameters fitted to the measured FRFs"),
+                 ("transfer functions", "of the fitted model")]
+    else:
+        facts = [
+            ("axis", f"{axis.name} — {axis.description}" if axis.description else axis.name),
+            ("model", structure),
+            ("parameters from", axis.source or "—"),
+        ]
+    if axis is not None and getattr(axis, "current_limit_a", None) is not None:
         facts.append(("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} "
                                        "N·m at the motor)"))
     tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
