@@ -432,10 +432,14 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
     if simulate and in_parallel:
         # the second process simulates the first level, then builds sections 5-6; this one the other levels
         levels, pairs = DEFAULT_TEST["levels_pct"], _level_seeds(seed)
-        with timer.stage("simulated test"):
+        with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
             first = worker.submit(_measure_level_packed, axis, levels[0], pairs[0])
             side = worker.submit(side_sections, axis)
-            frfs = [f for level, pair in zip(levels[1:], pairs[1:]) for f in measure_level(axis, level, pair)]
+            frfs = []
+            rest = list(zip(levels[1:], pairs[1:]))
+            for k, (level, pair) in enumerate(rest):
+                sub = None if cb is None else (lambda d, tot, k=k: cb(k * tot + d, len(rest) * tot))
+                frfs += measure_level(axis, level, pair, progress=sub)
             measurements = _sorted(frfs + [FRF(**d) for d in first.result()])
         notes.append(_measurement_note(axis, seed))
     elif simulate:
