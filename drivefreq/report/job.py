@@ -24,7 +24,6 @@ report's summary says so and why.
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
@@ -36,40 +35,15 @@ import numpy as np
 
 from ..errors import FitError, ParameterError
 from ..frf import FRF
+from ._worker import _Worker
 from .build import build_report
 from .content import Report
+from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _available, _level_seeds, _measure_level_packed,
+                       _measurement_note, _sorted, _structural, default_describing, default_measurement,
+                       measure_level)
 
 __all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "default_measurement", "default_describing",
            "DEFAULT_TEST", "DEFAULT_DESCRIBING"]
-
-#: The embedded default measurement (all values chosen, see the notes):
-#: band-limited white current, 0–50 Hz (the paper's model validity range), at
-#: 5 % RMS of the current limit — the nonlinear preset's nominal level, where
-#: its random-input equivalent is the linear preset — and at 20 %, where
-#: Coulomb friction has faded and the spring has stiffened, so that the two
-#: FRFs differ as the paper's measurements at several levels do; 30 s each
-#: at 2 kHz, Welch H1 with 4096-sample Hann segments (0.49 Hz lines, about 28
-#: averages with half overlap); the rig's default sensors (measurement noise
-#: on tachometer and accelerometer).
-DEFAULT_TEST: dict[str, Any] = {
-    "levels_pct": (5.0, 20.0),
-    "duration_s": 30.0,
-    "fs_hz": 2000.0,
-    "f_lo_hz": 0.0,
-    "f_hi_hz": 50.0,
-    "nperseg": 4096,
-    "outputs": ("motor-velocity", "load-angle"),
-}
-
-#: The describing-function map of section 5 (chosen to follow the paper's
-#: Fig. 9): the velocity servo driven by sines of 3, 10, 30 and 100 % of the
-#: current limit, 60–1000 rad/s (9.5–159 Hz) at 30 log-spaced frequencies,
-#: by sine-dwell simulation so that the distortion is known.
-DEFAULT_DESCRIBING: dict[str, Any] = {
-    "amplitudes_pct": (3.0, 10.0, 30.0, 100.0),
-    "f_hz": tuple(np.logspace(np.log10(60.0 / (2 * np.pi)), np.log10(1000.0 / (2 * np.pi)), 30)),
-    "method": "simulate",
-}
 
 #: A progress factory: ``progress(label)`` gives a context manager yielding a
 #: ``(done, total)`` callback (the CLI's progress bar), or None.
@@ -135,138 +109,8 @@ class BodeJob:
     failures: tuple[str, ...] = ()
 
 
-def _available(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        return False
-
-
 def _bar(progress: ProgressFactory | None, label: str) -> Any:
     return progress(label) if progress is not None else nullcontext(None)
-
-
-def _nonlinear_axis(axis: Any) -> Any:
-    from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
-
-    return get_nonlinear_axis(axis.name) if axis.name in NONLINEAR_AXIS_NAMES else None
-
-
-def _truth(axis: Any) -> tuple[Any, str]:
-    nl = _nonlinear_axis(axis) if _available("drivefreq.nonlinear") else None
-    if nl is not None:
-        return nl.drive, "nonlinear drive (" + nl.description + ")"
-    return axis.model, f"linear {axis.model.structure} model"
-
-
-def measure_level(axis: Any, level_pct: float, seeds: tuple[Any, Any], *,
-                  progress: Callable[[int, int], None] | None = None) -> list[FRF]:
-    """One level of the default measurement: the FRFs of :data:`DEFAULT_TEST` at *level_pct* % RMS.
-
-    *seeds* are the ``SeedSequence`` s of the excitation and of the sensor
-    noise (see :func:`default_measurement`).
-    """
-    from ..measure import Rig, random_noise, welch_frf
-    from ..measure.pipeline import default_sensors
-
-    t = DEFAULT_TEST
-    fs = float(t["fs_hz"])
-    n = int(round(t["duration_s"] * fs))
-    plant, truth = _truth(axis)
-    rig = Rig(plant=plant, sensors=default_sensors(axis, structure="two-inertia"))
-    exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=t["f_lo_hz"], f_hi_hz=t["f_hi_hz"],
-                       rng=np.random.default_rng(seeds[0]), amplitude_pct=level_pct,
-                       current_limit_a=axis.current_limit_a)
-    rec = rig.run(exc, rng=np.random.default_rng(seeds[1]), progress=progress)
-    u = rec.channel(rig.command_name)
-    frfs = []
-    for sensor in rig.sensors:
-        if sensor.quantity not in t["outputs"]:
-            continue
-        meta = {"source": "simulated test", "label": f"simulated test, {level_pct:g} % RMS",
-                "truth": truth, "axis": axis.name, "excitation": "random",
-                "amplitude_pct": f"{level_pct:g}", "current_limit_a": repr(float(axis.current_limit_a)),
-                "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
-                "duration_s": repr(float(t["duration_s"])), "fs_hz": repr(fs), "sensor": sensor.name}
-        frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
-                              f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta))
-    return frfs
-
-
-def _pack(frfs: list[FRF]) -> list[dict[str, Any]]:
-    """FRFs as plain dicts (their read-only metadata view does not pickle)."""
-    return [{"f_hz": f.f_hz, "h": f.h, "input": f.input, "output": f.output, "coherence": f.coherence,
-             "std": f.std, "n_averages": f.n_averages, "metadata": dict(f.metadata)} for f in frfs]
-
-
-def _measure_level_packed(axis: Any, level_pct: float, seeds: tuple[Any, Any]) -> list[dict[str, Any]]:
-    """:func:`measure_level` for the second process."""
-    return _pack(measure_level(axis, level_pct, seeds))
-
-
-def _level_seeds(seed: int) -> list[tuple[Any, Any]]:
-    """(excitation, noise) ``SeedSequence`` pairs of the default levels, spawned from *seed*."""
-    levels = DEFAULT_TEST["levels_pct"]
-    seeds = np.random.SeedSequence(int(seed)).spawn(2 * len(levels))
-    return [(seeds[2 * k], seeds[2 * k + 1]) for k in range(len(levels))]
-
-
-def _measurement_note(axis: Any, seed: int) -> str:
-    t = DEFAULT_TEST
-    return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
-            f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
-            f"{', '.join(f'{x:g}' for x in t['levels_pct'])} % RMS of the {axis.current_limit_a:g} A limit, "
-            f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
-            f"seed {seed}.")
-
-
-def _sorted(frfs: list[FRF]) -> list[FRF]:
-    outputs = DEFAULT_TEST["outputs"]
-    return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
-
-
-def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
-                        ) -> tuple[list[FRF], str]:
-    """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
-
-    The truth plant is the axis's nonlinear drive when it has a nonlinear
-    preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
-    model. Each level gets its own two seeds (excitation, sensor noise),
-    spawned from *seed* (``numpy.random.SeedSequence``), so the result
-    depends only on *seed*, whichever process simulates which level
-    (:func:`bode_report` runs the first level in a second process).
-    """
-    levels = DEFAULT_TEST["levels_pct"]
-    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
-    frfs: list[FRF] = []
-    for k, (level, pair) in enumerate(zip(levels, _level_seeds(seed))):
-        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)),
-                                                                          len(levels) * n))
-        frfs += measure_level(axis, level, pair, progress=sub)
-    return _sorted(frfs), _measurement_note(axis, seed)
-
-
-def default_describing(axis: Any, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:
-    """``(map, nonlinear drive, description)`` of section 5 for *axis* (:data:`DEFAULT_DESCRIBING`), or Nones."""
-    from ..nonlinear import describing_function_map
-
-    nl = _nonlinear_axis(axis)
-    if nl is None:
-        return None, None, ""
-    d = DEFAULT_DESCRIBING
-    frac = None if progress is None else (lambda x: progress(int(round(1000 * x)), 1000))
-    dfmap = describing_function_map(nl.servo, np.asarray(d["f_hz"]), list(d["amplitudes_pct"]), method=d["method"],
-                                    progress=frac)
-    return dfmap, nl.drive, f"{nl.description} ({nl.source})"
-
-
-def _structural(axis: Any) -> tuple[Any, Any]:
-    from ..models import FOREARM_SWAY_YAW
-    from ..models.four_dof import FOUR_DOF_AXES, four_dof_for_axis
-
-    if axis.name not in FOUR_DOF_AXES:
-        return None, None
-    return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)
 
 
 def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
@@ -305,49 +149,6 @@ def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tup
         sections.append(structural_section(sway_yaw, four_dof))
     times.append(("structural modes", time.perf_counter() - t0))
     return sections, omitted, times
-
-
-class _Done:
-    """A finished "future" (the inline fallback of :class:`_Worker`)."""
-
-    def __init__(self, value: Any) -> None:
-        self._value = value
-
-    def result(self) -> Any:
-        return self._value
-
-
-class _Worker:
-    """A second (spawned) process for independent parts of the job; inline when it cannot start.
-
-    Jobs run in submission order, one at a time. The results are the same as
-    inline (every random number comes from seeds passed along).
-    """
-
-    def __init__(self, enabled: bool) -> None:
-        self._pool = None
-        if enabled:
-            try:
-                import multiprocessing
-                from concurrent.futures import ProcessPoolExecutor
-
-                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-            except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: run inline
-                self._pool = None
-
-    @property
-    def parallel(self) -> bool:
-        return self._pool is not None
-
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
-        if self._pool is None:
-            return _Done(fn(*args))
-        return self._pool.submit(fn, *args)
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
 
 
 def _compare_args(model: Any) -> tuple[str, list[str]]:
