@@ -40,6 +40,7 @@ __all__ = [
     "LINEAR_EFFECTS",
     "WithEffects",
     "parse_effect",
+    "split_effect_spec",
     "format_effect",
 ]
 
@@ -51,6 +52,11 @@ class Effect:
     explanation: ClassVar[str] = ""
     #: parameter name -> unit
     units: ClassVar[dict[str, str]] = {}
+    #: parameter name -> (lower, upper) bound used when the parameter is fitted
+    #: (inside the validity range of the constructor).
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {}
+    #: parameters fitted on a logarithmic scale (positive, spanning decades)
+    log_parameters: ClassVar[tuple[str, ...]] = ()
 
     def factor(self, f_hz: Any) -> np.ndarray:  # pragma: no cover - abstract
         """Complex factor that multiplies the current → output responses."""
@@ -94,6 +100,12 @@ class StructuralMode(Effect):
         "A lightly damped structural mode (like the forearm sway or yaw) couples into the drive and shows "
         "at the motor as an extra anti-resonance/resonance pair.")
     units: ClassVar[dict[str, str]] = {"f_hz": "Hz", "zeta": "1", "strength": "1"}
+    # Fitting bounds (chosen): damping 1e-4 … 0.95 covers every lightly to
+    # heavily damped mode; strength 1e-4 … 100 puts the anti-resonance from
+    # 0.005 % to 90 % below the resonance.
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {
+        "f_hz": (1e-3, 1e6), "zeta": (1e-4, 0.95), "strength": (1e-4, 100.0)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("f_hz", "zeta", "strength")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "f_hz", v.positive("f_hz", self.f_hz, unit="Hz"))
@@ -135,6 +147,9 @@ class TimeDelay(Effect):
         "The digital servo samples, computes and then applies the current command, so the response lags "
         "by a fixed time: a phase lag growing linearly with frequency at unchanged magnitude.")
     units: ClassVar[dict[str, str]] = {"delay_s": "s"}
+    # Fitting bounds (chosen): 0 … 0.1 s, far beyond any servo's sampling and
+    # computation delay; fitted on a linear scale so that 0 is reachable.
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"delay_s": (0.0, 0.1)}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "delay_s", v.nonnegative("delay_s", self.delay_s, unit="s"))
@@ -163,6 +178,9 @@ class CurrentLoopLag(Effect):
         "The current loop is not ideal: armature inductance and a finite current-loop bandwidth make the "
         "torque lag the current command, adding roll-off and phase lag at high frequency.")
     units: ClassVar[dict[str, str]] = {"fc_hz": "Hz"}
+    # Fitting bounds (chosen): 0.1 Hz … 1 MHz, any current-loop bandwidth.
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"fc_hz": (0.1, 1e6)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("fc_hz",)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fc_hz", v.positive("fc_hz", self.fc_hz, unit="Hz"))
@@ -249,6 +267,47 @@ class WithEffects:
         return self.model.modes()
 
 
+def split_effect_spec(text: str) -> tuple[str, dict[str, float]]:
+    """Split ``NAME[:key=value,...]`` into the name and a dict of numbers.
+
+    The one place that reads the CLI effect syntax; :func:`parse_effect`
+    builds a linear effect from it, and callers that accept other effects
+    (the nonlinear ones of :mod:`drivefreq.analysis`) or partial
+    specifications (start values for a fit) use it directly. Keys are not
+    checked against an effect here.
+
+    Examples
+    --------
+    >>> split_effect_spec("structural-mode:f_hz=14,zeta=0.04")
+    ('structural-mode', {'f_hz': 14.0, 'zeta': 0.04})
+
+    Raises
+    ------
+    ParameterError
+        An empty specification, an item that is not ``key=value``, a key
+        given twice, or a value that is not a number.
+    """
+    if not isinstance(text, str) or not text.strip():
+        raise ParameterError("effect specification is empty; use NAME[:key=value,...]")
+    name, _, rest = text.strip().partition(":")
+    name = name.strip()
+    if not name:
+        raise ParameterError(f"effect specification {text!r} has no name; use NAME[:key=value,...]")
+    kwargs: dict[str, float] = {}
+    for item in filter(None, (p.strip() for p in rest.split(","))):
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq:
+            raise ParameterError(f"effect {name!r}: {item!r} must be key=value")
+        if key in kwargs:
+            raise ParameterError(f"effect {name!r}: parameter {key!r} given twice")
+        try:
+            kwargs[key] = float(value)
+        except ValueError:
+            raise ParameterError(f"effect {name!r}: {key}={value.strip()!r} is not a number") from None
+    return name, kwargs
+
+
 def parse_effect(text: str) -> Effect:
     """Parse ``NAME[:key=value,...]`` into a linear effect.
 
@@ -265,28 +324,14 @@ def parse_effect(text: str) -> Effect:
         Unknown effect, unknown key, a value that is not a number, a missing
         required parameter, or a value out of range.
     """
-    if not isinstance(text, str) or not text.strip():
-        raise ParameterError("effect specification is empty; use NAME[:key=value,...]")
-    name, _, rest = text.strip().partition(":")
-    name = name.strip()
+    name, kwargs = split_effect_spec(text)
     cls = LINEAR_EFFECTS.get(name)
     if cls is None:
         raise ParameterError(f"effect {name!r} is not a linear effect; use one of {', '.join(LINEAR_EFFECTS)}")
     allowed = [f.name for f in fields(cls)]
-    kwargs: dict[str, float] = {}
-    for item in filter(None, (p.strip() for p in rest.split(","))):
-        key, eq, value = item.partition("=")
-        key = key.strip()
-        if not eq:
-            raise ParameterError(f"effect {name!r}: {item!r} must be key=value")
+    for key in kwargs:
         if key not in allowed:
             raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
-        if key in kwargs:
-            raise ParameterError(f"effect {name!r}: parameter {key!r} given twice")
-        try:
-            kwargs[key] = float(value)
-        except ValueError:
-            raise ParameterError(f"effect {name!r}: {key}={value.strip()!r} is not a number") from None
     try:
         return cls(**kwargs)
     except TypeError:

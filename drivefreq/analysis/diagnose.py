@@ -1,0 +1,201 @@
+"""Which physical effect is missing: add each candidate, refit, rank.
+
+For a fitted model that does not match the data within noise, every
+candidate effect of the library (``structural-mode``, ``time-delay``,
+``current-loop-lag``, and — when FRFs at two or more excitation levels are
+given — the nonlinear ``coulomb-friction``, ``stiffening-spring``,
+``current-limit``, ``backlash``) is added in turn and the whole model is
+refitted (starts for the new effect from the residual). Candidates are
+ranked by an information criterion on the weighted residual — BIC
+``χ² + p ln N`` by default (AIC ``χ² + 2p`` on request), ``N = 2·lines`` —
+so extra parameters must earn their place: a candidate is *suggested* only
+if it lowers the criterion by at least ``min_improvement`` (default 10, the
+"very strong evidence" step of Kass & Raftery 1995, chosen).
+
+When the model is within noise (:mod:`drivefreq.analysis.stats`), nothing is
+tried and nothing is suggested.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from ..errors import ParameterError
+from ..frf import FRF
+from ..models.effects import LINEAR_EFFECTS
+from .bands import FailingBand, failing_bands
+from .fit import FitResult, _resolve_effect, fit, refit
+from .nonlinear import NONLINEAR_EFFECTS
+from .stats import NOISE_TOLERANCE
+
+__all__ = ["Suggestion", "Diagnosis", "diagnose", "diagnose_fit", "candidate_effects", "MIN_IMPROVEMENT"]
+
+#: Criterion drop an effect must achieve to be suggested (chosen: Kass & Raftery's "very strong").
+MIN_IMPROVEMENT = 10.0
+#: Effects that may appear more than once in a model.
+_REPEATABLE = ("structural-mode",)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Suggestion:
+    """One candidate effect, added and refitted.
+
+    Attributes
+    ----------
+    effect : str
+        Effect name (``structural-mode``, ...).
+    parameters : dict of str to float
+        Its fitted parameters (``f_hz``, ``zeta``, ``delay_s``, ``fc_hz``, ...).
+    stds : dict of str to float or None
+        Their standard errors.
+    description : str
+        The fitted effect in words (``structural mode at 14.6 Hz, ζ 0.04``).
+    explanation : str
+        One sentence on the physics.
+    chi2_before, chi2_after : float
+        χ² per line without and with the effect.
+    rms_db_before, rms_db_after : float
+    delta_criterion : float
+        Change of the information criterion (negative: better).
+    earns_place : bool
+        ``delta_criterion <= -min_improvement``.
+    fit : FitResult
+        The refitted model with the effect.
+    """
+
+    effect: str
+    parameters: dict[str, float]
+    stds: dict[str, float | None]
+    description: str
+    explanation: str
+    chi2_before: float
+    chi2_after: float
+    rms_db_before: float
+    rms_db_after: float
+    delta_criterion: float
+    earns_place: bool
+    fit: FitResult
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON form of the ``compare`` command."""
+        return {"effect": self.effect, "parameters": dict(self.parameters),
+                "error_after": {"chi2_per_line": self.chi2_after, "rms_db": self.rms_db_after},
+                "explanation": self.explanation, "description": self.description,
+                "delta_criterion": self.delta_criterion}
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Diagnosis:
+    """Where a fitted model fails and what is missing.
+
+    Attributes
+    ----------
+    fit : FitResult
+        The model as fitted.
+    bands : tuple of FailingBand
+    within_noise : bool
+    candidates : tuple of Suggestion
+        Every candidate tried, ranked by the criterion (best first).
+    suggestions : tuple of Suggestion
+        The candidates that earn their place, best first; empty when the
+        model is within noise or nothing helps enough.
+    criterion : str
+        ``"bic"`` or ``"aic"``.
+    message : str
+        One line: what the diagnosis found.
+    """
+
+    fit: FitResult
+    bands: tuple[FailingBand, ...]
+    within_noise: bool
+    candidates: tuple[Suggestion, ...]
+    suggestions: tuple[Suggestion, ...]
+    criterion: str
+    message: str
+
+
+def candidate_effects(result: FitResult) -> tuple[str, ...]:
+    """Effect names worth trying on a fitted model (see module docstring)."""
+    present = {getattr(e, "name", "") for e in result.effects}
+    names = [n for n in LINEAR_EFFECTS if n in _REPEATABLE or n not in present]
+    levels = {f.amplitude_pct for f in result.frfs if f.input == "current" and f.amplitude_pct is not None}
+    if len(levels) >= 2:
+        names += [n for n in NONLINEAR_EFFECTS if n not in present]
+    return tuple(names)
+
+
+def _criterion(result: FitResult, criterion: str) -> float:
+    return result.bic if criterion == "bic" else result.aic
+
+
+def _new_effect(before: FitResult, after: FitResult) -> Any:
+    return after.effects[len(before.effects)]
+
+
+def _suggestion(before: FitResult, after: FitResult, criterion: str, min_improvement: float) -> Suggestion:
+    effect = _new_effect(before, after)
+    slot = after.layout.slots[len(before.effects) + 1]
+    params = {n: after.parameters[slot.full(n)].value for n in slot.names}
+    stds = {n: after.parameters[slot.full(n)].std for n in slot.names}
+    delta = _criterion(after, criterion) - _criterion(before, criterion)
+    sb, sa = before.statistics, after.statistics
+    return Suggestion(effect=effect.name, parameters=params, stds=stds, description=effect.describe(),
+                      explanation=effect.explanation, chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line,
+                      rms_db_before=sb.rms_db, rms_db_after=sa.rms_db, delta_criterion=float(delta),
+                      earns_place=bool(delta <= -min_improvement), fit=after)
+
+
+def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
+                 criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
+                 noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
+    """Diagnose a fitted model (see module docstring).
+
+    Parameters
+    ----------
+    result : FitResult
+        From :func:`~drivefreq.analysis.fit`.
+    candidates : sequence of str, optional
+        Effect names (or specifications with start values) to try; default
+        :func:`candidate_effects`.
+    criterion : {"bic", "aic"}
+    min_improvement : float
+        Criterion drop needed to suggest an effect.
+    """
+    if criterion not in ("bic", "aic"):
+        raise ParameterError(f"criterion={criterion!r} must be 'bic' or 'aic'")
+    bands = failing_bands(result.statistics.lines, noise_tolerance=noise_tolerance)
+    stats = result.statistics
+    if stats.within_noise:
+        return Diagnosis(fit=result, bands=bands, within_noise=True, candidates=(), suggestions=(),
+                         criterion=criterion,
+                         message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); "
+                                 "nothing is missing")
+    names = candidate_effects(result) if candidates is None else tuple(candidates)
+    tried = []
+    for name in names:
+        spec = _resolve_effect(name)
+        tried.append(_suggestion(result, refit(result, [spec], noise_tolerance=noise_tolerance), criterion,
+                                 min_improvement))
+    tried.sort(key=lambda s: s.delta_criterion)
+    suggestions = tuple(s for s in tried if s.earns_place)
+    if suggestions:
+        top = suggestions[0]
+        msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
+               f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB")
+    else:
+        msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
+               f"effect lowers the {criterion.upper()} by {min_improvement:g} or more")
+    return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
+                     suggestions=suggestions, criterion=criterion, message=msg)
+
+
+def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
+             fixed: Mapping[str, float] | None = None, candidates: Sequence[str] | None = None,
+             criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
+             noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
+    """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit`."""
+    result = fit(frfs, model, effects=effects, fixed=fixed, noise_tolerance=noise_tolerance)
+    return diagnose_fit(result, candidates=candidates, criterion=criterion, min_improvement=min_improvement,
+                        noise_tolerance=noise_tolerance)

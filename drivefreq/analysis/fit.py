@@ -1,0 +1,573 @@
+"""Fit the physical parameters of a drive model to measured FRFs.
+
+Weighted complex least squares on the log-response: for every used line
+(see :mod:`drivefreq.analysis.stats`) of every FRF the residual is
+``log(h_m / ĥ) / σ_log`` with ``σ_log = σ/|ĥ|`` — the standard uncertainty of
+``log ĥ`` to first order — split into its real part (log-magnitude) and its
+imaginary part (phase), each scaled by √2 so that both are unit-variance
+for a right model. Log-magnitude and phase errors weigh alike at every level
+of the response, which is what a Bode plot shows.
+
+- Positivity: inertias, stiffness and most effect parameters are fitted as
+  logarithms; parameters that may physically be 0 (dampings, a delay) are
+  fitted linearly with a bound at 0; bounds keep every parameter inside its
+  physical range.
+- Starts: picked from the data (:mod:`drivefreq.analysis.start`: DC gain /
+  mass line, anti-resonance and resonance), several of them; each start runs
+  a short trust-region fit (``scipy.optimize.least_squares``, ``trf``) and the
+  best ones are polished to convergence.
+- Joint fit: all FRFs (motor side, load side, several levels) share one
+  parameter set.
+- The scale: from a current input, only ratios are identifiable — ``Kt`` and
+  all inertias, dampings and the stiffness can be multiplied by the same
+  number without changing any response. Unless the caller fixes a scale
+  parameter (``fixed={"torque_constant": 0.985}`` or a known inertia), ``Kt``
+  is held at its start value (1 N·m/A for a start from data: a
+  normalization) and the result says so in :attr:`FitResult.scale_note`.
+- Standard errors: from the Jacobian ``J`` of the unit-variance residuals at
+  the optimum, ``cov = (JᵀJ)⁺ · max(1, χ² per line)`` (the pseudo-inverse on
+  the identifiable subspace; the factor is the Birge ratio that widens the
+  errors when the model does not fit within noise), first order in the
+  parameters. Directions with a singular value below ``1e-6`` of the largest
+  are not identifiable from these data: every parameter with a component in
+  such a direction, or sitting on a bound, gets ``std = None``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from ..errors import FitError, ParameterError
+from ..frf import FRF
+from ..lti import ss_response
+from ..models.effects import Effect, WithEffects
+from . import start as _start
+from ._params import Layout, make_layout, structure_info
+from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors, usable_lines
+
+__all__ = ["ParameterEstimate", "FitResult", "fit", "predict"]
+
+_NULL_RTOL = 1e-6
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ParameterEstimate:
+    """A fitted (or held) parameter.
+
+    Attributes
+    ----------
+    value : float
+        SI value (frequencies in Hz).
+    std : float or None
+        Standard error; None when the parameter is fixed, on a bound, or not
+        identifiable from the data.
+    unit : str
+    fixed : bool
+        Held at its value, not fitted.
+    note : str
+        Why ``std`` is None, or how it was fixed.
+    """
+
+    value: float
+    std: float | None
+    unit: str = ""
+    fixed: bool = False
+    note: str = ""
+
+    def as_dict(self) -> dict[str, float | None]:
+        return {"value": self.value, "std": self.std}
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class FitResult:
+    """The outcome of :func:`fit`.
+
+    Attributes
+    ----------
+    structure : str
+        ``two-inertia``, ``two-inertia+structural-mode``, ...
+    model : LinearModel or WithEffects
+        The fitted model with its linear effects (at the reference level when
+        nonlinear effects are present).
+    base : LinearModel
+        The fitted base model without effects.
+    effects : tuple
+        The fitted effect objects (linear and nonlinear), in the order added.
+    parameters : mapping of str to ParameterEstimate
+        Every parameter of the structure and its effects.
+    correlation_names : tuple of str
+        Parameters (with a std) that the correlation matrix covers.
+    correlations : ndarray, shape (k, k)
+        Correlation matrix of those parameters.
+    statistics : ErrorStatistics
+        Errors of the fitted model.
+    scale_note : str
+        How the unidentifiable scale was fixed (empty if no FRF has a
+        current input).
+    notes : tuple of str
+        Further remarks (held parameters, bounds).
+    frfs : tuple of FRF
+        The measured FRFs.
+    n_starts : int
+        Number of starts tried.
+    """
+
+    structure: str
+    model: Any
+    base: Any
+    effects: tuple[Any, ...]
+    parameters: Mapping[str, ParameterEstimate]
+    correlation_names: tuple[str, ...]
+    correlations: np.ndarray
+    statistics: ErrorStatistics
+    scale_note: str
+    notes: tuple[str, ...]
+    frfs: tuple[FRF, ...]
+    n_starts: int
+    layout: Layout = field(repr=False)
+
+    @property
+    def n_params(self) -> int:
+        """Number of identifiable fitted parameters (the rank of the Jacobian)."""
+        return self.statistics.n_params
+
+    @property
+    def aic(self) -> float:
+        """Akaike criterion ``χ² + 2p`` (Gaussian likelihood with known σ, constant dropped)."""
+        return self.statistics.chi2 + 2.0 * self.n_params
+
+    @property
+    def bic(self) -> float:
+        """Bayesian criterion ``χ² + p ln N``, ``N = 2·n_lines`` real observations."""
+        return self.statistics.chi2 + self.n_params * math.log(2.0 * self.statistics.n_lines)
+
+    def values(self) -> dict[str, float]:
+        """Parameter name → value."""
+        return {k: p.value for k, p in self.parameters.items()}
+
+    def predict(self, frf: FRF) -> FRF:
+        """The fitted model's response for a measured FRF (its lines, quantities and level)."""
+        return predict(self.base, tuple(e for e in self.effects if isinstance(e, Effect)),
+                       tuple(e for e in self.effects if not isinstance(e, Effect)), frf)
+
+
+def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
+    """``model.frequency_response(f, output=, input=).h`` without building an FRF (hot loop of the fit)."""
+    i, j, n = model._channel(output, input)
+    s = 2j * np.pi * f
+    return ss_response(*model.matrices, s)[i, j, :] * s**n
+
+
+def _response(base: Any, linear: tuple, nonlinear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
+    model = base
+    for e in nonlinear:
+        model = e.equivalent(model, linear, frf)
+    h = channel_response(model, f, frf.output, frf.input)
+    if frf.input == "current":
+        for e in linear:
+            h = h * e.factor(f)
+    return h
+
+
+def predict(base: Any, linear: tuple = (), nonlinear: tuple = (), frf: FRF | None = None) -> FRF:
+    """Response of a base model with effects at the lines, quantities and level of ``frf``."""
+    if frf is None:
+        raise ParameterError("predict needs the measured FRF whose lines and quantities to use")
+    keep = frf.f_hz > 0
+    h = np.full(frf.f_hz.shape, np.nan + 0j)
+    h[keep] = _response(base, linear, nonlinear, frf, frf.f_hz[keep])
+    return FRF(f_hz=frf.f_hz, h=np.where(keep, h, 0), input=frf.input, output=frf.output,
+               metadata={**frf.metadata, "source": "model"})
+
+
+# ----------------------------------------------------------------- the data
+@dataclass(frozen=True, kw_only=True, eq=False)
+class _Data:
+    frf: FRF
+    index: int
+    f: np.ndarray
+    h: np.ndarray
+    sigma_log: np.ndarray
+
+
+def prepare(frfs: Sequence[FRF]) -> list[_Data]:
+    if isinstance(frfs, FRF):
+        frfs = [frfs]
+    frfs = list(frfs)
+    if not frfs:
+        raise ParameterError("frfs must contain at least one FRF")
+    out = []
+    for i, frf in enumerate(frfs):
+        if not isinstance(frf, FRF):
+            raise ParameterError(f"frfs[{i}] must be an FRF, got {type(frf).__name__}")
+        mask, std = usable_lines(frf, i)
+        mask = mask & (frf.f_hz > 0)
+        h = frf.h[mask]
+        out.append(_Data(frf=frf, index=i, f=frf.f_hz[mask], h=h, sigma_log=std[mask] / np.abs(h)))
+    return out
+
+
+_BAD = 1e3  # residual put on every line where the model cannot be evaluated
+
+
+def residual(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> np.ndarray:
+    """Unit-variance real residuals ``√2 [Re, Im] log(h_m/ĥ) / σ_log`` of all FRFs."""
+    parts = []
+    try:
+        base, linear, nonlinear = layout.build(values)
+        for d in data:
+            hm = _response(base, linear, nonlinear, d.frf, d.f)
+            with np.errstate(all="ignore"):
+                lr = np.log(hm / d.h) * (math.sqrt(2.0) / d.sigma_log)
+            parts += [lr.real, lr.imag]
+    except (ParameterError, FloatingPointError, np.linalg.LinAlgError):
+        return np.full(2 * sum(d.f.size for d in data), _BAD)
+    r = np.concatenate(parts)
+    r[~np.isfinite(r)] = _BAD
+    return r
+
+
+# ------------------------------------------------------------------ optimizer
+def _lsq(layout: Layout, data: Sequence[_Data], values: dict[str, float], max_nfev: int) -> tuple[float, dict]:
+    from scipy.optimize import least_squares
+
+    lo, hi = layout.bounds_internal()
+    u0 = np.clip(layout.to_internal(values), lo, hi)
+    if not layout.free:
+        r = residual(layout, data, values)
+        return float(r @ r), dict(values)
+    u0 = np.minimum(np.maximum(u0, lo), hi)
+
+    def fun(u: np.ndarray) -> np.ndarray:
+        return residual(layout, data, layout.from_internal(u))
+
+    res = least_squares(fun, u0, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=max_nfev,
+                        ftol=1e-10, xtol=1e-10, gtol=1e-10)
+    return float(2.0 * res.cost), layout.from_internal(res.x)
+
+
+def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], *,
+             screen: int = 4, keep: int = 2) -> tuple[dict[str, float], int]:
+    """Fit from several starts; returns (best values, number of starts).
+
+    The starts are ranked by their initial cost; the ``screen`` best get a
+    short fit, and the ``keep`` best of those are polished to convergence.
+    """
+    if not starts:
+        raise FitError("no start values to fit from")
+    p = len(layout.free)
+    ranked = []
+    for s in starts:
+        vals = dict(layout.values)
+        vals.update({k: v for k, v in s.items() if k in vals})
+        vals = layout.from_internal(layout.to_internal(vals))  # clipped into the bounds
+        r = residual(layout, data, vals)
+        ranked.append((float(r @ r), vals))
+    ranked.sort(key=lambda cv: cv[0])
+    short = [_lsq(layout, data, vals, max_nfev=15 * (p + 1)) for _, vals in ranked[:screen]]
+    short.sort(key=lambda cv: cv[0])
+    best = [_lsq(layout, data, vals, max_nfev=200 * (p + 1)) for _, vals in short[:keep]]
+    cost, vals = min(best, key=lambda cv: cv[0])
+    if not math.isfinite(cost) or cost >= _BAD**2 * 0.5:
+        raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts")
+    return vals, len(starts)
+
+
+def _jacobian(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Central-difference Jacobian in internal coordinates (one-sided next to a bound); and at-bound flags."""
+    u = layout.to_internal(values)
+    lo, hi = layout.bounds_internal()
+    cols = []
+    at_bound = np.zeros(u.size, bool)
+    for i, name in enumerate(layout.free):
+        scale = 1.0 if layout.log[name] else max(abs(u[i]), layout.typ.get(name, 1.0))
+        step = 1e-5 * scale
+        at_bound[i] = (u[i] - lo[i] <= 1e-7 * scale) or (hi[i] - u[i] <= 1e-7 * scale)
+        up, dn = u.copy(), u.copy()
+        up[i] = min(u[i] + step, hi[i])
+        dn[i] = max(u[i] - step, lo[i])
+        r_up = residual(layout, data, layout.from_internal(up))
+        r_dn = residual(layout, data, layout.from_internal(dn))
+        cols.append((r_up - r_dn) / max(up[i] - dn[i], 1e-300))
+    return np.column_stack(cols) if cols else np.zeros((0, 0)), at_bound
+
+
+def _uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(covariance in internal coordinates, identifiable mask, at-bound mask, rank)."""
+    p = len(layout.free)
+    if p == 0:
+        return np.zeros((0, 0)), np.zeros(0, bool), np.zeros(0, bool), 0
+    jac, at_bound = _jacobian(layout, data, values)
+    free_cols = ~at_bound
+    ident = np.zeros(p, bool)
+    cov = np.full((p, p), np.nan)
+    if not np.any(free_cols):
+        return cov, ident, at_bound, 0
+    j = jac[:, free_cols]
+    _, s, vt = np.linalg.svd(j, full_matrices=False)
+    keep = s > _NULL_RTOL * s[0] if s.size and s[0] > 0 else np.zeros(s.size, bool)
+    rank = int(keep.sum())
+    v_keep, v_null = vt[keep].T, vt[~keep].T
+    c = (v_keep / s[keep] ** 2) @ v_keep.T
+    ok = np.ones(j.shape[1], bool)
+    if v_null.size:
+        ok &= np.max(np.abs(v_null), axis=1) < 1e-2
+    idx = np.flatnonzero(free_cols)
+    ident[idx[ok]] = True
+    sub = np.ix_(idx, idx)
+    cov[sub] = c
+    return cov, ident, at_bound, rank
+
+
+# ------------------------------------------------------------------ front end
+def _resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
+    """(class, given start values, kind) of an effect given as an object, class or spec string."""
+    from .nonlinear import NONLINEAR_EFFECTS
+    from ..models.effects import LINEAR_EFFECTS, split_effect_spec
+
+    if isinstance(item, str):
+        name, given = split_effect_spec(item)
+        cls = LINEAR_EFFECTS.get(name) or NONLINEAR_EFFECTS.get(name)
+        if cls is None:
+            known = ", ".join([*LINEAR_EFFECTS, *NONLINEAR_EFFECTS])
+            raise ParameterError(f"effect {name!r} is not known; use one of {known}")
+        allowed = [f for f in cls.units]
+        for key in given:
+            if key not in allowed:
+                raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
+    elif isinstance(item, type):
+        cls, given = item, {}
+    else:
+        cls, given = type(item), dict(item.parameters())
+    kind = "linear" if issubclass(cls, Effect) else "nonlinear"
+    return cls, given, kind
+
+
+_LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
+
+
+def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
+                  base_values: dict[str, float], structure: str) -> list[dict[str, float]]:
+    """Candidate start values of one effect: the given values completed from the residual."""
+    kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
+    if kind == "mode":
+        cands = _start.mode_starts(lines, _start.data_pairs(frfs))
+    elif kind == "delay":
+        cands = _start.delay_starts(lines)
+    elif kind == "lag":
+        cands = _start.lag_starts(lines)
+    else:
+        cands = cls.starts(lines, frfs, base_values, structure)
+    out = []
+    for c in cands:
+        merged = {**c, **given}
+        for key, (lo, hi) in getattr(cls, "bounds", {}).items():
+            if key in merged:
+                merged[key] = float(np.clip(merged[key], lo, hi))
+        if merged not in out:
+            out.append(merged)
+    return out[:4] if not given else out[:2]
+
+
+def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -> tuple[dict[str, float], str]:
+    fixed = dict(fixed)
+    if not any(f.input == "current" for f in frfs):
+        return fixed, ""
+    user = [n for n in info.scale_parameters if n in fixed and fixed[n] > 0]
+    if user:
+        return fixed, (f"scale fixed by the caller: {user[0]} = {fixed[user[0]]:.6g}; from a current input only "
+                       "ratios are identifiable, the other parameters are scaled accordingly")
+    name = info.default_scale
+    fixed[name] = kt
+    return fixed, (f"scale not identifiable from a current input (Kt and the inertias scale together): "
+                   f"{name} held at {kt:.6g} (normalization); inertias, dampings and stiffness are per that "
+                   f"{name} — pass a known {name} or inertia to get absolute values")
+
+
+def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
+        fixed: Mapping[str, float] | None = None, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+    """Fit a model structure (and effects) to measured FRFs.
+
+    Parameters
+    ----------
+    frfs : FRF or sequence of FRF
+        Measured FRFs with an uncertainty (``std``, or ``coherence`` with
+        ``n_averages``). All are fitted jointly with shared parameters; each
+        is compared as its own output quantity (an angle FRF as angle).
+    model : str or model
+        A structure name (``"two-inertia"``, ``"first-order"``, further ones
+        as registered) — starts are picked from the data — or a model object
+        whose parameters are the start (and whose ``torque_constant`` sets the
+        scale unless ``fixed`` does).
+    effects : sequence
+        Effects to add: objects (their values are the start), classes, or
+        specifications ``"NAME[:key=value,...]"`` (given keys are start
+        values, missing ones are picked from the residual of the fit without
+        effects).
+    fixed : mapping of str to float, optional
+        Parameters held at a value (``"torque_constant"``,
+        ``"structural-mode.zeta"``, ...).
+    noise_tolerance : float
+        See :mod:`drivefreq.analysis.stats`.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ParameterError
+        Unknown structure, effect or parameter.
+    DataError
+        An FRF without uncertainty or with a line of zero uncertainty.
+    FitError
+        No start led to a finite fit.
+    """
+    data = prepare(frfs)
+    if isinstance(model, str):
+        info = structure_info(model)
+        base_starts = None
+        kt = 1.0
+    else:
+        info = structure_info(getattr(model, "structure", type(model).__name__))
+        base_starts = [dict(model.parameters())]
+        kt = float(model.parameters().get("torque_constant", 1.0))
+    user_fixed = dict(fixed or {})
+    fixed_all, note = _scale(info, user_fixed, [d.frf for d in data], float(user_fixed.get("torque_constant", kt)))
+    reasons = {n: ("fixed by the caller" if n in user_fixed else "scale (normalization)") for n in fixed_all}
+    if base_starts is None:
+        base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
+    specs = [_resolve_effect(e) for e in effects]
+    base_fixed = {k: v for k, v in fixed_all.items() if "." not in k}
+    layout = make_layout(info.name, base_starts[0], [], base_fixed, reasons)
+    base_fit = finish(layout, data, base_starts, note, noise_tolerance)
+    if not specs:
+        return base_fit
+    return refit(base_fit, specs, data=data, fixed=fixed_all, reasons=reasons, noise_tolerance=noise_tolerance)
+
+
+def starts_for(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
+    info = structure_info(structure)
+    if hasattr(info, "starts") and getattr(info, "starts", None):
+        return info.starts(frfs, kt)  # type: ignore[attr-defined]
+    if structure == "two-inertia":
+        return _start.two_inertia_starts(frfs, kt)
+    if structure == "first-order":
+        return _start.first_order_starts(frfs, kt)
+    raise ParameterError(f"no data-driven start for structure {structure!r}; pass a model object as start")
+
+
+def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str]], *,
+          data: Sequence[_Data] | None = None, fixed: dict[str, float] | None = None,
+          reasons: dict[str, str] | None = None, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+    """Add effects to a fitted structure and fit everything again (starts from the previous fit).
+
+    ``fixed`` defaults to what the previous fit held fixed; ``data`` to its FRFs.
+    """
+    if data is None:
+        data = prepare(previous.frfs)
+    if fixed is None:
+        fixed, reasons = previous.layout.fixed_values()
+    prev_vals = previous.values()
+    lines = previous.statistics.lines
+    frfs = [d.frf for d in data]
+    per_effect = [effect_starts(cls, given, lines, frfs, prev_vals, previous.layout.structure.name)
+                  for cls, given, _ in specs]
+    # previous effects keep their fitted values; the new ones try their candidates one at a time
+    n_prev = len(previous.layout.slots) - 1
+    old_specs = [(s.cls, {n: prev_vals[s.full(n)] for n in s.names}, s.kind)
+                 for s in previous.layout.slots[1:]]
+    all_specs = old_specs + [(cls, cands[0], kind) for (cls, _, kind), cands in zip(specs, per_effect)]
+    layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
+                         all_specs, fixed, reasons)
+    bases = _base_starts(previous, frfs, fixed)
+    starts = []
+    width = max(len(c) for c in per_effect)
+    for b in bases:
+        for k in range(width):
+            s = {**prev_vals, **b}
+            for slot, cands in zip(layout.slots[1 + n_prev:], per_effect):
+                c = cands[min(k, len(cands) - 1)]
+                s.update({slot.full(n): v for n, v in c.items()})
+            starts.append(s)
+    return finish(layout, data, starts, previous.scale_note, noise_tolerance)
+
+
+def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, float]) -> list[dict[str, float]]:
+    """Base-model starts of a refit: the previous fit, the same with its dampings re-spread, and the data's."""
+    info = previous.layout.structure
+    vals = {n: previous.parameters[n].value for n in previous.layout.slots[0].names}
+    out = [vals]
+    damp = [n for n in info.may_be_zero if n not in fixed]
+    if len(damp) > 1:
+        total = sum(vals[n] for n in damp)
+        out.append({**vals, **{n: total / len(damp) for n in damp}})
+    try:
+        data_starts = starts_for(info.name, frfs, vals.get("torque_constant", 1.0))
+    except ParameterError:
+        data_starts = []
+    out += [{k: v for k, v in s.items() if k not in fixed} for s in data_starts[:2]]
+    return out
+
+
+def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
+           noise_tolerance: float) -> FitResult:
+    """Optimize from the starts and assemble the :class:`FitResult`."""
+    values, n_starts = optimize(layout, data, starts)
+    cov, ident, at_bound, rank = _uncertainties(layout, data, values)
+    base, linear, nonlinear = layout.build(values)
+    frfs = [d.frf for d in data]
+    h_full = [_full_response(base, linear, nonlinear, f) for f in frfs]
+    lines = [line_errors(f, h, index=i) for i, (f, h) in enumerate(zip(frfs, h_full))]
+    stats = error_statistics(lines, h_full, frfs, n_params=rank, noise_tolerance=noise_tolerance)
+    birge = max(1.0, stats.chi2_per_line)
+    params: dict[str, ParameterEstimate] = {}
+    free_index = {n: i for i, n in enumerate(layout.free)}
+    for name, value in values.items():
+        unit = layout.unit(name)
+        if name not in free_index:
+            params[name] = ParameterEstimate(value=value, std=None, unit=unit, fixed=True,
+                                             note=layout.fixed_reason.get(name, "fixed"))
+            continue
+        i = free_index[name]
+        if at_bound[i]:
+            params[name] = ParameterEstimate(value=value, std=None, unit=unit, note="at its fitting bound")
+        elif not ident[i]:
+            params[name] = ParameterEstimate(value=value, std=None, unit=unit,
+                                             note="not identifiable from these data")
+        else:
+            su = math.sqrt(max(cov[i, i], 0.0) * birge)
+            std = abs(value) * su if layout.log[name] else su
+            params[name] = ParameterEstimate(value=value, std=std, unit=unit)
+    names = tuple(n for n in layout.free if params[n].std is not None)
+    idx = [free_index[n] for n in names]
+    sub = cov[np.ix_(idx, idx)] if idx else np.zeros((0, 0))
+    d = np.sqrt(np.clip(np.diag(sub), 1e-300, None))
+    corr = sub / np.outer(d, d) if idx else sub
+    corr.setflags(write=False)
+    notes = [layout.structure.note] if layout.structure.note else []
+    model = WithEffects(model=base, effects=linear) if linear else base
+    return FitResult(structure=layout.structure_name, model=model, base=base,
+                     effects=tuple(_ordered_effects(layout, linear, nonlinear)),
+                     parameters=MappingProxyType(params), correlation_names=names, correlations=corr,
+                     statistics=stats, scale_note=note, notes=tuple(notes), frfs=tuple(frfs), n_starts=n_starts,
+                     layout=layout)
+
+
+def _ordered_effects(layout: Layout, linear: tuple, nonlinear: tuple) -> list[Any]:
+    lin, nl = iter(linear), iter(nonlinear)
+    return [next(lin) if s.kind == "linear" else next(nl) for s in layout.slots[1:]]
+
+
+def _full_response(base: Any, linear: tuple, nonlinear: tuple, frf: FRF) -> np.ndarray:
+    h = np.zeros(frf.f_hz.shape, complex)
+    keep = frf.f_hz > 0
+    h[keep] = _response(base, linear, nonlinear, frf, frf.f_hz[keep])
+    return h

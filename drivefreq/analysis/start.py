@@ -1,0 +1,240 @@
+"""Starting values picked from the data (private to the fit).
+
+A local optimizer needs a start near the answer. For a drive measured from
+the current command, the *apparent inertia* ``J(f) = Kt / (jω h_v)`` of a
+velocity FRF ``h_v`` reads the physics off the plot: ``Jm + Jl`` below the
+anti-resonance (the mass line), ``Jm`` above the resonance, a dip of
+``|h_v ω|`` at the anti-resonance ``sqrt(k/Jl)``; ``Re(Kt/h_v)`` is the total
+viscous damping ``Bm + Bl`` in the rigid-body region (Good, Sweet & Strobel
+1985, eq. 2 and 4). Effects get their start from the residual of the fit
+without them: the slope of the residual phase (delay), the frequency where the
+residual phase lag reaches 45° (current-loop lag), and the extreme of the
+residual magnitude (structural mode).
+
+Every function returns a list of candidate starts, best guess first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import quantities
+from ..frf import FRF
+from .stats import LineErrors, usable_lines
+
+__all__: list[str] = []
+
+
+def velocity_view(frf: FRF) -> FRF | None:
+    """The FRF converted to the velocity at its location, or None if it has no such view."""
+    loc = quantities.location(frf.output)
+    if loc is None or quantities.OUTPUT_LOCATIONS[loc] != "rotational" or frf.input != "current":
+        return None
+    f = frf.f_hz
+    keep = f > 0
+    if not np.any(keep):
+        return None
+    return frf._select(keep).to_output(quantities.with_order(frf.output, 1))
+
+
+def _smooth(x: np.ndarray, width: int = 5) -> np.ndarray:
+    if x.size < width:
+        return x
+    k = np.ones(width) / width
+    pad = width // 2
+    xp = np.concatenate([np.full(pad, x[0]), x, np.full(pad, x[-1])])
+    return np.convolve(xp, k, mode="valid")
+
+
+def _clean(frf: FRF) -> tuple[np.ndarray, np.ndarray]:
+    mask, _ = usable_lines(frf)
+    return frf.f_hz[mask], frf.h[mask]
+
+
+def dips_and_peaks(f: np.ndarray, inertance_db: np.ndarray, *, prominence_db: float = 1.5
+                   ) -> tuple[list[float], list[float]]:
+    """Frequencies of dips and peaks of a (smoothed) inertance curve, most prominent first."""
+    from scipy.signal import find_peaks
+
+    s = _smooth(inertance_db)
+    out = []
+    for sign in (-1.0, 1.0):
+        idx, props = find_peaks(sign * s, prominence=prominence_db)
+        order = np.argsort(-props["prominences"])
+        out.append([float(f[idx[i]]) for i in order])
+    return out[0], out[1]
+
+
+def _median(x: np.ndarray) -> float | None:
+    return float(np.median(x)) if x.size else None
+
+
+def _rigid(f: np.ndarray, z_imp: np.ndarray, f_lo: float, f_hi: float) -> tuple[float | None, float | None]:
+    """Median inertia Im(Z)/ω and damping Re(Z) on lines in [f_lo, f_hi)."""
+    sel = (f >= f_lo) & (f < f_hi)
+    w = 2 * np.pi * f[sel]
+    return _median(z_imp[sel].imag / w), _median(z_imp[sel].real)
+
+
+def two_inertia_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
+    """Start values of a two-inertia drive (motor-side FRFs preferred, else load side)."""
+    views = [v for v in (velocity_view(fr) for fr in frfs) if v is not None]
+    motor = [v for v in views if v.output.startswith("motor-")]
+    load = [v for v in views if v.output.startswith("load-")]
+    if not views:
+        return [_generic_two_inertia(kt, frfs)]
+    ref = max(motor or load, key=len)
+    f, h = _clean(ref)
+    w = 2 * np.pi * f
+    z_imp = kt / h                       # ≈ J jω + B in the rigid region
+    inert_db = 20 * np.log10(np.abs(h) * w)
+    dips, peaks = dips_and_peaks(f, inert_db)
+    starts: list[dict[str, float]] = []
+    f_min, f_max = float(f[0]), float(f[-1])
+    if motor:
+        cands = dips[:3] or [float(np.sqrt(f_min * f_max)), 2.0 * f_max]
+        for fa in cands:
+            j_hi, _ = _rigid(f, z_imp, 2.0 * fa, np.inf)
+            if j_hi is None or j_hi <= 0:
+                j_hi, _ = _rigid(f, z_imp, f[int(0.8 * (f.size - 1))], np.inf)
+            j_lo, b_lo = _rigid(f, z_imp, 0.0, 0.5 * fa)
+            j_hi = abs(j_hi) if j_hi else abs(float(np.median(z_imp.imag / w)))
+            if j_lo is None or j_lo <= 1.05 * j_hi:
+                j_lo = 2.0 * j_hi
+            jl = j_lo - j_hi
+            starts += _two_inertia_from(kt, j_hi, jl, fa, b_lo, j_lo)
+    else:
+        cands = peaks[:3] or [float(np.sqrt(f_min * f_max))]
+        for fr in cands:
+            j_lo, b_lo = _rigid(f, z_imp, 0.0, 0.5 * fr)
+            if j_lo is None or j_lo <= 0:
+                j_lo = abs(float(np.median(z_imp.imag / w)))
+            for ratio in (1.0, 0.5, 2.0):
+                jm = j_lo / (1 + ratio)
+                fa = fr / np.sqrt(1 + ratio)
+                starts += _two_inertia_from(kt, jm, ratio * jm, fa, b_lo, j_lo)[:1]
+    return starts
+
+
+def _two_inertia_from(kt: float, jm: float, jl: float, fa: float, b_total: float | None,
+                      j_total: float) -> list[dict[str, float]]:
+    wa = 2 * np.pi * fa
+    k = wa**2 * jl
+    if b_total is None or not b_total > 0:
+        b_total = 0.1 * j_total * wa   # a plausible rigid-body corner at a tenth of the anti-resonance
+    out = []
+    for zeta in (0.1, 0.03, 0.3):  # light to heavy anti-resonance damping (chosen grid)
+        c = 2 * zeta * np.sqrt(k * jl)
+        out.append({"inertia_motor": jm, "inertia_load": jl, "damping_motor": 0.9 * b_total,
+                    "damping_load": 0.1 * b_total, "stiffness": k, "shaft_damping": c, "torque_constant": kt,
+                    "gear_ratio": 1.0})
+    return out
+
+
+def _generic_two_inertia(kt: float, frfs: Sequence[FRF]) -> dict[str, float]:
+    f = np.concatenate([fr.f_hz for fr in frfs])
+    fa = float(np.sqrt(max(f.min(), 1e-3) * f.max()))
+    j = 1e-3 * kt
+    return _two_inertia_from(kt, j, j, fa, None, 2 * j)[0]
+
+
+def first_order_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
+    """Start of a first-order axis: weighted LS of ``Kt/h_v = J jω + B``."""
+    views = [v for v in (velocity_view(fr) for fr in frfs) if v is not None]
+    if not views:
+        return [{"inertia_motor": 1e-3 * kt, "inertia_load": 0.0, "damping_motor": 1e-2 * kt,
+                 "damping_load": 0.0, "torque_constant": kt, "gear_ratio": 1.0}]
+    f, h = _clean(max(views, key=len))
+    w = 2 * np.pi * f
+    z_imp = kt / h
+    j = abs(float(np.median(z_imp.imag / w)))
+    b = float(np.median(z_imp.real))
+    if not b > 0:
+        b = 0.1 * j * w[0]
+    return [{"inertia_motor": j, "inertia_load": 0.0, "damping_motor": b, "damping_load": 0.0,
+             "torque_constant": kt, "gear_ratio": 1.0}]
+
+
+# ------------------------------------------------------------------ effects
+def _residuals(lines: Sequence[LineErrors]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per current-input FRF: (f_hz, extra dB, extra phase rad unwrapped, weight) of data over model."""
+    out = []
+    for ln in lines:
+        if ln.input != "current" or ln.f_hz.size < 3:
+            continue
+        db = -ln.err_db
+        ph = np.unwrap(-np.radians(ln.err_deg))
+        weight = np.ones_like(db)
+        out.append((ln.f_hz, db, ph, weight))
+    return out
+
+
+def delay_starts(lines: Sequence[LineErrors]) -> list[dict[str, float]]:
+    """Delay from the least-squares slope of the residual phase (through 0 at 0 Hz)."""
+    num = den = 0.0
+    for f, _, ph, w in _residuals(lines):
+        om = 2 * np.pi * f
+        ph = ph - 2 * np.pi * np.round(np.median(ph - ph.mean()) / (2 * np.pi))
+        num += float(np.sum(w * om * -ph))
+        den += float(np.sum(w * om**2))
+    tau = num / den if den > 0 else 0.0
+    tau = float(np.clip(tau, 1e-5, 0.05))
+    return [{"delay_s": tau}, {"delay_s": 0.3 * tau}, {"delay_s": 3.0 * tau}]
+
+
+def lag_starts(lines: Sequence[LineErrors]) -> list[dict[str, float]]:
+    """Bandwidth from ``-φ = atan(f/fc)`` on lines with a clear residual lag."""
+    est = []
+    f_top = 1.0
+    for f, _, ph, _ in _residuals(lines):
+        f_top = max(f_top, float(f[-1]))
+        lag = -ph
+        sel = (lag > 0.05) & (lag < 1.4)
+        est += list(f[sel] / np.tan(lag[sel]))
+    fc = float(np.median(est)) if est else 2.0 * f_top
+    return [{"fc_hz": fc}, {"fc_hz": 3.0 * f_top}, {"fc_hz": 0.5 * fc}]
+
+
+def mode_starts(lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, float]] = ()
+                ) -> list[dict[str, float]]:
+    """Structural mode from the largest residual bump (and from dip/peak pairs of the data)."""
+    starts = []
+    res = _residuals(lines)
+    if res:
+        # the FRF where the model misses most
+        f, db, _, _ = max(res, key=lambda r: float(np.max(np.abs(_smooth(r[1], 3)))))
+        s = _smooth(db, 3)
+        i = int(np.argmax(s))
+        fr = float(f[i])
+        below = f < fr
+        fa = float(f[below][np.argmin(s[below])]) if np.any(below) else fr / 1.05
+        strength = float(np.clip((fr / fa) ** 2 - 1.0, 1e-3, 10.0))
+        peak = 10 ** (max(s[i], 0.5) / 20)
+        zeta = float(np.clip(strength / (2 * peak), 0.005, 0.5))
+        starts.append({"f_hz": fr, "zeta": zeta, "strength": strength})
+        j = int(np.argmax(np.abs(s)))
+        if j != i:
+            starts.append({"f_hz": float(f[j]), "zeta": 0.05, "strength": 0.1})
+    for fa, fr in data_pairs:
+        strength = float(np.clip((fr / fa) ** 2 - 1.0, 1e-3, 10.0))
+        starts.append({"f_hz": fr, "zeta": 0.05, "strength": strength})
+    return starts or [{"f_hz": 10.0, "zeta": 0.05, "strength": 0.1}]
+
+
+def data_pairs(frfs: Sequence[FRF]) -> list[tuple[float, float]]:
+    """(anti-resonance, resonance) pairs seen in motor-side inertance: a dip followed by a peak."""
+    pairs = []
+    for fr in frfs:
+        v = velocity_view(fr)
+        if v is None or not v.output.startswith("motor-"):
+            continue
+        f, h = _clean(v)
+        dips, peaks = dips_and_peaks(f, 20 * np.log10(np.abs(h) * 2 * np.pi * f), prominence_db=3.0)
+        for fa in dips:
+            above = [p for p in peaks if p > fa]
+            if above:
+                pairs.append((fa, min(above)))
+        break
+    return pairs[:3]

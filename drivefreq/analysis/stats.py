@@ -1,0 +1,278 @@
+"""How far a model is from measured FRFs, in units of the measurement noise.
+
+Definitions (one measured FRF ``ĥ`` with standard uncertainty ``σ`` per line,
+``σ² = E|ĥ - h|²``, see :class:`~drivefreq.FRF`; model response ``h_m``):
+
+per-line errors
+    ``err_db = 20 log10(|h_m| / |ĥ|)`` and ``err_deg = arg(h_m / ĥ)`` in
+    degrees (principal value), the *normalized error* ``z = (h_m - ĥ) / σ``
+    (complex; for a right model and circular Gaussian noise ``E|z|² = 1``).
+χ² and χ² per line
+    ``χ² = 2 Σ |z|²`` is a sum of ``2n`` unit-variance real terms (real and
+    imaginary part of each line carry ``σ²/2``). A least-squares fit of ``p``
+    identifiable real parameters removes ``p`` of the ``2n`` degrees of
+    freedom, so ``dof = 2n - p`` and
+    ``chi2_per_line = χ² / dof = Σ|z|² / (n - p/2)``, which is ≈ 1 (± √(2/dof))
+    for a right model on honest data.
+plain errors
+    ``rms_db``, ``rms_deg`` (root mean square over the lines) and
+    ``fit_pct = 100 (1 - ‖h_m - ĥ‖₂ / ‖ĥ‖₂)`` (the normalized root-mean-square
+    fit of the complex response, 100 % when the model is exact).
+used lines
+    Lines above 0 Hz with a finite, positive ``σ`` smaller than ``|ĥ|``
+    (signal above the noise: ``σ/|ĥ| < 1``). Lines at or below the noise floor carry no
+    usable magnitude or phase; they are left out of the fit and of these
+    statistics and counted in ``n_excluded``. A line with ``σ = 0`` is an
+    error: it cannot be weighted.
+within noise
+    ``chi2_per_line <= (1 + noise_tolerance) · χ²_{1-α}(dof) / dof`` with
+    ``α = 0.01`` *and* no failing band (:func:`flagged_ranges`).
+    ``noise_tolerance`` (default 0.25, chosen) allows for the uncertainty of
+    ``σ`` itself: an uncertainty derived from coherence with a few tens of
+    averages is an estimate whose square is easily 10–25 % off.
+
+The failing-band test (:func:`flagged_ranges`) runs windows of ``w = 1, 2,
+4, …`` consecutive lines over ``z``; under the noise-only hypothesis
+``S = 2 Σ_window |z|²`` is χ² with ``2w`` degrees of freedom. A window is
+significant when ``S > (1 + noise_tolerance) · χ²_{1-α/M}(2w)``, where ``M``
+is the number of windows tested (Bonferroni correction, family-wise
+``α = 0.01`` per FRF), so honest data produce a false band in fewer than 1 %
+of FRFs. The union of significant windows, trimmed to lines with
+``|z| >= 1`` at its ends, gives the bands.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import DataError
+from ..frf import FRF
+
+__all__ = ["LineErrors", "ErrorStatistics", "usable_lines", "line_errors", "error_statistics",
+           "flagged_ranges", "NOISE_TOLERANCE", "ALPHA"]
+
+#: Default relative allowance for the uncertainty of the noise estimate (chosen, see module docstring).
+NOISE_TOLERANCE = 0.25
+#: Family-wise false-alarm probability of the within-noise and failing-band tests.
+ALPHA = 0.01
+_GAP = 3  # lines: bands closer than this are one band (chosen)
+
+
+def _name(frf: FRF, index: int) -> str:
+    src = frf.metadata.get("source") or frf.metadata.get("file")
+    return f"FRF {index}" + (f" ({src})" if src else "")
+
+
+def usable_lines(frf: FRF, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(mask of used lines, σ at every line) of a measured FRF.
+
+    Raises
+    ------
+    DataError
+        If the FRF has no uncertainty (neither ``std`` nor ``coherence`` with
+        ``n_averages``), a line has ``σ = 0``, or no line is usable.
+    """
+    std = frf.uncertainty()
+    if std is None:
+        raise DataError(f"{_name(frf, index)}: no uncertainty; the comparison needs std, or coherence with "
+                        "n_averages, to weight the lines")
+    std = np.asarray(std, float)
+    zero = np.flatnonzero(std == 0)
+    if zero.size:
+        i = int(zero[0])
+        raise DataError(f"{_name(frf, index)} line {i} (f_hz={frf.f_hz[i]:g}): std=0; a line without "
+                        "uncertainty cannot be weighted")
+    mag = np.abs(frf.h)
+    with np.errstate(invalid="ignore"):
+        mask = np.isfinite(std) & (std < mag) & (frf.f_hz > 0)
+    if not np.any(mask):
+        raise DataError(f"{_name(frf, index)}: no line has its signal above the noise (std < |h|)")
+    return mask, std
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class LineErrors:
+    """Per-line errors of a model against one measured FRF (used lines only).
+
+    Attributes
+    ----------
+    index : int
+        Position of the FRF in the compared list.
+    output, input : str
+        Quantities of the FRF.
+    amplitude_pct : float or None
+        Excitation level of the FRF (metadata), in % of the current limit.
+    f_hz : ndarray
+        Frequencies of the used lines, Hz.
+    err_db, err_deg : ndarray
+        ``20 log10|h_m/ĥ|`` in dB and ``arg(h_m/ĥ)`` in degrees.
+    z : ndarray of complex
+        Normalized error ``(h_m - ĥ)/σ``.
+    n_excluded : int
+        Lines left out (noise floor, see module docstring).
+    """
+
+    index: int
+    output: str
+    input: str
+    amplitude_pct: float | None
+    f_hz: np.ndarray
+    err_db: np.ndarray
+    err_deg: np.ndarray
+    z: np.ndarray
+    n_excluded: int
+
+    @property
+    def abs_z(self) -> np.ndarray:
+        """``|z|``: the error in units of the standard uncertainty."""
+        return np.abs(self.z)
+
+
+def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
+    """Per-line errors of the model response ``h_model`` (at every line of ``frf``)."""
+    mask, std = usable_lines(frf, index)
+    h = frf.h[mask]
+    hm = np.asarray(h_model, complex)[mask]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = hm / h
+        err_db = 20.0 * np.log10(np.abs(ratio))
+    err_deg = np.degrees(np.angle(ratio))
+    z = (hm - h) / std[mask]
+    arrays = [np.ascontiguousarray(a) for a in (frf.f_hz[mask], err_db, err_deg, z)]
+    for a in arrays:
+        a.setflags(write=False)
+    return LineErrors(index=index, output=frf.output, input=frf.input, amplitude_pct=frf.amplitude_pct,
+                      f_hz=arrays[0], err_db=arrays[1], err_deg=arrays[2], z=arrays[3],
+                      n_excluded=int(mask.size - mask.sum()))
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ErrorStatistics:
+    """Overall error of a model against one or more FRFs (definitions: module docstring).
+
+    Attributes
+    ----------
+    chi2 : float
+        ``2 Σ|z|²`` over all used lines.
+    dof : float
+        ``2 n_lines - n_params``.
+    chi2_per_line : float
+        ``chi2 / dof`` (≈ 1 for a right model on honest data).
+    n_lines, n_params, n_excluded : int
+        Used lines, identifiable fitted parameters, lines left out.
+    rms_db, rms_deg, fit_pct : float
+        Plain errors.
+    chi2_threshold : float
+        The largest ``chi2_per_line`` still called within noise.
+    within_noise : bool
+        ``chi2_per_line <= chi2_threshold`` and no failing band.
+    lines : tuple of LineErrors
+        Per FRF.
+    """
+
+    chi2: float
+    dof: float
+    chi2_per_line: float
+    n_lines: int
+    n_params: int
+    n_excluded: int
+    rms_db: float
+    rms_deg: float
+    fit_pct: float
+    chi2_threshold: float
+    within_noise: bool
+    lines: tuple[LineErrors, ...] = field(default=())
+
+    def summary(self) -> dict[str, float | bool]:
+        """``{"chi2_per_line", "rms_db", "rms_deg", "fit_pct", "within_noise"}`` (JSON-ready)."""
+        return {"chi2_per_line": self.chi2_per_line, "rms_db": self.rms_db, "rms_deg": self.rms_deg,
+                "fit_pct": self.fit_pct, "within_noise": self.within_noise}
+
+
+def chi2_isf(q: float, dof: float) -> float:
+    """Upper quantile of the χ² distribution (scipy, imported lazily)."""
+    from scipy.stats import chi2
+
+    return float(chi2.isf(q, dof))
+
+
+def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,
+                   alpha: float = ALPHA) -> list[tuple[int, int]]:
+    """Index ranges ``[i0, i1]`` (inclusive) where ``z`` is significantly larger than noise.
+
+    Running windows of 1, 2, 4, … lines (up to half the lines), smallest
+    first; Bonferroni over all windows (module docstring). Lines already in a
+    significant window count with their expectation (``2|z|² = 2``) in the
+    larger windows, so one bad line does not make a wide band; each merged
+    range is trimmed at both ends to lines with ``|z| >= 1``, and ranges
+    separated by at most 3 lines are joined (a miss that crosses zero inside
+    a band is one band).
+    """
+    e = 2.0 * np.abs(np.asarray(z)) ** 2
+    n = e.size
+    if n == 0:
+        return []
+    sizes = [1]
+    while sizes[-1] * 2 <= max(1, n // 2):
+        sizes.append(sizes[-1] * 2)
+    m = sum(n - w + 1 for w in sizes)
+    flag = np.zeros(n, bool)
+    work = e.copy()
+    for w in sizes:
+        csum = np.concatenate([[0.0], np.cumsum(work)])
+        s = csum[w:] - csum[:-w]
+        thr = (1.0 + noise_tolerance) * chi2_isf(alpha / m, 2 * w)
+        for j in np.flatnonzero(s > thr):
+            flag[j:j + w] = True
+        work[flag] = 2.0
+    ranges = []
+    i = 0
+    while i < n:
+        if flag[i]:
+            j = i
+            while j + 1 < n and flag[j + 1]:
+                j += 1
+            lo, hi = i, j
+            while lo < hi and e[lo] < 2.0:
+                lo += 1
+            while hi > lo and e[hi] < 2.0:
+                hi -= 1
+            if ranges and lo - ranges[-1][1] <= _GAP + 1:
+                ranges[-1] = (ranges[-1][0], hi)
+            else:
+                ranges.append((lo, hi))
+            i = j + 1
+        else:
+            i += 1
+    return ranges
+
+
+def error_statistics(lines: Sequence[LineErrors], h_model: Sequence[np.ndarray], frfs: Sequence[FRF], *,
+                     n_params: int, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA) -> ErrorStatistics:
+    """Combine per-FRF line errors into :class:`ErrorStatistics`.
+
+    ``h_model`` and ``frfs`` give the full responses for ``fit_pct``.
+    """
+    z = np.concatenate([ln.z for ln in lines])
+    db = np.concatenate([ln.err_db for ln in lines])
+    deg = np.concatenate([ln.err_deg for ln in lines])
+    n = int(z.size)
+    chi2 = float(2.0 * np.sum(np.abs(z) ** 2))
+    dof = float(2 * n - n_params)
+    if dof <= 0:
+        raise DataError(f"{n} usable lines cannot constrain {n_params} parameters (need 2·lines > parameters)")
+    per_line = chi2 / dof
+    num = sum(float(np.sum(np.abs(hm - f.h) ** 2)) for hm, f in zip(h_model, frfs))
+    den = sum(float(np.sum(np.abs(f.h) ** 2)) for f in frfs)
+    fit_pct = 100.0 * (1.0 - math.sqrt(num / den)) if den > 0 else float("nan")
+    threshold = (1.0 + noise_tolerance) * chi2_isf(alpha, dof) / dof
+    bands = any(flagged_ranges(ln.z, noise_tolerance=noise_tolerance, alpha=alpha) for ln in lines)
+    return ErrorStatistics(
+        chi2=chi2, dof=dof, chi2_per_line=per_line, n_lines=n, n_params=int(n_params),
+        n_excluded=sum(ln.n_excluded for ln in lines),
+        rms_db=float(np.sqrt(np.mean(db**2))), rms_deg=float(np.sqrt(np.mean(deg**2))), fit_pct=fit_pct,
+        chi2_threshold=threshold, within_noise=bool(per_line <= threshold and not bands), lines=tuple(lines))
