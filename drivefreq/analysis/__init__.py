@@ -1,6 +1,37 @@
-"""Compare models with measured FRFs, find where they fail, and what is missing."""
+"""Compare models with measured FRFs, find where they fail and which physical effect is missing.
 
-from .fit import FitResult, ParameterEstimate, fit, predict
+- :func:`fit` — weighted log-response least squares of a model structure (and
+  effects) to one or more FRFs, with standard errors and the scale made
+  explicit (:mod:`~drivefreq.analysis.fitting`).
+- :class:`ErrorStatistics`, :class:`LineErrors` — per-line errors, χ² per
+  line, RMS dB/degrees, fit % (:mod:`~drivefreq.analysis.stats`).
+- :func:`failing_bands` — where the model fails, with a signature in words
+  (:mod:`~drivefreq.analysis.bands`).
+- :func:`diagnose` — which effect is missing, ranked by BIC
+  (:mod:`~drivefreq.analysis.diagnosis`).
+- :func:`ladder` — refine until within noise (:mod:`~drivefreq.analysis.model_ladder`).
+"""
+
+from .bands import FailingBand, failing_bands
+from .diagnosis import Diagnosis, Suggestion, diagnose, diagnose_fit
+from .fitting import FitResult, ParameterEstimate, fit, predict
+from .model_ladder import Ladder, LadderStep, ladder
 from .stats import ErrorStatistics, LineErrors
 
-__all__ = ["fit", "predict", "FitResult", "ParameterEstimate", "ErrorStatistics", "LineErrors"]
+__all__ = [
+    "fit",
+    "predict",
+    "FitResult",
+    "ParameterEstimate",
+    "ErrorStatistics",
+    "LineErrors",
+    "FailingBand",
+    "failing_bands",
+    "diagnose",
+    "diagnose_fit",
+    "Diagnosis",
+    "Suggestion",
+    "ladder",
+    "Ladder",
+    "LadderStep",
+]

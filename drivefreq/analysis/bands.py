@@ -72,6 +72,12 @@ def _smooth(x: np.ndarray) -> np.ndarray:
     return np.convolve(np.concatenate([[x[0]], x, [x[-1]]]), k, mode="valid")
 
 
+def _refine(raw: np.ndarray, i: int, sign: int) -> int:
+    """The raw extreme within two lines of the smoothed one (smoothing shifts a skewed peak)."""
+    lo, hi = max(0, i - 2), min(raw.size, i + 3)
+    return lo + int(np.argmax(sign * raw[lo:hi]))
+
+
 def _tail(f: np.ndarray, db: np.ndarray, deg: np.ndarray, f_top_hz: float) -> str | None:
     """Delay or roll-off signature of a band that reaches the top of the data, else None."""
     if f.size < 4 or f[-1] < 0.9 * f_top_hz:
@@ -100,7 +106,8 @@ def signature(f_hz: np.ndarray, extra_db: np.ndarray, extra_deg: np.ndarray, *, 
     f = np.asarray(f_hz, float)
     db = _smooth(np.asarray(extra_db, float))
     deg = np.asarray(extra_deg, float)
-    i_max, i_min = int(np.argmax(db)), int(np.argmin(db))
+    i_max, i_min = _refine(np.asarray(extra_db, float), int(np.argmax(db)), +1), \
+        _refine(np.asarray(extra_db, float), int(np.argmin(db)), -1)
     hi, lo = float(db[i_max]), float(db[i_min])
     sharp = hi > 2 * _DB_SIG and lo < -2 * _DB_SIG
     tail = _tail(f, db, deg, f_top_hz)
@@ -183,7 +190,8 @@ def failing_bands(lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE
 
 
 def _merge_levels(items: list[tuple[LineErrors, int, int]], group_all: list[LineErrors]) -> list[FailingBand]:
-    spans = sorted((float(ln.f_hz[i0]), float(ln.f_hz[i1]), ln, i0, i1) for ln, i0, i1 in items)
+    spans = sorted(((float(ln.f_hz[i0]), float(ln.f_hz[i1]), ln, i0, i1) for ln, i0, i1 in items),
+                   key=lambda t: (t[0], t[1]))
     merged: list[list] = []
     for lo, hi, ln, i0, i1 in spans:
         if merged and lo <= merged[-1][1]:

@@ -53,18 +53,38 @@ def _clean(frf: FRF) -> tuple[np.ndarray, np.ndarray]:
     return frf.f_hz[mask], frf.h[mask]
 
 
+def peaks(x: np.ndarray, *, prominence: float) -> list[int]:
+    """Indices of local maxima of ``x`` with at least this topographic prominence, most prominent first.
+
+    The prominence of a peak is its height above the higher of the two
+    lowest points between it and the nearest higher sample on either side
+    (or the end of the data).
+    """
+    x = np.asarray(x, float)
+    n = x.size
+    found = []
+    for i in range(1, n - 1):
+        if not (x[i] > x[i - 1] and x[i] >= x[i + 1]):
+            continue
+        left = x[:i][::-1]
+        higher = np.flatnonzero(left > x[i])
+        base_l = float(np.min(left[: higher[0]])) if higher.size else float(np.min(left))
+        right = x[i + 1:]
+        higher = np.flatnonzero(right > x[i])
+        base_r = float(np.min(right[: higher[0]])) if higher.size and higher[0] > 0 else (
+            float(np.min(right)) if not higher.size else x[i])
+        prom = x[i] - max(base_l, base_r)
+        if prom >= prominence:
+            found.append((prom, i))
+    return [i for _, i in sorted(found, reverse=True)]
+
+
 def dips_and_peaks(f: np.ndarray, inertance_db: np.ndarray, *, prominence_db: float = 1.5
                    ) -> tuple[list[float], list[float]]:
     """Frequencies of dips and peaks of a (smoothed) inertance curve, most prominent first."""
-    from scipy.signal import find_peaks
-
     s = _smooth(inertance_db)
-    out = []
-    for sign in (-1.0, 1.0):
-        idx, props = find_peaks(sign * s, prominence=prominence_db)
-        order = np.argsort(-props["prominences"])
-        out.append([float(f[idx[i]]) for i in order])
-    return out[0], out[1]
+    return ([float(f[i]) for i in peaks(-s, prominence=prominence_db)],
+            [float(f[i]) for i in peaks(s, prominence=prominence_db)])
 
 
 def _median(x: np.ndarray) -> float | None:

@@ -194,10 +194,10 @@ class ErrorStatistics:
 
 
 def chi2_isf(q: float, dof: float) -> float:
-    """Upper quantile of the χ² distribution (scipy, imported lazily)."""
-    from scipy.stats import chi2
+    """Upper quantile ``x`` with ``P(χ²_dof > x) = q`` (scipy.special, imported lazily)."""
+    from scipy.special import chdtri
 
-    return float(chi2.isf(q, dof))
+    return float(chdtri(dof, q))
 
 
 def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,

@@ -46,6 +46,7 @@ import numpy as np
 from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..lti import ss_response
+from ..models._base import LinearModel
 from ..models.effects import Effect, WithEffects
 from . import start as _start
 from ._params import Layout, make_layout, structure_info
@@ -158,7 +159,13 @@ class FitResult:
 
 
 def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
-    """``model.frequency_response(f, output=, input=).h`` without building an FRF (hot loop of the fit)."""
+    """``model.frequency_response(f, output=, input=).h`` without building an FRF (hot loop of the fit).
+
+    Models with closed-form transfer functions are evaluated as polynomials,
+    the others through their state-space matrices.
+    """
+    if type(model)._rational_native is not LinearModel._rational_native:
+        return model.rational(output, input).response(f)
     i, j, n = model._channel(output, input)
     s = 2j * np.pi * f
     return ss_response(*model.matrices, s)[i, j, :] * s**n
@@ -248,7 +255,7 @@ def _lsq(layout: Layout, data: Sequence[_Data], values: dict[str, float], max_nf
         return residual(layout, data, layout.from_internal(u))
 
     res = least_squares(fun, u0, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=max_nfev,
-                        ftol=1e-10, xtol=1e-10, gtol=1e-10)
+                        ftol=1e-8, xtol=1e-8, gtol=1e-8)
     return float(2.0 * res.cost), layout.from_internal(res.x)
 
 
@@ -447,6 +454,12 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     specs = [_resolve_effect(e) for e in effects]
     base_fixed = {k: v for k, v in fixed_all.items() if "." not in k}
     layout = make_layout(info.name, base_starts[0], [], base_fixed, reasons)
+    probe = layout.build(layout.values)[0]
+    for d in data:
+        try:
+            probe._channel(d.frf.output, d.frf.input)
+        except ParameterError as exc:
+            raise ParameterError(f"FRF {d.index} ({d.frf.input} → {d.frf.output}): {exc}") from None
     base_fit = finish(layout, data, base_starts, note, noise_tolerance)
     if not specs:
         return base_fit

@@ -26,7 +26,7 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
 from .bands import FailingBand, failing_bands
-from .fit import FitResult, _resolve_effect, fit, refit
+from .fitting import FitResult, _resolve_effect, fit, refit
 from .nonlinear import NONLINEAR_EFFECTS
 from .stats import NOISE_TOLERANCE
 

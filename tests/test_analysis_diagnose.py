@@ -1,0 +1,108 @@
+"""Diagnosis and the ladder on synthetic FRFs with a known hidden effect (exact noise model).
+
+The rig-made versions of these cases are in test_analysis_rig.py; here the
+data are the truth plant's response times the effect's factor plus circular
+complex Gaussian noise of a known std, so the answer is known exactly.
+"""
+
+import numpy as np
+import pytest
+
+from drivefreq import AXES, FRF, ParameterError
+from drivefreq.analysis import diagnose, ladder
+from drivefreq.analysis.diagnosis import diagnose_fit
+from drivefreq.analysis import fit
+from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
+
+BASE = AXES["base"].model
+FORE = AXES["forearm"].model
+TWIST = AXES["wrist-twist"].model
+F = np.linspace(0.5, 50.0, 250)
+
+
+def synth(model, effects=(), *, f=F, rel=0.03, seed=0, output="motor-velocity"):
+    rng = np.random.default_rng(seed)
+    h = WithEffects(model=model, effects=tuple(effects)).frequency_response(f, output=output).h
+    std = rel * np.abs(h)
+    e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / np.sqrt(2)
+    return FRF(f_hz=f, h=h + std * e, std=std, output=output)
+
+
+CASES = [
+    (BASE, StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1), "f_hz", 0.05),
+    (BASE, TimeDelay(delay_s=2e-3), "delay_s", 0.10),
+    (FORE, CurrentLoopLag(fc_hz=60.0), "fc_hz", 0.05),
+    (FORE, StructuralMode(f_hz=25.0, zeta=0.03, strength=0.15), "zeta", 0.30),
+]
+
+
+@pytest.mark.parametrize("truth,effect,param,tol", CASES, ids=lambda x: getattr(x, "name", None))
+def test_the_hidden_effect_is_ranked_first_and_recovered(truth, effect, param, tol):
+    d = diagnose(synth(truth, [effect], seed=1), truth.structure)
+    assert not d.within_noise and d.bands
+    top = d.suggestions[0]
+    assert top.effect == effect.name
+    assert top.parameters[param] == pytest.approx(getattr(effect, param), rel=tol)
+    assert top.chi2_after < 1.5
+    assert top.chi2_before >= 3 * top.chi2_after
+    assert top.delta_criterion < 0 and top.earns_place
+    assert top.explanation == effect.explanation
+
+
+def test_nothing_is_suggested_when_the_model_is_within_noise():
+    for seed in (2, 3):
+        d = diagnose(synth(BASE, seed=seed), "two-inertia")
+        assert d.within_noise and d.suggestions == () and d.candidates == () and d.bands == ()
+        assert "within noise" in d.message
+
+
+def test_a_first_order_axis_with_a_hidden_delay():
+    d = diagnose(synth(TWIST, [TimeDelay(delay_s=1.5e-3)], f=np.linspace(1, 100, 200), seed=4), "first-order")
+    top = d.suggestions[0]
+    assert top.effect == "time-delay" and top.parameters["delay_s"] == pytest.approx(1.5e-3, rel=0.1)
+    assert top.chi2_after < 1.5
+
+
+def test_a_band_names_the_missing_pair_near_its_frequency():
+    d = diagnose(synth(BASE, [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], seed=5), "two-inertia")
+    pairs = [b for b in d.bands if "pair near" in b.signature]
+    assert pairs
+    near = float(pairs[0].signature.split("near ")[1].split()[0])
+    assert near == pytest.approx(14.0, rel=0.05)
+    assert pairs[0].f_lo_hz <= 14.0 <= pairs[0].f_hi_hz
+
+
+def test_the_greedy_ladder_adds_both_hidden_effects_and_stops_within_noise():
+    hidden = [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1), TimeDelay(delay_s=2e-3)]
+    lad = ladder(synth(BASE, hidden, seed=6), "two-inertia")
+    added = [s.added for s in lad.steps]
+    assert added[0] is None and set(added[1:]) == {"structural-mode", "time-delay"}
+    chi2 = [s.chi2_per_line for s in lad.steps]
+    assert all(a > b for a, b in zip(chi2, chi2[1:]))
+    assert lad.stopped == "within noise" and lad.final.statistics.within_noise
+    assert lad.final.structure in ("two-inertia+structural-mode+time-delay", "two-inertia+time-delay+structural-mode")
+
+
+def test_the_user_directs_the_ladder_with_add():
+    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=7)
+    lad = ladder(frf, "two-inertia", add=["time-delay:delay_s=0.001"], greedy=False)
+    assert [s.how for s in lad.steps] == ["start", "user"]
+    assert lad.final.parameters["time-delay.delay_s"].value == pytest.approx(2e-3, rel=0.1)
+    assert lad.final.parameters["time-delay.delay_s"].std is not None
+    assert lad.diagnosis.within_noise and lad.diagnosis.suggestions == ()
+
+
+def test_a_fitted_effect_can_be_held_fixed():
+    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=8)
+    r = fit(frf, "two-inertia", effects=["time-delay:delay_s=0.002"], fixed={"time-delay.delay_s": 0.002})
+    p = r.parameters["time-delay.delay_s"]
+    assert p.fixed and p.value == 0.002 and p.std is None
+    assert r.statistics.chi2_per_line < 1.3
+
+
+def test_bad_diagnosis_options_are_rejected():
+    r = fit(synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9), "two-inertia")
+    with pytest.raises(ParameterError, match=r"criterion='r2' must be 'bic' or 'aic'"):
+        diagnose_fit(r, criterion="r2")
+    with pytest.raises(ParameterError, match=r"max_steps=-1 must be an integer >= 0"):
+        ladder(r.frfs, "two-inertia", max_steps=-1)

@@ -1,0 +1,166 @@
+"""The fit: honest χ², calibrated standard errors, the scale, identifiability, quantities, weights, errors.
+
+Data are synthetic: the true model's response plus circular complex Gaussian
+noise of a known standard uncertainty (``E|e|² = std²``), so every
+statistical claim has an exact oracle.
+"""
+
+import numpy as np
+import pytest
+
+from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq.analysis import fit
+from drivefreq.analysis.fitting import optimize, prepare
+from drivefreq.models.effects import WithEffects
+
+UPPER = AXES["upper-arm"].model       # two-inertia with Bl > 0
+BASE = AXES["base"].model
+TWIST = AXES["wrist-twist"].model     # first-order
+
+
+def synth(model, f, *, output="motor-velocity", rel=0.03, seed=0, effects=(), metadata=None):
+    rng = np.random.default_rng(seed)
+    m = WithEffects(model=model, effects=effects) if effects else model
+    h = m.frequency_response(f, output=output).h
+    std = rel * np.abs(h)
+    e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / np.sqrt(2)
+    return FRF(f_hz=f, h=h + std * e, std=std, output=output, metadata=metadata or {})
+
+
+F = np.linspace(0.5, 40.0, 200)
+
+
+@pytest.mark.parametrize("model,seed", [(UPPER, 1), (UPPER, 2), (BASE, 3), (TWIST, 4), (TWIST, 5)])
+def test_chi2_per_line_is_about_one_for_the_right_model_on_honest_data(model, seed):
+    r = fit(synth(model, F, seed=seed), model.structure)
+    # 200 lines: chi2 per line ~ 1 ± 0.07 (sd sqrt(2/dof)); the brief's band 0.8–1.25 is > 3 sd
+    assert 0.8 < r.statistics.chi2_per_line < 1.25
+    assert r.statistics.within_noise
+
+
+def test_mean_chi2_equals_the_degrees_of_freedom_and_errors_are_calibrated():
+    # 30 fits of 12 lines, 6 identifiable parameters: E[chi2] = 2n - p = 18, not 2n = 24.
+    # The mean of 30 chi2(18) values has sd sqrt(2*18/30) = 1.1, so 18 and 24 are 5.5 sd apart.
+    f = np.linspace(2.0, 30.0, 12)
+    chi2, pulls, dof = [], [], []
+    for seed in range(30):
+        r = fit(synth(UPPER, f, rel=0.05, seed=100 + seed), "two-inertia",
+                fixed={"torque_constant": UPPER.torque_constant})
+        chi2.append(r.statistics.chi2)
+        dof.append(r.statistics.dof)
+        assert r.statistics.dof == 2 * 12 - r.n_params
+        for name in ("stiffness", "inertia_load", "inertia_motor"):
+            p = r.parameters[name]
+            pulls.append((p.value - getattr(UPPER, name)) / p.std)
+    assert abs(np.mean(chi2) - np.mean(dof)) < 3 * 1.1
+    assert np.mean(chi2) < 24 - 3 * 1.1
+    # standard errors: the spread of (estimate - truth)/std is ~1 (90 pulls; sd of the RMS ~ 0.08)
+    assert 0.75 < np.sqrt(np.mean(np.square(pulls))) < 1.3
+
+
+def test_parameters_are_recovered_when_kt_is_known():
+    r = fit(synth(BASE, F, seed=7), "two-inertia", fixed={"torque_constant": BASE.torque_constant})
+    for name in ("inertia_motor", "inertia_load", "damping_motor", "stiffness", "shaft_damping"):
+        p = r.parameters[name]
+        truth = getattr(BASE, name)
+        assert abs(p.value - truth) < 4 * p.std, name
+        assert p.value == pytest.approx(truth, rel=0.03), name
+    assert r.parameters["torque_constant"].fixed and r.parameters["torque_constant"].std is None
+    assert "fixed by the caller" in r.scale_note
+
+
+def test_the_scale_is_normalized_and_said_so_when_nothing_fixes_it():
+    r = fit(synth(BASE, F, seed=8), "two-inertia")
+    kt = r.parameters["torque_constant"]
+    assert kt.value == 1.0 and kt.fixed and kt.std is None
+    assert "normalization" in r.scale_note and "not identifiable" in r.scale_note
+    # only ratios are identifiable: Jm/Kt and k/Kt come out right
+    for name in ("inertia_motor", "stiffness"):
+        assert r.parameters[name].value == pytest.approx(getattr(BASE, name) / BASE.torque_constant, rel=0.03)
+
+
+def test_a_known_inertia_fixes_the_scale_and_kt_is_fitted():
+    r = fit(synth(UPPER, F, seed=9), "two-inertia", fixed={"inertia_motor": UPPER.inertia_motor})
+    kt = r.parameters["torque_constant"]
+    assert not kt.fixed and kt.std is not None
+    assert kt.value == pytest.approx(UPPER.torque_constant, rel=0.03)
+    assert "inertia_motor" in r.scale_note
+
+
+def test_a_load_side_frf_alone_leaves_a_direction_unidentifiable_and_no_std_is_reported_for_it():
+    # Wl/Ic = Kt (c s + k)/D has 5 identifiable coefficients for 6 parameters (Kt held)
+    load = synth(UPPER, F, output="load-velocity", seed=10)
+    r = fit(load, "two-inertia", fixed={"torque_constant": UPPER.torque_constant})
+    unident = [n for n, p in r.parameters.items() if p.note == "not identifiable from these data"]
+    assert unident and all(r.parameters[n].std is None for n in unident)
+    assert not set(unident) & set(r.correlation_names)
+    assert r.n_params <= 5
+    # the motor side joins: everything identifiable again
+    motor = synth(UPPER, F, seed=11)
+    joint = fit([motor, load], "two-inertia", fixed={"torque_constant": UPPER.torque_constant})
+    assert not [n for n, p in joint.parameters.items() if p.note == "not identifiable from these data"]
+    assert joint.statistics.n_lines == 400 and 0.8 < joint.statistics.chi2_per_line < 1.25
+
+
+def test_correlations_are_a_valid_correlation_matrix():
+    r = fit(synth(UPPER, F, seed=12), "two-inertia")
+    c = r.correlations
+    np.testing.assert_allclose(np.diag(c), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(c, c.T, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(c) > -1e-9)
+
+
+def test_an_angle_frf_is_compared_as_angle():
+    angle = synth(BASE, F, output="motor-angle", seed=13)
+    r = fit(angle, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
+    pred = r.predict(angle)
+    assert pred.output == "motor-angle"
+    np.testing.assert_allclose(pred.h, r.model.frequency_response(F, output="motor-angle").h, rtol=1e-9)
+    assert 0.8 < r.statistics.chi2_per_line < 1.25
+    assert r.parameters["stiffness"].value == pytest.approx(BASE.stiffness, rel=0.03)
+
+
+def test_coherence_and_averages_weight_like_the_equivalent_std():
+    frf = synth(UPPER, F, seed=14)
+    coh = np.full(F.size, 0.98)
+    n = 40
+    with_coh = frf.replace(std=None, coherence=coh, n_averages=n)
+    with_std = frf.replace(std=with_coh.uncertainty())
+    a, b = fit(with_coh, "two-inertia"), fit(with_std, "two-inertia")
+    assert a.statistics.chi2 == pytest.approx(b.statistics.chi2, rel=1e-8)
+    assert a.parameters["stiffness"].value == pytest.approx(b.parameters["stiffness"].value, rel=1e-8)
+
+
+def test_a_model_object_gives_the_start_and_the_scale():
+    r = fit(synth(BASE, F, seed=15), BASE)
+    assert r.parameters["torque_constant"].value == BASE.torque_constant
+    assert r.parameters["stiffness"].value == pytest.approx(BASE.stiffness, rel=0.03)
+
+
+def test_bad_requests_are_rejected_with_the_rule():
+    frf = synth(BASE, F, seed=16)
+    with pytest.raises(ParameterError, match=r"model='three-inertia' is not a fittable structure"):
+        fit(frf, "three-inertia")
+    with pytest.raises(ParameterError, match=r"effect 'gremlin' is not known; use one of structural-mode"):
+        fit(frf, "two-inertia", effects=["gremlin"])
+    with pytest.raises(ParameterError, match=r"effect 'time-delay' has no parameter 'tau'; use delay_s"):
+        fit(frf, "two-inertia", effects=["time-delay:tau=1"])
+    with pytest.raises(ParameterError, match=r"fixed parameter 'stifness' is not a parameter of two-inertia"):
+        fit(frf, "two-inertia", fixed={"stifness": 1.0})
+    with pytest.raises(ParameterError, match=r"FRF 0 \(current → wrist-acceleration\): output='wrist-acceleration'"):
+        fit(frf.replace(output="wrist-acceleration"), "two-inertia")
+    with pytest.raises(ParameterError, match=r"frfs must contain at least one FRF"):
+        fit([], "two-inertia")
+    with pytest.raises(ParameterError, match=r"frfs\[1\] must be an FRF, got str"):
+        fit([frf, "frf.csv"], "two-inertia")
+    with pytest.raises(DataError, match=r"FRF 0: no uncertainty"):
+        fit(frf.replace(std=None), "two-inertia")
+
+
+def test_fitting_without_start_values_is_a_fit_error():
+    from drivefreq.analysis._params import make_layout
+
+    data = prepare([synth(BASE, F, seed=17)])
+    layout = make_layout("two-inertia", BASE.parameters(), [], {"torque_constant": 1.0})
+    with pytest.raises(FitError, match=r"no start values to fit from"):
+        optimize(layout, data, [])
