@@ -304,6 +304,112 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
         click.echo(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  (zero of wm/ic)")
 
 
+# ------------------------------------------------------------------ compare
+def _read_frf_files(paths: tuple[Path, ...]) -> list[Any]:
+    """Read FRF CSV files with the measurement reader (DataError names file and line)."""
+    from .measure import read_frf
+
+    frfs = []
+    for path in paths:
+        frf = read_frf(path)
+        if "source" not in frf.metadata:
+            frf = frf.replace(metadata={**frf.metadata, "source": str(path)})
+        frfs.append(frf)
+    return frfs
+
+
+def _parse_fix(items: tuple[str, ...]) -> dict[str, float]:
+    fixed: dict[str, float] = {}
+    for item in items:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            raise ParameterError(f"--fix {item!r} must be NAME=VALUE (e.g. --fix torque_constant=0.985)")
+        try:
+            fixed[name.strip()] = float(value)
+        except ValueError:
+            raise ParameterError(f"--fix {item!r}: {value.strip()!r} is not a number") from None
+    return fixed
+
+
+def _report_writer() -> Any:
+    """The HTML report writer, or a one-line failure when the report module is not there."""
+    import importlib.util
+
+    if importlib.util.find_spec("drivefreq.report") is None:
+        raise DrivefreqError("the HTML report is not available in this version (drivefreq.report is missing); "
+                             "run without --out")
+    from . import report
+
+    writer = getattr(report, "write_compare_report", None)
+    if writer is None:
+        raise DrivefreqError("the HTML report is not available in this version (drivefreq.report has no "
+                             "write_compare_report); run without --out")
+    return writer
+
+
+def _print_comparison(doc: dict[str, Any]) -> None:
+    err = doc["error"]
+    click.echo(f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
+               f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
+               f"{'within noise' if err['within_noise'] else 'not within noise'}")
+    if doc["scale"]:
+        click.echo(f"  {doc['scale']}")
+    for note in doc["notes"]:
+        click.echo(f"  note: {note}")
+    click.echo("  parameters:")
+    for name, p in doc["parameters"].items():
+        std = "" if p["std"] is None else f" ± {p['std']:.3g}"
+        tag = f"  ({p['note']})" if p["note"] else ""
+        click.echo(f"    {name:<26} {p['value']:<12.6g}{std:<14} {p['unit']}{tag}")
+    if doc["failing_bands"]:
+        click.echo("  failing bands:")
+        for b in doc["failing_bands"]:
+            click.echo(f"    {b['f_lo_hz']:.4g}–{b['f_hi_hz']:.4g} Hz: {b['signature']}")
+    if doc["suggestions"]:
+        click.echo("  suggestions (best first):")
+        for s in doc["suggestions"]:
+            e = s["error_after"]
+            click.echo(f"    {s['effect']:<17} {s['description']}: χ² per line → {e['chi2_per_line']:.3g}, "
+                       f"RMS → {e['rms_db']:.3g} dB")
+            click.echo(f"      {s['explanation']}")
+    click.echo(f"  {doc['message']}")
+    if len(doc["ladder"]) > 1:
+        click.echo("  ladder:")
+        for step in doc["ladder"]:
+            click.echo(f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} "
+                       f"RMS {step['rms_db']:.3g} dB")
+
+
+@cli.command("compare")
+@click.argument("frf_files", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--model", "model_name", type=click.Choice(["two-inertia", "first-order", "four-dof"]),
+              default="two-inertia", show_default=True, help="Model structure to fit.")
+@click.option("--add", "add", multiple=True, metavar="EFFECT[:key=value,...]",
+              help="Add an effect (structural-mode, time-delay, current-loop-lag, coulomb-friction, "
+                   "stiffening-spring, current-limit, backlash); given keys are start values. Repeatable.")
+@click.option("--fix", "fix", multiple=True, metavar="NAME=VALUE",
+              help="Hold a parameter at a value, e.g. a known torque_constant (fixes the scale). Repeatable.")
+@click.option("--ladder", "refine", is_flag=True, help="Refine greedily until the residual is within noise.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
+@click.option("--out", "out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="Write an HTML report.")
+def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ...], fix: tuple[str, ...],
+                refine: bool, as_json: bool, out: Path | None) -> None:
+    """Compare a model with measured FRFs: fit, where it fails, what is missing."""
+    from .analysis.compare import compare
+
+    writer = _report_writer() if out is not None else None
+    frfs = _read_frf_files(frf_files)
+    result = compare(frfs, model_name, add=list(add), refine=refine, fixed=_parse_fix(fix))
+    doc = result.as_dict()
+    if writer is not None:
+        writer(result, out)
+    if as_json:
+        echo_json(doc)
+    else:
+        _print_comparison(doc)
+
+
 # --------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (used by the console script)."""

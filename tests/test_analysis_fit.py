@@ -73,7 +73,7 @@ def test_the_scale_is_normalized_and_said_so_when_nothing_fixes_it():
     r = fit(synth(BASE, F, seed=8), "two-inertia")
     kt = r.parameters["torque_constant"]
     assert kt.value == 1.0 and kt.fixed and kt.std is None
-    assert "normalization" in r.scale_note and "not identifiable" in r.scale_note
+    assert "a normalization" in r.scale_note and "not identifiable" in r.scale_note
     # only ratios are identifiable: Jm/Kt and k/Kt come out right
     for name in ("inertia_motor", "stiffness"):
         assert r.parameters[name].value == pytest.approx(getattr(BASE, name) / BASE.torque_constant, rel=0.03)

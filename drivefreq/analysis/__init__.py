@@ -12,6 +12,7 @@
 - :func:`ladder` — refine until within noise (:mod:`~drivefreq.analysis.model_ladder`).
 """
 
+from . import structures as _structures  # registers four-dof and sway-yaw
 from .bands import FailingBand, failing_bands
 from .diagnosis import Diagnosis, Suggestion, diagnose, diagnose_fit
 from .fitting import FitResult, ParameterEstimate, fit, predict

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,40 +36,70 @@ _SPAN = 1e6
 
 @dataclass(frozen=True, kw_only=True)
 class StructureInfo:
-    """How a model structure is fitted."""
+    """How a model structure is fitted.
+
+    ``build`` makes the model from a dict of every parameter in ``names``
+    (default ``cls(**values)``); ``values_of`` reads that dict back from a
+    model (default ``model.parameters()``); ``starts(frfs, kt)`` gives
+    data-driven start values (optional).
+    """
 
     name: str
     cls: type
-    #: parameters that are fitted (unless the caller fixes them)
+    #: parameters that are fitted (unless the caller fixes them); all others are held at their start value
     fitted: tuple[str, ...]
-    #: parameters held at a value (reporting-only or unidentifiable)
-    held: dict[str, float]
     #: fitted parameters that may physically be 0 (fitted linearly with a bound at 0)
     may_be_zero: tuple[str, ...] = ()
     #: any one of these, fixed at a value > 0, fixes the unidentifiable scale of
     #: current → motion responses (Kt and the inertias scale together)
     scale_parameters: tuple[str, ...] = ()
+    #: fitted parameters of either sign (fitted linearly, unbounded)
+    signed: tuple[str, ...] = ()
     #: the parameter fixed by default to fix the scale
     default_scale: str = "torque_constant"
+    #: its value when the start comes from the data (a normalization)
+    default_kt: float = 1.0
     note: str = ""
+    names: tuple[str, ...] = ()
+    units: dict[str, str] = field(default_factory=dict)
+    build: Callable[[dict[str, float]], Any] | None = None
+    values_of: Callable[[Any], dict[str, float]] | None = None
+    starts: Callable[..., list[dict[str, float]]] | None = None
+    #: why a held parameter is held (default: not identifiable from FRFs)
+    held_reasons: dict[str, str] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if not self.names:
+            object.__setattr__(self, "names", tuple(f.name for f in dataclasses.fields(self.cls)))
+        if not self.units:
+            object.__setattr__(self, "units", dict(getattr(self.cls, "units", {})))
+
+    def make(self, values: dict[str, float]) -> Any:
+        if self.build is not None:
+            return self.build(values)
+        return self.cls(**{n: values[n] for n in self.names})
+
+    def read(self, model: Any) -> dict[str, float]:
+        vals = self.values_of(model) if self.values_of is not None else dict(model.parameters())
+        return {n: float(vals[n]) for n in self.names}
+
+
+_GEAR = {"gear_ratio": "reporting only"}
 
 STRUCTURES: dict[str, StructureInfo] = {
     "two-inertia": StructureInfo(
         name="two-inertia", cls=TwoInertiaDrive,
         fitted=("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness",
                 "shaft_damping", "torque_constant"),
-        held={"gear_ratio": 1.0},
         may_be_zero=("damping_motor", "damping_load", "shaft_damping"),
-        scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness")),
+        scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness"), held_reasons=_GEAR),
     "first-order": StructureInfo(
         name="first-order", cls=FirstOrderAxis,
         fitted=("inertia_motor", "damping_motor", "torque_constant"),
-        held={"inertia_load": 0.0, "damping_load": 0.0, "gear_ratio": 1.0},
         may_be_zero=("damping_motor",),
-        scale_parameters=("torque_constant", "inertia_motor"),
-        note=("a rigid axis shows only the sums Jm+Jl and Bm+Bl: they are reported as inertia_motor and "
-              "damping_motor, with inertia_load and damping_load held at 0")),
+        scale_parameters=("torque_constant", "inertia_motor"), held_reasons=_GEAR,
+        note=("a rigid axis shows only the sums Jm+Jl and Bm+Bl: the fit adjusts inertia_motor and "
+              "damping_motor and holds inertia_load and damping_load at their start values")),
 }
 
 
@@ -153,8 +184,7 @@ class Layout:
 
     def build(self, values: dict[str, float]) -> tuple[Any, tuple[Effect, ...], tuple[Any, ...]]:
         """(base model, linear effects, nonlinear effects) at these parameter values."""
-        base = self.slots[0]
-        model = base.cls(**{n: values[n] for n in base.names})
+        model = self.structure.make(values)
         linear: list[Effect] = []
         nonlinear: list[Any] = []
         for s in self.slots[1:]:
@@ -193,9 +223,8 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
     """
     reasons = reasons or {}
     info = structure_info(structure)
-    cls = info.cls
-    names = tuple(f.name for f in dataclasses.fields(cls))
-    base = Slot(prefix="", kind="base", cls=cls, names=names, units=dict(getattr(cls, "units", {})),
+    names = info.names
+    base = Slot(prefix="", kind="base", cls=info.cls, names=names, units=dict(info.units),
                 log=tuple(n for n in info.fitted), bounds={})
     slots = [base]
     counts: dict[str, int] = {}
@@ -222,9 +251,15 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
         if n in fixed:
             values[n] = float(fixed[n])
             reason[n] = reasons.get(n, "fixed by the caller")
-        elif n in info.held or n not in info.fitted:
-            values[n] = float(info.held.get(n, v))
-            reason[n] = "held (not identifiable from FRFs)" if n != "gear_ratio" else "reporting only"
+        elif n not in info.fitted:
+            values[n] = v
+            reason[n] = info.held_reasons.get(n, "held (not identifiable from these FRFs)")
+        elif n in info.signed:
+            values[n] = v
+            free.append(n)
+            log[n] = False
+            lo[n], hi[n] = -math.inf, math.inf
+            typ[n] = max(abs(v), 1e-6)
         elif n in info.may_be_zero:
             # may physically be 0: linear coordinate, bounded below by 0 (a log would never reach 0)
             values[n] = v

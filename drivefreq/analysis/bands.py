@@ -135,28 +135,35 @@ def signature(f_hz: np.ndarray, extra_db: np.ndarray, extra_deg: np.ndarray, *, 
             f"{float(np.max(np.abs(deg))):.2g}° from {f[0]:.3g} to {f[-1]:.3g} Hz")
 
 
-def _level_signature(group: list[tuple[LineErrors, int, int]], lo_hz: float, hi_hz: float) -> str | None:
-    """Signature of a band seen by FRFs of one channel at several levels, if the miss changes with level."""
+def _level_signature(group: list[LineErrors], lo_hz: float, hi_hz: float) -> str | None:
+    """Signature of a band seen by FRFs of one channel at several levels, if the miss changes with level.
+
+    Compares what the data have over the model at the highest and the lowest
+    level, line by line (the highest level interpolated onto the lowest
+    level's lines): a difference of one sign is a gain change, a difference
+    that swings both ways a moving resonance.
+    """
     per_level = []
-    for ln, _, _ in group:
+    for ln in group:
         sel = (ln.f_hz >= lo_hz) & (ln.f_hz <= hi_hz)
-        if ln.amplitude_pct is None or not np.any(sel):
+        if ln.amplitude_pct is None or np.count_nonzero(sel) < 2:
             continue
-        per_level.append((ln.amplitude_pct, -ln.err_db[sel], ln.f_hz[sel]))
+        per_level.append((ln.amplitude_pct, ln.f_hz[sel], -ln.err_db[sel]))
     if len({a for a, _, _ in per_level}) < 2:
         return None
     per_level.sort(key=lambda t: t[0])
-    means = [float(np.mean(db)) for _, db, _ in per_level]
-    (a0, db0, f0), (a1, db1, f1) = per_level[0], per_level[-1]
-    ext0, ext1 = db0[int(np.argmax(np.abs(db0)))], db1[int(np.argmax(np.abs(db1)))]
-    if np.sign(ext0) != np.sign(ext1) and min(abs(ext0), abs(ext1)) > _DB_SIG and \
-            max(np.ptp(db0), np.ptp(db1)) > 3 * abs(means[-1] - means[0]):
-        fk = f0[int(np.argmax(np.abs(db0)))]
-        return f"resonance moves with excitation level near {fk:.3g} Hz ({a0:g} % to {a1:g} %)"
-    if max(means) - min(means) >= _DB_SIG:
-        return (f"gain changes with excitation level ({means[0]:+.2g} dB at {a0:g} % to {means[-1]:+.2g} dB "
-                f"at {a1:g} % against the model)")
-    return None
+    (a0, f0, db0), (a1, f1, db1) = per_level[0], per_level[-1]
+    diff = _smooth(np.interp(f0, f1, db1) - db0)
+    i_max, i_min = int(np.argmax(diff)), int(np.argmin(diff))
+    up, down = float(diff[i_max]), float(diff[i_min])
+    if max(up, -down) < _DB_SIG:
+        return None
+    if up >= _DB_SIG and down <= -_DB_SIG:
+        f_k = f0[i_max] if up >= -down else f0[i_min]
+        return f"resonance moves with excitation level near {f_k:.3g} Hz ({a0:g} % to {a1:g} %)"
+    i = i_max if up >= -down else i_min
+    return (f"gain changes with excitation level ({diff[i]:+.2g} dB at {a1:g} % against {a0:g} % "
+            f"near {f0[i]:.3g} Hz)")
 
 
 def failing_bands(lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE_TOLERANCE,
@@ -201,8 +208,7 @@ def _merge_levels(items: list[tuple[LineErrors, int, int]], group_all: list[Line
             merged.append([lo, hi, [(ln, i0, i1)]])
     out = []
     for lo, hi, members in merged:
-        group = [(ln, 0, 0) for ln in group_all]
-        sig = _level_signature(group, lo, hi)
+        sig = _level_signature(group_all, lo, hi)
         worst, i0, i1 = max(members, key=lambda m: float(np.max(m[0].abs_z[m[1]:m[2] + 1])))
         if sig is None:
             sl = slice(i0, i1 + 1)

@@ -10,7 +10,13 @@ ranked by an information criterion on the weighted residual — BIC
 ``χ² + p ln N`` by default (AIC ``χ² + 2p`` on request), ``N = 2·lines`` —
 so extra parameters must earn their place: a candidate is *suggested* only
 if it lowers the criterion by at least ``min_improvement`` (default 10, the
-"very strong evidence" step of Kass & Raftery 1995, chosen).
+"very strong evidence" step of Kass & Raftery 1995, chosen) **and** lowers
+χ² per line by at least 10 % (``MIN_FALL``, chosen): with very precise data
+any flexible block buys a statistically significant sliver of a small
+systematic error (an estimator's leakage, a sampling hold), and that sliver
+is not what is missing. A structural mode that moves one of the drive's own
+modes (inside the band) by more than 25 % has taken that resonance over
+instead of adding one, and is not suggested either.
 
 When the model is within noise (:mod:`drivefreq.analysis.stats`), nothing is
 tried and nothing is suggested.
@@ -27,13 +33,15 @@ from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
 from .bands import FailingBand, failing_bands
 from .fitting import FitResult, _resolve_effect, fit, refit
-from .nonlinear import NONLINEAR_EFFECTS
+from .nonlinear import NONLINEAR_EFFECTS, _has_level, excitation_level
 from .stats import NOISE_TOLERANCE
 
-__all__ = ["Suggestion", "Diagnosis", "diagnose", "diagnose_fit", "candidate_effects", "MIN_IMPROVEMENT"]
+__all__ = ["Suggestion", "Diagnosis", "diagnose", "diagnose_fit", "candidate_effects", "MIN_IMPROVEMENT", "MIN_FALL"]
 
 #: Criterion drop an effect must achieve to be suggested (chosen: Kass & Raftery's "very strong").
 MIN_IMPROVEMENT = 10.0
+#: Relative fall of χ² per line an effect must achieve to be suggested (chosen, see the module docstring).
+MIN_FALL = 0.1
 #: Effects that may appear more than once in a model.
 _REPEATABLE = ("structural-mode",)
 
@@ -60,7 +68,12 @@ class Suggestion:
     delta_criterion : float
         Change of the information criterion (negative: better).
     earns_place : bool
-        ``delta_criterion <= -min_improvement``.
+        ``delta_criterion <= -min_improvement``,
+        ``chi2_after <= (1 - MIN_FALL) · chi2_before`` and, for a structural
+        mode, the drive's own modes inside the band stay within 25 % of
+        their frequencies (an added mode must add, not replace).
+    remark : str
+        Why it does not earn its place ('' when it does).
     fit : FitResult
         The refitted model with the effect.
     """
@@ -76,6 +89,7 @@ class Suggestion:
     rms_db_after: float
     delta_criterion: float
     earns_place: bool
+    remark: str
     fit: FitResult
 
     def as_dict(self) -> dict[str, Any]:
@@ -105,6 +119,8 @@ class Diagnosis:
         ``"bic"`` or ``"aic"``.
     message : str
         One line: what the diagnosis found.
+    notes : tuple of str
+        Remarks (e.g. why nonlinear effects were not tried).
     """
 
     fit: FitResult
@@ -114,16 +130,35 @@ class Diagnosis:
     suggestions: tuple[Suggestion, ...]
     criterion: str
     message: str
+    notes: tuple[str, ...] = ()
 
 
 def candidate_effects(result: FitResult) -> tuple[str, ...]:
-    """Effect names worth trying on a fitted model (see module docstring)."""
+    """Effect names worth trying on a fitted model (see module docstring).
+
+    Linear effects need an FRF from the current input; nonlinear ones need
+    the two-inertia structure and current-input FRFs at two or more known
+    excitation levels (:func:`~drivefreq.analysis.nonlinear.excitation_level`).
+    """
+    current = [f for f in result.frfs if f.input == "current"]
+    if not current:
+        return ()
     present = {getattr(e, "name", "") for e in result.effects}
     names = [n for n in LINEAR_EFFECTS if n in _REPEATABLE or n not in present]
-    levels = {f.amplitude_pct for f in result.frfs if f.input == "current" and f.amplitude_pct is not None}
-    if len(levels) >= 2:
+    levels = {excitation_level(f).rms_a for f in current if _has_level(f)}
+    if len(levels) >= 2 and result.layout.structure.name == "two-inertia":
         names += [n for n in NONLINEAR_EFFECTS if n not in present]
     return tuple(names)
+
+
+def _level_note(result: FitResult) -> str:
+    """Why nonlinear effects were not tried although the FRFs differ in amplitude_pct, or ''."""
+    amps = {f.amplitude_pct for f in result.frfs if f.input == "current" and f.amplitude_pct is not None}
+    known = {excitation_level(f).rms_a for f in result.frfs if f.input == "current" and _has_level(f)}
+    if len(amps) >= 2 and len(known) < 2:
+        return ("the FRFs are at several amplitude_pct levels but without current_limit_a (or excitation_rms_a) "
+                "metadata, so nonlinear effects were not tried")
+    return ""
 
 
 def _criterion(result: FitResult, criterion: str) -> float:
@@ -141,10 +176,37 @@ def _suggestion(before: FitResult, after: FitResult, criterion: str, min_improve
     stds = {n: after.parameters[slot.full(n)].std for n in slot.names}
     delta = _criterion(after, criterion) - _criterion(before, criterion)
     sb, sa = before.statistics, after.statistics
+    if delta > -min_improvement:
+        remark = f"lowers the {criterion.upper()} by less than {min_improvement:g}"
+    elif sa.chi2_per_line > (1.0 - MIN_FALL) * sb.chi2_per_line:
+        remark = f"lowers χ² per line by less than {MIN_FALL:.0%}"
+    elif effect.name == "structural-mode" and _takes_over(before, after):
+        remark = "takes over the drive's own resonance instead of adding one (a re-parametrization)"
+    else:
+        remark = ""
     return Suggestion(effect=effect.name, parameters=params, stds=stds, description=effect.describe(),
                       explanation=effect.explanation, chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line,
                       rms_db_before=sb.rms_db, rms_db_after=sa.rms_db, delta_criterion=float(delta),
-                      earns_place=bool(delta <= -min_improvement), fit=after)
+                      earns_place=not remark, remark=remark, fit=after)
+
+
+def _mode_frequencies(model: Any) -> list[float]:
+    """Natural frequencies (Hz) of a model's oscillatory modes and anti-resonance."""
+    out = [m.f_hz for m in model.modes() if m.f_hz is not None and (m.zeta is None or m.zeta < 1)]
+    if hasattr(model, "antiresonance"):
+        out.append(model.antiresonance().f_hz)
+    return [float(f) for f in out]
+
+
+def _takes_over(before: FitResult, after: FitResult) -> bool:
+    """True if a mode of the base model inside the data's band moved by more than 25 % (chosen)."""
+    f = [fr.f_hz for fr in before.frfs]
+    lo, hi = min(float(x[0]) for x in f), max(float(x[-1]) for x in f)
+    new = _mode_frequencies(after.base)
+    for f0 in _mode_frequencies(before.base):
+        if lo <= f0 <= hi and not any(abs(f1 / f0 - 1.0) <= 0.25 for f1 in new):
+            return True
+    return False
 
 
 def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
@@ -186,9 +248,11 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB")
     else:
         msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
-               f"effect lowers the {criterion.upper()} by {min_improvement:g} or more")
+               f"effect earns its place (lowers the {criterion.upper()} by {min_improvement:g} or more and χ² per "
+               f"line by {MIN_FALL:.0%} or more)")
+    note = _level_note(result)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
-                     suggestions=suggestions, criterion=criterion, message=msg)
+                     suggestions=suggestions, criterion=criterion, message=msg, notes=(note,) if note else ())
 
 
 def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),

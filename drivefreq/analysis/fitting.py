@@ -171,10 +171,24 @@ def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.n
     return ss_response(*model.matrices, s)[i, j, :] * s**n
 
 
-def _response(base: Any, linear: tuple, nonlinear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
-    model = base
-    for e in nonlinear:
-        model = e.equivalent(model, linear, frf)
+def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
+    """The model each FRF sees: the base, or its RIDF equivalent at the FRF's level (one batch)."""
+    if not nonlinear:
+        return [base] * len(frfs)
+    from .nonlinear import equivalent_models, excitation_level
+
+    idx = [i for i, f in enumerate(frfs) if f.input == "current"]
+    out = [base] * len(frfs)
+    if idx:
+        if getattr(base, "structure", "") != "two-inertia":
+            raise ParameterError(f"nonlinear effects need the two-inertia model, not {base.structure!r}")
+        models, _ = equivalent_models(base, nonlinear, [excitation_level(frfs[i]) for i in idx])
+        for i, m in zip(idx, models):
+            out[i] = m
+    return out
+
+
+def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     h = channel_response(model, f, frf.output, frf.input)
     if frf.input == "current":
         for e in linear:
@@ -188,7 +202,7 @@ def predict(base: Any, linear: tuple = (), nonlinear: tuple = (), frf: FRF | Non
         raise ParameterError("predict needs the measured FRF whose lines and quantities to use")
     keep = frf.f_hz > 0
     h = np.full(frf.f_hz.shape, np.nan + 0j)
-    h[keep] = _response(base, linear, nonlinear, frf, frf.f_hz[keep])
+    h[keep] = _response(_models(base, nonlinear, [frf])[0], linear, frf, frf.f_hz[keep])
     return FRF(f_hz=frf.f_hz, h=np.where(keep, h, 0), input=frf.input, output=frf.output,
                metadata={**frf.metadata, "source": "model"})
 
@@ -220,7 +234,7 @@ def prepare(frfs: Sequence[FRF]) -> list[_Data]:
     return out
 
 
-_BAD = 1e3  # residual put on every line where the model cannot be evaluated
+_BAD = 1e6  # residual put on every line where the model cannot be evaluated (far above any real misfit)
 
 
 def residual(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> np.ndarray:
@@ -228,12 +242,13 @@ def residual(layout: Layout, data: Sequence[_Data], values: dict[str, float]) ->
     parts = []
     try:
         base, linear, nonlinear = layout.build(values)
-        for d in data:
-            hm = _response(base, linear, nonlinear, d.frf, d.f)
+        models = _models(base, nonlinear, [d.frf for d in data])
+        for d, m in zip(data, models):
+            hm = _response(m, linear, d.frf, d.f)
             with np.errstate(all="ignore"):
                 lr = np.log(hm / d.h) * (math.sqrt(2.0) / d.sigma_log)
             parts += [lr.real, lr.imag]
-    except (ParameterError, FloatingPointError, np.linalg.LinAlgError):
+    except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
         return np.full(2 * sum(d.f.size for d in data), _BAD)
     r = np.concatenate(parts)
     r[~np.isfinite(r)] = _BAD
@@ -281,9 +296,23 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
     short.sort(key=lambda cv: cv[0])
     best = [_lsq(layout, data, vals, max_nfev=200 * (p + 1)) for _, vals in short[:keep]]
     cost, vals = min(best, key=lambda cv: cv[0])
-    if not math.isfinite(cost) or cost >= _BAD**2 * 0.5:
-        raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts")
+    if not math.isfinite(cost) or not _evaluable(layout, data, vals):
+        raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
+                       "no start led to parameters where the model can be evaluated")
     return vals, len(starts)
+
+
+def _evaluable(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> bool:
+    """True if the model builds and gives a finite, nonzero response at every line."""
+    try:
+        base, linear, nonlinear = layout.build(values)
+        for d, m in zip(data, _models(base, nonlinear, [d.frf for d in data])):
+            hm = _response(m, linear, d.frf, d.f)
+            if not np.all(np.isfinite(hm)) or np.any(hm == 0):
+                return False
+    except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
+        return False
+    return True
 
 
 def _jacobian(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -393,9 +422,10 @@ def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -
                        "ratios are identifiable, the other parameters are scaled accordingly")
     name = info.default_scale
     fixed[name] = kt
+    how = "a normalization" if kt == 1.0 else "the start model's value"
     return fixed, (f"scale not identifiable from a current input (Kt and the inertias scale together): "
-                   f"{name} held at {kt:.6g} (normalization); inertias, dampings and stiffness are per that "
-                   f"{name} — pass a known {name} or inertia to get absolute values")
+                   f"{name} held at {kt:.6g} ({how}); inertias, dampings and stiffness are relative to it "
+                   f"— pass a known {name} or inertia to get absolute values")
 
 
 def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
@@ -441,14 +471,14 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     if isinstance(model, str):
         info = structure_info(model)
         base_starts = None
-        kt = 1.0
+        kt = info.default_kt
     else:
         info = structure_info(getattr(model, "structure", type(model).__name__))
-        base_starts = [dict(model.parameters())]
-        kt = float(model.parameters().get("torque_constant", 1.0))
+        base_starts = [info.read(model)]
+        kt = float(base_starts[0].get("torque_constant", 1.0))
     user_fixed = dict(fixed or {})
     fixed_all, note = _scale(info, user_fixed, [d.frf for d in data], float(user_fixed.get("torque_constant", kt)))
-    reasons = {n: ("fixed by the caller" if n in user_fixed else "scale (normalization)") for n in fixed_all}
+    reasons = {n: ("fixed by the caller" if n in user_fixed else "scale: held to fix the unidentifiable scale") for n in fixed_all}
     if base_starts is None:
         base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
     specs = [_resolve_effect(e) for e in effects]
@@ -468,8 +498,8 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
 
 def starts_for(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
     info = structure_info(structure)
-    if hasattr(info, "starts") and getattr(info, "starts", None):
-        return info.starts(frfs, kt)  # type: ignore[attr-defined]
+    if info.starts is not None:
+        return info.starts(frfs, kt)
     if structure == "two-inertia":
         return _start.two_inertia_starts(frfs, kt)
     if structure == "first-order":
@@ -501,6 +531,7 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
                          all_specs, fixed, reasons)
     bases = _base_starts(previous, frfs, fixed)
+    base_names = set(layout.slots[0].names)
     starts = []
     width = max(len(c) for c in per_effect)
     for b in bases:
@@ -508,7 +539,9 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
             s = {**prev_vals, **b}
             for slot, cands in zip(layout.slots[1 + n_prev:], per_effect):
                 c = cands[min(k, len(cands) - 1)]
-                s.update({slot.full(n): v for n, v in c.items()})
+                s.update({slot.full(n): v for n, v in c.items() if n in slot.names})
+                # an effect's start may also move base parameters it shares the physics with
+                s.update({n: v for n, v in c.items() if n in base_names and n not in fixed})
             starts.append(s)
     return finish(layout, data, starts, previous.scale_note, noise_tolerance)
 
@@ -537,7 +570,7 @@ def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, flo
     cov, ident, at_bound, rank = _uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]
-    h_full = [_full_response(base, linear, nonlinear, f) for f in frfs]
+    h_full = [_full_response(m, linear, f) for m, f in zip(_models(base, nonlinear, frfs), frfs)]
     lines = [line_errors(f, h, index=i) for i, (f, h) in enumerate(zip(frfs, h_full))]
     stats = error_statistics(lines, h_full, frfs, n_params=rank, noise_tolerance=noise_tolerance)
     birge = max(1.0, stats.chi2_per_line)
@@ -579,8 +612,8 @@ def _ordered_effects(layout: Layout, linear: tuple, nonlinear: tuple) -> list[An
     return [next(lin) if s.kind == "linear" else next(nl) for s in layout.slots[1:]]
 
 
-def _full_response(base: Any, linear: tuple, nonlinear: tuple, frf: FRF) -> np.ndarray:
+def _full_response(model: Any, linear: tuple, frf: FRF) -> np.ndarray:
     h = np.zeros(frf.f_hz.shape, complex)
     keep = frf.f_hz > 0
-    h[keep] = _response(base, linear, nonlinear, frf, frf.f_hz[keep])
+    h[keep] = _response(model, linear, frf, frf.f_hz[keep])
     return h

@@ -114,7 +114,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
             stopped = "within noise"
             break
         if not diag.suggestions:
-            stopped = f"no candidate effect lowers the {criterion.upper()} by {min_improvement:g} or more"
+            stopped = "no candidate effect earns its place"
             break
         if n_greedy >= max_steps:
             stopped = f"max_steps={max_steps} reached"

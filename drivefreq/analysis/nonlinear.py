@@ -1,7 +1,395 @@
-"""Nonlinear effects seen through describing functions (placeholder until the nonlinear models land)."""
+"""Nonlinear effects, seen by random-excitation FRFs at several levels.
+
+A random test at one level measures a *linear* drive: each nonlinear
+element acts as its Gaussian random-input describing function (RIDF) at the
+RMS it sees (Booton's statistical linearization; the elements and their
+RIDFs are those of :mod:`drivefreq.nonlinear`). Across levels the
+equivalent drive changes, and that change is what identifies the
+nonlinearity. The effects (their names are the CLI's):
+
+``coulomb-friction`` (:class:`CoulombFriction`, ``torque_nm``)
+    Coulomb friction ``Fc`` on the motor: ``Bm_eq = Bm + sqrt(2/π) Fc/σ_v``.
+``stiffening-spring`` (:class:`StiffeningSpring`, ``cubic_stiffness``)
+    Hardening harmonic drive ``k x + k3 x³``: ``k_eq = k + 3 k3 σ_x²``.
+``current-limit`` (:class:`CurrentLimit`, ``limit_a``)
+    Current limiter on the command: gain ``erf(limit/(σ_i √2))``.
+``backlash`` (:class:`Backlash`, ``half_width_rad``)
+    A clearance of half-width ``b`` in series with the harmonic drive's
+    stiffness (a dead-zone spring): ``k_eq = k (1 - erf(b/(σ_x √2)))``.
+
+The level of an FRF comes from its metadata (:func:`excitation_level`): the
+RMS current of the random excitation ``amplitude_pct/100 · current_limit_a``
+and its band (``f_lo_hz``, ``f_hi_hz``; default 0 Hz to the FRF's highest
+line, a flat spectrum assumed). :func:`equivalent_model` solves the
+self-consistency (σ from the equivalent drive's response, the drive from the
+RIDFs at σ) by Newton's method on ``log σ``, on ``n_points`` lines of the
+band, with the closed-form two-inertia responses; it agrees with
+:func:`drivefreq.nonlinear.equivalent.equivalent_linear` (tested) and is
+fast enough for the inner loop of a fit. Linear effects in series are left
+out of the RMS integrals (they change the RMS values little).
+"""
 
 from __future__ import annotations
 
-__all__ = ["NONLINEAR_EFFECTS"]
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar
 
-NONLINEAR_EFFECTS: dict[str, type] = {}
+import numpy as np
+
+from .. import _validate as v
+from ..errors import DataError, FitError, ParameterError
+from ..frf import FRF
+
+__all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
+           "NONLINEAR_EFFECTS", "ExcitationLevel", "excitation_level", "equivalent_model"]
+
+
+class NonlinearEffect:
+    """Common interface of the nonlinear effects (mixin)."""
+
+    name: ClassVar[str] = ""
+    explanation: ClassVar[str] = ""
+    units: ClassVar[dict[str, str]] = {}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {}
+    log_parameters: ClassVar[tuple[str, ...]] = ()
+
+    def parameters(self) -> dict[str, float]:
+        return {n: float(getattr(self, n)) for n in self.units}
+
+    def describe(self) -> str:
+        return self.name
+
+    @classmethod
+    def starts(cls, lines: Sequence[Any], frfs: Sequence[FRF], base: dict[str, float],
+               structure: str) -> list[dict[str, float]]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class CoulombFriction(NonlinearEffect):
+    """Coulomb friction on the motor (``coulomb-friction``).
+
+    Parameters
+    ----------
+    torque_nm : float
+        ``Fc``, kinetic friction torque at the motor, N·m, > 0.
+    """
+
+    torque_nm: float
+    name: ClassVar[str] = "coulomb-friction"
+    explanation: ClassVar[str] = (
+        "Dry (Coulomb) friction resists motion with a constant torque, which acts like damping that is large at "
+        "small motion and fades at large motion: the low-frequency gain rises with the excitation level.")
+    units: ClassVar[dict[str, str]] = {"torque_nm": "N·m"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"torque_nm": (1e-9, 1e6)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("torque_nm",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "torque_nm", v.positive("torque_nm", self.torque_nm, unit="N·m"))
+
+    def describe(self) -> str:
+        return f"Coulomb friction of {self.torque_nm:.3g} N·m at the motor"
+
+    @classmethod
+    def starts(cls, lines, frfs, base, structure):
+        sig = _linear_rms(base, frfs)
+        if sig is None:
+            return [{"torque_nm": 0.1 * base.get("damping_motor", 1e-3)}]
+        s_v = float(np.median(sig[:, 0]))
+        b = max(base["damping_motor"], 1e-12)
+        # half of the fitted damping is Coulomb at the median level (chosen), the rest viscous
+        fc = 0.5 * b * s_v / _SQRT_2_PI
+        return [{"torque_nm": fc, "damping_motor": 0.5 * b}, {"torque_nm": 0.2 * fc, "damping_motor": 0.9 * b},
+                {"torque_nm": 1.6 * fc, "damping_motor": 0.2 * b}]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class StiffeningSpring(NonlinearEffect):
+    """Hardening harmonic drive ``k x + k3 x³`` (``stiffening-spring``).
+
+    Parameters
+    ----------
+    cubic_stiffness : float
+        ``k3``, N·m/rad³, > 0 (motor side, like ``k``).
+    """
+
+    cubic_stiffness: float
+    name: ClassVar[str] = "stiffening-spring"
+    explanation: ClassVar[str] = (
+        "The harmonic drive stiffens as it twists further, so the torsional resonance moves up in frequency "
+        "as the excitation level rises.")
+    units: ClassVar[dict[str, str]] = {"cubic_stiffness": "N·m/rad³"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"cubic_stiffness": (1e-12, 1e12)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("cubic_stiffness",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "cubic_stiffness", v.positive("cubic_stiffness", self.cubic_stiffness,
+                                                               unit="N·m/rad³"))
+
+    def describe(self) -> str:
+        return f"stiffening spring, k3 = {self.cubic_stiffness:.3g} N·m/rad³"
+
+    @classmethod
+    def starts(cls, lines, frfs, base, structure):
+        sig = _linear_rms(base, frfs)
+        k = base.get("stiffness", 1.0)
+        if sig is None:
+            return [{"cubic_stiffness": k}]
+        s_x = float(np.median(sig[:, 1]))
+        # stiffer by 20 % (chosen) at the median level, 3 k3 σ² = 0.2 k
+        k3 = 0.2 * k / (3 * s_x**2)
+        return [{"cubic_stiffness": k3, "stiffness": 0.9 * k}, {"cubic_stiffness": 0.2 * k3},
+                {"cubic_stiffness": 3.0 * k3, "stiffness": 0.7 * k}]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class CurrentLimit(NonlinearEffect):
+    """Saturation of the current command (``current-limit``).
+
+    Parameters
+    ----------
+    limit_a : float
+        Current limit, A, > 0.
+    """
+
+    limit_a: float
+    name: ClassVar[str] = "current-limit"
+    explanation: ClassVar[str] = (
+        "The servo amplifier clips the current at its limit, so at high excitation levels part of the command "
+        "never reaches the motor: the whole response drops with level.")
+    units: ClassVar[dict[str, str]] = {"limit_a": "A"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"limit_a": (1e-6, 1e6)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("limit_a",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "limit_a", v.positive("limit_a", self.limit_a, unit="A"))
+
+    def describe(self) -> str:
+        return f"current limit at {self.limit_a:.3g} A"
+
+    @classmethod
+    def starts(cls, lines, frfs, base, structure):
+        rms = [excitation_level(f).rms_a for f in frfs if _has_level(f)]
+        top = max(rms) if rms else 1.0
+        return [{"limit_a": 2.0 * top}, {"limit_a": 1.0 * top}, {"limit_a": 4.0 * top}]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Backlash(NonlinearEffect):
+    """A clearance in series with the harmonic drive (``backlash``), a dead-zone spring.
+
+    Parameters
+    ----------
+    half_width_rad : float
+        ``b``, half the clearance, rad at the motor, > 0.
+    """
+
+    half_width_rad: float
+    name: ClassVar[str] = "backlash"
+    explanation: ClassVar[str] = (
+        "Play in the gearing lets the motor turn a little before it drives the load, which softens the "
+        "coupling most at small motion: the torsional resonance moves down as the excitation level falls.")
+    units: ClassVar[dict[str, str]] = {"half_width_rad": "rad"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"half_width_rad": (1e-12, 1e3)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("half_width_rad",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "half_width_rad", v.positive("half_width_rad", self.half_width_rad, unit="rad"))
+
+    def describe(self) -> str:
+        return f"backlash of ±{self.half_width_rad:.3g} rad at the motor"
+
+    @classmethod
+    def starts(cls, lines, frfs, base, structure):
+        sig = _linear_rms(base, frfs)
+        k = base.get("stiffness", 1.0)
+        if sig is None:
+            return [{"half_width_rad": 1e-3}]
+        s_x = float(np.min(sig[:, 1]))
+        return [{"half_width_rad": 0.3 * s_x, "stiffness": 1.3 * k}, {"half_width_rad": 0.1 * s_x},
+                {"half_width_rad": 1.0 * s_x, "stiffness": 2.0 * k}]
+
+
+#: The nonlinear effects by CLI name.
+NONLINEAR_EFFECTS: dict[str, type] = {c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)}
+
+_SQRT_2_PI = math.sqrt(2.0 / math.pi)
+
+
+# ------------------------------------------------------------------- levels
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ExcitationLevel:
+    """RMS current (A) and band (Hz) of the random excitation behind an FRF."""
+
+    rms_a: float
+    band_hz: tuple[float, float]
+
+
+def _meta(frf: FRF, *keys: str) -> str | None:
+    for k in keys:
+        if k in frf.metadata:
+            return frf.metadata[k]
+    return None
+
+
+def _has_level(frf: FRF) -> bool:
+    try:
+        excitation_level(frf)
+    except DataError:
+        return False
+    return True
+
+
+def _number(frf: FRF, key: str, raw: str) -> float:
+    try:
+        x = float(raw)
+    except ValueError:
+        raise DataError(f"FRF metadata {key}={raw!r} is not a number") from None
+    if not math.isfinite(x) or x < 0:
+        raise DataError(f"FRF metadata {key}={raw!r} must be a finite number >= 0")
+    return x
+
+
+def excitation_level(frf: FRF) -> ExcitationLevel:
+    """The random excitation's RMS current and band, from the FRF's metadata.
+
+    RMS: ``excitation_rms_a`` (A) if present, else ``amplitude_pct/100 ·
+    current_limit_a`` (the random excitation's amplitude is its RMS). Band:
+    ``f_lo_hz`` and ``f_hi_hz`` (also with the prefix ``excitation.``),
+    default 0 Hz to the FRF's highest line.
+
+    Raises
+    ------
+    DataError
+        If the level cannot be found (nonlinear effects need it).
+    """
+    raw = _meta(frf, "excitation_rms_a", "excitation.rms_a")
+    if raw is not None:
+        rms = _number(frf, "excitation_rms_a", raw)
+    else:
+        pct = frf.amplitude_pct
+        lim = _meta(frf, "current_limit_a", "excitation.current_limit_a")
+        if pct is None or lim is None:
+            raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
+                            "metadata amplitude_pct and current_limit_a (or excitation_rms_a)")
+        rms = pct / 100.0 * _number(frf, "current_limit_a", lim)
+    if not rms > 0:
+        raise DataError(f"FRF {frf.input} → {frf.output}: the excitation RMS must be > 0 A, got {rms!r}")
+    lo_raw = _meta(frf, "f_lo_hz", "excitation.f_lo_hz")
+    hi_raw = _meta(frf, "f_hi_hz", "excitation.f_hi_hz")
+    lo = 0.0 if lo_raw is None else _number(frf, "f_lo_hz", lo_raw)
+    hi = float(frf.f_hz[-1]) if hi_raw is None else _number(frf, "f_hi_hz", hi_raw)
+    if not hi > lo:
+        raise DataError(f"FRF {frf.input} → {frf.output}: excitation band f_lo_hz={lo:g} … f_hi_hz={hi:g} is empty")
+    return ExcitationLevel(rms_a=rms, band_hz=(lo, hi))
+
+
+# -------------------------------------------------------- the equivalent drive
+def _elements(base: Any, effects: Sequence[NonlinearEffect]) -> tuple[Any, Any, Any]:
+    """(motor friction, spring, limiter or None) elements of drivefreq.nonlinear."""
+    from ..nonlinear.elements import CubicSpring, Friction, PiecewiseLinearSpring, Saturation
+
+    kinds = {type(e) for e in effects}
+    if StiffeningSpring in kinds and Backlash in kinds:
+        raise ParameterError("backlash and stiffening-spring both replace the harmonic drive's spring; "
+                             "add one of them")
+    fc = sum(e.torque_nm for e in effects if isinstance(e, CoulombFriction))
+    friction = Friction(viscous_damping=base.damping_motor, coulomb_torque=fc)
+    k3 = sum(e.cubic_stiffness for e in effects if isinstance(e, StiffeningSpring))
+    gaps = [e.half_width_rad for e in effects if isinstance(e, Backlash)]
+    if gaps:
+        spring = PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=base.stiffness,
+                                       breakpoint_twist=sum(gaps))
+    else:
+        spring = CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=k3)
+    limits = [e.limit_a for e in effects if isinstance(e, CurrentLimit)]
+    limiter = Saturation(limit=min(limits)) if limits else None
+    return friction, spring, limiter
+
+
+def _rms(base: Any, bm: np.ndarray, k: np.ndarray, kt: np.ndarray, s: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """RMS of motor velocity and twist, shape (levels, 2), for per-level Bm, k, Kt (closed form of eq. 2)."""
+    jm, jl, bl, c = base.inertia_motor, base.inertia_load, base.damping_load, base.shaft_damping
+    bm, k, kt = bm[:, None], k[:, None], kt[:, None]
+    d = jm * jl * s**3 + (jm * (bl + c) + jl * (bm + c)) * s**2 + (k * (jm + jl) + bm * bl + c * (bm + bl)) * s \
+        + k * (bm + bl)
+    wm = kt * (jl * s**2 + (bl + c) * s + k) / d
+    tw = kt * (jl * s + bl) / d
+    return np.stack([np.sqrt(np.sum(np.abs(wm) ** 2, axis=1)), np.sqrt(np.sum(np.abs(tw) ** 2, axis=1))],
+                    axis=1) * scale[:, None]
+
+
+def equivalent_models(base: Any, effects: Sequence[NonlinearEffect], levels: Sequence[ExcitationLevel], *,
+                      n_points: int = 64, tol: float = 1e-9, max_iter: int = 50) -> tuple[list[Any], np.ndarray]:
+    """RIDF-equivalent two-inertia drives at several levels, and the RMS values (motor velocity, twist).
+
+    Raises
+    ------
+    FitError
+        If the self-consistency does not converge.
+    """
+    friction, spring, limiter = _elements(base, effects)
+    n_lv = len(levels)
+    rms_i = np.array([lv.rms_a for lv in levels])
+    gain = np.ones(n_lv) if limiter is None else np.asarray(limiter.ridf(rms_i), float)
+    kt = base.torque_constant * gain
+    mids = np.array([lv.band_hz[0] + (np.arange(n_points) + 0.5) * (lv.band_hz[1] - lv.band_hz[0]) / n_points
+                     for lv in levels])
+    s = 2j * np.pi * mids
+    # ∫|H|² S df with S = rms²/(hi - lo) flat: the midpoint sum times rms²/n_points
+    scale = rms_i / math.sqrt(n_points)
+
+    def gains(sig: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        with np.errstate(divide="ignore", over="ignore"):
+            return (np.minimum(np.asarray(friction.ridf(sig[:, 0]), float), 1e300),
+                    np.asarray(spring.ridf(sig[:, 1]), float))
+
+    def g(y: np.ndarray) -> np.ndarray:
+        bm, k = gains(np.exp(y))
+        return np.log(_rms(base, bm, np.maximum(k, 1e-300), kt, s, scale)) - y
+
+    y = np.log(_rms(base, np.full(n_lv, max(base.damping_motor, 1e-300)), np.full(n_lv, base.stiffness), kt, s,
+                    scale))
+    for _ in range(max_iter):
+        r = g(y)
+        if np.max(np.abs(r)) < tol:
+            break
+        h = 1e-6
+        jac = np.empty((n_lv, 2, 2))
+        for j in range(2):
+            yp = y.copy()
+            yp[:, j] += h
+            jac[:, :, j] = (g(yp) - r) / h
+        step = np.linalg.solve(jac, -r[:, :, None])[:, :, 0]
+        y = y + np.clip(step, -2.0, 2.0)
+    else:
+        raise FitError(f"the random-input describing-function equivalent did not converge in {max_iter} "
+                       "iterations")
+    sig = np.exp(y)
+    bm, k = gains(sig)
+    models = [replace(base, damping_motor=float(bm[i]), stiffness=float(k[i]), torque_constant=float(kt[i]))
+              for i in range(n_lv)]
+    return models, sig
+
+
+def equivalent_model(base: Any, effects: Sequence[NonlinearEffect], level: ExcitationLevel, *,
+                     n_points: int = 64) -> Any:
+    """The RIDF-equivalent two-inertia drive at one excitation level (see :func:`equivalent_models`)."""
+    if getattr(base, "structure", "") != "two-inertia":
+        raise ParameterError(f"nonlinear effects need the two-inertia model, not {getattr(base, 'structure', base)!r}")
+    return equivalent_models(base, effects, [level], n_points=n_points)[0][0]
+
+
+def _linear_rms(base: dict[str, float], frfs: Sequence[FRF]) -> np.ndarray | None:
+    """RMS (motor velocity, twist) of the linear base drive at the levels of the FRFs, or None."""
+    from ..models.two_inertia import TwoInertiaDrive
+
+    levels = [excitation_level(f) for f in frfs if f.input == "current" and _has_level(f)]
+    if not levels or "stiffness" not in base:
+        return None
+    drive = TwoInertiaDrive(**{k: base[k] for k in ("inertia_motor", "inertia_load", "damping_motor",
+                                                    "damping_load", "stiffness", "shaft_damping",
+                                                    "torque_constant", "gear_ratio")})
+    return equivalent_models(drive, (), levels)[1]
