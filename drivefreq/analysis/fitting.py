@@ -292,7 +292,7 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
         r = residual(layout, data, vals)
         ranked.append((float(r @ r), vals))
     ranked.sort(key=lambda cv: cv[0])
-    short = [_lsq(layout, data, vals, max_nfev=15 * (p + 1)) for _, vals in ranked[:screen]]
+    short = [_lsq(layout, data, vals, max_nfev=8 * (p + 1)) for _, vals in ranked[:screen]]
     short.sort(key=lambda cv: cv[0])
     best = [_lsq(layout, data, vals, max_nfev=200 * (p + 1)) for _, vals in short[:keep]]
     cost, vals = min(best, key=lambda cv: cv[0])
@@ -518,6 +518,12 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
         data = prepare(previous.frfs)
     if fixed is None:
         fixed, reasons = previous.layout.fixed_values()
+    if any(kind == "nonlinear" for _, _, kind in specs):
+        from .nonlinear import excitation_level
+
+        for d in data:
+            if d.frf.input == "current":
+                excitation_level(d.frf)  # a nonlinear effect needs every level: DataError now, not mid-fit
     prev_vals = previous.values()
     lines = previous.statistics.lines
     frfs = [d.frf for d in data]
@@ -543,7 +549,8 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
                 # an effect's start may also move base parameters it shares the physics with
                 s.update({n: v for n, v in c.items() if n in base_names and n not in fixed})
             starts.append(s)
-    return finish(layout, data, starts, previous.scale_note, noise_tolerance)
+    # the starts sit next to a fitted model: three short fits and one polish suffice
+    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=3, keep=1)
 
 
 def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, float]) -> list[dict[str, float]]:
@@ -564,9 +571,9 @@ def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, floa
 
 
 def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
-           noise_tolerance: float) -> FitResult:
+           noise_tolerance: float, *, screen: int = 4, keep: int = 2) -> FitResult:
     """Optimize from the starts and assemble the :class:`FitResult`."""
-    values, n_starts = optimize(layout, data, starts)
+    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep)
     cov, ident, at_bound, rank = _uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]

@@ -1,0 +1,138 @@
+"""Nonlinear effects through random-input describing functions: the equivalent drive, levels, diagnosis.
+
+Oracles: the nonlinear package's own ``equivalent_linear`` (an independent
+implementation of the same statistical linearization), closed forms of the
+RIDFs, and synthetic FRFs at several levels made from the exact RIDF
+equivalent of a known truth plus circular Gaussian noise of known std.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from drivefreq import AXES, FRF, DataError, ParameterError
+from drivefreq.analysis import diagnose, fit
+from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
+                                          equivalent_model, equivalent_models, excitation_level)
+from drivefreq.nonlinear.drive import NonlinearDrive
+from drivefreq.nonlinear.elements import CubicSpring, Friction, Saturation
+from drivefreq.nonlinear.equivalent import equivalent_linear
+
+BASE = AXES["base"].model
+LIMIT = AXES["base"].current_limit_a
+F = np.linspace(0.5, 50.0, 100)
+BAND = (0.0, 50.0)
+
+
+def level(pct):
+    return ExcitationLevel(rms_a=pct / 100 * LIMIT, band_hz=BAND)
+
+
+def meta(pct):
+    return {"amplitude_pct": repr(pct), "current_limit_a": repr(LIMIT), "f_lo_hz": "0", "f_hi_hz": "50"}
+
+
+def synth_levels(base, effects, pcts=(5.0, 10.0, 20.0), rel=0.02, seed=0):
+    rng = np.random.default_rng(seed)
+    models, _ = equivalent_models(base, effects, [level(p) for p in pcts])
+    out = []
+    for p, m in zip(pcts, models):
+        h = m.frequency_response(F, output="motor-velocity").h
+        std = rel * np.abs(h)
+        e = (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)) / np.sqrt(2)
+        out.append(FRF(f_hz=F, h=h + std * e, std=std, metadata=meta(p)))
+    return out
+
+
+def test_the_equivalent_drive_matches_the_nonlinear_packages_statistical_linearization():
+    base = dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor)
+    effects = (CoulombFriction(torque_nm=0.12), StiffeningSpring(cubic_stiffness=0.8), CurrentLimit(limit_a=6.0))
+    drive = NonlinearDrive(inertia_motor=base.inertia_motor, inertia_load=base.inertia_load,
+                           torque_constant=base.torque_constant,
+                           spring=CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=0.8),
+                           shaft_damping=base.shaft_damping,
+                           friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=0.12),
+                           limiter=Saturation(limit=6.0))
+    for pct in (2.0, 10.0, 40.0):
+        ours = equivalent_model(base, effects, level(pct), n_points=400)
+        theirs = equivalent_linear(drive, pct / 100 * LIMIT, band_hz=BAND, n_points=400, tol=1e-12).model
+        # same midpoint rule on the same lines: agreement to the solvers' tolerance
+        for name in ("damping_motor", "stiffness", "torque_constant"):
+            assert getattr(ours, name) == pytest.approx(getattr(theirs, name), rel=1e-7), (pct, name)
+
+
+def test_each_effect_moves_its_equivalent_parameter_the_way_its_ridf_says():
+    lo, hi = level(5.0), level(40.0)
+    eq = [equivalent_model(BASE, (CoulombFriction(torque_nm=0.1),), lv) for lv in (lo, hi)]
+    assert eq[0].damping_motor > eq[1].damping_motor > BASE.damping_motor      # Fc·sqrt(2/π)/σ falls with level
+    eq = [equivalent_model(BASE, (StiffeningSpring(cubic_stiffness=2.0),), lv) for lv in (lo, hi)]
+    assert BASE.stiffness < eq[0].stiffness < eq[1].stiffness                  # k + 3 k3 σ² rises
+    eq = [equivalent_model(BASE, (Backlash(half_width_rad=0.02),), lv) for lv in (lo, hi)]
+    assert eq[0].stiffness < eq[1].stiffness < BASE.stiffness                  # the gap softens small motion
+    # the limiter's RIDF has a closed form at the command's (known) RMS: erf(limit/(σ√2))
+    from scipy.special import erf
+
+    eq = equivalent_model(BASE, (CurrentLimit(limit_a=3.0),), hi)
+    assert eq.torque_constant == pytest.approx(BASE.torque_constant * erf(3.0 / (4.0 * np.sqrt(2))), rel=1e-12)
+
+
+def test_the_level_comes_from_the_metadata():
+    frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=meta(20.0))
+    lv = excitation_level(frf)
+    assert lv.rms_a == pytest.approx(2.0) and lv.band_hz == (0.0, 50.0)
+    lv = excitation_level(frf.replace(metadata={"excitation_rms_a": "0.7"}))
+    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line
+    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
+        excitation_level(frf.replace(metadata={"amplitude_pct": "20"}))
+    with pytest.raises(DataError, match=r"current_limit_a='ten' is not a number"):
+        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "ten"}))
+    with pytest.raises(DataError, match=r"current_limit_a='-1' must be a finite number >= 0"):
+        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "-1"}))
+    with pytest.raises(DataError, match=r"the excitation RMS must be > 0 A"):
+        excitation_level(frf.replace(metadata={"excitation_rms_a": "0"}))
+    with pytest.raises(DataError, match=r"excitation band f_lo_hz=60 … f_hi_hz=50 is empty"):
+        excitation_level(frf.replace(metadata={**meta(20.0), "f_lo_hz": "60"}))
+
+
+def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia():
+    with pytest.raises(ParameterError, match=r"backlash and stiffening-spring both replace"):
+        equivalent_model(BASE, (Backlash(half_width_rad=0.01), StiffeningSpring(cubic_stiffness=1.0)), level(10))
+    from drivefreq.models import base_four_dof
+
+    with pytest.raises(ParameterError, match=r"nonlinear effects need the two-inertia model, not 'four-dof'"):
+        equivalent_model(base_four_dof(), (CoulombFriction(torque_nm=0.1),), level(10))
+
+
+CASES = [
+    ("coulomb-friction", dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor),
+     CoulombFriction(torque_nm=0.1), "torque_nm"),
+    ("stiffening-spring", BASE, StiffeningSpring(cubic_stiffness=2.0), "cubic_stiffness"),
+    ("current-limit", BASE, CurrentLimit(limit_a=3.0), "limit_a"),
+    ("backlash", dataclasses.replace(BASE, stiffness=1.5 * BASE.stiffness), Backlash(half_width_rad=0.03),
+     "half_width_rad"),
+]
+
+
+@pytest.mark.parametrize("name,truth,effect,param", CASES, ids=[c[0] for c in CASES])
+def test_a_hidden_nonlinearity_is_found_from_three_levels(name, truth, effect, param):
+    pcts = (5.0, 10.0, 20.0) if name != "current-limit" else (10.0, 20.0, 40.0)
+    d = diagnose(synth_levels(truth, (effect,), pcts=pcts, seed=3), "two-inertia",
+                 fixed={"torque_constant": BASE.torque_constant})
+    assert any("excitation level" in b.signature for b in d.bands)
+    top = d.suggestions[0]
+    assert top.effect == name
+    # exact RIDF data: the parameter comes back within a few percent (30 % is the issue's bar for dampings)
+    assert top.parameters[param] == pytest.approx(getattr(effect, param), rel=0.05)
+    assert top.chi2_after < 1.5 and top.chi2_before >= 3 * top.chi2_after
+
+
+def test_nonlinear_candidates_need_known_levels():
+    frfs = synth_levels(BASE, (CoulombFriction(torque_nm=0.1),), seed=4)
+    bare = [f.replace(metadata={"amplitude_pct": f.metadata["amplitude_pct"]}) for f in frfs]
+    d = diagnose(bare, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
+    assert all(c.effect not in ("coulomb-friction", "stiffening-spring", "current-limit", "backlash")
+               for c in d.candidates)
+    assert any("without current_limit_a" in n for n in d.notes)
+    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
+        fit(bare, "two-inertia", effects=["coulomb-friction"])
