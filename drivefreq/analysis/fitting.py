@@ -275,7 +275,7 @@ def _lsq(layout: Layout, data: Sequence[_Data], values: dict[str, float], max_nf
 
 
 def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], *,
-             screen: int = 4, keep: int = 2) -> tuple[dict[str, float], int]:
+             screen: int = 4, keep: int = 2, polish: int = 200) -> tuple[dict[str, float], int]:
     """Fit from several starts; returns (best values, number of starts).
 
     The starts are ranked by their initial cost; the ``screen`` best get a
@@ -294,7 +294,7 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
     ranked.sort(key=lambda cv: cv[0])
     short = [_lsq(layout, data, vals, max_nfev=8 * (p + 1)) for _, vals in ranked[:screen]]
     short.sort(key=lambda cv: cv[0])
-    best = [_lsq(layout, data, vals, max_nfev=200 * (p + 1)) for _, vals in short[:keep]]
+    best = [_lsq(layout, data, vals, max_nfev=polish * (p + 1)) for _, vals in short[:keep]]
     cost, vals = min(best, key=lambda cv: cv[0])
     if not math.isfinite(cost) or not _evaluable(layout, data, vals):
         raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
@@ -549,8 +549,8 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
                 # an effect's start may also move base parameters it shares the physics with
                 s.update({n: v for n, v in c.items() if n in base_names and n not in fixed})
             starts.append(s)
-    # the starts sit next to a fitted model: three short fits and one polish suffice
-    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=3, keep=1)
+    # the starts sit next to a fitted model: one polish, of bounded length, suffices
+    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=4, keep=1, polish=60)
 
 
 def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, float]) -> list[dict[str, float]]:
@@ -571,9 +571,9 @@ def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, floa
 
 
 def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
-           noise_tolerance: float, *, screen: int = 4, keep: int = 2) -> FitResult:
+           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200) -> FitResult:
     """Optimize from the starts and assemble the :class:`FitResult`."""
-    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep)
+    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish)
     cov, ident, at_bound, rank = _uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]
