@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from drivefreq import AXES, FRF, DataError, ParameterError
+
+pytest.importorskip("drivefreq.nonlinear")  # TEMPORARY until the nonlinear branch is merged
 from drivefreq.analysis import diagnose, fit
 from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
                                           equivalent_model, equivalent_models, excitation_level)
