@@ -396,7 +396,7 @@ def _print_comparison(doc: dict[str, Any]) -> None:
 def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ...], fix: tuple[str, ...],
                 refine: bool, as_json: bool, out: Path | None) -> None:
     """Compare a model with measured FRFs: fit, where it fails, what is missing."""
-    from .analysis.compare import compare
+    from .analysis.comparison import compare
 
     writer = _report_writer() if out is not None else None
     frfs = _read_frf_files(frf_files)
