@@ -106,10 +106,9 @@ def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia(
         equivalent_model(base_four_dof(), (CoulombFriction(torque_nm=0.1),), level(10))
 
 
+# Coulomb friction and the stiffening spring are also tested on rig-made data (test_analysis_rig.py);
+# the current limit and backlash here, on exact RIDF data.
 CASES = [
-    ("coulomb-friction", dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor),
-     CoulombFriction(torque_nm=0.1), "torque_nm"),
-    ("stiffening-spring", BASE, StiffeningSpring(cubic_stiffness=2.0), "cubic_stiffness"),
     ("current-limit", BASE, CurrentLimit(limit_a=3.0), "limit_a"),
     ("backlash", dataclasses.replace(BASE, stiffness=1.5 * BASE.stiffness), Backlash(half_width_rad=0.03),
      "half_width_rad"),
