@@ -307,7 +307,7 @@ def model_cmd(axis_name: str, model_name: str | None, as_json: bool, axes_file: 
 # ------------------------------------------------------------------ compare
 def _read_frf_files(paths: tuple[Path, ...]) -> list[Any]:
     """Read FRF CSV files with the measurement reader (DataError names file and line)."""
-    from .measure import read_frf
+    from .measure.frf_io import read_frf
 
     frfs = []
     for path in paths:

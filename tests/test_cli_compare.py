@@ -1,0 +1,120 @@
+"""`drivefreq compare`: the JSON schema of the issue, --add, --ladder, --fix, --out, exit codes."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drivefreq import AXES, FRF
+from drivefreq.cli import main
+from drivefreq.measure.frf_io import write_frf
+from drivefreq.models.effects import TimeDelay, WithEffects
+
+BASE = AXES["base"].model
+F = np.linspace(0.5, 50.0, 200)
+
+
+def frf_file(tmp_path, name, effects=(), seed=0, output="motor-velocity"):
+    rng = np.random.default_rng(seed)
+    h = WithEffects(model=BASE, effects=tuple(effects)).frequency_response(F, output=output).h
+    std = 0.03 * np.abs(h)
+    e = (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)) / np.sqrt(2)
+    return str(write_frf(FRF(f_hz=F, h=h + std * e, std=std, output=output), tmp_path / name))
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_compare_json_has_the_schema_of_the_issue(tmp_path, capsys):
+    path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)])
+    code, out, err = run(capsys, "compare", path, "--model", "two-inertia", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert {"model", "parameters", "error", "failing_bands", "suggestions", "ladder"} <= set(doc)
+    assert doc["model"] == "two-inertia"
+    for p in doc["parameters"].values():
+        assert {"value", "std"} <= set(p)
+    assert {"chi2_per_line", "rms_db", "rms_deg", "within_noise"} <= set(doc["error"])
+    assert doc["error"]["within_noise"] is False
+    assert doc["failing_bands"] and all({"f_lo_hz", "f_hi_hz", "signature"} <= set(b) for b in doc["failing_bands"])
+    top = doc["suggestions"][0]
+    assert top["effect"] == "time-delay" and set(top["parameters"]) == {"delay_s"}
+    assert top["parameters"]["delay_s"] == pytest.approx(2e-3, rel=0.1)
+    assert {"chi2_per_line", "rms_db"} <= set(top["error_after"]) and top["explanation"]
+    assert [s["model"] for s in doc["ladder"]] == ["two-inertia"]
+    assert {"model", "chi2_per_line", "rms_db"} <= set(doc["ladder"][0])
+    assert doc["parameters"]["torque_constant"]["std"] is None and "normalization" in doc["scale"]
+
+
+def test_compare_add_and_fix_give_the_refined_model(tmp_path, capsys):
+    path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=1)
+    code, out, err = run(capsys, "compare", path, "--add", "time-delay:delay_s=0.001",
+                         "--fix", f"torque_constant={BASE.torque_constant}", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["model"] == "two-inertia+time-delay"
+    assert doc["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(2e-3, rel=0.1)
+    assert doc["parameters"]["stiffness"]["value"] == pytest.approx(BASE.stiffness, rel=0.05)
+    assert doc["error"]["within_noise"] is True and doc["suggestions"] == []
+    assert [s["model"] for s in doc["ladder"]] == ["two-inertia", "two-inertia+time-delay"]
+    assert doc["ladder"][1]["chi2_per_line"] < doc["ladder"][0]["chi2_per_line"] / 3
+
+
+def test_compare_ladder_refines_until_within_noise_and_prints_text(tmp_path, capsys):
+    path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=2)
+    code, out, err = run(capsys, "compare", path, "--ladder")
+    assert code == 0, err
+    assert "model two-inertia+time-delay: χ² per line" in out and "within noise" in out
+    assert "ladder:" in out and "time delay" not in err
+
+
+def test_compare_of_joint_motor_and_load_files(tmp_path, capsys):
+    a = frf_file(tmp_path, "m.csv", seed=3)
+    b = frf_file(tmp_path, "l.csv", seed=4, output="load-velocity")
+    code, out, err = run(capsys, "compare", a, b, "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert [f["output"] for f in doc["frfs"]] == ["motor-velocity", "load-velocity"]
+    assert doc["error"]["within_noise"] and doc["suggestions"] == []
+
+
+def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, capsys):
+    good = frf_file(tmp_path, "good.csv")
+    with open(good, encoding="utf-8") as fh:
+        lines = fh.read().splitlines()
+    bad = tmp_path / "bad.csv"
+    lines[6] = "1.0,abc,0.5,0.1"
+    bad.write_text("\n".join(lines) + "\n")
+    code, out, err = run(capsys, "compare", str(bad))
+    assert code == 2 and out == ""
+    assert "bad.csv" in err and "line 7" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--add", "gremlin"], "effect 'gremlin' is not known"),
+    (["--add", "time-delay:delay_s=soon"], "delay_s='soon' is not a number"),
+    (["--fix", "torque_constant"], "must be NAME=VALUE"),
+    (["--fix", "torque_constant=big"], "'big' is not a number"),
+    (["--fix", "stifness=2"], "fixed parameter 'stifness' is not a parameter"),
+    (["--model", "three-inertia"], "Invalid value for '--model'"),
+])
+def test_bad_options_exit_2_with_one_line(tmp_path, capsys, args, message):
+    path = frf_file(tmp_path, "a.csv")
+    code, out, err = run(capsys, "compare", path, *args)
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_out_without_the_report_module_fails_with_one_line(tmp_path, capsys, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "drivefreq.report" else real(name, *a))
+    path = frf_file(tmp_path, "a.csv")
+    code, out, err = run(capsys, "compare", path, "--out", str(tmp_path / "report.html"))
+    assert code == 1 and out == ""
+    assert "the HTML report is not available" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "report.html").exists()
