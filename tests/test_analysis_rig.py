@@ -18,7 +18,6 @@ resolve the lightly damped hidden mode (half-power width 1.1 Hz).
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from drivefreq import AXES

@@ -17,7 +17,7 @@
   :mod:`~drivefreq.analysis.nonlinear`.
 """
 
-from . import structures as _structures  # registers four-dof and sway-yaw
+from . import structures as _structures  # noqa: F401  (registers four-dof and sway-yaw)
 from .bands import FailingBand, failing_bands
 from .comparison import Comparison, compare
 from .diagnosis import Diagnosis, Suggestion, diagnose, diagnose_fit

@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..models.effects import LINEAR_EFFECTS, Effect
+from ..models.effects import Effect
 from ..models.first_order import FirstOrderAxis
 from ..models.two_inertia import TwoInertiaDrive
 
@@ -168,12 +168,6 @@ class Layout:
         keep = {n: r for n, r in self.fixed_reason.items() if r.startswith(("fixed", "scale"))}
         return {n: self.values[n] for n in keep}, keep
 
-    def with_values(self, values: dict[str, float]) -> Layout:
-        """Same layout, other start values (bounds unchanged)."""
-        new = dict(self.values)
-        new.update({k: float(v) for k, v in values.items() if k in new})
-        return dataclasses.replace(self, values=new)
-
     # ------------------------------------------------------------- build
     def unit(self, full: str) -> str:
         for s in self.slots:
@@ -291,5 +285,24 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
                   log=log, lo=lo, hi=hi, typ=typ)
 
 
-def linear_effect_class(name: str) -> type | None:
-    return LINEAR_EFFECTS.get(name)
+def resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
+    """(class, given start values, kind) of an effect given as an object, class or spec string."""
+    from ..models.effects import LINEAR_EFFECTS, split_effect_spec
+    from .nonlinear import NONLINEAR_EFFECTS
+
+    if isinstance(item, str):
+        name, given = split_effect_spec(item)
+        cls = LINEAR_EFFECTS.get(name) or NONLINEAR_EFFECTS.get(name)
+        if cls is None:
+            known = ", ".join([*LINEAR_EFFECTS, *NONLINEAR_EFFECTS])
+            raise ParameterError(f"effect {name!r} is not known; use one of {known}")
+        allowed = [f for f in cls.units]
+        for key in given:
+            if key not in allowed:
+                raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
+    elif isinstance(item, type):
+        cls, given = item, {}
+    else:
+        cls, given = type(item), dict(item.parameters())
+    kind = "linear" if issubclass(cls, Effect) else "nonlinear"
+    return cls, given, kind

@@ -32,7 +32,8 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
 from .bands import FailingBand, failing_bands
-from .fitting import FitResult, _resolve_effect, fit, refit
+from ._params import resolve_effect
+from .fitting import FitResult, fit, refit
 from .nonlinear import NONLINEAR_EFFECTS, _has_level, excitation_level
 from .stats import NOISE_TOLERANCE
 
@@ -237,7 +238,7 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     tried = []
     for name in names:
-        spec = _resolve_effect(name)
+        spec = resolve_effect(name)
         tried.append(_suggestion(result, refit(result, [spec], noise_tolerance=noise_tolerance), criterion,
                                  min_improvement))
     tried.sort(key=lambda s: s.delta_criterion)

@@ -43,18 +43,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FitError, ParameterError
+from ..errors import ParameterError
 from ..frf import FRF
-from ..lti import ss_response
-from ..models._base import LinearModel
 from ..models.effects import Effect, WithEffects
 from . import start as _start
-from ._params import Layout, make_layout, structure_info
-from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors, usable_lines
+from ._engine import _Data, _full_response, _models, _response, _uncertainties, optimize, prepare
+from ._params import Layout, make_layout, resolve_effect, structure_info
+from .start import effect_starts
+from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors
 
 __all__ = ["ParameterEstimate", "FitResult", "fit", "predict"]
 
-_NULL_RTOL = 1e-6
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -158,44 +157,6 @@ class FitResult:
                        tuple(e for e in self.effects if not isinstance(e, Effect)), frf)
 
 
-def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
-    """``model.frequency_response(f, output=, input=).h`` without building an FRF (hot loop of the fit).
-
-    Models with closed-form transfer functions are evaluated as polynomials,
-    the others through their state-space matrices.
-    """
-    if type(model)._rational_native is not LinearModel._rational_native:
-        return model.rational(output, input).response(f)
-    i, j, n = model._channel(output, input)
-    s = 2j * np.pi * f
-    return ss_response(*model.matrices, s)[i, j, :] * s**n
-
-
-def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
-    """The model each FRF sees: the base, or its RIDF equivalent at the FRF's level (one batch)."""
-    if not nonlinear:
-        return [base] * len(frfs)
-    from .nonlinear import equivalent_models, excitation_level
-
-    idx = [i for i, f in enumerate(frfs) if f.input == "current"]
-    out = [base] * len(frfs)
-    if idx:
-        if getattr(base, "structure", "") != "two-inertia":
-            raise ParameterError(f"nonlinear effects need the two-inertia model, not {base.structure!r}")
-        models, _ = equivalent_models(base, nonlinear, [excitation_level(frfs[i]) for i in idx])
-        for i, m in zip(idx, models):
-            out[i] = m
-    return out
-
-
-def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
-    h = channel_response(model, f, frf.output, frf.input)
-    if frf.input == "current":
-        for e in linear:
-            h = h * e.factor(f)
-    return h
-
-
 def predict(base: Any, linear: tuple = (), nonlinear: tuple = (), frf: FRF | None = None) -> FRF:
     """Response of a base model with effects at the lines, quantities and level of ``frf``."""
     if frf is None:
@@ -207,211 +168,7 @@ def predict(base: Any, linear: tuple = (), nonlinear: tuple = (), frf: FRF | Non
                metadata={**frf.metadata, "source": "model"})
 
 
-# ----------------------------------------------------------------- the data
-@dataclass(frozen=True, kw_only=True, eq=False)
-class _Data:
-    frf: FRF
-    index: int
-    f: np.ndarray
-    h: np.ndarray
-    sigma_log: np.ndarray
-
-
-def prepare(frfs: Sequence[FRF]) -> list[_Data]:
-    if isinstance(frfs, FRF):
-        frfs = [frfs]
-    frfs = list(frfs)
-    if not frfs:
-        raise ParameterError("frfs must contain at least one FRF")
-    out = []
-    for i, frf in enumerate(frfs):
-        if not isinstance(frf, FRF):
-            raise ParameterError(f"frfs[{i}] must be an FRF, got {type(frf).__name__}")
-        mask, std = usable_lines(frf, i)
-        mask = mask & (frf.f_hz > 0)
-        h = frf.h[mask]
-        out.append(_Data(frf=frf, index=i, f=frf.f_hz[mask], h=h, sigma_log=std[mask] / np.abs(h)))
-    return out
-
-
-_BAD = 1e6  # residual put on every line where the model cannot be evaluated (far above any real misfit)
-
-
-def residual(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> np.ndarray:
-    """Unit-variance real residuals ``√2 [Re, Im] log(h_m/ĥ) / σ_log`` of all FRFs."""
-    parts = []
-    try:
-        base, linear, nonlinear = layout.build(values)
-        models = _models(base, nonlinear, [d.frf for d in data])
-        for d, m in zip(data, models):
-            hm = _response(m, linear, d.frf, d.f)
-            with np.errstate(all="ignore"):
-                lr = np.log(hm / d.h) * (math.sqrt(2.0) / d.sigma_log)
-            parts += [lr.real, lr.imag]
-    except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
-        return np.full(2 * sum(d.f.size for d in data), _BAD)
-    r = np.concatenate(parts)
-    r[~np.isfinite(r)] = _BAD
-    return r
-
-
-# ------------------------------------------------------------------ optimizer
-def _lsq(layout: Layout, data: Sequence[_Data], values: dict[str, float], max_nfev: int) -> tuple[float, dict]:
-    from scipy.optimize import least_squares
-
-    lo, hi = layout.bounds_internal()
-    u0 = np.clip(layout.to_internal(values), lo, hi)
-    if not layout.free:
-        r = residual(layout, data, values)
-        return float(r @ r), dict(values)
-    u0 = np.minimum(np.maximum(u0, lo), hi)
-
-    def fun(u: np.ndarray) -> np.ndarray:
-        return residual(layout, data, layout.from_internal(u))
-
-    res = least_squares(fun, u0, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=max_nfev,
-                        ftol=1e-8, xtol=1e-8, gtol=1e-8)
-    return float(2.0 * res.cost), layout.from_internal(res.x)
-
-
-def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], *,
-             screen: int = 4, keep: int = 2, polish: int = 200) -> tuple[dict[str, float], int]:
-    """Fit from several starts; returns (best values, number of starts).
-
-    The starts are ranked by their initial cost; the ``screen`` best get a
-    short fit, and the ``keep`` best of those are polished to convergence.
-    """
-    if not starts:
-        raise FitError("no start values to fit from")
-    p = len(layout.free)
-    ranked = []
-    for s in starts:
-        vals = dict(layout.values)
-        vals.update({k: v for k, v in s.items() if k in vals})
-        vals = layout.from_internal(layout.to_internal(vals))  # clipped into the bounds
-        r = residual(layout, data, vals)
-        ranked.append((float(r @ r), vals))
-    ranked.sort(key=lambda cv: cv[0])
-    short = [_lsq(layout, data, vals, max_nfev=8 * (p + 1)) for _, vals in ranked[:screen]]
-    short.sort(key=lambda cv: cv[0])
-    best = [_lsq(layout, data, vals, max_nfev=polish * (p + 1)) for _, vals in short[:keep]]
-    cost, vals = min(best, key=lambda cv: cv[0])
-    if not math.isfinite(cost) or not _evaluable(layout, data, vals):
-        raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
-                       "no start led to parameters where the model can be evaluated")
-    return vals, len(starts)
-
-
-def _evaluable(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> bool:
-    """True if the model builds and gives a finite, nonzero response at every line."""
-    try:
-        base, linear, nonlinear = layout.build(values)
-        for d, m in zip(data, _models(base, nonlinear, [d.frf for d in data])):
-            hm = _response(m, linear, d.frf, d.f)
-            if not np.all(np.isfinite(hm)) or np.any(hm == 0):
-                return False
-    except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
-        return False
-    return True
-
-
-def _jacobian(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Central-difference Jacobian in internal coordinates (one-sided next to a bound); and at-bound flags."""
-    u = layout.to_internal(values)
-    lo, hi = layout.bounds_internal()
-    cols = []
-    at_bound = np.zeros(u.size, bool)
-    for i, name in enumerate(layout.free):
-        scale = 1.0 if layout.log[name] else max(abs(u[i]), layout.typ.get(name, 1.0))
-        step = 1e-5 * scale
-        at_bound[i] = (u[i] - lo[i] <= 1e-7 * scale) or (hi[i] - u[i] <= 1e-7 * scale)
-        up, dn = u.copy(), u.copy()
-        up[i] = min(u[i] + step, hi[i])
-        dn[i] = max(u[i] - step, lo[i])
-        r_up = residual(layout, data, layout.from_internal(up))
-        r_dn = residual(layout, data, layout.from_internal(dn))
-        cols.append((r_up - r_dn) / max(up[i] - dn[i], 1e-300))
-    return np.column_stack(cols) if cols else np.zeros((0, 0)), at_bound
-
-
-def _uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float]
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """(covariance in internal coordinates, identifiable mask, at-bound mask, rank)."""
-    p = len(layout.free)
-    if p == 0:
-        return np.zeros((0, 0)), np.zeros(0, bool), np.zeros(0, bool), 0
-    jac, at_bound = _jacobian(layout, data, values)
-    free_cols = ~at_bound
-    ident = np.zeros(p, bool)
-    cov = np.full((p, p), np.nan)
-    if not np.any(free_cols):
-        return cov, ident, at_bound, 0
-    j = jac[:, free_cols]
-    _, s, vt = np.linalg.svd(j, full_matrices=False)
-    keep = s > _NULL_RTOL * s[0] if s.size and s[0] > 0 else np.zeros(s.size, bool)
-    rank = int(keep.sum())
-    v_keep, v_null = vt[keep].T, vt[~keep].T
-    c = (v_keep / s[keep] ** 2) @ v_keep.T
-    ok = np.ones(j.shape[1], bool)
-    if v_null.size:
-        ok &= np.max(np.abs(v_null), axis=1) < 1e-2
-    idx = np.flatnonzero(free_cols)
-    ident[idx[ok]] = True
-    sub = np.ix_(idx, idx)
-    cov[sub] = c
-    return cov, ident, at_bound, rank
-
-
 # ------------------------------------------------------------------ front end
-def _resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
-    """(class, given start values, kind) of an effect given as an object, class or spec string."""
-    from .nonlinear import NONLINEAR_EFFECTS
-    from ..models.effects import LINEAR_EFFECTS, split_effect_spec
-
-    if isinstance(item, str):
-        name, given = split_effect_spec(item)
-        cls = LINEAR_EFFECTS.get(name) or NONLINEAR_EFFECTS.get(name)
-        if cls is None:
-            known = ", ".join([*LINEAR_EFFECTS, *NONLINEAR_EFFECTS])
-            raise ParameterError(f"effect {name!r} is not known; use one of {known}")
-        allowed = [f for f in cls.units]
-        for key in given:
-            if key not in allowed:
-                raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
-    elif isinstance(item, type):
-        cls, given = item, {}
-    else:
-        cls, given = type(item), dict(item.parameters())
-    kind = "linear" if issubclass(cls, Effect) else "nonlinear"
-    return cls, given, kind
-
-
-_LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
-
-
-def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
-                  base_values: dict[str, float], structure: str) -> list[dict[str, float]]:
-    """Candidate start values of one effect: the given values completed from the residual."""
-    kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
-    if kind == "mode":
-        cands = _start.mode_starts(lines, _start.data_pairs(frfs))
-    elif kind == "delay":
-        cands = _start.delay_starts(lines)
-    elif kind == "lag":
-        cands = _start.lag_starts(lines)
-    else:
-        cands = cls.starts(lines, frfs, base_values, structure)
-    out = []
-    for c in cands:
-        merged = {**c, **given}
-        for key, (lo, hi) in getattr(cls, "bounds", {}).items():
-            if key in merged:
-                merged[key] = float(np.clip(merged[key], lo, hi))
-        if merged not in out:
-            out.append(merged)
-    return out[:4] if not given else out[:2]
-
-
 def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -> tuple[dict[str, float], str]:
     fixed = dict(fixed)
     if not any(f.input == "current" for f in frfs):
@@ -481,7 +238,7 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     reasons = {n: ("fixed by the caller" if n in user_fixed else "scale: held to fix the unidentifiable scale") for n in fixed_all}
     if base_starts is None:
         base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
-    specs = [_resolve_effect(e) for e in effects]
+    specs = [resolve_effect(e) for e in effects]
     base_fixed = {k: v for k, v in fixed_all.items() if "." not in k}
     layout = make_layout(info.name, base_starts[0], [], base_fixed, reasons)
     probe = layout.build(layout.values)[0]
@@ -618,9 +375,3 @@ def _ordered_effects(layout: Layout, linear: tuple, nonlinear: tuple) -> list[An
     lin, nl = iter(linear), iter(nonlinear)
     return [next(lin) if s.kind == "linear" else next(nl) for s in layout.slots[1:]]
 
-
-def _full_response(model: Any, linear: tuple, frf: FRF) -> np.ndarray:
-    h = np.zeros(frf.f_hz.shape, complex)
-    keep = frf.f_hz > 0
-    h[keep] = _response(model, linear, frf, frf.f_hz[keep])
-    return h

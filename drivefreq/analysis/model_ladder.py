@@ -17,7 +17,8 @@ from typing import Any, Literal
 from ..errors import ParameterError
 from ..frf import FRF
 from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
-from .fitting import FitResult, _resolve_effect, fit, refit
+from ._params import resolve_effect
+from .fitting import FitResult, fit, refit
 from .stats import NOISE_TOLERANCE
 
 __all__ = ["LadderStep", "Ladder", "ladder"]
@@ -102,7 +103,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
     current = fit(frfs, model, fixed=fixed, noise_tolerance=noise_tolerance)
     steps = [LadderStep(model=current.structure, added=None, how="start", fit=current)]
     for item in add:
-        spec = _resolve_effect(item)
+        spec = resolve_effect(item)
         current = refit(current, [spec], noise_tolerance=noise_tolerance)
         steps.append(LadderStep(model=current.structure, added=spec[0].name, how="user", fit=current))
     diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,

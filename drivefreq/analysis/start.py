@@ -17,6 +17,7 @@ Every function returns a list of candidate starts, best guess first.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -258,3 +259,30 @@ def data_pairs(frfs: Sequence[FRF]) -> list[tuple[float, float]]:
                 pairs.append((fa, min(above)))
         break
     return pairs[:3]
+
+
+# ------------------------------------------------------------ dispatch
+_LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
+
+
+def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
+                  base_values: dict[str, float], structure: str) -> list[dict[str, float]]:
+    """Candidate start values of one effect: the given values completed from the residual."""
+    kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
+    if kind == "mode":
+        cands = mode_starts(lines, data_pairs(frfs))
+    elif kind == "delay":
+        cands = delay_starts(lines)
+    elif kind == "lag":
+        cands = lag_starts(lines)
+    else:
+        cands = cls.starts(lines, frfs, base_values, structure)
+    out = []
+    for c in cands:
+        merged = {**c, **given}
+        for key, (lo, hi) in getattr(cls, "bounds", {}).items():
+            if key in merged:
+                merged[key] = float(np.clip(merged[key], lo, hi))
+        if merged not in out:
+            out.append(merged)
+    return out[:4] if not given else out[:2]
