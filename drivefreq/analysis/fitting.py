@@ -278,6 +278,8 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     if any(kind == "nonlinear" for _, _, kind in specs):
         from .nonlinear import excitation_level
 
+        if previous.layout.structure.name != "two-inertia":
+            raise ParameterError(f"nonlinear effects need the two-inertia model, not {previous.layout.structure.name!r}")
         for d in data:
             if d.frf.input == "current":
                 excitation_level(d.frf)  # a nonlinear effect needs every level: DataError now, not mid-fit

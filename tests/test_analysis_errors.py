@@ -1,0 +1,87 @@
+"""The remaining error paths of the analysis: each raise with its message."""
+
+import sys
+import types
+
+import numpy as np
+import pytest
+
+from drivefreq import AXES, FRF, FitError, ParameterError
+from drivefreq.analysis import fit, predict
+from drivefreq.analysis._engine import optimize, prepare
+from drivefreq.analysis._params import STRUCTURES, StructureInfo, make_layout
+from drivefreq.analysis.fitting import starts_for
+from drivefreq.analysis.nonlinear import CoulombFriction, ExcitationLevel, equivalent_models
+from drivefreq.models import base_four_dof
+from drivefreq.models.effects import split_effect_spec
+from drivefreq.models.two_inertia import TwoInertiaDrive
+
+BASE = AXES["base"].model
+F = np.linspace(1.0, 40.0, 60)
+
+
+def frf(model=BASE):
+    h = model.frequency_response(F, output="motor-velocity").h
+    return FRF(f_hz=F, h=h, std=0.01 * np.abs(h), metadata={"amplitude_pct": "10", "current_limit_a": "10"})
+
+
+def test_a_start_value_of_a_positive_parameter_must_be_positive():
+    with pytest.raises(ParameterError, match=r"start value stiffness=0.0 must be > 0"):
+        make_layout("two-inertia", {**BASE.parameters(), "stiffness": 0.0}, [], {})
+
+
+def test_predict_needs_the_measured_frf():
+    with pytest.raises(ParameterError, match=r"predict needs the measured FRF"):
+        predict(BASE)
+
+
+def test_nonlinear_effects_need_the_two_inertia_structure():
+    four = base_four_dof()
+    with pytest.raises(ParameterError, match=r"nonlinear effects need the two-inertia model, not 'four-dof'"):
+        fit(frf(four), "four-dof", effects=["coulomb-friction"])
+    with pytest.raises(ParameterError, match=r"nonlinear effects need the two-inertia model, not 'four-dof'"):
+        predict(four, (), (CoulombFriction(torque_nm=0.1),), frf(four))
+
+
+def test_the_describing_function_iteration_reports_non_convergence():
+    with pytest.raises(FitError, match=r"describing-function equivalent did not converge in 1 iterations"):
+        equivalent_models(BASE, (CoulombFriction(torque_nm=0.5),), [ExcitationLevel(rms_a=0.5, band_hz=(0, 50))],
+                          max_iter=1)
+
+
+def _broken(values):
+    raise ParameterError("this model cannot be built")
+
+
+def test_a_fit_where_the_model_never_evaluates_is_a_fit_error(monkeypatch):
+    info = StructureInfo(name="broken", cls=TwoInertiaDrive, fitted=("stiffness",), build=_broken)
+    monkeypatch.setitem(STRUCTURES, "broken", info)
+    layout = make_layout("broken", BASE.parameters(), [], {})
+    with pytest.raises(FitError, match=r"the broken fit did not converge from 1 starts: no start led to parameters"):
+        optimize(layout, prepare([frf()]), [BASE.parameters()])
+
+
+def test_a_structure_without_data_driven_starts_needs_a_model_object(monkeypatch):
+    monkeypatch.setitem(STRUCTURES, "plain", StructureInfo(name="plain", cls=TwoInertiaDrive, fitted=("stiffness",)))
+    with pytest.raises(ParameterError, match=r"no data-driven start for structure 'plain'; pass a model object"):
+        starts_for("plain", [frf()], 1.0)
+
+
+def test_an_effect_spec_needs_a_name():
+    with pytest.raises(ParameterError, match=r"effect specification ':f_hz=3' has no name"):
+        split_effect_spec(":f_hz=3")
+
+
+def test_out_with_a_report_module_without_the_writer_fails_with_one_line(tmp_path, capsys, monkeypatch):
+    import drivefreq
+    from drivefreq.cli import main
+
+    fake = types.ModuleType("drivefreq.report")
+    monkeypatch.setitem(sys.modules, "drivefreq.report", fake)
+    monkeypatch.setattr(drivefreq, "report", fake, raising=False)
+    import importlib.util
+
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: object())
+    code = main(["compare", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "r.html")])
+    _, err = capsys.readouterr()
+    assert code == 1 and "drivefreq.report has no write_compare_report" in err
