@@ -31,8 +31,8 @@ def test_a_start_value_of_a_positive_parameter_must_be_positive():
 
 
 def test_predict_needs_the_measured_frf():
-    with pytest.raises(ParameterError, match=r"predict needs the measured FRF"):
-        predict(BASE)
+    with pytest.raises(ParameterError, match=r"frf must be the measured FRF whose lines and quantities to use, got"):
+        predict(BASE, F)
 
 
 def test_nonlinear_effects_need_the_two_inertia_structure():
@@ -40,7 +40,7 @@ def test_nonlinear_effects_need_the_two_inertia_structure():
     with pytest.raises(ParameterError, match=r"nonlinear effects need the two-inertia model, not 'four-dof'"):
         fit(frf(four), "four-dof", effects=["coulomb-friction"])
     with pytest.raises(ParameterError, match=r"nonlinear effects need the two-inertia model, not 'four-dof'"):
-        predict(four, (), (CoulombFriction(torque_nm=0.1),), frf(four))
+        predict(four, frf(four), nonlinear=(CoulombFriction(torque_nm=0.1),))
 
 
 def test_the_describing_function_iteration_reports_non_convergence():

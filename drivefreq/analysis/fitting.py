@@ -153,19 +153,37 @@ class FitResult:
 
     def predict(self, frf: FRF) -> FRF:
         """The fitted model's response for a measured FRF (its lines, quantities and level)."""
-        return predict(self.base, tuple(e for e in self.effects if isinstance(e, Effect)),
-                       tuple(e for e in self.effects if not isinstance(e, Effect)), frf)
+        return predict(self.model, frf, nonlinear=tuple(e for e in self.effects if not isinstance(e, Effect)))
 
 
-def predict(base: Any, linear: tuple = (), nonlinear: tuple = (), frf: FRF | None = None) -> FRF:
-    """Response of a base model with effects at the lines, quantities and level of ``frf``."""
-    if frf is None:
-        raise ParameterError("predict needs the measured FRF whose lines and quantities to use")
+def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
+    """A model's response at the lines, quantities and excitation level of a measured FRF.
+
+    Parameters
+    ----------
+    model : LinearModel or WithEffects
+        The model (with its linear effects).
+    frf : FRF
+        The measurement whose lines (``f_hz``), ``input``, ``output`` and
+        level (for ``nonlinear``) to use. Lines at 0 Hz get ``h = 0``.
+    nonlinear : sequence of NonlinearEffect
+        Nonlinear effects, applied through their RIDF equivalent at the
+        FRF's level (:mod:`drivefreq.analysis.nonlinear`).
+
+    Raises
+    ------
+    ParameterError
+        If ``frf`` is not an FRF, or nonlinear effects meet a model that is
+        not a two-inertia drive.
+    """
+    if not isinstance(frf, FRF):
+        raise ParameterError(f"frf must be the measured FRF whose lines and quantities to use, got "
+                             f"{type(frf).__name__}")
+    base, linear = (model.model, tuple(model.effects)) if isinstance(model, WithEffects) else (model, ())
     keep = frf.f_hz > 0
-    h = np.full(frf.f_hz.shape, np.nan + 0j)
-    h[keep] = _response(_models(base, nonlinear, [frf])[0], linear, frf, frf.f_hz[keep])
-    return FRF(f_hz=frf.f_hz, h=np.where(keep, h, 0), input=frf.input, output=frf.output,
-               metadata={**frf.metadata, "source": "model"})
+    h = np.zeros(frf.f_hz.shape, complex)
+    h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
+    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"})
 
 
 # ------------------------------------------------------------------ front end
