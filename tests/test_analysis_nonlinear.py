@@ -12,14 +12,10 @@ import numpy as np
 import pytest
 
 from drivefreq import AXES, FRF, DataError, ParameterError
-
-pytest.importorskip("drivefreq.nonlinear")  # TEMPORARY until the nonlinear branch is merged
 from drivefreq.analysis import diagnose, fit
 from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
                                           equivalent_model, equivalent_models, excitation_level)
-from drivefreq.nonlinear.drive import NonlinearDrive
-from drivefreq.nonlinear.elements import CubicSpring, Friction, Saturation
-from drivefreq.nonlinear.equivalent import equivalent_linear
+from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, Saturation, equivalent_linear
 
 BASE = AXES["base"].model
 LIMIT = AXES["base"].current_limit_a

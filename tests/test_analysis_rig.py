@@ -25,9 +25,7 @@ from drivefreq.analysis import diagnose
 from drivefreq.analysis.nonlinear import equivalent_model, excitation_level
 from drivefreq.measure import Rig, Tachometer, random_noise, welch_frf
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
-from drivefreq.nonlinear.drive import NonlinearDrive
-from drivefreq.nonlinear.elements import CubicSpring, Friction
-from drivefreq.nonlinear.equivalent import equivalent_linear
+from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, equivalent_linear
 
 FS, N, NPERSEG, TACH = 2000.0, 2**17, 4096, 0.2
 BENCH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"

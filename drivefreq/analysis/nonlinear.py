@@ -289,7 +289,7 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
 # -------------------------------------------------------- the equivalent drive
 def _elements(base: Any, effects: Sequence[NonlinearEffect]) -> tuple[Any, Any, Any]:
     """(motor friction, spring, limiter or None) elements of drivefreq.nonlinear."""
-    from ..nonlinear.elements import CubicSpring, Friction, PiecewiseLinearSpring, Saturation
+    from ..nonlinear import CubicSpring, Friction, PiecewiseLinearSpring, Saturation
 
     kinds = {type(e) for e in effects}
     if StiffeningSpring in kinds and Backlash in kinds:
