@@ -41,25 +41,14 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
+from ..models.effects import EffectInterface
 
 __all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
            "NONLINEAR_EFFECTS", "ExcitationLevel", "excitation_level", "equivalent_model"]
 
 
-class NonlinearEffect:
-    """Common interface of the nonlinear effects (mixin)."""
-
-    name: ClassVar[str] = ""
-    explanation: ClassVar[str] = ""
-    units: ClassVar[dict[str, str]] = {}
-    bounds: ClassVar[dict[str, tuple[float, float]]] = {}
-    log_parameters: ClassVar[tuple[str, ...]] = ()
-
-    def parameters(self) -> dict[str, float]:
-        return {n: float(getattr(self, n)) for n in self.units}
-
-    def describe(self) -> str:
-        return self.name
+class NonlinearEffect(EffectInterface):
+    """Common interface of the nonlinear effects (mixin): seen through its RIDF, not a linear factor."""
 
     @classmethod
     def starts(cls, lines: Sequence[Any], frfs: Sequence[FRF], base: dict[str, float],

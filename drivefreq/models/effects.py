@@ -33,6 +33,7 @@ from ..frf import FRF
 from ..lti import Mode, Rational
 
 __all__ = [
+    "EffectInterface",
     "Effect",
     "StructuralMode",
     "TimeDelay",
@@ -45,8 +46,8 @@ __all__ = [
 ]
 
 
-class Effect:
-    """Common interface of the linear effects (mixin)."""
+class EffectInterface:
+    """What every effect — linear here, nonlinear in :mod:`drivefreq.analysis.nonlinear` — declares (mixin)."""
 
     name: ClassVar[str] = ""
     explanation: ClassVar[str] = ""
@@ -58,14 +59,6 @@ class Effect:
     #: parameters fitted on a logarithmic scale (positive, spanning decades)
     log_parameters: ClassVar[tuple[str, ...]] = ()
 
-    def factor(self, f_hz: Any) -> np.ndarray:  # pragma: no cover - abstract
-        """Complex factor that multiplies the current → output responses."""
-        raise NotImplementedError
-
-    def rational(self) -> Rational | None:
-        """The factor as a rational transfer function, or None (a delay)."""
-        return None
-
     def parameters(self) -> dict[str, float]:
         """Parameter name -> value (SI; frequencies in Hz)."""
         return {f.name: float(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
@@ -73,6 +66,18 @@ class Effect:
     def describe(self) -> str:
         """One line with the fitted numbers, e.g. ``structural mode at 14.6 Hz, ζ 0.04``."""
         return self.name
+
+
+class Effect(EffectInterface):
+    """Common interface of the linear effects (mixin): a factor on the current → output responses."""
+
+    def factor(self, f_hz: Any) -> np.ndarray:  # pragma: no cover - abstract
+        """Complex factor that multiplies the current → output responses."""
+        raise NotImplementedError
+
+    def rational(self) -> Rational | None:
+        """The factor as a rational transfer function, or None (a delay)."""
+        return None
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
