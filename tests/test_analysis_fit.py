@@ -7,6 +7,8 @@ statistical claim has an exact oracle.
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drivefreq import AXES, FRF, DataError, FitError, ParameterError
 from drivefreq.analysis import fit
@@ -164,3 +166,15 @@ def test_fitting_without_start_values_is_a_fit_error():
     layout = make_layout("two-inertia", BASE.parameters(), [], {"torque_constant": 1.0})
     with pytest.raises(FitError, match=r"no start values to fit from"):
         optimize(layout, data, [])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(1e-6, 1e3), st.floats(1e-6, 1e3), st.floats(0.0, 1e2), st.floats(1e-3, 1e4))
+def test_internal_coordinates_round_trip(jm, jl, bm, k):
+    from drivefreq.analysis._params import make_layout
+
+    start = {**BASE.parameters(), "inertia_motor": jm, "inertia_load": jl, "damping_motor": bm, "stiffness": k}
+    layout = make_layout("two-inertia", start, [], {"torque_constant": 1.0})
+    back = layout.from_internal(layout.to_internal(layout.values))
+    for name in layout.free:
+        assert back[name] == pytest.approx(layout.values[name], rel=1e-12, abs=1e-300)

@@ -154,3 +154,17 @@ def test_failing_bands_of_frfs_at_several_levels_say_the_gain_changes_with_level
     assert len(bands) == 1
     assert bands[0].signature.startswith("gain changes with excitation level")
     assert bands[0].amplitudes_pct == (5.0, 60.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 300), st.integers(0, 2**31 - 1), st.floats(0.0, 6.0))
+def test_flagged_ranges_are_sorted_disjoint_and_end_on_real_misses(n, seed, bump):
+    rng = np.random.default_rng(seed)
+    z = cnoise(rng, n)
+    z[n // 3: n // 3 + max(1, n // 10)] += bump
+    ranges = flagged_ranges(z)
+    for (a0, a1), (b0, b1) in zip(ranges, ranges[1:]):
+        assert a1 < b0 - 1
+    for lo, hi in ranges:
+        assert 0 <= lo <= hi < n
+        assert abs(z[lo]) >= 1 and abs(z[hi]) >= 1
