@@ -6,7 +6,7 @@ import types
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, FitError, ParameterError
+from drivefreq import AXES, FRF, DataError, FitError, ParameterError
 from drivefreq.analysis import fit, predict
 from drivefreq.analysis._engine import optimize, prepare
 from drivefreq.analysis._params import STRUCTURES, StructureInfo, make_layout
@@ -85,3 +85,21 @@ def test_out_with_a_report_module_without_the_writer_fails_with_one_line(tmp_pat
     code = main(["compare", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "r.html")])
     _, err = capsys.readouterr()
     assert code == 1 and "drivefreq.report has no write_compare_report" in err
+
+
+def test_a_command_hold_must_be_known_and_have_its_sample_rate():
+    good = frf()
+    with pytest.raises(DataError, match=r"FRF 0: command_hold='zoh' is not known; drivefreq knows 'first-order'"):
+        fit(good.replace(metadata={"command_hold": "zoh", "fs_hz": "1000"}), "two-inertia")
+    with pytest.raises(DataError, match=r"command_hold='first-order' needs the sample rate fs_hz \(> 0\), got 'fast'"):
+        fit(good.replace(metadata={"command_hold": "first-order", "fs_hz": "fast"}), "two-inertia")
+
+
+def test_the_first_order_hold_of_a_simulated_command_multiplies_the_model():
+    from drivefreq.measure import hold_factor
+
+    meta = {"command_hold": "first-order", "fs_hz": "200"}
+    held = predict(BASE, frf().replace(metadata=meta))
+    plain = predict(BASE, frf())
+    # the oracle is the measurement package's own hold factor
+    np.testing.assert_allclose(held.h, plain.h * hold_factor(F, 200.0), rtol=1e-13)

@@ -28,7 +28,7 @@ def level(pct):
 
 
 def meta(pct):
-    return {"amplitude_pct": repr(pct), "current_limit_a": repr(LIMIT), "f_lo_hz": "0", "f_hi_hz": "50"}
+    return {"amplitude_pct": repr(pct), "current_limit_a": repr(LIMIT), "excitation_f_lo_hz": "0", "excitation_f_hi_hz": "50"}
 
 
 def synth_levels(base, effects, pcts=(5.0, 10.0, 20.0), rel=0.02, seed=0):
@@ -89,8 +89,8 @@ def test_the_level_comes_from_the_metadata():
         excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "-1"}))
     with pytest.raises(DataError, match=r"the excitation RMS must be > 0 A"):
         excitation_level(frf.replace(metadata={"excitation_rms_a": "0"}))
-    with pytest.raises(DataError, match=r"excitation band f_lo_hz=60 … f_hi_hz=50 is empty"):
-        excitation_level(frf.replace(metadata={**meta(20.0), "f_lo_hz": "60"}))
+    with pytest.raises(DataError, match=r"excitation band excitation_f_lo_hz=60 … excitation_f_hi_hz=50 is empty"):
+        excitation_level(frf.replace(metadata={**meta(20.0), "excitation_f_lo_hz": "60"}))
 
 
 def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia():

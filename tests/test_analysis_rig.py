@@ -10,10 +10,10 @@ and after adding it χ² per line must be below 1.5 and have fallen at least
 
 Rig settings (chosen): 2 kHz sampling, 2^17 samples (65 s), 4096-sample
 segments (0.49 Hz lines, 63 averages), tachometer noise 0.2 rad/s RMS,
-excitation 0–60 Hz at 10 % RMS of the current limit, FRF 0.5–50 Hz. The
-sampling rate keeps the first-order-hold droop of the rig's command,
-sinc²(f/fs), at 0.02 dB at 50 Hz — below the noise — and the 0.49 Hz lines
-resolve the lightly damped hidden mode (half-power width 1.1 Hz).
+excitation 0–60 Hz at 10 % RMS of the current limit, FRF 0.5–50 Hz; the
+0.49 Hz lines resolve the lightly damped hidden mode (half-power width
+1.1 Hz). The FRFs say that the rig held its command first-order, as
+``drivefreq measure`` does, so the comparison includes that sinc²(f/fs).
 """
 
 from pathlib import Path
@@ -23,7 +23,7 @@ import pytest
 from drivefreq import AXES
 from drivefreq.analysis import diagnose
 from drivefreq.analysis.nonlinear import equivalent_model, excitation_level
-from drivefreq.measure import Rig, Tachometer, random_noise, welch_frf
+from drivefreq.measure import Rig, Tachometer, frf_from_recording, random_noise, read_recording, welch_frf
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, equivalent_linear
 
@@ -37,7 +37,7 @@ def rig_frf(plant, axis, *, hidden=(), pct=10.0, seed=0, noise=TACH):
                       current_limit_a=AXES[axis].current_limit_a, rng=seed)
     rec = rig.run(ex, rng=seed + 1)
     meta = {"amplitude_pct": repr(pct), "current_limit_a": repr(AXES[axis].current_limit_a),
-            "f_lo_hz": "0", "f_hi_hz": "60"}
+            "excitation_f_lo_hz": "0", "excitation_f_hi_hz": "60", "command_hold": "first-order"}
     return welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=NPERSEG, f_lo_hz=0.5,
                      f_hi_hz=50.0, metadata=meta)
 
@@ -125,9 +125,6 @@ def test_a_linear_drive_at_three_levels_shows_no_nonlinearity():
 
 @pytest.mark.skipif(not BENCH.exists(), reason="../shared/data/twomass-kuleuven is not available")
 def test_the_real_two_mass_bench_misses_a_delay_and_the_error_falls():
-    from drivefreq.measure.pipeline import frf_from_recording
-    from drivefreq.measure.recording_io import read_recording
-
     rec = read_recording(BENCH)
     frf = frf_from_recording(rec, input="iq_refx", output="theta_mx", output_quantity="angle",
                              period_samples=2500, drop_periods=1).frf

@@ -7,7 +7,7 @@ import pytest
 
 from drivefreq import AXES, FRF
 from drivefreq.cli import main
-from drivefreq.measure.frf_io import write_frf
+from drivefreq.measure import write_frf
 from drivefreq.models.effects import TimeDelay, WithEffects
 
 BASE = AXES["base"].model
@@ -118,3 +118,26 @@ def test_out_without_the_report_module_fails_with_one_line(tmp_path, capsys, mon
     assert code == 1 and out == ""
     assert "the HTML report is not available" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "report.html").exists()
+
+
+@pytest.mark.parametrize("hidden,effect,param,value", [
+    ([], None, None, None),
+    (["--hidden", "time-delay:delay_s=0.002"], "time-delay", "delay_s", 0.002),
+    (["--hidden", "structural-mode:f_hz=14,zeta=0.04,strength=0.1"], "structural-mode", "f_hz", 14.0),
+])
+def test_measure_then_compare_finds_what_was_hidden(tmp_path, capsys, hidden, effect, param, value):
+    # the whole workflow through files: drivefreq measure (its default 0–200 Hz random test, here 30 s)
+    path = str(tmp_path / "m.csv")
+    code, _, err = run(capsys, "measure", "--axis", "base", *hidden, "--seed", "3", "--duration-s", "30",
+                       "--out", path)
+    assert code == 0, err
+    code, out, err = run(capsys, "compare", path, "--fix", f"torque_constant={BASE.torque_constant}", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    if effect is None:
+        assert doc["error"]["within_noise"] and doc["suggestions"] == []
+        return
+    top = doc["suggestions"][0]
+    assert top["effect"] == effect
+    assert top["parameters"][param] == pytest.approx(value, rel=0.05)
+    assert top["error_after"]["chi2_per_line"] < 1.5

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FitError, ParameterError
+from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
 from ..lti import ss_response
 from ..models._base import LinearModel
@@ -54,11 +54,44 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
     return out
 
 
+def command_hold(frf: FRF, index: int = 0) -> float | None:
+    """The sample rate of a first-order hold the FRF's test put on its command, or None.
+
+    ``drivefreq measure`` simulates the command as the piecewise-linear
+    interpolation of its samples and says so (metadata ``command_hold:
+    first-order`` with ``fs_hz``); the FRF of such data is the plant's times
+    ``sinc²(f/fs)`` (:func:`drivefreq.measure.hold_factor`), a property of
+    the measurement chain that the model is multiplied by, not an effect to
+    diagnose. Recordings of real drives carry no such key.
+
+    Raises
+    ------
+    DataError
+        An unknown hold, or a first-order hold without a valid ``fs_hz``.
+    """
+    hold = frf.metadata.get("command_hold")
+    if hold is None:
+        return None
+    if hold != "first-order":
+        raise DataError(f"FRF {index}: command_hold={hold!r} is not known; drivefreq knows 'first-order'")
+    raw = frf.metadata.get("fs_hz", "")
+    try:
+        fs = float(raw)
+    except ValueError:
+        fs = float("nan")
+    if not (math.isfinite(fs) and fs > 0):
+        raise DataError(f"FRF {index}: command_hold='first-order' needs the sample rate fs_hz (> 0), got {raw!r}")
+    return fs
+
+
 def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     h = channel_response(model, f, frf.output, frf.input)
     if frf.input == "current":
         for e in linear:
             h = h * e.factor(f)
+    fs = command_hold(frf)
+    if fs is not None:
+        h = h * np.sinc(f / fs) ** 2   # drivefreq.measure.hold_factor, without its validation in the hot loop
     return h
 
 
@@ -83,6 +116,7 @@ def prepare(frfs: Sequence[FRF]) -> list[_Data]:
         if not isinstance(frf, FRF):
             raise ParameterError(f"frfs[{i}] must be an FRF, got {type(frf).__name__}")
         mask, std = usable_lines(frf, i)
+        command_hold(frf, i)   # a malformed hold is a data error now, not mid-fit
         mask = mask & (frf.f_hz > 0)
         h = frf.h[mask]
         out.append(_Data(frf=frf, index=i, f=frf.f_hz[mask], h=h, sigma_log=std[mask] / np.abs(h)))

@@ -18,6 +18,10 @@ of the response, which is what a Bode plot shows.
   best ones are polished to convergence.
 - Joint fit: all FRFs (motor side, load side, several levels) share one
   parameter set.
+- The measurement chain: an FRF from drivefreq's simulated rig says that its
+  command was held first-order (metadata ``command_hold``); the model is then
+  multiplied by the hold's ``sinc²(f/fs)`` before the comparison
+  (:func:`~drivefreq.analysis._engine.command_hold`).
 - The scale: from a current input, only ratios are identifiable — ``Kt`` and
   all inertias, dampings and the stiffness can be multiplied by the same
   number without changing any response. Unless the caller fixes a scale

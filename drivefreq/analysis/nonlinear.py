@@ -19,8 +19,9 @@ nonlinearity. The effects (their names are the CLI's):
 
 The level of an FRF comes from its metadata (:func:`excitation_level`): the
 RMS current of the random excitation ``amplitude_pct/100 · current_limit_a``
-and its band (``f_lo_hz``, ``f_hi_hz``; default 0 Hz to the FRF's highest
-line, a flat spectrum assumed). :func:`equivalent_model` solves the
+and its band (``excitation_f_lo_hz``, ``excitation_f_hi_hz``; default 0 Hz to
+the FRF's highest line, a flat spectrum assumed). ``drivefreq measure``
+writes all of them. :func:`equivalent_model` solves the
 self-consistency (σ from the equivalent drive's response, the drive from the
 RIDFs at σ) by Newton's method on ``log σ``, on ``n_points`` lines of the
 band, with the closed-form two-inertia responses; it agrees with
@@ -246,8 +247,9 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
 
     RMS: ``excitation_rms_a`` (A) if present, else ``amplitude_pct/100 ·
     current_limit_a`` (the random excitation's amplitude is its RMS). Band:
-    ``f_lo_hz`` and ``f_hi_hz`` (also with the prefix ``excitation.``),
-    default 0 Hz to the FRF's highest line.
+    ``excitation_f_lo_hz`` and ``excitation_f_hi_hz`` (or
+    ``excitation.f_lo_hz``, ``excitation.f_hi_hz``), default 0 Hz to the
+    FRF's highest line.
 
     Raises
     ------
@@ -266,12 +268,13 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
         rms = pct / 100.0 * _number(frf, "current_limit_a", lim)
     if not rms > 0:
         raise DataError(f"FRF {frf.input} → {frf.output}: the excitation RMS must be > 0 A, got {rms!r}")
-    lo_raw = _meta(frf, "f_lo_hz", "excitation.f_lo_hz")
-    hi_raw = _meta(frf, "f_hi_hz", "excitation.f_hi_hz")
-    lo = 0.0 if lo_raw is None else _number(frf, "f_lo_hz", lo_raw)
-    hi = float(frf.f_hz[-1]) if hi_raw is None else _number(frf, "f_hi_hz", hi_raw)
+    lo_raw = _meta(frf, "excitation_f_lo_hz", "excitation.f_lo_hz")
+    hi_raw = _meta(frf, "excitation_f_hi_hz", "excitation.f_hi_hz")
+    lo = 0.0 if lo_raw is None else _number(frf, "excitation_f_lo_hz", lo_raw)
+    hi = float(frf.f_hz[-1]) if hi_raw is None else _number(frf, "excitation_f_hi_hz", hi_raw)
     if not hi > lo:
-        raise DataError(f"FRF {frf.input} → {frf.output}: excitation band f_lo_hz={lo:g} … f_hi_hz={hi:g} is empty")
+        raise DataError(f"FRF {frf.input} → {frf.output}: excitation band excitation_f_lo_hz={lo:g} … "
+                        f"excitation_f_hi_hz={hi:g} is empty")
     return ExcitationLevel(rms_a=rms, band_hz=(lo, hi))
 
 
