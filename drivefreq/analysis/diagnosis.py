@@ -248,9 +248,9 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
         msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
                f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB")
     else:
+        why = "; ".join(f"{c.effect} {c.remark}" for c in tried) or "no candidate effect applies to these FRFs"
         msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
-               f"effect earns its place (lowers the {criterion.upper()} by {min_improvement:g} or more and χ² per "
-               f"line by {MIN_FALL:.0%} or more)")
+               f"effect earns its place: {why}")
     note = _level_note(result)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
                      suggestions=suggestions, criterion=criterion, message=msg, notes=(note,) if note else ())
