@@ -193,7 +193,12 @@ def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None
     rec = rig.run(exc, rng=rng_noise, progress=progress)
     meta = {"source": "simulated", "axis": axis.name, "model": structure, "excitation": excitation,
             "amplitude_pct": repr(float(amplitude_pct)), "seed": str(int(seed)), "fs_hz": repr(fs),
-            "duration_s": repr(exc.duration_s), "sensor": sensor.name}
+            "duration_s": repr(exc.duration_s), "sensor": sensor.name,
+            # what a comparison with a model needs to know about the test (drivefreq.analysis):
+            # the level in amperes, the excitation band, and the rig's first-order hold of the command
+            "current_limit_a": repr(float(axis.current_limit_a)), "command_hold": "first-order"}
+    if excitation == "random":
+        meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
     periodic = None
