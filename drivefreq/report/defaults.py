@@ -102,17 +102,6 @@ def measure_level(axis: Any, level_pct: float, seeds: tuple[Any, Any], *,
     return frfs
 
 
-def _pack(frfs: list[FRF]) -> list[dict[str, Any]]:
-    """FRFs as plain dicts (their read-only metadata view does not pickle)."""
-    return [{"f_hz": f.f_hz, "h": f.h, "input": f.input, "output": f.output, "coherence": f.coherence,
-             "std": f.std, "n_averages": f.n_averages, "metadata": dict(f.metadata)} for f in frfs]
-
-
-def _measure_level_packed(axis: Any, level_pct: float, seeds: tuple[Any, Any]) -> list[dict[str, Any]]:
-    """:func:`measure_level` for the second process."""
-    return _pack(measure_level(axis, level_pct, seeds))
-
-
 def _level_seeds(seed: int) -> list[tuple[Any, Any]]:
     """(excitation, noise) ``SeedSequence`` pairs of the default levels, spawned from *seed*."""
     levels = DEFAULT_TEST["levels_pct"]
@@ -142,8 +131,7 @@ def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, in
     preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
     model. Each level gets its own two seeds (excitation, sensor noise),
     spawned from *seed* (``numpy.random.SeedSequence``), so the result
-    depends only on *seed*, whichever process simulates which level
-    (:func:`bode_report` runs the first level in a second process).
+    depends only on *seed*.
     """
     levels = DEFAULT_TEST["levels_pct"]
     n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))

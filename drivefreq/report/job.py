@@ -38,9 +38,8 @@ from ..frf import FRF
 from ._worker import _Worker
 from .build import build_report
 from .content import Report
-from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _available, _level_seeds, _measure_level_packed,
-                       _measurement_note, _sorted, _structural, default_describing, default_measurement,
-                       measure_level)
+from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _available, _structural, default_describing,
+                       default_measurement)
 
 __all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "default_measurement", "default_describing",
            "DEFAULT_TEST", "DEFAULT_DESCRIBING"]
@@ -229,26 +228,13 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
     measurements = list(data)
     in_parallel = worker.parallel
     simulate = not measurements and _available("drivefreq.measure")
-    side = None
-    if simulate and in_parallel:
-        # the second process simulates the first level, then builds sections 5-6; this one the other levels
-        levels, pairs = DEFAULT_TEST["levels_pct"], _level_seeds(seed)
-        with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-            first = worker.submit(_measure_level_packed, axis, levels[0], pairs[0])
-            side = worker.submit(side_sections, axis)
-            frfs = []
-            rest = list(zip(levels[1:], pairs[1:]))
-            for k, (level, pair) in enumerate(rest):
-                sub = None if cb is None else (lambda d, tot, k=k: cb(k * tot + d, len(rest) * tot))
-                frfs += measure_level(axis, level, pair, progress=sub)
-            measurements = _sorted(frfs + [FRF(**d) for d in first.result()])
-        notes.append(_measurement_note(axis, seed))
-    elif simulate:
+    # sections 5-6 depend only on the axis: the second process builds them while this one simulates
+    # and compares (the comparison is the longest stage)
+    side = worker.submit(side_sections, axis) if in_parallel else None
+    if simulate:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
             measurements, note = default_measurement(axis, seed=seed, progress=cb)
         notes.append(note)
-    if in_parallel and side is None:
-        side = worker.submit(side_sections, axis)
     if not measurements and not _available("drivefreq.measure"):
         omitted.append(("Measurement", "no --data was given and the simulated test rig (drivefreq.measure) is "
                                            "not in this installation"))
