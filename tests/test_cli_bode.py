@@ -100,7 +100,7 @@ def test_bode_report_names_the_command_line_and_seed(default_runs):
 def test_a_different_seed_gives_different_data():
     pytest.importorskip("drivefreq.measure")
     from drivefreq import get_axis
-    from drivefreq.report.job import DEFAULT_TEST, _level_seeds, measure_level
+    from drivefreq.report.defaults import DEFAULT_TEST, _level_seeds, measure_level
 
     axis, level = get_axis("base"), DEFAULT_TEST["levels_pct"][0]
     a = measure_level(axis, level, _level_seeds(3)[0])
