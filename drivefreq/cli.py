@@ -500,11 +500,15 @@ def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ..
     from .analysis.comparison import compare
 
     writer = _report_writer() if out is not None else None
+    if out is not None:  # before the fit: a bad --out (or an input file as --out) is exit 2 at once
+        from .report.html import check_output_path
+
+        check_output_path(out, inputs=frf_files)
     frfs = _read_frf_files(frf_files)
     result = compare(frfs, model_name, add=list(add), refine=refine, fixed=_parse_fix(fix))
     doc = result.as_dict()
     if writer is not None:
-        writer(result, out)
+        writer(result, out, input_files=list(frf_files))
     if as_json:
         echo_json(doc)
     else:

@@ -275,3 +275,18 @@ def test_bode_with_a_malformed_data_file_names_the_file_with_exit_2(capsys, tmp_
     bad.write_text("this is not an FRF file\n1,2,3\n")
     code, _, err = run(capsys, "bode", "--axis", "base", "--data", str(bad), "--out", str(tmp_path / "r.html"))
     assert code == 2 and str(bad) in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_compare_out_writes_the_report_and_never_its_input(capsys, tmp_path, frf_file):
+    pytest.importorskip("drivefreq.analysis")
+    import hashlib
+
+    before = frf_file.read_bytes()
+    code, _, err = run(capsys, "compare", str(frf_file), "--out", str(frf_file))
+    assert code == 2 and "refusing to overwrite" in err and frf_file.read_bytes() == before
+    out_file = tmp_path / "cmp.html"
+    code, _, err = run(capsys, "compare", str(frf_file), "--out", str(out_file))
+    assert code == 0, err
+    text = out_file.read_text(encoding="utf-8")
+    assert hashlib.sha256(before).hexdigest() in text  # the input is hashed into the provenance
+    assert parse(text).sections == ["summary", "bode", "errors", "missing", "parameters"]
