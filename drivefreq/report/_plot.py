@@ -43,6 +43,12 @@ def grid(fig: Any, nrows: int = 1, ncols: int = 1, *, height_ratios: Sequence[fl
 def hz_axis(ax: Any, f_lo: float, f_hi: float, *, labels: bool = True) -> None:
     """Logarithmic frequency axis from f_lo to f_hi Hz: ticks 1, 2, 5 × 10^k, minor grid at 1…9 × 10^k."""
     ax.set_xscale("log")
+    # end on a labelled tick when the data stop just short of one (49.8 Hz → 50 Hz)
+    decade = 10.0 ** np.floor(np.log10(f_hi))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if f_hi <= m * decade <= 1.03 * f_hi:
+            f_hi = m * decade
+            break
     ax.set_xlim(f_lo, f_hi)
     ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
     ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}") if labels

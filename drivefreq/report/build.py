@@ -154,7 +154,8 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
 
         sections.append(structural_section(sway_yaw, four_dof))
     sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit))
-    summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, omitted=list(omitted))
+    summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, measurements=measurements,
+                              omitted=list(omitted))
     if axis is None:
         default_title, subtitle = f"drivefreq report — {getattr(model, 'structure', 'model')} model", ""
     else:

@@ -105,7 +105,7 @@ def _mode_rows(mode_sets: Sequence[tuple[str, Sequence[Mode]]]) -> list[tuple[st
 
 
 def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                    verdict: Mapping[str, str] | None = None,
+                    verdict: Mapping[str, str] | None = None, measurements: Sequence[FRF] = (),
                     omitted: Sequence[tuple[str, str]] = ()) -> Section:
     """Section 1: what was analysed and the headline result.
 
@@ -123,6 +123,8 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
     verdict : mapping, optional
         ``{"kind": "ok" | "bad", "text": ..., "suggestion": ...}`` from the
         comparison (section 3/4 data); omitted when nothing was compared.
+    measurements : sequence of FRF
+        What was measured (listed: labels, channels, frequency range).
     omitted : sequence of (section, reason)
         Sections not in this report and why.
     """
@@ -139,6 +141,13 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
     if axis is not None and getattr(axis, "current_limit_a", None) is not None:
         facts.append(("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} "
                                        "N·m at the motor)"))
+    if measurements:
+        labels = list(dict.fromkeys(measurement_label(m, i) for i, m in enumerate(measurements)))
+        channels = list(dict.fromkeys(channel_label(m) for m in measurements))
+        lo = min(float(m.f_hz[0]) for m in measurements)
+        hi = max(float(m.f_hz[-1]) for m in measurements)
+        facts.append(("measurement", f"{len(measurements)} FRF(s): {'; '.join(labels)} — {'; '.join(channels)}, "
+                                     f"{fmt(lo, 3)}–{fmt(hi, 3)} Hz"))
     tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
                rows=tuple(transfer_function_rows(model)), numeric=(False, False, True, False),
                caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.")
