@@ -369,7 +369,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
         check_output_path(out_path, inputs=inputs)
         data = _read_frf_files(data_files)
     job = bode_report(axis, model=model, data=data, data_files=data_files, seed=seed, refine=refine,
-                      command=_command_line(ctx), timer=timer,
+                      command=_command_line(ctx), timer=timer, parallel=True,
                       progress=lambda label: _progress(ctx, label))
     with timer.stage("html"):
         text = render_html(job.report)

@@ -39,14 +39,42 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
         build_report(axis, prebuilt=[summary])
 
 
-def test_bode_report_times_every_stage_and_rejects_a_bad_seed():
+def test_bode_report_times_every_stage_without_a_second_process_by_default(monkeypatch):
+    import drivefreq.report._worker as w
+
+    def forbidden(self, enabled):
+        assert not enabled, "bode_report started a second process without parallel=True"
+        self._pool = None
+
+    monkeypatch.setattr(w._Worker, "__init__", forbidden)
     timer = StageTimer()
-    job = bode_report(get_axis("wrist-twist"), timer=timer, parallel=False)
+    job = bode_report(get_axis("wrist-twist"), timer=timer)
     names = [t.name for t in timer.times]
     assert names[0] == "model" and names[-1] == "sections"
     assert all(t.seconds >= 0 for t in timer.times)
     assert abs(timer.total_s - sum(t.seconds for t in timer.times)) < 1e-12
     assert "<svg" in render_html(job.report)
+
+
+def test_bode_report_rejects_a_bad_seed():
     for bad in (-1, 1.5, True, "3"):
         with pytest.raises(ParameterError, match="seed=.* must be an integer >= 0"):
             bode_report(get_axis("wrist-twist"), seed=bad)
+
+
+def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
+    # the second process is spawned: it imports the unguarded script, which fails there; the job must
+    # notice the broken worker and build the sections itself
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "import drivefreq as df\n"
+        "from drivefreq.report import render_html\n"
+        "from drivefreq.report.job import bode_report\n"
+        "job = bode_report(df.get_axis('wrist-twist'), parallel=True)\n"
+        "print(len(render_html(job.report)) > 0)\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-1500:]
+    assert proc.stdout.strip().splitlines()[-1] == "True"

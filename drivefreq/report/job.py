@@ -150,6 +150,18 @@ def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tup
     return sections, omitted, times
 
 
+def _side_result(side: Any, axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+    """The second process's sections, or the same built here when it could not deliver them."""
+    if side is None:
+        return side_sections(axis)
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        return side.result()
+    except BrokenProcessPool:  # the worker could not start (e.g. an unguarded main module) or died
+        return side_sections(axis)
+
+
 def _compare_args(model: Any) -> tuple[str, list[str]]:
     """The analysis structure name and the effects to add for the model under test."""
     from ..models.effects import format_effect
@@ -162,7 +174,7 @@ def _compare_args(model: Any) -> tuple[str, list[str]]:
 def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = False, parallel: bool = True) -> BodeJob:
+                refine: bool = False, parallel: bool = False) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -198,7 +210,12 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     parallel : bool
         Build sections 5 and 6 in a second process (:func:`side_sections`)
         while this one simulates and compares; the report is the same either
-        way. Their stage times are then reported with "(parallel)".
+        way, and their stage times are reported with "(parallel)". The
+        command line does this. The process is *spawned*, so a script that
+        asks for it must guard its top level with
+        ``if __name__ == "__main__":`` (the spawned process imports the main
+        module); should the second process fail to start or die, the
+        sections are built here instead.
 
     Raises
     ------
@@ -254,7 +271,7 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
             omitted.append(("Where the model fails; What is missing",
                             "the comparison (drivefreq.analysis) is not in this installation"))
     with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
-        prebuilt, side_omitted, side_times = side.result() if side is not None else side_sections(axis)
+        prebuilt, side_omitted, side_times = _side_result(side, axis)
     if in_parallel:
         for name, seconds in side_times:
             timer.record(f"{name} (parallel)", seconds)
