@@ -72,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--html", type=Path, help="report to render (default: run drivefreq bode --axis base)")
     parser.add_argument("--out-dir", type=Path, default=Path("screenshots"), help="where to write the PNGs")
     parser.add_argument("--width", type=int, default=1280, help="window width in CSS pixels")
+    parser.add_argument("--height", type=int, default=16000,
+                        help="window height in CSS pixels (the capture is cut to the page)")
     parser.add_argument("--axis", default="base", help="axis for the default report")
     args = parser.parse_args(argv)
     if find_chromium() is None:
@@ -83,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         html = args.out_dir / f"drivefreq-{args.axis}.html"
         subprocess.run([sys.executable, "-m", "drivefreq", "--quiet", "bode", "--axis", args.axis, "--out",
                         str(html)], check=True)
-    png = screenshot(html, args.out_dir / "page.png", width=args.width)
+    png = screenshot(html, args.out_dir / "page.png", width=args.width, height=args.height)
     for path in [png, *tiles(png, args.out_dir)]:
         print(path)
     return 0

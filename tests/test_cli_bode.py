@@ -110,8 +110,7 @@ def test_a_different_seed_gives_different_data():
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
 
 
-def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch):
-    pytest.importorskip("drivefreq.measure")
+def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch, frf_file):
     pytest.importorskip("drivefreq.analysis")
     import drivefreq.analysis as comparison
     from drivefreq.errors import FitError
@@ -121,7 +120,7 @@ def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_pat
 
     monkeypatch.setattr(comparison, "compare", no_convergence)
     out_file = tmp_path / "r.html"
-    code, out, err = run(capsys, "bode", "--axis", "base", "--out", str(out_file))
+    code, out, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
     assert code == 1 and len(err.strip().splitlines()) == 1
     assert "comparison: the two-inertia fit did not converge" in err and str(out_file) in err
     assert out.strip() == str(out_file)

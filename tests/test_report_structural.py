@@ -54,10 +54,12 @@ def test_structural_section_needs_both_models():
         build_report(get_axis("base"), sway_yaw=FOREARM_SWAY_YAW)
 
 
-def test_an_axis_without_structural_data_says_why_the_section_is_missing():
-    from drivefreq.report.job import bode_report
+def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeypatch):
+    import drivefreq.report.job as job
 
-    rep = bode_report(get_axis("wrist-twist")).report
+    available = job._available  # no simulated test needed to see the omitted section
+    monkeypatch.setattr(job, "_available", lambda m: m != "drivefreq.measure" and available(m))
+    rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
     assert "no sway/yaw or four-DOF model" in omitted["Structural modes"]

@@ -26,7 +26,10 @@ def test_default_report_renders_in_headless_chromium(tmp_path):
 
     run = default_run()  # the main job's report (shared with test_cli_bode)
     assert run["code"] == 0, run["err"]
-    assert shot.main(["--html", str(run["file"]), "--out-dir", str(tmp_path), "--width", "1200"]) == 0
+    # the first 5000 px (summary and Bode plots) are enough to see that it renders; the whole page
+    # is for a person to look at (python tests/screenshot_report.py)
+    assert shot.main(["--html", str(run["file"]), "--out-dir", str(tmp_path), "--width", "1200",
+                      "--height", "5000"]) == 0
     img = mpimg.imread(tmp_path / "page.png")[..., :3]
     assert img.shape[1] == 1200
     ink = (img < 0.6).any(axis=2)
