@@ -166,3 +166,14 @@ def test_a_report_without_an_axis_describes_the_fitted_model():
     assert rep.title == "drivefreq report — two-inertia model"
     with pytest.raises(PE, match="build_report needs an axis or a model"):
         build_report(None)
+
+
+def test_metadata_shared_by_all_frfs_is_listed_once_and_the_rest_per_frf():
+    from drivefreq.report.sections import metadata_tables
+
+    a = _measured(1, metadata={"rig": "bench 2", "amplitude_pct": "5"})
+    b = _measured(2, metadata={"rig": "bench 2", "amplitude_pct": "20", "operator": "x"})
+    common, per = metadata_tables([a, b])
+    assert common.rows == (("rig", "bench 2"),)
+    assert per.columns[0] == "key" and len(per.columns) == 3
+    assert dict((r[0], r[1:]) for r in per.rows) == {"amplitude_pct": ("5", "20"), "operator": ("—", "x")}

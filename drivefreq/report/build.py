@@ -153,7 +153,8 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         from .section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))
-    sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit))
+    sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit,
+                                       measurements=measurements))
     summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, measurements=measurements,
                               omitted=list(omitted))
     if axis is None:

@@ -22,7 +22,8 @@ from ..lti import Mode
 from .content import Provenance, Section, Table
 from .figures import bode_figure, channel_label, nice_quantity
 
-__all__ = ["summary_section", "bode_section", "parameters_section", "fmt", "transfer_function_rows",
+__all__ = ["summary_section", "bode_section", "parameters_section", "metadata_tables", "fmt",
+           "transfer_function_rows",
            "DEFAULT_F_HZ"]
 
 #: Frequencies of model-only plots: 0.5–100 Hz, 600 log-spaced lines (the
@@ -279,7 +280,20 @@ def _model_parameter_rows(model: Any) -> list[tuple[str, ...]]:
     return rows
 
 
-def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None) -> Section:
+def metadata_tables(measurements: Sequence[FRF]) -> tuple[Table, Table]:
+    """The measurements' metadata as two tables: keys with one value for all FRFs, and the rest per FRF."""
+    keys = list(dict.fromkeys(k for m in measurements for k in m.metadata))
+    common, differing = [], []
+    for key in keys:
+        values = [m.metadata.get(key, "—") for m in measurements]
+        (common if len(set(values)) == 1 else differing).append((key, values))
+    heads = tuple(f"FRF {i + 1}: {channel_label(m)}" for i, m in enumerate(measurements))
+    return (Table(columns=("key", "value (all FRFs)"), rows=tuple((k, v[0]) for k, v in common)),
+            Table(columns=("key", *heads), rows=tuple((k, *v) for k, v in differing)))
+
+
+def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None,
+                       measurements: Sequence[FRF] = ()) -> Section:
     """Section 7: the parameters and where everything came from.
 
     Parameters
@@ -292,6 +306,9 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None) -
     fit : FitResult, optional
         The final fit (:mod:`drivefreq.analysis`): its parameters with their
         standard deviations.
+    measurements : sequence of FRF
+        Their metadata is tabulated (:func:`metadata_tables`); without them,
+        the provenance's ``metadata`` pairs are.
     """
     if fit is not None:
         from .section_analysis import fitted_parameter_rows
@@ -311,7 +328,10 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None) -
     inputs = Table(columns=("file", "sha256", "bytes"),
                    rows=tuple((f.name, f.sha256, str(f.size_bytes)) for f in provenance.inputs),
                    numeric=(False, False, True))
-    meta = Table(columns=("key", "value"), rows=provenance.metadata)
+    if measurements:
+        meta, per_frf = metadata_tables(measurements)
+    else:
+        meta, per_frf = Table(columns=("key", "value"), rows=provenance.metadata), Table(columns=("key",), rows=())
     facts = [("drivefreq version", provenance.version),
              ("command", provenance.command or "—"),
              ("seed", "—" if provenance.seed is None else str(provenance.seed))]
@@ -320,4 +340,5 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None) -
             "report can be reproduced.")
     return Section(id="parameters", title="Parameters and provenance", lead=lead,
                    context={"parameters": params, "facts": facts, "inputs": inputs, "metadata": meta,
+                            "per_frf": per_frf,
                             "notes": list(provenance.notes)})
