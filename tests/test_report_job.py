@@ -82,3 +82,27 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-1500:]
     assert proc.stdout.strip().splitlines()[-1] == "['Describing functions', 'Structural modes']"
+
+
+def test_long_stages_report_progress_through_the_factory(monkeypatch):
+    pytest.importorskip("drivefreq.measure")
+    analysis = pytest.importorskip("drivefreq.analysis")
+    from contextlib import contextmanager
+
+    from drivefreq.errors import FitError
+
+    monkeypatch.setattr(analysis, "compare", lambda *a, **k: (_ for _ in ()).throw(FitError("skipped here")))
+    seen: dict[str, list[tuple[int, int]]] = {}
+
+    @contextmanager
+    def factory(label):
+        calls = seen.setdefault(label, [])
+        yield lambda done, total: calls.append((done, total))
+
+    job = bode_report(get_axis("base"), progress=factory)
+    assert job.failures == ("comparison: skipped here",)
+    assert set(seen) == {"simulating the test", "describing functions"}
+    for label, calls in seen.items():
+        assert calls, f"no progress reported for {label!r}"
+        done, total = calls[-1]
+        assert 0 < done <= total and all(d <= t for d, t in calls)

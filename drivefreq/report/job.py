@@ -112,7 +112,8 @@ def _bar(progress: ProgressFactory | None, label: str) -> Any:
     return progress(label) if progress is not None else nullcontext(None)
 
 
-def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+def side_sections(axis: Any, progress: ProgressFactory | None = None
+                  ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
 
     They depend only on the axis (not on the measurement), so
@@ -124,7 +125,8 @@ def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tup
     times: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     if _available("drivefreq.nonlinear"):
-        dfmap, drive, desc = default_describing(axis)
+        with _bar(progress, "describing functions") as cb:
+            dfmap, drive, desc = default_describing(axis, progress=cb)
         if dfmap is None:
             omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
         else:
@@ -150,16 +152,17 @@ def side_sections(axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tup
     return sections, omitted, times
 
 
-def _side_result(side: Any, axis: Any) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+def _side_result(side: Any, axis: Any, progress: ProgressFactory | None = None
+                 ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """The second process's sections, or the same built here when it could not deliver them."""
     if side is None:
-        return side_sections(axis)
+        return side_sections(axis, progress)
     from concurrent.futures.process import BrokenProcessPool
 
     try:
         return side.result()
     except BrokenProcessPool:  # the worker could not start (e.g. an unguarded main module) or died
-        return side_sections(axis)
+        return side_sections(axis, progress)
 
 
 def _compare_args(model: Any) -> tuple[str, list[str]]:
@@ -271,7 +274,7 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
             omitted.append(("Where the model fails; What is missing",
                             "the comparison (drivefreq.analysis) is not in this installation"))
     with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
-        prebuilt, side_omitted, side_times = _side_result(side, axis)
+        prebuilt, side_omitted, side_times = _side_result(side, axis, progress)
     if in_parallel:
         for name, seconds in side_times:
             timer.record(f"{name} (parallel)", seconds)
