@@ -432,22 +432,6 @@ def _parse_fix(items: tuple[str, ...]) -> dict[str, float]:
     return fixed
 
 
-def _report_writer() -> Any:
-    """The HTML report writer, or a one-line failure when the report module is not there."""
-    import importlib.util
-
-    if importlib.util.find_spec("drivefreq.report") is None:
-        raise DrivefreqError("the HTML report is not available in this version (drivefreq.report is missing); "
-                             "run without --out")
-    from . import report
-
-    writer = getattr(report, "write_compare_report", None)
-    if writer is None:
-        raise DrivefreqError("the HTML report is not available in this version (drivefreq.report has no "
-                             "write_compare_report); run without --out")
-    return writer
-
-
 def _print_comparison(doc: dict[str, Any]) -> None:
     err = doc["error"]
     click.echo(f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
@@ -499,7 +483,6 @@ def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ..
     """Compare a model with measured FRFs: fit, where it fails, what is missing."""
     from .analysis.comparison import compare
 
-    writer = _report_writer() if out is not None else None
     if out is not None:  # before the fit: a bad --out (or an input file as --out) is exit 2 at once
         from .report.html import check_output_path
 
@@ -507,8 +490,10 @@ def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ..
     frfs = _read_frf_files(frf_files)
     result = compare(frfs, model_name, add=list(add), refine=refine, fixed=_parse_fix(fix))
     doc = result.as_dict()
-    if writer is not None:
-        writer(result, out, input_files=list(frf_files))
+    if out is not None:
+        from .report import write_compare_report
+
+        write_compare_report(result, out, input_files=list(frf_files))
     if as_json:
         echo_json(doc)
     else:

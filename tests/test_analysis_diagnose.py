@@ -106,3 +106,24 @@ def test_bad_diagnosis_options_are_rejected():
         diagnose_fit(r, criterion="r2")
     with pytest.raises(ParameterError, match=r"max_steps=-1 must be an integer >= 0"):
         ladder(r.frfs, "two-inertia", max_steps=-1)
+
+
+def test_a_candidate_whose_fit_fails_is_skipped_and_named_not_fatal(monkeypatch):
+    # a refit that raises FitError (as a hard nonlinear candidate may) must not stop the diagnosis:
+    # the other candidates are ranked, and the failure is said in the notes
+    import drivefreq.analysis.diagnosis as dg
+    from drivefreq import FitError
+
+    real_refit = dg.refit
+
+    def refit(result, specs, **kw):
+        if specs[0][0].name == "time-delay":
+            raise FitError("the two-inertia+time-delay fit did not converge from 3 starts")
+        return real_refit(result, specs, **kw)
+
+    monkeypatch.setattr(dg, "refit", refit)
+    d = diagnose(synth(BASE, [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], seed=1), "two-inertia")
+    assert d.suggestions[0].effect == "structural-mode"
+    assert "time-delay" not in [c.effect for c in d.candidates]
+    assert any("candidate time-delay was not ranked: its fit failed" in n and "did not converge" in n
+               for n in d.notes)

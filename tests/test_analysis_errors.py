@@ -1,7 +1,5 @@
 """The remaining error paths of the analysis: each raise with its message."""
 
-import sys
-import types
 
 import numpy as np
 import pytest
@@ -70,21 +68,6 @@ def test_a_structure_without_data_driven_starts_needs_a_model_object(monkeypatch
 def test_an_effect_spec_needs_a_name():
     with pytest.raises(ParameterError, match=r"effect specification ':f_hz=3' has no name"):
         split_effect_spec(":f_hz=3")
-
-
-def test_out_with_a_report_module_without_the_writer_fails_with_one_line(tmp_path, capsys, monkeypatch):
-    import drivefreq
-    from drivefreq.cli import main
-
-    fake = types.ModuleType("drivefreq.report")
-    monkeypatch.setitem(sys.modules, "drivefreq.report", fake)
-    monkeypatch.setattr(drivefreq, "report", fake, raising=False)
-    import importlib.util
-
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: object())
-    code = main(["compare", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "r.html")])
-    _, err = capsys.readouterr()
-    assert code == 1 and "drivefreq.report has no write_compare_report" in err
 
 
 def test_a_command_hold_must_be_known_and_have_its_sample_rate():

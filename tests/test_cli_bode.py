@@ -39,8 +39,7 @@ def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
     import drivefreq.report.job as job
 
-    available = job._available
-    monkeypatch.setattr(job, "_available", lambda module: module != "drivefreq.measure" and available(module))
+    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
     monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 

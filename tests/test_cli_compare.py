@@ -107,19 +107,6 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys, args, message):
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-def test_out_without_the_report_module_fails_with_one_line(tmp_path, capsys, monkeypatch):
-    import importlib.util
-
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "drivefreq.report" else real(name, *a))
-    path = frf_file(tmp_path, "a.csv")
-    code, out, err = run(capsys, "compare", path, "--out", str(tmp_path / "report.html"))
-    assert code == 1 and out == ""
-    assert "the HTML report is not available" in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "report.html").exists()
-
-
 @pytest.mark.parametrize("hidden,effect,param,value", [
     ([], None, None, None),
     (["--hidden", "time-delay:delay_s=0.002"], "time-delay", "delay_s", 0.002),

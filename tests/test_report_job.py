@@ -46,8 +46,9 @@ def test_bode_report_times_every_stage_without_a_second_process_by_default(monke
     monkeypatch.setattr(w._Worker, "__init__", forbidden)
     import drivefreq.report.job as job_module
 
-    available = job_module._available  # no simulated test: this is about the stages, not the data
-    monkeypatch.setattr(job_module, "_available", lambda m: m != "drivefreq.measure" and available(m))
+    # no simulated test: this is about the stages, not the data
+    monkeypatch.setattr(job_module, "default_measurement",
+                        lambda axis, *, seed, progress=None: ([], "no simulated test"))
     timer = StageTimer()
     job = bode_report(get_axis("wrist-twist"), timer=timer)
     names = [t.name for t in timer.times]

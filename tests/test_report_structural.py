@@ -57,8 +57,8 @@ def test_structural_section_needs_both_models():
 def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeypatch):
     import drivefreq.report.job as job
 
-    available = job._available  # no simulated test needed to see the omitted section
-    monkeypatch.setattr(job, "_available", lambda m: m != "drivefreq.measure" and available(m))
+    # no simulated test needed to see the omitted section
+    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
     rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])

@@ -20,7 +20,6 @@ pytestmark = pytest.mark.skipif(shot.find_chromium() is None, reason="chromium i
 
 def test_default_report_renders_in_headless_chromium(tmp_path):
     import matplotlib.image as mpimg
-    import numpy as np
 
     from _bode_run import default_run
 

@@ -61,7 +61,7 @@ class Comparison:
             "suggestions": [s.as_dict() for s in diag.suggestions],
             "ladder": [s.as_dict() for s in self.ladder.steps],
             "scale": fit.scale_note,
-            "notes": list(fit.notes),
+            "notes": list(fit.notes) + list(diag.notes),
             "message": diag.message,
             "ladder_stopped": self.ladder.stopped,
             "frfs": [{"input": f.input, "output": f.output, "n_lines": len(f), "amplitude_pct": f.amplitude_pct,

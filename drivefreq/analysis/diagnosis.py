@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from ..errors import ParameterError
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
 from .bands import FailingBand, failing_bands
@@ -121,7 +121,8 @@ class Diagnosis:
     message : str
         One line: what the diagnosis found.
     notes : tuple of str
-        Remarks (e.g. why nonlinear effects were not tried).
+        Remarks (e.g. why nonlinear effects were not tried, or which
+        candidate could not be fitted and why).
     """
 
     fit: FitResult
@@ -237,10 +238,16 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                                  "nothing is missing")
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     tried = []
+    failed = []
     for name in names:
         spec = resolve_effect(name)
-        tried.append(_suggestion(result, refit(result, [spec], noise_tolerance=noise_tolerance), criterion,
-                                 min_improvement))
+        try:
+            after = refit(result, [spec], noise_tolerance=noise_tolerance)
+        except FitError as exc:
+            # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
+            failed.append(f"candidate {spec[0].name} was not ranked: its fit failed ({exc})")
+            continue
+        tried.append(_suggestion(result, after, criterion, min_improvement))
     tried.sort(key=lambda s: s.delta_criterion)
     suggestions = tuple(s for s in tried if s.earns_place)
     if suggestions:
@@ -252,8 +259,9 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
         msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
                f"effect earns its place: {why}")
     note = _level_note(result)
+    notes = ((note,) if note else ()) + tuple(failed)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
-                     suggestions=suggestions, criterion=criterion, message=msg, notes=(note,) if note else ())
+                     suggestions=suggestions, criterion=criterion, message=msg, notes=notes)
 
 
 def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),

@@ -8,7 +8,6 @@ the axis (and the seed), so they can run in any process.
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Callable
 from typing import Any
 
@@ -48,13 +47,6 @@ DEFAULT_DESCRIBING: dict[str, Any] = {
 }
 
 
-def _available(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        return False
-
-
 def _nonlinear_axis(axis: Any) -> Any:
     from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
 
@@ -62,7 +54,7 @@ def _nonlinear_axis(axis: Any) -> Any:
 
 
 def _truth(axis: Any) -> tuple[Any, str]:
-    nl = _nonlinear_axis(axis) if _available("drivefreq.nonlinear") else None
+    nl = _nonlinear_axis(axis)
     if nl is not None:
         return nl.drive, "nonlinear drive (" + nl.description + ")"
     return axis.model, f"linear {axis.model.structure} model"

@@ -38,7 +38,7 @@ from ..frf import FRF
 from ._worker import _Worker
 from .build import build_report
 from .content import Report
-from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _available, _structural, default_describing,
+from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _structural, default_describing,
                        default_measurement)
 
 __all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "default_measurement", "default_describing",
@@ -124,18 +124,14 @@ def side_sections(axis: Any, progress: ProgressFactory | None = None
     omitted: list[tuple[str, str]] = []
     times: list[tuple[str, float]] = []
     t0 = time.perf_counter()
-    if _available("drivefreq.nonlinear"):
-        with _bar(progress, "describing functions") as cb:
-            dfmap, drive, desc = default_describing(axis, progress=cb)
-        if dfmap is None:
-            omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
-        else:
-            from .section_describing import describing_section
-
-            sections.append(describing_section(dfmap, drive, description=desc))
+    with _bar(progress, "describing functions") as cb:
+        dfmap, drive, desc = default_describing(axis, progress=cb)
+    if dfmap is None:
+        omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
     else:
-        omitted.append(("Describing functions", "the nonlinear drive models (drivefreq.nonlinear) are not in "
-                                                "this installation"))
+        from .section_describing import describing_section
+
+        sections.append(describing_section(dfmap, drive, description=desc))
     times.append(("describing functions", time.perf_counter() - t0))
     t0 = time.perf_counter()
     sway_yaw, four_dof = _structural(axis)
@@ -165,13 +161,20 @@ def _side_result(side: Any, axis: Any, progress: ProgressFactory | None = None
         return side_sections(axis, progress)
 
 
-def _compare_args(model: Any) -> tuple[str, list[str]]:
-    """The analysis structure name and the effects to add for the model under test."""
+def _compare_args(model: Any) -> tuple[str, list[str], dict[str, float]]:
+    """The analysis structure name, the effects to add and the known scale of the model under test.
+
+    From a current input only ratios of the parameters are identifiable; the
+    axis knows its torque constant (and gear ratio), so the fit holds them at
+    the axis's values and the fitted inertias, dampings and stiffness are
+    absolute and comparable with the model's.
+    """
     from ..models.effects import format_effect
 
     base = getattr(model, "model", model)
     effects = [format_effect(e) for e in getattr(model, "effects", ())]
-    return base.structure, effects
+    known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
+    return base.structure, effects, known
 
 
 def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
@@ -230,7 +233,7 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         raise ParameterError(f"seed={seed!r} must be an integer >= 0")
     seed = int(seed)
     # a second process pays off only when this one has a test to simulate or a comparison to run
-    worker = _Worker(parallel and (bool(data) or _available("drivefreq.measure")))
+    worker = _Worker(parallel)
     try:
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
     finally:
@@ -247,7 +250,7 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
         sway_yaw, four_dof = _structural(axis)  # cheap; the summary lists their modes
     measurements = list(data)
     in_parallel = worker.parallel
-    simulate = not measurements and _available("drivefreq.measure")
+    simulate = not measurements
     # sections 5-6 depend only on the axis: the second process builds them while this one simulates
     # and compares (the comparison is the longest stage)
     side = worker.submit(side_sections, axis) if in_parallel else None
@@ -255,24 +258,17 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
             measurements, note = default_measurement(axis, seed=seed, progress=cb)
         notes.append(note)
-    if not measurements and not _available("drivefreq.measure"):
-        omitted.append(("Measurement", "no --data was given and the simulated test rig (drivefreq.measure) is "
-                                           "not in this installation"))
     ladder = None
     if measurements:
-        if _available("drivefreq.analysis"):
-            from ..analysis import compare
+        from ..analysis import compare
 
-            structure, add = _compare_args(model)
-            with timer.stage("comparison"):
-                try:
-                    ladder = compare(measurements, structure, add=add, refine=refine).ladder
-                except FitError as exc:
-                    failures.append(f"comparison: {exc}")
-                    omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
-        else:
-            omitted.append(("Where the model fails; What is missing",
-                            "the comparison (drivefreq.analysis) is not in this installation"))
+        structure, add, known = _compare_args(model)
+        with timer.stage("comparison"):
+            try:
+                ladder = compare(measurements, structure, add=add, refine=refine, fixed=known).ladder
+            except FitError as exc:
+                failures.append(f"comparison: {exc}")
+                omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
     with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
         prebuilt, side_omitted, side_times = _side_result(side, axis, progress)
     if in_parallel:

@@ -150,26 +150,26 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
                   rows=tuple(added_rows), numeric=(False, False, False, True, True, False))
     diag = ladder.diagnosis
     cand_rows = []
-    for rank, c in enumerate(getattr(diag, "candidates", ()), start=1):
+    for rank, c in enumerate(diag.candidates, start=1):
         params = "; ".join(
             f"{k} = {fmt(val, 4)}" + ("" if c.stds.get(k) is None else f" ± {fmt(c.stds[k], 2)}")
             for k, val in c.parameters.items())
         cand_rows.append((str(rank), c.effect, c.description, params or "—",
                           f"{fmt(c.chi2_before, 3)} → {fmt(c.chi2_after, 3)}",
                           f"{fmt(c.rms_db_before, 3)} → {fmt(c.rms_db_after, 3)}", fmt(c.delta_criterion, 3),
-                          "suggested" if c.earns_place else (f"no: {c.remark}" if getattr(c, "remark", "") else "no")))
+                          "suggested" if c.earns_place else (f"no: {c.remark}" if c.remark else "no")))
     candidates = Table(columns=("rank", "effect", "fitted", "parameters", "χ² per line", "RMS (dB)",
                                 f"Δ{diag.criterion.upper()}", "verdict"),
                        rows=tuple(cand_rows), numeric=(True, False, False, False, True, True, True, False),
                        caption=(f"Every candidate effect added in turn to the {steps[-1].model} model and refitted, "
                                 f"ranked by the change of the information criterion ({diag.criterion.upper()}, "
                                 "negative is better); suggested only if it earns its place."))
-    for c in getattr(diag, "suggestions", ()):
+    for c in diag.suggestions:
         if c.explanation and c.effect not in [e for e, _ in explanations]:
             explanations.append((c.effect, c.explanation))
     threshold = steps[-1].fit.statistics.chi2_threshold
     rungs = [(s.model if i == 0 else f"+ {s.added}", s.fit) for i, s in enumerate(steps)]
-    top = diag.suggestions[0] if getattr(diag, "suggestions", ()) else None
+    top = diag.suggestions[0] if diag.suggestions else None
     if top is not None:
         rungs.append((f"+ {top.effect} (suggested)", top.fit))
     figures = [ladder_figure("missing-ladder", [(lab, f.statistics.chi2_per_line) for lab, f in rungs],
@@ -190,7 +190,7 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
     return Section(id="missing", title="What is missing", lead=lead, context={
         "added": added, "explanations": explanations, "candidates": candidates, "figures": figures,
         "message": diag.message, "stopped": ladder.stopped, "greedy": any(s.how == "greedy" for s in steps),
-        "final": steps[-1].model})
+        "final": steps[-1].model, "notes": list(diag.notes)})
 
 
 def verdict(ladder: Any) -> dict[str, str]:
@@ -208,7 +208,7 @@ def verdict(ladder: Any) -> dict[str, str]:
         added = ", ".join(s.added for s in steps[1:] if s.added)
         parts.append(f"With {added} added, the {last.structure} model reaches χ² per line "
                      f"{fmt(sl.chi2_per_line, 3)}{' — within noise' if sl.within_noise else ''}.")
-    sugg = getattr(ladder.diagnosis, "suggestions", ())
+    sugg = ladder.diagnosis.suggestions
     if sugg:
         top = sugg[0]
         parts.append(f"Top suggestion: add {top.effect} ({top.description}): χ² per line "
