@@ -104,7 +104,12 @@ def test_hidden_stiffening_spring_is_found_from_three_levels():
     plant = _nonlinear_base(k3=2.0)
     frfs = [rig_frf(plant, "base", pct=p, seed=40 + k, noise=0.5) for k, p in enumerate(LEVELS)]
     d = diagnose(frfs, "two-inertia", fixed=kt("base"))
-    assert any(b.signature.startswith("resonance moves with excitation level") for b in d.bands)
+    moving = [b.signature for b in d.bands if b.signature.startswith("resonance moves with excitation level")]
+    assert moving
+    # the signature locates the moving resonance at the torsional mode (9.6 Hz), not at the band's edge
+    import re
+    near = [float(re.search(r"near ([0-9.]+) Hz", s).group(1)) for s in moving]
+    assert all(7.0 <= f <= 14.0 for f in near), moving
     top = d.suggestions[0]
     assert top.effect == "stiffening-spring"
     assert top.parameters["cubic_stiffness"] == pytest.approx(2.0, rel=0.30)

@@ -168,3 +168,27 @@ def test_flagged_ranges_are_sorted_disjoint_and_end_on_real_misses(n, seed, bump
     for lo, hi in ranges:
         assert 0 <= lo <= hi < n
         assert abs(z[lo]) >= 1 and abs(z[hi]) >= 1
+
+
+def test_level_signature_locates_a_moving_resonance_beside_a_low_frequency_gain_change():
+    # data over model at 20 % against 5 %: +7 dB at low frequency (friction's equivalent damping falls)
+    # and a torsional peak moving from 9.6 to 10.5 Hz; the band spans both
+    from drivefreq.analysis.bands import _level_signature
+    from drivefreq.analysis.stats import LineErrors
+
+    f = np.logspace(np.log10(0.5), np.log10(50.0), 300)
+
+    def peak_db(fn, zeta=0.1):
+        r = f / fn
+        return -20 * np.log10(np.abs(1 - r**2 + 2j * zeta * r))
+
+    extra_20 = 7.0 / (1 + (f / 2.0) ** 2) + peak_db(10.5) - peak_db(9.6)
+    lines = [LineErrors(index=k, output="motor-velocity", input="current", amplitude_pct=a, f_hz=f,
+                        err_db=-extra, err_deg=np.zeros_like(f), z=np.zeros(f.size, complex), n_excluded=0)
+             for k, (a, extra) in enumerate(((5.0, np.zeros_like(f)), (20.0, extra_20)))]
+    sig = _level_signature(lines, 0.5, 50.0)
+    assert sig.startswith("resonance moves with excitation level near ")
+    f_named = float(sig.split("near ", 1)[1].split(" Hz", 1)[0])
+    assert 9.0 <= f_named <= 11.0, sig
+    # 7/(1 + (0.5/2)²) = 6.6 dB at the lowest line
+    assert "gain changes with excitation level (+6.6 dB at 20 % against 5 % near 0.5 Hz)" in sig

@@ -158,12 +158,19 @@ def _level_signature(group: list[LineErrors], lo_hz: float, hi_hz: float) -> str
     up, down = float(diff[i_max]), float(diff[i_min])
     if max(up, -down) < _DB_SIG:
         return None
-    if up >= _DB_SIG and down <= -_DB_SIG:
-        f_k = f0[i_max] if up >= -down else f0[i_min]
-        return f"resonance moves with excitation level near {f_k:.3g} Hz ({a0:g} % to {a1:g} %)"
     i = i_max if up >= -down else i_min
-    return (f"gain changes with excitation level ({diff[i]:+.2g} dB at {a1:g} % against {a0:g} % "
+    gain = (f"gain changes with excitation level ({diff[i]:+.2g} dB at {a1:g} % against {a0:g} % "
             f"near {f0[i]:.3g} Hz)")
+    if up >= _DB_SIG and down <= -_DB_SIG:
+        # a moving resonance shifts the data's peak against the model's: the level difference
+        # swings fastest (per log frequency) where the resonance is
+        slope = np.gradient(diff, np.log(f0)) if f0.size > 2 else np.diff(diff, prepend=diff[0])
+        f_k = float(f0[int(np.argmax(np.abs(slope)))])
+        moves = f"resonance moves with excitation level near {f_k:.3g} Hz ({a0:g} % to {a1:g} %)"
+        # a gain change well away from the resonance is a second finding, said as well
+        far = abs(np.log(f0[i] / f_k)) > np.log(1.5) and abs(diff[i]) >= 2 * _DB_SIG
+        return f"{moves}; {gain}" if far else moves
+    return gain
 
 
 def failing_bands(lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE_TOLERANCE,
