@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ._pickle import reduce_through_init
 from . import _validate as v
 from . import quantities
 from .errors import DataError, ParameterError
@@ -100,6 +101,8 @@ class FRF:
     std: np.ndarray | None = None
     n_averages: int | None = None
     metadata: Mapping[str, str] = field(default_factory=dict)
+
+    __reduce__ = reduce_through_init  # picklable although it holds read-only mappings
 
     def __post_init__(self) -> None:
         f = v.frozen_array("f_hz", self.f_hz)

@@ -114,3 +114,16 @@ def test_conversion_errors():
         frf().between(10, 20)
     with pytest.raises(ParameterError, match=r"f_hi_hz=1.0 must be >= f_lo_hz=2.0"):
         frf().between(2, 1)
+
+
+def test_frf_pickles_to_an_equal_frozen_copy():
+    import pickle
+
+    x = frf(coherence=[0.9, 0.8, 0.7], std=[1.0, 2.0, 3.0], n_averages=4, metadata={"source": "rig"})
+    y = pickle.loads(pickle.dumps(x))
+    for name in ("f_hz", "h", "coherence", "std"):
+        np.testing.assert_array_equal(getattr(y, name), getattr(x, name))
+        assert not getattr(y, name).flags.writeable
+    assert y.n_averages == 4 and dict(y.metadata) == {"source": "rig"}
+    with pytest.raises(TypeError):
+        y.metadata["source"] = "x"  # type: ignore[index]

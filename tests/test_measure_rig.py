@@ -258,3 +258,20 @@ def test_the_nonlinear_drive_plugs_into_the_rig():
     assert np.max(np.abs(i_meas)) <= limit * (1 + 1e-12)          # the limiter's current is the measured one
     assert np.max(np.abs(exc.values)) > limit                        # ... and the command exceeded it
     assert np.all(np.isfinite(rec.channel("tach")))
+
+
+def test_excitations_and_recordings_pickle_for_multiprocessing():
+    import pickle
+
+    import drivefreq as df
+    from drivefreq import measure as m
+
+    exc = m.random_noise(fs_hz=1000.0, n_samples=2048, f_hi_hz=100.0, amplitude_a=1.0, rng=1)
+    rec = m.Rig(plant=df.get_axis("base").model).run(exc, rng=2)
+    exc2, rec2 = pickle.loads(pickle.dumps((exc, rec)))
+    np.testing.assert_array_equal(exc2.values, exc.values)
+    assert dict(exc2.metadata) == dict(exc.metadata)
+    assert list(rec2.channels) == list(rec.channels)
+    for name in rec.channels:
+        np.testing.assert_array_equal(rec2.channel(name), rec.channel(name))
+    assert dict(rec2.metadata) == dict(rec.metadata) and rec2.fs_hz == rec.fs_hz

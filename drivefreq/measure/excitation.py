@@ -19,6 +19,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .. import _validate as v
+from .._pickle import reduce_through_init
 from .. import quantities
 from ..errors import ParameterError
 from ..frf import _frozen_mapping
@@ -86,6 +87,8 @@ class Excitation:
     segment_samples: int | None = None
     steps: tuple[SineStep, ...] | None = None
     metadata: Mapping[str, str] = field(default_factory=dict)
+
+    __reduce__ = reduce_through_init  # picklable although it holds read-only mappings
 
     def __post_init__(self) -> None:
         v.choice("kind", self.kind, ("random", "multisine", "chirp", "stepped-sine", "impact"))

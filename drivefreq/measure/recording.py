@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
+from .._pickle import reduce_through_init
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import _frozen_mapping
@@ -56,6 +57,8 @@ class Recording:
     quantities: Mapping[str, str] = field(default_factory=dict)
     metadata: Mapping[str, str] = field(default_factory=dict)
     source: str = ""
+
+    __reduce__ = reduce_through_init  # picklable although it holds read-only mappings
 
     def __post_init__(self) -> None:
         if not isinstance(self.channels, Mapping) or not self.channels:
