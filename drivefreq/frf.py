@@ -36,7 +36,7 @@ from . import _validate as v
 from . import quantities
 from .errors import DataError, ParameterError
 
-__all__ = ["FRF"]
+__all__ = ["FRF", "metadata_number"]
 
 
 def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
@@ -50,6 +50,23 @@ def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
             raise ParameterError(f"metadata key {key!r} must be a non-empty string")
         out[key] = str(val)
     return MappingProxyType(out)
+
+
+def metadata_number(key: str, raw: str) -> float:
+    """A metadata value that must be a finite number >= 0 (``amplitude_pct``, ``current_limit_a``, ...).
+
+    Raises
+    ------
+    DataError
+        Naming the key, the value and the rule.
+    """
+    try:
+        value = float(raw)
+    except ValueError:
+        raise DataError(f"metadata {key}={raw!r} is not a number") from None
+    if not math.isfinite(value) or value < 0:
+        raise DataError(f"metadata {key}={raw!r} must be a finite number >= 0")
+    return value
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -181,15 +198,7 @@ class FRF:
     def amplitude_pct(self) -> float | None:
         """Excitation level in % of the current limit, from ``metadata['amplitude_pct']``."""
         raw = self.metadata.get("amplitude_pct")
-        if raw is None:
-            return None
-        try:
-            value = float(raw)
-        except ValueError:
-            raise DataError(f"metadata amplitude_pct={raw!r} is not a number") from None
-        if not math.isfinite(value) or value < 0:
-            raise DataError(f"metadata amplitude_pct={raw!r} must be a finite number >= 0")
-        return value
+        return None if raw is None else metadata_number("amplitude_pct", raw)
 
     # ------------------------------------------------------------ uncertainty
     def uncertainty(self) -> np.ndarray | None:

@@ -41,7 +41,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
-from ..frf import FRF
+from ..frf import FRF, metadata_number
 from ..models.effects import EffectInterface
 
 __all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
@@ -232,16 +232,6 @@ def _has_level(frf: FRF) -> bool:
     return True
 
 
-def _number(frf: FRF, key: str, raw: str) -> float:
-    try:
-        x = float(raw)
-    except ValueError:
-        raise DataError(f"FRF metadata {key}={raw!r} is not a number") from None
-    if not math.isfinite(x) or x < 0:
-        raise DataError(f"FRF metadata {key}={raw!r} must be a finite number >= 0")
-    return x
-
-
 def excitation_level(frf: FRF) -> ExcitationLevel:
     """The random excitation's RMS current and band, from the FRF's metadata.
 
@@ -258,20 +248,20 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
     """
     raw = _meta(frf, "excitation_rms_a", "excitation.rms_a")
     if raw is not None:
-        rms = _number(frf, "excitation_rms_a", raw)
+        rms = metadata_number("excitation_rms_a", raw)
     else:
         pct = frf.amplitude_pct
         lim = _meta(frf, "current_limit_a", "excitation.current_limit_a")
         if pct is None or lim is None:
             raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
                             "metadata amplitude_pct and current_limit_a (or excitation_rms_a)")
-        rms = pct / 100.0 * _number(frf, "current_limit_a", lim)
+        rms = pct / 100.0 * metadata_number("current_limit_a", lim)
     if not rms > 0:
         raise DataError(f"FRF {frf.input} → {frf.output}: the excitation RMS must be > 0 A, got {rms!r}")
     lo_raw = _meta(frf, "excitation_f_lo_hz", "excitation.f_lo_hz")
     hi_raw = _meta(frf, "excitation_f_hi_hz", "excitation.f_hi_hz")
-    lo = 0.0 if lo_raw is None else _number(frf, "excitation_f_lo_hz", lo_raw)
-    hi = float(frf.f_hz[-1]) if hi_raw is None else _number(frf, "excitation_f_hi_hz", hi_raw)
+    lo = 0.0 if lo_raw is None else metadata_number("excitation_f_lo_hz", lo_raw)
+    hi = float(frf.f_hz[-1]) if hi_raw is None else metadata_number("excitation_f_hi_hz", hi_raw)
     if not hi > lo:
         raise DataError(f"FRF {frf.input} → {frf.output}: excitation band excitation_f_lo_hz={lo:g} … "
                         f"excitation_f_hi_hz={hi:g} is empty")
