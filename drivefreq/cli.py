@@ -555,6 +555,7 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
     tachometer and accelerometer with sensor noise (README, "Simulated
     tests"); the FRF is commanded current → --output.
     """
+    from ._files import check_output_path
     from .measure import write_recording
     from .measure.frf_io import write_frf
     from .measure.pipeline import simulate_test
@@ -564,6 +565,12 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
     effects = tuple(parse_effect(h) for h in hidden)
     if seed < 0:
         raise ParameterError(f"--seed {seed} must be >= 0")
+    # the outputs are checked before the simulation; the two must be different files
+    check_output_path(out)
+    if time_series is not None:
+        check_output_path(time_series, inputs=[out])
+        if Path(os.path.abspath(time_series)) == Path(os.path.abspath(out)):
+            raise ParameterError(f"--time-series {time_series} is the same file as --out; give two file names")
     with _progress(ctx, "simulating") as cb:
         result = simulate_test(axis, model=model_name, hidden=effects, excitation=excitation,
                                amplitude_pct=amplitude_pct, duration_s=duration_s, fs_hz=fs_hz, seed=seed,
@@ -611,17 +618,19 @@ def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, 
     removed); their counts for the two channels used go into the file's
     metadata.
     """
+    from ._files import check_output_path
     from .measure import read_recording
     from .measure.frf_io import write_frf
     from .measure.pipeline import frf_from_recording
 
+    check_output_path(out, inputs=[recording])  # before the work; never over the recording
     rec = read_recording(recording, fs_hz=fs_hz)
     with _progress(ctx, "estimating") as cb:
         result = frf_from_recording(rec, input=input_ch, output=output_ch, input_quantity=input_quantity,
                                     output_quantity=output_quantity, period_samples=period_samples,
                                     drop_periods=drop_periods, nperseg=nperseg, estimator=estimator,
                                     progress=cb)
-    write_frf(result.frf, out)
+    write_frf(result.frf, out, inputs=[recording])
     if not _is_quiet(ctx):
         used = {rec.split_sign(input_ch)[0]: "input", rec.split_sign(output_ch)[0]: "output"}
         for cq in result.quality.channels:

@@ -154,3 +154,53 @@ def test_measure_odd_odd_multisine_prints_the_free_line_levels(capsys, tmp_path)
                          "--out", tmp_path / "f.csv", *SHORT)
     assert code == 0, err
     assert "non-excited lines (dB re excited output): noise" in out and "odd" in out and "even" in out
+
+
+def test_frf_never_writes_over_its_recording(capsys, tmp_path):
+    rec = tmp_path / "rec.csv"
+    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
+                       *SHORT)
+    assert code == 0, err
+    before = rec.read_bytes()
+    code, out, err = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--output-quantity", "velocity",
+                         "--out", rec)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "is an input file" in err and "refusing to overwrite it" in err
+    assert rec.read_bytes() == before
+    # another spelling of the same file (a symlink) is caught as well
+    link = tmp_path / "link.csv"
+    link.symlink_to(rec)
+    code, _, err = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--out", link)
+    assert code == 2 and rec.read_bytes() == before
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--out", "{d}/missing/x.csv"], "directory {d}/missing does not exist"),
+    (["--out", "{d}/a.csv", "--time-series", "{d}/a.csv"], "is the same file as --out"),
+    (["--out", "{d}/a.csv", "--time-series", "{d}/nodir/r.csv"], "directory {d}/nodir does not exist"),
+])
+def test_measure_checks_its_outputs_before_simulating(capsys, tmp_path, args, message):
+    args = [a.format(d=tmp_path) for a in args]
+    code, out, err = run(capsys, "measure", "--axis", "base", *args, *SHORT)
+    assert code == 2 and out == "" and message.format(d=tmp_path) in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "a.csv").exists()
+
+
+def test_writers_are_atomic_a_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
+    import os
+
+    from drivefreq.measure import write_frf
+
+    frf = df.get_axis("base").model.frequency_response([1.0, 2.0], output="motor-velocity")
+    out = write_frf(frf, tmp_path / "f.csv")
+    before = out.read_bytes()
+
+    def broken_replace(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(df.ParameterError, match="cannot write"):
+        write_frf(frf.replace(h=frf.h * 2), out)
+    assert out.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["f.csv"]   # no temporary file left behind

@@ -49,7 +49,7 @@ def test_write_html_is_atomic_a_failed_write_keeps_the_old_file(tmp_path, monkey
 def test_write_html_refuses_to_overwrite_an_input_file(tmp_path):
     data = tmp_path / "frf.csv"
     data.write_text("f_hz,re,im\n")
-    with pytest.raises(ParameterError, match="is an input file of this report"):
+    with pytest.raises(ParameterError, match=r"is an input file \("):
         write_html(data, "<html>", inputs=[data])
     # also through another spelling of the same file (a symlink)
     link = tmp_path / "link.html"

@@ -29,6 +29,7 @@ gives identical values.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,7 @@ import numpy as np
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from .._files import read_bytes
+from .._files import read_bytes, write_atomic
 from . import _textfile as tf
 
 __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT"]
@@ -84,11 +85,16 @@ def format_frf(frf: FRF) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_frf(frf: FRF, path: str | Path) -> Path:
-    """Write *frf* to *path* (UTF-8, ``\\n`` line ends); returns the path."""
-    p = Path(path)
-    p.write_text(format_frf(frf), encoding="utf-8", newline="\n")
-    return p
+def write_frf(frf: FRF, path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
+    """Write *frf* to *path* (UTF-8, ``\\n`` line ends), atomically; returns the path.
+
+    Raises
+    ------
+    ParameterError
+        If *path* is a directory, its directory is missing or not writable,
+        or it is one of *inputs* (files that must not be overwritten).
+    """
+    return write_atomic(path, format_frf(frf).encode("utf-8"), inputs=inputs)
 
 
 def read_frf(path: str | Path) -> FRF:

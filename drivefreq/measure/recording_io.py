@@ -28,8 +28,10 @@ with its sign flipped (``-theta_my``).
 
 from __future__ import annotations
 
+import io
 import json
 import warnings
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +39,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import DataError, ParameterError
-from .._files import read_bytes
+from .._files import read_bytes, write_atomic
 from . import _textfile as tf
 from ._matcheck import check_mat_v5
 from .recording import Recording
@@ -284,19 +286,23 @@ def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float
 
 
 # ---------------------------------------------------------------- writing
-def write_recording(rec: Recording, path: str | Path) -> Path:
+def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
     """Write *rec* as ``.csv``, ``.npz`` or ``.mat`` (by suffix) so that :func:`read_recording` restores it.
 
     CSV gets a ``t_s`` column and header lines; NPZ and MAT get ``fs_hz``
     and a JSON text ``drivefreq_metadata`` with quantities and metadata.
     Values are written at full precision (``repr``).
 
+    The file is written atomically (temporary file + rename) and never over
+    one of *inputs*.
+
     Raises
     ------
     ParameterError
         Unknown suffix; a channel named ``t_s``, ``fs_hz``, ``fs`` or
         ``drivefreq_metadata``; for MAT a name that is not a MATLAB
-        identifier; metadata that cannot be a header line.
+        identifier; metadata that cannot be a header line; a bad output path
+        (a directory, a missing or unwritable directory, one of *inputs*).
     """
     if not isinstance(rec, Recording):
         raise ParameterError(f"write_recording needs a Recording, got {type(rec).__name__}")
@@ -317,12 +323,12 @@ def write_recording(rec: Recording, path: str | Path) -> Path:
         lines.append(",".join(("t_s",) + rec.names))
         table = np.column_stack([rec.t_s] + [rec.channels[n] for n in rec.names]).tolist()
         lines.extend(",".join(map(repr, row)) for row in table)
-        p.write_text("\n".join(lines) + "\n", encoding="utf-8", newline="\n")
-        return p
+        return write_atomic(p, ("\n".join(lines) + "\n").encode("utf-8"), inputs=inputs)
     doc = json.dumps({"quantities": dict(rec.quantities), "metadata": meta})
     if suffix == ".npz":
-        np.savez(p, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))
-        return p
+        buf = io.BytesIO()
+        np.savez(buf, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))
+        return write_atomic(p, buf.getvalue(), inputs=inputs)
     if suffix == ".mat":
         import re
 
@@ -332,7 +338,8 @@ def write_recording(rec: Recording, path: str | Path) -> Path:
             if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,62}", name):
                 raise ParameterError(f"channel name {name!r} is not a MATLAB variable name (letter, then letters, "
                                      "digits, '_'; at most 63)")
-        savemat(p, {"fs_hz": float(rec.fs_hz), _META_VAR: doc,
-                    **{n: np.asarray(a).reshape(-1, 1) for n, a in rec.channels.items()}})
-        return p
+        buf = io.BytesIO()
+        savemat(buf, {"fs_hz": float(rec.fs_hz), _META_VAR: doc,
+                      **{n: np.asarray(a).reshape(-1, 1) for n, a in rec.channels.items()}})
+        return write_atomic(p, buf.getvalue(), inputs=inputs)
     raise ParameterError(f"recordings are written as .csv, .npz or .mat, not {suffix or '(no suffix)'!r}")

@@ -16,14 +16,13 @@ run leaves any previous report intact.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Iterable
 from functools import lru_cache
 from pathlib import Path
 
 import jinja2
 
+from .._files import check_output_path, write_atomic
 from .._resources import templates_dir
 from ..errors import ParameterError
 from .content import Report
@@ -60,39 +59,6 @@ def render_html(report: Report) -> str:
                            version=report.provenance.version)
 
 
-def _same_file(a: Path, b: Path) -> bool:
-    try:
-        return a.exists() and b.exists() and os.path.samefile(a, b)
-    except OSError:
-        return False
-
-
-def check_output_path(path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
-    """Check that a report can be written to *path* (before spending time on it).
-
-    Raises
-    ------
-    ParameterError
-        If *path* is a directory, its directory is missing, it exists and is
-        not writable, or it is one of the *inputs*.
-    """
-    out = Path(path)
-    if out.is_dir():
-        raise ParameterError(f"output {out} is a directory; give a file name, e.g. {out / 'report.html'}")
-    for inp in inputs:
-        if _same_file(out, Path(inp)):
-            raise ParameterError(f"output {out} is an input file of this report ({inp}); "
-                                 "refusing to overwrite it, choose another --out")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"output {out}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ParameterError(f"output {out}: directory {parent} is not writable (permission denied)")
-    if out.exists() and not os.access(out, os.W_OK):
-        raise ParameterError(f"output {out} is not writable (permission denied)")
-    return out
-
-
 def write_html(path: str | Path, text: str, *, inputs: Iterable[str | Path] = ()) -> Path:
     """Write *text* to *path* atomically (temporary file + rename).
 
@@ -115,36 +81,6 @@ def write_html(path: str | Path, text: str, *, inputs: Iterable[str | Path] = ()
     ------
     ParameterError
         If *path* is a directory, its directory is missing or not writable, or
-        it is one of the *inputs*.
+        it is one of the *inputs* (:func:`check_output_path`).
     """
-    out = check_output_path(path, inputs=inputs)
-    parent = out.parent if str(out.parent) else Path(".")
-    data = text.encode("utf-8")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{out.name}.", suffix=".tmp")
-    except PermissionError:
-        raise ParameterError(f"output {out}: directory {parent} is not writable (permission denied)") from None
-    except OSError as exc:
-        raise ParameterError(f"output {out}: cannot create a file in {parent} ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, out)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise ParameterError(f"output {out}: cannot write ({exc.strerror or exc})") from None
-        raise
-    return out
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+    return write_atomic(path, text.encode("utf-8"), inputs=inputs)
