@@ -17,6 +17,7 @@ from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimension
 from .notation import FactoredTF, factor, format_factored, parse
 from .measure import (Excitation, Recording, Rig, TimeDomainPlant, frf_from_recording, periodic_frf, read_frf,
                       read_recording, simulate_test, welch_frf, write_frf, write_recording)
+from .analysis import Comparison, Diagnosis, FitResult, Ladder, compare, diagnose, fit, ladder
 from .nonlinear import (DescribingFunctionMap, EquivalentLinear, NonlinearDrive, VelocityServo,
                         describing_function_map, equivalent_linear, get_nonlinear_axis)
 
@@ -63,4 +64,12 @@ __all__ = [
     "DescribingFunctionMap",
     "equivalent_linear",
     "EquivalentLinear",
+    "fit",
+    "diagnose",
+    "ladder",
+    "compare",
+    "FitResult",
+    "Diagnosis",
+    "Ladder",
+    "Comparison",
 ]

@@ -71,6 +71,24 @@ class Rational:
         object.__setattr__(self, "num", num)
         object.__setattr__(self, "den", den)
 
+    @classmethod
+    def _trusted(cls, num: np.ndarray, den: np.ndarray) -> Rational:
+        """Construct from float coefficients that are known finite, with a nonzero leading ``den``.
+
+        For the inner loops of the fit (models whose validated parameters
+        give the polynomials): the same object as ``Rational(num, den)`` for
+        such input, without the validation.
+        """
+        obj = object.__new__(cls)
+        lead = den[0]
+        num = num / lead
+        den = den / lead
+        num.setflags(write=False)
+        den.setflags(write=False)
+        object.__setattr__(obj, "num", num)
+        object.__setattr__(obj, "den", den)
+        return obj
+
     def __call__(self, s: Any) -> np.ndarray:
         """Evaluate at complex ``s`` (array or scalar)."""
         s = np.asarray(s, dtype=complex)

@@ -96,11 +96,13 @@ class LinearModel:
         """Transfer function of one channel as polynomials (no python-control needed)."""
         i, j, n = self._channel(output, input)
         g = self._rational_native(i, j)
+        if n == 0:
+            return g
+        # g is already a valid Rational: multiplying by s^n keeps it valid (no re-validation in the fit's loop)
+        make = Rational._trusted if g.num[0] != 0.0 else Rational
         if n > 0:
-            return Rational(np.polymul(g.num, np.r_[1.0, np.zeros(n)]), g.den)
-        if n < 0:
-            return Rational(g.num, np.polymul(g.den, np.r_[1.0, np.zeros(-n)]))
-        return g
+            return make(np.polymul(g.num, np.r_[1.0, np.zeros(n)]), g.den)
+        return make(g.num, np.polymul(g.den, np.r_[1.0, np.zeros(-n)]))
 
     def transfer_function(self, output: str, input: str) -> Any:
         """One channel as a :class:`control.TransferFunction` (SI units, s in rad/s)."""

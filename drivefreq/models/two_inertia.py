@@ -160,16 +160,21 @@ class TwoInertiaDrive(LinearModel):
         jm, jl = self.inertia_motor, self.inertia_load
         bm, bl, k, c, kt = self.damping_motor, self.damping_load, self.stiffness, self.shaft_damping, self.torque_constant
         den = self.characteristic_polynomial()
-        nums = {
-            (0, 0): kt * np.array([jl, bl + c, k]),       # Wm/Ic
-            (1, 0): kt * np.array([c, k]),                # Wl/Ic
-            (0, 1): np.array([c, k]),                     # Wm/Tl
-            (1, 1): np.array([jm, bm + c, k]),            # Wl/Tl
-            # shaft twist Δθ = (Wm - Wl)/s
-            (2, 0): kt * np.array([jl, bl]),              # Δθ/Ic = Kt (Jl s + Bl)/D
-            (2, 1): -np.array([jm, bm]),                  # Δθ/Tl = -(Jm s + Bm)/D
-        }
-        return Rational(nums[(i_out, i_in)], den)
+        if (i_out, i_in) == (0, 0):
+            num = kt * np.array([jl, bl + c, k])       # Wm/Ic
+        elif (i_out, i_in) == (1, 0):
+            num = kt * np.array([c, k])                # Wl/Ic
+        elif (i_out, i_in) == (0, 1):
+            num = np.array([c, k])                     # Wm/Tl
+        elif (i_out, i_in) == (1, 1):
+            num = np.array([jm, bm + c, k])            # Wl/Tl
+        elif (i_out, i_in) == (2, 0):
+            num = kt * np.array([jl, bl])              # Δθ/Ic = Kt (Jl s + Bl)/D, from Δθ = (Wm - Wl)/s
+        else:
+            num = -np.array([jm, bm])                  # Δθ/Tl = -(Jm s + Bm)/D
+        if num[0] == 0.0:  # Bl = 0 or c = 0 leaves a zero leading coefficient: the checked path trims it
+            return Rational(num, den)
+        return Rational._trusted(num, den)  # validated parameters: finite, Jm·Jl > 0
 
     # ---------------------------------------------------------------- modes
     def modes(self) -> tuple[Mode, ...]:
