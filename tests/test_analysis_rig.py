@@ -145,3 +145,22 @@ def test_the_real_two_mass_bench_misses_a_delay_and_the_error_falls():
     assert 0.2e-3 < top.parameters["delay_s"] < 1.5e-3
     assert top.chi2_after < base.statistics.chi2_per_line / 10
     assert top.fit.statistics.rms_deg < base.statistics.rms_deg / 3
+
+
+def test_lines_outside_the_excitation_band_do_not_spoil_the_diagnosis():
+    # the library path a user takes: a random test excited to 200 Hz, a Welch H1 over all lines up to
+    # Nyquist (1 kHz), through frf_from_recording (which carries the rig's command hold); above the band
+    # the estimate is noise — those lines must be left out, and the hidden delay found within noise
+    from drivefreq.measure import Rig, Tachometer, frf_from_recording, random_noise
+
+    axis = AXES["base"]
+    exc = random_noise(fs_hz=2000.0, n_samples=2**17, f_hi_hz=200.0, amplitude_pct=20.0,
+                       current_limit_a=axis.current_limit_a, rng=1)
+    rig = Rig(plant=axis.model, hidden=(TimeDelay(delay_s=0.002),), sensors=(Tachometer(noise_rad_s=0.05),))
+    frf = frf_from_recording(rig.run(exc, rng=2), input="i_cmd", output="tach", nperseg=4096).frf
+    assert frf.f_hz[-1] == 1000.0 and frf.metadata["command_hold"] == "first-order"
+    d = diagnose(frf, "two-inertia", fixed=kt("base"))
+    assert d.fit.statistics.n_excluded > 0.7 * len(frf) * 0.8   # most lines above 200 Hz are left out
+    top = d.suggestions[0]
+    assert top.effect == "time-delay" and top.parameters["delay_s"] == pytest.approx(0.002, rel=0.02)
+    assert top.chi2_after < 1.5

@@ -19,7 +19,7 @@ def cnoise(rng, n):
 def test_line_errors_follow_their_definitions():
     f = np.array([1.0, 2.0, 3.0])
     h = np.array([1.0 + 0j, 2j, -1.0])
-    std = np.array([0.1, 0.2, 0.5])
+    std = np.array([0.1, 0.2, 0.25])      # relative 0.1, 0.1, 0.25: all used (limit 0.25)
     hm = np.array([1.1 + 0j, 2j * np.exp(-1j * np.radians(10)), -1.0])
     ln = line_errors(FRF(f_hz=f, h=h, std=std), hm)
     np.testing.assert_allclose(ln.err_db, [20 * np.log10(1.1), 0.0, 0.0], atol=1e-12)
@@ -33,6 +33,9 @@ def test_lines_at_the_noise_floor_and_at_0_hz_are_left_out_and_counted():
     mask, _ = usable_lines(frf)
     assert mask.tolist() == [False, True, False, True]
     assert line_errors(frf, np.ones(4)).n_excluded == 2
+    # the limit of the log-linearization: σ/|ĥ| = 0.25 is used, just above it is not
+    frf = FRF(f_hz=f[1:], h=[1.0, 1.0, 1.0], std=[0.25, 0.2501, 0.01])
+    assert usable_lines(frf)[0].tolist() == [True, False, True]
     # zero coherence gives an infinite uncertainty: left out as well
     frf = FRF(f_hz=f[1:], h=[1.0, 1.0, 1.0], coherence=[0.9, 0.0, 0.9], n_averages=10)
     assert usable_lines(frf)[0].tolist() == [True, False, True]
@@ -50,8 +53,8 @@ def test_fit_pct_is_one_minus_relative_rms_error():
 
 def test_chi2_per_line_divides_by_lines_minus_half_the_parameters():
     f = np.arange(1.0, 11.0)
-    frf = FRF(f_hz=f, h=np.ones(10), std=np.full(10, 0.5))
-    hm = np.ones(10) + 0.5  # |z| = 1 at every line: Σ|z|² = 10
+    frf = FRF(f_hz=f, h=np.ones(10), std=np.full(10, 0.2))
+    hm = np.ones(10) + 0.2  # |z| = 1 at every line: Σ|z|² = 10
     st_ = error_statistics([line_errors(frf, hm)], [hm], [frf], n_params=4)
     assert st_.chi2 == pytest.approx(20.0) and st_.dof == 16
     assert st_.chi2_per_line == pytest.approx(10 / (10 - 4 / 2))
@@ -63,7 +66,7 @@ def test_frf_without_any_uncertainty_or_with_a_zero_std_is_rejected():
         usable_lines(FRF(f_hz=f, h=np.ones(3)))
     with pytest.raises(DataError, match=r"line 1 \(f_hz=2\): std=0"):
         usable_lines(FRF(f_hz=f, h=np.ones(3), std=[0.1, 0.0, 0.1]))
-    with pytest.raises(DataError, match=r"no line has its signal above the noise"):
+    with pytest.raises(DataError, match=r"no line has its signal clearly above the noise \(std <= 0.25·\|h\|\)"):
         usable_lines(FRF(f_hz=f, h=np.ones(3), std=[2.0, 2.0, 2.0]))
 
 

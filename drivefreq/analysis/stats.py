@@ -19,11 +19,19 @@ plain errors
     ``fit_pct = 100 (1 - ‖h_m - ĥ‖₂ / ‖ĥ‖₂)`` (the normalized root-mean-square
     fit of the complex response, 100 % when the model is exact).
 used lines
-    Lines above 0 Hz with a finite, positive ``σ`` smaller than ``|ĥ|``
-    (signal above the noise: ``σ/|ĥ| < 1``). Lines at or below the noise floor carry no
-    usable magnitude or phase; they are left out of the fit and of these
-    statistics and counted in ``n_excluded``. A line with ``σ = 0`` is an
-    error: it cannot be weighted.
+    Lines above 0 Hz with a finite, positive ``σ`` of at most a quarter of
+    ``|ĥ|`` (``σ/|ĥ| <= MAX_RELATIVE_STD = 0.25``, chosen). The fit works
+    on ``log ĥ`` with the first-order uncertainty ``σ/|ĥ|``, which holds only
+    while the noise is small against the signal; a noise-dominated line —
+    typically an H1 estimate where the excitation has no power, whose
+    ``|ĥ|`` is then anything — would enter with a meaningless log-residual.
+    For an estimate from ``n_d`` averages at a line with no true coherence,
+    ``σ/|ĥ| <= 0.25`` needs an estimated coherence above ``1/(1 + n_d/16)``
+    (0.21 for ``n_d = 59``), which such a line reaches with negligible
+    probability. Lines left out carry no usable magnitude or phase; they are
+    left out of the fit and of these statistics and counted in
+    ``n_excluded``. A line with ``σ = 0`` is an error: it cannot be
+    weighted.
 within noise
     ``chi2_per_line <= (1 + noise_tolerance) · χ²_{1-α}(dof) / dof`` with
     ``α = 0.01`` *and* no failing band (:func:`flagged_ranges`).
@@ -52,9 +60,11 @@ import numpy as np
 from ..errors import DataError
 from ..frf import FRF
 
-__all__ = ["LineErrors", "ErrorStatistics", "usable_lines", "line_errors", "error_statistics",
+__all__ = ["MAX_RELATIVE_STD", "LineErrors", "ErrorStatistics", "usable_lines", "line_errors", "error_statistics",
            "flagged_ranges", "NOISE_TOLERANCE", "ALPHA"]
 
+#: Largest relative uncertainty σ/|ĥ| of a line used in the comparison (chosen, see module docstring).
+MAX_RELATIVE_STD = 0.25
 #: Default relative allowance for the uncertainty of the noise estimate (chosen, see module docstring).
 NOISE_TOLERANCE = 0.25
 #: Family-wise false-alarm probability of the within-noise and failing-band tests.
@@ -88,9 +98,10 @@ def usable_lines(frf: FRF, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
                         "uncertainty cannot be weighted")
     mag = np.abs(frf.h)
     with np.errstate(invalid="ignore"):
-        mask = np.isfinite(std) & (std < mag) & (frf.f_hz > 0)
+        mask = np.isfinite(std) & (std <= MAX_RELATIVE_STD * mag) & (frf.f_hz > 0)
     if not np.any(mask):
-        raise DataError(f"{_name(frf, index)}: no line has its signal above the noise (std < |h|)")
+        raise DataError(f"{_name(frf, index)}: no line has its signal clearly above the noise "
+                        f"(std <= {MAX_RELATIVE_STD:g}·|h|)")
     return mask, std
 
 

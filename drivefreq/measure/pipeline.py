@@ -262,6 +262,14 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     for key in ("amplitude_pct", "excitation.amplitude_pct"):
         if key in rec.metadata:
             meta["amplitude_pct"] = rec.metadata[key]
+    # what a comparison needs to know about a simulated test (drivefreq.analysis): the excitation's
+    # level and band, and — for an FRF from the rig's command channel — its first-order hold
+    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a"):
+        if key in rec.metadata:
+            meta[key] = rec.metadata[key]
+    cmd = rec.metadata.get("command_channel")
+    if cmd is not None and Recording.split_sign(input)[0] == cmd and "command_hold" in rec.metadata:
+        meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
     for role, spec in (("input", input), ("output", output)):
         cq = report[Recording.split_sign(spec)[0]]
         meta[f"quality.{role}"] = (f"{cq.spikes.size} spikes, {cq.missing.size} missing, "

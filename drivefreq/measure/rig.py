@@ -256,7 +256,10 @@ class Rig:
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
-        meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated"})
+        meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated",
+                     # the rig drives the plant with the piecewise-linear interpolation of the command
+                     # samples: an FRF from this channel carries the hold's sinc² (hold_factor)
+                     "command_channel": self.command_name, "command_hold": "first-order"})
         if self._effects:
             meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
         if isinstance(rng, (int, np.integer)):
