@@ -80,8 +80,8 @@ def write_atomic(path: str | Path, data: bytes, *, inputs: Iterable[str | Path] 
     data : bytes
         The content.
     inputs : iterable of paths
-        Input files of the report; *path* must not be one of them (compared
-        with ``os.path.samefile``, so links and other spellings are caught).
+        Files that must not be overwritten (the command's inputs), compared
+        with ``os.path.samefile`` so links and other spellings are caught.
 
     Returns
     -------
@@ -91,8 +91,8 @@ def write_atomic(path: str | Path, data: bytes, *, inputs: Iterable[str | Path] 
     Raises
     ------
     ParameterError
-        If *path* is a directory, its directory is missing or not writable, or
-        it is one of the *inputs*.
+        From :func:`check_output_path`, or when the file cannot be created or
+        written (the old file, if any, is then left as it was).
     """
     out = check_output_path(path, inputs=inputs)
     parent = out.parent if str(out.parent) else Path(".")
