@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
 from ..lti import ss_response
+from ..measure.rig import _sinc2
 from ..models._base import LinearModel
 from ._params import Layout
 from .stats import usable_lines
@@ -91,7 +92,7 @@ def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
             h = h * e.factor(f)
     fs = command_hold(frf)
     if fs is not None:
-        h = h * np.sinc(f / fs) ** 2   # drivefreq.measure.hold_factor, without its validation in the hot loop
+        h = h * _sinc2(f, fs)   # drivefreq.measure.hold_factor, without its validation in the hot loop
     return h
 
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .start import _smooth as moving_average
 from .stats import ALPHA, NOISE_TOLERANCE, LineErrors, flagged_ranges
 
 __all__ = ["FailingBand", "failing_bands", "signature"]
@@ -66,10 +67,8 @@ class FailingBand:
 
 
 def _smooth(x: np.ndarray) -> np.ndarray:
-    if x.size < 5:
-        return x
-    k = np.ones(3) / 3
-    return np.convolve(np.concatenate([[x[0]], x, [x[-1]]]), k, mode="valid")
+    """Three-line moving average (records under five lines unchanged)."""
+    return moving_average(x, 3, min_size=5)
 
 
 def _refine(raw: np.ndarray, i: int, sign: int) -> int:

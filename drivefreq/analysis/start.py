@@ -40,8 +40,12 @@ def velocity_view(frf: FRF) -> FRF | None:
     return frf._select(keep).to_output(quantities.with_order(frf.output, 1))
 
 
-def _smooth(x: np.ndarray, width: int = 5) -> np.ndarray:
-    if x.size < width:
+def _smooth(x: np.ndarray, width: int = 5, *, min_size: int | None = None) -> np.ndarray:
+    """Moving average over *width* lines, edges padded with the end values.
+
+    Records shorter than *min_size* (default *width*) are returned as they are.
+    """
+    if x.size < (width if min_size is None else min_size):
         return x
     k = np.ones(width) / width
     pad = width // 2

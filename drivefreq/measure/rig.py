@@ -336,4 +336,9 @@ def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:
     sampled FRF is ``G(jω) · sinc²(f/fs)`` (plus aliases, negligible for a
     band-limited command): no phase, −0.018 dB at 50 Hz for fs = 2 kHz.
     """
-    return np.sinc(v.frequencies_hz("f_hz", f_hz) / v.positive("fs_hz", fs_hz, unit="Hz")) ** 2
+    return _sinc2(v.frequencies_hz("f_hz", f_hz), v.positive("fs_hz", fs_hz, unit="Hz"))
+
+
+def _sinc2(f_hz: np.ndarray, fs_hz: float) -> np.ndarray:
+    """:func:`hold_factor` without validation (for the inner loop of a fit)."""
+    return np.sinc(f_hz / fs_hz) ** 2
