@@ -108,10 +108,14 @@ class _Progress:
             self._bar = None
 
 
+def _is_quiet(ctx: click.Context | None) -> bool:
+    """True when --quiet was given."""
+    return bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
+
+
 def _progress(ctx: click.Context | None, label: str) -> _Progress:
     """A progress callback that is live only on a terminal and without --quiet."""
-    quiet = bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
-    return _Progress(label, enabled=(not quiet) and sys.stderr.isatty())
+    return _Progress(label, enabled=not _is_quiet(ctx) and sys.stderr.isatty())
 
 
 def _fmt(x: float | None, spec: str = ".4g") -> str:
@@ -501,10 +505,6 @@ def compare_cmd(frf_files: tuple[Path, ...], model_name: str, add: tuple[str, ..
 
 
 # ------------------------------------------------------- measure and frf
-def _is_quiet(ctx: click.Context) -> bool:
-    return bool(ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
-
-
 def _frf_summary(path: Path, frf: Any) -> str:
     import numpy as np
 
@@ -689,18 +689,10 @@ def sidf_cmd(ctx: click.Context, axis_name: str, amplitudes: str, method: str, c
     axis = get_nonlinear_axis(axis_name)
     model = axis.servo if closed_loop else axis.drive
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n_freq)
-    stderr = sys.stderr
-    show = method == "simulate" and not ctx.obj.get("quiet") and stderr.isatty()
-    with click.progressbar(length=1000, label="sine dwell", file=stderr) if show else _NoBar() as bar:
-        done = [0]
-
-        def progress(fraction: float) -> None:
-            step = int(fraction * 1000) - done[0]
-            if step > 0:
-                bar.update(step)
-                done[0] += step
-
-        dfm = describing_function_map(model, f, amps, method=method, progress=progress if show else None)
+    with _progress(ctx, "sine dwell") as cb:
+        # the map reports the fraction done; only the sine-dwell simulation is long enough for a bar
+        progress = (lambda fraction: cb(int(fraction * 1000), 1000)) if method == "simulate" and cb.enabled else None
+        dfm = describing_function_map(model, f, amps, method=method, progress=progress)
     if as_json:
         echo_json({"axis": axis.name, **dfm.to_dict()})
         return
@@ -719,17 +711,6 @@ def sidf_cmd(ctx: click.Context, axis_name: str, amplitudes: str, method: str, c
     if dfm.thd is not None:
         worst = np.nanmax(dfm.thd, axis=1)
         click.echo("  max distortion: " + ", ".join(f"{a:g} %: {100 * w:.1f} %" for a, w in zip(dfm.amplitudes_pct, worst)))
-
-
-class _NoBar:
-    def __enter__(self) -> _NoBar:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def update(self, n: int) -> None:
-        return None
 
 
 # --------------------------------------------------------------- entry point
