@@ -8,6 +8,10 @@ being copied once more.
 
 from __future__ import annotations
 
+import math
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -41,9 +45,57 @@ def adopt(name: str, value: Any, *, allow_nan: bool = False) -> np.ndarray:
         arr.setflags(write=False)
     if arr.size == 0:
         raise ParameterError(f"{name} must not be empty")
+    if surely_finite(arr):
+        return arr
     bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"{name}[{i}]={arr[i]!r} must be finite")
+        raise ParameterError(f"{name}[{i}]={float(arr[i])!r} must be finite")
     return arr
 
+
+def surely_finite(arr: np.ndarray) -> bool:
+    """A fast test for long float records: True proves every value finite; False proves nothing.
+
+    A sum of finite numbers is never NaN, and a NaN or infinite value makes
+    the sum NaN or infinite; so a finite sum proves every value finite. A
+    non-finite sum (a bad value, or an overflow of huge finite values) says
+    nothing: the caller then tests each value.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return math.isfinite(float(np.add.reduce(arr, axis=None)))
+
+
+
+# ----------------------------------------------------------------- scratch
+#: Most bytes of free scratch arrays kept between calls.
+_SCRATCH_BYTES = 64 * 2**20
+_scratch_free: list[np.ndarray] = []
+_scratch_lock = threading.Lock()
+
+
+@contextmanager
+def scratch(shape: tuple[int, ...], dtype: Any) -> Iterator[np.ndarray]:
+    """A temporary array (uninitialised), reused from an earlier call when one of that shape is free.
+
+    Long-record numerics need the same large temporaries test after test.
+    Handing them back to the allocator lets the heap shrink and grow again,
+    and every fresh page then costs a page fault (about 2 µs on the 2-core
+    VM, more than a pass over the page's data; more still while another
+    thread of the process runs, which must be interrupted when the memory
+    map changes). Kept arrays total at most ``_SCRATCH_BYTES``; the array
+    must not be used after the ``with`` block.
+    """
+    dt = np.dtype(dtype)
+    with _scratch_lock:
+        i = next((i for i, a in enumerate(_scratch_free) if a.shape == shape and a.dtype == dt), None)
+        arr = None if i is None else _scratch_free.pop(i)
+    if arr is None:
+        arr = np.empty(shape, dt)
+    try:
+        yield arr
+    finally:
+        with _scratch_lock:
+            _scratch_free.append(arr)
+            while sum(a.nbytes for a in _scratch_free) > _SCRATCH_BYTES:
+                _scratch_free.pop(0)            # the oldest first

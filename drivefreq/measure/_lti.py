@@ -31,9 +31,9 @@ The recurrence is run by compiled filters, never a Python loop over
 samples: in modal coordinates ``Φ = V Λ V⁻¹`` each real pole or complex pole
 pair becomes one real first- or second-order section, and each output is
 the sum of its sections, each computed by ``scipy.signal.lfilter`` (parallel
-form). The record is processed in chunks with the filter states carried
-over, so memory stays proportional to the record, not to the number of
-states. Long vectors are never handed to BLAS (``einsum`` instead): a
+form) over the whole record; with a progress callback the record is
+processed in chunks with the filter states carried over. Memory stays
+proportional to the record, not to the number of states. Long vectors are never handed to BLAS (``einsum`` instead): a
 threaded BLAS call leaves worker threads spinning for a while, which on a
 2-core machine halves the speed of everything that follows. When ``V`` is ill-conditioned (repeated or nearly repeated poles, e.g. a
 double integrator or two equal leaky integrators), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
@@ -324,9 +324,20 @@ def _combine(secs: list[tuple]) -> list[tuple]:
 
 
 def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
+    """Add the modal recurrences' outputs to the zero arrays *y* (with a progress callback: chunk by chunk)."""
     sections = [_combine(secs) for secs in _sections(lam, vec, taps, c)]
-    states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
     n = w.size
+    if progress is None:
+        # the whole record per section; the first section's output replaces the (untouched) zeros
+        for o, secs in enumerate(sections):
+            for s, (bb, aa) in enumerate(secs):
+                part = lfilter(bb, aa, w)
+                if s == 0:
+                    y[o] = part
+                else:
+                    y[o] += part
+        return
+    states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
     for start in range(0, n, _CHUNK):
         stop = min(n, start + _CHUNK)
         chunk = w[start:stop]
@@ -335,8 +346,7 @@ def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
             for s, (bb, aa) in enumerate(secs):
                 part, states[o][s] = lfilter(bb, aa, chunk, zi=states[o][s])
                 acc += part
-        if progress is not None:
-            progress(stop, n)
+        progress(stop, n)
 
 
 def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:

@@ -1,11 +1,12 @@
 """Welch-averaged auto and cross spectra of two records (private; the arithmetic of ``welch_frf``).
 
 Segments are windowed, transformed and accumulated block by block with
-reused buffers (memory bounded by the block, not the record). Blocks are
-spread over two threads, each with its own buffers; numpy's FFT and
-``einsum`` release the GIL, so on a 2-core machine this nearly halves the
-time. Partial sums are added in block order, so results do not depend on
-thread scheduling.
+reused buffers (memory bounded by the block, not the record; the buffers are
+kept between calls, see ``_arrays.scratch``). Blocks are shared between the
+calling thread and a worker of the package's pool (``_threads``), each with
+its own buffers; numpy's FFT, ufuncs and ``einsum`` release the GIL, so on a
+2-core machine this nearly halves the time. Partial sums are added in block
+order, so results do not depend on thread scheduling.
 """
 
 from __future__ import annotations
@@ -14,11 +15,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import _threads
+from ._arrays import scratch
+
 __all__: list[str] = []
 
 #: Samples transformed per block of segments (bounds the memory of the FFT temporaries).
 _BLOCK_SAMPLES = 1 << 17
-#: Worker threads (the target machine has 2 cores).
+#: Threads sharing the blocks: this one and a worker of ``_threads.pool()``.
 _THREADS = 2
 
 
@@ -33,6 +37,7 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     (exact: the DFT is linear).
     """
     nper = w.size
+    n_lines = nper // 2 + 1
     seg_u = np.lib.stride_tricks.sliding_window_view(u, nper)[::step]
     seg_y = np.lib.stride_tricks.sliding_window_view(y, nper)[::step]
     per_block = max(1, min(n_segments, _BLOCK_SAMPLES // nper))
@@ -40,12 +45,16 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     w_spec = np.fft.rfft(w)
     w_lines = np.flatnonzero(np.abs(w_spec) > 1e-12 * np.abs(w_spec[0]))
     tc = np.arange(nper) - (nper - 1) / 2.0
+    means = (_segment_means(u, nper, step, n_segments), _segment_means(y, nper, step, n_segments)) \
+        if detrend != "none" else None
 
     def run(block_ids: list[int]) -> list[tuple[np.ndarray, ...]]:
-        n_lines = nper // 2 + 1
-        buf = np.empty((2, per_block, nper))
-        spec = np.empty((2, per_block, n_lines), complex)
-        acc = np.empty(n_lines)
+        with scratch((2, per_block, nper), float) as buf, scratch((2, per_block, n_lines), complex) as spec, \
+                scratch((per_block, n_lines), complex) as cross:
+            return blocks(block_ids, buf, spec, cross)
+
+    def blocks(block_ids: list[int], buf: np.ndarray, spec: np.ndarray, cross: np.ndarray
+               ) -> list[tuple[np.ndarray, ...]]:
         out = []
         for i in block_ids:
             b0, b1 = starts[i], min(n_segments, starts[i] + per_block)
@@ -59,24 +68,26 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
                     work[ch] -= np.outer(slope, tc * w)
             sp = spec[:, :rows]
             np.fft.rfft(work, axis=2, out=sp)
-            if detrend != "none":
-                for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
-                    sp[ch][:, w_lines] -= np.outer(seg.mean(axis=1), w_spec[w_lines])
-            ur, ui, yr, yi = sp[0].real, sp[0].imag, sp[1].real, sp[1].imag
-            suu = np.einsum("ij,ij->j", ur, ur) + np.einsum("ij,ij->j", ui, ui, out=acc)
-            syy = np.einsum("ij,ij->j", yr, yr) + np.einsum("ij,ij->j", yi, yi, out=acc)
-            re = np.einsum("ij,ij->j", ur, yr) + np.einsum("ij,ij->j", ui, yi, out=acc)
-            im = np.einsum("ij,ij->j", ur, yi) - np.einsum("ij,ij->j", ui, yr, out=acc)
-            out.append((suu, syy, re, im))
+            if means is not None:
+                for ch in (0, 1):
+                    sp[ch][:, w_lines] -= np.outer(means[ch][b0:b1], w_spec[w_lines])
+            # |U|² and |Y|²: one pass over the contiguous (re, im) pairs, then the pairs added
+            su = sp[0].view(float)
+            sy = sp[1].view(float)
+            pu = np.einsum("ij,ij->j", su, su)
+            py = np.einsum("ij,ij->j", sy, sy)
+            c = cross[:rows]
+            np.conjugate(sp[0], out=c)
+            np.multiply(c, sp[1], out=c)
+            suy = c.sum(axis=0)
+            out.append((pu[0::2] + pu[1::2], py[0::2] + py[1::2], suy.real, suy.imag))
         return out
 
     groups = [list(range(k, len(starts), _THREADS)) for k in range(_THREADS)] if len(starts) > 1 \
         else [list(range(len(starts)))]
     if progress is None and len(groups) > 1:
-        from concurrent.futures import ThreadPoolExecutor  # here: a 10 ms import
-
-        with ThreadPoolExecutor(max_workers=len(groups)) as pool:
-            parts = list(pool.map(run, groups))
+        helper = _threads.pool().submit(run, groups[1])
+        parts = [run(groups[0]), helper.result()]       # this thread takes the first group
         by_block = {i: r for g, rs in zip(groups, parts) for i, r in zip(g, rs)}
     else:
         by_block = {}
@@ -84,8 +95,26 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             by_block[i] = run([i])[0]
             if progress is not None:
                 progress(min(n_segments, starts[i] + per_block), n_segments)
-    total = [np.zeros(nper // 2 + 1) for _ in range(4)]
+    total = [np.zeros(n_lines) for _ in range(4)]
     for i in range(len(starts)):
         for t, part in zip(total, by_block[i]):
             t += part
     return total[0], total[1], total[2] + 1j * total[3]
+
+
+def _segment_means(x: np.ndarray, nper: int, step: int, n_segments: int) -> np.ndarray:
+    """The mean of each segment ``x[i·step : i·step + nper]``.
+
+    When the step divides the segment (e.g. 50 % overlap) the record is
+    summed once in step-long pieces and each segment adds its ``nper/step``
+    pieces; otherwise each segment is summed directly.
+    """
+    if nper % step:
+        return np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:n_segments].mean(axis=1)
+    q = nper // step
+    pieces = x[:(n_segments - 1 + q) * step].reshape(-1, step).sum(axis=1)
+    sums = pieces[:n_segments].copy()
+    for j in range(1, q):
+        sums += pieces[j:j + n_segments]
+    return sums / nper
+

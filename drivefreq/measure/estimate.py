@@ -46,6 +46,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, ParameterError
 from ..frf import FRF
+from ._arrays import surely_finite
 from ._spectra import averaged_spectra
 
 __all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
@@ -132,6 +133,8 @@ def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
     if u.size != y.size:
         raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
     for name, x in (("u", u), ("y", y)):
+        if surely_finite(x):
+            continue
         bad = ~np.isfinite(x)
         if np.any(bad):
             raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "

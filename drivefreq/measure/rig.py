@@ -45,6 +45,7 @@ only for piecewise-linear signals; the error is that of the hold, e.g.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -55,14 +56,18 @@ from .. import quantities
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
-from . import _lti
+from . import _lti, _threads
 from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _identity, butterworth
-from ._arrays import owned
+from ._arrays import owned, scratch
+from ._gauss import fill_standard_normal
 from .excitation import Excitation, as_generator
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
 
 __all__ = ["TimeDomainPlant", "Rig", "hold_factor"]
+
+#: Samples per independently seeded piece of sensor noise (see ``Rig._draw_noise``).
+_NOISE_PIECE = 1 << 17
 
 
 @runtime_checkable
@@ -218,7 +223,7 @@ class Rig:
         excitation : Excitation
             The command (its ``quantity`` must be the rig's ``input``).
         rng : numpy.random.Generator or int
-            Source of the sensor noise (drawn sensor by sensor, in order).
+            Source of the sensor noise (seeds drawn sensor by sensor, in order; ``_draw_noise``).
         progress : callable, optional
             Called as ``progress(done, total)`` (samples simulated over all sensors).
 
@@ -239,20 +244,28 @@ class Rig:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
-        from concurrent.futures import ThreadPoolExecutor  # here: a 10 ms import
-
-        # The noise is drawn (sensor by sensor, in order: deterministic) in a second thread while
-        # the compiled recurrences run; both release the GIL.
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            draws = pool.submit(self._draw_noise, gen, cmd.size)
-            signals = self._simulate_linear(cmd, fs, progress) if self.is_linear \
-                else self._simulate_time_domain(cmd, fs)
-            noise = draws.result()
+        # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
+        # release the GIL); pieces still undrawn then are shared out. Deterministic whatever the
+        # scheduling (_draw_noise).
         channels = {self.command_name: cmd}
         qty = {self.command_name: self.input}
-        for s in self.sensors:
-            channels[s.name] = owned(s.finish(signals[s.name], noise.get(s.name), fs_hz=fs))
-            qty[s.name] = s.quantity
+        with ExitStack() as scratch_arrays:
+            noise, pieces = self._draw_noise(gen, cmd.size, scratch_arrays)
+            helper = _threads.pool().submit(pieces.work) if pieces else None
+            try:
+                signals = self._simulate_linear(cmd, fs, progress) if self.is_linear \
+                    else self._simulate_time_domain(cmd, fs)
+            except BaseException:
+                pieces.cancel()
+                if helper is not None:
+                    helper.result()
+                raise
+            pieces.work()
+            if helper is not None:
+                helper.result()                          # re-raises an error of the draw
+            for s in self.sensors:
+                channels[s.name] = owned(s.finish(signals[s.name], noise.get(s.name), fs_hz=fs))
+                qty[s.name] = s.quantity
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
@@ -272,10 +285,9 @@ class Rig:
         n, total = cmd.size, len(self.sensors) * cmd.size
         for k, s in enumerate(self.sensors):
             def part(done: int, _: int, k: int = k) -> None:
-                if progress is not None:
-                    progress(k * n + done, total)
+                progress(k * n + done, total)
             out[s.name] = _lti.simulate(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                        progress=part)[0]
+                                        progress=None if progress is None else part)[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:
@@ -323,9 +335,61 @@ class Rig:
                              f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
                              f"gives {', '.join(produced)}")
 
-    def _draw_noise(self, gen: np.random.Generator, n: int) -> dict[str, np.ndarray]:
-        """Unit-variance white noise (float32: a noise sample needs no more) for each noisy sensor."""
-        return {s.name: gen.standard_normal(n, dtype=np.float32) for s in self.sensors if s.noise_sd > 0}
+    def _draw_noise(self, gen: np.random.Generator, n: int, stack: ExitStack
+                    ) -> tuple[dict[str, np.ndarray], _Pieces]:
+        """Arrays for the white noise of each noisy sensor (standard deviation ``noise_sd``), and the work
+        that fills them.
+
+        float32 (a noise sample needs no more), by the Box–Muller transform
+        (:mod:`drivefreq.measure._gauss`: three times faster than numpy's
+        ziggurat here; tails beyond 5.8σ are cut). Each sensor's record is cut into
+        pieces of ``_NOISE_PIECE`` samples; piece ``k`` is drawn from its own
+        stream, the ``k``-th child of a :class:`numpy.random.SeedSequence`
+        seeded by four integers drawn from *gen* (sensor by sensor, in order).
+        The noise therefore depends only on *gen*'s state and the record
+        length, not on which thread draws which piece.
+        """
+        out: dict[str, np.ndarray] = {}
+        jobs: list[tuple[np.random.SeedSequence, np.ndarray, float]] = []
+        for s in self.sensors:
+            if s.noise_sd <= 0:
+                continue
+            arr = stack.enter_context(scratch((n,), np.float32))     # valid until the stack closes
+            starts = range(0, n, _NOISE_PIECE)
+            children = np.random.SeedSequence(gen.integers(0, 2**63, size=4).tolist()).spawn(len(starts))
+            jobs.extend((child, arr[a:a + _NOISE_PIECE], s.noise_sd) for child, a in zip(children, starts))
+            out[s.name] = arr
+        return out, _Pieces(jobs)
+
+
+class _Pieces:
+    """Pieces of noise to draw, claimed one at a time by whichever thread calls :meth:`work`."""
+
+    def __init__(self, jobs: list[tuple[np.random.SeedSequence, np.ndarray, float]]) -> None:
+        import threading
+
+        self._jobs = jobs
+        self._next = 0
+        self._lock = threading.Lock()
+
+    def __len__(self) -> int:
+        return len(self._jobs)
+
+    def cancel(self) -> None:
+        """Leave the pieces not yet claimed undrawn."""
+        with self._lock:
+            self._next = len(self._jobs)
+
+    def work(self) -> None:
+        while True:
+            with self._lock:
+                k = self._next
+                self._next += 1
+            if k >= len(self._jobs):
+                return
+            seed, out, sd = self._jobs[k]
+            fill_standard_normal(np.random.Generator(np.random.PCG64(seed)), out)
+            out *= np.float32(sd)
 
 
 def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:

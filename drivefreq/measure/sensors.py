@@ -78,13 +78,14 @@ class CurrentSensor:
         """Standard deviation of the white noise (A)."""
         return self.noise_a
 
-    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
-        """Noise (*unit_noise*: unit-variance samples, or None) and quantization on the true current *x*.
+    def finish(self, x: np.ndarray, white: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
+        """Noise (*white*: white noise samples with standard deviation ``noise_sd``, or None) and
+        quantization on the true current *x*.
 
         *x* is modified in place.
         """
-        if unit_noise is not None:
-            x += self.noise_a * unit_noise
+        if white is not None:
+            x += white
         return _quantize(x, self.quantization_a)
 
 
@@ -133,13 +134,14 @@ class Tachometer:
         """Standard deviation of the white noise (rad/s)."""
         return self.noise_rad_s
 
-    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
-        """Ripple, noise and quantization on the true velocity *x* (modified in place)."""
+    def finish(self, x: np.ndarray, white: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
+        """Ripple, noise (*white*: samples with standard deviation ``noise_sd``) and quantization on the
+        true velocity *x* (modified in place)."""
         if self.ripple_fraction:
             theta = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) / fs_hz)])
             x *= 1.0 + self.ripple_fraction * np.sin(self.ripple_per_rev * theta)
-        if unit_noise is not None:
-            x += self.noise_rad_s * unit_noise
+        if white is not None:
+            x += white
         return _quantize(x, self.quantization_rad_s)
 
 
@@ -208,14 +210,15 @@ class Accelerometer:
         """Standard deviation of the white acceleration noise."""
         return self.noise
 
-    def finish(self, x: np.ndarray, unit_noise: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
-        """Bias and noise, both through the integrators, then quantization, on the true reading *x*."""
-        if unit_noise is not None or self.bias:
+    def finish(self, x: np.ndarray, white: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
+        """Bias and noise (*white*: acceleration noise with standard deviation ``noise_sd``), both
+        through the integrators, then quantization, on the true reading *x*."""
+        if white is not None or self.bias:
             from . import _lti
 
             raw = np.full(x.size, self.bias)
-            if unit_noise is not None:
-                raw += self.noise * unit_noise
+            if white is not None:
+                raw += white
             x += _lti.simulate(_lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
         return _quantize(x, self.quantization)
 

@@ -28,7 +28,8 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
-from ._arrays import owned
+from ._arrays import owned, scratch
+from ._gauss import fill_standard_normal
 from .excitation import Excitation, SineStep, as_generator, band, dft_lines, level
 
 __all__ = ["random_noise", "multisine", "periodic_chirp", "stepped_sine", "impact"]
@@ -44,7 +45,10 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     inside the band and zeros elsewhere; the inverse FFT is a stationary
     Gaussian signal with exactly no power outside the band (unlike a filtered
     white noise, whose filter skirts leak). It is circular over the record,
-    which a Welch analysis with many segments does not notice.
+    which a Welch analysis with many segments does not notice. The line
+    values are float32 Box–Muller draws (:mod:`drivefreq.measure._gauss`) and
+    the inverse FFT runs in float32; the samples are float64, scaled to the
+    exact RMS.
 
     Parameters
     ----------
@@ -76,14 +80,49 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     k_hi = min(n // 2, math.floor(hi / df + 1e-9))
     if k_hi < k_lo:
         raise ParameterError(f"no line of the {n}-sample record (spacing {df:g} Hz) lies in [{lo:g}, {hi:g}] Hz")
-    spec = np.zeros(n // 2 + 1, np.complex64)
-    draws = gen.standard_normal((2, k_hi - k_lo + 1), dtype=np.float32)
-    spec.real[k_lo:k_hi + 1] = draws[0]
-    spec.imag[k_lo:k_hi + 1] = draws[1]
-    x = np.fft.irfft(spec, n).astype(float)
-    x *= amp / np.sqrt(np.einsum("i,i->", x, x) / n)   # einsum, not BLAS: no spinning BLAS threads
+    with scratch((2, k_hi - k_lo + 1), np.float32) as draws, scratch((n,), np.float32) as x32:
+        fill_standard_normal(gen, draws.reshape(-1))        # Box–Muller (measure._gauss)
+        _band_irfft(draws[0], draws[1], k_lo, x32)          # float32, like the draws
+        # einsum, not BLAS (no spinning BLAS threads); the scaled copy is the float64 signal
+        scale = amp / math.sqrt(float(np.einsum("i,i->", x32, x32, dtype=np.float64)) / n)
+        x = np.multiply(x32, scale, dtype=np.float64)
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
     return Excitation(kind="random", values=owned(x), fs_hz=fs, quantity=quantity, metadata=meta)
+
+
+def _band_irfft(re: np.ndarray, im: np.ndarray, k_lo: int, out: np.ndarray) -> None:
+    """*out* (float32, n samples) = ``numpy.fft.irfft(spec, n)`` for ``spec = re + j·im`` on lines ``k_lo…``.
+
+    When the band ends below ``fs/(2D)`` for a factor ``D`` of ``n`` (2 to
+    16), the signal is computed as ``D`` interleaved phases of ``n/D``
+    samples each, ``x[D·m + r] = irfft_{n/D}(spec·exp(2πj·k·r/n))[m] / D``
+    (exact: the lines above ``n/(2D)`` are zero). The ``D`` short transforms
+    run as one batch, which pocketfft vectorizes across the batch and keeps
+    in cache; one long transform is about twice as slow.
+    """
+    count = re.size
+    n = out.size
+    k_hi = k_lo + count - 1
+    d = next((d for d in (16, 8, 4, 2) if n % d == 0 and k_hi < n // (2 * d)), 1)
+    m = n // d
+    b = max(1, math.isqrt(count))
+    a = -(-count // b)
+    with scratch((m // 2 + 1, d), np.complex64) as spec, scratch((count,), np.complex128) as band, \
+            scratch((a, b), np.complex128) as step:
+        band.real = re
+        band.imag = im
+        band /= d
+        spec[:k_lo] = 0
+        spec[k_hi + 1:] = 0
+        spec[k_lo:k_hi + 1, 0] = band
+        if d > 1:
+            # exp(2πj·k/n), k = k_lo…, as the outer product of two tables of about √count values
+            np.multiply.outer(np.exp((2j * np.pi / n) * (np.arange(a) * b + k_lo)),
+                              np.exp((2j * np.pi / n) * np.arange(b)), out=step)
+            for r in range(1, d):
+                band *= step.reshape(-1)[:count]    # now band · exp(2πj·k·r/n); rounding grows 1e-16 a phase
+                spec[k_lo:k_hi + 1, r] = band
+        np.fft.irfft(spec, m, axis=0, out=out.reshape(m, d))    # row m: x[D·m], …, x[D·m + D-1]
 
 
 def multisine(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: float, f_hi_hz: float,

@@ -1,0 +1,179 @@
+"""The fast numerics behind the simulated test: Box–Muller noise, the batched band-limited inverse FFT,
+reused scratch arrays, the finite-value test, segment means, and scheduling-independent sensor noise."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+import drivefreq as df
+from drivefreq import ParameterError
+from drivefreq.measure import Rig, Tachometer, random_noise, welch_frf
+from drivefreq.measure import _arrays, _gauss, _lti, _spectra, _threads, rig, signals
+
+FS = 2000.0
+BASE = df.get_axis("base").model
+
+
+# ------------------------------------------------------------ Box–Muller
+def _normal(n, seed=3):
+    out = np.empty(n, np.float32)
+    _gauss.fill_standard_normal(np.random.default_rng(seed), out)
+    return out.astype(float)
+
+
+def test_box_muller_samples_are_standard_normal():
+    z = _normal(1 << 18)
+    n = z.size
+    assert abs(z.mean()) < 5 / math.sqrt(n)
+    assert abs(z.var() - 1.0) < 5 * math.sqrt(2 / n)
+    assert np.mean(z**4) / np.mean(z**2) ** 2 == pytest.approx(3.0, abs=5 * math.sqrt(24 / n))
+    assert stats.kstest(z, "norm").pvalue > 1e-3          # a wrong law (e.g. variance 2) gives p ~ 0
+    assert np.max(np.abs(z)) <= math.sqrt(48 * math.log(2)) + 1e-6   # the documented tail cut
+
+
+def test_box_muller_halves_are_independent_and_white():
+    z = _normal(1 << 18, seed=8)
+    h = z.size // 2
+    a, b = z[:h], z[h:]                      # the cosine and sine halves of the same pairs
+    tol = 5 / math.sqrt(h)
+    assert abs(np.corrcoef(a, b)[0, 1]) < tol
+    assert abs(np.corrcoef(a**2, b**2)[0, 1]) < tol
+    assert abs(np.corrcoef(z[:-1], z[1:])[0, 1]) < 5 / math.sqrt(z.size)   # no lag-1 correlation
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 1001])
+def test_box_muller_fills_any_length_and_is_seeded(n):
+    a, b, c = _normal(n, seed=1), _normal(n, seed=1), _normal(n, seed=2)
+    assert np.all(np.isfinite(a)) and np.array_equal(a, b)
+    assert n == 1 or not np.array_equal(a, c)
+
+
+# ------------------------------------------------- batched band-limited irfft
+@pytest.mark.parametrize("n, k_lo, k_hi, d", [
+    (1 << 20, 1, 104857, 4),        # the benchmark's band: 0–200 Hz at 2 kHz
+    (1 << 16, 1, 2047, 16),
+    (120000, 3, 3000, 16),          # not a power of two
+    (4096, 10, 300, 4),
+    (1000, 1, 499, 1),              # up to Nyquist: one long transform
+    (96, 1, 5, 8),
+    (10007, 1, 40, 1),              # a prime length
+])
+def test_band_irfft_equals_numpys_irfft(n, k_lo, k_hi, d):
+    rng = np.random.default_rng(n)
+    count = k_hi - k_lo + 1
+    re, im = rng.standard_normal((2, count)).astype(np.float32)
+    spec = np.zeros(n // 2 + 1, complex)
+    spec[k_lo:k_hi + 1] = re + 1j * im
+    ref = np.fft.irfft(spec, n)
+    out = np.empty(n, np.float32)
+    signals._band_irfft(re, im, k_lo, out)
+    assert np.max(np.abs(out - ref)) <= 1e-6 * np.max(np.abs(ref))     # float32 arithmetic
+    # the factor the decimation uses (checked, so each case exercises the path it names)
+    assert next((f for f in (16, 8, 4, 2) if n % f == 0 and k_hi < n // (2 * f)), 1) == d
+
+
+def test_random_noise_rms_is_exact_and_band_is_clean_on_the_decimated_path():
+    exc = random_noise(fs_hz=FS, n_samples=1 << 16, f_hi_hz=200.0, amplitude_a=2.5, rng=4)
+    assert exc.rms == pytest.approx(2.5, rel=1e-12)
+    spec = np.abs(np.fft.rfft(exc.values)) ** 2
+    f = np.fft.rfftfreq(exc.values.size, 1 / FS)
+    assert spec[f > 200.0 + 1e-9].sum() <= 1e-12 * spec.sum()
+
+
+# ---------------------------------------------------------------- scratch
+def test_scratch_arrays_are_reused_by_shape_and_capped(monkeypatch):
+    monkeypatch.setattr(_arrays, "_scratch_free", [])
+    with _arrays.scratch((100,), np.float32) as a:
+        pass
+    with _arrays.scratch((100,), np.float32) as b, _arrays.scratch((100,), np.float32) as c:
+        assert b is a and c is not a          # a free one is reused; one in use is not handed out twice
+    with _arrays.scratch((100,), np.float64) as d:
+        assert d is not a and d.dtype == np.float64
+    monkeypatch.setattr(_arrays, "_SCRATCH_BYTES", 1000)
+    with _arrays.scratch((200,), np.float32):            # 800 bytes
+        pass
+    assert sum(x.nbytes for x in _arrays._scratch_free) <= 1000
+
+
+def test_scratch_is_returned_after_an_error(monkeypatch):
+    monkeypatch.setattr(_arrays, "_scratch_free", [])
+    with pytest.raises(RuntimeError):
+        with _arrays.scratch((5,), float) as a:
+            raise RuntimeError("boom")
+    with _arrays.scratch((5,), float) as b:
+        assert b is a
+
+
+# ----------------------------------------------------------- finite test
+def test_surely_finite_and_its_fallback():
+    assert _arrays.surely_finite(np.arange(10.0))
+    assert not _arrays.surely_finite(np.array([1.0, np.nan]))
+    assert not _arrays.surely_finite(np.array([1.0, -np.inf]))
+    huge = np.array([1e308, 1e308])
+    assert not _arrays.surely_finite(huge)               # the sum overflows: proves nothing ...
+    assert np.array_equal(_arrays.adopt("x", huge), huge)   # ... and the value-by-value test accepts it
+    with pytest.raises(ParameterError, match=r"x\[1\]=inf"):
+        _arrays.adopt("x", [1.0, np.inf])
+    assert np.isnan(_arrays.adopt("x", [1.0, np.nan], allow_nan=True)[1])
+    with pytest.raises(df.DataError, match="first at sample 2"):
+        welch_frf(np.r_[1.0, 2.0, np.nan, np.zeros(61)], np.zeros(64), fs_hz=FS, nperseg=16)
+
+
+# --------------------------------------------------------- segment means
+@pytest.mark.parametrize("nper, step", [(64, 32), (64, 16), (64, 64), (64, 24), (60, 7)])
+def test_segment_means_equal_direct_means(nper, step):
+    x = np.random.default_rng(1).standard_normal(1000) + 3.0
+    k = (x.size - nper) // step + 1
+    direct = np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:k].mean(axis=1)
+    assert np.allclose(_spectra._segment_means(x, nper, step, k), direct, rtol=0, atol=1e-13)
+
+
+# ----------------------------------------- simulation paths and sensor noise
+def test_whole_record_and_chunked_recurrences_agree(monkeypatch):
+    exc = random_noise(fs_hz=FS, n_samples=50000, f_hi_hz=300.0, amplitude_a=1.0, rng=2)
+    monkeypatch.setattr(_lti, "_CHUNK", 4096)
+    a, b, c, d = BASE.matrices
+    sys = _lti.SS(a, b[:, 0], c, d[:, 0])
+    whole = _lti.simulate(sys, exc.values, fs_hz=FS)
+    calls = []
+    chunked = _lti.simulate(sys, exc.values, fs_hz=FS, progress=lambda i, n: calls.append(i))
+    assert len(calls) == math.ceil(50000 / 4096)
+    for y1, y2 in zip(whole, chunked):
+        assert np.max(np.abs(y1 - y2)) <= 1e-12 * np.max(np.abs(y1))
+
+
+class _Deferred:
+    """An executor whose tasks run only when their result is asked for (after this thread's own work)."""
+
+    def submit(self, fn, *args):
+        class Future:
+            def result(self):
+                return fn(*args)
+        return Future()
+
+
+def test_sensor_noise_does_not_depend_on_which_thread_draws_it(monkeypatch):
+    exc = random_noise(fs_hz=FS, n_samples=3 * rig._NOISE_PIECE + 123, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    r = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.1),))
+    threaded = r.run(exc, rng=9).channel("tach")
+    monkeypatch.setattr(_threads, "pool", lambda: _Deferred())   # every piece drawn by the calling thread
+    serial = r.run(exc, rng=9).channel("tach")
+    assert np.array_equal(threaded, serial)
+    assert not np.array_equal(threaded, r.run(exc, rng=10).channel("tach"))
+
+
+def test_sensor_noise_is_white_with_its_standard_deviation_across_pieces():
+    n = 4 * rig._NOISE_PIECE
+    exc = random_noise(fs_hz=FS, n_samples=n, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    clean = Rig(plant=BASE, sensors=(Tachometer(),)).run(exc, rng=1).channel("tach")
+    noisy = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.05),)).run(exc, rng=1).channel("tach")
+    e = noisy - clean
+    assert e.std() == pytest.approx(0.05, rel=5 * math.sqrt(0.5 / n))
+    pieces = e.reshape(4, -1)
+    for i in range(3):                                   # independent streams, not one stream repeated
+        assert abs(np.corrcoef(pieces[i], pieces[i + 1])[0, 1]) < 5 / math.sqrt(pieces.shape[1])
+    psd = np.abs(np.fft.rfft(e.reshape(-1, 1024), axis=1)) ** 2
+    low, high = psd[:, 1:256].mean(), psd[:, 256:512].mean()
+    assert low / high == pytest.approx(1.0, abs=0.05)    # flat: white
