@@ -177,3 +177,29 @@ def test_sensor_noise_is_white_with_its_standard_deviation_across_pieces():
     psd = np.abs(np.fft.rfft(e.reshape(-1, 1024), axis=1)) ** 2
     low, high = psd[:, 1:256].mean(), psd[:, 256:512].mean()
     assert low / high == pytest.approx(1.0, abs=0.05)    # flat: white
+
+
+def _tach_rms_in_child(queue):
+    exc = random_noise(fs_hz=FS, n_samples=1 << 16, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    rec = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.05),)).run(exc, rng=1)
+    frf = welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=4096)
+    queue.put((float(np.sqrt(np.mean(rec.channel("tach") ** 2))), complex(frf.h[10])))
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_the_worker_threads_work_in_a_forked_child():
+    import multiprocessing
+
+    _tach_rms_in_child(multiprocessing.Queue())          # the parent has the pool now
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    child = ctx.Process(target=_tach_rms_in_child, args=(queue,))
+    child.start()
+    child.join(timeout=60)
+    if child.is_alive():
+        child.kill()
+    assert child.exitcode == 0, "the child hung or failed (a pool copied from the parent never runs tasks)"
+    expected = queue.get(timeout=5)
+    here = multiprocessing.Queue()
+    _tach_rms_in_child(here)
+    assert expected == here.get(timeout=5)

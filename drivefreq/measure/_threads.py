@@ -12,6 +12,7 @@ deadlock; the caller's own thread works too (see the callers).
 
 from __future__ import annotations
 
+import os
 import threading
 from typing import Any
 
@@ -22,14 +23,21 @@ WORKERS = 2
 
 _lock = threading.Lock()
 _pool: Any = None
+_pid: int | None = None
 
 
 def pool() -> Any:
-    """The shared :class:`concurrent.futures.ThreadPoolExecutor` (created on first use)."""
-    global _pool
+    """The shared :class:`concurrent.futures.ThreadPoolExecutor` (created on first use).
+
+    A process forked from one that had the pool gets a new one: the parent's
+    worker threads do not exist in the child, and tasks sent to the copied
+    pool would never run.
+    """
+    global _pool, _pid
     with _lock:
-        if _pool is None:
+        if _pool is None or _pid != os.getpid():
             from concurrent.futures import ThreadPoolExecutor  # here: a 10 ms import
 
             _pool = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="drivefreq")
+            _pid = os.getpid()
         return _pool
