@@ -50,7 +50,7 @@ def test_box_muller_fills_any_length_and_is_seeded(n):
     assert n == 1 or not np.array_equal(a, c)
 
 
-# ------------------------------------------------- batched band-limited irfft
+# ------------------------------------------ batched band-limited inverse FFT
 @pytest.mark.parametrize("n, k_lo, k_hi, d", [
     (1 << 20, 1, 104857, 4),        # the benchmark's band: 0–200 Hz at 2 kHz
     (1 << 16, 1, 2047, 16),
@@ -59,17 +59,20 @@ def test_box_muller_fills_any_length_and_is_seeded(n):
     (1000, 1, 499, 1),              # up to Nyquist: one long transform
     (96, 1, 5, 8),
     (10007, 1, 40, 1),              # a prime length
+    (4000, 1, 200, 8),              # fewer than 4096 rows per phase: one interleaving pass
 ])
-def test_band_irfft_equals_numpys_irfft(n, k_lo, k_hi, d):
+def test_band_signal_equals_numpys_irfft_scaled(n, k_lo, k_hi, d):
     rng = np.random.default_rng(n)
     count = k_hi - k_lo + 1
     re, im = rng.standard_normal((2, count)).astype(np.float32)
     spec = np.zeros(n // 2 + 1, complex)
     spec[k_lo:k_hi + 1] = re + 1j * im
     ref = np.fft.irfft(spec, n)
-    out = np.empty(n, np.float32)
-    signals._band_irfft(re, im, k_lo, out)
-    assert np.max(np.abs(out - ref)) <= 1e-6 * np.max(np.abs(ref))     # float32 arithmetic
+    ref *= 0.7 / np.sqrt(np.mean(ref**2))
+    x = signals._band_signal(re, im, k_lo, n, 0.7)
+    assert x.dtype == np.float64 and x.base is None
+    assert np.max(np.abs(x - ref)) <= 1e-6 * np.max(np.abs(ref))     # float32 arithmetic
+    assert np.sqrt(np.mean(x**2)) == pytest.approx(0.7, rel=1e-13)    # the scaling is exact
     # the factor the decimation uses (checked, so each case exercises the path it names)
     assert next((f for f in (16, 8, 4, 2) if n % f == 0 and k_hi < n // (2 * f)), 1) == d
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
+from . import _threads
 from ._arrays import owned, scratch
 from ._gauss import fill_standard_normal
 from .excitation import Excitation, SineStep, as_generator, band, dft_lines, level
@@ -80,49 +81,78 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     k_hi = min(n // 2, math.floor(hi / df + 1e-9))
     if k_hi < k_lo:
         raise ParameterError(f"no line of the {n}-sample record (spacing {df:g} Hz) lies in [{lo:g}, {hi:g}] Hz")
-    with scratch((2, k_hi - k_lo + 1), np.float32) as draws, scratch((n,), np.float32) as x32:
+    with scratch((2, k_hi - k_lo + 1), np.float32) as draws:
         fill_standard_normal(gen, draws.reshape(-1))        # Box–Muller (measure._gauss)
-        _band_irfft(draws[0], draws[1], k_lo, x32)          # float32, like the draws
-        # einsum, not BLAS (no spinning BLAS threads); the scaled copy is the float64 signal
-        scale = amp / math.sqrt(float(np.einsum("i,i->", x32, x32, dtype=np.float64)) / n)
-        x = np.multiply(x32, scale, dtype=np.float64)
+        x = _band_signal(draws[0], draws[1], k_lo, n, amp)
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
     return Excitation(kind="random", values=owned(x), fs_hz=fs, quantity=quantity, metadata=meta)
 
 
-def _band_irfft(re: np.ndarray, im: np.ndarray, k_lo: int, out: np.ndarray) -> None:
-    """*out* (float32, n samples) = ``numpy.fft.irfft(spec, n)`` for ``spec = re + j·im`` on lines ``k_lo…``.
+def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) -> np.ndarray:
+    """``numpy.fft.irfft(spec, n)`` for ``spec = re + j·im`` on lines ``k_lo…`` (zero elsewhere), scaled
+    to the RMS value *rms*: n float64 samples (the inverse FFT in float32 arithmetic, like the draws).
 
     When the band ends below ``fs/(2D)`` for a factor ``D`` of ``n`` (2 to
     16), the signal is computed as ``D`` interleaved phases of ``n/D``
-    samples each, ``x[D·m + r] = irfft_{n/D}(spec·exp(2πj·k·r/n))[m] / D``
-    (exact: the lines above ``n/(2D)`` are zero). The ``D`` short transforms
-    run as one batch, which pocketfft vectorizes across the batch and keeps
-    in cache; one long transform is about twice as slow.
+    samples each, ``x[D·m + r] = irfft_{n/D}(spec·exp(2πj·k·r/n))[m]``
+    (exact: the lines above ``n/(2D)`` are zero; the common factor ``1/D``
+    goes into the scaling). The short transforms run in batches, which
+    pocketfft vectorizes across the batch, on this thread and a worker
+    (``_threads``); one long transform is about three times slower. Partial
+    sums are added in a fixed order: the result does not depend on thread
+    scheduling.
     """
     count = re.size
-    n = out.size
     k_hi = k_lo + count - 1
     d = next((d for d in (16, 8, 4, 2) if n % d == 0 and k_hi < n // (2 * d)), 1)
     m = n // d
     b = max(1, math.isqrt(count))
     a = -(-count // b)
-    with scratch((m // 2 + 1, d), np.complex64) as spec, scratch((count,), np.complex128) as band, \
-            scratch((a, b), np.complex128) as step:
-        band.real = re
-        band.imag = im
-        band /= d
-        spec[:k_lo] = 0
-        spec[k_hi + 1:] = 0
-        spec[k_lo:k_hi + 1, 0] = band
+    x = np.empty(n)
+    with scratch((d, m // 2 + 1), np.complex64) as spec, scratch((d, m), np.float32) as phases, \
+            scratch((count,), np.complex128) as line:
+        line.real = re
+        line.imag = im
+
+        def transform(rows: range) -> float:
+            """Phases *rows*: their spectra, inverse FFTs and sum of squares."""
+            with scratch((a, b), np.complex128) as z:
+                for r in rows:
+                    spec[r, :k_lo] = 0
+                    spec[r, k_hi + 1:] = 0
+                    if r == 0:
+                        spec[r, k_lo:k_hi + 1] = line
+                        continue
+                    # exp(2πj·k·r/n), k = k_lo…, as the outer product of two tables of about √count
+                    # values; k·r mod n in integers, so every phase is exact to rounding
+                    two_pi_n = 2j * np.pi / n
+                    np.multiply.outer(np.exp(two_pi_n * ((np.arange(a) * b + k_lo) * r % n)),
+                                      np.exp(two_pi_n * (np.arange(b) * r % n)), out=z)
+                    zr = z.reshape(-1)[:count]
+                    zr *= line
+                    spec[r, k_lo:k_hi + 1] = zr
+            out = phases[rows.start:rows.stop]
+            np.fft.irfft(spec[rows.start:rows.stop], m, axis=1, out=out)
+            return float(np.einsum("ij,ij->", out, out, dtype=np.float64))   # einsum: no BLAS threads
+
+        half = (d + 1) // 2
         if d > 1:
-            # exp(2πj·k/n), k = k_lo…, as the outer product of two tables of about √count values
-            np.multiply.outer(np.exp((2j * np.pi / n) * (np.arange(a) * b + k_lo)),
-                              np.exp((2j * np.pi / n) * np.arange(b)), out=step)
-            for r in range(1, d):
-                band *= step.reshape(-1)[:count]    # now band · exp(2πj·k·r/n); rounding grows 1e-16 a phase
-                spec[k_lo:k_hi + 1, r] = band
-        np.fft.irfft(spec, m, axis=0, out=out.reshape(m, d))    # row m: x[D·m], …, x[D·m + D-1]
+            helper = _threads.pool().submit(transform, range(half, d))
+            total = transform(range(half)) + helper.result()
+        else:
+            total = transform(range(1))
+        scale = rms / math.sqrt(total / n)
+
+        def interleave(m0: int, m1: int) -> None:
+            np.multiply(phases[:, m0:m1].T, scale, out=x.reshape(m, d)[m0:m1], dtype=np.float64)
+
+        if m >= 4096:
+            helper = _threads.pool().submit(interleave, m // 2, m)
+            interleave(0, m // 2)
+            helper.result()
+        else:
+            interleave(0, m)
+    return x
 
 
 def multisine(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: float, f_hi_hz: float,
