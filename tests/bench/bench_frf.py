@@ -18,6 +18,9 @@ against scipy's) before timing. Memory: a 2^24-sample job runs in a child
 process; its peak resident set size (``resource.getrusage``) and the peak of
 traced allocations (``tracemalloc``) are printed.
 
+Timing: after one warm-up run of ours, ``ROUNDS`` rounds of one baseline
+run followed by ``REPEATS_OURS`` runs of ours; medians over all rounds.
+
 Run: ``python tests/bench/bench_frf.py``. The last line is
 ``RESULT frf ours_s=<median> baseline_s=<median> ratio=<baseline/ours>``.
 """
@@ -40,8 +43,11 @@ NPERSEG = 4096
 F_MAX_HZ = 200.0
 AMPLITUDE_PCT = 20.0
 TACH_NOISE = 0.05
-REPEATS_OURS = 7
-REPEATS_BASELINE = 3
+#: Rounds of (one baseline run, then REPEATS_OURS runs of ours): the two are interleaved so that both
+#: see the same machine (a shared VM drifts by 20-30 % within minutes) and ours is not timed only in
+#: the state the same-job checks leave (measured: about 20 % slower directly after them).
+ROUNDS = 3
+REPEATS_OURS = 3
 
 
 def ours(n_samples: int = N_SAMPLES, seed: int = 1):
@@ -157,8 +163,11 @@ def main() -> None:
 
     same_job_checks()
     ours()                                   # warm-up (first-call costs)
-    t_ours = timed(ours, REPEATS_OURS)
-    t_base = timed(baseline, REPEATS_BASELINE)
+    t_ours: list[float] = []
+    t_base: list[float] = []
+    for _ in range(ROUNDS):
+        t_base += timed(baseline, 1)
+        t_ours += timed(ours, REPEATS_OURS)
     med_ours, med_base = statistics.median(t_ours), statistics.median(t_base)
     print(f"ours:     {', '.join(f'{t:.4f}' for t in t_ours)} s  (median {med_ours:.4f} s)")
     print(f"baseline: {', '.join(f'{t:.3f}' for t in t_base)} s  (median {med_base:.3f} s)")
