@@ -130,7 +130,7 @@ def test_segment_means_equal_direct_means(nper, step):
     x = np.random.default_rng(1).standard_normal(1000) + 3.0
     k = (x.size - nper) // step + 1
     direct = np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:k].mean(axis=1)
-    assert np.allclose(_spectra._segment_means(x, nper, step, k), direct, rtol=0, atol=1e-13)
+    assert np.allclose(_spectra.segment_means(x, nper, step, k), direct, rtol=0, atol=1e-13)
 
 
 # ----------------------------------------- simulation paths and sensor noise
@@ -206,3 +206,41 @@ def test_the_worker_threads_work_in_a_forked_child():
     here = multiprocessing.Queue()
     _tach_rms_in_child(here)
     assert expected == here.get(timeout=5)
+
+
+@pytest.mark.parametrize("detrend", ["none", "mean", "linear"])
+@pytest.mark.parametrize("where", [0, 37, 70])           # in the first segment, in the middle, in the unused tail
+def test_welch_finds_a_bad_sample_wherever_it_is(detrend, where):
+    rng = np.random.default_rng(0)
+    u, y = rng.standard_normal(72), rng.standard_normal(72)     # nperseg 16, step 8: samples 64..71 unused
+    y[where] = np.inf
+    with pytest.raises(df.DataError, match=f"y has 1 missing or non-finite samples \\(first at sample {where}\\)"):
+        welch_frf(u, y, fs_hz=FS, nperseg=16, detrend=detrend)
+
+
+def test_welch_falls_back_to_the_value_by_value_test(monkeypatch):
+    rng = np.random.default_rng(0)
+    u, y = rng.standard_normal(4096), rng.standard_normal(4096)
+    ref = welch_frf(u, y, fs_hz=FS, nperseg=256)
+    from drivefreq.measure import estimate
+    monkeypatch.setattr(estimate, "surely_finite", lambda x: False)   # as if every sum had overflowed
+    frf = welch_frf(u, y, fs_hz=FS, nperseg=256)
+    assert np.array_equal(frf.h, ref.h)
+    y[100] = np.nan
+    with pytest.raises(df.DataError, match="first at sample 100"):
+        welch_frf(u, y, fs_hz=FS, nperseg=256)
+
+
+def test_a_finiteness_proof_is_used_once_and_only_for_its_array():
+    # a (deliberately false) proof is trusted by the first adopt of that very array, and only by it
+    y = _arrays.owned(np.array([1.0, np.inf]), finite=True)
+    assert _arrays.adopt("y", y) is y
+    with pytest.raises(ParameterError, match=r"y\[1\]=inf must be finite"):
+        _arrays.adopt("y", y)                          # the proof was used up
+    z = _arrays.owned(np.array([1.0, np.inf]), finite=True)
+    with pytest.raises(ParameterError, match="must be finite"):
+        _arrays.adopt("z", z.copy())                   # a copy is another array: no proof
+    del z
+    w = _arrays.owned(np.array([np.nan, 1.0]))         # may reuse z's id; the weak reference tells
+    assert not _arrays._proved_finite(w)
+    assert not _arrays._proofs or all(r() is not None for r in _arrays._proofs.values())

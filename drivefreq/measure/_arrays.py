@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -21,10 +22,37 @@ from ..errors import ParameterError
 __all__: list[str] = []
 
 
-def owned(arr: np.ndarray) -> np.ndarray:
-    """Mark an array this package just created as read-only and return it."""
+def owned(arr: np.ndarray, *, finite: bool = False) -> np.ndarray:
+    """Mark an array this package just created as read-only and return it.
+
+    ``finite=True`` says the caller has proved every value finite (e.g. from
+    a finite sum of squares); the next :func:`adopt` of this very array then
+    skips its own pass over the values. The proof is used once: an array
+    adopted again (say, after someone made it writeable in between) is
+    tested again.
+    """
     arr.setflags(write=False)
+    if finite:
+        key = id(arr)
+        with _proofs_lock:
+            _proofs[key] = weakref.ref(arr, lambda _, key=key: _forget(key))
     return arr
+
+
+#: id → weak reference of arrays proved finite by their creator (see ``owned``).
+_proofs: dict[int, weakref.ref] = {}
+_proofs_lock = threading.Lock()
+
+
+def _forget(key: int) -> None:
+    with _proofs_lock:
+        _proofs.pop(key, None)
+
+
+def _proved_finite(arr: np.ndarray) -> bool:
+    with _proofs_lock:
+        ref = _proofs.pop(id(arr), None)
+    return ref is not None and ref() is arr and not arr.flags.writeable
 
 
 def adopt(name: str, value: Any, *, allow_nan: bool = False) -> np.ndarray:
@@ -45,7 +73,7 @@ def adopt(name: str, value: Any, *, allow_nan: bool = False) -> np.ndarray:
         arr.setflags(write=False)
     if arr.size == 0:
         raise ParameterError(f"{name} must not be empty")
-    if surely_finite(arr):
+    if (arr is value and _proved_finite(arr)) or surely_finite(arr):
         return arr
     bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
     if np.any(bad):

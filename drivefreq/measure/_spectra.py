@@ -27,6 +27,7 @@ _THREADS = 2
 
 
 def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, n_segments: int, detrend: str,
+                     means: tuple[np.ndarray, np.ndarray] | None = None,
                      progress: Callable[[int, int], None] | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(Σ|U|², Σ|Y|², Σ conj(U)·Y)`` over the windowed segments (one-sided lines, unscaled).
@@ -34,7 +35,8 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     The mean (``detrend="mean"``) or the least-squares line (``"linear"``)
     of each segment is removed before windowing; the mean is removed after
     the FFT, at the few lines where the window's own spectrum is not zero
-    (exact: the DFT is linear).
+    (exact: the DFT is linear). *means*: the segment means of ``u`` and ``y``
+    (:func:`segment_means`) if the caller has them.
     """
     nper = w.size
     n_lines = nper // 2 + 1
@@ -45,8 +47,10 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     w_spec = np.fft.rfft(w)
     w_lines = np.flatnonzero(np.abs(w_spec) > 1e-12 * np.abs(w_spec[0]))
     tc = np.arange(nper) - (nper - 1) / 2.0
-    means = (_segment_means(u, nper, step, n_segments), _segment_means(y, nper, step, n_segments)) \
-        if detrend != "none" else None
+    if detrend == "none":
+        means = None
+    elif means is None:
+        means = (segment_means(u, nper, step, n_segments), segment_means(y, nper, step, n_segments))
 
     def run(block_ids: list[int]) -> list[tuple[np.ndarray, ...]]:
         with scratch((2, per_block, nper), float) as buf, scratch((2, per_block, n_lines), complex) as spec, \
@@ -102,7 +106,7 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     return total[0], total[1], total[2] + 1j * total[3]
 
 
-def _segment_means(x: np.ndarray, nper: int, step: int, n_segments: int) -> np.ndarray:
+def segment_means(x: np.ndarray, nper: int, step: int, n_segments: int) -> np.ndarray:
     """The mean of each segment ``x[i·step : i·step + nper]``.
 
     When the step divides the segment (e.g. 50 % overlap) the record is

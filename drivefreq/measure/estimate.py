@@ -47,7 +47,7 @@ from .. import _validate as v
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ._arrays import surely_finite
-from ._spectra import averaged_spectra
+from ._spectra import averaged_spectra, segment_means
 
 __all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
 
@@ -125,22 +125,27 @@ def _with_leakage(h: np.ndarray, std: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.sqrt(std**2 + bias)
 
 
-def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+def _pair(u: Any, y: Any, *, check_finite: bool = True) -> tuple[np.ndarray, np.ndarray]:
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     if u.ndim != 1 or y.ndim != 1:
         raise ParameterError(f"u and y must be 1-D, got shapes {u.shape} and {y.shape}")
     if u.size != y.size:
         raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
-    for name, x in (("u", u), ("y", y)):
-        if surely_finite(x):
-            continue
-        bad = ~np.isfinite(x)
-        if np.any(bad):
-            raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
-                            f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
-                            "(Recording.select) or repair it yourself")
+    if check_finite:
+        for name, x in (("u", u), ("y", y)):
+            if not surely_finite(x):
+                _check_finite(name, x)
     return u, y
+
+
+def _check_finite(name: str, x: np.ndarray) -> None:
+    """Raise DataError naming the first missing or non-finite sample of *x*, if there is one."""
+    bad = ~np.isfinite(x)
+    if np.any(bad):
+        raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
+                        f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
+                        "(Recording.select) or repair it yourself")
 
 
 def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
@@ -202,7 +207,9 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     (True, True)
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
-    u, y = _pair(u, y)
+    v.choice("detrend", detrend, ("none", "mean", "linear"))
+    # with a detrend, the finite-value test rides on the segment means (below)
+    u, y = _pair(u, y, check_finite=detrend == "none")
     n = u.size
     nper = v.positive_int("nperseg", nperseg, minimum=8)
     if nper > n:
@@ -212,11 +219,18 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
         raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")
     v.choice("estimator", estimator, ("H1", "H2", "Hv"))
-    v.choice("detrend", detrend, ("none", "mean", "linear"))
     w = make_window(window, nper)
     step = nper - int(nover)
     k_seg = (n - nper) // step + 1
     unused = n - ((k_seg - 1) * step + nper)
+    means = None
+    if detrend != "none":
+        means = (segment_means(u, nper, step, k_seg), segment_means(y, nper, step, k_seg))
+        for name, x, mu in (("u", u, means[0]), ("y", y, means[1])):
+            # a finite segment sum proves its samples finite (surely_finite); every sample but the unused
+            # tail lies in a segment
+            if not (surely_finite(mu) and surely_finite(x[n - unused:])):
+                _check_finite(name, x)
 
     f_all = np.arange(nper // 2 + 1) * (fs / nper)
     keep = np.ones(f_all.size, bool)
@@ -230,7 +244,8 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
                              f"requested band [{f_lo_hz}, {f_hi_hz}] Hz")
 
-    suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, progress=progress)
+    suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, means=means,
+                                     progress=progress)
 
     sel = np.flatnonzero(keep)
     if np.any(suu[sel] <= 0):

@@ -85,7 +85,10 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
         fill_standard_normal(gen, draws.reshape(-1))        # Box–Muller (measure._gauss)
         x = _band_signal(draws[0], draws[1], k_lo, n, amp)
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
-    return Excitation(kind="random", values=owned(x), fs_hz=fs, quantity=quantity, metadata=meta)
+    # finite: the finite sum of squares in _band_signal proves its float32 phases finite, and no sample of
+    # a record exceeds √n times its RMS, so |x| <= amp·√n
+    proved = amp * math.sqrt(n) < 1e300
+    return Excitation(kind="random", values=owned(x, finite=proved), fs_hz=fs, quantity=quantity, metadata=meta)
 
 
 def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) -> np.ndarray:
@@ -141,6 +144,8 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
             total = transform(range(half)) + helper.result()
         else:
             total = transform(range(1))
+        if not (math.isfinite(total) and total > 0):          # cannot happen for finite draws; a guard
+            raise ParameterError(f"the band-limited signal has no finite power (sum of squares {total!r})")
         scale = rms / math.sqrt(total / n)
 
         def interleave(m0: int, m1: int) -> None:
