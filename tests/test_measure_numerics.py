@@ -126,11 +126,17 @@ def test_surely_finite_and_its_fallback():
 
 # --------------------------------------------------------- segment means
 @pytest.mark.parametrize("nper, step", [(64, 32), (64, 16), (64, 64), (64, 24), (60, 7)])
-def test_segment_means_equal_direct_means(nper, step):
-    x = np.random.default_rng(1).standard_normal(1000) + 3.0
-    k = (x.size - nper) // step + 1
-    direct = np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:k].mean(axis=1)
-    assert np.allclose(_spectra.segment_means(x, nper, step, k), direct, rtol=0, atol=1e-13)
+def test_segment_means_equal_direct_means(monkeypatch, nper, step):
+    monkeypatch.setattr(_spectra, "_BLOCK_SAMPLES", 4 * nper)       # several blocks, on both threads
+    rng = np.random.default_rng(1)
+    u, y = rng.standard_normal(1000) + 3.0, rng.standard_normal(1000) - 1.0
+    k = (u.size - nper) // step + 1
+    w = np.hanning(nper)
+    *_, means = _spectra.averaged_spectra(u, y, w, step=step, n_segments=k, detrend="mean")
+    for x, mu in zip((u, y), means):
+        direct = np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:k].mean(axis=1)
+        assert np.allclose(mu, direct, rtol=0, atol=1e-13)
+    assert _spectra.averaged_spectra(u, y, w, step=step, n_segments=k, detrend="none")[3] is None
 
 
 # ----------------------------------------- simulation paths and sensor noise
@@ -209,10 +215,10 @@ def test_the_worker_threads_work_in_a_forked_child():
 
 
 @pytest.mark.parametrize("detrend", ["none", "mean", "linear"])
-@pytest.mark.parametrize("where", [0, 37, 70])           # in the first segment, in the middle, in the unused tail
+@pytest.mark.parametrize("where", [0, 37, 74])           # in the first segment, in the middle, in the unused tail
 def test_welch_finds_a_bad_sample_wherever_it_is(detrend, where):
     rng = np.random.default_rng(0)
-    u, y = rng.standard_normal(72), rng.standard_normal(72)     # nperseg 16, step 8: samples 64..71 unused
+    u, y = rng.standard_normal(76), rng.standard_normal(76)     # nperseg 16, step 8: samples 72..75 unused
     y[where] = np.inf
     with pytest.raises(df.DataError, match=f"y has 1 missing or non-finite samples \\(first at sample {where}\\)"):
         welch_frf(u, y, fs_hz=FS, nperseg=16, detrend=detrend)

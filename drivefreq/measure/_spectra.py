@@ -27,16 +27,17 @@ _THREADS = 2
 
 
 def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, n_segments: int, detrend: str,
-                     means: tuple[np.ndarray, np.ndarray] | None = None,
                      progress: Callable[[int, int], None] | None = None
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(Σ|U|², Σ|Y|², Σ conj(U)·Y)`` over the windowed segments (one-sided lines, unscaled).
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """``(Σ|U|², Σ|Y|², Σ conj(U)·Y, means)`` over the windowed segments (one-sided lines, unscaled).
 
     The mean (``detrend="mean"``) or the least-squares line (``"linear"``)
     of each segment is removed before windowing; the mean is removed after
     the FFT, at the few lines where the window's own spectrum is not zero
-    (exact: the DFT is linear). *means*: the segment means of ``u`` and ``y``
-    (:func:`segment_means`) if the caller has them.
+    (exact: the DFT is linear). ``means`` are the segment means of ``u`` and
+    ``y`` (None without a detrend), computed block by block while the
+    block's samples are in cache; non-finite samples make them non-finite
+    (the caller tests them).
     """
     nper = w.size
     n_lines = nper // 2 + 1
@@ -47,15 +48,12 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     w_spec = np.fft.rfft(w)
     w_lines = np.flatnonzero(np.abs(w_spec) > 1e-12 * np.abs(w_spec[0]))
     tc = np.arange(nper) - (nper - 1) / 2.0
-    if detrend == "none":
-        means = None
-    elif means is None:
-        means = (segment_means(u, nper, step, n_segments), segment_means(y, nper, step, n_segments))
+    means = None if detrend == "none" else (np.empty(n_segments), np.empty(n_segments))
 
     def run(block_ids: list[int]) -> list[tuple[np.ndarray, ...]]:
         with scratch((2, per_block, nper), float) as buf, scratch((2, per_block, n_lines), complex) as spec, \
-                scratch((per_block, n_lines), complex) as cross:
-            return blocks(block_ids, buf, spec, cross)
+                scratch((per_block, n_lines), complex) as cross, np.errstate(invalid="ignore", over="ignore"):
+            return blocks(block_ids, buf, spec, cross)     # (errstate: bad samples are the caller's to report)
 
     def blocks(block_ids: list[int], buf: np.ndarray, spec: np.ndarray, cross: np.ndarray
                ) -> list[tuple[np.ndarray, ...]]:
@@ -73,8 +71,11 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             sp = spec[:, :rows]
             np.fft.rfft(work, axis=2, out=sp)
             if means is not None:
-                for ch in (0, 1):
-                    sp[ch][:, w_lines] -= np.outer(means[ch][b0:b1], w_spec[w_lines])
+                for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
+                    mu = means[ch][b0:b1]
+                    np.add.reduce(seg, axis=1, out=mu)
+                    mu /= nper
+                    sp[ch][:, w_lines] -= np.outer(mu, w_spec[w_lines])
             # |U|² and |Y|²: one pass over the contiguous (re, im) pairs, then the pairs added
             su = sp[0].view(float)
             sy = sp[1].view(float)
@@ -100,25 +101,9 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             if progress is not None:
                 progress(min(n_segments, starts[i] + per_block), n_segments)
     total = [np.zeros(n_lines) for _ in range(4)]
-    for i in range(len(starts)):
-        for t, part in zip(total, by_block[i]):
-            t += part
-    return total[0], total[1], total[2] + 1j * total[3]
-
-
-def segment_means(x: np.ndarray, nper: int, step: int, n_segments: int) -> np.ndarray:
-    """The mean of each segment ``x[i·step : i·step + nper]``.
-
-    When the step divides the segment (e.g. 50 % overlap) the record is
-    summed once in step-long pieces and each segment adds its ``nper/step``
-    pieces; otherwise each segment is summed directly.
-    """
-    if nper % step:
-        return np.lib.stride_tricks.sliding_window_view(x, nper)[::step][:n_segments].mean(axis=1)
-    q = nper // step
-    pieces = x[:(n_segments - 1 + q) * step].reshape(-1, step).sum(axis=1)
-    sums = pieces[:n_segments].copy()
-    for j in range(1, q):
-        sums += pieces[j:j + n_segments]
-    return sums / nper
+    with np.errstate(invalid="ignore", over="ignore"):
+        for i in range(len(starts)):
+            for t, part in zip(total, by_block[i]):
+                t += part
+        return total[0], total[1], total[2] + 1j * total[3], means
 

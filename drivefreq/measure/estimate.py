@@ -47,7 +47,7 @@ from .. import _validate as v
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ._arrays import surely_finite
-from ._spectra import averaged_spectra, segment_means
+from ._spectra import averaged_spectra
 
 __all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
 
@@ -208,7 +208,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     v.choice("detrend", detrend, ("none", "mean", "linear"))
-    # with a detrend, the finite-value test rides on the segment means (below)
+    # with a detrend, the finite-value test rides on the segment means (after the spectra)
     u, y = _pair(u, y, check_finite=detrend == "none")
     n = u.size
     nper = v.positive_int("nperseg", nperseg, minimum=8)
@@ -223,14 +223,6 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     step = nper - int(nover)
     k_seg = (n - nper) // step + 1
     unused = n - ((k_seg - 1) * step + nper)
-    means = None
-    if detrend != "none":
-        means = (segment_means(u, nper, step, k_seg), segment_means(y, nper, step, k_seg))
-        for name, x, mu in (("u", u, means[0]), ("y", y, means[1])):
-            # a finite segment sum proves its samples finite (surely_finite); every sample but the unused
-            # tail lies in a segment
-            if not (surely_finite(mu) and surely_finite(x[n - unused:])):
-                _check_finite(name, x)
 
     f_all = np.arange(nper // 2 + 1) * (fs / nper)
     keep = np.ones(f_all.size, bool)
@@ -244,8 +236,14 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
                              f"requested band [{f_lo_hz}, {f_hi_hz}] Hz")
 
-    suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, means=means,
-                                     progress=progress)
+    suu, syy, suy, means = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend,
+                                            progress=progress)
+    if means is not None:
+        for name, x, mu in (("u", u, means[0]), ("y", y, means[1])):
+            # a finite segment sum proves its samples finite (surely_finite); every sample but the unused
+            # tail lies in a segment
+            if not (surely_finite(mu) and surely_finite(x[n - unused:])):
+                _check_finite(name, x)
 
     sel = np.flatnonzero(keep)
     if np.any(suu[sel] <= 0):
