@@ -250,3 +250,46 @@ def test_a_finiteness_proof_is_used_once_and_only_for_its_array():
     w = _arrays.owned(np.array([np.nan, 1.0]))         # may reuse z's id; the weak reference tells
     assert not _arrays._proved_finite(w)
     assert not _arrays._proofs or all(r() is not None for r in _arrays._proofs.values())
+
+
+# ------------------------------------------------------------ shared tasks
+def test_shared_tasks_return_results_in_task_order_from_both_threads():
+    import threading
+    import time
+
+    names = [None] * 40
+
+    def task(i):
+        names[i] = threading.current_thread().name
+        time.sleep(0.001)                               # long enough for the worker to take some
+        return i * i
+
+    assert _threads.share(40, task) == [i * i for i in range(40)]
+    assert len(set(names)) == 2                         # this thread and one worker both worked
+    assert _threads.share(0, task) == [] and _threads.share(1, task) == [0]
+
+
+def test_a_failing_shared_task_stops_the_rest_and_is_raised():
+    done = []
+
+    def task(i):
+        if i == 3:
+            raise ValueError("task 3")
+        done.append(i)
+        return i
+
+    with pytest.raises(ValueError, match="task 3"):
+        _threads.share(1000, task)
+    assert len(done) < 999                              # the tasks after the failure were dropped
+
+
+def test_a_failure_while_the_worker_draws_noise_is_raised_and_the_draw_abandoned(monkeypatch):
+    exc = random_noise(fs_hz=FS, n_samples=1 << 18, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    r = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.1),))
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("simulation failed")
+
+    monkeypatch.setattr(Rig, "_simulate_linear", broken)
+    with pytest.raises(RuntimeError, match="simulation failed"):
+        r.run(exc, rng=1)

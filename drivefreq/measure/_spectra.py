@@ -22,8 +22,6 @@ __all__: list[str] = []
 
 #: Samples transformed per block of segments (bounds the memory of the FFT temporaries).
 _BLOCK_SAMPLES = 1 << 17
-#: Threads sharing the blocks: this one and a worker of ``_threads.pool()``.
-_THREADS = 2
 
 
 def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, n_segments: int, detrend: str,
@@ -50,60 +48,51 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     tc = np.arange(nper) - (nper - 1) / 2.0
     means = None if detrend == "none" else (np.empty(n_segments), np.empty(n_segments))
 
-    def run(block_ids: list[int]) -> list[tuple[np.ndarray, ...]]:
+    def run(i: int) -> tuple[np.ndarray, ...]:
         with scratch((2, per_block, nper), float) as buf, scratch((2, per_block, n_lines), complex) as spec, \
                 scratch((per_block, n_lines), complex) as cross, np.errstate(invalid="ignore", over="ignore"):
-            return blocks(block_ids, buf, spec, cross)     # (errstate: bad samples are the caller's to report)
+            return block(i, buf, spec, cross)              # (errstate: bad samples are the caller's to report)
 
-    def blocks(block_ids: list[int], buf: np.ndarray, spec: np.ndarray, cross: np.ndarray
-               ) -> list[tuple[np.ndarray, ...]]:
-        out = []
-        for i in block_ids:
-            b0, b1 = starts[i], min(n_segments, starts[i] + per_block)
-            rows = b1 - b0
-            work = buf[:, :rows]
-            np.multiply(seg_u[b0:b1], w, out=work[0])
-            np.multiply(seg_y[b0:b1], w, out=work[1])
-            if detrend == "linear":
-                for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
-                    slope = np.einsum("ij,j->i", seg, tc) / np.einsum("i,i->", tc, tc)
-                    work[ch] -= np.outer(slope, tc * w)
-            sp = spec[:, :rows]
-            np.fft.rfft(work, axis=2, out=sp)
-            if means is not None:
-                for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
-                    mu = means[ch][b0:b1]
-                    np.add.reduce(seg, axis=1, out=mu)
-                    mu /= nper
-                    sp[ch][:, w_lines] -= np.outer(mu, w_spec[w_lines])
-            # |U|² and |Y|²: one pass over the contiguous (re, im) pairs, then the pairs added
-            su = sp[0].view(float)
-            sy = sp[1].view(float)
-            pu = np.einsum("ij,ij->j", su, su)
-            py = np.einsum("ij,ij->j", sy, sy)
-            c = cross[:rows]
-            np.conjugate(sp[0], out=c)
-            np.multiply(c, sp[1], out=c)
-            suy = c.sum(axis=0)
-            out.append((pu[0::2] + pu[1::2], py[0::2] + py[1::2], suy.real, suy.imag))
-        return out
+    def block(i: int, buf: np.ndarray, spec: np.ndarray, cross: np.ndarray) -> tuple[np.ndarray, ...]:
+        b0, b1 = starts[i], min(n_segments, starts[i] + per_block)
+        rows = b1 - b0
+        work = buf[:, :rows]
+        np.multiply(seg_u[b0:b1], w, out=work[0])
+        np.multiply(seg_y[b0:b1], w, out=work[1])
+        if detrend == "linear":
+            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
+                slope = np.einsum("ij,j->i", seg, tc) / np.einsum("i,i->", tc, tc)
+                work[ch] -= np.outer(slope, tc * w)
+        sp = spec[:, :rows]
+        np.fft.rfft(work, axis=2, out=sp)
+        if means is not None:
+            for ch, seg in ((0, seg_u[b0:b1]), (1, seg_y[b0:b1])):
+                mu = means[ch][b0:b1]
+                np.add.reduce(seg, axis=1, out=mu)
+                mu /= nper
+                sp[ch][:, w_lines] -= np.outer(mu, w_spec[w_lines])
+        # |U|² and |Y|²: one pass over the contiguous (re, im) pairs, then the pairs added
+        su = sp[0].view(float)
+        sy = sp[1].view(float)
+        pu = np.einsum("ij,ij->j", su, su)
+        py = np.einsum("ij,ij->j", sy, sy)
+        c = cross[:rows]
+        np.conjugate(sp[0], out=c)
+        np.multiply(c, sp[1], out=c)
+        suy = c.sum(axis=0)
+        return pu[0::2] + pu[1::2], py[0::2] + py[1::2], suy.real, suy.imag
 
-    groups = [list(range(k, len(starts), _THREADS)) for k in range(_THREADS)] if len(starts) > 1 \
-        else [list(range(len(starts)))]
-    if progress is None and len(groups) > 1:
-        helper = _threads.pool().submit(run, groups[1])
-        parts = [run(groups[0]), helper.result()]       # this thread takes the first group
-        by_block = {i: r for g, rs in zip(groups, parts) for i, r in zip(g, rs)}
+    if progress is None:
+        parts = _threads.share(len(starts), run)
     else:
-        by_block = {}
+        parts = []
         for i in range(len(starts)):   # with a progress callback: one block at a time, in this thread
-            by_block[i] = run([i])[0]
-            if progress is not None:
-                progress(min(n_segments, starts[i] + per_block), n_segments)
+            parts.append(run(i))
+            progress(min(n_segments, starts[i] + per_block), n_segments)
     total = [np.zeros(n_lines) for _ in range(4)]
     with np.errstate(invalid="ignore", over="ignore"):
-        for i in range(len(starts)):
-            for t, part in zip(total, by_block[i]):
-                t += part
+        for part in parts:                              # in block order: independent of the scheduling
+            for t, p in zip(total, part):
+                t += p
         return total[0], total[1], total[2] + 1j * total[3], means
 

@@ -41,3 +41,75 @@ def pool() -> Any:
             _pool = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="drivefreq")
             _pid = os.getpid()
         return _pool
+
+
+class Shared:
+    """Tasks ``fn(0) … fn(n-1)`` shared by the calling thread and one pool worker.
+
+    Each task is claimed by whichever thread is free (so neither waits
+    while the other still has work), and ``finish`` returns the results in
+    task order: the outcome does not depend on scheduling as long as each
+    task depends only on its index. ``start`` lets the worker begin while
+    the caller does something else; ``finish`` makes the caller help, then
+    waits. If a task fails, the tasks not yet claimed are dropped, the
+    worker is waited for, and the error is raised.
+    """
+
+    def __init__(self, n: int, fn: Any) -> None:
+        self._n = n
+        self._fn = fn
+        self._next = 0
+        self._lock = threading.Lock()
+        self._results: list[Any] = [None] * n
+        self._helper: Any = None
+
+    def start(self) -> Shared:
+        if self._n > 1:
+            self._helper = pool().submit(self._work)
+        return self
+
+    def cancel(self) -> None:
+        """Drop the tasks not yet claimed."""
+        with self._lock:
+            self._next = self._n
+
+    def abandon(self) -> None:
+        """Drop the tasks not yet claimed and wait for the worker (its errors ignored)."""
+        self.cancel()
+        self._wait(quiet=True)
+
+    def finish(self) -> list[Any]:
+        try:
+            self._work()
+        except BaseException:
+            self.abandon()
+            raise
+        self._wait(quiet=False)
+        return self._results
+
+    def _wait(self, *, quiet: bool) -> None:
+        if self._helper is None:
+            return
+        try:
+            self._helper.result()
+        except Exception:
+            if not quiet:
+                raise
+
+    def _work(self) -> None:
+        while True:
+            with self._lock:
+                i = self._next
+                self._next += 1
+            if i >= self._n:
+                return
+            try:
+                self._results[i] = self._fn(i)
+            except BaseException:
+                self.cancel()
+                raise
+
+
+def share(n: int, fn: Any) -> list[Any]:
+    """``[fn(0), …, fn(n-1)]``, computed by this thread and a worker (:class:`Shared`)."""
+    return Shared(n, fn).start().finish()

@@ -245,24 +245,20 @@ class Rig:
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
         # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
-        # release the GIL); pieces still undrawn then are shared out. Deterministic whatever the
-        # scheduling (_draw_noise).
+        # release the GIL); pieces still undrawn then are shared out (_threads.Shared). Deterministic
+        # whatever the scheduling (_draw_noise).
         channels = {self.command_name: cmd}
         qty = {self.command_name: self.input}
         with ExitStack() as scratch_arrays:
             noise, pieces = self._draw_noise(gen, cmd.size, scratch_arrays)
-            helper = _threads.pool().submit(pieces.work) if pieces else None
+            pieces.start()
             try:
                 signals = self._simulate_linear(cmd, fs, progress) if self.is_linear \
                     else self._simulate_time_domain(cmd, fs)
             except BaseException:
-                pieces.cancel()
-                if helper is not None:
-                    helper.result()
+                pieces.abandon()
                 raise
-            pieces.work()
-            if helper is not None:
-                helper.result()                          # re-raises an error of the draw
+            pieces.finish()                              # this thread helps; re-raises an error of the draw
             for s in self.sensors:
                 channels[s.name] = owned(s.finish(signals[s.name], noise.get(s.name), fs_hz=fs))
                 qty[s.name] = s.quantity
@@ -336,7 +332,7 @@ class Rig:
                              f"gives {', '.join(produced)}")
 
     def _draw_noise(self, gen: np.random.Generator, n: int, stack: ExitStack
-                    ) -> tuple[dict[str, np.ndarray], _Pieces]:
+                    ) -> tuple[dict[str, np.ndarray], _threads.Shared]:
         """Arrays for the white noise of each noisy sensor (standard deviation ``noise_sd``), and the work
         that fills them.
 
@@ -359,37 +355,13 @@ class Rig:
             children = np.random.SeedSequence(gen.integers(0, 2**63, size=4).tolist()).spawn(len(starts))
             jobs.extend((child, arr[a:a + _NOISE_PIECE], s.noise_sd) for child, a in zip(children, starts))
             out[s.name] = arr
-        return out, _Pieces(jobs)
 
+        def draw(k: int) -> None:
+            seed, piece, sd = jobs[k]
+            fill_standard_normal(np.random.Generator(np.random.PCG64(seed)), piece)
+            piece *= np.float32(sd)
 
-class _Pieces:
-    """Pieces of noise to draw, claimed one at a time by whichever thread calls :meth:`work`."""
-
-    def __init__(self, jobs: list[tuple[np.random.SeedSequence, np.ndarray, float]]) -> None:
-        import threading
-
-        self._jobs = jobs
-        self._next = 0
-        self._lock = threading.Lock()
-
-    def __len__(self) -> int:
-        return len(self._jobs)
-
-    def cancel(self) -> None:
-        """Leave the pieces not yet claimed undrawn."""
-        with self._lock:
-            self._next = len(self._jobs)
-
-    def work(self) -> None:
-        while True:
-            with self._lock:
-                k = self._next
-                self._next += 1
-            if k >= len(self._jobs):
-                return
-            seed, out, sd = self._jobs[k]
-            fill_standard_normal(np.random.Generator(np.random.PCG64(seed)), out)
-            out *= np.float32(sd)
+        return out, _threads.Shared(len(jobs), draw)
 
 
 def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:

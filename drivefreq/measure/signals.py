@@ -99,11 +99,10 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
     16), the signal is computed as ``D`` interleaved phases of ``n/D``
     samples each, ``x[D·m + r] = irfft_{n/D}(spec·exp(2πj·k·r/n))[m]``
     (exact: the lines above ``n/(2D)`` are zero; the common factor ``1/D``
-    goes into the scaling). The short transforms run in batches, which
-    pocketfft vectorizes across the batch, on this thread and a worker
-    (``_threads``); one long transform is about three times slower. Partial
-    sums are added in a fixed order: the result does not depend on thread
-    scheduling.
+    goes into the scaling). The short transforms are shared by this thread
+    and a worker (``_threads.share``); one long transform is about twice as
+    slow. Partial sums are added in a fixed order: the result does not
+    depend on thread scheduling.
     """
     count = re.size
     k_hi = k_lo + count - 1
@@ -117,15 +116,14 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
         line.real = re
         line.imag = im
 
-        def transform(rows: range) -> float:
-            """Phases *rows*: their spectra, inverse FFTs and sum of squares."""
-            with scratch((a, b), np.complex128) as z:
-                for r in rows:
-                    spec[r, :k_lo] = 0
-                    spec[r, k_hi + 1:] = 0
-                    if r == 0:
-                        spec[r, k_lo:k_hi + 1] = line
-                        continue
+        def transform(r: int) -> float:
+            """Phase *r*: its spectrum, inverse FFT and sum of squares."""
+            spec[r, :k_lo] = 0
+            spec[r, k_hi + 1:] = 0
+            if r == 0:
+                spec[r, k_lo:k_hi + 1] = line
+            else:
+                with scratch((a, b), np.complex128) as z:
                     # exp(2πj·k·r/n), k = k_lo…, as the outer product of two tables of about √count
                     # values; k·r mod n in integers, so every phase is exact to rounding
                     two_pi_n = 2j * np.pi / n
@@ -134,29 +132,20 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
                     zr = z.reshape(-1)[:count]
                     zr *= line
                     spec[r, k_lo:k_hi + 1] = zr
-            out = phases[rows.start:rows.stop]
-            np.fft.irfft(spec[rows.start:rows.stop], m, axis=1, out=out)
-            return float(np.einsum("ij,ij->", out, out, dtype=np.float64))   # einsum: no BLAS threads
+            np.fft.irfft(spec[r], m, out=phases[r])
+            return float(np.einsum("i,i->", phases[r], phases[r], dtype=np.float64))   # einsum: no BLAS
 
-        half = (d + 1) // 2
-        if d > 1:
-            helper = _threads.pool().submit(transform, range(half, d))
-            total = transform(range(half)) + helper.result()
-        else:
-            total = transform(range(1))
+        total = sum(_threads.share(d, transform))         # in phase order: independent of the scheduling
         if not (math.isfinite(total) and total > 0):          # cannot happen for finite draws; a guard
             raise ParameterError(f"the band-limited signal has no finite power (sum of squares {total!r})")
         scale = rms / math.sqrt(total / n)
+        parts = max(1, min(4, m // 4096))
 
-        def interleave(m0: int, m1: int) -> None:
+        def interleave(j: int) -> None:
+            m0, m1 = j * m // parts, (j + 1) * m // parts
             np.multiply(phases[:, m0:m1].T, scale, out=x.reshape(m, d)[m0:m1], dtype=np.float64)
 
-        if m >= 4096:
-            helper = _threads.pool().submit(interleave, m // 2, m)
-            interleave(0, m // 2)
-            helper.result()
-        else:
-            interleave(0, m)
+        _threads.share(parts, interleave)
     return x
 
 
