@@ -247,7 +247,8 @@ class Rig:
         # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
         # release the GIL); pieces still undrawn then are shared out (_threads.Shared). Deterministic
         # whatever the scheduling (_draw_noise).
-        channels = {self.command_name: cmd}
+        # the command is an Excitation's values: finite and read-only since the Excitation checked them
+        channels = {self.command_name: owned(cmd, finite=True)}
         qty = {self.command_name: self.input}
         with ExitStack() as scratch_arrays:
             noise, pieces = self._draw_noise(gen, cmd.size, scratch_arrays)
