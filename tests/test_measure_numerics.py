@@ -293,3 +293,19 @@ def test_a_failure_while_the_worker_draws_noise_is_raised_and_the_draw_abandoned
     monkeypatch.setattr(Rig, "_simulate_linear", broken)
     with pytest.raises(RuntimeError, match="simulation failed"):
         r.run(exc, rng=1)
+
+
+def test_recurrence_plans_are_reused_only_for_the_same_system():
+    _lti._plan.cache_clear()
+    u = random_noise(fs_hz=FS, n_samples=4096, f_hi_hz=300.0, amplitude_a=1.0, rng=1).values
+    a, b, c, d = BASE.matrices
+    first = _lti.SS(a, b[:, 0], c[:1], d[:1, 0])
+    second = _lti.SS(a, b[:, 0], 2.0 * c[:1], d[:1, 0])        # same dynamics, another output
+    y1 = _lti.simulate(first, u, fs_hz=FS)[0]
+    assert np.array_equal(_lti.simulate(first, u, fs_hz=FS)[0], y1)
+    assert _lti._plan.cache_info().hits == 1
+    y2 = _lti.simulate(second, u, fs_hz=FS)[0]
+    assert np.allclose(y2, 2.0 * y1, rtol=1e-12, atol=0)
+    y3 = _lti.simulate(first, u, fs_hz=FS, delay_s=0.3 / FS)[0]  # a fractional delay: another plan
+    assert not np.allclose(y3, y1)
+    assert _lti._plan.cache_info().misses == 3

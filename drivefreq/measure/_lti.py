@@ -43,6 +43,7 @@ state again by ``lfilter``.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -252,12 +253,11 @@ def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
             w[m:] = u[:n_samples - m]
     y = [np.zeros(n_samples) for _ in range(sys.n_outputs)]
     if sys.n_states:
-        phi, taps = discretize(sys, fs_hz=fs_hz, alpha=alpha)
-        lam, vec = np.linalg.eig(phi)
-        if np.linalg.cond(vec) <= _MAX_COND:
-            _run_modal(lfilter, lam, vec, taps, sys.c, w, y, progress)
+        plan = _plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, float(fs_hz), alpha)
+        if plan[0] == "modal":
+            _run_modal(lfilter, plan[1], w, y, progress)
         else:
-            _run_schur(lfilter, phi, taps, sys.c, w, y, progress)
+            _run_schur(lfilter, plan[1], plan[2], sys.c, w, y, progress)
     elif progress is not None:
         progress(n_samples, n_samples)
     if np.any(sys.d):
@@ -323,9 +323,34 @@ def _combine(secs: list[tuple]) -> list[tuple]:
     return secs
 
 
-def _run_modal(lfilter, lam, vec, taps, c, w, y, progress) -> None:
+@functools.lru_cache(maxsize=32)
+def _plan(a: bytes, b: bytes, c: bytes, c_shape: tuple[int, int], fs_hz: float, alpha: float) -> tuple:
+    """How to run a system's recurrence: ``("modal", sections)`` or ``("schur", Φ, taps)``.
+
+    Kept for the last few systems (keyed by their matrices, the sample rate
+    and the fractional delay): discretizing, the eigendecomposition and the
+    checked merging of sections cost about a millisecond, as much as
+    filtering 2^17 samples, and the same rig runs test after test.
+    """
+    n = c_shape[1]
+    sys = SS(np.frombuffer(a).reshape(n, n), np.frombuffer(b), np.frombuffer(c).reshape(c_shape),
+             np.zeros(c_shape[0]))
+    phi, taps = discretize(sys, fs_hz=fs_hz, alpha=alpha)
+    lam, vec = np.linalg.eig(phi)
+    if np.linalg.cond(vec) <= _MAX_COND:
+        sections = tuple(tuple(_combine(secs)) for secs in _sections(lam, vec, taps, sys.c))
+        for secs in sections:
+            for bb, aa in secs:
+                bb.setflags(write=False)
+                aa.setflags(write=False)
+        return ("modal", sections)
+    phi.setflags(write=False)
+    taps.setflags(write=False)
+    return ("schur", phi, taps)
+
+
+def _run_modal(lfilter, sections, w, y, progress) -> None:
     """Add the modal recurrences' outputs to the zero arrays *y* (with a progress callback: chunk by chunk)."""
-    sections = [_combine(secs) for secs in _sections(lam, vec, taps, c)]
     n = w.size
     if progress is None:
         # the whole record per section; the first section's output replaces the (untouched) zeros
