@@ -158,6 +158,8 @@ class _Deferred:
 
     def submit(self, fn, *args):
         class Future:
+            def cancel(self):
+                return False                            # "already running": the caller waits for it
             def result(self):
                 return fn(*args)
         return Future()
@@ -167,7 +169,7 @@ def test_sensor_noise_does_not_depend_on_which_thread_draws_it(monkeypatch):
     exc = random_noise(fs_hz=FS, n_samples=3 * rig._NOISE_PIECE + 123, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
     r = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.1),))
     threaded = r.run(exc, rng=9).channel("tach")
-    monkeypatch.setattr(_threads, "pool", lambda: _Deferred())   # every piece drawn by the calling thread
+    monkeypatch.setattr(_threads, "pool", lambda: _Deferred())   # every task done by the calling thread
     serial = r.run(exc, rng=9).channel("tach")
     assert np.array_equal(threaded, serial)
     assert not np.array_equal(threaded, r.run(exc, rng=10).channel("tach"))
@@ -309,3 +311,17 @@ def test_recurrence_plans_are_reused_only_for_the_same_system():
     y3 = _lti.simulate(first, u, fs_hz=FS, delay_s=0.3 / FS)[0]  # a fractional delay: another plan
     assert not np.allclose(y3, y1)
     assert _lti._plan.cache_info().misses == 3
+
+
+def test_shares_inside_shares_do_not_deadlock_on_a_busy_pool():
+    def inner(i):
+        return sum(_threads.share(3, lambda j: i * 10 + j))
+
+    assert _threads.share(8, inner) == [sum(i * 10 + j for j in range(3)) for i in range(8)]
+
+
+@pytest.mark.parametrize("n", [3, 1 << 17, (1 << 18) + 1])
+def test_box_muller_is_the_same_whichever_thread_transforms(monkeypatch, n):
+    threaded = _normal(n, seed=5)
+    monkeypatch.setattr(_threads, "pool", lambda: _Deferred())
+    assert np.array_equal(_normal(n, seed=5), threaded)

@@ -22,11 +22,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _threads
 from ._arrays import scratch
 
 __all__: list[str] = []
 
 _TWO_PI = np.float32(2.0 * np.pi)
+#: Pairs per part of the transform shared between two threads (smaller records: one part).
+_PART = 1 << 16
 
 
 def fill_standard_normal(gen: np.random.Generator, out: np.ndarray) -> None:
@@ -38,15 +41,23 @@ def fill_standard_normal(gen: np.random.Generator, out: np.ndarray) -> None:
     n = out.size
     half = n - n // 2
     with scratch((2, half), np.float32) as u:
-        gen.random(dtype=np.float32, out=u)
-        r = u[0]
-        np.negative(r, out=r)
-        np.log1p(r, out=r)                   # ln(1 - u₁) <= 0, finite: 1 - u₁ >= 2⁻²⁴
-        r *= np.float32(-2.0)
-        np.sqrt(r, out=r)
-        theta = u[1]
-        theta *= _TWO_PI
-        np.cos(theta, out=out[:half])
-        out[:half] *= r
-        np.sin(theta[:n - half], out=out[half:])
-        out[half:] *= r[:n - half]
+        gen.random(dtype=np.float32, out=u)          # the draws, in order, from the one generator
+        parts = max(1, min(4, half // _PART))
+
+        def transform(j: int) -> None:
+            a, b = j * half // parts, (j + 1) * half // parts
+            r = u[0, a:b]
+            np.negative(r, out=r)
+            np.log1p(r, out=r)               # ln(1 - u₁) <= 0, finite: 1 - u₁ >= 2⁻²⁴
+            r *= np.float32(-2.0)
+            np.sqrt(r, out=r)
+            theta = u[1, a:b]
+            theta *= _TWO_PI
+            np.cos(theta, out=out[a:b])
+            out[a:b] *= r
+            b2 = min(b, n - half)            # the sine half is one shorter for odd n
+            if b2 > a:
+                np.sin(theta[:b2 - a], out=out[half + a:half + b2])
+                out[half + a:half + b2] *= r[:b2 - a]
+
+        _threads.share(parts, transform)    # elementwise: the same values whoever computes them

@@ -6,8 +6,10 @@ The threads are created once, on first use, and then kept (idle threads cost
 nothing): creating them per call costs thread start-up and fresh stack
 mappings, and on the 2-core VM every change of the memory map while
 another thread runs costs an inter-processor interrupt.
-Tasks never wait for other tasks, so callers sharing the pool cannot
-deadlock; the caller's own thread works too (see the callers).
+The caller's own thread works too, and does every task the worker has not
+claimed; a worker that has not started by then is cancelled rather than
+waited for, so shares inside shares (a task that shares its own work) and
+callers in several threads cannot deadlock on a busy pool.
 """
 
 from __future__ import annotations
@@ -88,8 +90,8 @@ class Shared:
         return self._results
 
     def _wait(self, *, quiet: bool) -> None:
-        if self._helper is None:
-            return
+        if self._helper is None or self._helper.cancel():
+            return                  # the worker never started (busy, or slow to wake): nothing to wait for
         try:
             self._helper.result()
         except Exception:

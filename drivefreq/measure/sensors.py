@@ -85,7 +85,7 @@ class CurrentSensor:
         *x* is modified in place.
         """
         if white is not None:
-            x += white
+            _add(x, white)
         return _quantize(x, self.quantization_a)
 
 
@@ -141,7 +141,7 @@ class Tachometer:
             theta = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) / fs_hz)])
             x *= 1.0 + self.ripple_fraction * np.sin(self.ripple_per_rev * theta)
         if white is not None:
-            x += white
+            _add(x, white)
         return _quantize(x, self.quantization_rad_s)
 
 
@@ -231,3 +231,16 @@ class Accelerometer:
 
 #: Any of the sensor models.
 Sensor = CurrentSensor | Tachometer | Accelerometer
+
+
+def _add(x: np.ndarray, white: np.ndarray) -> None:
+    """``x += white`` (long records: in parts shared by two threads; elementwise, so the same sums)."""
+    from . import _threads
+
+    parts = max(1, min(4, x.size // (1 << 18)))
+
+    def add(j: int) -> None:
+        a, b = j * x.size // parts, (j + 1) * x.size // parts
+        x[a:b] += white[a:b]
+
+    _threads.share(parts, add)
