@@ -325,3 +325,18 @@ def test_box_muller_is_the_same_whichever_thread_transforms(monkeypatch, n):
     threaded = _normal(n, seed=5)
     monkeypatch.setattr(_threads, "pool", lambda: _Deferred())
     assert np.array_equal(_normal(n, seed=5), threaded)
+
+
+def test_noisy_readings_carry_a_finiteness_proof_only_when_final(monkeypatch):
+    from drivefreq.measure import CurrentSensor
+
+    checked = []
+    real = _arrays.surely_finite
+    monkeypatch.setattr(_arrays, "surely_finite", lambda a: checked.append(a.size) or real(a))
+    exc = random_noise(fs_hz=FS, n_samples=1 << 19, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    rec = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.05),)).run(exc, rng=1)
+    assert (1 << 19) not in checked                      # the recording did not re-read the channel
+    assert np.all(np.isfinite(rec.channel("tach")))
+    checked.clear()
+    Rig(plant=BASE, sensors=(CurrentSensor(noise_a=0.01, quantization_a=0.001),)).run(exc, rng=1)
+    assert (1 << 19) in checked                          # quantized after the noise: tested as a whole

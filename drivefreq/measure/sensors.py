@@ -22,6 +22,7 @@ import numpy as np
 from .. import _validate as v
 from .. import quantities
 from ..errors import ParameterError
+from ._arrays import owned, surely_finite
 
 __all__ = ["CurrentSensor", "Tachometer", "Accelerometer", "Sensor"]
 
@@ -85,7 +86,7 @@ class CurrentSensor:
         *x* is modified in place.
         """
         if white is not None:
-            _add(x, white)
+            _add(x, white, prove=self.quantization_a is None)
         return _quantize(x, self.quantization_a)
 
 
@@ -141,7 +142,7 @@ class Tachometer:
             theta = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) / fs_hz)])
             x *= 1.0 + self.ripple_fraction * np.sin(self.ripple_per_rev * theta)
         if white is not None:
-            _add(x, white)
+            _add(x, white, prove=self.quantization_rad_s is None)
         return _quantize(x, self.quantization_rad_s)
 
 
@@ -233,14 +234,22 @@ class Accelerometer:
 Sensor = CurrentSensor | Tachometer | Accelerometer
 
 
-def _add(x: np.ndarray, white: np.ndarray) -> None:
-    """``x += white`` (long records: in parts shared by two threads; elementwise, so the same sums)."""
+def _add(x: np.ndarray, white: np.ndarray, *, prove: bool = False) -> None:
+    """``x += white`` (long records: in parts shared by two threads; elementwise, so the same sums).
+
+    With *prove*, each part is also tested for finite values while it is in
+    cache, and if every part passes, *x* is marked as proved finite
+    (``_arrays.owned``): the recording that adopts it need not read it again.
+    Only for a reading that is final after the addition.
+    """
     from . import _threads
 
     parts = max(1, min(4, x.size // (1 << 18)))
 
-    def add(j: int) -> None:
+    def add(j: int) -> bool:
         a, b = j * x.size // parts, (j + 1) * x.size // parts
         x[a:b] += white[a:b]
+        return prove and surely_finite(x[a:b])
 
-    _threads.share(parts, add)
+    if all(_threads.share(parts, add)) and prove:
+        owned(x, finite=True)
