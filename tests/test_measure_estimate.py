@@ -111,7 +111,7 @@ def test_short_segments_without_the_leakage_term_would_not_be_honest(monkeypatch
     # the window's smoothing bias near the anti-resonance dominates at 2048-sample segments
     from drivefreq.measure import estimate
 
-    monkeypatch.setattr(estimate, "_with_leakage", lambda h, std, w: std)
+    monkeypatch.setattr(estimate, "_with_leakage", lambda h, std, window, n: std)
     cov, _ = _coverage(BASE, range(4), nperseg=2048)
     assert cov < 0.88
 

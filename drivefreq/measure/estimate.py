@@ -37,6 +37,7 @@ segments (tests).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from typing import Any, Literal
@@ -111,9 +112,17 @@ def _leakage_kernel(w: np.ndarray) -> tuple[np.ndarray, float]:
     return kernel, c
 
 
-def _with_leakage(h: np.ndarray, std: np.ndarray, w: np.ndarray) -> np.ndarray:
+@functools.lru_cache(maxsize=16)
+def _window_leakage(name: str, n: int) -> tuple[np.ndarray, float]:
+    """:func:`_leakage_kernel` of the *n*-sample window *name*, kept (it costs as much as 0.3 ms)."""
+    kernel, c = _leakage_kernel(make_window(name, n))
+    kernel.setflags(write=False)
+    return kernel, c
+
+
+def _with_leakage(h: np.ndarray, std: np.ndarray, window: str, n: int) -> np.ndarray:
     """``sqrt(σ² + max(0, |b̂|² - c σ²))``: the random uncertainty plus the estimated window bias b̂."""
-    kernel, c = _leakage_kernel(w)
+    kernel, c = _window_leakage(window, n)
     m = kernel.size // 2
     if m == 0 or h.size <= 2 * m:
         return std
@@ -269,7 +278,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
                 h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
             # S_uy != 0 and S_yy > 0 at the selected lines, so γ² > 0 there
             std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / np.where(coh > 0, coh, 1.0) / n_d, np.inf))
-        std = _with_leakage(h, std, w)
+        std = _with_leakage(h, std, window, nper)
     f, h, coh, std = f_all[sel], h[sel], coh[sel], std[sel]
     meta = {"estimator": estimator, "method": "welch", "window": window, "nperseg": str(nper),
             "noverlap": str(int(nover)), "n_segments": str(k_seg), "n_equivalent": f"{n_d:.6g}",
