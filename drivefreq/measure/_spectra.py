@@ -50,10 +50,10 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
 
     def run(i: int) -> tuple[np.ndarray, ...]:
         with scratch((2, per_block, nper), float) as buf, scratch((2, per_block, n_lines), complex) as spec, \
-                scratch((per_block, n_lines), complex) as cross, np.errstate(invalid="ignore", over="ignore"):
-            return block(i, buf, spec, cross)              # (errstate: bad samples are the caller's to report)
+                np.errstate(invalid="ignore", over="ignore"):
+            return block(i, buf, spec)                     # (errstate: bad samples are the caller's to report)
 
-    def block(i: int, buf: np.ndarray, spec: np.ndarray, cross: np.ndarray) -> tuple[np.ndarray, ...]:
+    def block(i: int, buf: np.ndarray, spec: np.ndarray) -> tuple[np.ndarray, ...]:
         b0, b1 = starts[i], min(n_segments, starts[i] + per_block)
         rows = b1 - b0
         work = buf[:, :rows]
@@ -76,7 +76,8 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
         sy = sp[1].view(float)
         pu = np.einsum("ij,ij->j", su, su)
         py = np.einsum("ij,ij->j", sy, sy)
-        c = cross[:rows]
+        # the cross products go into the window buffer, free after the FFT (a smaller working set)
+        c = buf.reshape(-1)[:2 * rows * n_lines].view(complex).reshape(rows, n_lines)
         np.conjugate(sp[0], out=c)
         np.multiply(c, sp[1], out=c)
         suy = c.sum(axis=0)
@@ -95,4 +96,3 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             for t, p in zip(total, part):
                 t += p
         return total[0], total[1], total[2] + 1j * total[3], means
-
