@@ -94,7 +94,6 @@ def surely_finite(arr: np.ndarray) -> bool:
         return math.isfinite(float(np.add.reduce(arr, axis=None)))
 
 
-
 # ----------------------------------------------------------------- scratch
 #: Most bytes of free scratch arrays kept between calls.
 _SCRATCH_BYTES = 64 * 2**20

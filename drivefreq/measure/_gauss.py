@@ -42,10 +42,8 @@ def fill_standard_normal(gen: np.random.Generator, out: np.ndarray) -> None:
     half = n - n // 2
     with scratch((2, half), np.float32) as u:
         gen.random(dtype=np.float32, out=u)          # the draws, in order, from the one generator
-        parts = max(1, min(4, half // _PART))
 
-        def transform(j: int) -> None:
-            a, b = j * half // parts, (j + 1) * half // parts
+        def transform(a: int, b: int) -> None:
             r = u[0, a:b]
             np.negative(r, out=r)
             np.log1p(r, out=r)               # ln(1 - u₁) <= 0, finite: 1 - u₁ >= 2⁻²⁴
@@ -60,4 +58,4 @@ def fill_standard_normal(gen: np.random.Generator, out: np.ndarray) -> None:
                 np.sin(theta[:b2 - a], out=out[half + a:half + b2])
                 out[half + a:half + b2] *= r[:b2 - a]
 
-        _threads.share(parts, transform)    # elementwise: the same values whoever computes them
+        _threads.share_ranges(half, transform, min_part=_PART)   # elementwise: same values on any thread

@@ -33,9 +33,10 @@ pair becomes one real first- or second-order section, and each output is
 the sum of its sections, each computed by ``scipy.signal.lfilter`` (parallel
 form) over the whole record; with a progress callback the record is
 processed in chunks with the filter states carried over. Memory stays
-proportional to the record, not to the number of states. Long vectors are never handed to BLAS (``einsum`` instead): a
-threaded BLAS call leaves worker threads spinning for a while, which on a
-2-core machine halves the speed of everything that follows. When ``V`` is ill-conditioned (repeated or nearly repeated poles, e.g. a
+proportional to the record, not to the number of states. Long vectors are
+never handed to BLAS (``einsum`` instead): a threaded BLAS call leaves worker
+threads spinning for a while, which on a 2-core machine halves the speed of
+everything that follows. When ``V`` is ill-conditioned (repeated or nearly repeated poles, e.g. a
 double integrator or two equal leaky integrators), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
 triangular recurrence is solved state by state (back substitution), each
 state again by ``lfilter``.

@@ -115,3 +115,14 @@ class Shared:
 def share(n: int, fn: Any) -> list[Any]:
     """``[fn(0), …, fn(n-1)]``, computed by this thread and a worker (:class:`Shared`)."""
     return Shared(n, fn).start().finish()
+
+
+def share_ranges(size: int, fn: Any, *, min_part: int) -> list[Any]:
+    """``fn(start, stop)`` over up to four consecutive parts of ``range(size)``, by :func:`share`.
+
+    Parts hold at least *min_part* items (a shorter range is one part, done
+    by this thread); for elementwise work the result does not depend on
+    which thread does which part.
+    """
+    parts = max(1, min(4, size // min_part))
+    return share(parts, lambda j: fn(j * size // parts, (j + 1) * size // parts))

@@ -244,13 +244,13 @@ class Rig:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
-        # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
-        # release the GIL); pieces still undrawn then are shared out (_threads.Shared). Deterministic
-        # whatever the scheduling (_draw_noise).
         # the command is an Excitation's values: finite and read-only since the Excitation checked them
         channels = {self.command_name: owned(cmd, finite=True)}
         qty = {self.command_name: self.input}
         with ExitStack() as scratch_arrays:
+            # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
+            # release the GIL); pieces still undrawn then are shared out (_threads.Shared). Deterministic
+            # whatever the scheduling (_draw_noise).
             noise, pieces = self._draw_noise(gen, cmd.size, scratch_arrays)
             pieces.start()
             try:

@@ -22,6 +22,7 @@ import numpy as np
 from .. import _validate as v
 from .. import quantities
 from ..errors import ParameterError
+from . import _threads
 from ._arrays import owned, surely_finite
 
 __all__ = ["CurrentSensor", "Tachometer", "Accelerometer", "Sensor"]
@@ -242,14 +243,9 @@ def _add(x: np.ndarray, white: np.ndarray, *, prove: bool = False) -> None:
     (``_arrays.owned``): the recording that adopts it need not read it again.
     Only for a reading that is final after the addition.
     """
-    from . import _threads
-
-    parts = max(1, min(4, x.size // (1 << 18)))
-
-    def add(j: int) -> bool:
-        a, b = j * x.size // parts, (j + 1) * x.size // parts
+    def add(a: int, b: int) -> bool:
         x[a:b] += white[a:b]
         return prove and surely_finite(x[a:b])
 
-    if all(_threads.share(parts, add)) and prove:
+    if all(_threads.share_ranges(x.size, add, min_part=1 << 18)) and prove:
         owned(x, finite=True)

@@ -139,13 +139,11 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
         if not (math.isfinite(total) and total > 0):          # cannot happen for finite draws; a guard
             raise ParameterError(f"the band-limited signal has no finite power (sum of squares {total!r})")
         scale = rms / math.sqrt(total / n)
-        parts = max(1, min(4, m // 4096))
 
-        def interleave(j: int) -> None:
-            m0, m1 = j * m // parts, (j + 1) * m // parts
+        def interleave(m0: int, m1: int) -> None:
             np.multiply(phases[:, m0:m1].T, scale, out=x.reshape(m, d)[m0:m1], dtype=np.float64)
 
-        _threads.share(parts, interleave)
+        _threads.share_ranges(m, interleave, min_part=4096)
     return x
 
 
