@@ -109,6 +109,62 @@ def test_scratch_is_returned_after_an_error(monkeypatch):
         assert b is a
 
 
+# ----------------------------------------------------------------- records
+N_REC = 1 << 17                                  # 1 MB: the smallest record that is kept
+
+
+def test_a_record_is_reused_only_when_nothing_else_refers_to_it(monkeypatch):
+    monkeypatch.setattr(_arrays, "_records", [])
+    a = _arrays.record(N_REC)
+    assert a.flags.writeable and a.base is None and a.dtype == np.float64 and a.shape == (N_REC,)
+    assert _arrays.record(N_REC) is not a        # a is held here
+    ident = id(a)
+    view = a[10:20]
+    a.setflags(write=False)                       # as a finished record is
+    del a
+    b = _arrays.record(N_REC)
+    assert id(b) != ident                         # a view of it lives
+    del view
+    c = _arrays.record(N_REC)
+    assert id(c) == ident and c.flags.writeable   # now it comes back, writeable again
+    d = _arrays.record(N_REC + 1)                 # another size: a new array
+    assert d is not b and d is not c
+    # small arrays are never kept
+    assert _arrays.record(1000) is not _arrays.record(1000)
+
+
+def test_a_reused_record_does_not_inherit_the_finiteness_proof_of_its_old_contents(monkeypatch):
+    monkeypatch.setattr(_arrays, "_records", [])
+    a = _arrays.record(N_REC)
+    a[:] = 1.0
+    _arrays.owned(a, finite=True)                 # proved, and never adopted
+    ident = id(a)
+    del a
+    b = _arrays.record(N_REC)
+    assert id(b) == ident
+    b[:] = 0.0
+    b[5] = np.nan
+    _arrays.owned(b)                              # no proof for the new contents
+    with pytest.raises(ParameterError, match=r"x\[5\]=nan must be finite"):
+        _arrays.adopt("x", b)
+
+
+def test_kept_records_are_capped(monkeypatch):
+    monkeypatch.setattr(_arrays, "_records", [])
+    monkeypatch.setattr(_arrays, "_RECORD_BYTES", 8 * 8 * N_REC)       # room for 8 records of 1 MB
+    held = [_arrays.record(N_REC) for _ in range(10)]
+    assert len(_arrays._records) == 8 and all(any(r is h for h in held) for r in _arrays._records)
+    assert _arrays.record(2 * N_REC) is not None and len(_arrays._records) == 8   # no room: not kept
+    del held[:2]                                  # two kept ones become free ...
+    _arrays.record(2 * N_REC)                     # ... and give way to a record of another size
+    assert sum(r.nbytes for r in _arrays._records) <= _arrays._RECORD_BYTES
+    assert any(r.size == 2 * N_REC for r in _arrays._records) and len(_arrays._records) == 7
+    assert _arrays.record(3 * N_REC) is not None and len(_arrays._records) == 7   # over a quarter: never kept
+    monkeypatch.setattr(_arrays, "_FREE_REFS", None)        # no reference counts to trust: never kept
+    _arrays._records.clear()
+    assert _arrays.record(N_REC) is not None and _arrays._records == []
+
+
 # ----------------------------------------------------------- finite test
 def test_surely_finite_and_its_fallback():
     assert _arrays.surely_finite(np.arange(10.0))
@@ -140,17 +196,50 @@ def test_segment_means_equal_direct_means(monkeypatch, nper, step):
 
 
 # ----------------------------------------- simulation paths and sensor noise
-def test_whole_record_and_chunked_recurrences_agree(monkeypatch):
+def test_chunked_recurrences_give_the_whole_records_values(monkeypatch):
     exc = random_noise(fs_hz=FS, n_samples=50000, f_hi_hz=300.0, amplitude_a=1.0, rng=2)
-    monkeypatch.setattr(_lti, "_CHUNK", 4096)
     a, b, c, d = BASE.matrices
     sys = _lti.SS(a, b[:, 0], c, d[:, 0])
+    monkeypatch.setattr(_lti, "_CHUNK", 1 << 30)
     whole = _lti.simulate(sys, exc.values, fs_hz=FS)
+    monkeypatch.setattr(_lti, "_CHUNK", 4096)
     calls = []
     chunked = _lti.simulate(sys, exc.values, fs_hz=FS, progress=lambda i, n: calls.append(i))
-    assert len(calls) == math.ceil(50000 / 4096)
+    assert calls == [min(50000, k * 4096) for k in range(1, math.ceil(50000 / 4096) + 1)]
+    # the filter states are carried exactly: the same recurrence, the same values
     for y1, y2 in zip(whole, chunked):
-        assert np.max(np.abs(y1 - y2)) <= 1e-12 * np.max(np.abs(y1))
+        assert np.array_equal(y1, y2)
+    # and both are scipy's recurrence of the same system over the whole record
+    (bb, aa), = _lti._plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, FS, 0.0)[1][0]
+    from scipy.signal import lfilter
+    assert np.array_equal(whole[0], lfilter(bb, aa, exc.values))
+
+
+@pytest.mark.parametrize("route", ["modal", "schur", "static"])
+def test_simulate_writes_every_sample_of_its_uninitialised_outputs(monkeypatch, route):
+    # outputs come from _arrays.record, uninitialised (old values when reused): poison them
+    monkeypatch.setattr(_lti, "record", lambda n: np.full(n, np.nan))
+    monkeypatch.setattr(_lti, "_CHUNK", 1000)
+    T = 1 / FS
+    t = np.arange(5000) / FS
+    u = np.ones(5000)
+    if route == "schur":      # a double integrator (repeated poles): the triangular route adds into its outputs
+        sys = _lti.SS(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([0.0, 1.0]), np.eye(2), np.zeros(2))
+        assert _lti._plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, FS, 0.0)[0] == "schur"
+        pos, vel = _lti.simulate(sys, u, fs_hz=FS)
+        # the command ramps from 0 at t = -1/fs to 1 at t = 0 (first-order hold), then stays at 1
+        assert np.allclose(vel, t + T / 2, rtol=1e-10, atol=0)
+        assert np.allclose(pos, t**2 / 2 + T * t / 2 + T**2 / 6, rtol=1e-10, atol=0)
+    elif route == "modal":    # a leaky integrator 1/(s + 10): the parallel form
+        sys = _lti.SS(np.array([[-10.0]]), np.array([1.0]), np.array([[1.0], [0.0]]), np.zeros(2))
+        y, zero = _lti.simulate(sys, u, fs_hz=FS)
+        tail = y[int(FS):]                    # after 1 s: the step response, ramp start aside
+        assert np.allclose(tail, (1 - np.exp(-10 * (t[int(FS):] + T / 2))) / 10, rtol=1e-5, atol=0)
+        assert np.all(np.isfinite(y)) and np.array_equal(zero, np.zeros(5000))
+    else:                     # no states: only the direct term
+        (y,) = _lti.simulate(_lti.SS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.array([2.0])), u,
+                             fs_hz=FS)
+        assert np.array_equal(y, 2 * u)
 
 
 class _Deferred:

@@ -9,6 +9,8 @@ being copied once more.
 from __future__ import annotations
 
 import math
+import platform
+import sys
 import threading
 import weakref
 from collections.abc import Iterator
@@ -126,3 +128,65 @@ def scratch(shape: tuple[int, ...], dtype: Any) -> Iterator[np.ndarray]:
             _scratch_free.append(arr)
             while sum(a.nbytes for a in _scratch_free) > _SCRATCH_BYTES:
                 _scratch_free.pop(0)            # the oldest first
+
+
+# ----------------------------------------------------------------- records
+#: Most bytes of record arrays kept for reuse (in use or free).
+_RECORD_BYTES = 64 * 2**20
+_records: list[np.ndarray] = []
+_records_lock = threading.Lock()
+
+
+def _calibrate() -> int | None:
+    """``sys.getrefcount(_records[i])`` of an array referenced by nothing but the list (None: no reuse).
+
+    Measured, not assumed (the count includes the interpreter's own
+    temporary references, which differ between versions). Reuse is off
+    where reference counts do not say who holds an array: other
+    interpreters than CPython and CPython without the GIL.
+    """
+    if platform.python_implementation() != "CPython" or not getattr(sys, "_is_gil_enabled", lambda: True)():
+        return None
+    probe = [np.empty(1)]
+    return sys.getrefcount(probe[0])
+
+
+_FREE_REFS = _calibrate()
+
+
+def record(n: int) -> np.ndarray:
+    """A writeable, uninitialised 1-D float64 array of *n* samples for a long record this package returns.
+
+    Records (an excitation's samples, a simulated channel) are megabytes
+    each and are made test after test; a new one costs fresh pages from the
+    kernel (page faults, zeroing: on the 2-core VM about 2 ms for 8 MB, as
+    much as a pass of arithmetic over it). So the arrays handed out are kept
+    in a list, and one is handed out again once nothing but the list refers
+    to it any more (its CPython reference count; views of an array refer to
+    it, so a record is never reused while any view of it lives). The array
+    owns its memory (``base`` is None), as ``adopt`` requires. At most
+    ``_RECORD_BYTES`` are kept; arrays beyond that are plain new arrays.
+    A reused array loses any finiteness proof of its old contents
+    (``owned``).
+    """
+    nbytes = 8 * n
+    if _FREE_REFS is None or nbytes < 2**20 or nbytes > _RECORD_BYTES // 4:
+        return np.empty(n)
+    with _records_lock:
+        for i in range(len(_records)):
+            if _records[i].size == n and sys.getrefcount(_records[i]) <= _FREE_REFS:
+                arr = _records[i]
+                _forget(id(arr))
+                arr.setflags(write=True)                # allowed: it owns its memory
+                return arr
+        used = sum(a.nbytes for a in _records)
+        i = 0
+        while used + nbytes > _RECORD_BYTES and i < len(_records):
+            if sys.getrefcount(_records[i]) <= _FREE_REFS:
+                used -= _records.pop(i).nbytes              # free, of another size: let it go
+            else:
+                i += 1
+        arr = np.empty(n)
+        if used + nbytes <= _RECORD_BYTES:
+            _records.append(arr)
+        return arr

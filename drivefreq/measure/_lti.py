@@ -31,10 +31,9 @@ The recurrence is run by compiled filters, never a Python loop over
 samples: in modal coordinates ``Φ = V Λ V⁻¹`` each real pole or complex pole
 pair becomes one real first- or second-order section, and each output is
 the sum of its sections, each computed by ``scipy.signal.lfilter`` (parallel
-form) over the whole record; with a progress callback the record is
-processed in chunks with the filter states carried over. Memory stays
-proportional to the record, not to the number of states. Long vectors are
-never handed to BLAS (``einsum`` instead): a threaded BLAS call leaves worker
+form) over the record in chunks, the filter states carried over from chunk
+to chunk. Memory stays proportional to the record, not to the number of
+states. Long vectors are never handed to BLAS (``einsum`` instead): a threaded BLAS call leaves worker
 threads spinning for a while, which on a 2-core machine halves the speed of
 everything that follows. When ``V`` is ill-conditioned (repeated or nearly repeated poles, e.g. a
 double integrator or two equal leaky integrators), a complex Schur form ``Φ = Z T Zᴴ`` is used instead and the
@@ -51,11 +50,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ._arrays import record
 
 __all__: list[str] = []
 
-#: Samples per chunk of the compiled recurrence (memory of the temporaries).
-_CHUNK = 1 << 18
+#: Samples per chunk of the compiled recurrence: ``lfilter``'s copy of a read-only input and its output stay
+#: in cache (2^15-2^16 are fastest on the 2-core VM; whole 2^20-sample records are about 25 % slower).
+_CHUNK = 1 << 16
 #: Above this condition number of the eigenvector matrix, the Schur route is used. The parallel form
 #: loses about cond² × 1e-16 near repeated poles (the accelerometer's two equal leaky integrators reach
 #: cond ≈ 7e6, and 4e-5 error); below 1e5 the loss is negligible (the four-DOF model has 4e3).
@@ -252,15 +253,20 @@ def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
         w = np.zeros(n_samples)
         if m < n_samples:
             w[m:] = u[:n_samples - m]
-    y = [np.zeros(n_samples) for _ in range(sys.n_outputs)]
+    y = [record(n_samples) for _ in range(sys.n_outputs)]
     if sys.n_states:
         plan = _plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, float(fs_hz), alpha)
         if plan[0] == "modal":
             _run_modal(lfilter, plan[1], w, y, progress)
         else:
+            for out in y:
+                out[:] = 0.0
             _run_schur(lfilter, plan[1], plan[2], sys.c, w, y, progress)
-    elif progress is not None:
-        progress(n_samples, n_samples)
+    else:
+        for out in y:
+            out[:] = 0.0
+        if progress is not None:
+            progress(n_samples, n_samples)
     if np.any(sys.d):
         held = (1.0 - alpha) * w
         if alpha:
@@ -351,18 +357,16 @@ def _plan(a: bytes, b: bytes, c: bytes, c_shape: tuple[int, int], fs_hz: float, 
 
 
 def _run_modal(lfilter, sections, w, y, progress) -> None:
-    """Add the modal recurrences' outputs to the zero arrays *y* (with a progress callback: chunk by chunk)."""
+    """Write the modal recurrences' outputs into the (uninitialised) arrays *y*, chunk by chunk.
+
+    Each section runs over chunks of ``_CHUNK`` samples with its filter
+    state carried from chunk to chunk (the same recurrence, the same values
+    as one call over the whole record); the first section of an output
+    writes the chunk, the others add to it. Chunks keep ``lfilter``'s own
+    copy of a read-only input, and its output, small and in cache; the
+    record arrays are reused between tests (``_arrays.record``).
+    """
     n = w.size
-    if progress is None:
-        # the whole record per section; the first section's output replaces the (untouched) zeros
-        for o, secs in enumerate(sections):
-            for s, (bb, aa) in enumerate(secs):
-                part = lfilter(bb, aa, w)
-                if s == 0:
-                    y[o] = part
-                else:
-                    y[o] += part
-        return
     states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
     for start in range(0, n, _CHUNK):
         stop = min(n, start + _CHUNK)
@@ -371,8 +375,14 @@ def _run_modal(lfilter, sections, w, y, progress) -> None:
             acc = y[o][start:stop]
             for s, (bb, aa) in enumerate(secs):
                 part, states[o][s] = lfilter(bb, aa, chunk, zi=states[o][s])
-                acc += part
-        progress(stop, n)
+                if s == 0:
+                    acc[:] = part
+                else:
+                    acc += part
+            if not secs:
+                acc[:] = 0.0
+        if progress is not None:
+            progress(stop, n)
 
 
 def _run_schur(lfilter, phi, taps, c, w, y, progress) -> None:

@@ -29,7 +29,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import ParameterError
 from . import _threads
-from ._arrays import owned, scratch
+from ._arrays import owned, record, scratch
 from ._gauss import fill_standard_normal
 from .excitation import Excitation, SineStep, as_generator, band, dft_lines, level
 
@@ -110,7 +110,7 @@ def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) 
     m = n // d
     b = max(1, math.isqrt(count))
     a = -(-count // b)
-    x = np.empty(n)
+    x = record(n)
     with scratch((d, m // 2 + 1), np.complex64) as spec, scratch((d, m), np.float32) as phases, \
             scratch((count,), np.complex128) as line:
         line.real = re
