@@ -509,9 +509,27 @@ def _frf_summary(path: Path, frf: Any) -> str:
     import numpy as np
 
     what = frf.metadata.get("method", "")
-    extra = f", median coherence {float(np.median(frf.coherence)):.3f}" if frf.coherence is not None else ""
+    extra = ""
+    if frf.coherence is not None:
+        extra = f", median coherence {float(np.median(frf.coherence)):.3f}"
+        band = _excitation_band(frf)
+        if band is not None:
+            # lines beyond the excitation band carry noise only: their coherence says nothing of the test
+            inside = (frf.f_hz >= band[0]) & (frf.f_hz <= band[1])
+            if np.any(inside) and not np.all(inside):
+                extra = (f", median coherence {float(np.median(frf.coherence[inside])):.3f} in the excitation band "
+                         f"{band[0]:g}–{band[1]:g} Hz ({float(np.median(frf.coherence)):.3f} over all lines)")
     return (f"wrote {path}: {frf.input} → {frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz, "
             f"{what} estimate from {frf.n_averages} averages{extra}")
+
+
+def _excitation_band(frf: Any) -> tuple[float, float] | None:
+    """The excitation band recorded in an FRF's metadata (a simulated test's), or None."""
+    try:
+        lo, hi = (float(frf.metadata[k]) for k in ("excitation.f_lo_hz", "excitation.f_hi_hz"))
+    except (KeyError, ValueError):
+        return None
+    return (lo, hi) if math.isfinite(lo) and math.isfinite(hi) and lo < hi else None
 
 
 @cli.command("measure")
@@ -606,38 +624,52 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
 @click.option("--nperseg", type=int, default=4096, show_default=True, help="Welch segment length, samples.")
 @click.option("--estimator", type=click.Choice(["H1", "H2", "Hv"]), default="H1", show_default=True,
               help="Welch estimator.")
+@click.option("--f-min-hz", type=float, default=None, help="Lowest line to write, Hz (default: the first).")
+@click.option("--f-max-hz", type=float, default=None, help="Highest line to write, Hz (default: Nyquist).")
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path, dir_okay=False),
               help="FRF CSV file to write.")
 @click.pass_context
 def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, output_quantity: str | None,
             input_quantity: str | None, fs_hz: float | None, period_samples: int | None, drop_periods: int,
-            nperseg: int, estimator: str, out: Path) -> None:
+            nperseg: int, estimator: str, f_min_hz: float | None, f_max_hz: float | None, out: Path) -> None:
     """Estimate an FRF from a recording (.csv, .npz, .mat) and write it as FRF CSV.
 
-    Spikes and dropouts of every channel are reported on stderr (never
-    removed); their counts for the two channels used go into the file's
-    metadata.
+    Spikes and dropouts are reported on stderr (never removed): in full for
+    the two channels used, in one line for the others; their counts for the
+    two channels used go into the file's metadata.
     """
     from ._files import check_output_path
     from .measure import read_recording
     from .measure.frf_io import write_frf
     from .measure.pipeline import frf_from_recording
 
+    for name, value in (("--f-min-hz", f_min_hz), ("--f-max-hz", f_max_hz)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise ParameterError(f"{name}={value!r} must be a finite frequency >= 0 Hz")
+    if f_min_hz is not None and f_max_hz is not None and not f_min_hz < f_max_hz:
+        raise ParameterError(f"--f-min-hz={f_min_hz:g} must be less than --f-max-hz={f_max_hz:g}")
     check_output_path(out, inputs=[recording])  # before the work; never over the recording
     rec = read_recording(recording, fs_hz=fs_hz)
     with _progress(ctx, "estimating") as cb:
         result = frf_from_recording(rec, input=input_ch, output=output_ch, input_quantity=input_quantity,
                                     output_quantity=output_quantity, period_samples=period_samples,
                                     drop_periods=drop_periods, nperseg=nperseg, estimator=estimator,
-                                    progress=cb)
+                                    f_lo_hz=f_min_hz, f_hi_hz=f_max_hz, progress=cb)
     write_frf(result.frf, out, inputs=[recording])
     if not _is_quiet(ctx):
         used = {rec.split_sign(input_ch)[0]: "input", rec.split_sign(output_ch)[0]: "output"}
+        others = []
         for cq in result.quality.channels:
-            if not cq.clean:
-                role = f" (the {used[cq.name]})" if cq.name in used else ""
-                click.echo(f"drivefreq: note: {recording}: channel {cq.describe(rec.fs_hz)}{role}; "
-                           "not removed", err=True)
+            if cq.clean:
+                continue
+            if cq.name in used:
+                click.echo(f"drivefreq: note: {recording}: channel {cq.describe(rec.fs_hz)} (the "
+                           f"{used[cq.name]}); not removed", err=True)
+            else:
+                others.append(cq.brief())
+        if others:
+            click.echo(f"drivefreq: note: {recording}: channels not used here with spikes or dropouts: "
+                       f"{'; '.join(others)}; not removed", err=True)
         click.echo(_frf_summary(out, result.frf))
 
 

@@ -132,6 +132,40 @@ def test_frf_bad_input_is_one_line_with_exit_2(capsys, tmp_path):
     code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                        "--nperseg", 64, "--out", tmp_path / "o.csv")
     assert code == 0 and read_frf(tmp_path / "o.csv").output == "motor-velocity"
+    for band, message in ((["--f-min-hz", 30, "--f-max-hz", 10], "--f-min-hz=30 must be less than --f-max-hz=10"),
+                          (["--f-max-hz", "nan"], "--f-max-hz=nan must be a finite frequency >= 0 Hz"),
+                          (["--f-min-hz", -1], "--f-min-hz=-1.0 must be a finite frequency >= 0 Hz"),
+                          (["--f-min-hz", 60], "lies in the requested band [60, 50 (Nyquist)] Hz")):
+        (tmp_path / "o.csv").unlink(missing_ok=True)
+        code, out, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+                             "--nperseg", 64, *band, "--out", tmp_path / "o.csv")
+        assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1, err
+        assert not (tmp_path / "o.csv").exists()
+
+
+def test_frf_band_options_and_the_summary_in_the_excitation_band(capsys, tmp_path):
+    rec = tmp_path / "rec.npz"
+    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
+                       *SHORT)
+    assert code == 0, err
+    full, band = tmp_path / "full.csv", tmp_path / "band.csv"
+    code, out_full, _ = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+                            "--out", full)
+    assert code == 0
+    code, out_band, _ = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+                            "--f-min-hz", 5, "--f-max-hz", 80, "--out", band)
+    assert code == 0
+    a, b = read_frf(full), read_frf(band)
+    assert a.f_hz[-1] == 500.0 and b.f_hz[0] >= 5 and b.f_hz[-1] <= 80
+    sel = a.between(5, 80)
+    assert np.array_equal(sel.f_hz, b.f_hz) and np.array_equal(sel.h, b.h)   # the same estimate, fewer lines
+    # the unlimited file reaches Nyquist; its summary's coherence is the one inside the excitation band
+    # (0–100 Hz here), with the all-lines median beside it
+    inside = a.coherence[a.f_hz <= 100.0]
+    assert (f"median coherence {np.median(inside):.3f} in the excitation band 0–100 Hz "
+            f"({np.median(a.coherence):.3f} over all lines)") in out_full
+    assert np.median(inside) > 0.9 > np.median(a.coherence)
+    assert f"median coherence {np.median(b.coherence):.3f}\n" in out_band     # all inside: one figure
 
 
 @pytest.mark.skipif(not KULEUVEN.is_file(), reason="../shared/data/twomass-kuleuven is absent")
@@ -141,8 +175,11 @@ def test_frf_on_the_kuleuven_recording_reports_spikes(capsys, tmp_path):
                             "--output-quantity", "load-angle", "--period-samples", 2500, "--drop-periods", 1,
                             "--out", out)
     assert code == 0
-    assert "channel iq_adx:" in err and "spike samples" in err and "not removed" in err
-    assert "theta_my" not in err                       # clean channels are not mentioned
+    # the channels used in full, the others in one line; clean channels are not mentioned
+    assert "channel iq_refx: 1 spike sample (> 10" in err and "(the input); not removed" in err
+    others = [ln for ln in err.splitlines() if "channels not used here" in ln]
+    assert len(others) == 1 and "iq_adx 603 spikes" in others[0] and others[0].endswith("not removed")
+    assert "channel iq_adx" not in err and "theta_my" not in err
     frf = read_frf(out)
     assert frf.output == "load-angle" and len(frf) == 240 and frf.n_averages == 19
     assert frf.metadata["output_channel"] == "-theta_my"

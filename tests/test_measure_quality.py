@@ -51,6 +51,11 @@ def test_held_values_and_missing_samples_are_dropouts():
     assert q.held == ((20, 15),) and q.missing.tolist() == [60]
     assert q.n_dropout_samples == 16 and not q.clean
     assert "1 run of held values (15 samples)" in q.describe(10.0) and "1 missing sample (NaN)" in q.describe(10.0)
+    assert q.spikes.size == 2 and q.brief() == "a 2 spikes, 1 missing, 15 held"   # the held corners are spikes too
+    y = np.sin(np.arange(400) * 0.3)
+    y[[100, 250]] += 5.0
+    assert check_quality({"b": y}, fs_hz=10.0)["b"].brief() == "b 2 spikes"
+    assert check_quality({"c": np.sin(np.arange(400) * 0.3)}, fs_hz=10.0)["c"].brief() == "c"
     assert find_held_runs(np.ones(50)) == ()          # a constant channel (a setting) is not a dropout
 
 

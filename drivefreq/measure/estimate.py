@@ -242,8 +242,10 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     if f_hi_hz is not None:
         keep &= f_all <= v.nonnegative("f_hi_hz", f_hi_hz, unit="Hz")
     if not np.any(keep):
+        lo_txt = "0" if f_lo_hz is None else f"{f_lo_hz:g}"
+        hi_txt = f"{fs / 2:g} (Nyquist)" if f_hi_hz is None else f"{f_hi_hz:g}"
         raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
-                             f"requested band [{f_lo_hz}, {f_hi_hz}] Hz")
+                             f"requested band [{lo_txt}, {hi_txt}] Hz")
 
     suu, syy, suy, means = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend,
                                             progress=progress)

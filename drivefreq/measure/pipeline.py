@@ -244,12 +244,15 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
                        output_quantity: str | None = None, period_samples: int | None = None,
                        drop_periods: int = 0, nperseg: int = 4096, noverlap: int | None = None,
                        estimator: Estimator = "H1", window: Window = "hann",
+                       f_lo_hz: float | None = None, f_hi_hz: float | None = None,
                        progress: Callable[[int, int], None] | None = None) -> RecordingFRF:
     """FRF between two channels of a recording, with the recording's quality report.
 
     Periodic estimator when ``period_samples`` is given (``drop_periods``
     dropped), else Welch (``nperseg``, ``noverlap``, ``window``,
     ``estimator``). Channel names may carry a leading ``-`` (sign flip).
+    ``f_lo_hz``/``f_hi_hz`` limit the lines of ``frf`` to a band (default:
+    all lines; the periodic result keeps all its lines).
 
     Returns
     -------
@@ -278,7 +281,11 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     if period_samples is not None:
         res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,
                            input=q_in, output=q_out, metadata=meta)
-        return RecordingFRF(frf=res.frf, quality=report, periodic=res)
+        frf = res.frf
+        if f_lo_hz is not None or f_hi_hz is not None:
+            frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
+        return RecordingFRF(frf=frf, quality=report, periodic=res)
     frf = welch_frf(u, y, fs_hz=rec.fs_hz, nperseg=nperseg, noverlap=noverlap, window=window,
-                    estimator=estimator, input=q_in, output=q_out, metadata=meta, progress=progress)
+                    estimator=estimator, input=q_in, output=q_out, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz,
+                    metadata=meta, progress=progress)
     return RecordingFRF(frf=frf, quality=report, periodic=None)

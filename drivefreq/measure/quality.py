@@ -106,6 +106,13 @@ class ChannelQuality:
         body = "; ".join(parts) if parts else "no spikes or dropouts"
         return f"{self.name}: {body}; range [{self.min_value:.6g}, {self.max_value:.6g}]"
 
+    def brief(self) -> str:
+        """The counts only, e.g. ``iq_adx 603 spikes`` or ``q 4 missing, 12 held`` (``clean`` channels: ``name``)."""
+        held = self.n_dropout_samples - self.missing.size
+        counts = [f"{n} {what}" for n, what in ((self.spikes.size, "spikes" if self.spikes.size != 1 else "spike"),
+                                                  (self.missing.size, "missing"), (held, "held")) if n]
+        return " ".join([self.name] + ([", ".join(counts)] if counts else []))
+
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class QualityReport:
