@@ -511,16 +511,26 @@ def _frf_summary(path: Path, frf: Any) -> str:
     what = frf.metadata.get("method", "")
     extra = ""
     if frf.coherence is not None:
-        extra = f", median coherence {float(np.median(frf.coherence)):.3f}"
+        overall = float(np.median(frf.coherence))
+        extra = f", median coherence {overall:.3f}"
         band = _excitation_band(frf)
         if band is not None:
             # lines beyond the excitation band carry noise only: their coherence says nothing of the test
             inside = (frf.f_hz >= band[0]) & (frf.f_hz <= band[1])
             if np.any(inside) and not np.all(inside):
                 extra = (f", median coherence {float(np.median(frf.coherence[inside])):.3f} in the excitation band "
-                         f"{band[0]:g}–{band[1]:g} Hz ({float(np.median(frf.coherence)):.3f} over all lines)")
+                         f"{band[0]:g}–{band[1]:g} Hz ({overall:.3f} over all lines)")
     return (f"wrote {path}: {frf.input} → {frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz, "
             f"{what} estimate from {frf.n_averages} averages{extra}")
+
+
+def _check_band(f_min_hz: float | None, f_max_hz: float | None, *, zero_ok: bool) -> None:
+    """``--f-min-hz``/``--f-max-hz``: finite, > 0 Hz (>= 0 with *zero_ok*), min < max; None: not given."""
+    for name, value in (("--f-min-hz", f_min_hz), ("--f-max-hz", f_max_hz)):
+        if value is not None and not (math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+            raise ParameterError(f"{name}={value!r} must be a finite frequency {'>=' if zero_ok else '>'} 0 Hz")
+    if f_min_hz is not None and f_max_hz is not None and not f_min_hz < f_max_hz:
+        raise ParameterError(f"--f-min-hz={f_min_hz:g} must be less than --f-max-hz={f_max_hz:g}")
 
 
 def _excitation_band(frf: Any) -> tuple[float, float] | None:
@@ -643,11 +653,7 @@ def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, 
     from .measure.frf_io import write_frf
     from .measure.pipeline import frf_from_recording
 
-    for name, value in (("--f-min-hz", f_min_hz), ("--f-max-hz", f_max_hz)):
-        if value is not None and not (math.isfinite(value) and value >= 0):
-            raise ParameterError(f"{name}={value!r} must be a finite frequency >= 0 Hz")
-    if f_min_hz is not None and f_max_hz is not None and not f_min_hz < f_max_hz:
-        raise ParameterError(f"--f-min-hz={f_min_hz:g} must be less than --f-max-hz={f_max_hz:g}")
+    _check_band(f_min_hz, f_max_hz, zero_ok=True)
     check_output_path(out, inputs=[recording])  # before the work; never over the recording
     rec = read_recording(recording, fs_hz=fs_hz)
     with _progress(ctx, "estimating") as cb:
@@ -711,11 +717,7 @@ def sidf_cmd(ctx: click.Context, axis_name: str, amplitudes: str, method: str, c
     from .nonlinear import describing_function_map, get_nonlinear_axis
 
     amps = _amplitude_list(amplitudes)
-    for name, value in (("--f-min-hz", f_min_hz), ("--f-max-hz", f_max_hz)):
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"{name}={value!r} must be a finite frequency > 0 Hz")
-    if not f_min_hz < f_max_hz:
-        raise ParameterError(f"--f-min-hz={f_min_hz:g} must be less than --f-max-hz={f_max_hz:g}")
+    _check_band(f_min_hz, f_max_hz, zero_ok=False)
     if n_freq < 2:
         raise ParameterError(f"--n-freq={n_freq} must be >= 2")
     axis = get_nonlinear_axis(axis_name)

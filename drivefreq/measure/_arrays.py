@@ -154,6 +154,11 @@ def _calibrate() -> int | None:
 _FREE_REFS = _calibrate()
 
 
+def _record_is_free(i: int) -> bool:
+    """Whether nothing but the list refers to ``_records[i]`` (the count measured as ``_calibrate`` does)."""
+    return sys.getrefcount(_records[i]) <= _FREE_REFS
+
+
 def record(n: int) -> np.ndarray:
     """A writeable, uninitialised 1-D float64 array of *n* samples for a long record this package returns.
 
@@ -174,7 +179,7 @@ def record(n: int) -> np.ndarray:
         return np.empty(n)
     with _records_lock:
         for i in range(len(_records)):
-            if _records[i].size == n and sys.getrefcount(_records[i]) <= _FREE_REFS:
+            if _records[i].size == n and _record_is_free(i):
                 arr = _records[i]
                 _forget(id(arr))
                 arr.setflags(write=True)                # allowed: it owns its memory
@@ -182,7 +187,7 @@ def record(n: int) -> np.ndarray:
         used = sum(a.nbytes for a in _records)
         i = 0
         while used + nbytes > _RECORD_BYTES and i < len(_records):
-            if sys.getrefcount(_records[i]) <= _FREE_REFS:
+            if _record_is_free(i):
                 used -= _records.pop(i).nbytes              # free, of another size: let it go
             else:
                 i += 1

@@ -254,18 +254,16 @@ def simulate(sys: SS, u: np.ndarray, *, fs_hz: float, delay_s: float = 0.0,
         if m < n_samples:
             w[m:] = u[:n_samples - m]
     y = [record(n_samples) for _ in range(sys.n_outputs)]
-    if sys.n_states:
-        plan = _plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, float(fs_hz), alpha)
-        if plan[0] == "modal":
-            _run_modal(lfilter, plan[1], w, y, progress)
-        else:
-            for out in y:
-                out[:] = 0.0
-            _run_schur(lfilter, plan[1], plan[2], sys.c, w, y, progress)
+    plan = _plan(sys.a.tobytes(), sys.b.tobytes(), sys.c.tobytes(), sys.c.shape, float(fs_hz), alpha) \
+        if sys.n_states else None
+    if plan is not None and plan[0] == "modal":
+        _run_modal(lfilter, plan[1], w, y, progress)       # writes every sample
     else:
-        for out in y:
+        for out in y:                                      # the other routes add into their outputs
             out[:] = 0.0
-        if progress is not None:
+        if plan is not None:
+            _run_schur(lfilter, plan[1], plan[2], sys.c, w, y, progress)
+        elif progress is not None:
             progress(n_samples, n_samples)
     if np.any(sys.d):
         held = (1.0 - alpha) * w
@@ -379,8 +377,6 @@ def _run_modal(lfilter, sections, w, y, progress) -> None:
                     acc[:] = part
                 else:
                     acc += part
-            if not secs:
-                acc[:] = 0.0
         if progress is not None:
             progress(stop, n)
 

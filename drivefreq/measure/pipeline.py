@@ -276,7 +276,7 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     for role, spec in (("input", input), ("output", output)):
         cq = report[Recording.split_sign(spec)[0]]
         meta[f"quality.{role}"] = (f"{cq.spikes.size} spikes, {cq.missing.size} missing, "
-                                   f"{cq.n_dropout_samples - cq.missing.size} held")
+                                   f"{cq.n_held_samples} held")
     u, y = rec.channel(input), rec.channel(output)
     if period_samples is not None:
         res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,

@@ -81,9 +81,14 @@ class ChannelQuality:
         return self.spikes.size == 0 and self.missing.size == 0 and not self.held
 
     @property
+    def n_held_samples(self) -> int:
+        """Samples in held runs."""
+        return int(sum(n for _, n in self.held))
+
+    @property
     def n_dropout_samples(self) -> int:
         """Missing samples plus samples in held runs."""
-        return int(self.missing.size + sum(n for _, n in self.held))
+        return int(self.missing.size) + self.n_held_samples
 
     def describe(self, fs_hz: float) -> str:
         """One line for a report, e.g. ``iq_adx: 663 spike samples (>10 σ̂ = 0.29 A ...)``."""
@@ -101,16 +106,15 @@ class ChannelQuality:
         if self.held:
             start, length = self.held[0]
             parts.append(f"{len(self.held)} run{'s' if len(self.held) != 1 else ''} of held values "
-                         f"({self.n_dropout_samples - self.missing.size} samples), first at sample {start} "
+                         f"({self.n_held_samples} samples), first at sample {start} "
                          f"({length} samples)")
         body = "; ".join(parts) if parts else "no spikes or dropouts"
         return f"{self.name}: {body}; range [{self.min_value:.6g}, {self.max_value:.6g}]"
 
     def brief(self) -> str:
         """The counts only, e.g. ``iq_adx 603 spikes`` or ``q 4 missing, 12 held`` (``clean`` channels: ``name``)."""
-        held = self.n_dropout_samples - self.missing.size
         counts = [f"{n} {what}" for n, what in ((self.spikes.size, "spikes" if self.spikes.size != 1 else "spike"),
-                                                  (self.missing.size, "missing"), (held, "held")) if n]
+                                                  (self.missing.size, "missing"), (self.n_held_samples, "held")) if n]
         return " ".join([self.name] + ([", ".join(counts)] if counts else []))
 
 
