@@ -542,6 +542,22 @@ def _excitation_band(frf: Any) -> tuple[float, float] | None:
     return (lo, hi) if math.isfinite(lo) and math.isfinite(hi) and lo < hi else None
 
 
+def _check_measure_options(*, fs_hz: float, duration_s: float, amplitude_pct: float, f_max_hz: float,
+                           nperseg: int, period_samples: int) -> None:
+    """The numeric options of ``measure``, checked under the names the user typed (the library's checks
+    behind them name its own parameters, e.g. ``f_hi_hz`` for ``--f-max-hz``)."""
+    from . import _validate as v
+
+    fs = v.positive("--fs-hz", fs_hz, unit="Hz")
+    v.positive("--duration-s", duration_s, unit="s")
+    v.positive("--amplitude-pct", amplitude_pct, unit="%")
+    if not (math.isfinite(f_max_hz) and 0 < f_max_hz < fs / 2):
+        raise ParameterError(f"--f-max-hz={f_max_hz!r} must be a finite frequency between 0 and "
+                             f"--fs-hz/2 = {fs / 2:g} Hz (Nyquist)")
+    v.positive_int("--nperseg", nperseg, minimum=8)
+    v.positive_int("--period-samples", period_samples, minimum=8)
+
+
 @cli.command("measure")
 @click.option("--axis", "axis_name", required=True, help="Axis name (see `drivefreq axes`).")
 @click.option("--model", "model_name", type=click.Choice(["two-inertia", "four-dof"]), default=None,
@@ -593,6 +609,8 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
     effects = tuple(parse_effect(h) for h in hidden)
     if seed < 0:
         raise ParameterError(f"--seed {seed} must be >= 0")
+    _check_measure_options(fs_hz=fs_hz, duration_s=duration_s, amplitude_pct=amplitude_pct, f_max_hz=f_max_hz,
+                           nperseg=nperseg, period_samples=period_samples)
     # the outputs are checked before the simulation; the two must be different files
     check_output_path(out)
     if time_series is not None:

@@ -106,13 +106,23 @@ def test_measure_shows_a_progress_bar_on_a_terminal(capsys, tmp_path, monkeypatc
     (["measure", "--axis", "base", "--excitation", "multisine", "--duration-s", "2", "--out", "x.csv"],
      "at least 3 are needed"),
     (["measure", "--axis", "base", "--nperseg", "100000", "--duration-s", "1", "--out", "x.csv"], "does not pad"),
-    (["measure", "--axis", "base", "--f-max-hz", "1500", "--out", "x.csv"], "below the Nyquist"),
+    (["measure", "--axis", "base", "--f-max-hz", "1500", "--out", "x.csv"],
+     "--f-max-hz=1500.0 must be a finite frequency between 0 and --fs-hz/2 = 1000 Hz"),
+    (["measure", "--axis", "base", "--f-max-hz", "0", "--out", "x.csv"], "--f-max-hz=0.0 must be"),
+    # the numeric options are named as typed, not by the library parameters behind them
+    (["measure", "--axis", "base", "--fs-hz", "0", "--out", "x.csv"], "--fs-hz=0.0 must be finite and > 0 Hz"),
+    (["measure", "--axis", "base", "--fs-hz", "nan", "--out", "x.csv"], "--fs-hz=nan must be finite"),
+    (["measure", "--axis", "base", "--duration-s", "-1", "--out", "x.csv"], "--duration-s=-1.0 must be"),
+    (["measure", "--axis", "base", "--amplitude-pct", "-5", "--out", "x.csv"], "--amplitude-pct=-5.0 must be"),
+    (["measure", "--axis", "base", "--nperseg", "3", "--out", "x.csv"], "--nperseg=3 must be an integer >= 8"),
+    (["measure", "--axis", "base", "--period-samples", "7", "--out", "x.csv"], "--period-samples=7 must be"),
     (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed -1 must be >= 0"),
 ])
 def test_measure_bad_input_is_one_line_with_exit_2(capsys, tmp_path, monkeypatch, args, match):
     monkeypatch.chdir(tmp_path)
     code, _, err = run(capsys, *args)
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "x.csv").exists()
 
 
 def test_frf_bad_input_is_one_line_with_exit_2(capsys, tmp_path):
