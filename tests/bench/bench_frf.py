@@ -171,6 +171,9 @@ def main() -> None:
     med_ours, med_base = statistics.median(t_ours), statistics.median(t_base)
     print(f"ours:     {', '.join(f'{t:.4f}' for t in t_ours)} s  (median {med_ours:.4f} s)")
     print(f"baseline: {', '.join(f'{t:.3f}' for t in t_base)} s  (median {med_base:.3f} s)")
+    per_round = [t_base[r] / statistics.median(t_ours[r * REPEATS_OURS:(r + 1) * REPEATS_OURS])
+                 for r in range(ROUNDS)]
+    print(f"ratio per round (the host drifts): {', '.join(f'{x:.0f}' for x in per_round)}")
     rss_mb, traced_mb = memory()
     print(f"memory, 2^24-sample job (ours, fresh process): peak RSS {rss_mb:.0f} MB, "
           f"peak traced allocations {traced_mb:.0f} MB (limit 1536 MB)")
