@@ -34,6 +34,24 @@ def test_injected_spikes_are_found_exactly():
     np.testing.assert_array_equal(hits, where)
 
 
+def test_an_abrupt_onset_is_reported_at_its_first_sample():
+    """The documented limitation: a delayed command starting from rest looks like a wrong sample."""
+    from drivefreq.measure import simulate_test
+    from drivefreq.models import parse_effect
+
+    axis = __import__("drivefreq").get_axis("base")
+    for seed in (1, 3, 6):
+        rec = simulate_test(axis, hidden=(parse_effect("time-delay:delay_s=0.0015"),), duration_s=4.0,
+                            nperseg=2048, seed=seed).recording
+        i_meas = rec.channel("i_meas")
+        onset = int(np.argmax(np.abs(np.diff(i_meas[:8])) > 0.2)) + 1     # the first sample off rest
+        q = rec.quality()["i_meas"]
+        assert onset >= 3                              # inside the checked samples (not the first two)
+        assert q.spikes.tolist() in ([onset], [onset - 1])
+        assert f"first at sample {q.spikes[0]} (t = {q.spikes[0] / 2000.0:.6g} s)" in q.describe(2000.0)
+        assert rec.quality()["i_cmd"].clean            # the command's own onset is at sample 0: not checked
+
+
 def test_periodic_detection_compares_periods():
     period = np.sin(2 * np.pi * np.arange(200) / 200 * 7)
     x = np.tile(period, 6) + 1e-3 * np.random.default_rng(0).standard_normal(1200)

@@ -21,6 +21,16 @@ Spike
       (weights 4/6 and 1/6), so only the largest residual within two
       samples counts.
 
+    A limitation: a signal that starts abruptly (an excitation switched
+    on, or a simulated test's delayed command starting from rest) leaves
+    nearly the same residuals around its first sample as one wrong sample
+    does: the two patterns differ by ``e/6`` at a single residual, too
+    little to tell them apart near the threshold. Such an onset is reported
+    as a spike at its first sample (or the one before it), which the
+    report's sample and time make easy to recognise. Telling the two apart
+    needs the wider context (after a spike the signal returns to its old
+    path), which this rule does not use.
+
     The default threshold, 10 σ̂, is a choice: a Gaussian deviation that
     large has a probability of about 1e-23, so noise alone never reaches
     it, while heavy-tailed real sensor noise sometimes passes 5–6 σ̂.
