@@ -543,7 +543,7 @@ def _excitation_band(frf: Any) -> tuple[float, float] | None:
 
 
 def _check_measure_options(*, fs_hz: float, duration_s: float, amplitude_pct: float, f_max_hz: float,
-                           nperseg: int, period_samples: int) -> None:
+                           nperseg: int, period_samples: int, excitation: str) -> None:
     """The numeric options of ``measure``, checked under the names the user typed (the library's checks
     behind them name its own parameters, e.g. ``f_hi_hz`` for ``--f-max-hz``)."""
     from . import _validate as v
@@ -556,6 +556,17 @@ def _check_measure_options(*, fs_hz: float, duration_s: float, amplitude_pct: fl
                              f"--fs-hz/2 = {fs / 2:g} Hz (Nyquist)")
     v.positive_int("--nperseg", nperseg, minimum=8)
     v.positive_int("--period-samples", period_samples, minimum=8)
+    n = int(round(duration_s * fs))
+    record = f"--duration-s {duration_s:g} at --fs-hz {fs:g} is {n} samples"
+    if excitation == "random" and nperseg > n:
+        raise ParameterError(f"--nperseg {nperseg} is longer than the record ({record}); give a shorter "
+                             "--nperseg or a longer --duration-s")
+    if excitation == "impact" and n // nperseg < 2:
+        raise ParameterError(f"{record}: {n // nperseg} impact interval(s) of --nperseg {nperseg}; at least 2 "
+                             "are needed")
+    if excitation in ("multisine", "chirp") and n // period_samples < 3:
+        raise ParameterError(f"{record}: {n // period_samples} period(s) of --period-samples {period_samples}; "
+                             "at least 3 are needed (the first is dropped as transient)")
 
 
 @cli.command("measure")
@@ -610,7 +621,7 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
     if seed < 0:
         raise ParameterError(f"--seed {seed} must be >= 0")
     _check_measure_options(fs_hz=fs_hz, duration_s=duration_s, amplitude_pct=amplitude_pct, f_max_hz=f_max_hz,
-                           nperseg=nperseg, period_samples=period_samples)
+                           nperseg=nperseg, period_samples=period_samples, excitation=excitation)
     # the outputs are checked before the simulation; the two must be different files
     check_output_path(out)
     if time_series is not None:
@@ -634,6 +645,42 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
         if time_series is not None:
             click.echo(f"wrote {time_series}: {len(result.recording.channels)} channels × "
                        f"{len(result.recording)} samples at {result.recording.fs_hz:g} Hz")
+
+
+def _check_frf_options(*, fs_hz: float | None, nperseg: int, period_samples: int | None, drop_periods: int,
+                       recording: Path | None = None, n_samples: int | None = None) -> None:
+    """The numeric options of ``frf``, checked under the names the user typed; with *n_samples* (after
+    reading the recording) also against its length."""
+    from . import _validate as v
+
+    if n_samples is None:
+        if fs_hz is not None:
+            v.positive("--fs-hz", fs_hz, unit="Hz")
+        v.positive_int("--nperseg", nperseg, minimum=8)
+        if period_samples is not None:
+            v.positive_int("--period-samples", period_samples, minimum=4)
+        if drop_periods < 0:
+            raise ParameterError(f"--drop-periods {drop_periods} must be >= 0")
+        if drop_periods and period_samples is None:
+            raise ParameterError(f"--drop-periods {drop_periods} needs --period-samples: it drops whole periods "
+                                 "of the periodic estimator (Welch uses every segment)")
+        return
+    n = n_samples
+    if period_samples is None:
+        if nperseg > n:
+            raise ParameterError(f"--nperseg {nperseg} is longer than {recording} ({n} samples); give at most "
+                                 f"--nperseg {n} (drivefreq does not pad)")
+        return
+    p = period_samples
+    if p > n:
+        raise ParameterError(f"--period-samples {p} is longer than {recording} ({n} samples)")
+    if n % p:
+        raise ParameterError(f"{recording} has {n} samples = {n / p:.6g} periods of --period-samples {p}; the "
+                             "periodic estimator needs whole periods: check --period-samples (the excitation's "
+                             f"period), or cut the recording to {n // p * p} samples")
+    if n // p - drop_periods < 2:
+        raise ParameterError(f"{recording} holds {n // p} periods of --period-samples {p}; --drop-periods "
+                             f"{drop_periods} leaves {n // p - drop_periods}, and at least 2 are needed")
 
 
 @cli.command("frf")
@@ -669,11 +716,17 @@ def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, 
     from ._files import check_output_path
     from .measure import read_recording
     from .measure.frf_io import write_frf
-    from .measure.pipeline import frf_from_recording
+    from .measure.pipeline import frf_from_recording, resolve_quantity
 
     _check_band(f_min_hz, f_max_hz, zero_ok=True)
+    _check_frf_options(fs_hz=fs_hz, nperseg=nperseg, period_samples=period_samples, drop_periods=drop_periods)
     check_output_path(out, inputs=[recording])  # before the work; never over the recording
     rec = read_recording(recording, fs_hz=fs_hz)
+    for spec, given, role in ((input_ch, input_quantity, "input"), (output_ch, output_quantity, "output")):
+        rec.channel(spec)                                   # unknown channels and quantities first
+        resolve_quantity(rec, spec, given, role=role)
+    _check_frf_options(fs_hz=fs_hz, nperseg=nperseg, period_samples=period_samples, drop_periods=drop_periods,
+                       recording=recording, n_samples=len(rec))
     with _progress(ctx, "estimating") as cb:
         result = frf_from_recording(rec, input=input_ch, output=output_ch, input_quantity=input_quantity,
                                     output_quantity=output_quantity, period_samples=period_samples,

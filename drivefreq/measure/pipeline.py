@@ -171,6 +171,9 @@ def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None
     rng_exc, rng_noise = (np.random.default_rng(s) for s in seeds)
     f_lo = fs / (period_samples if excitation in ("multisine", "chirp") else nperseg)
     if excitation == "random":
+        if v.positive_int("nperseg", nperseg, minimum=8) > n:      # before the simulation, not after it
+            raise ParameterError(f"nperseg={nperseg} > the record's {n} samples (duration_s={duration_s!r} at "
+                                 f"fs_hz={fs:g}); drivefreq does not pad: choose a shorter segment")
         exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=0.0, f_hi_hz=f_max_hz, rng=rng_exc, **level)
     elif excitation == "impact":
         count = n // v.positive_int("nperseg", nperseg, minimum=8)
