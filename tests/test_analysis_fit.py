@@ -147,6 +147,11 @@ def test_bad_requests_are_rejected_with_the_rule():
         fit(frf, "two-inertia", effects=["gremlin"])
     with pytest.raises(ParameterError, match=r"effect 'time-delay' has no parameter 'tau'; use delay_s"):
         fit(frf, "two-inertia", effects=["time-delay:tau=1"])
+    with pytest.raises(ParameterError, match=r"effect 'structural-mode': start value f_hz=-3.0 must be finite and "
+                                             r"within the range the fit searches, \[0.001, 1e\+06\] Hz"):
+        fit(frf, "two-inertia", effects=["structural-mode:f_hz=-3"])
+    with pytest.raises(ParameterError, match=r"start value strength=nan must be finite"):
+        fit(frf, "two-inertia", effects=["structural-mode:f_hz=14,strength=nan"])
     with pytest.raises(ParameterError, match=r"fixed parameter 'stifness' is not a parameter of two-inertia"):
         fit(frf, "two-inertia", fixed={"stifness": 1.0})
     with pytest.raises(ParameterError, match=r"FRF 0 \(current → wrist-acceleration\): output='wrist-acceleration'"):

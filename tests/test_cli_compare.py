@@ -81,6 +81,14 @@ def test_compare_of_joint_motor_and_load_files(tmp_path, capsys):
     assert doc["error"]["within_noise"] and doc["suggestions"] == []
 
 
+def test_a_recording_given_as_an_frf_file_is_named_as_such(tmp_path, capsys):
+    rec = tmp_path / "rec.npz"
+    np.savez(rec, fs_hz=1000.0, a=np.zeros(10))
+    code, out, err = run(capsys, "compare", str(rec))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert f"{rec}: a zip archive (a NumPy .npz file?), not CSV text; an FRF file is CSV text" in err
+
+
 def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, capsys):
     good = frf_file(tmp_path, "good.csv")
     with open(good, encoding="utf-8") as fh:
@@ -100,6 +108,15 @@ def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, capsys):
     (["--fix", "torque_constant=big"], "'big' is not a number"),
     (["--fix", "stifness=2"], "fixed parameter 'stifness' is not a parameter"),
     (["--model", "three-inertia"], "Invalid value for '--model'"),
+    # start values outside the range the fit searches are refused, not silently clipped
+    (["--add", "structural-mode:f_hz=-3"],
+     "effect 'structural-mode': start value f_hz=-3.0 must be finite and within the range the fit searches, "
+     "[0.001, 1e+06] Hz"),
+    (["--add", "structural-mode:f_hz=14,zeta=0.99"], "start value zeta=0.99 must be finite and within"),
+    (["--add", "time-delay:delay_s=-0.001"], "start value delay_s=-0.001 must be finite and within the range the "
+                                               "fit searches, [0, 0.1] s"),
+    (["--add", "current-loop-lag:fc_hz=0"], "start value fc_hz=0.0 must be"),
+    (["--add", "coulomb-friction:torque_nm=-1"], "start value torque_nm=-1.0 must be"),
 ])
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, args, message):
     path = frf_file(tmp_path, "a.csv")

@@ -126,6 +126,11 @@ BAD_FILES = [
     (_bad(HEAD + ["f_hz,re,im", "1,2,3", "", "2,2,3"]), r"line 6: blank line inside the data"),
     (_bad(HEAD + ["f_hz,re,im", "1,2,3", "# late: x"]), r"line 6: header lines must come before"),
     (b"# format: drivefreq-frf 1\n# input: \xff\n", r"line 2: not UTF-8 text"),
+    # binary files given where CSV text is expected are named, not decoded
+    (b"PK\x03\x04\x14\x00\x00\x00", r": a zip archive \(a NumPy \.npz file\?\), not CSV text; an FRF file is"),
+    (b"MATLAB 5.0 MAT-file, Platform: posix", r": a MATLAB \.mat file, not CSV text"),
+    (b"\x93NUMPY\x01\x00", r": a NumPy \.npy file, not CSV text"),
+    (b"\x89HDF\r\n\x1a\n\x00", r": an HDF5 file \(a MATLAB v7\.3 \.mat file\?\), not CSV text"),
 ]
 
 
@@ -219,6 +224,7 @@ def test_sample_rates_must_agree(tmp_path):
     ("# fs_hz: 10\n", r"line 2: expected a row of channel names"),
     ("a\n1\n", r"at least 2 data rows"),
     ("t_s\n0\n1\n", r"no channels besides t_s"),
+    (b"PK\x03\x04\x14\x00", r": a zip archive .*not CSV text; give the file its own suffix \(\.npz or \.mat\)"),
 ])
 def test_csv_recording_errors_name_file_line_and_rule(tmp_path, text, rule):
     path = _write(tmp_path, text)

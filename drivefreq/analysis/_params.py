@@ -300,6 +300,12 @@ def resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
         for key in given:
             if key not in allowed:
                 raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
+        for key, value in given.items():          # start values: within the range the fit searches
+            lo, hi = getattr(cls, "bounds", {}).get(key, (-math.inf, math.inf))
+            if not (math.isfinite(value) and lo <= value <= hi):
+                unit = cls.units[key]
+                raise ParameterError(f"effect {name!r}: start value {key}={value!r} must be finite and within the "
+                                     f"range the fit searches, [{lo:g}, {hi:g}]{'' if unit == '1' else ' ' + unit}")
     elif isinstance(item, type):
         cls, given = item, {}
     else:

@@ -19,8 +19,19 @@ HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
 KEY = re.compile(r"[A-Za-z0-9_.\-]+")
 
 
-def decode(raw: bytes, where: str) -> list[str]:
-    """The lines of a UTF-8 text (``\\n`` or ``\\r\\n`` line ends), or a DataError naming the line."""
+#: Leading bytes of binary files that are easily given where CSV text is expected.
+_BINARY = ((b"PK\x03\x04", "a zip archive (a NumPy .npz file?)"), (b"\x93NUMPY", "a NumPy .npy file"),
+           (b"MATLAB", "a MATLAB .mat file"), (b"\x89HDF\r\n\x1a\n", "an HDF5 file (a MATLAB v7.3 .mat file?)"))
+
+
+def decode(raw: bytes, where: str, *, hint: str = "") -> list[str]:
+    """The lines of a UTF-8 text (``\\n`` or ``\\r\\n`` line ends), or a DataError naming the line.
+
+    A known binary format is named instead (*hint* is added to that message).
+    """
+    for magic, what in _BINARY:
+        if raw.startswith(magic):
+            raise DataError(f"{where}: {what}, not CSV text{hint}")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -112,7 +112,8 @@ def read_frf(path: str | Path) -> FRF:
 
 def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     """Parse FRF CSV text or bytes; *where* names the source in messages."""
-    lines = tf.decode(content.encode("utf-8") if isinstance(content, str) else content, where)
+    lines = tf.decode(content.encode("utf-8") if isinstance(content, str) else content, where,
+                      hint="; an FRF file is CSV text (from a recording: `drivefreq frf` or frf_from_recording)")
     while lines and not lines[-1].strip():
         lines.pop()
     if not lines:

@@ -93,7 +93,7 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
 
 # ------------------------------------------------------------------- CSV
 def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, dict, int]:
-    lines = tf.decode(raw, where)
+    lines = tf.decode(raw, where, hint="; give the file its own suffix (.npz or .mat) to read it as such")
     while lines and not lines[-1].strip():
         lines.pop()
     if not lines:
