@@ -391,7 +391,7 @@ def bode_cmd(ctx: click.Context, axis_name: str, out: Path | None, data_files: t
 
 
 def _bode_model(axis: Any, model_name: str | None, effect_specs: tuple[str, ...]) -> Any:
-    from .models import WithEffects, parse_effect
+    from .models import WithEffects
 
     model = axis.model
     if model_name is not None and model_name != model.structure:
@@ -405,8 +405,21 @@ def _bode_model(axis: Any, model_name: str | None, effect_specs: tuple[str, ...]
             raise ParameterError(f"--model {model_name} does not fit axis {axis.name!r}, a "
                                  f"{model.structure} axis")
     if effect_specs:
-        model = WithEffects(model=model, effects=tuple(parse_effect(s) for s in effect_specs))
+        model = WithEffects(model=model, effects=_parse_effects("--effect", effect_specs))
     return model
+
+
+def _parse_effects(option: str, specs: tuple[str, ...]) -> tuple[Any, ...]:
+    """The linear effects of a repeatable option, an error naming the option and the specification."""
+    from .models import parse_effect
+
+    out = []
+    for spec in specs:
+        try:
+            out.append(parse_effect(spec))
+        except ParameterError as exc:
+            raise ParameterError(f"{option} {spec}: {exc}") from None
+    return tuple(out)
 
 
 # ------------------------------------------------------------------ compare
@@ -614,10 +627,9 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
     from .measure import write_recording
     from .measure.frf_io import write_frf
     from .measure.pipeline import simulate_test
-    from .models import parse_effect
 
     axis = _resolve_axis(axis_name, axes_file)
-    effects = tuple(parse_effect(h) for h in hidden)
+    effects = _parse_effects("--hidden", hidden)
     if seed < 0:
         raise ParameterError(f"--seed {seed} must be >= 0")
     _check_measure_options(fs_hz=fs_hz, duration_s=duration_s, amplitude_pct=amplitude_pct, f_max_hz=f_max_hz,

@@ -148,7 +148,10 @@ def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(ca
     (("bode",), "Missing option '--axis'"),
     (("bode", "--axis", "elbow"), "axis='elbow' is not known"),
     (("bode", "--axis", "base", "--seed", "-1"), "Invalid value for '--seed'"),
-    (("bode", "--axis", "base", "--effect", "backlash:gap=1"), "effect 'backlash' is not a linear effect"),
+    (("bode", "--axis", "base", "--effect", "backlash:gap=1"),
+     "--effect backlash:gap=1: effect 'backlash' is not a linear effect"),
+    (("bode", "--axis", "base", "--effect", "structural-mode:f_hz=-3"),
+     "--effect structural-mode:f_hz=-3: f_hz=-3.0 must be finite and > 0 Hz"),
     (("bode", "--axis", "wrist-twist", "--model", "two-inertia"), "does not fit axis 'wrist-twist'"),
     (("bode", "--axis", "base", "--out", "/nonexistent-dir/r.html"), "does not exist"),
 ])

@@ -99,7 +99,8 @@ def test_measure_shows_a_progress_bar_on_a_terminal(capsys, tmp_path, monkeypatc
 @pytest.mark.parametrize("args,match", [
     (["measure", "--axis", "nope", "--out", "x.csv"], "axis='nope' is not known"),
     (["measure", "--axis", "base", "--hidden", "backlash:gap=1", "--out", "x.csv"], "not a linear effect"),
-    (["measure", "--axis", "base", "--hidden", "time-delay", "--out", "x.csv"], "needs delay_s"),
+    (["measure", "--axis", "base", "--hidden", "time-delay", "--out", "x.csv"],
+     "--hidden time-delay: effect 'time-delay' needs delay_s"),
     (["measure", "--axis", "base", "--output", "yaw-angle", "--out", "x.csv"], "output='yaw-angle' is not measured"),
     (["measure", "--axis", "wrist-twist", "--model", "two-inertia", "--out", "x.csv"], "needs a resonant axis"),
     (["measure", "--axis", "upper-arm", "--model", "four-dof", "--out", "x.csv"], "has no four-DOF"),
