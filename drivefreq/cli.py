@@ -659,25 +659,26 @@ def measure_cmd(ctx: click.Context, axis_name: str, model_name: str | None, hidd
                        f"{len(result.recording)} samples at {result.recording.fs_hz:g} Hz")
 
 
-def _check_frf_options(*, fs_hz: float | None, nperseg: int, period_samples: int | None, drop_periods: int,
-                       recording: Path | None = None, n_samples: int | None = None) -> None:
-    """The numeric options of ``frf``, checked under the names the user typed; with *n_samples* (after
-    reading the recording) also against its length."""
+def _check_frf_options(*, fs_hz: float | None, nperseg: int, period_samples: int | None,
+                       drop_periods: int) -> None:
+    """The numeric options of ``frf``, checked under the names the user typed."""
     from . import _validate as v
 
-    if n_samples is None:
-        if fs_hz is not None:
-            v.positive("--fs-hz", fs_hz, unit="Hz")
-        v.positive_int("--nperseg", nperseg, minimum=8)
-        if period_samples is not None:
-            v.positive_int("--period-samples", period_samples, minimum=4)
-        if drop_periods < 0:
-            raise ParameterError(f"--drop-periods {drop_periods} must be >= 0")
-        if drop_periods and period_samples is None:
-            raise ParameterError(f"--drop-periods {drop_periods} needs --period-samples: it drops whole periods "
-                                 "of the periodic estimator (Welch uses every segment)")
-        return
-    n = n_samples
+    if fs_hz is not None:
+        v.positive("--fs-hz", fs_hz, unit="Hz")
+    v.positive_int("--nperseg", nperseg, minimum=8)
+    if period_samples is not None:
+        v.positive_int("--period-samples", period_samples, minimum=4)
+    if drop_periods < 0:
+        raise ParameterError(f"--drop-periods {drop_periods} must be >= 0")
+    if drop_periods and period_samples is None:
+        raise ParameterError(f"--drop-periods {drop_periods} needs --period-samples: it drops whole periods "
+                             "of the periodic estimator (Welch uses every segment)")
+
+
+def _check_frf_lengths(recording: Path, n: int, *, nperseg: int, period_samples: int | None,
+                       drop_periods: int) -> None:
+    """``--nperseg`` or ``--period-samples``/``--drop-periods`` against the *n* samples of *recording*."""
     if period_samples is None:
         if nperseg > n:
             raise ParameterError(f"--nperseg {nperseg} is longer than {recording} ({n} samples); give at most "
@@ -735,10 +736,9 @@ def frf_cmd(ctx: click.Context, recording: Path, input_ch: str, output_ch: str, 
     check_output_path(out, inputs=[recording])  # before the work; never over the recording
     rec = read_recording(recording, fs_hz=fs_hz)
     for spec, given, role in ((input_ch, input_quantity, "input"), (output_ch, output_quantity, "output")):
-        rec.channel(spec)                                   # unknown channels and quantities first
-        resolve_quantity(rec, spec, given, role=role)
-    _check_frf_options(fs_hz=fs_hz, nperseg=nperseg, period_samples=period_samples, drop_periods=drop_periods,
-                       recording=recording, n_samples=len(rec))
+        resolve_quantity(rec, spec, given, role=role)       # unknown channels and quantities first
+    _check_frf_lengths(recording, len(rec), nperseg=nperseg, period_samples=period_samples,
+                       drop_periods=drop_periods)
     with _progress(ctx, "estimating") as cb:
         result = frf_from_recording(rec, input=input_ch, output=output_ch, input_quantity=input_quantity,
                                     output_quantity=output_quantity, period_samples=period_samples,
