@@ -2,8 +2,8 @@
 
 The data: a motor coupled to a load through a flexible coupling, measured by
 Thomas Beauduin at KU Leuven (2014), distributed with the FdiTools
-repository (MIT licence) — ``MultisineTypeA.mat`` in
-``/work/shared/data/twomass-kuleuven`` (see its README). Excitation: a
+repository (MIT licence) — ``MultisineTypeA.mat``, shipped in
+``examples/data/twomass-kuleuven`` (see its README and LICENSE). Excitation: a
 Schroeder-phase multisine on the q-axis current reference, every line 11–250
 Hz, 2500-sample periods at 2500 Hz, 20 periods (the first is transient).
 
@@ -13,7 +13,7 @@ Hz, 2500-sample periods at 2500 Hz, 20 periods (the first is transient).
 2. Compare the two-inertia model with them and let the model ladder refine it.
 3. Write the comparison report.
 
-The script skips cleanly (exit 0, a message) when the data are not there.
+A missing ``--data`` file is an error (exit 2, one line naming it).
 Run ``python examples/real_bench.py [--data FILE] [--out FILE]``.
 """
 
@@ -23,7 +23,7 @@ import argparse
 import sys
 from pathlib import Path
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+DATA = Path(__file__).resolve().parent / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
 #: Samples per multisine period (the file's ``nrofs``), from the data README.
 PERIOD_SAMPLES = 2500
 
@@ -34,8 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("real_bench.html"), help="report file (HTML)")
     args = parser.parse_args(argv)
     if not args.data.is_file():
-        print(f"skipped: {args.data} is not there (see /work/shared/data/twomass-kuleuven/README.md)")
-        return 0
+        print(f"real_bench.py: error: --data {args.data}: no such recording file", file=sys.stderr)
+        return 2
 
     from drivefreq.analysis import compare
     from drivefreq.measure import read_recording

@@ -12,14 +12,10 @@ from drivefreq.cli import main
 from drivefreq.nonlinear import describing_function_map, get_nonlinear_axis
 
 
-def run(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_sidf_json_has_the_documented_schema_and_the_library_numbers(capsys):
-    code, out, err = run(capsys, "sidf", "--axis", "base", "--json", "--n-freq", "5")
+def test_sidf_json_has_the_documented_schema_and_the_library_numbers(run_cli):
+    code, out, err = run_cli("sidf", "--axis", "base", "--json", "--n-freq", "5")
     assert code == 0 and err == ""
     doc = json.loads(out)
     assert doc["amplitudes_pct"] == [3.0, 10.0, 30.0, 100.0]
@@ -30,8 +26,8 @@ def test_sidf_json_has_the_documented_schema_and_the_library_numbers(capsys):
     np.testing.assert_allclose(doc["mag_db"], m.mag_db, rtol=1e-12)
 
 
-def test_sidf_simulate_closed_loop_reports_distortion(capsys):
-    code, out, err = run(capsys, "sidf", "--axis", "base", "--method", "simulate", "--closed-loop",
+def test_sidf_simulate_closed_loop_reports_distortion(run_cli):
+    code, out, err = run_cli("sidf", "--axis", "base", "--method", "simulate", "--closed-loop",
                          "--amplitudes", "10,200", "--f-min-hz", "20", "--f-max-hz", "80", "--n-freq", "3", "--json")
     assert code == 0 and err == ""                 # no progress bar when stderr is not a terminal
     doc = json.loads(out)
@@ -41,8 +37,8 @@ def test_sidf_simulate_closed_loop_reports_distortion(capsys):
     assert doc["mag_db"][1][-1] < doc["mag_db"][0][-1]   # limiter: lower gain at high frequency
 
 
-def test_sidf_table_output(capsys):
-    code, out, _ = run(capsys, "sidf", "--axis", "base", "--n-freq", "4", "--amplitudes", "10")
+def test_sidf_table_output(run_cli):
+    code, out, _ = run_cli("sidf", "--axis", "base", "--n-freq", "4", "--amplitudes", "10")
     assert code == 0
     assert "describing function G(jw; a) by balance" in out and "(magnitude dB / phase deg)" in out
     assert out.splitlines()[2].split()[0] == "10"
@@ -58,8 +54,8 @@ def test_sidf_table_output(capsys):
     (["--n-freq", "1"], r"--n-freq=1 must be >= 2"),
     (["--method", "exact"], r"Invalid value for '--method'"),
 ])
-def test_sidf_bad_options_are_one_line_errors_with_exit_2(capsys, args, match):
-    code, out, err = run(capsys, "sidf", "--axis", "base", *args)
+def test_sidf_bad_options_are_one_line_errors_with_exit_2(args, match, run_cli):
+    code, out, err = run_cli("sidf", "--axis", "base", *args)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1
     assert re.search(match, err)
@@ -67,8 +63,8 @@ def test_sidf_bad_options_are_one_line_errors_with_exit_2(capsys, args, match):
 
 @pytest.mark.parametrize("axis,match", [("wrist-bend", r"axis='wrist-bend' \(an axis preset\) has no nonlinear preset"),
                                         ("nope", r"axis='nope' \(not a known axis\)")])
-def test_sidf_axis_without_a_nonlinear_preset_is_exit_2(capsys, axis, match):
-    code, out, err = run(capsys, "sidf", "--axis", axis)
+def test_sidf_axis_without_a_nonlinear_preset_is_exit_2(axis, match, run_cli):
+    code, out, err = run_cli("sidf", "--axis", axis)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert re.search(match, err)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from _htmlcheck import parse
+from tests._htmlcheck import parse
 from drivefreq import get_axis
 from drivefreq.errors import ParameterError
 

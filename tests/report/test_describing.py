@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _htmlcheck import parse
+from tests._htmlcheck import parse
 
 pytest.importorskip("drivefreq.report")
 nonlinear = pytest.importorskip("drivefreq.nonlinear")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _htmlcheck import parse
+from tests._htmlcheck import parse
 from drivefreq import get_axis
 
 pytest.importorskip("drivefreq.report")

@@ -14,6 +14,7 @@ from drivefreq import AXES, FRF, DataError, FitError, ParameterError
 from drivefreq.analysis import fit
 from drivefreq.analysis.fitting import optimize, prepare
 from drivefreq.models.effects import WithEffects
+from tests.helpers import noisy_frf
 
 UPPER = AXES["upper-arm"].model       # two-inertia with Bl > 0
 BASE = AXES["base"].model
@@ -21,12 +22,7 @@ TWIST = AXES["wrist-twist"].model     # first-order
 
 
 def synth(model, f, *, output="motor-velocity", rel=0.03, seed=0, effects=(), metadata=None):
-    rng = np.random.default_rng(seed)
-    m = WithEffects(model=model, effects=effects) if effects else model
-    h = m.frequency_response(f, output=output).h
-    std = rel * np.abs(h)
-    e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / np.sqrt(2)
-    return FRF(f_hz=f, h=h + std * e, std=std, output=output, metadata=metadata or {})
+    return noisy_frf(model, f, output=output, rel=rel, seed=seed, effects=effects, metadata=metadata)
 
 
 F = np.linspace(0.5, 40.0, 200)

@@ -9,8 +9,9 @@ import time
 from pathlib import Path
 
 import pytest
+from tests.helpers import KULEUVEN_MAT
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 
 
@@ -80,18 +81,15 @@ def test_hidden_effect_walkthrough_finds_the_hidden_mode_and_the_error_falls():
     assert after < before / 10 and "within noise" in final
 
 
-def test_real_bench_example_runs_or_skips_cleanly(tmp_path):
+def test_real_bench_example_runs_on_the_shipped_recording(tmp_path):
     out = tmp_path / "bench.html"
-    data = ROOT.parent / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
-    if data.is_file():
-        _needs("drivefreq.measure", "drivefreq.analysis")
     proc = run_example("real_bench.py", "--out", str(out), cwd=tmp_path)
-    if not data.is_file():
-        assert proc.stdout.startswith("skipped:")
-        return
     assert out.is_file() and "3. report ->" in proc.stdout
 
 
-def test_real_bench_example_skips_when_the_data_are_missing(tmp_path):
-    proc = run_example("real_bench.py", "--data", str(tmp_path / "missing.mat"), cwd=tmp_path)
-    assert proc.stdout.startswith("skipped:") and "missing.mat" in proc.stdout
+def test_real_bench_example_names_a_missing_data_file_and_exits_2(tmp_path):
+    missing = tmp_path / "missing.mat"
+    proc = subprocess.run([sys.executable, str(EXAMPLES / "real_bench.py"), "--data", str(missing)],
+                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip() == f"real_bench.py: error: --data {missing}: no such recording file"

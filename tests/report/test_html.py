@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _htmlcheck import parse, urls_anywhere
+from tests._htmlcheck import parse, urls_anywhere
 from drivefreq import FRF, get_axis
 from drivefreq.errors import ParameterError
 

@@ -1,4 +1,4 @@
-"""Spike and dropout reports, and the real KU Leuven two-mass recording (skipped without ../shared)."""
+"""Spike and dropout reports, and the real KU Leuven two-mass recording (shipped in examples/data)."""
 
 from pathlib import Path
 
@@ -8,9 +8,10 @@ import pytest
 from drivefreq import ParameterError
 from drivefreq.measure import (Rig, Tachometer, check_quality, find_held_runs, find_spikes, frf_from_recording,
                                random_noise, read_recording)
+from tests.helpers import KULEUVEN_MAT
 
-ROOT = Path(__file__).resolve().parents[1]
-KULEUVEN = ROOT / ".." / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+ROOT = Path(__file__).resolve().parents[2]
+KULEUVEN = KULEUVEN_MAT
 BASE = __import__("drivefreq").get_axis("base").model
 
 
@@ -85,7 +86,6 @@ def test_quality_parameters_are_checked():
 
 
 # ------------------------------------------------------------ real recording
-needs_data = pytest.mark.skipif(not KULEUVEN.is_file(), reason="../shared/data/twomass-kuleuven is absent")
 
 
 @pytest.fixture(scope="module")
@@ -93,13 +93,11 @@ def kuleuven():
     return read_recording(KULEUVEN)
 
 
-@needs_data
 def test_kuleuven_file_reads_with_its_sample_rate(kuleuven):
     assert kuleuven.fs_hz == 2500.0 and len(kuleuven) == 50000
     assert {"iq_refx", "iq_adx", "theta_mx", "theta_my"} <= set(kuleuven.names)
 
 
-@needs_data
 def test_kuleuven_motor_side_shows_antiresonance_and_resonance(kuleuven):
     res = frf_from_recording(kuleuven, input="iq_refx", output="theta_mx", output_quantity="angle",
                              period_samples=2500, drop_periods=1)
@@ -114,7 +112,6 @@ def test_kuleuven_motor_side_shows_antiresonance_and_resonance(kuleuven):
     assert 73.0 <= f_res <= 80.0
 
 
-@needs_data
 def test_kuleuven_load_side_uses_the_flipped_angle(kuleuven):
     load = frf_from_recording(kuleuven, input="iq_refx", output="-theta_my", output_quantity="load-angle",
                               period_samples=2500, drop_periods=1).frf
@@ -128,7 +125,6 @@ def test_kuleuven_load_side_uses_the_flipped_angle(kuleuven):
     np.testing.assert_allclose(flipped.h, -load.h)
 
 
-@needs_data
 def test_kuleuven_measured_current_spikes_are_reported(kuleuven):
     report = kuleuven.quality(period_samples=2500, skip_periods=1)
     adx = report["iq_adx"]

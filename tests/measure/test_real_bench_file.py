@@ -1,8 +1,8 @@
 """The real two-mass bench (KU Leuven), from the small FRF file in tests/data (always runs).
 
 The file is the periodic-estimator FRF of ``MultisineTypeA.mat`` (provenance
-in tests/data/README.md). These tests need no ../shared; one more checks,
-when ../shared is there, that the estimator still reproduces the file.
+in tests/data/README.md). One more checks, on the recording shipped in
+examples/data, that the estimator still reproduces the file.
 """
 
 from pathlib import Path
@@ -12,9 +12,10 @@ import pytest
 
 from drivefreq.analysis import diagnose
 from drivefreq.measure import frf_from_recording, read_frf, read_recording
+from tests.helpers import KULEUVEN_MAT, TEST_DATA
 
-DATA = Path(__file__).parent / "data" / "twomass_motor_angle.csv"
-MAT = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+DATA = TEST_DATA / "twomass_motor_angle.csv"
+MAT = KULEUVEN_MAT
 
 
 def test_reference_frf_reads_with_its_provenance():
@@ -42,7 +43,6 @@ def test_the_bench_misses_a_delay_of_about_one_and_a_half_samples():
     assert top.chi2_after < base.statistics.chi2_per_line / 10
 
 
-@pytest.mark.skipif(not MAT.is_file(), reason="../shared/data/twomass-kuleuven is absent")
 def test_the_estimator_still_reproduces_the_reference_file():
     ref = read_frf(DATA)
     got = frf_from_recording(read_recording(MAT), input="iq_refx", output="theta_mx",

@@ -7,13 +7,9 @@ draw ink across the page width.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-import screenshot_report as shot  # noqa: E402
+from tests import screenshot_report as shot
 
 pytestmark = pytest.mark.skipif(shot.find_chromium() is None, reason="chromium is not installed")
 
@@ -21,7 +17,7 @@ pytestmark = pytest.mark.skipif(shot.find_chromium() is None, reason="chromium i
 def test_default_report_renders_in_headless_chromium(tmp_path):
     import matplotlib.image as mpimg
 
-    from _bode_run import default_run
+    from tests._bode_run import default_run
 
     run = default_run()  # the main job's report (shared with test_cli_bode)
     assert run["code"] == 0, run["err"]

@@ -26,9 +26,10 @@ from drivefreq.analysis.nonlinear import equivalent_model, excitation_level
 from drivefreq.measure import Rig, Tachometer, frf_from_recording, random_noise, read_recording, welch_frf
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, equivalent_linear
+from tests.helpers import KULEUVEN_MAT
 
 FS, N, NPERSEG, TACH = 2000.0, 2**17, 4096, 0.2
-BENCH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+BENCH = KULEUVEN_MAT
 
 
 def rig_frf(plant, axis, *, hidden=(), pct=10.0, seed=0, noise=TACH):
@@ -128,7 +129,6 @@ def test_a_linear_drive_at_three_levels_shows_no_nonlinearity():
     assert d.within_noise and d.suggestions == ()
 
 
-@pytest.mark.skipif(not BENCH.exists(), reason="../shared/data/twomass-kuleuven is not available")
 def test_the_real_two_mass_bench_misses_a_delay_and_the_error_falls():
     rec = read_recording(BENCH)
     frf = frf_from_recording(rec, input="iq_refx", output="theta_mx", output_quantity="angle",

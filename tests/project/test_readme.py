@@ -9,18 +9,16 @@ import os
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_readme_python_blocks_run(tmp_path, capsys):
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     assert len(blocks) >= 6
-    work = tmp_path / "work"          # ../shared from here is the repository's neighbour, as in a checkout
+    work = tmp_path / "work"          # a scratch folder that sees examples/ as the repository root does
     work.mkdir()
-    if SHARED.is_dir():
-        (tmp_path / "shared").symlink_to(SHARED)
+    (work / "examples").symlink_to(ROOT / "examples")
     cwd = os.getcwd()
     os.chdir(work)
     try:
@@ -29,9 +27,6 @@ def test_readme_python_blocks_run(tmp_path, capsys):
             code = compile(block, f"README.md python block {i}", "exec")
             if "bode_report(" in block:
                 continue                    # compiled only (module docstring)
-            if "../shared" in block and not SHARED.is_dir():
-                block = block.split("real = m.read_recording")[0]   # the real-data lines need ../shared
-                code = compile(block, f"README.md python block {i}", "exec")
             exec(code, ns)  # noqa: S102 - our own documentation
     finally:
         os.chdir(cwd)

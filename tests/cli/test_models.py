@@ -8,21 +8,17 @@ from drivefreq import AXES, __version__, parse
 from drivefreq.cli import main
 
 
-def run(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_axes_lists_every_preset_one_line_each(capsys):
-    code, out, err = run(capsys, "axes")
+def test_axes_lists_every_preset_one_line_each(run_cli):
+    code, out, err = run_cli("axes")
     assert code == 0 and err == ""
     lines = out.strip().splitlines()
     assert [ln.split()[0] for ln in lines] == list(AXES)
 
 
-def test_model_json_has_the_documented_schema(capsys):
-    code, out, _ = run(capsys, "model", "--axis", "base", "--json")
+def test_model_json_has_the_documented_schema(run_cli):
+    code, out, _ = run_cli("model", "--axis", "base", "--json")
     assert code == 0
     doc = json.loads(out)
     assert doc["axis"] == "base" and doc["model"] == "two-inertia"
@@ -41,19 +37,19 @@ def test_model_json_has_the_documented_schema(capsys):
     assert rigid["f_hz"] is None and rigid["tau_s"] == pytest.approx(0.0487, rel=0.01)
 
 
-def test_model_text_output_for_a_first_order_axis(capsys):
-    code, out, _ = run(capsys, "model", "--axis", "wrist-twist")
+def test_model_text_output_for_a_first_order_axis(run_cli):
+    code, out, _ = run_cli("model", "--axis", "wrist-twist")
     assert code == 0
     assert "first-order" in out and "(74.4)" in out
 
 
-def test_user_axes_file_feeds_axes_and_model(capsys, tmp_path):
+def test_user_axes_file_feeds_axes_and_model(tmp_path, run_cli):
     p = tmp_path / "axes.toml"
     p.write_text('[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
                  'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
-    code, out, _ = run(capsys, "axes", "--axes-file", str(p))
+    code, out, _ = run_cli("axes", "--axes-file", str(p))
     assert code == 0 and out.strip().splitlines()[-1].startswith("spindle")
-    code, out, _ = run(capsys, "model", "--axis", "spindle", "--axes-file", str(p), "--json")
+    code, out, _ = run_cli("model", "--axis", "spindle", "--axes-file", str(p), "--json")
     assert code == 0 and json.loads(out)["transfer_functions"]["wm/ic"]["dc_gain"] == pytest.approx(200.0)
 
 
@@ -65,36 +61,36 @@ def test_user_axes_file_feeds_axes_and_model(capsys, tmp_path):
     (("bogus",), "No such command 'bogus'"),
     (("axes", "--axes-file", "/nonexistent/axes.toml"), "no such parameter file"),
 ])
-def test_bad_input_is_one_line_on_stderr_with_exit_2(capsys, args, match):
-    code, out, err = run(capsys, *args)
+def test_bad_input_is_one_line_on_stderr_with_exit_2(args, match, run_cli):
+    code, out, err = run_cli(*args)
     assert code == 2
     assert out == ""
     assert match in err and len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
 
 
-def test_bad_parameter_file_names_the_key(capsys, tmp_path):
+def test_bad_parameter_file_names_the_key(tmp_path, run_cli):
     p = tmp_path / "axes.toml"
     p.write_text('[axes.x]\nmodel = "first-order"\ninertia_motr = 1\n')
-    code, _, err = run(capsys, "axes", "--axes-file", str(p))
+    code, _, err = run_cli("axes", "--axes-file", str(p))
     assert code == 2 and "axes.x.inertia_motr is not a parameter" in err and str(p) in err
 
 
-def test_version_and_help(capsys):
-    code, out, _ = run(capsys, "--version")
+def test_version_and_help(run_cli):
+    code, out, _ = run_cli("--version")
     assert code == 0 and __version__ in out
-    code, out, _ = run(capsys, "model", "--help")
+    code, out, _ = run_cli("model", "--help")
     assert code == 0 and "--axis" in out and "--json" in out
 
 
-def test_internal_errors_are_one_line_not_a_traceback(capsys, monkeypatch):
+def test_internal_errors_are_one_line_not_a_traceback(monkeypatch, run_cli):
     import drivefreq.cli as cli
 
     def boom(axis):
         raise ZeroDivisionError("oops")
 
     monkeypatch.setattr(cli, "_drive_summary", boom)
-    code, _, err = run(capsys, "model", "--axis", "base")
+    code, _, err = run_cli("model", "--axis", "base")
     assert code == 1 and "internal error: ZeroDivisionError: oops" in err and "Traceback" not in err
 
 

@@ -9,24 +9,21 @@ import pytest
 import drivefreq as df
 from drivefreq.cli import main
 from drivefreq.measure import hold_factor, read_frf, read_recording
+from tests.helpers import KULEUVEN_MAT
 
-ROOT = Path(__file__).resolve().parents[1]
-KULEUVEN = ROOT / ".." / "shared" / "data" / "twomass-kuleuven" / "MultisineTypeA.mat"
+ROOT = Path(__file__).resolve().parents[2]
+KULEUVEN = KULEUVEN_MAT
 SHORT = ["--duration-s", "12", "--fs-hz", "1000", "--nperseg", "1024", "--period-samples", "1000",
          "--f-max-hz", "100"]
 
 
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize("excitation,method", [("random", "welch"), ("multisine", "periodic"),
                                                ("chirp", "periodic"), ("impact", "welch")])
-def test_measure_writes_an_frf_for_each_excitation(capsys, tmp_path, excitation, method):
+def test_measure_writes_an_frf_for_each_excitation(tmp_path, excitation, method, run_cli):
     out = tmp_path / "frf.csv"
-    code, stdout, err = run(capsys, "measure", "--axis", "base", "--excitation", excitation, "--seed", 3,
+    code, stdout, err = run_cli("measure", "--axis", "base", "--excitation", excitation, "--seed", 3,
                             "--out", out, *SHORT)
     assert code == 0 and err == "", err
     frf = read_frf(out)
@@ -43,9 +40,9 @@ def test_measure_writes_an_frf_for_each_excitation(capsys, tmp_path, excitation,
     assert np.mean(frf.covers(truth, level=0.99)[band]) >= 0.9
 
 
-def test_measure_with_hidden_delay_and_time_series_round_trip(capsys, tmp_path):
+def test_measure_with_hidden_delay_and_time_series_round_trip(tmp_path, run_cli):
     out, rec_path = tmp_path / "frf.csv", tmp_path / "rec.npz"
-    code, _, err = run(capsys, "measure", "--axis", "base", "--hidden", "time-delay:delay_s=0.004",
+    code, _, err = run_cli("measure", "--axis", "base", "--hidden", "time-delay:delay_s=0.004",
                        "--out", out, "--time-series", rec_path, *SHORT)
     assert code == 0, err
     frf = read_frf(out)
@@ -54,13 +51,13 @@ def test_measure_with_hidden_delay_and_time_series_round_trip(capsys, tmp_path):
     assert set(rec.names) == {"i_cmd", "i_meas", "tach", "accel"} and rec.quantity("accel") == "load-angle"
     # the recording gives the same FRF through `drivefreq frf`
     again = tmp_path / "again.csv"
-    code, _, err = run(capsys, "frf", rec_path, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+    code, _, err = run_cli("frf", rec_path, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
                        "--out", again)
     assert code == 0, err
     b = read_frf(again).between(frf.f_hz[0], frf.f_hz[-1])
     np.testing.assert_allclose(b.h, frf.h, rtol=1e-12)
     # the measured current removes the delay: H(i_meas → tach)/H(i_cmd → tach) = exp(+jωτ)
-    code, _, _ = run(capsys, "frf", rec_path, "--input", "i_meas", "--output", "tach", "--nperseg", 1024,
+    code, _, _ = run_cli("frf", rec_path, "--input", "i_meas", "--output", "tach", "--nperseg", 1024,
                      "--out", again)
     ratio = read_frf(again).between(2.0, 20.0)
     ref = frf.between(2.0, 20.0)
@@ -69,9 +66,9 @@ def test_measure_with_hidden_delay_and_time_series_round_trip(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".mat"])
-def test_measure_time_series_formats(capsys, tmp_path, suffix):
+def test_measure_time_series_formats(tmp_path, suffix, run_cli):
     rec_path = tmp_path / f"rec{suffix}"
-    code, out, err = run(capsys, "measure", "--axis", "wrist-twist", "--out", tmp_path / "f.csv",
+    code, out, err = run_cli("measure", "--axis", "wrist-twist", "--out", tmp_path / "f.csv",
                          "--time-series", rec_path, "--duration-s", 3, "--fs-hz", 1000, "--nperseg", 512,
                          "--f-max-hz", 100)
     assert code == 0, err
@@ -79,20 +76,20 @@ def test_measure_time_series_formats(capsys, tmp_path, suffix):
     assert rec.fs_hz == 1000.0 and len(rec) == 3000
 
 
-def test_measure_four_dof_model_at_the_wrist(capsys, tmp_path):
+def test_measure_four_dof_model_at_the_wrist(tmp_path, run_cli):
     out = tmp_path / "w.csv"
-    code, _, err = run(capsys, "measure", "--axis", "base", "--model", "four-dof", "--output", "wrist-acceleration",
+    code, _, err = run_cli("measure", "--axis", "base", "--model", "four-dof", "--output", "wrist-acceleration",
                        "--out", out, *SHORT)
     assert code == 0, err
     frf = read_frf(out)
     assert frf.output == "wrist-acceleration" and frf.metadata["model"] == "four-dof"
 
 
-def test_measure_shows_a_progress_bar_on_a_terminal(capsys, tmp_path, monkeypatch):
+def test_measure_shows_a_progress_bar_on_a_terminal(tmp_path, monkeypatch, run_cli):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
+    code, _, err = run_cli("measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
     assert code == 0 and "simulating" in err
-    code, _, err = run(capsys, "--quiet", "measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
+    code, _, err = run_cli("--quiet", "measure", "--axis", "base", "--out", tmp_path / "f.csv", *SHORT)
     assert code == 0 and err == ""
 
 
@@ -124,28 +121,28 @@ def test_measure_shows_a_progress_bar_on_a_terminal(capsys, tmp_path, monkeypatc
     (["measure", "--axis", "base", "--period-samples", "7", "--out", "x.csv"], "--period-samples=7 must be"),
     (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed -1 must be >= 0"),
 ])
-def test_measure_bad_input_is_one_line_with_exit_2(capsys, tmp_path, monkeypatch, args, match):
+def test_measure_bad_input_is_one_line_with_exit_2(tmp_path, monkeypatch, args, match, run_cli):
     monkeypatch.chdir(tmp_path)
-    code, _, err = run(capsys, *args)
+    code, _, err = run_cli(*args)
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_frf_bad_input_is_one_line_with_exit_2(capsys, tmp_path):
+def test_frf_bad_input_is_one_line_with_exit_2(tmp_path, run_cli):
     bad = tmp_path / "bad.csv"
     bad.write_text("t_s,a,b\n0,1,2\n0.001,x,3\n")
-    code, _, err = run(capsys, "frf", bad, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
+    code, _, err = run_cli("frf", bad, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
     assert code == 2 and f"{bad} line 3: a='x' is not a number" in err
     good = tmp_path / "good.csv"
     good.write_text("t_s,a,b\n" + "".join(f"{k / 100},{np.sin(k)},{np.cos(k)}\n" for k in range(300)))
-    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "c", "--out", tmp_path / "o.csv")
+    code, _, err = run_cli("frf", good, "--input", "a", "--output", "c", "--out", tmp_path / "o.csv")
     assert code == 2 and "no channel 'c'; the recording has a, b" in err
-    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
+    code, _, err = run_cli("frf", good, "--input", "a", "--output", "b", "--out", tmp_path / "o.csv")
     assert code == 2 and "has no stated quantity" in err
-    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+    code, _, err = run_cli("frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                        "--out", tmp_path / "o.csv")
     assert code == 2 and f"--nperseg 4096 is longer than {good} (300 samples)" in err
-    code, _, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+    code, _, err = run_cli("frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                        "--nperseg", 64, "--out", tmp_path / "o.csv")
     assert code == 0 and read_frf(tmp_path / "o.csv").output == "motor-velocity"
     for band, message in ((["--f-min-hz", 30, "--f-max-hz", 10], "--f-min-hz=30 must be less than --f-max-hz=10"),
@@ -153,13 +150,13 @@ def test_frf_bad_input_is_one_line_with_exit_2(capsys, tmp_path):
                           (["--f-min-hz", -1], "--f-min-hz=-1.0 must be a finite frequency >= 0 Hz"),
                           (["--f-min-hz", 60], "lies in the requested band [60, 50 (Nyquist)] Hz")):
         (tmp_path / "o.csv").unlink(missing_ok=True)
-        code, out, err = run(capsys, "frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
+        code, out, err = run_cli("frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                              "--nperseg", 64, *band, "--out", tmp_path / "o.csv")
         assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1, err
         assert not (tmp_path / "o.csv").exists()
 
 
-def test_frf_numeric_options_are_named_as_typed(capsys, tmp_path):
+def test_frf_numeric_options_are_named_as_typed(tmp_path, run_cli):
     rec = tmp_path / "rec.npz"
     rng = np.random.default_rng(0)
     np.savez(rec, fs_hz=1000.0, a=rng.standard_normal(3000), b=rng.standard_normal(3000))
@@ -177,12 +174,12 @@ def test_frf_numeric_options_are_named_as_typed(capsys, tmp_path):
              f"{rec} holds 3 periods of --period-samples 1000; --drop-periods 2 leaves 1, and at least 2 are needed"),
             (["--period-samples", 1000, "--drop-periods", -1], "--drop-periods -1 must be >= 0"),
             (["--drop-periods", 1], "--drop-periods 1 needs --period-samples")):
-        code, out, err = run(capsys, *base, *extra)
+        code, out, err = run_cli(*base, *extra)
         assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1, (extra, err)
         assert not (tmp_path / "o.csv").exists()
     # the limits themselves are accepted
     for extra in (["--nperseg", 3000], ["--period-samples", 1000, "--drop-periods", 1]):
-        code, _, err = run(capsys, *base, *extra)
+        code, _, err = run_cli(*base, *extra)
         assert code == 0, err
         (tmp_path / "o.csv").unlink()
 
@@ -193,16 +190,16 @@ def test_simulate_test_checks_the_segment_length_before_simulating():
         simulate_test(df.get_axis("base"), duration_s=1.0, nperseg=4096)
 
 
-def test_frf_band_options_and_the_summary_in_the_excitation_band(capsys, tmp_path):
+def test_frf_band_options_and_the_summary_in_the_excitation_band(tmp_path, run_cli):
     rec = tmp_path / "rec.npz"
-    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
+    code, _, err = run_cli("measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
                        *SHORT)
     assert code == 0, err
     full, band = tmp_path / "full.csv", tmp_path / "band.csv"
-    code, out_full, _ = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+    code, out_full, _ = run_cli("frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
                             "--out", full)
     assert code == 0
-    code, out_band, _ = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
+    code, out_band, _ = run_cli("frf", rec, "--input", "i_cmd", "--output", "tach", "--nperseg", 1024,
                             "--f-min-hz", 5, "--f-max-hz", 80, "--out", band)
     assert code == 0
     a, b = read_frf(full), read_frf(band)
@@ -218,10 +215,9 @@ def test_frf_band_options_and_the_summary_in_the_excitation_band(capsys, tmp_pat
     assert f"median coherence {np.median(b.coherence):.3f}\n" in out_band     # all inside: one figure
 
 
-@pytest.mark.skipif(not KULEUVEN.is_file(), reason="../shared/data/twomass-kuleuven is absent")
-def test_frf_on_the_kuleuven_recording_reports_spikes(capsys, tmp_path):
+def test_frf_on_the_kuleuven_recording_reports_spikes(tmp_path, run_cli):
     out = tmp_path / "load.csv"
-    code, stdout, err = run(capsys, "frf", KULEUVEN, "--input", "iq_refx", "--output", "-theta_my",
+    code, stdout, err = run_cli("frf", KULEUVEN, "--input", "iq_refx", "--output", "-theta_my",
                             "--output-quantity", "load-angle", "--period-samples", 2500, "--drop-periods", 1,
                             "--out", out)
     assert code == 0
@@ -236,20 +232,20 @@ def test_frf_on_the_kuleuven_recording_reports_spikes(capsys, tmp_path):
     assert frf.metadata["quality.output"] == "0 spikes, 0 missing, 0 held"
 
 
-def test_measure_odd_odd_multisine_prints_the_free_line_levels(capsys, tmp_path):
-    code, out, err = run(capsys, "measure", "--axis", "base", "--excitation", "multisine", "--grid", "odd-odd",
+def test_measure_odd_odd_multisine_prints_the_free_line_levels(tmp_path, run_cli):
+    code, out, err = run_cli("measure", "--axis", "base", "--excitation", "multisine", "--grid", "odd-odd",
                          "--out", tmp_path / "f.csv", *SHORT)
     assert code == 0, err
     assert "non-excited lines (dB re excited output): noise" in out and "odd" in out and "even" in out
 
 
-def test_frf_never_writes_over_its_recording(capsys, tmp_path):
+def test_frf_never_writes_over_its_recording(tmp_path, run_cli):
     rec = tmp_path / "rec.csv"
-    code, _, err = run(capsys, "measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
+    code, _, err = run_cli("measure", "--axis", "base", "--out", tmp_path / "m.csv", "--time-series", rec,
                        *SHORT)
     assert code == 0, err
     before = rec.read_bytes()
-    code, out, err = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--output-quantity", "velocity",
+    code, out, err = run_cli("frf", rec, "--input", "i_cmd", "--output", "tach", "--output-quantity", "velocity",
                          "--out", rec)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert "is an input file" in err and "refusing to overwrite it" in err
@@ -257,7 +253,7 @@ def test_frf_never_writes_over_its_recording(capsys, tmp_path):
     # another spelling of the same file (a symlink) is caught as well
     link = tmp_path / "link.csv"
     link.symlink_to(rec)
-    code, _, err = run(capsys, "frf", rec, "--input", "i_cmd", "--output", "tach", "--out", link)
+    code, _, err = run_cli("frf", rec, "--input", "i_cmd", "--output", "tach", "--out", link)
     assert code == 2 and rec.read_bytes() == before
 
 
@@ -266,9 +262,9 @@ def test_frf_never_writes_over_its_recording(capsys, tmp_path):
     (["--out", "{d}/a.csv", "--time-series", "{d}/a.csv"], "is the same file as --out"),
     (["--out", "{d}/a.csv", "--time-series", "{d}/nodir/r.csv"], "directory {d}/nodir does not exist"),
 ])
-def test_measure_checks_its_outputs_before_simulating(capsys, tmp_path, args, message):
+def test_measure_checks_its_outputs_before_simulating(tmp_path, args, message, run_cli):
     args = [a.format(d=tmp_path) for a in args]
-    code, out, err = run(capsys, "measure", "--axis", "base", *args, *SHORT)
+    code, out, err = run_cli("measure", "--axis", "base", *args, *SHORT)
     assert code == 2 and out == "" and message.format(d=tmp_path) in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "a.csv").exists()

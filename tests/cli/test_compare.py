@@ -22,15 +22,11 @@ def frf_file(tmp_path, name, effects=(), seed=0, output="motor-velocity"):
     return str(write_frf(FRF(f_hz=F, h=h + std * e, std=std, output=output), tmp_path / name))
 
 
-def run(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_compare_json_has_the_schema_of_the_issue(tmp_path, capsys):
+def test_compare_json_has_the_schema_of_the_issue(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)])
-    code, out, err = run(capsys, "compare", path, "--model", "two-inertia", "--json")
+    code, out, err = run_cli("compare", path, "--model", "two-inertia", "--json")
     assert code == 0, err
     doc = json.loads(out)
     assert {"model", "parameters", "error", "failing_bands", "suggestions", "ladder"} <= set(doc)
@@ -49,9 +45,9 @@ def test_compare_json_has_the_schema_of_the_issue(tmp_path, capsys):
     assert doc["parameters"]["torque_constant"]["std"] is None and "normalization" in doc["scale"]
 
 
-def test_compare_add_and_fix_give_the_refined_model(tmp_path, capsys):
+def test_compare_add_and_fix_give_the_refined_model(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=1)
-    code, out, err = run(capsys, "compare", path, "--add", "time-delay:delay_s=0.001",
+    code, out, err = run_cli("compare", path, "--add", "time-delay:delay_s=0.001",
                          "--fix", f"torque_constant={BASE.torque_constant}", "--json")
     assert code == 0, err
     doc = json.loads(out)
@@ -63,40 +59,40 @@ def test_compare_add_and_fix_give_the_refined_model(tmp_path, capsys):
     assert doc["ladder"][1]["chi2_per_line"] < doc["ladder"][0]["chi2_per_line"] / 3
 
 
-def test_compare_ladder_refines_until_within_noise_and_prints_text(tmp_path, capsys):
+def test_compare_ladder_refines_until_within_noise_and_prints_text(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=2)
-    code, out, err = run(capsys, "compare", path, "--ladder")
+    code, out, err = run_cli("compare", path, "--ladder")
     assert code == 0, err
     assert "model two-inertia+time-delay: χ² per line" in out and "within noise" in out
     assert "ladder:" in out and "time delay" not in err
 
 
-def test_compare_of_joint_motor_and_load_files(tmp_path, capsys):
+def test_compare_of_joint_motor_and_load_files(tmp_path, run_cli):
     a = frf_file(tmp_path, "m.csv", seed=3)
     b = frf_file(tmp_path, "l.csv", seed=4, output="load-velocity")
-    code, out, err = run(capsys, "compare", a, b, "--json")
+    code, out, err = run_cli("compare", a, b, "--json")
     assert code == 0, err
     doc = json.loads(out)
     assert [f["output"] for f in doc["frfs"]] == ["motor-velocity", "load-velocity"]
     assert doc["error"]["within_noise"] and doc["suggestions"] == []
 
 
-def test_a_recording_given_as_an_frf_file_is_named_as_such(tmp_path, capsys):
+def test_a_recording_given_as_an_frf_file_is_named_as_such(tmp_path, run_cli):
     rec = tmp_path / "rec.npz"
     np.savez(rec, fs_hz=1000.0, a=np.zeros(10))
-    code, out, err = run(capsys, "compare", str(rec))
+    code, out, err = run_cli("compare", str(rec))
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert f"{rec}: a zip archive (a NumPy .npz file?), not CSV text; an FRF file is CSV text" in err
 
 
-def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, capsys):
+def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, run_cli):
     good = frf_file(tmp_path, "good.csv")
     with open(good, encoding="utf-8") as fh:
         lines = fh.read().splitlines()
     bad = tmp_path / "bad.csv"
     lines[6] = "1.0,abc,0.5,0.1"
     bad.write_text("\n".join(lines) + "\n")
-    code, out, err = run(capsys, "compare", str(bad))
+    code, out, err = run_cli("compare", str(bad))
     assert code == 2 and out == ""
     assert "bad.csv" in err and "line 7" in err and len(err.strip().splitlines()) == 1
 
@@ -118,9 +114,9 @@ def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, capsys):
     (["--add", "current-loop-lag:fc_hz=0"], "start value fc_hz=0.0 must be"),
     (["--add", "coulomb-friction:torque_nm=-1"], "start value torque_nm=-1.0 must be"),
 ])
-def test_bad_options_exit_2_with_one_line(tmp_path, capsys, args, message):
+def test_bad_options_exit_2_with_one_line(tmp_path, args, message, run_cli):
     path = frf_file(tmp_path, "a.csv")
-    code, out, err = run(capsys, "compare", path, *args)
+    code, out, err = run_cli("compare", path, *args)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
@@ -129,13 +125,13 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys, args, message):
     (["--hidden", "time-delay:delay_s=0.002"], "time-delay", "delay_s", 0.002),
     (["--hidden", "structural-mode:f_hz=14,zeta=0.04,strength=0.1"], "structural-mode", "f_hz", 14.0),
 ])
-def test_measure_then_compare_finds_what_was_hidden(tmp_path, capsys, hidden, effect, param, value):
+def test_measure_then_compare_finds_what_was_hidden(tmp_path, hidden, effect, param, value, run_cli):
     # the whole workflow through files: drivefreq measure (its default 0–200 Hz random test, here 30 s)
     path = str(tmp_path / "m.csv")
-    code, _, err = run(capsys, "measure", "--axis", "base", *hidden, "--seed", "3", "--duration-s", "30",
+    code, _, err = run_cli("measure", "--axis", "base", *hidden, "--seed", "3", "--duration-s", "30",
                        "--out", path)
     assert code == 0, err
-    code, out, err = run(capsys, "compare", path, "--fix", f"torque_constant={BASE.torque_constant}", "--json")
+    code, out, err = run_cli("compare", path, "--fix", f"torque_constant={BASE.torque_constant}", "--json")
     assert code == 0, err
     doc = json.loads(out)
     if effect is None:

@@ -12,16 +12,13 @@ import pytest
 from drivefreq import FRF
 from drivefreq.analysis import diagnose, fit
 from drivefreq.models import FOREARM_SWAY_YAW, base_four_dof
+from tests.helpers import noisy_frf
 
 F = np.linspace(1.0, 50.0, 120)
 
 
 def synth(model, output, input="current", rel=0.01, seed=0):
-    rng = np.random.default_rng(seed)
-    h = model.frequency_response(F, output=output, input=input).h
-    std = rel * np.abs(h)
-    e = (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)) / np.sqrt(2)
-    return FRF(f_hz=F, h=h + std * e, std=std, input=input, output=output)
+    return noisy_frf(model, F, output=output, input=input, rel=rel, seed=seed)
 
 
 def test_the_four_dof_model_fits_its_own_motor_frf_within_noise():

@@ -13,6 +13,7 @@ from drivefreq.analysis import diagnose, ladder
 from drivefreq.analysis.diagnosis import diagnose_fit
 from drivefreq.analysis import fit
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
+from tests.helpers import noisy_frf
 
 BASE = AXES["base"].model
 FORE = AXES["forearm"].model
@@ -21,11 +22,7 @@ F = np.linspace(0.5, 50.0, 250)
 
 
 def synth(model, effects=(), *, f=F, rel=0.03, seed=0, output="motor-velocity"):
-    rng = np.random.default_rng(seed)
-    h = WithEffects(model=model, effects=tuple(effects)).frequency_response(f, output=output).h
-    std = rel * np.abs(h)
-    e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / np.sqrt(2)
-    return FRF(f_hz=f, h=h + std * e, std=std, output=output)
+    return noisy_frf(model, f, effects=effects, rel=rel, seed=seed, output=output)
 
 
 CASES = [

@@ -12,7 +12,7 @@ from drivefreq import FRF, DataError, ParameterError
 from drivefreq.measure import (Recording, format_frf, parse_frf, read_frf, read_recording, write_frf,
                                write_recording)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 GOOD = """# format: drivefreq-frf 1
 # input: current

@@ -8,17 +8,13 @@ import numpy as np
 
 import pytest
 
-from _htmlcheck import parse
-from _bode_run import default_run
+from tests._htmlcheck import parse
+from tests._bode_run import default_run
 from drivefreq.cli import main
 
 pytest.importorskip("drivefreq.report")
 
 
-def run(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -81,8 +77,8 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     assert total > 0.5 * parts
 
 
-def test_without_verbose_nothing_goes_to_stderr(capsys, tmp_path, light):
-    code, out, err = run(capsys, "bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
+def test_without_verbose_nothing_goes_to_stderr(tmp_path, light, run_cli):
+    code, out, err = run_cli("bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
     assert code == 0 and err == "" and out.strip() == str(tmp_path / "r.html")
 
 
@@ -109,7 +105,7 @@ def test_a_different_seed_gives_different_data():
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
 
 
-def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_path, monkeypatch, frf_file):
+def test_a_failed_comparison_still_writes_the_report_and_exits_1(tmp_path, monkeypatch, frf_file, run_cli):
     pytest.importorskip("drivefreq.analysis")
     import drivefreq.analysis as comparison
     from drivefreq.errors import FitError
@@ -119,7 +115,7 @@ def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_pat
 
     monkeypatch.setattr(comparison, "compare", no_convergence)
     out_file = tmp_path / "r.html"
-    code, out, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
+    code, out, err = run_cli("bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
     assert code == 1 and len(err.strip().splitlines()) == 1
     assert "comparison: the two-inertia fit did not converge" in err and str(out_file) in err
     assert out.strip() == str(out_file)
@@ -128,17 +124,17 @@ def test_a_failed_comparison_still_writes_the_report_and_exits_1(capsys, tmp_pat
     assert "errors" not in parse(text).sections
 
 
-def test_bode_with_an_effect_shows_it_in_the_transfer_function(capsys, tmp_path, light):
+def test_bode_with_an_effect_shows_it_in_the_transfer_function(tmp_path, light, run_cli):
     out_file = tmp_path / "r.html"
-    code, _, err = run(capsys, "bode", "--axis", "base", "--effect", "time-delay:delay_s=0.002",
+    code, _, err = run_cli("bode", "--axis", "base", "--effect", "time-delay:delay_s=0.002",
                        "--out", str(out_file))
     assert code == 0, err
     assert "exp(−s·0.002 s)" in out_file.read_text(encoding="utf-8")
 
 
-def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(capsys, tmp_path, light):
+def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(tmp_path, light, run_cli):
     out_file = tmp_path / "r.html"
-    code, _, err = run(capsys, "bode", "--axis", "base", "--model", "first-order", "--out", str(out_file))
+    code, _, err = run_cli("bode", "--axis", "base", "--model", "first-order", "--out", str(out_file))
     assert code == 0, err
     # Kt/((Jm+Jl)s + Bm+Bl): pole (Bm+Bl)/(Jm+Jl) = 36.9e-3/1.985e-3 = 18.6 rad/s (paper eq. 4 form)
     assert "26.7/(18.6)" in out_file.read_text(encoding="utf-8")
@@ -155,34 +151,34 @@ def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(ca
     (("bode", "--axis", "wrist-twist", "--model", "two-inertia"), "does not fit axis 'wrist-twist'"),
     (("bode", "--axis", "base", "--out", "/nonexistent-dir/r.html"), "does not exist"),
 ])
-def test_bode_bad_input_is_one_line_with_exit_2(capsys, args, match):
-    code, out, err = run(capsys, *args)
+def test_bode_bad_input_is_one_line_with_exit_2(args, match, run_cli):
+    code, out, err = run_cli(*args)
     assert code == 2
     assert match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
-def test_bode_out_to_a_directory_is_exit_2_before_any_computation(capsys, tmp_path, monkeypatch):
+def test_bode_out_to_a_directory_is_exit_2_before_any_computation(tmp_path, monkeypatch, run_cli):
     import drivefreq.report.job as job
 
     def must_not_run(*a, **k):
         raise AssertionError("the report was computed before the output path was checked")
 
     monkeypatch.setattr(job, "build_report", must_not_run)
-    code, _, err = run(capsys, "bode", "--axis", "base", "--out", str(tmp_path))
+    code, _, err = run_cli("bode", "--axis", "base", "--out", str(tmp_path))
     assert code == 2 and "is a directory" in err and len(err.strip().splitlines()) == 1
 
 
-def test_bode_never_overwrites_its_input_file(capsys, tmp_path):
+def test_bode_never_overwrites_its_input_file(tmp_path, run_cli):
     axes = tmp_path / "axes.toml"
     axes.write_text('[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
                     'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
     before = axes.read_text()
-    code, _, err = run(capsys, "bode", "--axis", "spindle", "--axes-file", str(axes), "--out", str(axes))
+    code, _, err = run_cli("bode", "--axis", "spindle", "--axes-file", str(axes), "--out", str(axes))
     assert code == 2 and "refusing to overwrite" in err
     assert axes.read_text() == before
 
 
-def test_bode_failure_in_a_computation_is_exit_1(capsys, tmp_path, monkeypatch, light):
+def test_bode_failure_in_a_computation_is_exit_1(tmp_path, monkeypatch, light, run_cli):
     from drivefreq.errors import FitError
     import drivefreq.report.job as job
 
@@ -190,40 +186,40 @@ def test_bode_failure_in_a_computation_is_exit_1(capsys, tmp_path, monkeypatch, 
         raise FitError("the fit did not converge")
 
     monkeypatch.setattr(job, "build_report", failing)
-    code, _, err = run(capsys, "bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
+    code, _, err = run_cli("bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
     assert code == 1 and "failed: the fit did not converge" in err
     assert not (tmp_path / "r.html").exists()
 
 
-def test_bode_open_hands_the_file_to_the_browser(capsys, tmp_path, monkeypatch, light):
+def test_bode_open_hands_the_file_to_the_browser(tmp_path, monkeypatch, light, run_cli):
     import webbrowser
 
     opened = []
     monkeypatch.setattr(webbrowser, "open", lambda url: opened.append(url) or True)
     out_file = tmp_path / "r.html"
-    code, _, _ = run(capsys, "bode", "--axis", "base", "--out", str(out_file), "--open")
+    code, _, _ = run_cli("bode", "--axis", "base", "--out", str(out_file), "--open")
     assert code == 0 and opened == [out_file.resolve().as_uri()]
 
 
-def test_default_name_is_made_safe_for_odd_axis_names(capsys, tmp_path, monkeypatch, light):
+def test_default_name_is_made_safe_for_odd_axis_names(tmp_path, monkeypatch, light, run_cli):
     axes = tmp_path / "axes.toml"
     axes.write_text('[axes."gantry/x y"]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
                     'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
     monkeypatch.chdir(tmp_path)
-    code, out, err = run(capsys, "bode", "--axis", "gantry/x y", "--axes-file", str(axes))
+    code, out, err = run_cli("bode", "--axis", "gantry/x y", "--axes-file", str(axes))
     assert code == 0, err
     assert out.strip() == "drivefreq-gantry_x_y.html" and (tmp_path / "drivefreq-gantry_x_y.html").is_file()
 
 
-def test_every_option_of_every_command_has_help_and_units_where_physical(capsys):
+def test_every_option_of_every_command_has_help_and_units_where_physical(run_cli):
     import click
 
     from drivefreq.cli import cli
 
-    code, out, _ = run(capsys, "--help")
+    code, out, _ = run_cli("--help")
     assert code == 0 and "bode" in out and "--version" in out and "--quiet" in out
     for name, cmd in cli.commands.items():
-        code, out, _ = run(capsys, name, "--help")
+        code, out, _ = run_cli(name, "--help")
         assert code == 0
         for param in cmd.params:
             if isinstance(param, click.Option) and param.name != "help":
@@ -249,11 +245,11 @@ def frf_file(tmp_path):
     return measure.write_frf(frf, tmp_path / "bench frf.csv")
 
 
-def test_bode_with_data_reports_the_file_its_hash_and_escapes_its_metadata(capsys, tmp_path, frf_file, light):
+def test_bode_with_data_reports_the_file_its_hash_and_escapes_its_metadata(tmp_path, frf_file, light, run_cli):
     import hashlib
 
     out_file = tmp_path / "r.html"
-    code, out, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
+    code, out, err = run_cli("bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
     assert code == 0, err
     text = out_file.read_text(encoding="utf-8")
     assert hashlib.sha256(frf_file.read_bytes()).hexdigest() in text
@@ -263,30 +259,30 @@ def test_bode_with_data_reports_the_file_its_hash_and_escapes_its_metadata(capsy
     assert s.scripts == 0 and "bode-motor-velocity-current" in s.figures
 
 
-def test_bode_refuses_to_write_over_its_data_file(capsys, frf_file, light):
+def test_bode_refuses_to_write_over_its_data_file(frf_file, light, run_cli):
     before = frf_file.read_bytes()
-    code, _, err = run(capsys, "bode", "--axis", "base", "--data", str(frf_file), "--out", str(frf_file))
+    code, _, err = run_cli("bode", "--axis", "base", "--data", str(frf_file), "--out", str(frf_file))
     assert code == 2 and "refusing to overwrite" in err and len(err.strip().splitlines()) == 1
     assert frf_file.read_bytes() == before
 
 
-def test_bode_with_a_malformed_data_file_names_the_file_with_exit_2(capsys, tmp_path):
+def test_bode_with_a_malformed_data_file_names_the_file_with_exit_2(tmp_path, run_cli):
     pytest.importorskip("drivefreq.measure")
     bad = tmp_path / "bad.csv"
     bad.write_text("this is not an FRF file\n1,2,3\n")
-    code, _, err = run(capsys, "bode", "--axis", "base", "--data", str(bad), "--out", str(tmp_path / "r.html"))
+    code, _, err = run_cli("bode", "--axis", "base", "--data", str(bad), "--out", str(tmp_path / "r.html"))
     assert code == 2 and str(bad) in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
-def test_compare_out_writes_the_report_and_never_its_input(capsys, tmp_path, frf_file):
+def test_compare_out_writes_the_report_and_never_its_input(tmp_path, frf_file, run_cli):
     pytest.importorskip("drivefreq.analysis")
     import hashlib
 
     before = frf_file.read_bytes()
-    code, _, err = run(capsys, "compare", str(frf_file), "--out", str(frf_file))
+    code, _, err = run_cli("compare", str(frf_file), "--out", str(frf_file))
     assert code == 2 and "refusing to overwrite" in err and frf_file.read_bytes() == before
     out_file = tmp_path / "cmp.html"
-    code, _, err = run(capsys, "compare", str(frf_file), "--out", str(out_file))
+    code, _, err = run_cli("compare", str(frf_file), "--out", str(out_file))
     assert code == 0, err
     text = out_file.read_text(encoding="utf-8")
     assert hashlib.sha256(before).hexdigest() in text  # the input is hashed into the provenance
