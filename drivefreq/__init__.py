@@ -16,10 +16,11 @@ from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_
 from .models import FOREARM_SWAY_YAW, FourDofDrive, SwayYaw, SwayYawNondimensional, base_four_dof
 from .notation import FactoredTF, factor, format_factored, parse
 from .measure import (Excitation, Recording, Rig, TimeDomainPlant, frf_from_recording, periodic_frf, read_frf,
-                      read_recording, simulate_test, welch_frf, write_frf, write_recording)
-from .analysis import Comparison, Diagnosis, FitResult, Ladder, compare, diagnose, fit, ladder
+                      read_recording, welch_frf, write_frf, write_recording)
+from .analysis import Diagnosis, FitResult, Ladder, diagnose, fit, ladder
 from .nonlinear import (DescribingFunctionMap, EquivalentLinear, NonlinearDrive, VelocityServo,
                         describing_function_map, equivalent_linear, get_nonlinear_axis)
+from .jobs import Comparison, compare, simulate_test
 
 __all__ = [
     "__version__",

@@ -24,13 +24,13 @@ def _fmt_unit(unit: str) -> str:
 def real_scalar(name: str, value: Any, *, unit: str = "") -> float:
     """Return *value* as a finite Python float or raise ParameterError."""
     if isinstance(value, bool):
-        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool")
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool", parameter=name)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}") from None
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}", parameter=name) from None
     if not math.isfinite(x):
-        raise ParameterError(f"{name}={x!r} must be finite{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -38,7 +38,7 @@ def positive(name: str, value: Any, *, unit: str = "") -> float:
     """A finite float > 0."""
     x = real_scalar(name, value, unit=unit)
     if not x > 0.0:
-        raise ParameterError(f"{name}={x!r} must be finite and > 0{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite and > 0{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -46,7 +46,7 @@ def nonnegative(name: str, value: Any, *, unit: str = "") -> float:
     """A finite float >= 0."""
     x = real_scalar(name, value, unit=unit)
     if not x >= 0.0:
-        raise ParameterError(f"{name}={x!r} must be finite and >= 0{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite and >= 0{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -59,17 +59,29 @@ def in_range(name: str, value: Any, lo: float, hi: float, *, unit: str = "",
     if not (ok_lo and ok_hi):
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
-        raise ParameterError(f"{name}={x!r} must lie in {left}{lo:g}, {hi:g}{right}{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must lie in {left}{lo:g}, {hi:g}{right}{_fmt_unit(unit)}", parameter=name)
     return x
 
 
 def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     """An integer >= minimum (bools rejected)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}", parameter=name)
     if value < minimum:
-        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}", parameter=name)
     return int(value)
+
+
+def band_hz(lo_name: str, lo: Any, hi_name: str, hi: Any, *, zero_ok: bool) -> tuple[float | None, float | None]:
+    """A frequency band ``lo < hi`` in Hz, either end optional (None): finite, > 0 (>= 0 with *zero_ok*)."""
+    for name, value in ((lo_name, lo), (hi_name, hi)):
+        if value is not None and not (isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+                                      and math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+            raise ParameterError(f"{name}={value!r} must be a finite frequency {'>=' if zero_ok else '>'} 0 Hz",
+                                 parameter=name)
+    if lo is not None and hi is not None and not lo < hi:
+        raise ParameterError(f"{lo_name}={lo:g} must be less than {hi_name}={hi:g}", parameter=lo_name)
+    return (None if lo is None else float(lo)), (None if hi is None else float(hi))
 
 
 def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
@@ -78,14 +90,14 @@ def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
     try:
         arr = np.array(value, dtype=dtype, copy=True)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be an array of {dtype.__name__} values") from None
+        raise ParameterError(f"{name} must be an array of {dtype.__name__} values", parameter=name) from None
     if arr.ndim != ndim:
-        raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
+        raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}", parameter=name)
     if not allow_empty and arr.size == 0:
-        raise ParameterError(f"{name} must not be empty")
+        raise ParameterError(f"{name} must not be empty", parameter=name)
     if not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
-        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad].item()!r} must be finite")
+        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad].item()!r} must be finite", parameter=name)
     arr = np.ascontiguousarray(arr)
     arr.setflags(write=False)
     return arr
@@ -96,7 +108,7 @@ def frequencies_hz(name: str, value: Any) -> np.ndarray:
     arr = frozen_array(name, np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else value)
     if np.any(arr < 0):
         bad = int(np.flatnonzero(arr < 0)[0])
-        raise ParameterError(f"{name}[{bad}]={float(arr[bad])!r} must be >= 0 Hz")
+        raise ParameterError(f"{name}[{bad}]={float(arr[bad])!r} must be >= 0 Hz", parameter=name)
     return arr
 
 
@@ -111,5 +123,5 @@ def _is_numeric(value: Any) -> bool:
 def choice(name: str, value: Any, options: tuple[str, ...] | list[str]) -> str:
     """One of a fixed set of strings."""
     if value not in options:
-        raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}")
+        raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}", parameter=name)
     return value

@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"   torsional mode {model.mode('torsional').f_hz:.2f} Hz, zeta {model.mode('torsional').zeta:.2f}")
 
     # 2. the simulated test of the nonlinear drive (drivefreq.measure + drivefreq.nonlinear)
-    from drivefreq.report.job import default_describing, default_measurement
+    from drivefreq.jobs import default_describing, default_measurement
 
     frfs, note = default_measurement(axis, seed=args.seed)
     for frf in frfs:
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{float(sorted(frf.coherence)[len(frf) // 2]):.3f}")
 
     # 3. the comparison (drivefreq.analysis)
-    from drivefreq.analysis import compare
+    from drivefreq.jobs import compare
 
     comparison = compare(frfs, "two-inertia")           # fit, failing bands, ranked suggestions
     for step in comparison.ladder.steps:

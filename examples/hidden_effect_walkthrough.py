@@ -20,7 +20,7 @@ import sys
 
 import drivefreq as df
 from drivefreq.analysis import diagnose_fit, fit
-from drivefreq.measure.pipeline import simulate_test
+from drivefreq.jobs import simulate_test
 from drivefreq.models import StructuralMode
 
 

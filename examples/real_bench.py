@@ -37,9 +37,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"real_bench.py: error: --data {args.data}: no such recording file", file=sys.stderr)
         return 2
 
-    from drivefreq.analysis import compare
+    from drivefreq.jobs import compare
     from drivefreq.measure import read_recording
-    from drivefreq.measure.pipeline import frf_from_recording
+    from drivefreq.measure import frf_from_recording
     from drivefreq.report import write_compare_report
 
     rec = read_recording(args.data)

@@ -9,9 +9,8 @@
   (:mod:`~drivefreq.analysis.bands`).
 - :func:`diagnose` — which effect is missing, ranked by BIC
   (:mod:`~drivefreq.analysis.diagnosis`).
-- :func:`ladder` — refine until within noise (:mod:`~drivefreq.analysis.model_ladder`).
-- :func:`compare` — all of it, as the ``drivefreq compare`` command runs it
-  (:mod:`~drivefreq.analysis.comparison`).
+- :func:`ladder` — refine until within noise (:mod:`~drivefreq.analysis.model_ladder`);
+  the ``drivefreq compare`` job around it is :func:`drivefreq.jobs.compare`.
 - Effects that can be missing: the linear ones of
   :mod:`drivefreq.models.effects`, the nonlinear ones of
   :mod:`~drivefreq.analysis.nonlinear`.
@@ -19,7 +18,6 @@
 
 from . import structures as _structures  # noqa: F401  (registers four-dof and sway-yaw)
 from .bands import FailingBand, failing_bands
-from .comparison import Comparison, compare
 from .diagnosis import Diagnosis, Suggestion, diagnose, diagnose_fit
 from .fitting import FitResult, ParameterEstimate, fit, predict
 from .model_ladder import Ladder, LadderStep, ladder
@@ -41,6 +39,4 @@ __all__ = [
     "ladder",
     "Ladder",
     "LadderStep",
-    "compare",
-    "Comparison",
 ]

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 from ..errors import ParameterError
 from ..frf import FRF
 from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
 from ._params import resolve_effect
+from .bands import FailingBand, failing_bands
 from .fitting import FitResult, fit, refit
 from .stats import NOISE_TOLERANCE
 
@@ -78,6 +80,13 @@ class Ladder:
     @property
     def final(self) -> FitResult:
         return self.steps[-1].fit
+
+    @cached_property
+    def first_bands(self) -> tuple[FailingBand, ...]:
+        """Failing bands of the model under test (the first step): where and how it misses the data."""
+        if len(self.steps) == 1:
+            return tuple(self.diagnosis.bands)
+        return tuple(failing_bands(self.steps[0].fit.statistics.lines))
 
 
 def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),

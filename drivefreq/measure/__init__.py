@@ -9,6 +9,7 @@
   (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
 - Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
   (:mod:`.recording_io`, :mod:`.frf_io`).
+- A test on the rig, and an FRF from a recording (:mod:`.pipeline`).
 """
 
 from .frf_io import FRF_FORMAT, format_frf, parse_frf, read_frf, write_frf
@@ -16,7 +17,7 @@ from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
-from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, simulate_test
+from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, run_test
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .plants import butterworth
@@ -55,7 +56,7 @@ __all__ = [
     "format_frf",
     "parse_frf",
     "FRF_FORMAT",
-    "simulate_test",
+    "run_test",
     "SimulatedTest",
     "frf_from_recording",
     "RecordingFRF",

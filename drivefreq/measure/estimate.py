@@ -222,8 +222,8 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     n = u.size
     nper = v.positive_int("nperseg", nperseg, minimum=8)
     if nper > n:
-        raise ParameterError(f"nperseg={nper} > the record's {n} samples; drivefreq does not pad: "
-                             "choose a shorter segment")
+        raise ParameterError(f"nperseg={nper} is longer than the record ({n} samples); give at most nperseg={n} "
+                             "(drivefreq does not pad)", parameter="nperseg")
     nover = nper // 2 if noverlap is None else noverlap
     if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
         raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")

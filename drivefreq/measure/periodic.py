@@ -146,15 +146,21 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
     u, y = _pair(u, y)
     p = v.positive_int("period_samples", period_samples, minimum=4)
     if isinstance(drop_periods, bool) or not isinstance(drop_periods, (int, np.integer)) or drop_periods < 0:
-        raise ParameterError(f"drop_periods={drop_periods!r} must be an integer >= 0")
+        raise ParameterError(f"drop_periods={drop_periods!r} must be an integer >= 0", parameter="drop_periods")
+    if p > u.size:
+        raise ParameterError(f"period_samples={p} is longer than the record ({u.size} samples)",
+                             parameter="period_samples")
     if u.size % p:
         raise DataError(f"the record has {u.size} samples = {u.size / p:.6g} periods of period_samples={p}; the "
-                        f"periodic estimator needs whole periods: cut it (Recording.select(0, {u.size // p * p}))")
+                        "periodic estimator needs whole periods: check period_samples (the excitation's period), "
+                        f"or cut the record to {u.size // p * p} samples (Recording.select(0, {u.size // p * p}))",
+                        parameter="period_samples")
     total = u.size // p
     r = total - int(drop_periods)
     if r < 2:
-        raise ParameterError(f"{total} periods minus drop_periods={drop_periods} leaves {r}; at least 2 are "
-                             "needed to measure the noise from the spread between periods")
+        raise ParameterError(f"the record holds {total} periods of period_samples={p}; drop_periods={drop_periods} "
+                             f"leaves {r}, and at least 2 are needed to measure the noise from the spread between "
+                             "periods", parameter="drop_periods")
     start = int(drop_periods) * p
     scale = 2.0 / p
     uk = np.fft.rfft(u[start:].reshape(r, p), axis=1) * scale

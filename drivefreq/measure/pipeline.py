@@ -1,26 +1,24 @@
-"""Whole jobs: a simulated test of an axis, and an FRF from a recording.
+"""A simulated test on the rig, and an FRF from a recording: the measurements behind the jobs.
 
-These are what ``drivefreq measure`` and ``drivefreq frf`` run; the CLI only
-parses options and prints.
+:func:`run_test` excites a :class:`~drivefreq.measure.Rig` with one of the
+test signals, records it and estimates the FRF; :func:`frf_from_recording`
+estimates the FRF between two channels of a :class:`Recording` and reports
+the recording's spikes and dropouts. Which plant and sensors an axis's test
+uses is the job's choice (:func:`drivefreq.jobs.simulate_test`).
 
-Default sensors of :func:`simulate_test` (chosen, not from the paper; they
-give coherence close to 1 away from anti-resonances at 20 % excitation on the
-base axis, as a careful laboratory test would):
-
-- ``i_cmd``: the commanded current (digital, exact);
-- ``i_meas``: measured current, noise 0.2 % of the current limit (RMS);
-- ``tach``: tachometer, noise 0.05 rad/s RMS (about 0.5 rpm);
-- ``accel``: accelerometer on the load (two-inertia: recorded as
-  ``load-angle``, integrated twice with leaky integrators at 0.2 Hz, noise
-  0.5 rad/s² RMS) or at the wrist (four-DOF: ``wrist-acceleration``, noise
-  0.05 m/s² RMS).
+Each rule of a test's options is checked once, here or in the estimator it
+belongs to (:func:`~drivefreq.measure.welch_frf`,
+:func:`~drivefreq.measure.periodic_frf`); an estimator's error is prefixed
+with the record it is about (the recording's file, or the simulated record's
+length), so that it reads in the caller's terms.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, Literal
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
@@ -28,18 +26,16 @@ from .. import _validate as v
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from ..models.effects import Effect, format_effect
+from ..models.effects import format_effect
 from .estimate import Estimator, Window, welch_frf
 from .excitation import Excitation
 from .periodic import PeriodicFRF, periodic_frf
 from .quality import QualityReport
 from .recording import Recording
 from .rig import Rig
-from .sensors import Accelerometer, CurrentSensor, Tachometer
 from .signals import impact, multisine, periodic_chirp, random_noise
 
-__all__ = ["SimulatedTest", "simulate_test", "RecordingFRF", "frf_from_recording", "resolve_quantity",
-           "default_sensors"]
+__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity"]
 
 ExcitationKind = Literal["random", "multisine", "chirp", "impact"]
 
@@ -49,7 +45,7 @@ IMPACT_WIDTH_S = 0.002
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class SimulatedTest:
-    """Result of :func:`simulate_test`.
+    """Result of :func:`run_test`.
 
     Attributes
     ----------
@@ -88,134 +84,130 @@ class RecordingFRF:
     periodic: PeriodicFRF | None
 
 
-def default_sensors(axis: Any, *, structure: str) -> tuple[Any, ...]:
-    """The rig's default sensors (module docstring) for an axis and model structure."""
-    accel = (Accelerometer(location="wrist", record="acceleration", noise=0.05) if structure == "four-dof"
-             else Accelerometer(location="load", record="angle", noise=0.5))
-    return (CurrentSensor(noise_a=0.002 * axis.current_limit_a), Tachometer(noise_rad_s=0.05), accel)
+@contextmanager
+def _about(record: str) -> Iterator[None]:
+    """An estimator's error, prefixed with the *record* it is about."""
+    try:
+        yield
+    except (ParameterError, DataError) as exc:
+        raise exc.reworded(f"{record}: {exc}") from None
 
 
-def _plant(axis: Any, model: str | None) -> Any:
-    if model is None or model == axis.model.structure:
-        return axis.model
-    if model == "two-inertia":
-        raise ParameterError(f"axis {axis.name!r} is a {axis.model.structure} axis; model='two-inertia' needs a "
-                             "resonant axis")
-    if model == "four-dof":
-        from ..models import four_dof_for_axis
-
-        return four_dof_for_axis(axis.name)
-    raise ParameterError(f"model={model!r} must be 'two-inertia' or 'four-dof'")
-
-
-def simulate_test(axis: Any, *, model: Literal["two-inertia", "four-dof"] | None = None,
-                  hidden: Sequence[Effect] = (), excitation: ExcitationKind = "random",
-                  amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
-                  output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
-                  period_samples: int = 4096, grid: Literal["full", "odd", "odd-odd"] = "full",
-                  progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
-    """Simulate a frequency-response test of *axis* and estimate its FRF.
+def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "random",
+             amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
+             output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
+             period_samples: int = 4096, grid: Literal["full", "odd", "odd-odd"] = "full",
+             metadata: Mapping[str, str] | None = None,
+             progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
+    """Excite *rig* with a test signal, record it and estimate the FRF commanded current → *output*.
 
     Parameters
     ----------
-    axis : Axis
-        The axis (its model and current limit).
-    model : {"two-inertia", "four-dof"}, optional
-        The truth model; default the axis's own.
-    hidden : sequence of Effect
-        Effects hidden in the truth plant.
+    rig : Rig
+        The plant, its hidden effects and its sensors.
+    current_limit_a : float
+        The drive's current limit, A (the excitation level is a percentage of it).
     excitation : {"random", "multisine", "chirp", "impact"}
         Random: Welch H1 with ``nperseg``-sample Hann segments. Multisine
-        (full grid, random phases) and periodic chirp: the per-period
-        estimator with periods of ``period_samples``, the first period
-        dropped (transient). Impact: current pulses of 2 ms every
-        ``nperseg`` samples, H1 with boxcar segments, one impact each.
+        (random phases) and periodic chirp: the per-period estimator with
+        periods of ``period_samples``, the first period dropped (transient).
+        Impact: current pulses of 2 ms every ``nperseg`` samples, H1 with
+        boxcar segments, one impact each.
     amplitude_pct : float
-        Excitation level, % of the axis's current limit (RMS for random,
-        peak otherwise).
+        Excitation level, % of the current limit (RMS for random, peak otherwise).
     duration_s : float
         Record length in s (``round(duration_s·fs_hz)`` samples; periodic
         signals use the whole periods that fit, at least 3).
     fs_hz : float
         Sample rate in Hz.
     seed : int
-        Seeds both the excitation and the sensor noise.
+        Seeds both the excitation and the sensor noise (integer >= 0).
     output : str
-        ``motor-velocity`` (tachometer), ``current`` (measured current) or
-        the accelerometer's quantity.
+        The quantity of one of the rig's sensors.
     f_max_hz : float
-        Upper edge of the excitation band (below ``fs_hz/2``).
+        Upper edge of the excitation band, between 0 and ``fs_hz/2``.
     nperseg, period_samples : int
-        Segment length (random, impact) and period length (multisine, chirp).
+        Segment length (random, impact; >= 8) and period length (multisine,
+        chirp; >= 8); both are checked whatever the excitation.
     grid : {"full", "odd", "odd-odd"}
         Excited lines of the multisine.
+    metadata : mapping, optional
+        Provenance added after ``source`` (e.g. the axis and model names).
     progress : callable, optional
         ``progress(done, total)`` of the simulation.
 
     Returns
     -------
     SimulatedTest
+
+    Raises
+    ------
+    ParameterError
+        A bad option; an output the rig does not measure; a record too short
+        for 2 impacts or 3 periods (checked before the simulation) or for one
+        Welch segment.
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     n = int(round(v.positive("duration_s", duration_s, unit="s") * fs))
+    v.positive("amplitude_pct", amplitude_pct, unit="%")
+    if isinstance(f_max_hz, bool) or not (isinstance(f_max_hz, (int, float, np.number)) and 0 < f_max_hz < fs / 2):
+        raise ParameterError(f"f_max_hz={f_max_hz!r} must be a finite frequency between 0 and fs_hz/2 = "
+                             f"{fs / 2:g} Hz (Nyquist)", parameter="f_max_hz")
+    nper = v.positive_int("nperseg", nperseg, minimum=8)
+    p = v.positive_int("period_samples", period_samples, minimum=8)
+    v.positive_int("seed", seed, minimum=0)
     v.choice("excitation", excitation, ("random", "multisine", "chirp", "impact"))
-    plant = _plant(axis, model)
-    structure = getattr(plant, "structure", "")
-    rig = Rig(plant=plant, sensors=default_sensors(axis, structure=structure), hidden=tuple(hidden))
     sensor = next((s for s in rig.sensors if s.quantity == output), None)
     if sensor is None:
         raise ParameterError(f"output={output!r} is not measured; the rig records "
-                             f"{', '.join(s.quantity for s in rig.sensors)}")
-    level = {"amplitude_pct": amplitude_pct, "current_limit_a": axis.current_limit_a}
+                             f"{', '.join(s.quantity for s in rig.sensors)}", parameter="output")
+    record = f"duration_s={duration_s:g} at fs_hz={fs:g} is {n} samples"
+    level = {"amplitude_pct": amplitude_pct, "current_limit_a": current_limit_a}
     seeds = np.random.SeedSequence(int(seed)).spawn(2)
     rng_exc, rng_noise = (np.random.default_rng(s) for s in seeds)
-    f_lo = fs / (period_samples if excitation in ("multisine", "chirp") else nperseg)
     if excitation == "random":
-        if v.positive_int("nperseg", nperseg, minimum=8) > n:      # before the simulation, not after it
-            raise ParameterError(f"nperseg={nperseg} > the record's {n} samples (duration_s={duration_s!r} at "
-                                 f"fs_hz={fs:g}); drivefreq does not pad: choose a shorter segment")
         exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=0.0, f_hi_hz=f_max_hz, rng=rng_exc, **level)
     elif excitation == "impact":
-        count = n // v.positive_int("nperseg", nperseg, minimum=8)
+        count = n // nper
         if count < 2:
-            raise ParameterError(f"duration_s={duration_s!r} holds {count} impact intervals of nperseg={nperseg}; "
-                                 "at least 2 are needed")
-        exc = impact(fs_hz=fs, n_impacts=count, interval_samples=nperseg, width_s=IMPACT_WIDTH_S, **level)
+            raise ParameterError(f"{record}: {count} impact interval(s) of nperseg={nper}; at least 2 are needed",
+                                 parameter="duration_s")
+        exc = impact(fs_hz=fs, n_impacts=count, interval_samples=nper, width_s=IMPACT_WIDTH_S, **level)
     else:
-        p = v.positive_int("period_samples", period_samples, minimum=8)
         reps = n // p
         if reps < 3:
-            raise ParameterError(f"duration_s={duration_s!r} holds {reps} periods of period_samples={p}; at least "
-                                 "3 are needed (one is dropped as transient)")
+            raise ParameterError(f"{record}: {reps} period(s) of period_samples={p}; at least 3 are needed (the "
+                                 "first is dropped as transient)", parameter="duration_s")
         if excitation == "multisine":
-            exc = multisine(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=f_lo, f_hi_hz=f_max_hz,
+            exc = multisine(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz,
                             grid=grid, rng=rng_exc, **level)
         else:
-            exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=f_lo, f_hi_hz=f_max_hz,
+            exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz,
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
-    meta = {"source": "simulated", "axis": axis.name, "model": structure, "excitation": excitation,
+    meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
             "amplitude_pct": repr(float(amplitude_pct)), "seed": str(int(seed)), "fs_hz": repr(fs),
             "duration_s": repr(exc.duration_s), "sensor": sensor.name,
             # what a comparison with a model needs to know about the test (drivefreq.analysis):
             # the level in amperes, the excitation band, and the rig's first-order hold of the command
-            "current_limit_a": repr(float(axis.current_limit_a)), "command_hold": "first-order"}
+            "current_limit_a": repr(float(current_limit_a)), "command_hold": "first-order"}
     if excitation == "random":
         meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
-    if excitation in ("multisine", "chirp"):
-        periodic = periodic_frf(u, y, fs_hz=fs, period_samples=exc.period_samples, drop_periods=1,
-                                excited_lines=exc.excited_lines if excitation == "multisine" else None,
-                                output=sensor.quantity, metadata=meta)
-        frf = periodic.frf
-    elif excitation == "impact":
-        frf = welch_frf(u, y, fs_hz=fs, nperseg=nperseg, noverlap=0, window="boxcar", detrend="none",
-                        f_lo_hz=fs / nperseg, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
-    else:
-        frf = welch_frf(u, y, fs_hz=fs, nperseg=nperseg, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
+    with _about(record):
+        if excitation in ("multisine", "chirp"):
+            periodic = periodic_frf(u, y, fs_hz=fs, period_samples=exc.period_samples, drop_periods=1,
+                                    excited_lines=exc.excited_lines if excitation == "multisine" else None,
+                                    output=sensor.quantity, metadata=meta)
+            frf = periodic.frf
+        elif excitation == "impact":
+            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, noverlap=0, window="boxcar", detrend="none",
+                            f_lo_hz=fs / nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
+        else:
+            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
     return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic)
 
 
@@ -260,10 +252,23 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     Returns
     -------
     RecordingFRF
+
+    Raises
+    ------
+    ParameterError
+        A band that is not ``0 <= f_lo_hz < f_hi_hz``, ``drop_periods``
+        without ``period_samples``, and the estimator's own rules (prefixed
+        with the recording's source).
+    DataError
+        An unknown channel or a channel without a stated quantity; a record
+        that is not a whole number of periods.
     """
     q_in = resolve_quantity(rec, input, input_quantity, role="input")
     q_out = resolve_quantity(rec, output, output_quantity, role="output")
-    report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
+    v.band_hz("f_lo_hz", f_lo_hz, "f_hi_hz", f_hi_hz, zero_ok=True)
+    if drop_periods and period_samples is None:
+        raise ParameterError(f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
+                             "periodic estimator (Welch uses every segment)", parameter="drop_periods")
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
     for key in ("amplitude_pct", "excitation.amplitude_pct"):
         if key in rec.metadata:
@@ -276,19 +281,28 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     cmd = rec.metadata.get("command_channel")
     if cmd is not None and Recording.split_sign(input)[0] == cmd and "command_hold" in rec.metadata:
         meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+    # the spike and dropout counts are filled in after the estimate (whose checks of the options come
+    # first); their keys hold their place in the metadata
+    counts = {f"quality.{role}": "" for role in ("input", "output")}
+    u, y = rec.channel(input), rec.channel(output)
+    res = None
+    with _about(rec.source or "the recording"):
+        if period_samples is not None:
+            res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,
+                               input=q_in, output=q_out, metadata={**meta, **counts})
+            frf = res.frf
+        else:
+            frf = welch_frf(u, y, fs_hz=rec.fs_hz, nperseg=nperseg, noverlap=noverlap, window=window,
+                            estimator=estimator, input=q_in, output=q_out, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz,
+                            metadata={**meta, **counts}, progress=progress)
+    report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
     for role, spec in (("input", input), ("output", output)):
         cq = report[Recording.split_sign(spec)[0]]
-        meta[f"quality.{role}"] = (f"{cq.spikes.size} spikes, {cq.missing.size} missing, "
-                                   f"{cq.n_held_samples} held")
-    u, y = rec.channel(input), rec.channel(output)
-    if period_samples is not None:
-        res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,
-                           input=q_in, output=q_out, metadata=meta)
-        frf = res.frf
-        if f_lo_hz is not None or f_hi_hz is not None:
-            frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
-        return RecordingFRF(frf=frf, quality=report, periodic=res)
-    frf = welch_frf(u, y, fs_hz=rec.fs_hz, nperseg=nperseg, noverlap=noverlap, window=window,
-                    estimator=estimator, input=q_in, output=q_out, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz,
-                    metadata=meta, progress=progress)
-    return RecordingFRF(frf=frf, quality=report, periodic=None)
+        counts[f"quality.{role}"] = f"{cq.spikes.size} spikes, {cq.missing.size} missing, {cq.n_held_samples} held"
+    frf = frf.replace(metadata={**frf.metadata, **counts})
+    if res is None:
+        return RecordingFRF(frf=frf, quality=report, periodic=None)
+    res = replace(res, frf=frf)
+    if f_lo_hz is not None or f_hi_hz is not None:
+        frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
+    return RecordingFRF(frf=frf, quality=report, periodic=res)

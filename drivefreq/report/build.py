@@ -26,7 +26,8 @@ from ..frf import FRF
 from ..lti import Mode
 from .content import InputFile, Provenance, Report, Section
 from .html import render_html, write_html
-from .sections import bode_section, measurement_label, parameters_section, summary_section
+from .format import measurement_label
+from .sections import bode_section, parameters_section, summary_section
 
 __all__ = ["build_report", "write_report", "write_compare_report"]
 
@@ -61,12 +62,11 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         Measured (or simulated-measurement) FRFs; empty for a model-only report.
     ladder : Ladder, optional
         The comparison (:func:`drivefreq.analysis.ladder` or
-        ``compare(...).ladder``) of the model with *measurements*; gives
+        ``drivefreq.jobs.compare(...).ladder``) of the model with *measurements*; gives
         sections 3 and 4, the verdict and the fitted parameters.
     bands : sequence of FailingBand, optional
-        Failing bands of the ladder's first step (default: the ladder's
-        diagnosis bands when the ladder has one step; else computed with
-        :func:`drivefreq.analysis.failing_bands`).
+        Failing bands of the ladder's first step (default:
+        :attr:`Ladder.first_bands <drivefreq.analysis.Ladder.first_bands>`).
     describing : DescribingFunctionMap, optional
         ``G(jω; a)`` → section 5, with *nonlinear_drive* for its elements.
     sway_yaw, four_dof : models, optional
@@ -128,12 +128,7 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
 
         steps = list(ladder.steps)
         if bands is None:
-            if len(steps) == 1:
-                bands = ladder.diagnosis.bands
-            else:
-                from ..analysis import failing_bands
-
-                bands = failing_bands(steps[0].fit.statistics.lines)
+            bands = ladder.first_bands
         sections.append(errors_section(steps[0].fit, bands, final=steps[-1].fit))
         sections.append(missing_section(ladder, measurements))
         verdict = make_verdict(ladder)
@@ -205,7 +200,7 @@ def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None,
     Parameters
     ----------
     comparison : Comparison
-        From :func:`drivefreq.analysis.compare` (its ``ladder`` and the
+        From :func:`drivefreq.jobs.compare` (its ``ladder`` and the
         measured FRFs of its fits).
     path : str or Path
         The HTML file; never one of the input files.

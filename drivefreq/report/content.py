@@ -118,7 +118,7 @@ class Section:
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the read-only context view does not pickle; rebuild from a plain dict
-        # (sections are built in a worker process by drivefreq.report.job)
+        # (sections are built in a worker process by drivefreq.jobs.bode)
         return (_section, (self.id, self.title, self.lead, dict(self.context)))
 
     @property

@@ -27,7 +27,7 @@ from ..frf import FRF
 from .content import Section, Table
 from .figures import bode_figure, channel_label, nice_quantity
 from .figures_analysis import error_figure, ladder_figure
-from .sections import fmt, measurement_label
+from .format import fmt, measurement_label
 
 __all__ = ["errors_section", "missing_section", "verdict", "fitted_parameter_rows", "fitted_curve"]
 

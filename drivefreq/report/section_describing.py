@@ -18,7 +18,7 @@ import numpy as np
 from .content import Section, Table
 from ._plot import ratio_unit
 from .figures_describing import df_family_figure, sidf_figure, thd_figure
-from .sections import fmt
+from .format import fmt
 
 __all__ = ["describing_section", "element_panels", "THD_GUIDE_PCT"]
 

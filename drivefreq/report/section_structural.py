@@ -17,7 +17,7 @@ import numpy as np
 from .content import Section, Table
 from .figures import bode_figure
 from .figures_structural import accelerance_figure, mode_shape_figure, station_response_figure
-from .sections import fmt
+from .format import fmt
 
 __all__ = ["structural_section", "REAR_ELBOW_STATION"]
 

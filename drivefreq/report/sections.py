@@ -9,7 +9,6 @@ templates only lay the result out.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -21,33 +20,15 @@ from ..frf import FRF
 from ..lti import Mode
 from .content import Provenance, Section, Table
 from .figures import bode_figure, channel_label, nice_quantity
+from .format import fmt, measurement_label
+from .section_analysis import fitted_curve, fitted_parameter_rows
 
-__all__ = ["summary_section", "bode_section", "parameters_section", "metadata_tables", "fmt",
-           "transfer_function_rows",
-           "DEFAULT_F_HZ"]
+__all__ = ["summary_section", "bode_section", "parameters_section", "metadata_tables", "fmt", "measurement_label",
+           "transfer_function_rows", "DEFAULT_F_HZ"]
 
 #: Frequencies of model-only plots: 0.5–100 Hz, 600 log-spaced lines (the
 #: paper's models are valid to 50 Hz; a little beyond shows the trend).
 DEFAULT_F_HZ = np.logspace(np.log10(0.5), 2.0, 600)
-
-
-def fmt(x: float | None, digits: int = 4) -> str:
-    """A number for a table: ``digits`` significant digits, ``—`` for None, ``∞`` for inf."""
-    if x is None:
-        return "—"
-    x = float(x)
-    if math.isnan(x):
-        return "—"
-    if math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    text = f"{x:.{digits}g}"
-    if "e" in text:
-        mant, exp = text.split("e")
-        text = f"{mant}·10{str(int(exp)).translate(_SUPERSCRIPT)}"
-    return text.replace("-", "−")
-
-
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 _DRIVE_OUTPUTS = ("motor-velocity", "load-velocity")
@@ -177,15 +158,6 @@ def _group_by_channel(frfs: Sequence[FRF]) -> list[list[FRF]]:
     return list(groups.values())
 
 
-def measurement_label(frf: FRF, index: int) -> str:
-    """Legend label of a measured FRF: its source/file and amplitude."""
-    if frf.metadata.get("label"):
-        return str(frf.metadata["label"])
-    src = frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
-    amp = frf.metadata.get("amplitude_pct")
-    return f"{src} ({amp} % of limit)" if amp else str(src)
-
-
 def _grid_for(frfs: Sequence[FRF]) -> np.ndarray:
     f = np.concatenate([x.f_hz[x.f_hz > 0] for x in frfs])
     lo, hi = float(f.min()), float(f.max())
@@ -227,8 +199,6 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
             ch = group[0]
             curves = [(label, m.frequency_response(grid, output=ch.output, input=ch.input)) for label, m in models]
             for label, fit in fitted:
-                from .section_analysis import fitted_curve
-
                 per_level = [fitted_curve(fit, frf, grid) for frf in group]
                 if all(np.allclose(c.h, per_level[0].h, rtol=1e-12, atol=0) for c in per_level[1:]):
                     curves.append((label, per_level[0]))  # a linear fit: one curve for every level
@@ -311,8 +281,6 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None,
         the provenance's ``metadata`` pairs are.
     """
     if fit is not None:
-        from .section_analysis import fitted_parameter_rows
-
         base = getattr(model, "model", model)
         preset = base.parameters() if hasattr(base, "parameters") else {}
         params = Table(columns=("parameter", "fitted value", "std", "unit", "model value", "note"),

@@ -10,7 +10,6 @@ import pytest
 
 from tests._htmlcheck import parse
 from tests._bode_run import default_run
-from drivefreq.cli import main
 
 pytest.importorskip("drivefreq.report")
 
@@ -24,7 +23,7 @@ def default_runs():
     first = default_run()
     from drivefreq import get_axis
     from drivefreq.report import render_html
-    from drivefreq.report.job import bode_report
+    from drivefreq.jobs import bode_report
 
     second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=False).report)
     return [first, {"text": second}]
@@ -33,7 +32,7 @@ def default_runs():
 @pytest.fixture()
 def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
-    import drivefreq.report.job as job
+    import drivefreq.jobs.bode as job
 
     monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
     monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
@@ -95,25 +94,24 @@ def test_bode_report_names_the_command_line_and_seed(default_runs):
 def test_a_different_seed_gives_different_data():
     pytest.importorskip("drivefreq.measure")
     from drivefreq import get_axis
-    from drivefreq.report.defaults import DEFAULT_TEST, _level_seeds, measure_level
+    from drivefreq.jobs.defaults import DEFAULT_TEST, level_seeds, measure_level
 
     axis, level = get_axis("base"), DEFAULT_TEST["levels_pct"][0]
-    a = measure_level(axis, level, _level_seeds(3)[0])
-    b = measure_level(axis, level, _level_seeds(4)[0])
-    again = measure_level(axis, level, _level_seeds(3)[0])
+    a = measure_level(axis, level, level_seeds(3)[0])
+    b = measure_level(axis, level, level_seeds(4)[0])
+    again = measure_level(axis, level, level_seeds(3)[0])
     assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
 
 
 def test_a_failed_comparison_still_writes_the_report_and_exits_1(tmp_path, monkeypatch, frf_file, run_cli):
-    pytest.importorskip("drivefreq.analysis")
-    import drivefreq.analysis as comparison
+    import drivefreq.jobs.bode as job
     from drivefreq.errors import FitError
 
     def no_convergence(*a, **k):
         raise FitError("the two-inertia fit did not converge from 12 starts")
 
-    monkeypatch.setattr(comparison, "compare", no_convergence)
+    monkeypatch.setattr(job, "compare_model", no_convergence)
     out_file = tmp_path / "r.html"
     code, out, err = run_cli("bode", "--axis", "base", "--data", str(frf_file), "--out", str(out_file))
     assert code == 1 and len(err.strip().splitlines()) == 1
@@ -143,11 +141,11 @@ def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(tm
 @pytest.mark.parametrize("args,match", [
     (("bode",), "Missing option '--axis'"),
     (("bode", "--axis", "elbow"), "axis='elbow' is not known"),
-    (("bode", "--axis", "base", "--seed", "-1"), "Invalid value for '--seed'"),
+    (("bode", "--axis", "base", "--seed", "-1"), "--seed=-1 must be an integer >= 0"),
     (("bode", "--axis", "base", "--effect", "backlash:gap=1"),
-     "--effect backlash:gap=1: effect 'backlash' is not a linear effect"),
+     "--effect='backlash:gap=1': effect 'backlash' is not a linear effect"),
     (("bode", "--axis", "base", "--effect", "structural-mode:f_hz=-3"),
-     "--effect structural-mode:f_hz=-3: f_hz=-3.0 must be finite and > 0 Hz"),
+     "--effect='structural-mode:f_hz=-3': f_hz=-3.0 must be finite and > 0 Hz"),
     (("bode", "--axis", "wrist-twist", "--model", "two-inertia"), "does not fit axis 'wrist-twist'"),
     (("bode", "--axis", "base", "--out", "/nonexistent-dir/r.html"), "does not exist"),
 ])
@@ -158,12 +156,12 @@ def test_bode_bad_input_is_one_line_with_exit_2(args, match, run_cli):
 
 
 def test_bode_out_to_a_directory_is_exit_2_before_any_computation(tmp_path, monkeypatch, run_cli):
-    import drivefreq.report.job as job
+    import drivefreq.jobs.bode as job
 
     def must_not_run(*a, **k):
         raise AssertionError("the report was computed before the output path was checked")
 
-    monkeypatch.setattr(job, "build_report", must_not_run)
+    monkeypatch.setattr(job, "bode_report", must_not_run)
     code, _, err = run_cli("bode", "--axis", "base", "--out", str(tmp_path))
     assert code == 2 and "is a directory" in err and len(err.strip().splitlines()) == 1
 
@@ -179,13 +177,13 @@ def test_bode_never_overwrites_its_input_file(tmp_path, run_cli):
 
 
 def test_bode_failure_in_a_computation_is_exit_1(tmp_path, monkeypatch, light, run_cli):
+    import drivefreq.report as report
     from drivefreq.errors import FitError
-    import drivefreq.report.job as job
 
     def failing(*a, **k):
         raise FitError("the fit did not converge")
 
-    monkeypatch.setattr(job, "build_report", failing)
+    monkeypatch.setattr(report, "build_report", failing)
     code, _, err = run_cli("bode", "--axis", "base", "--out", str(tmp_path / "r.html"))
     assert code == 1 and "failed: the fit did not converge" in err
     assert not (tmp_path / "r.html").exists()

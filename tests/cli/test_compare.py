@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from drivefreq import AXES, FRF
-from drivefreq.cli import main
 from drivefreq.measure import write_frf
 from drivefreq.models.effects import TimeDelay, WithEffects
 

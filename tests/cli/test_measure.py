@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import drivefreq as df
-from drivefreq.cli import main
 from drivefreq.measure import hold_factor, read_frf, read_recording
 from tests.helpers import KULEUVEN_MAT
 
@@ -97,18 +96,19 @@ def test_measure_shows_a_progress_bar_on_a_terminal(tmp_path, monkeypatch, run_c
     (["measure", "--axis", "nope", "--out", "x.csv"], "axis='nope' is not known"),
     (["measure", "--axis", "base", "--hidden", "backlash:gap=1", "--out", "x.csv"], "not a linear effect"),
     (["measure", "--axis", "base", "--hidden", "time-delay", "--out", "x.csv"],
-     "--hidden time-delay: effect 'time-delay' needs delay_s"),
+     "--hidden='time-delay': effect 'time-delay' needs delay_s"),
     (["measure", "--axis", "base", "--output", "yaw-angle", "--out", "x.csv"], "output='yaw-angle' is not measured"),
     (["measure", "--axis", "wrist-twist", "--model", "two-inertia", "--out", "x.csv"], "needs a resonant axis"),
     (["measure", "--axis", "upper-arm", "--model", "four-dof", "--out", "x.csv"], "has no four-DOF"),
     (["measure", "--axis", "base", "--excitation", "multisine", "--duration-s", "2", "--out", "x.csv"],
      "at least 3 are needed"),
     (["measure", "--axis", "base", "--nperseg", "100000", "--duration-s", "1", "--out", "x.csv"],
-     "--nperseg 100000 is longer than the record (--duration-s 1 at --fs-hz 2000 is 2000 samples)"),
+     "--duration-s=1 at --fs-hz=2000 is 2000 samples: --nperseg=100000 is longer than the record (2000 samples); "
+     "give at most --nperseg=2000"),
     (["measure", "--axis", "base", "--excitation", "impact", "--duration-s", "2", "--out", "x.csv"],
-     "--duration-s 2 at --fs-hz 2000 is 4000 samples: 0 impact interval(s) of --nperseg 4096; at least 2"),
+     "--duration-s=2 at --fs-hz=2000 is 4000 samples: 0 impact interval(s) of --nperseg=4096; at least 2"),
     (["measure", "--axis", "base", "--excitation", "chirp", "--duration-s", "4", "--out", "x.csv"],
-     "is 8000 samples: 1 period(s) of --period-samples 4096; at least 3 are needed"),
+     "is 8000 samples: 1 period(s) of --period-samples=4096; at least 3 are needed"),
     (["measure", "--axis", "base", "--f-max-hz", "1500", "--out", "x.csv"],
      "--f-max-hz=1500.0 must be a finite frequency between 0 and --fs-hz/2 = 1000 Hz"),
     (["measure", "--axis", "base", "--f-max-hz", "0", "--out", "x.csv"], "--f-max-hz=0.0 must be"),
@@ -119,7 +119,7 @@ def test_measure_shows_a_progress_bar_on_a_terminal(tmp_path, monkeypatch, run_c
     (["measure", "--axis", "base", "--amplitude-pct", "-5", "--out", "x.csv"], "--amplitude-pct=-5.0 must be"),
     (["measure", "--axis", "base", "--nperseg", "3", "--out", "x.csv"], "--nperseg=3 must be an integer >= 8"),
     (["measure", "--axis", "base", "--period-samples", "7", "--out", "x.csv"], "--period-samples=7 must be"),
-    (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed -1 must be >= 0"),
+    (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed=-1 must be an integer >= 0"),
 ])
 def test_measure_bad_input_is_one_line_with_exit_2(tmp_path, monkeypatch, args, match, run_cli):
     monkeypatch.chdir(tmp_path)
@@ -141,7 +141,7 @@ def test_frf_bad_input_is_one_line_with_exit_2(tmp_path, run_cli):
     assert code == 2 and "has no stated quantity" in err
     code, _, err = run_cli("frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                        "--out", tmp_path / "o.csv")
-    assert code == 2 and f"--nperseg 4096 is longer than {good} (300 samples)" in err
+    assert code == 2 and f"{good}: --nperseg=4096 is longer than the record (300 samples)" in err
     code, _, err = run_cli("frf", good, "--input", "a", "--output", "b", "--output-quantity", "velocity",
                        "--nperseg", 64, "--out", tmp_path / "o.csv")
     assert code == 0 and read_frf(tmp_path / "o.csv").output == "motor-velocity"
@@ -164,16 +164,18 @@ def test_frf_numeric_options_are_named_as_typed(tmp_path, run_cli):
     for extra, message in (
             (["--fs-hz", -3], "--fs-hz=-3.0 must be finite and > 0 Hz"),
             (["--nperseg", 0], "--nperseg=0 must be an integer >= 8"),
-            (["--nperseg", 5000], f"--nperseg 5000 is longer than {rec} (3000 samples); give at most --nperseg 3000"),
+            (["--nperseg", 5000], f"{rec}: --nperseg=5000 is longer than the record (3000 samples); give at most "
+                                  "--nperseg=3000"),
             (["--period-samples", 2], "--period-samples=2 must be an integer >= 4"),
-            (["--period-samples", 7], f"{rec} has 3000 samples = 428.571 periods of --period-samples 7; the "
-                                      "periodic estimator needs whole periods: check --period-samples (the "
-                                      "excitation's period), or cut the recording to 2996 samples"),
-            (["--period-samples", 4000], f"--period-samples 4000 is longer than {rec} (3000 samples)"),
+            (["--period-samples", 7], f"{rec}: the record has 3000 samples = 428.571 periods of --period-samples=7; "
+                                      "the periodic estimator needs whole periods: check --period-samples (the "
+                                      "excitation's period), or cut the record to 2996 samples"),
+            (["--period-samples", 4000], f"{rec}: --period-samples=4000 is longer than the record (3000 samples)"),
             (["--period-samples", 1000, "--drop-periods", 2],
-             f"{rec} holds 3 periods of --period-samples 1000; --drop-periods 2 leaves 1, and at least 2 are needed"),
-            (["--period-samples", 1000, "--drop-periods", -1], "--drop-periods -1 must be >= 0"),
-            (["--drop-periods", 1], "--drop-periods 1 needs --period-samples")):
+             f"{rec}: the record holds 3 periods of --period-samples=1000; --drop-periods=2 leaves 1, and at least 2 "
+             "are needed"),
+            (["--period-samples", 1000, "--drop-periods", -1], "--drop-periods=-1 must be an integer >= 0"),
+            (["--drop-periods", 1], "--drop-periods=1 needs --period-samples")):
         code, out, err = run_cli(*base, *extra)
         assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1, (extra, err)
         assert not (tmp_path / "o.csv").exists()
@@ -182,12 +184,6 @@ def test_frf_numeric_options_are_named_as_typed(tmp_path, run_cli):
         code, _, err = run_cli(*base, *extra)
         assert code == 0, err
         (tmp_path / "o.csv").unlink()
-
-
-def test_simulate_test_checks_the_segment_length_before_simulating():
-    from drivefreq.measure import simulate_test
-    with pytest.raises(df.ParameterError, match=r"nperseg=4096 > the record's 2000 samples \(duration_s=1.0"):
-        simulate_test(df.get_axis("base"), duration_s=1.0, nperseg=4096)
 
 
 def test_frf_band_options_and_the_summary_in_the_excitation_band(tmp_path, run_cli):

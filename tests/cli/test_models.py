@@ -5,7 +5,6 @@ import json
 import pytest
 
 from drivefreq import AXES, __version__, parse
-from drivefreq.cli import main
 
 
 
@@ -84,12 +83,12 @@ def test_version_and_help(run_cli):
 
 
 def test_internal_errors_are_one_line_not_a_traceback(monkeypatch, run_cli):
-    import drivefreq.cli as cli
+    import drivefreq.jobs as jobs
 
-    def boom(axis):
+    def boom(axis, **options):
         raise ZeroDivisionError("oops")
 
-    monkeypatch.setattr(cli, "_drive_summary", boom)
+    monkeypatch.setattr(jobs, "model_summary", boom)
     code, _, err = run_cli("model", "--axis", "base")
     assert code == 1 and "internal error: ZeroDivisionError: oops" in err and "Traceback" not in err
 
@@ -110,3 +109,22 @@ def test_progress_callback_draws_a_bar_when_enabled(capsys):
         for i in range(5):
             cb(i + 1, 5)
     assert "work" in capsys.readouterr().err
+
+
+def test_library_parameter_names_become_the_options_as_typed():
+    from drivefreq.cli import _typed
+
+    names = {"fs_hz": "--fs-hz", "f_hi_hz": "--f-max-hz", "output": "--output", "nperseg": "--nperseg"}
+    assert _typed("f_hi_hz=600.0 must lie below fs_hz/2 (fs_hz=1000)", names) == \
+        "--f-max-hz=600.0 must lie below --fs-hz/2 (--fs-hz=1000)"
+    # a plain word is a parameter only as word= or word[...]; dotted and longer names are not touched
+    assert _typed("output='x' is not an output; nperseg[0]=3", names) == "--output='x' is not an output; --nperseg[0]=3"
+    assert _typed("excitation.f_hi_hz=3 and fs_hz_total=2", names) == "excitation.f_hi_hz=3 and fs_hz_total=2"
+
+
+def test_a_data_error_about_the_file_keeps_the_files_names(tmp_path, run_cli):
+    rec = tmp_path / "rec.csv"
+    rec.write_text("# fs_hz: -5\na,b\n1,2\n3,4\n")
+    code, out, err = run_cli("frf", rec, "--input", "a", "--output", "b", "--fs-hz", 10, "--out", tmp_path / "o.csv")
+    # the header's fs_hz is the file's, not the --fs-hz option: the message names it as the file does
+    assert code == 2 and f"{rec} line 1: fs_hz='-5' must be > 0 Hz" in err and "--fs-hz" not in err

@@ -8,7 +8,6 @@ import sys
 import numpy as np
 import pytest
 
-from drivefreq.cli import main
 from drivefreq.nonlinear import describing_function_map, get_nonlinear_axis
 
 
@@ -45,13 +44,14 @@ def test_sidf_table_output(run_cli):
 
 
 @pytest.mark.parametrize("args,match", [
-    (["--amplitudes", "3,abc"], r"--amplitudes '3,abc': 'abc' is not a number"),
-    (["--amplitudes", "3,-1"], r"--amplitudes '3,-1': '-1' must be a finite percentage > 0"),
+    (["--amplitudes", "3,abc"], r"'--amplitudes': '3,abc': 'abc' is not a number"),
+    (["--amplitudes", "3,-1"], r"--amplitudes=-1.0 must be > 0 \(percent of the current limit\)"),
+    (["--amplitudes", "3,nan"], r"--amplitudes\[1\]=nan must be finite"),
     (["--amplitudes", ""], r"'' is not a number"),
     (["--f-min-hz", "50", "--f-max-hz", "10"], r"--f-min-hz=50 must be less than --f-max-hz=10"),
     (["--f-min-hz", "0"], r"--f-min-hz=0.0 must be a finite frequency > 0 Hz"),
     (["--f-max-hz", "nan"], r"--f-max-hz=nan must be a finite frequency > 0 Hz"),
-    (["--n-freq", "1"], r"--n-freq=1 must be >= 2"),
+    (["--n-freq", "1"], r"--n-freq=1 must be an integer >= 2"),
     (["--method", "exact"], r"Invalid value for '--method'"),
 ])
 def test_sidf_bad_options_are_one_line_errors_with_exit_2(args, match, run_cli):

@@ -9,8 +9,7 @@ import pytest
 
 import drivefreq as df
 from drivefreq import DataError, ParameterError
-from drivefreq.measure import (CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording,
-                               simulate_test, write_recording)
+from drivefreq.measure import CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording, write_recording
 from drivefreq.measure import _lti, _matcheck
 from drivefreq.measure.pipeline import resolve_quantity
 from drivefreq.models.effects import Effect
@@ -42,14 +41,6 @@ def test_quality_report_lookup_of_an_unknown_channel():
 def test_integral_of_a_plant_output_is_refused():
     with pytest.raises(ParameterError, match="integral of a plant output"):
         _lti.with_derivative(_lti.SS(np.zeros((1, 1)), np.ones(1), np.ones((1, 1)), np.zeros(1)), -1, what="x")
-
-
-def test_simulate_test_rejects_unknown_models_and_short_impact_records():
-    axis = df.get_axis("base")
-    with pytest.raises(ParameterError, match="model='sway-yaw' must be"):
-        simulate_test(axis, model="sway-yaw")
-    with pytest.raises(ParameterError, match="holds 1 impact intervals"):
-        simulate_test(axis, excitation="impact", duration_s=3.0, nperseg=4096)
 
 
 def test_input_quantity_is_checked():

@@ -37,7 +37,7 @@ def test_injected_spikes_are_found_exactly():
 
 def test_an_abrupt_onset_is_reported_at_its_first_sample():
     """The documented limitation: a delayed command starting from rest looks like a wrong sample."""
-    from drivefreq.measure import simulate_test
+    from drivefreq.jobs import simulate_test
     from drivefreq.models import parse_effect
 
     axis = __import__("drivefreq").get_axis("base")

@@ -15,7 +15,7 @@ from tests._htmlcheck import parse
 from drivefreq import get_axis
 
 pytest.importorskip("drivefreq.report")
-analysis = pytest.importorskip("drivefreq.analysis")
+from drivefreq import jobs  # noqa: E402
 from drivefreq.models import StructuralMode, WithEffects  # noqa: E402
 from drivefreq.report import build_report, render_html, write_compare_report  # noqa: E402
 from drivefreq.report.section_analysis import errors_section, fitted_parameter_rows, verdict  # noqa: E402
@@ -36,7 +36,7 @@ def hidden():
     """Data with a structural mode at 14 Hz that the two-inertia model lacks, and their comparison."""
     truth = WithEffects(model=get_axis("base").model, effects=(StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1),))
     frf = _noisy(truth, seed=11)
-    return frf, analysis.compare([frf], "two-inertia")
+    return frf, jobs.compare([frf], "two-inertia")
 
 
 def test_errors_section_lists_every_failing_band_with_its_signature(hidden):
@@ -62,7 +62,7 @@ def test_verdict_says_the_model_fails_and_names_the_structural_mode(hidden):
 
 def test_within_noise_data_give_a_good_verdict_and_no_band():
     frf = _noisy(get_axis("base").model, seed=5)
-    comparison = analysis.compare([frf], "two-inertia")
+    comparison = jobs.compare([frf], "two-inertia")
     v = verdict(comparison.ladder)
     assert comparison.fit.statistics.within_noise
     assert v["kind"] == "ok" and " explains the measurement" in v["text"]

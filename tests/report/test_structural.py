@@ -1,4 +1,4 @@
-"""Report section 6 (structural modes) and the sections left out for axes without data."""
+"""Report section 6 (structural modes)."""
 
 from __future__ import annotations
 
@@ -52,15 +52,3 @@ def test_base_report_has_the_structural_section_and_the_four_dof_modes_in_the_su
 def test_structural_section_needs_both_models():
     with pytest.raises(ParameterError, match="sway_yaw and four_dof go together"):
         build_report(get_axis("base"), sway_yaw=FOREARM_SWAY_YAW)
-
-
-def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeypatch):
-    import drivefreq.report.job as job
-
-    # no simulated test needed to see the omitted section
-    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
-    rep = job.bode_report(get_axis("wrist-twist")).report
-    assert "structural" not in [s.id for s in rep.sections]
-    omitted = dict(rep.section("summary").context["omitted"])
-    assert "no sway/yaw or four-DOF model" in omitted["Structural modes"]
-    assert "Not in this report" in render_html(rep)

@@ -14,8 +14,14 @@ from typing import Any
 import numpy as np
 
 from ..frf import FRF
+from ..measure import Rig, random_noise, welch_frf
+from ..models import Axis
+from ..nonlinear import describing_function_map
+from .axes import nonlinear_preset
+from .measure import default_sensors
 
-__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "default_measurement", "default_describing", "measure_level"]
+__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "default_measurement", "default_describing", "measure_level",
+           "level_seeds"]
 
 #: The embedded default measurement (all values chosen, see the notes):
 #: band-limited white current, 0–50 Hz (the paper's model validity range), at
@@ -47,29 +53,21 @@ DEFAULT_DESCRIBING: dict[str, Any] = {
 }
 
 
-def _nonlinear_axis(axis: Any) -> Any:
-    from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
-
-    return get_nonlinear_axis(axis.name) if axis.name in NONLINEAR_AXIS_NAMES else None
-
-
-def _truth(axis: Any) -> tuple[Any, str]:
-    nl = _nonlinear_axis(axis)
+def _truth(axis: Axis) -> tuple[Any, str]:
+    """The truth plant of the default measurement and its description: the nonlinear drive, else the model."""
+    nl = nonlinear_preset(axis)
     if nl is not None:
         return nl.drive, "nonlinear drive (" + nl.description + ")"
     return axis.model, f"linear {axis.model.structure} model"
 
 
-def measure_level(axis: Any, level_pct: float, seeds: tuple[Any, Any], *,
+def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
                   progress: Callable[[int, int], None] | None = None) -> list[FRF]:
     """One level of the default measurement: the FRFs of :data:`DEFAULT_TEST` at *level_pct* % RMS.
 
     *seeds* are the ``SeedSequence`` s of the excitation and of the sensor
-    noise (see :func:`default_measurement`).
+    noise (:func:`level_seeds`).
     """
-    from ..measure import Rig, random_noise, welch_frf
-    from ..measure.pipeline import default_sensors
-
     t = DEFAULT_TEST
     fs = float(t["fs_hz"])
     n = int(round(t["duration_s"] * fs))
@@ -94,14 +92,14 @@ def measure_level(axis: Any, level_pct: float, seeds: tuple[Any, Any], *,
     return frfs
 
 
-def _level_seeds(seed: int) -> list[tuple[Any, Any]]:
+def level_seeds(seed: int) -> list[tuple[Any, Any]]:
     """(excitation, noise) ``SeedSequence`` pairs of the default levels, spawned from *seed*."""
     levels = DEFAULT_TEST["levels_pct"]
     seeds = np.random.SeedSequence(int(seed)).spawn(2 * len(levels))
     return [(seeds[2 * k], seeds[2 * k + 1]) for k in range(len(levels))]
 
 
-def _measurement_note(axis: Any, seed: int) -> str:
+def _measurement_note(axis: Axis, seed: int) -> str:
     t = DEFAULT_TEST
     return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
             f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
@@ -115,7 +113,7 @@ def _sorted(frfs: list[FRF]) -> list[FRF]:
     return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
 
 
-def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
+def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
                         ) -> tuple[list[FRF], str]:
     """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
 
@@ -128,18 +126,16 @@ def default_measurement(axis: Any, *, seed: int = 0, progress: Callable[[int, in
     levels = DEFAULT_TEST["levels_pct"]
     n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
     frfs: list[FRF] = []
-    for k, (level, pair) in enumerate(zip(levels, _level_seeds(seed))):
+    for k, (level, pair) in enumerate(zip(levels, level_seeds(seed))):
         sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)),
                                                                           len(levels) * n))
         frfs += measure_level(axis, level, pair, progress=sub)
     return _sorted(frfs), _measurement_note(axis, seed)
 
 
-def default_describing(axis: Any, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:
+def default_describing(axis: Axis, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:
     """``(map, nonlinear drive, description)`` of section 5 for *axis* (:data:`DEFAULT_DESCRIBING`), or Nones."""
-    from ..nonlinear import describing_function_map
-
-    nl = _nonlinear_axis(axis)
+    nl = nonlinear_preset(axis)
     if nl is None:
         return None, None, ""
     d = DEFAULT_DESCRIBING
@@ -147,14 +143,4 @@ def default_describing(axis: Any, *, progress: Callable[[int, int], None] | None
     dfmap = describing_function_map(nl.servo, np.asarray(d["f_hz"]), list(d["amplitudes_pct"]), method=d["method"],
                                     progress=frac)
     return dfmap, nl.drive, f"{nl.description} ({nl.source})"
-
-
-def _structural(axis: Any) -> tuple[Any, Any]:
-    from ..models import FOREARM_SWAY_YAW
-    from ..models.four_dof import FOUR_DOF_AXES, four_dof_for_axis
-
-    if axis.name not in FOUR_DOF_AXES:
-        return None, None
-    return FOREARM_SWAY_YAW, four_dof_for_axis(axis.name)
-
 

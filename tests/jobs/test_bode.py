@@ -8,8 +8,9 @@ from drivefreq import get_axis
 from drivefreq.errors import ParameterError
 
 pytest.importorskip("drivefreq.report")
+from drivefreq.jobs._worker import _Worker  # noqa: E402
+from drivefreq.jobs.bode import StageTimer, bode_report, side_sections  # noqa: E402
 from drivefreq.report import build_report, render_html  # noqa: E402
-from drivefreq.report.job import StageTimer, _Worker, bode_report, side_sections  # noqa: E402
 
 
 def test_the_worker_runs_jobs_in_order_and_closes():
@@ -37,14 +38,14 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
 
 
 def test_bode_report_times_every_stage_without_a_second_process_by_default(monkeypatch):
-    import drivefreq.report._worker as w
+    import drivefreq.jobs._worker as w
 
     def forbidden(self, enabled):
         assert not enabled, "bode_report started a second process without parallel=True"
         self._pool = None
 
     monkeypatch.setattr(w._Worker, "__init__", forbidden)
-    import drivefreq.report.job as job_module
+    import drivefreq.jobs.bode as job_module
 
     # no simulated test: this is about the stages, not the data
     monkeypatch.setattr(job_module, "default_measurement",
@@ -73,8 +74,8 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
     script = tmp_path / "unguarded.py"
     script.write_text(
         "import drivefreq as df\n"
-        "from drivefreq.report._worker import _Worker\n"
-        "from drivefreq.report.job import _side_result, side_sections\n"
+        "from drivefreq.jobs._worker import _Worker\n"
+        "from drivefreq.jobs.bode import _side_result, side_sections\n"
         "axis = df.get_axis('wrist-twist')\n"
         "worker = _Worker(True)\n"
         "sections, omitted, times = _side_result(worker.submit(side_sections, axis), axis)\n"
@@ -86,13 +87,12 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
 
 
 def test_long_stages_report_progress_through_the_factory(monkeypatch):
-    pytest.importorskip("drivefreq.measure")
-    analysis = pytest.importorskip("drivefreq.analysis")
     from contextlib import contextmanager
 
+    import drivefreq.jobs.bode as job_module
     from drivefreq.errors import FitError
 
-    monkeypatch.setattr(analysis, "compare", lambda *a, **k: (_ for _ in ()).throw(FitError("skipped here")))
+    monkeypatch.setattr(job_module, "compare_model", lambda *a, **k: (_ for _ in ()).throw(FitError("skipped here")))
     seen: dict[str, list[tuple[int, int]]] = {}
 
     @contextmanager
@@ -107,3 +107,15 @@ def test_long_stages_report_progress_through_the_factory(monkeypatch):
         assert calls, f"no progress reported for {label!r}"
         done, total = calls[-1]
         assert 0 < done <= total and all(d <= t for d, t in calls)
+
+
+def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeypatch):
+    import drivefreq.jobs.bode as job
+
+    # no simulated test needed to see the omitted section
+    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
+    rep = job.bode_report(get_axis("wrist-twist")).report
+    assert "structural" not in [s.id for s in rep.sections]
+    omitted = dict(rep.section("summary").context["omitted"])
+    assert "no sway/yaw or four-DOF model" in omitted["Structural modes"]
+    assert "Not in this report" in render_html(rep)

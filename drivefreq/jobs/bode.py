@@ -1,6 +1,8 @@
-"""The main job behind ``drivefreq bode``: compute everything, build the report.
+"""The main job behind ``drivefreq bode``: compute everything, build the report, write it.
 
-:func:`bode_report` runs the stages in order, timing each with a
+:func:`bode_to_file` is the command: the model under test
+(:func:`bode_model`), the measured FRF files, :func:`bode_report`, the HTML
+written atomically. :func:`bode_report` runs the stages in order, timing each with a
 :class:`StageTimer` (``drivefreq bode --verbose`` prints the times):
 
 1. *model* — the model under test (the axis's, or the one given);
@@ -11,11 +13,14 @@
    estimates of motor velocity and load angle with coherence and
    uncertainty (:data:`DEFAULT_TEST`);
 3. *comparison* — fit, failing bands, ranked suggestions (and, with
-   ``refine=True``, the greedy model ladder; :func:`drivefreq.analysis.compare`);
+   ``refine=True``, the greedy model ladder; :func:`.compare_model`);
 4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
    simulation, with distortion (:data:`DEFAULT_DESCRIBING`);
 5. *structural models* — the sway/yaw and four-DOF models of the axis;
 6. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
+
+The report package (matplotlib, jinja2) is imported when a report is built,
+not when this module is.
 
 A stage whose library is missing from this installation, or that does not
 apply to the axis (no nonlinear or structural preset), is left out and the
@@ -29,20 +34,25 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from ..errors import FitError, ParameterError
+from .. import _validate as v
+from .._files import check_output_path
+from ..errors import FitError
 from ..frf import FRF
+from ..models import Axis, WithEffects
+from ..models.effects import Effect
+from ..models.four_dof import FOUR_DOF_AXES
 from ._worker import _Worker
-from .build import build_report
-from .content import Report
-from .defaults import (DEFAULT_DESCRIBING, DEFAULT_TEST, _structural, default_describing,
-                       default_measurement)
+from .axes import Structure, axis_model, linear_effects, structural_models
+from .comparison import compare_model, read_frf_files
+from .defaults import default_describing, default_measurement
 
-__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "default_measurement", "default_describing",
-           "DEFAULT_TEST", "DEFAULT_DESCRIBING"]
+if TYPE_CHECKING:
+    from ..report import Report
+
+__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "side_sections", "bode_model", "bode_to_file",
+           "default_report_name"]
 
 #: A progress factory: ``progress(label)`` gives a context manager yielding a
 #: ``(done, total)`` callback (the CLI's progress bar), or None.
@@ -99,20 +109,24 @@ class BodeJob:
     Attributes
     ----------
     report : Report
+        The report (:class:`drivefreq.report.Report`).
     failures : tuple of str
         Computations that failed (the report is complete apart from the
         sections they feed, and says so); empty when everything worked.
+    path : Path or None
+        Where :func:`bode_to_file` wrote it.
     """
 
     report: Report
     failures: tuple[str, ...] = ()
+    path: Path | None = None
 
 
 def _bar(progress: ProgressFactory | None, label: str) -> Any:
     return progress(label) if progress is not None else nullcontext(None)
 
 
-def side_sections(axis: Any, progress: ProgressFactory | None = None
+def side_sections(axis: Axis, progress: ProgressFactory | None = None
                   ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
 
@@ -129,26 +143,24 @@ def side_sections(axis: Any, progress: ProgressFactory | None = None
     if dfmap is None:
         omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
     else:
-        from .section_describing import describing_section
+        from ..report.section_describing import describing_section
 
         sections.append(describing_section(dfmap, drive, description=desc))
     times.append(("describing functions", time.perf_counter() - t0))
     t0 = time.perf_counter()
-    sway_yaw, four_dof = _structural(axis)
+    sway_yaw, four_dof = structural_models(axis)
     if four_dof is None:
-        from ..models.four_dof import FOUR_DOF_AXES
-
         omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
                                             f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
     else:
-        from .section_structural import structural_section
+        from ..report.section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))
     times.append(("structural modes", time.perf_counter() - t0))
     return sections, omitted, times
 
 
-def _side_result(side: Any, axis: Any, progress: ProgressFactory | None = None
+def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
                  ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """The second process's sections, or the same built here when it could not deliver them."""
     if side is None:
@@ -161,23 +173,7 @@ def _side_result(side: Any, axis: Any, progress: ProgressFactory | None = None
         return side_sections(axis, progress)
 
 
-def _compare_args(model: Any) -> tuple[str, list[str], dict[str, float]]:
-    """The analysis structure name, the effects to add and the known scale of the model under test.
-
-    From a current input only ratios of the parameters are identifiable; the
-    axis knows its torque constant (and gear ratio), so the fit holds them at
-    the axis's values and the fitted inertias, dampings and stiffness are
-    absolute and comparable with the model's.
-    """
-    from ..models.effects import format_effect
-
-    base = getattr(model, "model", model)
-    effects = [format_effect(e) for e in getattr(model, "effects", ())]
-    known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
-    return base.structure, effects, known
-
-
-def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
+def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
                 refine: bool = False, parallel: bool = False) -> BodeJob:
@@ -192,9 +188,9 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
     axis : Axis
         The axis.
     model : LinearModel or WithEffects, optional
-        The model under test; default ``axis.model``. Its structure is fitted
-        to the measurement and its effects are added as the ladder's first
-        steps.
+        The model under test (:func:`bode_model`); default ``axis.model``.
+        Its structure is fitted to the measurement and its effects are added
+        as the ladder's first steps (:func:`.compare_model`).
     data : sequence of FRF
         The user's measured FRFs (``--data``). Empty: the default measurement.
     data_files : sequence of paths
@@ -210,9 +206,9 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         callback, for the long stages.
     refine : bool
         Let the model ladder add the top suggestion until the model is within
-        noise (:func:`drivefreq.analysis.compare` with ``refine=True``;
-        slower). Default: fit, diagnose and show the ranked suggestions, the
-        top one as the next rung of the ladder.
+        noise (:func:`.compare` with ``refine=True``; slower). Default: fit,
+        diagnose and show the ranked suggestions, the top one as the next
+        rung of the ladder.
     parallel : bool
         Build sections 5 and 6 in a second process (:func:`side_sections`)
         while this one simulates and compares; the report is the same either
@@ -229,9 +225,7 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         If *seed* is not an integer >= 0.
     """
     timer = timer or StageTimer()
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ParameterError(f"seed={seed!r} must be an integer >= 0")
-    seed = int(seed)
+    seed = v.positive_int("seed", seed, minimum=0)
     # a second process pays off only when this one has a test to simulate or a comparison to run
     worker = _Worker(parallel)
     try:
@@ -240,14 +234,16 @@ def bode_report(axis: Any, *, model: Any = None, data: Sequence[FRF] = (),
         worker.close()
 
 
-def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
+def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
           timer: StageTimer, progress: ProgressFactory | None, refine: bool, worker: _Worker) -> BodeJob:
+    from .. import report
+
     omitted: list[tuple[str, str]] = []
     notes: list[str] = []
     failures: list[str] = []
     with timer.stage("model"):
         model = axis.model if model is None else model
-        sway_yaw, four_dof = _structural(axis)  # cheap; the summary lists their modes
+        sway_yaw, four_dof = structural_models(axis)  # cheap; the summary lists their modes
     measurements = list(data)
     in_parallel = worker.parallel
     simulate = not measurements
@@ -260,12 +256,9 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
         notes.append(note)
     ladder = None
     if measurements:
-        from ..analysis import compare
-
-        structure, add, known = _compare_args(model)
         with timer.stage("comparison"):
             try:
-                ladder = compare(measurements, structure, add=add, refine=refine, fixed=known).ladder
+                ladder = compare_model(measurements, model, refine=refine).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
@@ -275,7 +268,69 @@ def _bode(axis: Any, model: Any, data: Sequence[FRF], data_files: Sequence[str |
         for name, seconds in side_times:
             timer.record(f"{name} (parallel)", seconds)
     with timer.stage("sections"):
-        report = build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
-                              four_dof=four_dof, omitted=omitted + side_omitted, prebuilt=prebuilt,
-                              input_files=data_files, command=command, seed=None if data else seed, notes=notes)
-    return BodeJob(report=report, failures=tuple(failures))
+        rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
+                                  four_dof=four_dof, omitted=omitted + side_omitted, prebuilt=prebuilt,
+                                  input_files=data_files, command=command, seed=None if data else seed, notes=notes)
+    return BodeJob(report=rep, failures=tuple(failures))
+
+
+def bode_model(axis: Axis, model: Structure | None = None, effects: Sequence[Effect | str] = ()) -> Any:
+    """The model under test: *axis*'s model of structure *model* (:func:`.axis_model`) with linear *effects*.
+
+    *effects* are objects or ``NAME:key=value,...`` specifications
+    (:func:`drivefreq.models.parse_effect`), in the current path
+    (:class:`~drivefreq.models.WithEffects`).
+    """
+    base = axis_model(axis, model)
+    return WithEffects(model=base, effects=linear_effects("effects", effects)) if effects else base
+
+
+def default_report_name(axis: Axis) -> Path:
+    """``drivefreq-<axis>.html`` in the current directory, the axis name made safe for a file name."""
+    safe = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in axis.name)
+    return Path(f"drivefreq-{safe}.html")
+
+
+def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[str | Path] = (),
+                 model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
+                 refine: bool = False, command: str = "", axes_file: str | Path | None = None,
+                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
+                 parallel: bool = False) -> BodeJob:
+    """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
+
+    Parameters
+    ----------
+    out : path, optional
+        The HTML file (replaced atomically); default :func:`default_report_name`.
+        Checked before any computation; never one of the input files.
+    data : sequence of paths
+        Measured FRF files (FRF CSV); none: the default measurement.
+    model, effects
+        The model under test (:func:`bode_model`).
+    axes_file : path, optional
+        The user's axes file the axis came from (an input: never overwritten).
+    seed, refine, command, timer, progress, parallel
+        As for :func:`bode_report`; the timer also gets the stages
+        ``import report modules``, ``read inputs``, ``html`` and ``write``.
+
+    Returns
+    -------
+    BodeJob
+        With :attr:`~BodeJob.path`, the file written.
+    """
+    timer = timer or StageTimer()
+    with timer.stage("import report modules"):
+        from .. import report
+    with timer.stage("read inputs"):
+        under_test = bode_model(axis, model, effects)
+        path = default_report_name(axis) if out is None else Path(out)
+        inputs = [*data, *([axes_file] if axes_file is not None else [])]
+        check_output_path(path, inputs=inputs)
+        frfs = read_frf_files(data)
+    job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
+                      command=command, timer=timer, progress=progress, parallel=parallel)
+    with timer.stage("html"):
+        text = report.render_html(job.report)
+    with timer.stage("write"):
+        written = report.write_html(path, text, inputs=inputs)
+    return BodeJob(report=job.report, failures=job.failures, path=written)

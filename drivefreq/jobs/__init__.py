@@ -1,0 +1,65 @@
+"""The jobs: one module per thing a user runs, each stringing library steps together.
+
+Each job is a plain function with keyword-only options that returns a
+frozen result object; the command line (:mod:`drivefreq.cli`) parses its
+options, calls one and prints what the result says.
+
+- :mod:`.axes` — the axes (presets and a user's file) and the one place that
+  maps an axis and a structure name to a model (``drivefreq axes``);
+- :mod:`.model` — :func:`model_summary` (``drivefreq model``);
+- :mod:`.measure` — :func:`simulate_test`, :func:`measure_to_file`
+  (``drivefreq measure``);
+- :mod:`.frf` — :func:`frf_to_file` (``drivefreq frf``);
+- :mod:`.comparison` — :func:`compare`, :func:`compare_files`
+  (``drivefreq compare``);
+- :mod:`.bode` — :func:`bode_report`, :func:`bode_to_file`, the main job
+  (``drivefreq bode``), with its embedded defaults in :mod:`.defaults`;
+- :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``).
+
+Importing this package does not import the report package (matplotlib,
+jinja2): the jobs that write a report import it when they run.
+"""
+
+from .axes import STRUCTURES, axis_lines, axis_model, axis_table, linear_effects, resolve_axis
+from .bode import BodeJob, StageTime, StageTimer, bode_model, bode_report, bode_to_file
+from .comparison import Comparison, compare, compare_files, compare_model, read_frf_files
+from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, default_describing, default_measurement
+from .frf import FrfJob, frf_summary, frf_to_file
+from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
+from .model import ModelSummary, model_summary
+from .sidf import SidfJob, sidf_map
+
+__all__ = [
+    "STRUCTURES",
+    "axis_table",
+    "axis_lines",
+    "resolve_axis",
+    "axis_model",
+    "linear_effects",
+    "model_summary",
+    "ModelSummary",
+    "simulate_test",
+    "default_sensors",
+    "measure_to_file",
+    "MeasureJob",
+    "frf_to_file",
+    "frf_summary",
+    "FrfJob",
+    "compare",
+    "compare_model",
+    "compare_files",
+    "read_frf_files",
+    "Comparison",
+    "bode_report",
+    "bode_model",
+    "bode_to_file",
+    "BodeJob",
+    "StageTimer",
+    "StageTime",
+    "default_measurement",
+    "default_describing",
+    "DEFAULT_TEST",
+    "DEFAULT_DESCRIBING",
+    "sidf_map",
+    "SidfJob",
+]

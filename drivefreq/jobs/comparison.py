@@ -1,0 +1,178 @@
+"""The job behind ``drivefreq compare``: measured FRFs → fit, where the model fails, what is missing.
+
+:func:`compare` climbs the model ladder (:func:`drivefreq.analysis.ladder`:
+the bare structure, the effects the user adds, then — with
+``refine=True`` — the top suggestion until the model is within noise) and
+returns a :class:`Comparison`: the ladder, and the job's outputs — the JSON
+document of ``drivefreq compare --json`` (:meth:`~Comparison.as_dict`,
+schema in the README) and the text the command prints
+(:meth:`~Comparison.lines`). :func:`compare_files` does the same from FRF
+files and, on request, writes the HTML report; :func:`compare_model` is the
+comparison of the main job, with a model object under test.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._files import check_output_path
+from ..analysis import Diagnosis, FitResult, Ladder, ladder
+from ..frf import FRF
+from ..measure import read_frf
+from ..models.effects import format_effect
+from ._json import strict_json
+
+__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files"]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Comparison:
+    """The outcome of :func:`compare`.
+
+    Attributes
+    ----------
+    ladder : Ladder
+        Every step (bare structure, user-added effects, greedy additions).
+    """
+
+    ladder: Ladder
+
+    @property
+    def fit(self) -> FitResult:
+        """The last step's fit: the model that is reported."""
+        return self.ladder.final
+
+    @property
+    def diagnosis(self) -> Diagnosis:
+        """Diagnosis of the last step (bands, suggestions)."""
+        return self.ladder.diagnosis
+
+    def json(self) -> str:
+        """:meth:`as_dict` as the strict JSON text ``--json`` prints."""
+        return strict_json(self.as_dict())
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON document of ``drivefreq compare --json``."""
+        fit, diag = self.fit, self.diagnosis
+        st = fit.statistics
+        params = {name: {"value": p.value, "std": p.std, "unit": p.unit, "fixed": p.fixed, "note": p.note}
+                  for name, p in fit.parameters.items()}
+        return {
+            "model": fit.structure,
+            "parameters": params,
+            "error": {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
+                      "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
+                      "n_params": st.n_params, "n_excluded": st.n_excluded,
+                      "chi2_threshold": st.chi2_threshold},
+            "failing_bands": [b.as_dict() for b in diag.bands],
+            "suggestions": [s.as_dict() for s in diag.suggestions],
+            "ladder": [s.as_dict() for s in self.ladder.steps],
+            "scale": fit.scale_note,
+            "notes": list(fit.notes) + list(diag.notes),
+            "message": diag.message,
+            "ladder_stopped": self.ladder.stopped,
+            "frfs": [{"input": f.input, "output": f.output, "n_lines": len(f), "amplitude_pct": f.amplitude_pct,
+                      "source": f.metadata.get("source", "")} for f in fit.frfs],
+        }
+
+    def lines(self) -> list[str]:
+        """The text ``drivefreq compare`` prints: error, parameters, failing bands, suggestions, ladder."""
+        doc = self.as_dict()
+        err = doc["error"]
+        out = [f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
+               f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
+               f"{'within noise' if err['within_noise'] else 'not within noise'}"]
+        if doc["scale"]:
+            out.append(f"  {doc['scale']}")
+        out += [f"  note: {note}" for note in doc["notes"]]
+        out.append("  parameters:")
+        for name, p in doc["parameters"].items():
+            std = "" if p["std"] is None else f" ± {p['std']:.3g}"
+            tag = f"  ({p['note']})" if p["note"] else ""
+            out.append(f"    {name:<26} {p['value']:<12.6g}{std:<14} {p['unit']}{tag}")
+        if doc["failing_bands"]:
+            out.append("  failing bands:")
+            out += [f"    {b['f_lo_hz']:.4g}–{b['f_hi_hz']:.4g} Hz: {b['signature']}" for b in doc["failing_bands"]]
+        if doc["suggestions"]:
+            out.append("  suggestions (best first):")
+            for s in doc["suggestions"]:
+                e = s["error_after"]
+                out.append(f"    {s['effect']:<17} {s['description']}: χ² per line → {e['chi2_per_line']:.3g}, "
+                           f"RMS → {e['rms_db']:.3g} dB")
+                out.append(f"      {s['explanation']}")
+        out.append(f"  {doc['message']}")
+        if len(doc["ladder"]) > 1:
+            out.append("  ladder:")
+            out += [f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} RMS {step['rms_db']:.3g} dB"
+                    for step in doc["ladder"]]
+        return out
+
+
+def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
+            fixed: Mapping[str, float] | None = None, refine: bool = False) -> Comparison:
+    """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose.
+
+    The job's choices are those of the command; the ladder's tuning (the
+    criterion, the noise tolerance, the greedy steps) stays at its defaults
+    — call :func:`drivefreq.analysis.ladder` to change it, and wrap the
+    result as ``Comparison(ladder=...)`` for the job's outputs.
+
+    Parameters
+    ----------
+    frfs, model, fixed
+        As for :func:`~drivefreq.analysis.fit`.
+    add : sequence
+        Effects to add, in order (``"structural-mode"``,
+        ``"time-delay:delay_s=0.002"``, effect objects).
+    refine : bool
+        Continue greedily with the top suggestion until within noise (the
+        ``--ladder`` option); without it the ladder holds the bare structure
+        and the ``add`` steps, and the last step's ranked suggestions.
+    """
+    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=fixed))
+
+
+def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> Comparison:
+    """:func:`compare` of a model object under test (the axis's, or a model with effects) with *frfs*.
+
+    Its structure is fitted and its effects are the ladder's first steps.
+    From a current input only ratios of the parameters are identifiable; the
+    model knows its torque constant (and gear ratio), so the fit holds them
+    at the model's values and the fitted inertias, dampings and stiffness
+    are absolute and comparable with the model's.
+    """
+    base = getattr(model, "model", model)
+    effects = [format_effect(e) for e in getattr(model, "effects", ())]
+    known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
+    return compare(frfs, base.structure, add=effects, refine=refine, fixed=known)
+
+
+def read_frf_files(paths: Sequence[str | Path]) -> list[FRF]:
+    """Read FRF CSV files (a DataError names the file and line); ``source`` defaults to the file name."""
+    frfs = []
+    for path in paths:
+        frf = read_frf(path)
+        if "source" not in frf.metadata:
+            frf = frf.replace(metadata={**frf.metadata, "source": str(path)})
+        frfs.append(frf)
+    return frfs
+
+
+def compare_files(paths: Sequence[str | Path], *, model: str = "two-inertia", add: Sequence[Any] = (),
+                  fixed: Mapping[str, float] | None = None, refine: bool = False,
+                  out: str | Path | None = None) -> Comparison:
+    """:func:`compare` of the FRF files *paths*; with *out*, the HTML report written there too.
+
+    *out* is checked before the fit and is never one of the input files.
+    """
+    if out is not None:
+        check_output_path(out, inputs=paths)
+    result = compare(read_frf_files(paths), model, add=list(add), refine=refine, fixed=fixed)
+    if out is not None:
+        from ..report import write_compare_report
+
+        write_compare_report(result, out, input_files=list(paths))
+    return result
