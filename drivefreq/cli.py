@@ -116,8 +116,8 @@ class _Group(click.Group):
     command_class = _Command
 
 
-class _Numbers(click.ParamType):
-    """``3,10,30,100``: numbers separated by commas (their rules are the library's)."""
+class _Percentages(click.ParamType):
+    """``3,10,30,100``: percentages separated by commas (their rules are the library's)."""
 
     name = "a,b,..."
 
@@ -343,7 +343,7 @@ def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
 
 @cli.command("sidf")
 @click.option("--axis", required=True, help="Axis with a nonlinear preset (base).")
-@click.option("--amplitudes", "amplitudes_pct", type=_Numbers(), default="3,10,30,100", show_default=True,
+@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(), default="3,10,30,100", show_default=True,
               help="Input amplitudes in percent of the current limit, comma separated.")
 @click.option("--method", type=click.Choice(["balance", "simulate"]), default="balance", show_default=True,
               help="Harmonic balance (fast) or sine-dwell simulation (also reports distortion).")

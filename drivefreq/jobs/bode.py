@@ -2,8 +2,9 @@
 
 :func:`bode_to_file` is the command: the model under test
 (:func:`bode_model`), the measured FRF files, :func:`bode_report`, the HTML
-written atomically. :func:`bode_report` runs the stages in order, timing each with a
-:class:`StageTimer` (``drivefreq bode --verbose`` prints the times):
+written atomically. :func:`bode_report` runs the stages in order, timing
+each with a :class:`StageTimer` (``drivefreq bode --verbose`` prints the
+times):
 
 1. *model* — the model under test (the axis's, or the one given);
 2. *simulated test* — without ``--data``: the embedded default measurement,
@@ -11,11 +12,11 @@ written atomically. :func:`bode_report` runs the stages in order, timing each wi
    spring, Coulomb friction, current limiter; :mod:`drivefreq.nonlinear`)
    on the simulated test rig (:mod:`drivefreq.measure`) at two levels, H1
    estimates of motor velocity and load angle with coherence and
-   uncertainty (:data:`DEFAULT_TEST`);
+   uncertainty (:data:`.defaults.DEFAULT_TEST`);
 3. *comparison* — fit, failing bands, ranked suggestions (and, with
    ``refine=True``, the greedy model ladder; :func:`.compare_model`);
 4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
-   simulation, with distortion (:data:`DEFAULT_DESCRIBING`);
+   simulation, with distortion (:data:`.defaults.DEFAULT_DESCRIBING`);
 5. *structural models* — the sway/yaw and four-DOF models of the axis;
 6. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
 
