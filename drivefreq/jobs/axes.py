@@ -3,8 +3,9 @@
 Every job that takes ``--axis NAME [--model STRUCTURE]`` asks here:
 :func:`resolve_axis` (presets and a user's axes file), :func:`axis_model`
 (the axis's own model, its rigid first-order approximation, its four-DOF
-model or that model's forearm sub-system), :func:`nonlinear_preset` and
-:func:`structural_models` (what the main job's default measurement and
+model or that model's forearm sub-system), :func:`nonlinear_model` (the
+nonlinear drive or servo of ``drivefreq sidf``), :func:`nonlinear_preset`
+and :func:`structural_models` (what the main job's default measurement and
 sections 5–6 use), and :func:`linear_effects` (the ``--effect`` /
 ``--hidden`` specifications).
 """
@@ -23,7 +24,7 @@ from ..models.four_dof import FOUR_DOF_AXES
 from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
 
 __all__ = ["Structure", "STRUCTURES", "axis_table", "axis_lines", "resolve_axis", "axis_model",
-           "nonlinear_preset", "structural_models", "linear_effects"]
+           "nonlinear_preset", "nonlinear_model", "structural_models", "linear_effects"]
 
 #: The model structures a job can be asked for.
 Structure = Literal["two-inertia", "first-order", "four-dof", "sway-yaw"]
@@ -86,6 +87,18 @@ def axis_model(axis: Axis, structure: Structure | None = None) -> Any:
 def nonlinear_preset(axis: Axis) -> Any:
     """The nonlinear preset of *axis* (:func:`drivefreq.nonlinear.get_nonlinear_axis`), or None if it has none."""
     return get_nonlinear_axis(axis.name) if axis.name in NONLINEAR_AXIS_NAMES else None
+
+
+def nonlinear_model(axis: str, *, closed_loop: bool = False) -> Any:
+    """The nonlinear drive of the axis called *axis* (current input), or with *closed_loop* its velocity servo.
+
+    Raises
+    ------
+    ParameterError
+        If the axis has no nonlinear preset (the message lists those that do).
+    """
+    preset = get_nonlinear_axis(axis)
+    return preset.servo if closed_loop else preset.drive
 
 
 def structural_models(axis: Axis) -> tuple[Any, Any]:

@@ -18,8 +18,9 @@ from typing import Any, Literal
 import numpy as np
 
 from .. import _validate as v
-from ..nonlinear import DescribingFunctionMap, describing_function_map, get_nonlinear_axis
+from ..nonlinear import DescribingFunctionMap, describing_function_map
 from ._json import strict_json
+from .axes import nonlinear_model
 
 __all__ = ["SidfJob", "sidf_map"]
 
@@ -80,7 +81,7 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 1
     Parameters
     ----------
     axis : str
-        An axis with a nonlinear preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`).
+        An axis with a nonlinear preset (:func:`.nonlinear_model`).
     amplitudes_pct : sequence of float
         Input amplitudes, % of the current limit (each > 0).
     method : {"balance", "simulate"}
@@ -101,10 +102,9 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 1
     """
     v.band_hz("f_min_hz", f_min_hz, "f_max_hz", f_max_hz, zero_ok=False)
     n = v.positive_int("n_freq", n_freq, minimum=2)
-    preset = get_nonlinear_axis(axis)
+    model = nonlinear_model(axis, closed_loop=closed_loop)
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n)
     # the map reports the fraction done; only the sine-dwell simulation is long enough for a bar
     fraction = None if progress is None or method != "simulate" else (lambda x: progress(int(x * 1000), 1000))
-    dfm = describing_function_map(preset.servo if closed_loop else preset.drive, f, list(amplitudes_pct),
-                                  method=method, progress=fraction)
-    return SidfJob(axis=preset.name, map=dfm)
+    dfm = describing_function_map(model, f, list(amplitudes_pct), method=method, progress=fraction)
+    return SidfJob(axis=axis, map=dfm)

@@ -91,19 +91,6 @@ def test_bode_report_names_the_command_line_and_seed(default_runs):
     assert default_runs[0]["command"] in text
 
 
-def test_a_different_seed_gives_different_data():
-    pytest.importorskip("drivefreq.measure")
-    from drivefreq import get_axis
-    from drivefreq.jobs.defaults import DEFAULT_TEST, level_seeds, measure_level
-
-    axis, level = get_axis("base"), DEFAULT_TEST["levels_pct"][0]
-    a = measure_level(axis, level, level_seeds(3)[0])
-    b = measure_level(axis, level, level_seeds(4)[0])
-    again = measure_level(axis, level, level_seeds(3)[0])
-    assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
-    assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
-
-
 def test_a_failed_comparison_still_writes_the_report_and_exits_1(tmp_path, monkeypatch, frf_file, run_cli):
     import drivefreq.jobs.bode as job
     from drivefreq.errors import FitError

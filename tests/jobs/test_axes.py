@@ -8,7 +8,7 @@ import pytest
 import drivefreq as df
 from drivefreq.errors import ParameterError
 from drivefreq.jobs import axis_lines, axis_model, linear_effects, resolve_axis
-from drivefreq.jobs.axes import nonlinear_preset, structural_models
+from drivefreq.jobs.axes import nonlinear_model, nonlinear_preset, structural_models
 from drivefreq.models import FOREARM_SWAY_YAW, TimeDelay, base_four_dof
 
 BASE = df.get_axis("base")
@@ -50,6 +50,10 @@ def test_structural_models_and_nonlinear_preset_exist_for_the_base_axis_only():
     assert sway_yaw is FOREARM_SWAY_YAW and four_dof.parameters() == base_four_dof().parameters()
     assert structural_models(df.get_axis("forearm")) == (None, None)
     assert nonlinear_preset(BASE).name == "base" and nonlinear_preset(df.get_axis("wrist-bend")) is None
+    assert nonlinear_model("base") is nonlinear_preset(BASE).drive
+    assert nonlinear_model("base", closed_loop=True) is nonlinear_preset(BASE).servo
+    with pytest.raises(ParameterError, match=r"axis='wrist-bend' \(an axis preset\) has no nonlinear preset"):
+        nonlinear_model("wrist-bend")
 
 
 def test_user_axes_join_the_presets(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from drivefreq import get_axis
@@ -119,3 +120,14 @@ def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeyp
     omitted = dict(rep.section("summary").context["omitted"])
     assert "no sway/yaw or four-DOF model" in omitted["Structural modes"]
     assert "Not in this report" in render_html(rep)
+
+
+def test_a_different_seed_gives_different_data():
+    from drivefreq.jobs.defaults import DEFAULT_TEST, level_seeds, measure_level
+
+    axis, level = get_axis("base"), DEFAULT_TEST["levels_pct"][0]
+    a = measure_level(axis, level, level_seeds(3)[0])
+    b = measure_level(axis, level, level_seeds(4)[0])
+    again = measure_level(axis, level, level_seeds(3)[0])
+    assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
+    assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
