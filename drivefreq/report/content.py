@@ -25,7 +25,7 @@ from ..errors import DataError, ParameterError
 __all__ = ["Figure", "Table", "Section", "InputFile", "Provenance", "Report", "SECTION_IDS"]
 
 #: The report's sections, in order (the HTML ``id`` of each ``<section>``).
-SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural",
+SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural", "design",
                                 "parameters")
 
 
