@@ -18,7 +18,9 @@ With everything else in the loop fixed — the plant ``P`` and the filters
   ``brentq`` in ``ln fc``.
 
 Each design is checked on the whole loop (:func:`~drivefreq.design.analyze_loop`):
-when ``|L|`` crosses 1 again elsewhere (a resonance peak) with a worse phase
+when a phase crossover has a gain margin <= 0 (the Nyquist curve crosses the
+negative real axis left of -1: unstable, or at best conditionally stable),
+or ``|L|`` crosses 1 elsewhere (a resonance peak) with a smaller phase
 margin, the request is not met and :class:`~drivefreq.FitError` says where.
 """
 
@@ -86,6 +88,11 @@ def _rest(plant: Plant, filters: Controller, fc_hz: float) -> complex:
 
 def _check(design: GainDesign, fc_hz: float, what: str) -> GainDesign:
     a = design.analysis
+    negative = [f"{c.margin:.3g} dB at {c.f_hz:.4g} Hz" for c in a.phase_crossovers if c.margin <= 0]
+    if negative:
+        raise FitError(f"{what}: the gains {design.controller.pi.describe()} give the loop a gain margin <= 0 "
+                       f"({'; '.join(negative)}): unstable or at best conditionally stable; a resonance peak above "
+                       "0 dB wants a notch (suggest_notch) or a lower crossover")
     if not math.isfinite(a.crossover_hz) or abs(a.crossover_hz / fc_hz - 1.0) > F_TOL_REL:
         others = ", ".join(f"{c.f_hz:.4g} Hz (PM {c.margin:.3g}°)" for c in a.gain_crossovers)
         raise FitError(f"{what}: the gains {design.controller.pi.describe()} put |L| = 1 at {fc_hz:.4g} Hz, but the "
@@ -142,12 +149,12 @@ def _pm_design(plant: Any, p: Plant, filters: Controller, pm: float, fc: float, 
         phase = math.degrees(math.atan2(rest.imag, rest.real))
         raise FitError(f"{target} cannot be reached with a PI: the plant and filters have phase "
                        f"{phase - 360.0 if phase > 0 else phase:.4g}° there, so the best a PI gives is a phase margin "
-                       f"of {pm - math.degrees(need):.4g}° (with no integral action); lower the crossover or add "
+                       f"of {pm - math.degrees(need):.3g}° (with no integral action); lower the crossover or add "
                        "phase lead")
     if need <= -math.pi / 2:
-        raise FitError(f"{target} cannot be reached with a PI: it would need more than 90° of phase lag from the PI "
-                       f"(the loop has {pm - math.degrees(need) - 90:.4g}° at the least); raise the phase margin "
-                       "asked for")
+        raise FitError(f"{target} cannot be reached with a PI: it would need more than 90° of phase lag from the PI; "
+                       f"the least phase margin a PI gives there is {pm - math.degrees(need) - 90:.3g}°; ask for more "
+                       "or move the crossover")
     ti = None if need > -1e-12 else 1.0 / (2 * math.pi * fc * math.tan(-need))
     d = gains_for_crossover(plant, crossover_hz=fc, ti_s=ti, output=output, notches=filters.notches,
                             current_loop=filters.current_loop, delay=filters.delay, f_hz=f_hz)

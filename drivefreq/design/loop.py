@@ -14,7 +14,8 @@ velocity, rad/s per A), negative feedback. From ``L`` on a frequency grid:
 - ``Ms = max |S|`` and its frequency (``1/Ms`` is the distance of the
   Nyquist curve from -1);
 - the velocity bandwidth: the lowest frequency where ``|T|`` falls through
-  -3 dB (``1/√2``).
+  -3 dB (``10^(-3/20) = 0.708``; python-control's ``bandwidth`` convention,
+  0.01 dB above the half-power point ``1/√2``).
 
 The plant is a model — anything with ``frequency_response(f_hz, output=,
 input=)`` returning an FRF, such as a fitted ``FitResult.model`` — a
@@ -33,11 +34,16 @@ measured :class:`~drivefreq.FRF` (``current`` → a rotational velocity).
   :data:`F_TOL_REL` in frequency, :data:`GM_TOL_DB` or :data:`PM_TOL_DEG`
   (error estimated from the curvature of the neighbouring lines,
   :mod:`drivefreq.design._crossings`), or a margin lies outside the measured
-  band, the result carries a warning saying so.
+  band, the result carries a warning saying so; likewise for the peak of
+  ``|S|`` when a parabola through the three highest lines peaks more than
+  :data:`GM_TOL_DB` above the highest line or a neighbour of the highest
+  line lies more than :data:`PEAK_DROP_DB` below it.
 
 Margins do not prove stability by themselves: for an open-loop stable plant
 with a single gain crossover and positive margins the closed loop is stable
-(Nyquist); otherwise count encirclements.
+(Nyquist); otherwise count encirclements. A phase crossover with a negative
+gain margin is reported as a warning even when another crossing is the
+"worst" one.
 """
 
 from __future__ import annotations
@@ -63,7 +69,11 @@ __all__ = ["Crossing", "LoopAnalysis", "analyze_loop", "DEFAULT_F_HZ", "F_TOL_RE
 F_TOL_REL = 0.005
 GM_TOL_DB = 0.1
 PM_TOL_DEG = 0.5
-_HALF_POWER = -0.5 * math.log(2.0)  # ln(1/√2)
+#: A peak of |S| whose neighbouring lines are more than this below it is
+#: narrower than two line spacings: the highest line may lie far below the
+#: true peak, whatever a parabola through three lines says.
+PEAK_DROP_DB = 1.0
+_MINUS_3_DB = -3.0 / 20.0 * math.log(10.0)  # ln|T| at -3 dB (python-control's bandwidth convention)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -275,6 +285,7 @@ def analyze_loop(plant: Any, controller: Controller, *, output: str = "motor-vel
     ms, ms_hz = _peak_sensitivity(p, exact, x, s, warnings)
     bandwidth = _bandwidth(p, exact, x, log_t, f, warnings)
     _check_band(warnings, p, f, mag, phases)
+    _check_signs(warnings, phases)
     return LoopAnalysis(plant_kind=p.kind, plant_label=p.label, output=p.output, controller=controller, f_hz=f,
                         open_loop=loop, sensitivity=s, complementary=t, gain_crossovers=tuple(gains),
                         phase_crossovers=tuple(phases), gain_margin_db=gm, gain_margin_hz=gm_hz,
@@ -300,12 +311,17 @@ def _peak_sensitivity(p: Plant, exact: Callable[[float], complex], x: np.ndarray
                       warnings: list[str]) -> tuple[float, float]:
     mag_s = np.abs(s)
     i = int(np.argmax(mag_s))
+    if i in (0, x.size - 1):
+        warnings.append(f"peak sensitivity: |S| is largest at the {'bottom' if i == 0 else 'top'} of the band, "
+                        f"{math.exp(x[i]):.4g} Hz; Ms may be larger outside it")
     if p.exact is None:
-        peak = cr.parabolic_peak(x, np.log(mag_s), i)
-        if (peak - math.log(mag_s[i])) * 20 / math.log(10) > GM_TOL_DB:
+        ms_db = 20.0 * np.log10(mag_s)
+        above = cr.parabolic_peak(x, ms_db, i) - ms_db[i]
+        drop = max(ms_db[i] - ms_db[j] for j in (i - 1, i + 1) if 0 <= j < x.size)
+        if above > GM_TOL_DB or drop > PEAK_DROP_DB:
             warnings.append(f"peak sensitivity at {math.exp(x[i]):.4g} Hz: the lines are too sparse to resolve the "
-                            f"peak within {GM_TOL_DB:g} dB (a parabola through the three lines peaks "
-                            f"{(peak - math.log(mag_s[i])) * 20 / math.log(10):.2g} dB higher)")
+                            f"peak within {GM_TOL_DB:g} dB (a parabola through the three lines peaks {above:.2g} dB "
+                            f"higher; the neighbouring lines are up to {drop:.2g} dB lower)")
         return float(mag_s[i]), float(math.exp(x[i]))
     lo, hi = x[max(i - 1, 0)], x[min(i + 1, x.size - 1)]
     res = optimize.minimize_scalar(lambda z: -abs(1.0 / (1.0 + exact(z))), bounds=(lo, hi), method="bounded",
@@ -317,16 +333,16 @@ def _peak_sensitivity(p: Plant, exact: Callable[[float], complex], x: np.ndarray
 
 def _bandwidth(p: Plant, exact: Callable[[float], complex], x: np.ndarray, log_t: np.ndarray, f: np.ndarray,
                warnings: list[str]) -> float:
-    down = cr.crossings(x, log_t, _HALF_POWER, direction="down")
+    down = cr.crossings(x, log_t, _MINUS_3_DB, direction="down")
     if not down:
-        where = "below" if log_t[0] <= _HALF_POWER else "above"
+        where = "below" if log_t[0] <= _MINUS_3_DB else "above"
         warnings.append(f"bandwidth: |T| stays {where} -3 dB from {f[0]:.4g} to {f[-1]:.4g} Hz")
         return math.nan
     r = down[0]
     if p.exact is not None:
         def g(z: float) -> float:
             lv = exact(z)
-            return math.log(abs(lv / (1.0 + lv))) - _HALF_POWER
+            return math.log(abs(lv / (1.0 + lv))) - _MINUS_3_DB
 
         return math.exp(_refine(g, x[r.i], x[r.i + 1], r.x))
     err = cr.location_error(x, log_t, r)
@@ -345,3 +361,19 @@ def _check_band(warnings: list[str], p: Plant, f: np.ndarray, mag: np.ndarray, p
     if p.lines is not None and not phases:
         warnings.append(f"no phase crossover within the measured lines ({band}): the gain margin is only known "
                         "to be infinite there")
+
+
+def _check_signs(warnings: list[str], phases: list[Crossing]) -> None:
+    """Warn about phase crossovers with |L| > 1: the worst-|margin| choice alone would hide them.
+
+    There the Nyquist curve crosses the negative real axis left of -1; for an
+    open-loop stable plant the closed loop is then unstable unless the
+    crossings cancel (conditional stability). (A negative phase margin alone
+    says less: python-control's ``mod(∠L, 360°) - 180°`` is negative for any
+    phase in (0°, 180°), as near the resonance of a stable collocated loop.)
+    """
+    bad = [f"{c.margin:.3g} dB at {c.f_hz:.4g} Hz" for c in phases if c.margin < 0]
+    if bad:
+        warnings.append(f"negative gain margin ({'; '.join(bad)}): L crosses the negative real axis left of -1 there, "
+                        "so the closed loop is unstable unless it is only conditionally stable (count the "
+                        "encirclements of -1)")
