@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
 from drivefreq import FRF, Rational
-from drivefreq.design import (CurrentLoopLag, Notch, TimeDelay, gains_for_crossover, gains_for_phase_margin)
+from drivefreq.design import CurrentLoopLag, Notch, TimeDelay, gains_for_crossover, gains_for_phase_margin
+from drivefreq.design.gains import BANDWIDTH_SEARCH
 from drivefreq.errors import FitError, ParameterError
 
 control = pytest.importorskip("control")
@@ -62,13 +64,17 @@ def test_gains_from_a_dense_frf_round_trip_through_python_control(base):
 
 
 def test_gains_for_a_bandwidth_give_it_with_the_phase_margin(base):
+    calls = []
     d = gains_for_phase_margin(base, phase_margin_deg=60.0, bandwidth_hz=8.0, output="load-velocity",
-                               delay=TimeDelay(delay_s=5e-4))
+                               delay=TimeDelay(delay_s=5e-4), progress=lambda k, n: calls.append((k, n)))
+    assert calls == [(k, BANDWIDTH_SEARCH[2]) for k in range(1, BANDWIDTH_SEARCH[2] + 1)]
     loop = _ct_loop(d, base.transfer_function("load-velocity", "current"))
     assert control.margin(loop)[1] == pytest.approx(60.0, abs=0.5)
     # python-control's bandwidth of T (first 3 dB drop below its DC gain of 1): the target, to brentq's tolerance
     assert control.bandwidth(control.feedback(loop, 1)) / (2 * math.pi) == pytest.approx(8.0, rel=1e-4)
     assert "bandwidth of 8 Hz" in d.target
+    doc = json.loads(json.dumps(d.as_dict(), allow_nan=False))
+    assert doc["controller"]["pi"]["kp"] == pytest.approx(d.pi.kp) and doc["loop"]["bandwidth_hz"] == pytest.approx(8.0)
 
 
 def test_gains_for_a_crossover_put_it_there(base):
@@ -106,7 +112,8 @@ def test_a_worse_crossover_elsewhere_is_an_error_listing_the_crossings():
     # collocated structural mode (anti-resonance 15 Hz, resonance 20 Hz, ζ 0.02) behind an integrator and a
     # 10 ms delay: the resonance peak crosses 0 dB with a smaller phase margin than the 60° asked at 5 Hz
     wr, wa = 2 * math.pi * 20.0, 2 * math.pi * 15.0
-    plant = Rational(np.polymul([100.0], [1 / wa**2, 0.04 / wa, 1.0]), np.polymul([1.0, 0.0], [1 / wr**2, 0.04 / wr, 1.0]))
+    plant = Rational(np.polymul([100.0], [1 / wa**2, 0.04 / wa, 1.0]),
+                     np.polymul([1.0, 0.0], [1 / wr**2, 0.04 / wr, 1.0]))
     with pytest.raises(FitError, match=r"put \|L\| = 1 at 5 Hz, but the loop's worst crossover is elsewhere — it "
                                        r"crosses 0 dB at 5 Hz \(PM 60°\), 18.52 Hz"):
         gains_for_phase_margin(plant, phase_margin_deg=60.0, crossover_hz=5.0, delay=TimeDelay(delay_s=0.01))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from drivefreq import FRF, Rational
-from drivefreq.design import (NOTCH_RULE, Controller, Notch, TimeDelay, VelocityPI, analyze_loop, find_resonance,
+from drivefreq.design import (NOTCH_RULE, Controller, Notch, TimeDelay, analyze_loop, find_resonance,
                               suggest_notch)
 from drivefreq.design.notch import N_NOTCH_CANDIDATES
 from drivefreq.errors import DataError, FitError, ParameterError
