@@ -48,6 +48,7 @@ gain margin is reported as a warning even when another crossing is the
 
 from __future__ import annotations
 
+import cmath
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -180,8 +181,9 @@ class LoopAnalysis:
         }
 
 
-def _phase_margin_deg(l_value: complex) -> float:
-    return float(np.remainder(np.degrees(np.angle(l_value)), 360.0) - 180.0)
+def _phase_margin_deg(phase_deg: float) -> float:
+    """python-control's phase margin ``mod(∠L, 360°) - 180°`` of a phase in degrees."""
+    return float(np.remainder(phase_deg, 360.0) - 180.0)
 
 
 def _refine(fn: Callable[[float], float], lo: float, hi: float, guess: float) -> float:
@@ -263,10 +265,10 @@ def analyze_loop(plant: Any, controller: Controller, *, output: str = "motor-vel
     for r in cr.crossings(x, mag):
         if p.exact is not None:
             xr = _refine(lambda z: math.log(abs(exact(z))), x[r.i], x[r.i + 1], r.x)
-            gains.append(Crossing(f_hz=math.exp(xr), margin=_phase_margin_deg(exact(xr))))
+            gains.append(Crossing(f_hz=math.exp(xr), margin=_phase_margin_deg(math.degrees(cmath.phase(exact(xr))))))
         else:
             ph = cr.interpolate(phase, r)
-            gains.append(Crossing(f_hz=math.exp(r.x), margin=float(np.remainder(np.degrees(ph), 360.0) - 180.0)))
+            gains.append(Crossing(f_hz=math.exp(r.x), margin=_phase_margin_deg(math.degrees(ph))))
             _check_lines(warnings, "gain crossover", f, r, x, mag, phase, scale=180 / math.pi, tol=PM_TOL_DEG,
                          what="phase margin", unit="°")
     phases: list[Crossing] = []

@@ -202,6 +202,16 @@ def test_a_band_that_stops_above_0_db_says_a_crossover_may_lie_above(base, examp
     assert any("bandwidth: |T| stays above -3 dB" in w for w in a.warnings)
 
 
+def test_a_phase_crossover_above_0_db_is_a_warning_even_when_another_margin_is_the_worst(example_pi):
+    # rigid plant behind a lightly damped load-side mode (20 Hz, ζ 0.01): its peak lifts |L| above 1 where the
+    # phase passes -180°, so the curve crosses the negative real axis left of -1
+    wr = 2 * math.pi * 20.0
+    plant = Rational([100 * wr**2], np.polymul([1.0, 2 * math.pi * 2.0], [1.0, 2 * 0.01 * wr, wr**2]))
+    a = analyze_loop(plant, Controller(pi=VelocityPI(kp=0.2, ti_s=0.025)))
+    assert any(c.margin < 0 for c in a.phase_crossovers)
+    assert any(w.startswith("negative gain margin (") and "left of -1" in w for w in a.warnings)
+
+
 def test_as_dict_is_strict_json(base, example_controller):
     import json
 
