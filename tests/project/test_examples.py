@@ -1,11 +1,14 @@
-"""Smoke tests: every script in examples/ runs to completion in under 20 s."""
+"""Smoke tests: every script in examples/ runs to completion and prints what it says.
+
+Speed is not judged here (benchmarks under tests/bench do that); the subprocess timeout only
+stops a hang.
+"""
 
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -17,12 +20,9 @@ EXAMPLES = ROOT / "examples"
 
 def run_example(name: str, *args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONWARNINGS="error", MPLBACKEND="Agg")
-    t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True,
-                          timeout=60, cwd=cwd or ROOT, env=env)
-    elapsed = time.perf_counter() - t0
+                          timeout=300, cwd=cwd or ROOT, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert elapsed < 20.0, f"{name} took {elapsed:.1f} s (limit 20 s)"
     return proc
 
 
