@@ -1,4 +1,4 @@
-"""`import drivefreq` defines only: no matplotlib, click or python-control, and it is quick."""
+"""`import drivefreq` defines only: no matplotlib, click or python-control (its time is in tests/bench/bench_bode.py)."""
 
 import json
 import subprocess
@@ -22,12 +22,6 @@ def _fresh_import(stmt: str) -> dict:
 def test_import_drivefreq_does_not_import_plotting_cli_or_control():
     res = _fresh_import("import drivefreq")
     assert res["loaded"] == []
-
-
-def test_import_drivefreq_takes_under_one_second():
-    # best of three fresh interpreters: the first may pay for a cold disk cache
-    best = min(_fresh_import("import drivefreq")["dt"] for _ in range(3))
-    assert best < 1.0, f"import drivefreq took {best:.2f} s"
 
 
 def test_public_modules_declare_all():
