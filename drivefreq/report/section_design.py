@@ -19,7 +19,7 @@ from typing import Any
 from ..errors import ParameterError
 from .content import Section, Table
 from .figures_design import nichols_figure, open_loop_figure, sensitivity_figure
-from .sections import fmt
+from .format import fmt
 
 __all__ = ["design_section"]
 

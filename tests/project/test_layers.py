@@ -7,13 +7,13 @@ module ``PKG.NAME`` when that is a module, else of ``PKG``.
 
 The layers (the README's module table, ``docs/architecture.md``)::
 
-    cli → jobs → {report, analysis} → {models, nonlinear, measure} → core
+    cli → jobs → {report, analysis, design} → {models, nonlinear, measure} → core
 
 where core is the top-level modules (quantities, errors, frf, lti, notation,
 _validate, _files, …). An import may stay in its layer or go down, never up;
-``report`` and ``analysis`` do not import each other (a report renders what
-a job hands it), and the packages of a layer import each other without a
-cycle. ``drivefreq/__init__.py`` is the public facade above all of them
+``report`` imports no other package of its layer, nor they it (a report
+renders what a job hands it), and the packages of a layer import each other
+without a cycle. ``drivefreq/__init__.py`` is the public facade above all of them
 (importing it must stay light; see test_import.py) and ``__main__`` runs
 the CLI.
 """
@@ -28,8 +28,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "drivefreq"
 
 #: rank of each layer; an import must not go to a higher rank
-LAYERS = {"core": 0, "models": 1, "nonlinear": 1, "measure": 1, "analysis": 2, "report": 2, "jobs": 3, "cli": 4,
-          "__main__": 5, "(facade)": 6}
+LAYERS = {"core": 0, "models": 1, "nonlinear": 1, "measure": 1, "analysis": 2, "design": 2, "report": 2, "jobs": 3,
+          "cli": 4, "__main__": 5, "(facade)": 6}
 #: what cli.py may import: the jobs, the errors, its version string
 CLI_ALLOWED = {"drivefreq.jobs", "drivefreq.errors", "drivefreq._version"}
 
@@ -134,14 +134,16 @@ def test_the_packages_of_a_layer_import_each_other_without_a_cycle():
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if _package(m) != "(facade)"))
 def test_imports_never_run_up_the_layers(module):
     here = _package(module)
+    assert here in LAYERS, f"package {here!r} has no layer here (and in docs/architecture.md)"
     up = sorted(t for t in GRAPH[module] if LAYERS[_package(t)] > LAYERS[here])
     assert not up, f"{module} ({here}) imports a higher layer: {', '.join(up)}"
 
 
-def test_report_and_analysis_do_not_import_each_other():
-    for a, b in (("report", "analysis"), ("analysis", "report")):
-        bad = sorted(f"{m} → {t}" for m, ts in GRAPH.items() if _package(m) == a for t in ts if _package(t) == b)
-        assert not bad, f"{a} imports {b}: {'; '.join(bad)}"
+def test_report_and_the_other_packages_of_its_layer_do_not_import_each_other():
+    siblings = {p for p, rank in LAYERS.items() if rank == LAYERS["report"] and p != "report"}
+    bad = sorted(f"{m} → {t}" for m, ts in GRAPH.items() for t in ts
+                 if {_package(m), _package(t)} & {"report"} and {_package(m), _package(t)} & siblings)
+    assert not bad, "; ".join(bad)
 
 
 def test_the_cli_imports_only_the_jobs_the_errors_and_its_version():
