@@ -1,4 +1,4 @@
-"""Deterministic inline SVG from matplotlib figures (private).
+"""Deterministic inline SVG from matplotlib figures, one reused figure per layout (private).
 
 Every figure of a report goes through :func:`render_svg`:
 
@@ -6,6 +6,13 @@ Every figure of a report goes through :func:`render_svg`:
   global state), drawn and saved inside one ``rc_context`` that fixes the
   style and ``svg.hashsalt`` (matplotlib otherwise salts clip-path ids with
   random numbers);
+- one figure is made per :class:`Layout` (the drawing function's kind, the
+  size and the axes grid) and process, and reused: before each drawing only
+  what the drawing adds — lines, collections, patches, texts, child axes,
+  legends — is removed (:func:`_clear`); the axes, spines, tick objects and
+  grid lines stay. Creating the axes and their ticks is a third of the cost
+  of a figure, and a reused figure gives the same SVG as a new one
+  (``tests/report/test_figures.py`` draws every figure function both ways);
 - glyphs are written as paths (``svg.fonttype = "path"``), so the figure
   looks the same in every browser and printer, whatever fonts are installed;
 - the XML declaration, DOCTYPE, ``<metadata>`` (creator and date) and all
@@ -21,14 +28,19 @@ SVG text.
 
 from __future__ import annotations
 
+import functools
 import html
 import io
 import re
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import matplotlib
+import numpy as np
 from matplotlib.figure import Figure
+
+from ._plot import grid
 
 __all__: list[str] = []
 
@@ -60,9 +72,86 @@ RC: dict[str, Any] = {
     "savefig.dpi": 100.0,
     "path.simplify": True,
     "path.simplify_threshold": 0.2,
+    # titles sit at the top of their axes: matplotlib's automatic placement only moves a title above x tick
+    # labels at the top or a y offset text, which these figures never have (no offsets: tick labels are plain
+    # numbers), and costs a layout pass of the y axis per titled axes
+    "axes.titley": 1.0,
+    "axes.formatter.useoffset": False,
+    # the default colours of new artists spelt out (the first colour of the cycle): matplotlib resolves its
+    # default "C0" through the colour cycle every time an artist is made (spines, legend handles, grids)
+    "lines.color": "#1f5fa8",
+    "patch.facecolor": "#1f5fa8",
 }
 if "svg.id" in matplotlib.rcParams:  # matplotlib >= 3.8: the root element's id
     RC["svg.id"] = None
+
+
+
+@dataclass(frozen=True, kw_only=True)
+class Layout:
+    """What a reused figure is made for: the drawing function's *kind*, the size and the axes grid.
+
+    Sizes in inches; the grid parameters are those of
+    :func:`drivefreq.report._plot.grid` (margins and gaps in inches). Two
+    drawings with equal layouts share one figure; the kind keeps figures of
+    different drawing functions apart, so that a figure is only ever drawn
+    on by the function that set its axes up (its scales, locators and tick
+    label styles).
+    """
+
+    kind: str
+    size_in: tuple[float, float]
+    nrows: int = 1
+    ncols: int = 1
+    height_ratios: tuple[float, ...] | None = None
+    width_ratios: tuple[float, ...] | None = None
+    left: float = 0.95
+    right: float = 0.25
+    top: float = 0.35
+    bottom: float = 0.55
+    hgap: float = 0.12
+    wgap: float = 0.75
+    sharex: bool | str = False
+    sharey: bool | str = False
+
+
+@functools.cache
+def _canvas(layout: Layout) -> tuple[Figure, np.ndarray]:
+    """The figure of *layout* and its axes (2-D array), made once per process (call inside ``rc_context(RC)``)."""
+    fig = Figure(figsize=layout.size_in)
+    axes = grid(fig, layout.nrows, layout.ncols, height_ratios=layout.height_ratios,
+                width_ratios=layout.width_ratios, left=layout.left, right=layout.right, top=layout.top,
+                bottom=layout.bottom, hgap=layout.hgap, wgap=layout.wgap, sharex=layout.sharex,
+                sharey=layout.sharey)
+    return fig, axes
+
+
+def _clear(fig: Figure) -> None:
+    """Remove what a drawing added, keeping the axes with their spines, ticks and grid lines.
+
+    Data limits are forgotten, autoscaling is switched back on and the
+    colour cycle starts again, so the next drawing's limits and default
+    colours come from its own data, as on a new figure;
+    titles and axis labels are emptied (a drawing sets those it wants).
+    The figure's own texts (``supxlabel``) are set again by the drawing
+    that uses them.
+    """
+    for legend in list(fig.legends):
+        legend.remove()
+    for ax in fig.axes:
+        for artist in (*ax.child_axes, *ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images,
+                       *ax.artists):
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        for loc in ("left", "center", "right"):
+            ax.set_title("", loc=loc)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.relim()
+        ax.set_autoscale_on(True)
+        ax.set_prop_cycle(None)  # lines without a colour start the colour cycle again
+
 
 _ID = re.compile(r'\bid="([^"]+)"')
 
@@ -94,29 +183,29 @@ def _clean(svg: str, prefix: str, label: str) -> str:
     return svg.strip() + "\n"
 
 
-def render_svg(draw: Callable[[Figure], None], *, key: str, label: str,
-               size_in: tuple[float, float]) -> str:
-    """Draw a figure with *draw(fig)* and return it as clean, deterministic SVG text.
+def render_svg(draw: Callable[[Figure, np.ndarray], None], *, key: str, label: str, layout: Layout) -> str:
+    """Draw a figure with *draw(fig, axes)* and return it as clean, deterministic SVG text.
 
     Parameters
     ----------
     draw : callable
-        Receives an empty :class:`~matplotlib.figure.Figure` and draws on it
-        (lay the axes out with :func:`drivefreq.report._plot.grid`: fixed
-        margins in inches, several times faster than constrained layout).
+        Receives the figure of *layout* and its axes (a 2-D array, rows ×
+        columns), emptied of any earlier drawing (module docstring), and
+        draws on them: data, limits, scales, labels, titles, legends.
     key : str
         Unique key of the figure in the report (letters, digits, ``-``);
         prefixes every id.
     label : str
         Accessible description (``aria-label``), escaped here.
-    size_in : (float, float)
-        Width and height in inches.
+    layout : Layout
+        The figure's size and axes grid.
     """
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9-]*", key):
         raise ValueError(f"figure key {key!r} must be letters, digits and '-', starting with a letter")
     with matplotlib.rc_context(RC):
-        fig = Figure(figsize=size_in)
-        draw(fig)
+        fig, axes = _canvas(layout)
+        _clear(fig)
+        draw(fig, axes)
         buf = io.StringIO()
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
     return _clean(buf.getvalue(), key, label)

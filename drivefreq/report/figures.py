@@ -26,8 +26,8 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MEAS_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
-from ._svg import render_svg
+from ._plot import MEAS_COLORS, MODEL_COLORS, db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from ._svg import Layout, render_svg
 from .content import Figure
 
 __all__ = ["bode_figure", "measurement_phase_deg", "channel_label", "nice_quantity", "BAND_SIGMA"]
@@ -110,9 +110,13 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
                                         else [])
     top = 0.3 + 0.22 * legend_rows(len(labels), max(len(x) for x in labels))
 
-    def draw(fig: Any) -> None:
-        ratios = [3, 2, 1.1] if with_coh else [3, 2]
-        axes = grid(fig, len(ratios), 1, height_ratios=ratios, sharex=True, top=top)[:, 0]
+    ratios = (3.0, 2.0, 1.1) if with_coh else (3.0, 2.0)
+    height = (6.2 if with_coh else 5.0) + top - 0.35
+    layout = Layout(kind="bode", size_in=(9.0, height), nrows=len(ratios), height_ratios=ratios, sharex=True,
+                    top=top)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[:, 0]
         ax_mag, ax_ph = axes[0], axes[1]
         for i, (label, frf) in enumerate(measurements):
             color = MEAS_COLORS[i % len(MEAS_COLORS)]
@@ -156,6 +160,5 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
             names.append(band_label)
         legend_top(fig, ax_mag, handles=handles, labels=names)
 
-    height = (6.2 if with_coh else 5.0) + top - 0.35
-    svg = render_svg(draw, key=key, label=f"Bode plot: {title}", size_in=(9.0, height))
+    svg = render_svg(draw, key=key, label=f"Bode plot: {title}", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

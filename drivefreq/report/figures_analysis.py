@@ -16,8 +16,8 @@ import numpy as np
 from matplotlib import ticker
 from markupsafe import Markup
 
-from ._plot import MEAS_COLORS, grid, hz_axis, legend_rows, legend_top, plain_log
-from ._svg import render_svg
+from ._plot import MEAS_COLORS, hz_axis, legend_rows, legend_top, plain_log
+from ._svg import Layout, render_svg
 from .content import Figure
 
 __all__ = ["error_figure", "ladder_figure"]
@@ -48,8 +48,10 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[tuple[str, Any
     names += [label for label, _ in channels[0][1]] + (["after the ladder's last step"] if after else [])
     top = 0.3 + 0.22 * legend_rows(len(names), max(len(x) for x in names))
 
-    def draw(fig: Any) -> None:
-        axes = grid(fig, n, 1, sharex=True, top=top, hgap=0.45)[:, 0]
+    layout = Layout(kind="errors", size_in=(9.0, 0.9 + top + 2.6 * n), nrows=n, sharex=True, top=top, hgap=0.45)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[:, 0]
         handles: dict[str, Any] = {}
         for ax, (title, group) in zip(axes, channels):
             output = group[0][1].output
@@ -81,8 +83,7 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[tuple[str, Any
         axes[-1].set_xlabel("frequency (Hz)")
         legend_top(fig, axes[0], handles=list(handles.values()), labels=list(handles.keys()))
 
-    svg = render_svg(draw, key=key, label="normalized model error vs frequency",
-                     size_in=(9.0, 0.9 + top + 2.6 * n))
+    svg = render_svg(draw, key=key, label="normalized model error vs frequency", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -100,8 +101,11 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float]], *, threshold: fl
     x = np.arange(len(steps))
     y = np.array([c for _, c in steps], float)
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=0.6, bottom=0.6 if len(steps) <= 3 else 1.25, left=0.95)[0, 0]
+    few = len(steps) <= 3
+    layout = Layout(kind="ladder", size_in=(9.0, 3.0 if few else 3.6), top=0.6, bottom=0.6 if few else 1.25)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         ax.plot(x, y, color="#1f5fa8", linewidth=1.6, marker="o", markersize=6, label="χ² per line")
         for xi, yi in zip(x, y):
             ax.annotate(f"{yi:.3g}", xy=(xi, yi), xytext=(6, 4), textcoords="offset points", fontsize=9)
@@ -113,7 +117,6 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float]], *, threshold: fl
         hi = max(float(np.nanmax(y)), threshold or 0.0)
         ax.set_ylim(lo / 1.6, hi * 1.6)
         ax.set_xticks(x)
-        few = len(steps) <= 3
         ax.set_xticklabels([label for label, _ in steps], rotation=0 if few else 12, ha="center" if few else "right",
                            fontsize=8.5)
         ax.xaxis.set_minor_locator(ticker.NullLocator())
@@ -122,5 +125,5 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float]], *, threshold: fl
         ax.set_title("the model ladder: error at each step", loc="left")
         legend_top(fig, ax, ncols=2)
 
-    svg = render_svg(draw, key=key, label="model ladder", size_in=(9.0, 3.0 if len(steps) <= 3 else 3.6))
+    svg = render_svg(draw, key=key, label="model ladder", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

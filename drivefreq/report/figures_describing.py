@@ -18,8 +18,8 @@ import numpy as np
 from matplotlib import colormaps
 from markupsafe import Markup
 
-from ._plot import db, grid, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
-from ._svg import render_svg
+from ._plot import db, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
+from ._svg import Layout, render_svg
 from .content import Figure
 
 __all__ = ["df_family_figure", "thd_figure", "sidf_figure", "amplitude_colors"]
@@ -59,8 +59,11 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
     n_labels = amps.size + (1 if reference else 0)
     top = 0.3 + 0.22 * ((n_labels + 5) // 6)
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=top)[:, 0]
+    layout = Layout(kind="df-family", size_in=(9.0, 5.0 + top - 0.35), nrows=2, height_ratios=(3.0, 2.0),
+                    sharex=True, top=top)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, a in enumerate(amps):
             g = np.asarray(dfmap.g[i], complex)
             ok = np.abs(g) > 0
@@ -85,7 +88,7 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
         ax_ph.set_xlabel("frequency (Hz)")
         legend_top(fig, ax_mag, ncols=6)
 
-    svg = render_svg(draw, key=key, label=f"describing functions: {title}", size_in=(9.0, 5.0 + top - 0.35))
+    svg = render_svg(draw, key=key, label=f"describing functions: {title}", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -107,8 +110,10 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
     colors = amplitude_colors(amps.size)
     top = 0.3 + 0.22 * ((amps.size + 5) // 6)
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top)[0, 0]
+    layout = Layout(kind="df-distortion", size_in=(9.0, 3.4 + top - 0.35), top=top)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         floor = 1e-3
         for i, a in enumerate(amps):
             thd = 100.0 * np.asarray(dfmap.thd[i], float)
@@ -123,7 +128,7 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
         ax.set_xlabel("frequency (Hz)")
         legend_top(fig, ax, ncols=6)
 
-    svg = render_svg(draw, key=key, label="describing-function distortion", size_in=(9.0, 3.4 + top - 0.35))
+    svg = render_svg(draw, key=key, label="describing-function distortion", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -139,8 +144,10 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
     """
     n = len(panels)
 
-    def draw(fig: Any) -> None:
-        axes = grid(fig, 1, n, top=0.55, bottom=0.62, left=0.8, wgap=0.85)[0]
+    layout = Layout(kind="df-elements", size_in=(9.0, 3.0), ncols=n, top=0.55, bottom=0.62, left=0.8, wgap=0.85)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[0]
         for ax, (title, element, amps) in zip(axes, panels):
             amps = np.asarray(amps, float)
             nval = np.abs(np.asarray(element.sidf(amps), complex))
@@ -162,5 +169,5 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
             ax.set_ylabel(f"|N| ({ratio})" if ratio else "|N|")
         legend_top(fig, axes[0], ncols=2)
 
-    svg = render_svg(draw, key=key, label="element describing functions", size_in=(9.0, 3.0))
+    svg = render_svg(draw, key=key, label="element describing functions", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

@@ -29,8 +29,8 @@ import numpy as np
 from matplotlib import ticker
 from markupsafe import Markup
 
-from ._plot import MODEL_COLORS, db, grid, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
-from ._svg import render_svg
+from ._plot import MODEL_COLORS, db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from ._svg import Layout, render_svg
 from .content import Figure
 
 __all__ = ["open_loop_figure", "nichols_figure", "sensitivity_figure", "margins_text", "sensitivity_text",
@@ -93,8 +93,11 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
     labels = [f"{label}: {margins_text(a)}" for label, a in loops]
     top = _top(labels)
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[1, 1], sharex=True, top=top, bottom=0.55, hgap=0.15)[:, 0]
+    layout = Layout(kind="open-loop", size_in=(9.0, 5.9 + top), nrows=2, height_ratios=(1.0, 1.0), sharex=True,
+                    top=top, bottom=0.55, hgap=0.15)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax_mag.plot(a.f_hz[w], db(np.abs(a.open_loop[w])), color=_color(i), label=labels[i])
@@ -131,7 +134,7 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
         legend_top(fig, ax_mag, ncols=2)
 
     svg = render_svg(draw, key=key, label="open-loop Bode plot with gain and phase margins: " + "; ".join(labels),
-                     size_in=(9.0, 5.9 + top))
+                     layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -142,8 +145,10 @@ def nichols_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str) 
     guide_label = f"|S| = {GUIDE_MS_DB:g} dB"
     top = _top(labels + [guide_label])
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top, bottom=0.6)[0, 0]
+    layout = Layout(kind="nichols", size_in=(9.0, 4.9 + top), top=top, bottom=0.6)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax.plot(a.open_loop_phase_deg[w], db(np.abs(a.open_loop[w])), color=_color(i), label=labels[i])
@@ -179,8 +184,7 @@ def nichols_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str) 
         ax.set_ylabel("|L| (dB)")
         legend_top(fig, ax, ncols=2)
 
-    svg = render_svg(draw, key=key, label="Nichols chart of the open loop: " + "; ".join(labels),
-                     size_in=(9.0, 4.9 + top))
+    svg = render_svg(draw, key=key, label="Nichols chart of the open loop: " + "; ".join(labels), layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -197,8 +201,10 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
     labels = [x for (label, _), (ms, bw) in zip(loops, texts) for x in (f"|S|, {label}: {ms}", f"|T|, {label}: {bw}")]
     top = _top(labels)
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top, bottom=0.6)[0, 0]
+    layout = Layout(kind="sensitivity", size_in=(9.0, 4.5 + top), top=top, bottom=0.6)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax.plot(a.f_hz[w], db(np.abs(a.sensitivity[w])), color=_color(i), label=labels[2 * i])
@@ -220,5 +226,5 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
         legend_top(fig, ax, ncols=2)
 
     svg = render_svg(draw, key=key, label="sensitivity and complementary sensitivity: " + "; ".join(labels),
-                     size_in=(9.0, 4.5 + top))
+                     layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

@@ -22,9 +22,8 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MODE_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_bottom, limits_from_lines, mark_modes
-from ._plot import phase_axis
-from ._svg import render_svg
+from ._plot import MODE_COLORS, MODEL_COLORS, db, hz_axis, legend_bottom, limits_from_lines, mark_modes, phase_axis
+from ._svg import Layout, render_svg
 from .content import Figure
 
 __all__ = ["station_response_figure", "mode_shape_figure", "accelerance_figure"]
@@ -48,8 +47,11 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
     f = stations[0][1].f_hz
     f_lo, f_hi = float(f[0]), float(f[-1])
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.7, bottom=0.95)[:, 0]
+    layout = Layout(kind="stations", size_in=(9.0, 6.0), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=0.7,
+                    bottom=0.95)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, (label, frf) in enumerate(stations):
             h = frf.h / frf.h[0].real if frf.h[0].real != 0 else frf.h
             color = MODEL_COLORS[i % len(MODEL_COLORS)]
@@ -74,7 +76,7 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
             top.set_xlabel(f"normalized frequency ω/ω0  (ω0/2π = {f0:.3g} Hz)")
         legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 6.0))
+    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -96,8 +98,11 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
     """
     y = np.linspace(span[0], span[1], 200)
 
-    def draw(fig: Any) -> None:
-        axes = grid(fig, 1, len(modes), sharey=True, top=0.35, bottom=0.62, wgap=0.35)[0]
+    layout = Layout(kind="mode-shapes", size_in=(9.0, 3.6), ncols=len(modes), sharey=True, top=0.35, bottom=0.62,
+                    wgap=0.35)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[0]
         for ax, m in zip(axes, modes):
             ratio, theta = m.shape
             raw = ratio + theta * y
@@ -121,7 +126,7 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
         axes[0].set_ylabel("lateral displacement (normalized)")
         fig.supxlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)", fontsize=10, y=0.02)
 
-    svg = render_svg(draw, key=key, label="sway and yaw mode shapes", size_in=(9.0, 3.6))
+    svg = render_svg(draw, key=key, label="sway and yaw mode shapes", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -131,8 +136,11 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
     unit = quantities.frf_unit(frf.output, frf.input)
     f_lo, f_hi = float(frf.f_hz[0]), float(frf.f_hz[-1])
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.35, bottom=0.95)[:, 0]
+    layout = Layout(kind="accelerance", size_in=(9.0, 5.4), nrows=2, height_ratios=(3.0, 2.0), sharex=True,
+                    top=0.35, bottom=0.95)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         ax_mag.plot(frf.f_hz, frf.mag_db, color=MODEL_COLORS[0], label="four-DOF model")
         ax_ph.plot(frf.f_hz, frf.phase_deg, color=MODEL_COLORS[0])
         limits_from_lines(ax_mag)
@@ -148,5 +156,5 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
         ax_ph.set_xlabel("frequency (Hz)")
         legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.4))
+    svg = render_svg(draw, key=key, label=title, layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

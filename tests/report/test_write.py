@@ -13,7 +13,7 @@ from drivefreq.errors import DataError, ParameterError
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.report import InputFile, write_html  # noqa: E402
-from drivefreq.report._svg import render_svg  # noqa: E402
+from drivefreq.report._svg import Layout, render_svg  # noqa: E402
 
 
 # ------------------------------------------------------------------ writer
@@ -126,8 +126,11 @@ def test_input_file_hash_matches_hashlib_and_missing_file_is_a_data_error(tmp_pa
 
 
 # --------------------------------------------------------------------- svg
-def _draw(fig, label="curve"):
-    ax = fig.subplots()
+LAYOUT = Layout(kind="test", size_in=(4, 3))
+
+
+def _draw(fig, axes, label="curve"):
+    ax = axes[0, 0]
     f = np.logspace(0, 2, 200)
     ax.semilogx(f, 1 / (1 + (f / 10) ** 2), label=label)
     ax.legend()
@@ -135,8 +138,8 @@ def _draw(fig, label="curve"):
 
 
 def test_svg_is_byte_identical_across_calls_and_clean():
-    a = render_svg(_draw, key="fig-a", label="a", size_in=(4, 3))
-    b = render_svg(_draw, key="fig-a", label="a", size_in=(4, 3))
+    a = render_svg(_draw, key="fig-a", label="a", layout=LAYOUT)
+    b = render_svg(_draw, key="fig-a", label="a", layout=LAYOUT)
     assert a == b
     assert a.startswith('<svg role="img" aria-label="a"')
     for bad in ("<?xml", "<!DOCTYPE", "<metadata", "<!--", "http", "xlink:", "Matplotlib"):
@@ -144,7 +147,7 @@ def test_svg_is_byte_identical_across_calls_and_clean():
 
 
 def test_svg_ids_carry_the_figure_key_and_references_follow():
-    svg = render_svg(_draw, key="k1", label="a", size_in=(4, 3))
+    svg = render_svg(_draw, key="k1", label="a", layout=LAYOUT)
     ids = re.findall(r'\bid="([^"]+)"', svg)
     assert ids and all(i.startswith("k1-") for i in ids)
     refs = re.findall(r'href="#([^"]+)"', svg) + re.findall(r"url\(#([^)]+)\)", svg)
@@ -154,19 +157,19 @@ def test_svg_ids_carry_the_figure_key_and_references_follow():
 def test_svg_does_not_depend_on_the_global_hashsalt():
     import matplotlib
 
-    a = render_svg(_draw, key="k", label="a", size_in=(4, 3))
+    a = render_svg(_draw, key="k", label="a", layout=LAYOUT)
     with matplotlib.rc_context({"svg.hashsalt": "something else"}):
-        b = render_svg(_draw, key="k", label="a", size_in=(4, 3))
+        b = render_svg(_draw, key="k", label="a", layout=LAYOUT)
     assert a == b
 
 
 def test_svg_text_is_drawn_as_paths_so_labels_cannot_inject_markup():
-    svg = render_svg(lambda fig: _draw(fig, "<script>alert(1)</script>"), key="k", label="<b>x</b>",
-                     size_in=(4, 3))
+    svg = render_svg(lambda fig, axes: _draw(fig, axes, "<script>alert(1)</script>"), key="k", label="<b>x</b>",
+                     layout=LAYOUT)
     assert "<script" not in svg and "alert" not in svg and "<b>" not in svg
     assert 'aria-label="&lt;b&gt;x&lt;/b&gt;"' in svg
 
 
 def test_svg_key_must_be_a_plain_identifier():
     with pytest.raises(ValueError, match="figure key 'a b' must be letters"):
-        render_svg(_draw, key="a b", label="", size_in=(4, 3))
+        render_svg(_draw, key="a b", label="", layout=LAYOUT)
