@@ -343,21 +343,78 @@ def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
 
 @cli.command("sidf")
 @click.option("--axis", required=True, help="Axis with a nonlinear preset (base).")
-@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(), default="3,10,30,100", show_default=True,
-              help="Input amplitudes in percent of the current limit, comma separated.")
+@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(),
+              default=",".join(f"{a:g}" for a in jobs.DEFAULT_DESCRIBING["amplitudes_pct"]), show_default=True,
+              help="Input amplitudes in percent of the current limit, comma separated (the report's).")
 @click.option("--method", type=click.Choice(["balance", "simulate"]), default="balance", show_default=True,
               help="Harmonic balance (fast) or sine-dwell simulation (also reports distortion).")
 @click.option("--closed-loop", is_flag=True,
               help="The velocity servo (velocity-command input) instead of the open-loop drive (current command).")
-@click.option("--f-min-hz", type=float, default=1.0, show_default=True, help="Lowest frequency, Hz.")
-@click.option("--f-max-hz", type=float, default=100.0, show_default=True, help="Highest frequency, Hz.")
-@click.option("--n-freq", type=int, default=40, show_default=True, help="Log-spaced frequencies.")
+@click.option("--f-min-hz", type=float, default=jobs.DESCRIBING_BAND["f_min_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_min_hz']:.3g} Hz = 60 rad/s, as the report",
+              help="Lowest frequency, Hz.")
+@click.option("--f-max-hz", type=float, default=jobs.DESCRIBING_BAND["f_max_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_max_hz']:.3g} Hz = 1000 rad/s, as the report",
+              help="Highest frequency, Hz.")
+@click.option("--n-freq", type=int, default=jobs.DESCRIBING_BAND["n_freq"], show_default=True,
+              help=f"Log-spaced frequencies (the table prints up to {jobs.sidf.TABLE_FREQUENCIES} of them; --json "
+                   "all).")
 @json_option
 @click.pass_context
 def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
     """Sinusoidal-input describing function G(jw; a) of an axis's nonlinear drive (paper Fig. 9)."""
     with _progress(ctx, "sine dwell") as cb:
         job = jobs.sidf_map(progress=cb if cb.enabled else None, **options)
+    _show(job, as_json)
+
+
+@cli.command("loop")
+@click.argument("frf_files", nargs=-1, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--axis", default=None, help="Design on the axis's model (preset); or give FRF files instead.")
+@click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]), default=None,
+              help="With --axis: the axis's model structure (default its own). With FRF files: the structure "
+                   "to fit (default two-inertia); the loop is closed around the model the comparison ends at.")
+@click.option("--add", multiple=True, metavar="EFFECT[:key=value,...]",
+              help="With FRF files: effects to add to the fit, as for `drivefreq compare`. Repeatable.")
+@click.option("--ladder", "refine", is_flag=True, help="With FRF files: refine the model until within noise.")
+@click.option("--measured", is_flag=True,
+              help="Analyse the loop on the one measured FRF itself (current to a velocity; angles and "
+                   "accelerations are converted), not on a fitted model.")
+@click.option("--output", type=click.Choice(["motor-velocity", "load-velocity"]), default="motor-velocity",
+              show_default=True, help="The fed-back velocity (a model plant).")
+@click.option("--kp", type=float, default=None,
+              help="PI proportional gain, A·s/rad. Default: the gains for --phase-margin-deg at --crossover-hz.")
+@click.option("--ti-s", type=float, default=None, help="PI integral time, s (with --kp; none: a P controller).")
+@click.option("--notch", multiple=True, metavar="f_hz=…,width_hz=…,depth_db=…",
+              help="A notch in the controller: centre and width in Hz, depth in dB (<= 0). Repeatable.")
+@click.option("--current-loop-hz", type=float, default=None,
+              help="Bandwidth of the current loop (first-order lag), Hz. Default: ideal.")
+@click.option("--delay-s", type=float, default=jobs.DEFAULT_DELAY_S, show_default=True,
+              help="Servo delay, s (one sample of a 2 kHz loop plus computation); 0 for none.")
+@click.option("--phase-margin-deg", type=float, default=jobs.DEFAULT_PHASE_MARGIN_DEG, show_default=True,
+              help="Phase margin of the gain design, degrees.")
+@click.option("--crossover-hz", type=float, default=None,
+              help="Crossover of the gain design, Hz. Default: half the plant's lowest anti-resonance or "
+                   "resonance.")
+@json_option
+@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="Write an HTML report with the loop-design section.")
+@axes_file_option
+@click.pass_context
+def loop_cmd(ctx: click.Context, frf_files: tuple[Path, ...], axis: str | None, axes_file: Path | None,
+             as_json: bool, **options: Any) -> None:
+    """Velocity-loop design: margins, Ms, bandwidth, a suggested notch and PI gains.
+
+    The plant is an axis's model (--axis), the model a comparison of FRF
+    files ends at (FRF_FILES, --model, --add, --ladder), or one measured FRF
+    (--measured). Prints the gain and phase margins with their frequencies,
+    the peak sensitivity Ms, the -3 dB bandwidth, the notch suggested at the
+    resonance with the margins before and after, and the gains for the
+    requested phase margin.
+    """
+    the_axis = None if axis is None else jobs.resolve_axis(axis, axes_file=axes_file)
+    job = jobs.loop_job(frf_files, axis=the_axis, axes_file=axes_file, command=_command_line(ctx),
+                        progress=lambda label: _progress(ctx, label), **options)
     _show(job, as_json)
 
 

@@ -14,7 +14,9 @@ options, calls one and prints what the result says.
   (``drivefreq compare``);
 - :mod:`.bode` — :func:`bode_report`, :func:`bode_to_file`, the main job
   (``drivefreq bode``), with its embedded defaults in :mod:`.defaults`;
-- :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``).
+- :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``);
+- :mod:`.loop` — :func:`loop_job` (``drivefreq loop``), on :mod:`.loop_design`
+  (:func:`loop_design`), with the report's "next steps" in :mod:`.next_steps`.
 
 Importing this package does not import the report package (matplotlib,
 jinja2): the jobs that write a report import it when they run.
@@ -23,10 +25,13 @@ jinja2): the jobs that write a report import it when they run.
 from .axes import STRUCTURES, axis_lines, axis_model, axis_table, linear_effects, resolve_axis
 from .bode import BodeJob, StageTime, StageTimer, bode_model, bode_report, bode_to_file
 from .comparison import Comparison, compare, compare_files, compare_model, read_frf_files
-from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, default_describing, default_measurement
+from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, DESCRIBING_BAND, default_describing, default_measurement
 from .frf import FrfJob, frf_summary, frf_to_file
 from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
+from .loop import LoopJob, loop_job
+from .loop_design import DEFAULT_DELAY_S, DEFAULT_PHASE_MARGIN_DEG, LoopDesign, loop_design
 from .model import ModelSummary, model_summary
+from .next_steps import next_steps
 from .sidf import SidfJob, sidf_map
 
 __all__ = [
@@ -60,6 +65,14 @@ __all__ = [
     "default_describing",
     "DEFAULT_TEST",
     "DEFAULT_DESCRIBING",
+    "DESCRIBING_BAND",
     "sidf_map",
     "SidfJob",
+    "loop_design",
+    "loop_job",
+    "DEFAULT_DELAY_S",
+    "DEFAULT_PHASE_MARGIN_DEG",
+    "LoopDesign",
+    "LoopJob",
+    "next_steps",
 ]

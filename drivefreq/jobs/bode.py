@@ -15,10 +15,14 @@ times):
    uncertainty (:data:`.defaults.DEFAULT_TEST`);
 3. *comparison* — fit, failing bands, ranked suggestions (and, with
    ``refine=True``, the greedy model ladder; :func:`.compare_model`);
-4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
+4. *loop design* — the velocity loop closed around the model the
+   comparison ends at (:func:`loop_section`): the motor loop with PI gains
+   for the default phase margin, the load loop with the same controller, the
+   suggested notch and the next steps drawn from the diagnosis;
+5. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
    simulation, with distortion (:data:`.defaults.DEFAULT_DESCRIBING`);
-5. *structural models* — the sway/yaw and four-DOF models of the axis;
-6. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
+6. *structural models* — the sway/yaw and four-DOF models of the axis;
+7. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
 
 The report package (matplotlib, jinja2) is imported when a report is built,
 not when this module is.
@@ -32,32 +36,34 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import _validate as v
 from .._files import check_output_path
-from ..errors import FitError
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models import Axis, WithEffects
 from ..models.effects import Effect
 from ..models.four_dof import FOUR_DOF_AXES
+from ._progress import ProgressFactory
+from ._progress import bar as _bar
+from ._progress import whole as _whole
 from ._worker import _Worker
 from .axes import Structure, axis_model, linear_effects, structural_models
 from .comparison import compare_model, read_frf_files
 from .defaults import default_describing, default_measurement
+from .loop import design_section, failing_lines
+from .loop_design import loop_design
+from .next_steps import design_steps, next_steps
 
 if TYPE_CHECKING:
     from ..report import Report
 
-__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "side_sections", "bode_model", "bode_to_file",
-           "default_report_name"]
+__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "side_sections", "loop_section", "bode_model", "bode_to_file", "default_report_name"]
 
-#: A progress factory: ``progress(label)`` gives a context manager yielding a
-#: ``(done, total)`` callback (the CLI's progress bar), or None.
-ProgressFactory = Callable[[str], Any]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -123,10 +129,6 @@ class BodeJob:
     path: Path | None = None
 
 
-def _bar(progress: ProgressFactory | None, label: str) -> Any:
-    return progress(label) if progress is not None else nullcontext(None)
-
-
 def side_sections(axis: Axis, progress: ProgressFactory | None = None
                   ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
@@ -159,6 +161,39 @@ def side_sections(axis: Axis, progress: ProgressFactory | None = None
         sections.append(structural_section(sway_yaw, four_dof))
     times.append(("structural modes", time.perf_counter() - t0))
     return sections, omitted, times
+
+
+def loop_section(plant: Any, label: str, steps: Sequence[str] = (), progress: ProgressFactory | None = None) -> Any:
+    """The main job's loop-design section around *plant* (the model the comparison ends at).
+
+    The motor loop (tachometer feedback, as in the paper's servo) with the
+    gain design of :func:`.loop_design` (its defaults: 60° phase margin at
+    half the lowest anti-resonance, 0.5 ms delay); when the plant has a load
+    velocity, the load loop with the same controller; the notch suggested
+    for each; *steps* (the next steps of the comparison) followed by the
+    filter to try (:func:`.design_steps`).
+
+    Raises
+    ------
+    FitError, ParameterError
+        When no default design exists for the plant (no PI meets the phase
+        margin; no resonance to place the crossover below).
+    """
+    with _bar(progress, "loop design") as cb:
+        motor = loop_design(plant, output="motor-velocity", label=label, progress=cb)
+    designs = [("motor loop", motor)]
+    if "load-velocity" in getattr(plant, "outputs", ()):
+        designs.append(("load loop", loop_design(plant, output="load-velocity", controller=motor.loop.controller,
+                                                 with_gains=False, label=label)))
+    return design_section(designs, [*steps, *design_steps(designs)])
+
+
+def _plant_text(desc: str, fit: Any) -> str:
+    """The loop's plant in words: the fitted model; its nonlinear effects are not in the loop (linear) analysis."""
+    nonlinear = [getattr(e, "name", "") for e in fit.effects if not isinstance(e, Effect)]
+    text = f"the fitted {desc} model"
+    return text + (f", linear part (without its {', '.join(nonlinear)}: the loop analysis is linear)"
+                   if nonlinear else "")
 
 
 def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
@@ -257,20 +292,36 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
         notes.append(note)
     ladder = None
     if measurements:
-        with timer.stage("comparison"):
+        with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
                 ladder = compare_model(measurements, model, refine=refine).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
+    prebuilt_design: list[Any] = []
+    failing = None
+    if ladder is not None:
+        from ..report.section_analysis import final_rung
+
+        failing = failing_lines(ladder.steps[0].fit)
+        desc, fit, _ = final_rung(ladder)
+        with timer.stage("loop design"):
+            try:
+                prebuilt_design.append(loop_section(fit.model, _plant_text(desc, fit),
+                                                    next_steps(ladder, (desc, fit)), progress))
+            except (FitError, ParameterError) as exc:
+                omitted.append(("Loop design", f"no default design for the fitted {desc} model: {exc}"))
+    elif measurements:
+        omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
     with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
         prebuilt, side_omitted, side_times = _side_result(side, axis, progress)
     if in_parallel:
         for name, seconds in side_times:
             timer.record(f"{name} (parallel)", seconds)
-    with timer.stage("sections"):
+    with timer.stage("sections"), _whole(progress, "drawing the report"):
         rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
-                                  four_dof=four_dof, omitted=omitted + side_omitted, prebuilt=prebuilt,
+                                  four_dof=four_dof, omitted=omitted + side_omitted, failing_lines=failing,
+                                  prebuilt=[*prebuilt, *prebuilt_design],
                                   input_files=data_files, command=command, seed=None if data else seed, notes=notes)
     return BodeJob(report=rep, failures=tuple(failures))
 

@@ -20,8 +20,8 @@ from ..nonlinear import describing_function_map
 from .axes import nonlinear_preset
 from .measure import default_sensors
 
-__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "default_measurement", "default_describing", "measure_level",
-           "level_seeds"]
+__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "DESCRIBING_BAND", "default_measurement", "default_describing",
+           "measure_level", "level_seeds"]
 
 #: The embedded default measurement (all values chosen, see the notes):
 #: band-limited white current, 0–50 Hz (the paper's model validity range), at
@@ -42,13 +42,19 @@ DEFAULT_TEST: dict[str, Any] = {
     "outputs": ("motor-velocity", "load-angle"),
 }
 
+#: The band of every describing-function map by default — section 5 of the
+#: report and ``drivefreq sidf``: the paper's Fig. 9, 60–1000 rad/s
+#: (9.55–159 Hz), at 30 log-spaced frequencies.
+DESCRIBING_BAND: dict[str, Any] = {"f_min_hz": 60.0 / (2 * np.pi), "f_max_hz": 1000.0 / (2 * np.pi), "n_freq": 30}
+
 #: The describing-function map of section 5 (chosen to follow the paper's
 #: Fig. 9): the velocity servo driven by sines of 3, 10, 30 and 100 % of the
-#: current limit, 60–1000 rad/s (9.5–159 Hz) at 30 log-spaced frequencies,
-#: by sine-dwell simulation so that the distortion is known.
+#: current limit over :data:`DESCRIBING_BAND`, by sine-dwell simulation so
+#: that the distortion is known.
 DEFAULT_DESCRIBING: dict[str, Any] = {
     "amplitudes_pct": (3.0, 10.0, 30.0, 100.0),
-    "f_hz": tuple(np.logspace(np.log10(60.0 / (2 * np.pi)), np.log10(1000.0 / (2 * np.pi)), 30)),
+    "f_hz": tuple(np.logspace(np.log10(DESCRIBING_BAND["f_min_hz"]), np.log10(DESCRIBING_BAND["f_max_hz"]),
+                              DESCRIBING_BAND["n_freq"])),
     "method": "simulate",
 }
 
@@ -82,7 +88,7 @@ def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
     for sensor in rig.sensors:
         if sensor.quantity not in t["outputs"]:
             continue
-        meta = {"source": "simulated test", "label": f"simulated test, {level_pct:g} % RMS",
+        meta = {"source": "simulated test", "label": "simulated test",
                 "truth": truth, "axis": axis.name, "excitation": "random",
                 "amplitude_pct": f"{level_pct:g}", "current_limit_a": repr(float(axis.current_limit_a)),
                 "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
@@ -103,7 +109,8 @@ def _measurement_note(axis: Axis, seed: int) -> str:
     t = DEFAULT_TEST
     return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
             f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
-            f"{', '.join(f'{x:g}' for x in t['levels_pct'])} % RMS of the {axis.current_limit_a:g} A limit, "
+            f"{' and '.join(f'{x:g} %' for x in t['levels_pct'])} RMS of the current limit "
+            f"({axis.current_limit_a:g} A), "
             f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
             f"seed {seed}.")
 

@@ -54,8 +54,10 @@ _SWAY_YAW_CHANNELS = {
 }
 
 
-def _fmt(x: float | None, spec: str = ".4g") -> str:
-    return "—" if x is None else format(x, spec)
+def _mode_text(mode: Mapping[str, Any]) -> str:
+    """``f 9.607 Hz   zeta 0.290`` or ``tau 0.04868 s``: the values a mode has, the absent ones left out."""
+    parts = [(mode.get("f_hz"), "f {:.4g} Hz"), (mode.get("zeta"), "zeta {:.3f}"), (mode.get("tau_s"), "tau {:.4g} s")]
+    return "   ".join(spec.format(x) for x, spec in parts if x is not None)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -98,13 +100,11 @@ class ModelSummary:
             shape = ""
             if m.get("shape") is not None:
                 shape = "   shape (" + ", ".join(f"{x:.3g}" for x in m["shape"]) + ")"
-            out.append(f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}   "
-                       f"tau {_fmt(m['tau_s'])} s{shape}")
+            out.append(f"    {m['name']:<12} {_mode_text(m)}{shape}")
         if s.get("shape_coordinates"):
             out.append(f"    (mode shapes in {', '.join(s['shape_coordinates'])})")
         for key, note in (("fixed_base_modes", "(base held fixed)"), ("antiresonances", "(zero of wm/ic)")):
-            out += [f"    {m['name']:<12} f {_fmt(m['f_hz'])} Hz   zeta {_fmt(m['zeta'], '.3f')}  {note}"
-                    for m in s.get(key, [])]
+            out += [f"    {m['name']:<12} {_mode_text(m)}  {note}" for m in s.get(key, [])]
         return out
 
 

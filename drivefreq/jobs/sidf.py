@@ -21,8 +21,12 @@ from .. import _validate as v
 from ..nonlinear import DescribingFunctionMap, describing_function_map
 from ._json import strict_json
 from .axes import nonlinear_model
+from .defaults import DEFAULT_DESCRIBING, DESCRIBING_BAND
 
-__all__ = ["SidfJob", "sidf_map"]
+#: Frequencies the text table shows at most (``--json`` has them all).
+TABLE_FREQUENCIES = 9
+
+__all__ = ["SidfJob", "sidf_map", "TABLE_FREQUENCIES"]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -49,14 +53,17 @@ class SidfJob:
         return {"axis": self.axis, **self.map.to_dict()}
 
     def lines(self) -> list[str]:
-        """The table ``drivefreq sidf`` prints: magnitude/phase at up to 9 of the frequencies, per amplitude."""
+        """The table ``drivefreq sidf`` prints: magnitude/phase at up to :data:`TABLE_FREQUENCIES` frequencies.
+
+        When the map has more, the table says how many of them it shows.
+        """
         dfm = self.map
         f = dfm.f_hz
         loop = ("velocity servo, velocity-command input" if dfm.closed_loop
                 else "open-loop drive, current-command input")
         out = [f"axis {self.axis}: describing function G(jw; a) by {dfm.method} ({loop}), "
                f"{dfm.output} per {dfm.input} [{dfm.unit}]"]
-        picks = np.unique(np.linspace(0, f.size - 1, min(f.size, 9)).round().astype(int))
+        picks = np.unique(np.linspace(0, f.size - 1, min(f.size, TABLE_FREQUENCIES)).round().astype(int))
         out.append("  a %     " + "".join(f"{f[j]:>14.3g}" for j in picks) + "   (Hz)")
         for i, a in enumerate(dfm.amplitudes_pct):
             cells = []
@@ -64,7 +71,9 @@ class SidfJob:
                 mag, ph = dfm.mag_db[i, j], dfm.phase_deg[i, j]
                 cells.append(f"{mag:7.1f}/{ph:5.0f}" if np.isfinite(mag) else f"{'stuck':>13}")
             out.append(f"  {a:<8g}" + "".join(f"{c:>14}" for c in cells))
-        out.append("  (magnitude dB / phase deg)")
+        subset = "" if picks.size == f.size else \
+            f"; {picks.size} of the {f.size} frequencies, evenly spread — --json gives all"
+        out.append(f"  (magnitude dB / phase deg{subset})")
         if dfm.thd is not None:
             worst = np.nanmax(dfm.thd, axis=1)
             out.append("  max distortion: " + ", ".join(f"{a:g} %: {100 * w:.1f} %"
@@ -72,10 +81,10 @@ class SidfJob:
         return out
 
 
-def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 100.0),
+def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING["amplitudes_pct"],
              method: Literal["balance", "simulate"] = "balance", closed_loop: bool = False,
-             f_min_hz: float = 1.0, f_max_hz: float = 100.0, n_freq: int = 40,
-             progress: Callable[[int, int], None] | None = None) -> SidfJob:
+             f_min_hz: float = DESCRIBING_BAND["f_min_hz"], f_max_hz: float = DESCRIBING_BAND["f_max_hz"],
+             n_freq: int = DESCRIBING_BAND["n_freq"], progress: Callable[[int, int], None] | None = None) -> SidfJob:
     """``G(jω; a)`` of the nonlinear preset of *axis* at *n_freq* log-spaced frequencies *f_min_hz*–*f_max_hz*.
 
     Parameters
@@ -89,9 +98,10 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 1
     closed_loop : bool
         The velocity servo (velocity-command input) instead of the open-loop drive.
     f_min_hz, f_max_hz : float
-        The band, Hz (``0 < f_min_hz < f_max_hz``).
+        The band, Hz (``0 < f_min_hz < f_max_hz``); default the report's,
+        :data:`~drivefreq.jobs.defaults.DESCRIBING_BAND` (9.55–159 Hz).
     n_freq : int
-        Frequencies (>= 2).
+        Frequencies (>= 2); default the report's (30).
     progress : callable, optional
         ``progress(done, total)`` of the sine-dwell simulation (the balance is quick).
 

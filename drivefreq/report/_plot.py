@@ -15,11 +15,10 @@ from typing import Any
 import numpy as np
 from matplotlib import ticker
 
+from .palette import MODES
+
 __all__: list[str] = []
 
-MODEL_COLORS = ("#1b1f24", "#1f5fa8", "#6a4c93", "#00798c", "#8c564b", "#e08e0b")
-MEAS_COLORS = ("#d1495b", "#e08e0b", "#2e7d32", "#b05cc2", "#5b6470", "#00798c")
-MODE_COLORS = {"rigid-body": "#5b6470", "torsional": "#1f5fa8", "sway": "#d1495b", "yaw": "#2e7d32"}
 GRID_COLOR = "#dfe3e8"
 MINOR_GRID_COLOR = "#eef0f3"
 
@@ -144,5 +143,5 @@ def mark_modes(ax: Any, modes: Sequence[Any], *, label: bool) -> None:
     for m in modes:
         if m.f_hz is None:
             continue
-        ax.axvline(m.f_hz, color=MODE_COLORS.get(m.name, "#5b6470"), linestyle=":", linewidth=1.3, zorder=1,
+        ax.axvline(m.f_hz, color=MODES.get(m.name, MODES["rigid-body"]), linestyle=":", linewidth=1.3, zorder=1,
                    label=f"{m.name} mode {m.f_hz:.3g} Hz" if label else None)

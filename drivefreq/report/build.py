@@ -8,7 +8,12 @@ and each present group becomes its section, in the order of
 1. summary (always), 2. Bode plots (always), 3. where the model fails and
 4. what is missing (with ``ladder``), 5. describing functions (with
 ``describing``), 6. structural modes (with ``sway_yaw`` and ``four_dof``),
+the loop design (a prebuilt ``design`` section, :func:`~drivefreq.report.section_design.design_section`),
 7. parameters and provenance (always).
+
+With a comparison, sections 2, 3, 4 and 7 show the same model the
+comparison ends at (:func:`~drivefreq.report.section_analysis.final_rung`),
+in the same colour (:mod:`drivefreq.report.palette`).
 
 A section whose inputs are absent is left out; the summary lists the
 sections of *omitted* with their reasons.
@@ -16,7 +21,7 @@ sections of *omitted* with their reasons.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +48,7 @@ def _metadata(measurements: Sequence[FRF]) -> tuple[tuple[str, str], ...]:
 
 def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
                  ladder: Any = None, bands: Sequence[Any] | None = None,
+                 failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
                  describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
                  sway_yaw: Any = None, four_dof: Any = None,
                  mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
@@ -55,7 +61,8 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     ----------
     axis : Axis or None
         The axis the report is about; None for a comparison of measured FRFs
-        without an axis (then *model* is required: the fitted model under test).
+        without an axis (then *model* is the fitted model under test), or for
+        measurements alone (no *model* either).
     model : LinearModel or WithEffects, optional
         The model under test; default ``axis.model``.
     measurements : sequence of FRF
@@ -67,6 +74,11 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     bands : sequence of FailingBand, optional
         Failing bands of the ladder's first step (default:
         :attr:`Ladder.first_bands <drivefreq.analysis.Ladder.first_bands>`).
+    failing_lines : mapping, optional
+        Per measured FRF (its index in *measurements*), the frequency spans of
+        the lines where the first step fails on that FRF alone (the job
+        computes them, :func:`drivefreq.analysis.stats.flagged_ranges`);
+        section 3 draws them as bars.
     describing : DescribingFunctionMap, optional
         ``G(jω; a)`` → section 5, with *nonlinear_drive* for its elements.
     sway_yaw, four_dof : models, optional
@@ -77,8 +89,10 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     omitted : sequence of (section, reason)
         Sections left out and why (listed in the summary).
     prebuilt : sequence of Section
-        Sections 5 or 6 already built (e.g. in another process); used as they
-        are instead of building them from *describing* / *four_dof*.
+        Sections ``describing`` or ``structural`` already built (e.g. in
+        another process), used as they are instead of building them from
+        *describing* / *four_dof*; and the ``design`` section (the loop design
+        of a job), placed before the parameters.
     input_files : sequence of paths
         Files the report was made from; hashed (sha256) into the provenance.
     command : str
@@ -96,9 +110,10 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         If a measurement is not an FRF, only one of *sway_yaw*/*four_dof* is
         given, or a ladder comes without measurements.
     """
-    if axis is None and model is None:
-        raise ParameterError("build_report needs an axis or a model")
-    model = axis.model if model is None else model
+    if axis is None and model is None and not measurements:
+        raise ParameterError("build_report needs an axis, a model or measurements")
+    if model is None and axis is not None:
+        model = axis.model
     measurements = tuple(measurements)
     for i, m in enumerate(measurements):
         if not isinstance(m, FRF):
@@ -110,32 +125,37 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     provenance = Provenance(version=__version__, command=command, seed=seed,
                             inputs=tuple(InputFile.from_path(p) for p in input_files),
                             metadata=_metadata(measurements), notes=tuple(notes))
-    if not mode_sets:
+    if not mode_sets and model is not None:
         mode_sets = [(getattr(model, "structure", "model"), tuple(model.modes()))]
         if four_dof is not None and getattr(model, "structure", "") != four_dof.structure:
             mode_sets.append((four_dof.structure, tuple(four_dof.modes())))
     sections: list[Section] = []
     fitted = []
     verdict = None
+    final = None
     if ladder is not None:
-        steps = list(ladder.steps)
-        fitted.append((f"fitted {steps[-1].model}", steps[-1].fit))
+        from .section_analysis import final_rung
+
+        final = final_rung(ladder)
+        fitted.append((f"fitted {final[1].structure}" + (" (suggested)" if final[0] != final[1].structure else ""),
+                       final[1], final[2]))
     label = f"{'fitted ' if axis is None else 'model '}({getattr(model, 'structure', 'model')})"
-    sections.append(bode_section([(label, model)], measurements, fitted=fitted))
-    if ladder is not None:
+    sections.append(bode_section([(label, model)] if model is not None else [], measurements, fitted=fitted))
+    if ladder is not None and final is not None:
         from .section_analysis import errors_section, missing_section
         from .section_analysis import verdict as make_verdict
 
-        steps = list(ladder.steps)
+        first = ladder.steps[0].fit
         if bands is None:
             bands = ladder.first_bands
-        sections.append(errors_section(steps[0].fit, bands, final=steps[-1].fit))
+        sections.append(errors_section(first, bands, final=(final[1], final[2]), failing=failing_lines))
         sections.append(missing_section(ladder, measurements))
         verdict = make_verdict(ladder)
     pre = {s.id: s for s in prebuilt}
-    unknown = sorted(set(pre) - {"describing", "structural"})
+    unknown = sorted(set(pre) - {"describing", "structural", "design"})
     if unknown:
-        raise ParameterError(f"prebuilt sections must be 'describing' or 'structural', got {', '.join(unknown)}")
+        raise ParameterError(f"prebuilt sections must be 'describing', 'structural' or 'design', got "
+                             f"{', '.join(unknown)}")
     if "describing" in pre:
         sections.append(pre["describing"])
     elif describing is not None:
@@ -148,11 +168,15 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         from .section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))
-    sections.append(parameters_section(model, provenance, fit=None if ladder is None else ladder.steps[-1].fit,
-                                       measurements=measurements))
+    if "design" in pre:
+        sections.append(pre["design"])
+    sections.append(parameters_section(model, provenance, fit=None if final is None else final[1],
+                                       fit_label="" if final is None else final[0], measurements=measurements))
     summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, measurements=measurements,
                               omitted=list(omitted))
-    if axis is None:
+    if axis is None and model is None:
+        default_title, subtitle = "drivefreq report — measured FRFs", ""
+    elif axis is None:
         default_title, subtitle = f"drivefreq report — {getattr(model, 'structure', 'model')} model", ""
     else:
         default_title, subtitle = f"drivefreq report — axis {axis.name}", axis.description
@@ -162,10 +186,11 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
 
 def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
                  ladder: Any = None, bands: Sequence[Any] | None = None,
+                 failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
                  describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
                  sway_yaw: Any = None, four_dof: Any = None,
                  mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                 omitted: Sequence[tuple[str, str]] = (),
+                 omitted: Sequence[tuple[str, str]] = (), prebuilt: Sequence[Section] = (),
                  input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
                  notes: Sequence[str] = (), title: str | None = None) -> Path:
     """Build the report (:func:`build_report`, same arguments) and write it atomically to *path*.
@@ -174,9 +199,10 @@ def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements
     Returns the path written.
     """
     report = build_report(axis, model=model, measurements=measurements, ladder=ladder, bands=bands,
-                          describing=describing, nonlinear_drive=nonlinear_drive,
+                          failing_lines=failing_lines, describing=describing, nonlinear_drive=nonlinear_drive,
                           nonlinear_description=nonlinear_description, sway_yaw=sway_yaw, four_dof=four_dof,
-                          mode_sets=mode_sets, omitted=omitted, input_files=input_files, command=command,
+                          mode_sets=mode_sets, omitted=omitted, prebuilt=prebuilt, input_files=input_files,
+                          command=command,
                           seed=seed, notes=notes, title=title)
     return write_html(path, render_html(report), inputs=input_files)
 
@@ -194,7 +220,9 @@ def _frf_files(frfs: Sequence[FRF]) -> list[str]:
 
 
 def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None, command: str = "",
-                         input_files: Sequence[str | Path] | None = None) -> Path:
+                         input_files: Sequence[str | Path] | None = None,
+                         failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
+                         prebuilt: Sequence[Section] = ()) -> Path:
     """The report of ``drivefreq compare ... --out``: a comparison written atomically to *path*.
 
     Parameters
@@ -212,6 +240,8 @@ def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None,
     input_files : sequence of paths, optional
         The FRF files; default: the FRFs' metadata ``file``/``source`` where
         that names an existing file.
+    failing_lines, prebuilt
+        As for :func:`build_report` (e.g. the ``design`` section of ``drivefreq loop``).
     """
     ladder = comparison.ladder
     first = ladder.steps[0].fit
@@ -219,4 +249,5 @@ def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None,
     files = _frf_files(frfs) if input_files is None else list(input_files)
     title = f"drivefreq comparison — {first.structure} model vs {len(frfs)} measured FRF(s)"
     return write_report(path, axis, model=first.model if axis is None else axis.model, measurements=frfs,
-                        ladder=ladder, input_files=files, command=command, title=title)
+                        ladder=ladder, failing_lines=failing_lines, prebuilt=prebuilt, input_files=files,
+                        command=command, title=title)

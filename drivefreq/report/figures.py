@@ -12,12 +12,16 @@ returns a :class:`~drivefreq.report.content.Figure` with deterministic SVG
   same 360° branch as the model it is compared with (its phase is the
   model's plus the unwrapped difference), so noise at low coherence does not
   throw it a full turn away;
-- legends sit outside the data area (above or below the panels).
+- legends sit outside the data area (above or below the panels);
+- colours follow :mod:`drivefreq.report.palette` (one meaning each): every
+  curve is a :class:`Curve` that carries its colour and dashes, chosen by
+  the section that knows what the curve is.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,15 +30,38 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MEAS_COLORS, MODEL_COLORS, db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from ._plot import db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from .palette import BAND_PATCH
 from ._svg import Layout, render_svg
 from .content import Figure
 
-__all__ = ["bode_figure", "measurement_phase_deg", "channel_label", "nice_quantity", "BAND_SIGMA"]
+__all__ = ["Curve", "bode_figure", "measurement_phase_deg", "channel_label", "nice_quantity", "BAND_SIGMA"]
 
 #: Half-width of the plotted confidence band in standard deviations (≈ 95 %
 #: for a Gaussian error of each component).
 BAND_SIGMA = 1.96
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Curve:
+    """One curve of a Bode plot: its legend label, its FRF, its colour and dashes.
+
+    Attributes
+    ----------
+    label : str
+        Legend entry (plain text).
+    frf : FRF
+        The response (a model's, or a measurement's with its ``std`` and ``coherence``).
+    color : str
+        ``#rrggbb`` (:mod:`drivefreq.report.palette`).
+    dashes : tuple of float, optional
+        On/off lengths in points; None for a solid line.
+    """
+
+    label: str
+    frf: FRF
+    color: str
+    dashes: tuple[float, ...] | None = None
 
 
 def nice_quantity(name: str) -> str:
@@ -74,8 +101,7 @@ def f_range(frfs: Sequence[FRF]) -> tuple[float, float]:
     return lo, hi
 
 
-def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
-                measurements: Sequence[tuple[str, FRF]] = (), caption: str,
+def bode_figure(key: str, *, models: Sequence[Curve] = (), measurements: Sequence[Curve] = (), caption: str,
                 title: str | None = None) -> Figure:
     """Magnitude, phase and (when a measurement has it) coherence vs frequency.
 
@@ -83,11 +109,11 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
     ----------
     key : str
         Figure key (unique in the report).
-    models : sequence of (label, FRF)
+    models : sequence of Curve
         Model responses, drawn as lines (the first one is the phase reference
         for the measurements).
-    measurements : sequence of (label, FRF)
-        Measured FRFs, drawn with their confidence band (``±BAND_SIGMA``
+    measurements : sequence of Curve
+        Measured FRFs, drawn thin with their confidence band (``±BAND_SIGMA``
         standard deviations of each component: ``σ/√2`` in magnitude and
         ``σ/(√2 |h|)`` rad in phase, where ``σ = frf.uncertainty()``) and,
         when present, their coherence in a third panel.
@@ -99,17 +125,16 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
     curves = list(models) + list(measurements)
     if not curves:
         raise ValueError("bode_figure needs at least one model or measurement")
-    first = curves[0][1]
+    first = curves[0].frf
     title = title or channel_label(first)
     unit = quantities.frf_unit(first.output, first.input)
-    with_coh = any(m.coherence is not None for _, m in measurements)
-    reference = models[0][1] if models else None
-    f_lo, f_hi = f_range([c[1] for c in curves])
+    with_coh = any(m.frf.coherence is not None for m in measurements)
+    reference = models[0].frf if models else None
+    f_lo, f_hi = f_range([c.frf for c in curves])
     band_label = "shaded: 95 % confidence band"
-    labels = [c[0] for c in curves] + ([band_label] if any(m.uncertainty() is not None for _, m in measurements)
-                                        else [])
+    labels = [c.label for c in curves] + ([band_label] if any(m.frf.uncertainty() is not None
+                                                               for m in measurements) else [])
     top = 0.3 + 0.22 * legend_rows(len(labels), max(len(x) for x in labels))
-
     ratios = (3.0, 2.0, 1.1) if with_coh else (3.0, 2.0)
     height = (6.2 if with_coh else 5.0) + top - 0.35
     layout = Layout(kind="bode", size_in=(9.0, height), nrows=len(ratios), height_ratios=ratios, sharex=True,
@@ -118,8 +143,8 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
     def draw(fig: Any, grid: np.ndarray) -> None:
         axes = grid[:, 0]
         ax_mag, ax_ph = axes[0], axes[1]
-        for i, (label, frf) in enumerate(measurements):
-            color = MEAS_COLORS[i % len(MEAS_COLORS)]
+        for m in measurements:
+            frf, color = m.frf, m.color
             mag = np.abs(frf.h)
             ph = measurement_phase_deg(frf, reference)
             std = frf.uncertainty()
@@ -130,15 +155,14 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
                 with np.errstate(divide="ignore", invalid="ignore"):
                     dph = np.degrees(np.minimum(s / mag, np.pi))
                 ax_ph.fill_between(frf.f_hz, ph - dph, ph + dph, color=color, alpha=0.2, linewidth=0)
-            ax_mag.plot(frf.f_hz, db(mag), color=color, linewidth=1.0, label=label)
+            ax_mag.plot(frf.f_hz, db(mag), color=color, linewidth=1.0, label=m.label)
             ax_ph.plot(frf.f_hz, ph, color=color, linewidth=1.0)
             if with_coh and frf.coherence is not None:
                 axes[2].plot(frf.f_hz, frf.coherence, color=color, linewidth=1.0)
-        for i, (label, frf) in enumerate(models):
-            color = MODEL_COLORS[i % len(MODEL_COLORS)]
-            style = "-" if i == 0 else (0, (5, 2))
-            ax_mag.plot(frf.f_hz, frf.mag_db, color=color, linestyle=style, linewidth=1.6, label=label)
-            ax_ph.plot(frf.f_hz, frf.phase_deg, color=color, linestyle=style, linewidth=1.6)
+        for m in models:
+            style = "-" if m.dashes is None else (0, m.dashes)
+            ax_mag.plot(m.frf.f_hz, m.frf.mag_db, color=m.color, linestyle=style, linewidth=1.6, label=m.label)
+            ax_ph.plot(m.frf.f_hz, m.frf.phase_deg, color=m.color, linestyle=style, linewidth=1.6)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         ax_mag.set_ylabel(f"magnitude (dB re 1 {unit})")
@@ -156,7 +180,7 @@ def bode_figure(key: str, *, models: Sequence[tuple[str, FRF]] = (),
         if band_label in labels:
             from matplotlib.patches import Patch
 
-            handles.append(Patch(facecolor="#9aa3ad", alpha=0.35, linewidth=0))
+            handles.append(Patch(facecolor=BAND_PATCH, alpha=0.35, linewidth=0))
             names.append(band_label)
         legend_top(fig, ax_mag, handles=handles, labels=names)
 

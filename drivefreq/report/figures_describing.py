@@ -21,6 +21,7 @@ from markupsafe import Markup
 from ._plot import db, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
 from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import DANGER, FIT_DASHES, PRESET, RANDOM_INPUT, SINE_INPUT
 
 __all__ = ["df_family_figure", "thd_figure", "sidf_figure", "amplitude_colors"]
 
@@ -74,8 +75,8 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
             ax_ph.plot(f, ph, color=colors[i], linewidth=1.4, marker="o", markersize=2.5)
         if reference is not None:
             label, frf = reference
-            ax_mag.plot(frf.f_hz, frf.mag_db, color="#d1495b", linestyle=(0, (5, 2)), linewidth=1.4, label=label)
-            ax_ph.plot(frf.f_hz, frf.phase_deg, color="#d1495b", linestyle=(0, (5, 2)), linewidth=1.4)
+            ax_mag.plot(frf.f_hz, frf.mag_db, color=PRESET, linestyle=(0, FIT_DASHES), linewidth=1.4, label=label)
+            ax_ph.plot(frf.f_hz, frf.phase_deg, color=PRESET, linestyle=(0, FIT_DASHES), linewidth=1.4)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         unit = ratio_unit(dfmap.unit)
@@ -121,7 +122,7 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
                     marker="o", markersize=2.5, label=_amp_label(a))
         plain_log(ax, "y")
         if threshold_pct is not None:
-            ax.axhline(threshold_pct, color="#b3261e", linestyle=(0, (4, 3)), linewidth=1.0)
+            ax.axhline(threshold_pct, color=DANGER, linestyle=(0, (4, 3)), linewidth=1.0)
         ax.set_ylabel("distortion of the output (%)")
         ax.set_title("harmonic distortion: where one harmonic is not the whole story", loc="left")
         hz_axis(ax, float(f[0]), float(f[-1]))
@@ -151,10 +152,10 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
         for ax, (title, element, amps) in zip(axes, panels):
             amps = np.asarray(amps, float)
             nval = np.abs(np.asarray(element.sidf(amps), complex))
-            ax.plot(amps, nval, color="#1f5fa8", linewidth=1.8, label="sinusoidal input N(A)")
+            ax.plot(amps, nval, color=SINE_INPUT, linewidth=1.8, label="sinusoidal input N(A)")
             if hasattr(element, "ridf"):
                 rval = np.abs(np.asarray(element.ridf(amps), complex))
-                ax.plot(amps, rval, color="#e08e0b", linewidth=1.4, linestyle=(0, (5, 2)),
+                ax.plot(amps, rval, color=RANDOM_INPUT, linewidth=1.4, linestyle=(0, FIT_DASHES),
                         label="random input, A = RMS")
             plain_log(ax, "x")
             ax.set_xlim(float(amps[0]), float(amps[-1]))

@@ -29,16 +29,17 @@ import numpy as np
 from matplotlib import ticker
 from markupsafe import Markup
 
-from ._plot import MODEL_COLORS, db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from ._plot import db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
 from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import DANGER, GUIDE, loop_color
 
 __all__ = ["open_loop_figure", "nichols_figure", "sensitivity_figure", "margins_text", "sensitivity_text",
            "GUIDE_MS_DB"]
 
 #: The |S| contour drawn on the Nichols chart, dB (Ms = 2).
 GUIDE_MS_DB = 6.0
-_CRITICAL_COLOR = "#d1495b"
+_CRITICAL_COLOR = DANGER
 
 
 def _marked(a: Any) -> list[float]:
@@ -61,7 +62,7 @@ def _phase_at(a: Any, f_hz: float) -> float:
 
 
 def _color(i: int) -> str:
-    return MODEL_COLORS[i % len(MODEL_COLORS)]
+    return loop_color(i)
 
 
 def _num(x: float, digits: int) -> str:
@@ -213,7 +214,7 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
         limits_from_lines(ax)
         y_lo, y_hi = ax.get_ylim()
         ax.set_ylim(max(y_lo, -40.0), y_hi)
-        ax.axhline(-3.0, color="#5b6470", linewidth=0.8, linestyle=":", zorder=1)
+        ax.axhline(-3.0, color=GUIDE, linewidth=0.8, linestyle=":", zorder=1)
         for i, (_, a) in enumerate(loops):
             ax.plot([a.ms_hz], [a.ms_db], "o", color=_color(i), markersize=5.5)
             if math.isfinite(a.bandwidth_hz):

@@ -22,9 +22,10 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MODE_COLORS, MODEL_COLORS, db, hz_axis, legend_bottom, limits_from_lines, mark_modes, phase_axis
+from ._plot import db, hz_axis, legend_bottom, limits_from_lines, mark_modes, phase_axis
 from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import FIT_DASHES, GUIDE, MODES, PRESET, PRESET_ALT
 
 __all__ = ["station_response_figure", "mode_shape_figure", "accelerance_figure"]
 
@@ -54,9 +55,10 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
         ax_mag, ax_ph = grid[:, 0]
         for i, (label, frf) in enumerate(stations):
             h = frf.h / frf.h[0].real if frf.h[0].real != 0 else frf.h
-            color = MODEL_COLORS[i % len(MODEL_COLORS)]
-            ax_mag.plot(frf.f_hz, db(np.abs(h)), color=color, label=label)
-            ax_ph.plot(frf.f_hz, np.degrees(np.unwrap(np.angle(h))), color=color)
+            # stations of one preset model: black, then grey dashed (palette)
+            color, style = (PRESET, "-") if i == 0 else (PRESET_ALT, (0, FIT_DASHES))
+            ax_mag.plot(frf.f_hz, db(np.abs(h)), color=color, linestyle=style, label=label)
+            ax_ph.plot(frf.f_hz, np.degrees(np.unwrap(np.angle(h))), color=color, linestyle=style)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         mark_modes(ax_mag, modes, label=True)
@@ -108,8 +110,8 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
             raw = ratio + theta * y
             scale = float(np.max(np.abs(raw)))
             disp = raw / scale
-            color = MODE_COLORS.get(m.name, "#1f5fa8")
-            ax.axhline(0.0, color="#5b6470", linewidth=0.9, linestyle=(0, (4, 3)))
+            color = MODES.get(m.name, MODES["rigid-body"])
+            ax.axhline(0.0, color=GUIDE, linewidth=0.9, linestyle=(0, (4, 3)))
             ax.plot(y, disp, color=color, linewidth=2.2)
             ax.fill_between(y, 0.0, disp, color=color, alpha=0.12, linewidth=0)
             for label, yb in stations:
@@ -119,7 +121,7 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
                             ha="center", fontsize=8.5)
             if theta and span[0] <= -ratio / theta <= span[1]:
                 ax.annotate("node", xy=(-ratio / theta, 0.0), xytext=(0, 12), textcoords="offset points",
-                            ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": "#5b6470"})
+                            ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": GUIDE})
             ax.set_title(f"{m.name}: {m.f_hz:.3g} Hz, ζ {m.zeta:.2g}   (x/(aθ) = {ratio:+.3g})", loc="left")
             ax.set_xlim(span[0] - 0.12, span[1] + 0.12)
             ax.set_ylim(-1.35, 1.35)
@@ -141,8 +143,8 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_mag, ax_ph = grid[:, 0]
-        ax_mag.plot(frf.f_hz, frf.mag_db, color=MODEL_COLORS[0], label="four-DOF model")
-        ax_ph.plot(frf.f_hz, frf.phase_deg, color=MODEL_COLORS[0])
+        ax_mag.plot(frf.f_hz, frf.mag_db, color=PRESET, label="four-DOF model")
+        ax_ph.plot(frf.f_hz, frf.phase_deg, color=PRESET)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         mark_modes(ax_mag, modes, label=True)

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 from ..frf import FRF
 
-__all__ = ["fmt", "measurement_label"]
+__all__ = ["fmt", "measurement_label", "level_text"]
 
 
 def fmt(x: float | None, digits: int = 4) -> str:
@@ -28,10 +29,28 @@ def fmt(x: float | None, digits: int = 4) -> str:
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
+#: How the level of each excitation is measured (``drivefreq measure``: RMS for random, peak otherwise).
+_LEVEL_KIND = {"random": "RMS ", "multisine": "peak ", "chirp": "peak ", "impact": "peak "}
+
+
+def level_text(metadata: Mapping[str, str]) -> str:
+    """``5 % RMS of the current limit`` from an FRF's metadata (``amplitude_pct``, ``excitation``); '' without a level.
+
+    RMS for a random excitation, peak for a multisine, chirp or impact; the
+    kind is left out when the metadata do not say which excitation it was.
+    """
+    amp = metadata.get("amplitude_pct")
+    if not amp:
+        return ""
+    try:
+        value = f"{float(amp):g}"
+    except ValueError:
+        value = str(amp)
+    return f"{value} % {_LEVEL_KIND.get(metadata.get('excitation', ''), '')}of the current limit"
+
+
 def measurement_label(frf: FRF, index: int) -> str:
-    """Legend label of a measured FRF: its source/file and amplitude."""
-    if frf.metadata.get("label"):
-        return str(frf.metadata["label"])
-    src = frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
-    amp = frf.metadata.get("amplitude_pct")
-    return f"{src} ({amp} % of limit)" if amp else str(src)
+    """Legend label of a measured FRF: its label, file or source, and its level (:func:`level_text`)."""
+    name = frf.metadata.get("label") or frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
+    level = level_text(frf.metadata)
+    return f"{name}, {level}" if level else str(name)

@@ -21,22 +21,40 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
-
 from ..frf import FRF
 from .content import Section, Table
-from .figures import bode_figure, channel_label, nice_quantity
-from .figures_analysis import error_figure, ladder_figure
-from .format import fmt, measurement_label
+from .curves import channel_figures, fitted_curve
+from .figures import channel_label, nice_quantity
+from .figures_analysis import ErrorCurve, error_figure, ladder_figure
+from .format import fmt, level_text, measurement_label
+from .palette import level_colors, rung_color
 
-__all__ = ["errors_section", "missing_section", "verdict", "fitted_parameter_rows", "fitted_curve"]
+__all__ = ["errors_section", "missing_section", "verdict", "fitted_parameter_rows", "fitted_curve", "rungs",
+           "final_rung"]
 
 
-def fitted_curve(fit: Any, frf: FRF, f_hz: np.ndarray) -> FRF:
-    """The fitted model's response on a dense grid at the level (metadata) of the measured *frf*."""
-    template = FRF(f_hz=f_hz, h=np.zeros(len(f_hz), complex), input=frf.input, output=frf.output,
-                   metadata=frf.metadata)
-    return fit.predict(template)
+def rungs(ladder: Any) -> list[tuple[str, Any]]:
+    """The rungs of the model ladder as the report shows them: ``(label, FitResult)`` in order.
+
+    Every step (the structure fitted, then ``+ effect`` for each effect
+    added), then the diagnosis's top suggestion fitted, when one earns its
+    place (``+ effect (suggested)``). The last rung is the model the
+    comparison ends at: sections 2, 3, 4 and 7 and the loop design all use it.
+    """
+    steps = list(ladder.steps)
+    out = [(s.model if i == 0 else f"+ {s.added}", s.fit) for i, s in enumerate(steps)]
+    sugg = ladder.diagnosis.suggestions
+    if sugg:
+        out.append((f"+ {sugg[0].effect} (suggested)", sugg[0].fit))
+    return out
+
+
+def final_rung(ladder: Any) -> tuple[str, Any, int]:
+    """``(description, FitResult, rung)`` of the model the comparison ends at (:func:`rungs`)."""
+    out = rungs(ladder)
+    fit = out[-1][1]
+    suggested = bool(ladder.diagnosis.suggestions)
+    return f"{fit.structure}{', the top suggestion' if suggested else ''}", fit, len(out) - 1
 
 
 def _stats_facts(st: Any) -> list[tuple[str, str]]:
@@ -50,12 +68,40 @@ def _stats_facts(st: Any) -> list[tuple[str, str]]:
     ]
 
 
-def _level(le: Any) -> str:
-    return f"{le.amplitude_pct:g} % of limit" if getattr(le, "amplitude_pct", None) is not None else \
-        f"FRF {le.index + 1}"
+def _error_curves(fit: Any, failing: Mapping[int, Sequence[tuple[float, float]]] | None
+                  ) -> list[tuple[str, list[ErrorCurve]]]:
+    """The fit's line errors grouped by channel, each labelled with its FRF's level and in its colour."""
+    frfs = list(fit.frfs)
+    colors = level_colors(frfs)
+    groups: dict[tuple[str, str], list[ErrorCurve]] = {}
+    for le in fit.statistics.lines:
+        frf = frfs[le.index]
+        label = level_text(frf.metadata) or measurement_label(frf, le.index)
+        spans = tuple(failing.get(le.index, ())) if failing else ()
+        groups.setdefault((le.output, le.input), []).append(
+            ErrorCurve(label=label, errors=le, color=colors[le.index], failing=spans))
+    return [(f"{nice_quantity(o)} / {nice_quantity(i)}", g) for (o, i), g in groups.items()]
 
 
-def errors_section(fit: Any, bands: Sequence[Any], *, final: Any = None) -> Section:
+def _levels_text(amplitudes_pct: Sequence[float], frfs: Sequence[FRF]) -> str:
+    """``5 % RMS of the current limit; 20 % RMS of the current limit`` (as the FRFs at those levels say), or —."""
+    out = []
+    for a in amplitudes_pct:
+        texts = [level_text(f.metadata) for f in frfs if f.metadata.get("amplitude_pct") not in (None, "")
+                 and _same_level(f.metadata["amplitude_pct"], a)]
+        out.append(texts[0] if texts else f"{a:g} % of the current limit")
+    return "; ".join(out) or "—"
+
+
+def _same_level(text: str, a: float) -> bool:
+    try:
+        return float(text) == float(a)
+    except ValueError:
+        return False
+
+
+def errors_section(fit: Any, bands: Sequence[Any], *, final: tuple[Any, int] | None = None,
+                   failing: Mapping[int, Sequence[tuple[float, float]]] | None = None) -> Section:
     """Section 3: where the model under test fails.
 
     Parameters
@@ -65,26 +111,30 @@ def errors_section(fit: Any, bands: Sequence[Any], *, final: Any = None) -> Sect
     bands : sequence of FailingBand
         Its failing bands (``f_lo_hz``, ``f_hi_hz``, ``signature``,
         ``outputs``, ``amplitudes_pct``, ``max_abs_z``).
-    final : FitResult, optional
-        The ladder's last step; its errors are drawn grey for contrast.
+    final : (FitResult, rung), optional
+        The model the comparison ends at (:func:`final_rung`); its errors are
+        drawn thin in its rung's colour for contrast.
+    failing : mapping, optional
+        Per measured FRF (its index in ``fit.frfs``), the frequency spans of
+        the lines where its own windowed test fails (computed by the job,
+        ``drivefreq.analysis.stats.flagged_ranges``); drawn as bars.
     """
     st = fit.statistics
-    groups: dict[tuple[str, str], list[tuple[str, Any]]] = {}
-    for le in st.lines:
-        groups.setdefault((le.output, le.input), []).append((_level(le), le))
-    channels = [(f"{nice_quantity(o)} / {nice_quantity(i)}", g) for (o, i), g in groups.items()]
+    channels = _error_curves(fit, failing)
     after = []
-    if final is not None and final is not fit:
-        for le in final.statistics.lines:
-            after.append((f"{nice_quantity(le.output)} / {nice_quantity(le.input)}", le))
+    if final is not None and final[0] is not fit:
+        for le in final[0].statistics.lines:
+            after.append((f"{nice_quantity(le.output)} / {nice_quantity(le.input)}", le, rung_color(final[1])))
     numbered = list(enumerate(bands, start=1))
     fig = error_figure("errors-normalized", channels, numbered, after=after, caption=(
-        f"Normalized error of the fitted {fit.structure} model: the distance between model and measurement in "
-        "units of the measurement's standard uncertainty σ. Near 1 the model is as good as the data allow; shaded, "
-        "numbered bands are where the error is significant (their signatures are listed below)."))
+        f"Errors of the fitted {fit.structure} model against each measured FRF: magnitude and phase of data over "
+        "model (dB, °), and the distance between them in units of the measurement's standard uncertainty σ "
+        "(|z|; near 1 the model is as good as the data allow). The numbered brackets are the failing bands "
+        "(their signatures are listed below)"
+        + ("; the coloured bars mark the lines where each FRF on its own fails." if failing else ".")))
     rows = []
     for num, b in numbered:
-        levels = ", ".join(f"{a:g} %" for a in b.amplitudes_pct) if b.amplitudes_pct else "—"
+        levels = _levels_text(b.amplitudes_pct, fit.frfs)
         rows.append((str(num), f"{fmt(b.f_lo_hz, 3)}–{fmt(b.f_hi_hz, 3)}",
                      ", ".join(nice_quantity(o) for o in b.outputs) or "—", levels, b.signature, fmt(b.max_abs_z, 3)))
     table = Table(columns=("band", "f (Hz)", "channel", "levels", "signature: what the data have that the model lacks",
@@ -130,7 +180,8 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
         (of the last step: ``candidates``, ``suggestions``, ``message``),
         ``stopped``.
     measurements : sequence of FRF
-        The measured FRFs (the Bode overlay uses the first channel).
+        The measured FRFs: one Bode overlay per channel of every rung's fit
+        against every FRF of that channel (each level).
     """
     steps = list(ladder.steps)
     added_rows = []
@@ -168,23 +219,17 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
         if c.explanation and c.effect not in [e for e, _ in explanations]:
             explanations.append((c.effect, c.explanation))
     threshold = steps[-1].fit.statistics.chi2_threshold
-    rungs = [(s.model if i == 0 else f"+ {s.added}", s.fit) for i, s in enumerate(steps)]
-    top = diag.suggestions[0] if diag.suggestions else None
-    if top is not None:
-        rungs.append((f"+ {top.effect} (suggested)", top.fit))
-    figures = [ladder_figure("missing-ladder", [(lab, f.statistics.chi2_per_line) for lab, f in rungs],
+    ladder_rungs = rungs(ladder)
+    figures = [ladder_figure("missing-ladder", [(lab, f.statistics.chi2_per_line, rung_color(k))
+                                                for k, (lab, f) in enumerate(ladder_rungs)],
                              threshold=threshold, caption=(
         "χ² per line of each rung of the model ladder (logarithmic): each rung adds one effect and refits "
         "everything; the last rung is the top suggestion when one earns its place. Below the dashed line the "
         "model explains the measurement within its noise."))]
-    if measurements and len(rungs) > 1:
-        frf = measurements[0]
-        pos = frf.f_hz[frf.f_hz > 0]
-        grid_f = np.logspace(np.log10(pos[0]), np.log10(pos[-1]), 400)
-        curves = [(f"{i}: {lab}", fitted_curve(f, frf, grid_f)) for i, (lab, f) in enumerate(rungs)]
-        figures.append(bode_figure("missing-steps", models=curves, measurements=[(measurement_label(frf, 0), frf)],
-                                   caption=(f"{channel_label(frf)}: the fitted model of every rung against "
-                                            "the measurement.")))
+    if measurements and len(ladder_rungs) > 1:
+        fitted = [(f"{k}: {lab}", f, k) for k, (lab, f) in enumerate(ladder_rungs)]
+        figures += channel_figures("missing-steps", measurements, fitted=fitted, caption=lambda ch, group: (
+            f"{channel_label(ch)}: the fitted model of every rung against every FRF measured on this channel."))
     lead = ("What the model lacks: effects are added one at a time, the whole model is refitted, and an effect "
             "stays only if it lowers the error by more than its extra parameters are worth.")
     return Section(id="missing", title="What is missing", lead=lead, context={

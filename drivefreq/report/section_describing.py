@@ -57,7 +57,7 @@ def element_panels(drive: Any) -> list[tuple[str, Any, np.ndarray]]:
 
 
 def _gain_table(dfmap: Any) -> Table:
-    """Per amplitude: the peak of |G| and its frequency, the largest distortion."""
+    """Per amplitude: the peak of |G| and its frequency, |G| at the lowest frequency (both in dB), the distortion."""
     rows = []
     f = np.asarray(dfmap.f_hz, float)
     for i, a in enumerate(np.asarray(dfmap.amplitudes_pct, float)):
@@ -68,12 +68,17 @@ def _gain_table(dfmap: Any) -> Table:
             t = np.asarray(dfmap.thd[i], float)
             if np.any(np.isfinite(t)):
                 thd = fmt(100.0 * float(np.nanmax(t)), 3)
-        rows.append((f"{a:g}", fmt(20 * np.log10(mag[k]) if mag[k] > 0 else None, 3), fmt(float(f[k]), 3),
-                     fmt(float(mag[0]), 4), thd))
+        rows.append((f"{a:g}", fmt(_db(mag[k]), 3), fmt(float(f[k]), 3), fmt(_db(mag[0]), 3), thd))
     unit = ratio_unit(dfmap.unit)
-    return Table(columns=("amplitude (% of limit)", "peak |G| (dB)", "at (Hz)",
-                          f"|G| at {f[0]:.3g} Hz" + ("" if unit == "1" else f" ({unit})"), "max distortion (%)"),
-                 rows=tuple(rows), numeric=(True, True, True, True, True))
+    ref = "dB (|G| of 1 = 0 dB)" if unit == "1" else f"dB re 1 {unit}"
+    return Table(columns=("sine amplitude a (% of the current limit)", "peak |G| (dB)", "at (Hz)",
+                          f"|G| at {f[0]:.3g} Hz (dB)", "max distortion (%)"),
+                 rows=tuple(rows), numeric=(True, True, True, True, True),
+                 caption=f"|G| in {ref}; — where the drive is stuck (no output).")
+
+
+def _db(x: float) -> float | None:
+    return 20.0 * float(np.log10(x)) if x > 0 else None
 
 
 def describing_section(dfmap: Any, drive: Any, *, description: str = "") -> Section:

@@ -65,7 +65,7 @@ def _notch(notch: Any) -> dict[str, Any]:
 
 
 def design_section(loops: Sequence[tuple[str, Any]] = (), *, notch: Any = None, gains: Any = None,
-                   next_steps: Sequence[str] = ()) -> Section:
+                   next_steps: Sequence[str] = (), plant: str = "") -> Section:
     """The loop-design section from loop analyses, a notch suggestion and a gain design.
 
     Parameters
@@ -79,6 +79,8 @@ def design_section(loops: Sequence[tuple[str, Any]] = (), *, notch: Any = None, 
         Shown with its target; its loop is plotted unless among *loops*.
     next_steps : sequence of str
         What to do next, in the caller's words (one list item each).
+    plant : str
+        What the plant is, in the caller's words (e.g. which fitted model).
 
     Raises
     ------
@@ -119,5 +121,5 @@ def design_section(loops: Sequence[tuple[str, Any]] = (), *, notch: Any = None, 
     return Section(id="design", title="Loop design: margins, notch and gains", lead=lead, context={
         "margins": _margins(items), "controllers": controllers,
         "notch": None if notch is None else _notch(notch), "gains": gain_facts,
-        "warnings": warnings, "figures": figures, "next_steps": steps,
+        "warnings": warnings, "figures": figures, "next_steps": steps, "plant": str(plant),
     })

@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 
 from .content import Section, Table
-from .figures import bode_figure
+from .figures import Curve, bode_figure
 from .figures_structural import accelerance_figure, mode_shape_figure, station_response_figure
 from .format import fmt
+from .palette import FIT_DASHES, PRESET, PRESET_ALT
 
 __all__ = ["structural_section", "REAR_ELBOW_STATION"]
 
@@ -91,8 +92,10 @@ def structural_section(sway_yaw: Any, four_dof: Any, *, rear_elbow: float = REAR
     grid = ACCELERANCE_F_HZ
     fig_motor = bode_figure(
         "structural-motor",
-        models=[("four-DOF (forearm compliant)", four_dof.frequency_response(grid, output="motor-velocity")),
-                ("two-inertia (forearm rigid)", drive.frequency_response(grid, output="motor-velocity"))],
+        models=[Curve(label="four-DOF (forearm compliant)", frf=four_dof.frequency_response(grid, output="motor-velocity"),
+                      color=PRESET),
+                Curve(label="two-inertia (forearm rigid)", frf=drive.frequency_response(grid, output="motor-velocity"),
+                      color=PRESET_ALT, dashes=FIT_DASHES)],
         caption=("Motor velocity per current of the four-DOF model and of the two-inertia model it reduces to "
                  "with a rigid forearm: motor current hardly excites sway and yaw, which is why a motor-side "
                  "measurement barely shows them."))

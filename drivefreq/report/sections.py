@@ -19,9 +19,10 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..lti import Mode
 from .content import Provenance, Section, Table
+from .curves import channel_figures, preset_curves
 from .figures import bode_figure, channel_label, nice_quantity
 from .format import fmt, measurement_label
-from .section_analysis import fitted_curve, fitted_parameter_rows
+from .section_analysis import fitted_parameter_rows
 
 __all__ = ["summary_section", "bode_section", "parameters_section", "metadata_tables", "fmt", "measurement_label",
            "transfer_function_rows", "DEFAULT_F_HZ"]
@@ -96,9 +97,10 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
     axis : Axis or None
         The axis (name, description, source, current limit); None for a
         comparison of measured FRFs with a fitted model (no axis).
-    model : LinearModel or WithEffects
+    model : LinearModel or WithEffects or None
         The model the report is about; its factored transfer functions and DC
-        gains are listed.
+        gains are listed. None for a report of measurements alone (the loop
+        designed on a measured FRF).
     mode_sets : sequence of (model label, modes)
         Modes to tabulate (e.g. the drive model's rigid-body and torsional
         modes, the four-DOF model's sway and yaw). Default: the model's own.
@@ -111,7 +113,9 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
         Sections not in this report and why.
     """
     structure = getattr(model, "structure", "model")
-    if axis is None:
+    if axis is None and model is None:
+        facts = [("model", "none: the measured FRFs as they are")]
+    elif axis is None:
         facts = [("model", f"{structure}, its parameters fitted to the measured FRFs"),
                  ("transfer functions", "of the fitted model")]
     else:
@@ -131,9 +135,10 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
         facts.append(("measurement", f"{len(measurements)} FRF(s): {'; '.join(labels)} — {'; '.join(channels)}, "
                                      f"{fmt(lo, 3)}–{fmt(hi, 3)} Hz"))
     tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
-               rows=tuple(transfer_function_rows(model)), numeric=(False, False, True, False),
+               rows=tuple(transfer_function_rows(model)) if model is not None else (),
+               numeric=(False, False, True, False),
                caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.")
-    if not mode_sets:
+    if not mode_sets and model is not None:
         mode_sets = [(structure, model.modes())]
     modes = Table(columns=("mode", "model", "f (Hz)", "ζ", "τ (s)"), rows=tuple(_mode_rows(mode_sets)),
                   numeric=(False, False, True, True, True),
@@ -151,21 +156,8 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
                             "omitted": [(str(a), str(b)) for a, b in omitted]})
 
 
-def _group_by_channel(frfs: Sequence[FRF]) -> list[list[FRF]]:
-    groups: dict[tuple[str, str], list[FRF]] = {}
-    for frf in frfs:
-        groups.setdefault((frf.output, frf.input), []).append(frf)
-    return list(groups.values())
-
-
-def _grid_for(frfs: Sequence[FRF]) -> np.ndarray:
-    f = np.concatenate([x.f_hz[x.f_hz > 0] for x in frfs])
-    lo, hi = float(f.min()), float(f.max())
-    return np.logspace(np.log10(lo), np.log10(hi), 600)
-
-
 def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] = (), *,
-                 fitted: Sequence[tuple[str, Any]] = (),
+                 fitted: Sequence[tuple[str, Any, int]] = (),
                  outputs: Sequence[str] = ("motor-velocity", "load-velocity"),
                  f_hz: Any = None) -> Section:
     """Section 2: Bode plots of the model(s) against the measurement(s).
@@ -173,52 +165,40 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
     Parameters
     ----------
     models : sequence of (label, model)
-        Models with ``frequency_response(f_hz, output=, input=)``; the first is
-        the reference (its phase branch is used for the measurements).
+        Preset models with ``frequency_response(f_hz, output=, input=)`` (none
+        for measurements alone); the first is the reference (its phase branch is used for the
+        measurements), black; the others grey (:mod:`~drivefreq.report.palette`).
     measurements : sequence of FRF
         One figure per measured channel (output, input), with every FRF of
-        that channel (e.g. several amplitudes) and the model at 600 lines over
-        the measured range. Without measurements, one model-only figure per
-        entry of *outputs* (from ``current``) over *f_hz*.
-    fitted : sequence of (label, FitResult)
-        Fitted models (:mod:`drivefreq.analysis`), drawn at the level of each
-        measured FRF (``fit.predict``): one curve per excitation level when
-        the channel was measured at several.
+        that channel (e.g. several amplitudes) and the models at 600 lines over
+        the measured range (:func:`~drivefreq.report.curves.channel_figures`).
+        Without measurements, one model-only figure per entry of *outputs*
+        (from ``current``) over *f_hz*.
+    fitted : sequence of (label, FitResult, rung)
+        Fitted models (:mod:`drivefreq.analysis`) in the colour of their rung
+        of the model ladder, drawn at the level of each measured FRF
+        (``fit.predict``): one curve per excitation level when they differ.
     outputs : sequence of str
         Model-only case: which outputs to plot.
     f_hz : array_like, optional
         Model-only case: frequencies in Hz (default :data:`DEFAULT_F_HZ`).
     """
-    if not models:
-        raise ParameterError("bode_section needs at least one model")
-    figures = []
+    if not models and not measurements:
+        raise ParameterError("bode_section needs at least one model or measurement")
     if measurements:
-        index = {id(m): i for i, m in enumerate(measurements)}
-        for group in _group_by_channel(measurements):
-            grid = _grid_for(group)
-            ch = group[0]
-            curves = [(label, m.frequency_response(grid, output=ch.output, input=ch.input)) for label, m in models]
-            for label, fit in fitted:
-                per_level = [fitted_curve(fit, frf, grid) for frf in group]
-                if all(np.allclose(c.h, per_level[0].h, rtol=1e-12, atol=0) for c in per_level[1:]):
-                    curves.append((label, per_level[0]))  # a linear fit: one curve for every level
-                else:
-                    for frf, c in zip(group, per_level):
-                        amp = frf.metadata.get("amplitude_pct")
-                        curves.append((f"{label} at {amp} %" if amp else label, c))
-            meas = [(measurement_label(frf, index[id(frf)]), frf) for frf in group]
+        def caption(ch: FRF, group: Sequence[FRF]) -> str:
             side = quantities.location(ch.output) or ch.output
-            key = f"bode-{ch.output}-{ch.input}"
-            figures.append(bode_figure(key, models=curves, measurements=meas, caption=(
-                f"{channel_label(ch)}: model and measurement with its 95 % confidence band"
-                + (" and coherence" if any(f.coherence is not None for f in group) else "")
-                + f" ({side} side).")))
+            return (f"{channel_label(ch)}: model and measurement with its 95 % confidence band"
+                    + (" and coherence" if any(f.coherence is not None for f in group) else "") + f" ({side} side).")
+
+        figures = channel_figures("bode", measurements, models=models, fitted=fitted, caption=caption)
     else:
+        figures = []
         grid = DEFAULT_F_HZ if f_hz is None else np.asarray(f_hz, float)
         base = models[0][1]
         for out in outputs:
             try:
-                curves = [(label, m.frequency_response(grid, output=out, input="current")) for label, m in models]
+                curves = preset_curves(models, grid, output=out, input="current")
             except ParameterError:
                 continue
             key = f"bode-{out}-current"
@@ -262,20 +242,24 @@ def metadata_tables(measurements: Sequence[FRF]) -> tuple[Table, Table]:
             Table(columns=("key", *heads), rows=tuple((k, *v) for k, v in differing)))
 
 
-def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None,
+def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None, fit_label: str = "",
                        measurements: Sequence[FRF] = ()) -> Section:
     """Section 7: the parameters and where everything came from.
 
     Parameters
     ----------
-    model : LinearModel or WithEffects
+    model : LinearModel or WithEffects or None
         The model of the axis (its ``parameters()`` and ``units``); with a fit
-        these are the preset values shown next to the fitted ones.
+        these are the preset values shown next to the fitted ones. None: no
+        model (a report of measurements alone).
     provenance : Provenance
         Version, command line, seed, input files (sha256), metadata.
     fit : FitResult, optional
-        The final fit (:mod:`drivefreq.analysis`): its parameters with their
-        standard deviations.
+        The model the comparison ends at (:func:`~drivefreq.report.section_analysis.rungs`:
+        the ladder's last step, or the top suggestion fitted): its parameters
+        with their standard deviations.
+    fit_label : str
+        What that fit is, in words (default its structure).
     measurements : sequence of FRF
         Their metadata is tabulated (:func:`metadata_tables`); without them,
         the provenance's ``metadata`` pairs are.
@@ -286,9 +270,13 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None,
         params = Table(columns=("parameter", "fitted value", "std", "unit", "model value", "note"),
                        rows=tuple(fitted_parameter_rows(fit, preset=preset)),
                        numeric=(False, True, True, False, True, False),
-                       caption=(f"The final fitted model ({fit.structure}); SI units, referred to the motor shaft, "
+                       caption=(f"The model the comparison ends at ({fit_label or fit.structure}); SI units, "
+                                "referred to the motor shaft, "
                                 "frequencies in Hz. std is the standard error (— when the parameter is held or not "
                                 "identifiable). " + (fit.scale_note or "")))
+    elif model is None:
+        params = Table(columns=("parameter", "symbol", "value", "unit"), rows=(), numeric=(False, False, True, False),
+                       caption="No model: the measured FRFs were used as they are.")
     else:
         params = Table(columns=("parameter", "symbol", "value", "unit"), rows=tuple(_model_parameter_rows(model)),
                        numeric=(False, False, True, False),

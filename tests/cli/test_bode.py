@@ -59,16 +59,23 @@ def test_default_report_has_all_seven_sections_when_every_part_is_installed(defa
     from drivefreq.report import SECTION_IDS
 
     text = default_runs[0]["file"].read_text(encoding="utf-8")
-    # the loop-design section comes with a controller (drivefreq.design), not with bode's default run
-    assert parse(text).sections == [s for s in SECTION_IDS if s != "design"]
+    assert parse(text).sections == list(SECTION_IDS)
     assert "Not in this report" not in text
+
+
+def test_the_default_report_designs_the_loop_on_the_model_the_comparison_ends_at(default_runs):
+    s = parse(default_runs[0]["file"].read_text(encoding="utf-8"))
+    assert {"design-open-loop", "design-nichols", "design-sensitivity"} <= set(s.figures)
+    text = s.all_text
+    assert "motor loop" in text and "load loop" in text and "with the suggested notch" in text
+    assert "Next steps" in text and "Try the suggested notch on the load loop" in text
 
 
 def test_verbose_prints_the_time_of_each_stage(default_runs):
     err = default_runs[0]["err"]
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
     names = [n.strip() for n, _ in stages]
-    assert names[-1] == "total" and {"model", "sections", "html", "write"} <= set(names)
+    assert names[-1] == "total" and {"model", "loop design", "sections", "html", "write"} <= set(names)
     # stages run in a second process overlap the others and are not part of the sum
     parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n)
     total = float(stages[-1][1])

@@ -36,6 +36,16 @@ def test_model_json_has_the_documented_schema(run_cli):
     assert rigid["f_hz"] is None and rigid["tau_s"] == pytest.approx(0.0487, rel=0.01)
 
 
+def test_model_text_leaves_absent_values_out(run_cli):
+    code, out, _ = run_cli("model", "--axis", "base")
+    assert code == 0
+    modes = {ln.split()[0]: ln for ln in out.splitlines() if ln.startswith("    ") and ln.split()[0] in
+             ("rigid-body", "torsional")}
+    assert modes["rigid-body"].split()[1:] == ["tau", "0.04868", "s"]       # a real pole: no f, no zeta
+    assert modes["torsional"].split()[1:] == ["f", "9.607", "Hz", "zeta", "0.290"]  # a pair: no tau
+    assert "—" not in out.split("modes:")[1]
+
+
 def test_model_text_output_for_a_first_order_axis(run_cli):
     code, out, _ = run_cli("model", "--axis", "wrist-twist")
     assert code == 0

@@ -14,7 +14,8 @@ from drivefreq.nonlinear import describing_function_map, get_nonlinear_axis
 
 
 def test_sidf_json_has_the_documented_schema_and_the_library_numbers(run_cli):
-    code, out, err = run_cli("sidf", "--axis", "base", "--json", "--n-freq", "5")
+    code, out, err = run_cli("sidf", "--axis", "base", "--json", "--n-freq", "5", "--f-min-hz", "1",
+                             "--f-max-hz", "100")
     assert code == 0 and err == ""
     doc = json.loads(out)
     assert doc["amplitudes_pct"] == [3.0, 10.0, 30.0, 100.0]
@@ -23,6 +24,28 @@ def test_sidf_json_has_the_documented_schema_and_the_library_numbers(run_cli):
     assert doc["thd"] is None and doc["method"] == "balance" and doc["loop"] == "open"
     m = describing_function_map(get_nonlinear_axis("base").drive, np.logspace(0, 2, 5), [3, 10, 30, 100])
     np.testing.assert_allclose(doc["mag_db"], m.mag_db, rtol=1e-12)
+
+
+def test_sidf_default_band_and_amplitudes_are_the_reports(run_cli):
+    from drivefreq.jobs import DEFAULT_DESCRIBING
+
+    code, out, err = run_cli("sidf", "--axis", "base", "--json")
+    assert code == 0 and err == ""
+    doc = json.loads(out)
+    # the same frequencies and amplitudes as section 5 of the report (60–1000 rad/s, the paper's Fig. 9)
+    np.testing.assert_allclose(doc["f_hz"], DEFAULT_DESCRIBING["f_hz"], rtol=1e-12)
+    assert doc["f_hz"][0] == pytest.approx(60 / (2 * np.pi)) and doc["f_hz"][-1] == pytest.approx(1000 / (2 * np.pi))
+    assert doc["amplitudes_pct"] == list(DEFAULT_DESCRIBING["amplitudes_pct"])
+
+
+def test_sidf_table_says_when_it_shows_a_subset_of_the_frequencies(run_cli):
+    code, out, _ = run_cli("sidf", "--axis", "base")
+    assert code == 0
+    assert "9 of the 30 frequencies, evenly spread — --json gives all" in out
+    header = out.splitlines()[1].split()
+    assert len(header) == 2 + 9 + 1  # "a %", 9 frequencies, "(Hz)"
+    code, out, _ = run_cli("sidf", "--axis", "base", "--n-freq", "4")
+    assert "(magnitude dB / phase deg)" in out and "of the" not in out  # all four shown: no note
 
 
 def test_sidf_simulate_closed_loop_reports_distortion(run_cli):

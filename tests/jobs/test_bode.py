@@ -34,8 +34,23 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
     rep = build_report(axis, prebuilt=structural)
     assert rep.section("structural") is structural[0]
     summary = rep.section("summary")
-    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing' or 'structural', got summary"):
+    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing', 'structural' or 'design', "
+                                             "got summary"):
         build_report(axis, prebuilt=[summary])
+
+
+def test_a_prebuilt_design_section_goes_before_the_parameters():
+    from drivefreq.jobs.bode import loop_section
+
+    axis = get_axis("base")
+    design = loop_section(axis.model, "the base axis model")
+    rep = build_report(axis, prebuilt=[design])
+    assert [s.id for s in rep.sections] == ["summary", "bode", "design", "parameters"]
+    assert rep.section("design") is design
+    rows = [r[0] for r in design.context["margins"].rows]
+    assert rows == ["motor loop", "load loop", "with the suggested notch"]   # the load loop is the notch's "before"
+    # on the preset the load loop's notch buys 6.56 - 4.78 = 1.8 dB, less than a notch worth trying (3 dB)
+    assert design.context["margins"].rows[2][1] == "6.56" and design.context["next_steps"] == []
 
 
 def test_bode_report_times_every_stage_without_a_second_process_by_default(monkeypatch):
@@ -103,7 +118,8 @@ def test_long_stages_report_progress_through_the_factory(monkeypatch):
 
     job = bode_report(get_axis("base"), progress=factory)
     assert job.failures == ("comparison: skipped here",)
-    assert set(seen) == {"simulating the test", "describing functions"}
+    assert set(seen) == {"simulating the test", "fitting and diagnosing", "describing functions",
+                         "drawing the report"}
     for label, calls in seen.items():
         assert calls, f"no progress reported for {label!r}"
         done, total = calls[-1]
@@ -131,3 +147,38 @@ def test_a_different_seed_gives_different_data():
     again = measure_level(axis, level, level_seeds(3)[0])
     assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
+
+
+def _readme_friction() -> str:
+    import re
+
+    from tests.helpers import ROOT
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    found = re.findall(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m\s+fitted", text)
+    assert len(found) == 1, "the README states the main job's Coulomb friction once"
+    return found[0]
+
+
+def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_reports_progress():
+    from contextlib import contextmanager
+
+    seen: set[str] = set()
+
+    @contextmanager
+    def factory(label):
+        seen.add(label)
+        yield lambda done, total: None
+
+    job = bode_report(get_axis("base"), seed=0, progress=factory)
+    rows = {r[0]: r for r in job.report.section("parameters").context["parameters"].rows}
+    value = rows["coulomb-friction.torque_nm"][1]       # section 7: the model the comparison ends at
+    readme = _readme_friction()
+    digits = len(readme.split(".")[1])
+    assert digits >= 3, "the README gives the friction to 3 digits, as section 4 prints it"
+    # the README's number is section 7's, rounded to the digits it gives
+    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits)
+    missing = job.report.section("missing").context["candidates"].rows
+    assert any(r[1] == "coulomb-friction" and f"torque_nm = {value}" in r[3] for r in missing)   # section 4's
+    assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
+            "drawing the report"} <= seen

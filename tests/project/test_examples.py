@@ -64,7 +64,15 @@ def test_base_axis_bode_example_writes_the_report(tmp_path):
     out = tmp_path / "r.html"
     text = run_example("base_axis_bode.py", "--out", str(out), cwd=tmp_path).stdout
     assert out.is_file() and out.stat().st_size < 3_000_000
-    assert "6. 7 sections" in text  # all seven sections: nothing is missing for the base axis
+    assert "6. 8 sections" in text  # every section, the loop design too: nothing is missing for the base axis
+    # the example strings the job's own calls: its Coulomb friction is the README's (tests/jobs/test_bode.py
+    # ties the README to the job's report)
+    import re
+
+    printed = re.search(r"Coulomb friction ([\d.]+) N·m at the motor", text).group(1)
+    readme = re.search(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m",
+                       (ROOT / "README.md").read_text(encoding="utf-8")).group(1)
+    assert printed == readme
 
 
 def test_hidden_effect_walkthrough_finds_the_hidden_mode_and_the_error_falls():

@@ -86,7 +86,8 @@ def test_comparison_report_has_sections_1_to_4_and_7(hidden):
     doc = render_html(build_report(get_axis("base"), measurements=[frf], ladder=comparison.ladder))
     s = parse(doc)
     assert s.sections == ["summary", "bode", "errors", "missing", "parameters"]
-    assert {"bode-motor-velocity-current", "errors-normalized", "missing-ladder", "missing-steps"} <= set(s.figures)
+    assert {"bode-motor-velocity-current", "errors-normalized", "missing-ladder",
+            "missing-steps-motor-velocity-current"} <= set(s.figures)
     assert all(n == 1 for n in s.figures.values())
 
 

@@ -42,7 +42,13 @@ def test_gain_table_peaks_match_the_map(balance_map, preset):
         # the table rounds to 3 significant digits
         assert float(row[1].replace("−", "-")) == pytest.approx(20 * np.log10(mag.max()), abs=0.06)
         assert float(row[2]) == pytest.approx(balance_map.f_hz[int(np.argmax(mag))], rel=5e-3)
+        # |G| at the lowest frequency in dB too: the table has one unit for gains
+        assert float(row[3].replace("−", "-")) == pytest.approx(20 * np.log10(mag[0]), abs=0.06)
         assert row[4] == "—"  # no distortion from harmonic balance
+    table = sec.context["gains"]
+    gains = [c for c in table.columns if "|G|" in c]
+    assert len(gains) == 2 and all(c.endswith("(dB)") for c in gains)
+    assert table.caption.startswith("|G| in dB (|G| of 1 = 0 dB)")  # the reference of the dB, stated once
 
 
 def test_distortion_figure_appears_for_a_simulated_map(preset):

@@ -36,8 +36,10 @@ def _bode_args(seed: int, stiffness_scale: float) -> dict:
     f = np.linspace(0.5 + seed, 50.0 - 5 * seed, 120)
     meas = noisy_frf(model, f, seed=seed).replace(coherence=np.full(f.size, 0.9 - 0.1 * seed))
     dense = np.logspace(np.log10(f[0]), np.log10(f[-1]), 300)
-    return {"models": [("model", axis.model.frequency_response(dense, output="motor-velocity"))],
-            "measurements": [(f"measurement {seed}", meas)], "caption": "c"}
+    return {"models": [figures.Curve(label="model", frf=axis.model.frequency_response(dense, output="motor-velocity"),
+                                     color="#1b1f24", dashes=None if seed == 0 else (5.0, 2.0))],
+            "measurements": [figures.Curve(label=f"measurement {seed}", frf=meas, color="#d1495b")],
+            "caption": "c"}
 
 
 def _error_args(seed: int) -> tuple[tuple, dict]:
@@ -48,7 +50,10 @@ def _error_args(seed: int) -> tuple[tuple, dict]:
     le = line_errors(meas, axis.model.frequency_response(f, output="motor-velocity").h)
     band = FailingBand(f_lo_hz=5.0 + 10 * seed, f_hi_hz=12.0 + 10 * seed, signature="s", outputs=("motor-velocity",),
                        amplitudes_pct=(5.0,), max_abs_z=3.0)
-    return ([("motor velocity / current", [(f"level {seed}", le)])], [(1, band)]), {"caption": "c"}
+    curve = figures_analysis.ErrorCurve(label=f"level {seed}", errors=le, color="#d1495b",
+                                        failing=((2.0, 8.0), (20.0, 30.0)) if seed == 0 else ())
+    after = [("motor velocity / current", le, "#1f5fa8")] if seed == 1 else []
+    return ([("motor velocity / current", [curve])], [(1, band)]), {"caption": "c", "after": after}
 
 
 def _loop(kp: float):
@@ -78,8 +83,8 @@ def cases():
         "bode": (figures.bode_figure, ((), _bode_args(0, 1.0)), ((), _bode_args(1, 1.5))),
         "errors": (figures_analysis.error_figure, ea, eb),
         "ladder": (figures_analysis.ladder_figure,
-                   (([("a", 20.0), ("+ b", 4.0)],), {"threshold": 1.4, "caption": "c"}),
-                   (([("a", 3.0), ("+ c", 1.2)],), {"threshold": None, "caption": "c"})),
+                   (([("a", 20.0, "#1f5fa8"), ("+ b", 4.0, "#6a4c93")],), {"threshold": 1.4, "caption": "c"}),
+                   (([("a", 3.0, "#1f5fa8"), ("+ c", 1.2, "#00798c")],), {"threshold": None, "caption": "c"})),
         "df-family": (figures_describing.df_family_figure, ((dfmap,), {"caption": "c"}),
                       ((other,), {"caption": "c", "title": "other"})),
         "df-distortion": (figures_describing.thd_figure, ((with_thd,), {"caption": "c", "threshold_pct": 10.0}),

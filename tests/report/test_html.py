@@ -164,8 +164,19 @@ def test_a_report_without_an_axis_describes_the_fitted_model():
     facts = dict(rep.section("summary").context["facts"])
     assert "fitted to the measured FRFs" in facts["model"] and "axis" not in facts
     assert rep.title == "drivefreq report — two-inertia model"
-    with pytest.raises(PE, match="build_report needs an axis or a model"):
+    with pytest.raises(PE, match="build_report needs an axis, a model or measurements"):
         build_report(None)
+
+
+def test_a_report_of_measurements_alone_has_no_model_but_their_bode_plots():
+    rep = build_report(None, measurements=[_measured(2)])
+    facts = dict(rep.section("summary").context["facts"])
+    assert facts["model"] == "none: the measured FRFs as they are"
+    assert rep.title == "drivefreq report — measured FRFs"
+    assert [f.key for f in rep.section("bode").figures] == ["bode-motor-velocity-current"]
+    assert rep.section("parameters").context["parameters"].rows == ()
+    s = parse(render_html(rep))
+    assert s.sections == ["summary", "bode", "parameters"]
 
 
 def test_metadata_shared_by_all_frfs_is_listed_once_and_the_rest_per_frf():
