@@ -8,6 +8,8 @@ message that names the parameter, its value and the rule, e.g.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -73,20 +75,29 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
 
 
 def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
-                 allow_empty: bool = False) -> np.ndarray:
-    """A read-only, C-contiguous copy of *value* with finite entries."""
-    try:
-        arr = np.array(value, dtype=dtype, copy=True)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be an array of {dtype.__name__} values") from None
+                 allow_empty: bool = False, allow_nan: bool = False) -> np.ndarray:
+    """A read-only, C-contiguous array of *value* with finite entries (or NaN, with *allow_nan*).
+
+    A copy, unless *value* already is such an array and owns its memory (a
+    read-only array that nobody writes to, such as another data object's or
+    a long record the package just made): that one is taken as it is.
+    """
+    if (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == ndim and value.base is None
+            and not value.flags.writeable and value.flags.c_contiguous):
+        arr = value
+    else:
+        try:
+            arr = np.array(value, dtype=dtype, copy=True, order="C")
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be an array of {dtype.__name__} values") from None
     if arr.ndim != ndim:
         raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
     if not allow_empty and arr.size == 0:
         raise ParameterError(f"{name} must not be empty")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
-        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad].item()!r} must be finite")
-    arr = np.ascontiguousarray(arr)
+    if np.isinf(arr).any() if allow_nan else not np.isfinite(arr).all():
+        bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
+        i = int(np.flatnonzero(bad.ravel())[0])
+        raise ParameterError(f"{name}[{i}]={arr.ravel()[i].item()!r} must be finite")
     arr.setflags(write=False)
     return arr
 
@@ -113,3 +124,17 @@ def choice(name: str, value: Any, options: tuple[str, ...] | list[str]) -> str:
     if value not in options:
         raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}")
     return value
+
+
+def frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
+    """A read-only ``str → str`` copy of the metadata *value* (None: empty); values are turned into strings."""
+    if value is None:
+        return MappingProxyType({})
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"metadata must be a mapping of str to str, got {type(value).__name__}")
+    out: dict[str, str] = {}
+    for key, val in value.items():
+        if not isinstance(key, str) or not key:
+            raise ParameterError(f"metadata key {key!r} must be a non-empty string")
+        out[key] = str(val)
+    return MappingProxyType(out)

@@ -26,7 +26,6 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -37,19 +36,6 @@ from . import quantities
 from .errors import DataError, ParameterError
 
 __all__ = ["FRF", "metadata_number"]
-
-
-def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
-    if value is None:
-        return MappingProxyType({})
-    if not isinstance(value, Mapping):
-        raise ParameterError(f"metadata must be a mapping of str to str, got {type(value).__name__}")
-    out: dict[str, str] = {}
-    for key, val in value.items():
-        if not isinstance(key, str) or not key:
-            raise ParameterError(f"metadata key {key!r} must be a non-empty string")
-        out[key] = str(val)
-    return MappingProxyType(out)
 
 
 def metadata_number(key: str, raw: str) -> float:
@@ -155,7 +141,7 @@ class FRF:
             object.__setattr__(self, "std", std)
         if self.n_averages is not None:
             object.__setattr__(self, "n_averages", v.positive_int("n_averages", self.n_averages))
-        object.__setattr__(self, "metadata", _frozen_mapping(self.metadata))
+        object.__setattr__(self, "metadata", v.frozen_mapping(self.metadata))
 
     # ------------------------------------------------------------------ views
     def __len__(self) -> int:

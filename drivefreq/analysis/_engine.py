@@ -14,9 +14,7 @@ import numpy as np
 
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
-from ..lti import ss_response
-from ..measure.rig import _sinc2
-from ..models._base import LinearModel
+from ..lti import hold_factor, ss_response
 from ._params import Layout
 from .stats import usable_lines
 
@@ -31,9 +29,9 @@ def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.n
     Models with closed-form transfer functions are evaluated as polynomials,
     the others through their state-space matrices.
     """
-    if type(model)._rational_native is not LinearModel._rational_native:
+    if model.closed_form:
         return model.rational(output, input).response(f)
-    i, j, n = model._channel(output, input)
+    i, j, n = model.channel(output, input)
     s = 2j * np.pi * f
     return ss_response(*model.matrices, s)[i, j, :] * s**n
 
@@ -92,7 +90,7 @@ def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
             h = h * e.factor(f)
     fs = command_hold(frf)
     if fs is not None:
-        h = h * _sinc2(f, fs)   # drivefreq.measure.hold_factor, without its validation in the hot loop
+        h = h * hold_factor(f, fs)
     return h
 
 

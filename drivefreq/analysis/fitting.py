@@ -266,7 +266,7 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     probe = layout.build(layout.values)[0]
     for d in data:
         try:
-            probe._channel(d.frf.output, d.frf.input)
+            probe.channel(d.frf.output, d.frf.input)
         except ParameterError as exc:
             raise ParameterError(f"FRF {d.index} ({d.frf.input} → {d.frf.output}): {exc}") from None
     base_fit = finish(layout, data, base_starts, note, noise_tolerance)

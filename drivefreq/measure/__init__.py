@@ -20,7 +20,8 @@ from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, simulate_
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .plants import butterworth
-from .rig import Rig, TimeDomainPlant, hold_factor
+from .rig import Rig, TimeDomainPlant
+from ..lti import hold_factor  # the first-order hold's factor lives with the LTI core
 from .sensors import Accelerometer, CurrentSensor, Tachometer
 from .signals import impact, multisine, periodic_chirp, random_noise, stepped_sine
 

@@ -47,7 +47,6 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from ._arrays import surely_finite
 from ._spectra import averaged_spectra
 
 __all__ = ["welch_frf", "stepped_sine_frf", "make_window", "equivalent_averages"]
@@ -134,27 +133,21 @@ def _with_leakage(h: np.ndarray, std: np.ndarray, window: str, n: int) -> np.nda
     return np.sqrt(std**2 + bias)
 
 
-def _pair(u: Any, y: Any, *, check_finite: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """*u* and *y* as equally long 1-D float arrays of finite samples (else ParameterError / DataError)."""
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     if u.ndim != 1 or y.ndim != 1:
         raise ParameterError(f"u and y must be 1-D, got shapes {u.shape} and {y.shape}")
     if u.size != y.size:
         raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
-    if check_finite:
-        for name, x in (("u", u), ("y", y)):
-            if not surely_finite(x):
-                _check_finite(name, x)
+    for name, x in (("u", u), ("y", y)):
+        bad = ~np.isfinite(x)
+        if np.any(bad):
+            raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
+                            f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
+                            "(Recording.select) or repair it yourself")
     return u, y
-
-
-def _check_finite(name: str, x: np.ndarray) -> None:
-    """Raise DataError naming the first missing or non-finite sample of *x*, if there is one."""
-    bad = ~np.isfinite(x)
-    if np.any(bad):
-        raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
-                        f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
-                        "(Recording.select) or repair it yourself")
 
 
 def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
@@ -217,8 +210,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     v.choice("detrend", detrend, ("none", "mean", "linear"))
-    # with a detrend, the finite-value test rides on the segment means (after the spectra)
-    u, y = _pair(u, y, check_finite=detrend == "none")
+    u, y = _pair(u, y)
     n = u.size
     nper = v.positive_int("nperseg", nperseg, minimum=8)
     if nper > n:
@@ -247,14 +239,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
                              f"requested band [{lo_txt}, {hi_txt}] Hz")
 
-    suu, syy, suy, means = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend,
-                                            progress=progress)
-    if means is not None:
-        for name, x, mu in (("u", u, means[0]), ("y", y, means[1])):
-            # a finite segment sum proves its samples finite (surely_finite); every sample but the unused
-            # tail lies in a segment
-            if not (surely_finite(mu) and surely_finite(x[n - unused:])):
-                _check_finite(name, x)
+    suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, progress=progress)
 
     sel = np.flatnonzero(keep)
     if np.any(suu[sel] <= 0):

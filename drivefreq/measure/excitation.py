@@ -22,8 +22,6 @@ from .. import _validate as v
 from .._pickle import reduce_through_init
 from .. import quantities
 from ..errors import ParameterError
-from ..frf import _frozen_mapping
-from ._arrays import adopt
 
 __all__ = ["Excitation", "SineStep", "as_generator"]
 
@@ -92,7 +90,7 @@ class Excitation:
 
     def __post_init__(self) -> None:
         v.choice("kind", self.kind, ("random", "multisine", "chirp", "stepped-sine", "impact"))
-        object.__setattr__(self, "values", adopt("values", self.values))
+        object.__setattr__(self, "values", v.frozen_array("values", self.values))
         object.__setattr__(self, "fs_hz", v.positive("fs_hz", self.fs_hz, unit="Hz"))
         object.__setattr__(self, "quantity", quantities.check_input(self.quantity, what="quantity"))
         if self.period_samples is not None:
@@ -109,7 +107,7 @@ class Excitation:
             object.__setattr__(self, "segment_samples", v.positive_int("segment_samples", self.segment_samples))
         if self.steps is not None:
             object.__setattr__(self, "steps", tuple(self.steps))
-        object.__setattr__(self, "metadata", _frozen_mapping(self.metadata))
+        object.__setattr__(self, "metadata", v.frozen_mapping(self.metadata))
 
     def __len__(self) -> int:
         return int(self.values.size)

@@ -18,10 +18,9 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
-from .. import quantities
+from .. import lti, quantities
 from ..errors import ParameterError
 from ..models.effects import CurrentLoopLag, Effect, TimeDelay, WithEffects
-from . import _lti
 
 __all__ = ["butterworth"]
 
@@ -37,27 +36,27 @@ def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True, eq=False)
 class _Linear:
-    core: _lti.SS                  # command input column -> native outputs
+    core: lti.SingleInputSS                  # command input column -> native outputs
     names: tuple[str, ...]         # quantity names of the native outputs
     structure: str
 
 
 @dataclass(frozen=True, eq=False)
 class _CurrentPath:
-    prefilter: _lti.SS | None      # rational effects before the plant
-    lag: _lti.SS | None            # current-loop lag (seen by the measured current)
+    prefilter: lti.SingleInputSS | None      # rational effects before the plant
+    lag: lti.SingleInputSS | None            # current-loop lag (seen by the measured current)
     delay_s: float
 
 
-def _identity() -> _lti.SS:
-    return _lti.SS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.ones(1))
+def _identity() -> lti.SingleInputSS:
+    return lti.SingleInputSS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.ones(1))
 
 
-def _chain(systems: Sequence[_lti.SS | None]) -> _lti.SS | None:
+def _chain(systems: Sequence[lti.SingleInputSS | None]) -> lti.SingleInputSS | None:
     out = None
     for s in systems:
         if s is not None:
-            out = s if out is None else _lti.series(out, s)
+            out = s if out is None else lti.series(out, s)
     return out
 
 
@@ -71,7 +70,7 @@ def _current_path(effects: Sequence[Effect]) -> _CurrentPath:
         if r is None:
             raise ParameterError(f"effect {e.name!r} has no rational form and is not a delay; the rig cannot "
                                  "simulate it")
-        ss = _lti.rational_ss(r.num, r.den)
+        ss = lti.rational_ss(r.num, r.den)
         pre.append(ss)
         if isinstance(e, CurrentLoopLag):
             lag.append(ss)
@@ -101,7 +100,7 @@ def _from_control(sys: Any, input: str, plant_outputs: tuple[str, ...] | None) -
             raise ParameterError(f"output {q!r} of the python-control system is not a quantity name; give "
                                  "Rig(plant_outputs=('motor-velocity', ...))") from None
     a, b, c, d = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
-    return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=names, structure="python-control")
+    return _Linear(core=lti.SingleInputSS(a, b[:, j], c, d[:, j]), names=names, structure="python-control")
 
 
 def _adapt(plant: Any, input: str, plant_outputs: tuple[str, ...] | None) -> tuple[Any, tuple[Effect, ...]]:
@@ -115,7 +114,7 @@ def _adapt(plant: Any, input: str, plant_outputs: tuple[str, ...] | None) -> tup
                                  f"{', '.join(plant.inputs)}")
         a, b, c, d = plant.matrices
         j = plant.inputs.index(input)
-        return _Linear(core=_lti.SS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs),
+        return _Linear(core=lti.SingleInputSS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs),
                        structure=plant.structure), effects
     if type(plant).__module__.split(".")[0] == "control":
         return _from_control(plant, input, plant_outputs), effects

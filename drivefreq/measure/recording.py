@@ -20,8 +20,6 @@ from .. import _validate as v
 from .._pickle import reduce_through_init
 from .. import quantities
 from ..errors import DataError, ParameterError
-from ..frf import _frozen_mapping
-from ._arrays import adopt
 
 __all__ = ["Recording"]
 
@@ -70,7 +68,7 @@ class Recording:
                     or name.startswith("-"):
                 raise ParameterError(f"channel name {name!r} must be non-empty, without commas, surrounding "
                                      "spaces or a leading '-' (which means 'flip the sign')")
-            arr = adopt(f"channel {name!r}", data, allow_nan=True)
+            arr = v.frozen_array(f"channel {name!r}", data, allow_nan=True)
             if length is None:
                 length = arr.size
             elif arr.size != length:
@@ -86,7 +84,7 @@ class Recording:
                 raise ParameterError(f"quantities names channel {name!r}, which is not in the recording")
             qty[name] = self.check_quantity(q, channel=name)
         object.__setattr__(self, "quantities", MappingProxyType(qty))
-        object.__setattr__(self, "metadata", _frozen_mapping(self.metadata))
+        object.__setattr__(self, "metadata", v.frozen_mapping(self.metadata))
         object.__setattr__(self, "source", str(self.source))
 
     @staticmethod

@@ -12,7 +12,7 @@ Plants
 
 Linear plants are simulated exactly for the command's first-order hold, with
 hidden effects, sensor dynamics and the anti-alias filter composed in
-continuous time (:mod:`drivefreq.measure._lti`). A time delay is exact:
+continuous time (:func:`drivefreq.lti.simulate_foh`). A time delay is exact:
 integer-sample shift plus an exact fractional part.
 
 Hidden effects (``hidden=``, the linear effects of
@@ -45,29 +45,22 @@ only for piecewise-linear signals; the error is that of the hold, e.g.
 from __future__ import annotations
 
 from collections.abc import Callable
-from contextlib import ExitStack
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .. import _validate as v
-from .. import quantities
+from .. import lti, quantities
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
-from . import _lti, _threads
 from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _identity, butterworth
-from ._arrays import owned, scratch
-from ._gauss import fill_standard_normal
 from .excitation import Excitation, as_generator
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
 
-__all__ = ["TimeDomainPlant", "Rig", "hold_factor"]
-
-#: Samples per independently seeded piece of sensor noise (see ``Rig._draw_noise``).
-_NOISE_PIECE = 1 << 17
+__all__ = ["TimeDomainPlant", "Rig"]
 
 
 @runtime_checkable
@@ -155,30 +148,19 @@ class Rig:
                 return s
         raise ParameterError(f"no sensor {name!r}; the rig has {', '.join(s.name for s in self.sensors)}")
 
-    def _aa(self) -> _lti.SS | None:
+    def _aa(self) -> lti.SingleInputSS | None:
         if self.anti_alias_hz is None:
             return None
-        return _lti.rational_ss(*butterworth(self.anti_alias_order, self.anti_alias_hz))
+        return lti.rational_ss(*butterworth(self.anti_alias_order, self.anti_alias_hz))
 
-    def _row(self, quantity: str) -> _lti.SS:
+    def _row(self, quantity: str) -> lti.SingleInputSS:
+        """The plant's response from the command to *quantity* (a native output or a derivative of one)."""
         lin: _Linear = self._target
-        names = lin.names
-        if quantity in names:
-            i, n = names.index(quantity), 0
-        else:
-            loc, order = quantities.location(quantity), quantities.derivative_order(quantity)
-            for i, name in enumerate(names):
-                if loc is not None and quantities.location(name) == loc and quantities.derivative_order(name) is not None:
-                    n = order - quantities.derivative_order(name)
-                    break
-            else:
-                raise ParameterError(f"the {lin.structure} plant has no output {quantity!r} (its outputs: "
-                                     f"{', '.join(names)})")
-        core = lin.core
-        row = _lti.SS(core.a, core.b, core.c[i:i + 1], core.d[i:i + 1])
-        return _lti.with_derivative(row, n, what=f"output {quantity!r}")
+        i, n = lti.output_row(lin.names, quantity, owner=f"{lin.structure} plant")
+        row = lti.SingleInputSS(lin.core.a, lin.core.b, lin.core.c[i:i + 1], lin.core.d[i:i + 1])
+        return lti.with_derivative(row, n, what=f"output {quantity!r}")
 
-    def _signal_system(self, sensor: Sensor) -> _lti.SS:
+    def _signal_system(self, sensor: Sensor) -> lti.SingleInputSS:
         """Continuous system from the command to the sensor's noise-free reading (linear plants)."""
         path: _CurrentPath = self._path
         lin: _Linear = self._target
@@ -191,7 +173,7 @@ class Rig:
             sig = _chain([path.prefilter, self._row("motor-velocity")])
         else:
             acc = self._row(f"{sensor.location}-acceleration")
-            sig = _chain([path.prefilter, acc, _lti.rational_ss(*sensor.integrator())])
+            sig = _chain([path.prefilter, acc, lti.rational_ss(*sensor.integrator())])
         return _chain([sig, self._aa()])
 
     def response(self, f_hz: Any, *, sensor: str) -> FRF:
@@ -223,7 +205,7 @@ class Rig:
         excitation : Excitation
             The command (its ``quantity`` must be the rig's ``input``).
         rng : numpy.random.Generator or int
-            Source of the sensor noise (seeds drawn sensor by sensor, in order; ``_draw_noise``).
+            Source of the sensor noise (drawn sensor by sensor, in order; ``_draw_noise``).
         progress : callable, optional
             Called as ``progress(done, total)`` (samples simulated over all sensors).
 
@@ -244,25 +226,15 @@ class Rig:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
         total = max(1, len(self.sensors)) * cmd.size
-        # the command is an Excitation's values: finite and read-only since the Excitation checked them
-        channels = {self.command_name: owned(cmd, finite=True)}
+        noise = self._draw_noise(gen, cmd.size)
+        signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
+        channels = {self.command_name: cmd}
         qty = {self.command_name: self.input}
-        with ExitStack() as scratch_arrays:
-            # The noise is drawn by a worker thread while this thread runs the compiled recurrences (both
-            # release the GIL); pieces still undrawn then are shared out (_threads.Shared). Deterministic
-            # whatever the scheduling (_draw_noise).
-            noise, pieces = self._draw_noise(gen, cmd.size, scratch_arrays)
-            pieces.start()
-            try:
-                signals = self._simulate_linear(cmd, fs, progress) if self.is_linear \
-                    else self._simulate_time_domain(cmd, fs)
-            except BaseException:
-                pieces.abandon()
-                raise
-            pieces.finish()                              # this thread helps; re-raises an error of the draw
-            for s in self.sensors:
-                channels[s.name] = owned(s.finish(signals[s.name], noise.get(s.name), fs_hz=fs))
-                qty[s.name] = s.quantity
+        for s in self.sensors:
+            reading = s.finish(signals[s.name], noise.get(s.name), fs_hz=fs)
+            reading.setflags(write=False)        # a new array of the rig's own: the Recording keeps it, no copy
+            channels[s.name] = reading
+            qty[s.name] = s.quantity
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
@@ -283,7 +255,7 @@ class Rig:
         for k, s in enumerate(self.sensors):
             def part(done: int, _: int, k: int = k) -> None:
                 progress(k * n + done, total)
-            out[s.name] = _lti.simulate(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
+            out[s.name] = lti.simulate_foh(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
                                         progress=None if progress is None else part)[0]
         return out
 
@@ -292,7 +264,7 @@ class Rig:
         path: _CurrentPath = self._path
         drive = cmd
         if path.prefilter is not None or path.delay_s:
-            drive = _lti.simulate(path.prefilter or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
+            drive = lti.simulate_foh(path.prefilter or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
         raw = plant.simulate(drive, fs_hz=fs)
         produced = {}
         for name in plant.outputs:
@@ -308,7 +280,7 @@ class Rig:
                 if "current" in produced:
                     x = produced["current"]
                 else:
-                    x = _lti.simulate(path.lag or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
+                    x = lti.simulate_foh(path.lag or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
             elif isinstance(s, Tachometer):
                 if "motor-velocity" not in produced:
                     raise ParameterError(f"the tachometer needs 'motor-velocity'; the plant gives "
@@ -316,7 +288,7 @@ class Rig:
                 x = produced["motor-velocity"]
             else:
                 x = self._accel_from_samples(s, produced, fs)
-            out[s.name] = x.copy() if aa is None else _lti.simulate(aa, x, fs_hz=fs)[0]
+            out[s.name] = x.copy() if aa is None else lti.simulate_foh(aa, x, fs_hz=fs)[0]
         return out
 
     @staticmethod
@@ -327,55 +299,18 @@ class Rig:
             name = quantities.with_order(f"{s.location}-acceleration", order)
             if name in produced and 2 - order <= m:
                 num_k = np.r_[num, np.zeros(2 - order)]          # times s^(2-order)
-                return _lti.simulate(_lti.rational_ss(num_k, den), produced[name], fs_hz=fs)[0]
+                return lti.simulate_foh(lti.rational_ss(num_k, den), produced[name], fs_hz=fs)[0]
         raise ParameterError(f"the accelerometer at {s.location!r} recording {s.record!r} needs "
                              f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
                              f"gives {', '.join(produced)}")
 
-    def _draw_noise(self, gen: np.random.Generator, n: int, stack: ExitStack
-                    ) -> tuple[dict[str, np.ndarray], _threads.Shared]:
-        """Arrays for the white noise of each noisy sensor (standard deviation ``noise_sd``), and the work
-        that fills them.
-
-        float32 (a noise sample needs no more), by the Box–Muller transform
-        (:mod:`drivefreq.measure._gauss`: three times faster than numpy's
-        ziggurat here; tails beyond 5.8σ are cut). Each sensor's record is cut into
-        pieces of ``_NOISE_PIECE`` samples; piece ``k`` is drawn from its own
-        stream, the ``k``-th child of a :class:`numpy.random.SeedSequence`
-        seeded by four integers drawn from *gen* (sensor by sensor, in order).
-        The noise therefore depends only on *gen*'s state and the record
-        length, not on which thread draws which piece.
-        """
-        out: dict[str, np.ndarray] = {}
-        jobs: list[tuple[np.random.SeedSequence, np.ndarray, float]] = []
+    def _draw_noise(self, gen: np.random.Generator, n: int) -> dict[str, np.ndarray]:
+        """The white noise of each noisy sensor (standard deviation ``noise_sd``), drawn from *gen* sensor by
+        sensor, in order; float32, as a noise sample needs no more."""
+        out = {}
         for s in self.sensors:
-            if s.noise_sd <= 0:
-                continue
-            arr = stack.enter_context(scratch((n,), np.float32))     # valid until the stack closes
-            starts = range(0, n, _NOISE_PIECE)
-            children = np.random.SeedSequence(gen.integers(0, 2**63, size=4).tolist()).spawn(len(starts))
-            jobs.extend((child, arr[a:a + _NOISE_PIECE], s.noise_sd) for child, a in zip(children, starts))
-            out[s.name] = arr
-
-        def draw(k: int) -> None:
-            seed, piece, sd = jobs[k]
-            fill_standard_normal(np.random.Generator(np.random.PCG64(seed)), piece)
-            piece *= np.float32(sd)
-
-        return out, _threads.Shared(len(jobs), draw)
-
-
-def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:
-    """``sinc²(f/fs)``: the first-order hold's (real) factor on the FRF of simulated sampled data.
-
-    The rig's sampled response to a command is exact for the command's
-    piecewise-linear interpolation; relative to the continuous ``G(jω)`` the
-    sampled FRF is ``G(jω) · sinc²(f/fs)`` (plus aliases, negligible for a
-    band-limited command): no phase, −0.018 dB at 50 Hz for fs = 2 kHz.
-    """
-    return _sinc2(v.frequencies_hz("f_hz", f_hz), v.positive("fs_hz", fs_hz, unit="Hz"))
-
-
-def _sinc2(f_hz: np.ndarray, fs_hz: float) -> np.ndarray:
-    """:func:`hold_factor` without validation (for the inner loop of a fit)."""
-    return np.sinc(f_hz / fs_hz) ** 2
+            if s.noise_sd > 0:
+                white = gen.standard_normal(n, dtype=np.float32)
+                white *= np.float32(s.noise_sd)
+                out[s.name] = white
+        return out

@@ -20,10 +20,8 @@ from typing import Literal
 import numpy as np
 
 from .. import _validate as v
-from .. import quantities
+from .. import lti, quantities
 from ..errors import ParameterError
-from . import _threads
-from ._arrays import owned, surely_finite
 
 __all__ = ["CurrentSensor", "Tachometer", "Accelerometer", "Sensor"]
 
@@ -87,7 +85,7 @@ class CurrentSensor:
         *x* is modified in place.
         """
         if white is not None:
-            _add(x, white, prove=self.quantization_a is None)
+            x += white
         return _quantize(x, self.quantization_a)
 
 
@@ -143,7 +141,7 @@ class Tachometer:
             theta = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) / fs_hz)])
             x *= 1.0 + self.ripple_fraction * np.sin(self.ripple_per_rev * theta)
         if white is not None:
-            _add(x, white, prove=self.quantization_rad_s is None)
+            x += white
         return _quantize(x, self.quantization_rad_s)
 
 
@@ -216,12 +214,10 @@ class Accelerometer:
         """Bias and noise (*white*: acceleration noise with standard deviation ``noise_sd``), both
         through the integrators, then quantization, on the true reading *x*."""
         if white is not None or self.bias:
-            from . import _lti
-
             raw = np.full(x.size, self.bias)
             if white is not None:
                 raw += white
-            x += _lti.simulate(_lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
+            x += lti.simulate_foh(lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
         return _quantize(x, self.quantization)
 
     def integrator(self) -> tuple[np.ndarray, np.ndarray]:
@@ -234,18 +230,3 @@ class Accelerometer:
 #: Any of the sensor models.
 Sensor = CurrentSensor | Tachometer | Accelerometer
 
-
-def _add(x: np.ndarray, white: np.ndarray, *, prove: bool = False) -> None:
-    """``x += white`` (long records: in parts shared by two threads; elementwise, so the same sums).
-
-    With *prove*, each part is also tested for finite values while it is in
-    cache, and if every part passes, *x* is marked as proved finite
-    (``_arrays.owned``): the recording that adopts it need not read it again.
-    Only for a reading that is final after the addition.
-    """
-    def add(a: int, b: int) -> bool:
-        x[a:b] += white[a:b]
-        return prove and surely_finite(x[a:b])
-
-    if all(_threads.share_ranges(x.size, add, min_part=1 << 18)) and prove:
-        owned(x, finite=True)

@@ -28,9 +28,6 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
-from . import _threads
-from ._arrays import owned, record, scratch
-from ._gauss import fill_standard_normal
 from .excitation import Excitation, SineStep, as_generator, band, dft_lines, level
 
 __all__ = ["random_noise", "multisine", "periodic_chirp", "stepped_sine", "impact"]
@@ -47,9 +44,8 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     Gaussian signal with exactly no power outside the band (unlike a filtered
     white noise, whose filter skirts leak). It is circular over the record,
     which a Welch analysis with many segments does not notice. The line
-    values are float32 Box–Muller draws (:mod:`drivefreq.measure._gauss`) and
-    the inverse FFT runs in float32; the samples are float64, scaled to the
-    exact RMS.
+    values are float32 normal draws and the inverse FFT runs in float32 (a
+    command needs no more); the samples are float64, scaled to the exact RMS.
 
     Parameters
     ----------
@@ -81,70 +77,17 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
     k_hi = min(n // 2, math.floor(hi / df + 1e-9))
     if k_hi < k_lo:
         raise ParameterError(f"no line of the {n}-sample record (spacing {df:g} Hz) lies in [{lo:g}, {hi:g}] Hz")
-    with scratch((2, k_hi - k_lo + 1), np.float32) as draws:
-        fill_standard_normal(gen, draws.reshape(-1))        # Box–Muller (measure._gauss)
-        x = _band_signal(draws[0], draws[1], k_lo, n, amp)
+    from scipy.fft import irfft
+
+    re, im = gen.standard_normal((2, k_hi - k_lo + 1), dtype=np.float32)
+    spec = np.zeros(n // 2 + 1, np.complex64)
+    spec[k_lo:k_hi + 1] = re + 1j * im
+    x = irfft(spec, n)                              # scipy.fft transforms complex64 in float32
+    power = np.einsum("i,i->", x, x, dtype=float) / n
+    values = np.multiply(x, amp / math.sqrt(power), dtype=float)
+    values.setflags(write=False)                    # a new array: the Excitation keeps it, no copy
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
-    # finite: the finite sum of squares in _band_signal proves its float32 phases finite, and no sample of
-    # a record exceeds √n times its RMS, so |x| <= amp·√n
-    proved = amp * math.sqrt(n) < 1e300
-    return Excitation(kind="random", values=owned(x, finite=proved), fs_hz=fs, quantity=quantity, metadata=meta)
-
-
-def _band_signal(re: np.ndarray, im: np.ndarray, k_lo: int, n: int, rms: float) -> np.ndarray:
-    """``numpy.fft.irfft(spec, n)`` for ``spec = re + j·im`` on lines ``k_lo…`` (zero elsewhere), scaled
-    to the RMS value *rms*: n float64 samples (the inverse FFT in float32 arithmetic, like the draws).
-
-    When the band ends below ``fs/(2D)`` for a factor ``D`` of ``n`` (2 to
-    16), the signal is computed as ``D`` interleaved phases of ``n/D``
-    samples each, ``x[D·m + r] = irfft_{n/D}(spec·exp(2πj·k·r/n))[m]``
-    (exact: the lines above ``n/(2D)`` are zero; the common factor ``1/D``
-    goes into the scaling). The short transforms are shared by this thread
-    and a worker (``_threads.share``); one long transform is about twice as
-    slow. Partial sums are added in a fixed order: the result does not
-    depend on thread scheduling.
-    """
-    count = re.size
-    k_hi = k_lo + count - 1
-    d = next((d for d in (16, 8, 4, 2) if n % d == 0 and k_hi < n // (2 * d)), 1)
-    m = n // d
-    b = max(1, math.isqrt(count))
-    a = -(-count // b)
-    x = record(n)
-    with scratch((d, m // 2 + 1), np.complex64) as spec, scratch((d, m), np.float32) as phases, \
-            scratch((count,), np.complex128) as line:
-        line.real = re
-        line.imag = im
-
-        def transform(r: int) -> float:
-            """Phase *r*: its spectrum, inverse FFT and sum of squares."""
-            spec[r, :k_lo] = 0
-            spec[r, k_hi + 1:] = 0
-            if r == 0:
-                spec[r, k_lo:k_hi + 1] = line
-            else:
-                with scratch((a, b), np.complex128) as z:
-                    # exp(2πj·k·r/n), k = k_lo…, as the outer product of two tables of about √count
-                    # values; k·r mod n in integers, so every phase is exact to rounding
-                    two_pi_n = 2j * np.pi / n
-                    np.multiply.outer(np.exp(two_pi_n * ((np.arange(a) * b + k_lo) * r % n)),
-                                      np.exp(two_pi_n * (np.arange(b) * r % n)), out=z)
-                    zr = z.reshape(-1)[:count]
-                    zr *= line
-                    spec[r, k_lo:k_hi + 1] = zr
-            np.fft.irfft(spec[r], m, out=phases[r])
-            return float(np.einsum("i,i->", phases[r], phases[r], dtype=np.float64))   # einsum: no BLAS
-
-        total = sum(_threads.share(d, transform))         # in phase order: independent of the scheduling
-        if not (math.isfinite(total) and total > 0):          # cannot happen for finite draws; a guard
-            raise ParameterError(f"the band-limited signal has no finite power (sum of squares {total!r})")
-        scale = rms / math.sqrt(total / n)
-
-        def interleave(m0: int, m1: int) -> None:
-            np.multiply(phases[:, m0:m1].T, scale, out=x.reshape(m, d)[m0:m1], dtype=np.float64)
-
-        _threads.share_ranges(m, interleave, min_part=4096)
-    return x
+    return Excitation(kind="random", values=values, fs_hz=fs, quantity=quantity, metadata=meta)
 
 
 def multisine(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: float, f_hi_hz: float,

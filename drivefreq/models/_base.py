@@ -23,10 +23,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .. import _validate as v
-from .. import quantities
 from ..errors import ParameterError
 from ..frf import FRF
-from ..lti import Mode, Rational, ss_response, ss_to_rational
+from ..lti import Mode, Rational, available_outputs, output_row, ss_response, ss_to_rational
 from ..notation import FactoredTF, factor
 
 __all__: list[str] = []
@@ -64,37 +63,33 @@ class LinearModel:
             out.append(m)
         return tuple(out)  # type: ignore[return-value]
 
-    def _channel(self, output: str, input: str) -> tuple[int, int, int]:
-        """(native output row, input column, extra derivative order) of a channel."""
+    def channel(self, output: str, input: str) -> tuple[int, int, int]:
+        """``(row, column, order)``: the channel is the ``order``-th derivative of native output ``row``
+        for input ``column`` (:func:`drivefreq.lti.output_row`).
+
+        Raises
+        ------
+        ParameterError
+            *input* is not an input of the model, or no native output serves *output*.
+        """
         if input not in self.inputs:
             raise ParameterError(f"input={input!r} is not an input of the {self.structure} model; "
                                  f"use one of {', '.join(self.inputs)}")
-        j = self.inputs.index(input)
-        if output in self.outputs:
-            return self.outputs.index(output), j, 0
-        quantities.check_output(output)
-        loc = quantities.location(output)
-        if loc is not None:
-            for i, name in enumerate(self.outputs):
-                if quantities.location(name) == loc and quantities.derivative_order(name) is not None:
-                    n = quantities.derivative_order(output) - quantities.derivative_order(name)  # type: ignore[operator]
-                    return i, j, n
-        raise ParameterError(f"output={output!r} is not an output of the {self.structure} model; "
-                             f"use one of {', '.join(self.available_outputs())}")
+        i, n = output_row(self.outputs, output, owner=f"{self.structure} model")
+        return i, self.inputs.index(input), n
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether :meth:`rational` evaluates a closed form of the model rather than one computed from A, B, C, D."""
+        return type(self)._rational_native is not LinearModel._rational_native
 
     def available_outputs(self) -> tuple[str, ...]:
         """Native outputs plus their angle/velocity/acceleration relatives."""
-        names: list[str] = []
-        for name in self.outputs:
-            if quantities.derivative_order(name) is None:
-                names.append(name)
-            else:
-                names += [quantities.with_order(name, k) for k in (0, 1, 2)]
-        return tuple(dict.fromkeys(names))
+        return available_outputs(self.outputs)
 
     def rational(self, output: str, input: str) -> Rational:
         """Transfer function of one channel as polynomials (no python-control needed)."""
-        i, j, n = self._channel(output, input)
+        i, j, n = self.channel(output, input)
         g = self._rational_native(i, j)
         if n == 0:
             return g
@@ -138,7 +133,7 @@ class LinearModel:
             Input quantity, default ``"current"``.
         """
         f = v.frequencies_hz("f_hz", f_hz)
-        i, j, n = self._channel(output, input)
+        i, j, n = self.channel(output, input)
         s = 2j * np.pi * f
         if n < 0 and np.any(f == 0):
             raise ParameterError(f"output={output!r} integrates {self.outputs[i]!r}: f_hz must not contain 0")

@@ -11,7 +11,7 @@ import drivefreq as df
 from drivefreq import DataError, ParameterError
 from drivefreq.measure import (CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording,
                                simulate_test, write_recording)
-from drivefreq.measure import _lti, _matcheck
+from drivefreq.measure import _matcheck
 from drivefreq.measure.pipeline import resolve_quantity
 from drivefreq.models.effects import Effect
 
@@ -37,11 +37,6 @@ def test_quality_report_lookup_of_an_unknown_channel():
     rep = Recording(channels={"a": [1.0, 2.0, 3.0]}, fs_hz=1.0).quality()
     with pytest.raises(KeyError):
         rep["b"]
-
-
-def test_integral_of_a_plant_output_is_refused():
-    with pytest.raises(ParameterError, match="integral of a plant output"):
-        _lti.with_derivative(_lti.SS(np.zeros((1, 1)), np.ones(1), np.ones((1, 1)), np.zeros(1)), -1, what="x")
 
 
 def test_simulate_test_rejects_unknown_models_and_short_impact_records():

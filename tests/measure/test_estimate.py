@@ -193,6 +193,16 @@ def test_missing_samples_are_rejected_not_filled():
         welch_frf(u, np.ones(100), fs_hz=FS, nperseg=32)
 
 
+@pytest.mark.parametrize("detrend", ["none", "mean", "linear"])
+@pytest.mark.parametrize("where", [0, 37, 74])           # in the first segment, in the middle, in the unused tail
+def test_welch_finds_a_bad_sample_wherever_it_is(detrend, where):
+    rng = np.random.default_rng(0)
+    u, y = rng.standard_normal(76), rng.standard_normal(76)     # nperseg 16, step 8: samples 72..75 unused
+    y[where] = np.inf
+    with pytest.raises(DataError, match=f"y has 1 missing or non-finite samples \\(first at sample {where}\\)"):
+        welch_frf(u, y, fs_hz=FS, nperseg=16, detrend=detrend)
+
+
 def test_unequal_records_are_rejected():
     with pytest.raises(ParameterError, match="equally long"):
         welch_frf(np.ones(100), np.ones(99), fs_hz=FS, nperseg=32)

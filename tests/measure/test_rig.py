@@ -7,7 +7,7 @@ import drivefreq as df
 from drivefreq import ParameterError
 from drivefreq.measure import (Accelerometer, CurrentSensor, Excitation, Rig, Tachometer, TimeDomainPlant,
                                butterworth, impact, multisine, periodic_frf, random_noise, welch_frf)
-from drivefreq.measure import _lti
+from drivefreq.lti import SingleInputSS, simulate_foh
 from drivefreq.models import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
 
 FS = 2000.0
@@ -36,6 +36,20 @@ def test_sensor_noise_has_its_standard_deviation_and_is_seeded():
     again = Rig(plant=BASE, sensors=sensors).run(exc, rng=5)
     np.testing.assert_array_equal(again.channel("tach"), noisy.channel("tach"))
     np.testing.assert_array_equal(clean.channel("i_meas"), exc.values)    # ideal current loop
+
+
+def test_sensor_noise_is_white_and_differs_between_seeds():
+    n = 1 << 19
+    exc = random_noise(fs_hz=FS, n_samples=n, f_hi_hz=200.0, amplitude_a=1.0, rng=0)
+    clean = Rig(plant=BASE, sensors=(Tachometer(),)).run(exc, rng=1).channel("tach")
+    noisy = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.05),)).run(exc, rng=1).channel("tach")
+    e = noisy - clean
+    assert e.std() == pytest.approx(0.05, rel=5 * np.sqrt(0.5 / n))      # 5 sd of the sample sd
+    psd = np.abs(np.fft.rfft(e.reshape(-1, 1024), axis=1)) ** 2
+    low, high = psd[:, 1:256].mean(), psd[:, 256:512].mean()
+    assert low / high == pytest.approx(1.0, abs=0.05)    # flat (each mean: 130 000 values, sd 0.3 %)
+    other = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.05),)).run(exc, rng=2).channel("tach")
+    assert abs(np.corrcoef(e, other - clean)[0, 1]) < 5 / np.sqrt(n)     # another seed: independent noise
 
 
 def test_recording_carries_quantities_and_provenance():
@@ -147,7 +161,7 @@ class _LinearInDisguise:
 
     def simulate(self, current_a, *, fs_hz):
         a, b, c, d = BASE.matrices
-        y = _lti.simulate(_lti.SS(a, b[:, 0], c[:2], d[:2, 0]), current_a, fs_hz=fs_hz)
+        y = simulate_foh(SingleInputSS(a, b[:, 0], c[:2], d[:2, 0]), current_a, fs_hz=fs_hz)
         return {"motor-velocity": y[0], "load-velocity": y[1]}
 
 
@@ -216,7 +230,7 @@ def test_rejected_runs():
         Rig(plant=_NoSpeed()).run(exc, rng=0)
     with pytest.raises(ParameterError, match="needs load-acceleration"):
         Rig(plant=_NoSpeed(), sensors=(Accelerometer(record="acceleration"),)).run(exc, rng=0)
-    with pytest.raises(ParameterError, match="has no output 'wrist-acceleration'"):
+    with pytest.raises(ParameterError, match="output='wrist-acceleration' is not an output of the two-inertia plant"):
         Rig(plant=BASE, sensors=(Accelerometer(location="wrist"),)).run(exc, rng=0)
     with pytest.raises(ParameterError, match="needs a linear plant"):
         Rig(plant=_LinearInDisguise()).response([1.0], sensor="tach")
