@@ -414,7 +414,7 @@ def with_derivative(sys: SingleInputSS, order: int, *, what: str) -> SingleInput
 
 
 # ------------------------------------------------------------ exact sampled-data simulation
-#: Samples per chunk of the recurrences (memory of the triangular route; progress reports).
+#: Samples per chunk of the triangular route (bounds its memory; progress is reported per chunk).
 _CHUNK = 1 << 16
 #: Above this condition number of the eigenvector matrix, the triangular (Schur) route is used. The
 #: parallel form loses about cond² × 1e-16 near repeated poles (the accelerometer's two equal leaky
@@ -481,17 +481,16 @@ def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0
     The recurrence runs in ``scipy.signal.lfilter``: in modal coordinates
     ``Φ = V Λ V⁻¹`` each real pole or complex pair is a real first- or
     second-order section and each output the sum of its sections (merged
-    into one filter where that is exact to 1e-10, ``_combine``). When ``V``
-    is ill-conditioned (repeated poles: a double integrator, two equal leaky
-    integrators), the complex Schur form ``Φ = Z T Zᴴ`` is solved state by
-    state instead. Records are filtered in chunks of ``_CHUNK`` samples, the
-    filter states carried over; *progress* is called as ``progress(done,
-    total)`` after each chunk.
+    into one filter where that is exact to 1e-10, ``_combine``), each one
+    pass over the record. When ``V`` is ill-conditioned (repeated poles: a
+    double integrator, two equal leaky integrators), the complex Schur form
+    ``Φ = Z T Zᴴ`` is solved state by state instead, in chunks of ``_CHUNK``
+    samples with the filter states carried over (memory bounded by the
+    chunk). *progress* is called as ``progress(done, total)`` after each
+    chunk, or once at the end.
 
     Returns one array per output.
     """
-    from scipy.signal import lfilter
-
     u = np.asarray(u, dtype=float)
     n = u.size
     steps = delay_s * fs_hz
@@ -500,16 +499,16 @@ def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0
     if alpha < 1e-9:
         alpha = 0.0
     w = u if m == 0 else np.r_[np.zeros(min(m, n)), u[:max(0, n - m)]]
-    y = [np.zeros(n) for _ in range(sys.n_outputs)]
     if sys.n_states:
         phi, taps = discretize_foh(sys, fs_hz=fs_hz, alpha=alpha)
         lam, vec = np.linalg.eig(phi)
         if np.linalg.cond(vec) <= _MAX_COND:
-            sections = [_combine(secs) for secs in _sections(lam, vec, taps, sys.c)]
-            _run_modal(lfilter, sections, w, y, progress)
+            y = [_parallel(_combine(secs), w) for secs in _sections(lam, vec, taps, sys.c)]
         else:
-            _run_schur(lfilter, phi, taps, sys.c, w, y, progress)
-    elif progress is not None:
+            y = _run_schur(phi, taps, sys.c, w, progress)
+    else:
+        y = [np.zeros(n) for _ in range(sys.n_outputs)]
+    if progress is not None:
         progress(n, n)
     if np.any(sys.d):
         held = (1.0 - alpha) * w
@@ -572,25 +571,22 @@ def _combine(secs: list[tuple]) -> list[tuple]:
     return secs
 
 
-def _run_modal(lfilter: Any, sections: list[list[tuple]], w: np.ndarray, y: list[np.ndarray],
-               progress: Callable[[int, int], None] | None) -> None:
-    """Add each output's sections, filtered chunk by chunk with carried states, into ``y``."""
-    n = w.size
-    states = [[np.zeros(max(len(bb), len(aa)) - 1) for bb, aa in secs] for secs in sections]
-    for start in range(0, n, _CHUNK):
-        stop = min(n, start + _CHUNK)
-        for o, secs in enumerate(sections):
-            for s, (bb, aa) in enumerate(secs):
-                part, states[o][s] = lfilter(bb, aa, w[start:stop], zi=states[o][s])
-                y[o][start:stop] += part
-        if progress is not None:
-            progress(stop, n)
+def _parallel(sections: list[tuple], w: np.ndarray) -> np.ndarray:
+    """The sum of the parallel sections' outputs, each one ``lfilter`` pass over the record."""
+    from scipy.signal import lfilter
+
+    (b0, a0), *rest = sections
+    y = lfilter(b0, a0, w)
+    for bb, aa in rest:
+        y += lfilter(bb, aa, w)
+    return y
 
 
-def _run_schur(lfilter: Any, phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: np.ndarray,
-               y: list[np.ndarray], progress: Callable[[int, int], None] | None) -> None:
-    """The triangular recurrence ``Zᴴx`` by back substitution, state by state, chunk by chunk."""
+def _run_schur(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: np.ndarray,
+               progress: Callable[[int, int], None] | None) -> list[np.ndarray]:
+    """The outputs of the triangular recurrence in ``Zᴴx``, by back substitution state by state, chunk by chunk."""
     from scipy.linalg import schur
+    from scipy.signal import lfilter
 
     tri, z = schur(phi, output="complex")
     h = z.conj().T @ taps.astype(complex)                   # (n, 3)
@@ -599,6 +595,7 @@ def _run_schur(lfilter: Any, phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w
     zi_in = [np.zeros(2, complex) for _ in range(n_states)]
     zi_cp = [np.zeros(1, complex) for _ in range(n_states)]
     n = w.size
+    y = [np.empty(n) for _ in range(c.shape[0])]
     for start in range(0, n, _CHUNK):
         stop = min(n, start + _CHUNK)
         chunk = w[start:stop].astype(complex)
@@ -607,15 +604,16 @@ def _run_schur(lfilter: Any, phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w
             den = np.array([1.0, -tri[i, i]])
             part, zi_in[i] = lfilter(h[i], den, chunk, zi=zi_in[i])
             if i < n_states - 1:
-                coupling = tri[i, i + 1:] @ s[i + 1:]
+                coupling = np.einsum("j,jk->k", tri[i, i + 1:], s[i + 1:])   # einsum: no threaded BLAS
                 cp, zi_cp[i] = lfilter(np.array([0.0, 1.0]), den, coupling, zi=zi_cp[i])
                 part = part + cp
             s[i] = part
-        block = (cz @ s).real
-        for o in range(len(y)):
-            y[o][start:stop] += block[o]
-        if progress is not None:
+        block = np.einsum("oj,jk->ok", cz, s).real
+        for o, out in enumerate(y):
+            out[start:stop] = block[o]
+        if progress is not None and stop < n:
             progress(stop, n)
+    return y
 
 
 def hold_factor(f_hz: Any, fs_hz: float) -> np.ndarray:

@@ -142,8 +142,8 @@ def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
     if u.size != y.size:
         raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
     for name, x in (("u", u), ("y", y)):
-        bad = ~np.isfinite(x)
-        if np.any(bad):
+        if not np.isfinite(x).all():
+            bad = ~np.isfinite(x)
             raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
                             f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
                             "(Recording.select) or repair it yourself")

@@ -36,15 +36,15 @@ def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True, eq=False)
 class _Linear:
-    core: lti.SingleInputSS                  # command input column -> native outputs
-    names: tuple[str, ...]         # quantity names of the native outputs
+    core: lti.SingleInputSS                # command input column -> native outputs
+    names: tuple[str, ...]                 # quantity names of the native outputs
     structure: str
 
 
 @dataclass(frozen=True, eq=False)
 class _CurrentPath:
-    prefilter: lti.SingleInputSS | None      # rational effects before the plant
-    lag: lti.SingleInputSS | None            # current-loop lag (seen by the measured current)
+    prefilter: lti.SingleInputSS | None    # rational effects before the plant
+    lag: lti.SingleInputSS | None          # current-loop lag (seen by the measured current)
     delay_s: float
 
 

@@ -256,7 +256,7 @@ class Rig:
             def part(done: int, _: int, k: int = k) -> None:
                 progress(k * n + done, total)
             out[s.name] = lti.simulate_foh(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                        progress=None if progress is None else part)[0]
+                                           progress=None if progress is None else part)[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:

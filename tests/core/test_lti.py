@@ -230,8 +230,8 @@ def test_double_integrator_takes_the_schur_route_and_is_exact():
 
 
 @pytest.mark.parametrize("route", ["modal", "schur", "static"])
-def test_each_route_gives_the_closed_form_step_response_across_chunks(monkeypatch, route):
-    monkeypatch.setattr(lti, "_CHUNK", 1000)          # 5 chunks: the filter states are carried across
+def test_each_route_gives_the_closed_form_step_response(monkeypatch, route):
+    monkeypatch.setattr(lti, "_CHUNK", 1000)          # the Schur route in 5 chunks: states carried across
     T = 1 / FS
     t = np.arange(5000) / FS
     u = np.ones(5000)
@@ -254,20 +254,27 @@ def test_each_route_gives_the_closed_form_step_response_across_chunks(monkeypatc
         assert np.array_equal(y, 2 * u)
 
 
-def test_chunked_recurrences_give_one_lfilter_pass_over_the_whole_record(monkeypatch):
+def test_the_modal_route_is_one_lfilter_pass_of_the_merged_sections():
     from scipy.signal import lfilter
 
     u = _command(50000, seed=2)
     sys_ss = _channel(BASE)
-    monkeypatch.setattr(lti, "_CHUNK", 4096)
     calls = []
-    (chunked,) = simulate_foh(sys_ss, u, fs_hz=FS, progress=lambda i, n: calls.append(i))
-    assert calls == [min(50000, k * 4096) for k in range(1, math.ceil(50000 / 4096) + 1)]
-    # the base axis's three sections merge into one filter (order 3); the states are carried exactly
+    (y,) = simulate_foh(sys_ss, u, fs_hz=FS, progress=lambda i, n: calls.append((i, n)))
+    assert calls == [(50000, 50000)]
+    # the base axis's sections (a real pole and a complex pair) merge into one third-order filter
     phi, taps = lti.discretize_foh(sys_ss, fs_hz=FS)
     lam, vec = np.linalg.eig(phi)
     ((bb, aa),) = lti._combine(lti._sections(lam, vec, taps, sys_ss.c)[0])
-    np.testing.assert_allclose(chunked, lfilter(bb, aa, u), rtol=0, atol=1e-14 * np.max(np.abs(chunked)))
+    assert aa.size == 4
+    np.testing.assert_array_equal(y, lfilter(bb, aa, u))
+
+
+def test_the_schur_route_reports_progress_chunk_by_chunk(monkeypatch):
+    monkeypatch.setattr(lti, "_CHUNK", 4096)
+    calls = []
+    simulate_foh(rational_ss([1.0], [1.0, 0.0, 0.0]), np.ones(10000), fs_hz=FS, progress=lambda i, n: calls.append(i))
+    assert calls == [4096, 8192, 10000]
 
 
 def test_schur_route_equals_modal_route(monkeypatch):
