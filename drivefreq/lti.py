@@ -425,15 +425,24 @@ _MAX_COMBINED_ORDER = 4
 
 
 def _ramp_integrals(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(e^{Ah}, Γ0, Γ1)`` with ``Γ0 = ∫₀ʰ e^{Aσ} b dσ`` and ``Γ1 = ∫₀ʰ e^{A(h-s)} b s ds``."""
+    """``(e^{Ah}, Γ0, Γ1)`` with ``Γ0 = ∫₀ʰ e^{Aσ} b dσ`` and ``Γ1 = ∫₀ʰ e^{A(h-s)} b s ds``.
+
+    ``scipy.linalg.expm`` on one BLAS thread: scipy's OpenBLAS hands even the
+    solve of a 7×7 Padé step to a second thread, whose wake-up on a busy
+    2-core machine took 8–27 ms against 10 µs on one thread, and which then
+    spin-waits on the other core (measured; issue 14 puts small dense algebra
+    on one thread).
+    """
     from scipy.linalg import expm
+    from threadpoolctl import threadpool_limits
 
     n = a.shape[0]
     m = np.zeros((n + 2, n + 2))
     m[:n, :n] = a
     m[:n, n] = b
     m[n, n + 1] = 1.0
-    e = expm(m * h)
+    with threadpool_limits(limits=1, user_api="blas"):
+        e = expm(m * h)
     return e[:n, :n], e[:n, n], e[:n, n + 1]
 
 

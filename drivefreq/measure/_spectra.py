@@ -43,9 +43,10 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             x -= (x @ tc / (tc @ tc))[..., None] * tc
         x *= w
         spec = rfft(x, axis=2)
-        s_uu += np.sum(spec[0].real**2 + spec[0].imag**2, axis=0)
-        s_yy += np.sum(spec[1].real**2 + spec[1].imag**2, axis=0)
-        s_uy += np.sum(spec[0].conj() * spec[1], axis=0)
+        power = (spec.real**2 + spec.imag**2).sum(axis=1)             # (2, lines): Σ|U|², Σ|Y|²
+        s_uu += power[0]
+        s_yy += power[1]
+        s_uy += (spec[0].conj() * spec[1]).sum(axis=0)
         if progress is not None:
             progress(stop, n_segments)
     return s_uu, s_yy, s_uy
