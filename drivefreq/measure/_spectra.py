@@ -12,7 +12,8 @@ import numpy as np
 
 __all__: list[str] = []
 
-#: Samples per channel transformed per block of segments (bounds the memory of the FFT temporaries).
+#: Samples per channel transformed per block of segments: bounds the memory of the temporaries and keeps
+#: them in cache (8 segments of 4096 were faster than 32 on the 2-core machine).
 _BLOCK_SAMPLES = 1 << 15
 
 
@@ -28,25 +29,30 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
     from scipy.fft import rfft
 
     nper = w.size
-    segments = [np.lib.stride_tricks.sliding_window_view(x, nper)[::step] for x in (u, y)]
-    per_block = max(1, _BLOCK_SAMPLES // nper)
     tc = np.arange(nper) - (nper - 1) / 2.0
+    tc_energy = float(np.sum(tc**2))
+
+    def spectra(seg: np.ndarray) -> np.ndarray:
+        """The DFTs of the detrended, windowed segments *seg* (segments, nper)."""
+        if detrend == "none":
+            return rfft(seg * w, axis=1)
+        x = seg - seg.mean(axis=1, keepdims=True)
+        if detrend == "linear":
+            x -= np.outer(np.einsum("ij,j->i", x, tc) / tc_energy, tc)     # einsum: no threaded BLAS
+        x *= w
+        return rfft(x, axis=1)
+
+    segments_u, segments_y = (np.lib.stride_tricks.sliding_window_view(x, nper)[::step] for x in (u, y))
+    per_block = max(1, _BLOCK_SAMPLES // nper)
     s_uu = np.zeros(nper // 2 + 1)
     s_yy = np.zeros(nper // 2 + 1)
     s_uy = np.zeros(nper // 2 + 1, complex)
     for start in range(0, n_segments, per_block):
         stop = min(n_segments, start + per_block)
-        x = np.stack([seg[start:stop] for seg in segments])            # (2, segments, nper): a copy
-        if detrend != "none":
-            x -= x.mean(axis=2, keepdims=True)
-        if detrend == "linear":
-            x -= (x @ tc / (tc @ tc))[..., None] * tc
-        x *= w
-        spec = rfft(x, axis=2)
-        power = (spec.real**2 + spec.imag**2).sum(axis=1)             # (2, lines): Σ|U|², Σ|Y|²
-        s_uu += power[0]
-        s_yy += power[1]
-        s_uy += (spec[0].conj() * spec[1]).sum(axis=0)
+        spec_u, spec_y = spectra(segments_u[start:stop]), spectra(segments_y[start:stop])
+        s_uu += (spec_u.real**2 + spec_u.imag**2).sum(axis=0)
+        s_yy += (spec_y.real**2 + spec_y.imag**2).sum(axis=0)
+        s_uy += (spec_u.conj() * spec_y).sum(axis=0)
         if progress is not None:
             progress(stop, n_segments)
     return s_uu, s_yy, s_uy
