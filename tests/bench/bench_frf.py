@@ -207,7 +207,9 @@ def machine() -> str:
         cpu = names[0] if names else cpu
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return (f"{cpu}, {os.cpu_count()} cores, load average {load} (1, 5, 15 min), Python "
+            f"{platform.python_version()}, numpy {np.__version__}")
 
 
 def main() -> None:
