@@ -8,10 +8,16 @@
 - Estimation: Welch H1/H2/Hv with coherence and uncertainty
   (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
 - Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
-  (:mod:`.recording_io`, :mod:`.frf_io`).
+  (:mod:`.recording_io`, :mod:`.frf_io`); files of other tools: Universal
+  File Format dataset 58 (:mod:`.uff_io`) and magnitude/phase CSV
+  (:mod:`.magphase_io`), read through ``read_frf``/``read_recording`` too
+  (docs/file-formats.md).
 """
 
-from .frf_io import FRF_FORMAT, format_frf, parse_frf, read_frf, write_frf
+from .frf_io import FRF_FORMAT, MAX_FRF_BYTES, format_frf, parse_frf, read_frf, write_frf
+from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, write_magphase
+from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf,
+                     write_uff_recording)
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
@@ -55,6 +61,17 @@ __all__ = [
     "format_frf",
     "parse_frf",
     "FRF_FORMAT",
+    "MAX_FRF_BYTES",
+    "parse_magphase",
+    "format_magphase",
+    "write_magphase",
+    "MAGPHASE_COLUMNS",
+    "read_uff_frf",
+    "write_uff_frf",
+    "write_uff_recording",
+    "format_uff_frf",
+    "format_uff_recording",
+    "UFF_SUFFIXES",
     "simulate_test",
     "SimulatedTest",
     "frf_from_recording",

@@ -25,6 +25,19 @@ Reading is strict: each violation is a :class:`~drivefreq.errors.DataError`
 ``<file> line <n>: <what> <rule>``. Writing uses ``repr`` of each float (the
 shortest text that reads back to the same double), so writing then reading
 gives identical values.
+
+:func:`read_frf` and :func:`write_frf` are also the one entry point for the
+other FRF files (docs/file-formats.md), picked by suffix and, for CSV, by
+the first line:
+
+- ``.uff``, ``.unv``: Universal File Format dataset 58 (:mod:`.uff_io`).
+- any other suffix: CSV text. A first line that starts with ``#`` makes it
+  FRF CSV version 1 (above: the line must then be exactly
+  ``# format: drivefreq-frf 1``); any other first line must be the column
+  header of a magnitude/phase CSV (:mod:`.magphase_io`), which needs the
+  ``input`` and ``output`` quantities as arguments. Nothing is guessed: a
+  first line that is neither is an error naming both layouts.
+- Files are at most :data:`MAX_FRF_BYTES` (CSV) or 512 MiB (UFF).
 """
 
 from __future__ import annotations
@@ -37,10 +50,15 @@ import numpy as np
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from .._files import read_bytes, write_atomic
+from .._files import write_atomic
 from . import _textfile as tf
+from ._bounded import read_bounded
+from ._uff_scan import UFF_SUFFIXES
 
-__all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT"]
+__all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MAX_FRF_BYTES"]
+
+#: Largest FRF CSV file read, bytes (about 3 million lines).
+MAX_FRF_BYTES = 256 * 2**20
 
 #: The first line of every FRF CSV file of this version.
 FRF_FORMAT = "# format: drivefreq-frf 1"
@@ -86,28 +104,68 @@ def format_frf(frf: FRF) -> str:
 
 
 def write_frf(frf: FRF, path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
-    """Write *frf* to *path* (UTF-8, ``\\n`` line ends), atomically; returns the path.
+    """Write *frf* to *path* atomically; returns the path.
+
+    ``.uff``/``.unv``: an ASCII universal file (:func:`~drivefreq.measure.uff_io.write_uff_frf`; binary 58b
+    from there); any other suffix: FRF CSV version 1 (UTF-8, ``\\n`` line ends). The magnitude/phase layout
+    is written by :func:`~drivefreq.measure.magphase_io.write_magphase`.
 
     Raises
     ------
     ParameterError
         If *path* is a directory, its directory is missing or not writable,
-        or it is one of *inputs* (files that must not be overwritten).
+        or it is one of *inputs* (files that must not be overwritten); what
+        the UFF writer refuses.
     """
+    if Path(path).suffix.lower() in UFF_SUFFIXES:
+        from .uff_io import write_uff_frf
+
+        return write_uff_frf(frf, path, inputs=inputs)
     return write_atomic(path, format_frf(frf).encode("utf-8"), inputs=inputs)
 
 
-def read_frf(path: str | Path) -> FRF:
-    """Read an FRF CSV file (version 1, module docstring).
+def read_frf(path: str | Path, *, input: str | None = None, output: str | None = None,
+             record: int | None = None) -> FRF:
+    """Read an FRF file: FRF CSV version 1, magnitude/phase CSV or UFF58 (module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    input, output : str, optional
+        The quantities: required for magnitude/phase CSV (the file does not
+        say them); for UFF58 they fill in what the file leaves open; for FRF
+        CSV version 1 they must agree with the file's header.
+    record : int, optional
+        For UFF58 files with several FRFs, which record (counted from 1).
 
     Raises
     ------
     DataError
-        Missing or unreadable file, not UTF-8, or any rule of the format
-        broken; the message names the file, the line and the rule.
+        Missing, unreadable or too large file, or any rule of its format
+        broken; the message names the file, the line (or UFF record) and the rule.
+    ParameterError
+        *input*/*output* missing for magnitude/phase CSV, unknown, or
+        contradicting a version-1 header; *record* for a CSV file.
     """
-    where, raw = read_bytes(path, what="FRF")
-    return parse_frf(raw, where=where)
+    if Path(path).suffix.lower() in UFF_SUFFIXES:
+        from .uff_io import read_uff_frf
+
+        return read_uff_frf(path, input=input, output=output, record=record)
+    if record is not None:
+        raise ParameterError(f"record={record!r} selects a record of a universal file (.uff, .unv); {path} is "
+                             "read as CSV")
+    where, raw = read_bounded(path, what="FRF", max_bytes=MAX_FRF_BYTES)
+    first = raw.split(b"\n", 1)[0].removeprefix(b"\xef\xbb\xbf").strip()
+    if not first.startswith(b"#") and first:
+        from .magphase_io import parse_magphase
+
+        return parse_magphase(raw, input=input, output=output, where=where)
+    frf = parse_frf(raw, where=where)
+    for name, given, stated in (("input", input, frf.input), ("output", output, frf.output)):
+        if given is not None and given != stated:
+            raise ParameterError(f"{name}={given!r} disagrees with {where}, whose header states {name} {stated}")
+    return frf
 
 
 def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
@@ -195,19 +253,32 @@ def _rows(lines: list[str], col_line: int, columns: tuple[str, ...], where: str)
         if len(fields) != ncol:
             raise DataError(f"{where} line {ln}: {len(fields)} fields, expected {ncol} ({','.join(columns)})")
         row = [tf.number(fv, ln, where, name) for fv, name in zip(fields, columns)]
-        f = row[0]
-        if f < 0:
-            raise DataError(f"{where} line {ln}: f_hz={f!r} must be >= 0")
-        if prev is not None and not f > prev:
-            raise DataError(f"{where} line {ln}: f_hz={f!r} is not greater than the previous {prev!r}; "
-                            "frequencies must be strictly increasing")
-        prev = f
+        prev = check_row_frequency(row[0], prev, ln, where, "f_hz")
         for name, val in zip(columns[3:], row[3:]):
-            if name == "coherence" and not 0.0 <= val <= 1.0:
-                raise DataError(f"{where} line {ln}: coherence={val!r} must lie in [0, 1]")
+            if name == "coherence":
+                check_row_coherence(val, ln, where)
             if name == "std" and val < 0:
                 raise DataError(f"{where} line {ln}: std={val!r} must be >= 0")
         rows.append(row)
     if not rows:
         raise DataError(f"{where}: no data rows after the column line (line {col_line})")
     return rows
+
+
+def check_row_frequency(f: float, prev: float | None, lineno: int, where: str, column: str) -> float:
+    """*f* if it is >= 0 and greater than the previous row's *prev*, else a DataError naming the line.
+
+    The rule of every FRF table the readers parse (this format and magnitude/phase CSV).
+    """
+    if f < 0:
+        raise DataError(f"{where} line {lineno}: {column}={f!r} must be >= 0")
+    if prev is not None and not f > prev:
+        raise DataError(f"{where} line {lineno}: {column}={f!r} is not greater than the previous {prev!r}; "
+                        "frequencies must be strictly increasing")
+    return f
+
+
+def check_row_coherence(value: float, lineno: int, where: str) -> None:
+    """A coherence in [0, 1], else a DataError naming the line."""
+    if not 0.0 <= value <= 1.0:
+        raise DataError(f"{where} line {lineno}: coherence={value!r} must lie in [0, 1]")

@@ -17,10 +17,18 @@ NPZ and MAT
     (``save -v7``; v7.3 is HDF5 and not read); they are read with
     :func:`scipy.io.loadmat`.
 
+UFF (``.uff``, ``.unv``)
+    Universal File Format dataset 58/58b time records (function type 1),
+    one channel each, read by :mod:`.uff_io` (docs/file-formats.md): the
+    channel name is ID line 1 (else ``node<n><direction>``), the quantity
+    comes from the record's data type, direction and entity name, and the
+    sample rate from the abscissa increment (``abscissa`` in the list
+    below). Values must be finite: UFF58 has no marker for a missing sample.
+
 Sample rate, in this order: the ``fs_hz`` argument (``--fs-hz``); a
 ``# fs_hz:`` line or a scalar ``fs_hz``; a scalar ``fs`` (taken as Hz, the
-MATLAB convention of the shared KU Leuven data); the ``t_s`` channel. When
-two of them are present they must agree within 0.1 %.
+MATLAB convention of the shared KU Leuven data); the ``t_s`` channel or the UFF
+abscissa. When two of them are present they must agree within 0.1 %.
 
 Channel names may not start with ``-``: a leading minus selects a channel
 with its sign flipped (``-theta_my``).
@@ -42,6 +50,7 @@ from ..errors import DataError, ParameterError
 from .._files import read_bytes, write_atomic
 from . import _textfile as tf
 from ._matcheck import check_mat_v5
+from ._uff_scan import UFF_SUFFIXES
 from .recording import Recording
 
 __all__ = ["read_recording", "write_recording", "RECORDING_FORMAT"]
@@ -53,7 +62,7 @@ _MISSING = ("", "nan", "NaN", "NAN")
 
 
 def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording:
-    """Read a recording from a ``.csv``, ``.npz`` or ``.mat`` file (module docstring).
+    """Read a recording from a ``.csv``, ``.npz``, ``.mat``, ``.uff`` or ``.unv`` file (module docstring).
 
     Parameters
     ----------
@@ -70,9 +79,14 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
         file (and the line, for CSV) and the rule.
     """
     given = None if fs_hz is None else v.positive("fs_hz", fs_hz, unit="Hz")
-    where, raw = read_bytes(path, what="recording")
     suffix = Path(path).suffix.lower()
     first_line = None
+    if suffix in UFF_SUFFIXES:
+        from .uff_io import uff_channels
+
+        where, channels, head, fs_file, qty, meta = uff_channels(path)
+        return _recording(channels, _sample_rate(given, head, fs_file, None, where, None), qty, meta, where)
+    where, raw = read_bytes(path, what="recording")
     if suffix == ".csv":
         channels, head, fs_file, qty, meta, first_line = _parse_csv(raw, where)
     elif suffix == ".npz":
@@ -80,10 +94,15 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
     elif suffix == ".mat":
         channels, head, fs_file, qty, meta = _vectors(_load_mat(raw, where), where)
     else:
-        raise DataError(f"{where}: recordings must end in .csv, .npz or .mat, not {suffix or '(no suffix)'!r}")
+        raise DataError(f"{where}: recordings must end in .csv, .npz or .mat (or .uff, .unv: UFF58), not "
+                        f"{suffix or '(no suffix)'!r}")
     fs = _sample_rate(given, head, fs_file, channels.pop("t_s", None), where, first_line)
     if not channels:
         raise DataError(f"{where}: no channels besides t_s")
+    return _recording(channels, fs, qty, meta, where)
+
+
+def _recording(channels: dict, fs: float, qty: dict, meta: dict, where: str) -> Recording:
     meta.setdefault("source", where)
     try:
         return Recording(channels=channels, fs_hz=fs, quantities=qty, metadata=meta, source=where)
@@ -287,11 +306,14 @@ def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float
 
 # ---------------------------------------------------------------- writing
 def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | Path] = ()) -> Path:
-    """Write *rec* as ``.csv``, ``.npz`` or ``.mat`` (by suffix) so that :func:`read_recording` restores it.
+    """Write *rec* as ``.csv``, ``.npz``, ``.mat``, ``.uff`` or ``.unv`` (by suffix) for :func:`read_recording`.
 
     CSV gets a ``t_s`` column and header lines; NPZ and MAT get ``fs_hz``
     and a JSON text ``drivefreq_metadata`` with quantities and metadata.
-    Values are written at full precision (``repr``).
+    Values are written at full precision (``repr``). UFF gets one ASCII
+    dataset 58 time record per channel (:func:`~drivefreq.measure.uff_io.format_uff_recording`:
+    12 significant digits, the sample interval to 6, no metadata; binary
+    58b from there).
 
     The file is written atomically (temporary file + rename) and never over
     one of *inputs*.
@@ -342,4 +364,9 @@ def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | 
         savemat(buf, {"fs_hz": float(rec.fs_hz), _META_VAR: doc,
                       **{n: np.asarray(a).reshape(-1, 1) for n, a in rec.channels.items()}})
         return write_atomic(p, buf.getvalue(), inputs=inputs)
-    raise ParameterError(f"recordings are written as .csv, .npz or .mat, not {suffix or '(no suffix)'!r}")
+    if suffix in UFF_SUFFIXES:
+        from .uff_io import format_uff_recording
+
+        return write_atomic(p, format_uff_recording(rec), inputs=inputs)
+    raise ParameterError(f"recordings are written as .csv, .npz or .mat (or .uff, .unv: UFF58), not "
+                         f"{suffix or '(no suffix)'!r}")

@@ -1,0 +1,235 @@
+"""UFF dataset 58 codes ↔ drivefreq quantities (private; the table is in docs/file-formats.md).
+
+One end of a function (the response: record 6 fields 5–7 with record 9;
+the reference: record 6 fields 8–10 with record 10) is a :class:`End`: its
+specific data type, direction, entity name and axis units label. The
+response maps to an output quantity, the reference to an input quantity:
+
+- data type 8 (displacement), 11 (velocity), 12 (acceleration) give the
+  derivative order; a rotational direction (±4…±6) or a translational one
+  (±1…±3) the family; the entity name the location (``motor``, ``load``,
+  ``base``, ``yaw``, ``wrist``, ``sway``, ``station``; ``twist`` for
+  ``shaft-twist``).
+- data type 13 (excitation force) is ``torque`` (entity ``motor``),
+  ``load-torque`` (entity ``load``) or ``wrist-force`` (translational).
+- a reference of data type 8 (rotational) is ``base-angle``, of type 11
+  ``velocity-command``.
+- data type 1 (general) or 0 (unknown) with the units label ``A`` is
+  ``current``.
+
+What the file leaves open (an entity that is no location, data type 0) is
+supplied by the caller (``input=``/``output=``) and checked against what the
+file does say. The sign of a direction is kept as provenance; values are
+never negated.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from .. import quantities
+from ..errors import DataError
+
+__all__: list[str] = []
+
+#: UFF specific data types (record 8–11 field 1), for messages.
+DATA_TYPES = {0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
+              8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration", 13: "excitation force",
+              15: "pressure", 16: "mass", 17: "time", 18: "frequency", 19: "rpm", 20: "order"}
+_ORDER_OF = {8: 0, 11: 1, 12: 2}
+_TYPE_OF_ORDER = (8, 11, 12)
+#: Node numbers the writer gives each entity (the reader does not use nodes): the location's; the
+#: command and the shaft twist are at the motor.
+NODES = {"motor": 1, "load": 2, "base": 3, "yaw": 4, "wrist": 5, "sway": 6, "station": 7, "command": 1, "twist": 1}
+_ROTATION, _TRANSLATION = 4, 1          # +X rotation, +X translation: the directions the writer uses
+#: ASCII spellings the writer puts in units labels.
+_ASCII_UNITS = {"N·m": "N*m", "rad/s²": "rad/s^2", "m/s²": "m/s^2"}
+
+
+@dataclass(frozen=True)
+class End:
+    """One end (response or reference) of a dataset 58 function, as the file gives it."""
+
+    data_type: int
+    direction: int
+    entity: str
+    label: str
+
+    def describe(self) -> str:
+        what = DATA_TYPES.get(self.data_type, "not a UFF data type")
+        return f"data type {self.data_type} ({what}), direction {self.direction:+d}, entity {self.entity[:20]!r}"
+
+
+def family(direction: int, where: str) -> str | None:
+    """``rotational``, ``translational`` or None (scalar, direction 0)."""
+    if direction == 0:
+        return None
+    if 1 <= abs(direction) <= 3:
+        return "translational"
+    if 4 <= abs(direction) <= 6:
+        return "rotational"
+    raise DataError(f"{where}: direction {direction} is not a UFF direction (rule: -6 … 6)")
+
+
+def label_of(text: str) -> str | None:
+    """A units label, or None when absent (blank or ``NONE``)."""
+    t = text.strip()
+    return None if not t or t.upper() == "NONE" else t
+
+
+def norm_unit(text: str) -> str:
+    """A unit written the way the comparison needs: no spaces, ``^2``, ``N*m``, no parentheses."""
+    t = re.sub(r"\s+", "", text).replace("²", "^2").replace("·", "*").replace("(", "").replace(")", "")
+    t = re.sub(r"(?<=s)2(?![0-9])", "^2", t)
+    return re.sub(r"N[.\-]?m(?![a-z])", "N*m", t)
+
+
+def ascii_unit(unit: str) -> str:
+    """The ASCII spelling of an SI unit of :mod:`drivefreq.quantities`."""
+    for part, text in _ASCII_UNITS.items():
+        unit = unit.replace(part, text)
+    return unit
+
+
+def _located(end: End, fam: str | None, order: int) -> str | None:
+    """The output at the entity's location with this derivative order, if the entity names one."""
+    entity = end.entity.strip().lower()
+    if entity == "twist" and order == 0 and fam != "translational":
+        return "shaft-twist"
+    loc_family = quantities.OUTPUT_LOCATIONS.get(entity)
+    if loc_family is None or (fam is not None and fam != loc_family):
+        return None
+    return quantities.with_order(f"{entity}-acceleration", order)
+
+
+def _settle(from_file: str | None, given: str | None, fits: bool, where: str, role: str, end: End,
+            hint: str) -> str:
+    option = "output" if role == "response" else "input"
+    if given is None:
+        if from_file is None:
+            raise DataError(f"{where}: the {role} ({end.describe()}) does not say which drivefreq quantity it is; "
+                            f"give {option}= (e.g. {hint})")
+        return from_file
+    if from_file is not None and given != from_file:
+        raise DataError(f"{where}: {option}={given!r} disagrees with the file, whose {role} is {from_file} "
+                        f"({end.describe()})")
+    if not fits:
+        raise DataError(f"{where}: {option}={given!r} does not fit the file's {role} ({end.describe()})")
+    return given
+
+
+def response_quantity(end: End, given: str | None, where: str) -> str:
+    """The output quantity of a response end (*given* fills in what the file leaves open).
+
+    Raises
+    ------
+    DataError
+        A data type that is no drivefreq output, or a *given* that the file contradicts.
+    """
+    if given is not None:
+        quantities.check_output(given, what="output")
+    fam = family(end.direction, where)
+    if end.data_type in _ORDER_OF:
+        order = _ORDER_OF[end.data_type]
+        from_file = _located(end, fam, order)
+        fits = given is not None and _fits(given, fam, order)
+        return _settle(from_file, given, fits, where, "response", end,
+                       quantities.with_order("wrist-acceleration" if fam == "translational" else
+                                             "motor-acceleration", order))
+    if end.data_type in (0, 1):
+        from_file = "current" if label_of(end.label) == "A" else None
+        return _settle(from_file, given, True, where, "response", end, "motor-velocity")
+    raise DataError(f"{where}: the response has {end.describe()}; drivefreq outputs are displacement (8), "
+                    "velocity (11), acceleration (12), or general (1) with units label 'A' for current")
+
+
+def _fits(given: str, fam: str | None, order: int) -> bool:
+    loc = quantities.location(given)
+    if loc is None:
+        return given == "shaft-twist" and order == 0 and fam != "translational"
+    return quantities.derivative_order(given) == order and fam in (None, quantities.OUTPUT_LOCATIONS[loc])
+
+
+def reference_quantity(end: End, given: str | None, where: str) -> str:
+    """The input quantity of a reference end (*given* fills in what the file leaves open).
+
+    Raises
+    ------
+    DataError
+        A data type that is no drivefreq input, or a *given* that the file contradicts.
+    """
+    if given is not None:
+        quantities.check_input(given, what="input")
+    fam = family(end.direction, where)
+    entity = end.entity.strip().lower()
+    if end.data_type == 13:
+        if fam == "translational":
+            candidates = ("wrist-force",)
+        else:
+            candidates = ("torque", "load-torque") + (("wrist-force",) if fam is None else ())
+        by_entity = {"motor": "torque", "load": "load-torque", "wrist": "wrist-force"}.get(entity)
+        from_file = candidates[0] if len(candidates) == 1 else (by_entity if by_entity in candidates else None)
+        return _settle(from_file, given, given in candidates, where, "reference", end, " or ".join(candidates))
+    if end.data_type in (8, 11) and fam != "translational":
+        from_file = "base-angle" if end.data_type == 8 else "velocity-command"
+        return _settle(from_file, given, given == from_file, where, "reference", end, from_file)
+    if end.data_type in (0, 1):
+        from_file = "current" if label_of(end.label) == "A" else None
+        return _settle(from_file, given, True, where, "reference", end, "current")
+    raise DataError(f"{where}: the reference has {end.describe()}; drivefreq inputs are excitation force (13: "
+                    "torque, load-torque, wrist-force), rotational displacement (8: base-angle) or velocity "
+                    "(11: velocity-command), or general (1) with units label 'A' for current")
+
+
+def channel_quantity(end: End, where: str) -> str | None:
+    """The quantity of a time record's channel, or None where the file does not say."""
+    fam = family(end.direction, where)
+    entity = end.entity.strip().lower()
+    if end.data_type in _ORDER_OF:
+        if end.data_type == 11 and entity == "command":
+            return "velocity-command"
+        return _located(end, fam, _ORDER_OF[end.data_type])
+    if end.data_type == 13:
+        if fam == "translational":
+            return "wrist-force"
+        return {"motor": "torque", "load": "load-torque", "wrist": "wrist-force" if fam is None else None}.get(entity)
+    if end.data_type in (0, 1) and label_of(end.label) == "A":
+        return "current"
+    return None
+
+
+def check_label(end: End, quantity: str, where: str, role: str, *, ratio_of: str | None = None) -> None:
+    """A units label, if the file gives one, must be the SI unit of *quantity* (or of the FRF, *ratio_of*)."""
+    label = label_of(end.label)
+    if label is None:
+        return
+    allowed = [quantities.unit(quantity)] + ([ratio_of] if ratio_of else [])
+    if norm_unit(label) not in {norm_unit(u) for u in allowed}:
+        raise DataError(f"{where}: the {role}'s units label {label[:20]!r} is not {' or '.join(allowed)}, the SI "
+                        f"unit of {quantity}; drivefreq reads SI values only (rule: units labels must be SI)")
+
+
+def codes(quantity: str | None) -> End:
+    """The end the writer gives a quantity (None: unknown, data type 0)."""
+    if quantity is None:
+        return End(data_type=0, direction=0, entity="NONE", label="NONE")
+    if quantity == "current":
+        return End(data_type=1, direction=0, entity="motor", label="A")
+    if quantity in quantities.INPUTS:
+        data_type, entity = {"torque": (13, "motor"), "load-torque": (13, "load"), "wrist-force": (13, "wrist"),
+                             "base-angle": (8, "base"), "velocity-command": (11, "command")}[quantity]
+        direction = _TRANSLATION if quantity == "wrist-force" else _ROTATION
+        return End(data_type=data_type, direction=direction, entity=entity,
+                   label=ascii_unit(quantities.unit(quantity)))
+    if quantity == "shaft-twist":
+        return End(data_type=8, direction=_ROTATION, entity="twist", label="rad")
+    loc = quantities.location(quantity)
+    direction = _ROTATION if quantities.OUTPUT_LOCATIONS[loc] == "rotational" else _TRANSLATION
+    return End(data_type=_TYPE_OF_ORDER[quantities.derivative_order(quantity)], direction=direction, entity=loc,
+               label=ascii_unit(quantities.unit(quantity)))
+
+
+def node(end: End) -> int:
+    """The node number the writer gives an end (its entity's location; 0 for none)."""
+    return NODES.get(end.entity, 0)

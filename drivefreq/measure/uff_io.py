@@ -1,0 +1,382 @@
+"""Universal File Format dataset 58 (ASCII) and 58b (binary): FRFs and time records, via pyuff.
+
+Reading
+    :func:`read_uff_frf` reads one FRF (function type 4, complex, abscissa
+    in Hz) with its coherence (function type 6) and the standard uncertainty
+    drivefreq writes (function type 0 marked ``std:``) when they are given
+    for the same response and reference. Time records (function type 1,
+    real, abscissa in s) are read as a :class:`Recording` by
+    :func:`~drivefreq.measure.read_recording`. The quantities come from the
+    records' data types, directions and entity names (``_uff_codes``);
+    ``input=``/``output=`` supply what a file leaves open.
+Writing
+    :func:`write_uff_frf` and :func:`write_uff_recording` (or
+    ``write_frf``/``write_recording`` with a ``.uff``/``.unv`` suffix) write
+    through pyuff, ASCII by default, binary 58b with ``binary=True``.
+Precision
+    ASCII: abscissa values E13.5 (6 significant digits, so frequencies and
+    the sample interval to 5e-6 relative), ordinates E20.11 (12 significant
+    digits). Binary 58b: float64 ordinates and (uneven abscissa: FRFs)
+    frequencies; the sample interval of time records is an ASCII header
+    field in both (6 digits). Metadata other than ``n_averages`` and
+    ``amplitude_pct`` is not written.
+
+Every problem in a file is one :class:`~drivefreq.errors.DataError`
+naming the file, the record (counted from 1) and, where there is one, the
+line. docs/file-formats.md has the full table of codes.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+import warnings
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import quantities
+from .._files import write_atomic
+from ..errors import DataError, ParameterError
+from ..frf import FRF
+from . import _textfile as tf
+from ._uff_codes import (channel_quantity, check_label, codes, label_of, node, reference_quantity,
+                         response_quantity)
+from ._uff_scan import (UFF_SUFFIXES, Record, blocks, check_abscissa, check_units, end_of, inventory,
+                        read_records, values)
+from .recording import Recording
+from .recording_io import _rate_from_times
+
+__all__ = ["read_uff_frf", "write_uff_frf", "write_uff_recording", "format_uff_frf", "format_uff_recording",
+           "UFF_SUFFIXES"]
+
+_MARK = "drivefreq"            # ID line 2 of every record drivefreq writes
+_AXES = {1: "X", 2: "Y", 3: "Z", 4: "RX", 5: "RY", 6: "RZ"}
+
+
+# ------------------------------------------------------------------ reading
+def read_uff_frf(path: str | Path, *, input: str | None = None, output: str | None = None,
+                 record: int | None = None) -> FRF:
+    """Read one FRF from a universal file (dataset 58/58b, function type 4).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    input, output : str, optional
+        The quantities where the file leaves them open (an entity name that
+        is no drivefreq location, data type 0); checked against what it does say.
+    record : int, optional
+        Which record (counted from 1) when the file holds several FRFs.
+
+    Raises
+    ------
+    DataError
+        A malformed file, no FRF, several FRFs and no *record*, codes that
+        are no drivefreq quantity, non-SI units, non-finite values; the
+        message names the file and the record.
+    ParameterError
+        *record* is not the number of an FRF record of the file.
+    """
+    where, records = read_records(path)
+    check_units(records, where)
+    fns = [r for r in records if r.dataset == 58]
+    frfs = [r for r in fns if r.fields["func_type"] == 4]
+    if not frfs:
+        raise DataError(f"{where}: no FRF (dataset 58 with function type 4); {inventory(records)}")
+    if record is None:
+        if len(frfs) > 1:
+            listed = ", ".join(str(r.number) for r in frfs[:12]) + (", …" if len(frfs) > 12 else "")
+            raise DataError(f"{where}: {len(frfs)} FRFs (records {listed}); say which one to read (record=)")
+        rec = frfs[0]
+    else:
+        chosen = [r for r in frfs if r.number == record]
+        if isinstance(record, bool) or not chosen:
+            raise ParameterError(f"record={record!r}: {where} has no FRF there; its FRF records are "
+                                 f"{', '.join(str(r.number) for r in frfs[:12])}")
+        rec = chosen[0]
+    at = rec.at(where)
+    d = rec.fields
+    f, h = values(rec, at, complex_data=True)
+    check_abscissa(d, at, "frequency")
+    rsp, ref = end_of(d, "rsp", "ordinate"), end_of(d, "ref", "orddenom")
+    out_q = response_quantity(rsp, output, at)
+    in_q = reference_quantity(ref, input, at)
+    check_label(rsp, out_q, at, "response", ratio_of=quantities.frf_unit(out_q, in_q))
+    check_label(ref, in_q, at, "reference")
+    coherence = _companion(fns, rec, f, where, func_type=6, what="coherence", bounds=(0.0, 1.0))
+    std = _companion(fns, rec, f, where, func_type=0, what="std", bounds=(0.0, np.inf))
+    meta = {"source": where, "uff.record": str(rec.number),
+            "uff.response": f"{rsp.entity or 'NONE'} node {d['rsp_node']} direction {rsp.direction:+d}",
+            "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}"}
+    if label_of(d.get("id1", "")):
+        meta["uff.id1"] = d["id1"].strip()
+    n_avg = _drivefreq_keys(d, at, meta)
+    try:
+        return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=coherence, std=std, n_averages=n_avg,
+                   metadata=meta)
+    except ParameterError as exc:
+        raise DataError(f"{at}: {exc}") from None
+
+
+def _dof(d: dict[str, Any]) -> tuple[Any, ...]:
+    return tuple(d.get(k) for k in ("rsp_ent_name", "rsp_node", "rsp_dir", "ref_ent_name", "ref_node", "ref_dir"))
+
+
+def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, func_type: int, what: str,
+               bounds: tuple[float, float]) -> np.ndarray | None:
+    """The coherence or std record of the same response and reference, if there is one."""
+    def marked(r: Record) -> bool:
+        return func_type != 0 or (r.fields.get("id2", "").strip() == _MARK
+                                  and r.fields.get("id1", "").startswith("std:"))
+
+    found = [r for r in fns if r.fields["func_type"] == func_type and _dof(r.fields) == _dof(rec.fields)
+             and marked(r)]
+    if not found:
+        return None
+    if len(found) > 1:
+        raise DataError(f"{where}: records {found[0].number} and {found[1].number} are both the {what} of the FRF in "
+                        f"record {rec.number} (same response and reference); keep one")
+    other = found[0]
+    at = other.at(where)
+    x, y = values(other, at, complex_data=False)
+    if x.shape != f.shape:
+        raise DataError(f"{at}: the {what} of the FRF in record {rec.number} has {x.size} values, the FRF {f.size}; "
+                        "it must have the FRF's frequencies")
+    if not np.array_equal(x, f):
+        i = int(np.flatnonzero(x != f)[0])
+        raise DataError(f"{at}: value {i + 1} of the {what} of the FRF in record {rec.number} is at {x[i]:g} Hz, the "
+                        f"FRF's at {f[i]:g} Hz; it must have the FRF's frequencies")
+    out = (y < bounds[0]) | (y > bounds[1])
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
+        rule = "lie in [0, 1]" if what == "coherence" else "be >= 0"
+        raise DataError(f"{at}: {what} value {i + 1} = {y[i]!r} (at {x[i]:g} Hz) must {rule}")
+    return y
+
+
+def _drivefreq_keys(d: dict[str, Any], at: str, meta: dict[str, str]) -> int | None:
+    """``n_averages`` (ID line 4) and ``amplitude_pct`` (ID line 5) of a record drivefreq wrote."""
+    if d.get("id2", "").strip() != _MARK:
+        return None
+    n_avg = None
+    for line, key in ((4, "n_averages"), (5, "amplitude_pct")):
+        text = d.get(f"id{line}", "").strip()
+        if text == "NONE":
+            continue
+        m = re.fullmatch(rf"{key}: ([0-9]{{1,18}})" if line == 4 else rf"{key}: ({tf.NUMBER.pattern})", text)
+        if m is None or not m.group(1).isascii() or float(m.group(1)) < (1 if line == 4 else 0):
+            raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or '{key}: <number>' "
+                            f"({'an integer >= 1' if line == 4 else 'a number >= 0'}), got {text[:40]!r}")
+        if line == 4:
+            n_avg = int(m.group(1))
+        else:
+            meta[key] = m.group(1)
+    return n_avg
+
+
+def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float, dict[str, str],
+                                           dict[str, str]]:
+    """The time records of a universal file, for :func:`~drivefreq.measure.read_recording`.
+
+    Returns ``(where, channels, how, fs_hz, quantities, metadata)``.
+    """
+    where, records = read_records(path)
+    check_units(records, where)
+    times = [r for r in records if r.dataset == 58 and r.fields["func_type"] == 1]
+    if not times:
+        raise DataError(f"{where}: no time record (dataset 58 with function type 1); {inventory(records)}")
+    channels: dict[str, np.ndarray] = {}
+    qty: dict[str, str] = {}
+    meta: dict[str, str] = {"uff.records": ",".join(str(r.number) for r in times)}
+    first: tuple[Record, int, float, float] | None = None
+    for rec, name in zip(times, _channel_names(times, where)):
+        at = rec.at(where)
+        t, y = values(rec, at, complex_data=False)
+        check_abscissa(rec.fields, at, "time")
+        fs, t0 = _sampling(rec, t, at)
+        if first is None:
+            first = (rec, t.size, fs, t0)
+        else:
+            r0, n0, fs0, t00 = first
+            if t.size != n0 or abs(fs - fs0) > 1e-9 * fs0 or abs(t0 - t00) > 0.01 / fs0:
+                raise DataError(f"{at}: {t.size} samples at {fs:.9g} Hz from t = {t0:g} s, record {r0.number} has "
+                                f"{n0} at {fs0:.9g} Hz from {t00:g} s; all time records of a recording must share "
+                                "their sampling")
+        end = end_of(rec.fields, "rsp", "ordinate")
+        q = channel_quantity(end, at)
+        if q is not None:
+            check_label(end, q, at, "channel")
+            qty[name] = q
+        elif label_of(end.label):
+            meta[f"uff.unit.{name}"] = end.label.strip()
+        channels[name] = y
+    return where, channels, f"abscissa of record {first[0].number}", first[2], qty, meta
+
+
+def _sampling(rec: Record, t: np.ndarray, at: str) -> tuple[float, float]:
+    d = rec.fields
+    if d["abscissa_spacing"] == 1:
+        inc = float(d["abscissa_inc"])
+        if not (np.isfinite(inc) and inc > 0):
+            raise DataError(f"{at}: abscissa increment {inc!r} s (record 7 field 5) must be > 0")
+        return 1.0 / inc, float(d["abscissa_min"])
+    return _rate_from_times(t, at, None), float(t[0])
+
+
+def _channel_names(times: list[Record], where: str) -> list[str]:
+    """ID line 1 when every record has a distinct usable one, else ``node<n><direction>``."""
+    ids = [str(r.fields.get("id1", "")).strip() for r in times]
+    if len(set(ids)) == len(ids) and all(_usable(n) for n in ids):
+        return ids
+    names = []
+    for r in times:
+        direction = r.fields["rsp_dir"]
+        sign = "+" if direction > 0 else "-"
+        axis = "" if direction == 0 else sign + _AXES.get(abs(direction), str(abs(direction)))
+        names.append(f"node{r.fields['rsp_node']}{axis}")
+    for i, name in enumerate(names):
+        if names.index(name) != i:
+            raise DataError(f"{where}: records {times[names.index(name)].number} and {times[i].number} are both "
+                            f"channel {name!r} (ID lines 1 are not distinct names, and node and direction are the "
+                            "same); a recording needs one name per channel")
+    return names
+
+
+def _usable(name: str) -> bool:
+    return bool(name) and name.upper() != "NONE" and "," not in name and not name.startswith("-") and \
+        name not in ("t_s", "fs_hz", "fs") and tf.NUMBER.fullmatch(name) is None
+
+
+# ------------------------------------------------------------------ writing
+def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
+    """*frf* as universal-file datasets 58 (or 58b): the FRF, its coherence and its std, if present.
+
+    Raises
+    ------
+    ParameterError
+        Fewer than 2 lines, or (ASCII) frequencies that 6 significant digits
+        do not keep apart.
+    """
+    if not isinstance(frf, FRF):
+        raise ParameterError(f"format_uff_frf needs an FRF, got {type(frf).__name__}")
+    if len(frf) < 2:
+        raise ParameterError("a UFF58 FRF needs at least 2 lines (pyuff takes the spacing from the first two)")
+    if not binary:
+        _check_ascii_abscissa(frf.f_hz)
+    rsp, ref = codes(frf.output), codes(frf.input)
+    desc = f"{frf.output} / {frf.input}"
+    base = {"type": 58, "binary": int(bool(binary)), "id2": _MARK, "id3": "NONE", "id4": "NONE", "id5": "NONE",
+            "rsp_ent_name": rsp.entity, "rsp_node": node(rsp), "rsp_dir": rsp.direction,
+            "ref_ent_name": ref.entity, "ref_node": node(ref), "ref_dir": ref.direction,
+            "abscissa_spacing": 0, "abscissa_spec_data_type": 18, "abscissa_axis_lab": "Frequency",
+            "abscissa_axis_units_lab": "Hz", "x": np.array(frf.f_hz)}
+    units = {"ordinate_spec_data_type": rsp.data_type, "ordinate_axis_lab": frf.output,
+             "ordinate_axis_units_lab": rsp.label, "orddenom_spec_data_type": ref.data_type,
+             "orddenom_axis_lab": frf.input, "orddenom_axis_units_lab": ref.label}
+    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h)}
+    if frf.n_averages is not None:
+        main["id4"] = f"n_averages: {frf.n_averages}"
+    if frf.amplitude_pct is not None:
+        main["id5"] = f"amplitude_pct: {frf.amplitude_pct!r}"
+    sets = [main]
+    if frf.coherence is not None:
+        sets.append({**base, "func_type": 6, "id1": f"coherence: {desc}", "ordinate_spec_data_type": 0,
+                     "orddenom_spec_data_type": 0, "ordinate_axis_lab": "coherence",
+                     "data": np.array(frf.coherence)})
+    if frf.std is not None:
+        sets.append({**base, **units, "func_type": 0, "id1": f"std: {desc}", "data": np.array(frf.std)})
+    return _uff_bytes(sets, binary=binary)
+
+
+def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
+    """*rec* as universal-file datasets 58 (or 58b): one time record per channel, ID line 1 its name.
+
+    Raises
+    ------
+    ParameterError
+        A channel with missing samples (UFF58 has no marker for them), a
+        name that is not one line of at most 80 characters, or ``NONE``.
+    """
+    if not isinstance(rec, Recording):
+        raise ParameterError(f"format_uff_recording needs a Recording, got {type(rec).__name__}")
+    sets = []
+    for name in rec.names:
+        if len(name) > 80 or not name.isprintable() or name.upper() == "NONE":
+            raise ParameterError(f"channel name {name[:40]!r} must be printable, at most 80 characters and not "
+                                 "'NONE' to be a UFF ID line")
+        y = rec.channels[name]
+        if not np.all(np.isfinite(y)):
+            i = int(np.flatnonzero(~np.isfinite(y))[0])
+            raise ParameterError(f"channel {name!r} has missing samples (first at sample {i}); UFF58 has no marker "
+                                 "for them (pyuff would write 0): write .csv, .npz or .mat to keep them")
+        q = rec.quantities.get(name)
+        end = codes(q)
+        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": _MARK,
+                     "id3": "NONE", "id4": "NONE", "id5": "NONE", "rsp_ent_name": end.entity, "rsp_node": node(end),
+                     "rsp_dir": end.direction, "ref_ent_name": "NONE", "ref_node": 0, "ref_dir": 0,
+                     "abscissa_spacing": 1, "abscissa_spec_data_type": 17, "abscissa_axis_lab": "Time",
+                     "abscissa_axis_units_lab": "s", "ordinate_spec_data_type": end.data_type,
+                     "ordinate_axis_lab": q or "NONE", "ordinate_axis_units_lab": end.label,
+                     "orddenom_spec_data_type": 0, "x": rec.t_s, "data": np.array(y, dtype=float)})
+    return _uff_bytes(sets, binary=binary)
+
+
+def write_uff_frf(frf: FRF, path: str | Path, *, binary: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
+    """Write *frf* as a universal file (:func:`format_uff_frf`), atomically; returns the path.
+
+    Raises
+    ------
+    ParameterError
+        From :func:`format_uff_frf`, or a bad output path (a directory, a
+        missing or unwritable directory, one of *inputs*).
+    """
+    return write_atomic(path, format_uff_frf(frf, binary=binary), inputs=inputs)
+
+
+def write_uff_recording(rec: Recording, path: str | Path, *, binary: bool = False,
+                        inputs: Iterable[str | Path] = ()) -> Path:
+    """Write *rec* as a universal file (:func:`format_uff_recording`), atomically; returns the path."""
+    return write_atomic(path, format_uff_recording(rec, binary=binary), inputs=inputs)
+
+
+def _check_ascii_abscissa(f: np.ndarray) -> None:
+    kept = np.array([float(f"{x:.5e}") for x in f])
+    if np.any(np.diff(kept) <= 0):
+        i = int(np.flatnonzero(np.diff(kept) <= 0)[0]) + 1
+        raise ParameterError(f"f_hz[{i}]={float(f[i])!r} and f_hz[{i - 1}]={float(f[i - 1])!r} are the same in ASCII "
+                             "UFF58's 6 significant digits (E13.5); write binary 58b (binary=True) or FRF CSV")
+
+
+def _uff_bytes(sets: list[dict[str, Any]], *, binary: bool) -> bytes:
+    import pyuff
+
+    with tempfile.TemporaryDirectory(prefix="drivefreq-uff-") as tmp:
+        out = Path(tmp) / "write.uff"
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            # pyuff 2.5.8 leaves the handle of a binary dataset's closing line to the garbage collector, which
+            # closes (and flushes) it unless its ResourceWarning is made an error
+            warnings.simplefilter("ignore", ResourceWarning)
+            try:
+                # mode "add" into a new file: pyuff 2.5.8's "overwrite" truncates a binary dataset's own header
+                pyuff.UFF(str(out)).write_sets(sets, mode="add")
+            except Exception as exc:  # noqa: BLE001 - pyuff raises bare Exception
+                raise ParameterError(f"pyuff could not write the datasets ({str(exc)[:80]})") from None
+        raw = bytearray(out.read_bytes())
+    try:
+        spans = blocks(bytes(raw), "the written file")
+    except DataError:
+        spans = []
+    if len(spans) != len(sets):
+        raise ParameterError("a binary value reads as the '    -1' dataset delimiter; write ASCII (binary=False)")
+    if binary:
+        for start, stop, _ in spans:
+            # pyuff 2.5.8 writes the number of values × 8 as the byte count of the 58b header line (field 6),
+            # wrong for complex or unevenly spaced data (3 doubles a value): put the payload's true length there
+            lines = bytes(raw[start:stop]).splitlines(True)
+            at = start + len(lines[0]) + 31
+            raw[at:at + 12] = b"%12d" % len(b"".join(lines[13:]))
+    return bytes(raw)
