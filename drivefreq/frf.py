@@ -349,6 +349,60 @@ class FRF:
         return control.frd(self.h, self.omega, inputs=[self.input], outputs=[self.output])
 
     @classmethod
+    def from_control(cls, frd: Any, *, input: str | None = None, output: str | None = None, input_index: int = 0,
+                     output_index: int = 0, metadata: Mapping[str, str] | None = None) -> FRF:
+        """An FRF from a :class:`control.FrequencyResponseData` (the way back from :meth:`to_control`).
+
+        The frequencies are converted from rad/s to Hz here, once.
+
+        Parameters
+        ----------
+        frd : control.FrequencyResponseData
+            Its frequencies must be >= 0 and strictly increasing (python-control
+            keeps them in the order given).
+        input, output : str, optional
+            The quantities; by default the system's signal names, when they
+            are quantity names (as :meth:`to_control` writes them).
+        input_index, output_index : int
+            Which channel of a MIMO system.
+        metadata : mapping of str to str, optional
+            Provenance; ``source`` defaults to ``python-control``, and a
+            discrete-time system's sample time is kept as ``control_dt_s``.
+
+        Raises
+        ------
+        ParameterError
+            *frd* is not a FrequencyResponseData, an index is out of range, a
+            quantity is neither given nor a signal name, or the response
+            breaks a rule of :class:`FRF` (non-finite, frequencies not increasing).
+        """
+        import control  # imported here: python-control imports matplotlib
+
+        if not isinstance(frd, control.FrequencyResponseData):
+            raise ParameterError(f"from_control needs a control.FrequencyResponseData, got {type(frd).__name__} "
+                                 "(evaluate other LTI systems with FRF.from_lti)")
+        names = {}
+        for role, index, count, labels, given in (("input", input_index, frd.ninputs, frd.input_labels, input),
+                                                  ("output", output_index, frd.noutputs, frd.output_labels, output)):
+            if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < count:
+                raise ParameterError(f"{role}_index={index!r} must be an integer in [0, {count - 1}] "
+                                     f"(the system has {count} {role}s)")
+            name = labels[index] if given is None else given
+            check = quantities.check_input if role == "input" else quantities.check_output
+            try:
+                names[role] = check(name, what=role)
+            except ParameterError as exc:
+                if given is not None:
+                    raise
+                raise ParameterError(f"the system's {role} {name!r} is no quantity name; give {role}= "
+                                     f"({exc})") from None
+        meta = {"source": "python-control", **({} if not frd.dt else {"control_dt_s": repr(float(frd.dt))}),
+                **dict(metadata or {})}
+        return cls(f_hz=np.asarray(frd.frequency, dtype=float) / (2.0 * np.pi),
+                   h=frd.frdata[output_index, input_index, :], input=names["input"], output=names["output"],
+                   metadata=meta)
+
+    @classmethod
     def from_lti(cls, sys: Any, f_hz: Any, *, input: str, output: str, input_index: int = 0,
                  output_index: int = 0, metadata: Mapping[str, str] | None = None) -> FRF:
         """Evaluate a python-control LTI system (or anything with ``__call__(s)``) at ``f_hz``.
