@@ -153,7 +153,7 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
     if out.any():
         i = int(np.flatnonzero(out)[0])
         rule = "lie in [0, 1]" if what == "coherence" else "be >= 0"
-        raise DataError(f"{at}: {what} value {i + 1} = {y[i]!r} (at {x[i]:g} Hz) must {rule}")
+        raise DataError(f"{at}: {what} value {i + 1} = {float(y[i])!r} (at {x[i]:g} Hz) must {rule}")
     return y
 
 
@@ -162,14 +162,15 @@ def _drivefreq_keys(d: dict[str, Any], at: str, meta: dict[str, str]) -> int | N
     if d.get("id2", "").strip() != _MARK:
         return None
     n_avg = None
-    for line, key in ((4, "n_averages"), (5, "amplitude_pct")):
+    for line, key, pattern, low, rule in ((4, "n_averages", "[0-9]{1,18}", 1, "an integer >= 1"),
+                                          (5, "amplitude_pct", tf.NUMBER.pattern, 0, "a finite number >= 0")):
         text = d.get(f"id{line}", "").strip()
         if text == "NONE":
             continue
-        m = re.fullmatch(rf"{key}: ([0-9]{{1,18}})" if line == 4 else rf"{key}: ({tf.NUMBER.pattern})", text)
-        if m is None or not m.group(1).isascii() or float(m.group(1)) < (1 if line == 4 else 0):
+        m = re.fullmatch(rf"{key}: ({pattern})", text)
+        if m is None or not m.group(1).isascii() or not low <= float(m.group(1)) < np.inf:
             raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or '{key}: <number>' "
-                            f"({'an integer >= 1' if line == 4 else 'a number >= 0'}), got {text[:40]!r}")
+                            f"({rule}), got {text[:40]!r}")
         if line == 4:
             n_avg = int(m.group(1))
         else:

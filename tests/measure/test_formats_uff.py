@@ -73,6 +73,15 @@ def test_ascii_round_trip_keeps_values_to_the_formats_digits(tmp_path):
     np.testing.assert_array_equal(back.f_hz, [float(f"{x:.5e}") for x in frf.f_hz])
 
 
+def test_crlf_line_ends_read_the_same(tmp_path):
+    crlf = read_frf(_write(tmp_path, BASE.replace("\n", "\r\n"), "crlf.uff"))
+    lf = read_frf(_write(tmp_path, BASE, "lf.uff"))
+    for name in ("f_hz", "h", "coherence"):
+        np.testing.assert_array_equal(getattr(crlf, name), getattr(lf, name))
+    rec = read_recording(_write(tmp_path, REC.replace("\n", "\r\n"), "crlf.unv"))
+    np.testing.assert_array_equal(rec.channels["a"], np.arange(6.0))
+
+
 def test_binary_58b_round_trip_is_exact(tmp_path):
     frf = _frf()
     back = read_uff_frf(write_uff_frf(frf, tmp_path / "f.uff", binary=True))
@@ -404,7 +413,8 @@ MALFORMED = [
     (_line(6, "n_averages: 31", "n_averages: x1"), r" record 1 \(line 1\): ID line 4 of a drivefreq record must be "
                                                    r"'NONE' or 'n_averages: <number>'"),
     (_line(7, "NONE         ", "amplitude_pct: -2"),
-     r" record 1 \(line 1\): ID line 5 of a drivefreq record .* \(a number >= 0\), got 'amplitude_pct: -2'"),
+     r" record 1 \(line 1\): ID line 5 of a drivefreq record .* \(a finite number >= 0\), got 'amplitude_pct: -2'"),
+    (_line(7, "NONE          ", "amplitude_pct: 1e999"), r" record 1 \(line 1\): ID line 5 .*got 'amplitude_pct: 1e999'"),
 ]
 
 
@@ -415,7 +425,7 @@ MALFORMED_IDS = ["truncated", "unopened", "empty", "no-tags", "text-before", "te
                  "long-id-line", "too-few-header-lines", "real-frf", "time-abscissa", "rad/s-abscissa",
                  "force-response", "non-si-label", "unknown-reference", "unknown-entity", "bad-direction",
                  "coherence>1", "coherence-frequencies", "coherence-length", "two-coherences", "decreasing-frequencies", "bad-n_averages",
-                 "bad-amplitude_pct"]
+                 "bad-amplitude_pct", "infinite-amplitude_pct"]
 
 
 @pytest.mark.parametrize("content,rule", MALFORMED, ids=MALFORMED_IDS)
