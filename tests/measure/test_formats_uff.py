@@ -408,13 +408,16 @@ MALFORMED = [
     (_drop(COH + 13, _line(COH + 6, "         5", "         4")), r" record 2 \(line 20\): the coherence of the FRF in "
                                                                  r"record 1 has 4 values, the FRF 5"),
     (BASE + "\n".join(BASE_LINES[COH - 3:]), r": records 2 and 3 are both the coherence of the FRF in record 1"),
-    (_line(15, "  2.00000e+00", "  0.50000e+00", FRF_ONLY), r" record 1 \(line 1\): f_hz\[1\]=0\.5 is not greater than the "
-                                                   r"previous 1\.0; frequencies must be strictly increasing"),
+    (_line(15, "  2.00000e+00", "  0.50000e+00", FRF_ONLY),
+     r" record 1 \(line 1\): f_hz\[1\]=0\.5 is not greater than the previous 1\.0; frequencies must be "
+     r"strictly increasing"),
     (_line(6, "n_averages: 31", "n_averages: x1"), r" record 1 \(line 1\): ID line 4 of a drivefreq record must be "
                                                    r"'NONE' or 'n_averages: <number>'"),
     (_line(7, "NONE         ", "amplitude_pct: -2"),
-     r" record 1 \(line 1\): ID line 5 of a drivefreq record .* \(a finite number >= 0\), got 'amplitude_pct: -2'"),
-    (_line(7, "NONE          ", "amplitude_pct: 1e999"), r" record 1 \(line 1\): ID line 5 .*got 'amplitude_pct: 1e999'"),
+     r" record 1 \(line 1\): ID line 5 of a drivefreq record .* \(a finite number >= 0\), got "
+     r"'amplitude_pct: -2'"),
+    (_line(7, "NONE          ", "amplitude_pct: 1e999"),
+     r" record 1 \(line 1\): ID line 5 .*got 'amplitude_pct: 1e999'"),
 ]
 
 
@@ -424,8 +427,8 @@ MALFORMED_IDS = ["truncated", "unopened", "empty", "no-tags", "text-before", "te
                  "1MB-digit-line", "non-ascii-digit-data", "bad-number-for-pyuff", "latin-1-id", "control-char",
                  "long-id-line", "too-few-header-lines", "real-frf", "time-abscissa", "rad/s-abscissa",
                  "force-response", "non-si-label", "unknown-reference", "unknown-entity", "bad-direction",
-                 "coherence>1", "coherence-frequencies", "coherence-length", "two-coherences", "decreasing-frequencies", "bad-n_averages",
-                 "bad-amplitude_pct", "infinite-amplitude_pct"]
+                 "coherence>1", "coherence-frequencies", "coherence-length", "two-coherences",
+                 "decreasing-frequencies", "bad-n_averages", "bad-amplitude_pct", "infinite-amplitude_pct"]
 
 
 @pytest.mark.parametrize("content,rule", MALFORMED, ids=MALFORMED_IDS)
