@@ -1,4 +1,4 @@
-"""UFF dataset 58 codes ↔ drivefreq quantities (private; the table is in docs/file-formats.md).
+"""UFF dataset 58 codes ↔ drivefreq quantities, and drivefreq's keys in ID lines (private; docs/file-formats.md).
 
 One end of a function (the response: record 6 fields 5–7 with record 9;
 the reference: record 6 fields 8–10 with record 10) is a :class:`End`: its
@@ -28,11 +28,21 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from typing import Any
+
 from .. import quantities
-from ..errors import DataError
+from ..errors import DataError, ParameterError
+from ..frf import FRF, metadata_number
+from . import _textfile as tf
 
 __all__: list[str] = []
 
+MARK = "drivefreq"            # ID line 2 of every record drivefreq writes
+#: Metadata the analysis reads from an FRF (the command hold and its sample rate, the excitation's level and
+#: band): an FRF record drivefreq writes keeps them, with ``n_averages``, in ID lines 3–5.
+KEPT_METADATA = ("amplitude_pct", "command_hold", "fs_hz", "current_limit_a", "excitation.current_limit_a",
+                 "excitation_rms_a", "excitation.rms_a", "excitation_f_lo_hz", "excitation.f_lo_hz",
+                 "excitation_f_hi_hz", "excitation.f_hi_hz")
 #: UFF specific data types (record 8–11 field 1), for messages.
 DATA_TYPES = {0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
               8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration", 13: "excitation force",
@@ -233,3 +243,58 @@ def codes(quantity: str | None) -> End:
 def node(end: End) -> int:
     """The node number the writer gives an end (its entity's location; 0 for none)."""
     return NODES.get(end.entity, 0)
+
+
+# ------------------------------------------- drivefreq's keys in ID lines 3–5
+def drivefreq_keys(d: dict[str, Any], at: str, meta: dict[str, str]) -> int | None:
+    """``n_averages`` and the analysis' metadata from ID lines 3–5 of a record drivefreq wrote."""
+    if d.get("id2", "").strip() != MARK:
+        return None
+    n_avg = None
+    for line in (3, 4, 5):
+        text = d.get(f"id{line}", "").strip()
+        if text == "NONE":
+            continue
+        for pair in text.split("; "):
+            key, sep, value = pair.partition(": ")
+            if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in meta or \
+                    (key == "n_averages" and n_avg is not None):
+                raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
+                                f"separated by '; ', each key once; got {text[:40]!r}")
+            if key == "n_averages":
+                if not (value.isascii() and value.isdigit() and len(value) <= 18 and int(value) >= 1):
+                    raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
+                n_avg = int(value)
+                continue
+            if key == "amplitude_pct":
+                try:
+                    metadata_number(key, value)
+                except DataError as exc:
+                    raise DataError(f"{at}: ID line {line}: {exc}") from None
+            meta[key] = value
+    return n_avg
+
+
+def kept_lines(frf: FRF) -> dict[str, str]:
+    """ID lines 3–5 of the FRF's record: ``n_averages`` and the metadata in :data:`KEPT_METADATA`."""
+    pairs = [] if frf.n_averages is None else [f"n_averages: {frf.n_averages}"]
+    if frf.amplitude_pct is not None:
+        frf.amplitude_pct  # validates the number
+    for key in KEPT_METADATA:
+        if key in frf.metadata:
+            _, value = tf.check_meta(key, frf.metadata[key])
+            if ";" in value:
+                raise ParameterError(f"metadata {key}={value[:40]!r} must not contain ';' to be a UFF ID line")
+            pairs.append(f"{key}: {value}")
+    lines = []
+    for pair in pairs:
+        if lines and len(lines[-1]) + 2 + len(pair) <= 80:
+            lines[-1] += "; " + pair
+        elif len(pair) <= 80:
+            lines.append(pair)
+        else:
+            raise ParameterError(f"metadata {pair[:40]!r}… is longer than a UFF ID line (80 characters)")
+    if len(lines) > 3:
+        raise ParameterError(f"n_averages and the metadata {', '.join(k for k in KEPT_METADATA if k in frf.metadata)} "
+                             "do not fit the three ID lines (3–5) a UFF58 record has; write FRF CSV")
+    return {f"id{3 + k}": text for k, text in enumerate(lines)}

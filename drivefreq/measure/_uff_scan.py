@@ -1,4 +1,5 @@
-"""The structure of a universal file, checked before pyuff parses it, and one record's rules (private).
+"""The pyuff boundary (private): a universal file's structure, checked before pyuff parses it; one record's
+rules; writing datasets through pyuff.
 
 A universal file is a sequence of datasets, each between two ``    -1``
 lines (the tag rule is pyuff's: ``    -1`` followed by a line end, the end of
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, ParameterError
 from ._bounded import read_bounded
 from ._uff_codes import End, label_of
 
@@ -288,3 +289,36 @@ def check_abscissa(d: dict[str, Any], at: str, kind: str) -> None:
     if label is not None and label.lower() not in units:
         raise DataError(f"{at}: the abscissa's units label {label[:20]!r} is not {unit}; drivefreq reads {kind} in "
                         f"{unit} only")
+
+
+# ------------------------------------------------------------------ writing
+def uff_bytes(sets: list[dict[str, Any]], *, binary: bool) -> bytes:
+    import pyuff
+
+    with tempfile.TemporaryDirectory(prefix="drivefreq-uff-") as tmp:
+        out = Path(tmp) / "write.uff"
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            # pyuff 2.5.8 leaves the handle of a binary dataset's closing line to the garbage collector, which
+            # closes (and flushes) it unless its ResourceWarning is made an error
+            warnings.simplefilter("ignore", ResourceWarning)
+            try:
+                # mode "add" into a new file: pyuff 2.5.8's "overwrite" truncates a binary dataset's own header
+                pyuff.UFF(str(out)).write_sets(sets, mode="add")
+            except Exception as exc:  # noqa: BLE001 - pyuff raises bare Exception
+                raise ParameterError(f"pyuff could not write the datasets ({str(exc)[:80]})") from None
+        raw = bytearray(out.read_bytes())
+    try:
+        spans = blocks(bytes(raw), "the written file")
+    except DataError:
+        spans = []
+    if len(spans) != len(sets):
+        raise ParameterError("a binary value reads as the '    -1' dataset delimiter; write ASCII (binary=False)")
+    if binary:
+        for start, stop, _ in spans:
+            # pyuff 2.5.8 writes the number of values × 8 as the byte count of the 58b header line (field 6),
+            # wrong for complex or unevenly spaced data (3 doubles a value): put the payload's true length there
+            lines = bytes(raw[start:stop]).splitlines(True)
+            at = start + len(lines[0]) + 31
+            raw[at:at + 12] = b"%12d" % len(b"".join(lines[13:]))
+    return bytes(raw)

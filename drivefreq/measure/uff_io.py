@@ -18,8 +18,12 @@ Precision
     the sample interval to 5e-6 relative), ordinates E20.11 (12 significant
     digits). Binary 58b: float64 ordinates and (uneven abscissa: FRFs)
     frequencies; the sample interval of time records is an ASCII header
-    field in both (6 digits). Metadata other than ``n_averages`` and
-    ``amplitude_pct`` is not written.
+    field in both (6 digits).
+Metadata
+    An FRF record keeps ``n_averages`` and the metadata the analysis reads
+    (:data:`KEPT_METADATA`: the command hold, the excitation's level and
+    band) as ``key: value`` pairs in ID lines 3–5; other metadata
+    (provenance) is not written.
 
 Every problem in a file is one :class:`~drivefreq.errors.DataError`
 naming the file, the record (counted from 1) and, where there is one, the
@@ -28,9 +32,6 @@ line. docs/file-formats.md has the full table of codes.
 
 from __future__ import annotations
 
-import re
-import tempfile
-import warnings
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -42,17 +43,16 @@ from .._files import write_atomic
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
-from ._uff_codes import (channel_quantity, check_label, codes, label_of, node, reference_quantity,
-                         response_quantity)
-from ._uff_scan import (UFF_SUFFIXES, Record, blocks, check_abscissa, check_units, end_of, inventory,
-                        read_records, values)
+from ._uff_codes import (KEPT_METADATA, MARK, channel_quantity, check_label, codes, drivefreq_keys, kept_lines,
+                         label_of, node, reference_quantity, response_quantity)
+from ._uff_scan import (UFF_SUFFIXES, Record, check_abscissa, check_units, end_of, inventory, read_records,
+                        uff_bytes, values)
 from .recording import Recording
 from .recording_io import _rate_from_times
 
 __all__ = ["read_uff_frf", "write_uff_frf", "write_uff_recording", "format_uff_frf", "format_uff_recording",
-           "UFF_SUFFIXES"]
+           "UFF_SUFFIXES", "KEPT_METADATA"]
 
-_MARK = "drivefreq"            # ID line 2 of every record drivefreq writes
 _AXES = {1: "X", 2: "Y", 3: "Z", 4: "RX", 5: "RY", 6: "RZ"}
 
 
@@ -113,7 +113,7 @@ def read_uff_frf(path: str | Path, *, input: str | None = None, output: str | No
             "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}"}
     if label_of(d.get("id1", "")):
         meta["uff.id1"] = d["id1"].strip()
-    n_avg = _drivefreq_keys(d, at, meta)
+    n_avg = drivefreq_keys(d, at, meta)
     try:
         return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=coherence, std=std, n_averages=n_avg,
                    metadata=meta)
@@ -129,7 +129,7 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
                bounds: tuple[float, float]) -> np.ndarray | None:
     """The coherence or std record of the same response and reference, if there is one."""
     def marked(r: Record) -> bool:
-        return func_type != 0 or (r.fields.get("id2", "").strip() == _MARK
+        return func_type != 0 or (r.fields.get("id2", "").strip() == MARK
                                   and r.fields.get("id1", "").startswith("std:"))
 
     found = [r for r in fns if r.fields["func_type"] == func_type and _dof(r.fields) == _dof(rec.fields)
@@ -155,27 +155,6 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
         rule = "lie in [0, 1]" if what == "coherence" else "be >= 0"
         raise DataError(f"{at}: {what} value {i + 1} = {float(y[i])!r} (at {x[i]:g} Hz) must {rule}")
     return y
-
-
-def _drivefreq_keys(d: dict[str, Any], at: str, meta: dict[str, str]) -> int | None:
-    """``n_averages`` (ID line 4) and ``amplitude_pct`` (ID line 5) of a record drivefreq wrote."""
-    if d.get("id2", "").strip() != _MARK:
-        return None
-    n_avg = None
-    for line, key, pattern, low, rule in ((4, "n_averages", "[0-9]{1,18}", 1, "an integer >= 1"),
-                                          (5, "amplitude_pct", tf.NUMBER.pattern, 0, "a finite number >= 0")):
-        text = d.get(f"id{line}", "").strip()
-        if text == "NONE":
-            continue
-        m = re.fullmatch(rf"{key}: ({pattern})", text)
-        if m is None or not m.group(1).isascii() or not low <= float(m.group(1)) < np.inf:
-            raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or '{key}: <number>' "
-                            f"({rule}), got {text[:40]!r}")
-        if line == 4:
-            n_avg = int(m.group(1))
-        else:
-            meta[key] = m.group(1)
-    return n_avg
 
 
 def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float, dict[str, str],
@@ -269,7 +248,7 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
         _check_ascii_abscissa(frf.f_hz)
     rsp, ref = codes(frf.output), codes(frf.input)
     desc = f"{frf.output} / {frf.input}"
-    base = {"type": 58, "binary": int(bool(binary)), "id2": _MARK, "id3": "NONE", "id4": "NONE", "id5": "NONE",
+    base = {"type": 58, "binary": int(bool(binary)), "id2": MARK, "id3": "NONE", "id4": "NONE", "id5": "NONE",
             "rsp_ent_name": rsp.entity, "rsp_node": node(rsp), "rsp_dir": rsp.direction,
             "ref_ent_name": ref.entity, "ref_node": node(ref), "ref_dir": ref.direction,
             "abscissa_spacing": 0, "abscissa_spec_data_type": 18, "abscissa_axis_lab": "Frequency",
@@ -277,11 +256,7 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
     units = {"ordinate_spec_data_type": rsp.data_type, "ordinate_axis_lab": frf.output,
              "ordinate_axis_units_lab": rsp.label, "orddenom_spec_data_type": ref.data_type,
              "orddenom_axis_lab": frf.input, "orddenom_axis_units_lab": ref.label}
-    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h)}
-    if frf.n_averages is not None:
-        main["id4"] = f"n_averages: {frf.n_averages}"
-    if frf.amplitude_pct is not None:
-        main["id5"] = f"amplitude_pct: {frf.amplitude_pct!r}"
+    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h), **kept_lines(frf)}
     sets = [main]
     if frf.coherence is not None:
         sets.append({**base, "func_type": 6, "id1": f"coherence: {desc}", "ordinate_spec_data_type": 0,
@@ -289,7 +264,7 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
                      "data": np.array(frf.coherence)})
     if frf.std is not None:
         sets.append({**base, **units, "func_type": 0, "id1": f"std: {desc}", "data": np.array(frf.std)})
-    return _uff_bytes(sets, binary=binary)
+    return uff_bytes(sets, binary=binary)
 
 
 def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
@@ -315,14 +290,14 @@ def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
                                  "for them (pyuff would write 0): write .csv, .npz or .mat to keep them")
         q = rec.quantities.get(name)
         end = codes(q)
-        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": _MARK,
+        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": MARK,
                      "id3": "NONE", "id4": "NONE", "id5": "NONE", "rsp_ent_name": end.entity, "rsp_node": node(end),
                      "rsp_dir": end.direction, "ref_ent_name": "NONE", "ref_node": 0, "ref_dir": 0,
                      "abscissa_spacing": 1, "abscissa_spec_data_type": 17, "abscissa_axis_lab": "Time",
                      "abscissa_axis_units_lab": "s", "ordinate_spec_data_type": end.data_type,
                      "ordinate_axis_lab": q or "NONE", "ordinate_axis_units_lab": end.label,
                      "orddenom_spec_data_type": 0, "x": rec.t_s, "data": np.array(y, dtype=float)})
-    return _uff_bytes(sets, binary=binary)
+    return uff_bytes(sets, binary=binary)
 
 
 def write_uff_frf(frf: FRF, path: str | Path, *, binary: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
@@ -349,35 +324,3 @@ def _check_ascii_abscissa(f: np.ndarray) -> None:
         i = int(np.flatnonzero(np.diff(kept) <= 0)[0]) + 1
         raise ParameterError(f"f_hz[{i}]={float(f[i])!r} and f_hz[{i - 1}]={float(f[i - 1])!r} are the same in ASCII "
                              "UFF58's 6 significant digits (E13.5); write binary 58b (binary=True) or FRF CSV")
-
-
-def _uff_bytes(sets: list[dict[str, Any]], *, binary: bool) -> bytes:
-    import pyuff
-
-    with tempfile.TemporaryDirectory(prefix="drivefreq-uff-") as tmp:
-        out = Path(tmp) / "write.uff"
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            # pyuff 2.5.8 leaves the handle of a binary dataset's closing line to the garbage collector, which
-            # closes (and flushes) it unless its ResourceWarning is made an error
-            warnings.simplefilter("ignore", ResourceWarning)
-            try:
-                # mode "add" into a new file: pyuff 2.5.8's "overwrite" truncates a binary dataset's own header
-                pyuff.UFF(str(out)).write_sets(sets, mode="add")
-            except Exception as exc:  # noqa: BLE001 - pyuff raises bare Exception
-                raise ParameterError(f"pyuff could not write the datasets ({str(exc)[:80]})") from None
-        raw = bytearray(out.read_bytes())
-    try:
-        spans = blocks(bytes(raw), "the written file")
-    except DataError:
-        spans = []
-    if len(spans) != len(sets):
-        raise ParameterError("a binary value reads as the '    -1' dataset delimiter; write ASCII (binary=False)")
-    if binary:
-        for start, stop, _ in spans:
-            # pyuff 2.5.8 writes the number of values × 8 as the byte count of the 58b header line (field 6),
-            # wrong for complex or unevenly spaced data (3 doubles a value): put the payload's true length there
-            lines = bytes(raw[start:stop]).splitlines(True)
-            at = start + len(lines[0]) + 31
-            raw[at:at + 12] = b"%12d" % len(b"".join(lines[13:]))
-    return bytes(raw)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drivefreq import FRF, DataError, DrivefreqError, ParameterError, quantities
+from drivefreq import FRF, DataError, DrivefreqError, ParameterError, get_axis, quantities
 from drivefreq.measure import (Recording, format_uff_frf, format_uff_recording, frf_from_recording, read_frf,
                                read_recording, read_uff_frf, write_frf, write_recording, write_uff_frf,
                                write_uff_recording)
@@ -98,6 +98,43 @@ def test_binary_58b_header_gives_the_true_byte_count(tmp_path):
     payload = b"".join(lines[13:])
     assert payload.endswith(b"    -1\n")
     assert int(lines[1][31:43]) == len(payload) - len(b"    -1\n") == 5 * 3 * 8   # f, re, im per line
+
+
+def test_the_metadata_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_path):
+    from drivefreq import fit
+    from drivefreq.measure import simulate_test
+    from drivefreq.measure.uff_io import KEPT_METADATA
+
+    frf = simulate_test(get_axis("base"), duration_s=4.0, seed=3).frf
+    assert {"command_hold", "fs_hz", "amplitude_pct", "current_limit_a"} <= set(frf.metadata)
+    back = read_frf(write_uff_frf(frf, tmp_path / "m.uff", binary=True))
+    kept = {k: v for k, v in frf.metadata.items() if k in KEPT_METADATA}
+    assert {k: back.metadata[k] for k in kept} == kept
+    assert back.n_averages == frf.n_averages
+    # binary 58b holds the values exactly, so the fit is the one of the FRF itself, the first-order hold of the
+    # rig's command included; without command_hold the same values fit differently
+    def values(result):
+        return {k: (p.value, p.std) for k, p in result.parameters.items()}
+
+    assert values(fit(back)) == values(fit(frf))
+    unheld = back.replace(metadata={k: v for k, v in back.metadata.items() if k != "command_hold"})
+    assert values(fit(unheld))["inertia_load"] != values(fit(frf))["inertia_load"]
+
+
+def test_metadata_that_does_not_fit_the_id_lines_is_refused():
+    long = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"command_hold": "x" * 80})
+    with pytest.raises(ParameterError, match=r"metadata 'command_hold: xxxx.*is longer than a UFF ID line"):
+        format_uff_frf(long)
+    semi = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"fs_hz": "1; 2"})
+    with pytest.raises(ParameterError, match=r"metadata fs_hz='1; 2' must not contain ';'"):
+        format_uff_frf(semi)
+    many = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={k: "9" * 60 for k in ("command_hold", "fs_hz", "current_limit_a",
+                                                                          "excitation_rms_a")})
+    with pytest.raises(ParameterError, match=r"n_averages and the metadata command_hold, fs_hz, current_limit_a, "
+                                             r"excitation_rms_a do not fit the three ID lines"):
+        format_uff_frf(many)
+    with pytest.raises(DataError, match=r"metadata amplitude_pct='loud' is not a number"):
+        format_uff_frf(FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"amplitude_pct": "loud"}))
 
 
 def test_every_quantity_pair_round_trips(tmp_path):
@@ -411,13 +448,16 @@ MALFORMED = [
     (_line(15, "  2.00000e+00", "  0.50000e+00", FRF_ONLY),
      r" record 1 \(line 1\): f_hz\[1\]=0\.5 is not greater than the previous 1\.0; frequencies must be "
      r"strictly increasing"),
-    (_line(6, "n_averages: 31", "n_averages: x1"), r" record 1 \(line 1\): ID line 4 of a drivefreq record must be "
-                                                   r"'NONE' or 'n_averages: <number>'"),
+    (_line(5, "n_averages: 31", "n_averages: x1"), r" record 1 \(line 1\): ID line 3: n_averages='x1' must be an "
+                                                   r"integer >= 1"),
+    (_line(5, "n_averages: 31", "n_averages 31 "), r" record 1 \(line 1\): ID line 3 of a drivefreq record must be "
+                                                   r"'NONE' or 'key: value' pairs separated by '; ', each key once"),
+    (_line(6, "NONE                    ", "fs_hz: 1; fs_hz: 2"), r" record 1 \(line 1\): ID line 4 of a drivefreq "
+                                                              r"record must be .* each key once"),
     (_line(7, "NONE         ", "amplitude_pct: -2"),
-     r" record 1 \(line 1\): ID line 5 of a drivefreq record .* \(a finite number >= 0\), got "
-     r"'amplitude_pct: -2'"),
+     r" record 1 \(line 1\): ID line 5: metadata amplitude_pct='-2' must be a finite number >= 0"),
     (_line(7, "NONE          ", "amplitude_pct: 1e999"),
-     r" record 1 \(line 1\): ID line 5 .*got 'amplitude_pct: 1e999'"),
+     r" record 1 \(line 1\): ID line 5: metadata amplitude_pct='1e999' must be a finite number >= 0"),
 ]
 
 
@@ -428,7 +468,8 @@ MALFORMED_IDS = ["truncated", "unopened", "empty", "no-tags", "text-before", "te
                  "long-id-line", "too-few-header-lines", "real-frf", "time-abscissa", "rad/s-abscissa",
                  "force-response", "non-si-label", "unknown-reference", "unknown-entity", "bad-direction",
                  "coherence>1", "coherence-frequencies", "coherence-length", "two-coherences",
-                 "decreasing-frequencies", "bad-n_averages", "bad-amplitude_pct", "infinite-amplitude_pct"]
+                 "decreasing-frequencies", "bad-n_averages", "bad-pair", "duplicate-key", "bad-amplitude_pct",
+                 "infinite-amplitude_pct"]
 
 
 @pytest.mark.parametrize("content,rule", MALFORMED, ids=MALFORMED_IDS)
