@@ -28,11 +28,12 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from collections.abc import Mapping
 from typing import Any
 
 from .. import quantities
 from ..errors import DataError, ParameterError
-from ..frf import FRF, metadata_number
+from ..frf import metadata_number
 from . import _textfile as tf
 
 __all__: list[str] = []
@@ -43,6 +44,10 @@ MARK = "drivefreq"            # ID line 2 of every record drivefreq writes
 KEPT_METADATA = ("amplitude_pct", "command_hold", "fs_hz", "current_limit_a", "excitation.current_limit_a",
                  "excitation_rms_a", "excitation.rms_a", "excitation_f_lo_hz", "excitation.f_lo_hz",
                  "excitation_f_hi_hz", "excitation.f_hi_hz")
+#: Metadata frf_from_recording carries from a recording into its FRF: every time record drivefreq writes keeps
+#: them in ID lines 3–5.
+KEPT_RECORDING_METADATA = ("amplitude_pct", "excitation.amplitude_pct", "excitation.rms_a", "excitation.f_lo_hz",
+                           "excitation.f_hi_hz", "current_limit_a", "command_channel", "command_hold")
 #: UFF specific data types (record 8–11 field 1), for messages.
 DATA_TYPES = {0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
               8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration", 13: "excitation force",
@@ -246,47 +251,57 @@ def node(end: End) -> int:
 
 
 # ------------------------------------------- drivefreq's keys in ID lines 3–5
-def drivefreq_keys(d: dict[str, Any], at: str, meta: dict[str, str]) -> int | None:
-    """``n_averages`` and the analysis' metadata from ID lines 3–5 of a record drivefreq wrote."""
+def drivefreq_keys(d: dict[str, Any], at: str) -> dict[str, str]:
+    """The ``key: value`` pairs of ID lines 3–5 of a record drivefreq wrote (none for other records).
+
+    Raises
+    ------
+    DataError
+        A line that is not ``NONE`` or pairs separated by ``; ``, a key twice or
+        reserved (``source``, ``uff.…``), ``n_averages`` not an integer >= 1,
+        ``amplitude_pct`` not a finite number >= 0.
+    """
+    pairs: dict[str, str] = {}
     if d.get("id2", "").strip() != MARK:
-        return None
-    n_avg = None
+        return pairs
     for line in (3, 4, 5):
         text = d.get(f"id{line}", "").strip()
         if text == "NONE":
             continue
         for pair in text.split("; "):
             key, sep, value = pair.partition(": ")
-            if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in meta or \
-                    (key == "n_averages" and n_avg is not None):
+            if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in pairs or key == "source" \
+                    or key.startswith("uff."):
                 raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
-                                f"separated by '; ', each key once; got {text[:40]!r}")
-            if key == "n_averages":
-                if not (value.isascii() and value.isdigit() and len(value) <= 18 and int(value) >= 1):
-                    raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
-                n_avg = int(value)
-                continue
+                                f"separated by '; ', each key once (not source or uff.*); got {text[:40]!r}")
+            if key == "n_averages" and not (value.isascii() and value.isdigit() and len(value) <= 18
+                                            and int(value) >= 1):
+                raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
             if key == "amplitude_pct":
                 try:
                     metadata_number(key, value)
                 except DataError as exc:
                     raise DataError(f"{at}: ID line {line}: {exc}") from None
-            meta[key] = value
-    return n_avg
+            pairs[key] = value
+    return pairs
 
 
-def kept_lines(frf: FRF) -> dict[str, str]:
-    """ID lines 3–5 of the FRF's record: ``n_averages`` and the metadata in :data:`KEPT_METADATA`."""
-    pairs = [] if frf.n_averages is None else [f"n_averages: {frf.n_averages}"]
-    if frf.amplitude_pct is not None:
-        frf.amplitude_pct  # validates the number
-    for key in KEPT_METADATA:
-        if key in frf.metadata:
-            _, value = tf.check_meta(key, frf.metadata[key])
+def kept_lines(metadata: Mapping[str, str], keys: tuple[str, ...], *, n_averages: int | None = None) -> dict[str, str]:
+    """ID lines 3–5 of a record: ``n_averages`` and the entries of *metadata* under *keys*, as pairs.
+
+    Raises
+    ------
+    ParameterError
+        A value with ``;`` or a line end, a pair longer than a line, or more than three lines.
+    """
+    pairs = [] if n_averages is None else [f"n_averages: {n_averages}"]
+    for key in keys:
+        if key in metadata:
+            _, value = tf.check_meta(key, metadata[key])
             if ";" in value:
                 raise ParameterError(f"metadata {key}={value[:40]!r} must not contain ';' to be a UFF ID line")
             pairs.append(f"{key}: {value}")
-    lines = []
+    lines: list[str] = []
     for pair in pairs:
         if lines and len(lines[-1]) + 2 + len(pair) <= 80:
             lines[-1] += "; " + pair
@@ -295,6 +310,6 @@ def kept_lines(frf: FRF) -> dict[str, str]:
         else:
             raise ParameterError(f"metadata {pair[:40]!r}… is longer than a UFF ID line (80 characters)")
     if len(lines) > 3:
-        raise ParameterError(f"n_averages and the metadata {', '.join(k for k in KEPT_METADATA if k in frf.metadata)} "
-                             "do not fit the three ID lines (3–5) a UFF58 record has; write FRF CSV")
+        raise ParameterError(f"n_averages and the metadata {', '.join(k for k in keys if k in metadata)} do not fit "
+                             "the three ID lines (3–5) a UFF58 record has; write FRF CSV")
     return {f"id{3 + k}": text for k, text in enumerate(lines)}

@@ -22,8 +22,10 @@ Precision
 Metadata
     An FRF record keeps ``n_averages`` and the metadata the analysis reads
     (:data:`KEPT_METADATA`: the command hold, the excitation's level and
-    band) as ``key: value`` pairs in ID lines 3–5; other metadata
-    (provenance) is not written.
+    band) as ``key: value`` pairs in ID lines 3–5, every time record the
+    recording's metadata that :func:`frf_from_recording` carries into an FRF
+    (:data:`KEPT_RECORDING_METADATA`); other metadata (provenance) is not
+    written.
 
 Every problem in a file is one :class:`~drivefreq.errors.DataError`
 naming the file, the record (counted from 1) and, where there is one, the
@@ -43,15 +45,15 @@ from .._files import write_atomic
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
-from ._uff_codes import (KEPT_METADATA, MARK, channel_quantity, check_label, codes, drivefreq_keys, kept_lines,
-                         label_of, node, reference_quantity, response_quantity)
+from ._uff_codes import (KEPT_METADATA, KEPT_RECORDING_METADATA, MARK, channel_quantity, check_label, codes,
+                         drivefreq_keys, kept_lines, label_of, node, reference_quantity, response_quantity)
 from ._uff_scan import (UFF_SUFFIXES, Record, check_abscissa, check_units, end_of, inventory, read_records,
                         uff_bytes, values)
 from .recording import Recording
 from .recording_io import _rate_from_times
 
 __all__ = ["read_uff_frf", "write_uff_frf", "write_uff_recording", "format_uff_frf", "format_uff_recording",
-           "UFF_SUFFIXES", "KEPT_METADATA"]
+           "UFF_SUFFIXES", "KEPT_METADATA", "KEPT_RECORDING_METADATA"]
 
 _AXES = {1: "X", 2: "Y", 3: "Z", 4: "RX", 5: "RY", 6: "RZ"}
 
@@ -113,7 +115,9 @@ def read_uff_frf(path: str | Path, *, input: str | None = None, output: str | No
             "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}"}
     if label_of(d.get("id1", "")):
         meta["uff.id1"] = d["id1"].strip()
-    n_avg = drivefreq_keys(d, at, meta)
+    kept = drivefreq_keys(d, at)
+    n_avg = int(kept.pop("n_averages")) if "n_averages" in kept else None
+    meta.update(kept)
     try:
         return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=coherence, std=std, n_averages=n_avg,
                    metadata=meta)
@@ -192,6 +196,10 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
             qty[name] = q
         elif label_of(end.label):
             meta[f"uff.unit.{name}"] = end.label.strip()
+        for key, value in drivefreq_keys(rec.fields, at).items():
+            if meta.setdefault(key, value) != value:
+                raise DataError(f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
+                                "the records of one recording must agree")
         channels[name] = y
     return where, channels, f"abscissa of record {first[0].number}", first[2], qty, meta
 
@@ -256,7 +264,10 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
     units = {"ordinate_spec_data_type": rsp.data_type, "ordinate_axis_lab": frf.output,
              "ordinate_axis_units_lab": rsp.label, "orddenom_spec_data_type": ref.data_type,
              "orddenom_axis_lab": frf.input, "orddenom_axis_units_lab": ref.label}
-    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h), **kept_lines(frf)}
+    if frf.amplitude_pct is not None:
+        frf.amplitude_pct  # validates the number
+    ids = kept_lines(frf.metadata, KEPT_METADATA, n_averages=frf.n_averages)
+    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h), **ids}
     sets = [main]
     if frf.coherence is not None:
         sets.append({**base, "func_type": 6, "id1": f"coherence: {desc}", "ordinate_spec_data_type": 0,
@@ -279,6 +290,7 @@ def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
     if not isinstance(rec, Recording):
         raise ParameterError(f"format_uff_recording needs a Recording, got {type(rec).__name__}")
     sets = []
+    ids = {"id3": "NONE", "id4": "NONE", "id5": "NONE", **kept_lines(rec.metadata, KEPT_RECORDING_METADATA)}
     for name in rec.names:
         if len(name) > 80 or not name.isprintable() or name.upper() == "NONE":
             raise ParameterError(f"channel name {name[:40]!r} must be printable, at most 80 characters and not "
@@ -290,8 +302,8 @@ def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
                                  "for them (pyuff would write 0): write .csv, .npz or .mat to keep them")
         q = rec.quantities.get(name)
         end = codes(q)
-        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": MARK,
-                     "id3": "NONE", "id4": "NONE", "id5": "NONE", "rsp_ent_name": end.entity, "rsp_node": node(end),
+        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": MARK, **ids,
+                     "rsp_ent_name": end.entity, "rsp_node": node(end),
                      "rsp_dir": end.direction, "ref_ent_name": "NONE", "ref_node": 0, "ref_dir": 0,
                      "abscissa_spacing": 1, "abscissa_spec_data_type": 17, "abscissa_axis_lab": "Time",
                      "abscissa_axis_units_lab": "s", "ordinate_spec_data_type": end.data_type,

@@ -121,6 +121,29 @@ def test_the_metadata_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_pat
     assert values(fit(unheld))["inertia_load"] != values(fit(frf))["inertia_load"]
 
 
+def test_a_recordings_metadata_survives_so_its_frf_is_unchanged(tmp_path):
+    from drivefreq.measure import simulate_test
+    from drivefreq.measure.uff_io import KEPT_RECORDING_METADATA
+
+    rec = simulate_test(get_axis("base"), duration_s=4.0, seed=3).recording
+    back = read_recording(write_uff_recording(rec, tmp_path / "r.uff", binary=True))
+    kept = {k: v for k, v in rec.metadata.items() if k in KEPT_RECORDING_METADATA}
+    assert "command_hold" in kept and {k: back.metadata[k] for k in kept} == kept
+    a = frf_from_recording(rec, input="i_cmd", output="tach", nperseg=2048).frf
+    b = frf_from_recording(back, input="i_cmd", output="tach", nperseg=2048).frf
+    np.testing.assert_array_equal(b.h, a.h)
+    assert {k: b.metadata[k] for k in ("command_hold", "fs_hz", "amplitude_pct")} == \
+        {k: a.metadata[k] for k in ("command_hold", "fs_hz", "amplitude_pct")}
+    # records that disagree on the recording's metadata are refused
+    text = format_uff_recording(Recording(channels={"a": [0.0, 1.0], "b": [1.0, 0.0]}, fs_hz=1.0,
+                                          metadata={"command_hold": "first-order"})).decode()
+    text = text.replace("command_hold: first-order", "command_hold: zero-order ", 1)
+    path = _write(tmp_path, text, "d.uff")
+    with pytest.raises(DataError, match=r"d\.uff record 2 \(line 16\): ID lines give command_hold='first-order', an "
+                                        r"earlier record 'zero-order'; the records of one recording must agree"):
+        read_recording(path)
+
+
 def test_metadata_that_does_not_fit_the_id_lines_is_refused():
     long = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"command_hold": "x" * 80})
     with pytest.raises(ParameterError, match=r"metadata 'command_hold: xxxx.*is longer than a UFF ID line"):
@@ -452,6 +475,8 @@ MALFORMED = [
                                                    r"integer >= 1"),
     (_line(5, "n_averages: 31", "n_averages 31 "), r" record 1 \(line 1\): ID line 3 of a drivefreq record must be "
                                                    r"'NONE' or 'key: value' pairs separated by '; ', each key once"),
+    (_line(6, "NONE                ", "source: elsewhere"), r" record 1 \(line 1\): ID line 4 .*\(not source or "
+                                                          r"uff\.\*\)"),
     (_line(6, "NONE                    ", "fs_hz: 1; fs_hz: 2"), r" record 1 \(line 1\): ID line 4 of a drivefreq "
                                                               r"record must be .* each key once"),
     (_line(7, "NONE         ", "amplitude_pct: -2"),
@@ -468,8 +493,8 @@ MALFORMED_IDS = ["truncated", "unopened", "empty", "no-tags", "text-before", "te
                  "long-id-line", "too-few-header-lines", "real-frf", "time-abscissa", "rad/s-abscissa",
                  "force-response", "non-si-label", "unknown-reference", "unknown-entity", "bad-direction",
                  "coherence>1", "coherence-frequencies", "coherence-length", "two-coherences",
-                 "decreasing-frequencies", "bad-n_averages", "bad-pair", "duplicate-key", "bad-amplitude_pct",
-                 "infinite-amplitude_pct"]
+                 "decreasing-frequencies", "bad-n_averages", "bad-pair", "reserved-key", "duplicate-key",
+                 "bad-amplitude_pct", "infinite-amplitude_pct"]
 
 
 @pytest.mark.parametrize("content,rule", MALFORMED, ids=MALFORMED_IDS)
