@@ -26,9 +26,8 @@ never negated.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
-
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from .. import quantities
@@ -38,7 +37,8 @@ from . import _textfile as tf
 
 __all__: list[str] = []
 
-MARK = "drivefreq"            # ID line 2 of every record drivefreq writes
+#: ID line 2 of every record drivefreq writes; its ID lines 3–5 then hold ``key: value`` pairs.
+MARK = "drivefreq"
 #: Metadata the analysis reads from an FRF (the command hold and its sample rate, the excitation's level and
 #: band): an FRF record drivefreq writes keeps them, with ``n_averages``, in ID lines 3–5.
 KEPT_METADATA = ("amplitude_pct", "command_hold", "fs_hz", "current_limit_a", "excitation.current_limit_a",
