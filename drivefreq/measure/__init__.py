@@ -12,6 +12,7 @@
   File Format dataset 58 (:mod:`.uff_io`) and magnitude/phase CSV
   (:mod:`.magphase_io`), read through ``read_frf``/``read_recording`` too
   (docs/file-formats.md).
+- A test on the rig, and an FRF from a recording (:mod:`.pipeline`).
 """
 
 from .frf_io import FRF_FORMAT, MAX_FRF_BYTES, format_frf, parse_frf, read_frf, write_frf
@@ -22,7 +23,7 @@ from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
-from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, simulate_test
+from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, run_test
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .plants import butterworth
@@ -72,7 +73,7 @@ __all__ = [
     "format_uff_frf",
     "format_uff_recording",
     "UFF_SUFFIXES",
-    "simulate_test",
+    "run_test",
     "SimulatedTest",
     "frf_from_recording",
     "RecordingFRF",

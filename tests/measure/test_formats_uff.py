@@ -102,7 +102,7 @@ def test_binary_58b_header_gives_the_true_byte_count(tmp_path):
 
 def test_the_metadata_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_path):
     from drivefreq import fit
-    from drivefreq.measure import simulate_test
+    from drivefreq.jobs.measure import simulate_test
     from drivefreq.measure.uff_io import KEPT_METADATA
 
     frf = simulate_test(get_axis("base"), duration_s=4.0, seed=3).frf
@@ -122,7 +122,7 @@ def test_the_metadata_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_pat
 
 
 def test_a_recordings_metadata_survives_so_its_frf_is_unchanged(tmp_path):
-    from drivefreq.measure import simulate_test
+    from drivefreq.jobs.measure import simulate_test
     from drivefreq.measure.uff_io import KEPT_RECORDING_METADATA
 
     rec = simulate_test(get_axis("base"), duration_s=4.0, seed=3).recording
