@@ -18,7 +18,7 @@ response maps to an output quantity, the reference to an input quantity:
   ``current``.
 
 What the file leaves open (an entity that is no location, data type 0) is
-supplied by the caller (``input=``/``output=``) and checked against what the
+supplied by the caller (``input_quantity=``/``output_quantity=``) and checked against what the
 file does say. The sign of a direction is kept as provenance; values are
 never negated.
 """
@@ -120,17 +120,18 @@ def _located(end: End, fam: str | None, order: int) -> str | None:
 
 def _settle(from_file: str | None, given: str | None, fits: bool, where: str, role: str, end: End,
             hint: str) -> str:
-    option = "output" if role == "response" else "input"
+    option = "output_quantity" if role == "response" else "input_quantity"
     if given is None:
         if from_file is None:
             raise DataError(f"{where}: the {role} ({end.describe()}) does not say which drivefreq quantity it is; "
-                            f"give {option}= (e.g. {hint})")
+                            f"give {option} (e.g. {hint})", parameter=option)
         return from_file
     if from_file is not None and given != from_file:
         raise DataError(f"{where}: {option}={given!r} disagrees with the file, whose {role} is {from_file} "
-                        f"({end.describe()})")
+                        f"({end.describe()})", parameter=option)
     if not fits:
-        raise DataError(f"{where}: {option}={given!r} does not fit the file's {role} ({end.describe()})")
+        raise DataError(f"{where}: {option}={given!r} does not fit the file's {role} ({end.describe()})",
+                        parameter=option)
     return given
 
 
@@ -143,7 +144,7 @@ def response_quantity(end: End, given: str | None, where: str) -> str:
         A data type that is no drivefreq output, or a *given* that the file contradicts.
     """
     if given is not None:
-        quantities.check_output(given, what="output")
+        quantities.check_output(given, what="output_quantity")
     fam = family(end.direction, where)
     if end.data_type in _ORDER_OF:
         order = _ORDER_OF[end.data_type]
@@ -175,7 +176,7 @@ def reference_quantity(end: End, given: str | None, where: str) -> str:
         A data type that is no drivefreq input, or a *given* that the file contradicts.
     """
     if given is not None:
-        quantities.check_input(given, what="input")
+        quantities.check_input(given, what="input_quantity")
     fam = family(end.direction, where)
     entity = end.entity.strip().lower()
     if end.data_type == 13:

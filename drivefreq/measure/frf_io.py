@@ -35,7 +35,7 @@ the first line:
   FRF CSV version 1 (above: the line must then be exactly
   ``# format: drivefreq-frf 1``); any other first line must be the column
   header of a magnitude/phase CSV (:mod:`.magphase_io`), which needs the
-  ``input`` and ``output`` quantities as arguments. Nothing is guessed: a
+  ``input_quantity`` and ``output_quantity`` as arguments. Nothing is guessed: a
   first line that is neither is an error naming both layouts.
 - Files are at most :data:`MAX_FRF_BYTES` (CSV) or 512 MiB (UFF).
 """
@@ -53,6 +53,7 @@ from ..frf import FRF
 from .._files import write_atomic
 from . import _textfile as tf
 from ._bounded import read_bounded
+from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency
 from ._uff_scan import UFF_SUFFIXES
 
 __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MAX_FRF_BYTES"]
@@ -60,8 +61,6 @@ __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MA
 #: Largest FRF CSV file read, bytes (about 3 million lines).
 MAX_FRF_BYTES = 256 * 2**20
 
-#: The first line of every FRF CSV file of this version.
-FRF_FORMAT = "# format: drivefreq-frf 1"
 _LAYOUTS = (("f_hz", "re", "im"), ("f_hz", "re", "im", "coherence"), ("f_hz", "re", "im", "std"),
             ("f_hz", "re", "im", "coherence", "std"))
 _RESERVED = ("format", "input", "output", "n_averages")
@@ -124,7 +123,7 @@ def write_frf(frf: FRF, path: str | Path, *, inputs: Iterable[str | Path] = ()) 
     return write_atomic(path, format_frf(frf).encode("utf-8"), inputs=inputs)
 
 
-def read_frf(path: str | Path, *, input: str | None = None, output: str | None = None,
+def read_frf(path: str | Path, *, input_quantity: str | None = None, output_quantity: str | None = None,
              record: int | None = None) -> FRF:
     """Read an FRF file: FRF CSV version 1, magnitude/phase CSV or UFF58 (module docstring).
 
@@ -132,10 +131,11 @@ def read_frf(path: str | Path, *, input: str | None = None, output: str | None =
     ----------
     path : str or Path
         The file.
-    input, output : str, optional
-        The quantities: required for magnitude/phase CSV (the file does not
-        say them); for UFF58 they fill in what the file leaves open; for FRF
-        CSV version 1 they must agree with the file's header.
+    input_quantity, output_quantity : str, optional
+        The FRF's input and output quantities: required for magnitude/phase
+        CSV (the file does not say them); for UFF58 they fill in what the
+        file leaves open; for FRF CSV version 1 they must agree with the
+        file's header.
     record : int, optional
         For UFF58 files with several FRFs, which record (counted from 1).
 
@@ -145,26 +145,27 @@ def read_frf(path: str | Path, *, input: str | None = None, output: str | None =
         Missing, unreadable or too large file, or any rule of its format
         broken; the message names the file, the line (or UFF record) and the rule.
     ParameterError
-        *input*/*output* missing for magnitude/phase CSV, unknown, or
-        contradicting a version-1 header; *record* for a CSV file.
+        *input_quantity*/*output_quantity* missing for magnitude/phase CSV,
+        unknown, or contradicting a version-1 header; *record* for a CSV file.
     """
     if Path(path).suffix.lower() in UFF_SUFFIXES:
         from .uff_io import read_uff_frf
 
-        return read_uff_frf(path, input=input, output=output, record=record)
+        return read_uff_frf(path, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
     if record is not None:
         raise ParameterError(f"record={record!r} selects a record of a universal file (.uff, .unv); {path} is "
-                             "read as CSV")
+                             "read as CSV", parameter="record")
     where, raw = read_bounded(path, what="FRF", max_bytes=MAX_FRF_BYTES)
     first = raw.split(b"\n", 1)[0].removeprefix(b"\xef\xbb\xbf").strip()
     if not first.startswith(b"#") and first:
         from .magphase_io import parse_magphase
 
-        return parse_magphase(raw, input=input, output=output, where=where)
+        return parse_magphase(raw, input_quantity=input_quantity, output_quantity=output_quantity, where=where)
     frf = parse_frf(raw, where=where)
-    for name, given, stated in (("input", input, frf.input), ("output", output, frf.output)):
+    for name, given, stated in (("input", input_quantity, frf.input), ("output", output_quantity, frf.output)):
         if given is not None and given != stated:
-            raise ParameterError(f"{name}={given!r} disagrees with {where}, whose header states {name} {stated}")
+            raise ParameterError(f"{name}_quantity={given!r} disagrees with {where}, whose header states {name} "
+                                 f"{stated}", parameter=f"{name}_quantity")
     return frf
 
 
@@ -263,22 +264,3 @@ def _rows(lines: list[str], col_line: int, columns: tuple[str, ...], where: str)
     if not rows:
         raise DataError(f"{where}: no data rows after the column line (line {col_line})")
     return rows
-
-
-def check_row_frequency(f: float, prev: float | None, lineno: int, where: str, column: str) -> float:
-    """*f* if it is >= 0 and greater than the previous row's *prev*, else a DataError naming the line.
-
-    The rule of every FRF table the readers parse (this format and magnitude/phase CSV).
-    """
-    if f < 0:
-        raise DataError(f"{where} line {lineno}: {column}={f!r} must be >= 0")
-    if prev is not None and not f > prev:
-        raise DataError(f"{where} line {lineno}: {column}={f!r} is not greater than the previous {prev!r}; "
-                        "frequencies must be strictly increasing")
-    return f
-
-
-def check_row_coherence(value: float, lineno: int, where: str) -> None:
-    """A coherence in [0, 1], else a DataError naming the line."""
-    if not 0.0 <= value <= 1.0:
-        raise DataError(f"{where} line {lineno}: coherence={value!r} must lie in [0, 1]")

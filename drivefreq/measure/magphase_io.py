@@ -32,7 +32,7 @@
   increasing; a linear magnitude >= 0; the coherence in [0, 1]; no NaN or
   infinity; at least one row; blank lines only at the end.
 - The file does not say what was measured: the input and output quantities
-  are arguments. Comment or title lines are not allowed (a first line
+  are arguments (``input_quantity``, ``output_quantity``). Comment or title lines are not allowed (a first line
   starting with ``#`` is FRF CSV version 1, see :mod:`.frf_io`).
 
 The writer writes ``f_hz,mag_db,phase_deg`` (and ``coherence``) with
@@ -56,7 +56,7 @@ from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
 from ._uff_codes import norm_unit
-from .frf_io import FRF_FORMAT, check_row_coherence, check_row_frequency
+from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency
 
 __all__ = ["parse_magphase", "format_magphase", "write_magphase", "MAGPHASE_COLUMNS"]
 
@@ -108,9 +108,9 @@ def _number(field: str, lineno: int, where: str, column: str) -> float:
     return tf.number(field, lineno, where, column)
 
 
-def parse_magphase(content: bytes | str, *, input: str | None, output: str | None,
+def parse_magphase(content: bytes | str, *, input_quantity: str | None, output_quantity: str | None,
                    where: str = "<text>") -> FRF:
-    """Parse magnitude/phase CSV text or bytes (module docstring) into an FRF of *output* per *input*.
+    """Parse magnitude/phase CSV text or bytes (module docstring): an FRF of *output_quantity* per *input_quantity*.
 
     Raises
     ------
@@ -118,7 +118,7 @@ def parse_magphase(content: bytes | str, *, input: str | None, output: str | Non
         A wrong header, a non-number, non-increasing frequencies, a value out
         of its range, an empty file; the message names the file, the line and the rule.
     ParameterError
-        *input* or *output* missing or not a known quantity.
+        *input_quantity* or *output_quantity* missing or not a known quantity.
     """
     raw = content.encode("utf-8") if isinstance(content, str) else content
     lines = tf.decode(raw, where, hint="; an FRF file is CSV text")
@@ -137,15 +137,16 @@ def parse_magphase(content: bytes | str, *, input: str | None, output: str | Non
         if kind not in kinds:
             raise DataError(f"{where} line 1: no {kind} column; the header needs frequency, magnitude and phase "
                             f"({_EXAMPLE})")
-    if input is None or output is None:
-        raise ParameterError(f"{where}: a magnitude/phase CSV does not say what was measured; give the input and "
-                             "output quantities (input=, output=)")
-    quantities.check_input(input)
-    quantities.check_output(output)
+    if input_quantity is None or output_quantity is None:
+        raise ParameterError(f"{where}: a magnitude/phase CSV does not say what was measured; give "
+                             "input_quantity and output_quantity",
+                             parameter="input_quantity" if input_quantity is None else "output_quantity")
+    inp = quantities.check_input(input_quantity, what="input_quantity")
+    out = quantities.check_output(output_quantity, what="output_quantity")
     unit = dict(cols)
-    if unit["magnitude"] != "dB" and norm_unit(unit["magnitude"]) != norm_unit(quantities.frf_unit(output, input)):
+    if unit["magnitude"] != "dB" and norm_unit(unit["magnitude"]) != norm_unit(quantities.frf_unit(out, inp)):
         raise DataError(f"{where} line 1: magnitude unit {unit['magnitude'][:20]!r} is not "
-                        f"{quantities.frf_unit(output, input)}, the SI unit of {output} per {input}; only dB or the "
+                        f"{quantities.frf_unit(out, inp)}, the SI unit of {out} per {inp}; only dB or the "
                         "SI unit are read")
     data = _rows(lines, sep, kinds, where, linear=unit["magnitude"] != "dB")
     col = {k: data[:, j] for j, k in enumerate(kinds)}
@@ -157,7 +158,7 @@ def parse_magphase(content: bytes | str, *, input: str | None, output: str | Non
         i = int(np.flatnonzero(~np.isfinite(h))[0])
         raise DataError(f"{where} line {i + 2}: magnitude {float(col['magnitude'][i])!r} {unit['magnitude']} "
                         "overflows; values must be finite")
-    return FRF(f_hz=col["frequency"], h=h, input=input, output=output, coherence=col.get("coherence"),
+    return FRF(f_hz=col["frequency"], h=h, input=inp, output=out, coherence=col.get("coherence"),
                metadata={"source": where})
 
 

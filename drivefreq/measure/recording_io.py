@@ -84,8 +84,8 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
     if suffix in UFF_SUFFIXES:
         from .uff_io import uff_channels
 
-        where, channels, head, fs_file, qty, meta = uff_channels(path)
-        return _recording(channels, _sample_rate(given, head, fs_file, None, where, None), qty, meta, where)
+        where, channels, head, fs_file, t_s, qty, meta = uff_channels(path)
+        return _recording(channels, _sample_rate(given, head, fs_file, t_s, where, None), qty, meta, where)
     where, raw = read_bytes(path, what="recording")
     if suffix == ".csv":
         channels, head, fs_file, qty, meta, first_line = _parse_csv(raw, where)

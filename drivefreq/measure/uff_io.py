@@ -8,7 +8,7 @@ Reading
     real, abscissa in s) are read as a :class:`Recording` by
     :func:`~drivefreq.measure.read_recording`. The quantities come from the
     records' data types, directions and entity names (``_uff_codes``);
-    ``input=``/``output=`` supply what a file leaves open.
+    ``input_quantity=``/``output_quantity=`` supply what a file leaves open.
 Writing
     :func:`write_uff_frf` and :func:`write_uff_recording` (or
     ``write_frf``/``write_recording`` with a ``.uff``/``.unv`` suffix) write
@@ -50,7 +50,6 @@ from ._uff_codes import (KEPT_METADATA, KEPT_RECORDING_METADATA, MARK, channel_q
 from ._uff_scan import (UFF_SUFFIXES, Record, check_abscissa, check_units, end_of, inventory, read_records,
                         uff_bytes, values)
 from .recording import Recording
-from .recording_io import _rate_from_times
 
 __all__ = ["read_uff_frf", "write_uff_frf", "write_uff_recording", "format_uff_frf", "format_uff_recording",
            "UFF_SUFFIXES", "KEPT_METADATA", "KEPT_RECORDING_METADATA"]
@@ -59,19 +58,19 @@ _AXES = {1: "X", 2: "Y", 3: "Z", 4: "RX", 5: "RY", 6: "RZ"}
 
 
 # ------------------------------------------------------------------ reading
-def read_uff_frf(path: str | Path, *, input: str | None = None, output: str | None = None,
+def read_uff_frf(path: str | Path, *, input_quantity: str | None = None, output_quantity: str | None = None,
                  record: int | None = None) -> FRF:
     """Read one FRF from a universal file (dataset 58/58b, function type 4).
 
     Parameters
     ----------
     path : str or Path
-        The file.
-    input, output : str, optional
-        The quantities where the file leaves them open (an entity name that
-        is no drivefreq location, data type 0); checked against what it does say.
+        A universal file, whatever its suffix.
+    input_quantity, output_quantity : str, optional
+        What the codes leave open (an entity name that is no drivefreq
+        location, data type 0), checked against what they do say.
     record : int, optional
-        Which record (counted from 1) when the file holds several FRFs.
+        The FRF's record (counted from 1) in a file of several FRFs.
 
     Raises
     ------
@@ -91,21 +90,22 @@ def read_uff_frf(path: str | Path, *, input: str | None = None, output: str | No
     if record is None:
         if len(frfs) > 1:
             listed = ", ".join(str(r.number) for r in frfs[:12]) + (", …" if len(frfs) > 12 else "")
-            raise DataError(f"{where}: {len(frfs)} FRFs (records {listed}); say which one to read (record=)")
+            raise DataError(f"{where}: {len(frfs)} FRFs (records {listed}); say which one to read (record=N)",
+                            parameter="record")
         rec = frfs[0]
     else:
         chosen = [r for r in frfs if r.number == record]
         if isinstance(record, bool) or not chosen:
             raise ParameterError(f"record={record!r}: {where} has no FRF there; its FRF records are "
-                                 f"{', '.join(str(r.number) for r in frfs[:12])}")
+                                 f"{', '.join(str(r.number) for r in frfs[:12])}", parameter="record")
         rec = chosen[0]
     at = rec.at(where)
     d = rec.fields
     f, h = values(rec, at, complex_data=True)
     check_abscissa(d, at, "frequency")
     rsp, ref = end_of(d, "rsp", "ordinate"), end_of(d, "ref", "orddenom")
-    out_q = response_quantity(rsp, output, at)
-    in_q = reference_quantity(ref, input, at)
+    out_q = response_quantity(rsp, output_quantity, at)
+    in_q = reference_quantity(ref, input_quantity, at)
     check_label(rsp, out_q, at, "response", ratio_of=quantities.frf_unit(out_q, in_q))
     check_label(ref, in_q, at, "reference")
     coherence = _companion(fns, rec, f, where, func_type=6, what="coherence", bounds=(0.0, 1.0))
@@ -161,11 +161,13 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
     return y
 
 
-def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float, dict[str, str],
-                                           dict[str, str]]:
+def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float | None, np.ndarray | None,
+                                           dict[str, str], dict[str, str]]:
     """The time records of a universal file, for :func:`~drivefreq.measure.read_recording`.
 
-    Returns ``(where, channels, how, fs_hz, quantities, metadata)``.
+    Returns ``(where, channels, how, fs_hz, t_s, quantities, metadata)``: the
+    sample rate of evenly spaced records (``1/increment``) or, for unevenly
+    spaced ones, their time stamps (the reader's rule decides their rate).
     """
     where, records = read_records(path)
     check_units(records, where)
@@ -175,20 +177,22 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
     channels: dict[str, np.ndarray] = {}
     qty: dict[str, str] = {}
     meta: dict[str, str] = {"uff.records": ",".join(str(r.number) for r in times)}
-    first: tuple[Record, int, float, float] | None = None
+    first: tuple[Record, np.ndarray, bool] | None = None
     for rec, name in zip(times, _channel_names(times, where)):
         at = rec.at(where)
         t, y = values(rec, at, complex_data=False)
         check_abscissa(rec.fields, at, "time")
-        fs, t0 = _sampling(rec, t, at)
+        even = rec.fields["abscissa_spacing"] == 1
+        if even and not (np.isfinite(rec.fields["abscissa_inc"]) and rec.fields["abscissa_inc"] > 0):
+            raise DataError(f"{at}: abscissa increment {float(rec.fields['abscissa_inc'])!r} s (record 7 field 5) "
+                            "must be > 0")
         if first is None:
-            first = (rec, t.size, fs, t0)
-        else:
-            r0, n0, fs0, t00 = first
-            if t.size != n0 or abs(fs - fs0) > 1e-9 * fs0 or abs(t0 - t00) > 0.01 / fs0:
-                raise DataError(f"{at}: {t.size} samples at {fs:.9g} Hz from t = {t0:g} s, record {r0.number} has "
-                                f"{n0} at {fs0:.9g} Hz from {t00:g} s; all time records of a recording must share "
-                                "their sampling")
+            first = (rec, t, even)
+        elif not _same_sampling(first, rec, t, even):
+            r0, t0, _ = first
+            raise DataError(f"{at}: {t.size} samples from t = {t[0]:g} s to {t[-1]:g} s, record {r0.number} has "
+                            f"{t0.size} from {t0[0]:g} s to {t0[-1]:g} s; all time records of a recording must share "
+                            "their sampling")
         end = end_of(rec.fields, "rsp", "ordinate")
         q = channel_quantity(end, at)
         if q is not None:
@@ -201,17 +205,23 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
                 raise DataError(f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
                                 "the records of one recording must agree")
         channels[name] = y
-    return where, channels, f"abscissa of record {first[0].number}", first[2], qty, meta
+    rec0, t0, even0 = first
+    if even0:
+        return where, channels, f"abscissa increment of record {rec0.number}", 1.0 / rec0.fields["abscissa_inc"], \
+            None, qty, meta
+    return where, channels, "", None, t0, qty, meta
 
 
-def _sampling(rec: Record, t: np.ndarray, at: str) -> tuple[float, float]:
-    d = rec.fields
-    if d["abscissa_spacing"] == 1:
-        inc = float(d["abscissa_inc"])
-        if not (np.isfinite(inc) and inc > 0):
-            raise DataError(f"{at}: abscissa increment {inc!r} s (record 7 field 5) must be > 0")
-        return 1.0 / inc, float(d["abscissa_min"])
-    return _rate_from_times(t, at, None), float(t[0])
+def _same_sampling(first: tuple[Record, np.ndarray, bool], rec: Record, t: np.ndarray, even: bool) -> bool:
+    """Records of one recording: the same count, times within 1 % of a period (increments within 1e-9)."""
+    rec0, t0, even0 = first
+    if t.size != t0.size:
+        return False
+    inc0 = rec0.fields["abscissa_inc"]
+    if even and even0 and abs(rec.fields["abscissa_inc"] - inc0) > 1e-9 * inc0:
+        return False
+    period = inc0 if even0 else (t0[-1] - t0[0]) / max(t0.size - 1, 1)
+    return bool(np.all(np.abs(t - t0) <= 0.01 * abs(period)))
 
 
 def _channel_names(times: list[Record], where: str) -> list[str]:

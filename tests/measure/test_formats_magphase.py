@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from drivefreq import FRF, DataError, DrivefreqError, ParameterError
 from drivefreq.measure import (format_magphase, frf_io, parse_magphase, read_frf, write_frf, write_magphase)
 
-Q = {"input": "current", "output": "motor-velocity"}
+Q = {"input_quantity": "current", "output_quantity": "motor-velocity"}
 # rows (f, 20 log10|h|, phase): 1 → 1; 10j; -0.5 (|h| = 1/2 is -6.020599913279624 dB)
 ROWS_DEG = [("1", "0", "0"), ("2", "20", "90"), ("3", "-6.020599913279624", "180")]
 EXPECTED_H = np.array([1.0, 10.0j, -0.5])
@@ -54,7 +54,7 @@ def test_columns_in_any_order_radians_linear_magnitude_and_coherence(tmp_path):
     # the linear unit is compared in the writer's spellings: (rad/s)/A, rad/s/A
     assert len(read_frf(_write(tmp_path, _csv("f_hz,mag [(rad/s)/A],phase_deg", [("1", "1", "0")])), **Q)) == 1
     wrist = read_frf(_write(tmp_path, _csv("f_hz,mag [m/s^2/N],phase_deg,coh", [("1", "3", "0", "0.9")])),
-                     input="wrist-force", output="wrist-acceleration")
+                     input_quantity="wrist-force", output_quantity="wrist-acceleration")
     assert wrist.unit == "m/s²/N" and wrist.h[0] == 3.0
 
 
@@ -63,7 +63,7 @@ def test_write_then_read_round_trip(tmp_path):
     f = np.sort(rng.uniform(0, 500, 40))
     h = rng.normal(size=40) * np.exp(rng.uniform(-5, 5, 40)) + 1j * rng.normal(size=40)
     frf = FRF(f_hz=f, h=h, coherence=rng.uniform(0, 1, 40), input="torque", output="load-angle")
-    back = read_frf(write_magphase(frf, tmp_path / "x.csv"), input="torque", output="load-angle")
+    back = read_frf(write_magphase(frf, tmp_path / "x.csv"), input_quantity="torque", output_quantity="load-angle")
     np.testing.assert_array_equal(back.f_hz, frf.f_hz)           # repr: exact
     np.testing.assert_array_equal(back.coherence, frf.coherence)
     np.testing.assert_allclose(back.h, frf.h, rtol=RTOL)
@@ -103,16 +103,18 @@ V1 = "# format: drivefreq-frf 1\n# input: current\n# output: motor-velocity\nf_h
 def test_the_two_csv_layouts_are_told_apart_by_the_first_line(tmp_path):
     v1 = _write(tmp_path, V1, "v1.csv")
     assert read_frf(v1).h[0] == 2 + 3j
-    assert read_frf(v1, input="current", output="motor-velocity").h[0] == 2 + 3j
-    with pytest.raises(ParameterError, match=r"input='torque' disagrees with .*v1\.csv, whose header states input "
-                                             r"current"):
-        read_frf(v1, input="torque")
+    assert read_frf(v1, **Q).h[0] == 2 + 3j
+    with pytest.raises(ParameterError, match=r"input_quantity='torque' disagrees with .*v1\.csv, whose header states "
+                                             r"input current") as info:
+        read_frf(v1, input_quantity="torque")
+    assert info.value.parameter == "input_quantity"
     mp = _write(tmp_path, _csv("f_hz,mag_db,phase_deg"), "mp.csv")
     with pytest.raises(ParameterError, match=r"mp\.csv: a magnitude/phase CSV does not say what was measured; give "
-                                             r"the input and output quantities \(input=, output=\)"):
+                                             r"input_quantity and output_quantity") as info:
         read_frf(mp)
-    with pytest.raises(ParameterError, match=r"output='speed' is not a known output quantity"):
-        read_frf(mp, input="current", output="speed")
+    assert info.value.parameter == "input_quantity"
+    with pytest.raises(ParameterError, match=r"output_quantity='speed' is not a known output quantity"):
+        read_frf(mp, input_quantity="current", output_quantity="speed")
     with pytest.raises(ParameterError, match=r"record=1 selects a record of a universal file \(\.uff, \.unv\)"):
         read_frf(mp, record=1, **Q)
     # write_frf by suffix: .csv is version 1, which keeps everything

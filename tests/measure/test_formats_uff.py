@@ -264,13 +264,13 @@ def test_pyuffs_own_test_file_reads(tmp_path):
     sets = _pyuff_test_58_datasets()
     expected = [s["data"].copy() for s in sets]
     path = _pyuff_write(tmp_path / "measurement.uff", sets)
-    with pytest.raises(DataError, match=r"3 FRFs \(records 1, 2, 3\); say which one to read \(record=\)"):
+    with pytest.raises(DataError, match=r"3 FRFs \(records 1, 2, 3\); say which one to read \(record=N\)"):
         read_frf(path)
     with pytest.raises(DataError, match=r"record 2 \(line 20\): the response \(data type 12 \(acceleration\), "
-                                        r"direction \+1, entity 'TestCase'\) does not say .* give output="):
+                                        r"direction \+1, entity 'TestCase'\) does not say .* give output_quantity"):
         read_frf(path, record=2)
     for record in (1, 2, 3):
-        frf = read_frf(path, record=record, output="wrist-acceleration")
+        frf = read_frf(path, record=record, output_quantity="wrist-acceleration")
         assert (frf.input, frf.output) == ("wrist-force", "wrist-acceleration")   # 13, translational
         np.testing.assert_array_equal(frf.f_hz, np.arange(10.0))                # even spacing 0, 1: exact
         if record == 2:    # binary
@@ -344,22 +344,22 @@ def test_reference_codes_map_to_inputs(end, given, expected):
     ("response", E(data_type=13, direction=1, entity="x", label=""), None,
      r"f: the response has data type 13 \(excitation force\).*drivefreq outputs are displacement \(8\)"),
     ("response", E(data_type=11, direction=1, entity="motor", label=""), None,
-     r"does not say which drivefreq quantity it is; give output= \(e\.g\. wrist-velocity\)"),
+     r"does not say which drivefreq quantity it is; give output_quantity \(e\.g\. wrist-velocity\)"),
     ("response", E(data_type=11, direction=4, entity="motor", label=""), "load-velocity",
-     r"output='load-velocity' disagrees with the file, whose response is motor-velocity"),
+     r"output_quantity='load-velocity' disagrees with the file, whose response is motor-velocity"),
     ("response", E(data_type=12, direction=1, entity="beam", label=""), "wrist-velocity",
-     r"output='wrist-velocity' does not fit the file's response"),
+     r"output_quantity='wrist-velocity' does not fit the file's response"),
     ("response", E(data_type=11, direction=9, entity="motor", label=""), None,
      r"direction 9 is not a UFF direction \(rule: -6 … 6\)"),
     ("reference", E(data_type=12, direction=1, entity="x", label=""), None,
      r"the reference has data type 12 \(acceleration\).*drivefreq inputs are excitation force"),
     ("reference", E(data_type=8, direction=1, entity="base", label=""), None, r"the reference has data type 8"),
     ("reference", E(data_type=13, direction=4, entity="beam", label=""), None,
-     r"give input= \(e\.g\. torque or load-torque\)"),
+     r"give input_quantity \(e\.g\. torque or load-torque\)"),
     ("reference", E(data_type=13, direction=4, entity="beam", label=""), "wrist-force",
-     r"input='wrist-force' does not fit the file's reference"),
+     r"input_quantity='wrist-force' does not fit the file's reference"),
     ("reference", E(data_type=1, direction=0, entity="motor", label="A"), "torque",
-     r"input='torque' disagrees with the file, whose reference is current"),
+     r"input_quantity='torque' disagrees with the file, whose reference is current"),
 ])
 def test_codes_that_are_no_drivefreq_quantity_are_refused(role, end, given, rule):
     fn = codes.response_quantity if role == "response" else codes.reference_quantity
@@ -457,9 +457,10 @@ MALFORMED = [
                                   r"the SI unit"),
     (_line(12, "         1", "         0").replace(" A                   ", " NONE                ", 1),
      r" record 1 \(line 1\): the reference \(data type 0 \(unknown\), direction \+0, entity 'motor'\) "
-     r"does not say .* give input="),
+     r"does not say .* give input_quantity"),
     (_line(8, "     motor         1   4", "      beam         1   4"),
-     r" record 1 \(line 1\): the response .*entity 'beam'\) does not say .* give output= \(e\.g\. motor-velocity\)"),
+     r" record 1 \(line 1\): the response .*entity 'beam'\) does not say .* give output_quantity \(e\.g\. "
+     r"motor-velocity\)"),
     (_line(8, "   1   4", "   1   9"), r" record 1 \(line 1\): direction 9 is not a UFF direction"),
     (_line(COH + 11, "9.", "1.", _line(COH + 11, "e-01", "e+01")), r" record 2 \(line 20\): coherence value 1 = .* "
                                                                    r"must lie in \[0, 1\]"),
@@ -543,18 +544,20 @@ def test_an_unknown_ordinate_data_type_is_refused(tmp_path):
 
 def test_record_selection_and_option_errors(tmp_path):
     path = write_frf(_frf(), tmp_path / "f.uff")
-    with pytest.raises(ParameterError, match=r"record=3: .*f\.uff has no FRF there; its FRF records are 1"):
+    with pytest.raises(ParameterError, match=r"record=3: .*f\.uff has no FRF there; its FRF records are 1") as info:
         read_frf(path, record=3)
+    assert info.value.parameter == "record"
     with pytest.raises(ParameterError, match=r"record=True"):
         read_frf(path, record=True)
-    with pytest.raises(DataError, match=r"output='load-velocity' disagrees with the file, whose response is "
-                                        r"motor-velocity"):
-        read_frf(path, output="load-velocity")
-    with pytest.raises(ParameterError, match=r"output='speed' is not a known output quantity"):
-        read_frf(path, output="speed")
-    with pytest.raises(ParameterError, match=r"input='volts' is not a known input quantity"):
-        read_frf(path, input="volts")
-    assert read_frf(path, input="current", output="motor-velocity").output == "motor-velocity"
+    with pytest.raises(DataError, match=r"output_quantity='load-velocity' disagrees with the file, whose response is "
+                                        r"motor-velocity") as info:
+        read_frf(path, output_quantity="load-velocity")
+    assert info.value.parameter == "output_quantity"   # the CLI names its option
+    with pytest.raises(ParameterError, match=r"output_quantity='speed' is not a known output quantity"):
+        read_frf(path, output_quantity="speed")
+    with pytest.raises(ParameterError, match=r"input_quantity='volts' is not a known input quantity"):
+        read_frf(path, input_quantity="volts")
+    assert read_frf(path, input_quantity="current", output_quantity="motor-velocity").output == "motor-velocity"
 
 
 def test_size_cap_applies_to_files_and_endless_streams(tmp_path, monkeypatch):
@@ -617,8 +620,10 @@ REC = _rec_text()
     (BASE, r": no time record \(dataset 58 with function type 1\); the file has 1 × function type 4 \(FRF\), "
            r"1 × function type 6 \(coherence\); FRFs are read with read_frf"),
     (_line(25, "         6", "         5", _line(31, "e+00   1.00000000000e+00", "e+00", REC)),
-     r" record 2 \(line 17\): 5 samples at 10 Hz from t = 0 s, record 1 has 6 .*must share their sampling"),
-    (_line(25, "1.00000e-01", "2.00000e-01", REC), r" record 2 \(line 17\): 6 samples at 5 Hz"),
+     r" record 2 \(line 17\): 5 samples from t = 0 s to 0\.4 s, record 1 has 6 from 0 s to 0\.5 s; all time records "
+     r"of a recording must share their sampling"),
+    (_line(25, "1.00000e-01", "2.00000e-01", REC), r" record 2 \(line 17\): 6 samples from t = 0 s to 1 s, record 1 "
+                                                   r"has 6 from 0 s to 0\.5 s"),
     (_line(9, "1.00000e-01", "0.00000e+00", REC), r" record 1 \(line 1\): abscissa increment 0\.0 s \(record 7 "
                                                    r"field 5\) must be > 0"),
     (_line(10, "        17", "        18", REC), r" record 1 \(line 1\): the abscissa has data type 18; time "
@@ -638,7 +643,7 @@ def test_time_record_rules(tmp_path):
                 ordinate_spec_data_type=0, orddenom_spec_data_type=0, binary=0)
     uneven = _pyuff_write(tmp_path / "u.uff", [pyuff.prepare_58(**base, data=np.ones(5), x=t, id1="a",
                                                                abscissa_spacing=0)])
-    with pytest.raises(DataError, match=r"u\.uff record 1 \(line 1\): sample 3: t_s=0\.35 is 0\.5 sample periods off "
+    with pytest.raises(DataError, match=r"u\.uff: sample 3: t_s=0\.35 is 0\.5 sample periods off "
                                         r"the uniform grid"):
         read_recording(uneven)
     cplx = _pyuff_write(tmp_path / "c.uff", [pyuff.prepare_58(**base, data=np.ones(5) + 1j, x=t, id1="a",
@@ -665,6 +670,16 @@ def test_time_record_rules(tmp_path):
     with pytest.raises(DataError, match=r"w\.uff record 1 \(line 1\): the channel's units label 'rpm' is not "
                                         r"rad/s, the SI unit of motor-velocity"):
         read_recording(wrong)
+    mixed = _pyuff_write(tmp_path / "x.uff", [pyuff.prepare_58(**{**base, "rsp_node": k}, data=np.ones(5),
+                                                              x=np.arange(5.0) / 10, id1=f"c{k}", abscissa_spacing=k)
+                                             for k in (0, 1)])
+    assert read_recording(mixed).fs_hz == pytest.approx(10.0, rel=ABSCISSA_RTOL)   # the same times, two spellings
+    late = _pyuff_write(tmp_path / "y.uff", [pyuff.prepare_58(**{**base, "rsp_node": k}, data=np.ones(5),
+                                                             x=np.arange(5.0) / 10 + 0.05 * k, id1=f"c{k}",
+                                                             abscissa_spacing=0) for k in (0, 1)])
+    with pytest.raises(DataError, match=r"y\.uff record 2 \(line 18\): 5 samples from t = 0\.05 s to 0\.45 s, record 1 "
+                                        r"has 5 from 0 s to 0\.4 s"):
+        read_recording(late)
     one = _pyuff_write(tmp_path / "o.uff", [pyuff.prepare_58(**base, data=np.ones(2), x=np.array([0.0, 1.0]),
                                                             id1="a", abscissa_spacing=0)])
     assert read_recording(one).fs_hz == 1.0
