@@ -49,7 +49,7 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
     if idx:
         if getattr(base, "structure", "") != "two-inertia":
             raise ParameterError(f"nonlinear effects need the two-inertia model, not {base.structure!r}")
-        models, _ = equivalent_models(base, nonlinear, [excitation_level(frfs[i]) for i in idx])
+        models = equivalent_models(base, nonlinear, [excitation_level(frfs[i]) for i in idx])
         for i, m in zip(idx, models):
             out[i] = m
     return out

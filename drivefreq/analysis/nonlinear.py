@@ -21,13 +21,14 @@ The level of an FRF comes from its metadata (:func:`excitation_level`): the
 RMS current of the random excitation ``amplitude_pct/100 · current_limit_a``
 and its band (``excitation_f_lo_hz``, ``excitation_f_hi_hz``; default 0 Hz to
 the FRF's highest line, a flat spectrum assumed). ``drivefreq measure``
-writes all of them. :func:`equivalent_model` solves the
-self-consistency (σ from the equivalent drive's response, the drive from the
-RIDFs at σ) by Newton's method on ``log σ``, on ``n_points`` lines of the
-band, with the closed-form two-inertia responses; it agrees with
-:func:`drivefreq.nonlinear.equivalent.equivalent_linear` (tested) and is
-fast enough for the inner loop of a fit. Linear effects in series are left
-out of the RMS integrals (they change the RMS values little).
+writes all of them. The equivalent drive at each level is the nonlinear
+package's random-input equivalent (:func:`drivefreq.nonlinear.equivalent_gains`,
+the one solver, which also serves :func:`drivefreq.nonlinear.equivalent_linear`)
+of the base drive with the effects as its elements: this module only maps
+the effects to elements (:func:`equivalent_models`) and the FRFs' metadata to
+the excitation (:func:`level_excitation`, ``n_points`` midpoint lines of each
+band, built once per fit). Linear effects in series are left out of the RMS
+integrals (they change the RMS values little).
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ from ..frf import FRF, metadata_number
 from ..models.effects import EffectInterface
 
 __all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
-           "NONLINEAR_EFFECTS", "ExcitationLevel", "excitation_level", "equivalent_model"]
+           "NONLINEAR_EFFECTS", "ExcitationLevel", "excitation_level", "level_excitation", "equivalent_models",
+           "equivalent_model"]
 
 
 class NonlinearEffect(EffectInterface):
@@ -269,16 +271,15 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
 
 
 # -------------------------------------------------------- the equivalent drive
-def _elements(base: Any, effects: Sequence[NonlinearEffect]) -> tuple[Any, Any, Any]:
-    """(motor friction, spring, limiter or None) elements of drivefreq.nonlinear."""
-    from ..nonlinear import CubicSpring, Friction, PiecewiseLinearSpring, Saturation
+def _drive(base: Any, effects: Sequence[NonlinearEffect]) -> Any:
+    """The nonlinear drive (:class:`drivefreq.nonlinear.NonlinearDrive`) of a two-inertia model with the effects."""
+    from ..nonlinear import CubicSpring, Friction, NonlinearDrive, PiecewiseLinearSpring, Saturation
 
     kinds = {type(e) for e in effects}
     if StiffeningSpring in kinds and Backlash in kinds:
         raise ParameterError("backlash and stiffening-spring both replace the harmonic drive's spring; "
                              "add one of them")
     fc = sum(e.torque_nm for e in effects if isinstance(e, CoulombFriction))
-    friction = Friction(viscous_damping=base.damping_motor, coulomb_torque=fc)
     k3 = sum(e.cubic_stiffness for e in effects if isinstance(e, StiffeningSpring))
     gaps = [e.half_width_rad for e in effects if isinstance(e, Backlash)]
     if gaps:
@@ -287,73 +288,66 @@ def _elements(base: Any, effects: Sequence[NonlinearEffect]) -> tuple[Any, Any, 
     else:
         spring = CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=k3)
     limits = [e.limit_a for e in effects if isinstance(e, CurrentLimit)]
-    limiter = Saturation(limit=min(limits)) if limits else None
-    return friction, spring, limiter
+    return NonlinearDrive(inertia_motor=base.inertia_motor, inertia_load=base.inertia_load,
+                          torque_constant=base.torque_constant, spring=spring, shaft_damping=base.shaft_damping,
+                          friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=fc),
+                          friction_load=Friction(viscous_damping=base.damping_load),
+                          limiter=Saturation(limit=min(limits)) if limits else None, gear_ratio=base.gear_ratio)
 
 
-def _rms(base: Any, bm: np.ndarray, k: np.ndarray, kt: np.ndarray, s: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """RMS of motor velocity and twist, shape (levels, 2), for per-level Bm, k, Kt (closed form of eq. 2)."""
-    jm, jl, bl, c = base.inertia_motor, base.inertia_load, base.damping_load, base.shaft_damping
-    bm, k, kt = bm[:, None], k[:, None], kt[:, None]
-    d = jm * jl * s**3 + (jm * (bl + c) + jl * (bm + c)) * s**2 + (k * (jm + jl) + bm * bl + c * (bm + bl)) * s \
-        + k * (bm + bl)
-    wm = kt * (jl * s**2 + (bl + c) * s + k) / d
-    tw = kt * (jl * s + bl) / d
-    return np.stack([np.sqrt(np.sum(np.abs(wm) ** 2, axis=1)), np.sqrt(np.sum(np.abs(tw) ** 2, axis=1))],
-                    axis=1) * scale[:, None]
+def level_excitation(levels: Sequence[ExcitationLevel], *, n_points: int = 64) -> Any:
+    """The random current excitations of *levels*, prepared once per fit for :func:`equivalent_models`.
+
+    A :class:`drivefreq.nonlinear.RandomExcitation`: the levels' RMS
+    currents, their bands and ``n_points`` midpoint lines in each band.
+    """
+    from ..nonlinear import RandomExcitation
+
+    return RandomExcitation(excitation_rms=[lv.rms_a for lv in levels], band_hz=[lv.band_hz for lv in levels],
+                            input="current", n_points=n_points)
 
 
-def equivalent_models(base: Any, effects: Sequence[NonlinearEffect], levels: Sequence[ExcitationLevel], *,
-                      n_points: int = 64, tol: float = 1e-9, max_iter: int = 50) -> tuple[list[Any], np.ndarray]:
-    """RIDF-equivalent two-inertia drives at several levels, and the RMS values (motor velocity, twist).
+def equivalent_models(base: Any, effects: Sequence[NonlinearEffect], levels: Sequence[ExcitationLevel] | Any, *,
+                      n_points: int = 64, tol: float = 1e-9, max_iter: int = 50) -> list[Any]:
+    """RIDF-equivalent two-inertia drives, one per excitation level.
+
+    The base drive with the effects as its elements, linearized at every
+    level at once by :func:`drivefreq.nonlinear.equivalent_gains`: ``Bm``
+    becomes the motor friction's RIDF, ``k`` the spring's and ``Kt`` carries
+    the limiter's. The load side stays linear (``Bl``): the effects have none
+    there.
+
+    Parameters
+    ----------
+    base : TwoInertiaDrive
+    effects : sequence of NonlinearEffect
+    levels : sequence of ExcitationLevel, or RandomExcitation
+        The levels; a fit passes them prepared once (:func:`level_excitation`,
+        which is what a sequence is turned into, with ``n_points``).
+    n_points : int
+        Midpoint lines per band when *levels* is a sequence.
+    tol, max_iter
+        Convergence on the log-RMS values and the Newton iterations.
 
     Raises
     ------
     FitError
-        If the self-consistency does not converge.
+        If the self-consistency does not converge, or the friction holds the
+        drive at rest at some level.
     """
-    friction, spring, limiter = _elements(base, effects)
-    n_lv = len(levels)
-    rms_i = np.array([lv.rms_a for lv in levels])
-    gain = np.ones(n_lv) if limiter is None else np.asarray(limiter.ridf(rms_i), float)
-    kt = base.torque_constant * gain
-    mids = np.array([lv.band_hz[0] + (np.arange(n_points) + 0.5) * (lv.band_hz[1] - lv.band_hz[0]) / n_points
-                     for lv in levels])
-    s = 2j * np.pi * mids
-    # ∫|H|² S df with S = rms²/(hi - lo) flat: the midpoint sum times rms²/n_points
-    scale = rms_i / math.sqrt(n_points)
+    from ..nonlinear import RandomExcitation, equivalent_gains
 
-    def gains(sig: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        with np.errstate(divide="ignore", over="ignore"):
-            return (np.minimum(np.asarray(friction.ridf(sig[:, 0]), float), 1e300),
-                    np.asarray(spring.ridf(sig[:, 1]), float))
-
-    def g(y: np.ndarray) -> np.ndarray:
-        bm, k = gains(np.exp(y))
-        return np.log(_rms(base, bm, np.maximum(k, 1e-300), kt, s, scale)) - y
-
-    y = np.log(_rms(base, np.full(n_lv, max(base.damping_motor, 1e-300)), np.full(n_lv, base.stiffness), kt, s,
-                    scale))
-    for _ in range(max_iter):
-        r = g(y)
-        if np.max(np.abs(r)) < tol:
-            break
-        h = 1e-6
-        jac = np.empty((n_lv, 2, 2))
-        for j in range(2):
-            yp = y.copy()
-            yp[:, j] += h
-            jac[:, :, j] = (g(yp) - r) / h
-        step = np.linalg.solve(jac, -r[:, :, None])[:, :, 0]
-        y = y + np.clip(step, -2.0, 2.0)
-    else:
+    excitation = levels if isinstance(levels, RandomExcitation) else level_excitation(levels, n_points=n_points)
+    sol = equivalent_gains(_drive(base, effects), excitation, tol=tol, max_iter=max_iter)
+    if not sol.converged.all():
         raise FitError(f"the random-input describing-function equivalent did not converge in {max_iter} "
                        "iterations")
-    sig = np.exp(y)
-    bm, k = gains(sig)
-    models = [replace(base, damping_motor=float(bm[i]), stiffness=float(k[i]), torque_constant=float(kt[i]))
-              for i in range(n_lv)]
-    return models, sig
+    if sol.stuck.any():
+        raise FitError("at an excitation level of the fit the Coulomb friction holds the drive at rest "
+                       "(no moving random-input equivalent)")
+    g = sol.gains
+    return [replace(base, damping_motor=float(bm), stiffness=float(k), torque_constant=float(base.torque_constant * n))
+            for n, bm, k in zip(g["limiter"], g["friction-motor"], g["spring"])]
 
 
 def equivalent_model(base: Any, effects: Sequence[NonlinearEffect], level: ExcitationLevel, *,
@@ -361,12 +355,13 @@ def equivalent_model(base: Any, effects: Sequence[NonlinearEffect], level: Excit
     """The RIDF-equivalent two-inertia drive at one excitation level (see :func:`equivalent_models`)."""
     if getattr(base, "structure", "") != "two-inertia":
         raise ParameterError(f"nonlinear effects need the two-inertia model, not {getattr(base, 'structure', base)!r}")
-    return equivalent_models(base, effects, [level], n_points=n_points)[0][0]
+    return equivalent_models(base, effects, [level], n_points=n_points)[0]
 
 
 def _linear_rms(base: dict[str, float], frfs: Sequence[FRF]) -> np.ndarray | None:
-    """RMS (motor velocity, twist) of the linear base drive at the levels of the FRFs, or None."""
+    """RMS (motor velocity, twist) of the linear base drive at the levels of the FRFs, shape (levels, 2), or None."""
     from ..models.two_inertia import TwoInertiaDrive
+    from ..nonlinear import equivalent_gains
 
     levels = [excitation_level(f) for f in frfs if f.input == "current" and _has_level(f)]
     if not levels or "stiffness" not in base:
@@ -374,4 +369,5 @@ def _linear_rms(base: dict[str, float], frfs: Sequence[FRF]) -> np.ndarray | Non
     drive = TwoInertiaDrive(**{k: base[k] for k in ("inertia_motor", "inertia_load", "damping_motor",
                                                     "damping_load", "stiffness", "shaft_damping",
                                                     "torque_constant", "gear_ratio")})
-    return equivalent_models(drive, (), levels)[1]
+    rms = equivalent_gains(_drive(drive, ()), level_excitation(levels)).rms
+    return np.stack([rms["motor-velocity"], rms["shaft-twist"]], axis=1)

@@ -13,7 +13,9 @@
 - ``G(jω; a)`` maps by harmonic balance or sine-dwell simulation:
   :func:`describing_function_map` → :class:`DescribingFunctionMap`.
 - Random-excitation equivalent linear drives: :func:`equivalent_linear` →
-  :class:`EquivalentLinear`.
+  :class:`EquivalentLinear` at one level; :func:`equivalent_gains` →
+  :class:`EquivalentGains` at all levels of a :class:`RandomExcitation` at
+  once (the fit's inner loop).
 """
 
 from .balance import BalanceSolution, solve_balance
@@ -21,7 +23,7 @@ from .describing import DescribingFunctionMap, describing_function_map, input_am
 from .drive import PLANT_OUTPUTS, NonlinearDrive, VelocityServo
 from .compliance import Backlash, CubicSpring, PiecewiseLinearSpring
 from .elements import Friction, Saturation
-from .equivalent import EquivalentLinear, equivalent_linear
+from .equivalent import EquivalentGains, EquivalentLinear, RandomExcitation, equivalent_gains, equivalent_linear
 from .numerical import first_harmonic_gain, gaussian_gain
 from .presets import NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, NONLINEAR_AXIS_NAMES, NonlinearAxis, get_nonlinear_axis
 from .simulate import DwellSettings
@@ -50,4 +52,7 @@ __all__ = [
     "solve_balance",
     "EquivalentLinear",
     "equivalent_linear",
+    "RandomExcitation",
+    "EquivalentGains",
+    "equivalent_gains",
 ]

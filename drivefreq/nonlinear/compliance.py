@@ -49,6 +49,11 @@ class CubicSpring:
         object.__setattr__(self, "cubic_stiffness", v.nonnegative("cubic_stiffness", self.cubic_stiffness,
                                                                   unit="N·m/rad³"))
 
+    @property
+    def is_linear(self) -> bool:
+        """True without the cubic term (describing functions ``k1`` at any amplitude)."""
+        return self.cubic_stiffness == 0
+
     def evaluate(self, x: Any) -> np.ndarray:
         """Spring torque ``k1 x + k3 x³``."""
         x = np.asarray(x, dtype=float)
@@ -115,6 +120,11 @@ class PiecewiseLinearSpring:
     def linear_stiffness(self) -> float:
         """Small-twist stiffness ``k1`` (N·m/rad)."""
         return self.inner_stiffness
+
+    @property
+    def is_linear(self) -> bool:
+        """True when both slopes are equal (describing functions ``k1`` at any amplitude)."""
+        return self.inner_stiffness == self.outer_stiffness
 
     def evaluate(self, x: Any) -> np.ndarray:
         """Spring torque."""

@@ -192,6 +192,11 @@ class Friction:
         """True when the static friction exceeds the Coulomb friction."""
         return self.breakaway_torque > self.coulomb_torque  # type: ignore[operator]
 
+    @property
+    def is_linear(self) -> bool:
+        """True for purely viscous friction (its describing functions are ``B`` at any amplitude)."""
+        return self.coulomb_torque == 0 and not self.has_stribeck
+
     def kinetic_torque(self, speed: Any) -> np.ndarray:
         """Magnitude of the dry (non-viscous) friction at speed ``|v|`` > 0, N·m."""
         s = np.abs(np.asarray(speed, dtype=float))

@@ -41,17 +41,34 @@ convention: the command is the first-order hold of its samples, ramping from
 the internal step is ``1/(fs·m)`` with the smallest ``m`` keeping it at or
 below the drive's ``max_step_s``.
 
-Batching
---------
-Every operation is elementwise across cases, so many cases advance together
-as numpy arrays and a case gives the same numbers alone as inside any batch.
-A single record runs the *same* step function on Python floats (faster than
-numpy for one case); the tests check both paths agree to 1e-12.
+Batching and the loop
+---------------------
+The scheme is written once (:func:`_advance`), as a Python loop over steps
+whose body is plain arithmetic on the state, so the same code runs on
+Python floats (one record: a CPython float operation costs about a tenth of
+a numpy call on a small array) and on numpy arrays, one element per case (a
+batch: a 2-D command, or the cases of a sine-dwell map). The only functions
+it calls (``copysign``, ``exp``, ``clip``) come from :data:`_FLOATS` or
+:data:`_ARRAYS`, and the friction kick is arithmetic, ``(|p| > thr) ·
+copysign(|p| − kin, p)/(J + h(B + c))``, so every operation is elementwise
+across cases: a case gives the same numbers alone as inside any batch (the
+tests check both paths agree to 1e-12). What does not depend on the state
+is computed for the whole record before the loop with numpy: the command at
+every step's midpoint (the first-order hold), and for the open-loop drive
+the current after the limiter; the current output is computed after it from
+the recorded states. A body at rest may come out as ``-0.0``: exactly zero.
+
+The loop stays in Python because each step depends on the previous one
+through the nonsmooth friction law; scipy's compiled integrators
+(``solve_ivp``, ``odeint``) call a Python right-hand side per evaluation and
+need the friction smoothed (see ``tests/bench/bench_sidf.py`` for that
+baseline).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -63,30 +80,30 @@ from ..errors import ParameterError
 __all__ = ["simulate_records", "DwellSettings", "sine_dwell_batch"]
 
 
-class _NumpyOps:
-    exp = staticmethod(np.exp)
-    abs = staticmethod(np.abs)
-
-    @staticmethod
-    def clip(x: Any, bound: Any) -> Any:
-        return np.minimum(np.maximum(x, -bound), bound)
-
-    @staticmethod
-    def kick(p: Any, threshold: Any, kinetic: Any, inv_mass: Any) -> Any:
-        return np.where(np.abs(p) > threshold, (p - np.copysign(kinetic, p)) * inv_mass, 0.0)
+def _clip_float(x: float, bound: float) -> float:
+    return bound if x > bound else (-bound if x < -bound else x)
 
 
-class _ScalarOps:
-    exp = staticmethod(math.exp)
-    abs = staticmethod(abs)
+def _clip_array(x: Any, bound: Any) -> Any:
+    return np.minimum(np.maximum(x, -bound), bound)
 
-    @staticmethod
-    def clip(x: float, bound: float) -> float:
-        return min(max(x, -bound), bound)
 
-    @staticmethod
-    def kick(p: float, threshold: float, kinetic: float, inv_mass: float) -> float:
-        return (p - math.copysign(kinetic, p)) * inv_mass if abs(p) > threshold else 0.0
+@dataclass(frozen=True)
+class _Ops:
+    """The elementwise functions of the scheme, for Python floats or for numpy arrays."""
+
+    copysign: Callable[[Any, Any], Any]
+    exp: Callable[[Any], Any]
+    clip: Callable[[Any, Any], Any]
+
+
+_FLOATS = _Ops(copysign=math.copysign, exp=math.exp, clip=_clip_float)
+_ARRAYS = _Ops(copysign=np.copysign, exp=np.exp, clip=_clip_array)
+
+#: Records from which a 2-D command runs as one numpy batch; fewer run one by one on floats, which is
+#: faster (one step: about 0.6 µs per record on floats, about 16 µs for a numpy batch of a few; the
+#: crossover measured at 25–35 records for the base axis's drive and servo)
+_MIN_BATCH = 32
 
 
 class _Consts:
@@ -106,58 +123,87 @@ class _Consts:
             setattr(self, f"inv{side}", 1.0 / (inertia + a))
             setattr(self, f"thr{side}", dt * fr.breakaway_torque)
             setattr(self, f"kin{side}", dt * fr.coulomb_torque)
+            setattr(self, f"dry{side}", fr.breakaway_torque > 0)
             if fr.has_stribeck:
                 setattr(self, f"sd{side}", dt * (fr.breakaway_torque - fr.coulomb_torque))
                 setattr(self, f"iv{side}", 1.0 / fr.stribeck_velocity)
             else:
                 setattr(self, f"sd{side}", None)
+                setattr(self, f"iv{side}", None)
         kind, p1, p2, p3 = d.spring._spec()
         self.cubic = kind == "cubic"
-        if self.cubic:
-            self.k1, self.k3 = p1, p2
-        else:
-            self.k2, self.dk, self.xb = p2, p1 - p2, p3
+        self.k1, self.k3 = (p1, p2) if self.cubic else (0.0, 0.0)
+        self.k2, self.dk, self.xb = (0.0, 0.0, 0.0) if self.cubic else (p2, p1 - p2, p3)
         self.limit = None if d.limiter is None else d.limiter.limit
         self.slope = 1.0 if d.limiter is None else d.limiter.slope
-        if self.closed:
-            self.kp, self.ki = model.proportional_gain, model.integral_gain
+        self.kp, self.ki = (model.proportional_gain, model.integral_gain) if self.closed else (0.0, 0.0)
 
-    def current(self, o: Any, u: Any, r: Any, wm: Any, z: Any) -> Any:
-        """Current after the limiter at a sample instant."""
-        i = u + self.kp * (r - wm) + self.ki * z if self.closed else u
-        return i if self.limit is None else self.slope * o.clip(i, self.limit)
+    def limited(self, i: np.ndarray) -> np.ndarray:
+        """The current after the limiter for a demand ``i`` (whole arrays, numpy)."""
+        return i if self.limit is None else self.slope * _clip_array(i, self.limit)
 
 
-def _step(k: _Consts, o: Any, x: Any, wm: Any, wl: Any, z: Any, wmp: Any, wlp: Any, u: Any, r0: Any, rm: Any,
-          r1: Any) -> tuple[Any, Any, Any, Any, Any]:
-    """One drift–kick–drift step; returns ``(Δθ, ωm, ωl, z, i_mid)`` at the end of the step.
+def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Sequence[Any], ...], m: int,
+             out: tuple[Any, ...]) -> tuple[Any, ...]:
+    """Run the drift–kick–drift steps (module notes), recording the state every ``m`` steps.
 
-    ``wmp``, ``wlp`` are the velocities one step earlier (for the midpoint extrapolation).
+    ``state`` is ``(Δθ, ωm, ωl, z, ωm_prev, ωl_prev)`` (floats, or arrays
+    with one element per case). ``cmd`` is ``(u, r0, rm, r1)``, one entry
+    per step: ``u`` the current at the step's midpoint — for the open-loop
+    drive already through the limiter, for the servo the injected current —
+    and, for the servo, the velocity reference at the step's start, midpoint
+    and end. ``out`` is ``(Δθ, ωm, ωl, z)``, each with ``n`` rows (list
+    items or array rows): row ``s`` gets the state before step ``s·m``, the
+    last one after the last step, so ``(n − 1)·m`` steps are run; ``Δθ``, and
+    ``ωl`` with ``z``, may be None (not recorded). Returns the final state.
     """
-    h = k.h
-    wme = 1.5 * wm - 0.5 * wmp
-    wle = 1.5 * wl - 0.5 * wlp
-    xh = x + h * (wm - wl)
-    if k.cubic:
-        tau = xh * (k.k1 + k.k3 * (xh * xh))
-    else:
-        tau = k.k2 * xh + k.dk * o.clip(xh, k.xb)
-    if k.closed:
-        zh = z + h * (r0 - wm)
-        i = u + k.kp * (rm - wme) + k.ki * zh
-    else:
-        zh = z
-        i = u
-    if k.limit is not None:
-        i = k.slope * o.clip(i, k.limit)
-    dtau = k.dt * tau
-    kin = k.kinm if k.sdm is None else k.kinm + k.sdm * o.exp(-o.abs(wm) * k.ivm)
-    wm1 = o.kick(k.jm * wm + k.ktdt * i + (k.cdt * wle - dtau), k.thrm, kin, k.invm)
-    kin = k.kinl if k.sdl is None else k.kinl + k.sdl * o.exp(-o.abs(wl) * k.ivl)
-    wl1 = o.kick(k.jl * wl + (dtau + k.cdt * wme), k.thrl, kin, k.invl)
-    x1 = xh + h * (wm1 - wl1)
-    z1 = zh + h * (r1 - wm1) if k.closed else z
-    return x1, wm1, wl1, z1, i
+    copysign, exp, clip = o.copysign, o.exp, o.clip
+    h, dt, ktdt, cdt = k.h, k.dt, k.ktdt, k.cdt
+    jm, invm, drym, thrm, kinm, sdm, ivm = k.jm, k.invm, k.drym, k.thrm, k.kinm, k.sdm, k.ivm
+    jl, invl, dryl, thrl, kinl, sdl, ivl = k.jl, k.invl, k.dryl, k.thrl, k.kinl, k.sdl, k.ivl
+    cubic, k1, k3, k2, dk, xb = k.cubic, k.k1, k.k3, k.k2, k.dk, k.xb
+    closed, kp, ki, limit, slope = k.closed, k.kp, k.ki, k.limit, k.slope
+    u, r0, rm, r1 = cmd
+    x, wm, wl, z, wmp, wlp = state
+    xs, wms, wls, zs = out
+    last = len(wms) - 1
+    for s in range(last + 1):
+        if xs is not None:
+            xs[s] = x
+        if wls is not None:
+            wls[s], zs[s] = wl, z
+        wms[s] = wm
+        if s == last:
+            break
+        for j in range(s * m, s * m + m):
+            wme = 1.5 * wm - 0.5 * wmp                # velocities extrapolated to the midpoint
+            wle = 1.5 * wl - 0.5 * wlp
+            xh = x + h * (wm - wl)                    # drift
+            if cubic:
+                tau = xh * (k1 + k3 * (xh * xh))
+            else:
+                tau = k2 * xh + dk * clip(xh, xb)
+            if closed:
+                zh = z + h * (r0[j] - wm)
+                i = u[j] + kp * (rm[j] - wme) + ki * zh
+                if limit is not None:
+                    i = slope * clip(i, limit)
+            else:
+                i = u[j]
+            dtau = dt * tau
+            # kick, friction implicit: a body sticks (exactly 0) unless the impulse of the other forces
+            # exceeds the static friction; without dry friction that is p·inv, which the kick then is
+            pm = jm * wm + ktdt * i + (cdt * wle - dtau)
+            pl = jl * wl + (dtau + cdt * wme)
+            km = kinm if sdm is None else kinm + sdm * exp(-abs(wm) * ivm)
+            kl = kinl if sdl is None else kinl + sdl * exp(-abs(wl) * ivl)
+            wm1 = (abs(pm) > thrm) * copysign(abs(pm) - km, pm) * invm if drym else pm * invm
+            wl1 = (abs(pl) > thrl) * copysign(abs(pl) - kl, pl) * invl if dryl else pl * invl
+            x = xh + h * (wm1 - wl1)                  # drift
+            if closed:
+                z = zh + h * (r1[j] - wm1)
+            wmp, wm, wlp, wl = wm, wm1, wl, wl1
+    return x, wm, wl, z, wmp, wlp
 
 
 def _initial(initial: dict[str, float] | None, closed: bool) -> tuple[float, float, float, float]:
@@ -182,6 +228,12 @@ def _command(name: str, value: Any) -> np.ndarray:
     return arr
 
 
+def _hold(x: np.ndarray, frac: np.ndarray) -> np.ndarray:
+    """First-order hold of samples ``x`` (last axis) at fractions ``frac`` of every interval, flattened in time."""
+    steps = x[..., :-1, None] + frac * np.diff(x, axis=-1)[..., None]
+    return steps.reshape(x.shape[:-1] + (-1,))
+
+
 def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_command: Any = None,
                      initial: dict[str, float] | None = None, max_step_s: float | None = None) -> dict[str, np.ndarray]:
     """Simulate sampled commands (first-order hold) on a drive or servo; see their ``simulate``."""
@@ -204,53 +256,27 @@ def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_comma
     # the rig's convention: the command ramps from 0 at t = -1/fs (state `initial` there) to its first sample
     pad = np.zeros(u.shape[:-1] + (1,))
     u, r = np.concatenate([pad, u], axis=-1), np.concatenate([pad, r], axis=-1)
-    if u.ndim == 1:
-        cols = _run_scalar(k, u.tolist(), r.tolist(), m, wm0, wl0, x0, z0)
-        out = [np.array(c[1:]) for c in cols]
+    j = np.arange(m)
+    u_mid = _hold(u, (j + 0.5) / m)
+    cmd = (u_mid, _hold(r, j / m), _hold(r, (j + 0.5) / m), _hold(r, (j + 1.0) / m)) if closed \
+        else (k.limited(u_mid), None, None, None)
+    n = u.shape[-1]
+    if u.ndim == 2 and u.shape[0] >= _MIN_BATCH:
+        n_rec = u.shape[0]
+        out: tuple[Any, ...] = tuple(np.empty((n, n_rec)) for _ in range(4))
+        state = tuple(np.full(n_rec, val) for val in (x0, wm0, wl0, z0, wm0, wl0))
+        _advance(k, _ARRAYS, state, tuple(None if c is None else np.ascontiguousarray(c.T) for c in cmd), m, out)
+        x, wm, wl, z = (np.ascontiguousarray(c.T) for c in out)
     else:
-        out = [c[:, 1:] for c in _run_numpy(k, u, r, m, wm0, wl0, x0, z0)]
-    return dict(zip(model.outputs, out))
-
-
-def _run_scalar(k: _Consts, u: list[float], r: list[float], m: int, wm: float, wl: float, x: float,
-                z: float) -> tuple[list[float], ...]:
-    o = _ScalarOps
-    n = len(u)
-    wms, wls, xs, cur = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
-    wmp, wlp = wm, wl
-    fr = [(j / m, (j + 0.5) / m, (j + 1) / m) for j in range(m)]
-    for s in range(n):
-        wms[s], wls[s], xs[s] = wm, wl, x
-        cur[s] = k.current(o, u[s], r[s], wm, z)
-        if s == n - 1:
-            break
-        u0, du, q0, dq = u[s], u[s + 1] - u[s], r[s], r[s + 1] - r[s]
-        for fa, fm, fb in fr:
-            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq,
-                                      q0 + fb * dq)
-            wmp, wm, wlp, wl = wm, wm1, wl, wl1
-    return wms, wls, xs, cur
-
-
-def _run_numpy(k: _Consts, u: np.ndarray, r: np.ndarray, m: int, wm0: float, wl0: float, x0: float,
-               z0: float) -> list[np.ndarray]:
-    o = _NumpyOps
-    n_rec, n = u.shape
-    wm, wl, x, z = (np.full(n_rec, val) for val in (wm0, wl0, x0, z0))
-    wmp, wlp = wm.copy(), wl.copy()
-    out = [np.empty((n_rec, n)) for _ in range(4)]
-    fr = [(j / m, (j + 0.5) / m, (j + 1) / m) for j in range(m)]
-    for s in range(n):
-        out[0][:, s], out[1][:, s], out[2][:, s] = wm, wl, x
-        out[3][:, s] = k.current(o, u[:, s], r[:, s], wm, z)
-        if s == n - 1:
-            break
-        u0, du, q0, dq = u[:, s], u[:, s + 1] - u[:, s], r[:, s], r[:, s + 1] - r[:, s]
-        for fa, fm, fb in fr:
-            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, u0 + fm * du, q0 + fa * dq, q0 + fm * dq,
-                                      q0 + fb * dq)
-            wmp, wm, wlp, wl = wm, wm1, wl, wl1
-    return out
+        rows = []
+        for row in range(1 if u.ndim == 1 else u.shape[0]):
+            out = tuple([0.0] * n for _ in range(4))
+            _advance(k, _FLOATS, (x0, wm0, wl0, z0, wm0, wl0),
+                     tuple(None if c is None else (c if u.ndim == 1 else c[row]).tolist() for c in cmd), m, out)
+            rows.append(np.array(out))
+        x, wm, wl, z = rows[0] if u.ndim == 1 else np.stack(rows, axis=1)
+    current = k.limited(u + k.kp * (r - wm) + k.ki * z if closed else u)
+    return dict(zip(model.outputs, (q[..., 1:] for q in (wm, wl, x, current))))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -348,7 +374,6 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
     ``integrator``; the state at t = 0 is their imaginary part. ``progress``,
     if given, is called with the completed fraction about a hundred times.
     """
-    o = _NumpyOps
     n_per, dt, settle = settings.plan(f_hz)
     m = settings.measure_steps
     k = _Consts(model, dt)
@@ -361,6 +386,7 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
         z = np.imag(initial["integrator"]) if model.closed_loop else np.zeros(n_cases)
         back = np.exp(-1j * omega * dt)
         wmp, wlp = np.imag(initial["motor-velocity"] * back), np.imag(initial["load-velocity"] * back)
+    state = (x, wm, wl, z, wmp, wlp)
     use_r = input == "velocity-command"
     two_pi_n = 2.0 * np.pi / n_per
     stop = settle + m
@@ -368,32 +394,36 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
     which = {"motor-velocity": 1, "load-velocity": 2, "shaft-twist": 0}[output]
     # accumulators: [sum y, sum y cos, sum y sin, sum y²] of the output, and of the motor velocity
     acc = np.zeros((2 if which != 1 else 1, 4, n_cases))
-    r0 = np.zeros(n_cases)
-    zero = np.zeros(n_cases)
     n_total = int(stop.max())
-    tick = max(1, n_total // 100)
-    for n in range(n_total):
-        if progress is not None and n % tick == 0:
-            progress(n / n_total)
-        jn = np.remainder(n, n_per)
-        drive = amplitude * np.sin((jn + 0.5) * two_pi_n)
+    # blocks of steps: the sine and the accumulation are whole-block numpy, the steps run in _advance
+    block = max(1, min(math.ceil(n_total / 100), (1 << 20) // n_cases))
+    r_end = np.zeros(n_cases)
+    for n0 in range(0, n_total, block):
+        if progress is not None:
+            progress(n0 / n_total)
+        steps = np.arange(n0, min(n0 + block, n_total))[:, None]
+        jn = np.remainder(steps, n_per)
+        mid = amplitude * np.sin((jn + 0.5) * two_pi_n)
         if use_r:
             r1 = amplitude * np.sin((jn + 1) * two_pi_n)
-            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, zero, r0, drive, r1)
-            r0 = r1
+            cmd = (np.zeros_like(mid), np.vstack([r_end, r1[:-1]]), mid, r1)
+            r_end = r1[-1]
+        elif k.closed:
+            cmd = (mid, np.zeros_like(mid), np.zeros_like(mid), np.zeros_like(mid))
         else:
-            x, wm1, wl1, z, _ = _step(k, o, x, wm, wl, z, wmp, wlp, drive, zero, zero, zero)
-        wmp, wm, wlp, wl = wm, wm1, wl, wl1
-        if n + 1 >= first:
-            inside = (n + 1 >= settle) & (n + 1 < stop)
-            ph = (jn + 1) * two_pi_n
-            c, s = np.cos(ph), np.sin(ph)
-            for a, y in zip(acc, ((x, wm, wl)[which], wm)):
-                yw = np.where(inside, y, 0.0)
-                a[0] += yw
-                a[1] += yw * c
-                a[2] += yw * s
-                a[3] += yw * y
+            cmd = (k.limited(mid), None, None, None)
+        rows = (steps.size + 1, n_cases)           # record ωm, and the output (ωl comes with z)
+        out = (np.empty(rows) if which == 0 else None, np.empty(rows), np.empty(rows) if which == 2 else None,
+               np.empty(rows) if which == 2 else None)
+        state = _advance(k, _ARRAYS, state, cmd, 1, out)
+        if steps[-1, 0] + 1 < first:
+            continue
+        inside = (steps + 1 >= settle) & (steps + 1 < stop)
+        ph = (jn + 1) * two_pi_n
+        c, sn = np.cos(ph), np.sin(ph)
+        for a, y in zip(acc, (out[which][1:], out[1][1:])):
+            yw = np.where(inside, y, 0.0)
+            a += (yw.sum(axis=0), (yw * c).sum(axis=0), (yw * sn).sum(axis=0), (yw * y).sum(axis=0))
     if progress is not None:
         progress(1.0)
     h1, thd = [], []

@@ -33,7 +33,7 @@ def meta(pct):
 
 def synth_levels(base, effects, pcts=(5.0, 10.0, 20.0), rel=0.02, seed=0):
     rng = np.random.default_rng(seed)
-    models, _ = equivalent_models(base, effects, [level(p) for p in pcts])
+    models = equivalent_models(base, effects, [level(p) for p in pcts])
     out = []
     for p, m in zip(pcts, models):
         h = m.frequency_response(F, output="motor-velocity").h

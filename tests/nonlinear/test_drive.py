@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 from drivefreq import AXES, ParameterError
 from drivefreq.nonlinear import (PLANT_OUTPUTS, CubicSpring, Friction, NonlinearDrive, PiecewiseLinearSpring,
                                  Saturation, VelocityServo, get_nonlinear_axis)
-from drivefreq.nonlinear.simulate import simulate_records
+from drivefreq.nonlinear.simulate import _MIN_BATCH, simulate_records
 
 LIN = AXES["base"].model
 
@@ -142,9 +142,9 @@ def test_no_chattering_in_stick_slip():
     assert np.count_nonzero(moving[1:] != moving[:-1]) in (5, 6)      # 3 periods
 
 
-def _records():
+def _records(n=3):
     rng = np.random.default_rng(3)
-    return np.cumsum(rng.standard_normal((3, 1500)), axis=1) * 0.05
+    return np.cumsum(rng.standard_normal((n, 1500)), axis=1) * 0.05
 
 
 @pytest.mark.parametrize("model", [
@@ -154,15 +154,16 @@ def _records():
     VelocityServo(drive=frictional_drive(), proportional_gain=0.03, integral_gain=0.3),
 ])
 def test_a_record_alone_gives_exactly_what_it_gives_inside_a_batch(model):
-    # the 1-D path runs on Python floats, the 2-D path on numpy arrays: the same arithmetic
-    rec = _records()
+    # a record alone and a few together run on Python floats, _MIN_BATCH or more as one numpy batch:
+    # the same arithmetic (np.exp and math.exp of the Stribeck term may differ in the last bit)
+    rec = _records(_MIN_BATCH)
     batch = model.simulate(rec, fs_hz=1000.0)
     alone = model.simulate(rec[1], fs_hz=1000.0)
-    pair = model.simulate(rec[1:], fs_hz=1000.0)
+    pair = model.simulate(rec[1:3], fs_hz=1000.0)
     for key in model.outputs:
         scale = np.max(np.abs(batch[key][1])) + 1e-300
         np.testing.assert_allclose(alone[key], batch[key][1], rtol=0, atol=1e-12 * scale)
-        np.testing.assert_array_equal(pair[key][0], batch[key][1])
+        np.testing.assert_array_equal(pair[key][0], alone[key])
 
 
 def test_servo_velocity_command_is_batched_like_the_current():
