@@ -55,9 +55,9 @@ def _levels(name: str, value: Any) -> np.ndarray:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise ParameterError(f"{name} must be a real number or an array of them") from None
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ParameterError(f"{name}={value!r} must be finite")
-    if np.any(arr < 0):
+    if (arr < 0).any():
         bad = arr[arr < 0].ravel()[0]
         raise ParameterError(f"{name}={float(bad)!r} must be >= 0")
     return arr
@@ -213,28 +213,28 @@ class Friction:
     def sidf(self, amplitude: Any) -> np.ndarray:
         """Equivalent viscous damping for a sinusoidal velocity of amplitude ``V`` (N·m·s/rad)."""
         a = _levels("amplitude", amplitude)
-        with np.errstate(divide="ignore", over="ignore"):
-            inv = np.where(a > 0, 1.0 / np.where(a > 0, a, 1.0), np.inf)
         dry = self.coulomb_torque
-        out = self.viscous_damping + (4.0 / np.pi) * dry * inv if dry > 0 else self.viscous_damping + 0.0 * a
-        if self.has_stribeck:
-            extra = (4.0 / np.pi) * (float(self.breakaway_torque) - dry) * inv  # type: ignore[arg-type]
-            out = out + extra * _stribeck_j(a / self.stribeck_velocity)
+        with np.errstate(divide="ignore", over="ignore"):     # inf at A = 0, and for A next to 0
+            inv = 1.0 / a
+            out = self.viscous_damping + (4.0 / np.pi) * dry * inv if dry > 0 else self.viscous_damping + 0.0 * a
+            if self.has_stribeck:
+                extra = (4.0 / np.pi) * (float(self.breakaway_torque) - dry) * inv  # type: ignore[arg-type]
+                out = out + extra * _stribeck_j(a / self.stribeck_velocity)
         return np.asarray(out, dtype=complex)
 
     def ridf(self, rms: Any) -> np.ndarray:
         """Equivalent viscous damping for a Gaussian velocity of RMS ``σ`` (N·m·s/rad)."""
-        from scipy.special import erfcx
-
         s = _levels("rms", rms)
-        with np.errstate(divide="ignore", over="ignore"):
-            inv = np.where(s > 0, 1.0 / np.where(s > 0, s, 1.0), np.inf)
-        out = self.viscous_damping + _SQRT_2_PI * self.coulomb_torque * inv if self.coulomb_torque > 0 \
-            else self.viscous_damping + 0.0 * s
-        if self.has_stribeck:
-            z = s / self.stribeck_velocity
-            bracket = 1.0 - z * math.sqrt(math.pi / 2.0) * erfcx(z / math.sqrt(2.0))
-            out = out + _SQRT_2_PI * (float(self.breakaway_torque) - self.coulomb_torque) * inv * bracket  # type: ignore[arg-type]
+        with np.errstate(divide="ignore", over="ignore"):     # inf at σ = 0, and for σ next to 0
+            inv = 1.0 / s
+            out = self.viscous_damping + _SQRT_2_PI * self.coulomb_torque * inv if self.coulomb_torque > 0 \
+                else self.viscous_damping + 0.0 * s
+            if self.has_stribeck:
+                from scipy.special import erfcx
+
+                z = s / self.stribeck_velocity
+                bracket = 1.0 - z * math.sqrt(math.pi / 2.0) * erfcx(z / math.sqrt(2.0))
+                out = out + _SQRT_2_PI * (float(self.breakaway_torque) - self.coulomb_torque) * inv * bracket  # type: ignore[arg-type]
         return np.asarray(out, dtype=float)
 
 

@@ -281,16 +281,10 @@ def equivalent_linear(model: Any, excitation_rms: float, *, input: str = "curren
         RMS of the excitation (> 0): current (A) for ``input="current"``,
         velocity reference (rad/s) for ``input="velocity-command"``. A
         percentage of the current limit ``a`` is ``a/100·limit`` A.
-    input : {"current", "velocity-command"}
-        Where the excitation enters (see :class:`EquivalentLinear`).
-    band_hz : (float, float)
-        Band of the flat (band-limited white) excitation spectrum, Hz.
-    n_points : int
-        Spectral lines of the RMS integrals (midpoint rule).
-    tol : float
-        Convergence on the log-RMS residual.
-    max_iter : int
-        Newton iterations.
+    input, band_hz, n_points
+        The excitation, as for :class:`RandomExcitation` (one level).
+    tol, max_iter
+        As for :func:`equivalent_gains`.
 
     Returns
     -------

@@ -95,17 +95,15 @@ class Linearized:
         """Amplitude (cases only) or RMS over the lines (second axis) of complex amplitudes ``q``."""
         if q.ndim == 1:
             return np.abs(q)
-        return np.sqrt(np.sum(q.real**2 + q.imag**2, axis=-1))
+        return np.sqrt((q.real**2 + q.imag**2).sum(axis=-1))
 
     def _gain(self, k: int, size: np.ndarray) -> np.ndarray:
         """Gain of element ``k`` (order of GAIN_NAMES) at input sizes ``size``."""
         el = self.elements[k]
         if el is None:
             return np.ones(size.shape)
-        if k in (1, 2):
-            with np.errstate(over="ignore"):
-                return np.minimum(np.real(getattr(el, self.describing)(size)), _CAP)
-        return np.real(getattr(el, self.describing)(size))
+        g = np.real(getattr(el, self.describing)(size))
+        return np.minimum(g, _CAP) if k in (1, 2) else g
 
     def gains(self, y: np.ndarray, idx: np.ndarray, *, stuck: np.ndarray | None = None) -> list[np.ndarray]:
         """The four gains of the cases ``idx`` with the unknown sizes at ``exp(y)`` (0 where ``stuck``)."""
@@ -155,6 +153,8 @@ class Linearized:
 
     def free_sizes(self) -> np.ndarray:
         """Unknown sizes without the size-dependent parts (limiter slope, viscous friction, ``k1``): the start."""
+        if not self.unknown.size:
+            return np.empty((0, self.s.shape[0]))
         gains = list(self.fixed)
         if 0 in self.unknown:
             gains[0] = np.full(self.s.shape[0], self.d.limiter.slope)
@@ -162,8 +162,6 @@ class Linearized:
 
     def _unknown_sizes(self, q: tuple[np.ndarray, ...]) -> np.ndarray:
         """Sizes of the unknowns' inputs, shape (m, n), from :meth:`solve`'s amplitudes."""
-        if not self.unknown.size:
-            return np.empty((0, q[0].shape[0]))
         return np.array([self.size(q[k]) for k in self.unknown])
 
 
@@ -202,12 +200,11 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
     def residual(yv: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return np.log(np.maximum(amplitudes(yv, idx), tiny)) - yv
 
+    shifts = np.hstack([np.zeros((m, 1)), h * np.eye(m)])[:, :, None]   # block 0: y; block j + 1: y + h e_j
+
     def with_jacobian(yv: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = idx.size
-        stack = np.tile(yv, m + 1)              # block 0: yv; block j + 1: yv shifted by h in component j
-        for j in range(m):
-            stack[j, (j + 1) * k:(j + 2) * k] += h
-        rs = residual(stack, np.tile(idx, m + 1)).reshape(m, m + 1, k)
+        rs = residual((yv[:, None, :] + shifts).reshape(m, -1), np.tile(idx, m + 1)).reshape(m, m + 1, k)
         r = rs[:, 0]
         return r, ((rs[:, 1:] - r[:, None]) / h).transpose(2, 0, 1)     # jac[case, i, j] = ∂r_i/∂y_j
 
@@ -220,12 +217,14 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
     it = 0
     for it in range(1, max_iter + 1):
         at_floor = (y <= near_floor) & (r < 0)
-        active = ~np.all((np.abs(r) < tol) | at_floor, axis=0)
+        active = ~((np.abs(r) < tol) | at_floor).all(axis=0)
         if not active.any():
             break
-        idx = np.flatnonzero(active)
-        ya, ra, ja = y[:, idx], r[:, idx], jac[idx]
-        frozen = at_floor[:, idx]
+        # the cases still iterating (all of them, as views, until the first ones converge)
+        idx = everyone if active.all() else np.flatnonzero(active)
+        sel = slice(None) if idx is everyone else idx
+        ya, ra, ja = y[:, sel], r[:, sel], jac[sel]
+        frozen = at_floor[:, sel]
         if frozen.any():
             # components stuck at their floor keep their value
             ja = np.where(frozen.T[:, :, None], np.eye(m), np.where(frozen.T[:, None, :], 0.0, ja))
@@ -235,13 +234,13 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
         except np.linalg.LinAlgError:
             step = -ra
         step = np.where(np.isfinite(step), step, 0.0)
-        step *= np.minimum(1.0, 4.0 / np.maximum(np.max(np.abs(step), axis=0), 1e-300))
-        norm0 = np.max(np.abs(ra), axis=0)
+        step *= np.minimum(1.0, 4.0 / np.maximum(np.abs(step).max(axis=0), 1e-300))
+        norm0 = np.abs(ra).max(axis=0)
 
         def worse(rt: np.ndarray, sel: Any) -> np.ndarray:
-            return np.max(np.abs(np.where(frozen[:, sel], 0.0, rt)), axis=0) > norm0[sel]
+            return np.abs(np.where(frozen[:, sel], 0.0, rt)).max(axis=0) > norm0[sel]
 
-        yt = np.maximum(ya + step, floor[:, idx])
+        yt = np.maximum(ya + step, floor[:, sel])
         rt, jt = with_jacobian(yt, idx)           # the full step, which is usually taken
         lam = np.ones(idx.size)
         bad = worse(rt, slice(None))
@@ -256,7 +255,7 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
         moved = np.flatnonzero(lam < 1)
         if moved.size:
             rt[:, moved], jt[moved] = with_jacobian(yt[:, moved], idx[moved])
-        y[:, idx], r[:, idx], jac[idx] = yt, rt, jt
+        y[:, sel], r[:, sel], jac[sel] = yt, rt, jt
     at_floor = (y <= near_floor) & (r < 0)
     converged = np.all((np.abs(r) < tol) | at_floor, axis=0)
     return y, at_floor, converged, it

@@ -66,6 +66,7 @@ from ..models.two_inertia import TwoInertiaDrive
 from .drive import NonlinearDrive, VelocityServo
 from .compliance import CubicSpring
 from .elements import Friction, Saturation
+from .equivalent import RandomExcitation
 
 __all__ = ["NonlinearAxis", "get_nonlinear_axis", "NONLINEAR_AXIS_NAMES", "NOMINAL_RMS_PCT", "NOMINAL_BAND_HZ"]
 
@@ -114,12 +115,10 @@ class NonlinearAxis:
 
 
 def _band_rms(model: TwoInertiaDrive, output: str, rms: float, band: tuple[float, float], n: int = 4000) -> float:
-    """RMS of ``output`` for a flat current spectrum of RMS ``rms`` over ``band`` (midpoint rule)."""
-    lo, hi = band
-    df = (hi - lo) / n
-    f = lo + (np.arange(n) + 0.5) * df
-    h = model.frequency_response(f, output=output).h
-    return float(np.sqrt(np.sum(np.abs(h) ** 2) * rms**2 / (hi - lo) * df))
+    """RMS of ``output`` for a flat current spectrum of RMS ``rms`` over ``band`` (the equivalents' midpoint rule)."""
+    exc = RandomExcitation(excitation_rms=rms, band_hz=band, n_points=n)
+    h = model.frequency_response(exc.f_hz[0], output=output).h
+    return float(np.sqrt(np.sum(np.abs(h) ** 2)) * exc.line_amplitude[0])
 
 
 @cache

@@ -1,7 +1,8 @@
 """Nonlinear effects through random-input describing functions: the equivalent drive, levels, diagnosis.
 
-Oracles: the nonlinear package's own ``equivalent_linear`` (an independent
-implementation of the same statistical linearization), closed forms of the
+Oracles: the fixed point of the statistical linearization solved here with
+``scipy.optimize.root`` (eq. 2 as a state space written in the test), the nonlinear package's ``equivalent_linear`` on a
+drive built by hand (the mapping of effects to elements), closed forms of the
 RIDFs, and synthetic FRFs at several levels made from the exact RIDF
 equivalent of a known truth plus circular Gaussian noise of known std.
 """
@@ -11,10 +12,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, DataError, ParameterError
+from drivefreq import AXES, FRF, DataError, FitError, ParameterError
 from drivefreq.analysis import diagnose, fit
 from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
-                                          equivalent_model, equivalent_models, excitation_level)
+                                          equivalent_model, equivalent_models, excitation_level, level_excitation)
 from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, Saturation, equivalent_linear
 
 BASE = AXES["base"].model
@@ -58,6 +59,67 @@ def test_the_equivalent_drive_matches_the_nonlinear_packages_statistical_lineari
         # same midpoint rule on the same lines: agreement to the solvers' tolerance
         for name in ("damping_motor", "stiffness", "torque_constant"):
             assert getattr(ours, name) == pytest.approx(getattr(theirs, name), rel=1e-7), (pct, name)
+
+
+def _oracle_equivalent(base, fc, k3, limit, rms, band, n_points):
+    """The RIDF fixed point by scipy.optimize.root, on eq. 2 as a state space written here (resolvent by numpy).
+
+    Unknowns log σ_v (motor velocity) and log σ_x (twist); the RIDFs in closed form (Gelb & Vander Velde
+    ch. 3): Bm + sqrt(2/π) Fc/σ_v, k + 3 k3 σ_x², Kt·erf(limit/(σ_i √2)) with σ_i the command's RMS.
+    """
+    from scipy import optimize, special
+
+    jm, jl, bl, c = base.inertia_motor, base.inertia_load, base.damping_load, base.shaft_damping
+    kt = base.torque_constant * special.erf(limit / (rms * np.sqrt(2)))
+    lo, hi = band
+    w = 2 * np.pi * (lo + (np.arange(n_points) + 0.5) * (hi - lo) / n_points)
+
+    def rms_of(bm, k):
+        # states (twist, ωm, ωl): Jm ω̇m = Kt i - bm ωm - k Δθ - c(ωm - ωl), Jl ω̇l = k Δθ + c(ωm - ωl) - bl ωl
+        a = np.array([[0, 1, -1], [-k / jm, -(bm + c) / jm, c / jm], [k / jl, c / jl, -(bl + c) / jl]])
+        x = np.linalg.solve(1j * w[:, None, None] * np.eye(3) - a, np.array([0, kt / jm, 0]) + 0j)
+        h = x[:, [1, 0]].T                                                     # (ωm, Δθ) per A
+        return np.sqrt(np.sum(np.abs(h) ** 2, axis=-1) * rms**2 / n_points)     # ∫|H|² S df, S = rms²/(hi-lo)
+
+    def residual(y):
+        sv, sx = np.exp(y)
+        return np.log(rms_of(base.damping_motor + np.sqrt(2 / np.pi) * fc / sv, base.stiffness + 3 * k3 * sx**2)) - y
+
+    sol = optimize.root(residual, np.log(rms_of(base.damping_motor, base.stiffness)), tol=1e-14)
+    assert sol.success
+    sv, sx = np.exp(sol.x)
+    return base.damping_motor + np.sqrt(2 / np.pi) * fc / sv, base.stiffness + 3 * k3 * sx**2, kt
+
+
+def test_the_equivalent_drives_are_the_fixed_point_of_an_independent_statistical_linearization():
+    base = dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor)
+    effects = (CoulombFriction(torque_nm=0.12), StiffeningSpring(cubic_stiffness=0.8), CurrentLimit(limit_a=6.0))
+    pcts = (2.0, 10.0, 40.0)
+    models = equivalent_models(base, effects, [level(p) for p in pcts])        # all levels in one solve
+    for pct, ours in zip(pcts, models):
+        bm, k, kt = _oracle_equivalent(base, 0.12, 0.8, 6.0, pct / 100 * LIMIT, BAND, 64)
+        # same midpoint rule on the same 64 lines; both iterations stop below 1e-9 in log σ, and Newton's
+        # last step leaves far less (measured 3e-12 at most); 63 lines instead of 64 would differ by 1e-8–1e-7
+        np.testing.assert_allclose([ours.damping_motor, ours.stiffness, ours.torque_constant], [bm, k, kt],
+                                   rtol=1e-10, err_msg=f"{pct} %")
+
+
+def test_prepared_levels_give_the_same_drives_as_levels_given_each_call():
+    levels = [level(p) for p in (5.0, 10.0, 20.0)]
+    effects = (CoulombFriction(torque_nm=0.1), Backlash(half_width_rad=0.01))
+    once = equivalent_models(BASE, effects, level_excitation(levels))
+    each = equivalent_models(BASE, effects, levels)
+    alone = [equivalent_model(BASE, effects, lv) for lv in levels]
+    for a, b, c in zip(once, each, alone):
+        assert a.parameters() == b.parameters()
+        # one level alone runs the same Newton iteration as inside the batch
+        np.testing.assert_allclose(list(c.parameters().values()), list(a.parameters().values()), rtol=1e-12)
+
+
+def test_a_level_where_the_coulomb_friction_holds_the_drive_is_a_fit_error():
+    # sqrt(2/π)·Fc far above what 1 % RMS of the limit can push against
+    with pytest.raises(FitError, match=r"the Coulomb friction holds the drive at rest"):
+        equivalent_models(BASE, (CoulombFriction(torque_nm=5.0),), [level(1.0), level(20.0)])
 
 
 def test_each_effect_moves_its_equivalent_parameter_the_way_its_ridf_says():

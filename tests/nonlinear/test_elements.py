@@ -116,6 +116,21 @@ def test_coulomb_sidf_is_the_reference_sheet_formula():
 def test_friction_describing_functions_are_infinite_at_zero_level():
     assert np.isinf(COULOMB.sidf(0.0).real) and np.isinf(COULOMB.ridf(0.0))
     assert Friction(viscous_damping=0.3).sidf(0.0).real == 0.3
+    # next to zero the value overflows to inf quietly (filterwarnings = error would raise a warning)
+    big = Friction(coulomb_torque=1e6, breakaway_torque=2e6, stribeck_velocity=1.0)
+    assert np.isinf(big.ridf(1e-305)) and np.isinf(big.sidf(1e-305).real)
+    assert TUSTIN.ridf(0.0) == np.inf and np.isinf(TUSTIN.sidf(0.0).real)
+
+
+def test_elements_know_whether_their_describing_functions_depend_on_the_level():
+    linear = (Friction(viscous_damping=0.3), CubicSpring(linear_stiffness=2.0),
+              PiecewiseLinearSpring(inner_stiffness=2.0, outer_stiffness=2.0, breakpoint_twist=0.1))
+    for el in linear:
+        assert el.is_linear
+        np.testing.assert_allclose(el.ridf([1e-3, 1.0, 1e3]), el.ridf(1.0), rtol=1e-14)
+    for el in (COULOMB, TUSTIN, Friction(breakaway_torque=0.1, stribeck_velocity=1.0), CUBIC, PIECEWISE, DEADZONE):
+        assert not el.is_linear
+        assert el.ridf(0.01) != el.ridf(1.0)
 
 
 def test_stribeck_integral_closed_form_and_quadrature_agree_at_the_switch():

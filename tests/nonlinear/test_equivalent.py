@@ -7,7 +7,8 @@ import pytest
 from scipy import signal
 
 from drivefreq import AXES, FitError, ParameterError, TwoInertiaDrive
-from drivefreq.nonlinear import (NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, equivalent_linear, get_nonlinear_axis)
+from drivefreq.nonlinear import (NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, RandomExcitation, equivalent_gains,
+                                 equivalent_linear, get_nonlinear_axis)
 
 AXIS = get_nonlinear_axis("base")
 DRIVE, SERVO = AXIS.drive, AXIS.servo
@@ -112,6 +113,55 @@ def test_servo_random_test_matches_the_closed_loop_equivalent_linear_model():
     assert np.abs(np.degrees(np.angle(h[sel] / model))).max() < 8.0
     frf = eq.frequency_response([1.0, 10.0], output="load-velocity")
     assert frf.input == "velocity-command" and frf.output == "load-velocity"
+
+
+@pytest.mark.parametrize("model,input", [(DRIVE, "current"), (SERVO, "current"), (SERVO, "velocity-command")])
+def test_all_levels_solved_at_once_equal_each_level_alone(model, input):
+    scale = 1.0 if input == "current" else 1.0 / SERVO.proportional_gain
+    rms = np.array([0.03, 0.1, 0.3]) * LIMIT * scale
+    bands = [(0.0, 50.0), (0.0, 50.0), (2.0, 80.0)]
+    batch = equivalent_gains(model, RandomExcitation(excitation_rms=rms, band_hz=bands, input=input, n_points=500))
+    assert batch.converged.all() and not batch.stuck.any()
+    for i, (level, band) in enumerate(zip(rms, bands)):
+        one = equivalent_linear(model, level, input=input, band_hz=band, n_points=500)
+        # the same Newton iteration per level (the levels only share the numpy calls): equal to rounding
+        np.testing.assert_allclose([batch.gains[k][i] for k in ("limiter", "friction-motor", "spring")],
+                                   [one.limiter_gain, one.model.damping_motor, one.model.stiffness], rtol=1e-12)
+        np.testing.assert_allclose([batch.rms[k][i] for k in one.rms], list(one.rms.values()), rtol=1e-12)
+
+
+def test_a_stuck_level_is_flagged_without_spoiling_the_others():
+    sol = equivalent_gains(DRIVE, RandomExcitation(excitation_rms=[0.01 * LIMIT, 0.2 * LIMIT]))
+    assert sol.stuck.tolist() == [True, False] and sol.converged.all()
+    assert sol.rms["motor-velocity"][0] == 0 and sol.rms["load-velocity"][0] == 0
+    assert sol.gains["friction-motor"][0] == 1e300                       # the RIDF damping at σ = 0, capped
+    np.testing.assert_allclose(sol.gains["friction-motor"][1], equivalent_linear(DRIVE, 0.2 * LIMIT).model.damping_motor,
+                               rtol=1e-12)
+    assert not sol.rms["shaft-twist"].flags.writeable
+
+
+def test_random_excitation_lines_are_the_midpoints_of_each_band():
+    exc = RandomExcitation(excitation_rms=[1.0, 2.0], band_hz=[(0.0, 50.0), (10.0, 20.0)], n_points=20)
+    np.testing.assert_allclose(exc.f_hz[0], (np.arange(20) + 0.5) * 2.5, rtol=1e-15)
+    np.testing.assert_allclose(exc.f_hz[1], 10.0 + (np.arange(20) + 0.5) * 0.5, rtol=1e-15)
+    # a flat spectrum: the lines' squared amplitudes add up to the variance
+    np.testing.assert_allclose(exc.line_amplitude**2 * 20, [1.0, 4.0], rtol=1e-14)
+    assert RandomExcitation(excitation_rms=3.0).band_hz.tolist() == [[0.0, 50.0]]
+
+
+@pytest.mark.parametrize("kw,match", [
+    (dict(excitation_rms=[0.5, -1.0]), r"excitation_rms=\[0.5, -1.0\] must be finite and > 0 \(one value per level\)"),
+    (dict(excitation_rms=[]), r"excitation_rms=\[\] must be finite and > 0"),
+    (dict(excitation_rms="a"), r"excitation_rms='a' must be finite and > 0"),
+    (dict(excitation_rms=[1.0, 2.0], band_hz=[(0, 50)] * 3), r"must be a pair \(f_lo, f_hi\) in Hz, or one pair per level"),
+    (dict(excitation_rms=1.0, band_hz=(0.0, np.inf)), r"must satisfy 0 <= f_lo < f_hi < inf"),
+    (dict(excitation_rms=1.0, band_hz=(-1.0, 5.0)), r"must satisfy 0 <= f_lo < f_hi < inf"),
+    (dict(excitation_rms=1.0, input="torque"), r"input='torque' must be one of"),
+    (dict(excitation_rms=1.0, n_points=8), r"n_points=8 must be an integer >= 16"),
+])
+def test_invalid_random_excitations_are_rejected(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        RandomExcitation(**kw)
 
 
 def test_level_where_friction_holds_the_drive_raises_fit_error():

@@ -118,6 +118,13 @@ def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
         np.testing.assert_allclose(one["thd"], batch["thd"][i:i + 1], rtol=1e-9)
 
 
+def test_sine_dwell_reports_its_progress_about_a_hundred_times():
+    seen = []
+    describing_function_map(SERVO, [10.0, 50.0], [30.0], method="simulate", progress=seen.append)
+    assert 50 <= len(seen) <= 110 and seen[0] == 0.0 and seen[-1] == 1.0
+    assert np.all(np.diff(seen) > 0)
+
+
 def test_map_cases_do_not_depend_on_the_rest_of_the_grid(open_maps):
     _, dwell = open_maps
     alone = describing_function_map(DRIVE, F_GRID[5:6], [30.0], method="simulate")
