@@ -141,14 +141,20 @@ class EquivalentGains:
     iterations: int
 
 
-def equivalent_gains(model: Any, excitation: RandomExcitation, *, tol: float = 1e-10,
-                     max_iter: int = 60) -> EquivalentGains:
+def equivalent_gains(model: Any, excitation: RandomExcitation, *, start: EquivalentGains | None = None,
+                     tol: float = 1e-10, max_iter: int = 60) -> EquivalentGains:
     """Self-consistent RIDF gains of a drive or servo at every level of *excitation* (module notes).
 
     Parameters
     ----------
     model : NonlinearDrive or VelocityServo
     excitation : RandomExcitation
+    start : EquivalentGains, optional
+        The solution for a nearby drive at the same excitation (a fit's
+        previous trial), to start Newton's iteration from its RMS values
+        instead of the friction-free drive's: the same solution to ``tol``,
+        in fewer iterations (for the base axis, 2–3 instead of 4 after a
+        change of one parameter by 0.001–5 %).
     tol : float
         Convergence on the log-RMS residual.
     max_iter : int
@@ -163,14 +169,22 @@ def equivalent_gains(model: Any, excitation: RandomExcitation, *, tol: float = 1
     Raises
     ------
     ParameterError
-        ``input="velocity-command"`` for the open-loop drive.
+        ``input="velocity-command"`` for the open-loop drive, or a *start*
+        for another number of levels.
     """
     s = 2j * np.pi * excitation.f_hz
     lines = np.broadcast_to(excitation.line_amplitude[:, None], s.shape)
     lin = Linearized(model, s, lines, excitation.input, describing="ridf")
+    y0 = None
+    if start is not None:
+        if start.converged.shape != (s.shape[0],):
+            raise ParameterError(f"start has {start.converged.size} levels; the excitation has {s.shape[0]}")
+        with np.errstate(divide="ignore"):                 # a stuck start (RMS 0) starts at the floor
+            y0 = np.log([start.rms[SIGNALS[k]] for k in lin.unknown]).reshape(lin.unknown.size, -1)
     # Newton straight from the friction-free drive (no fixed-point sweeps): the random-input gains vary
     # smoothly with the RMS values, so the iteration converges from there in a few steps
-    y, at_floor, converged, it = newton_log(lin.amplitudes, lin.free_sizes(), tol=tol, max_iter=max_iter, sweeps=0)
+    y, at_floor, converged, it = newton_log(lin.amplitudes, lin.free_sizes(), tol=tol, max_iter=max_iter, sweeps=0,
+                                            y0=y0)
     stuck = lin.stuck(at_floor)
     gains = lin.gains(y, np.arange(s.shape[0]), stuck=stuck)
     rms = lin.sizes(gains)

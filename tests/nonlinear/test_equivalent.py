@@ -130,6 +130,22 @@ def test_all_levels_solved_at_once_equal_each_level_alone(model, input):
         np.testing.assert_allclose([batch.rms[k][i] for k in one.rms], list(one.rms.values()), rtol=1e-12)
 
 
+def test_a_start_from_a_nearby_drive_gives_the_same_solution_in_fewer_iterations():
+    import dataclasses
+
+    exc = RandomExcitation(excitation_rms=[0.01 * LIMIT, 0.05 * LIMIT, 0.2 * LIMIT], n_points=500)
+    near = dataclasses.replace(DRIVE, inertia_load=1.001 * DRIVE.inertia_load)
+    cold = equivalent_gains(near, exc)
+    warm = equivalent_gains(near, exc, start=equivalent_gains(DRIVE, exc))      # level 0 stuck in the start too
+    assert warm.iterations < cold.iterations and warm.stuck.tolist() == cold.stuck.tolist() == [True, False, False]
+    for table in ("gains", "rms"):
+        for key, val in getattr(cold, table).items():
+            # both stop below tol = 1e-10 in log RMS; Newton's quadratic last step leaves far less
+            np.testing.assert_allclose(getattr(warm, table)[key], val, rtol=1e-10, err_msg=key)
+    with pytest.raises(ParameterError, match=r"start has 3 levels; the excitation has 1"):
+        equivalent_gains(near, RandomExcitation(excitation_rms=1.0), start=warm)
+
+
 def test_a_stuck_level_is_flagged_without_spoiling_the_others():
     sol = equivalent_gains(DRIVE, RandomExcitation(excitation_rms=[0.01 * LIMIT, 0.2 * LIMIT]))
     assert sol.stuck.tolist() == [True, False] and sol.converged.all()
