@@ -26,7 +26,7 @@ from .elements import Friction, Saturation
 from .equivalent import EquivalentGains, EquivalentLinear, RandomExcitation, equivalent_gains, equivalent_linear
 from .numerical import first_harmonic_gain, gaussian_gain
 from .presets import NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, NONLINEAR_AXIS_NAMES, NonlinearAxis, get_nonlinear_axis
-from .simulate import DwellSettings
+from .dwell import DwellSettings
 
 __all__ = [
     "Saturation",

@@ -7,7 +7,7 @@ equivalent linear terms (using an SIDF approach)"; here the limiter too).
 The linearized drive (the two-inertia drive of eq. 2 with the describing
 functions' gains) and the Newton solver on the log-amplitudes, vectorized
 over all (frequency, amplitude) cases at once, are those of
-:mod:`.linearized`, which the random-input equivalent shares; here the gains
+:mod:`._linearized`, which the random-input equivalent shares; here the gains
 are SIDFs and the sizes are amplitudes ``|E|, |Ωm|, |Ωl|, |ΔΘ|``.
 
 A friction whose amplitude falls to the floor (``1e-8`` of the
@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
-from .linearized import GAIN_NAMES, Linearized, newton_log
+from ._linearized import GAIN_NAMES, Linearized, newton_log
 
 __all__ = ["BalanceSolution", "solve_balance"]
 

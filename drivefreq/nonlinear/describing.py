@@ -25,7 +25,7 @@ Two methods
     the amplitude it sees, iterated to self-consistency. Fast (a 200 × 10
     grid in milliseconds); no distortion figure (``thd`` is None).
 ``"simulate"``
-    Sine-dwell simulation (:mod:`.simulate`): all cases integrated together,
+    Sine-dwell simulation (:mod:`.dwell`): all cases integrated together,
     started from the balance solution, settled, then the first harmonic taken
     over a whole number of periods. Also reports the distortion ``thd``: RMS of
     everything in the signal except its mean and fundamental (harmonics, and
@@ -51,7 +51,7 @@ from .. import quantities
 from ..errors import ParameterError
 from ..frf import FRF
 from .balance import solve_balance
-from .simulate import DwellSettings, sine_dwell_batch
+from .dwell import DwellSettings, sine_dwell_batch
 
 __all__ = ["DescribingFunctionMap", "describing_function_map", "input_amplitudes"]
 

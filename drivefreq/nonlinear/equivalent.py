@@ -17,7 +17,7 @@ self-consistency:
    ``B + sqrt(2/π)·Fc/σ_v (+ Stribeck term)``, spring → stiffness
    ``k1 + 3 k3 σ_x²``, limiter → gain ``erf(limit/(σ_i √2))``;
 4. repeat (Newton on the log-RMS values, the solver the harmonic balance
-   uses, :mod:`.linearized`) until the RMS values reproduce themselves to
+   uses, :mod:`._linearized`) until the RMS values reproduce themselves to
    ``tol``.
 
 This is the package's one random-input solver. :class:`RandomExcitation`
@@ -45,7 +45,7 @@ from .. import _validate as v
 from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models.two_inertia import TwoInertiaDrive
-from .linearized import GAIN_NAMES, SIGNALS, Linearized, newton_log
+from ._linearized import GAIN_NAMES, SIGNALS, Linearized, newton_log
 
 __all__ = ["RandomExcitation", "EquivalentGains", "equivalent_gains", "EquivalentLinear", "equivalent_linear"]
 
@@ -191,9 +191,8 @@ def equivalent_gains(model: Any, excitation: RandomExcitation, *, start: Equival
     stuck_m, stuck_l = lin.stuck_inertias(stuck)
     rms[1:3] = np.where([stuck_m, stuck_l], 0.0, rms[1:3])
     out = {name: dict(zip(keys, vals)) for name, keys, vals in (("gains", GAIN_NAMES, gains), ("rms", SIGNALS, rms))}
-    for table in out.values():
-        for arr in table.values():
-            arr.setflags(write=False)
+    for arr in (*out["gains"].values(), *out["rms"].values(), converged, stuck_m):
+        arr.setflags(write=False)
     return EquivalentGains(gains=MappingProxyType(out["gains"]), rms=MappingProxyType(out["rms"]),
                            converged=converged, stuck=stuck_m, iterations=it)
 

@@ -21,7 +21,10 @@ inputs:
   two cases (three levels each) with the engine calling the old
   equivalent-drive solver, then ours.
 
-Each timing is the best of ``--repeat`` runs, old and new alternating. Run
+Each timing is the best of ``--repeat`` runs, old and new alternating, in
+CPU seconds of this process (``time.process_time``: all of it is
+single-threaded, so on an idle machine that is the wall time; on a shared
+one the wall time measures the other jobs too). Run
 from a git checkout: ``python tests/bench/bench_nonlinear.py``. The last line
 is ``RESULT nonlinear sim_old_s=… sim_new_s=… ridf_old_s=… ridf_new_s=…
 dwell_old_s=… dwell_new_s=… diagnose_old_s=… diagnose_new_s=…``.
@@ -69,9 +72,9 @@ def _baseline(path: str) -> types.ModuleType:
 def _best(fn, repeat: int) -> tuple[float, object]:
     best, out = float("inf"), None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best, out
 
 

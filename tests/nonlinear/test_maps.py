@@ -8,7 +8,7 @@ from drivefreq import AXES, ParameterError
 from drivefreq.nonlinear import (CubicSpring, DescribingFunctionMap, DwellSettings, Friction, NonlinearDrive,
                                  PiecewiseLinearSpring, Saturation, VelocityServo, describing_function_map,
                                  get_nonlinear_axis, input_amplitudes, solve_balance)
-from drivefreq.nonlinear.simulate import sine_dwell_batch
+from drivefreq.nonlinear.dwell import sine_dwell_batch
 
 AXIS = get_nonlinear_axis("base")
 DRIVE, SERVO = AXIS.drive, AXIS.servo
