@@ -6,12 +6,12 @@ loaded under private module names, so both run side by side on the same
 inputs:
 
 - ``sim``: the default measurement's nonlinear simulation
-  (:data:`drivefreq.report.defaults.DEFAULT_TEST`: the base axis's nonlinear
+  (:data:`drivefreq.jobs.defaults.DEFAULT_TEST`: the base axis's nonlinear
   drive, band-limited white current at 5 % and 20 % RMS, 30 s each at
   2 kHz), one ``simulate`` per level as the rig calls it; the outputs must be
   identical.
 - ``dwell``: the sine dwell of the default describing-function map
-  (:data:`drivefreq.report.defaults.DEFAULT_DESCRIBING`, the servo, 4 × 30
+  (:data:`drivefreq.jobs.defaults.DEFAULT_DESCRIBING`, the servo, 4 × 30
   cases) from the same harmonic-balance start.
 - ``ridf``: the random-input equivalent drives of the fit's nonlinear
   candidates (``coulomb-friction``, ``stiffening-spring``, ``current-limit``,
@@ -48,7 +48,7 @@ from drivefreq.analysis import diagnose
 from drivefreq.measure import random_noise
 from drivefreq.nonlinear import DwellSettings, describing_function_map, get_nonlinear_axis, input_amplitudes
 from drivefreq.nonlinear.balance import solve_balance
-from drivefreq.report.defaults import DEFAULT_DESCRIBING, DEFAULT_TEST
+from drivefreq.jobs.defaults import DEFAULT_DESCRIBING, DEFAULT_TEST
 
 BASELINE_REV = "c7025af855ac7bc128bcf2dbc1af8c6fa90758c8"
 ROOT = Path(__file__).resolve().parents[2]
