@@ -8,7 +8,7 @@ from drivefreq import AXES, ParameterError
 from drivefreq.nonlinear import (CubicSpring, DescribingFunctionMap, DwellSettings, Friction, NonlinearDrive,
                                  PiecewiseLinearSpring, Saturation, VelocityServo, describing_function_map,
                                  get_nonlinear_axis, input_amplitudes, solve_balance)
-from drivefreq.nonlinear.simulate import sine_dwell_batch
+from drivefreq.nonlinear.dwell import sine_dwell_batch
 
 AXIS = get_nonlinear_axis("base")
 DRIVE, SERVO = AXIS.drive, AXIS.servo
@@ -116,6 +116,13 @@ def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
         one = sine_dwell_batch(DRIVE, f[i:i + 1], amp[i:i + 1], initial={k: v[i:i + 1] for k, v in init.items()}, **kw)
         np.testing.assert_allclose(one["h1"], batch["h1"][i:i + 1], rtol=1e-12)
         np.testing.assert_allclose(one["thd"], batch["thd"][i:i + 1], rtol=1e-9)
+
+
+def test_sine_dwell_reports_its_progress_about_a_hundred_times():
+    seen = []
+    describing_function_map(SERVO, [10.0, 50.0], [30.0], method="simulate", progress=seen.append)
+    assert 50 <= len(seen) <= 110 and seen[0] == 0.0 and seen[-1] == 1.0
+    assert np.all(np.diff(seen) > 0)
 
 
 def test_map_cases_do_not_depend_on_the_rest_of_the_grid(open_maps):
