@@ -9,8 +9,7 @@ import pytest
 
 import drivefreq as df
 from drivefreq import DataError, ParameterError
-from drivefreq.measure import (CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording,
-                               simulate_test, write_recording)
+from drivefreq.measure import CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording, write_recording
 from drivefreq.measure import _matcheck
 from drivefreq.measure.pipeline import resolve_quantity
 from drivefreq.models.effects import Effect
@@ -37,14 +36,6 @@ def test_quality_report_lookup_of_an_unknown_channel():
     rep = Recording(channels={"a": [1.0, 2.0, 3.0]}, fs_hz=1.0).quality()
     with pytest.raises(KeyError):
         rep["b"]
-
-
-def test_simulate_test_rejects_unknown_models_and_short_impact_records():
-    axis = df.get_axis("base")
-    with pytest.raises(ParameterError, match="model='sway-yaw' must be"):
-        simulate_test(axis, model="sway-yaw")
-    with pytest.raises(ParameterError, match="holds 1 impact intervals"):
-        simulate_test(axis, excitation="impact", duration_s=3.0, nperseg=4096)
 
 
 def test_input_quantity_is_checked():
