@@ -51,7 +51,7 @@ from ..models.four_dof import FOUR_DOF_AXES
 from ._progress import ProgressFactory
 from ._progress import bar as _bar
 from ._progress import whole as _whole
-from ._worker import _Worker
+from ._worker import _Done, _Worker
 from .axes import Structure, axis_model, linear_effects, structural_models
 from .comparison import compare_model, read_frf_files
 from .defaults import default_describing, default_measurement
@@ -135,7 +135,9 @@ def side_sections(axis: Axis, progress: ProgressFactory | None = None
 
     They depend only on the axis (not on the measurement), so
     :func:`bode_report` builds them in a second process while the first
-    simulates the test and runs the comparison.
+    simulates the test and runs the comparison. The stages: ``describing
+    functions`` (the map), ``section 5`` (its figures and tables), ``section
+    6`` (the structural models, their figures and tables).
     """
     sections: list[Any] = []
     omitted: list[tuple[str, str]] = []
@@ -143,13 +145,15 @@ def side_sections(axis: Axis, progress: ProgressFactory | None = None
     t0 = time.perf_counter()
     with _bar(progress, "describing functions") as cb:
         dfmap, drive, desc = default_describing(axis, progress=cb)
+    times.append(("describing functions", time.perf_counter() - t0))
+    t0 = time.perf_counter()
     if dfmap is None:
         omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
     else:
         from ..report.section_describing import describing_section
 
         sections.append(describing_section(dfmap, drive, description=desc))
-    times.append(("describing functions", time.perf_counter() - t0))
+    times.append(("section 5", time.perf_counter() - t0))
     t0 = time.perf_counter()
     sway_yaw, four_dof = structural_models(axis)
     if four_dof is None:
@@ -159,7 +163,7 @@ def side_sections(axis: Axis, progress: ProgressFactory | None = None
         from ..report.section_structural import structural_section
 
         sections.append(structural_section(sway_yaw, four_dof))
-    times.append(("structural modes", time.perf_counter() - t0))
+    times.append(("section 6", time.perf_counter() - t0))
     return sections, omitted, times
 
 
@@ -194,6 +198,34 @@ def _plant_text(desc: str, fit: Any) -> str:
     text = f"the fitted {desc} model"
     return text + (f", linear part (without its {', '.join(nonlinear)}: the loop analysis is linear)"
                    if nonlinear else "")
+
+
+def design_part(plant: Any, label: str, steps: Sequence[str], desc: str, progress: ProgressFactory | None = None
+                ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+    """The loop-design section (:func:`loop_section`) as ``(sections, omitted, stage times)``.
+
+    It needs only the fitted model (*plant*) and the next steps' text, so
+    :func:`bode_report` runs it in the second process while this one draws
+    sections 2-4. When no default design exists for the plant, the section
+    is omitted with the reason.
+    """
+    t0 = time.perf_counter()
+    try:
+        sections, omitted = [loop_section(plant, label, steps, progress)], []
+    except (FitError, ParameterError) as exc:
+        sections, omitted = [], [("Loop design", f"no default design for the fitted {desc} model: {exc}")]
+    return sections, omitted, [("loop design", time.perf_counter() - t0)]
+
+
+def _design_result(future: Any, args: tuple[Any, ...], progress: ProgressFactory | None
+                   ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+    """The second process's loop design, or the same built here when it could not deliver it."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        return future.result()
+    except BrokenProcessPool:
+        return design_part(*args, progress)
 
 
 def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
@@ -298,31 +330,44 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
-    prebuilt_design: list[Any] = []
-    failing = None
+    failing, design = None, None
     if ladder is not None:
         from ..report.section_analysis import final_rung
 
         failing = failing_lines(ladder.steps[0].fit)
         desc, fit, _ = final_rung(ladder)
-        with timer.stage("loop design"):
-            try:
-                prebuilt_design.append(loop_section(fit.model, _plant_text(desc, fit),
-                                                    next_steps(ladder, (desc, fit)), progress))
-            except (FitError, ParameterError) as exc:
-                omitted.append(("Loop design", f"no default design for the fitted {desc} model: {exc}"))
+        # the loop design needs only the fitted model: in the second process it runs while this one draws 2-4
+        args = (fit.model, _plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
+        design = worker.submit(design_part, *args) if in_parallel else _Done(design_part(*args, progress))
     elif measurements:
         omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
-    with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
-        prebuilt, side_omitted, side_times = _side_result(side, axis, progress)
-    if in_parallel:
-        for name, seconds in side_times:
+
+    def collect() -> tuple[list[Any], list[tuple[str, str]]]:
+        """Sections 5-6 and the loop design from the second process, once sections 2-4 are drawn."""
+        t0 = time.perf_counter()
+        sections, more_omitted, times = _side_result(side, axis, progress)
+        if design is not None:
+            d_sections, d_omitted, d_times = _design_result(design, args, progress)
+            sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
+        for name, seconds in times:
             timer.record(f"{name} (parallel)", seconds)
+        timer.record("of which waiting for the second process", time.perf_counter() - t0)
+        return sections, more_omitted
+
+    prebuilt: list[Any] = []
+    if not in_parallel:  # the same work, here, before the report is drawn
+        prebuilt, side_omitted, times = side_sections(axis, progress)
+        omitted += side_omitted
+        if design is not None:
+            d_sections, d_omitted, d_times = design.result()
+            prebuilt, omitted, times = prebuilt + d_sections, omitted + d_omitted, d_times + times
+        for name, seconds in times:
+            timer.record(name, seconds)
     with timer.stage("sections"), _whole(progress, "drawing the report"):
         rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
-                                  four_dof=four_dof, omitted=omitted + side_omitted, failing_lines=failing,
-                                  prebuilt=[*prebuilt, *prebuilt_design],
-                                  input_files=data_files, command=command, seed=None if data else seed, notes=notes)
+                                  four_dof=four_dof, omitted=omitted, failing_lines=failing, prebuilt=prebuilt,
+                                  more=collect if in_parallel else None, input_files=data_files, command=command,
+                                  seed=None if data else seed, notes=notes)
     return BodeJob(report=rep, failures=tuple(failures))
 
 

@@ -21,7 +21,7 @@ sections of *omitted* with their reasons.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +53,7 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
                  sway_yaw: Any = None, four_dof: Any = None,
                  mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
                  omitted: Sequence[tuple[str, str]] = (), prebuilt: Sequence[Section] = (),
+                 more: Callable[[], tuple[Sequence[Section], Sequence[tuple[str, str]]]] | None = None,
                  input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
                  notes: Sequence[str] = (), title: str | None = None) -> Report:
     """A :class:`Report` from result objects.
@@ -93,6 +94,10 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         another process), used as they are instead of building them from
         *describing* / *four_dof*; and the ``design`` section (the loop design
         of a job), placed before the parameters.
+    more : callable, optional
+        Called once, after sections 2–4 are drawn: ``more() -> (sections,
+        omitted)``, further prebuilt sections and omissions — so that a job
+        can collect what another process built meanwhile.
     input_files : sequence of paths
         Files the report was made from; hashed (sha256) into the provenance.
     command : str
@@ -151,7 +156,9 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         sections.append(errors_section(first, bands, final=(final[1], final[2]), failing=failing_lines))
         sections.append(missing_section(ladder, measurements))
         verdict = make_verdict(ladder)
-    pre = {s.id: s for s in prebuilt}
+    extra, late_omitted = more() if more is not None else ((), ())
+    omitted = [*omitted, *late_omitted]
+    pre = {s.id: s for s in (*prebuilt, *extra)}
     unknown = sorted(set(pre) - {"describing", "structural", "design"})
     if unknown:
         raise ParameterError(f"prebuilt sections must be 'describing', 'structural' or 'design', got "

@@ -1,23 +1,37 @@
-"""Benchmark: the main job `drivefreq bode --axis base`, stage by stage.
+"""Benchmark: the main job `drivefreq bode --axis base` in fresh processes, phase by phase.
 
 Usage::
 
     python tests/bench/bench_bode.py [--repeat 3] [--axis base]
 
-Runs the whole command in fresh interpreters (so imports are paid each time,
-as a user pays them), ``--repeat`` times, and prints the median time of each
-stage (from ``--verbose``) and of the whole process. Side by side it runs
-the baseline of issue 6 — the 10 s budget for the whole command on the
-2-core machine — and, for scale, python-control's own Bode plot of the same
-model written to SVG by matplotlib (one figure, imports included), in the
-same way. Prints both times and the ratios.
+Three kinds of run, each ``--repeat`` times, each in a fresh interpreter (so
+a user's imports and the second process's start are paid every time):
+
+- **ours**: the command as a user types it, ``python -m drivefreq bode
+  --axis base --out …``; its wall clock (process start to exit) is the
+  result, ``ours_s``;
+- **phases**: the same job (``drivefreq.jobs.bode_to_file`` with the
+  command's options, a second process for sections 5–6) under a driver that
+  times the interpreter's start, the imports, each stage of the job's
+  :class:`~drivefreq.jobs.StageTimer`, the fits and the diagnoses of the
+  model ladder (``drivefreq.analysis.model_ladder``'s ``fit``/``refit`` and
+  ``diagnose_fit``) and every figure of the main process
+  (``drivefreq.report._svg.render_svg``); the second process's figures are
+  its ``section 5``/``section 6`` stages;
+- **baseline**: the same job in one process (no second process for
+  sections 5–6), to see what the second process pays: ``baseline_s``.
+
+Prints the median of each phase for both job variants, then the last line
+``RESULT bode ours_s=… baseline_s=… ratio=… target_s=4 …`` with the phases
+of the ``ours`` variant.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
-import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -25,57 +39,124 @@ import tempfile
 import time
 from pathlib import Path
 
-BUDGET_S = 10.0
+TARGET_S = 4.0
 
-_BASELINE = """
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-import numpy as np
-import control
-import drivefreq as df
-g = df.get_axis("{axis}").model.transfer_function("motor-velocity", "current")
-control.bode_plot(g, omega=2 * np.pi * np.logspace(np.log10(0.5), 2, 600), Hz=True, dB=True)
-plt.savefig(r"{out}", format="svg")
+_DRIVER = r"""
+import json, os, sys, time
+t_python = time.time() - float(os.environ["BENCH_T0"])
+t0 = time.perf_counter()
+from drivefreq import jobs
+import drivefreq.report._svg as svg          # matplotlib: the report modules are imported here, timed as imports
+t_imports = time.perf_counter() - t0
+figures, buckets = [], {"fit": 0.0, "diagnosis": 0.0}
+
+def timed(fn, record):
+    def wrapper(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            record(args, kwargs, time.perf_counter() - t)
+    return wrapper
+
+svg.render_svg = timed(svg.render_svg, lambda a, k, dt: figures.append((k["key"], dt)))
+import drivefreq.analysis.model_ladder as ml
+for name, bucket in (("fit", "fit"), ("refit", "fit"), ("diagnose_fit", "diagnosis")):
+    if hasattr(ml, name):
+        setattr(ml, name, timed(getattr(ml, name), lambda a, k, dt, b=bucket: buckets.__setitem__(b, buckets[b] + dt)))
+timer = jobs.StageTimer()
+jobs.bode_to_file(jobs.resolve_axis(sys.argv[1]), out=sys.argv[2], parallel=sys.argv[3] == "parallel",
+                  timer=timer, command="drivefreq bode --axis " + sys.argv[1])
+print(json.dumps({"python": t_python, "imports": t_imports, "stages": [(s.name, s.seconds) for s in timer.times],
+                  "figures": figures, **buckets, "end": time.time() - float(os.environ["BENCH_T0"])}))
 """
 
 
-def _run(cmd: list[str], cwd: str) -> tuple[float, str]:
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=dict(os.environ, MPLBACKEND="Agg"))
-    dt = time.perf_counter() - t0
+def _cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes, the second process of the job included."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _run(cmd: list[str], cwd: str) -> tuple[float, float, str]:
+    """``(wall s, CPU s, stdout)`` of *cmd* in a fresh process."""
+    c0, t0 = _cpu(), time.time()
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd,
+                          env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)), check=False)
+    dt, cpu = time.time() - t0, _cpu() - c0
     if proc.returncode != 0:
-        raise SystemExit(f"{' '.join(cmd)} failed: {proc.stderr.strip()}")
-    return dt, proc.stderr
+        raise SystemExit(f"{' '.join(cmd[:4])} … failed: {proc.stderr.strip()[-2000:]}")
+    return dt, cpu, proc.stdout
+
+
+#: The phases of the table: RESULT key and row label.
+PHASES = {
+    "python_start": "python start", "imports": "imports (drivefreq, jobs, report, matplotlib)",
+    "simulated_test": "simulated test", "fit": "fit", "diagnosis": "diagnosis",
+    "loop_design": "loop design (in the 2nd process: with its figures)",
+    "describing_functions": "describing functions",
+    "figures_1_4": "figures 1-4 and loop design", "figures_5_6": "sections 5-6 (figures, tables)",
+    "html": "html + write", "wait_5_6": "wait for the 2nd process", "wall": "process (wall clock)",
+    "cpu": "CPU time, all processes (user + system)",
+}
+
+
+def phases(doc: dict, wall: float) -> dict[str, float]:
+    """The phase table of one instrumented run (seconds, keys of :data:`PHASES`)."""
+    st: dict[str, float] = {}
+    for name, seconds in doc["stages"]:
+        key = name.replace(" (parallel)", "")
+        st[key] = st.get(key, 0.0) + seconds
+    figures_1_4 = sum(dt for key, dt in doc["figures"] if not key.startswith(("describing-", "structural-")))
+    design_figures = sum(dt for key, dt in doc["figures"] if key.startswith("design-"))
+    return {
+        "python_start": doc["python"], "imports": doc["imports"] + st.get("import report modules", 0.0),
+        "simulated_test": st.get("simulated test", 0.0), "fit": doc["fit"], "diagnosis": doc["diagnosis"],
+        "loop_design": st.get("loop design", 0.0) - design_figures,
+        "describing_functions": st.get("describing functions", 0.0), "figures_1_4": figures_1_4,
+        "figures_5_6": st.get("section 5", 0.0) + st.get("section 6", 0.0),
+        "html": st.get("html", 0.0) + st.get("write", 0.0),
+        "wait_5_6": st.get("of which waiting for the second process", 0.0),
+        "wall": wall,
+    }
+
+
+def _median_table(runs: list[dict[str, float]]) -> dict[str, float]:
+    keys = list(dict.fromkeys(k for r in runs for k in r))
+    return {k: statistics.median(r.get(k, 0.0) for r in runs) for k in keys}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--repeat", type=int, default=3, help="runs of each command (median reported)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each kind (medians reported)")
     parser.add_argument("--axis", default="base", help="axis of the report")
     args = parser.parse_args(argv)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
-        out = Path(tmp) / "report.html"
-        ours, stages = [], {}
+        out = str(Path(tmp) / "report.html")
+        ours, ours_cpu, tables = [], [], {"parallel": [], "one process": []}
         for _ in range(args.repeat):
-            dt, err = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", str(out),
-                            "--verbose"], tmp)
-            ours.append(dt)
-            for name, sec in re.findall(r"^  (.+?)\s+(\d+\.\d+) s$", err, flags=re.M):
-                stages.setdefault(name.strip(), []).append(float(sec))
-        size = out.stat().st_size
-        base = []
-        code = _BASELINE.format(axis=args.axis, out=str(Path(tmp) / "baseline.svg"))
-        for _ in range(args.repeat):
-            base.append(_run([sys.executable, "-c", code], tmp)[0])
-    t_ours, t_base = statistics.median(ours), statistics.median(base)
-    print(f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs")
-    for name, values in stages.items():
-        print(f"  {name:<26} {statistics.median(values):6.2f} s")
-    print(f"  {'process (wall clock)':<26} {t_ours:6.2f} s   report {size / 1e6:.2f} MB")
-    print(f"baseline: issue-6 budget           {BUDGET_S:6.2f} s   ratio ours/budget {t_ours / BUDGET_S:.2f}")
-    print(f"for scale: python-control bode_plot → SVG (1 figure) {t_base:6.2f} s   ratio ours/that "
-          f"{t_ours / t_base:.2f}")
+            wall, cpu, _ = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out], tmp)
+            ours.append(wall)
+            ours_cpu.append(cpu)
+            for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
+                wall, cpu, text = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
+                tables[label].append({**phases(json.loads(text.strip().splitlines()[-1]), wall), "cpu": cpu})
+        size = Path(out).stat().st_size
+    t_ours = statistics.median(ours)
+    med = {label: _median_table(runs) for label, runs in tables.items()}
+    t_base = med["one process"]["wall"]
+    print(f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs, "
+          f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB")
+    print(f"  {'phase (s)':<46}{'2nd process':>12}{'one process':>12}")
+    for key, label in PHASES.items():
+        print(f"  {label:<46}{med['parallel'][key]:>12.2f}{med['one process'][key]:>12.2f}")
+    print(f"  {'the command (ours), every run: wall':<46}{'  '.join(f'{x:.2f}' for x in ours)}")
+    print(f"  {'                               CPU':<46}{'  '.join(f'{x:.2f}' for x in ours_cpu)}")
+    fields = " ".join(f"{k}_s={v:.2f}" for k, v in med["parallel"].items() if k != "wall")
+    print(f"RESULT bode ours_s={t_ours:.2f} ours_cpu_s={statistics.median(ours_cpu):.2f} baseline_s={t_base:.2f} "
+          f"ratio={t_base / t_ours:.2f} "
+          f"target_s={TARGET_S:g} meets_target={'yes' if t_ours < TARGET_S else 'no'} {fields}")
     return 0
 
 

@@ -75,9 +75,10 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     err = default_runs[0]["err"]
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
     names = [n.strip() for n, _ in stages]
-    assert names[-1] == "total" and {"model", "loop design", "sections", "html", "write"} <= set(names)
+    assert names[-1] == "total" and {"model", "loop design (parallel)", "sections", "html", "write"} <= set(names)
     # stages run in a second process overlap the others and are not part of the sum
-    parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n)
+    parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n
+                and not n.startswith("of which"))
     total = float(stages[-1][1])
     # the stages cover the command: their sum is the total up to rounding (0.005 s per printed stage)
     assert parts <= total + 0.01 * len(stages)
