@@ -60,6 +60,9 @@ def timed(fn, record):
     return wrapper
 
 svg.render_svg = timed(svg.render_svg, lambda a, k, dt: figures.append((k["key"], dt)))
+for module in list(sys.modules.values()):   # figure modules imported with the package hold their own reference
+    if getattr(module, "__name__", "").startswith("drivefreq.report.") and hasattr(module, "render_svg"):
+        module.render_svg = svg.render_svg
 import drivefreq.analysis.model_ladder as ml
 for name, bucket in (("fit", "fit"), ("refit", "fit"), ("diagnose_fit", "diagnosis")):
     if hasattr(ml, name):
