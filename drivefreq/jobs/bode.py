@@ -217,30 +217,6 @@ def design_part(plant: Any, label: str, steps: Sequence[str], desc: str, progres
     return sections, omitted, [("loop design", time.perf_counter() - t0)]
 
 
-def _design_result(future: Any, args: tuple[Any, ...], progress: ProgressFactory | None
-                   ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """The second process's loop design, or the same built here when it could not deliver it."""
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        return future.result()
-    except BrokenProcessPool:
-        return design_part(*args, progress)
-
-
-def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
-                 ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """The second process's sections, or the same built here when it could not deliver them."""
-    if side is None:
-        return side_sections(axis, progress)
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        return side.result()
-    except BrokenProcessPool:  # the worker could not start (e.g. an unguarded main module) or died
-        return side_sections(axis, progress)
-
-
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
@@ -314,14 +290,23 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
         sway_yaw, four_dof = structural_models(axis)  # cheap; the summary lists their modes
     measurements = list(data)
     in_parallel = worker.parallel
-    simulate = not measurements
-    # sections 5-6 depend only on the axis: the second process builds them while this one simulates
-    # and compares (the comparison is the longest stage)
-    side = worker.submit(side_sections, axis) if in_parallel else None
-    if simulate:
+    # the second process first measures the last level of the default test (each level has its own seeds,
+    # so the data are those of one process), then builds sections 5-6, which depend only on the axis, while
+    # this one compares (the comparison is the longest stage)
+    side = None
+    if not measurements:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-            measurements, note = default_measurement(axis, seed=seed, progress=cb)
+            def submit(*job: Any) -> Any:
+                nonlocal side
+                remote = worker.submit(*job)
+                side = worker.submit(side_sections, axis)
+                return remote
+
+            measurements, note = default_measurement(axis, seed=seed, progress=cb,
+                                                     submit=submit if in_parallel else None)
         notes.append(note)
+    if in_parallel and side is None:
+        side = worker.submit(side_sections, axis)
     ladder = None
     if measurements:
         with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
@@ -345,9 +330,9 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
     def collect() -> tuple[list[Any], list[tuple[str, str]]]:
         """Sections 5-6 and the loop design from the second process, once sections 2-4 are drawn."""
         t0 = time.perf_counter()
-        sections, more_omitted, times = _side_result(side, axis, progress)
+        sections, more_omitted, times = side.result()
         if design is not None:
-            d_sections, d_omitted, d_times = _design_result(design, args, progress)
+            d_sections, d_omitted, d_times = design.result()
             sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
         for name, seconds in times:
             timer.record(f"{name} (parallel)", seconds)

@@ -8,7 +8,7 @@ the axis (and the seed), so they can run in any process.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,7 @@ from .axes import nonlinear_preset
 from .measure import default_sensors
 
 __all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "DESCRIBING_BAND", "default_measurement", "default_describing",
-           "measure_level", "level_seeds"]
+           "measure_level", "measure_levels", "level_seeds", "measurement_of"]
 
 #: The embedded default measurement (all values chosen, see the notes):
 #: band-limited white current, 0–50 Hz (the paper's model validity range), at
@@ -115,13 +115,33 @@ def _measurement_note(axis: Axis, seed: int) -> str:
             f"seed {seed}.")
 
 
-def _sorted(frfs: list[FRF]) -> list[FRF]:
+def measurement_of(axis: Axis, seed: int, frfs: list[FRF]) -> tuple[list[FRF], str]:
+    """The default measurement from the FRFs of all its levels (any order): sorted by output and level, with its note."""
     outputs = DEFAULT_TEST["outputs"]
-    return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+    ordered = sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+    return ordered, _measurement_note(axis, seed)
 
 
-def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
-                        ) -> tuple[list[FRF], str]:
+def measure_levels(axis: Axis, seed: int, indices: Sequence[int], *,
+                   progress: Callable[[int, int], None] | None = None) -> list[FRF]:
+    """The FRFs of the levels ``DEFAULT_TEST["levels_pct"][k]`` for *k* in *indices*, each with its own seeds.
+
+    A level's data depend only on *seed* and the level, so the levels can be
+    measured in any process and in any order (:func:`measurement_of` puts
+    them together); *progress* runs over the levels asked for.
+    """
+    levels, pairs = DEFAULT_TEST["levels_pct"], level_seeds(seed)
+    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
+    frfs: list[FRF] = []
+    for j, k in enumerate(indices):
+        sub = None if progress is None else (lambda d, tot, j=j: progress(j * n + int(d * n / max(tot, 1)),
+                                                                          len(indices) * n))
+        frfs += measure_level(axis, levels[k], pairs[k], progress=sub)
+    return frfs
+
+
+def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None,
+                        submit: Callable[..., Any] | None = None) -> tuple[list[FRF], str]:
     """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
 
     The truth plant is the axis's nonlinear drive when it has a nonlinear
@@ -129,15 +149,18 @@ def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, i
     model. Each level gets its own two seeds (excitation, sensor noise),
     spawned from *seed* (``numpy.random.SeedSequence``), so the result
     depends only on *seed*.
+
+    *submit*, if given, is called as ``submit(measure_levels, axis, seed,
+    [last level])`` and returns an object whose ``result()`` is that level's
+    FRFs — e.g. measured in another process — while this call measures the
+    others (*progress* runs over those); the result is the same.
     """
-    levels = DEFAULT_TEST["levels_pct"]
-    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
-    frfs: list[FRF] = []
-    for k, (level, pair) in enumerate(zip(levels, level_seeds(seed))):
-        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)),
-                                                                          len(levels) * n))
-        frfs += measure_level(axis, level, pair, progress=sub)
-    return _sorted(frfs), _measurement_note(axis, seed)
+    levels = range(len(DEFAULT_TEST["levels_pct"]))
+    remote = None if submit is None else submit(measure_levels, axis, seed, levels[-1:])
+    frfs = measure_levels(axis, seed, levels if remote is None else levels[:-1], progress=progress)
+    if remote is not None:
+        frfs += remote.result()
+    return measurement_of(axis, seed, frfs)
 
 
 def default_describing(axis: Axis, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:

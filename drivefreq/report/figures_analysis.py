@@ -59,11 +59,13 @@ class ErrorCurve:
 
 
 def _panels(ax_db: Any, ax_deg: Any, ax_z: Any, le: Any, color: str, *, thin: bool, label: str | None) -> Any:
-    style = {"color": color, "linewidth": 0.9, "linestyle": (0, (3, 2))} if thin else \
-        {"color": color, "linewidth": 1.1, "marker": "o", "markersize": 2.0}
+    """One FRF's errors in the three panels; its lines are dotted in |z| (where each line's test is read)."""
+    style: dict[str, Any] = {"color": color, "linewidth": 0.9, "linestyle": (0, (3, 2))} if thin else \
+        {"color": color, "linewidth": 1.1}
     ax_db.plot(le.f_hz, le.err_db, **style)
     ax_deg.plot(le.f_hz, le.err_deg, **style)
-    line, = ax_z.plot(le.f_hz, np.maximum(le.abs_z, 1e-3), label=label, **style)
+    marks = {} if thin else {"marker": "o", "markersize": 2.0}
+    line, = ax_z.plot(le.f_hz, np.maximum(le.abs_z, 1e-3), label=label, **style, **marks)
     return line
 
 

@@ -34,7 +34,8 @@ def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
     import drivefreq.jobs.bode as job
 
-    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
+    monkeypatch.setattr(job, "default_measurement",
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
     monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 

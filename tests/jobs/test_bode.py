@@ -65,7 +65,7 @@ def test_bode_report_times_every_stage_without_a_second_process_by_default(monke
 
     # no simulated test: this is about the stages, not the data
     monkeypatch.setattr(job_module, "default_measurement",
-                        lambda axis, *, seed, progress=None: ([], "no simulated test"))
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
     timer = StageTimer()
     job = bode_report(get_axis("wrist-twist"), timer=timer)
     names = [t.name for t in timer.times]
@@ -91,10 +91,10 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
     script.write_text(
         "import drivefreq as df\n"
         "from drivefreq.jobs._worker import _Worker\n"
-        "from drivefreq.jobs.bode import _side_result, side_sections\n"
+        "from drivefreq.jobs.bode import side_sections\n"
         "axis = df.get_axis('wrist-twist')\n"
         "worker = _Worker(True)\n"
-        "sections, omitted, times = _side_result(worker.submit(side_sections, axis), axis)\n"
+        "sections, omitted, times = worker.submit(side_sections, axis).result()\n"
         "worker.close()\n"
         "print(sorted(dict(omitted)))\n")
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
@@ -130,7 +130,8 @@ def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeyp
     import drivefreq.jobs.bode as job
 
     # no simulated test needed to see the omitted section
-    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
+    monkeypatch.setattr(job, "default_measurement",
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
     rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
@@ -182,3 +183,21 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     assert any(r[1] == "coulomb-friction" and f"torque_nm = {value}" in r[3] for r in missing)   # section 4's
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
+
+
+def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
+    from drivefreq.jobs.defaults import default_measurement
+
+    axis = get_axis("base")
+    asked = []
+
+    def submit(fn, *args):
+        asked.append(args[2])
+        return _Worker(False).submit(fn, *args)   # runs it here: the split, not the process, is under test
+
+    split, note_split = default_measurement(axis, seed=3, submit=submit)
+    whole, note = default_measurement(axis, seed=3)
+    assert list(asked[0]) == [1] and note_split == note      # the last of the two levels went "elsewhere"
+    assert [(f.output, f.metadata["amplitude_pct"]) for f in split] == \
+        [(f.output, f.metadata["amplitude_pct"]) for f in whole]
+    assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
