@@ -230,7 +230,7 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 
     timer = jobs.StageTimer(on_stage=on_stage if verbose else None)
     job = jobs.bode_to_file(jobs.resolve_axis(axis, axes_file=axes_file), axes_file=axes_file,
-                            command=_command_line(ctx), timer=timer, parallel=True,
+                            command=_command_line(ctx), timer=timer, parallel="auto",
                             progress=lambda label: _progress(ctx, label), **options)
     if verbose:
         click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)

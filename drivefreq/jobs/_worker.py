@@ -2,10 +2,35 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from typing import Any
 
 __all__: list[str] = []
+
+#: Cores that must be free (of the 1-minute load average) for a second process to pay: one for this process
+#: and most of one for the other (chosen). Measured on the shared 2-core machine with other work on it (load
+#: 2.4-3.5): a second process made the main job 1.4-2.2x slower, since it takes the core the first process and
+#: the diagnosis's threads would otherwise have (tests/bench/bench_bode.py).
+FREE_CORES_NEEDED = 1.5
+
+
+def cores_free() -> tuple[float, int]:
+    """``(cores free, cores)``: the cores this process may run on (its affinity mask, where the platform has
+    one) less the 1-minute load average (0 where the platform has none)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        load = 0.0
+    return cores - load, cores
+
+
+def second_process_pays() -> tuple[bool, str]:
+    """Whether a second process would have a core of its own (:data:`FREE_CORES_NEEDED`), and why in words."""
+    free, cores = cores_free()
+    pays = free >= FREE_CORES_NEEDED
+    return pays, f"{'a second process' if pays else 'one process'}: {max(free, 0.0):.1f} of {cores} cores free"
 
 
 class _Done:

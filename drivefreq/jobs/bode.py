@@ -39,7 +39,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from .. import _validate as v
 from .._files import check_output_path
@@ -51,7 +51,7 @@ from ..models.four_dof import FOUR_DOF_AXES
 from ._progress import ProgressFactory
 from ._progress import bar as _bar
 from ._progress import whole as _whole
-from ._worker import _Done, _Worker
+from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
 from .comparison import compare_model, read_frf_files
 from .defaults import default_describing, default_measurement
@@ -220,7 +220,7 @@ def design_part(plant: Any, label: str, steps: Sequence[str], desc: str, progres
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = False, parallel: bool = False) -> BodeJob:
+                refine: bool = False, parallel: bool | Literal["auto"] = False) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -253,15 +253,19 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
         noise (:func:`.compare` with ``refine=True``; slower). Default: fit,
         diagnose and show the ranked suggestions, the top one as the next
         rung of the ladder.
-    parallel : bool
-        Build sections 5 and 6 in a second process (:func:`side_sections`)
-        while this one simulates and compares; the report is the same either
-        way, and their stage times are reported with "(parallel)". The
-        command line does this. The process is *spawned*, so a script that
-        asks for it must guard its top level with
+    parallel : bool or "auto"
+        Run the independent parts in a second process: the last level of
+        the simulated test, sections 5 and 6 (:func:`side_sections`) while
+        this one compares, and the loop design (:func:`design_part`) while
+        this one draws sections 2-4; the report is the same either way, and
+        their stage times are reported with "(parallel)". ``"auto"`` (what
+        the command line does): only when a core is free for it
+        (``drivefreq.jobs._worker.second_process_pays``; the choice is
+        reported as a stage of no duration). The process is *spawned*, so a
+        script that asks for it must guard its top level with
         ``if __name__ == "__main__":`` (the spawned process imports the main
-        module); should the second process fail to start or die, the
-        sections are built here instead.
+        module); should the second process fail to start or die, its parts
+        are built here instead.
 
     Raises
     ------
@@ -270,8 +274,10 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
     """
     timer = timer or StageTimer()
     seed = v.positive_int("seed", seed, minimum=0)
-    # a second process pays off only when this one has a test to simulate or a comparison to run
-    worker = _Worker(parallel)
+    if parallel == "auto":
+        parallel, why = second_process_pays()
+        timer.record(why, 0.0)
+    worker = _Worker(bool(parallel))
     try:
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
     finally:
@@ -377,7 +383,7 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
                  model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
                  refine: bool = False, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                 parallel: bool = False) -> BodeJob:
+                 parallel: bool | Literal["auto"] = False) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
 
     Parameters

@@ -8,10 +8,11 @@ Three kinds of run, each ``--repeat`` times, each in a fresh interpreter (so
 a user's imports and the second process's start are paid every time):
 
 - **ours**: the command as a user types it, ``python -m drivefreq bode
-  --axis base --out …``; its wall clock (process start to exit) is the
-  result, ``ours_s``;
+  --axis base --out … --verbose``; its wall clock (process start to exit)
+  is the result, ``ours_s``; it uses a second process only when a core is
+  free for it (``--verbose`` says which it chose, printed per run);
 - **phases**: the same job (``drivefreq.jobs.bode_to_file`` with the
-  command's options, a second process for sections 5–6) under a driver that
+  command's options, a second process forced) under a driver that
   times the interpreter's start, the imports, each stage of the job's
   :class:`~drivefreq.jobs.StageTimer`, the fits and the diagnoses of the
   model ladder (``drivefreq.analysis.model_ladder``'s ``fit``/``refit`` and
@@ -81,15 +82,15 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _run(cmd: list[str], cwd: str) -> tuple[float, float, str]:
-    """``(wall s, CPU s, stdout)`` of *cmd* in a fresh process."""
+def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
+    """``(wall s, CPU s, stdout, stderr)`` of *cmd* in a fresh process."""
     c0, t0 = _cpu(), time.time()
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd,
                           env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)), check=False)
     dt, cpu = time.time() - t0, _cpu() - c0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd[:4])} … failed: {proc.stderr.strip()[-2000:]}")
-    return dt, cpu, proc.stdout
+    return dt, cpu, proc.stdout, proc.stderr
 
 
 #: The phases of the table: RESULT key and row label.
@@ -137,13 +138,15 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
         out = str(Path(tmp) / "report.html")
-        ours, ours_cpu, tables = [], [], {"parallel": [], "one process": []}
+        ours, ours_cpu, chose, tables = [], [], [], {"parallel": [], "one process": []}
         for _ in range(args.repeat):
-            wall, cpu, _ = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out], tmp)
+            wall, cpu, _, err = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out,
+                                      "--verbose"], tmp)
             ours.append(wall)
             ours_cpu.append(cpu)
+            chose.append(next((ln.split(":")[0].strip() for ln in err.splitlines() if "cores free" in ln), "?"))
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
-                wall, cpu, text = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
+                wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
                 tables[label].append({**phases(json.loads(text.strip().splitlines()[-1]), wall), "cpu": cpu})
         size = Path(out).stat().st_size
     t_ours = statistics.median(ours)
@@ -156,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {label:<46}{med['parallel'][key]:>12.2f}{med['one process'][key]:>12.2f}")
     print(f"  {'the command (ours), every run: wall':<46}{'  '.join(f'{x:.2f}' for x in ours)}")
     print(f"  {'                               CPU':<46}{'  '.join(f'{x:.2f}' for x in ours_cpu)}")
+    print(f"  {'                               chose':<46}{'; '.join(chose)}")
     fields = " ".join(f"{k}_s={v:.2f}" for k, v in med["parallel"].items() if k != "wall")
     print(f"RESULT bode ours_s={t_ours:.2f} ours_cpu_s={statistics.median(ours_cpu):.2f} baseline_s={t_base:.2f} "
           f"ratio={t_base / t_ours:.2f} "

@@ -19,13 +19,14 @@ pytest.importorskip("drivefreq.report")
 @pytest.fixture(scope="module")
 def default_runs():
     """The main job as a user runs it (shared with the screenshot test), and the same job again through
-    the library in one process (no second process): the two reports must be byte-identical."""
+    the library with a second process forced (the command uses one only when a core is free for it, which
+    on a busy machine it is not): the two reports must be byte-identical."""
     first = default_run()
     from drivefreq import get_axis
     from drivefreq.report import render_html
     from drivefreq.jobs import bode_report
 
-    second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=False).report)
+    second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=True).report)
     return [first, {"text": second}]
 
 
@@ -76,7 +77,10 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     err = default_runs[0]["err"]
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
     names = [n.strip() for n, _ in stages]
-    assert names[-1] == "total" and {"model", "loop design (parallel)", "sections", "html", "write"} <= set(names)
+    assert names[-1] == "total" and {"model", "sections", "html", "write"} <= set(names)
+    assert {"loop design", "loop design (parallel)"} & set(names)
+    # the command says whether it used a second process, and why
+    assert any(re.fullmatch(r"(a second process|one process): \d+\.\d of \d+ cores free", n) for n in names)
     # stages run in a second process overlap the others and are not part of the sum
     parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n
                 and not n.startswith("of which"))

@@ -201,3 +201,17 @@ def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
     assert [(f.output, f.metadata["amplitude_pct"]) for f in split] == \
         [(f.output, f.metadata["amplitude_pct"]) for f in whole]
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
+
+
+@pytest.mark.parametrize("load,cores,pays", [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False),
+                                             (2.4, 4, True), (2.6, 4, False)])
+def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, load, cores, pays):
+    import os
+
+    import drivefreq.jobs._worker as w
+
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
+    ok, why = w.second_process_pays()
+    assert ok is pays                                     # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
+    assert why == f"{'a second process' if pays else 'one process'}: {max(cores - load, 0):.1f} of {cores} cores free"
