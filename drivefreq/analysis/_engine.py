@@ -1,32 +1,38 @@
-"""The numerical core of the fit (private): data, residuals, optimizer, Jacobian and covariance.
+"""The numerical core of the fit (private): data, optimizer, covariance, and the engine's switches.
 
-See :mod:`drivefreq.analysis.fitting` for the method.
+See :mod:`drivefreq.analysis.fitting` for the method and
+:mod:`drivefreq.analysis._kernels` for the compiled residual and Jacobian.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
 from ..lti import ss_response
 from ..measure.rig import _sinc2
 from ..models._base import LinearModel
+from ._kernels import Problem
 from ._params import Layout
 from .stats import usable_lines
 
-__all__: list[str] = []
+__all__ = ["EstimatorStencil"]
 
 _NULL_RTOL = 1e-6
 
 
 def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
-    """``model.frequency_response(f, output=, input=).h`` without building an FRF (hot loop of the fit).
+    """``model.frequency_response(f, output=, input=).h`` without building an FRF.
 
     Models with closed-form transfer functions are evaluated as polynomials,
     the others through their state-space matrices.
@@ -55,6 +61,7 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
     return out
 
 
+# ------------------------------------------------------ the measurement chain
 def command_hold(frf: FRF, index: int = 0) -> float | None:
     """The sample rate of a first-order hold the FRF's test put on its command, or None.
 
@@ -85,82 +92,198 @@ def command_hold(frf: FRF, index: int = 0) -> float | None:
     return fs
 
 
+def chain_factor(frf: FRF, f: np.ndarray, index: int = 0) -> np.ndarray:
+    """The known measurement chain between the plant and the FRF's numbers, at ``f`` (Hz; any shape).
+
+    Today the command hold (:func:`command_hold`); the model is multiplied by it.
+    """
+    out = np.ones(np.shape(f), complex)
+    fs = command_hold(frf, index)
+    if fs is not None:
+        out = out * _sinc2(f, fs)   # drivefreq.measure.hold_factor, without its validation
+    return out
+
+
 def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     h = channel_response(model, f, frf.output, frf.input)
     if frf.input == "current":
         for e in linear:
             h = h * e.factor(f)
-    fs = command_hold(frf)
-    if fs is not None:
-        h = h * _sinc2(f, fs)   # drivefreq.measure.hold_factor, without its validation in the hot loop
-    return h
+    return h * chain_factor(frf, f)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class EstimatorStencil:
+    """How an FRF estimator smooths the true FRF over neighbouring frequencies.
+
+    The estimate at line ``f`` is taken as ``Σ_k weights[k] · H(f + offsets_hz[k])``
+    (with the measurement chain applied at each point); the fit then compares
+    that with the data. Lines where a point would fall at or below 0 Hz use
+    the model at the line itself.
+
+    Parameters
+    ----------
+    offsets_hz : sequence of float
+        Offsets from each line, Hz, finite.
+    weights : sequence of float
+        One per offset, finite, summing to 1 (a constant FRF is left alone).
+
+    Raises
+    ------
+    ParameterError
+        Empty or unequal sequences, a non-finite value, or weights that do
+        not sum to 1.
+    """
+
+    offsets_hz: tuple[float, ...]
+    weights: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        off = tuple(v.real_scalar("offsets_hz", x, unit="Hz") for x in np.atleast_1d(self.offsets_hz))
+        w = tuple(v.real_scalar("weights", x) for x in np.atleast_1d(self.weights))
+        if not off or len(off) != len(w):
+            raise ParameterError(f"an estimator stencil needs as many weights as offsets_hz (at least one), got "
+                                 f"{len(off)} offsets and {len(w)} weights")
+        if abs(sum(w) - 1.0) > 1e-9:
+            raise ParameterError(f"the estimator stencil's weights must sum to 1, got {sum(w):.12g}")
+        object.__setattr__(self, "offsets_hz", off)
+        object.__setattr__(self, "weights", w)
+
+    @classmethod
+    def hann_h1(cls, line_spacing_hz: float) -> EstimatorStencil:
+        """The Hann-windowed H1 estimate: weights 1/6, 2/3, 1/6 at ``-Δf, 0, +Δf`` (``|W|²`` at the bins)."""
+        df = v.positive("line_spacing_hz", line_spacing_hz, unit="Hz")
+        return cls(offsets_hz=(-df, 0.0, df), weights=(1 / 6, 2 / 3, 1 / 6))
 
 
 # ----------------------------------------------------------------- the data
 @dataclass(frozen=True, kw_only=True, eq=False)
 class _Data:
+    """One FRF prepared for the fit: its used lines and what the model is evaluated with there.
+
+    ``offsets_hz``, ``weights`` and ``chain`` have one row a line and one
+    column a stencil point (one column, offset 0, weight 1, without a stencil).
+    """
+
     frf: FRF
     index: int
     f: np.ndarray
     h: np.ndarray
     sigma_log: np.ndarray
+    offsets_hz: np.ndarray
+    weights: np.ndarray
+    chain: np.ndarray
+    stencil: EstimatorStencil | None = None
 
 
-def prepare(frfs: Sequence[FRF]) -> list[_Data]:
+def _stencils(stencil: Any, n: int) -> list[EstimatorStencil | None]:
+    if stencil is None or isinstance(stencil, EstimatorStencil):
+        return [stencil] * n
+    out = list(stencil)
+    if len(out) != n or not all(s is None or isinstance(s, EstimatorStencil) for s in out):
+        raise ParameterError(f"stencil must be an EstimatorStencil, None, or one of them for each of the {n} FRFs")
+    return out
+
+
+def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: EstimatorStencil | None) -> _Data:
+    f, h = frf.f_hz[mask], frf.h[mask]
+    if stencil is None:
+        off, w = np.zeros((f.size, 1)), np.ones((f.size, 1))
+    else:
+        off = np.tile(np.asarray(stencil.offsets_hz), (f.size, 1))
+        off[f + off.min(axis=1) <= 0] = 0.0
+        w = np.tile(np.asarray(stencil.weights), (f.size, 1))
+    return _Data(frf=frf, index=index, f=f, h=h, sigma_log=std[mask] / np.abs(h), offsets_hz=off, weights=w,
+                 chain=chain_factor(frf, f[:, None] + off, index), stencil=stencil)
+
+
+def prepare(frfs: Sequence[FRF] | FRF, *, stencil: Any = None) -> list[_Data]:
+    """The FRFs' used lines (:func:`~drivefreq.analysis.stats.usable_lines`) with their chain and stencil."""
     if isinstance(frfs, FRF):
         frfs = [frfs]
     frfs = list(frfs)
     if not frfs:
         raise ParameterError("frfs must contain at least one FRF")
+    stencils = _stencils(stencil, len(frfs))
     out = []
     for i, frf in enumerate(frfs):
         if not isinstance(frf, FRF):
             raise ParameterError(f"frfs[{i}] must be an FRF, got {type(frf).__name__}")
         mask, std = usable_lines(frf, i)
         command_hold(frf, i)   # a malformed hold is a data error now, not mid-fit
-        mask = mask & (frf.f_hz > 0)
-        h = frf.h[mask]
-        out.append(_Data(frf=frf, index=i, f=frf.f_hz[mask], h=h, sigma_log=std[mask] / np.abs(h)))
+        out.append(_prepared(frf, i, mask & (frf.f_hz > 0), std, stencils[i]))
     return out
 
 
-_BAD = 1e6  # residual put on every line where the model cannot be evaluated (far above any real misfit)
+def every_line(data: Sequence[_Data]) -> list[_Data]:
+    """The same FRFs at every line above 0 Hz (for the model's response there, not for the residual)."""
+    out = []
+    for d in data:
+        std = d.frf.uncertainty()
+        std = np.ones(d.frf.f_hz.size) if std is None else np.asarray(std, float)
+        out.append(_prepared(d.frf, d.index, d.frf.f_hz > 0, std, d.stencil))
+    return out
 
 
-def residual(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> np.ndarray:
-    """Unit-variance real residuals ``√2 [Re, Im] log(h_m/ĥ) / σ_log`` of all FRFs."""
-    parts = []
+# ----------------------------------------------------------------- switches
+_REFERENCE: contextvars.ContextVar[bool] = contextvars.ContextVar("drivefreq_reference_engine", default=False)
+
+
+@contextlib.contextmanager
+def reference_engine() -> Iterator[None]:
+    """Run fits as the engine before issue 14 did (for the benchmark and the tests that compare).
+
+    Inside: ``least_squares`` with scipy's 2-point finite differences, the
+    covariance from central differences of the residual, the candidates of a
+    diagnosis one after another, and BLAS as it is configured. The residual is
+    the same.
+    """
+    token = _REFERENCE.set(True)
     try:
-        base, linear, nonlinear = layout.build(values)
-        models = _models(base, nonlinear, [d.frf for d in data])
-        for d, m in zip(data, models):
-            hm = _response(m, linear, d.frf, d.f)
-            with np.errstate(all="ignore"):
-                lr = np.log(hm / d.h) * (math.sqrt(2.0) / d.sigma_log)
-            parts += [lr.real, lr.imag]
-    except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
-        return np.full(2 * sum(d.f.size for d in data), _BAD)
-    r = np.concatenate(parts)
-    r[~np.isfinite(r)] = _BAD
-    return r
+        yield
+    finally:
+        _REFERENCE.reset(token)
+
+
+def using_reference() -> bool:
+    return _REFERENCE.get()
+
+
+@functools.cache
+def _blas() -> Any:
+    import scipy.linalg  # noqa: F401  (its BLAS must be loaded before the controller looks)
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+@contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """BLAS on one thread inside (the fit's matrices are small: threads cost more than they give).
+
+    Measured on a 2-core machine: the SVD of a 16000×6 Jacobian takes 16 ms
+    with OpenBLAS's threads and 1.4 ms on one. Nested use is fine; the limit
+    is the process's, so the outermost caller of a parallel section enters it
+    before the worker threads start.
+    """
+    if using_reference():
+        yield
+        return
+    with _blas().limit(limits=1, user_api="blas"):
+        yield
 
 
 # ------------------------------------------------------------------ optimizer
-def _lsq(layout: Layout, data: Sequence[_Data], values: dict[str, float], max_nfev: int) -> tuple[float, dict]:
+def _lsq(problem: Problem, u0: np.ndarray, max_nfev: int) -> tuple[float, dict]:
     from scipy.optimize import least_squares
 
-    lo, hi = layout.bounds_internal()
-    u0 = np.clip(layout.to_internal(values), lo, hi)
+    layout = problem.layout
     if not layout.free:
-        r = residual(layout, data, values)
-        return float(r @ r), dict(values)
-    u0 = np.minimum(np.maximum(u0, lo), hi)
-
-    def fun(u: np.ndarray) -> np.ndarray:
-        return residual(layout, data, layout.from_internal(u))
-
-    res = least_squares(fun, u0, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=max_nfev,
-                        ftol=1e-8, xtol=1e-8, gtol=1e-8)
+        r = problem.residual(u0)
+        return float(r @ r), dict(layout.values)
+    jac = "2-point" if using_reference() else problem.jacobian
+    res = least_squares(problem.residual, u0, jac=jac, bounds=(problem.lo, problem.hi), method="trf",
+                        x_scale="jac", max_nfev=max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-8)
     return float(2.0 * res.cost), layout.from_internal(res.x)
 
 
@@ -173,64 +296,84 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
     """
     if not starts:
         raise FitError("no start values to fit from")
+    problem = Problem(layout, data)
     p = len(layout.free)
-    ranked = []
-    for s in starts:
-        vals = dict(layout.values)
-        vals.update({k: v for k, v in s.items() if k in vals})
-        vals = layout.from_internal(layout.to_internal(vals))  # clipped into the bounds
-        r = residual(layout, data, vals)
-        ranked.append((float(r @ r), vals))
-    ranked.sort(key=lambda cv: cv[0])
-    short = [_lsq(layout, data, vals, max_nfev=8 * (p + 1)) for _, vals in ranked[:screen]]
-    short.sort(key=lambda cv: cv[0])
-    best = [_lsq(layout, data, vals, max_nfev=polish * (p + 1)) for _, vals in short[:keep]]
-    cost, vals = min(best, key=lambda cv: cv[0])
-    if not math.isfinite(cost) or not _evaluable(layout, data, vals):
+    with one_blas_thread():
+        ranked = []
+        for s in starts:
+            vals = dict(layout.values)
+            vals.update({k: v for k, v in s.items() if k in vals})
+            u = layout.to_internal(vals)  # clipped into the bounds
+            r = problem.residual(u)
+            ranked.append((float(r @ r), u))
+        ranked.sort(key=lambda cu: cu[0])
+        short = [_lsq(problem, u, max_nfev=8 * (p + 1)) for _, u in ranked[:screen]]
+        short.sort(key=lambda cv: cv[0])
+        best = [_lsq(problem, layout.to_internal(vals), max_nfev=polish * (p + 1)) for _, vals in short[:keep]]
+        cost, vals = min(best, key=lambda cv: cv[0])
+        evaluable = math.isfinite(cost) and _evaluable(problem, layout.to_internal(vals))
+    if not evaluable:
         raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
                        "no start led to parameters where the model can be evaluated")
     return vals, len(starts)
 
 
-def _evaluable(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> bool:
-    """True if the model builds and gives a finite, nonzero response at every line."""
+def _evaluable(problem: Problem, u: np.ndarray) -> bool:
+    """True if the model gives a finite, nonzero response at every line."""
     try:
-        base, linear, nonlinear = layout.build(values)
-        for d, m in zip(data, _models(base, nonlinear, [d.frf for d in data])):
-            hm = _response(m, linear, d.frf, d.f)
-            if not np.all(np.isfinite(hm)) or np.any(hm == 0):
-                return False
+        hs = problem.responses(u)
     except (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError):
         return False
-    return True
+    return all(np.all(np.isfinite(h)) and not np.any(h == 0) for h in hs)
 
 
-def _jacobian(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Central-difference Jacobian in internal coordinates (one-sided next to a bound); and at-bound flags."""
-    u = layout.to_internal(values)
-    lo, hi = layout.bounds_internal()
+def responses(layout: Layout, data: Sequence[_Data], values: dict[str, float]) -> list[np.ndarray]:
+    """The fitted model's response at every line of each FRF (0 at 0 Hz), with its chain and stencil."""
+    full = every_line(data)
+    with one_blas_thread():
+        hs = Problem(layout, full).responses(layout.to_internal(values))
+    out = []
+    for d, h in zip(full, hs):
+        h_full = np.zeros(d.frf.f_hz.shape, complex)
+        h_full[d.frf.f_hz > 0] = h
+        out.append(h_full)
+    return out
+
+
+# ----------------------------------------------------------------- covariance
+def _fd_jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
+    """Central-difference Jacobian of the residual (one-sided next to a bound): the engine before issue 14."""
+    layout = problem.layout
     cols = []
-    at_bound = np.zeros(u.size, bool)
     for i, name in enumerate(layout.free):
         scale = 1.0 if layout.log[name] else max(abs(u[i]), layout.typ.get(name, 1.0))
         step = 1e-5 * scale
-        at_bound[i] = (u[i] - lo[i] <= 1e-7 * scale) or (hi[i] - u[i] <= 1e-7 * scale)
         up, dn = u.copy(), u.copy()
-        up[i] = min(u[i] + step, hi[i])
-        dn[i] = max(u[i] - step, lo[i])
-        r_up = residual(layout, data, layout.from_internal(up))
-        r_dn = residual(layout, data, layout.from_internal(dn))
-        cols.append((r_up - r_dn) / max(up[i] - dn[i], 1e-300))
-    return np.column_stack(cols) if cols else np.zeros((0, 0)), at_bound
+        up[i] = min(u[i] + step, problem.hi[i])
+        dn[i] = max(u[i] - step, problem.lo[i])
+        cols.append((problem.residual(up) - problem.residual(dn)) / max(up[i] - dn[i], 1e-300))
+    return np.column_stack(cols)
 
 
-def _uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float]
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float]
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """(covariance in internal coordinates, identifiable mask, at-bound mask, rank)."""
     p = len(layout.free)
     if p == 0:
         return np.zeros((0, 0)), np.zeros(0, bool), np.zeros(0, bool), 0
-    jac, at_bound = _jacobian(layout, data, values)
+    problem = Problem(layout, data)
+    u = layout.to_internal(values)
+    with one_blas_thread():
+        jac = _fd_jacobian(problem, u) if using_reference() else problem.jacobian(u)
+        return _covariance(layout, problem, u, jac)
+
+
+def _covariance(layout: Layout, problem: Problem, u: np.ndarray, jac: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    p = len(layout.free)
+    scale = np.array([1.0 if layout.log[n] else max(abs(u[i]), layout.typ.get(n, 1.0))
+                      for i, n in enumerate(layout.free)])
+    at_bound = (u - problem.lo <= 1e-7 * scale) | (problem.hi - u <= 1e-7 * scale)
     free_cols = ~at_bound
     ident = np.zeros(p, bool)
     cov = np.full((p, p), np.nan)
@@ -250,11 +393,3 @@ def _uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, floa
     sub = np.ix_(idx, idx)
     cov[sub] = c
     return cov, ident, at_bound, rank
-
-
-def _full_response(model: Any, linear: tuple, frf: FRF) -> np.ndarray:
-    h = np.zeros(frf.f_hz.shape, complex)
-    keep = frf.f_hz > 0
-    h[keep] = _response(model, linear, frf, frf.f_hz[keep])
-    return h
-

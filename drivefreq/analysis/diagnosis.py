@@ -24,7 +24,9 @@ tried and nothing is suggested.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -32,6 +34,7 @@ from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
 from .bands import FailingBand, failing_bands
+from ._engine import one_blas_thread, using_reference
 from ._params import resolve_effect
 from .fitting import FitResult, fit, refit
 from .nonlinear import NONLINEAR_EFFECTS, _has_level, excitation_level
@@ -211,6 +214,28 @@ def _takes_over(before: FitResult, after: FitResult) -> bool:
     return False
 
 
+def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float) -> list[FitResult | FitError]:
+    """Each candidate added to ``result`` and refitted, in order; a candidate whose fit fails gives its FitError.
+
+    The fits are independent: they run on a pool of threads, one a core (the
+    time goes into numpy and LAPACK, which release the GIL), with BLAS on one
+    thread, and come back in the order of ``specs`` with the numbers a serial
+    run gives. Under :func:`~drivefreq.analysis._engine.reference_engine`
+    they run one after another.
+    """
+    def one(spec: tuple) -> FitResult | FitError:
+        try:
+            return refit(result, [spec], noise_tolerance=noise_tolerance)
+        except FitError as exc:
+            return exc
+
+    workers = min(len(specs), len(os.sched_getaffinity(0)))
+    if workers < 2 or using_reference():
+        return [one(spec) for spec in specs]
+    with one_blas_thread(), ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, specs))
+
+
 def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                  criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
                  noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
@@ -237,15 +262,13 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                          message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); "
                                  "nothing is missing")
     names = candidate_effects(result) if candidates is None else tuple(candidates)
+    specs = [resolve_effect(name) for name in names]
     tried = []
     failed = []
-    for name in names:
-        spec = resolve_effect(name)
-        try:
-            after = refit(result, [spec], noise_tolerance=noise_tolerance)
-        except FitError as exc:
+    for spec, after in zip(specs, _refit_each(result, specs, noise_tolerance)):
+        if isinstance(after, FitError):
             # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
-            failed.append(f"candidate {spec[0].name} was not ranked: its fit failed ({exc})")
+            failed.append(f"candidate {spec[0].name} was not ranked: its fit failed ({after})")
             continue
         tried.append(_suggestion(result, after, criterion, min_improvement))
     tried.sort(key=lambda s: s.delta_criterion)

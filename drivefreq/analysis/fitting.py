@@ -21,7 +21,15 @@ of the response, which is what a Bode plot shows.
 - The measurement chain: an FRF from drivefreq's simulated rig says that its
   command was held first-order (metadata ``command_hold``); the model is then
   multiplied by the hold's ``sinc²(f/fs)`` before the comparison
-  (:func:`~drivefreq.analysis._engine.command_hold`).
+  (:func:`~drivefreq.analysis._engine.command_hold`). On request
+  (``stencil=``, :class:`EstimatorStencil`) the model is also smoothed over
+  neighbouring frequencies as the FRF estimator smooths the true FRF (a
+  Hann-windowed H1: weights 1/6, 2/3, 1/6 at ``-Δf, 0, +Δf``); off by default.
+- The engine (:mod:`drivefreq.analysis._kernels`): residual and Jacobian as
+  whole-array numpy, the derivatives analytic (closed-form drives and
+  effects), through the resolvent (state-space structures) or by implicit
+  differentiation (the RIDF equivalent of nonlinear effects); the optimizer
+  and the covariance use that Jacobian, BLAS runs on one thread inside.
 - The scale: from a current input, only ratios are identifiable — ``Kt`` and
   all inertias, dampings and the stiffness can be multiplied by the same
   number without changing any response. Unless the caller fixes a scale
@@ -51,12 +59,13 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, WithEffects
 from . import start as _start
-from ._engine import _Data, _full_response, _models, _response, _uncertainties, optimize, prepare
+from ._engine import (EstimatorStencil, _Data, _models, _response, optimize, prepare, responses,
+                      uncertainties)
 from ._params import Layout, make_layout, resolve_effect, structure_info
 from .start import effect_starts
 from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors
 
-__all__ = ["ParameterEstimate", "FitResult", "fit", "predict"]
+__all__ = ["ParameterEstimate", "FitResult", "EstimatorStencil", "fit", "predict"]
 
 
 
@@ -120,6 +129,8 @@ class FitResult:
         The measured FRFs.
     n_starts : int
         Number of starts tried.
+    prepared : tuple
+        The FRFs as the fit used them (lines, chain, stencil); refits reuse it.
     """
 
     structure: str
@@ -135,6 +146,7 @@ class FitResult:
     frfs: tuple[FRF, ...]
     n_starts: int
     layout: Layout = field(repr=False)
+    prepared: tuple[_Data, ...] = field(default=(), repr=False)
 
     @property
     def n_params(self) -> int:
@@ -208,7 +220,8 @@ def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -
 
 
 def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
-        fixed: Mapping[str, float] | None = None, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+        fixed: Mapping[str, float] | None = None, noise_tolerance: float = NOISE_TOLERANCE,
+        stencil: EstimatorStencil | Sequence[EstimatorStencil | None] | None = None) -> FitResult:
     """Fit a model structure (and effects) to measured FRFs.
 
     Parameters
@@ -232,6 +245,9 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
         ``"structural-mode.zeta"``, ...).
     noise_tolerance : float
         See :mod:`drivefreq.analysis.stats`.
+    stencil : EstimatorStencil or sequence, optional
+        How the estimator smoothed each FRF (one for all, or one per FRF,
+        None for none); default None: the model is compared line by line.
 
     Returns
     -------
@@ -240,13 +256,13 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     Raises
     ------
     ParameterError
-        Unknown structure, effect or parameter.
+        Unknown structure, effect or parameter, or a stencil that is not one.
     DataError
         An FRF without uncertainty or with a line of zero uncertainty.
     FitError
         No start led to a finite fit.
     """
-    data = prepare(frfs)
+    data = prepare(frfs, stencil=stencil)
     if isinstance(model, str):
         info = structure_info(model)
         base_starts = None
@@ -294,7 +310,7 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     ``fixed`` defaults to what the previous fit held fixed; ``data`` to its FRFs.
     """
     if data is None:
-        data = prepare(previous.frfs)
+        data = previous.prepared or prepare(previous.frfs)
     if fixed is None:
         fixed, reasons = previous.layout.fixed_values()
     if any(kind == "nonlinear" for _, _, kind in specs):
@@ -355,10 +371,10 @@ def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, flo
            noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200) -> FitResult:
     """Optimize from the starts and assemble the :class:`FitResult`."""
     values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish)
-    cov, ident, at_bound, rank = _uncertainties(layout, data, values)
+    cov, ident, at_bound, rank = uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]
-    h_full = [_full_response(m, linear, f) for m, f in zip(_models(base, nonlinear, frfs), frfs)]
+    h_full = responses(layout, data, values)
     lines = [line_errors(f, h, index=i) for i, (f, h) in enumerate(zip(frfs, h_full))]
     stats = error_statistics(lines, h_full, frfs, n_params=rank, noise_tolerance=noise_tolerance)
     birge = max(1.0, stats.chi2_per_line)
@@ -392,7 +408,7 @@ def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, flo
                      effects=tuple(_ordered_effects(layout, linear, nonlinear)),
                      parameters=MappingProxyType(params), correlation_names=names, correlations=corr,
                      statistics=stats, scale_note=note, notes=tuple(notes), frfs=tuple(frfs), n_starts=n_starts,
-                     layout=layout)
+                     layout=layout, prepared=tuple(data))
 
 
 def _ordered_effects(layout: Layout, linear: tuple, nonlinear: tuple) -> list[Any]:
