@@ -112,7 +112,7 @@ def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     return h * chain_factor(frf, f)
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True)
 class EstimatorStencil:
     """How an FRF estimator smooths the true FRF over neighbouring frequencies.
 

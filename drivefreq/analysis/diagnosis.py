@@ -214,14 +214,16 @@ def _takes_over(before: FitResult, after: FitResult) -> bool:
     return False
 
 
-def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float) -> list[FitResult | FitError]:
+def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
+                workers: int | None = None) -> list[FitResult | FitError]:
     """Each candidate added to ``result`` and refitted, in order; a candidate whose fit fails gives its FitError.
 
-    The fits are independent: they run on a pool of threads, one a core (the
-    time goes into numpy and LAPACK, which release the GIL), with BLAS on one
-    thread, and come back in the order of ``specs`` with the numbers a serial
-    run gives. Under :func:`~drivefreq.analysis._engine.reference_engine`
-    they run one after another.
+    The fits are independent: they run on a pool of ``workers`` threads
+    (default one a core available to the process; the time goes into numpy
+    and LAPACK, which release the GIL), with BLAS on one thread, and come
+    back in the order of ``specs`` with the numbers a serial run gives. Under
+    :func:`~drivefreq.analysis._engine.reference_engine` they run one after
+    another.
     """
     def one(spec: tuple) -> FitResult | FitError:
         try:
@@ -229,7 +231,7 @@ def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: floa
         except FitError as exc:
             return exc
 
-    workers = min(len(specs), len(os.sched_getaffinity(0)))
+    workers = min(len(specs), len(os.sched_getaffinity(0)) if workers is None else workers)
     if workers < 2 or using_reference():
         return [one(spec) for spec in specs]
     with one_blas_thread(), ThreadPoolExecutor(max_workers=workers) as pool:
