@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import MappingProxyType
 from typing import Any
 
@@ -166,6 +167,12 @@ class FitResult:
     def values(self) -> dict[str, float]:
         """Parameter name → value."""
         return {k: p.value for k, p in self.parameters.items()}
+
+    @cached_property
+    def _data_starts(self) -> list[dict[str, float]]:
+        """The data's starts of this structure at this fit's Kt: every refit of this fit tries the same ones."""
+        kt = self.parameters["torque_constant"].value if "torque_constant" in self.parameters else 1.0
+        return _data_starts(self.layout.structure.name, self.frfs, kt)
 
     def predict(self, frf: FRF) -> FRF:
         """The fitted model's response for a measured FRF (its lines, quantities and level)."""
@@ -359,12 +366,18 @@ def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, floa
     if len(damp) > 1:
         total = sum(vals[n] for n in damp)
         out.append({**vals, **{n: total / len(damp) for n in damp}})
-    try:
-        data_starts = starts_for(info.name, frfs, vals.get("torque_constant", 1.0))
-    except ParameterError:
-        data_starts = []
+    same = len(frfs) == len(previous.frfs) and all(a is b for a, b in zip(frfs, previous.frfs))
+    kt = vals.get("torque_constant", 1.0)
+    data_starts = previous._data_starts if same else _data_starts(info.name, frfs, kt)
     out += [{k: v for k, v in s.items() if k not in fixed} for s in data_starts[:2]]
     return out
+
+
+def _data_starts(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
+    try:
+        return starts_for(structure, frfs, kt)
+    except ParameterError:
+        return []
 
 
 def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
