@@ -22,8 +22,8 @@ from ..frf import FRF
 from ..lti import ss_response
 from ..measure.rig import _sinc2
 from ..models._base import LinearModel
-from ._kernels import Problem
 from ._params import Layout
+from ._problem import Problem
 from .stats import usable_lines
 
 __all__ = ["EstimatorStencil"]

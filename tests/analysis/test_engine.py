@@ -18,15 +18,35 @@ import pytest
 
 from drivefreq import AXES, FRF, FitError, ParameterError
 from drivefreq.analysis import fit, predict
-from drivefreq.analysis._engine import (EstimatorStencil, one_blas_thread, prepare, reference_engine,
-                                        uncertainties)
-from drivefreq.analysis._kernels import Problem
-from drivefreq.analysis._params import STRUCTURES, StructureInfo, make_layout
+from drivefreq.analysis._engine import (
+    EstimatorStencil,
+    one_blas_thread,
+    prepare,
+    reference_engine,
+    uncertainties,
+)
+from drivefreq.analysis._params import (
+    STRUCTURES,
+    StructureInfo,
+    make_layout,
+    resolve_effect,
+)
+from drivefreq.analysis._problem import Problem
 from drivefreq.analysis.diagnosis import _refit_each, candidate_effects
-from drivefreq.analysis.nonlinear import Backlash, CoulombFriction, CurrentLimit, StiffeningSpring
-from drivefreq.analysis._params import resolve_effect
+from drivefreq.analysis.nonlinear import (
+    Backlash,
+    CoulombFriction,
+    CurrentLimit,
+    StiffeningSpring,
+)
 from drivefreq.models import base_four_dof
-from drivefreq.models.effects import CurrentLoopLag, Effect, StructuralMode, TimeDelay
+from drivefreq.models.effects import (
+    CurrentLoopLag,
+    Effect,
+    StructuralMode,
+    TimeDelay,
+    WithEffects,
+)
 from drivefreq.models.sway_yaw import FOREARM_SWAY_YAW
 from drivefreq.models.two_inertia import TwoInertiaDrive
 
@@ -71,8 +91,7 @@ def _data(layout, specs, rng, *, stencil=None):
     for output, input, meta in specs:
         template = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), input=input, output=output,
                        metadata=meta)
-        model = base if not linear else __import__("drivefreq").models.effects.WithEffects(model=base,
-                                                                                          effects=linear)
+        model = WithEffects(model=base, effects=linear) if linear else base
         h = predict(model, template, nonlinear=nonlinear).h
         h = h * (1 + 0.02 * (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)))
         out.append(template.replace(h=h, std=0.03 * np.abs(h)))
@@ -85,7 +104,7 @@ def _reference_jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
     for i, name in enumerate(problem.layout.free):
         scale = 1.0 if problem.layout.log[name] else max(abs(u[i]), problem.layout.typ.get(name, 1.0))
 
-        def r(x):
+        def r(x, i=i, scale=scale):
             v = u.copy()
             v[i] += x * scale
             return problem.residual(v)
@@ -299,7 +318,7 @@ def _two_inertia_response(f_hz, jm, jl, bm, bl, k, c, kt):
 
 def test_a_sharp_resonance_smoothed_by_the_estimator_is_fitted_without_bias_only_with_the_stencil():
     # a lightly damped drive (torsional ζ ≈ 0.006): its -3 dB width (0.11 Hz) is below the line spacing
-    params = dict(jm=1e-3, jl=1e-3, bm=0.03, bl=0.0, k=2.0, c=2e-4, kt=1.0)
+    params = {"jm": 1e-3, "jl": 1e-3, "bm": 0.03, "bl": 0.0, "k": 2.0, "c": 2e-4, "kt": 1.0}
     df = 0.25
     f = np.arange(1, 241) * df
 

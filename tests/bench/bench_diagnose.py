@@ -122,9 +122,9 @@ def main() -> None:
         data = frfs(n)
         times = []
         for _ in range(args.repeat):
-            t, ours = timed(lambda: diagnose(data, "two-inertia"))
+            t, ours = timed(lambda data=data: diagnose(data, "two-inertia"))
             times.append(t)
-        t_base, base = timed(lambda: _reference(data))
+        t_base, base = timed(lambda data=data: _reference(data))
         diff, where = max_sigma_difference(ours, base)
         same = suggestions(ours) == suggestions(base) or [s.effect for s in ours.suggestions] == [
             s.effect for s in base.suggestions]

@@ -1,0 +1,156 @@
+"""The nonlinear effects' block of the compiled residual (private).
+
+See :class:`Equivalent`; the building blocks are :mod:`drivefreq.analysis._kernels`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..models.two_inertia import TwoInertiaDrive
+from ._kernels import (
+    DRIVE_PARAMETERS,
+    FD_STEP,
+    Block,
+    rational,
+    two_inertia_coefficients,
+)
+
+__all__: list[str] = []
+
+
+class Equivalent(Block):
+    """The two-inertia drive seen through the RIDF equivalent at each current-input FRF's level.
+
+    Per evaluation: one self-consistent solve
+    (:func:`~drivefreq.analysis.nonlinear.equivalent_models`) gives the RMS
+    values ``σ = e^y`` (motor velocity, twist) and the equivalent ``Bm, k, Kt``
+    of each level; the responses are the closed form at those parameters.
+    Derivatives: ``q(y, θ)`` (the equivalent parameters from the RIDFs at
+    fixed σ) is differentiated by differences of the elements' RIDFs, the
+    RMS values ``log σ_c = ½ log Σ|H_c|² + const`` on the solve's own band
+    points by the closed form, and the self-consistency
+    ``g(y, θ) = log σ(q(y, θ)) − y = 0`` gives ``dy/dθ = −g_y⁻¹ g_θ``.
+    """
+
+    #: the equivalent's band points; equivalent_models' default (the Jacobian test holds them together)
+    N_POINTS = 64
+
+    def __init__(self, problem: Any) -> None:
+        from .nonlinear import excitation_level
+
+        layout = problem.layout
+        self.slots = [s for s in layout.slots[1:] if s.kind == "nonlinear"]
+        super().__init__(problem, list(DRIVE_PARAMETERS) + [s.full(n) for s in self.slots for n in s.names])
+        self.gear = float(layout.values["gear_ratio"])
+        self.fun = two_inertia_coefficients((0, 0)), two_inertia_coefficients((2, 0))
+        self.grid_funs = [two_inertia_coefficients(g.channel[:2]) for g in problem.grids]
+        self.levels = []
+        self.level_of = []
+        for g, d in zip(problem.grids, problem.data):
+            if g.current:
+                self.level_of.append(len(self.levels))
+                self.levels.append(excitation_level(d.frf))
+            else:
+                self.level_of.append(-1)
+        self.rms_i = np.array([lv.rms_a for lv in self.levels])
+        n = self.N_POINTS
+        mids = np.array([lv.band_hz[0] + (np.arange(n) + 0.5) * (lv.band_hz[1] - lv.band_hz[0]) / n
+                         for lv in self.levels]).reshape(len(self.levels), n)
+        s = 2j * np.pi * mids
+        self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=-1), axis=-1)
+        self._memo: tuple[bytes, Any] | None = None
+
+    # -- the pieces of the self-consistency
+    def _objects(self, theta_local: np.ndarray) -> tuple[TwoInertiaDrive, tuple]:
+        vals = dict(zip(DRIVE_PARAMETERS, map(float, theta_local[:7])))
+        base = TwoInertiaDrive(**vals, gear_ratio=self.gear)
+        effects, i = [], 7
+        for s in self.slots:
+            effects.append(s.cls(**{n: float(theta_local[i + k]) for k, n in enumerate(s.names)}))
+            i += len(s.names)
+        return base, tuple(effects)
+
+    def _q(self, theta_local: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        """Equivalent (Jm, Jl, Bm, Bl, k, c, Kt) per level from the RIDFs at fixed RMS values."""
+        from .nonlinear import _elements
+
+        base, effects = self._objects(theta_local)
+        friction, spring, limiter = _elements(base, effects)
+        gain = np.ones(len(self.levels)) if limiter is None else np.asarray(limiter.ridf(self.rms_i), float)
+        q = np.tile(theta_local[:7], (len(self.levels), 1))
+        with np.errstate(divide="ignore", over="ignore"):
+            q[:, 2] = np.minimum(np.asarray(friction.ridf(sigma[:, 0]), float), 1e300)
+        q[:, 4] = np.maximum(np.asarray(spring.ridf(sigma[:, 1]), float), 1e-300)
+        q[:, 6] = theta_local[6] * gain
+        return q
+
+    def _solve(self, theta_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from .nonlinear import equivalent_models
+
+        key = theta_local.tobytes()
+        if self._memo is None or self._memo[0] != key:
+            base, effects = self._objects(theta_local)
+            _, sigma = equivalent_models(base, effects, self.levels, n_points=self.N_POINTS)
+            self._memo = key, (sigma, self._q(theta_local, sigma))
+        return self._memo[1]
+
+    def _sensitivity(self, theta_local: np.ndarray, sigma: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``dq/dθ_local`` per level (levels × 7 × local), through the self-consistency."""
+        n_lv, n_loc = len(self.levels), theta_local.size
+        # ∂ log σ_c/∂q at the equivalent parameters, on the band points
+        lq = np.empty((n_lv, 2, 7))
+        for lv in range(n_lv):
+            for c, fun in enumerate(self.fun):
+                powers = self.band_powers[lv]
+                feats = np.empty((powers.shape[0], sum(a.shape[1] for a in fun(q[lv][None, :]))), complex)
+                h, coef = rational(fun, q[lv], powers, True, (feats, np.ones(powers.shape[0])))
+                p2 = np.abs(h) ** 2
+                lq[lv, c] = (p2 @ feats.real) @ coef / p2.sum()
+        # ∂q/∂y by central differences of the RIDFs in log σ
+        q_y = np.empty((n_lv, 7, 2))
+        for c in range(2):
+            up, dn = sigma.copy(), sigma.copy()
+            up[:, c] *= math.exp(FD_STEP)
+            dn[:, c] *= math.exp(-FD_STEP)
+            q_y[:, :, c] = (self._q(theta_local, up) - self._q(theta_local, dn)) / (2 * FD_STEP)
+        # ∂q/∂θ: Jm, Jl, Bl and c pass through; Bm, k, Kt and the effects' parameters by differences
+        # (central; forward from 0, where q is affine: Bm and k enter the RIDFs additively)
+        q_t = np.zeros((n_lv, 7, n_loc))
+        for i in (0, 1, 3, 5):
+            q_t[:, i, i] = 1.0
+        for i in [2, 4, 6, *range(7, n_loc)]:
+            x = theta_local[i]
+            step = FD_STEP * (abs(x) if x != 0 else 1.0)
+            up, dn = theta_local.copy(), theta_local.copy()
+            up[i] += step
+            if x - step > 0:
+                dn[i] -= step
+            q_t[:, :, i] = (self._q(up, sigma) - self._q(dn, sigma)) / (up[i] - dn[i])
+        g_y = np.einsum("lcq,lqd->lcd", lq, q_y) - np.eye(2)
+        g_t = np.einsum("lcq,lqt->lct", lq, q_t)
+        dy = -np.linalg.solve(g_y, g_t)
+        return q_t + np.einsum("lqd,ldt->lqt", q_y, dy)
+
+    def width(self, g):
+        return sum(a.shape[1] for a in self.grid_funs[self.problem.grids.index(g)](np.ones((1, 7))))
+
+    def evaluate(self, theta, u, dtheta, jac, sinks):
+        theta_local = theta[self.pos]
+        sigma, q = self._solve(theta_local)
+        dq = self._sensitivity(theta_local, sigma, q) if jac else None
+        out = []
+        for g, fun, lv, sink in zip(self.problem.grids, self.grid_funs, self.level_of, sinks):
+            h, coef = rational(fun, theta_local[:7] if lv < 0 else q[lv], g.powers, jac, sink)
+            if jac:
+                if lv < 0:   # not from the current input: the drive itself
+                    local = np.zeros((coef.shape[0], theta_local.size))
+                    local[:, :7] = coef
+                else:
+                    local = coef @ dq[lv]
+                coef = self.in_u(local, dtheta)
+            out.append((h * g.s_n, coef))
+        return out
