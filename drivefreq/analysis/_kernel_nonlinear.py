@@ -15,6 +15,7 @@ from ._kernels import (
     DRIVE_PARAMETERS,
     FD_STEP,
     Block,
+    complex_step,
     rational,
     two_inertia_coefficients,
 )
@@ -61,7 +62,7 @@ class Equivalent(Block):
         mids = np.array([lv.band_hz[0] + (np.arange(n) + 0.5) * (lv.band_hz[1] - lv.band_hz[0]) / n
                          for lv in self.levels]).reshape(len(self.levels), n)
         s = 2j * np.pi * mids
-        self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=-1), axis=-1)
+        self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=1), axis=1)   # (level, 4, point)
         self._memo: tuple[bytes, Any] | None = None
 
     # -- the pieces of the self-consistency
@@ -75,17 +76,17 @@ class Equivalent(Block):
         return base, tuple(effects)
 
     def _q(self, theta_local: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-        """Equivalent (Jm, Jl, Bm, Bl, k, c, Kt) per level from the RIDFs at fixed RMS values."""
+        """Equivalent (Jm, Jl, Bm, Bl, k, c, Kt) from the RIDFs at fixed RMS values σ (..., levels, 2)."""
         from .nonlinear import _elements
 
         base, effects = self._objects(theta_local)
         friction, spring, limiter = _elements(base, effects)
         gain = np.ones(len(self.levels)) if limiter is None else np.asarray(limiter.ridf(self.rms_i), float)
-        q = np.tile(theta_local[:7], (len(self.levels), 1))
+        q = np.broadcast_to(theta_local[:7], sigma.shape[:-1] + (7,)).copy()
         with np.errstate(divide="ignore", over="ignore"):
-            q[:, 2] = np.minimum(np.asarray(friction.ridf(sigma[:, 0]), float), 1e300)
-        q[:, 4] = np.maximum(np.asarray(spring.ridf(sigma[:, 1]), float), 1e-300)
-        q[:, 6] = theta_local[6] * gain
+            q[..., 2] = np.minimum(np.asarray(friction.ridf(sigma[..., 0]), float), 1e300)
+        q[..., 4] = np.maximum(np.asarray(spring.ridf(sigma[..., 1]), float), 1e-300)
+        q[..., 6] = theta_local[6] * gain
         return q
 
     def _solve(self, theta_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -106,19 +107,21 @@ class Equivalent(Block):
         for lv in range(n_lv):
             for c, fun in enumerate(self.fun):
                 powers = self.band_powers[lv]
-                feats = np.empty((powers.shape[0], sum(a.shape[1] for a in fun(q[lv][None, :]))), complex)
-                h, coef = rational(fun, q[lv], powers, True, (feats, np.ones(powers.shape[0])))
+                coefs = complex_step(fun, q[lv], True)
+                feats = np.empty((sum(a.size for a, _ in coefs), powers.shape[1]), complex)
+                h, coef = rational(coefs, powers, (feats, np.ones(powers.shape[1])))
                 p2 = np.abs(h) ** 2
-                lq[lv, c] = (p2 @ feats.real) @ coef / p2.sum()
-        # ∂q/∂y by central differences of the RIDFs in log σ
-        q_y = np.empty((n_lv, 7, 2))
+                lq[lv, c] = (feats.real @ p2) @ coef / p2.sum()
+        # ∂q/∂y by central differences of the RIDFs in log σ (one evaluation of the elements)
+        shifted = np.stack([sigma] * 4)
         for c in range(2):
-            up, dn = sigma.copy(), sigma.copy()
-            up[:, c] *= math.exp(FD_STEP)
-            dn[:, c] *= math.exp(-FD_STEP)
-            q_y[:, :, c] = (self._q(theta_local, up) - self._q(theta_local, dn)) / (2 * FD_STEP)
-        # ∂q/∂θ: Jm, Jl, Bl and c pass through; Bm, k, Kt and the effects' parameters by differences
-        # (central; forward from 0, where q is affine: Bm and k enter the RIDFs additively)
+            shifted[2 * c, :, c] *= math.exp(FD_STEP)
+            shifted[2 * c + 1, :, c] *= math.exp(-FD_STEP)
+        qs = self._q(theta_local, shifted)
+        q_y = np.stack([(qs[2 * c] - qs[2 * c + 1]) / (2 * FD_STEP) for c in range(2)], axis=-1)
+        # ∂q/∂θ: Jm, Jl, Bl and c pass through; Bm, k and Kt enter q affinely (Bm and k add to the
+        # elements' RIDFs, Kt multiplies the limiter's gain): forward differences are exact; the
+        # effects' own parameters by central differences
         q_t = np.zeros((n_lv, 7, n_loc))
         for i in (0, 1, 3, 5):
             q_t[:, i, i] = 1.0
@@ -127,9 +130,11 @@ class Equivalent(Block):
             step = FD_STEP * (abs(x) if x != 0 else 1.0)
             up, dn = theta_local.copy(), theta_local.copy()
             up[i] += step
-            if x - step > 0:
+            if i >= 7:
                 dn[i] -= step
-            q_t[:, :, i] = (self._q(up, sigma) - self._q(dn, sigma)) / (up[i] - dn[i])
+                q_t[:, :, i] = (self._q(up, sigma) - self._q(dn, sigma)) / (2 * step)
+            else:
+                q_t[:, :, i] = (self._q(up, sigma) - q) / step
         g_y = np.einsum("lcq,lqd->lcd", lq, q_y) - np.eye(2)
         g_t = np.einsum("lcq,lqt->lct", lq, q_t)
         dy = -np.linalg.solve(g_y, g_t)
@@ -144,7 +149,7 @@ class Equivalent(Block):
         dq = self._sensitivity(theta_local, sigma, q) if jac else None
         out = []
         for g, fun, lv, sink in zip(self.problem.grids, self.grid_funs, self.level_of, sinks):
-            h, coef = rational(fun, theta_local[:7] if lv < 0 else q[lv], g.powers, jac, sink)
+            h, coef = rational(complex_step(fun, theta_local[:7] if lv < 0 else q[lv], jac), g.powers, sink)
             if jac:
                 if lv < 0:   # not from the current input: the drive itself
                     local = np.zeros((coef.shape[0], theta_local.size))

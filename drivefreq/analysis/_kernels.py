@@ -3,8 +3,8 @@
 A model's response is a product of blocks; each gives its factor at the
 evaluation points of every FRF (:class:`Grid`) and the derivatives of its
 log with respect to the fit's internal coordinates ``u``, as complex
-*features* ``F`` (points × a few columns) and a real matrix ``M`` (columns ×
-free parameters) with ``∂ log h/∂u = F @ M`` (:class:`Block`). How each
+*features* ``F`` (a few rows × points) and a real matrix ``M`` (rows ×
+free parameters) with ``∂ log h/∂u = Fᵀ M`` (:class:`Block`). How each
 block gets them:
 
 - closed-form drives (two-inertia, paper eq. 2; first-order, eq. 4) and the
@@ -63,7 +63,7 @@ class Grid:
         self.n_lines, self.k = n_lines, k
         self.f = (d.f[:, None] + d.offsets_hz).ravel()
         self.s = 2j * np.pi * self.f
-        self.powers = np.cumprod(np.column_stack([np.ones_like(self.s), *[self.s] * 3]), axis=1)
+        self.powers = np.cumprod(np.stack([np.ones_like(self.s), *[self.s] * 3]), axis=0)   # rows 1, s, s², s³
         self.channel = channel
         self.s_n = self.s ** channel[2] if channel[2] else np.ones_like(self.s)
         self.chain = d.chain.ravel()
@@ -85,22 +85,21 @@ def complex_step(fun: Callable[[np.ndarray], tuple[np.ndarray, ...]], q: np.ndar
     return [(a[0].real, a[1:].imag / h[:, None]) for a in fun(rows)]
 
 
-def rational(fun: Callable, q: np.ndarray, powers: np.ndarray, jac: bool, sink: Any = None
-              ) -> tuple[np.ndarray, np.ndarray | None]:
-    """``N/D`` at the points and, with ``jac``, the coefficients' derivatives ``C`` (coefficients × q).
+def rational(coefs: list, powers: np.ndarray, sink: Any = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """``N/D`` at the points and, with derivatives in ``coefs``, the matrix ``C`` (coefficients × q).
 
-    The features ``F = [s^i/N, −s^j/D]`` (times the sink's scale), with
-    ``∂ log(N/D)/∂q = F @ C``, are written into the sink's view; coefficients
-    in rising powers of ``s``.
+    ``coefs`` is :func:`complex_step` of a coefficient function (rising
+    powers of ``s``); ``powers`` the rows ``1, s, s², s³`` of the points. The
+    features ``F = [s^i/N; −s^j/D]`` (rows, times the sink's scale), with
+    ``∂ log(N/D)/∂q = Fᵀ C``, are written into the sink's view.
     """
-    (num, dnum), (den, dden) = complex_step(fun, q, jac)
-    pn, pd = powers[:, :num.size], powers[:, :den.size]
-    n, d = pn @ num, pd @ den
-    if not jac:
+    (num, dnum), (den, dden) = coefs
+    n, d = num @ powers[:num.size], den @ powers[:den.size]
+    if dnum is None:
         return n / d, None
     view, scale = sink
-    np.multiply(pn, (scale / n)[:, None], out=view[:, :num.size])
-    np.multiply(pd, (-scale / d)[:, None], out=view[:, num.size:])
+    np.multiply(powers[:num.size], scale / n, out=view[:num.size])
+    np.multiply(powers[:den.size], -scale / d, out=view[num.size:])
     return n / d, np.vstack([dnum.T, dden.T])
 
 
@@ -166,9 +165,9 @@ class Block:
     ``evaluate(theta, u, dtheta, jac, sinks)`` gives, per FRF grid, None (the
     block does not act on that FRF) or ``(h, M)``: the factor at the points
     and, with ``jac``, a real matrix ``M`` (features × free parameters) such
-    that ``∂ log h/∂u = F @ M``, where the block has written its complex
-    features ``F`` (points × :meth:`width`, times the sink's scale) into the
-    sink's view.
+    that ``∂ log h/∂u = Fᵀ M``, where the block has written its complex
+    features ``F`` (:meth:`width` rows × points, times the sink's scale) into
+    the sink's view.
     """
 
     def __init__(self, problem: Any, names: Sequence[str]) -> None:
@@ -212,9 +211,12 @@ class ClosedFormDrive(Block):
 
     def evaluate(self, theta, u, dtheta, jac, sinks):
         q = theta[self.pos]
+        coefs = {}
         out = []
         for g, fun, sink in zip(self.problem.grids, self.funs, sinks):
-            h, coef = rational(fun, q, g.powers, jac, sink)
+            if g.channel[:2] not in coefs:
+                coefs[g.channel[:2]] = complex_step(fun, q, jac)
+            h, coef = rational(coefs[g.channel[:2]], g.powers, sink)
             out.append((h * g.s_n, None if coef is None else self.in_u(coef, dtheta)))
         return out
 
@@ -230,14 +232,17 @@ class RationalEffect(Block):
         return self.n_features if g.current else 0
 
     def evaluate(self, theta, u, dtheta, jac, sinks):
-        q = theta[self.pos]
+        coefs = complex_step(self.fun, theta[self.pos], jac)
+        m = None
         out = []
         for g, sink in zip(self.problem.grids, sinks):
             if not g.current:
                 out.append(None)
                 continue
-            h, coef = rational(self.fun, q, g.powers, jac, sink)
-            out.append((h, None if coef is None else self.in_u(coef, dtheta)))
+            h, coef = rational(coefs, g.powers, sink)
+            if coef is not None and m is None:
+                m = self.in_u(coef, dtheta)
+            out.append((h, m))
         return out
 
 
@@ -257,7 +262,7 @@ class Delay(Block):
                 out.append(None)
                 continue
             if jac:
-                np.multiply(g.s, -sink[1], out=sink[0][:, 0])
+                np.multiply(g.s, -sink[1], out=sink[0][0])
             out.append((np.exp(-g.s * tau), m))
         return out
 
@@ -297,7 +302,7 @@ class FactorEffect(Block):
                 for k, h in enumerate(h0):
                     if h is not None:
                         view, scale = sinks[k]
-                        view[:, i] = (hu[k] - hd[k]) * (scale / (width * h))
+                        view[i] = (hu[k] - hd[k]) * (scale / (width * h))
         m = self.selection() if jac else None
         return [None if h is None else (h, m) for h in h0]
 
@@ -338,6 +343,7 @@ class StateSpace(Block):
             y = np.linalg.solve(np.swapaxes(m, 1, 2),
                                 np.broadcast_to(c[i], (g.s.size, a.shape[0]))[..., None])[..., 0]
             h_ss = x @ c[i] + d[i, j]
-            dh = np.einsum("gm,pmn,gn->gp", y, da, x) + x @ dc[:, i, :].T + y @ db[:, :, j].T + dd[:, i, j]
-            view[:] = dh * (scale / h_ss)[:, None]
+            dh = (np.einsum("gm,pmn,gn->pg", y, da, x) + dc[:, i, :] @ x.T + db[:, :, j] @ y.T
+                  + dd[:, i, j][:, None])
+            view[:] = dh * (scale / h_ss)
         return [(h, sel) for h in hs]

@@ -18,8 +18,8 @@ The residual of line ``m`` is ``w_m [log|h_m/ĥ_m|, arg(h_m/ĥ_m)]`` with
 ``h_m = Σ_k a_mk c_mk H(s_mk)`` (stencil weights ``a``, chain ``c``, model
 ``H`` = the product of the blocks of :mod:`~drivefreq.analysis._kernels`), so
 ``∂ log h_m/∂u = Σ_k a_mk c_mk H_mk ∂log H_mk/∂u / h_m`` and
-``∂ log H/∂u = F @ M`` summed over the blocks; the rows of the Jacobian are
-``w [Re, Im] (F @ M)``, one real matrix product per FRF.
+``∂ log H/∂u = Fᵀ M`` summed over the blocks; the rows of the Jacobian are
+``w [Re, Im] (Fᵀ M)``, one real matrix product per FRF.
 """
 
 from __future__ import annotations
@@ -111,13 +111,13 @@ class Problem:
 
     def _layout_features(self) -> None:
         """Per grid: the feature buffer (points × Σ widths), each block's columns, and the matrix buffer."""
-        self.features, self.spans, self.both = [], [], []
+        self.features, self.spans, self.coefs = [], [], []
         for g in self.grids:
             widths = [b.width(g) for b in self.blocks]
             ends = np.cumsum([0, *widths])
             self.spans.append([(int(a), int(z)) for a, z in pairwise(ends)])
-            self.features.append(np.zeros((g.s.size, int(ends[-1])), complex))
-            self.both.append(np.zeros((2 * int(ends[-1]), 2 * self.n_free)))
+            self.features.append(np.zeros((int(ends[-1]), g.s.size), complex))
+            self.coefs.append(np.zeros((int(ends[-1]), self.n_free)))
 
     def _points(self, u: np.ndarray, jac: bool) -> list[np.ndarray]:
         """Per FRF: the model times the chain at every point; with ``jac`` the features and ``M`` filled in.
@@ -128,7 +128,7 @@ class Problem:
         dtheta = np.where(self.log, theta[self.free_pos], 1.0)
         hs = [g.chain for g in self.grids]
         for b, block in enumerate(self.blocks):
-            sinks = [(f[:, span[b][0]:span[b][1]], g.w if g.weights is None else g.ones)
+            sinks = [(f[span[b][0]:span[b][1]], g.w if g.weights is None else g.ones)
                      for g, f, span in zip(self.grids, self.features, self.spans)] if jac else [None] * len(hs)
             for k, part in enumerate(block.evaluate(theta, u, dtheta, jac, sinks)):
                 if part is None:
@@ -136,8 +136,7 @@ class Problem:
                 hs[k] = hs[k] * part[0]
                 if jac:
                     a, z = self.spans[k][b]
-                    self.both[k][2 * a:2 * z:2, :self.n_free] = part[1]
-                    self.both[k][2 * a + 1:2 * z:2, self.n_free:] = part[1]
+                    self.coefs[k][a:z] = part[1]
         return hs
 
     def _lines(self, u: np.ndarray, jac: bool) -> list[np.ndarray]:
@@ -149,8 +148,8 @@ class Problem:
                 h = hk.sum(axis=1)
                 if jac:
                     f = self.features[k]
-                    self.line_features[k] = (np.einsum("lk,lkc->lc", hk, f.reshape(g.n_lines, g.k, -1))
-                                             * (g.w / h)[:, None])
+                    self.line_features[k] = (np.einsum("lk,clk->cl", hk, f.reshape(-1, g.n_lines, g.k))
+                                             * (g.w / h))
             out.append(h)
         return out
 
@@ -168,14 +167,14 @@ class Problem:
         """
         u = np.asarray(u, float)
         r = np.full(self.n_rows, BAD)
-        j = np.zeros((self.n_rows, self.n_free)) if jac else None
+        jt = np.zeros((self.n_free, self.n_rows)) if jac else None   # the Jacobian's transpose
         if self.blocks is None:
-            return r, j
+            return r, None if jt is None else jt.T
         with np.errstate(all="ignore"):
             try:
                 lines = self._lines(u, jac)
             except UNEVALUABLE:
-                return r, j
+                return r, None if jt is None else jt.T
             row = 0
             for k, (g, h) in enumerate(zip(self.grids, lines)):
                 ratio = h * g.inv_h
@@ -184,16 +183,16 @@ class Problem:
                 r[row:row + 2 * n:2] = np.log(np.abs(ratio)) * g.w
                 r[row + 1:row + 2 * n:2] = np.angle(ratio) * g.w
                 if jac:
-                    # (Re, Im) of (w F) @ M in one real product of F viewed as interleaved (re, im) columns
+                    # Mᵀ (w F) with F viewed as real: the columns are each line's (Re, Im) rows of the Jacobian
                     f = self.features[k] if g.weights is None else self.line_features[k]
-                    np.matmul(f.view(float), self.both[k], out=j[row:row + 2 * n].reshape(n, 2 * self.n_free))
+                    jt[:, row:row + 2 * n] = self.coefs[k].T @ f.view(float)
                 row += 2 * n
         bad = ~np.isfinite(r)
         r[bad] = BAD
         if jac:
-            j[bad] = 0.0
-            j[~np.isfinite(j)] = 0.0
-        return r, j
+            jt[:, bad] = 0.0
+            jt[~np.isfinite(jt)] = 0.0
+        return r, None if jt is None else jt.T
 
     def residual(self, u: np.ndarray) -> np.ndarray:
         """Unit-variance real residuals ``√2 [Re, Im] log(h_m/ĥ)/σ_log`` of all FRFs, in FRF order."""
