@@ -193,7 +193,9 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
         off = np.tile(np.asarray(stencil.offsets_hz), (f.size, 1))
         off[f + off.min(axis=1) <= 0] = 0.0
         w = np.tile(np.asarray(stencil.weights), (f.size, 1))
-    return _Data(frf=frf, index=index, f=f, h=h, sigma_log=std[mask] / np.abs(h), offsets_hz=off, weights=w,
+    with np.errstate(divide="ignore", invalid="ignore"):   # every_line: lines the residual never uses
+        sigma_log = std[mask] / np.abs(h)
+    return _Data(frf=frf, index=index, f=f, h=h, sigma_log=sigma_log, offsets_hz=off, weights=w,
                  chain=chain_factor(frf, f[:, None] + off, index), stencil=stencil)
 
 

@@ -145,8 +145,11 @@ class Equivalent(Block):
 
     def evaluate(self, theta, u, dtheta, jac, sinks):
         theta_local = theta[self.pos]
-        sigma, q = self._solve(theta_local)
-        dq = self._sensitivity(theta_local, sigma, q) if jac else None
+        if self.levels:
+            sigma, q = self._solve(theta_local)
+            dq = self._sensitivity(theta_local, sigma, q) if jac else None
+        else:   # no FRF from the current input: the nonlinear effects do not show
+            q = dq = None
         out = []
         for g, fun, lv, sink in zip(self.problem.grids, self.grid_funs, self.level_of, sinks):
             h, coef = rational(complex_step(fun, theta_local[:7] if lv < 0 else q[lv], jac), g.powers, sink)

@@ -68,8 +68,9 @@ class Grid:
         self.s_n = self.s ** channel[2] if channel[2] else np.ones_like(self.s)
         self.chain = d.chain.ravel()
         self.weights = None if k == 1 and np.all(d.weights == 1.0) else d.weights
-        self.inv_h = 1.0 / d.h
-        self.w = math.sqrt(2.0) / d.sigma_log
+        with np.errstate(divide="ignore", invalid="ignore"):   # (only on lines kept for the response alone)
+            self.inv_h = 1.0 / d.h
+            self.w = math.sqrt(2.0) / d.sigma_log
         self.ones = np.ones(self.s.size)
         self.current = d.frf.input == "current"
         self.output, self.input = d.frf.output, d.frf.input

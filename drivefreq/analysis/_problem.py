@@ -59,6 +59,11 @@ class Problem:
     layout : Layout
     data : sequence of _Data
         From :func:`~drivefreq.analysis._engine.prepare`.
+
+    Notes
+    -----
+    A problem keeps its buffers between evaluations (and the nonlinear
+    block its last self-consistent solve): one fit, one thread.
     """
 
     def __init__(self, layout: Layout, data: Sequence[Any]) -> None:
@@ -110,7 +115,7 @@ class Problem:
         return theta
 
     def _layout_features(self) -> None:
-        """Per grid: the feature buffer (points × Σ widths), each block's columns, and the matrix buffer."""
+        """Per grid: the feature buffer (Σ widths × points), each block's rows in it, and the ``M`` buffer."""
         self.features, self.spans, self.coefs = [], [], []
         for g in self.grids:
             widths = [b.width(g) for b in self.blocks]
@@ -195,7 +200,7 @@ class Problem:
         return r, None if jt is None else jt.T
 
     def residual(self, u: np.ndarray) -> np.ndarray:
-        """Unit-variance real residuals ``√2 [Re, Im] log(h_m/ĥ)/σ_log`` of all FRFs, in FRF order."""
+        """Unit-variance residuals ``√2 [Re, Im] log(h_m/ĥ)/σ_log``: FRF after FRF, a line's two together."""
         return self.evaluate(u, False)[0]
 
     def jacobian(self, u: np.ndarray) -> np.ndarray:

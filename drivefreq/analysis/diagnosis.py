@@ -214,6 +214,13 @@ def _takes_over(before: FitResult, after: FitResult) -> bool:
     return False
 
 
+def _cores() -> int:
+    """Cores this process may run on (the affinity mask where the platform has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
                 workers: int | None = None) -> list[FitResult | FitError]:
     """Each candidate added to ``result`` and refitted, in order; a candidate whose fit fails gives its FitError.
@@ -231,11 +238,15 @@ def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: floa
         except FitError as exc:
             return exc
 
-    workers = min(len(specs), len(os.sched_getaffinity(0)) if workers is None else workers)
+    workers = min(len(specs), _cores() if workers is None else workers)
     if workers < 2 or using_reference():
         return [one(spec) for spec in specs]
-    with one_blas_thread(), ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(one, specs))
+    pool = ThreadPoolExecutor(max_workers=workers)
+    try:
+        with one_blas_thread():
+            return list(pool.map(one, specs))
+    finally:
+        pool.shutdown(cancel_futures=True)   # an interrupt does not wait for the candidates not yet started
 
 
 def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,

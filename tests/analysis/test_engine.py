@@ -380,11 +380,12 @@ def test_blas_runs_on_one_thread_inside_the_fit_only():
 def test_the_parallel_diagnosis_equals_the_serial_one():
     rng = np.random.default_rng(18)
     mode = StructuralMode(f_hz=23.0, zeta=0.04, strength=0.2)
+    f = F[::3]
     frfs = []
     for pct in (10.0, 40.0):
-        h = BASE.frequency_response(F, output="motor-velocity").h * mode.factor(F)
-        e = (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)) / math.sqrt(2)
-        frfs.append(FRF(f_hz=F, h=h + 0.02 * np.abs(h) * e, std=0.02 * np.abs(h), metadata=_level(pct)))
+        h = BASE.frequency_response(f, output="motor-velocity").h * mode.factor(f)
+        e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / math.sqrt(2)
+        frfs.append(FRF(f_hz=f, h=h + 0.02 * np.abs(h) * e, std=0.02 * np.abs(h), metadata=_level(pct)))
     base = fit(frfs, "two-inertia")
     specs = [resolve_effect(n) for n in candidate_effects(base)]
     assert len(specs) == 7
@@ -394,3 +395,13 @@ def test_the_parallel_diagnosis_equals_the_serial_one():
         assert a.structure == b.structure
         assert a.values() == b.values()                                      # the same numbers, bit for bit
         assert a.statistics.chi2 == b.statistics.chi2
+
+
+def test_lines_the_fit_does_not_use_may_hold_anything():
+    # a zero estimate and a huge σ at lines the comparison leaves out: no warning, no effect on the fit
+    h = UPPER.frequency_response(F, output="motor-velocity").h.copy()
+    std = 0.01 * np.abs(h)
+    h[5], std[5], std[9] = 0.0, 1.0, 1e3
+    r = fit(FRF(f_hz=F, h=h, std=std), "two-inertia")
+    assert r.statistics.n_excluded == 2
+    assert r.statistics.chi2_per_line < 1e-6   # the other lines are the model itself

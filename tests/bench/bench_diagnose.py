@@ -17,11 +17,12 @@ are tried beside the three linear ones), with 2000 and with 8000 lines each.
   after another, BLAS as configured — the engine before issue 14, on today's
   residual (which is itself faster than that engine's, so the ratio is a
   lower bound).
-- printed: both times, both diagnoses' suggestions, and the largest
+- printed: both times (wall; the process's CPU time over all its threads;
+  the load average), both diagnoses' suggestions, and the largest
   difference of any fitted parameter (base fit and every candidate) in units
-  of the baseline's σ.
+  of the baseline's σ. Both paths are warmed up on a small problem first.
 
-Run: ``python tests/bench/bench_diagnose.py [--repeat N] [--lines 2000 8000]``.
+Run: ``python tests/bench/bench_diagnose.py [--repeat N] [--lines 8000 2000]``.
 The last lines are ``RESULT diagnose lines=N ours_s=… baseline_s=… ratio=…``,
 8000 lines before 2000. Other work on the machine changes the times: repeat
 and report ranges.
@@ -105,36 +106,42 @@ def suggestions(diag) -> list[str]:
 
 
 def timed(fn):
-    t0 = time.perf_counter()
+    """(wall seconds, CPU seconds of the process (all threads), load average, result)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn()
-    return time.perf_counter() - t0, out
+    return time.perf_counter() - t0, time.process_time() - c0, os.getloadavg()[0], out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=1, help="runs of ours per size (the fastest is reported)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of ours per size (the fastest is reported)")
     parser.add_argument("--lines", type=int, nargs="+", default=[8000, 2000])
     args = parser.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
           f"{platform.python_version()}")
+    # warm-up of both paths on a small problem: imports and first calls are not the job
+    small = frfs(200)
+    diagnose(small, "two-inertia")
+    _reference(small)
     results = []
     for n in args.lines:
         data = frfs(n)
-        times = []
+        runs = []
         for _ in range(args.repeat):
-            t, ours = timed(lambda data=data: diagnose(data, "two-inertia"))
-            times.append(t)
-        t_base, base = timed(lambda data=data: _reference(data))
+            wall, cpu, load, ours = timed(lambda data=data: diagnose(data, "two-inertia"))
+            runs.append((wall, cpu, load))
+        t_base, c_base, l_base, base = timed(lambda data=data: _reference(data))
         diff, where = max_sigma_difference(ours, base)
-        same = suggestions(ours) == suggestions(base) or [s.effect for s in ours.suggestions] == [
-            s.effect for s in base.suggestions]
-        print(f"\n{n} lines × 2 FRFs: ours {', '.join(f'{t:.2f}' for t in times)} s, baseline {t_base:.2f} s")
+        same = [s.effect for s in ours.suggestions] == [s.effect for s in base.suggestions]
+        print(f"\n{n} lines × 2 FRFs")
+        print("  ours:     " + ", ".join(f"{w:.2f} s (cpu {c:.2f} s, load {ld:.1f})" for w, c, ld in runs))
+        print(f"  baseline: {t_base:.2f} s (cpu {c_base:.2f} s, load {l_base:.1f})")
         print(f"  ours:     {ours.message}")
         print(f"            suggestions: {suggestions(ours)}")
         print(f"  baseline: {base.message}")
         print(f"            suggestions: {suggestions(base)}")
         print(f"  same suggestions: {same}; largest parameter difference {diff:.3g} σ ({where})")
-        results.append((n, min(times), t_base))
+        results.append((n, min(w for w, _, _ in runs), t_base))
     print()
     for n, t, tb in results:
         print(f"RESULT diagnose lines={n} ours_s={t:.3f} baseline_s={tb:.3f} ratio={tb / t:.1f}")
