@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import FitError
 from ..models.two_inertia import TwoInertiaDrive
 from ._kernels import (
     DRIVE_PARAMETERS,
@@ -26,10 +27,12 @@ __all__: list[str] = []
 class Equivalent(Block):
     """The two-inertia drive seen through the RIDF equivalent at each current-input FRF's level.
 
-    Per evaluation: one self-consistent solve
-    (:func:`~drivefreq.analysis.nonlinear.equivalent_models`) gives the RMS
-    values ``σ = e^y`` (motor velocity, twist) and the equivalent ``Bm, k, Kt``
-    of each level; the responses are the closed form at those parameters.
+    Per evaluation: one self-consistent solve of all levels
+    (:func:`drivefreq.nonlinear.equivalent_gains` on the excitation prepared
+    once, :func:`~drivefreq.analysis.nonlinear.level_excitation`) gives the
+    RMS values ``σ = e^y`` (motor velocity, twist) and so the equivalent
+    ``Bm, k, Kt`` of each level; the responses are the closed form at those
+    parameters.
     Derivatives: ``q(y, θ)`` (the equivalent parameters from the RIDFs at
     fixed σ) is differentiated by differences of the elements' RIDFs, the
     RMS values ``log σ_c = ½ log Σ|H_c|² + const`` on the solve's own band
@@ -37,11 +40,13 @@ class Equivalent(Block):
     ``g(y, θ) = log σ(q(y, θ)) − y = 0`` gives ``dy/dθ = −g_y⁻¹ g_θ``.
     """
 
-    #: the equivalent's band points; equivalent_models' default (the Jacobian test holds them together)
+    #: quadrature lines of the RMS integrals: equivalent_models' default, so that predict() agrees
     N_POINTS = 64
+    #: convergence of the solve on log σ: equivalent_models' default
+    TOL = 1e-9
 
     def __init__(self, problem: Any) -> None:
-        from .nonlinear import excitation_level
+        from .nonlinear import excitation_level, level_excitation
 
         layout = problem.layout
         self.slots = [s for s in layout.slots[1:] if s.kind == "nonlinear"]
@@ -58,44 +63,44 @@ class Equivalent(Block):
             else:
                 self.level_of.append(-1)
         self.rms_i = np.array([lv.rms_a for lv in self.levels])
-        n = self.N_POINTS
-        mids = np.array([lv.band_hz[0] + (np.arange(n) + 0.5) * (lv.band_hz[1] - lv.band_hz[0]) / n
-                         for lv in self.levels]).reshape(len(self.levels), n)
-        s = 2j * np.pi * mids
-        self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=1), axis=1)   # (level, 4, point)
+        if self.levels:
+            self.excitation = level_excitation(self.levels, n_points=self.N_POINTS)
+            s = 2j * np.pi * self.excitation.f_hz      # the solver's own quadrature lines
+            self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=1), axis=1)   # (level, 4, line)
         self._memo: tuple[bytes, Any] | None = None
 
     # -- the pieces of the self-consistency
-    def _objects(self, theta_local: np.ndarray) -> tuple[TwoInertiaDrive, tuple]:
+    def _drive(self, theta_local: np.ndarray) -> Any:
+        """The nonlinear drive (:class:`drivefreq.nonlinear.NonlinearDrive`) at these parameters."""
+        from .nonlinear import _drive
+
         vals = dict(zip(DRIVE_PARAMETERS, map(float, theta_local[:7])))
-        base = TwoInertiaDrive(**vals, gear_ratio=self.gear)
         effects, i = [], 7
         for s in self.slots:
             effects.append(s.cls(**{n: float(theta_local[i + k]) for k, n in enumerate(s.names)}))
             i += len(s.names)
-        return base, tuple(effects)
+        return _drive(TwoInertiaDrive(**vals, gear_ratio=self.gear), effects)
 
     def _q(self, theta_local: np.ndarray, sigma: np.ndarray) -> np.ndarray:
         """Equivalent (Jm, Jl, Bm, Bl, k, c, Kt) from the RIDFs at fixed RMS values σ (..., levels, 2)."""
-        from .nonlinear import _elements
-
-        base, effects = self._objects(theta_local)
-        friction, spring, limiter = _elements(base, effects)
-        gain = np.ones(len(self.levels)) if limiter is None else np.asarray(limiter.ridf(self.rms_i), float)
+        drive = self._drive(theta_local)
+        gain = np.ones(len(self.levels)) if drive.limiter is None else np.asarray(drive.limiter.ridf(self.rms_i))
         q = np.broadcast_to(theta_local[:7], sigma.shape[:-1] + (7,)).copy()
         with np.errstate(divide="ignore", over="ignore"):
-            q[..., 2] = np.minimum(np.asarray(friction.ridf(sigma[..., 0]), float), 1e300)
-        q[..., 4] = np.maximum(np.asarray(spring.ridf(sigma[..., 1]), float), 1e-300)
+            q[..., 2] = np.minimum(np.asarray(drive.friction_motor.ridf(sigma[..., 0]), float), 1e300)
+        q[..., 4] = np.asarray(drive.spring.ridf(sigma[..., 1]), float)
         q[..., 6] = theta_local[6] * gain
         return q
 
     def _solve(self, theta_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from .nonlinear import equivalent_models
+        from ..nonlinear import equivalent_gains
 
         key = theta_local.tobytes()
         if self._memo is None or self._memo[0] != key:
-            base, effects = self._objects(theta_local)
-            _, sigma = equivalent_models(base, effects, self.levels, n_points=self.N_POINTS)
+            sol = equivalent_gains(self._drive(theta_local), self.excitation, tol=self.TOL)
+            if not sol.converged.all() or sol.stuck.any():   # no moving equivalent here: the residual is BAD
+                raise FitError("no random-input equivalent at these parameters")
+            sigma = np.stack([sol.rms["motor-velocity"], sol.rms["shaft-twist"]], axis=1)
             self._memo = key, (sigma, self._q(theta_local, sigma))
         return self._memo[1]
 
