@@ -405,3 +405,15 @@ def test_lines_the_fit_does_not_use_may_hold_anything():
     r = fit(FRF(f_hz=F, h=h, std=std), "two-inertia")
     assert r.statistics.n_excluded == 2
     assert r.statistics.chi2_per_line < 1e-6   # the other lines are the model itself
+
+
+def test_where_friction_holds_the_drive_at_rest_the_nonlinear_residual_is_bad():
+    # 50 N·m of Coulomb friction against ~1 N·m of random motor torque: no moving equivalent exists
+    layout = make_layout("two-inertia", BASE.parameters(), [(CoulombFriction, {"torque_nm": 50.0}, "nonlinear")], {})
+    frfs = [FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), metadata=_level(p)) for p in (5.0, 10.0)]
+    problem = Problem(layout, prepare(frfs))
+    u = layout.to_internal(layout.values)
+    assert np.all(problem.residual(u) == 1e6) and not np.any(problem.jacobian(u))
+    block = problem.blocks[0]
+    with pytest.raises(FitError, match=r"no random-input equivalent at these parameters"):
+        block._solve(problem.theta(u)[block.pos])
