@@ -19,9 +19,8 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
-from ..lti import ss_response
 from ..measure.rig import _sinc2
-from ..models._base import LinearModel
+from ._kernels import channel_response
 from ._params import Layout
 from ._problem import Problem
 from .stats import usable_lines
@@ -29,19 +28,6 @@ from .stats import usable_lines
 __all__ = ["EstimatorStencil"]
 
 _NULL_RTOL = 1e-6
-
-
-def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
-    """``model.frequency_response(f, output=, input=).h`` without building an FRF.
-
-    Models with closed-form transfer functions are evaluated as polynomials,
-    the others through their state-space matrices.
-    """
-    if type(model)._rational_native is not LinearModel._rational_native:
-        return model.rational(output, input).response(f)
-    i, j, n = model._channel(output, input)
-    s = 2j * np.pi * f
-    return ss_response(*model.matrices, s)[i, j, :] * s**n
 
 
 def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:

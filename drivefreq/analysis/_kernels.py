@@ -37,6 +37,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import FitError, ParameterError
+from ..lti import ss_response
+from ..models._base import LinearModel
 from ..models.effects import CurrentLoopLag, StructuralMode
 from ..models.first_order import FirstOrderAxis
 from ..models.two_inertia import TwoInertiaDrive
@@ -157,6 +159,19 @@ DRIVES = {TwoInertiaDrive: (DRIVE_PARAMETERS, two_inertia_coefficients),
           FirstOrderAxis: (DRIVE_PARAMETERS[:4] + DRIVE_PARAMETERS[6:], first_order_coefficients)}
 RATIONAL_EFFECTS = {StructuralMode: (("f_hz", "zeta", "strength"), structural_mode_coefficients),
                      CurrentLoopLag: (("fc_hz",), lag_coefficients)}
+
+
+def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
+    """``model.frequency_response(f, output=, input=).h`` without building an FRF.
+
+    Models with closed-form transfer functions are evaluated as polynomials,
+    the others through their state-space matrices.
+    """
+    if type(model)._rational_native is not LinearModel._rational_native:
+        return model.rational(output, input).response(f)
+    i, j, n = model._channel(output, input)
+    s = 2j * np.pi * f
+    return ss_response(*model.matrices, s)[i, j, :] * s**n
 
 
 # ----------------------------------------------------------------- blocks
@@ -322,8 +337,6 @@ class StateSpace(Block):
         return self.make({n: float(theta[p]) for n, p in zip(self.names, self.pos)})
 
     def evaluate(self, theta, u, dtheta, jac, sinks):
-        from ._engine import channel_response
-
         model = self._model(theta)
         hs = [channel_response(model, g.f, g.output, g.input) for g in self.problem.grids]
         if not jac:
