@@ -19,7 +19,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
-from ..measure.rig import _sinc2
+from ..lti import hold_factor
 from ._kernels import channel_response
 from ._params import Layout
 from ._problem import Problem
@@ -83,10 +83,11 @@ def chain_factor(frf: FRF, f: np.ndarray, index: int = 0) -> np.ndarray:
 
     Today the command hold (:func:`command_hold`); the model is multiplied by it.
     """
-    out = np.ones(np.shape(f), complex)
+    f = np.asarray(f, float)
+    out = np.ones(f.shape, complex)
     fs = command_hold(frf, index)
     if fs is not None:
-        out = out * _sinc2(f, fs)   # drivefreq.measure.hold_factor, without its validation
+        out = out * hold_factor(f.ravel(), fs).reshape(f.shape)
     return out
 
 

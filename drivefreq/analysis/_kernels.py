@@ -38,7 +38,6 @@ import numpy as np
 
 from ..errors import FitError, ParameterError
 from ..lti import ss_response
-from ..models._base import LinearModel
 from ..models.effects import CurrentLoopLag, StructuralMode
 from ..models.first_order import FirstOrderAxis
 from ..models.two_inertia import TwoInertiaDrive
@@ -167,9 +166,9 @@ def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.n
     Models with closed-form transfer functions are evaluated as polynomials,
     the others through their state-space matrices.
     """
-    if type(model)._rational_native is not LinearModel._rational_native:
+    if model.closed_form:
         return model.rational(output, input).response(f)
-    i, j, n = model._channel(output, input)
+    i, j, n = model.channel(output, input)
     s = 2j * np.pi * f
     return ss_response(*model.matrices, s)[i, j, :] * s**n
 

@@ -80,7 +80,7 @@ class Problem:
             probe = layout.build(layout.values)[0]
         except UNEVALUABLE:
             probe = None   # a structure that cannot be built at its start: every residual is BAD
-        self.grids = [Grid(d, probe._channel(d.frf.output, d.frf.input) if probe else (0, 0, 0))
+        self.grids = [Grid(d, probe.channel(d.frf.output, d.frf.input) if probe else (0, 0, 0))
                       for d in self.data]
         self.n_rows = 2 * sum(g.n_lines for g in self.grids)
         self.blocks = self._blocks() if probe else None
