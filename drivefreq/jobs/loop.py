@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import quantities
 from .._files import check_output_path
 from ..errors import ParameterError
 from ..frf import FRF
@@ -55,8 +56,6 @@ class LoopJob:
 
 
 def _measured_plant(frfs: Sequence[FRF]) -> FRF:
-    from .. import quantities
-
     if len(frfs) != 1:
         raise ParameterError(f"measured=True analyses the loop on one measured FRF; {len(frfs)} files were given",
                              parameter="measured")
