@@ -23,19 +23,26 @@ GRID_COLOR = "#dfe3e8"
 MINOR_GRID_COLOR = "#eef0f3"
 
 
+def grid_geometry(size_in: tuple[float, float], nrows: int = 1, ncols: int = 1, *, left: float = 0.95,
+                  right: float = 0.25, top: float = 0.35, bottom: float = 0.55, hgap: float = 0.12,
+                  wgap: float = 0.75) -> dict[str, float]:
+    """The gridspec parameters (figure fractions) of margins and gaps given in inches on a *size_in* figure."""
+    w, h = size_in
+    ax_h = (h - top - bottom - hgap * (nrows - 1)) / nrows
+    ax_w = (w - left - right - wgap * (ncols - 1)) / ncols
+    return {"left": left / w, "right": 1 - right / w, "bottom": bottom / h, "top": 1 - top / h,
+            "hspace": hgap / ax_h if nrows > 1 else 0.0, "wspace": wgap / ax_w if ncols > 1 else 0.0}
+
+
 def grid(fig: Any, nrows: int = 1, ncols: int = 1, *, height_ratios: Sequence[float] | None = None,
          width_ratios: Sequence[float] | None = None, left: float = 0.95, right: float = 0.25,
          top: float = 0.35, bottom: float = 0.55, hgap: float = 0.12, wgap: float = 0.75,
          sharex: bool | str = False, sharey: bool | str = False) -> np.ndarray:
     """Axes on a grid with margins and gaps in inches; returns a 2-D array of axes."""
-    w, h = fig.get_size_inches()
-    inner_h = h - top - bottom
-    inner_w = w - left - right
-    ax_h = (inner_h - hgap * (nrows - 1)) / nrows
-    ax_w = (inner_w - wgap * (ncols - 1)) / ncols
-    gs = fig.add_gridspec(nrows, ncols, left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
-                          hspace=hgap / ax_h if nrows > 1 else 0.0, wspace=wgap / ax_w if ncols > 1 else 0.0,
-                          height_ratios=height_ratios, width_ratios=width_ratios)
+    size = tuple(fig.get_size_inches())
+    gs = fig.add_gridspec(nrows, ncols, height_ratios=height_ratios, width_ratios=width_ratios,
+                          **grid_geometry(size, nrows, ncols, left=left, right=right, top=top, bottom=bottom,
+                                          hgap=hgap, wgap=wgap))
     return gs.subplots(sharex=sharex, sharey=sharey, squeeze=False)
 
 

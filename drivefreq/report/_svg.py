@@ -6,12 +6,13 @@ Every figure of a report goes through :func:`render_svg`:
   global state), drawn and saved inside one ``rc_context`` that fixes the
   style and ``svg.hashsalt`` (matplotlib otherwise salts clip-path ids with
   random numbers);
-- one figure is made per :class:`Layout` (the drawing function's kind, the
-  size and the axes grid) and process, and reused: before each drawing only
-  what the drawing adds — lines, collections, patches, texts, child axes,
-  legends — is removed (:func:`_clear`); the axes, spines, tick objects and
-  grid lines stay. Creating the axes and their ticks is a third of the cost
-  of a figure, and a reused figure gives the same SVG as a new one
+- one figure is made per kind of :class:`Layout` (the drawing function's
+  kind and its axes grid) and process, and reused: before each drawing it
+  is given the layout's size and margins, and only what the drawing adds —
+  lines, collections, patches, texts, child axes, legends — is removed
+  (:func:`_clear`); the axes, spines, tick objects and grid lines stay.
+  Creating the axes and their ticks is a third of the cost of a figure, and
+  a reused figure gives the same SVG as a new one
   (``tests/report/test_figures.py`` draws every figure function both ways);
 - glyphs are written as paths (``svg.fonttype = "path"``), so the figure
   looks the same in every browser and printer, whatever fonts are installed;
@@ -40,7 +41,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._plot import grid
+from ._plot import grid_geometry
 
 __all__: list[str] = []
 
@@ -89,11 +90,12 @@ if "svg.id" in matplotlib.rcParams:  # matplotlib >= 3.8: the root element's id
 
 @dataclass(frozen=True, kw_only=True)
 class Layout:
-    """What a reused figure is made for: the drawing function's *kind*, the size and the axes grid.
+    """The figure a drawing is made on: the drawing function's *kind*, the axes grid, the size and margins.
 
     Sizes in inches; the grid parameters are those of
     :func:`drivefreq.report._plot.grid` (margins and gaps in inches). Two
-    drawings with equal layouts share one figure; the kind keeps figures of
+    drawings of the same kind and grid (:attr:`grid_key`) share one figure,
+    resized and its margins set for each; the kind keeps figures of
     different drawing functions apart, so that a figure is only ever drawn
     on by the function that set its axes up (its scales, locators and tick
     label styles).
@@ -114,16 +116,36 @@ class Layout:
     sharex: bool | str = False
     sharey: bool | str = False
 
+    @property
+    def grid_key(self) -> tuple[Any, ...]:
+        """What the axes of a figure are made of: kind, rows, columns, ratios, sharing (not size or margins)."""
+        return (self.kind, self.nrows, self.ncols, self.height_ratios, self.width_ratios, self.sharex, self.sharey)
+
+    @property
+    def geometry(self) -> dict[str, float]:
+        """The gridspec's margins and gaps as figure fractions (:func:`drivefreq.report._plot.grid_geometry`)."""
+        return grid_geometry(self.size_in, self.nrows, self.ncols, left=self.left, right=self.right, top=self.top,
+                             bottom=self.bottom, hgap=self.hgap, wgap=self.wgap)
+
 
 @functools.cache
-def _canvas(layout: Layout) -> tuple[Figure, np.ndarray]:
-    """The figure of *layout* and its axes (2-D array), made once per process (call inside ``rc_context(RC)``)."""
-    fig = Figure(figsize=layout.size_in)
-    axes = grid(fig, layout.nrows, layout.ncols, height_ratios=layout.height_ratios,
-                width_ratios=layout.width_ratios, left=layout.left, right=layout.right, top=layout.top,
-                bottom=layout.bottom, hgap=layout.hgap, wgap=layout.wgap, sharex=layout.sharex,
-                sharey=layout.sharey)
-    return fig, axes
+def _canvas(grid_key: tuple[Any, ...]) -> tuple[Figure, np.ndarray]:
+    """The figure of a grid (:attr:`Layout.grid_key`) and its axes (2-D array), made once per process.
+
+    Call inside ``rc_context(RC)``; :func:`_place` gives it its size and margins.
+    """
+    _, nrows, ncols, height_ratios, width_ratios, sharex, sharey = grid_key
+    fig = Figure()
+    gs = fig.add_gridspec(nrows, ncols, height_ratios=height_ratios, width_ratios=width_ratios)
+    return fig, gs.subplots(sharex=sharex, sharey=sharey, squeeze=False)
+
+
+def _place(fig: Figure, axes: np.ndarray, layout: Layout) -> None:
+    """Give the figure the layout's size and its axes the layout's margins and gaps (where new axes would be)."""
+    fig.set_size_inches(layout.size_in)
+    axes[0, 0].get_subplotspec().get_gridspec().update(**layout.geometry)
+    for ax in axes.flat:
+        ax.set_position(ax.get_subplotspec().get_position(fig))
 
 
 def _clear(fig: Figure) -> None:
@@ -203,7 +225,8 @@ def render_svg(draw: Callable[[Figure, np.ndarray], None], *, key: str, label: s
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9-]*", key):
         raise ValueError(f"figure key {key!r} must be letters, digits and '-', starting with a letter")
     with matplotlib.rc_context(RC):
-        fig, axes = _canvas(layout)
+        fig, axes = _canvas(layout.grid_key)
+        _place(fig, axes, layout)
         _clear(fig)
         draw(fig, axes)
         buf = io.StringIO()

@@ -12,6 +12,7 @@ layout is lost. B drawn on the reused figure must equal B on a new one too.
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -137,3 +138,19 @@ def test_a_figure_is_made_once_per_layout_and_reused():
         figures.bode_figure("k", **args)
     info = _svg._canvas.cache_info()
     assert (info.misses, info.hits) == (1, 2)
+
+
+def test_a_reused_figure_takes_the_size_and_margins_of_each_drawing():
+    # the same grid (three panels), another height: six measurements need more legend rows than one
+    one = _bode_args(0, 1.0)
+    many = dict(one, measurements=[figures.Curve(label=f"a longer label of measurement {k}", frf=c.frf, color=c.color)
+                                   for k in range(6) for c in one["measurements"]])
+    _svg._canvas.cache_clear()
+    new_one = figures.bode_figure("k", **one).svg
+    _svg._canvas.cache_clear()
+    new_many = figures.bode_figure("k", **many).svg
+    assert re.search(r'height="([\d.]+)pt"', new_one).group(1) != re.search(r'height="([\d.]+)pt"',
+                                                                             new_many).group(1)
+    assert figures.bode_figure("k", **one).svg == new_one             # the figure of "many", reused
+    assert figures.bode_figure("k", **many).svg == new_many
+    assert _svg._canvas.cache_info().currsize == 1
