@@ -42,6 +42,7 @@ from ..design import (Controller, CurrentLoopLag, GainDesign, LoopAnalysis, Notc
 from ..errors import DataError, FitError, ParameterError
 from ..models.effects import split_effect_spec
 from ._json import strict_json
+from .next_steps import NOTCH_WORTH_DB
 
 __all__ = ["LoopDesign", "loop_design", "controller_from_options", "filters_from_options", "default_crossover_hz",
            "DEFAULT_PHASE_MARGIN_DEG", "DEFAULT_DELAY_S", "CROSSOVER_FRACTION"]
@@ -111,6 +112,10 @@ class LoopDesign:
                        f"{n.resonance.f_hz:.4g} Hz (ζ {n.resonance.zeta:.3g})")
             out.append(f"    without: {_gm(n.before)}, {_pm(n.before)}, Ms {n.before.ms_db:.3g} dB")
             out.append(f"    with:    {_gm(n.after)}, {_pm(n.after)}, Ms {n.after.ms_db:.3g} dB")
+            gain = n.after.gain_margin_db - n.before.gain_margin_db
+            if gain < NOTCH_WORTH_DB:
+                out.append(f"    (it raises the gain margin by only {gain:.2g} dB, less than the {NOTCH_WORTH_DB:g} dB "
+                           "a notch is worth trying for)")
         out += [f"  note: {x}" for x in (*self.notes, *a.warnings)]
         return out
 

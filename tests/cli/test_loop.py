@@ -139,3 +139,10 @@ def test_progress_bars_are_drawn_on_a_terminal_and_silent_otherwise(monkeypatch,
     assert code == 0 and "fitting and diagnosing" in err and "loop design" in err
     code, _, err = run_cli("--quiet", "loop", frf_path)
     assert code == 0 and err == ""
+
+
+def test_a_notch_that_buys_little_says_so(run_cli):
+    code, out, _ = run_cli("loop", "--axis", "base")     # the motor loop's gain margin is the delay's, at 500 Hz
+    assert code == 0 and "(it raises the gain margin by only" in out and "less than the 3 dB" in out
+    code, out, _ = run_cli("loop", "--axis", "base", "--output", "load-velocity", "--kp", KP, "--ti-s", TI_S)
+    assert code == 0 and "raises the gain margin by only" not in out  # 2.4 → 19.7 dB
