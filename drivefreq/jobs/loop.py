@@ -9,6 +9,7 @@ report's section 3 each FRF's failing lines (here and in the main job).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,9 +94,10 @@ def design_section(designs: Sequence[tuple[str, LoopDesign]], steps: Sequence[st
     with_notch = [d for _, d in designs if d.notch is not None]
     chosen = max(with_notch, key=lambda d: d.notch.after.gain_margin_db - d.notch.before.gain_margin_db) \
         if with_notch else None
-    # the chosen design's loop is the notch's "before" (the same analysis): drawn once, under the design's label
-    loops = [(label, d.notch.before if d is chosen else d.loop) for label, d in designs]  # type: ignore[union-attr]
-    return build(loops, notch=None if chosen is None else chosen.notch, gains=designs[0][1].gains,
+    # the notch's "before" is the chosen design's loop (the same analysis, made again by suggest_notch): the
+    # section draws each loop once, under the design's label
+    notch = None if chosen is None else dataclasses.replace(chosen.notch, before=chosen.loop)
+    return build([(label, d.loop) for label, d in designs], notch=notch, gains=designs[0][1].gains,
                  next_steps=list(steps), plant=designs[0][1].plant)
 
 

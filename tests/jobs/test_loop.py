@@ -167,3 +167,12 @@ def test_next_steps_name_the_filter_to_try_with_the_margin_it_buys():
     notch = [s for s in steps if s.startswith("Try the suggested notch on the load loop")]
     assert len(notch) == 1 and f"gain margin {d.notch.before.gain_margin_db:.3g} → " \
                                f"{d.notch.after.gain_margin_db:.3g} dB" in notch[0]
+
+
+def test_the_design_section_draws_each_loop_once():
+    from drivefreq.jobs.loop import design_section
+
+    d = loop_design(BASE)                                      # the controller is the gain design
+    section = design_section([("motor loop", d)])
+    assert [r[0] for r in section.context["margins"].rows] == ["motor loop", "with the suggested notch"]
+    assert section.context["notch"]["table"].rows[0][1] == f"{d.loop.gain_margin_db:.3g}"   # "without" = the loop
