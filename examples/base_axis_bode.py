@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # 4. the loop design on that model (drivefreq.design through the job's defaults)
     from drivefreq.jobs import next_steps
-    from drivefreq.jobs.bode import loop_section
+    from drivefreq.jobs.bode_parts import loop_section
     from drivefreq.jobs.loop import failing_lines
 
     design = loop_section(fit.model, f"the fitted {desc} model", next_steps(comparison.ladder, (desc, fit)))

@@ -16,7 +16,7 @@ times):
 3. *comparison* — fit, failing bands, ranked suggestions (and, with
    ``refine=True``, the greedy model ladder; :func:`.compare_model`);
 4. *loop design* — the velocity loop closed around the model the
-   comparison ends at (:func:`loop_section`): the motor loop with PI gains
+   comparison ends at (:func:`.bode_parts.loop_section`): the motor loop with PI gains
    for the default phase margin, the load loop with the same controller, the
    suggested notch and the next steps drawn from the diagnosis;
 5. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
@@ -43,26 +43,25 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from .. import _validate as v
 from .._files import check_output_path
-from ..errors import FitError, ParameterError
+from ..errors import FitError
 from ..frf import FRF
 from ..models import Axis, WithEffects
 from ..models.effects import Effect
-from ..models.four_dof import FOUR_DOF_AXES
 from ._progress import ProgressFactory
 from ._progress import bar as _bar
 from ._progress import whole as _whole
 from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
 from .comparison import compare_model, read_frf_files
-from .defaults import default_describing, default_measurement
-from .loop import design_section, failing_lines
-from .loop_design import loop_design
-from .next_steps import design_steps, next_steps
+from .defaults import default_measurement
+from .bode_parts import design_part, loop_section, plant_text, side_sections
+from .loop import failing_lines
+from .next_steps import next_steps
 
 if TYPE_CHECKING:
     from ..report import Report
 
-__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "side_sections", "loop_section", "bode_model", "bode_to_file", "default_report_name"]
+__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "bode_model", "bode_to_file", "default_report_name"]
 
 
 
@@ -129,94 +128,6 @@ class BodeJob:
     path: Path | None = None
 
 
-def side_sections(axis: Axis, progress: ProgressFactory | None = None
-                  ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
-
-    They depend only on the axis (not on the measurement), so
-    :func:`bode_report` builds them in a second process while the first
-    simulates the test and runs the comparison. The stages: ``describing
-    functions`` (the map), ``section 5`` (its figures and tables), ``section
-    6`` (the structural models, their figures and tables).
-    """
-    sections: list[Any] = []
-    omitted: list[tuple[str, str]] = []
-    times: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    with _bar(progress, "describing functions") as cb:
-        dfmap, drive, desc = default_describing(axis, progress=cb)
-    times.append(("describing functions", time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    if dfmap is None:
-        omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
-    else:
-        from ..report.section_describing import describing_section
-
-        sections.append(describing_section(dfmap, drive, description=desc))
-    times.append(("section 5", time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    sway_yaw, four_dof = structural_models(axis)
-    if four_dof is None:
-        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
-                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
-    else:
-        from ..report.section_structural import structural_section
-
-        sections.append(structural_section(sway_yaw, four_dof))
-    times.append(("section 6", time.perf_counter() - t0))
-    return sections, omitted, times
-
-
-def loop_section(plant: Any, label: str, steps: Sequence[str] = (), progress: ProgressFactory | None = None) -> Any:
-    """The main job's loop-design section around *plant* (the model the comparison ends at).
-
-    The motor loop (tachometer feedback, as in the paper's servo) with the
-    gain design of :func:`.loop_design` (its defaults: 60° phase margin at
-    half the lowest anti-resonance, 0.5 ms delay); when the plant has a load
-    velocity, the load loop with the same controller; the notch suggested
-    for each; *steps* (the next steps of the comparison) followed by the
-    filter to try (:func:`.design_steps`).
-
-    Raises
-    ------
-    FitError, ParameterError
-        When no default design exists for the plant (no PI meets the phase
-        margin; no resonance to place the crossover below).
-    """
-    with _bar(progress, "loop design") as cb:
-        motor = loop_design(plant, output="motor-velocity", label=label, progress=cb)
-    designs = [("motor loop", motor)]
-    if "load-velocity" in getattr(plant, "outputs", ()):
-        designs.append(("load loop", loop_design(plant, output="load-velocity", controller=motor.loop.controller,
-                                                 with_gains=False, label=label)))
-    return design_section(designs, [*steps, *design_steps(designs)])
-
-
-def _plant_text(desc: str, fit: Any) -> str:
-    """The loop's plant in words: the fitted model; its nonlinear effects are not in the loop (linear) analysis."""
-    nonlinear = [getattr(e, "name", "") for e in fit.effects if not isinstance(e, Effect)]
-    text = f"the fitted {desc} model"
-    return text + (f", linear part (without its {', '.join(nonlinear)}: the loop analysis is linear)"
-                   if nonlinear else "")
-
-
-def design_part(plant: Any, label: str, steps: Sequence[str], desc: str, progress: ProgressFactory | None = None
-                ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """The loop-design section (:func:`loop_section`) as ``(sections, omitted, stage times)``.
-
-    It needs only the fitted model (*plant*) and the next steps' text, so
-    :func:`bode_report` runs it in the second process while this one draws
-    sections 2-4. When no default design exists for the plant, the section
-    is omitted with the reason.
-    """
-    t0 = time.perf_counter()
-    try:
-        sections, omitted = [loop_section(plant, label, steps, progress)], []
-    except (FitError, ParameterError) as exc:
-        sections, omitted = [], [("Loop design", f"no default design for the fitted {desc} model: {exc}")]
-    return sections, omitted, [("loop design", time.perf_counter() - t0)]
-
-
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
@@ -255,9 +166,10 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
         rung of the ladder.
     parallel : bool or "auto"
         Run the independent parts in a second process: the last level of
-        the simulated test, sections 5 and 6 (:func:`side_sections`) while
-        this one compares, and the loop design (:func:`design_part`) while
-        this one draws sections 2-4; the report is the same either way, and
+        the simulated test, sections 5 and 6
+        (:func:`.bode_parts.side_sections`) while this one compares, and the
+        loop design (:func:`.bode_parts.design_part`) while this one draws
+        sections 2-4; the report is the same either way, and
         their stage times are reported with "(parallel)". ``"auto"`` (what
         the command line does): only when a core is free for it
         (``drivefreq.jobs._worker.second_process_pays``; the choice is
@@ -328,7 +240,7 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
         failing = failing_lines(ladder.steps[0].fit)
         desc, fit, _ = final_rung(ladder)
         # the loop design needs only the fitted model: in the second process it runs while this one draws 2-4
-        args = (fit.model, _plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
+        args = (fit.model, plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
         design = worker.submit(design_part, *args) if in_parallel else _Done(design_part(*args, progress))
     elif measurements:
         omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))

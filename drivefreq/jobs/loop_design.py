@@ -11,7 +11,7 @@ suggested at the resonance with the margins before and after
 and :func:`filters_from_options` are the one place that turns the command's
 options into a :class:`~drivefreq.design.Controller`. The command is
 :func:`drivefreq.jobs.loop.loop_job`; the main job's loop-design section is
-:func:`drivefreq.jobs.bode.loop_section`.
+:func:`drivefreq.jobs.bode_parts.loop_section`.
 
 Defaults (chosen; ``drivefreq loop --help`` says them):
 

@@ -34,10 +34,11 @@ def default_runs():
 def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
     import drivefreq.jobs.bode as job
+    import drivefreq.jobs.bode_parts as parts
 
     monkeypatch.setattr(job, "default_measurement",
                         lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
-    monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
+    monkeypatch.setattr(parts, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 
 def test_bode_writes_drivefreq_axis_html_in_the_current_directory(default_runs):

@@ -10,7 +10,8 @@ from drivefreq.errors import ParameterError
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.jobs._worker import _Worker  # noqa: E402
-from drivefreq.jobs.bode import StageTimer, bode_report, side_sections  # noqa: E402
+from drivefreq.jobs.bode import StageTimer, bode_report  # noqa: E402
+from drivefreq.jobs.bode_parts import side_sections  # noqa: E402
 from drivefreq.report import build_report, render_html  # noqa: E402
 
 
@@ -40,7 +41,7 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
 
 
 def test_a_prebuilt_design_section_goes_before_the_parameters():
-    from drivefreq.jobs.bode import loop_section
+    from drivefreq.jobs.bode_parts import loop_section
 
     axis = get_axis("base")
     design = loop_section(axis.model, "the base axis model")
@@ -91,7 +92,7 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
     script.write_text(
         "import drivefreq as df\n"
         "from drivefreq.jobs._worker import _Worker\n"
-        "from drivefreq.jobs.bode import side_sections\n"
+        "from drivefreq.jobs.bode_parts import side_sections\n"
         "axis = df.get_axis('wrist-twist')\n"
         "worker = _Worker(True)\n"
         "sections, omitted, times = worker.submit(side_sections, axis).result()\n"
