@@ -45,34 +45,46 @@ TARGET_S = 4.0
 _DRIVER = r"""
 import json, os, sys, time
 t_python = time.time() - float(os.environ["BENCH_T0"])
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 from drivefreq import jobs
 import drivefreq.report._svg as svg          # matplotlib: the report modules are imported here, timed as imports
-t_imports = time.perf_counter() - t0
-figures, buckets = [], {"fit": 0.0, "diagnosis": 0.0}
+t_imports, c_imports = time.perf_counter() - t0, time.process_time() - c0
+figures, wall, cpu = [], {}, {}
 
-def timed(fn, record):
+def timed(fn, name, key=None):
     def wrapper(*args, **kwargs):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         try:
             return fn(*args, **kwargs)
         finally:
-            record(args, kwargs, time.perf_counter() - t)
+            dt, dc = time.perf_counter() - t, time.process_time() - c
+            wall[name], cpu[name] = wall.get(name, 0.0) + dt, cpu.get(name, 0.0) + dc
+            if key is not None:
+                figures.append((kwargs[key], dt, dc))
     return wrapper
 
-svg.render_svg = timed(svg.render_svg, lambda a, k, dt: figures.append((k["key"], dt)))
+svg.render_svg = timed(svg.render_svg, "figures", key="key")
 for module in list(sys.modules.values()):   # figure modules imported with the package hold their own reference
     if getattr(module, "__name__", "").startswith("drivefreq.report.") and hasattr(module, "render_svg"):
         module.render_svg = svg.render_svg
 import drivefreq.analysis.model_ladder as ml
-for name, bucket in (("fit", "fit"), ("refit", "fit"), ("diagnose_fit", "diagnosis")):
-    if hasattr(ml, name):
-        setattr(ml, name, timed(getattr(ml, name), lambda a, k, dt, b=bucket: buckets.__setitem__(b, buckets[b] + dt)))
+import drivefreq.jobs.bode as bode
+import drivefreq.jobs.bode_parts as parts
+import drivefreq.report as report
+for module, name, bucket in ((ml, "fit", "fit"), (ml, "refit", "fit"), (ml, "diagnose_fit", "diagnosis"),
+                             (bode, "default_measurement", "simulated test"),
+                             (parts, "default_describing", "describing functions"),
+                             (parts, "loop_design", "loop design"), (report, "render_html", "html"),
+                             (report, "write_html", "html")):
+    if hasattr(module, name):
+        setattr(module, name, timed(getattr(module, name), bucket))
 timer = jobs.StageTimer()
 jobs.bode_to_file(jobs.resolve_axis(sys.argv[1]), out=sys.argv[2], parallel=sys.argv[3] == "parallel",
                   timer=timer, command="drivefreq bode --axis " + sys.argv[1])
 print(json.dumps({"python": t_python, "imports": t_imports, "stages": [(s.name, s.seconds) for s in timer.times],
-                  "figures": figures, **buckets, "end": time.time() - float(os.environ["BENCH_T0"])}))
+                  "figures": figures, "fit": wall.get("fit", 0.0), "diagnosis": wall.get("diagnosis", 0.0),
+                  "cpu": {"imports": c_imports, **cpu, "all": time.process_time()},
+                  "end": time.time() - float(os.environ["BENCH_T0"])}))
 """
 
 
@@ -111,8 +123,8 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
     for name, seconds in doc["stages"]:
         key = name.replace(" (parallel)", "")
         st[key] = st.get(key, 0.0) + seconds
-    figures_1_4 = sum(dt for key, dt in doc["figures"] if not key.startswith(("describing-", "structural-")))
-    design_figures = sum(dt for key, dt in doc["figures"] if key.startswith("design-"))
+    figures_1_4 = sum(dt for key, dt, _ in doc["figures"] if not key.startswith(("describing-", "structural-")))
+    design_figures = sum(dt for key, dt, _ in doc["figures"] if key.startswith("design-"))
     return {
         "python_start": doc["python"], "imports": doc["imports"] + st.get("import report modules", 0.0),
         "simulated_test": st.get("simulated test", 0.0), "fit": doc["fit"], "diagnosis": doc["diagnosis"],
@@ -123,6 +135,20 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
         "wait_5_6": st.get("of which waiting for the second process", 0.0),
         "wall": wall,
     }
+
+
+#: The CPU phases of the one-process run (this process's threads included): key and row label.
+CPU_PHASES = {"imports": "imports", "simulated test": "simulated test", "fit": "fit", "diagnosis": "diagnosis",
+              "loop design": "loop design (without its figures)", "describing functions": "describing functions",
+              "figures": "figures (all 16)", "html": "html + write", "other": "everything else",
+              "all": "the process"}
+
+
+def cpu_phases(doc: dict) -> dict[str, float]:
+    """CPU seconds of the one-process run, phase by phase (the loop design's figures counted as figures)."""
+    c = dict(doc["cpu"])
+    c["other"] = c["all"] - sum(c.get(k, 0.0) for k in CPU_PHASES if k not in ("other", "all"))
+    return {k: c.get(k, 0.0) for k in CPU_PHASES}
 
 
 def _median_table(runs: list[dict[str, float]]) -> dict[str, float]:
@@ -138,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
         out = str(Path(tmp) / "report.html")
-        ours, ours_cpu, chose, tables = [], [], [], {"parallel": [], "one process": []}
+        ours, ours_cpu, chose, tables, cpu_tables = [], [], [], {"parallel": [], "one process": []}, []
         for _ in range(args.repeat):
             wall, cpu, _, err = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out,
                                       "--verbose"], tmp)
@@ -147,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
             chose.append(next((ln.split(":")[0].strip() for ln in err.splitlines() if "cores free" in ln), "?"))
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
                 wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
-                tables[label].append({**phases(json.loads(text.strip().splitlines()[-1]), wall), "cpu": cpu})
+                doc = json.loads(text.strip().splitlines()[-1])
+                tables[label].append({**phases(doc, wall), "cpu": cpu})
+                if mode == "sequential":
+                    cpu_tables.append(cpu_phases(doc))
         size = Path(out).stat().st_size
     t_ours = statistics.median(ours)
     med = {label: _median_table(runs) for label, runs in tables.items()}
@@ -157,6 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  {'phase (s)':<46}{'2nd process':>12}{'one process':>12}")
     for key, label in PHASES.items():
         print(f"  {label:<46}{med['parallel'][key]:>12.2f}{med['one process'][key]:>12.2f}")
+    cpu_med = _median_table(cpu_tables)
+    print(f"  {'CPU (s) of the one-process run, its threads too':<46}")
+    for key, label in CPU_PHASES.items():
+        print(f"    {label:<44}{cpu_med[key]:>12.2f}")
     print(f"  {'the command (ours), every run: wall':<46}{'  '.join(f'{x:.2f}' for x in ours)}")
     print(f"  {'                               CPU':<46}{'  '.join(f'{x:.2f}' for x in ours_cpu)}")
     print(f"  {'                               chose':<46}{'; '.join(chose)}")
