@@ -8,10 +8,15 @@
   base-axis preset :func:`base_four_dof`.
 - Axis presets (:data:`AXES`, :func:`get_axis`) and user axes from files
   (:func:`load_axes`).
+- The drive's velocity controller (:mod:`.controllers`): :class:`VelocityPI`,
+  :class:`Notch` and :class:`Controller` (with the current-loop lag and the
+  delay of :mod:`.effects`), closed around a plant by the test rig and
+  designed by :mod:`drivefreq.design`.
 """
 
 from .first_order import FirstOrderAxis
 from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
+from .controllers import PADE_ORDER, Controller, Notch, VelocityPI, delay_pade
 from .four_dof import FOUR_DOF_AXES, FourDofDrive, base_four_dof, four_dof_for_axis
 from .presets import AXES, Axis, get_axis, load_axes
 from .sway_yaw import FOREARM_SWAY_YAW, SWAY_YAW_SYMBOLS, SwayYaw, SwayYawNondimensional
@@ -38,4 +43,9 @@ __all__ = [
     "base_four_dof",
     "four_dof_for_axis",
     "FOUR_DOF_AXES",
+    "VelocityPI",
+    "Notch",
+    "Controller",
+    "PADE_ORDER",
+    "delay_pade",
 ]
