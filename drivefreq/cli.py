@@ -159,6 +159,21 @@ axes_file_option = click.option(
 json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
 
 
+def frf_file_options(what: str) -> Any:
+    """--input-quantity, --output-quantity and --record: how to read the FRF files *what* names."""
+    def wrap(f: Any) -> Any:
+        f = click.option("--record", type=int, default=None,
+                         help=f"Which FRF of a UFF file ({what}) with several, counted from 1.")(f)
+        f = click.option("--output-quantity", default=None,
+                         help=f"Output quantity of the FRFs in {what}, e.g. motor-velocity: required for a "
+                              "magnitude/phase CSV, fills in what a UFF file leaves open, must agree with an "
+                              "FRF CSV's header.")(f)
+        f = click.option("--input-quantity", default=None,
+                         help=f"Input quantity of the FRFs in {what}, e.g. current (as --output-quantity).")(f)
+        return f
+    return wrap
+
+
 # ----------------------------------------------------------------- commands
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="drivefreq")
@@ -199,8 +214,11 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
               help="HTML report file to write; default drivefreq-<axis>.html in the current directory. "
                    "Replaced atomically; never one of the --data files.")
 @click.option("--data", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
-              help="Measured FRF file (CSV: f_hz in Hz, complex h in SI units of output per input; see "
-                   "README). Repeatable. Without --data the report uses a simulated random-excitation test.")
+              help="Measured FRF file: FRF CSV (f_hz in Hz, complex h in SI units of output per input; see "
+                   "README), magnitude/phase CSV (with --input-quantity/--output-quantity) or UFF58 (.uff, .unv; "
+                   "docs/file-formats.md). Repeatable. Without --data the report uses a simulated "
+                   "random-excitation test.")
+@frf_file_options("--data")
 @click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]),
               default=None, help="Model structure to report on and compare: the axis's own (default), its "
                                  "rigid first-order approximation, or the four-DOF drive + forearm model.")
@@ -255,9 +273,14 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 @click.option("--ladder", "refine", is_flag=True, help="Refine greedily until the residual is within noise.")
 @json_option
 @click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None, help="Write an HTML report.")
+@frf_file_options("FRF_FILES")
 def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...], as_json: bool,
                 **options: Any) -> None:
-    """Compare a model with measured FRFs: fit, where it fails, what is missing."""
+    """Compare a model with measured FRFs: fit, where it fails, what is missing.
+
+    FRF_FILES are FRF CSV, magnitude/phase CSV (dB, degrees, Hz columns; give --input-quantity and
+    --output-quantity) or UFF58 (.uff, .unv) files, as docs/file-formats.md describes.
+    """
     _show(jobs.compare_files(frf_files, fixed=dict(fixed), **options), as_json)
 
 
@@ -285,10 +308,21 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
               help="Period length of multisine and chirp, samples.")
 @click.option("--grid", type=click.Choice(["full", "odd", "odd-odd"]), default="full", show_default=True,
               help="Excited lines of the multisine (odd-odd leaves lines free to show distortion).")
+@click.option("--closed-loop", default=None, metavar="kp=…,ti_s=…[,…]",
+              help="Run the test with the drive's velocity loop closed on the tachometer (a digital PI, Tustin). "
+                   "Keys: kp (A·s/rad, required), ti_s (s) or ki (A/rad), notch_hz with notch_width_hz (Hz) and "
+                   "notch_depth_db (dB <= 0), current_loop_hz (current-loop bandwidth, Hz), delay_s (s). The "
+                   "recording gains the excitation r; the FRF is the three-channel estimate from the current "
+                   "command, with the excitation as the reference.")
+@click.option("--excite", type=click.Choice(["current", "reference"]), default="current", show_default=True,
+              help="With --closed-loop: add the excitation to the current command (level --amplitude-pct) or to "
+                   "the velocity reference (level --amplitude-rad-s).")
+@click.option("--amplitude-rad-s", type=float, default=None,
+              help="Level of an excitation at the velocity reference, rad/s (RMS for random, peak otherwise).")
 @click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False),
-              help="FRF CSV file to write (format in the README).")
+              help="FRF file to write: FRF CSV (format in the README), or UFF58 for .uff/.unv.")
 @click.option("--time-series", type=click.Path(path_type=Path, dir_okay=False), default=None,
-              help="Also write the recording (.csv, .npz or .mat).")
+              help="Also write the recording (.csv, .npz, .mat, or UFF58 time records for .uff/.unv).")
 @axes_file_option
 @click.pass_context
 def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options: Any) -> None:
@@ -314,6 +348,18 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
               help="What the output channel records: angle|velocity|acceleration (motor side unless the "
                    "recording says otherwise) or a full name such as load-angle.")
 @click.option("--input-quantity", default=None, help="Input quantity (default: as recorded, else current).")
+@click.option("--reference", default=None,
+              help="Excitation channel of a closed-loop test: the FRF is then the three-channel estimate "
+                   "S_ry/S_ru with it as the reference, unbiased by the noise the loop feeds back.")
+@click.option("--reference-quantity", type=click.Choice(["current", "velocity-command"]), default=None,
+              help="Where the reference's excitation entered (default: as recorded): the current command or the "
+                   "velocity reference; S and T need it.")
+@click.option("--sensitivity-out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="With --reference: also write the loop's sensitivity S = 1/(1+L) (FRF CSV, or UFF58). For an "
+                   "excitation at the current command --input must be that command; at the velocity reference "
+                   "--output must be the fed-back velocity.")
+@click.option("--complementary-out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="With --reference: also write the complementary sensitivity T = L/(1+L) (as --sensitivity-out).")
 @click.option("--fs-hz", type=float, default=None, help="Sample rate in Hz (if the file has none, or to check it).")
 @click.option("--period-samples", type=int, default=None,
               help="Samples per period: use the per-period estimator for periodic excitation.")
@@ -321,13 +367,14 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
               help="Periods dropped at the start (transient), periodic estimator.")
 @click.option("--nperseg", type=int, default=4096, show_default=True, help="Welch segment length, samples.")
 @click.option("--estimator", type=click.Choice(["H1", "H2", "Hv"]), default="H1", show_default=True,
-              help="Welch estimator.")
+              help="Welch estimator (with --reference: the three-channel estimate instead).")
 @click.option("--f-min-hz", "f_lo_hz", type=float, default=None, help="Lowest line to write, Hz (default: the first).")
 @click.option("--f-max-hz", "f_hi_hz", type=float, default=None, help="Highest line to write, Hz (default: Nyquist).")
-@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False), help="FRF CSV file to write.")
+@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="FRF file to write: FRF CSV, or UFF58 for .uff/.unv.")
 @click.pass_context
 def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
-    """Estimate an FRF from a recording (.csv, .npz, .mat) and write it as FRF CSV.
+    """Estimate an FRF from a recording (.csv, .npz, .mat, .uff, .unv) and write it as FRF CSV (or UFF58).
 
     Spikes and dropouts are reported on stderr (never removed): in full for
     the two channels used, in one line for the others; their counts for the

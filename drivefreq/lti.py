@@ -13,7 +13,10 @@ caller asks for one (``to_control()``).
   :func:`with_derivative` — single-input state-space systems for the
   simulated test rig; :func:`simulate_foh` samples their outputs exactly for
   a first-order-hold command, :func:`hold_factor` is that hold's factor on
-  an FRF.
+  an FRF; :func:`simulate_recurrence` runs the sampled recurrence itself
+  (also for a discrete system built from these pieces, as the rig's
+  closed velocity loop is) and :func:`split_delay` splits a delay into
+  whole samples and a fraction as they do.
 - :class:`Mode` and :func:`modes_from_poles` — natural frequency, damping
   ratio or time constant of poles.
 """
@@ -32,7 +35,7 @@ from .errors import ParameterError
 
 __all__ = ["Rational", "Mode", "ss_response", "ss_to_rational", "modes_from_poles", "pole_of", "poly_from_roots",
            "output_row", "available_outputs", "SingleInputSS", "rational_ss", "series", "with_derivative",
-           "discretize_foh", "simulate_foh", "hold_factor"]
+           "discretize_foh", "simulate_foh", "simulate_recurrence", "split_delay", "hold_factor"]
 
 
 def _trim(p: np.ndarray) -> np.ndarray:
@@ -502,19 +505,11 @@ def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0
     """
     u = np.asarray(u, dtype=float)
     n = u.size
-    steps = delay_s * fs_hz
-    m = int(np.floor(steps + 1e-9))
-    alpha = float(steps - m)
-    if alpha < 1e-9:
-        alpha = 0.0
+    m, alpha = split_delay(delay_s, fs_hz)
     w = u if m == 0 else np.r_[np.zeros(min(m, n)), u[:max(0, n - m)]]
     if sys.n_states:
         phi, taps = discretize_foh(sys, fs_hz=fs_hz, alpha=alpha)
-        lam, vec = np.linalg.eig(phi)
-        if np.linalg.cond(vec) <= _MAX_COND:
-            y = [_parallel(_combine(secs), w) for secs in _sections(lam, vec, taps, sys.c)]
-        else:
-            y = _run_schur(phi, taps, sys.c, w, progress)
+        y = simulate_recurrence(phi, taps, sys.c, w, progress=progress)
     else:
         y = [np.zeros(n) for _ in range(sys.n_outputs)]
     if progress is not None:
@@ -526,6 +521,31 @@ def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0
         for out, d in zip(y, sys.d):
             out += d * held
     return y
+
+
+def split_delay(delay_s: float, fs_hz: float) -> tuple[int, float]:
+    """``(m, α)`` with ``delay_s = (m + α)/fs_hz``, ``m`` whole samples and ``0 <= α < 1`` (to 1e-9 of a sample)."""
+    steps = delay_s * fs_hz
+    m = int(np.floor(steps + 1e-9))
+    alpha = float(steps - m)
+    return m, (0.0 if alpha < 1e-9 else alpha)
+
+
+def simulate_recurrence(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: Any, *,
+                        progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
+    """The outputs ``C x[k]`` of ``x[k+1] = Φ x[k] + g₋ w[k-1] + g₀ w[k] + g₊ w[k+1]``, at rest before ``w``.
+
+    *taps* is ``[g₊, g₀, g₋]`` (n, 3) as :func:`discretize_foh` gives it
+    (``x[0] = g₊ w[0]``; a causal system has ``g₊ = 0``), *c* the output rows
+    (p, n). The recurrence runs in ``scipy.signal.lfilter``, in the modal or
+    the triangular form (:func:`simulate_foh`, which calls it); *progress* as
+    there. Returns one array per output.
+    """
+    w = np.asarray(w, dtype=float)
+    lam, vec = np.linalg.eig(phi)
+    if np.linalg.cond(vec) <= _MAX_COND:
+        return [_parallel(_combine(secs), w) for secs in _sections(lam, vec, taps, c)]
+    return _run_schur(phi, taps, c, w, progress)
 
 
 def _sections(lam: np.ndarray, vec: np.ndarray, taps: np.ndarray, c: np.ndarray) -> list[list[tuple]]:

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import _validate as v
 from .._files import check_output_path
-from ..errors import FitError
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models import Axis, WithEffects
 from ..models.effects import Effect
@@ -296,7 +296,8 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
                  model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
                  refine: bool = False, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                 parallel: bool = False) -> BodeJob:
+                 parallel: bool = False, input_quantity: str | None = None, output_quantity: str | None = None,
+                 record: int | None = None) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
 
     Parameters
@@ -305,7 +306,11 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         The HTML file (replaced atomically); default :func:`default_report_name`.
         Checked before any computation; never one of the input files.
     data : sequence of paths
-        Measured FRF files (FRF CSV); none: the default measurement.
+        Measured FRF files (FRF CSV, magnitude/phase CSV, UFF58; :func:`.read_frf_files`); none:
+        the default measurement.
+    input_quantity, output_quantity, record
+        Passed to :func:`.read_frf_files` for every *data* file (the quantities a magnitude/phase CSV
+        needs, the record of a UFF file of several FRFs).
     model, effects
         The model under test (:func:`bode_model`).
     axes_file : path, optional
@@ -320,6 +325,12 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         With :attr:`~BodeJob.path`, the file written.
     """
     timer = timer or StageTimer()
+    if not data:
+        for name, given in (("input_quantity", input_quantity), ("output_quantity", output_quantity),
+                            ("record", record)):
+            if given is not None:
+                raise ParameterError(f"{name}={given!r} says how to read the data files; there is no data file",
+                                     parameter=name)
     with timer.stage("import report modules"):
         from .. import report
     with timer.stage("read inputs"):
@@ -327,7 +338,7 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         path = default_report_name(axis) if out is None else Path(out)
         inputs = [*data, *([axes_file] if axes_file is not None else [])]
         check_output_path(path, inputs=inputs)
-        frfs = read_frf_files(data)
+        frfs = read_frf_files(data, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
     job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
                       command=command, timer=timer, progress=progress, parallel=parallel)
     with timer.stage("html"):

@@ -150,11 +150,17 @@ def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> C
     return compare(frfs, base.structure, add=effects, refine=refine, fixed=known)
 
 
-def read_frf_files(paths: Sequence[str | Path]) -> list[FRF]:
-    """Read FRF CSV files (a DataError names the file and line); ``source`` defaults to the file name."""
+def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = None,
+                   output_quantity: str | None = None, record: int | None = None) -> list[FRF]:
+    """Read FRF files (a DataError names the file and line); ``source`` defaults to the file name.
+
+    Each file is FRF CSV, magnitude/phase CSV or UFF58 (:func:`drivefreq.measure.read_frf`, by
+    suffix and first line); *input_quantity*, *output_quantity* and *record* are passed to it for
+    every file (a magnitude/phase CSV needs the two quantities, a UFF file of several FRFs the record).
+    """
     frfs = []
     for path in paths:
-        frf = read_frf(path)
+        frf = read_frf(path, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
         if "source" not in frf.metadata:
             frf = frf.replace(metadata={**frf.metadata, "source": str(path)})
         frfs.append(frf)
@@ -163,14 +169,17 @@ def read_frf_files(paths: Sequence[str | Path]) -> list[FRF]:
 
 def compare_files(paths: Sequence[str | Path], *, model: str = "two-inertia", add: Sequence[Any] = (),
                   fixed: Mapping[str, float] | None = None, refine: bool = False,
-                  out: str | Path | None = None) -> Comparison:
+                  out: str | Path | None = None, input_quantity: str | None = None,
+                  output_quantity: str | None = None, record: int | None = None) -> Comparison:
     """:func:`compare` of the FRF files *paths*; with *out*, the HTML report written there too.
 
-    *out* is checked before the fit and is never one of the input files.
+    *out* is checked before the fit and is never one of the input files; the files are read by
+    :func:`read_frf_files` (with *input_quantity*, *output_quantity* and *record*).
     """
     if out is not None:
         check_output_path(out, inputs=paths)
-    result = compare(read_frf_files(paths), model, add=list(add), refine=refine, fixed=fixed)
+    frfs = read_frf_files(paths, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
+    result = compare(frfs, model, add=list(add), refine=refine, fixed=fixed)
     if out is not None:
         from ..report import write_compare_report
 

@@ -1,24 +1,28 @@
 """The job behind ``drivefreq frf``: a recording file in, an FRF file out, its quality reported.
 
-:func:`frf_to_file` reads the recording (``.csv``, ``.npz``, ``.mat``),
-estimates the FRF between two of its channels
-(:func:`drivefreq.measure.frf_from_recording`: Welch or per-period) and
-writes it as FRF CSV; the :class:`FrfJob` it returns says what was written
-(:meth:`~FrfJob.summary`) and which channels have spikes or dropouts
-(:meth:`~FrfJob.notes`; they are reported, never removed).
+:func:`frf_to_file` reads the recording (``.csv``, ``.npz``, ``.mat``,
+``.uff``, ``.unv``), estimates the FRF between two of its channels
+(:func:`drivefreq.measure.frf_from_recording`: Welch or per-period; with a
+``reference`` channel, the excitation of a closed-loop test, the
+three-channel estimate) and writes it as FRF CSV (UFF58 for ``.uff``/``.unv``),
+and on request the loop's sensitivity and complementary sensitivity; the
+:class:`FrfJob` it returns says what was written (:meth:`~FrfJob.summary`)
+and which channels have spikes or dropouts (:meth:`~FrfJob.notes`; they are
+reported, never removed).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from .._files import check_output_path
+from ..errors import ParameterError
 from ..frf import FRF
 from ..measure import Recording, RecordingFRF, frf_from_recording, read_recording, write_frf
 
@@ -42,6 +46,8 @@ def frf_summary(path: str | Path, frf: FRF) -> str:
     noise only), with the median over all lines beside it.
     """
     what = frf.metadata.get("method", "")
+    if frf.metadata.get("estimator") == "three-channel":
+        what = f"three-channel {what} (closed loop, reference {frf.metadata.get('reference_channel', 'r')})"
     extra = ""
     if frf.coherence is not None:
         overall = float(np.median(frf.coherence))
@@ -67,18 +73,23 @@ class FrfJob:
     recording : Recording
     source, out : Path
         The recording read and the FRF file written.
+    loop_files : mapping of str to Path
+        The loop-function files written, if asked for: ``sensitivity`` and/or
+        ``complementary`` → the file.
     """
 
     result: RecordingFRF
     recording: Recording
     source: Path
     out: Path
+    loop_files: Mapping[str, Path] = field(default_factory=dict)
 
     def notes(self) -> list[str]:
         """Spikes and dropouts: in full for the two channels used, in one line for the others."""
         rec = self.recording
-        used = {rec.split_sign(self.result.frf.metadata["input_channel"])[0]: "input",
-                rec.split_sign(self.result.frf.metadata["output_channel"])[0]: "output"}
+        meta = self.result.frf.metadata
+        used = {rec.split_sign(meta[f"{role}_channel"])[0]: role for role in ("reference", "input", "output")
+                if f"{role}_channel" in meta}
         notes, others = [], []
         for cq in self.result.quality.channels:
             if cq.clean:
@@ -93,36 +104,66 @@ class FrfJob:
         return notes
 
     def summary(self) -> str:
-        """The line on the file written (:func:`frf_summary`)."""
-        return frf_summary(self.out, self.result.frf)
+        """The line on the file written (:func:`frf_summary`), and one per loop-function file."""
+        lines = [frf_summary(self.out, self.result.frf)]
+        for which, path in self.loop_files.items():
+            frf = getattr(self.result.loop, which)
+            lines.append(f"wrote {path}: {which} {'S' if which == 'sensitivity' else 'T'} {frf.input} → "
+                         f"{frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz")
+        return "\n".join(lines)
 
 
 def frf_to_file(recording: str | Path, *, out: str | Path, input: str, output: str,
                 input_quantity: str | None = None, output_quantity: str | None = None, fs_hz: float | None = None,
+                reference: str | None = None, reference_quantity: str | None = None,
+                sensitivity_out: str | Path | None = None, complementary_out: str | Path | None = None,
                 period_samples: int | None = None, drop_periods: int = 0, nperseg: int = 4096,
                 estimator: Literal["H1", "H2", "Hv"] = "H1", f_lo_hz: float | None = None,
                 f_hi_hz: float | None = None, progress: Callable[[int, int], None] | None = None) -> FrfJob:
-    """Estimate the FRF *input* → *output* of a *recording* file and write it to *out* (FRF CSV).
+    """Estimate the FRF *input* → *output* of a *recording* file and write it to *out*.
 
-    *out* is checked before the work and is never the recording. *fs_hz*
-    gives (or checks) the recording's sample rate
-    (:func:`drivefreq.measure.read_recording`); the other options are those
-    of :func:`drivefreq.measure.frf_from_recording`.
+    *out* (FRF CSV; UFF58 for ``.uff``/``.unv``) is checked before the work
+    and is never the recording. *fs_hz* gives (or checks) the recording's
+    sample rate (:func:`drivefreq.measure.read_recording`). With a
+    *reference* channel the FRF is the closed-loop three-channel estimate,
+    and *sensitivity_out*/*complementary_out* (either or both) receive the
+    loop's S and T; the other options are those of
+    :func:`drivefreq.measure.frf_from_recording`.
 
     Raises
     ------
     ParameterError
-        A bad option or output path (the recording is never written over).
+        A bad option or output path (the recording is never written over,
+        the output files are different files); a loop-function file without
+        a reference.
     DataError
         An unreadable recording, an unknown channel, a channel without a
         stated quantity, a record that is not a whole number of periods.
     """
     source = Path(recording)
-    check_output_path(out, inputs=[source])
+    given = {name: path for name, path in (("out", out), ("sensitivity_out", sensitivity_out),
+                                           ("complementary_out", complementary_out)) if path is not None}
+    seen: dict[Path, str] = {}
+    for name, path in given.items():
+        check_output_path(path, inputs=[source])
+        twin = seen.setdefault(Path(path).resolve(), name)
+        if twin != name:
+            raise ParameterError(f"{name}={str(path)!r} is the same file as {twin}; give different file names",
+                                 parameter=name)
+    loop = sensitivity_out is not None or complementary_out is not None
+    if loop and reference is None:
+        name = "sensitivity_out" if sensitivity_out is not None else "complementary_out"
+        raise ParameterError(f"{name} needs a reference channel: S and T come from a closed-loop test's "
+                             "excitation (reference)", parameter=name)
     rec = read_recording(source, fs_hz=fs_hz)
     result = frf_from_recording(rec, input=input, output=output, input_quantity=input_quantity,
-                                output_quantity=output_quantity, period_samples=period_samples,
-                                drop_periods=drop_periods, nperseg=nperseg, estimator=estimator,
-                                f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz, progress=progress)
+                                output_quantity=output_quantity, reference=reference,
+                                reference_quantity=reference_quantity, loop_functions=loop,
+                                period_samples=period_samples, drop_periods=drop_periods, nperseg=nperseg,
+                                estimator=estimator, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz, progress=progress)
     written = write_frf(result.frf, out, inputs=[source])
-    return FrfJob(result=result, recording=rec, source=source, out=written)
+    loop_files = {}
+    for which, path in (("sensitivity", sensitivity_out), ("complementary", complementary_out)):
+        if path is not None:
+            loop_files[which] = write_frf(getattr(result.loop, which), path, inputs=[source, written])
+    return FrfJob(result=result, recording=rec, source=source, out=written, loop_files=loop_files)

@@ -17,6 +17,14 @@ base axis, as a careful laboratory test would):
   ``load-angle``, integrated twice with leaky integrators at 0.2 Hz, noise
   0.5 rad/s² RMS) or at the wrist (four-DOF: ``wrist-acceleration``, noise
   0.05 m/s² RMS).
+
+With ``closed_loop`` (a :class:`~drivefreq.models.Controller` or its
+``kp=…,ti_s=…`` text, :func:`~drivefreq.models.parse_controller`) the test
+runs with the drive's velocity loop closed on the tachometer
+(:class:`~drivefreq.measure.ClosedLoop`), the excitation added at the
+current command or the velocity reference (``excite``); the recording gains
+the excitation channel ``r`` and the FRF is the three-channel estimate from
+the current command (:func:`~drivefreq.measure.three_channel_frf`).
 """
 
 from __future__ import annotations
@@ -30,9 +38,9 @@ from typing import Any, Literal
 from .. import _validate as v
 from .._files import check_output_path
 from ..errors import ParameterError
-from ..measure import Accelerometer, CurrentSensor, Rig, SimulatedTest, Tachometer, run_test, write_frf
+from ..measure import Accelerometer, ClosedLoop, CurrentSensor, Rig, SimulatedTest, Tachometer, run_test, write_frf
 from ..measure import write_recording
-from ..models import Axis
+from ..models import Axis, Controller, parse_controller
 from ..models.effects import Effect
 from .axes import axis_model, linear_effects
 from .frf import frf_summary
@@ -41,6 +49,7 @@ __all__ = ["default_sensors", "simulate_test", "MeasureJob", "measure_to_file"]
 
 Excitation = Literal["random", "multisine", "chirp", "impact"]
 Grid = Literal["full", "odd", "odd-odd"]
+Excite = Literal["current", "reference"]
 
 
 def default_sensors(axis: Axis, *, structure: str) -> tuple[Any, ...]:
@@ -54,7 +63,8 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
                   hidden: Sequence[Effect | str] = (), excitation: Excitation = "random",
                   amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
                   output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
-                  period_samples: int = 4096, grid: Grid = "full",
+                  period_samples: int = 4096, grid: Grid = "full", closed_loop: Controller | str | None = None,
+                  excite: Excite = "current", amplitude_rad_s: float | None = None,
                   progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
     """Simulate a frequency-response test of *axis* and estimate its FRF.
 
@@ -71,22 +81,55 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
         The test (:func:`drivefreq.measure.run_test`): ``output`` is
         ``motor-velocity`` (tachometer), ``current`` (measured current) or
         the accelerometer's quantity (module docstring).
+    closed_loop : Controller or str, optional
+        The drive's velocity controller, closed on the tachometer (module
+        docstring); None: an open-loop test.
+    excite : {"current", "reference"}
+        Where a closed loop's excitation is added: the current command
+        (level ``amplitude_pct``) or the velocity reference (level
+        ``amplitude_rad_s``, rad/s).
+    amplitude_rad_s : float, optional
+        Level of an excitation at the velocity reference
+        (:func:`drivefreq.measure.run_test`).
     progress : callable, optional
         ``progress(done, total)`` of the simulation.
 
     Returns
     -------
     SimulatedTest
+
+    Raises
+    ------
+    ParameterError
+        A bad option; a controller text that :func:`~drivefreq.models.parse_controller`
+        refuses (named ``closed_loop``); ``excite="reference"`` without a closed loop.
     """
     effects = linear_effects("hidden", hidden)
     if model is not None:
         v.choice("model", model, ("two-inertia", "four-dof"))
+    loop = _loop(closed_loop, excite)
     plant = axis_model(axis, model)
-    rig = Rig(plant=plant, sensors=default_sensors(axis, structure=plant.structure), hidden=effects)
+    rig = Rig(plant=plant, sensors=default_sensors(axis, structure=plant.structure), hidden=effects, loop=loop)
     return run_test(rig, current_limit_a=axis.current_limit_a, excitation=excitation, amplitude_pct=amplitude_pct,
                     duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
-                    nperseg=nperseg, period_samples=period_samples, grid=grid,
+                    nperseg=nperseg, period_samples=period_samples, grid=grid, amplitude_rad_s=amplitude_rad_s,
                     metadata={"axis": axis.name, "model": plant.structure}, progress=progress)
+
+
+def _loop(closed_loop: Controller | str | None, excite: str) -> ClosedLoop | None:
+    """The rig's closed loop for the job's options (None: open loop)."""
+    v.choice("excite", excite, ("current", "reference"))
+    if closed_loop is None:
+        if excite != "current":
+            raise ParameterError(f"excite={excite!r} places the excitation in a closed velocity loop; give the "
+                                 "controller (closed_loop)", parameter="excite")
+        return None
+    if isinstance(closed_loop, str):
+        try:
+            closed_loop = parse_controller(closed_loop)
+        except ParameterError as exc:
+            raise ParameterError(f"closed_loop={closed_loop!r}: {exc}", parameter="closed_loop") from None
+    return ClosedLoop(controller=closed_loop, excite=excite)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -109,6 +152,11 @@ class MeasureJob:
     def lines(self) -> list[str]:
         """What ``drivefreq measure`` prints: the FRF written, distortion levels, the recording written."""
         out = [frf_summary(self.out, self.test.frf)]
+        if self.test.recording.metadata.get("controller"):
+            meta = self.test.recording.metadata
+            out.append(f"  closed loop: {meta['controller']}; excitation at the "
+                       f"{'current command' if meta['loop.excite'] == 'current' else 'velocity reference'}, "
+                       f"recorded as {meta['reference_channel']!r}")
         periodic = self.test.periodic
         if periodic is not None and periodic.nonexcited is not None:
             out.append("  non-excited lines (dB re excited output): "
@@ -125,11 +173,15 @@ def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | No
                     excitation: Excitation = "random", amplitude_pct: float = 20.0, duration_s: float = 60.0,
                     fs_hz: float = 2000.0, seed: int = 0, output: str = "motor-velocity", f_max_hz: float = 200.0,
                     nperseg: int = 4096, period_samples: int = 4096, grid: Grid = "full",
+                    closed_loop: Controller | str | None = None, excite: Excite = "current",
+                    amplitude_rad_s: float | None = None,
                     progress: Callable[[int, int], None] | None = None) -> MeasureJob:
-    """:func:`simulate_test`, its FRF written to *out* (FRF CSV) and its recording to *time_series*.
+    """:func:`simulate_test`, its FRF written to *out* and its recording to *time_series*.
 
-    The output paths are checked before the simulation (*time_series*:
-    ``.csv``, ``.npz`` or ``.mat``, another file than *out*).
+    *out* is FRF CSV, or UFF58 for ``.uff``/``.unv`` (:func:`~drivefreq.measure.write_frf`);
+    *time_series* is ``.csv``, ``.npz``, ``.mat``, ``.uff`` or ``.unv``
+    (:func:`~drivefreq.measure.write_recording`). The output paths are
+    checked before the simulation (*time_series* another file than *out*).
 
     Raises
     ------
@@ -144,7 +196,8 @@ def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | No
                                  "two file names", parameter="time_series")
     test = simulate_test(axis, model=model, hidden=hidden, excitation=excitation, amplitude_pct=amplitude_pct,
                          duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
-                         nperseg=nperseg, period_samples=period_samples, grid=grid, progress=progress)
+                         nperseg=nperseg, period_samples=period_samples, grid=grid, closed_loop=closed_loop,
+                         excite=excite, amplitude_rad_s=amplitude_rad_s, progress=progress)
     written = write_frf(test.frf, out)
     series = None if time_series is None else write_recording(test.recording, time_series)
     return MeasureJob(test=test, out=written, time_series=series)

@@ -12,6 +12,9 @@
   File Format dataset 58 (:mod:`.uff_io`) and magnitude/phase CSV
   (:mod:`.magphase_io`), read through ``read_frf``/``read_recording`` too
   (docs/file-formats.md).
+- Closed-loop tests (:mod:`.closed_loop`: the drive's velocity loop on the
+  rig) and their estimates (:mod:`.closed_loop_frf`: the three-channel FRF
+  with the excitation as the reference, the loop's S and T).
 - A test on the rig, and an FRF from a recording (:mod:`.pipeline`).
 """
 
@@ -20,6 +23,8 @@ from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, writ
 from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf,
                      write_uff_recording)
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
+from .closed_loop import EXCITATION_QUANTITY, ClosedLoop
+from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
@@ -42,6 +47,8 @@ __all__ = [
     "impact",
     "Rig",
     "TimeDomainPlant",
+    "ClosedLoop",
+    "EXCITATION_QUANTITY",
     "butterworth",
     "hold_factor",
     "CurrentSensor",
@@ -53,6 +60,10 @@ __all__ = [
     "equivalent_averages",
     "periodic_frf",
     "PeriodicFRF",
+    "three_channel_frf",
+    "three_channel_periodic_frf",
+    "loop_frfs",
+    "LoopFRFs",
     "LineLevels",
     "Recording",
     "read_recording",

@@ -133,21 +133,59 @@ def _with_leakage(h: np.ndarray, std: np.ndarray, window: str, n: int) -> np.nda
     return np.sqrt(std**2 + bias)
 
 
-def _pair(u: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
-    """*u* and *y* as equally long 1-D float arrays of finite samples (else ParameterError / DataError)."""
+def _pair(u: Any, y: Any, *, names: tuple[str, str] = ("u", "y")) -> tuple[np.ndarray, np.ndarray]:
+    """*u* and *y* as equally long 1-D float arrays of finite samples (else ParameterError / DataError).
+
+    *names* are the two records' names in the messages.
+    """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
+    nu, ny = names
     if u.ndim != 1 or y.ndim != 1:
-        raise ParameterError(f"u and y must be 1-D, got shapes {u.shape} and {y.shape}")
+        raise ParameterError(f"{nu} and {ny} must be 1-D, got shapes {u.shape} and {y.shape}")
     if u.size != y.size:
-        raise ParameterError(f"u has {u.size} samples and y {y.size}; they must be equally long")
-    for name, x in (("u", u), ("y", y)):
+        raise ParameterError(f"{nu} has {u.size} samples and {ny} {y.size}; they must be equally long")
+    for name, x in ((nu, u), (ny, y)):
         if not np.isfinite(x).all():
             bad = ~np.isfinite(x)
             raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
                             f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
                             "(Recording.select) or repair it yourself")
     return u, y
+
+
+def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: str, detrend: str,
+              f_lo_hz: float | None, f_hi_hz: float | None) -> tuple:
+    """The Welch segmentation of an *n*-sample record and the lines to report (checks the options).
+
+    Returns ``(window samples, nperseg, noverlap, step, segments, unused samples, line frequencies, kept
+    lines)``; the rules are those of :func:`welch_frf`.
+    """
+    nper = v.positive_int("nperseg", nperseg, minimum=8)
+    if nper > n:
+        raise ParameterError(f"nperseg={nper} is longer than the record ({n} samples); give at most nperseg={n} "
+                             "(drivefreq does not pad)", parameter="nperseg")
+    nover = nper // 2 if noverlap is None else noverlap
+    if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
+        raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")
+    w = make_window(window, nper)
+    step = nper - int(nover)
+    k_seg = (n - nper) // step + 1
+    unused = n - ((k_seg - 1) * step + nper)
+    f_all = np.arange(nper // 2 + 1) * (fs / nper)
+    keep = np.ones(f_all.size, bool)
+    if detrend != "none":
+        keep[0] = False
+    if f_lo_hz is not None:
+        keep &= f_all >= v.nonnegative("f_lo_hz", f_lo_hz, unit="Hz")
+    if f_hi_hz is not None:
+        keep &= f_all <= v.nonnegative("f_hi_hz", f_hi_hz, unit="Hz")
+    if not np.any(keep):
+        lo_txt = "0" if f_lo_hz is None else f"{f_lo_hz:g}"
+        hi_txt = f"{fs / 2:g} (Nyquist)" if f_hi_hz is None else f"{f_hi_hz:g}"
+        raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
+                             f"requested band [{lo_txt}, {hi_txt}] Hz")
+    return w, nper, int(nover), step, k_seg, unused, f_all, keep
 
 
 def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
@@ -211,33 +249,10 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     v.choice("detrend", detrend, ("none", "mean", "linear"))
     u, y = _pair(u, y)
-    n = u.size
-    nper = v.positive_int("nperseg", nperseg, minimum=8)
-    if nper > n:
-        raise ParameterError(f"nperseg={nper} is longer than the record ({n} samples); give at most nperseg={n} "
-                             "(drivefreq does not pad)", parameter="nperseg")
-    nover = nper // 2 if noverlap is None else noverlap
-    if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
-        raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")
     v.choice("estimator", estimator, ("H1", "H2", "Hv"))
-    w = make_window(window, nper)
-    step = nper - int(nover)
-    k_seg = (n - nper) // step + 1
-    unused = n - ((k_seg - 1) * step + nper)
-
-    f_all = np.arange(nper // 2 + 1) * (fs / nper)
-    keep = np.ones(f_all.size, bool)
-    if detrend != "none":
-        keep[0] = False
-    if f_lo_hz is not None:
-        keep &= f_all >= v.nonnegative("f_lo_hz", f_lo_hz, unit="Hz")
-    if f_hi_hz is not None:
-        keep &= f_all <= v.nonnegative("f_hi_hz", f_hi_hz, unit="Hz")
-    if not np.any(keep):
-        lo_txt = "0" if f_lo_hz is None else f"{f_lo_hz:g}"
-        hi_txt = f"{fs / 2:g} (Nyquist)" if f_hi_hz is None else f"{f_hi_hz:g}"
-        raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
-                             f"requested band [{lo_txt}, {hi_txt}] Hz")
+    seg = _segments(u.size, fs, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend,
+                    f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)
+    w, nper, nover, step, k_seg, unused, f_all, keep = seg
 
     suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, progress=progress)
 

@@ -6,6 +6,11 @@ estimates the FRF between two channels of a :class:`Recording` and reports
 the recording's spikes and dropouts. Which plant and sensors an axis's test
 uses is the job's choice (:func:`drivefreq.jobs.simulate_test`).
 
+A closed-loop test (a rig with a :class:`~drivefreq.measure.closed_loop.ClosedLoop`)
+and a recording with a ``reference`` channel are estimated with the
+excitation as the reference (:mod:`.closed_loop_frf`: the three-channel
+FRF and, on request, the loop's S and T).
+
 Each rule of a test's options is checked once, here or in the estimator it
 belongs to (:func:`~drivefreq.measure.welch_frf`,
 :func:`~drivefreq.measure.periodic_frf`); an estimator's error is prefixed
@@ -27,6 +32,8 @@ from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import format_effect
+from .closed_loop import EXCITATION_QUANTITY
+from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
 from .estimate import Estimator, Window, welch_frf
 from .excitation import Excitation
 from .periodic import PeriodicFRF, periodic_frf
@@ -55,12 +62,15 @@ class SimulatedTest:
         The estimate (commanded current → the chosen sensor).
     periodic : PeriodicFRF or None
         The full periodic result (multisine, chirp), with distortion levels.
+    loop : LoopFRFs or None
+        A closed-loop test's sensitivity and complementary sensitivity.
     """
 
     excitation: Excitation
     recording: Recording
     frf: FRF
     periodic: PeriodicFRF | None
+    loop: LoopFRFs | None = None
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -77,11 +87,14 @@ class RecordingFRF:
         against the periodic pattern for a periodic estimate).
     periodic : PeriodicFRF or None
         The full periodic result, for a periodic estimate.
+    loop : LoopFRFs or None
+        The loop's S and T, when asked for (``loop_functions=True``).
     """
 
     frf: FRF
     quality: QualityReport
     periodic: PeriodicFRF | None
+    loop: LoopFRFs | None = None
 
 
 @contextmanager
@@ -97,14 +110,17 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
              amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
              output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
              period_samples: int = 4096, grid: Literal["full", "odd", "odd-odd"] = "full",
-             metadata: Mapping[str, str] | None = None,
+             amplitude_rad_s: float | None = None, metadata: Mapping[str, str] | None = None,
              progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
     """Excite *rig* with a test signal, record it and estimate the FRF commanded current → *output*.
 
     Parameters
     ----------
     rig : Rig
-        The plant, its hidden effects and its sensors.
+        The plant, its hidden effects and its sensors; with a ``loop``, a
+        closed-loop test (the FRF is then the three-channel estimate with the
+        excitation as the reference, :func:`~drivefreq.measure.three_channel_frf`,
+        and :attr:`SimulatedTest.loop` holds S and T).
     current_limit_a : float
         The drive's current limit, A (the excitation level is a percentage of it).
     excitation : {"random", "multisine", "chirp", "impact"}
@@ -131,6 +147,11 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
         chirp; >= 8); both are checked whatever the excitation.
     grid : {"full", "odd", "odd-odd"}
         Excited lines of the multisine.
+    amplitude_rad_s : float, optional
+        Level of an excitation at the velocity reference of a closed loop
+        (``loop.excite="reference"``), rad/s (RMS for random, peak
+        otherwise); required there (``amplitude_pct`` is then not used), and
+        only there.
     metadata : mapping, optional
         Provenance added after ``source`` (e.g. the axis and model names).
     progress : callable, optional
@@ -145,7 +166,8 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     ParameterError
         A bad option; an output the rig does not measure; a record too short
         for 2 impacts or 3 periods (checked before the simulation) or for one
-        Welch segment.
+        Welch segment; ``amplitude_rad_s`` missing for, or given without, an
+        excitation at the velocity reference.
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     n = int(round(v.positive("duration_s", duration_s, unit="s") * fs))
@@ -161,8 +183,21 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     if sensor is None:
         raise ParameterError(f"output={output!r} is not measured; the rig records "
                              f"{', '.join(s.quantity for s in rig.sensors)}", parameter="output")
+    loop = rig.loop
+    at_reference = loop is not None and loop.excite == "reference"
+    if at_reference and amplitude_rad_s is None:
+        raise ParameterError("an excitation at the velocity reference needs amplitude_rad_s (its level in rad/s; "
+                             "amplitude_pct is a percentage of the current limit)", parameter="amplitude_rad_s")
+    if amplitude_rad_s is not None and not at_reference:
+        raise ParameterError(f"amplitude_rad_s={amplitude_rad_s!r} is the level of an excitation at the velocity "
+                             "reference of a closed loop; this test excites the current (amplitude_pct)",
+                             parameter="amplitude_rad_s")
     record = f"duration_s={duration_s:g} at fs_hz={fs:g} is {n} samples"
-    level = {"amplitude_pct": amplitude_pct, "current_limit_a": current_limit_a}
+    if at_reference:
+        level = {"amplitude_a": v.positive("amplitude_rad_s", amplitude_rad_s, unit="rad/s"),
+                 "quantity": "velocity-command"}
+    else:
+        level = {"amplitude_pct": amplitude_pct, "current_limit_a": current_limit_a}
     seeds = np.random.SeedSequence(int(seed)).spawn(2)
     rng_exc, rng_noise = (np.random.default_rng(s) for s in seeds)
     if excitation == "random":
@@ -186,8 +221,9 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
     meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            "amplitude_pct": repr(float(amplitude_pct)), "seed": str(int(seed)), "fs_hz": repr(fs),
-            "duration_s": repr(exc.duration_s), "sensor": sensor.name,
+            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if at_reference
+               else {"amplitude_pct": repr(float(amplitude_pct))}),
+            "seed": str(int(seed)), "fs_hz": repr(fs), "duration_s": repr(exc.duration_s), "sensor": sensor.name,
             # what a comparison with a model needs to know about the test (drivefreq.analysis):
             # the level in amperes, the excitation band, and the rig's first-order hold of the command
             "current_limit_a": repr(float(current_limit_a)), "command_hold": "first-order"}
@@ -195,20 +231,37 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
         meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
+    if loop is not None:
+        meta.update({"controller": loop.controller.describe(), "loop.excite": loop.excite,
+                     "reference_channel": loop.reference_name})
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
+    r = None if loop is None else rec.channel(loop.reference_name)
+    periodic_kw = {"fs_hz": fs, "period_samples": exc.period_samples, "drop_periods": 1,
+                   "excited_lines": exc.excited_lines if excitation == "multisine" else None}
+    welch_kw = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
+                 "f_lo_hz": fs / nper, "f_hi_hz": f_max_hz} if excitation == "impact" else
+                {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz})
     with _about(record):
         if excitation in ("multisine", "chirp"):
-            periodic = periodic_frf(u, y, fs_hz=fs, period_samples=exc.period_samples, drop_periods=1,
-                                    excited_lines=exc.excited_lines if excitation == "multisine" else None,
-                                    output=sensor.quantity, metadata=meta)
+            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, **periodic_kw) if r is None else
+                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, **periodic_kw))
             frf = periodic.frf
-        elif excitation == "impact":
-            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, noverlap=0, window="boxcar", detrend="none",
-                            f_lo_hz=fs / nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
+        elif r is None:
+            frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, **welch_kw)
         else:
-            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
-    return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic)
+            frf = three_channel_frf(r, u, y, output=sensor.quantity, metadata=meta, **welch_kw)
+        functions = None
+        if loop is not None:
+            x = u if loop.excite == "current" else rec.channel(loop.feedback)
+            q = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current" else
+                 "motor-velocity"}
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if excitation in ("multisine", "chirp")
+                    else welch_frf(r, x, **q, **welch_kw))
+            # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf)
+            plain = {k: val for k, val in meta.items() if k != "command_hold"}
+            functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=loop.excite)
+    return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic, loop=functions)
 
 
 def resolve_quantity(rec: Recording, channel: str, given: str | None, *, role: Literal["input", "output"]) -> str:
@@ -236,9 +289,10 @@ def resolve_quantity(rec: Recording, channel: str, given: str | None, *, role: L
 
 
 def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantity: str | None = None,
-                       output_quantity: str | None = None, period_samples: int | None = None,
-                       drop_periods: int = 0, nperseg: int = 4096, noverlap: int | None = None,
-                       estimator: Estimator = "H1", window: Window = "hann",
+                       output_quantity: str | None = None, reference: str | None = None,
+                       reference_quantity: str | None = None, loop_functions: bool = False,
+                       period_samples: int | None = None, drop_periods: int = 0, nperseg: int = 4096,
+                       noverlap: int | None = None, estimator: Estimator = "H1", window: Window = "hann",
                        f_lo_hz: float | None = None, f_hi_hz: float | None = None,
                        progress: Callable[[int, int], None] | None = None) -> RecordingFRF:
     """FRF between two channels of a recording, with the recording's quality report.
@@ -249,6 +303,17 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     ``f_lo_hz``/``f_hi_hz`` limit the lines of ``frf`` to a band (default:
     all lines; the periodic result keeps all its lines).
 
+    With a ``reference`` channel (the excitation of a closed-loop test) the
+    FRF is the three-channel estimate ``S_ry/S_ru``
+    (:func:`~drivefreq.measure.three_channel_frf`, per-period:
+    :func:`~drivefreq.measure.three_channel_periodic_frf`), unbiased by the
+    noise the loop feeds back; its metadata names the reference and says
+    ``loop: closed``. ``loop_functions=True`` adds the loop's S and T
+    (:func:`~drivefreq.measure.loop_frfs`): where the excitation entered is
+    the reference's quantity (``reference_quantity``, else the recording's):
+    ``current`` — then *input* must be the current command it was added to —
+    or ``velocity-command`` — then *output* must be the fed-back velocity.
+
     Returns
     -------
     RecordingFRF
@@ -257,11 +322,15 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     ------
     ParameterError
         A band that is not ``0 <= f_lo_hz < f_hi_hz``, ``drop_periods``
-        without ``period_samples``, and the estimator's own rules (prefixed
-        with the recording's source).
+        without ``period_samples``, an estimator other than H1 or
+        ``loop_functions`` without a reference, a reference quantity that is
+        no excitation point, a channel that is not the loop signal S or T
+        needs (as the recording names it), and the estimator's own rules
+        (prefixed with the recording's source).
     DataError
-        An unknown channel or a channel without a stated quantity; a record
-        that is not a whole number of periods.
+        An unknown channel or a channel without a stated quantity (the
+        reference's, for the loop functions); a record that is not a whole
+        number of periods.
     """
     q_in = resolve_quantity(rec, input, input_quantity, role="input")
     q_out = resolve_quantity(rec, output, output_quantity, role="output")
@@ -269,13 +338,17 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     if drop_periods and period_samples is None:
         raise ParameterError(f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
                              "periodic estimator (Welch uses every segment)", parameter="drop_periods")
+    excite = _excitation_point(rec, input, output, reference, reference_quantity, loop_functions, estimator)
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
+    if reference is not None:
+        meta.update({"reference_channel": reference, "loop": "closed", **({"loop.excite": excite} if excite else {})})
     for key in ("amplitude_pct", "excitation.amplitude_pct"):
         if key in rec.metadata:
             meta["amplitude_pct"] = rec.metadata[key]
     # what a comparison needs to know about a simulated test (drivefreq.analysis): the excitation's
     # level and band, and — for an FRF from the rig's command channel — its first-order hold
-    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a"):
+    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a",
+                *(("controller",) if reference is not None else ())):
         if key in rec.metadata:
             meta[key] = rec.metadata[key]
     cmd = rec.metadata.get("command_channel")
@@ -283,26 +356,82 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
     # the spike and dropout counts are filled in after the estimate (whose checks of the options come
     # first); their keys hold their place in the metadata
-    counts = {f"quality.{role}": "" for role in ("input", "output")}
+    roles = {"input": input, "output": output, **({"reference": reference} if reference is not None else {})}
+    counts = {f"quality.{role}": "" for role in roles}
     u, y = rec.channel(input), rec.channel(output)
-    res = None
+    r = None if reference is None else rec.channel(reference)
+    res, functions = None, None
+    periodic_kw = {"fs_hz": rec.fs_hz, "period_samples": period_samples, "drop_periods": drop_periods}
+    welch_kw = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window, "f_lo_hz": f_lo_hz,
+                "f_hi_hz": f_hi_hz}
     with _about(rec.source or "the recording"):
         if period_samples is not None:
-            res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,
-                               input=q_in, output=q_out, metadata={**meta, **counts})
+            kw = {"input": q_in, "output": q_out, "metadata": {**meta, **counts}, **periodic_kw}
+            res = periodic_frf(u, y, **kw) if r is None else three_channel_periodic_frf(r, u, y, **kw)
             frf = res.frf
+        elif r is None:
+            frf = welch_frf(u, y, estimator=estimator, input=q_in, output=q_out, metadata={**meta, **counts},
+                            progress=progress, **welch_kw)
         else:
-            frf = welch_frf(u, y, fs_hz=rec.fs_hz, nperseg=nperseg, noverlap=noverlap, window=window,
-                            estimator=estimator, input=q_in, output=q_out, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz,
-                            metadata={**meta, **counts}, progress=progress)
+            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, progress=progress,
+                                    **welch_kw)
+        if excite is not None and loop_functions:
+            x, q_x = (u, "current") if excite == "current" else (y, q_out)
+            q = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if period_samples is not None
+                    else welch_frf(r, x, **q, **welch_kw))
+            plain = {k: val for k, val in meta.items() if k not in ("command_hold", "input_channel", "output_channel")}
+            functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=excite)
     report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
-    for role, spec in (("input", input), ("output", output)):
+    for role, spec in roles.items():
         cq = report[Recording.split_sign(spec)[0]]
         counts[f"quality.{role}"] = f"{cq.spikes.size} spikes, {cq.missing.size} missing, {cq.n_held_samples} held"
     frf = frf.replace(metadata={**frf.metadata, **counts})
     if res is None:
-        return RecordingFRF(frf=frf, quality=report, periodic=None)
+        return RecordingFRF(frf=frf, quality=report, periodic=None, loop=functions)
     res = replace(res, frf=frf)
     if f_lo_hz is not None or f_hi_hz is not None:
         frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
-    return RecordingFRF(frf=frf, quality=report, periodic=res)
+        if functions is not None:
+            lo, hi = frf.f_hz[0], frf.f_hz[-1]
+            functions = LoopFRFs(sensitivity=functions.sensitivity.between(lo, hi),
+                                 complementary=functions.complementary.between(lo, hi), excite=functions.excite)
+    return RecordingFRF(frf=frf, quality=report, periodic=res, loop=functions)
+
+
+def _excitation_point(rec: Recording, input: str, output: str, reference: str | None, reference_quantity: str | None,
+                      loop_functions: bool, estimator: str) -> str | None:
+    """Where a closed-loop test's excitation entered (``current``/``reference``), None if unknown or no reference.
+
+    Checks the options that go with a reference (module rules of :func:`frf_from_recording`).
+    """
+    if reference is None:
+        for name, given in (("loop_functions", loop_functions), ("reference_quantity", reference_quantity)):
+            if given:
+                raise ParameterError(f"{name}={given!r} needs a reference channel (the excitation of a closed-loop "
+                                     "test)", parameter=name)
+        return None
+    if estimator != "H1":
+        raise ParameterError(f"estimator={estimator!r}: with a reference channel the FRF is the three-channel "
+                             "estimate S_ry/S_ru, which replaces H1, H2 and Hv", parameter="estimator")
+    stated = reference_quantity if reference_quantity is not None else rec.quantity(reference)
+    points = {q: point for point, q in EXCITATION_QUANTITY.items()}
+    if stated is not None and stated not in points:
+        raise ParameterError(f"the reference {reference!r} records {stated!r}; an excitation of a velocity loop is "
+                             f"added to the current command ({EXCITATION_QUANTITY['current']}) or the velocity "
+                             f"reference ({EXCITATION_QUANTITY['reference']})", parameter="reference_quantity")
+    excite = None if stated is None else points[stated]
+    if not loop_functions:
+        return excite
+    if excite is None:
+        raise DataError(f"{rec.source or 'the recording'}: the reference channel {reference!r} has no stated quantity; "
+                        "say where the excitation entered for S and T (reference_quantity / --reference-quantity "
+                        "current|velocity-command)")
+    role, spec, key = ("input", input, "command_channel") if excite == "current" else \
+        ("output", output, "feedback_channel")
+    named = rec.metadata.get(key)
+    if named is not None and Recording.split_sign(spec)[0] != named:
+        what = "current command the excitation was added to" if excite == "current" else "fed-back velocity"
+        raise ParameterError(f"S and T need the {what} as the {role}: channel {named!r} of the recording, not "
+                             f"{spec!r}", parameter=role)
+    return excite

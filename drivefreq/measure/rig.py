@@ -10,6 +10,11 @@ Plants
 - any :class:`TimeDomainPlant` (the nonlinear drive of the describing-function
   work plugs in here).
 
+With ``loop=`` (a :class:`~drivefreq.measure.closed_loop.ClosedLoop`) the
+rig runs a closed-loop test of a linear plant: the drive's velocity
+controller closed around it, the excitation added at the current command or
+the velocity reference (:mod:`drivefreq.measure.closed_loop`).
+
 Linear plants are simulated exactly for the command's first-order hold, with
 hidden effects, sensor dynamics and the anti-alias filter composed in
 continuous time (:func:`drivefreq.lti.simulate_foh`). A time delay is exact:
@@ -59,6 +64,7 @@ from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _ident
 from .excitation import Excitation, as_generator
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
+from .closed_loop import ClosedLoop
 
 __all__ = ["TimeDomainPlant", "Rig"]
 
@@ -99,6 +105,9 @@ class Rig:
         Its order (default 4).
     plant_outputs : tuple of str, optional
         Quantity names of a python-control system's outputs.
+    loop : ClosedLoop, optional
+        The drive's velocity loop, closed around a linear plant for a
+        closed-loop test (:mod:`drivefreq.measure.closed_loop`); None: open loop.
     """
 
     plant: Any
@@ -109,6 +118,7 @@ class Rig:
     anti_alias_hz: float | None = None
     anti_alias_order: int = 4
     plant_outputs: tuple[str, ...] | None = None
+    loop: ClosedLoop | None = None
 
     def __post_init__(self) -> None:
         quantities.check_input(self.input)
@@ -135,6 +145,11 @@ class Rig:
         object.__setattr__(self, "_target", target)
         object.__setattr__(self, "_path", _current_path(effects + hidden))
         object.__setattr__(self, "_effects", effects + hidden)
+        if self.loop is not None:
+            if not isinstance(self.loop, ClosedLoop):
+                raise ParameterError(f"loop must be a ClosedLoop or None, got {type(self.loop).__name__}",
+                                     parameter="loop")
+            self.loop.check(self)
 
     # ------------------------------------------------------------ structure
     @property
@@ -203,7 +218,9 @@ class Rig:
         Parameters
         ----------
         excitation : Excitation
-            The command (its ``quantity`` must be the rig's ``input``).
+            The command (its ``quantity`` must be the rig's ``input``); in
+            closed loop the excitation (quantity ``current`` or
+            ``velocity-command``, as the loop's excitation point says).
         rng : numpy.random.Generator or int
             Source of the sensor noise (drawn sensor by sensor, in order; ``_draw_noise``).
         progress : callable, optional
@@ -213,23 +230,32 @@ class Rig:
         -------
         Recording
             Channels ``command_name`` and one per sensor, with quantities and
-            metadata (plant, hidden effects, excitation design, seed).
+            metadata (plant, hidden effects, excitation design, seed); in
+            closed loop also the excitation (``loop.reference_name``), and the
+            loop in the metadata.
         """
         if not isinstance(excitation, Excitation):
             raise ParameterError(f"excitation must be an Excitation, got {type(excitation).__name__}")
-        if excitation.quantity != self.input:
-            raise ParameterError(f"the excitation drives {excitation.quantity!r} but the rig's input is "
-                                 f"{self.input!r}")
+        wanted = self.input if self.loop is None else self.loop.excitation_quantity
+        if excitation.quantity != wanted:
+            where = "the rig's input is" if self.loop is None else f"the loop excites {self.loop.excite!r}:"
+            raise ParameterError(f"the excitation drives {excitation.quantity!r} but {where} {wanted!r}")
         gen = as_generator(rng)
         fs = excitation.fs_hz
         if self.anti_alias_hz is not None and self.anti_alias_hz >= fs / 2:
             raise ParameterError(f"anti_alias_hz={self.anti_alias_hz!r} must be below fs/2={fs / 2!r} Hz")
         cmd = excitation.values
-        total = max(1, len(self.sensors)) * cmd.size
         noise = self._draw_noise(gen, cmd.size)
-        signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
-        channels = {self.command_name: cmd}
-        qty = {self.command_name: self.input}
+        total = max(1, len(self.sensors)) * cmd.size
+        if self.loop is not None:
+            total = cmd.size * ((2 if self.loop.feedback in noise else 1) + len(self.sensors))  # as simulate()
+            signals = self.loop.simulate(self, cmd, noise.get(self.loop.feedback), fs_hz=fs, progress=progress)
+            channels = {self.loop.reference_name: cmd, self.command_name: signals[self.command_name]}
+            qty = {self.loop.reference_name: self.loop.excitation_quantity, self.command_name: "current"}
+        else:
+            signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
+            channels = {self.command_name: cmd}
+            qty = {self.command_name: self.input}
         for s in self.sensors:
             reading = s.finish(signals[s.name], noise.get(s.name), fs_hz=fs)
             reading.setflags(write=False)        # a new array of the rig's own: the Recording keeps it, no copy
@@ -240,8 +266,11 @@ class Rig:
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
         meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated",
                      # the rig drives the plant with the piecewise-linear interpolation of the command
-                     # samples: an FRF from this channel carries the hold's sinc² (hold_factor)
+                     # samples (in closed loop too): an FRF from this channel carries the hold's sinc² (hold_factor)
                      "command_channel": self.command_name, "command_hold": "first-order"})
+        if self.loop is not None:
+            meta.update({"controller": self.loop.controller.describe(), "loop.excite": self.loop.excite,
+                         "reference_channel": self.loop.reference_name, "feedback_channel": self.loop.feedback})
         if self._effects:
             meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
         if isinstance(rng, (int, np.integer)):

@@ -39,9 +39,10 @@ import numpy as np
 from .. import _validate as v
 from ..errors import ParameterError
 from ..lti import Rational
-from .effects import CurrentLoopLag, TimeDelay
+from .effects import CurrentLoopLag, TimeDelay, split_effect_spec
 
-__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "delay_pade"]
+__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "delay_pade",
+           "parse_controller", "CONTROLLER_KEYS"]
 
 #: Order of the Padé approximation of the delay (:func:`delay_pade`; 3: phase
 #: error below 0.1° up to ``ωτ = 2``, i.e. to ``f = 1/(πτ)``, 637 Hz for a
@@ -65,9 +66,9 @@ def delay_pade(delay_s: float, order: int = PADE_ORDER) -> Rational:
 
     Examples
     --------
-    >>> p = delay_pade(1e-3, 3)
-    >>> round(float(abs(p.response(100.0)[0])), 12), round(float(np.angle(p.response(100.0)[0])), 6)
-    (1.0, -0.628319)
+    >>> h = complex(delay_pade(1e-3, 3).response(100.0))       # exp(-j 0.2π) has the phase -0.6283185
+    >>> round(abs(h), 12), round(float(np.angle(h)), 7)
+    (1.0, -0.6283182)
     """
     tau = v.nonnegative("delay_s", delay_s, unit="s")
     n = v.positive_int("pade_order", order)
@@ -365,3 +366,54 @@ class Controller:
         return {"pi": self.pi.as_dict(), "notches": [n.as_dict() for n in self.notches],
                 "current_loop_hz": None if self.current_loop is None else self.current_loop.fc_hz,
                 "delay_s": None if self.delay is None else self.delay.delay_s}
+
+
+#: The keys of :func:`parse_controller` (the CLI's ``--closed-loop``) and their units.
+CONTROLLER_KEYS: dict[str, str] = {
+    "kp": "A·s/rad", "ti_s": "s", "ki": "A/rad", "notch_hz": "Hz", "notch_width_hz": "Hz", "notch_depth_db": "dB",
+    "current_loop_hz": "Hz", "delay_s": "s",
+}
+
+
+def parse_controller(text: str) -> Controller:
+    """A :class:`Controller` from ``kp=…,ti_s=…[,notch_hz=…,notch_width_hz=…,notch_depth_db=…][,…]``.
+
+    Keys (:data:`CONTROLLER_KEYS`): ``kp`` (required) with ``ti_s`` or
+    ``ki`` (neither: a P controller) for the :class:`VelocityPI`;
+    ``notch_hz`` with ``notch_width_hz`` and ``notch_depth_db`` for one
+    :class:`Notch`; ``current_loop_hz`` for the :class:`CurrentLoopLag`;
+    ``delay_s`` for the :class:`TimeDelay`. Numbers as in the effect syntax
+    (read by :func:`~drivefreq.models.effects.split_effect_spec`).
+
+    Examples
+    --------
+    >>> parse_controller("kp=0.05,ti_s=0.1,notch_hz=9.6,notch_width_hz=8,notch_depth_db=-20").describe()
+    'PI, kp 0.05 A·s/rad, ti 0.1 s (corner 1.59 Hz); notch 9.6 Hz, width 8 Hz, depth -20 dB'
+
+    Raises
+    ------
+    ParameterError
+        An item that is not ``key=value`` with a number, an unknown or
+        repeated key, ``kp`` missing, a notch key without the other two, or
+        a value the element refuses.
+    """
+    try:
+        _, values = split_effect_spec(f"velocity-loop:{text}" if isinstance(text, str) else text)
+    except ParameterError as exc:
+        raise exc.reworded(str(exc).replace("effect 'velocity-loop': ", "").replace(
+            "effect specification is empty; use NAME[:key=value,...]", "the controller is empty")) from None
+    unknown = [k for k in values if k not in CONTROLLER_KEYS]
+    if unknown:
+        raise ParameterError(f"unknown controller key {unknown[0]!r}; use {', '.join(CONTROLLER_KEYS)}")
+    if "kp" not in values:
+        raise ParameterError(f"the controller needs kp (A·s/rad), e.g. kp=0.05,ti_s=0.1; got {text!r}")
+    notch_keys = ("notch_hz", "notch_width_hz", "notch_depth_db")
+    given = [k for k in notch_keys if k in values]
+    if given and len(given) < 3:
+        raise ParameterError(f"a notch needs {', '.join(notch_keys)} together; got only {', '.join(given)}")
+    notches = (Notch(f_hz=values["notch_hz"], width_hz=values["notch_width_hz"],
+                     depth_db=values["notch_depth_db"]),) if given else ()
+    lag = CurrentLoopLag(fc_hz=values["current_loop_hz"]) if "current_loop_hz" in values else None
+    delay = TimeDelay(delay_s=values["delay_s"]) if "delay_s" in values else None
+    pi = VelocityPI(kp=values["kp"], ti_s=values.get("ti_s"), ki=values.get("ki"))
+    return Controller(pi=pi, notches=notches, current_loop=lag, delay=delay)
