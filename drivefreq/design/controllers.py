@@ -14,6 +14,6 @@ Examples
 0.2512
 """
 
-from ..models.controllers import PADE_ORDER, Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI, delay_pade
+from ..models.controllers import PADE_ORDER, Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI
 
-__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "delay_pade"]
+__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER"]

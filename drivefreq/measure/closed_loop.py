@@ -78,7 +78,7 @@ import numpy as np
 from .. import _validate as v
 from .. import lti
 from ..errors import ParameterError
-from ..models.controllers import Controller, delay_pade
+from ..models.controllers import Controller
 from .plants import _chain
 from .sensors import Tachometer, _name
 

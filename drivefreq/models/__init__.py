@@ -16,7 +16,7 @@
 
 from .first_order import FirstOrderAxis
 from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
-from .controllers import CONTROLLER_KEYS, PADE_ORDER, Controller, Notch, VelocityPI, delay_pade, parse_controller
+from .controllers import CONTROLLER_KEYS, PADE_ORDER, Controller, Notch, VelocityPI, parse_controller
 from .four_dof import FOUR_DOF_AXES, FourDofDrive, base_four_dof, four_dof_for_axis
 from .presets import AXES, Axis, get_axis, load_axes
 from .sway_yaw import FOREARM_SWAY_YAW, SWAY_YAW_SYMBOLS, SwayYaw, SwayYawNondimensional
@@ -47,7 +47,6 @@ __all__ = [
     "Notch",
     "Controller",
     "PADE_ORDER",
-    "delay_pade",
     "parse_controller",
     "CONTROLLER_KEYS",
 ]

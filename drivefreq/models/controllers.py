@@ -17,11 +17,11 @@ current in the loop ``L = C·P`` (negative feedback, ``i = C·(ω_ref - ω)``):
 
 Every element has ``response(f_hz)`` (or ``factor(f_hz)`` for the two
 effects), complex, with ``s = j 2π f_hz`` and time dependence ``exp(+jωt)``.
-Where a finite state space is needed the delay is replaced by its Padé
-approximant (:func:`delay_pade`, order :data:`PADE_ORDER`): in
-:meth:`Controller.to_control` (a python-control ``TransferFunction``) and in
-the simulated closed loop of the test rig (:mod:`drivefreq.measure.closed_loop`);
-every computation of :mod:`drivefreq.design` uses the exact ``exp(-jωτ)``.
+:meth:`Controller.to_control` gives a python-control ``TransferFunction``;
+only there is the delay replaced by a Padé approximation, every computation
+of :mod:`drivefreq.design` uses the exact ``exp(-jωτ)`` (and the test rig's
+closed loop, :mod:`drivefreq.measure.closed_loop`, the exact delay of a
+digital drive).
 
 The classes live here, with the models, because two layers use them: the
 loop design (:mod:`drivefreq.design`, which re-exports them) and the test
@@ -41,43 +41,13 @@ from ..errors import ParameterError
 from ..lti import Rational
 from .effects import CurrentLoopLag, TimeDelay, split_effect_spec
 
-__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "delay_pade",
-           "parse_controller", "CONTROLLER_KEYS"]
+__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "parse_controller",
+           "CONTROLLER_KEYS"]
 
-#: Order of the Padé approximation of the delay (:func:`delay_pade`; 3: phase
-#: error below 0.1° up to ``ωτ = 2``, i.e. to ``f = 1/(πτ)``, 637 Hz for a
-#: 0.5 ms delay; 0.9° at ``ωτ = 3``).
+#: Order of the Padé approximation of the delay in :meth:`Controller.to_control`
+#: (3: phase error below 0.1° up to ``ωτ = 2``, i.e. to ``f = 1/(πτ)``, 637 Hz
+#: for a 0.5 ms delay; 0.9° at ``ωτ = 3``).
 PADE_ORDER = 3
-
-
-def delay_pade(delay_s: float, order: int = PADE_ORDER) -> Rational:
-    """The ``(order, order)`` Padé approximant of the delay ``exp(-s delay_s)``.
-
-    ``q(-sτ)/q(sτ)`` with ``q(x) = Σ_k c_k x^k``,
-    ``c_k = (2n-k)! n! / ((2n)! k! (n-k)!)`` (the classical closed form,
-    e.g. Franklin, Powell & Emami-Naeini, *Feedback Control of Dynamic
-    Systems*, §5.6; python-control's ``pade`` gives the same): all-pass, and
-    exact to order ``2n`` in ``sτ``. A zero delay is the constant 1.
-
-    Raises
-    ------
-    ParameterError
-        If *delay_s* is not finite and >= 0 or *order* is not an integer >= 1.
-
-    Examples
-    --------
-    >>> h = complex(delay_pade(1e-3, 3).response(100.0))       # exp(-j 0.2π) has the phase -0.6283185
-    >>> round(abs(h), 12), round(float(np.angle(h)), 7)
-    (1.0, -0.6283182)
-    """
-    tau = v.nonnegative("delay_s", delay_s, unit="s")
-    n = v.positive_int("pade_order", order)
-    if tau == 0:
-        return Rational(np.ones(1), np.ones(1))
-    k = np.arange(n, -1, -1)                                   # highest power first
-    c = np.array([math.factorial(2 * n - j) * math.factorial(n) / (math.factorial(2 * n) * math.factorial(j)
-                                                                    * math.factorial(n - j)) for j in k])
-    return Rational(c * (-tau) ** k, c * tau ** k)
 
 
 def _positive_frequencies(f_hz: Any, what: str) -> np.ndarray:
@@ -329,29 +299,25 @@ class Controller:
         """``C(j 2π f_hz)`` in A·s/rad: PI × notches × lag × exact delay."""
         return self.pi.response(f_hz) * self.filters_response(f_hz)
 
-    def rationals(self, *, pade_order: int = PADE_ORDER) -> tuple[Rational, ...]:
-        """The blocks in series as rationals: PI, notches, current-loop lag, the delay's Padé approximant.
-
-        The lag and the delay are left out when absent (a zero delay too).
-        """
-        order = v.positive_int("pade_order", pade_order)
-        blocks = [self.pi.rational(), *(n.rational() for n in self.notches)]
-        if self.current_loop is not None:
-            blocks.append(self.current_loop.rational())
-        if self.delay is not None and self.delay.delay_s > 0:
-            blocks.append(delay_pade(self.delay.delay_s, order))
-        return tuple(blocks)
-
     def to_control(self, *, pade_order: int = PADE_ORDER) -> Any:
         """The controller as a :class:`control.TransferFunction` (s in rad/s; imports python-control).
 
-        The delay, if any, becomes its Padé approximant of order *pade_order*
-        (:func:`delay_pade`).
+        The delay, if any, becomes a Padé approximation of order *pade_order*
+        (``control.pade``); this is the only place where it is approximated.
         """
-        g, *rest = self.rationals(pade_order=pade_order)
-        for r in rest:
+        import control
+
+        order = v.positive_int("pade_order", pade_order)
+        rationals = [self.pi.rational(), *(n.rational() for n in self.notches)]
+        if self.current_loop is not None:
+            rationals.append(self.current_loop.rational())
+        g = rationals[0]
+        for r in rationals[1:]:
             g = g * r
-        return g.to_control()
+        tf = g.to_control()
+        if self.delay is not None and self.delay.delay_s > 0:
+            tf = tf * control.tf(*control.pade(self.delay.delay_s, order))
+        return tf
 
     def describe(self) -> str:
         """One line: ``PI, kp … ; notch … ; current loop … Hz; delay … ms``."""

@@ -22,7 +22,7 @@ import drivefreq.models.controllers
 from drivefreq import DataError, ParameterError, TwoInertiaDrive
 from drivefreq.measure import (Accelerometer, ClosedLoop, CurrentSensor, Recording, Rig, Tachometer,
                                frf_from_recording, multisine, random_noise, run_test)
-from drivefreq.models import Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI, delay_pade, parse_controller
+from drivefreq.models import Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI, parse_controller
 from tests.measure.test_closed_loop_oracle import FS, H, KP, PLANT, TI, oracle_channels, plant_matrices
 
 MODEL = TwoInertiaDrive(**PLANT, gear_ratio=1.0)
@@ -239,19 +239,6 @@ def test_parse_controller_reads_the_cli_syntax():
                         ("kp=-1", r"kp=-1.0 must be finite and > 0"), (None, r"the controller is empty")):
         with pytest.raises(ParameterError, match=match):
             parse_controller(text)
-
-
-def test_delay_pade_is_python_controls_pade():
-    control = pytest.importorskip("control")
-    f = np.array([1.0, 30.0, 300.0, 1000.0])
-    for order in (1, 3, 8):
-        np.testing.assert_allclose(delay_pade(2e-3, order).response(f),
-                                   control.tf(*control.pade(2e-3, order))(2j * np.pi * f), rtol=1e-12)
-    assert delay_pade(0.0).response(f).tolist() == [1.0] * 4
-    with pytest.raises(ParameterError, match=r"delay_s=-1.0 must be finite and >= 0 s"):
-        delay_pade(-1.0)
-    with pytest.raises(ParameterError, match=r"pade_order=0 must be an integer >= 1"):
-        delay_pade(1e-3, 0)
 
 
 def test_the_controller_module_examples_run():
