@@ -160,8 +160,11 @@ json_option = click.option("--json", "as_json", is_flag=True, help="Print one JS
 
 
 def frf_file_options(what: str) -> Any:
-    """--input-quantity, --output-quantity and --record: how to read the FRF files *what* names."""
+    """--input-quantity, --output-quantity, --record and --n-averages: how to read the FRF files *what* names."""
     def wrap(f: Any) -> Any:
+        f = click.option("--n-averages", type=int, default=None,
+                         help=f"Averages behind the coherence of FRFs in {what} that do not say it (a drive tool's "
+                              "magnitude/phase CSV): the uncertainty follows from the two.")(f)
         f = click.option("--record", type=int, default=None,
                          help=f"Which FRF of a UFF file ({what}) with several, counted from 1.")(f)
         f = click.option("--output-quantity", default=None,

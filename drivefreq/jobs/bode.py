@@ -297,7 +297,7 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
                  refine: bool = False, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
                  parallel: bool = False, input_quantity: str | None = None, output_quantity: str | None = None,
-                 record: int | None = None) -> BodeJob:
+                 record: int | None = None, n_averages: int | None = None) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
 
     Parameters
@@ -308,9 +308,9 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
     data : sequence of paths
         Measured FRF files (FRF CSV, magnitude/phase CSV, UFF58; :func:`.read_frf_files`); none:
         the default measurement.
-    input_quantity, output_quantity, record
+    input_quantity, output_quantity, record, n_averages
         Passed to :func:`.read_frf_files` for every *data* file (the quantities a magnitude/phase CSV
-        needs, the record of a UFF file of several FRFs).
+        needs, the record of a UFF file of several FRFs, the averages behind a coherence).
     model, effects
         The model under test (:func:`bode_model`).
     axes_file : path, optional
@@ -327,7 +327,7 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
     timer = timer or StageTimer()
     if not data:
         for name, given in (("input_quantity", input_quantity), ("output_quantity", output_quantity),
-                            ("record", record)):
+                            ("record", record), ("n_averages", n_averages)):
             if given is not None:
                 raise ParameterError(f"{name}={given!r} says how to read the data files; there is no data file",
                                      parameter=name)
@@ -338,7 +338,8 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         path = default_report_name(axis) if out is None else Path(out)
         inputs = [*data, *([axes_file] if axes_file is not None else [])]
         check_output_path(path, inputs=inputs)
-        frfs = read_frf_files(data, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
+        frfs = read_frf_files(data, input_quantity=input_quantity, output_quantity=output_quantity, record=record,
+                              n_averages=n_averages)
     job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
                       command=command, timer=timer, progress=progress, parallel=parallel)
     with timer.stage("html"):

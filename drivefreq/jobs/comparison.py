@@ -18,7 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import _validate as v
 from .._files import check_output_path
+from ..errors import ParameterError
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
 from ..frf import FRF
 from ..measure import read_frf
@@ -151,16 +153,34 @@ def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> C
 
 
 def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = None,
-                   output_quantity: str | None = None, record: int | None = None) -> list[FRF]:
+                   output_quantity: str | None = None, record: int | None = None,
+                   n_averages: int | None = None) -> list[FRF]:
     """Read FRF files (a DataError names the file and line); ``source`` defaults to the file name.
 
     Each file is FRF CSV, magnitude/phase CSV or UFF58 (:func:`drivefreq.measure.read_frf`, by
     suffix and first line); *input_quantity*, *output_quantity* and *record* are passed to it for
     every file (a magnitude/phase CSV needs the two quantities, a UFF file of several FRFs the record).
+    *n_averages* is the number of averages behind the coherence of files that do not say it (a
+    drive tool's magnitude/phase CSV), from which the comparison derives the uncertainty
+    (:meth:`drivefreq.FRF.uncertainty`).
+
+    Raises
+    ------
+    ParameterError
+        *n_averages* not an integer >= 1, or given for a file without a coherence or contradicting
+        the number of averages the file states; what :func:`drivefreq.measure.read_frf` refuses.
     """
+    if n_averages is not None:
+        n_averages = v.positive_int("n_averages", n_averages)
     frfs = []
     for path in paths:
         frf = read_frf(path, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
+        if n_averages is not None and frf.n_averages != n_averages:
+            if frf.coherence is None or frf.n_averages is not None:
+                said = "has no coherence" if frf.coherence is None else f"states n_averages {frf.n_averages}"
+                raise ParameterError(f"n_averages={n_averages} is for files with a coherence and no number of "
+                                     f"averages; {path} {said}", parameter="n_averages")
+            frf = frf.replace(n_averages=n_averages)
         if "source" not in frf.metadata:
             frf = frf.replace(metadata={**frf.metadata, "source": str(path)})
         frfs.append(frf)
@@ -170,15 +190,17 @@ def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = 
 def compare_files(paths: Sequence[str | Path], *, model: str = "two-inertia", add: Sequence[Any] = (),
                   fixed: Mapping[str, float] | None = None, refine: bool = False,
                   out: str | Path | None = None, input_quantity: str | None = None,
-                  output_quantity: str | None = None, record: int | None = None) -> Comparison:
+                  output_quantity: str | None = None, record: int | None = None,
+                  n_averages: int | None = None) -> Comparison:
     """:func:`compare` of the FRF files *paths*; with *out*, the HTML report written there too.
 
     *out* is checked before the fit and is never one of the input files; the files are read by
-    :func:`read_frf_files` (with *input_quantity*, *output_quantity* and *record*).
+    :func:`read_frf_files` (with *input_quantity*, *output_quantity*, *record* and *n_averages*).
     """
     if out is not None:
         check_output_path(out, inputs=paths)
-    frfs = read_frf_files(paths, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
+    frfs = read_frf_files(paths, input_quantity=input_quantity, output_quantity=output_quantity, record=record,
+                          n_averages=n_averages)
     result = compare(frfs, model, add=list(add), refine=refine, fixed=fixed)
     if out is not None:
         from ..report import write_compare_report

@@ -77,12 +77,13 @@ import numpy as np
 
 from .. import _validate as v
 from .. import lti
-from ..errors import ParameterError
+from ..errors import DataError, ParameterError
 from ..models.controllers import Controller
 from .plants import _chain
+from .recording import Recording
 from .sensors import Tachometer, _name
 
-__all__ = ["ClosedLoop", "EXCITATION_QUANTITY"]
+__all__ = ["ClosedLoop", "EXCITATION_QUANTITY", "excitation_point"]
 
 #: The input quantity of the excitation at each excitation point.
 EXCITATION_QUANTITY: dict[str, str] = {"current": "current", "reference": "velocity-command"}
@@ -198,6 +199,49 @@ class ClosedLoop:
             if progress is not None:
                 progress((len(inputs) + j + 1) * n, total)
         return out
+
+
+def excitation_point(rec: Recording, *, reference: str, given: str | None = None,
+                     loop_signal: tuple[str, str] | None = None) -> str | None:
+    """Where the excitation of a closed-loop recording entered: ``current``, ``reference`` or None (not said).
+
+    The reference channel's quantity (*given*, else the recording's) says
+    it: ``current`` or ``velocity-command`` (:data:`EXCITATION_QUANTITY`).
+    With *loop_signal* ``(input, output)`` — the channels of an estimate of S
+    and T — the point must be known, and the loop signal S and T come from
+    must be the one the recording names (``command_channel`` for an
+    excitation at the current command, ``feedback_channel`` at the velocity
+    reference), when it names one.
+
+    Raises
+    ------
+    ParameterError
+        A reference quantity that is no excitation point; a loop signal that
+        is not the recording's.
+    DataError
+        *loop_signal* given and the reference's quantity unknown.
+    """
+    stated = given if given is not None else rec.quantity(reference)
+    points = {q: point for point, q in EXCITATION_QUANTITY.items()}
+    if stated is not None and stated not in points:
+        raise ParameterError(f"the reference {reference!r} records {stated!r}; an excitation of a velocity loop is "
+                             f"added to the current command ({EXCITATION_QUANTITY['current']}) or the velocity "
+                             f"reference ({EXCITATION_QUANTITY['reference']})", parameter="reference_quantity")
+    excite = None if stated is None else points[stated]
+    if loop_signal is None:
+        return excite
+    if excite is None:
+        raise DataError(f"{rec.source or 'the recording'}: the reference channel {reference!r} has no stated quantity; "
+                        "say where the excitation entered for S and T (reference_quantity / --reference-quantity "
+                        "current|velocity-command)")
+    (role, spec, key) = (("input", loop_signal[0], "command_channel") if excite == "current" else
+                         ("output", loop_signal[1], "feedback_channel"))
+    named = rec.metadata.get(key)
+    if named is not None and Recording.split_sign(spec)[0] != named:
+        what = "current command the excitation was added to" if excite == "current" else "fed-back velocity"
+        raise ParameterError(f"S and T need the {what} as the {role}: channel {named!r} of the recording, not "
+                             f"{spec!r}", parameter=role)
+    return excite
 
 
 def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz: float, delay_s: float,

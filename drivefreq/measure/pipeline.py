@@ -32,7 +32,7 @@ from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import format_effect
-from .closed_loop import EXCITATION_QUANTITY
+from .closed_loop import excitation_point
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
 from .estimate import Estimator, Window, welch_frf
 from .excitation import Excitation
@@ -338,7 +338,16 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     if drop_periods and period_samples is None:
         raise ParameterError(f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
                              "periodic estimator (Welch uses every segment)", parameter="drop_periods")
-    excite = _excitation_point(rec, input, output, reference, reference_quantity, loop_functions, estimator)
+    if reference is None:
+        for name, given in (("loop_functions", loop_functions), ("reference_quantity", reference_quantity)):
+            if given:
+                raise ParameterError(f"{name}={given!r} needs a reference channel (the excitation of a closed-loop "
+                                     "test)", parameter=name)
+    elif estimator != "H1":
+        raise ParameterError(f"estimator={estimator!r}: with a reference channel the FRF is the three-channel "
+                             "estimate S_ry/S_ru, which replaces H1, H2 and Hv", parameter="estimator")
+    excite = None if reference is None else excitation_point(rec, reference=reference, given=reference_quantity,
+                                                             loop_signal=(input, output) if loop_functions else None)
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
     if reference is not None:
         meta.update({"reference_channel": reference, "loop": "closed", **({"loop.excite": excite} if excite else {})})
@@ -397,41 +406,3 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
             functions = LoopFRFs(sensitivity=functions.sensitivity.between(lo, hi),
                                  complementary=functions.complementary.between(lo, hi), excite=functions.excite)
     return RecordingFRF(frf=frf, quality=report, periodic=res, loop=functions)
-
-
-def _excitation_point(rec: Recording, input: str, output: str, reference: str | None, reference_quantity: str | None,
-                      loop_functions: bool, estimator: str) -> str | None:
-    """Where a closed-loop test's excitation entered (``current``/``reference``), None if unknown or no reference.
-
-    Checks the options that go with a reference (module rules of :func:`frf_from_recording`).
-    """
-    if reference is None:
-        for name, given in (("loop_functions", loop_functions), ("reference_quantity", reference_quantity)):
-            if given:
-                raise ParameterError(f"{name}={given!r} needs a reference channel (the excitation of a closed-loop "
-                                     "test)", parameter=name)
-        return None
-    if estimator != "H1":
-        raise ParameterError(f"estimator={estimator!r}: with a reference channel the FRF is the three-channel "
-                             "estimate S_ry/S_ru, which replaces H1, H2 and Hv", parameter="estimator")
-    stated = reference_quantity if reference_quantity is not None else rec.quantity(reference)
-    points = {q: point for point, q in EXCITATION_QUANTITY.items()}
-    if stated is not None and stated not in points:
-        raise ParameterError(f"the reference {reference!r} records {stated!r}; an excitation of a velocity loop is "
-                             f"added to the current command ({EXCITATION_QUANTITY['current']}) or the velocity "
-                             f"reference ({EXCITATION_QUANTITY['reference']})", parameter="reference_quantity")
-    excite = None if stated is None else points[stated]
-    if not loop_functions:
-        return excite
-    if excite is None:
-        raise DataError(f"{rec.source or 'the recording'}: the reference channel {reference!r} has no stated quantity; "
-                        "say where the excitation entered for S and T (reference_quantity / --reference-quantity "
-                        "current|velocity-command)")
-    role, spec, key = ("input", input, "command_channel") if excite == "current" else \
-        ("output", output, "feedback_channel")
-    named = rec.metadata.get(key)
-    if named is not None and Recording.split_sign(spec)[0] != named:
-        what = "current command the excitation was added to" if excite == "current" else "fed-back velocity"
-        raise ParameterError(f"S and T need the {what} as the {role}: channel {named!r} of the recording, not "
-                             f"{spec!r}", parameter=role)
-    return excite

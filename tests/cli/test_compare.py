@@ -140,3 +140,36 @@ def test_measure_then_compare_finds_what_was_hidden(tmp_path, hidden, effect, pa
     assert top["effect"] == effect
     assert top["parameters"][param] == pytest.approx(value, rel=0.05)
     assert top["error_after"]["chi2_per_line"] < 1.5
+
+
+def test_compare_reads_a_magnitude_phase_csv_and_a_uff_file_end_to_end(tmp_path, run_cli):
+    from drivefreq.measure import format_uff_frf, read_frf, write_magphase
+
+    # a drive tool's export: f (Hz), dB, degrees and the coherence, but neither the quantities nor the averages
+    code, _, err = run_cli("measure", "--axis", "base", "--duration-s", "30", "--f-max-hz", "50", "--nperseg", "2048",
+                           "--hidden", "time-delay:delay_s=0.002", "--out", tmp_path / "m.csv")
+    assert code == 0, err
+    measured = read_frf(tmp_path / "m.csv").between(0.5, 50.0)
+    magphase = write_magphase(measured, tmp_path / "drive-tool.csv")
+    code, out, err = run_cli("compare", magphase, "--input-quantity", "current", "--output-quantity",
+                             "motor-velocity", "--n-averages", measured.n_averages, "--add", "time-delay", "--fix",
+                             f"torque_constant={BASE.torque_constant}", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["frfs"][0]["source"] == str(magphase) and doc["frfs"][0]["n_lines"] == len(measured)
+    # the uncertainty from the coherence (Bendat & Piersol 9.73) has no leakage term: the fit is close, not exact
+    assert doc["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(2e-3, rel=0.05)
+    assert doc["parameters"]["stiffness"]["value"] == pytest.approx(BASE.stiffness, rel=0.05)
+    # a universal file with two FRFs, the measured one second (record 3: the first one's std is record 2)
+    two = tmp_path / "test-system.uff"
+    other = read_frf(frf_file(tmp_path, "p.csv", seed=3, output="load-velocity"))
+    two.write_bytes(format_uff_frf(other) + format_uff_frf(measured))
+    code, out, err = run_cli("compare", two, "--record", "3", "--add", "time-delay", "--fix",
+                             f"torque_constant={BASE.torque_constant}", "--json")
+    assert code == 0, err
+    assert json.loads(out)["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(2e-3, rel=0.05)
+    # what the files do not say is asked for under the options' names, in one line
+    for args, option in (((magphase,), "--input-quantity"), ((two, "--record", "2"), "--record"),
+                         ((tmp_path / "m.csv", "--n-averages", "5"), "--n-averages")):
+        code, out, err = run_cli("compare", *args)
+        assert code == 2 and out == "" and option in err and len(err.strip().splitlines()) == 1, err

@@ -120,6 +120,16 @@ def test_measure_shows_a_progress_bar_on_a_terminal(tmp_path, monkeypatch, run_c
     (["measure", "--axis", "base", "--nperseg", "3", "--out", "x.csv"], "--nperseg=3 must be an integer >= 8"),
     (["measure", "--axis", "base", "--period-samples", "7", "--out", "x.csv"], "--period-samples=7 must be"),
     (["measure", "--axis", "base", "--seed", "-1", "--out", "x.csv"], "--seed=-1 must be an integer >= 0"),
+    # a closed loop's options, in the user's terms
+    (["measure", "--axis", "base", "--closed-loop", "kp=x", "--out", "x.csv"],
+     "--closed-loop='kp=x': kp='x' is not a number"),
+    (["measure", "--axis", "base", "--closed-loop", "ti_s=0.1", "--out", "x.csv"], "the controller needs kp"),
+    (["measure", "--axis", "base", "--excite", "reference", "--out", "x.csv"],
+     "--excite='reference' places the excitation in a closed velocity loop; give the controller (--closed-loop)"),
+    (["measure", "--axis", "base", "--closed-loop", "kp=0.1", "--excite", "reference", "--out", "x.csv"],
+     "an excitation at the velocity reference needs --amplitude-rad-s"),
+    (["measure", "--axis", "base", "--amplitude-rad-s", "1", "--out", "x.csv"],
+     "--amplitude-rad-s=1.0 is the level of an excitation at the velocity reference"),
 ])
 def test_measure_bad_input_is_one_line_with_exit_2(tmp_path, monkeypatch, args, match, run_cli):
     monkeypatch.chdir(tmp_path)
@@ -283,3 +293,32 @@ def test_writers_are_atomic_a_failed_write_keeps_the_old_file(tmp_path, monkeypa
         write_frf(frf.replace(h=frf.h * 2), out)
     assert out.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["f.csv"]   # no temporary file left behind
+
+
+def test_measure_in_closed_loop_then_frf_with_the_reference_then_compare(tmp_path, run_cli):
+    code, out, err = run_cli("measure", "--axis", "base", "--closed-loop",
+                             "kp=0.25,ti_s=0.05,current_loop_hz=500,delay_s=0.00025", "--duration-s", "30",
+                             "--out", tmp_path / "m.csv", "--time-series", tmp_path / "rec.uff")
+    assert code == 0, err
+    assert "three-channel welch (closed loop, reference r)" in out and "closed loop: PI, kp 0.25" in out
+    rec = read_recording(tmp_path / "rec.uff")
+    assert {"r", "i_cmd", "tach"} <= set(rec.names)
+    # UFF time records keep the channels, not the drive's metadata: the reference's excitation point is said
+    code, out, err = run_cli("frf", tmp_path / "rec.uff", "--input", "i_cmd", "--output", "tach", "--reference", "r",
+                             "--reference-quantity", "current", "--f-max-hz", "200", "--out", tmp_path / "g.csv",
+                             "--sensitivity-out", tmp_path / "s.csv", "--complementary-out", tmp_path / "t.csv")
+    assert code == 0, err
+    assert out.count("wrote") == 3 and "sensitivity S current → current" in out
+    g = read_frf(tmp_path / "g.csv")
+    assert g.metadata["estimator"] == "three-channel" and g.metadata["reference_channel"] == "r"
+    # the FRF from the current command holds the plant, the current loop and the delay: the comparison finds them
+    code, out, err = run_cli("compare", tmp_path / "m.csv", "--add", "current-loop-lag", "--add", "time-delay",
+                             "--fix", "torque_constant=0.985", "--json")
+    assert code == 0, err
+    doc = __import__("json").loads(out)
+    assert doc["error"]["within_noise"] is True
+    assert doc["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(2.5e-4, rel=0.02)
+    assert doc["parameters"]["current-loop-lag.fc_hz"]["value"] == pytest.approx(500.0, rel=0.02)
+    code, out, err = run_cli("frf", tmp_path / "rec.uff", "--input", "i_cmd", "--output", "tach", "--out",
+                             tmp_path / "h.csv", "--sensitivity-out", tmp_path / "s2.csv")
+    assert code == 2 and "--sensitivity-out needs a reference channel" in err and not (tmp_path / "h.csv").exists()

@@ -131,3 +131,34 @@ def test_a_different_seed_gives_different_data():
     again = measure_level(axis, level, level_seeds(3)[0])
     assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
+
+
+def test_bode_to_file_reads_its_data_files_with_the_quantities_and_record(tmp_path, monkeypatch):
+    import drivefreq.jobs.bode as bode
+    from drivefreq import FRF
+    from drivefreq.measure import write_magphase
+
+    f = np.linspace(1.0, 50.0, 50)
+    frf = FRF(f_hz=f, h=get_axis("base").model.frequency_response(f, output="motor-velocity").h,
+              std=np.full(50, 0.1))
+    path = write_magphase(frf, tmp_path / "drive-tool.csv")
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_report(axis, *, data, **_):           # stop before the (slow) report: the data is what is tested
+        seen["data"] = data
+        raise Stop
+
+    monkeypatch.setattr(bode, "bode_report", fake_report)
+    with pytest.raises(Stop):
+        bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", data=[path], input_quantity="current",
+                          output_quantity="motor-velocity")
+    np.testing.assert_allclose(seen["data"][0].h, frf.h, rtol=1e-9)   # dB and degrees at full precision
+    assert seen["data"][0].metadata["source"] == str(path)
+    for name, value in (("input_quantity", "current"), ("output_quantity", "motor-velocity"), ("record", 1)):
+        with pytest.raises(ParameterError, match=rf"{name}={value!r} says how to read the data files; there is no "
+                                                 r"data file") as info:
+            bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", **{name: value})
+        assert info.value.parameter == name

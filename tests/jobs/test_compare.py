@@ -66,3 +66,19 @@ def test_compare_files_reads_names_and_reports(tmp_path, delayed):
     assert c.fit.statistics.within_noise and "two-inertia+time-delay" in out.read_text(encoding="utf-8")
     with pytest.raises(df.ParameterError, match="is an input file"):
         compare_files([path], out=path)
+
+
+def test_read_frf_files_reads_magnitude_phase_csv_and_uff_with_the_quantities_and_record(tmp_path, delayed):
+    from drivefreq.measure import write_magphase, write_uff_frf
+
+    mp = write_magphase(delayed, tmp_path / "d.txt")
+    uff = write_uff_frf(delayed, tmp_path / "d.uff")
+    a, b = read_frf_files([mp, uff], input_quantity="current", output_quantity="motor-velocity", record=None)
+    for frf in (a, b):
+        # magnitude/phase in dB and degrees, UFF with 12 significant digits: both to 1e-9
+        np.testing.assert_allclose(frf.h, delayed.h, rtol=1e-9)
+        assert (frf.input, frf.output) == ("current", "motor-velocity")
+    with pytest.raises(df.ParameterError, match=r"input_quantity"):
+        read_frf_files([mp])
+    with pytest.raises(df.ParameterError, match=r"record=2 selects a record of a universal file"):
+        read_frf_files([mp], input_quantity="current", output_quantity="motor-velocity", record=2)

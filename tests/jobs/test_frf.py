@@ -63,3 +63,29 @@ def test_frf_to_file_reports_spikes_of_the_kuleuven_recording_and_never_writes_o
     assert read_frf(job.out).n_averages == 19 and job.summary().startswith(f"wrote {job.out}: current → load-angle")
     with pytest.raises(ParameterError, match="is an input file"):
         frf_to_file(KULEUVEN_MAT, out=KULEUVEN_MAT, input="iq_refx", output="theta_mx", output_quantity="angle")
+
+
+def test_frf_to_file_with_a_reference_writes_the_three_channel_frf_and_the_loop_functions(tmp_path):
+    from drivefreq.jobs import measure_to_file
+    from drivefreq.models import get_axis
+
+    measure_to_file(get_axis("base"), out=tmp_path / "m.csv", time_series=tmp_path / "rec.npz", duration_s=8.0,
+                    closed_loop="kp=0.25,ti_s=0.05", nperseg=2048)
+    job = frf_to_file(tmp_path / "rec.npz", out=tmp_path / "g.csv", input="i_cmd", output="tach", reference="r",
+                      sensitivity_out=tmp_path / "s.csv", complementary_out=tmp_path / "t.uff", nperseg=2048)
+    g, s, t = read_frf(tmp_path / "g.csv"), read_frf(tmp_path / "s.csv"), read_frf(tmp_path / "t.uff")
+    assert g.metadata["estimator"] == "three-channel" and g.metadata["loop.excite"] == "current"
+    np.testing.assert_allclose(s.h + t.h, 1.0, atol=1e-9)          # UFF keeps 12 significant digits
+    lines = job.summary().splitlines()
+    assert lines[0].startswith(f"wrote {tmp_path / 'g.csv'}: current → motor-velocity")
+    assert "three-channel welch (closed loop, reference r) estimate" in lines[0]
+    assert lines[1].startswith(f"wrote {tmp_path / 's.csv'}: sensitivity S current → current")
+    assert lines[2].startswith(f"wrote {tmp_path / 't.uff'}: complementary T current → current")
+    with pytest.raises(ParameterError, match=r"sensitivity_out needs a reference channel") as info:
+        frf_to_file(tmp_path / "rec.npz", out=tmp_path / "h.csv", input="i_cmd", output="tach",
+                    sensitivity_out=tmp_path / "s2.csv")
+    assert info.value.parameter == "sensitivity_out"
+    with pytest.raises(ParameterError, match=r"complementary_out='.*x.csv' is the same file as out") as info:
+        frf_to_file(tmp_path / "rec.npz", out=tmp_path / "x.csv", input="i_cmd", output="tach", reference="r",
+                    complementary_out=tmp_path / "x.csv")
+    assert info.value.parameter == "complementary_out" and not (tmp_path / "x.csv").exists()

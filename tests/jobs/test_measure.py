@@ -69,3 +69,24 @@ def test_measure_to_file_writes_what_it_simulated_and_checks_its_outputs_first(t
     with pytest.raises(ParameterError, match="is the same file as out=") as info:
         measure_to_file(BASE, out=tmp_path / "g.csv", time_series=tmp_path / "g.csv", **SHORT)
     assert info.value.parameter == "time_series" and not (tmp_path / "g.csv").exists()
+
+
+def test_a_closed_loop_test_of_the_axis_and_its_rules(tmp_path):
+    job = measure_to_file(BASE, out=tmp_path / "cl.csv", time_series=tmp_path / "cl.npz", seed=2,
+                          closed_loop="kp=0.25,ti_s=0.05,current_loop_hz=500,delay_s=0.0005", **SHORT)
+    frf = read_frf(job.out)
+    assert frf.metadata["estimator"] == "three-channel" and frf.metadata["reference_channel"] == "r"
+    assert frf.metadata["controller"] == job.test.recording.metadata["controller"]
+    rec = read_recording(job.time_series)
+    assert rec.names == ("r", "i_cmd", "i_meas", "tach", "accel") and rec.quantity("r") == "current"
+    assert job.lines()[1].startswith("  closed loop: PI, kp 0.25 A·s/rad, ti 0.05 s") and \
+        job.lines()[1].endswith("excitation at the current command, recorded as 'r'")
+    ref = simulate_test(BASE, closed_loop="kp=0.25,ti_s=0.05", excite="reference", amplitude_rad_s=1.0, **SHORT)
+    assert ref.recording.quantity("r") == "velocity-command" and ref.loop.excite == "reference"
+    with pytest.raises(ParameterError, match=r"closed_loop='kp=x': kp='x' is not a number") as info:
+        simulate_test(BASE, closed_loop="kp=x", **SHORT)
+    assert info.value.parameter == "closed_loop"
+    with pytest.raises(ParameterError, match=r"excite='reference' places the excitation in a closed velocity loop; "
+                                             r"give the controller") as info:
+        simulate_test(BASE, excite="reference", **SHORT)
+    assert info.value.parameter == "excite"
