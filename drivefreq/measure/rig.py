@@ -196,13 +196,19 @@ class Rig:
 
         Includes hidden effects, the delay, the sensor's dynamics (leaky
         integrators) and the anti-alias filter, not the hold's
-        ``sinc²(f/fs)``. Linear plants only.
+        ``sinc²(f/fs)``; in closed loop also the controller's current-loop
+        lag and delay, which lie between the current command and the plant
+        (what the three-channel estimate from the command measures). Linear
+        plants only.
         """
         if not self.is_linear:
             raise ParameterError("response() needs a linear plant; a time-domain plant has no transfer function")
         s = self._sensor(sensor)
         f = v.frequencies_hz("f_hz", f_hz)
         h = self._signal_system(s).response(f)[0] * np.exp(-2j * np.pi * f * self._path.delay_s)
+        if self.loop is not None:
+            c = self.loop.controller
+            h = h * c.filters_response(f) / np.prod([n.response(f) for n in c.notches], axis=0)
         return FRF(f_hz=f, h=h, input=self.input, output=s.quantity,
                    metadata={"source": f"rig:{self._structure()}"})
 

@@ -21,7 +21,7 @@ import scipy.signal as sig
 import drivefreq.models.controllers
 from drivefreq import DataError, ParameterError, TwoInertiaDrive
 from drivefreq.measure import (Accelerometer, ClosedLoop, CurrentSensor, Recording, Rig, Tachometer,
-                               frf_from_recording, multisine, random_noise, run_test)
+                               frf_from_recording, hold_factor, multisine, random_noise, run_test)
 from drivefreq.models import Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI, parse_controller
 from tests.measure.test_closed_loop_oracle import FS, H, KP, PLANT, TI, oracle_channels, plant_matrices
 
@@ -105,9 +105,14 @@ def test_the_recording_says_what_the_loop_was():
 
 
 def test_run_test_in_closed_loop_gives_the_three_channel_frf_and_the_loop_functions():
-    controller = Controller(pi=VelocityPI(kp=KP, ti_s=TI))
+    controller = Controller(pi=VelocityPI(kp=KP, ti_s=TI), notches=(Notch(f_hz=30.0, width_hz=10.0, depth_db=-6.0),),
+                            current_loop=CurrentLoopLag(fc_hz=300.0), delay=TimeDelay(delay_s=0.7 * H))
     rig = _rig(controller)
-    test = run_test(rig, current_limit_a=10.0, amplitude_pct=2.0, duration_s=10.0, nperseg=2048, f_max_hz=100.0)
+    test = run_test(rig, current_limit_a=10.0, amplitude_pct=2.0, duration_s=30.0, nperseg=4096, f_max_hz=100.0)
+    # the estimate from the command is the plant with the current loop and the delay, and the hold: its 95 %
+    # regions hold the rig's response at ~95 % of the 204 lines (≥ 90 %: a right region fails with p < 0.3 %)
+    truth = rig.response(test.frf.f_hz, sensor="tach").h * hold_factor(test.frf.f_hz, FS)
+    assert np.mean(test.frf.covers(truth)) >= 0.9
     assert test.frf.metadata["estimator"] == "three-channel" and test.frf.metadata["loop.excite"] == "current"
     assert test.frf.metadata["command_hold"] == "first-order" and test.frf.metadata["reference_channel"] == "r"
     assert test.loop is not None and test.loop.excite == "current"
