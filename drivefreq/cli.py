@@ -380,8 +380,10 @@ def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
     """Estimate an FRF from a recording (.csv, .npz, .mat, .uff, .unv) and write it as FRF CSV (or UFF58).
 
     Spikes and dropouts are reported on stderr (never removed): in full for
-    the two channels used, in one line for the others; their counts for the
-    two channels used go into the file's metadata.
+    the channels used (input, output, reference), in one line for the others;
+    their counts for the channels used go into the file's metadata. With
+    --reference (a closed-loop test's excitation) the FRF is the three-channel
+    estimate.
     """
     with _progress(ctx, "estimating") as cb:
         job = jobs.frf_to_file(recording, progress=cb, **options)
