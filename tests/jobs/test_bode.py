@@ -216,3 +216,34 @@ def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, l
     ok, why = w.second_process_pays()
     assert ok is pays                                     # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
     assert why == f"{'a second process' if pays else 'one process'}: {max(cores - load, 0):.1f} of {cores} cores free"
+
+
+def test_bode_to_file_reads_its_data_files_with_the_quantities_and_record(tmp_path, monkeypatch):
+    import drivefreq.jobs.bode as bode
+    from drivefreq import FRF
+    from drivefreq.measure import write_magphase
+
+    f = np.linspace(1.0, 50.0, 50)
+    frf = FRF(f_hz=f, h=get_axis("base").model.frequency_response(f, output="motor-velocity").h,
+              std=np.full(50, 0.1))
+    path = write_magphase(frf, tmp_path / "drive-tool.csv")
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_report(axis, *, data, **_):           # stop before the (slow) report: the data is what is tested
+        seen["data"] = data
+        raise Stop
+
+    monkeypatch.setattr(bode, "bode_report", fake_report)
+    with pytest.raises(Stop):
+        bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", data=[path], input_quantity="current",
+                          output_quantity="motor-velocity")
+    np.testing.assert_allclose(seen["data"][0].h, frf.h, rtol=1e-9)   # dB and degrees at full precision
+    assert seen["data"][0].metadata["source"] == str(path)
+    for name, value in (("input_quantity", "current"), ("output_quantity", "motor-velocity"), ("record", 1)):
+        with pytest.raises(ParameterError, match=rf"{name}={value!r} says how to read the data files; there is no "
+                                                 r"data file") as info:
+            bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", **{name: value})
+        assert info.value.parameter == name
