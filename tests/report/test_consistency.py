@@ -123,7 +123,7 @@ def drawn(monkeypatch):
         return original(draw, **kw)
 
     monkeypatch.setattr(figures_analysis, "render_svg", spy)
-    return lambda: _svg._canvas(layouts[-1])[1]
+    return lambda: _svg._canvas(layouts[-1].grid_key)[1]
 
 
 def test_the_error_plot_shows_magnitude_phase_and_normalized_errors(compared, drawn):
