@@ -94,10 +94,13 @@ def loop_section(plant: Any, label: str, steps: Sequence[str] = (), progress: Pr
 
 
 def plant_text(desc: str, fit: Any) -> str:
-    """The loop's plant in words: the fitted model; its nonlinear effects are not in the loop (linear) analysis."""
+    """The loop's plant in words: the fitted model (*desc*, :func:`~drivefreq.report.section_analysis.final_rung`).
+
+    Its nonlinear effects are said to be left out: the loop analysis is linear.
+    """
     nonlinear = [getattr(e, "name", "") for e in fit.effects if not isinstance(e, Effect)]
-    text = f"the fitted {desc} model"
-    return text + (f", linear part (without its {', '.join(nonlinear)}: the loop analysis is linear)"
+    text = f"the fitted {fit.structure} model" + (" (the top suggestion)" if desc != fit.structure else "")
+    return text + (f": its linear part, without the {', '.join(nonlinear)} (the loop analysis is linear)"
                    if nonlinear else "")
 
 
