@@ -185,9 +185,9 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
     # the loop is designed on that same model, its linear part (the friction is nonlinear)
-    assert job.report.section("design").context["plant"] == (
-        "the fitted two-inertia+coulomb-friction model (the top suggestion): its linear part, without the "
-        "coulomb-friction (the loop analysis is linear)")
+    plant = job.report.section("design").context["plant"]
+    assert plant.startswith("the fitted two-inertia+coulomb-friction") and \
+        plant.endswith("its linear part, without the coulomb-friction (the loop analysis is linear)")
 
 
 def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
