@@ -361,6 +361,56 @@ def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
     _show(job, as_json)
 
 
+@cli.command("fleet")
+@click.argument("manifest", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Results folder (created if missing): one result per item, fleet.parquet, fleet.csv, "
+                   "fleet.html. A rerun into it skips the items already done.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786); its workers must have "
+                   "drivefreq and see the files at the same paths. Default: a local cluster on this machine.")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes of the local cluster (default: this machine's cores).")
+@click.option("--margin", type=float, default=jobs.DEFAULT_MARGIN, show_default=True,
+              help="Drift margin: a parameter is flagged when it moves by more than this many combined "
+                   "standard uncertainties.")
+@click.option("--redo-errors", is_flag=True, help="Analyse again the items whose stored result is an error.")
+@click.option("--report/--no-report", default=True, show_default=True, help="Write the fleet report fleet.html.")
+@click.pass_context
+def fleet_cmd(ctx: click.Context, manifest: Path, **options: Any) -> None:
+    """Run the diagnosis over every item of a fleet MANIFEST (CSV) on Dask; table, drift and report.
+
+    Each line (robot, axis, date, recording or FRF file with its channels)
+    is the FRF and the comparison a user runs by hand; see docs/fleet.md for
+    the manifest, the table's columns and the drift rules.
+    """
+    with _progress(ctx, "analysing") as cb:
+        job = jobs.fleet_run(manifest, command=_command_line(ctx), progress=cb if cb.enabled else None, **options)
+    _show(job)
+
+
+@cli.command("fleet-sim")
+@click.option("--robots", type=int, required=True, help="Robots to simulate (each with one axis of each --axis).")
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Folder to write: recordings/, manifest.csv, truth.csv.")
+@click.option("--axis", "axes", multiple=True, default=jobs.SIM_AXES, show_default=True,
+              help="Axis preset of every robot (two-inertia). Repeatable.")
+@click.option("--measurements", type=int, default=3, show_default=True, help="Measurements of every axis.")
+@click.option("--interval-days", type=int, default=60, show_default=True, help="Days between measurements.")
+@click.option("--degraded", type=int, default=None,
+              help="Axes that degrade (stiffness loss, friction rise, backlash in turn); default 5 % of the axes.")
+@click.option("--levels", "levels_pct", type=_Percentages(), default="5,10", show_default=True,
+              help="Excitation levels of each measurement, RMS in % of the current limit, comma separated.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the whole fleet.")
+@click.pass_context
+def fleet_sim_cmd(ctx: click.Context, **options: Any) -> None:
+    """Simulate a fleet for demos and tests: recordings, a manifest and the truth."""
+    with _progress(ctx, "simulating") as cb:
+        job = jobs.fleet_sim(progress=cb if cb.enabled else None, **options)
+    if not _is_quiet(ctx):
+        _show(job)
+
+
 # --------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (used by the console script)."""

@@ -14,16 +14,21 @@ options, calls one and prints what the result says.
   (``drivefreq compare``);
 - :mod:`.bode` — :func:`bode_report`, :func:`bode_to_file`, the main job
   (``drivefreq bode``), with its embedded defaults in :mod:`.defaults`;
-- :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``).
+- :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``);
+- :mod:`.fleet` — :func:`fleet_run` (``drivefreq fleet``), the items of a
+  manifest on Dask; :mod:`.fleet_sim` — :func:`fleet_sim` (``drivefreq
+  fleet-sim``), a simulated fleet.
 
 Importing this package does not import the report package (matplotlib,
-jinja2): the jobs that write a report import it when they run.
+jinja2), Dask or pyarrow: the jobs that need them import them when they run.
 """
 
 from .axes import STRUCTURES, axis_lines, axis_model, axis_table, linear_effects, resolve_axis
 from .bode import BodeJob, StageTime, StageTimer, bode_model, bode_report, bode_to_file
 from .comparison import Comparison, compare, compare_files, compare_model, read_frf_files
 from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, default_describing, default_measurement
+from .fleet import DEFAULT_MARGIN, INSTALL_HINT, FleetJob, analyse_item, fleet_item, fleet_run
+from .fleet_sim import SIM_AXES, FleetSimJob, fleet_sim
 from .frf import FrfJob, frf_summary, frf_to_file
 from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
 from .model import ModelSummary, model_summary
@@ -62,4 +67,13 @@ __all__ = [
     "DEFAULT_DESCRIBING",
     "sidf_map",
     "SidfJob",
+    "fleet_run",
+    "fleet_item",
+    "analyse_item",
+    "FleetJob",
+    "INSTALL_HINT",
+    "DEFAULT_MARGIN",
+    "fleet_sim",
+    "FleetSimJob",
+    "SIM_AXES",
 ]

@@ -13,12 +13,15 @@ Not imported by ``import drivefreq``; import it explicitly::
 
 from .build import build_report, write_compare_report, write_report
 from .content import SECTION_IDS, Figure, InputFile, Provenance, Report, Section, Table
+from .fleet import build_fleet_report, write_fleet_report
 from .html import render_html, write_html
 
 __all__ = [
     "build_report",
     "write_report",
     "write_compare_report",
+    "build_fleet_report",
+    "write_fleet_report",
     "render_html",
     "write_html",
     "Report",

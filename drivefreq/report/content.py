@@ -26,7 +26,7 @@ __all__ = ["Figure", "Table", "Section", "InputFile", "Provenance", "Report", "S
 
 #: The report's sections, in order (the HTML ``id`` of each ``<section>``).
 SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural", "design",
-                                "parameters")
+                                "parameters", "fleet")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

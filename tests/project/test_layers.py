@@ -7,7 +7,7 @@ module ``PKG.NAME`` when that is a module, else of ``PKG``.
 
 The layers (the README's module table, ``docs/architecture.md``)::
 
-    cli → jobs → {report, analysis, design} → {models, nonlinear, measure} → core
+    cli → jobs → {report, analysis, design, fleet} → {models, nonlinear, measure} → core
 
 where core is the top-level modules (quantities, errors, frf, lti, notation,
 _validate, _files, …). An import may stay in its layer or go down, never up;
@@ -28,7 +28,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "drivefreq"
 
 #: rank of each layer; an import must not go to a higher rank
-LAYERS = {"core": 0, "models": 1, "nonlinear": 1, "measure": 1, "analysis": 2, "design": 2, "report": 2, "jobs": 3,
+LAYERS = {"core": 0, "models": 1, "nonlinear": 1, "measure": 1, "analysis": 2, "design": 2, "fleet": 2, "report": 2,
+          "jobs": 3,
           "cli": 4, "__main__": 5, "(facade)": 6}
 #: what cli.py may import: the jobs, the errors, its version string
 CLI_ALLOWED = {"drivefreq.jobs", "drivefreq.errors", "drivefreq._version"}
