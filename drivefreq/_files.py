@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import BinaryIO
 
 from .errors import DataError, ParameterError
 
@@ -22,10 +24,18 @@ __all__: list[str] = []
 
 def read_bytes(path: str | Path, *, what: str) -> tuple[str, bytes]:
     """``(name for messages, content)`` of a *what* file; a missing or unreadable file is a DataError."""
-    p = Path(path)
-    where = str(p)
+    with open_input(path, what=what) as fh:
+        return str(path), fh.read()
+
+
+@contextmanager
+def open_input(path: str | Path, *, what: str) -> Iterator[BinaryIO]:
+    """*path* opened for reading in binary; a missing or unreadable file (opening or reading it) is a DataError
+    naming it as a *what* file."""
+    where = str(Path(path))
     try:
-        return where, p.read_bytes()
+        with open(path, "rb") as fh:
+            yield fh
     except FileNotFoundError:
         raise DataError(f"{where}: no such {what} file") from None
     except IsADirectoryError:

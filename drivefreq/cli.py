@@ -399,7 +399,7 @@ def fleet_cmd(ctx: click.Context, manifest: Path, **options: Any) -> None:
 @click.option("--interval-days", type=int, default=60, show_default=True, help="Days between measurements.")
 @click.option("--degraded", type=int, default=None,
               help="Axes that degrade (stiffness loss, friction rise, backlash in turn); default 5 % of the axes.")
-@click.option("--levels", "levels_pct", type=_Percentages(), default="5,10", show_default=True,
+@click.option("--levels", "levels_pct", type=_Percentages(), default="5,15", show_default=True,
               help="Excitation levels of each measurement, RMS in % of the current limit, comma separated.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the whole fleet.")
 @click.pass_context

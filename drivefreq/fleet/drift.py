@@ -27,11 +27,11 @@ An axis is *flagged* when any of these holds, and one cause is named:
 - ``stiffness-loss`` — the stiffness fell in its history by a similar
   fraction at every level;
 - ``backlash`` — the stiffness fell at the smallest level by more than at
-  the largest (the difference beyond ``margin`` times its uncertainty): a
-  clearance, whose equivalent stiffness ``k (1 − erf(b/(σ√2)))`` is lowest
-  at small motion and recovers at large motion
-  (:class:`drivefreq.analysis.nonlinear.Backlash`); with one level a clearance
-  cannot be told from a stiffness loss;
+  the largest, the difference of the two relative falls beyond
+  :data:`CAUSE_MARGIN` times its uncertainty: a clearance, whose equivalent
+  stiffness ``k (1 − erf(b/(σ√2)))`` is lowest at small motion and recovers
+  at large motion (:class:`drivefreq.analysis.nonlinear.Backlash`); with one
+  level a clearance cannot be told from a stiffness loss;
 - ``friction-rise`` — the motor damping rose (viscous friction, or Coulomb
   friction, whose equivalent damping ``Bm + sqrt(2/π) Fc/σ_v`` a test at one
   level measures);
@@ -58,7 +58,7 @@ import numpy as np
 
 from .. import _validate as v
 
-__all__ = ["DRIFT_PARAMETERS", "DEFAULT_MARGIN", "FLEET_MINIMUM", "CAUSES", "Move", "AxisDrift", "FleetPoint",
+__all__ = ["DRIFT_PARAMETERS", "DEFAULT_MARGIN", "CAUSE_MARGIN", "FLEET_MINIMUM", "CAUSES", "Move", "AxisDrift", "FleetPoint",
            "FleetDrift", "fleet_drift"]
 
 #: The fitted parameters whose drift is examined (those of the built-in structures that carry physics).
@@ -67,6 +67,9 @@ DRIFT_PARAMETERS: tuple[str, ...] = ("stiffness", "damping_motor", "shaft_dampin
 #: Default margin: a move must exceed this many combined standard uncertainties (chosen: a one-sided normal
 #: tail of 3e-5 per comparison, so that the many comparisons of a fleet raise few false flags).
 DEFAULT_MARGIN = 4.0
+#: Margin of the level contrast that tells a clearance from a stiffness loss (chosen: it decides between two
+#: causes of an axis already flagged, not whether to flag; a uniform loss is called backlash with 2 % chance).
+CAUSE_MARGIN = 2.0
 #: Axes of one type needed for a fleet reference (chosen: the MAD of fewer is too uncertain).
 FLEET_MINIMUM = 8
 CAUSES: tuple[str, ...] = ("stiffness-loss", "backlash", "friction-rise", "new-effect", "other", "fleet-outlier")
@@ -257,8 +260,7 @@ def _references(firsts: Mapping[tuple[str, str], list[Mapping[str, Any]]]
     return refs
 
 
-def _stiffness_cause(lasts: Mapping[str, Mapping[str, Any]],
-                     firsts: Mapping[str, Mapping[str, Any]], margin: float) -> str:
+def _stiffness_cause(lasts: Mapping[str, Mapping[str, Any]], firsts: Mapping[str, Mapping[str, Any]]) -> str:
     """``backlash`` if the stiffness fell more at the smallest level than at the largest, else ``stiffness-loss``."""
     levels = sorted((lv for lv in lasts if lv in firsts), key=_level_order)
     if len(levels) < 2:
@@ -271,16 +273,16 @@ def _stiffness_cause(lasts: Mapping[str, Mapping[str, Any]],
 
     (d_lo, s_lo), (d_hi, s_hi) = drop(levels[0]), drop(levels[-1])
     sigma = math.hypot(s_lo, s_hi)
-    return "backlash" if math.isfinite(sigma) and d_lo - d_hi > margin * sigma else "stiffness-loss"
+    return "backlash" if math.isfinite(sigma) and d_lo - d_hi > CAUSE_MARGIN * sigma else "stiffness-loss"
 
 
 def _cause(moves: Sequence[Move], new_effect: str, lasts: Mapping[str, Mapping[str, Any]],
-           firsts: Mapping[str, Mapping[str, Any]], margin: float) -> str:
+           firsts: Mapping[str, Mapping[str, Any]]) -> str:
     history = [m for m in moves if m.against == "history"]
     candidates = []
     for m in history:
         if m.parameter == "stiffness" and m.z < 0:
-            candidates.append((abs(m.z), _stiffness_cause(lasts, firsts, margin)))
+            candidates.append((abs(m.z), _stiffness_cause(lasts, firsts)))
         elif m.parameter == "damping_motor" and m.z > 0:
             candidates.append((abs(m.z), "friction-rise"))
     if candidates:
@@ -351,7 +353,7 @@ def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MA
         is_flagged = bool(moves or new_effect)
         dates = sorted(str(r["date"]) for s in levels.values() for r in s)
         if is_flagged:
-            flagged.append(AxisDrift(robot=robot, axis=axis, cause=_cause(moves, new_effect, lasts, firsts, margin),
+            flagged.append(AxisDrift(robot=robot, axis=axis, cause=_cause(moves, new_effect, lasts, firsts),
                                      moves=tuple(moves), new_effect=new_effect, date_first=dates[0],
                                      date_last=dates[-1]))
         level = min(lasts, key=_level_order)

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._files import open_input
 from ..errors import DataError
 
 __all__ = ["FleetItem", "Manifest", "read_manifest", "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "KINDS"]
@@ -142,22 +143,17 @@ def read_manifest(path: str | Path) -> Manifest:
     """
     p = Path(path)
     where = str(p)
+    # checked as UTF-8 in chunks: the items are read later, line by line, in bounded memory
+    decoder, offset = codecs.getincrementaldecoder("utf-8")(), 0
     try:
-        # checked as UTF-8 in chunks: the items are read later, line by line, in bounded memory
-        decoder, offset = codecs.getincrementaldecoder("utf-8")(), 0
-        with p.open("rb") as fh:
+        with open_input(p, what="manifest") as fh:
             for chunk in iter(lambda: fh.read(1 << 16), b""):
                 decoder.decode(chunk)
                 offset += len(chunk)
         decoder.decode(b"", final=True)
-    except FileNotFoundError:
-        raise DataError(f"{where}: no such manifest file") from None
-    except IsADirectoryError:
-        raise DataError(f"{where}: is a directory, not a manifest file") from None
     except UnicodeDecodeError as exc:
-        raise DataError(f"{where}: not UTF-8 text (byte {offset + exc.start}); a manifest is a CSV file") from None
-    except OSError as exc:
-        raise DataError(f"{where}: cannot read ({exc.strerror or exc})") from None
+        raise DataError(f"{where}: not UTF-8 text (near byte {offset + exc.start}); a manifest is a CSV "
+                        "file") from None
     with p.open(encoding="utf-8-sig", newline="") as fh:
         header = next(csv.reader(fh), None)
     if header is None:

@@ -22,14 +22,15 @@ axis is healthy):
     :mod:`drivefreq.nonlinear`), at the last measurement large enough to
     double the equivalent motor damping ``Bm + sqrt(2/π) Fc/σ_v`` at the
     smallest test level (σ_v: the motor-velocity RMS of the linear axis
-    there); at twice that level it adds half.
+    there); at three times that level it adds a third.
 ``backlash``
     A clearance of half-width ``b`` in series with the stiffness (a
     dead-zone spring, :class:`drivefreq.nonlinear.PiecewiseLinearSpring`
     with no inner stiffness), at the last measurement ``b`` =
     :data:`BACKLASH_TWIST_FRACTION` (0.5) × the twist RMS σ_x of the linear
     axis at the smallest level: the equivalent stiffness ``k(1 − erf(b/(σ√2)))``
-    is then about 62 % of ``k`` there and 80 % at twice that level.
+    is then about 62 % of ``k`` there and 87 % at three times that level (the
+    simulated drive, whose twist grows as the spring softens, loses less).
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from .._files import write_atomic
+from .._files import open_input, write_atomic
 from ..errors import DataError, ParameterError
 from .manifest import FleetItem
 
@@ -49,18 +49,10 @@ def file_digest(path: str | Path) -> str:
     DataError
         If the file is missing, a directory or unreadable (the message names it).
     """
-    p = Path(path)
     digest = hashlib.sha256()
-    try:
-        with p.open("rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                digest.update(chunk)
-    except FileNotFoundError:
-        raise DataError(f"{p}: no such file") from None
-    except IsADirectoryError:
-        raise DataError(f"{p}: is a directory, not a file") from None
-    except OSError as exc:
-        raise DataError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    with open_input(path, what="input") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(chunk)
     return digest.hexdigest()
 
 

@@ -53,6 +53,8 @@ __all__ = ["analyse_item", "fleet_item", "fleet_run", "FleetJob", "INSTALL_HINT"
 #: What installs the fleet's optional dependencies.
 INSTALL_HINT = "pip install 'drivefreq[fleet]'"
 _INDEX_COLUMNS = ("line", "robot", "axis", "date", "file", "kind", "key")
+#: How long to try to reach a scheduler given by its address.
+_CONNECT_TIMEOUT = "20s"
 
 
 def _require_fleet_extra() -> Any:
@@ -181,7 +183,7 @@ def _client(distributed: Any, scheduler: str | None, workers: int | None) -> Ite
     """A client of the cluster at *scheduler*, or of an embedded local cluster (loopback only) of *workers*."""
     if scheduler:
         try:
-            client = distributed.Client(scheduler, timeout="20s")
+            client = distributed.Client(scheduler, timeout=_CONNECT_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as exc:
             raise ParameterError(f"scheduler={scheduler!r}: cannot connect to a Dask scheduler there ({exc})",
                                  parameter="scheduler") from None
@@ -219,10 +221,9 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
             summary = future.result()
         except Exception as exc:  # the cluster gave up on the item (its workers died): an error row
             store.put(key, _error(f"the analysis did not finish on the cluster: {type(exc).__name__}: {exc}"))
-        else:
-            counts["computed"] += summary["computed"]
-            counts["skipped"] += not summary["computed"]
+        else:  # analysed in this run (if a retry found the result stored, an earlier attempt of this run wrote it)
             counts["compute_seconds"] += summary["seconds"]
+        counts["computed"] += 1
         future.release()
         done += 1
         if progress is not None:

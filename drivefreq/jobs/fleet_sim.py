@@ -77,7 +77,7 @@ def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> bytes:
 
 
 def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, measurements: int = 3,
-              interval_days: int = 60, degraded: int | None = None, levels_pct: Sequence[float] = (5.0, 10.0),
+              interval_days: int = 60, degraded: int | None = None, levels_pct: Sequence[float] = (5.0, 15.0),
               duration_s: float = 8.0, fs_hz: float = 500.0, nperseg: int = 512, f_max_hz: float = 100.0,
               seed: int = 0, progress: Callable[[int, int], None] | None = None) -> FleetSimJob:
     """Simulate a fleet's recordings and write them with a manifest and the truth (module docstring).
