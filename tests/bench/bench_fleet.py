@@ -1,0 +1,106 @@
+"""Benchmark: a 408-item simulated fleet through the local Dask cluster against the same items in a plain loop.
+
+The job (issue 17): ``drivefreq fleet-sim`` makes 34 robots × (base, upper-arm,
+forearm) × 2 measurements × 2 levels = 408 recordings (8 s at 500 Hz each),
+10 of the 102 axes degrading. Then, in one process:
+
+- ours: :func:`drivefreq.jobs.fleet_run` on an embedded local cluster of
+  ``WORKERS`` processes (one thread each) — cluster start, every item (FRF +
+  comparison, written atomically), the Parquet/CSV table and the drift; no
+  HTML report;
+- serial: the same items in a plain loop in this process — the same
+  per-item function :func:`drivefreq.jobs.fleet_item` (key, FRF, comparison,
+  atomic write) into another results folder, no Dask.
+
+Reported: both wall times and their ratio; the overhead per item, the worker
+time not spent in the items' analyses, ``(workers × ours_s − Σ item seconds) /
+items`` (cluster start, scheduling, transfers, idle workers at the end), and
+beside it ``(workers × ours_s − serial_s) / items``; the client's resident
+memory sampled as the items complete (peak, and its growth from the first
+quarter of the items to the end — bounded memory means no growth with the
+number of items); the drift on this fleet against its truth.
+
+Run: ``python tests/bench/bench_fleet.py [--robots 34]``. The last line is
+``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb=``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+WORKERS = 2
+
+
+def main() -> None:
+    import psutil
+
+    from drivefreq.fleet import ResultStore, item_key, read_manifest
+    from drivefreq.jobs import fleet_item, fleet_run, fleet_sim
+    from drivefreq._version import __version__
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--robots", type=int, default=34)
+    args = parser.parse_args()
+    root = Path(tempfile.mkdtemp(prefix="bench-fleet-"))
+    try:
+        load0 = os.getloadavg()
+        t = time.perf_counter()
+        sim = fleet_sim(robots=args.robots, out=root / "sim", measurements=2, degraded=10, seed=17)
+        print(f"fleet-sim: {sim.n_recordings} recordings of {len(sim.axes)} axes in {time.perf_counter() - t:.1f} s")
+
+        proc = psutil.Process()
+        samples: list[tuple[int, float]] = []
+
+        def progress(done: int, total: int) -> None:
+            samples.append((done, proc.memory_info().rss / 2**20))
+
+        t = time.perf_counter()
+        job = fleet_run(sim.manifest, out=root / "ours", workers=WORKERS, report=False, progress=progress)
+        ours_s = time.perf_counter() - t
+        n = job.n_items
+        assert job.n_computed == n and job.n_errors == 0, (job.n_computed, job.n_errors)
+
+        store = ResultStore(root / "serial")
+        t = time.perf_counter()
+        serial_compute = 0.0
+        for item in read_manifest(sim.manifest):
+            key, _ = item_key(item, version=__version__)
+            serial_compute += fleet_item(item, key, str(store.root))["seconds"]
+        serial_s = time.perf_counter() - t
+        load1 = os.getloadavg()
+
+        quarter = [mb for done, mb in samples if done <= n // 4]
+        peak = max(mb for _, mb in samples)
+        overhead = (WORKERS * ours_s - job.compute_seconds) / n * 1e3
+        overhead_vs_serial = (WORKERS * ours_s - serial_s) / n * 1e3
+        truth = {(a.robot, a.axis.name): a.degradation for a in sim.axes}
+        causes = job.drift.causes()
+        degraded = {k: d for k, d in truth.items() if d != "none"}
+        right = sum(causes.get(k) == d for k, d in degraded.items())
+        false = sum(k in causes for k, d in truth.items() if d == "none")
+        print(f"ours:   {ours_s:.1f} s on {WORKERS} workers (Σ item seconds on the workers {job.compute_seconds:.1f} s)")
+        print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s)")
+        print(f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
+              f"{overhead_vs_serial:.1f} ms against the serial loop")
+        print(f"client memory (RSS, sampled as items complete): peak {peak:.0f} MB; after the first quarter "
+              f"{max(quarter):.0f} MB, growth to the end {peak - max(quarter):+.0f} MB")
+        print(f"drift: {right}/{len(degraded)} degraded axes flagged with their cause, {false}/"
+              f"{len(truth) - len(degraded)} healthy axes flagged; wrong: "
+              + (", ".join(f"{k[0]} {k[1]} {d}→{causes.get(k)}" for k, d in degraded.items()
+                           if causes.get(k) != d) or "none"))
+        print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus, load average {load0[0]:.1f} at the "
+              f"start, {load1[0]:.1f} at the end")
+        print(f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "
+              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f}")
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
