@@ -99,8 +99,10 @@ def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, m
         current limit (one recording each; two or more let a clearance be told
         from a stiffness loss).
     duration_s, fs_hz, nperseg, f_max_hz : float, int
-        The test (:func:`drivefreq.measure.run_test`); the manifest's
-        ``nperseg`` for the FRF.
+        The test (:func:`drivefreq.measure.run_test`); the manifest gives the
+        FRF its ``nperseg`` and ``f_max_hz``: the FRF keeps the lines of the
+        excitation band (above it an H1 estimate has no excitation power, and
+        its leftovers — the band edge's roll-off — are not the drive's).
     seed : int
         Seeds the spread, the choice of degraded axes and every test.
     progress : callable, optional
@@ -145,12 +147,12 @@ def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, m
                 name = f"{sim.axis.name}-{date}-{level:g}pct.npz"
                 write_recording(test.recording, folder / name)
                 lines.append([sim.robot, sim.axis.name, date, f"recordings/{sim.robot}/{name}", "recording",
-                              _CHANNELS["input"], _CHANNELS["output"], nperseg])
+                              _CHANNELS["input"], _CHANNELS["output"], nperseg, f"{f_max_hz:g}"])
                 done += 1
                 if progress is not None:
                     progress(done, total)
     manifest = write_atomic(root / "manifest.csv", _csv_bytes(
-        ["robot", "axis", "date", "file", "kind", "input", "output", "nperseg"], lines))
+        ["robot", "axis", "date", "file", "kind", "input", "output", "nperseg", "f_max_hz"], lines))
     params = list(SPREAD) + ["gear_ratio"]
     truth_rows = [[a.robot, a.axis.name, a.degradation, repr(a.size), a.size_unit]
                   + [repr(float(getattr(a.model, p))) for p in params] for a in plan]

@@ -30,11 +30,26 @@ import argparse
 import os
 import platform
 import shutil
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
 WORKERS = 2
+
+
+def _from_log(path: Path, wall0: float) -> tuple[float, list[float]]:
+    """``(seconds from the run's start to the first item started, gaps end → next start on a worker in ms)``."""
+    events: dict[int, list[tuple[float, str]]] = {}
+    for line in path.read_text().splitlines():
+        stamp, event, _key, pid = line.split()[:4]
+        events.setdefault(int(pid.removeprefix("pid=")), []).append((float(stamp), event))
+    first = min(t for evs in events.values() for t, _ in evs)
+    gaps = []
+    for evs in events.values():
+        evs.sort()
+        gaps += [1e3 * (t1 - t0) for (t0, e0), (t1, e1) in zip(evs, evs[1:]) if e0 == "end" and e1 == "start"]
+    return first - wall0, gaps
 
 
 def main() -> None:
@@ -60,9 +75,10 @@ def main() -> None:
         def progress(done: int, total: int) -> None:
             samples.append((done, proc.memory_info().rss / 2**20))
 
-        t = time.perf_counter()
+        t, wall0 = time.perf_counter(), time.time()
         job = fleet_run(sim.manifest, out=root / "ours", workers=WORKERS, report=False, progress=progress)
         ours_s = time.perf_counter() - t
+        startup_s, gaps_ms = _from_log(root / "ours" / "log" / "attempts.log", wall0)
         n = job.n_items
         assert job.n_computed == n and job.n_errors == 0, (job.n_computed, job.n_errors)
 
@@ -88,6 +104,10 @@ def main() -> None:
         print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s)")
         print(f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
               f"{overhead_vs_serial:.1f} ms against the serial loop")
+        print(f"  of which: the first item started {startup_s:.1f} s after the run began (cluster start, "
+              f"workers importing drivefreq); between an item's end and the next start on a worker: median "
+              f"{statistics.median(gaps_ms):.1f} ms, mean {statistics.mean(gaps_ms):.1f} ms (scheduling, the result's "
+              "atomic write and fsync, the next item's files hashed by the client)")
         print(f"client memory (RSS, sampled as items complete): peak {peak:.0f} MB; after the first quarter "
               f"{max(quarter):.0f} MB, growth to the end {peak - max(quarter):+.0f} MB")
         print(f"drift: {right}/{len(degraded)} degraded axes flagged with their cause, {false}/"
