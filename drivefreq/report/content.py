@@ -24,7 +24,8 @@ from ..errors import DataError, ParameterError
 
 __all__ = ["Figure", "Table", "Section", "InputFile", "Provenance", "Report", "SECTION_IDS"]
 
-#: The report's sections, in order (the HTML ``id`` of each ``<section>``).
+#: The reports' sections, in order (the HTML ``id`` of each ``<section>``): the Bode report's, then the fleet
+#: report's one section (:mod:`drivefreq.report.fleet`).
 SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural", "design",
                                 "parameters", "fleet")
 

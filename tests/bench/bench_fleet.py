@@ -20,13 +20,15 @@ memory sampled as the items complete (peak, and its growth from the first
 quarter of the items to the end — bounded memory means no growth with the
 number of items); the drift on this fleet against its truth.
 
-Run: ``python tests/bench/bench_fleet.py [--robots 34]``. The last line is
+Run: ``python tests/bench/bench_fleet.py [--robots 34] [--degraded 10] [--drift-only]`` (``--drift-only``:
+no serial loop, for the drift of a larger fleet). The last line is
 ``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb=``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import shutil
@@ -61,12 +63,14 @@ def main() -> None:
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--robots", type=int, default=34)
+    parser.add_argument("--degraded", type=int, default=10)
+    parser.add_argument("--drift-only", action="store_true", help="skip the serial loop (a large fleet's drift)")
     args = parser.parse_args()
     root = Path(tempfile.mkdtemp(prefix="bench-fleet-"))
     try:
         load0 = os.getloadavg()
         t = time.perf_counter()
-        sim = fleet_sim(robots=args.robots, out=root / "sim", measurements=2, degraded=10, seed=17)
+        sim = fleet_sim(robots=args.robots, out=root / "sim", measurements=2, degraded=args.degraded, seed=17)
         print(f"fleet-sim: {sim.n_recordings} recordings of {len(sim.axes)} axes in {time.perf_counter() - t:.1f} s")
 
         proc = psutil.Process()
@@ -85,10 +89,10 @@ def main() -> None:
         store = ResultStore(root / "serial")
         t = time.perf_counter()
         serial_compute = 0.0
-        for item in read_manifest(sim.manifest):
+        for item in [] if args.drift_only else read_manifest(sim.manifest):
             key, _ = item_key(item, version=__version__)
             serial_compute += fleet_item(item, key, str(store.root))["seconds"]
-        serial_s = time.perf_counter() - t
+        serial_s = time.perf_counter() - t if not args.drift_only else math.nan
         load1 = os.getloadavg()
 
         quarter = [mb for done, mb in samples if done <= n // 4]

@@ -60,7 +60,7 @@ def test_default_report_has_all_seven_sections_when_every_part_is_installed(defa
 
     text = default_runs[0]["file"].read_text(encoding="utf-8")
     # the loop-design section comes with a controller (drivefreq.design), not with bode's default run
-    assert parse(text).sections == [s for s in SECTION_IDS if s != "design"]
+    assert parse(text).sections == [s for s in SECTION_IDS if s not in ("design", "fleet")]  # fleet: its own report
     assert "Not in this report" not in text
 
 
