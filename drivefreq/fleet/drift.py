@@ -13,14 +13,22 @@ history
 fleet
     The first measurements of all robots' axes of one type (``axis``) at one
     level are the fleet: its reference of a parameter is their median, its
-    spread ``s`` their median absolute deviation × 1.4826 (the standard
-    deviation for a normal spread, robust to a few odd axes). The latest
+    spread ``s`` the standard deviation of those within 5 median absolute
+    deviations of it (a few odd axes do not widen it). The latest
     measurement of each axis moves against the fleet when
-    ``|x − median| > margin · sqrt(σ² + s²)``. A type needs
-    :data:`FLEET_MINIMUM` axes for a reference.
+    ``|x − median| > m_n · sqrt(σ² + s²)``, where ``m_n`` is the bound of a
+    new draw from a normal fleet known by ``n`` axes with the tail
+    probability of ``margin`` standard deviations: ``m_n = t_{n−1}(q) ·
+    sqrt(1 + 1/n)``, ``q`` the two-sided normal tail of ``margin`` (Student's
+    prediction interval; for ``margin`` 4 and 34 axes ``m_n`` = 4.6, for 200
+    axes 4.1). A type needs :data:`FLEET_MINIMUM` axes for a reference.
 new effect
-    The latest measurement's top suggestion (an effect that earns its place,
-    :mod:`drivefreq.analysis.diagnosis`) is not the first measurement's.
+    At the latest date, every level's measurement suggests the same effect
+    (one that earns its place, :mod:`drivefreq.analysis.diagnosis`) and it
+    is not the first measurement's suggestion. A new physical effect is seen
+    at every level; one seen at one level only is not confirmed (on the
+    simulated fleet such single-level suggestions were structural modes at
+    the edge of the excitation band).
 
 An axis is *flagged* when any of these holds, and one cause is named:
 
@@ -75,6 +83,8 @@ FLEET_MINIMUM = 8
 CAUSES: tuple[str, ...] = ("stiffness-loss", "backlash", "friction-rise", "new-effect", "other", "fleet-outlier")
 _EFFECT_CAUSE = {"backlash": "backlash", "coulomb-friction": "friction-rise"}
 _MAD_TO_STD = 1.4826
+#: Axes farther than this many (normal-scaled) MADs from the median are left out of the fleet's spread.
+_CORE_MADS = 5.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -198,7 +208,7 @@ class FleetDrift:
     n_rows, n_errors : int
         Rows of the table, rows with status ``error``.
     references : dict
-        ``(axis, level_pct) → {parameter: (median, spread)}`` of the fleets with a reference.
+        ``(axis, level_pct) → {parameter: (median, spread, axes)}`` of the fleets with a reference.
     """
 
     margin: float
@@ -207,7 +217,7 @@ class FleetDrift:
     n_axes: int
     n_rows: int
     n_errors: int
-    references: Mapping[tuple[str, str], Mapping[str, tuple[float, float]]]
+    references: Mapping[tuple[str, str], Mapping[str, tuple[float, float, int]]]
 
     def lines(self) -> list[str]:
         """One line per flagged axis."""
@@ -245,19 +255,31 @@ def _history_moves(first: Mapping[str, Any], row: Mapping[str, Any], level: str,
 
 
 def _references(firsts: Mapping[tuple[str, str], list[Mapping[str, Any]]]
-                ) -> dict[tuple[str, str], dict[str, tuple[float, float]]]:
-    refs: dict[tuple[str, str], dict[str, tuple[float, float]]] = {}
+                ) -> dict[tuple[str, str], dict[str, tuple[float, float, int]]]:
+    """``(axis, level) → {parameter: (median, spread, axes)}`` of the fleets (module docstring)."""
+    refs: dict[tuple[str, str], dict[str, tuple[float, float, int]]] = {}
     for group, rows in firsts.items():
         ref = {}
         for p in DRIFT_PARAMETERS:
             x = np.array([_number(r, p) for r in rows])
             x = x[np.isfinite(x)]
-            if x.size >= FLEET_MINIMUM:
-                med = float(np.median(x))
-                ref[p] = (med, _MAD_TO_STD * float(np.median(np.abs(x - med))))
+            if x.size < FLEET_MINIMUM:
+                continue
+            med = float(np.median(x))
+            mad = _MAD_TO_STD * float(np.median(np.abs(x - med)))
+            core = x[np.abs(x - med) <= _CORE_MADS * mad] if mad > 0 else x
+            if core.size >= FLEET_MINIMUM:
+                ref[p] = (med, float(np.std(core, ddof=1)), int(core.size))
         if ref:
             refs[group] = ref
     return refs
+
+
+def _fleet_bound(margin: float, n: int) -> float:
+    """Student's prediction bound for a new draw from a normal fleet known by *n* axes, same tail as *margin* σ."""
+    from scipy import stats
+
+    return float(stats.t.isf(stats.norm.sf(margin), n - 1) * math.sqrt(1.0 + 1.0 / n))
 
 
 def _stiffness_cause(lasts: Mapping[str, Mapping[str, Any]], firsts: Mapping[str, Mapping[str, Any]]) -> str:
@@ -274,6 +296,19 @@ def _stiffness_cause(lasts: Mapping[str, Mapping[str, Any]], firsts: Mapping[str
     (d_lo, s_lo), (d_hi, s_hi) = drop(levels[0]), drop(levels[-1])
     sigma = math.hypot(s_lo, s_hi)
     return "backlash" if math.isfinite(sigma) and d_lo - d_hi > CAUSE_MARGIN * sigma else "stiffness-loss"
+
+
+def _new_effect(levels: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
+    """The effect every level's latest measurement newly suggests at the axis's latest date, or ''."""
+    latest = max(str(s[-1]["date"]) for s in levels.values())
+    found = set()
+    for series in levels.values():
+        first, last = series[0], series[-1]
+        if len(series) < 2 or str(last["date"]) != latest:
+            continue
+        effect = str(last.get("suggestion") or "")
+        found.add(effect if effect != str(first.get("suggestion") or "") else "")
+    return found.pop() if len(found) == 1 else ""
 
 
 def _cause(moves: Sequence[Move], new_effect: str, lasts: Mapping[str, Mapping[str, Any]],
@@ -332,7 +367,6 @@ def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MA
         firsts = {lv: s[0] for lv, s in levels.items()}
         lasts = {lv: s[-1] for lv, s in levels.items()}
         moves: list[Move] = []
-        new_effect = ""
         for level, series in levels.items():
             first = series[0]
             for row in series[1:]:
@@ -340,15 +374,14 @@ def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MA
                 moves = [m for m in moves if not (m.level_pct == level and m.parameter in {f.parameter for f in found})]
                 moves += found
             last = series[-1]
-            if len(series) > 1 and last.get("suggestion") and last.get("suggestion") != first.get("suggestion"):
-                new_effect = new_effect or str(last["suggestion"])
-            for p, (med, spread) in refs.get((axis, level), {}).items():
+            for p, (med, spread, n) in refs.get((axis, level), {}).items():
                 x, s = _number(last, p), _number(last, f"{p}_std")
                 sigma = math.hypot(s, spread) if math.isfinite(s) else spread
-                if math.isfinite(x) and sigma > 0 and abs(x - med) > margin * sigma:
+                if math.isfinite(x) and sigma > 0 and abs(x - med) > _fleet_bound(margin, n) * sigma:
                     moves.append(Move(parameter=p, against="fleet", level_pct=level, date_reference="",
                                       date=str(last["date"]), reference=med, value=x, sigma=sigma,
                                       unit=units.get(p, "")))
+        new_effect = _new_effect(levels)
         moves.sort(key=lambda m: (m.against != "history", -abs(m.z)))
         is_flagged = bool(moves or new_effect)
         dates = sorted(str(r["date"]) for s in levels.values() for r in s)

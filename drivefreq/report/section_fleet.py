@@ -60,7 +60,8 @@ def _references_table(drift: Any, units: Mapping[str, str]) -> Table:
     heads = [f"{p} ({units[p]})" if p in units else p for p in params]
     return Table(columns=("axis", "level %", *heads), rows=tuple(tuple(r) for r in body),
                  numeric=(False, False, True, True, True),
-                 caption="fleet references: median ± spread (1.4826 × MAD) of the axes' first measurements")
+                 caption="fleet references: median ± spread (standard deviation of the axes within 5 MADs of the "
+                         "median) of the axes' first measurements")
 
 
 def fleet_section(drift: Any, rows: Sequence[Mapping[str, Any]], *, n_rows: int, units: Mapping[str, str],

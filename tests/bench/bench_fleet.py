@@ -118,6 +118,9 @@ def main() -> None:
               f"{len(truth) - len(degraded)} healthy axes flagged; wrong: "
               + (", ".join(f"{k[0]} {k[1]} {d}→{causes.get(k)}" for k, d in degraded.items()
                            if causes.get(k) != d) or "none"))
+        for a in job.drift.flagged:
+            if truth[(a.robot, a.axis)] == "none":
+                print(f"  healthy but flagged: {a.line()}")
         print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus, load average {load0[0]:.1f} at the "
               f"start, {load1[0]:.1f} at the end")
         print(f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "

@@ -119,12 +119,56 @@ def test_an_axis_out_of_the_fleet_is_flagged_against_the_fleet_median_and_spread
     d = fleet_drift(rows)
     ks = np.array([r["stiffness"] for r in rows])
     med = float(np.median(ks))
-    assert d.references[("base", "5")]["stiffness"] == pytest.approx(
-        (med, 1.4826 * float(np.median(np.abs(ks - med)))))
+    mad = 1.4826 * float(np.median(np.abs(ks - med)))
+    core = ks[np.abs(ks - med) <= 5 * mad]
+    assert core.size == 20                                            # R99 is out of the spread's core
+    assert d.references[("base", "5")]["stiffness"] == pytest.approx((med, float(np.std(core, ddof=1)), 20))
     (a,) = d.flagged
     assert (a.robot, a.cause) == ("R99", "fleet-outlier") and a.moves[0].against == "fleet"
     assert "against the fleet: stiffness" in a.line() and "the fleet median" in a.line()
     assert fleet_drift(rows[-FLEET_MINIMUM + 1:]).references == {}    # too few axes for a reference
+
+
+def test_the_fleet_bound_is_students_prediction_bound_of_the_margins_tail():
+    from scipy import stats
+
+    from drivefreq.fleet.drift import _fleet_bound
+
+    # a normal tail of 4σ (6.3e-5 two-sided) for a fleet known by n axes: t_{n-1} quantile × sqrt(1 + 1/n)
+    assert _fleet_bound(4.0, 34) == pytest.approx(stats.t.isf(stats.norm.sf(4.0), 33) * math.sqrt(1 + 1 / 34))
+    assert 4.6 < _fleet_bound(4.0, 34) < 4.7 and 4.05 < _fleet_bound(4.0, 200) < 4.15   # the docstring's
+    assert _fleet_bound(4.0, 10**6) == pytest.approx(4.0, abs=1e-3)     # a fleet known exactly: the margin
+
+
+def test_a_point_just_inside_the_fleet_bound_is_not_flagged_and_just_outside_is():
+    from drivefreq.fleet.drift import _fleet_bound
+
+    rng = np.random.default_rng(0)
+    k = 2.0 + 0.1 * rng.standard_normal(30)
+    rows = [_row(f"R{i}", "base", "2025-01-01", "5", {"stiffness": x}, {"stiffness": 1e-9}) for i, x in enumerate(k)]
+    # R99's first measurement sits at the median with a large error (its own history then never moves) ...
+    rows.append(_row("R99", "base", "2025-01-01", "5", {"stiffness": float(np.median(k))}, {"stiffness": 1.0}))
+    med, spread, n = fleet_drift(rows).references[("base", "5")]["stiffness"]
+    bound = _fleet_bound(DEFAULT_MARGIN, n) * math.hypot(1e-9, spread)
+    # ... and its latest, precise one is compared with the fleet, which its first measurement is part of
+    for offset, flagged in ((0.99, False), (1.01, True)):
+        probe = _row("R99", "base", "2025-06-01", "5", {"stiffness": med + offset * bound}, {"stiffness": 1e-9})
+        causes = fleet_drift(rows + [probe]).causes()
+        assert causes == ({("R99", "base"): "fleet-outlier"} if flagged else {})
+
+
+def test_a_new_effect_must_be_seen_at_every_level_of_the_latest_date():
+    two = (_history([("2025-01-01", BASE), ("2025-06-01", BASE)], level="5")
+           + _history([("2025-01-01", BASE), ("2025-06-01", BASE)], level="15"))
+    one = [dict(r) for r in two]
+    one[1]["suggestion"] = "structural-mode"                         # at 5 % only
+    assert fleet_drift(one).flagged == ()
+    both = [dict(r) for r in one]
+    both[3]["suggestion"] = "structural-mode"                        # and at 15 %
+    assert fleet_drift(both).causes() == {("R1", "base"): "new-effect"}
+    other = [dict(r) for r in one]
+    other[3]["suggestion"] = "time-delay"                            # two different effects: not confirmed
+    assert fleet_drift(other).flagged == ()
 
 
 def test_error_rows_are_counted_not_analysed_and_the_points_are_the_latest_modes():
