@@ -10,7 +10,11 @@ forearm) × 2 measurements × 2 levels = 408 recordings (8 s at 500 Hz each),
   HTML report;
 - serial: the same items in a plain loop in this process — the same
   per-item function :func:`drivefreq.jobs.fleet_item` (key, FRF, comparison,
-  atomic write) into another results folder, no Dask.
+  atomic write) into another results folder, no Dask;
+- pool (for scale, not a target): the same items on a plain
+  ``ProcessPoolExecutor`` of ``WORKERS`` spawned processes, half each — what
+  the machine gives any run of that many processes at the time (on a shared
+  machine this, not Dask, can be the limit).
 
 Reported: both wall times and their ratio; the overhead per item, the worker
 time not spent in the items' analyses, ``(workers × ours_s − Σ item seconds) /
@@ -22,7 +26,7 @@ number of items); the drift on this fleet against its truth.
 
 Run: ``python tests/bench/bench_fleet.py [--robots 34] [--degraded 10] [--drift-only]`` (``--drift-only``:
 no serial loop, for the drift of a larger fleet). The last line is
-``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb=``.
+``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb= pool_s=``.
 """
 
 from __future__ import annotations
@@ -52,6 +56,30 @@ def _from_log(path: Path, wall0: float) -> tuple[float, list[float]]:
         evs.sort()
         gaps += [1e3 * (t1 - t0) for (t0, e0), (t1, e1) in zip(evs, evs[1:]) if e0 == "end" and e1 == "start"]
     return first - wall0, gaps
+
+
+def _half(args: tuple[str, int, str]) -> float:
+    """The items of every other manifest line from *start*, with :func:`fleet_item` (a pool process's share)."""
+    from drivefreq._version import __version__
+    from drivefreq.fleet import ResultStore, item_key, read_manifest
+    from drivefreq.jobs import fleet_item
+
+    manifest, start, root = args
+    store = ResultStore(root)
+    return sum(fleet_item(it, item_key(it, version=__version__)[0], str(store.root))["seconds"]
+               for i, it in enumerate(read_manifest(manifest)) if i % WORKERS == start)
+
+
+def _pool(manifest: Path, root: Path) -> tuple[float, float]:
+    """``(wall, Σ item seconds)`` of the items on a plain pool of WORKERS spawned processes."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    root.mkdir()
+    t = time.perf_counter()
+    with ProcessPoolExecutor(WORKERS, mp_context=multiprocessing.get_context("spawn")) as pool:
+        seconds = sum(pool.map(_half, [(str(manifest), i, str(root)) for i in range(WORKERS)]))
+    return time.perf_counter() - t, seconds
 
 
 def main() -> None:
@@ -93,6 +121,7 @@ def main() -> None:
             key, _ = item_key(item, version=__version__)
             serial_compute += fleet_item(item, key, str(store.root))["seconds"]
         serial_s = time.perf_counter() - t if not args.drift_only else math.nan
+        pool_s, pool_compute = (math.nan, math.nan) if args.drift_only else _pool(sim.manifest, root / "pool")
         load1 = os.getloadavg()
 
         quarter = [mb for done, mb in samples if done <= n // 4]
@@ -106,6 +135,8 @@ def main() -> None:
         false = sum(k in causes for k, d in truth.items() if d == "none")
         print(f"ours:   {ours_s:.1f} s on {WORKERS} workers (Σ item seconds on the workers {job.compute_seconds:.1f} s)")
         print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s)")
+        print(f"plain process pool ({WORKERS} spawned processes, half the items each, no Dask): {pool_s:.1f} s "
+              f"(Σ item seconds {pool_compute:.1f} s): what this machine gives any {WORKERS}-process run now")
         print(f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
               f"{overhead_vs_serial:.1f} ms against the serial loop")
         print(f"  of which: the first item started {startup_s:.1f} s after the run began (cluster start, "
@@ -124,7 +155,7 @@ def main() -> None:
         print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus, load average {load0[0]:.1f} at the "
               f"start, {load1[0]:.1f} at the end")
         print(f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "
-              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f}")
+              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f} pool_s={pool_s:.1f}")
     finally:
         shutil.rmtree(root, ignore_errors=True)
 
