@@ -15,14 +15,16 @@ from typing import Any
 import numpy as np
 from markupsafe import Markup
 
-from ._plot import grid, legend_top
-from ._svg import render_svg
+from ._plot import legend_top
+from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import DANGER, rung_color
 
 __all__ = ["fleet_mode_figure"]
 
-_HEALTHY = "#1f5fa8"
-_FLAGGED = "#d1495b"
+#: Each axis's fitted torsional mode: a fitted model's colour; flagged axes: the colour of what fails (palette).
+_HEALTHY = rung_color(0)
+_FLAGGED = DANGER
 #: Flagged axes labelled by name on the scatter, at most (more would cover the points).
 _MAX_LABELS = 12
 
@@ -44,8 +46,10 @@ def fleet_mode_figure(key: str, axis: str, points: Sequence[Any], *, caption: st
     z = np.array([p.torsional_zeta for p in points], float)
     flagged = np.array([p.flagged for p in points], bool)
 
-    def draw(fig: Any) -> None:
-        ax_s, ax_h = grid(fig, 1, 2, top=0.6, bottom=0.6, wgap=0.9)[0]
+    layout = Layout(kind="fleet-modes", size_in=(9.0, 3.4), ncols=2, top=0.6, bottom=0.6, wgap=0.9)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_s, ax_h = grid[0]
         ax_s.scatter(f[~flagged], z[~flagged], s=14, color=_HEALTHY, alpha=0.75, linewidths=0,
                      label=f"not flagged ({int((~flagged).sum())})")
         if flagged.any():
@@ -66,6 +70,5 @@ def fleet_mode_figure(key: str, axis: str, points: Sequence[Any], *, caption: st
         ax_h.set_title(f"{axis}: frequencies over the fleet", loc="left")
         legend_top(fig, ax_s, ncols=2)
 
-    svg = render_svg(draw, key=key, label=f"{axis}: torsional frequency and damping over the fleet",
-                     size_in=(9.0, 3.4))
+    svg = render_svg(draw, key=key, label=f"{axis}: torsional frequency and damping over the fleet", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

@@ -27,7 +27,7 @@ from drivefreq.analysis.stats import line_errors  # noqa: E402
 from drivefreq.design import Controller, TimeDelay, VelocityPI, analyze_loop  # noqa: E402
 from drivefreq.report import _svg  # noqa: E402
 from drivefreq.report import figures, figures_analysis, figures_describing, figures_design  # noqa: E402
-from drivefreq.report import figures_structural  # noqa: E402
+from drivefreq.report import figures_fleet, figures_structural  # noqa: E402
 from drivefreq.report.section_describing import element_panels  # noqa: E402
 
 
@@ -60,6 +60,16 @@ def _error_args(seed: int) -> tuple[tuple, dict]:
 def _loop(kp: float):
     return analyze_loop(df.get_axis("base").model,
                         Controller(pi=VelocityPI(kp=kp, ti_s=0.16), delay=TimeDelay(delay_s=5e-4)))
+
+
+def _fleet(seed: int) -> list:
+    """Stand-ins for the fleet's points (the fields the figure reads), some flagged."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(seed)
+    n = 40 + 20 * seed
+    return [SimpleNamespace(torsional_f_hz=9.6 + rng.normal(), torsional_zeta=0.29 + 0.02 * rng.normal(),
+                            flagged=bool(k % (7 + seed) == 0), robot=f"r{k}") for k in range(n)]
 
 
 @pytest.fixture(scope="module")
@@ -105,6 +115,8 @@ def cases():
         "nichols": (figures_design.nichols_figure, ((loops_a,), {"caption": "c"}), ((loops_b,), {"caption": "c"})),
         "sensitivity": (figures_design.sensitivity_figure, ((loops_a,), {"caption": "c"}),
                         ((loops_b,), {"caption": "c"})),
+        "fleet-modes": (figures_fleet.fleet_mode_figure, (("base", _fleet(0)), {"caption": "c"}),
+                        (("elbow", _fleet(1)), {"caption": "c"})),
     }
 
 
@@ -115,7 +127,8 @@ def _draw(case, which):
 
 
 @pytest.mark.parametrize("name", ["bode", "errors", "ladder", "df-family", "df-distortion", "df-elements",
-                                  "stations", "mode-shapes", "accelerance", "open-loop", "nichols", "sensitivity"])
+                                  "stations", "mode-shapes", "accelerance", "open-loop", "nichols", "sensitivity",
+                                  "fleet-modes"])
 def test_a_reused_figure_draws_what_a_new_one_draws(cases, name):
     case = cases[name]
     _svg._canvas.cache_clear()
