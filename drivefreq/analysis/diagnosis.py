@@ -30,6 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from .._validate import positive_int
 from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS
@@ -249,9 +250,20 @@ def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: floa
         pool.shutdown(cancel_futures=True)   # an interrupt does not wait for the candidates not yet started
 
 
+def _check_workers(workers: int | None) -> int | None:
+    """*workers* of a diagnosis validated: None (one thread per core) or an integer >= 1.
+
+    Raises
+    ------
+    ParameterError
+        If *workers* is not None nor an integer >= 1.
+    """
+    return None if workers is None else positive_int("workers", workers, minimum=1)
+
+
 def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                  criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-                 noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
+                 noise_tolerance: float = NOISE_TOLERANCE, workers: int | None = None) -> Diagnosis:
     """Diagnose a fitted model (see module docstring).
 
     Parameters
@@ -264,7 +276,20 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
     criterion : {"bic", "aic"}
     min_improvement : float
         Criterion drop needed to suggest an effect.
+    workers : int, optional
+        Threads refitting the candidates at once (the refits are independent
+        and give the same numbers in any order). Default one per core the
+        process may run on; ``1`` refits them one after another — right
+        where the process is already one of several working in parallel, one
+        per core (a Dask worker of ``drivefreq fleet``, a process pool),
+        where more threads would only oversubscribe the cores.
+
+    Raises
+    ------
+    ParameterError
+        A bad *criterion* or *workers*.
     """
+    workers = _check_workers(workers)
     if criterion not in ("bic", "aic"):
         raise ParameterError(f"criterion={criterion!r} must be 'bic' or 'aic'")
     bands = failing_bands(result.statistics.lines, noise_tolerance=noise_tolerance)
@@ -278,7 +303,7 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
     specs = [resolve_effect(name) for name in names]
     tried = []
     failed = []
-    for spec, after in zip(specs, _refit_each(result, specs, noise_tolerance)):
+    for spec, after in zip(specs, _refit_each(result, specs, noise_tolerance, workers=workers)):
         if isinstance(after, FitError):
             # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
             failed.append(f"candidate {spec[0].name} was not ranked: its fit failed ({after})")
@@ -303,8 +328,10 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
 def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
              fixed: Mapping[str, float] | None = None, candidates: Sequence[str] | None = None,
              criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-             noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
-    """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit`."""
+             noise_tolerance: float = NOISE_TOLERANCE, workers: int | None = None) -> Diagnosis:
+    """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit` (and its
+    *workers*)."""
+    workers = _check_workers(workers)
     result = fit(frfs, model, effects=effects, fixed=fixed, noise_tolerance=noise_tolerance)
     return diagnose_fit(result, candidates=candidates, criterion=criterion, min_improvement=min_improvement,
-                        noise_tolerance=noise_tolerance)
+                        noise_tolerance=noise_tolerance, workers=workers)

@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from ..errors import ParameterError
 from ..frf import FRF
-from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
+from .diagnosis import MIN_IMPROVEMENT, Diagnosis, _check_workers, diagnose_fit
 from ._params import resolve_effect
 from .bands import FailingBand, failing_bands
 from .fitting import FitResult, fit, refit
@@ -92,7 +92,7 @@ class Ladder:
 def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
            greedy: bool = True, max_steps: int = 4, fixed: Mapping[str, float] | None = None,
            criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-           noise_tolerance: float = NOISE_TOLERANCE) -> Ladder:
+           noise_tolerance: float = NOISE_TOLERANCE, workers: int | None = None) -> Ladder:
     """Refine ``model`` on ``frfs`` (module docstring).
 
     Parameters
@@ -106,7 +106,11 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         Continue with the diagnosis's top suggestion.
     max_steps : int
         At most this many greedy additions (>= 0).
+    workers : int, optional
+        Threads refitting a diagnosis's candidates at once; ``1``: one after
+        another (see :func:`~drivefreq.analysis.diagnose_fit`).
     """
+    workers = _check_workers(workers)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
         raise ParameterError(f"max_steps={max_steps!r} must be an integer >= 0")
     current = fit(frfs, model, fixed=fixed, noise_tolerance=noise_tolerance)
@@ -116,7 +120,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         current = refit(current, [spec], noise_tolerance=noise_tolerance)
         steps.append(LadderStep(model=current.structure, added=spec[0].name, how="user", fit=current))
     diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                        noise_tolerance=noise_tolerance) if greedy else None
+                        noise_tolerance=noise_tolerance, workers=workers) if greedy else None
     stopped = "no greedy refinement asked"
     n_greedy = 0
     while greedy and diag is not None:
@@ -134,8 +138,8 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         steps.append(LadderStep(model=current.structure, added=top.effect, how="greedy", fit=current))
         n_greedy += 1
         diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance)
+                            noise_tolerance=noise_tolerance, workers=workers)
     if diag is None:
         diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance)
+                            noise_tolerance=noise_tolerance, workers=workers)
     return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped)

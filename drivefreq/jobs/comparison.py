@@ -114,7 +114,8 @@ class Comparison:
 
 
 def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
-            fixed: Mapping[str, float] | None = None, refine: bool = False) -> Comparison:
+            fixed: Mapping[str, float] | None = None, refine: bool = False,
+            workers: int | None = None) -> Comparison:
     """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose.
 
     The job's choices are those of the command; the ladder's tuning (the
@@ -133,23 +134,28 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Seque
         Continue greedily with the top suggestion until within noise (the
         ``--ladder`` option); without it the ladder holds the bare structure
         and the ``add`` steps, and the last step's ranked suggestions.
+    workers : int, optional
+        Threads refitting the diagnosis's candidates at once (default one
+        per core); ``1`` where this comparison is one of several running in
+        parallel (see :func:`drivefreq.analysis.diagnose_fit`).
     """
-    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=fixed))
+    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=fixed, workers=workers))
 
 
-def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> Comparison:
+def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False,
+                  workers: int | None = None) -> Comparison:
     """:func:`compare` of a model object under test (the axis's, or a model with effects) with *frfs*.
 
     Its structure is fitted and its effects are the ladder's first steps.
     From a current input only ratios of the parameters are identifiable; the
     model knows its torque constant (and gear ratio), so the fit holds them
     at the model's values and the fitted inertias, dampings and stiffness
-    are absolute and comparable with the model's.
+    are absolute and comparable with the model's. *workers* as for :func:`compare`.
     """
     base = getattr(model, "model", model)
     effects = [format_effect(e) for e in getattr(model, "effects", ())]
     known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
-    return compare(frfs, base.structure, add=effects, refine=refine, fixed=known)
+    return compare(frfs, base.structure, add=effects, refine=refine, fixed=known, workers=workers)
 
 
 def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = None,

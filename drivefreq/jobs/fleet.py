@@ -16,8 +16,9 @@ Faults:
   it: a rerun skips what is done, and nothing finished is lost if the
   client stops;
 - a worker that dies loses only the item it was analysing: the scheduler
-  runs it again elsewhere (a task whose workers die three times — Dask's
-  ``distributed.scheduler.allowed-failures`` — becomes an error row);
+  runs it again elsewhere; an item whose worker dies on every attempt
+  (1 + Dask's ``distributed.scheduler.allowed-failures``, 3 on the embedded
+  cluster, :data:`EMBEDDED_CLUSTER_CONFIG`) becomes an error row;
 - a bad file, a bad manifest line or a failed fit is an error row with its
   one-line message and never stops the batch.
 
@@ -48,13 +49,23 @@ from .axes import axis_model, resolve_axis
 from .comparison import compare_model, read_frf_files
 from .frf import frf_to_file
 
-__all__ = ["analyse_item", "fleet_item", "fleet_run", "FleetJob", "INSTALL_HINT", "DEFAULT_MARGIN"]
+__all__ = ["analyse_item", "fleet_item", "fleet_run", "FleetJob", "INSTALL_HINT", "DEFAULT_MARGIN",
+           "EMBEDDED_CLUSTER_CONFIG"]
 
 #: What installs the fleet's optional dependencies.
 INSTALL_HINT = "pip install 'drivefreq[fleet]'"
 _INDEX_COLUMNS = ("line", "robot", "axis", "date", "file", "kind", "key")
 #: How long to try to reach a scheduler given by its address.
 _CONNECT_TIMEOUT = "20s"
+#: The Dask settings of the embedded local cluster, whatever the user's Dask configuration says (a cluster
+#: given by ``scheduler`` keeps its own): an item whose worker dies while analysing it is run again, up to
+#: ``allowed-failures`` more times (Dask's default, 3, written out) before it becomes an error row — an item
+#: that kills every worker it runs on (out of memory, a crash in a library) costs 4 worker restarts and never
+#: stops the batch; a worker is sent its next item only when it has finished the last
+#: (``worker-saturation`` 1.0, the number of its threads), so a worker that dies takes only the item it was
+#: analysing with it.
+EMBEDDED_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 3,
+                           "distributed.scheduler.worker-saturation": 1.0}
 
 
 def _require_fleet_extra() -> Any:
@@ -68,13 +79,14 @@ def _require_fleet_extra() -> Any:
     return distributed
 
 
-def analyse_item(item: FleetItem, *, key: str, store: ResultStore) -> dict[str, Any]:
+def analyse_item(item: FleetItem, *, key: str, store: ResultStore, workers: int | None = None) -> dict[str, Any]:
     """The analysis of one good item, as a user runs it by hand: FRF(s), then the comparison with the axis's model.
 
     A recording's FRF is written to the store (:meth:`ResultStore.frf_path`).
-    Returns the result to store: ``status``, ``error``, ``results`` (the
-    table's result columns, :func:`drivefreq.fleet.result_columns`) and
-    ``units``.
+    *workers*: threads refitting the diagnosis's candidates at once (default
+    one per core, :func:`drivefreq.analysis.diagnose_fit`). Returns the
+    result to store: ``status``, ``error``, ``results`` (the table's result
+    columns, :func:`drivefreq.fleet.result_columns`) and ``units``.
 
     Raises
     ------
@@ -87,7 +99,7 @@ def analyse_item(item: FleetItem, *, key: str, store: ResultStore) -> dict[str, 
     else:
         frfs = [frf_to_file(path, out=store.frf_path(key, i), input=item.input, output=item.output,
                             **item.options).result.frf for i, path in enumerate(item.files)]
-    comparison = compare_model(frfs, axis_model(axis))
+    comparison = compare_model(frfs, axis_model(axis), workers=workers)
     columns, units = result_columns(comparison.fit, comparison.diagnosis)
     return {"status": "ok", "error": "", "results": columns, "units": units}
 
@@ -96,14 +108,16 @@ def _error(message: str) -> dict[str, Any]:
     return {"status": "error", "error": message, "results": {}, "units": {}}
 
 
-def fleet_item(item: FleetItem, key: str, root: str, redo: bool = False) -> dict[str, Any]:
+def fleet_item(item: FleetItem, key: str, root: str, redo: bool = False,
+               workers: int | None = None) -> dict[str, Any]:
     """The work of one item on a worker: analyse it unless its result is stored, store the result atomically.
 
     Never raises for a bad item: a :class:`~drivefreq.errors.DrivefreqError`
     (bad file, bad option, failed fit) or an unexpected error becomes an
     error result with a one-line message. With *redo*, a stored error
-    result is analysed again. Returns ``{"key", "status", "computed",
-    "seconds"}``.
+    result is analysed again. *workers* as for :func:`analyse_item`:
+    :func:`fleet_run` gives 1, since its cluster already runs one item per
+    core. Returns ``{"key", "status", "computed", "seconds"}``.
     """
     store = ResultStore(root)
     done = store.get(key)
@@ -112,7 +126,7 @@ def fleet_item(item: FleetItem, key: str, root: str, redo: bool = False) -> dict
     store.log("start", key, line=item.line)
     t0 = time.perf_counter()
     try:
-        result = analyse_item(item, key=key, store=store)
+        result = analyse_item(item, key=key, store=store, workers=workers)
     except DrivefreqError as exc:
         result = _error(str(exc))
     except Exception as exc:  # a bug in the analysis: in the row, in one line; the batch goes on
@@ -190,10 +204,16 @@ def _client(distributed: Any, scheduler: str | None, workers: int | None) -> Ite
         with client:
             yield client
         return
+    import dask
+
     n = workers if workers is not None else len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
         else (os.cpu_count() or 1)
-    with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+    with dask.config.set(EMBEDDED_CLUSTER_CONFIG), \
+            distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                     dashboard_address=None, silence_logs=logging.ERROR,
+                                     # no dashboard; the scheduler's HTTP server (health checks) on a free
+                                     # loopback port, not on 8787, which another cluster here may hold
+                                     scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster, \
             distributed.Client(cluster) as client:
         yield client
 
@@ -219,7 +239,12 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
         keys_in_flight.discard(key)
         try:
             summary = future.result()
-        except Exception as exc:  # the cluster gave up on the item (its workers died): an error row
+        except distributed.KilledWorker as exc:  # the item killed every worker it ran on: an error row
+            store.put(key, _error(f"the worker analysing this item died on each of its {exc.allowed_failures + 1} "
+                                  "attempts (the cluster's distributed.scheduler.allowed-failures is "
+                                  f"{exc.allowed_failures}): the analysis kills its process (out of memory, a "
+                                  "crash in a library); the workers' logs say more"))
+        except Exception as exc:  # the cluster gave up on the item otherwise: an error row
             store.put(key, _error(f"the analysis did not finish on the cluster: {type(exc).__name__}: {exc}"))
         else:  # analysed in this run (if a retry found the result stored, an earlier attempt of this run wrote it)
             counts["compute_seconds"] += summary["seconds"]
@@ -249,7 +274,9 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
             counts["workers"] = sum(client.nthreads().values()) or 1
             window = window or 4 * int(counts["workers"])
             pending = distributed.as_completed(with_results=False)
-        future = client.submit(fleet_item, item, key, str(store.root), redo, key=f"drivefreq-fleet-{key}",
+        # the last argument is fleet_item's workers (positional: Client.submit has a keyword of that name):
+        # one item per worker thread already, so its candidates are refitted one after another
+        future = client.submit(fleet_item, item, key, str(store.root), redo, 1, key=f"drivefreq-fleet-{key}",
                                pure=False, retries=1)
         in_flight[future] = item
         keys_in_flight.add(key)

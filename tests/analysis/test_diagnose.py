@@ -124,3 +124,65 @@ def test_a_candidate_whose_fit_fails_is_skipped_and_named_not_fatal(monkeypatch)
     assert "time-delay" not in [c.effect for c in d.candidates]
     assert any("candidate time-delay was not ranked: its fit failed" in n and "did not converge" in n
                for n in d.notes)
+
+
+# ------------------------------------------------ the candidates refitted serially or on threads
+def test_candidates_refitted_one_after_another_give_the_threaded_diagnosis():
+    # workers=1 (as inside a Dask worker, one per core) against 2 threads: the refits are independent and
+    # each is the same sequence of float operations whichever thread runs it, with BLAS on one thread in
+    # both, so the numbers agree to rounding (rel 1e-12: far below any fit's std, above bit noise)
+    frf = synth(BASE, [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], seed=1)
+    threaded = diagnose(frf, "two-inertia", workers=2)
+    serial = diagnose(frf, "two-inertia", workers=1)
+    assert len(threaded.candidates) == 3      # the three linear candidates were refitted (on 2 threads)
+    assert [c.effect for c in serial.candidates] == [c.effect for c in threaded.candidates]
+    for a, b in zip(serial.candidates, threaded.candidates, strict=True):
+        assert a.parameters == pytest.approx(b.parameters, rel=1e-12)
+        assert a.delta_criterion == pytest.approx(b.delta_criterion, rel=1e-12)
+        assert a.chi2_after == pytest.approx(b.chi2_after, rel=1e-12)
+    assert serial.message == threaded.message and serial.suggestions[0].effect == "structural-mode"
+
+
+def test_workers_is_threaded_from_the_public_entry_points_down_to_the_refits(monkeypatch):
+    import drivefreq.analysis.diagnosis as dg
+    from drivefreq.jobs import compare, compare_model
+
+    seen = []
+    real = dg._refit_each
+
+    def spy(result, specs, noise_tolerance, *, workers=None):
+        seen.append(workers)
+        return real(result, specs, noise_tolerance, workers=workers)
+
+    monkeypatch.setattr(dg, "_refit_each", spy)
+    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9)
+    diagnose(frf, "two-inertia", workers=1)
+    diagnose_fit(fit(frf, "two-inertia"), workers=2)
+    ladder(frf, "two-inertia", workers=1, greedy=False)
+    compare(frf, "two-inertia", workers=2)
+    compare_model([frf], BASE, workers=1)
+    diagnose(frf, "two-inertia")
+    assert seen == [1, 2, 1, 2, 1, None]
+
+
+@pytest.mark.parametrize("workers", [0, -2, 1.5, True, "2"])
+def test_bad_workers_are_parameter_errors_before_any_fit(workers, monkeypatch):
+    import drivefreq.analysis.diagnosis as dg
+    import drivefreq.analysis.model_ladder as ml
+    from drivefreq.jobs import compare
+
+    def no_fit(*args, **kw):
+        raise AssertionError("fitted before the options were checked")
+
+    monkeypatch.setattr(dg, "fit", no_fit)
+    monkeypatch.setattr(ml, "fit", no_fit)
+    frf = synth(BASE, seed=2)
+    message = rf"^workers={workers!r} must be an integer >= 1".replace(".", r"\.")
+    for call in (lambda: diagnose(frf, "two-inertia", workers=workers),
+                 lambda: ladder(frf, "two-inertia", workers=workers),
+                 lambda: compare(frf, "two-inertia", workers=workers)):
+        with pytest.raises(ParameterError, match=message):
+            call()
+    r = fit(frf, "two-inertia")
+    with pytest.raises(ParameterError, match=message):
+        diagnose_fit(r, workers=workers)

@@ -26,17 +26,21 @@ import pytest
 from drivefreq.errors import ParameterError
 from drivefreq.fleet import read_manifest
 from drivefreq.jobs import analyse_item, fleet_run, fleet_sim
+from drivefreq.jobs.fleet import EMBEDDED_CLUSTER_CONFIG
 
 pytest.importorskip("distributed")
 
 
 @pytest.fixture(scope="module")
 def cluster():
+    import dask
     from distributed import LocalCluster
 
     before = {p.pid for p in psutil.Process().children(recursive=True)}
-    with LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=40) as c:
+    # the embedded cluster's settings (one item per worker at a time, 3 allowed failures)
+    with dask.config.set(EMBEDDED_CLUSTER_CONFIG), \
+            LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1, processes=True,
+                         dashboard_address=None, silence_logs=40) as c:
         yield c
     # every worker process the cluster started is gone (no orphaned workers); multiprocessing's resource
     # tracker, started with the first spawned process, is this process's and ends with it
@@ -245,3 +249,67 @@ def test_import_drivefreq_loads_neither_dask_nor_pyarrow():
             "print([m for m in ('dask', 'distributed', 'pyarrow') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+#: A worker preload (Dask's ``distributed.worker.preload``, run in every worker process the nanny starts,
+#: restarts too): an item of robot POISON kills its worker process (SIGKILL, as the kernel's OOM killer
+#: does) every time it is analysed; every comparison records the diagnosis's ``workers`` it was given.
+_POISON_PRELOAD = """
+import os, signal
+import drivefreq.jobs.fleet as fleet
+
+_analyse, _compare = fleet.analyse_item, fleet.compare_model
+
+def analyse_item(item, **kw):
+    if item.robot == "POISON":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return _analyse(item, **kw)
+
+def compare_model(frfs, model, **kw):
+    with open({seen!r}, "a") as fh:
+        fh.write(f"{{kw.get('workers')!r}}\\n")
+    return _compare(frfs, model, **kw)
+
+def dask_setup(worker):
+    fleet.analyse_item, fleet.compare_model = analyse_item, compare_model
+"""
+
+
+def test_an_item_that_kills_every_worker_it_runs_on_is_an_error_row_after_the_allowed_failures(fleet, tmp_path):
+    import dask
+
+    good = list(read_manifest(fleet.manifest))[:3]
+    rec = lambda robot, it: [robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512", "100"]
+    manifest = tmp_path / "manifest.csv"
+    with open(manifest, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["robot", "axis", "date", "file", "kind", "input", "output", "nperseg", "f_max_hz"])
+        writer.writerows([rec(good[0].robot, good[0]), rec("POISON", good[1]), rec(good[2].robot, good[2])])
+    seen = tmp_path / "seen.txt"
+    preload = tmp_path / "poison_preload.py"
+    preload.write_text(_POISON_PRELOAD.format(seen=str(seen)))
+    allowed = EMBEDDED_CLUSTER_CONFIG["distributed.scheduler.allowed-failures"]
+    out = tmp_path / "out"
+    # the embedded cluster (no scheduler given), whatever this process's Dask configuration says otherwise
+    with dask.config.set({"distributed.worker.preload": [str(preload)],
+                          "distributed.scheduler.allowed-failures": 0}):
+        job = fleet_run(manifest, out=out, workers=2, report=False)
+    with open(job.csv, newline="") as fh:
+        rows = {int(r["line"]): r for r in csv.DictReader(fh)}
+    assert job.n_items == 3 and job.n_computed == 3 and job.n_errors == 1
+    assert rows[2]["status"] == rows[4]["status"] == "ok"
+    assert rows[3]["status"] == "error"
+    assert rows[3]["error"] == (f"the worker analysing this item died on each of its {allowed + 1} attempts (the "
+                                f"cluster's distributed.scheduler.allowed-failures is {allowed}): the analysis "
+                                "kills its process (out of memory, a crash in a library); the workers' logs say "
+                                "more")
+    # the poison item was started 1 + allowed-failures times, on as many worker processes, and never ended;
+    # the good items ended once each and were started once (a worker's death took only the poison item)
+    events = _log(out)
+    poison = rows[3]["key"]
+    assert len({pid for e, k, pid in events if e == "start" and k == poison}) == allowed + 1
+    assert not any(e == "end" and k == poison for e, k, _ in events)
+    for line in (2, 4):
+        assert [e for e, k, _ in events if k == rows[line]["key"]] == ["start", "end"]
+    # the fleet's workers refit the diagnosis's candidates one after another (one item per core already)
+    assert seen.read_text().split() == ["1", "1"]
