@@ -256,7 +256,7 @@ def _check_workers(workers: int | None) -> int | None:
     Raises
     ------
     ParameterError
-        If *workers* is not None nor an integer >= 1.
+        If *workers* is neither None nor an integer >= 1.
     """
     return None if workers is None else positive_int("workers", workers, minimum=1)
 

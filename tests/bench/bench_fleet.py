@@ -8,13 +8,30 @@ forearm) × 2 measurements × 2 levels = 408 recordings (8 s at 500 Hz each),
   ``WORKERS`` processes (one thread each) — cluster start, every item (FRF +
   comparison, written atomically), the Parquet/CSV table and the drift; no
   HTML report;
-- serial: the same items in a plain loop in this process — the same
-  per-item function :func:`drivefreq.jobs.fleet_item` (key, FRF, comparison,
-  atomic write) into another results folder, no Dask;
+- serial (the baseline): the same items in a plain loop in this process, as
+  a competent user writes it without Dask — a loop over the manifest calling
+  the per-item job the library exposes, :func:`drivefreq.jobs.fleet_item`
+  (key, FRF, comparison, atomic write), at its default settings: the
+  diagnosis's candidates refitted on threads over the cores
+  (``workers=None``), so the loop is not single-threaded where the library
+  itself is not; into another results folder;
+- serial, candidates one after another (for scale, not a target): the same
+  loop with ``workers=1``, what each Dask task runs — on a loaded machine
+  the default's threads may gain nothing (their second core is taken), and
+  this is then the faster loop;
 - pool (for scale, not a target): the same items on a plain
-  ``ProcessPoolExecutor`` of ``WORKERS`` spawned processes, half each — what
-  the machine gives any run of that many processes at the time (on a shared
-  machine this, not Dask, can be the limit).
+  ``ProcessPoolExecutor`` of ``WORKERS`` spawned processes, half each, with
+  ``workers=1`` like the Dask tasks — what the machine gives any run of that
+  many processes at the time (on a shared machine this, not Dask, can be
+  the limit).
+
+The client's resident memory is sampled as items complete; bounded means no
+growth from the first quarter of the items to the end (the client holds a
+bounded window of items and reads the manifest line by line).
+
+The 1-minute load average at the start and at the end is printed and in the
+RESULT line: other work on this machine (2 shared cores) takes cores from
+every measurement here; a run at load < 1 is the one to quote.
 
 Reported: both wall times and their ratio; the overhead per item, the worker
 time not spent in the items' analyses, ``(workers × ours_s − Σ item seconds) /
@@ -26,7 +43,8 @@ number of items); the drift on this fleet against its truth.
 
 Run: ``python tests/bench/bench_fleet.py [--robots 34] [--degraded 10] [--drift-only]`` (``--drift-only``:
 no serial loop, for the drift of a larger fleet). The last line is
-``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb= pool_s=``.
+``RESULT fleet items= ours_s= serial_s= ratio= overhead_ms_per_item= peak_client_mb= mem_growth_mb= serial1_s=
+pool_s= load_start= load_end=``.
 """
 
 from __future__ import annotations
@@ -59,14 +77,15 @@ def _from_log(path: Path, wall0: float) -> tuple[float, list[float]]:
 
 
 def _half(args: tuple[str, int, str]) -> float:
-    """The items of every other manifest line from *start*, with :func:`fleet_item` (a pool process's share)."""
+    """The items of every other manifest line from *start*, with :func:`fleet_item` (a pool process's share),
+    its candidates one after another (one process a core already)."""
     from drivefreq._version import __version__
     from drivefreq.fleet import ResultStore, item_key, read_manifest
     from drivefreq.jobs import fleet_item
 
     manifest, start, root = args
     store = ResultStore(root)
-    return sum(fleet_item(it, item_key(it, version=__version__)[0], str(store.root))["seconds"]
+    return sum(fleet_item(it, item_key(it, version=__version__)[0], str(store.root), workers=1)["seconds"]
                for i, it in enumerate(read_manifest(manifest)) if i % WORKERS == start)
 
 
@@ -107,6 +126,7 @@ def main() -> None:
         def progress(done: int, total: int) -> None:
             samples.append((done, proc.memory_info().rss / 2**20))
 
+        loads = {"ours": os.getloadavg()[0]}
         t, wall0 = time.perf_counter(), time.time()
         job = fleet_run(sim.manifest, out=root / "ours", workers=WORKERS, report=False, progress=progress)
         ours_s = time.perf_counter() - t
@@ -114,13 +134,23 @@ def main() -> None:
         n = job.n_items
         assert job.n_computed == n and job.n_errors == 0, (job.n_computed, job.n_errors)
 
-        store = ResultStore(root / "serial")
-        t = time.perf_counter()
-        serial_compute = 0.0
-        for item in [] if args.drift_only else read_manifest(sim.manifest):
-            key, _ = item_key(item, version=__version__)
-            serial_compute += fleet_item(item, key, str(store.root))["seconds"]
-        serial_s = time.perf_counter() - t if not args.drift_only else math.nan
+        def serial_loop(folder: str, workers: int | None) -> tuple[float, float]:
+            """``(wall, Σ item seconds)`` of a plain loop of :func:`fleet_item` over the manifest."""
+            if args.drift_only:
+                return math.nan, math.nan
+            store = ResultStore(root / folder)
+            t = time.perf_counter()
+            compute = 0.0
+            for item in read_manifest(sim.manifest):
+                key, _ = item_key(item, version=__version__)
+                compute += fleet_item(item, key, str(store.root), workers=workers)["seconds"]
+            return time.perf_counter() - t, compute
+
+        loads["serial"] = os.getloadavg()[0]
+        serial_s, serial_compute = serial_loop("serial", None)       # the library's defaults
+        loads["serial1"] = os.getloadavg()[0]
+        serial1_s, serial1_compute = serial_loop("serial1", 1)
+        loads["pool"] = os.getloadavg()[0]
         pool_s, pool_compute = (math.nan, math.nan) if args.drift_only else _pool(sim.manifest, root / "pool")
         load1 = os.getloadavg()
 
@@ -134,7 +164,9 @@ def main() -> None:
         right = sum(causes.get(k) == d for k, d in degraded.items())
         false = sum(k in causes for k, d in truth.items() if d == "none")
         print(f"ours:   {ours_s:.1f} s on {WORKERS} workers (Σ item seconds on the workers {job.compute_seconds:.1f} s)")
-        print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s)")
+        print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s), the default settings (the "
+              f"candidates on threads); with workers=1: {serial1_s:.1f} s (Σ {serial1_compute:.1f} s), "
+              f"ours {serial1_s / ours_s:.2f}x faster than that")
         print(f"plain process pool ({WORKERS} spawned processes, half the items each, no Dask): {pool_s:.1f} s "
               f"(Σ item seconds {pool_compute:.1f} s): what this machine gives any {WORKERS}-process run now")
         print(f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
@@ -152,10 +184,12 @@ def main() -> None:
         for a in job.drift.flagged:
             if truth[(a.robot, a.axis)] == "none":
                 print(f"  healthy but flagged: {a.line()}")
-        print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus, load average {load0[0]:.1f} at the "
-              f"start, {load1[0]:.1f} at the end")
+        print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus; 1-minute load average {load0[0]:.2f} "
+              f"at the start, {load1[0]:.2f} at the end, at the start of each part: "
+              + ", ".join(f"{k} {v:.2f}" for k, v in loads.items()))
         print(f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "
-              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f} pool_s={pool_s:.1f}")
+              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f} mem_growth_mb={peak - max(quarter):.0f} "
+              f"serial1_s={serial1_s:.1f} pool_s={pool_s:.1f} load_start={load0[0]:.2f} load_end={load1[0]:.2f}")
     finally:
         shutil.rmtree(root, ignore_errors=True)
 
