@@ -1,8 +1,106 @@
-"""``python -m drivefreq`` runs the command line."""
+"""The ``drivefreq`` console script and ``python -m drivefreq``: the command line, interrupts handled first.
 
+:func:`main` installs the handlers of SIGINT (Ctrl-C), SIGTERM and SIGHUP
+before it imports anything heavy, so an interrupt at any moment — imports
+included — ends the command with one line on stderr and the exit code
+``128 + signal number`` (130, 143, 129), never a traceback. The handler
+raises :class:`Interrupted`, which unwinds the job: temporary files are
+removed (:func:`drivefreq._files.write_atomic`) and the second process of
+``drivefreq bode`` is ended. Later signals are ignored while it unwinds, so
+the clean-up itself is not interrupted. Everything else —
+options, errors, exit codes 0/1/2 — is :func:`drivefreq.cli.main`.
+"""
+
+import signal
 import sys
+from collections.abc import Callable
+from typing import Any
 
-from .cli import main
+__all__ = ["main", "Interrupted"]
+
+#: The signals that end a command, with the word its message uses.
+SIGNALS = {signal.SIGINT: "interrupted"}
+for _name, _word in (("SIGTERM", "terminated"), ("SIGHUP", "hung up")):
+    if hasattr(signal, _name):
+        SIGNALS[getattr(signal, _name)] = _word
+
+
+class Interrupted(BaseException):
+    """A signal ended the command (not an Exception: no ``except Exception`` swallows it).
+
+    Attributes
+    ----------
+    signum : int
+        The signal's number; the exit code is ``128 + signum``.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
+
+
+class _Handlers:
+    """The handlers of :data:`SIGNALS` while a command runs: the first signal raises, later ones are ignored.
+
+    With *restore*, the previous handlers come back at the end (a call from
+    a program); without, ours stay until the interpreter exits, so that a
+    signal between the command's end and the exit is ignored too (the
+    console script).
+    """
+
+    def __init__(self, *, restore: bool) -> None:
+        self._old: dict[int, Any] = {}
+        self._restore = restore
+        self.caught: int | None = None
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        if self.caught is None:
+            self.caught = signum
+            raise Interrupted(signum)
+
+    def __enter__(self) -> "_Handlers":
+        import threading
+
+        if threading.current_thread() is threading.main_thread():   # only the main thread may set handlers
+            for sig in SIGNALS:
+                self._old[sig] = signal.signal(sig, self)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._restore:
+            for sig, old in self._old.items():
+                signal.signal(sig, old)
+        else:
+            self.caught = self.caught or signal.SIGINT    # from here on every signal is ignored
+
+
+def _say(signum: int) -> int:
+    try:
+        sys.stderr.write(f"drivefreq: {SIGNALS.get(signum, 'interrupted')}\n")
+        sys.stderr.flush()
+    except (OSError, ValueError):   # stderr closed (a hung-up terminal): the exit code still says it
+        pass
+    return 128 + signum
+
+
+def main(argv: list[str] | None = None, *, run: Callable[[list[str] | None], int] | None = None) -> int:
+    """Run the command line (:func:`drivefreq.cli.main`) with the interrupt handlers; returns the exit code.
+
+    *argv* None (the console script): the arguments of the process, and the
+    handlers stay installed until the interpreter exits; a list (a call from
+    a program or a test): the previous handlers are restored. *run*
+    replaces :func:`drivefreq.cli.main` (for tests).
+    """
+    try:
+        with _Handlers(restore=argv is not None):
+            if run is None:
+                from .cli import main as run
+            return run(argv)
+    except Interrupted as exc:
+        return _say(exc.signum)
+    except KeyboardInterrupt:    # before the handlers were installed, or raised by a library
+        return _say(signal.SIGINT)
+
 
 if __name__ == "__main__":  # not when a spawned worker process imports it as __mp_main__
     sys.exit(main())

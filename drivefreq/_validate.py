@@ -27,6 +27,8 @@ def real_scalar(name: str, value: Any, *, unit: str = "") -> float:
         raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool", parameter=name)
     try:
         x = float(value)
+    except OverflowError:  # an integer beyond the float range (10**400)
+        raise ParameterError(f"{name}={quote(value, 40)[1:-1]} must be finite{_fmt_unit(unit)}", parameter=name) from None
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}", parameter=name) from None
     if not math.isfinite(x):
@@ -70,6 +72,48 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     if value < minimum:
         raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}", parameter=name)
     return int(value)
+
+
+#: Smallest and largest magnitude of a nonzero physical parameter in SI units (axes files, held values).
+SI_MIN, SI_MAX = 1e-12, 1e12
+
+
+def si_value(name: str, value: Any, *, unit: str = "") -> float:
+    """A finite float that is 0 or of magnitude within [:data:`SI_MIN`, :data:`SI_MAX`].
+
+    The range of every physical parameter of a drive in SI units: wide
+    enough for any robot axis (a motor inertia of 1e-7 kg·m², a stiffness of
+    1e8 N·m/rad), narrow enough that the model's polynomials and poles stay
+    computable in double precision (``1e308`` or ``5e-324`` do not).
+    """
+    x = real_scalar(name, value, unit=unit)
+    if x != 0.0 and not SI_MIN <= abs(x) <= SI_MAX:
+        raise ParameterError(f"{name}={x!r} is outside the physical range: a nonzero value must have a magnitude "
+                             f"within [{SI_MIN:g}, {SI_MAX:g}]{_fmt_unit(unit)}", parameter=name)
+    return x
+
+
+#: Most samples a simulated record may have (rate × duration): about 70 minutes at 2 kHz, ~70 MB a channel.
+MAX_SAMPLES = 2**23
+#: Most points (frequencies × amplitudes) of a describing-function map (``drivefreq sidf``): by sine-dwell
+#: simulation about 30 s (1.5 ms a point measured on the 2-core test machine), by harmonic balance about 2 s.
+MAX_MAP_POINTS = 40_000
+
+
+def at_most(name: str, value: float, limit: float, *, what: str) -> None:
+    """Refuse an option whose *value* (a size it implies, e.g. samples) exceeds *limit*; *what* names the size."""
+    if not value <= limit:
+        raise ParameterError(f"{what} = {value:.6g} is more than the limit of {limit:.6g}; ask for less",
+                             parameter=name)
+
+
+def quote(text: Any, limit: int = 80) -> str:
+    """``repr`` of at most *limit* characters of ``str(text)``, a cut marked ``…``: for messages that quote input."""
+    try:
+        s = str(text)
+    except ValueError:  # an integer of more digits than Python prints
+        s = f"<an integer of {int(text).bit_length()} bits>"
+    return repr(s if len(s) <= limit else s[:limit] + "…")
 
 
 def band_hz(lo_name: str, lo: Any, hi_name: str, hi: Any, *, zero_ok: bool) -> tuple[float | None, float | None]:

@@ -7,8 +7,10 @@ parameter name, so the library's errors, which name parameters
 ``fs_hz=0.0 must be …`` becomes ``--fs-hz=0.0 must be …``.
 
 Exit codes: 0 success, 1 a computation failed, 2 bad input (unknown axis, bad
-file, bad option). Errors are one line on stderr, never a traceback; set
-``DRIVEFREQ_DEBUG=1`` to see the traceback of an unexpected internal error.
+file, bad option), 130 interrupted (Ctrl-C; SIGTERM 143, SIGHUP 129: see
+:mod:`drivefreq.__main__` and docs/limits.md). Errors are one line on
+stderr, never a traceback; set ``DRIVEFREQ_DEBUG=1`` to see the traceback
+of an unexpected internal error.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from .errors import DataError, DrivefreqError, FitError, ParameterError
 
 __all__ = ["main", "cli"]
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 # ----------------------------------------------------------------- helpers
@@ -90,10 +92,16 @@ def _typed(message: str, names: Mapping[str, str]) -> str:
     """*message* with the parameter names in *names* replaced by their options (rule in :mod:`drivefreq.errors`).
 
     A snake_case name is replaced wherever it stands as a word; a plain word
-    (``output``, ``seed``) only as ``output=…`` or ``output[…]``.
+    (``output``, ``seed``) only as ``output=…`` or ``output[…]``; the entry
+    ``fixed[torque_constant]=…`` of a ``NAME=VALUE`` option as
+    ``--fix torque_constant=…``.
     """
     if not names:
         return message
+    # an entry of a NAME=VALUE option, ``fixed[torque_constant]=nan``, is typed ``--fix torque_constant=nan``
+    entries = "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True))
+    message = re.sub(rf"(?<![\w.-])({entries})\[([A-Za-z_]\w*)\]=", lambda m: f"{names[m.group(1)]} {m.group(2)}=",
+                     message)
     alternatives = [re.escape(n) + (r"(?![\w-])" if "_" in n else r"(?=[=\[])")
                     for n in sorted(names, key=len, reverse=True)]
     return re.sub(rf"(?<![\w.-])(?:{'|'.join(alternatives)})", lambda m: names[m.group(0)], message)
@@ -147,11 +155,24 @@ class _Assignment(click.ParamType):
             self.fail(f"{value!r}: {text.strip()!r} is not a number", param, ctx)
 
 
+def _once(pairs: tuple[tuple[str, float], ...], option: str) -> dict[str, float]:
+    """``NAME=VALUE`` options as a mapping; a NAME given twice is a usage error (not the last one silently)."""
+    out: dict[str, float] = {}
+    for name, value in pairs:
+        if name in out:
+            raise click.BadParameter(f"{name} is given twice ({out[name]:g} and {value:g}); give each parameter once",
+                                     param_hint=f"'{option}'")
+        out[name] = value
+    return out
+
+
 def _command_line(ctx: click.Context) -> str:
     argv = (ctx.find_root().obj or {}).get("argv")
     return "drivefreq " + shlex.join(argv) if argv is not None else "drivefreq"
 
 
+#: An output file as typed (a string: ``o.csv/`` keeps its slash, which names a directory; the jobs check outputs).
+_OUTPUT = click.Path()
 axis_option = click.option("--axis", required=True, help="Axis name (see `drivefreq axes`).")
 axes_file_option = click.option(
     "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
@@ -195,7 +216,7 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
 
 @cli.command("bode")
 @axis_option
-@click.option("--out", type=click.Path(path_type=Path), default=None,
+@click.option("--out", type=_OUTPUT, default=None,
               help="HTML report file to write; default drivefreq-<axis>.html in the current directory. "
                    "Replaced atomically; never one of the --data files.")
 @click.option("--data", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
@@ -254,11 +275,11 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
               help="Hold a parameter at a value, e.g. a known torque_constant (fixes the scale). Repeatable.")
 @click.option("--ladder", "refine", is_flag=True, help="Refine greedily until the residual is within noise.")
 @json_option
-@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None, help="Write an HTML report.")
+@click.option("--out", type=_OUTPUT, default=None, help="Write an HTML report.")
 def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...], as_json: bool,
                 **options: Any) -> None:
     """Compare a model with measured FRFs: fit, where it fails, what is missing."""
-    _show(jobs.compare_files(frf_files, fixed=dict(fixed), **options), as_json)
+    _show(jobs.compare_files(frf_files, fixed=_once(fixed, "--fix"), **options), as_json)
 
 
 @cli.command("measure")
@@ -285,9 +306,9 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
               help="Period length of multisine and chirp, samples.")
 @click.option("--grid", type=click.Choice(["full", "odd", "odd-odd"]), default="full", show_default=True,
               help="Excited lines of the multisine (odd-odd leaves lines free to show distortion).")
-@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+@click.option("--out", required=True, type=_OUTPUT,
               help="FRF CSV file to write (format in the README).")
-@click.option("--time-series", type=click.Path(path_type=Path, dir_okay=False), default=None,
+@click.option("--time-series", type=_OUTPUT, default=None,
               help="Also write the recording (.csv, .npz or .mat).")
 @axes_file_option
 @click.pass_context
@@ -301,7 +322,7 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
     """
     the_axis = jobs.resolve_axis(axis, axes_file=axes_file)
     with _progress(ctx, "simulating") as cb:
-        job = jobs.measure_to_file(the_axis, progress=cb, **options)
+        job = jobs.measure_to_file(the_axis, axes_file=axes_file, progress=cb, **options)
     if not _is_quiet(ctx):
         _show(job)
 
@@ -324,7 +345,7 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
               help="Welch estimator.")
 @click.option("--f-min-hz", "f_lo_hz", type=float, default=None, help="Lowest line to write, Hz (default: the first).")
 @click.option("--f-max-hz", "f_hi_hz", type=float, default=None, help="Highest line to write, Hz (default: Nyquist).")
-@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False), help="FRF CSV file to write.")
+@click.option("--out", required=True, type=_OUTPUT, help="FRF CSV file to write.")
 @click.pass_context
 def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
     """Estimate an FRF from a recording (.csv, .npz, .mat) and write it as FRF CSV.
@@ -362,40 +383,60 @@ def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
 
 
 # --------------------------------------------------------------- entry point
+#: Longest error line printed (a message that quotes input is cut; the library quotes at most ~80 characters).
+MAX_MESSAGE = 600
+
+
+def _error(prefix: str, message: object) -> None:
+    """One line on stderr: *message* on a single line, at most :data:`MAX_MESSAGE` characters."""
+    text = " ".join(str(message).split())
+    if len(text) > MAX_MESSAGE:
+        text = text[:MAX_MESSAGE] + "… (message cut)"
+    click.echo(f"{prefix}{text}", err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (used by the console script)."""
+    """Run the CLI; returns the exit code.
+
+    The console script runs it through :func:`drivefreq.__main__.main`,
+    which handles the signals (exit ``128 + signal``, 130 for Ctrl-C); a
+    ``KeyboardInterrupt`` that reaches this function is exit 130 too.
+    """
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         cli.main(args=args, prog_name="drivefreq", standalone_mode=False, obj={"argv": args})
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
-        click.echo("drivefreq: aborted", err=True)
+    except click.exceptions.Abort as exc:
+        if isinstance(exc.__context__, KeyboardInterrupt):   # click turns Ctrl-C into Abort
+            _error("drivefreq: ", "interrupted")
+            return EXIT_INTERRUPTED
+        _error("drivefreq: ", "aborted")
         return EXIT_FAILED
     except click.UsageError as exc:
         cmd = exc.ctx.command_path if exc.ctx is not None else "drivefreq"
-        click.echo(f"{cmd}: error: {exc.format_message()} (see '{cmd} --help')", err=True)
+        _error(f"{cmd}: error: ", f"{exc.format_message()} (see '{cmd} --help')")
         return EXIT_BAD_INPUT
     except click.ClickException as exc:
-        click.echo(f"drivefreq: error: {exc.format_message()}", err=True)
+        _error("drivefreq: error: ", exc.format_message())
         return EXIT_BAD_INPUT
     except (ParameterError, DataError) as exc:
-        click.echo(f"drivefreq: error: {exc}", err=True)
+        _error("drivefreq: error: ", exc)
         return EXIT_BAD_INPUT
     except (FitError, DrivefreqError) as exc:
-        click.echo(f"drivefreq: failed: {exc}", err=True)
+        _error("drivefreq: failed: ", exc)
         return EXIT_FAILED
     except KeyboardInterrupt:
-        click.echo("drivefreq: interrupted", err=True)
-        return 130
+        _error("drivefreq: ", "interrupted")
+        return EXIT_INTERRUPTED
     except OSError as exc:
         name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        click.echo(f"drivefreq: error:{name} {exc.strerror or exc}", err=True)
+        _error("drivefreq: error:", f"{name} {exc.strerror or exc}")
         return EXIT_FAILED
     except Exception as exc:  # a bug: say so in one line, keep the traceback on request
         if os.environ.get("DRIVEFREQ_DEBUG"):
             traceback.print_exc()
-        click.echo(f"drivefreq: internal error: {type(exc).__name__}: {exc} "
-                   "(a bug; rerun with DRIVEFREQ_DEBUG=1 for the traceback)", err=True)
+        _error("drivefreq: internal error: ", f"{type(exc).__name__}: {exc} "
+               "(a bug; rerun with DRIVEFREQ_DEBUG=1 for the traceback)")
         return EXIT_FAILED
     return EXIT_OK

@@ -1,11 +1,28 @@
-"""A second process for the independent parts of the main job (private)."""
+"""A second process for the independent parts of the main job (private).
+
+The process dies with the job: it is started with SIGINT blocked (Ctrl-C
+reaches the whole process group; the job, not the worker, answers it), it
+ends itself within :data:`_WATCH_S` seconds once its parent is gone (even
+after a SIGKILL of the parent, which runs no clean-up), and a job that
+ends by an exception (an error, an interrupt) terminates it instead of
+waiting for its current task. The resource tracker that multiprocessing
+starts beside it exits when both are gone.
+"""
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
+import time
 from collections.abc import Callable
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Iterator
 
 __all__: list[str] = []
+
+#: How often the worker checks that its parent is alive, s.
+_WATCH_S = 0.2
 
 
 class _Done:
@@ -18,11 +35,38 @@ class _Done:
         return self._value
 
 
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT held back in this thread (a process started meanwhile inherits the mask); delivered afterwards."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _watch_parent(parent: int) -> None:
+    """The worker's initializer: ignore SIGINT, and exit as soon as the parent process *parent* is gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_WATCH_S)
+        os._exit(1)                      # orphaned: nobody waits for the result
+
+    threading.Thread(target=watch, name="drivefreq-parent-watch", daemon=True).start()
+
+
 class _Worker:
     """A second (spawned) process for independent parts of the job; inline when it cannot start.
 
     Jobs run in submission order, one at a time. The results are the same as
-    inline (every random number comes from seeds passed along).
+    inline (every random number comes from seeds passed along). Use as a
+    context manager: leaving it normally waits for the process to finish,
+    leaving it by an exception terminates the process.
     """
 
     def __init__(self, enabled: bool) -> None:
@@ -32,9 +76,20 @@ class _Worker:
                 import multiprocessing
                 from concurrent.futures import ProcessPoolExecutor
 
-                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+                with _sigint_blocked():
+                    self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                                     initializer=_watch_parent, initargs=(os.getpid(),))
             except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: run inline
                 self._pool = None
+
+    def __enter__(self) -> _Worker:
+        return self
+
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
     @property
     def parallel(self) -> bool:
@@ -43,9 +98,24 @@ class _Worker:
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         if self._pool is None:
             return _Done(fn(*args))
-        return self._pool.submit(fn, *args)
+        with _sigint_blocked():          # the process is started here
+            return self._pool.submit(fn, *args)
 
     def close(self) -> None:
+        """Wait for the submitted jobs and end the process."""
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def abort(self) -> None:
+        """End the process now, without waiting for its current job."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        terminate = getattr(pool, "terminate_workers", None)       # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        else:                                                      # what terminate_workers does
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
+                process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import _validate as v
-from .._files import check_output_path
+from .._files import check_outputs
 from ..errors import FitError
 from ..frf import FRF
 from ..models import Axis, WithEffects
@@ -228,11 +228,8 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
     timer = timer or StageTimer()
     seed = v.positive_int("seed", seed, minimum=0)
     # a second process pays off only when this one has a test to simulate or a comparison to run
-    worker = _Worker(parallel)
-    try:
+    with _Worker(parallel) as worker:   # an error or an interrupt ends the second process at once
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
-    finally:
-        worker.close()
 
 
 def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
@@ -324,9 +321,9 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         from .. import report
     with timer.stage("read inputs"):
         under_test = bode_model(axis, model, effects)
-        path = default_report_name(axis) if out is None else Path(out)
+        path = default_report_name(axis) if out is None else out
         inputs = [*data, *([axes_file] if axes_file is not None else [])]
-        check_output_path(path, inputs=inputs)
+        check_outputs({"out": path}, inputs=inputs)
         frfs = read_frf_files(data)
     job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
                       command=command, timer=timer, progress=progress, parallel=parallel)

@@ -18,14 +18,28 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .._files import check_output_path
+import numpy as np
+
+from .. import _validate as v
+from .._files import check_outputs
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
+from ..errors import DataError
 from ..frf import FRF
 from ..measure import read_frf
+from ..measure.averaging import band_average
 from ..models.effects import format_effect
 from ._json import strict_json
 
-__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files"]
+__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "prepare_frfs",
+           "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE"]
+
+
+#: An FRF of more lines than this is band-averaged before the fit (:func:`prepare_frfs`, docs/limits.md).
+MAX_FIT_LINES = 5000
+#: The log-spaced bands such an FRF is averaged into.
+FIT_BANDS = 2000
+#: Largest magnitude of a nonzero FRF value, std or frequency the fit takes (SI units); the smallest is its inverse.
+MAX_FIT_MAGNITUDE = 1e100
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -36,9 +50,12 @@ class Comparison:
     ----------
     ladder : Ladder
         Every step (bare structure, user-added effects, greedy additions).
+    notes : tuple of str
+        What the job did to the FRFs before the fit (a long FRF band-averaged).
     """
 
     ladder: Ladder
+    notes: tuple[str, ...] = ()
 
     @property
     def fit(self) -> FitResult:
@@ -71,7 +88,7 @@ class Comparison:
             "suggestions": [s.as_dict() for s in diag.suggestions],
             "ladder": [s.as_dict() for s in self.ladder.steps],
             "scale": fit.scale_note,
-            "notes": list(fit.notes) + list(diag.notes),
+            "notes": list(self.notes) + list(fit.notes) + list(diag.notes),
             "message": diag.message,
             "ladder_stopped": self.ladder.stopped,
             "frfs": [{"input": f.input, "output": f.output, "n_lines": len(f), "amplitude_pct": f.amplitude_pct,
@@ -120,6 +137,11 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Seque
     — call :func:`drivefreq.analysis.ladder` to change it, and wrap the
     result as ``Comparison(ladder=...)`` for the job's outputs.
 
+    The FRFs are checked and long ones band-averaged first
+    (:func:`prepare_frfs`; the result's ``notes`` say so), and the held
+    values must be finite and in the physical range
+    (:func:`drivefreq._validate.si_value`).
+
     Parameters
     ----------
     frfs, model, fixed
@@ -132,7 +154,58 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Seque
         ``--ladder`` option); without it the ladder holds the bare structure
         and the ``add`` steps, and the last step's ranked suggestions.
     """
-    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=fixed))
+    held = _held(fixed)
+    frfs, notes = prepare_frfs([frfs] if isinstance(frfs, FRF) else list(frfs))
+    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=held), notes=tuple(notes))
+
+
+def _held(fixed: Mapping[str, float] | None) -> dict[str, float] | None:
+    """The held values, each finite and in the physical range (:func:`drivefreq._validate.si_value`)."""
+    if fixed is None:
+        return None
+    return {name: v.si_value(f"fixed[{name}]", value) for name, value in dict(fixed).items()}
+
+
+def prepare_frfs(frfs: Sequence[FRF]) -> tuple[list[FRF], list[str]]:
+    """The FRFs as the fit takes them, and notes on what was done.
+
+    Each FRF's nonzero values, uncertainties and frequencies must have
+    magnitudes within ``[1/MAX_FIT_MAGNITUDE, MAX_FIT_MAGNITUDE]`` (so that
+    their squares and ratios stay finite in double precision); an FRF of
+    more than :data:`MAX_FIT_LINES` lines is averaged into :data:`FIT_BANDS`
+    log-spaced bands (:func:`drivefreq.measure.averaging.band_average`,
+    each band with its standard uncertainty): the comparison's time grows
+    with the lines fitted (docs/limits.md), a few thousand lines resolve any
+    model with a handful of parameters.
+
+    Raises
+    ------
+    DataError
+        A value out of that range, naming the FRF (its source) and the line.
+    """
+    out, notes = [], []
+    for frf in frfs:
+        if not isinstance(frf, FRF):
+            out.append(frf)        # the fit names what it cannot take
+            continue
+        name = frf.metadata.get("source", "an FRF")
+        for what, x in (("|h|", np.abs(frf.h)), ("std", frf.std), ("f_hz", frf.f_hz)):
+            if x is None:
+                continue
+            bad = (x != 0) & ((x < 1.0 / MAX_FIT_MAGNITUDE) | (x > MAX_FIT_MAGNITUDE))
+            if np.any(bad):
+                i = int(np.flatnonzero(bad)[0])
+                raise DataError(f"{name}: {what}={float(x[i])!r} at line {i + 1} (f_hz={float(frf.f_hz[i]):g}) is "
+                                f"outside the range the fit takes: nonzero values within "
+                                f"[{1 / MAX_FIT_MAGNITUDE:g}, {MAX_FIT_MAGNITUDE:g}] in SI units")
+        if len(frf) > MAX_FIT_LINES and frf.uncertainty() is not None:
+            reduced = band_average(frf, n_bands=FIT_BANDS)
+            notes.append(f"{name}: {len(frf)} lines averaged into {len(reduced)} log-spaced bands before the fit "
+                         f"(inverse-variance means with their standard uncertainty; above {MAX_FIT_LINES} lines, "
+                         "docs/limits.md)")
+            frf = reduced
+        out.append(frf)
+    return out, notes
 
 
 def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> Comparison:
@@ -168,8 +241,7 @@ def compare_files(paths: Sequence[str | Path], *, model: str = "two-inertia", ad
 
     *out* is checked before the fit and is never one of the input files.
     """
-    if out is not None:
-        check_output_path(out, inputs=paths)
+    check_outputs({"out": out}, inputs=paths)
     result = compare(read_frf_files(paths), model, add=list(add), refine=refine, fixed=fixed)
     if out is not None:
         from ..report import write_compare_report

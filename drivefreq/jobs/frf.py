@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._files import check_output_path
+from .._files import check_outputs
 from ..frf import FRF
 from ..measure import Recording, RecordingFRF, frf_from_recording, read_recording, write_frf
 
@@ -118,7 +118,7 @@ def frf_to_file(recording: str | Path, *, out: str | Path, input: str, output: s
         stated quantity, a record that is not a whole number of periods.
     """
     source = Path(recording)
-    check_output_path(out, inputs=[source])
+    check_outputs({"out": out}, inputs=[source])
     rec = read_recording(source, fs_hz=fs_hz)
     result = frf_from_recording(rec, input=input, output=output, input_quantity=input_quantity,
                                 output_quantity=output_quantity, period_samples=period_samples,

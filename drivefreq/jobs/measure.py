@@ -21,17 +21,16 @@ base axis, as a careful laboratory test would):
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from .. import _validate as v
-from .._files import check_output_path
-from ..errors import ParameterError
+from .._files import check_outputs
 from ..measure import Accelerometer, CurrentSensor, Rig, SimulatedTest, Tachometer, run_test, write_frf
 from ..measure import write_recording
+from ..measure.recording_io import RECORDING_SUFFIXES
 from ..models import Axis
 from ..models.effects import Effect
 from .axes import axis_model, linear_effects
@@ -70,7 +69,9 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
     excitation, amplitude_pct, duration_s, fs_hz, seed, output, f_max_hz, nperseg, period_samples, grid
         The test (:func:`drivefreq.measure.run_test`): ``output`` is
         ``motor-velocity`` (tachometer), ``current`` (measured current) or
-        the accelerometer's quantity (module docstring).
+        the accelerometer's quantity (module docstring). The record,
+        ``fs_hz × duration_s`` samples, has at most
+        :data:`drivefreq._validate.MAX_SAMPLES` (docs/limits.md).
     progress : callable, optional
         ``progress(done, total)`` of the simulation.
 
@@ -78,6 +79,10 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
     -------
     SimulatedTest
     """
+    fs = v.positive("fs_hz", fs_hz, unit="Hz")
+    duration = v.positive("duration_s", duration_s, unit="s")
+    v.at_most("duration_s", fs * duration, v.MAX_SAMPLES,
+              what=f"the samples of the record, fs_hz × duration_s ({fs:g} Hz × {duration:g} s)")
     effects = linear_effects("hidden", hidden)
     if model is not None:
         v.choice("model", model, ("two-inertia", "four-dof"))
@@ -121,6 +126,7 @@ class MeasureJob:
 
 
 def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | None = None,
+                    axes_file: str | Path | None = None,
                     model: Literal["two-inertia", "four-dof"] | None = None, hidden: Sequence[Effect | str] = (),
                     excitation: Excitation = "random", amplitude_pct: float = 20.0, duration_s: float = 60.0,
                     fs_hz: float = 2000.0, seed: int = 0, output: str = "motor-velocity", f_max_hz: float = 200.0,
@@ -128,23 +134,23 @@ def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | No
                     progress: Callable[[int, int], None] | None = None) -> MeasureJob:
     """:func:`simulate_test`, its FRF written to *out* (FRF CSV) and its recording to *time_series*.
 
-    The output paths are checked before the simulation (*time_series*:
-    ``.csv``, ``.npz`` or ``.mat``, another file than *out*).
+    Both output paths are checked before the simulation and before either
+    is written (:func:`drivefreq._files.check_outputs`: *time_series* ends
+    in a suffix of :data:`~drivefreq.measure.recording_io.RECORDING_SUFFIXES`, the two
+    are different files, neither is *axes_file* — the user's axes file the
+    axis came from, an input).
 
     Raises
     ------
     ParameterError
         A bad option or output path.
     """
-    check_output_path(out)
-    if time_series is not None:
-        check_output_path(time_series, inputs=[out])
-        if Path(os.path.abspath(time_series)) == Path(os.path.abspath(out)):
-            raise ParameterError(f"time_series={str(time_series)!r} is the same file as out={str(out)!r}; give "
-                                 "two file names", parameter="time_series")
+    check_outputs({"out": out, "time_series": time_series}, inputs=[axes_file],
+                  suffixes={"time_series": RECORDING_SUFFIXES})
     test = simulate_test(axis, model=model, hidden=hidden, excitation=excitation, amplitude_pct=amplitude_pct,
                          duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
                          nperseg=nperseg, period_samples=period_samples, grid=grid, progress=progress)
-    written = write_frf(test.frf, out)
-    series = None if time_series is None else write_recording(test.recording, time_series)
+    inputs = [axes_file] if axes_file is not None else []
+    written = write_frf(test.frf, out, inputs=inputs)
+    series = None if time_series is None else write_recording(test.recording, time_series, inputs=inputs)
     return MeasureJob(test=test, out=written, time_series=series)

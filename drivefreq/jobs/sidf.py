@@ -91,7 +91,8 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 1
     f_min_hz, f_max_hz : float
         The band, Hz (``0 < f_min_hz < f_max_hz``).
     n_freq : int
-        Frequencies (>= 2).
+        Frequencies (>= 2); frequencies × amplitudes at most
+        :data:`drivefreq._validate.MAX_MAP_POINTS` (docs/limits.md).
     progress : callable, optional
         ``progress(done, total)`` of the sine-dwell simulation (the balance is quick).
 
@@ -102,9 +103,12 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = (3.0, 10.0, 30.0, 1
     """
     v.band_hz("f_min_hz", f_min_hz, "f_max_hz", f_max_hz, zero_ok=False)
     n = v.positive_int("n_freq", n_freq, minimum=2)
+    amplitudes_pct = list(amplitudes_pct)
+    v.at_most("n_freq", n * max(len(amplitudes_pct), 1), v.MAX_MAP_POINTS,
+              what=f"the points of the map, n_freq × amplitudes_pct ({n} × {len(amplitudes_pct)})")
     model = nonlinear_model(axis, closed_loop=closed_loop)
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n)
     # the map reports the fraction done; only the sine-dwell simulation is long enough for a bar
     fraction = None if progress is None or method != "simulate" else (lambda x: progress(int(x * 1000), 1000))
-    dfm = describing_function_map(model, f, list(amplitudes_pct), method=method, progress=fraction)
+    dfm = describing_function_map(model, f, amplitudes_pct, method=method, progress=fraction)
     return SidfJob(axis=axis, map=dfm)

@@ -32,8 +32,10 @@ _CLASSES = {_CELL, _STRUCT, _OBJECT, _CHAR, _SPARSE, _OPAQUE, 16} | _NUMERIC
 _NUMERIC_TYPES = {1, 2, 3, 4, 5, 6, 7, 9, 12, 13}
 _TEXT_TYPES = {16, 17, 18}
 _VALID_TYPES = {1, 2, 3, 4, 5, 6, 7, 9, 12, 13, 14, 15, 16, 17, 18}
-#: Largest decompressed size accepted per compressed element (a guard against zip bombs).
-_MAX_INFLATED = 1 << 31
+#: Largest decompressed size of the compressed elements of one file together, bytes (a guard against zip
+#: bombs: two compressed channels of 2**27 zeros are 2 MB on disk and 2 GiB inflated); also the cap of an
+#: ``.npz`` archive's members together (:mod:`.recording_io`).
+MAX_INFLATED_BYTES = 512 * 2**20
 _MAX_DEPTH = 32
 
 
@@ -44,7 +46,7 @@ def check_mat_v5(raw: bytes, where: str) -> None:
     order = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
     if order is None:
         raise DataError(f"{where}: not a MATLAB v5 file (no endian indicator 'IM' or 'MI' at byte 126)")
-    _walk(raw, 128, len(raw), order, where, depth=0, top=True)
+    _walk(raw, 128, len(raw), order, where, depth=0, top=True, budget=[MAX_INFLATED_BYTES])
 
 
 def _tag(buf: bytes, pos: int, end: int, order: str, where: str) -> tuple[int, int, int, int]:
@@ -68,7 +70,9 @@ def _tag(buf: bytes, pos: int, end: int, order: str, where: str) -> tuple[int, i
     return mtype, nbytes, data, min(nxt, end)
 
 
-def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int, top: bool) -> None:
+def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int, top: bool,
+          budget: list[int]) -> None:
+    """Check the elements in ``buf[pos:end]``; *budget* holds the bytes the file's compressed elements may still inflate to."""
     while pos < end:
         if top and not any(buf[pos:end]):
             return                                  # zero padding at the end of a file
@@ -76,9 +80,9 @@ def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int,
         if mtype == _MI_COMPRESSED:
             if not top:
                 raise DataError(f"{where}: compressed element inside a matrix at byte {pos}")
-            inner = _inflate(buf[data:data + nbytes], where, pos)
+            inner = _inflate(buf[data:data + nbytes], where, pos, budget)
             _walk(inner, 0, len(inner), order, f"{where} (compressed element at byte {pos})", depth=depth + 1,
-                  top=False)
+                  top=False, budget=budget)
         elif mtype == _MI_MATRIX:
             _matrix(buf, data, data + nbytes, order, where, depth)
         elif top:
@@ -155,12 +159,14 @@ def _matrix(buf: bytes, start: int, end: int, order: str, where: str, depth: int
         _matrix(buf, data, data + nbytes, order, where, depth + 1)
 
 
-def _inflate(blob: bytes, where: str, pos: int) -> bytes:
+def _inflate(blob: bytes, where: str, pos: int, budget: list[int]) -> bytes:
     d = zlib.decompressobj()
     try:
-        out = d.decompress(blob, _MAX_INFLATED)
+        out = d.decompress(blob, budget[0] + 1)
     except zlib.error as exc:
         raise DataError(f"{where}: the compressed element at byte {pos} does not decompress ({exc})") from None
-    if d.unconsumed_tail:
-        raise DataError(f"{where}: the compressed element at byte {pos} inflates beyond {_MAX_INFLATED} bytes")
+    if d.unconsumed_tail or len(out) > budget[0]:
+        raise DataError(f"{where}: the compressed element at byte {pos} inflates beyond {MAX_INFLATED_BYTES} bytes "
+                        "(the limit of all compressed elements of a file together)")
+    budget[0] -= len(out)
     return out

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import re
 
+from .. import _validate as v
 from ..errors import DataError, ParameterError
 
 __all__: list[str] = []
 
-#: A decimal number as written by Python's ``repr(float)`` and by spreadsheets (no NaN/inf words).
-NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+#: A decimal number as written by Python's ``repr(float)`` and by spreadsheets: ASCII digits only (``\d``
+#: would match any Unicode digit, which ``float`` reads too), no NaN/inf words.
+NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 #: ``# key: value`` header lines.
 HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
 KEY = re.compile(r"[A-Za-z0-9_.\-]+")
@@ -39,6 +41,9 @@ def decode(raw: bytes, where: str, *, hint: str = "") -> list[str]:
         raise DataError(f"{where} line {line}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
     if text.startswith("\ufeff"):
         text = text[1:]
+    if "\r" in text and "\n" not in text.rstrip("\r\n"):
+        raise DataError(f"{where}: the lines end in CR only (an old Mac format); save the file with LF or CR LF "
+                        "line ends")
     lines = text.split("\n")
     return [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
 
@@ -47,10 +52,10 @@ def header(line: str, lineno: int, where: str) -> tuple[str, str]:
     """``(key, value)`` of a ``# key: value`` line, stripped."""
     m = HEADER.fullmatch(line.strip())
     if m is None:
-        raise DataError(f"{where} line {lineno}: {line.strip()[:60]!r} is not a '# key: value' header line")
+        raise DataError(f"{where} line {lineno}: {v.quote(line.strip(), 60)} is not a '# key: value' header line")
     key, value = m.group(1), m.group(2).strip()
     if not value:
-        raise DataError(f"{where} line {lineno}: header {key!r} has an empty value")
+        raise DataError(f"{where} line {lineno}: header {v.quote(key, 60)} has an empty value")
     return key, value
 
 
@@ -61,7 +66,8 @@ def number(field: str, lineno: int, where: str, column: str) -> float:
         low = text.lower()
         if low in ("nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"):
             raise DataError(f"{where} line {lineno}: {column}={text!r} is not allowed; values must be finite numbers")
-        raise DataError(f"{where} line {lineno}: {column}={text[:40]!r} is not a number")
+        ascii_hint = "" if text.isascii() else " (only the ASCII digits 0-9 are read)"
+        raise DataError(f"{where} line {lineno}: {column}={text[:40]!r} is not a number{ascii_hint}")
     value = float(text)
     if value != value or value in (float("inf"), float("-inf")):
         raise DataError(f"{where} line {lineno}: {column}={text[:40]!r} overflows; values must be finite numbers")

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError, ParameterError
-from ._bounded import read_bounded
+from .._files import read_bytes
 from ._uff_codes import End, label_of
 
 __all__: list[str] = []
@@ -174,7 +174,7 @@ def read_records(path: str | Path) -> tuple[str, list[Record]]:
         Missing, unreadable or too large file, or a structure or field that
         breaks the format; the message names the file, the record and the line.
     """
-    where, raw = read_bounded(path, what="UFF", max_bytes=MAX_UFF_BYTES)
+    where, raw = read_bytes(path, what="UFF", max_bytes=MAX_UFF_BYTES)
     heads = []
     for number, (start, stop, line) in enumerate(blocks(raw, where), start=1):
         lines = [ln.rstrip(b"\n") for ln in raw[start:stop].splitlines(True)]

@@ -47,12 +47,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _validate as v
 from .. import quantities
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from .._files import write_atomic
+from .._files import read_bytes, write_atomic
 from . import _textfile as tf
-from ._bounded import read_bounded
 from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency
 from ._uff_scan import UFF_SUFFIXES
 
@@ -155,7 +155,7 @@ def read_frf(path: str | Path, *, input_quantity: str | None = None, output_quan
     if record is not None:
         raise ParameterError(f"record={record!r} selects a record of a universal file (.uff, .unv); {path} is "
                              "read as CSV", parameter="record")
-    where, raw = read_bounded(path, what="FRF", max_bytes=MAX_FRF_BYTES)
+    where, raw = read_bytes(path, what="FRF", max_bytes=MAX_FRF_BYTES)
     first = raw.split(b"\n", 1)[0].removeprefix(b"\xef\xbb\xbf").strip()
     if not first.startswith(b"#") and first:
         from .magphase_io import parse_magphase
@@ -184,7 +184,7 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     fmt = m.group(2).strip()
     if fmt != "drivefreq-frf 1":
         if fmt.startswith("drivefreq-frf"):
-            raise DataError(f"{where} line 1: format version {fmt[len('drivefreq-frf'):].strip()!r} is not "
+            raise DataError(f"{where} line 1: format version {v.quote(fmt[len('drivefreq-frf'):].strip(), 40)} is not "
                             "supported; this reader reads version 1")
         raise DataError(f"{where} line 1: format {fmt[:40]!r} is not an FRF file; expected {FRF_FORMAT!r}")
     head: dict[str, tuple[str, int]] = {}
@@ -192,7 +192,7 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     while i < len(lines) and lines[i].lstrip().startswith("#"):
         key, value = tf.header(lines[i], i + 1, where)
         if key in head or key == "format":
-            raise DataError(f"{where} line {i + 1}: header {key!r} appears twice (first on line "
+            raise DataError(f"{where} line {i + 1}: header {v.quote(key, 60)} appears twice (first on line "
                             f"{head.get(key, ('', 1))[1]})")
         head[key] = (value, i + 1)
         i += 1

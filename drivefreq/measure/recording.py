@@ -143,7 +143,9 @@ class Recording:
         """
         name, sign = self.split_sign(spec)
         if name not in self.channels:
-            raise DataError(f"{self._where()}no channel {name!r}; the recording has {', '.join(self.channels)}")
+            why = self.metadata.get("ignored_variables.reasons")   # a file's variables that are no channels
+            raise DataError(f"{self._where()}no channel {name!r}; the recording has {', '.join(self.channels)}"
+                            + (f"; not channels: {why}" if why else ""))
         data = self.channels[name]
         return data if sign > 0 else -data
 

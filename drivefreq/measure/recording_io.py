@@ -47,16 +47,24 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import DataError, ParameterError
-from .._files import read_bytes, write_atomic
+from .._files import parse_document, read_bytes, write_atomic
 from . import _textfile as tf
-from ._matcheck import check_mat_v5
+from ._matcheck import MAX_INFLATED_BYTES, check_mat_v5
 from ._uff_scan import UFF_SUFFIXES
 from .recording import Recording
 
-__all__ = ["read_recording", "write_recording", "RECORDING_FORMAT"]
+__all__ = ["read_recording", "write_recording", "RECORDING_FORMAT", "RECORDING_SUFFIXES"]
 
 #: The format line our CSV writer puts first (optional when reading).
 RECORDING_FORMAT = "# format: drivefreq-recording 1"
+#: Largest recording file read (CSV, NPZ, MAT), bytes; UFF files have their own cap (:mod:`._uff_scan`). The
+#: members of an NPZ archive and the compressed elements of a MAT file inflate to at most
+#: :data:`~drivefreq.measure._matcheck.MAX_INFLATED_BYTES` together.
+MAX_RECORDING_BYTES = 512 * 2**20
+#: Most variables of an NPZ or MAT recording.
+MAX_VARIABLES = 4096
+#: The suffixes of the recording files read and written (lower case).
+RECORDING_SUFFIXES = (".csv", ".npz", ".mat", *UFF_SUFFIXES)
 _META_VAR = "drivefreq_metadata"
 _MISSING = ("", "nan", "NaN", "NAN")
 
@@ -86,7 +94,7 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
 
         where, channels, head, fs_file, t_s, qty, meta = uff_channels(path)
         return _recording(channels, _sample_rate(given, head, fs_file, t_s, where, None), qty, meta, where)
-    where, raw = read_bytes(path, what="recording")
+    where, raw = read_bytes(path, what="recording", max_bytes=MAX_RECORDING_BYTES)
     if suffix == ".csv":
         channels, head, fs_file, qty, meta, first_line = _parse_csv(raw, where)
     elif suffix == ".npz":
@@ -124,7 +132,7 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     while i < len(lines) and lines[i].lstrip().startswith("#"):
         key, value = tf.header(lines[i], i + 1, where)
         if key in meta or (key.startswith("quantity.") and key[9:] in qty) or (key == "fs_hz" and fs_head):
-            raise DataError(f"{where} line {i + 1}: header {key!r} appears twice")
+            raise DataError(f"{where} line {i + 1}: header {v.quote(key, 60)} appears twice")
         if key == "format":
             if value != "drivefreq-recording 1":
                 raise DataError(f"{where} line {i + 1}: format {value[:40]!r} is not supported; this reader "
@@ -132,7 +140,7 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
         elif key == "fs_hz":
             fs_head = tf.number(value, i + 1, where, "fs_hz")
             if fs_head <= 0:
-                raise DataError(f"{where} line {i + 1}: fs_hz={value!r} must be > 0 Hz")
+                raise DataError(f"{where} line {i + 1}: fs_hz={v.quote(value, 40)} must be > 0 Hz")
         elif key.startswith("quantity."):
             try:
                 Recording.check_quantity(value)
@@ -147,11 +155,11 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     names = [c.strip() for c in lines[i].split(",")]
     for name in names:
         if not name or name.startswith("-") or tf.NUMBER.fullmatch(name):
-            raise DataError(f"{where} line {i + 1}: channel name {name!r} must be non-empty text, not a number, "
+            raise DataError(f"{where} line {i + 1}: channel name {v.quote(name, 60)} must be non-empty text, not a number, "
                             "and not start with '-'")
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
-        raise DataError(f"{where} line {i + 1}: channel name {dup!r} appears twice")
+        raise DataError(f"{where} line {i + 1}: channel name {v.quote(dup, 60)} appears twice")
     for name in qty:
         if name not in names:
             raise DataError(f"{where}: header 'quantity.{name}' names no channel of the file")
@@ -182,8 +190,19 @@ def _load_npz(raw: bytes, where: str) -> dict[str, Any]:
     if not raw.startswith(b"PK"):
         raise DataError(f"{where}: not an .npz file (no zip signature)")
     try:
+        # a member inflates to at most the size its entry states (zipfile stops there), so their sum bounds it all
+        with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            members = archive.infolist()
+        if len(members) > MAX_VARIABLES:
+            raise DataError(f"{where}: {len(members)} variables; a recording may have at most {MAX_VARIABLES}")
+        inflated = sum(m.file_size for m in members)
+        if inflated > MAX_INFLATED_BYTES:
+            raise DataError(f"{where}: its variables inflate to {inflated} bytes; an .npz recording may hold at most "
+                            f"{MAX_INFLATED_BYTES} bytes ({MAX_INFLATED_BYTES / 2**20:g} MiB) uncompressed")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             return {k: npz[k] for k in npz.files}
+    except DataError:
+        raise
     except (Exception, zipfile.BadZipFile) as exc:  # noqa: BLE001 - zip and .npy layers raise many kinds
         raise DataError(f"{where}: not a readable .npz file ({type(exc).__name__}: {str(exc)[:80]})") from None
 
@@ -206,6 +225,8 @@ def _load_mat(raw: bytes, where: str) -> dict[str, Any]:
         except Exception as exc:  # noqa: BLE001 - scipy.io raises many kinds on a corrupt file; all mean "malformed"
             raise DataError(f"{where}: not a readable .mat file ({type(exc).__name__}: {str(exc)[:80]})") from None
     out = {k: val for k, val in data.items() if not k.startswith("__")}
+    if len(out) > MAX_VARIABLES:
+        raise DataError(f"{where}: {len(out)} variables; a recording may have at most {MAX_VARIABLES}")
     if caught:
         out["__read_warnings__"] = "; ".join(str(w.message)[:80] for w in caught)
     return out
@@ -217,16 +238,11 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
     if "__read_warnings__" in data:
         meta["read_warnings"] = data.pop("__read_warnings__")
     if _META_VAR in data:
-        stored = data.pop(_META_VAR)
-        try:
-            doc = json.loads(str(np.asarray(stored).ravel()[0]))
-            qty = {str(k): str(val) for k, val in dict(doc.get("quantities", {})).items()}
-            meta.update({str(k): str(val) for k, val in dict(doc.get("metadata", {})).items()})
-        except (ValueError, TypeError, AttributeError, IndexError) as exc:
-            raise DataError(f"{where}: variable {_META_VAR} is not the JSON drivefreq writes ({exc})") from None
+        qty, stored = _metadata(data.pop(_META_VAR), where)
+        meta.update(stored)
     vectors: dict[str, np.ndarray] = {}
     scalars: dict[str, float] = {}
-    ignored = []
+    ignored: dict[str, str] = {}
     for name, value in data.items():
         arr = np.asarray(value) if isinstance(value, np.ndarray) else None
         if arr is not None and arr.dtype.kind in "biuf" and arr.size >= 1:
@@ -239,7 +255,7 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
         if arr is not None and arr.dtype.kind == "U" and arr.size == 1 and len(str(arr.ravel()[0])) <= 200:
             meta[f"file.{name}"] = " ".join(str(arr.ravel()[0]).split()) or "''"
             continue
-        ignored.append(name)
+        ignored[name] = _why_not_a_channel(arr)
     if not vectors:
         raise DataError(f"{where}: no numeric vector (channel) in the file")
     length = max(a.size for a in vectors.values())
@@ -247,15 +263,17 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
     for name, arr in vectors.items():
         if arr.size == length:
             if name.startswith("-"):
-                raise DataError(f"{where}: channel name {name!r} must not start with '-'")
+                raise DataError(f"{where}: channel name {v.quote(name, 60)} must not start with '-'")
             channels[name] = arr
         else:
-            ignored.append(name)
+            ignored[name] = f"{arr.size} samples, the channels {length}"
     for name, value in scalars.items():
         if name not in ("fs_hz", "fs"):
             meta[f"file.{name}"] = repr(value)
     if ignored:
         meta["ignored_variables"] = ",".join(sorted(ignored))
+        reasons = "; ".join(f"{name} ({ignored[name]})" for name in sorted(ignored))
+        meta["ignored_variables.reasons"] = v.quote(reasons, 300)[1:-1]
     fs, how = None, ""
     for key in ("fs_hz", "fs"):
         if key in scalars:
@@ -264,6 +282,36 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
                 raise DataError(f"{where}: variable {key}={fs!r} must be a sample rate > 0 Hz")
             break
     return channels, how, fs, qty, meta
+
+
+def _why_not_a_channel(arr: np.ndarray | None) -> str:
+    """Why a variable of an NPZ or MAT file is not a channel: a channel is a real numeric vector."""
+    if arr is None:
+        return "not an array"
+    if arr.dtype.kind == "c":
+        return "complex values"
+    if arr.dtype.kind not in "biuf":
+        return "text" if arr.dtype.kind in "US" else f"not numeric ({arr.dtype.kind!r} data)"
+    if arr.size == 0:
+        return "empty"
+    return f"{arr.ndim}-D, shape {'×'.join(map(str, arr.shape))}, not a vector"
+
+
+def _metadata(stored: Any, where: str) -> tuple[dict[str, str], dict[str, str]]:
+    """``(quantities, metadata)`` of the JSON text variable :data:`_META_VAR` drivefreq writes."""
+    at = f"{where}: variable {_META_VAR}"
+    arr = np.asarray(stored)
+    if arr.dtype.kind != "U" or arr.size != 1:
+        raise DataError(f"{at} is not the JSON text drivefreq writes (a {arr.dtype.kind!r} array of shape "
+                        f"{arr.shape})")
+    doc = parse_document(str(arr.ravel()[0]).encode("utf-8", "surrogatepass"), at, kind="json")
+    out = []
+    for key in ("quantities", "metadata"):
+        table = doc.get(key, {}) if isinstance(doc, dict) else None
+        if not isinstance(table, dict) or not all(isinstance(val, (str, int, float)) for val in table.values()):
+            raise DataError(f"{at} is not the JSON drivefreq writes: '{key}' must be a table of texts")
+        out.append({str(k): str(val) for k, val in table.items()})
+    return out[0], out[1]
 
 
 def _sample_rate(given: float | None, how: str, from_file: float | None, t_s: np.ndarray | None,

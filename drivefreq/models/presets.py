@@ -42,14 +42,14 @@ A parameter file (TOML or JSON) defines more axes::
 
 from __future__ import annotations
 
-import json
-import tomllib
 from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .. import _validate as v
-from .._files import read_bytes
+from .._files import parse_document, read_bytes
 from ..errors import DataError, ParameterError
 from .first_order import FirstOrderAxis
 from .two_inertia import PAPER_SYMBOLS, TwoInertiaDrive
@@ -145,12 +145,34 @@ def get_axis(name: str, extra: dict[str, Axis] | None = None) -> Axis:
     return table[name]
 
 
+#: Largest axes file read, bytes.
+MAX_AXES_FILE_BYTES = 2**20
+#: Longest axis name and description in an axes file, characters.
+_MAX_NAME, _MAX_DESCRIPTION = 64, 200
+
+
+def _number(key: str, value: Any, prefix: str, *, rule: str = "a number") -> float:
+    """A finite number of an axes file in the physical range (:func:`drivefreq._validate.si_value`), else DataError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        shown = v.quote(value, 40) if isinstance(value, str) else v.quote(repr(value), 40)[1:-1]
+        raise DataError(f"{prefix}{key}={shown} must be {rule}")
+    try:
+        return v.si_value(key, value)
+    except ParameterError as exc:
+        raise DataError(f"{prefix}{exc}") from None
+
+
 def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     """Build an :class:`Axis` from one ``[axes.NAME]`` table.
 
+    Every value is checked with the file and key named: its type, a
+    finite number in the physical range of :func:`drivefreq._validate.si_value`
+    (magnitude 0 or within [1e-12, 1e12] SI), and the model's own rules.
     *where* prefixes error messages (the file name).
     """
     prefix = f"{where}: " if where else ""
+    if not isinstance(name, str) or not 0 < len(name) <= _MAX_NAME or not name.isprintable():
+        raise DataError(f"{prefix}axis name {v.quote(name, 40)} must be 1 to {_MAX_NAME} printable characters")
     key = f"axes.{name}"
     if not isinstance(spec, dict):
         raise DataError(f"{prefix}{key} must be a table of parameters, got {type(spec).__name__}")
@@ -158,27 +180,28 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     model_name = spec.pop("model", None)
     if model_name is None:
         raise DataError(f"{prefix}{key}.model is missing; set it to one of {', '.join(_MODELS)}")
-    if model_name not in _MODELS:
-        raise DataError(f"{prefix}{key}.model={model_name!r} is not a model; use one of {', '.join(_MODELS)}")
+    if not isinstance(model_name, str) or model_name not in _MODELS:
+        shown = v.quote(model_name, 40) if isinstance(model_name, str) else f"{type(model_name).__name__} {str(model_name)[:40]}"
+        raise DataError(f"{prefix}{key}.model={shown} is not a model; use one of {', '.join(_MODELS)} (a string)")
     description = spec.pop("description", "")
-    if not isinstance(description, str):
-        raise DataError(f"{prefix}{key}.description must be a string")
-    limit = spec.pop("current_limit_a", 10.0)
-    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0:
-        raise DataError(f"{prefix}{key}.current_limit_a={limit!r} must be a number > 0 (A)")
+    if not isinstance(description, str) or len(description) > _MAX_DESCRIPTION or not description.isprintable():
+        raise DataError(f"{prefix}{key}.description must be a string of one line, at most {_MAX_DESCRIPTION} "
+                        "characters")
+    raw_limit = spec.pop("current_limit_a", 10.0)
+    limit = _number(f"{key}.current_limit_a", raw_limit, prefix, rule="a number > 0 (A)")
+    if not limit > 0:
+        raise DataError(f"{prefix}{key}.current_limit_a={raw_limit!r} must be a number > 0 (A)")
     cls = _MODELS[model_name]
     allowed = [f.name for f in fields(cls)]
     kwargs: dict[str, Any] = {}
     for raw_key, value in spec.items():
         field = _ALIASES.get(raw_key, raw_key)
         if field not in allowed:
-            raise DataError(f"{prefix}{key}.{raw_key} is not a parameter of model {model_name!r}; "
-                            f"expected {', '.join(allowed)}")
+            raise DataError(f"{prefix}{key}.{v.quote(raw_key, 40)[1:-1]} is not a parameter of model "
+                            f"{model_name!r}; expected {', '.join(allowed)}")
         if field in kwargs:
             raise DataError(f"{prefix}{key}.{raw_key} sets {field!r}, which is already set")
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise DataError(f"{prefix}{key}.{raw_key}={value!r} must be a number")
-        kwargs[field] = float(value)
+        kwargs[field] = _number(f"{key}.{raw_key}", value, prefix)
     required = [f.name for f in fields(cls) if f.name not in kwargs and f.default is MISSING]
     if required:
         raise DataError(f"{prefix}{key}: missing parameter(s) {', '.join(required)}")
@@ -186,13 +209,22 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
         model = cls(**kwargs)
     except ParameterError as exc:
         raise DataError(f"{prefix}{key}: {exc}") from None
+    try:   # in range one by one, extreme together: modes no double precision resolves
+        with np.errstate(all="raise"):
+            model.modes()
+    except (ArithmeticError, IndexError, ValueError, np.linalg.LinAlgError) as exc:
+        raise DataError(f"{prefix}{key}: these parameters give a model whose modes cannot be computed in double "
+                        f"precision ({type(exc).__name__}); check their values and SI units") from None
     return Axis(name=name, model=model, description=description or f"user axis ({model_name})",
-                current_limit_a=float(limit),
-                source=f"parameter file {where}" if where else "user parameters")
+                current_limit_a=limit, source=f"parameter file {where}" if where else "user parameters")
 
 
 def load_axes(path: str | Path) -> dict[str, Axis]:
     """Read user axes from a TOML (``.toml``) or JSON (``.json``) file.
+
+    The file has at most :data:`MAX_AXES_FILE_BYTES`, tables nested at most
+    :data:`drivefreq._files.MAX_NESTING` deep; a UTF-8 byte-order mark is
+    allowed (docs/limits.md).
 
     Returns
     -------
@@ -201,34 +233,22 @@ def load_axes(path: str | Path) -> dict[str, Axis]:
     Raises
     ------
     DataError
-        If the file is missing or unreadable, not valid TOML/JSON (with line
-        and column), has no ``axes`` table, reuses a preset name, or any axis
-        has a missing, unknown or invalid parameter (named by its key).
+        If the file is missing, unreadable or too large, not valid TOML/JSON
+        (with line and column), has no ``axes`` table, reuses a preset name,
+        or any axis has a missing, unknown or invalid parameter (named by
+        its key).
     """
     path = Path(path)
-    where, raw = read_bytes(path, what="parameter")
     suffix = path.suffix.lower()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise DataError(f"{where}: not UTF-8 text (byte {exc.start})") from None
-    if suffix == ".toml":
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise DataError(f"{where}: invalid TOML: {exc}") from None
-    elif suffix == ".json":
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise DataError(f"{where} line {exc.lineno}: invalid JSON: {exc.msg} (column {exc.colno})") from None
-    else:
+    where, raw = read_bytes(path, what="parameter", max_bytes=MAX_AXES_FILE_BYTES)
+    if suffix not in (".toml", ".json"):
         raise DataError(f"{where}: parameter files must end in .toml or .json, not {suffix or '(no suffix)'!r}")
+    doc = parse_document(raw, where, kind=suffix[1:])
     if not isinstance(doc, dict) or "axes" not in doc:
         raise DataError(f"{where}: expected a top-level 'axes' table ([axes.NAME] in TOML)")
     extra_keys = [k for k in doc if k != "axes"]
     if extra_keys:
-        raise DataError(f"{where}: unknown top-level key {extra_keys[0]!r}; only 'axes' is allowed")
+        raise DataError(f"{where}: unknown top-level key {v.quote(extra_keys[0], 40)}; only 'axes' is allowed")
     axes = doc["axes"]
     if not isinstance(axes, dict) or not axes:
         raise DataError(f"{where}: 'axes' must be a non-empty table of axes")

@@ -170,7 +170,7 @@ def test_mat_structure_check_accepts_what_scipy_writes(tmp_path):
 
 
 def test_mat_structure_check_limits_inflation_and_depth(monkeypatch):
-    monkeypatch.setattr(_matcheck, "_MAX_INFLATED", 10)
+    monkeypatch.setattr(_matcheck, "MAX_INFLATED_BYTES", 10)
     with pytest.raises(DataError, match="inflates beyond 10 bytes"):
         _matcheck.check_mat_v5(_file(_el(15, zlib.compress(_matrix(6, parts=[DOUBLE])))), "t.mat")
     monkeypatch.setattr(_matcheck, "_MAX_DEPTH", 1)

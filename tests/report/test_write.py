@@ -83,23 +83,19 @@ def test_write_html_into_a_read_only_directory_is_a_clear_error(tmp_path):
 
 def test_write_html_into_an_unwritable_directory_is_a_clear_error(tmp_path, monkeypatch):
     # works as root too: make the temporary file creation fail as a read-only directory would
-    import tempfile
-
-    def denied(**kwargs):
+    def denied(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(tempfile, "mkstemp", denied)
+    monkeypatch.setattr(os, "open", denied)    # the writer creates its temporary file with os.open
     with pytest.raises(ParameterError, match=r"directory .* is not writable \(permission denied\)"):
         write_html(tmp_path / "r.html", "<html>")
 
 
 def test_write_html_reports_other_creation_failures(tmp_path, monkeypatch):
-    import tempfile
-
-    def full(**kwargs):
+    def full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(tempfile, "mkstemp", full)
+    monkeypatch.setattr(os, "open", full)
     with pytest.raises(ParameterError, match="cannot create a file in .*No space left"):
         write_html(tmp_path / "r.html", "<html>")
 
