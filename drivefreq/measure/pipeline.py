@@ -260,7 +260,8 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         without ``period_samples``, and the estimator's own rules (prefixed
         with the recording's source).
     DataError
-        An unknown channel or a channel without a stated quantity; a record
+        An unknown channel or a channel without a stated quantity; a missing
+        sample in either channel (named with its first sample); a record
         that is not a whole number of periods.
     """
     q_in = resolve_quantity(rec, input, input_quantity, role="input")
@@ -285,6 +286,13 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     # first); their keys hold their place in the metadata
     counts = {f"quality.{role}": "" for role in ("input", "output")}
     u, y = rec.channel(input), rec.channel(output)
+    for role, spec, x in (("input", input, u), ("output", output, y)):
+        gaps = np.flatnonzero(np.isnan(x))   # dropouts are kept in a recording, never filled; an estimate needs none
+        if gaps.size:
+            raise DataError(f"{rec.source or 'the recording'}: channel {spec!r} (the {role}) has {gaps.size} missing "
+                            f"sample{'s' if gaps.size != 1 else ''} (NaN), first at sample {int(gaps[0])} "
+                            f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
+                            "(Recording.select) or repair it", parameter=role)
     res = None
     with _about(rec.source or "the recording"):
         if period_samples is not None:

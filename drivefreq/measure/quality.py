@@ -10,9 +10,12 @@ Spike
 
     - for periodic records (``period_samples`` given), the median over all
       analysed periods of the sample at the same phase, each period's median
-      removed first (so slow drift between periods does not count). An
-      acquisition glitch does not repeat with the excitation, the response
-      does;
+      removed first (so slow drift between periods does not count), then
+      each period's median residual removed once more (two sweeps of
+      Tukey's median polish: a wrong sample moves its period's median a
+      little, which without the second sweep leaves the whole period off
+      the pattern of an exactly periodic signal). An acquisition glitch
+      does not repeat with the excitation, the response does;
     - otherwise, the cubic through the two samples on each side,
       ``(4 (x[k-1] + x[k+1]) - (x[k-2] + x[k+2])) / 6``, which follows a
       smooth, oversampled signal closely, so that what is left is noise
@@ -122,7 +125,7 @@ class ChannelQuality:
         return f"{self.name}: {body}; range [{self.min_value:.6g}, {self.max_value:.6g}]"
 
     def brief(self) -> str:
-        """The counts only, e.g. ``iq_adx 603 spikes`` or ``q 4 missing, 12 held`` (``clean`` channels: ``name``)."""
+        """The counts only, e.g. ``iq_adx 664 spikes`` or ``q 4 missing, 12 held`` (``clean`` channels: ``name``)."""
         counts = [f"{n} {what}" for n, what in ((self.spikes.size, "spikes" if self.spikes.size != 1 else "spike"),
                                                   (self.missing.size, "missing"), (self.n_held_samples, "held")) if n]
         return " ".join([self.name] + ([", ".join(counts)] if counts else []))
@@ -174,6 +177,7 @@ def find_spikes(x: np.ndarray, *, period_samples: int | None = None, skip_period
                 warnings.simplefilter("ignore", RuntimeWarning)
                 block = block - np.nanmedian(block, axis=1, keepdims=True)
                 r = block - np.nanmedian(block, axis=0)
+                r = r - np.nanmedian(r, axis=1, keepdims=True)     # the polish's second row sweep
             r = r.ravel()
             ok = np.isfinite(r)
             sigma = _robust_sigma(r[ok]) if np.any(ok) else 0.0

@@ -220,7 +220,7 @@ def test_frf_on_the_kuleuven_recording_reports_spikes(tmp_path, run_cli):
     # the channels used in full, the others in one line; clean channels are not mentioned
     assert "channel iq_refx: 1 spike sample (> 10" in err and "(the input); not removed" in err
     others = [ln for ln in err.splitlines() if "channels not used here" in ln]
-    assert len(others) == 1 and "iq_adx 603 spikes" in others[0] and others[0].endswith("not removed")
+    assert len(others) == 1 and "iq_adx 664 spikes" in others[0] and others[0].endswith("not removed")
     assert "channel iq_adx" not in err and "theta_my" not in err
     frf = read_frf(out)
     assert frf.output == "load-angle" and len(frf) == 240 and frf.n_averages == 19

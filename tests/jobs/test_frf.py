@@ -59,7 +59,8 @@ def test_frf_to_file_reports_spikes_of_the_kuleuven_recording_and_never_writes_o
     job = frf_to_file(KULEUVEN_MAT, out=tmp_path / "load.csv", input="iq_refx", output="-theta_my",
                       output_quantity="load-angle", period_samples=2500, drop_periods=1)
     notes = job.notes()
-    assert len(notes) == 2 and "(the input); not removed" in notes[0] and "iq_adx 603 spikes" in notes[1]
+    # 664: the count of the periodic rule's two-sweep median polish (quality.py)
+    assert len(notes) == 2 and "(the input); not removed" in notes[0] and "iq_adx 664 spikes" in notes[1]
     assert read_frf(job.out).n_averages == 19 and job.summary().startswith(f"wrote {job.out}: current → load-angle")
     with pytest.raises(ParameterError, match="is an input file"):
         frf_to_file(KULEUVEN_MAT, out=KULEUVEN_MAT, input="iq_refx", output="theta_mx", output_quantity="angle")
