@@ -136,7 +136,7 @@ def _check_tree(doc: Any, where: str) -> None:
             else:
                 stack.extend((val, depth + 1, f"{key}[{i}]") for i, val in enumerate(node))
         elif isinstance(node, int) and not isinstance(node, bool) and abs(node) > MAX_INTEGER:
-            raise DataError(f"{where}: {quote(key, 60) or 'a value'} is an integer beyond ±(2**63 - 1); give a "
+            raise DataError(f"{where}: {quote(key, 60)[1:-1] or 'a value'} is an integer beyond ±(2**63 - 1); give a "
                             "number in its physical range")
 
 

@@ -103,8 +103,8 @@ MAX_MAP_POINTS = 40_000
 def at_most(name: str, value: float, limit: float, *, what: str) -> None:
     """Refuse an option whose *value* (a size it implies, e.g. samples) exceeds *limit*; *what* names the size."""
     if not value <= limit:
-        raise ParameterError(f"{what} = {value:.6g} is more than the limit of {limit:.6g}; ask for less",
-                             parameter=name)
+        shown = str(limit) if isinstance(limit, int) else f"{limit:.6g}"
+        raise ParameterError(f"{what} = {value:.6g} is more than the limit of {shown}; ask for less", parameter=name)
 
 
 def quote(text: Any, limit: int = 80) -> str:

@@ -107,12 +107,18 @@ def _typed(message: str, names: Mapping[str, str]) -> str:
     return re.sub(rf"(?<![\w.-])(?:{'|'.join(alternatives)})", lambda m: names[m.group(0)], message)
 
 
+class _Interrupted(BaseException):
+    """Ctrl-C in a command, past click (which would print an empty line and call it Abort): exit 130."""
+
+
 class _Command(click.Command):
     """A command whose errors about parameters name its options as typed (module docstring)."""
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise _Interrupted from None
         except (ParameterError, DataError) as exc:
             if isinstance(exc, DataError) and exc.parameter is None:  # about the data alone
                 raise
@@ -426,7 +432,7 @@ def main(argv: list[str] | None = None) -> int:
     except (FitError, DrivefreqError) as exc:
         _error("drivefreq: failed: ", exc)
         return EXIT_FAILED
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Interrupted):
         _error("drivefreq: ", "interrupted")
         return EXIT_INTERRUPTED
     except OSError as exc:

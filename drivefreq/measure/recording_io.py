@@ -49,7 +49,8 @@ from .. import _validate as v
 from ..errors import DataError, ParameterError
 from .._files import parse_document, read_bytes, write_atomic
 from . import _textfile as tf
-from ._matcheck import MAX_INFLATED_BYTES, check_mat_v5
+from . import _matcheck
+from ._matcheck import check_mat_v5
 from ._uff_scan import UFF_SUFFIXES
 from .recording import Recording
 
@@ -196,9 +197,10 @@ def _load_npz(raw: bytes, where: str) -> dict[str, Any]:
         if len(members) > MAX_VARIABLES:
             raise DataError(f"{where}: {len(members)} variables; a recording may have at most {MAX_VARIABLES}")
         inflated = sum(m.file_size for m in members)
-        if inflated > MAX_INFLATED_BYTES:
+        cap = _matcheck.MAX_INFLATED_BYTES
+        if inflated > cap:
             raise DataError(f"{where}: its variables inflate to {inflated} bytes; an .npz recording may hold at most "
-                            f"{MAX_INFLATED_BYTES} bytes ({MAX_INFLATED_BYTES / 2**20:g} MiB) uncompressed")
+                            f"{cap} bytes ({cap / 2**20:g} MiB) uncompressed")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             return {k: npz[k] for k in npz.files}
     except DataError:
@@ -250,7 +252,8 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
                 scalars[name] = float(arr.ravel()[0])
                 continue
             if arr.ndim == 1 or (arr.ndim == 2 and 1 in arr.shape):
-                vectors[name] = arr.astype(float).ravel()
+                with np.errstate(invalid="ignore"):      # a signalling NaN stays a NaN (a dropout), quietly
+                    vectors[name] = arr.astype(float).ravel()
                 continue
         if arr is not None and arr.dtype.kind == "U" and arr.size == 1 and len(str(arr.ravel()[0])) <= 200:
             meta[f"file.{name}"] = " ".join(str(arr.ravel()[0]).split()) or "''"
@@ -340,13 +343,17 @@ def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float
 
     if not np.all(np.isfinite(t)):
         raise DataError(f"{at(int(np.flatnonzero(~np.isfinite(t))[0]))}: t_s has missing time stamps")
-    span = float(t[-1] - t[0])
+    span = float(t[-1]) - float(t[0])          # Python floats: an overflow is inf, not a warning
     if not span > 0:
         raise DataError(f"{where}: t_s must increase (first {float(t[0])!r}, last {float(t[-1])!r})")
     fs = (t.size - 1) / span
-    dev = np.abs(t - (t[0] + np.arange(t.size) / fs)) * fs
-    if np.any(dev > 0.01):
-        k = int(np.flatnonzero(dev > 0.01)[0])
+    if not 0 < fs < float("inf") or span == float("inf"):
+        raise DataError(f"{where}: t_s spans {span!r} s for {t.size} samples, no sample rate in double precision")
+    with np.errstate(over="ignore", invalid="ignore"):
+        dev = np.abs(t - (t[0] + np.arange(t.size) / fs)) * fs
+    off = ~(dev <= 0.01)
+    if np.any(off):
+        k = int(np.flatnonzero(off)[0])
         raise DataError(f"{at(k)}: t_s={float(t[k])!r} is {dev[k]:.3g} sample periods off the uniform grid of "
                         f"{fs:.9g} Hz; t_s is not uniformly sampled (rule: within 1 % of a period)")
     return float(fs)
