@@ -7,7 +7,15 @@ included — ends the command with one line on stderr and the exit code
 raises :class:`Interrupted`, which unwinds the job: temporary files are
 removed (:func:`drivefreq._files.write_atomic`) and the second process of
 ``drivefreq bode`` is ended. Later signals are ignored while it unwinds, so
-the clean-up itself is not interrupted. Everything else —
+the clean-up itself is not interrupted.
+
+A signal that arrives while a module is being imported, or inside a
+section of :func:`drivefreq._interrupts.held`, is held until the import or
+the section has finished (checked again every :data:`_RETRY_S` seconds
+with SIGALRM): an exception raised inside a module's initialization does
+not reach the command as itself — a C extension reports "initialization
+failed", a ``try: import … except:`` swallows it — and one raised while the
+second process starts leaves that process half-started. Everything else —
 options, errors, exit codes 0/1/2 — is :func:`drivefreq.cli.main`.
 """
 
@@ -15,6 +23,8 @@ import signal
 import sys
 from collections.abc import Callable
 from typing import Any
+
+from ._interrupts import holding
 
 __all__ = ["main", "Interrupted"]
 
@@ -39,35 +49,62 @@ class Interrupted(BaseException):
         self.signum = int(signum)
 
 
+#: How often a signal held during an import is tried again, s.
+_RETRY_S = 0.02
+_RETRY = getattr(signal, "SIGALRM", None) if hasattr(signal, "setitimer") else None
+
+
+def _importing(frame: Any) -> bool:
+    """True when *frame* runs inside an import (a frame of importlib's bootstrap below it)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib._bootstrap"):
+            return True
+        frame = frame.f_back
+    return False
+
+
 class _Handlers:
     """The handlers of :data:`SIGNALS` while a command runs: the first signal raises, later ones are ignored.
 
-    With *restore*, the previous handlers come back at the end (a call from
-    a program); without, ours stay until the interpreter exits, so that a
-    signal between the command's end and the exit is ignored too (the
-    console script).
+    A signal during an import or a held section is held and raised once it
+    is done (module docstring). With *restore*, the previous handlers come back at
+    the end (a call from a program); without, ours stay until the
+    interpreter exits, so that a signal between the command's end and the
+    exit is ignored too (the console script).
     """
 
     def __init__(self, *, restore: bool) -> None:
         self._old: dict[int, Any] = {}
         self._restore = restore
         self.caught: int | None = None
+        self.held: int | None = None
 
     def __call__(self, signum: int, frame: Any) -> None:
-        if self.caught is None:
-            self.caught = signum
-            raise Interrupted(signum)
+        if signum == _RETRY:
+            signum, self.held = self.held, None
+            if signum is None:
+                return
+        if self.caught is not None:
+            return
+        if _RETRY is not None and (holding() or _importing(frame)):
+            self.held = self.held or signum
+            signal.setitimer(signal.ITIMER_REAL, _RETRY_S)
+            return
+        self.caught = signum
+        raise Interrupted(signum)
 
     def __enter__(self) -> "_Handlers":
         import threading
 
         if threading.current_thread() is threading.main_thread():   # only the main thread may set handlers
-            for sig in SIGNALS:
+            for sig in (*SIGNALS, *([_RETRY] if _RETRY is not None else [])):
                 self._old[sig] = signal.signal(sig, self)
         return self
 
     def __exit__(self, *exc: Any) -> None:
         if self._restore:
+            if _RETRY is not None and self._old:
+                signal.setitimer(signal.ITIMER_REAL, 0.0)
             for sig, old in self._old.items():
                 signal.signal(sig, old)
         else:

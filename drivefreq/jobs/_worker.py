@@ -19,6 +19,8 @@ from collections.abc import Callable
 from contextlib import contextmanager
 from typing import Any, Iterator
 
+from .._interrupts import held
+
 __all__: list[str] = []
 
 #: How often the worker checks that its parent is alive, s.
@@ -36,16 +38,19 @@ class _Done:
 
 
 @contextmanager
-def _sigint_blocked() -> Iterator[None]:
-    """SIGINT held back in this thread (a process started meanwhile inherits the mask); delivered afterwards."""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+def _starting() -> Iterator[None]:
+    """Where the process is started: SIGINT blocked in this thread, so that the process inherits the mask
+    (Ctrl-C reaches the whole group; the job answers it), and the command line's interrupts held
+    (:func:`drivefreq._interrupts.held`: the bootstrap must not be cut in two)."""
+    with held():
+        if not hasattr(signal, "pthread_sigmask"):
+            yield
+            return
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _watch_parent(parent: int) -> None:
@@ -76,7 +81,7 @@ class _Worker:
                 import multiprocessing
                 from concurrent.futures import ProcessPoolExecutor
 
-                with _sigint_blocked():
+                with _starting():
                     self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                                      initializer=_watch_parent, initargs=(os.getpid(),))
             except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: run inline
@@ -98,7 +103,7 @@ class _Worker:
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         if self._pool is None:
             return _Done(fn(*args))
-        with _sigint_blocked():          # the process is started here
+        with _starting():                # the process is started here
             return self._pool.submit(fn, *args)
 
     def close(self) -> None:
@@ -117,5 +122,9 @@ class _Worker:
             terminate()
         else:                                                      # what terminate_workers does
             for process in list((getattr(pool, "_processes", None) or {}).values()):
-                process.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+                if process.pid is not None:                        # started (an interrupt may come first)
+                    process.terminate()
+        try:
+            pool.shutdown(wait=True, cancel_futures=True)
+        except RuntimeError:   # interrupted before its manager thread started: nothing to wait for
+            pass

@@ -429,6 +429,31 @@ def test_case15_the_handler_raises_once_then_ignores_further_signals():
     assert handlers.caught == signal.SIGINT
 
 
+@pytest.mark.skipif(not hasattr(__import__("signal"), "setitimer"), reason="needs SIGALRM")
+def test_case15_a_signal_during_an_import_or_a_held_section_is_raised_when_it_is_done():
+    import signal
+
+    from drivefreq import _interrupts
+    from drivefreq.__main__ import Interrupted, _Handlers
+
+    handlers = _Handlers(restore=True)
+    with handlers:
+        with _interrupts.held():
+            handlers(signal.SIGTERM, None)                  # held: no exception here
+            assert handlers.held == signal.SIGTERM and handlers.caught is None
+            signal.setitimer(signal.ITIMER_REAL, 0.0)       # the retry is driven by hand below
+            handlers(signal.SIGALRM, None)                  # still inside: held again
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+        with pytest.raises(Interrupted) as info:
+            handlers(signal.SIGALRM, None)                  # the retry after the section raises it
+        assert info.value.signum == signal.SIGTERM
+        handlers(signal.SIGALRM, None)                      # nothing held any more: a stray alarm is ignored
+    # an import is recognised from its frames
+    from drivefreq.__main__ import _importing
+
+    assert not _importing(sys._getframe())
+
+
 def test_case15_importing_drivefreq_loads_only_its_version_and_errors():
     import subprocess
 
