@@ -70,22 +70,28 @@ def test_case1_measure_never_writes_over_its_axes_file(axes_file, tmp_path, run_
 
 
 def _special(kind: str, tmp_path: Path) -> Path:
+    """A FIFO, socket or character device node under *tmp_path* (never a real /dev node: on a regression the
+    rename would replace it, as it did the machine's /dev/null when these tests first ran on the old code)."""
+    path = tmp_path / "o.csv"
     if kind == "fifo":
-        os.mkfifo(tmp_path / "o.csv")
-        return tmp_path / "o.csv"
-    if kind == "socket":
-        path = tmp_path / "s.csv"
+        os.mkfifo(path)
+    elif kind == "socket":
         sock = socket.socket(socket.AF_UNIX)
         sock.bind(str(path))
         sock.close()
-        return path
-    if kind == "link to a device":
-        (tmp_path / "null.csv").symlink_to(os.devnull)
-        return tmp_path / "null.csv"
-    return Path(kind)                                 # a device node itself
+    else:
+        device = tmp_path / "null"
+        try:
+            os.mknod(device, stat.S_IFCHR | 0o666, os.makedev(1, 3))     # a second node of /dev/null
+        except (PermissionError, AttributeError):
+            pytest.skip("creating a device node needs root")
+        if kind == "device":
+            return device
+        path.symlink_to(device)
+    return path
 
 
-SPECIAL = ["fifo", "socket", "link to a device"] + [d for d in ("/dev/full", "/dev/null") if Path(d).exists()]
+SPECIAL = ["fifo", "socket", "device", "link to a device"]
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX special files")
@@ -557,5 +563,5 @@ def test_inputs_that_are_no_files_are_named(tmp_path):
     with pytest.raises(DataError, match=r"is a directory, not a FRF file"):
         read_bytes(tmp_path, what="FRF", max_bytes=10)
     sock = _special("socket", tmp_path)
-    with pytest.raises(DataError, match=r"s\.csv: cannot read \(a socket, not a FRF file\)"):
+    with pytest.raises(DataError, match=r"o\.csv: cannot read \(a socket, not a FRF file\)"):
         read_bytes(sock, what="FRF", max_bytes=10)

@@ -139,12 +139,13 @@ def test_recording_csv_reader_raises_only_drivefreq_errors(content):
     _only_own_errors(df.read_recording, _file(content, ".csv"))
 
 
-@pytest.mark.parametrize("suffix", [".npz", ".mat"])
+@pytest.mark.parametrize("read,suffix", [(df.read_recording, ".npz"), (df.read_recording, ".mat"),
+                                         (df.load_axes, ".toml"), (df.load_axes, ".json")])
 @BUDGET
 @given(data=st.data())
-def test_recording_npz_and_mat_readers_raise_only_drivefreq_errors_on_damaged_files(suffix, data):
+def test_binary_recording_and_axes_file_readers_raise_only_drivefreq_errors_on_damaged_files(read, suffix, data):
     content = data.draw(mutated(SEEDS[suffix]))
-    _only_own_errors(df.read_recording, _file(content, suffix))
+    _only_own_errors(read, _file(content, suffix))
 
 
 @BUDGET
@@ -194,14 +195,6 @@ def test_recording_mat_reader_raises_only_drivefreq_errors_on_any_variables(vari
 
 
 # -------------------------------------------------------------- axes files
-@pytest.mark.parametrize("suffix", [".toml", ".json"])
-@BUDGET
-@given(data=st.data())
-def test_axes_file_reader_raises_only_drivefreq_errors_on_damaged_files(suffix, data):
-    content = data.draw(mutated(SEEDS[suffix]))
-    _only_own_errors(df.load_axes, _file(content, suffix))
-
-
 _JSON = st.recursive(
     st.none() | st.booleans() | st.integers(min_value=-10**30, max_value=10**30) | st.floats() | st.text(max_size=8),
     lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.text(max_size=8), kids, max_size=4),
