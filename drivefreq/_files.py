@@ -28,9 +28,10 @@ import os
 import secrets
 import stat
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 from ._validate import quote
 from .errors import DataError, ParameterError
@@ -89,6 +90,28 @@ def read_bytes(path: str | Path, *, what: str, max_bytes: int) -> tuple[str, byt
 
 def _too_big(where: str, what: str, max_bytes: int, size: str) -> str:
     return f"{where}: {size}; {what} files may have at most {max_bytes} bytes ({max_bytes / 2**20:g} MiB)"
+
+
+@contextmanager
+def open_input(path: str | Path, *, what: str) -> Iterator[BinaryIO]:
+    """*path* opened for reading in binary, for readers that stream (the fleet's manifest and hashes).
+
+    A missing or unreadable file, a directory, a device, a FIFO or a socket
+    is a DataError naming it as a *what* file (a stream from a device would
+    never end).
+    """
+    p = Path(path)
+    where = str(p)
+    try:
+        mode = p.stat().st_mode
+        if not stat.S_ISREG(mode):
+            raise DataError(f"{where}: is {_kind(mode)}, not a {what} file")
+        with open(p, "rb") as fh:
+            yield fh
+    except FileNotFoundError:
+        raise DataError(f"{where}: no such {what} file") from None
+    except OSError as exc:
+        raise DataError(f"{where}: cannot read ({exc.strerror or exc})") from None
 
 
 def parse_document(raw: bytes, where: str, *, kind: str) -> Any:

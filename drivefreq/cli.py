@@ -278,7 +278,7 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 
     timer = jobs.StageTimer(on_stage=on_stage if verbose else None)
     job = jobs.bode_to_file(jobs.resolve_axis(axis, axes_file=axes_file), axes_file=axes_file,
-                            command=_command_line(ctx), timer=timer, parallel=True,
+                            command=_command_line(ctx), timer=timer, parallel="auto",
                             progress=lambda label: _progress(ctx, label), **options)
     if verbose:
         click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)
@@ -422,15 +422,22 @@ def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
 
 @cli.command("sidf")
 @click.option("--axis", required=True, help="Axis with a nonlinear preset (base).")
-@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(), default="3,10,30,100", show_default=True,
-              help="Input amplitudes in percent of the current limit, comma separated.")
+@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(),
+              default=",".join(f"{a:g}" for a in jobs.DEFAULT_DESCRIBING["amplitudes_pct"]), show_default=True,
+              help="Input amplitudes in percent of the current limit, comma separated (the report's).")
 @click.option("--method", type=click.Choice(["balance", "simulate"]), default="balance", show_default=True,
               help="Harmonic balance (fast) or sine-dwell simulation (also reports distortion).")
 @click.option("--closed-loop", is_flag=True,
               help="The velocity servo (velocity-command input) instead of the open-loop drive (current command).")
-@click.option("--f-min-hz", type=float, default=1.0, show_default=True, help="Lowest frequency, Hz.")
-@click.option("--f-max-hz", type=float, default=100.0, show_default=True, help="Highest frequency, Hz.")
-@click.option("--n-freq", type=int, default=40, show_default=True, help="Log-spaced frequencies.")
+@click.option("--f-min-hz", type=float, default=jobs.DESCRIBING_BAND["f_min_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_min_hz']:.3g} Hz = 60 rad/s, as the report",
+              help="Lowest frequency, Hz.")
+@click.option("--f-max-hz", type=float, default=jobs.DESCRIBING_BAND["f_max_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_max_hz']:.3g} Hz = 1000 rad/s, as the report",
+              help="Highest frequency, Hz.")
+@click.option("--n-freq", type=int, default=jobs.DESCRIBING_BAND["n_freq"], show_default=True,
+              help=f"Log-spaced frequencies (the table prints up to {jobs.sidf.TABLE_FREQUENCIES} of them; --json "
+                   "all).")
 @json_option
 @click.pass_context
 def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
@@ -438,6 +445,106 @@ def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
     with _progress(ctx, "sine dwell") as cb:
         job = jobs.sidf_map(progress=cb if cb.enabled else None, **options)
     _show(job, as_json)
+
+
+@cli.command("loop")
+@click.argument("frf_files", nargs=-1, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--axis", default=None, help="Design on the axis's model (preset); or give FRF files instead.")
+@click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]), default=None,
+              help="With --axis: the axis's model structure (default its own). With FRF files: the structure "
+                   "to fit (default two-inertia); the loop is closed around the model the comparison ends at.")
+@click.option("--add", multiple=True, metavar="EFFECT[:key=value,...]",
+              help="With FRF files: effects to add to the fit, as for `drivefreq compare`. Repeatable.")
+@click.option("--ladder", "refine", is_flag=True, help="With FRF files: refine the model until within noise.")
+@click.option("--measured", is_flag=True,
+              help="Analyse the loop on the one measured FRF itself (current to a velocity; angles and "
+                   "accelerations are converted), not on a fitted model.")
+@click.option("--output", type=click.Choice(["motor-velocity", "load-velocity"]), default="motor-velocity",
+              show_default=True, help="The fed-back velocity (a model plant).")
+@click.option("--kp", type=float, default=None,
+              help="PI proportional gain, A·s/rad. Default: the gains for --phase-margin-deg at --crossover-hz.")
+@click.option("--ti-s", type=float, default=None, help="PI integral time, s (with --kp; none: a P controller).")
+@click.option("--notch", multiple=True, metavar="f_hz=…,width_hz=…,depth_db=…",
+              help="A notch in the controller: centre and width in Hz, depth in dB (<= 0). Repeatable.")
+@click.option("--current-loop-hz", type=float, default=None,
+              help="Bandwidth of the current loop (first-order lag), Hz. Default: ideal.")
+@click.option("--delay-s", type=float, default=jobs.DEFAULT_DELAY_S, show_default=True,
+              help="Servo delay, s (one sample of a 2 kHz loop plus computation); 0 for none.")
+@click.option("--phase-margin-deg", type=float, default=jobs.DEFAULT_PHASE_MARGIN_DEG, show_default=True,
+              help="Phase margin of the gain design, degrees.")
+@click.option("--crossover-hz", type=float, default=None,
+              help="Crossover of the gain design, Hz. Default: half the plant's lowest anti-resonance or "
+                   "resonance.")
+@json_option
+@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="Write an HTML report with the loop-design section.")
+@axes_file_option
+@click.pass_context
+def loop_cmd(ctx: click.Context, frf_files: tuple[Path, ...], axis: str | None, axes_file: Path | None,
+             as_json: bool, **options: Any) -> None:
+    """Velocity-loop design: margins, Ms, bandwidth, a suggested notch and PI gains.
+
+    The plant is an axis's model (--axis), the model a comparison of FRF
+    files ends at (FRF_FILES, --model, --add, --ladder), or one measured FRF
+    (--measured). Prints the gain and phase margins with their frequencies,
+    the peak sensitivity Ms, the -3 dB bandwidth, the notch suggested at the
+    resonance with the margins before and after, and the gains for the
+    requested phase margin.
+    """
+    the_axis = None if axis is None else jobs.resolve_axis(axis, axes_file=axes_file)
+    job = jobs.loop_job(frf_files, axis=the_axis, axes_file=axes_file, command=_command_line(ctx),
+                        progress=lambda label: _progress(ctx, label), **options)
+    _show(job, as_json)
+
+
+@cli.command("fleet")
+@click.argument("manifest", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Results folder (created if missing): one result per item, fleet.parquet, fleet.csv, "
+                   "fleet.html. A rerun into it skips the items already done.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786); its workers must have "
+                   "drivefreq and see the files at the same paths. Default: a local cluster on this machine.")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes of the local cluster (default: this machine's cores).")
+@click.option("--margin", type=float, default=jobs.DEFAULT_MARGIN, show_default=True,
+              help="Drift margin: a parameter is flagged when it moves by more than this many combined "
+                   "standard uncertainties.")
+@click.option("--redo-errors", is_flag=True, help="Analyse again the items whose stored result is an error.")
+@click.option("--report/--no-report", default=True, show_default=True, help="Write the fleet report fleet.html.")
+@click.pass_context
+def fleet_cmd(ctx: click.Context, manifest: Path, **options: Any) -> None:
+    """Run the diagnosis over every item of a fleet MANIFEST (CSV) on Dask; table, drift and report.
+
+    Each line (robot, axis, date, recording or FRF file with its channels)
+    is the FRF and the comparison a user runs by hand; see docs/fleet.md for
+    the manifest, the table's columns and the drift rules.
+    """
+    with _progress(ctx, "analysing") as cb:
+        job = jobs.fleet_run(manifest, command=_command_line(ctx), progress=cb if cb.enabled else None, **options)
+    _show(job)
+
+
+@cli.command("fleet-sim")
+@click.option("--robots", type=int, required=True, help="Robots to simulate (each with one axis of each --axis).")
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Folder to write: recordings/, manifest.csv, truth.csv.")
+@click.option("--axis", "axes", multiple=True, default=jobs.SIM_AXES, show_default=True,
+              help="Axis preset of every robot (two-inertia). Repeatable.")
+@click.option("--measurements", type=int, default=3, show_default=True, help="Measurements of every axis.")
+@click.option("--interval-days", type=int, default=60, show_default=True, help="Days between measurements.")
+@click.option("--degraded", type=int, default=None,
+              help="Axes that degrade (stiffness loss, friction rise, backlash in turn); default 5 % of the axes.")
+@click.option("--levels", "levels_pct", type=_Percentages(), default="5,15", show_default=True,
+              help="Excitation levels of each measurement, RMS in % of the current limit, comma separated.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the whole fleet.")
+@click.pass_context
+def fleet_sim_cmd(ctx: click.Context, **options: Any) -> None:
+    """Simulate a fleet for demos and tests: recordings, a manifest and the truth."""
+    with _progress(ctx, "simulating") as cb:
+        job = jobs.fleet_sim(progress=cb if cb.enabled else None, **options)
+    if not _is_quiet(ctx):
+        _show(job)
 
 
 # --------------------------------------------------------------- entry point

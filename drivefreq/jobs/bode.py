@@ -15,10 +15,14 @@ times):
    uncertainty (:data:`.defaults.DEFAULT_TEST`);
 3. *comparison* — fit, failing bands, ranked suggestions (and, with
    ``refine=True``, the greedy model ladder; :func:`.compare_model`);
-4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
+4. *loop design* — the velocity loop closed around the model the
+   comparison ends at (:func:`.bode_parts.loop_section`): the motor loop with PI gains
+   for the default phase margin, the load loop with the same controller, the
+   suggested notch and the next steps drawn from the diagnosis;
+5. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
    simulation, with distortion (:data:`.defaults.DEFAULT_DESCRIBING`);
-5. *structural models* — the sway/yaw and four-DOF models of the axis;
-6. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
+6. *structural models* — the sway/yaw and four-DOF models of the axis;
+7. *sections* — figures and tables (:func:`~drivefreq.report.build_report`).
 
 The report package (matplotlib, jinja2) is imported when a report is built,
 not when this module is.
@@ -32,10 +36,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from .. import _validate as v
 from .._files import check_outputs
@@ -43,21 +47,22 @@ from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models import Axis, WithEffects
 from ..models.effects import Effect
-from ..models.four_dof import FOUR_DOF_AXES
-from ._worker import _Worker
+from ._progress import ProgressFactory
+from ._progress import bar as _bar
+from ._progress import whole as _whole
+from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
 from .comparison import compare_model, read_frf_files
-from .defaults import default_describing, default_measurement
+from .defaults import default_measurement
+from .bode_parts import design_part, plant_text, side_sections
+from .loop import failing_lines
+from .next_steps import next_steps
 
 if TYPE_CHECKING:
     from ..report import Report
 
-__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "side_sections", "bode_model", "bode_to_file",
-           "default_report_name"]
+__all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "bode_model", "bode_to_file", "default_report_name"]
 
-#: A progress factory: ``progress(label)`` gives a context manager yielding a
-#: ``(done, total)`` callback (the CLI's progress bar), or None.
-ProgressFactory = Callable[[str], Any]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -123,61 +128,10 @@ class BodeJob:
     path: Path | None = None
 
 
-def _bar(progress: ProgressFactory | None, label: str) -> Any:
-    return progress(label) if progress is not None else nullcontext(None)
-
-
-def side_sections(axis: Axis, progress: ProgressFactory | None = None
-                  ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
-
-    They depend only on the axis (not on the measurement), so
-    :func:`bode_report` builds them in a second process while the first
-    simulates the test and runs the comparison.
-    """
-    sections: list[Any] = []
-    omitted: list[tuple[str, str]] = []
-    times: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    with _bar(progress, "describing functions") as cb:
-        dfmap, drive, desc = default_describing(axis, progress=cb)
-    if dfmap is None:
-        omitted.append(("Describing functions", f"axis {axis.name!r} has no nonlinear preset"))
-    else:
-        from ..report.section_describing import describing_section
-
-        sections.append(describing_section(dfmap, drive, description=desc))
-    times.append(("describing functions", time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    sway_yaw, four_dof = structural_models(axis)
-    if four_dof is None:
-        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
-                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
-    else:
-        from ..report.section_structural import structural_section
-
-        sections.append(structural_section(sway_yaw, four_dof))
-    times.append(("structural modes", time.perf_counter() - t0))
-    return sections, omitted, times
-
-
-def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
-                 ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
-    """The second process's sections, or the same built here when it could not deliver them."""
-    if side is None:
-        return side_sections(axis, progress)
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        return side.result()
-    except BrokenProcessPool:  # the worker could not start (e.g. an unguarded main module) or died
-        return side_sections(axis, progress)
-
-
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = False, parallel: bool = False) -> BodeJob:
+                refine: bool = False, parallel: bool | Literal["auto"] = False) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -210,15 +164,20 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
         noise (:func:`.compare` with ``refine=True``; slower). Default: fit,
         diagnose and show the ranked suggestions, the top one as the next
         rung of the ladder.
-    parallel : bool
-        Build sections 5 and 6 in a second process (:func:`side_sections`)
-        while this one simulates and compares; the report is the same either
-        way, and their stage times are reported with "(parallel)". The
-        command line does this. The process is *spawned*, so a script that
-        asks for it must guard its top level with
+    parallel : bool or "auto"
+        Run the independent parts in a second process: the last level of
+        the simulated test, sections 5 and 6
+        (:func:`.bode_parts.side_sections`) while this one compares, and the
+        loop design (:func:`.bode_parts.design_part`) while this one draws
+        sections 2-4; the report is the same either way, and
+        their stage times are reported with "(parallel)". ``"auto"`` (what
+        the command line does): only when a core is free for it
+        (``drivefreq.jobs._worker.second_process_pays``; the choice is
+        reported as a stage of no duration). The process is *spawned*, so a
+        script that asks for it must guard its top level with
         ``if __name__ == "__main__":`` (the spawned process imports the main
-        module); should the second process fail to start or die, the
-        sections are built here instead.
+        module); should the second process fail to start or die, its parts
+        are built here instead.
 
     Raises
     ------
@@ -227,8 +186,10 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
     """
     timer = timer or StageTimer()
     seed = v.positive_int("seed", seed, minimum=0)
-    # a second process pays off only when this one has a test to simulate or a comparison to run
-    with _Worker(parallel) as worker:   # an error or an interrupt ends the second process at once
+    if parallel == "auto":
+        parallel, why = second_process_pays()
+        timer.record(why, 0.0)
+    with _Worker(bool(parallel)) as worker:   # an error or an interrupt ends the second process at once
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
 
 
@@ -244,31 +205,69 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
         sway_yaw, four_dof = structural_models(axis)  # cheap; the summary lists their modes
     measurements = list(data)
     in_parallel = worker.parallel
-    simulate = not measurements
-    # sections 5-6 depend only on the axis: the second process builds them while this one simulates
-    # and compares (the comparison is the longest stage)
-    side = worker.submit(side_sections, axis) if in_parallel else None
-    if simulate:
+    # the second process first measures the last level of the default test (each level has its own seeds,
+    # so the data are those of one process), then builds sections 5-6, which depend only on the axis, while
+    # this one compares (the comparison is the longest stage)
+    side = None
+    if not measurements:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-            measurements, note = default_measurement(axis, seed=seed, progress=cb)
+            def submit(*job: Any) -> Any:
+                nonlocal side
+                remote = worker.submit(*job)
+                side = worker.submit(side_sections, axis)
+                return remote
+
+            measurements, note = default_measurement(axis, seed=seed, progress=cb,
+                                                     submit=submit if in_parallel else None)
         notes.append(note)
+    if in_parallel and side is None:
+        side = worker.submit(side_sections, axis)
     ladder = None
     if measurements:
-        with timer.stage("comparison"):
+        with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
                 ladder = compare_model(measurements, model, refine=refine).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
-    with timer.stage("wait for sections 5-6" if in_parallel else "sections 5-6"):
-        prebuilt, side_omitted, side_times = _side_result(side, axis, progress)
-    if in_parallel:
-        for name, seconds in side_times:
+    failing, design = None, None
+    if ladder is not None:
+        from ..report.section_analysis import final_rung
+
+        failing = failing_lines(ladder.steps[0].fit)
+        desc, fit, _ = final_rung(ladder)
+        # the loop design needs only the fitted model: in the second process it runs while this one draws 2-4
+        args = (fit.model, plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
+        design = worker.submit(design_part, *args) if in_parallel else _Done(design_part(*args, progress))
+    elif measurements:
+        omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
+
+    def collect() -> tuple[list[Any], list[tuple[str, str]]]:
+        """Sections 5-6 and the loop design from the second process, once sections 2-4 are drawn."""
+        t0 = time.perf_counter()
+        sections, more_omitted, times = side.result()
+        if design is not None:
+            d_sections, d_omitted, d_times = design.result()
+            sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
+        for name, seconds in times:
             timer.record(f"{name} (parallel)", seconds)
-    with timer.stage("sections"):
+        timer.record("of which waiting for the second process", time.perf_counter() - t0)
+        return sections, more_omitted
+
+    prebuilt: list[Any] = []
+    if not in_parallel:  # the same work, here, before the report is drawn
+        prebuilt, side_omitted, times = side_sections(axis, progress)
+        omitted += side_omitted
+        if design is not None:
+            d_sections, d_omitted, d_times = design.result()
+            prebuilt, omitted, times = prebuilt + d_sections, omitted + d_omitted, d_times + times
+        for name, seconds in times:
+            timer.record(name, seconds)
+    with timer.stage("sections"), _whole(progress, "drawing the report"):
         rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
-                                  four_dof=four_dof, omitted=omitted + side_omitted, prebuilt=prebuilt,
-                                  input_files=data_files, command=command, seed=None if data else seed, notes=notes)
+                                  four_dof=four_dof, omitted=omitted, failing_lines=failing, prebuilt=prebuilt,
+                                  more=collect if in_parallel else None, input_files=data_files, command=command,
+                                  seed=None if data else seed, notes=notes)
     return BodeJob(report=rep, failures=tuple(failures))
 
 
@@ -293,8 +292,9 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
                  model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
                  refine: bool = False, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                 parallel: bool = False, input_quantity: str | None = None, output_quantity: str | None = None,
-                 record: int | None = None, n_averages: int | None = None) -> BodeJob:
+                 parallel: bool | Literal["auto"] = False, input_quantity: str | None = None,
+                 output_quantity: str | None = None, record: int | None = None,
+                 n_averages: int | None = None) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
 
     Parameters

@@ -34,10 +34,12 @@ __all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_
            "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE"]
 
 
-#: An FRF of more lines than this is band-averaged before the fit (:func:`prepare_frfs`, docs/limits.md).
-MAX_FIT_LINES = 5000
+#: An FRF of more lines than this is band-averaged before the fit (:func:`prepare_frfs`, docs/limits.md). Set
+#: above the 8193 lines of 16384-sample Welch segments and the 16385 of 32768-sample ones, so that the
+#: segment lengths a drive test uses are fitted line by line (their window's smoothing modelled per line).
+MAX_FIT_LINES = 20000
 #: The log-spaced bands such an FRF is averaged into.
-FIT_BANDS = 2000
+FIT_BANDS = 4000
 #: Largest magnitude of a nonzero FRF value, std or frequency the fit takes (SI units); the smallest is its inverse.
 MAX_FIT_MAGNITUDE = 1e100
 

@@ -8,7 +8,7 @@ the axis (and the seed), so they can run in any process.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -20,8 +20,8 @@ from ..nonlinear import describing_function_map
 from .axes import nonlinear_preset
 from .measure import default_sensors
 
-__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "default_measurement", "default_describing", "measure_level",
-           "level_seeds"]
+__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "DESCRIBING_BAND", "default_measurement", "default_describing",
+           "measure_level", "measure_levels", "level_seeds", "measurement_of"]
 
 #: The embedded default measurement (all values chosen, see the notes):
 #: band-limited white current, 0–50 Hz (the paper's model validity range), at
@@ -42,13 +42,19 @@ DEFAULT_TEST: dict[str, Any] = {
     "outputs": ("motor-velocity", "load-angle"),
 }
 
+#: The band of every describing-function map by default — section 5 of the
+#: report and ``drivefreq sidf``: the paper's Fig. 9, 60–1000 rad/s
+#: (9.55–159 Hz), at 30 log-spaced frequencies.
+DESCRIBING_BAND: dict[str, Any] = {"f_min_hz": 60.0 / (2 * np.pi), "f_max_hz": 1000.0 / (2 * np.pi), "n_freq": 30}
+
 #: The describing-function map of section 5 (chosen to follow the paper's
 #: Fig. 9): the velocity servo driven by sines of 3, 10, 30 and 100 % of the
-#: current limit, 60–1000 rad/s (9.5–159 Hz) at 30 log-spaced frequencies,
-#: by sine-dwell simulation so that the distortion is known.
+#: current limit over :data:`DESCRIBING_BAND`, by sine-dwell simulation so
+#: that the distortion is known.
 DEFAULT_DESCRIBING: dict[str, Any] = {
     "amplitudes_pct": (3.0, 10.0, 30.0, 100.0),
-    "f_hz": tuple(np.logspace(np.log10(60.0 / (2 * np.pi)), np.log10(1000.0 / (2 * np.pi)), 30)),
+    "f_hz": tuple(np.logspace(np.log10(DESCRIBING_BAND["f_min_hz"]), np.log10(DESCRIBING_BAND["f_max_hz"]),
+                              DESCRIBING_BAND["n_freq"])),
     "method": "simulate",
 }
 
@@ -82,7 +88,7 @@ def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
     for sensor in rig.sensors:
         if sensor.quantity not in t["outputs"]:
             continue
-        meta = {"source": "simulated test", "label": f"simulated test, {level_pct:g} % RMS",
+        meta = {"source": "simulated test", "label": "simulated test",
                 "truth": truth, "axis": axis.name, "excitation": "random",
                 "amplitude_pct": f"{level_pct:g}", "current_limit_a": repr(float(axis.current_limit_a)),
                 "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
@@ -103,18 +109,39 @@ def _measurement_note(axis: Axis, seed: int) -> str:
     t = DEFAULT_TEST
     return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
             f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
-            f"{', '.join(f'{x:g}' for x in t['levels_pct'])} % RMS of the {axis.current_limit_a:g} A limit, "
+            f"{' and '.join(f'{x:g} %' for x in t['levels_pct'])} RMS of the current limit "
+            f"({axis.current_limit_a:g} A), "
             f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
             f"seed {seed}.")
 
 
-def _sorted(frfs: list[FRF]) -> list[FRF]:
+def measurement_of(axis: Axis, seed: int, frfs: list[FRF]) -> tuple[list[FRF], str]:
+    """The default measurement from the FRFs of all its levels (any order): sorted by output and level, with its note."""
     outputs = DEFAULT_TEST["outputs"]
-    return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+    ordered = sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+    return ordered, _measurement_note(axis, seed)
 
 
-def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None
-                        ) -> tuple[list[FRF], str]:
+def measure_levels(axis: Axis, seed: int, indices: Sequence[int], *,
+                   progress: Callable[[int, int], None] | None = None) -> list[FRF]:
+    """The FRFs of the levels ``DEFAULT_TEST["levels_pct"][k]`` for *k* in *indices*, each with its own seeds.
+
+    A level's data depend only on *seed* and the level, so the levels can be
+    measured in any process and in any order (:func:`measurement_of` puts
+    them together); *progress* runs over the levels asked for.
+    """
+    levels, pairs = DEFAULT_TEST["levels_pct"], level_seeds(seed)
+    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
+    frfs: list[FRF] = []
+    for j, k in enumerate(indices):
+        sub = None if progress is None else (lambda d, tot, j=j: progress(j * n + int(d * n / max(tot, 1)),
+                                                                          len(indices) * n))
+        frfs += measure_level(axis, levels[k], pairs[k], progress=sub)
+    return frfs
+
+
+def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None,
+                        submit: Callable[..., Any] | None = None) -> tuple[list[FRF], str]:
     """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
 
     The truth plant is the axis's nonlinear drive when it has a nonlinear
@@ -122,15 +149,18 @@ def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, i
     model. Each level gets its own two seeds (excitation, sensor noise),
     spawned from *seed* (``numpy.random.SeedSequence``), so the result
     depends only on *seed*.
+
+    *submit*, if given, is called as ``submit(measure_levels, axis, seed,
+    [last level])`` and returns an object whose ``result()`` is that level's
+    FRFs — e.g. measured in another process — while this call measures the
+    others (*progress* runs over those); the result is the same.
     """
-    levels = DEFAULT_TEST["levels_pct"]
-    n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
-    frfs: list[FRF] = []
-    for k, (level, pair) in enumerate(zip(levels, level_seeds(seed))):
-        sub = None if progress is None else (lambda d, tot, k=k: progress(k * n + int(d * n / max(tot, 1)),
-                                                                          len(levels) * n))
-        frfs += measure_level(axis, level, pair, progress=sub)
-    return _sorted(frfs), _measurement_note(axis, seed)
+    levels = range(len(DEFAULT_TEST["levels_pct"]))
+    remote = None if submit is None else submit(measure_levels, axis, seed, levels[-1:])
+    frfs = measure_levels(axis, seed, levels if remote is None else levels[:-1], progress=progress)
+    if remote is not None:
+        frfs += remote.result()
+    return measurement_of(axis, seed, frfs)
 
 
 def default_describing(axis: Axis, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:

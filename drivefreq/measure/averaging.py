@@ -18,7 +18,7 @@ A line with ``σᵢ = 0`` (exact data) makes its band the plain mean of such
 lines with ``σ̄ = 0``; a line without a finite uncertainty (zero coherence)
 carries no weight, and a band of such lines only is left out. A line at
 0 Hz stays a band of its own. With bands much narrower than the response's
-features (2000 bands over three decades are 0.35 % wide, against the
+features (4000 bands over three decades are 0.17 % wide, against the
 several-percent half-power width of a lightly damped resonance) the change
 of ``h`` across a band is close to linear, and the weighted mean of a
 linear change is its value at ``f̄``: the averaging adds no bias to first

@@ -18,9 +18,10 @@ import numpy as np
 from matplotlib import colormaps
 from markupsafe import Markup
 
-from ._plot import db, grid, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
-from ._svg import render_svg
+from ._plot import db, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
+from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import DANGER, FIT_DASHES, PRESET, RANDOM_INPUT, SINE_INPUT
 
 __all__ = ["df_family_figure", "thd_figure", "sidf_figure", "amplitude_colors"]
 
@@ -59,8 +60,11 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
     n_labels = amps.size + (1 if reference else 0)
     top = 0.3 + 0.22 * ((n_labels + 5) // 6)
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=top)[:, 0]
+    layout = Layout(kind="df-family", size_in=(9.0, 5.0 + top - 0.35), nrows=2, height_ratios=(3.0, 2.0),
+                    sharex=True, top=top)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, a in enumerate(amps):
             g = np.asarray(dfmap.g[i], complex)
             ok = np.abs(g) > 0
@@ -71,8 +75,8 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
             ax_ph.plot(f, ph, color=colors[i], linewidth=1.4, marker="o", markersize=2.5)
         if reference is not None:
             label, frf = reference
-            ax_mag.plot(frf.f_hz, frf.mag_db, color="#d1495b", linestyle=(0, (5, 2)), linewidth=1.4, label=label)
-            ax_ph.plot(frf.f_hz, frf.phase_deg, color="#d1495b", linestyle=(0, (5, 2)), linewidth=1.4)
+            ax_mag.plot(frf.f_hz, frf.mag_db, color=PRESET, linestyle=(0, FIT_DASHES), linewidth=1.4, label=label)
+            ax_ph.plot(frf.f_hz, frf.phase_deg, color=PRESET, linestyle=(0, FIT_DASHES), linewidth=1.4)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         unit = ratio_unit(dfmap.unit)
@@ -85,7 +89,7 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
         ax_ph.set_xlabel("frequency (Hz)")
         legend_top(fig, ax_mag, ncols=6)
 
-    svg = render_svg(draw, key=key, label=f"describing functions: {title}", size_in=(9.0, 5.0 + top - 0.35))
+    svg = render_svg(draw, key=key, label=f"describing functions: {title}", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -107,8 +111,10 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
     colors = amplitude_colors(amps.size)
     top = 0.3 + 0.22 * ((amps.size + 5) // 6)
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top)[0, 0]
+    layout = Layout(kind="df-distortion", size_in=(9.0, 3.4 + top - 0.35), top=top)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         floor = 1e-3
         for i, a in enumerate(amps):
             thd = 100.0 * np.asarray(dfmap.thd[i], float)
@@ -116,14 +122,14 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
                     marker="o", markersize=2.5, label=_amp_label(a))
         plain_log(ax, "y")
         if threshold_pct is not None:
-            ax.axhline(threshold_pct, color="#b3261e", linestyle=(0, (4, 3)), linewidth=1.0)
+            ax.axhline(threshold_pct, color=DANGER, linestyle=(0, (4, 3)), linewidth=1.0)
         ax.set_ylabel("distortion of the output (%)")
         ax.set_title("harmonic distortion: where one harmonic is not the whole story", loc="left")
         hz_axis(ax, float(f[0]), float(f[-1]))
         ax.set_xlabel("frequency (Hz)")
         legend_top(fig, ax, ncols=6)
 
-    svg = render_svg(draw, key=key, label="describing-function distortion", size_in=(9.0, 3.4 + top - 0.35))
+    svg = render_svg(draw, key=key, label="describing-function distortion", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -139,15 +145,17 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
     """
     n = len(panels)
 
-    def draw(fig: Any) -> None:
-        axes = grid(fig, 1, n, top=0.55, bottom=0.62, left=0.8, wgap=0.85)[0]
+    layout = Layout(kind="df-elements", size_in=(9.0, 3.0), ncols=n, top=0.55, bottom=0.62, left=0.8, wgap=0.85)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[0]
         for ax, (title, element, amps) in zip(axes, panels):
             amps = np.asarray(amps, float)
             nval = np.abs(np.asarray(element.sidf(amps), complex))
-            ax.plot(amps, nval, color="#1f5fa8", linewidth=1.8, label="sinusoidal input N(A)")
+            ax.plot(amps, nval, color=SINE_INPUT, linewidth=1.8, label="sinusoidal input N(A)")
             if hasattr(element, "ridf"):
                 rval = np.abs(np.asarray(element.ridf(amps), complex))
-                ax.plot(amps, rval, color="#e08e0b", linewidth=1.4, linestyle=(0, (5, 2)),
+                ax.plot(amps, rval, color=RANDOM_INPUT, linewidth=1.4, linestyle=(0, FIT_DASHES),
                         label="random input, A = RMS")
             plain_log(ax, "x")
             ax.set_xlim(float(amps[0]), float(amps[-1]))
@@ -162,5 +170,5 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
             ax.set_ylabel(f"|N| ({ratio})" if ratio else "|N|")
         legend_top(fig, axes[0], ncols=2)
 
-    svg = render_svg(draw, key=key, label="element describing functions", size_in=(9.0, 3.0))
+    svg = render_svg(draw, key=key, label="element describing functions", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

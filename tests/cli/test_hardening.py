@@ -509,9 +509,13 @@ def test_case19_sidf_refuses_a_map_too_large_up_front(run_cli):
     assert _one_line(err)
 
 
-def test_case19_a_long_frf_is_band_averaged_with_a_note_and_fits_as_the_truth(tmp_path, run_cli):
-    from drivefreq.jobs.comparison import FIT_BANDS, MAX_FIT_LINES
+def test_case19_a_long_frf_is_band_averaged_with_a_note_and_fits_as_the_truth(tmp_path, run_cli, monkeypatch):
+    from drivefreq.jobs import comparison
 
+    # the rule at a quarter of its size (the same code path, a quarter of the time)
+    monkeypatch.setattr(comparison, "MAX_FIT_LINES", comparison.MAX_FIT_LINES // 4)
+    monkeypatch.setattr(comparison, "FIT_BANDS", comparison.FIT_BANDS // 2)
+    MAX_FIT_LINES, FIT_BANDS = comparison.MAX_FIT_LINES, comparison.FIT_BANDS
     path = tmp_path / "long.csv"
     df.write_frf(_frf(4 * MAX_FIT_LINES, f_hi=200.0, seed=3), path)
     code, out, err = run_cli("compare", path, "--json", "--fix", "torque_constant=0.985")
