@@ -262,10 +262,14 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
                    "slower. Default: fit once and rank the suggestions.")
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
+@click.option("--processes", type=click.Choice(["auto", "1", "2"]), default="auto", show_default=True,
+              help="Processes for the job: 2 runs independent parts in a second process, 1 runs all here, "
+                   "auto uses a second process when a core is free for it (1-minute load average). The report "
+                   "is the same either way.")
 @axes_file_option
 @click.pass_context
 def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser: bool, verbose: bool,
-             **options: Any) -> None:
+             processes: str, **options: Any) -> None:
     """Write the self-contained HTML Bode report of an axis.
 
     Model vs measurement (magnitude, phase in degrees, coherence; frequency in
@@ -278,7 +282,8 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 
     timer = jobs.StageTimer(on_stage=on_stage if verbose else None)
     job = jobs.bode_to_file(jobs.resolve_axis(axis, axes_file=axes_file), axes_file=axes_file,
-                            command=_command_line(ctx), timer=timer, parallel="auto",
+                            command=_command_line(ctx), timer=timer,
+                            parallel={"auto": "auto", "1": False, "2": True}[processes],
                             progress=lambda label: _progress(ctx, label), **options)
     if verbose:
         click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)

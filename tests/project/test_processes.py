@@ -119,7 +119,8 @@ class _Bode:
         (cwd / "r.html").write_text(OLD)
         self.cwd = cwd
         self._out, self._err = open(cwd / "out.txt", "w+"), open(cwd / "err.txt", "w+")
-        self.proc = subprocess.Popen([*_command(), "bode", "--axis", axis, "--data", str(data), "--out", "r.html"],
+        self.proc = subprocess.Popen([*_command(), "bode", "--axis", axis, "--data", str(data), "--out", "r.html",
+                                      "--processes", "2"],
                                      cwd=cwd, stdout=self._out, stderr=self._err, text=True, start_new_session=True)
         self.pid = self.proc.pid
 
@@ -205,3 +206,15 @@ def test_a_job_that_ends_by_an_exception_ends_its_second_process_at_once():
             assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
             raise RuntimeError("the job failed")
     assert multiprocessing.active_children() == []
+
+
+def test_processes_1_runs_the_job_in_one_process(tmp_path, small_frf):
+    proc = subprocess.run([*_command(), "bode", "--axis", "wrist-twist", "--data", str(small_frf), "--out",
+                           str(tmp_path / "r.html"), "--processes", "1", "--verbose"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    # stage times of parts run in the second process are marked "(parallel)"; with one process there are none
+    assert "(parallel)" not in proc.stderr and "total" in proc.stderr
+    bad = subprocess.run([*_command(), "bode", "--axis", "wrist-twist", "--processes", "3"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "--processes" in bad.stderr and "Traceback" not in bad.stderr
