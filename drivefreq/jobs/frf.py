@@ -21,7 +21,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._files import check_output_path
+from .._files import check_outputs
 from ..errors import ParameterError
 from ..frf import FRF
 from ..measure import Recording, RecordingFRF, frf_from_recording, read_recording, write_frf
@@ -141,15 +141,8 @@ def frf_to_file(recording: str | Path, *, out: str | Path, input: str, output: s
         stated quantity, a record that is not a whole number of periods.
     """
     source = Path(recording)
-    given = {name: path for name, path in (("out", out), ("sensitivity_out", sensitivity_out),
-                                           ("complementary_out", complementary_out)) if path is not None}
-    seen: dict[Path, str] = {}
-    for name, path in given.items():
-        check_output_path(path, inputs=[source])
-        twin = seen.setdefault(Path(path).resolve(), name)
-        if twin != name:
-            raise ParameterError(f"{name}={str(path)!r} is the same file as {twin}; give different file names",
-                                 parameter=name)
+    check_outputs({"out": out, "sensitivity_out": sensitivity_out, "complementary_out": complementary_out},
+                  inputs=[source])
     loop = sensitivity_out is not None or complementary_out is not None
     if loop and reference is None:
         name = "sensitivity_out" if sensitivity_out is not None else "complementary_out"

@@ -29,17 +29,17 @@ the current command (:func:`~drivefreq.measure.three_channel_frf`).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from .. import _validate as v
-from .._files import check_output_path
+from .._files import check_outputs
 from ..errors import ParameterError
 from ..measure import Accelerometer, ClosedLoop, CurrentSensor, Rig, SimulatedTest, Tachometer, run_test, write_frf
 from ..measure import write_recording
+from ..measure.recording_io import RECORDING_SUFFIXES
 from ..models import Axis, Controller, parse_controller
 from ..models.effects import Effect
 from .axes import axis_model, linear_effects
@@ -80,7 +80,9 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
     excitation, amplitude_pct, duration_s, fs_hz, seed, output, f_max_hz, nperseg, period_samples, grid
         The test (:func:`drivefreq.measure.run_test`): ``output`` is
         ``motor-velocity`` (tachometer), ``current`` (measured current) or
-        the accelerometer's quantity (module docstring).
+        the accelerometer's quantity (module docstring). The record,
+        ``fs_hz × duration_s`` samples, has at most
+        :data:`drivefreq._validate.MAX_SAMPLES` (docs/limits.md).
     closed_loop : Controller or str, optional
         The drive's velocity controller, closed on the tachometer (module
         docstring); None: an open-loop test.
@@ -104,6 +106,10 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
         A bad option; a controller text that :func:`~drivefreq.models.parse_controller`
         refuses (named ``closed_loop``); ``excite="reference"`` without a closed loop.
     """
+    fs = v.positive("fs_hz", fs_hz, unit="Hz")
+    duration = v.positive("duration_s", duration_s, unit="s")
+    v.at_most("duration_s", fs * duration, v.MAX_SAMPLES,
+              what=f"the samples of the record, fs_hz × duration_s ({fs:g} Hz × {duration:g} s)")
     effects = linear_effects("hidden", hidden)
     if model is not None:
         v.choice("model", model, ("two-inertia", "four-dof"))
@@ -169,6 +175,7 @@ class MeasureJob:
 
 
 def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | None = None,
+                    axes_file: str | Path | None = None,
                     model: Literal["two-inertia", "four-dof"] | None = None, hidden: Sequence[Effect | str] = (),
                     excitation: Excitation = "random", amplitude_pct: float = 20.0, duration_s: float = 60.0,
                     fs_hz: float = 2000.0, seed: int = 0, output: str = "motor-velocity", f_max_hz: float = 200.0,
@@ -180,24 +187,24 @@ def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | No
 
     *out* is FRF CSV, or UFF58 for ``.uff``/``.unv`` (:func:`~drivefreq.measure.write_frf`);
     *time_series* is ``.csv``, ``.npz``, ``.mat``, ``.uff`` or ``.unv``
-    (:func:`~drivefreq.measure.write_recording`). The output paths are
-    checked before the simulation (*time_series* another file than *out*).
+    (:func:`~drivefreq.measure.write_recording`). Both output paths are
+    checked before the simulation and before either is written
+    (:func:`drivefreq._files.check_outputs`: the suffix of *time_series*,
+    two different files, neither *axes_file* — the user's axes file the
+    axis came from, an input).
 
     Raises
     ------
     ParameterError
         A bad option or output path.
     """
-    check_output_path(out)
-    if time_series is not None:
-        check_output_path(time_series, inputs=[out])
-        if Path(os.path.abspath(time_series)) == Path(os.path.abspath(out)):
-            raise ParameterError(f"time_series={str(time_series)!r} is the same file as out={str(out)!r}; give "
-                                 "two file names", parameter="time_series")
+    check_outputs({"out": out, "time_series": time_series}, inputs=[axes_file],
+                  suffixes={"time_series": RECORDING_SUFFIXES})
     test = simulate_test(axis, model=model, hidden=hidden, excitation=excitation, amplitude_pct=amplitude_pct,
                          duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
                          nperseg=nperseg, period_samples=period_samples, grid=grid, closed_loop=closed_loop,
                          excite=excite, amplitude_rad_s=amplitude_rad_s, progress=progress)
-    written = write_frf(test.frf, out)
-    series = None if time_series is None else write_recording(test.recording, time_series)
+    inputs = [axes_file] if axes_file is not None else []
+    written = write_frf(test.frf, out, inputs=inputs)
+    series = None if time_series is None else write_recording(test.recording, time_series, inputs=inputs)
     return MeasureJob(test=test, out=written, time_series=series)

@@ -329,7 +329,8 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         (prefixed with the recording's source).
     DataError
         An unknown channel or a channel without a stated quantity (the
-        reference's, for the loop functions); a record that is not a whole
+        reference's, for the loop functions); a missing sample in a channel
+        used (named with its first sample); a record that is not a whole
         number of periods.
     """
     q_in = resolve_quantity(rec, input, input_quantity, role="input")
@@ -369,6 +370,13 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     counts = {f"quality.{role}": "" for role in roles}
     u, y = rec.channel(input), rec.channel(output)
     r = None if reference is None else rec.channel(reference)
+    for role, spec in roles.items():
+        gaps = np.flatnonzero(np.isnan(rec.channel(spec)))   # dropouts stay in a recording; an estimate needs none
+        if gaps.size:
+            raise DataError(f"{rec.source or 'the recording'}: channel {spec!r} (the {role}) has {gaps.size} missing "
+                            f"sample{'s' if gaps.size != 1 else ''} (NaN), first at sample {int(gaps[0])} "
+                            f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
+                            "(Recording.select) or repair it", parameter=role)
     res, functions = None, None
     periodic_kw = {"fs_hz": rec.fs_hz, "period_samples": period_samples, "drop_periods": drop_periods}
     welch_kw = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window, "f_lo_hz": f_lo_hz,
