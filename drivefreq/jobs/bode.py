@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 from .. import _validate as v
-from .._files import check_output_path
+from .._files import check_outputs
 from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models import Axis, WithEffects
@@ -189,11 +189,8 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
     if parallel == "auto":
         parallel, why = second_process_pays()
         timer.record(why, 0.0)
-    worker = _Worker(bool(parallel))
-    try:
+    with _Worker(bool(parallel)) as worker:   # an error or an interrupt ends the second process at once
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
-    finally:
-        worker.close()
 
 
 def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
@@ -335,9 +332,9 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         from .. import report
     with timer.stage("read inputs"):
         under_test = bode_model(axis, model, effects)
-        path = default_report_name(axis) if out is None else Path(out)
+        path = default_report_name(axis) if out is None else out
         inputs = [*data, *([axes_file] if axes_file is not None else [])]
-        check_output_path(path, inputs=inputs)
+        check_outputs({"out": path}, inputs=inputs)
         frfs = read_frf_files(data, input_quantity=input_quantity, output_quantity=output_quantity, record=record,
                               n_averages=n_averages)
     job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
