@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from drivefreq import FRF, DataError, DrivefreqError, ParameterError, get_axis, quantities
@@ -175,6 +175,7 @@ def _frfs(draw):
     steps = draw(st.lists(st.floats(1e-3, 1e3), min_size=n, max_size=n))
     f = np.cumsum(steps) * draw(st.floats(1e-3, 1e3))
     f = np.unique(np.array([float(f"{x:.5e}") for x in f]))    # frequencies ASCII keeps apart
+    assume(f.size >= 2)                                          # a UFF58 FRF has 2 lines or more
     values = st.floats(-1e300, 1e300, allow_nan=False).filter(lambda x: x == 0 or abs(x) > 1e-300)
     re_ = draw(st.lists(values, min_size=f.size, max_size=f.size))
     im_ = draw(st.lists(values, min_size=f.size, max_size=f.size))
