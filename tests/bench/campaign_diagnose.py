@@ -533,6 +533,8 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
         effect = {"kind": kind}
     output = force.get("output") or str(rng.choice(["motor-velocity", "motor-velocity", "load-acceleration",
                                                     "load-angle"]))
+    if "coherence" in force.get("columns", ""):
+        force = dict(force, excitation="random")  # only the Welch estimate has a coherence
     test = {"output": output, "chain": [], "oversample": OVERSAMPLE,
             "excitation": force.get("excitation") or str(rng.choice(["random", "random", "random", "multisine",
                                                                      "multisine"])),
@@ -571,7 +573,8 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
         f2 = f1 if rng.uniform() < 0.5 else min(_lu(rng, 0.05, 0.5), test["f_lo_hz"] / 3)
         test["chain"] += [{"type": "leaky-integration", "f_hz": round(f1, 4)},
                           {"type": "leaky-integration", "f_hz": round(f2, 4)}]
-    if rng.uniform() < {"motor-velocity": 0.4, "load-acceleration": 0.6, "load-angle": 0.3}[output]:
+    lowpass = rng.uniform() < {"motor-velocity": 0.4, "load-acceleration": 0.6, "load-angle": 0.3}[output]
+    if force.get("lowpass", lowpass):
         test["chain"].append({"type": "lowpass", "f_hz": round(min(f_hi * _lu(rng, 2.0, 8.0), 0.45 * fs), 3),
                               "order": int(rng.choice([2, 3, 4]))})
     # levels
@@ -622,6 +625,7 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
     style = {"columns": force.get("columns") or str(rng.choice(cols[0], p=cols[1])),
              "metadata": "foreign" if rng.uniform() < 0.3 else "full",
              "limit_known": bool(rng.uniform() < 0.5)}
+    style["metadata"] = force.get("metadata", style["metadata"])
     if style["metadata"] == "foreign" and (test["chain"] or test["hold"] != "none"):
         style["metadata"] = "full"  # the chain or the hold must be stated: without them the case is not identifiable
     truth["style"] = style
@@ -706,7 +710,7 @@ def best_misfit(truth: dict, f, target, sigma, base: dict, effects: list, *, sta
 
 
 def fisher_relative_std(truth: dict, f, sigma) -> float:
-    """2σ-free 1σ relative uncertainty of the effect's key parameter (Fisher matrix at the truth)."""
+    """1σ relative uncertainty of the effect's key parameter (Fisher matrix at the truth, base parameters free)."""
     base = truth["drive"]
     effects = _effects_of(truth)
     names, x0 = _pack(base, effects)
@@ -1494,16 +1498,23 @@ def main(argv: list | None = None) -> int:
 
 # ============================================================ the subset of the test suite
 #: The subset: (kind, forced design) — every kind, "none" four times, a nonlinear effect at one level.
-SUBSET = [("none", {}), ("none", {"hold": "zero-order"}), ("none", {"output": "load-angle"}),
+_PLAIN = {"output": "motor-velocity", "hold": "none", "lowpass": False, "metadata": "foreign"}
+SUBSET = [("none", dict(_PLAIN, columns="coherence")), ("none", {"hold": "zero-order", "columns": "std"}),
+          ("none", {"output": "load-angle", "columns": "coherence+std"}),
           ("none", {"excitation": "multisine", "columns": "none"}),
-          ("structural-mode", {}), ("structural-mode", {"output": "load-acceleration"}),
-          ("time-delay", {}), ("time-delay", {"hold": "zero-order", "excitation": "multisine"}),
-          ("current-loop-lag", {}), ("current-loop-lag", {"columns": "none"}),
-          ("coulomb-friction", {"levels": 3}), ("coulomb-friction", {"levels": 1}),
-          ("stiffening-spring", {"levels": 3}), ("stiffening-spring", {"levels": 2}),
-          ("backlash", {"levels": 3}), ("backlash", {"levels": 1, "excitation": "multisine"}),
-          ("current-limit", {"levels": 3}), ("current-limit", {"levels": 2, "hold": "zero-order"}),
-          ("structural-mode", {"columns": "coherence"}), ("time-delay", {"output": "load-angle"})]
+          ("structural-mode", {"output": "motor-velocity", "columns": "coherence"}),
+          ("structural-mode", {"output": "load-acceleration", "columns": "std"}),
+          ("time-delay", dict(_PLAIN, columns="coherence+std")),
+          ("time-delay", {"hold": "zero-order", "excitation": "multisine", "columns": "std"}),
+          ("current-loop-lag", {"columns": "std"}), ("current-loop-lag", {"columns": "none"}),
+          ("coulomb-friction", {"levels": 3, "columns": "coherence"}), ("coulomb-friction", {"levels": 1}),
+          ("stiffening-spring", {"levels": 3, "columns": "std"}), ("stiffening-spring", {"levels": 2}),
+          ("backlash", {"levels": 3, "columns": "coherence+std"}),
+          ("backlash", {"levels": 1, "excitation": "multisine", "columns": "std"}),
+          ("current-limit", {"levels": 3, "columns": "std"}),
+          ("current-limit", {"levels": 2, "hold": "zero-order", "columns": "none"}),
+          ("structural-mode", {"output": "motor-velocity", "excitation": "multisine", "columns": "std"}),
+          ("time-delay", {"output": "load-acceleration", "columns": "coherence"})]
 
 
 def write_subset(folder: Path, seed: int) -> None:
