@@ -109,7 +109,7 @@ FS_CHOICES = (250.0, 400.0, 500.0, 800.0, 1000.0, 1250.0, 2000.0, 2500.0, 4000.0
               16000.0, 20000.0, 32000.0)
 NPERSEG_CHOICES = (1024, 2048, 4096, 8192, 16384)
 #: Lines per file (normal cases; the subset's are fewer, to keep its test short).
-LINES = {"full": (60, 260), "subset": (20, 48)}
+LINES = {"full": (40, 160), "subset": (20, 48)}
 
 
 # ============================================================ closed-form truth (eq. 2)
@@ -1444,7 +1444,7 @@ def main(argv: list | None = None) -> int:
     ap.add_argument("--work", type=Path, default=None, help="folder for the generated cases (default: a temp dir)")
     ap.add_argument("--only", choices=KINDS, default=None, help="run one effect kind")
     ap.add_argument("--processes", type=int, default=2)
-    ap.add_argument("--timeout-s", type=float, default=900.0)
+    ap.add_argument("--timeout-s", type=float, default=300.0, help="per engine run; a timeout is a failed case")
     ap.add_argument("--reuse-results", action="store_true", help="score the engine results saved in --work")
     ap.add_argument("--skip-checks", action="store_true", help="leave out the simulator self-checks")
     ap.add_argument("--write-subset", type=Path, default=None, help="write the 20-case subset into DIR and stop")
