@@ -1374,6 +1374,11 @@ def self_checks() -> list:
           "chain": [{"type": "lowpass", "f_hz": 150.0, "order": 4}]},
          [{"kind": "time-delay", "delay_s": 0.00042}]),
     ]
+    # zero-order hold up to fs/8, where the alias terms of the hold are several % (k = 0 alone: mean |z|² ≈ 20)
+    designs.append(("random, zero-order hold to fs/8, delay, tachometer",
+                    {"excitation": "random", "hold": "zero-order", "output": "motor-velocity", "chain": [],
+                     "f_hi_hz": 125.0, "exc_f_hi_hz": 135.0},
+                    [{"kind": "time-delay", "delay_s": 0.00037}]))
     rng = np.random.default_rng(12345)
     for label, test, effects in designs:
         truth = _check_truth(base, test, effects[0]["kind"])
@@ -1417,6 +1422,7 @@ def _check_truth(base: dict, test: dict, kind: str) -> dict:
         t.update(n_segments=120, exc_f_lo_hz=0.0, exc_f_hi_hz=110.0)
     else:
         t.update(n_periods=30, f_lo_hz=0.5)
+    t.update(test)
     return {"kind": kind, "drive": dict(base), "current_limit_a": 2.0, "effect": None, "test": t, "id": "check"}
 
 
