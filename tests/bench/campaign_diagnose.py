@@ -1290,8 +1290,8 @@ def report(results: list) -> str:
         lines.append(f"{kind:<18}" + "".join(f"{n:>7}" for n in counts)
                      + f"{sum(r['correct'] for r in rows):>7}{len(rows):>5}")
     lines.append("")
-    lines.append(f"{'per kind':<18}{'n':>4}{'correct':>9}{'within':>8}{'f/τ 5%':>8}{'χ² med':>9}{'truth χ²':>9}"
-                 f"{'ratio':>7}{'1 level':>9}{'s/case':>8}")
+    lines.append(f"{'per kind':<18}{'n':>4}{'correct':>9}{'within':>8}{'f/τ 5%':>8}{'χ² med':>10}{'truth χ²':>10}"
+                 f"{'ratio':>10}{'1 level':>9}{'s/case':>8}")
     for kind in KINDS:
         rows = [r for r in results if r["kind"] == kind]
         if not rows:
@@ -1307,7 +1307,7 @@ def report(results: list) -> str:
             return f"{np.median(v):.3g}" if v else "–"
         lines.append(f"{kind:<18}{len(rows):>4}{np.mean([r['correct'] for r in rows]):>9.2f}"
                      f"{np.mean([r.get('within', False) for r in rows]):>8.2f}"
-                     f"{(f'{np.mean(keyed):.2f}' if keyed else '–'):>8}{med(chi):>9}{med(tch):>9}{med(rat):>7}"
+                     f"{(f'{np.mean(keyed):.2f}' if keyed else '–'):>8}{med(chi):>10}{med(tch):>10}{med(rat):>10}"
                      f"{(f'{np.mean(one):.2f}/{len(one)}' if one else '–'):>9}{med(secs):>8}")
     errors = [r for r in results if r.get("error")]
     if errors:
