@@ -677,7 +677,7 @@ def _pack(base: dict, effects: list) -> tuple:
 def _unpack(names: list, x: np.ndarray, base: dict, effects: list) -> tuple:
     b = dict(base)
     eff = [dict(e) for e in effects]
-    for (where, n), v in zip(names, x):
+    for (where, n), v in zip(names, np.clip(x, -700.0, 700.0)):  # a wild step of the fit stays finite
         if where == "base":
             b[n] = math.exp(v)
         else:
@@ -702,8 +702,11 @@ def best_misfit(truth: dict, f, target, sigma, base: dict, effects: list, *, sta
     for j in range(starts):
         start = x0 if j == 0 else x0 + rng.normal(0.0, 0.3, x0.size)
         try:
-            sol = optimize.least_squares(fun, start, method="lm", max_nfev=400 * x0.size)
-        except ValueError:
+            with np.errstate(all="ignore"):
+                sol = optimize.least_squares(fun, start, method="lm", max_nfev=400 * x0.size)
+        except (ValueError, OverflowError, np.linalg.LinAlgError):
+            continue
+        if not np.all(np.isfinite(sol.fun)):
             continue
         best = min(best, float(np.sum(sol.fun**2)))
     return best
