@@ -64,6 +64,13 @@ Scoring (``drivefreq compare FILES --json --fix torque_constant=<Kt>``, plus
   (std column, else coherence and n_averages as the file format defines;
   files without uncertainty columns have no σ to compare on and are skipped).
 
+Today's main refuses ``command_hold`` values other than its own ``first-order``
+(exit 2, "command_hold='none' is not known"); such a case counts as failed, and
+the engine is run a second time on copies of the files without that key, whose
+figures are printed before the final line ("figures without refused keys").
+Files are 40–160 lines each (20–48 in the subset); an engine run longer than
+``--timeout-s`` (300 s) is a failed case.
+
 Run: ``python tests/bench/campaign_diagnose.py --cases 300 --seed 1 --work DIR``.
 The last line is ``RESULT campaign cases= top1= false_alarm= param_in_5pct=
 z_median= z_within2= chi2_ratio=``. ``--write-subset DIR`` writes the seeded
