@@ -8,6 +8,8 @@ message that names the parameter, its value and the rule, e.g.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -24,13 +26,13 @@ def _fmt_unit(unit: str) -> str:
 def real_scalar(name: str, value: Any, *, unit: str = "") -> float:
     """Return *value* as a finite Python float or raise ParameterError."""
     if isinstance(value, bool):
-        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool")
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}, not a bool", parameter=name)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}") from None
+        raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}", parameter=name) from None
     if not math.isfinite(x):
-        raise ParameterError(f"{name}={x!r} must be finite{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -38,7 +40,7 @@ def positive(name: str, value: Any, *, unit: str = "") -> float:
     """A finite float > 0."""
     x = real_scalar(name, value, unit=unit)
     if not x > 0.0:
-        raise ParameterError(f"{name}={x!r} must be finite and > 0{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite and > 0{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -46,7 +48,7 @@ def nonnegative(name: str, value: Any, *, unit: str = "") -> float:
     """A finite float >= 0."""
     x = real_scalar(name, value, unit=unit)
     if not x >= 0.0:
-        raise ParameterError(f"{name}={x!r} must be finite and >= 0{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must be finite and >= 0{_fmt_unit(unit)}", parameter=name)
     return x
 
 
@@ -59,34 +61,55 @@ def in_range(name: str, value: Any, lo: float, hi: float, *, unit: str = "",
     if not (ok_lo and ok_hi):
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
-        raise ParameterError(f"{name}={x!r} must lie in {left}{lo:g}, {hi:g}{right}{_fmt_unit(unit)}")
+        raise ParameterError(f"{name}={x!r} must lie in {left}{lo:g}, {hi:g}{right}{_fmt_unit(unit)}", parameter=name)
     return x
 
 
 def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     """An integer >= minimum (bools rejected)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}", parameter=name)
     if value < minimum:
-        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}")
+        raise ParameterError(f"{name}={value!r} must be an integer >= {minimum}", parameter=name)
     return int(value)
 
 
+def band_hz(lo_name: str, lo: Any, hi_name: str, hi: Any, *, zero_ok: bool) -> tuple[float | None, float | None]:
+    """A frequency band ``lo < hi`` in Hz, either end optional (None): finite, > 0 (>= 0 with *zero_ok*)."""
+    for name, value in ((lo_name, lo), (hi_name, hi)):
+        if value is not None and not (isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+                                      and math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+            raise ParameterError(f"{name}={value!r} must be a finite frequency {'>=' if zero_ok else '>'} 0 Hz",
+                                 parameter=name)
+    if lo is not None and hi is not None and not lo < hi:
+        raise ParameterError(f"{lo_name}={lo:g} must be less than {hi_name}={hi:g}", parameter=lo_name)
+    return (None if lo is None else float(lo)), (None if hi is None else float(hi))
+
+
 def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
-                 allow_empty: bool = False) -> np.ndarray:
-    """A read-only, C-contiguous copy of *value* with finite entries."""
-    try:
-        arr = np.array(value, dtype=dtype, copy=True)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be an array of {dtype.__name__} values") from None
+                 allow_empty: bool = False, allow_nan: bool = False) -> np.ndarray:
+    """A read-only, C-contiguous array of *value* with finite entries (or NaN, with *allow_nan*).
+
+    A copy, unless *value* already is such an array and owns its memory (a
+    read-only array that nobody writes to, such as another data object's or
+    a long record the package just made): that one is taken as it is.
+    """
+    if (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == ndim and value.base is None
+            and not value.flags.writeable and value.flags.c_contiguous):
+        arr = value
+    else:
+        try:
+            arr = np.array(value, dtype=dtype, copy=True, order="C")
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be an array of {dtype.__name__} values", parameter=name) from None
     if arr.ndim != ndim:
-        raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
+        raise ParameterError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}", parameter=name)
     if not allow_empty and arr.size == 0:
-        raise ParameterError(f"{name} must not be empty")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
-        raise ParameterError(f"{name}[{bad}]={arr.ravel()[bad].item()!r} must be finite")
-    arr = np.ascontiguousarray(arr)
+        raise ParameterError(f"{name} must not be empty", parameter=name)
+    if np.isinf(arr).any() if allow_nan else not np.isfinite(arr).all():
+        bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
+        i = int(np.flatnonzero(bad.ravel())[0])
+        raise ParameterError(f"{name}[{i}]={arr.ravel()[i].item()!r} must be finite", parameter=name)
     arr.setflags(write=False)
     return arr
 
@@ -96,7 +119,7 @@ def frequencies_hz(name: str, value: Any) -> np.ndarray:
     arr = frozen_array(name, np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else value)
     if np.any(arr < 0):
         bad = int(np.flatnonzero(arr < 0)[0])
-        raise ParameterError(f"{name}[{bad}]={float(arr[bad])!r} must be >= 0 Hz")
+        raise ParameterError(f"{name}[{bad}]={float(arr[bad])!r} must be >= 0 Hz", parameter=name)
     return arr
 
 
@@ -111,5 +134,19 @@ def _is_numeric(value: Any) -> bool:
 def choice(name: str, value: Any, options: tuple[str, ...] | list[str]) -> str:
     """One of a fixed set of strings."""
     if value not in options:
-        raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}")
+        raise ParameterError(f"{name}={value!r} must be one of {', '.join(map(repr, options))}", parameter=name)
     return value
+
+
+def frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, str]:
+    """A read-only ``str → str`` copy of the metadata *value* (None: empty); values are turned into strings."""
+    if value is None:
+        return MappingProxyType({})
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"metadata must be a mapping of str to str, got {type(value).__name__}")
+    out: dict[str, str] = {}
+    for key, val in value.items():
+        if not isinstance(key, str) or not key:
+            raise ParameterError(f"metadata key {key!r} must be a non-empty string")
+        out[key] = str(val)
+    return MappingProxyType(out)

@@ -25,7 +25,7 @@ from ..errors import DataError, ParameterError
 __all__ = ["Figure", "Table", "Section", "InputFile", "Provenance", "Report", "SECTION_IDS"]
 
 #: The report's sections, in order (the HTML ``id`` of each ``<section>``).
-SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural",
+SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural", "design",
                                 "parameters")
 
 
@@ -118,7 +118,7 @@ class Section:
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the read-only context view does not pickle; rebuild from a plain dict
-        # (sections are built in a worker process by drivefreq.report.job)
+        # (sections are built in a worker process by drivefreq.jobs.bode)
         return (_section, (self.id, self.title, self.lead, dict(self.context)))
 
     @property
