@@ -203,7 +203,8 @@ def truth_frf(truth: dict, f_hz: np.ndarray, *, exact_hold: bool = True, effects
     t = truth["test"]
     f = np.asarray(f_hz, float)
     if t["hold"] == "none":
-        return continuous_response(truth, f, effects=effects, drive=drive) * np.sinc(f / (t["oversample"] * t["fs_hz"])) ** 2
+        hold = np.sinc(f / (t["oversample"] * t["fs_hz"])) ** 2
+        return continuous_response(truth, f, effects=effects, drive=drive) * hold
     per = 1.0 / t["fs_hz"]
     num = 1.0 - np.exp(-2j * np.pi * f * per)
     ks = np.arange(-64, 65) if exact_hold else np.zeros(1)
@@ -967,7 +968,8 @@ def write_frf_csv(path: Path, f: np.ndarray, h: np.ndarray, *, output: str, head
     """An FRF CSV v1 file (README "File formats"), written here rather than by drivefreq."""
     lines = ["# format: drivefreq-frf 1", "# input: current", f"# output: {output}"]
     lines += [f"# {k}: {v}" for k, v in header.items()]
-    cols = ["f_hz", "re", "im"] + (["coherence"] if coherence is not None else []) + (["std"] if std is not None else [])
+    cols = ["f_hz", "re", "im"] + (["coherence"] if coherence is not None else []) \
+        + (["std"] if std is not None else [])
     lines.append(",".join(cols))
     for i in range(f.size):
         row = [_fmt(f[i]), _fmt(h[i].real), _fmt(h[i].imag)]
