@@ -209,9 +209,10 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
                    "time-delay:delay_s=0.002 (s), current-loop-lag:fc_hz=200 (Hz). Repeatable.")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed (integer >= 0) of the simulated default measurement; same seed, same report.")
-@click.option("--ladder", "refine", is_flag=True,
-              help="Refine the model greedily (add the top suggestion, refit, repeat) until it is within noise; "
-                   "slower. Default: fit once and rank the suggestions.")
+@click.option("--no-ladder", "refine", flag_value=False, default=True,
+              help="Fit once and rank the suggestions. Default: the model ladder (add the top suggestion, refit, "
+                   "repeat until within noise or nothing earns its place).")
+@click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
 @axes_file_option
@@ -246,19 +247,30 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 @cli.command("compare")
 @click.argument("frf_files", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
 @click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]),
-              default="two-inertia", show_default=True, help="Model structure to fit.")
+              default=None, help="Model structure to fit; default the axis's own (--axis), else two-inertia.")
+@click.option("--axis", default=None,
+              help="The axis measured (see `drivefreq axes`): holds its torque constant and gear ratio (absolute "
+                   "parameters), sizes nonlinear effects with its current limit, tries its four-DOF model.")
+@click.option("--current-limit-a", type=float, default=None,
+              help="Current limit in A that the FRFs' amplitude_pct refers to (nonlinear effects in N·m, rad, A); "
+                   "default: the axis's, else the files' metadata, else sizes relative to the limit.")
 @click.option("--add", multiple=True, metavar="EFFECT[:key=value,...]",
               help="Add an effect (structural-mode, time-delay, current-loop-lag, coulomb-friction, "
                    "stiffening-spring, current-limit, backlash); given keys are start values. Repeatable.")
 @click.option("--fix", "fixed", multiple=True, type=_Assignment(),
               help="Hold a parameter at a value, e.g. a known torque_constant (fixes the scale). Repeatable.")
-@click.option("--ladder", "refine", is_flag=True, help="Refine greedily until the residual is within noise.")
+@click.option("--no-ladder", "refine", flag_value=False, default=True,
+              help="One step: fit, rank the suggestions. Default: add the top suggestion, refit, repeat until "
+                   "within noise or nothing earns its place.")
+@click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
 @json_option
 @click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None, help="Write an HTML report.")
+@axes_file_option
 def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...], as_json: bool,
-                **options: Any) -> None:
+                axis: str | None, axes_file: Path | None, **options: Any) -> None:
     """Compare a model with measured FRFs: fit, where it fails, what is missing."""
-    _show(jobs.compare_files(frf_files, fixed=dict(fixed), **options), as_json)
+    known = jobs.resolve_axis(axis, axes_file=axes_file) if axis is not None else None
+    _show(jobs.compare_files(frf_files, fixed=dict(fixed), axis=known, **options), as_json)
 
 
 @cli.command("measure")

@@ -34,14 +34,15 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
     """The model each FRF sees: the base, or its RIDF equivalent at the FRF's level (one batch)."""
     if not nonlinear:
         return [base] * len(frfs)
-    from .nonlinear import equivalent_models, excitation_level
+    from .nonlinear import RelativeEffect, equivalent_models, excitation_level
 
     idx = [i for i, f in enumerate(frfs) if f.input == "current"]
     out = [base] * len(frfs)
+    relative = any(isinstance(e, RelativeEffect) for e in nonlinear)   # levels in units of the current limit
     if idx:
         if getattr(base, "structure", "") != "two-inertia":
             raise ParameterError(f"nonlinear effects need the two-inertia model, not {base.structure!r}")
-        models = equivalent_models(base, nonlinear, [excitation_level(frfs[i]) for i in idx])
+        models = equivalent_models(base, nonlinear, [excitation_level(frfs[i], relative=relative) for i in idx])
         for i, m in zip(idx, models):
             out[i] = m
     return out

@@ -46,10 +46,12 @@ class Equivalent(Block):
     TOL = 1e-9
 
     def __init__(self, problem: Any) -> None:
-        from .nonlinear import excitation_level, level_excitation
+        from .nonlinear import RelativeEffect, excitation_level, level_excitation
 
         layout = problem.layout
         self.slots = [s for s in layout.slots[1:] if s.kind == "nonlinear"]
+        # relative effects: the levels in units of the current limit (analysis.nonlinear, relative levels)
+        relative = any(issubclass(s.cls, RelativeEffect) for s in self.slots)
         super().__init__(problem, list(DRIVE_PARAMETERS) + [s.full(n) for s in self.slots for n in s.names])
         self.gear = float(layout.values["gear_ratio"])
         self.fun = two_inertia_coefficients((0, 0)), two_inertia_coefficients((2, 0))
@@ -59,7 +61,7 @@ class Equivalent(Block):
         for g, d in zip(problem.grids, problem.data):
             if g.current:
                 self.level_of.append(len(self.levels))
-                self.levels.append(excitation_level(d.frf))
+                self.levels.append(excitation_level(d.frf, relative=relative))
             else:
                 self.level_of.append(-1)
         self.rms_i = np.array([lv.rms_a for lv in self.levels])
@@ -124,9 +126,9 @@ class Equivalent(Block):
             shifted[2 * c + 1, :, c] *= math.exp(-FD_STEP)
         qs = self._q(theta_local, shifted)
         q_y = np.stack([(qs[2 * c] - qs[2 * c + 1]) / (2 * FD_STEP) for c in range(2)], axis=-1)
-        # ∂q/∂θ: Jm, Jl, Bl and c pass through; Bm, k and Kt enter q affinely (Bm and k add to the
-        # elements' RIDFs, Kt multiplies the limiter's gain): forward differences are exact; the
-        # effects' own parameters by central differences
+        # ∂q/∂θ: Jm, Jl, Bl and c pass through; Bm, k, Kt and the effects' own parameters by central
+        # differences (Bm, k and Kt enter q affinely for absolute effects, not for relative ones, whose
+        # size is relative to Kt and k)
         q_t = np.zeros((n_lv, 7, n_loc))
         for i in (0, 1, 3, 5):
             q_t[:, i, i] = 1.0
@@ -135,11 +137,8 @@ class Equivalent(Block):
             step = FD_STEP * (abs(x) if x != 0 else 1.0)
             up, dn = theta_local.copy(), theta_local.copy()
             up[i] += step
-            if i >= 7:
-                dn[i] -= step
-                q_t[:, :, i] = (self._q(up, sigma) - self._q(dn, sigma)) / (2 * step)
-            else:
-                q_t[:, :, i] = (self._q(up, sigma) - q) / step
+            dn[i] -= step
+            q_t[:, :, i] = (self._q(up, sigma) - self._q(dn, sigma)) / (2 * step)
         g_y = np.einsum("lcq,lqd->lcd", lq, q_y) - np.eye(2)
         g_t = np.einsum("lcq,lqt->lct", lq, q_t)
         dy = -np.linalg.solve(g_y, g_t)

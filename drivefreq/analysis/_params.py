@@ -143,6 +143,7 @@ class Layout:
     lo: dict[str, float] = field(default_factory=dict)
     hi: dict[str, float] = field(default_factory=dict)
     typ: dict[str, float] = field(default_factory=dict)  # typical size of a linear parameter (difference steps)
+    held_by_caller: frozenset[str] = frozenset()          # fixed by the caller or the scale rule (not merely held)
 
     # ----------------------------------------------------------- vectors
     def to_internal(self, values: dict[str, float]) -> np.ndarray:
@@ -165,7 +166,7 @@ class Layout:
 
     def fixed_values(self) -> tuple[dict[str, float], dict[str, str]]:
         """(values, reasons) of the parameters the caller or the scale rule fixed (not the held ones)."""
-        keep = {n: r for n, r in self.fixed_reason.items() if r.startswith(("fixed", "scale"))}
+        keep = {n: r for n, r in self.fixed_reason.items() if n in self.held_by_caller}
         return {n: self.values[n] for n in keep}, keep
 
     # ------------------------------------------------------------- build
@@ -282,13 +283,13 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
             span = hi[full] - lo[full]
             typ[full] = max(abs(values[full]), 1e-3 * span if math.isfinite(span) else 1.0, 1e-300)
     return Layout(structure=info, slots=tuple(slots), values=values, free=tuple(free), fixed_reason=reason,
-                  log=log, lo=lo, hi=hi, typ=typ)
+                  log=log, lo=lo, hi=hi, typ=typ, held_by_caller=frozenset(fixed))
 
 
 def resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
     """(class, given start values, kind) of an effect given as an object, class or spec string."""
     from ..models.effects import LINEAR_EFFECTS, split_effect_spec
-    from .nonlinear import NONLINEAR_EFFECTS
+    from .nonlinear import NONLINEAR_EFFECTS, RELATIVE_EFFECTS
 
     if isinstance(item, str):
         name, given = split_effect_spec(item)
@@ -296,14 +297,19 @@ def resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
         if cls is None:
             known = ", ".join([*LINEAR_EFFECTS, *NONLINEAR_EFFECTS])
             raise ParameterError(f"effect {name!r} is not known; use one of {known}")
-        allowed = [f for f in cls.units]
+        # a nonlinear effect's start may be absolute or relative to the current limit (the fit takes the
+        # form the FRFs' levels allow, analysis.nonlinear.level_mode)
+        owner = {key: c for c in (cls, RELATIVE_EFFECTS.get(name)) if c is not None for key in c.units}
+        allowed = list(owner)
         for key in given:
             if key not in allowed:
                 raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
+        if len({owner[key] for key in given}) > 1:
+            raise ParameterError(f"effect {name!r}: give either the absolute size or the relative one, not both")
         for key, value in given.items():          # start values: within the range the fit searches
-            lo, hi = getattr(cls, "bounds", {}).get(key, (-math.inf, math.inf))
+            lo, hi = getattr(owner[key], "bounds", {}).get(key, (-math.inf, math.inf))
             if not (math.isfinite(value) and lo <= value <= hi):
-                unit = cls.units[key]
+                unit = owner[key].units[key]
                 raise ParameterError(f"effect {name!r}: start value {key}={value!r} must be finite and within the "
                                      f"range the fit searches, [{lo:g}, {hi:g}]{'' if unit == '1' else ' ' + unit}")
     elif isinstance(item, type):

@@ -1,43 +1,70 @@
-"""Which physical effect is missing: add each candidate, refit, rank.
+"""Which physical effect (or richer structure) is missing: add each candidate, refit, rank.
 
 For a fitted model that does not match the data within noise, every
 candidate effect of the library (``structural-mode``, ``time-delay``,
-``current-loop-lag``, and — when FRFs at two or more excitation levels are
-given — the nonlinear ``coulomb-friction``, ``stiffening-spring``,
-``current-limit``, ``backlash``) is added in turn and the whole model is
-refitted (starts for the new effect from the residual). Candidates are
-ranked by an information criterion on the weighted residual — BIC
-``χ² + p ln N`` by default (AIC ``χ² + 2p`` on request), ``N = 2·lines`` —
-so extra parameters must earn their place: a candidate is *suggested* only
-if it lowers the criterion by at least ``min_improvement`` (default 10, the
-"very strong evidence" step of Kass & Raftery 1995, chosen) **and** lowers
-χ² per line by at least 10 % (``MIN_FALL``, chosen): with very precise data
-any flexible block buys a statistically significant sliver of a small
-systematic error (an estimator's leakage, a sampling hold), and that sliver
-is not what is missing. A structural mode that moves one of the drive's own
-modes (inside the band) by more than 25 % has taken that resonance over
-instead of adding one, and is not suggested either.
+``current-loop-lag``, and — when the current-input FRFs are at two or more
+excitation levels — the nonlinear ``coulomb-friction``, ``stiffening-spring``,
+``current-limit``, ``backlash``, absolute or relative to the current limit,
+:mod:`~drivefreq.analysis.nonlinear`) is added in turn and the whole model is
+refitted; on request the paper's richer structures are tried too
+(``structures=("four-dof",)``: the same effects on the four-DOF drive +
+forearm model). The criterion is a quasi-likelihood information criterion:
 
+    ``Δ = (χ²_with − χ²_without) / ĉ + (p_with − p_without) · k``,
+    ``ĉ = max(1, χ²_with / dof_with)``, ``k = ln N`` (BIC, default) or 2 (AIC),
+
+``N = 2·lines``. With ``ĉ = 1`` it is the plain BIC of a Gaussian likelihood
+with the stated noise; when even the richer model misses the data by more
+than the noise (``ĉ > 1``), that misfit is treated as what it is — an
+unexplained variance ``ĉ`` times the stated one (Burnham & Anderson's
+quasi-likelihood, QAIC) — so that a candidate must remove a part of the
+*misfit*, not merely of the noise: a nonlinear test's distortion, ten times
+the noise, does not make every flexible block look significant.
+
+A candidate is *suggested* only if
+
+- it lowers the criterion by at least ``min_improvement`` (default 10, the
+  "very strong evidence" step of Kass & Raftery 1995, chosen) **and** lowers
+  χ² per line by at least 10 % (``MIN_FALL``, chosen: with very precise data
+  any flexible block buys a significant sliver of a small systematic error);
+- it is identifiable from the data (:mod:`~drivefreq.analysis.identifiable`:
+  not on a search bound, inside the band, below Nyquist, resolved) — a
+  candidate that is not is listed in :attr:`Diagnosis.not_identifiable` with
+  the reason and not ranked;
+- a structural mode explains a resonance the model without it missed: its
+  anti-resonance/resonance pair (widened by its half-power bandwidth)
+  overlaps a failing band of that model. A mode that sits where the model
+  already matched the data re-parametrizes the drive's own resonance
+  instead of adding one. (Which pair is the drive's and which the mode's is
+  decided by the data: the refit starts from every assignment of the pairs
+  the FRF shows, :mod:`~drivefreq.analysis.start`.)
+
+Where the data cannot tell effects apart the diagnosis says so
+(:attr:`Diagnosis.ambiguities`, :mod:`~drivefreq.analysis.ambiguity`).
 When the model is within noise (:mod:`drivefreq.analysis.stats`), nothing is
 tried and nothing is suggested.
 """
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from ..errors import FitError, ParameterError
 from ..frf import FRF
-from ..models.effects import LINEAR_EFFECTS
-from .bands import FailingBand, failing_bands
+from ..models.effects import LINEAR_EFFECTS, Effect, format_effect
+from . import ambiguity as _ambiguity
 from ._engine import one_blas_thread, using_reference
 from ._params import resolve_effect
+from .ambiguity import Ambiguity
+from .bands import FailingBand, failing_bands
 from .fitting import FitResult, fit, refit
-from .nonlinear import NONLINEAR_EFFECTS, _has_level, excitation_level
+from .identifiable import NotIdentifiable, effect_reason
+from .nonlinear import NONLINEAR_EFFECTS, excitation_level, level_mode
 from .stats import NOISE_TOLERANCE
 
 __all__ = ["Suggestion", "Diagnosis", "diagnose", "diagnose_fit", "candidate_effects", "MIN_IMPROVEMENT", "MIN_FALL"]
@@ -48,18 +75,24 @@ MIN_IMPROVEMENT = 10.0
 MIN_FALL = 0.1
 #: Effects that may appear more than once in a model.
 _REPEATABLE = ("structural-mode",)
+#: The paper's structures, each richer than the one before (first-order → two-inertia → four-DOF).
+_RICHER = ("first-order", "two-inertia", "four-dof")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Suggestion:
-    """One candidate effect, added and refitted.
+    """One candidate (an effect, or a richer structure), added and refitted.
 
     Attributes
     ----------
     effect : str
-        Effect name (``structural-mode``, ...).
+        Effect name (``structural-mode``, ...) or, for ``kind == "structure"``,
+        the structure (``four-dof``).
+    kind : str
+        ``"effect"`` or ``"structure"``.
     parameters : dict of str to float
-        Its fitted parameters (``f_hz``, ``zeta``, ``delay_s``, ``fc_hz``, ...).
+        Its fitted parameters (``f_hz``, ``zeta``, ``delay_s``, ``fc_hz``,
+        ``torque_pct``, ...; a structure's new modes ``sway.f_hz``, ...).
     stds : dict of str to float or None
         Their standard errors.
     description : str
@@ -67,19 +100,16 @@ class Suggestion:
     explanation : str
         One sentence on the physics.
     chi2_before, chi2_after : float
-        χ² per line without and with the effect.
+        χ² per line without and with the candidate.
     rms_db_before, rms_db_after : float
     delta_criterion : float
-        Change of the information criterion (negative: better).
+        Change of the criterion (module docstring; negative: better).
     earns_place : bool
-        ``delta_criterion <= -min_improvement``,
-        ``chi2_after <= (1 - MIN_FALL) · chi2_before`` and, for a structural
-        mode, the drive's own modes inside the band stay within 25 % of
-        their frequencies (an added mode must add, not replace).
+        It is suggested (module docstring).
     remark : str
         Why it does not earn its place ('' when it does).
     fit : FitResult
-        The refitted model with the effect.
+        The refitted model with the candidate.
     """
 
     effect: str
@@ -95,10 +125,12 @@ class Suggestion:
     earns_place: bool
     remark: str
     fit: FitResult
+    kind: str = "effect"
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON form of the ``compare`` command."""
-        return {"effect": self.effect, "parameters": dict(self.parameters),
+        return {"effect": self.effect, "kind": self.kind, "parameters": dict(self.parameters),
+                "stds": dict(self.stds),
                 "error_after": {"chi2_per_line": self.chi2_after, "rms_db": self.rms_db_after},
                 "explanation": self.explanation, "description": self.description,
                 "delta_criterion": self.delta_criterion}
@@ -115,7 +147,7 @@ class Diagnosis:
     bands : tuple of FailingBand
     within_noise : bool
     candidates : tuple of Suggestion
-        Every candidate tried, ranked by the criterion (best first).
+        Every identifiable candidate tried, ranked by the criterion (best first).
     suggestions : tuple of Suggestion
         The candidates that earn their place, best first; empty when the
         model is within noise or nothing helps enough.
@@ -124,8 +156,14 @@ class Diagnosis:
     message : str
         One line: what the diagnosis found.
     notes : tuple of str
-        Remarks (e.g. why nonlinear effects were not tried, or which
-        candidate could not be fitted and why).
+        Remarks (how nonlinear effects were sized, which candidate could not
+        be fitted and why).
+    not_identifiable : tuple of NotIdentifiable
+        Candidates whose fit the data do not determine, with the reason.
+    ambiguities : tuple of Ambiguity
+        Effects the data cannot tell apart, with the test that would.
+    n_fits : int
+        Candidate fits run by this diagnosis.
     """
 
     fit: FitResult
@@ -136,82 +174,124 @@ class Diagnosis:
     criterion: str
     message: str
     notes: tuple[str, ...] = ()
+    not_identifiable: tuple[NotIdentifiable, ...] = ()
+    ambiguities: tuple[Ambiguity, ...] = ()
+    n_fits: int = 0
+
+
+def _current(result: FitResult) -> list[FRF]:
+    return [f for f in result.frfs if f.input == "current"]
+
+
+def n_levels(result: FitResult) -> int:
+    """Distinct excitation levels of the current-input FRFs (0 when they give none)."""
+    current = _current(result)
+    mode = level_mode(current)
+    if mode is None:
+        return 0
+    return len({excitation_level(f, relative=mode == "relative").rms_a for f in current})
 
 
 def candidate_effects(result: FitResult) -> tuple[str, ...]:
     """Effect names worth trying on a fitted model (see module docstring).
 
     Linear effects need an FRF from the current input; nonlinear ones need
-    the two-inertia structure and current-input FRFs at two or more known
-    excitation levels (:func:`~drivefreq.analysis.nonlinear.excitation_level`).
+    the two-inertia structure and current-input FRFs at two or more
+    excitation levels (known in A, or as ``amplitude_pct`` only:
+    :func:`~drivefreq.analysis.nonlinear.level_mode`).
     """
-    current = [f for f in result.frfs if f.input == "current"]
-    if not current:
+    if not _current(result):
         return ()
     present = {getattr(e, "name", "") for e in result.effects}
     names = [n for n in LINEAR_EFFECTS if n in _REPEATABLE or n not in present]
-    levels = {excitation_level(f).rms_a for f in current if _has_level(f)}
-    if len(levels) >= 2 and result.layout.structure.name == "two-inertia":
+    if n_levels(result) >= 2 and result.layout.structure.name == "two-inertia":
         names += [n for n in NONLINEAR_EFFECTS if n not in present]
     return tuple(names)
 
 
+def candidate_structures(result: FitResult, allowed: Sequence[str]) -> tuple[str, ...]:
+    """The structures of ``allowed`` richer than the fit's (first-order → two-inertia → four-DOF)."""
+    own = result.layout.structure.name
+    if own not in _RICHER or any(not isinstance(e, Effect) for e in result.effects):
+        return ()   # nonlinear effects live on the two-inertia drive
+    rank = _RICHER.index(own)
+    return tuple(s for s in _RICHER[rank + 1:] if s in allowed)
+
+
 def _level_note(result: FitResult) -> str:
-    """Why nonlinear effects were not tried although the FRFs differ in amplitude_pct, or ''."""
-    amps = {f.amplitude_pct for f in result.frfs if f.input == "current" and f.amplitude_pct is not None}
-    known = {excitation_level(f).rms_a for f in result.frfs if f.input == "current" and _has_level(f)}
-    if len(amps) >= 2 and len(known) < 2:
-        return ("the FRFs are at several amplitude_pct levels but without current_limit_a (or excitation_rms_a) "
-                "metadata, so nonlinear effects were not tried")
+    """How nonlinear effects are sized when the levels are relative, or ''."""
+    if level_mode(result.frfs) == "relative" and n_levels(result) >= 2:
+        return ("the FRFs give their levels as amplitude_pct without the current limit: nonlinear effects are "
+                "fitted relative to it (torque_pct, stiffening_pct, half_width_pct, limit_pct); give the limit "
+                "(--current-limit-a, --axis or metadata current_limit_a) for absolute values")
     return ""
 
 
-def _criterion(result: FitResult, criterion: str) -> float:
-    return result.bic if criterion == "bic" else result.aic
+def delta_criterion(before: FitResult, after: FitResult, criterion: str = "bic") -> float:
+    """The quasi-likelihood criterion change from ``before`` to ``after`` (module docstring)."""
+    sa = after.statistics
+    c_hat = max(1.0, sa.chi2_per_line)
+    step = math.log(2.0 * sa.n_lines) if criterion == "bic" else 2.0
+    return (sa.chi2 - before.statistics.chi2) / c_hat + step * (after.n_params - before.n_params)
 
 
-def _new_effect(before: FitResult, after: FitResult) -> Any:
-    return after.effects[len(before.effects)]
+def _new_slot(before: FitResult, after: FitResult) -> int:
+    return len(before.effects) + 1
 
 
-def _suggestion(before: FitResult, after: FitResult, criterion: str, min_improvement: float) -> Suggestion:
-    effect = _new_effect(before, after)
-    slot = after.layout.slots[len(before.effects) + 1]
-    params = {n: after.parameters[slot.full(n)].value for n in slot.names}
-    stds = {n: after.parameters[slot.full(n)].std for n in slot.names}
-    delta = _criterion(after, criterion) - _criterion(before, criterion)
+def _adds_resonance(bands: Sequence[FailingBand], params: Mapping[str, float]) -> bool:
+    """True if a mode's pair, widened by its half-power bandwidth, overlaps a failing band (module docstring)."""
+    f_res = params["f_hz"]
+    f_anti = f_res / math.sqrt(1.0 + params["strength"])
+    lo, hi = f_anti * (1.0 - 2.0 * params["zeta"]), f_res * (1.0 + 2.0 * params["zeta"])
+    return any(b.f_lo_hz <= hi and lo <= b.f_hi_hz for b in bands)
+
+
+def _verdict(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
+             min_improvement: float, effect: str, params: Mapping[str, float]) -> tuple[float, str]:
+    delta = delta_criterion(before, after, criterion)
     sb, sa = before.statistics, after.statistics
     if delta > -min_improvement:
-        remark = f"lowers the {criterion.upper()} by less than {min_improvement:g}"
-    elif sa.chi2_per_line > (1.0 - MIN_FALL) * sb.chi2_per_line:
-        remark = f"lowers χ² per line by less than {MIN_FALL:.0%}"
-    elif effect.name == "structural-mode" and _takes_over(before, after):
-        remark = "takes over the drive's own resonance instead of adding one (a re-parametrization)"
-    else:
-        remark = ""
+        return delta, f"lowers the {criterion.upper()} by less than {min_improvement:g}"
+    if sa.chi2_per_line > (1.0 - MIN_FALL) * sb.chi2_per_line:
+        return delta, f"lowers χ² per line by less than {MIN_FALL:.0%}"
+    if effect == "structural-mode" and not _adds_resonance(bands, params):
+        return delta, (f"sits at {params['f_hz']:.3g} Hz, where the model already matched the data: it "
+                       "re-parametrizes the drive's own resonance instead of explaining a new one")
+    return delta, ""
+
+
+def _effect_suggestion(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
+                       min_improvement: float) -> Suggestion:
+    effect = after.effects[len(before.effects)]
+    slot = after.layout.slots[_new_slot(before, after)]
+    params = {n: after.parameters[slot.full(n)].value for n in slot.names}
+    stds = {n: after.parameters[slot.full(n)].std for n in slot.names}
+    delta, remark = _verdict(before, after, bands, criterion, min_improvement, effect.name, params)
+    sb, sa = before.statistics, after.statistics
     return Suggestion(effect=effect.name, parameters=params, stds=stds, description=effect.describe(),
                       explanation=effect.explanation, chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line,
                       rms_db_before=sb.rms_db, rms_db_after=sa.rms_db, delta_criterion=float(delta),
                       earns_place=not remark, remark=remark, fit=after)
 
 
-def _mode_frequencies(model: Any) -> list[float]:
-    """Natural frequencies (Hz) of a model's oscillatory modes and anti-resonance."""
-    out = [m.f_hz for m in model.modes() if m.f_hz is not None and (m.zeta is None or m.zeta < 1)]
-    if hasattr(model, "antiresonance"):
-        out.append(model.antiresonance().f_hz)
-    return [float(f) for f in out]
-
-
-def _takes_over(before: FitResult, after: FitResult) -> bool:
-    """True if a mode of the base model inside the data's band moved by more than 25 % (chosen)."""
-    f = [fr.f_hz for fr in before.frfs]
-    lo, hi = min(float(x[0]) for x in f), max(float(x[-1]) for x in f)
-    new = _mode_frequencies(after.base)
-    for f0 in _mode_frequencies(before.base):
-        if lo <= f0 <= hi and not any(abs(f1 / f0 - 1.0) <= 0.25 for f1 in new):
-            return True
-    return False
+def _structure_suggestion(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
+                          min_improvement: float) -> Suggestion:
+    """A richer structure as a candidate: its modes that the simpler structure lacks are its parameters."""
+    old = {m.name for m in before.base.modes()}
+    new = [m for m in after.base.modes() if m.name not in old and m.f_hz is not None]
+    params = {f"{m.name}.f_hz": float(m.f_hz) for m in new}
+    params.update({f"{m.name}.zeta": float(m.zeta) for m in new if m.zeta is not None})
+    delta, remark = _verdict(before, after, bands, criterion, min_improvement, after.layout.structure.name, params)
+    modes = ", ".join(f"{m.name} mode at {m.f_hz:.3g} Hz (ζ {m.zeta:.2g})" for m in new if m.zeta is not None)
+    sb, sa = before.statistics, after.statistics
+    return Suggestion(effect=after.layout.structure.name, kind="structure", parameters=params,
+                      stds=dict.fromkeys(params), description=f"use the {after.layout.structure.name} model"
+                      + (f", with its {modes}" if modes else ""),
+                      explanation=after.layout.structure.note or "the paper's richer structure",
+                      chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line, rms_db_before=sb.rms_db,
+                      rms_db_after=sa.rms_db, delta_criterion=float(delta), earns_place=not remark, remark=remark,
+                      fit=after)
 
 
 def _cores() -> int:
@@ -221,35 +301,64 @@ def _cores() -> int:
     return os.cpu_count() or 1
 
 
-def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
-                workers: int | None = None) -> list[FitResult | FitError]:
-    """Each candidate added to ``result`` and refitted, in order; a candidate whose fit fails gives its FitError.
+def _run_each(jobs: Sequence[Callable[[], FitResult]], *, workers: int | None = None) -> list[FitResult | FitError]:
+    """Each candidate fit, in order; one whose fit fails gives its FitError.
 
     The fits are independent: they run on a pool of ``workers`` threads
     (default one a core available to the process; the time goes into numpy
     and LAPACK, which release the GIL), with BLAS on one thread, and come
-    back in the order of ``specs`` with the numbers a serial run gives. Under
+    back in order with the numbers a serial run gives. Under
     :func:`~drivefreq.analysis._engine.reference_engine` they run one after
     another.
     """
-    def one(spec: tuple) -> FitResult | FitError:
+    def one(job: Callable[[], FitResult]) -> FitResult | FitError:
         try:
-            return refit(result, [spec], noise_tolerance=noise_tolerance)
+            return job()
         except FitError as exc:
             return exc
 
-    workers = min(len(specs), _cores() if workers is None else workers)
+    workers = min(len(jobs), _cores() if workers is None else workers)
     if workers < 2 or using_reference():
-        return [one(spec) for spec in specs]
+        return [one(job) for job in jobs]
     pool = ThreadPoolExecutor(max_workers=workers)
     try:
         with one_blas_thread():
-            return list(pool.map(one, specs))
+            return list(pool.map(one, jobs))
     finally:
         pool.shutdown(cancel_futures=True)   # an interrupt does not wait for the candidates not yet started
 
 
-def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
+def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
+                workers: int | None = None) -> list[FitResult | FitError]:
+    """Each effect of ``specs`` added to ``result`` and refitted (:func:`_run_each`)."""
+    return _run_each([lambda spec=spec: refit(result, [spec], noise_tolerance=noise_tolerance) for spec in specs],
+                     workers=workers)
+
+
+def _structure_job(result: FitResult, structure: str, noise_tolerance: float) -> Callable[[], FitResult]:
+    fixed, _ = result.layout.fixed_values()
+    # what the caller fixed carries over; the scale rule of the richer structure fixes its own scale
+    keep = {k: v for k, v in fixed.items() if not result.layout.fixed_reason[k].startswith("scale")}
+    effects = [format_effect(e) for e in result.effects]
+    return lambda: fit(list(result.frfs), structure, effects=effects, fixed=keep, noise_tolerance=noise_tolerance)
+
+
+def _ambiguities(result: FitResult, tried: Sequence[Suggestion], min_improvement: float) -> list[Ambiguity]:
+    """The ambiguity rules that apply to this diagnosis (:mod:`~drivefreq.analysis.ambiguity`)."""
+    out = []
+    nonlinear = [s for s in tried if s.effect in _ambiguity.NONLINEAR_NAMES and s.earns_place]
+    if len(nonlinear) >= 2:
+        first, second = nonlinear[0], nonlinear[1]
+        gap = second.delta_criterion - first.delta_criterion
+        if gap < min_improvement:
+            out.append(_ambiguity.nonlinear_tie(first.effect, second.effect, gap, n_levels(result)))
+    if (n_levels(result) <= 1 and _current(result) and result.layout.structure.name == "two-inertia"
+            and not any(s.earns_place for s in tried)):
+        out.append(_ambiguity.one_level(result.statistics.chi2_per_line))
+    return out
+
+
+def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, structures: Sequence[str] = (),
                  criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
                  noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
     """Diagnose a fitted model (see module docstring).
@@ -261,6 +370,9 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
     candidates : sequence of str, optional
         Effect names (or specifications with start values) to try; default
         :func:`candidate_effects`.
+    structures : sequence of str
+        Richer structures that may be tried (``"two-inertia"``, ``"four-dof"``):
+        those richer than the fit's are (:func:`candidate_structures`).
     criterion : {"bic", "aic"}
     min_improvement : float
         Criterion drop needed to suggest an effect.
@@ -276,16 +388,27 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
                                  "nothing is missing")
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     specs = [resolve_effect(name) for name in names]
-    tried = []
-    failed = []
-    for spec, after in zip(specs, _refit_each(result, specs, noise_tolerance)):
+    shapes = candidate_structures(result, structures)
+    jobs = [lambda spec=spec: refit(result, [spec], noise_tolerance=noise_tolerance) for spec in specs]
+    jobs += [_structure_job(result, s, noise_tolerance) for s in shapes]
+    labels = [spec[0].name for spec in specs] + list(shapes)
+    tried, failed, unknown = [], [], []
+    for i, (label, after) in enumerate(zip(labels, _run_each(jobs))):
         if isinstance(after, FitError):
             # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
-            failed.append(f"candidate {spec[0].name} was not ranked: its fit failed ({after})")
+            failed.append(f"candidate {label} was not ranked: its fit failed ({after})")
             continue
-        tried.append(_suggestion(result, after, criterion, min_improvement))
+        if i < len(specs):
+            reason = effect_reason(after, _new_slot(result, after))
+            if reason is not None:
+                unknown.append(NotIdentifiable(effect=label, reason=reason))
+                continue
+            tried.append(_effect_suggestion(result, after, bands, criterion, min_improvement))
+        else:
+            tried.append(_structure_suggestion(result, after, bands, criterion, min_improvement))
     tried.sort(key=lambda s: s.delta_criterion)
     suggestions = tuple(s for s in tried if s.earns_place)
+    amb = _ambiguities(result, tried, min_improvement)
     if suggestions:
         top = suggestions[0]
         msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
@@ -297,14 +420,15 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None,
     note = _level_note(result)
     notes = ((note,) if note else ()) + tuple(failed)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
-                     suggestions=suggestions, criterion=criterion, message=msg, notes=notes)
+                     suggestions=suggestions, criterion=criterion, message=msg, notes=notes,
+                     not_identifiable=tuple(unknown), ambiguities=tuple(amb), n_fits=len(jobs))
 
 
 def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
              fixed: Mapping[str, float] | None = None, candidates: Sequence[str] | None = None,
-             criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-             noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
+             structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
+             min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
     """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit`."""
     result = fit(frfs, model, effects=effects, fixed=fixed, noise_tolerance=noise_tolerance)
-    return diagnose_fit(result, candidates=candidates, criterion=criterion, min_improvement=min_improvement,
-                        noise_tolerance=noise_tolerance)
+    return diagnose_fit(result, candidates=candidates, structures=structures, criterion=criterion,
+                        min_improvement=min_improvement, noise_tolerance=noise_tolerance)

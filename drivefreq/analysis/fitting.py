@@ -227,7 +227,8 @@ def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -
 
 
 def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
-        fixed: Mapping[str, float] | None = None, noise_tolerance: float = NOISE_TOLERANCE,
+        fixed: Mapping[str, float] | None = None, fixed_reasons: Mapping[str, str] | None = None,
+        noise_tolerance: float = NOISE_TOLERANCE,
         stencil: EstimatorStencil | Sequence[EstimatorStencil | None] | None = None) -> FitResult:
     """Fit a model structure (and effects) to measured FRFs.
 
@@ -250,6 +251,9 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     fixed : mapping of str to float, optional
         Parameters held at a value (``"torque_constant"``,
         ``"structural-mode.zeta"``, ...).
+    fixed_reasons : mapping of str to str, optional
+        Why a fixed parameter is held, as the result's note says it
+        (default "fixed by the caller"; e.g. "from axis base").
     noise_tolerance : float
         See :mod:`drivefreq.analysis.stats`.
     stencil : EstimatorStencil or sequence, optional
@@ -280,7 +284,9 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
         kt = float(base_starts[0].get("torque_constant", 1.0))
     user_fixed = dict(fixed or {})
     fixed_all, note = _scale(info, user_fixed, [d.frf for d in data], float(user_fixed.get("torque_constant", kt)))
-    reasons = {n: ("fixed by the caller" if n in user_fixed else "scale: held to fix the unidentifiable scale") for n in fixed_all}
+    told = dict(fixed_reasons or {})
+    reasons = {n: (told.get(n, "fixed by the caller") if n in user_fixed else "scale: held to fix the unidentifiable scale")
+               for n in fixed_all}
     if base_starts is None:
         base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
     specs = [resolve_effect(e) for e in effects]
@@ -321,13 +327,9 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     if fixed is None:
         fixed, reasons = previous.layout.fixed_values()
     if any(kind == "nonlinear" for _, _, kind in specs):
-        from .nonlinear import excitation_level
-
         if previous.layout.structure.name != "two-inertia":
             raise ParameterError(f"nonlinear effects need the two-inertia model, not {previous.layout.structure.name!r}")
-        for d in data:
-            if d.frf.input == "current":
-                excitation_level(d.frf)  # a nonlinear effect needs every level: DataError now, not mid-fit
+        specs = _level_specs(specs, [d.frf for d in data])
     prev_vals = previous.values()
     lines = previous.statistics.lines
     frfs = [d.frf for d in data]
@@ -355,6 +357,39 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
             starts.append(s)
     # the starts sit next to a fitted model: one polish, of bounded length, suffices
     return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=4, keep=1, polish=60)
+
+
+def _level_specs(specs: Sequence[tuple[type, dict[str, float], str]], frfs: Sequence[FRF]
+                 ) -> list[tuple[type, dict[str, float], str]]:
+    """The nonlinear specifications in the form the FRFs' levels allow: absolute, or relative to the limit.
+
+    Raises
+    ------
+    DataError
+        A current-input FRF without a level (no ``amplitude_pct``).
+    ParameterError
+        A start value given in the form the levels do not allow (an absolute
+        size when the current limit is not known, or a relative one when it is).
+    """
+    from .nonlinear import excitation_level, level_class, level_mode
+
+    mode = level_mode(frfs)
+    if mode is None:
+        for f in frfs:
+            if f.input == "current":
+                excitation_level(f, relative=True)   # names the FRF without a level
+    out = []
+    for cls, given, kind in specs:
+        if kind == "nonlinear":
+            cls = level_class(cls, mode)
+            wrong = [k for k in given if k not in cls.units]
+            if wrong:
+                how = ("the FRFs give amplitude_pct but not the current limit (current_limit_a, --current-limit-a "
+                       "or --axis)" if mode == "relative" else "the current limit is known")
+                raise ParameterError(f"effect {cls.name!r}: start value {wrong[0]} cannot be used: {how}; give "
+                                     f"{', '.join(cls.units)} instead")
+        out.append((cls, given, kind))
+    return out
 
 
 def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, float]) -> list[dict[str, float]]:

@@ -1,11 +1,15 @@
 """The model ladder: refine a model step by step until it fits within noise.
 
 Step 0 is the bare structure. Then the effects the user asks for are added
-one at a time, in order (``add``); then, with ``greedy=True``, the top
-suggestion of the diagnosis of the current step is added, until the model is
-within noise, no candidate earns its place, or ``max_steps`` effects have
-been added. Every step is kept (for the report): the error falls step by
-step, and the last step carries the final diagnosis.
+one at a time, in order (``add``); then, with ``greedy=True`` (the default),
+the top suggestion of the diagnosis of the current step is added (an effect,
+or a richer structure when ``structures`` allows one), until the model is
+within noise, no candidate earns its place, or ``max_steps`` additions have
+been made. Every step is kept (for the report): the error falls step by
+step, and the last step carries the final diagnosis. What the data cannot
+tell (:attr:`Ladder.ambiguities`) is gathered from every step's diagnosis;
+an effect the user added that the data do not determine is listed in
+:attr:`Ladder.not_identifiable` with the final diagnosis's candidates.
 """
 
 from __future__ import annotations
@@ -17,10 +21,12 @@ from typing import Any, Literal
 
 from ..errors import ParameterError
 from ..frf import FRF
-from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
 from ._params import resolve_effect
+from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
+from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
 from .fitting import FitResult, fit, refit
+from .identifiable import NotIdentifiable, effect_reason
 from .stats import NOISE_TOLERANCE
 
 __all__ = ["LadderStep", "Ladder", "ladder"]
@@ -35,7 +41,7 @@ class LadderStep:
     model : str
         Structure with its effects (``two-inertia+structural-mode``).
     added : str or None
-        The effect added at this step.
+        The effect (or structure) added at this step.
     how : str
         ``"start"``, ``"user"`` (from ``add``) or ``"greedy"`` (top suggestion).
     fit : FitResult
@@ -71,11 +77,36 @@ class Ladder:
         Of the last step's fit.
     stopped : str
         Why the ladder stopped.
+    diagnoses : tuple of Diagnosis
+        Every diagnosis the ladder ran (the last is :attr:`diagnosis`).
+    user_not_identifiable : tuple of NotIdentifiable
+        Effects of ``add`` whose fit the data do not determine.
     """
 
     steps: tuple[LadderStep, ...]
     diagnosis: Diagnosis
     stopped: str
+    diagnoses: tuple[Diagnosis, ...] = ()
+    user_not_identifiable: tuple[NotIdentifiable, ...] = ()
+
+    @property
+    def ambiguities(self) -> tuple[Ambiguity, ...]:
+        """What the data cannot tell, from every step's diagnosis (each set of effects once, the last word kept)."""
+        out: dict[frozenset[str], Ambiguity] = {}
+        for d in self.diagnoses or (self.diagnosis,):
+            for a in d.ambiguities:
+                out[frozenset(a.effects)] = a
+        return tuple(out.values())
+
+    @property
+    def not_identifiable(self) -> tuple[NotIdentifiable, ...]:
+        """Effects the data do not determine: the user's, then the final diagnosis's candidates."""
+        return self.user_not_identifiable + tuple(self.diagnosis.not_identifiable)
+
+    @property
+    def n_fits(self) -> int:
+        """Fits the ladder ran: one a step, and every candidate of every diagnosis."""
+        return len(self.steps) + sum(d.n_fits for d in self.diagnoses or (self.diagnosis,))
 
     @property
     def final(self) -> FitResult:
@@ -91,13 +122,13 @@ class Ladder:
 
 def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
            greedy: bool = True, max_steps: int = 4, fixed: Mapping[str, float] | None = None,
-           criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-           noise_tolerance: float = NOISE_TOLERANCE) -> Ladder:
+           fixed_reasons: Mapping[str, str] | None = None, structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
+           min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE) -> Ladder:
     """Refine ``model`` on ``frfs`` (module docstring).
 
     Parameters
     ----------
-    frfs, model, fixed
+    frfs, model, fixed, fixed_reasons
         As for :func:`~drivefreq.analysis.fit`.
     add : sequence
         Effects the user directs, added first, in order (names, specifications
@@ -106,20 +137,32 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         Continue with the diagnosis's top suggestion.
     max_steps : int
         At most this many greedy additions (>= 0).
+    structures : sequence of str
+        Richer structures the diagnoses may try (:func:`~drivefreq.analysis.diagnose_fit`).
     """
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
         raise ParameterError(f"max_steps={max_steps!r} must be an integer >= 0")
-    current = fit(frfs, model, fixed=fixed, noise_tolerance=noise_tolerance)
+    current = fit(frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance)
     steps = [LadderStep(model=current.structure, added=None, how="start", fit=current)]
+    user_unknown = []
     for item in add:
         spec = resolve_effect(item)
+        before = current
         current = refit(current, [spec], noise_tolerance=noise_tolerance)
         steps.append(LadderStep(model=current.structure, added=spec[0].name, how="user", fit=current))
-    diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                        noise_tolerance=noise_tolerance) if greedy else None
+        reason = effect_reason(current, len(before.effects) + 1)
+        if reason is not None:
+            user_unknown.append(NotIdentifiable(effect=spec[0].name, reason=f"{reason} (added as asked)"))
+
+    def diagnose(result: FitResult) -> Diagnosis:
+        return diagnose_fit(result, structures=structures, criterion=criterion, min_improvement=min_improvement,
+                            noise_tolerance=noise_tolerance)
+
+    diag = diagnose(current)
+    diagnoses = [diag]
     stopped = "no greedy refinement asked"
     n_greedy = 0
-    while greedy and diag is not None:
+    while greedy:
         if diag.within_noise:
             stopped = "within noise"
             break
@@ -133,9 +176,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         current = top.fit
         steps.append(LadderStep(model=current.structure, added=top.effect, how="greedy", fit=current))
         n_greedy += 1
-        diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance)
-    if diag is None:
-        diag = diagnose_fit(current, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance)
-    return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped)
+        diag = diagnose(current)
+        diagnoses.append(diag)
+    return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped, diagnoses=tuple(diagnoses),
+                  user_not_identifiable=tuple(user_unknown))

@@ -29,6 +29,25 @@ the effects to elements (:func:`equivalent_models`) and the FRFs' metadata to
 the excitation (:func:`level_excitation`, ``n_points`` midpoint lines of each
 band, built once per fit). Linear effects in series are left out of the RMS
 integrals (they change the RMS values little).
+
+Relative levels. Files often carry the level as ``amplitude_pct`` only, the
+current limit ``I_lim`` it refers to unknown. That is enough: every RIDF
+depends on its element's size against the RMS the element sees, and those
+RMS values scale with the excitation, so a drive whose friction, spring,
+clearance and limiter scale with ``I_lim`` gives the same FRFs whatever
+``I_lim`` is. The relative effects (:data:`RELATIVE_EFFECTS`, the same CLI
+names) carry the size in % of what the limit produces, fitted with the levels
+in units of the limit (:func:`excitation_level` with ``relative=True``):
+
+- ``coulomb-friction.torque_pct = 100 Tc / (Kt I_lim)`` — of the torque at the limit;
+- ``stiffening-spring.stiffening_pct = 100 k3 θ_lim² / k`` with ``θ_lim = Kt I_lim / k``
+  — the relative rise of the stiffness at the twist the limit's torque makes;
+- ``backlash.half_width_pct = 100 b / θ_lim``;
+- ``current-limit.limit_pct = 100 I_sat / I_lim``.
+
+With the limit known (metadata ``current_limit_a``) the absolute effects are
+fitted and ``torque_nm``, ``cubic_stiffness``, ``half_width_rad`` and
+``limit_a`` reported; :func:`level_mode` says which applies to a set of FRFs.
 """
 
 from __future__ import annotations
@@ -46,8 +65,9 @@ from ..frf import FRF, metadata_number
 from ..models.effects import EffectInterface
 
 __all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
-           "NONLINEAR_EFFECTS", "ExcitationLevel", "excitation_level", "level_excitation", "equivalent_models",
-           "equivalent_model"]
+           "NONLINEAR_EFFECTS", "RelativeEffect", "RelativeCoulombFriction", "RelativeStiffeningSpring",
+           "RelativeCurrentLimit", "RelativeBacklash", "RELATIVE_EFFECTS", "level_class", "level_mode",
+           "ExcitationLevel", "excitation_level", "level_excitation", "equivalent_models", "equivalent_model"]
 
 
 class NonlinearEffect(EffectInterface):
@@ -55,7 +75,8 @@ class NonlinearEffect(EffectInterface):
 
     @classmethod
     def starts(cls, lines: Sequence[Any], frfs: Sequence[FRF], base: dict[str, float],
-               structure: str) -> list[dict[str, float]]:  # pragma: no cover - abstract
+               structure: str, *, relative: bool = False) -> list[dict[str, float]]:  # pragma: no cover
+        """Start values from the fit without the effect (``relative``: the levels in units of the limit)."""
         raise NotImplementedError
 
 
@@ -85,8 +106,8 @@ class CoulombFriction(NonlinearEffect):
         return f"Coulomb friction of {self.torque_nm:.3g} N·m at the motor"
 
     @classmethod
-    def starts(cls, lines, frfs, base, structure):
-        sig = _linear_rms(base, frfs)
+    def starts(cls, lines, frfs, base, structure, *, relative=False):
+        sig = _linear_rms(base, frfs, relative)
         if sig is None:
             return [{"torque_nm": 0.1 * base.get("damping_motor", 1e-3)}]
         s_v = float(np.median(sig[:, 0]))
@@ -124,8 +145,8 @@ class StiffeningSpring(NonlinearEffect):
         return f"stiffening spring, k3 = {self.cubic_stiffness:.3g} N·m/rad³"
 
     @classmethod
-    def starts(cls, lines, frfs, base, structure):
-        sig = _linear_rms(base, frfs)
+    def starts(cls, lines, frfs, base, structure, *, relative=False):
+        sig = _linear_rms(base, frfs, relative)
         k = base.get("stiffness", 1.0)
         if sig is None:
             return [{"cubic_stiffness": k}]
@@ -162,8 +183,8 @@ class CurrentLimit(NonlinearEffect):
         return f"current limit at {self.limit_a:.3g} A"
 
     @classmethod
-    def starts(cls, lines, frfs, base, structure):
-        rms = [excitation_level(f).rms_a for f in frfs if _has_level(f)]
+    def starts(cls, lines, frfs, base, structure, *, relative=False):
+        rms = [excitation_level(f, relative=relative).rms_a for f in frfs if _has_level(f, relative=relative)]
         top = max(rms) if rms else 1.0
         return [{"limit_a": 2.0 * top}, {"limit_a": 1.0 * top}, {"limit_a": 4.0 * top}]
 
@@ -194,8 +215,8 @@ class Backlash(NonlinearEffect):
         return f"backlash of ±{self.half_width_rad:.3g} rad at the motor"
 
     @classmethod
-    def starts(cls, lines, frfs, base, structure):
-        sig = _linear_rms(base, frfs)
+    def starts(cls, lines, frfs, base, structure, *, relative=False):
+        sig = _linear_rms(base, frfs, relative)
         k = base.get("stiffness", 1.0)
         if sig is None:
             return [{"half_width_rad": 1e-3}]
@@ -208,6 +229,186 @@ class Backlash(NonlinearEffect):
 NONLINEAR_EFFECTS: dict[str, type] = {c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)}
 
 _SQRT_2_PI = math.sqrt(2.0 / math.pi)
+
+
+# ------------------------------------------------------------ relative sizes
+def _torque_at_limit(drive: Any, limit_a: float) -> float:
+    """``Kt I_lim``, N·m: the motor torque at the current limit."""
+    return drive.torque_constant * limit_a
+
+
+def _twist_at_limit(drive: Any, limit_a: float) -> float:
+    """``θ_lim = Kt I_lim / k``, rad: the shaft twist the limit's torque makes on the linear spring."""
+    return drive.torque_constant * limit_a / drive.stiffness
+
+
+#: Per absolute effect: its parameter and the size that parameter is relative to (at I_lim).
+_REFERENCE: dict[type, tuple[str, Any]] = {
+    CoulombFriction: ("torque_nm", _torque_at_limit),
+    StiffeningSpring: ("cubic_stiffness", lambda d, lim: d.stiffness / _twist_at_limit(d, lim) ** 2),
+    Backlash: ("half_width_rad", _twist_at_limit),
+    CurrentLimit: ("limit_a", lambda d, lim: lim),
+}
+
+
+class RelativeEffect(NonlinearEffect):
+    """A nonlinear effect sized in % of what the current limit produces (mixin; module docstring).
+
+    ``absolute_cls`` is the effect it stands for; :meth:`absolute` gives it
+    for a drive and a limit (the fit's normalization ``I_lim = 1`` A when the
+    limit is not known: the levels are then in units of the limit).
+    """
+
+    absolute_cls: ClassVar[type]
+    relative: ClassVar[bool] = True
+
+    @property
+    def pct(self) -> float:
+        return float(getattr(self, next(iter(self.units))))
+
+    def absolute(self, drive: Any, limit_a: float = 1.0) -> NonlinearEffect:
+        key, reference = _REFERENCE[self.absolute_cls]
+        return self.absolute_cls(**{key: self.pct / 100.0 * reference(drive, limit_a)})
+
+    @classmethod
+    def percent_of(cls, value: float, drive: Any, limit_a: float = 1.0) -> float:
+        """The relative size (%) of an absolute parameter value."""
+        return 100.0 * value / _REFERENCE[cls.absolute_cls][1](drive, limit_a)
+
+    @classmethod
+    def starts(cls, lines, frfs, base, structure):
+        from ..models.two_inertia import TwoInertiaDrive
+
+        out = []
+        key = _REFERENCE[cls.absolute_cls][0]
+        for s in cls.absolute_cls.starts(lines, frfs, base, structure, relative=True):
+            vals = {**base, **{k: x for k, x in s.items() if k in base}}
+            drive = TwoInertiaDrive(**{k: vals[k] for k in _DRIVE_FIELDS})
+            rel = {k: x for k, x in s.items() if k != key}
+            rel[next(iter(cls.units))] = cls.percent_of(s[key], drive)
+            out.append(rel)
+        return out
+
+
+_DRIVE_FIELDS = ("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
+                 "torque_constant", "gear_ratio")
+# Fitting bounds of the relative sizes (chosen): a millionth of the limit's size to a million times it,
+# the absolute effects' span of twelve decades around any physical value
+_PCT_BOUNDS = (1e-4, 1e8)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RelativeCoulombFriction(RelativeEffect):
+    """Coulomb friction in % of the torque at the current limit (``coulomb-friction``, limit not known).
+
+    Parameters
+    ----------
+    torque_pct : float
+        ``100 Tc / (Kt I_lim)``, > 0.
+    """
+
+    torque_pct: float
+    name: ClassVar[str] = "coulomb-friction"
+    absolute_cls: ClassVar[type] = CoulombFriction
+    explanation: ClassVar[str] = CoulombFriction.explanation
+    units: ClassVar[dict[str, str]] = {"torque_pct": "%"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"torque_pct": _PCT_BOUNDS}
+    log_parameters: ClassVar[tuple[str, ...]] = ("torque_pct",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "torque_pct", v.positive("torque_pct", self.torque_pct, unit="%"))
+
+    def describe(self) -> str:
+        return f"Coulomb friction of {self.torque_pct:.3g} % of the torque at the current limit (Kt·I_lim)"
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RelativeStiffeningSpring(RelativeEffect):
+    """Hardening spring sized at the twist of the limit's torque (``stiffening-spring``, limit not known).
+
+    Parameters
+    ----------
+    stiffening_pct : float
+        ``100 k3 θ_lim² / k`` with ``θ_lim = Kt I_lim / k``, > 0.
+    """
+
+    stiffening_pct: float
+    name: ClassVar[str] = "stiffening-spring"
+    absolute_cls: ClassVar[type] = StiffeningSpring
+    explanation: ClassVar[str] = StiffeningSpring.explanation
+    units: ClassVar[dict[str, str]] = {"stiffening_pct": "%"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"stiffening_pct": _PCT_BOUNDS}
+    log_parameters: ClassVar[tuple[str, ...]] = ("stiffening_pct",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffening_pct", v.positive("stiffening_pct", self.stiffening_pct, unit="%"))
+
+    def describe(self) -> str:
+        return (f"stiffening spring, k3 θ_lim²/k = {self.stiffening_pct:.3g} % at the twist of the current "
+                "limit's torque (θ_lim = Kt·I_lim/k)")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RelativeBacklash(RelativeEffect):
+    """Backlash in % of the twist of the limit's torque (``backlash``, limit not known).
+
+    Parameters
+    ----------
+    half_width_pct : float
+        ``100 b / θ_lim`` with ``θ_lim = Kt I_lim / k``, > 0.
+    """
+
+    half_width_pct: float
+    name: ClassVar[str] = "backlash"
+    absolute_cls: ClassVar[type] = Backlash
+    explanation: ClassVar[str] = Backlash.explanation
+    units: ClassVar[dict[str, str]] = {"half_width_pct": "%"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"half_width_pct": _PCT_BOUNDS}
+    log_parameters: ClassVar[tuple[str, ...]] = ("half_width_pct",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "half_width_pct", v.positive("half_width_pct", self.half_width_pct, unit="%"))
+
+    def describe(self) -> str:
+        return (f"backlash of ±{self.half_width_pct:.3g} % of the twist of the current limit's torque "
+                "(θ_lim = Kt·I_lim/k)")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RelativeCurrentLimit(RelativeEffect):
+    """Saturation of the current command in % of the nominal limit (``current-limit``, limit not known).
+
+    Parameters
+    ----------
+    limit_pct : float
+        ``100 I_sat / I_lim``, > 0.
+    """
+
+    limit_pct: float
+    name: ClassVar[str] = "current-limit"
+    absolute_cls: ClassVar[type] = CurrentLimit
+    explanation: ClassVar[str] = CurrentLimit.explanation
+    units: ClassVar[dict[str, str]] = {"limit_pct": "%"}
+    bounds: ClassVar[dict[str, tuple[float, float]]] = {"limit_pct": _PCT_BOUNDS}
+    log_parameters: ClassVar[tuple[str, ...]] = ("limit_pct",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "limit_pct", v.positive("limit_pct", self.limit_pct, unit="%"))
+
+    def describe(self) -> str:
+        return f"current limit at {self.limit_pct:.3g} % of the limit the levels refer to"
+
+
+#: The relative nonlinear effects by CLI name (the limit not known; module docstring).
+RELATIVE_EFFECTS: dict[str, type] = {c.name: c for c in (RelativeCoulombFriction, RelativeStiffeningSpring,
+                                                         RelativeCurrentLimit, RelativeBacklash)}
+
+
+def level_class(cls: type, mode: str) -> type:
+    """The class of a nonlinear effect for a level mode (:func:`level_mode`): absolute or relative."""
+    if mode == "relative":
+        return RELATIVE_EFFECTS[cls.name]
+    return NONLINEAR_EFFECTS[cls.name]
 
 
 # ------------------------------------------------------------------- levels
@@ -226,22 +427,43 @@ def _meta(frf: FRF, *keys: str) -> str | None:
     return None
 
 
-def _has_level(frf: FRF) -> bool:
+def _has_level(frf: FRF, *, relative: bool = False) -> bool:
     try:
-        excitation_level(frf)
+        excitation_level(frf, relative=relative)
     except DataError:
         return False
     return True
 
 
-def excitation_level(frf: FRF) -> ExcitationLevel:
+def level_mode(frfs: Sequence[FRF]) -> str | None:
+    """How the current-input FRFs give their excitation levels: ``"absolute"``, ``"relative"`` or None.
+
+    ``absolute`` when every one has an RMS current (``excitation_rms_a``, or
+    ``amplitude_pct`` with ``current_limit_a``); else ``relative`` when every
+    one has ``amplitude_pct`` (the limit it refers to unknown: the relative
+    effects apply, module docstring); else None (nonlinear effects cannot be
+    fitted).
+    """
+    current = [f for f in frfs if f.input == "current"]
+    if not current:
+        return None
+    if all(_has_level(f) for f in current):
+        return "absolute"
+    if all(_has_level(f, relative=True) for f in current):
+        return "relative"
+    return None
+
+
+def excitation_level(frf: FRF, *, relative: bool = False) -> ExcitationLevel:
     """The random excitation's RMS current and band, from the FRF's metadata.
 
     RMS: ``excitation_rms_a`` (A) if present, else ``amplitude_pct/100 ·
     current_limit_a`` (the random excitation's amplitude is its RMS). Band:
     ``excitation_f_lo_hz`` and ``excitation_f_hi_hz`` (or
     ``excitation.f_lo_hz``, ``excitation.f_hi_hz``), default 0 Hz to the
-    FRF's highest line.
+    FRF's highest line. With ``relative`` the RMS is ``amplitude_pct/100`` in
+    units of the current limit (whatever the metadata say of the limit; the
+    relative effects' normalization ``I_lim = 1``, module docstring).
 
     Raises
     ------
@@ -249,7 +471,13 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
         If the level cannot be found (nonlinear effects need it).
     """
     raw = _meta(frf, "excitation_rms_a", "excitation.rms_a")
-    if raw is not None:
+    if relative:
+        pct = frf.amplitude_pct
+        if pct is None:
+            raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
+                            "metadata amplitude_pct (in % of the current limit)")
+        rms = pct / 100.0
+    elif raw is not None:
         rms = metadata_number("excitation_rms_a", raw)
     else:
         pct = frf.amplitude_pct
@@ -272,9 +500,13 @@ def excitation_level(frf: FRF) -> ExcitationLevel:
 
 # -------------------------------------------------------- the equivalent drive
 def _drive(base: Any, effects: Sequence[NonlinearEffect]) -> Any:
-    """The nonlinear drive (:class:`drivefreq.nonlinear.NonlinearDrive`) of a two-inertia model with the effects."""
+    """The nonlinear drive (:class:`drivefreq.nonlinear.NonlinearDrive`) of a two-inertia model with the effects.
+
+    Relative effects are sized against ``I_lim = 1`` (the levels are then in units of the limit).
+    """
     from ..nonlinear import CubicSpring, Friction, NonlinearDrive, PiecewiseLinearSpring, Saturation
 
+    effects = [e.absolute(base) if isinstance(e, RelativeEffect) else e for e in effects]
     kinds = {type(e) for e in effects}
     if StiffeningSpring in kinds and Backlash in kinds:
         raise ParameterError("backlash and stiffening-spring both replace the harmonic drive's spring; "
@@ -358,12 +590,13 @@ def equivalent_model(base: Any, effects: Sequence[NonlinearEffect], level: Excit
     return equivalent_models(base, effects, [level], n_points=n_points)[0]
 
 
-def _linear_rms(base: dict[str, float], frfs: Sequence[FRF]) -> np.ndarray | None:
+def _linear_rms(base: dict[str, float], frfs: Sequence[FRF], relative: bool = False) -> np.ndarray | None:
     """RMS (motor velocity, twist) of the linear base drive at the levels of the FRFs, shape (levels, 2), or None."""
     from ..models.two_inertia import TwoInertiaDrive
     from ..nonlinear import equivalent_gains
 
-    levels = [excitation_level(f) for f in frfs if f.input == "current" and _has_level(f)]
+    levels = [excitation_level(f, relative=relative) for f in frfs
+              if f.input == "current" and _has_level(f, relative=relative)]
     if not levels or "stiffness" not in base:
         return None
     drive = TwoInertiaDrive(**{k: base[k] for k in ("inertia_motor", "inertia_load", "damping_motor",

@@ -13,8 +13,8 @@ times):
    on the simulated test rig (:mod:`drivefreq.measure`) at two levels, H1
    estimates of motor velocity and load angle with coherence and
    uncertainty (:data:`.defaults.DEFAULT_TEST`);
-3. *comparison* — fit, failing bands, ranked suggestions (and, with
-   ``refine=True``, the greedy model ladder; :func:`.compare_model`);
+3. *comparison* — fit, failing bands, ranked suggestions and the greedy
+   model ladder (``refine=False``: one step; :func:`.compare_model`);
 4. *describing functions* — ``G(jω; a)`` of the velocity servo by sine-dwell
    simulation, with distortion (:data:`.defaults.DEFAULT_DESCRIBING`);
 5. *structural models* — the sway/yaw and four-DOF models of the axis;
@@ -177,7 +177,7 @@ def _side_result(side: Any, axis: Axis, progress: ProgressFactory | None = None
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = False, parallel: bool = False) -> BodeJob:
+                refine: bool = True, parallel: bool = False) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -207,9 +207,9 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
         callback, for the long stages.
     refine : bool
         Let the model ladder add the top suggestion until the model is within
-        noise (:func:`.compare` with ``refine=True``; slower). Default: fit,
-        diagnose and show the ranked suggestions, the top one as the next
-        rung of the ladder.
+        noise or nothing earns its place (the default; :func:`.compare`).
+        ``False``: fit, diagnose and show the ranked suggestions, the top one
+        as the next rung of the ladder.
     parallel : bool
         Build sections 5 and 6 in a second process (:func:`side_sections`)
         while this one simulates and compares; the report is the same either
@@ -294,7 +294,7 @@ def default_report_name(axis: Axis) -> Path:
 
 def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[str | Path] = (),
                  model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
-                 refine: bool = False, command: str = "", axes_file: str | Path | None = None,
+                 refine: bool = True, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
                  parallel: bool = False) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.

@@ -1,14 +1,19 @@
 """The job behind ``drivefreq compare``: measured FRFs → fit, where the model fails, what is missing.
 
 :func:`compare` climbs the model ladder (:func:`drivefreq.analysis.ladder`:
-the bare structure, the effects the user adds, then — with
-``refine=True`` — the top suggestion until the model is within noise) and
-returns a :class:`Comparison`: the ladder, and the job's outputs — the JSON
-document of ``drivefreq compare --json`` (:meth:`~Comparison.as_dict`,
-schema in the README) and the text the command prints
-(:meth:`~Comparison.lines`). :func:`compare_files` does the same from FRF
-files and, on request, writes the HTML report; :func:`compare_model` is the
-comparison of the main job, with a model object under test.
+the bare structure, the effects the user adds, then — by default,
+``refine=True`` — the top suggestion until the model is within noise or
+nothing earns its place) and returns a :class:`Comparison`: the ladder, and
+the job's outputs — the JSON document of ``drivefreq compare --json``
+(:meth:`~Comparison.as_dict`, schema in the README) and the text the command
+prints (:meth:`~Comparison.lines`). :func:`compare_files` does the same from
+FRF files and, on request, writes the HTML report; :func:`compare_model` is
+the comparison of the main job, with a model object under test.
+
+What the user knows of the drive enters as options: an axis (``axis=``: its
+torque constant and gear ratio are held, its current limit sizes nonlinear
+effects in absolute units, its four-DOF preset is tried as a richer
+structure) or the current limit alone (``current_limit_a=``).
 """
 
 from __future__ import annotations
@@ -18,14 +23,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import _validate as v
 from .._files import check_output_path
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
-from ..frf import FRF
+from ..errors import ParameterError
+from ..frf import FRF, metadata_number
 from ..measure import read_frf
+from ..models import Axis
 from ..models.effects import format_effect
+from ..models.four_dof import FOUR_DOF_AXES
 from ._json import strict_json
 
-__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files"]
+__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "with_current_limit"]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -69,7 +78,10 @@ class Comparison:
                       "chi2_threshold": st.chi2_threshold},
             "failing_bands": [b.as_dict() for b in diag.bands],
             "suggestions": [s.as_dict() for s in diag.suggestions],
+            "not_identifiable": [n.as_dict() for n in self.ladder.not_identifiable],
+            "ambiguities": [a.as_dict() for a in self.ladder.ambiguities],
             "ladder": [s.as_dict() for s in self.ladder.steps],
+            "fits": self.ladder.n_fits,
             "scale": fit.scale_note,
             "notes": list(fit.notes) + list(diag.notes),
             "message": diag.message,
@@ -103,6 +115,14 @@ class Comparison:
                 out.append(f"    {s['effect']:<17} {s['description']}: χ² per line → {e['chi2_per_line']:.3g}, "
                            f"RMS → {e['rms_db']:.3g} dB")
                 out.append(f"      {s['explanation']}")
+        if doc["not_identifiable"]:
+            out.append("  not identifiable from these data:")
+            out += [f"    {n['effect']:<17} {n['reason']}" for n in doc["not_identifiable"]]
+        if doc["ambiguities"]:
+            out.append("  the data cannot tell apart:")
+            for a in doc["ambiguities"]:
+                out.append(f"    {' / '.join(a['effects'])}: {a['reason']}")
+                out.append(f"      next test: {a['next_test']}")
         out.append(f"  {doc['message']}")
         if len(doc["ladder"]) > 1:
             out.append("  ladder:")
@@ -111,9 +131,10 @@ class Comparison:
         return out
 
 
-def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
-            fixed: Mapping[str, float] | None = None, refine: bool = False) -> Comparison:
-    """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose.
+def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] = (),
+            fixed: Mapping[str, float] | None = None, refine: bool = True, axis: Axis | None = None,
+            current_limit_a: float | None = None) -> Comparison:
+    """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose, refine.
 
     The job's choices are those of the command; the ladder's tuning (the
     criterion, the noise tolerance, the greedy steps) stays at its defaults
@@ -122,20 +143,89 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Seque
 
     Parameters
     ----------
-    frfs, model, fixed
+    frfs, fixed
         As for :func:`~drivefreq.analysis.fit`.
+    model : str or model, optional
+        The structure to fit; default the axis's own, else ``"two-inertia"``.
     add : sequence
         Effects to add, in order (``"structural-mode"``,
         ``"time-delay:delay_s=0.002"``, effect objects).
     refine : bool
-        Continue greedily with the top suggestion until within noise (the
-        ``--ladder`` option); without it the ladder holds the bare structure
-        and the ``add`` steps, and the last step's ranked suggestions.
+        Continue greedily with the top suggestion until within noise or
+        nothing earns its place (the default; ``--no-ladder`` turns it off):
+        without it the ladder holds the bare structure and the ``add``
+        steps, and the last step's ranked suggestions.
+    axis : Axis, optional
+        The drive measured: its torque constant and gear ratio are held (so
+        the fitted inertias, dampings and stiffness are absolute), its
+        current limit sizes nonlinear effects in A and N·m, and its four-DOF
+        model, if it has one, is tried as a richer structure.
+    current_limit_a : float, optional
+        The current limit the FRFs' ``amplitude_pct`` refers to (A, > 0):
+        written into FRFs that lack it; one that states another limit is
+        an error. Default: the axis's, else the FRFs' own metadata.
+
+    Raises
+    ------
+    ParameterError
+        A bad limit, or one that contradicts an FRF's metadata.
     """
-    return Comparison(ladder=ladder(frfs, model, add=add, greedy=refine, fixed=fixed))
+    frfs = [frfs] if isinstance(frfs, FRF) else list(frfs)
+    fixed = dict(fixed or {})
+    reasons = {}
+    structures: tuple[str, ...] = ()
+    if axis is not None:
+        own = axis.model
+        if model is None:
+            model = own.structure
+        known = {"gear_ratio": float(own.gear_ratio)}
+        if not any(k in fixed for k in _SCALE_NAMES):   # a scale the user fixes wins over the axis's Kt
+            known["torque_constant"] = float(own.torque_constant)
+        for name, value in known.items():
+            if name not in fixed:
+                fixed[name] = value
+                reasons[name] = f"from axis {axis.name}"
+        if current_limit_a is None:
+            current_limit_a = axis.current_limit_a
+        if axis.name in FOUR_DOF_AXES and own.structure == "two-inertia":
+            structures = ("four-dof",)
+    if current_limit_a is not None:
+        frfs = with_current_limit(frfs, current_limit_a)
+    return Comparison(ladder=ladder(frfs, model or "two-inertia", add=add, greedy=refine, fixed=fixed,
+                                    fixed_reasons=reasons, structures=structures))
 
 
-def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> Comparison:
+#: Parameters that fix the unidentifiable scale of a current-input fit (a user's one wins over the axis's Kt).
+_SCALE_NAMES = ("torque_constant", "inertia_motor", "inertia_load", "stiffness")
+
+
+def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]:
+    """The FRFs with ``current_limit_a`` in their metadata (those from the current input that lack it).
+
+    Raises
+    ------
+    ParameterError
+        The limit is not finite and > 0, or an FRF states another one.
+    """
+    limit = v.positive("current_limit_a", current_limit_a, unit="A")
+    out = []
+    for i, f in enumerate(frfs):
+        raw = f.metadata.get("current_limit_a")
+        if raw is not None:
+            own = metadata_number("current_limit_a", raw)
+            if abs(own - limit) > 1e-9 * limit:
+                src = f.metadata.get("source", f"FRF {i}")
+                raise ParameterError(f"{src} states current_limit_a={own:g} A, not the {limit:g} A given",
+                                     parameter="current_limit_a")
+            out.append(f)
+        elif f.input == "current":
+            out.append(f.replace(metadata={**f.metadata, "current_limit_a": repr(limit)}))
+        else:
+            out.append(f)
+    return out
+
+
+def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True) -> Comparison:
     """:func:`compare` of a model object under test (the axis's, or a model with effects) with *frfs*.
 
     Its structure is fitted and its effects are the ladder's first steps.
@@ -147,7 +237,8 @@ def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = False) -> C
     base = getattr(model, "model", model)
     effects = [format_effect(e) for e in getattr(model, "effects", ())]
     known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
-    return compare(frfs, base.structure, add=effects, refine=refine, fixed=known)
+    return Comparison(ladder=ladder(list(frfs), base.structure, add=effects, greedy=refine, fixed=known,
+                                    fixed_reasons=dict.fromkeys(known, "from the model under test")))
 
 
 def read_frf_files(paths: Sequence[str | Path]) -> list[FRF]:
@@ -161,16 +252,17 @@ def read_frf_files(paths: Sequence[str | Path]) -> list[FRF]:
     return frfs
 
 
-def compare_files(paths: Sequence[str | Path], *, model: str = "two-inertia", add: Sequence[Any] = (),
-                  fixed: Mapping[str, float] | None = None, refine: bool = False,
-                  out: str | Path | None = None) -> Comparison:
+def compare_files(paths: Sequence[str | Path], *, model: str | None = None, add: Sequence[Any] = (),
+                  fixed: Mapping[str, float] | None = None, refine: bool = True, axis: Axis | None = None,
+                  current_limit_a: float | None = None, out: str | Path | None = None) -> Comparison:
     """:func:`compare` of the FRF files *paths*; with *out*, the HTML report written there too.
 
     *out* is checked before the fit and is never one of the input files.
     """
     if out is not None:
         check_output_path(out, inputs=paths)
-    result = compare(read_frf_files(paths), model, add=list(add), refine=refine, fixed=fixed)
+    result = compare(read_frf_files(paths), model, add=list(add), refine=refine, fixed=fixed, axis=axis,
+                     current_limit_a=current_limit_a)
     if out is not None:
         from ..report import write_compare_report
 

@@ -186,12 +186,20 @@ def test_a_hidden_nonlinearity_is_found_from_three_levels(name, truth, effect, p
     assert top.chi2_after < 1.5 and top.chi2_before >= 3 * top.chi2_after
 
 
-def test_nonlinear_candidates_need_known_levels():
-    frfs = synth_levels(BASE, (CoulombFriction(torque_nm=0.1),), seed=4)
-    bare = [f.replace(metadata={"amplitude_pct": f.metadata["amplitude_pct"]}) for f in frfs]
+def test_without_the_limit_nonlinear_effects_are_fitted_relative_to_it():
+    # the same RIDF data with only amplitude_pct: torque_pct = 100 Tc/(Kt I_lim) comes back, the limit unknown
+    tc = 0.1
+    frfs = synth_levels(BASE, (CoulombFriction(torque_nm=tc),), seed=4)
+    bare = [f.replace(metadata={k: f.metadata[k] for k in ("amplitude_pct", "excitation_f_lo_hz",
+                                                          "excitation_f_hi_hz")}) for f in frfs]
     d = diagnose(bare, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
-    assert all(c.effect not in ("coulomb-friction", "stiffening-spring", "current-limit", "backlash")
-               for c in d.candidates)
-    assert any("without current_limit_a" in n for n in d.notes)
-    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
-        fit(bare, "two-inertia", effects=["coulomb-friction"])
+    top = d.suggestions[0]
+    assert top.effect == "coulomb-friction" and "torque_pct" in top.parameters
+    # exact RIDF data at 2 % noise: a few percent (as for the absolute sizes above)
+    assert top.parameters["torque_pct"] == pytest.approx(100 * tc / (BASE.torque_constant * LIMIT), rel=0.05)
+    assert any("relative to it" in n for n in d.notes)
+    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level: metadata amplitude_pct"):
+        fit([f.replace(metadata={}) for f in frfs], "two-inertia", effects=["coulomb-friction"])
+    with pytest.raises(ParameterError, match=r"start value torque_nm cannot be used: the FRFs give amplitude_pct "
+                                             r"but not the current limit"):
+        fit(bare, "two-inertia", effects=["coulomb-friction:torque_nm=0.1"])

@@ -25,10 +25,11 @@ def frf_file(tmp_path, name, effects=(), seed=0, output="motor-velocity"):
 
 def test_compare_json_has_the_schema_of_the_issue(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)])
-    code, out, err = run_cli("compare", path, "--model", "two-inertia", "--json")
+    code, out, err = run_cli("compare", path, "--model", "two-inertia", "--json", "--no-ladder")
     assert code == 0, err
     doc = json.loads(out)
-    assert {"model", "parameters", "error", "failing_bands", "suggestions", "ladder"} <= set(doc)
+    assert {"model", "parameters", "error", "failing_bands", "suggestions", "ladder", "not_identifiable",
+            "ambiguities"} <= set(doc)
     assert doc["model"] == "two-inertia"
     for p in doc["parameters"].values():
         assert {"value", "std"} <= set(p)
@@ -58,12 +59,23 @@ def test_compare_add_and_fix_give_the_refined_model(tmp_path, run_cli):
     assert doc["ladder"][1]["chi2_per_line"] < doc["ladder"][0]["chi2_per_line"] / 3
 
 
-def test_compare_ladder_refines_until_within_noise_and_prints_text(tmp_path, run_cli):
+@pytest.mark.parametrize("flag", [[], ["--ladder"]], ids=["default", "old --ladder"])
+def test_compare_refines_until_within_noise_and_prints_text(tmp_path, run_cli, flag):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=2)
-    code, out, err = run_cli("compare", path, "--ladder")
+    code, out, err = run_cli("compare", path, *flag)
     assert code == 0, err
     assert "model two-inertia+time-delay: χ² per line" in out and "within noise" in out
     assert "ladder:" in out and "time delay" not in err
+
+
+def test_the_ladder_flag_is_hidden_and_no_ladder_gives_one_step(tmp_path, run_cli):
+    _, help_text, _ = run_cli("compare", "--help")
+    assert "--no-ladder" in help_text and "--ladder " not in help_text.replace("--no-ladder", "")
+    path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=2)
+    code, out, err = run_cli("compare", path, "--no-ladder", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["model"] == "two-inertia" and doc["suggestions"][0]["effect"] == "time-delay"
 
 
 def test_compare_of_joint_motor_and_load_files(tmp_path, run_cli):
@@ -134,9 +146,9 @@ def test_measure_then_compare_finds_what_was_hidden(tmp_path, hidden, effect, pa
     assert code == 0, err
     doc = json.loads(out)
     if effect is None:
-        assert doc["error"]["within_noise"] and doc["suggestions"] == []
+        assert doc["error"]["within_noise"] and doc["suggestions"] == [] and doc["model"] == "two-inertia"
         return
-    top = doc["suggestions"][0]
-    assert top["effect"] == effect
-    assert top["parameters"][param] == pytest.approx(value, rel=0.05)
-    assert top["error_after"]["chi2_per_line"] < 1.5
+    # the ladder (the default) adds what was hidden and ends within noise
+    assert doc["model"] == f"two-inertia+{effect}" and doc["ladder"][1]["added"] == effect
+    assert doc["parameters"][f"{effect}.{param}"]["value"] == pytest.approx(value, rel=0.05)
+    assert doc["error"]["chi2_per_line"] < 1.5

@@ -25,10 +25,19 @@ def delayed():
 
 
 def test_compare_without_refinement_is_the_bare_ladder_with_its_ranked_suggestions(delayed):
-    c = compare([delayed], "two-inertia")
+    c = compare([delayed], "two-inertia", refine=False)
     assert [s.how for s in c.ladder.steps] == ["start"]
     assert c.fit is c.ladder.steps[0].fit and c.diagnosis.suggestions[0].effect == "time-delay"
     assert c.ladder.first_bands == tuple(c.diagnosis.bands)        # one step: the diagnosis's own bands
+
+
+def test_compare_refines_by_default_until_within_noise(delayed):
+    c = compare([delayed], "two-inertia")
+    assert [s.how for s in c.ladder.steps] == ["start", "greedy"] and c.ladder.stopped == "within noise"
+    assert c.fit.structure == "two-inertia+time-delay" and c.fit.statistics.within_noise
+    # the final model's parameters with their standard errors: the truth 2 ms within 3σ
+    p = c.fit.parameters["time-delay.delay_s"]
+    assert abs(p.value - 2e-3) < 3 * p.std
 
 
 def test_the_first_bands_of_a_longer_ladder_are_those_of_the_model_under_test(delayed):

@@ -1,0 +1,111 @@
+"""Which fitted effects mean something: the rules that keep a number from being shown as a finding.
+
+A candidate effect that lowers the criterion is still no finding when the
+data do not determine it. Its fit is then "not identifiable from these
+data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosis`):
+
+- **On a search bound.** The optimum sits where the search stopped, not
+  where the data put it: in that direction the data set no limit, and the
+  number is the bound's (a delay of 0, a damping ratio of 0.95).
+- **Outside the data's band.** A structural mode whose resonance or
+  anti-resonance lies outside the lines measured shows only its tail, which
+  any smooth block (a gain, a lag, the drive's own parameters) imitates.
+- **Above Nyquist.** With the sample rate known (metadata ``fs_hz``) a
+  sampled test carries nothing above ``fs/2``; a resonance or a
+  current-loop bandwidth fitted there is the fit's extrapolation.
+- **Not resolved.** A standard error at least as large as the value (or
+  none: a direction of the fit the data do not constrain) means the data do
+  not tell the parameter from zero (a delay shorter than the phase noise can
+  resolve, a friction torque lost in the noise).
+
+The band is that of the used lines of all FRFs (the union of their
+ranges).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..frf import FRF, metadata_number
+from ..errors import DataError
+
+__all__ = ["NotIdentifiable", "effect_reason", "data_band", "nyquist_hz"]
+
+#: The frequency parameters of the linear effects (Hz); their band rules are in the module docstring.
+_RESONANCES = {"structural-mode": ("f_hz",)}
+_BANDWIDTHS = {"current-loop-lag": ("fc_hz",)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class NotIdentifiable:
+    """A candidate the data cannot determine: the effect and why (one sentence)."""
+
+    effect: str
+    reason: str
+
+    def as_dict(self) -> dict[str, str]:
+        return {"effect": self.effect, "reason": self.reason}
+
+
+def data_band(result: Any) -> tuple[float, float]:
+    """(lowest, highest) used line of a fit's FRFs, Hz."""
+    lines = result.statistics.lines
+    return min(float(ln.f_hz[0]) for ln in lines), max(float(ln.f_hz[-1]) for ln in lines)
+
+
+def nyquist_hz(frfs: tuple[FRF, ...]) -> float | None:
+    """Half the lowest sample rate the FRFs state (metadata ``fs_hz``), or None."""
+    rates = []
+    for f in frfs:
+        raw = f.metadata.get("fs_hz")
+        if raw is None:
+            continue
+        try:
+            rates.append(metadata_number("fs_hz", raw))
+        except DataError:
+            continue
+    rates = [r for r in rates if r > 0]
+    return 0.5 * min(rates) if rates else None
+
+
+def effect_reason(result: Any, slot_index: int) -> str | None:
+    """Why the effect in layout slot ``slot_index`` (1 = the first effect) of a fit is not identifiable, or None.
+
+    Rules: module docstring.
+    """
+    slot = result.layout.slots[slot_index]
+    name = slot.prefix.split("#")[0]
+    params = {n: result.parameters[slot.full(n)] for n in slot.names}
+    for n, p in params.items():
+        if p.fixed:
+            continue
+        if p.note == "at its fitting bound":
+            return f"{n} = {p.value:.3g}{_unit(p)} sits on its search bound: the data set no limit there"
+    lo, hi = data_band(result)
+    for n in _RESONANCES.get(name, ()):
+        f_res = params[n].value
+        f_anti = f_res / math.sqrt(1.0 + params["strength"].value) if "strength" in params else f_res
+        for what, f in (("resonance", f_res), ("anti-resonance", f_anti)):
+            if not lo <= f <= hi:
+                return (f"its {what} at {f:.3g} Hz is outside the data's band {lo:.4g}–{hi:.4g} Hz: only its "
+                        "tail shows, which other blocks imitate")
+    nyq = nyquist_hz(result.frfs)
+    for n in (*_RESONANCES.get(name, ()), *_BANDWIDTHS.get(name, ())):
+        if nyq is not None and params[n].value > nyq:
+            return (f"{n} = {params[n].value:.3g} Hz is above the Nyquist frequency {nyq:.4g} Hz of the test: "
+                    "a sampled test carries nothing there")
+    for n, p in params.items():
+        if p.fixed:
+            continue
+        if p.std is None:
+            return f"{n} is not determined by these data ({p.note or 'no standard error'})"
+        if p.std >= abs(p.value):
+            return (f"{n} = {p.value:.3g} ± {p.std:.2g}{_unit(p)}: the standard error is as large as the value, "
+                    "the data do not tell it from zero")
+    return None
+
+
+def _unit(p: Any) -> str:
+    return "" if p.unit in ("", "1") else f" {p.unit}"
