@@ -5,9 +5,10 @@ confident wrong answer half of the time. These rules state an
 :class:`Ambiguity` instead, each only when the data give a reason to
 (:mod:`~drivefreq.analysis.diagnosis` calls them):
 
-- **Nonlinear effects that tie.** Two nonlinear candidates both earn their
-  place and their criteria differ by less than the improvement a suggestion
-  needs: the level dependence the FRFs show is explained by either. The
+- **Nonlinear effects that tie.** Two nonlinear candidates both lower the
+  criterion and differ by less than the improvement a suggestion needs (or
+  the rival lowers it more but its size is not identifiable): the level
+  dependence the FRFs show is explained by either. The
   classic pair is backlash against a stiffening spring — both make the
   coupling stiffer as the level rises, and with two levels any two-parameter
   law of stiffness against level passes through both points.
@@ -86,8 +87,9 @@ def nonlinear_tie(first: str, second: str, gap: float, n_levels: int) -> Ambigui
     else:
         test = "a further excitation level outside the range measured: " + _tells_apart(effects)
     return Ambiguity(effects=effects,
-                     reason=(f"{first} and {second} explain the change with level of the {n_levels} levels equally "
-                             f"well (criterion within {gap:.2g})"),
+                     reason=(f"{first} and {second} both explain the change with level of the {n_levels} levels "
+                             + (f"(criterion within {gap:.2g})" if gap >= 0 else
+                                f"({second} fits better by {-gap:.2g} but its size is not determined)")),
                      next_test=test)
 
 

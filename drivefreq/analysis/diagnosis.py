@@ -205,7 +205,9 @@ def candidate_effects(result: FitResult) -> tuple[str, ...]:
     present = {getattr(e, "name", "") for e in result.effects}
     names = [n for n in LINEAR_EFFECTS if n in _REPEATABLE or n not in present]
     if n_levels(result) >= 2 and result.layout.structure.name == "two-inertia":
-        names += [n for n in NONLINEAR_EFFECTS if n not in present]
+        # backlash and a stiffening spring are two laws of the one harmonic-drive spring: one of them
+        springs = {"backlash", "stiffening-spring"}
+        names += [n for n in NONLINEAR_EFFECTS if n not in present and not (n in springs and present & springs)]
     return tuple(names)
 
 
@@ -343,15 +345,26 @@ def _structure_job(result: FitResult, structure: str, noise_tolerance: float) ->
     return lambda: fit(list(result.frfs), structure, effects=effects, fixed=keep, noise_tolerance=noise_tolerance)
 
 
-def _ambiguities(result: FitResult, tried: Sequence[Suggestion], min_improvement: float) -> list[Ambiguity]:
-    """The ambiguity rules that apply to this diagnosis (:mod:`~drivefreq.analysis.ambiguity`)."""
+def _ambiguities(result: FitResult, tried: Sequence[Suggestion], unresolved: Sequence[tuple[str, float]],
+                 min_improvement: float) -> list[Ambiguity]:
+    """The ambiguity rules that apply to this diagnosis (:mod:`~drivefreq.analysis.ambiguity`).
+
+    ``unresolved``: (name, criterion change) of the candidates that were not
+    identifiable. A nonlinear one of them that lowers the criterion about as
+    much as the suggested nonlinear effect, or more, is a rival reading of
+    the level dependence whose size the data leave open: the pick is not
+    confident either.
+    """
     out = []
     nonlinear = [s for s in tried if s.effect in _ambiguity.NONLINEAR_NAMES and s.earns_place]
-    if len(nonlinear) >= 2:
-        first, second = nonlinear[0], nonlinear[1]
-        gap = second.delta_criterion - first.delta_criterion
-        if gap < min_improvement:
-            out.append(_ambiguity.nonlinear_tie(first.effect, second.effect, gap, n_levels(result)))
+    if nonlinear:
+        top = nonlinear[0]
+        rivals = [(s.effect, s.delta_criterion) for s in nonlinear[1:]]
+        rivals += [(name, d) for name, d in unresolved if name in _ambiguity.NONLINEAR_NAMES]
+        close = [(name, d - top.delta_criterion) for name, d in rivals if d - top.delta_criterion < min_improvement]
+        if close:
+            name, gap = min(close, key=lambda c: c[1])
+            out.append(_ambiguity.nonlinear_tie(top.effect, name, gap, n_levels(result)))
     if (n_levels(result) <= 1 and _current(result) and result.layout.structure.name == "two-inertia"
             and not any(s.earns_place for s in tried)):
         out.append(_ambiguity.one_level(result.statistics.chi2_per_line))
@@ -392,7 +405,7 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     jobs = [lambda spec=spec: refit(result, [spec], noise_tolerance=noise_tolerance) for spec in specs]
     jobs += [_structure_job(result, s, noise_tolerance) for s in shapes]
     labels = [spec[0].name for spec in specs] + list(shapes)
-    tried, failed, unknown = [], [], []
+    tried, failed, unknown, unresolved = [], [], [], []
     for i, (label, after) in enumerate(zip(labels, _run_each(jobs))):
         if isinstance(after, FitError):
             # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
@@ -402,13 +415,14 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
             reason = effect_reason(after, _new_slot(result, after))
             if reason is not None:
                 unknown.append(NotIdentifiable(effect=label, reason=reason))
+                unresolved.append((label, delta_criterion(result, after, criterion)))
                 continue
             tried.append(_effect_suggestion(result, after, bands, criterion, min_improvement))
         else:
             tried.append(_structure_suggestion(result, after, bands, criterion, min_improvement))
     tried.sort(key=lambda s: s.delta_criterion)
     suggestions = tuple(s for s in tried if s.earns_place)
-    amb = _ambiguities(result, tried, min_improvement)
+    amb = _ambiguities(result, tried, unresolved, min_improvement)
     if suggestions:
         top = suggestions[0]
         msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "

@@ -359,6 +359,40 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=4, keep=1, polish=60)
 
 
+def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+    """The fit refitted without its effect number ``index`` (0-based), from its own values.
+
+    What the caller fixed stays fixed (a fixed parameter of the removed
+    effect goes with it); a second effect of the same kind takes the first
+    one's name (``structural-mode#2`` becomes ``structural-mode``).
+
+    Raises
+    ------
+    ParameterError
+        ``index`` is not one of the fit's effects.
+    """
+    slots = result.layout.slots[1:]
+    if not 0 <= index < len(slots):
+        raise ParameterError(f"index={index!r} must be 0 … {len(slots) - 1}, one of the fit's effects")
+    vals = result.values()
+    fixed, reasons = result.layout.fixed_values()
+    base = result.layout.slots[0]
+    specs, kept_fixed = [], {n: v for n, v in fixed.items() if n in base.names}
+    counts: dict[str, int] = {}
+    for i, slot in enumerate(slots):
+        if i == index:
+            continue
+        specs.append((slot.cls, {n: vals[slot.full(n)] for n in slot.names}, slot.kind))
+        counts[slot.cls.name] = counts.get(slot.cls.name, 0) + 1
+        prefix = slot.cls.name if counts[slot.cls.name] == 1 else f"{slot.cls.name}#{counts[slot.cls.name]}"
+        kept_fixed.update({f"{prefix}.{n}": fixed[slot.full(n)] for n in slot.names if slot.full(n) in fixed})
+    layout = make_layout(result.layout.structure.name, {n: vals[n] for n in base.names}, specs, kept_fixed,
+                         {n: reasons.get(n, "fixed by the caller") for n in kept_fixed})
+    data = result.prepared or prepare(result.frfs)
+    return finish(layout, data, [dict(layout.values)], result.scale_note, noise_tolerance, screen=1, keep=1,
+                  polish=60)
+
+
 def _level_specs(specs: Sequence[tuple[type, dict[str, float], str]], frfs: Sequence[FRF]
                  ) -> list[tuple[type, dict[str, float], str]]:
     """The nonlinear specifications in the form the FRFs' levels allow: absolute, or relative to the limit.

@@ -5,7 +5,14 @@ one at a time, in order (``add``); then, with ``greedy=True`` (the default),
 the top suggestion of the diagnosis of the current step is added (an effect,
 or a richer structure when ``structures`` allows one), until the model is
 within noise, no candidate earns its place, or ``max_steps`` additions have
-been made. Every step is kept (for the report): the error falls step by
+been made. After each greedy addition the effects added greedily before it
+are checked again (backward elimination, the second half of a stepwise
+selection): a greedy step is a local choice, and a later effect may explain
+what an earlier one stood in for (a mode fitted at a compromise, then the
+right mode beside it). An effect whose removal now changes the criterion by
+less than ``min_improvement`` no longer earns its place and is removed
+(the model refitted without it, a step ``how="removed"``), so that every
+effect of the final model earns its place against the model without it. Every step is kept (for the report): the error falls step by
 step, and the last step carries the final diagnosis. What the data cannot
 tell (:attr:`Ladder.ambiguities`) is gathered from every step's diagnosis;
 an effect the user added that the data do not determine is listed in
@@ -19,13 +26,13 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Literal
 
-from ..errors import ParameterError
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ._params import resolve_effect
 from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
-from .diagnosis import MIN_IMPROVEMENT, Diagnosis, diagnose_fit
-from .fitting import FitResult, fit, refit
+from .diagnosis import MIN_IMPROVEMENT, Diagnosis, delta_criterion, diagnose_fit
+from .fitting import FitResult, fit, refit, without_effect
 from .identifiable import NotIdentifiable, effect_reason
 from .stats import NOISE_TOLERANCE
 
@@ -43,7 +50,8 @@ class LadderStep:
     added : str or None
         The effect (or structure) added at this step.
     how : str
-        ``"start"``, ``"user"`` (from ``add``) or ``"greedy"`` (top suggestion).
+        ``"start"``, ``"user"`` (from ``add``), ``"greedy"`` (top suggestion) or
+        ``"removed"`` (``added`` names the effect taken out again).
     fit : FitResult
     """
 
@@ -63,7 +71,7 @@ class LadderStep:
     def as_dict(self) -> dict[str, Any]:
         """The JSON form of the ``compare`` command."""
         return {"model": self.model, "chi2_per_line": self.chi2_per_line, "rms_db": self.rms_db,
-                "added": self.added, "within_noise": self.fit.statistics.within_noise}
+                "added": self.added, "how": self.how, "within_noise": self.fit.statistics.within_noise}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -118,6 +126,27 @@ class Ladder:
         if len(self.steps) == 1:
             return tuple(self.diagnosis.bands)
         return tuple(failing_bands(self.steps[0].fit.statistics.lines))
+
+
+def _added_greedily(steps: list[LadderStep], current: FitResult, index: int) -> bool:
+    """True if effect ``index`` of ``current`` came from a greedy step (the user's are kept as asked)."""
+    n_user = sum(1 for s in steps if s.how == "user")
+    return index >= n_user
+
+
+def _prune(current: FitResult, indices: Sequence[int], criterion: str, min_improvement: float,
+           noise_tolerance: float) -> tuple[str, FitResult] | None:
+    """(name, fit without it) of the greedy effect that no longer earns its place (the best such), or None."""
+    best = None
+    for i in indices:
+        try:
+            without = without_effect(current, i, noise_tolerance=noise_tolerance)
+        except FitError:
+            continue
+        gain = delta_criterion(without, current, criterion)   # what the effect buys now (negative: it helps)
+        if gain > -min_improvement and (best is None or gain > best[0]):
+            best = (gain, current.effects[i].name, without)
+    return None if best is None else best[1:]
 
 
 def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
@@ -176,6 +205,11 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         current = top.fit
         steps.append(LadderStep(model=current.structure, added=top.effect, how="greedy", fit=current))
         n_greedy += 1
+        greedy_effects = [i for i, e in enumerate(current.effects[:-1]) if _added_greedily(steps, current, i)]
+        pruned = _prune(current, greedy_effects, criterion, min_improvement, noise_tolerance)
+        if pruned is not None:
+            name, current = pruned
+            steps.append(LadderStep(model=current.structure, added=name, how="removed", fit=current))
         diag = diagnose(current)
         diagnoses.append(diag)
     return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped, diagnoses=tuple(diagnoses),

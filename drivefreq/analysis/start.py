@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import quantities
 from ..frf import FRF
-from .stats import LineErrors, usable_lines
+from .stats import LineErrors, flagged_ranges, usable_lines
 
 __all__: list[str] = []
 
@@ -222,10 +222,95 @@ def lag_starts(lines: Sequence[LineErrors]) -> list[dict[str, float]]:
     return [{"fc_hz": fc}, {"fc_hz": 3.0 * f_top}, {"fc_hz": 0.5 * fc}]
 
 
-def mode_starts(lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, float]] = ()
-                ) -> list[dict[str, float]]:
-    """Structural mode from the largest residual bump (and from dip/peak pairs of the data)."""
-    starts = []
+def residual_pairs(lines: Sequence[LineErrors], *, max_pairs: int = 2) -> list[tuple[float, float, float]]:
+    """Extra anti-resonance/resonance pairs the model misses: ``(f_anti, f_res, depth_db)``, deepest first.
+
+    In the ranges of the current-input FRFs where the model fails
+    (:func:`~drivefreq.analysis.stats.flagged_ranges`), each prominent peak
+    of what the data have over the model (dB, three-line average) with the
+    nearest dip below it: the shape a mode in the current path adds (a dip,
+    then a peak). ``depth_db`` is the peak's height over that dip.
+    """
+    found = []
+    for ln in lines:
+        if ln.input != "current" or ln.f_hz.size < 5:
+            continue
+        db = _smooth(-np.asarray(ln.err_db, float), 3)
+        flagged = np.zeros(db.size, bool)
+        for i0, i1 in flagged_ranges(ln.z):
+            flagged[max(0, i0 - 2):i1 + 3] = True
+        for i in peaks(db, prominence=1.0):
+            if not flagged[i]:
+                continue
+            j = i
+            while j > 0 and db[j - 1] <= db[j]:      # down the left flank to the nearest dip
+                j -= 1
+            if j < i and db[i] - db[j] >= 1.0:
+                found.append((float(db[i] - db[j]), float(ln.f_hz[j]), float(ln.f_hz[i])))
+    found.sort(reverse=True)
+    return [(fa, fr, depth) for depth, fa, fr in found[:max_pairs]]
+
+
+def _pair_start(fa: float, fr: float, depth_db: float | None) -> list[dict[str, float]]:
+    """Mode starts for a pair: strength from the frequencies, ζ from the depth and a lighter guess.
+
+    For a pair of strength ``s`` the factor is about ``s/(2ζ)`` at the
+    resonance and ``2ζ(1+s)/s`` at the anti-resonance, so the peak over the
+    dip is ``R = s²/(4ζ²(1+s))``: ``ζ = s/(2 sqrt(R (1+s)))``. The residual
+    against a compromise fit shows less than the whole pair, so this ζ is
+    high; a third of it is tried too.
+    """
+    strength = float(np.clip((fr / fa) ** 2 - 1.0, 1e-3, 10.0))
+    ratio = 10 ** ((depth_db if depth_db is not None else 6.0) / 20)
+    zeta = float(np.clip(strength / (2 * np.sqrt(ratio * (1 + strength))), 0.005, 0.5))
+    return [{"f_hz": fr, "zeta": zeta, "strength": strength},
+            {"f_hz": fr, "zeta": max(zeta / 3, 0.005), "strength": strength}]
+
+
+def swap_starts(base: dict[str, float], pairs: Sequence[tuple[float, float, float]]) -> list[dict[str, float]]:
+    """Each pair as the drive's own, the drive's fitted pair as the structural mode (a two-inertia base).
+
+    The drive keeps its total inertia (the mass line) and gets ``Jl/Jm =
+    (f_res/f_anti)² − 1`` and ``k = (2π f_anti)² Jl`` from the pair, a light
+    shaft damping (ζ 0.05, chosen); the mode starts at the drive's former
+    anti-resonance/resonance with its damping.
+    """
+    need = ("inertia_motor", "inertia_load", "stiffness", "shaft_damping")
+    if not all(k in base for k in need):
+        return []
+    jm, jl, k, c = (base[n] for n in need)
+    fa0 = np.sqrt(k / jl) / (2 * np.pi)
+    fr0 = fa0 * np.sqrt(1 + jl / jm)
+    zeta0 = float(np.clip(c / (2 * np.sqrt(k * jl)), 0.005, 0.5))
+    out = []
+    for fa, fr, _ in pairs:
+        if not fr > fa:
+            continue
+        ratio = (fr / fa) ** 2 - 1.0
+        jm_new = (jm + jl) / (1 + ratio)
+        jl_new = jm + jl - jm_new
+        k_new = (2 * np.pi * fa) ** 2 * jl_new
+        out.append({"f_hz": float(fr0), "zeta": zeta0, "strength": float(np.clip(jl / jm, 1e-3, 10.0)),
+                    "inertia_motor": float(jm_new), "inertia_load": float(jl_new), "stiffness": float(k_new),
+                    "shaft_damping": float(2 * 0.05 * np.sqrt(k_new * jl_new))})
+    return out
+
+
+def mode_starts(lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, float]] = (),
+                base: dict[str, float] | None = None) -> list[dict[str, float]]:
+    """Structural-mode starts, best guess first: where the failing bands point, the residual's bump, the data.
+
+    The pairs the model misses (:func:`residual_pairs`) each give a mode
+    there and — with a two-inertia ``base`` — the swapped reading, the pair
+    as the drive's own and the drive's pair as the mode (:func:`swap_starts`);
+    then the largest bump of the residual and the dip/peak pairs of the data.
+    """
+    starts: list[dict[str, float]] = []
+    missed = residual_pairs(lines)
+    for fa, fr, depth in missed:
+        starts += _pair_start(fa, fr, depth)
+    if base is not None:
+        starts += swap_starts(base, missed)
     res = _residuals(lines)
     if res:
         # the FRF where the model misses most
@@ -243,8 +328,7 @@ def mode_starts(lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, f
         if j != i:
             starts.append({"f_hz": float(f[j]), "zeta": 0.05, "strength": 0.1})
     for fa, fr in data_pairs:
-        strength = float(np.clip((fr / fa) ** 2 - 1.0, 1e-3, 10.0))
-        starts.append({"f_hz": fr, "zeta": 0.05, "strength": strength})
+        starts += _pair_start(fa, fr, None)[:1]
     return starts or [{"f_hz": 10.0, "zeta": 0.05, "strength": 0.1}]
 
 
@@ -266,6 +350,9 @@ def data_pairs(frfs: Sequence[FRF]) -> list[tuple[float, float]]:
 
 
 # ------------------------------------------------------------ dispatch
+#: Starts of one effect tried at most (chosen: two missed pairs, each at two dampings and swapped, and the
+#: residual's bump; the optimizer screens them by their cost before fitting any).
+_MAX_STARTS = 8
 _LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
 
 
@@ -274,7 +361,7 @@ def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs
     """Candidate start values of one effect: the given values completed from the residual."""
     kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
     if kind == "mode":
-        cands = mode_starts(lines, data_pairs(frfs))
+        cands = mode_starts(lines, data_pairs(frfs), base_values if structure == "two-inertia" else None)
     elif kind == "delay":
         cands = delay_starts(lines)
     elif kind == "lag":
@@ -289,4 +376,4 @@ def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs
                 merged[key] = float(np.clip(merged[key], lo, hi))
         if merged not in out:
             out.append(merged)
-    return out[:4] if not given else out[:2]
+    return out[:_MAX_STARTS] if not given else out[:2]
