@@ -333,6 +333,8 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     prev_vals = previous.values()
     lines = previous.statistics.lines
     frfs = [d.frf for d in data]
+    for cls, given, _ in specs:
+        _check_start_in_band(cls, given, lines)
     per_effect = [effect_starts(cls, given, lines, frfs, prev_vals, previous.layout.structure.name)
                   for cls, given, _ in specs]
     # previous effects keep their fitted values; the new ones try their candidates one at a time
@@ -391,6 +393,24 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
     data = result.prepared or prepare(result.frfs)
     return finish(layout, data, [dict(layout.values)], result.scale_note, noise_tolerance, screen=1, keep=1,
                   polish=60)
+
+
+def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[Any]) -> None:
+    """A given resonance start must lie in the data's band: outside it the data cannot place a mode.
+
+    Raises
+    ------
+    ParameterError
+        A structural mode's ``f_hz`` start outside the used lines' range.
+    """
+    if getattr(cls, "name", "") != "structural-mode" or "f_hz" not in given:
+        return
+    lo = min(float(ln.f_hz[0]) for ln in lines)
+    hi = max(float(ln.f_hz[-1]) for ln in lines)
+    if not lo <= given["f_hz"] <= hi:
+        raise ParameterError(f"effect 'structural-mode': start value f_hz={given['f_hz']:g} is outside the data's "
+                             f"band {lo:.4g}–{hi:.4g} Hz; a mode there cannot be placed from these FRFs",
+                             parameter="add")
 
 
 def _level_specs(specs: Sequence[tuple[type, dict[str, float], str]], frfs: Sequence[FRF]

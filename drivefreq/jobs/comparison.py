@@ -215,8 +215,8 @@ def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]
             own = metadata_number("current_limit_a", raw)
             if abs(own - limit) > 1e-9 * limit:
                 src = f.metadata.get("source", f"FRF {i}")
-                raise ParameterError(f"{src} states current_limit_a={own:g} A, not the {limit:g} A given",
-                                     parameter="current_limit_a")
+                raise ParameterError(f"{src} states a current limit of {own:g} A in its metadata, not the "
+                                     f"{limit:g} A given", parameter="current_limit_a")
             out.append(f)
         elif f.input == "current":
             out.append(f.replace(metadata={**f.metadata, "current_limit_a": repr(limit)}))
