@@ -264,6 +264,19 @@ def one_blas_thread() -> Iterator[None]:
 
 
 # ------------------------------------------------------------------ optimizer
+def _ftol(problem: Problem) -> float:
+    """The relative cost tolerance: stop when a step gains less than 0.01 χ² per degree of freedom scale.
+
+    The residuals are unit-variance, so near the optimum ``Δχ² = Σ (δ_i/σ_i)²`` along the covariance's
+    axes: a fit stopped within ``0.01·max(1, χ²/dof)`` of its optimum has every parameter within 0.1 of
+    its (Birge-scaled) standard error — negligible against the error reported, and against the
+    criterion steps of a diagnosis (10). In relative terms that is about ``0.01/dof`` (clipped to
+    1e-8 … 1e-3); a flat valley is then not followed for hundreds of evaluations for nothing.
+    """
+    dof = max(problem.n_rows - problem.n_free, 1)
+    return float(np.clip(0.01 / dof, 1e-8, 1e-3))
+
+
 def _lsq(problem: Problem, u0: np.ndarray, max_nfev: int) -> tuple[float, dict]:
     from scipy.optimize import least_squares
 
@@ -271,18 +284,24 @@ def _lsq(problem: Problem, u0: np.ndarray, max_nfev: int) -> tuple[float, dict]:
     if not layout.free:
         r = problem.residual(u0)
         return float(r @ r), dict(layout.values)
-    jac = "2-point" if using_reference() else problem.jacobian
+    reference = using_reference()
+    jac = "2-point" if reference else problem.jacobian
+    ftol = 1e-8 if reference else _ftol(problem)
     res = least_squares(problem.residual, u0, jac=jac, bounds=(problem.lo, problem.hi), method="trf",
-                        x_scale="jac", max_nfev=max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-8)
+                        x_scale="jac", max_nfev=max_nfev, ftol=ftol, xtol=1e-8, gtol=1e-8)
     return float(2.0 * res.cost), layout.from_internal(res.x)
 
 
 def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], *,
-             screen: int = 4, keep: int = 2, polish: int = 200) -> tuple[dict[str, float], int]:
+             screen: int = 4, keep: int = 2, polish: int = 200,
+             forced: Sequence[int] = ()) -> tuple[dict[str, float], int]:
     """Fit from several starts; returns (best values, number of starts).
 
-    The starts are ranked by their initial cost; the ``screen`` best get a
-    short fit, and the ``keep`` best of those are polished to convergence.
+    The starts are ranked by their initial cost; the ``screen`` best, and the
+    starts numbered in ``forced`` whatever their cost, get a short fit, and
+    the ``keep`` best of those are polished to convergence. (A start that
+    reads the data another way — a pair as the drive's own instead of a
+    mode's — may cost much at first and little after a few steps.)
     """
     if not starts:
         raise FitError("no start values to fit from")
@@ -290,14 +309,15 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
     p = len(layout.free)
     with one_blas_thread():
         ranked = []
-        for s in starts:
+        for i, s in enumerate(starts):
             vals = dict(layout.values)
             vals.update({k: v for k, v in s.items() if k in vals})
             u = layout.to_internal(vals)  # clipped into the bounds
             r = problem.residual(u)
-            ranked.append((float(r @ r), u))
-        ranked.sort(key=lambda cu: cu[0])
-        short = [_lsq(problem, u, max_nfev=8 * (p + 1)) for _, u in ranked[:screen]]
+            ranked.append((float(r @ r), i, u))
+        ranked.sort(key=lambda cu: cu[:2])
+        chosen = ranked[:screen] + [c for c in ranked[screen:] if c[1] in set(forced)]
+        short = [_lsq(problem, u, max_nfev=8 * (p + 1)) for _, _, u in chosen]
         short.sort(key=lambda cv: cv[0])
         best = [_lsq(problem, layout.to_internal(vals), max_nfev=polish * (p + 1)) for _, vals in short[:keep]]
         cost, vals = min(best, key=lambda cv: cv[0])

@@ -394,11 +394,12 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
         raise ParameterError(f"criterion={criterion!r} must be 'bic' or 'aic'")
     bands = failing_bands(result.statistics.lines, noise_tolerance=noise_tolerance)
     stats = result.statistics
+    note = _level_note(result)
     if stats.within_noise:
         return Diagnosis(fit=result, bands=bands, within_noise=True, candidates=(), suggestions=(),
                          criterion=criterion,
                          message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); "
-                                 "nothing is missing")
+                                 "nothing is missing", notes=(note,) if note else ())
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     specs = [resolve_effect(name) for name in names]
     shapes = candidate_structures(result, structures)
@@ -431,7 +432,6 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
         why = "; ".join(f"{c.effect} {c.remark}" for c in tried) or "no candidate effect applies to these FRFs"
         msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
                f"effect earns its place: {why}")
-    note = _level_note(result)
     notes = ((note,) if note else ()) + tuple(failed)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
                      suggestions=suggestions, criterion=criterion, message=msg, notes=notes,

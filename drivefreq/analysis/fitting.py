@@ -344,21 +344,34 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     all_specs = old_specs + [(cls, cands[0], kind) for (cls, _, kind), cands in zip(specs, per_effect)]
     layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
                          all_specs, fixed, reasons)
-    bases = _base_starts(previous, frfs, fixed)
+    nonlinear = any(kind == "nonlinear" for _, _, kind in all_specs)
+    # with a nonlinear effect every start costs a random-input solve per evaluation, and the data's
+    # starts are a linear drive's reading of the FRFs, which disagree between levels: the fitted base
+    # (the compromise over the levels) and its dampings re-spread are the starts, the two best screened
+    bases = _base_starts(previous, frfs, fixed)[:2 if nonlinear else None]
     base_names = set(layout.slots[0].names)
-    starts = []
+    starts: list[dict[str, float]] = []
+    forced = []
     width = max(len(c) for c in per_effect)
-    for b in bases:
+    for j, b in enumerate(bases):
         for k in range(width):
             s = {**prev_vals, **b}
+            moves = False
             for slot, cands in zip(layout.slots[1 + n_prev:], per_effect):
                 c = cands[min(k, len(cands) - 1)]
                 s.update({slot.full(n): v for n, v in c.items() if n in slot.names})
                 # an effect's start may also move base parameters it shares the physics with
-                s.update({n: v for n, v in c.items() if n in base_names and n not in fixed})
+                shared = {n: v for n, v in c.items() if n in base_names and n not in fixed}
+                s.update(shared)
+                moves = moves or bool(shared)
+            if s in starts:
+                continue
+            if moves and j == 0:    # another reading of the data (a swap): fitted whatever its first cost
+                forced.append(len(starts))
             starts.append(s)
     # the starts sit next to a fitted model: one polish, of bounded length, suffices
-    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=4, keep=1, polish=60)
+    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=2 if nonlinear else 4,
+                  keep=1, polish=60, forced=forced)
 
 
 def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
@@ -470,9 +483,10 @@ def _data_starts(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[st
 
 
 def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
-           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200) -> FitResult:
-    """Optimize from the starts and assemble the :class:`FitResult`."""
-    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish)
+           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200,
+           forced: Sequence[int] = ()) -> FitResult:
+    """Optimize from the starts (:func:`~drivefreq.analysis._engine.optimize`) and assemble the :class:`FitResult`."""
+    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish, forced=forced)
     cov, ident, at_bound, rank = uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]

@@ -11,16 +11,17 @@ Linear tests: the current path's extra blocks (a structural mode's pair
 ``[(s/ωa)² + 2ζ s/ωa + 1]/[(s/ωr)² + 2ζ s/ωr + 1]``, a delay) and the drive
 are simulated as ``scipy.signal.lsim`` does — the exact discretization of
 the continuous state equations for an input linear between samples
-(``cont2discrete(..., method="foh")``), run as second-order sections
-(``sosfilt``, fast and well conditioned) — on a grid 8× finer than the
+(``cont2discrete(..., method="foh")``), run pole by pole (``lfilter``, fast
+and well conditioned) — on a grid 8× finer than the
 sample rate, driven by band-limited Gaussian current noise made periodic
 over the record (so the record is the periodic steady state: one pass of the
 record first, then the record), and sampled; H1 and coherence by
 ``scipy.signal``'s Welch estimates (Hann, half overlap). Nonlinear tests (Coulomb friction
-``Tc tanh(ωm/v_s)``, a cubic spring, a dead zone): ``scipy.integrate.solve_ivp``
-(RK45) of the equations above with the command interpolated linearly on the
-fine grid. Only numpy and scipy are used; the results are drivefreq FRF
-objects (a data container) with the metadata a test file would carry.
+``Tc tanh(ωm/v_s)``, a cubic spring, a dead zone): fixed-step RK4 of the
+equations above (checked against ``scipy.integrate.solve_ivp`` in
+``test_outside_sim.py``), the continuous command known at every half step.
+Only numpy and scipy are used; the results are drivefreq FRF objects (a
+data container) with the metadata a test file would carry.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import integrate, signal
+from scipy import signal
 
 #: Oversampling of the continuous command (the hold of the sampled command is then sinc²(f/(8 fs)) ≈ 1).
 OVERSAMPLE = 8
@@ -51,6 +52,7 @@ class Drive:
     gap: float = 0.0         # backlash half-width, rad
     modes: list = field(default_factory=list)    # (f_hz, zeta, strength) pairs in the current path
     delay_s: float = 0.0
+    v_s: float | None = None  # Coulomb friction's tanh width, rad/s; default 2 h Tc/Jm (RK4 stays stable)
 
 
 #: The base axis of the paper (reference.md): Jm, Jl, k, c, Bm, Kt.
@@ -98,6 +100,25 @@ def band_noise(rng, n: int, fs_hz: float, f_max_hz: float, rms: float) -> np.nda
     return x * (rms / x.std())
 
 
+def periodic_response(abcd, x: np.ndarray, dt: float) -> np.ndarray:
+    """The steady-state response of a continuous system to an input periodic over *x* (linear between samples).
+
+    The exact discretization (``cont2discrete``, first-order hold) run in the discrete system's modal
+    coordinates, one first-order recurrence (``lfilter``) a pole: well conditioned whatever the spread
+    of the system's scales. A first pass of the record gives the state the second one starts from.
+    """
+    ad, bd, cd, dd, _ = signal.cont2discrete(abcd, dt, method="foh")
+    lam, vec = np.linalg.eig(ad)
+    b_modal = np.linalg.solve(vec, bd[:, 0])
+    c_modal = cd[0] @ vec
+    y = np.full(x.size, float(dd[0, 0])) * x
+    for lam_i, b_i, c_i in zip(lam, b_modal, c_modal):
+        _, zf = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=[0.0])     # a first pass of the record ...
+        w, _ = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=zf)       # ... then the record from there
+        y = y + (c_i * w).real
+    return y
+
+
 def simulate_linear(d: Drive, *, output="motor-velocity", fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0,
                     rms_a=1.0, noise_rel=0.02, seed=0):
     """(command, output) sampled at fs: lsim on the 8× grid from the periodic steady state, output noise added."""
@@ -106,49 +127,93 @@ def simulate_linear(d: Drive, *, output="motor-velocity", fs_hz=1000.0, duration
     fine = band_noise(rng, n * OVERSAMPLE, fs_hz * OVERSAMPLE, f_max_hz, rms_a)
     shift = int(round(d.delay_s * fs_hz * OVERSAMPLE))
     plant_in = np.roll(fine, shift)                          # the delay, a whole number of fine samples
-    a, b, c, dd = linear_system(d, output)
-    ad, bd, cd, ddd, _ = signal.cont2discrete((a, b, c, dd), 1.0 / (fs_hz * OVERSAMPLE), method="foh")
-    sos = signal.zpk2sos(*signal.ss2zpk(ad, bd, cd, ddd))
-    _, state = signal.sosfilt(sos, plant_in, zi=np.zeros((sos.shape[0], 2)))   # a first pass of the record ...
-    y, _ = signal.sosfilt(sos, plant_in, zi=state)                             # ... then the record from there
-    y = y[::OVERSAMPLE]
+    y = periodic_response(linear_system(d, output), plant_in, 1.0 / (fs_hz * OVERSAMPLE))[::OVERSAMPLE]
     y = y + rng.normal(0.0, noise_rel * y.std(), y.size)
     return fine[::OVERSAMPLE], y
 
 
-def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=1000.0, duration_s=30.0, f_max_hz=60.0,
-                       rms_a=1.0, noise_rel=0.02, seed=0, settle_s=2.0):
-    """(command, output) of the nonlinear drive by solve_ivp (RK45), the command linear on the 8× grid."""
-    rng = np.random.default_rng(seed)
-    n = int(round(duration_s * fs_hz))
-    n_settle = int(round(settle_s * fs_hz))
-    fine = band_noise(rng, n * OVERSAMPLE, fs_hz * OVERSAMPLE, f_max_hz, rms_a)
-    fine = np.concatenate([fine[-n_settle * OVERSAMPLE:], fine])          # the periodic past, to settle
-    t = np.arange(fine.size) / (fs_hz * OVERSAMPLE)
-    v_s = 1e-3 * max(d.Kt * rms_a / (d.Jm + d.Jl) / (2 * math.pi * 5.0), 1e-9)   # tanh width: 0.1 % of a typical speed
+def rk4(d: Drive, cmd: np.ndarray, h: float, state=(0.0, 0.0, 0.0)):
+    """Fixed-step RK4 of the equations above; *cmd* the current at every half step (2n + 1 values).
+
+    Returns (ωm, load acceleration) at each step start and the final state. Plain floats: a few µs a step.
+    """
+    jm, jl, bm, bl, k, c, kt, tc, k3, gap = d.Jm, d.Jl, d.Bm, d.Bl, d.k, d.c, d.Kt, d.Tc, d.k3, d.gap
+    # the friction's slope Tc/(v_s Jm) times h must stay inside RK4's stability region (|hλ| < 2.78): 2 h Tc/Jm
+    v_s = d.v_s if d.v_s is not None else max(2 * h * tc / jm, 1e-12)
+    tanh = math.tanh
 
     def spring(x):
-        if d.gap > 0:
-            return d.k * (np.sign(x) * np.maximum(np.abs(x) - d.gap, 0.0))
-        return d.k * x + d.k3 * x**3
+        if gap > 0:
+            return k * (x - gap) if x > gap else (k * (x + gap) if x < -gap else 0.0)
+        return k * x + k3 * x * x * x
 
-    def rhs(time, s):
-        wm, wl, x = s
-        i = np.interp(time, t, fine)
-        ts = spring(x) + d.c * (wm - wl)
-        return [(d.Kt * i - d.Bm * wm - ts - d.Tc * math.tanh(wm / v_s)) / d.Jm, (ts - d.Bl * wl) / d.Jl, wm - wl]
+    def deriv(wm, wl, x, i):
+        ts = spring(x) + c * (wm - wl)
+        return (kt * i - bm * wm - ts - (tc * tanh(wm / v_s) if tc else 0.0)) / jm, (ts - bl * wl) / jl, wm - wl
 
-    t_out = np.arange(n_settle + n) / fs_hz
-    sol = integrate.solve_ivp(rhs, (0.0, t_out[-1]), [0.0, 0.0, 0.0], t_eval=t_out, max_step=0.25 / fs_hz,
-                              rtol=1e-7, atol=1e-10)
-    wm, wl, x = sol.y
-    if output == "motor-velocity":
-        y = wm
-    else:   # load acceleration from the load equation
-        y = (spring(x) + d.c * (wm - wl) - d.Bl * wl) / d.Jl
-    y = y[n_settle:]
+    n = (len(cmd) - 1) // 2
+    out_w, out_a = [0.0] * n, [0.0] * n
+    wm, wl, x = state
+    hh, h6 = 0.5 * h, h / 6.0
+    for j in range(n):
+        i0, i1, i2 = cmd[2 * j], cmd[2 * j + 1], cmd[2 * j + 2]
+        a1, b1, c1 = deriv(wm, wl, x, i0)
+        out_w[j], out_a[j] = wm, b1
+        a2, b2, c2 = deriv(wm + hh * a1, wl + hh * b1, x + hh * c1, i1)
+        a3, b3, c3 = deriv(wm + hh * a2, wl + hh * b2, x + hh * c2, i1)
+        a4, b4, c4 = deriv(wm + h * a3, wl + h * b3, x + h * c3, i2)
+        wm += h6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        wl += h6 * (b1 + 2 * b2 + 2 * b3 + b4)
+        x += h6 * (c1 + 2 * c2 + 2 * c3 + c4)
+    return np.array(out_w), np.array(out_a), (wm, wl, x)
+
+
+def multisine(rng, n: int, fs_hz: float, f_max_hz: float, rms: float) -> np.ndarray:
+    """A random-phase multisine: every line 0 < f ≤ f_max of an n-sample period at equal amplitude."""
+    spec = np.zeros(n // 2 + 1, complex)
+    f = np.fft.rfftfreq(n, 1 / fs_hz)
+    band = (f > 0) & (f <= f_max_hz)
+    spec[band] = np.exp(2j * np.pi * rng.uniform(size=band.sum()))
+    x = np.fft.irfft(spec, n)
+    return x * (rms / x.std())
+
+
+def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=500.0, duration_s=30.0, f_max_hz=50.0,
+                       rms_a=1.0, noise_rel=0.02, seed=0, substeps=8, period_samples=None):
+    """(command, output) of the nonlinear drive: RK4 at ``substeps`` steps a sample, from the periodic past.
+
+    The command is band-limited noise periodic over the record or, with ``period_samples``, a
+    random-phase multisine of that period repeated over the record; it is known at every half step
+    (the continuous command, not a hold). One pass of the record settles the drive, the second is kept.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(round(duration_s * fs_hz))
+    m = 2 * substeps
+    if period_samples is None:
+        fine = band_noise(rng, n * m, fs_hz * m, f_max_hz, rms_a)
+    else:
+        n = n // period_samples * period_samples
+        fine = np.tile(multisine(rng, period_samples * m, fs_hz * m, f_max_hz, rms_a), n // period_samples)
+    cmd = np.concatenate([fine, fine, fine[:1]]).tolist()          # two passes, the second one recorded
+    wm, al, _ = rk4(d, cmd, 1.0 / (fs_hz * substeps))
+    y = (wm if output == "motor-velocity" else al)[n * substeps::substeps]
     y = y + rng.normal(0.0, noise_rel * y.std(), y.size)
-    return fine[n_settle * OVERSAMPLE::OVERSAMPLE], y
+    return fine[::m], y
+
+
+def periodic_frf_of(u, y, *, fs_hz, period_samples, f_lo_hz, f_hi_hz, output="motor-velocity", metadata=None):
+    """Per-period DFT average at the excited lines f_lo..f_hi, std from the spread between the periods."""
+    from drivefreq import FRF
+
+    p = u.size // period_samples
+    f = np.fft.rfftfreq(period_samples, 1 / fs_hz)
+    keep = (f >= f_lo_hz) & (f <= f_hi_hz)
+    uu = np.fft.rfft(u[:p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
+    yy = np.fft.rfft(y[:p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
+    hp = yy / uu
+    h = hp.mean(axis=0)
+    std = np.sqrt(np.sum(np.abs(hp - h) ** 2, axis=0) / (p - 1) / p)
+    return FRF(f_hz=f[keep], h=h, std=std, input="current", output=output, metadata=dict(metadata or {}))
 
 
 def h1(u: np.ndarray, y: np.ndarray, fs_hz: float, nperseg: int, f_lo_hz: float, f_hi_hz: float):
@@ -172,3 +237,64 @@ def frf_of(u, y, *, fs_hz, nperseg=2048, f_lo_hz=0.5, f_hi_hz=100.0, output="mot
     n_avg = int(n_seg / (1 + 2 * (1 - 1 / n_seg) * (1 / 6) ** 2))
     return FRF(f_hz=f, h=h, coherence=coh, n_averages=n_avg, input="current", output=output,
                metadata=dict(metadata or {}))
+
+
+@dataclass
+class FourDof:
+    """The four-DOF drive + forearm (paper Fig. 4), base-axis numbers; ``q = (θm, θb, x, θ)``.
+
+    From ``T = ½Jm θ̇m² + ½J_b θ̇b² + ½M(ẋ + c θ̇)² + ½M r² θ̇²``,
+    ``V = ½k(θm − Nθb)² + ½k_x x² + ½k_z(θ − θb)²`` and the dissipation
+    ``½c_s(θ̇m − Nθ̇b)² + ½c_x ẋ² + ½c_z(θ̇ − θ̇b)² + ½Bm θ̇m²`` (reference.md §3–4),
+    the current acting on θm through Kt.
+    """
+
+    Jm: float = 0.985e-3
+    J_base: float = 7.421344     # kg·m², base side (the load inertia 1e-3 at the motor, less the forearm's)
+    M: float = 6.0
+    r: float = 0.424
+    c_cm: float = 0.5
+    k: float = 1.998
+    c_s: float = 0.009
+    Bm: float = 0.0369
+    N: float = 100.0
+    k_x: float = 49344.768
+    c_x: float = 54.960576
+    k_z: float = 46464.0
+    c_z: float = 55.968
+    Kt: float = 0.985
+
+    def matrices(self):
+        """Mass, damping, the spring strains ``e = S q`` and their stiffnesses (``V = ½ eᵀ diag(k) e``)."""
+        mass = np.diag([self.Jm, self.J_base, 0.0, 0.0])
+        mass[2:, 2:] = [[self.M, self.M * self.c_cm], [self.M * self.c_cm, self.M * (self.c_cm**2 + self.r**2)]]
+        strain = np.array([[1.0, -self.N, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]])
+        damp = strain.T @ np.diag([self.c_s, self.c_x, self.c_z]) @ strain
+        damp[0, 0] += self.Bm
+        return mass, damp, strain, np.diag([self.k, self.k_x, self.k_z])
+
+    def state_space(self):
+        """(A, B, C, D): states (q̇, e) — the rigid-body angle, which no output sees, left out — current in,
+        motor velocity out: ``M q̈ = −C q̇ − Sᵀ K e + Kt i``, ``ė = S q̇``."""
+        mass, damp, strain, stiff = self.matrices()
+        inv = np.linalg.inv(mass)
+        a = np.block([[-inv @ damp, -inv @ strain.T @ stiff], [strain, np.zeros((3, 3))]])
+        b = np.r_[inv @ np.array([self.Kt, 0.0, 0.0, 0.0]), np.zeros(3)][:, None]
+        c = np.zeros((1, 7))
+        c[0, 0] = 1.0
+        return a, b, c, np.zeros((1, 1))
+
+    def modes_hz(self) -> dict[str, float]:
+        """``|p|/2π`` of the oscillatory poles above the torsional one: sway, then yaw (their order here)."""
+        poles = np.linalg.eigvals(self.state_space()[0])
+        f = sorted({round(abs(p) / (2 * math.pi), 9) for p in poles if p.imag > 1e-6})
+        return {"sway": f[1], "yaw": f[2]}
+
+
+def simulate_four_dof(m: FourDof, *, fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0, noise_rel=0.02, seed=0):
+    """(command, motor velocity) of the four-DOF model, as :func:`simulate_linear` does for the drive."""
+    rng = np.random.default_rng(seed)
+    n = int(round(duration_s * fs_hz))
+    fine = band_noise(rng, n * OVERSAMPLE, fs_hz * OVERSAMPLE, f_max_hz, 1.0)
+    y = periodic_response(m.state_space(), fine, 1.0 / (fs_hz * OVERSAMPLE))[::OVERSAMPLE]
+    return fine[::OVERSAMPLE], y + rng.normal(0.0, noise_rel * y.std(), y.size)
