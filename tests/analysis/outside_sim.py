@@ -18,8 +18,10 @@ over the record (so the record is the periodic steady state: one pass of the
 record first, then the record), and sampled; H1 and coherence by
 ``scipy.signal``'s Welch estimates (Hann, half overlap). Nonlinear tests (Coulomb friction
 ``Tc tanh(ωm/v_s)``, a cubic spring, a dead zone): fixed-step RK4 of the
-equations above (checked against ``scipy.integrate.solve_ivp`` in
-``test_outside_sim.py``), the continuous command known at every half step.
+equations above — the diagnosis campaign's integrator
+(``tests/bench/campaign_diagnose.py``), checked against
+``scipy.integrate.solve_ivp`` in ``test_outside_sim.py`` — with the
+continuous command known at every half step.
 Only numpy and scipy are used; the results are drivefreq FRF objects (a
 data container) with the metadata a test file would carry.
 """
@@ -133,39 +135,19 @@ def simulate_linear(d: Drive, *, output="motor-velocity", fs_hz=1000.0, duration
 
 
 def rk4(d: Drive, cmd: np.ndarray, h: float, state=(0.0, 0.0, 0.0)):
-    """Fixed-step RK4 of the equations above; *cmd* the current at every half step (2n + 1 values).
+    """Fixed-step RK4 of the equations above (the diagnosis campaign's integrator, ``rk4_drive``).
 
-    Returns (ωm, load acceleration) at each step start and the final state. Plain floats: a few µs a step.
+    *cmd* is the current at every half step (2n + 1 values). Returns (ωm, load acceleration) at
+    each step start and the final state.
     """
-    jm, jl, bm, bl, k, c, kt, tc, k3, gap = d.Jm, d.Jl, d.Bm, d.Bl, d.k, d.c, d.Kt, d.Tc, d.k3, d.gap
+    from tests.bench.campaign_diagnose import rk4_drive
+
+    kind = "backlash" if d.gap > 0 else "stiffening-spring"
     # the friction's slope Tc/(v_s Jm) times h must stay inside RK4's stability region (|hλ| < 2.78): 2 h Tc/Jm
-    v_s = d.v_s if d.v_s is not None else max(2 * h * tc / jm, 1e-12)
-    tanh = math.tanh
-
-    def spring(x):
-        if gap > 0:
-            return k * (x - gap) if x > gap else (k * (x + gap) if x < -gap else 0.0)
-        return k * x + k3 * x * x * x
-
-    def deriv(wm, wl, x, i):
-        ts = spring(x) + c * (wm - wl)
-        return (kt * i - bm * wm - ts - (tc * tanh(wm / v_s) if tc else 0.0)) / jm, (ts - bl * wl) / jl, wm - wl
-
-    n = (len(cmd) - 1) // 2
-    out_w, out_a = [0.0] * n, [0.0] * n
-    wm, wl, x = state
-    hh, h6 = 0.5 * h, h / 6.0
-    for j in range(n):
-        i0, i1, i2 = cmd[2 * j], cmd[2 * j + 1], cmd[2 * j + 2]
-        a1, b1, c1 = deriv(wm, wl, x, i0)
-        out_w[j], out_a[j] = wm, b1
-        a2, b2, c2 = deriv(wm + hh * a1, wl + hh * b1, x + hh * c1, i1)
-        a3, b3, c3 = deriv(wm + hh * a2, wl + hh * b2, x + hh * c2, i1)
-        a4, b4, c4 = deriv(wm + h * a3, wl + h * b3, x + h * c3, i2)
-        wm += h6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        wl += h6 * (b1 + 2 * b2 + 2 * b3 + b4)
-        x += h6 * (c1 + 2 * c2 + 2 * c3 + c4)
-    return np.array(out_w), np.array(out_a), (wm, wl, x)
+    v_s = d.v_s if d.v_s is not None else max(2 * h * d.Tc / d.Jm, 1e-12)
+    prm = dict(Jm=d.Jm, Jl=d.Jl, Bm=d.Bm, Bl=d.Bl, c=d.c, Kt=d.Kt, k=d.k, kind=kind, k3=d.k3, gap=d.gap,
+               Tc=d.Tc, vs=v_s)
+    return rk4_drive(prm, list(cmd), h=h, n_steps=(len(cmd) - 1) // 2, state=state)
 
 
 def multisine(rng, n: int, fs_hz: float, f_max_hz: float, rms: float) -> np.ndarray:
