@@ -7,8 +7,10 @@ parameter name, so the library's errors, which name parameters
 ``fs_hz=0.0 must be …`` becomes ``--fs-hz=0.0 must be …``.
 
 Exit codes: 0 success, 1 a computation failed, 2 bad input (unknown axis, bad
-file, bad option). Errors are one line on stderr, never a traceback; set
-``DRIVEFREQ_DEBUG=1`` to see the traceback of an unexpected internal error.
+file, bad option), 130 interrupted (Ctrl-C; SIGTERM 143, SIGHUP 129: see
+:mod:`drivefreq.__main__` and docs/limits.md). Errors are one line on
+stderr, never a traceback; set ``DRIVEFREQ_DEBUG=1`` to see the traceback
+of an unexpected internal error.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from .errors import DataError, DrivefreqError, FitError, ParameterError
 
 __all__ = ["main", "cli"]
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 # ----------------------------------------------------------------- helpers
@@ -90,13 +92,23 @@ def _typed(message: str, names: Mapping[str, str]) -> str:
     """*message* with the parameter names in *names* replaced by their options (rule in :mod:`drivefreq.errors`).
 
     A snake_case name is replaced wherever it stands as a word; a plain word
-    (``output``, ``seed``) only as ``output=…`` or ``output[…]``.
+    (``output``, ``seed``) only as ``output=…`` or ``output[…]``; the entry
+    ``fixed[torque_constant]=…`` of a ``NAME=VALUE`` option as
+    ``--fix torque_constant=…``.
     """
     if not names:
         return message
+    # an entry of a NAME=VALUE option, ``fixed[torque_constant]=nan``, is typed ``--fix torque_constant=nan``
+    entries = "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True))
+    message = re.sub(rf"(?<![\w.-])({entries})\[([A-Za-z_]\w*)\]=", lambda m: f"{names[m.group(1)]} {m.group(2)}=",
+                     message)
     alternatives = [re.escape(n) + (r"(?![\w-])" if "_" in n else r"(?=[=\[])")
                     for n in sorted(names, key=len, reverse=True)]
     return re.sub(rf"(?<![\w.-])(?:{'|'.join(alternatives)})", lambda m: names[m.group(0)], message)
+
+
+class _Interrupted(BaseException):
+    """Ctrl-C in a command, past click (which would print an empty line and call it Abort): exit 130."""
 
 
 class _Command(click.Command):
@@ -105,6 +117,8 @@ class _Command(click.Command):
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise _Interrupted from None
         except (ParameterError, DataError) as exc:
             if isinstance(exc, DataError) and exc.parameter is None:  # about the data alone
                 raise
@@ -147,11 +161,24 @@ class _Assignment(click.ParamType):
             self.fail(f"{value!r}: {text.strip()!r} is not a number", param, ctx)
 
 
+def _once(pairs: tuple[tuple[str, float], ...], option: str) -> dict[str, float]:
+    """``NAME=VALUE`` options as a mapping; a NAME given twice is a usage error (not the last one silently)."""
+    out: dict[str, float] = {}
+    for name, value in pairs:
+        if name in out:
+            raise click.BadParameter(f"{name} is given twice ({out[name]:g} and {value:g}); give each parameter once",
+                                     param_hint=f"'{option}'")
+        out[name] = value
+    return out
+
+
 def _command_line(ctx: click.Context) -> str:
     argv = (ctx.find_root().obj or {}).get("argv")
     return "drivefreq " + shlex.join(argv) if argv is not None else "drivefreq"
 
 
+#: An output file as typed (a string: ``o.csv/`` keeps its slash, which names a directory; the jobs check outputs).
+_OUTPUT = click.Path()
 axis_option = click.option("--axis", required=True, help="Axis name (see `drivefreq axes`).")
 axes_file_option = click.option(
     "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
@@ -213,7 +240,7 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
 
 @cli.command("bode")
 @axis_option
-@click.option("--out", type=click.Path(path_type=Path), default=None,
+@click.option("--out", type=_OUTPUT, default=None,
               help="HTML report file to write; default drivefreq-<axis>.html in the current directory. "
                    "Replaced atomically; never one of the --data files.")
 @click.option("--data", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
@@ -236,10 +263,14 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
 @click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
+@click.option("--processes", type=click.Choice(["auto", "1", "2"]), default="auto", show_default=True,
+              help="Processes for the job: 2 runs independent parts in a second process, 1 runs all here, "
+                   "auto uses a second process when a core is free for it (1-minute load average). The report "
+                   "is the same either way.")
 @axes_file_option
 @click.pass_context
 def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser: bool, verbose: bool,
-             **options: Any) -> None:
+             processes: str, **options: Any) -> None:
     """Write the self-contained HTML Bode report of an axis.
 
     Model vs measurement (magnitude, phase in degrees, coherence; frequency in
@@ -252,7 +283,8 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 
     timer = jobs.StageTimer(on_stage=on_stage if verbose else None)
     job = jobs.bode_to_file(jobs.resolve_axis(axis, axes_file=axes_file), axes_file=axes_file,
-                            command=_command_line(ctx), timer=timer, parallel=True,
+                            command=_command_line(ctx), timer=timer,
+                            parallel={"auto": "auto", "1": False, "2": True}[processes],
                             progress=lambda label: _progress(ctx, label), **options)
     if verbose:
         click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)
@@ -285,7 +317,7 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
                    "within noise or nothing earns its place.")
 @click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
 @json_option
-@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None, help="Write an HTML report.")
+@click.option("--out", type=_OUTPUT, default=None, help="Write an HTML report.")
 @frf_file_options("FRF_FILES")
 @axes_file_option
 def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...], as_json: bool,
@@ -296,7 +328,7 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
     --output-quantity) or UFF58 (.uff, .unv) files, as docs/file-formats.md describes.
     """
     known = jobs.resolve_axis(axis, axes_file=axes_file) if axis is not None else None
-    _show(jobs.compare_files(frf_files, fixed=dict(fixed), axis=known, **options), as_json)
+    _show(jobs.compare_files(frf_files, fixed=_once(fixed, "--fix"), axis=known, **options), as_json)
 
 
 @cli.command("measure")
@@ -334,9 +366,9 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
                    "the velocity reference (level --amplitude-rad-s).")
 @click.option("--amplitude-rad-s", type=float, default=None,
               help="Level of an excitation at the velocity reference, rad/s (RMS for random, peak otherwise).")
-@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+@click.option("--out", required=True, type=_OUTPUT,
               help="FRF file to write: FRF CSV (format in the README), or UFF58 for .uff/.unv.")
-@click.option("--time-series", type=click.Path(path_type=Path, dir_okay=False), default=None,
+@click.option("--time-series", type=_OUTPUT, default=None,
               help="Also write the recording (.csv, .npz, .mat, or UFF58 time records for .uff/.unv).")
 @axes_file_option
 @click.pass_context
@@ -350,7 +382,7 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
     """
     the_axis = jobs.resolve_axis(axis, axes_file=axes_file)
     with _progress(ctx, "simulating") as cb:
-        job = jobs.measure_to_file(the_axis, progress=cb, **options)
+        job = jobs.measure_to_file(the_axis, axes_file=axes_file, progress=cb, **options)
     if not _is_quiet(ctx):
         _show(job)
 
@@ -369,11 +401,11 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
 @click.option("--reference-quantity", type=click.Choice(["current", "velocity-command"]), default=None,
               help="Where the reference's excitation entered (default: as recorded): the current command or the "
                    "velocity reference; S and T need it.")
-@click.option("--sensitivity-out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+@click.option("--sensitivity-out", type=_OUTPUT, default=None,
               help="With --reference: also write the loop's sensitivity S = 1/(1+L) (FRF CSV, or UFF58). For an "
                    "excitation at the current command --input must be that command; at the velocity reference "
                    "--output must be the fed-back velocity.")
-@click.option("--complementary-out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+@click.option("--complementary-out", type=_OUTPUT, default=None,
               help="With --reference: also write the complementary sensitivity T = L/(1+L) (as --sensitivity-out).")
 @click.option("--fs-hz", type=float, default=None, help="Sample rate in Hz (if the file has none, or to check it).")
 @click.option("--period-samples", type=int, default=None,
@@ -385,7 +417,7 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
               help="Welch estimator (with --reference: the three-channel estimate instead).")
 @click.option("--f-min-hz", "f_lo_hz", type=float, default=None, help="Lowest line to write, Hz (default: the first).")
 @click.option("--f-max-hz", "f_hi_hz", type=float, default=None, help="Highest line to write, Hz (default: Nyquist).")
-@click.option("--out", required=True, type=click.Path(path_type=Path, dir_okay=False),
+@click.option("--out", required=True, type=_OUTPUT,
               help="FRF file to write: FRF CSV, or UFF58 for .uff/.unv.")
 @click.pass_context
 def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
@@ -407,15 +439,22 @@ def frf_cmd(ctx: click.Context, recording: Path, **options: Any) -> None:
 
 @cli.command("sidf")
 @click.option("--axis", required=True, help="Axis with a nonlinear preset (base).")
-@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(), default="3,10,30,100", show_default=True,
-              help="Input amplitudes in percent of the current limit, comma separated.")
+@click.option("--amplitudes", "amplitudes_pct", type=_Percentages(),
+              default=",".join(f"{a:g}" for a in jobs.DEFAULT_DESCRIBING["amplitudes_pct"]), show_default=True,
+              help="Input amplitudes in percent of the current limit, comma separated (the report's).")
 @click.option("--method", type=click.Choice(["balance", "simulate"]), default="balance", show_default=True,
               help="Harmonic balance (fast) or sine-dwell simulation (also reports distortion).")
 @click.option("--closed-loop", is_flag=True,
               help="The velocity servo (velocity-command input) instead of the open-loop drive (current command).")
-@click.option("--f-min-hz", type=float, default=1.0, show_default=True, help="Lowest frequency, Hz.")
-@click.option("--f-max-hz", type=float, default=100.0, show_default=True, help="Highest frequency, Hz.")
-@click.option("--n-freq", type=int, default=40, show_default=True, help="Log-spaced frequencies.")
+@click.option("--f-min-hz", type=float, default=jobs.DESCRIBING_BAND["f_min_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_min_hz']:.3g} Hz = 60 rad/s, as the report",
+              help="Lowest frequency, Hz.")
+@click.option("--f-max-hz", type=float, default=jobs.DESCRIBING_BAND["f_max_hz"],
+              show_default=f"{jobs.DESCRIBING_BAND['f_max_hz']:.3g} Hz = 1000 rad/s, as the report",
+              help="Highest frequency, Hz.")
+@click.option("--n-freq", type=int, default=jobs.DESCRIBING_BAND["n_freq"], show_default=True,
+              help=f"Log-spaced frequencies (the table prints up to {jobs.sidf.TABLE_FREQUENCIES} of them; --json "
+                   "all).")
 @json_option
 @click.pass_context
 def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
@@ -425,41 +464,161 @@ def sidf_cmd(ctx: click.Context, as_json: bool, **options: Any) -> None:
     _show(job, as_json)
 
 
+@cli.command("loop")
+@click.argument("frf_files", nargs=-1, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--axis", default=None, help="Design on the axis's model (preset); or give FRF files instead.")
+@click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]), default=None,
+              help="With --axis: the axis's model structure (default its own). With FRF files: the structure "
+                   "to fit (default two-inertia); the loop is closed around the model the comparison ends at.")
+@click.option("--add", multiple=True, metavar="EFFECT[:key=value,...]",
+              help="With FRF files: effects to add to the fit, as for `drivefreq compare`. Repeatable.")
+@click.option("--ladder", "refine", is_flag=True, help="With FRF files: refine the model until within noise.")
+@click.option("--measured", is_flag=True,
+              help="Analyse the loop on the one measured FRF itself (current to a velocity; angles and "
+                   "accelerations are converted), not on a fitted model.")
+@click.option("--output", type=click.Choice(["motor-velocity", "load-velocity"]), default="motor-velocity",
+              show_default=True, help="The fed-back velocity (a model plant).")
+@click.option("--kp", type=float, default=None,
+              help="PI proportional gain, A·s/rad. Default: the gains for --phase-margin-deg at --crossover-hz.")
+@click.option("--ti-s", type=float, default=None, help="PI integral time, s (with --kp; none: a P controller).")
+@click.option("--notch", multiple=True, metavar="f_hz=…,width_hz=…,depth_db=…",
+              help="A notch in the controller: centre and width in Hz, depth in dB (<= 0). Repeatable.")
+@click.option("--current-loop-hz", type=float, default=None,
+              help="Bandwidth of the current loop (first-order lag), Hz. Default: ideal.")
+@click.option("--delay-s", type=float, default=jobs.DEFAULT_DELAY_S, show_default=True,
+              help="Servo delay, s (one sample of a 2 kHz loop plus computation); 0 for none.")
+@click.option("--phase-margin-deg", type=float, default=jobs.DEFAULT_PHASE_MARGIN_DEG, show_default=True,
+              help="Phase margin of the gain design, degrees.")
+@click.option("--crossover-hz", type=float, default=None,
+              help="Crossover of the gain design, Hz. Default: half the plant's lowest anti-resonance or "
+                   "resonance.")
+@json_option
+@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), default=None,
+              help="Write an HTML report with the loop-design section.")
+@axes_file_option
+@click.pass_context
+def loop_cmd(ctx: click.Context, frf_files: tuple[Path, ...], axis: str | None, axes_file: Path | None,
+             as_json: bool, **options: Any) -> None:
+    """Velocity-loop design: margins, Ms, bandwidth, a suggested notch and PI gains.
+
+    The plant is an axis's model (--axis), the model a comparison of FRF
+    files ends at (FRF_FILES, --model, --add, --ladder), or one measured FRF
+    (--measured). Prints the gain and phase margins with their frequencies,
+    the peak sensitivity Ms, the -3 dB bandwidth, the notch suggested at the
+    resonance with the margins before and after, and the gains for the
+    requested phase margin.
+    """
+    the_axis = None if axis is None else jobs.resolve_axis(axis, axes_file=axes_file)
+    job = jobs.loop_job(frf_files, axis=the_axis, axes_file=axes_file, command=_command_line(ctx),
+                        progress=lambda label: _progress(ctx, label), **options)
+    _show(job, as_json)
+
+
+@cli.command("fleet")
+@click.argument("manifest", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Results folder (created if missing): one result per item, fleet.parquet, fleet.csv, "
+                   "fleet.html. A rerun into it skips the items already done.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786); its workers must have "
+                   "drivefreq and see the files at the same paths. Default: a local cluster on this machine.")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes of the local cluster (default: this machine's cores).")
+@click.option("--margin", type=float, default=jobs.DEFAULT_MARGIN, show_default=True,
+              help="Drift margin: a parameter is flagged when it moves by more than this many combined "
+                   "standard uncertainties.")
+@click.option("--redo-errors", is_flag=True, help="Analyse again the items whose stored result is an error.")
+@click.option("--report/--no-report", default=True, show_default=True, help="Write the fleet report fleet.html.")
+@click.pass_context
+def fleet_cmd(ctx: click.Context, manifest: Path, **options: Any) -> None:
+    """Run the diagnosis over every item of a fleet MANIFEST (CSV) on Dask; table, drift and report.
+
+    Each line (robot, axis, date, recording or FRF file with its channels)
+    is the FRF and the comparison a user runs by hand; see docs/fleet.md for
+    the manifest, the table's columns and the drift rules.
+    """
+    with _progress(ctx, "analysing") as cb:
+        job = jobs.fleet_run(manifest, command=_command_line(ctx), progress=cb if cb.enabled else None, **options)
+    _show(job)
+
+
+@cli.command("fleet-sim")
+@click.option("--robots", type=int, required=True, help="Robots to simulate (each with one axis of each --axis).")
+@click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="Folder to write: recordings/, manifest.csv, truth.csv.")
+@click.option("--axis", "axes", multiple=True, default=jobs.SIM_AXES, show_default=True,
+              help="Axis preset of every robot (two-inertia). Repeatable.")
+@click.option("--measurements", type=int, default=3, show_default=True, help="Measurements of every axis.")
+@click.option("--interval-days", type=int, default=60, show_default=True, help="Days between measurements.")
+@click.option("--degraded", type=int, default=None,
+              help="Axes that degrade (stiffness loss, friction rise, backlash in turn); default 5 % of the axes.")
+@click.option("--levels", "levels_pct", type=_Percentages(), default="5,15", show_default=True,
+              help="Excitation levels of each measurement, RMS in % of the current limit, comma separated.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the whole fleet.")
+@click.pass_context
+def fleet_sim_cmd(ctx: click.Context, **options: Any) -> None:
+    """Simulate a fleet for demos and tests: recordings, a manifest and the truth."""
+    with _progress(ctx, "simulating") as cb:
+        job = jobs.fleet_sim(progress=cb if cb.enabled else None, **options)
+    if not _is_quiet(ctx):
+        _show(job)
+
+
 # --------------------------------------------------------------- entry point
+#: Longest error line printed (a message that quotes input is cut; the library quotes at most ~80 characters).
+MAX_MESSAGE = 600
+
+
+def _error(prefix: str, message: object) -> None:
+    """One line on stderr: *message* on a single line, at most :data:`MAX_MESSAGE` characters."""
+    text = " ".join(str(message).split())
+    if len(text) > MAX_MESSAGE:
+        text = text[:MAX_MESSAGE] + "… (message cut)"
+    click.echo(f"{prefix}{text}", err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (used by the console script)."""
+    """Run the CLI; returns the exit code.
+
+    The console script runs it through :func:`drivefreq.__main__.main`,
+    which handles the signals (exit ``128 + signal``, 130 for Ctrl-C); a
+    ``KeyboardInterrupt`` that reaches this function is exit 130 too.
+    """
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         cli.main(args=args, prog_name="drivefreq", standalone_mode=False, obj={"argv": args})
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
-        click.echo("drivefreq: aborted", err=True)
+    except click.exceptions.Abort as exc:
+        if isinstance(exc.__context__, KeyboardInterrupt):   # click turns Ctrl-C into Abort
+            _error("drivefreq: ", "interrupted")
+            return EXIT_INTERRUPTED
+        _error("drivefreq: ", "aborted")
         return EXIT_FAILED
     except click.UsageError as exc:
         cmd = exc.ctx.command_path if exc.ctx is not None else "drivefreq"
-        click.echo(f"{cmd}: error: {exc.format_message()} (see '{cmd} --help')", err=True)
+        _error(f"{cmd}: error: ", f"{exc.format_message()} (see '{cmd} --help')")
         return EXIT_BAD_INPUT
     except click.ClickException as exc:
-        click.echo(f"drivefreq: error: {exc.format_message()}", err=True)
+        _error("drivefreq: error: ", exc.format_message())
         return EXIT_BAD_INPUT
     except (ParameterError, DataError) as exc:
-        click.echo(f"drivefreq: error: {exc}", err=True)
+        _error("drivefreq: error: ", exc)
         return EXIT_BAD_INPUT
     except (FitError, DrivefreqError) as exc:
-        click.echo(f"drivefreq: failed: {exc}", err=True)
+        _error("drivefreq: failed: ", exc)
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        click.echo("drivefreq: interrupted", err=True)
-        return 130
+    except (KeyboardInterrupt, _Interrupted):
+        _error("drivefreq: ", "interrupted")
+        return EXIT_INTERRUPTED
     except OSError as exc:
         name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        click.echo(f"drivefreq: error:{name} {exc.strerror or exc}", err=True)
+        _error("drivefreq: error:", f"{name} {exc.strerror or exc}")
         return EXIT_FAILED
     except Exception as exc:  # a bug: say so in one line, keep the traceback on request
         if os.environ.get("DRIVEFREQ_DEBUG"):
             traceback.print_exc()
-        click.echo(f"drivefreq: internal error: {type(exc).__name__}: {exc} "
-                   "(a bug; rerun with DRIVEFREQ_DEBUG=1 for the traceback)", err=True)
+        _error("drivefreq: internal error: ", f"{type(exc).__name__}: {exc} "
+               "(a bug; rerun with DRIVEFREQ_DEBUG=1 for the traceback)")
         return EXIT_FAILED
     return EXIT_OK
