@@ -10,6 +10,7 @@ python-control objects are built when asked for (``to_control()``,
 
 from ._version import __version__
 from .errors import DataError, DrivefreqError, FitError, ParameterError
+from .chain import EstimatorStencil, LeakyIntegration, Lowpass, MeasurementChain
 from .frf import FRF
 from .lti import Mode, Rational
 from .models import AXES, Axis, FirstOrderAxis, TwoInertiaDrive, get_axis, load_axes
@@ -29,6 +30,10 @@ __all__ = [
     "DataError",
     "FitError",
     "FRF",
+    "MeasurementChain",
+    "LeakyIntegration",
+    "Lowpass",
+    "EstimatorStencil",
     "Mode",
     "Rational",
     "TwoInertiaDrive",

@@ -18,6 +18,16 @@ Conventions
   the normalized random error of ``|H1|`` and the standard deviation of its
   phase are both ``ε = sqrt(1-γ²)/(|γ| sqrt(2 n_d))``, so
   ``std = |h| · sqrt(2) · ε``.
+- ``std`` is the random error. What the measurement chain does to the
+  numbers on purpose — the command hold, the sensor dynamics, a windowed
+  estimator's smoothing over neighbouring lines — is described by
+  :attr:`FRF.chain` (:class:`~drivefreq.MeasurementChain`); the estimate's
+  expectation is the plant's response through that chain.
+- ``std_distortion`` is the standard deviation of the stochastic nonlinear
+  distortion in ``h`` (the best linear approximation of a nonlinear plant
+  moves by that much from one realization of a random-phase excitation to
+  the next), measured beside the noise where the test allows it
+  (:mod:`drivefreq.measure.distortion`).
 """
 
 from __future__ import annotations
@@ -33,6 +43,7 @@ import numpy as np
 from ._pickle import reduce_through_init
 from . import _validate as v
 from . import quantities
+from .chain import MeasurementChain
 from .errors import DataError, ParameterError
 
 __all__ = ["FRF", "metadata_number"]
@@ -72,20 +83,31 @@ class FRF:
     coherence : array_like, shape (n,), optional
         Ordinary coherence γ² in [0, 1].
     std : array_like, shape (n,), optional
-        Standard uncertainty of the complex value, ``sqrt(E|ĥ-h|²)``, >= 0,
-        same unit as ``h``.
+        Standard uncertainty (the random error) of the complex value,
+        ``sqrt(E|ĥ-h|²)``, >= 0, same unit as ``h``.
+    std_distortion : array_like, shape (n,), optional
+        Standard deviation of the stochastic nonlinear distortion in ``h``,
+        >= 0, same unit as ``h`` (module docstring).
     n_averages : int, optional
         Number of (independent) averages behind the estimate; with
         ``coherence`` it gives the uncertainty when ``std`` is absent.
     metadata : mapping of str to str, optional
-        Free-form provenance (``source``, ``amplitude_pct``, ``seed``, ...).
+        Provenance (``source``, ``label``, ``seed``, ``axis``, ...). Entries
+        under a key of the measurement chain (``amplitude_pct``,
+        ``command_hold``, ``fs_hz``, ... :data:`drivefreq.chain.HEADER_KEYS`,
+        the way before the chain existed) are moved into ``chain``,
+        updating it.
+    chain : MeasurementChain, optional
+        How the numbers were made (sample rate, hold, excitation, estimator,
+        sensor chain); None when nothing is known.
 
     Raises
     ------
     ParameterError
         If an array has the wrong shape, a value is not finite, frequencies are
-        negative or not increasing, coherence is outside [0, 1], std < 0, or a
-        quantity name is unknown.
+        negative or not increasing, coherence is outside [0, 1], std or
+        std_distortion < 0, a quantity name is unknown, or a chain entry in
+        ``metadata`` breaks its rule.
 
     Examples
     --------
@@ -104,6 +126,8 @@ class FRF:
     std: np.ndarray | None = None
     n_averages: int | None = None
     metadata: Mapping[str, str] = field(default_factory=dict)
+    chain: MeasurementChain | None = None
+    std_distortion: np.ndarray | None = None
 
     __reduce__ = reduce_through_init  # picklable although it holds read-only mappings
 
@@ -131,17 +155,23 @@ class FRF:
                 i = int(np.flatnonzero((coh < 0) | (coh > 1))[0])
                 raise ParameterError(f"coherence[{i}]={float(coh[i])!r} must lie in [0, 1]")
             object.__setattr__(self, "coherence", coh)
-        if self.std is not None:
-            std = v.frozen_array("std", self.std)
-            if std.shape != f.shape:
-                raise ParameterError(f"std has shape {std.shape} but f_hz has shape {f.shape}; they must match")
-            if np.any(std < 0):
-                i = int(np.flatnonzero(std < 0)[0])
-                raise ParameterError(f"std[{i}]={float(std[i])!r} must be >= 0")
-            object.__setattr__(self, "std", std)
+        for name in ("std", "std_distortion"):
+            if getattr(self, name) is not None:
+                std = v.frozen_array(name, getattr(self, name))
+                if std.shape != f.shape:
+                    raise ParameterError(f"{name} has shape {std.shape} but f_hz has shape {f.shape}; they must match")
+                if np.any(std < 0):
+                    i = int(np.flatnonzero(std < 0)[0])
+                    raise ParameterError(f"{name}[{i}]={float(std[i])!r} must be >= 0")
+                object.__setattr__(self, name, std)
         if self.n_averages is not None:
             object.__setattr__(self, "n_averages", v.positive_int("n_averages", self.n_averages))
-        object.__setattr__(self, "metadata", v.frozen_mapping(self.metadata))
+        if self.chain is not None and not isinstance(self.chain, MeasurementChain):
+            raise ParameterError(f"chain must be a MeasurementChain or None, got {type(self.chain).__name__}",
+                                 parameter="chain")
+        chain, rest = MeasurementChain.from_header(v.frozen_mapping(self.metadata), base=self.chain)
+        object.__setattr__(self, "chain", chain)
+        object.__setattr__(self, "metadata", v.frozen_mapping(rest))
 
     # ------------------------------------------------------------------ views
     def __len__(self) -> int:
@@ -153,6 +183,8 @@ class FRF:
             extra.append("coherence")
         if self.std is not None:
             extra.append("std")
+        if self.std_distortion is not None:
+            extra.append("std_distortion")
         if self.n_averages is not None:
             extra.append(f"n_averages={self.n_averages}")
         span = f"{self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz" if len(self) else "empty"
@@ -180,11 +212,15 @@ class FRF:
         """Phase in degrees, unwrapped along frequency, starting in (-180, 180]."""
         return np.degrees(np.unwrap(np.angle(self.h)))
 
+    def entries(self) -> dict[str, str]:
+        """The chain's header entries (:meth:`MeasurementChain.header`), then the metadata: what the FRF CSV
+        header says besides the quantities and ``n_averages``."""
+        return {**({} if self.chain is None else self.chain.header()), **self.metadata}
+
     @property
     def amplitude_pct(self) -> float | None:
-        """Excitation level in % of the current limit, from ``metadata['amplitude_pct']``."""
-        raw = self.metadata.get("amplitude_pct")
-        return None if raw is None else metadata_number("amplitude_pct", raw)
+        """Excitation level in % of the current limit (``chain.amplitude_pct``), or None."""
+        return None if self.chain is None else self.chain.amplitude_pct
 
     # ------------------------------------------------------------ uncertainty
     def uncertainty(self) -> np.ndarray | None:
@@ -291,12 +327,13 @@ class FRF:
             h=self.h[keep],
             coherence=None if self.coherence is None else self.coherence[keep],
             std=None if self.std is None else self.std[keep],
+            std_distortion=None if self.std_distortion is None else self.std_distortion[keep],
         )
 
     def to_output(self, output: str) -> FRF:
         """Convert between angle, velocity and acceleration at the same location.
 
-        Multiplies ``h`` (and ``std``) by ``(jω)^n`` where ``n`` is the change
+        Multiplies ``h`` (and ``std``, ``std_distortion``) by ``(jω)^n`` where ``n`` is the change
         of derivative order, e.g. ``motor-velocity → motor-angle`` divides by
         ``jω``. Coherence is unchanged (it is invariant to a deterministic
         filter on the output).
@@ -322,6 +359,7 @@ class FRF:
         return dataclasses.replace(
             self, output=output, h=self.h * factor,
             std=None if self.std is None else self.std * np.abs(factor),
+            std_distortion=None if self.std_distortion is None else self.std_distortion * np.abs(factor),
         )
 
     def to_control(self) -> Any:

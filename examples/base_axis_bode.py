@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
 
     frfs, note = default_measurement(axis, seed=args.seed)
     for frf in frfs:
-        print(f"2. {frf!r} at {frf.metadata['amplitude_pct']} % RMS, median coherence "
+        print(f"2. {frf!r} at {frf.amplitude_pct:g} % RMS, median coherence "
               f"{float(sorted(frf.coherence)[len(frf) // 2]):.3f}")
 
     # 3. the comparison (drivefreq.analysis)

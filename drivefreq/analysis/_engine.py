@@ -17,15 +17,15 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
-from ..errors import DataError, FitError, ParameterError
+from ..errors import FitError, ParameterError
+from ..chain import EstimatorStencil
 from ..frf import FRF
-from ..lti import hold_factor
 from ._kernels import channel_response
 from ._params import Layout
 from ._problem import Problem
 from .stats import usable_lines
 
-__all__ = ["EstimatorStencil"]
+__all__ = ["EstimatorStencil", "NO_STENCIL"]
 
 _NULL_RTOL = 1e-6
 
@@ -48,47 +48,17 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
 
 
 # ------------------------------------------------------ the measurement chain
-def command_hold(frf: FRF, index: int = 0) -> float | None:
-    """The sample rate of a first-order hold the FRF's test put on its command, or None.
-
-    ``drivefreq measure`` simulates the command as the piecewise-linear
-    interpolation of its samples and says so (metadata ``command_hold:
-    first-order`` with ``fs_hz``); the FRF of such data is the plant's times
-    ``sinc²(f/fs)`` (:func:`drivefreq.measure.hold_factor`), a property of
-    the measurement chain that the model is multiplied by, not an effect to
-    diagnose. Recordings of real drives carry no such key.
-
-    Raises
-    ------
-    DataError
-        An unknown hold, or a first-order hold without a valid ``fs_hz``.
-    """
-    hold = frf.metadata.get("command_hold")
-    if hold is None:
-        return None
-    if hold != "first-order":
-        raise DataError(f"FRF {index}: command_hold={hold!r} is not known; drivefreq knows 'first-order'")
-    raw = frf.metadata.get("fs_hz", "")
-    try:
-        fs = float(raw)
-    except ValueError:
-        fs = float("nan")
-    if not (math.isfinite(fs) and fs > 0):
-        raise DataError(f"FRF {index}: command_hold='first-order' needs the sample rate fs_hz (> 0), got {raw!r}")
-    return fs
-
-
 def chain_factor(frf: FRF, f: np.ndarray, index: int = 0) -> np.ndarray:
     """The known measurement chain between the plant and the FRF's numbers, at ``f`` (Hz; any shape).
 
-    Today the command hold (:func:`command_hold`); the model is multiplied by it.
+    ``frf.chain.factor(f)`` (:meth:`drivefreq.MeasurementChain.factor`: the
+    command hold times the sensor chain), 1 without a chain; the model is
+    multiplied by it. *index* is kept for the callers' messages.
     """
     f = np.asarray(f, float)
-    out = np.ones(f.shape, complex)
-    fs = command_hold(frf, index)
-    if fs is not None:
-        out = out * hold_factor(f.ravel(), fs).reshape(f.shape)
-    return out
+    if frf.chain is None:
+        return np.ones(f.shape, complex)
+    return frf.chain.factor(f)
 
 
 def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
@@ -99,48 +69,8 @@ def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     return h * chain_factor(frf, f)
 
 
-@dataclass(frozen=True, kw_only=True)
-class EstimatorStencil:
-    """How an FRF estimator smooths the true FRF over neighbouring frequencies.
-
-    The estimate at line ``f`` is taken as ``Σ_k weights[k] · H(f + offsets_hz[k])``
-    (with the measurement chain applied at each point); the fit then compares
-    that with the data. Lines where a point would fall at or below 0 Hz use
-    the model at the line itself.
-
-    Parameters
-    ----------
-    offsets_hz : sequence of float
-        Offsets from each line, Hz, finite.
-    weights : sequence of float
-        One per offset, finite, summing to 1 (a constant FRF is left alone).
-
-    Raises
-    ------
-    ParameterError
-        Empty or unequal sequences, a non-finite value, or weights that do
-        not sum to 1.
-    """
-
-    offsets_hz: tuple[float, ...]
-    weights: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        off = tuple(v.real_scalar("offsets_hz", x, unit="Hz") for x in np.atleast_1d(self.offsets_hz))
-        w = tuple(v.real_scalar("weights", x) for x in np.atleast_1d(self.weights))
-        if not off or len(off) != len(w):
-            raise ParameterError(f"an estimator stencil needs as many weights as offsets_hz (at least one), got "
-                                 f"{len(off)} offsets and {len(w)} weights")
-        if abs(sum(w) - 1.0) > 1e-9:
-            raise ParameterError(f"the estimator stencil's weights must sum to 1, got {sum(w):.12g}")
-        object.__setattr__(self, "offsets_hz", off)
-        object.__setattr__(self, "weights", w)
-
-    @classmethod
-    def hann_h1(cls, line_spacing_hz: float) -> EstimatorStencil:
-        """The Hann-windowed H1 estimate: weights 1/6, 2/3, 1/6 at ``-Δf, 0, +Δf`` (``|W|²`` at the bins)."""
-        df = v.positive("line_spacing_hz", line_spacing_hz, unit="Hz")
-        return cls(offsets_hz=(-df, 0.0, df), weights=(1 / 6, 2 / 3, 1 / 6))
+#: ``stencil=NO_STENCIL``: compare the model line by line, whatever the FRFs' chains say.
+NO_STENCIL = EstimatorStencil(offsets_hz=(0.0,), weights=(1.0,))
 
 
 # ----------------------------------------------------------------- the data
@@ -163,13 +93,19 @@ class _Data:
     stencil: EstimatorStencil | None = None
 
 
-def _stencils(stencil: Any, n: int) -> list[EstimatorStencil | None]:
-    if stencil is None or isinstance(stencil, EstimatorStencil):
-        return [stencil] * n
-    out = list(stencil)
-    if len(out) != n or not all(s is None or isinstance(s, EstimatorStencil) for s in out):
-        raise ParameterError(f"stencil must be an EstimatorStencil, None, or one of them for each of the {n} FRFs")
-    return out
+def _stencils(stencil: Any, frfs: Sequence[FRF]) -> list[EstimatorStencil | None]:
+    """Each FRF's stencil: the one given (for all, or one each), else (None) what its chain says."""
+    n = len(frfs)
+    if stencil is None:
+        return [None if f.chain is None else f.chain.stencil() for f in frfs]
+    if isinstance(stencil, EstimatorStencil):
+        out = [stencil] * n
+    else:
+        out = list(stencil)
+        if len(out) != n or not all(s is None or isinstance(s, EstimatorStencil) for s in out):
+            raise ParameterError(f"stencil must be an EstimatorStencil, None, or one of them for each of the {n} "
+                                 "FRFs")
+    return [None if s == NO_STENCIL else s for s in out]
 
 
 def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: EstimatorStencil | None) -> _Data:
@@ -178,8 +114,10 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
         off, w = np.zeros((f.size, 1)), np.ones((f.size, 1))
     else:
         off = np.tile(np.asarray(stencil.offsets_hz), (f.size, 1))
-        off[f + off.min(axis=1) <= 0] = 0.0
         w = np.tile(np.asarray(stencil.weights), (f.size, 1))
+        below = f[:, None] + off <= 0          # points at or below 0 Hz: left out, the others renormalized
+        off[below], w[below] = 0.0, 0.0
+        w /= w.sum(axis=1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):   # every_line: lines the residual never uses
         sigma_log = std[mask] / np.abs(h)
     return _Data(frf=frf, index=index, f=f, h=h, sigma_log=sigma_log, offsets_hz=off, weights=w,
@@ -187,19 +125,26 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
 
 
 def prepare(frfs: Sequence[FRF] | FRF, *, stencil: Any = None) -> list[_Data]:
-    """The FRFs' used lines (:func:`~drivefreq.analysis.stats.usable_lines`) with their chain and stencil."""
+    """The FRFs' used lines (:func:`~drivefreq.analysis.stats.usable_lines`) with their chain and stencil.
+
+    *stencil*: None (the default) takes each FRF's from its chain
+    (:meth:`drivefreq.MeasurementChain.stencil`: a windowed H1 estimate with
+    known ``fs_hz`` and ``nperseg``); an :class:`EstimatorStencil` for all,
+    or a sequence of one (or None) per FRF, overrides it; :data:`NO_STENCIL`
+    switches the smoothing off.
+    """
     if isinstance(frfs, FRF):
         frfs = [frfs]
     frfs = list(frfs)
     if not frfs:
         raise ParameterError("frfs must contain at least one FRF")
-    stencils = _stencils(stencil, len(frfs))
-    out = []
     for i, frf in enumerate(frfs):
         if not isinstance(frf, FRF):
             raise ParameterError(f"frfs[{i}] must be an FRF, got {type(frf).__name__}")
+    stencils = _stencils(stencil, frfs)
+    out = []
+    for i, frf in enumerate(frfs):
         mask, std = usable_lines(frf, i)
-        command_hold(frf, i)   # a malformed hold is a data error now, not mid-fit
         out.append(_prepared(frf, i, mask & (frf.f_hz > 0), std, stencils[i]))
     return out
 

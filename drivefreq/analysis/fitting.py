@@ -206,7 +206,8 @@ def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     keep = frf.f_hz > 0
     h = np.zeros(frf.f_hz.shape, complex)
     h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
-    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"})
+    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"},
+               chain=frf.chain)
 
 
 # ------------------------------------------------------------------ front end

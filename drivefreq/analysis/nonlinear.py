@@ -17,15 +17,15 @@ nonlinearity. The effects (their names are the CLI's):
     A clearance of half-width ``b`` in series with the harmonic drive's
     stiffness (a dead-zone spring): ``k_eq = k (1 - erf(b/(σ_x √2)))``.
 
-The level of an FRF comes from its metadata (:func:`excitation_level`): the
-RMS current of the random excitation ``amplitude_pct/100 · current_limit_a``
-and its band (``excitation_f_lo_hz``, ``excitation_f_hi_hz``; default 0 Hz to
-the FRF's highest line, a flat spectrum assumed). ``drivefreq measure``
-writes all of them. The equivalent drive at each level is the nonlinear
+The level of an FRF comes from its measurement chain (:func:`excitation_level`,
+:class:`drivefreq.MeasurementChain`): the RMS current of the random excitation
+``excitation_rms_a``, else ``amplitude_pct/100 · current_limit_a``, and its
+band ``excitation_band_hz`` (default 0 Hz to the FRF's highest line, a flat
+spectrum assumed). ``drivefreq measure`` writes all of them. The equivalent drive at each level is the nonlinear
 package's random-input equivalent (:func:`drivefreq.nonlinear.equivalent_gains`,
 the one solver, which also serves :func:`drivefreq.nonlinear.equivalent_linear`)
 of the base drive with the effects as its elements: this module only maps
-the effects to elements (:func:`equivalent_models`) and the FRFs' metadata to
+the effects to elements (:func:`equivalent_models`) and the FRFs' chains to
 the excitation (:func:`level_excitation`, ``n_points`` midpoint lines of each
 band, built once per fit). Linear effects in series are left out of the RMS
 integrals (they change the RMS values little).
@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import DataError, FitError, ParameterError
-from ..frf import FRF, metadata_number
+from ..frf import FRF
 from ..models.effects import EffectInterface
 
 __all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
@@ -219,13 +219,6 @@ class ExcitationLevel:
     band_hz: tuple[float, float]
 
 
-def _meta(frf: FRF, *keys: str) -> str | None:
-    for k in keys:
-        if k in frf.metadata:
-            return frf.metadata[k]
-    return None
-
-
 def _has_level(frf: FRF) -> bool:
     try:
         excitation_level(frf)
@@ -235,38 +228,29 @@ def _has_level(frf: FRF) -> bool:
 
 
 def excitation_level(frf: FRF) -> ExcitationLevel:
-    """The random excitation's RMS current and band, from the FRF's metadata.
+    """The random excitation's RMS current and band, from the FRF's measurement chain.
 
-    RMS: ``excitation_rms_a`` (A) if present, else ``amplitude_pct/100 ·
+    RMS: ``chain.excitation_rms_a`` (A) if known, else ``amplitude_pct/100 ·
     current_limit_a`` (the random excitation's amplitude is its RMS). Band:
-    ``excitation_f_lo_hz`` and ``excitation_f_hi_hz`` (or
-    ``excitation.f_lo_hz``, ``excitation.f_hi_hz``), default 0 Hz to the
-    FRF's highest line.
+    ``chain.excitation_band_hz``, default 0 Hz to the FRF's highest line.
 
     Raises
     ------
     DataError
         If the level cannot be found (nonlinear effects need it).
     """
-    raw = _meta(frf, "excitation_rms_a", "excitation.rms_a")
-    if raw is not None:
-        rms = metadata_number("excitation_rms_a", raw)
-    else:
-        pct = frf.amplitude_pct
-        lim = _meta(frf, "current_limit_a", "excitation.current_limit_a")
+    chain = frf.chain
+    rms = None if chain is None else chain.excitation_rms_a
+    if rms is None:
+        pct, lim = (None, None) if chain is None else (chain.amplitude_pct, chain.current_limit_a)
         if pct is None or lim is None:
             raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
-                            "metadata amplitude_pct and current_limit_a (or excitation_rms_a)")
-        rms = pct / 100.0 * metadata_number("current_limit_a", lim)
+                            "amplitude_pct and current_limit_a (or excitation_rms_a) of its measurement chain")
+        rms = pct / 100.0 * lim
     if not rms > 0:
         raise DataError(f"FRF {frf.input} → {frf.output}: the excitation RMS must be > 0 A, got {rms!r}")
-    lo_raw = _meta(frf, "excitation_f_lo_hz", "excitation.f_lo_hz")
-    hi_raw = _meta(frf, "excitation_f_hi_hz", "excitation.f_hi_hz")
-    lo = 0.0 if lo_raw is None else metadata_number("excitation_f_lo_hz", lo_raw)
-    hi = float(frf.f_hz[-1]) if hi_raw is None else metadata_number("excitation_f_hi_hz", hi_raw)
-    if not hi > lo:
-        raise DataError(f"FRF {frf.input} → {frf.output}: excitation band excitation_f_lo_hz={lo:g} … "
-                        f"excitation_f_hi_hz={hi:g} is empty")
+    band = None if chain is None else chain.excitation_band_hz
+    lo, hi = (0.0, float(frf.f_hz[-1])) if band is None else band
     return ExcitationLevel(rms_a=rms, band_hz=(lo, hi))
 
 

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..frf import FRF
-from ..measure import Rig, random_noise, welch_frf
+from ..measure import Rig, random_noise, recording_chain, welch_frf
 from ..models import Axis
 from ..nonlinear import describing_function_map
 from .axes import nonlinear_preset
@@ -82,13 +82,14 @@ def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
     for sensor in rig.sensors:
         if sensor.quantity not in t["outputs"]:
             continue
+        # provenance; the chain (the rig's hold, the excitation's level and band, the sensor's dynamics) comes
+        # with the recording
         meta = {"source": "simulated test", "label": f"simulated test, {level_pct:g} % RMS",
                 "truth": truth, "axis": axis.name, "excitation": "random",
-                "amplitude_pct": f"{level_pct:g}", "current_limit_a": repr(float(axis.current_limit_a)),
-                "f_lo_hz": repr(float(t["f_lo_hz"])), "f_hi_hz": repr(float(t["f_hi_hz"])),
-                "duration_s": repr(float(t["duration_s"])), "fs_hz": repr(fs), "sensor": sensor.name}
+                "duration_s": repr(float(t["duration_s"])), "sensor": sensor.name}
         frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
-                              f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta))
+                              f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta,
+                              chain=recording_chain(rec, rig.command_name, sensor.name)))
     return frfs
 
 
@@ -110,7 +111,7 @@ def _measurement_note(axis: Axis, seed: int) -> str:
 
 def _sorted(frfs: list[FRF]) -> list[FRF]:
     outputs = DEFAULT_TEST["outputs"]
-    return sorted(frfs, key=lambda f: (outputs.index(f.output), float(f.metadata["amplitude_pct"])))
+    return sorted(frfs, key=lambda f: (outputs.index(f.output), f.amplitude_pct))
 
 
 def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None

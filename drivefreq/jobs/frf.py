@@ -10,7 +10,6 @@ writes it as FRF CSV; the :class:`FrfJob` it returns says what was written
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,19 +25,15 @@ __all__ = ["FrfJob", "frf_to_file", "frf_summary"]
 
 
 def _excitation_band(frf: FRF) -> tuple[float, float] | None:
-    """The excitation band recorded in an FRF's metadata (a simulated test's), or None."""
-    try:
-        lo, hi = (float(frf.metadata[k]) for k in ("excitation.f_lo_hz", "excitation.f_hi_hz"))
-    except (KeyError, ValueError):
-        return None
-    return (lo, hi) if math.isfinite(lo) and math.isfinite(hi) and lo < hi else None
+    """The excitation band of an FRF's measurement chain (a simulated test's), or None."""
+    return None if frf.chain is None else frf.chain.excitation_band_hz
 
 
 def frf_summary(path: str | Path, frf: FRF) -> str:
     """One line on an FRF file written: channels, lines, estimator, averages and median coherence.
 
     The coherence is the median over the excitation band when the FRF's
-    metadata records one and the FRF reaches beyond it (lines outside carry
+    measurement chain records one and the FRF reaches beyond it (lines outside carry
     noise only), with the median over all lines beside it.
     """
     what = frf.metadata.get("method", "")

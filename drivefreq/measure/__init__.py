@@ -23,7 +23,7 @@ from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
-from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, run_test
+from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, recording_chain, run_test
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .plants import butterworth
@@ -77,6 +77,7 @@ __all__ = [
     "run_test",
     "SimulatedTest",
     "frf_from_recording",
+    "recording_chain",
     "RecordingFRF",
     "check_quality",
     "find_spikes",

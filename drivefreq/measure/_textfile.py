@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import re
 
+from ..chain import DECIMAL_NUMBER
 from ..errors import DataError, ParameterError
 
 __all__: list[str] = []
 
 #: A decimal number as written by Python's ``repr(float)`` and by spreadsheets (no NaN/inf words).
-NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+NUMBER = DECIMAL_NUMBER
 #: ``# key: value`` header lines.
 HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
 KEY = re.compile(r"[A-Za-z0-9_.\-]+")

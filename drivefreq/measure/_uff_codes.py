@@ -31,23 +31,22 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import quantities
+from ..chain import HEADER_KEYS
 from ..errors import DataError, ParameterError
-from ..frf import metadata_number
 from . import _textfile as tf
 
 __all__: list[str] = []
 
 #: ID line 2 of every record drivefreq writes; its ID lines 3–5 then hold ``key: value`` pairs.
 MARK = "drivefreq"
-#: Metadata the analysis reads from an FRF (the command hold and its sample rate, the excitation's level and
-#: band): an FRF record drivefreq writes keeps them, with ``n_averages``, in ID lines 3–5.
-KEPT_METADATA = ("amplitude_pct", "command_hold", "fs_hz", "current_limit_a", "excitation.current_limit_a",
-                 "excitation_rms_a", "excitation.rms_a", "excitation_f_lo_hz", "excitation.f_lo_hz",
-                 "excitation_f_hi_hz", "excitation.f_hi_hz")
+#: What an FRF record drivefreq writes keeps in its ID lines 3–5 (and those of its companion records), besides
+#: ``n_averages``: the measurement chain (:data:`drivefreq.chain.HEADER_KEYS`).
+KEPT_METADATA = HEADER_KEYS
 #: Metadata frf_from_recording carries from a recording into its FRF: every time record drivefreq writes keeps
-#: them in ID lines 3–5.
+#: them in ID lines 3–5 (and its own channel's ``sensor_chain``).
 KEPT_RECORDING_METADATA = ("amplitude_pct", "excitation.amplitude_pct", "excitation.rms_a", "excitation.f_lo_hz",
-                           "excitation.f_hi_hz", "current_limit_a", "command_channel", "command_hold")
+                           "excitation.f_hi_hz", "excitation.current_limit_a", "current_limit_a", "command_channel",
+                           "command_hold", "excitation")
 #: UFF specific data types (record 8–11 field 1), for messages.
 DATA_TYPES = {0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
               8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration", 13: "excitation force",
@@ -252,65 +251,112 @@ def node(end: End) -> int:
 
 
 # ------------------------------------------- drivefreq's keys in ID lines 3–5
-def drivefreq_keys(d: dict[str, Any], at: str) -> dict[str, str]:
-    """The ``key: value`` pairs of ID lines 3–5 of a record drivefreq wrote (none for other records).
+def id_parts(d: dict[str, Any], at: str) -> list[tuple[str, int, str]]:
+    """``(record, line number, text)`` of the ID lines 3–5 of a record drivefreq wrote that are not ``NONE``."""
+    if d.get("id2", "").strip() != MARK:
+        return []
+    return [(at, line, d.get(f"id{line}", "").strip()) for line in (3, 4, 5)
+            if d.get(f"id{line}", "").strip() != "NONE"]
+
+
+def read_pairs(parts: list[tuple[str, int, str]]) -> dict[str, str]:
+    """The ``key: value`` pairs of ID lines (:func:`id_parts`, of one record or of an FRF and its companions).
+
+    Pairs are separated by ``; ``; a line that ends with ``;`` stops inside a
+    value (a sensor chain cut after one of its elements) that the next line
+    continues (:func:`pack_pairs`).
 
     Raises
     ------
     DataError
         A line that is not ``NONE`` or pairs separated by ``; ``, a key twice or
-        reserved (``source``, ``uff.…``), ``n_averages`` not an integer >= 1,
-        ``amplitude_pct`` not a finite number >= 0.
+        reserved (``source``, ``uff.…``), ``n_averages`` not an integer >= 1.
+        (The measurement chain's values are checked where they are read,
+        :meth:`drivefreq.MeasurementChain.from_header`.)
     """
+    texts: list[tuple[tuple[str, int, str], str]] = []
+    cont = False
+    for part in parts:
+        segs = part[2].split("; ")
+        if cont and texts:
+            texts[-1] = (texts[-1][0], texts[-1][1] + segs.pop(0))
+        texts += [(part, seg) for seg in segs]
+        cont = part[2].endswith(";")
     pairs: dict[str, str] = {}
-    if d.get("id2", "").strip() != MARK:
-        return pairs
-    for line in (3, 4, 5):
-        text = d.get(f"id{line}", "").strip()
-        if text == "NONE":
-            continue
-        for pair in text.split("; "):
-            key, sep, value = pair.partition(": ")
-            if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in pairs or key == "source" \
-                    or key.startswith("uff."):
-                raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
-                                f"separated by '; ', each key once (not source or uff.*); got {text[:40]!r}")
-            if key == "n_averages" and not (value.isascii() and value.isdigit() and len(value) <= 18
-                                            and int(value) >= 1):
-                raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
-            if key == "amplitude_pct":
-                try:
-                    metadata_number(key, value)
-                except DataError as exc:
-                    raise DataError(f"{at}: ID line {line}: {exc}") from None
-            pairs[key] = value
+    for (at, line, text), pair in texts:
+        key, sep, value = pair.partition(": ")
+        if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in pairs or key == "source" \
+                or key.startswith("uff."):
+            raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
+                            f"separated by '; ', each key once (not source or uff.*); got {text[:40]!r}")
+        if key == "n_averages" and not (value.isascii() and value.isdigit() and len(value) <= 18
+                                        and int(value) >= 1):
+            raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
+        pairs[key] = value
     return pairs
 
 
-def kept_lines(metadata: Mapping[str, str], keys: tuple[str, ...], *, n_averages: int | None = None) -> dict[str, str]:
-    """ID lines 3–5 of a record: ``n_averages`` and the entries of *metadata* under *keys*, as pairs.
+def drivefreq_keys(d: dict[str, Any], at: str) -> dict[str, str]:
+    """The ``key: value`` pairs of ID lines 3–5 of a record drivefreq wrote (none for other records; :func:`read_pairs`)."""
+    return read_pairs(id_parts(d, at))
+
+
+def pack_pairs(pairs: Mapping[str, str]) -> list[str]:
+    """``key: value`` pairs packed into ID lines of at most 80 characters, separated by ``; ``.
+
+    A pair too long for one line is cut after a ``;`` inside its value (a
+    sensor chain, element by element); the line then ends with ``;``.
 
     Raises
     ------
     ParameterError
-        A value with ``;`` or a line end, a pair longer than a line, or more than three lines.
+        A value with ``; `` (the separator) or a line end, or a piece longer than a line.
     """
-    pairs = [] if n_averages is None else [f"n_averages: {n_averages}"]
-    for key in keys:
-        if key in metadata:
-            _, value = tf.check_meta(key, metadata[key])
-            if ";" in value:
-                raise ParameterError(f"metadata {key}={value[:40]!r} must not contain ';' to be a UFF ID line")
-            pairs.append(f"{key}: {value}")
     lines: list[str] = []
-    for pair in pairs:
-        if lines and len(lines[-1]) + 2 + len(pair) <= 80:
-            lines[-1] += "; " + pair
-        elif len(pair) <= 80:
-            lines.append(pair)
+    for key, value in pairs.items():
+        _, value = tf.check_meta(key, value)
+        if "; " in value or value.endswith(";"):
+            raise ParameterError(f"metadata {key}={value[:40]!r} must not contain '; ' or end with ';' to be a UFF "
+                                 "ID line")
+        chunks = f"{key}: {value}".split(";")
+        chunks = [c + ";" for c in chunks[:-1]] + chunks[-1:]
+        for j, chunk in enumerate(chunks):
+            sep = "" if j else "; "
+            if len(chunk) > 80:
+                raise ParameterError(f"metadata {chunk[:40]!r}… is longer than a UFF ID line (80 characters)")
+            if lines and len(lines[-1]) + len(sep) + len(chunk) <= 80 and (j or not lines[-1].endswith(";")):
+                lines[-1] += (sep if lines[-1] else "") + chunk
+            else:
+                lines.append(chunk)
+    return lines
+
+
+def spread_lines(common: list[str], own: list[list[str]], *, what: str) -> list[dict[str, str]]:
+    """ID lines 3–5 of each of ``len(own)`` records: a record's *own* lines first, then *common* ones in order.
+
+    The lines of a pair cut inside its value (:func:`pack_pairs`) stay in one record.
+
+    Raises
+    ------
+    ParameterError
+        If the lines do not fit the records' three ID lines each; *what* names them.
+    """
+    groups: list[list[str]] = []
+    for line in common:
+        if groups and groups[-1][-1].endswith(";"):
+            groups[-1].append(line)
         else:
-            raise ParameterError(f"metadata {pair[:40]!r}… is longer than a UFF ID line (80 characters)")
-    if len(lines) > 3:
-        raise ParameterError(f"n_averages and the metadata {', '.join(k for k in keys if k in metadata)} do not fit "
-                             "the three ID lines (3–5) a UFF58 record has; write FRF CSV")
-    return {f"id{3 + k}": text for k, text in enumerate(lines)}
+            groups.append([line])
+    out = []
+    for lines in own:
+        lines = list(lines)
+        while groups and len(lines) + len(groups[0]) <= 3:
+            lines += groups.pop(0)
+        if len(lines) > 3:
+            break
+        out.append({f"id{3 + k}": lines[k] if k < len(lines) else "NONE" for k in range(3)})
+    if groups or len(out) < len(own):
+        n = len(common) + sum(map(len, own))
+        raise ParameterError(f"{what} need {n} ID lines; the {len(own)} record(s) have {3 * len(own)} (ID lines 3–5 "
+                             "each); write FRF CSV, or a recording as .csv, .npz or .mat")
+    return out

@@ -26,18 +26,19 @@ honest for the random error.
 Leakage: a windowed estimate is the true FRF smoothed over neighbouring
 lines (weights 1/6, 2/3, 1/6 for Hann; derived in :func:`_leakage_kernel`),
 a bias near sharp resonances that the random error above does not contain.
-``std`` adds an estimate of it, ``|b̂|² - c σ²`` (clipped at 0), with ``b̂``
-the same smoothing applied to the estimate and ``c σ²`` its expected value
-from noise alone. Without it, the 95 % region of a 2048-sample Hann
-estimate of the base axis (2 kHz, 1–50 Hz, coherence > 0.9) covers the
-truth at only 73–83 % of the lines, the misses crowded below 15 Hz; with
-it, at 88–100 % per record (mean 94 %), and about 95 % with 4096-sample
-segments (tests).
+For H1 it is a property of the measurement chain, not an error: the FRF's
+:attr:`~drivefreq.FRF.chain` says window, segment length and sample rate,
+:meth:`~drivefreq.MeasurementChain.stencil` gives the smoothing, and the
+comparison applies it to the model (:mod:`drivefreq.analysis`); ``std`` is
+the random error alone, and the estimate's expectation is the smoothed true
+FRF. The smoothing of H2 and Hv is not a weighted mean of the FRF (they are
+ratios of smoothed spectra), so there ``std`` adds an estimate of the bias,
+``|b̂|² - c σ²`` (clipped at 0), with ``b̂`` the same smoothing applied to the
+estimate and ``c σ²`` its expected value from noise alone.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Mapping
 from typing import Any, Literal
@@ -45,6 +46,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .. import _validate as v
+from ..chain import WINDOW_COSINES, MeasurementChain, window_taps
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ._spectra import averaged_spectra
@@ -56,16 +58,13 @@ Estimator = Literal["H1", "H2", "Hv"]
 Detrend = Literal["none", "mean", "linear"]
 
 def make_window(name: Window, n: int) -> np.ndarray:
-    """A periodic (DFT-even) window of *n* samples, as ``scipy.signal.get_window`` builds it."""
+    """A periodic (DFT-even) window of *n* samples, as ``scipy.signal.get_window`` builds it.
+
+    The windows are cosine sums (:data:`drivefreq.chain.WINDOW_COSINES`).
+    """
     v.choice("window", name, ("hann", "hamming", "blackman", "boxcar"))
     x = 2 * np.pi * np.arange(n) / n
-    if name == "hann":
-        return 0.5 - 0.5 * np.cos(x)
-    if name == "hamming":
-        return 0.54 - 0.46 * np.cos(x)
-    if name == "blackman":
-        return 0.42 - 0.5 * np.cos(x) + 0.08 * np.cos(2 * x)
-    return np.ones(n)
+    return sum(c * np.cos(m * x) for m, c in enumerate(WINDOW_COSINES[name]))
 
 
 def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
@@ -82,46 +81,35 @@ def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
     return n_segments / (1.0 + 2.0 * total)
 
 
-def _leakage_kernel(w: np.ndarray) -> tuple[np.ndarray, float]:
+def _leakage_kernel(window: str) -> tuple[np.ndarray, float]:
     """Smoothing kernel of a window over neighbouring lines and the noise factor of its bias estimate.
 
     A windowed segment's spectrum is ``Σ_m A_m X[k+m]/Σ|A|`` with ``A_m``
-    the window's DFT (3 taps for Hann and Hamming, 5 for Blackman, 1 for
-    boxcar). With uncorrelated spectral lines, ``E[U_w* Y_w]/E|U_w|²`` is
-    then ``Σ_m K_m H[k+m]`` with ``K_m = |A_m|²/Σ|A|²``: the estimate is the
-    true FRF smoothed over neighbouring lines, a bias ``Σ_m K_m H[k+m] - H[k]``
-    near sharp resonances. Returns ``K`` (odd length, centred) and
-    ``c = dᵀ R d`` with ``d = K - δ``, ``R_{mn} = ρ(m-n)`` the correlation of
-    the noise between lines, so that noise alone gives ``E|b̂|² = c σ²``.
+    the window's DFT taps (:func:`drivefreq.chain.window_taps`: 3 for Hann
+    and Hamming, 5 for Blackman, 1 for boxcar). With uncorrelated spectral
+    lines, ``E[U_w* Y_w]/E|U_w|²`` is then ``Σ_m K_m H[k+m]`` with
+    ``K_m = |A_m|²/Σ|A|²``: the estimate is the true FRF smoothed over
+    neighbouring lines, a bias ``Σ_m K_m H[k+m] - H[k]`` near sharp
+    resonances. Returns ``K`` (odd length, centred) and ``c = dᵀ R d`` with
+    ``d = K - δ``, ``R_{mn} = ρ(m-n)`` the correlation of the noise between
+    lines (``ρ(l) = Σ_m A_m A_{m+l}/Σ|A|²``), so that noise alone gives
+    ``E|b̂|² = c σ²``.
     """
-    a = np.fft.fft(w)
-    mag = np.abs(a)
-    taps = np.flatnonzero(mag > 1e-9 * mag[0])
-    m_max = int(max(min(t, w.size - t) for t in taps))
-    idx = np.arange(-m_max, m_max + 1)
-    coef = a[idx % w.size]
-    kernel = np.abs(coef) ** 2 / np.sum(np.abs(coef) ** 2)
+    coef = window_taps(window)
+    m_max = coef.size // 2
+    kernel = coef**2 / np.sum(coef**2)
     d = kernel.copy()
     d[m_max] -= 1.0
-    lags = np.arange(-2 * m_max, 2 * m_max + 1)
-    rho = {int(lag): float(np.real(np.sum(coef[max(0, -lag):coef.size - max(0, lag)] *
-                                          np.conj(coef[max(0, lag):coef.size - max(0, -lag)])))
-                           / np.sum(np.abs(coef) ** 2)) for lag in lags}
+    rho = {lag: float(np.sum(coef[max(0, -lag):coef.size - max(0, lag)] * coef[max(0, lag):coef.size - max(0, -lag)])
+                      / np.sum(coef**2)) for lag in range(-2 * m_max, 2 * m_max + 1)}
     c = float(sum(d[i] * d[j] * rho[i - j] for i in range(d.size) for j in range(d.size)))
-    return kernel, c
-
-
-@functools.lru_cache(maxsize=16)
-def _window_leakage(name: str, n: int) -> tuple[np.ndarray, float]:
-    """:func:`_leakage_kernel` of the *n*-sample window *name*, kept (it costs as much as 0.3 ms)."""
-    kernel, c = _leakage_kernel(make_window(name, n))
     kernel.setflags(write=False)
     return kernel, c
 
 
-def _with_leakage(h: np.ndarray, std: np.ndarray, window: str, n: int) -> np.ndarray:
+def _with_leakage(h: np.ndarray, std: np.ndarray, window: str) -> np.ndarray:
     """``sqrt(σ² + max(0, |b̂|² - c σ²))``: the random uncertainty plus the estimated window bias b̂."""
-    kernel, c = _window_leakage(window, n)
+    kernel, c = _leakage_kernel(window)
     m = kernel.size // 2
     if m == 0 or h.size <= 2 * m:
         return std
@@ -154,6 +142,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
               window: Window = "hann", estimator: Estimator = "H1", detrend: Detrend = "mean",
               input: str = "current", output: str = "motor-velocity", f_lo_hz: float | None = None,
               f_hi_hz: float | None = None, metadata: Mapping[str, str] | None = None,
+              chain: MeasurementChain | None = None,
               progress: Callable[[int, int], None] | None = None) -> FRF:
     """Welch-averaged FRF estimate with coherence and standard uncertainty.
 
@@ -182,14 +171,18 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         Report only the lines in this band (default: all lines from
         ``fs/nperseg`` (or 0 without detrend) to Nyquist).
     metadata : mapping, optional
-        Added to the FRF's metadata.
+        Provenance added to the FRF's metadata.
+    chain : MeasurementChain, optional
+        What the caller knows of the measurement chain (hold, excitation,
+        sensors); the estimator fills in its own part (``fs_hz``,
+        ``estimator``, ``window``, ``nperseg``).
     progress : callable, optional
         Called as ``progress(done, total)`` (segments) after each block of segments.
 
     Returns
     -------
     FRF
-        ``h``, ``coherence``, ``std``, ``n_averages = floor(n_d)``.
+        ``h``, ``coherence``, ``std``, ``n_averages = floor(n_d)``, ``chain``.
 
     Raises
     ------
@@ -265,18 +258,20 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
                 h = (syy - suu + np.sqrt((suu - syy) ** 2 + 4 * np.abs(suy) ** 2)) / (2 * syu)
             # S_uy != 0 and S_yy > 0 at the selected lines, so γ² > 0 there
             std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / np.where(coh > 0, coh, 1.0) / n_d, np.inf))
-        std = _with_leakage(h, std, window, nper)
+    own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator=estimator, window=window, nperseg=nper)
+    if window != "boxcar" and own.stencil() is None:
+        std = _with_leakage(h, std, window)      # H2, Hv: the smoothing cannot be modelled (module docstring)
     f, h, coh, std = f_all[sel], h[sel], coh[sel], std[sel]
-    meta = {"estimator": estimator, "method": "welch", "window": window, "nperseg": str(nper),
-            "noverlap": str(int(nover)), "n_segments": str(k_seg), "n_equivalent": f"{n_d:.6g}",
-            "unused_samples": str(unused), "detrend": detrend, "fs_hz": repr(fs)}
+    meta = {"method": "welch", "noverlap": str(int(nover)), "n_segments": str(k_seg),
+            "n_equivalent": f"{n_d:.6g}", "unused_samples": str(unused), "detrend": detrend}
     meta.update(metadata or {})
     return FRF(f_hz=f, h=h, input=input, output=output, coherence=coh, std=std,
-               n_averages=max(1, math.floor(n_d)), metadata=meta)
+               n_averages=max(1, math.floor(n_d)), metadata=meta, chain=own)
 
 
 def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "current",
-                     output: str = "motor-velocity", metadata: Mapping[str, str] | None = None) -> FRF:
+                     output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
+                     chain: MeasurementChain | None = None) -> FRF:
     """FRF of a stepped-sine test by a least-squares sine fit per step.
 
     For each step the measured part of input and output is fitted with
@@ -294,6 +289,11 @@ def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "
         The steps (``Excitation.steps`` of :func:`stepped_sine`).
     fs_hz : float
         Sample rate in Hz.
+    metadata : mapping, optional
+        Provenance added to the FRF's metadata.
+    chain : MeasurementChain, optional
+        The caller's part of the measurement chain; ``fs_hz`` and
+        ``estimator = "stepped-sine"`` are filled in.
 
     Returns
     -------
@@ -333,7 +333,8 @@ def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "
     f = np.array([r[0] for r in rows])
     if np.any(np.diff(f) <= 0):
         raise ParameterError(f"two steps share the frequency {f[np.flatnonzero(np.diff(f) <= 0)[0]]:g} Hz")
-    meta = {"method": "stepped-sine", "fs_hz": repr(fs), "n_steps": str(len(rows))}
+    meta = {"method": "stepped-sine", "n_steps": str(len(rows))}
     meta.update(metadata or {})
+    own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="stepped-sine")
     return FRF(f_hz=f, h=np.array([r[1] for r in rows]), std=np.array([r[2] for r in rows]),
-               input=input, output=output, metadata=meta)
+               input=input, output=output, metadata=meta, chain=own)

@@ -165,7 +165,7 @@ def level(amplitude_a: float | None, amplitude_pct: float | None, current_limit_
         meta = {"amplitude_a": repr(a)}
         if current_limit_a is not None and quantity == "current":
             limit = v.positive("current_limit_a", current_limit_a, unit="A")
-            meta["amplitude_pct"] = repr(100.0 * a / limit)
+            meta.update(amplitude_pct=repr(100.0 * a / limit), current_limit_a=repr(limit))
         return a, meta
     if quantity != "current":
         raise ParameterError(f"amplitude_pct is a percentage of the current limit; quantity={quantity!r} "
@@ -175,7 +175,7 @@ def level(amplitude_a: float | None, amplitude_pct: float | None, current_limit_
     pct = v.positive("amplitude_pct", amplitude_pct, unit="%")
     limit = v.positive("current_limit_a", current_limit_a, unit="A")
     a = pct / 100.0 * limit
-    return a, {"amplitude_a": repr(a), "amplitude_pct": repr(pct)}
+    return a, {"amplitude_a": repr(a), "amplitude_pct": repr(pct), "current_limit_a": repr(limit)}
 
 
 def band(f_lo_hz: float, f_hi_hz: float, fs_hz: float) -> tuple[float, float]:

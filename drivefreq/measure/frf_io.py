@@ -6,20 +6,29 @@
     # input: current
     # output: motor-velocity
     # n_averages: 127
+    # fs_hz: 2000
+    # command_hold: first-order
+    # estimator: H1
+    # window: hann
+    # nperseg: 4096
     # amplitude_pct: 20
     f_hz,re,im,coherence
     0.9765625,23.85,-8.004,0.992
 
 - Line 1 is exactly ``# format: drivefreq-frf 1``.
 - Header lines ``# key: value`` follow: ``input`` and ``output`` (quantity
-  names, required), ``n_averages`` (integer >= 1, optional),
-  ``amplitude_pct`` (number >= 0, optional); any other key is metadata.
-  Keys are letters, digits, ``_ . -``; each key once; no other lines.
+  names, required), ``n_averages`` (integer >= 1, optional), the
+  measurement chain's keys (optional, each by its rule:
+  :data:`drivefreq.chain.HEADER_KEYS`, docs/file-formats.md; the old
+  ``excitation_f_lo_hz``/``excitation_f_hi_hz`` are still read); any other
+  key is metadata (provenance). Keys are letters, digits, ``_ . -``; each
+  key once; no other lines.
 - The column line: ``f_hz,re,im`` then optionally ``coherence``, then
-  optionally ``std``, in that order.
+  optionally ``std``, then optionally ``std_distortion``, in that order.
 - Data rows: that many plain decimal numbers, comma-separated. ``f_hz``
-  strictly increasing and >= 0; ``coherence`` in [0, 1]; ``std`` >= 0; no
-  NaN or infinity; at least one row. Blank lines only at the end.
+  strictly increasing and >= 0; ``coherence`` in [0, 1]; ``std`` and
+  ``std_distortion`` >= 0; no NaN or infinity; at least one row. Blank lines
+  only at the end.
 
 Reading is strict: each violation is a :class:`~drivefreq.errors.DataError`
 ``<file> line <n>: <what> <rule>``. Writing uses ``repr`` of each float (the
@@ -53,7 +62,7 @@ from ..frf import FRF
 from .._files import write_atomic
 from . import _textfile as tf
 from ._bounded import read_bounded
-from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency
+from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency, header_chain
 from ._uff_scan import UFF_SUFFIXES
 
 __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MAX_FRF_BYTES"]
@@ -61,13 +70,17 @@ __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MA
 #: Largest FRF CSV file read, bytes (about 3 million lines).
 MAX_FRF_BYTES = 256 * 2**20
 
-_LAYOUTS = (("f_hz", "re", "im"), ("f_hz", "re", "im", "coherence"), ("f_hz", "re", "im", "std"),
-            ("f_hz", "re", "im", "coherence", "std"))
+_OPTIONAL = ("coherence", "std", "std_distortion")
+_LAYOUTS = tuple(("f_hz", "re", "im", *(c for j, c in enumerate(_OPTIONAL) if mask >> j & 1))
+                 for mask in range(2 ** len(_OPTIONAL)))
 _RESERVED = ("format", "input", "output", "n_averages")
 
 
 def format_frf(frf: FRF) -> str:
     """The text of *frf* in FRF CSV format version 1.
+
+    The measurement chain's entries (:meth:`~drivefreq.MeasurementChain.header`)
+    follow ``n_averages``, then the metadata.
 
     Raises
     ------
@@ -81,21 +94,17 @@ def format_frf(frf: FRF) -> str:
     lines = [FRF_FORMAT, f"# input: {frf.input}", f"# output: {frf.output}"]
     if frf.n_averages is not None:
         lines.append(f"# n_averages: {frf.n_averages}")
-    for key, value in frf.metadata.items():
+    for key, value in frf.entries().items():
         if key in _RESERVED:
             raise ParameterError(f"metadata key {key!r} is reserved by the file format")
         key, value = tf.check_meta(key, value)
-        if key == "amplitude_pct":
-            frf.amplitude_pct  # validates the number
         lines.append(f"# {key}: {value}")
     cols = [frf.f_hz, frf.h.real, frf.h.imag]
     names = ["f_hz", "re", "im"]
-    if frf.coherence is not None:
-        cols.append(frf.coherence)
-        names.append("coherence")
-    if frf.std is not None:
-        cols.append(frf.std)
-        names.append("std")
+    for name in _OPTIONAL:
+        if getattr(frf, name) is not None:
+            cols.append(getattr(frf, name))
+            names.append(name)
     lines.append(",".join(names))
     table = np.column_stack(cols).tolist()
     lines.extend(",".join(map(repr, row)) for row in table)
@@ -197,13 +206,14 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
         head[key] = (value, i + 1)
         i += 1
     if i >= len(lines):
-        raise DataError(f"{where}: no column line after the header; expected 'f_hz,re,im[,coherence][,std]'")
+        raise DataError(f"{where}: no column line after the header; expected "
+                        "'f_hz,re,im[,coherence][,std][,std_distortion]'")
     if not lines[i].strip():
         raise DataError(f"{where} line {i + 1}: blank line; the column line must follow the header")
     columns = tuple(c.strip() for c in lines[i].split(","))
     if columns not in _LAYOUTS:
-        raise DataError(f"{where} line {i + 1}: columns {','.join(columns)[:60]!r} are not one of "
-                        f"{'; '.join(','.join(c) for c in _LAYOUTS)}")
+        raise DataError(f"{where} line {i + 1}: columns {','.join(columns)[:60]!r} are not "
+                        f"f_hz,re,im followed by any of {', '.join(_OPTIONAL)} in that order")
     col_line = i + 1
     for name in ("input", "output"):
         if name not in head:
@@ -224,17 +234,14 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
         if not (text.isascii() and text.isdigit() and len(text) <= 18) or int(text) < 1:
             raise DataError(f"{where} line {ln}: n_averages={text[:40]!r} must be an integer >= 1")
         n_avg = int(text)
-    if "amplitude_pct" in head:
-        text, ln = head["amplitude_pct"]
-        if tf.NUMBER.fullmatch(text) is None or float(text) < 0 or not np.isfinite(float(text)):
-            raise DataError(f"{where} line {ln}: amplitude_pct={text[:40]!r} must be a number >= 0")
+    chain, meta = header_chain(head, where)
     rows = _rows(lines, col_line, columns, where)
     data = np.array(rows)
     col = {name: data[:, j] for j, name in enumerate(columns)}
     try:
         return FRF(f_hz=col["f_hz"], h=col["re"] + 1j * col["im"], input=inp, output=out,
-                   coherence=col.get("coherence"), std=col.get("std"), n_averages=n_avg,
-                   metadata={k: val for k, (val, _) in head.items()})
+                   coherence=col.get("coherence"), std=col.get("std"), std_distortion=col.get("std_distortion"),
+                   n_averages=n_avg, metadata=meta, chain=chain)
     except ParameterError as exc:  # every rule is checked above; this keeps the reader's promise
         raise DataError(f"{where}: {exc}") from None
 
@@ -258,8 +265,8 @@ def _rows(lines: list[str], col_line: int, columns: tuple[str, ...], where: str)
         for name, val in zip(columns[3:], row[3:]):
             if name == "coherence":
                 check_row_coherence(val, ln, where)
-            if name == "std" and val < 0:
-                raise DataError(f"{where} line {ln}: std={val!r} must be >= 0")
+            if name in ("std", "std_distortion") and val < 0:
+                raise DataError(f"{where} line {ln}: {name}={val!r} must be >= 0")
         rows.append(row)
     if not rows:
         raise DataError(f"{where}: no data rows after the column line (line {col_line})")

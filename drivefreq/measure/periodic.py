@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
+from ..chain import MeasurementChain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from .estimate import _pair
@@ -106,7 +107,8 @@ class PeriodicFRF:
 
 def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_periods: int = 0,
                  excited_lines: Any = None, min_input_db: float = -40.0, input: str = "current",
-                 output: str = "motor-velocity", metadata: Mapping[str, str] | None = None) -> PeriodicFRF:
+                 output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
+                 chain: MeasurementChain | None = None) -> PeriodicFRF:
     """Per-period FRF estimate of a periodically excited record (module docstring).
 
     Parameters
@@ -129,6 +131,12 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
         any line a designer excites on purpose).
     input, output : str
         Quantity names.
+    metadata : mapping, optional
+        Provenance added to the FRF's metadata.
+    chain : MeasurementChain, optional
+        The caller's part of the measurement chain; ``fs_hz``, ``estimator =
+        "periodic"``, ``window = "boxcar"`` (whole periods) and ``nperseg``
+        (the period) are filled in.
 
     Returns
     -------
@@ -200,10 +208,11 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
         coh = np.clip(np.where(den > 0, num / den, 0.0), 0.0, 1.0)
     f_lines = np.arange(n_lines) * (fs / p)
     meta = {"method": "periodic", "period_samples": str(p), "n_periods": str(r),
-            "dropped_periods": str(int(drop_periods)), "fs_hz": repr(fs)}
+            "dropped_periods": str(int(drop_periods))}
     meta.update(metadata or {})
+    own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="periodic", window="boxcar", nperseg=p)
     frf = FRF(f_hz=f_lines[lines], h=h, input=input, output=output, coherence=coh, std=std, n_averages=r,
-              metadata=meta)
+              metadata=meta, chain=own)
     free = np.setdiff1d(np.arange(lines[0], lines[-1] + 1), lines)
     nonexc = None
     if free.size:

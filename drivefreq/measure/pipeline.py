@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import quantities
+from ..chain import EXCITATION_KINDS, MeasurementChain, parse_sensor_chain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import format_effect
@@ -35,7 +36,7 @@ from .recording import Recording
 from .rig import Rig
 from .signals import impact, multisine, periodic_chirp, random_noise
 
-__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity"]
+__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity", "recording_chain"]
 
 ExcitationKind = Literal["random", "multisine", "chirp", "impact"]
 
@@ -185,29 +186,27 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
             exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz,
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
-    meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            "amplitude_pct": repr(float(amplitude_pct)), "seed": str(int(seed)), "fs_hz": repr(fs),
-            "duration_s": repr(exc.duration_s), "sensor": sensor.name,
-            # what a comparison with a model needs to know about the test (drivefreq.analysis):
-            # the level in amperes, the excitation band, and the rig's first-order hold of the command
-            "current_limit_a": repr(float(current_limit_a)), "command_hold": "first-order"}
-    if excitation == "random":
-        meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
+    meta = {"source": "simulated", **(metadata or {}), "excitation": excitation, "seed": str(int(seed)),
+            "duration_s": repr(exc.duration_s), "sensor": sensor.name}
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
+    # what a comparison with a model needs to know about the test (drivefreq.analysis): the rig's first-order
+    # hold of the command, the excitation's level and band, the sensor's chain
+    chain = recording_chain(rec, rig.command_name, sensor.name)
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
     with _about(record):
         if excitation in ("multisine", "chirp"):
             periodic = periodic_frf(u, y, fs_hz=fs, period_samples=exc.period_samples, drop_periods=1,
                                     excited_lines=exc.excited_lines if excitation == "multisine" else None,
-                                    output=sensor.quantity, metadata=meta)
+                                    output=sensor.quantity, metadata=meta, chain=chain)
             frf = periodic.frf
         elif excitation == "impact":
             frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, noverlap=0, window="boxcar", detrend="none",
-                            f_lo_hz=fs / nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
+                            f_lo_hz=fs / nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta, chain=chain)
         else:
-            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta)
+            frf = welch_frf(u, y, fs_hz=fs, nperseg=nper, f_hi_hz=f_max_hz, output=sensor.quantity, metadata=meta,
+                            chain=chain)
     return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic)
 
 
@@ -270,17 +269,7 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         raise ParameterError(f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
                              "periodic estimator (Welch uses every segment)", parameter="drop_periods")
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
-    for key in ("amplitude_pct", "excitation.amplitude_pct"):
-        if key in rec.metadata:
-            meta["amplitude_pct"] = rec.metadata[key]
-    # what a comparison needs to know about a simulated test (drivefreq.analysis): the excitation's
-    # level and band, and — for an FRF from the rig's command channel — its first-order hold
-    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a"):
-        if key in rec.metadata:
-            meta[key] = rec.metadata[key]
-    cmd = rec.metadata.get("command_channel")
-    if cmd is not None and Recording.split_sign(input)[0] == cmd and "command_hold" in rec.metadata:
-        meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+    chain = recording_chain(rec, input, output)
     # the spike and dropout counts are filled in after the estimate (whose checks of the options come
     # first); their keys hold their place in the metadata
     counts = {f"quality.{role}": "" for role in ("input", "output")}
@@ -289,12 +278,12 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     with _about(rec.source or "the recording"):
         if period_samples is not None:
             res = periodic_frf(u, y, fs_hz=rec.fs_hz, period_samples=period_samples, drop_periods=drop_periods,
-                               input=q_in, output=q_out, metadata={**meta, **counts})
+                               input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain)
             frf = res.frf
         else:
             frf = welch_frf(u, y, fs_hz=rec.fs_hz, nperseg=nperseg, noverlap=noverlap, window=window,
                             estimator=estimator, input=q_in, output=q_out, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz,
-                            metadata={**meta, **counts}, progress=progress)
+                            metadata={**meta, **counts}, chain=chain, progress=progress)
     report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
     for role, spec in (("input", input), ("output", output)):
         cq = report[Recording.split_sign(spec)[0]]
@@ -306,3 +295,59 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     if f_lo_hz is not None or f_hi_hz is not None:
         frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
     return RecordingFRF(frf=frf, quality=report, periodic=res)
+
+
+#: Recording metadata → the chain's header key (:func:`recording_chain`); the first key present wins.
+_RECORDING_KEYS = (("amplitude_pct", ("amplitude_pct", "excitation.amplitude_pct")),
+                   ("excitation_rms_a", ("excitation.rms_a",)),
+                   ("excitation.f_lo_hz", ("excitation.f_lo_hz",)), ("excitation.f_hi_hz", ("excitation.f_hi_hz",)),
+                   ("current_limit_a", ("current_limit_a", "excitation.current_limit_a")))
+
+
+def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain | None:
+    """The measurement chain an FRF between two channels of *rec* inherits from the recording's metadata.
+
+    - the excitation's level and band (``amplitude_pct`` or ``excitation.amplitude_pct``,
+      ``excitation.rms_a``, ``excitation.f_lo_hz``/``f_hi_hz``, ``current_limit_a`` or
+      ``excitation.current_limit_a``) and its kind (``excitation.kind``, or ``excitation`` when that is an
+      excitation kind), as the rig writes them;
+    - the hold of the command (``command_hold``, with the recording's sample rate) when *input* is the
+      command channel (``command_channel``);
+    - the sensor chain: the output channel's (``sensor_chain.<channel>``), less the elements the input
+      channel shares with it (a common anti-alias filter cancels); an input channel with dynamics of its
+      own leaves the sensor chain unknown (empty).
+
+    Raises
+    ------
+    DataError
+        A value that breaks the chain's rule, naming the recording and the key.
+    """
+    m = rec.metadata
+    head: dict[str, str] = {}
+    for key, names in _RECORDING_KEYS:
+        found = next((n for n in names if n in m), None)
+        if found is not None:
+            head[key] = m[found]
+    kind = m.get("excitation.kind", m.get("excitation"))
+    if kind in EXCITATION_KINDS or "excitation.kind" in m:
+        head["excitation.kind"] = kind
+    name_in, name_out = Recording.split_sign(input)[0], Recording.split_sign(output)[0]
+    if m.get("command_channel") == name_in and "command_hold" in m:
+        head.update(command_hold=m["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+    where = rec.source or "the recording"
+    try:
+        chain, _ = MeasurementChain.from_header(head)
+        own = {n: parse_sensor_chain(m[f"sensor_chain.{n}"]) for n in (name_in, name_out)
+               if f"sensor_chain.{n}" in m}
+    except ParameterError as exc:
+        raise DataError(f"{where}: metadata {exc}") from None
+    out_chain, in_chain = list(own.get(name_out, ())), list(own.get(name_in, ())) if name_in != name_out else []
+    for e in list(in_chain):
+        if e in out_chain:
+            out_chain.remove(e)
+            in_chain.remove(e)
+    if not out_chain and not in_chain:
+        return chain
+    if in_chain:
+        return chain      # the input's own dynamics do not cancel: the sensor chain stays unknown
+    return (chain or MeasurementChain()).replace(sensor_chain=tuple(out_chain))

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import lti, quantities
+from ..chain import Lowpass
 from ..errors import ParameterError
 from ..models.effects import CurrentLoopLag, Effect, TimeDelay, WithEffects
 
@@ -26,12 +27,9 @@ __all__ = ["butterworth"]
 
 
 def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(num, den)`` of an analog Butterworth low-pass of *order* with −3 dB at *fc_hz*."""
+    """``(num, den)`` of an analog Butterworth low-pass of *order* with −3 dB at *fc_hz* (:class:`drivefreq.Lowpass`)."""
     n = v.positive_int("anti_alias_order", order)
-    wc = 2 * np.pi * v.positive("anti_alias_hz", fc_hz, unit="Hz")
-    k = np.arange(1, n + 1)
-    poles = wc * np.exp(1j * np.pi * (2 * k + n - 1) / (2 * n))
-    return np.array([wc**n]), np.real(np.poly(poles))
+    return Lowpass(f_hz=v.positive("anti_alias_hz", fc_hz, unit="Hz"), order=n).rational()
 
 
 @dataclass(frozen=True, eq=False)

@@ -52,6 +52,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import lti, quantities
+from ..chain import Lowpass, SensorElement, format_sensor_chain
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
@@ -153,6 +154,12 @@ class Rig:
             return None
         return lti.rational_ss(*butterworth(self.anti_alias_order, self.anti_alias_hz))
 
+    def sensor_chain(self, sensor: str) -> tuple[SensorElement, ...]:
+        """The dynamics between the plant's quantity and the channel *sensor*: the sensor's own (the
+        accelerometer's leaky integrations), then the anti-alias filter."""
+        aa = () if self.anti_alias_hz is None else (Lowpass(f_hz=self.anti_alias_hz, order=self.anti_alias_order),)
+        return self._sensor(sensor).chain() + aa
+
     def _row(self, quantity: str) -> lti.SingleInputSS:
         """The plant's response from the command to *quantity* (a native output or a derivative of one)."""
         lin: _Linear = self._target
@@ -180,8 +187,8 @@ class Rig:
         """Noise-free continuous response from the command to a sensor's reading.
 
         Includes hidden effects, the delay, the sensor's dynamics (leaky
-        integrators) and the anti-alias filter, not the hold's
-        ``sinc²(f/fs)``. Linear plants only.
+        integrators) and the anti-alias filter (:meth:`sensor_chain`), not the
+        hold's ``sinc²(f/fs)``. Linear plants only.
         """
         if not self.is_linear:
             raise ParameterError("response() needs a linear plant; a time-domain plant has no transfer function")
@@ -213,7 +220,8 @@ class Rig:
         -------
         Recording
             Channels ``command_name`` and one per sensor, with quantities and
-            metadata (plant, hidden effects, excitation design, seed).
+            metadata (plant, hidden effects, excitation design, seed, the
+            command's hold, each sensor's chain as ``sensor_chain.<channel>``).
         """
         if not isinstance(excitation, Excitation):
             raise ParameterError(f"excitation must be an Excitation, got {type(excitation).__name__}")
@@ -238,10 +246,15 @@ class Rig:
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
+        meta.setdefault("excitation.rms_a", repr(excitation.rms))    # the design's RMS where it has one
         meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated",
                      # the rig drives the plant with the piecewise-linear interpolation of the command
                      # samples: an FRF from this channel carries the hold's sinc² (hold_factor)
                      "command_channel": self.command_name, "command_hold": "first-order"})
+        for sensor in self.sensors:
+            elements = self.sensor_chain(sensor.name)
+            if elements:
+                meta[f"sensor_chain.{sensor.name}"] = format_sensor_chain(elements)
         if self._effects:
             meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
         if isinstance(rng, (int, np.integer)):

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import lti, quantities
+from ..chain import LeakyIntegration, SensorElement
 from ..errors import ParameterError
 
 __all__ = ["CurrentSensor", "Tachometer", "Accelerometer", "Sensor"]
@@ -78,6 +79,10 @@ class CurrentSensor:
         """Standard deviation of the white noise (A)."""
         return self.noise_a
 
+    def chain(self) -> tuple[SensorElement, ...]:
+        """The sensor's dynamics between the quantity and its reading: none."""
+        return ()
+
     def finish(self, x: np.ndarray, white: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
         """Noise (*white*: white noise samples with standard deviation ``noise_sd``, or None) and
         quantization on the true current *x*.
@@ -133,6 +138,10 @@ class Tachometer:
     def noise_sd(self) -> float:
         """Standard deviation of the white noise (rad/s)."""
         return self.noise_rad_s
+
+    def chain(self) -> tuple[SensorElement, ...]:
+        """The sensor's dynamics between the quantity and its reading: none (the ripple is not linear)."""
+        return ()
 
     def finish(self, x: np.ndarray, white: np.ndarray | None, *, fs_hz: float) -> np.ndarray:
         """Ripple, noise (*white*: samples with standard deviation ``noise_sd``) and quantization on the
@@ -220,11 +229,18 @@ class Accelerometer:
             x += lti.simulate_foh(lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
         return _quantize(x, self.quantization)
 
+    def chain(self) -> tuple[SensorElement, ...]:
+        """The sensor's dynamics against the quantity it records: one :class:`~drivefreq.LeakyIntegration` a
+        integration (the reading is the ideal integral times ``s/(s + ωh)`` for each)."""
+        return (LeakyIntegration(f_hz=self.highpass_hz),) * self.integrations
+
     def integrator(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(num, den)`` of the integration filter ``1/(s + ωh)^m`` (highest power first)."""
-        wh = 2 * np.pi * self.highpass_hz
-        den = np.poly(np.full(self.integrations, -wh)) if self.integrations else np.ones(1)
-        return np.ones(1), np.real(den)
+        """``(num, den)`` of the integration filter ``1/(s + ωh)^m`` (highest power first): its elements' product."""
+        num, den = np.ones(1), np.ones(1)
+        for e in self.chain():
+            n_e, d_e = e.integrator()
+            num, den = np.polymul(num, n_e), np.polymul(den, d_e)
+        return num, den
 
 
 #: Any of the sensor models.

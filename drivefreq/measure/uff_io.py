@@ -20,12 +20,15 @@ Precision
     frequencies; the sample interval of time records is an ASCII header
     field in both (6 digits).
 Metadata
-    An FRF record keeps ``n_averages`` and the metadata the analysis reads
-    (:data:`KEPT_METADATA`: the command hold, the excitation's level and
-    band) as ``key: value`` pairs in ID lines 3–5, every time record the
-    recording's metadata that :func:`frf_from_recording` carries into an FRF
-    (:data:`KEPT_RECORDING_METADATA`); other metadata (provenance) is not
-    written.
+    An FRF record keeps ``n_averages`` and the measurement chain
+    (:data:`KEPT_METADATA`, the FRF CSV header keys of
+    :class:`~drivefreq.MeasurementChain`) as ``key: value`` pairs in ID
+    lines 3–5, continued in the ID lines 3–5 of its companion records
+    (coherence, std, std_distortion) where three lines do not hold them;
+    every time record the recording's metadata that
+    :func:`frf_from_recording` carries into an FRF
+    (:data:`KEPT_RECORDING_METADATA`) and its own channel's sensor chain;
+    other metadata (provenance) is not written.
 
 Every problem in a file is one :class:`~drivefreq.errors.DataError`
 naming the file, the record (counted from 1) and, where there is one, the
@@ -46,7 +49,9 @@ from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
 from ._uff_codes import (KEPT_METADATA, KEPT_RECORDING_METADATA, MARK, channel_quantity, check_label, codes,
-                         drivefreq_keys, kept_lines, label_of, node, reference_quantity, response_quantity)
+                         drivefreq_keys, id_parts, label_of, node, pack_pairs, read_pairs, reference_quantity,
+                         response_quantity, spread_lines)
+from ._frftable import header_chain
 from ._uff_scan import (UFF_SUFFIXES, Record, check_abscissa, check_units, end_of, inventory, read_records,
                         uff_bytes, values)
 from .recording import Recording
@@ -108,19 +113,25 @@ def read_uff_frf(path: str | Path, *, input_quantity: str | None = None, output_
     in_q = reference_quantity(ref, input_quantity, at)
     check_label(rsp, out_q, at, "response", ratio_of=quantities.frf_unit(out_q, in_q))
     check_label(ref, in_q, at, "reference")
-    coherence = _companion(fns, rec, f, where, func_type=6, what="coherence", bounds=(0.0, 1.0))
-    std = _companion(fns, rec, f, where, func_type=0, what="std", bounds=(0.0, np.inf))
+    parts = id_parts(d, at)
+    companions = {}
+    for what, func_type, bounds in (("coherence", 6, (0.0, 1.0)), ("std", 0, (0.0, np.inf)),
+                                    ("std_distortion", 0, (0.0, np.inf))):
+        found = _companion(fns, rec, f, where, func_type=func_type, what=what, bounds=bounds)
+        companions[what] = None if found is None else found[1]
+        parts += [] if found is None else id_parts(found[0].fields, found[0].at(where))
+    kept = read_pairs(parts)
     meta = {"source": where, "uff.record": str(rec.number),
             "uff.response": f"{rsp.entity or 'NONE'} node {d['rsp_node']} direction {rsp.direction:+d}",
             "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}"}
     if label_of(d.get("id1", "")):
         meta["uff.id1"] = d["id1"].strip()
-    kept = drivefreq_keys(d, at)
     n_avg = int(kept.pop("n_averages")) if "n_averages" in kept else None
-    meta.update(kept)
+    chain, rest = header_chain({k: (val, 0) for k, val in kept.items()}, at)
+    meta.update(rest)
     try:
-        return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=coherence, std=std, n_averages=n_avg,
-                   metadata=meta)
+        return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=companions["coherence"], std=companions["std"],
+                   std_distortion=companions["std_distortion"], n_averages=n_avg, metadata=meta, chain=chain)
     except ParameterError as exc:
         raise DataError(f"{at}: {exc}") from None
 
@@ -130,11 +141,11 @@ def _dof(d: dict[str, Any]) -> tuple[Any, ...]:
 
 
 def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, func_type: int, what: str,
-               bounds: tuple[float, float]) -> np.ndarray | None:
-    """The coherence or std record of the same response and reference, if there is one."""
+               bounds: tuple[float, float]) -> tuple[Record, np.ndarray] | None:
+    """The coherence, std or std_distortion record of the same response and reference and its values, if any."""
     def marked(r: Record) -> bool:
         return func_type != 0 or (r.fields.get("id2", "").strip() == MARK
-                                  and r.fields.get("id1", "").startswith("std:"))
+                                  and r.fields.get("id1", "").startswith(f"{what}:"))
 
     found = [r for r in fns if r.fields["func_type"] == func_type and _dof(r.fields) == _dof(rec.fields)
              and marked(r)]
@@ -158,7 +169,7 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
         i = int(np.flatnonzero(out)[0])
         rule = "lie in [0, 1]" if what == "coherence" else "be >= 0"
         raise DataError(f"{at}: {what} value {i + 1} = {float(y[i])!r} (at {x[i]:g} Hz) must {rule}")
-    return y
+    return other, y
 
 
 def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float | None, np.ndarray | None,
@@ -201,7 +212,9 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
         elif label_of(end.label):
             meta[f"uff.unit.{name}"] = end.label.strip()
         for key, value in drivefreq_keys(rec.fields, at).items():
-            if meta.setdefault(key, value) != value:
+            if key == "sensor_chain":      # the record's own channel's
+                meta[f"sensor_chain.{name}"] = value
+            elif meta.setdefault(key, value) != value:
                 raise DataError(f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
                                 "the records of one recording must agree")
         channels[name] = y
@@ -274,17 +287,21 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
     units = {"ordinate_spec_data_type": rsp.data_type, "ordinate_axis_lab": frf.output,
              "ordinate_axis_units_lab": rsp.label, "orddenom_spec_data_type": ref.data_type,
              "orddenom_axis_lab": frf.input, "orddenom_axis_units_lab": ref.label}
-    if frf.amplitude_pct is not None:
-        frf.amplitude_pct  # validates the number
-    ids = kept_lines(frf.metadata, KEPT_METADATA, n_averages=frf.n_averages)
-    main = {**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h), **ids}
-    sets = [main]
+    sets = [{**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h)}]
     if frf.coherence is not None:
         sets.append({**base, "func_type": 6, "id1": f"coherence: {desc}", "ordinate_spec_data_type": 0,
                      "orddenom_spec_data_type": 0, "ordinate_axis_lab": "coherence",
                      "data": np.array(frf.coherence)})
-    if frf.std is not None:
-        sets.append({**base, **units, "func_type": 0, "id1": f"std: {desc}", "data": np.array(frf.std)})
+    for what in ("std", "std_distortion"):
+        if getattr(frf, what) is not None:
+            sets.append({**base, **units, "func_type": 0, "id1": f"{what}: {desc}",
+                         "data": np.array(getattr(frf, what))})
+    pairs = {} if frf.n_averages is None else {"n_averages": str(frf.n_averages)}
+    pairs.update({} if frf.chain is None else frf.chain.header())
+    ids = spread_lines(pack_pairs(pairs), [[] for _ in sets],
+                       what=f"n_averages and the measurement chain ({', '.join(pairs)}) of this FRF")
+    for ds, lines in zip(sets, ids):
+        ds.update(lines)
     return uff_bytes(sets, binary=binary)
 
 
@@ -300,8 +317,12 @@ def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
     if not isinstance(rec, Recording):
         raise ParameterError(f"format_uff_recording needs a Recording, got {type(rec).__name__}")
     sets = []
-    ids = {"id3": "NONE", "id4": "NONE", "id5": "NONE", **kept_lines(rec.metadata, KEPT_RECORDING_METADATA)}
-    for name in rec.names:
+    kept = {k: rec.metadata[k] for k in KEPT_RECORDING_METADATA if k in rec.metadata}
+    own = [pack_pairs({"sensor_chain": rec.metadata[f"sensor_chain.{n}"]} if f"sensor_chain.{n}" in rec.metadata
+                      else {}) for n in rec.names]
+    id_lines = spread_lines(pack_pairs(kept), own, what=f"the recording's metadata ({', '.join(kept)}) and the "
+                                                         "channels' sensor chains")
+    for name, ids in zip(rec.names, id_lines):
         if len(name) > 80 or not name.isprintable() or name.upper() == "NONE":
             raise ParameterError(f"channel name {name[:40]!r} must be printable, at most 80 characters and not "
                                  "'NONE' to be a UFF ID line")

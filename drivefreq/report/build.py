@@ -36,7 +36,7 @@ def _metadata(measurements: Sequence[FRF]) -> tuple[tuple[str, str], ...]:
     out = []
     for i, frf in enumerate(measurements):
         label = measurement_label(frf, i)
-        for key, value in frf.metadata.items():
+        for key, value in frf.entries().items():
             out.append((f"{label}: {key}", value))
     return tuple(out)
 

@@ -33,5 +33,5 @@ def measurement_label(frf: FRF, index: int) -> str:
     if frf.metadata.get("label"):
         return str(frf.metadata["label"])
     src = frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
-    amp = frf.metadata.get("amplitude_pct")
+    amp = frf.entries().get("amplitude_pct")
     return f"{src} ({amp} % of limit)" if amp else str(src)

@@ -35,7 +35,7 @@ __all__ = ["errors_section", "missing_section", "verdict", "fitted_parameter_row
 def fitted_curve(fit: Any, frf: FRF, f_hz: np.ndarray) -> FRF:
     """The fitted model's response on a dense grid at the level (metadata) of the measured *frf*."""
     template = FRF(f_hz=f_hz, h=np.zeros(len(f_hz), complex), input=frf.input, output=frf.output,
-                   metadata=frf.metadata)
+                   metadata=frf.metadata, chain=frf.chain)
     return fit.predict(template)
 
 

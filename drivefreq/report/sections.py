@@ -204,7 +204,7 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
                     curves.append((label, per_level[0]))  # a linear fit: one curve for every level
                 else:
                     for frf, c in zip(group, per_level):
-                        amp = frf.metadata.get("amplitude_pct")
+                        amp = frf.entries().get("amplitude_pct")
                         curves.append((f"{label} at {amp} %" if amp else label, c))
             meas = [(measurement_label(frf, index[id(frf)]), frf) for frf in group]
             side = quantities.location(ch.output) or ch.output
@@ -252,10 +252,11 @@ def _model_parameter_rows(model: Any) -> list[tuple[str, ...]]:
 
 def metadata_tables(measurements: Sequence[FRF]) -> tuple[Table, Table]:
     """The measurements' metadata as two tables: keys with one value for all FRFs, and the rest per FRF."""
-    keys = list(dict.fromkeys(k for m in measurements for k in m.metadata))
+    entries = [m.entries() for m in measurements]
+    keys = list(dict.fromkeys(k for e in entries for k in e))
     common, differing = [], []
     for key in keys:
-        values = [m.metadata.get(key, "—") for m in measurements]
+        values = [e.get(key, "—") for e in entries]
         (common if len(set(values)) == 1 else differing).append((key, values))
     heads = tuple(f"FRF {i + 1}: {channel_label(m)}" for i, m in enumerate(measurements))
     return (Table(columns=("key", "value (all FRFs)"), rows=tuple((k, v[0]) for k, v in common)),

@@ -263,7 +263,7 @@ def test_the_compiled_responses_are_the_models_own():
             want = model.frequency_response(F, output=frf.output, input=frf.input).h
             if frf.input == "current":
                 want = want * np.prod([e.factor(F) for e in effects], axis=0)
-            if "fs_hz" in frf.metadata:
+            if frf.chain is not None and frf.chain.command_hold == "first-order":
                 want = want * np.sinc(F / 400.0) ** 2
             # two evaluations of the same polynomials in a different order: rounding only
             np.testing.assert_allclose(h, want, rtol=1e-11)
@@ -357,11 +357,13 @@ def test_a_stencil_must_be_a_stencil():
         fit([frf, frf], "two-inertia", stencil=[EstimatorStencil.hann_h1(1.0)])
 
 
-def test_lines_whose_stencil_would_reach_0_hz_use_the_line_itself():
+def test_stencil_points_at_or_below_0_hz_are_left_out_and_the_rest_renormalized():
+    # a Welch estimate removes each segment's mean: the DC bin is zero, the first line averages the lines above
     frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01))
     d = prepare([frf], stencil=EstimatorStencil.hann_h1(1.0))[0]
     low = d.f <= 1.0
-    assert np.all(d.offsets_hz[low] == 0.0) and np.all(d.offsets_hz[~low] == [-1.0, 0.0, 1.0])
+    assert np.all(d.offsets_hz[low] == [0.0, 0.0, 1.0]) and np.allclose(d.weights[low], [0.0, 0.8, 0.2])
+    assert np.all(d.offsets_hz[~low] == [-1.0, 0.0, 1.0]) and np.allclose(d.weights[~low], [1 / 6, 2 / 3, 1 / 6])
 
 
 # ------------------------------------------------------- BLAS and threads

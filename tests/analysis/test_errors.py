@@ -72,10 +72,13 @@ def test_an_effect_spec_needs_a_name():
 
 def test_a_command_hold_must_be_known_and_have_its_sample_rate():
     good = frf()
-    with pytest.raises(DataError, match=r"FRF 0: command_hold='zoh' is not known; drivefreq knows 'first-order'"):
-        fit(good.replace(metadata={"command_hold": "zoh", "fs_hz": "1000"}), "two-inertia")
-    with pytest.raises(DataError, match=r"command_hold='first-order' needs the sample rate fs_hz \(> 0\), got 'fast'"):
-        fit(good.replace(metadata={"command_hold": "first-order", "fs_hz": "fast"}), "two-inertia")
+    with pytest.raises(ParameterError, match=r"command_hold='zoh' must be one of none, zero-order, first-order"):
+        good.replace(metadata={"command_hold": "zoh", "fs_hz": "1000"})
+    with pytest.raises(ParameterError, match=r"fs_hz='fast' is not a number"):
+        good.replace(metadata={"command_hold": "first-order", "fs_hz": "fast"})
+    with pytest.raises(ParameterError, match=r"command_hold='first-order' needs fs_hz, the sample rate of the held "
+                                             r"command"):
+        good.replace(metadata={"command_hold": "first-order"})
 
 
 def test_the_first_order_hold_of_a_simulated_command_multiplies_the_model():

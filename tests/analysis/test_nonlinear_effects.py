@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq import AXES, FRF, DataError, FitError, MeasurementChain, ParameterError
 from drivefreq.analysis import diagnose, fit
 from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
                                           equivalent_model, equivalent_models, excitation_level, level_excitation)
@@ -137,22 +137,27 @@ def test_each_effect_moves_its_equivalent_parameter_the_way_its_ridf_says():
     assert eq.torque_constant == pytest.approx(BASE.torque_constant * erf(3.0 / (4.0 * np.sqrt(2))), rel=1e-12)
 
 
-def test_the_level_comes_from_the_metadata():
+def test_the_level_comes_from_the_chain():
     frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=meta(20.0))
     lv = excitation_level(frf)
     assert lv.rms_a == pytest.approx(2.0) and lv.band_hz == (0.0, 50.0)
-    lv = excitation_level(frf.replace(metadata={"excitation_rms_a": "0.7"}))
-    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line
+
+    def bare(m):
+        return FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=m)
+
+    lv = excitation_level(bare({"excitation_rms_a": "0.7"}))
+    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line (50 Hz)
     with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20"}))
-    with pytest.raises(DataError, match=r"current_limit_a='ten' is not a number"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "ten"}))
-    with pytest.raises(DataError, match=r"current_limit_a='-1' must be a finite number >= 0"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "-1"}))
+        excitation_level(bare({"amplitude_pct": "20"}))
+    with pytest.raises(ParameterError, match=r"current_limit_a='ten' is not a number"):
+        bare({"amplitude_pct": "20", "current_limit_a": "ten"})
+    with pytest.raises(ParameterError, match=r"current_limit_a='-1' must be a finite number > 0"):
+        bare({"amplitude_pct": "20", "current_limit_a": "-1"})
     with pytest.raises(DataError, match=r"the excitation RMS must be > 0 A"):
-        excitation_level(frf.replace(metadata={"excitation_rms_a": "0"}))
-    with pytest.raises(DataError, match=r"excitation band excitation_f_lo_hz=60 … excitation_f_hi_hz=50 is empty"):
-        excitation_level(frf.replace(metadata={**meta(20.0), "excitation_f_lo_hz": "60"}))
+        excitation_level(bare({"amplitude_pct": "0", "current_limit_a": "10"}))
+    with pytest.raises(ParameterError, match=r"the excitation band excitation.f_lo_hz=60.0 … excitation.f_hi_hz=50.0 "
+                                             r"Hz is empty"):
+        bare({**meta(20.0), "excitation_f_lo_hz": "60"})
 
 
 def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia():
@@ -188,7 +193,7 @@ def test_a_hidden_nonlinearity_is_found_from_three_levels(name, truth, effect, p
 
 def test_nonlinear_candidates_need_known_levels():
     frfs = synth_levels(BASE, (CoulombFriction(torque_nm=0.1),), seed=4)
-    bare = [f.replace(metadata={"amplitude_pct": f.metadata["amplitude_pct"]}) for f in frfs]
+    bare = [f.replace(chain=MeasurementChain(amplitude_pct=f.amplitude_pct)) for f in frfs]
     d = diagnose(bare, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
     assert all(c.effect not in ("coulomb-friction", "stiffening-spring", "current-limit", "backlash")
                for c in d.candidates)

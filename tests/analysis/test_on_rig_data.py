@@ -158,7 +158,7 @@ def test_lines_outside_the_excitation_band_do_not_spoil_the_diagnosis():
                        current_limit_a=axis.current_limit_a, rng=1)
     rig = Rig(plant=axis.model, hidden=(TimeDelay(delay_s=0.002),), sensors=(Tachometer(noise_rad_s=0.05),))
     frf = frf_from_recording(rig.run(exc, rng=2), input="i_cmd", output="tach", nperseg=4096).frf
-    assert frf.f_hz[-1] == 1000.0 and frf.metadata["command_hold"] == "first-order"
+    assert frf.f_hz[-1] == 1000.0 and frf.chain.command_hold == "first-order"
     d = diagnose(frf, "two-inertia", fixed=kt("base"))
     assert d.fit.statistics.n_excluded > 0.7 * len(frf) * 0.8   # most lines above 200 Hz are left out
     top = d.suggestions[0]

@@ -73,14 +73,15 @@ def test_to_control_and_from_lti_round_trip():
     np.testing.assert_allclose(y.h, drive.frequency_response(f, output="load-velocity").h, rtol=1e-10)
 
 
-def test_amplitude_pct_from_metadata():
-    assert frf(metadata={"amplitude_pct": "20"}).amplitude_pct == 20.0
-    assert frf().amplitude_pct is None
-    from drivefreq import DataError
-    with pytest.raises(DataError, match=r"amplitude_pct='lots' is not a number"):
-        frf(metadata={"amplitude_pct": "lots"}).amplitude_pct
-    with pytest.raises(DataError, match=r"must be a finite number >= 0"):
-        frf(metadata={"amplitude_pct": "-3"}).amplitude_pct
+def test_amplitude_pct_from_metadata_moves_into_the_chain():
+    f = frf(metadata={"amplitude_pct": "20", "source": "x"})
+    assert f.amplitude_pct == 20.0 and f.chain.amplitude_pct == 20.0 and dict(f.metadata) == {"source": "x"}
+    assert frf().amplitude_pct is None and frf().chain is None
+    from drivefreq import ParameterError
+    with pytest.raises(ParameterError, match=r"amplitude_pct='lots' is not a number"):
+        frf(metadata={"amplitude_pct": "lots"})
+    with pytest.raises(ParameterError, match=r"amplitude_pct='-3' must be a finite number >= 0"):
+        frf(metadata={"amplitude_pct": "-3"})
 
 
 @pytest.mark.parametrize("over,match", [

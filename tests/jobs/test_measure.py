@@ -49,7 +49,7 @@ def test_run_test_measures_any_rig_and_records_the_provenance_given():
     test = run_test(rig, current_limit_a=10.0, metadata={"axis": "mine"}, **SHORT)
     keys = list(test.frf.metadata)
     assert keys[keys.index("source"):][:3] == ["source", "axis", "excitation"]   # the provenance given, in place
-    assert test.frf.metadata["axis"] == "mine" and test.frf.metadata["current_limit_a"] == "10.0"
+    assert test.frf.metadata["axis"] == "mine" and test.frf.chain.current_limit_a == 10.0
     truth = BASE.model.frequency_response(test.frf.f_hz, output="motor-velocity").h
     truth = truth * df.measure.hold_factor(test.frf.f_hz, 1000.0)
     band = (test.frf.f_hz > 2) & (test.frf.f_hz < 50) & (test.frf.coherence > 0.99)

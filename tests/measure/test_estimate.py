@@ -71,7 +71,7 @@ def test_equivalent_averages_closed_forms():
 
 
 def test_hann_leakage_kernel_is_one_sixth_two_thirds_one_sixth():
-    kernel, c = _leakage_kernel(make_window("hann", 256))
+    kernel, c = _leakage_kernel("hann")
     np.testing.assert_allclose(kernel, [1 / 6, 2 / 3, 1 / 6], rtol=1e-12)
     assert c == pytest.approx(35 / 108, rel=1e-12)            # derived by hand in the docstring's terms
 
@@ -81,7 +81,17 @@ def test_windows_match_scipy():
         np.testing.assert_allclose(make_window(name, 100), signal.get_window(name, 100), atol=1e-15)
 
 
-def _coverage(plant, seeds, *, level=0.95, nperseg=4096):
+def _smoothed(frf, truth_of):
+    """The truth as the estimate's expectation: smoothed by the chain's stencil (weights renormalized at 0 Hz)."""
+    st = frf.chain.stencil()
+    pts = frf.f_hz[:, None] + np.asarray(st.offsets_hz)
+    w = np.where(pts > 0, np.asarray(st.weights), 0.0)
+    pts = np.where(pts > 0, pts, frf.f_hz[:, None] / 2)          # (weight 0 there)
+    h = np.column_stack([truth_of(col) for col in pts.T])
+    return np.sum(w * h, axis=1) / np.sum(w, axis=1)
+
+
+def _coverage(plant, seeds, *, level=0.95, nperseg=4096, smoothed=True):
     covered, lines = 0, 0
     for seed in seeds:
         exc = random_noise(fs_hz=FS, n_samples=1 << 17, f_hi_hz=200.0, amplitude_pct=20.0, current_limit_a=10.0,
@@ -89,7 +99,9 @@ def _coverage(plant, seeds, *, level=0.95, nperseg=4096):
         rec = Rig(plant=plant, sensors=(Tachometer(noise_rad_s=1.0),)).run(exc, rng=1000 + seed)
         frf = welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=nperseg, f_lo_hz=1.0,
                         f_hi_hz=50.0)
-        truth = plant.frequency_response(frf.f_hz, output="motor-velocity")
+        def truth_of(f):
+            return plant.frequency_response(f, output="motor-velocity").h
+        truth = _smoothed(frf, truth_of) if smoothed else truth_of(frf.f_hz)
         sel = frf.coherence > 0.9
         covered += int(frf.covers(truth, level=level)[sel].sum())
         lines += int(sel.sum())
@@ -97,23 +109,47 @@ def _coverage(plant, seeds, *, level=0.95, nperseg=4096):
 
 
 @pytest.mark.parametrize("plant", [BASE, df.models.four_dof_for_axis("base")], ids=["base", "four-dof"])
-def test_estimate_lies_in_its_own_95_percent_band(plant):
-    """Issue 3: at >= 90 % of the lines with coherence > 0.9 (four records pooled)."""
-    cov, lines = _coverage(plant, range(4))
-    assert lines > 300
+@pytest.mark.parametrize("nperseg", [2048, 4096])
+def test_estimate_lies_in_its_own_95_percent_band_around_the_smoothed_truth(plant, nperseg):
+    """Issue 3: at >= 90 % of the lines with coherence > 0.9 (four records pooled); issue 13: std is the random
+    error, and the estimate's expectation is the truth smoothed as the chain's stencil says."""
+    cov, lines = _coverage(plant, range(4), nperseg=nperseg)
+    assert lines > 150
     assert cov >= 0.90
     # and the band is not inflated: the 50 % region covers about half (binomial sd ≈ 3 %)
-    half, _ = _coverage(plant, range(4), level=0.5)
+    half, _ = _coverage(plant, range(4), level=0.5, nperseg=nperseg)
     assert 0.35 < half < 0.7
 
 
-def test_short_segments_without_the_leakage_term_would_not_be_honest(monkeypatch):
-    # the window's smoothing bias near the anti-resonance dominates at 2048-sample segments
-    from drivefreq.measure import estimate
-
-    monkeypatch.setattr(estimate, "_with_leakage", lambda h, std, window, n: std)
-    cov, _ = _coverage(BASE, range(4), nperseg=2048)
+def test_short_segments_are_not_honest_against_the_unsmoothed_truth():
+    # the window's smoothing bias near the anti-resonance dominates at 2048-sample segments: it is the chain's
+    # (FRF.chain.stencil), not noise, and std does not contain it
+    cov, _ = _coverage(BASE, range(4), nperseg=2048, smoothed=False)
     assert cov < 0.88
+
+
+def test_the_stencil_of_a_welch_estimate_and_the_leakage_of_h2_come_from_the_window():
+    u, y = _filtered()
+    h1 = welch_frf(u, y, fs_hz=FS, nperseg=1024)
+    assert h1.chain.stencil() == df.EstimatorStencil.hann_h1(FS / 1024)
+    assert (h1.chain.fs_hz, h1.chain.estimator, h1.chain.window, h1.chain.nperseg) == (FS, "H1", "hann", 1024)
+    # H2 cannot be described by a stencil: its std carries the estimated bias instead (>= the random error)
+    h2 = welch_frf(u, y, fs_hz=FS, nperseg=1024, estimator="H2")
+    n_d = float(h2.metadata["n_equivalent"])                   # (6 digits)
+    random = np.abs(h2.h) * np.sqrt((1 - h2.coherence) / (h2.coherence * n_d))
+    assert h2.chain.stencil() is None and np.all(h2.std >= random * (1 - 1e-5)) and np.any(h2.std > random * 1.01)
+    # the boxcar has no smoothing
+    assert welch_frf(u, y, fs_hz=FS, nperseg=1024, window="boxcar").chain.stencil() is None
+
+
+def test_hamming_and_blackman_kernels_are_their_taps_squared():
+    for name, taps in (("hamming", [-0.23, 0.54, -0.23]), ("blackman", [0.04, -0.25, 0.42, -0.25, 0.04])):
+        kernel, _ = _leakage_kernel(name)
+        np.testing.assert_allclose(kernel, np.square(taps) / np.sum(np.square(taps)), rtol=1e-12)
+        # the same kernel from the window's DFT (the derivation in _leakage_kernel's docstring)
+        a = np.fft.fft(make_window(name, 64)) / 64
+        idx = np.arange(-(len(taps) // 2), len(taps) // 2 + 1)
+        np.testing.assert_allclose(a[idx % 64].real, taps, atol=1e-12)
 
 
 def test_periodic_estimate_is_exact_without_noise_and_measures_the_noise():

@@ -36,7 +36,7 @@ def test_the_readme_example_reads(tmp_path):
     assert (frf.input, frf.output, frf.n_averages, frf.amplitude_pct) == ("current", "motor-velocity", 127, 20.0)
     np.testing.assert_array_equal(frf.h, [23.85 - 8.004j, 22.1 - 12.5j])
     np.testing.assert_array_equal(frf.coherence, [0.992, 0.995])
-    assert dict(frf.metadata) == {"amplitude_pct": "20"}
+    assert dict(frf.metadata) == {} and frf.chain.header() == {"amplitude_pct": "20"}
 
 
 def test_the_readme_documents_the_format_block_verbatim():
@@ -105,13 +105,13 @@ BAD_FILES = [
     (_bad(HEAD + ["# input: torque", "f_hz,re,im", "1,2,3"]), r"line 4: header 'input' appears twice"),
     (_bad(HEAD), r"no column line after the header"),
     (_bad(HEAD + ["", "f_hz,re,im", "1,2,3"]), r"line 4: blank line; the column line must follow"),
-    (_bad(HEAD + ["f_hz,im,re", "1,2,3"]), r"line 4: columns 'f_hz,im,re' are not one of"),
+    (_bad(HEAD + ["f_hz,im,re", "1,2,3"]), r"line 4: columns 'f_hz,im,re' are not f_hz,re,im followed by any of coherence, std, std_distortion in that order"),
     (_bad(HEAD[:2] + ["f_hz,re,im", "1,2,3"]), r"missing header line '# output: \.\.\.'"),
     (_bad(HEAD[:1] + ["# input: voltage", HEAD[2], "f_hz,re,im", "1,2,3"]), r"line 2: input='voltage' is not a known"),
     (_bad(HEAD[:2] + ["# output: motor-speed", "f_hz,re,im", "1,2,3"]), r"line 3: output='motor-speed' is not a"),
     (_bad(HEAD + ["# n_averages: 2.5", "f_hz,re,im", "1,2,3"]), r"line 4: n_averages='2.5' must be an integer"),
     (_bad(HEAD + ["# n_averages: 0", "f_hz,re,im", "1,2,3"]), r"line 4: n_averages='0' must be an integer >= 1"),
-    (_bad(HEAD + ["# amplitude_pct: -3", "f_hz,re,im", "1,2,3"]), r"line 4: amplitude_pct='-3' must be a number"),
+    (_bad(HEAD + ["# amplitude_pct: -3", "f_hz,re,im", "1,2,3"]), r"line 4: amplitude_pct='-3' must be a finite number >= 0"),
     (_bad(HEAD + ["f_hz,re,im"]), r"no data rows after the column line \(line 4\)"),
     (_bad(HEAD + ["f_hz,re,im", "1,2"]), r"line 5: 2 fields, expected 3"),
     (_bad(HEAD + ["f_hz,re,im", "1,abc,3"]), r"line 5: re='abc' is not a number"),

@@ -100,64 +100,89 @@ def test_binary_58b_header_gives_the_true_byte_count(tmp_path):
     assert int(lines[1][31:43]) == len(payload) - len(b"    -1\n") == 5 * 3 * 8   # f, re, im per line
 
 
-def test_the_metadata_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_path):
+def test_the_chain_the_analysis_reads_survives_and_a_fit_is_unchanged(tmp_path):
     from drivefreq import fit
     from drivefreq.jobs.measure import simulate_test
-    from drivefreq.measure.uff_io import KEPT_METADATA
 
     frf = simulate_test(get_axis("base"), duration_s=4.0, seed=3).frf
-    assert {"command_hold", "fs_hz", "amplitude_pct", "current_limit_a"} <= set(frf.metadata)
+    assert frf.chain.command_hold == "first-order" and frf.chain.current_limit_a == 10.0
     back = read_frf(write_uff_frf(frf, tmp_path / "m.uff", binary=True))
-    kept = {k: v for k, v in frf.metadata.items() if k in KEPT_METADATA}
-    assert {k: back.metadata[k] for k in kept} == kept
-    assert back.n_averages == frf.n_averages
+    assert back.chain == frf.chain and back.n_averages == frf.n_averages
     # binary 58b holds the values exactly, so the fit is the one of the FRF itself, the first-order hold of the
-    # rig's command included; without command_hold the same values fit differently
+    # rig's command included; without the hold the same values fit differently
     def values(result):
         return {k: (p.value, p.std) for k, p in result.parameters.items()}
 
     assert values(fit(back)) == values(fit(frf))
-    unheld = back.replace(metadata={k: v for k, v in back.metadata.items() if k != "command_hold"})
+    unheld = back.replace(chain=back.chain.replace(command_hold=None))
     assert values(fit(unheld))["inertia_load"] != values(fit(frf))["inertia_load"]
+
+
+def test_a_chain_longer_than_three_id_lines_continues_in_the_companion_records(tmp_path):
+    from drivefreq import LeakyIntegration, Lowpass, MeasurementChain
+
+    chain = MeasurementChain(fs_hz=2000.0, command_hold="first-order", estimator="H1", window="hann", nperseg=4096,
+                             excitation_kind="random", excitation_band_hz=(0.0, 200.0), amplitude_pct=20.0,
+                             excitation_rms_a=2.0, current_limit_a=10.0,
+                             sensor_chain=(LeakyIntegration(f_hz=0.2),) * 2 + (Lowpass(f_hz=400.0, order=4),))
+    with_std = _frf(n=5, coherence=True, std=True).replace(chain=chain)
+    text = format_uff_frf(with_std).decode()
+    # the sensor chain is cut after an element (the line ends with ';') and continued on the next line
+    assert "sensor_chain: leaky-integration:f_hz=0.2;" + " " * 18 + "\nleaky-integration:f_hz=0.2;lowpass" in text
+    assert read_frf(_write(tmp_path, text, "c.uff")).chain == chain
+    alone = with_std.replace(coherence=None, std=None)
+    with pytest.raises(ParameterError, match=r"n_averages and the measurement chain \(n_averages, fs_hz, .*, "
+                                             r"sensor_chain\) of this FRF need 5 ID lines; the 1 record\(s\) have 3 "
+                                             r"\(ID lines 3–5 each\); write FRF CSV"):
+        format_uff_frf(alone)
+    # a key given twice across the FRF and its companions is refused
+    head, tail = text.split("std: motor-velocity / current", 1)
+    doubled = head + "std: motor-velocity / current" + tail.replace("\nNONE       ", "\nfs_hz: 2000", 1)
+    with pytest.raises(DataError, match=r"c2\.uff record 3 \(line \d+\): ID line 3 of a drivefreq record must be "
+                                        r"'NONE' or 'key: value' pairs separated by '; ', each key once"):
+        read_frf(_write(tmp_path, doubled, "c2.uff"))
 
 
 def test_a_recordings_metadata_survives_so_its_frf_is_unchanged(tmp_path):
     from drivefreq.jobs.measure import simulate_test
     from drivefreq.measure.uff_io import KEPT_RECORDING_METADATA
 
-    rec = simulate_test(get_axis("base"), duration_s=4.0, seed=3).recording
+    rec = simulate_test(get_axis("base"), output="load-angle", duration_s=4.0, seed=3).recording
     back = read_recording(write_uff_recording(rec, tmp_path / "r.uff", binary=True))
-    kept = {k: v for k, v in rec.metadata.items() if k in KEPT_RECORDING_METADATA}
-    assert "command_hold" in kept and {k: back.metadata[k] for k in kept} == kept
-    a = frf_from_recording(rec, input="i_cmd", output="tach", nperseg=2048).frf
-    b = frf_from_recording(back, input="i_cmd", output="tach", nperseg=2048).frf
-    np.testing.assert_array_equal(b.h, a.h)
-    assert {k: b.metadata[k] for k in ("command_hold", "fs_hz", "amplitude_pct")} == \
-        {k: a.metadata[k] for k in ("command_hold", "fs_hz", "amplitude_pct")}
+    kept = {k: v for k, v in rec.metadata.items() if k in KEPT_RECORDING_METADATA or k.startswith("sensor_chain.")}
+    assert {"command_hold", "sensor_chain.accel"} <= set(kept) and {k: back.metadata[k] for k in kept} == kept
+    for output in ("tach", "accel"):
+        a = frf_from_recording(rec, input="i_cmd", output=output, nperseg=2048).frf
+        b = frf_from_recording(back, input="i_cmd", output=output, nperseg=2048).frf
+        np.testing.assert_array_equal(b.h, a.h)
+        assert b.chain == a.chain and a.chain.command_hold == "first-order"
+    assert len(b.chain.sensor_chain) == 2
     # records that disagree on the recording's metadata are refused
+    # the recording's metadata is written once, spread over the records; records that repeat a key must agree
     text = format_uff_recording(Recording(channels={"a": [0.0, 1.0], "b": [1.0, 0.0]}, fs_hz=1.0,
                                           metadata={"command_hold": "first-order"})).decode()
-    text = text.replace("command_hold: first-order", "command_hold: zero-order ", 1)
+    second = text.index("\nb" + " " * 79)
+    text = text[:second] + text[second:].replace("\nNONE" + " " * 20, "\ncommand_hold: zero-order", 1)
     path = _write(tmp_path, text, "d.uff")
-    with pytest.raises(DataError, match=r"d\.uff record 2 \(line 16\): ID lines give command_hold='first-order', an "
-                                        r"earlier record 'zero-order'; the records of one recording must agree"):
+    with pytest.raises(DataError, match=r"d\.uff record 2 \(line 16\): ID lines give command_hold='zero-order', an "
+                                        r"earlier record 'first-order'; the records of one recording must agree"):
         read_recording(path)
 
 
 def test_metadata_that_does_not_fit_the_id_lines_is_refused():
-    long = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"command_hold": "x" * 80})
-    with pytest.raises(ParameterError, match=r"metadata 'command_hold: xxxx.*is longer than a UFF ID line"):
-        format_uff_frf(long)
-    semi = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"fs_hz": "1; 2"})
-    with pytest.raises(ParameterError, match=r"metadata fs_hz='1; 2' must not contain ';'"):
-        format_uff_frf(semi)
-    many = FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={k: "9" * 60 for k in ("command_hold", "fs_hz", "current_limit_a",
-                                                                          "excitation_rms_a")})
-    with pytest.raises(ParameterError, match=r"n_averages and the metadata command_hold, fs_hz, current_limit_a, "
-                                             r"excitation_rms_a do not fit the three ID lines"):
-        format_uff_frf(many)
-    with pytest.raises(DataError, match=r"metadata amplitude_pct='loud' is not a number"):
-        format_uff_frf(FRF(f_hz=[1.0, 2.0], h=[1, 2], metadata={"amplitude_pct": "loud"}))
+    long = Recording(channels={"a": [0.0, 1.0]}, fs_hz=1.0, metadata={"command_channel": "x" * 80})
+    with pytest.raises(ParameterError, match=r"metadata 'command_channel: xxxx.*is longer than a UFF ID line"):
+        format_uff_recording(long)
+    semi = Recording(channels={"a": [0.0, 1.0]}, fs_hz=1.0, metadata={"command_channel": "1; 2"})
+    with pytest.raises(ParameterError, match=r"metadata command_channel='1; 2' must not contain '; ' or end with ';'"):
+        format_uff_recording(semi)
+    many = Recording(channels={"a": [0.0, 1.0]}, fs_hz=1.0,
+                     metadata={k: "9" * 60 for k in ("command_hold", "current_limit_a", "excitation.rms_a",
+                                                      "command_channel")})
+    with pytest.raises(ParameterError, match=r"the recording's metadata \(excitation.rms_a, current_limit_a, "
+                                             r"command_channel, command_hold\) and the channels' sensor chains need 4 "
+                                             r"ID lines; the 1 record\(s\) have 3"):
+        format_uff_recording(many)
 
 
 def test_every_quantity_pair_round_trips(tmp_path):
@@ -481,9 +506,9 @@ MALFORMED = [
     (_line(6, "NONE                    ", "fs_hz: 1; fs_hz: 2"), r" record 1 \(line 1\): ID line 4 of a drivefreq "
                                                               r"record must be .* each key once"),
     (_line(7, "NONE         ", "amplitude_pct: -2"),
-     r" record 1 \(line 1\): ID line 5: metadata amplitude_pct='-2' must be a finite number >= 0"),
+     r" record 1 \(line 1\): amplitude_pct='-2' must be a finite number >= 0"),
     (_line(7, "NONE          ", "amplitude_pct: 1e999"),
-     r" record 1 \(line 1\): ID line 5: metadata amplitude_pct='1e999' must be a finite number >= 0"),
+     r" record 1 \(line 1\): amplitude_pct='1e999' must be a finite number >= 0"),
 ]
 
 

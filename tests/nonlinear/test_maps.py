@@ -239,7 +239,7 @@ def test_clearance_spring_drive_balance_and_dwell_agree_where_distortion_is_smal
 def test_map_object_converts_to_frf_and_json(open_maps):
     balance, dwell = open_maps
     frf = dwell.to_frf(30)
-    assert frf.input == "current" and frf.output == "motor-velocity" and frf.metadata["amplitude_pct"] == "30"
+    assert frf.input == "current" and frf.output == "motor-velocity" and frf.amplitude_pct == 30.0
     np.testing.assert_array_equal(frf.h, dwell.g[2])
     doc = balance.to_dict()
     assert set(doc) >= {"amplitudes_pct", "f_hz", "mag_db", "phase_deg", "thd"}
