@@ -18,13 +18,15 @@ of the response, which is what a Bode plot shows.
   best ones are polished to convergence.
 - Joint fit: all FRFs (motor side, load side, several levels) share one
   parameter set.
-- The measurement chain: an FRF from drivefreq's simulated rig says that its
-  command was held first-order (metadata ``command_hold``); the model is then
-  multiplied by the hold's ``sinc²(f/fs)`` before the comparison
-  (:func:`~drivefreq.analysis._engine.command_hold`). On request
-  (``stencil=``, :class:`EstimatorStencil`) the model is also smoothed over
-  neighbouring frequencies as the FRF estimator smooths the true FRF (a
-  Hann-windowed H1: weights 1/6, 2/3, 1/6 at ``-Δf, 0, +Δf``); off by default.
+- The measurement chain (:attr:`FRF.chain`, :class:`drivefreq.MeasurementChain`):
+  the model is multiplied by what lies between the plant and the numbers —
+  the command hold (the rig's first-order hold: ``sinc²(f/fs)``), the sensor
+  chain (an accelerometer's leaky integrations, an anti-alias low-pass) —
+  and smoothed over neighbouring frequencies as the FRF estimator smooths
+  the true FRF (a Hann-windowed H1: weights 1/6, 2/3, 1/6 at
+  ``-Δf, 0, +Δf``), whenever the chain says so (a windowed H1 with known
+  ``fs_hz`` and ``nperseg``); ``stencil=`` overrides that
+  (:class:`EstimatorStencil`, or ``NO_STENCIL`` to switch it off).
 - The engine (:mod:`drivefreq.analysis._kernels`): residual and Jacobian as
   whole-array numpy, the derivatives analytic (closed-form drives and
   effects), through the resolvent (state-space structures) or by implicit
@@ -255,7 +257,8 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
         See :mod:`drivefreq.analysis.stats`.
     stencil : EstimatorStencil or sequence, optional
         How the estimator smoothed each FRF (one for all, or one per FRF,
-        None for none); default None: the model is compared line by line.
+        None for none); default None: what each FRF's chain says
+        (:meth:`drivefreq.MeasurementChain.stencil`).
 
     Returns
     -------
