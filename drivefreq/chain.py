@@ -225,14 +225,14 @@ class Lowpass:
 SensorElement = LeakyIntegration | Lowpass
 _ELEMENTS: dict[str, tuple[type, dict[str, Callable[[str], Any]], tuple[str, ...]]] = {
     "leaky-integration": (LeakyIntegration, {"f_hz": float}, ("f_hz",)),
-    "lowpass": (Lowpass, {"f_hz": float, "order": int}, ("f_hz", "order")),
+    "lowpass": (Lowpass, {"f_hz": float, "order": int}, ("f_hz",)),
 }
 
 
 def parse_sensor_chain(text: str) -> tuple[SensorElement, ...]:
     """Elements separated by ``;``, each ``NAME:key=value,...`` (``leaky-integration:f_hz=0.2``).
 
-    ``none`` is the empty chain.
+    ``none`` is the empty chain; a low-pass's ``order`` defaults to 4.
 
     Raises
     ------
@@ -248,7 +248,8 @@ def parse_sensor_chain(text: str) -> tuple[SensorElement, ...]:
         name, sep, args = part.strip().partition(":")
         if name not in _ELEMENTS:
             raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {name[:40]!r} is not one of "
-                                 f"{', '.join(_ELEMENTS)} (elements are NAME:key=value,... separated by ';')")
+                                 f"{', '.join(_ELEMENTS)} (elements are NAME:key=value,... separated by ';')",
+                                 parameter="sensor_chain")
         cls, kinds, required = _ELEMENTS[name]
         kw: dict[str, Any] = {}
         for item in args.split(",") if sep and args.strip() else []:
@@ -256,20 +257,21 @@ def parse_sensor_chain(text: str) -> tuple[SensorElement, ...]:
             key, raw = key.strip(), raw.strip()
             if key not in kinds or not eq or key in kw:
                 raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {item.strip()[:20]!r} must be "
-                                     f"one of {', '.join(k + '=…' for k in kinds)}, each once")
+                                     f"one of {', '.join(k + '=…' for k in kinds)}, each once", parameter="sensor_chain")
             integer = kinds[key] is int
             if not (raw.isascii() and raw.isdigit() and len(raw) <= 9 if integer
                     else DECIMAL_NUMBER.fullmatch(raw)):
                 raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {key}={raw[:20]!r} is not "
-                                     f"{'an integer' if integer else 'a number'}")
+                                     f"{'an integer' if integer else 'a number'}", parameter="sensor_chain")
             kw[key] = kinds[key](raw)
         missing = [k for k in required if k not in kw]
         if missing:
-            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r} needs {', '.join(missing)}")
+            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r} needs {', '.join(missing)}",
+                                 parameter="sensor_chain")
         try:
             out.append(cls(**kw))
         except ParameterError as exc:
-            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {exc}") from None
+            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {exc}", parameter="sensor_chain") from None
     return tuple(out)
 
 

@@ -38,6 +38,20 @@ within noise
     ``noise_tolerance`` (default 0.25, chosen) allows for the uncertainty of
     ``σ`` itself: an uncertainty derived from coherence with a few tens of
     averages is an estimate whose square is easily 10–25 % off.
+the noise σ
+    ``std`` if the FRF has it (``noise_source = "std"``); else from
+    ``coherence`` and ``n_averages`` (:meth:`~drivefreq.FRF.uncertainty`,
+    ``"coherence"``); else estimated from the FRF itself
+    (:func:`drivefreq.measure.estimate_noise`, ``"estimated"``): χ² then
+    rests on that estimate, and every output says so. The statistics of
+    several FRFs take the weakest source (estimated < coherence < std).
+within distortion
+    Where an FRF carries ``std_distortion`` (the stochastic nonlinear
+    distortion ``σ_d`` measured beside the noise, :mod:`drivefreq.measure.distortion`),
+    the same statistics with ``σ² + σ_d²`` in place of ``σ²``
+    (``chi2_per_line_distortion``, ``within_distortion``; FRFs without it
+    count with ``σ_d = 0``). A linear model that is within distortion but not
+    within noise misses the data by what the nonlinear distortion explains.
 
 The failing-band test (:func:`flagged_ranges`) runs windows of ``w = 1, 2,
 4, …`` consecutive lines over ``z``; under the noise-only hypothesis
@@ -52,6 +66,7 @@ of FRFs. The union of significant windows, trimmed to lines with
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -59,9 +74,10 @@ import numpy as np
 
 from ..errors import DataError
 from ..frf import FRF
+from ..measure import estimate_noise
 
-__all__ = ["MAX_RELATIVE_STD", "LineErrors", "ErrorStatistics", "usable_lines", "line_errors", "error_statistics",
-           "flagged_ranges", "NOISE_TOLERANCE", "ALPHA"]
+__all__ = ["MAX_RELATIVE_STD", "LineErrors", "ErrorStatistics", "usable_lines", "line_noise", "line_errors",
+           "error_statistics", "flagged_ranges", "NOISE_TOLERANCE", "ALPHA", "NOISE_SOURCES"]
 
 #: Largest relative uncertainty σ/|ĥ| of a line used in the comparison (chosen, see module docstring).
 MAX_RELATIVE_STD = 0.25
@@ -70,6 +86,9 @@ NOISE_TOLERANCE = 0.25
 #: Family-wise false-alarm probability of the within-noise and failing-band tests.
 ALPHA = 0.01
 _GAP = 3  # lines: bands closer than this are one band (chosen)
+#: Where σ comes from, weakest first (module docstring).
+NOISE_SOURCES = ("estimated", "coherence", "std")
+_ESTIMATED: weakref.WeakKeyDictionary[FRF, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def _name(frf: FRF, index: int) -> str:
@@ -77,20 +96,36 @@ def _name(frf: FRF, index: int) -> str:
     return f"FRF {index}" + (f" ({src})" if src else "")
 
 
-def usable_lines(frf: FRF, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """(mask of used lines, σ at every line) of a measured FRF.
+def line_noise(frf: FRF, index: int = 0) -> tuple[np.ndarray, str]:
+    """(σ at every line, its source: ``"std"``, ``"coherence"`` or ``"estimated"``) of a measured FRF.
 
     Raises
     ------
     DataError
-        If the FRF has no uncertainty (neither ``std`` nor ``coherence`` with
-        ``n_averages``), a line has ``σ = 0``, or no line is usable.
+        If the FRF has no uncertainty and its noise cannot be estimated from it either (too few lines).
     """
     std = frf.uncertainty()
-    if std is None:
-        raise DataError(f"{_name(frf, index)}: no uncertainty; the comparison needs std, or coherence with "
-                        "n_averages, to weight the lines")
-    std = np.asarray(std, float)
+    if std is not None:
+        return np.asarray(std, float), ("std" if frf.std is not None else "coherence")
+    if frf not in _ESTIMATED:      # an FRF is immutable: its estimate is kept while it lives
+        try:
+            _ESTIMATED[frf] = estimate_noise(frf)
+        except DataError as exc:
+            raise DataError(f"{_name(frf, index)}: no uncertainty (neither std nor coherence with n_averages), "
+                            f"and {exc}") from None
+    return _ESTIMATED[frf], "estimated"
+
+
+def usable_lines(frf: FRF, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(mask of used lines, σ at every line) of a measured FRF (σ from :func:`line_noise`).
+
+    Raises
+    ------
+    DataError
+        If the FRF has no uncertainty that can be used (:func:`line_noise`), a line has ``σ = 0``, or no
+        line is usable.
+    """
+    std, _ = line_noise(frf, index)
     zero = np.flatnonzero(std == 0)
     if zero.size:
         i = int(zero[0])
@@ -125,6 +160,10 @@ class LineErrors:
         Normalized error ``(h_m - ĥ)/σ``.
     n_excluded : int
         Lines left out (noise floor, see module docstring).
+    noise_source : {"std", "coherence", "estimated"}
+        Where σ comes from (module docstring).
+    z_distortion : ndarray of complex or None
+        ``(h_m - ĥ)/sqrt(σ² + σ_d²)`` where the FRF carries ``std_distortion``, else None.
     """
 
     index: int
@@ -136,6 +175,8 @@ class LineErrors:
     err_deg: np.ndarray
     z: np.ndarray
     n_excluded: int
+    noise_source: str = "std"
+    z_distortion: np.ndarray | None = None
 
     @property
     def abs_z(self) -> np.ndarray:
@@ -146,6 +187,7 @@ class LineErrors:
 def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
     """Per-line errors of the model response ``h_model`` (at every line of ``frf``)."""
     mask, std = usable_lines(frf, index)
+    _, source = line_noise(frf, index)
     h = frf.h[mask]
     hm = np.asarray(h_model, complex)[mask]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -154,11 +196,14 @@ def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
     err_deg = np.degrees(np.angle(ratio))
     z = (hm - h) / std[mask]
     arrays = [np.ascontiguousarray(a) for a in (frf.f_hz[mask], err_db, err_deg, z)]
+    if frf.std_distortion is not None:
+        arrays.append(np.ascontiguousarray((hm - h) / np.hypot(std[mask], frf.std_distortion[mask])))
     for a in arrays:
         a.setflags(write=False)
     return LineErrors(index=index, output=frf.output, input=frf.input, amplitude_pct=frf.amplitude_pct,
                       f_hz=arrays[0], err_db=arrays[1], err_deg=arrays[2], z=arrays[3],
-                      n_excluded=int(mask.size - mask.sum()))
+                      n_excluded=int(mask.size - mask.sum()), noise_source=source,
+                      z_distortion=arrays[4] if len(arrays) > 4 else None)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -183,6 +228,12 @@ class ErrorStatistics:
         ``chi2_per_line <= chi2_threshold`` and no failing band.
     lines : tuple of LineErrors
         Per FRF.
+    noise_source : {"std", "coherence", "estimated"}
+        Where σ comes from, the weakest over the FRFs (module docstring).
+    chi2_per_line_distortion : float or None
+        ``chi2_per_line`` with ``σ² + σ_d²`` (None: no FRF carries ``std_distortion``).
+    within_distortion : bool or None
+        ``chi2_per_line_distortion <= chi2_threshold`` and no failing band against ``σ² + σ_d²``.
     """
 
     chi2: float
@@ -197,11 +248,17 @@ class ErrorStatistics:
     chi2_threshold: float
     within_noise: bool
     lines: tuple[LineErrors, ...] = field(default=())
+    noise_source: str = "std"
+    chi2_per_line_distortion: float | None = None
+    within_distortion: bool | None = None
 
-    def summary(self) -> dict[str, float | bool]:
-        """``{"chi2_per_line", "rms_db", "rms_deg", "fit_pct", "within_noise"}`` (JSON-ready)."""
+    def summary(self) -> dict[str, float | bool | str | None]:
+        """``{"chi2_per_line", "rms_db", "rms_deg", "fit_pct", "within_noise", "noise_source",
+        "chi2_per_line_distortion", "within_distortion"}`` (JSON-ready)."""
         return {"chi2_per_line": self.chi2_per_line, "rms_db": self.rms_db, "rms_deg": self.rms_deg,
-                "fit_pct": self.fit_pct, "within_noise": self.within_noise}
+                "fit_pct": self.fit_pct, "within_noise": self.within_noise, "noise_source": self.noise_source,
+                "chi2_per_line_distortion": self.chi2_per_line_distortion,
+                "within_distortion": self.within_distortion}
 
 
 def chi2_isf(q: float, dof: float) -> float:
@@ -282,8 +339,16 @@ def error_statistics(lines: Sequence[LineErrors], h_model: Sequence[np.ndarray],
     fit_pct = 100.0 * (1.0 - math.sqrt(num / den)) if den > 0 else float("nan")
     threshold = (1.0 + noise_tolerance) * chi2_isf(alpha, dof) / dof
     bands = any(flagged_ranges(ln.z, noise_tolerance=noise_tolerance, alpha=alpha) for ln in lines)
+    per_line_d = within_d = None
+    if any(ln.z_distortion is not None for ln in lines):
+        zd = [ln.z if ln.z_distortion is None else ln.z_distortion for ln in lines]
+        per_line_d = float(2.0 * sum(float(np.sum(np.abs(x) ** 2)) for x in zd)) / dof
+        bands_d = any(flagged_ranges(x, noise_tolerance=noise_tolerance, alpha=alpha) for x in zd)
+        within_d = bool(per_line_d <= threshold and not bands_d)
+    source = min((ln.noise_source for ln in lines), key=NOISE_SOURCES.index)
     return ErrorStatistics(
         chi2=chi2, dof=dof, chi2_per_line=per_line, n_lines=n, n_params=int(n_params),
         n_excluded=sum(ln.n_excluded for ln in lines),
         rms_db=float(np.sqrt(np.mean(db**2))), rms_deg=float(np.sqrt(np.mean(deg**2))), fit_pct=fit_pct,
-        chi2_threshold=threshold, within_noise=bool(per_line <= threshold and not bands), lines=tuple(lines))
+        chi2_threshold=threshold, within_noise=bool(per_line <= threshold and not bands), lines=tuple(lines),
+        noise_source=source, chi2_per_line_distortion=per_line_d, within_distortion=within_d)

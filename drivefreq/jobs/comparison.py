@@ -25,7 +25,8 @@ from ..measure import read_frf
 from ..models.effects import format_effect
 from ._json import strict_json
 
-__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files"]
+__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "error_block", "error_notes",
+           "NOISE_NOTES"]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -63,10 +64,7 @@ class Comparison:
         return {
             "model": fit.structure,
             "parameters": params,
-            "error": {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
-                      "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
-                      "n_params": st.n_params, "n_excluded": st.n_excluded,
-                      "chi2_threshold": st.chi2_threshold},
+            "error": error_block(st),
             "failing_bands": [b.as_dict() for b in diag.bands],
             "suggestions": [s.as_dict() for s in diag.suggestions],
             "ladder": [s.as_dict() for s in self.ladder.steps],
@@ -85,6 +83,7 @@ class Comparison:
         out = [f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
                f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
                f"{'within noise' if err['within_noise'] else 'not within noise'}"]
+        out += [f"  {line}" for line in error_notes(err)]
         if doc["scale"]:
             out.append(f"  {doc['scale']}")
         out += [f"  note: {note}" for note in doc["notes"]]
@@ -109,6 +108,33 @@ class Comparison:
             out += [f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} RMS {step['rms_db']:.3g} dB"
                     for step in doc["ladder"]]
         return out
+
+
+#: What ``noise_source`` means, for the outputs (:mod:`drivefreq.analysis.stats`).
+NOISE_NOTES = {"estimated": "the noise is estimated from the FRF itself (the data carry no std, nor coherence "
+                            "with n_averages): χ² rests on that estimate",
+               "coherence": "the noise comes from the coherence and n_averages", "std": "the noise is the data's std"}
+
+
+def error_block(st: Any) -> dict[str, Any]:
+    """The ``error`` block of the JSON documents: the error statistics, where σ comes from, and — where an
+    FRF carries ``std_distortion`` — χ² against noise plus nonlinear distortion."""
+    return {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
+            "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
+            "n_params": st.n_params, "n_excluded": st.n_excluded, "chi2_threshold": st.chi2_threshold,
+            "noise_source": st.noise_source, "chi2_per_line_distortion": st.chi2_per_line_distortion,
+            "within_distortion": st.within_distortion}
+
+
+def error_notes(err: Mapping[str, Any]) -> list[str]:
+    """Lines of text on an ``error`` block (:func:`error_block`): an estimated noise, the distortion's χ²."""
+    out = []
+    if err["noise_source"] == "estimated":
+        out.append(f"noise: {NOISE_NOTES['estimated']}")
+    if err["chi2_per_line_distortion"] is not None:
+        out.append(f"with the measured nonlinear distortion: χ² per line {err['chi2_per_line_distortion']:.3g} — "
+                   f"{'within noise and distortion' if err['within_distortion'] else 'not within noise and distortion'}")
+    return out
 
 
 def compare(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),

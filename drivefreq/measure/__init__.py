@@ -6,7 +6,8 @@
   python-control LTI system or :class:`TimeDomainPlant`, hidden effects
   (:mod:`.plants`), sensors (:mod:`.sensors`), exact simulation.
 - Estimation: Welch H1/H2/Hv with coherence and uncertainty
-  (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
+  (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`); the noise
+  of an FRF without uncertainty estimated from the FRF itself (:mod:`.noise`).
 - Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
   (:mod:`.recording_io`, :mod:`.frf_io`); files of other tools: Universal
   File Format dataset 58 (:mod:`.uff_io`) and magnitude/phase CSV
@@ -22,6 +23,7 @@ from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uf
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
+from .noise import estimate_noise
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
 from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, recording_chain, run_test
 from .recording import Recording
@@ -52,6 +54,7 @@ __all__ = [
     "make_window",
     "equivalent_averages",
     "periodic_frf",
+    "estimate_noise",
     "PeriodicFRF",
     "LineLevels",
     "Recording",

@@ -47,7 +47,12 @@ def _stats_facts(st: Any) -> list[tuple[str, str]]:
         ("fit", f"{fmt(st.fit_pct, 4)} % (100 % = exact)"),
         ("lines", f"{st.n_lines} used, {st.n_excluded} left out (signal below the noise)"),
         ("within noise", "yes" if st.within_noise else "no"),
-    ]
+    ] + ([("noise", "estimated from the FRF itself (the data carry no std, nor coherence with n_averages): "
+                    "χ² rests on that estimate")] if st.noise_source == "estimated" else []) + \
+        ([("with the nonlinear distortion", f"χ² per line {fmt(st.chi2_per_line_distortion, 3)} against noise plus "
+                                            f"the measured nonlinear distortion — "
+                                            f"{'within' if st.within_distortion else 'not within'} noise and "
+                                            "distortion")] if st.chi2_per_line_distortion is not None else [])
 
 
 def _level(le: Any) -> str:

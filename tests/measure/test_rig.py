@@ -289,3 +289,46 @@ def test_excitations_and_recordings_pickle_for_multiprocessing():
     for name in rec.channels:
         np.testing.assert_array_equal(rec2.channel(name), rec.channel(name))
     assert dict(rec2.metadata) == dict(rec.metadata) and rec2.fs_hz == rec.fs_hz
+
+
+def test_the_rigs_sensor_chain_is_what_its_response_adds_to_the_plants():
+    # the accelerometer's leaky integrations and the anti-alias filter: the chain's factor is exactly the
+    # sensor's dynamics against the ideal quantity (what the comparison multiplies the model by)
+    from drivefreq import LeakyIntegration, Lowpass
+    from drivefreq.measure import Accelerometer, recording_chain
+
+    plant = df.get_axis("base").model
+    rig = Rig(plant=plant, sensors=(Accelerometer(location="load", record="angle", highpass_hz=0.3),
+                                    CurrentSensor()), anti_alias_hz=300.0, anti_alias_order=3)
+    assert rig.sensor_chain("accel") == (LeakyIntegration(f_hz=0.3),) * 2 + (Lowpass(f_hz=300.0, order=3),)
+    f = np.array([0.1, 1.0, 10.0, 100.0])
+    chain = df.MeasurementChain(sensor_chain=rig.sensor_chain("accel"))
+    want = plant.frequency_response(f, output="load-angle").h * chain.factor(f)
+    np.testing.assert_allclose(rig.response(f, sensor="accel").h, want, rtol=1e-10)
+    rec = rig.run(random_noise(fs_hz=FS, n_samples=4096, f_hi_hz=100.0, amplitude_a=1.0, rng=1), rng=2)
+    assert rec.metadata["sensor_chain.accel"] == ("leaky-integration:f_hz=0.3;leaky-integration:f_hz=0.3;"
+                                                  "lowpass:f_hz=300,order=3")
+    # from the command: the hold and the accelerometer's chain; from the measured current (which has the same
+    # anti-alias filter): the filter cancels and the hold does not apply
+    by_cmd = recording_chain(rec, "i_cmd", "accel")
+    assert by_cmd.command_hold == "first-order" and by_cmd.sensor_chain == rig.sensor_chain("accel")
+    by_meas = recording_chain(rec, "i_meas", "accel")
+    assert by_meas.command_hold is None and by_meas.sensor_chain == (LeakyIntegration(f_hz=0.3),) * 2
+    # an input with dynamics of its own that do not cancel: the sensor chain is left unknown
+    assert recording_chain(rec, "accel", "i_meas").sensor_chain == ()
+
+
+def test_a_recordings_chain_entries_are_read_by_their_rules():
+    from drivefreq.measure import Recording, recording_chain
+
+    rec = Recording(channels={"u": [0.0, 1.0], "y": [1.0, 0.0]}, fs_hz=1.0, source="r.csv",
+                    metadata={"excitation.rms_a": "lots"})
+    with pytest.raises(df.DataError, match=r"r.csv: metadata excitation_rms_a='lots' is not a number"):
+        recording_chain(rec, "u", "y")
+    rec = Recording(channels={"u": [0.0, 1.0], "y": [1.0, 0.0]}, fs_hz=1.0, source="r.csv",
+                    metadata={"sensor_chain.y": "lowpass"})
+    with pytest.raises(df.DataError, match=r"r.csv: metadata sensor_chain element 'lowpass' needs f_hz"):
+        recording_chain(rec, "u", "y")
+    # an 'excitation' entry that is no excitation kind is provenance, not the chain's
+    rec = Recording(channels={"u": [0.0, 1.0], "y": [1.0, 0.0]}, fs_hz=1.0, metadata={"excitation": "shaker"})
+    assert recording_chain(rec, "u", "y") is None

@@ -1,0 +1,260 @@
+"""The noise of an FRF estimated from the FRF itself, for files that carry no uncertainty.
+
+An FRF exported by a drive tool often holds only ``f_hz, re, im``: no
+``std``, no coherence. Its noise can still be read off the data, because the
+true FRF is smooth on the scale of a few lines — a ratio of low-degree
+polynomials there, even at a lightly damped resonance — while the noise is
+not. :func:`estimate_noise` does it in three steps:
+
+1. **The deleted residual of a local model.** At every line ``k`` the
+   ``2 half_width`` nearest lines at a distance of two lines or more (the
+   immediate neighbours are skipped: a windowed Welch estimate correlates
+   them, 0.44 for Hann, see below) are fitted with ``N(x)/D(x)``,
+   ``x = (f - f_k)/Δf``, ``N`` of degree 2 and ``D = 1 + b₁x + b₂x²``, by
+   linear least squares on ``h D = N`` (Levy's linearization; the local
+   rational method of McKelvey & Guérin, IFAC SYSID 2012, here for an FRF
+   alone), in ``Re`` and ``Im`` at once, and evaluated at ``f_k``:
+   ``ĥ_k = N(0)``. The denominator is kept only where the neighbours ask
+   for it — an F test (1 %) of the rational fit's residual sum of squares
+   against that of the local polynomial ``N`` alone (the local polynomial
+   method, Pintelon & Schoukens, *System Identification*, 2nd ed., 2012,
+   §7.2.3) — because a polynomial cannot follow a resonance far above the
+   noise (measured: σ over-estimated 16–25× near resonances of ζ 0.05 to
+   0.001 with 1 % noise), while a rational model fits noise with its
+   denominator where the FRF is smooth (measured: ``E|e|²/(σ² v)`` 0.93–0.96
+   instead of 1). The residual ``e_k = h_k - ĥ_k`` is the noise of line
+   ``k`` minus the propagated noise of the others: to first order in the
+   noise, ``ĥ_k = Σ_j a_j h_j`` with ``a_j = P_{0j} D(x_j)`` (``P`` the
+   least-squares pseudo-inverse; the derivative of the fitted ``D``
+   multiplies the fit's residual and is of second order), so
+   ``E|e_k|² = σ² v_k`` with ``v_k = cᴴ R c``, ``c = (1, -a)`` — the
+   correction of the variance for the model's degrees of freedom — and
+   ``R`` the correlation of the noise between the lines: the identity for
+   independent lines, and for a Welch estimate whose chain states its
+   window, ``ρ(m) = ρ_w(m)²`` at ``m`` lines, ``ρ_w(m) = Σ A_i A_{i+m}/Σ A²``
+   of the window's DFT taps (the error ``Σ U*N/Σ|U|²`` of two lines
+   correlates as the product of the input's and the noise's spectral
+   correlations; Hann: 4/9 and 1/36, measured 0.43–0.46 and 0.01–0.06).
+   ``r_k = |e_k|²/v_k`` is then exponentially distributed with mean ``σ²``
+   (circular complex Gaussian noise, ``E|e|²`` convention of :class:`~drivefreq.FRF`).
+2. **A robust local trend.** A first estimate is the running median of
+   ``r`` over ``2 pool + 1`` lines over ``ln 2`` (the median of an
+   exponential); lines whose ``r`` exceeds ``-ln(α) = 6.9`` times it
+   (``α = 10⁻³``: a noise line with probability 0.1 %) are left out, and
+   over the rest of each pool a straight line is fitted to ``ln r`` against
+   ``ln f`` (the noise of a Welch estimate changes steeply at the lowest
+   lines, where the segments' transients leak). Its value at the line,
+   ``â = Σ_j c_j ln r_j``, gives ``σ̂² = exp(â + Σ_j ln Γ(1 - c_j))``: for
+   independent exponential ``r_j``, ``E[r^{-c}] = Γ(1 - c) σ^{-2c}``, so
+   that ``E[σ²/σ̂²] = 1`` and χ² computed with ``σ̂`` is not biased by the
+   estimate's own spread. The trend is held within a factor 2 of the
+   running median (a straight line extrapolates at the FRF's ends).
+3. A line whose own ``r`` exceeds 6.9 times its pooled ``σ̂²`` keeps its
+   own ``r``: the pooled noise or the local model does not hold there (the
+   first lines of a Welch estimate, a feature narrower than a line), and the
+   line is weighted as its residual says. The result is the per-line
+   standard deviation ``σ_k`` in the FRF's unit, to be used as ``std``.
+
+What it cannot see: an error that is smooth across lines (a systematic
+error; the window's smoothing of a resonance, which the FRF's chain
+describes when the file states the window), and noise that changes faster
+than the pool follows. Measured (``tests/measure/test_noise.py``): complex
+Gaussian noise of known σ on a smooth FRF, on the base axis's FRF and on
+resonances of ζ 0.05 to 0.001 (peaks 10–500 times the noise):
+``E[σ²/σ̂²]`` 1.02–1.06 over the lines and 0.86–1.36 at every line. On
+Welch H1 estimates of the rig (Hann, 2048 samples): within 1 % of the
+actual error above the first 10 lines of an FRF cut at 3 Hz, and 1.7×
+above it (conservative) at those first lines, where the noise falls
+tenfold over 15 lines; on a simulation like the practice cases' (heavier
+drive, 5 % tachometer noise, lines from 1 Hz), χ²/line on the estimate is
+0.7–1.2 by 10-Hz band above 10 Hz and 2.6 below (the Welch estimate's first
+lines, noisier than their neighbours).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _validate as v
+from ..chain import window_taps
+from ..errors import DataError, ParameterError
+from ..frf import FRF
+
+__all__ = ["estimate_noise", "NOISE_DEGREES", "NOISE_HALF_WIDTH", "NOISE_POOL"]
+
+#: Degrees of the local model's numerator and denominator (chosen: a resonance and an anti-resonance).
+NOISE_DEGREES = (2, 2)
+#: Lines on each side of the local model's window, beyond the skipped immediate neighbour (chosen: 8 lines
+#: for 5 complex unknowns).
+NOISE_HALF_WIDTH = 4
+#: Lines on each side of the median pool (chosen: 21 lines, a relative spread of σ² of about 30 %).
+NOISE_POOL = 10
+_ALPHA = 1e-3
+
+
+def _correlation(frf: FRF, lags: np.ndarray) -> np.ndarray:
+    """Correlation of the noise of two lines *lags* DFT lines apart (0 where independent; module docstring)."""
+    chain = frf.chain
+    if chain is None or chain.estimator not in ("H1", "H2", "Hv") or chain.window is None:
+        return (lags == 0).astype(float)
+    a = window_taps(chain.window)
+    m = a.size - 1
+    table = np.array([float(np.sum(a[:a.size - lag] * a[lag:])) for lag in range(m + 1)]) / float(np.sum(a**2))
+    mag = np.abs(lags)
+    return np.where(mag <= m, table[np.minimum(mag, m)] ** 2, 0.0)
+
+
+def _neighbours(n: int, count: int) -> np.ndarray:
+    """Per line, the *count* lines nearest to it at a distance of 2 or more (ties: the lower line), sorted."""
+    half = count // 2
+    k = np.arange(n)[:, None]
+    offsets = np.r_[np.arange(-half - 1, -1), np.arange(2, half + 2)]
+    out = k + offsets
+    for i in np.flatnonzero((out < 0).any(axis=1) | (out >= n).any(axis=1)):   # the edges
+        cand = np.array([j for j in range(n) if abs(j - i) >= 2])
+        out[i] = np.sort(cand[np.lexsort((cand, np.abs(cand - i)))[:count]])
+    return out
+
+
+def estimate_noise(frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_width: int = NOISE_HALF_WIDTH,
+                   pool: int = NOISE_POOL) -> np.ndarray:
+    """Per-line standard deviation of the noise of *frf*, estimated from the FRF itself (module docstring).
+
+    Parameters
+    ----------
+    frf : FRF
+        The measurement (``h`` is used; ``std`` and ``coherence`` are not).
+        Its chain, when it states a Welch window, gives the correlation of
+        neighbouring lines.
+    degrees : (int, int)
+        Degrees of the local model's numerator (>= 0) and denominator (>= 0;
+        0 is a local polynomial).
+    half_width : int
+        The local model uses ``2 half_width`` lines, more than its unknowns
+        (``sum(degrees) + 1``).
+    pool : int
+        The median runs over ``2 pool + 1`` lines, >= 1.
+
+    Returns
+    -------
+    ndarray
+        ``σ_k`` in the unit of ``h``, > 0 where the FRF is not exactly a polynomial.
+
+    Raises
+    ------
+    ParameterError
+        *frf* is not an FRF, or an option breaks its rule.
+    DataError
+        The FRF has too few lines (``2 half_width + 3``) or is exactly smooth
+        (every residual 0: no noise to see).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> f = np.arange(1, 401) * 0.5
+    >>> h = 1 / (1 + 1j * f / 40) + 0.01 * (rng.standard_normal(400) + 1j * rng.standard_normal(400)) / np.sqrt(2)
+    >>> sigma = estimate_noise(FRF(f_hz=f, h=h))
+    >>> bool(0.009 < np.median(sigma) < 0.011)
+    True
+    """
+    if not isinstance(frf, FRF):
+        raise ParameterError(f"estimate_noise needs an FRF, got {type(frf).__name__}")
+    if not isinstance(degrees, tuple) or len(degrees) != 2:
+        raise ParameterError(f"degrees={degrees!r} must be a pair (numerator, denominator) of integers >= 0",
+                             parameter="degrees")
+    d = v.positive_int("degrees", degrees[0], minimum=0)
+    den = v.positive_int("degrees", degrees[1], minimum=0)
+    q = v.positive_int("half_width", half_width, minimum=(d + den + 3) // 2)
+    p = v.positive_int("pool", pool)
+    n = len(frf)
+    if n < 2 * q + 3:
+        raise DataError(f"the FRF has {n} lines; estimating its noise from the FRF itself needs at least "
+                        f"{2 * q + 3} (a local model over {2 * q} of them at every line)")
+    f, h = frf.f_hz, frf.h
+    spacing = float(np.median(np.diff(f)))
+    chain = frf.chain
+    bin_hz = chain.line_spacing_hz if chain is not None and chain.line_spacing_hz else spacing
+    j = _neighbours(n, 2 * q)                                           # (n, 2q)
+    pts = np.concatenate([f[:, None], f[j]], axis=1)
+    corr = _correlation(frf, np.rint((pts[:, :, None] - pts[:, None, :]) / bin_hz).astype(int))
+    x = (f[j] - f[:, None]) / spacing
+    ratio, rss = _deleted(h, j, x, d, den, corr)
+    if den:
+        from scipy.special import fdtri
+
+        # the local polynomial where the window's data do not ask for the denominator (an F test of the two fits
+        # on the neighbours alone, 1 %): a rational model fits noise with its denominator where the FRF is smooth
+        ratio0, rss0 = _deleted(h, j, x, d, 0, corr)
+        dof = 2 * (2 * q - d - 1 - den)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            stat = ((rss0 - rss) / (2 * den)) / (rss / dof)
+        ratio = np.where(stat > fdtri(2 * den, dof, 0.99), ratio, ratio0)
+    if not np.any(ratio > (1e-10 * np.abs(h)) ** 2):         # residuals at the rounding level only
+        raise DataError("the FRF is exactly smooth (its local model fits every window): it shows no noise to "
+                        "estimate; give its std or coherence with n_averages")
+    first = _running_median(ratio, p) / math.log(2.0)
+    keep = (ratio <= -math.log(_ALPHA) * first) & (ratio > 0)
+    second = _log_trend(np.log(np.maximum(f, spacing / 2)), ratio, keep, p)
+    # the trend within a factor of 2 of the pool's median (a straight line extrapolates at the FRF's ends)
+    pooled = np.where(np.isfinite(second), np.clip(second, first / 2, 2 * first), first)
+    # a line whose own residual is an outlier keeps it: the pooled noise or the local model does not hold there
+    sigma2 = np.where(ratio > -math.log(_ALPHA) * pooled, ratio, pooled)
+    return np.sqrt(sigma2)
+
+
+def _deleted(h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Per line: ``|e_k|²/v_k`` of the local model ``N/D`` (degrees *d*, *den*) on the lines *j*, and the fit's RSS.
+
+    Levy's linear form ``h_j D(x_j) ≈ N(x_j)``, ``D = 1 + b₁x + …``; ``ĥ_k = N(0)``; to first order in the
+    noise ``∂ĥ_k/∂h_j = P_{0j} D(x_j)`` (module docstring), so ``v_k = cᴴ R c`` with ``c = (1, -P_0 D)``.
+    """
+    hj = h[j]
+    m = np.stack([x**i + 0j for i in range(d + 1)] + [-hj * x**i for i in range(1, den + 1)], axis=-1)
+    scale = np.linalg.norm(m, axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    pinv = np.linalg.pinv(m / scale, rcond=1e-10) / np.swapaxes(scale, 1, 2)   # (n, unknowns, 2q)
+    theta = np.einsum("nuj,nj->nu", pinv, hj)
+    rss = np.sum(np.abs(np.einsum("nju,nu->nj", m, theta) - hj) ** 2, axis=1)
+    dx = 1.0 + sum(theta[:, d + i, None] * x**i for i in range(1, den + 1))
+    c = np.concatenate([np.ones((h.size, 1)), -pinv[:, 0, :] * dx], axis=1)
+    var = np.real(np.einsum("ni,nij,nj->n", np.conj(c), corr, c))
+    return np.abs(h - theta[:, 0]) ** 2 / var, rss
+
+
+def _log_trend(x: np.ndarray, ratio: np.ndarray, keep: np.ndarray, half: int) -> np.ndarray:
+    """``σ²`` at each line from a straight line fitted to ``ln ratio`` against *x* over the kept lines of its pool.
+
+    The fitted intercept at the line is ``â = Σ_j c_j ln r_j`` (``Σ c_j = 1``, ``Σ c_j x_j = 0``). For
+    ``r_j = σ² E_j`` with ``E_j`` independent and exponential of mean 1, ``E[E^{-c}] = Γ(1 - c)``, so
+    ``σ̂² = exp(â + Σ_j ln Γ(1 - c_j))`` makes ``E[σ²/σ̂²] = 1`` exactly: χ² computed with it is not biased
+    by the estimate's own spread. Lines whose pool keeps fewer than 4 lines get NaN.
+    """
+    from scipy.special import gammaln
+
+    n = x.size
+    width = min(n, 2 * half + 1)
+    start = np.clip(np.arange(n) - half, 0, n - width)
+    idx = start[:, None] + np.arange(width)                                 # (n, width)
+    w = keep[idx].astype(float)
+    xs = x[idx] - x[:, None]                                                # centred at the line
+    ys = np.where(keep[idx], np.log(np.where(ratio[idx] > 0, ratio[idx], 1.0)), 0.0)
+    s0, s1, s2 = w.sum(1), (w * xs).sum(1), (w * xs**2).sum(1)
+    det = s0 * s2 - s1**2
+    ok = (s0 >= 4) & (det > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = w * (s2[:, None] - s1[:, None] * xs) / det[:, None]            # the intercept's weights
+    ok &= np.all(c < 0.9, axis=1)
+    c = np.where(ok[:, None], c, 0.0)
+    out = np.exp(np.sum(c * ys, axis=1) + np.sum(np.where(w > 0, gammaln(1.0 - c), 0.0), axis=1))
+    return np.where(ok, out, np.nan)
+
+
+def _running_median(x: np.ndarray, half: int) -> np.ndarray:
+    """Median of *x* over ``[k - half, k + half]``, shifted to stay inside the array."""
+    n = x.size
+    width = min(n, 2 * half + 1)
+    windows = np.lib.stride_tricks.sliding_window_view(x, width)           # (n - width + 1, width)
+    return np.median(windows, axis=1)[np.clip(np.arange(n) - half, 0, n - width)]
