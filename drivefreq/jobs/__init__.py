@@ -15,6 +15,8 @@ options, calls one and prints what the result says.
 - :mod:`.bode` — :func:`bode_report`, :func:`bode_to_file`, the main job
   (``drivefreq bode``), with its embedded defaults in :mod:`.defaults`;
 - :mod:`.sidf` — :func:`sidf_map` (``drivefreq sidf``);
+- :mod:`.loop` — :func:`loop_job` (``drivefreq loop``), on :mod:`.loop_design`
+  (:func:`loop_design`), with the report's "next steps" in :mod:`.next_steps`;
 - :mod:`.fleet` — :func:`fleet_run` (``drivefreq fleet``), the items of a
   manifest on Dask; :mod:`.fleet_sim` — :func:`fleet_sim` (``drivefreq
   fleet-sim``), a simulated fleet.
@@ -26,12 +28,15 @@ jinja2), Dask or pyarrow: the jobs that need them import them when they run.
 from .axes import STRUCTURES, axis_lines, axis_model, axis_table, linear_effects, resolve_axis
 from .bode import BodeJob, StageTime, StageTimer, bode_model, bode_report, bode_to_file
 from .comparison import Comparison, compare, compare_files, compare_model, read_frf_files
-from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, default_describing, default_measurement
+from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, DESCRIBING_BAND, default_describing, default_measurement
 from .fleet import DEFAULT_MARGIN, INSTALL_HINT, FleetJob, analyse_item, fleet_item, fleet_run
 from .fleet_sim import SIM_AXES, FleetSimJob, fleet_sim
 from .frf import FrfJob, frf_summary, frf_to_file
 from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
+from .loop import LoopJob, loop_job
+from .loop_design import DEFAULT_DELAY_S, DEFAULT_PHASE_MARGIN_DEG, LoopDesign, loop_design
 from .model import ModelSummary, model_summary
+from .next_steps import next_steps
 from .sidf import SidfJob, sidf_map
 
 __all__ = [
@@ -65,8 +70,16 @@ __all__ = [
     "default_describing",
     "DEFAULT_TEST",
     "DEFAULT_DESCRIBING",
+    "DESCRIBING_BAND",
     "sidf_map",
     "SidfJob",
+    "loop_design",
+    "loop_job",
+    "DEFAULT_DELAY_S",
+    "DEFAULT_PHASE_MARGIN_DEG",
+    "LoopDesign",
+    "LoopJob",
+    "next_steps",
     "fleet_run",
     "fleet_item",
     "analyse_item",

@@ -29,16 +29,17 @@ import numpy as np
 from matplotlib import ticker
 from markupsafe import Markup
 
-from ._plot import MODEL_COLORS, db, grid, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
-from ._svg import render_svg
+from ._plot import db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
+from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import DANGER, GUIDE, loop_color
 
 __all__ = ["open_loop_figure", "nichols_figure", "sensitivity_figure", "margins_text", "sensitivity_text",
            "GUIDE_MS_DB"]
 
 #: The |S| contour drawn on the Nichols chart, dB (Ms = 2).
 GUIDE_MS_DB = 6.0
-_CRITICAL_COLOR = "#d1495b"
+_CRITICAL_COLOR = DANGER
 
 
 def _marked(a: Any) -> list[float]:
@@ -61,7 +62,7 @@ def _phase_at(a: Any, f_hz: float) -> float:
 
 
 def _color(i: int) -> str:
-    return MODEL_COLORS[i % len(MODEL_COLORS)]
+    return loop_color(i)
 
 
 def _num(x: float, digits: int) -> str:
@@ -93,8 +94,11 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
     labels = [f"{label}: {margins_text(a)}" for label, a in loops]
     top = _top(labels)
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[1, 1], sharex=True, top=top, bottom=0.55, hgap=0.15)[:, 0]
+    layout = Layout(kind="open-loop", size_in=(9.0, 5.9 + top), nrows=2, height_ratios=(1.0, 1.0), sharex=True,
+                    top=top, bottom=0.55, hgap=0.15)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax_mag.plot(a.f_hz[w], db(np.abs(a.open_loop[w])), color=_color(i), label=labels[i])
@@ -131,7 +135,7 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
         legend_top(fig, ax_mag, ncols=2)
 
     svg = render_svg(draw, key=key, label="open-loop Bode plot with gain and phase margins: " + "; ".join(labels),
-                     size_in=(9.0, 5.9 + top))
+                     layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -142,8 +146,10 @@ def nichols_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str) 
     guide_label = f"|S| = {GUIDE_MS_DB:g} dB"
     top = _top(labels + [guide_label])
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top, bottom=0.6)[0, 0]
+    layout = Layout(kind="nichols", size_in=(9.0, 4.9 + top), top=top, bottom=0.6)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax.plot(a.open_loop_phase_deg[w], db(np.abs(a.open_loop[w])), color=_color(i), label=labels[i])
@@ -179,8 +185,7 @@ def nichols_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str) 
         ax.set_ylabel("|L| (dB)")
         legend_top(fig, ax, ncols=2)
 
-    svg = render_svg(draw, key=key, label="Nichols chart of the open loop: " + "; ".join(labels),
-                     size_in=(9.0, 4.9 + top))
+    svg = render_svg(draw, key=key, label="Nichols chart of the open loop: " + "; ".join(labels), layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -197,8 +202,10 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
     labels = [x for (label, _), (ms, bw) in zip(loops, texts) for x in (f"|S|, {label}: {ms}", f"|T|, {label}: {bw}")]
     top = _top(labels)
 
-    def draw(fig: Any) -> None:
-        ax = grid(fig, 1, 1, top=top, bottom=0.6)[0, 0]
+    layout = Layout(kind="sensitivity", size_in=(9.0, 4.5 + top), top=top, bottom=0.6)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax = grid[0, 0]
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax.plot(a.f_hz[w], db(np.abs(a.sensitivity[w])), color=_color(i), label=labels[2 * i])
@@ -207,7 +214,7 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
         limits_from_lines(ax)
         y_lo, y_hi = ax.get_ylim()
         ax.set_ylim(max(y_lo, -40.0), y_hi)
-        ax.axhline(-3.0, color="#5b6470", linewidth=0.8, linestyle=":", zorder=1)
+        ax.axhline(-3.0, color=GUIDE, linewidth=0.8, linestyle=":", zorder=1)
         for i, (_, a) in enumerate(loops):
             ax.plot([a.ms_hz], [a.ms_db], "o", color=_color(i), markersize=5.5)
             if math.isfinite(a.bandwidth_hz):
@@ -220,5 +227,5 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
         legend_top(fig, ax, ncols=2)
 
     svg = render_svg(draw, key=key, label="sensitivity and complementary sensitivity: " + "; ".join(labels),
-                     size_in=(9.0, 4.5 + top))
+                     layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

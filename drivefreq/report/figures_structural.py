@@ -22,10 +22,10 @@ from markupsafe import Markup
 
 from .. import quantities
 from ..frf import FRF
-from ._plot import MODE_COLORS, MODEL_COLORS, db, grid, hz_axis, legend_bottom, limits_from_lines, mark_modes
-from ._plot import phase_axis
-from ._svg import render_svg
+from ._plot import db, hz_axis, legend_bottom, limits_from_lines, mark_modes, phase_axis
+from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import FIT_DASHES, GUIDE, MODES, PRESET, PRESET_ALT
 
 __all__ = ["station_response_figure", "mode_shape_figure", "accelerance_figure"]
 
@@ -48,13 +48,17 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
     f = stations[0][1].f_hz
     f_lo, f_hi = float(f[0]), float(f[-1])
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.7, bottom=0.95)[:, 0]
+    layout = Layout(kind="stations", size_in=(9.0, 6.0), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=0.7,
+                    bottom=0.95)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
         for i, (label, frf) in enumerate(stations):
             h = frf.h / frf.h[0].real if frf.h[0].real != 0 else frf.h
-            color = MODEL_COLORS[i % len(MODEL_COLORS)]
-            ax_mag.plot(frf.f_hz, db(np.abs(h)), color=color, label=label)
-            ax_ph.plot(frf.f_hz, np.degrees(np.unwrap(np.angle(h))), color=color)
+            # stations of one preset model: black, then grey dashed (palette)
+            color, style = (PRESET, "-") if i == 0 else (PRESET_ALT, (0, FIT_DASHES))
+            ax_mag.plot(frf.f_hz, db(np.abs(h)), color=color, linestyle=style, label=label)
+            ax_ph.plot(frf.f_hz, np.degrees(np.unwrap(np.angle(h))), color=color, linestyle=style)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         mark_modes(ax_mag, modes, label=True)
@@ -74,7 +78,7 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
             top.set_xlabel(f"normalized frequency ω/ω0  (ω0/2π = {f0:.3g} Hz)")
         legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", size_in=(9.0, 6.0))
+    svg = render_svg(draw, key=key, label="sway and yaw: station responses to base rotation", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -96,15 +100,18 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
     """
     y = np.linspace(span[0], span[1], 200)
 
-    def draw(fig: Any) -> None:
-        axes = grid(fig, 1, len(modes), sharey=True, top=0.35, bottom=0.62, wgap=0.35)[0]
+    layout = Layout(kind="mode-shapes", size_in=(9.0, 3.6), ncols=len(modes), sharey=True, top=0.35, bottom=0.62,
+                    wgap=0.35)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        axes = grid[0]
         for ax, m in zip(axes, modes):
             ratio, theta = m.shape
             raw = ratio + theta * y
             scale = float(np.max(np.abs(raw)))
             disp = raw / scale
-            color = MODE_COLORS.get(m.name, "#1f5fa8")
-            ax.axhline(0.0, color="#5b6470", linewidth=0.9, linestyle=(0, (4, 3)))
+            color = MODES.get(m.name, MODES["rigid-body"])
+            ax.axhline(0.0, color=GUIDE, linewidth=0.9, linestyle=(0, (4, 3)))
             ax.plot(y, disp, color=color, linewidth=2.2)
             ax.fill_between(y, 0.0, disp, color=color, alpha=0.12, linewidth=0)
             for label, yb in stations:
@@ -114,14 +121,14 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
                             ha="center", fontsize=8.5)
             if theta and span[0] <= -ratio / theta <= span[1]:
                 ax.annotate("node", xy=(-ratio / theta, 0.0), xytext=(0, 12), textcoords="offset points",
-                            ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": "#5b6470"})
+                            ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": GUIDE})
             ax.set_title(f"{m.name}: {m.f_hz:.3g} Hz, ζ {m.zeta:.2g}   (x/(aθ) = {ratio:+.3g})", loc="left")
             ax.set_xlim(span[0] - 0.12, span[1] + 0.12)
             ax.set_ylim(-1.35, 1.35)
         axes[0].set_ylabel("lateral displacement (normalized)")
         fig.supxlabel("position along the forearm y/a (0 = elastic centre O, 1 = wrist)", fontsize=10, y=0.02)
 
-    svg = render_svg(draw, key=key, label="sway and yaw mode shapes", size_in=(9.0, 3.6))
+    svg = render_svg(draw, key=key, label="sway and yaw mode shapes", layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -131,10 +138,13 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
     unit = quantities.frf_unit(frf.output, frf.input)
     f_lo, f_hi = float(frf.f_hz[0]), float(frf.f_hz[-1])
 
-    def draw(fig: Any) -> None:
-        ax_mag, ax_ph = grid(fig, 2, 1, height_ratios=[3, 2], sharex=True, top=0.35, bottom=0.95)[:, 0]
-        ax_mag.plot(frf.f_hz, frf.mag_db, color=MODEL_COLORS[0], label="four-DOF model")
-        ax_ph.plot(frf.f_hz, frf.phase_deg, color=MODEL_COLORS[0])
+    layout = Layout(kind="accelerance", size_in=(9.0, 5.4), nrows=2, height_ratios=(3.0, 2.0), sharex=True,
+                    top=0.35, bottom=0.95)
+
+    def draw(fig: Any, grid: np.ndarray) -> None:
+        ax_mag, ax_ph = grid[:, 0]
+        ax_mag.plot(frf.f_hz, frf.mag_db, color=PRESET, label="four-DOF model")
+        ax_ph.plot(frf.f_hz, frf.phase_deg, color=PRESET)
         limits_from_lines(ax_mag)
         limits_from_lines(ax_ph)
         mark_modes(ax_mag, modes, label=True)
@@ -148,5 +158,5 @@ def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption
         ax_ph.set_xlabel("frequency (Hz)")
         legend_bottom(fig, ax_mag)
 
-    svg = render_svg(draw, key=key, label=title, size_in=(9.0, 5.4))
+    svg = render_svg(draw, key=key, label=title, layout=layout)
     return Figure(key=key, caption=caption, svg=Markup(svg))

@@ -19,13 +19,14 @@ pytest.importorskip("drivefreq.report")
 @pytest.fixture(scope="module")
 def default_runs():
     """The main job as a user runs it (shared with the screenshot test), and the same job again through
-    the library in one process (no second process): the two reports must be byte-identical."""
+    the library with a second process forced (the command uses one only when a core is free for it, which
+    on a busy machine it is not): the two reports must be byte-identical."""
     first = default_run()
     from drivefreq import get_axis
     from drivefreq.report import render_html
     from drivefreq.jobs import bode_report
 
-    second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=False).report)
+    second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=True).report)
     return [first, {"text": second}]
 
 
@@ -33,9 +34,11 @@ def default_runs():
 def light(monkeypatch):
     """Skip the simulated test and the describing-function map (for tests of CLI wiring only)."""
     import drivefreq.jobs.bode as job
+    import drivefreq.jobs.bode_parts as parts
 
-    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
-    monkeypatch.setattr(job, "default_describing", lambda axis, progress=None: (None, None, ""))
+    monkeypatch.setattr(job, "default_measurement",
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
+    monkeypatch.setattr(parts, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 
 def test_bode_writes_drivefreq_axis_html_in_the_current_directory(default_runs):
@@ -59,9 +62,16 @@ def test_default_report_has_all_seven_sections_when_every_part_is_installed(defa
     from drivefreq.report import SECTION_IDS
 
     text = default_runs[0]["file"].read_text(encoding="utf-8")
-    # the loop-design section comes with a controller (drivefreq.design), not with bode's default run
-    assert parse(text).sections == [s for s in SECTION_IDS if s not in ("design", "fleet")]  # fleet: its own report
+    assert parse(text).sections == [s for s in SECTION_IDS if s != "fleet"]  # fleet: its own report
     assert "Not in this report" not in text
+
+
+def test_the_default_report_designs_the_loop_on_the_model_the_comparison_ends_at(default_runs):
+    s = parse(default_runs[0]["file"].read_text(encoding="utf-8"))
+    assert {"design-open-loop", "design-nichols", "design-sensitivity"} <= set(s.figures)
+    text = s.all_text
+    assert "motor loop" in text and "load loop" in text and "with the suggested notch" in text
+    assert "Next steps" in text and "Try the suggested notch on the load loop" in text
 
 
 def test_verbose_prints_the_time_of_each_stage(default_runs):
@@ -69,8 +79,12 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     stages = re.findall(r"^  (.+?)\s+(\d+\.\d\d) s$", err, flags=re.M)
     names = [n.strip() for n, _ in stages]
     assert names[-1] == "total" and {"model", "sections", "html", "write"} <= set(names)
+    assert {"loop design", "loop design (parallel)"} & set(names)
+    # the command says whether it used a second process, and why
+    assert any(re.fullmatch(r"(a second process|one process): \d+\.\d of \d+ cores free", n) for n in names)
     # stages run in a second process overlap the others and are not part of the sum
-    parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n)
+    parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n
+                and not n.startswith("of which"))
     total = float(stages[-1][1])
     # the stages cover the command: their sum is the total up to rounding (0.005 s per printed stage)
     assert parts <= total + 0.01 * len(stages)

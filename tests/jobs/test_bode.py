@@ -10,7 +10,8 @@ from drivefreq.errors import ParameterError
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.jobs._worker import _Worker  # noqa: E402
-from drivefreq.jobs.bode import StageTimer, bode_report, side_sections  # noqa: E402
+from drivefreq.jobs.bode import StageTimer, bode_report  # noqa: E402
+from drivefreq.jobs.bode_parts import side_sections  # noqa: E402
 from drivefreq.report import build_report, render_html  # noqa: E402
 
 
@@ -34,8 +35,23 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
     rep = build_report(axis, prebuilt=structural)
     assert rep.section("structural") is structural[0]
     summary = rep.section("summary")
-    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing' or 'structural', got summary"):
+    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing', 'structural' or 'design', "
+                                             "got summary"):
         build_report(axis, prebuilt=[summary])
+
+
+def test_a_prebuilt_design_section_goes_before_the_parameters():
+    from drivefreq.jobs.bode_parts import loop_section
+
+    axis = get_axis("base")
+    design = loop_section(axis.model, "the base axis model")
+    rep = build_report(axis, prebuilt=[design])
+    assert [s.id for s in rep.sections] == ["summary", "bode", "design", "parameters"]
+    assert rep.section("design") is design
+    rows = [r[0] for r in design.context["margins"].rows]
+    assert rows == ["motor loop", "load loop", "with the suggested notch"]   # the load loop is the notch's "before"
+    # on the preset the load loop's notch buys 6.56 - 4.78 = 1.8 dB, less than a notch worth trying (3 dB)
+    assert design.context["margins"].rows[2][1] == "6.56" and design.context["next_steps"] == []
 
 
 def test_bode_report_times_every_stage_without_a_second_process_by_default(monkeypatch):
@@ -50,7 +66,7 @@ def test_bode_report_times_every_stage_without_a_second_process_by_default(monke
 
     # no simulated test: this is about the stages, not the data
     monkeypatch.setattr(job_module, "default_measurement",
-                        lambda axis, *, seed, progress=None: ([], "no simulated test"))
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
     timer = StageTimer()
     job = bode_report(get_axis("wrist-twist"), timer=timer)
     names = [t.name for t in timer.times]
@@ -76,10 +92,10 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
     script.write_text(
         "import drivefreq as df\n"
         "from drivefreq.jobs._worker import _Worker\n"
-        "from drivefreq.jobs.bode import _side_result, side_sections\n"
+        "from drivefreq.jobs.bode_parts import side_sections\n"
         "axis = df.get_axis('wrist-twist')\n"
         "worker = _Worker(True)\n"
-        "sections, omitted, times = _side_result(worker.submit(side_sections, axis), axis)\n"
+        "sections, omitted, times = worker.submit(side_sections, axis).result()\n"
         "worker.close()\n"
         "print(sorted(dict(omitted)))\n")
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
@@ -103,7 +119,8 @@ def test_long_stages_report_progress_through_the_factory(monkeypatch):
 
     job = bode_report(get_axis("base"), progress=factory)
     assert job.failures == ("comparison: skipped here",)
-    assert set(seen) == {"simulating the test", "describing functions"}
+    assert set(seen) == {"simulating the test", "fitting and diagnosing", "describing functions",
+                         "drawing the report"}
     for label, calls in seen.items():
         assert calls, f"no progress reported for {label!r}"
         done, total = calls[-1]
@@ -114,7 +131,8 @@ def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeyp
     import drivefreq.jobs.bode as job
 
     # no simulated test needed to see the omitted section
-    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
+    monkeypatch.setattr(job, "default_measurement",
+                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
     rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
@@ -131,6 +149,77 @@ def test_a_different_seed_gives_different_data():
     again = measure_level(axis, level, level_seeds(3)[0])
     assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
     assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
+
+
+def _readme_friction() -> str:
+    import re
+
+    from tests.helpers import ROOT
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    found = re.findall(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m\s+fitted", text)
+    assert len(found) == 1, "the README states the main job's Coulomb friction once"
+    return found[0]
+
+
+def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_reports_progress():
+    from contextlib import contextmanager
+
+    seen: set[str] = set()
+
+    @contextmanager
+    def factory(label):
+        seen.add(label)
+        yield lambda done, total: None
+
+    job = bode_report(get_axis("base"), seed=0, progress=factory)
+    rows = {r[0]: r for r in job.report.section("parameters").context["parameters"].rows}
+    value = rows["coulomb-friction.torque_nm"][1]       # section 7: the model the comparison ends at
+    readme = _readme_friction()
+    digits = len(readme.split(".")[1])
+    assert digits >= 3, "the README gives the friction to 3 digits, as section 4 prints it"
+    # the README's number is section 7's, rounded to the digits it gives
+    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits)
+    missing = job.report.section("missing").context["candidates"].rows
+    assert any(r[1] == "coulomb-friction" and f"torque_nm = {value}" in r[3] for r in missing)   # section 4's
+    assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
+            "drawing the report"} <= seen
+    # the loop is designed on that same model, its linear part (the friction is nonlinear)
+    plant = job.report.section("design").context["plant"]
+    assert plant.startswith("the fitted two-inertia+coulomb-friction") and \
+        plant.endswith("its linear part, without the coulomb-friction (the loop analysis is linear)")
+
+
+def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
+    from drivefreq.jobs.defaults import default_measurement
+
+    axis = get_axis("base")
+    asked = []
+
+    def submit(fn, *args):
+        asked.append(args[2])
+        return _Worker(False).submit(fn, *args)   # runs it here: the split, not the process, is under test
+
+    split, note_split = default_measurement(axis, seed=3, submit=submit)
+    whole, note = default_measurement(axis, seed=3)
+    assert list(asked[0]) == [1] and note_split == note      # the last of the two levels went "elsewhere"
+    assert [(f.output, f.metadata["amplitude_pct"]) for f in split] == \
+        [(f.output, f.metadata["amplitude_pct"]) for f in whole]
+    assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
+
+
+@pytest.mark.parametrize("load,cores,pays", [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False),
+                                             (2.4, 4, True), (2.6, 4, False)])
+def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, load, cores, pays):
+    import os
+
+    import drivefreq.jobs._worker as w
+
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
+    ok, why = w.second_process_pays()
+    assert ok is pays                                     # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
+    assert why == f"{'a second process' if pays else 'one process'}: {max(cores - load, 0):.1f} of {cores} cores free"
 
 
 def test_bode_to_file_reads_its_data_files_with_the_quantities_and_record(tmp_path, monkeypatch):
