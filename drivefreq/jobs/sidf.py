@@ -101,7 +101,8 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING[
         The band, Hz (``0 < f_min_hz < f_max_hz``); default the report's,
         :data:`~drivefreq.jobs.defaults.DESCRIBING_BAND` (9.55–159 Hz).
     n_freq : int
-        Frequencies (>= 2); default the report's (30).
+        Frequencies (>= 2); default the report's (30); frequencies ×
+        amplitudes at most :data:`drivefreq._validate.MAX_MAP_POINTS` (docs/limits.md).
     progress : callable, optional
         ``progress(done, total)`` of the sine-dwell simulation (the balance is quick).
 
@@ -112,9 +113,12 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING[
     """
     v.band_hz("f_min_hz", f_min_hz, "f_max_hz", f_max_hz, zero_ok=False)
     n = v.positive_int("n_freq", n_freq, minimum=2)
+    amplitudes_pct = list(amplitudes_pct)
+    v.at_most("n_freq", n * max(len(amplitudes_pct), 1), v.MAX_MAP_POINTS,
+              what=f"the points of the map, n_freq × amplitudes_pct ({n} × {len(amplitudes_pct)})")
     model = nonlinear_model(axis, closed_loop=closed_loop)
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n)
     # the map reports the fraction done; only the sine-dwell simulation is long enough for a bar
     fraction = None if progress is None or method != "simulate" else (lambda x: progress(int(x * 1000), 1000))
-    dfm = describing_function_map(model, f, list(amplitudes_pct), method=method, progress=fraction)
+    dfm = describing_function_map(model, f, amplitudes_pct, method=method, progress=fraction)
     return SidfJob(axis=axis, map=dfm)
