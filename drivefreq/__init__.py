@@ -16,6 +16,7 @@ from .errors import DataError, DrivefreqError, FitError, ParameterError
 #: — and the command line's first step, which installs its interrupt handlers (``drivefreq.__main__``) —
 #: loads only the version and the errors.
 _SOURCES = {
+    ".chain": ("EstimatorStencil", "LeakyIntegration", "Lowpass", "MeasurementChain"),
     ".frf": ("FRF",),
     ".lti": ("Mode", "Rational"),
     ".models": ("AXES", "Axis", "FirstOrderAxis", "TwoInertiaDrive", "get_axis", "load_axes", "FOREARM_SWAY_YAW",
@@ -59,6 +60,10 @@ __all__ = [
     "DataError",
     "FitError",
     "FRF",
+    "MeasurementChain",
+    "LeakyIntegration",
+    "Lowpass",
+    "EstimatorStencil",
     "Mode",
     "Rational",
     "TwoInertiaDrive",

@@ -10,7 +10,7 @@ data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosi
 - **Outside the data's band.** A structural mode whose resonance or
   anti-resonance lies outside the lines measured shows only its tail, which
   any smooth block (a gain, a lag, the drive's own parameters) imitates.
-- **Above Nyquist.** With the sample rate known (metadata ``fs_hz``) a
+- **Above Nyquist.** With the sample rate known (the chain's ``fs_hz``) a
   sampled test carries nothing above ``fs/2``; a resonance or a
   current-loop bandwidth fitted there is the fit's extrapolation.
 - **Not resolved.** A standard error at least as large as the value (or
@@ -56,16 +56,8 @@ def data_band(result: Any) -> tuple[float, float]:
 
 
 def nyquist_hz(frfs: tuple[FRF, ...]) -> float | None:
-    """Half the lowest sample rate the FRFs state (metadata ``fs_hz``), or None."""
-    rates = []
-    for f in frfs:
-        raw = f.metadata.get("fs_hz")
-        if raw is None:
-            continue
-        try:
-            rates.append(metadata_number("fs_hz", raw))
-        except DataError:
-            continue
+    """Half the lowest sample rate the FRFs state (their measurement chain's ``fs_hz``), or None."""
+    rates = [f.chain.fs_hz for f in frfs if f.chain is not None and f.chain.fs_hz is not None]
     rates = [r for r in rates if r > 0]
     return 0.5 * min(rates) if rates else None
 

@@ -29,7 +29,8 @@ from .. import _validate as v
 from .._files import check_outputs
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
 from ..errors import DataError, ParameterError
-from ..frf import FRF, metadata_number
+from ..chain import MeasurementChain
+from ..frf import FRF
 from ..measure import read_frf
 from ..measure.averaging import band_average
 from ..models import Axis
@@ -37,8 +38,9 @@ from ..models.effects import format_effect
 from ..models.four_dof import FOUR_DOF_AXES
 from ._json import strict_json
 
-__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "prepare_frfs", "with_current_limit",
-           "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE"]
+__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "prepare_frfs",
+           "with_current_limit", "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE", "error_block", "error_notes",
+           "NOISE_NOTES"]
 
 
 #: An FRF of more lines than this is band-averaged before the fit (:func:`prepare_frfs`, docs/limits.md). Set
@@ -89,10 +91,7 @@ class Comparison:
         return {
             "model": fit.structure,
             "parameters": params,
-            "error": {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
-                      "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
-                      "n_params": st.n_params, "n_excluded": st.n_excluded,
-                      "chi2_threshold": st.chi2_threshold},
+            "error": error_block(st),
             "failing_bands": [b.as_dict() for b in diag.bands],
             "suggestions": [s.as_dict() for s in diag.suggestions],
             "not_identifiable": [n.as_dict() for n in self.ladder.not_identifiable],
@@ -114,6 +113,7 @@ class Comparison:
         out = [f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
                f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
                f"{'within noise' if err['within_noise'] else 'not within noise'}"]
+        out += [f"  {line}" for line in error_notes(err)]
         if doc["scale"]:
             out.append(f"  {doc['scale']}")
         out += [f"  note: {note}" for note in doc["notes"]]
@@ -146,6 +146,33 @@ class Comparison:
             out += [f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} RMS {step['rms_db']:.3g} dB"
                     for step in doc["ladder"]]
         return out
+
+
+#: What ``noise_source`` means, for the outputs (:mod:`drivefreq.analysis.stats`).
+NOISE_NOTES = {"estimated": "the noise is estimated from the FRF itself (the data carry no std, nor coherence "
+                            "with n_averages): χ² rests on that estimate",
+               "coherence": "the noise comes from the coherence and n_averages", "std": "the noise is the data's std"}
+
+
+def error_block(st: Any) -> dict[str, Any]:
+    """The ``error`` block of the JSON documents: the error statistics, where σ comes from, and — where an
+    FRF carries ``std_distortion`` — χ² against noise plus nonlinear distortion."""
+    return {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
+            "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
+            "n_params": st.n_params, "n_excluded": st.n_excluded, "chi2_threshold": st.chi2_threshold,
+            "noise_source": st.noise_source, "chi2_per_line_distortion": st.chi2_per_line_distortion,
+            "within_distortion": st.within_distortion}
+
+
+def error_notes(err: Mapping[str, Any]) -> list[str]:
+    """Lines of text on an ``error`` block (:func:`error_block`): an estimated noise, the distortion's χ²."""
+    out = []
+    if err["noise_source"] == "estimated":
+        out.append(f"noise: {NOISE_NOTES['estimated']}")
+    if err["chi2_per_line_distortion"] is not None:
+        out.append(f"with the measured nonlinear distortion: χ² per line {err['chi2_per_line_distortion']:.3g} — "
+                   f"{'within noise and distortion' if err['within_distortion'] else 'not within noise and distortion'}")
+    return out
 
 
 def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] = (),
@@ -271,7 +298,7 @@ _SCALE_NAMES = ("torque_constant", "inertia_motor", "inertia_load", "stiffness")
 
 
 def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]:
-    """The FRFs with ``current_limit_a`` in their metadata (those from the current input that lack it).
+    """The FRFs with ``current_limit_a`` in their measurement chain (those from the current input that lack it).
 
     Raises
     ------
@@ -281,16 +308,17 @@ def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]
     limit = v.positive("current_limit_a", current_limit_a, unit="A")
     out = []
     for i, f in enumerate(frfs):
-        raw = f.metadata.get("current_limit_a")
-        if raw is not None:
-            own = metadata_number("current_limit_a", raw)
+        own = None if f.chain is None else f.chain.current_limit_a
+        if own is not None:
             if abs(own - limit) > 1e-9 * limit:
                 src = f.metadata.get("source", f"FRF {i}")
                 raise ParameterError(f"{src} states a current limit of {own:g} A in its metadata, not the "
                                      f"{limit:g} A given", parameter="current_limit_a")
             out.append(f)
         elif f.input == "current":
-            out.append(f.replace(metadata={**f.metadata, "current_limit_a": repr(limit)}))
+            chain = MeasurementChain(current_limit_a=limit) if f.chain is None else \
+                f.chain.replace(current_limit_a=limit)
+            out.append(f.replace(chain=chain))
         else:
             out.append(f)
     return out

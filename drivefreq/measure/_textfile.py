@@ -9,13 +9,14 @@ from __future__ import annotations
 import re
 
 from .. import _validate as v
+from ..chain import DECIMAL_NUMBER
 from ..errors import DataError, ParameterError
 
 __all__: list[str] = []
 
 #: A decimal number as written by Python's ``repr(float)`` and by spreadsheets: ASCII digits only (``\d``
 #: would match any Unicode digit, which ``float`` reads too), no NaN/inf words.
-NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+NUMBER = DECIMAL_NUMBER
 #: ``# key: value`` header lines.
 HEADER = re.compile(r"#\s*([A-Za-z0-9_.\-]+)\s*:(.*)")
 KEY = re.compile(r"[A-Za-z0-9_.\-]+")

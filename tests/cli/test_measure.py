@@ -310,7 +310,7 @@ def test_measure_in_closed_loop_then_frf_with_the_reference_then_compare(tmp_pat
     assert code == 0, err
     assert out.count("wrote") == 3 and "sensitivity S current → current" in out
     g = read_frf(tmp_path / "g.csv")
-    assert g.metadata["estimator"] == "three-channel" and g.metadata["reference_channel"] == "r"
+    assert g.chain.estimator == "three-channel" and g.metadata["reference_channel"] == "r"
     # the FRF from the current command holds the plant, the current loop and the delay: the comparison finds them
     code, out, err = run_cli("compare", tmp_path / "m.csv", "--add", "current-loop-lag", "--add", "time-delay",
                              "--fix", "torque_constant=0.985", "--json")
