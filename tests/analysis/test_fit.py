@@ -156,8 +156,10 @@ def test_bad_requests_are_rejected_with_the_rule():
         fit([], "two-inertia")
     with pytest.raises(ParameterError, match=r"frfs\[1\] must be an FRF, got str"):
         fit([frf, "frf.csv"], "two-inertia")
-    with pytest.raises(DataError, match=r"FRF 0: no uncertainty"):
-        fit(frf.replace(std=None), "two-inertia")
+    # without std or coherence the noise is estimated from the FRF itself, which needs a few lines
+    with pytest.raises(DataError, match=r"FRF 0: no uncertainty \(neither std nor coherence with n_averages\), "
+                                        r"and the FRF has 5 lines; estimating its noise"):
+        fit(frf.replace(std=None).between(float(F[0]), float(F[4])), "two-inertia")
 
 
 def test_fitting_without_start_values_is_a_fit_error():

@@ -62,7 +62,8 @@ def test_chi2_per_line_divides_by_lines_minus_half_the_parameters():
 
 def test_frf_without_any_uncertainty_or_with_a_zero_std_is_rejected():
     f = np.arange(1.0, 4.0)
-    with pytest.raises(DataError, match=r"no uncertainty; the comparison needs std, or coherence with n_averages"):
+    with pytest.raises(DataError, match=r"no uncertainty \(neither std nor coherence with n_averages\), and the FRF "
+                                        r"has 3 lines; estimating its noise from the FRF itself needs at least 11"):
         usable_lines(FRF(f_hz=f, h=np.ones(3)))
     with pytest.raises(DataError, match=r"line 1 \(f_hz=2\): std=0"):
         usable_lines(FRF(f_hz=f, h=np.ones(3), std=[0.1, 0.0, 0.1]))

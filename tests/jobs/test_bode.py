@@ -203,8 +203,8 @@ def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
     split, note_split = default_measurement(axis, seed=3, submit=submit)
     whole, note = default_measurement(axis, seed=3)
     assert list(asked[0]) == [1] and note_split == note      # the last of the two levels went "elsewhere"
-    assert [(f.output, f.metadata["amplitude_pct"]) for f in split] == \
-        [(f.output, f.metadata["amplitude_pct"]) for f in whole]
+    assert [(f.output, f.amplitude_pct) for f in split] == \
+        [(f.output, f.amplitude_pct) for f in whole]
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
 
 

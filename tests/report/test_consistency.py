@@ -69,7 +69,7 @@ def test_measurement_colours_follow_the_level_not_the_position(compared):
 
 def test_a_level_is_labelled_the_same_way_everywhere(compared, report):
     frfs, ladder = compared
-    assert level_text(frfs[0].metadata) == "5 % RMS of the current limit"
+    assert level_text(frfs[0].entries()) == "5 % RMS of the current limit"
     assert measurement_label(frfs[1], 1) == "bench, 20 % RMS of the current limit"
     assert level_text({"amplitude_pct": "10.0", "excitation": "multisine"}) == "10 % peak of the current limit"
     assert level_text({"amplitude_pct": "10"}) == "10 % of the current limit" and level_text({}) == ""
