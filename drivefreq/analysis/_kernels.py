@@ -139,12 +139,12 @@ def first_order_coefficients(channel: tuple[int, int]) -> Callable:
 
 
 def structural_mode_coefficients(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``[(s/wa)² + 2ζ s/wa + 1]/[(s/wr)² + 2ζ s/wr + 1]``, q = (f_hz, zeta, strength)."""
-    f, z, strength = q.T
+    """``[(s/wa)² + 2ζa s/wa + 1]/[(s/wr)² + 2ζ s/wr + 1]``, q = (f_hz, zeta, strength, zeta_anti)."""
+    f, z, strength, za = q.T
     wr = 2 * np.pi * f
     wa = wr / np.sqrt(1.0 + strength)
     one = np.ones_like(f)
-    return np.stack([one, 2 * z / wa, 1 / wa**2], axis=1), np.stack([one, 2 * z / wr, 1 / wr**2], axis=1)
+    return np.stack([one, 2 * za / wa, 1 / wa**2], axis=1), np.stack([one, 2 * z / wr, 1 / wr**2], axis=1)
 
 
 def lag_coefficients(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -156,7 +156,7 @@ def lag_coefficients(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 DRIVES = {TwoInertiaDrive: (DRIVE_PARAMETERS, two_inertia_coefficients),
           FirstOrderAxis: (DRIVE_PARAMETERS[:4] + DRIVE_PARAMETERS[6:], first_order_coefficients)}
-RATIONAL_EFFECTS = {StructuralMode: (("f_hz", "zeta", "strength"), structural_mode_coefficients),
+RATIONAL_EFFECTS = {StructuralMode: (("f_hz", "zeta", "strength", "zeta_anti"), structural_mode_coefficients),
                      CurrentLoopLag: (("fc_hz",), lag_coefficients)}
 
 

@@ -276,7 +276,8 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
                 values[full] = float(fixed[full])
                 reason[full] = reasons.get(full, "fixed by the caller")
                 continue
-            values[full] = float(start[n])
+            like = getattr(ecls, "start_like", {}).get(n, n)
+            values[full] = float(start[n] if n in start else start[like])
             free.append(full)
             log[full] = n in s.log
             lo[full], hi[full] = s.bounds.get(n, (1e-300, 1e300) if n in s.log else (-math.inf, math.inf))

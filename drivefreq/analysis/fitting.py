@@ -381,6 +381,11 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
 def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
     """The fit refitted without its effect number ``index`` (0-based), from its own values.
 
+    Without a structural mode of a two-inertia fit it is also refitted with
+    the drive's own pair started at the removed mode's pair
+    (:func:`~drivefreq.analysis.start.swap_starts`), the better of the two
+    kept: the mode may have done the drive's job.
+
     What the caller fixed stays fixed (a fixed parameter of the removed
     effect goes with it); a second effect of the same kind takes the first
     one's name (``structural-mode#2`` becomes ``structural-mode``).
@@ -408,8 +413,18 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
     layout = make_layout(result.layout.structure.name, {n: vals[n] for n in base.names}, specs, kept_fixed,
                          {n: reasons.get(n, "fixed by the caller") for n in kept_fixed})
     data = result.prepared or prepare(result.frfs)
-    return finish(layout, data, [dict(layout.values)], result.scale_note, noise_tolerance, screen=1, keep=1,
-                  polish=60)
+    starts = [dict(layout.values)]
+    gone = slots[index]
+    if gone.cls.name == "structural-mode":
+        # the other reading: the drive takes over the removed mode's pair (its own pair may have gone where
+        # the data do not place it while the mode did its job); the caller's fixed values stay
+        fr = vals[gone.full("f_hz")]
+        fa = fr / math.sqrt(1.0 + vals[gone.full("strength")])
+        for swapped in _start.swap_starts({n: vals[n] for n in base.names}, [(fa, fr, vals[gone.full("zeta")])]):
+            starts.append({**layout.values, **{n: x for n, x in swapped.items() if n in base.names
+                                                and n not in kept_fixed}})
+    return finish(layout, data, starts, result.scale_note, noise_tolerance, screen=len(starts), keep=1,
+                  polish=60, forced=tuple(range(1, len(starts))))
 
 
 def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[Any]) -> None:

@@ -152,7 +152,8 @@ def _prune(current: FitResult, indices: Sequence[int], criterion: str, min_impro
 def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
            greedy: bool = True, max_steps: int = 4, fixed: Mapping[str, float] | None = None,
            fixed_reasons: Mapping[str, str] | None = None, structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
-           min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE) -> Ladder:
+           min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE,
+           stencil: Any = None) -> Ladder:
     """Refine ``model`` on ``frfs`` (module docstring).
 
     Parameters
@@ -168,10 +169,15 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         At most this many greedy additions (>= 0).
     structures : sequence of str
         Richer structures the diagnoses may try (:func:`~drivefreq.analysis.diagnose_fit`).
+    stencil : EstimatorStencil or sequence, optional
+        The estimators' smoothing, as for :func:`~drivefreq.analysis.fit`
+        (default: what each FRF's chain says); every step and candidate
+        refits on the same data.
     """
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
         raise ParameterError(f"max_steps={max_steps!r} must be an integer >= 0")
-    current = fit(frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance)
+    current = fit(frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance,
+                  stencil=stencil)
     steps = [LadderStep(model=current.structure, added=None, how="start", fit=current)]
     user_unknown = []
     for item in add:

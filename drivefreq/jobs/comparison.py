@@ -29,7 +29,7 @@ from .. import _validate as v
 from .._files import check_outputs
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
 from ..errors import DataError, ParameterError
-from ..chain import MeasurementChain
+from ..chain import EstimatorStencil, MeasurementChain
 from ..frf import FRF
 from ..measure import read_frf
 from ..measure.averaging import band_average
@@ -39,7 +39,7 @@ from ..models.four_dof import FOUR_DOF_AXES
 from ._json import strict_json
 
 __all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "prepare_frfs",
-           "with_current_limit", "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE", "error_block", "error_notes",
+           "with_current_limit", "windowed_reading", "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE", "error_block", "error_notes",
            "NOISE_NOTES"]
 
 
@@ -240,8 +240,55 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
             structures = ("four-dof",)
     if current_limit_a is not None:
         frfs = with_current_limit(frfs, current_limit_a)
-    return Comparison(ladder=ladder(frfs, model or "two-inertia", add=add, greedy=refine, fixed=fixed,
-                                    fixed_reasons=reasons, structures=structures), notes=tuple(notes))
+
+    def run(stencil: Any = None) -> Ladder:
+        return ladder(frfs, model or "two-inertia", add=add, greedy=refine, fixed=fixed, fixed_reasons=reasons,
+                      structures=structures, stencil=stencil)
+
+    result = run()
+    windowed = windowed_reading(frfs)
+    if windowed is not None:
+        other = run(windowed)
+        plain, hann = result.steps[-1].fit, other.steps[-1].fit
+        better = hann.bic < plain.bic
+        notes.append(f"the files do not state their estimator: read as a Hann-windowed H1 (each line the true FRF "
+                     f"averaged over its neighbours) the final model's χ² per line is "
+                     f"{hann.statistics.chi2_per_line:.3g}, read as exact lines {plain.statistics.chi2_per_line:.3g}; "
+                     f"the {'windowed' if better else 'exact'} reading is used (state 'estimator' and 'window' in "
+                     "the header to decide it)")
+        if better:
+            result = other
+    return Comparison(ladder=result, notes=tuple(notes))
+
+
+def windowed_reading(frfs: Sequence[FRF]) -> list[EstimatorStencil | None] | None:
+    """The stencils of the Hann-windowed reading of FRFs whose chain states no estimator, or None.
+
+    An FRF from elsewhere often does not say how it was estimated; on a
+    uniform grid of DFT lines (every frequency a whole multiple of the line
+    spacing Δf) it may be a Welch H1 with a Hann window — the default of
+    most estimators — whose every line is the true FRF averaged over its
+    neighbours (weights 1/6, 2/3, 1/6 at −Δf, 0, +Δf;
+    :meth:`~drivefreq.EstimatorStencil.hann_h1`), or an exact (periodic,
+    boxcar) one. :func:`compare` fits both readings and keeps the one with
+    the lower criterion, since the data, not a guess, can tell them apart at
+    a resonance. FRFs whose chain states the estimator or the window keep
+    their own stencil. None when no FRF is such an FRF.
+    """
+    out: list[EstimatorStencil | None] = []
+    unstated = False
+    for f in frfs:
+        own = None if f.chain is None else f.chain.stencil()
+        if (f.chain is None or (f.chain.estimator is None and f.chain.window is None)) and len(f) >= 3:
+            step = float(np.median(np.diff(f.f_hz)))        # the spacing, from the span (files round f_hz)
+            spacing = float(f.f_hz[-1] - f.f_hz[0]) / max(round(float(f.f_hz[-1] - f.f_hz[0]) / step), 1)
+            k = f.f_hz / spacing
+            if spacing > 0 and np.all(np.abs(k - np.round(k)) < 0.01):
+                out.append(EstimatorStencil.hann_h1(spacing))
+                unstated = True
+                continue
+        out.append(own)   # in a list, None is no smoothing
+    return out if unstated else None
 
 
 def _held(fixed: Mapping[str, float] | None) -> dict[str, float] | None:

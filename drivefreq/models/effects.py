@@ -58,6 +58,8 @@ class EffectInterface:
     bounds: ClassVar[dict[str, tuple[float, float]]] = {}
     #: parameters fitted on a logarithmic scale (positive, spanning decades)
     log_parameters: ClassVar[tuple[str, ...]] = ()
+    #: parameter -> the parameter whose start value it takes when a start does not give it
+    start_like: ClassVar[dict[str, str]] = {}
 
     def parameters(self) -> dict[str, float]:
         """Parameter name -> value (SI; frequencies in Hz)."""
@@ -89,33 +91,48 @@ class StructuralMode(Effect):
     f_hz : float
         Resonance frequency in Hz, > 0.
     zeta : float
-        Damping ratio of both the resonance and the anti-resonance, in (0, 1).
+        Damping ratio of the resonance, in (0, 1).
     strength : float
         ``(f_res/f_anti)² - 1`` (> 0): the modal mass ratio of an absorber
         that would produce the pair; 0.1 puts the anti-resonance 4.7 % below
         the resonance.
+    zeta_anti : float, optional
+        Damping ratio of the anti-resonance, in (0, 1); default ``zeta``.
+        The two are not tied in general: for an absorber of mass ``m`` on a
+        body of mass ``M`` with a damper ``c`` the zero's ``2ζ_a ω_a = c/m``
+        and the pole's ``2ζ ω_r = c(1/m + 1/M)``, and a mode of a distributed
+        structure has its own modal damping at each; fitted separately, so a
+        pair measured well above the noise is matched at both notches.
+
+    The factor at the motor is ``[(s/ω_a)² + 2ζ_a s/ω_a + 1]/[(s/ω_r)² + 2ζ s/ω_r + 1]``
+    (unit gain at DC and at high frequency: the mode redistributes the
+    response around the pair and leaves the rigid-body asymptotes alone).
     """
 
     f_hz: float
     zeta: float = 0.05
     strength: float = 0.1
+    zeta_anti: float | None = None
 
     name: ClassVar[str] = "structural-mode"
     explanation: ClassVar[str] = (
         "A lightly damped structural mode (like the forearm sway or yaw) couples into the drive and shows "
         "at the motor as an extra anti-resonance/resonance pair.")
-    units: ClassVar[dict[str, str]] = {"f_hz": "Hz", "zeta": "1", "strength": "1"}
+    units: ClassVar[dict[str, str]] = {"f_hz": "Hz", "zeta": "1", "strength": "1", "zeta_anti": "1"}
     # Fitting bounds (chosen): damping 1e-4 … 0.95 covers every lightly to
     # heavily damped mode; strength 1e-4 … 100 puts the anti-resonance from
     # 0.005 % to 90 % below the resonance.
     bounds: ClassVar[dict[str, tuple[float, float]]] = {
-        "f_hz": (1e-3, 1e6), "zeta": (1e-4, 0.95), "strength": (1e-4, 100.0)}
-    log_parameters: ClassVar[tuple[str, ...]] = ("f_hz", "zeta", "strength")
+        "f_hz": (1e-3, 1e6), "zeta": (1e-4, 0.95), "strength": (1e-4, 100.0), "zeta_anti": (1e-4, 0.95)}
+    log_parameters: ClassVar[tuple[str, ...]] = ("f_hz", "zeta", "strength", "zeta_anti")
+    start_like: ClassVar[dict[str, str]] = {"zeta_anti": "zeta"}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "f_hz", v.positive("f_hz", self.f_hz, unit="Hz"))
         object.__setattr__(self, "zeta", v.in_range("zeta", self.zeta, 0.0, 1.0, lo_open=True, hi_open=True))
         object.__setattr__(self, "strength", v.positive("strength", self.strength))
+        za = self.zeta if self.zeta_anti is None else self.zeta_anti
+        object.__setattr__(self, "zeta_anti", v.in_range("zeta_anti", za, 0.0, 1.0, lo_open=True, hi_open=True))
 
     @property
     def f_anti_hz(self) -> float:
@@ -125,8 +142,8 @@ class StructuralMode(Effect):
     def rational(self) -> Rational:
         wr = 2 * math.pi * self.f_hz
         wa = 2 * math.pi * self.f_anti_hz
-        z = self.zeta
-        return Rational(np.array([1 / wa**2, 2 * z / wa, 1.0]), np.array([1 / wr**2, 2 * z / wr, 1.0]))
+        za = self.zeta_anti
+        return Rational(np.array([1 / wa**2, 2 * za / wa, 1.0]), np.array([1 / wr**2, 2 * self.zeta / wr, 1.0]))
 
     def factor(self, f_hz: Any) -> np.ndarray:
         return self.rational().response(f_hz)

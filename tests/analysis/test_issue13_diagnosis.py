@@ -104,7 +104,7 @@ def test_the_axis_gives_the_limit_the_torque_constant_and_the_gear_ratio(frictio
         p = c.fit.parameters[name]
         assert p.fixed and p.value == getattr(axis.model, name) and p.note == "from axis base"
     assert "reporting only" not in "\n".join(c.lines())
-    assert all(f.metadata["current_limit_a"] == repr(axis.current_limit_a) for f in c.fit.frfs)
+    assert all(f.chain.current_limit_a == axis.current_limit_a for f in c.fit.frfs)
 
 
 # ---------------------------------------------------------------- symptom 5

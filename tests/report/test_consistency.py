@@ -38,7 +38,7 @@ def _frf(output: str, level: str, seed: int):
 def compared():
     frfs = [_frf("motor-velocity", "5", 1), _frf("motor-velocity", "20", 2), _frf("load-angle", "5", 3),
             _frf("load-angle", "20", 4)]
-    ladder = jobs.compare(frfs, "two-inertia").ladder
+    ladder = jobs.compare(frfs, "two-inertia", refine=False).ladder  # one step: the top suggestion is shown
     assert ladder.diagnosis.suggestions and ladder.diagnosis.suggestions[0].effect == "structural-mode"
     return frfs, ladder
 
