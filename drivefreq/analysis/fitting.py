@@ -427,6 +427,42 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
                   polish=60, forced=tuple(range(1, len(starts))))
 
 
+def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult | None:
+    """The fit with the drive's own pair and that of structural mode ``index`` exchanged, or None.
+
+    A two-inertia drive with a structural mode shows two
+    anti-resonance/resonance pairs at the motor; with the mode's two
+    dampings free either pair can be read as the drive's. The exchanged
+    reading starts the drive at the mode's pair and the mode at the drive's
+    former pair (:func:`~drivefreq.analysis.start.swap_starts`) and is
+    fitted. None when the fit has no two-inertia base or effect ``index`` is
+    not a structural mode (or the drive's pair cannot be read).
+    """
+    slots = result.layout.slots
+    if result.layout.structure.name != "two-inertia" or not 0 <= index < len(slots) - 1:
+        return None
+    slot = slots[index + 1]
+    if slot.cls.name != "structural-mode":
+        return None
+    vals = result.values()
+    base = {n: vals[n] for n in slots[0].names}
+    fr = vals[slot.full("f_hz")]
+    fa = fr / math.sqrt(1.0 + vals[slot.full("strength")])
+    swapped = _start.swap_starts(base, [(fa, fr, vals[slot.full("zeta")])])
+    if not swapped:
+        return None
+    fixed, _ = result.layout.fixed_values()
+    start = dict(result.layout.values)
+    start.update({n: x for n, x in swapped[0].items() if n in base and n not in fixed})
+    for n in ("f_hz", "zeta", "strength"):
+        if slot.full(n) not in fixed:
+            start[slot.full(n)] = swapped[0][n]
+    if slot.full("zeta_anti") in start and slot.full("zeta_anti") not in fixed:
+        start[slot.full("zeta_anti")] = swapped[0]["zeta"]
+    data = result.prepared or prepare(result.frfs)
+    return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
+
+
 def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[Any]) -> None:
     """A given resonance start must lie in the data's band: outside it the data cannot place a mode.
 

@@ -21,6 +21,7 @@ an effect the user added that the data do not determine is listed in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -32,7 +33,7 @@ from ._params import resolve_effect
 from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
 from .diagnosis import MIN_IMPROVEMENT, Diagnosis, delta_criterion, diagnose_fit
-from .fitting import FitResult, fit, refit, without_effect
+from .fitting import FitResult, fit, refit, swapped_reading, without_effect
 from .identifiable import NotIdentifiable, effect_reason
 from .stats import NOISE_TOLERANCE
 
@@ -51,7 +52,9 @@ class LadderStep:
         The effect (or structure) added at this step.
     how : str
         ``"start"``, ``"user"`` (from ``add``), ``"greedy"`` (top suggestion) or
-        ``"removed"`` (``added`` names the effect taken out again).
+        ``"removed"`` (``added`` names the effect taken out again) or
+        ``"reread"`` (the same model with the drive's pair and a structural
+        mode's exchanged, :func:`_drive_takes_the_lowest_pair`).
     fit : FitResult
     """
 
@@ -89,6 +92,9 @@ class Ladder:
         Every diagnosis the ladder ran (the last is :attr:`diagnosis`).
     user_not_identifiable : tuple of NotIdentifiable
         Effects of ``add`` whose fit the data do not determine.
+    reading_ambiguities : tuple of Ambiguity
+        Which pair is the drive's own where the data fit both readings
+        (:func:`_drive_takes_the_lowest_pair`).
     """
 
     steps: tuple[LadderStep, ...]
@@ -96,6 +102,7 @@ class Ladder:
     stopped: str
     diagnoses: tuple[Diagnosis, ...] = ()
     user_not_identifiable: tuple[NotIdentifiable, ...] = ()
+    reading_ambiguities: tuple[Ambiguity, ...] = ()
 
     @property
     def ambiguities(self) -> tuple[Ambiguity, ...]:
@@ -104,7 +111,7 @@ class Ladder:
         for d in self.diagnoses or (self.diagnosis,):
             for a in d.ambiguities:
                 out[frozenset(a.effects)] = a
-        return tuple(out.values())
+        return tuple(out.values()) + self.reading_ambiguities
 
     @property
     def not_identifiable(self) -> tuple[NotIdentifiable, ...]:
@@ -218,5 +225,59 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
             steps.append(LadderStep(model=current.structure, added=name, how="removed", fit=current))
         diag = diagnose(current)
         diagnoses.append(diag)
+    reread, readings = _drive_takes_the_lowest_pair(current, criterion, min_improvement, noise_tolerance)
+    if reread is not current:
+        current = reread
+        steps.append(LadderStep(model=current.structure, added=None, how="reread", fit=current))
+        diag = diagnose(current)
+        diagnoses.append(diag)
     return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped, diagnoses=tuple(diagnoses),
-                  user_not_identifiable=tuple(user_unknown))
+                  user_not_identifiable=tuple(user_unknown), reading_ambiguities=readings)
+
+
+def _drive_takes_the_lowest_pair(current: FitResult, criterion: str, min_improvement: float,
+                                 noise_tolerance: float) -> tuple[FitResult, tuple[Ambiguity, ...]]:
+    """The reading of the pairs where the drive's own is the lowest, when the data allow it.
+
+    A structural mode whose resonance lies below the drive's is exchanged
+    with it (:func:`~drivefreq.analysis.fitting.swapped_reading`); the
+    exchanged reading is kept unless it is worse by ``min_improvement`` or
+    more. Where it is better by that much it is a better minimum the steps
+    missed; where both fit within it, the motor-side data cannot say which
+    pair is the drive's compliance and which a structure's, and the result
+    says so.
+    """
+    out: list[Ambiguity] = []
+    for i, effect in enumerate(current.effects):
+        if getattr(effect, "name", "") != "structural-mode" or current.layout.structure.name != "two-inertia":
+            continue
+        drive = current.base
+        f_drive = _resonance_hz(drive)
+        if f_drive is None or not effect.f_hz < f_drive:
+            continue
+        try:
+            other = swapped_reading(current, i, noise_tolerance=noise_tolerance)
+        except FitError:
+            continue
+        if other is None:
+            continue
+        cost = delta_criterion(current, other, criterion)    # > 0: the exchanged reading is worse
+        if cost >= min_improvement:
+            continue
+        if cost <= -min_improvement:           # a better minimum the steps missed: no question which
+            return other, ()
+        out.append(Ambiguity(
+            effects=("structural-mode",),
+            reason=(f"the pairs at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as the "
+                    f"drive's own (criterion {cost:+.1f}): the lower is taken as the drive's compliance"),
+            next_test="a load-side measurement (load angle or acceleration) tells which pair is the drive's"))
+        return other, tuple(out)
+    return current, ()
+
+
+def _resonance_hz(drive: Any) -> float | None:
+    """The two-inertia drive's resonance, Hz (``sqrt(k (1/Jm + 1/Jl))/2π``), or None."""
+    try:
+        return math.sqrt(drive.stiffness * (1 / drive.inertia_motor + 1 / drive.inertia_load)) / (2 * math.pi)
+    except (AttributeError, ZeroDivisionError, ValueError):
+        return None

@@ -64,8 +64,8 @@ def test_compare_and_bode_take_a_file_of_f_re_im_and_say_the_noise_is_estimated(
     assert code == 0, err
     doc = json.loads(out)
     assert doc["error"]["noise_source"] == "estimated"
-    assert doc["suggestions"][0]["effect"] == "time-delay"
-    assert doc["suggestions"][0]["parameters"]["delay_s"] == pytest.approx(0.0015, rel=0.05)
+    assert doc["model"] == "two-inertia+time-delay"                    # the ladder (default) added the delay
+    assert doc["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(0.0015, rel=0.05)
     code, out, _ = run_cli("compare", path, "--fix", "torque_constant=0.985")
     assert code == 0 and "noise: the noise is estimated from the FRF itself" in out
     code, out, err = run_cli("bode", "--axis", "base", "--data", path, "--out", tmp_path / "r.html")
