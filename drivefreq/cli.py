@@ -260,7 +260,8 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
 @click.option("--no-ladder", "refine", flag_value=False, default=True,
               help="Fit once and rank the suggestions. Default: the model ladder (add the top suggestion, refit, "
                    "repeat until within noise or nothing earns its place).")
-@click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
+@click.option("--ladder", "refine", flag_value=True, hidden=True,
+              help="The default since the ladder became it; accepted so that old scripts run.")
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
 @click.option("--processes", type=click.Choice(["auto", "1", "2"]), default="auto", show_default=True,
@@ -315,7 +316,8 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 @click.option("--no-ladder", "refine", flag_value=False, default=True,
               help="One step: fit, rank the suggestions. Default: add the top suggestion, refit, repeat until "
                    "within noise or nothing earns its place.")
-@click.option("--ladder", "refine", flag_value=True, hidden=True)  # the default since issue 13: kept for old scripts
+@click.option("--ladder", "refine", flag_value=True, hidden=True,
+              help="The default since the ladder became it; accepted so that old scripts run.")
 @json_option
 @click.option("--out", type=_OUTPUT, default=None, help="Write an HTML report.")
 @frf_file_options("FRF_FILES")

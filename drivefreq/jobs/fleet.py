@@ -3,7 +3,11 @@
 Each item (one line of the manifest, :mod:`drivefreq.fleet.manifest`) is the
 job a user runs by hand (:func:`analyse_item`): the FRF of each recording
 (:func:`drivefreq.jobs.frf_to_file`) — or the FRF files as given — then the
-comparison with the axis's model (:func:`drivefreq.jobs.compare_model`).
+comparison with the axis's model (:func:`drivefreq.jobs.compare_model`),
+one step (``refine=False``): the row holds the axis's own model fitted and
+the top suggestion, so that every item of a fleet and every date of an
+axis are the same model's parameters, and a new effect shows as a
+suggestion that earns its place (the drift's "new effect").
 :func:`fleet_run` runs the items on a Dask cluster — an embedded local one
 on this machine's cores, or an existing one at ``scheduler`` — and then
 assembles the table (Parquet and CSV), finds the drift
@@ -87,7 +91,7 @@ def analyse_item(item: FleetItem, *, key: str, store: ResultStore) -> dict[str, 
     else:
         frfs = [frf_to_file(path, out=store.frf_path(key, i), input=item.input, output=item.output,
                             **item.options).result.frf for i, path in enumerate(item.files)]
-    comparison = compare_model(frfs, axis_model(axis))
+    comparison = compare_model(frfs, axis_model(axis), refine=False)  # one step: the fit and its top suggestion
     columns, units = result_columns(comparison.fit, comparison.diagnosis)
     return {"status": "ok", "error": "", "results": columns, "units": units}
 

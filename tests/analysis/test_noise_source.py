@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import drivefreq as df
+from drivefreq import MeasurementChain
 from drivefreq import FRF, DataError
 from drivefreq.analysis import fit
 from drivefreq.measure import Rig, Tachometer, run_test, write_frf
@@ -58,8 +59,11 @@ def test_an_frf_too_short_for_a_noise_estimate_says_why():
 
 
 def test_compare_and_bode_take_a_file_of_f_re_im_and_say_the_noise_is_estimated(delayed, run_cli, tmp_path):
-    path = write_frf(_bare(delayed).replace(chain=None), tmp_path / "x.csv")
-    assert path.read_text().splitlines()[3] == "f_hz,re,im"          # nothing but the quantities and the columns
+    # the test's command hold stated (without it a hold's droop is missing physics: a current-loop lag), no
+    # estimator, no std, no coherence: the values are f_hz, re, im
+    hold = MeasurementChain(fs_hz=delayed.chain.fs_hz, command_hold=delayed.chain.command_hold)
+    path = write_frf(_bare(delayed).replace(chain=hold), tmp_path / "x.csv")
+    assert "f_hz,re,im" in path.read_text().splitlines()
     code, out, err = run_cli("compare", path, "--json", "--fix", "torque_constant=0.985")
     assert code == 0, err
     doc = json.loads(out)

@@ -24,7 +24,7 @@ F_HZ = np.linspace(1.0, 100.0, 120)
 def _comparison(effects=(), seed=0):
     model = AXES["base"].model
     frf = noisy_frf(model, F_HZ, rel=0.02, seed=seed, effects=effects, metadata={"amplitude_pct": "5.0"})
-    return compare_model([frf], model)
+    return compare_model([frf], model, refine=False)   # as the fleet job runs it
 
 
 def test_the_result_columns_are_the_fit_and_its_modes_as_fitted():

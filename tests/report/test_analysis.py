@@ -36,7 +36,7 @@ def hidden():
     """Data with a structural mode at 14 Hz that the two-inertia model lacks, and their comparison."""
     truth = WithEffects(model=get_axis("base").model, effects=(StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1),))
     frf = _noisy(truth, seed=11)
-    return frf, jobs.compare([frf], "two-inertia")
+    return frf, jobs.compare([frf], "two-inertia", refine=False)   # one step: the bands and the suggestion
 
 
 def test_errors_section_lists_every_failing_band_with_its_signature(hidden):
