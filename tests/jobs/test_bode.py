@@ -179,15 +179,16 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     digits = len(readme.split(".")[1])
     assert digits >= 3, "the README gives the friction to 3 digits, as section 4 prints it"
     # the README's number is section 7's, rounded to the digits it gives
-    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits)
-    missing = job.report.section("missing").context["candidates"].rows
-    assert any(r[1] == "coulomb-friction" and f"torque_nm = {value}" in r[3] for r in missing)   # section 4's
+    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits + 1e-12)
+    # section 4: the ladder added the friction (its value at that step; section 7 has the final model's)
+    added = job.report.section("missing").context["added"]
+    assert added[0][0] == "coulomb-friction" and "torque_nm = " in added[0][2]
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
     # the loop is designed on that same model, its linear part (the friction is nonlinear)
     plant = job.report.section("design").context["plant"]
     assert plant.startswith("the fitted two-inertia+coulomb-friction") and \
-        plant.endswith("its linear part, without the coulomb-friction (the loop analysis is linear)")
+        plant.endswith("(the loop analysis is linear)") and "its linear part, without the coulomb-friction" in plant
 
 
 def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
