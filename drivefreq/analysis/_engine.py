@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import _validate as v
 from ..errors import FitError, ParameterError
 from ..chain import EstimatorStencil
 from ..frf import FRF

@@ -28,8 +28,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..frf import FRF, metadata_number
-from ..errors import DataError
+from ..frf import FRF
 
 __all__ = ["NotIdentifiable", "effect_reason", "data_band", "nyquist_hz"]
 

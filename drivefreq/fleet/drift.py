@@ -357,7 +357,7 @@ def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MA
             continue
         histories[(str(row["robot"]), str(row["axis"]))][str(row.get("level_pct") or "")].append(row)
     firsts_by_type: dict[tuple[str, str], list[Mapping[str, Any]]] = defaultdict(list)
-    for (robot, axis), levels in histories.items():
+    for (_robot, axis), levels in histories.items():
         for level, series in levels.items():
             series.sort(key=lambda r: str(r["date"]))
             firsts_by_type[(axis, level)].append(series[0])

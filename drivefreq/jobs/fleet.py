@@ -214,7 +214,7 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
 
     def collect(future: Any) -> None:
         nonlocal done
-        item = in_flight.pop(future)
+        in_flight.pop(future)
         key = future.key.removeprefix("drivefreq-fleet-")
         keys_in_flight.discard(key)
         try:

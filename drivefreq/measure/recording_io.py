@@ -177,7 +177,7 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     if len(cols[0]) < 2:
         raise DataError(f"{where}: a recording needs at least 2 data rows, got {len(cols[0])}")
     channels = {name: np.array(c) for name, c in zip(names, cols)}
-    for name, q in qty.items():
+    for name in qty:
         if name == "t_s":
             raise DataError(f"{where}: t_s holds time stamps; it has no quantity")
     return channels, "fs_hz header", fs_head, qty, meta, i + 2

@@ -215,7 +215,7 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
             y = np.maximum(y + 0.5 * residual(y, everyone), floor)
     r, jac = with_jacobian(y, everyone)
     it = 0
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 - the count is returned
         at_floor = (y <= near_floor) & (r < 0)
         active = ~((np.abs(r) < tol) | at_floor).all(axis=0)
         if not active.any():
@@ -238,7 +238,7 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
         norm0 = np.abs(ra).max(axis=0)
 
         def worse(rt: np.ndarray, sel: Any) -> np.ndarray:
-            return np.abs(np.where(frozen[:, sel], 0.0, rt)).max(axis=0) > norm0[sel]
+            return np.abs(np.where(frozen[:, sel], 0.0, rt)).max(axis=0) > norm0[sel]  # noqa: B023 - used in this pass
 
         yt = np.maximum(ya + step, floor[:, sel])
         rt, jt = with_jacobian(yt, idx)           # the full step, which is usually taken

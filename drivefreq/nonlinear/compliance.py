@@ -234,7 +234,7 @@ class Backlash:
             u0 = 0.5 * (self.half_width / sig) ** 2
 
             def part(u: float, k: int) -> float:
-                n = complex(self.sidf(sig * math.sqrt(2.0 * u)))
+                n = complex(self.sidf(sig * math.sqrt(2.0 * u)))  # noqa: B023 - integrated at once
                 return (n.real if k == 0 else n.imag) * u * math.exp(-u)
 
             re = quad(part, u0, u0 + 60.0, args=(0,), epsabs=0, epsrel=1e-12, limit=200)[0]

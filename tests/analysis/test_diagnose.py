@@ -8,11 +8,11 @@ complex Gaussian noise of a known std, so the answer is known exactly.
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, ParameterError
+from drivefreq import AXES, ParameterError
 from drivefreq.analysis import diagnose, ladder
 from drivefreq.analysis.diagnosis import diagnose_fit
 from drivefreq.analysis import fit
-from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
+from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 from tests.helpers import noisy_frf
 
 BASE = AXES["base"].model

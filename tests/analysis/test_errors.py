@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq import AXES, FRF, FitError, ParameterError
 from drivefreq.analysis import fit, predict
 from drivefreq.analysis._engine import optimize, prepare
 from drivefreq.analysis._params import STRUCTURES, StructureInfo, make_layout

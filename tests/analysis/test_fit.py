@@ -10,10 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq import AXES, DataError, FitError, ParameterError
 from drivefreq.analysis import fit
 from drivefreq.analysis.fitting import optimize, prepare
-from drivefreq.models.effects import WithEffects
 from tests.helpers import noisy_frf
 
 UPPER = AXES["upper-arm"].model       # two-inertia with Bl > 0

@@ -8,9 +8,7 @@ the issue: it fails on the main branch the issue was filed against.
 
 from __future__ import annotations
 
-import math
 
-import numpy as np
 import pytest
 
 from drivefreq import AXES, ParameterError

@@ -16,7 +16,6 @@ excitation 0–60 Hz at 10 % RMS of the current limit, FRF 0.5–50 Hz; the
 ``drivefreq measure`` does, so the comparison includes that sinc²(f/fs).
 """
 
-from pathlib import Path
 
 import pytest
 

@@ -167,7 +167,7 @@ def test_flagged_ranges_are_sorted_disjoint_and_end_on_real_misses(n, seed, bump
     z = cnoise(rng, n)
     z[n // 3: n // 3 + max(1, n // 10)] += bump
     ranges = flagged_ranges(z)
-    for (a0, a1), (b0, b1) in zip(ranges, ranges[1:]):
+    for (_a0, a1), (b0, _b1) in zip(ranges, ranges[1:]):
         assert a1 < b0 - 1
     for lo, hi in ranges:
         assert 0 <= lo <= hi < n

@@ -9,7 +9,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drivefreq import FRF
 from drivefreq.analysis import diagnose, fit
 from drivefreq.models import FOREARM_SWAY_YAW, base_four_dof
 from tests.helpers import noisy_frf

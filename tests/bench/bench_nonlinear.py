@@ -143,9 +143,9 @@ def bench_ridf(old_fit, calls: int, repeat: int) -> tuple[float, float]:
     for name, base, new_eff, old_eff in _cases(old_fit):
         old_s = new_s = float("inf")
         for _ in range(repeat):
-            old_s = min(old_s, _best(lambda: [old_fit.equivalent_models(base, old_eff, old_levels)
+            old_s = min(old_s, _best(lambda: [old_fit.equivalent_models(base, old_eff, old_levels)  # noqa: B023
                                               for _ in range(calls)], 1)[0])
-            new_s = min(new_s, _best(lambda: [nl_fit.equivalent_models(base, new_eff, new_levels)
+            new_s = min(new_s, _best(lambda: [nl_fit.equivalent_models(base, new_eff, new_levels)  # noqa: B023
                                               for _ in range(calls)], 1)[0])
         old_m = old_fit.equivalent_models(base, old_eff, old_levels)[0]
         new_m = nl_fit.equivalent_models(base, new_eff, new_levels)

@@ -1411,7 +1411,7 @@ def self_checks() -> list:
         x0 = (3.0, -1.0, 0.02)
 
         def energy(wm_, wl_, x_):
-            return 0.5 * base["Jm"] * wm_**2 + 0.5 * base["Jl"] * wl_**2 + 0.5 * base["k"] * x_**2 + 0.25 * k3 * x_**4
+            return 0.5 * base["Jm"] * wm_**2 + 0.5 * base["Jl"] * wl_**2 + 0.5 * base["k"] * x_**2 + 0.25 * k3 * x_**4  # noqa: B023
         _, _, end = rk4_drive(prm, [0.0] * 200000, h=h, n_steps=200000, zoh_substeps=1, state=x0)
         drift = abs(energy(*end) / energy(*x0) - 1)
         # RK4 loses (ω h)^6/72 of the energy per step; bound it at the stiffest point of the motion,

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import drivefreq as df
-from drivefreq.errors import DataError, DrivefreqError, ParameterError
+from drivefreq.errors import DataError, ParameterError
 
 AXES_TOML = """[axes.gx]
 model = "two-inertia"

@@ -22,7 +22,7 @@ def run_json(capsys, *args):
 
 def test_four_dof_json_follows_the_schema(capsys):
     doc = run_json(capsys, "--axis", "base", "--model", "four-dof")
-    assert SCHEMA_KEYS <= set(doc)
+    assert set(doc) >= SCHEMA_KEYS
     assert doc["axis"] == "base" and doc["model"] == "four-dof"
     assert all(isinstance(v, float) for v in doc["parameters"].values())
     assert doc["parameters"] == pytest.approx(base_four_dof().parameters(), rel=1e-15)
@@ -43,7 +43,7 @@ def test_four_dof_json_follows_the_schema(capsys):
 
 def test_sway_yaw_json_has_paper_values(capsys):
     doc = run_json(capsys, "--axis", "base", "--model", "sway-yaw")
-    assert SCHEMA_KEYS <= set(doc)
+    assert set(doc) >= SCHEMA_KEYS
     assert doc["model"] == "sway-yaw"
     assert doc["nondimensional"] == pytest.approx(FOREARM_SWAY_YAW.symbols(), rel=1e-12)
     modes = {m["name"]: m for m in doc["modes"]}

@@ -77,7 +77,7 @@ def test_to_control_matches_the_response_and_only_approximates_the_delay():
     tf = c.to_control()
     np.testing.assert_allclose(tf(2j * np.pi * F), c.response(F), rtol=1e-10)
     d = Controller(pi=c.pi, delay=TimeDelay(delay_s=1e-3))
-    f = F[F <= 1 / (np.pi * 1e-3)]  # ωτ <= 2, where the order-3 Padé is within 0.1°
+    f = F[1 / (np.pi * 1e-3) >= F]  # ωτ <= 2, where the order-3 Padé is within 0.1°
     ratio = d.to_control()(2j * np.pi * f) / d.response(f)
     np.testing.assert_allclose(np.abs(ratio), 1.0, rtol=1e-12)  # Padé is all-pass
     assert np.max(np.abs(np.degrees(np.angle(ratio)))) < 0.1

@@ -82,7 +82,7 @@ def test_a_fall_of_stiffness_at_the_small_level_only_is_a_clearance_and_at_both_
     # relative falls 0.30 and 0.10: their difference 0.20 against σ = hypot(0.01414, 0.01414) = 0.02 is 10σ
     assert fleet_drift(axis("R1", 0.70, 0.90)).causes() == {("R1", "base"): "backlash"}
     # 0.30 and 0.27: 1.5σ < CAUSE_MARGIN
-    assert 0.03 / 0.02 < CAUSE_MARGIN
+    assert CAUSE_MARGIN > 0.03 / 0.02
     assert fleet_drift(axis("R1", 0.70, 0.73)).causes() == {("R1", "base"): "stiffness-loss"}
     # one level cannot tell a clearance from a loss
     assert fleet_drift(axis("R1", 0.70, 0.90)[:2]).causes() == {("R1", "base"): "stiffness-loss"}

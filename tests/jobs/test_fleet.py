@@ -156,7 +156,9 @@ def test_corrupt_and_missing_files_and_bad_lines_are_error_rows_and_never_stop_t
     truncated.write_bytes(good[0].files[0].read_bytes()[:5000])       # half a recording
     text = tmp_path / "not-a-recording.csv"
     text.write_text("hello,world\n1,2\n")
-    rec = lambda it: [it.robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512"]
+    def rec(it):
+        return [it.robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512"]
+
     lines = [rec(good[0]), rec(good[1]),
              ["R9", "base", "2025-02-01", str(corrupt), "recording", "i_cmd", "tach", "512"],
              ["R9", "base", "2025-02-02", str(truncated), "recording", "i_cmd", "tach", "512"],

@@ -5,10 +5,8 @@ in tests/data/README.md). One more checks, on the recording shipped in
 examples/data, that the estimator still reproduces the file.
 """
 
-from pathlib import Path
 
 import numpy as np
-import pytest
 
 from drivefreq.analysis import diagnose
 from drivefreq.measure import frf_from_recording, read_frf, read_recording

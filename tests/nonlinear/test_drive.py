@@ -122,7 +122,7 @@ def test_breakaway_happens_when_the_torque_reaches_static_friction():
     cmd = 0.1 * t                               # current ramp 0.1 A/s, Kt = 1
     first = np.flatnonzero(d.simulate(cmd, fs_hz=fs)["motor-velocity"])[0]
     # Kt·i reaches Fs = 0.08 N·m at t = 0.8 s; motion starts within that sample interval
-    assert t[first - 1] <= 0.8 + 1e-12 and 0.8 <= t[first]
+    assert t[first - 1] <= 0.8 + 1e-12 and t[first] >= 0.8
 
 
 def test_no_chattering_in_stick_slip():

@@ -154,7 +154,8 @@ def test_evaluate_characteristics():
 def test_spring_potentials_integrate_the_torque():
     for spring in (CUBIC, PIECEWISE, DEADZONE):
         for x in (-0.7, 0.15, 1.3):
-            energy = quad(lambda s: float(spring.evaluate(s)), 0, x, epsabs=0, epsrel=1e-12, points=[0.1, 0.2])[0]
+            energy = quad(lambda s: float(spring.evaluate(s)), 0, x,  # noqa: B023
+                           epsabs=0, epsrel=1e-12, points=[0.1, 0.2])[0]
             np.testing.assert_allclose(spring.potential(x), energy, rtol=1e-10)
 
 

@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from tests.helpers import KULEUVEN_MAT
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"

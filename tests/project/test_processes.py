@@ -118,13 +118,14 @@ class _Bode:
     def __init__(self, cwd: Path, data: Path, axis: str = "base") -> None:
         (cwd / "r.html").write_text(OLD)
         self.cwd = cwd
-        self._out, self._err = open(cwd / "out.txt", "w+"), open(cwd / "err.txt", "w+")
+        # closed in __exit__ (the process writes to them while the test runs)
+        self._out, self._err = open(cwd / "out.txt", "w+"), open(cwd / "err.txt", "w+")  # noqa: SIM115
         self.proc = subprocess.Popen([*_command(), "bode", "--axis", axis, "--data", str(data), "--out", "r.html",
                                       "--processes", "2"],
                                      cwd=cwd, stdout=self._out, stderr=self._err, text=True, start_new_session=True)
         self.pid = self.proc.pid
 
-    def __enter__(self) -> "_Bode":
+    def __enter__(self) -> _Bode:
         return self
 
     def wait(self) -> tuple[int, str]:
@@ -199,12 +200,11 @@ def test_a_job_that_ends_by_an_exception_ends_its_second_process_at_once():
 
     from drivefreq.jobs._worker import _Worker
 
-    with pytest.raises(RuntimeError, match="the job failed"):
-        with _Worker(True) as worker:
-            assert worker.parallel
-            worker.submit(time.sleep, 600)           # a task that would keep it busy for 10 minutes
-            assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
-            raise RuntimeError("the job failed")
+    with pytest.raises(RuntimeError, match="the job failed"), _Worker(True) as worker:
+        assert worker.parallel
+        worker.submit(time.sleep, 600)           # a task that would keep it busy for 10 minutes
+        assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
+        raise RuntimeError("the job failed")
     assert multiprocessing.active_children() == []
 
 
