@@ -182,8 +182,8 @@ _OUTPUT = click.Path()
 axis_option = click.option("--axis", required=True, help="Axis name (see `drivefreq axes`).")
 axes_file_option = click.option(
     "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
-    help="TOML or JSON file with user-defined axes ([axes.NAME] tables; see README).")
-json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
+    help="TOML or JSON file with user-defined axes ([axes.NAME] tables; docs/cli.md).")
+json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in docs/json.md).")
 
 
 def frf_file_options(what: str) -> Any:
@@ -245,7 +245,7 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
                    "Replaced atomically; never one of the --data files.")
 @click.option("--data", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
               help="Measured FRF file: FRF CSV (f_hz in Hz, complex h in SI units of output per input; see "
-                   "README), magnitude/phase CSV (with --input-quantity/--output-quantity) or UFF58 (.uff, .unv; "
+                   "docs/file-formats.md), magnitude/phase CSV (with --input-quantity/--output-quantity) or UFF58 (.uff, .unv; "
                    "docs/file-formats.md). Repeatable. Without --data the report uses a simulated "
                    "random-excitation test.")
 @frf_file_options("--data")
@@ -367,7 +367,7 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
 @click.option("--amplitude-rad-s", type=float, default=None,
               help="Level of an excitation at the velocity reference, rad/s (RMS for random, peak otherwise).")
 @click.option("--out", required=True, type=_OUTPUT,
-              help="FRF file to write: FRF CSV (format in the README), or UFF58 for .uff/.unv.")
+              help="FRF file to write: FRF CSV (docs/file-formats.md), or UFF58 for .uff/.unv.")
 @click.option("--time-series", type=_OUTPUT, default=None,
               help="Also write the recording (.csv, .npz, .mat, or UFF58 time records for .uff/.unv).")
 @axes_file_option
@@ -377,8 +377,8 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
 
     The truth plant is the axis model (or its four-DOF model) with the
     --hidden effects; the rig records commanded and measured current,
-    tachometer and accelerometer with sensor noise (README, "Simulated
-    tests"); the FRF is commanded current → --output.
+    tachometer and accelerometer with sensor noise (docs/cli.md,
+    "drivefreq measure"); the FRF is commanded current → --output.
     """
     the_axis = jobs.resolve_axis(axis, axes_file=axes_file)
     with _progress(ctx, "simulating") as cb:

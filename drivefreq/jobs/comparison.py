@@ -5,7 +5,7 @@ the bare structure, the effects the user adds, then — by default,
 ``refine=True`` — the top suggestion until the model is within noise or
 nothing earns its place) and returns a :class:`Comparison`: the ladder, and
 the job's outputs — the JSON document of ``drivefreq compare --json``
-(:meth:`~Comparison.as_dict`, schema in the README) and the text the command
+(:meth:`~Comparison.as_dict`, schema in docs/json.md) and the text the command
 prints (:meth:`~Comparison.lines`). :func:`compare_files` does the same from
 FRF files and, on request, writes the HTML report; :func:`compare_model` is
 the comparison of the main job, with a model object under test.

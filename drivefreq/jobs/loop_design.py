@@ -87,7 +87,7 @@ class LoopDesign:
     notes: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON document of ``drivefreq loop --json`` (schema in the README)."""
+        """The JSON document of ``drivefreq loop --json`` (schema in docs/json.md)."""
         return {"plant": self.plant, "controller_from": self.controller_from, "loop": self.loop.as_dict(),
                 "gains": None if self.gains is None else self.gains.as_dict(),
                 "notch": None if self.notch is None else self.notch.as_dict(), "notes": list(self.notes)}

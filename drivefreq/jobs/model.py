@@ -4,7 +4,7 @@
 :meth:`~ModelSummary.as_dict` is the JSON document of ``drivefreq model
 --json`` and its :meth:`~ModelSummary.lines` the text the command prints.
 
-The document (schema in the README)::
+The document (schema in docs/json.md)::
 
     {"axis": str, "model": str, "description": str, "source": str,
      "parameters": {name: value}, "units": {name: unit},

@@ -4,7 +4,7 @@
 (:func:`drivefreq.nonlinear.describing_function_map`, paper Fig. 9) of the
 open-loop drive (current command) or the velocity servo (velocity
 command); the :class:`SidfJob` gives the JSON document of ``drivefreq sidf
---json`` (:meth:`~SidfJob.as_dict`, schema in the README) and the table the
+--json`` (:meth:`~SidfJob.as_dict`, schema in docs/json.md) and the table the
 command prints (:meth:`~SidfJob.lines`).
 """
 

@@ -1,4 +1,4 @@
-"""The FRF CSV file format, version 1 (documented in the README).
+"""The FRF CSV file format, version 1 (documented in docs/file-formats.md).
 
 ::
 

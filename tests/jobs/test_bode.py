@@ -156,9 +156,9 @@ def _readme_friction() -> str:
 
     from tests.helpers import ROOT
 
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8")
     found = re.findall(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m\s+fitted", text)
-    assert len(found) == 1, "the README states the main job's Coulomb friction once"
+    assert len(found) == 1, "the user guide states the main job's Coulomb friction once"
     return found[0]
 
 

@@ -40,7 +40,7 @@ def test_the_readme_example_reads(tmp_path):
 
 
 def test_the_readme_documents_the_format_block_verbatim():
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = (ROOT / "docs" / "file-formats.md").read_text(encoding="utf-8")
     block = ("# format: drivefreq-frf 1\n"
              "# input: current            (current [A] | torque [N·m] | load-torque | wrist-force [N] | base-angle [rad])\n"
              "# output: motor-velocity    (motor-|load-|base- × velocity|angle|acceleration; wrist-acceleration; …)\n"

@@ -70,7 +70,7 @@ def test_base_axis_bode_example_writes_the_report(tmp_path):
 
     printed = re.search(r"Coulomb friction ([\d.]+) N·m at the motor", text).group(1)
     readme = re.search(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m",
-                       (ROOT / "README.md").read_text(encoding="utf-8")).group(1)
+                       (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8")).group(1)
     assert printed == readme
 
 

@@ -1,4 +1,4 @@
-"""The wheel ships every package and the top-level templates/ as drivefreq/templates.
+"""The wheel ships every package, py.typed, and the top-level templates/ as drivefreq/templates.
 
 Builds the wheel from a copy of the source tree, checks its contents against
 the source tree, installs it into an empty target directory and imports it
@@ -51,6 +51,7 @@ def test_wheel_contains_every_package_and_the_templates(wheel):
     for pkg in _source_packages():
         assert f"{pkg.replace('.', '/')}/__init__.py" in names, f"package {pkg} missing from the wheel " \
                                                                  "(add it to [tool.setuptools] packages)"
+    assert "drivefreq/py.typed" in names, "drivefreq/py.typed (PEP 561) missing from the wheel"
     templates = [p.name for p in (ROOT / "templates").iterdir() if p.is_file()]
     assert templates
     for name in templates:

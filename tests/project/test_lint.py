@@ -1,0 +1,36 @@
+"""Lint and types: ``ruff check drivefreq tests`` and ``mypy drivefreq``, configured in pyproject.toml.
+
+Both tools are in the ``test`` extra; a test skips, saying so, only where its
+tool is not installed.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(module: str, *args: str) -> subprocess.CompletedProcess[str]:
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"{module} is not installed (python -m pip install '.[test]')")
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
+
+
+def test_ruff_is_clean():
+    proc = _run("ruff", "check", "--no-cache", "drivefreq", "tests")
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+
+
+@pytest.mark.xfail(strict=True, reason="mypy is configured but not clean yet: 287 errors in 51 modules when "
+                   "this test was written (numpy unions, **dict splats in measure/pipeline.py, optional "
+                   "narrowing); strict: this test fails once mypy is clean, to drop the mark")
+def test_mypy_is_clean(tmp_path):
+    proc = _run("mypy", "--cache-dir", str(tmp_path / "mypy-cache"))
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
