@@ -69,6 +69,7 @@ velocity.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -79,14 +80,14 @@ from .. import _validate as v
 from .. import lti
 from ..errors import DataError, ParameterError
 from ..models.controllers import Controller
-from .plants import _chain
+from .plants import _chain_to
 from .recording import Recording
 from .sensors import Tachometer, _name
 
 __all__ = ["ClosedLoop", "EXCITATION_QUANTITY", "excitation_point"]
 
 #: The input quantity of the excitation at each excitation point.
-EXCITATION_QUANTITY: dict[str, str] = {"current": "current", "reference": "velocity-command"}
+EXCITATION_QUANTITY: dict[Literal["current", "reference"], str] = {"current": "current", "reference": "velocity-command"}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -181,7 +182,7 @@ class ClosedLoop:
         each sensor.
         """
         lag, delay = self._actuator(rig)
-        plant_fb = _chain([lag, rig._path.prefilter, rig._row("motor-velocity")])
+        plant_fb = _chain_to([lag, rig._path.prefilter], rig._row("motor-velocity"))
         inputs = [r] if noise is None else [r, np.asarray(noise, dtype=float)]
         n = r.size
         total = n * (len(inputs) + len(rig.sensors))
@@ -194,7 +195,7 @@ class ClosedLoop:
                 progress((i + 1) * n, total)
         out = {rig.command_name: command}
         for j, s in enumerate(rig.sensors):
-            out[s.name] = lti.simulate_foh(_chain([lag, rig._signal_system(s)]), command, fs_hz=fs_hz,
+            out[s.name] = lti.simulate_foh(_chain_to([lag], rig._signal_system(s)), command, fs_hz=fs_hz,
                                            delay_s=delay)[0]
             if progress is not None:
                 progress((len(inputs) + j + 1) * n, total)
@@ -202,7 +203,7 @@ class ClosedLoop:
 
 
 def excitation_point(rec: Recording, *, reference: str, given: str | None = None,
-                     loop_signal: tuple[str, str] | None = None) -> str | None:
+                     loop_signal: tuple[str, str] | None = None) -> Literal["current", "reference"] | None:
     """Where the excitation of a closed-loop recording entered: ``current``, ``reference`` or None (not said).
 
     The reference channel's quantity (*given*, else the recording's) says
@@ -263,8 +264,8 @@ def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz:
     phi_p, taps_p = lti.discretize_foh(plant_fb, fs_hz=fs_hz, alpha=alpha)
     g_plus, g_zero, g_minus = taps_p.T
     c_p, d_p = plant_fb.c[0], float(plant_fb.d[0])
-    gain = _chain([lti.rational_ss(g.num, g.den) for g in (controller.pi.rational(),
-                                                             *(n.rational() for n in controller.notches))])
+    gain = functools.reduce(lti.series, [lti.rational_ss(g.num, g.den) for g in (
+        controller.pi.rational(), *(n.rational() for n in controller.notches))])
     nk = gain.n_states
     if nk:
         ak, bk, ck, dk, _ = cont2discrete((gain.a, gain.b[:, None], gain.c, gain.d[:, None]), h, method="bilinear")

@@ -225,7 +225,8 @@ def three_channel_periodic_frf(r: Any, u: Any, y: Any, *, fs_hz: float, period_s
     meta = {"loop": "closed", **(metadata or {})}
     res = periodic_frf(u, y, fs_hz=fs_hz, period_samples=p, drop_periods=drop_periods, excited_lines=lines,
                        input=input, output=output, metadata=meta, chain=chain)
-    return dataclasses.replace(res, frf=res.frf.replace(chain=res.frf.chain.replace(estimator="three-channel")))
+    return dataclasses.replace(res, frf=res.frf.replace(chain=(res.frf.chain or MeasurementChain()).replace(
+        estimator="three-channel")))
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

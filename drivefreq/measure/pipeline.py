@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Literal, NotRequired, TypedDict
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from ..frf import FRF
 from ..models.effects import format_effect
 from .closed_loop import excitation_point
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
-from .estimate import Estimator, Window, welch_frf
+from .estimate import Detrend, Estimator, Window, welch_frf
 from .excitation import Excitation
 from .periodic import PeriodicFRF, periodic_frf
 from .quality import QualityReport
@@ -49,6 +49,43 @@ ExcitationKind = Literal["random", "multisine", "chirp", "impact"]
 
 #: Width of the simulated hammer pulse, s (chosen: a hard tip, flat spectrum well past 200 Hz).
 IMPACT_WIDTH_S = 0.002
+
+
+class _Level(TypedDict, total=False):
+    """The level of a test signal (:mod:`.signals`): a percentage of the current limit, or an amplitude."""
+
+    amplitude_a: float
+    amplitude_pct: float
+    current_limit_a: float
+    quantity: str
+
+
+class _PeriodicOptions(TypedDict):
+    """The options :func:`periodic_frf` and :func:`three_channel_periodic_frf` share."""
+
+    fs_hz: float
+    period_samples: int
+    drop_periods: int
+    excited_lines: NotRequired[np.ndarray | None]
+
+
+class _WelchOptions(TypedDict):
+    """The options :func:`welch_frf` and :func:`three_channel_frf` share."""
+
+    fs_hz: float
+    nperseg: int
+    noverlap: NotRequired[int | None]
+    window: NotRequired[Window]
+    detrend: NotRequired[Detrend]
+    f_lo_hz: NotRequired[float | None]
+    f_hi_hz: float | None
+
+
+class _Quantities(TypedDict):
+    """The input and output quantities of an estimate."""
+
+    input: str
+    output: str
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -194,6 +231,7 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                              "reference of a closed loop; this test excites the current (amplitude_pct)",
                              parameter="amplitude_rad_s")
     record = f"duration_s={duration_s:g} at fs_hz={fs:g} is {n} samples"
+    level: _Level
     if at_reference:
         level = {"amplitude_a": v.positive("amplitude_rad_s", amplitude_rad_s, unit="rad/s"),
                  "quantity": "velocity-command"}
@@ -222,7 +260,7 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
     meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if at_reference else {}),
+            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if amplitude_rad_s is not None else {}),
             "seed": str(int(seed)), "duration_s": repr(exc.duration_s), "sensor": sensor.name}
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
@@ -236,9 +274,9 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
     r = None if loop is None else rec.channel(loop.reference_name)
-    periodic_kw = {"fs_hz": fs, "period_samples": exc.period_samples, "drop_periods": 1,
-                   "excited_lines": exc.excited_lines if excitation == "multisine" else None}
-    welch_kw = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
+    periodic_kw: _PeriodicOptions = {"fs_hz": fs, "period_samples": p, "drop_periods": 1,
+                                     "excited_lines": exc.excited_lines if excitation == "multisine" else None}
+    welch_kw: _WelchOptions = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
                  "f_lo_hz": fs / nper, "f_hi_hz": f_max_hz} if excitation == "impact" else
                 {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz})
     with _about(record):
@@ -255,8 +293,8 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
         functions = None
         if loop is not None:
             x = u if loop.excite == "current" else rec.channel(loop.feedback)
-            q = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current" else
-                 "motor-velocity"}
+            q: _Quantities = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current"
+                              else "motor-velocity"}
             # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf), no sensor
             # chain of the command's (the excitation's level and band: the test's)
             loop_chain = chain.replace(command_hold=None, sensor_chain=())
@@ -371,13 +409,17 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
                             f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
                             "(Recording.select) or repair it", parameter=role)
     res, functions = None, None
-    periodic_kw = {"fs_hz": rec.fs_hz, "period_samples": period_samples, "drop_periods": drop_periods}
-    welch_kw = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window, "f_lo_hz": f_lo_hz,
-                "f_hi_hz": f_hi_hz}
+    periodic_kw: _PeriodicOptions | None = (None if period_samples is None else
+                                             {"fs_hz": rec.fs_hz, "period_samples": period_samples,
+                                              "drop_periods": drop_periods})
+    welch_kw: _WelchOptions = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window,
+                               "f_lo_hz": f_lo_hz, "f_hi_hz": f_hi_hz}
     with _about(rec.source or "the recording"):
-        if period_samples is not None:
-            kw = {"input": q_in, "output": q_out, "metadata": {**meta, **counts}, "chain": chain, **periodic_kw}
-            res = periodic_frf(u, y, **kw) if r is None else three_channel_periodic_frf(r, u, y, **kw)
+        if periodic_kw is not None:
+            res = (periodic_frf(u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
+                                **periodic_kw) if r is None else
+                   three_channel_periodic_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts},
+                                              chain=chain, **periodic_kw))
             frf = res.frf
         elif r is None:
             frf = welch_frf(u, y, estimator=estimator, input=q_in, output=q_out, metadata={**meta, **counts},
@@ -385,12 +427,12 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         else:
             frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
                                     progress=progress, **welch_kw)
-        if excite is not None and loop_functions:
+        if r is not None and excite is not None and loop_functions:
             x, q_x = (u, "current") if excite == "current" else (y, q_out)
-            q = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
+            q: _Quantities = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
             # S and T from the reference: no hold of the command to model, no sensor chain of its own
             loop_chain = None if chain is None else chain.replace(command_hold=None, sensor_chain=())
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf if period_samples is not None
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf if periodic_kw is not None
                     else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
             plain = {k: val for k, val in meta.items() if k not in ("input_channel", "output_channel")}
             functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=excite)
@@ -444,7 +486,7 @@ def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain
         if found is not None:
             head[key] = m[found]
     kind = m.get("excitation.kind", m.get("excitation"))
-    if kind in EXCITATION_KINDS or "excitation.kind" in m:
+    if kind is not None and (kind in EXCITATION_KINDS or "excitation.kind" in m):
         head["excitation.kind"] = kind
     name_in, name_out = Recording.split_sign(input)[0], Recording.split_sign(output)[0]
     if m.get("command_channel") == name_in and "command_hold" in m:

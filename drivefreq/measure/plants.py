@@ -58,6 +58,12 @@ def _chain(systems: Sequence[lti.SingleInputSS | None]) -> lti.SingleInputSS | N
     return out
 
 
+def _chain_to(systems: Sequence[lti.SingleInputSS | None], last: lti.SingleInputSS) -> lti.SingleInputSS:
+    """:func:`_chain` of *systems*, then *last* (always there, so the chain is too)."""
+    head = _chain(systems)
+    return last if head is None else lti.series(head, last)
+
+
 def _current_path(effects: Sequence[Effect]) -> _CurrentPath:
     pre, lag, delay = [], [], 0.0
     for e in effects:

@@ -61,7 +61,7 @@ from ..chain import Lowpass, SensorElement, format_sensor_chain
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
-from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _identity, butterworth
+from .plants import _CurrentPath, _Linear, _adapt, _chain_to, _current_path, _identity, butterworth
 from .excitation import Excitation, as_generator
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
@@ -120,6 +120,10 @@ class Rig:
     anti_alias_order: int = 4
     plant_outputs: tuple[str, ...] | None = None
     loop: ClosedLoop | None = None
+    # derived in __post_init__
+    _target: _Linear | TimeDomainPlant = field(init=False, repr=False)
+    _path: _CurrentPath = field(init=False, repr=False)
+    _effects: tuple[Effect, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         quantities.check_input(self.input)
@@ -175,9 +179,15 @@ class Rig:
         aa = () if self.anti_alias_hz is None else (Lowpass(f_hz=self.anti_alias_hz, order=self.anti_alias_order),)
         return self._sensor(sensor).chain() + aa
 
+    @property
+    def _linear(self) -> _Linear:
+        """The linear plant (the callers run on linear plants only, :attr:`is_linear`)."""
+        assert isinstance(self._target, _Linear), "a linear plant (the caller checks is_linear)"
+        return self._target
+
     def _row(self, quantity: str) -> lti.SingleInputSS:
         """The plant's response from the command to *quantity* (a native output or a derivative of one)."""
-        lin: _Linear = self._target
+        lin = self._linear
         i, n = lti.output_row(lin.names, quantity, owner=f"{lin.structure} plant")
         row = lti.SingleInputSS(lin.core.a, lin.core.b, lin.core.c[i:i + 1], lin.core.d[i:i + 1])
         return lti.with_derivative(row, n, what=f"output {quantity!r}")
@@ -185,18 +195,19 @@ class Rig:
     def _signal_system(self, sensor: Sensor) -> lti.SingleInputSS:
         """Continuous system from the command to the sensor's noise-free reading (linear plants)."""
         path: _CurrentPath = self._path
-        lin: _Linear = self._target
+        lin = self._linear
         if isinstance(sensor, CurrentSensor):
             if "current" in lin.names:
-                sig = _chain([path.prefilter, self._row("current")])
+                sig = _chain_to([path.prefilter], self._row("current"))
             else:
                 sig = path.lag or _identity()
         elif isinstance(sensor, Tachometer):
-            sig = _chain([path.prefilter, self._row("motor-velocity")])
+            sig = _chain_to([path.prefilter], self._row("motor-velocity"))
         else:
             acc = self._row(f"{sensor.location}-acceleration")
-            sig = _chain([path.prefilter, acc, lti.rational_ss(*sensor.integrator())])
-        return _chain([sig, self._aa()])
+            sig = _chain_to([path.prefilter, acc], lti.rational_ss(*sensor.integrator()))
+        aa = self._aa()
+        return sig if aa is None else lti.series(sig, aa)
 
     def response(self, f_hz: Any, *, sensor: str) -> FRF:
         """Noise-free continuous response from the command to a sensor's reading.
@@ -220,7 +231,7 @@ class Rig:
                    metadata={"source": f"rig:{self._structure()}"})
 
     def _structure(self) -> str:
-        base = self._target.structure if self.is_linear else type(self._target).__name__
+        base = self._target.structure if isinstance(self._target, _Linear) else type(self._target).__name__
         return "+".join([base] + [e.name for e in self._effects])
 
     # ------------------------------------------------------------ simulation
@@ -304,14 +315,13 @@ class Rig:
         out = {}
         n, total = cmd.size, len(self.sensors) * cmd.size
         for k, s in enumerate(self.sensors):
-            def part(done: int, _: int, k: int = k) -> None:
-                progress(k * n + done, total)
             out[s.name] = lti.simulate_foh(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                           progress=None if progress is None else part)[0]
+                                           progress=None if progress is None else _offset(progress, k * n, total))[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:
         plant = self._target
+        assert not isinstance(plant, _Linear), "a time-domain plant (the caller checks is_linear)"
         path: _CurrentPath = self._path
         drive = cmd
         if path.prefilter is not None or path.delay_s:
@@ -365,3 +375,8 @@ class Rig:
                 white *= np.float32(s.noise_sd)
                 out[s.name] = white
         return out
+
+
+def _offset(progress: Callable[[int, int], None], start: int, total: int) -> Callable[[int, int], None]:
+    """*progress* of one part of a run: *start* of *total* samples are done before the part starts."""
+    return lambda done, _: progress(start + done, total)
