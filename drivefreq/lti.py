@@ -189,10 +189,10 @@ def ss_to_rational(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -
     a = np.asarray(a, float)
     b = np.asarray(b, float).reshape(-1, 1)
     c = np.asarray(c, float).reshape(1, -1)
-    d = float(np.asarray(d, float).reshape(()))
+    d0 = float(np.asarray(d, float).reshape(()))
     n = a.shape[0]
     if n == 0:
-        return Rational(np.array([d]), np.ones(1))
+        return Rational(np.array([d0]), np.ones(1))
     den = np.real(np.poly(a))
     num = np.real(np.poly(a - b @ c)) - den
     num[0] = 0.0  # both polynomials are monic
@@ -207,7 +207,7 @@ def ss_to_rational(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -
             break
         num[k + 1] = 0.0
         ak_b = a @ ak_b
-    return Rational(num + d * den, den)
+    return Rational(num + d0 * den, den)
 
 
 def ss_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, s: Any) -> np.ndarray:
@@ -301,7 +301,7 @@ def pole_of(f_hz: float, zeta: float) -> complex:
     return complex(-zeta * w, w * np.sqrt(max(0.0, 1 - zeta**2)))
 
 
-def modes_from_poles(poles: Sequence[complex], *, tol: float = 1e-9) -> list[Mode]:
+def modes_from_poles(poles: Sequence[complex] | np.ndarray, *, tol: float = 1e-9) -> list[Mode]:
     """Split poles into real poles and complex pairs, sorted by frequency.
 
     Real poles become modes with ``tau_s``; pairs (``Im p > 0`` kept) get
@@ -335,7 +335,7 @@ class SingleInputSS:
     d: np.ndarray
 
     def __post_init__(self) -> None:
-        a = np.array(self.a, dtype=float).reshape(np.shape(self.a) if np.size(self.a) else (0, 0))
+        a: np.ndarray = np.array(self.a, dtype=float).reshape(np.shape(self.a) if np.size(self.a) else (0, 0))
         n = a.shape[0]
         if a.ndim != 2 or a.shape != (n, n):
             raise ParameterError(f"A must be square, got shape {a.shape}")

@@ -94,15 +94,15 @@ def _all_outputs() -> list[str]:
 
 def check_input(name: object, *, what: str = "input") -> str:
     """Return *name* if it is a known input quantity, else raise ParameterError."""
-    if name not in INPUTS:
+    if not isinstance(name, str) or name not in INPUTS:
         raise ParameterError(f"{what}={name!r} is not a known input quantity; use one of {', '.join(INPUTS)}")
-    return name  # type: ignore[return-value]
+    return name
 
 
 def check_output(name: object, *, what: str = "output") -> str:
     """Return *name* if it is a known output quantity, else raise ParameterError."""
-    if name in _SPECIAL_OUTPUTS or _split(name) is not None:  # type: ignore[arg-type]
-        return name  # type: ignore[return-value]
+    if isinstance(name, str) and (name in _SPECIAL_OUTPUTS or _split(name) is not None):
+        return name
     raise ParameterError(
         f"{what}={name!r} is not a known output quantity; use <location>-<kind> with location in "
         f"{', '.join(OUTPUT_LOCATIONS)} (kinds angle|velocity|acceleration, or "

@@ -78,7 +78,8 @@ class GainDesign:
 def _filters(notches: Notch | Sequence[Notch], current_loop: CurrentLoopLag | None,
              delay: TimeDelay | None) -> Controller:
     """A controller holding the filters (with a unit P as placeholder)."""
-    return Controller(pi=VelocityPI(kp=1.0), notches=notches, current_loop=current_loop, delay=delay)
+    return Controller(pi=VelocityPI(kp=1.0), notches=(notches,) if isinstance(notches, Notch) else tuple(notches),
+                      current_loop=current_loop, delay=delay)
 
 
 def _rest(plant: Plant, filters: Controller, fc_hz: float) -> complex:

@@ -133,10 +133,10 @@ def _from_frf(frf: FRF) -> tuple[Mode, Mode | None]:
 
 
 def _least_damped(roots: np.ndarray, name: str) -> Mode | None:
-    pairs = [m for m in modes_from_poles(roots) if m.f_hz is not None]
+    pairs = [(m.zeta, m) for m in modes_from_poles(roots) if m.f_hz is not None and m.zeta is not None]
     if not pairs:
         return None
-    m = min(pairs, key=lambda m: m.zeta)
+    _, m = min(pairs, key=lambda pair: pair[0])
     return Mode(name=name, pole=m.pole, f_hz=m.f_hz, zeta=m.zeta)
 
 
@@ -174,7 +174,7 @@ def find_resonance(plant: Any, *, output: str = "motor-velocity", mode: str = "t
     anti = None
     if output == "motor-velocity":
         source = plant if callable(getattr(plant, "antiresonance", None)) else getattr(plant, "model", None)
-        if callable(getattr(source, "antiresonance", None)):
+        if source is not None and callable(getattr(source, "antiresonance", None)):
             anti = source.antiresonance()
     return res, anti
 

@@ -146,8 +146,8 @@ def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tup
             p = 0.0 if abs(p) <= 1e-12 * lam_scale else p
             mode = Mode(name=name, pole=complex(p, 0.0), tau_s=float("inf") if p == 0 else -1.0 / p)
         elif len(ps) == 1:
-            p = ps[0]
-            mode = Mode(name=name, pole=p, f_hz=abs(p) / (2 * np.pi), zeta=-p.real / abs(p))
+            pole = ps[0]
+            mode = Mode(name=name, pole=pole, f_hz=abs(pole) / (2 * np.pi), zeta=-pole.real / abs(pole))
         else:
             p1, p2 = (q.real for q in ps)
             wn = float(np.sqrt(abs(p1 * p2)))

@@ -142,7 +142,7 @@ class StructuralMode(Effect):
     def rational(self) -> Rational:
         wr = 2 * math.pi * self.f_hz
         wa = 2 * math.pi * self.f_anti_hz
-        za = self.zeta_anti
+        za = self.zeta if self.zeta_anti is None else self.zeta_anti   # set in __post_init__: never None here
         return Rational(np.array([1 / wa**2, 2 * za / wa, 1.0]), np.array([1 / wr**2, 2 * self.zeta / wr, 1.0]))
 
     def factor(self, f_hz: Any) -> np.ndarray:

@@ -101,7 +101,7 @@ class FirstOrderAxis(LinearModel):
         """Corner ``(Bm+Bl)/(Jm+Jl)`` in rad/s (the paper's ``(a)``)."""
         return self.total_damping / self.total_inertia
 
-    def _abcd(self) -> tuple[np.ndarray, ...]:
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         j, b = self.total_inertia, self.total_damping
         a = np.array([[-b / j]])
         bm = np.array([[self.torque_constant / j, 1.0 / j]])

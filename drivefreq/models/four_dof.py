@@ -208,7 +208,7 @@ class FourDofDrive(LinearModel):
             arr.setflags(write=False)
         return out
 
-    def _abcd(self) -> tuple[np.ndarray, ...]:
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         mm = self.mechanical_matrices()
         mass, damping, forcing, strain = mm["mass"], mm["damping"], mm["input"], mm["strain"]
         k_s = np.diag([k for k, _ in self._springs().values()])

@@ -167,7 +167,7 @@ class _SwayYawBase(LinearModel):
             arr.setflags(write=False)
         return out
 
-    def _abcd(self) -> tuple[np.ndarray, ...]:
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         # States (q, w) with w = q̇ − M⁻¹ f_c θ_b absorb the derivative of the input.
         mm = self.mechanical_matrices()
         mass, damp, stiff = mm["mass"], mm["damping"], mm["stiffness"]

@@ -132,7 +132,7 @@ class TwoInertiaDrive(LinearModel):
         """Field name → value (SI), in declaration order."""
         return {name: float(getattr(self, name)) for name in UNITS}
 
-    def _abcd(self) -> tuple[np.ndarray, ...]:
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         jm, jl = self.inertia_motor, self.inertia_load
         bm, bl, k, c, kt = self.damping_motor, self.damping_load, self.stiffness, self.shaft_damping, self.torque_constant
         a = np.array([
