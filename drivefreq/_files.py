@@ -255,14 +255,16 @@ def check_outputs(outputs: Mapping[str, str | Path | None], *, inputs: Iterable[
     """
     ins = [p for p in inputs if p is not None]
     checked: dict[str, Path] = {}
+    given: dict[str, str | Path] = {}
     for name, path in outputs.items():
         if path is None:
             continue
+        given[name] = path
         out = check_output_path(path, inputs=ins, parameter=name, suffixes=(suffixes or {}).get(name))
         for other, seen in checked.items():
             if Path(os.path.abspath(out)) == Path(os.path.abspath(seen)) or _same_file(out, seen):
                 raise ParameterError(f"{name}={quote(os.fspath(path), 80)} is the same file as "
-                                     f"{other}={quote(os.fspath(outputs[other]), 80)}; give two file names",
+                                     f"{other}={quote(os.fspath(given[other]), 80)}; give two file names",
                                      parameter=name)
         checked[name] = out
     return checked

@@ -405,10 +405,11 @@ class MeasurementChain:
     def hold_factor(self, f_hz: Any) -> np.ndarray:
         """The command hold's factor at ``f_hz`` (module docstring); 1 for ``none`` or an unknown hold."""
         f = np.asarray(f_hz, float)
-        if self.command_hold == "first-order":
-            return (np.sinc(f / self.fs_hz) ** 2).astype(complex)
-        if self.command_hold == "zero-order":
-            return np.sinc(f / self.fs_hz) * np.exp(-1j * np.pi * f / self.fs_hz)
+        fs = self.fs_hz     # given with every hold (__post_init__)
+        if self.command_hold == "first-order" and fs is not None:
+            return (np.sinc(f / fs) ** 2).astype(complex)
+        if self.command_hold == "zero-order" and fs is not None:
+            return np.sinc(f / fs) * np.exp(-1j * np.pi * f / fs)
         return np.ones(f.shape, complex)
 
     def factor(self, f_hz: Any) -> np.ndarray:
@@ -495,7 +496,8 @@ class MeasurementChain:
             raise ParameterError(f"{found[have][0]} needs {missing}: the excitation band has two ends",
                                  parameter=found[have][0])
         if lo is not None or hi is not None:
-            kw["excitation_band_hz"] = (old[0] if lo is None else lo, old[1] if hi is None else hi)
+            old_lo, old_hi = old if old is not None else (lo, hi)     # one end alone takes the other from old
+            kw["excitation_band_hz"] = (old_lo if lo is None else lo, old_hi if hi is None else hi)
         names = {"excitation.kind": "excitation_kind"}
         kw = {names.get(k, k): val for k, val in kw.items()}
         chain = cls(**kw) if base is None else dataclasses.replace(base, **kw)

@@ -99,8 +99,8 @@ class FactoredTF:
     # ---------------------------------------------------------- conversion
     def rational(self) -> Rational:
         """The transfer function as polynomials (:class:`~drivefreq.lti.Rational`)."""
-        num = np.array([self.gain])
-        den = np.ones(1)
+        num: np.ndarray = np.array([self.gain])
+        den: np.ndarray = np.ones(1)
         for a in self.num_real:
             num = np.polymul(num, [1.0 / a, 1.0])
         for z, w in self.num_quad:
@@ -110,9 +110,9 @@ class FactoredTF:
         for z, w in self.den_quad:
             den = np.polymul(den, [1.0 / w**2, 2.0 * z / w, 1.0])
         if self.s_power > 0:
-            num = np.polymul(num, np.r_[1.0, np.zeros(self.s_power)])
+            num = np.polymul(num, np.concatenate(([1.0], np.zeros(self.s_power))))
         elif self.s_power < 0:
-            den = np.polymul(den, np.r_[1.0, np.zeros(-self.s_power)])
+            den = np.polymul(den, np.concatenate(([1.0], np.zeros(-self.s_power))))
         return Rational(num, den)
 
     def to_control(self) -> Any:
@@ -319,7 +319,9 @@ class _Parser:
         if not self.text.strip():
             raise ParameterError("factored transfer function is empty")
         gn, pn, rn, qn = self.product()
-        gd, pd, rd, qd = 1.0, 0, [], []
+        rd: list[float] = []
+        qd: list[tuple[float, float]] = []
+        gd, pd = 1.0, 0
         if self.peek() == "/":
             self.pos += 1
             if not self.peek():

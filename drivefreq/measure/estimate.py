@@ -64,7 +64,7 @@ def make_window(name: Window, n: int) -> np.ndarray:
     """
     v.choice("window", name, ("hann", "hamming", "blackman", "boxcar"))
     x = 2 * np.pi * np.arange(n) / n
-    return sum(c * np.cos(m * x) for m, c in enumerate(WINDOW_COSINES[name]))
+    return sum((c * np.cos(m * x) for m, c in enumerate(WINDOW_COSINES[name])), np.zeros(n))
 
 
 def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
@@ -142,7 +142,7 @@ def _pair(u: Any, y: Any, *, names: tuple[str, str] = ("u", "y")) -> tuple[np.nd
     return u, y
 
 
-def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: str, detrend: str,
+def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: Window, detrend: Detrend,
               f_lo_hz: float | None, f_hi_hz: float | None) -> tuple:
     """The Welch segmentation of an *n*-sample record and the lines to report (checks the options).
 

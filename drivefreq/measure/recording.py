@@ -74,7 +74,7 @@ class Recording:
             elif arr.size != length:
                 raise ParameterError(f"channel {name!r} has {arr.size} samples, the others {length}")
             out[name] = arr
-        if length < 2:
+        if length is None or length < 2:      # None: no channel (refused above)
             raise ParameterError(f"a recording needs at least 2 samples, got {length}")
         object.__setattr__(self, "channels", MappingProxyType(out))
         object.__setattr__(self, "fs_hz", v.positive("fs_hz", self.fs_hz, unit="Hz"))

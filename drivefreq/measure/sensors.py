@@ -229,7 +229,7 @@ class Accelerometer:
             x += lti.simulate_foh(lti.rational_ss(*self.integrator()), raw, fs_hz=fs_hz)[0]
         return _quantize(x, self.quantization)
 
-    def chain(self) -> tuple[SensorElement, ...]:
+    def chain(self) -> tuple[LeakyIntegration, ...]:
         """The sensor's dynamics against the quantity it records: one :class:`~drivefreq.LeakyIntegration` a
         integration (the reading is the ideal integral times ``s/(s + ωh)`` for each)."""
         return (LeakyIntegration(f_hz=self.highpass_hz),) * self.integrations

@@ -97,7 +97,7 @@ class Linearized:
             return np.abs(q)
         return np.sqrt((q.real**2 + q.imag**2).sum(axis=-1))
 
-    def _gain(self, k: int, size: np.ndarray) -> np.ndarray:
+    def _gain(self, k: int | np.integer, size: np.ndarray) -> np.ndarray:
         """Gain of element ``k`` (order of GAIN_NAMES) at input sizes ``size``."""
         el = self.elements[k]
         if el is None:
@@ -124,7 +124,7 @@ class Linearized:
         zl = z / yl                        # Ωl/Ωm, finite also for bl -> huge
         ym = d.inertia_motor * s + bm + z * (1.0 - zl)
         p = d.torque_constant / ym
-        if self.closed:
+        if self.ctrl is not None:         # closed loop
             ctrl = self.ctrl[idx]
             e = (ctrl * self.r[idx] + self.u[idx]) / (1.0 + p * n * ctrl)
         else:

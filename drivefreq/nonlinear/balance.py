@@ -128,7 +128,7 @@ def solve_balance(model: Any, f_hz: Any, amplitude: Any, *, input: str = "curren
         bad = np.flatnonzero(~converged)
         if bad.size == 0:
             break
-        src = np.array([_neighbour(i, omega, amplitude, converged) for i in bad])
+        src = np.array([_neighbour(int(i), omega, amplitude, converged) for i in bad])
         om0, am0 = omega[src], amplitude[src]
         y_start = y[:, src].copy()
         lone = src < 0

@@ -149,6 +149,7 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
         steps = np.arange(n0, min(n0 + block, n_total))[:, None]
         jn = np.remainder(steps, n_per)
         mid = amplitude * np.sin((jn + 0.5) * two_pi_n)
+        cmd: tuple[Any, ...]     # (u, r0, rm, r1) of simulate._advance
         if use_r:
             r1 = amplitude * np.sin((jn + 1) * two_pi_n)
             cmd = (np.zeros_like(mid), np.vstack([r_end, r1[:-1]]), mid, r1)
@@ -158,8 +159,8 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
         else:
             cmd = (k.limited(mid), None, None, None)
         rows = (steps.size + 1, n_cases)           # record ωm, and the output (ωl comes with z)
-        out = (np.empty(rows) if which == 0 else None, np.empty(rows), np.empty(rows) if which == 2 else None,
-               np.empty(rows) if which == 2 else None)
+        out: tuple[Any, ...] = (np.empty(rows) if which == 0 else None, np.empty(rows),
+                                np.empty(rows) if which == 2 else None, np.empty(rows) if which == 2 else None)
         state = _advance(k, _ARRAYS, state, cmd, 1, out)
         if steps[-1, 0] + 1 < first:
             continue

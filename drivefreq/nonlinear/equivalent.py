@@ -279,7 +279,7 @@ def _closed_loop(eq: EquivalentLinear, s: np.ndarray) -> tuple[np.ndarray, ...]:
     servo = VelocityServo(drive=plant, proportional_gain=eq.proportional_gain,  # type: ignore[arg-type]
                           integral_gain=eq.integral_gain)  # type: ignore[arg-type]
     lin = Linearized(servo, s, np.ones(s.shape), eq.input, describing="ridf")
-    return lin.solve(lin.fixed)
+    return lin.solve(list(lin.fixed))
 
 
 def equivalent_linear(model: Any, excitation_rms: float, *, input: str = "current",

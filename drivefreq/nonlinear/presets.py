@@ -125,6 +125,7 @@ def _band_rms(model: TwoInertiaDrive, output: str, rms: float, band: tuple[float
 def _base() -> NonlinearAxis:
     axis = AXES["base"]
     lin = axis.model
+    assert isinstance(lin, TwoInertiaDrive), "the base axis's model is a two-inertia drive (models.presets)"
     limit = axis.current_limit_a
     level = NOMINAL_RMS_PCT / 100.0 * limit
     # motor friction: viscous share fixed, Coulomb from the nominal RIDF condition

@@ -69,7 +69,7 @@ baseline).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,6 +110,30 @@ _MIN_BATCH = 32
 class _Consts:
     """Per-step constants of a model at step ``dt`` (a float or a per-case array)."""
 
+    # per side, m (motor) and l (load), set by __init__: floats, or per-case arrays like dt; sd and iv
+    # are None without a Stribeck term
+    jm: Any
+    invm: Any
+    drym: Any
+    thrm: Any
+    kinm: Any
+    sdm: Any | None
+    ivm: Any | None
+    jl: Any
+    invl: Any
+    dryl: Any
+    thrl: Any
+    kinl: Any
+    sdl: Any | None
+    ivl: Any | None
+    k1: float
+    k3: float
+    k2: float
+    dk: float
+    xb: float
+    kp: Any
+    ki: Any
+
     def __init__(self, model: Any, dt: Any) -> None:
         d = model.drive
         self.closed = bool(model.closed_loop)
@@ -144,7 +168,7 @@ class _Consts:
         return i if self.limit is None else self.slope * _clip_array(i, self.limit)
 
 
-def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Sequence[Any], ...], m: int,
+def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Any, ...], m: int,
              out: tuple[Any, ...]) -> tuple[Any, ...]:
     """Run the drift–kick–drift steps (module notes), recording the state every ``m`` steps.
 
