@@ -179,12 +179,13 @@ def reference_quantity(end: End, given: str | None, where: str) -> str:
     fam = family(end.direction, where)
     entity = end.entity.strip().lower()
     if end.data_type == 13:
+        candidates: tuple[str, ...]
         if fam == "translational":
             candidates = ("wrist-force",)
         else:
             candidates = ("torque", "load-torque") + (("wrist-force",) if fam is None else ())
         by_entity = {"motor": "torque", "load": "load-torque", "wrist": "wrist-force"}.get(entity)
-        from_file = candidates[0] if len(candidates) == 1 else (by_entity if by_entity in candidates else None)
+        from_file: str | None = candidates[0] if len(candidates) == 1 else (by_entity if by_entity in candidates else None)
         return _settle(from_file, given, given in candidates, where, "reference", end, " or ".join(candidates))
     if end.data_type in (8, 11) and fam != "translational":
         from_file = "base-angle" if end.data_type == 8 else "velocity-command"
@@ -239,9 +240,10 @@ def codes(quantity: str | None) -> End:
                    label=ascii_unit(quantities.unit(quantity)))
     if quantity == "shaft-twist":
         return End(data_type=8, direction=_ROTATION, entity="twist", label="rad")
-    loc = quantities.location(quantity)
+    loc, order = quantities.location(quantity), quantities.derivative_order(quantity)
+    assert loc is not None and order is not None, "a location's output (the special outputs are handled above)"
     direction = _ROTATION if quantities.OUTPUT_LOCATIONS[loc] == "rotational" else _TRANSLATION
-    return End(data_type=_TYPE_OF_ORDER[quantities.derivative_order(quantity)], direction=direction, entity=loc,
+    return End(data_type=_TYPE_OF_ORDER[order], direction=direction, entity=loc,
                label=ascii_unit(quantities.unit(quantity)))
 
 

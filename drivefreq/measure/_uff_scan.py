@@ -56,13 +56,13 @@ FUNCTION_TYPES = {0: "general", 1: "time response", 2: "auto spectrum", 3: "cros
 
 @dataclass(frozen=True)
 class Record:
-    """One dataset of the file: its place, its number and (datasets 58 and 164) pyuff's fields."""
+    """One dataset of the file: its place, its number and (datasets 58 and 164) pyuff's fields (else empty)."""
 
     number: int                      # 1-based position in the file
     line: int                        # line of the opening '    -1'
     dataset: int
     binary: bool
-    fields: dict[str, Any] | None
+    fields: dict[str, Any]
 
     def at(self, where: str) -> str:
         """``<file> record <n> (line <l>)`` for messages."""
@@ -209,7 +209,7 @@ def _parse(raw: bytes, heads: list[tuple[int, int, int, bool]], where: str) -> l
                 raise DataError(f"{where}: pyuff finds {n_sets} datasets where the '    -1' lines give {len(heads)}; "
                                 "a dataset is damaged")
             for number, line, dataset, binary in heads:
-                fields = None
+                fields: dict[str, Any] = {}
                 if dataset in (58, 164):
                     try:
                         fields = uff.read_sets(number - 1)

@@ -404,7 +404,8 @@ def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | 
     doc = json.dumps({"quantities": dict(rec.quantities), "metadata": meta})
     if suffix == ".npz":
         buf = io.BytesIO()
-        np.savez(buf, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))
+        # numpy's stub takes any **dict of arrays as possibly naming its bool allow_pickle
+        np.savez(buf, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))  # type: ignore[arg-type]
         return write_atomic(p, buf.getvalue(), inputs=inputs)
     if suffix == ".mat":
         import re

@@ -218,6 +218,7 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
                 raise DataError(f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
                                 "the records of one recording must agree")
         channels[name] = y
+    assert first is not None, "times is not empty (checked above)"
     rec0, t0, even0 = first
     if even0:
         return where, channels, f"abscissa increment of record {rec0.number}", 1.0 / rec0.fields["abscissa_inc"], \
