@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..models.effects import Effect
+from ..models.effects import Effect, EffectInterface
 from ..models.first_order import FirstOrderAxis
 from ..models.two_inertia import TwoInertiaDrive
 
@@ -129,6 +129,12 @@ class Slot:
     def full(self, name: str) -> str:
         return f"{self.prefix}.{name}" if self.prefix else name
 
+    @property
+    def effect(self) -> type[EffectInterface]:
+        """The class of an effect's slot (callers never ask the base model's)."""
+        assert issubclass(self.cls, EffectInterface), f"slot {self.prefix!r} holds an effect"
+        return self.cls
+
 
 @dataclass(frozen=True, kw_only=True)
 class Layout:
@@ -193,13 +199,13 @@ class Layout:
         return "+".join([self.structure.name, *names])
 
 
-def _effect_slot(cls: type, prefix: str, kind: str) -> Slot:
+def _effect_slot(cls: type[EffectInterface], prefix: str, kind: str) -> Slot:
     names = tuple(f.name for f in dataclasses.fields(cls))
     return Slot(prefix=prefix, kind=kind, cls=cls, names=names, units=dict(cls.units),
                 log=tuple(getattr(cls, "log_parameters", ())), bounds=dict(getattr(cls, "bounds", {})))
 
 
-def make_layout(structure: str, base_values: dict[str, float], effects: list[tuple[type, dict[str, float], str]],
+def make_layout(structure: str, base_values: dict[str, float], effects: list[tuple[type[EffectInterface], dict[str, float], str]],
                 fixed: dict[str, float], reasons: dict[str, str] | None = None) -> Layout:
     """Build the layout.
 
@@ -287,7 +293,7 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
                   log=log, lo=lo, hi=hi, typ=typ, held_by_caller=frozenset(fixed))
 
 
-def resolve_effect(item: Any) -> tuple[type, dict[str, float], str]:
+def resolve_effect(item: Any) -> tuple[type[EffectInterface], dict[str, float], str]:
     """(class, given start values, kind) of an effect given as an object, class or spec string."""
     from ..models.effects import LINEAR_EFFECTS, split_effect_spec
     from .nonlinear import NONLINEAR_EFFECTS, RELATIVE_EFFECTS

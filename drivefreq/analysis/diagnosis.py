@@ -47,6 +47,7 @@ tried and nothing is suggested.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -333,7 +334,7 @@ def _run_each(jobs: Sequence[Callable[[], FitResult]], *, workers: int | None = 
 def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
                 workers: int | None = None) -> list[FitResult | FitError]:
     """Each effect of ``specs`` added to ``result`` and refitted (:func:`_run_each`)."""
-    return _run_each([lambda spec=spec: refit(result, [spec], noise_tolerance=noise_tolerance) for spec in specs],
+    return _run_each([functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance) for spec in specs],
                      workers=workers)
 
 
@@ -403,7 +404,8 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     specs = [resolve_effect(name) for name in names]
     shapes = candidate_structures(result, structures)
-    jobs = [lambda spec=spec: refit(result, [spec], noise_tolerance=noise_tolerance) for spec in specs]
+    jobs: list[Callable[[], FitResult]] = [functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance)
+                                           for spec in specs]
     jobs += [_structure_job(result, s, noise_tolerance) for s in shapes]
     labels = [spec[0].name for spec in specs] + list(shapes)
     tried, failed, unknown, unresolved = [], [], [], []

@@ -60,7 +60,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..frf import FRF
-from ..models.effects import Effect, WithEffects
+from ..models.effects import Effect, EffectInterface, WithEffects
 from . import start as _start
 from ._engine import (EstimatorStencil, _Data, _models, _response, optimize, prepare, responses,
                       uncertainties)
@@ -319,7 +319,7 @@ def starts_for(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[str,
     raise ParameterError(f"no data-driven start for structure {structure!r}; pass a model object as start")
 
 
-def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str]], *,
+def refit(previous: FitResult, specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]], *,
           data: Sequence[_Data] | None = None, fixed: dict[str, float] | None = None,
           reasons: dict[str, str] | None = None, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
     """Add effects to a fitted structure and fit everything again (starts from the previous fit).
@@ -343,7 +343,7 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
                   for cls, given, _ in specs]
     # previous effects keep their fitted values; the new ones try their candidates one at a time
     n_prev = len(previous.layout.slots) - 1
-    old_specs = [(s.cls, {n: prev_vals[s.full(n)] for n in s.names}, s.kind)
+    old_specs = [(s.effect, {n: prev_vals[s.full(n)] for n in s.names}, s.kind)
                  for s in previous.layout.slots[1:]]
     all_specs = old_specs + [(cls, cands[0], kind) for (cls, _, kind), cands in zip(specs, per_effect)]
     layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
@@ -406,16 +406,16 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
     for i, slot in enumerate(slots):
         if i == index:
             continue
-        specs.append((slot.cls, {n: vals[slot.full(n)] for n in slot.names}, slot.kind))
-        counts[slot.cls.name] = counts.get(slot.cls.name, 0) + 1
-        prefix = slot.cls.name if counts[slot.cls.name] == 1 else f"{slot.cls.name}#{counts[slot.cls.name]}"
+        specs.append((slot.effect, {n: vals[slot.full(n)] for n in slot.names}, slot.kind))
+        counts[slot.effect.name] = counts.get(slot.effect.name, 0) + 1
+        prefix = slot.effect.name if counts[slot.effect.name] == 1 else f"{slot.effect.name}#{counts[slot.effect.name]}"
         kept_fixed.update({f"{prefix}.{n}": fixed[slot.full(n)] for n in slot.names if slot.full(n) in fixed})
     layout = make_layout(result.layout.structure.name, {n: vals[n] for n in base.names}, specs, kept_fixed,
                          {n: reasons.get(n, "fixed by the caller") for n in kept_fixed})
     data = result.prepared or prepare(result.frfs)
     starts = [dict(layout.values)]
     gone = slots[index]
-    if gone.cls.name == "structural-mode":
+    if gone.effect.name == "structural-mode":
         # the other reading: the drive takes over the removed mode's pair (its own pair may have gone where
         # the data do not place it while the mode did its job); the caller's fixed values stay
         fr = vals[gone.full("f_hz")]
@@ -442,7 +442,7 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
     if result.layout.structure.name != "two-inertia" or not 0 <= index < len(slots) - 1:
         return None
     slot = slots[index + 1]
-    if slot.cls.name != "structural-mode":
+    if slot.effect.name != "structural-mode":
         return None
     vals = result.values()
     base = {n: vals[n] for n in slots[0].names}
@@ -463,7 +463,7 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
     return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
 
 
-def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[Any]) -> None:
+def _check_start_in_band(cls: type[EffectInterface], given: Mapping[str, float], lines: Sequence[Any]) -> None:
     """A given resonance start must lie in the data's band: outside it the data cannot place a mode.
 
     Raises
@@ -481,8 +481,8 @@ def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[
                              parameter="add")
 
 
-def _level_specs(specs: Sequence[tuple[type, dict[str, float], str]], frfs: Sequence[FRF]
-                 ) -> list[tuple[type, dict[str, float], str]]:
+def _level_specs(specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]], frfs: Sequence[FRF]
+                 ) -> list[tuple[type[EffectInterface], dict[str, float], str]]:
     """The nonlinear specifications in the form the FRFs' levels allow: absolute, or relative to the limit.
 
     Raises

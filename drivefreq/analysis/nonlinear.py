@@ -226,7 +226,7 @@ class Backlash(NonlinearEffect):
 
 
 #: The nonlinear effects by CLI name.
-NONLINEAR_EFFECTS: dict[str, type] = {c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)}
+NONLINEAR_EFFECTS: dict[str, type[NonlinearEffect]] = {c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)}
 
 _SQRT_2_PI = math.sqrt(2.0 / math.pi)
 
@@ -243,7 +243,7 @@ def _twist_at_limit(drive: Any, limit_a: float) -> float:
 
 
 #: Per absolute effect: its parameter and the size that parameter is relative to (at I_lim).
-_REFERENCE: dict[type, tuple[str, Any]] = {
+_REFERENCE: dict[type[NonlinearEffect], tuple[str, Any]] = {
     CoulombFriction: ("torque_nm", _torque_at_limit),
     StiffeningSpring: ("cubic_stiffness", lambda d, lim: d.stiffness / _twist_at_limit(d, lim) ** 2),
     Backlash: ("half_width_rad", _twist_at_limit),
@@ -259,7 +259,7 @@ class RelativeEffect(NonlinearEffect):
     limit is not known: the levels are then in units of the limit).
     """
 
-    absolute_cls: ClassVar[type]
+    absolute_cls: ClassVar[type[NonlinearEffect]]
     relative: ClassVar[bool] = True
 
     @property
@@ -276,7 +276,8 @@ class RelativeEffect(NonlinearEffect):
         return 100.0 * value / _REFERENCE[cls.absolute_cls][1](drive, limit_a)
 
     @classmethod
-    def starts(cls, lines, frfs, base, structure):
+    def starts(cls, lines, frfs, base, structure, *, relative=True):
+        # relative: the base class's flag; a relative effect's starts are relative sizes whatever it says
         from ..models.two_inertia import TwoInertiaDrive
 
         out = []
@@ -400,12 +401,12 @@ class RelativeCurrentLimit(RelativeEffect):
 
 
 #: The relative nonlinear effects by CLI name (the limit not known; module docstring).
-RELATIVE_EFFECTS: dict[str, type] = {c.name: c for c in (RelativeCoulombFriction, RelativeStiffeningSpring,
+RELATIVE_EFFECTS: dict[str, type[NonlinearEffect]] = {c.name: c for c in (RelativeCoulombFriction, RelativeStiffeningSpring,
                                                          RelativeCurrentLimit, RelativeBacklash)}
 
 
-def level_class(cls: type, mode: str) -> type:
-    """The class of a nonlinear effect for a level mode (:func:`level_mode`): absolute or relative."""
+def level_class(cls: type[EffectInterface], mode: str | None) -> type[NonlinearEffect]:
+    """The class of a nonlinear effect for a level mode (:func:`level_mode`): relative, else absolute."""
     if mode == "relative":
         return RELATIVE_EFFECTS[cls.name]
     return NONLINEAR_EFFECTS[cls.name]
@@ -470,13 +471,15 @@ def excitation_level(frf: FRF, *, relative: bool = False) -> ExcitationLevel:
                             "amplitude_pct (in % of the current limit) of its measurement chain")
         rms = pct / 100.0
     else:
-        rms = None if chain is None else chain.excitation_rms_a
-        if rms is None:
+        given = None if chain is None else chain.excitation_rms_a
+        if given is None:
             pct, lim = (None, None) if chain is None else (chain.amplitude_pct, chain.current_limit_a)
             if pct is None or lim is None:
                 raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
                                 "amplitude_pct and current_limit_a (or excitation_rms_a) of its measurement chain")
             rms = pct / 100.0 * lim
+        else:
+            rms = given
     if not rms > 0:
         raise DataError(f"FRF {frf.input} → {frf.output}: the excitation RMS must be > 0 A, got {rms!r}")
     band = None if chain is None else chain.excitation_band_hz
@@ -500,6 +503,7 @@ def _drive(base: Any, effects: Sequence[NonlinearEffect]) -> Any:
     fc = sum(e.torque_nm for e in effects if isinstance(e, CoulombFriction))
     k3 = sum(e.cubic_stiffness for e in effects if isinstance(e, StiffeningSpring))
     gaps = [e.half_width_rad for e in effects if isinstance(e, Backlash)]
+    spring: CubicSpring | PiecewiseLinearSpring
     if gaps:
         spring = PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=base.stiffness,
                                        breakpoint_twist=sum(gaps))

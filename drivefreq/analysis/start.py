@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import quantities
 from ..frf import FRF
+from ..models.effects import EffectInterface
 from .stats import LineErrors, flagged_ranges, usable_lines
 
 __all__: list[str] = []
@@ -356,7 +357,7 @@ _MAX_STARTS = 8
 _LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
 
 
-def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
+def effect_starts(cls: type[EffectInterface], given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
                   base_values: dict[str, float], structure: str) -> list[dict[str, float]]:
     """Candidate start values of one effect: the given values completed from the residual."""
     kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
@@ -367,6 +368,9 @@ def effect_starts(cls: type, given: dict[str, float], lines: Sequence[Any], frfs
     elif kind == "lag":
         cands = lag_starts(lines)
     else:
+        from .nonlinear import NonlinearEffect
+
+        assert issubclass(cls, NonlinearEffect), f"{cls.name}: every linear effect has its kind above"
         cands = cls.starts(lines, frfs, base_values, structure)
     out = []
     for c in cands:

@@ -22,7 +22,7 @@ with a tuple of effects. :func:`parse_effect` reads the CLI syntax
 from __future__ import annotations
 
 import math
-from dataclasses import MISSING, dataclass, fields
+from dataclasses import MISSING, Field, dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -60,10 +60,12 @@ class EffectInterface:
     log_parameters: ClassVar[tuple[str, ...]] = ()
     #: parameter -> the parameter whose start value it takes when a start does not give it
     start_like: ClassVar[dict[str, str]] = {}
+    #: every effect is a dataclass (its fields are its parameters)
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]
 
     def parameters(self) -> dict[str, float]:
         """Parameter name -> value (SI; frequencies in Hz)."""
-        return {f.name: float(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
 
     def describe(self) -> str:
         """One line with the fitted numbers, e.g. ``structural mode at 14.6 Hz, ζ 0.04``."""
@@ -218,7 +220,7 @@ class CurrentLoopLag(Effect):
 
 
 #: The linear effects by CLI name.
-LINEAR_EFFECTS: dict[str, type] = {cls.name: cls for cls in (StructuralMode, TimeDelay, CurrentLoopLag)}
+LINEAR_EFFECTS: dict[str, type[Effect]] = {cls.name: cls for cls in (StructuralMode, TimeDelay, CurrentLoopLag)}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
