@@ -52,7 +52,7 @@ class Drive:
     Tc: float = 0.0          # Coulomb friction torque at the motor, N·m
     k3: float = 0.0          # cubic spring coefficient, N·m/rad³
     gap: float = 0.0         # backlash half-width, rad
-    modes: list = field(default_factory=list)    # (f_hz, zeta, strength) pairs in the current path
+    modes: list = field(default_factory=list)    # (f_hz, zeta, strength[, zeta_anti]) pairs in the current path
     delay_s: float = 0.0
     v_s: float | None = None  # Coulomb friction's tanh width, rad/s; default 2 h Tc/Jm (RK4 stays stable)
 
@@ -82,10 +82,11 @@ def _series(first, second):
 def linear_system(d: Drive, output: str):
     """(A, B, C, D) from the current command to the output: the modes' blocks, then the drive (no delay)."""
     sys = None
-    for f_hz, zeta, strength in d.modes:
+    for f_hz, zeta, strength, *anti in d.modes:
         wr = 2 * math.pi * f_hz
         wa = wr / math.sqrt(1 + strength)
-        block = signal.tf2ss([1 / wa**2, 2 * zeta / wa, 1.0], [1 / wr**2, 2 * zeta / wr, 1.0])
+        za = anti[0] if anti else zeta           # the anti-resonance's damping (default the resonance's)
+        block = signal.tf2ss([1 / wa**2, 2 * za / wa, 1.0], [1 / wr**2, 2 * zeta / wr, 1.0])
         block = tuple(np.atleast_2d(m) for m in block)
         sys = block if sys is None else _series(sys, block)
     drive = _drive_ss(d, output)
