@@ -269,7 +269,7 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
             free.append(n)
             log[n] = True
             lo[n], hi[n] = v / _SPAN, v * _SPAN
-    for s, (_ecls, start, _) in zip(slots[1:], effects):
+    for s, (ecls, start, _) in zip(slots[1:], effects):
         for n in s.names:
             full = s.full(n)
             if full in fixed:

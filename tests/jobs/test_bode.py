@@ -181,7 +181,7 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     # the README's number is section 7's, rounded to the digits it gives
     assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits + 1e-12)
     # section 4: the ladder added the friction (its value at that step; section 7 has the final model's)
-    added = job.report.section("missing").context["added"]
+    added = job.report.section("missing").context["added"].rows
     assert added[0][0] == "coulomb-friction" and "torque_nm = " in added[0][2]
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
