@@ -18,13 +18,15 @@ of the response, which is what a Bode plot shows.
   best ones are polished to convergence.
 - Joint fit: all FRFs (motor side, load side, several levels) share one
   parameter set.
-- The measurement chain: an FRF from drivefreq's simulated rig says that its
-  command was held first-order (metadata ``command_hold``); the model is then
-  multiplied by the hold's ``sinc²(f/fs)`` before the comparison
-  (:func:`~drivefreq.analysis._engine.command_hold`). On request
-  (``stencil=``, :class:`EstimatorStencil`) the model is also smoothed over
-  neighbouring frequencies as the FRF estimator smooths the true FRF (a
-  Hann-windowed H1: weights 1/6, 2/3, 1/6 at ``-Δf, 0, +Δf``); off by default.
+- The measurement chain (:attr:`FRF.chain`, :class:`drivefreq.MeasurementChain`):
+  the model is multiplied by what lies between the plant and the numbers —
+  the command hold (the rig's first-order hold: ``sinc²(f/fs)``), the sensor
+  chain (an accelerometer's leaky integrations, an anti-alias low-pass) —
+  and smoothed over neighbouring frequencies as the FRF estimator smooths
+  the true FRF (a Hann-windowed H1: weights 1/6, 2/3, 1/6 at
+  ``-Δf, 0, +Δf``), whenever the chain says so (a windowed H1 with known
+  ``fs_hz`` and ``nperseg``); ``stencil=`` overrides that
+  (:class:`EstimatorStencil`, or ``NO_STENCIL`` to switch it off).
 - The engine (:mod:`drivefreq.analysis._kernels`): residual and Jacobian as
   whole-array numpy, the derivatives analytic (closed-form drives and
   effects), through the resolvent (state-space structures) or by implicit
@@ -206,7 +208,8 @@ def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     keep = frf.f_hz > 0
     h = np.zeros(frf.f_hz.shape, complex)
     h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
-    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"})
+    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"},
+               chain=frf.chain)
 
 
 # ------------------------------------------------------------------ front end
@@ -227,7 +230,8 @@ def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -
 
 
 def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
-        fixed: Mapping[str, float] | None = None, noise_tolerance: float = NOISE_TOLERANCE,
+        fixed: Mapping[str, float] | None = None, fixed_reasons: Mapping[str, str] | None = None,
+        noise_tolerance: float = NOISE_TOLERANCE,
         stencil: EstimatorStencil | Sequence[EstimatorStencil | None] | None = None) -> FitResult:
     """Fit a model structure (and effects) to measured FRFs.
 
@@ -250,11 +254,15 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     fixed : mapping of str to float, optional
         Parameters held at a value (``"torque_constant"``,
         ``"structural-mode.zeta"``, ...).
+    fixed_reasons : mapping of str to str, optional
+        Why a fixed parameter is held, as the result's note says it
+        (default "fixed by the caller"; e.g. "from axis base").
     noise_tolerance : float
         See :mod:`drivefreq.analysis.stats`.
     stencil : EstimatorStencil or sequence, optional
         How the estimator smoothed each FRF (one for all, or one per FRF,
-        None for none); default None: the model is compared line by line.
+        None for none); default None: what each FRF's chain says
+        (:meth:`drivefreq.MeasurementChain.stencil`).
 
     Returns
     -------
@@ -280,7 +288,9 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
         kt = float(base_starts[0].get("torque_constant", 1.0))
     user_fixed = dict(fixed or {})
     fixed_all, note = _scale(info, user_fixed, [d.frf for d in data], float(user_fixed.get("torque_constant", kt)))
-    reasons = {n: ("fixed by the caller" if n in user_fixed else "scale: held to fix the unidentifiable scale") for n in fixed_all}
+    told = dict(fixed_reasons or {})
+    reasons = {n: (told.get(n, "fixed by the caller") if n in user_fixed else "scale: held to fix the unidentifiable scale")
+               for n in fixed_all}
     if base_starts is None:
         base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
     specs = [resolve_effect(e) for e in effects]
@@ -321,16 +331,14 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     if fixed is None:
         fixed, reasons = previous.layout.fixed_values()
     if any(kind == "nonlinear" for _, _, kind in specs):
-        from .nonlinear import excitation_level
-
         if previous.layout.structure.name != "two-inertia":
             raise ParameterError(f"nonlinear effects need the two-inertia model, not {previous.layout.structure.name!r}")
-        for d in data:
-            if d.frf.input == "current":
-                excitation_level(d.frf)  # a nonlinear effect needs every level: DataError now, not mid-fit
+        specs = _level_specs(specs, [d.frf for d in data])
     prev_vals = previous.values()
     lines = previous.statistics.lines
     frfs = [d.frf for d in data]
+    for cls, given, _ in specs:
+        _check_start_in_band(cls, given, lines)
     per_effect = [effect_starts(cls, given, lines, frfs, prev_vals, previous.layout.structure.name)
                   for cls, given, _ in specs]
     # previous effects keep their fitted values; the new ones try their candidates one at a time
@@ -340,21 +348,170 @@ def refit(previous: FitResult, specs: Sequence[tuple[type, dict[str, float], str
     all_specs = old_specs + [(cls, cands[0], kind) for (cls, _, kind), cands in zip(specs, per_effect)]
     layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
                          all_specs, fixed, reasons)
-    bases = _base_starts(previous, frfs, fixed)
+    nonlinear = any(kind == "nonlinear" for _, _, kind in all_specs)
+    # with a nonlinear effect every start costs a random-input solve per evaluation, and the data's
+    # starts are a linear drive's reading of the FRFs, which disagree between levels: the fitted base
+    # (the compromise over the levels) and its dampings re-spread are the starts, the two best screened
+    bases = _base_starts(previous, frfs, fixed)[:2 if nonlinear else None]
     base_names = set(layout.slots[0].names)
-    starts = []
+    starts: list[dict[str, float]] = []
+    forced = []
     width = max(len(c) for c in per_effect)
-    for b in bases:
+    for j, b in enumerate(bases):
         for k in range(width):
             s = {**prev_vals, **b}
+            moves = False
             for slot, cands in zip(layout.slots[1 + n_prev:], per_effect):
                 c = cands[min(k, len(cands) - 1)]
                 s.update({slot.full(n): v for n, v in c.items() if n in slot.names})
                 # an effect's start may also move base parameters it shares the physics with
-                s.update({n: v for n, v in c.items() if n in base_names and n not in fixed})
+                shared = {n: v for n, v in c.items() if n in base_names and n not in fixed}
+                s.update(shared)
+                moves = moves or bool(shared)
+            if s in starts:
+                continue
+            if moves and j == 0:    # another reading of the data (a swap): fitted whatever its first cost
+                forced.append(len(starts))
             starts.append(s)
     # the starts sit next to a fitted model: one polish, of bounded length, suffices
-    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=4, keep=1, polish=60)
+    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=2 if nonlinear else 4,
+                  keep=1, polish=60, forced=forced)
+
+
+def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+    """The fit refitted without its effect number ``index`` (0-based), from its own values.
+
+    Without a structural mode of a two-inertia fit it is also refitted with
+    the drive's own pair started at the removed mode's pair
+    (:func:`~drivefreq.analysis.start.swap_starts`), the better of the two
+    kept: the mode may have done the drive's job.
+
+    What the caller fixed stays fixed (a fixed parameter of the removed
+    effect goes with it); a second effect of the same kind takes the first
+    one's name (``structural-mode#2`` becomes ``structural-mode``).
+
+    Raises
+    ------
+    ParameterError
+        ``index`` is not one of the fit's effects.
+    """
+    slots = result.layout.slots[1:]
+    if not 0 <= index < len(slots):
+        raise ParameterError(f"index={index!r} must be 0 … {len(slots) - 1}, one of the fit's effects")
+    vals = result.values()
+    fixed, reasons = result.layout.fixed_values()
+    base = result.layout.slots[0]
+    specs, kept_fixed = [], {n: v for n, v in fixed.items() if n in base.names}
+    counts: dict[str, int] = {}
+    for i, slot in enumerate(slots):
+        if i == index:
+            continue
+        specs.append((slot.cls, {n: vals[slot.full(n)] for n in slot.names}, slot.kind))
+        counts[slot.cls.name] = counts.get(slot.cls.name, 0) + 1
+        prefix = slot.cls.name if counts[slot.cls.name] == 1 else f"{slot.cls.name}#{counts[slot.cls.name]}"
+        kept_fixed.update({f"{prefix}.{n}": fixed[slot.full(n)] for n in slot.names if slot.full(n) in fixed})
+    layout = make_layout(result.layout.structure.name, {n: vals[n] for n in base.names}, specs, kept_fixed,
+                         {n: reasons.get(n, "fixed by the caller") for n in kept_fixed})
+    data = result.prepared or prepare(result.frfs)
+    starts = [dict(layout.values)]
+    gone = slots[index]
+    if gone.cls.name == "structural-mode":
+        # the other reading: the drive takes over the removed mode's pair (its own pair may have gone where
+        # the data do not place it while the mode did its job); the caller's fixed values stay
+        fr = vals[gone.full("f_hz")]
+        fa = fr / math.sqrt(1.0 + vals[gone.full("strength")])
+        for swapped in _start.swap_starts({n: vals[n] for n in base.names}, [(fa, fr, vals[gone.full("zeta")])]):
+            starts.append({**layout.values, **{n: x for n, x in swapped.items() if n in base.names
+                                                and n not in kept_fixed}})
+    return finish(layout, data, starts, result.scale_note, noise_tolerance, screen=len(starts), keep=1,
+                  polish=60, forced=tuple(range(1, len(starts))))
+
+
+def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult | None:
+    """The fit with the drive's own pair and that of structural mode ``index`` exchanged, or None.
+
+    A two-inertia drive with a structural mode shows two
+    anti-resonance/resonance pairs at the motor; with the mode's two
+    dampings free either pair can be read as the drive's. The exchanged
+    reading starts the drive at the mode's pair and the mode at the drive's
+    former pair (:func:`~drivefreq.analysis.start.swap_starts`) and is
+    fitted. None when the fit has no two-inertia base or effect ``index`` is
+    not a structural mode (or the drive's pair cannot be read).
+    """
+    slots = result.layout.slots
+    if result.layout.structure.name != "two-inertia" or not 0 <= index < len(slots) - 1:
+        return None
+    slot = slots[index + 1]
+    if slot.cls.name != "structural-mode":
+        return None
+    vals = result.values()
+    base = {n: vals[n] for n in slots[0].names}
+    fr = vals[slot.full("f_hz")]
+    fa = fr / math.sqrt(1.0 + vals[slot.full("strength")])
+    swapped = _start.swap_starts(base, [(fa, fr, vals[slot.full("zeta")])])
+    if not swapped:
+        return None
+    fixed, _ = result.layout.fixed_values()
+    start = dict(result.layout.values)
+    start.update({n: x for n, x in swapped[0].items() if n in base and n not in fixed})
+    for n in ("f_hz", "zeta", "strength"):
+        if slot.full(n) not in fixed:
+            start[slot.full(n)] = swapped[0][n]
+    if slot.full("zeta_anti") in start and slot.full("zeta_anti") not in fixed:
+        start[slot.full("zeta_anti")] = swapped[0]["zeta"]
+    data = result.prepared or prepare(result.frfs)
+    return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
+
+
+def _check_start_in_band(cls: type, given: Mapping[str, float], lines: Sequence[Any]) -> None:
+    """A given resonance start must lie in the data's band: outside it the data cannot place a mode.
+
+    Raises
+    ------
+    ParameterError
+        A structural mode's ``f_hz`` start outside the used lines' range.
+    """
+    if getattr(cls, "name", "") != "structural-mode" or "f_hz" not in given:
+        return
+    lo = min(float(ln.f_hz[0]) for ln in lines)
+    hi = max(float(ln.f_hz[-1]) for ln in lines)
+    if not lo <= given["f_hz"] <= hi:
+        raise ParameterError(f"effect 'structural-mode': start value f_hz={given['f_hz']:g} is outside the data's "
+                             f"band {lo:.4g}–{hi:.4g} Hz; a mode there cannot be placed from these FRFs",
+                             parameter="add")
+
+
+def _level_specs(specs: Sequence[tuple[type, dict[str, float], str]], frfs: Sequence[FRF]
+                 ) -> list[tuple[type, dict[str, float], str]]:
+    """The nonlinear specifications in the form the FRFs' levels allow: absolute, or relative to the limit.
+
+    Raises
+    ------
+    DataError
+        A current-input FRF without a level (no ``amplitude_pct``).
+    ParameterError
+        A start value given in the form the levels do not allow (an absolute
+        size when the current limit is not known, or a relative one when it is).
+    """
+    from .nonlinear import excitation_level, level_class, level_mode
+
+    mode = level_mode(frfs)
+    if mode is None:
+        for f in frfs:
+            if f.input == "current":
+                excitation_level(f, relative=True)   # names the FRF without a level
+    out = []
+    for cls, given, kind in specs:
+        if kind == "nonlinear":
+            cls = level_class(cls, mode)
+            wrong = [k for k in given if k not in cls.units]
+            if wrong:
+                how = ("the FRFs give amplitude_pct but not the current limit (current_limit_a, --current-limit-a "
+                       "or --axis)" if mode == "relative" else "the current limit is known")
+                raise ParameterError(f"effect {cls.name!r}: start value {wrong[0]} cannot be used: {how}; give "
+                                     f"{', '.join(cls.units)} instead")
+        out.append((cls, given, kind))
+    return out
 
 
 def _base_starts(previous: FitResult, frfs: Sequence[FRF], fixed: dict[str, float]) -> list[dict[str, float]]:
@@ -381,9 +538,10 @@ def _data_starts(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[st
 
 
 def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
-           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200) -> FitResult:
-    """Optimize from the starts and assemble the :class:`FitResult`."""
-    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish)
+           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200,
+           forced: Sequence[int] = ()) -> FitResult:
+    """Optimize from the starts (:func:`~drivefreq.analysis._engine.optimize`) and assemble the :class:`FitResult`."""
+    values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish, forced=forced)
     cov, ident, at_bound, rank = uncertainties(layout, data, values)
     base, linear, nonlinear = layout.build(values)
     frfs = [d.frf for d in data]

@@ -13,8 +13,8 @@ times):
    on the simulated test rig (:mod:`drivefreq.measure`) at two levels, H1
    estimates of motor velocity and load angle with coherence and
    uncertainty (:data:`.defaults.DEFAULT_TEST`);
-3. *comparison* — fit, failing bands, ranked suggestions (and, with
-   ``refine=True``, the greedy model ladder; :func:`.compare_model`);
+3. *comparison* — fit, failing bands, ranked suggestions and the greedy
+   model ladder (``refine=False``: one step; :func:`.compare_model`);
 4. *loop design* — the velocity loop closed around the model the
    comparison ends at (:func:`.bode_parts.loop_section`): the motor loop with PI gains
    for the default phase margin, the load loop with the same controller, the
@@ -131,7 +131,7 @@ class BodeJob:
 def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
                 data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = False, parallel: bool | Literal["auto"] = False) -> BodeJob:
+                refine: bool = True, parallel: bool | Literal["auto"] = False) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -161,9 +161,9 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
         callback, for the long stages.
     refine : bool
         Let the model ladder add the top suggestion until the model is within
-        noise (:func:`.compare` with ``refine=True``; slower). Default: fit,
-        diagnose and show the ranked suggestions, the top one as the next
-        rung of the ladder.
+        noise or nothing earns its place (the default; :func:`.compare`).
+        ``False``: fit, diagnose and show the ranked suggestions, the top one
+        as the next rung of the ladder.
     parallel : bool or "auto"
         Run the independent parts in a second process: the last level of
         the simulated test, sections 5 and 6
@@ -290,7 +290,7 @@ def default_report_name(axis: Axis) -> Path:
 
 def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[str | Path] = (),
                  model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
-                 refine: bool = False, command: str = "", axes_file: str | Path | None = None,
+                 refine: bool = True, command: str = "", axes_file: str | Path | None = None,
                  timer: StageTimer | None = None, progress: ProgressFactory | None = None,
                  parallel: bool | Literal["auto"] = False, input_quantity: str | None = None,
                  output_quantity: str | None = None, record: int | None = None,

@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import quantities
+from ..chain import EXCITATION_KINDS, MeasurementChain, parse_sensor_chain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import format_effect
@@ -42,7 +43,7 @@ from .recording import Recording
 from .rig import Rig
 from .signals import impact, multisine, periodic_chirp, random_noise
 
-__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity"]
+__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity", "recording_chain"]
 
 ExcitationKind = Literal["random", "multisine", "chirp", "impact"]
 
@@ -221,19 +222,17 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
     meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if at_reference
-               else {"amplitude_pct": repr(float(amplitude_pct))}),
-            "seed": str(int(seed)), "fs_hz": repr(fs), "duration_s": repr(exc.duration_s), "sensor": sensor.name,
-            # what a comparison with a model needs to know about the test (drivefreq.analysis):
-            # the level in amperes, the excitation band, and the rig's first-order hold of the command
-            "current_limit_a": repr(float(current_limit_a)), "command_hold": "first-order"}
-    if excitation == "random":
-        meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
+            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if at_reference else {}),
+            "seed": str(int(seed)), "duration_s": repr(exc.duration_s), "sensor": sensor.name}
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
     if loop is not None:
         meta.update({"controller": loop.controller.describe(), "loop.excite": loop.excite,
                      "reference_channel": loop.reference_name})
+    # what a comparison with a model needs to know about the test (drivefreq.analysis): the rig's first-order
+    # hold of the command, the excitation's level and band, the current limit, the sensor's chain
+    chain = recording_chain(rec, rig.command_name, sensor.name)
+    chain = (chain or MeasurementChain()).replace(current_limit_a=float(current_limit_a))
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
     r = None if loop is None else rec.channel(loop.reference_name)
@@ -244,23 +243,26 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                 {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz})
     with _about(record):
         if excitation in ("multisine", "chirp"):
-            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, **periodic_kw) if r is None else
-                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, **periodic_kw))
+            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **periodic_kw)
+                        if r is None else
+                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, chain=chain,
+                                                   **periodic_kw))
             frf = periodic.frf
         elif r is None:
-            frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, **welch_kw)
+            frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **welch_kw)
         else:
-            frf = three_channel_frf(r, u, y, output=sensor.quantity, metadata=meta, **welch_kw)
+            frf = three_channel_frf(r, u, y, output=sensor.quantity, metadata=meta, chain=chain, **welch_kw)
         functions = None
         if loop is not None:
             x = u if loop.excite == "current" else rec.channel(loop.feedback)
             q = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current" else
                  "motor-velocity"}
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if excitation in ("multisine", "chirp")
-                    else welch_frf(r, x, **q, **welch_kw))
-            # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf)
-            plain = {k: val for k, val in meta.items() if k != "command_hold"}
-            functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=loop.excite)
+            # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf), no sensor
+            # chain of the command's (the excitation's level and band: the test's)
+            loop_chain = chain.replace(command_hold=None, sensor_chain=())
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf
+                    if excitation in ("multisine", "chirp") else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            functions = loop_frfs(h_rx.replace(metadata={**meta, **h_rx.metadata}), excite=loop.excite)
     return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic, loop=functions)
 
 
@@ -352,18 +354,9 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
     if reference is not None:
         meta.update({"reference_channel": reference, "loop": "closed", **({"loop.excite": excite} if excite else {})})
-    for key in ("amplitude_pct", "excitation.amplitude_pct"):
-        if key in rec.metadata:
-            meta["amplitude_pct"] = rec.metadata[key]
-    # what a comparison needs to know about a simulated test (drivefreq.analysis): the excitation's
-    # level and band, and — for an FRF from the rig's command channel — its first-order hold
-    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a",
-                *(("controller",) if reference is not None else ())):
-        if key in rec.metadata:
-            meta[key] = rec.metadata[key]
-    cmd = rec.metadata.get("command_channel")
-    if cmd is not None and Recording.split_sign(input)[0] == cmd and "command_hold" in rec.metadata:
-        meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+        if "controller" in rec.metadata:
+            meta["controller"] = rec.metadata["controller"]
+    chain = recording_chain(rec, input, output)
     # the spike and dropout counts are filled in after the estimate (whose checks of the options come
     # first); their keys hold their place in the metadata
     roles = {"input": input, "output": output, **({"reference": reference} if reference is not None else {})}
@@ -383,21 +376,23 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
                 "f_hi_hz": f_hi_hz}
     with _about(rec.source or "the recording"):
         if period_samples is not None:
-            kw = {"input": q_in, "output": q_out, "metadata": {**meta, **counts}, **periodic_kw}
+            kw = {"input": q_in, "output": q_out, "metadata": {**meta, **counts}, "chain": chain, **periodic_kw}
             res = periodic_frf(u, y, **kw) if r is None else three_channel_periodic_frf(r, u, y, **kw)
             frf = res.frf
         elif r is None:
             frf = welch_frf(u, y, estimator=estimator, input=q_in, output=q_out, metadata={**meta, **counts},
-                            progress=progress, **welch_kw)
+                            chain=chain, progress=progress, **welch_kw)
         else:
-            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, progress=progress,
-                                    **welch_kw)
+            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
+                                    progress=progress, **welch_kw)
         if excite is not None and loop_functions:
             x, q_x = (u, "current") if excite == "current" else (y, q_out)
             q = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if period_samples is not None
-                    else welch_frf(r, x, **q, **welch_kw))
-            plain = {k: val for k, val in meta.items() if k not in ("command_hold", "input_channel", "output_channel")}
+            # S and T from the reference: no hold of the command to model, no sensor chain of its own
+            loop_chain = None if chain is None else chain.replace(command_hold=None, sensor_chain=())
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf if period_samples is not None
+                    else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            plain = {k: val for k, val in meta.items() if k not in ("input_channel", "output_channel")}
             functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=excite)
     report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
     for role, spec in roles.items():
@@ -414,3 +409,60 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
             functions = LoopFRFs(sensitivity=functions.sensitivity.between(lo, hi),
                                  complementary=functions.complementary.between(lo, hi), excite=functions.excite)
     return RecordingFRF(frf=frf, quality=report, periodic=res, loop=functions)
+
+
+
+#: Recording metadata → the chain's header key (:func:`recording_chain`); the first key present wins.
+_RECORDING_KEYS = (("amplitude_pct", ("amplitude_pct", "excitation.amplitude_pct")),
+                   ("excitation_rms_a", ("excitation.rms_a",)),
+                   ("excitation.f_lo_hz", ("excitation.f_lo_hz",)), ("excitation.f_hi_hz", ("excitation.f_hi_hz",)),
+                   ("current_limit_a", ("current_limit_a", "excitation.current_limit_a")))
+
+
+def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain | None:
+    """The measurement chain an FRF between two channels of *rec* inherits from the recording's metadata.
+
+    - the excitation's level and band (``amplitude_pct`` or ``excitation.amplitude_pct``,
+      ``excitation.rms_a``, ``excitation.f_lo_hz``/``f_hi_hz``, ``current_limit_a`` or
+      ``excitation.current_limit_a``) and its kind (``excitation.kind``, or ``excitation`` when that is an
+      excitation kind), as the rig writes them;
+    - the hold of the command (``command_hold``, with the recording's sample rate) when *input* is the
+      command channel (``command_channel``);
+    - the sensor chain: the output channel's (``sensor_chain.<channel>``), less the elements the input
+      channel shares with it (a common anti-alias filter cancels); an input channel with dynamics of its
+      own leaves the sensor chain unknown (empty).
+
+    Raises
+    ------
+    DataError
+        A value that breaks the chain's rule, naming the recording and the key.
+    """
+    m = rec.metadata
+    head: dict[str, str] = {}
+    for key, names in _RECORDING_KEYS:
+        found = next((n for n in names if n in m), None)
+        if found is not None:
+            head[key] = m[found]
+    kind = m.get("excitation.kind", m.get("excitation"))
+    if kind in EXCITATION_KINDS or "excitation.kind" in m:
+        head["excitation.kind"] = kind
+    name_in, name_out = Recording.split_sign(input)[0], Recording.split_sign(output)[0]
+    if m.get("command_channel") == name_in and "command_hold" in m:
+        head.update(command_hold=m["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+    where = rec.source or "the recording"
+    try:
+        chain, _ = MeasurementChain.from_header(head)
+        own = {n: parse_sensor_chain(m[f"sensor_chain.{n}"]) for n in (name_in, name_out)
+               if f"sensor_chain.{n}" in m}
+    except ParameterError as exc:
+        raise DataError(f"{where}: metadata {exc}") from None
+    out_chain, in_chain = list(own.get(name_out, ())), list(own.get(name_in, ())) if name_in != name_out else []
+    for e in list(in_chain):
+        if e in out_chain:
+            out_chain.remove(e)
+            in_chain.remove(e)
+    if not out_chain and not in_chain:
+        return chain
+    if in_chain:
+        return chain      # the input's own dynamics do not cancel: the sensor chain stays unknown
+    return (chain or MeasurementChain()).replace(sensor_chain=tuple(out_chain))

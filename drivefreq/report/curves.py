@@ -27,7 +27,7 @@ __all__ = ["fitted_curve", "fitted_curves", "preset_curves", "channel_figures", 
 def fitted_curve(fit: Any, frf: FRF, f_hz: np.ndarray) -> FRF:
     """The fitted model's response on a dense grid at the level (metadata) of the measured *frf*."""
     template = FRF(f_hz=f_hz, h=np.zeros(len(f_hz), complex), input=frf.input, output=frf.output,
-                   metadata=frf.metadata)
+                   metadata=frf.metadata, chain=frf.chain)
     return fit.predict(template)
 
 
@@ -58,7 +58,7 @@ def fitted_curves(label: str, fit: Any, rung: int, group: Sequence[FRF], f_hz: n
         return [Curve(label=label, frf=per_level[0], color=color, dashes=FIT_DASHES)]  # linear: one for all levels
     out = []
     for frf, c, mc in zip(group, per_level, colors):
-        level = level_text(frf.metadata)
+        level = level_text(frf.entries())
         dashes = LEVEL_DASHES[MEASUREMENT.index(mc) % len(LEVEL_DASHES)]
         out.append(Curve(label=f"{label} at {level}" if level else label, frf=c, color=color, dashes=dashes))
     return out

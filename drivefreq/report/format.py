@@ -34,7 +34,7 @@ _LEVEL_KIND = {"random": "RMS ", "multisine": "peak ", "chirp": "peak ", "impact
 
 
 def level_text(metadata: Mapping[str, str]) -> str:
-    """``5 % RMS of the current limit`` from an FRF's metadata (``amplitude_pct``, ``excitation``); '' without a level.
+    """``5 % RMS of the current limit`` from an FRF's header entries (:meth:`~drivefreq.FRF.entries`: ``amplitude_pct``, ``excitation.kind``); '' without a level.
 
     RMS for a random excitation, peak for a multisine, chirp or impact; the
     kind is left out when the metadata do not say which excitation it was.
@@ -46,11 +46,12 @@ def level_text(metadata: Mapping[str, str]) -> str:
         value = f"{float(amp):g}"
     except ValueError:
         value = str(amp)
-    return f"{value} % {_LEVEL_KIND.get(metadata.get('excitation', ''), '')}of the current limit"
+    kind = metadata.get("excitation.kind") or metadata.get("excitation", "")
+    return f"{value} % {_LEVEL_KIND.get(kind, '')}of the current limit"
 
 
 def measurement_label(frf: FRF, index: int) -> str:
     """Legend label of a measured FRF: its label, file or source, and its level (:func:`level_text`)."""
     name = frf.metadata.get("label") or frf.metadata.get("file") or frf.metadata.get("source") or f"FRF {index + 1}"
-    level = level_text(frf.metadata)
+    level = level_text(frf.entries())
     return f"{name}, {level}" if level else str(name)

@@ -65,7 +65,12 @@ def _stats_facts(st: Any) -> list[tuple[str, str]]:
         ("fit", f"{fmt(st.fit_pct, 4)} % (100 % = exact)"),
         ("lines", f"{st.n_lines} used, {st.n_excluded} left out (signal below the noise)"),
         ("within noise", "yes" if st.within_noise else "no"),
-    ]
+    ] + ([("noise", "estimated from the FRF itself (the data carry no std, nor coherence with n_averages): "
+                    "χ² rests on that estimate")] if st.noise_source == "estimated" else []) + \
+        ([("with the nonlinear distortion", f"χ² per line {fmt(st.chi2_per_line_distortion, 3)} against noise plus "
+                                            f"the measured nonlinear distortion — "
+                                            f"{'within' if st.within_distortion else 'not within'} noise and "
+                                            "distortion")] if st.chi2_per_line_distortion is not None else [])
 
 
 def _error_curves(fit: Any, failing: Mapping[int, Sequence[tuple[float, float]]] | None
@@ -76,7 +81,7 @@ def _error_curves(fit: Any, failing: Mapping[int, Sequence[tuple[float, float]]]
     groups: dict[tuple[str, str], list[ErrorCurve]] = {}
     for le in fit.statistics.lines:
         frf = frfs[le.index]
-        label = level_text(frf.metadata) or measurement_label(frf, le.index)
+        label = level_text(frf.entries()) or measurement_label(frf, le.index)
         spans = tuple(failing.get(le.index, ())) if failing else ()
         groups.setdefault((le.output, le.input), []).append(
             ErrorCurve(label=label, errors=le, color=colors[le.index], failing=spans))
@@ -87,17 +92,9 @@ def _levels_text(amplitudes_pct: Sequence[float], frfs: Sequence[FRF]) -> str:
     """``5 % RMS of the current limit; 20 % RMS of the current limit`` (as the FRFs at those levels say), or —."""
     out = []
     for a in amplitudes_pct:
-        texts = [level_text(f.metadata) for f in frfs if f.metadata.get("amplitude_pct") not in (None, "")
-                 and _same_level(f.metadata["amplitude_pct"], a)]
+        texts = [level_text(f.entries()) for f in frfs if f.amplitude_pct is not None and f.amplitude_pct == float(a)]
         out.append(texts[0] if texts else f"{a:g} % of the current limit")
     return "; ".join(out) or "—"
-
-
-def _same_level(text: str, a: float) -> bool:
-    try:
-        return float(text) == float(a)
-    except ValueError:
-        return False
 
 
 def errors_section(fit: Any, bands: Sequence[Any], *, final: tuple[Any, int] | None = None,

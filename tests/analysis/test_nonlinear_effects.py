@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq import AXES, FRF, DataError, FitError, MeasurementChain, ParameterError
 from drivefreq.analysis import diagnose, fit
 from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
                                           equivalent_model, equivalent_models, excitation_level, level_excitation)
@@ -137,22 +137,27 @@ def test_each_effect_moves_its_equivalent_parameter_the_way_its_ridf_says():
     assert eq.torque_constant == pytest.approx(BASE.torque_constant * erf(3.0 / (4.0 * np.sqrt(2))), rel=1e-12)
 
 
-def test_the_level_comes_from_the_metadata():
+def test_the_level_comes_from_the_chain():
     frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=meta(20.0))
     lv = excitation_level(frf)
     assert lv.rms_a == pytest.approx(2.0) and lv.band_hz == (0.0, 50.0)
-    lv = excitation_level(frf.replace(metadata={"excitation_rms_a": "0.7"}))
-    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line
+
+    def bare(m):
+        return FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=m)
+
+    lv = excitation_level(bare({"excitation_rms_a": "0.7"}))
+    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line (50 Hz)
     with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20"}))
-    with pytest.raises(DataError, match=r"current_limit_a='ten' is not a number"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "ten"}))
-    with pytest.raises(DataError, match=r"current_limit_a='-1' must be a finite number >= 0"):
-        excitation_level(frf.replace(metadata={"amplitude_pct": "20", "current_limit_a": "-1"}))
+        excitation_level(bare({"amplitude_pct": "20"}))
+    with pytest.raises(ParameterError, match=r"current_limit_a='ten' is not a number"):
+        bare({"amplitude_pct": "20", "current_limit_a": "ten"})
+    with pytest.raises(ParameterError, match=r"current_limit_a='-1' must be a finite number > 0"):
+        bare({"amplitude_pct": "20", "current_limit_a": "-1"})
     with pytest.raises(DataError, match=r"the excitation RMS must be > 0 A"):
-        excitation_level(frf.replace(metadata={"excitation_rms_a": "0"}))
-    with pytest.raises(DataError, match=r"excitation band excitation_f_lo_hz=60 … excitation_f_hi_hz=50 is empty"):
-        excitation_level(frf.replace(metadata={**meta(20.0), "excitation_f_lo_hz": "60"}))
+        excitation_level(bare({"amplitude_pct": "0", "current_limit_a": "10"}))
+    with pytest.raises(ParameterError, match=r"the excitation band excitation.f_lo_hz=60.0 … excitation.f_hi_hz=50.0 "
+                                             r"Hz is empty"):
+        bare({**meta(20.0), "excitation_f_lo_hz": "60"})
 
 
 def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia():
@@ -186,12 +191,20 @@ def test_a_hidden_nonlinearity_is_found_from_three_levels(name, truth, effect, p
     assert top.chi2_after < 1.5 and top.chi2_before >= 3 * top.chi2_after
 
 
-def test_nonlinear_candidates_need_known_levels():
-    frfs = synth_levels(BASE, (CoulombFriction(torque_nm=0.1),), seed=4)
-    bare = [f.replace(metadata={"amplitude_pct": f.metadata["amplitude_pct"]}) for f in frfs]
+def test_without_the_limit_nonlinear_effects_are_fitted_relative_to_it():
+    # the same RIDF data with only amplitude_pct: torque_pct = 100 Tc/(Kt I_lim) comes back, the limit unknown
+    tc = 0.1
+    frfs = synth_levels(BASE, (CoulombFriction(torque_nm=tc),), seed=4)
+    bare = [f.replace(chain=MeasurementChain(amplitude_pct=f.amplitude_pct,
+                                             excitation_band_hz=f.chain.excitation_band_hz)) for f in frfs]
     d = diagnose(bare, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
-    assert all(c.effect not in ("coulomb-friction", "stiffening-spring", "current-limit", "backlash")
-               for c in d.candidates)
-    assert any("without current_limit_a" in n for n in d.notes)
-    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
-        fit(bare, "two-inertia", effects=["coulomb-friction"])
+    top = d.suggestions[0]
+    assert top.effect == "coulomb-friction" and "torque_pct" in top.parameters
+    # exact RIDF data at 2 % noise: a few percent (as for the absolute sizes above)
+    assert top.parameters["torque_pct"] == pytest.approx(100 * tc / (BASE.torque_constant * LIMIT), rel=0.05)
+    assert any("relative to it" in n for n in d.notes)
+    with pytest.raises(DataError, match=r"nonlinear effects need the excitation level: amplitude_pct"):
+        fit([f.replace(chain=None) for f in frfs], "two-inertia", effects=["coulomb-friction"])
+    with pytest.raises(ParameterError, match=r"start value torque_nm cannot be used: the FRFs give amplitude_pct "
+                                             r"but not the current limit"):
+        fit(bare, "two-inertia", effects=["coulomb-friction:torque_nm=0.1"])

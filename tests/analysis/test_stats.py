@@ -62,7 +62,8 @@ def test_chi2_per_line_divides_by_lines_minus_half_the_parameters():
 
 def test_frf_without_any_uncertainty_or_with_a_zero_std_is_rejected():
     f = np.arange(1.0, 4.0)
-    with pytest.raises(DataError, match=r"no uncertainty; the comparison needs std, or coherence with n_averages"):
+    with pytest.raises(DataError, match=r"no uncertainty \(neither std nor coherence with n_averages\), and the FRF "
+                                        r"has 3 lines; estimating its noise from the FRF itself needs at least 11"):
         usable_lines(FRF(f_hz=f, h=np.ones(3)))
     with pytest.raises(DataError, match=r"line 1 \(f_hz=2\): std=0"):
         usable_lines(FRF(f_hz=f, h=np.ones(3), std=[0.1, 0.0, 0.1]))
@@ -166,7 +167,7 @@ def test_flagged_ranges_are_sorted_disjoint_and_end_on_real_misses(n, seed, bump
     z = cnoise(rng, n)
     z[n // 3: n // 3 + max(1, n // 10)] += bump
     ranges = flagged_ranges(z)
-    for (a0, a1), (b0, b1) in zip(ranges, ranges[1:]):
+    for (_a0, a1), (b0, _b1) in zip(ranges, ranges[1:]):
         assert a1 < b0 - 1
     for lo, hi in ranges:
         assert 0 <= lo <= hi < n

@@ -75,7 +75,7 @@ def test_frf_to_file_with_a_reference_writes_the_three_channel_frf_and_the_loop_
     job = frf_to_file(tmp_path / "rec.npz", out=tmp_path / "g.csv", input="i_cmd", output="tach", reference="r",
                       sensitivity_out=tmp_path / "s.csv", complementary_out=tmp_path / "t.uff", nperseg=2048)
     g, s, t = read_frf(tmp_path / "g.csv"), read_frf(tmp_path / "s.csv"), read_frf(tmp_path / "t.uff")
-    assert g.metadata["estimator"] == "three-channel" and g.metadata["loop.excite"] == "current"
+    assert g.chain.estimator == "three-channel" and g.metadata["loop.excite"] == "current"
     np.testing.assert_allclose(s.h + t.h, 1.0, atol=1e-9)          # UFF keeps 12 significant digits
     lines = job.summary().splitlines()
     assert lines[0].startswith(f"wrote {tmp_path / 'g.csv'}: current → motor-velocity")

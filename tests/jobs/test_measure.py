@@ -49,7 +49,7 @@ def test_run_test_measures_any_rig_and_records_the_provenance_given():
     test = run_test(rig, current_limit_a=10.0, metadata={"axis": "mine"}, **SHORT)
     keys = list(test.frf.metadata)
     assert keys[keys.index("source"):][:3] == ["source", "axis", "excitation"]   # the provenance given, in place
-    assert test.frf.metadata["axis"] == "mine" and test.frf.metadata["current_limit_a"] == "10.0"
+    assert test.frf.metadata["axis"] == "mine" and test.frf.chain.current_limit_a == 10.0
     truth = BASE.model.frequency_response(test.frf.f_hz, output="motor-velocity").h
     truth = truth * df.measure.hold_factor(test.frf.f_hz, 1000.0)
     band = (test.frf.f_hz > 2) & (test.frf.f_hz < 50) & (test.frf.coherence > 0.99)
@@ -75,7 +75,7 @@ def test_a_closed_loop_test_of_the_axis_and_its_rules(tmp_path):
     job = measure_to_file(BASE, out=tmp_path / "cl.csv", time_series=tmp_path / "cl.npz", seed=2,
                           closed_loop="kp=0.25,ti_s=0.05,current_loop_hz=500,delay_s=0.0005", **SHORT)
     frf = read_frf(job.out)
-    assert frf.metadata["estimator"] == "three-channel" and frf.metadata["reference_channel"] == "r"
+    assert frf.chain.estimator == "three-channel" and frf.metadata["reference_channel"] == "r"
     assert frf.metadata["controller"] == job.test.recording.metadata["controller"]
     rec = read_recording(job.time_series)
     assert rec.names == ("r", "i_cmd", "i_meas", "tach", "accel") and rec.quantity("r") == "current"

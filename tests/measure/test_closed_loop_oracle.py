@@ -217,9 +217,14 @@ def test_three_channel_with_the_input_as_reference_is_welch_h1():
     h1 = welch_frf(u, y, fs_hz=FS, nperseg=1024)
     np.testing.assert_array_equal(g.f_hz, h1.f_hz)
     np.testing.assert_allclose(g.h, h1.h, rtol=1e-12)
-    np.testing.assert_allclose(g.std, h1.std, rtol=1e-9)
+    # H1's std is its random error (its window's smoothing is the chain's stencil); the three-channel estimate
+    # is a ratio of smoothed spectra, without a stencil, so its std carries the window's bias estimate too
+    from drivefreq.measure.estimate import _with_leakage
+
+    assert h1.chain.stencil() is not None and g.chain.stencil() is None
+    np.testing.assert_allclose(g.std, _with_leakage(h1.h, h1.std, "hann"), rtol=1e-9)
     np.testing.assert_allclose(g.coherence, h1.coherence, rtol=1e-9)     # the equivalent coherence is γ² here
-    assert g.n_averages == h1.n_averages and g.metadata["estimator"] == "three-channel"
+    assert g.n_averages == h1.n_averages and g.chain.estimator == "three-channel"
 
 
 def test_the_per_period_estimate_is_the_ratio_of_the_reference_cross_spectra():
@@ -236,7 +241,7 @@ def test_the_per_period_estimate_is_the_ratio_of_the_reference_cross_spectra():
     lines = np.rint(res.frf.f_hz * period / FS).astype(int)
     assert lines.size == period // 2            # every line of a white periodic reference is excited
     np.testing.assert_allclose(res.frf.h, (sry / sru)[lines], rtol=1e-10)
-    assert res.frf.metadata["estimator"] == "three-channel" and res.n_periods == periods - 1
+    assert res.frf.chain.estimator == "three-channel" and res.n_periods == periods - 1
 
 
 def test_lines_the_reference_does_not_excite_are_not_reported_they_give_the_inverse_controller(welch_records):

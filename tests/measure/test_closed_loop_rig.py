@@ -113,11 +113,11 @@ def test_run_test_in_closed_loop_gives_the_three_channel_frf_and_the_loop_functi
     # regions hold the rig's response at ~95 % of the 204 lines (≥ 90 %: a right region fails with p < 0.3 %)
     truth = rig.response(test.frf.f_hz, sensor="tach").h * hold_factor(test.frf.f_hz, FS)
     assert np.mean(test.frf.covers(truth)) >= 0.9
-    assert test.frf.metadata["estimator"] == "three-channel" and test.frf.metadata["loop.excite"] == "current"
-    assert test.frf.metadata["command_hold"] == "first-order" and test.frf.metadata["reference_channel"] == "r"
+    assert test.frf.chain.estimator == "three-channel" and test.frf.metadata["loop.excite"] == "current"
+    assert test.frf.chain.command_hold == "first-order" and test.frf.metadata["reference_channel"] == "r"
     assert test.loop is not None and test.loop.excite == "current"
     np.testing.assert_allclose(test.loop.sensitivity.h + test.loop.complementary.h, 1.0, atol=1e-12)
-    assert "command_hold" not in test.loop.sensitivity.metadata       # S and T are no plant FRFs
+    assert test.loop.sensitivity.chain.command_hold is None       # S and T are no plant FRFs
     ref = run_test(_rig(controller, "reference"), current_limit_a=10.0, excitation="multisine", amplitude_rad_s=2.0,
                    duration_s=6.0, period_samples=2048, f_max_hz=100.0)
     assert ref.periodic is not None and ref.frf.metadata["amplitude_rad_s"] == "2.0"
@@ -134,7 +134,7 @@ def test_frf_from_a_closed_loop_recording_with_its_reference():
     exc = random_noise(fs_hz=FS, n_samples=16384, f_hi_hz=200.0, amplitude_a=0.5, rng=0)
     rec = _rig(controller).run(exc, rng=1)
     res = frf_from_recording(rec, input="i_cmd", output="tach", reference="r", loop_functions=True, nperseg=2048)
-    assert res.frf.metadata["estimator"] == "three-channel" and res.frf.metadata["loop"] == "closed"
+    assert res.frf.chain.estimator == "three-channel" and res.frf.metadata["loop"] == "closed"
     assert res.frf.metadata["reference_channel"] == "r" and res.frf.metadata["loop.excite"] == "current"
     assert res.frf.metadata["controller"] == controller.describe()
     assert res.frf.metadata["quality.reference"] == "0 spikes, 0 missing, 0 held"
