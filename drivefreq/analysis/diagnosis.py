@@ -429,9 +429,11 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
         msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
                f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB")
     else:
-        why = "; ".join(f"{c.effect} {c.remark}" for c in tried) or "no candidate effect applies to these FRFs"
+        why = "; ".join(f"{c.effect} {c.remark}" for c in tried) or (
+            f"the candidates tried are not identifiable from these data ({', '.join(u.effect for u in unknown)})"
+            if unknown else "no candidate effect applies to these FRFs")
         msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
-               f"effect earns its place: {why}")
+               f"effect earns its place: {why}.")
     notes = ((note,) if note else ()) + tuple(failed)
     return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
                      suggestions=suggestions, criterion=criterion, message=msg, notes=notes,

@@ -229,8 +229,13 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
             f"{channel_label(ch)}: the fitted model of every rung against every FRF measured on this channel."))
     lead = ("What the model lacks: effects are added one at a time, the whole model is refitted, and an effect "
             "stays only if it lowers the error by more than its extra parameters are worth.")
+    ambiguities = Table(columns=("effects", "why the data cannot tell them apart", "the test that would"),
+                        rows=tuple((", ".join(a.effects), a.reason, a.next_test) for a in ladder.ambiguities))
+    unknown = Table(columns=("effect", "why it is not ranked"),
+                    rows=tuple((u.effect, u.reason) for u in ladder.not_identifiable))
     return Section(id="missing", title="What is missing", lead=lead, context={
         "added": added, "explanations": explanations, "candidates": candidates, "figures": figures,
+        "ambiguities": ambiguities, "not_identifiable": unknown,
         "message": diag.message, "stopped": ladder.stopped, "greedy": any(s.how == "greedy" for s in steps),
         "final": steps[-1].model, "notes": list(diag.notes)})
 
@@ -258,6 +263,9 @@ def verdict(ladder: Any) -> dict[str, str]:
                      f"{fmt(top.rms_db_after, 2)} dB.")
     elif not last.statistics.within_noise:
         parts.append(ladder.diagnosis.message)
+    for a in ladder.ambiguities:
+        parts.append(f"These data cannot tell {' from '.join(a.effects)} apart; section 4 names the test that "
+                     "would.")
     return {"kind": "ok" if ok else "bad", "text": text, "suggestion": " ".join(parts)}
 
 

@@ -183,6 +183,12 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     # section 4: the ladder added the friction (its value at that step; section 7 has the final model's)
     added = job.report.section("missing").context["added"].rows
     assert added[0][0] == "coulomb-friction" and "torque_nm = " in added[0][2]
+    # the truth's stiffening spring and the backlash the ladder added explain the two levels alike: section 4
+    # and the summary say so, and section 4 names the test that tells them apart
+    amb = job.report.section("missing").context["ambiguities"].rows
+    assert any(set(r[0].split(", ")) == {"backlash", "stiffening-spring"} and "preload" in r[2] for r in amb)
+    assert "cannot tell backlash from stiffening-spring apart" in \
+        job.report.section("summary").context["verdict"]["suggestion"]
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
     # the loop is designed on that same model, its linear part (the friction is nonlinear)
