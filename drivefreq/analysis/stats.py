@@ -294,10 +294,10 @@ def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,
         csum = np.concatenate([[0.0], np.cumsum(work)])
         s = csum[w:] - csum[:-w]
         thr = (1.0 + noise_tolerance) * chi2_isf(alpha / m, 2 * w)
-        for j in np.flatnonzero(s > thr):
-            flag[j:j + w] = True
+        for start in np.flatnonzero(s > thr):
+            flag[start:start + w] = True
         work[flag] = 2.0
-    ranges = []
+    ranges: list[tuple[int, int]] = []
     i = 0
     while i < n:
         if flag[i]:

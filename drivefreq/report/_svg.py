@@ -35,11 +35,15 @@ import io
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.rcsetup import cycler
+
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
 
 from ._plot import grid_geometry
 
@@ -47,7 +51,7 @@ __all__: list[str] = []
 
 #: Style of every report figure. Sizes in points; the figures are drawn at
 #: 96 dpi-equivalent widths of 6.5–10 in and scaled by the browser.
-RC: dict[str, Any] = {
+RC: dict[RcKeyType, Any] = {
     "svg.hashsalt": "drivefreq",
     "svg.fonttype": "path",
     "svg.image_inline": True,
@@ -66,8 +70,8 @@ RC: dict[str, Any] = {
     "grid.linewidth": 0.6,
     "axes.edgecolor": "#5b6470",
     "axes.linewidth": 0.8,
-    "axes.prop_cycle": matplotlib.cycler(color=["#1f5fa8", "#d1495b", "#2e7d32", "#e08e0b",
-                                                "#6a4c93", "#00798c", "#8c564b", "#5b6470"]),
+    "axes.prop_cycle": cycler(color=["#1f5fa8", "#d1495b", "#2e7d32", "#e08e0b",
+                                     "#6a4c93", "#00798c", "#8c564b", "#5b6470"]),
     "lines.linewidth": 1.4,
     "figure.dpi": 100.0,
     "savefig.dpi": 100.0,
@@ -164,8 +168,9 @@ def _clear(fig: Figure) -> None:
         for artist in (*ax.child_axes, *ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images,
                        *ax.artists):
             artist.remove()
-        if ax.get_legend() is not None:
-            ax.get_legend().remove()
+        drawn = ax.get_legend()
+        if drawn is not None:
+            drawn.remove()
         for loc in ("left", "center", "right"):
             ax.set_title("", loc=loc)
         ax.set_xlabel("")

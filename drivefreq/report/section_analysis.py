@@ -181,8 +181,8 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
         against every FRF of that channel (each level).
     """
     steps = list(ladder.steps)
-    added_rows = []
-    explanations = []
+    added_rows: list[tuple[str, ...]] = []
+    explanations: list[tuple[str, str]] = []
     for prev, step in zip(steps, steps[1:]):
         effect = _effect_of(step)
         desc = effect.describe() if effect is not None and hasattr(effect, "describe") else (step.added or "")
@@ -192,8 +192,9 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
                            f"{fmt(st0.chi2_per_line, 3)} → {fmt(st1.chi2_per_line, 3)}",
                            f"{fmt(st0.rms_db, 3)} → {fmt(st1.rms_db, 3)}",
                            {"user": "asked for", "greedy": "top suggestion"}.get(step.how, step.how)))
-        if effect is not None and getattr(effect, "explanation", ""):
-            explanations.append((step.added or "", effect.explanation))
+        explanation: str = getattr(effect, "explanation", "") if effect is not None else ""
+        if explanation:
+            explanations.append((step.added or "", explanation))
     added = Table(columns=("effect", "fitted", "parameters", "χ² per line", "RMS (dB)", "why added"),
                   rows=tuple(added_rows), numeric=(False, False, False, True, True, False))
     diag = ladder.diagnosis
@@ -272,7 +273,7 @@ def verdict(ladder: Any) -> dict[str, str]:
 def fitted_parameter_rows(fit: Any, *, preset: Mapping[str, float] | None = None) -> list[tuple[str, ...]]:
     """``(parameter, value, std, unit, preset value, note)`` of every fitted (or held) parameter."""
     preset = dict(preset or {})
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for name, p in fit.parameters.items():
         note = p.note or ("held" if p.fixed else "")
         rows.append((name, fmt(p.value), fmt(p.std, 3), p.unit, fmt(preset.get(name)), note))

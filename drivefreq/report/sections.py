@@ -80,7 +80,7 @@ def transfer_function_rows(model: Any) -> list[tuple[str, str, str, str]]:
 
 
 def _mode_rows(mode_sets: Sequence[tuple[str, Sequence[Mode]]]) -> list[tuple[str, ...]]:
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for source, modes in mode_sets:
         for m in modes:
             rows.append((m.name, source, fmt(m.f_hz), fmt(m.zeta, 3), fmt(m.tau_s)))
@@ -220,7 +220,7 @@ def _model_parameter_rows(model: Any) -> list[tuple[str, ...]]:
 
     symbols = {**SWAY_YAW_SYMBOLS, **PAPER_SYMBOLS, "base_inertia": "J_b"}
     base = getattr(model, "model", model)
-    rows = []
+    rows: list[tuple[str, ...]] = []
     units = getattr(base, "units", {})
     for name, value in base.parameters().items():
         rows.append((name, symbols.get(name, ""), fmt(value), units.get(name, "")))
@@ -234,7 +234,8 @@ def metadata_tables(measurements: Sequence[FRF]) -> tuple[Table, Table]:
     """The measurements' metadata as two tables: keys with one value for all FRFs, and the rest per FRF."""
     entries = [m.entries() for m in measurements]
     keys = list(dict.fromkeys(k for e in entries for k in e))
-    common, differing = [], []
+    common: list[tuple[str, list[str]]] = []
+    differing: list[tuple[str, list[str]]] = []
     for key in keys:
         values = [e.get(key, "—") for e in entries]
         (common if len(set(values)) == 1 else differing).append((key, values))
