@@ -63,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     for band in comparison.diagnosis.bands:
         print(f"   failing band {band.f_lo_hz:.4g}-{band.f_hi_hz:.4g} Hz: {band.signature}")
     print(f"   {comparison.diagnosis.message}")
+    for note in dict.fromkeys(n for n in comparison.notes if "nonlinear distortion" in n):
+        print(f"   {note}")
     modes = [m for m in comparison.fit.base.modes() if m.f_hz]
     anti = comparison.fit.base.antiresonance() if hasattr(comparison.fit.base, "antiresonance") else None
     print("   fitted: " + ", ".join(f"{m.name} {m.f_hz:.1f} Hz (zeta {m.zeta:.3f})" for m in modes)

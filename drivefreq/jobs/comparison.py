@@ -330,6 +330,8 @@ def prepare_frfs(frfs: Sequence[FRF]) -> tuple[list[FRF], list[str]]:
                 raise DataError(f"{name}: {what}={float(x[i])!r} at line {i + 1} (f_hz={float(frf.f_hz[i]):g}) is "
                                 f"outside the range the fit takes: nonzero values within "
                                 f"[{1 / MAX_FIT_MAGNITUDE:g}, {MAX_FIT_MAGNITUDE:g}] in SI units")
+        if frf.metadata.get("nonlinear_distortion"):
+            notes.append(f"{name}: nonlinear distortion {frf.metadata['nonlinear_distortion']}")
         if len(frf) > MAX_FIT_LINES and frf.uncertainty() is not None:
             reduced = band_average(frf, n_bands=FIT_BANDS)
             notes.append(f"{name}: {len(frf)} lines averaged into {len(reduced)} log-spaced bands before the fit "

@@ -24,6 +24,7 @@ from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, writ
 from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf,
                      write_uff_recording)
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
+from .distortion import DISTORTION_NEIGHBOURS, distortion_std
 from .closed_loop import EXCITATION_QUANTITY, ClosedLoop
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
 from .excitation import Excitation, SineStep
@@ -61,6 +62,8 @@ __all__ = [
     "make_window",
     "equivalent_averages",
     "periodic_frf",
+    "distortion_std",
+    "DISTORTION_NEIGHBOURS",
     "estimate_noise",
     "PeriodicFRF",
     "three_channel_frf",

@@ -18,7 +18,9 @@ At lines that are *not* excited the output holds only noise and nonlinear
 distortion. An odd-odd multisine (lines ``k = 1, 5, 9, …``) leaves the odd
 lines ``3, 7, …`` and the even lines free: a level there above the noise
 floor (``σ_Y/√R``) reveals odd resp. even nonlinear distortion
-(Pintelon & Schoukens 2012, §3.4).
+(Pintelon & Schoukens 2012, §3.4). Their level gives the FRF's
+``std_distortion`` at the excited lines (:mod:`drivefreq.measure.distortion`),
+and the metadata ``nonlinear_distortion`` says whether the data allowed it.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from .. import _validate as v
 from ..chain import MeasurementChain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
+from .distortion import distortion_std
 from .estimate import _pair
 
 __all__ = ["PeriodicFRF", "LineLevels", "periodic_frf"]
@@ -211,12 +214,18 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
             "dropped_periods": str(int(drop_periods))}
     meta.update(metadata or {})
     own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="periodic", window="boxcar", nperseg=p)
-    frf = FRF(f_hz=f_lines[lines], h=h, input=input, output=output, coherence=coh, std=std, n_averages=r,
-              metadata=meta, chain=own)
     free = np.setdiff1d(np.arange(lines[0], lines[-1] + 1), lines)
     nonexc = None
+    std_d = None
     if free.size:
         nonexc = LineLevels(f_hz=f_lines[free], odd=(free % 2 == 1), level=np.abs(ybar[free]),
                             noise=np.sqrt(var_y[free] / r))
+        std_d = distortion_std(lines, ubar[lines], free, nonexc.level, nonexc.noise)
+    meta["nonlinear_distortion"] = (
+        "measured at the free lines between the excited ones (std_distortion)" if std_d is not None else
+        "not measurable from these data: no free line between the excited ones of their kind (one realization "
+        "of a full multisine); a multisine with lines left out, or several realizations, would tell")
+    frf = FRF(f_hz=f_lines[lines], h=h, input=input, output=output, coherence=coh, std=std, n_averages=r,
+              std_distortion=std_d, metadata=meta, chain=own)
     return PeriodicFRF(frf=frf, n_periods=r, dropped_periods=int(drop_periods), output_level=np.abs(ybar[lines]),
                        output_noise=np.sqrt(var_y[lines] / r), nonexcited=nonexc)

@@ -151,18 +151,24 @@ def rk4(d: Drive, cmd: np.ndarray, h: float, state=(0.0, 0.0, 0.0)):
     return rk4_drive(prm, list(cmd), h=h, n_steps=(len(cmd) - 1) // 2, state=state)
 
 
-def multisine(rng, n: int, fs_hz: float, f_max_hz: float, rms: float) -> np.ndarray:
-    """A random-phase multisine: every line 0 < f ≤ f_max of an n-sample period at equal amplitude."""
+def multisine(rng, n: int, fs_hz: float, f_max_hz: float, rms: float, odd_odd: bool = False) -> np.ndarray:
+    """A random-phase multisine: every line 0 < f ≤ f_max of an n-sample period at equal amplitude.
+
+    With *odd_odd* only the lines k = 1, 5, 9, … (k mod 4 = 1): the odd lines 3, 7, … and the even
+    lines are left free, where only noise and nonlinear distortion show.
+    """
     spec = np.zeros(n // 2 + 1, complex)
     f = np.fft.rfftfreq(n, 1 / fs_hz)
     band = (f > 0) & (f <= f_max_hz)
+    if odd_odd:
+        band &= np.arange(f.size) % 4 == 1
     spec[band] = np.exp(2j * np.pi * rng.uniform(size=band.sum()))
     x = np.fft.irfft(spec, n)
     return x * (rms / x.std())
 
 
 def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=500.0, duration_s=30.0, f_max_hz=50.0,
-                       rms_a=1.0, noise_rel=0.02, seed=0, substeps=8, period_samples=None):
+                       rms_a=1.0, noise_rel=0.02, seed=0, substeps=8, period_samples=None, odd_odd=False):
     """(command, output) of the nonlinear drive: RK4 at ``substeps`` steps a sample, from the periodic past.
 
     The command is band-limited noise periodic over the record or, with ``period_samples``, a
@@ -176,7 +182,8 @@ def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=500.0, durati
         fine = band_noise(rng, n * m, fs_hz * m, f_max_hz, rms_a)
     else:
         n = n // period_samples * period_samples
-        fine = np.tile(multisine(rng, period_samples * m, fs_hz * m, f_max_hz, rms_a), n // period_samples)
+        fine = np.tile(multisine(rng, period_samples * m, fs_hz * m, f_max_hz, rms_a, odd_odd=odd_odd),
+                       n // period_samples)
     cmd = np.concatenate([fine, fine, fine[:1]]).tolist()          # two passes, the second one recorded
     wm, al, _ = rk4(d, cmd, 1.0 / (fs_hz * substeps))
     y = (wm if output == "motor-velocity" else al)[n * substeps::substeps]

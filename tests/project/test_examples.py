@@ -92,6 +92,10 @@ def test_real_bench_example_runs_on_the_shipped_recording(tmp_path):
     out = tmp_path / "bench.html"
     proc = run_example("real_bench.py", "--out", str(out), cwd=tmp_path)
     assert out.is_file() and "3. report ->" in proc.stdout
+    # issue 13's real-bench verdict: the delay first, the modes, and what the data say of the distortion (a
+    # full multisine of one realization cannot tell it)
+    assert "2. two-inertia+time-delay " in proc.stdout
+    assert "nonlinear distortion not measurable from these data" in proc.stdout
 
 
 def test_real_bench_example_names_a_missing_data_file_and_exits_2(tmp_path):
