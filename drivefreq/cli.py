@@ -182,8 +182,8 @@ _OUTPUT = click.Path()
 axis_option = click.option("--axis", required=True, help="Axis name (see `drivefreq axes`).")
 axes_file_option = click.option(
     "--axes-file", type=click.Path(path_type=Path, dir_okay=False), default=None,
-    help="TOML or JSON file with user-defined axes ([axes.NAME] tables; see README).")
-json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in the README).")
+    help="TOML or JSON file with user-defined axes ([axes.NAME] tables; docs/cli.md).")
+json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema in docs/json.md).")
 
 
 def frf_file_options(what: str) -> Any:
@@ -245,7 +245,7 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
                    "Replaced atomically; never one of the --data files.")
 @click.option("--data", multiple=True, type=click.Path(path_type=Path, dir_okay=False),
               help="Measured FRF file: FRF CSV (f_hz in Hz, complex h in SI units of output per input; see "
-                   "README), magnitude/phase CSV (with --input-quantity/--output-quantity) or UFF58 (.uff, .unv; "
+                   "docs/file-formats.md), magnitude/phase CSV (with --input-quantity/--output-quantity) or UFF58 (.uff, .unv; "
                    "docs/file-formats.md). Repeatable. Without --data the report uses a simulated "
                    "random-excitation test.")
 @frf_file_options("--data")
@@ -257,9 +257,11 @@ def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | Non
                    "time-delay:delay_s=0.002 (s), current-loop-lag:fc_hz=200 (Hz). Repeatable.")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed (integer >= 0) of the simulated default measurement; same seed, same report.")
-@click.option("--ladder", "refine", is_flag=True,
-              help="Refine the model greedily (add the top suggestion, refit, repeat) until it is within noise; "
-                   "slower. Default: fit once and rank the suggestions.")
+@click.option("--no-ladder", "refine", flag_value=False, default=True,
+              help="Fit once and rank the suggestions. Default: the model ladder (add the top suggestion, refit, "
+                   "repeat until within noise or nothing earns its place).")
+@click.option("--ladder", "refine", flag_value=True, hidden=True,
+              help="The default since the ladder became it; accepted so that old scripts run.")
 @click.option("--open", "open_browser", is_flag=True, help="Open the report in the web browser when done.")
 @click.option("--verbose", "-v", is_flag=True, help="Print the time of each stage in seconds (stderr).")
 @click.option("--processes", type=click.Choice(["auto", "1", "2"]), default="auto", show_default=True,
@@ -299,24 +301,36 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
 @cli.command("compare")
 @click.argument("frf_files", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
 @click.option("--model", type=click.Choice(["two-inertia", "first-order", "four-dof"]),
-              default="two-inertia", show_default=True, help="Model structure to fit.")
+              default=None, help="Model structure to fit; default the axis's own (--axis), else two-inertia.")
+@click.option("--axis", default=None,
+              help="The axis measured (see `drivefreq axes`): holds its torque constant and gear ratio (absolute "
+                   "parameters), sizes nonlinear effects with its current limit, tries its four-DOF model.")
+@click.option("--current-limit-a", type=float, default=None,
+              help="Current limit in A that the FRFs' amplitude_pct refers to (nonlinear effects in N·m, rad, A); "
+                   "default: the axis's, else the files' metadata, else sizes relative to the limit.")
 @click.option("--add", multiple=True, metavar="EFFECT[:key=value,...]",
               help="Add an effect (structural-mode, time-delay, current-loop-lag, coulomb-friction, "
                    "stiffening-spring, current-limit, backlash); given keys are start values. Repeatable.")
 @click.option("--fix", "fixed", multiple=True, type=_Assignment(),
               help="Hold a parameter at a value, e.g. a known torque_constant (fixes the scale). Repeatable.")
-@click.option("--ladder", "refine", is_flag=True, help="Refine greedily until the residual is within noise.")
+@click.option("--no-ladder", "refine", flag_value=False, default=True,
+              help="One step: fit, rank the suggestions. Default: add the top suggestion, refit, repeat until "
+                   "within noise or nothing earns its place.")
+@click.option("--ladder", "refine", flag_value=True, hidden=True,
+              help="The default since the ladder became it; accepted so that old scripts run.")
 @json_option
 @click.option("--out", type=_OUTPUT, default=None, help="Write an HTML report.")
 @frf_file_options("FRF_FILES")
+@axes_file_option
 def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...], as_json: bool,
-                **options: Any) -> None:
+                axis: str | None, axes_file: Path | None, **options: Any) -> None:
     """Compare a model with measured FRFs: fit, where it fails, what is missing.
 
     FRF_FILES are FRF CSV, magnitude/phase CSV (dB, degrees, Hz columns; give --input-quantity and
     --output-quantity) or UFF58 (.uff, .unv) files, as docs/file-formats.md describes.
     """
-    _show(jobs.compare_files(frf_files, fixed=_once(fixed, "--fix"), **options), as_json)
+    known = jobs.resolve_axis(axis, axes_file=axes_file) if axis is not None else None
+    _show(jobs.compare_files(frf_files, fixed=_once(fixed, "--fix"), axis=known, **options), as_json)
 
 
 @cli.command("measure")
@@ -355,7 +369,7 @@ def compare_cmd(frf_files: tuple[Path, ...], fixed: tuple[tuple[str, float], ...
 @click.option("--amplitude-rad-s", type=float, default=None,
               help="Level of an excitation at the velocity reference, rad/s (RMS for random, peak otherwise).")
 @click.option("--out", required=True, type=_OUTPUT,
-              help="FRF file to write: FRF CSV (format in the README), or UFF58 for .uff/.unv.")
+              help="FRF file to write: FRF CSV (docs/file-formats.md), or UFF58 for .uff/.unv.")
 @click.option("--time-series", type=_OUTPUT, default=None,
               help="Also write the recording (.csv, .npz, .mat, or UFF58 time records for .uff/.unv).")
 @axes_file_option
@@ -365,8 +379,8 @@ def measure_cmd(ctx: click.Context, axis: str, axes_file: Path | None, **options
 
     The truth plant is the axis model (or its four-DOF model) with the
     --hidden effects; the rig records commanded and measured current,
-    tachometer and accelerometer with sensor noise (README, "Simulated
-    tests"); the FRF is commanded current → --output.
+    tachometer and accelerometer with sensor noise (docs/cli.md,
+    "drivefreq measure"); the FRF is commanded current → --output.
     """
     the_axis = jobs.resolve_axis(axis, axes_file=axes_file)
     with _progress(ctx, "simulating") as cb:

@@ -6,7 +6,8 @@
   python-control LTI system or :class:`TimeDomainPlant`, hidden effects
   (:mod:`.plants`), sensors (:mod:`.sensors`), exact simulation.
 - Estimation: Welch H1/H2/Hv with coherence and uncertainty
-  (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`).
+  (:mod:`.estimate`), the per-period estimator (:mod:`.periodic`); the noise
+  of an FRF without uncertainty estimated from the FRF itself (:mod:`.noise`).
 - Recordings (:mod:`.recording`), their quality (:mod:`.quality`) and files
   (:mod:`.recording_io`, :mod:`.frf_io`); files of other tools: Universal
   File Format dataset 58 (:mod:`.uff_io`) and magnitude/phase CSV
@@ -23,12 +24,14 @@ from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, writ
 from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf,
                      write_uff_recording)
 from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
+from .distortion import DISTORTION_NEIGHBOURS, distortion_std
 from .closed_loop import EXCITATION_QUANTITY, ClosedLoop
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
 from .excitation import Excitation, SineStep
 from .periodic import LineLevels, PeriodicFRF, periodic_frf
+from .noise import estimate_noise
 from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
-from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, run_test
+from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, recording_chain, run_test
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
 from .plants import butterworth
@@ -59,6 +62,9 @@ __all__ = [
     "make_window",
     "equivalent_averages",
     "periodic_frf",
+    "distortion_std",
+    "DISTORTION_NEIGHBOURS",
+    "estimate_noise",
     "PeriodicFRF",
     "three_channel_frf",
     "three_channel_periodic_frf",
@@ -88,6 +94,7 @@ __all__ = [
     "run_test",
     "SimulatedTest",
     "frf_from_recording",
+    "recording_chain",
     "RecordingFRF",
     "check_quality",
     "find_spikes",

@@ -22,7 +22,10 @@ features (4000 bands over three decades are 0.17 % wide, against the
 several-percent half-power width of a lightly damped resonance) the change
 of ``h`` across a band is close to linear, and the weighted mean of a
 linear change is its value at ``f̄``: the averaging adds no bias to first
-order.
+order. The measurement chain is kept: its hold, sensors and levels hold
+for every band, and the estimator's window smoothing is taken at the
+original line spacing (``fs_hz/nperseg``) around each band's frequency,
+which is what the averaged lines carry.
 """
 
 from __future__ import annotations
@@ -88,4 +91,4 @@ def band_average(frf: FRF, *, n_bands: int) -> FRF:
     n_lines = int(np.count_nonzero(keep))
     meta = {**frf.metadata, "band_average": f"{f.size} lines averaged into {n_lines} log-spaced bands"}
     return FRF(f_hz=mean(f), h=mean(h.real) + 1j * mean(h.imag), input=frf.input, output=frf.output,
-               coherence=coherence, std=std, n_averages=frf.n_averages, metadata=meta)
+               coherence=coherence, std=std, n_averages=frf.n_averages, metadata=meta, chain=frf.chain)

@@ -66,6 +66,7 @@ Both share the estimate's uncertainty.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -75,6 +76,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import quantities
+from ..chain import MeasurementChain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ._spectra import averaged_spectra
@@ -97,6 +99,7 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
                       window: Window = "hann", detrend: Detrend = "mean", input: str = "current",
                       output: str = "motor-velocity", f_lo_hz: float | None = None, f_hi_hz: float | None = None,
                       min_reference_db: float = MIN_REFERENCE_DB, metadata: Mapping[str, str] | None = None,
+                      chain: MeasurementChain | None = None,
                       progress: Callable[[int, int], None] | None = None) -> FRF:
     """Welch three-channel estimate ``S_ry/S_ru`` of the FRF ``u → y`` with reference *r* (module docstring).
 
@@ -119,12 +122,16 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
         uncertainty above does not show it (the residual ``y - Ĝ u`` vanishes
         there): the lines are left out and counted in the metadata
         (``unreported_lines``).
+    chain : MeasurementChain, optional
+        The caller's part of the measurement chain (the hold, the excitation,
+        the sensor chain).
 
     Returns
     -------
     FRF
         ``h``, the equivalent ``coherence``, ``std``, ``n_averages = floor(n_d)``;
-        metadata ``estimator: three-channel``, ``loop: closed``.
+        the chain (*chain*, with ``estimator = "three-channel"``, the window,
+        ``nperseg`` and ``fs_hz``), metadata ``loop: closed``.
 
     Raises
     ------
@@ -166,21 +173,23 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
         svv = np.maximum(syy + mag2 * suu - 2.0 * np.real(h * np.conj(suy)), 0.0)
         var = srr * svv / (n_d * (sru.real**2 + sru.imag**2))
         coh = mag2 / (mag2 + n_d * var)
-        std = _with_leakage(h, np.sqrt(var), window, nper)
+        # a ratio of smoothed spectra, not a smoothed FRF (no stencil): the smoothing bias goes into std
+        std = _with_leakage(h, np.sqrt(var), window)
     h, std, coh = h[sel], std[sel], np.where(np.isfinite(coh[sel]), coh[sel], 0.0)
-    meta = {"estimator": "three-channel", "method": "welch", "loop": "closed", "window": window,
-            "nperseg": str(nper), "noverlap": str(nover), "n_segments": str(k_seg), "n_equivalent": f"{n_d:.6g}",
-            "unused_samples": str(unused), "detrend": detrend, "fs_hz": repr(fs), "coherence_kind": "equivalent",
-            "min_reference_db": repr(floor), "unreported_lines": str(int(np.count_nonzero(keep)) - sel.size)}
+    meta = {"method": "welch", "loop": "closed", "noverlap": str(nover), "n_segments": str(k_seg),
+            "n_equivalent": f"{n_d:.6g}", "unused_samples": str(unused), "detrend": detrend,
+            "coherence_kind": "equivalent", "min_reference_db": repr(floor),
+            "unreported_lines": str(int(np.count_nonzero(keep)) - sel.size)}
     meta.update(metadata or {})
+    own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="three-channel", window=window, nperseg=nper)
     return FRF(f_hz=f_all[sel], h=h, input=input, output=output, coherence=np.clip(coh, 0.0, 1.0), std=std,
-               n_averages=max(1, math.floor(n_d)), metadata=meta)
+               n_averages=max(1, math.floor(n_d)), metadata=meta, chain=own)
 
 
 def three_channel_periodic_frf(r: Any, u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_periods: int = 0,
                                excited_lines: Any = None, min_input_db: float = -40.0, input: str = "current",
-                               output: str = "motor-velocity",
-                               metadata: Mapping[str, str] | None = None) -> PeriodicFRF:
+                               output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
+                               chain: MeasurementChain | None = None) -> PeriodicFRF:
     """Per-period three-channel estimate of the FRF ``u → y`` for a periodic reference *r* (module docstring).
 
     The lines are those *r* excites (*excited_lines*, or detected from *r*
@@ -213,9 +222,11 @@ def three_channel_periodic_frf(r: Any, u: Any, y: Any, *, fs_hz: float, period_s
                         "per-period three-channel estimate needs an exactly periodic reference (use the Welch "
                         "estimate)", parameter="period_samples")
     lines = np.rint(ref.frf.f_hz * p / float(fs_hz)).astype(np.int64)
-    meta = {"estimator": "three-channel", "loop": "closed", **(metadata or {})}
-    return periodic_frf(u, y, fs_hz=fs_hz, period_samples=p, drop_periods=drop_periods, excited_lines=lines,
-                        input=input, output=output, metadata=meta)
+    meta = {"loop": "closed", **(metadata or {})}
+    res = periodic_frf(u, y, fs_hz=fs_hz, period_samples=p, drop_periods=drop_periods, excited_lines=lines,
+                       input=input, output=output, metadata=meta, chain=chain)
+    return dataclasses.replace(res, frf=res.frf.replace(chain=(res.frf.chain or MeasurementChain()).replace(
+        estimator="three-channel")))
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -23,18 +23,19 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Literal, NotRequired, TypedDict
 
 import numpy as np
 
 from .. import _validate as v
 from .. import quantities
+from ..chain import EXCITATION_KINDS, MeasurementChain, parse_sensor_chain
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..models.effects import format_effect
 from .closed_loop import excitation_point
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
-from .estimate import Estimator, Window, welch_frf
+from .estimate import Detrend, Estimator, Window, welch_frf
 from .excitation import Excitation
 from .periodic import PeriodicFRF, periodic_frf
 from .quality import QualityReport
@@ -42,12 +43,49 @@ from .recording import Recording
 from .rig import Rig
 from .signals import impact, multisine, periodic_chirp, random_noise
 
-__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity"]
+__all__ = ["SimulatedTest", "run_test", "RecordingFRF", "frf_from_recording", "resolve_quantity", "recording_chain"]
 
 ExcitationKind = Literal["random", "multisine", "chirp", "impact"]
 
 #: Width of the simulated hammer pulse, s (chosen: a hard tip, flat spectrum well past 200 Hz).
 IMPACT_WIDTH_S = 0.002
+
+
+class _Level(TypedDict, total=False):
+    """The level of a test signal (:mod:`.signals`): a percentage of the current limit, or an amplitude."""
+
+    amplitude_a: float
+    amplitude_pct: float
+    current_limit_a: float
+    quantity: str
+
+
+class _PeriodicOptions(TypedDict):
+    """The options :func:`periodic_frf` and :func:`three_channel_periodic_frf` share."""
+
+    fs_hz: float
+    period_samples: int
+    drop_periods: int
+    excited_lines: NotRequired[np.ndarray | None]
+
+
+class _WelchOptions(TypedDict):
+    """The options :func:`welch_frf` and :func:`three_channel_frf` share."""
+
+    fs_hz: float
+    nperseg: int
+    noverlap: NotRequired[int | None]
+    window: NotRequired[Window]
+    detrend: NotRequired[Detrend]
+    f_lo_hz: NotRequired[float | None]
+    f_hi_hz: float | None
+
+
+class _Quantities(TypedDict):
+    """The input and output quantities of an estimate."""
+
+    input: str
+    output: str
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -193,6 +231,7 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                              "reference of a closed loop; this test excites the current (amplitude_pct)",
                              parameter="amplitude_rad_s")
     record = f"duration_s={duration_s:g} at fs_hz={fs:g} is {n} samples"
+    level: _Level
     if at_reference:
         level = {"amplitude_a": v.positive("amplitude_rad_s", amplitude_rad_s, unit="rad/s"),
                  "quantity": "velocity-command"}
@@ -221,46 +260,47 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
                                  **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
     meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if at_reference
-               else {"amplitude_pct": repr(float(amplitude_pct))}),
-            "seed": str(int(seed)), "fs_hz": repr(fs), "duration_s": repr(exc.duration_s), "sensor": sensor.name,
-            # what a comparison with a model needs to know about the test (drivefreq.analysis):
-            # the level in amperes, the excitation band, and the rig's first-order hold of the command
-            "current_limit_a": repr(float(current_limit_a)), "command_hold": "first-order"}
-    if excitation == "random":
-        meta.update(excitation_f_lo_hz="0.0", excitation_f_hi_hz=repr(float(f_max_hz)))
+            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if amplitude_rad_s is not None else {}),
+            "seed": str(int(seed)), "duration_s": repr(exc.duration_s), "sensor": sensor.name}
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
     if loop is not None:
         meta.update({"controller": loop.controller.describe(), "loop.excite": loop.excite,
                      "reference_channel": loop.reference_name})
+    # what a comparison with a model needs to know about the test (drivefreq.analysis): the rig's first-order
+    # hold of the command, the excitation's level and band, the current limit, the sensor's chain
+    chain = recording_chain(rec, rig.command_name, sensor.name)
+    chain = (chain or MeasurementChain()).replace(current_limit_a=float(current_limit_a))
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
     r = None if loop is None else rec.channel(loop.reference_name)
-    periodic_kw = {"fs_hz": fs, "period_samples": exc.period_samples, "drop_periods": 1,
-                   "excited_lines": exc.excited_lines if excitation == "multisine" else None}
-    welch_kw = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
+    periodic_kw: _PeriodicOptions = {"fs_hz": fs, "period_samples": p, "drop_periods": 1,
+                                     "excited_lines": exc.excited_lines if excitation == "multisine" else None}
+    welch_kw: _WelchOptions = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
                  "f_lo_hz": fs / nper, "f_hi_hz": f_max_hz} if excitation == "impact" else
                 {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz})
     with _about(record):
         if excitation in ("multisine", "chirp"):
-            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, **periodic_kw) if r is None else
-                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, **periodic_kw))
+            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **periodic_kw)
+                        if r is None else
+                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, chain=chain,
+                                                   **periodic_kw))
             frf = periodic.frf
         elif r is None:
-            frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, **welch_kw)
+            frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **welch_kw)
         else:
-            frf = three_channel_frf(r, u, y, output=sensor.quantity, metadata=meta, **welch_kw)
+            frf = three_channel_frf(r, u, y, output=sensor.quantity, metadata=meta, chain=chain, **welch_kw)
         functions = None
         if loop is not None:
             x = u if loop.excite == "current" else rec.channel(loop.feedback)
-            q = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current" else
-                 "motor-velocity"}
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if excitation in ("multisine", "chirp")
-                    else welch_frf(r, x, **q, **welch_kw))
-            # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf)
-            plain = {k: val for k, val in meta.items() if k != "command_hold"}
-            functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=loop.excite)
+            q: _Quantities = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current"
+                              else "motor-velocity"}
+            # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf), no sensor
+            # chain of the command's (the excitation's level and band: the test's)
+            loop_chain = chain.replace(command_hold=None, sensor_chain=())
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf
+                    if excitation in ("multisine", "chirp") else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            functions = loop_frfs(h_rx.replace(metadata={**meta, **h_rx.metadata}), excite=loop.excite)
     return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic, loop=functions)
 
 
@@ -352,18 +392,9 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
     if reference is not None:
         meta.update({"reference_channel": reference, "loop": "closed", **({"loop.excite": excite} if excite else {})})
-    for key in ("amplitude_pct", "excitation.amplitude_pct"):
-        if key in rec.metadata:
-            meta["amplitude_pct"] = rec.metadata[key]
-    # what a comparison needs to know about a simulated test (drivefreq.analysis): the excitation's
-    # level and band, and — for an FRF from the rig's command channel — its first-order hold
-    for key in ("excitation.rms_a", "excitation.f_lo_hz", "excitation.f_hi_hz", "current_limit_a",
-                *(("controller",) if reference is not None else ())):
-        if key in rec.metadata:
-            meta[key] = rec.metadata[key]
-    cmd = rec.metadata.get("command_channel")
-    if cmd is not None and Recording.split_sign(input)[0] == cmd and "command_hold" in rec.metadata:
-        meta.update(command_hold=rec.metadata["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+        if "controller" in rec.metadata:
+            meta["controller"] = rec.metadata["controller"]
+    chain = recording_chain(rec, input, output)
     # the spike and dropout counts are filled in after the estimate (whose checks of the options come
     # first); their keys hold their place in the metadata
     roles = {"input": input, "output": output, **({"reference": reference} if reference is not None else {})}
@@ -378,26 +409,32 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
                             f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
                             "(Recording.select) or repair it", parameter=role)
     res, functions = None, None
-    periodic_kw = {"fs_hz": rec.fs_hz, "period_samples": period_samples, "drop_periods": drop_periods}
-    welch_kw = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window, "f_lo_hz": f_lo_hz,
-                "f_hi_hz": f_hi_hz}
+    periodic_kw: _PeriodicOptions | None = (None if period_samples is None else
+                                             {"fs_hz": rec.fs_hz, "period_samples": period_samples,
+                                              "drop_periods": drop_periods})
+    welch_kw: _WelchOptions = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window,
+                               "f_lo_hz": f_lo_hz, "f_hi_hz": f_hi_hz}
     with _about(rec.source or "the recording"):
-        if period_samples is not None:
-            kw = {"input": q_in, "output": q_out, "metadata": {**meta, **counts}, **periodic_kw}
-            res = periodic_frf(u, y, **kw) if r is None else three_channel_periodic_frf(r, u, y, **kw)
+        if periodic_kw is not None:
+            res = (periodic_frf(u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
+                                **periodic_kw) if r is None else
+                   three_channel_periodic_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts},
+                                              chain=chain, **periodic_kw))
             frf = res.frf
         elif r is None:
             frf = welch_frf(u, y, estimator=estimator, input=q_in, output=q_out, metadata={**meta, **counts},
-                            progress=progress, **welch_kw)
+                            chain=chain, progress=progress, **welch_kw)
         else:
-            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, progress=progress,
-                                    **welch_kw)
-        if excite is not None and loop_functions:
+            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
+                                    progress=progress, **welch_kw)
+        if r is not None and excite is not None and loop_functions:
             x, q_x = (u, "current") if excite == "current" else (y, q_out)
-            q = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw).frf if period_samples is not None
-                    else welch_frf(r, x, **q, **welch_kw))
-            plain = {k: val for k, val in meta.items() if k not in ("command_hold", "input_channel", "output_channel")}
+            q: _Quantities = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
+            # S and T from the reference: no hold of the command to model, no sensor chain of its own
+            loop_chain = None if chain is None else chain.replace(command_hold=None, sensor_chain=())
+            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf if periodic_kw is not None
+                    else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            plain = {k: val for k, val in meta.items() if k not in ("input_channel", "output_channel")}
             functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=excite)
     report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
     for role, spec in roles.items():
@@ -414,3 +451,60 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
             functions = LoopFRFs(sensitivity=functions.sensitivity.between(lo, hi),
                                  complementary=functions.complementary.between(lo, hi), excite=functions.excite)
     return RecordingFRF(frf=frf, quality=report, periodic=res, loop=functions)
+
+
+
+#: Recording metadata → the chain's header key (:func:`recording_chain`); the first key present wins.
+_RECORDING_KEYS = (("amplitude_pct", ("amplitude_pct", "excitation.amplitude_pct")),
+                   ("excitation_rms_a", ("excitation.rms_a",)),
+                   ("excitation.f_lo_hz", ("excitation.f_lo_hz",)), ("excitation.f_hi_hz", ("excitation.f_hi_hz",)),
+                   ("current_limit_a", ("current_limit_a", "excitation.current_limit_a")))
+
+
+def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain | None:
+    """The measurement chain an FRF between two channels of *rec* inherits from the recording's metadata.
+
+    - the excitation's level and band (``amplitude_pct`` or ``excitation.amplitude_pct``,
+      ``excitation.rms_a``, ``excitation.f_lo_hz``/``f_hi_hz``, ``current_limit_a`` or
+      ``excitation.current_limit_a``) and its kind (``excitation.kind``, or ``excitation`` when that is an
+      excitation kind), as the rig writes them;
+    - the hold of the command (``command_hold``, with the recording's sample rate) when *input* is the
+      command channel (``command_channel``);
+    - the sensor chain: the output channel's (``sensor_chain.<channel>``), less the elements the input
+      channel shares with it (a common anti-alias filter cancels); an input channel with dynamics of its
+      own leaves the sensor chain unknown (empty).
+
+    Raises
+    ------
+    DataError
+        A value that breaks the chain's rule, naming the recording and the key.
+    """
+    m = rec.metadata
+    head: dict[str, str] = {}
+    for key, names in _RECORDING_KEYS:
+        found = next((n for n in names if n in m), None)
+        if found is not None:
+            head[key] = m[found]
+    kind = m.get("excitation.kind", m.get("excitation"))
+    if kind is not None and (kind in EXCITATION_KINDS or "excitation.kind" in m):
+        head["excitation.kind"] = kind
+    name_in, name_out = Recording.split_sign(input)[0], Recording.split_sign(output)[0]
+    if m.get("command_channel") == name_in and "command_hold" in m:
+        head.update(command_hold=m["command_hold"], fs_hz=repr(float(rec.fs_hz)))
+    where = rec.source or "the recording"
+    try:
+        chain, _ = MeasurementChain.from_header(head)
+        own = {n: parse_sensor_chain(m[f"sensor_chain.{n}"]) for n in (name_in, name_out)
+               if f"sensor_chain.{n}" in m}
+    except ParameterError as exc:
+        raise DataError(f"{where}: metadata {exc}") from None
+    out_chain, in_chain = list(own.get(name_out, ())), list(own.get(name_in, ())) if name_in != name_out else []
+    for e in list(in_chain):
+        if e in out_chain:
+            out_chain.remove(e)
+            in_chain.remove(e)
+    if not out_chain and not in_chain:
+        return chain
+    if in_chain:
+        return chain      # the input's own dynamics do not cancel: the sensor chain stays unknown
+    return (chain or MeasurementChain()).replace(sensor_chain=tuple(out_chain))

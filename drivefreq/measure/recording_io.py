@@ -177,7 +177,7 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     if len(cols[0]) < 2:
         raise DataError(f"{where}: a recording needs at least 2 data rows, got {len(cols[0])}")
     channels = {name: np.array(c) for name, c in zip(names, cols)}
-    for name, q in qty.items():
+    for name in qty:
         if name == "t_s":
             raise DataError(f"{where}: t_s holds time stamps; it has no quantity")
     return channels, "fs_hz header", fs_head, qty, meta, i + 2
@@ -404,7 +404,8 @@ def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | 
     doc = json.dumps({"quantities": dict(rec.quantities), "metadata": meta})
     if suffix == ".npz":
         buf = io.BytesIO()
-        np.savez(buf, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))
+        # numpy's stub takes any **dict of arrays as possibly naming its bool allow_pickle
+        np.savez(buf, fs_hz=np.float64(rec.fs_hz), **{_META_VAR: np.array(doc)}, **dict(rec.channels))  # type: ignore[arg-type]
         return write_atomic(p, buf.getvalue(), inputs=inputs)
     if suffix == ".mat":
         import re

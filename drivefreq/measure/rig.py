@@ -57,10 +57,11 @@ import numpy as np
 
 from .. import _validate as v
 from .. import lti, quantities
+from ..chain import Lowpass, SensorElement, format_sensor_chain
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
-from .plants import _CurrentPath, _Linear, _adapt, _chain, _current_path, _identity, butterworth
+from .plants import _CurrentPath, _Linear, _adapt, _chain_to, _current_path, _identity, butterworth
 from .excitation import Excitation, as_generator
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
@@ -119,6 +120,10 @@ class Rig:
     anti_alias_order: int = 4
     plant_outputs: tuple[str, ...] | None = None
     loop: ClosedLoop | None = None
+    # derived in __post_init__
+    _target: _Linear | TimeDomainPlant = field(init=False, repr=False)
+    _path: _CurrentPath = field(init=False, repr=False)
+    _effects: tuple[Effect, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         quantities.check_input(self.input)
@@ -168,9 +173,21 @@ class Rig:
             return None
         return lti.rational_ss(*butterworth(self.anti_alias_order, self.anti_alias_hz))
 
+    def sensor_chain(self, sensor: str) -> tuple[SensorElement, ...]:
+        """The dynamics between the plant's quantity and the channel *sensor*: the sensor's own (the
+        accelerometer's leaky integrations), then the anti-alias filter."""
+        aa = () if self.anti_alias_hz is None else (Lowpass(f_hz=self.anti_alias_hz, order=self.anti_alias_order),)
+        return self._sensor(sensor).chain() + aa
+
+    @property
+    def _linear(self) -> _Linear:
+        """The linear plant (the callers run on linear plants only, :attr:`is_linear`)."""
+        assert isinstance(self._target, _Linear), "a linear plant (the caller checks is_linear)"
+        return self._target
+
     def _row(self, quantity: str) -> lti.SingleInputSS:
         """The plant's response from the command to *quantity* (a native output or a derivative of one)."""
-        lin: _Linear = self._target
+        lin = self._linear
         i, n = lti.output_row(lin.names, quantity, owner=f"{lin.structure} plant")
         row = lti.SingleInputSS(lin.core.a, lin.core.b, lin.core.c[i:i + 1], lin.core.d[i:i + 1])
         return lti.with_derivative(row, n, what=f"output {quantity!r}")
@@ -178,28 +195,29 @@ class Rig:
     def _signal_system(self, sensor: Sensor) -> lti.SingleInputSS:
         """Continuous system from the command to the sensor's noise-free reading (linear plants)."""
         path: _CurrentPath = self._path
-        lin: _Linear = self._target
+        lin = self._linear
         if isinstance(sensor, CurrentSensor):
             if "current" in lin.names:
-                sig = _chain([path.prefilter, self._row("current")])
+                sig = _chain_to([path.prefilter], self._row("current"))
             else:
                 sig = path.lag or _identity()
         elif isinstance(sensor, Tachometer):
-            sig = _chain([path.prefilter, self._row("motor-velocity")])
+            sig = _chain_to([path.prefilter], self._row("motor-velocity"))
         else:
             acc = self._row(f"{sensor.location}-acceleration")
-            sig = _chain([path.prefilter, acc, lti.rational_ss(*sensor.integrator())])
-        return _chain([sig, self._aa()])
+            sig = _chain_to([path.prefilter, acc], lti.rational_ss(*sensor.integrator()))
+        aa = self._aa()
+        return sig if aa is None else lti.series(sig, aa)
 
     def response(self, f_hz: Any, *, sensor: str) -> FRF:
         """Noise-free continuous response from the command to a sensor's reading.
 
         Includes hidden effects, the delay, the sensor's dynamics (leaky
-        integrators) and the anti-alias filter, not the hold's
-        ``sinc²(f/fs)``; in closed loop also the controller's current-loop
-        lag and delay, which lie between the current command and the plant
-        (what the three-channel estimate from the command measures). Linear
-        plants only.
+        integrators) and the anti-alias filter (:meth:`sensor_chain`), not the
+        hold's ``sinc²(f/fs)``; in closed loop also the controller's
+        current-loop lag and delay, which lie between the current command and
+        the plant (what the three-channel estimate from the command
+        measures). Linear plants only.
         """
         if not self.is_linear:
             raise ParameterError("response() needs a linear plant; a time-domain plant has no transfer function")
@@ -213,7 +231,7 @@ class Rig:
                    metadata={"source": f"rig:{self._structure()}"})
 
     def _structure(self) -> str:
-        base = self._target.structure if self.is_linear else type(self._target).__name__
+        base = self._target.structure if isinstance(self._target, _Linear) else type(self._target).__name__
         return "+".join([base] + [e.name for e in self._effects])
 
     # ------------------------------------------------------------ simulation
@@ -236,9 +254,10 @@ class Rig:
         -------
         Recording
             Channels ``command_name`` and one per sensor, with quantities and
-            metadata (plant, hidden effects, excitation design, seed); in
-            closed loop also the excitation (``loop.reference_name``), and the
-            loop in the metadata.
+            metadata (plant, hidden effects, excitation design, seed, the
+            command's hold, each sensor's chain as ``sensor_chain.<channel>``);
+            in closed loop also the excitation (``loop.reference_name``), and
+            the loop in the metadata.
         """
         if not isinstance(excitation, Excitation):
             raise ParameterError(f"excitation must be an Excitation, got {type(excitation).__name__}")
@@ -270,10 +289,18 @@ class Rig:
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
+        if excitation.quantity == "current" and self.loop is None:  # the current the plant sees: its RMS
+            meta.setdefault("excitation.rms_a", repr(excitation.rms))    # (the design's, where it has one)
+        else:
+            meta.pop("excitation.rms_a", None)     # a velocity command's RMS, or not the plant's current
         meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated",
                      # the rig drives the plant with the piecewise-linear interpolation of the command
                      # samples (in closed loop too): an FRF from this channel carries the hold's sinc² (hold_factor)
                      "command_channel": self.command_name, "command_hold": "first-order"})
+        for sensor in self.sensors:
+            elements = self.sensor_chain(sensor.name)
+            if elements:
+                meta[f"sensor_chain.{sensor.name}"] = format_sensor_chain(elements)
         if self.loop is not None:
             meta.update({"controller": self.loop.controller.describe(), "loop.excite": self.loop.excite,
                          "reference_channel": self.loop.reference_name, "feedback_channel": self.loop.feedback})
@@ -288,14 +315,13 @@ class Rig:
         out = {}
         n, total = cmd.size, len(self.sensors) * cmd.size
         for k, s in enumerate(self.sensors):
-            def part(done: int, _: int, k: int = k) -> None:
-                progress(k * n + done, total)
             out[s.name] = lti.simulate_foh(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                           progress=None if progress is None else part)[0]
+                                           progress=None if progress is None else _offset(progress, k * n, total))[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:
         plant = self._target
+        assert not isinstance(plant, _Linear), "a time-domain plant (the caller checks is_linear)"
         path: _CurrentPath = self._path
         drive = cmd
         if path.prefilter is not None or path.delay_s:
@@ -349,3 +375,8 @@ class Rig:
                 white *= np.float32(s.noise_sd)
                 out[s.name] = white
         return out
+
+
+def _offset(progress: Callable[[int, int], None], start: int, total: int) -> Callable[[int, int], None]:
+    """*progress* of one part of a run: *start* of *total* samples are done before the part starts."""
+    return lambda done, _: progress(start + done, total)

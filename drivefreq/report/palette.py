@@ -64,11 +64,7 @@ ROLES: dict[str, tuple[str, ...]] = {
 
 
 def _level(frf: Any) -> float | None:
-    text = frf.metadata.get("amplitude_pct")
-    try:
-        return float(text) if text not in (None, "") else None
-    except ValueError:
-        return None
+    return frf.amplitude_pct
 
 
 def level_colors(frfs: Sequence[Any]) -> list[str]:

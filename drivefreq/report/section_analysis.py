@@ -65,7 +65,12 @@ def _stats_facts(st: Any) -> list[tuple[str, str]]:
         ("fit", f"{fmt(st.fit_pct, 4)} % (100 % = exact)"),
         ("lines", f"{st.n_lines} used, {st.n_excluded} left out (signal below the noise)"),
         ("within noise", "yes" if st.within_noise else "no"),
-    ]
+    ] + ([("noise", "estimated from the FRF itself (the data carry no std, nor coherence with n_averages): "
+                    "χ² rests on that estimate")] if st.noise_source == "estimated" else []) + \
+        ([("with the nonlinear distortion", f"χ² per line {fmt(st.chi2_per_line_distortion, 3)} against noise plus "
+                                            f"the measured nonlinear distortion — "
+                                            f"{'within' if st.within_distortion else 'not within'} noise and "
+                                            "distortion")] if st.chi2_per_line_distortion is not None else [])
 
 
 def _error_curves(fit: Any, failing: Mapping[int, Sequence[tuple[float, float]]] | None
@@ -76,7 +81,7 @@ def _error_curves(fit: Any, failing: Mapping[int, Sequence[tuple[float, float]]]
     groups: dict[tuple[str, str], list[ErrorCurve]] = {}
     for le in fit.statistics.lines:
         frf = frfs[le.index]
-        label = level_text(frf.metadata) or measurement_label(frf, le.index)
+        label = level_text(frf.entries()) or measurement_label(frf, le.index)
         spans = tuple(failing.get(le.index, ())) if failing else ()
         groups.setdefault((le.output, le.input), []).append(
             ErrorCurve(label=label, errors=le, color=colors[le.index], failing=spans))
@@ -87,17 +92,9 @@ def _levels_text(amplitudes_pct: Sequence[float], frfs: Sequence[FRF]) -> str:
     """``5 % RMS of the current limit; 20 % RMS of the current limit`` (as the FRFs at those levels say), or —."""
     out = []
     for a in amplitudes_pct:
-        texts = [level_text(f.metadata) for f in frfs if f.metadata.get("amplitude_pct") not in (None, "")
-                 and _same_level(f.metadata["amplitude_pct"], a)]
+        texts = [level_text(f.entries()) for f in frfs if f.amplitude_pct is not None and f.amplitude_pct == float(a)]
         out.append(texts[0] if texts else f"{a:g} % of the current limit")
     return "; ".join(out) or "—"
-
-
-def _same_level(text: str, a: float) -> bool:
-    try:
-        return float(text) == float(a)
-    except ValueError:
-        return False
 
 
 def errors_section(fit: Any, bands: Sequence[Any], *, final: tuple[Any, int] | None = None,
@@ -184,8 +181,8 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
         against every FRF of that channel (each level).
     """
     steps = list(ladder.steps)
-    added_rows = []
-    explanations = []
+    added_rows: list[tuple[str, ...]] = []
+    explanations: list[tuple[str, str]] = []
     for prev, step in zip(steps, steps[1:]):
         effect = _effect_of(step)
         desc = effect.describe() if effect is not None and hasattr(effect, "describe") else (step.added or "")
@@ -195,8 +192,9 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
                            f"{fmt(st0.chi2_per_line, 3)} → {fmt(st1.chi2_per_line, 3)}",
                            f"{fmt(st0.rms_db, 3)} → {fmt(st1.rms_db, 3)}",
                            {"user": "asked for", "greedy": "top suggestion"}.get(step.how, step.how)))
-        if effect is not None and getattr(effect, "explanation", ""):
-            explanations.append((step.added or "", effect.explanation))
+        explanation: str = getattr(effect, "explanation", "") if effect is not None else ""
+        if explanation:
+            explanations.append((step.added or "", explanation))
     added = Table(columns=("effect", "fitted", "parameters", "χ² per line", "RMS (dB)", "why added"),
                   rows=tuple(added_rows), numeric=(False, False, False, True, True, False))
     diag = ladder.diagnosis
@@ -232,8 +230,13 @@ def missing_section(ladder: Any, measurements: Sequence[FRF]) -> Section:
             f"{channel_label(ch)}: the fitted model of every rung against every FRF measured on this channel."))
     lead = ("What the model lacks: effects are added one at a time, the whole model is refitted, and an effect "
             "stays only if it lowers the error by more than its extra parameters are worth.")
+    ambiguities = Table(columns=("effects", "why the data cannot tell them apart", "the test that would"),
+                        rows=tuple((", ".join(a.effects), a.reason, a.next_test) for a in ladder.ambiguities))
+    unknown = Table(columns=("effect", "why it is not ranked"),
+                    rows=tuple((u.effect, u.reason) for u in ladder.not_identifiable))
     return Section(id="missing", title="What is missing", lead=lead, context={
         "added": added, "explanations": explanations, "candidates": candidates, "figures": figures,
+        "ambiguities": ambiguities, "not_identifiable": unknown,
         "message": diag.message, "stopped": ladder.stopped, "greedy": any(s.how == "greedy" for s in steps),
         "final": steps[-1].model, "notes": list(diag.notes)})
 
@@ -261,13 +264,16 @@ def verdict(ladder: Any) -> dict[str, str]:
                      f"{fmt(top.rms_db_after, 2)} dB.")
     elif not last.statistics.within_noise:
         parts.append(ladder.diagnosis.message)
+    for a in ladder.ambiguities:
+        parts.append(f"These data cannot tell {' from '.join(a.effects)} apart; section 4 names the test that "
+                     "would.")
     return {"kind": "ok" if ok else "bad", "text": text, "suggestion": " ".join(parts)}
 
 
 def fitted_parameter_rows(fit: Any, *, preset: Mapping[str, float] | None = None) -> list[tuple[str, ...]]:
     """``(parameter, value, std, unit, preset value, note)`` of every fitted (or held) parameter."""
     preset = dict(preset or {})
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for name, p in fit.parameters.items():
         note = p.note or ("held" if p.fixed else "")
         rows.append((name, fmt(p.value), fmt(p.std, 3), p.unit, fmt(preset.get(name)), note))

@@ -8,11 +8,11 @@ complex Gaussian noise of a known std, so the answer is known exactly.
 import numpy as np
 import pytest
 
-from drivefreq import AXES, FRF, ParameterError
+from drivefreq import AXES, ParameterError
 from drivefreq.analysis import diagnose, ladder
 from drivefreq.analysis.diagnosis import diagnose_fit
 from drivefreq.analysis import fit
-from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
+from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 from tests.helpers import noisy_frf
 
 BASE = AXES["base"].model
@@ -148,21 +148,24 @@ def test_workers_is_threaded_from_the_public_entry_points_down_to_the_refits(mon
     from drivefreq.jobs import compare, compare_model
 
     seen = []
-    real = dg._refit_each
+    real = dg._run_each
 
-    def spy(result, specs, noise_tolerance, *, workers=None):
+    def spy(jobs, *, workers=None):
         seen.append(workers)
-        return real(result, specs, noise_tolerance, workers=workers)
+        return real(jobs, workers=workers)
 
-    monkeypatch.setattr(dg, "_refit_each", spy)
-    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9)
-    diagnose(frf, "two-inertia", workers=1)
-    diagnose_fit(fit(frf, "two-inertia"), workers=2)
-    ladder(frf, "two-inertia", workers=1, greedy=False)
-    compare(frf, "two-inertia", workers=2)
-    compare_model([frf], BASE, workers=1)
-    diagnose(frf, "two-inertia")
-    assert seen == [1, 2, 1, 2, 1, None]
+    monkeypatch.setattr(dg, "_run_each", spy)
+    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9)     # misses a delay: every diagnosis refits candidates
+    calls = [(lambda: diagnose(frf, "two-inertia", workers=1), 1),
+             (lambda: diagnose_fit(fit(frf, "two-inertia"), workers=2), 2),
+             (lambda: ladder(frf, "two-inertia", workers=1, greedy=False), 1),
+             (lambda: compare(frf, "two-inertia", workers=2), 2),
+             (lambda: compare_model([frf], BASE, workers=1), 1),
+             (lambda: diagnose(frf, "two-inertia"), None)]
+    for call, workers in calls:
+        seen.clear()
+        call()
+        assert seen and set(seen) == {workers}
 
 
 @pytest.mark.parametrize("workers", [0, -2, 1.5, True, "2"])

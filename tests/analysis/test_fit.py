@@ -10,10 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivefreq import AXES, FRF, DataError, FitError, ParameterError
+from drivefreq import AXES, DataError, FitError, ParameterError
 from drivefreq.analysis import fit
 from drivefreq.analysis.fitting import optimize, prepare
-from drivefreq.models.effects import WithEffects
 from tests.helpers import noisy_frf
 
 UPPER = AXES["upper-arm"].model       # two-inertia with Bl > 0
@@ -156,8 +155,10 @@ def test_bad_requests_are_rejected_with_the_rule():
         fit([], "two-inertia")
     with pytest.raises(ParameterError, match=r"frfs\[1\] must be an FRF, got str"):
         fit([frf, "frf.csv"], "two-inertia")
-    with pytest.raises(DataError, match=r"FRF 0: no uncertainty"):
-        fit(frf.replace(std=None), "two-inertia")
+    # without std or coherence the noise is estimated from the FRF itself, which needs a few lines
+    with pytest.raises(DataError, match=r"FRF 0: no uncertainty \(neither std nor coherence with n_averages\), "
+                                        r"and the FRF has 5 lines; estimating its noise"):
+        fit(frf.replace(std=None).between(float(F[0]), float(F[4])), "two-inertia")
 
 
 def test_fitting_without_start_values_is_a_fit_error():

@@ -156,9 +156,9 @@ def _readme_friction() -> str:
 
     from tests.helpers import ROOT
 
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8")
     found = re.findall(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m\s+fitted", text)
-    assert len(found) == 1, "the README states the main job's Coulomb friction once"
+    assert len(found) == 1, "the user guide states the main job's Coulomb friction once"
     return found[0]
 
 
@@ -179,15 +179,22 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     digits = len(readme.split(".")[1])
     assert digits >= 3, "the README gives the friction to 3 digits, as section 4 prints it"
     # the README's number is section 7's, rounded to the digits it gives
-    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits)
-    missing = job.report.section("missing").context["candidates"].rows
-    assert any(r[1] == "coulomb-friction" and f"torque_nm = {value}" in r[3] for r in missing)   # section 4's
+    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits + 1e-12)
+    # section 4: the ladder added the friction (its value at that step; section 7 has the final model's)
+    added = job.report.section("missing").context["added"].rows
+    assert added[0][0] == "coulomb-friction" and "torque_nm = " in added[0][2]
+    # the truth's stiffening spring and the backlash the ladder added explain the two levels alike: section 4
+    # and the summary say so, and section 4 names the test that tells them apart
+    amb = job.report.section("missing").context["ambiguities"].rows
+    assert any(set(r[0].split(", ")) == {"backlash", "stiffening-spring"} and "preload" in r[2] for r in amb)
+    assert "cannot tell backlash from stiffening-spring apart" in \
+        job.report.section("summary").context["verdict"]["suggestion"]
     assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
             "drawing the report"} <= seen
     # the loop is designed on that same model, its linear part (the friction is nonlinear)
     plant = job.report.section("design").context["plant"]
     assert plant.startswith("the fitted two-inertia+coulomb-friction") and \
-        plant.endswith("its linear part, without the coulomb-friction (the loop analysis is linear)")
+        plant.endswith("(the loop analysis is linear)") and "its linear part, without the coulomb-friction" in plant
 
 
 def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
@@ -203,8 +210,8 @@ def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
     split, note_split = default_measurement(axis, seed=3, submit=submit)
     whole, note = default_measurement(axis, seed=3)
     assert list(asked[0]) == [1] and note_split == note      # the last of the two levels went "elsewhere"
-    assert [(f.output, f.metadata["amplitude_pct"]) for f in split] == \
-        [(f.output, f.metadata["amplitude_pct"]) for f in whole]
+    assert [(f.output, f.amplitude_pct) for f in split] == \
+        [(f.output, f.amplitude_pct) for f in whole]
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
 
 

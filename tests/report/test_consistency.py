@@ -38,7 +38,7 @@ def _frf(output: str, level: str, seed: int):
 def compared():
     frfs = [_frf("motor-velocity", "5", 1), _frf("motor-velocity", "20", 2), _frf("load-angle", "5", 3),
             _frf("load-angle", "20", 4)]
-    ladder = jobs.compare(frfs, "two-inertia").ladder
+    ladder = jobs.compare(frfs, "two-inertia", refine=False).ladder  # one step: the top suggestion is shown
     assert ladder.diagnosis.suggestions and ladder.diagnosis.suggestions[0].effect == "structural-mode"
     return frfs, ladder
 
@@ -69,7 +69,7 @@ def test_measurement_colours_follow_the_level_not_the_position(compared):
 
 def test_a_level_is_labelled_the_same_way_everywhere(compared, report):
     frfs, ladder = compared
-    assert level_text(frfs[0].metadata) == "5 % RMS of the current limit"
+    assert level_text(frfs[0].entries()) == "5 % RMS of the current limit"
     assert measurement_label(frfs[1], 1) == "bench, 20 % RMS of the current limit"
     assert level_text({"amplitude_pct": "10.0", "excitation": "multisine"}) == "10 % peak of the current limit"
     assert level_text({"amplitude_pct": "10"}) == "10 % of the current limit" and level_text({}) == ""
