@@ -67,9 +67,11 @@ _CONNECT_TIMEOUT = "20s"
 #: that kills every worker it runs on (out of memory, a crash in a library) costs 4 worker restarts and never
 #: stops the batch; a worker is sent its next item only when it has finished the last
 #: (``worker-saturation`` 1.0, the number of its threads), so a worker that dies takes only the item it was
-#: analysing with it.
+#: analysing with it; no statistical profiler in the workers (it samples the running item's stack every 10 ms
+#: for the dashboard, which the embedded cluster does not start).
 EMBEDDED_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 3,
-                           "distributed.scheduler.worker-saturation": 1.0}
+                           "distributed.scheduler.worker-saturation": 1.0,
+                           "distributed.worker.profile.enabled": False}
 
 
 def _require_fleet_extra() -> Any:
