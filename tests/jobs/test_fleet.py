@@ -281,7 +281,10 @@ def test_an_item_that_kills_every_worker_it_runs_on_is_an_error_row_after_the_al
     import dask
 
     good = list(read_manifest(fleet.manifest))[:3]
-    rec = lambda robot, it: [robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512", "100"]
+
+    def rec(robot, it):
+        return [robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512", "100"]
+
     manifest = tmp_path / "manifest.csv"
     with open(manifest, "w", newline="") as fh:
         writer = csv.writer(fh)
