@@ -40,7 +40,9 @@ def cluster():
     # the embedded cluster's settings (one item per worker at a time, 3 allowed failures)
     with dask.config.set(EMBEDDED_CLUSTER_CONFIG), \
             LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1, processes=True,
-                         dashboard_address=None, silence_logs=40) as c:
+                         dashboard_address=None, silence_logs=40,
+                         # its HTTP server on a free port: 8787 may be another cluster's (a warning, an error here)
+                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c:
         yield c
     # every worker process the cluster started is gone (no orphaned workers); multiprocessing's resource
     # tracker, started with the first spawned process, is this process's and ends with it
