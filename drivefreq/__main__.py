@@ -29,7 +29,7 @@ from ._interrupts import holding
 __all__ = ["main", "Interrupted"]
 
 #: The signals that end a command, with the word its message uses.
-SIGNALS = {signal.SIGINT: "interrupted"}
+SIGNALS: dict[int, str] = {signal.SIGINT: "interrupted"}
 for _name, _word in (("SIGTERM", "terminated"), ("SIGHUP", "hung up")):
     if hasattr(signal, _name):
         SIGNALS[getattr(signal, _name)] = _word
@@ -81,9 +81,10 @@ class _Handlers:
 
     def __call__(self, signum: int, frame: Any) -> None:
         if signum == _RETRY:
-            signum, self.held = self.held, None
-            if signum is None:
+            held, self.held = self.held, None
+            if held is None:
                 return
+            signum = held
         if self.caught is not None:
             return
         if _RETRY is not None and (holding() or _importing(frame)):
@@ -131,7 +132,9 @@ def main(argv: list[str] | None = None, *, run: Callable[[list[str] | None], int
     try:
         with _Handlers(restore=argv is not None):
             if run is None:
-                from .cli import main as run
+                from .cli import main as cli_main
+
+                run = cli_main
             return run(argv)
     except Interrupted as exc:
         return _say(exc.signum)

@@ -23,7 +23,7 @@ import time
 import traceback
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import click
 
@@ -233,7 +233,7 @@ def axes_cmd(axes_file: Path | None) -> None:
               help="Model structure; default: the axis's own (two-inertia or first-order).")
 @json_option
 @axes_file_option
-def model_cmd(axis: str, model: str | None, as_json: bool, axes_file: Path | None) -> None:
+def model_cmd(axis: str, model: jobs.axes.Structure | None, as_json: bool, axes_file: Path | None) -> None:
     """Parameters, factored transfer functions, DC gains and modes of an axis."""
     _show(jobs.model_summary(jobs.resolve_axis(axis, axes_file=axes_file), model=model), as_json)
 
@@ -283,14 +283,15 @@ def bode_cmd(ctx: click.Context, axis: str, axes_file: Path | None, open_browser
         click.echo(f"  {st.name:<32} {st.seconds:6.2f} s", err=True)
 
     timer = jobs.StageTimer(on_stage=on_stage if verbose else None)
+    parallel: dict[str, bool | Literal["auto"]] = {"auto": "auto", "1": False, "2": True}
     job = jobs.bode_to_file(jobs.resolve_axis(axis, axes_file=axes_file), axes_file=axes_file,
                             command=_command_line(ctx), timer=timer,
-                            parallel={"auto": "auto", "1": False, "2": True}[processes],
+                            parallel=parallel[processes],
                             progress=lambda label: _progress(ctx, label), **options)
     if verbose:
         click.echo(f"  {'total':<32} {time.perf_counter() - t_start:6.2f} s", err=True)
     click.echo(str(job.path))
-    if open_browser:
+    if open_browser and job.path is not None:   # (bode_to_file always sets it)
         import webbrowser
 
         webbrowser.open(job.path.resolve().as_uri())

@@ -6,7 +6,7 @@ See :class:`Equivalent`; the building blocks are :mod:`drivefreq.analysis._kerne
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from ._kernels import (
     rational,
     two_inertia_coefficients,
 )
+
+if TYPE_CHECKING:
+    from .nonlinear import ExcitationLevel
 
 __all__: list[str] = []
 
@@ -56,8 +59,8 @@ class Equivalent(Block):
         self.gear = float(layout.values["gear_ratio"])
         self.fun = two_inertia_coefficients((0, 0)), two_inertia_coefficients((2, 0))
         self.grid_funs = [two_inertia_coefficients(g.channel[:2]) for g in problem.grids]
-        self.levels = []
-        self.level_of = []
+        self.levels: list[ExcitationLevel] = []
+        self.level_of: list[int] = []
         for g, d in zip(problem.grids, problem.data):
             if g.current:
                 self.level_of.append(len(self.levels))
@@ -152,13 +155,13 @@ class Equivalent(Block):
         if self.levels:
             sigma, q = self._solve(theta_local)
             dq = self._sensitivity(theta_local, sigma, q) if jac else None
-        else:   # no FRF from the current input: the nonlinear effects do not show
-            q = dq = None
+        else:   # no FRF from the current input: the nonlinear effects do not show (no level, every lv < 0)
+            q, dq = np.empty((0, 7)), None
         out = []
         for g, fun, lv, sink in zip(self.problem.grids, self.grid_funs, self.level_of, sinks):
             h, coef = rational(complex_step(fun, theta_local[:7] if lv < 0 else q[lv], jac), g.powers, sink)
-            if jac:
-                if lv < 0:   # not from the current input: the drive itself
+            if coef is not None:   # (with jac)
+                if lv < 0 or dq is None:   # not from the current input: the drive itself (dq is None: no level)
                     local = np.zeros((coef.shape[0], theta_local.size))
                     local[:, :7] = coef
                 else:

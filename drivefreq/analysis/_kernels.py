@@ -53,6 +53,8 @@ CS_STEP = 1e-20
 FD_STEP = 1e-5
 #: Errors that mean "the model cannot be evaluated here" (the residual is then BAD).
 UNEVALUABLE = (ParameterError, FitError, FloatingPointError, np.linalg.LinAlgError)
+#: What a block gives for one FRF: None (it does not act there) or ``(h, M)`` (:class:`Block`).
+Part = tuple[np.ndarray, np.ndarray | None] | None
 
 
 # ------------------------------------------------------------ the points
@@ -170,7 +172,8 @@ def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.n
         return model.rational(output, input).response(f)
     i, j, n = model.channel(output, input)
     s = 2j * np.pi * f
-    return ss_response(*model.matrices, s)[i, j, :] * s**n
+    a, b, c, d = model.matrices
+    return ss_response(a, b, c, d, s)[i, j, :] * s**n
 
 
 # ----------------------------------------------------------------- blocks
@@ -209,7 +212,7 @@ class Block:
         return out
 
     def evaluate(self, theta: np.ndarray, u: np.ndarray, dtheta: np.ndarray, jac: bool, sinks: Sequence[Any]
-                 ) -> list[tuple[np.ndarray, np.ndarray | None] | None]:  # pragma: no cover - abstract
+                 ) -> list[Part]:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -249,7 +252,7 @@ class RationalEffect(Block):
     def evaluate(self, theta, u, dtheta, jac, sinks):
         coefs = complex_step(self.fun, theta[self.pos], jac)
         m = None
-        out = []
+        out: list[Part] = []
         for g, sink in zip(self.problem.grids, sinks):
             if not g.current:
                 out.append(None)
@@ -271,7 +274,7 @@ class Delay(Block):
     def evaluate(self, theta, u, dtheta, jac, sinks):
         tau = theta[self.pos[0]]
         m = self.in_u(np.ones((1, 1)), dtheta) if jac else None
-        out = []
+        out: list[Part] = []
         for g, sink in zip(self.problem.grids, sinks):
             if not g.current:
                 out.append(None)
@@ -314,10 +317,10 @@ class FactorEffect(Block):
         if jac:
             for i, (up, dn, width) in enumerate(fd_steps(self.problem, u, self.cols)):
                 hu, hd = self._factors(self.problem.theta(up)), self._factors(self.problem.theta(dn))
-                for k, h in enumerate(h0):
-                    if h is not None:
+                for k, (h, h_up, h_dn) in enumerate(zip(h0, hu, hd)):
+                    if h is not None and h_up is not None and h_dn is not None:
                         view, scale = sinks[k]
-                        view[i] = (hu[k] - hd[k]) * (scale / (width * h))
+                        view[i] = (h_up - h_dn) * (scale / (width * h))
         m = self.selection() if jac else None
         return [None if h is None else (h, m) for h in h0]
 

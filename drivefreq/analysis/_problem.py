@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from itertools import pairwise
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -85,8 +85,7 @@ class Problem:
         self.n_rows = 2 * sum(g.n_lines for g in self.grids)
         self.blocks = self._blocks() if probe else None
         if self.blocks is not None:
-            self._layout_features()
-            self.line_features: list[np.ndarray | None] = [None] * len(self.grids)
+            self._layout_features(self.blocks)
 
     def _blocks(self) -> list[Block]:
         info = self.layout.structure
@@ -114,17 +113,22 @@ class Problem:
         theta[self.free_pos] = np.where(self.log, np.exp(np.where(self.log, u, 0.0)), u)
         return theta
 
-    def _layout_features(self) -> None:
-        """Per grid: the feature buffer (Σ widths × points), each block's rows in it, and the ``M`` buffer."""
-        self.features, self.spans, self.coefs = [], [], []
+    def _layout_features(self, blocks: list[Block]) -> None:
+        """Per grid: the feature buffer (Σ widths × points), each block's rows in it, the ``M`` buffer and
+        the features at the lines (Σ widths × lines; :meth:`_lines` replaces them when the grid has a stencil)."""
+        self.features: list[np.ndarray] = []
+        self.spans: list[list[tuple[int, int]]] = []
+        self.coefs: list[np.ndarray] = []
+        self.line_features: list[np.ndarray] = []
         for g in self.grids:
-            widths = [b.width(g) for b in self.blocks]
+            widths = [b.width(g) for b in blocks]
             ends = np.cumsum([0, *widths])
             self.spans.append([(int(a), int(z)) for a, z in pairwise(ends)])
             self.features.append(np.zeros((int(ends[-1]), g.s.size), complex))
             self.coefs.append(np.zeros((int(ends[-1]), self.n_free)))
+            self.line_features.append(np.zeros((int(ends[-1]), g.n_lines), complex))
 
-    def _points(self, u: np.ndarray, jac: bool) -> list[np.ndarray]:
+    def _points(self, blocks: list[Block], u: np.ndarray, jac: bool) -> list[np.ndarray]:
         """Per FRF: the model times the chain at every point; with ``jac`` the features and ``M`` filled in.
 
         Features of a grid without a stencil carry the line weights ``w`` already.
@@ -132,7 +136,7 @@ class Problem:
         theta = self.theta(u)
         dtheta = np.where(self.log, theta[self.free_pos], 1.0)
         hs = [g.chain for g in self.grids]
-        for b, block in enumerate(self.blocks):
+        for b, block in enumerate(blocks):
             sinks = [(f[span[b][0]:span[b][1]], g.w if g.weights is None else g.ones)
                      for g, f, span in zip(self.grids, self.features, self.spans)] if jac else [None] * len(hs)
             for k, part in enumerate(block.evaluate(theta, u, dtheta, jac, sinks)):
@@ -144,10 +148,10 @@ class Problem:
                     self.coefs[k][a:z] = part[1]
         return hs
 
-    def _lines(self, u: np.ndarray, jac: bool) -> list[np.ndarray]:
+    def _lines(self, blocks: list[Block], u: np.ndarray, jac: bool) -> list[np.ndarray]:
         """Per FRF: the model at the used lines (stencil applied; with ``jac``, its weighted features too)."""
         out = []
-        for k, (g, h) in enumerate(zip(self.grids, self._points(u, jac))):
+        for k, (g, h) in enumerate(zip(self.grids, self._points(blocks, u, jac))):
             if g.weights is not None:
                 hk = h.reshape(g.n_lines, g.k) * g.weights
                 h = hk.sum(axis=1)
@@ -163,7 +167,13 @@ class Problem:
         if self.blocks is None:
             raise FitError(f"the {self.layout.structure_name} model cannot be built at its start values")
         with np.errstate(all="ignore"):
-            return self._lines(np.asarray(u, float), False)
+            return self._lines(self.blocks, np.asarray(u, float), False)
+
+    @overload
+    def evaluate(self, u: np.ndarray, jac: Literal[True]) -> tuple[np.ndarray, np.ndarray]: ...
+
+    @overload
+    def evaluate(self, u: np.ndarray, jac: Literal[False]) -> tuple[np.ndarray, None]: ...
 
     def evaluate(self, u: np.ndarray, jac: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """(residual, Jacobian or None) at ``u``; ``BAD`` (and zero rows) where the model fails.
@@ -177,7 +187,7 @@ class Problem:
             return r, None if jt is None else jt.T
         with np.errstate(all="ignore"):
             try:
-                lines = self._lines(u, jac)
+                lines = self._lines(self.blocks, u, jac)
             except UNEVALUABLE:
                 return r, None if jt is None else jt.T
             row = 0
@@ -187,14 +197,14 @@ class Problem:
                 # log|·| and arg (principal value) are the parts of the complex log, at a fraction of its cost
                 r[row:row + 2 * n:2] = np.log(np.abs(ratio)) * g.w
                 r[row + 1:row + 2 * n:2] = np.angle(ratio) * g.w
-                if jac:
+                if jt is not None:
                     # Mᵀ (w F) with F viewed as real: the columns are each line's (Re, Im) rows of the Jacobian
                     f = self.features[k] if g.weights is None else self.line_features[k]
                     jt[:, row:row + 2 * n] = self.coefs[k].T @ f.view(float)
                 row += 2 * n
         bad = ~np.isfinite(r)
         r[bad] = BAD
-        if jac:
+        if jt is not None:
             jt[:, bad] = 0.0
             jt[~np.isfinite(jt)] = 0.0
         return r, None if jt is None else jt.T

@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -157,7 +157,8 @@ def plan_fleet(axes: Sequence[Axis], *, robots: int, degraded: int, seed: int, l
                              parameter="degraded")
     rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
     width = len(str(n))
-    drawn = [(f"R{i + 1:0{width}d}", a, _spread(a.model, rng)) for i in range(n) for a in axes]
+    # every a.model is a TwoInertiaDrive: checked at the top
+    drawn = [(f"R{i + 1:0{width}d}", a, _spread(cast(TwoInertiaDrive, a.model), rng)) for i in range(n) for a in axes]
     chosen = sorted(int(j) for j in rng.choice(total, size=k, replace=False))
     kinds = {j: DEGRADATIONS[i % len(DEGRADATIONS)] for i, j in enumerate(chosen)}
     out = []

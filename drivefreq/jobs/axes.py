@@ -18,7 +18,16 @@ from typing import Any, Literal
 
 from .. import _validate as v
 from ..errors import ParameterError
-from ..models import AXES, FOREARM_SWAY_YAW, Axis, four_dof_for_axis, get_axis, load_axes, parse_effect
+from ..models import (
+    AXES,
+    FOREARM_SWAY_YAW,
+    Axis,
+    TwoInertiaDrive,
+    four_dof_for_axis,
+    get_axis,
+    load_axes,
+    parse_effect,
+)
 from ..models.effects import Effect
 from ..models.four_dof import FOUR_DOF_AXES
 from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
@@ -75,7 +84,7 @@ def axis_model(axis: Axis, structure: Structure | None = None) -> Any:
     if structure is None or structure == own.structure:
         return own
     v.choice("model", structure, STRUCTURES)
-    if structure == "first-order":
+    if structure == "first-order" and isinstance(own, TwoInertiaDrive):   # (a first-order axis returned above)
         return own.rigid()
     if structure == "two-inertia":
         raise ParameterError(f"model={structure!r} does not fit axis {axis.name!r}, a {own.structure} axis: it "

@@ -34,6 +34,7 @@ report's summary says so and why.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -242,10 +243,10 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
     elif measurements:
         omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
 
-    def collect() -> tuple[list[Any], list[tuple[str, str]]]:
-        """Sections 5-6 and the loop design from the second process, once sections 2-4 are drawn."""
+    def collect(pending: Any) -> tuple[list[Any], list[tuple[str, str]]]:
+        """Sections 5-6 (*pending*) and the loop design from the second process, once sections 2-4 are drawn."""
         t0 = time.perf_counter()
-        sections, more_omitted, times = side.result()
+        sections, more_omitted, times = pending.result()
         if design is not None:
             d_sections, d_omitted, d_times = design.result()
             sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
@@ -266,7 +267,9 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
     with timer.stage("sections"), _whole(progress, "drawing the report"):
         rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
                                   four_dof=four_dof, omitted=omitted, failing_lines=failing, prebuilt=prebuilt,
-                                  more=collect if in_parallel else None, input_files=data_files, command=command,
+                                  # side: submitted exactly when in parallel
+                                  more=None if side is None else functools.partial(collect, side),
+                                  input_files=data_files, command=command,
                                   seed=None if data else seed, notes=notes)
     return BodeJob(report=rep, failures=tuple(failures))
 

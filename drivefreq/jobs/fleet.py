@@ -248,7 +248,7 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
             counts["computed"] += 1
             done += 1
             continue
-        if client is None:
+        if client is None or pending is None or window is None:   # the first item to analyse: all three set here
             client = connect()
             counts["workers"] = sum(client.nthreads().values()) or 1
             window = window or 4 * int(counts["workers"])
@@ -260,7 +260,7 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
         pending.add(future)
         while len(in_flight) >= window:
             collect(next(pending))
-    while in_flight:
+    while in_flight and pending is not None:   # (pending is set whenever an item was submitted)
         collect(next(pending))
     return counts
 

@@ -91,12 +91,12 @@ def design_section(designs: Sequence[tuple[str, LoopDesign]], steps: Sequence[st
     """
     from ..report.section_design import design_section as build
 
-    with_notch = [d for _, d in designs if d.notch is not None]
-    chosen = max(with_notch, key=lambda d: d.notch.after.gain_margin_db - d.notch.before.gain_margin_db) \
+    with_notch = [(d, d.notch) for _, d in designs if d.notch is not None]
+    chosen = max(with_notch, key=lambda dn: dn[1].after.gain_margin_db - dn[1].before.gain_margin_db) \
         if with_notch else None
     # the notch's "before" is the chosen design's loop (the same analysis, made again by suggest_notch): the
     # section draws each loop once, under the design's label
-    notch = None if chosen is None else dataclasses.replace(chosen.notch, before=chosen.loop)
+    notch = None if chosen is None else dataclasses.replace(chosen[1], before=chosen[0].loop)
     return build([(label, d.loop) for label, d in designs], notch=notch, gains=designs[0][1].gains,
                  next_steps=list(steps), plant=designs[0][1].plant)
 

@@ -194,7 +194,8 @@ def default_crossover_hz(plant: Any, *, output: str = "motor-velocity") -> float
     except (ParameterError, DataError) as exc:
         raise ParameterError(f"crossover_hz: no default for this plant ({exc}); give crossover_hz",
                              parameter="crossover_hz") from None
-    lowest = min(float(resonance.f_hz), float(anti.f_hz) if anti is not None and anti.f_hz else math.inf)
+    # (find_resonance's resonance is oscillatory, so it has a frequency; an anti-resonance may lack one)
+    lowest = min((float(m.f_hz) for m in (resonance, anti) if m is not None and m.f_hz), default=math.inf)
     return CROSSOVER_FRACTION * lowest
 
 

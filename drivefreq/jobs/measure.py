@@ -122,7 +122,7 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
                     metadata={"axis": axis.name, "model": plant.structure}, progress=progress)
 
 
-def _loop(closed_loop: Controller | str | None, excite: str) -> ClosedLoop | None:
+def _loop(closed_loop: Controller | str | None, excite: Excite) -> ClosedLoop | None:
     """The rig's closed loop for the job's options (None: open loop)."""
     v.choice("excite", excite, ("current", "reference"))
     if closed_loop is None:

@@ -28,9 +28,6 @@ def test_ruff_is_clean():
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
 
 
-@pytest.mark.xfail(strict=True, reason="mypy is configured but not clean yet: 287 errors in 51 modules when "
-                   "this test was written (numpy unions, **dict splats in measure/pipeline.py, optional "
-                   "narrowing); strict: this test fails once mypy is clean, to drop the mark")
 def test_mypy_is_clean(tmp_path):
     proc = _run("mypy", "--cache-dir", str(tmp_path / "mypy-cache"))
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
