@@ -348,10 +348,11 @@ class FRF:
         if output == self.output:
             return self
         loc_a, loc_b = quantities.location(self.output), quantities.location(output)
-        if loc_a is None or loc_a != loc_b:
+        order_a, order_b = quantities.derivative_order(self.output), quantities.derivative_order(output)
+        if loc_a is None or loc_a != loc_b or order_a is None or order_b is None:
             raise ParameterError(f"cannot convert output {self.output!r} to {output!r}: only angle, velocity "
                                  "and acceleration of the same location convert into each other")
-        n = quantities.derivative_order(output) - quantities.derivative_order(self.output)  # type: ignore[operator]
+        n = order_b - order_a
         if n < 0 and np.any(self.f_hz == 0):
             raise ParameterError(f"cannot convert {self.output!r} to {output!r}: it divides by jω and the FRF "
                                  "has a line at 0 Hz; drop it first with .between()")

@@ -252,12 +252,12 @@ def output_row(outputs: Sequence[str], output: str, *, owner: str) -> tuple[int,
     if output in outputs:
         return outputs.index(output), 0
     quantities.check_output(output)
-    loc = quantities.location(output)
-    if loc is not None:
+    loc, order_out = quantities.location(output), quantities.derivative_order(output)
+    if loc is not None and order_out is not None:
         for i, name in enumerate(outputs):
             order = quantities.derivative_order(name)
             if quantities.location(name) == loc and order is not None:
-                return i, quantities.derivative_order(output) - order  # type: ignore[operator]
+                return i, order_out - order
     raise ParameterError(f"output={output!r} is not an output of the {owner}; "
                          f"use one of {', '.join(available_outputs(outputs))}")
 

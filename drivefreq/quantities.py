@@ -155,9 +155,10 @@ def unit(name: str) -> str:
     if name in INPUTS:
         return INPUTS[name]
     check_output(name)
-    if name in _SPECIAL_OUTPUTS:
+    parts = _split(name)
+    if name in _SPECIAL_OUTPUTS or parts is None:   # (check_output passed: an output without parts is special)
         return _SPECIAL_OUTPUTS[name]
-    loc, _, order = _split(name)  # type: ignore[misc]
+    loc, _, order = parts
     units = _ROT_UNITS if OUTPUT_LOCATIONS[loc] == "rotational" else _TRANS_UNITS
     return units[order]
 

@@ -217,7 +217,7 @@ def suggest_notch(plant: Any, controller: Controller, *, output: str = "motor-ve
     zeta_max = v.positive("max_zeta_pole", max_zeta_pole)
     before = analyze_loop(plant, controller, output=output, f_hz=f_hz)
     resonance, anti = find_resonance(plant, output=output, mode=mode)
-    zeta_r = float(resonance.zeta)  # type: ignore[arg-type]
+    zeta_r = float(resonance.zeta)  # type: ignore[arg-type]  # find_resonance's resonance is oscillatory: zeta set
     if zeta_r >= zeta_max:
         raise ParameterError(f"the resonance at {resonance.f_hz:.4g} Hz has ζ = {zeta_r:.3g} >= max_zeta_pole="
                              f"{zeta_max:g}: a notch with poles at most that damped would not attenuate it")
@@ -227,7 +227,7 @@ def suggest_notch(plant: Any, controller: Controller, *, output: str = "motor-ve
     n = N_NOTCH_CANDIDATES
     for k in range(n):
         zeta_p = zeta_r * (zeta_max / zeta_r) ** ((n - k) / n)
-        notch = Notch.from_damping(resonance.f_hz, zeta_zero=zeta_r, zeta_pole=zeta_p)  # type: ignore[arg-type]
+        notch = Notch.from_damping(resonance.f_hz, zeta_zero=zeta_r, zeta_pole=zeta_p)  # type: ignore[arg-type]  # oscillatory: f_hz set
         after = analyze_loop(plant, controller.with_notch(notch), output=output, f_hz=f_hz)
         if progress is not None:
             progress(k + 1, n)

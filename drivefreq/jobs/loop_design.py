@@ -251,7 +251,7 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
             notes.append(f"gains: {exc}")  # a given controller is analysed all the same
     if progress is not None:
         progress(1, 3)
-    loop = analyze_loop(plant, controller, output=output) if controller is not None else gains.analysis  # type: ignore[union-attr]
+    loop = analyze_loop(plant, controller, output=output) if controller is not None else gains.analysis  # type: ignore[union-attr]  # controller None: gains designed (errors re-raised above)
     if progress is not None:
         progress(2, 3)
     notch = None
@@ -262,5 +262,5 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
     if progress is not None:
         progress(3, 3)
     return LoopDesign(plant=label or loop.plant_label, loop=loop,
-                      controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]
+                      controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]  # as above
                       gains=gains, notch=notch, notes=tuple(notes))

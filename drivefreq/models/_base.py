@@ -56,12 +56,10 @@ class LinearModel:
     @cached_property
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """State-space matrices ``(A, B, C, D)`` (read-only float arrays, SI units)."""
-        out = []
-        for m in self._abcd():
-            m = np.array(m, dtype=float)
+        a, b, c, d = (np.array(m, dtype=float) for m in self._abcd())
+        for m in (a, b, c, d):
             m.setflags(write=False)
-            out.append(m)
-        return tuple(out)  # type: ignore[return-value]
+        return a, b, c, d
 
     def channel(self, output: str, input: str) -> tuple[int, int, int]:
         """``(row, column, order)``: the channel is the ``order``-th derivative of native output ``row``

@@ -72,7 +72,7 @@ def _best_assignment(score: np.ndarray) -> tuple[int, ...]:
         total = float(sum(score[i, j] for i, j in enumerate(perm)))
         if total > best + 1e-15:
             best, best_perm = total, perm
-    return best_perm  # type: ignore[return-value]
+    return best_perm  # type: ignore[return-value]  # None only for rows > cols; the score is square
 
 
 def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tuple[float, np.ndarray]],

@@ -286,7 +286,7 @@ def base_four_dof() -> FourDofDrive:
     from .presets import AXES
 
     forearm = FOREARM_SWAY_YAW.dimensional(mass=BASE_FOREARM_MASS, length_wrist=BASE_FOREARM_LENGTH)
-    return FourDofDrive(drive=AXES["base"].model, forearm=forearm)  # type: ignore[arg-type]
+    return FourDofDrive(drive=AXES["base"].model, forearm=forearm)  # type: ignore[arg-type]  # the base preset is a TwoInertiaDrive
 
 
 def four_dof_for_axis(name: str) -> FourDofDrive:

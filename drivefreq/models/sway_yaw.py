@@ -290,11 +290,11 @@ class _SwayYawBase(LinearModel):
 
     def damping_ratios(self) -> dict[str, float]:
         """``{"sway": ζ, "yaw": ζ}`` of the damped poles."""
-        return {m.name: float(m.zeta) for m in self.modes()}  # type: ignore[arg-type]
+        return {m.name: float(m.zeta) for m in self.modes()}  # type: ignore[arg-type]  # both modes are damped pairs
 
     def mode_shapes(self) -> dict[str, float]:
         """Undamped mode shapes as ``x̄/θ = x/(a θ)`` (``inf`` for a pure sway mode)."""
-        return {m.name: (m.shape[0] if m.shape[1] else math.inf) for m in self.modes()}  # type: ignore[index]
+        return {m.name: (m.shape[0] if m.shape[1] else math.inf) for m in self.modes()}  # type: ignore[index]  # modes() gives every mode a shape
 
 
 _PAPER = "Good, Sweet & Strobel 1985, eq. 6–7"
@@ -372,7 +372,7 @@ class SwayYaw(_SwayYawBase):
 
     def natural_frequencies(self) -> dict[str, float]:
         """``{"sway": f, "yaw": f}`` in Hz, ``|p|/2π`` of the damped poles."""
-        return {m.name: float(m.f_hz) for m in self.modes()}  # type: ignore[arg-type]
+        return {m.name: float(m.f_hz) for m in self.modes()}  # type: ignore[arg-type]  # both modes are pairs
 
     def nondimensional(self) -> SwayYawNondimensional:
         """The paper's nondimensional form (``c̄, r̄, B, K, A`` and ``ω0``).

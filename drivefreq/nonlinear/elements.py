@@ -188,9 +188,15 @@ class Friction:
         object.__setattr__(self, "stribeck_velocity", vs)
 
     @property
+    def _fs(self) -> float:
+        """``Fs``, N·m (``__post_init__`` has already put ``Fc`` for None)."""
+        fs = self.breakaway_torque
+        return self.coulomb_torque if fs is None else fs
+
+    @property
     def has_stribeck(self) -> bool:
         """True when the static friction exceeds the Coulomb friction."""
-        return self.breakaway_torque > self.coulomb_torque  # type: ignore[operator]
+        return self._fs > self.coulomb_torque
 
     @property
     def is_linear(self) -> bool:
@@ -200,7 +206,7 @@ class Friction:
     def kinetic_torque(self, speed: Any) -> np.ndarray:
         """Magnitude of the dry (non-viscous) friction at speed ``|v|`` > 0, N·m."""
         s = np.abs(np.asarray(speed, dtype=float))
-        fc, fs = self.coulomb_torque, float(self.breakaway_torque)  # type: ignore[arg-type]
+        fc, fs = self.coulomb_torque, self._fs
         if not self.has_stribeck:
             return np.full_like(s, fc)
         return fc + (fs - fc) * np.exp(-s / self.stribeck_velocity)
@@ -218,7 +224,7 @@ class Friction:
             inv = 1.0 / a
             out = self.viscous_damping + (4.0 / np.pi) * dry * inv if dry > 0 else self.viscous_damping + 0.0 * a
             if self.has_stribeck:
-                extra = (4.0 / np.pi) * (float(self.breakaway_torque) - dry) * inv  # type: ignore[arg-type]
+                extra = (4.0 / np.pi) * (self._fs - dry) * inv
                 out = out + extra * _stribeck_j(a / self.stribeck_velocity)
         return np.asarray(out, dtype=complex)
 
@@ -234,7 +240,7 @@ class Friction:
 
                 z = s / self.stribeck_velocity
                 bracket = 1.0 - z * math.sqrt(math.pi / 2.0) * erfcx(z / math.sqrt(2.0))
-                out = out + _SQRT_2_PI * (float(self.breakaway_torque) - self.coulomb_torque) * inv * bracket  # type: ignore[arg-type]
+                out = out + _SQRT_2_PI * (self._fs - self.coulomb_torque) * inv * bracket
         return np.asarray(out, dtype=float)
 
 

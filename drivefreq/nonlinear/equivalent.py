@@ -276,8 +276,8 @@ def _closed_loop(eq: EquivalentLinear, s: np.ndarray) -> tuple[np.ndarray, ...]:
                            torque_constant=m.torque_constant, spring=CubicSpring(linear_stiffness=m.stiffness),
                            shaft_damping=m.shaft_damping, friction_motor=Friction(viscous_damping=m.damping_motor),
                            friction_load=Friction(viscous_damping=m.damping_load))
-    servo = VelocityServo(drive=plant, proportional_gain=eq.proportional_gain,  # type: ignore[arg-type]
-                          integral_gain=eq.integral_gain)  # type: ignore[arg-type]
+    servo = VelocityServo(drive=plant, proportional_gain=eq.proportional_gain,  # type: ignore[arg-type]  # the servo: its PI gains are set (checked by the caller)
+                          integral_gain=eq.integral_gain)  # type: ignore[arg-type]  # as above
     lin = Linearized(servo, s, np.ones(s.shape), eq.input, describing="ridf")
     return lin.solve(list(lin.fixed))
 
