@@ -194,7 +194,8 @@ def default_crossover_hz(plant: Any, *, output: str = "motor-velocity") -> float
     except (ParameterError, DataError) as exc:
         raise ParameterError(f"crossover_hz: no default for this plant ({exc}); give crossover_hz",
                              parameter="crossover_hz") from None
-    lowest = min(float(resonance.f_hz), float(anti.f_hz) if anti is not None and anti.f_hz else math.inf)
+    # (find_resonance's resonance is oscillatory, so it has a frequency; an anti-resonance may lack one)
+    lowest = min((float(m.f_hz) for m in (resonance, anti) if m is not None and m.f_hz), default=math.inf)
     return CROSSOVER_FRACTION * lowest
 
 
@@ -250,7 +251,7 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
             notes.append(f"gains: {exc}")  # a given controller is analysed all the same
     if progress is not None:
         progress(1, 3)
-    loop = analyze_loop(plant, controller, output=output) if controller is not None else gains.analysis  # type: ignore[union-attr]
+    loop = analyze_loop(plant, controller, output=output) if controller is not None else gains.analysis  # type: ignore[union-attr]  # controller None: gains designed (errors re-raised above)
     if progress is not None:
         progress(2, 3)
     notch = None
@@ -261,5 +262,5 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
     if progress is not None:
         progress(3, 3)
     return LoopDesign(plant=label or loop.plant_label, loop=loop,
-                      controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]
+                      controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]  # as above
                       gains=gains, notch=notch, notes=tuple(notes))
