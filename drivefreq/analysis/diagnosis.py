@@ -55,6 +55,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from .._validate import positive_int
 from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ..models.effects import LINEAR_EFFECTS, Effect, format_effect
@@ -372,9 +373,20 @@ def _ambiguities(result: FitResult, tried: Sequence[Suggestion], unresolved: Seq
     return out
 
 
+def _check_workers(workers: int | None) -> int | None:
+    """*workers* of a diagnosis validated: None (one thread per core) or an integer >= 1.
+
+    Raises
+    ------
+    ParameterError
+        If *workers* is neither None nor an integer >= 1.
+    """
+    return None if workers is None else positive_int("workers", workers, minimum=1)
+
+
 def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, structures: Sequence[str] = (),
                  criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-                 noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
+                 noise_tolerance: float = NOISE_TOLERANCE, workers: int | None = None) -> Diagnosis:
     """Diagnose a fitted model (see module docstring).
 
     Parameters
@@ -390,7 +402,20 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     criterion : {"bic", "aic"}
     min_improvement : float
         Criterion drop needed to suggest an effect.
+    workers : int, optional
+        Threads refitting the candidates (effects and structures) at once: the
+        refits are independent and give the same numbers in any order. Default
+        one per core the process may run on; ``1`` refits them one after
+        another — right where the process is already one of several working in
+        parallel, one per core (a Dask worker of ``drivefreq fleet``, a process
+        pool), where more threads would only oversubscribe the cores.
+
+    Raises
+    ------
+    ParameterError
+        A bad *criterion* or *workers*.
     """
+    workers = _check_workers(workers)
     if criterion not in ("bic", "aic"):
         raise ParameterError(f"criterion={criterion!r} must be 'bic' or 'aic'")
     bands = failing_bands(result.statistics.lines, noise_tolerance=noise_tolerance)
@@ -409,7 +434,7 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     jobs += [_structure_job(result, s, noise_tolerance) for s in shapes]
     labels = [spec[0].name for spec in specs] + list(shapes)
     tried, failed, unknown, unresolved = [], [], [], []
-    for i, (label, after) in enumerate(zip(labels, _run_each(jobs))):
+    for i, (label, after) in enumerate(zip(labels, _run_each(jobs, workers=workers))):
         if isinstance(after, FitError):
             # one candidate that cannot be fitted does not stop the diagnosis: it is not ranked, and said so
             failed.append(f"candidate {label} was not ranked: its fit failed ({after})")
@@ -445,8 +470,11 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
 def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
              fixed: Mapping[str, float] | None = None, candidates: Sequence[str] | None = None,
              structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
-             min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE) -> Diagnosis:
-    """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit`."""
+             min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE,
+             workers: int | None = None) -> Diagnosis:
+    """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit` (and its
+    *workers*)."""
+    workers = _check_workers(workers)
     result = fit(frfs, model, effects=effects, fixed=fixed, noise_tolerance=noise_tolerance)
     return diagnose_fit(result, candidates=candidates, structures=structures, criterion=criterion,
-                        min_improvement=min_improvement, noise_tolerance=noise_tolerance)
+                        min_improvement=min_improvement, noise_tolerance=noise_tolerance, workers=workers)

@@ -32,7 +32,7 @@ from ..frf import FRF
 from ._params import resolve_effect
 from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
-from .diagnosis import MIN_IMPROVEMENT, Diagnosis, delta_criterion, diagnose_fit
+from .diagnosis import MIN_IMPROVEMENT, Diagnosis, _check_workers, delta_criterion, diagnose_fit
 from .fitting import FitResult, fit, refit, swapped_reading, without_effect
 from .identifiable import NotIdentifiable, effect_reason
 from .stats import NOISE_TOLERANCE
@@ -160,7 +160,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
            greedy: bool = True, max_steps: int = 4, fixed: Mapping[str, float] | None = None,
            fixed_reasons: Mapping[str, str] | None = None, structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
            min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE,
-           stencil: Any = None) -> Ladder:
+           stencil: Any = None, workers: int | None = None) -> Ladder:
     """Refine ``model`` on ``frfs`` (module docstring).
 
     Parameters
@@ -180,7 +180,11 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         The estimators' smoothing, as for :func:`~drivefreq.analysis.fit`
         (default: what each FRF's chain says); every step and candidate
         refits on the same data.
+    workers : int, optional
+        Threads refitting a diagnosis's candidates at once; ``1``: one after
+        another (see :func:`~drivefreq.analysis.diagnose_fit`).
     """
+    workers = _check_workers(workers)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
         raise ParameterError(f"max_steps={max_steps!r} must be an integer >= 0")
     current = fit(frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance,
@@ -198,7 +202,7 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
 
     def diagnose(result: FitResult) -> Diagnosis:
         return diagnose_fit(result, structures=structures, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance)
+                            noise_tolerance=noise_tolerance, workers=workers)
 
     diag = diagnose(current)
     diagnoses = [diag]

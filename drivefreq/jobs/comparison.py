@@ -177,7 +177,7 @@ def error_notes(err: Mapping[str, Any]) -> list[str]:
 
 def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] = (),
             fixed: Mapping[str, float] | None = None, refine: bool = True, axis: Axis | None = None,
-            current_limit_a: float | None = None) -> Comparison:
+            current_limit_a: float | None = None, workers: int | None = None) -> Comparison:
     """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose, refine.
 
     The job's choices are those of the command; the ladder's tuning (the
@@ -213,11 +213,15 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
         The current limit the FRFs' ``amplitude_pct`` refers to (A, > 0):
         written into FRFs that lack it; one that states another limit is
         an error. Default: the axis's, else the FRFs' own metadata.
+    workers : int, optional
+        Threads refitting the diagnoses' candidates at once (default one
+        per core); ``1`` where this comparison is one of several running in
+        parallel (see :func:`drivefreq.analysis.diagnose_fit`).
 
     Raises
     ------
     ParameterError
-        A bad limit, or one that contradicts an FRF's metadata.
+        A bad limit, or one that contradicts an FRF's metadata, or bad *workers*.
     """
     frfs, notes = prepare_frfs([frfs] if isinstance(frfs, FRF) else list(frfs))
     fixed = dict(_held(fixed) or {})
@@ -243,7 +247,7 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
 
     def run(stencil: Any = None) -> Ladder:
         return ladder(frfs, model or "two-inertia", add=add, greedy=refine, fixed=fixed, fixed_reasons=reasons,
-                      structures=structures, stencil=stencil)
+                      structures=structures, stencil=stencil, workers=workers)
 
     result = run()
     windowed = windowed_reading(frfs)
@@ -373,20 +377,22 @@ def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]
     return out
 
 
-def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True) -> Comparison:
+def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True,
+                  workers: int | None = None) -> Comparison:
     """:func:`compare` of a model object under test (the axis's, or a model with effects) with *frfs*.
 
     Its structure is fitted and its effects are the ladder's first steps.
     From a current input only ratios of the parameters are identifiable; the
     model knows its torque constant (and gear ratio), so the fit holds them
     at the model's values and the fitted inertias, dampings and stiffness
-    are absolute and comparable with the model's.
+    are absolute and comparable with the model's. *workers* as for :func:`compare`.
     """
     base = getattr(model, "model", model)
     effects = [format_effect(e) for e in getattr(model, "effects", ())]
     known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
     return Comparison(ladder=ladder(list(frfs), base.structure, add=effects, greedy=refine, fixed=known,
-                                    fixed_reasons=dict.fromkeys(known, "from the model under test")))
+                                    fixed_reasons=dict.fromkeys(known, "from the model under test"),
+                                    workers=workers))
 
 
 def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = None,
