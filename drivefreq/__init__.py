@@ -19,14 +19,43 @@ _SOURCES = {
     ".chain": ("EstimatorStencil", "LeakyIntegration", "Lowpass", "MeasurementChain"),
     ".frf": ("FRF",),
     ".lti": ("Mode", "Rational"),
-    ".models": ("AXES", "Axis", "FirstOrderAxis", "TwoInertiaDrive", "get_axis", "load_axes", "FOREARM_SWAY_YAW",
-                "FourDofDrive", "SwayYaw", "SwayYawNondimensional", "base_four_dof"),
+    ".models": (
+        "AXES",
+        "Axis",
+        "FirstOrderAxis",
+        "TwoInertiaDrive",
+        "get_axis",
+        "load_axes",
+        "FOREARM_SWAY_YAW",
+        "FourDofDrive",
+        "SwayYaw",
+        "SwayYawNondimensional",
+        "base_four_dof",
+    ),
     ".notation": ("FactoredTF", "factor", "format_factored", "parse"),
-    ".measure": ("Excitation", "Recording", "Rig", "TimeDomainPlant", "frf_from_recording", "periodic_frf",
-                 "read_frf", "read_recording", "welch_frf", "write_frf", "write_recording"),
+    ".measure": (
+        "Excitation",
+        "Recording",
+        "Rig",
+        "TimeDomainPlant",
+        "frf_from_recording",
+        "periodic_frf",
+        "read_frf",
+        "read_recording",
+        "welch_frf",
+        "write_frf",
+        "write_recording",
+    ),
     ".analysis": ("Diagnosis", "FitResult", "Ladder", "diagnose", "fit", "ladder"),
-    ".nonlinear": ("DescribingFunctionMap", "EquivalentLinear", "NonlinearDrive", "VelocityServo",
-                   "describing_function_map", "equivalent_linear", "get_nonlinear_axis"),
+    ".nonlinear": (
+        "DescribingFunctionMap",
+        "EquivalentLinear",
+        "NonlinearDrive",
+        "VelocityServo",
+        "describing_function_map",
+        "equivalent_linear",
+        "get_nonlinear_axis",
+    ),
     ".jobs": ("Comparison", "compare", "simulate_test"),
 }
 _SOURCE_OF = {name: module for module, names in _SOURCES.items() for name in names}
@@ -41,7 +70,7 @@ def __getattr__(name: str):  # noqa: ANN202 - PEP 562
         globals()[name] = value
         return value
     if not name.startswith("__"):
-        try:                            # a subpackage not imported yet: drivefreq.measure, ...
+        try:  # a subpackage not imported yet: drivefreq.measure, ...
             return importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:
             if exc.name != f"{__name__}.{name}":

@@ -97,7 +97,7 @@ class _Handlers:
     def __enter__(self) -> "_Handlers":
         import threading
 
-        if threading.current_thread() is threading.main_thread():   # only the main thread may set handlers
+        if threading.current_thread() is threading.main_thread():  # only the main thread may set handlers
             for sig in (*SIGNALS, *([_RETRY] if _RETRY is not None else [])):
                 self._old[sig] = signal.signal(sig, self)
         return self
@@ -109,14 +109,14 @@ class _Handlers:
             for sig, old in self._old.items():
                 signal.signal(sig, old)
         else:
-            self.caught = self.caught or signal.SIGINT    # from here on every signal is ignored
+            self.caught = self.caught or signal.SIGINT  # from here on every signal is ignored
 
 
 def _say(signum: int) -> int:
     try:
         sys.stderr.write(f"drivefreq: {SIGNALS.get(signum, 'interrupted')}\n")
         sys.stderr.flush()
-    except (OSError, ValueError):   # stderr closed (a hung-up terminal): the exit code still says it
+    except (OSError, ValueError):  # stderr closed (a hung-up terminal): the exit code still says it
         pass
     return 128 + signum
 
@@ -138,8 +138,30 @@ def main(argv: list[str] | None = None, *, run: Callable[[list[str] | None], int
             return run(argv)
     except Interrupted as exc:
         return _say(exc.signum)
-    except KeyboardInterrupt:    # before the handlers were installed, or raised by a library
+    except KeyboardInterrupt:  # before the handlers were installed, or raised by a library
         return _say(signal.SIGINT)
+    finally:
+        if argv is None:
+            _quiet_until_exit()
+
+
+def _quiet_until_exit() -> None:
+    """Ignore the command's signals (and cancel a held one's retry) until the process exits.
+
+    The interpreter resets the signals that have a Python handler to their
+    default action while it finalizes (joining threads and child processes,
+    flushing), so a Ctrl-C in that moment — delivered to any thread — would
+    kill the process by the signal (exit -2, no line) after the command has
+    already ended. Ignored signals are left ignored by the finalization.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if _RETRY is not None:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+    for sig in (*SIGNALS, *([_RETRY] if _RETRY is not None else [])):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 if __name__ == "__main__":  # not when a spawned worker process imports it as __mp_main__

@@ -43,8 +43,13 @@ MAX_NESTING = 16
 #: Largest magnitude of an integer read from a JSON or TOML document (TOML's 64-bit range).
 MAX_INTEGER = 2**63 - 1
 
-_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-          (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"))
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def _kind(mode: int) -> str:
@@ -139,7 +144,7 @@ def parse_document(raw: bytes, where: str, *, kind: str) -> Any:
         raise DataError(f"{where}: invalid TOML: {quote(str(exc), 120)}") from None
     except RecursionError:
         raise DataError(f"{where}: nested deeper than {MAX_NESTING} levels of arrays and tables") from None
-    except ValueError as exc:   # an integer of more digits than Python converts
+    except ValueError as exc:  # an integer of more digits than Python converts
         raise DataError(f"{where}: invalid {kind.upper()}: {quote(str(exc), 80)}") from None
     _check_tree(doc, where)
     return doc
@@ -152,15 +157,18 @@ def _check_tree(doc: Any, where: str) -> None:
         node, depth, key = stack.pop()
         if isinstance(node, (dict, list)):
             if depth >= MAX_NESTING:
-                raise DataError(f"{where}: {key or 'the document'} is nested deeper than {MAX_NESTING} levels of "
-                                "arrays and tables")
+                raise DataError(
+                    f"{where}: {key or 'the document'} is nested deeper than {MAX_NESTING} levels of arrays and tables"
+                )
             if isinstance(node, dict):
                 stack.extend((val, depth + 1, f"{key}.{k}" if key else str(k)) for k, val in node.items())
             else:
                 stack.extend((val, depth + 1, f"{key}[{i}]") for i, val in enumerate(node))
         elif isinstance(node, int) and not isinstance(node, bool) and abs(node) > MAX_INTEGER:
-            raise DataError(f"{where}: {quote(key, 60)[1:-1] or 'a value'} is an integer beyond ±(2**63 - 1); give a "
-                            "number in its physical range")
+            raise DataError(
+                f"{where}: {quote(key, 60)[1:-1] or 'a value'} is an integer beyond ±(2**63 - 1); give a "
+                "number in its physical range"
+            )
 
 
 # ----------------------------------------------------------------- outputs
@@ -171,8 +179,13 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def check_output_path(path: str | Path, *, inputs: Iterable[str | Path] = (), parameter: str = "path",
-                      suffixes: Iterable[str] | None = None) -> Path:
+def check_output_path(
+    path: str | Path,
+    *,
+    inputs: Iterable[str | Path] = (),
+    parameter: str = "path",
+    suffixes: Iterable[str] | None = None,
+) -> Path:
     """Check that a file can be written to *path* (module docstring), before spending time on it.
 
     Parameters
@@ -197,28 +210,37 @@ def check_output_path(path: str | Path, *, inputs: Iterable[str | Path] = (), pa
     text = os.fspath(path)
     label = f"output {parameter}={quote(text, 80)!s}"
     if isinstance(text, str) and text.endswith(("/", os.sep)):
-        raise ParameterError(f"{label} ends with {text[-1]!r}, so it names a directory; give a file name",
-                             parameter=parameter)
+        raise ParameterError(
+            f"{label} ends with {text[-1]!r}, so it names a directory; give a file name", parameter=parameter
+        )
     out = Path(text)
     if out.is_dir():
-        raise ParameterError(f"{label} is a directory; give a file name, e.g. {out / 'report.html'}",
-                             parameter=parameter)
+        raise ParameterError(
+            f"{label} is a directory; give a file name, e.g. {out / 'report.html'}", parameter=parameter
+        )
     for inp in inputs:
         if _same_file(out, Path(inp)):
-            raise ParameterError(f"{label} is an input file ({quote(os.fspath(inp), 80)}); refusing to overwrite "
-                                 f"it, choose another {parameter}", parameter=parameter)
+            raise ParameterError(
+                f"{label} is an input file ({quote(os.fspath(inp), 80)}); refusing to overwrite "
+                f"it, choose another {parameter}",
+                parameter=parameter,
+            )
     try:
         mode = out.stat().st_mode
     except OSError:
         mode = None
     if mode is not None and not stat.S_ISREG(mode):
-        raise ParameterError(f"{label} is {_kind(mode)}; drivefreq writes regular files only (the atomic rename "
-                             "would replace the node), choose a file name", parameter=parameter)
+        raise ParameterError(
+            f"{label} is {_kind(mode)}; drivefreq writes regular files only (the atomic rename "
+            "would replace the node), choose a file name",
+            parameter=parameter,
+        )
     if suffixes is not None:
         allowed = tuple(suffixes)
         if out.suffix.lower() not in allowed:
-            raise ParameterError(f"{label} must end in {', '.join(allowed)}, not {out.suffix or '(no suffix)'!r}",
-                                 parameter=parameter)
+            raise ParameterError(
+                f"{label} must end in {', '.join(allowed)}, not {out.suffix or '(no suffix)'!r}", parameter=parameter
+            )
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise ParameterError(f"{label}: directory {parent} does not exist", parameter=parameter)
@@ -229,8 +251,12 @@ def check_output_path(path: str | Path, *, inputs: Iterable[str | Path] = (), pa
     return out
 
 
-def check_outputs(outputs: Mapping[str, str | Path | None], *, inputs: Iterable[str | Path | None] = (),
-                  suffixes: Mapping[str, Iterable[str]] | None = None) -> dict[str, Path]:
+def check_outputs(
+    outputs: Mapping[str, str | Path | None],
+    *,
+    inputs: Iterable[str | Path | None] = (),
+    suffixes: Mapping[str, Iterable[str]] | None = None,
+) -> dict[str, Path]:
     """Check every output of a command at once, before any work (:func:`check_output_path` each).
 
     Parameters
@@ -263,15 +289,23 @@ def check_outputs(outputs: Mapping[str, str | Path | None], *, inputs: Iterable[
         out = check_output_path(path, inputs=ins, parameter=name, suffixes=(suffixes or {}).get(name))
         for other, seen in checked.items():
             if Path(os.path.abspath(out)) == Path(os.path.abspath(seen)) or _same_file(out, seen):
-                raise ParameterError(f"{name}={quote(os.fspath(path), 80)} is the same file as "
-                                     f"{other}={quote(os.fspath(given[other]), 80)}; give two file names",
-                                     parameter=name)
+                raise ParameterError(
+                    f"{name}={quote(os.fspath(path), 80)} is the same file as "
+                    f"{other}={quote(os.fspath(given[other]), 80)}; give two file names",
+                    parameter=name,
+                )
         checked[name] = out
     return checked
 
 
-def write_atomic(path: str | Path, data: bytes, *, inputs: Iterable[str | Path] = (), parameter: str = "path",
-                 suffixes: Iterable[str] | None = None) -> Path:
+def write_atomic(
+    path: str | Path,
+    data: bytes,
+    *,
+    inputs: Iterable[str | Path] = (),
+    parameter: str = "path",
+    suffixes: Iterable[str] | None = None,
+) -> Path:
     """Write *data* to *path* atomically (temporary file in the same directory, fsync, rename).
 
     A reader never sees half a file, and a failed or interrupted write
@@ -318,12 +352,15 @@ def write_atomic(path: str | Path, data: bytes, *, inputs: Iterable[str | Path] 
         os.replace(tmp, out)
         tmp = None
     except PermissionError:
-        raise ParameterError(f"output {parameter}={quote(str(out), 80)}: directory {parent} is not writable "
-                             "(permission denied)", parameter=parameter) from None
+        raise ParameterError(
+            f"output {parameter}={quote(str(out), 80)}: directory {parent} is not writable (permission denied)",
+            parameter=parameter,
+        ) from None
     except OSError as exc:
         what = "cannot create a file in " + str(parent) if tmp is None or not tmp.exists() else "cannot write"
-        raise ParameterError(f"output {parameter}={quote(str(out), 80)}: {what} ({exc.strerror or exc})",
-                             parameter=parameter) from None
+        raise ParameterError(
+            f"output {parameter}={quote(str(out), 80)}: {what} ({exc.strerror or exc})", parameter=parameter
+        ) from None
     finally:
         if tmp is not None:
             try:

@@ -21,8 +21,10 @@ def templates_dir() -> Path:
     for candidate in (here / "templates", here.parent / "templates"):
         if (candidate / "base.html.j2").is_file():
             return candidate
-    raise DrivefreqError(f"the report templates are missing: looked in {here / 'templates'} and "
-                         f"{here.parent / 'templates'} (a broken installation?)")
+    raise DrivefreqError(
+        f"the report templates are missing: looked in {here / 'templates'} and "
+        f"{here.parent / 'templates'} (a broken installation?)"
+    )
 
 
 def read_template(name: str) -> str:

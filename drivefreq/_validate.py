@@ -30,7 +30,9 @@ def real_scalar(name: str, value: Any, *, unit: str = "") -> float:
     try:
         x = float(value)
     except OverflowError:  # an integer beyond the float range (10**400)
-        raise ParameterError(f"{name}={quote(value, 40)[1:-1]} must be finite{_fmt_unit(unit)}", parameter=name) from None
+        raise ParameterError(
+            f"{name}={quote(value, 40)[1:-1]} must be finite{_fmt_unit(unit)}", parameter=name
+        ) from None
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a real number{_fmt_unit(unit)}", parameter=name) from None
     if not math.isfinite(x):
@@ -54,8 +56,9 @@ def nonnegative(name: str, value: Any, *, unit: str = "") -> float:
     return x
 
 
-def in_range(name: str, value: Any, lo: float, hi: float, *, unit: str = "",
-             lo_open: bool = False, hi_open: bool = False) -> float:
+def in_range(
+    name: str, value: Any, lo: float, hi: float, *, unit: str = "", lo_open: bool = False, hi_open: bool = False
+) -> float:
     """A finite float in the interval [lo, hi] (ends open on request)."""
     x = real_scalar(name, value, unit=unit)
     ok_lo = x > lo if lo_open else x >= lo
@@ -90,8 +93,11 @@ def si_value(name: str, value: Any, *, unit: str = "") -> float:
     """
     x = real_scalar(name, value, unit=unit)
     if x != 0.0 and not SI_MIN <= abs(x) <= SI_MAX:
-        raise ParameterError(f"{name}={x!r} is outside the physical range: a nonzero value must have a magnitude "
-                             f"within [{SI_MIN:g}, {SI_MAX:g}]{_fmt_unit(unit)}", parameter=name)
+        raise ParameterError(
+            f"{name}={x!r} is outside the physical range: a nonzero value must have a magnitude "
+            f"within [{SI_MIN:g}, {SI_MAX:g}]{_fmt_unit(unit)}",
+            parameter=name,
+        )
     return x
 
 
@@ -121,25 +127,37 @@ def quote(text: Any, limit: int = 80) -> str:
 def band_hz(lo_name: str, lo: Any, hi_name: str, hi: Any, *, zero_ok: bool) -> tuple[float | None, float | None]:
     """A frequency band ``lo < hi`` in Hz, either end optional (None): finite, > 0 (>= 0 with *zero_ok*)."""
     for name, value in ((lo_name, lo), (hi_name, hi)):
-        if value is not None and not (isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
-                                      and math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
-            raise ParameterError(f"{name}={value!r} must be a finite frequency {'>=' if zero_ok else '>'} 0 Hz",
-                                 parameter=name)
+        if value is not None and not (
+            isinstance(value, (int, float, np.number))
+            and not isinstance(value, bool)
+            and math.isfinite(value)
+            and (value >= 0 if zero_ok else value > 0)
+        ):
+            raise ParameterError(
+                f"{name}={value!r} must be a finite frequency {'>=' if zero_ok else '>'} 0 Hz", parameter=name
+            )
     if lo is not None and hi is not None and not lo < hi:
         raise ParameterError(f"{lo_name}={lo:g} must be less than {hi_name}={hi:g}", parameter=lo_name)
     return (None if lo is None else float(lo)), (None if hi is None else float(hi))
 
 
-def frozen_array(name: str, value: Any, *, dtype: type = float, ndim: int = 1,
-                 allow_empty: bool = False, allow_nan: bool = False) -> np.ndarray:
+def frozen_array(
+    name: str, value: Any, *, dtype: type = float, ndim: int = 1, allow_empty: bool = False, allow_nan: bool = False
+) -> np.ndarray:
     """A read-only, C-contiguous array of *value* with finite entries (or NaN, with *allow_nan*).
 
     A copy, unless *value* already is such an array and owns its memory (a
     read-only array that nobody writes to, such as another data object's or
     a long record the package just made): that one is taken as it is.
     """
-    if (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == ndim and value.base is None
-            and not value.flags.writeable and value.flags.c_contiguous):
+    if (
+        isinstance(value, np.ndarray)
+        and value.dtype == dtype
+        and value.ndim == ndim
+        and value.base is None
+        and not value.flags.writeable
+        and value.flags.c_contiguous
+    ):
         arr = value
     else:
         try:

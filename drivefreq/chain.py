@@ -53,9 +53,25 @@ import numpy as np
 from . import _validate as v
 from .errors import ParameterError
 
-__all__ = ["MeasurementChain", "LeakyIntegration", "Lowpass", "SensorElement", "EstimatorStencil", "HOLDS",
-           "ESTIMATORS", "WINDOWS", "EXCITATION_KINDS", "HEADER_KEYS", "OLD_HEADER_KEYS", "WINDOW_COSINES",
-           "window_taps", "parse_sensor_chain", "format_sensor_chain", "format_number", "DECIMAL_NUMBER"]
+__all__ = [
+    "MeasurementChain",
+    "LeakyIntegration",
+    "Lowpass",
+    "SensorElement",
+    "EstimatorStencil",
+    "HOLDS",
+    "ESTIMATORS",
+    "WINDOWS",
+    "EXCITATION_KINDS",
+    "HEADER_KEYS",
+    "OLD_HEADER_KEYS",
+    "WINDOW_COSINES",
+    "window_taps",
+    "parse_sensor_chain",
+    "format_sensor_chain",
+    "format_number",
+    "DECIMAL_NUMBER",
+]
 
 Hold = Literal["none", "zero-order", "first-order"]
 Estimator = Literal["H1", "H2", "Hv", "periodic", "three-channel", "stepped-sine"]
@@ -72,8 +88,12 @@ WINDOWS = ("hann", "hamming", "blackman", "boxcar")
 #: Excitation signals (those of :mod:`drivefreq.measure.signals`).
 EXCITATION_KINDS = ("random", "multisine", "chirp", "stepped-sine", "impact")
 #: The windows as cosine sums ``w[n] = Σ_m c_m cos(2π m n/N)``: their coefficients ``c_m``.
-WINDOW_COSINES: Mapping[str, tuple[float, ...]] = {"hann": (0.5, -0.5), "hamming": (0.54, -0.46),
-                                                    "blackman": (0.42, -0.5, 0.08), "boxcar": (1.0,)}
+WINDOW_COSINES: Mapping[str, tuple[float, ...]] = {
+    "hann": (0.5, -0.5),
+    "hamming": (0.54, -0.46),
+    "blackman": (0.42, -0.5, 0.08),
+    "boxcar": (1.0,),
+}
 
 
 def window_taps(window: str) -> np.ndarray:
@@ -122,8 +142,10 @@ class EstimatorStencil:
         off = tuple(v.real_scalar("offsets_hz", x, unit="Hz") for x in np.atleast_1d(self.offsets_hz))
         w = tuple(v.real_scalar("weights", x) for x in np.atleast_1d(self.weights))
         if not off or len(off) != len(w):
-            raise ParameterError(f"an estimator stencil needs as many weights as offsets_hz (at least one), got "
-                                 f"{len(off)} offsets and {len(w)} weights")
+            raise ParameterError(
+                f"an estimator stencil needs as many weights as offsets_hz (at least one), got "
+                f"{len(off)} offsets and {len(w)} weights"
+            )
         if abs(sum(w) - 1.0) > 1e-9:
             raise ParameterError(f"the estimator stencil's weights must sum to 1, got {sum(w):.12g}")
         object.__setattr__(self, "offsets_hz", off)
@@ -247,31 +269,41 @@ def parse_sensor_chain(text: str) -> tuple[SensorElement, ...]:
     for part in text.split(";"):
         name, sep, args = part.strip().partition(":")
         if name not in _ELEMENTS:
-            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {name[:40]!r} is not one of "
-                                 f"{', '.join(_ELEMENTS)} (elements are NAME:key=value,... separated by ';')",
-                                 parameter="sensor_chain")
+            raise ParameterError(
+                f"sensor_chain element {part.strip()[:40]!r}: {name[:40]!r} is not one of "
+                f"{', '.join(_ELEMENTS)} (elements are NAME:key=value,... separated by ';')",
+                parameter="sensor_chain",
+            )
         cls, kinds, required = _ELEMENTS[name]
         kw: dict[str, Any] = {}
         for item in args.split(",") if sep and args.strip() else []:
             key, eq, raw = item.partition("=")
             key, raw = key.strip(), raw.strip()
             if key not in kinds or not eq or key in kw:
-                raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {item.strip()[:20]!r} must be "
-                                     f"one of {', '.join(k + '=…' for k in kinds)}, each once", parameter="sensor_chain")
+                raise ParameterError(
+                    f"sensor_chain element {part.strip()[:40]!r}: {item.strip()[:20]!r} must be "
+                    f"one of {', '.join(k + '=…' for k in kinds)}, each once",
+                    parameter="sensor_chain",
+                )
             integer = kinds[key] is int
-            if not (raw.isascii() and raw.isdigit() and len(raw) <= 9 if integer
-                    else DECIMAL_NUMBER.fullmatch(raw)):
-                raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {key}={raw[:20]!r} is not "
-                                     f"{'an integer' if integer else 'a number'}", parameter="sensor_chain")
+            if not (raw.isascii() and raw.isdigit() and len(raw) <= 9 if integer else DECIMAL_NUMBER.fullmatch(raw)):
+                raise ParameterError(
+                    f"sensor_chain element {part.strip()[:40]!r}: {key}={raw[:20]!r} is not "
+                    f"{'an integer' if integer else 'a number'}",
+                    parameter="sensor_chain",
+                )
             kw[key] = kinds[key](raw)
         missing = [k for k in required if k not in kw]
         if missing:
-            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r} needs {', '.join(missing)}",
-                                 parameter="sensor_chain")
+            raise ParameterError(
+                f"sensor_chain element {part.strip()[:40]!r} needs {', '.join(missing)}", parameter="sensor_chain"
+            )
         try:
             out.append(cls(**kw))
         except ParameterError as exc:
-            raise ParameterError(f"sensor_chain element {part.strip()[:40]!r}: {exc}", parameter="sensor_chain") from None
+            raise ParameterError(
+                f"sensor_chain element {part.strip()[:40]!r}: {exc}", parameter="sensor_chain"
+            ) from None
     return tuple(out)
 
 
@@ -282,13 +314,27 @@ def format_sensor_chain(elements: tuple[SensorElement, ...]) -> str:
 
 # ---------------------------------------------------------------- the chain
 #: The header keys of a chain (FRF CSV v1, UFF58 ID lines), in the order they are written.
-HEADER_KEYS = ("fs_hz", "command_hold", "estimator", "window", "nperseg", "excitation.kind", "excitation.f_lo_hz",
-               "excitation.f_hi_hz", "amplitude_pct", "excitation_rms_a", "current_limit_a", "sensor_chain")
+HEADER_KEYS = (
+    "fs_hz",
+    "command_hold",
+    "estimator",
+    "window",
+    "nperseg",
+    "excitation.kind",
+    "excitation.f_lo_hz",
+    "excitation.f_hi_hz",
+    "amplitude_pct",
+    "excitation_rms_a",
+    "current_limit_a",
+    "sensor_chain",
+)
 #: Old spellings still read (never written) → the key they stand for.
-OLD_HEADER_KEYS: Mapping[str, str] = {"excitation_f_lo_hz": "excitation.f_lo_hz",
-                                      "excitation_f_hi_hz": "excitation.f_hi_hz",
-                                      "excitation.rms_a": "excitation_rms_a",
-                                      "excitation.current_limit_a": "current_limit_a"}
+OLD_HEADER_KEYS: Mapping[str, str] = {
+    "excitation_f_lo_hz": "excitation.f_lo_hz",
+    "excitation_f_hi_hz": "excitation.f_hi_hz",
+    "excitation.rms_a": "excitation_rms_a",
+    "excitation.current_limit_a": "current_limit_a",
+}
 
 
 def _number(key: str, raw: str, *, positive: bool) -> float:
@@ -297,8 +343,9 @@ def _number(key: str, raw: str, *, positive: bool) -> float:
     x = float(raw)
     ok = math.isfinite(x) and (x > 0 if positive else x >= 0)
     if not ok:
-        raise ParameterError(f"{key}={raw[:40]!r} must be a finite number {'> 0' if positive else '>= 0'}",
-                             parameter=key)
+        raise ParameterError(
+            f"{key}={raw[:40]!r} must be a finite number {'> 0' if positive else '>= 0'}", parameter=key
+        )
     return x
 
 
@@ -360,14 +407,22 @@ class MeasurementChain:
     sensor_chain: tuple[SensorElement, ...] = field(default=())
 
     def __post_init__(self) -> None:
-        for name, positive in (("fs_hz", True), ("amplitude_pct", False), ("excitation_rms_a", True),
-                               ("current_limit_a", True)):
+        for name, positive in (
+            ("fs_hz", True),
+            ("amplitude_pct", False),
+            ("excitation_rms_a", True),
+            ("current_limit_a", True),
+        ):
             value = getattr(self, name)
             if value is not None:
                 check = v.positive if positive else v.nonnegative
                 object.__setattr__(self, name, check(name, value))
-        for name, options in (("command_hold", HOLDS), ("estimator", ESTIMATORS), ("window", WINDOWS),
-                              ("excitation_kind", EXCITATION_KINDS)):
+        for name, options in (
+            ("command_hold", HOLDS),
+            ("estimator", ESTIMATORS),
+            ("window", WINDOWS),
+            ("excitation_kind", EXCITATION_KINDS),
+        ):
             if getattr(self, name) is not None:
                 v.choice(name, getattr(self, name), options)
         if self.nperseg is not None:
@@ -376,23 +431,32 @@ class MeasurementChain:
             try:
                 lo, hi = self.excitation_band_hz
             except (TypeError, ValueError):
-                raise ParameterError(f"excitation_band_hz={self.excitation_band_hz!r} must be a pair (lo, hi) in Hz",
-                                     parameter="excitation_band_hz") from None
+                raise ParameterError(
+                    f"excitation_band_hz={self.excitation_band_hz!r} must be a pair (lo, hi) in Hz",
+                    parameter="excitation_band_hz",
+                ) from None
             lo = v.nonnegative("excitation.f_lo_hz", lo, unit="Hz")
             hi = v.nonnegative("excitation.f_hi_hz", hi, unit="Hz")
             if not hi > lo:
-                raise ParameterError(f"the excitation band excitation.f_lo_hz={lo!r} … excitation.f_hi_hz={hi!r} Hz "
-                                     "is empty; it needs lo < hi", parameter="excitation_band_hz")
+                raise ParameterError(
+                    f"the excitation band excitation.f_lo_hz={lo!r} … excitation.f_hi_hz={hi!r} Hz "
+                    "is empty; it needs lo < hi",
+                    parameter="excitation_band_hz",
+                )
             object.__setattr__(self, "excitation_band_hz", (lo, hi))
         elements = tuple(self.sensor_chain)
         for e in elements:
             if not isinstance(e, (LeakyIntegration, Lowpass)):
-                raise ParameterError(f"sensor_chain must hold LeakyIntegration or Lowpass elements, got "
-                                     f"{type(e).__name__}", parameter="sensor_chain")
+                raise ParameterError(
+                    f"sensor_chain must hold LeakyIntegration or Lowpass elements, got {type(e).__name__}",
+                    parameter="sensor_chain",
+                )
         object.__setattr__(self, "sensor_chain", elements)
         if self.command_hold in ("zero-order", "first-order") and self.fs_hz is None:
-            raise ParameterError(f"command_hold={self.command_hold!r} needs fs_hz, the sample rate of the held "
-                                 "command", parameter="command_hold")
+            raise ParameterError(
+                f"command_hold={self.command_hold!r} needs fs_hz, the sample rate of the held command",
+                parameter="command_hold",
+            )
 
     # ------------------------------------------------------------ the model's side
     @property
@@ -405,7 +469,7 @@ class MeasurementChain:
     def hold_factor(self, f_hz: Any) -> np.ndarray:
         """The command hold's factor at ``f_hz`` (module docstring); 1 for ``none`` or an unknown hold."""
         f = np.asarray(f_hz, float)
-        fs = self.fs_hz     # given with every hold (__post_init__)
+        fs = self.fs_hz  # given with every hold (__post_init__)
         if self.command_hold == "first-order" and fs is not None:
             return (np.sinc(f / fs) ** 2).astype(complex)
         if self.command_hold == "zero-order" and fs is not None:
@@ -441,12 +505,20 @@ class MeasurementChain:
         """The header entries of the known fields, in the order of :data:`HEADER_KEYS`."""
         out: dict[str, str] = {}
         band = self.excitation_band_hz
-        values = {"fs_hz": self.fs_hz, "command_hold": self.command_hold, "estimator": self.estimator,
-                  "window": self.window, "nperseg": self.nperseg, "excitation.kind": self.excitation_kind,
-                  "excitation.f_lo_hz": None if band is None else band[0],
-                  "excitation.f_hi_hz": None if band is None else band[1], "amplitude_pct": self.amplitude_pct,
-                  "excitation_rms_a": self.excitation_rms_a, "current_limit_a": self.current_limit_a,
-                  "sensor_chain": format_sensor_chain(self.sensor_chain) if self.sensor_chain else None}
+        values = {
+            "fs_hz": self.fs_hz,
+            "command_hold": self.command_hold,
+            "estimator": self.estimator,
+            "window": self.window,
+            "nperseg": self.nperseg,
+            "excitation.kind": self.excitation_kind,
+            "excitation.f_lo_hz": None if band is None else band[0],
+            "excitation.f_hi_hz": None if band is None else band[1],
+            "amplitude_pct": self.amplitude_pct,
+            "excitation_rms_a": self.excitation_rms_a,
+            "current_limit_a": self.current_limit_a,
+            "sensor_chain": format_sensor_chain(self.sensor_chain) if self.sensor_chain else None,
+        }
         for key in HEADER_KEYS:
             value = values[key]
             if value is not None:
@@ -454,8 +526,9 @@ class MeasurementChain:
         return out
 
     @classmethod
-    def from_header(cls, entries: Mapping[str, str], *,
-                    base: MeasurementChain | None = None) -> tuple[MeasurementChain | None, dict[str, str]]:
+    def from_header(
+        cls, entries: Mapping[str, str], *, base: MeasurementChain | None = None
+    ) -> tuple[MeasurementChain | None, dict[str, str]]:
         """``(chain, the other entries)`` from header entries (:data:`HEADER_KEYS`, old spellings too).
 
         The chain is None when *entries* hold no chain key and there is no
@@ -477,8 +550,9 @@ class MeasurementChain:
                 rest[key] = raw
                 continue
             if new in found:
-                raise ParameterError(f"{key} and {found[new][0]} are the same header entry; give it once",
-                                     parameter=key)
+                raise ParameterError(
+                    f"{key} and {found[new][0]} are the same header entry; give it once", parameter=key
+                )
             found[new] = (key, str(raw).strip())
         if not found:
             return base, rest
@@ -491,12 +565,16 @@ class MeasurementChain:
         lo, hi = kw.pop("excitation.f_lo_hz", None), kw.pop("excitation.f_hi_hz", None)
         old = base.excitation_band_hz if base is not None else None
         if (lo is None) != (hi is None) and old is None:
-            have, missing = ("excitation.f_lo_hz", "excitation.f_hi_hz") if hi is None else \
-                ("excitation.f_hi_hz", "excitation.f_lo_hz")
-            raise ParameterError(f"{found[have][0]} needs {missing}: the excitation band has two ends",
-                                 parameter=found[have][0])
+            have, missing = (
+                ("excitation.f_lo_hz", "excitation.f_hi_hz")
+                if hi is None
+                else ("excitation.f_hi_hz", "excitation.f_lo_hz")
+            )
+            raise ParameterError(
+                f"{found[have][0]} needs {missing}: the excitation band has two ends", parameter=found[have][0]
+            )
         if lo is not None or hi is not None:
-            old_lo, old_hi = old if old is not None else (lo, hi)     # one end alone takes the other from old
+            old_lo, old_hi = old if old is not None else (lo, hi)  # one end alone takes the other from old
             kw["excitation_band_hz"] = (old_lo if lo is None else lo, old_hi if hi is None else hi)
         names = {"excitation.kind": "excitation_kind"}
         kw = {names.get(k, k): val for k, val in kw.items()}

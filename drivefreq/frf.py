@@ -40,9 +40,9 @@ from typing import Any
 
 import numpy as np
 
-from ._pickle import reduce_through_init
 from . import _validate as v
 from . import quantities
+from ._pickle import reduce_through_init
 from .chain import MeasurementChain
 from .errors import DataError, ParameterError
 
@@ -138,8 +138,10 @@ class FRF:
             raise ParameterError(f"f_hz[{i}]={float(f[i])!r} must be >= 0 Hz")
         if f.size > 1 and np.any(np.diff(f) <= 0):
             i = int(np.flatnonzero(np.diff(f) <= 0)[0]) + 1
-            raise ParameterError(f"f_hz[{i}]={float(f[i])!r} is not greater than the previous {float(f[i - 1])!r}; "
-                                 "frequencies must be strictly increasing")
+            raise ParameterError(
+                f"f_hz[{i}]={float(f[i])!r} is not greater than the previous {float(f[i - 1])!r}; "
+                "frequencies must be strictly increasing"
+            )
         h = v.frozen_array("h", self.h, dtype=complex)
         if h.shape != f.shape:
             raise ParameterError(f"h has shape {h.shape} but f_hz has shape {f.shape}; they must match")
@@ -167,8 +169,9 @@ class FRF:
         if self.n_averages is not None:
             object.__setattr__(self, "n_averages", v.positive_int("n_averages", self.n_averages))
         if self.chain is not None and not isinstance(self.chain, MeasurementChain):
-            raise ParameterError(f"chain must be a MeasurementChain or None, got {type(self.chain).__name__}",
-                                 parameter="chain")
+            raise ParameterError(
+                f"chain must be a MeasurementChain or None, got {type(self.chain).__name__}", parameter="chain"
+            )
         chain, rest = MeasurementChain.from_header(v.frozen_mapping(self.metadata), base=self.chain)
         object.__setattr__(self, "chain", chain)
         object.__setattr__(self, "metadata", v.frozen_mapping(rest))
@@ -316,8 +319,9 @@ class FRF:
             raise ParameterError(f"f_hi_hz={hi!r} must be >= f_lo_hz={lo!r}")
         keep = (self.f_hz >= lo) & (self.f_hz <= hi)
         if not np.any(keep):
-            raise ParameterError(f"no line of this FRF ({self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz) lies in "
-                                 f"[{lo:g}, {hi:g}] Hz")
+            raise ParameterError(
+                f"no line of this FRF ({self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz) lies in [{lo:g}, {hi:g}] Hz"
+            )
         return self._select(keep)
 
     def _select(self, keep: np.ndarray) -> FRF:
@@ -350,15 +354,21 @@ class FRF:
         loc_a, loc_b = quantities.location(self.output), quantities.location(output)
         order_a, order_b = quantities.derivative_order(self.output), quantities.derivative_order(output)
         if loc_a is None or loc_a != loc_b or order_a is None or order_b is None:
-            raise ParameterError(f"cannot convert output {self.output!r} to {output!r}: only angle, velocity "
-                                 "and acceleration of the same location convert into each other")
+            raise ParameterError(
+                f"cannot convert output {self.output!r} to {output!r}: only angle, velocity "
+                "and acceleration of the same location convert into each other"
+            )
         n = order_b - order_a
         if n < 0 and np.any(self.f_hz == 0):
-            raise ParameterError(f"cannot convert {self.output!r} to {output!r}: it divides by jω and the FRF "
-                                 "has a line at 0 Hz; drop it first with .between()")
+            raise ParameterError(
+                f"cannot convert {self.output!r} to {output!r}: it divides by jω and the FRF "
+                "has a line at 0 Hz; drop it first with .between()"
+            )
         factor = (1j * self.omega) ** n
         return dataclasses.replace(
-            self, output=output, h=self.h * factor,
+            self,
+            output=output,
+            h=self.h * factor,
             std=None if self.std is None else self.std * np.abs(factor),
             std_distortion=None if self.std_distortion is None else self.std_distortion * np.abs(factor),
         )
@@ -374,8 +384,16 @@ class FRF:
         return control.frd(self.h, self.omega, inputs=[self.input], outputs=[self.output])
 
     @classmethod
-    def from_control(cls, frd: Any, *, input: str | None = None, output: str | None = None, input_index: int = 0,
-                     output_index: int = 0, metadata: Mapping[str, str] | None = None) -> FRF:
+    def from_control(
+        cls,
+        frd: Any,
+        *,
+        input: str | None = None,
+        output: str | None = None,
+        input_index: int = 0,
+        output_index: int = 0,
+        metadata: Mapping[str, str] | None = None,
+    ) -> FRF:
         """An FRF from a :class:`control.FrequencyResponseData` (the way back from :meth:`to_control`).
 
         The frequencies are converted from rad/s to Hz here, once.
@@ -404,14 +422,19 @@ class FRF:
         import control  # imported here: python-control imports matplotlib
 
         if not isinstance(frd, control.FrequencyResponseData):
-            raise ParameterError(f"from_control needs a control.FrequencyResponseData, got {type(frd).__name__} "
-                                 "(evaluate other LTI systems with FRF.from_lti)")
+            raise ParameterError(
+                f"from_control needs a control.FrequencyResponseData, got {type(frd).__name__} "
+                "(evaluate other LTI systems with FRF.from_lti)"
+            )
         names = {}
-        for role, index, count, labels, given in (("input", input_index, frd.ninputs, frd.input_labels, input),
-                                                  ("output", output_index, frd.noutputs, frd.output_labels, output)):
+        for role, index, count, labels, given in (
+            ("input", input_index, frd.ninputs, frd.input_labels, input),
+            ("output", output_index, frd.noutputs, frd.output_labels, output),
+        ):
             if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < count:
-                raise ParameterError(f"{role}_index={index!r} must be an integer in [0, {count - 1}] "
-                                     f"(the system has {count} {role}s)")
+                raise ParameterError(
+                    f"{role}_index={index!r} must be an integer in [0, {count - 1}] (the system has {count} {role}s)"
+                )
             name = labels[index] if given is None else given
             check = quantities.check_input if role == "input" else quantities.check_output
             try:
@@ -419,17 +442,34 @@ class FRF:
             except ParameterError as exc:
                 if given is not None:
                     raise
-                raise ParameterError(f"the system's {role} {name!r} is no quantity name; give {role}= "
-                                     f"({exc})") from None
-        meta = {"source": "python-control", **({} if not frd.dt else {"control_dt_s": repr(float(frd.dt))}),
-                **dict(metadata or {})}
-        return cls(f_hz=np.asarray(frd.frequency, dtype=float) / (2.0 * np.pi),
-                   h=frd.frdata[output_index, input_index, :], input=names["input"], output=names["output"],
-                   metadata=meta)
+                raise ParameterError(
+                    f"the system's {role} {name!r} is no quantity name; give {role}= ({exc})"
+                ) from None
+        meta = {
+            "source": "python-control",
+            **({} if not frd.dt else {"control_dt_s": repr(float(frd.dt))}),
+            **dict(metadata or {}),
+        }
+        return cls(
+            f_hz=np.asarray(frd.frequency, dtype=float) / (2.0 * np.pi),
+            h=frd.frdata[output_index, input_index, :],
+            input=names["input"],
+            output=names["output"],
+            metadata=meta,
+        )
 
     @classmethod
-    def from_lti(cls, sys: Any, f_hz: Any, *, input: str, output: str, input_index: int = 0,
-                 output_index: int = 0, metadata: Mapping[str, str] | None = None) -> FRF:
+    def from_lti(
+        cls,
+        sys: Any,
+        f_hz: Any,
+        *,
+        input: str,
+        output: str,
+        input_index: int = 0,
+        output_index: int = 0,
+        metadata: Mapping[str, str] | None = None,
+    ) -> FRF:
         """Evaluate a python-control LTI system (or anything with ``__call__(s)``) at ``f_hz``.
 
         Parameters

@@ -33,9 +33,26 @@ from . import _validate as v
 from . import quantities
 from .errors import ParameterError
 
-__all__ = ["Rational", "Mode", "ss_response", "ss_to_rational", "modes_from_poles", "pole_of", "poly_from_roots",
-           "output_row", "available_outputs", "SingleInputSS", "rational_ss", "series", "with_derivative",
-           "discretize_foh", "simulate_foh", "simulate_recurrence", "split_delay", "hold_factor"]
+__all__ = [
+    "Rational",
+    "Mode",
+    "ss_response",
+    "ss_to_rational",
+    "modes_from_poles",
+    "pole_of",
+    "poly_from_roots",
+    "output_row",
+    "available_outputs",
+    "SingleInputSS",
+    "rational_ss",
+    "series",
+    "with_derivative",
+    "discretize_foh",
+    "simulate_foh",
+    "simulate_recurrence",
+    "split_delay",
+    "hold_factor",
+]
 
 
 def _trim(p: np.ndarray) -> np.ndarray:
@@ -44,7 +61,7 @@ def _trim(p: np.ndarray) -> np.ndarray:
     nz = np.flatnonzero(p)
     if nz.size == 0:
         return np.zeros(1)
-    return p[nz[0]:].copy()
+    return p[nz[0] :].copy()
 
 
 def poly_from_roots(roots: Any, gain: float = 1.0) -> np.ndarray:
@@ -258,8 +275,9 @@ def output_row(outputs: Sequence[str], output: str, *, owner: str) -> tuple[int,
             order = quantities.derivative_order(name)
             if quantities.location(name) == loc and order is not None:
                 return i, order_out - order
-    raise ParameterError(f"output={output!r} is not an output of the {owner}; "
-                         f"use one of {', '.join(available_outputs(outputs))}")
+    raise ParameterError(
+        f"output={output!r} is not an output of the {owner}; use one of {', '.join(available_outputs(outputs))}"
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -369,12 +387,14 @@ def rational_ss(num: Any, den: Any) -> SingleInputSS:
     if den.size == 0:
         raise ParameterError("the denominator must not be the zero polynomial")
     if num.size > den.size:
-        raise ParameterError(f"the transfer function is improper (numerator degree {num.size - 1} > "
-                             f"denominator degree {den.size - 1}); it cannot be simulated")
+        raise ParameterError(
+            f"the transfer function is improper (numerator degree {num.size - 1} > "
+            f"denominator degree {den.size - 1}); it cannot be simulated"
+        )
     num, den = num / den[0], den / den[0]
     n = den.size - 1
     num = np.r_[np.zeros(den.size - max(num.size, 1)), num] if num.size else np.zeros(den.size)
-    rest = num[1:] - num[0] * den[1:]                  # strictly proper remainder, length n
+    rest = num[1:] - num[0] * den[1:]  # strictly proper remainder, length n
     a = np.zeros((n, n))
     b = np.zeros(n)
     if n:
@@ -405,13 +425,16 @@ def with_derivative(sys: SingleInputSS, order: int, *, what: str) -> SingleInput
     vanishes (``d = 0``, ``C A^j b = 0`` for ``j < order-1``).
     """
     if order < 0:
-        raise ParameterError(f"{what} would need the integral of a plant output; record a velocity or "
-                             "acceleration instead")
+        raise ParameterError(
+            f"{what} would need the integral of a plant output; record a velocity or acceleration instead"
+        )
     c, d = sys.c, sys.d
     for _ in range(order):
         if np.any(np.abs(d) > 0):
-            raise ParameterError(f"{what} needs the time derivative of the command (the channel has "
-                                 "direct feedthrough); it cannot be simulated from a sampled command")
+            raise ParameterError(
+                f"{what} needs the time derivative of the command (the channel has "
+                "direct feedthrough); it cannot be simulated from a sampled command"
+            )
         c, d = c @ sys.a, c @ sys.b
     return SingleInputSS(sys.a, sys.b, c, d)
 
@@ -463,7 +486,7 @@ def discretize_foh(sys: SingleInputSS, *, fs_hz: float, alpha: float = 0.0) -> t
     h1, h2 = alpha * t, (1.0 - alpha) * t
     e1, p1, q1 = _ramp_integrals(a, b, h1)
     e2, p2, q2 = _ramp_integrals(a, b, h2)
-    p1, q1 = e2 @ p1, e2 @ q1 / h1          # first piece, carried to the end of the step
+    p1, q1 = e2 @ p1, e2 @ q1 / h1  # first piece, carried to the end of the step
     q2 = q2 / h2
     g_minus = alpha * (p1 - q1)
     g_zero = (1.0 - alpha) * (p1 - q1) + (q1 + p2 - q2) + alpha * q2
@@ -471,8 +494,14 @@ def discretize_foh(sys: SingleInputSS, *, fs_hz: float, alpha: float = 0.0) -> t
     return e2 @ e1, np.column_stack([g_plus, g_zero, g_minus])
 
 
-def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0.0,
-                 progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
+def simulate_foh(
+    sys: SingleInputSS,
+    u: Any,
+    *,
+    fs_hz: float,
+    delay_s: float = 0.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[np.ndarray]:
     """Sampled outputs of *sys* driven by the first-order hold of the samples *u*, exact up to rounding.
 
     The command samples ``u[k]`` at ``t_k = k/fs`` are joined by straight
@@ -506,7 +535,7 @@ def simulate_foh(sys: SingleInputSS, u: Any, *, fs_hz: float, delay_s: float = 0
     u = np.asarray(u, dtype=float)
     n = u.size
     m, alpha = split_delay(delay_s, fs_hz)
-    w = u if m == 0 else np.r_[np.zeros(min(m, n)), u[:max(0, n - m)]]
+    w = u if m == 0 else np.r_[np.zeros(min(m, n)), u[: max(0, n - m)]]
     if sys.n_states:
         phi, taps = discretize_foh(sys, fs_hz=fs_hz, alpha=alpha)
         y = simulate_recurrence(phi, taps, sys.c, w, progress=progress)
@@ -531,8 +560,9 @@ def split_delay(delay_s: float, fs_hz: float) -> tuple[int, float]:
     return m, (0.0 if alpha < 1e-9 else alpha)
 
 
-def simulate_recurrence(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: Any, *,
-                        progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
+def simulate_recurrence(
+    phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: Any, *, progress: Callable[[int, int], None] | None = None
+) -> list[np.ndarray]:
     """The outputs ``C x[k]`` of ``x[k+1] = Φ x[k] + g₋ w[k-1] + g₀ w[k] + g₊ w[k+1]``, at rest before ``w``.
 
     *taps* is ``[g₊, g₀, g₋]`` (n, 3) as :func:`discretize_foh` gives it
@@ -550,13 +580,13 @@ def simulate_recurrence(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: Any
 
 def _sections(lam: np.ndarray, vec: np.ndarray, taps: np.ndarray, c: np.ndarray) -> list[list[tuple]]:
     """Per output, the real parallel sections ``(b, a)`` of the modal form."""
-    h = np.linalg.solve(vec, taps.astype(complex))          # (n, 3) taps in modal coordinates
-    cv = c @ vec                                            # (p, n)
+    h = np.linalg.solve(vec, taps.astype(complex))  # (n, 3) taps in modal coordinates
+    cv = c @ vec  # (p, n)
     out: list[list[tuple]] = [[] for _ in range(c.shape[0])]
     for i, li in enumerate(lam):
         real = abs(li.imag) <= 1e-13 * max(1.0, abs(li))
         if not real and li.imag < 0:
-            continue                                        # the conjugate partner carries it
+            continue  # the conjugate partner carries it
         for o in range(c.shape[0]):
             g = cv[o, i] * h[i]
             if real:
@@ -590,7 +620,7 @@ def _combine(secs: list[tuple]) -> list[tuple]:
             if j != i:
                 rest = np.convolve(rest, aj)
         term = np.convolve(bb, rest)
-        num[:term.size] += term
+        num[: term.size] += term
     q = np.exp(-1j * np.linspace(0.0, np.pi, 257))
     q = np.concatenate([q, np.exp(-1j * np.angle(np.concatenate([np.roots(aa[::-1]) for _, aa in secs])))])
     par = sum(np.polyval(bb[::-1], q) / np.polyval(aa[::-1], q) for bb, aa in secs)
@@ -611,15 +641,16 @@ def _parallel(sections: list[tuple], w: np.ndarray) -> np.ndarray:
     return y
 
 
-def _run_schur(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: np.ndarray,
-               progress: Callable[[int, int], None] | None) -> list[np.ndarray]:
+def _run_schur(
+    phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: np.ndarray, progress: Callable[[int, int], None] | None
+) -> list[np.ndarray]:
     """The outputs of the triangular recurrence in ``Zᴴx``, by back substitution state by state, chunk by chunk."""
     from scipy.linalg import schur
     from scipy.signal import lfilter
 
     tri, z = schur(phi, output="complex")
-    h = z.conj().T @ taps.astype(complex)                   # (n, 3)
-    cz = c @ z                                              # (p, n)
+    h = z.conj().T @ taps.astype(complex)  # (n, 3)
+    cz = c @ z  # (p, n)
     n_states = tri.shape[0]
     zi_in = [np.zeros(2, complex) for _ in range(n_states)]
     zi_cp = [np.zeros(1, complex) for _ in range(n_states)]
@@ -633,7 +664,7 @@ def _run_schur(phi: np.ndarray, taps: np.ndarray, c: np.ndarray, w: np.ndarray,
             den = np.array([1.0, -tri[i, i]])
             part, zi_in[i] = lfilter(h[i], den, chunk, zi=zi_in[i])
             if i < n_states - 1:
-                coupling = np.einsum("j,jk->k", tri[i, i + 1:], s[i + 1:])   # einsum: no threaded BLAS
+                coupling = np.einsum("j,jk->k", tri[i, i + 1 :], s[i + 1 :])  # einsum: no threaded BLAS
                 cp, zi_cp[i] = lfilter(np.array([0.0, 1.0]), den, coupling, zi=zi_cp[i])
                 part = part + cp
             s[i] = part

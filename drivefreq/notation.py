@@ -152,8 +152,9 @@ def _format_product(fmt, gain: float, s_power: int, reals, quads, *, lead: bool)
         parts.append("s" if s_power == 1 else f"s^{s_power}")
     # Sort by the value as written (then real before quadratic), so that
     # formatting the parse of a formatted string gives the same string.
-    items = [((abs(float(fmt(float(a)))), 0), f"({fmt(float(a))})") for a in reals] + \
-            [((float(fmt(float(w))), 1), f"[{fmt(float(z))},{fmt(float(w))}]") for z, w in quads]
+    items = [((abs(float(fmt(float(a)))), 0), f"({fmt(float(a))})") for a in reals] + [
+        ((float(fmt(float(w))), 1), f"[{fmt(float(z))},{fmt(float(w))}]") for z, w in quads
+    ]
     items.sort(key=lambda t: t[0])
     parts += [text for _, text in items]
     return "".join(parts)
@@ -186,8 +187,10 @@ def _as_rational(sys: Any) -> Rational:
         return Rational(np.asarray(sys[0], float), np.asarray(sys[1], float))
     if hasattr(sys, "ninputs") and hasattr(sys, "noutputs"):
         return Rational.from_control(sys)
-    raise ParameterError(f"cannot read a transfer function from {type(sys).__name__}; "
-                         "pass a Rational, a (num, den) pair or a python-control system")
+    raise ParameterError(
+        f"cannot read a transfer function from {type(sys).__name__}; "
+        "pass a Rational, a (num, den) pair or a python-control system"
+    )
 
 
 def _split_roots(roots: np.ndarray, tol: float) -> tuple[int, list[float], list[tuple[float, float]]]:
@@ -226,8 +229,14 @@ def factor(sys: Any, *, tol: float = 1e-10) -> FactoredTF:
     gain = g.num[0] / g.den[0]
     gain *= math.prod(num_real) * math.prod(w * w for _, w in num_quad)
     gain /= math.prod(den_real) * math.prod(w * w for _, w in den_quad)
-    return FactoredTF(gain=float(gain), s_power=n0_num - n0_den, num_real=tuple(num_real),
-                      num_quad=tuple(num_quad), den_real=tuple(den_real), den_quad=tuple(den_quad))
+    return FactoredTF(
+        gain=float(gain),
+        s_power=n0_num - n0_den,
+        num_real=tuple(num_real),
+        num_quad=tuple(num_quad),
+        den_real=tuple(den_real),
+        den_quad=tuple(den_quad),
+    )
 
 
 # ------------------------------------------------------------------ parser
@@ -331,8 +340,14 @@ class _Parser:
             raise self.error(f"unexpected {self.peek()!r}")
         if gd == 0:
             raise self.error("the denominator gain must not be zero")
-        return FactoredTF(gain=gn / gd, s_power=pn - pd, num_real=tuple(rn), num_quad=tuple(qn),
-                          den_real=tuple(rd), den_quad=tuple(qd))
+        return FactoredTF(
+            gain=gn / gd,
+            s_power=pn - pd,
+            num_real=tuple(rn),
+            num_quad=tuple(qn),
+            den_real=tuple(rd),
+            den_quad=tuple(qd),
+        )
 
 
 def parse(text: str) -> FactoredTF:

@@ -156,7 +156,7 @@ def unit(name: str) -> str:
         return INPUTS[name]
     check_output(name)
     parts = _split(name)
-    if name in _SPECIAL_OUTPUTS or parts is None:   # (check_output passed: an output without parts is special)
+    if name in _SPECIAL_OUTPUTS or parts is None:  # (check_output passed: an output without parts is special)
         return _SPECIAL_OUTPUTS[name]
     loc, _, order = parts
     units = _ROT_UNITS if OUTPUT_LOCATIONS[loc] == "rotational" else _TRANS_UNITS

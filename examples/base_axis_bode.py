@@ -52,18 +52,22 @@ def main(argv: list[str] | None = None) -> int:
 
     frfs, note = default_measurement(axis, seed=args.seed)
     for frf in frfs:
-        print(f"2. {frf!r} at {frf.amplitude_pct:g} % RMS, median coherence "
-              f"{float(sorted(frf.coherence)[len(frf) // 2]):.3f}")
+        print(
+            f"2. {frf!r} at {frf.amplitude_pct:g} % RMS, median coherence "
+            f"{float(sorted(frf.coherence)[len(frf) // 2]):.3f}"
+        )
 
     # 3. the comparison (drivefreq.analysis), as the job calls it
     from drivefreq.jobs import compare_model
     from drivefreq.report.section_analysis import final_rung
 
-    comparison = compare_model(frfs, axis.model)        # fit, failing bands, ranked suggestions
+    comparison = compare_model(frfs, axis.model)  # fit, failing bands, ranked suggestions
     for step in comparison.ladder.steps:
         st = step.fit.statistics
-        print(f"3. {step.model:<44} chi2/line {st.chi2_per_line:8.3g}  RMS {st.rms_db:.3g} dB"
-              f"  {'within noise' if st.within_noise else ''}")
+        print(
+            f"3. {step.model:<44} chi2/line {st.chi2_per_line:8.3g}  RMS {st.rms_db:.3g} dB"
+            f"  {'within noise' if st.within_noise else ''}"
+        )
     print(f"   {comparison.diagnosis.message}")
     for s in comparison.diagnosis.suggestions:
         print(f"   suggested: {s.effect:<18} {s.description}: chi2/line {s.chi2_before:.3g} -> {s.chi2_after:.3g}")
@@ -83,22 +87,36 @@ def main(argv: list[str] | None = None) -> int:
 
     # 5. describing functions of the servo (sine dwell) and the structural models
     dfmap, drive, description = default_describing(axis)
-    print(f"5. G(jw; a) at {', '.join(f'{a:g}' for a in dfmap.amplitudes_pct)} % of the current limit, "
-          f"{len(dfmap.f_hz)} frequencies {dfmap.f_hz[0]:.3g}-{dfmap.f_hz[-1]:.3g} Hz")
+    print(
+        f"5. G(jw; a) at {', '.join(f'{a:g}' for a in dfmap.amplitudes_pct)} % of the current limit, "
+        f"{len(dfmap.f_hz)} frequencies {dfmap.f_hz[0]:.3g}-{dfmap.f_hz[-1]:.3g} Hz"
+    )
     four_dof = df.base_four_dof()
     print("   four-DOF modes: " + ", ".join(f"{m.name} {m.f_hz:.3g} Hz" for m in four_dof.modes() if m.f_hz))
 
     # 6. the report
     from drivefreq.report import build_report, render_html, write_html
 
-    report = build_report(axis, measurements=frfs, ladder=comparison.ladder,
-                          failing_lines=failing_lines(comparison.ladder.steps[0].fit), describing=dfmap,
-                          nonlinear_drive=drive, nonlinear_description=description,
-                          sway_yaw=df.FOREARM_SWAY_YAW, four_dof=four_dof, prebuilt=[design], seed=args.seed,
-                          notes=[note], command="examples/base_axis_bode.py")
+    report = build_report(
+        axis,
+        measurements=frfs,
+        ladder=comparison.ladder,
+        failing_lines=failing_lines(comparison.ladder.steps[0].fit),
+        describing=dfmap,
+        nonlinear_drive=drive,
+        nonlinear_description=description,
+        sway_yaw=df.FOREARM_SWAY_YAW,
+        four_dof=four_dof,
+        prebuilt=[design],
+        seed=args.seed,
+        notes=[note],
+        command="examples/base_axis_bode.py",
+    )
     path = write_html(args.out, render_html(report))
-    print(f"6. {len(report.sections)} sections, {len(report.figures)} figures -> {path} "
-          f"({path.stat().st_size / 1e6:.2f} MB) in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"6. {len(report.sections)} sections, {len(report.figures)} figures -> {path} "
+        f"({path.stat().st_size / 1e6:.2f} MB) in {time.perf_counter() - t0:.1f} s"
+    )
     return 0
 
 

@@ -32,15 +32,16 @@ def main(argv: list[str] | None = None) -> int:
 
     axis = df.get_axis("base")
     hidden = StructuralMode(f_hz=args.f_hz, zeta=0.04, strength=0.1)
-    test = simulate_test(axis, hidden=[hidden], amplitude_pct=20.0, duration_s=30.0, seed=args.seed,
-                         f_max_hz=50.0)
+    test = simulate_test(axis, hidden=[hidden], amplitude_pct=20.0, duration_s=30.0, seed=args.seed, f_max_hz=50.0)
     frf = test.frf.between(0.5, 50.0)
     print(f"1. data: {frf!r}; hidden in the truth: {hidden.describe()}")
 
     plain = fit(frf, "two-inertia")
     st = plain.statistics
-    print(f"2. two-inertia model: chi2 per line {st.chi2_per_line:.3g} (within noise up to "
-          f"{st.chi2_threshold:.3g}), RMS {st.rms_db:.3g} dB / {st.rms_deg:.3g} deg")
+    print(
+        f"2. two-inertia model: chi2 per line {st.chi2_per_line:.3g} (within noise up to "
+        f"{st.chi2_threshold:.3g}), RMS {st.rms_db:.3g} dB / {st.rms_deg:.3g} deg"
+    )
 
     diagnosis = diagnose_fit(plain)
     for band in diagnosis.bands:
@@ -48,8 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"3. {diagnosis.message}")
     for rank, s in enumerate(diagnosis.candidates, start=1):
         mark = "suggested" if s.earns_place else "not suggested"
-        print(f"   {rank}. {s.effect:<17} {s.description:<44} chi2/line {s.chi2_before:.3g} -> "
-              f"{s.chi2_after:.3g}  ({mark})")
+        print(
+            f"   {rank}. {s.effect:<17} {s.description:<44} chi2/line {s.chi2_before:.3g} -> "
+            f"{s.chi2_after:.3g}  ({mark})"
+        )
     if not diagnosis.suggestions:
         print("   nothing earns its place; stopping")
         return 1
@@ -58,8 +61,10 @@ def main(argv: list[str] | None = None) -> int:
 
     refined = top.fit
     st2 = refined.statistics
-    print(f"4. {refined.structure}: chi2 per line {st.chi2_per_line:.3g} -> {st2.chi2_per_line:.3g}, RMS "
-          f"{st.rms_db:.3g} -> {st2.rms_db:.3g} dB{'  (within noise)' if st2.within_noise else ''}")
+    print(
+        f"4. {refined.structure}: chi2 per line {st.chi2_per_line:.3g} -> {st2.chi2_per_line:.3g}, RMS "
+        f"{st.rms_db:.3g} -> {st2.rms_db:.3g} dB{'  (within noise)' if st2.within_noise else ''}"
+    )
     for name, p in refined.parameters.items():
         if name.startswith(top.effect):
             std = "" if p.std is None else f" +- {p.std:.2g}"

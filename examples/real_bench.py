@@ -38,22 +38,30 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     from drivefreq.jobs import compare
-    from drivefreq.measure import read_recording
-    from drivefreq.measure import frf_from_recording
+    from drivefreq.measure import frf_from_recording, read_recording
     from drivefreq.report import write_compare_report
 
     rec = read_recording(args.data)
     print(f"1. {rec!r}")
     frfs = []
-    for channel, quantity, velocity in (("theta_mx", "motor-angle", "motor-velocity"),
-                                        ("-theta_my", "load-angle", "load-velocity")):
-        est = frf_from_recording(rec, input="iq_refx", output=channel, input_quantity="current",
-                                 output_quantity=quantity, period_samples=PERIOD_SAMPLES, drop_periods=1)
+    for channel, quantity, velocity in (
+        ("theta_mx", "motor-angle", "motor-velocity"),
+        ("-theta_my", "load-angle", "load-velocity"),
+    ):
+        est = frf_from_recording(
+            rec,
+            input="iq_refx",
+            output=channel,
+            input_quantity="current",
+            output_quantity=quantity,
+            period_samples=PERIOD_SAMPLES,
+            drop_periods=1,
+        )
         frf = est.frf.to_output(velocity)
         frf = frf.replace(metadata={**frf.metadata, "file": str(args.data), "label": f"bench, {velocity}"})
         frfs.append(frf)
         print(f"   {frf!r}")
-    for line in est.quality.lines():           # spikes and dropouts found in the recording's channels
+    for line in est.quality.lines():  # spikes and dropouts found in the recording's channels
         print(f"   quality: {line}")
 
     comparison = compare(frfs, "two-inertia", refine=True)
@@ -67,11 +75,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"   {note}")
     modes = [m for m in comparison.fit.base.modes() if m.f_hz]
     anti = comparison.fit.base.antiresonance() if hasattr(comparison.fit.base, "antiresonance") else None
-    print("   fitted: " + ", ".join(f"{m.name} {m.f_hz:.1f} Hz (zeta {m.zeta:.3f})" for m in modes)
-          + (f", anti-resonance {anti.f_hz:.1f} Hz (zeta {anti.zeta:.3f})" if anti else ""))
+    print(
+        "   fitted: "
+        + ", ".join(f"{m.name} {m.f_hz:.1f} Hz (zeta {m.zeta:.3f})" for m in modes)
+        + (f", anti-resonance {anti.f_hz:.1f} Hz (zeta {anti.zeta:.3f})" if anti else "")
+    )
 
-    path = write_compare_report(comparison, args.out, input_files=[args.data],
-                                command=f"examples/real_bench.py --data {args.data}")
+    path = write_compare_report(
+        comparison, args.out, input_files=[args.data], command=f"examples/real_bench.py --data {args.data}"
+    )
     print(f"3. report -> {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 

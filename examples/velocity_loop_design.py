@@ -30,9 +30,9 @@ import argparse
 import math
 import sys
 
+import control as ct
 import numpy as np
 
-import control as ct
 import drivefreq as df
 from drivefreq.design import TimeDelay, analyze_loop, gains_for_crossover, suggest_notch
 
@@ -73,12 +73,16 @@ def _num(x: float, width: int, decimals: int) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="PI velocity loop (+ notch) on the base axis, "
-                                                 "margins with and without the resonance modelled.")
-    parser.add_argument("--crossover-hz", type=float, default=5.0,
-                        help="crossover frequency of the PI design on the rigid model, Hz (default 5)")
-    parser.add_argument("--delay-s", type=float, default=0.5e-3,
-                        help="servo delay in s (default 0.0005)")
+    parser = argparse.ArgumentParser(
+        description="PI velocity loop (+ notch) on the base axis, margins with and without the resonance modelled."
+    )
+    parser.add_argument(
+        "--crossover-hz",
+        type=float,
+        default=5.0,
+        help="crossover frequency of the PI design on the rigid model, Hz (default 5)",
+    )
+    parser.add_argument("--delay-s", type=float, default=0.5e-3, help="servo delay in s (default 0.0005)")
     args = parser.parse_args(argv)
 
     drive = df.get_axis("base").model
@@ -89,15 +93,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  Wm/Ic = {drive.factored('motor-velocity', 'current')}")
     print(f"  Wl/Ic = {drive.factored('load-velocity', 'current')}")
     print(f"  rigid = {rigid.factored('motor-velocity', 'current')}")
-    print(f"  torsional mode {tors.f_hz:.2f} Hz, zeta {tors.zeta:.3f}; "
-          f"anti-resonance {drive.antiresonance().f_hz:.2f} Hz")
+    print(
+        f"  torsional mode {tors.f_hz:.2f} Hz, zeta {tors.zeta:.3f}; anti-resonance {drive.antiresonance().f_hz:.2f} Hz"
+    )
 
     ti_s = 5.0 / (2 * math.pi * args.crossover_hz)
-    design = gains_for_crossover(rigid, crossover_hz=args.crossover_hz, ti_s=ti_s,
-                                 delay=TimeDelay(delay_s=args.delay_s))
+    design = gains_for_crossover(
+        rigid, crossover_hz=args.crossover_hz, ti_s=ti_s, delay=TimeDelay(delay_s=args.delay_s)
+    )
     controller = design.controller
-    print(f"\nPI designed on the rigid model: crossover {args.crossover_hz:g} Hz, Kp = {design.pi.kp:.4g} A/(rad/s), "
-          f"integral corner {design.pi.corner_hz:g} Hz, servo delay {args.delay_s * 1e3:g} ms")
+    print(
+        f"\nPI designed on the rigid model: crossover {args.crossover_hz:g} Hz, Kp = {design.pi.kp:.4g} A/(rad/s), "
+        f"integral corner {design.pi.corner_hz:g} Hz, servo delay {args.delay_s * 1e3:g} ms"
+    )
     notched = suggest_notch(drive, controller, output="load-velocity")
     cases = [
         ("motor loop, rigid model", analyze_loop(rigid, controller), rigid, "motor-velocity"),
@@ -107,36 +115,45 @@ def main(argv: list[str] | None = None) -> int:
         ("load loop, two-inertia + notch", notched.after, drive, "load-velocity"),
     ]
     print(f"\n(min ζ: least-damped closed-loop pole below {F_POLES_MAX_HZ:g} Hz; — when there is none)")
-    print(f"{'loop':<34}{'GM (dB)':>9}{'at (Hz)':>9}{'PM (°)':>9}{'fc (Hz)':>9}{'stable':>8}"
-          f"{'min ζ':>8}{'at (Hz)':>9}")
+    print(f"{'loop':<34}{'GM (dB)':>9}{'at (Hz)':>9}{'PM (°)':>9}{'fc (Hz)':>9}{'stable':>8}{'min ζ':>8}{'at (Hz)':>9}")
     results = {}
     for name, analysis, model, output in cases:
         r = loop_summary(analysis, model.transfer_function(output, "current"))
         results[name] = r
-        print(f"{name:<34}{r['gm_db']:>9.1f}{r['gm_hz']:>9.1f}{r['pm_deg']:>9.1f}{r['crossover_hz']:>9.1f}"
-              f"{'yes' if r['stable'] else 'NO':>8}{_num(r['zeta_min'], 8, 3)}{_num(r['f_zeta_min_hz'], 9, 1)}")
+        print(
+            f"{name:<34}{r['gm_db']:>9.1f}{r['gm_hz']:>9.1f}{r['pm_deg']:>9.1f}{r['crossover_hz']:>9.1f}"
+            f"{'yes' if r['stable'] else 'NO':>8}{_num(r['zeta_min'], 8, 3)}{_num(r['f_zeta_min_hz'], 9, 1)}"
+        )
 
     rigid_load = results["load loop, rigid model"]
     real_load = results["load loop, two-inertia model"]
     after = results["load loop, two-inertia + notch"]
     n = notched.notch
     print("\nWhat this shows")
-    print(f"- On the rigid model the load loop has {rigid_load['gm_db']:.0f} dB gain margin and "
-          f"{rigid_load['pm_deg']:.0f}° phase margin.")
-    print(f"- With the torsional resonance modelled, the same controller leaves "
-          f"{real_load['gm_db']:.1f} dB gain margin at {real_load['gm_hz']:.1f} Hz and a closed-loop pole with "
-          f"ζ = {real_load['zeta_min']:.3f}: the rigid model hid the problem "
-          f"({'unstable' if not real_load['stable'] else 'barely stable'}).")
+    print(
+        f"- On the rigid model the load loop has {rigid_load['gm_db']:.0f} dB gain margin and "
+        f"{rigid_load['pm_deg']:.0f}° phase margin."
+    )
+    print(
+        f"- With the torsional resonance modelled, the same controller leaves "
+        f"{real_load['gm_db']:.1f} dB gain margin at {real_load['gm_hz']:.1f} Hz and a closed-loop pole with "
+        f"ζ = {real_load['zeta_min']:.3f}: the rigid model hid the problem "
+        f"({'unstable' if not real_load['stable'] else 'barely stable'})."
+    )
     motor = results["motor loop, two-inertia model"]
-    print(f"- The motor (collocated) loop keeps its margins ({motor['gm_db']:.0f} dB, {motor['pm_deg']:.0f}°), "
-          f"yet it has a closed-loop pole with ζ = {motor['zeta_min']:.2f} at {motor['f_zeta_min_hz']:.1f} Hz "
-          "that the rigid model does not have: the arm rings while the motor looks calm, and the crossover "
-          f"moves from {results['motor loop, rigid model']['crossover_hz']:.1f} to "
-          f"{motor['crossover_hz']:.1f} Hz.")
-    print(f"- The suggested notch at {n.f_hz:.2f} Hz (zero damping {n.zeta_zero:.2f} = the mode's, pole damping "
-          f"{n.zeta_pole:.1f}; width {n.width_hz:.1f} Hz, depth {n.depth_db:.1f} dB) brings the load loop back to "
-          f"{after['gm_db']:.1f} dB / {after['pm_deg']:.0f}°; the notch cancels the mode, which then keeps its "
-          f"open-loop damping ζ = {after['zeta_min']:.2f}.")
+    print(
+        f"- The motor (collocated) loop keeps its margins ({motor['gm_db']:.0f} dB, {motor['pm_deg']:.0f}°), "
+        f"yet it has a closed-loop pole with ζ = {motor['zeta_min']:.2f} at {motor['f_zeta_min_hz']:.1f} Hz "
+        "that the rigid model does not have: the arm rings while the motor looks calm, and the crossover "
+        f"moves from {results['motor loop, rigid model']['crossover_hz']:.1f} to "
+        f"{motor['crossover_hz']:.1f} Hz."
+    )
+    print(
+        f"- The suggested notch at {n.f_hz:.2f} Hz (zero damping {n.zeta_zero:.2f} = the mode's, pole damping "
+        f"{n.zeta_pole:.1f}; width {n.width_hz:.1f} Hz, depth {n.depth_db:.1f} dB) brings the load loop back to "
+        f"{after['gm_db']:.1f} dB / {after['pm_deg']:.0f}°; the notch cancels the mode, which then keeps its "
+        f"open-loop damping ζ = {after['zeta_min']:.2f}."
+    )
     return 0
 
 

@@ -34,5 +34,11 @@ def default_run() -> dict:
             code = main(list(ARGS))
     finally:
         os.chdir(old)
-    return {"code": code, "out": out.getvalue(), "err": err.getvalue(), "cwd": cwd,
-            "file": cwd / "drivefreq-base.html", "command": "drivefreq " + " ".join(ARGS)}
+    return {
+        "code": code,
+        "out": out.getvalue(),
+        "err": err.getvalue(),
+        "cwd": cwd,
+        "file": cwd / "drivefreq-base.html",
+        "command": "drivefreq " + " ".join(ARGS),
+    }

@@ -12,11 +12,11 @@ _URL = re.compile(r"(?i)\b(?:https?|ftp|file|data|javascript):|//[a-z0-9.-]+\.[a
 @dataclass
 class Structure:
     sections: list[str] = field(default_factory=list)
-    figures: dict[str, int] = field(default_factory=dict)   # figure id -> number of <svg> inside
+    figures: dict[str, int] = field(default_factory=dict)  # figure id -> number of <svg> inside
     svg_total: int = 0
     svg_outside_figures: int = 0
     ids: list[str] = field(default_factory=list)
-    references: list[str] = field(default_factory=list)     # href/src/... values and css url()/@import
+    references: list[str] = field(default_factory=list)  # href/src/... values and css url()/@import
     scripts: int = 0
     text: list[str] = field(default_factory=list)
     tags: list[str] = field(default_factory=list)

@@ -16,9 +16,17 @@ KULEUVEN_MAT = ROOT / "examples" / "data" / "twomass-kuleuven" / "MultisineTypeA
 TEST_DATA = ROOT / "tests" / "data"
 
 
-def noisy_frf(model: Any, f_hz: np.ndarray, *, output: str = "motor-velocity", input: str = "current",
-              rel: float = 0.03, seed: int = 0, effects: Sequence[Any] = (),
-              metadata: dict[str, str] | None = None) -> Any:
+def noisy_frf(
+    model: Any,
+    f_hz: np.ndarray,
+    *,
+    output: str = "motor-velocity",
+    input: str = "current",
+    rel: float = 0.03,
+    seed: int = 0,
+    effects: Sequence[Any] = (),
+    metadata: dict[str, str] | None = None,
+) -> Any:
     """The model's exact response (with linear *effects*) plus circular complex Gaussian noise.
 
     The noise has the known standard uncertainty ``std = rel·|h|`` (``E|e|² = std²``), which the

@@ -38,10 +38,22 @@ def screenshot(html: Path, png: Path, *, width: int = 1280, height: int = 16000,
     if chromium is None:
         raise FileNotFoundError("no chromium executable on PATH (apt-get install -y chromium)")
     with tempfile.TemporaryDirectory(prefix="drivefreq-chromium-") as profile:
-        cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync",
-               "--hide-scrollbars", f"--user-data-dir={profile}", f"--screenshot={png}",
-               f"--window-size={width},{height}", html.resolve().as_uri()]
+        cmd = [
+            chromium,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+            f"--user-data-dir={profile}",
+            f"--screenshot={png}",
+            f"--window-size={width},{height}",
+            html.resolve().as_uri(),
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
     if proc.returncode != 0 or not png.is_file():
         raise RuntimeError(f"chromium failed (exit {proc.returncode}): {proc.stderr.strip()[-500:]}")
@@ -62,7 +74,7 @@ def tiles(png: Path, out_dir: Path, *, tile_height: int = 1400) -> list[Path]:
     out = []
     for i, top in enumerate(range(0, img.shape[0], tile_height), start=1):
         path = out_dir / f"tile-{i:02d}.png"
-        mpimg.imsave(path, img[top: top + tile_height])
+        mpimg.imsave(path, img[top : top + tile_height])
         out.append(path)
     return out
 
@@ -72,8 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--html", type=Path, help="report to render (default: run drivefreq bode --axis base)")
     parser.add_argument("--out-dir", type=Path, default=Path("screenshots"), help="where to write the PNGs")
     parser.add_argument("--width", type=int, default=1280, help="window width in CSS pixels")
-    parser.add_argument("--height", type=int, default=16000,
-                        help="window height in CSS pixels (the capture is cut to the page)")
+    parser.add_argument(
+        "--height", type=int, default=16000, help="window height in CSS pixels (the capture is cut to the page)"
+    )
     parser.add_argument("--axis", default="base", help="axis for the default report")
     args = parser.parse_args(argv)
     if find_chromium() is None:
@@ -83,8 +96,9 @@ def main(argv: list[str] | None = None) -> int:
     html = args.html
     if html is None:
         html = args.out_dir / f"drivefreq-{args.axis}.html"
-        subprocess.run([sys.executable, "-m", "drivefreq", "--quiet", "bode", "--axis", args.axis, "--out",
-                        str(html)], check=True)
+        subprocess.run(
+            [sys.executable, "-m", "drivefreq", "--quiet", "bode", "--axis", args.axis, "--out", str(html)], check=True
+        )
     png = screenshot(html, args.out_dir / "page.png", width=args.width, height=args.height)
     for path in [png, *tiles(png, args.out_dir)]:
         print(path)

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FitError, ParameterError
 from ..chain import EstimatorStencil
+from ..errors import FitError, ParameterError
 from ..frf import FRF
 from ._kernels import channel_response
 from ._params import Layout
@@ -37,7 +37,7 @@ def _models(base: Any, nonlinear: tuple, frfs: Sequence[FRF]) -> list[Any]:
 
     idx = [i for i, f in enumerate(frfs) if f.input == "current"]
     out = [base] * len(frfs)
-    relative = any(isinstance(e, RelativeEffect) for e in nonlinear)   # levels in units of the current limit
+    relative = any(isinstance(e, RelativeEffect) for e in nonlinear)  # levels in units of the current limit
     if idx:
         if getattr(base, "structure", "") != "two-inertia":
             raise ParameterError(f"nonlinear effects need the two-inertia model, not {base.structure!r}")
@@ -103,8 +103,7 @@ def _stencils(stencil: Any, frfs: Sequence[FRF]) -> list[EstimatorStencil | None
     else:
         out = list(stencil)
         if len(out) != n or not all(s is None or isinstance(s, EstimatorStencil) for s in out):
-            raise ParameterError(f"stencil must be an EstimatorStencil, None, or one of them for each of the {n} "
-                                 "FRFs")
+            raise ParameterError(f"stencil must be an EstimatorStencil, None, or one of them for each of the {n} FRFs")
     return [None if s == NO_STENCIL else s for s in out]
 
 
@@ -115,13 +114,22 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
     else:
         off = np.tile(np.asarray(stencil.offsets_hz), (f.size, 1))
         w = np.tile(np.asarray(stencil.weights), (f.size, 1))
-        below = f[:, None] + off <= 0          # points at or below 0 Hz: left out, the others renormalized
+        below = f[:, None] + off <= 0  # points at or below 0 Hz: left out, the others renormalized
         off[below], w[below] = 0.0, 0.0
         w /= w.sum(axis=1, keepdims=True)
-    with np.errstate(divide="ignore", invalid="ignore"):   # every_line: lines the residual never uses
+    with np.errstate(divide="ignore", invalid="ignore"):  # every_line: lines the residual never uses
         sigma_log = std[mask] / np.abs(h)
-    return _Data(frf=frf, index=index, f=f, h=h, sigma_log=sigma_log, offsets_hz=off, weights=w,
-                 chain=chain_factor(frf, f[:, None] + off, index), stencil=stencil)
+    return _Data(
+        frf=frf,
+        index=index,
+        f=f,
+        h=h,
+        sigma_log=sigma_log,
+        offsets_hz=off,
+        weights=w,
+        chain=chain_factor(frf, f[:, None] + off, index),
+        stencil=stencil,
+    )
 
 
 def prepare(frfs: Sequence[FRF] | FRF, *, stencil: Any = None) -> list[_Data]:
@@ -231,14 +239,31 @@ def _lsq(problem: Problem, u0: np.ndarray, max_nfev: int) -> tuple[float, dict]:
     reference = using_reference()
     jac = "2-point" if reference else problem.jacobian
     ftol = 1e-8 if reference else _ftol(problem)
-    res = least_squares(problem.residual, u0, jac=jac, bounds=(problem.lo, problem.hi), method="trf",
-                        x_scale="jac", max_nfev=max_nfev, ftol=ftol, xtol=1e-8, gtol=1e-8)
+    res = least_squares(
+        problem.residual,
+        u0,
+        jac=jac,
+        bounds=(problem.lo, problem.hi),
+        method="trf",
+        x_scale="jac",
+        max_nfev=max_nfev,
+        ftol=ftol,
+        xtol=1e-8,
+        gtol=1e-8,
+    )
     return float(2.0 * res.cost), layout.from_internal(res.x)
 
 
-def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], *,
-             screen: int = 4, keep: int = 2, polish: int = 200,
-             forced: Sequence[int] = ()) -> tuple[dict[str, float], int]:
+def optimize(
+    layout: Layout,
+    data: Sequence[_Data],
+    starts: Sequence[dict[str, float]],
+    *,
+    screen: int = 4,
+    keep: int = 2,
+    polish: int = 200,
+    forced: Sequence[int] = (),
+) -> tuple[dict[str, float], int]:
     """Fit from several starts; returns (best values, number of starts).
 
     The starts are ranked by their initial cost; the ``screen`` best, and the
@@ -267,8 +292,10 @@ def optimize(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, f
         cost, vals = min(best, key=lambda cv: cv[0])
         evaluable = math.isfinite(cost) and _evaluable(problem, layout.to_internal(vals))
     if not evaluable:
-        raise FitError(f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
-                       "no start led to parameters where the model can be evaluated")
+        raise FitError(
+            f"the {layout.structure_name} fit did not converge from {len(starts)} starts: "
+            "no start led to parameters where the model can be evaluated"
+        )
     return vals, len(starts)
 
 
@@ -309,8 +336,9 @@ def _fd_jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float]
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def uncertainties(
+    layout: Layout, data: Sequence[_Data], values: dict[str, float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """(covariance in internal coordinates, identifiable mask, at-bound mask, rank)."""
     p = len(layout.free)
     if p == 0:
@@ -322,11 +350,13 @@ def uncertainties(layout: Layout, data: Sequence[_Data], values: dict[str, float
         return _covariance(layout, problem, u, jac)
 
 
-def _covariance(layout: Layout, problem: Problem, u: np.ndarray, jac: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def _covariance(
+    layout: Layout, problem: Problem, u: np.ndarray, jac: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     p = len(layout.free)
-    scale = np.array([1.0 if layout.log[n] else max(abs(u[i]), layout.typ.get(n, 1.0))
-                      for i, n in enumerate(layout.free)])
+    scale = np.array(
+        [1.0 if layout.log[n] else max(abs(u[i]), layout.typ.get(n, 1.0)) for i, n in enumerate(layout.free)]
+    )
     at_bound = (u - problem.lo <= 1e-7 * scale) | (problem.hi - u <= 1e-7 * scale)
     free_cols = ~at_bound
     ident = np.zeros(p, bool)

@@ -70,8 +70,8 @@ class Equivalent(Block):
         self.rms_i = np.array([lv.rms_a for lv in self.levels])
         if self.levels:
             self.excitation = level_excitation(self.levels, n_points=self.N_POINTS)
-            s = 2j * np.pi * self.excitation.f_hz      # the solver's own quadrature lines
-            self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=1), axis=1)   # (level, 4, line)
+            s = 2j * np.pi * self.excitation.f_hz  # the solver's own quadrature lines
+            self.band_powers = np.cumprod(np.stack([np.ones_like(s), s, s, s], axis=1), axis=1)  # (level, 4, line)
         self._memo: tuple[bytes, Any] | None = None
 
     # -- the pieces of the self-consistency
@@ -103,7 +103,7 @@ class Equivalent(Block):
         key = theta_local.tobytes()
         if self._memo is None or self._memo[0] != key:
             sol = equivalent_gains(self._drive(theta_local), self.excitation, tol=self.TOL)
-            if not sol.converged.all() or sol.stuck.any():   # no moving equivalent here: the residual is BAD
+            if not sol.converged.all() or sol.stuck.any():  # no moving equivalent here: the residual is BAD
                 raise FitError("no random-input equivalent at these parameters")
             sigma = np.stack([sol.rms["motor-velocity"], sol.rms["shaft-twist"]], axis=1)
             self._memo = key, (sigma, self._q(theta_local, sigma))
@@ -155,13 +155,13 @@ class Equivalent(Block):
         if self.levels:
             sigma, q = self._solve(theta_local)
             dq = self._sensitivity(theta_local, sigma, q) if jac else None
-        else:   # no FRF from the current input: the nonlinear effects do not show (no level, every lv < 0)
+        else:  # no FRF from the current input: the nonlinear effects do not show (no level, every lv < 0)
             q, dq = np.empty((0, 7)), None
         out = []
         for g, fun, lv, sink in zip(self.problem.grids, self.grid_funs, self.level_of, sinks):
             h, coef = rational(complex_step(fun, theta_local[:7] if lv < 0 else q[lv], jac), g.powers, sink)
-            if coef is not None:   # (with jac)
-                if lv < 0 or dq is None:   # not from the current input: the drive itself (dq is None: no level)
+            if coef is not None:  # (with jac)
+                if lv < 0 or dq is None:  # not from the current input: the drive itself (dq is None: no level)
                     local = np.zeros((coef.shape[0], theta_local.size))
                     local[:, :7] = coef
                 else:

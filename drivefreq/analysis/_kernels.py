@@ -66,12 +66,12 @@ class Grid:
         self.n_lines, self.k = n_lines, k
         self.f = (d.f[:, None] + d.offsets_hz).ravel()
         self.s = 2j * np.pi * self.f
-        self.powers = np.cumprod(np.stack([np.ones_like(self.s), *[self.s] * 3]), axis=0)   # rows 1, s, s², s³
+        self.powers = np.cumprod(np.stack([np.ones_like(self.s), *[self.s] * 3]), axis=0)  # rows 1, s, s², s³
         self.channel = channel
         self.s_n = self.s ** channel[2] if channel[2] else np.ones_like(self.s)
         self.chain = d.chain.ravel()
         self.weights = None if k == 1 and np.all(d.weights == 1.0) else d.weights
-        with np.errstate(divide="ignore", invalid="ignore"):   # (only on lines kept for the response alone)
+        with np.errstate(divide="ignore", invalid="ignore"):  # (only on lines kept for the response alone)
             self.inv_h = 1.0 / d.h
             self.w = math.sqrt(2.0) / d.sigma_log
         self.ones = np.ones(self.s.size)
@@ -79,8 +79,9 @@ class Grid:
         self.output, self.input = d.frf.output, d.frf.input
 
 
-def complex_step(fun: Callable[[np.ndarray], tuple[np.ndarray, ...]], q: np.ndarray, jac: bool
-                  ) -> list[tuple[np.ndarray, np.ndarray | None]]:
+def complex_step(
+    fun: Callable[[np.ndarray], tuple[np.ndarray, ...]], q: np.ndarray, jac: bool
+) -> list[tuple[np.ndarray, np.ndarray | None]]:
     """Value and derivative rows ``∂/∂q_i`` of each array ``fun`` returns (rows of q in, rows out)."""
     if not jac:
         return [(a[0], None) for a in fun(q[None, :])]
@@ -98,12 +99,12 @@ def rational(coefs: list, powers: np.ndarray, sink: Any = None) -> tuple[np.ndar
     ``∂ log(N/D)/∂q = Fᵀ C``, are written into the sink's view.
     """
     (num, dnum), (den, dden) = coefs
-    n, d = num @ powers[:num.size], den @ powers[:den.size]
+    n, d = num @ powers[: num.size], den @ powers[: den.size]
     if dnum is None:
         return n / d, None
     view, scale = sink
-    np.multiply(powers[:num.size], scale / n, out=view[:num.size])
-    np.multiply(powers[:den.size], -scale / d, out=view[num.size:])
+    np.multiply(powers[: num.size], scale / n, out=view[: num.size])
+    np.multiply(powers[: den.size], -scale / d, out=view[num.size :])
     return n / d, np.vstack([dnum.T, dden.T])
 
 
@@ -111,32 +112,46 @@ def rational(coefs: list, powers: np.ndarray, sink: Any = None) -> tuple[np.ndar
 # Rising powers of s. These are the polynomials of the models' docstrings, written over rows of
 # parameters so that a complex step can run through them; tests/analysis/test_engine.py holds them
 # against the models' own transfer functions.
-DRIVE_PARAMETERS = ("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
-          "torque_constant")
+DRIVE_PARAMETERS = (
+    "inertia_motor",
+    "inertia_load",
+    "damping_motor",
+    "damping_load",
+    "stiffness",
+    "shaft_damping",
+    "torque_constant",
+)
 
 
 def two_inertia_coefficients(channel: tuple[int, int]) -> Callable:
     """Numerator and ``D(s)`` of one channel of paper eq. 2, q = (Jm, Jl, Bm, Bl, k, c, Kt)."""
+
     def fun(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         jm, jl, bm, bl, k, c, kt = q.T
-        den = np.stack([k * (bm + bl), k * (jm + jl) + bm * bl + c * (bm + bl), jm * (bl + c) + jl * (bm + c),
-                        jm * jl], axis=1)
-        num = {(0, 0): (kt * k, kt * (bl + c), kt * jl),     # Wm/Ic
-               (1, 0): (kt * k, kt * c),                     # Wl/Ic
-               (2, 0): (kt * bl, kt * jl),                   # Δθ/Ic
-               (0, 1): (k, c),                               # Wm/Tl
-               (1, 1): (k, bm + c, jm),                      # Wl/Tl
-               (2, 1): (-bm, -jm)}[channel]                  # Δθ/Tl
+        den = np.stack(
+            [k * (bm + bl), k * (jm + jl) + bm * bl + c * (bm + bl), jm * (bl + c) + jl * (bm + c), jm * jl], axis=1
+        )
+        num = {
+            (0, 0): (kt * k, kt * (bl + c), kt * jl),  # Wm/Ic
+            (1, 0): (kt * k, kt * c),  # Wl/Ic
+            (2, 0): (kt * bl, kt * jl),  # Δθ/Ic
+            (0, 1): (k, c),  # Wm/Tl
+            (1, 1): (k, bm + c, jm),  # Wl/Tl
+            (2, 1): (-bm, -jm),
+        }[channel]  # Δθ/Tl
         return np.stack(num, axis=1), den
+
     return fun
 
 
 def first_order_coefficients(channel: tuple[int, int]) -> Callable:
     """Paper eq. 4, q = (Jm, Jl, Bm, Bl, Kt): ``Kt/((Jm+Jl)s + Bm+Bl)`` (``1/…`` from the load torque)."""
+
     def fun(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         jm, jl, bm, bl, kt = q.T
         gain = kt if channel[1] == 0 else np.ones_like(kt)
         return gain[:, None], np.stack([bm + bl, jm + jl], axis=1)
+
     return fun
 
 
@@ -156,10 +171,14 @@ def lag_coefficients(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return one[:, None], np.stack([one, 1 / (2 * np.pi * fc)], axis=1)
 
 
-DRIVES = {TwoInertiaDrive: (DRIVE_PARAMETERS, two_inertia_coefficients),
-          FirstOrderAxis: (DRIVE_PARAMETERS[:4] + DRIVE_PARAMETERS[6:], first_order_coefficients)}
-RATIONAL_EFFECTS = {StructuralMode: (("f_hz", "zeta", "strength", "zeta_anti"), structural_mode_coefficients),
-                     CurrentLoopLag: (("fc_hz",), lag_coefficients)}
+DRIVES = {
+    TwoInertiaDrive: (DRIVE_PARAMETERS, two_inertia_coefficients),
+    FirstOrderAxis: (DRIVE_PARAMETERS[:4] + DRIVE_PARAMETERS[6:], first_order_coefficients),
+}
+RATIONAL_EFFECTS = {
+    StructuralMode: (("f_hz", "zeta", "strength", "zeta_anti"), structural_mode_coefficients),
+    CurrentLoopLag: (("fc_hz",), lag_coefficients),
+}
 
 
 def channel_response(model: Any, f: np.ndarray, output: str, input: str) -> np.ndarray:
@@ -211,8 +230,9 @@ class Block:
         out[np.arange(self.cols.size), self.cols] = 1.0
         return out
 
-    def evaluate(self, theta: np.ndarray, u: np.ndarray, dtheta: np.ndarray, jac: bool, sinks: Sequence[Any]
-                 ) -> list[Part]:  # pragma: no cover - abstract
+    def evaluate(
+        self, theta: np.ndarray, u: np.ndarray, dtheta: np.ndarray, jac: bool, sinks: Sequence[Any]
+    ) -> list[Part]:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -356,10 +376,8 @@ class StateSpace(Block):
             i, j, _ = g.channel
             m = g.s[:, None, None] * eye - a
             x = np.linalg.solve(m, np.broadcast_to(b[:, j], (g.s.size, a.shape[0]))[..., None])[..., 0]
-            y = np.linalg.solve(np.swapaxes(m, 1, 2),
-                                np.broadcast_to(c[i], (g.s.size, a.shape[0]))[..., None])[..., 0]
+            y = np.linalg.solve(np.swapaxes(m, 1, 2), np.broadcast_to(c[i], (g.s.size, a.shape[0]))[..., None])[..., 0]
             h_ss = x @ c[i] + d[i, j]
-            dh = (np.einsum("gm,pmn,gn->pg", y, da, x) + dc[:, i, :] @ x.T + db[:, :, j] @ y.T
-                  + dd[:, i, j][:, None])
+            dh = np.einsum("gm,pmn,gn->pg", y, da, x) + dc[:, i, :] @ x.T + db[:, :, j] @ y.T + dd[:, i, j][:, None]
             view[:] = dh * (scale / h_ss)
         return [(h, sel) for h in hs]

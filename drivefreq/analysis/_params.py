@@ -88,18 +88,33 @@ _GEAR = {"gear_ratio": "reporting only"}
 
 STRUCTURES: dict[str, StructureInfo] = {
     "two-inertia": StructureInfo(
-        name="two-inertia", cls=TwoInertiaDrive,
-        fitted=("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness",
-                "shaft_damping", "torque_constant"),
+        name="two-inertia",
+        cls=TwoInertiaDrive,
+        fitted=(
+            "inertia_motor",
+            "inertia_load",
+            "damping_motor",
+            "damping_load",
+            "stiffness",
+            "shaft_damping",
+            "torque_constant",
+        ),
         may_be_zero=("damping_motor", "damping_load", "shaft_damping"),
-        scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness"), held_reasons=_GEAR),
+        scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness"),
+        held_reasons=_GEAR,
+    ),
     "first-order": StructureInfo(
-        name="first-order", cls=FirstOrderAxis,
+        name="first-order",
+        cls=FirstOrderAxis,
         fitted=("inertia_motor", "damping_motor", "torque_constant"),
         may_be_zero=("damping_motor",),
-        scale_parameters=("torque_constant", "inertia_motor"), held_reasons=_GEAR,
-        note=("a rigid axis shows only the sums Jm+Jl and Bm+Bl: the fit adjusts inertia_motor and "
-              "damping_motor and holds inertia_load and damping_load at their start values")),
+        scale_parameters=("torque_constant", "inertia_motor"),
+        held_reasons=_GEAR,
+        note=(
+            "a rigid axis shows only the sums Jm+Jl and Bm+Bl: the fit adjusts inertia_motor and "
+            "damping_motor and holds inertia_load and damping_load at their start values"
+        ),
+    ),
 }
 
 
@@ -142,14 +157,14 @@ class Layout:
 
     structure: StructureInfo
     slots: tuple[Slot, ...]
-    values: dict[str, float]          # every parameter (full name) -> value (start or fixed)
-    free: tuple[str, ...]             # fitted parameters, in vector order
-    fixed_reason: dict[str, str]      # fixed parameter -> why
+    values: dict[str, float]  # every parameter (full name) -> value (start or fixed)
+    free: tuple[str, ...]  # fitted parameters, in vector order
+    fixed_reason: dict[str, str]  # fixed parameter -> why
     log: dict[str, bool] = field(default_factory=dict)
     lo: dict[str, float] = field(default_factory=dict)
     hi: dict[str, float] = field(default_factory=dict)
     typ: dict[str, float] = field(default_factory=dict)  # typical size of a linear parameter (difference steps)
-    held_by_caller: frozenset[str] = frozenset()          # fixed by the caller or the scale rule (not merely held)
+    held_by_caller: frozenset[str] = frozenset()  # fixed by the caller or the scale rule (not merely held)
 
     # ----------------------------------------------------------- vectors
     def to_internal(self, values: dict[str, float]) -> np.ndarray:
@@ -201,12 +216,24 @@ class Layout:
 
 def _effect_slot(cls: type[EffectInterface], prefix: str, kind: str) -> Slot:
     names = tuple(f.name for f in dataclasses.fields(cls))
-    return Slot(prefix=prefix, kind=kind, cls=cls, names=names, units=dict(cls.units),
-                log=tuple(getattr(cls, "log_parameters", ())), bounds=dict(getattr(cls, "bounds", {})))
+    return Slot(
+        prefix=prefix,
+        kind=kind,
+        cls=cls,
+        names=names,
+        units=dict(cls.units),
+        log=tuple(getattr(cls, "log_parameters", ())),
+        bounds=dict(getattr(cls, "bounds", {})),
+    )
 
 
-def make_layout(structure: str, base_values: dict[str, float], effects: list[tuple[type[EffectInterface], dict[str, float], str]],
-                fixed: dict[str, float], reasons: dict[str, str] | None = None) -> Layout:
+def make_layout(
+    structure: str,
+    base_values: dict[str, float],
+    effects: list[tuple[type[EffectInterface], dict[str, float], str]],
+    fixed: dict[str, float],
+    reasons: dict[str, str] | None = None,
+) -> Layout:
     """Build the layout.
 
     Parameters
@@ -225,8 +252,15 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
     reasons = reasons or {}
     info = structure_info(structure)
     names = info.names
-    base = Slot(prefix="", kind="base", cls=info.cls, names=names, units=dict(info.units),
-                log=tuple(n for n in info.fitted), bounds={})
+    base = Slot(
+        prefix="",
+        kind="base",
+        cls=info.cls,
+        names=names,
+        units=dict(info.units),
+        log=tuple(n for n in info.fitted),
+        bounds={},
+    )
     slots = [base]
     counts: dict[str, int] = {}
     for ecls, _, kind in effects:
@@ -245,8 +279,10 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
     damp_scale = max([abs(float(base_values[n])) for n in info.may_be_zero] or [1.0])
     for key in fixed:
         if key not in all_names:
-            raise ParameterError(f"fixed parameter {key!r} is not a parameter of {structure} with these effects; "
-                                 f"use one of {', '.join(sorted(all_names))}")
+            raise ParameterError(
+                f"fixed parameter {key!r} is not a parameter of {structure} with these effects; "
+                f"use one of {', '.join(sorted(all_names))}"
+            )
     for n in names:
         v = float(base_values[n])
         if n in fixed:
@@ -289,8 +325,18 @@ def make_layout(structure: str, base_values: dict[str, float], effects: list[tup
             lo[full], hi[full] = s.bounds.get(n, (1e-300, 1e300) if n in s.log else (-math.inf, math.inf))
             span = hi[full] - lo[full]
             typ[full] = max(abs(values[full]), 1e-3 * span if math.isfinite(span) else 1.0, 1e-300)
-    return Layout(structure=info, slots=tuple(slots), values=values, free=tuple(free), fixed_reason=reason,
-                  log=log, lo=lo, hi=hi, typ=typ, held_by_caller=frozenset(fixed))
+    return Layout(
+        structure=info,
+        slots=tuple(slots),
+        values=values,
+        free=tuple(free),
+        fixed_reason=reason,
+        log=log,
+        lo=lo,
+        hi=hi,
+        typ=typ,
+        held_by_caller=frozenset(fixed),
+    )
 
 
 def resolve_effect(item: Any) -> tuple[type[EffectInterface], dict[str, float], str]:
@@ -313,12 +359,14 @@ def resolve_effect(item: Any) -> tuple[type[EffectInterface], dict[str, float], 
                 raise ParameterError(f"effect {name!r} has no parameter {key!r}; use {', '.join(allowed)}")
         if len({owner[key] for key in given}) > 1:
             raise ParameterError(f"effect {name!r}: give either the absolute size or the relative one, not both")
-        for key, value in given.items():          # start values: within the range the fit searches
+        for key, value in given.items():  # start values: within the range the fit searches
             lo, hi = getattr(owner[key], "bounds", {}).get(key, (-math.inf, math.inf))
             if not (math.isfinite(value) and lo <= value <= hi):
                 unit = owner[key].units[key]
-                raise ParameterError(f"effect {name!r}: start value {key}={value!r} must be finite and within the "
-                                     f"range the fit searches, [{lo:g}, {hi:g}]{'' if unit == '1' else ' ' + unit}")
+                raise ParameterError(
+                    f"effect {name!r}: start value {key}={value!r} must be finite and within the "
+                    f"range the fit searches, [{lo:g}, {hi:g}]{'' if unit == '1' else ' ' + unit}"
+                )
     elif isinstance(item, type):
         cls, given = item, {}
     else:

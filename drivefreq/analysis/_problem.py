@@ -79,9 +79,8 @@ class Problem:
         try:
             probe = layout.build(layout.values)[0]
         except UNEVALUABLE:
-            probe = None   # a structure that cannot be built at its start: every residual is BAD
-        self.grids = [Grid(d, probe.channel(d.frf.output, d.frf.input) if probe else (0, 0, 0))
-                      for d in self.data]
+            probe = None  # a structure that cannot be built at its start: every residual is BAD
+        self.grids = [Grid(d, probe.channel(d.frf.output, d.frf.input) if probe else (0, 0, 0)) for d in self.data]
         self.n_rows = 2 * sum(g.n_lines for g in self.grids)
         self.blocks = self._blocks() if probe else None
         if self.blocks is not None:
@@ -137,8 +136,14 @@ class Problem:
         dtheta = np.where(self.log, theta[self.free_pos], 1.0)
         hs = [g.chain for g in self.grids]
         for b, block in enumerate(blocks):
-            sinks = [(f[span[b][0]:span[b][1]], g.w if g.weights is None else g.ones)
-                     for g, f, span in zip(self.grids, self.features, self.spans)] if jac else [None] * len(hs)
+            sinks = (
+                [
+                    (f[span[b][0] : span[b][1]], g.w if g.weights is None else g.ones)
+                    for g, f, span in zip(self.grids, self.features, self.spans)
+                ]
+                if jac
+                else [None] * len(hs)
+            )
             for k, part in enumerate(block.evaluate(theta, u, dtheta, jac, sinks)):
                 if part is None:
                     continue
@@ -157,8 +162,7 @@ class Problem:
                 h = hk.sum(axis=1)
                 if jac:
                     f = self.features[k]
-                    self.line_features[k] = (np.einsum("lk,clk->cl", hk, f.reshape(-1, g.n_lines, g.k))
-                                             * (g.w / h))
+                    self.line_features[k] = np.einsum("lk,clk->cl", hk, f.reshape(-1, g.n_lines, g.k)) * (g.w / h)
             out.append(h)
         return out
 
@@ -182,7 +186,7 @@ class Problem:
         """
         u = np.asarray(u, float)
         r = np.full(self.n_rows, BAD)
-        jt = np.zeros((self.n_free, self.n_rows)) if jac else None   # the Jacobian's transpose
+        jt = np.zeros((self.n_free, self.n_rows)) if jac else None  # the Jacobian's transpose
         if self.blocks is None:
             return r, None if jt is None else jt.T
         with np.errstate(all="ignore"):
@@ -195,12 +199,12 @@ class Problem:
                 ratio = h * g.inv_h
                 n = g.n_lines
                 # log|·| and arg (principal value) are the parts of the complex log, at a fraction of its cost
-                r[row:row + 2 * n:2] = np.log(np.abs(ratio)) * g.w
-                r[row + 1:row + 2 * n:2] = np.angle(ratio) * g.w
+                r[row : row + 2 * n : 2] = np.log(np.abs(ratio)) * g.w
+                r[row + 1 : row + 2 * n : 2] = np.angle(ratio) * g.w
                 if jt is not None:
                     # Mᵀ (w F) with F viewed as real: the columns are each line's (Re, Im) rows of the Jacobian
                     f = self.features[k] if g.weights is None else self.line_features[k]
-                    jt[:, row:row + 2 * n] = self.coefs[k].T @ f.view(float)
+                    jt[:, row : row + 2 * n] = self.coefs[k].T @ f.view(float)
                 row += 2 * n
         bad = ~np.isfinite(r)
         r[bad] = BAD

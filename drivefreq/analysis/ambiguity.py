@@ -44,8 +44,10 @@ NONLINEAR_NAMES = ("coulomb-friction", "stiffening-spring", "backlash", "current
 _HOW = {
     "coulomb-friction": "Coulomb friction adds damping that fades as the level rises",
     "stiffening-spring": "a stiffening spring raises the torsional resonance without bound as the level rises",
-    "backlash": ("backlash lowers the torsional resonance towards the rigid-body line as the level falls and is "
-                 "closed by a constant torque offset"),
+    "backlash": (
+        "backlash lowers the torsional resonance towards the rigid-body line as the level falls and is "
+        "closed by a constant torque offset"
+    ),
     "current-limit": "a current limit lowers the whole response at high levels only",
 }
 
@@ -81,34 +83,52 @@ def nonlinear_tie(first: str, second: str, gap: float, n_levels: int) -> Ambigui
     """Two nonlinear effects whose criteria differ by only ``gap`` (module docstring)."""
     effects = (first, second)
     if {first, second} == {"backlash", "stiffening-spring"}:
-        test = ("a test with a constant torque offset (preload) on top of the excitation, which closes a "
-                "backlash's clearance and leaves a stiffening spring's law; or a further level below the lowest: "
-                + _tells_apart(effects))
+        test = (
+            "a test with a constant torque offset (preload) on top of the excitation, which closes a "
+            "backlash's clearance and leaves a stiffening spring's law; or a further level below the lowest: "
+            + _tells_apart(effects)
+        )
     else:
         test = "a further excitation level outside the range measured: " + _tells_apart(effects)
-    return Ambiguity(effects=effects,
-                     reason=(f"{first} and {second} both explain the change with level of the {n_levels} levels "
-                             + (f"(criterion within {gap:.2g})" if gap >= 0 else
-                                f"({second} fits better by {-gap:.2g} but its size is not determined)")),
-                     next_test=test)
+    return Ambiguity(
+        effects=effects,
+        reason=(
+            f"{first} and {second} both explain the change with level of the {n_levels} levels "
+            + (
+                f"(criterion within {gap:.2g})"
+                if gap >= 0
+                else f"({second} fits better by {-gap:.2g} but its size is not determined)"
+            )
+        ),
+        next_test=test,
+    )
 
 
 def one_level(chi2_per_line: float) -> Ambiguity:
     """One excitation level and a misfit no effect removes (module docstring)."""
-    return Ambiguity(effects=NONLINEAR_NAMES,
-                     reason=(f"all current-input FRFs are at one excitation level, where a nonlinear effect looks "
-                             f"like a linear change of damping, stiffness or gain; the misfit left (χ² per line "
-                             f"{chi2_per_line:.3g}) may be its distortion"),
-                     next_test=("measure again at another excitation level (a third and three times this one): "
-                                + _tells_apart(NONLINEAR_NAMES)))
+    return Ambiguity(
+        effects=NONLINEAR_NAMES,
+        reason=(
+            f"all current-input FRFs are at one excitation level, where a nonlinear effect looks "
+            f"like a linear change of damping, stiffness or gain; the misfit left (χ² per line "
+            f"{chi2_per_line:.3g}) may be its distortion"
+        ),
+        next_test=(
+            "measure again at another excitation level (a third and three times this one): "
+            + _tells_apart(NONLINEAR_NAMES)
+        ),
+    )
 
 
 def at_distortion(chi2_noise: float, chi2_distortion: float, distortion_db: float | None) -> Ambiguity:
     """A linear model within noise + distortion but not within noise (module docstring)."""
     level = "" if distortion_db is None else f" ({distortion_db:.3g} dB relative to the response)"
-    return Ambiguity(effects=NONLINEAR_NAMES[:3],
-                     reason=(f"the residual (χ² per line {chi2_noise:.3g} against the noise) sits at the level of "
-                             f"the measured nonlinear distortion{level} (χ² per line {chi2_distortion:.3g} against "
-                             "noise and distortion): the rest is nonlinear and no linear effect removes it"),
-                     next_test=("measure at another excitation level, which tells them apart: "
-                                + _tells_apart(NONLINEAR_NAMES[:3])))
+    return Ambiguity(
+        effects=NONLINEAR_NAMES[:3],
+        reason=(
+            f"the residual (χ² per line {chi2_noise:.3g} against the noise) sits at the level of "
+            f"the measured nonlinear distortion{level} (χ² per line {chi2_distortion:.3g} against "
+            "noise and distortion): the rest is nonlinear and no linear effect removes it"
+        ),
+        next_test=("measure at another excitation level, which tells them apart: " + _tells_apart(NONLINEAR_NAMES[:3])),
+    )

@@ -33,8 +33,8 @@ from .stats import ALPHA, NOISE_TOLERANCE, LineErrors, flagged_ranges
 
 __all__ = ["FailingBand", "failing_bands", "signature"]
 
-_DB_SIG = 1.0     # dB: a magnitude feature smaller than this is not described (chosen: a visible step on a Bode plot)
-_DEG_SIG = 5.0    # degrees: likewise for phase
+_DB_SIG = 1.0  # dB: a magnitude feature smaller than this is not described (chosen: a visible step on a Bode plot)
+_DEG_SIG = 5.0  # degrees: likewise for phase
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -90,7 +90,7 @@ def _tail(f: np.ndarray, db: np.ndarray, deg: np.ndarray, f_top_hz: float) -> st
     lag_growth = float(degt[0] - degt[-1])
     if not (slope < 0 and lag_growth > _DEG_SIG and -degt[-1] > _DEG_SIG):
         return None
-    drop_db = float(np.mean(dbt[-max(1, dbt.size // 4):]) - np.mean(dbt[:max(1, dbt.size // 4)]))
+    drop_db = float(np.mean(dbt[-max(1, dbt.size // 4) :]) - np.mean(dbt[: max(1, dbt.size // 4)]))
     if drop_db < -0.5 * _DB_SIG:
         return f"extra roll-off above {ft[0]:.3g} Hz"
     return f"phase lag growing linearly with frequency (about {-slope / 360.0 * 1e3:.2g} ms more) from {ft[0]:.3g} Hz"
@@ -105,8 +105,10 @@ def signature(f_hz: np.ndarray, extra_db: np.ndarray, extra_deg: np.ndarray, *, 
     f = np.asarray(f_hz, float)
     db = _smooth(np.asarray(extra_db, float))
     deg = np.asarray(extra_deg, float)
-    i_max, i_min = _refine(np.asarray(extra_db, float), int(np.argmax(db)), +1), \
-        _refine(np.asarray(extra_db, float), int(np.argmin(db)), -1)
+    i_max, i_min = (
+        _refine(np.asarray(extra_db, float), int(np.argmax(db)), +1),
+        _refine(np.asarray(extra_db, float), int(np.argmin(db)), -1),
+    )
     hi, lo = float(db[i_max]), float(db[i_min])
     sharp = hi > 2 * _DB_SIG and lo < -2 * _DB_SIG
     tail = _tail(f, db, deg, f_top_hz)
@@ -125,13 +127,19 @@ def signature(f_hz: np.ndarray, extra_db: np.ndarray, extra_deg: np.ndarray, *, 
         return f"extra anti-resonance near {f[i_min]:.3g} Hz"
     mean_db, mean_deg = float(np.mean(extra_db)), float(np.mean(deg))
     if abs(mean_db) >= _DB_SIG:
-        return f"gain {abs(mean_db):.2g} dB {'higher' if mean_db > 0 else 'lower'} than the model " \
-               f"from {f[0]:.3g} to {f[-1]:.3g} Hz"
+        return (
+            f"gain {abs(mean_db):.2g} dB {'higher' if mean_db > 0 else 'lower'} than the model "
+            f"from {f[0]:.3g} to {f[-1]:.3g} Hz"
+        )
     if abs(mean_deg) >= _DEG_SIG:
-        return f"phase {abs(mean_deg):.2g}° {'ahead of' if mean_deg > 0 else 'behind'} the model " \
-               f"from {f[0]:.3g} to {f[-1]:.3g} Hz"
-    return (f"magnitude off by up to {max(abs(hi), abs(lo)):.2g} dB and phase by up to "
-            f"{float(np.max(np.abs(deg))):.2g}° from {f[0]:.3g} to {f[-1]:.3g} Hz")
+        return (
+            f"phase {abs(mean_deg):.2g}° {'ahead of' if mean_deg > 0 else 'behind'} the model "
+            f"from {f[0]:.3g} to {f[-1]:.3g} Hz"
+        )
+    return (
+        f"magnitude off by up to {max(abs(hi), abs(lo)):.2g} dB and phase by up to "
+        f"{float(np.max(np.abs(deg))):.2g}° from {f[0]:.3g} to {f[-1]:.3g} Hz"
+    )
 
 
 def _level_signature(group: list[LineErrors], lo_hz: float, hi_hz: float) -> str | None:
@@ -158,8 +166,7 @@ def _level_signature(group: list[LineErrors], lo_hz: float, hi_hz: float) -> str
     if max(up, -down) < _DB_SIG:
         return None
     i = i_max if up >= -down else i_min
-    gain = (f"gain changes with excitation level ({diff[i]:+.2g} dB at {a1:g} % against {a0:g} % "
-            f"near {f0[i]:.3g} Hz)")
+    gain = f"gain changes with excitation level ({diff[i]:+.2g} dB at {a1:g} % against {a0:g} % near {f0[i]:.3g} Hz)"
     if up >= _DB_SIG and down <= -_DB_SIG:
         # a moving resonance shifts the data's peak against the model's: the level difference
         # swings fastest (per log frequency) where the resonance is
@@ -172,8 +179,9 @@ def _level_signature(group: list[LineErrors], lo_hz: float, hi_hz: float) -> str
     return gain
 
 
-def failing_bands(lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE_TOLERANCE,
-                  alpha: float = ALPHA) -> tuple[FailingBand, ...]:
+def failing_bands(
+    lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA
+) -> tuple[FailingBand, ...]:
     """Failing bands of a model over all compared FRFs, sorted by frequency.
 
     Bands of FRFs that share input and output but differ in excitation level
@@ -194,17 +202,24 @@ def failing_bands(lines: Sequence[LineErrors], *, noise_tolerance: float = NOISE
         for ln, i0, i1 in items:
             sl = slice(i0, i1 + 1)
             sig = signature(ln.f_hz[sl], -ln.err_db[sl], -ln.err_deg[sl], f_top_hz=float(ln.f_hz[-1]))
-            out.append(FailingBand(f_lo_hz=float(ln.f_hz[i0]), f_hi_hz=float(ln.f_hz[i1]), signature=sig,
-                                   outputs=(ln.output,), amplitudes_pct=tuple(
-                                       [] if ln.amplitude_pct is None else [ln.amplitude_pct]),
-                                   max_abs_z=float(np.max(ln.abs_z[sl]))))
+            out.append(
+                FailingBand(
+                    f_lo_hz=float(ln.f_hz[i0]),
+                    f_hi_hz=float(ln.f_hz[i1]),
+                    signature=sig,
+                    outputs=(ln.output,),
+                    amplitudes_pct=tuple([] if ln.amplitude_pct is None else [ln.amplitude_pct]),
+                    max_abs_z=float(np.max(ln.abs_z[sl])),
+                )
+            )
     out.sort(key=lambda b: (b.f_lo_hz, b.f_hi_hz))
     return tuple(out)
 
 
 def _merge_levels(items: list[tuple[LineErrors, int, int]], group_all: list[LineErrors]) -> list[FailingBand]:
-    spans = sorted(((float(ln.f_hz[i0]), float(ln.f_hz[i1]), ln, i0, i1) for ln, i0, i1 in items),
-                   key=lambda t: (t[0], t[1]))
+    spans = sorted(
+        ((float(ln.f_hz[i0]), float(ln.f_hz[i1]), ln, i0, i1) for ln, i0, i1 in items), key=lambda t: (t[0], t[1])
+    )
     merged: list[list] = []
     for lo, hi, ln, i0, i1 in spans:
         if merged and lo <= merged[-1][1]:
@@ -215,11 +230,19 @@ def _merge_levels(items: list[tuple[LineErrors, int, int]], group_all: list[Line
     out = []
     for lo, hi, members in merged:
         sig = _level_signature(group_all, lo, hi)
-        worst, i0, i1 = max(members, key=lambda m: float(np.max(m[0].abs_z[m[1]:m[2] + 1])))
+        worst, i0, i1 = max(members, key=lambda m: float(np.max(m[0].abs_z[m[1] : m[2] + 1])))
         if sig is None:
             sl = slice(i0, i1 + 1)
             sig = signature(worst.f_hz[sl], -worst.err_db[sl], -worst.err_deg[sl], f_top_hz=float(worst.f_hz[-1]))
         amps = tuple(sorted({m[0].amplitude_pct for m in members if m[0].amplitude_pct is not None}))
-        out.append(FailingBand(f_lo_hz=lo, f_hi_hz=hi, signature=sig, outputs=(worst.output,), amplitudes_pct=amps,
-                               max_abs_z=max(float(np.max(m[0].abs_z[m[1]:m[2] + 1])) for m in members)))
+        out.append(
+            FailingBand(
+                f_lo_hz=lo,
+                f_hi_hz=hi,
+                signature=sig,
+                outputs=(worst.output,),
+                amplitudes_pct=amps,
+                max_abs_z=max(float(np.max(m[0].abs_z[m[1] : m[2] + 1])) for m in members),
+            )
+        )
     return out

@@ -131,11 +131,16 @@ class Suggestion:
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON form of the ``compare`` command."""
-        return {"effect": self.effect, "kind": self.kind, "parameters": dict(self.parameters),
-                "stds": dict(self.stds),
-                "error_after": {"chi2_per_line": self.chi2_after, "rms_db": self.rms_db_after},
-                "explanation": self.explanation, "description": self.description,
-                "delta_criterion": self.delta_criterion}
+        return {
+            "effect": self.effect,
+            "kind": self.kind,
+            "parameters": dict(self.parameters),
+            "stds": dict(self.stds),
+            "error_after": {"chi2_per_line": self.chi2_after, "rms_db": self.rms_db_after},
+            "explanation": self.explanation,
+            "description": self.description,
+            "delta_criterion": self.delta_criterion,
+        }
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -217,17 +222,19 @@ def candidate_structures(result: FitResult, allowed: Sequence[str]) -> tuple[str
     """The structures of ``allowed`` richer than the fit's (first-order → two-inertia → four-DOF)."""
     own = result.layout.structure.name
     if own not in _RICHER or any(not isinstance(e, Effect) for e in result.effects):
-        return ()   # nonlinear effects live on the two-inertia drive
+        return ()  # nonlinear effects live on the two-inertia drive
     rank = _RICHER.index(own)
-    return tuple(s for s in _RICHER[rank + 1:] if s in allowed)
+    return tuple(s for s in _RICHER[rank + 1 :] if s in allowed)
 
 
 def _level_note(result: FitResult) -> str:
     """How nonlinear effects are sized when the levels are relative, or ''."""
     if level_mode(result.frfs) == "relative" and n_levels(result) >= 2:
-        return ("the FRFs give their levels as amplitude_pct without the current limit: nonlinear effects are "
-                "fitted relative to it (torque_pct, stiffening_pct, half_width_pct, limit_pct); give the limit "
-                "(--current-limit-a, --axis or metadata current_limit_a) for absolute values")
+        return (
+            "the FRFs give their levels as amplitude_pct without the current limit: nonlinear effects are "
+            "fitted relative to it (torque_pct, stiffening_pct, half_width_pct, limit_pct); give the limit "
+            "(--current-limit-a, --axis or metadata current_limit_a) for absolute values"
+        )
     return ""
 
 
@@ -251,8 +258,15 @@ def _adds_resonance(bands: Sequence[FailingBand], params: Mapping[str, float]) -
     return any(b.f_lo_hz <= hi and lo <= b.f_hi_hz for b in bands)
 
 
-def _verdict(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
-             min_improvement: float, effect: str, params: Mapping[str, float]) -> tuple[float, str]:
+def _verdict(
+    before: FitResult,
+    after: FitResult,
+    bands: Sequence[FailingBand],
+    criterion: str,
+    min_improvement: float,
+    effect: str,
+    params: Mapping[str, float],
+) -> tuple[float, str]:
     delta = delta_criterion(before, after, criterion)
     sb, sa = before.statistics, after.statistics
     if delta > -min_improvement:
@@ -260,27 +274,42 @@ def _verdict(before: FitResult, after: FitResult, bands: Sequence[FailingBand], 
     if sa.chi2_per_line > (1.0 - MIN_FALL) * sb.chi2_per_line:
         return delta, f"lowers χ² per line by less than {MIN_FALL:.0%}"
     if effect == "structural-mode" and not _adds_resonance(bands, params):
-        return delta, (f"sits at {params['f_hz']:.3g} Hz, where the model already matched the data: it "
-                       "re-parametrizes the drive's own resonance instead of explaining a new one")
+        return delta, (
+            f"sits at {params['f_hz']:.3g} Hz, where the model already matched the data: it "
+            "re-parametrizes the drive's own resonance instead of explaining a new one"
+        )
     return delta, ""
 
 
-def _effect_suggestion(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
-                       min_improvement: float) -> Suggestion:
+def _effect_suggestion(
+    before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str, min_improvement: float
+) -> Suggestion:
     effect = after.effects[len(before.effects)]
     slot = after.layout.slots[_new_slot(before, after)]
     params = {n: after.parameters[slot.full(n)].value for n in slot.names}
     stds = {n: after.parameters[slot.full(n)].std for n in slot.names}
     delta, remark = _verdict(before, after, bands, criterion, min_improvement, effect.name, params)
     sb, sa = before.statistics, after.statistics
-    return Suggestion(effect=effect.name, parameters=params, stds=stds, description=effect.describe(),
-                      explanation=effect.explanation, chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line,
-                      rms_db_before=sb.rms_db, rms_db_after=sa.rms_db, delta_criterion=float(delta),
-                      earns_place=not remark, remark=remark, fit=after)
+    return Suggestion(
+        effect=effect.name,
+        parameters=params,
+        stds=stds,
+        description=effect.describe(),
+        explanation=effect.explanation,
+        chi2_before=sb.chi2_per_line,
+        chi2_after=sa.chi2_per_line,
+        rms_db_before=sb.rms_db,
+        rms_db_after=sa.rms_db,
+        delta_criterion=float(delta),
+        earns_place=not remark,
+        remark=remark,
+        fit=after,
+    )
 
 
-def _structure_suggestion(before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str,
-                          min_improvement: float) -> Suggestion:
+def _structure_suggestion(
+    before: FitResult, after: FitResult, bands: Sequence[FailingBand], criterion: str, min_improvement: float
+) -> Suggestion:
     """A richer structure as a candidate: its modes that the simpler structure lacks are its parameters."""
     old = {m.name for m in before.base.modes()}
     new = [m for m in after.base.modes() if m.name not in old and m.f_hz is not None]
@@ -289,13 +318,22 @@ def _structure_suggestion(before: FitResult, after: FitResult, bands: Sequence[F
     delta, remark = _verdict(before, after, bands, criterion, min_improvement, after.layout.structure.name, params)
     modes = ", ".join(f"{m.name} mode at {m.f_hz:.3g} Hz (ζ {m.zeta:.2g})" for m in new if m.zeta is not None)
     sb, sa = before.statistics, after.statistics
-    return Suggestion(effect=after.layout.structure.name, kind="structure", parameters=params,
-                      stds=dict.fromkeys(params), description=f"use the {after.layout.structure.name} model"
-                      + (f", with its {modes}" if modes else ""),
-                      explanation=after.layout.structure.note or "the paper's richer structure",
-                      chi2_before=sb.chi2_per_line, chi2_after=sa.chi2_per_line, rms_db_before=sb.rms_db,
-                      rms_db_after=sa.rms_db, delta_criterion=float(delta), earns_place=not remark, remark=remark,
-                      fit=after)
+    return Suggestion(
+        effect=after.layout.structure.name,
+        kind="structure",
+        parameters=params,
+        stds=dict.fromkeys(params),
+        description=f"use the {after.layout.structure.name} model" + (f", with its {modes}" if modes else ""),
+        explanation=after.layout.structure.note or "the paper's richer structure",
+        chi2_before=sb.chi2_per_line,
+        chi2_after=sa.chi2_per_line,
+        rms_db_before=sb.rms_db,
+        rms_db_after=sa.rms_db,
+        delta_criterion=float(delta),
+        earns_place=not remark,
+        remark=remark,
+        fit=after,
+    )
 
 
 def _cores() -> int:
@@ -315,6 +353,7 @@ def _run_each(jobs: Sequence[Callable[[], FitResult]], *, workers: int | None = 
     :func:`~drivefreq.analysis._engine.reference_engine` they run one after
     another.
     """
+
     def one(job: Callable[[], FitResult]) -> FitResult | FitError:
         try:
             return job()
@@ -329,14 +368,16 @@ def _run_each(jobs: Sequence[Callable[[], FitResult]], *, workers: int | None = 
         with one_blas_thread():
             return list(pool.map(one, jobs))
     finally:
-        pool.shutdown(cancel_futures=True)   # an interrupt does not wait for the candidates not yet started
+        pool.shutdown(cancel_futures=True)  # an interrupt does not wait for the candidates not yet started
 
 
-def _refit_each(result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *,
-                workers: int | None = None) -> list[FitResult | FitError]:
+def _refit_each(
+    result: FitResult, specs: Sequence[tuple], noise_tolerance: float, *, workers: int | None = None
+) -> list[FitResult | FitError]:
     """Each effect of ``specs`` added to ``result`` and refitted (:func:`_run_each`)."""
-    return _run_each([functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance) for spec in specs],
-                     workers=workers)
+    return _run_each(
+        [functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance) for spec in specs], workers=workers
+    )
 
 
 def _structure_job(result: FitResult, structure: str, noise_tolerance: float) -> Callable[[], FitResult]:
@@ -347,8 +388,9 @@ def _structure_job(result: FitResult, structure: str, noise_tolerance: float) ->
     return lambda: fit(list(result.frfs), structure, effects=effects, fixed=keep, noise_tolerance=noise_tolerance)
 
 
-def _ambiguities(result: FitResult, tried: Sequence[Suggestion], unresolved: Sequence[tuple[str, float]],
-                 min_improvement: float) -> list[Ambiguity]:
+def _ambiguities(
+    result: FitResult, tried: Sequence[Suggestion], unresolved: Sequence[tuple[str, float]], min_improvement: float
+) -> list[Ambiguity]:
     """The ambiguity rules that apply to this diagnosis (:mod:`~drivefreq.analysis.ambiguity`).
 
     ``unresolved``: (name, criterion change) of the candidates that were not
@@ -367,8 +409,12 @@ def _ambiguities(result: FitResult, tried: Sequence[Suggestion], unresolved: Seq
         if close:
             name, gap = min(close, key=lambda c: c[1])
             out.append(_ambiguity.nonlinear_tie(top.effect, name, gap, n_levels(result)))
-    if (n_levels(result) <= 1 and _current(result) and result.layout.structure.name == "two-inertia"
-            and not any(s.earns_place for s in tried)):
+    if (
+        n_levels(result) <= 1
+        and _current(result)
+        and result.layout.structure.name == "two-inertia"
+        and not any(s.earns_place for s in tried)
+    ):
         out.append(_ambiguity.one_level(result.statistics.chi2_per_line))
     return out
 
@@ -384,9 +430,16 @@ def _check_workers(workers: int | None) -> int | None:
     return None if workers is None else positive_int("workers", workers, minimum=1)
 
 
-def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, structures: Sequence[str] = (),
-                 criterion: Literal["bic", "aic"] = "bic", min_improvement: float = MIN_IMPROVEMENT,
-                 noise_tolerance: float = NOISE_TOLERANCE, workers: int | None = None) -> Diagnosis:
+def diagnose_fit(
+    result: FitResult,
+    *,
+    candidates: Sequence[str] | None = None,
+    structures: Sequence[str] = (),
+    criterion: Literal["bic", "aic"] = "bic",
+    min_improvement: float = MIN_IMPROVEMENT,
+    noise_tolerance: float = NOISE_TOLERANCE,
+    workers: int | None = None,
+) -> Diagnosis:
     """Diagnose a fitted model (see module docstring).
 
     Parameters
@@ -422,15 +475,22 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     stats = result.statistics
     note = _level_note(result)
     if stats.within_noise:
-        return Diagnosis(fit=result, bands=bands, within_noise=True, candidates=(), suggestions=(),
-                         criterion=criterion,
-                         message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); "
-                                 "nothing is missing", notes=(note,) if note else ())
+        return Diagnosis(
+            fit=result,
+            bands=bands,
+            within_noise=True,
+            candidates=(),
+            suggestions=(),
+            criterion=criterion,
+            message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); nothing is missing",
+            notes=(note,) if note else (),
+        )
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     specs = [resolve_effect(name) for name in names]
     shapes = candidate_structures(result, structures)
-    jobs: list[Callable[[], FitResult]] = [functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance)
-                                           for spec in specs]
+    jobs: list[Callable[[], FitResult]] = [
+        functools.partial(refit, result, [spec], noise_tolerance=noise_tolerance) for spec in specs
+    ]
     jobs += [_structure_job(result, s, noise_tolerance) for s in shapes]
     labels = [spec[0].name for spec in specs] + list(shapes)
     tried, failed, unknown, unresolved = [], [], [], []
@@ -453,28 +513,59 @@ def diagnose_fit(result: FitResult, *, candidates: Sequence[str] | None = None, 
     amb = _ambiguities(result, tried, unresolved, min_improvement)
     if suggestions:
         top = suggestions[0]
-        msg = (f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
-               f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB")
+        msg = (
+            f"missing: {top.description} — χ² per line {top.chi2_before:.3g} → {top.chi2_after:.3g}, "
+            f"RMS {top.rms_db_before:.2g} → {top.rms_db_after:.2g} dB"
+        )
     else:
         why = "; ".join(f"{c.effect} {c.remark}" for c in tried) or (
             f"the candidates tried are not identifiable from these data ({', '.join(u.effect for u in unknown)})"
-            if unknown else "no candidate effect applies to these FRFs")
-        msg = (f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
-               f"effect earns its place: {why}.")
+            if unknown
+            else "no candidate effect applies to these FRFs"
+        )
+        msg = (
+            f"{result.structure} misses the data (χ² per line {stats.chi2_per_line:.3g}) but no candidate "
+            f"effect earns its place: {why}."
+        )
     notes = ((note,) if note else ()) + tuple(failed)
-    return Diagnosis(fit=result, bands=bands, within_noise=False, candidates=tuple(tried),
-                     suggestions=suggestions, criterion=criterion, message=msg, notes=notes,
-                     not_identifiable=tuple(unknown), ambiguities=tuple(amb), n_fits=len(jobs))
+    return Diagnosis(
+        fit=result,
+        bands=bands,
+        within_noise=False,
+        candidates=tuple(tried),
+        suggestions=suggestions,
+        criterion=criterion,
+        message=msg,
+        notes=notes,
+        not_identifiable=tuple(unknown),
+        ambiguities=tuple(amb),
+        n_fits=len(jobs),
+    )
 
 
-def diagnose(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
-             fixed: Mapping[str, float] | None = None, candidates: Sequence[str] | None = None,
-             structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
-             min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE,
-             workers: int | None = None) -> Diagnosis:
+def diagnose(
+    frfs: Sequence[FRF] | FRF,
+    model: Any = "two-inertia",
+    *,
+    effects: Sequence[Any] = (),
+    fixed: Mapping[str, float] | None = None,
+    candidates: Sequence[str] | None = None,
+    structures: Sequence[str] = (),
+    criterion: Literal["bic", "aic"] = "bic",
+    min_improvement: float = MIN_IMPROVEMENT,
+    noise_tolerance: float = NOISE_TOLERANCE,
+    workers: int | None = None,
+) -> Diagnosis:
     """Fit ``model`` (with ``effects``) to ``frfs`` and diagnose it; see :func:`diagnose_fit` (and its
     *workers*)."""
     workers = _check_workers(workers)
     result = fit(frfs, model, effects=effects, fixed=fixed, noise_tolerance=noise_tolerance)
-    return diagnose_fit(result, candidates=candidates, structures=structures, criterion=criterion,
-                        min_improvement=min_improvement, noise_tolerance=noise_tolerance, workers=workers)
+    return diagnose_fit(
+        result,
+        candidates=candidates,
+        structures=structures,
+        criterion=criterion,
+        min_improvement=min_improvement,
+        noise_tolerance=noise_tolerance,
+        workers=workers,
+    )

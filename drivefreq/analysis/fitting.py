@@ -62,14 +62,12 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, EffectInterface, WithEffects
 from . import start as _start
-from ._engine import (EstimatorStencil, _Data, _models, _response, optimize, prepare, responses,
-                      uncertainties)
+from ._engine import EstimatorStencil, _Data, _models, _response, optimize, prepare, responses, uncertainties
 from ._params import Layout, make_layout, resolve_effect, structure_info
 from .start import effect_starts
 from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors
 
 __all__ = ["ParameterEstimate", "FitResult", "EstimatorStencil", "fit", "predict"]
-
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -202,14 +200,21 @@ def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
         not a two-inertia drive.
     """
     if not isinstance(frf, FRF):
-        raise ParameterError(f"frf must be the measured FRF whose lines and quantities to use, got "
-                             f"{type(frf).__name__}")
+        raise ParameterError(
+            f"frf must be the measured FRF whose lines and quantities to use, got {type(frf).__name__}"
+        )
     base, linear = (model.model, tuple(model.effects)) if isinstance(model, WithEffects) else (model, ())
     keep = frf.f_hz > 0
     h = np.zeros(frf.f_hz.shape, complex)
     h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
-    return FRF(f_hz=frf.f_hz, h=h, input=frf.input, output=frf.output, metadata={**frf.metadata, "source": "model"},
-               chain=frf.chain)
+    return FRF(
+        f_hz=frf.f_hz,
+        h=h,
+        input=frf.input,
+        output=frf.output,
+        metadata={**frf.metadata, "source": "model"},
+        chain=frf.chain,
+    )
 
 
 # ------------------------------------------------------------------ front end
@@ -219,20 +224,30 @@ def _scale(info: Any, fixed: dict[str, float], frfs: Sequence[FRF], kt: float) -
         return fixed, ""
     user = [n for n in info.scale_parameters if n in fixed and fixed[n] > 0]
     if user:
-        return fixed, (f"scale fixed by the caller: {user[0]} = {fixed[user[0]]:.6g}; from a current input only "
-                       "ratios are identifiable, the other parameters are scaled accordingly")
+        return fixed, (
+            f"scale fixed by the caller: {user[0]} = {fixed[user[0]]:.6g}; from a current input only "
+            "ratios are identifiable, the other parameters are scaled accordingly"
+        )
     name = info.default_scale
     fixed[name] = kt
     how = "a normalization" if kt == 1.0 else "the start model's value"
-    return fixed, (f"scale not identifiable from a current input (Kt and the inertias scale together): "
-                   f"{name} held at {kt:.6g} ({how}); inertias, dampings and stiffness are relative to it "
-                   f"— pass a known {name} or inertia to get absolute values")
+    return fixed, (
+        f"scale not identifiable from a current input (Kt and the inertias scale together): "
+        f"{name} held at {kt:.6g} ({how}); inertias, dampings and stiffness are relative to it "
+        f"— pass a known {name} or inertia to get absolute values"
+    )
 
 
-def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Sequence[Any] = (),
-        fixed: Mapping[str, float] | None = None, fixed_reasons: Mapping[str, str] | None = None,
-        noise_tolerance: float = NOISE_TOLERANCE,
-        stencil: EstimatorStencil | Sequence[EstimatorStencil | None] | None = None) -> FitResult:
+def fit(
+    frfs: Sequence[FRF] | FRF,
+    model: Any = "two-inertia",
+    *,
+    effects: Sequence[Any] = (),
+    fixed: Mapping[str, float] | None = None,
+    fixed_reasons: Mapping[str, str] | None = None,
+    noise_tolerance: float = NOISE_TOLERANCE,
+    stencil: EstimatorStencil | Sequence[EstimatorStencil | None] | None = None,
+) -> FitResult:
     """Fit a model structure (and effects) to measured FRFs.
 
     Parameters
@@ -289,8 +304,10 @@ def fit(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, effects: Seque
     user_fixed = dict(fixed or {})
     fixed_all, note = _scale(info, user_fixed, [d.frf for d in data], float(user_fixed.get("torque_constant", kt)))
     told = dict(fixed_reasons or {})
-    reasons = {n: (told.get(n, "fixed by the caller") if n in user_fixed else "scale: held to fix the unidentifiable scale")
-               for n in fixed_all}
+    reasons = {
+        n: (told.get(n, "fixed by the caller") if n in user_fixed else "scale: held to fix the unidentifiable scale")
+        for n in fixed_all
+    }
     if base_starts is None:
         base_starts = starts_for(info.name, [d.frf for d in data], fixed_all.get("torque_constant", kt))
     specs = [resolve_effect(e) for e in effects]
@@ -319,9 +336,15 @@ def starts_for(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[str,
     raise ParameterError(f"no data-driven start for structure {structure!r}; pass a model object as start")
 
 
-def refit(previous: FitResult, specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]], *,
-          data: Sequence[_Data] | None = None, fixed: dict[str, float] | None = None,
-          reasons: dict[str, str] | None = None, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
+def refit(
+    previous: FitResult,
+    specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]],
+    *,
+    data: Sequence[_Data] | None = None,
+    fixed: dict[str, float] | None = None,
+    reasons: dict[str, str] | None = None,
+    noise_tolerance: float = NOISE_TOLERANCE,
+) -> FitResult:
     """Add effects to a fitted structure and fit everything again (starts from the previous fit).
 
     ``fixed`` defaults to what the previous fit held fixed; ``data`` to its FRFs.
@@ -332,27 +355,34 @@ def refit(previous: FitResult, specs: Sequence[tuple[type[EffectInterface], dict
         fixed, reasons = previous.layout.fixed_values()
     if any(kind == "nonlinear" for _, _, kind in specs):
         if previous.layout.structure.name != "two-inertia":
-            raise ParameterError(f"nonlinear effects need the two-inertia model, not {previous.layout.structure.name!r}")
+            raise ParameterError(
+                f"nonlinear effects need the two-inertia model, not {previous.layout.structure.name!r}"
+            )
         specs = _level_specs(specs, [d.frf for d in data])
     prev_vals = previous.values()
     lines = previous.statistics.lines
     frfs = [d.frf for d in data]
     for cls, given, _ in specs:
         _check_start_in_band(cls, given, lines)
-    per_effect = [effect_starts(cls, given, lines, frfs, prev_vals, previous.layout.structure.name)
-                  for cls, given, _ in specs]
+    per_effect = [
+        effect_starts(cls, given, lines, frfs, prev_vals, previous.layout.structure.name) for cls, given, _ in specs
+    ]
     # previous effects keep their fitted values; the new ones try their candidates one at a time
     n_prev = len(previous.layout.slots) - 1
-    old_specs = [(s.effect, {n: prev_vals[s.full(n)] for n in s.names}, s.kind)
-                 for s in previous.layout.slots[1:]]
+    old_specs = [(s.effect, {n: prev_vals[s.full(n)] for n in s.names}, s.kind) for s in previous.layout.slots[1:]]
     all_specs = old_specs + [(cls, cands[0], kind) for (cls, _, kind), cands in zip(specs, per_effect)]
-    layout = make_layout(previous.layout.structure.name, {n: prev_vals[n] for n in previous.layout.slots[0].names},
-                         all_specs, fixed, reasons)
+    layout = make_layout(
+        previous.layout.structure.name,
+        {n: prev_vals[n] for n in previous.layout.slots[0].names},
+        all_specs,
+        fixed,
+        reasons,
+    )
     nonlinear = any(kind == "nonlinear" for _, _, kind in all_specs)
     # with a nonlinear effect every start costs a random-input solve per evaluation, and the data's
     # starts are a linear drive's reading of the FRFs, which disagree between levels: the fitted base
     # (the compromise over the levels) and its dampings re-spread are the starts, the two best screened
-    bases = _base_starts(previous, frfs, fixed)[:2 if nonlinear else None]
+    bases = _base_starts(previous, frfs, fixed)[: 2 if nonlinear else None]
     base_names = set(layout.slots[0].names)
     starts: list[dict[str, float]] = []
     forced = []
@@ -361,7 +391,7 @@ def refit(previous: FitResult, specs: Sequence[tuple[type[EffectInterface], dict
         for k in range(width):
             s = {**prev_vals, **b}
             moves = False
-            for slot, cands in zip(layout.slots[1 + n_prev:], per_effect):
+            for slot, cands in zip(layout.slots[1 + n_prev :], per_effect):
                 c = cands[min(k, len(cands) - 1)]
                 s.update({slot.full(n): v for n, v in c.items() if n in slot.names})
                 # an effect's start may also move base parameters it shares the physics with
@@ -370,12 +400,21 @@ def refit(previous: FitResult, specs: Sequence[tuple[type[EffectInterface], dict
                 moves = moves or bool(shared)
             if s in starts:
                 continue
-            if moves and j == 0:    # another reading of the data (a swap): fitted whatever its first cost
+            if moves and j == 0:  # another reading of the data (a swap): fitted whatever its first cost
                 forced.append(len(starts))
             starts.append(s)
     # the starts sit next to a fitted model: one polish, of bounded length, suffices
-    return finish(layout, data, starts, previous.scale_note, noise_tolerance, screen=2 if nonlinear else 4,
-                  keep=1, polish=60, forced=forced)
+    return finish(
+        layout,
+        data,
+        starts,
+        previous.scale_note,
+        noise_tolerance,
+        screen=2 if nonlinear else 4,
+        keep=1,
+        polish=60,
+        forced=forced,
+    )
 
 
 def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult:
@@ -410,8 +449,13 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
         counts[slot.effect.name] = counts.get(slot.effect.name, 0) + 1
         prefix = slot.effect.name if counts[slot.effect.name] == 1 else f"{slot.effect.name}#{counts[slot.effect.name]}"
         kept_fixed.update({f"{prefix}.{n}": fixed[slot.full(n)] for n in slot.names if slot.full(n) in fixed})
-    layout = make_layout(result.layout.structure.name, {n: vals[n] for n in base.names}, specs, kept_fixed,
-                         {n: reasons.get(n, "fixed by the caller") for n in kept_fixed})
+    layout = make_layout(
+        result.layout.structure.name,
+        {n: vals[n] for n in base.names},
+        specs,
+        kept_fixed,
+        {n: reasons.get(n, "fixed by the caller") for n in kept_fixed},
+    )
     data = result.prepared or prepare(result.frfs)
     starts = [dict(layout.values)]
     gone = slots[index]
@@ -421,10 +465,20 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
         fr = vals[gone.full("f_hz")]
         fa = fr / math.sqrt(1.0 + vals[gone.full("strength")])
         for swapped in _start.swap_starts({n: vals[n] for n in base.names}, [(fa, fr, vals[gone.full("zeta")])]):
-            starts.append({**layout.values, **{n: x for n, x in swapped.items() if n in base.names
-                                                and n not in kept_fixed}})
-    return finish(layout, data, starts, result.scale_note, noise_tolerance, screen=len(starts), keep=1,
-                  polish=60, forced=tuple(range(1, len(starts))))
+            starts.append(
+                {**layout.values, **{n: x for n, x in swapped.items() if n in base.names and n not in kept_fixed}}
+            )
+    return finish(
+        layout,
+        data,
+        starts,
+        result.scale_note,
+        noise_tolerance,
+        screen=len(starts),
+        keep=1,
+        polish=60,
+        forced=tuple(range(1, len(starts))),
+    )
 
 
 def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = NOISE_TOLERANCE) -> FitResult | None:
@@ -476,13 +530,16 @@ def _check_start_in_band(cls: type[EffectInterface], given: Mapping[str, float],
     lo = min(float(ln.f_hz[0]) for ln in lines)
     hi = max(float(ln.f_hz[-1]) for ln in lines)
     if not lo <= given["f_hz"] <= hi:
-        raise ParameterError(f"effect 'structural-mode': start value f_hz={given['f_hz']:g} is outside the data's "
-                             f"band {lo:.4g}–{hi:.4g} Hz; a mode there cannot be placed from these FRFs",
-                             parameter="add")
+        raise ParameterError(
+            f"effect 'structural-mode': start value f_hz={given['f_hz']:g} is outside the data's "
+            f"band {lo:.4g}–{hi:.4g} Hz; a mode there cannot be placed from these FRFs",
+            parameter="add",
+        )
 
 
-def _level_specs(specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]], frfs: Sequence[FRF]
-                 ) -> list[tuple[type[EffectInterface], dict[str, float], str]]:
+def _level_specs(
+    specs: Sequence[tuple[type[EffectInterface], dict[str, float], str]], frfs: Sequence[FRF]
+) -> list[tuple[type[EffectInterface], dict[str, float], str]]:
     """The nonlinear specifications in the form the FRFs' levels allow: absolute, or relative to the limit.
 
     Raises
@@ -499,17 +556,23 @@ def _level_specs(specs: Sequence[tuple[type[EffectInterface], dict[str, float], 
     if mode is None:
         for f in frfs:
             if f.input == "current":
-                excitation_level(f, relative=True)   # names the FRF without a level
+                excitation_level(f, relative=True)  # names the FRF without a level
     out = []
     for cls, given, kind in specs:
         if kind == "nonlinear":
             cls = level_class(cls, mode)
             wrong = [k for k in given if k not in cls.units]
             if wrong:
-                how = ("the FRFs give amplitude_pct but not the current limit (current_limit_a, --current-limit-a "
-                       "or --axis)" if mode == "relative" else "the current limit is known")
-                raise ParameterError(f"effect {cls.name!r}: start value {wrong[0]} cannot be used: {how}; give "
-                                     f"{', '.join(cls.units)} instead")
+                how = (
+                    "the FRFs give amplitude_pct but not the current limit (current_limit_a, --current-limit-a "
+                    "or --axis)"
+                    if mode == "relative"
+                    else "the current limit is known"
+                )
+                raise ParameterError(
+                    f"effect {cls.name!r}: start value {wrong[0]} cannot be used: {how}; give "
+                    f"{', '.join(cls.units)} instead"
+                )
         out.append((cls, given, kind))
     return out
 
@@ -537,9 +600,18 @@ def _data_starts(structure: str, frfs: Sequence[FRF], kt: float) -> list[dict[st
         return []
 
 
-def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, float]], note: str,
-           noise_tolerance: float, *, screen: int = 4, keep: int = 2, polish: int = 200,
-           forced: Sequence[int] = ()) -> FitResult:
+def finish(
+    layout: Layout,
+    data: Sequence[_Data],
+    starts: Sequence[dict[str, float]],
+    note: str,
+    noise_tolerance: float,
+    *,
+    screen: int = 4,
+    keep: int = 2,
+    polish: int = 200,
+    forced: Sequence[int] = (),
+) -> FitResult:
     """Optimize from the starts (:func:`~drivefreq.analysis._engine.optimize`) and assemble the :class:`FitResult`."""
     values, n_starts = optimize(layout, data, starts, screen=screen, keep=keep, polish=polish, forced=forced)
     cov, ident, at_bound, rank = uncertainties(layout, data, values)
@@ -554,15 +626,15 @@ def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, flo
     for name, value in values.items():
         unit = layout.unit(name)
         if name not in free_index:
-            params[name] = ParameterEstimate(value=value, std=None, unit=unit, fixed=True,
-                                             note=layout.fixed_reason.get(name, "fixed"))
+            params[name] = ParameterEstimate(
+                value=value, std=None, unit=unit, fixed=True, note=layout.fixed_reason.get(name, "fixed")
+            )
             continue
         i = free_index[name]
         if at_bound[i]:
             params[name] = ParameterEstimate(value=value, std=None, unit=unit, note="at its fitting bound")
         elif not ident[i]:
-            params[name] = ParameterEstimate(value=value, std=None, unit=unit,
-                                             note="not identifiable from these data")
+            params[name] = ParameterEstimate(value=value, std=None, unit=unit, note="not identifiable from these data")
         else:
             su = math.sqrt(max(cov[i, i], 0.0) * birge)
             std = abs(value) * su if layout.log[name] else su
@@ -575,14 +647,24 @@ def finish(layout: Layout, data: Sequence[_Data], starts: Sequence[dict[str, flo
     corr.setflags(write=False)
     notes = [layout.structure.note] if layout.structure.note else []
     model = WithEffects(model=base, effects=linear) if linear else base
-    return FitResult(structure=layout.structure_name, model=model, base=base,
-                     effects=tuple(_ordered_effects(layout, linear, nonlinear)),
-                     parameters=MappingProxyType(params), correlation_names=names, correlations=corr,
-                     statistics=stats, scale_note=note, notes=tuple(notes), frfs=tuple(frfs), n_starts=n_starts,
-                     layout=layout, prepared=tuple(data))
+    return FitResult(
+        structure=layout.structure_name,
+        model=model,
+        base=base,
+        effects=tuple(_ordered_effects(layout, linear, nonlinear)),
+        parameters=MappingProxyType(params),
+        correlation_names=names,
+        correlations=corr,
+        statistics=stats,
+        scale_note=note,
+        notes=tuple(notes),
+        frfs=tuple(frfs),
+        n_starts=n_starts,
+        layout=layout,
+        prepared=tuple(data),
+    )
 
 
 def _ordered_effects(layout: Layout, linear: tuple, nonlinear: tuple) -> list[Any]:
     lin, nl = iter(linear), iter(nonlinear)
     return [next(lin) if s.kind == "linear" else next(nl) for s in layout.slots[1:]]
-

@@ -80,21 +80,27 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
         f_anti = f_res / math.sqrt(1.0 + params["strength"].value) if "strength" in params else f_res
         for what, f in (("resonance", f_res), ("anti-resonance", f_anti)):
             if not lo <= f <= hi:
-                return (f"its {what} at {f:.3g} Hz is outside the data's band {lo:.4g}–{hi:.4g} Hz: only its "
-                        "tail shows, which other blocks imitate")
+                return (
+                    f"its {what} at {f:.3g} Hz is outside the data's band {lo:.4g}–{hi:.4g} Hz: only its "
+                    "tail shows, which other blocks imitate"
+                )
     nyq = nyquist_hz(result.frfs)
     for n in (*_RESONANCES.get(name, ()), *_BANDWIDTHS.get(name, ())):
         if nyq is not None and params[n].value > nyq:
-            return (f"{n} = {params[n].value:.3g} Hz is above the Nyquist frequency {nyq:.4g} Hz of the test: "
-                    "a sampled test carries nothing there")
+            return (
+                f"{n} = {params[n].value:.3g} Hz is above the Nyquist frequency {nyq:.4g} Hz of the test: "
+                "a sampled test carries nothing there"
+            )
     for n, p in params.items():
         if p.fixed:
             continue
         if p.std is None:
             return f"{n} is not determined by these data ({p.note or 'no standard error'})"
         if p.std >= abs(p.value):
-            return (f"{n} = {p.value:.3g} ± {p.std:.2g}{_unit(p)}: the standard error is as large as the value, "
-                    "the data do not tell it from zero")
+            return (
+                f"{n} = {p.value:.3g} ± {p.std:.2g}{_unit(p)}: the standard error is as large as the value, "
+                "the data do not tell it from zero"
+            )
     return None
 
 

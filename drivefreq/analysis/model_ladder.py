@@ -73,8 +73,14 @@ class LadderStep:
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON form of the ``compare`` command."""
-        return {"model": self.model, "chi2_per_line": self.chi2_per_line, "rms_db": self.rms_db,
-                "added": self.added, "how": self.how, "within_noise": self.fit.statistics.within_noise}
+        return {
+            "model": self.model,
+            "chi2_per_line": self.chi2_per_line,
+            "rms_db": self.rms_db,
+            "added": self.added,
+            "how": self.how,
+            "within_noise": self.fit.statistics.within_noise,
+        }
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -141,8 +147,9 @@ def _added_greedily(steps: list[LadderStep], current: FitResult, index: int) -> 
     return index >= n_user
 
 
-def _prune(current: FitResult, indices: Sequence[int], criterion: str, min_improvement: float,
-           noise_tolerance: float) -> tuple[str, FitResult] | None:
+def _prune(
+    current: FitResult, indices: Sequence[int], criterion: str, min_improvement: float, noise_tolerance: float
+) -> tuple[str, FitResult] | None:
     """(name, fit without it) of the greedy effect that no longer earns its place (the best such), or None."""
     best = None
     for i in indices:
@@ -150,17 +157,28 @@ def _prune(current: FitResult, indices: Sequence[int], criterion: str, min_impro
             without = without_effect(current, i, noise_tolerance=noise_tolerance)
         except FitError:
             continue
-        gain = delta_criterion(without, current, criterion)   # what the effect buys now (negative: it helps)
+        gain = delta_criterion(without, current, criterion)  # what the effect buys now (negative: it helps)
         if gain > -min_improvement and (best is None or gain > best[0]):
             best = (gain, current.effects[i].name, without)
     return None if best is None else best[1:]
 
 
-def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequence[Any] = (),
-           greedy: bool = True, max_steps: int = 4, fixed: Mapping[str, float] | None = None,
-           fixed_reasons: Mapping[str, str] | None = None, structures: Sequence[str] = (), criterion: Literal["bic", "aic"] = "bic",
-           min_improvement: float = MIN_IMPROVEMENT, noise_tolerance: float = NOISE_TOLERANCE,
-           stencil: Any = None, workers: int | None = None) -> Ladder:
+def ladder(
+    frfs: Sequence[FRF] | FRF,
+    model: Any = "two-inertia",
+    *,
+    add: Sequence[Any] = (),
+    greedy: bool = True,
+    max_steps: int = 4,
+    fixed: Mapping[str, float] | None = None,
+    fixed_reasons: Mapping[str, str] | None = None,
+    structures: Sequence[str] = (),
+    criterion: Literal["bic", "aic"] = "bic",
+    min_improvement: float = MIN_IMPROVEMENT,
+    noise_tolerance: float = NOISE_TOLERANCE,
+    stencil: Any = None,
+    workers: int | None = None,
+) -> Ladder:
     """Refine ``model`` on ``frfs`` (module docstring).
 
     Parameters
@@ -187,8 +205,9 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
     workers = _check_workers(workers)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
         raise ParameterError(f"max_steps={max_steps!r} must be an integer >= 0")
-    current = fit(frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance,
-                  stencil=stencil)
+    current = fit(
+        frfs, model, fixed=fixed, fixed_reasons=fixed_reasons, noise_tolerance=noise_tolerance, stencil=stencil
+    )
     steps = [LadderStep(model=current.structure, added=None, how="start", fit=current)]
     user_unknown = []
     for item in add:
@@ -201,8 +220,14 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
             user_unknown.append(NotIdentifiable(effect=spec[0].name, reason=f"{reason} (added as asked)"))
 
     def diagnose(result: FitResult) -> Diagnosis:
-        return diagnose_fit(result, structures=structures, criterion=criterion, min_improvement=min_improvement,
-                            noise_tolerance=noise_tolerance, workers=workers)
+        return diagnose_fit(
+            result,
+            structures=structures,
+            criterion=criterion,
+            min_improvement=min_improvement,
+            noise_tolerance=noise_tolerance,
+            workers=workers,
+        )
 
     diag = diagnose(current)
     diagnoses = [diag]
@@ -235,12 +260,19 @@ def ladder(frfs: Sequence[FRF] | FRF, model: Any = "two-inertia", *, add: Sequen
         steps.append(LadderStep(model=current.structure, added=None, how="reread", fit=current))
         diag = diagnose(current)
         diagnoses.append(diag)
-    return Ladder(steps=tuple(steps), diagnosis=diag, stopped=stopped, diagnoses=tuple(diagnoses),
-                  user_not_identifiable=tuple(user_unknown), reading_ambiguities=readings)
+    return Ladder(
+        steps=tuple(steps),
+        diagnosis=diag,
+        stopped=stopped,
+        diagnoses=tuple(diagnoses),
+        user_not_identifiable=tuple(user_unknown),
+        reading_ambiguities=readings,
+    )
 
 
-def _drive_takes_the_lowest_pair(current: FitResult, criterion: str, min_improvement: float,
-                                 noise_tolerance: float) -> tuple[FitResult, tuple[Ambiguity, ...]]:
+def _drive_takes_the_lowest_pair(
+    current: FitResult, criterion: str, min_improvement: float, noise_tolerance: float
+) -> tuple[FitResult, tuple[Ambiguity, ...]]:
     """The reading of the pairs where the drive's own is the lowest, when the data allow it.
 
     A structural mode whose resonance lies below the drive's is exchanged
@@ -265,16 +297,21 @@ def _drive_takes_the_lowest_pair(current: FitResult, criterion: str, min_improve
             continue
         if other is None:
             continue
-        cost = delta_criterion(current, other, criterion)    # > 0: the exchanged reading is worse
+        cost = delta_criterion(current, other, criterion)  # > 0: the exchanged reading is worse
         if cost >= min_improvement:
             continue
-        if cost <= -min_improvement:           # a better minimum the steps missed: no question which
+        if cost <= -min_improvement:  # a better minimum the steps missed: no question which
             return other, ()
-        out.append(Ambiguity(
-            effects=("structural-mode",),
-            reason=(f"the pairs at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as the "
-                    f"drive's own (criterion {cost:+.1f}): the lower is taken as the drive's compliance"),
-            next_test="a load-side measurement (load angle or acceleration) tells which pair is the drive's"))
+        out.append(
+            Ambiguity(
+                effects=("structural-mode",),
+                reason=(
+                    f"the pairs at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as the "
+                    f"drive's own (criterion {cost:+.1f}): the lower is taken as the drive's compliance"
+                ),
+                next_test="a load-side measurement (load angle or acceleration) tells which pair is the drive's",
+            )
+        )
         return other, tuple(out)
     return current, ()
 

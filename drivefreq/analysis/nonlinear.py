@@ -64,18 +64,42 @@ from ..errors import DataError, FitError, ParameterError
 from ..frf import FRF
 from ..models.effects import EffectInterface
 
-__all__ = ["NonlinearEffect", "CoulombFriction", "StiffeningSpring", "CurrentLimit", "Backlash",
-           "NONLINEAR_EFFECTS", "RelativeEffect", "RelativeCoulombFriction", "RelativeStiffeningSpring",
-           "RelativeCurrentLimit", "RelativeBacklash", "RELATIVE_EFFECTS", "level_class", "level_mode",
-           "ExcitationLevel", "excitation_level", "level_excitation", "equivalent_models", "equivalent_model"]
+__all__ = [
+    "NonlinearEffect",
+    "CoulombFriction",
+    "StiffeningSpring",
+    "CurrentLimit",
+    "Backlash",
+    "NONLINEAR_EFFECTS",
+    "RelativeEffect",
+    "RelativeCoulombFriction",
+    "RelativeStiffeningSpring",
+    "RelativeCurrentLimit",
+    "RelativeBacklash",
+    "RELATIVE_EFFECTS",
+    "level_class",
+    "level_mode",
+    "ExcitationLevel",
+    "excitation_level",
+    "level_excitation",
+    "equivalent_models",
+    "equivalent_model",
+]
 
 
 class NonlinearEffect(EffectInterface):
     """Common interface of the nonlinear effects (mixin): seen through its RIDF, not a linear factor."""
 
     @classmethod
-    def starts(cls, lines: Sequence[Any], frfs: Sequence[FRF], base: dict[str, float],
-               structure: str, *, relative: bool = False) -> list[dict[str, float]]:  # pragma: no cover
+    def starts(
+        cls,
+        lines: Sequence[Any],
+        frfs: Sequence[FRF],
+        base: dict[str, float],
+        structure: str,
+        *,
+        relative: bool = False,
+    ) -> list[dict[str, float]]:  # pragma: no cover
         """Start values from the fit without the effect (``relative``: the levels in units of the limit)."""
         raise NotImplementedError
 
@@ -94,7 +118,8 @@ class CoulombFriction(NonlinearEffect):
     name: ClassVar[str] = "coulomb-friction"
     explanation: ClassVar[str] = (
         "Dry (Coulomb) friction resists motion with a constant torque, which acts like damping that is large at "
-        "small motion and fades at large motion: the low-frequency gain rises with the excitation level.")
+        "small motion and fades at large motion: the low-frequency gain rises with the excitation level."
+    )
     units: ClassVar[dict[str, str]] = {"torque_nm": "N·m"}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {"torque_nm": (1e-9, 1e6)}
     log_parameters: ClassVar[tuple[str, ...]] = ("torque_nm",)
@@ -114,8 +139,11 @@ class CoulombFriction(NonlinearEffect):
         b = max(base["damping_motor"], 1e-12)
         # half of the fitted damping is Coulomb at the median level (chosen), the rest viscous
         fc = 0.5 * b * s_v / _SQRT_2_PI
-        return [{"torque_nm": fc, "damping_motor": 0.5 * b}, {"torque_nm": 0.2 * fc, "damping_motor": 0.9 * b},
-                {"torque_nm": 1.6 * fc, "damping_motor": 0.2 * b}]
+        return [
+            {"torque_nm": fc, "damping_motor": 0.5 * b},
+            {"torque_nm": 0.2 * fc, "damping_motor": 0.9 * b},
+            {"torque_nm": 1.6 * fc, "damping_motor": 0.2 * b},
+        ]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -132,14 +160,16 @@ class StiffeningSpring(NonlinearEffect):
     name: ClassVar[str] = "stiffening-spring"
     explanation: ClassVar[str] = (
         "The harmonic drive stiffens as it twists further, so the torsional resonance moves up in frequency "
-        "as the excitation level rises.")
+        "as the excitation level rises."
+    )
     units: ClassVar[dict[str, str]] = {"cubic_stiffness": "N·m/rad³"}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {"cubic_stiffness": (1e-12, 1e12)}
     log_parameters: ClassVar[tuple[str, ...]] = ("cubic_stiffness",)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "cubic_stiffness", v.positive("cubic_stiffness", self.cubic_stiffness,
-                                                               unit="N·m/rad³"))
+        object.__setattr__(
+            self, "cubic_stiffness", v.positive("cubic_stiffness", self.cubic_stiffness, unit="N·m/rad³")
+        )
 
     def describe(self) -> str:
         return f"stiffening spring, k3 = {self.cubic_stiffness:.3g} N·m/rad³"
@@ -153,8 +183,11 @@ class StiffeningSpring(NonlinearEffect):
         s_x = float(np.median(sig[:, 1]))
         # stiffer by 20 % (chosen) at the median level, 3 k3 σ² = 0.2 k
         k3 = 0.2 * k / (3 * s_x**2)
-        return [{"cubic_stiffness": k3, "stiffness": 0.9 * k}, {"cubic_stiffness": 0.2 * k3},
-                {"cubic_stiffness": 3.0 * k3, "stiffness": 0.7 * k}]
+        return [
+            {"cubic_stiffness": k3, "stiffness": 0.9 * k},
+            {"cubic_stiffness": 0.2 * k3},
+            {"cubic_stiffness": 3.0 * k3, "stiffness": 0.7 * k},
+        ]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -171,7 +204,8 @@ class CurrentLimit(NonlinearEffect):
     name: ClassVar[str] = "current-limit"
     explanation: ClassVar[str] = (
         "The servo amplifier clips the current at its limit, so at high excitation levels part of the command "
-        "never reaches the motor: the whole response drops with level.")
+        "never reaches the motor: the whole response drops with level."
+    )
     units: ClassVar[dict[str, str]] = {"limit_a": "A"}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {"limit_a": (1e-6, 1e6)}
     log_parameters: ClassVar[tuple[str, ...]] = ("limit_a",)
@@ -203,7 +237,8 @@ class Backlash(NonlinearEffect):
     name: ClassVar[str] = "backlash"
     explanation: ClassVar[str] = (
         "Play in the gearing lets the motor turn a little before it drives the load, which softens the "
-        "coupling most at small motion: the torsional resonance moves down as the excitation level falls.")
+        "coupling most at small motion: the torsional resonance moves down as the excitation level falls."
+    )
     units: ClassVar[dict[str, str]] = {"half_width_rad": "rad"}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {"half_width_rad": (1e-12, 1e3)}
     log_parameters: ClassVar[tuple[str, ...]] = ("half_width_rad",)
@@ -221,12 +256,17 @@ class Backlash(NonlinearEffect):
         if sig is None:
             return [{"half_width_rad": 1e-3}]
         s_x = float(np.min(sig[:, 1]))
-        return [{"half_width_rad": 0.3 * s_x, "stiffness": 1.3 * k}, {"half_width_rad": 0.1 * s_x},
-                {"half_width_rad": 1.0 * s_x, "stiffness": 2.0 * k}]
+        return [
+            {"half_width_rad": 0.3 * s_x, "stiffness": 1.3 * k},
+            {"half_width_rad": 0.1 * s_x},
+            {"half_width_rad": 1.0 * s_x, "stiffness": 2.0 * k},
+        ]
 
 
 #: The nonlinear effects by CLI name.
-NONLINEAR_EFFECTS: dict[str, type[NonlinearEffect]] = {c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)}
+NONLINEAR_EFFECTS: dict[str, type[NonlinearEffect]] = {
+    c.name: c for c in (CoulombFriction, StiffeningSpring, CurrentLimit, Backlash)
+}
 
 _SQRT_2_PI = math.sqrt(2.0 / math.pi)
 
@@ -291,8 +331,16 @@ class RelativeEffect(NonlinearEffect):
         return out
 
 
-_DRIVE_FIELDS = ("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
-                 "torque_constant", "gear_ratio")
+_DRIVE_FIELDS = (
+    "inertia_motor",
+    "inertia_load",
+    "damping_motor",
+    "damping_load",
+    "stiffness",
+    "shaft_damping",
+    "torque_constant",
+    "gear_ratio",
+)
 # Fitting bounds of the relative sizes (chosen): a millionth of the limit's size to a million times it,
 # the absolute effects' span of twelve decades around any physical value
 _PCT_BOUNDS = (1e-4, 1e8)
@@ -345,8 +393,10 @@ class RelativeStiffeningSpring(RelativeEffect):
         object.__setattr__(self, "stiffening_pct", v.positive("stiffening_pct", self.stiffening_pct, unit="%"))
 
     def describe(self) -> str:
-        return (f"stiffening spring, k3 θ_lim²/k = {self.stiffening_pct:.3g} % at the twist of the current "
-                "limit's torque (θ_lim = Kt·I_lim/k)")
+        return (
+            f"stiffening spring, k3 θ_lim²/k = {self.stiffening_pct:.3g} % at the twist of the current "
+            "limit's torque (θ_lim = Kt·I_lim/k)"
+        )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -371,8 +421,9 @@ class RelativeBacklash(RelativeEffect):
         object.__setattr__(self, "half_width_pct", v.positive("half_width_pct", self.half_width_pct, unit="%"))
 
     def describe(self) -> str:
-        return (f"backlash of ±{self.half_width_pct:.3g} % of the twist of the current limit's torque "
-                "(θ_lim = Kt·I_lim/k)")
+        return (
+            f"backlash of ±{self.half_width_pct:.3g} % of the twist of the current limit's torque (θ_lim = Kt·I_lim/k)"
+        )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -401,8 +452,9 @@ class RelativeCurrentLimit(RelativeEffect):
 
 
 #: The relative nonlinear effects by CLI name (the limit not known; module docstring).
-RELATIVE_EFFECTS: dict[str, type[NonlinearEffect]] = {c.name: c for c in (RelativeCoulombFriction, RelativeStiffeningSpring,
-                                                         RelativeCurrentLimit, RelativeBacklash)}
+RELATIVE_EFFECTS: dict[str, type[NonlinearEffect]] = {
+    c.name: c for c in (RelativeCoulombFriction, RelativeStiffeningSpring, RelativeCurrentLimit, RelativeBacklash)
+}
 
 
 def level_class(cls: type[EffectInterface], mode: str | None) -> type[NonlinearEffect]:
@@ -467,16 +519,20 @@ def excitation_level(frf: FRF, *, relative: bool = False) -> ExcitationLevel:
     if relative:
         pct = frf.amplitude_pct
         if pct is None:
-            raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
-                            "amplitude_pct (in % of the current limit) of its measurement chain")
+            raise DataError(
+                f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
+                "amplitude_pct (in % of the current limit) of its measurement chain"
+            )
         rms = pct / 100.0
     else:
         given = None if chain is None else chain.excitation_rms_a
         if given is None:
             pct, lim = (None, None) if chain is None else (chain.amplitude_pct, chain.current_limit_a)
             if pct is None or lim is None:
-                raise DataError(f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
-                                "amplitude_pct and current_limit_a (or excitation_rms_a) of its measurement chain")
+                raise DataError(
+                    f"FRF {frf.input} → {frf.output}: nonlinear effects need the excitation level: "
+                    "amplitude_pct and current_limit_a (or excitation_rms_a) of its measurement chain"
+                )
             rms = pct / 100.0 * lim
         else:
             rms = given
@@ -498,23 +554,27 @@ def _drive(base: Any, effects: Sequence[NonlinearEffect]) -> Any:
     effects = [e.absolute(base) if isinstance(e, RelativeEffect) else e for e in effects]
     kinds = {type(e) for e in effects}
     if StiffeningSpring in kinds and Backlash in kinds:
-        raise ParameterError("backlash and stiffening-spring both replace the harmonic drive's spring; "
-                             "add one of them")
+        raise ParameterError("backlash and stiffening-spring both replace the harmonic drive's spring; add one of them")
     fc = sum(e.torque_nm for e in effects if isinstance(e, CoulombFriction))
     k3 = sum(e.cubic_stiffness for e in effects if isinstance(e, StiffeningSpring))
     gaps = [e.half_width_rad for e in effects if isinstance(e, Backlash)]
     spring: CubicSpring | PiecewiseLinearSpring
     if gaps:
-        spring = PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=base.stiffness,
-                                       breakpoint_twist=sum(gaps))
+        spring = PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=base.stiffness, breakpoint_twist=sum(gaps))
     else:
         spring = CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=k3)
     limits = [e.limit_a for e in effects if isinstance(e, CurrentLimit)]
-    return NonlinearDrive(inertia_motor=base.inertia_motor, inertia_load=base.inertia_load,
-                          torque_constant=base.torque_constant, spring=spring, shaft_damping=base.shaft_damping,
-                          friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=fc),
-                          friction_load=Friction(viscous_damping=base.damping_load),
-                          limiter=Saturation(limit=min(limits)) if limits else None, gear_ratio=base.gear_ratio)
+    return NonlinearDrive(
+        inertia_motor=base.inertia_motor,
+        inertia_load=base.inertia_load,
+        torque_constant=base.torque_constant,
+        spring=spring,
+        shaft_damping=base.shaft_damping,
+        friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=fc),
+        friction_load=Friction(viscous_damping=base.damping_load),
+        limiter=Saturation(limit=min(limits)) if limits else None,
+        gear_ratio=base.gear_ratio,
+    )
 
 
 def level_excitation(levels: Sequence[ExcitationLevel], *, n_points: int = 64) -> Any:
@@ -525,12 +585,23 @@ def level_excitation(levels: Sequence[ExcitationLevel], *, n_points: int = 64) -
     """
     from ..nonlinear import RandomExcitation
 
-    return RandomExcitation(excitation_rms=[lv.rms_a for lv in levels], band_hz=[lv.band_hz for lv in levels],
-                            input="current", n_points=n_points)
+    return RandomExcitation(
+        excitation_rms=[lv.rms_a for lv in levels],
+        band_hz=[lv.band_hz for lv in levels],
+        input="current",
+        n_points=n_points,
+    )
 
 
-def equivalent_models(base: Any, effects: Sequence[NonlinearEffect], levels: Sequence[ExcitationLevel] | Any, *,
-                      n_points: int = 64, tol: float = 1e-9, max_iter: int = 50) -> list[Any]:
+def equivalent_models(
+    base: Any,
+    effects: Sequence[NonlinearEffect],
+    levels: Sequence[ExcitationLevel] | Any,
+    *,
+    n_points: int = 64,
+    tol: float = 1e-9,
+    max_iter: int = 50,
+) -> list[Any]:
     """RIDF-equivalent two-inertia drives, one per excitation level.
 
     The base drive with the effects as its elements, linearized at every
@@ -562,18 +633,22 @@ def equivalent_models(base: Any, effects: Sequence[NonlinearEffect], levels: Seq
     excitation = levels if isinstance(levels, RandomExcitation) else level_excitation(levels, n_points=n_points)
     sol = equivalent_gains(_drive(base, effects), excitation, tol=tol, max_iter=max_iter)
     if not sol.converged.all():
-        raise FitError(f"the random-input describing-function equivalent did not converge in {max_iter} "
-                       "iterations")
+        raise FitError(f"the random-input describing-function equivalent did not converge in {max_iter} iterations")
     if sol.stuck.any():
-        raise FitError("at an excitation level of the fit the Coulomb friction holds the drive at rest "
-                       "(no moving random-input equivalent)")
+        raise FitError(
+            "at an excitation level of the fit the Coulomb friction holds the drive at rest "
+            "(no moving random-input equivalent)"
+        )
     g = sol.gains
-    return [replace(base, damping_motor=float(bm), stiffness=float(k), torque_constant=float(base.torque_constant * n))
-            for n, bm, k in zip(g["limiter"], g["friction-motor"], g["spring"])]
+    return [
+        replace(base, damping_motor=float(bm), stiffness=float(k), torque_constant=float(base.torque_constant * n))
+        for n, bm, k in zip(g["limiter"], g["friction-motor"], g["spring"])
+    ]
 
 
-def equivalent_model(base: Any, effects: Sequence[NonlinearEffect], level: ExcitationLevel, *,
-                     n_points: int = 64) -> Any:
+def equivalent_model(
+    base: Any, effects: Sequence[NonlinearEffect], level: ExcitationLevel, *, n_points: int = 64
+) -> Any:
     """The RIDF-equivalent two-inertia drive at one excitation level (see :func:`equivalent_models`)."""
     if getattr(base, "structure", "") != "two-inertia":
         raise ParameterError(f"nonlinear effects need the two-inertia model, not {getattr(base, 'structure', base)!r}")
@@ -585,12 +660,27 @@ def _linear_rms(base: dict[str, float], frfs: Sequence[FRF], relative: bool = Fa
     from ..models.two_inertia import TwoInertiaDrive
     from ..nonlinear import equivalent_gains
 
-    levels = [excitation_level(f, relative=relative) for f in frfs
-              if f.input == "current" and _has_level(f, relative=relative)]
+    levels = [
+        excitation_level(f, relative=relative)
+        for f in frfs
+        if f.input == "current" and _has_level(f, relative=relative)
+    ]
     if not levels or "stiffness" not in base:
         return None
-    drive = TwoInertiaDrive(**{k: base[k] for k in ("inertia_motor", "inertia_load", "damping_motor",
-                                                    "damping_load", "stiffness", "shaft_damping",
-                                                    "torque_constant", "gear_ratio")})
+    drive = TwoInertiaDrive(
+        **{
+            k: base[k]
+            for k in (
+                "inertia_motor",
+                "inertia_load",
+                "damping_motor",
+                "damping_load",
+                "stiffness",
+                "shaft_damping",
+                "torque_constant",
+                "gear_ratio",
+            )
+        }
+    )
     rms = equivalent_gains(_drive(drive, ()), level_excitation(levels)).rms
     return np.stack([rms["motor-velocity"], rms["shaft-twist"]], axis=1)

@@ -75,22 +75,28 @@ def peaks(x: np.ndarray, *, prominence: float) -> list[int]:
         left = x[:i][::-1]
         higher = np.flatnonzero(left > x[i])
         base_l = float(np.min(left[: higher[0]])) if higher.size else float(np.min(left))
-        right = x[i + 1:]
+        right = x[i + 1 :]
         higher = np.flatnonzero(right > x[i])
-        base_r = float(np.min(right[: higher[0]])) if higher.size and higher[0] > 0 else (
-            float(np.min(right)) if not higher.size else x[i])
+        base_r = (
+            float(np.min(right[: higher[0]]))
+            if higher.size and higher[0] > 0
+            else (float(np.min(right)) if not higher.size else x[i])
+        )
         prom = x[i] - max(base_l, base_r)
         if prom >= prominence:
             found.append((prom, i))
     return [i for _, i in sorted(found, reverse=True)]
 
 
-def dips_and_peaks(f: np.ndarray, inertance_db: np.ndarray, *, prominence_db: float = 1.5
-                   ) -> tuple[list[float], list[float]]:
+def dips_and_peaks(
+    f: np.ndarray, inertance_db: np.ndarray, *, prominence_db: float = 1.5
+) -> tuple[list[float], list[float]]:
     """Frequencies of dips and peaks of a (smoothed) inertance curve, most prominent first."""
     s = _smooth(inertance_db)
-    return ([float(f[i]) for i in peaks(-s, prominence=prominence_db)],
-            [float(f[i]) for i in peaks(s, prominence=prominence_db)])
+    return (
+        [float(f[i]) for i in peaks(-s, prominence=prominence_db)],
+        [float(f[i]) for i in peaks(s, prominence=prominence_db)],
+    )
 
 
 def _median(x: np.ndarray) -> float | None:
@@ -114,7 +120,7 @@ def two_inertia_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]
     ref = max(motor or load, key=len)
     f, h = _clean(ref)
     w = 2 * np.pi * f
-    z_imp = kt / h                       # ≈ J jω + B in the rigid region
+    z_imp = kt / h  # ≈ J jω + B in the rigid region
     inert_db = 20 * np.log10(np.abs(h) * w)
     dips, peaks = dips_and_peaks(f, inert_db)
     starts: list[dict[str, float]] = []
@@ -144,18 +150,28 @@ def two_inertia_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]
     return starts
 
 
-def _two_inertia_from(kt: float, jm: float, jl: float, fa: float, b_total: float | None,
-                      j_total: float) -> list[dict[str, float]]:
+def _two_inertia_from(
+    kt: float, jm: float, jl: float, fa: float, b_total: float | None, j_total: float
+) -> list[dict[str, float]]:
     wa = 2 * np.pi * fa
     k = wa**2 * jl
     if b_total is None or not b_total > 0:
-        b_total = 0.1 * j_total * wa   # a plausible rigid-body corner at a tenth of the anti-resonance
+        b_total = 0.1 * j_total * wa  # a plausible rigid-body corner at a tenth of the anti-resonance
     out = []
     for zeta in (0.1, 0.03, 0.3):  # light to heavy anti-resonance damping (chosen grid)
         c = 2 * zeta * np.sqrt(k * jl)
-        out.append({"inertia_motor": jm, "inertia_load": jl, "damping_motor": 0.9 * b_total,
-                    "damping_load": 0.1 * b_total, "stiffness": k, "shaft_damping": c, "torque_constant": kt,
-                    "gear_ratio": 1.0})
+        out.append(
+            {
+                "inertia_motor": jm,
+                "inertia_load": jl,
+                "damping_motor": 0.9 * b_total,
+                "damping_load": 0.1 * b_total,
+                "stiffness": k,
+                "shaft_damping": c,
+                "torque_constant": kt,
+                "gear_ratio": 1.0,
+            }
+        )
     return out
 
 
@@ -170,8 +186,16 @@ def first_order_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]
     """Start of a first-order axis: weighted LS of ``Kt/h_v = J jω + B``."""
     views = [v for v in (velocity_view(fr) for fr in frfs) if v is not None]
     if not views:
-        return [{"inertia_motor": 1e-3 * kt, "inertia_load": 0.0, "damping_motor": 1e-2 * kt,
-                 "damping_load": 0.0, "torque_constant": kt, "gear_ratio": 1.0}]
+        return [
+            {
+                "inertia_motor": 1e-3 * kt,
+                "inertia_load": 0.0,
+                "damping_motor": 1e-2 * kt,
+                "damping_load": 0.0,
+                "torque_constant": kt,
+                "gear_ratio": 1.0,
+            }
+        ]
     f, h = _clean(max(views, key=len))
     w = 2 * np.pi * f
     z_imp = kt / h
@@ -179,8 +203,16 @@ def first_order_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]
     b = float(np.median(z_imp.real))
     if not b > 0:
         b = 0.1 * j * w[0]
-    return [{"inertia_motor": j, "inertia_load": 0.0, "damping_motor": b, "damping_load": 0.0,
-             "torque_constant": kt, "gear_ratio": 1.0}]
+    return [
+        {
+            "inertia_motor": j,
+            "inertia_load": 0.0,
+            "damping_motor": b,
+            "damping_load": 0.0,
+            "torque_constant": kt,
+            "gear_ratio": 1.0,
+        }
+    ]
 
 
 # ------------------------------------------------------------------ effects
@@ -239,12 +271,12 @@ def residual_pairs(lines: Sequence[LineErrors], *, max_pairs: int = 2) -> list[t
         db = _smooth(-np.asarray(ln.err_db, float), 3)
         flagged = np.zeros(db.size, bool)
         for i0, i1 in flagged_ranges(ln.z):
-            flagged[max(0, i0 - 2):i1 + 3] = True
+            flagged[max(0, i0 - 2) : i1 + 3] = True
         for i in peaks(db, prominence=1.0):
             if not flagged[i]:
                 continue
             j = i
-            while j > 0 and db[j - 1] <= db[j]:      # down the left flank to the nearest dip
+            while j > 0 and db[j - 1] <= db[j]:  # down the left flank to the nearest dip
                 j -= 1
             if j < i and db[i] - db[j] >= 1.0:
                 found.append((float(db[i] - db[j]), float(ln.f_hz[j]), float(ln.f_hz[i])))
@@ -264,8 +296,10 @@ def _pair_start(fa: float, fr: float, depth_db: float | None) -> list[dict[str, 
     strength = float(np.clip((fr / fa) ** 2 - 1.0, 1e-3, 10.0))
     ratio = 10 ** ((depth_db if depth_db is not None else 6.0) / 20)
     zeta = float(np.clip(strength / (2 * np.sqrt(ratio * (1 + strength))), 0.005, 0.5))
-    return [{"f_hz": fr, "zeta": zeta, "strength": strength},
-            {"f_hz": fr, "zeta": max(zeta / 3, 0.005), "strength": strength}]
+    return [
+        {"f_hz": fr, "zeta": zeta, "strength": strength},
+        {"f_hz": fr, "zeta": max(zeta / 3, 0.005), "strength": strength},
+    ]
 
 
 def swap_starts(base: dict[str, float], pairs: Sequence[tuple[float, float, float]]) -> list[dict[str, float]]:
@@ -291,14 +325,23 @@ def swap_starts(base: dict[str, float], pairs: Sequence[tuple[float, float, floa
         jm_new = (jm + jl) / (1 + ratio)
         jl_new = jm + jl - jm_new
         k_new = (2 * np.pi * fa) ** 2 * jl_new
-        out.append({"f_hz": float(fr0), "zeta": zeta0, "strength": float(np.clip(jl / jm, 1e-3, 10.0)),
-                    "inertia_motor": float(jm_new), "inertia_load": float(jl_new), "stiffness": float(k_new),
-                    "shaft_damping": float(2 * 0.05 * np.sqrt(k_new * jl_new))})
+        out.append(
+            {
+                "f_hz": float(fr0),
+                "zeta": zeta0,
+                "strength": float(np.clip(jl / jm, 1e-3, 10.0)),
+                "inertia_motor": float(jm_new),
+                "inertia_load": float(jl_new),
+                "stiffness": float(k_new),
+                "shaft_damping": float(2 * 0.05 * np.sqrt(k_new * jl_new)),
+            }
+        )
     return out
 
 
-def mode_starts(lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, float]] = (),
-                base: dict[str, float] | None = None) -> list[dict[str, float]]:
+def mode_starts(
+    lines: Sequence[LineErrors], data_pairs: Sequence[tuple[float, float]] = (), base: dict[str, float] | None = None
+) -> list[dict[str, float]]:
     """Structural-mode starts, best guess first: where the failing bands point, the residual's bump, the data.
 
     The pairs the model misses (:func:`residual_pairs`) each give a mode
@@ -357,8 +400,14 @@ _MAX_STARTS = 8
 _LINEAR_STARTS = {"structural-mode": "mode", "time-delay": "delay", "current-loop-lag": "lag"}
 
 
-def effect_starts(cls: type[EffectInterface], given: dict[str, float], lines: Sequence[Any], frfs: Sequence[FRF],
-                  base_values: dict[str, float], structure: str) -> list[dict[str, float]]:
+def effect_starts(
+    cls: type[EffectInterface],
+    given: dict[str, float],
+    lines: Sequence[Any],
+    frfs: Sequence[FRF],
+    base_values: dict[str, float],
+    structure: str,
+) -> list[dict[str, float]]:
     """Candidate start values of one effect: the given values completed from the residual."""
     kind = _LINEAR_STARTS.get(getattr(cls, "name", ""))
     if kind == "mode":

@@ -76,8 +76,19 @@ from ..errors import DataError
 from ..frf import FRF
 from ..measure import estimate_noise
 
-__all__ = ["MAX_RELATIVE_STD", "LineErrors", "ErrorStatistics", "usable_lines", "line_noise", "line_errors",
-           "error_statistics", "flagged_ranges", "NOISE_TOLERANCE", "ALPHA", "NOISE_SOURCES"]
+__all__ = [
+    "MAX_RELATIVE_STD",
+    "LineErrors",
+    "ErrorStatistics",
+    "usable_lines",
+    "line_noise",
+    "line_errors",
+    "error_statistics",
+    "flagged_ranges",
+    "NOISE_TOLERANCE",
+    "ALPHA",
+    "NOISE_SOURCES",
+]
 
 #: Largest relative uncertainty σ/|ĥ| of a line used in the comparison (chosen, see module docstring).
 MAX_RELATIVE_STD = 0.25
@@ -107,12 +118,13 @@ def line_noise(frf: FRF, index: int = 0) -> tuple[np.ndarray, str]:
     std = frf.uncertainty()
     if std is not None:
         return np.asarray(std, float), ("std" if frf.std is not None else "coherence")
-    if frf not in _ESTIMATED:      # an FRF is immutable: its estimate is kept while it lives
+    if frf not in _ESTIMATED:  # an FRF is immutable: its estimate is kept while it lives
         try:
             _ESTIMATED[frf] = estimate_noise(frf)
         except DataError as exc:
-            raise DataError(f"{_name(frf, index)}: no uncertainty (neither std nor coherence with n_averages), "
-                            f"and {exc}") from None
+            raise DataError(
+                f"{_name(frf, index)}: no uncertainty (neither std nor coherence with n_averages), and {exc}"
+            ) from None
     return _ESTIMATED[frf], "estimated"
 
 
@@ -129,14 +141,16 @@ def usable_lines(frf: FRF, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
     zero = np.flatnonzero(std == 0)
     if zero.size:
         i = int(zero[0])
-        raise DataError(f"{_name(frf, index)} line {i} (f_hz={frf.f_hz[i]:g}): std=0; a line without "
-                        "uncertainty cannot be weighted")
+        raise DataError(
+            f"{_name(frf, index)} line {i} (f_hz={frf.f_hz[i]:g}): std=0; a line without uncertainty cannot be weighted"
+        )
     mag = np.abs(frf.h)
     with np.errstate(invalid="ignore"):
         mask = np.isfinite(std) & (std <= MAX_RELATIVE_STD * mag) & (frf.f_hz > 0)
     if not np.any(mask):
-        raise DataError(f"{_name(frf, index)}: no line has its signal clearly above the noise "
-                        f"(std <= {MAX_RELATIVE_STD:g}·|h|)")
+        raise DataError(
+            f"{_name(frf, index)}: no line has its signal clearly above the noise (std <= {MAX_RELATIVE_STD:g}·|h|)"
+        )
     return mask, std
 
 
@@ -200,10 +214,19 @@ def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
         arrays.append(np.ascontiguousarray((hm - h) / np.hypot(std[mask], frf.std_distortion[mask])))
     for a in arrays:
         a.setflags(write=False)
-    return LineErrors(index=index, output=frf.output, input=frf.input, amplitude_pct=frf.amplitude_pct,
-                      f_hz=arrays[0], err_db=arrays[1], err_deg=arrays[2], z=arrays[3],
-                      n_excluded=int(mask.size - mask.sum()), noise_source=source,
-                      z_distortion=arrays[4] if len(arrays) > 4 else None)
+    return LineErrors(
+        index=index,
+        output=frf.output,
+        input=frf.input,
+        amplitude_pct=frf.amplitude_pct,
+        f_hz=arrays[0],
+        err_db=arrays[1],
+        err_deg=arrays[2],
+        z=arrays[3],
+        n_excluded=int(mask.size - mask.sum()),
+        noise_source=source,
+        z_distortion=arrays[4] if len(arrays) > 4 else None,
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -255,10 +278,16 @@ class ErrorStatistics:
     def summary(self) -> dict[str, float | bool | str | None]:
         """``{"chi2_per_line", "rms_db", "rms_deg", "fit_pct", "within_noise", "noise_source",
         "chi2_per_line_distortion", "within_distortion"}`` (JSON-ready)."""
-        return {"chi2_per_line": self.chi2_per_line, "rms_db": self.rms_db, "rms_deg": self.rms_deg,
-                "fit_pct": self.fit_pct, "within_noise": self.within_noise, "noise_source": self.noise_source,
-                "chi2_per_line_distortion": self.chi2_per_line_distortion,
-                "within_distortion": self.within_distortion}
+        return {
+            "chi2_per_line": self.chi2_per_line,
+            "rms_db": self.rms_db,
+            "rms_deg": self.rms_deg,
+            "fit_pct": self.fit_pct,
+            "within_noise": self.within_noise,
+            "noise_source": self.noise_source,
+            "chi2_per_line_distortion": self.chi2_per_line_distortion,
+            "within_distortion": self.within_distortion,
+        }
 
 
 def chi2_isf(q: float, dof: float) -> float:
@@ -268,8 +297,9 @@ def chi2_isf(q: float, dof: float) -> float:
     return float(chdtri(dof, q))
 
 
-def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,
-                   alpha: float = ALPHA) -> list[tuple[int, int]]:
+def flagged_ranges(
+    z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA
+) -> list[tuple[int, int]]:
     """Index ranges ``[i0, i1]`` (inclusive) where ``z`` is significantly larger than noise.
 
     Running windows of 1, 2, 4, … lines (up to half the lines), smallest
@@ -295,7 +325,7 @@ def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,
         s = csum[w:] - csum[:-w]
         thr = (1.0 + noise_tolerance) * chi2_isf(alpha / m, 2 * w)
         for start in np.flatnonzero(s > thr):
-            flag[start:start + w] = True
+            flag[start : start + w] = True
         work[flag] = 2.0
     ranges: list[tuple[int, int]] = []
     i = 0
@@ -319,8 +349,15 @@ def flagged_ranges(z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE,
     return ranges
 
 
-def error_statistics(lines: Sequence[LineErrors], h_model: Sequence[np.ndarray], frfs: Sequence[FRF], *,
-                     n_params: int, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA) -> ErrorStatistics:
+def error_statistics(
+    lines: Sequence[LineErrors],
+    h_model: Sequence[np.ndarray],
+    frfs: Sequence[FRF],
+    *,
+    n_params: int,
+    noise_tolerance: float = NOISE_TOLERANCE,
+    alpha: float = ALPHA,
+) -> ErrorStatistics:
     """Combine per-FRF line errors into :class:`ErrorStatistics`.
 
     ``h_model`` and ``frfs`` give the full responses for ``fit_pct``.
@@ -347,8 +384,19 @@ def error_statistics(lines: Sequence[LineErrors], h_model: Sequence[np.ndarray],
         within_d = bool(per_line_d <= threshold and not bands_d)
     source = min((ln.noise_source for ln in lines), key=NOISE_SOURCES.index)
     return ErrorStatistics(
-        chi2=chi2, dof=dof, chi2_per_line=per_line, n_lines=n, n_params=int(n_params),
+        chi2=chi2,
+        dof=dof,
+        chi2_per_line=per_line,
+        n_lines=n,
+        n_params=int(n_params),
         n_excluded=sum(ln.n_excluded for ln in lines),
-        rms_db=float(np.sqrt(np.mean(db**2))), rms_deg=float(np.sqrt(np.mean(deg**2))), fit_pct=fit_pct,
-        chi2_threshold=threshold, within_noise=bool(per_line <= threshold and not bands), lines=tuple(lines),
-        noise_source=source, chi2_per_line_distortion=per_line_d, within_distortion=within_d)
+        rms_db=float(np.sqrt(np.mean(db**2))),
+        rms_deg=float(np.sqrt(np.mean(deg**2))),
+        fit_pct=fit_pct,
+        chi2_threshold=threshold,
+        within_noise=bool(per_line <= threshold and not bands),
+        lines=tuple(lines),
+        noise_source=source,
+        chi2_per_line_distortion=per_line_d,
+        within_distortion=within_d,
+    )

@@ -40,8 +40,9 @@ _GEOMETRY = ("mass", "radius_of_gyration", "offset_cm", "length_wrist")
 
 
 def _build_four_dof(values: dict[str, float]) -> FourDofDrive:
-    return FourDofDrive(drive=TwoInertiaDrive(**{n: values[n] for n in _DRIVE}),
-                        forearm=SwayYaw(**{n: values[n] for n in _ARM}))
+    return FourDofDrive(
+        drive=TwoInertiaDrive(**{n: values[n] for n in _DRIVE}), forearm=SwayYaw(**{n: values[n] for n in _ARM})
+    )
 
 
 def _read_four_dof(model: FourDofDrive) -> dict[str, float]:
@@ -73,39 +74,83 @@ def _four_dof_starts(frfs: Sequence[FRF], kt: float, template: FourDofDrive | No
 
     for cand in mode_starts(lines)[:2] if lines else ():
         ratio = (cand["f_hz"] / f_sway) ** 2 if f_sway else 1.0
-        out.append({**base, "stiffness_lateral": arm.stiffness_lateral * ratio,
-                    "stiffness_torsional": arm.stiffness_torsional * ratio})
+        out.append(
+            {
+                **base,
+                "stiffness_lateral": arm.stiffness_lateral * ratio,
+                "stiffness_torsional": arm.stiffness_torsional * ratio,
+            }
+        )
     return out
 
 
 def _sway_yaw_starts(frfs: Sequence[FRF], kt: float) -> list[dict[str, float]]:
     arm = FOREARM_SWAY_YAW.dimensional(mass=6.0, length_wrist=1.0)
     base = arm.parameters()
-    return [{**base, "stiffness_lateral": base["stiffness_lateral"] * s,
-             "stiffness_torsional": base["stiffness_torsional"] * s} for s in (1.0, 0.5, 2.0)]
+    return [
+        {
+            **base,
+            "stiffness_lateral": base["stiffness_lateral"] * s,
+            "stiffness_torsional": base["stiffness_torsional"] * s,
+        }
+        for s in (1.0, 0.5, 2.0)
+    ]
 
 
 _HELD_ARM = {n: "forearm geometry, held (acts only through the coupling ratio in these FRFs)" for n in _GEOMETRY}
 
-register_structure(StructureInfo(
-    name="four-dof", cls=FourDofDrive, names=_DRIVE + _ARM,
-    units={**TwoInertiaDrive.units, **SwayYaw.units},
-    fitted=("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
-            "torque_constant", "stiffness_lateral", "damping_lateral", "stiffness_torsional", "damping_torsional"),
-    may_be_zero=("damping_motor", "damping_load", "shaft_damping", "damping_lateral", "damping_torsional"),
-    scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness"),
-    build=_build_four_dof, values_of=_read_four_dof, starts=_four_dof_starts,
-    default_kt=base_four_dof().drive.torque_constant,
-    held_reasons={"gear_ratio": "held (sets the coupling with the forearm)", **_HELD_ARM},
-    note=("forearm geometry (mass, radius of gyration, offset, wrist distance) and gear ratio are held at the "
-          "start model's values; the forearm mass fixes the absolute scale")))
+register_structure(
+    StructureInfo(
+        name="four-dof",
+        cls=FourDofDrive,
+        names=_DRIVE + _ARM,
+        units={**TwoInertiaDrive.units, **SwayYaw.units},
+        fitted=(
+            "inertia_motor",
+            "inertia_load",
+            "damping_motor",
+            "damping_load",
+            "stiffness",
+            "shaft_damping",
+            "torque_constant",
+            "stiffness_lateral",
+            "damping_lateral",
+            "stiffness_torsional",
+            "damping_torsional",
+        ),
+        may_be_zero=("damping_motor", "damping_load", "shaft_damping", "damping_lateral", "damping_torsional"),
+        scale_parameters=("torque_constant", "inertia_motor", "inertia_load", "stiffness"),
+        build=_build_four_dof,
+        values_of=_read_four_dof,
+        starts=_four_dof_starts,
+        default_kt=base_four_dof().drive.torque_constant,
+        held_reasons={"gear_ratio": "held (sets the coupling with the forearm)", **_HELD_ARM},
+        note=(
+            "forearm geometry (mass, radius of gyration, offset, wrist distance) and gear ratio are held at the "
+            "start model's values; the forearm mass fixes the absolute scale"
+        ),
+    )
+)
 
-register_structure(StructureInfo(
-    name="sway-yaw", cls=SwayYaw,
-    fitted=("radius_of_gyration", "offset_cm", "stiffness_lateral", "damping_lateral", "stiffness_torsional",
-            "damping_torsional"),
-    may_be_zero=("damping_lateral", "damping_torsional"), signed=("offset_cm",),
-    starts=_sway_yaw_starts,
-    held_reasons={"mass": "held: responses depend only on stiffness and damping per mass",
-                  "length_wrist": "held: the wrist station defines the outputs"},
-    note="the mass M is held (every response depends only on stiffness and damping per unit mass)"))
+register_structure(
+    StructureInfo(
+        name="sway-yaw",
+        cls=SwayYaw,
+        fitted=(
+            "radius_of_gyration",
+            "offset_cm",
+            "stiffness_lateral",
+            "damping_lateral",
+            "stiffness_torsional",
+            "damping_torsional",
+        ),
+        may_be_zero=("damping_lateral", "damping_torsional"),
+        signed=("offset_cm",),
+        starts=_sway_yaw_starts,
+        held_reasons={
+            "mass": "held: responses depend only on stiffness and damping per mass",
+            "length_wrist": "held: the wrist station defines the outputs",
+        },
+        note="the mass M is held (every response depends only on stiffness and damping per unit mass)",
+    )
+)

@@ -106,7 +106,7 @@ def parabolic_peak(x: np.ndarray, u: np.ndarray, i: int) -> float:
     """Peak value of the parabola through the samples ``i-1, i, i+1`` (``u[i]`` at an end)."""
     if i == 0 or i == x.size - 1:
         return float(u[i])
-    coef = np.polyfit(x[i - 1:i + 2] - x[i], u[i - 1:i + 2], 2)
+    coef = np.polyfit(x[i - 1 : i + 2] - x[i], u[i - 1 : i + 2], 2)
     if coef[0] >= 0:
         return float(u[i])
     xp = -coef[1] / (2 * coef[0])

@@ -37,9 +37,11 @@ class Plant:
         self.exact: Callable[[np.ndarray], np.ndarray] | None = None
         if isinstance(plant, FRF):
             if plant.input != "current" or quantities.unit(plant.output) != "rad/s":
-                raise ParameterError(f"the velocity loop needs an FRF from current to a rotational velocity "
-                                     f"(rad/s per A), got {plant.input} → {plant.output}; convert angles with "
-                                     ".to_output('…-velocity')")
+                raise ParameterError(
+                    f"the velocity loop needs an FRF from current to a rotational velocity "
+                    f"(rad/s per A), got {plant.input} → {plant.output}; convert angles with "
+                    ".to_output('…-velocity')"
+                )
             if len(plant) < 2:
                 raise ParameterError(f"the FRF has {len(plant)} line; the loop analysis needs at least 2")
             self.lines, self.output, self.kind = plant, plant.output, "measurement"
@@ -49,27 +51,36 @@ class Plant:
             self.label = f"transfer function, current → {output}"
         elif callable(getattr(plant, "frequency_response", None)) and hasattr(plant, "inputs"):
             if "current" not in plant.inputs:
-                raise ParameterError(f"the {getattr(plant, 'structure', 'given')} model has no current input "
-                                     f"(inputs {', '.join(plant.inputs)}); the velocity loop drives current")
+                raise ParameterError(
+                    f"the {getattr(plant, 'structure', 'given')} model has no current input "
+                    f"(inputs {', '.join(plant.inputs)}); the velocity loop drives current"
+                )
             if quantities.unit(quantities.check_output(output)) != "rad/s":
-                raise ParameterError(f"output={output!r} is not a rotational velocity; the velocity loop feeds "
-                                     "back a velocity in rad/s (motor-velocity, load-velocity)")
+                raise ParameterError(
+                    f"output={output!r} is not a rotational velocity; the velocity loop feeds "
+                    "back a velocity in rad/s (motor-velocity, load-velocity)"
+                )
             self.exact = lambda f: plant.frequency_response(f, output=output, input="current").h
             self.output, self.kind = output, "model"
             self.label = f"model {getattr(plant, 'structure', type(plant).__name__)}, current → {output}"
         elif type(plant).__module__.split(".")[0] == "control":
-            raise ParameterError(f"plant is a python-control {type(plant).__name__}: convert it with "
-                                 "drivefreq.Rational.from_control(sys) or drivefreq.FRF.from_lti(sys, f_hz, ...)")
+            raise ParameterError(
+                f"plant is a python-control {type(plant).__name__}: convert it with "
+                "drivefreq.Rational.from_control(sys) or drivefreq.FRF.from_lti(sys, f_hz, ...)"
+            )
         else:
             hint = " (for a fit, pass its .model)" if hasattr(plant, "model") else ""
-            raise ParameterError(f"plant must be a model with frequency_response(f_hz, output=, input=), a "
-                                 f"Rational or an FRF, got {type(plant).__name__}{hint}")
+            raise ParameterError(
+                f"plant must be a model with frequency_response(f_hz, output=, input=), a "
+                f"Rational or an FRF, got {type(plant).__name__}{hint}"
+            )
 
     def grid(self, f_hz: Any) -> np.ndarray:
         if self.lines is not None:
             if f_hz is not None:
-                raise ParameterError("f_hz is for models: a measured FRF is analysed at its own lines "
-                                     "(select them with FRF.between)")
+                raise ParameterError(
+                    "f_hz is for models: a measured FRF is analysed at its own lines (select them with FRF.between)"
+                )
             return self.lines.f_hz
         if f_hz is None:
             return DEFAULT_F_HZ
@@ -86,8 +97,9 @@ class Plant:
         assert frf is not None
         lo, hi = frf.f_hz[0], frf.f_hz[-1]
         if np.any((f < lo) | (f > hi)):
-            raise ParameterError(f"frequency {float(f[(f < lo) | (f > hi)][0]):g} Hz lies outside the measured "
-                                 f"lines {lo:g}–{hi:g} Hz")
+            raise ParameterError(
+                f"frequency {float(f[(f < lo) | (f > hi)][0]):g} Hz lies outside the measured lines {lo:g}–{hi:g} Hz"
+            )
         if np.array_equal(f, frf.f_hz):
             return frf.h
         x = np.log(frf.f_hz)

@@ -36,8 +36,8 @@ from scipy import optimize
 
 from .. import _validate as v
 from ..errors import FitError, ParameterError
-from .controllers import Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI
 from ._plant import Plant
+from .controllers import Controller, CurrentLoopLag, Notch, TimeDelay, VelocityPI
 from .loop import F_TOL_REL, LoopAnalysis, analyze_loop
 
 __all__ = ["GainDesign", "gains_for_crossover", "gains_for_phase_margin", "BANDWIDTH_SEARCH"]
@@ -75,11 +75,16 @@ class GainDesign:
         return {"target": self.target, "controller": self.controller.as_dict(), "loop": self.analysis.as_dict()}
 
 
-def _filters(notches: Notch | Sequence[Notch], current_loop: CurrentLoopLag | None,
-             delay: TimeDelay | None) -> Controller:
+def _filters(
+    notches: Notch | Sequence[Notch], current_loop: CurrentLoopLag | None, delay: TimeDelay | None
+) -> Controller:
     """A controller holding the filters (with a unit P as placeholder)."""
-    return Controller(pi=VelocityPI(kp=1.0), notches=(notches,) if isinstance(notches, Notch) else tuple(notches),
-                      current_loop=current_loop, delay=delay)
+    return Controller(
+        pi=VelocityPI(kp=1.0),
+        notches=(notches,) if isinstance(notches, Notch) else tuple(notches),
+        current_loop=current_loop,
+        delay=delay,
+    )
 
 
 def _rest(plant: Plant, filters: Controller, fc_hz: float) -> complex:
@@ -91,21 +96,32 @@ def _check(design: GainDesign, fc_hz: float, what: str) -> GainDesign:
     a = design.analysis
     negative = [f"{c.margin:.3g} dB at {c.f_hz:.4g} Hz" for c in a.phase_crossovers if c.margin <= 0]
     if negative:
-        raise FitError(f"{what}: the gains {design.controller.pi.describe()} give the loop a gain margin <= 0 "
-                       f"({'; '.join(negative)}): unstable or at best conditionally stable; a resonance peak above "
-                       "0 dB wants a notch (suggest_notch) or a lower crossover")
+        raise FitError(
+            f"{what}: the gains {design.controller.pi.describe()} give the loop a gain margin <= 0 "
+            f"({'; '.join(negative)}): unstable or at best conditionally stable; a resonance peak above "
+            "0 dB wants a notch (suggest_notch) or a lower crossover"
+        )
     if not math.isfinite(a.crossover_hz) or abs(a.crossover_hz / fc_hz - 1.0) > F_TOL_REL:
         others = ", ".join(f"{c.f_hz:.4g} Hz (PM {c.margin:.3g}°)" for c in a.gain_crossovers)
-        raise FitError(f"{what}: the gains {design.controller.pi.describe()} put |L| = 1 at {fc_hz:.4g} Hz, but the "
-                       f"loop's worst crossover is elsewhere — it crosses 0 dB at {others or 'no frequency'}; "
-                       "a resonance peak above 0 dB wants a notch (suggest_notch) or a lower crossover")
+        raise FitError(
+            f"{what}: the gains {design.controller.pi.describe()} put |L| = 1 at {fc_hz:.4g} Hz, but the "
+            f"loop's worst crossover is elsewhere — it crosses 0 dB at {others or 'no frequency'}; "
+            "a resonance peak above 0 dB wants a notch (suggest_notch) or a lower crossover"
+        )
     return design
 
 
-def gains_for_crossover(plant: Any, *, crossover_hz: float, ti_s: float | None = None,
-                        output: str = "motor-velocity", notches: Notch | Sequence[Notch] = (),
-                        current_loop: CurrentLoopLag | None = None, delay: TimeDelay | None = None,
-                        f_hz: Any = None) -> GainDesign:
+def gains_for_crossover(
+    plant: Any,
+    *,
+    crossover_hz: float,
+    ti_s: float | None = None,
+    output: str = "motor-velocity",
+    notches: Notch | Sequence[Notch] = (),
+    current_loop: CurrentLoopLag | None = None,
+    delay: TimeDelay | None = None,
+    f_hz: Any = None,
+) -> GainDesign:
     """``kp`` for ``|L| = 1`` at *crossover_hz* with a given integral time.
 
     Parameters
@@ -141,33 +157,52 @@ def gains_for_crossover(plant: Any, *, crossover_hz: float, ti_s: float | None =
     return GainDesign(controller=controller, analysis=analysis, target=f"crossover {fc:.4g} Hz, {ti}")
 
 
-def _pm_design(plant: Any, p: Plant, filters: Controller, pm: float, fc: float, output: str,
-               f_hz: Any) -> GainDesign:
+def _pm_design(plant: Any, p: Plant, filters: Controller, pm: float, fc: float, output: str, f_hz: Any) -> GainDesign:
     rest = _rest(p, filters, fc)
     need = math.remainder(math.radians(pm) - math.pi - math.atan2(rest.imag, rest.real), 2 * math.pi)
     target = f"phase margin {pm:.4g}° at {fc:.4g} Hz"
     if need > 1e-12:
         phase = math.degrees(math.atan2(rest.imag, rest.real))
-        raise FitError(f"{target} cannot be reached with a PI: the plant and filters have phase "
-                       f"{phase - 360.0 if phase > 0 else phase:.4g}° there, so the best a PI gives is a phase margin "
-                       f"of {pm - math.degrees(need):.3g}° (with no integral action); lower the crossover or add "
-                       "phase lead")
+        raise FitError(
+            f"{target} cannot be reached with a PI: the plant and filters have phase "
+            f"{phase - 360.0 if phase > 0 else phase:.4g}° there, so the best a PI gives is a phase margin "
+            f"of {pm - math.degrees(need):.3g}° (with no integral action); lower the crossover or add "
+            "phase lead"
+        )
     if need <= -math.pi / 2:
-        raise FitError(f"{target} cannot be reached with a PI: it would need more than 90° of phase lag from the PI; "
-                       f"the least phase margin a PI gives there is {pm - math.degrees(need) - 90:.3g}°; ask for more "
-                       "or move the crossover")
+        raise FitError(
+            f"{target} cannot be reached with a PI: it would need more than 90° of phase lag from the PI; "
+            f"the least phase margin a PI gives there is {pm - math.degrees(need) - 90:.3g}°; ask for more "
+            "or move the crossover"
+        )
     ti = None if need > -1e-12 else 1.0 / (2 * math.pi * fc * math.tan(-need))
-    d = gains_for_crossover(plant, crossover_hz=fc, ti_s=ti, output=output, notches=filters.notches,
-                            current_loop=filters.current_loop, delay=filters.delay, f_hz=f_hz)
+    d = gains_for_crossover(
+        plant,
+        crossover_hz=fc,
+        ti_s=ti,
+        output=output,
+        notches=filters.notches,
+        current_loop=filters.current_loop,
+        delay=filters.delay,
+        f_hz=f_hz,
+    )
     d = GainDesign(controller=d.controller, analysis=d.analysis, target=target)
     return _check(d, fc, target)
 
 
-def gains_for_phase_margin(plant: Any, *, phase_margin_deg: float, crossover_hz: float | None = None,
-                           bandwidth_hz: float | None = None, output: str = "motor-velocity",
-                           notches: Notch | Sequence[Notch] = (), current_loop: CurrentLoopLag | None = None,
-                           delay: TimeDelay | None = None, f_hz: Any = None,
-                           progress: Callable[[int, int], None] | None = None) -> GainDesign:
+def gains_for_phase_margin(
+    plant: Any,
+    *,
+    phase_margin_deg: float,
+    crossover_hz: float | None = None,
+    bandwidth_hz: float | None = None,
+    output: str = "motor-velocity",
+    notches: Notch | Sequence[Notch] = (),
+    current_loop: CurrentLoopLag | None = None,
+    delay: TimeDelay | None = None,
+    f_hz: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> GainDesign:
     """PI gains ``kp, ti`` for a phase margin at a crossover, or at a velocity bandwidth.
 
     Parameters
@@ -237,10 +272,18 @@ def gains_for_phase_margin(plant: Any, *, phase_margin_deg: float, crossover_hz:
             x = xs[k] if a == 0 else (xs[k + 1] if b == 0 else optimize.brentq(miss, xs[k], xs[k + 1], xtol=1e-10))
             miss(x)
             d = designs[x]
-            return GainDesign(controller=d.controller, analysis=d.analysis,
-                              target=f"phase margin {pm:.4g}° at a bandwidth of {bw:.4g} Hz")
+            return GainDesign(
+                controller=d.controller,
+                analysis=d.analysis,
+                target=f"phase margin {pm:.4g}° at a bandwidth of {bw:.4g} Hz",
+            )
     reached = [(fc, math.exp(val) * bw) for fc, val in zip(candidates, values) if math.isfinite(val)]
-    span = (f"bandwidths {min(r[1] for r in reached):.4g}–{max(r[1] for r in reached):.4g} Hz" if reached
-            else "no feasible design")
-    raise FitError(f"no crossover between {candidates[0]:.4g} and {candidates[-1]:.4g} Hz gives a bandwidth of "
-                   f"{bw:.4g} Hz with a phase margin of {pm:.4g}° (the crossovers tried give {span})")
+    span = (
+        f"bandwidths {min(r[1] for r in reached):.4g}–{max(r[1] for r in reached):.4g} Hz"
+        if reached
+        else "no feasible design"
+    )
+    raise FitError(
+        f"no crossover between {candidates[0]:.4g} and {candidates[-1]:.4g} Hz gives a bandwidth of "
+        f"{bw:.4g} Hz with a phase margin of {pm:.4g}° (the crossovers tried give {span})"
+    )

@@ -166,14 +166,21 @@ class LoopAnalysis:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no curves); ``None`` stands for an infinite margin or an absent frequency."""
+
         def num(x: float) -> float | None:
             return float(x) if math.isfinite(x) else None
 
         return {
-            "plant": self.plant_label, "output": self.output, "controller": self.controller.as_dict(),
-            "gain_margin_db": num(self.gain_margin_db), "gain_margin_hz": num(self.gain_margin_hz),
-            "phase_margin_deg": num(self.phase_margin_deg), "crossover_hz": num(self.crossover_hz),
-            "ms": num(self.ms), "ms_db": num(self.ms_db), "ms_hz": num(self.ms_hz),
+            "plant": self.plant_label,
+            "output": self.output,
+            "controller": self.controller.as_dict(),
+            "gain_margin_db": num(self.gain_margin_db),
+            "gain_margin_hz": num(self.gain_margin_hz),
+            "phase_margin_deg": num(self.phase_margin_deg),
+            "crossover_hz": num(self.crossover_hz),
+            "ms": num(self.ms),
+            "ms_db": num(self.ms_db),
+            "ms_hz": num(self.ms_hz),
             "bandwidth_hz": num(self.bandwidth_hz),
             "gain_crossovers": [{"f_hz": c.f_hz, "phase_margin_deg": c.margin} for c in self.gain_crossovers],
             "phase_crossovers": [{"f_hz": c.f_hz, "gain_margin_db": c.margin} for c in self.phase_crossovers],
@@ -205,8 +212,9 @@ def _worst(crossings: list[Crossing]) -> tuple[float, float]:
     return c.margin, c.f_hz
 
 
-def analyze_loop(plant: Any, controller: Controller, *, output: str = "motor-velocity",
-                 f_hz: Any = None) -> LoopAnalysis:
+def analyze_loop(
+    plant: Any, controller: Controller, *, output: str = "motor-velocity", f_hz: Any = None
+) -> LoopAnalysis:
     """Open loop, S, T, margins, Ms and bandwidth of the velocity loop around *plant*.
 
     Parameters
@@ -269,8 +277,19 @@ def analyze_loop(plant: Any, controller: Controller, *, output: str = "motor-vel
         else:
             ph = cr.interpolate(phase, r)
             gains.append(Crossing(f_hz=math.exp(r.x), margin=_phase_margin_deg(math.degrees(ph))))
-            _check_lines(warnings, "gain crossover", f, r, x, mag, phase, scale=180 / math.pi, tol=PM_TOL_DEG,
-                         what="phase margin", unit="°")
+            _check_lines(
+                warnings,
+                "gain crossover",
+                f,
+                r,
+                x,
+                mag,
+                phase,
+                scale=180 / math.pi,
+                tol=PM_TOL_DEG,
+                what="phase margin",
+                unit="°",
+            )
     phases: list[Crossing] = []
     for r in cr.phase_crossings(x, phase):
         if p.exact is not None:
@@ -280,23 +299,61 @@ def analyze_loop(plant: Any, controller: Controller, *, output: str = "motor-vel
         else:
             gm = -20.0 / math.log(10.0) * cr.interpolate(mag, r)
             phases.append(Crossing(f_hz=math.exp(r.x), margin=gm))
-            _check_lines(warnings, "phase crossover", f, r, x, phase, mag, scale=20 / math.log(10), tol=GM_TOL_DB,
-                         what="gain margin", unit=" dB")
+            _check_lines(
+                warnings,
+                "phase crossover",
+                f,
+                r,
+                x,
+                phase,
+                mag,
+                scale=20 / math.log(10),
+                tol=GM_TOL_DB,
+                what="gain margin",
+                unit=" dB",
+            )
     gm, gm_hz = _worst(phases)
     pm, pm_hz = _worst(gains)
     ms, ms_hz = _peak_sensitivity(p, exact, x, s, warnings)
     bandwidth = _bandwidth(p, exact, x, log_t, f, warnings)
     _check_band(warnings, p, f, mag, phases)
     _check_signs(warnings, phases)
-    return LoopAnalysis(plant_kind=p.kind, plant_label=p.label, output=p.output, controller=controller, f_hz=f,
-                        open_loop=loop, sensitivity=s, complementary=t, gain_crossovers=tuple(gains),
-                        phase_crossovers=tuple(phases), gain_margin_db=gm, gain_margin_hz=gm_hz,
-                        phase_margin_deg=pm, crossover_hz=pm_hz, ms=ms, ms_hz=ms_hz, bandwidth_hz=bandwidth,
-                        warnings=tuple(warnings))
+    return LoopAnalysis(
+        plant_kind=p.kind,
+        plant_label=p.label,
+        output=p.output,
+        controller=controller,
+        f_hz=f,
+        open_loop=loop,
+        sensitivity=s,
+        complementary=t,
+        gain_crossovers=tuple(gains),
+        phase_crossovers=tuple(phases),
+        gain_margin_db=gm,
+        gain_margin_hz=gm_hz,
+        phase_margin_deg=pm,
+        crossover_hz=pm_hz,
+        ms=ms,
+        ms_hz=ms_hz,
+        bandwidth_hz=bandwidth,
+        warnings=tuple(warnings),
+    )
 
 
-def _check_lines(warnings: list[str], name: str, f: np.ndarray, r: cr.Root, x: np.ndarray, y: np.ndarray,
-                 u: np.ndarray, *, scale: float, tol: float, what: str, unit: str) -> None:
+def _check_lines(
+    warnings: list[str],
+    name: str,
+    f: np.ndarray,
+    r: cr.Root,
+    x: np.ndarray,
+    y: np.ndarray,
+    u: np.ndarray,
+    *,
+    scale: float,
+    tol: float,
+    what: str,
+    unit: str,
+) -> None:
     """Warn when linear interpolation between two lines cannot place a crossing within the tolerances."""
     df_rel = cr.location_error(x, y, r)
     du = cr.value_error(x, y, u, r) * scale
@@ -304,37 +361,46 @@ def _check_lines(warnings: list[str], name: str, f: np.ndarray, r: cr.Root, x: n
     if np.isnan(df_rel) or np.isnan(du):
         warnings.append(f"{where}: too few lines around it to estimate the interpolation error")
     elif df_rel > F_TOL_REL or du > tol:
-        warnings.append(f"{where}: the lines are too sparse to locate it within {F_TOL_REL:.1%} and {tol:g}{unit} "
-                        f"(estimated error {df_rel:.1%} in frequency, {du:.2g}{unit} in {what}); measure "
-                        "with denser lines there")
+        warnings.append(
+            f"{where}: the lines are too sparse to locate it within {F_TOL_REL:.1%} and {tol:g}{unit} "
+            f"(estimated error {df_rel:.1%} in frequency, {du:.2g}{unit} in {what}); measure "
+            "with denser lines there"
+        )
 
 
-def _peak_sensitivity(p: Plant, exact: Callable[[float], complex], x: np.ndarray, s: np.ndarray,
-                      warnings: list[str]) -> tuple[float, float]:
+def _peak_sensitivity(
+    p: Plant, exact: Callable[[float], complex], x: np.ndarray, s: np.ndarray, warnings: list[str]
+) -> tuple[float, float]:
     mag_s = np.abs(s)
     i = int(np.argmax(mag_s))
     if i in (0, x.size - 1):
-        warnings.append(f"peak sensitivity: |S| is largest at the {'bottom' if i == 0 else 'top'} of the band, "
-                        f"{math.exp(x[i]):.4g} Hz; Ms may be larger outside it")
+        warnings.append(
+            f"peak sensitivity: |S| is largest at the {'bottom' if i == 0 else 'top'} of the band, "
+            f"{math.exp(x[i]):.4g} Hz; Ms may be larger outside it"
+        )
     if p.exact is None:
         ms_db = 20.0 * np.log10(mag_s)
         above = cr.parabolic_peak(x, ms_db, i) - ms_db[i]
         drop = max(ms_db[i] - ms_db[j] for j in (i - 1, i + 1) if 0 <= j < x.size)
         if above > GM_TOL_DB or drop > PEAK_DROP_DB:
-            warnings.append(f"peak sensitivity at {math.exp(x[i]):.4g} Hz: the lines are too sparse to resolve the "
-                            f"peak within {GM_TOL_DB:g} dB (a parabola through the three lines peaks {above:.2g} dB "
-                            f"higher; the neighbouring lines are up to {drop:.2g} dB lower)")
+            warnings.append(
+                f"peak sensitivity at {math.exp(x[i]):.4g} Hz: the lines are too sparse to resolve the "
+                f"peak within {GM_TOL_DB:g} dB (a parabola through the three lines peaks {above:.2g} dB "
+                f"higher; the neighbouring lines are up to {drop:.2g} dB lower)"
+            )
         return float(mag_s[i]), float(math.exp(x[i]))
     lo, hi = x[max(i - 1, 0)], x[min(i + 1, x.size - 1)]
-    res = optimize.minimize_scalar(lambda z: -abs(1.0 / (1.0 + exact(z))), bounds=(lo, hi), method="bounded",
-                                   options={"xatol": 1e-10})
+    res = optimize.minimize_scalar(
+        lambda z: -abs(1.0 / (1.0 + exact(z))), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
+    )
     if -res.fun > mag_s[i]:
         return float(-res.fun), float(math.exp(res.x))
     return float(mag_s[i]), float(math.exp(x[i]))
 
 
-def _bandwidth(p: Plant, exact: Callable[[float], complex], x: np.ndarray, log_t: np.ndarray, f: np.ndarray,
-               warnings: list[str]) -> float:
+def _bandwidth(
+    p: Plant, exact: Callable[[float], complex], x: np.ndarray, log_t: np.ndarray, f: np.ndarray, warnings: list[str]
+) -> float:
     down = cr.crossings(x, log_t, _MINUS_3_DB, direction="down")
     if not down:
         where = "below" if log_t[0] <= _MINUS_3_DB else "above"
@@ -342,6 +408,7 @@ def _bandwidth(p: Plant, exact: Callable[[float], complex], x: np.ndarray, log_t
         return math.nan
     r = down[0]
     if p.exact is not None:
+
         def g(z: float) -> float:
             lv = exact(z)
             return math.log(abs(lv / (1.0 + lv))) - _MINUS_3_DB
@@ -349,8 +416,10 @@ def _bandwidth(p: Plant, exact: Callable[[float], complex], x: np.ndarray, log_t
         return math.exp(_refine(g, x[r.i], x[r.i + 1], r.x))
     err = cr.location_error(x, log_t, r)
     if not err <= F_TOL_REL:
-        warnings.append(f"bandwidth at {math.exp(r.x):.4g} Hz (between lines {f[r.i]:.4g} and {f[r.i + 1]:.4g} Hz): "
-                        f"the lines are too sparse to locate it within {F_TOL_REL:.1%}")
+        warnings.append(
+            f"bandwidth at {math.exp(r.x):.4g} Hz (between lines {f[r.i]:.4g} and {f[r.i + 1]:.4g} Hz): "
+            f"the lines are too sparse to locate it within {F_TOL_REL:.1%}"
+        )
     return math.exp(r.x)
 
 
@@ -358,11 +427,14 @@ def _check_band(warnings: list[str], p: Plant, f: np.ndarray, mag: np.ndarray, p
     """Warn when a margin may lie outside the frequencies analysed."""
     band = f"{f[0]:.4g}–{f[-1]:.4g} Hz"
     if mag[-1] >= 0:
-        warnings.append(f"|L| is still >= 1 at {f[-1]:.4g} Hz, the top of {band}: a gain crossover and its phase "
-                        "margin may lie above")
+        warnings.append(
+            f"|L| is still >= 1 at {f[-1]:.4g} Hz, the top of {band}: a gain crossover and its phase "
+            "margin may lie above"
+        )
     if p.lines is not None and not phases:
-        warnings.append(f"no phase crossover within the measured lines ({band}): the gain margin is only known "
-                        "to be infinite there")
+        warnings.append(
+            f"no phase crossover within the measured lines ({band}): the gain margin is only known to be infinite there"
+        )
 
 
 def _check_signs(warnings: list[str], phases: list[Crossing]) -> None:
@@ -376,6 +448,8 @@ def _check_signs(warnings: list[str], phases: list[Crossing]) -> None:
     """
     bad = [f"{c.margin:.3g} dB at {c.f_hz:.4g} Hz" for c in phases if c.margin < 0]
     if bad:
-        warnings.append(f"negative gain margin ({'; '.join(bad)}): L crosses the negative real axis left of -1 there, "
-                        "so the closed loop is unstable unless it is only conditionally stable (count the "
-                        "encirclements of -1)")
+        warnings.append(
+            f"negative gain margin ({'; '.join(bad)}): L crosses the negative real axis left of -1 there, "
+            "so the closed loop is unstable unless it is only conditionally stable (count the "
+            "encirclements of -1)"
+        )

@@ -55,9 +55,11 @@ __all__ = ["NotchSuggestion", "suggest_notch", "find_resonance", "NOTCH_RULE", "
 #: Pole dampings tried between ``max_zeta_pole`` and the mode's damping.
 N_NOTCH_CANDIDATES = 16
 
-NOTCH_RULE = ("centre and zeros on the resonance (ζz = the mode's damping, cancelling its poles); the widest "
-              "pole damping ζp ≤ max_zeta_pole whose loop has a higher gain margin and loses at most "
-              "max_pm_loss_deg of phase margin")
+NOTCH_RULE = (
+    "centre and zeros on the resonance (ζz = the mode's damping, cancelling its poles); the widest "
+    "pole damping ζp ≤ max_zeta_pole whose loop has a higher gain margin and loses at most "
+    "max_pm_loss_deg of phase margin"
+)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -90,10 +92,15 @@ class NotchSuggestion:
     rule: str = NOTCH_RULE
 
     def as_dict(self) -> dict[str, Any]:
-        return {"notch": self.notch.as_dict(), "resonance": self.resonance.as_dict(),
-                "antiresonance": None if self.antiresonance is None else self.antiresonance.as_dict(),
-                "before": self.before.as_dict(), "after": self.after.as_dict(),
-                "max_pm_loss_deg": self.max_pm_loss_deg, "rule": self.rule}
+        return {
+            "notch": self.notch.as_dict(),
+            "resonance": self.resonance.as_dict(),
+            "antiresonance": None if self.antiresonance is None else self.antiresonance.as_dict(),
+            "before": self.before.as_dict(),
+            "after": self.after.as_dict(),
+            "max_pm_loss_deg": self.max_pm_loss_deg,
+            "rule": self.rule,
+        }
 
 
 def _from_frf(frf: FRF) -> tuple[Mode, Mode | None]:
@@ -106,19 +113,23 @@ def _from_frf(frf: FRF) -> tuple[Mode, Mode | None]:
         raise DataError(f"the FRF has {f.size} lines above 0 Hz; a resonance peak needs at least 3")
     peaks = [i for i in range(1, f.size - 1) if a[i] > a[i - 1] and a[i] >= a[i + 1]]
     if not peaks:
-        raise DataError(f"the FRF ({frf.input} → {frf.output}, {f[0]:g}–{f[-1]:g} Hz) has no resonance peak "
-                        "(no interior local maximum of |2πf·H|)")
+        raise DataError(
+            f"the FRF ({frf.input} → {frf.output}, {f[0]:g}–{f[-1]:g} Hz) has no resonance peak "
+            "(no interior local maximum of |2πf·H|)"
+        )
     i = max(peaks, key=lambda k: a[k])
-    coef = np.polyfit(x[i - 1:i + 2] - x[i], a[i - 1:i + 2], 2)
+    coef = np.polyfit(x[i - 1 : i + 2] - x[i], a[i - 1 : i + 2], 2)
     f_peak = float(f[i] * math.exp(-coef[1] / (2 * coef[0])))
     level = float(np.polyval(coef, -coef[1] / (2 * coef[0]))) - 0.5 * math.log(2.0)
-    left = cr.crossings(x[:i + 1], a[:i + 1], level)
+    left = cr.crossings(x[: i + 1], a[: i + 1], level)
     right = cr.crossings(x[i:], a[i:], level)
     if not left or not right:
         side = "low" if not left else "high"
-        raise DataError(f"|2πf·H| does not fall 3 dB below the resonance peak at {f_peak:.4g} Hz on its "
-                        f"{side}-frequency side within the lines, so its damping cannot be read from the half-power "
-                        "width; fit a model (drivefreq.fit) and use its mode, or measure a wider band")
+        raise DataError(
+            f"|2πf·H| does not fall 3 dB below the resonance peak at {f_peak:.4g} Hz on its "
+            f"{side}-frequency side within the lines, so its damping cannot be read from the half-power "
+            "width; fit a model (drivefreq.fit) and use its mode, or measure a wider band"
+        )
     f1, f2 = math.exp(left[-1].x), math.exp(right[0].x)
     q = (f2 * f2 - f1 * f1) / (f2 * f2 + f1 * f1)
     zeta = math.sqrt((1.0 - 1.0 / math.sqrt(1.0 + q * q)) / 2.0)  # < 1/√2 for every q
@@ -140,8 +151,7 @@ def _least_damped(roots: np.ndarray, name: str) -> Mode | None:
     return Mode(name=name, pole=m.pole, f_hz=m.f_hz, zeta=m.zeta)
 
 
-def find_resonance(plant: Any, *, output: str = "motor-velocity", mode: str = "torsional"
-                   ) -> tuple[Mode, Mode | None]:
+def find_resonance(plant: Any, *, output: str = "motor-velocity", mode: str = "torsional") -> tuple[Mode, Mode | None]:
     """The resonance a notch should sit on, and the anti-resonance below it (or None).
 
     See the module docstring for the rule of each kind of plant.
@@ -179,9 +189,17 @@ def find_resonance(plant: Any, *, output: str = "motor-velocity", mode: str = "t
     return res, anti
 
 
-def suggest_notch(plant: Any, controller: Controller, *, output: str = "motor-velocity", mode: str = "torsional",
-                  max_pm_loss_deg: float = 5.0, max_zeta_pole: float = 1.0, f_hz: Any = None,
-                  progress: Callable[[int, int], None] | None = None) -> NotchSuggestion:
+def suggest_notch(
+    plant: Any,
+    controller: Controller,
+    *,
+    output: str = "motor-velocity",
+    mode: str = "torsional",
+    max_pm_loss_deg: float = 5.0,
+    max_zeta_pole: float = 1.0,
+    f_hz: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> NotchSuggestion:
     """A notch at the plant's resonance that raises the loop's gain margin (rule: :data:`NOTCH_RULE`).
 
     Parameters
@@ -219,8 +237,10 @@ def suggest_notch(plant: Any, controller: Controller, *, output: str = "motor-ve
     resonance, anti = find_resonance(plant, output=output, mode=mode)
     zeta_r = float(resonance.zeta)  # type: ignore[arg-type]  # find_resonance's resonance is oscillatory: zeta set
     if zeta_r >= zeta_max:
-        raise ParameterError(f"the resonance at {resonance.f_hz:.4g} Hz has ζ = {zeta_r:.3g} >= max_zeta_pole="
-                             f"{zeta_max:g}: a notch with poles at most that damped would not attenuate it")
+        raise ParameterError(
+            f"the resonance at {resonance.f_hz:.4g} Hz has ζ = {zeta_r:.3g} >= max_zeta_pole="
+            f"{zeta_max:g}: a notch with poles at most that damped would not attenuate it"
+        )
     if not math.isfinite(before.gain_margin_db):
         raise FitError("the loop has no phase crossover, so its gain margin is infinite: a notch cannot raise it")
     best: LoopAnalysis | None = None
@@ -231,14 +251,16 @@ def suggest_notch(plant: Any, controller: Controller, *, output: str = "motor-ve
         after = analyze_loop(plant, controller.with_notch(notch), output=output, f_hz=f_hz)
         if progress is not None:
             progress(k + 1, n)
-        if after.gain_margin_db > before.gain_margin_db and \
-                after.phase_margin_deg >= before.phase_margin_deg - budget:
-            return NotchSuggestion(notch=notch, resonance=resonance, antiresonance=anti, before=before, after=after,
-                                   max_pm_loss_deg=budget)
+        if after.gain_margin_db > before.gain_margin_db and after.phase_margin_deg >= before.phase_margin_deg - budget:
+            return NotchSuggestion(
+                notch=notch, resonance=resonance, antiresonance=anti, before=before, after=after, max_pm_loss_deg=budget
+            )
         if best is None or after.gain_margin_db > best.gain_margin_db:
             best = after
     assert best is not None
-    raise FitError(f"no notch at {resonance.f_hz:.4g} Hz (ζp {zeta_r:.3g}–{zeta_max:g}) raises the gain margin of "
-                   f"{before.gain_margin_db:.3g} dB (at {before.gain_margin_hz:.4g} Hz) while losing at most "
-                   f"{budget:g}° of the {before.phase_margin_deg:.3g}° phase margin; the best reached "
-                   f"{best.gain_margin_db:.3g} dB with {best.phase_margin_deg:.3g}°")
+    raise FitError(
+        f"no notch at {resonance.f_hz:.4g} Hz (ζp {zeta_r:.3g}–{zeta_max:g}) raises the gain margin of "
+        f"{before.gain_margin_db:.3g} dB (at {before.gain_margin_hz:.4g} Hz) while losing at most "
+        f"{budget:g}° of the {before.phase_margin_deg:.3g}° phase margin; the best reached "
+        f"{best.gain_margin_db:.3g} dB with {best.phase_margin_deg:.3g}°"
+    )

@@ -66,12 +66,28 @@ import numpy as np
 
 from .. import _validate as v
 
-__all__ = ["DRIFT_PARAMETERS", "DEFAULT_MARGIN", "CAUSE_MARGIN", "FLEET_MINIMUM", "CAUSES", "Move", "AxisDrift", "FleetPoint",
-           "FleetDrift", "fleet_drift"]
+__all__ = [
+    "DRIFT_PARAMETERS",
+    "DEFAULT_MARGIN",
+    "CAUSE_MARGIN",
+    "FLEET_MINIMUM",
+    "CAUSES",
+    "Move",
+    "AxisDrift",
+    "FleetPoint",
+    "FleetDrift",
+    "fleet_drift",
+]
 
 #: The fitted parameters whose drift is examined (those of the built-in structures that carry physics).
-DRIFT_PARAMETERS: tuple[str, ...] = ("stiffness", "damping_motor", "shaft_damping", "damping_load", "inertia_load",
-                                     "inertia_motor")
+DRIFT_PARAMETERS: tuple[str, ...] = (
+    "stiffness",
+    "damping_motor",
+    "shaft_damping",
+    "damping_load",
+    "inertia_load",
+    "inertia_motor",
+)
 #: Default margin: a move must exceed this many combined standard uncertainties (chosen: a one-sided normal
 #: tail of 3e-5 per comparison, so that the many comparisons of a fleet raise few false flags).
 DEFAULT_MARGIN = 4.0
@@ -132,8 +148,10 @@ class Move:
         unit = f" {self.unit}" if self.unit else ""
         level = f" at {self.level_pct} %" if self.level_pct else ""
         ref = "the fleet median " if self.against == "fleet" else ""
-        return (f"{self.parameter} {self.change_pct:+.0f} % ({ref}{self.reference:.4g} → {self.value:.4g}{unit}, "
-                f"z {self.z:+.1f}){level}")
+        return (
+            f"{self.parameter} {self.change_pct:+.0f} % ({ref}{self.reference:.4g} → {self.value:.4g}{unit}, "
+            f"z {self.z:+.1f}){level}"
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -170,8 +188,11 @@ class AxisDrift:
         fleet = [m for m in self.moves if m.against == "fleet"]
         parts = []
         if history:
-            parts.append(f"since {self.date_first}: " + "; ".join(m.describe() for m in history[:3])
-                         + (f"; {len(history) - 3} more" if len(history) > 3 else ""))
+            parts.append(
+                f"since {self.date_first}: "
+                + "; ".join(m.describe() for m in history[:3])
+                + (f"; {len(history) - 3} more" if len(history) > 3 else "")
+            )
         if self.new_effect:
             parts.append(f"new: {self.new_effect} earns its place")
         if fleet:
@@ -240,8 +261,9 @@ def _level_order(level: str) -> float:
         return math.inf
 
 
-def _history_moves(first: Mapping[str, Any], row: Mapping[str, Any], level: str, margin: float,
-                   units: Mapping[str, str]) -> list[Move]:
+def _history_moves(
+    first: Mapping[str, Any], row: Mapping[str, Any], level: str, margin: float, units: Mapping[str, str]
+) -> list[Move]:
     out = []
     for p in DRIFT_PARAMETERS:
         x0, x, s0, s = (_number(first, p), _number(row, p), _number(first, f"{p}_std"), _number(row, f"{p}_std"))
@@ -249,13 +271,25 @@ def _history_moves(first: Mapping[str, Any], row: Mapping[str, Any], level: str,
         if not (math.isfinite(x0) and math.isfinite(x) and sigma > 0):
             continue
         if abs(x - x0) > margin * sigma:
-            out.append(Move(parameter=p, against="history", level_pct=level, date_reference=str(first["date"]),
-                            date=str(row["date"]), reference=x0, value=x, sigma=sigma, unit=units.get(p, "")))
+            out.append(
+                Move(
+                    parameter=p,
+                    against="history",
+                    level_pct=level,
+                    date_reference=str(first["date"]),
+                    date=str(row["date"]),
+                    reference=x0,
+                    value=x,
+                    sigma=sigma,
+                    unit=units.get(p, ""),
+                )
+            )
     return out
 
 
-def _references(firsts: Mapping[tuple[str, str], list[Mapping[str, Any]]]
-                ) -> dict[tuple[str, str], dict[str, tuple[float, float, int]]]:
+def _references(
+    firsts: Mapping[tuple[str, str], list[Mapping[str, Any]]],
+) -> dict[tuple[str, str], dict[str, tuple[float, float, int]]]:
     """``(axis, level) → {parameter: (median, spread, axes)}`` of the fleets (module docstring)."""
     refs: dict[tuple[str, str], dict[str, tuple[float, float, int]]] = {}
     for group, rows in firsts.items():
@@ -311,8 +345,12 @@ def _new_effect(levels: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     return found.pop() if len(found) == 1 else ""
 
 
-def _cause(moves: Sequence[Move], new_effect: str, lasts: Mapping[str, Mapping[str, Any]],
-           firsts: Mapping[str, Mapping[str, Any]]) -> str:
+def _cause(
+    moves: Sequence[Move],
+    new_effect: str,
+    lasts: Mapping[str, Mapping[str, Any]],
+    firsts: Mapping[str, Mapping[str, Any]],
+) -> str:
     history = [m for m in moves if m.against == "history"]
     candidates = []
     for m in history:
@@ -327,8 +365,9 @@ def _cause(moves: Sequence[Move], new_effect: str, lasts: Mapping[str, Mapping[s
     return "other" if history else "fleet-outlier"
 
 
-def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MARGIN,
-                units: Mapping[str, str] | None = None) -> FleetDrift:
+def fleet_drift(
+    rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MARGIN, units: Mapping[str, str] | None = None
+) -> FleetDrift:
     """Drift of every axis of a fleet table (module docstring for the rules).
 
     Parameters
@@ -378,22 +417,55 @@ def fleet_drift(rows: Iterable[Mapping[str, Any]], *, margin: float = DEFAULT_MA
                 x, s = _number(last, p), _number(last, f"{p}_std")
                 sigma = math.hypot(s, spread) if math.isfinite(s) else spread
                 if math.isfinite(x) and sigma > 0 and abs(x - med) > _fleet_bound(margin, n) * sigma:
-                    moves.append(Move(parameter=p, against="fleet", level_pct=level, date_reference="",
-                                      date=str(last["date"]), reference=med, value=x, sigma=sigma,
-                                      unit=units.get(p, "")))
+                    moves.append(
+                        Move(
+                            parameter=p,
+                            against="fleet",
+                            level_pct=level,
+                            date_reference="",
+                            date=str(last["date"]),
+                            reference=med,
+                            value=x,
+                            sigma=sigma,
+                            unit=units.get(p, ""),
+                        )
+                    )
         new_effect = _new_effect(levels)
         moves.sort(key=lambda m: (m.against != "history", -abs(m.z)))
         is_flagged = bool(moves or new_effect)
         dates = sorted(str(r["date"]) for s in levels.values() for r in s)
         if is_flagged:
-            flagged.append(AxisDrift(robot=robot, axis=axis, cause=_cause(moves, new_effect, lasts, firsts),
-                                     moves=tuple(moves), new_effect=new_effect, date_first=dates[0],
-                                     date_last=dates[-1]))
+            flagged.append(
+                AxisDrift(
+                    robot=robot,
+                    axis=axis,
+                    cause=_cause(moves, new_effect, lasts, firsts),
+                    moves=tuple(moves),
+                    new_effect=new_effect,
+                    date_first=dates[0],
+                    date_last=dates[-1],
+                )
+            )
         level = min(lasts, key=_level_order)
         f, zeta = _number(lasts[level], "torsional_f_hz"), _number(lasts[level], "torsional_zeta")
         if math.isfinite(f) and math.isfinite(zeta):
-            points.append(FleetPoint(robot=robot, axis=axis, level_pct=level, date=str(lasts[level]["date"]),
-                                     torsional_f_hz=f, torsional_zeta=zeta, flagged=is_flagged))
-    return FleetDrift(margin=margin, flagged=tuple(flagged), points=tuple(points), n_axes=len(histories),
-                      n_rows=n_rows, n_errors=n_errors, references=refs)
-
+            points.append(
+                FleetPoint(
+                    robot=robot,
+                    axis=axis,
+                    level_pct=level,
+                    date=str(lasts[level]["date"]),
+                    torsional_f_hz=f,
+                    torsional_zeta=zeta,
+                    flagged=is_flagged,
+                )
+            )
+    return FleetDrift(
+        margin=margin,
+        flagged=tuple(flagged),
+        points=tuple(points),
+        n_axes=len(histories),
+        n_rows=n_rows,
+        n_errors=n_errors,
+        references=refs,
+    )

@@ -41,17 +41,35 @@ __all__ = ["FleetItem", "Manifest", "read_manifest", "REQUIRED_COLUMNS", "OPTION
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("robot", "axis", "date", "file")
 #: Optional columns; the frf options are named as the ``drivefreq frf`` options (without the dashes).
-OPTIONAL_COLUMNS: tuple[str, ...] = ("kind", "axes_file", "input", "output", "input_quantity", "output_quantity",
-                                     "fs_hz", "period_samples", "drop_periods", "nperseg", "estimator",
-                                     "f_min_hz", "f_max_hz")
+OPTIONAL_COLUMNS: tuple[str, ...] = (
+    "kind",
+    "axes_file",
+    "input",
+    "output",
+    "input_quantity",
+    "output_quantity",
+    "fs_hz",
+    "period_samples",
+    "drop_periods",
+    "nperseg",
+    "estimator",
+    "f_min_hz",
+    "f_max_hz",
+)
 KINDS: tuple[str, ...] = ("recording", "frf")
 
 #: manifest column → (parameter of :func:`drivefreq.jobs.frf_to_file`, type)
 _FRF_OPTIONS: dict[str, tuple[str, type]] = {
-    "input_quantity": ("input_quantity", str), "output_quantity": ("output_quantity", str),
-    "fs_hz": ("fs_hz", float), "period_samples": ("period_samples", int), "drop_periods": ("drop_periods", int),
-    "nperseg": ("nperseg", int), "estimator": ("estimator", str), "f_min_hz": ("f_lo_hz", float),
-    "f_max_hz": ("f_hi_hz", float)}
+    "input_quantity": ("input_quantity", str),
+    "output_quantity": ("output_quantity", str),
+    "fs_hz": ("fs_hz", float),
+    "period_samples": ("period_samples", int),
+    "drop_periods": ("drop_periods", int),
+    "nperseg": ("nperseg", int),
+    "estimator": ("estimator", str),
+    "f_min_hz": ("f_lo_hz", float),
+    "f_max_hz": ("f_hi_hz", float),
+}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -104,8 +122,13 @@ class FleetItem:
 
     def settings(self) -> dict[str, Any]:
         """What the analysis of the item depends on besides the files' bytes (for its key)."""
-        return {"kind": self.kind, "axis": self.axis, "input": self.input, "output": self.output,
-                "options": dict(sorted(self.options.items()))}
+        return {
+            "kind": self.kind,
+            "axis": self.axis,
+            "input": self.input,
+            "output": self.output,
+            "options": dict(sorted(self.options.items())),
+        }
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -152,25 +175,28 @@ def read_manifest(path: str | Path) -> Manifest:
                 offset += len(chunk)
         decoder.decode(b"", final=True)
     except UnicodeDecodeError as exc:
-        raise DataError(f"{where}: not UTF-8 text (near byte {offset + exc.start}); a manifest is a CSV "
-                        "file") from None
+        raise DataError(f"{where}: not UTF-8 text (near byte {offset + exc.start}); a manifest is a CSV file") from None
     with p.open(encoding="utf-8-sig", newline="") as fh:
         header = next(csv.reader(fh), None)
     if header is None:
-        raise DataError(f"{where}: empty; a manifest starts with a header of columns "
-                        f"{', '.join(REQUIRED_COLUMNS)}, ...")
+        raise DataError(
+            f"{where}: empty; a manifest starts with a header of columns {', '.join(REQUIRED_COLUMNS)}, ..."
+        )
     columns = tuple(c.strip() for c in header)
     known = REQUIRED_COLUMNS + OPTIONAL_COLUMNS
     for c in columns:
         if c not in known:
-            raise DataError(f"{where} line 1: column {c!r} is not a manifest column; the columns are "
-                            f"{', '.join(known)}")
+            raise DataError(
+                f"{where} line 1: column {c!r} is not a manifest column; the columns are {', '.join(known)}"
+            )
         if columns.count(c) > 1:
             raise DataError(f"{where} line 1: column {c!r} appears twice")
     missing = [c for c in REQUIRED_COLUMNS if c not in columns]
     if missing:
-        raise DataError(f"{where} line 1: required column(s) {', '.join(missing)} missing; the header must name "
-                        f"{', '.join(REQUIRED_COLUMNS)}")
+        raise DataError(
+            f"{where} line 1: required column(s) {', '.join(missing)} missing; the header must name "
+            f"{', '.join(REQUIRED_COLUMNS)}"
+        )
     return Manifest(path=p, columns=columns)
 
 
@@ -191,8 +217,15 @@ def _item(manifest: Manifest, line: int, row: list[str]) -> FleetItem:
     cells = {c: (row[i].strip() if i < len(row) else "") for i, c in enumerate(manifest.columns)}
     base = manifest.path.parent
     files = tuple(_resolve(base, f.strip()) for f in cells["file"].split(";") if f.strip())
-    common: dict[str, Any] = dict(manifest=str(manifest.path), line=line, robot=cells["robot"], axis=cells["axis"],
-                                  date=cells["date"], file_text=cells["file"], files=files)
+    common: dict[str, Any] = dict(
+        manifest=str(manifest.path),
+        line=line,
+        robot=cells["robot"],
+        axis=cells["axis"],
+        date=cells["date"],
+        file_text=cells["file"],
+        files=files,
+    )
     try:
         if len(row) > len(manifest.columns):
             raise ValueError(f"{len(row)} cells but the header has {len(manifest.columns)} columns")
@@ -218,7 +251,13 @@ def _item(manifest: Manifest, line: int, row: list[str]) -> FleetItem:
         if kind == "frf" and (any(channels) or options):
             raise ValueError("an FRF file takes no channels or frf options (they are for recordings)")
         axes = cells.get("axes_file", "")
-        return FleetItem(**common, kind=kind, axes_file=_resolve(base, axes) if axes else None,
-                         input=channels[0], output=channels[1], options=options)
+        return FleetItem(
+            **common,
+            kind=kind,
+            axes_file=_resolve(base, axes) if axes else None,
+            input=channels[0],
+            output=channels[1],
+            options=options,
+        )
     except ValueError as exc:
         return FleetItem(**common, error=f"{where}: {exc}")

@@ -47,14 +47,27 @@ from ..errors import ParameterError
 from ..models import Axis, TwoInertiaDrive
 from ..nonlinear import CubicSpring, Friction, NonlinearDrive, PiecewiseLinearSpring
 
-__all__ = ["DEGRADATIONS", "SPREAD", "STIFFNESS_LOSS", "BACKLASH_TWIST_FRACTION", "SimulatedAxis", "plan_fleet",
-           "band_rms"]
+__all__ = [
+    "DEGRADATIONS",
+    "SPREAD",
+    "STIFFNESS_LOSS",
+    "BACKLASH_TWIST_FRACTION",
+    "SimulatedAxis",
+    "plan_fleet",
+    "band_rms",
+]
 
 DEGRADATIONS: tuple[str, ...] = ("stiffness-loss", "friction-rise", "backlash")
 #: Relative standard spread of each parameter over the robots (chosen).
-SPREAD: dict[str, float] = {"inertia_motor": 0.03, "inertia_load": 0.03, "damping_motor": 0.10,
-                            "damping_load": 0.10, "stiffness": 0.05, "shaft_damping": 0.10,
-                            "torque_constant": 0.02}
+SPREAD: dict[str, float] = {
+    "inertia_motor": 0.03,
+    "inertia_load": 0.03,
+    "damping_motor": 0.10,
+    "damping_load": 0.10,
+    "stiffness": 0.05,
+    "shaft_damping": 0.10,
+    "torque_constant": 0.02,
+}
 #: Fraction of the stiffness lost at the last measurement (chosen).
 STIFFNESS_LOSS = 0.25
 #: Backlash half-width at the last measurement, in twist RMS at the smallest level (chosen).
@@ -107,13 +120,22 @@ class SimulatedAxis:
             return m
         if self.degradation == "stiffness-loss":
             return replace(m, stiffness=m.stiffness * (1.0 - s))
-        spring = (PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=m.stiffness, breakpoint_twist=s)
-                  if self.degradation == "backlash" else CubicSpring(linear_stiffness=m.stiffness))
+        spring = (
+            PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=m.stiffness, breakpoint_twist=s)
+            if self.degradation == "backlash"
+            else CubicSpring(linear_stiffness=m.stiffness)
+        )
         coulomb = s if self.degradation == "friction-rise" else 0.0
-        return NonlinearDrive(inertia_motor=m.inertia_motor, inertia_load=m.inertia_load,
-                              torque_constant=m.torque_constant, spring=spring, shaft_damping=m.shaft_damping,
-                              friction_motor=Friction(viscous_damping=m.damping_motor, coulomb_torque=coulomb),
-                              friction_load=Friction(viscous_damping=m.damping_load), gear_ratio=m.gear_ratio)
+        return NonlinearDrive(
+            inertia_motor=m.inertia_motor,
+            inertia_load=m.inertia_load,
+            torque_constant=m.torque_constant,
+            spring=spring,
+            shaft_damping=m.shaft_damping,
+            friction_motor=Friction(viscous_damping=m.damping_motor, coulomb_torque=coulomb),
+            friction_load=Friction(viscous_damping=m.damping_load),
+            gear_ratio=m.gear_ratio,
+        )
 
 
 def _spread(model: TwoInertiaDrive, rng: np.random.Generator) -> TwoInertiaDrive:
@@ -130,8 +152,9 @@ def _size(kind: str, axis: Axis, model: TwoInertiaDrive, *, level_pct: float, f_
     return BACKLASH_TWIST_FRACTION * band_rms(model, "shaft-twist", rms_a=rms_a, f_max_hz=f_max_hz)
 
 
-def plan_fleet(axes: Sequence[Axis], *, robots: int, degraded: int, seed: int, level_pct: float,
-               f_max_hz: float) -> tuple[SimulatedAxis, ...]:
+def plan_fleet(
+    axes: Sequence[Axis], *, robots: int, degraded: int, seed: int, level_pct: float, f_max_hz: float
+) -> tuple[SimulatedAxis, ...]:
     """The axes of *robots* robots with one axis of each type in *axes*, *degraded* of them degrading.
 
     The degraded axes are drawn at random; their degradations take
@@ -148,13 +171,17 @@ def plan_fleet(axes: Sequence[Axis], *, robots: int, degraded: int, seed: int, l
     n = v.positive_int("robots", robots, minimum=1)
     for a in axes:
         if not isinstance(a.model, TwoInertiaDrive):
-            raise ParameterError(f"axes: {a.name!r} is a {a.model.structure} axis; a simulated fleet needs "
-                                 "two-inertia axes (their stiffness and torsional mode drift)", parameter="axes")
+            raise ParameterError(
+                f"axes: {a.name!r} is a {a.model.structure} axis; a simulated fleet needs "
+                "two-inertia axes (their stiffness and torsional mode drift)",
+                parameter="axes",
+            )
     total = n * len(axes)
     k = v.positive_int("degraded", degraded, minimum=0)
     if k > total:
-        raise ParameterError(f"degraded={k} is more than the {total} axes of {n} robots × {len(axes)} axes",
-                             parameter="degraded")
+        raise ParameterError(
+            f"degraded={k} is more than the {total} axes of {n} robots × {len(axes)} axes", parameter="degraded"
+        )
     rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
     width = len(str(n))
     # every a.model is a TwoInertiaDrive: checked at the top

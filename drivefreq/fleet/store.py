@@ -111,8 +111,7 @@ class ResultStore:
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
         if self.root.exists() and not self.root.is_dir():
-            raise ParameterError(f"out={str(root)!r} is a file; give a folder for the fleet's results",
-                                 parameter="out")
+            raise ParameterError(f"out={str(root)!r} is a file; give a folder for the fleet's results", parameter="out")
         parent = self.root.parent if str(self.root.parent) else Path(".")
         if not parent.is_dir():
             raise ParameterError(f"out={str(root)!r}: folder {parent} does not exist", parameter="out")
@@ -120,8 +119,9 @@ class ResultStore:
             for sub in ("items", "frf", "log"):
                 (self.root / sub).mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ParameterError(f"out={str(root)!r}: cannot create the folder ({exc.strerror or exc})",
-                                 parameter="out") from None
+            raise ParameterError(
+                f"out={str(root)!r}: cannot create the folder ({exc.strerror or exc})", parameter="out"
+            ) from None
 
     def path(self, key: str) -> Path:
         """The result file of *key*."""
@@ -152,8 +152,9 @@ class ResultStore:
         try:
             result = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise DataError(f"{p} line {exc.lineno}: not a fleet result ({exc.msg}); delete it to analyse the "
-                            "item again") from None
+            raise DataError(
+                f"{p} line {exc.lineno}: not a fleet result ({exc.msg}); delete it to analyse the item again"
+            ) from None
         if not isinstance(result, dict) or result.get("key") != key:
             raise DataError(f"{p}: not the fleet result of item {key}; delete it to analyse the item again")
         return result

@@ -48,14 +48,50 @@ __all__ = ["ID_COLUMNS", "result_columns", "table_columns", "write_tables", "PAR
 
 ID_COLUMNS: tuple[str, ...] = ("robot", "axis", "date", "file", "line", "kind", "key", "status", "error")
 _HEAD = ("level_pct", "n_frfs", "n_lines", "structure")
-_TAIL = ("torsional_f_hz", "torsional_zeta", "antiresonance_f_hz", "antiresonance_zeta", "chi2_per_line",
-         "chi2_threshold", "within_noise", "rms_db", "rms_deg", "fit_pct", "suggestion", "suggestion_parameters",
-         "suggestion_delta_criterion", "suggestion_chi2_after", "seconds", "drivefreq_version")
+_TAIL = (
+    "torsional_f_hz",
+    "torsional_zeta",
+    "antiresonance_f_hz",
+    "antiresonance_zeta",
+    "chi2_per_line",
+    "chi2_threshold",
+    "within_noise",
+    "rms_db",
+    "rms_deg",
+    "fit_pct",
+    "suggestion",
+    "suggestion_parameters",
+    "suggestion_delta_criterion",
+    "suggestion_chi2_after",
+    "seconds",
+    "drivefreq_version",
+)
 #: The parameters of the built-in structures, in the order the table shows them.
-PARAMETER_ORDER: tuple[str, ...] = ("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness",
-                                    "shaft_damping", "torque_constant", "gear_ratio")
-_TEXT = {"robot", "axis", "date", "file", "kind", "key", "status", "error", "level_pct", "structure", "suggestion",
-         "suggestion_parameters", "drivefreq_version"}
+PARAMETER_ORDER: tuple[str, ...] = (
+    "inertia_motor",
+    "inertia_load",
+    "damping_motor",
+    "damping_load",
+    "stiffness",
+    "shaft_damping",
+    "torque_constant",
+    "gear_ratio",
+)
+_TEXT = {
+    "robot",
+    "axis",
+    "date",
+    "file",
+    "kind",
+    "key",
+    "status",
+    "error",
+    "level_pct",
+    "structure",
+    "suggestion",
+    "suggestion_parameters",
+    "drivefreq_version",
+}
 _INTEGER = {"line", "n_frfs", "n_lines"}
 _BOOL = {"within_noise"}
 
@@ -76,8 +112,12 @@ def result_columns(fit: Any, diagnosis: Any) -> tuple[dict[str, Any], dict[str, 
         Its diagnosis (:attr:`drivefreq.jobs.Comparison.diagnosis`).
     """
     st = fit.statistics
-    out: dict[str, Any] = {"level_pct": _level(fit.frfs), "n_frfs": len(fit.frfs), "n_lines": st.n_lines,
-                           "structure": fit.structure}
+    out: dict[str, Any] = {
+        "level_pct": _level(fit.frfs),
+        "n_frfs": len(fit.frfs),
+        "n_lines": st.n_lines,
+        "structure": fit.structure,
+    }
     units = {}
     for name, p in fit.parameters.items():
         out[name] = float(p.value)
@@ -86,17 +126,25 @@ def result_columns(fit: Any, diagnosis: Any) -> tuple[dict[str, Any], dict[str, 
     base = fit.base
     torsional = [m for m in base.modes() if m.name == "torsional"]
     anti = base.antiresonance() if hasattr(base, "antiresonance") else None
-    out.update(torsional_f_hz=torsional[0].f_hz if torsional else None,
-               torsional_zeta=torsional[0].zeta if torsional else None,
-               antiresonance_f_hz=anti.f_hz if anti is not None else None,
-               antiresonance_zeta=anti.zeta if anti is not None else None,
-               chi2_per_line=st.chi2_per_line, chi2_threshold=st.chi2_threshold, within_noise=bool(st.within_noise),
-               rms_db=st.rms_db, rms_deg=st.rms_deg, fit_pct=st.fit_pct)
+    out.update(
+        torsional_f_hz=torsional[0].f_hz if torsional else None,
+        torsional_zeta=torsional[0].zeta if torsional else None,
+        antiresonance_f_hz=anti.f_hz if anti is not None else None,
+        antiresonance_zeta=anti.zeta if anti is not None else None,
+        chi2_per_line=st.chi2_per_line,
+        chi2_threshold=st.chi2_threshold,
+        within_noise=bool(st.within_noise),
+        rms_db=st.rms_db,
+        rms_deg=st.rms_deg,
+        fit_pct=st.fit_pct,
+    )
     top = diagnosis.suggestions[0] if diagnosis.suggestions else None
-    out.update(suggestion=top.effect if top else "",
-               suggestion_parameters=json.dumps(dict(top.parameters), sort_keys=True) if top else "",
-               suggestion_delta_criterion=top.delta_criterion if top else None,
-               suggestion_chi2_after=top.chi2_after if top else None)
+    out.update(
+        suggestion=top.effect if top else "",
+        suggestion_parameters=json.dumps(dict(top.parameters), sort_keys=True) if top else "",
+        suggestion_delta_criterion=top.delta_criterion if top else None,
+        suggestion_chi2_after=top.chi2_after if top else None,
+    )
     return out, units
 
 
@@ -128,8 +176,14 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def write_tables(rows: Callable[[], Iterable[Mapping[str, Any]]], *, parquet: str | Path, csv_path: str | Path,
-                 units: Mapping[str, str] | None = None, batch_rows: int = 2000) -> int:
+def write_tables(
+    rows: Callable[[], Iterable[Mapping[str, Any]]],
+    *,
+    parquet: str | Path,
+    csv_path: str | Path,
+    units: Mapping[str, str] | None = None,
+    batch_rows: int = 2000,
+) -> int:
     """Write the rows as a Parquet table and a CSV table (same columns, same order); returns the row count.
 
     Parameters
@@ -158,7 +212,9 @@ def write_tables(rows: Callable[[], Iterable[Mapping[str, Any]]], *, parquet: st
         for column in row:
             if column == "units":
                 units.update(row["units"])
-            elif column not in ID_COLUMNS and column not in _HEAD and column not in _TAIL and not column.endswith("_std"):
+            elif (
+                column not in ID_COLUMNS and column not in _HEAD and column not in _TAIL and not column.endswith("_std")
+            ):
                 names.setdefault(column)
     columns = table_columns(names)
     meta = {b"drivefreq.units": json.dumps(units, sort_keys=True).encode()}

@@ -32,9 +32,9 @@ from .defaults import DEFAULT_DESCRIBING, DEFAULT_TEST, DESCRIBING_BAND, default
 from .fleet import DEFAULT_MARGIN, INSTALL_HINT, FleetJob, analyse_item, fleet_item, fleet_run
 from .fleet_sim import SIM_AXES, FleetSimJob, fleet_sim
 from .frf import FrfJob, frf_summary, frf_to_file
-from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
 from .loop import LoopJob, loop_job
 from .loop_design import DEFAULT_DELAY_S, DEFAULT_PHASE_MARGIN_DEG, LoopDesign, loop_design
+from .measure import MeasureJob, default_sensors, measure_to_file, simulate_test
 from .model import ModelSummary, model_summary
 from .next_steps import next_steps
 from .sidf import SidfJob, sidf_map

@@ -32,5 +32,6 @@ def _finite(obj: Any) -> Any:
 
 def strict_json(document: Any) -> str:
     """*document* as indented strict JSON (numpy values as numbers and lists, NaN and ±inf as null)."""
-    return json.dumps(_finite(json.loads(json.dumps(document, default=_plain))), indent=2, ensure_ascii=False,
-                      allow_nan=False)
+    return json.dumps(
+        _finite(json.loads(json.dumps(document, default=_plain))), indent=2, ensure_ascii=False, allow_nan=False
+    )

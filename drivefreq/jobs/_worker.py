@@ -84,7 +84,7 @@ def _watch_parent(parent: int) -> None:
     def watch() -> None:
         while os.getppid() == parent:
             time.sleep(_WATCH_S)
-        os._exit(1)                      # orphaned: nobody waits for the result
+        os._exit(1)  # orphaned: nobody waits for the result
 
     threading.Thread(target=watch, name="drivefreq-parent-watch", daemon=True).start()
 
@@ -123,8 +123,12 @@ class _Worker:
                 from concurrent.futures import ProcessPoolExecutor
 
                 with _starting():
-                    self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                                     initializer=_watch_parent, initargs=(os.getpid(),))
+                    self._pool = ProcessPoolExecutor(
+                        max_workers=1,
+                        mp_context=multiprocessing.get_context("spawn"),
+                        initializer=_watch_parent,
+                        initargs=(os.getpid(),),
+                    )
             except (OSError, ImportError, RuntimeError, ValueError):  # no processes here: run inline
                 self._pool = None
 
@@ -148,7 +152,7 @@ class _Worker:
         from concurrent.futures.process import BrokenProcessPool
 
         try:
-            with _starting():            # the process is started here
+            with _starting():  # the process is started here
                 future = self._pool.submit(fn, *args)
         except BrokenProcessPool:  # broken by an earlier job: no more jobs there
             return _Done(fn(*args))
@@ -165,14 +169,14 @@ class _Worker:
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        terminate = getattr(pool, "terminate_workers", None)       # Python >= 3.14
+        terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
         if terminate is not None:
             terminate()
-        else:                                                      # what terminate_workers does
+        else:  # what terminate_workers does
             for process in list((getattr(pool, "_processes", None) or {}).values()):
-                if process.pid is not None:                        # started (an interrupt may come first)
+                if process.pid is not None:  # started (an interrupt may come first)
                     process.terminate()
         try:
             pool.shutdown(wait=True, cancel_futures=True)
-        except RuntimeError:   # interrupted before its manager thread started: nothing to wait for
+        except RuntimeError:  # interrupted before its manager thread started: nothing to wait for
             pass

@@ -32,8 +32,18 @@ from ..models.effects import Effect
 from ..models.four_dof import FOUR_DOF_AXES
 from ..nonlinear import NONLINEAR_AXIS_NAMES, get_nonlinear_axis
 
-__all__ = ["Structure", "STRUCTURES", "axis_table", "axis_lines", "resolve_axis", "axis_model",
-           "nonlinear_preset", "nonlinear_model", "structural_models", "linear_effects"]
+__all__ = [
+    "Structure",
+    "STRUCTURES",
+    "axis_table",
+    "axis_lines",
+    "resolve_axis",
+    "axis_model",
+    "nonlinear_preset",
+    "nonlinear_model",
+    "structural_models",
+    "linear_effects",
+]
 
 #: The model structures a job can be asked for.
 Structure = Literal["two-inertia", "first-order", "four-dof", "sway-yaw"]
@@ -84,11 +94,13 @@ def axis_model(axis: Axis, structure: Structure | None = None) -> Any:
     if structure is None or structure == own.structure:
         return own
     v.choice("model", structure, STRUCTURES)
-    if structure == "first-order" and isinstance(own, TwoInertiaDrive):   # (a first-order axis returned above)
+    if structure == "first-order" and isinstance(own, TwoInertiaDrive):  # (a first-order axis returned above)
         return own.rigid()
     if structure == "two-inertia":
-        raise ParameterError(f"model={structure!r} does not fit axis {axis.name!r}, a {own.structure} axis: it "
-                             "needs a resonant axis", parameter="model")
+        raise ParameterError(
+            f"model={structure!r} does not fit axis {axis.name!r}, a {own.structure} axis: it needs a resonant axis",
+            parameter="model",
+        )
     model = four_dof_for_axis(axis.name)
     return model if structure == "four-dof" else model.forearm
 

@@ -53,9 +53,9 @@ from ._progress import bar as _bar
 from ._progress import whole as _whole
 from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
+from .bode_parts import design_part, plant_text, side_sections
 from .comparison import compare_model, read_frf_files
 from .defaults import default_measurement
-from .bode_parts import design_part, plant_text, side_sections
 from .loop import failing_lines
 from .next_steps import next_steps
 
@@ -63,7 +63,6 @@ if TYPE_CHECKING:
     from ..report import Report
 
 __all__ = ["StageTime", "StageTimer", "BodeJob", "bode_report", "bode_model", "bode_to_file", "default_report_name"]
-
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -129,10 +128,19 @@ class BodeJob:
     path: Path | None = None
 
 
-def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
-                data_files: Sequence[str | Path] = (), seed: int = 0, command: str = "",
-                timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                refine: bool = True, parallel: bool | Literal["auto"] = False) -> BodeJob:
+def bode_report(
+    axis: Axis,
+    *,
+    model: Any = None,
+    data: Sequence[FRF] = (),
+    data_files: Sequence[str | Path] = (),
+    seed: int = 0,
+    command: str = "",
+    timer: StageTimer | None = None,
+    progress: ProgressFactory | None = None,
+    refine: bool = True,
+    parallel: bool | Literal["auto"] = False,
+) -> BodeJob:
     """The report of ``drivefreq bode`` (module docstring).
 
     A computation that fails (a fit that does not converge) does not stop
@@ -190,12 +198,22 @@ def bode_report(axis: Axis, *, model: Any = None, data: Sequence[FRF] = (),
     if parallel == "auto":
         parallel, why = second_process_pays()
         timer.record(why, 0.0)
-    with _Worker(bool(parallel)) as worker:   # an error or an interrupt ends the second process at once
+    with _Worker(bool(parallel)) as worker:  # an error or an interrupt ends the second process at once
         return _bode(axis, model, data, data_files, seed, command, timer, progress, refine, worker)
 
 
-def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str | Path], seed: int, command: str,
-          timer: StageTimer, progress: ProgressFactory | None, refine: bool, worker: _Worker) -> BodeJob:
+def _bode(
+    axis: Axis,
+    model: Any,
+    data: Sequence[FRF],
+    data_files: Sequence[str | Path],
+    seed: int,
+    command: str,
+    timer: StageTimer,
+    progress: ProgressFactory | None,
+    refine: bool,
+    worker: _Worker,
+) -> BodeJob:
     from .. import report
 
     omitted: list[tuple[str, str]] = []
@@ -212,14 +230,16 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
     side = None
     if not measurements:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
+
             def submit(*job: Any) -> Any:
                 nonlocal side
                 remote = worker.submit(*job)
                 side = worker.submit(side_sections, axis)
                 return remote
 
-            measurements, note = default_measurement(axis, seed=seed, progress=cb,
-                                                     submit=submit if in_parallel else None)
+            measurements, note = default_measurement(
+                axis, seed=seed, progress=cb, submit=submit if in_parallel else None
+            )
         notes.append(note)
     if in_parallel and side is None:
         side = worker.submit(side_sections, axis)
@@ -265,12 +285,23 @@ def _bode(axis: Axis, model: Any, data: Sequence[FRF], data_files: Sequence[str 
         for name, seconds in times:
             timer.record(name, seconds)
     with timer.stage("sections"), _whole(progress, "drawing the report"):
-        rep = report.build_report(axis, model=model, measurements=measurements, ladder=ladder, sway_yaw=sway_yaw,
-                                  four_dof=four_dof, omitted=omitted, failing_lines=failing, prebuilt=prebuilt,
-                                  # side: submitted exactly when in parallel
-                                  more=None if side is None else functools.partial(collect, side),
-                                  input_files=data_files, command=command,
-                                  seed=None if data else seed, notes=notes)
+        rep = report.build_report(
+            axis,
+            model=model,
+            measurements=measurements,
+            ladder=ladder,
+            sway_yaw=sway_yaw,
+            four_dof=four_dof,
+            omitted=omitted,
+            failing_lines=failing,
+            prebuilt=prebuilt,
+            # side: submitted exactly when in parallel
+            more=None if side is None else functools.partial(collect, side),
+            input_files=data_files,
+            command=command,
+            seed=None if data else seed,
+            notes=notes,
+        )
     return BodeJob(report=rep, failures=tuple(failures))
 
 
@@ -291,13 +322,25 @@ def default_report_name(axis: Axis) -> Path:
     return Path(f"drivefreq-{safe}.html")
 
 
-def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[str | Path] = (),
-                 model: Structure | None = None, effects: Sequence[Effect | str] = (), seed: int = 0,
-                 refine: bool = True, command: str = "", axes_file: str | Path | None = None,
-                 timer: StageTimer | None = None, progress: ProgressFactory | None = None,
-                 parallel: bool | Literal["auto"] = False, input_quantity: str | None = None,
-                 output_quantity: str | None = None, record: int | None = None,
-                 n_averages: int | None = None) -> BodeJob:
+def bode_to_file(
+    axis: Axis,
+    *,
+    out: str | Path | None = None,
+    data: Sequence[str | Path] = (),
+    model: Structure | None = None,
+    effects: Sequence[Effect | str] = (),
+    seed: int = 0,
+    refine: bool = True,
+    command: str = "",
+    axes_file: str | Path | None = None,
+    timer: StageTimer | None = None,
+    progress: ProgressFactory | None = None,
+    parallel: bool | Literal["auto"] = False,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    record: int | None = None,
+    n_averages: int | None = None,
+) -> BodeJob:
     """What ``drivefreq bode`` does: the report of *axis* (:func:`bode_report`) written to *out*.
 
     Parameters
@@ -326,11 +369,16 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
     """
     timer = timer or StageTimer()
     if not data:
-        for name, given in (("input_quantity", input_quantity), ("output_quantity", output_quantity),
-                            ("record", record), ("n_averages", n_averages)):
+        for name, given in (
+            ("input_quantity", input_quantity),
+            ("output_quantity", output_quantity),
+            ("record", record),
+            ("n_averages", n_averages),
+        ):
             if given is not None:
-                raise ParameterError(f"{name}={given!r} says how to read the data files; there is no data file",
-                                     parameter=name)
+                raise ParameterError(
+                    f"{name}={given!r} says how to read the data files; there is no data file", parameter=name
+                )
     with timer.stage("import report modules"):
         from .. import report
     with timer.stage("read inputs"):
@@ -338,10 +386,21 @@ def bode_to_file(axis: Axis, *, out: str | Path | None = None, data: Sequence[st
         path = default_report_name(axis) if out is None else out
         inputs = [*data, *([axes_file] if axes_file is not None else [])]
         check_outputs({"out": path}, inputs=inputs)
-        frfs = read_frf_files(data, input_quantity=input_quantity, output_quantity=output_quantity, record=record,
-                              n_averages=n_averages)
-    job = bode_report(axis, model=under_test, data=frfs, data_files=data, seed=seed, refine=refine,
-                      command=command, timer=timer, progress=progress, parallel=parallel)
+        frfs = read_frf_files(
+            data, input_quantity=input_quantity, output_quantity=output_quantity, record=record, n_averages=n_averages
+        )
+    job = bode_report(
+        axis,
+        model=under_test,
+        data=frfs,
+        data_files=data,
+        seed=seed,
+        refine=refine,
+        command=command,
+        timer=timer,
+        progress=progress,
+        parallel=parallel,
+    )
     with timer.stage("html"):
         text = report.render_html(job.report)
     with timer.stage("write"):

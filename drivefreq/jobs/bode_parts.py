@@ -30,8 +30,9 @@ from .next_steps import design_steps
 __all__ = ["side_sections", "loop_section", "design_part", "plant_text"]
 
 
-def side_sections(axis: Axis, progress: ProgressFactory | None = None
-                  ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+def side_sections(
+    axis: Axis, progress: ProgressFactory | None = None
+) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """Sections 5 and 6 of *axis*: ``(sections, omitted, stage times)``.
 
     They depend only on the axis (not on the measurement), so
@@ -58,8 +59,13 @@ def side_sections(axis: Axis, progress: ProgressFactory | None = None
     t0 = time.perf_counter()
     sway_yaw, four_dof = structural_models(axis)
     if four_dof is None:
-        omitted.append(("Structural modes", f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
-                                            f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}"))
+        omitted.append(
+            (
+                "Structural modes",
+                f"axis {axis.name!r} has no sway/yaw or four-DOF model; the paper "
+                f"gives structural-mode data only for {', '.join(FOUR_DOF_AXES)}",
+            )
+        )
     else:
         from ..report.section_structural import structural_section
 
@@ -88,8 +94,14 @@ def loop_section(plant: Any, label: str, steps: Sequence[str] = (), progress: Pr
         motor = loop_design(plant, output="motor-velocity", label=label, progress=cb)
     designs = [("motor loop", motor)]
     if "load-velocity" in getattr(plant, "outputs", ()):
-        designs.append(("load loop", loop_design(plant, output="load-velocity", controller=motor.loop.controller,
-                                                 with_gains=False, label=label)))
+        designs.append(
+            (
+                "load loop",
+                loop_design(
+                    plant, output="load-velocity", controller=motor.loop.controller, with_gains=False, label=label
+                ),
+            )
+        )
     return design_section(designs, [*steps, *design_steps(designs)])
 
 
@@ -100,12 +112,14 @@ def plant_text(desc: str, fit: Any) -> str:
     """
     nonlinear = [getattr(e, "name", "") for e in fit.effects if not isinstance(e, Effect)]
     text = f"the fitted {fit.structure} model" + (" (the top suggestion)" if desc != fit.structure else "")
-    return text + (f": its linear part, without the {', '.join(nonlinear)} (the loop analysis is linear)"
-                   if nonlinear else "")
+    return text + (
+        f": its linear part, without the {', '.join(nonlinear)} (the loop analysis is linear)" if nonlinear else ""
+    )
 
 
-def design_part(plant: Any, label: str, steps: Sequence[str], desc: str, progress: ProgressFactory | None = None
-                ) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+def design_part(
+    plant: Any, label: str, steps: Sequence[str], desc: str, progress: ProgressFactory | None = None
+) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
     """The loop-design section (:func:`loop_section`) as ``(sections, omitted, stage times)``.
 
     It needs only the fitted model (*plant*) and the next steps' text, so

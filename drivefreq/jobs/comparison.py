@@ -28,8 +28,8 @@ import numpy as np
 from .. import _validate as v
 from .._files import check_outputs
 from ..analysis import Diagnosis, FitResult, Ladder, ladder
-from ..errors import DataError, ParameterError
 from ..chain import EstimatorStencil, MeasurementChain
+from ..errors import DataError, ParameterError
 from ..frf import FRF
 from ..measure import read_frf
 from ..measure.averaging import band_average
@@ -38,9 +38,22 @@ from ..models.effects import format_effect
 from ..models.four_dof import FOUR_DOF_AXES
 from ._json import strict_json
 
-__all__ = ["Comparison", "compare", "compare_model", "compare_files", "read_frf_files", "prepare_frfs",
-           "with_current_limit", "windowed_reading", "MAX_FIT_LINES", "FIT_BANDS", "MAX_FIT_MAGNITUDE", "error_block", "error_notes",
-           "NOISE_NOTES"]
+__all__ = [
+    "Comparison",
+    "compare",
+    "compare_model",
+    "compare_files",
+    "read_frf_files",
+    "prepare_frfs",
+    "with_current_limit",
+    "windowed_reading",
+    "MAX_FIT_LINES",
+    "FIT_BANDS",
+    "MAX_FIT_MAGNITUDE",
+    "error_block",
+    "error_notes",
+    "NOISE_NOTES",
+]
 
 
 #: An FRF of more lines than this is band-averaged before the fit (:func:`prepare_frfs`, docs/limits.md). Set
@@ -86,8 +99,10 @@ class Comparison:
         """The JSON document of ``drivefreq compare --json``."""
         fit, diag = self.fit, self.diagnosis
         st = fit.statistics
-        params = {name: {"value": p.value, "std": p.std, "unit": p.unit, "fixed": p.fixed, "note": p.note}
-                  for name, p in fit.parameters.items()}
+        params = {
+            name: {"value": p.value, "std": p.std, "unit": p.unit, "fixed": p.fixed, "note": p.note}
+            for name, p in fit.parameters.items()
+        }
         return {
             "model": fit.structure,
             "parameters": params,
@@ -102,17 +117,27 @@ class Comparison:
             "notes": list(self.notes) + list(fit.notes) + list(diag.notes),
             "message": diag.message,
             "ladder_stopped": self.ladder.stopped,
-            "frfs": [{"input": f.input, "output": f.output, "n_lines": len(f), "amplitude_pct": f.amplitude_pct,
-                      "source": f.metadata.get("source", "")} for f in fit.frfs],
+            "frfs": [
+                {
+                    "input": f.input,
+                    "output": f.output,
+                    "n_lines": len(f),
+                    "amplitude_pct": f.amplitude_pct,
+                    "source": f.metadata.get("source", ""),
+                }
+                for f in fit.frfs
+            ],
         }
 
     def lines(self) -> list[str]:
         """The text ``drivefreq compare`` prints: error, parameters, failing bands, suggestions, ladder."""
         doc = self.as_dict()
         err = doc["error"]
-        out = [f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
-               f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
-               f"{'within noise' if err['within_noise'] else 'not within noise'}"]
+        out = [
+            f"model {doc['model']}: χ² per line {err['chi2_per_line']:.3g}, RMS {err['rms_db']:.3g} dB, "
+            f"{err['rms_deg']:.3g}°, fit {err['fit_pct']:.1f} % — "
+            f"{'within noise' if err['within_noise'] else 'not within noise'}"
+        ]
         out += [f"  {line}" for line in error_notes(err)]
         if doc["scale"]:
             out.append(f"  {doc['scale']}")
@@ -129,8 +154,10 @@ class Comparison:
             out.append("  suggestions (best first):")
             for s in doc["suggestions"]:
                 e = s["error_after"]
-                out.append(f"    {s['effect']:<17} {s['description']}: χ² per line → {e['chi2_per_line']:.3g}, "
-                           f"RMS → {e['rms_db']:.3g} dB")
+                out.append(
+                    f"    {s['effect']:<17} {s['description']}: χ² per line → {e['chi2_per_line']:.3g}, "
+                    f"RMS → {e['rms_db']:.3g} dB"
+                )
                 out.append(f"      {s['explanation']}")
         if doc["not_identifiable"]:
             out.append("  not identifiable from these data:")
@@ -143,25 +170,39 @@ class Comparison:
         out.append(f"  {doc['message']}")
         if len(doc["ladder"]) > 1:
             out.append("  ladder:")
-            out += [f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} RMS {step['rms_db']:.3g} dB"
-                    for step in doc["ladder"]]
+            out += [
+                f"    {step['model']:<48} χ² per line {step['chi2_per_line']:<10.3g} RMS {step['rms_db']:.3g} dB"
+                for step in doc["ladder"]
+            ]
         return out
 
 
 #: What ``noise_source`` means, for the outputs (:mod:`drivefreq.analysis.stats`).
-NOISE_NOTES = {"estimated": "the noise is estimated from the FRF itself (the data carry no std, nor coherence "
-                            "with n_averages): χ² rests on that estimate",
-               "coherence": "the noise comes from the coherence and n_averages", "std": "the noise is the data's std"}
+NOISE_NOTES = {
+    "estimated": "the noise is estimated from the FRF itself (the data carry no std, nor coherence "
+    "with n_averages): χ² rests on that estimate",
+    "coherence": "the noise comes from the coherence and n_averages",
+    "std": "the noise is the data's std",
+}
 
 
 def error_block(st: Any) -> dict[str, Any]:
     """The ``error`` block of the JSON documents: the error statistics, where σ comes from, and — where an
     FRF carries ``std_distortion`` — χ² against noise plus nonlinear distortion."""
-    return {"chi2_per_line": st.chi2_per_line, "rms_db": st.rms_db, "rms_deg": st.rms_deg,
-            "within_noise": st.within_noise, "fit_pct": st.fit_pct, "n_lines": st.n_lines,
-            "n_params": st.n_params, "n_excluded": st.n_excluded, "chi2_threshold": st.chi2_threshold,
-            "noise_source": st.noise_source, "chi2_per_line_distortion": st.chi2_per_line_distortion,
-            "within_distortion": st.within_distortion}
+    return {
+        "chi2_per_line": st.chi2_per_line,
+        "rms_db": st.rms_db,
+        "rms_deg": st.rms_deg,
+        "within_noise": st.within_noise,
+        "fit_pct": st.fit_pct,
+        "n_lines": st.n_lines,
+        "n_params": st.n_params,
+        "n_excluded": st.n_excluded,
+        "chi2_threshold": st.chi2_threshold,
+        "noise_source": st.noise_source,
+        "chi2_per_line_distortion": st.chi2_per_line_distortion,
+        "within_distortion": st.within_distortion,
+    }
 
 
 def error_notes(err: Mapping[str, Any]) -> list[str]:
@@ -170,14 +211,24 @@ def error_notes(err: Mapping[str, Any]) -> list[str]:
     if err["noise_source"] == "estimated":
         out.append(f"noise: {NOISE_NOTES['estimated']}")
     if err["chi2_per_line_distortion"] is not None:
-        out.append(f"with the measured nonlinear distortion: χ² per line {err['chi2_per_line_distortion']:.3g} — "
-                   f"{'within noise and distortion' if err['within_distortion'] else 'not within noise and distortion'}")
+        out.append(
+            f"with the measured nonlinear distortion: χ² per line {err['chi2_per_line_distortion']:.3g} — "
+            f"{'within noise and distortion' if err['within_distortion'] else 'not within noise and distortion'}"
+        )
     return out
 
 
-def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] = (),
-            fixed: Mapping[str, float] | None = None, refine: bool = True, axis: Axis | None = None,
-            current_limit_a: float | None = None, workers: int | None = None) -> Comparison:
+def compare(
+    frfs: Sequence[FRF] | FRF,
+    model: Any = None,
+    *,
+    add: Sequence[Any] = (),
+    fixed: Mapping[str, float] | None = None,
+    refine: bool = True,
+    axis: Axis | None = None,
+    current_limit_a: float | None = None,
+    workers: int | None = None,
+) -> Comparison:
     """Compare *model* with *frfs* as ``drivefreq compare`` does: fit, add the effects in *add*, diagnose, refine.
 
     The job's choices are those of the command; the ladder's tuning (the
@@ -232,7 +283,7 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
         if model is None:
             model = own.structure
         known = {"gear_ratio": float(own.gear_ratio)}
-        if not any(k in fixed for k in _SCALE_NAMES):   # a scale the user fixes wins over the axis's Kt
+        if not any(k in fixed for k in _SCALE_NAMES):  # a scale the user fixes wins over the axis's Kt
             known["torque_constant"] = float(own.torque_constant)
         for name, value in known.items():
             if name not in fixed:
@@ -246,8 +297,17 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
         frfs = with_current_limit(frfs, current_limit_a)
 
     def run(stencil: Any = None) -> Ladder:
-        return ladder(frfs, model or "two-inertia", add=add, greedy=refine, fixed=fixed, fixed_reasons=reasons,
-                      structures=structures, stencil=stencil, workers=workers)
+        return ladder(
+            frfs,
+            model or "two-inertia",
+            add=add,
+            greedy=refine,
+            fixed=fixed,
+            fixed_reasons=reasons,
+            structures=structures,
+            stencil=stencil,
+            workers=workers,
+        )
 
     result = run()
     windowed = windowed_reading(frfs)
@@ -255,11 +315,13 @@ def compare(frfs: Sequence[FRF] | FRF, model: Any = None, *, add: Sequence[Any] 
         other = run(windowed)
         plain, hann = result.steps[-1].fit, other.steps[-1].fit
         better = hann.bic < plain.bic
-        notes.append(f"the files do not state their estimator: read as a Hann-windowed H1 (each line the true FRF "
-                     f"averaged over its neighbours) the final model's χ² per line is "
-                     f"{hann.statistics.chi2_per_line:.3g}, read as exact lines {plain.statistics.chi2_per_line:.3g}; "
-                     f"the {'windowed' if better else 'exact'} reading is used (state 'estimator' and 'window' in "
-                     "the header to decide it)")
+        notes.append(
+            f"the files do not state their estimator: read as a Hann-windowed H1 (each line the true FRF "
+            f"averaged over its neighbours) the final model's χ² per line is "
+            f"{hann.statistics.chi2_per_line:.3g}, read as exact lines {plain.statistics.chi2_per_line:.3g}; "
+            f"the {'windowed' if better else 'exact'} reading is used (state 'estimator' and 'window' in "
+            "the header to decide it)"
+        )
         if better:
             result = other
     return Comparison(ladder=result, notes=tuple(notes))
@@ -284,14 +346,14 @@ def windowed_reading(frfs: Sequence[FRF]) -> list[EstimatorStencil | None] | Non
     for f in frfs:
         own = None if f.chain is None else f.chain.stencil()
         if (f.chain is None or (f.chain.estimator is None and f.chain.window is None)) and len(f) >= 3:
-            step = float(np.median(np.diff(f.f_hz)))        # the spacing, from the span (files round f_hz)
+            step = float(np.median(np.diff(f.f_hz)))  # the spacing, from the span (files round f_hz)
             spacing = float(f.f_hz[-1] - f.f_hz[0]) / max(round(float(f.f_hz[-1] - f.f_hz[0]) / step), 1)
             k = f.f_hz / spacing
             if spacing > 0 and np.all(np.abs(k - np.round(k)) < 0.01):
                 out.append(EstimatorStencil.hann_h1(spacing))
                 unstated = True
                 continue
-        out.append(own)   # in a list, None is no smoothing
+        out.append(own)  # in a list, None is no smoothing
     return out if unstated else None
 
 
@@ -322,7 +384,7 @@ def prepare_frfs(frfs: Sequence[FRF]) -> tuple[list[FRF], list[str]]:
     out, notes = [], []
     for frf in frfs:
         if not isinstance(frf, FRF):
-            out.append(frf)        # the fit names what it cannot take
+            out.append(frf)  # the fit names what it cannot take
             continue
         name = frf.metadata.get("source", "an FRF")
         for what, x in (("|h|", np.abs(frf.h)), ("std", frf.std), ("f_hz", frf.f_hz)):
@@ -331,16 +393,20 @@ def prepare_frfs(frfs: Sequence[FRF]) -> tuple[list[FRF], list[str]]:
             bad = (x != 0) & ((x < 1.0 / MAX_FIT_MAGNITUDE) | (x > MAX_FIT_MAGNITUDE))
             if np.any(bad):
                 i = int(np.flatnonzero(bad)[0])
-                raise DataError(f"{name}: {what}={float(x[i])!r} at line {i + 1} (f_hz={float(frf.f_hz[i]):g}) is "
-                                f"outside the range the fit takes: nonzero values within "
-                                f"[{1 / MAX_FIT_MAGNITUDE:g}, {MAX_FIT_MAGNITUDE:g}] in SI units")
+                raise DataError(
+                    f"{name}: {what}={float(x[i])!r} at line {i + 1} (f_hz={float(frf.f_hz[i]):g}) is "
+                    f"outside the range the fit takes: nonzero values within "
+                    f"[{1 / MAX_FIT_MAGNITUDE:g}, {MAX_FIT_MAGNITUDE:g}] in SI units"
+                )
         if frf.metadata.get("nonlinear_distortion"):
             notes.append(f"{name}: nonlinear distortion {frf.metadata['nonlinear_distortion']}")
         if len(frf) > MAX_FIT_LINES and frf.uncertainty() is not None:
             reduced = band_average(frf, n_bands=FIT_BANDS)
-            notes.append(f"{name}: {len(frf)} lines averaged into {len(reduced)} log-spaced bands before the fit "
-                         f"(inverse-variance means with their standard uncertainty; above {MAX_FIT_LINES} lines, "
-                         "docs/limits.md)")
+            notes.append(
+                f"{name}: {len(frf)} lines averaged into {len(reduced)} log-spaced bands before the fit "
+                f"(inverse-variance means with their standard uncertainty; above {MAX_FIT_LINES} lines, "
+                "docs/limits.md)"
+            )
             frf = reduced
         out.append(frf)
     return out, notes
@@ -365,20 +431,22 @@ def with_current_limit(frfs: Sequence[FRF], current_limit_a: float) -> list[FRF]
         if own is not None:
             if abs(own - limit) > 1e-9 * limit:
                 src = f.metadata.get("source", f"FRF {i}")
-                raise ParameterError(f"{src} states a current limit of {own:g} A in its metadata, not the "
-                                     f"{limit:g} A given", parameter="current_limit_a")
+                raise ParameterError(
+                    f"{src} states a current limit of {own:g} A in its metadata, not the {limit:g} A given",
+                    parameter="current_limit_a",
+                )
             out.append(f)
         elif f.input == "current":
-            chain = MeasurementChain(current_limit_a=limit) if f.chain is None else \
-                f.chain.replace(current_limit_a=limit)
+            chain = (
+                MeasurementChain(current_limit_a=limit) if f.chain is None else f.chain.replace(current_limit_a=limit)
+            )
             out.append(f.replace(chain=chain))
         else:
             out.append(f)
     return out
 
 
-def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True,
-                  workers: int | None = None) -> Comparison:
+def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True, workers: int | None = None) -> Comparison:
     """:func:`compare` of a model object under test (the axis's, or a model with effects) with *frfs*.
 
     Its structure is fitted and its effects are the ladder's first steps.
@@ -390,14 +458,27 @@ def compare_model(frfs: Sequence[FRF], model: Any, *, refine: bool = True,
     base = getattr(model, "model", model)
     effects = [format_effect(e) for e in getattr(model, "effects", ())]
     known = {name: float(getattr(base, name)) for name in ("torque_constant", "gear_ratio") if hasattr(base, name)}
-    return Comparison(ladder=ladder(list(frfs), base.structure, add=effects, greedy=refine, fixed=known,
-                                    fixed_reasons=dict.fromkeys(known, "from the model under test"),
-                                    workers=workers))
+    return Comparison(
+        ladder=ladder(
+            list(frfs),
+            base.structure,
+            add=effects,
+            greedy=refine,
+            fixed=known,
+            fixed_reasons=dict.fromkeys(known, "from the model under test"),
+            workers=workers,
+        )
+    )
 
 
-def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = None,
-                   output_quantity: str | None = None, record: int | None = None,
-                   n_averages: int | None = None) -> list[FRF]:
+def read_frf_files(
+    paths: Sequence[str | Path],
+    *,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    record: int | None = None,
+    n_averages: int | None = None,
+) -> list[FRF]:
     """Read FRF files (a DataError names the file and line); ``source`` defaults to the file name.
 
     Each file is FRF CSV, magnitude/phase CSV or UFF58 (:func:`drivefreq.measure.read_frf`, by
@@ -421,8 +502,10 @@ def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = 
         if n_averages is not None and frf.n_averages != n_averages:
             if frf.coherence is None or frf.n_averages is not None:
                 said = "has no coherence" if frf.coherence is None else f"states n_averages {frf.n_averages}"
-                raise ParameterError(f"n_averages={n_averages} is for files with a coherence and no number of "
-                                     f"averages; {path} {said}", parameter="n_averages")
+                raise ParameterError(
+                    f"n_averages={n_averages} is for files with a coherence and no number of averages; {path} {said}",
+                    parameter="n_averages",
+                )
             frf = frf.replace(n_averages=n_averages)
         if "source" not in frf.metadata:
             frf = frf.replace(metadata={**frf.metadata, "source": str(path)})
@@ -430,21 +513,31 @@ def read_frf_files(paths: Sequence[str | Path], *, input_quantity: str | None = 
     return frfs
 
 
-def compare_files(paths: Sequence[str | Path], *, model: str | None = None, add: Sequence[Any] = (),
-                  fixed: Mapping[str, float] | None = None, refine: bool = True, axis: Axis | None = None,
-                  current_limit_a: float | None = None, out: str | Path | None = None,
-                  input_quantity: str | None = None, output_quantity: str | None = None,
-                  record: int | None = None, n_averages: int | None = None) -> Comparison:
+def compare_files(
+    paths: Sequence[str | Path],
+    *,
+    model: str | None = None,
+    add: Sequence[Any] = (),
+    fixed: Mapping[str, float] | None = None,
+    refine: bool = True,
+    axis: Axis | None = None,
+    current_limit_a: float | None = None,
+    out: str | Path | None = None,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    record: int | None = None,
+    n_averages: int | None = None,
+) -> Comparison:
     """:func:`compare` of the FRF files *paths*; with *out*, the HTML report written there too.
 
     *out* is checked before the fit and is never one of the input files; the files are read by
     :func:`read_frf_files` (with *input_quantity*, *output_quantity*, *record* and *n_averages*).
     """
     check_outputs({"out": out}, inputs=paths)
-    frfs = read_frf_files(paths, input_quantity=input_quantity, output_quantity=output_quantity, record=record,
-                          n_averages=n_averages)
-    result = compare(frfs, model, add=list(add), refine=refine, fixed=fixed, axis=axis,
-                     current_limit_a=current_limit_a)
+    frfs = read_frf_files(
+        paths, input_quantity=input_quantity, output_quantity=output_quantity, record=record, n_averages=n_averages
+    )
+    result = compare(frfs, model, add=list(add), refine=refine, fixed=fixed, axis=axis, current_limit_a=current_limit_a)
     if out is not None:
         from ..report import write_compare_report
 

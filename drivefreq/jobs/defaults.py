@@ -20,8 +20,17 @@ from ..nonlinear import describing_function_map
 from .axes import nonlinear_preset
 from .measure import default_sensors
 
-__all__ = ["DEFAULT_TEST", "DEFAULT_DESCRIBING", "DESCRIBING_BAND", "default_measurement", "default_describing",
-           "measure_level", "measure_levels", "level_seeds", "measurement_of"]
+__all__ = [
+    "DEFAULT_TEST",
+    "DEFAULT_DESCRIBING",
+    "DESCRIBING_BAND",
+    "default_measurement",
+    "default_describing",
+    "measure_level",
+    "measure_levels",
+    "level_seeds",
+    "measurement_of",
+]
 
 #: The embedded default measurement (all values chosen, see the notes):
 #: band-limited white current, 0–50 Hz (the paper's model validity range), at
@@ -53,8 +62,11 @@ DESCRIBING_BAND: dict[str, Any] = {"f_min_hz": 60.0 / (2 * np.pi), "f_max_hz": 1
 #: that the distortion is known.
 DEFAULT_DESCRIBING: dict[str, Any] = {
     "amplitudes_pct": (3.0, 10.0, 30.0, 100.0),
-    "f_hz": tuple(np.logspace(np.log10(DESCRIBING_BAND["f_min_hz"]), np.log10(DESCRIBING_BAND["f_max_hz"]),
-                              DESCRIBING_BAND["n_freq"])),
+    "f_hz": tuple(
+        np.logspace(
+            np.log10(DESCRIBING_BAND["f_min_hz"]), np.log10(DESCRIBING_BAND["f_max_hz"]), DESCRIBING_BAND["n_freq"]
+        )
+    ),
     "method": "simulate",
 }
 
@@ -67,8 +79,9 @@ def _truth(axis: Axis) -> tuple[Any, str]:
     return axis.model, f"linear {axis.model.structure} model"
 
 
-def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
-                  progress: Callable[[int, int], None] | None = None) -> list[FRF]:
+def measure_level(
+    axis: Axis, level_pct: float, seeds: tuple[Any, Any], *, progress: Callable[[int, int], None] | None = None
+) -> list[FRF]:
     """One level of the default measurement: the FRFs of :data:`DEFAULT_TEST` at *level_pct* % RMS.
 
     *seeds* are the ``SeedSequence`` s of the excitation and of the sensor
@@ -79,9 +92,15 @@ def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
     n = int(round(t["duration_s"] * fs))
     plant, truth = _truth(axis)
     rig = Rig(plant=plant, sensors=default_sensors(axis, structure="two-inertia"))
-    exc = random_noise(fs_hz=fs, n_samples=n, f_lo_hz=t["f_lo_hz"], f_hi_hz=t["f_hi_hz"],
-                       rng=np.random.default_rng(seeds[0]), amplitude_pct=level_pct,
-                       current_limit_a=axis.current_limit_a)
+    exc = random_noise(
+        fs_hz=fs,
+        n_samples=n,
+        f_lo_hz=t["f_lo_hz"],
+        f_hi_hz=t["f_hi_hz"],
+        rng=np.random.default_rng(seeds[0]),
+        amplitude_pct=level_pct,
+        current_limit_a=axis.current_limit_a,
+    )
     rec = rig.run(exc, rng=np.random.default_rng(seeds[1]), progress=progress)
     u = rec.channel(rig.command_name)
     frfs = []
@@ -90,12 +109,27 @@ def measure_level(axis: Axis, level_pct: float, seeds: tuple[Any, Any], *,
             continue
         # provenance; the chain (the rig's hold, the excitation's level and band, the sensor's dynamics) comes
         # with the recording
-        meta = {"source": "simulated test", "label": "simulated test",
-                "truth": truth, "axis": axis.name, "excitation": "random",
-                "duration_s": repr(float(t["duration_s"])), "sensor": sensor.name}
-        frfs.append(welch_frf(u, rec.channel(sensor.name), fs_hz=fs, nperseg=int(t["nperseg"]),
-                              f_hi_hz=t["f_hi_hz"], output=sensor.quantity, metadata=meta,
-                              chain=recording_chain(rec, rig.command_name, sensor.name)))
+        meta = {
+            "source": "simulated test",
+            "label": "simulated test",
+            "truth": truth,
+            "axis": axis.name,
+            "excitation": "random",
+            "duration_s": repr(float(t["duration_s"])),
+            "sensor": sensor.name,
+        }
+        frfs.append(
+            welch_frf(
+                u,
+                rec.channel(sensor.name),
+                fs_hz=fs,
+                nperseg=int(t["nperseg"]),
+                f_hi_hz=t["f_hi_hz"],
+                output=sensor.quantity,
+                metadata=meta,
+                chain=recording_chain(rec, rig.command_name, sensor.name),
+            )
+        )
     return frfs
 
 
@@ -108,12 +142,14 @@ def level_seeds(seed: int) -> list[tuple[Any, Any]]:
 
 def _measurement_note(axis: Axis, seed: int) -> str:
     t = DEFAULT_TEST
-    return (f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
-            f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
-            f"{' and '.join(f'{x:g} %' for x in t['levels_pct'])} RMS of the current limit "
-            f"({axis.current_limit_a:g} A), "
-            f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
-            f"seed {seed}.")
+    return (
+        f"Default measurement (no --data): simulated random-excitation test of the {_truth(axis)[1]}; "
+        f"band-limited white current {t['f_lo_hz']:g}–{t['f_hi_hz']:g} Hz at "
+        f"{' and '.join(f'{x:g} %' for x in t['levels_pct'])} RMS of the current limit "
+        f"({axis.current_limit_a:g} A), "
+        f"{t['duration_s']:g} s each at {t['fs_hz']:g} Hz, Welch H1 with {t['nperseg']}-sample Hann segments; "
+        f"seed {seed}."
+    )
 
 
 def measurement_of(axis: Axis, seed: int, frfs: list[FRF]) -> tuple[list[FRF], str]:
@@ -123,8 +159,9 @@ def measurement_of(axis: Axis, seed: int, frfs: list[FRF]) -> tuple[list[FRF], s
     return ordered, _measurement_note(axis, seed)
 
 
-def measure_levels(axis: Axis, seed: int, indices: Sequence[int], *,
-                   progress: Callable[[int, int], None] | None = None) -> list[FRF]:
+def measure_levels(
+    axis: Axis, seed: int, indices: Sequence[int], *, progress: Callable[[int, int], None] | None = None
+) -> list[FRF]:
     """The FRFs of the levels ``DEFAULT_TEST["levels_pct"][k]`` for *k* in *indices*, each with its own seeds.
 
     A level's data depend only on *seed* and the level, so the levels can be
@@ -135,14 +172,22 @@ def measure_levels(axis: Axis, seed: int, indices: Sequence[int], *,
     n = int(round(DEFAULT_TEST["duration_s"] * float(DEFAULT_TEST["fs_hz"])))
     frfs: list[FRF] = []
     for j, k in enumerate(indices):
-        sub = None if progress is None else (lambda d, tot, j=j: progress(j * n + int(d * n / max(tot, 1)),
-                                                                          len(indices) * n))
+        sub = (
+            None
+            if progress is None
+            else (lambda d, tot, j=j: progress(j * n + int(d * n / max(tot, 1)), len(indices) * n))
+        )
         frfs += measure_level(axis, levels[k], pairs[k], progress=sub)
     return frfs
 
 
-def default_measurement(axis: Axis, *, seed: int = 0, progress: Callable[[int, int], None] | None = None,
-                        submit: Callable[..., Any] | None = None) -> tuple[list[FRF], str]:
+def default_measurement(
+    axis: Axis,
+    *,
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+    submit: Callable[..., Any] | None = None,
+) -> tuple[list[FRF], str]:
     """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
 
     The truth plant is the axis's nonlinear drive when it has a nonlinear
@@ -171,7 +216,7 @@ def default_describing(axis: Axis, *, progress: Callable[[int, int], None] | Non
         return None, None, ""
     d = DEFAULT_DESCRIBING
     frac = None if progress is None else (lambda x: progress(int(round(1000 * x)), 1000))
-    dfmap = describing_function_map(nl.servo, np.asarray(d["f_hz"]), list(d["amplitudes_pct"]), method=d["method"],
-                                    progress=frac)
+    dfmap = describing_function_map(
+        nl.servo, np.asarray(d["f_hz"]), list(d["amplitudes_pct"]), method=d["method"], progress=frac
+    )
     return dfmap, nl.drive, f"{nl.description} ({nl.source})"
-

@@ -47,14 +47,30 @@ from .. import _validate as v
 from .._files import check_output_path
 from .._version import __version__
 from ..errors import DrivefreqError, ParameterError
-from ..fleet import DEFAULT_MARGIN, FleetDrift, FleetItem, ResultStore, fleet_drift, item_key, read_manifest
-from ..fleet import result_columns, write_tables
+from ..fleet import (
+    DEFAULT_MARGIN,
+    FleetDrift,
+    FleetItem,
+    ResultStore,
+    fleet_drift,
+    item_key,
+    read_manifest,
+    result_columns,
+    write_tables,
+)
 from .axes import axis_model, resolve_axis
 from .comparison import compare_model, read_frf_files
 from .frf import frf_to_file
 
-__all__ = ["analyse_item", "fleet_item", "fleet_run", "FleetJob", "INSTALL_HINT", "DEFAULT_MARGIN",
-           "EMBEDDED_CLUSTER_CONFIG"]
+__all__ = [
+    "analyse_item",
+    "fleet_item",
+    "fleet_run",
+    "FleetJob",
+    "INSTALL_HINT",
+    "DEFAULT_MARGIN",
+    "EMBEDDED_CLUSTER_CONFIG",
+]
 
 #: What installs the fleet's optional dependencies.
 INSTALL_HINT = "pip install 'drivefreq[fleet]'"
@@ -69,9 +85,11 @@ _CONNECT_TIMEOUT = "20s"
 #: (``worker-saturation`` 1.0, the number of its threads), so a worker that dies takes only the item it was
 #: analysing with it; no statistical profiler in the workers (it samples the running item's stack every 10 ms
 #: for the dashboard, which the embedded cluster does not start).
-EMBEDDED_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 3,
-                           "distributed.scheduler.worker-saturation": 1.0,
-                           "distributed.worker.profile.enabled": False}
+EMBEDDED_CLUSTER_CONFIG = {
+    "distributed.scheduler.allowed-failures": 3,
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+}
 
 
 def _require_fleet_extra() -> Any:
@@ -80,8 +98,10 @@ def _require_fleet_extra() -> Any:
         import distributed
         import pyarrow  # noqa: F401  (the table)
     except ImportError as exc:
-        raise ParameterError(f"drivefreq fleet needs Dask distributed and pyarrow ({exc.name} is not installed); "
-                             f"install them with: {INSTALL_HINT}") from None
+        raise ParameterError(
+            f"drivefreq fleet needs Dask distributed and pyarrow ({exc.name} is not installed); "
+            f"install them with: {INSTALL_HINT}"
+        ) from None
     return distributed
 
 
@@ -103,8 +123,12 @@ def analyse_item(item: FleetItem, *, key: str, store: ResultStore, workers: int 
     if item.kind == "frf":
         frfs = read_frf_files(item.files)
     else:
-        frfs = [frf_to_file(path, out=store.frf_path(key, i), input=item.input, output=item.output,
-                            **item.options).result.frf for i, path in enumerate(item.files)]
+        frfs = [
+            frf_to_file(
+                path, out=store.frf_path(key, i), input=item.input, output=item.output, **item.options
+            ).result.frf
+            for i, path in enumerate(item.files)
+        ]
     # one step: the fit and its top suggestion
     comparison = compare_model(frfs, axis_model(axis), refine=False, workers=workers)
     columns, units = result_columns(comparison.fit, comparison.diagnosis)
@@ -115,8 +139,7 @@ def _error(message: str) -> dict[str, Any]:
     return {"status": "error", "error": message, "results": {}, "units": {}}
 
 
-def fleet_item(item: FleetItem, key: str, root: str, redo: bool = False,
-               workers: int | None = None) -> dict[str, Any]:
+def fleet_item(item: FleetItem, key: str, root: str, redo: bool = False, workers: int | None = None) -> dict[str, Any]:
     """The work of one item on a worker: analyse it unless its result is stored, store the result atomically.
 
     Never raises for a bad item: a :class:`~drivefreq.errors.DrivefreqError`
@@ -188,9 +211,11 @@ class FleetJob:
     def lines(self) -> list[str]:
         """What ``drivefreq fleet`` prints: the counts, the files, one line per flagged axis."""
         where = f"on {self.workers} workers" if self.workers else "no cluster needed"
-        out = [f"fleet: {self.n_items} items — {self.n_computed} analysed, {self.n_skipped} done before; "
-               f"{self.n_errors} error rows; {where}, {self.seconds:.1f} s",
-               f"wrote {self.parquet} and {self.csv} ({self.n_items} rows)"]
+        out = [
+            f"fleet: {self.n_items} items — {self.n_computed} analysed, {self.n_skipped} done before; "
+            f"{self.n_errors} error rows; {where}, {self.seconds:.1f} s",
+            f"wrote {self.parquet} and {self.csv} ({self.n_items} rows)",
+        ]
         d = self.drift
         out.append(f"drift (margin {d.margin:g}σ): {len(d.flagged)} of {d.n_axes} axes flagged")
         out += [f"  {line}" for line in d.lines()]
@@ -206,28 +231,51 @@ def _client(distributed: Any, scheduler: str | None, workers: int | None) -> Ite
         try:
             client = distributed.Client(scheduler, timeout=_CONNECT_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise ParameterError(f"scheduler={scheduler!r}: cannot connect to a Dask scheduler there ({exc})",
-                                 parameter="scheduler") from None
+            raise ParameterError(
+                f"scheduler={scheduler!r}: cannot connect to a Dask scheduler there ({exc})", parameter="scheduler"
+            ) from None
         with client:
             yield client
         return
     import dask
 
-    n = workers if workers is not None else len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+    n = (
+        workers
+        if workers is not None
+        else len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
         else (os.cpu_count() or 1)
-    with dask.config.set(EMBEDDED_CLUSTER_CONFIG), \
-            distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                     dashboard_address=None, silence_logs=logging.ERROR,
-                                     # no dashboard; the scheduler's HTTP server (health checks) on a free
-                                     # loopback port, not on 8787, which another cluster here may hold
-                                     scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster, \
-            distributed.Client(cluster) as client:
+    )
+    with (
+        dask.config.set(EMBEDDED_CLUSTER_CONFIG),
+        distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            # no dashboard; the scheduler's HTTP server (health checks) on a free
+            # loopback port, not on 8787, which another cluster here may hold
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         yield client
 
 
-def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store: ResultStore, index: Any, *,
-                 window: int | None, redo: bool, progress: Callable[[int, int], None] | None,
-                 total: int) -> dict[str, float]:
+def _analyse_all(
+    connect: Callable[[], Any],
+    distributed: Any,
+    items: Any,
+    store: ResultStore,
+    index: Any,
+    *,
+    window: int | None,
+    redo: bool,
+    progress: Callable[[int, int], None] | None,
+    total: int,
+) -> dict[str, float]:
     """Submit the items in a bounded window, collect them as they complete; returns the counts.
 
     The cluster is reached (*connect*) at the first item to analyse: a rerun
@@ -247,10 +295,15 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
         try:
             summary = future.result()
         except distributed.KilledWorker as exc:  # the item killed every worker it ran on: an error row
-            store.put(key, _error(f"the worker analysing this item died on each of its {exc.allowed_failures + 1} "
-                                  "attempts (the cluster's distributed.scheduler.allowed-failures is "
-                                  f"{exc.allowed_failures}): the analysis kills its process (out of memory, a "
-                                  "crash in a library); the workers' logs say more"))
+            store.put(
+                key,
+                _error(
+                    f"the worker analysing this item died on each of its {exc.allowed_failures + 1} "
+                    "attempts (the cluster's distributed.scheduler.allowed-failures is "
+                    f"{exc.allowed_failures}): the analysis kills its process (out of memory, a "
+                    "crash in a library); the workers' logs say more"
+                ),
+            )
         except Exception as exc:  # the cluster gave up on the item otherwise: an error row
             store.put(key, _error(f"the analysis did not finish on the cluster: {type(exc).__name__}: {exc}"))
         else:  # analysed in this run (if a retry found the result stored, an earlier attempt of this run wrote it)
@@ -276,21 +329,22 @@ def _analyse_all(connect: Callable[[], Any], distributed: Any, items: Any, store
             counts["computed"] += 1
             done += 1
             continue
-        if client is None or pending is None or window is None:   # the first item to analyse: all three set here
+        if client is None or pending is None or window is None:  # the first item to analyse: all three set here
             client = connect()
             counts["workers"] = sum(client.nthreads().values()) or 1
             window = window or 4 * int(counts["workers"])
             pending = distributed.as_completed(with_results=False)
         # the last argument is fleet_item's workers (positional: Client.submit has a keyword of that name):
         # one item per worker thread already, so its candidates are refitted one after another
-        future = client.submit(fleet_item, item, key, str(store.root), redo, 1, key=f"drivefreq-fleet-{key}",
-                               pure=False, retries=1)
+        future = client.submit(
+            fleet_item, item, key, str(store.root), redo, 1, key=f"drivefreq-fleet-{key}", pure=False, retries=1
+        )
         in_flight[future] = item
         keys_in_flight.add(key)
         pending.add(future)
         while len(in_flight) >= window:
             collect(next(pending))
-    while in_flight and pending is not None:   # (pending is set whenever an item was submitted)
+    while in_flight and pending is not None:  # (pending is set whenever an item was submitted)
         collect(next(pending))
     return counts
 
@@ -300,14 +354,29 @@ def _table_rows(index_path: Path, store: ResultStore) -> Iterator[dict[str, Any]
     with index_path.open(newline="", encoding="utf-8") as fh:
         for rec in csv.DictReader(fh):
             result = store.get(rec["key"]) or _error("no result: the run was interrupted before this item")
-            yield {**rec, "line": int(rec["line"]), "status": result["status"], "error": result["error"],
-                   **result["results"], "units": result.get("units", {})}
+            yield {
+                **rec,
+                "line": int(rec["line"]),
+                "status": result["status"],
+                "error": result["error"],
+                **result["results"],
+                "units": result.get("units", {}),
+            }
 
 
-def fleet_run(manifest: str | Path, *, out: str | Path, scheduler: str | None = None, workers: int | None = None,
-              margin: float = DEFAULT_MARGIN, redo_errors: bool = False, window: int | None = None,
-              report: bool = True, command: str = "",
-              progress: Callable[[int, int], None] | None = None) -> FleetJob:
+def fleet_run(
+    manifest: str | Path,
+    *,
+    out: str | Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    margin: float = DEFAULT_MARGIN,
+    redo_errors: bool = False,
+    window: int | None = None,
+    report: bool = True,
+    command: str = "",
+    progress: Callable[[int, int], None] | None = None,
+) -> FleetJob:
     """Analyse every item of *manifest* on Dask, assemble the table, find the drift, write the fleet report.
 
     Parameters
@@ -355,31 +424,59 @@ def fleet_run(manifest: str | Path, *, out: str | Path, scheduler: str | None = 
     items = read_manifest(manifest)
     store = ResultStore(out)
     root = store.root
-    paths = {name: check_output_path(root / name, inputs=[manifest]) for name in ("fleet.parquet", "fleet.csv",
-                                                                                    "fleet.html")}
+    paths = {
+        name: check_output_path(root / name, inputs=[manifest]) for name in ("fleet.parquet", "fleet.csv", "fleet.html")
+    }
     total = sum(1 for _ in items) if progress is not None else 0
     index_path = root / "log" / "index.csv"
     partial = index_path.with_suffix(".csv.partial")
     with contextlib.ExitStack() as stack, partial.open("w", newline="", encoding="utf-8") as fh:
         index = csv.writer(fh)
         index.writerow(_INDEX_COLUMNS)
-        counts = _analyse_all(lambda: stack.enter_context(_client(distributed, scheduler, workers)), distributed,
-                              items, store, index, window=window, redo=redo_errors, progress=progress, total=total)
+        counts = _analyse_all(
+            lambda: stack.enter_context(_client(distributed, scheduler, workers)),
+            distributed,
+            items,
+            store,
+            index,
+            window=window,
+            redo=redo_errors,
+            progress=progress,
+            total=total,
+        )
     os.replace(partial, index_path)
-    n_items = write_tables(lambda: _table_rows(index_path, store), parquet=paths["fleet.parquet"],
-                           csv_path=paths["fleet.csv"])
+    n_items = write_tables(
+        lambda: _table_rows(index_path, store), parquet=paths["fleet.parquet"], csv_path=paths["fleet.csv"]
+    )
     rows, units = _read_table(paths["fleet.parquet"])
     drift = fleet_drift(rows, margin=margin, units=units)
     written = None
     if report:
         from ..report import write_fleet_report
 
-        written = write_fleet_report(paths["fleet.html"], drift, _shown_rows(rows, drift), n_rows=len(rows),
-                                     units=units, command=command, manifest=manifest)
-    return FleetJob(out=root, parquet=paths["fleet.parquet"], csv=paths["fleet.csv"], report=written,
-                    n_items=n_items, n_computed=int(counts["computed"]), n_skipped=int(counts["skipped"]),
-                    n_errors=drift.n_errors, workers=int(counts["workers"]), seconds=time.perf_counter() - t0,
-                    compute_seconds=float(counts["compute_seconds"]), drift=drift)
+        written = write_fleet_report(
+            paths["fleet.html"],
+            drift,
+            _shown_rows(rows, drift),
+            n_rows=len(rows),
+            units=units,
+            command=command,
+            manifest=manifest,
+        )
+    return FleetJob(
+        out=root,
+        parquet=paths["fleet.parquet"],
+        csv=paths["fleet.csv"],
+        report=written,
+        n_items=n_items,
+        n_computed=int(counts["computed"]),
+        n_skipped=int(counts["skipped"]),
+        n_errors=drift.n_errors,
+        workers=int(counts["workers"]),
+        seconds=time.perf_counter() - t0,
+        compute_seconds=float(counts["compute_seconds"]),
+        drift=drift,
+    )
 
 
 def _read_table(path: Path) -> tuple[list[dict[str, Any]], dict[str, str]]:

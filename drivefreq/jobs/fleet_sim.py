@@ -61,9 +61,12 @@ class FleetSimJob:
     def lines(self) -> list[str]:
         """What ``drivefreq fleet-sim`` prints."""
         degraded = [a for a in self.axes if a.degradation != "none"]
-        return [f"wrote {self.n_recordings} recordings of {len(self.axes)} axes under {self.out / 'recordings'}",
-                f"wrote {self.manifest} and {self.truth} ({len(degraded)} degraded axes: "
-                + ", ".join(f"{a.robot} {a.axis.name} {a.degradation}" for a in degraded) + ")"]
+        return [
+            f"wrote {self.n_recordings} recordings of {len(self.axes)} axes under {self.out / 'recordings'}",
+            f"wrote {self.manifest} and {self.truth} ({len(degraded)} degraded axes: "
+            + ", ".join(f"{a.robot} {a.axis.name} {a.degradation}" for a in degraded)
+            + ")",
+        ]
 
 
 def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> bytes:
@@ -76,10 +79,22 @@ def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
-def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, measurements: int = 3,
-              interval_days: int = 60, degraded: int | None = None, levels_pct: Sequence[float] = (5.0, 15.0),
-              duration_s: float = 8.0, fs_hz: float = 500.0, nperseg: int = 512, f_max_hz: float = 100.0,
-              seed: int = 0, progress: Callable[[int, int], None] | None = None) -> FleetSimJob:
+def fleet_sim(
+    *,
+    robots: int,
+    out: str | Path,
+    axes: Sequence[str] = SIM_AXES,
+    measurements: int = 3,
+    interval_days: int = 60,
+    degraded: int | None = None,
+    levels_pct: Sequence[float] = (5.0, 15.0),
+    duration_s: float = 8.0,
+    fs_hz: float = 500.0,
+    nperseg: int = 512,
+    f_max_hz: float = 100.0,
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> FleetSimJob:
     """Simulate a fleet's recordings and write them with a manifest and the truth (module docstring).
 
     Parameters
@@ -123,8 +138,14 @@ def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, m
         raise ParameterError("levels_pct must name at least one level", parameter="levels_pct")
     types = [resolve_axis(name) for name in axes]
     n_axes = v.positive_int("robots", robots, minimum=1) * len(types)
-    plan = plan_fleet(types, robots=robots, degraded=max(1, round(0.05 * n_axes)) if degraded is None else degraded,
-                      seed=seed, level_pct=levels[0], f_max_hz=f_max_hz)
+    plan = plan_fleet(
+        types,
+        robots=robots,
+        degraded=max(1, round(0.05 * n_axes)) if degraded is None else degraded,
+        seed=seed,
+        level_pct=levels[0],
+        f_max_hz=f_max_hz,
+    )
     if not root.parent.is_dir():
         raise ParameterError(f"out={str(out)!r}: folder {root.parent} does not exist", parameter="out")
     seeds = np.random.SeedSequence(int(seed)).spawn(len(plan))
@@ -137,25 +158,51 @@ def fleet_sim(*, robots: int, out: str | Path, axes: Sequence[str] = SIM_AXES, m
         offset = int(sim.robot[1:]) % 7  # robots are measured on different days of the week
         for j in range(n_meas):
             date = (_FIRST_DATE + dt.timedelta(days=offset + j * days)).isoformat()
-            rig = Rig(plant=sim.plant(j / (n_meas - 1) if n_meas > 1 else 0.0),
-                      sensors=default_sensors(sim.axis, structure="two-inertia"))
+            rig = Rig(
+                plant=sim.plant(j / (n_meas - 1) if n_meas > 1 else 0.0),
+                sensors=default_sensors(sim.axis, structure="two-inertia"),
+            )
             for i, level in enumerate(levels):
-                test = run_test(rig, current_limit_a=sim.axis.current_limit_a, amplitude_pct=level,
-                                duration_s=duration_s, fs_hz=fs_hz, seed=int(test_seeds[j * len(levels) + i]),
-                                f_max_hz=f_max_hz, nperseg=nperseg,
-                                metadata={"axis": sim.axis.name, "robot": sim.robot, "date": date})
+                test = run_test(
+                    rig,
+                    current_limit_a=sim.axis.current_limit_a,
+                    amplitude_pct=level,
+                    duration_s=duration_s,
+                    fs_hz=fs_hz,
+                    seed=int(test_seeds[j * len(levels) + i]),
+                    f_max_hz=f_max_hz,
+                    nperseg=nperseg,
+                    metadata={"axis": sim.axis.name, "robot": sim.robot, "date": date},
+                )
                 name = f"{sim.axis.name}-{date}-{level:g}pct.npz"
                 write_recording(test.recording, folder / name)
-                lines.append([sim.robot, sim.axis.name, date, f"recordings/{sim.robot}/{name}", "recording",
-                              _CHANNELS["input"], _CHANNELS["output"], nperseg, f"{f_max_hz:g}"])
+                lines.append(
+                    [
+                        sim.robot,
+                        sim.axis.name,
+                        date,
+                        f"recordings/{sim.robot}/{name}",
+                        "recording",
+                        _CHANNELS["input"],
+                        _CHANNELS["output"],
+                        nperseg,
+                        f"{f_max_hz:g}",
+                    ]
+                )
                 done += 1
                 if progress is not None:
                     progress(done, total)
-    manifest = write_atomic(root / "manifest.csv", _csv_bytes(
-        ["robot", "axis", "date", "file", "kind", "input", "output", "nperseg", "f_max_hz"], lines))
+    manifest = write_atomic(
+        root / "manifest.csv",
+        _csv_bytes(["robot", "axis", "date", "file", "kind", "input", "output", "nperseg", "f_max_hz"], lines),
+    )
     params = list(SPREAD) + ["gear_ratio"]
-    truth_rows = [[a.robot, a.axis.name, a.degradation, repr(a.size), a.size_unit]
-                  + [repr(float(getattr(a.model, p))) for p in params] for a in plan]
-    truth = write_atomic(root / "truth.csv", _csv_bytes(
-        ["robot", "axis", "degradation", "size", "size_unit"] + params, truth_rows))
+    truth_rows = [
+        [a.robot, a.axis.name, a.degradation, repr(a.size), a.size_unit]
+        + [repr(float(getattr(a.model, p))) for p in params]
+        for a in plan
+    ]
+    truth = write_atomic(
+        root / "truth.csv", _csv_bytes(["robot", "axis", "degradation", "size", "size_unit"] + params, truth_rows)
+    )
     return FleetSimJob(out=root, manifest=manifest, truth=truth, axes=plan, n_recordings=len(lines))

@@ -51,10 +51,14 @@ def frf_summary(path: str | Path, frf: FRF) -> str:
         if band is not None:
             inside = (frf.f_hz >= band[0]) & (frf.f_hz <= band[1])
             if np.any(inside) and not np.all(inside):
-                extra = (f", median coherence {float(np.median(frf.coherence[inside])):.3f} in the excitation band "
-                         f"{band[0]:g}–{band[1]:g} Hz ({overall:.3f} over all lines)")
-    return (f"wrote {path}: {frf.input} → {frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz, "
-            f"{what} estimate from {frf.n_averages} averages{extra}")
+                extra = (
+                    f", median coherence {float(np.median(frf.coherence[inside])):.3f} in the excitation band "
+                    f"{band[0]:g}–{band[1]:g} Hz ({overall:.3f} over all lines)"
+                )
+    return (
+        f"wrote {path}: {frf.input} → {frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz, "
+        f"{what} estimate from {frf.n_averages} averages{extra}"
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -83,8 +87,11 @@ class FrfJob:
         """Spikes and dropouts: in full for the two channels used, in one line for the others."""
         rec = self.recording
         meta = self.result.frf.metadata
-        used = {rec.split_sign(meta[f"{role}_channel"])[0]: role for role in ("reference", "input", "output")
-                if f"{role}_channel" in meta}
+        used = {
+            rec.split_sign(meta[f"{role}_channel"])[0]: role
+            for role in ("reference", "input", "output")
+            if f"{role}_channel" in meta
+        }
         notes, others = [], []
         for cq in self.result.quality.channels:
             if cq.clean:
@@ -94,8 +101,9 @@ class FrfJob:
             else:
                 others.append(cq.brief())
         if others:
-            notes.append(f"{self.source}: channels not used here with spikes or dropouts: {'; '.join(others)}; "
-                         "not removed")
+            notes.append(
+                f"{self.source}: channels not used here with spikes or dropouts: {'; '.join(others)}; not removed"
+            )
         return notes
 
     def summary(self) -> str:
@@ -103,18 +111,34 @@ class FrfJob:
         lines = [frf_summary(self.out, self.result.frf)]
         for which, path in self.loop_files.items():
             frf = getattr(self.result.loop, which)
-            lines.append(f"wrote {path}: {which} {'S' if which == 'sensitivity' else 'T'} {frf.input} → "
-                         f"{frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz")
+            lines.append(
+                f"wrote {path}: {which} {'S' if which == 'sensitivity' else 'T'} {frf.input} → "
+                f"{frf.output}, {len(frf)} lines {frf.f_hz[0]:.6g}–{frf.f_hz[-1]:.6g} Hz"
+            )
         return "\n".join(lines)
 
 
-def frf_to_file(recording: str | Path, *, out: str | Path, input: str, output: str,
-                input_quantity: str | None = None, output_quantity: str | None = None, fs_hz: float | None = None,
-                reference: str | None = None, reference_quantity: str | None = None,
-                sensitivity_out: str | Path | None = None, complementary_out: str | Path | None = None,
-                period_samples: int | None = None, drop_periods: int = 0, nperseg: int = 4096,
-                estimator: Literal["H1", "H2", "Hv"] = "H1", f_lo_hz: float | None = None,
-                f_hi_hz: float | None = None, progress: Callable[[int, int], None] | None = None) -> FrfJob:
+def frf_to_file(
+    recording: str | Path,
+    *,
+    out: str | Path,
+    input: str,
+    output: str,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    fs_hz: float | None = None,
+    reference: str | None = None,
+    reference_quantity: str | None = None,
+    sensitivity_out: str | Path | None = None,
+    complementary_out: str | Path | None = None,
+    period_samples: int | None = None,
+    drop_periods: int = 0,
+    nperseg: int = 4096,
+    estimator: Literal["H1", "H2", "Hv"] = "H1",
+    f_lo_hz: float | None = None,
+    f_hi_hz: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> FrfJob:
     """Estimate the FRF *input* → *output* of a *recording* file and write it to *out*.
 
     *out* (FRF CSV; UFF58 for ``.uff``/``.unv``) is checked before the work
@@ -136,19 +160,34 @@ def frf_to_file(recording: str | Path, *, out: str | Path, input: str, output: s
         stated quantity, a record that is not a whole number of periods.
     """
     source = Path(recording)
-    check_outputs({"out": out, "sensitivity_out": sensitivity_out, "complementary_out": complementary_out},
-                  inputs=[source])
+    check_outputs(
+        {"out": out, "sensitivity_out": sensitivity_out, "complementary_out": complementary_out}, inputs=[source]
+    )
     loop = sensitivity_out is not None or complementary_out is not None
     if loop and reference is None:
         name = "sensitivity_out" if sensitivity_out is not None else "complementary_out"
-        raise ParameterError(f"{name} needs a reference channel: S and T come from a closed-loop test's "
-                             "excitation (reference)", parameter=name)
+        raise ParameterError(
+            f"{name} needs a reference channel: S and T come from a closed-loop test's excitation (reference)",
+            parameter=name,
+        )
     rec = read_recording(source, fs_hz=fs_hz)
-    result = frf_from_recording(rec, input=input, output=output, input_quantity=input_quantity,
-                                output_quantity=output_quantity, reference=reference,
-                                reference_quantity=reference_quantity, loop_functions=loop,
-                                period_samples=period_samples, drop_periods=drop_periods, nperseg=nperseg,
-                                estimator=estimator, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz, progress=progress)
+    result = frf_from_recording(
+        rec,
+        input=input,
+        output=output,
+        input_quantity=input_quantity,
+        output_quantity=output_quantity,
+        reference=reference,
+        reference_quantity=reference_quantity,
+        loop_functions=loop,
+        period_samples=period_samples,
+        drop_periods=drop_periods,
+        nperseg=nperseg,
+        estimator=estimator,
+        f_lo_hz=f_lo_hz,
+        f_hi_hz=f_hi_hz,
+        progress=progress,
+    )
     written = write_frf(result.frf, out, inputs=[source])
     loop_files = {}
     for which, path in (("sensitivity", sensitivity_out), ("complementary", complementary_out)):

@@ -23,8 +23,14 @@ from ._json import strict_json
 from ._progress import ProgressFactory
 from ._progress import bar as _bar
 from ._progress import whole as _whole
-from .loop_design import (DEFAULT_DELAY_S, DEFAULT_PHASE_MARGIN_DEG, LoopDesign, controller_from_options,
-                          filters_from_options, loop_design)
+from .loop_design import (
+    DEFAULT_DELAY_S,
+    DEFAULT_PHASE_MARGIN_DEG,
+    LoopDesign,
+    controller_from_options,
+    filters_from_options,
+    loop_design,
+)
 from .next_steps import next_steps
 
 __all__ = ["LoopJob", "loop_job", "design_section", "failing_lines"]
@@ -40,8 +46,11 @@ class LoopJob:
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON document of ``drivefreq loop --json``: the design's, the next steps and the report."""
-        return {**self.design.as_dict(), "next_steps": list(self.next_steps),
-                "report": None if self.path is None else str(self.path)}
+        return {
+            **self.design.as_dict(),
+            "next_steps": list(self.next_steps),
+            "report": None if self.path is None else str(self.path),
+        }
 
     def json(self) -> str:
         return strict_json(self.as_dict())
@@ -58,8 +67,9 @@ class LoopJob:
 
 def _measured_plant(frfs: Sequence[FRF]) -> FRF:
     if len(frfs) != 1:
-        raise ParameterError(f"measured=True analyses the loop on one measured FRF; {len(frfs)} files were given",
-                             parameter="measured")
+        raise ParameterError(
+            f"measured=True analyses the loop on one measured FRF; {len(frfs)} files were given", parameter="measured"
+        )
     frf = frfs[0]
     where = quantities.location(frf.output)
     if quantities.unit(frf.output) != "rad/s" and where is not None:
@@ -78,8 +88,10 @@ def failing_lines(fit: Any) -> dict[int, tuple[tuple[float, float], ...]]:
     """
     from ..analysis.stats import flagged_ranges
 
-    return {le.index: tuple((float(le.f_hz[i0]), float(le.f_hz[i1])) for i0, i1 in flagged_ranges(le.z))
-            for le in fit.statistics.lines}
+    return {
+        le.index: tuple((float(le.f_hz[i0]), float(le.f_hz[i1])) for i0, i1 in flagged_ranges(le.z))
+        for le in fit.statistics.lines
+    }
 
 
 def design_section(designs: Sequence[tuple[str, LoopDesign]], steps: Sequence[str] = ()) -> Any:
@@ -92,21 +104,42 @@ def design_section(designs: Sequence[tuple[str, LoopDesign]], steps: Sequence[st
     from ..report.section_design import design_section as build
 
     with_notch = [(d, d.notch) for _, d in designs if d.notch is not None]
-    chosen = max(with_notch, key=lambda dn: dn[1].after.gain_margin_db - dn[1].before.gain_margin_db) \
-        if with_notch else None
+    chosen = (
+        max(with_notch, key=lambda dn: dn[1].after.gain_margin_db - dn[1].before.gain_margin_db) if with_notch else None
+    )
     # the notch's "before" is the chosen design's loop (the same analysis, made again by suggest_notch): the
     # section draws each loop once, under the design's label
     notch = None if chosen is None else dataclasses.replace(chosen[1], before=chosen[0].loop)
-    return build([(label, d.loop) for label, d in designs], notch=notch, gains=designs[0][1].gains,
-                 next_steps=list(steps), plant=designs[0][1].plant)
+    return build(
+        [(label, d.loop) for label, d in designs],
+        notch=notch,
+        gains=designs[0][1].gains,
+        next_steps=list(steps),
+        plant=designs[0][1].plant,
+    )
 
 
-def loop_job(frf_files: Sequence[str | Path] = (), *, axis: Any = None, model: Any = None, add: Sequence[str] = (),
-             refine: bool = False, measured: bool = False, output: str = "motor-velocity", kp: float | None = None,
-             ti_s: float | None = None, notch: Sequence[str] = (), current_loop_hz: float | None = None,
-             delay_s: float | None = DEFAULT_DELAY_S, phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG,
-             crossover_hz: float | None = None, out: str | Path | None = None, command: str = "",
-             axes_file: str | Path | None = None, progress: ProgressFactory | None = None) -> LoopJob:
+def loop_job(
+    frf_files: Sequence[str | Path] = (),
+    *,
+    axis: Any = None,
+    model: Any = None,
+    add: Sequence[str] = (),
+    refine: bool = False,
+    measured: bool = False,
+    output: str = "motor-velocity",
+    kp: float | None = None,
+    ti_s: float | None = None,
+    notch: Sequence[str] = (),
+    current_loop_hz: float | None = None,
+    delay_s: float | None = DEFAULT_DELAY_S,
+    phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG,
+    crossover_hz: float | None = None,
+    out: str | Path | None = None,
+    command: str = "",
+    axes_file: str | Path | None = None,
+    progress: ProgressFactory | None = None,
+) -> LoopJob:
     """What ``drivefreq loop`` does: the plant, the controller of the options, the design, the report.
 
     The plant is *axis*'s model of structure *model* (:func:`.axis_model`);
@@ -127,15 +160,21 @@ def loop_job(frf_files: Sequence[str | Path] = (), *, axis: Any = None, model: A
     """
     files = [Path(p) for p in frf_files]
     if (axis is None) == (not files):
-        raise ParameterError("give FRF files or axis=… (one of them): the loop is closed around the axis's model, "
-                             "the model a comparison of the files ends at, or a measured FRF", parameter="axis")
+        raise ParameterError(
+            "give FRF files or axis=… (one of them): the loop is closed around the axis's model, "
+            "the model a comparison of the files ends at, or a measured FRF",
+            parameter="axis",
+        )
     if measured and (not files or model is not None or add or refine):
-        raise ParameterError("measured=True analyses one FRF file as it is: it takes no axis=…, model=…, add=… "
-                             "or refine", parameter="measured")
+        raise ParameterError(
+            "measured=True analyses one FRF file as it is: it takes no axis=…, model=…, add=… or refine",
+            parameter="measured",
+        )
     inputs = [*files, *([axes_file] if axes_file is not None else [])]
     path = None if out is None else check_output_path(out, inputs=inputs)
-    controller = controller_from_options(kp=kp, ti_s=ti_s, notch=notch, current_loop_hz=current_loop_hz,
-                                         delay_s=delay_s)
+    controller = controller_from_options(
+        kp=kp, ti_s=ti_s, notch=notch, current_loop_hz=current_loop_hz, delay_s=delay_s
+    )
     filters = filters_from_options(notch=notch, current_loop_hz=current_loop_hz, delay_s=delay_s)
     comparison, final, frfs = None, None, []
     if files:
@@ -160,29 +199,61 @@ def loop_job(frf_files: Sequence[str | Path] = (), *, axis: Any = None, model: A
         plant = axis_model(axis, model)
         label = f"axis {axis.name}, {plant.structure} model (preset)"
     with _bar(progress, "loop design") as cb:
-        design = loop_design(plant, output=output, controller=controller, filters=filters,
-                             phase_margin_deg=phase_margin_deg, crossover_hz=crossover_hz, label=label, progress=cb)
-    steps = tuple(next_steps(comparison.ladder, final, [(f"{output.split('-')[0]} loop", design)])) \
-        if comparison is not None and final is not None else ()
+        design = loop_design(
+            plant,
+            output=output,
+            controller=controller,
+            filters=filters,
+            phase_margin_deg=phase_margin_deg,
+            crossover_hz=crossover_hz,
+            label=label,
+            progress=cb,
+        )
+    steps = (
+        tuple(next_steps(comparison.ladder, final, [(f"{output.split('-')[0]} loop", design)]))
+        if comparison is not None and final is not None
+        else ()
+    )
     if path is not None:
         with _whole(progress, "writing the report"):
             path = _write(path, design, steps, comparison, axis, plant, frfs if measured else [], files, command)
     return LoopJob(design=design, next_steps=steps, path=path)
 
 
-def _write(path: Path, design: LoopDesign, steps: Sequence[str], comparison: Any, axis: Any, plant: Any,
-           measured: Sequence[FRF], files: Sequence[Path], command: str) -> Path:
+def _write(
+    path: Path,
+    design: LoopDesign,
+    steps: Sequence[str],
+    comparison: Any,
+    axis: Any,
+    plant: Any,
+    measured: Sequence[FRF],
+    files: Sequence[Path],
+    command: str,
+) -> Path:
     from .. import report
 
     section = design_section([(f"{design.loop.output.split('-')[0]} loop", design)], steps)
     if comparison is not None:
-        return report.write_compare_report(comparison, path, command=command, input_files=list(files),
-                                           failing_lines=failing_lines(comparison.ladder.steps[0].fit),
-                                           prebuilt=[section])
+        return report.write_compare_report(
+            comparison,
+            path,
+            command=command,
+            input_files=list(files),
+            failing_lines=failing_lines(comparison.ladder.steps[0].fit),
+            prebuilt=[section],
+        )
     if measured:
-        rep = report.build_report(None, measurements=list(measured), prebuilt=[section], input_files=files,
-                                  command=command, title="drivefreq loop design — measured FRF")
+        rep = report.build_report(
+            None,
+            measurements=list(measured),
+            prebuilt=[section],
+            input_files=files,
+            command=command,
+            title="drivefreq loop design — measured FRF",
+        )
     else:
-        rep = report.build_report(axis, model=plant, prebuilt=[section], command=command,
-                                  title=f"drivefreq loop design — axis {axis.name}")
+        rep = report.build_report(
+            axis, model=plant, prebuilt=[section], command=command, title=f"drivefreq loop design — axis {axis.name}"
+        )
     return report.write_html(path, report.render_html(rep), inputs=files)

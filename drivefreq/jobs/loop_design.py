@@ -37,15 +37,35 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import _validate as v
-from ..design import (Controller, CurrentLoopLag, GainDesign, LoopAnalysis, Notch, NotchSuggestion, TimeDelay,
-                      VelocityPI, analyze_loop, find_resonance, gains_for_phase_margin, suggest_notch)
+from ..design import (
+    Controller,
+    CurrentLoopLag,
+    GainDesign,
+    LoopAnalysis,
+    Notch,
+    NotchSuggestion,
+    TimeDelay,
+    VelocityPI,
+    analyze_loop,
+    find_resonance,
+    gains_for_phase_margin,
+    suggest_notch,
+)
 from ..errors import DataError, FitError, ParameterError
 from ..models.effects import split_effect_spec
 from ._json import strict_json
 from .next_steps import NOTCH_WORTH_DB
 
-__all__ = ["LoopDesign", "loop_design", "controller_from_options", "filters_from_options", "default_crossover_hz",
-           "DEFAULT_PHASE_MARGIN_DEG", "DEFAULT_DELAY_S", "CROSSOVER_FRACTION"]
+__all__ = [
+    "LoopDesign",
+    "loop_design",
+    "controller_from_options",
+    "filters_from_options",
+    "default_crossover_hz",
+    "DEFAULT_PHASE_MARGIN_DEG",
+    "DEFAULT_DELAY_S",
+    "CROSSOVER_FRACTION",
+]
 
 #: Phase margin of the default gain design, degrees.
 DEFAULT_PHASE_MARGIN_DEG = 60.0
@@ -88,9 +108,14 @@ class LoopDesign:
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON document of ``drivefreq loop --json`` (schema in docs/json.md)."""
-        return {"plant": self.plant, "controller_from": self.controller_from, "loop": self.loop.as_dict(),
-                "gains": None if self.gains is None else self.gains.as_dict(),
-                "notch": None if self.notch is None else self.notch.as_dict(), "notes": list(self.notes)}
+        return {
+            "plant": self.plant,
+            "controller_from": self.controller_from,
+            "loop": self.loop.as_dict(),
+            "gains": None if self.gains is None else self.gains.as_dict(),
+            "notch": None if self.notch is None else self.notch.as_dict(),
+            "notes": list(self.notes),
+        }
 
     def json(self) -> str:
         return strict_json(self.as_dict())
@@ -98,24 +123,29 @@ class LoopDesign:
     def lines(self) -> list[str]:
         """The text ``drivefreq loop`` prints."""
         a = self.loop
-        out = [f"velocity loop on {a.output}: {self.plant}",
-               f"  controller ({self.controller_from}): {a.controller.describe()}"]
+        out = [
+            f"velocity loop on {a.output}: {self.plant}",
+            f"  controller ({self.controller_from}): {a.controller.describe()}",
+        ]
         out += _margin_lines(a, "  ")
         if self.gains is not None:
             g = self.gains
             out.append(f"  gains for {g.target}: {g.controller.pi.describe()}")
-            out.append(f"    reached: {_pm(g.analysis)}, {_gm(g.analysis)}, bandwidth "
-                       f"{_hz(g.analysis.bandwidth_hz)}")
+            out.append(f"    reached: {_pm(g.analysis)}, {_gm(g.analysis)}, bandwidth {_hz(g.analysis.bandwidth_hz)}")
         if self.notch is not None:
             n = self.notch
-            out.append(f"  suggested notch: {n.notch.describe()} on the {n.resonance.name} mode at "
-                       f"{n.resonance.f_hz:.4g} Hz (ζ {n.resonance.zeta:.3g})")
+            out.append(
+                f"  suggested notch: {n.notch.describe()} on the {n.resonance.name} mode at "
+                f"{n.resonance.f_hz:.4g} Hz (ζ {n.resonance.zeta:.3g})"
+            )
             out.append(f"    without: {_gm(n.before)}, {_pm(n.before)}, Ms {n.before.ms_db:.3g} dB")
             out.append(f"    with:    {_gm(n.after)}, {_pm(n.after)}, Ms {n.after.ms_db:.3g} dB")
             gain = n.after.gain_margin_db - n.before.gain_margin_db
             if gain < NOTCH_WORTH_DB:
-                out.append(f"    (it raises the gain margin by only {gain:.2g} dB, less than the {NOTCH_WORTH_DB:g} dB "
-                           "a notch is worth trying for)")
+                out.append(
+                    f"    (it raises the gain margin by only {gain:.2g} dB, less than the {NOTCH_WORTH_DB:g} dB "
+                    "a notch is worth trying for)"
+                )
         out += [f"  note: {x}" for x in (*self.notes, *a.warnings)]
         return out
 
@@ -125,19 +155,28 @@ def _hz(x: float) -> str:
 
 
 def _gm(a: LoopAnalysis) -> str:
-    return f"GM {a.gain_margin_db:.3g} dB at {a.gain_margin_hz:.4g} Hz" if math.isfinite(a.gain_margin_db) else \
-        "GM ∞ (no phase crossover)"
+    return (
+        f"GM {a.gain_margin_db:.3g} dB at {a.gain_margin_hz:.4g} Hz"
+        if math.isfinite(a.gain_margin_db)
+        else "GM ∞ (no phase crossover)"
+    )
 
 
 def _pm(a: LoopAnalysis) -> str:
-    return f"PM {a.phase_margin_deg:.3g}° at {a.crossover_hz:.4g} Hz" if math.isfinite(a.phase_margin_deg) else \
-        "PM ∞ (no gain crossover)"
+    return (
+        f"PM {a.phase_margin_deg:.3g}° at {a.crossover_hz:.4g} Hz"
+        if math.isfinite(a.phase_margin_deg)
+        else "PM ∞ (no gain crossover)"
+    )
 
 
 def _margin_lines(a: LoopAnalysis, indent: str) -> list[str]:
-    return [f"{indent}gain margin   {_gm(a)[3:]}", f"{indent}phase margin  {_pm(a)[3:]}",
-            f"{indent}Ms            {a.ms:.3g} ({a.ms_db:.3g} dB) at {a.ms_hz:.4g} Hz",
-            f"{indent}bandwidth     {_hz(a.bandwidth_hz)} (|T| = −3 dB)"]
+    return [
+        f"{indent}gain margin   {_gm(a)[3:]}",
+        f"{indent}phase margin  {_pm(a)[3:]}",
+        f"{indent}Ms            {a.ms:.3g} ({a.ms_db:.3g} dB) at {a.ms_hz:.4g} Hz",
+        f"{indent}bandwidth     {_hz(a.bandwidth_hz)} (|T| = −3 dB)",
+    ]
 
 
 def _notch(text: str) -> Notch:
@@ -147,15 +186,22 @@ def _notch(text: str) -> Notch:
     unknown = sorted(set(kwargs) - set(allowed))
     missing = [k for k in allowed if k not in kwargs]
     if unknown or missing:
-        raise ParameterError(f"notch={text!r} must give f_hz, width_hz and depth_db (e.g. "
-                             f"f_hz=9.6,width_hz=19,depth_db=-10)" + (f"; unknown {', '.join(unknown)}" if unknown
-                                                                      else ""), parameter="notch")
+        raise ParameterError(
+            f"notch={text!r} must give f_hz, width_hz and depth_db (e.g. "
+            f"f_hz=9.6,width_hz=19,depth_db=-10)" + (f"; unknown {', '.join(unknown)}" if unknown else ""),
+            parameter="notch",
+        )
     return Notch(**kwargs)
 
 
-def controller_from_options(*, kp: float | None = None, ti_s: float | None = None, notch: Sequence[str] = (),
-                            current_loop_hz: float | None = None,
-                            delay_s: float | None = DEFAULT_DELAY_S) -> Controller | None:
+def controller_from_options(
+    *,
+    kp: float | None = None,
+    ti_s: float | None = None,
+    notch: Sequence[str] = (),
+    current_loop_hz: float | None = None,
+    delay_s: float | None = DEFAULT_DELAY_S,
+) -> Controller | None:
     """The controller the options give, or None without *kp* (then :func:`loop_design` designs the PI).
 
     *notch* are ``f_hz=…,width_hz=…,depth_db=…`` specifications (Hz, Hz,
@@ -167,18 +213,23 @@ def controller_from_options(*, kp: float | None = None, ti_s: float | None = Non
         A bad value (named), or *ti_s* without *kp*.
     """
     if kp is None and ti_s is not None:
-        raise ParameterError(f"ti_s={ti_s!r} needs kp=… too (give both, or neither for the gain design)",
-                             parameter="ti_s")
+        raise ParameterError(
+            f"ti_s={ti_s!r} needs kp=… too (give both, or neither for the gain design)", parameter="ti_s"
+        )
     filters = filters_from_options(notch=notch, current_loop_hz=current_loop_hz, delay_s=delay_s)
     return None if kp is None else filters.with_pi(VelocityPI(kp=kp, ti_s=ti_s))
 
 
-def filters_from_options(*, notch: Sequence[str] = (), current_loop_hz: float | None = None,
-                         delay_s: float | None = DEFAULT_DELAY_S) -> Controller:
+def filters_from_options(
+    *, notch: Sequence[str] = (), current_loop_hz: float | None = None, delay_s: float | None = DEFAULT_DELAY_S
+) -> Controller:
     """The notches, current-loop lag and delay of the options, in a controller with a unit P as placeholder."""
-    return Controller(pi=VelocityPI(kp=1.0), notches=tuple(_notch(t) for t in notch),
-                      current_loop=None if current_loop_hz is None else CurrentLoopLag(fc_hz=current_loop_hz),
-                      delay=TimeDelay(delay_s=delay_s) if delay_s else None)
+    return Controller(
+        pi=VelocityPI(kp=1.0),
+        notches=tuple(_notch(t) for t in notch),
+        current_loop=None if current_loop_hz is None else CurrentLoopLag(fc_hz=current_loop_hz),
+        delay=TimeDelay(delay_s=delay_s) if delay_s else None,
+    )
 
 
 def default_crossover_hz(plant: Any, *, output: str = "motor-velocity") -> float:
@@ -192,17 +243,26 @@ def default_crossover_hz(plant: Any, *, output: str = "motor-velocity") -> float
     try:
         resonance, anti = find_resonance(plant, output=output)
     except (ParameterError, DataError) as exc:
-        raise ParameterError(f"crossover_hz: no default for this plant ({exc}); give crossover_hz",
-                             parameter="crossover_hz") from None
+        raise ParameterError(
+            f"crossover_hz: no default for this plant ({exc}); give crossover_hz", parameter="crossover_hz"
+        ) from None
     # (find_resonance's resonance is oscillatory, so it has a frequency; an anti-resonance may lack one)
     lowest = min((float(m.f_hz) for m in (resonance, anti) if m is not None and m.f_hz), default=math.inf)
     return CROSSOVER_FRACTION * lowest
 
 
-def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Controller | None = None,
-                filters: Controller | None = None, phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG,
-                crossover_hz: float | None = None, with_gains: bool = True, label: str = "",
-                progress: Progress | None = None) -> LoopDesign:
+def loop_design(
+    plant: Any,
+    *,
+    output: str = "motor-velocity",
+    controller: Controller | None = None,
+    filters: Controller | None = None,
+    phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG,
+    crossover_hz: float | None = None,
+    with_gains: bool = True,
+    label: str = "",
+    progress: Progress | None = None,
+) -> LoopDesign:
     """The velocity loop around *plant*: the controller's margins, gains for a phase margin, a notch.
 
     Parameters
@@ -241,10 +301,20 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
     gains: GainDesign | None = None
     if with_gains:
         try:
-            fc = default_crossover_hz(plant, output=output) if crossover_hz is None else \
-                v.positive("crossover_hz", crossover_hz, unit="Hz")
-            gains = gains_for_phase_margin(plant, phase_margin_deg=pm, crossover_hz=fc, output=output,
-                                           notches=keep.notches, current_loop=keep.current_loop, delay=keep.delay)
+            fc = (
+                default_crossover_hz(plant, output=output)
+                if crossover_hz is None
+                else v.positive("crossover_hz", crossover_hz, unit="Hz")
+            )
+            gains = gains_for_phase_margin(
+                plant,
+                phase_margin_deg=pm,
+                crossover_hz=fc,
+                output=output,
+                notches=keep.notches,
+                current_loop=keep.current_loop,
+                delay=keep.delay,
+            )
         except (FitError, ParameterError) as exc:
             if controller is None or exc.parameter not in (None, "crossover_hz"):
                 raise
@@ -261,6 +331,11 @@ def loop_design(plant: Any, *, output: str = "motor-velocity", controller: Contr
         notes.append(f"notch: {exc}")
     if progress is not None:
         progress(3, 3)
-    return LoopDesign(plant=label or loop.plant_label, loop=loop,
-                      controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]  # as above
-                      gains=gains, notch=notch, notes=tuple(notes))
+    return LoopDesign(
+        plant=label or loop.plant_label,
+        loop=loop,
+        controller_from="given" if controller is not None else gains.target,  # type: ignore[union-attr]  # as above
+        gains=gains,
+        notch=notch,
+        notes=tuple(notes),
+    )

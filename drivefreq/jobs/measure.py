@@ -37,8 +37,17 @@ from typing import Any, Literal
 from .. import _validate as v
 from .._files import check_outputs
 from ..errors import ParameterError
-from ..measure import Accelerometer, ClosedLoop, CurrentSensor, Rig, SimulatedTest, Tachometer, run_test, write_frf
-from ..measure import write_recording
+from ..measure import (
+    Accelerometer,
+    ClosedLoop,
+    CurrentSensor,
+    Rig,
+    SimulatedTest,
+    Tachometer,
+    run_test,
+    write_frf,
+    write_recording,
+)
 from ..measure.recording_io import RECORDING_SUFFIXES
 from ..models import Axis, Controller, parse_controller
 from ..models.effects import Effect
@@ -54,18 +63,34 @@ Excite = Literal["current", "reference"]
 
 def default_sensors(axis: Axis, *, structure: str) -> tuple[Any, ...]:
     """The rig's default sensors (module docstring) for *axis* and the truth model's *structure*."""
-    accel = (Accelerometer(location="wrist", record="acceleration", noise=0.05) if structure == "four-dof"
-             else Accelerometer(location="load", record="angle", noise=0.5))
+    accel = (
+        Accelerometer(location="wrist", record="acceleration", noise=0.05)
+        if structure == "four-dof"
+        else Accelerometer(location="load", record="angle", noise=0.5)
+    )
     return (CurrentSensor(noise_a=0.002 * axis.current_limit_a), Tachometer(noise_rad_s=0.05), accel)
 
 
-def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | None = None,
-                  hidden: Sequence[Effect | str] = (), excitation: Excitation = "random",
-                  amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
-                  output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
-                  period_samples: int = 4096, grid: Grid = "full", closed_loop: Controller | str | None = None,
-                  excite: Excite = "current", amplitude_rad_s: float | None = None,
-                  progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
+def simulate_test(
+    axis: Axis,
+    *,
+    model: Literal["two-inertia", "four-dof"] | None = None,
+    hidden: Sequence[Effect | str] = (),
+    excitation: Excitation = "random",
+    amplitude_pct: float = 20.0,
+    duration_s: float = 60.0,
+    fs_hz: float = 2000.0,
+    seed: int = 0,
+    output: str = "motor-velocity",
+    f_max_hz: float = 200.0,
+    nperseg: int = 4096,
+    period_samples: int = 4096,
+    grid: Grid = "full",
+    closed_loop: Controller | str | None = None,
+    excite: Excite = "current",
+    amplitude_rad_s: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulatedTest:
     """Simulate a frequency-response test of *axis* and estimate its FRF.
 
     Parameters
@@ -108,18 +133,35 @@ def simulate_test(axis: Axis, *, model: Literal["two-inertia", "four-dof"] | Non
     """
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
     duration = v.positive("duration_s", duration_s, unit="s")
-    v.at_most("duration_s", fs * duration, v.MAX_SAMPLES,
-              what=f"the samples of the record, fs_hz × duration_s ({fs:g} Hz × {duration:g} s)")
+    v.at_most(
+        "duration_s",
+        fs * duration,
+        v.MAX_SAMPLES,
+        what=f"the samples of the record, fs_hz × duration_s ({fs:g} Hz × {duration:g} s)",
+    )
     effects = linear_effects("hidden", hidden)
     if model is not None:
         v.choice("model", model, ("two-inertia", "four-dof"))
     loop = _loop(closed_loop, excite)
     plant = axis_model(axis, model)
     rig = Rig(plant=plant, sensors=default_sensors(axis, structure=plant.structure), hidden=effects, loop=loop)
-    return run_test(rig, current_limit_a=axis.current_limit_a, excitation=excitation, amplitude_pct=amplitude_pct,
-                    duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
-                    nperseg=nperseg, period_samples=period_samples, grid=grid, amplitude_rad_s=amplitude_rad_s,
-                    metadata={"axis": axis.name, "model": plant.structure}, progress=progress)
+    return run_test(
+        rig,
+        current_limit_a=axis.current_limit_a,
+        excitation=excitation,
+        amplitude_pct=amplitude_pct,
+        duration_s=duration_s,
+        fs_hz=fs_hz,
+        seed=seed,
+        output=output,
+        f_max_hz=f_max_hz,
+        nperseg=nperseg,
+        period_samples=period_samples,
+        grid=grid,
+        amplitude_rad_s=amplitude_rad_s,
+        metadata={"axis": axis.name, "model": plant.structure},
+        progress=progress,
+    )
 
 
 def _loop(closed_loop: Controller | str | None, excite: Excite) -> ClosedLoop | None:
@@ -127,8 +169,10 @@ def _loop(closed_loop: Controller | str | None, excite: Excite) -> ClosedLoop | 
     v.choice("excite", excite, ("current", "reference"))
     if closed_loop is None:
         if excite != "current":
-            raise ParameterError(f"excite={excite!r} places the excitation in a closed velocity loop; give the "
-                                 "controller (closed_loop)", parameter="excite")
+            raise ParameterError(
+                f"excite={excite!r} places the excitation in a closed velocity loop; give the controller (closed_loop)",
+                parameter="excite",
+            )
         return None
     if isinstance(closed_loop, str):
         try:
@@ -160,29 +204,48 @@ class MeasureJob:
         out = [frf_summary(self.out, self.test.frf)]
         if self.test.recording.metadata.get("controller"):
             meta = self.test.recording.metadata
-            out.append(f"  closed loop: {meta['controller']}; excitation at the "
-                       f"{'current command' if meta['loop.excite'] == 'current' else 'velocity reference'}, "
-                       f"recorded as {meta['reference_channel']!r}")
+            out.append(
+                f"  closed loop: {meta['controller']}; excitation at the "
+                f"{'current command' if meta['loop.excite'] == 'current' else 'velocity reference'}, "
+                f"recorded as {meta['reference_channel']!r}"
+            )
         periodic = self.test.periodic
         if periodic is not None and periodic.nonexcited is not None:
-            out.append("  non-excited lines (dB re excited output): "
-                       + ", ".join(f"{k} {val:.1f}" for k, val in periodic.levels_db().items()))
+            out.append(
+                "  non-excited lines (dB re excited output): "
+                + ", ".join(f"{k} {val:.1f}" for k, val in periodic.levels_db().items())
+            )
         if self.time_series is not None:
             rec = self.test.recording
-            out.append(f"wrote {self.time_series}: {len(rec.channels)} channels × {len(rec)} samples at "
-                       f"{rec.fs_hz:g} Hz")
+            out.append(
+                f"wrote {self.time_series}: {len(rec.channels)} channels × {len(rec)} samples at {rec.fs_hz:g} Hz"
+            )
         return out
 
 
-def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | None = None,
-                    axes_file: str | Path | None = None,
-                    model: Literal["two-inertia", "four-dof"] | None = None, hidden: Sequence[Effect | str] = (),
-                    excitation: Excitation = "random", amplitude_pct: float = 20.0, duration_s: float = 60.0,
-                    fs_hz: float = 2000.0, seed: int = 0, output: str = "motor-velocity", f_max_hz: float = 200.0,
-                    nperseg: int = 4096, period_samples: int = 4096, grid: Grid = "full",
-                    closed_loop: Controller | str | None = None, excite: Excite = "current",
-                    amplitude_rad_s: float | None = None,
-                    progress: Callable[[int, int], None] | None = None) -> MeasureJob:
+def measure_to_file(
+    axis: Axis,
+    *,
+    out: str | Path,
+    time_series: str | Path | None = None,
+    axes_file: str | Path | None = None,
+    model: Literal["two-inertia", "four-dof"] | None = None,
+    hidden: Sequence[Effect | str] = (),
+    excitation: Excitation = "random",
+    amplitude_pct: float = 20.0,
+    duration_s: float = 60.0,
+    fs_hz: float = 2000.0,
+    seed: int = 0,
+    output: str = "motor-velocity",
+    f_max_hz: float = 200.0,
+    nperseg: int = 4096,
+    period_samples: int = 4096,
+    grid: Grid = "full",
+    closed_loop: Controller | str | None = None,
+    excite: Excite = "current",
+    amplitude_rad_s: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> MeasureJob:
     """:func:`simulate_test`, its FRF written to *out* and its recording to *time_series*.
 
     *out* is FRF CSV, or UFF58 for ``.uff``/``.unv`` (:func:`~drivefreq.measure.write_frf`);
@@ -198,12 +261,28 @@ def measure_to_file(axis: Axis, *, out: str | Path, time_series: str | Path | No
     ParameterError
         A bad option or output path.
     """
-    check_outputs({"out": out, "time_series": time_series}, inputs=[axes_file],
-                  suffixes={"time_series": RECORDING_SUFFIXES})
-    test = simulate_test(axis, model=model, hidden=hidden, excitation=excitation, amplitude_pct=amplitude_pct,
-                         duration_s=duration_s, fs_hz=fs_hz, seed=seed, output=output, f_max_hz=f_max_hz,
-                         nperseg=nperseg, period_samples=period_samples, grid=grid, closed_loop=closed_loop,
-                         excite=excite, amplitude_rad_s=amplitude_rad_s, progress=progress)
+    check_outputs(
+        {"out": out, "time_series": time_series}, inputs=[axes_file], suffixes={"time_series": RECORDING_SUFFIXES}
+    )
+    test = simulate_test(
+        axis,
+        model=model,
+        hidden=hidden,
+        excitation=excitation,
+        amplitude_pct=amplitude_pct,
+        duration_s=duration_s,
+        fs_hz=fs_hz,
+        seed=seed,
+        output=output,
+        f_max_hz=f_max_hz,
+        nperseg=nperseg,
+        period_samples=period_samples,
+        grid=grid,
+        closed_loop=closed_loop,
+        excite=excite,
+        amplitude_rad_s=amplitude_rad_s,
+        progress=progress,
+    )
     inputs = [axes_file] if axes_file is not None else []
     written = write_frf(test.frf, out, inputs=inputs)
     series = None if time_series is None else write_recording(test.recording, time_series, inputs=inputs)

@@ -30,8 +30,8 @@ from types import MappingProxyType
 from typing import Any
 
 from ..models import Axis
-from .axes import Structure, axis_model
 from ._json import strict_json
+from .axes import Structure, axis_model
 
 __all__ = ["ModelSummary", "model_summary"]
 
@@ -86,15 +86,20 @@ class ModelSummary:
     def lines(self) -> list[str]:
         """The text ``drivefreq model`` prints."""
         s = self.document
-        out = [f"axis {s['axis']}: {s['model']} model — {s['description']}", f"  source: {s['source']}",
-               "  parameters:"]
+        out = [
+            f"axis {s['axis']}: {s['model']} model — {s['description']}",
+            f"  source: {s['source']}",
+            "  parameters:",
+        ]
         out += [f"    {name:<18} {value:<12.6g} {s['units'].get(name, '')}" for name, value in s["parameters"].items()]
         if s.get("nondimensional"):
             out.append("  nondimensional (paper eq. 6–7; omega0 in rad/s):")
             out.append("    " + "  ".join(f"{name} {value:.6g}" for name, value in s["nondimensional"].items()))
         out.append("  transfer functions (paper notation K(a)[z,w], a and w in rad/s):")
-        out += [f"    {key:<6} = {tf['factored']:<40} DC gain {tf['dc_gain']:.4g}"
-                for key, tf in s["transfer_functions"].items()]
+        out += [
+            f"    {key:<6} = {tf['factored']:<40} DC gain {tf['dc_gain']:.4g}"
+            for key, tf in s["transfer_functions"].items()
+        ]
         out.append("  modes:")
         for m in s["modes"]:
             shape = ""
@@ -109,8 +114,15 @@ class ModelSummary:
 
 
 def _channels(model: Any, channels: Mapping[str, tuple[str, str]]) -> dict[str, Any]:
-    return {key: {"output": out, "input": inp, "factored": model.factored(out, inp).format(),
-                  "dc_gain": model.dc_gain(out, inp) + 0.0} for key, (out, inp) in channels.items()}
+    return {
+        key: {
+            "output": out,
+            "input": inp,
+            "factored": model.factored(out, inp).format(),
+            "dc_gain": model.dc_gain(out, inp) + 0.0,
+        }
+        for key, (out, inp) in channels.items()
+    }
 
 
 def _mode(mode: Any, **extra: Any) -> dict[str, Any]:
@@ -122,22 +134,36 @@ def _mode(mode: Any, **extra: Any) -> dict[str, Any]:
 
 
 def _head(axis: Axis, model: Any, description: str, source: str) -> dict[str, Any]:
-    return {"axis": axis.name, "model": model.structure, "description": description, "source": source,
-            "parameters": model.parameters(), "units": dict(model.units)}
+    return {
+        "axis": axis.name,
+        "model": model.structure,
+        "description": description,
+        "source": source,
+        "parameters": model.parameters(),
+        "units": dict(model.units),
+    }
 
 
 def _drive_summary(axis: Axis, model: Any) -> dict[str, Any]:
     extra = {"antiresonances": [model.antiresonance().as_dict()]} if hasattr(model, "antiresonance") else {}
-    return {**_head(axis, model, axis.description, axis.source), "transfer_functions": _channels(model, _TF_CHANNELS),
-            "modes": [m.as_dict() for m in model.modes()], **extra}
+    return {
+        **_head(axis, model, axis.description, axis.source),
+        "transfer_functions": _channels(model, _TF_CHANNELS),
+        "modes": [m.as_dict() for m in model.modes()],
+        **extra,
+    }
 
 
 def _four_dof_summary(axis: Axis, model: Any) -> dict[str, Any]:
     energy = model.strain_energy_fractions()
     return {
-        **_head(axis, model, "motor, base, forearm sway and yaw (paper Fig. 4)",
-                "drive: the axis preset; forearm: the reference sheet's sway/yaw set with a chosen scale "
-                "(see drivefreq.models.four_dof.base_four_dof)"),
+        **_head(
+            axis,
+            model,
+            "motor, base, forearm sway and yaw (paper Fig. 4)",
+            "drive: the axis preset; forearm: the reference sheet's sway/yaw set with a chosen scale "
+            "(see drivefreq.models.four_dof.base_four_dof)",
+        ),
         "transfer_functions": _channels(model, _FOUR_DOF_CHANNELS),
         "modes": [_mode(m, strain_energy=energy.get(m.name)) for m in model.modes()],
         "shape_coordinates": ["motor-angle/N", "base-angle", "sway-displacement/a", "yaw-angle"],
@@ -149,9 +175,12 @@ def _sway_yaw_summary(axis: Axis, model: Any) -> dict[str, Any]:
     nd = model.nondimensional()
     f_nd = nd.natural_frequencies()
     return {
-        **_head(axis, model, "forearm sway/yaw sub-system, base rotation as input (paper eq. 6–7)",
-                "reference sheet's nondimensional set (paper 0.9/2.7, 0.045/0.14) with the scale of the four-dof "
-                "preset"),
+        **_head(
+            axis,
+            model,
+            "forearm sway/yaw sub-system, base rotation as input (paper eq. 6–7)",
+            "reference sheet's nondimensional set (paper 0.9/2.7, 0.045/0.14) with the scale of the four-dof preset",
+        ),
         "nondimensional": nd.symbols(),
         "transfer_functions": _channels(model, _SWAY_YAW_CHANNELS),
         "modes": [_mode(m, f_nondimensional=f_nd[m.name]) for m in model.modes()],

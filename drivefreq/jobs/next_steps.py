@@ -49,32 +49,46 @@ def next_steps(ladder: Any, final: tuple[str, Any], designs: Sequence[tuple[str,
     st = fit.statistics
     if diag.suggestions:
         top = diag.suggestions[0]
-        steps.append(f"Add {top.effect} to the model ({top.description}): χ² per line {top.chi2_before:.3g} → "
-                     f"{top.chi2_after:.3g}; `drivefreq bode --ladder` keeps adding the top suggestion until the "
-                     "model is within noise.")
+        steps.append(
+            f"Add {top.effect} to the model ({top.description}): χ² per line {top.chi2_before:.3g} → "
+            f"{top.chi2_after:.3g}; `drivefreq bode --ladder` keeps adding the top suggestion until the "
+            "model is within noise."
+        )
     elif st.within_noise:
-        steps.append(f"The {fit.structure} model explains the measurement within its noise (χ² per line "
-                     f"{st.chi2_per_line:.3g}): design on it.")
+        steps.append(
+            f"The {fit.structure} model explains the measurement within its noise (χ² per line "
+            f"{st.chi2_per_line:.3g}): design on it."
+        )
     else:
-        steps.append(f"{diag.message} Look at the failing bands of section 3 for what the data have that the "
-                     f"{fit.structure} model lacks.")
+        steps.append(
+            f"{diag.message} Look at the failing bands of section 3 for what the data have that the "
+            f"{fit.structure} model lacks."
+        )
     names = {getattr(e, "name", "") for e in fit.effects} | {s.effect for s in diag.suggestions[:1]}
     nonlinear = sorted(n for n in names if n and _nonlinear(n))
     if nonlinear:
-        steps.append(f"Measure at more excitation levels (e.g. 2 % and 50 % RMS of the current limit), or by sine "
-                     f"dwell (`drivefreq sidf --method simulate`), to pin down {', '.join(nonlinear)}: a "
-                     "nonlinear drive has another FRF at each level, and the loop's margins change with it.")
+        steps.append(
+            f"Measure at more excitation levels (e.g. 2 % and 50 % RMS of the current limit), or by sine "
+            f"dwell (`drivefreq sidf --method simulate`), to pin down {', '.join(nonlinear)}: a "
+            "nonlinear drive has another FRF at each level, and the loop's margins change with it."
+        )
     if names & {"time-delay", "current-loop-lag"}:
         top_hz = max(float(f.f_hz[-1]) for f in fit.frfs)
-        steps.append(f"Measure to a higher frequency than {top_hz:.3g} Hz to separate the delay from the current "
-                     "loop's lag: both cost phase at the crossover, differently above it.")
+        steps.append(
+            f"Measure to a higher frequency than {top_hz:.3g} Hz to separate the delay from the current "
+            "loop's lag: both cost phase at the crossover, differently above it."
+        )
     outputs = {f.output for f in fit.frfs}
     if outputs and all(o.startswith("motor-") for o in outputs):
-        steps.append("Measure the load side as well (an accelerometer on the arm): the motor side barely sees the "
-                     "load's damping and the structural modes, which decide the load loop.")
+        steps.append(
+            "Measure the load side as well (an accelerometer on the arm): the motor side barely sees the "
+            "load's damping and the structural modes, which decide the load loop."
+        )
     if st.n_excluded >= EXCLUDED_WORTH * (st.n_excluded + st.n_lines):
-        steps.append(f"{st.n_excluded} line(s) were below the noise and left out: a longer record or a higher "
-                     "level would use them.")
+        steps.append(
+            f"{st.n_excluded} line(s) were below the noise and left out: a longer record or a higher "
+            "level would use them."
+        )
     steps += design_steps(designs)
     return steps
 
@@ -85,9 +99,11 @@ def design_steps(designs: Sequence[tuple[str, Any]]) -> list[str]:
     for label, d in designs:
         if d.notch is not None and d.notch.after.gain_margin_db - d.notch.before.gain_margin_db >= NOTCH_WORTH_DB:
             n, b, a = d.notch.notch, d.notch.before, d.notch.after
-            steps.append(f"Try the suggested notch on the {label} ({n.describe()}): gain margin "
-                         f"{b.gain_margin_db:.3g} → {a.gain_margin_db:.3g} dB, phase margin {b.phase_margin_deg:.3g}° "
-                         f"→ {a.phase_margin_deg:.3g}°.")
+            steps.append(
+                f"Try the suggested notch on the {label} ({n.describe()}): gain margin "
+                f"{b.gain_margin_db:.3g} → {a.gain_margin_db:.3g} dB, phase margin {b.phase_margin_deg:.3g}° "
+                f"→ {a.phase_margin_deg:.3g}°."
+            )
         for note in d.notes:
             if note.startswith("gains:"):
                 steps.append(f"{label}: the requested phase margin cannot be met ({note[7:]}); lower the crossover.")

@@ -59,10 +59,11 @@ class SidfJob:
         """
         dfm = self.map
         f = dfm.f_hz
-        loop = ("velocity servo, velocity-command input" if dfm.closed_loop
-                else "open-loop drive, current-command input")
-        out = [f"axis {self.axis}: describing function G(jw; a) by {dfm.method} ({loop}), "
-               f"{dfm.output} per {dfm.input} [{dfm.unit}]"]
+        loop = "velocity servo, velocity-command input" if dfm.closed_loop else "open-loop drive, current-command input"
+        out = [
+            f"axis {self.axis}: describing function G(jw; a) by {dfm.method} ({loop}), "
+            f"{dfm.output} per {dfm.input} [{dfm.unit}]"
+        ]
         picks = np.unique(np.linspace(0, f.size - 1, min(f.size, TABLE_FREQUENCIES)).round().astype(int))
         out.append("  a %     " + "".join(f"{f[j]:>14.3g}" for j in picks) + "   (Hz)")
         for i, a in enumerate(dfm.amplitudes_pct):
@@ -71,20 +72,31 @@ class SidfJob:
                 mag, ph = dfm.mag_db[i, j], dfm.phase_deg[i, j]
                 cells.append(f"{mag:7.1f}/{ph:5.0f}" if np.isfinite(mag) else f"{'stuck':>13}")
             out.append(f"  {a:<8g}" + "".join(f"{c:>14}" for c in cells))
-        subset = "" if picks.size == f.size else \
-            f"; {picks.size} of the {f.size} frequencies, evenly spread — --json gives all"
+        subset = (
+            ""
+            if picks.size == f.size
+            else f"; {picks.size} of the {f.size} frequencies, evenly spread — --json gives all"
+        )
         out.append(f"  (magnitude dB / phase deg{subset})")
         if dfm.thd is not None:
             worst = np.nanmax(dfm.thd, axis=1)
-            out.append("  max distortion: " + ", ".join(f"{a:g} %: {100 * w:.1f} %"
-                                                       for a, w in zip(dfm.amplitudes_pct, worst)))
+            out.append(
+                "  max distortion: " + ", ".join(f"{a:g} %: {100 * w:.1f} %" for a, w in zip(dfm.amplitudes_pct, worst))
+            )
         return out
 
 
-def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING["amplitudes_pct"],
-             method: Literal["balance", "simulate"] = "balance", closed_loop: bool = False,
-             f_min_hz: float = DESCRIBING_BAND["f_min_hz"], f_max_hz: float = DESCRIBING_BAND["f_max_hz"],
-             n_freq: int = DESCRIBING_BAND["n_freq"], progress: Callable[[int, int], None] | None = None) -> SidfJob:
+def sidf_map(
+    axis: str,
+    *,
+    amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING["amplitudes_pct"],
+    method: Literal["balance", "simulate"] = "balance",
+    closed_loop: bool = False,
+    f_min_hz: float = DESCRIBING_BAND["f_min_hz"],
+    f_max_hz: float = DESCRIBING_BAND["f_max_hz"],
+    n_freq: int = DESCRIBING_BAND["n_freq"],
+    progress: Callable[[int, int], None] | None = None,
+) -> SidfJob:
     """``G(jω; a)`` of the nonlinear preset of *axis* at *n_freq* log-spaced frequencies *f_min_hz*–*f_max_hz*.
 
     Parameters
@@ -114,8 +126,12 @@ def sidf_map(axis: str, *, amplitudes_pct: Sequence[float] = DEFAULT_DESCRIBING[
     v.band_hz("f_min_hz", f_min_hz, "f_max_hz", f_max_hz, zero_ok=False)
     n = v.positive_int("n_freq", n_freq, minimum=2)
     amplitudes_pct = list(amplitudes_pct)
-    v.at_most("n_freq", n * max(len(amplitudes_pct), 1), v.MAX_MAP_POINTS,
-              what=f"the points of the map, n_freq × amplitudes_pct ({n} × {len(amplitudes_pct)})")
+    v.at_most(
+        "n_freq",
+        n * max(len(amplitudes_pct), 1),
+        v.MAX_MAP_POINTS,
+        what=f"the points of the map, n_freq × amplitudes_pct ({n} × {len(amplitudes_pct)})",
+    )
     model = nonlinear_model(axis, closed_loop=closed_loop)
     f = np.logspace(math.log10(f_min_hz), math.log10(f_max_hz), n)
     # the map reports the fraction done; only the sine-dwell simulation is long enough for a bar

@@ -19,26 +19,25 @@
 - A test on the rig, and an FRF from a recording (:mod:`.pipeline`).
 """
 
-from .frf_io import FRF_FORMAT, MAX_FRF_BYTES, format_frf, parse_frf, read_frf, write_frf
-from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, write_magphase
-from .uff_io import (UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf,
-                     write_uff_recording)
-from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
-from .distortion import DISTORTION_NEIGHBOURS, distortion_std
+from ..lti import hold_factor  # the first-order hold's factor lives with the LTI core
 from .closed_loop import EXCITATION_QUANTITY, ClosedLoop
 from .closed_loop_frf import LoopFRFs, loop_frfs, three_channel_frf, three_channel_periodic_frf
+from .distortion import DISTORTION_NEIGHBOURS, distortion_std
+from .estimate import equivalent_averages, make_window, stepped_sine_frf, welch_frf
 from .excitation import Excitation, SineStep
-from .periodic import LineLevels, PeriodicFRF, periodic_frf
+from .frf_io import FRF_FORMAT, MAX_FRF_BYTES, format_frf, parse_frf, read_frf, write_frf
+from .magphase_io import MAGPHASE_COLUMNS, format_magphase, parse_magphase, write_magphase
 from .noise import estimate_noise
-from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
+from .periodic import LineLevels, PeriodicFRF, periodic_frf
 from .pipeline import RecordingFRF, SimulatedTest, frf_from_recording, recording_chain, run_test
+from .plants import butterworth
+from .quality import ChannelQuality, QualityReport, check_quality, find_held_runs, find_spikes
 from .recording import Recording
 from .recording_io import RECORDING_FORMAT, read_recording, write_recording
-from .plants import butterworth
 from .rig import Rig, TimeDomainPlant
-from ..lti import hold_factor  # the first-order hold's factor lives with the LTI core
 from .sensors import Accelerometer, CurrentSensor, Tachometer
 from .signals import impact, multisine, periodic_chirp, random_noise, stepped_sine
+from .uff_io import UFF_SUFFIXES, format_uff_frf, format_uff_recording, read_uff_frf, write_uff_frf, write_uff_recording
 
 __all__ = [
     "Excitation",

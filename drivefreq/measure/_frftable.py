@@ -19,8 +19,10 @@ def check_row_frequency(f: float, prev: float | None, lineno: int, where: str, c
     if f < 0:
         raise DataError(f"{where} line {lineno}: {column}={f!r} must be >= 0")
     if prev is not None and not f > prev:
-        raise DataError(f"{where} line {lineno}: {column}={f!r} is not greater than the previous {prev!r}; "
-                        "frequencies must be strictly increasing")
+        raise DataError(
+            f"{where} line {lineno}: {column}={f!r} is not greater than the previous {prev!r}; "
+            "frequencies must be strictly increasing"
+        )
     return f
 
 

@@ -27,7 +27,7 @@ __all__: list[str] = []
 
 _MI_MATRIX, _MI_COMPRESSED = 14, 15
 _CELL, _STRUCT, _OBJECT, _CHAR, _SPARSE, _OPAQUE = 1, 2, 3, 4, 5, 17
-_NUMERIC = set(range(6, 16))                      # double, single, int8 ... uint64 (also logical)
+_NUMERIC = set(range(6, 16))  # double, single, int8 ... uint64 (also logical)
 _CLASSES = {_CELL, _STRUCT, _OBJECT, _CHAR, _SPARSE, _OPAQUE, 16} | _NUMERIC
 _NUMERIC_TYPES = {1, 2, 3, 4, 5, 6, 7, 9, 12, 13}
 _TEXT_TYPES = {16, 17, 18}
@@ -53,8 +53,8 @@ def _tag(buf: bytes, pos: int, end: int, order: str, where: str) -> tuple[int, i
     """``(type, nbytes, data start, next element)`` of the tag at *pos*."""
     if pos + 8 > end:
         raise DataError(f"{where}: truncated element tag at byte {pos}")
-    word, count = struct.unpack(order + "II", buf[pos:pos + 8])
-    if word >> 16:                                  # small data element: data in the tag's second word
+    word, count = struct.unpack(order + "II", buf[pos : pos + 8])
+    if word >> 16:  # small data element: data in the tag's second word
         mtype, nbytes = word & 0xFFFF, word >> 16
         if nbytes > 4:
             raise DataError(f"{where}: bad small element at byte {pos} ({nbytes} bytes > 4)")
@@ -70,19 +70,26 @@ def _tag(buf: bytes, pos: int, end: int, order: str, where: str) -> tuple[int, i
     return mtype, nbytes, data, min(nxt, end)
 
 
-def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int, top: bool,
-          budget: list[int]) -> None:
+def _walk(buf: bytes, pos: int, end: int, order: str, where: str, *, depth: int, top: bool, budget: list[int]) -> None:
     """Check the elements in ``buf[pos:end]``; *budget* holds the bytes the file's compressed elements may still inflate to."""
     while pos < end:
         if top and not any(buf[pos:end]):
-            return                                  # zero padding at the end of a file
+            return  # zero padding at the end of a file
         mtype, nbytes, data, nxt = _tag(buf, pos, end, order, where)
         if mtype == _MI_COMPRESSED:
             if not top:
                 raise DataError(f"{where}: compressed element inside a matrix at byte {pos}")
-            inner = _inflate(buf[data:data + nbytes], where, pos, budget)
-            _walk(inner, 0, len(inner), order, f"{where} (compressed element at byte {pos})", depth=depth + 1,
-                  top=False, budget=budget)
+            inner = _inflate(buf[data : data + nbytes], where, pos, budget)
+            _walk(
+                inner,
+                0,
+                len(inner),
+                order,
+                f"{where} (compressed element at byte {pos})",
+                depth=depth + 1,
+                top=False,
+                budget=budget,
+            )
         elif mtype == _MI_MATRIX:
             _matrix(buf, data, data + nbytes, order, where, depth)
         elif top:
@@ -105,29 +112,29 @@ def _subelements(buf: bytes, pos: int, end: int, order: str, where: str) -> list
 def _matrix(buf: bytes, start: int, end: int, order: str, where: str, depth: int) -> None:
     """Check one matrix element: its class, dimensions and the parts that class needs."""
     if start == end:
-        return                                      # an empty matrix element
+        return  # an empty matrix element
     parts = _subelements(buf, start, end, order, where)
     at = f"{where}: matrix at byte {start}"
     if not parts or parts[0][0] != 6 or parts[0][1] != 8:
         raise DataError(f"{at} does not start with its array flags")
-    word = struct.unpack(order + "I", buf[parts[0][2]:parts[0][2] + 4])[0]
+    word = struct.unpack(order + "I", buf[parts[0][2] : parts[0][2] + 4])[0]
     cls, complex_ = word & 0xFF, bool((word >> 8) & 0x08)
     if cls not in _CLASSES:
         raise DataError(f"{at} has an unknown class {cls}")
-    if cls == _OPAQUE:                              # opaque objects (MCOS): names, then nested matrices
+    if cls == _OPAQUE:  # opaque objects (MCOS): names, then nested matrices
         for mtype, nbytes, data in parts[1:]:
             if mtype == _MI_MATRIX:
                 _matrix(buf, data, data + nbytes, order, where, depth + 1)
         return
     if len(parts) < 3 or parts[1][0] != 5 or parts[1][1] % 4 or parts[1][1] < 8 or parts[2][0] != 1:
         raise DataError(f"{at} has no valid dimensions and name")
-    dims = struct.unpack(order + f"{parts[1][1] // 4}i", buf[parts[1][2]:parts[1][2] + parts[1][1]])
+    dims = struct.unpack(order + f"{parts[1][1] // 4}i", buf[parts[1][2] : parts[1][2] + parts[1][1]])
     count = 1
     for d in dims:
         if d < 0:
             raise DataError(f"{at} has a negative dimension {d}")
         count *= d
-    if cls != _SPARSE and count > end - start:      # every stored element takes a byte at least
+    if cls != _SPARSE and count > end - start:  # every stored element takes a byte at least
         raise DataError(f"{at} claims {count} elements in {end - start} bytes")
     rest = parts[3:]
     if cls in _NUMERIC or cls == _CHAR:
@@ -146,7 +153,7 @@ def _matrix(buf: bytes, start: int, end: int, order: str, where: str, depth: int
             rest = rest[1:]
         if len(rest) < 2 or rest[0][0] != 5 or rest[0][1] != 4 or rest[1][0] != 1:
             raise DataError(f"{at} (struct) has no field names")
-        width = struct.unpack(order + "i", buf[rest[0][2]:rest[0][2] + 4])[0]
+        width = struct.unpack(order + "i", buf[rest[0][2] : rest[0][2] + 4])[0]
         if width <= 0 or rest[1][1] % width:
             raise DataError(f"{at} (struct) has a bad field name length {width}")
         count *= rest[1][1] // width
@@ -166,7 +173,9 @@ def _inflate(blob: bytes, where: str, pos: int, budget: list[int]) -> bytes:
     except zlib.error as exc:
         raise DataError(f"{where}: the compressed element at byte {pos} does not decompress ({exc})") from None
     if d.unconsumed_tail or len(out) > budget[0]:
-        raise DataError(f"{where}: the compressed element at byte {pos} inflates beyond {MAX_INFLATED_BYTES} bytes "
-                        "(the limit of all compressed elements of a file together)")
+        raise DataError(
+            f"{where}: the compressed element at byte {pos} inflates beyond {MAX_INFLATED_BYTES} bytes "
+            "(the limit of all compressed elements of a file together)"
+        )
     budget[0] -= len(out)
     return out

@@ -17,9 +17,16 @@ __all__: list[str] = []
 _BLOCK_SAMPLES = 1 << 15
 
 
-def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, n_segments: int, detrend: str,
-                     progress: Callable[[int, int], None] | None = None
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def averaged_spectra(
+    u: np.ndarray,
+    y: np.ndarray,
+    w: np.ndarray,
+    *,
+    step: int,
+    n_segments: int,
+    detrend: str,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(Σ|U|², Σ|Y|², Σ conj(U)·Y)`` over the windowed segments (one-sided lines, unscaled).
 
     The mean (``detrend="mean"``) or the least-squares line (``"linear"``)
@@ -38,7 +45,7 @@ def averaged_spectra(u: np.ndarray, y: np.ndarray, w: np.ndarray, *, step: int, 
             return rfft(seg * w, axis=1)
         x = seg - seg.mean(axis=1, keepdims=True)
         if detrend == "linear":
-            x -= np.outer(np.einsum("ij,j->i", x, tc) / tc_energy, tc)     # einsum: no threaded BLAS
+            x -= np.outer(np.einsum("ij,j->i", x, tc) / tc_energy, tc)  # einsum: no threaded BLAS
         x *= w
         return rfft(x, axis=1)
 

@@ -23,8 +23,12 @@ KEY = re.compile(r"[A-Za-z0-9_.\-]+")
 
 
 #: Leading bytes of binary files that are easily given where CSV text is expected.
-_BINARY = ((b"PK\x03\x04", "a zip archive (a NumPy .npz file?)"), (b"\x93NUMPY", "a NumPy .npy file"),
-           (b"MATLAB", "a MATLAB .mat file"), (b"\x89HDF\r\n\x1a\n", "an HDF5 file (a MATLAB v7.3 .mat file?)"))
+_BINARY = (
+    (b"PK\x03\x04", "a zip archive (a NumPy .npz file?)"),
+    (b"\x93NUMPY", "a NumPy .npy file"),
+    (b"MATLAB", "a MATLAB .mat file"),
+    (b"\x89HDF\r\n\x1a\n", "an HDF5 file (a MATLAB v7.3 .mat file?)"),
+)
 
 
 def decode(raw: bytes, where: str, *, hint: str = "") -> list[str]:
@@ -38,13 +42,14 @@ def decode(raw: bytes, where: str, *, hint: str = "") -> list[str]:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
+        line = raw[: exc.start].count(b"\n") + 1
         raise DataError(f"{where} line {line}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
     if text.startswith("\ufeff"):
         text = text[1:]
     if "\r" in text and "\n" not in text.rstrip("\r\n"):
-        raise DataError(f"{where}: the lines end in CR only (an old Mac format); save the file with LF or CR LF "
-                        "line ends")
+        raise DataError(
+            f"{where}: the lines end in CR only (an old Mac format); save the file with LF or CR LF line ends"
+        )
     lines = text.split("\n")
     return [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
 
@@ -78,10 +83,13 @@ def number(field: str, lineno: int, where: str, column: str) -> float:
 def check_meta(key: object, value: object) -> tuple[str, str]:
     """A metadata entry that survives a ``# key: value`` line unchanged, else ParameterError."""
     if not isinstance(key, str) or KEY.fullmatch(key) is None:
-        raise ParameterError(f"metadata key {key!r} must consist of letters, digits, '_', '.', '-' to be written "
-                             "to a file")
+        raise ParameterError(
+            f"metadata key {key!r} must consist of letters, digits, '_', '.', '-' to be written to a file"
+        )
     text = str(value)
     if not text or text != text.strip() or "\n" in text or "\r" in text:
-        raise ParameterError(f"metadata {key}={text!r} must be a non-empty single line without surrounding "
-                             "spaces to be written to a file")
+        raise ParameterError(
+            f"metadata {key}={text!r} must be a non-empty single line without surrounding "
+            "spaces to be written to a file"
+        )
     return key, text

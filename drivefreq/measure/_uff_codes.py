@@ -44,19 +44,44 @@ MARK = "drivefreq"
 KEPT_METADATA = HEADER_KEYS
 #: Metadata frf_from_recording carries from a recording into its FRF: every time record drivefreq writes keeps
 #: them in ID lines 3–5 (and its own channel's ``sensor_chain``).
-KEPT_RECORDING_METADATA = ("amplitude_pct", "excitation.amplitude_pct", "excitation.rms_a", "excitation.f_lo_hz",
-                           "excitation.f_hi_hz", "excitation.current_limit_a", "current_limit_a", "command_channel",
-                           "command_hold", "excitation")
+KEPT_RECORDING_METADATA = (
+    "amplitude_pct",
+    "excitation.amplitude_pct",
+    "excitation.rms_a",
+    "excitation.f_lo_hz",
+    "excitation.f_hi_hz",
+    "excitation.current_limit_a",
+    "current_limit_a",
+    "command_channel",
+    "command_hold",
+    "excitation",
+)
 #: UFF specific data types (record 8–11 field 1), for messages.
-DATA_TYPES = {0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
-              8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration", 13: "excitation force",
-              15: "pressure", 16: "mass", 17: "time", 18: "frequency", 19: "rpm", 20: "order"}
+DATA_TYPES = {
+    0: "unknown",
+    1: "general",
+    2: "stress",
+    3: "strain",
+    5: "temperature",
+    6: "heat flux",
+    8: "displacement",
+    9: "reaction force",
+    11: "velocity",
+    12: "acceleration",
+    13: "excitation force",
+    15: "pressure",
+    16: "mass",
+    17: "time",
+    18: "frequency",
+    19: "rpm",
+    20: "order",
+}
 _ORDER_OF = {8: 0, 11: 1, 12: 2}
 _TYPE_OF_ORDER = (8, 11, 12)
 #: Node numbers the writer gives each entity (the reader does not use nodes): the location's; the
 #: command and the shaft twist are at the motor.
 NODES = {"motor": 1, "load": 2, "base": 3, "yaw": 4, "wrist": 5, "sway": 6, "station": 7, "command": 1, "twist": 1}
-_ROTATION, _TRANSLATION = 4, 1          # +X rotation, +X translation: the directions the writer uses
+_ROTATION, _TRANSLATION = 4, 1  # +X rotation, +X translation: the directions the writer uses
 #: ASCII spellings the writer puts in units labels.
 _ASCII_UNITS = {"N·m": "N*m", "rad/s²": "rad/s^2", "m/s²": "m/s^2"}
 
@@ -117,20 +142,25 @@ def _located(end: End, fam: str | None, order: int) -> str | None:
     return quantities.with_order(f"{entity}-acceleration", order)
 
 
-def _settle(from_file: str | None, given: str | None, fits: bool, where: str, role: str, end: End,
-            hint: str) -> str:
+def _settle(from_file: str | None, given: str | None, fits: bool, where: str, role: str, end: End, hint: str) -> str:
     option = "output_quantity" if role == "response" else "input_quantity"
     if given is None:
         if from_file is None:
-            raise DataError(f"{where}: the {role} ({end.describe()}) does not say which drivefreq quantity it is; "
-                            f"give {option} (e.g. {hint})", parameter=option)
+            raise DataError(
+                f"{where}: the {role} ({end.describe()}) does not say which drivefreq quantity it is; "
+                f"give {option} (e.g. {hint})",
+                parameter=option,
+            )
         return from_file
     if from_file is not None and given != from_file:
-        raise DataError(f"{where}: {option}={given!r} disagrees with the file, whose {role} is {from_file} "
-                        f"({end.describe()})", parameter=option)
+        raise DataError(
+            f"{where}: {option}={given!r} disagrees with the file, whose {role} is {from_file} ({end.describe()})",
+            parameter=option,
+        )
     if not fits:
-        raise DataError(f"{where}: {option}={given!r} does not fit the file's {role} ({end.describe()})",
-                        parameter=option)
+        raise DataError(
+            f"{where}: {option}={given!r} does not fit the file's {role} ({end.describe()})", parameter=option
+        )
     return given
 
 
@@ -149,14 +179,22 @@ def response_quantity(end: End, given: str | None, where: str) -> str:
         order = _ORDER_OF[end.data_type]
         from_file = _located(end, fam, order)
         fits = given is not None and _fits(given, fam, order)
-        return _settle(from_file, given, fits, where, "response", end,
-                       quantities.with_order("wrist-acceleration" if fam == "translational" else
-                                             "motor-acceleration", order))
+        return _settle(
+            from_file,
+            given,
+            fits,
+            where,
+            "response",
+            end,
+            quantities.with_order("wrist-acceleration" if fam == "translational" else "motor-acceleration", order),
+        )
     if end.data_type in (0, 1):
         from_file = "current" if label_of(end.label) == "A" else None
         return _settle(from_file, given, True, where, "response", end, "motor-velocity")
-    raise DataError(f"{where}: the response has {end.describe()}; drivefreq outputs are displacement (8), "
-                    "velocity (11), acceleration (12), or general (1) with units label 'A' for current")
+    raise DataError(
+        f"{where}: the response has {end.describe()}; drivefreq outputs are displacement (8), "
+        "velocity (11), acceleration (12), or general (1) with units label 'A' for current"
+    )
 
 
 def _fits(given: str, fam: str | None, order: int) -> bool:
@@ -185,7 +223,9 @@ def reference_quantity(end: End, given: str | None, where: str) -> str:
         else:
             candidates = ("torque", "load-torque") + (("wrist-force",) if fam is None else ())
         by_entity = {"motor": "torque", "load": "load-torque", "wrist": "wrist-force"}.get(entity)
-        from_file: str | None = candidates[0] if len(candidates) == 1 else (by_entity if by_entity in candidates else None)
+        from_file: str | None = (
+            candidates[0] if len(candidates) == 1 else (by_entity if by_entity in candidates else None)
+        )
         return _settle(from_file, given, given in candidates, where, "reference", end, " or ".join(candidates))
     if end.data_type in (8, 11) and fam != "translational":
         from_file = "base-angle" if end.data_type == 8 else "velocity-command"
@@ -193,9 +233,11 @@ def reference_quantity(end: End, given: str | None, where: str) -> str:
     if end.data_type in (0, 1):
         from_file = "current" if label_of(end.label) == "A" else None
         return _settle(from_file, given, True, where, "reference", end, "current")
-    raise DataError(f"{where}: the reference has {end.describe()}; drivefreq inputs are excitation force (13: "
-                    "torque, load-torque, wrist-force), rotational displacement (8: base-angle) or velocity "
-                    "(11: velocity-command), or general (1) with units label 'A' for current")
+    raise DataError(
+        f"{where}: the reference has {end.describe()}; drivefreq inputs are excitation force (13: "
+        "torque, load-torque, wrist-force), rotational displacement (8: base-angle) or velocity "
+        "(11: velocity-command), or general (1) with units label 'A' for current"
+    )
 
 
 def channel_quantity(end: End, where: str) -> str | None:
@@ -222,8 +264,10 @@ def check_label(end: End, quantity: str, where: str, role: str, *, ratio_of: str
         return
     allowed = [quantities.unit(quantity)] + ([ratio_of] if ratio_of else [])
     if norm_unit(label) not in {norm_unit(u) for u in allowed}:
-        raise DataError(f"{where}: the {role}'s units label {label[:20]!r} is not {' or '.join(allowed)}, the SI "
-                        f"unit of {quantity}; drivefreq reads SI values only (rule: units labels must be SI)")
+        raise DataError(
+            f"{where}: the {role}'s units label {label[:20]!r} is not {' or '.join(allowed)}, the SI "
+            f"unit of {quantity}; drivefreq reads SI values only (rule: units labels must be SI)"
+        )
 
 
 def codes(quantity: str | None) -> End:
@@ -233,18 +277,23 @@ def codes(quantity: str | None) -> End:
     if quantity == "current":
         return End(data_type=1, direction=0, entity="motor", label="A")
     if quantity in quantities.INPUTS:
-        data_type, entity = {"torque": (13, "motor"), "load-torque": (13, "load"), "wrist-force": (13, "wrist"),
-                             "base-angle": (8, "base"), "velocity-command": (11, "command")}[quantity]
+        data_type, entity = {
+            "torque": (13, "motor"),
+            "load-torque": (13, "load"),
+            "wrist-force": (13, "wrist"),
+            "base-angle": (8, "base"),
+            "velocity-command": (11, "command"),
+        }[quantity]
         direction = _TRANSLATION if quantity == "wrist-force" else _ROTATION
-        return End(data_type=data_type, direction=direction, entity=entity,
-                   label=ascii_unit(quantities.unit(quantity)))
+        return End(data_type=data_type, direction=direction, entity=entity, label=ascii_unit(quantities.unit(quantity)))
     if quantity == "shaft-twist":
         return End(data_type=8, direction=_ROTATION, entity="twist", label="rad")
     loc, order = quantities.location(quantity), quantities.derivative_order(quantity)
     assert loc is not None and order is not None, "a location's output (the special outputs are handled above)"
     direction = _ROTATION if quantities.OUTPUT_LOCATIONS[loc] == "rotational" else _TRANSLATION
-    return End(data_type=_TYPE_OF_ORDER[order], direction=direction, entity=loc,
-               label=ascii_unit(quantities.unit(quantity)))
+    return End(
+        data_type=_TYPE_OF_ORDER[order], direction=direction, entity=loc, label=ascii_unit(quantities.unit(quantity))
+    )
 
 
 def node(end: End) -> int:
@@ -257,8 +306,9 @@ def id_parts(d: dict[str, Any], at: str) -> list[tuple[str, int, str]]:
     """``(record, line number, text)`` of the ID lines 3–5 of a record drivefreq wrote that are not ``NONE``."""
     if d.get("id2", "").strip() != MARK:
         return []
-    return [(at, line, d.get(f"id{line}", "").strip()) for line in (3, 4, 5)
-            if d.get(f"id{line}", "").strip() != "NONE"]
+    return [
+        (at, line, d.get(f"id{line}", "").strip()) for line in (3, 4, 5) if d.get(f"id{line}", "").strip() != "NONE"
+    ]
 
 
 def read_pairs(parts: list[tuple[str, int, str]]) -> dict[str, str]:
@@ -287,12 +337,19 @@ def read_pairs(parts: list[tuple[str, int, str]]) -> dict[str, str]:
     pairs: dict[str, str] = {}
     for (at, line, text), pair in texts:
         key, sep, value = pair.partition(": ")
-        if not sep or tf.KEY.fullmatch(key) is None or not value.strip() or key in pairs or key == "source" \
-                or key.startswith("uff."):
-            raise DataError(f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
-                            f"separated by '; ', each key once (not source or uff.*); got {text[:40]!r}")
-        if key == "n_averages" and not (value.isascii() and value.isdigit() and len(value) <= 18
-                                        and int(value) >= 1):
+        if (
+            not sep
+            or tf.KEY.fullmatch(key) is None
+            or not value.strip()
+            or key in pairs
+            or key == "source"
+            or key.startswith("uff.")
+        ):
+            raise DataError(
+                f"{at}: ID line {line} of a drivefreq record must be 'NONE' or 'key: value' pairs "
+                f"separated by '; ', each key once (not source or uff.*); got {text[:40]!r}"
+            )
+        if key == "n_averages" and not (value.isascii() and value.isdigit() and len(value) <= 18 and int(value) >= 1):
             raise DataError(f"{at}: ID line {line}: n_averages={value[:40]!r} must be an integer >= 1")
         pairs[key] = value
     return pairs
@@ -318,8 +375,9 @@ def pack_pairs(pairs: Mapping[str, str]) -> list[str]:
     for key, value in pairs.items():
         _, value = tf.check_meta(key, value)
         if "; " in value or value.endswith(";"):
-            raise ParameterError(f"metadata {key}={value[:40]!r} must not contain '; ' or end with ';' to be a UFF "
-                                 "ID line")
+            raise ParameterError(
+                f"metadata {key}={value[:40]!r} must not contain '; ' or end with ';' to be a UFF ID line"
+            )
         chunks = f"{key}: {value}".split(";")
         chunks = [c + ";" for c in chunks[:-1]] + chunks[-1:]
         for j, chunk in enumerate(chunks):
@@ -359,6 +417,8 @@ def spread_lines(common: list[str], own: list[list[str]], *, what: str) -> list[
         out.append({f"id{3 + k}": lines[k] if k < len(lines) else "NONE" for k in range(3)})
     if groups or len(out) < len(own):
         n = len(common) + sum(map(len, own))
-        raise ParameterError(f"{what} need {n} ID lines; the {len(own)} record(s) have {3 * len(own)} (ID lines 3–5 "
-                             "each); write FRF CSV, or a recording as .csv, .npz or .mat")
+        raise ParameterError(
+            f"{what} need {n} ID lines; the {len(own)} record(s) have {3 * len(own)} (ID lines 3–5 "
+            "each); write FRF CSV, or a recording as .csv, .npz or .mat"
+        )
     return out

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DataError, ParameterError
 from .._files import read_bytes
+from ..errors import DataError, ParameterError
 from ._uff_codes import End, label_of
 
 __all__: list[str] = []
@@ -40,26 +40,55 @@ _DATA_CHARS = frozenset(b" 0123456789+-.eE")
 _DATASET = re.compile(rb" *[0-9]+ *")
 #: Fixed-column numeric fields of records 6–11 (block lines 7–12): (start, stop, pattern, name).
 _RECORD_FIELDS: dict[int, tuple[tuple[int, int, re.Pattern[str], str], ...]] = {
-    7: ((0, 5, _INT, "function type"), (5, 15, _INT, "function id"), (15, 20, _INT, "version number"),
-        (20, 30, _INT, "load case"), (41, 51, _INT, "response node"), (51, 55, _INT, "response direction"),
-        (66, 76, _INT, "reference node"), (76, 80, _INT, "reference direction")),
-    8: ((0, 10, _INT, "ordinate data type"), (10, 20, _INT, "number of values"), (20, 30, _INT, "abscissa spacing"),
-        (30, 43, _REAL, "abscissa minimum"), (43, 56, _REAL, "abscissa increment"), (56, 69, _REAL, "z-axis value")),
-    **{k: ((0, 10, _INT, "specific data type"), (10, 15, _INT, "length exponent"), (15, 20, _INT, "force exponent"),
-           (20, 25, _INT, "temperature exponent")) for k in (9, 10, 11, 12)},
+    7: (
+        (0, 5, _INT, "function type"),
+        (5, 15, _INT, "function id"),
+        (15, 20, _INT, "version number"),
+        (20, 30, _INT, "load case"),
+        (41, 51, _INT, "response node"),
+        (51, 55, _INT, "response direction"),
+        (66, 76, _INT, "reference node"),
+        (76, 80, _INT, "reference direction"),
+    ),
+    8: (
+        (0, 10, _INT, "ordinate data type"),
+        (10, 20, _INT, "number of values"),
+        (20, 30, _INT, "abscissa spacing"),
+        (30, 43, _REAL, "abscissa minimum"),
+        (43, 56, _REAL, "abscissa increment"),
+        (56, 69, _REAL, "z-axis value"),
+    ),
+    **{
+        k: (
+            (0, 10, _INT, "specific data type"),
+            (10, 15, _INT, "length exponent"),
+            (15, 20, _INT, "force exponent"),
+            (20, 25, _INT, "temperature exponent"),
+        )
+        for k in (9, 10, 11, 12)
+    },
 }
-_REQUIRED = {(7, 0), (8, 0), (8, 10), (8, 20)}   # function type; data type, count, spacing
+_REQUIRED = {(7, 0), (8, 0), (8, 10), (8, 20)}  # function type; data type, count, spacing
 #: Names of dataset 58's function types (record 6 field 1), for messages.
-FUNCTION_TYPES = {0: "general", 1: "time response", 2: "auto spectrum", 3: "cross spectrum", 4: "FRF",
-                  5: "transmissibility", 6: "coherence", 9: "PSD", 12: "spectrum"}
+FUNCTION_TYPES = {
+    0: "general",
+    1: "time response",
+    2: "auto spectrum",
+    3: "cross spectrum",
+    4: "FRF",
+    5: "transmissibility",
+    6: "coherence",
+    9: "PSD",
+    12: "spectrum",
+}
 
 
 @dataclass(frozen=True)
 class Record:
     """One dataset of the file: its place, its number and (datasets 58 and 164) pyuff's fields (else empty)."""
 
-    number: int                      # 1-based position in the file
-    line: int                        # line of the opening '    -1'
+    number: int  # 1-based position in the file
+    line: int  # line of the opening '    -1'
     dataset: int
     binary: bool
     fields: dict[str, Any]
@@ -82,7 +111,7 @@ def tags(raw: bytes) -> list[int]:
     pos = raw.find(_TAG)
     while pos != -1:
         end = pos + 6
-        if end == n or raw[end] in (10, 13) or (pos + 80 < n and raw[end:pos + 80] == _BLANK_TO_80):
+        if end == n or raw[end] in (10, 13) or (pos + 80 < n and raw[end : pos + 80] == _BLANK_TO_80):
             out.append(pos)
         pos = raw.find(_TAG, pos + 1)
     return out
@@ -95,10 +124,12 @@ def blocks(raw: bytes, where: str) -> list[tuple[int, int, int]]:
         raise DataError(f"{where}: not a universal file: no '    -1' line opens a dataset")
     if len(found) % 2:
         line = raw.count(b"\n", 0, found[-1]) + 1
-        raise DataError(f"{where}: an odd number of '    -1' lines (the last on line {line}): a dataset is not "
-                        "closed (a truncated file?); every dataset lies between two '    -1' lines")
+        raise DataError(
+            f"{where}: an odd number of '    -1' lines (the last on line {line}): a dataset is not "
+            "closed (a truncated file?); every dataset lies between two '    -1' lines"
+        )
     out = []
-    prev, line = 0, 1                         # line: the line at offset prev
+    prev, line = 0, 1  # line: the line at offset prev
     for k in range(0, len(found), 2):
         start, stop = found[k], found[k + 1]
         _outside(raw, prev, start, where, line)
@@ -115,8 +146,10 @@ def _outside(raw: bytes, lo: int, hi: int, where: str, line_at_lo: int) -> None:
     if gap.strip():
         first = lo + len(gap) - len(gap.lstrip())
         line = line_at_lo + raw.count(b"\n", lo, first)
-        raise DataError(f"{where} line {line}: text outside a dataset ({quote(gap.strip())}); every dataset lies "
-                        "between two '    -1' lines")
+        raise DataError(
+            f"{where} line {line}: text outside a dataset ({quote(gap.strip())}); every dataset lies "
+            "between two '    -1' lines"
+        )
 
 
 def _at_line(where: str, number: int, line: int) -> str:
@@ -126,8 +159,10 @@ def _at_line(where: str, number: int, line: int) -> str:
 
 def _check_dataset_58(lines: list[bytes], binary: bool, where: str, number: int, line0: int) -> None:
     if len(lines) < 13:
-        raise DataError(f"{where} record {number} (line {line0}): {max(len(lines) - 2, 0)} header lines; dataset 58 "
-                        "has 11 (ID lines 1–5, records 6–11)")
+        raise DataError(
+            f"{where} record {number} (line {line0}): {max(len(lines) - 2, 0)} header lines; dataset 58 "
+            "has 11 (ID lines 1–5, records 6–11)"
+        )
     for i in range(2, 13):
         at = _at_line(where, number, line0 + i)
         text = _text_line(lines[i], at)
@@ -137,8 +172,9 @@ def _check_dataset_58(lines: list[bytes], binary: bool, where: str, number: int,
                 continue
             if pattern.fullmatch(field) is None:
                 kind = "integer" if pattern is _INT else "decimal number"
-                raise DataError(f"{at}: {name} {quote(field or '(blank)', 20)} in columns {start + 1}–{stop} is not "
-                                f"an ASCII {kind}")
+                raise DataError(
+                    f"{at}: {name} {quote(field or '(blank)', 20)} in columns {start + 1}–{stop} is not an ASCII {kind}"
+                )
     if binary:
         return
     for i in range(13, len(lines)):
@@ -148,8 +184,11 @@ def _check_dataset_58(lines: list[bytes], binary: bool, where: str, number: int,
             raise DataError(f"{at}: {len(row)} characters; dataset 58 lines have at most 80")
         if not set(row) <= _DATA_CHARS:
             low = row.lower()
-            what = ("a non-finite value (nan/inf); values must be finite numbers" if b"nan" in low or b"inf" in low
-                    else "not a row of ASCII decimal numbers in E format")
+            what = (
+                "a non-finite value (nan/inf); values must be finite numbers"
+                if b"nan" in low or b"inf" in low
+                else "not a row of ASCII decimal numbers in E format"
+            )
             raise DataError(f"{at}: {quote(row.strip())} is {what}")
 
 
@@ -196,18 +235,20 @@ def _parse(raw: bytes, heads: list[tuple[int, int, int, bool]], where: str) -> l
 
     records = []
     with tempfile.TemporaryDirectory(prefix="drivefreq-uff-") as tmp:
-        copy = Path(tmp) / "read.uff"           # pyuff reads a path; it gets exactly the bytes checked above
+        copy = Path(tmp) / "read.uff"  # pyuff reads a path; it gets exactly the bytes checked above
         copy.write_bytes(raw)
         with warnings.catch_warnings():
-            warnings.simplefilter("error")      # a warning from pyuff is a record it could not read cleanly
+            warnings.simplefilter("error")  # a warning from pyuff is a record it could not read cleanly
             try:
                 uff = pyuff.UFF(str(copy))
                 n_sets = uff.get_n_sets()
             except Exception as exc:  # noqa: BLE001 - pyuff raises bare Exception on every kind of bad input
                 raise DataError(f"{where}: not a readable universal file (pyuff: {str(exc)[:80]})") from None
             if n_sets != len(heads):
-                raise DataError(f"{where}: pyuff finds {n_sets} datasets where the '    -1' lines give {len(heads)}; "
-                                "a dataset is damaged")
+                raise DataError(
+                    f"{where}: pyuff finds {n_sets} datasets where the '    -1' lines give {len(heads)}; "
+                    "a dataset is damaged"
+                )
             for number, line, dataset, binary in heads:
                 fields: dict[str, Any] = {}
                 if dataset in (58, 164):
@@ -215,9 +256,11 @@ def _parse(raw: bytes, heads: list[tuple[int, int, int, bool]], where: str) -> l
                         fields = uff.read_sets(number - 1)
                     except Exception:  # noqa: BLE001 - pyuff's messages say only "Error when reading data-set(s)."
                         kind = "58b (binary)" if binary else str(dataset)
-                        raise DataError(f"{where} record {number} (line {line}): dataset {kind} does not follow "
-                                        "its fixed-column layout (a header field or a data value cannot be read, or "
-                                        "a binary block has a broken length)") from None
+                        raise DataError(
+                            f"{where} record {number} (line {line}): dataset {kind} does not follow "
+                            "its fixed-column layout (a header field or a data value cannot be read, or "
+                            "a binary block has a broken length)"
+                        ) from None
                 records.append(Record(number=number, line=line, dataset=dataset, binary=binary, fields=fields))
     return records
 
@@ -245,14 +288,20 @@ def inventory(records: list[Record], *, hint: bool = True) -> str:
 def check_units(records: list[Record], where: str) -> None:
     for r in records:
         if r.dataset == 164 and r.fields.get("units_code") != 1:
-            raise DataError(f"{r.at(where)}: dataset 164 declares units code {r.fields.get('units_code')!r} "
-                            f"({str(r.fields.get('units_description', '')).strip()[:20]!r}); drivefreq reads SI "
-                            "(units code 1) only")
+            raise DataError(
+                f"{r.at(where)}: dataset 164 declares units code {r.fields.get('units_code')!r} "
+                f"({str(r.fields.get('units_description', '')).strip()[:20]!r}); drivefreq reads SI "
+                "(units code 1) only"
+            )
 
 
 def end_of(d: dict[str, Any], dof: str, axis: str) -> End:
-    return End(data_type=int(d.get(f"{axis}_spec_data_type", 0)), direction=int(d.get(f"{dof}_dir", 0)),
-               entity=str(d.get(f"{dof}_ent_name", "")).strip(), label=str(d.get(f"{axis}_axis_units_lab", "")))
+    return End(
+        data_type=int(d.get(f"{axis}_spec_data_type", 0)),
+        direction=int(d.get(f"{dof}_dir", 0)),
+        entity=str(d.get(f"{dof}_ent_name", "")).strip(),
+        label=str(d.get(f"{axis}_axis_units_lab", "")),
+    )
 
 
 def values(rec: Record, at: str, *, complex_data: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -269,13 +318,17 @@ def values(rec: Record, at: str, *, complex_data: bool) -> tuple[np.ndarray, np.
     n = d["num_pts"]
     if n < 1 or x.shape != (n,) or y.shape != (n,):
         extra = "" if x.size == y.size else f" and {x.size} abscissa values"
-        raise DataError(f"{at}: record 7 announces {n} values, the data hold {y.size}{extra}; the counts must agree "
-                        "(a truncated or padded record?)")
+        raise DataError(
+            f"{at}: record 7 announces {n} values, the data hold {y.size}{extra}; the counts must agree "
+            "(a truncated or padded record?)"
+        )
     bad = ~(np.isfinite(x) & np.isfinite(y))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise DataError(f"{at}: value {i + 1} (abscissa {float(x[i])!r}, ordinate {y[i].item()!r}) is not finite; "
-                        "values must be finite numbers")
+        raise DataError(
+            f"{at}: value {i + 1} (abscissa {float(x[i])!r}, ordinate {y[i].item()!r}) is not finite; "
+            "values must be finite numbers"
+        )
     return x, y
 
 
@@ -283,12 +336,15 @@ def check_abscissa(d: dict[str, Any], at: str, kind: str) -> None:
     code, unit, units = (18, "Hz", ("hz",)) if kind == "frequency" else (17, "s", ("s", "sec"))
     dtype = d.get("abscissa_spec_data_type", 0)
     if dtype not in (0, code):
-        raise DataError(f"{at}: the abscissa has data type {dtype}; {FUNCTION_TYPES[d['func_type']]} records "
-                        f"need {kind} ({code}) in {unit}")
+        raise DataError(
+            f"{at}: the abscissa has data type {dtype}; {FUNCTION_TYPES[d['func_type']]} records "
+            f"need {kind} ({code}) in {unit}"
+        )
     label = label_of(str(d.get("abscissa_axis_units_lab", "")))
     if label is not None and label.lower() not in units:
-        raise DataError(f"{at}: the abscissa's units label {label[:20]!r} is not {unit}; drivefreq reads {kind} in "
-                        f"{unit} only")
+        raise DataError(
+            f"{at}: the abscissa's units label {label[:20]!r} is not {unit}; drivefreq reads {kind} in {unit} only"
+        )
 
 
 # ------------------------------------------------------------------ writing
@@ -320,5 +376,5 @@ def uff_bytes(sets: list[dict[str, Any]], *, binary: bool) -> bytes:
             # wrong for complex or unevenly spaced data (3 doubles a value): put the payload's true length there
             lines = bytes(raw[start:stop]).splitlines(True)
             at = start + len(lines[0]) + 31
-            raw[at:at + 12] = b"%12d" % len(b"".join(lines[13:]))
+            raw[at : at + 12] = b"%12d" % len(b"".join(lines[13:]))
     return bytes(raw)

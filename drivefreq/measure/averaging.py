@@ -64,11 +64,12 @@ def band_average(frf: FRF, *, n_bands: int) -> FRF:
     n_bands = v.positive_int("n_bands", n_bands)
     sigma = frf.uncertainty()
     if sigma is None:
-        raise ParameterError("band_average needs an FRF with an uncertainty (std, or coherence with n_averages)",
-                             parameter="frf")
+        raise ParameterError(
+            "band_average needs an FRF with an uncertainty (std, or coherence with n_averages)", parameter="frf"
+        )
     f, h = frf.f_hz, frf.h
     positive = f > 0
-    band = np.zeros(f.size, dtype=np.int64)          # band 0: the line at 0 Hz, if any
+    band = np.zeros(f.size, dtype=np.int64)  # band 0: the line at 0 Hz, if any
     if np.any(positive):
         lo, hi = float(f[positive][0]), float(f[-1])
         edges = np.geomspace(lo, hi, n_bands + 1) if hi > lo else np.array([lo, np.inf])
@@ -90,5 +91,14 @@ def band_average(frf: FRF, *, n_bands: int) -> FRF:
     coherence = None if frf.coherence is None else np.clip(mean(frf.coherence), 0.0, 1.0)
     n_lines = int(np.count_nonzero(keep))
     meta = {**frf.metadata, "band_average": f"{f.size} lines averaged into {n_lines} log-spaced bands"}
-    return FRF(f_hz=mean(f), h=mean(h.real) + 1j * mean(h.imag), input=frf.input, output=frf.output,
-               coherence=coherence, std=std, n_averages=frf.n_averages, metadata=meta, chain=frf.chain)
+    return FRF(
+        f_hz=mean(f),
+        h=mean(h.real) + 1j * mean(h.imag),
+        input=frf.input,
+        output=frf.output,
+        coherence=coherence,
+        std=std,
+        n_averages=frf.n_averages,
+        metadata=meta,
+        chain=frf.chain,
+    )

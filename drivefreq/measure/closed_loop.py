@@ -87,7 +87,10 @@ from .sensors import Tachometer, _name
 __all__ = ["ClosedLoop", "EXCITATION_QUANTITY", "excitation_point"]
 
 #: The input quantity of the excitation at each excitation point.
-EXCITATION_QUANTITY: dict[Literal["current", "reference"], str] = {"current": "current", "reference": "velocity-command"}
+EXCITATION_QUANTITY: dict[Literal["current", "reference"], str] = {
+    "current": "current",
+    "reference": "velocity-command",
+}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -122,8 +125,10 @@ class ClosedLoop:
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, Controller):
-            raise ParameterError(f"controller must be a drivefreq.models.Controller, got "
-                                 f"{type(self.controller).__name__}", parameter="controller")
+            raise ParameterError(
+                f"controller must be a drivefreq.models.Controller, got {type(self.controller).__name__}",
+                parameter="controller",
+            )
         v.choice("excite", self.excite, tuple(EXCITATION_QUANTITY))
         _name(self.feedback)
         _name(self.reference_name)
@@ -144,24 +149,35 @@ class ClosedLoop:
             or a reference channel name the rig already uses.
         """
         if not rig.is_linear:
-            raise ParameterError("the closed loop is simulated as one linear system; a time-domain plant cannot "
-                                 "run in it", parameter="loop")
+            raise ParameterError(
+                "the closed loop is simulated as one linear system; a time-domain plant cannot run in it",
+                parameter="loop",
+            )
         if rig.input != "current":
-            raise ParameterError(f"the velocity loop drives the current; input={rig.input!r} cannot close it",
-                                 parameter="loop")
+            raise ParameterError(
+                f"the velocity loop drives the current; input={rig.input!r} cannot close it", parameter="loop"
+            )
         names = [rig.command_name] + [s.name for s in rig.sensors]
         if self.reference_name in names:
-            raise ParameterError(f"reference_name={self.reference_name!r} is already a channel of the rig "
-                                 f"({', '.join(names)})", parameter="loop")
+            raise ParameterError(
+                f"reference_name={self.reference_name!r} is already a channel of the rig ({', '.join(names)})",
+                parameter="loop",
+            )
         fb = next((s for s in rig.sensors if s.name == self.feedback), None)
         if not isinstance(fb, Tachometer):
             tachs = [s.name for s in rig.sensors if isinstance(s, Tachometer)]
-            raise ParameterError(f"the loop feeds back the tachometer {self.feedback!r}, which the rig does not "
-                                 f"have (its tachometers: {', '.join(tachs) or 'none'})", parameter="loop")
+            raise ParameterError(
+                f"the loop feeds back the tachometer {self.feedback!r}, which the rig does not "
+                f"have (its tachometers: {', '.join(tachs) or 'none'})",
+                parameter="loop",
+            )
         if fb.ripple_fraction or fb.quantization_rad_s is not None:
-            raise ParameterError(f"the fed-back tachometer {fb.name!r} has ripple or quantization; the loop is "
-                                 "simulated as a linear system, so its feedback sensor must be linear (record "
-                                 "another tachometer with them)", parameter="loop")
+            raise ParameterError(
+                f"the fed-back tachometer {fb.name!r} has ripple or quantization; the loop is "
+                "simulated as a linear system, so its feedback sensor must be linear (record "
+                "another tachometer with them)",
+                parameter="loop",
+            )
 
     # ------------------------------------------------------------ the closed-loop system
     def _actuator(self, rig: Any) -> tuple[lti.SingleInputSS | None, float]:
@@ -171,8 +187,15 @@ class ClosedLoop:
         delay = (c.delay.delay_s if c.delay else 0.0) + rig._path.delay_s
         return (None if lag is None else lti.rational_ss(lag.num, lag.den)), delay
 
-    def simulate(self, rig: Any, r: np.ndarray, noise: np.ndarray | None, *, fs_hz: float,
-                 progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
+    def simulate(
+        self,
+        rig: Any,
+        r: np.ndarray,
+        noise: np.ndarray | None,
+        *,
+        fs_hz: float,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> dict[str, np.ndarray]:
         """The current command and the noise-free part of each sensor's reading for the excitation *r*.
 
         *noise* holds the fed-back tachometer's white noise samples (or None);
@@ -187,23 +210,26 @@ class ClosedLoop:
         n = r.size
         total = n * (len(inputs) + len(rig.sensors))
         command = np.zeros(n)
-        for i, (system, x) in enumerate(zip(_digital_loop(self.controller, plant_fb, fs_hz=fs_hz, delay_s=delay,
-                                                          excite=self.excite), inputs)):
+        for i, (system, x) in enumerate(
+            zip(_digital_loop(self.controller, plant_fb, fs_hz=fs_hz, delay_s=delay, excite=self.excite), inputs)
+        ):
             phi, taps, c_u, d_u = system
             command += lti.simulate_recurrence(phi, taps, c_u, x)[0] + d_u * x
             if progress is not None:
                 progress((i + 1) * n, total)
         out = {rig.command_name: command}
         for j, s in enumerate(rig.sensors):
-            out[s.name] = lti.simulate_foh(_chain_to([lag], rig._signal_system(s)), command, fs_hz=fs_hz,
-                                           delay_s=delay)[0]
+            out[s.name] = lti.simulate_foh(
+                _chain_to([lag], rig._signal_system(s)), command, fs_hz=fs_hz, delay_s=delay
+            )[0]
             if progress is not None:
                 progress((len(inputs) + j + 1) * n, total)
         return out
 
 
-def excitation_point(rec: Recording, *, reference: str, given: str | None = None,
-                     loop_signal: tuple[str, str] | None = None) -> Literal["current", "reference"] | None:
+def excitation_point(
+    rec: Recording, *, reference: str, given: str | None = None, loop_signal: tuple[str, str] | None = None
+) -> Literal["current", "reference"] | None:
     """Where the excitation of a closed-loop recording entered: ``current``, ``reference`` or None (not said).
 
     The reference channel's quantity (*given*, else the recording's) says
@@ -225,28 +251,38 @@ def excitation_point(rec: Recording, *, reference: str, given: str | None = None
     stated = given if given is not None else rec.quantity(reference)
     points = {q: point for point, q in EXCITATION_QUANTITY.items()}
     if stated is not None and stated not in points:
-        raise ParameterError(f"the reference {reference!r} records {stated!r}; an excitation of a velocity loop is "
-                             f"added to the current command ({EXCITATION_QUANTITY['current']}) or the velocity "
-                             f"reference ({EXCITATION_QUANTITY['reference']})", parameter="reference_quantity")
+        raise ParameterError(
+            f"the reference {reference!r} records {stated!r}; an excitation of a velocity loop is "
+            f"added to the current command ({EXCITATION_QUANTITY['current']}) or the velocity "
+            f"reference ({EXCITATION_QUANTITY['reference']})",
+            parameter="reference_quantity",
+        )
     excite = None if stated is None else points[stated]
     if loop_signal is None:
         return excite
     if excite is None:
-        raise DataError(f"{rec.source or 'the recording'}: the reference channel {reference!r} has no stated quantity; "
-                        "say where the excitation entered for S and T (reference_quantity / --reference-quantity "
-                        "current|velocity-command)")
-    (role, spec, key) = (("input", loop_signal[0], "command_channel") if excite == "current" else
-                         ("output", loop_signal[1], "feedback_channel"))
+        raise DataError(
+            f"{rec.source or 'the recording'}: the reference channel {reference!r} has no stated quantity; "
+            "say where the excitation entered for S and T (reference_quantity / --reference-quantity "
+            "current|velocity-command)"
+        )
+    (role, spec, key) = (
+        ("input", loop_signal[0], "command_channel")
+        if excite == "current"
+        else ("output", loop_signal[1], "feedback_channel")
+    )
     named = rec.metadata.get(key)
     if named is not None and Recording.split_sign(spec)[0] != named:
         what = "current command the excitation was added to" if excite == "current" else "fed-back velocity"
-        raise ParameterError(f"S and T need the {what} as the {role}: channel {named!r} of the recording, not "
-                             f"{spec!r}", parameter=role)
+        raise ParameterError(
+            f"S and T need the {what} as the {role}: channel {named!r} of the recording, not {spec!r}", parameter=role
+        )
     return excite
 
 
-def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz: float, delay_s: float,
-                  excite: str) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+def _digital_loop(
+    controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz: float, delay_s: float, excite: str
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
     """The closed loop as discrete systems from the excitation and from the noise to the current command.
 
     Each is ``(Φ, taps, c, d)`` for :func:`~drivefreq.lti.simulate_recurrence`
@@ -264,8 +300,13 @@ def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz:
     phi_p, taps_p = lti.discretize_foh(plant_fb, fs_hz=fs_hz, alpha=alpha)
     g_plus, g_zero, g_minus = taps_p.T
     c_p, d_p = plant_fb.c[0], float(plant_fb.d[0])
-    gain = functools.reduce(lti.series, [lti.rational_ss(g.num, g.den) for g in (
-        controller.pi.rational(), *(n.rational() for n in controller.notches))])
+    gain = functools.reduce(
+        lti.series,
+        [
+            lti.rational_ss(g.num, g.den)
+            for g in (controller.pi.rational(), *(n.rational() for n in controller.notches))
+        ],
+    )
     nk = gain.n_states
     if nk:
         ak, bk, ck, dk, _ = cont2discrete((gain.a, gain.b[:, None], gain.c, gain.d[:, None]), h, method="bilinear")
@@ -274,7 +315,7 @@ def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz:
         ak, bk, ck, dk = np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(gain.d[0])
     npl, big_m = phi_p.shape[0], m + 1
     size = npl + nk + big_m
-    zp, zk, zs = slice(0, npl), slice(npl, npl + nk), npl + nk     # blocks; slot j (u[k-j]) at zs + j - 1
+    zp, zk, zs = slice(0, npl), slice(npl, npl + nk), npl + nk  # blocks; slot j (u[k-j]) at zs + j - 1
 
     def slot(j: int) -> np.ndarray:
         row = np.zeros(size)
@@ -291,24 +332,28 @@ def _digital_loop(controller: Controller, plant_fb: lti.SingleInputSS, *, fs_hz:
         c_y += d_w * slot(m)
     lead = 1.0 + dk * d_y
     if abs(lead) <= 1e-9 * max(1.0, abs(dk * d_y)):
-        raise ParameterError("the loop is not well posed: the controller's and the plant's feedthroughs give "
-                             "1 + d_K d_P = 0", parameter="loop")
+        raise ParameterError(
+            "the loop is not well posed: the controller's and the plant's feedthroughs give 1 + d_K d_P = 0",
+            parameter="loop",
+        )
     e_z = np.zeros(size)
     e_z[zk] = ck
     c_u = (e_z - dk * c_y) / lead
     c_e = -c_y - d_y * c_u
     a = np.zeros((size, size))
     a[zp, zp] = phi_p
-    g_w = phi_p @ g_plus + g_zero                        # ξ[k+1] = Φ ξ + g_w w[k] + g₋ w[k-1]
+    g_w = phi_p @ g_plus + g_zero  # ξ[k+1] = Φ ξ + g_w w[k] + g₋ w[k-1]
     a[zp] += np.outer(g_minus, slot(m + 1)) + (np.outer(g_w, c_u) if m == 0 else np.outer(g_w, slot(m)))
     a[zk, zk] = ak
     a[zk] += np.outer(bk, c_e)
-    a[zs] += c_u                                         # u[k] moves into slot 1, the others shift
+    a[zs] += c_u  # u[k] moves into slot 1, the others shift
     for j in range(2, big_m + 1):
         a[zs + j - 1, zs + j - 2] = 1.0
     systems = []
-    for d_u, d_ref in (((dk if excite == "reference" else 1.0) / lead, 1.0 if excite == "reference" else 0.0),
-                       (-dk / lead, -1.0)):              # the excitation, then the noise
+    for d_u, d_ref in (
+        ((dk if excite == "reference" else 1.0) / lead, 1.0 if excite == "reference" else 0.0),
+        (-dk / lead, -1.0),
+    ):  # the excitation, then the noise
         d_e = d_ref - d_y * d_u
         b = np.zeros(size)
         if m == 0:

@@ -95,12 +95,25 @@ PERIODIC_TOLERANCE = 1e-9
 MIN_REFERENCE_DB = -40.0
 
 
-def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
-                      window: Window = "hann", detrend: Detrend = "mean", input: str = "current",
-                      output: str = "motor-velocity", f_lo_hz: float | None = None, f_hi_hz: float | None = None,
-                      min_reference_db: float = MIN_REFERENCE_DB, metadata: Mapping[str, str] | None = None,
-                      chain: MeasurementChain | None = None,
-                      progress: Callable[[int, int], None] | None = None) -> FRF:
+def three_channel_frf(
+    r: Any,
+    u: Any,
+    y: Any,
+    *,
+    fs_hz: float,
+    nperseg: int,
+    noverlap: int | None = None,
+    window: Window = "hann",
+    detrend: Detrend = "mean",
+    input: str = "current",
+    output: str = "motor-velocity",
+    f_lo_hz: float | None = None,
+    f_hi_hz: float | None = None,
+    min_reference_db: float = MIN_REFERENCE_DB,
+    metadata: Mapping[str, str] | None = None,
+    chain: MeasurementChain | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> FRF:
     """Welch three-channel estimate ``S_ry/S_ru`` of the FRF ``u → y`` with reference *r* (module docstring).
 
     Parameters
@@ -146,8 +159,8 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
     r, u = _pair(r, u, names=("r", "u"))
     _, y = _pair(r, y, names=("r", "y"))
     w, nper, nover, step, k_seg, unused, f_all, keep = _segments(
-        r.size, fs, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend, f_lo_hz=f_lo_hz,
-        f_hi_hz=f_hi_hz)
+        r.size, fs, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz
+    )
 
     def part(i: int) -> Callable[[int, int], None] | None:
         return None if progress is None else (lambda done, _: progress(i * k_seg + done, 3 * k_seg))
@@ -161,13 +174,17 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
         raise ParameterError(f"min_reference_db={floor!r} must be < 0 dB", parameter="min_reference_db")
     excited = keep & (srr >= np.max(srr[keep]) * 10 ** (floor / 10))
     sel = np.flatnonzero(excited)
-    for bad, what in ((srr[sel] <= 0, "the reference has no power"),
-                      (sru[sel] == 0, "the reference and the input are uncorrelated")):
+    for bad, what in (
+        (srr[sel] <= 0, "the reference has no power"),
+        (sru[sel] == 0, "the reference and the input are uncorrelated"),
+    ):
         if np.any(bad):
-            raise DataError(f"{what} at f={f_all[sel[np.flatnonzero(bad)[0]]]:g} Hz, so the three-channel FRF is "
-                            "undefined there; restrict the band with f_lo_hz/f_hi_hz")
+            raise DataError(
+                f"{what} at f={f_all[sel[np.flatnonzero(bad)[0]]]:g} Hz, so the three-channel FRF is "
+                "undefined there; restrict the band with f_lo_hz/f_hi_hz"
+            )
     n_d = equivalent_averages(w, k_seg, step)
-    with np.errstate(divide="ignore", invalid="ignore"):        # lines outside the band may have no power
+    with np.errstate(divide="ignore", invalid="ignore"):  # lines outside the band may have no power
         h = sry / sru
         mag2 = h.real**2 + h.imag**2
         svv = np.maximum(syy + mag2 * suu - 2.0 * np.real(h * np.conj(suy)), 0.0)
@@ -176,20 +193,48 @@ def three_channel_frf(r: Any, u: Any, y: Any, *, fs_hz: float, nperseg: int, nov
         # a ratio of smoothed spectra, not a smoothed FRF (no stencil): the smoothing bias goes into std
         std = _with_leakage(h, np.sqrt(var), window)
     h, std, coh = h[sel], std[sel], np.where(np.isfinite(coh[sel]), coh[sel], 0.0)
-    meta = {"method": "welch", "loop": "closed", "noverlap": str(nover), "n_segments": str(k_seg),
-            "n_equivalent": f"{n_d:.6g}", "unused_samples": str(unused), "detrend": detrend,
-            "coherence_kind": "equivalent", "min_reference_db": repr(floor),
-            "unreported_lines": str(int(np.count_nonzero(keep)) - sel.size)}
+    meta = {
+        "method": "welch",
+        "loop": "closed",
+        "noverlap": str(nover),
+        "n_segments": str(k_seg),
+        "n_equivalent": f"{n_d:.6g}",
+        "unused_samples": str(unused),
+        "detrend": detrend,
+        "coherence_kind": "equivalent",
+        "min_reference_db": repr(floor),
+        "unreported_lines": str(int(np.count_nonzero(keep)) - sel.size),
+    }
     meta.update(metadata or {})
     own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="three-channel", window=window, nperseg=nper)
-    return FRF(f_hz=f_all[sel], h=h, input=input, output=output, coherence=np.clip(coh, 0.0, 1.0), std=std,
-               n_averages=max(1, math.floor(n_d)), metadata=meta, chain=own)
+    return FRF(
+        f_hz=f_all[sel],
+        h=h,
+        input=input,
+        output=output,
+        coherence=np.clip(coh, 0.0, 1.0),
+        std=std,
+        n_averages=max(1, math.floor(n_d)),
+        metadata=meta,
+        chain=own,
+    )
 
 
-def three_channel_periodic_frf(r: Any, u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_periods: int = 0,
-                               excited_lines: Any = None, min_input_db: float = -40.0, input: str = "current",
-                               output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
-                               chain: MeasurementChain | None = None) -> PeriodicFRF:
+def three_channel_periodic_frf(
+    r: Any,
+    u: Any,
+    y: Any,
+    *,
+    fs_hz: float,
+    period_samples: int,
+    drop_periods: int = 0,
+    excited_lines: Any = None,
+    min_input_db: float = -40.0,
+    input: str = "current",
+    output: str = "motor-velocity",
+    metadata: Mapping[str, str] | None = None,
+    chain: MeasurementChain | None = None,
+) -> PeriodicFRF:
     """Per-period three-channel estimate of the FRF ``u → y`` for a periodic reference *r* (module docstring).
 
     The lines are those *r* excites (*excited_lines*, or detected from *r*
@@ -209,24 +254,47 @@ def three_channel_periodic_frf(r: Any, u: Any, y: Any, *, fs_hz: float, period_s
     r, u = _pair(r, u, names=("r", "u"))
     _, y = _pair(r, y, names=("r", "y"))
     # the lines r excites, by periodic_frf's own rules (and checks of the options)
-    ref = periodic_frf(r, r, fs_hz=fs_hz, period_samples=period_samples, drop_periods=drop_periods,
-                       excited_lines=excited_lines, min_input_db=min_input_db, input="current", output="current")
+    ref = periodic_frf(
+        r,
+        r,
+        fs_hz=fs_hz,
+        period_samples=period_samples,
+        drop_periods=drop_periods,
+        excited_lines=excited_lines,
+        min_input_db=min_input_db,
+        input="current",
+        output="current",
+    )
     p = int(period_samples)
-    periods = r[int(drop_periods) * p:].reshape(-1, p)
+    periods = r[int(drop_periods) * p :].reshape(-1, p)
     deviation = np.max(np.abs(periods - periods[0]), axis=1)
     peak = float(np.max(np.abs(periods[0])))
     if np.any(deviation > PERIODIC_TOLERANCE * peak):
         k = int(np.flatnonzero(deviation > PERIODIC_TOLERANCE * peak)[0])
-        raise DataError(f"the reference is not periodic with period_samples={p}: period {k + int(drop_periods)} "
-                        f"differs from period {int(drop_periods)} by {deviation[k]:.3g} (peak {peak:.3g}); the "
-                        "per-period three-channel estimate needs an exactly periodic reference (use the Welch "
-                        "estimate)", parameter="period_samples")
+        raise DataError(
+            f"the reference is not periodic with period_samples={p}: period {k + int(drop_periods)} "
+            f"differs from period {int(drop_periods)} by {deviation[k]:.3g} (peak {peak:.3g}); the "
+            "per-period three-channel estimate needs an exactly periodic reference (use the Welch "
+            "estimate)",
+            parameter="period_samples",
+        )
     lines = np.rint(ref.frf.f_hz * p / float(fs_hz)).astype(np.int64)
     meta = {"loop": "closed", **(metadata or {})}
-    res = periodic_frf(u, y, fs_hz=fs_hz, period_samples=p, drop_periods=drop_periods, excited_lines=lines,
-                       input=input, output=output, metadata=meta, chain=chain)
-    return dataclasses.replace(res, frf=res.frf.replace(chain=(res.frf.chain or MeasurementChain()).replace(
-        estimator="three-channel")))
+    res = periodic_frf(
+        u,
+        y,
+        fs_hz=fs_hz,
+        period_samples=p,
+        drop_periods=drop_periods,
+        excited_lines=lines,
+        input=input,
+        output=output,
+        metadata=meta,
+        chain=chain,
+    )
+    return dataclasses.replace(
+        res, frf=res.frf.replace(chain=(res.frf.chain or MeasurementChain()).replace(estimator="three-channel"))
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -282,8 +350,9 @@ def loop_frfs(h_rx: FRF, *, excite: Literal["current", "reference"]) -> LoopFRFs
         ok = h_rx.input == "velocity-command" and quantities.unit(h_rx.output) == "rad/s"
         need = "velocity reference → fed-back velocity (velocity-command → a rotational velocity)"
     if not ok:
-        raise ParameterError(f"for excite={excite!r} the loop functions need the FRF {need}, got "
-                             f"{h_rx.input} → {h_rx.output}")
+        raise ParameterError(
+            f"for excite={excite!r} the loop functions need the FRF {need}, got {h_rx.input} → {h_rx.output}"
+        )
     direct, other = ("sensitivity", "complementary") if excite == "current" else ("complementary", "sensitivity")
     base = {**h_rx.metadata, "loop": "closed", "loop.excite": excite}
     first = h_rx.replace(metadata={**base, "loop_function": direct})

@@ -38,8 +38,15 @@ __all__ = ["distortion_std", "DISTORTION_NEIGHBOURS"]
 DISTORTION_NEIGHBOURS = 8
 
 
-def distortion_std(lines: np.ndarray, ubar: np.ndarray, free: np.ndarray, level: np.ndarray, noise: np.ndarray,
-                   *, neighbours: int = DISTORTION_NEIGHBOURS) -> np.ndarray | None:
+def distortion_std(
+    lines: np.ndarray,
+    ubar: np.ndarray,
+    free: np.ndarray,
+    level: np.ndarray,
+    noise: np.ndarray,
+    *,
+    neighbours: int = DISTORTION_NEIGHBOURS,
+) -> np.ndarray | None:
     """σ_d of the FRF at the excited *lines* (module docstring), or None when no free line can give it.
 
     Parameters
@@ -62,7 +69,7 @@ def distortion_std(lines: np.ndarray, ubar: np.ndarray, free: np.ndarray, level:
         free, level, noise = free[keep], np.asarray(level)[keep], np.asarray(noise)[keep]
     if free.size == 0:
         return None
-    power = np.asarray(level) ** 2 - np.asarray(noise) ** 2         # unbiased for the distortion's power
+    power = np.asarray(level) ** 2 - np.asarray(noise) ** 2  # unbiased for the distortion's power
     m = min(m, free.size)
     # the m free lines nearest each excited line (sorted distances; ties to the lower line); the mean of the
     # unbiased terms is clipped at 0, not each term (that would bias a distortion-free record upwards)

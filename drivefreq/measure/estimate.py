@@ -57,6 +57,7 @@ Window = Literal["hann", "hamming", "blackman", "boxcar"]
 Estimator = Literal["H1", "H2", "Hv"]
 Detrend = Literal["none", "mean", "linear"]
 
+
 def make_window(name: Window, n: int) -> np.ndarray:
     """A periodic (DFT-even) window of *n* samples, as ``scipy.signal.get_window`` builds it.
 
@@ -76,7 +77,7 @@ def equivalent_averages(w: np.ndarray, n_segments: int, step: int) -> float:
         shift = j * step
         if shift >= n:
             break
-        rho = float(np.einsum("i,i->", w[:n - shift], w[shift:])) / energy
+        rho = float(np.einsum("i,i->", w[: n - shift], w[shift:])) / energy
         total += (1.0 - j / n_segments) * rho**2
     return n_segments / (1.0 + 2.0 * total)
 
@@ -100,8 +101,13 @@ def _leakage_kernel(window: str) -> tuple[np.ndarray, float]:
     kernel = coef**2 / np.sum(coef**2)
     d = kernel.copy()
     d[m_max] -= 1.0
-    rho = {lag: float(np.sum(coef[max(0, -lag):coef.size - max(0, lag)] * coef[max(0, lag):coef.size - max(0, -lag)])
-                      / np.sum(coef**2)) for lag in range(-2 * m_max, 2 * m_max + 1)}
+    rho = {
+        lag: float(
+            np.sum(coef[max(0, -lag) : coef.size - max(0, lag)] * coef[max(0, lag) : coef.size - max(0, -lag)])
+            / np.sum(coef**2)
+        )
+        for lag in range(-2 * m_max, 2 * m_max + 1)
+    }
     c = float(sum(d[i] * d[j] * rho[i - j] for i in range(d.size) for j in range(d.size)))
     kernel.setflags(write=False)
     return kernel, c
@@ -113,11 +119,11 @@ def _with_leakage(h: np.ndarray, std: np.ndarray, window: str) -> np.ndarray:
     m = kernel.size // 2
     if m == 0 or h.size <= 2 * m:
         return std
-    smooth = np.convolve(h, kernel[::-1], mode="valid")          # Σ_j K_j h[k+j] at interior lines
+    smooth = np.convolve(h, kernel[::-1], mode="valid")  # Σ_j K_j h[k+j] at interior lines
     bias = np.zeros(h.size)
     with np.errstate(invalid="ignore"):
-        b2 = np.abs(smooth - h[m:h.size - m]) ** 2 - c * std[m:h.size - m] ** 2
-    bias[m:h.size - m] = np.where(np.isfinite(b2), np.maximum(b2, 0.0), 0.0)
+        b2 = np.abs(smooth - h[m : h.size - m]) ** 2 - c * std[m : h.size - m] ** 2
+    bias[m : h.size - m] = np.where(np.isfinite(b2), np.maximum(b2, 0.0), 0.0)
     return np.sqrt(std**2 + bias)
 
 
@@ -136,14 +142,25 @@ def _pair(u: Any, y: Any, *, names: tuple[str, str] = ("u", "y")) -> tuple[np.nd
     for name, x in ((nu, u), (ny, y)):
         if not np.isfinite(x).all():
             bad = ~np.isfinite(x)
-            raise DataError(f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
-                            f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
-                            "(Recording.select) or repair it yourself")
+            raise DataError(
+                f"{name} has {int(bad.sum())} missing or non-finite samples (first at sample "
+                f"{int(np.flatnonzero(bad)[0])}); drivefreq does not fill gaps: cut the record "
+                "(Recording.select) or repair it yourself"
+            )
     return u, y
 
 
-def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: Window, detrend: Detrend,
-              f_lo_hz: float | None, f_hi_hz: float | None) -> tuple:
+def _segments(
+    n: int,
+    fs: float,
+    *,
+    nperseg: int,
+    noverlap: int | None,
+    window: Window,
+    detrend: Detrend,
+    f_lo_hz: float | None,
+    f_hi_hz: float | None,
+) -> tuple:
     """The Welch segmentation of an *n*-sample record and the lines to report (checks the options).
 
     Returns ``(window samples, nperseg, noverlap, step, segments, unused samples, line frequencies, kept
@@ -151,8 +168,11 @@ def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: 
     """
     nper = v.positive_int("nperseg", nperseg, minimum=8)
     if nper > n:
-        raise ParameterError(f"nperseg={nper} is longer than the record ({n} samples); give at most nperseg={n} "
-                             "(drivefreq does not pad)", parameter="nperseg")
+        raise ParameterError(
+            f"nperseg={nper} is longer than the record ({n} samples); give at most nperseg={n} "
+            "(drivefreq does not pad)",
+            parameter="nperseg",
+        )
     nover = nper // 2 if noverlap is None else noverlap
     if isinstance(nover, bool) or not isinstance(nover, (int, np.integer)) or not 0 <= nover < nper:
         raise ParameterError(f"noverlap={nover!r} must be an integer with 0 <= noverlap < nperseg={nper}")
@@ -171,17 +191,31 @@ def _segments(n: int, fs: float, *, nperseg: int, noverlap: int | None, window: 
     if not np.any(keep):
         lo_txt = "0" if f_lo_hz is None else f"{f_lo_hz:g}"
         hi_txt = f"{fs / 2:g} (Nyquist)" if f_hi_hz is None else f"{f_hi_hz:g}"
-        raise ParameterError(f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
-                             f"requested band [{lo_txt}, {hi_txt}] Hz")
+        raise ParameterError(
+            f"no line of the {nper}-sample segments (spacing {fs / nper:g} Hz) lies in the "
+            f"requested band [{lo_txt}, {hi_txt}] Hz"
+        )
     return w, nper, int(nover), step, k_seg, unused, f_all, keep
 
 
-def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | None = None,
-              window: Window = "hann", estimator: Estimator = "H1", detrend: Detrend = "mean",
-              input: str = "current", output: str = "motor-velocity", f_lo_hz: float | None = None,
-              f_hi_hz: float | None = None, metadata: Mapping[str, str] | None = None,
-              chain: MeasurementChain | None = None,
-              progress: Callable[[int, int], None] | None = None) -> FRF:
+def welch_frf(
+    u: Any,
+    y: Any,
+    *,
+    fs_hz: float,
+    nperseg: int,
+    noverlap: int | None = None,
+    window: Window = "hann",
+    estimator: Estimator = "H1",
+    detrend: Detrend = "mean",
+    input: str = "current",
+    output: str = "motor-velocity",
+    f_lo_hz: float | None = None,
+    f_hi_hz: float | None = None,
+    metadata: Mapping[str, str] | None = None,
+    chain: MeasurementChain | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> FRF:
     """Welch-averaged FRF estimate with coherence and standard uncertainty.
 
     Parameters
@@ -243,8 +277,9 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     v.choice("detrend", detrend, ("none", "mean", "linear"))
     u, y = _pair(u, y)
     v.choice("estimator", estimator, ("H1", "H2", "Hv"))
-    seg = _segments(u.size, fs, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend,
-                    f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)
+    seg = _segments(
+        u.size, fs, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz
+    )
     w, nper, nover, step, k_seg, unused, f_all, keep = seg
 
     suu, syy, suy = averaged_spectra(u, y, w, step=step, n_segments=k_seg, detrend=detrend, progress=progress)
@@ -252,11 +287,13 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
     sel = np.flatnonzero(keep)
     if np.any(suu[sel] <= 0):
         bad = f_all[sel[np.flatnonzero(suu[sel] <= 0)[0]]]
-        raise DataError(f"the input has no power at f={bad:g} Hz, so the FRF is undefined there; "
-                        "restrict the band with f_lo_hz/f_hi_hz")
+        raise DataError(
+            f"the input has no power at f={bad:g} Hz, so the FRF is undefined there; "
+            "restrict the band with f_lo_hz/f_hi_hz"
+        )
     with np.errstate(divide="ignore", invalid="ignore"):
         coh = np.where(syy > 0, (suy.real**2 + suy.imag**2) / (suu * syy), 0.0)
-        coh = np.clip(coh, 0.0, 1.0)          # rounding can push |S_uy|² a hair above S_uu S_yy
+        coh = np.clip(coh, 0.0, 1.0)  # rounding can push |S_uy|² a hair above S_uu S_yy
         n_d = equivalent_averages(w, k_seg, step)
         if estimator == "H1":
             h = suy / suu
@@ -264,8 +301,7 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
         else:
             if np.any(suy[sel] == 0):
                 bad = f_all[sel[np.flatnonzero(suy[sel] == 0)[0]]]
-                raise DataError(f"the cross spectrum is zero at f={bad:g} Hz; {estimator} is undefined there "
-                                "(use H1)")
+                raise DataError(f"the cross spectrum is zero at f={bad:g} Hz; {estimator} is undefined there (use H1)")
             syu = np.conj(suy)
             if estimator == "H2":
                 h = syy / syu
@@ -275,18 +311,41 @@ def welch_frf(u: Any, y: Any, *, fs_hz: float, nperseg: int, noverlap: int | Non
             std = np.abs(h) * np.sqrt(np.where(coh > 0, (1.0 - coh) / np.where(coh > 0, coh, 1.0) / n_d, np.inf))
     own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator=estimator, window=window, nperseg=nper)
     if window != "boxcar" and own.stencil() is None:
-        std = _with_leakage(h, std, window)      # H2, Hv: the smoothing cannot be modelled (module docstring)
+        std = _with_leakage(h, std, window)  # H2, Hv: the smoothing cannot be modelled (module docstring)
     f, h, coh, std = f_all[sel], h[sel], coh[sel], std[sel]
-    meta = {"method": "welch", "noverlap": str(int(nover)), "n_segments": str(k_seg),
-            "n_equivalent": f"{n_d:.6g}", "unused_samples": str(unused), "detrend": detrend}
+    meta = {
+        "method": "welch",
+        "noverlap": str(int(nover)),
+        "n_segments": str(k_seg),
+        "n_equivalent": f"{n_d:.6g}",
+        "unused_samples": str(unused),
+        "detrend": detrend,
+    }
     meta.update(metadata or {})
-    return FRF(f_hz=f, h=h, input=input, output=output, coherence=coh, std=std,
-               n_averages=max(1, math.floor(n_d)), metadata=meta, chain=own)
+    return FRF(
+        f_hz=f,
+        h=h,
+        input=input,
+        output=output,
+        coherence=coh,
+        std=std,
+        n_averages=max(1, math.floor(n_d)),
+        metadata=meta,
+        chain=own,
+    )
 
 
-def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "current",
-                     output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
-                     chain: MeasurementChain | None = None) -> FRF:
+def stepped_sine_frf(
+    u: Any,
+    y: Any,
+    steps: Any,
+    *,
+    fs_hz: float,
+    input: str = "current",
+    output: str = "motor-velocity",
+    metadata: Mapping[str, str] | None = None,
+    chain: MeasurementChain | None = None,
+) -> FRF:
     """FRF of a stepped-sine test by a least-squares sine fit per step.
 
     For each step the measured part of input and output is fitted with
@@ -330,8 +389,9 @@ def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "
         a = st.start + st.settle_samples
         b = a + st.measure_samples
         if b > u.size or a < 0:
-            raise ParameterError(f"the step at {st.f_hz:g} Hz covers samples {a}:{b}, outside the record "
-                                 f"of {u.size} samples")
+            raise ParameterError(
+                f"the step at {st.f_hz:g} Hz covers samples {a}:{b}, outside the record of {u.size} samples"
+            )
         t = np.arange(a, b) / fs
         om = 2 * np.pi * st.f_hz
         basis = np.column_stack([np.cos(om * t), np.sin(om * t), np.ones(t.size)])
@@ -351,5 +411,12 @@ def stepped_sine_frf(u: Any, y: Any, steps: Any, *, fs_hz: float, input: str = "
     meta = {"method": "stepped-sine", "n_steps": str(len(rows))}
     meta.update(metadata or {})
     own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="stepped-sine")
-    return FRF(f_hz=f, h=np.array([r[1] for r in rows]), std=np.array([r[2] for r in rows]),
-               input=input, output=output, metadata=meta, chain=own)
+    return FRF(
+        f_hz=f,
+        h=np.array([r[1] for r in rows]),
+        std=np.array([r[2] for r in rows]),
+        input=input,
+        output=output,
+        metadata=meta,
+        chain=own,
+    )

@@ -19,8 +19,8 @@ from typing import Any, Literal
 import numpy as np
 
 from .. import _validate as v
-from .._pickle import reduce_through_init
 from .. import quantities
+from .._pickle import reduce_through_init
 from ..errors import ParameterError
 
 __all__ = ["Excitation", "SineStep", "as_generator"]
@@ -96,8 +96,9 @@ class Excitation:
         if self.period_samples is not None:
             p = v.positive_int("period_samples", self.period_samples, minimum=2)
             if self.values.size % p:
-                raise ParameterError(f"values has {self.values.size} samples, not a whole number of periods of "
-                                     f"period_samples={p}")
+                raise ParameterError(
+                    f"values has {self.values.size} samples, not a whole number of periods of period_samples={p}"
+                )
             object.__setattr__(self, "period_samples", p)
         if self.excited_lines is not None:
             lines = np.array(self.excited_lines, dtype=np.int64)
@@ -155,8 +156,9 @@ def as_generator(rng: Any, *, what: str = "rng") -> np.random.Generator:
     raise ParameterError(f"{what}={rng!r} must be a numpy.random.Generator or an int seed >= 0")
 
 
-def level(amplitude_a: float | None, amplitude_pct: float | None, current_limit_a: float | None,
-           quantity: str) -> tuple[float, dict[str, str]]:
+def level(
+    amplitude_a: float | None, amplitude_pct: float | None, current_limit_a: float | None, quantity: str
+) -> tuple[float, dict[str, str]]:
     """The amplitude in SI units and the metadata that records it."""
     if (amplitude_a is None) == (amplitude_pct is None):
         raise ParameterError("give exactly one of amplitude_a and amplitude_pct")
@@ -168,8 +170,9 @@ def level(amplitude_a: float | None, amplitude_pct: float | None, current_limit_
             meta.update(amplitude_pct=repr(100.0 * a / limit), current_limit_a=repr(limit))
         return a, meta
     if quantity != "current":
-        raise ParameterError(f"amplitude_pct is a percentage of the current limit; quantity={quantity!r} "
-                             "needs amplitude_a")
+        raise ParameterError(
+            f"amplitude_pct is a percentage of the current limit; quantity={quantity!r} needs amplitude_a"
+        )
     if current_limit_a is None:
         raise ParameterError("amplitude_pct needs current_limit_a (the axis's current limit in A)")
     pct = v.positive("amplitude_pct", amplitude_pct, unit="%")
@@ -197,6 +200,8 @@ def dft_lines(lo: float, hi: float, fs_hz: float, n: int, grid: str) -> np.ndarr
     elif grid == "odd-odd":
         k = k[k % 4 == 1]
     if k.size == 0:
-        raise ParameterError(f"no DFT line of the {grid} grid (spacing {df:g} Hz) lies in [{lo:g}, {hi:g}] Hz; "
-                             "widen the band or lengthen the period")
+        raise ParameterError(
+            f"no DFT line of the {grid} grid (spacing {df:g} Hz) lies in [{lo:g}, {hi:g}] Hz; "
+            "widen the band or lengthen the period"
+        )
     return k

@@ -58,9 +58,9 @@ import numpy as np
 
 from .. import _validate as v
 from .. import quantities
+from .._files import read_bytes, write_atomic
 from ..errors import DataError, ParameterError
 from ..frf import FRF
-from .._files import read_bytes, write_atomic
 from . import _textfile as tf
 from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency, header_chain
 from ._uff_scan import UFF_SUFFIXES
@@ -71,8 +71,9 @@ __all__ = ["read_frf", "write_frf", "format_frf", "parse_frf", "FRF_FORMAT", "MA
 MAX_FRF_BYTES = 256 * 2**20
 
 _OPTIONAL = ("coherence", "std", "std_distortion")
-_LAYOUTS = tuple(("f_hz", "re", "im", *(c for j, c in enumerate(_OPTIONAL) if mask >> j & 1))
-                 for mask in range(2 ** len(_OPTIONAL)))
+_LAYOUTS = tuple(
+    ("f_hz", "re", "im", *(c for j, c in enumerate(_OPTIONAL) if mask >> j & 1)) for mask in range(2 ** len(_OPTIONAL))
+)
 _RESERVED = ("format", "input", "output", "n_averages")
 
 
@@ -132,8 +133,13 @@ def write_frf(frf: FRF, path: str | Path, *, inputs: Iterable[str | Path] = ()) 
     return write_atomic(path, format_frf(frf).encode("utf-8"), inputs=inputs)
 
 
-def read_frf(path: str | Path, *, input_quantity: str | None = None, output_quantity: str | None = None,
-             record: int | None = None) -> FRF:
+def read_frf(
+    path: str | Path,
+    *,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    record: int | None = None,
+) -> FRF:
     """Read an FRF file: FRF CSV version 1, magnitude/phase CSV or UFF58 (module docstring).
 
     Parameters
@@ -162,8 +168,10 @@ def read_frf(path: str | Path, *, input_quantity: str | None = None, output_quan
 
         return read_uff_frf(path, input_quantity=input_quantity, output_quantity=output_quantity, record=record)
     if record is not None:
-        raise ParameterError(f"record={record!r} selects a record of a universal file (.uff, .unv); {path} is "
-                             "read as CSV", parameter="record")
+        raise ParameterError(
+            f"record={record!r} selects a record of a universal file (.uff, .unv); {path} is read as CSV",
+            parameter="record",
+        )
     where, raw = read_bytes(path, what="FRF", max_bytes=MAX_FRF_BYTES)
     first = raw.split(b"\n", 1)[0].removeprefix(b"\xef\xbb\xbf").strip()
     if not first.startswith(b"#") and first:
@@ -173,15 +181,20 @@ def read_frf(path: str | Path, *, input_quantity: str | None = None, output_quan
     frf = parse_frf(raw, where=where)
     for name, given, stated in (("input", input_quantity, frf.input), ("output", output_quantity, frf.output)):
         if given is not None and given != stated:
-            raise ParameterError(f"{name}_quantity={given!r} disagrees with {where}, whose header states {name} "
-                                 f"{stated}", parameter=f"{name}_quantity")
+            raise ParameterError(
+                f"{name}_quantity={given!r} disagrees with {where}, whose header states {name} {stated}",
+                parameter=f"{name}_quantity",
+            )
     return frf
 
 
 def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     """Parse FRF CSV text or bytes; *where* names the source in messages."""
-    lines = tf.decode(content.encode("utf-8") if isinstance(content, str) else content, where,
-                      hint="; an FRF file is CSV text (from a recording: `drivefreq frf` or frf_from_recording)")
+    lines = tf.decode(
+        content.encode("utf-8") if isinstance(content, str) else content,
+        where,
+        hint="; an FRF file is CSV text (from a recording: `drivefreq frf` or frf_from_recording)",
+    )
     while lines and not lines[-1].strip():
         lines.pop()
     if not lines:
@@ -193,27 +206,34 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     fmt = m.group(2).strip()
     if fmt != "drivefreq-frf 1":
         if fmt.startswith("drivefreq-frf"):
-            raise DataError(f"{where} line 1: format version {v.quote(fmt[len('drivefreq-frf'):].strip(), 40)} is not "
-                            "supported; this reader reads version 1")
+            raise DataError(
+                f"{where} line 1: format version {v.quote(fmt[len('drivefreq-frf') :].strip(), 40)} is not "
+                "supported; this reader reads version 1"
+            )
         raise DataError(f"{where} line 1: format {fmt[:40]!r} is not an FRF file; expected {FRF_FORMAT!r}")
     head: dict[str, tuple[str, int]] = {}
     i = 1
     while i < len(lines) and lines[i].lstrip().startswith("#"):
         key, value = tf.header(lines[i], i + 1, where)
         if key in head or key == "format":
-            raise DataError(f"{where} line {i + 1}: header {v.quote(key, 60)} appears twice (first on line "
-                            f"{head.get(key, ('', 1))[1]})")
+            raise DataError(
+                f"{where} line {i + 1}: header {v.quote(key, 60)} appears twice (first on line "
+                f"{head.get(key, ('', 1))[1]})"
+            )
         head[key] = (value, i + 1)
         i += 1
     if i >= len(lines):
-        raise DataError(f"{where}: no column line after the header; expected "
-                        "'f_hz,re,im[,coherence][,std][,std_distortion]'")
+        raise DataError(
+            f"{where}: no column line after the header; expected 'f_hz,re,im[,coherence][,std][,std_distortion]'"
+        )
     if not lines[i].strip():
         raise DataError(f"{where} line {i + 1}: blank line; the column line must follow the header")
     columns = tuple(c.strip() for c in lines[i].split(","))
     if columns not in _LAYOUTS:
-        raise DataError(f"{where} line {i + 1}: columns {','.join(columns)[:60]!r} are not "
-                        f"f_hz,re,im followed by any of {', '.join(_OPTIONAL)} in that order")
+        raise DataError(
+            f"{where} line {i + 1}: columns {','.join(columns)[:60]!r} are not "
+            f"f_hz,re,im followed by any of {', '.join(_OPTIONAL)} in that order"
+        )
     col_line = i + 1
     for name in ("input", "output"):
         if name not in head:
@@ -239,9 +259,18 @@ def parse_frf(content: bytes | str, *, where: str = "<text>") -> FRF:
     data = np.array(rows)
     col = {name: data[:, j] for j, name in enumerate(columns)}
     try:
-        return FRF(f_hz=col["f_hz"], h=col["re"] + 1j * col["im"], input=inp, output=out,
-                   coherence=col.get("coherence"), std=col.get("std"), std_distortion=col.get("std_distortion"),
-                   n_averages=n_avg, metadata=meta, chain=chain)
+        return FRF(
+            f_hz=col["f_hz"],
+            h=col["re"] + 1j * col["im"],
+            input=inp,
+            output=out,
+            coherence=col.get("coherence"),
+            std=col.get("std"),
+            std_distortion=col.get("std_distortion"),
+            n_averages=n_avg,
+            metadata=meta,
+            chain=chain,
+        )
     except ParameterError as exc:  # every rule is checked above; this keeps the reader's promise
         raise DataError(f"{where}: {exc}") from None
 

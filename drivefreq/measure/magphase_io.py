@@ -55,19 +55,38 @@ from .._files import write_atomic
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
-from ._uff_codes import norm_unit
 from ._frftable import FRF_FORMAT, check_row_coherence, check_row_frequency
+from ._uff_codes import norm_unit
 
 __all__ = ["parse_magphase", "format_magphase", "write_magphase", "MAGPHASE_COLUMNS"]
 
 #: The columns the writer writes (then ``coherence`` if the FRF has one).
 MAGPHASE_COLUMNS = ("f_hz", "mag_db", "phase_deg")
-_NAMES = {"f": "frequency", "freq": "frequency", "frequency": "frequency",
-          "mag": "magnitude", "magnitude": "magnitude", "amplitude": "magnitude", "amp": "magnitude",
-          "gain": "magnitude", "phase": "phase", "phi": "phase", "arg": "phase",
-          "coherence": "coherence", "coh": "coherence", "gamma2": "coherence"}
-_PHASE_UNITS = {"deg": "deg", "degree": "deg", "degrees": "deg", "°": "deg",
-                "rad": "rad", "radian": "rad", "radians": "rad"}
+_NAMES = {
+    "f": "frequency",
+    "freq": "frequency",
+    "frequency": "frequency",
+    "mag": "magnitude",
+    "magnitude": "magnitude",
+    "amplitude": "magnitude",
+    "amp": "magnitude",
+    "gain": "magnitude",
+    "phase": "phase",
+    "phi": "phase",
+    "arg": "phase",
+    "coherence": "coherence",
+    "coh": "coherence",
+    "gamma2": "coherence",
+}
+_PHASE_UNITS = {
+    "deg": "deg",
+    "degree": "deg",
+    "degrees": "deg",
+    "°": "deg",
+    "rad": "rad",
+    "radian": "rad",
+    "radians": "rad",
+}
 _SHORT_UNITS = ("hz", "db", "deg", "rad")
 _CELL = re.compile(r"(?P<name>[A-Za-z][A-Za-z0-9_ ]*?)\s*(?:\[\s*(?P<b>[^\[\]]*?)\s*\]|\(\s*(?P<p>[^()]*?)\s*\))?")
 _EXAMPLE = "e.g. 'f_hz,mag_db,phase_deg' or 'Frequency [Hz],Magnitude [dB],Phase [deg]'"
@@ -79,24 +98,34 @@ def _column(cell: str, where: str) -> tuple[str, str]:
     if len(text) >= 2 and text[0] == text[-1] == '"':
         text = text[1:-1].strip()
     m = _CELL.fullmatch(text)
-    name, unit = ("", "") if m is None else (" ".join(m.group("name").lower().split()),
-                                            (m.group("b") if m.group("b") is not None else m.group("p")) or "")
+    name, unit = (
+        ("", "")
+        if m is None
+        else (
+            " ".join(m.group("name").lower().split()),
+            (m.group("b") if m.group("b") is not None else m.group("p")) or "",
+        )
+    )
     if m is not None and m.group("b") is None and m.group("p") is None and "_" in name:
         base, _, short = name.rpartition("_")
         if short in _SHORT_UNITS:
             name, unit = base, short
     kind = _NAMES.get(name)
     if kind is None:
-        raise DataError(f"{where} line 1: expected {FRF_FORMAT!r} (FRF CSV version 1) or a magnitude/phase "
-                        f"header ({_EXAMPLE}); column {text[:40]!r} is no frequency, magnitude, phase or coherence")
+        raise DataError(
+            f"{where} line 1: expected {FRF_FORMAT!r} (FRF CSV version 1) or a magnitude/phase "
+            f"header ({_EXAMPLE}); column {text[:40]!r} is no frequency, magnitude, phase or coherence"
+        )
     low = unit.strip().lower()
     if kind == "frequency" and low != "hz":
         raise DataError(f"{where} line 1: column {text[:40]!r}: the frequency must be in Hz, e.g. 'Frequency [Hz]'")
     if kind == "phase" and low not in _PHASE_UNITS:
         raise DataError(f"{where} line 1: column {text[:40]!r}: the phase must state deg or rad, e.g. 'Phase [deg]'")
     if kind == "magnitude" and not low:
-        raise DataError(f"{where} line 1: column {text[:40]!r}: the magnitude must state dB or its linear SI unit, "
-                        "e.g. 'Magnitude [dB]' or 'Magnitude [rad/s/A]'")
+        raise DataError(
+            f"{where} line 1: column {text[:40]!r}: the magnitude must state dB or its linear SI unit, "
+            "e.g. 'Magnitude [dB]' or 'Magnitude [rad/s/A]'"
+        )
     if kind == "coherence" and low not in ("", "-", "1"):
         raise DataError(f"{where} line 1: column {text[:40]!r}: the coherence has no unit (none, '-' or '1')")
     return kind, (_PHASE_UNITS[low] if kind == "phase" else "dB" if low == "db" else unit.strip())
@@ -108,8 +137,9 @@ def _number(field: str, lineno: int, where: str, column: str) -> float:
     return tf.number(field, lineno, where, column)
 
 
-def parse_magphase(content: bytes | str, *, input_quantity: str | None, output_quantity: str | None,
-                   where: str = "<text>") -> FRF:
+def parse_magphase(
+    content: bytes | str, *, input_quantity: str | None, output_quantity: str | None, where: str = "<text>"
+) -> FRF:
     """Parse magnitude/phase CSV text or bytes (module docstring): an FRF of *output_quantity* per *input_quantity*.
 
     Raises
@@ -135,19 +165,23 @@ def parse_magphase(content: bytes | str, *, input_quantity: str | None, output_q
             raise DataError(f"{where} line 1: two {kind} columns; each column appears once")
     for kind in ("frequency", "magnitude", "phase"):
         if kind not in kinds:
-            raise DataError(f"{where} line 1: no {kind} column; the header needs frequency, magnitude and phase "
-                            f"({_EXAMPLE})")
+            raise DataError(
+                f"{where} line 1: no {kind} column; the header needs frequency, magnitude and phase ({_EXAMPLE})"
+            )
     if input_quantity is None or output_quantity is None:
-        raise ParameterError(f"{where}: a magnitude/phase CSV does not say what was measured; give "
-                             "input_quantity and output_quantity",
-                             parameter="input_quantity" if input_quantity is None else "output_quantity")
+        raise ParameterError(
+            f"{where}: a magnitude/phase CSV does not say what was measured; give input_quantity and output_quantity",
+            parameter="input_quantity" if input_quantity is None else "output_quantity",
+        )
     inp = quantities.check_input(input_quantity, what="input_quantity")
     out = quantities.check_output(output_quantity, what="output_quantity")
     unit = dict(cols)
     if unit["magnitude"] != "dB" and norm_unit(unit["magnitude"]) != norm_unit(quantities.frf_unit(out, inp)):
-        raise DataError(f"{where} line 1: magnitude unit {unit['magnitude'][:20]!r} is not "
-                        f"{quantities.frf_unit(out, inp)}, the SI unit of {out} per {inp}; only dB or the "
-                        "SI unit are read")
+        raise DataError(
+            f"{where} line 1: magnitude unit {unit['magnitude'][:20]!r} is not "
+            f"{quantities.frf_unit(out, inp)}, the SI unit of {out} per {inp}; only dB or the "
+            "SI unit are read"
+        )
     data = _rows(lines, sep, kinds, where, linear=unit["magnitude"] != "dB")
     col = {k: data[:, j] for j, k in enumerate(kinds)}
     phase = np.radians(col["phase"]) if unit["phase"] == "deg" else col["phase"]
@@ -156,10 +190,13 @@ def parse_magphase(content: bytes | str, *, input_quantity: str | None, output_q
         h = mag * np.exp(1j * phase)
     if not np.all(np.isfinite(h)):
         i = int(np.flatnonzero(~np.isfinite(h))[0])
-        raise DataError(f"{where} line {i + 2}: magnitude {float(col['magnitude'][i])!r} {unit['magnitude']} "
-                        "overflows; values must be finite")
-    return FRF(f_hz=col["frequency"], h=h, input=inp, output=out, coherence=col.get("coherence"),
-               metadata={"source": where})
+        raise DataError(
+            f"{where} line {i + 2}: magnitude {float(col['magnitude'][i])!r} {unit['magnitude']} "
+            "overflows; values must be finite"
+        )
+    return FRF(
+        f_hz=col["frequency"], h=h, input=inp, output=out, coherence=col.get("coherence"), metadata={"source": where}
+    )
 
 
 def _rows(lines: list[str], sep: str, kinds: list[str], where: str, *, linear: bool) -> np.ndarray:
@@ -172,8 +209,10 @@ def _rows(lines: list[str], sep: str, kinds: list[str], where: str, *, linear: b
             raise DataError(f"{where} line {ln}: blank line inside the data; only trailing blank lines are allowed")
         fields = text.split(sep)
         if len(fields) != len(kinds):
-            raise DataError(f"{where} line {ln}: {len(fields)} fields, expected {len(kinds)} ({', '.join(kinds)}; "
-                            f"delimiter {sep!r})")
+            raise DataError(
+                f"{where} line {ln}: {len(fields)} fields, expected {len(kinds)} ({', '.join(kinds)}; "
+                f"delimiter {sep!r})"
+            )
         row = [_number(fv, ln, where, kind) for fv, kind in zip(fields, kinds)]
         val = dict(zip(kinds, row))
         prev = check_row_frequency(val["frequency"], prev, ln, where, "frequency")

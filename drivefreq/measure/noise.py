@@ -101,7 +101,7 @@ def _correlation(frf: FRF, lags: np.ndarray) -> np.ndarray:
         return (lags == 0).astype(float)
     a = window_taps(chain.window)
     m = a.size - 1
-    table = np.array([float(np.sum(a[:a.size - lag] * a[lag:])) for lag in range(m + 1)]) / float(np.sum(a**2))
+    table = np.array([float(np.sum(a[: a.size - lag] * a[lag:])) for lag in range(m + 1)]) / float(np.sum(a**2))
     mag = np.abs(lags)
     return np.where(mag <= m, table[np.minimum(mag, m)] ** 2, 0.0)
 
@@ -112,14 +112,15 @@ def _neighbours(n: int, count: int) -> np.ndarray:
     k = np.arange(n)[:, None]
     offsets = np.r_[np.arange(-half - 1, -1), np.arange(2, half + 2)]
     out = k + offsets
-    for i in np.flatnonzero((out < 0).any(axis=1) | (out >= n).any(axis=1)):   # the edges
+    for i in np.flatnonzero((out < 0).any(axis=1) | (out >= n).any(axis=1)):  # the edges
         cand = np.array([j for j in range(n) if abs(j - i) >= 2])
         out[i] = np.sort(cand[np.lexsort((cand, np.abs(cand - i)))[:count]])
     return out
 
 
-def estimate_noise(frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_width: int = NOISE_HALF_WIDTH,
-                   pool: int = NOISE_POOL) -> np.ndarray:
+def estimate_noise(
+    frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_width: int = NOISE_HALF_WIDTH, pool: int = NOISE_POOL
+) -> np.ndarray:
     """Per-line standard deviation of the noise of *frf*, estimated from the FRF itself (module docstring).
 
     Parameters
@@ -162,21 +163,24 @@ def estimate_noise(frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_w
     if not isinstance(frf, FRF):
         raise ParameterError(f"estimate_noise needs an FRF, got {type(frf).__name__}")
     if not isinstance(degrees, tuple) or len(degrees) != 2:
-        raise ParameterError(f"degrees={degrees!r} must be a pair (numerator, denominator) of integers >= 0",
-                             parameter="degrees")
+        raise ParameterError(
+            f"degrees={degrees!r} must be a pair (numerator, denominator) of integers >= 0", parameter="degrees"
+        )
     d = v.positive_int("degrees", degrees[0], minimum=0)
     den = v.positive_int("degrees", degrees[1], minimum=0)
     q = v.positive_int("half_width", half_width, minimum=(d + den + 3) // 2)
     p = v.positive_int("pool", pool)
     n = len(frf)
     if n < 2 * q + 3:
-        raise DataError(f"the FRF has {n} lines; estimating its noise from the FRF itself needs at least "
-                        f"{2 * q + 3} (a local model over {2 * q} of them at every line)")
+        raise DataError(
+            f"the FRF has {n} lines; estimating its noise from the FRF itself needs at least "
+            f"{2 * q + 3} (a local model over {2 * q} of them at every line)"
+        )
     f, h = frf.f_hz, frf.h
     spacing = float(np.median(np.diff(f)))
     chain = frf.chain
     bin_hz = chain.line_spacing_hz if chain is not None and chain.line_spacing_hz else spacing
-    j = _neighbours(n, 2 * q)                                           # (n, 2q)
+    j = _neighbours(n, 2 * q)  # (n, 2q)
     pts = np.concatenate([f[:, None], f[j]], axis=1)
     corr = _correlation(frf, np.rint((pts[:, :, None] - pts[:, None, :]) / bin_hz).astype(int))
     x = (f[j] - f[:, None]) / spacing
@@ -191,9 +195,11 @@ def estimate_noise(frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_w
         with np.errstate(divide="ignore", invalid="ignore"):
             stat = ((rss0 - rss) / (2 * den)) / (rss / dof)
         ratio = np.where(stat > fdtri(2 * den, dof, 0.99), ratio, ratio0)
-    if not np.any(ratio > (1e-10 * np.abs(h)) ** 2):         # residuals at the rounding level only
-        raise DataError("the FRF is exactly smooth (its local model fits every window): it shows no noise to "
-                        "estimate; give its std or coherence with n_averages")
+    if not np.any(ratio > (1e-10 * np.abs(h)) ** 2):  # residuals at the rounding level only
+        raise DataError(
+            "the FRF is exactly smooth (its local model fits every window): it shows no noise to "
+            "estimate; give its std or coherence with n_averages"
+        )
     first = _running_median(ratio, p) / math.log(2.0)
     keep = (ratio <= -math.log(_ALPHA) * first) & (ratio > 0)
     second = _log_trend(np.log(np.maximum(f, spacing / 2)), ratio, keep, p)
@@ -204,8 +210,9 @@ def estimate_noise(frf: FRF, *, degrees: tuple[int, int] = NOISE_DEGREES, half_w
     return np.sqrt(sigma2)
 
 
-def _deleted(h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray]:
+def _deleted(
+    h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Per line: ``|e_k|²/v_k`` of the local model ``N/D`` (degrees *d*, *den*) on the lines *j*, and the fit's RSS.
 
     Levy's linear form ``h_j D(x_j) ≈ N(x_j)``, ``D = 1 + b₁x + …``; ``ĥ_k = N(0)``; to first order in the
@@ -215,7 +222,7 @@ def _deleted(h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr
     m = np.stack([x**i + 0j for i in range(d + 1)] + [-hj * x**i for i in range(1, den + 1)], axis=-1)
     scale = np.linalg.norm(m, axis=1, keepdims=True)
     scale[scale == 0] = 1.0
-    pinv = np.linalg.pinv(m / scale, rcond=1e-10) / np.swapaxes(scale, 1, 2)   # (n, unknowns, 2q)
+    pinv = np.linalg.pinv(m / scale, rcond=1e-10) / np.swapaxes(scale, 1, 2)  # (n, unknowns, 2q)
     theta = np.einsum("nuj,nj->nu", pinv, hj)
     rss = np.sum(np.abs(np.einsum("nju,nu->nj", m, theta) - hj) ** 2, axis=1)
     dx = 1.0 + sum(theta[:, d + i, None] * x**i for i in range(1, den + 1))
@@ -237,15 +244,15 @@ def _log_trend(x: np.ndarray, ratio: np.ndarray, keep: np.ndarray, half: int) ->
     n = x.size
     width = min(n, 2 * half + 1)
     start = np.clip(np.arange(n) - half, 0, n - width)
-    idx = start[:, None] + np.arange(width)                                 # (n, width)
+    idx = start[:, None] + np.arange(width)  # (n, width)
     w = keep[idx].astype(float)
-    xs = x[idx] - x[:, None]                                                # centred at the line
+    xs = x[idx] - x[:, None]  # centred at the line
     ys = np.where(keep[idx], np.log(np.where(ratio[idx] > 0, ratio[idx], 1.0)), 0.0)
     s0, s1, s2 = w.sum(1), (w * xs).sum(1), (w * xs**2).sum(1)
     det = s0 * s2 - s1**2
     ok = (s0 >= 4) & (det > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        c = w * (s2[:, None] - s1[:, None] * xs) / det[:, None]            # the intercept's weights
+        c = w * (s2[:, None] - s1[:, None] * xs) / det[:, None]  # the intercept's weights
     ok &= np.all(c < 0.9, axis=1)
     c = np.where(ok[:, None], c, 0.0)
     out = np.exp(np.sum(c * ys, axis=1) + np.sum(np.where(w > 0, gammaln(1.0 - c), 0.0), axis=1))
@@ -256,5 +263,5 @@ def _running_median(x: np.ndarray, half: int) -> np.ndarray:
     """Median of *x* over ``[k - half, k + half]``, shifted to stay inside the array."""
     n = x.size
     width = min(n, 2 * half + 1)
-    windows = np.lib.stride_tricks.sliding_window_view(x, width)           # (n - width + 1, width)
+    windows = np.lib.stride_tricks.sliding_window_view(x, width)  # (n - width + 1, width)
     return np.median(windows, axis=1)[np.clip(np.arange(n) - half, 0, n - width)]

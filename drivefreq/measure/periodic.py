@@ -108,10 +108,20 @@ class PeriodicFRF:
         return out
 
 
-def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_periods: int = 0,
-                 excited_lines: Any = None, min_input_db: float = -40.0, input: str = "current",
-                 output: str = "motor-velocity", metadata: Mapping[str, str] | None = None,
-                 chain: MeasurementChain | None = None) -> PeriodicFRF:
+def periodic_frf(
+    u: Any,
+    y: Any,
+    *,
+    fs_hz: float,
+    period_samples: int,
+    drop_periods: int = 0,
+    excited_lines: Any = None,
+    min_input_db: float = -40.0,
+    input: str = "current",
+    output: str = "motor-velocity",
+    metadata: Mapping[str, str] | None = None,
+    chain: MeasurementChain | None = None,
+) -> PeriodicFRF:
     """Per-period FRF estimate of a periodically excited record (module docstring).
 
     Parameters
@@ -159,19 +169,25 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
     if isinstance(drop_periods, bool) or not isinstance(drop_periods, (int, np.integer)) or drop_periods < 0:
         raise ParameterError(f"drop_periods={drop_periods!r} must be an integer >= 0", parameter="drop_periods")
     if p > u.size:
-        raise ParameterError(f"period_samples={p} is longer than the record ({u.size} samples)",
-                             parameter="period_samples")
+        raise ParameterError(
+            f"period_samples={p} is longer than the record ({u.size} samples)", parameter="period_samples"
+        )
     if u.size % p:
-        raise DataError(f"the record has {u.size} samples = {u.size / p:.6g} periods of period_samples={p}; the "
-                        "periodic estimator needs whole periods: check period_samples (the excitation's period), "
-                        f"or cut the record to {u.size // p * p} samples (Recording.select(0, {u.size // p * p}))",
-                        parameter="period_samples")
+        raise DataError(
+            f"the record has {u.size} samples = {u.size / p:.6g} periods of period_samples={p}; the "
+            "periodic estimator needs whole periods: check period_samples (the excitation's period), "
+            f"or cut the record to {u.size // p * p} samples (Recording.select(0, {u.size // p * p}))",
+            parameter="period_samples",
+        )
     total = u.size // p
     r = total - int(drop_periods)
     if r < 2:
-        raise ParameterError(f"the record holds {total} periods of period_samples={p}; drop_periods={drop_periods} "
-                             f"leaves {r}, and at least 2 are needed to measure the noise from the spread between "
-                             "periods", parameter="drop_periods")
+        raise ParameterError(
+            f"the record holds {total} periods of period_samples={p}; drop_periods={drop_periods} "
+            f"leaves {r}, and at least 2 are needed to measure the noise from the spread between "
+            "periods",
+            parameter="drop_periods",
+        )
     start = int(drop_periods) * p
     scale = 2.0 / p
     uk = np.fft.rfft(u[start:].reshape(r, p), axis=1) * scale
@@ -192,40 +208,65 @@ def periodic_frf(u: Any, y: Any, *, fs_hz: float, period_samples: int, drop_peri
         if lines.size == 0 or lines[0] < 1 or lines[-1] >= n_lines:
             raise ParameterError(f"excited_lines must be line numbers in [1, {n_lines - 1}]")
         floor = 1e-12 * float(np.max(np.abs(ubar[1:]))) if n_lines > 1 else 0.0
-        weak = np.abs(ubar[lines]) <= floor                 # rounding level of the largest line
+        weak = np.abs(ubar[lines]) <= floor  # rounding level of the largest line
         if np.any(weak):
             bad = int(lines[np.flatnonzero(weak)[0]])
-            raise DataError(f"the input has no power at line {bad} ({bad * fs / p:g} Hz): below 1e-12 of its "
-                            "largest line")
+            raise DataError(
+                f"the input has no power at line {bad} ({bad * fs / p:g} Hz): below 1e-12 of its largest line"
+            )
     du, dy = uk - ubar, yk - ybar
     var_u = np.sum(np.abs(du) ** 2, axis=0) / (r - 1)
     var_y = np.sum(np.abs(dy) ** 2, axis=0) / (r - 1)
     cov_yu = np.sum(dy * du.conj(), axis=0) / (r - 1)
     h = ybar[lines] / ubar[lines]
-    var_h = (var_y[lines] + np.abs(h) ** 2 * var_u[lines] - 2 * np.real(np.conj(h) * cov_yu[lines])) \
-        / (r * np.abs(ubar[lines]) ** 2)
+    var_h = (var_y[lines] + np.abs(h) ** 2 * var_u[lines] - 2 * np.real(np.conj(h) * cov_yu[lines])) / (
+        r * np.abs(ubar[lines]) ** 2
+    )
     std = np.sqrt(np.maximum(var_h, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         num = np.abs(np.sum(uk[:, lines].conj() * yk[:, lines], axis=0)) ** 2
         den = np.sum(np.abs(uk[:, lines]) ** 2, axis=0) * np.sum(np.abs(yk[:, lines]) ** 2, axis=0)
         coh = np.clip(np.where(den > 0, num / den, 0.0), 0.0, 1.0)
     f_lines = np.arange(n_lines) * (fs / p)
-    meta = {"method": "periodic", "period_samples": str(p), "n_periods": str(r),
-            "dropped_periods": str(int(drop_periods))}
+    meta = {
+        "method": "periodic",
+        "period_samples": str(p),
+        "n_periods": str(r),
+        "dropped_periods": str(int(drop_periods)),
+    }
     meta.update(metadata or {})
     own = (chain or MeasurementChain()).replace(fs_hz=fs, estimator="periodic", window="boxcar", nperseg=p)
     free = np.setdiff1d(np.arange(lines[0], lines[-1] + 1), lines)
     nonexc = None
     std_d = None
     if free.size:
-        nonexc = LineLevels(f_hz=f_lines[free], odd=(free % 2 == 1), level=np.abs(ybar[free]),
-                            noise=np.sqrt(var_y[free] / r))
+        nonexc = LineLevels(
+            f_hz=f_lines[free], odd=(free % 2 == 1), level=np.abs(ybar[free]), noise=np.sqrt(var_y[free] / r)
+        )
         std_d = distortion_std(lines, ubar[lines], free, nonexc.level, nonexc.noise)
     meta["nonlinear_distortion"] = (
-        "measured at the free lines between the excited ones (std_distortion)" if std_d is not None else
-        "not measurable from these data: no free line between the excited ones of their kind (one realization "
-        "of a full multisine); a multisine with lines left out, or several realizations, would tell")
-    frf = FRF(f_hz=f_lines[lines], h=h, input=input, output=output, coherence=coh, std=std, n_averages=r,
-              std_distortion=std_d, metadata=meta, chain=own)
-    return PeriodicFRF(frf=frf, n_periods=r, dropped_periods=int(drop_periods), output_level=np.abs(ybar[lines]),
-                       output_noise=np.sqrt(var_y[lines] / r), nonexcited=nonexc)
+        "measured at the free lines between the excited ones (std_distortion)"
+        if std_d is not None
+        else "not measurable from these data: no free line between the excited ones of their kind (one realization "
+        "of a full multisine); a multisine with lines left out, or several realizations, would tell"
+    )
+    frf = FRF(
+        f_hz=f_lines[lines],
+        h=h,
+        input=input,
+        output=output,
+        coherence=coh,
+        std=std,
+        n_averages=r,
+        std_distortion=std_d,
+        metadata=meta,
+        chain=own,
+    )
+    return PeriodicFRF(
+        frf=frf,
+        n_periods=r,
+        dropped_periods=int(drop_periods),
+        output_level=np.abs(ybar[lines]),
+        output_noise=np.sqrt(var_y[lines] / r),
+        nonexcited=nonexc,
+    )

@@ -144,12 +144,24 @@ def _about(record: str) -> Iterator[None]:
         raise exc.reworded(f"{record}: {exc}") from None
 
 
-def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "random",
-             amplitude_pct: float = 20.0, duration_s: float = 60.0, fs_hz: float = 2000.0, seed: int = 0,
-             output: str = "motor-velocity", f_max_hz: float = 200.0, nperseg: int = 4096,
-             period_samples: int = 4096, grid: Literal["full", "odd", "odd-odd"] = "full",
-             amplitude_rad_s: float | None = None, metadata: Mapping[str, str] | None = None,
-             progress: Callable[[int, int], None] | None = None) -> SimulatedTest:
+def run_test(
+    rig: Rig,
+    *,
+    current_limit_a: float,
+    excitation: ExcitationKind = "random",
+    amplitude_pct: float = 20.0,
+    duration_s: float = 60.0,
+    fs_hz: float = 2000.0,
+    seed: int = 0,
+    output: str = "motor-velocity",
+    f_max_hz: float = 200.0,
+    nperseg: int = 4096,
+    period_samples: int = 4096,
+    grid: Literal["full", "odd", "odd-odd"] = "full",
+    amplitude_rad_s: float | None = None,
+    metadata: Mapping[str, str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulatedTest:
     """Excite *rig* with a test signal, record it and estimate the FRF commanded current → *output*.
 
     Parameters
@@ -211,30 +223,41 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     n = int(round(v.positive("duration_s", duration_s, unit="s") * fs))
     v.positive("amplitude_pct", amplitude_pct, unit="%")
     if isinstance(f_max_hz, bool) or not (isinstance(f_max_hz, (int, float, np.number)) and 0 < f_max_hz < fs / 2):
-        raise ParameterError(f"f_max_hz={f_max_hz!r} must be a finite frequency between 0 and fs_hz/2 = "
-                             f"{fs / 2:g} Hz (Nyquist)", parameter="f_max_hz")
+        raise ParameterError(
+            f"f_max_hz={f_max_hz!r} must be a finite frequency between 0 and fs_hz/2 = {fs / 2:g} Hz (Nyquist)",
+            parameter="f_max_hz",
+        )
     nper = v.positive_int("nperseg", nperseg, minimum=8)
     p = v.positive_int("period_samples", period_samples, minimum=8)
     v.positive_int("seed", seed, minimum=0)
     v.choice("excitation", excitation, ("random", "multisine", "chirp", "impact"))
     sensor = next((s for s in rig.sensors if s.quantity == output), None)
     if sensor is None:
-        raise ParameterError(f"output={output!r} is not measured; the rig records "
-                             f"{', '.join(s.quantity for s in rig.sensors)}", parameter="output")
+        raise ParameterError(
+            f"output={output!r} is not measured; the rig records {', '.join(s.quantity for s in rig.sensors)}",
+            parameter="output",
+        )
     loop = rig.loop
     at_reference = loop is not None and loop.excite == "reference"
     if at_reference and amplitude_rad_s is None:
-        raise ParameterError("an excitation at the velocity reference needs amplitude_rad_s (its level in rad/s; "
-                             "amplitude_pct is a percentage of the current limit)", parameter="amplitude_rad_s")
+        raise ParameterError(
+            "an excitation at the velocity reference needs amplitude_rad_s (its level in rad/s; "
+            "amplitude_pct is a percentage of the current limit)",
+            parameter="amplitude_rad_s",
+        )
     if amplitude_rad_s is not None and not at_reference:
-        raise ParameterError(f"amplitude_rad_s={amplitude_rad_s!r} is the level of an excitation at the velocity "
-                             "reference of a closed loop; this test excites the current (amplitude_pct)",
-                             parameter="amplitude_rad_s")
+        raise ParameterError(
+            f"amplitude_rad_s={amplitude_rad_s!r} is the level of an excitation at the velocity "
+            "reference of a closed loop; this test excites the current (amplitude_pct)",
+            parameter="amplitude_rad_s",
+        )
     record = f"duration_s={duration_s:g} at fs_hz={fs:g} is {n} samples"
     level: _Level
     if at_reference:
-        level = {"amplitude_a": v.positive("amplitude_rad_s", amplitude_rad_s, unit="rad/s"),
-                 "quantity": "velocity-command"}
+        level = {
+            "amplitude_a": v.positive("amplitude_rad_s", amplitude_rad_s, unit="rad/s"),
+            "quantity": "velocity-command",
+        }
     else:
         level = {"amplitude_pct": amplitude_pct, "current_limit_a": current_limit_a}
     seeds = np.random.SeedSequence(int(seed)).spawn(2)
@@ -244,29 +267,51 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     elif excitation == "impact":
         count = n // nper
         if count < 2:
-            raise ParameterError(f"{record}: {count} impact interval(s) of nperseg={nper}; at least 2 are needed",
-                                 parameter="duration_s")
+            raise ParameterError(
+                f"{record}: {count} impact interval(s) of nperseg={nper}; at least 2 are needed", parameter="duration_s"
+            )
         exc = impact(fs_hz=fs, n_impacts=count, interval_samples=nper, width_s=IMPACT_WIDTH_S, **level)
     else:
         reps = n // p
         if reps < 3:
-            raise ParameterError(f"{record}: {reps} period(s) of period_samples={p}; at least 3 are needed (the "
-                                 "first is dropped as transient)", parameter="duration_s")
+            raise ParameterError(
+                f"{record}: {reps} period(s) of period_samples={p}; at least 3 are needed (the "
+                "first is dropped as transient)",
+                parameter="duration_s",
+            )
         if excitation == "multisine":
-            exc = multisine(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz,
-                            grid=grid, rng=rng_exc, **level)
+            exc = multisine(
+                fs_hz=fs,
+                period_samples=p,
+                n_periods=reps,
+                f_lo_hz=fs / p,
+                f_hi_hz=f_max_hz,
+                grid=grid,
+                rng=rng_exc,
+                **level,
+            )
         else:
-            exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz,
-                                 **level)
+            exc = periodic_chirp(fs_hz=fs, period_samples=p, n_periods=reps, f_lo_hz=fs / p, f_hi_hz=f_max_hz, **level)
     rec = rig.run(exc, rng=rng_noise, progress=progress)
-    meta = {"source": "simulated", **(metadata or {}), "excitation": excitation,
-            **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if amplitude_rad_s is not None else {}),
-            "seed": str(int(seed)), "duration_s": repr(exc.duration_s), "sensor": sensor.name}
+    meta = {
+        "source": "simulated",
+        **(metadata or {}),
+        "excitation": excitation,
+        **({"amplitude_rad_s": repr(float(amplitude_rad_s))} if amplitude_rad_s is not None else {}),
+        "seed": str(int(seed)),
+        "duration_s": repr(exc.duration_s),
+        "sensor": sensor.name,
+    }
     if rig.hidden:
         meta["hidden"] = ";".join(format_effect(e) for e in rig.hidden)
     if loop is not None:
-        meta.update({"controller": loop.controller.describe(), "loop.excite": loop.excite,
-                     "reference_channel": loop.reference_name})
+        meta.update(
+            {
+                "controller": loop.controller.describe(),
+                "loop.excite": loop.excite,
+                "reference_channel": loop.reference_name,
+            }
+        )
     # what a comparison with a model needs to know about the test (drivefreq.analysis): the rig's first-order
     # hold of the command, the excitation's level and band, the current limit, the sensor's chain
     chain = recording_chain(rec, rig.command_name, sensor.name)
@@ -274,17 +319,34 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
     periodic = None
     u, y = rec.channel(rig.command_name), rec.channel(sensor.name)
     r = None if loop is None else rec.channel(loop.reference_name)
-    periodic_kw: _PeriodicOptions = {"fs_hz": fs, "period_samples": p, "drop_periods": 1,
-                                     "excited_lines": exc.excited_lines if excitation == "multisine" else None}
-    welch_kw: _WelchOptions = ({"fs_hz": fs, "nperseg": nper, "noverlap": 0, "window": "boxcar", "detrend": "none",
-                 "f_lo_hz": fs / nper, "f_hi_hz": f_max_hz} if excitation == "impact" else
-                {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz})
+    periodic_kw: _PeriodicOptions = {
+        "fs_hz": fs,
+        "period_samples": p,
+        "drop_periods": 1,
+        "excited_lines": exc.excited_lines if excitation == "multisine" else None,
+    }
+    welch_kw: _WelchOptions = (
+        {
+            "fs_hz": fs,
+            "nperseg": nper,
+            "noverlap": 0,
+            "window": "boxcar",
+            "detrend": "none",
+            "f_lo_hz": fs / nper,
+            "f_hi_hz": f_max_hz,
+        }
+        if excitation == "impact"
+        else {"fs_hz": fs, "nperseg": nper, "f_hi_hz": f_max_hz}
+    )
     with _about(record):
         if excitation in ("multisine", "chirp"):
-            periodic = (periodic_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **periodic_kw)
-                        if r is None else
-                        three_channel_periodic_frf(r, u, y, output=sensor.quantity, metadata=meta, chain=chain,
-                                                   **periodic_kw))
+            periodic = (
+                periodic_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **periodic_kw)
+                if r is None
+                else three_channel_periodic_frf(
+                    r, u, y, output=sensor.quantity, metadata=meta, chain=chain, **periodic_kw
+                )
+            )
             frf = periodic.frf
         elif r is None:
             frf = welch_frf(u, y, output=sensor.quantity, metadata=meta, chain=chain, **welch_kw)
@@ -293,13 +355,18 @@ def run_test(rig: Rig, *, current_limit_a: float, excitation: ExcitationKind = "
         functions = None
         if loop is not None:
             x = u if loop.excite == "current" else rec.channel(loop.feedback)
-            q: _Quantities = {"input": loop.excitation_quantity, "output": "current" if loop.excite == "current"
-                              else "motor-velocity"}
+            q: _Quantities = {
+                "input": loop.excitation_quantity,
+                "output": "current" if loop.excite == "current" else "motor-velocity",
+            }
             # T̂ = T·sinc² and Ŝ = 1 - T̂: no first-order hold of a command to model (closed_loop_frf), no sensor
             # chain of the command's (the excitation's level and band: the test's)
             loop_chain = chain.replace(command_hold=None, sensor_chain=())
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf
-                    if excitation in ("multisine", "chirp") else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            h_rx = (
+                periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf
+                if excitation in ("multisine", "chirp")
+                else welch_frf(r, x, **q, **welch_kw, chain=loop_chain)
+            )
             functions = loop_frfs(h_rx.replace(metadata={**meta, **h_rx.metadata}), excite=loop.excite)
     return SimulatedTest(excitation=exc, recording=rec, frf=frf, periodic=periodic, loop=functions)
 
@@ -316,8 +383,10 @@ def resolve_quantity(rec: Recording, channel: str, given: str | None, *, role: L
             return known
         if role == "input":
             return "current"
-        raise DataError(f"{rec.source or 'the recording'}: channel {channel!r} has no stated quantity; say what it "
-                        "records (output_quantity / --output-quantity angle|velocity|acceleration or e.g. load-angle)")
+        raise DataError(
+            f"{rec.source or 'the recording'}: channel {channel!r} has no stated quantity; say what it "
+            "records (output_quantity / --output-quantity angle|velocity|acceleration or e.g. load-angle)"
+        )
     if role == "input":
         return quantities.check_input(given, what="input_quantity")
     if given in ("angle", "velocity", "acceleration", "displacement"):
@@ -328,13 +397,26 @@ def resolve_quantity(rec: Recording, channel: str, given: str | None, *, role: L
     return quantities.check_output(given, what="output_quantity")
 
 
-def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantity: str | None = None,
-                       output_quantity: str | None = None, reference: str | None = None,
-                       reference_quantity: str | None = None, loop_functions: bool = False,
-                       period_samples: int | None = None, drop_periods: int = 0, nperseg: int = 4096,
-                       noverlap: int | None = None, estimator: Estimator = "H1", window: Window = "hann",
-                       f_lo_hz: float | None = None, f_hi_hz: float | None = None,
-                       progress: Callable[[int, int], None] | None = None) -> RecordingFRF:
+def frf_from_recording(
+    rec: Recording,
+    *,
+    input: str,
+    output: str,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    reference: str | None = None,
+    reference_quantity: str | None = None,
+    loop_functions: bool = False,
+    period_samples: int | None = None,
+    drop_periods: int = 0,
+    nperseg: int = 4096,
+    noverlap: int | None = None,
+    estimator: Estimator = "H1",
+    window: Window = "hann",
+    f_lo_hz: float | None = None,
+    f_hi_hz: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RecordingFRF:
     """FRF between two channels of a recording, with the recording's quality report.
 
     Periodic estimator when ``period_samples`` is given (``drop_periods``
@@ -377,18 +459,30 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     q_out = resolve_quantity(rec, output, output_quantity, role="output")
     v.band_hz("f_lo_hz", f_lo_hz, "f_hi_hz", f_hi_hz, zero_ok=True)
     if drop_periods and period_samples is None:
-        raise ParameterError(f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
-                             "periodic estimator (Welch uses every segment)", parameter="drop_periods")
+        raise ParameterError(
+            f"drop_periods={drop_periods!r} needs period_samples: it drops whole periods of the "
+            "periodic estimator (Welch uses every segment)",
+            parameter="drop_periods",
+        )
     if reference is None:
         for name, given in (("loop_functions", loop_functions), ("reference_quantity", reference_quantity)):
             if given:
-                raise ParameterError(f"{name}={given!r} needs a reference channel (the excitation of a closed-loop "
-                                     "test)", parameter=name)
+                raise ParameterError(
+                    f"{name}={given!r} needs a reference channel (the excitation of a closed-loop test)", parameter=name
+                )
     elif estimator != "H1":
-        raise ParameterError(f"estimator={estimator!r}: with a reference channel the FRF is the three-channel "
-                             "estimate S_ry/S_ru, which replaces H1, H2 and Hv", parameter="estimator")
-    excite = None if reference is None else excitation_point(rec, reference=reference, given=reference_quantity,
-                                                             loop_signal=(input, output) if loop_functions else None)
+        raise ParameterError(
+            f"estimator={estimator!r}: with a reference channel the FRF is the three-channel "
+            "estimate S_ry/S_ru, which replaces H1, H2 and Hv",
+            parameter="estimator",
+        )
+    excite = (
+        None
+        if reference is None
+        else excitation_point(
+            rec, reference=reference, given=reference_quantity, loop_signal=(input, output) if loop_functions else None
+        )
+    )
     meta = {"source": rec.source or "recording", "input_channel": input, "output_channel": output}
     if reference is not None:
         meta.update({"reference_channel": reference, "loop": "closed", **({"loop.excite": excite} if excite else {})})
@@ -402,38 +496,73 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
     u, y = rec.channel(input), rec.channel(output)
     r = None if reference is None else rec.channel(reference)
     for role, spec in roles.items():
-        gaps = np.flatnonzero(np.isnan(rec.channel(spec)))   # dropouts stay in a recording; an estimate needs none
+        gaps = np.flatnonzero(np.isnan(rec.channel(spec)))  # dropouts stay in a recording; an estimate needs none
         if gaps.size:
-            raise DataError(f"{rec.source or 'the recording'}: channel {spec!r} (the {role}) has {gaps.size} missing "
-                            f"sample{'s' if gaps.size != 1 else ''} (NaN), first at sample {int(gaps[0])} "
-                            f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
-                            "(Recording.select) or repair it", parameter=role)
+            raise DataError(
+                f"{rec.source or 'the recording'}: channel {spec!r} (the {role}) has {gaps.size} missing "
+                f"sample{'s' if gaps.size != 1 else ''} (NaN), first at sample {int(gaps[0])} "
+                f"(t = {gaps[0] / rec.fs_hz:.6g} s); an FRF needs a complete record: cut it "
+                "(Recording.select) or repair it",
+                parameter=role,
+            )
     res, functions = None, None
-    periodic_kw: _PeriodicOptions | None = (None if period_samples is None else
-                                             {"fs_hz": rec.fs_hz, "period_samples": period_samples,
-                                              "drop_periods": drop_periods})
-    welch_kw: _WelchOptions = {"fs_hz": rec.fs_hz, "nperseg": nperseg, "noverlap": noverlap, "window": window,
-                               "f_lo_hz": f_lo_hz, "f_hi_hz": f_hi_hz}
+    periodic_kw: _PeriodicOptions | None = (
+        None
+        if period_samples is None
+        else {"fs_hz": rec.fs_hz, "period_samples": period_samples, "drop_periods": drop_periods}
+    )
+    welch_kw: _WelchOptions = {
+        "fs_hz": rec.fs_hz,
+        "nperseg": nperseg,
+        "noverlap": noverlap,
+        "window": window,
+        "f_lo_hz": f_lo_hz,
+        "f_hi_hz": f_hi_hz,
+    }
     with _about(rec.source or "the recording"):
         if periodic_kw is not None:
-            res = (periodic_frf(u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
-                                **periodic_kw) if r is None else
-                   three_channel_periodic_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts},
-                                              chain=chain, **periodic_kw))
+            res = (
+                periodic_frf(u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain, **periodic_kw)
+                if r is None
+                else three_channel_periodic_frf(
+                    r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain, **periodic_kw
+                )
+            )
             frf = res.frf
         elif r is None:
-            frf = welch_frf(u, y, estimator=estimator, input=q_in, output=q_out, metadata={**meta, **counts},
-                            chain=chain, progress=progress, **welch_kw)
+            frf = welch_frf(
+                u,
+                y,
+                estimator=estimator,
+                input=q_in,
+                output=q_out,
+                metadata={**meta, **counts},
+                chain=chain,
+                progress=progress,
+                **welch_kw,
+            )
         else:
-            frf = three_channel_frf(r, u, y, input=q_in, output=q_out, metadata={**meta, **counts}, chain=chain,
-                                    progress=progress, **welch_kw)
+            frf = three_channel_frf(
+                r,
+                u,
+                y,
+                input=q_in,
+                output=q_out,
+                metadata={**meta, **counts},
+                chain=chain,
+                progress=progress,
+                **welch_kw,
+            )
         if r is not None and excite is not None and loop_functions:
             x, q_x = (u, "current") if excite == "current" else (y, q_out)
             q: _Quantities = {"input": "current" if excite == "current" else "velocity-command", "output": q_x}
             # S and T from the reference: no hold of the command to model, no sensor chain of its own
             loop_chain = None if chain is None else chain.replace(command_hold=None, sensor_chain=())
-            h_rx = (periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf if periodic_kw is not None
-                    else welch_frf(r, x, **q, **welch_kw, chain=loop_chain))
+            h_rx = (
+                periodic_frf(r, x, **q, **periodic_kw, chain=loop_chain).frf
+                if periodic_kw is not None
+                else welch_frf(r, x, **q, **welch_kw, chain=loop_chain)
+            )
             plain = {k: val for k, val in meta.items() if k not in ("input_channel", "output_channel")}
             functions = loop_frfs(h_rx.replace(metadata={**plain, **h_rx.metadata}), excite=excite)
     report = rec.quality(period_samples=period_samples, skip_periods=drop_periods)
@@ -448,17 +577,22 @@ def frf_from_recording(rec: Recording, *, input: str, output: str, input_quantit
         frf = frf.between(0.0 if f_lo_hz is None else f_lo_hz, frf.f_hz[-1] if f_hi_hz is None else f_hi_hz)
         if functions is not None:
             lo, hi = frf.f_hz[0], frf.f_hz[-1]
-            functions = LoopFRFs(sensitivity=functions.sensitivity.between(lo, hi),
-                                 complementary=functions.complementary.between(lo, hi), excite=functions.excite)
+            functions = LoopFRFs(
+                sensitivity=functions.sensitivity.between(lo, hi),
+                complementary=functions.complementary.between(lo, hi),
+                excite=functions.excite,
+            )
     return RecordingFRF(frf=frf, quality=report, periodic=res, loop=functions)
 
 
-
 #: Recording metadata → the chain's header key (:func:`recording_chain`); the first key present wins.
-_RECORDING_KEYS = (("amplitude_pct", ("amplitude_pct", "excitation.amplitude_pct")),
-                   ("excitation_rms_a", ("excitation.rms_a",)),
-                   ("excitation.f_lo_hz", ("excitation.f_lo_hz",)), ("excitation.f_hi_hz", ("excitation.f_hi_hz",)),
-                   ("current_limit_a", ("current_limit_a", "excitation.current_limit_a")))
+_RECORDING_KEYS = (
+    ("amplitude_pct", ("amplitude_pct", "excitation.amplitude_pct")),
+    ("excitation_rms_a", ("excitation.rms_a",)),
+    ("excitation.f_lo_hz", ("excitation.f_lo_hz",)),
+    ("excitation.f_hi_hz", ("excitation.f_hi_hz",)),
+    ("current_limit_a", ("current_limit_a", "excitation.current_limit_a")),
+)
 
 
 def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain | None:
@@ -494,8 +628,7 @@ def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain
     where = rec.source or "the recording"
     try:
         chain, _ = MeasurementChain.from_header(head)
-        own = {n: parse_sensor_chain(m[f"sensor_chain.{n}"]) for n in (name_in, name_out)
-               if f"sensor_chain.{n}" in m}
+        own = {n: parse_sensor_chain(m[f"sensor_chain.{n}"]) for n in (name_in, name_out) if f"sensor_chain.{n}" in m}
     except ParameterError as exc:
         raise DataError(f"{where}: metadata {exc}") from None
     out_chain, in_chain = list(own.get(name_out, ())), list(own.get(name_in, ())) if name_in != name_out else []
@@ -506,5 +639,5 @@ def recording_chain(rec: Recording, input: str, output: str) -> MeasurementChain
     if not out_chain and not in_chain:
         return chain
     if in_chain:
-        return chain      # the input's own dynamics do not cancel: the sensor chain stays unknown
+        return chain  # the input's own dynamics do not cancel: the sensor chain stays unknown
     return (chain or MeasurementChain()).replace(sensor_chain=tuple(out_chain))

@@ -34,15 +34,15 @@ def butterworth(order: int, fc_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True, eq=False)
 class _Linear:
-    core: lti.SingleInputSS                # command input column -> native outputs
-    names: tuple[str, ...]                 # quantity names of the native outputs
+    core: lti.SingleInputSS  # command input column -> native outputs
+    names: tuple[str, ...]  # quantity names of the native outputs
     structure: str
 
 
 @dataclass(frozen=True, eq=False)
 class _CurrentPath:
-    prefilter: lti.SingleInputSS | None    # rational effects before the plant
-    lag: lti.SingleInputSS | None          # current-loop lag (seen by the measured current)
+    prefilter: lti.SingleInputSS | None  # rational effects before the plant
+    lag: lti.SingleInputSS | None  # current-loop lag (seen by the measured current)
     delay_s: float
 
 
@@ -72,8 +72,9 @@ def _current_path(effects: Sequence[Effect]) -> _CurrentPath:
             continue
         r = e.rational()
         if r is None:
-            raise ParameterError(f"effect {e.name!r} has no rational form and is not a delay; the rig cannot "
-                                 "simulate it")
+            raise ParameterError(
+                f"effect {e.name!r} has no rational form and is not a delay; the rig cannot simulate it"
+            )
         ss = lti.rational_ss(r.num, r.den)
         pre.append(ss)
         if isinstance(e, CurrentLoopLag):
@@ -101,8 +102,10 @@ def _from_control(sys: Any, input: str, plant_outputs: tuple[str, ...] | None) -
         try:
             quantities.check_output(q)
         except ParameterError:
-            raise ParameterError(f"output {q!r} of the python-control system is not a quantity name; give "
-                                 "Rig(plant_outputs=('motor-velocity', ...))") from None
+            raise ParameterError(
+                f"output {q!r} of the python-control system is not a quantity name; give "
+                "Rig(plant_outputs=('motor-velocity', ...))"
+            ) from None
     a, b, c, d = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
     return _Linear(core=lti.SingleInputSS(a, b[:, j], c, d[:, j]), names=names, structure="python-control")
 
@@ -114,17 +117,21 @@ def _adapt(plant: Any, input: str, plant_outputs: tuple[str, ...] | None) -> tup
         effects, plant = plant.effects, plant.model
     if hasattr(plant, "matrices") and hasattr(plant, "inputs") and hasattr(plant, "outputs"):
         if input not in plant.inputs:
-            raise ParameterError(f"input={input!r} is not an input of the {plant.structure} model; use one of "
-                                 f"{', '.join(plant.inputs)}")
+            raise ParameterError(
+                f"input={input!r} is not an input of the {plant.structure} model; use one of {', '.join(plant.inputs)}"
+            )
         a, b, c, d = plant.matrices
         j = plant.inputs.index(input)
-        return _Linear(core=lti.SingleInputSS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs),
-                       structure=plant.structure), effects
+        return _Linear(
+            core=lti.SingleInputSS(a, b[:, j], c, d[:, j]), names=tuple(plant.outputs), structure=plant.structure
+        ), effects
     if type(plant).__module__.split(".")[0] == "control":
         return _from_control(plant, input, plant_outputs), effects
-    if callable(getattr(plant, "simulate", None)) and hasattr(plant, "outputs"):   # a TimeDomainPlant
+    if callable(getattr(plant, "simulate", None)) and hasattr(plant, "outputs"):  # a TimeDomainPlant
         if effects:
             raise ParameterError("wrap time-domain plants' effects with Rig(hidden=...), not WithEffects")
         return plant, effects
-    raise ParameterError(f"plant of type {type(plant).__name__} is neither a drivefreq linear model, a "
-                         "python-control LTI system nor a TimeDomainPlant (outputs + simulate())")
+    raise ParameterError(
+        f"plant of type {type(plant).__name__} is neither a drivefreq linear model, a "
+        "python-control LTI system nor a TimeDomainPlant (outputs + simulate())"
+    )

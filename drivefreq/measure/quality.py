@@ -50,7 +50,6 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-
 import numpy as np
 
 from .. import _validate as v
@@ -108,26 +107,39 @@ class ChannelQuality:
         parts = []
         if self.spikes.size:
             first = int(self.spikes[0])
-            parts.append(f"{self.spikes.size} spike sample{'s' if self.spikes.size != 1 else ''} "
-                         f"(> {self.spike_threshold:g} σ̂ from the "
-                         f"{'periodic pattern' if self.method == 'periodic' else 'cubic through the neighbours'}, "
-                         f"σ̂ = {self.spike_sigma:.3g}), first at sample {first} (t = {first / fs_hz:.6g} s)")
+            parts.append(
+                f"{self.spikes.size} spike sample{'s' if self.spikes.size != 1 else ''} "
+                f"(> {self.spike_threshold:g} σ̂ from the "
+                f"{'periodic pattern' if self.method == 'periodic' else 'cubic through the neighbours'}, "
+                f"σ̂ = {self.spike_sigma:.3g}), first at sample {first} (t = {first / fs_hz:.6g} s)"
+            )
         if self.missing.size:
             first = int(self.missing[0])
-            parts.append(f"{self.missing.size} missing sample{'s' if self.missing.size != 1 else ''} (NaN), "
-                         f"first at sample {first}")
+            parts.append(
+                f"{self.missing.size} missing sample{'s' if self.missing.size != 1 else ''} (NaN), "
+                f"first at sample {first}"
+            )
         if self.held:
             start, length = self.held[0]
-            parts.append(f"{len(self.held)} run{'s' if len(self.held) != 1 else ''} of held values "
-                         f"({self.n_held_samples} samples), first at sample {start} "
-                         f"({length} samples)")
+            parts.append(
+                f"{len(self.held)} run{'s' if len(self.held) != 1 else ''} of held values "
+                f"({self.n_held_samples} samples), first at sample {start} "
+                f"({length} samples)"
+            )
         body = "; ".join(parts) if parts else "no spikes or dropouts"
         return f"{self.name}: {body}; range [{self.min_value:.6g}, {self.max_value:.6g}]"
 
     def brief(self) -> str:
         """The counts only, e.g. ``iq_adx 664 spikes`` or ``q 4 missing, 12 held`` (``clean`` channels: ``name``)."""
-        counts = [f"{n} {what}" for n, what in ((self.spikes.size, "spikes" if self.spikes.size != 1 else "spike"),
-                                                  (self.missing.size, "missing"), (self.n_held_samples, "held")) if n]
+        counts = [
+            f"{n} {what}"
+            for n, what in (
+                (self.spikes.size, "spikes" if self.spikes.size != 1 else "spike"),
+                (self.missing.size, "missing"),
+                (self.n_held_samples, "held"),
+            )
+            if n
+        ]
         return " ".join([self.name] + ([", ".join(counts)] if counts else []))
 
 
@@ -157,8 +169,9 @@ def _robust_sigma(r: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(r)))
 
 
-def find_spikes(x: np.ndarray, *, period_samples: int | None = None, skip_periods: int = 0,
-                threshold: float = 10.0) -> tuple[np.ndarray, float, str]:
+def find_spikes(
+    x: np.ndarray, *, period_samples: int | None = None, skip_periods: int = 0, threshold: float = 10.0
+) -> tuple[np.ndarray, float, str]:
     """Indices of spikes in *x*, the residual scale σ̂ and the method (module docstring).
 
     NaN samples are ignored here (they are dropouts). With
@@ -172,12 +185,12 @@ def find_spikes(x: np.ndarray, *, period_samples: int | None = None, skip_period
         n_per = x.size // p - skip_periods
         if n_per >= 3:
             start = skip_periods * p
-            block = x[start:start + n_per * p].reshape(n_per, p)
+            block = x[start : start + n_per * p].reshape(n_per, p)
             with warnings.catch_warnings():  # all-NaN rows or columns: their residual stays NaN
                 warnings.simplefilter("ignore", RuntimeWarning)
                 block = block - np.nanmedian(block, axis=1, keepdims=True)
                 r = block - np.nanmedian(block, axis=0)
-                r = r - np.nanmedian(r, axis=1, keepdims=True)     # the polish's second row sweep
+                r = r - np.nanmedian(r, axis=1, keepdims=True)  # the polish's second row sweep
             r = r.ravel()
             ok = np.isfinite(r)
             sigma = _robust_sigma(r[ok]) if np.any(ok) else 0.0
@@ -220,8 +233,15 @@ def find_held_runs(x: np.ndarray, *, min_samples: int = 10) -> tuple[tuple[int, 
     return tuple((int(s), int(n)) for s, n in zip(starts[keep], lengths[keep]))
 
 
-def check_quality(channels: Mapping[str, np.ndarray], *, fs_hz: float, period_samples: int | None = None,
-                  skip_periods: int = 0, spike_threshold: float = 10.0, min_held_samples: int = 10) -> QualityReport:
+def check_quality(
+    channels: Mapping[str, np.ndarray],
+    *,
+    fs_hz: float,
+    period_samples: int | None = None,
+    skip_periods: int = 0,
+    spike_threshold: float = 10.0,
+    min_held_samples: int = 10,
+) -> QualityReport:
     """Spikes, missing samples and held runs of each channel (module docstring).
 
     Returns
@@ -233,13 +253,21 @@ def check_quality(channels: Mapping[str, np.ndarray], *, fs_hz: float, period_sa
     out = []
     for name, x in channels.items():
         x = np.asarray(x, dtype=float)
-        spikes, sigma, method = find_spikes(x, period_samples=period_samples, skip_periods=skip_periods,
-                                            threshold=spike_threshold)
+        spikes, sigma, method = find_spikes(
+            x, period_samples=period_samples, skip_periods=skip_periods, threshold=spike_threshold
+        )
         finite = x[np.isfinite(x)]
-        out.append(ChannelQuality(
-            name=name, spikes=spikes, missing=np.flatnonzero(np.isnan(x)),
-            held=find_held_runs(x, min_samples=min_held_samples), spike_sigma=sigma, method=method,
-            spike_threshold=float(spike_threshold),
-            min_value=float(finite.min()) if finite.size else float("nan"),
-            max_value=float(finite.max()) if finite.size else float("nan")))
+        out.append(
+            ChannelQuality(
+                name=name,
+                spikes=spikes,
+                missing=np.flatnonzero(np.isnan(x)),
+                held=find_held_runs(x, min_samples=min_held_samples),
+                spike_sigma=sigma,
+                method=method,
+                spike_threshold=float(spike_threshold),
+                min_value=float(finite.min()) if finite.size else float("nan"),
+                max_value=float(finite.max()) if finite.size else float("nan"),
+            )
+        )
     return QualityReport(channels=tuple(out), fs_hz=v.positive("fs_hz", fs_hz, unit="Hz"))

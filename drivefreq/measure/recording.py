@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
-from .._pickle import reduce_through_init
 from .. import quantities
+from .._pickle import reduce_through_init
 from ..errors import DataError, ParameterError
 
 __all__ = ["Recording"]
@@ -64,17 +64,24 @@ class Recording:
         out: dict[str, np.ndarray] = {}
         length = None
         for name, data in self.channels.items():
-            if not isinstance(name, str) or not name.strip() or name != name.strip() or "," in name \
-                    or name.startswith("-"):
-                raise ParameterError(f"channel name {name!r} must be non-empty, without commas, surrounding "
-                                     "spaces or a leading '-' (which means 'flip the sign')")
+            if (
+                not isinstance(name, str)
+                or not name.strip()
+                or name != name.strip()
+                or "," in name
+                or name.startswith("-")
+            ):
+                raise ParameterError(
+                    f"channel name {name!r} must be non-empty, without commas, surrounding "
+                    "spaces or a leading '-' (which means 'flip the sign')"
+                )
             arr = v.frozen_array(f"channel {name!r}", data, allow_nan=True)
             if length is None:
                 length = arr.size
             elif arr.size != length:
                 raise ParameterError(f"channel {name!r} has {arr.size} samples, the others {length}")
             out[name] = arr
-        if length is None or length < 2:      # None: no channel (refused above)
+        if length is None or length < 2:  # None: no channel (refused above)
             raise ParameterError(f"a recording needs at least 2 samples, got {length}")
         object.__setattr__(self, "channels", MappingProxyType(out))
         object.__setattr__(self, "fs_hz", v.positive("fs_hz", self.fs_hz, unit="Hz"))
@@ -100,8 +107,10 @@ class Recording:
 
     def __repr__(self) -> str:
         src = f", source={self.source!r}" if self.source else ""
-        return (f"Recording({len(self.channels)} channels × {len(self)} samples at {self.fs_hz:g} Hz: "
-                f"{', '.join(self.channels)}{src})")
+        return (
+            f"Recording({len(self.channels)} channels × {len(self)} samples at {self.fs_hz:g} Hz: "
+            f"{', '.join(self.channels)}{src})"
+        )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -141,9 +150,11 @@ class Recording:
         """
         name, sign = self.split_sign(spec)
         if name not in self.channels:
-            why = self.metadata.get("ignored_variables.reasons")   # a file's variables that are no channels
-            raise DataError(f"{self._where()}no channel {name!r}; the recording has {', '.join(self.channels)}"
-                            + (f"; not channels: {why}" if why else ""))
+            why = self.metadata.get("ignored_variables.reasons")  # a file's variables that are no channels
+            raise DataError(
+                f"{self._where()}no channel {name!r}; the recording has {', '.join(self.channels)}"
+                + (f"; not channels: {why}" if why else "")
+            )
         data = self.channels[name]
         return data if sign > 0 else -data
 
@@ -157,20 +168,32 @@ class Recording:
         """Samples ``start:stop`` of every channel as a new recording (an explicit trim)."""
         n = len(self)
         stop = n if stop is None else stop
-        if not (isinstance(start, (int, np.integer)) and isinstance(stop, (int, np.integer))
-                and 0 <= start < stop <= n):
+        if not (
+            isinstance(start, (int, np.integer)) and isinstance(stop, (int, np.integer)) and 0 <= start < stop <= n
+        ):
             raise ParameterError(f"select({start!r}, {stop!r}) must satisfy 0 <= start < stop <= {n}")
         meta = dict(self.metadata)
         meta["selected_samples"] = f"{start}:{stop}"
-        return dataclasses.replace(self, channels={k: a[start:stop] for k, a in self.channels.items()},
-                                   metadata=meta)
+        return dataclasses.replace(self, channels={k: a[start:stop] for k, a in self.channels.items()}, metadata=meta)
 
-    def quality(self, channels: Any = None, *, period_samples: int | None = None, skip_periods: int = 0,
-                spike_threshold: float = 10.0, min_held_samples: int = 10) -> Any:
+    def quality(
+        self,
+        channels: Any = None,
+        *,
+        period_samples: int | None = None,
+        skip_periods: int = 0,
+        spike_threshold: float = 10.0,
+        min_held_samples: int = 10,
+    ) -> Any:
         """Spikes and dropouts of the channels (all by default); see :func:`check_quality`."""
         from .quality import check_quality
 
         names = self.names if channels is None else [self.split_sign(c)[0] for c in channels]
-        return check_quality({n: self.channel(n) for n in names}, fs_hz=self.fs_hz, period_samples=period_samples,
-                             skip_periods=skip_periods, spike_threshold=spike_threshold,
-                             min_held_samples=min_held_samples)
+        return check_quality(
+            {n: self.channel(n) for n in names},
+            fs_hz=self.fs_hz,
+            period_samples=period_samples,
+            skip_periods=skip_periods,
+            spike_threshold=spike_threshold,
+            min_held_samples=min_held_samples,
+        )

@@ -46,10 +46,10 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
-from ..errors import DataError, ParameterError
 from .._files import parse_document, read_bytes, write_atomic
-from . import _textfile as tf
+from ..errors import DataError, ParameterError
 from . import _matcheck
+from . import _textfile as tf
 from ._matcheck import check_mat_v5
 from ._uff_scan import UFF_SUFFIXES
 from .recording import Recording
@@ -103,8 +103,10 @@ def read_recording(path: str | Path, *, fs_hz: float | None = None) -> Recording
     elif suffix == ".mat":
         channels, head, fs_file, qty, meta = _vectors(_load_mat(raw, where), where)
     else:
-        raise DataError(f"{where}: recordings must end in .csv, .npz or .mat (or .uff, .unv: UFF58), not "
-                        f"{suffix or '(no suffix)'!r}")
+        raise DataError(
+            f"{where}: recordings must end in .csv, .npz or .mat (or .uff, .unv: UFF58), not "
+            f"{suffix or '(no suffix)'!r}"
+        )
     fs = _sample_rate(given, head, fs_file, channels.pop("t_s", None), where, first_line)
     if not channels:
         raise DataError(f"{where}: no channels besides t_s")
@@ -136,8 +138,10 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
             raise DataError(f"{where} line {i + 1}: header {v.quote(key, 60)} appears twice")
         if key == "format":
             if value != "drivefreq-recording 1":
-                raise DataError(f"{where} line {i + 1}: format {value[:40]!r} is not supported; this reader "
-                                "reads 'drivefreq-recording 1'")
+                raise DataError(
+                    f"{where} line {i + 1}: format {value[:40]!r} is not supported; this reader "
+                    "reads 'drivefreq-recording 1'"
+                )
         elif key == "fs_hz":
             fs_head = tf.number(value, i + 1, where, "fs_hz")
             if fs_head <= 0:
@@ -156,8 +160,10 @@ def _parse_csv(raw: bytes, where: str) -> tuple[dict, str, float | None, dict, d
     names = [c.strip() for c in lines[i].split(",")]
     for name in names:
         if not name or name.startswith("-") or tf.NUMBER.fullmatch(name):
-            raise DataError(f"{where} line {i + 1}: channel name {v.quote(name, 60)} must be non-empty text, not a number, "
-                            "and not start with '-'")
+            raise DataError(
+                f"{where} line {i + 1}: channel name {v.quote(name, 60)} must be non-empty text, not a number, "
+                "and not start with '-'"
+            )
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         raise DataError(f"{where} line {i + 1}: channel name {v.quote(dup, 60)} appears twice")
@@ -199,8 +205,10 @@ def _load_npz(raw: bytes, where: str) -> dict[str, Any]:
         inflated = sum(m.file_size for m in members)
         cap = _matcheck.MAX_INFLATED_BYTES
         if inflated > cap:
-            raise DataError(f"{where}: its variables inflate to {inflated} bytes; an .npz recording may hold at most "
-                            f"{cap} bytes ({cap / 2**20:g} MiB) uncompressed")
+            raise DataError(
+                f"{where}: its variables inflate to {inflated} bytes; an .npz recording may hold at most "
+                f"{cap} bytes ({cap / 2**20:g} MiB) uncompressed"
+            )
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             return {k: npz[k] for k in npz.files}
     except DataError:
@@ -217,7 +225,7 @@ def _load_mat(raw: bytes, where: str) -> dict[str, Any]:
         raise DataError(f"{where}: MATLAB v7.3 (HDF5) files are not supported; save with -v7")
     if not head.startswith(b"MATLAB 5.0 MAT-file") or len(raw) < 128:
         raise DataError(f"{where}: not a MATLAB v5/v6/v7 .mat file (header must start with 'MATLAB 5.0 MAT-file')")
-    check_mat_v5(raw, where)          # scipy.io crashes (segfault) on some damaged tags
+    check_mat_v5(raw, where)  # scipy.io crashes (segfault) on some damaged tags
     from scipy.io import loadmat
 
     with warnings.catch_warnings(record=True) as caught:
@@ -252,7 +260,7 @@ def _vectors(data: dict[str, Any], where: str) -> tuple[dict, str, float | None,
                 scalars[name] = float(arr.ravel()[0])
                 continue
             if arr.ndim == 1 or (arr.ndim == 2 and 1 in arr.shape):
-                with np.errstate(invalid="ignore"):      # a signalling NaN stays a NaN (a dropout), quietly
+                with np.errstate(invalid="ignore"):  # a signalling NaN stays a NaN (a dropout), quietly
                     vectors[name] = arr.astype(float).ravel()
                 continue
         if arr is not None and arr.dtype.kind == "U" and arr.size == 1 and len(str(arr.ravel()[0])) <= 200:
@@ -305,8 +313,7 @@ def _metadata(stored: Any, where: str) -> tuple[dict[str, str], dict[str, str]]:
     at = f"{where}: variable {_META_VAR}"
     arr = np.asarray(stored)
     if arr.dtype.kind != "U" or arr.size != 1:
-        raise DataError(f"{at} is not the JSON text drivefreq writes (a {arr.dtype.kind!r} array of shape "
-                        f"{arr.shape})")
+        raise DataError(f"{at} is not the JSON text drivefreq writes (a {arr.dtype.kind!r} array of shape {arr.shape})")
     doc = parse_document(str(arr.ravel()[0]).encode("utf-8", "surrogatepass"), at, kind="json")
     out = []
     for key in ("quantities", "metadata"):
@@ -317,8 +324,9 @@ def _metadata(stored: Any, where: str) -> tuple[dict[str, str], dict[str, str]]:
     return out[0], out[1]
 
 
-def _sample_rate(given: float | None, how: str, from_file: float | None, t_s: np.ndarray | None,
-                 where: str, first_line: int | None) -> float:
+def _sample_rate(
+    given: float | None, how: str, from_file: float | None, t_s: np.ndarray | None, where: str, first_line: int | None
+) -> float:
     sources: list[tuple[str, float]] = []
     if given is not None:
         sources.append(("fs_hz argument (--fs-hz)", given))
@@ -327,13 +335,13 @@ def _sample_rate(given: float | None, how: str, from_file: float | None, t_s: np
     if t_s is not None:
         sources.append(("t_s column", _rate_from_times(t_s, where, first_line)))
     if not sources:
-        raise DataError(f"{where}: no sample rate; add a t_s column, an fs_hz (or fs) value, or pass fs_hz "
-                        "(--fs-hz)")
+        raise DataError(f"{where}: no sample rate; add a t_s column, an fs_hz (or fs) value, or pass fs_hz (--fs-hz)")
     name0, fs0 = sources[0]
     for name, fs in sources[1:]:
         if abs(fs - fs0) > 1e-3 * fs0:
-            raise DataError(f"{where}: the {name} gives fs_hz={fs:.9g} but the {name0} {fs0:.9g}; they must "
-                            "agree within 0.1 %")
+            raise DataError(
+                f"{where}: the {name} gives fs_hz={fs:.9g} but the {name0} {fs0:.9g}; they must agree within 0.1 %"
+            )
     return fs0
 
 
@@ -343,7 +351,7 @@ def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float
 
     if not np.all(np.isfinite(t)):
         raise DataError(f"{at(int(np.flatnonzero(~np.isfinite(t))[0]))}: t_s has missing time stamps")
-    span = float(t[-1]) - float(t[0])          # Python floats: an overflow is inf, not a warning
+    span = float(t[-1]) - float(t[0])  # Python floats: an overflow is inf, not a warning
     if not span > 0:
         raise DataError(f"{where}: t_s must increase (first {float(t[0])!r}, last {float(t[-1])!r})")
     fs = (t.size - 1) / span
@@ -354,8 +362,10 @@ def _rate_from_times(t: np.ndarray, where: str, first_line: int | None) -> float
     off = ~(dev <= 0.01)
     if np.any(off):
         k = int(np.flatnonzero(off)[0])
-        raise DataError(f"{at(k)}: t_s={float(t[k])!r} is {dev[k]:.3g} sample periods off the uniform grid of "
-                        f"{fs:.9g} Hz; t_s is not uniformly sampled (rule: within 1 % of a period)")
+        raise DataError(
+            f"{at(k)}: t_s={float(t[k])!r} is {dev[k]:.3g} sample periods off the uniform grid of "
+            f"{fs:.9g} Hz; t_s is not uniformly sampled (rule: within 1 % of a period)"
+        )
     return float(fs)
 
 
@@ -414,15 +424,24 @@ def write_recording(rec: Recording, path: str | Path, *, inputs: Iterable[str | 
 
         for name in rec.names:
             if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,62}", name):
-                raise ParameterError(f"channel name {name!r} is not a MATLAB variable name (letter, then letters, "
-                                     "digits, '_'; at most 63)")
+                raise ParameterError(
+                    f"channel name {name!r} is not a MATLAB variable name (letter, then letters, "
+                    "digits, '_'; at most 63)"
+                )
         buf = io.BytesIO()
-        savemat(buf, {"fs_hz": float(rec.fs_hz), _META_VAR: doc,
-                      **{n: np.asarray(a).reshape(-1, 1) for n, a in rec.channels.items()}})
+        savemat(
+            buf,
+            {
+                "fs_hz": float(rec.fs_hz),
+                _META_VAR: doc,
+                **{n: np.asarray(a).reshape(-1, 1) for n, a in rec.channels.items()},
+            },
+        )
         return write_atomic(p, buf.getvalue(), inputs=inputs)
     if suffix in UFF_SUFFIXES:
         from .uff_io import format_uff_recording
 
         return write_atomic(p, format_uff_recording(rec), inputs=inputs)
-    raise ParameterError(f"recordings are written as .csv, .npz or .mat (or .uff, .unv: UFF58), not "
-                         f"{suffix or '(no suffix)'!r}")
+    raise ParameterError(
+        f"recordings are written as .csv, .npz or .mat (or .uff, .unv: UFF58), not {suffix or '(no suffix)'!r}"
+    )

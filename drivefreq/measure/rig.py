@@ -61,11 +61,11 @@ from ..chain import Lowpass, SensorElement, format_sensor_chain
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, format_effect
-from .plants import _CurrentPath, _Linear, _adapt, _chain_to, _current_path, _identity, butterworth
+from .closed_loop import ClosedLoop
 from .excitation import Excitation, as_generator
+from .plants import _adapt, _chain_to, _current_path, _CurrentPath, _identity, _Linear, butterworth
 from .recording import Recording
 from .sensors import Accelerometer, CurrentSensor, Sensor, Tachometer, _name
-from .closed_loop import ClosedLoop
 
 __all__ = ["TimeDomainPlant", "Rig"]
 
@@ -131,8 +131,9 @@ class Rig:
         sensors = tuple(self.sensors)
         for s in sensors:
             if not isinstance(s, (CurrentSensor, Tachometer, Accelerometer)):
-                raise ParameterError(f"sensors must be CurrentSensor, Tachometer or Accelerometer, got "
-                                     f"{type(s).__name__}")
+                raise ParameterError(
+                    f"sensors must be CurrentSensor, Tachometer or Accelerometer, got {type(s).__name__}"
+                )
         names = [self.command_name] + [s.name for s in sensors]
         if len(set(names)) != len(names):
             raise ParameterError(f"channel names must be unique, got {names}")
@@ -152,8 +153,9 @@ class Rig:
         object.__setattr__(self, "_effects", effects + hidden)
         if self.loop is not None:
             if not isinstance(self.loop, ClosedLoop):
-                raise ParameterError(f"loop must be a ClosedLoop or None, got {type(self.loop).__name__}",
-                                     parameter="loop")
+                raise ParameterError(
+                    f"loop must be a ClosedLoop or None, got {type(self.loop).__name__}", parameter="loop"
+                )
             self.loop.check(self)
 
     # ------------------------------------------------------------ structure
@@ -189,7 +191,7 @@ class Rig:
         """The plant's response from the command to *quantity* (a native output or a derivative of one)."""
         lin = self._linear
         i, n = lti.output_row(lin.names, quantity, owner=f"{lin.structure} plant")
-        row = lti.SingleInputSS(lin.core.a, lin.core.b, lin.core.c[i:i + 1], lin.core.d[i:i + 1])
+        row = lti.SingleInputSS(lin.core.a, lin.core.b, lin.core.c[i : i + 1], lin.core.d[i : i + 1])
         return lti.with_derivative(row, n, what=f"output {quantity!r}")
 
     def _signal_system(self, sensor: Sensor) -> lti.SingleInputSS:
@@ -227,16 +229,20 @@ class Rig:
         if self.loop is not None:
             c = self.loop.controller
             h = h * c.filters_response(f) / np.prod([n.response(f) for n in c.notches], axis=0)
-        return FRF(f_hz=f, h=h, input=self.input, output=s.quantity,
-                   metadata={"source": f"rig:{self._structure()}"})
+        return FRF(f_hz=f, h=h, input=self.input, output=s.quantity, metadata={"source": f"rig:{self._structure()}"})
 
     def _structure(self) -> str:
         base = self._target.structure if isinstance(self._target, _Linear) else type(self._target).__name__
         return "+".join([base] + [e.name for e in self._effects])
 
     # ------------------------------------------------------------ simulation
-    def run(self, excitation: Excitation, *, rng: np.random.Generator | int,
-            progress: Callable[[int, int], None] | None = None) -> Recording:
+    def run(
+        self,
+        excitation: Excitation,
+        *,
+        rng: np.random.Generator | int,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> Recording:
         """Drive the plant with *excitation* and record the command and every sensor.
 
         Parameters
@@ -278,45 +284,66 @@ class Rig:
             channels = {self.loop.reference_name: cmd, self.command_name: signals[self.command_name]}
             qty = {self.loop.reference_name: self.loop.excitation_quantity, self.command_name: "current"}
         else:
-            signals = self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
+            signals = (
+                self._simulate_linear(cmd, fs, progress) if self.is_linear else self._simulate_time_domain(cmd, fs)
+            )
             channels = {self.command_name: cmd}
             qty = {self.command_name: self.input}
         for s in self.sensors:
             reading = s.finish(signals[s.name], noise.get(s.name), fs_hz=fs)
-            reading.setflags(write=False)        # a new array of the rig's own: the Recording keeps it, no copy
+            reading.setflags(write=False)  # a new array of the rig's own: the Recording keeps it, no copy
             channels[s.name] = reading
             qty[s.name] = s.quantity
         if progress is not None:
             progress(total, total)
         meta = {f"excitation.{k}": val for k, val in excitation.metadata.items()}
         if excitation.quantity == "current" and self.loop is None:  # the current the plant sees: its RMS
-            meta.setdefault("excitation.rms_a", repr(excitation.rms))    # (the design's, where it has one)
+            meta.setdefault("excitation.rms_a", repr(excitation.rms))  # (the design's, where it has one)
         else:
-            meta.pop("excitation.rms_a", None)     # a velocity command's RMS, or not the plant's current
-        meta.update({"excitation": excitation.kind, "plant": self._structure(), "source": "simulated",
-                     # the rig drives the plant with the piecewise-linear interpolation of the command
-                     # samples (in closed loop too): an FRF from this channel carries the hold's sinc² (hold_factor)
-                     "command_channel": self.command_name, "command_hold": "first-order"})
+            meta.pop("excitation.rms_a", None)  # a velocity command's RMS, or not the plant's current
+        meta.update(
+            {
+                "excitation": excitation.kind,
+                "plant": self._structure(),
+                "source": "simulated",
+                # the rig drives the plant with the piecewise-linear interpolation of the command
+                # samples (in closed loop too): an FRF from this channel carries the hold's sinc² (hold_factor)
+                "command_channel": self.command_name,
+                "command_hold": "first-order",
+            }
+        )
         for sensor in self.sensors:
             elements = self.sensor_chain(sensor.name)
             if elements:
                 meta[f"sensor_chain.{sensor.name}"] = format_sensor_chain(elements)
         if self.loop is not None:
-            meta.update({"controller": self.loop.controller.describe(), "loop.excite": self.loop.excite,
-                         "reference_channel": self.loop.reference_name, "feedback_channel": self.loop.feedback})
+            meta.update(
+                {
+                    "controller": self.loop.controller.describe(),
+                    "loop.excite": self.loop.excite,
+                    "reference_channel": self.loop.reference_name,
+                    "feedback_channel": self.loop.feedback,
+                }
+            )
         if self._effects:
             meta["hidden"] = "; ".join(format_effect(e) for e in self._effects)
         if isinstance(rng, (int, np.integer)):
             meta["seed"] = str(int(rng))
         return Recording(channels=channels, fs_hz=fs, quantities=qty, metadata=meta, source="simulated")
 
-    def _simulate_linear(self, cmd: np.ndarray, fs: float,
-                         progress: Callable[[int, int], None] | None) -> dict[str, np.ndarray]:
+    def _simulate_linear(
+        self, cmd: np.ndarray, fs: float, progress: Callable[[int, int], None] | None
+    ) -> dict[str, np.ndarray]:
         out = {}
         n, total = cmd.size, len(self.sensors) * cmd.size
         for k, s in enumerate(self.sensors):
-            out[s.name] = lti.simulate_foh(self._signal_system(s), cmd, fs_hz=fs, delay_s=self._path.delay_s,
-                                           progress=None if progress is None else _offset(progress, k * n, total))[0]
+            out[s.name] = lti.simulate_foh(
+                self._signal_system(s),
+                cmd,
+                fs_hz=fs,
+                delay_s=self._path.delay_s,
+                progress=None if progress is None else _offset(progress, k * n, total),
+            )[0]
         return out
 
     def _simulate_time_domain(self, cmd: np.ndarray, fs: float) -> dict[str, np.ndarray]:
@@ -331,8 +358,10 @@ class Rig:
         for name in plant.outputs:
             arr = np.array(raw.get(name) if isinstance(raw, dict) else None, dtype=float)
             if arr.shape != cmd.shape or not np.all(np.isfinite(arr)):
-                raise ParameterError(f"{type(plant).__name__}.simulate() must return a finite array of "
-                                     f"{cmd.size} samples for output {name!r}")
+                raise ParameterError(
+                    f"{type(plant).__name__}.simulate() must return a finite array of "
+                    f"{cmd.size} samples for output {name!r}"
+                )
             produced[name] = arr
         aa = self._aa()
         out = {}
@@ -344,8 +373,9 @@ class Rig:
                     x = lti.simulate_foh(path.lag or _identity(), cmd, fs_hz=fs, delay_s=path.delay_s)[0]
             elif isinstance(s, Tachometer):
                 if "motor-velocity" not in produced:
-                    raise ParameterError(f"the tachometer needs 'motor-velocity'; the plant gives "
-                                         f"{', '.join(produced)}")
+                    raise ParameterError(
+                        f"the tachometer needs 'motor-velocity'; the plant gives {', '.join(produced)}"
+                    )
                 x = produced["motor-velocity"]
             else:
                 x = self._accel_from_samples(s, produced, fs)
@@ -359,11 +389,13 @@ class Rig:
         for order in (2, 1, 0):
             name = quantities.with_order(f"{s.location}-acceleration", order)
             if name in produced and 2 - order <= m:
-                num_k = np.r_[num, np.zeros(2 - order)]          # times s^(2-order)
+                num_k = np.r_[num, np.zeros(2 - order)]  # times s^(2-order)
                 return lti.simulate_foh(lti.rational_ss(num_k, den), produced[name], fs_hz=fs)[0]
-        raise ParameterError(f"the accelerometer at {s.location!r} recording {s.record!r} needs "
-                             f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
-                             f"gives {', '.join(produced)}")
+        raise ParameterError(
+            f"the accelerometer at {s.location!r} recording {s.record!r} needs "
+            f"{s.location}-acceleration (or the velocity/angle it integrates from); the plant "
+            f"gives {', '.join(produced)}"
+        )
 
     def _draw_noise(self, gen: np.random.Generator, n: int) -> dict[str, np.ndarray]:
         """The white noise of each noisy sensor (standard deviation ``noise_sd``), drawn from *gen* sensor by

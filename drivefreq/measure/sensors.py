@@ -29,8 +29,9 @@ __all__ = ["CurrentSensor", "Tachometer", "Accelerometer", "Sensor"]
 
 def _name(name: object) -> str:
     if not isinstance(name, str) or not name.strip() or name != name.strip() or "," in name or name.startswith("-"):
-        raise ParameterError(f"sensor name={name!r} must be non-empty, without commas, surrounding spaces or a "
-                             "leading '-'")
+        raise ParameterError(
+            f"sensor name={name!r} must be non-empty, without commas, surrounding spaces or a leading '-'"
+        )
     return name
 
 
@@ -245,4 +246,3 @@ class Accelerometer:
 
 #: Any of the sensor models.
 Sensor = CurrentSensor | Tachometer | Accelerometer
-

@@ -33,10 +33,18 @@ from .excitation import Excitation, SineStep, as_generator, band, dft_lines, lev
 __all__ = ["random_noise", "multisine", "periodic_chirp", "stepped_sine", "impact"]
 
 
-def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float = 0.0,
-                 amplitude_a: float | None = None, amplitude_pct: float | None = None,
-                 current_limit_a: float | None = None, rng: np.random.Generator | int,
-                 quantity: str = "current") -> Excitation:
+def random_noise(
+    *,
+    fs_hz: float,
+    n_samples: int,
+    f_hi_hz: float,
+    f_lo_hz: float = 0.0,
+    amplitude_a: float | None = None,
+    amplitude_pct: float | None = None,
+    current_limit_a: float | None = None,
+    rng: np.random.Generator | int,
+    quantity: str = "current",
+) -> Excitation:
     """Band-limited Gaussian random noise with a flat spectrum in ``[f_lo_hz, f_hi_hz]``.
 
     The record's DFT gets independent complex Gaussian values on the lines
@@ -81,21 +89,30 @@ def random_noise(*, fs_hz: float, n_samples: int, f_hi_hz: float, f_lo_hz: float
 
     re, im = gen.standard_normal((2, k_hi - k_lo + 1), dtype=np.float32)
     spec = np.zeros(n // 2 + 1, np.complex64)
-    spec[k_lo:k_hi + 1] = re + 1j * im
-    x = irfft(spec, n)                              # scipy.fft transforms complex64 in float32
+    spec[k_lo : k_hi + 1] = re + 1j * im
+    x = irfft(spec, n)  # scipy.fft transforms complex64 in float32
     power = np.einsum("i,i->", x, x, dtype=float) / n
     values = np.multiply(x, amp / math.sqrt(power), dtype=float)
-    values.setflags(write=False)                    # a new array: the Excitation keeps it, no copy
+    values.setflags(write=False)  # a new array: the Excitation keeps it, no copy
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), rms_a=repr(amp))
     return Excitation(kind="random", values=values, fs_hz=fs, quantity=quantity, metadata=meta)
 
 
-def multisine(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: float, f_hi_hz: float,
-              grid: Literal["full", "odd", "odd-odd"] = "full",
-              phases: Literal["random", "schroeder"] = "random",
-              amplitude_a: float | None = None, amplitude_pct: float | None = None,
-              current_limit_a: float | None = None, rng: np.random.Generator | int | None = None,
-              quantity: str = "current") -> Excitation:
+def multisine(
+    *,
+    fs_hz: float,
+    period_samples: int,
+    n_periods: int,
+    f_lo_hz: float,
+    f_hi_hz: float,
+    grid: Literal["full", "odd", "odd-odd"] = "full",
+    phases: Literal["random", "schroeder"] = "random",
+    amplitude_a: float | None = None,
+    amplitude_pct: float | None = None,
+    current_limit_a: float | None = None,
+    rng: np.random.Generator | int | None = None,
+    quantity: str = "current",
+) -> Excitation:
     """A periodic multisine with equal line amplitudes.
 
     Lines ``k fs/period_samples`` in ``[f_lo_hz, f_hi_hz]`` are excited:
@@ -149,13 +166,29 @@ def multisine(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: flo
     one = np.fft.irfft(spec, p)
     one *= amp / np.max(np.abs(one))
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi), grid=grid, phases=phases, lines=str(k.size))
-    return Excitation(kind="multisine", values=np.tile(one, reps), fs_hz=fs, quantity=quantity,
-                      period_samples=p, excited_lines=k, metadata=meta)
+    return Excitation(
+        kind="multisine",
+        values=np.tile(one, reps),
+        fs_hz=fs,
+        quantity=quantity,
+        period_samples=p,
+        excited_lines=k,
+        metadata=meta,
+    )
 
 
-def periodic_chirp(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz: float, f_hi_hz: float,
-                   amplitude_a: float | None = None, amplitude_pct: float | None = None,
-                   current_limit_a: float | None = None, quantity: str = "current") -> Excitation:
+def periodic_chirp(
+    *,
+    fs_hz: float,
+    period_samples: int,
+    n_periods: int,
+    f_lo_hz: float,
+    f_hi_hz: float,
+    amplitude_a: float | None = None,
+    amplitude_pct: float | None = None,
+    current_limit_a: float | None = None,
+    quantity: str = "current",
+) -> Excitation:
     """A linear sweep from ``f_lo_hz`` to ``f_hi_hz`` in each period, repeated.
 
     ``x(t) = A sin(2π (f_lo t + (f_hi - f_lo) t²/(2 T_p)))`` for one period
@@ -178,14 +211,29 @@ def periodic_chirp(*, fs_hz: float, period_samples: int, n_periods: int, f_lo_hz
     t = np.arange(p) / fs
     one = amp * np.sin(2 * np.pi * (lo * t + (hi - lo) * t**2 / (2 * period_s)))
     meta.update(f_lo_hz=repr(lo), f_hi_hz=repr(hi))
-    return Excitation(kind="chirp", values=np.tile(one, reps), fs_hz=fs, quantity=quantity, period_samples=p,
-                      excited_lines=dft_lines(lo, hi, fs, p, "full"), metadata=meta)
+    return Excitation(
+        kind="chirp",
+        values=np.tile(one, reps),
+        fs_hz=fs,
+        quantity=quantity,
+        period_samples=p,
+        excited_lines=dft_lines(lo, hi, fs, p, "full"),
+        metadata=meta,
+    )
 
 
-def stepped_sine(f_hz: Any, *, fs_hz: float, settle_s: float, measure_cycles: int = 10,
-                 min_measure_s: float = 0.0, amplitude_a: float | None = None,
-                 amplitude_pct: float | None = None, current_limit_a: float | None = None,
-                 quantity: str = "current") -> Excitation:
+def stepped_sine(
+    f_hz: Any,
+    *,
+    fs_hz: float,
+    settle_s: float,
+    measure_cycles: int = 10,
+    min_measure_s: float = 0.0,
+    amplitude_a: float | None = None,
+    amplitude_pct: float | None = None,
+    current_limit_a: float | None = None,
+    quantity: str = "current",
+) -> Excitation:
     """Sines at the frequencies *f_hz*, one after the other.
 
     Each step is ``settle_s`` of settling followed by a measured part of at
@@ -224,14 +272,29 @@ def stepped_sine(f_hz: Any, *, fs_hz: float, settle_s: float, measure_cycles: in
         steps.append(SineStep(f_hz=float(f), start=start, settle_samples=n_settle, measure_samples=n_meas))
         start += n_settle + n_meas
     meta.update(n_steps=str(freqs.size))
-    return Excitation(kind="stepped-sine", values=np.concatenate(pieces), fs_hz=fs, quantity=quantity,
-                      steps=tuple(steps), metadata=meta)
+    return Excitation(
+        kind="stepped-sine",
+        values=np.concatenate(pieces),
+        fs_hz=fs,
+        quantity=quantity,
+        steps=tuple(steps),
+        metadata=meta,
+    )
 
 
-def impact(*, fs_hz: float, n_impacts: int, interval_samples: int, width_s: float,
-           amplitude_a: float | None = None, amplitude_pct: float | None = None,
-           current_limit_a: float | None = None, amplitude_spread: float = 0.0,
-           rng: np.random.Generator | int | None = None, quantity: str = "current") -> Excitation:
+def impact(
+    *,
+    fs_hz: float,
+    n_impacts: int,
+    interval_samples: int,
+    width_s: float,
+    amplitude_a: float | None = None,
+    amplitude_pct: float | None = None,
+    current_limit_a: float | None = None,
+    amplitude_spread: float = 0.0,
+    rng: np.random.Generator | int | None = None,
+    quantity: str = "current",
+) -> Excitation:
     """Hammer-like pulses: half-sines of duration ``width_s``, one every ``interval_samples``.
 
     Each pulse starts 2 samples after the start of its interval, so a
@@ -259,8 +322,10 @@ def impact(*, fs_hz: float, n_impacts: int, interval_samples: int, width_s: floa
     width = v.positive("width_s", width_s, unit="s")
     n_width = width * fs
     if n_width < 2 or n_width > interval - 4:
-        raise ParameterError(f"width_s={width!r} is {n_width:.3g} samples; it must span at least 2 samples and "
-                             f"end 2 samples before the next impact (interval_samples={interval})")
+        raise ParameterError(
+            f"width_s={width!r} is {n_width:.3g} samples; it must span at least 2 samples and "
+            f"end 2 samples before the next impact (interval_samples={interval})"
+        )
     spread = v.nonnegative("amplitude_spread", amplitude_spread)
     amp, meta = level(amplitude_a, amplitude_pct, current_limit_a, quantity)
     gains = np.ones(count)
@@ -272,5 +337,6 @@ def impact(*, fs_hz: float, n_impacts: int, interval_samples: int, width_s: floa
     pulse = np.where((tk > 0) & (tk < width), np.sin(np.pi * np.clip(tk, 0, width) / width), 0.0)
     values = (gains[:, None] * (amp * pulse)[None, :]).ravel()
     meta.update(width_s=repr(width), interval_s=repr(interval / fs))
-    return Excitation(kind="impact", values=values, fs_hz=fs, quantity=quantity, segment_samples=interval,
-                      metadata=meta)
+    return Excitation(
+        kind="impact", values=values, fs_hz=fs, quantity=quantity, segment_samples=interval, metadata=meta
+    )

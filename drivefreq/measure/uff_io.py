@@ -48,23 +48,59 @@ from .._files import write_atomic
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 from . import _textfile as tf
-from ._uff_codes import (KEPT_METADATA, KEPT_RECORDING_METADATA, MARK, channel_quantity, check_label, codes,
-                         drivefreq_keys, id_parts, label_of, node, pack_pairs, read_pairs, reference_quantity,
-                         response_quantity, spread_lines)
 from ._frftable import header_chain
-from ._uff_scan import (UFF_SUFFIXES, Record, check_abscissa, check_units, end_of, inventory, read_records,
-                        uff_bytes, values)
+from ._uff_codes import (
+    KEPT_METADATA,
+    KEPT_RECORDING_METADATA,
+    MARK,
+    channel_quantity,
+    check_label,
+    codes,
+    drivefreq_keys,
+    id_parts,
+    label_of,
+    node,
+    pack_pairs,
+    read_pairs,
+    reference_quantity,
+    response_quantity,
+    spread_lines,
+)
+from ._uff_scan import (
+    UFF_SUFFIXES,
+    Record,
+    check_abscissa,
+    check_units,
+    end_of,
+    inventory,
+    read_records,
+    uff_bytes,
+    values,
+)
 from .recording import Recording
 
-__all__ = ["read_uff_frf", "write_uff_frf", "write_uff_recording", "format_uff_frf", "format_uff_recording",
-           "UFF_SUFFIXES", "KEPT_METADATA", "KEPT_RECORDING_METADATA"]
+__all__ = [
+    "read_uff_frf",
+    "write_uff_frf",
+    "write_uff_recording",
+    "format_uff_frf",
+    "format_uff_recording",
+    "UFF_SUFFIXES",
+    "KEPT_METADATA",
+    "KEPT_RECORDING_METADATA",
+]
 
 _AXES = {1: "X", 2: "Y", 3: "Z", 4: "RX", 5: "RY", 6: "RZ"}
 
 
 # ------------------------------------------------------------------ reading
-def read_uff_frf(path: str | Path, *, input_quantity: str | None = None, output_quantity: str | None = None,
-                 record: int | None = None) -> FRF:
+def read_uff_frf(
+    path: str | Path,
+    *,
+    input_quantity: str | None = None,
+    output_quantity: str | None = None,
+    record: int | None = None,
+) -> FRF:
     """Read one FRF from a universal file (dataset 58/58b, function type 4).
 
     Parameters
@@ -95,14 +131,18 @@ def read_uff_frf(path: str | Path, *, input_quantity: str | None = None, output_
     if record is None:
         if len(frfs) > 1:
             listed = ", ".join(str(r.number) for r in frfs[:12]) + (", …" if len(frfs) > 12 else "")
-            raise DataError(f"{where}: {len(frfs)} FRFs (records {listed}); say which one to read (record=N)",
-                            parameter="record")
+            raise DataError(
+                f"{where}: {len(frfs)} FRFs (records {listed}); say which one to read (record=N)", parameter="record"
+            )
         rec = frfs[0]
     else:
         chosen = [r for r in frfs if r.number == record]
         if isinstance(record, bool) or not chosen:
-            raise ParameterError(f"record={record!r}: {where} has no FRF there; its FRF records are "
-                                 f"{', '.join(str(r.number) for r in frfs[:12])}", parameter="record")
+            raise ParameterError(
+                f"record={record!r}: {where} has no FRF there; its FRF records are "
+                f"{', '.join(str(r.number) for r in frfs[:12])}",
+                parameter="record",
+            )
         rec = chosen[0]
     at = rec.at(where)
     d = rec.fields
@@ -115,23 +155,39 @@ def read_uff_frf(path: str | Path, *, input_quantity: str | None = None, output_
     check_label(ref, in_q, at, "reference")
     parts = id_parts(d, at)
     companions = {}
-    for what, func_type, bounds in (("coherence", 6, (0.0, 1.0)), ("std", 0, (0.0, np.inf)),
-                                    ("std_distortion", 0, (0.0, np.inf))):
+    for what, func_type, bounds in (
+        ("coherence", 6, (0.0, 1.0)),
+        ("std", 0, (0.0, np.inf)),
+        ("std_distortion", 0, (0.0, np.inf)),
+    ):
         found = _companion(fns, rec, f, where, func_type=func_type, what=what, bounds=bounds)
         companions[what] = None if found is None else found[1]
         parts += [] if found is None else id_parts(found[0].fields, found[0].at(where))
     kept = read_pairs(parts)
-    meta = {"source": where, "uff.record": str(rec.number),
-            "uff.response": f"{rsp.entity or 'NONE'} node {d['rsp_node']} direction {rsp.direction:+d}",
-            "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}"}
+    meta = {
+        "source": where,
+        "uff.record": str(rec.number),
+        "uff.response": f"{rsp.entity or 'NONE'} node {d['rsp_node']} direction {rsp.direction:+d}",
+        "uff.reference": f"{ref.entity or 'NONE'} node {d['ref_node']} direction {ref.direction:+d}",
+    }
     if label_of(d.get("id1", "")):
         meta["uff.id1"] = d["id1"].strip()
     n_avg = int(kept.pop("n_averages")) if "n_averages" in kept else None
     chain, rest = header_chain({k: (val, 0) for k, val in kept.items()}, at)
     meta.update(rest)
     try:
-        return FRF(f_hz=f, h=h, input=in_q, output=out_q, coherence=companions["coherence"], std=companions["std"],
-                   std_distortion=companions["std_distortion"], n_averages=n_avg, metadata=meta, chain=chain)
+        return FRF(
+            f_hz=f,
+            h=h,
+            input=in_q,
+            output=out_q,
+            coherence=companions["coherence"],
+            std=companions["std"],
+            std_distortion=companions["std_distortion"],
+            n_averages=n_avg,
+            metadata=meta,
+            chain=chain,
+        )
     except ParameterError as exc:
         raise DataError(f"{at}: {exc}") from None
 
@@ -140,30 +196,38 @@ def _dof(d: dict[str, Any]) -> tuple[Any, ...]:
     return tuple(d.get(k) for k in ("rsp_ent_name", "rsp_node", "rsp_dir", "ref_ent_name", "ref_node", "ref_dir"))
 
 
-def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, func_type: int, what: str,
-               bounds: tuple[float, float]) -> tuple[Record, np.ndarray] | None:
+def _companion(
+    fns: list[Record], rec: Record, f: np.ndarray, where: str, *, func_type: int, what: str, bounds: tuple[float, float]
+) -> tuple[Record, np.ndarray] | None:
     """The coherence, std or std_distortion record of the same response and reference and its values, if any."""
-    def marked(r: Record) -> bool:
-        return func_type != 0 or (r.fields.get("id2", "").strip() == MARK
-                                  and r.fields.get("id1", "").startswith(f"{what}:"))
 
-    found = [r for r in fns if r.fields["func_type"] == func_type and _dof(r.fields) == _dof(rec.fields)
-             and marked(r)]
+    def marked(r: Record) -> bool:
+        return func_type != 0 or (
+            r.fields.get("id2", "").strip() == MARK and r.fields.get("id1", "").startswith(f"{what}:")
+        )
+
+    found = [r for r in fns if r.fields["func_type"] == func_type and _dof(r.fields) == _dof(rec.fields) and marked(r)]
     if not found:
         return None
     if len(found) > 1:
-        raise DataError(f"{where}: records {found[0].number} and {found[1].number} are both the {what} of the FRF in "
-                        f"record {rec.number} (same response and reference); keep one")
+        raise DataError(
+            f"{where}: records {found[0].number} and {found[1].number} are both the {what} of the FRF in "
+            f"record {rec.number} (same response and reference); keep one"
+        )
     other = found[0]
     at = other.at(where)
     x, y = values(other, at, complex_data=False)
     if x.shape != f.shape:
-        raise DataError(f"{at}: the {what} of the FRF in record {rec.number} has {x.size} values, the FRF {f.size}; "
-                        "it must have the FRF's frequencies")
+        raise DataError(
+            f"{at}: the {what} of the FRF in record {rec.number} has {x.size} values, the FRF {f.size}; "
+            "it must have the FRF's frequencies"
+        )
     if not np.array_equal(x, f):
         i = int(np.flatnonzero(x != f)[0])
-        raise DataError(f"{at}: value {i + 1} of the {what} of the FRF in record {rec.number} is at {x[i]:g} Hz, the "
-                        f"FRF's at {f[i]:g} Hz; it must have the FRF's frequencies")
+        raise DataError(
+            f"{at}: value {i + 1} of the {what} of the FRF in record {rec.number} is at {x[i]:g} Hz, the "
+            f"FRF's at {f[i]:g} Hz; it must have the FRF's frequencies"
+        )
     out = (y < bounds[0]) | (y > bounds[1])
     if out.any():
         i = int(np.flatnonzero(out)[0])
@@ -172,8 +236,9 @@ def _companion(fns: list[Record], rec: Record, f: np.ndarray, where: str, *, fun
     return other, y
 
 
-def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, float | None, np.ndarray | None,
-                                           dict[str, str], dict[str, str]]:
+def uff_channels(
+    path: str | Path,
+) -> tuple[str, dict[str, np.ndarray], str, float | None, np.ndarray | None, dict[str, str], dict[str, str]]:
     """The time records of a universal file, for :func:`~drivefreq.measure.read_recording`.
 
     Returns ``(where, channels, how, fs_hz, t_s, quantities, metadata)``: the
@@ -195,15 +260,18 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
         check_abscissa(rec.fields, at, "time")
         even = rec.fields["abscissa_spacing"] == 1
         if even and not (np.isfinite(rec.fields["abscissa_inc"]) and rec.fields["abscissa_inc"] > 0):
-            raise DataError(f"{at}: abscissa increment {float(rec.fields['abscissa_inc'])!r} s (record 7 field 5) "
-                            "must be > 0")
+            raise DataError(
+                f"{at}: abscissa increment {float(rec.fields['abscissa_inc'])!r} s (record 7 field 5) must be > 0"
+            )
         if first is None:
             first = (rec, t, even)
         elif not _same_sampling(first, rec, t, even):
             r0, t0, _ = first
-            raise DataError(f"{at}: {t.size} samples from t = {t[0]:g} s to {t[-1]:g} s, record {r0.number} has "
-                            f"{t0.size} from {t0[0]:g} s to {t0[-1]:g} s; all time records of a recording must share "
-                            "their sampling")
+            raise DataError(
+                f"{at}: {t.size} samples from t = {t[0]:g} s to {t[-1]:g} s, record {r0.number} has "
+                f"{t0.size} from {t0[0]:g} s to {t0[-1]:g} s; all time records of a recording must share "
+                "their sampling"
+            )
         end = end_of(rec.fields, "rsp", "ordinate")
         q = channel_quantity(end, at)
         if q is not None:
@@ -212,17 +280,26 @@ def uff_channels(path: str | Path) -> tuple[str, dict[str, np.ndarray], str, flo
         elif label_of(end.label):
             meta[f"uff.unit.{name}"] = end.label.strip()
         for key, value in drivefreq_keys(rec.fields, at).items():
-            if key == "sensor_chain":      # the record's own channel's
+            if key == "sensor_chain":  # the record's own channel's
                 meta[f"sensor_chain.{name}"] = value
             elif meta.setdefault(key, value) != value:
-                raise DataError(f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
-                                "the records of one recording must agree")
+                raise DataError(
+                    f"{at}: ID lines give {key}={value[:40]!r}, an earlier record {meta[key][:40]!r}; "
+                    "the records of one recording must agree"
+                )
         channels[name] = y
     assert first is not None, "times is not empty (checked above)"
     rec0, t0, even0 = first
     if even0:
-        return where, channels, f"abscissa increment of record {rec0.number}", 1.0 / rec0.fields["abscissa_inc"], \
-            None, qty, meta
+        return (
+            where,
+            channels,
+            f"abscissa increment of record {rec0.number}",
+            1.0 / rec0.fields["abscissa_inc"],
+            None,
+            qty,
+            meta,
+        )
     return where, channels, "", None, t0, qty, meta
 
 
@@ -251,15 +328,23 @@ def _channel_names(times: list[Record], where: str) -> list[str]:
         names.append(f"node{r.fields['rsp_node']}{axis}")
     for i, name in enumerate(names):
         if names.index(name) != i:
-            raise DataError(f"{where}: records {times[names.index(name)].number} and {times[i].number} are both "
-                            f"channel {name!r} (ID lines 1 are not distinct names, and node and direction are the "
-                            "same); a recording needs one name per channel")
+            raise DataError(
+                f"{where}: records {times[names.index(name)].number} and {times[i].number} are both "
+                f"channel {name!r} (ID lines 1 are not distinct names, and node and direction are the "
+                "same); a recording needs one name per channel"
+            )
     return names
 
 
 def _usable(name: str) -> bool:
-    return bool(name) and name.upper() != "NONE" and "," not in name and not name.startswith("-") and \
-        name not in ("t_s", "fs_hz", "fs") and tf.NUMBER.fullmatch(name) is None
+    return (
+        bool(name)
+        and name.upper() != "NONE"
+        and "," not in name
+        and not name.startswith("-")
+        and name not in ("t_s", "fs_hz", "fs")
+        and tf.NUMBER.fullmatch(name) is None
+    )
 
 
 # ------------------------------------------------------------------ writing
@@ -280,27 +365,58 @@ def format_uff_frf(frf: FRF, *, binary: bool = False) -> bytes:
         _check_ascii_abscissa(frf.f_hz)
     rsp, ref = codes(frf.output), codes(frf.input)
     desc = f"{frf.output} / {frf.input}"
-    base = {"type": 58, "binary": int(bool(binary)), "id2": MARK, "id3": "NONE", "id4": "NONE", "id5": "NONE",
-            "rsp_ent_name": rsp.entity, "rsp_node": node(rsp), "rsp_dir": rsp.direction,
-            "ref_ent_name": ref.entity, "ref_node": node(ref), "ref_dir": ref.direction,
-            "abscissa_spacing": 0, "abscissa_spec_data_type": 18, "abscissa_axis_lab": "Frequency",
-            "abscissa_axis_units_lab": "Hz", "x": np.array(frf.f_hz)}
-    units = {"ordinate_spec_data_type": rsp.data_type, "ordinate_axis_lab": frf.output,
-             "ordinate_axis_units_lab": rsp.label, "orddenom_spec_data_type": ref.data_type,
-             "orddenom_axis_lab": frf.input, "orddenom_axis_units_lab": ref.label}
+    base = {
+        "type": 58,
+        "binary": int(bool(binary)),
+        "id2": MARK,
+        "id3": "NONE",
+        "id4": "NONE",
+        "id5": "NONE",
+        "rsp_ent_name": rsp.entity,
+        "rsp_node": node(rsp),
+        "rsp_dir": rsp.direction,
+        "ref_ent_name": ref.entity,
+        "ref_node": node(ref),
+        "ref_dir": ref.direction,
+        "abscissa_spacing": 0,
+        "abscissa_spec_data_type": 18,
+        "abscissa_axis_lab": "Frequency",
+        "abscissa_axis_units_lab": "Hz",
+        "x": np.array(frf.f_hz),
+    }
+    units = {
+        "ordinate_spec_data_type": rsp.data_type,
+        "ordinate_axis_lab": frf.output,
+        "ordinate_axis_units_lab": rsp.label,
+        "orddenom_spec_data_type": ref.data_type,
+        "orddenom_axis_lab": frf.input,
+        "orddenom_axis_units_lab": ref.label,
+    }
     sets = [{**base, **units, "func_type": 4, "id1": desc, "data": np.array(frf.h)}]
     if frf.coherence is not None:
-        sets.append({**base, "func_type": 6, "id1": f"coherence: {desc}", "ordinate_spec_data_type": 0,
-                     "orddenom_spec_data_type": 0, "ordinate_axis_lab": "coherence",
-                     "data": np.array(frf.coherence)})
+        sets.append(
+            {
+                **base,
+                "func_type": 6,
+                "id1": f"coherence: {desc}",
+                "ordinate_spec_data_type": 0,
+                "orddenom_spec_data_type": 0,
+                "ordinate_axis_lab": "coherence",
+                "data": np.array(frf.coherence),
+            }
+        )
     for what in ("std", "std_distortion"):
         if getattr(frf, what) is not None:
-            sets.append({**base, **units, "func_type": 0, "id1": f"{what}: {desc}",
-                         "data": np.array(getattr(frf, what))})
+            sets.append(
+                {**base, **units, "func_type": 0, "id1": f"{what}: {desc}", "data": np.array(getattr(frf, what))}
+            )
     pairs = {} if frf.n_averages is None else {"n_averages": str(frf.n_averages)}
     pairs.update({} if frf.chain is None else frf.chain.header())
-    ids = spread_lines(pack_pairs(pairs), [[] for _ in sets],
-                       what=f"n_averages and the measurement chain ({', '.join(pairs)}) of this FRF")
+    ids = spread_lines(
+        pack_pairs(pairs),
+        [[] for _ in sets],
+        what=f"n_averages and the measurement chain ({', '.join(pairs)}) of this FRF",
+    )
     for ds, lines in zip(sets, ids):
         ds.update(lines)
     return uff_bytes(sets, binary=binary)
@@ -319,28 +435,54 @@ def format_uff_recording(rec: Recording, *, binary: bool = False) -> bytes:
         raise ParameterError(f"format_uff_recording needs a Recording, got {type(rec).__name__}")
     sets = []
     kept = {k: rec.metadata[k] for k in KEPT_RECORDING_METADATA if k in rec.metadata}
-    own = [pack_pairs({"sensor_chain": rec.metadata[f"sensor_chain.{n}"]} if f"sensor_chain.{n}" in rec.metadata
-                      else {}) for n in rec.names]
-    id_lines = spread_lines(pack_pairs(kept), own, what=f"the recording's metadata ({', '.join(kept)}) and the "
-                                                         "channels' sensor chains")
+    own = [
+        pack_pairs({"sensor_chain": rec.metadata[f"sensor_chain.{n}"]} if f"sensor_chain.{n}" in rec.metadata else {})
+        for n in rec.names
+    ]
+    id_lines = spread_lines(
+        pack_pairs(kept), own, what=f"the recording's metadata ({', '.join(kept)}) and the channels' sensor chains"
+    )
     for name, ids in zip(rec.names, id_lines):
         if len(name) > 80 or not name.isprintable() or name.upper() == "NONE":
-            raise ParameterError(f"channel name {name[:40]!r} must be printable, at most 80 characters and not "
-                                 "'NONE' to be a UFF ID line")
+            raise ParameterError(
+                f"channel name {name[:40]!r} must be printable, at most 80 characters and not "
+                "'NONE' to be a UFF ID line"
+            )
         y = rec.channels[name]
         if not np.all(np.isfinite(y)):
             i = int(np.flatnonzero(~np.isfinite(y))[0])
-            raise ParameterError(f"channel {name!r} has missing samples (first at sample {i}); UFF58 has no marker "
-                                 "for them (pyuff would write 0): write .csv, .npz or .mat to keep them")
+            raise ParameterError(
+                f"channel {name!r} has missing samples (first at sample {i}); UFF58 has no marker "
+                "for them (pyuff would write 0): write .csv, .npz or .mat to keep them"
+            )
         q = rec.quantities.get(name)
         end = codes(q)
-        sets.append({"type": 58, "binary": int(bool(binary)), "func_type": 1, "id1": name, "id2": MARK, **ids,
-                     "rsp_ent_name": end.entity, "rsp_node": node(end),
-                     "rsp_dir": end.direction, "ref_ent_name": "NONE", "ref_node": 0, "ref_dir": 0,
-                     "abscissa_spacing": 1, "abscissa_spec_data_type": 17, "abscissa_axis_lab": "Time",
-                     "abscissa_axis_units_lab": "s", "ordinate_spec_data_type": end.data_type,
-                     "ordinate_axis_lab": q or "NONE", "ordinate_axis_units_lab": end.label,
-                     "orddenom_spec_data_type": 0, "x": rec.t_s, "data": np.array(y, dtype=float)})
+        sets.append(
+            {
+                "type": 58,
+                "binary": int(bool(binary)),
+                "func_type": 1,
+                "id1": name,
+                "id2": MARK,
+                **ids,
+                "rsp_ent_name": end.entity,
+                "rsp_node": node(end),
+                "rsp_dir": end.direction,
+                "ref_ent_name": "NONE",
+                "ref_node": 0,
+                "ref_dir": 0,
+                "abscissa_spacing": 1,
+                "abscissa_spec_data_type": 17,
+                "abscissa_axis_lab": "Time",
+                "abscissa_axis_units_lab": "s",
+                "ordinate_spec_data_type": end.data_type,
+                "ordinate_axis_lab": q or "NONE",
+                "ordinate_axis_units_lab": end.label,
+                "orddenom_spec_data_type": 0,
+                "x": rec.t_s,
+                "data": np.array(y, dtype=float),
+            }
+        )
     return uff_bytes(sets, binary=binary)
 
 
@@ -356,8 +498,9 @@ def write_uff_frf(frf: FRF, path: str | Path, *, binary: bool = False, inputs: I
     return write_atomic(path, format_uff_frf(frf, binary=binary), inputs=inputs)
 
 
-def write_uff_recording(rec: Recording, path: str | Path, *, binary: bool = False,
-                        inputs: Iterable[str | Path] = ()) -> Path:
+def write_uff_recording(
+    rec: Recording, path: str | Path, *, binary: bool = False, inputs: Iterable[str | Path] = ()
+) -> Path:
     """Write *rec* as a universal file (:func:`format_uff_recording`), atomically; returns the path."""
     return write_atomic(path, format_uff_recording(rec, binary=binary), inputs=inputs)
 
@@ -366,5 +509,7 @@ def _check_ascii_abscissa(f: np.ndarray) -> None:
     kept = np.array([float(f"{x:.5e}") for x in f])
     if np.any(np.diff(kept) <= 0):
         i = int(np.flatnonzero(np.diff(kept) <= 0)[0]) + 1
-        raise ParameterError(f"f_hz[{i}]={float(f[i])!r} and f_hz[{i - 1}]={float(f[i - 1])!r} are the same in ASCII "
-                             "UFF58's 6 significant digits (E13.5); write binary 58b (binary=True) or FRF CSV")
+        raise ParameterError(
+            f"f_hz[{i}]={float(f[i])!r} and f_hz[{i - 1}]={float(f[i - 1])!r} are the same in ASCII "
+            "UFF58's 6 significant digits (E13.5); write binary 58b (binary=True) or FRF CSV"
+        )

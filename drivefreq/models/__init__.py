@@ -14,9 +14,9 @@
   designed by :mod:`drivefreq.design`.
 """
 
-from .first_order import FirstOrderAxis
-from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
 from .controllers import CONTROLLER_KEYS, PADE_ORDER, Controller, Notch, VelocityPI, parse_controller
+from .effects import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects, parse_effect
+from .first_order import FirstOrderAxis
 from .four_dof import FOUR_DOF_AXES, FourDofDrive, base_four_dof, four_dof_for_axis
 from .presets import AXES, Axis, get_axis, load_axes
 from .sway_yaw import FOREARM_SWAY_YAW, SWAY_YAW_SYMBOLS, SwayYaw, SwayYawNondimensional

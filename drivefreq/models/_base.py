@@ -71,8 +71,9 @@ class LinearModel:
             *input* is not an input of the model, or no native output serves *output*.
         """
         if input not in self.inputs:
-            raise ParameterError(f"input={input!r} is not an input of the {self.structure} model; "
-                                 f"use one of {', '.join(self.inputs)}")
+            raise ParameterError(
+                f"input={input!r} is not an input of the {self.structure} model; use one of {', '.join(self.inputs)}"
+            )
         i, n = output_row(self.outputs, output, owner=f"{self.structure} model")
         return i, self.inputs.index(input), n
 
@@ -110,8 +111,16 @@ class LinearModel:
         import control
 
         a, b, c, d = self.matrices
-        return control.ss(a, b, c, d, inputs=list(self.inputs), outputs=list(self.outputs),
-                          states=list(self.states) or None, name=self.structure)
+        return control.ss(
+            a,
+            b,
+            c,
+            d,
+            inputs=list(self.inputs),
+            outputs=list(self.outputs),
+            states=list(self.states) or None,
+            name=self.structure,
+        )
 
     def response(self, f_hz: Any) -> np.ndarray:
         """Native MIMO response, shape ``(n_outputs, n_inputs, n_f)``."""
@@ -136,8 +145,7 @@ class LinearModel:
         if n < 0 and np.any(f == 0):
             raise ParameterError(f"output={output!r} integrates {self.outputs[i]!r}: f_hz must not contain 0")
         h = ss_response(*self.matrices, s)[i, j, :] * s**n
-        return FRF(f_hz=f, h=h, input=input, output=output,
-                   metadata={"source": f"model:{self.structure}"})
+        return FRF(f_hz=f, h=h, input=input, output=output, metadata={"source": f"model:{self.structure}"})
 
     def dc_gain(self, output: str, input: str = "current") -> float:
         """Static gain of a channel (``inf`` if it integrates)."""
@@ -153,5 +161,6 @@ class LinearModel:
         for m in self.modes():
             if m.name == name:
                 return m
-        raise ParameterError(f"the {self.structure} model has no mode {name!r}; "
-                             f"it has {', '.join(m.name for m in self.modes())}")
+        raise ParameterError(
+            f"the {self.structure} model has no mode {name!r}; it has {', '.join(m.name for m in self.modes())}"
+        )

@@ -42,9 +42,9 @@ class _ModalMode:
     """One named mode: the Mode summary plus its undamped data."""
 
     mode: Mode
-    omega_undamped: float          # rad/s
-    shape: np.ndarray              # undamped shape in q coordinates (M-normalized)
-    energy: dict[str, float]       # strain-energy fraction per spring (empty for rigid-body)
+    omega_undamped: float  # rad/s
+    shape: np.ndarray  # undamped shape in q coordinates (M-normalized)
+    energy: dict[str, float]  # strain-energy fraction per spring (empty for rigid-body)
 
 
 def first_order_matrix(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
@@ -75,8 +75,13 @@ def _best_assignment(score: np.ndarray) -> tuple[int, ...]:
     return best_perm  # type: ignore[return-value]  # None only for rows > cols; the score is square
 
 
-def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tuple[float, np.ndarray]],
-                   *, rigid_name: str = "rigid-body") -> list[_ModalMode]:
+def classify_modes(
+    mass: np.ndarray,
+    damping: np.ndarray,
+    springs: dict[str, tuple[float, np.ndarray]],
+    *,
+    rigid_name: str = "rigid-body",
+) -> list[_ModalMode]:
     """Named modes of ``M q̈ + C q̇ + K q = f`` with ``K = Σ k_i e_iᵀ e_i``.
 
     Parameters
@@ -101,13 +106,14 @@ def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tup
     rigid = [i for i in range(n) if w2[i] <= 1e-9 * scale]
     elastic = [i for i in range(n) if i not in rigid]
     if len(elastic) != len(names) or len(rigid) > 1:
-        raise DrivefreqError(f"internal: {len(elastic)} elastic modes for {len(names)} springs "
-                             f"and {len(rigid)} rigid-body modes")
+        raise DrivefreqError(
+            f"internal: {len(elastic)} elastic modes for {len(names)} springs and {len(rigid)} rigid-body modes"
+        )
     energy = []
     for i in elastic:
         e = k_i * (rows @ phi[:, i]) ** 2
         energy.append(e / e.sum())
-    energy_m = np.array(energy)                       # (elastic mode, spring)
+    energy_m = np.array(energy)  # (elastic mode, spring)
     perm = _best_assignment(energy_m)
     mode_names = {i: rigid_name for i in rigid}
     mode_names.update({i: names[perm[r]] for r, i in enumerate(elastic)})
@@ -126,7 +132,7 @@ def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tup
 
     poles_of: dict[int, list[complex]] = {i: [] for i in range(n)}
     if pairs:
-        score = np.array([mac(j) for j in pairs])     # (pair, mode)
+        score = np.array([mac(j) for j in pairs])  # (pair, mode)
         for r, i in enumerate(_best_assignment(score)):
             poles_of[i].append(complex(lam[pairs[r]]))
     slots = [i for i in range(n) if not poles_of[i] for _ in range(2)]
@@ -151,10 +157,12 @@ def classify_modes(mass: np.ndarray, damping: np.ndarray, springs: dict[str, tup
         else:
             p1, p2 = (q.real for q in ps)
             wn = float(np.sqrt(abs(p1 * p2)))
-            mode = Mode(name=name, pole=complex((p1 + p2) / 2, 0.0), f_hz=wn / (2 * np.pi),
-                        zeta=float(-(p1 + p2) / (2 * wn)))
+            mode = Mode(
+                name=name, pole=complex((p1 + p2) / 2, 0.0), f_hz=wn / (2 * np.pi), zeta=float(-(p1 + p2) / (2 * wn))
+            )
         en = {} if name == rigid_name else dict(zip(names, map(float, energy_m[elastic.index(i)])))
-        out.append(_ModalMode(mode=mode, omega_undamped=float(np.sqrt(max(w2[i], 0.0))),
-                              shape=phi[:, i].copy(), energy=en))
+        out.append(
+            _ModalMode(mode=mode, omega_undamped=float(np.sqrt(max(w2[i], 0.0))), shape=phi[:, i].copy(), energy=en)
+        )
     out.sort(key=lambda m: m.omega_undamped)
     return out

@@ -41,8 +41,16 @@ from ..errors import ParameterError
 from ..lti import Rational
 from .effects import CurrentLoopLag, TimeDelay, split_effect_spec
 
-__all__ = ["VelocityPI", "Notch", "Controller", "CurrentLoopLag", "TimeDelay", "PADE_ORDER", "parse_controller",
-           "CONTROLLER_KEYS"]
+__all__ = [
+    "VelocityPI",
+    "Notch",
+    "Controller",
+    "CurrentLoopLag",
+    "TimeDelay",
+    "PADE_ORDER",
+    "parse_controller",
+    "CONTROLLER_KEYS",
+]
 
 #: Order of the Padé approximation of the delay in :meth:`Controller.to_control`
 #: (3: phase error below 0.1° up to ``ωτ = 2``, i.e. to ``f = 1/(πτ)``, 637 Hz
@@ -53,8 +61,10 @@ PADE_ORDER = 3
 def _positive_frequencies(f_hz: Any, what: str) -> np.ndarray:
     f = v.frequencies_hz("f_hz", f_hz)
     if np.any(f == 0):
-        raise ParameterError(f"f_hz must not contain 0 Hz: {what} has infinite gain there; drop the line "
-                             "(FRF.between) or start the grid above 0")
+        raise ParameterError(
+            f"f_hz must not contain 0 Hz: {what} has infinite gain there; drop the line "
+            "(FRF.between) or start the grid above 0"
+        )
     return f
 
 
@@ -200,8 +210,9 @@ class Notch:
         """
         zp = v.positive("zeta_pole", zeta_pole)
         zz = v.in_range("zeta_zero", zeta_zero, 0.0, zp, lo_open=True)
-        return cls(f_hz=f_hz, width_hz=2.0 * zp * v.positive("f_hz", f_hz, unit="Hz"),
-                   depth_db=20.0 * math.log10(zz / zp))
+        return cls(
+            f_hz=f_hz, width_hz=2.0 * zp * v.positive("f_hz", f_hz, unit="Hz"), depth_db=20.0 * math.log10(zz / zp)
+        )
 
     @property
     def zeta_pole(self) -> float:
@@ -225,8 +236,13 @@ class Notch:
         return f"notch {self.f_hz:.4g} Hz, width {self.width_hz:.3g} Hz, depth {self.depth_db:.3g} dB"
 
     def as_dict(self) -> dict[str, float]:
-        return {"f_hz": self.f_hz, "width_hz": self.width_hz, "depth_db": self.depth_db,
-                "zeta_zero": self.zeta_zero, "zeta_pole": self.zeta_pole}
+        return {
+            "f_hz": self.f_hz,
+            "width_hz": self.width_hz,
+            "depth_db": self.depth_db,
+            "zeta_zero": self.zeta_zero,
+            "zeta_pole": self.zeta_pole,
+        }
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -270,15 +286,15 @@ class Controller:
                 raise ParameterError(f"notches must be Notch objects, got {type(n).__name__}")
         object.__setattr__(self, "notches", notches)
         if self.current_loop is not None and not isinstance(self.current_loop, CurrentLoopLag):
-            raise ParameterError(f"current_loop must be a CurrentLoopLag (fc_hz=...) or None, got "
-                                 f"{type(self.current_loop).__name__}")
+            raise ParameterError(
+                f"current_loop must be a CurrentLoopLag (fc_hz=...) or None, got {type(self.current_loop).__name__}"
+            )
         if self.delay is not None and not isinstance(self.delay, TimeDelay):
             raise ParameterError(f"delay must be a TimeDelay (delay_s=...) or None, got {type(self.delay).__name__}")
 
     def with_notch(self, notch: Notch) -> Controller:
         """A copy with *notch* added after the existing notches."""
-        return Controller(pi=self.pi, notches=self.notches + (notch,), current_loop=self.current_loop,
-                          delay=self.delay)
+        return Controller(pi=self.pi, notches=self.notches + (notch,), current_loop=self.current_loop, delay=self.delay)
 
     def with_pi(self, pi: VelocityPI) -> Controller:
         """A copy with another PI (same filters, lag and delay)."""
@@ -329,15 +345,24 @@ class Controller:
         return "; ".join(parts)
 
     def as_dict(self) -> dict[str, Any]:
-        return {"pi": self.pi.as_dict(), "notches": [n.as_dict() for n in self.notches],
-                "current_loop_hz": None if self.current_loop is None else self.current_loop.fc_hz,
-                "delay_s": None if self.delay is None else self.delay.delay_s}
+        return {
+            "pi": self.pi.as_dict(),
+            "notches": [n.as_dict() for n in self.notches],
+            "current_loop_hz": None if self.current_loop is None else self.current_loop.fc_hz,
+            "delay_s": None if self.delay is None else self.delay.delay_s,
+        }
 
 
 #: The keys of :func:`parse_controller` (the CLI's ``--closed-loop``) and their units.
 CONTROLLER_KEYS: dict[str, str] = {
-    "kp": "A·s/rad", "ti_s": "s", "ki": "A/rad", "notch_hz": "Hz", "notch_width_hz": "Hz", "notch_depth_db": "dB",
-    "current_loop_hz": "Hz", "delay_s": "s",
+    "kp": "A·s/rad",
+    "ti_s": "s",
+    "ki": "A/rad",
+    "notch_hz": "Hz",
+    "notch_width_hz": "Hz",
+    "notch_depth_db": "dB",
+    "current_loop_hz": "Hz",
+    "delay_s": "s",
 }
 
 
@@ -366,8 +391,11 @@ def parse_controller(text: str) -> Controller:
     try:
         _, values = split_effect_spec(f"velocity-loop:{text}" if isinstance(text, str) else text)
     except ParameterError as exc:
-        raise exc.reworded(str(exc).replace("effect 'velocity-loop': ", "").replace(
-            "effect specification is empty; use NAME[:key=value,...]", "the controller is empty")) from None
+        raise exc.reworded(
+            str(exc)
+            .replace("effect 'velocity-loop': ", "")
+            .replace("effect specification is empty; use NAME[:key=value,...]", "the controller is empty")
+        ) from None
     unknown = [k for k in values if k not in CONTROLLER_KEYS]
     if unknown:
         raise ParameterError(f"unknown controller key {unknown[0]!r}; use {', '.join(CONTROLLER_KEYS)}")
@@ -377,8 +405,11 @@ def parse_controller(text: str) -> Controller:
     given = [k for k in notch_keys if k in values]
     if given and len(given) < 3:
         raise ParameterError(f"a notch needs {', '.join(notch_keys)} together; got only {', '.join(given)}")
-    notches = (Notch(f_hz=values["notch_hz"], width_hz=values["notch_width_hz"],
-                     depth_db=values["notch_depth_db"]),) if given else ()
+    notches = (
+        (Notch(f_hz=values["notch_hz"], width_hz=values["notch_width_hz"], depth_db=values["notch_depth_db"]),)
+        if given
+        else ()
+    )
     lag = CurrentLoopLag(fc_hz=values["current_loop_hz"]) if "current_loop_hz" in values else None
     delay = TimeDelay(delay_s=values["delay_s"]) if "delay_s" in values else None
     pi = VelocityPI(kp=values["kp"], ti_s=values.get("ti_s"), ki=values.get("ki"))

@@ -119,13 +119,18 @@ class StructuralMode(Effect):
     name: ClassVar[str] = "structural-mode"
     explanation: ClassVar[str] = (
         "A lightly damped structural mode (like the forearm sway or yaw) couples into the drive and shows "
-        "at the motor as an extra anti-resonance/resonance pair.")
+        "at the motor as an extra anti-resonance/resonance pair."
+    )
     units: ClassVar[dict[str, str]] = {"f_hz": "Hz", "zeta": "1", "strength": "1", "zeta_anti": "1"}
     # Fitting bounds (chosen): damping 1e-4 … 0.95 covers every lightly to
     # heavily damped mode; strength 1e-4 … 100 puts the anti-resonance from
     # 0.005 % to 90 % below the resonance.
     bounds: ClassVar[dict[str, tuple[float, float]]] = {
-        "f_hz": (1e-3, 1e6), "zeta": (1e-4, 0.95), "strength": (1e-4, 100.0), "zeta_anti": (1e-4, 0.95)}
+        "f_hz": (1e-3, 1e6),
+        "zeta": (1e-4, 0.95),
+        "strength": (1e-4, 100.0),
+        "zeta_anti": (1e-4, 0.95),
+    }
     log_parameters: ClassVar[tuple[str, ...]] = ("f_hz", "zeta", "strength", "zeta_anti")
     start_like: ClassVar[dict[str, str]] = {"zeta_anti": "zeta"}
 
@@ -144,7 +149,7 @@ class StructuralMode(Effect):
     def rational(self) -> Rational:
         wr = 2 * math.pi * self.f_hz
         wa = 2 * math.pi * self.f_anti_hz
-        za = self.zeta if self.zeta_anti is None else self.zeta_anti   # set in __post_init__: never None here
+        za = self.zeta if self.zeta_anti is None else self.zeta_anti  # set in __post_init__: never None here
         return Rational(np.array([1 / wa**2, 2 * za / wa, 1.0]), np.array([1 / wr**2, 2 * self.zeta / wr, 1.0]))
 
     def factor(self, f_hz: Any) -> np.ndarray:
@@ -169,7 +174,8 @@ class TimeDelay(Effect):
     name: ClassVar[str] = "time-delay"
     explanation: ClassVar[str] = (
         "The digital servo samples, computes and then applies the current command, so the response lags "
-        "by a fixed time: a phase lag growing linearly with frequency at unchanged magnitude.")
+        "by a fixed time: a phase lag growing linearly with frequency at unchanged magnitude."
+    )
     units: ClassVar[dict[str, str]] = {"delay_s": "s"}
     # Fitting bounds (chosen): 0 … 0.1 s, far beyond any servo's sampling and
     # computation delay; fitted on a linear scale so that 0 is reachable.
@@ -200,7 +206,8 @@ class CurrentLoopLag(Effect):
     name: ClassVar[str] = "current-loop-lag"
     explanation: ClassVar[str] = (
         "The current loop is not ideal: armature inductance and a finite current-loop bandwidth make the "
-        "torque lag the current command, adding roll-off and phase lag at high frequency.")
+        "torque lag the current command, adding roll-off and phase lag at high frequency."
+    )
     units: ClassVar[dict[str, str]] = {"fc_hz": "Hz"}
     # Fitting bounds (chosen): 0.1 Hz … 1 MHz, any current-loop bandwidth.
     bounds: ClassVar[dict[str, tuple[float, float]]] = {"fc_hz": (0.1, 1e6)}

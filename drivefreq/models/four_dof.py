@@ -78,8 +78,14 @@ from .sway_yaw import FOREARM_SWAY_YAW, SwayYaw, SwayYawNondimensional
 from .two_inertia import UNITS as _DRIVE_UNITS
 from .two_inertia import TwoInertiaDrive
 
-__all__ = ["FourDofDrive", "base_four_dof", "four_dof_for_axis", "FOUR_DOF_AXES",
-           "BASE_FOREARM_MASS", "BASE_FOREARM_LENGTH"]
+__all__ = [
+    "FourDofDrive",
+    "base_four_dof",
+    "four_dof_for_axis",
+    "FOUR_DOF_AXES",
+    "BASE_FOREARM_MASS",
+    "BASE_FOREARM_LENGTH",
+]
 
 _UNITS: dict[str, str] = {**_DRIVE_UNITS, **_FOREARM_UNITS, "base_inertia": "kg·m²"}
 
@@ -122,10 +128,24 @@ class FourDofDrive(LinearModel):
     forearm: SwayYaw
 
     inputs: ClassVar[tuple[str, ...]] = ("current", "load-torque", "wrist-force")
-    outputs: ClassVar[tuple[str, ...]] = ("motor-velocity", "load-velocity", "base-velocity", "shaft-twist",
-                                          "sway-displacement", "yaw-velocity", "wrist-velocity")
-    states: ClassVar[tuple[str, ...]] = ("omega_motor", "omega_base", "sway_rate", "yaw_rate",
-                                         "twist", "sway", "yaw_minus_base")
+    outputs: ClassVar[tuple[str, ...]] = (
+        "motor-velocity",
+        "load-velocity",
+        "base-velocity",
+        "shaft-twist",
+        "sway-displacement",
+        "yaw-velocity",
+        "wrist-velocity",
+    )
+    states: ClassVar[tuple[str, ...]] = (
+        "omega_motor",
+        "omega_base",
+        "sway_rate",
+        "yaw_rate",
+        "twist",
+        "sway",
+        "yaw_minus_base",
+    )
     coordinates: ClassVar[tuple[str, ...]] = ("motor-angle", "base-angle", "sway-displacement", "yaw-angle")
     structure: ClassVar[str] = "four-dof"
     units: ClassVar[dict[str, str]] = _UNITS
@@ -134,8 +154,9 @@ class FourDofDrive(LinearModel):
         if not isinstance(self.drive, TwoInertiaDrive):
             raise ParameterError(f"drive must be a TwoInertiaDrive, got {type(self.drive).__name__}")
         if isinstance(self.forearm, SwayYawNondimensional):
-            raise ParameterError("forearm is nondimensional; give it a scale first with "
-                                 ".dimensional(mass=..., length_wrist=...)")
+            raise ParameterError(
+                "forearm is nondimensional; give it a scale first with .dimensional(mass=..., length_wrist=...)"
+            )
         if not isinstance(self.forearm, SwayYaw):
             raise ParameterError(f"forearm must be a SwayYaw, got {type(self.forearm).__name__}")
         total = self.drive.inertia_load * self.drive.gear_ratio**2
@@ -143,7 +164,8 @@ class FourDofDrive(LinearModel):
             raise ParameterError(
                 f"forearm inertia about the base axis M(c²+r²)={self.forearm.inertia_about_axis:.6g} kg·m² "
                 f"must be smaller than the drive's load inertia N²·Jl={total:.6g} kg·m² "
-                "(Jl is base plus forearm, referred to the motor shaft)")
+                "(Jl is base plus forearm, referred to the motor shaft)"
+            )
 
     @classmethod
     def from_base_inertia(cls, *, drive: TwoInertiaDrive, forearm: SwayYaw, base_inertia: float) -> FourDofDrive:
@@ -176,9 +198,11 @@ class FourDofDrive(LinearModel):
     def _springs(self) -> dict[str, tuple[float, np.ndarray]]:
         n = self.drive.gear_ratio
         fa = self.forearm
-        return {"torsional": (self.drive.stiffness, np.array([1.0, -n, 0.0, 0.0])),
-                "sway": (fa.stiffness_lateral, np.array([0.0, 0.0, 1.0, 0.0])),
-                "yaw": (fa.stiffness_torsional, np.array([0.0, -1.0, 0.0, 1.0]))}
+        return {
+            "torsional": (self.drive.stiffness, np.array([1.0, -n, 0.0, 0.0])),
+            "sway": (fa.stiffness_lateral, np.array([0.0, 0.0, 1.0, 0.0])),
+            "yaw": (fa.stiffness_torsional, np.array([0.0, -1.0, 0.0, 1.0])),
+        }
 
     def mechanical_matrices(self) -> dict[str, np.ndarray]:
         """``M``, ``C``, ``K`` (4×4) of ``q = (θm, θ_b, x, θ)`` and the input matrix ``F`` (4×3).
@@ -199,10 +223,7 @@ class FourDofDrive(LinearModel):
         damping = strain.T @ np.diag([d.shaft_damping, fa.damping_lateral, fa.damping_torsional]) @ strain
         damping[0, 0] += d.damping_motor
         damping[1, 1] += d.damping_load * n * n
-        forcing = np.array([[d.torque_constant, 0.0, 0.0],
-                            [0.0, n, 0.0],
-                            [0.0, 0.0, 1.0],
-                            [0.0, 0.0, a]])
+        forcing = np.array([[d.torque_constant, 0.0, 0.0], [0.0, n, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, a]])
         out = {"mass": mass, "damping": damping, "stiffness": stiffness, "input": forcing, "strain": strain}
         for arr in out.values():
             arr.setflags(write=False)
@@ -212,18 +233,19 @@ class FourDofDrive(LinearModel):
         mm = self.mechanical_matrices()
         mass, damping, forcing, strain = mm["mass"], mm["damping"], mm["input"], mm["strain"]
         k_s = np.diag([k for k, _ in self._springs().values()])
-        a = np.block([[-np.linalg.solve(mass, damping), -np.linalg.solve(mass, strain.T @ k_s)],
-                      [strain, np.zeros((3, 3))]])
+        a = np.block(
+            [[-np.linalg.solve(mass, damping), -np.linalg.solve(mass, strain.T @ k_s)], [strain, np.zeros((3, 3))]]
+        )
         b = np.r_[np.linalg.solve(mass, forcing), np.zeros((3, 3))]
         n, arm = self.drive.gear_ratio, self.forearm.length_wrist
         c = np.zeros((7, 7))
-        c[0, 0] = 1.0                      # motor-velocity
-        c[1, 1] = n                        # load-velocity (motor side)
-        c[2, 1] = 1.0                      # base-velocity
-        c[3, 4] = 1.0                      # shaft-twist
-        c[4, 5] = 1.0                      # sway-displacement
-        c[5, 3] = 1.0                      # yaw-velocity
-        c[6, 2], c[6, 3] = 1.0, arm        # wrist-velocity
+        c[0, 0] = 1.0  # motor-velocity
+        c[1, 1] = n  # load-velocity (motor side)
+        c[2, 1] = 1.0  # base-velocity
+        c[3, 4] = 1.0  # shaft-twist
+        c[4, 5] = 1.0  # sway-displacement
+        c[5, 3] = 1.0  # yaw-velocity
+        c[6, 2], c[6, 3] = 1.0, arm  # wrist-velocity
         return a, b, c, np.zeros((7, 3))
 
     # ---------------------------------------------------------------- modes
@@ -243,15 +265,18 @@ class FourDofDrive(LinearModel):
         for m in classify_modes(np.asarray(mm["mass"]), np.asarray(mm["damping"]), self._springs()):
             shape = m.shape * scale
             shape = shape / shape[int(np.argmax(np.abs(shape)))]
-            shape[np.abs(shape) < 1e-12] = 0.0          # round-off of exact zeros (rigid-body sway)
+            shape[np.abs(shape) < 1e-12] = 0.0  # round-off of exact zeros (rigid-body sway)
             out.append(dataclasses.replace(m.mode, shape=tuple(float(x) for x in shape)))
         return tuple(out)
 
     def strain_energy_fractions(self) -> dict[str, dict[str, float]]:
         """Mode name → strain-energy fraction per spring (undamped shapes), the basis of the names."""
         mm = self.mechanical_matrices()
-        return {m.mode.name: m.energy for m in classify_modes(np.asarray(mm["mass"]), np.asarray(mm["damping"]),
-                                                              self._springs()) if m.energy}
+        return {
+            m.mode.name: m.energy
+            for m in classify_modes(np.asarray(mm["mass"]), np.asarray(mm["damping"]), self._springs())
+            if m.energy
+        }
 
 
 #: Axes that have a four-DOF (and sway/yaw) preset.
@@ -300,6 +325,8 @@ def four_dof_for_axis(name: str) -> FourDofDrive:
         applies to the upper-arm and forearm drives.
     """
     if name not in FOUR_DOF_AXES:
-        raise ParameterError(f"axis {name!r} has no four-DOF/sway-yaw preset; only {', '.join(FOUR_DOF_AXES)} "
-                             "has one (the paper gives structural-mode data only for the base rotation drive)")
+        raise ParameterError(
+            f"axis {name!r} has no four-DOF/sway-yaw preset; only {', '.join(FOUR_DOF_AXES)} "
+            "has one (the paper gives structural-mode data only for the base rotation drive)"
+        )
     return base_four_dof()

@@ -96,29 +96,87 @@ class Axis:
 
 def _presets() -> dict[str, Axis]:
     base = TwoInertiaDrive(
-        inertia_motor=0.985 * _J, inertia_load=_J, damping_motor=36.9 * _J, damping_load=0.0,
-        stiffness=1998.0 * _J, shaft_damping=9.0 * _J, torque_constant=985.0 * _J, gear_ratio=100.0)
+        inertia_motor=0.985 * _J,
+        inertia_load=_J,
+        damping_motor=36.9 * _J,
+        damping_load=0.0,
+        stiffness=1998.0 * _J,
+        shaft_damping=9.0 * _J,
+        torque_constant=985.0 * _J,
+        gear_ratio=100.0,
+    )
     upper = TwoInertiaDrive(
-        inertia_motor=1.2e-3, inertia_load=1.6e-3, damping_motor=30e-3, damping_load=2e-3,
-        stiffness=1.9, shaft_damping=10e-3, torque_constant=1.2, gear_ratio=120.0)
+        inertia_motor=1.2e-3,
+        inertia_load=1.6e-3,
+        damping_motor=30e-3,
+        damping_load=2e-3,
+        stiffness=1.9,
+        shaft_damping=10e-3,
+        torque_constant=1.2,
+        gear_ratio=120.0,
+    )
     fore = TwoInertiaDrive(
-        inertia_motor=0.5e-3, inertia_load=0.4e-3, damping_motor=16e-3, damping_load=1e-3,
-        stiffness=1.26, shaft_damping=5e-3, torque_constant=0.5, gear_ratio=80.0)
-    bend = FirstOrderAxis(inertia_motor=4.0e-5, inertia_load=0.8e-5, damping_motor=1.5e-3,
-                          damping_load=0.996e-3, torque_constant=0.12, gear_ratio=80.0)
-    twist = FirstOrderAxis(inertia_motor=3.0e-5, inertia_load=1.0e-5, damping_motor=2.976e-3,
-                           damping_load=0.0, torque_constant=0.1, gear_ratio=80.0)
+        inertia_motor=0.5e-3,
+        inertia_load=0.4e-3,
+        damping_motor=16e-3,
+        damping_load=1e-3,
+        stiffness=1.26,
+        shaft_damping=5e-3,
+        torque_constant=0.5,
+        gear_ratio=80.0,
+    )
+    bend = FirstOrderAxis(
+        inertia_motor=4.0e-5,
+        inertia_load=0.8e-5,
+        damping_motor=1.5e-3,
+        damping_load=0.996e-3,
+        torque_constant=0.12,
+        gear_ratio=80.0,
+    )
+    twist = FirstOrderAxis(
+        inertia_motor=3.0e-5,
+        inertia_load=1.0e-5,
+        damping_motor=2.976e-3,
+        damping_load=0.0,
+        torque_constant=0.1,
+        gear_ratio=80.0,
+    )
     return {
-        "base": Axis(name="base", model=base, current_limit_a=10.0, description="base rotation, resonant two-inertia drive (paper eq. 3)",
-                     source="Good, Sweet & Strobel 1985, eq. 3; parameter set of the reference sheet"),
-        "upper-arm": Axis(name="upper-arm", model=upper, current_limit_a=8.0, description="upper arm, resonant two-inertia drive (~8 Hz)",
-                          source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3"),
-        "forearm": Axis(name="forearm", model=fore, current_limit_a=6.0, description="forearm, resonant two-inertia drive (~12 Hz)",
-                        source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3"),
-        "wrist-bend": Axis(name="wrist-bend", model=bend, current_limit_a=3.0, description="wrist bend, first-order lag (52 rad/s)",
-                           source="plausible first-order lag (paper eq. 4; no numbers given)"),
-        "wrist-twist": Axis(name="wrist-twist", model=twist, current_limit_a=3.0, description="wrist twist, first-order lag (74.4 rad/s, eq. 5)",
-                            source="Good, Sweet & Strobel 1985, eq. 5 (pole); gain chosen"),
+        "base": Axis(
+            name="base",
+            model=base,
+            current_limit_a=10.0,
+            description="base rotation, resonant two-inertia drive (paper eq. 3)",
+            source="Good, Sweet & Strobel 1985, eq. 3; parameter set of the reference sheet",
+        ),
+        "upper-arm": Axis(
+            name="upper-arm",
+            model=upper,
+            current_limit_a=8.0,
+            description="upper arm, resonant two-inertia drive (~8 Hz)",
+            source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3",
+        ),
+        "forearm": Axis(
+            name="forearm",
+            model=fore,
+            current_limit_a=6.0,
+            description="forearm, resonant two-inertia drive (~12 Hz)",
+            source="plausible values within the paper's 6.5–13 Hz, zeta < 0.3",
+        ),
+        "wrist-bend": Axis(
+            name="wrist-bend",
+            model=bend,
+            current_limit_a=3.0,
+            description="wrist bend, first-order lag (52 rad/s)",
+            source="plausible first-order lag (paper eq. 4; no numbers given)",
+        ),
+        "wrist-twist": Axis(
+            name="wrist-twist",
+            model=twist,
+            current_limit_a=3.0,
+            description="wrist twist, first-order lag (74.4 rad/s, eq. 5)",
+            source="Good, Sweet & Strobel 1985, eq. 5 (pole); gain chosen",
+        ),
     }
 
 
@@ -181,12 +239,17 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     if model_name is None:
         raise DataError(f"{prefix}{key}.model is missing; set it to one of {', '.join(_MODELS)}")
     if not isinstance(model_name, str) or model_name not in _MODELS:
-        shown = v.quote(model_name, 40) if isinstance(model_name, str) else f"{type(model_name).__name__} {str(model_name)[:40]}"
+        shown = (
+            v.quote(model_name, 40)
+            if isinstance(model_name, str)
+            else f"{type(model_name).__name__} {str(model_name)[:40]}"
+        )
         raise DataError(f"{prefix}{key}.model={shown} is not a model; use one of {', '.join(_MODELS)} (a string)")
     description = spec.pop("description", "")
     if not isinstance(description, str) or len(description) > _MAX_DESCRIPTION or not description.isprintable():
-        raise DataError(f"{prefix}{key}.description must be a string of one line, at most {_MAX_DESCRIPTION} "
-                        "characters")
+        raise DataError(
+            f"{prefix}{key}.description must be a string of one line, at most {_MAX_DESCRIPTION} characters"
+        )
     raw_limit = spec.pop("current_limit_a", 10.0)
     limit = _number(f"{key}.current_limit_a", raw_limit, prefix, rule="a number > 0 (A)")
     if not limit > 0:
@@ -197,8 +260,10 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
     for raw_key, value in spec.items():
         field = _ALIASES.get(raw_key, raw_key)
         if field not in allowed:
-            raise DataError(f"{prefix}{key}.{v.quote(raw_key, 40)[1:-1]} is not a parameter of model "
-                            f"{model_name!r}; expected {', '.join(allowed)}")
+            raise DataError(
+                f"{prefix}{key}.{v.quote(raw_key, 40)[1:-1]} is not a parameter of model "
+                f"{model_name!r}; expected {', '.join(allowed)}"
+            )
         if field in kwargs:
             raise DataError(f"{prefix}{key}.{raw_key} sets {field!r}, which is already set")
         kwargs[field] = _number(f"{key}.{raw_key}", value, prefix)
@@ -209,14 +274,21 @@ def axis_from_mapping(name: str, spec: Any, *, where: str = "") -> Axis:
         model = cls(**kwargs)
     except ParameterError as exc:
         raise DataError(f"{prefix}{key}: {exc}") from None
-    try:   # in range one by one, extreme together: modes no double precision resolves
+    try:  # in range one by one, extreme together: modes no double precision resolves
         with np.errstate(all="raise"):
             model.modes()
     except (ArithmeticError, IndexError, ValueError, np.linalg.LinAlgError) as exc:
-        raise DataError(f"{prefix}{key}: these parameters give a model whose modes cannot be computed in double "
-                        f"precision ({type(exc).__name__}); check their values and SI units") from None
-    return Axis(name=name, model=model, description=description or f"user axis ({model_name})",
-                current_limit_a=limit, source=f"parameter file {where}" if where else "user parameters")
+        raise DataError(
+            f"{prefix}{key}: these parameters give a model whose modes cannot be computed in double "
+            f"precision ({type(exc).__name__}); check their values and SI units"
+        ) from None
+    return Axis(
+        name=name,
+        model=model,
+        description=description or f"user axis ({model_name})",
+        current_limit_a=limit,
+        source=f"parameter file {where}" if where else "user parameters",
+    )
 
 
 def load_axes(path: str | Path) -> dict[str, Axis]:

@@ -173,12 +173,15 @@ class _SwayYawBase(LinearModel):
         mass, damp, stiff = mm["mass"], mm["damping"], mm["stiffness"]
         f0, f1 = mm["input_stiffness"], mm["input_damping"]
         g1 = np.linalg.solve(mass, f1)
-        a = np.block([[np.zeros((2, 2)), np.eye(2)],
-                      [-np.linalg.solve(mass, stiff), -np.linalg.solve(mass, damp)]])
+        a = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(mass, stiff), -np.linalg.solve(mass, damp)]])
         b = np.r_[g1, np.linalg.solve(mass, f0 - damp @ g1)].reshape(4, 1)
-        cmat = np.array([[1.0, 0.0, 0.0, 0.0],                   # x
-                         [0.0, 1.0, 0.0, 0.0],                   # θ
-                         [1.0, self._length, 0.0, 0.0]])         # x + a θ
+        cmat = np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0],  # x
+                [0.0, 1.0, 0.0, 0.0],  # θ
+                [1.0, self._length, 0.0, 0.0],
+            ]
+        )  # x + a θ
         return a, b, cmat, np.zeros((3, 1))
 
     # ---- closed forms, eq. 6–7
@@ -214,8 +217,9 @@ class _SwayYawBase(LinearModel):
         elif output == "wrist-displacement":
             num = self._station_num_p(1.0)
         else:
-            raise ParameterError(f"output={output!r} has no eq. 6–7 form; use yaw-angle, "
-                                 "sway-displacement or wrist-displacement")
+            raise ParameterError(
+                f"output={output!r} has no eq. 6–7 form; use yaw-angle, sway-displacement or wrist-displacement"
+            )
         return Rational(num, den)
 
     def _rational_native(self, i_out: int, i_in: int) -> Rational:
@@ -262,14 +266,21 @@ class _SwayYawBase(LinearModel):
         f = v.frequencies_hz("f_hz", f_hz)
         h = self.station_rational(station).response(f)
         y = self._check_station(station)
-        return FRF(f_hz=f, h=h, input="base-angle", output="station-displacement",
-                   metadata={"source": f"model:{self.structure}", "station_m": repr(y)})
+        return FRF(
+            f_hz=f,
+            h=h,
+            input="base-angle",
+            output="station-displacement",
+            metadata={"source": f"model:{self.structure}", "station_m": repr(y)},
+        )
 
     # ---- modes
     def _modal(self) -> list[Any]:
         mm = self.mechanical_matrices()
-        springs = {"sway": (mm["stiffness"][0, 0], np.array([1.0, 0.0])),
-                   "yaw": (mm["stiffness"][1, 1], np.array([0.0, 1.0]))}
+        springs = {
+            "sway": (mm["stiffness"][0, 0], np.array([1.0, 0.0])),
+            "yaw": (mm["stiffness"][1, 1], np.array([0.0, 1.0])),
+        }
         return classify_modes(np.asarray(mm["mass"]), np.asarray(mm["damping"]), springs)
 
     def modes(self) -> tuple[Mode, ...]:
@@ -284,8 +295,16 @@ class _SwayYawBase(LinearModel):
         for m in self._modal():
             xbar, th = m.shape[0] / a, m.shape[1]
             shape = (float(xbar / th), 1.0) if abs(th) > 1e-12 * abs(xbar) else (1.0, 0.0)
-            out.append(Mode(name=m.mode.name, pole=m.mode.pole, f_hz=m.mode.f_hz, zeta=m.mode.zeta,
-                            tau_s=m.mode.tau_s, shape=shape))
+            out.append(
+                Mode(
+                    name=m.mode.name,
+                    pole=m.mode.pole,
+                    f_hz=m.mode.f_hz,
+                    zeta=m.mode.zeta,
+                    tau_s=m.mode.tau_s,
+                    shape=shape,
+                )
+            )
         return tuple(out)
 
     def damping_ratios(self) -> dict[str, float]:
@@ -358,8 +377,16 @@ class SwayYaw(_SwayYawBase):
         object.__setattr__(self, "offset_cm", v.real_scalar("offset_cm", self.offset_cm, unit="m"))
 
     def _physical(self) -> tuple[float, ...]:
-        return (self.mass, self.radius_of_gyration, self.offset_cm, self.length_wrist,
-                self.stiffness_lateral, self.damping_lateral, self.stiffness_torsional, self.damping_torsional)
+        return (
+            self.mass,
+            self.radius_of_gyration,
+            self.offset_cm,
+            self.length_wrist,
+            self.stiffness_lateral,
+            self.damping_lateral,
+            self.stiffness_torsional,
+            self.damping_torsional,
+        )
 
     def parameters(self) -> dict[str, float]:
         """Field name → value (SI), in declaration order."""
@@ -386,14 +413,21 @@ class SwayYaw(_SwayYawBase):
         cb, rb, b, k, ab, omega0 = self._numbers()
         if b == 0.0:
             if ab != 0.0:
-                raise ParameterError(f"damping_torsional=0 with damping_lateral={self.damping_lateral!r} > 0 "
-                                     "has no nondimensional form: A = a² c_x/c_z is infinite")
+                raise ParameterError(
+                    f"damping_torsional=0 with damping_lateral={self.damping_lateral!r} > 0 "
+                    "has no nondimensional form: A = a² c_x/c_z is infinite"
+                )
             a_ratio = 0.0
         else:
             a_ratio = ab / b
-        return SwayYawNondimensional(offset_cm_ratio=cb, radius_of_gyration_ratio=rb, torsional_damping_number=b,
-                                     lateral_stiffness_ratio=k, lateral_damping_ratio=a_ratio,
-                                     reference_frequency_hz=omega0 / (2 * math.pi))
+        return SwayYawNondimensional(
+            offset_cm_ratio=cb,
+            radius_of_gyration_ratio=rb,
+            torsional_damping_number=b,
+            lateral_stiffness_ratio=k,
+            lateral_damping_ratio=a_ratio,
+            reference_frequency_hz=omega0 / (2 * math.pi),
+        )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -443,22 +477,42 @@ class SwayYawNondimensional(_SwayYawBase):
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
         for name in ("torsional_damping_number", "lateral_damping_ratio"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
-        object.__setattr__(self, "reference_frequency_hz",
-                           v.positive("reference_frequency_hz", self.reference_frequency_hz, unit="Hz"))
+        object.__setattr__(
+            self, "reference_frequency_hz", v.positive("reference_frequency_hz", self.reference_frequency_hz, unit="Hz")
+        )
 
     @classmethod
-    def from_paper(cls, *, cbar: float, rbar: float, B: float, K: float, A: float,  # noqa: N803
-                   omega0: float) -> SwayYawNondimensional:
+    def from_paper(
+        cls,
+        *,
+        cbar: float,
+        rbar: float,
+        B: float,
+        K: float,
+        A: float,  # noqa: N803
+        omega0: float,
+    ) -> SwayYawNondimensional:
         """From the paper's symbols; ``omega0`` in rad/s (the paper's 88 rad/s)."""
         w0 = v.positive("omega0", omega0, unit="rad/s")
-        return cls(offset_cm_ratio=cbar, radius_of_gyration_ratio=rbar, torsional_damping_number=B,
-                   lateral_stiffness_ratio=K, lateral_damping_ratio=A, reference_frequency_hz=w0 / (2 * math.pi))
+        return cls(
+            offset_cm_ratio=cbar,
+            radius_of_gyration_ratio=rbar,
+            torsional_damping_number=B,
+            lateral_stiffness_ratio=K,
+            lateral_damping_ratio=A,
+            reference_frequency_hz=w0 / (2 * math.pi),
+        )
 
     def symbols(self) -> dict[str, float]:
         """``{"cbar", "rbar", "B", "K", "A", "omega0"}`` (``omega0`` in rad/s)."""
-        return {"cbar": self.offset_cm_ratio, "rbar": self.radius_of_gyration_ratio,
-                "B": self.torsional_damping_number, "K": self.lateral_stiffness_ratio,
-                "A": self.lateral_damping_ratio, "omega0": self.omega0}
+        return {
+            "cbar": self.offset_cm_ratio,
+            "rbar": self.radius_of_gyration_ratio,
+            "B": self.torsional_damping_number,
+            "K": self.lateral_stiffness_ratio,
+            "A": self.lateral_damping_ratio,
+            "omega0": self.omega0,
+        }
 
     def parameters(self) -> dict[str, float]:
         """Field name → value, in declaration order."""
@@ -468,8 +522,16 @@ class SwayYawNondimensional(_SwayYawBase):
         # the dimensional model with M = 1 kg and a = 1 m: then x = x̄ exactly
         w0 = 2 * math.pi * self.reference_frequency_hz
         b = self.torsional_damping_number
-        return (1.0, self.radius_of_gyration_ratio, self.offset_cm_ratio, 1.0,
-                self.lateral_stiffness_ratio * w0 * w0, self.lateral_damping_ratio * b * w0, w0 * w0, b * w0)
+        return (
+            1.0,
+            self.radius_of_gyration_ratio,
+            self.offset_cm_ratio,
+            1.0,
+            self.lateral_stiffness_ratio * w0 * w0,
+            self.lateral_damping_ratio * b * w0,
+            w0 * w0,
+            b * w0,
+        )
 
     def natural_frequencies(self) -> dict[str, float]:
         """``{"sway": |p|/ω0, "yaw": |p|/ω0}``: natural frequencies in units of ω0 (the paper's 0.9, 2.7)."""
@@ -487,15 +549,21 @@ class SwayYawNondimensional(_SwayYawBase):
         w0 = self.omega0
         kz = w0 * w0 * m * a * a
         cz = self.torsional_damping_number * w0 * m * a * a
-        return SwayYaw(mass=m, radius_of_gyration=self.radius_of_gyration_ratio * a,
-                       offset_cm=self.offset_cm_ratio * a, length_wrist=a,
-                       stiffness_lateral=self.lateral_stiffness_ratio * kz / (a * a),
-                       damping_lateral=self.lateral_damping_ratio * cz / (a * a),
-                       stiffness_torsional=kz, damping_torsional=cz)
+        return SwayYaw(
+            mass=m,
+            radius_of_gyration=self.radius_of_gyration_ratio * a,
+            offset_cm=self.offset_cm_ratio * a,
+            length_wrist=a,
+            stiffness_lateral=self.lateral_stiffness_ratio * kz / (a * a),
+            damping_lateral=self.lateral_damping_ratio * cz / (a * a),
+            stiffness_torsional=kz,
+            damping_torsional=cz,
+        )
 
 
 #: The reference sheet's parameter set for the paper's forearm (eq. 6–7):
 #: c̄ = 0.5, r̄ = 0.424, B = 0.106, K = 1.062, A = 0.982, ω0 = 88 rad/s (14 Hz).
 #: Natural frequencies 0.900/2.700 ω0 (12.6/37.8 Hz), damping ratios 0.045/0.140.
 FOREARM_SWAY_YAW: SwayYawNondimensional = SwayYawNondimensional.from_paper(
-    cbar=0.5, rbar=0.424, B=0.106, K=1.062, A=0.982, omega0=88.0)
+    cbar=0.5, rbar=0.424, B=0.106, K=1.062, A=0.982, omega0=88.0
+)

@@ -134,12 +134,20 @@ class TwoInertiaDrive(LinearModel):
 
     def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         jm, jl = self.inertia_motor, self.inertia_load
-        bm, bl, k, c, kt = self.damping_motor, self.damping_load, self.stiffness, self.shaft_damping, self.torque_constant
-        a = np.array([
-            [-(bm + c) / jm, c / jm, -k / jm],
-            [c / jl, -(bl + c) / jl, k / jl],
-            [1.0, -1.0, 0.0],
-        ])
+        bm, bl, k, c, kt = (
+            self.damping_motor,
+            self.damping_load,
+            self.stiffness,
+            self.shaft_damping,
+            self.torque_constant,
+        )
+        a = np.array(
+            [
+                [-(bm + c) / jm, c / jm, -k / jm],
+                [c / jl, -(bl + c) / jl, k / jl],
+                [1.0, -1.0, 0.0],
+            ]
+        )
         b = np.array([[kt / jm, 0.0], [0.0, 1.0 / jl], [0.0, 0.0]])
         cmat = np.eye(3)
         d = np.zeros((3, 2))
@@ -149,29 +157,37 @@ class TwoInertiaDrive(LinearModel):
         """Coefficients of ``D(s)`` (paper eq. 2), highest power first."""
         jm, jl = self.inertia_motor, self.inertia_load
         bm, bl, k, c = self.damping_motor, self.damping_load, self.stiffness, self.shaft_damping
-        return np.array([
-            jm * jl,
-            jm * (bl + c) + jl * (bm + c),
-            k * (jm + jl) + bm * bl + c * (bm + bl),
-            k * (bm + bl),
-        ])
+        return np.array(
+            [
+                jm * jl,
+                jm * (bl + c) + jl * (bm + c),
+                k * (jm + jl) + bm * bl + c * (bm + bl),
+                k * (bm + bl),
+            ]
+        )
 
     def _rational_native(self, i_out: int, i_in: int) -> Rational:
         jm, jl = self.inertia_motor, self.inertia_load
-        bm, bl, k, c, kt = self.damping_motor, self.damping_load, self.stiffness, self.shaft_damping, self.torque_constant
+        bm, bl, k, c, kt = (
+            self.damping_motor,
+            self.damping_load,
+            self.stiffness,
+            self.shaft_damping,
+            self.torque_constant,
+        )
         den = self.characteristic_polynomial()
         if (i_out, i_in) == (0, 0):
-            num = kt * np.array([jl, bl + c, k])       # Wm/Ic
+            num = kt * np.array([jl, bl + c, k])  # Wm/Ic
         elif (i_out, i_in) == (1, 0):
-            num = kt * np.array([c, k])                # Wl/Ic
+            num = kt * np.array([c, k])  # Wl/Ic
         elif (i_out, i_in) == (0, 1):
-            num = np.array([c, k])                     # Wm/Tl
+            num = np.array([c, k])  # Wm/Tl
         elif (i_out, i_in) == (1, 1):
-            num = np.array([jm, bm + c, k])            # Wl/Tl
+            num = np.array([jm, bm + c, k])  # Wl/Tl
         elif (i_out, i_in) == (2, 0):
-            num = kt * np.array([jl, bl])              # Δθ/Ic = Kt (Jl s + Bl)/D, from Δθ = (Wm - Wl)/s
+            num = kt * np.array([jl, bl])  # Δθ/Ic = Kt (Jl s + Bl)/D, from Δθ = (Wm - Wl)/s
         else:
-            num = -np.array([jm, bm])                  # Δθ/Tl = -(Jm s + Bm)/D
+            num = -np.array([jm, bm])  # Δθ/Tl = -(Jm s + Bm)/D
         if num[0] == 0.0:  # Bl = 0 or c = 0 leaves a zero leading coefficient: the checked path trims it
             return Rational(num, den)
         return Rational._trusted(num, den)  # validated parameters: finite, Jm·Jl > 0
@@ -190,8 +206,12 @@ class TwoInertiaDrive(LinearModel):
         if len(real) == 3:
             rigid, p1, p2 = real
             wn = float(np.sqrt(abs(p1 * p2)))
-            tors = Mode(name="torsional", pole=complex(-(abs(p1) + abs(p2)) / 2, 0.0), f_hz=wn / (2 * np.pi),
-                        zeta=float((abs(p1) + abs(p2)) / (2 * wn)))
+            tors = Mode(
+                name="torsional",
+                pole=complex(-(abs(p1) + abs(p2)) / 2, 0.0),
+                f_hz=wn / (2 * np.pi),
+                zeta=float((abs(p1) + abs(p2)) / (2 * wn)),
+            )
         else:
             rigid = real[0]
             pair = [m for m in modes_from_poles(poles) if m.f_hz is not None][0]
@@ -230,6 +250,11 @@ class TwoInertiaDrive(LinearModel):
         """The rigid-body approximation: a :class:`~drivefreq.models.FirstOrderAxis` with the same inertias."""
         from .first_order import FirstOrderAxis
 
-        return FirstOrderAxis(inertia_motor=self.inertia_motor, inertia_load=self.inertia_load,
-                              damping_motor=self.damping_motor, damping_load=self.damping_load,
-                              torque_constant=self.torque_constant, gear_ratio=self.gear_ratio)
+        return FirstOrderAxis(
+            inertia_motor=self.inertia_motor,
+            inertia_load=self.inertia_load,
+            damping_motor=self.damping_motor,
+            damping_load=self.damping_load,
+            torque_constant=self.torque_constant,
+            gear_ratio=self.gear_ratio,
+        )

@@ -19,14 +19,14 @@
 """
 
 from .balance import BalanceSolution, solve_balance
+from .compliance import Backlash, CubicSpring, PiecewiseLinearSpring
 from .describing import DescribingFunctionMap, describing_function_map, input_amplitudes
 from .drive import PLANT_OUTPUTS, NonlinearDrive, VelocityServo
-from .compliance import Backlash, CubicSpring, PiecewiseLinearSpring
+from .dwell import DwellSettings
 from .elements import Friction, Saturation
 from .equivalent import EquivalentGains, EquivalentLinear, RandomExcitation, equivalent_gains, equivalent_linear
 from .numerical import first_harmonic_gain, gaussian_gain
 from .presets import NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, NONLINEAR_AXIS_NAMES, NonlinearAxis, get_nonlinear_axis
-from .dwell import DwellSettings
 
 __all__ = [
     "Saturation",

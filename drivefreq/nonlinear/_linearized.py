@@ -48,7 +48,7 @@ SIGNALS = ("limiter-input", "motor-velocity", "load-velocity", "shaft-twist")
 #: The describing-function gains, one per element, in the same order.
 GAIN_NAMES = ("limiter", "friction-motor", "friction-load", "spring")
 
-_CAP = 1e300    # a friction's equivalent damping as its input size goes to 0 (stuck), kept finite
+_CAP = 1e300  # a friction's equivalent damping as its input size goes to 0 (stuck), kept finite
 
 
 class Linearized:
@@ -74,22 +74,32 @@ class Linearized:
         self.ctrl = model.proportional_gain + model.integral_gain / s if self.closed else None
         if input == "velocity-command":
             if not self.closed:
-                raise ParameterError("input='velocity-command' needs a VelocityServo; the open-loop drive has "
-                                     "only the current command")
+                raise ParameterError(
+                    "input='velocity-command' needs a VelocityServo; the open-loop drive has only the current command"
+                )
             self.r, self.u = drive.astype(complex), np.zeros(s.shape, complex)
         else:
             self.r, self.u = np.zeros(s.shape, complex), drive.astype(complex)
         self.describing = describing
         self.elements = (d.limiter, d.friction_motor, d.friction_load, d.spring)
-        varying = (d.limiter is not None and self.closed, not d.friction_motor.is_linear,
-                   not d.friction_load.is_linear, not d.spring.is_linear)
+        varying = (
+            d.limiter is not None and self.closed,
+            not d.friction_motor.is_linear,
+            not d.friction_load.is_linear,
+            not d.spring.is_linear,
+        )
         #: indices (into SIGNALS) of the sizes that are unknowns of the self-consistency
         self.unknown = np.flatnonzero(varying)
         # the fixed gains (unused for the unknowns): the open-loop limiter's at the command's own size
         n = s.shape[0]
-        self.fixed = np.array([np.ones(n) if d.limiter is None else self._gain(0, self.size(self.u)),
-                               np.full(n, d.friction_motor.viscous_damping),
-                               np.full(n, d.friction_load.viscous_damping), np.full(n, d.spring.linear_stiffness)])
+        self.fixed = np.array(
+            [
+                np.ones(n) if d.limiter is None else self._gain(0, self.size(self.u)),
+                np.full(n, d.friction_motor.viscous_damping),
+                np.full(n, d.friction_load.viscous_damping),
+                np.full(n, d.spring.linear_stiffness),
+            ]
+        )
 
     def size(self, q: np.ndarray) -> np.ndarray:
         """Amplitude (cases only) or RMS over the lines (second axis) of complex amplitudes ``q``."""
@@ -121,10 +131,10 @@ class Linearized:
         n, bm, bl, ke = gains
         z = ke / s + d.shaft_damping
         yl = d.inertia_load * s + bl + z
-        zl = z / yl                        # Ωl/Ωm, finite also for bl -> huge
+        zl = z / yl  # Ωl/Ωm, finite also for bl -> huge
         ym = d.inertia_motor * s + bm + z * (1.0 - zl)
         p = d.torque_constant / ym
-        if self.ctrl is not None:         # closed loop
+        if self.ctrl is not None:  # closed loop
             ctrl = self.ctrl[idx]
             e = (ctrl * self.r[idx] + self.u[idx]) / (1.0 + p * n * ctrl)
         else:
@@ -165,9 +175,16 @@ class Linearized:
         return np.array([self.size(q[k]) for k in self.unknown])
 
 
-def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: np.ndarray, *, tol: float,
-               max_iter: int, floor_ratio: float = 1e-8, y0: np.ndarray | None = None, sweeps: int = 4
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def newton_log(
+    amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    a0: np.ndarray,
+    *,
+    tol: float,
+    max_iter: int,
+    floor_ratio: float = 1e-8,
+    y0: np.ndarray | None = None,
+    sweeps: int = 4,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Solve ``amplitudes(log a) = a`` for each column by Newton's method in log space.
 
     ``amplitudes(y, idx)`` maps log-amplitudes ``y`` (shape (m, len(idx)))
@@ -200,13 +217,13 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
     def residual(yv: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return np.log(np.maximum(amplitudes(yv, idx), tiny)) - yv
 
-    shifts = np.hstack([np.zeros((m, 1)), h * np.eye(m)])[:, :, None]   # block 0: y; block j + 1: y + h e_j
+    shifts = np.hstack([np.zeros((m, 1)), h * np.eye(m)])[:, :, None]  # block 0: y; block j + 1: y + h e_j
 
     def with_jacobian(yv: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = idx.size
         rs = residual((yv[:, None, :] + shifts).reshape(m, -1), np.tile(idx, m + 1)).reshape(m, m + 1, k)
         r = rs[:, 0]
-        return r, ((rs[:, 1:] - r[:, None]) / h).transpose(2, 0, 1)     # jac[case, i, j] = ∂r_i/∂y_j
+        return r, ((rs[:, 1:] - r[:, None]) / h).transpose(2, 0, 1)  # jac[case, i, j] = ∂r_i/∂y_j
 
     if y0 is not None:
         y = np.maximum(np.array(y0, dtype=float), floor)
@@ -241,7 +258,7 @@ def newton_log(amplitudes: Callable[[np.ndarray, np.ndarray], np.ndarray], a0: n
             return np.abs(np.where(frozen[:, sel], 0.0, rt)).max(axis=0) > norm0[sel]  # noqa: B023 - used in this pass
 
         yt = np.maximum(ya + step, floor[:, sel])
-        rt, jt = with_jacobian(yt, idx)           # the full step, which is usually taken
+        rt, jt = with_jacobian(yt, idx)  # the full step, which is usually taken
         lam = np.ones(idx.size)
         bad = worse(rt, slice(None))
         for _ in range(7):

@@ -74,8 +74,9 @@ class BalanceSolution:
     iterations: int
 
 
-def solve_balance(model: Any, f_hz: Any, amplitude: Any, *, input: str = "current",
-                  tol: float = 1e-10, max_iter: int = 60) -> BalanceSolution:
+def solve_balance(
+    model: Any, f_hz: Any, amplitude: Any, *, input: str = "current", tol: float = 1e-10, max_iter: int = 60
+) -> BalanceSolution:
     """Solve the harmonic balance for each case ``(f_hz[i], amplitude[i])``.
 
     Parameters
@@ -115,6 +116,7 @@ def solve_balance(model: Any, f_hz: Any, amplitude: Any, *, input: str = "curren
     lin = Linearized(model, 1j * omega, amplitude, input, describing="sidf")
     # friction-free (viscous only) response: start of the iteration and scale of the floors
     y, at_floor, converged, it = newton_log(lin.amplitudes, lin.free_sizes(), tol=tol, max_iter=max_iter)
+
     # Where the equations have several solutions (the jump of the hardening spring) Newton from the
     # friction-free start can stall between them. Those cases are continued from a converged case
     # (same amplitude, next lower frequency: the branch an upward sine sweep follows), stepping
@@ -150,9 +152,15 @@ def solve_balance(model: Any, f_hz: Any, amplitude: Any, *, input: str = "curren
     gains = lin.gains(y, np.arange(f.size), stuck=stuck)
     sol = lin.solve(gains)
     stuck_m, stuck_l = lin.stuck_inertias(stuck)
-    arrays = dict(limiter_input=sol[0], motor_velocity=np.where(stuck_m, 0.0, sol[1]),
-                  load_velocity=np.where(stuck_l, 0.0, sol[2]), shaft_twist=sol[3], converged=converged,
-                  stuck_motor=stuck_m, stuck_load=stuck_l)
+    arrays = dict(
+        limiter_input=sol[0],
+        motor_velocity=np.where(stuck_m, 0.0, sol[1]),
+        load_velocity=np.where(stuck_l, 0.0, sol[2]),
+        shaft_twist=sol[3],
+        converged=converged,
+        stuck_motor=stuck_m,
+        stuck_load=stuck_l,
+    )
     gains_ro = {name: np.array(g, dtype=float) for name, g in zip(GAIN_NAMES, gains)}
     for arr in (*arrays.values(), *gains_ro.values()):
         arr.setflags(write=False)

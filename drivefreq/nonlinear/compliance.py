@@ -44,10 +44,12 @@ class CubicSpring:
     output_unit: ClassVar[str] = "N·m"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "linear_stiffness", v.positive("linear_stiffness", self.linear_stiffness,
-                                                                unit="N·m/rad"))
-        object.__setattr__(self, "cubic_stiffness", v.nonnegative("cubic_stiffness", self.cubic_stiffness,
-                                                                  unit="N·m/rad³"))
+        object.__setattr__(
+            self, "linear_stiffness", v.positive("linear_stiffness", self.linear_stiffness, unit="N·m/rad")
+        )
+        object.__setattr__(
+            self, "cubic_stiffness", v.nonnegative("cubic_stiffness", self.cubic_stiffness, unit="N·m/rad³")
+        )
 
     @property
     def is_linear(self) -> bool:
@@ -109,12 +111,11 @@ class PiecewiseLinearSpring:
     output_unit: ClassVar[str] = "N·m"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "inner_stiffness", v.nonnegative("inner_stiffness", self.inner_stiffness,
-                                                                  unit="N·m/rad"))
-        object.__setattr__(self, "outer_stiffness", v.positive("outer_stiffness", self.outer_stiffness,
-                                                               unit="N·m/rad"))
-        object.__setattr__(self, "breakpoint_twist", v.positive("breakpoint_twist", self.breakpoint_twist,
-                                                                unit="rad"))
+        object.__setattr__(
+            self, "inner_stiffness", v.nonnegative("inner_stiffness", self.inner_stiffness, unit="N·m/rad")
+        )
+        object.__setattr__(self, "outer_stiffness", v.positive("outer_stiffness", self.outer_stiffness, unit="N·m/rad"))
+        object.__setattr__(self, "breakpoint_twist", v.positive("breakpoint_twist", self.breakpoint_twist, unit="rad"))
 
     @property
     def linear_stiffness(self) -> float:

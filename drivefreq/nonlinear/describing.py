@@ -154,12 +154,22 @@ class DescribingFunctionMap:
         """
         hit = np.flatnonzero(np.isclose(self.amplitudes_pct, amplitude_pct, rtol=1e-12, atol=0))
         if hit.size == 0:
-            raise ParameterError(f"amplitude_pct={amplitude_pct!r} is not in the map; it has "
-                                 f"{', '.join(f'{a:g}' for a in self.amplitudes_pct)}")
+            raise ParameterError(
+                f"amplitude_pct={amplitude_pct!r} is not in the map; it has "
+                f"{', '.join(f'{a:g}' for a in self.amplitudes_pct)}"
+            )
         i = int(hit[0])
-        return FRF(f_hz=self.f_hz, h=self.g[i], input=self.input, output=self.output,
-                   metadata={"source": f"describing-function:{self.method}", "amplitude_pct": f"{self.amplitudes_pct[i]:g}",
-                             "loop": "closed" if self.closed_loop else "open"})
+        return FRF(
+            f_hz=self.f_hz,
+            h=self.g[i],
+            input=self.input,
+            output=self.output,
+            metadata={
+                "source": f"describing-function:{self.method}",
+                "amplitude_pct": f"{self.amplitudes_pct[i]:g}",
+                "loop": "closed" if self.closed_loop else "open",
+            },
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The CLI's JSON object: one row per amplitude (``thd`` None for balance)."""
@@ -185,8 +195,9 @@ def _default_input(model: Any, input: str | None) -> str:
         return "velocity-command" if model.closed_loop else "current"
     v.choice("input", input, ("current", "velocity-command"))
     if input == "velocity-command" and not model.closed_loop:
-        raise ParameterError("input='velocity-command' needs a VelocityServo; the open-loop drive is driven by "
-                             "its current command")
+        raise ParameterError(
+            "input='velocity-command' needs a VelocityServo; the open-loop drive is driven by its current command"
+        )
     return input
 
 
@@ -212,10 +223,17 @@ def input_amplitudes(model: Any, amplitudes_pct: Any, *, input: str | None = Non
     return a * scale
 
 
-def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
-                            method: Literal["balance", "simulate"] = "balance", input: str | None = None,
-                            output: str = "motor-velocity", settings: DwellSettings | None = None,
-                            progress: Callable[[float], None] | None = None) -> DescribingFunctionMap:
+def describing_function_map(
+    model: Any,
+    f_hz: Any,
+    amplitudes_pct: Any,
+    *,
+    method: Literal["balance", "simulate"] = "balance",
+    input: str | None = None,
+    output: str = "motor-velocity",
+    settings: DwellSettings | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> DescribingFunctionMap:
     """``G(jω; a)`` of a nonlinear drive or servo by harmonic balance or sine-dwell simulation.
 
     Parameters
@@ -260,19 +278,40 @@ def describing_function_map(model: Any, f_hz: Any, amplitudes_pct: Any, *,
     sol = solve_balance(model, ff.ravel(), aa.ravel(), input=inp)
     thd = None
     if method == "balance":
-        y = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity,
-             "shaft-twist": sol.shaft_twist}[output]
+        y = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity, "shaft-twist": sol.shaft_twist}[
+            output
+        ]
     else:
-        init = {"motor-velocity": sol.motor_velocity, "load-velocity": sol.load_velocity,
-                "shaft-twist": sol.shaft_twist}
+        init = {
+            "motor-velocity": sol.motor_velocity,
+            "load-velocity": sol.load_velocity,
+            "shaft-twist": sol.shaft_twist,
+        }
         if model.closed_loop:
             ref = aa.ravel() if inp == "velocity-command" else 0.0
             init["integrator"] = (ref - sol.motor_velocity) / (1j * omega)
-        res = sine_dwell_batch(model, ff.ravel(), aa.ravel(), input=inp, output=output, initial=init,
-                               settings=settings or DwellSettings.for_frequencies(f), progress=progress)
+        res = sine_dwell_batch(
+            model,
+            ff.ravel(),
+            aa.ravel(),
+            input=inp,
+            output=output,
+            initial=init,
+            settings=settings or DwellSettings.for_frequencies(f),
+            progress=progress,
+        )
         y, thd = res["h1"], res["thd"].reshape(ff.shape)
     g = (y / aa.ravel()).reshape(ff.shape)
-    return DescribingFunctionMap(amplitudes_pct=a_pct, f_hz=f, g=g, thd=thd, method=method,
-                                 closed_loop=bool(model.closed_loop), input=inp, output=output, input_amplitude=amp,
-                                 current_limit_a=float(model.current_limit_a),
-                                 converged=sol.converged.reshape(ff.shape))
+    return DescribingFunctionMap(
+        amplitudes_pct=a_pct,
+        f_hz=f,
+        g=g,
+        thd=thd,
+        method=method,
+        closed_loop=bool(model.closed_loop),
+        input=inp,
+        output=output,
+        input_amplitude=amp,
+        current_limit_a=float(model.current_limit_a),
+        converged=sol.converged.reshape(ff.shape),
+    )

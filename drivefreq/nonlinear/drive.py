@@ -99,14 +99,19 @@ class NonlinearDrive:
     closed_loop: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
-        for name, unit in (("inertia_motor", "kg·m²"), ("inertia_load", "kg·m²"), ("torque_constant", "N·m/A"),
-                           ("gear_ratio", "1"), ("max_step_s", "s")):
+        for name, unit in (
+            ("inertia_motor", "kg·m²"),
+            ("inertia_load", "kg·m²"),
+            ("torque_constant", "N·m/A"),
+            ("gear_ratio", "1"),
+            ("max_step_s", "s"),
+        ):
             object.__setattr__(self, name, v.positive(name, getattr(self, name), unit=unit))
-        object.__setattr__(self, "shaft_damping", v.nonnegative("shaft_damping", self.shaft_damping,
-                                                                unit="N·m·s/rad"))
+        object.__setattr__(self, "shaft_damping", v.nonnegative("shaft_damping", self.shaft_damping, unit="N·m·s/rad"))
         if not isinstance(self.spring, (CubicSpring, PiecewiseLinearSpring)):
-            raise ParameterError(f"spring must be a CubicSpring or PiecewiseLinearSpring, "
-                                 f"got {type(self.spring).__name__}")
+            raise ParameterError(
+                f"spring must be a CubicSpring or PiecewiseLinearSpring, got {type(self.spring).__name__}"
+            )
         for name in ("friction_motor", "friction_load"):
             if not isinstance(getattr(self, name), Friction):
                 raise ParameterError(f"{name} must be a Friction, got {type(getattr(self, name)).__name__}")
@@ -128,8 +133,9 @@ class NonlinearDrive:
         wm, wl = np.asarray(motor_velocity, dtype=float), np.asarray(load_velocity, dtype=float)
         return 0.5 * self.inertia_motor * wm**2 + 0.5 * self.inertia_load * wl**2 + self.spring.potential(shaft_twist)
 
-    def simulate(self, current_a: Any, *, fs_hz: float, initial: dict[str, float] | None = None,
-                 max_step_s: float | None = None) -> dict[str, np.ndarray]:
+    def simulate(
+        self, current_a: Any, *, fs_hz: float, initial: dict[str, float] | None = None, max_step_s: float | None = None
+    ) -> dict[str, np.ndarray]:
         """Response to a sampled current command (first-order hold between samples).
 
         Parameters
@@ -189,8 +195,9 @@ class VelocityServo:
     def __post_init__(self) -> None:
         if not isinstance(self.drive, NonlinearDrive):
             raise ParameterError(f"drive must be a NonlinearDrive, got {type(self.drive).__name__}")
-        object.__setattr__(self, "proportional_gain", v.positive("proportional_gain", self.proportional_gain,
-                                                                 unit="A·s/rad"))
+        object.__setattr__(
+            self, "proportional_gain", v.positive("proportional_gain", self.proportional_gain, unit="A·s/rad")
+        )
         object.__setattr__(self, "integral_gain", v.nonnegative("integral_gain", self.integral_gain, unit="A/rad"))
 
     @property
@@ -204,10 +211,19 @@ class VelocityServo:
         if np.any(f == 0) and self.integral_gain > 0:
             raise ParameterError("f_hz must not contain 0 for a PI with integral_gain > 0 (infinite gain)")
         with np.errstate(divide="ignore", invalid="ignore"):
-            return self.proportional_gain + np.where(f > 0, self.integral_gain / (2j * np.pi * np.where(f > 0, f, 1.0)), 0)
+            return self.proportional_gain + np.where(
+                f > 0, self.integral_gain / (2j * np.pi * np.where(f > 0, f, 1.0)), 0
+            )
 
-    def simulate(self, current_a: Any, *, fs_hz: float, velocity_command: Any = None,
-                 initial: dict[str, float] | None = None, max_step_s: float | None = None) -> dict[str, np.ndarray]:
+    def simulate(
+        self,
+        current_a: Any,
+        *,
+        fs_hz: float,
+        velocity_command: Any = None,
+        initial: dict[str, float] | None = None,
+        max_step_s: float | None = None,
+    ) -> dict[str, np.ndarray]:
         """Closed-loop response to an injected current (and optional velocity reference).
 
         Parameters
@@ -232,5 +248,6 @@ class VelocityServo:
         """
         from .simulate import simulate_records
 
-        return simulate_records(self, current_a, fs_hz=fs_hz, velocity_command=velocity_command,
-                                initial=initial, max_step_s=max_step_s)
+        return simulate_records(
+            self, current_a, fs_hz=fs_hz, velocity_command=velocity_command, initial=initial, max_step_s=max_step_s
+        )

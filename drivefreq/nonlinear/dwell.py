@@ -95,13 +95,17 @@ class DwellSettings:
             t = 1.0 / f
             ok = divisors[(divisors >= self.min_measure_periods) & (m // divisors >= self.min_steps_per_period)]
             if ok.size == 0:
-                raise ParameterError(f"measure_steps={m} cannot hold min_measure_periods={self.min_measure_periods} "
-                                     f"periods of min_steps_per_period={self.min_steps_per_period} steps")
+                raise ParameterError(
+                    f"measure_steps={m} cannot hold min_measure_periods={self.min_measure_periods} "
+                    f"periods of min_steps_per_period={self.min_steps_per_period} steps"
+                )
             fit = ok[t * ok / m <= self.step_s * (1 + 1e-12)]
             p = fit.max() if fit.size else ok.min()
             if t * p / m > self.max_step_s * (1 + 1e-12):
-                raise ParameterError(f"f_hz={f:g} is too low for measure_steps={m}: {p} periods need a step of "
-                                     f"{t * p / m:.3g} s > max_step_s={self.max_step_s:g} s; raise measure_steps")
+                raise ParameterError(
+                    f"f_hz={f:g} is too low for measure_steps={m}: {p} periods need a step of "
+                    f"{t * p / m:.3g} s > max_step_s={self.max_step_s:g} s; raise measure_steps"
+                )
             periods[i] = p
         n = m // periods
         dt = 1.0 / (f_hz * n)
@@ -109,9 +113,17 @@ class DwellSettings:
         return n, dt, settle
 
 
-def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, input: str, output: str,
-                     initial: dict[str, np.ndarray] | None, settings: DwellSettings,
-                     progress: Any = None) -> dict[str, np.ndarray]:
+def sine_dwell_batch(
+    model: Any,
+    f_hz: np.ndarray,
+    amplitude: np.ndarray,
+    *,
+    input: str,
+    output: str,
+    initial: dict[str, np.ndarray] | None,
+    settings: DwellSettings,
+    progress: Any = None,
+) -> dict[str, np.ndarray]:
     """Simulate sine dwells for all cases together; first harmonic, mean and distortion of ``output``.
 
     ``initial`` holds complex amplitudes (``Im(X e^{jωt})`` convention) of
@@ -149,7 +161,7 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
         steps = np.arange(n0, min(n0 + block, n_total))[:, None]
         jn = np.remainder(steps, n_per)
         mid = amplitude * np.sin((jn + 0.5) * two_pi_n)
-        cmd: tuple[Any, ...]     # (u, r0, rm, r1) of simulate._advance
+        cmd: tuple[Any, ...]  # (u, r0, rm, r1) of simulate._advance
         if use_r:
             r1 = amplitude * np.sin((jn + 1) * two_pi_n)
             cmd = (np.zeros_like(mid), np.vstack([r_end, r1[:-1]]), mid, r1)
@@ -158,9 +170,13 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
             cmd = (mid, np.zeros_like(mid), np.zeros_like(mid), np.zeros_like(mid))
         else:
             cmd = (k.limited(mid), None, None, None)
-        rows = (steps.size + 1, n_cases)           # record ωm, and the output (ωl comes with z)
-        out: tuple[Any, ...] = (np.empty(rows) if which == 0 else None, np.empty(rows),
-                                np.empty(rows) if which == 2 else None, np.empty(rows) if which == 2 else None)
+        rows = (steps.size + 1, n_cases)  # record ωm, and the output (ωl comes with z)
+        out: tuple[Any, ...] = (
+            np.empty(rows) if which == 0 else None,
+            np.empty(rows),
+            np.empty(rows) if which == 2 else None,
+            np.empty(rows) if which == 2 else None,
+        )
         state = _advance(k, _ARRAYS, state, cmd, 1, out)
         if steps[-1, 0] + 1 < first:
             continue
@@ -186,4 +202,12 @@ def sine_dwell_batch(model: Any, f_hz: np.ndarray, amplitude: np.ndarray, *, inp
     # describing-function hypothesis fails at the motor)
     thd_all = np.fmax(thd[0], thd[-1]) if len(thd) > 1 else thd[0]
     mean = acc[0][0] / m
-    return {"h1": h1[0], "mean": mean, "thd": thd_all, "thd_output": thd[0], "dt": dt, "steps_per_period": n_per, "settle_steps": settle}
+    return {
+        "h1": h1[0],
+        "mean": mean,
+        "thd": thd_all,
+        "thd_output": thd[0],
+        "dt": dt,
+        "steps_per_period": n_per,
+        "settle_steps": settle,
+    }

@@ -170,15 +170,20 @@ class Friction:
     def __post_init__(self) -> None:
         b = v.nonnegative("viscous_damping", self.viscous_damping, unit="N·m·s/rad")
         fc = v.nonnegative("coulomb_torque", self.coulomb_torque, unit="N·m")
-        fs = fc if self.breakaway_torque is None else v.nonnegative("breakaway_torque", self.breakaway_torque,
-                                                                     unit="N·m")
+        fs = (
+            fc
+            if self.breakaway_torque is None
+            else v.nonnegative("breakaway_torque", self.breakaway_torque, unit="N·m")
+        )
         if fs < fc:
             raise ParameterError(f"breakaway_torque={fs!r} must be >= coulomb_torque={fc!r} N·m")
         vs = self.stribeck_velocity
         if fs > fc:
             if vs is None:
-                raise ParameterError(f"stribeck_velocity is required (> 0 rad/s) when breakaway_torque={fs!r} "
-                                     f"exceeds coulomb_torque={fc!r}")
+                raise ParameterError(
+                    f"stribeck_velocity is required (> 0 rad/s) when breakaway_torque={fs!r} "
+                    f"exceeds coulomb_torque={fc!r}"
+                )
             vs = v.positive("stribeck_velocity", vs, unit="rad/s")
         elif vs is not None:
             vs = v.positive("stribeck_velocity", vs, unit="rad/s")
@@ -220,7 +225,7 @@ class Friction:
         """Equivalent viscous damping for a sinusoidal velocity of amplitude ``V`` (N·m·s/rad)."""
         a = _levels("amplitude", amplitude)
         dry = self.coulomb_torque
-        with np.errstate(divide="ignore", over="ignore"):     # inf at A = 0, and for A next to 0
+        with np.errstate(divide="ignore", over="ignore"):  # inf at A = 0, and for A next to 0
             inv = 1.0 / a
             out = self.viscous_damping + (4.0 / np.pi) * dry * inv if dry > 0 else self.viscous_damping + 0.0 * a
             if self.has_stribeck:
@@ -231,10 +236,13 @@ class Friction:
     def ridf(self, rms: Any) -> np.ndarray:
         """Equivalent viscous damping for a Gaussian velocity of RMS ``σ`` (N·m·s/rad)."""
         s = _levels("rms", rms)
-        with np.errstate(divide="ignore", over="ignore"):     # inf at σ = 0, and for σ next to 0
+        with np.errstate(divide="ignore", over="ignore"):  # inf at σ = 0, and for σ next to 0
             inv = 1.0 / s
-            out = self.viscous_damping + _SQRT_2_PI * self.coulomb_torque * inv if self.coulomb_torque > 0 \
+            out = (
+                self.viscous_damping + _SQRT_2_PI * self.coulomb_torque * inv
+                if self.coulomb_torque > 0
                 else self.viscous_damping + 0.0 * s
+            )
             if self.has_stribeck:
                 from scipy.special import erfcx
 
@@ -260,7 +268,7 @@ def _stribeck_j(z: np.ndarray) -> np.ndarray:
     z = np.asarray(z, dtype=float)
     out = np.empty_like(z)
     small = z <= 2.0
-    zs = np.where(z[small] < 1e-200, 0.0, z[small])     # scipy's Struve function fails on denormals
+    zs = np.where(z[small] < 1e-200, 0.0, z[small])  # scipy's Struve function fails on denormals
     out[small] = 1.0 - (np.pi / 2.0) * (iv(1, zs) - modstruve(1, zs))
     zl = z[~small]
     if zl.size:

@@ -107,8 +107,12 @@ class RandomExcitation:
         if not (np.all(lo >= 0) and np.all(lo < hi) and np.all(np.isfinite(hi))):
             raise ParameterError(f"band_hz={self.band_hz!r} must satisfy 0 <= f_lo < f_hi < inf")
         f = lo[:, None] + (np.arange(npts) + 0.5) * ((hi - lo) / npts)[:, None]
-        for name, arr in (("excitation_rms", rms), ("band_hz", band), ("f_hz", f),
-                          ("line_amplitude", rms / np.sqrt(npts))):
+        for name, arr in (
+            ("excitation_rms", rms),
+            ("band_hz", band),
+            ("f_hz", f),
+            ("line_amplitude", rms / np.sqrt(npts)),
+        ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "n_points", npts)
@@ -141,8 +145,14 @@ class EquivalentGains:
     iterations: int
 
 
-def equivalent_gains(model: Any, excitation: RandomExcitation, *, start: EquivalentGains | None = None,
-                     tol: float = 1e-10, max_iter: int = 60) -> EquivalentGains:
+def equivalent_gains(
+    model: Any,
+    excitation: RandomExcitation,
+    *,
+    start: EquivalentGains | None = None,
+    tol: float = 1e-10,
+    max_iter: int = 60,
+) -> EquivalentGains:
     """Self-consistent RIDF gains of a drive or servo at every level of *excitation* (module notes).
 
     Parameters
@@ -179,12 +189,13 @@ def equivalent_gains(model: Any, excitation: RandomExcitation, *, start: Equival
     if start is not None:
         if start.converged.shape != (s.shape[0],):
             raise ParameterError(f"start has {start.converged.size} levels; the excitation has {s.shape[0]}")
-        with np.errstate(divide="ignore"):                 # a stuck start (RMS 0) starts at the floor
+        with np.errstate(divide="ignore"):  # a stuck start (RMS 0) starts at the floor
             y0 = np.log([start.rms[SIGNALS[k]] for k in lin.unknown]).reshape(lin.unknown.size, -1)
     # Newton straight from the friction-free drive (no fixed-point sweeps): the random-input gains vary
     # smoothly with the RMS values, so the iteration converges from there in a few steps
-    y, at_floor, converged, it = newton_log(lin.amplitudes, lin.free_sizes(), tol=tol, max_iter=max_iter, sweeps=0,
-                                            y0=y0)
+    y, at_floor, converged, it = newton_log(
+        lin.amplitudes, lin.free_sizes(), tol=tol, max_iter=max_iter, sweeps=0, y0=y0
+    )
     stuck = lin.stuck(at_floor)
     gains = lin.gains(y, np.arange(s.shape[0]), stuck=stuck)
     rms = lin.sizes(gains)
@@ -193,8 +204,13 @@ def equivalent_gains(model: Any, excitation: RandomExcitation, *, start: Equival
     out = {name: dict(zip(keys, vals)) for name, keys, vals in (("gains", GAIN_NAMES, gains), ("rms", SIGNALS, rms))}
     for arr in (*out["gains"].values(), *out["rms"].values(), converged, stuck_m):
         arr.setflags(write=False)
-    return EquivalentGains(gains=MappingProxyType(out["gains"]), rms=MappingProxyType(out["rms"]),
-                           converged=converged, stuck=stuck_m, iterations=it)
+    return EquivalentGains(
+        gains=MappingProxyType(out["gains"]),
+        rms=MappingProxyType(out["rms"]),
+        converged=converged,
+        stuck=stuck_m,
+        iterations=it,
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -261,8 +277,13 @@ class EquivalentLinear:
         if output not in index:
             raise ParameterError(f"output={output!r} must be one of {', '.join(index)}")
         h = _closed_loop(self, 2j * np.pi * f)[index[output]]
-        return FRF(f_hz=f, h=h, input=self.input, output=output,
-                   metadata={"source": "equivalent-linear (RIDF)", "excitation_rms": repr(self.excitation_rms)})
+        return FRF(
+            f_hz=f,
+            h=h,
+            input=self.input,
+            output=output,
+            metadata={"source": "equivalent-linear (RIDF)", "excitation_rms": repr(self.excitation_rms)},
+        )
 
 
 def _closed_loop(eq: EquivalentLinear, s: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -272,19 +293,34 @@ def _closed_loop(eq: EquivalentLinear, s: np.ndarray) -> tuple[np.ndarray, ...]:
     from .elements import Friction
 
     m = eq.model
-    plant = NonlinearDrive(inertia_motor=m.inertia_motor, inertia_load=m.inertia_load,
-                           torque_constant=m.torque_constant, spring=CubicSpring(linear_stiffness=m.stiffness),
-                           shaft_damping=m.shaft_damping, friction_motor=Friction(viscous_damping=m.damping_motor),
-                           friction_load=Friction(viscous_damping=m.damping_load))
-    servo = VelocityServo(drive=plant, proportional_gain=eq.proportional_gain,  # type: ignore[arg-type]  # the servo: its PI gains are set (checked by the caller)
-                          integral_gain=eq.integral_gain)  # type: ignore[arg-type]  # as above
+    plant = NonlinearDrive(
+        inertia_motor=m.inertia_motor,
+        inertia_load=m.inertia_load,
+        torque_constant=m.torque_constant,
+        spring=CubicSpring(linear_stiffness=m.stiffness),
+        shaft_damping=m.shaft_damping,
+        friction_motor=Friction(viscous_damping=m.damping_motor),
+        friction_load=Friction(viscous_damping=m.damping_load),
+    )
+    servo = VelocityServo(
+        drive=plant,
+        proportional_gain=eq.proportional_gain,  # type: ignore[arg-type]  # the servo: its PI gains are set (checked by the caller)
+        integral_gain=eq.integral_gain,  # type: ignore[arg-type]  # as above
+    )
     lin = Linearized(servo, s, np.ones(s.shape), eq.input, describing="ridf")
     return lin.solve(list(lin.fixed))
 
 
-def equivalent_linear(model: Any, excitation_rms: float, *, input: str = "current",
-                      band_hz: tuple[float, float] = (0.0, 50.0), n_points: int = 4000, tol: float = 1e-10,
-                      max_iter: int = 60) -> EquivalentLinear:
+def equivalent_linear(
+    model: Any,
+    excitation_rms: float,
+    *,
+    input: str = "current",
+    band_hz: tuple[float, float] = (0.0, 50.0),
+    n_points: int = 4000,
+    tol: float = 1e-10,
+    max_iter: int = 60,
+) -> EquivalentLinear:
     """Self-consistent RIDF-equivalent linear two-inertia drive at one random-excitation level.
 
     Parameters
@@ -325,17 +361,31 @@ def equivalent_linear(model: Any, excitation_rms: float, *, input: str = "curren
     if not sol.converged[0]:
         raise FitError(f"equivalent_linear did not converge in {max_iter} iterations at excitation_rms={level:g}")
     if sol.stuck[0]:
-        raise FitError(f"at excitation_rms={level:g} the friction holds the drive at rest (no moving "
-                       "equivalent-linear solution); raise the level")
+        raise FitError(
+            f"at excitation_rms={level:g} the friction holds the drive at rest (no moving "
+            "equivalent-linear solution); raise the level"
+        )
     n, bm, bl, ke = (float(sol.gains[name][0]) for name in GAIN_NAMES)
     d = model.drive
-    common = dict(inertia_motor=d.inertia_motor, inertia_load=d.inertia_load, damping_motor=bm, damping_load=bl,
-                  stiffness=ke, shaft_damping=d.shaft_damping, gear_ratio=d.gear_ratio)
+    common = dict(
+        inertia_motor=d.inertia_motor,
+        inertia_load=d.inertia_load,
+        damping_motor=bm,
+        damping_load=bl,
+        stiffness=ke,
+        shaft_damping=d.shaft_damping,
+        gear_ratio=d.gear_ratio,
+    )
     closed = bool(model.closed_loop)
     return EquivalentLinear(
         model=TwoInertiaDrive(torque_constant=d.torque_constant * n, **common),
         mechanics=TwoInertiaDrive(torque_constant=d.torque_constant, **common),
-        limiter_gain=n, rms=MappingProxyType({name: float(sol.rms[name][0]) for name in SIGNALS}),
-        excitation_rms=level, input=input, band_hz=band,
+        limiter_gain=n,
+        rms=MappingProxyType({name: float(sol.rms[name][0]) for name in SIGNALS}),
+        excitation_rms=level,
+        input=input,
+        band_hz=band,
         proportional_gain=model.proportional_gain if closed else None,
-        integral_gain=model.integral_gain if closed else None, iterations=sol.iterations)
+        integral_gain=model.integral_gain if closed else None,
+        iterations=sol.iterations,
+    )

@@ -20,8 +20,9 @@ from ..errors import ParameterError
 __all__ = ["first_harmonic_gain", "gaussian_gain"]
 
 
-def first_harmonic_gain(func: Callable[[np.ndarray], Any], amplitude: float, *, n_samples: int = 1 << 16,
-                        settle_periods: int = 0) -> complex:
+def first_harmonic_gain(
+    func: Callable[[np.ndarray], Any], amplitude: float, *, n_samples: int = 1 << 16, settle_periods: int = 0
+) -> complex:
     """First-harmonic gain ``N = (b1 + j a1)/A`` of ``y = func(A sin θ)``.
 
     Parameters
@@ -52,7 +53,7 @@ def first_harmonic_gain(func: Callable[[np.ndarray], Any], amplitude: float, *, 
     y = np.asarray(func(a * np.sin(theta)), dtype=float)
     if y.shape != theta.shape:
         raise ParameterError(f"func returned shape {y.shape} for {theta.shape} input samples; it must keep the shape")
-    y, th = y[k * n:], theta[k * n:]
+    y, th = y[k * n :], theta[k * n :]
     b1 = 2.0 / n * float(np.sum(y * np.sin(th)))
     a1 = 2.0 / n * float(np.sum(y * np.cos(th)))
     return complex(b1, a1) / a

@@ -63,8 +63,8 @@ import numpy as np
 from ..errors import ParameterError
 from ..models.presets import AXES, Axis
 from ..models.two_inertia import TwoInertiaDrive
-from .drive import NonlinearDrive, VelocityServo
 from .compliance import CubicSpring
+from .drive import NonlinearDrive, VelocityServo
 from .elements import Friction, Saturation
 from .equivalent import RandomExcitation
 
@@ -77,8 +77,8 @@ NOMINAL_RMS_PCT: float = 5.0
 #: Band of that nominal excitation, Hz.
 NOMINAL_BAND_HZ: tuple[float, float] = (0.0, 50.0)
 
-_VISCOUS_SHARE = 0.25     # B_viscous / Bm: large-amplitude DC gain 4x nominal ("300 percent")
-_SHIFT = 0.40             # torsional frequency rise at the reference twist (the paper's "40 percent")
+_VISCOUS_SHARE = 0.25  # B_viscous / Bm: large-amplitude DC gain 4x nominal ("300 percent")
+_SHIFT = 0.40  # torsional frequency rise at the reference twist (the paper's "40 percent")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -134,22 +134,33 @@ def _base() -> NonlinearAxis:
     coulomb = (lin.damping_motor - viscous) * sigma_v / math.sqrt(2.0 / math.pi)
     # spring: SIDF stiffness (1+shift)^2 k1 at x_ref; RIDF stiffness at the nominal level = k
     x_ref = lin.inertia_load / (lin.inertia_motor + lin.inertia_load) * limit * lin.torque_constant / lin.stiffness
-    alpha = ((1.0 + _SHIFT) ** 2 - 1.0) / (0.75 * x_ref**2)      # k3 = alpha * k1
+    alpha = ((1.0 + _SHIFT) ** 2 - 1.0) / (0.75 * x_ref**2)  # k3 = alpha * k1
     sigma_x = _band_rms(lin, "shaft-twist", level, NOMINAL_BAND_HZ)
     k1 = lin.stiffness / (1.0 + 3.0 * alpha * sigma_x**2)
     drive = NonlinearDrive(
-        inertia_motor=lin.inertia_motor, inertia_load=lin.inertia_load, torque_constant=lin.torque_constant,
-        spring=CubicSpring(linear_stiffness=k1, cubic_stiffness=alpha * k1), shaft_damping=lin.shaft_damping,
+        inertia_motor=lin.inertia_motor,
+        inertia_load=lin.inertia_load,
+        torque_constant=lin.torque_constant,
+        spring=CubicSpring(linear_stiffness=k1, cubic_stiffness=alpha * k1),
+        shaft_damping=lin.shaft_damping,
         friction_motor=Friction(viscous_damping=viscous, coulomb_torque=coulomb),
-        friction_load=Friction(viscous_damping=lin.damping_load), limiter=Saturation(limit=limit),
-        gear_ratio=lin.gear_ratio)
+        friction_load=Friction(viscous_damping=lin.damping_load),
+        limiter=Saturation(limit=limit),
+        gear_ratio=lin.gear_ratio,
+    )
     servo = VelocityServo(drive=drive, proportional_gain=0.03, integral_gain=0.3)
     return NonlinearAxis(
-        name="base", drive=drive, servo=servo, linear=lin, axis=axis, nominal_rms_pct=NOMINAL_RMS_PCT,
+        name="base",
+        drive=drive,
+        servo=servo,
+        linear=lin,
+        axis=axis,
+        nominal_rms_pct=NOMINAL_RMS_PCT,
         nominal_band_hz=NOMINAL_BAND_HZ,
         description="base rotation with hardening spring, motor viscous + Coulomb friction, 10 A current limiter",
         source="structure: Good, Sweet & Strobel 1985 Fig. 8; numbers chosen (drivefreq.nonlinear.presets) to "
-               "match the linear base preset at 5 % RMS random excitation")
+        "match the linear base preset at 5 % RMS random excitation",
+    )
 
 
 def get_nonlinear_axis(name: str) -> NonlinearAxis:
@@ -162,6 +173,7 @@ def get_nonlinear_axis(name: str) -> NonlinearAxis:
     """
     if name not in NONLINEAR_AXIS_NAMES:
         known = "an axis preset" if name in AXES else "not a known axis"
-        raise ParameterError(f"axis={name!r} ({known}) has no nonlinear preset; nonlinear presets: "
-                             f"{', '.join(NONLINEAR_AXIS_NAMES)}")
+        raise ParameterError(
+            f"axis={name!r} ({known}) has no nonlinear preset; nonlinear presets: {', '.join(NONLINEAR_AXIS_NAMES)}"
+        )
     return _base()

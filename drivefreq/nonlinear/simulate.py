@@ -168,8 +168,9 @@ class _Consts:
         return i if self.limit is None else self.slope * _clip_array(i, self.limit)
 
 
-def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Any, ...], m: int,
-             out: tuple[Any, ...]) -> tuple[Any, ...]:
+def _advance(
+    k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Any, ...], m: int, out: tuple[Any, ...]
+) -> tuple[Any, ...]:
     """Run the drift–kick–drift steps (module notes), recording the state every ``m`` steps.
 
     ``state`` is ``(Δθ, ωm, ωl, z, ωm_prev, ωl_prev)`` (floats, or arrays
@@ -201,9 +202,9 @@ def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Any, ...], 
         if s == last:
             break
         for j in range(s * m, s * m + m):
-            wme = 1.5 * wm - 0.5 * wmp                # velocities extrapolated to the midpoint
+            wme = 1.5 * wm - 0.5 * wmp  # velocities extrapolated to the midpoint
             wle = 1.5 * wl - 0.5 * wlp
-            xh = x + h * (wm - wl)                    # drift
+            xh = x + h * (wm - wl)  # drift
             if cubic:
                 tau = xh * (k1 + k3 * (xh * xh))
             else:
@@ -224,7 +225,7 @@ def _advance(k: _Consts, o: _Ops, state: tuple[Any, ...], cmd: tuple[Any, ...], 
             kl = kinl if sdl is None else kinl + sdl * exp(-abs(wl) * ivl)
             wm1 = (abs(pm) > thrm) * copysign(abs(pm) - km, pm) * invm if drym else pm * invm
             wl1 = (abs(pl) > thrl) * copysign(abs(pl) - kl, pl) * invl if dryl else pl * invl
-            x = xh + h * (wm1 - wl1)                  # drift
+            x = xh + h * (wm1 - wl1)  # drift
             if closed:
                 z = zh + h * (r1[j] - wm1)
             wmp, wm, wlp, wl = wm, wm1, wl, wl1
@@ -259,8 +260,15 @@ def _hold(x: np.ndarray, frac: np.ndarray) -> np.ndarray:
     return steps.reshape(x.shape[:-1] + (-1,))
 
 
-def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_command: Any = None,
-                     initial: dict[str, float] | None = None, max_step_s: float | None = None) -> dict[str, np.ndarray]:
+def simulate_records(
+    model: Any,
+    current_a: Any,
+    *,
+    fs_hz: float,
+    velocity_command: Any = None,
+    initial: dict[str, float] | None = None,
+    max_step_s: float | None = None,
+) -> dict[str, np.ndarray]:
     """Simulate sampled commands (first-order hold) on a drive or servo; see their ``simulate``."""
     u = _command("current_a", current_a)
     fs = v.positive("fs_hz", fs_hz, unit="Hz")
@@ -283,8 +291,11 @@ def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_comma
     u, r = np.concatenate([pad, u], axis=-1), np.concatenate([pad, r], axis=-1)
     j = np.arange(m)
     u_mid = _hold(u, (j + 0.5) / m)
-    cmd = (u_mid, _hold(r, j / m), _hold(r, (j + 0.5) / m), _hold(r, (j + 1.0) / m)) if closed \
+    cmd = (
+        (u_mid, _hold(r, j / m), _hold(r, (j + 0.5) / m), _hold(r, (j + 1.0) / m))
+        if closed
         else (k.limited(u_mid), None, None, None)
+    )
     n = u.shape[-1]
     if u.ndim == 2 and u.shape[0] >= _MIN_BATCH:
         n_rec = u.shape[0]
@@ -296,8 +307,14 @@ def simulate_records(model: Any, current_a: Any, *, fs_hz: float, velocity_comma
         rows = []
         for row in range(1 if u.ndim == 1 else u.shape[0]):
             out = tuple([0.0] * n for _ in range(4))
-            _advance(k, _FLOATS, (x0, wm0, wl0, z0, wm0, wl0),
-                     tuple(None if c is None else (c if u.ndim == 1 else c[row]).tolist() for c in cmd), m, out)
+            _advance(
+                k,
+                _FLOATS,
+                (x0, wm0, wl0, z0, wm0, wl0),
+                tuple(None if c is None else (c if u.ndim == 1 else c[row]).tolist() for c in cmd),
+                m,
+                out,
+            )
             rows.append(np.array(out))
         x, wm, wl, z = rows[0] if u.ndim == 1 else np.stack(rows, axis=1)
     current = k.limited(u + k.kp * (r - wm) + k.ki * z if closed else u)

@@ -23,26 +23,57 @@ GRID_COLOR = "#dfe3e8"
 MINOR_GRID_COLOR = "#eef0f3"
 
 
-def grid_geometry(size_in: tuple[float, float], nrows: int = 1, ncols: int = 1, *, left: float = 0.95,
-                  right: float = 0.25, top: float = 0.35, bottom: float = 0.55, hgap: float = 0.12,
-                  wgap: float = 0.75) -> dict[str, float]:
+def grid_geometry(
+    size_in: tuple[float, float],
+    nrows: int = 1,
+    ncols: int = 1,
+    *,
+    left: float = 0.95,
+    right: float = 0.25,
+    top: float = 0.35,
+    bottom: float = 0.55,
+    hgap: float = 0.12,
+    wgap: float = 0.75,
+) -> dict[str, float]:
     """The gridspec parameters (figure fractions) of margins and gaps given in inches on a *size_in* figure."""
     w, h = size_in
     ax_h = (h - top - bottom - hgap * (nrows - 1)) / nrows
     ax_w = (w - left - right - wgap * (ncols - 1)) / ncols
-    return {"left": left / w, "right": 1 - right / w, "bottom": bottom / h, "top": 1 - top / h,
-            "hspace": hgap / ax_h if nrows > 1 else 0.0, "wspace": wgap / ax_w if ncols > 1 else 0.0}
+    return {
+        "left": left / w,
+        "right": 1 - right / w,
+        "bottom": bottom / h,
+        "top": 1 - top / h,
+        "hspace": hgap / ax_h if nrows > 1 else 0.0,
+        "wspace": wgap / ax_w if ncols > 1 else 0.0,
+    }
 
 
-def grid(fig: Any, nrows: int = 1, ncols: int = 1, *, height_ratios: Sequence[float] | None = None,
-         width_ratios: Sequence[float] | None = None, left: float = 0.95, right: float = 0.25,
-         top: float = 0.35, bottom: float = 0.55, hgap: float = 0.12, wgap: float = 0.75,
-         sharex: bool | str = False, sharey: bool | str = False) -> np.ndarray:
+def grid(
+    fig: Any,
+    nrows: int = 1,
+    ncols: int = 1,
+    *,
+    height_ratios: Sequence[float] | None = None,
+    width_ratios: Sequence[float] | None = None,
+    left: float = 0.95,
+    right: float = 0.25,
+    top: float = 0.35,
+    bottom: float = 0.55,
+    hgap: float = 0.12,
+    wgap: float = 0.75,
+    sharex: bool | str = False,
+    sharey: bool | str = False,
+) -> np.ndarray:
     """Axes on a grid with margins and gaps in inches; returns a 2-D array of axes."""
     size = tuple(fig.get_size_inches())
-    gs = fig.add_gridspec(nrows, ncols, height_ratios=height_ratios, width_ratios=width_ratios,
-                          **grid_geometry(size, nrows, ncols, left=left, right=right, top=top, bottom=bottom,
-                                          hgap=hgap, wgap=wgap))
+    gs = fig.add_gridspec(
+        nrows,
+        ncols,
+        height_ratios=height_ratios,
+        width_ratios=width_ratios,
+        **grid_geometry(size, nrows, ncols, left=left, right=right, top=top, bottom=bottom, hgap=hgap, wgap=wgap),
+    )
     return gs.subplots(sharex=sharex, sharey=sharey, squeeze=False)
 
 
@@ -57,8 +88,7 @@ def hz_axis(ax: Any, f_lo: float, f_hi: float, *, labels: bool = True) -> None:
             break
     ax.set_xlim(f_lo, f_hi)
     ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}") if labels
-                                 else ticker.NullFormatter())
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda x, _pos: f"{x:g}") if labels else ticker.NullFormatter())
     ax.xaxis.set_minor_locator(ticker.NullLocator())
     decades = np.arange(np.floor(np.log10(f_lo)), np.ceil(np.log10(f_hi)) + 1)
     minor = np.array([m * 10.0**d for d in decades for m in (3, 4, 6, 7, 8, 9)])
@@ -67,8 +97,12 @@ def hz_axis(ax: Any, f_lo: float, f_hi: float, *, labels: bool = True) -> None:
         from matplotlib.collections import LineCollection
 
         segments = [((x, 0.0), (x, 1.0)) for x in minor]
-        ax.add_collection(LineCollection(segments, transform=ax.get_xaxis_transform(), colors=MINOR_GRID_COLOR,
-                                         linewidths=0.5, zorder=0), autolim=False)
+        ax.add_collection(
+            LineCollection(
+                segments, transform=ax.get_xaxis_transform(), colors=MINOR_GRID_COLOR, linewidths=0.5, zorder=0
+            ),
+            autolim=False,
+        )
 
 
 def plain_log(ax: Any, which: str = "x") -> None:
@@ -133,16 +167,30 @@ def legend_top(fig: Any, ax: Any, *, ncols: int = 4, handles: Any = None, labels
     if handles is None:
         handles, labels = ax.get_legend_handles_labels()
     if labels:
-        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0),
-                   ncols=legend_columns(fig, labels, ncols), frameon=False, borderaxespad=0.3)
+        fig.legend(
+            handles,
+            labels,
+            loc="upper center",
+            bbox_to_anchor=(0.5, 1.0),
+            ncols=legend_columns(fig, labels, ncols),
+            frameon=False,
+            borderaxespad=0.3,
+        )
 
 
 def legend_bottom(fig: Any, ax: Any, *, ncols: int = 4) -> None:
     """The legend of *ax* in the figure's bottom margin, below the x label."""
     handles, labels = ax.get_legend_handles_labels()
     if labels:
-        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.0),
-                   ncols=legend_columns(fig, labels, ncols), frameon=False, borderaxespad=0.3)
+        fig.legend(
+            handles,
+            labels,
+            loc="lower center",
+            bbox_to_anchor=(0.5, 0.0),
+            ncols=legend_columns(fig, labels, ncols),
+            frameon=False,
+            borderaxespad=0.3,
+        )
 
 
 def mark_modes(ax: Any, modes: Sequence[Any], *, label: bool) -> None:
@@ -150,5 +198,11 @@ def mark_modes(ax: Any, modes: Sequence[Any], *, label: bool) -> None:
     for m in modes:
         if m.f_hz is None:
             continue
-        ax.axvline(m.f_hz, color=MODES.get(m.name, MODES["rigid-body"]), linestyle=":", linewidth=1.3, zorder=1,
-                   label=f"{m.name} mode {m.f_hz:.3g} Hz" if label else None)
+        ax.axvline(
+            m.f_hz,
+            color=MODES.get(m.name, MODES["rigid-body"]),
+            linestyle=":",
+            linewidth=1.3,
+            zorder=1,
+            label=f"{m.name} mode {m.f_hz:.3g} Hz" if label else None,
+        )

@@ -70,8 +70,9 @@ RC: dict[RcKeyType, Any] = {
     "grid.linewidth": 0.6,
     "axes.edgecolor": "#5b6470",
     "axes.linewidth": 0.8,
-    "axes.prop_cycle": cycler(color=["#1f5fa8", "#d1495b", "#2e7d32", "#e08e0b",
-                                     "#6a4c93", "#00798c", "#8c564b", "#5b6470"]),
+    "axes.prop_cycle": cycler(
+        color=["#1f5fa8", "#d1495b", "#2e7d32", "#e08e0b", "#6a4c93", "#00798c", "#8c564b", "#5b6470"]
+    ),
     "lines.linewidth": 1.4,
     "figure.dpi": 100.0,
     "savefig.dpi": 100.0,
@@ -89,7 +90,6 @@ RC: dict[RcKeyType, Any] = {
 }
 if "svg.id" in matplotlib.rcParams:  # matplotlib >= 3.8: the root element's id
     RC["svg.id"] = None
-
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -128,8 +128,17 @@ class Layout:
     @property
     def geometry(self) -> dict[str, float]:
         """The gridspec's margins and gaps as figure fractions (:func:`drivefreq.report._plot.grid_geometry`)."""
-        return grid_geometry(self.size_in, self.nrows, self.ncols, left=self.left, right=self.right, top=self.top,
-                             bottom=self.bottom, hgap=self.hgap, wgap=self.wgap)
+        return grid_geometry(
+            self.size_in,
+            self.nrows,
+            self.ncols,
+            left=self.left,
+            right=self.right,
+            top=self.top,
+            bottom=self.bottom,
+            hgap=self.hgap,
+            wgap=self.wgap,
+        )
 
 
 @functools.cache
@@ -165,8 +174,7 @@ def _clear(fig: Figure) -> None:
     for legend in list(fig.legends):
         legend.remove()
     for ax in fig.axes:
-        for artist in (*ax.child_axes, *ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images,
-                       *ax.artists):
+        for artist in (*ax.child_axes, *ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images, *ax.artists):
             artist.remove()
         drawn = ax.get_legend()
         if drawn is not None:
@@ -206,7 +214,7 @@ def _clean(svg: str, prefix: str, label: str) -> str:
     svg = re.sub(r'(href="#)([^"]+)(")', sub_ref, svg)
     svg = re.sub(r"(url\(#)([^)]+)(\))", sub_ref, svg)
     head = f'<svg role="img" aria-label="{html.escape(label, quote=True)}"'
-    svg = head + svg[len("<svg"):]
+    svg = head + svg[len("<svg") :]
     return svg.strip() + "\n"
 
 

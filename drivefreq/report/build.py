@@ -30,8 +30,8 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..lti import Mode
 from .content import InputFile, Provenance, Report, Section
-from .html import render_html, write_html
 from .format import measurement_label
+from .html import render_html, write_html
 from .sections import bode_section, parameters_section, summary_section
 
 __all__ = ["build_report", "write_report", "write_compare_report"]
@@ -46,16 +46,29 @@ def _metadata(measurements: Sequence[FRF]) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
-                 ladder: Any = None, bands: Sequence[Any] | None = None,
-                 failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
-                 describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
-                 sway_yaw: Any = None, four_dof: Any = None,
-                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                 omitted: Sequence[tuple[str, str]] = (), prebuilt: Sequence[Section] = (),
-                 more: Callable[[], tuple[Sequence[Section], Sequence[tuple[str, str]]]] | None = None,
-                 input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
-                 notes: Sequence[str] = (), title: str | None = None) -> Report:
+def build_report(
+    axis: Any,
+    *,
+    model: Any = None,
+    measurements: Sequence[FRF] = (),
+    ladder: Any = None,
+    bands: Sequence[Any] | None = None,
+    failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
+    describing: Any = None,
+    nonlinear_drive: Any = None,
+    nonlinear_description: str = "",
+    sway_yaw: Any = None,
+    four_dof: Any = None,
+    mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+    omitted: Sequence[tuple[str, str]] = (),
+    prebuilt: Sequence[Section] = (),
+    more: Callable[[], tuple[Sequence[Section], Sequence[tuple[str, str]]]] | None = None,
+    input_files: Sequence[str | Path] = (),
+    command: str = "",
+    seed: int | None = None,
+    notes: Sequence[str] = (),
+    title: str | None = None,
+) -> Report:
     """A :class:`Report` from result objects.
 
     Parameters
@@ -127,9 +140,14 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         raise ParameterError("sway_yaw and four_dof go together: give both for the structural section, or neither")
     if ladder is not None and not measurements:
         raise ParameterError("a ladder (comparison) needs the measurements it was fitted to")
-    provenance = Provenance(version=__version__, command=command, seed=seed,
-                            inputs=tuple(InputFile.from_path(p) for p in input_files),
-                            metadata=_metadata(measurements), notes=tuple(notes))
+    provenance = Provenance(
+        version=__version__,
+        command=command,
+        seed=seed,
+        inputs=tuple(InputFile.from_path(p) for p in input_files),
+        metadata=_metadata(measurements),
+        notes=tuple(notes),
+    )
     if not mode_sets and model is not None:
         mode_sets = [(getattr(model, "structure", "model"), tuple(model.modes()))]
         if four_dof is not None and getattr(model, "structure", "") != four_dof.structure:
@@ -142,8 +160,13 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         from .section_analysis import final_rung
 
         final = final_rung(ladder)
-        fitted.append((f"fitted {final[1].structure}" + (" (suggested)" if final[0] != final[1].structure else ""),
-                       final[1], final[2]))
+        fitted.append(
+            (
+                f"fitted {final[1].structure}" + (" (suggested)" if final[0] != final[1].structure else ""),
+                final[1],
+                final[2],
+            )
+        )
     label = f"{'fitted ' if axis is None else 'model '}({getattr(model, 'structure', 'model')})"
     sections.append(bode_section([(label, model)] if model is not None else [], measurements, fitted=fitted))
     if ladder is not None and final is not None:
@@ -161,8 +184,9 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
     pre = {s.id: s for s in (*prebuilt, *extra)}
     unknown = sorted(set(pre) - {"describing", "structural", "design"})
     if unknown:
-        raise ParameterError(f"prebuilt sections must be 'describing', 'structural' or 'design', got "
-                             f"{', '.join(unknown)}")
+        raise ParameterError(
+            f"prebuilt sections must be 'describing', 'structural' or 'design', got {', '.join(unknown)}"
+        )
     if "describing" in pre:
         sections.append(pre["describing"])
     elif describing is not None:
@@ -177,40 +201,76 @@ def build_report(axis: Any, *, model: Any = None, measurements: Sequence[FRF] = 
         sections.append(structural_section(sway_yaw, four_dof))
     if "design" in pre:
         sections.append(pre["design"])
-    sections.append(parameters_section(model, provenance, fit=None if final is None else final[1],
-                                       fit_label="" if final is None else final[0], measurements=measurements))
-    summary = summary_section(axis, model, mode_sets=mode_sets, verdict=verdict, measurements=measurements,
-                              omitted=list(omitted))
+    sections.append(
+        parameters_section(
+            model,
+            provenance,
+            fit=None if final is None else final[1],
+            fit_label="" if final is None else final[0],
+            measurements=measurements,
+        )
+    )
+    summary = summary_section(
+        axis, model, mode_sets=mode_sets, verdict=verdict, measurements=measurements, omitted=list(omitted)
+    )
     if axis is None and model is None:
         default_title, subtitle = "drivefreq report — measured FRFs", ""
     elif axis is None:
         default_title, subtitle = f"drivefreq report — {getattr(model, 'structure', 'model')} model", ""
     else:
         default_title, subtitle = f"drivefreq report — axis {axis.name}", axis.description
-    return Report(title=title or default_title, subtitle=subtitle, sections=(summary, *sections),
-                  provenance=provenance)
+    return Report(title=title or default_title, subtitle=subtitle, sections=(summary, *sections), provenance=provenance)
 
 
-def write_report(path: str | Path, axis: Any, *, model: Any = None, measurements: Sequence[FRF] = (),
-                 ladder: Any = None, bands: Sequence[Any] | None = None,
-                 failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
-                 describing: Any = None, nonlinear_drive: Any = None, nonlinear_description: str = "",
-                 sway_yaw: Any = None, four_dof: Any = None,
-                 mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                 omitted: Sequence[tuple[str, str]] = (), prebuilt: Sequence[Section] = (),
-                 input_files: Sequence[str | Path] = (), command: str = "", seed: int | None = None,
-                 notes: Sequence[str] = (), title: str | None = None) -> Path:
+def write_report(
+    path: str | Path,
+    axis: Any,
+    *,
+    model: Any = None,
+    measurements: Sequence[FRF] = (),
+    ladder: Any = None,
+    bands: Sequence[Any] | None = None,
+    failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
+    describing: Any = None,
+    nonlinear_drive: Any = None,
+    nonlinear_description: str = "",
+    sway_yaw: Any = None,
+    four_dof: Any = None,
+    mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+    omitted: Sequence[tuple[str, str]] = (),
+    prebuilt: Sequence[Section] = (),
+    input_files: Sequence[str | Path] = (),
+    command: str = "",
+    seed: int | None = None,
+    notes: Sequence[str] = (),
+    title: str | None = None,
+) -> Path:
     """Build the report (:func:`build_report`, same arguments) and write it atomically to *path*.
 
     *path* must not be one of *input_files* (an input is never overwritten).
     Returns the path written.
     """
-    report = build_report(axis, model=model, measurements=measurements, ladder=ladder, bands=bands,
-                          failing_lines=failing_lines, describing=describing, nonlinear_drive=nonlinear_drive,
-                          nonlinear_description=nonlinear_description, sway_yaw=sway_yaw, four_dof=four_dof,
-                          mode_sets=mode_sets, omitted=omitted, prebuilt=prebuilt, input_files=input_files,
-                          command=command,
-                          seed=seed, notes=notes, title=title)
+    report = build_report(
+        axis,
+        model=model,
+        measurements=measurements,
+        ladder=ladder,
+        bands=bands,
+        failing_lines=failing_lines,
+        describing=describing,
+        nonlinear_drive=nonlinear_drive,
+        nonlinear_description=nonlinear_description,
+        sway_yaw=sway_yaw,
+        four_dof=four_dof,
+        mode_sets=mode_sets,
+        omitted=omitted,
+        prebuilt=prebuilt,
+        input_files=input_files,
+        command=command,
+        seed=seed,
+        notes=notes,
+        title=title,
+    )
     return write_html(path, render_html(report), inputs=input_files)
 
 
@@ -226,10 +286,16 @@ def _frf_files(frfs: Sequence[FRF]) -> list[str]:
     return out
 
 
-def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None, command: str = "",
-                         input_files: Sequence[str | Path] | None = None,
-                         failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
-                         prebuilt: Sequence[Section] = ()) -> Path:
+def write_compare_report(
+    comparison: Any,
+    path: str | Path,
+    *,
+    axis: Any = None,
+    command: str = "",
+    input_files: Sequence[str | Path] | None = None,
+    failing_lines: Mapping[int, Sequence[tuple[float, float]]] | None = None,
+    prebuilt: Sequence[Section] = (),
+) -> Path:
     """The report of ``drivefreq compare ... --out``: a comparison written atomically to *path*.
 
     Parameters
@@ -255,6 +321,15 @@ def write_compare_report(comparison: Any, path: str | Path, *, axis: Any = None,
     frfs = tuple(first.frfs)
     files = _frf_files(frfs) if input_files is None else list(input_files)
     title = f"drivefreq comparison — {first.structure} model vs {len(frfs)} measured FRF(s)"
-    return write_report(path, axis, model=first.model if axis is None else axis.model, measurements=frfs,
-                        ladder=ladder, failing_lines=failing_lines, prebuilt=prebuilt, input_files=files,
-                        command=command, title=title)
+    return write_report(
+        path,
+        axis,
+        model=first.model if axis is None else axis.model,
+        measurements=frfs,
+        ladder=ladder,
+        failing_lines=failing_lines,
+        prebuilt=prebuilt,
+        input_files=files,
+        command=command,
+        title=title,
+    )

@@ -26,8 +26,17 @@ __all__ = ["Figure", "Table", "Section", "InputFile", "Provenance", "Report", "S
 
 #: The reports' sections, in order (the HTML ``id`` of each ``<section>``): the Bode report's, then the fleet
 #: report's one section (:mod:`drivefreq.report.fleet`).
-SECTION_IDS: tuple[str, ...] = ("summary", "bode", "errors", "missing", "describing", "structural", "design",
-                                "parameters", "fleet")
+SECTION_IDS: tuple[str, ...] = (
+    "summary",
+    "bode",
+    "errors",
+    "missing",
+    "describing",
+    "structural",
+    "design",
+    "parameters",
+    "fleet",
+)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

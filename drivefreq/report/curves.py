@@ -26,8 +26,14 @@ __all__ = ["fitted_curve", "fitted_curves", "preset_curves", "channel_figures", 
 
 def fitted_curve(fit: Any, frf: FRF, f_hz: np.ndarray) -> FRF:
     """The fitted model's response on a dense grid at the level (metadata) of the measured *frf*."""
-    template = FRF(f_hz=f_hz, h=np.zeros(len(f_hz), complex), input=frf.input, output=frf.output,
-                   metadata=frf.metadata, chain=frf.chain)
+    template = FRF(
+        f_hz=f_hz,
+        h=np.zeros(len(f_hz), complex),
+        input=frf.input,
+        output=frf.output,
+        metadata=frf.metadata,
+        chain=frf.chain,
+    )
     return fit.predict(template)
 
 
@@ -45,8 +51,9 @@ def grid_for(frfs: Sequence[FRF], n: int = 600) -> np.ndarray:
     return np.logspace(np.log10(float(f.min())), np.log10(float(f.max())), n)
 
 
-def fitted_curves(label: str, fit: Any, rung: int, group: Sequence[FRF], f_hz: np.ndarray,
-                  colors: Sequence[str]) -> list[Curve]:
+def fitted_curves(
+    label: str, fit: Any, rung: int, group: Sequence[FRF], f_hz: np.ndarray, colors: Sequence[str]
+) -> list[Curve]:
     """The fit of rung *rung* on the channel of *group*: one curve, or one per level when they differ.
 
     *colors* are the measurement colours of *group* (their level's), which
@@ -64,17 +71,27 @@ def fitted_curves(label: str, fit: Any, rung: int, group: Sequence[FRF], f_hz: n
     return out
 
 
-def preset_curves(models: Sequence[tuple[str, Any]], f_hz: np.ndarray, *, output: str,
-                  input: str) -> list[Curve]:
+def preset_curves(models: Sequence[tuple[str, Any]], f_hz: np.ndarray, *, output: str, input: str) -> list[Curve]:
     """Preset models' responses: the first black and solid, the others grey and dashed."""
-    return [Curve(label=label, frf=m.frequency_response(f_hz, output=output, input=input),
-                  color=PRESET if i == 0 else PRESET_ALT, dashes=None if i == 0 else FIT_DASHES)
-            for i, (label, m) in enumerate(models)]
+    return [
+        Curve(
+            label=label,
+            frf=m.frequency_response(f_hz, output=output, input=input),
+            color=PRESET if i == 0 else PRESET_ALT,
+            dashes=None if i == 0 else FIT_DASHES,
+        )
+        for i, (label, m) in enumerate(models)
+    ]
 
 
-def channel_figures(key_prefix: str, measurements: Sequence[FRF], *, models: Sequence[tuple[str, Any]] = (),
-                    fitted: Sequence[tuple[str, Any, int]] = (),
-                    caption: Callable[[FRF, Sequence[FRF]], str]) -> list[Figure]:
+def channel_figures(
+    key_prefix: str,
+    measurements: Sequence[FRF],
+    *,
+    models: Sequence[tuple[str, Any]] = (),
+    fitted: Sequence[tuple[str, Any, int]] = (),
+    caption: Callable[[FRF, Sequence[FRF]], str],
+) -> list[Figure]:
     """One Bode figure per measured channel: *models* (preset), *fitted* and every FRF of the channel.
 
     Parameters
@@ -100,8 +117,12 @@ def channel_figures(key_prefix: str, measurements: Sequence[FRF], *, models: Seq
         curves = preset_curves(models, grid, output=ch.output, input=ch.input)
         for label, fit, rung in fitted:
             curves += fitted_curves(label, fit, rung, group, grid, group_colors)
-        meas = [Curve(label=measurement_label(frf, index[id(frf)]), frf=frf, color=c)
-                for frf, c in zip(group, group_colors)]
-        figures.append(bode_figure(f"{key_prefix}-{ch.output}-{ch.input}", models=curves, measurements=meas,
-                                   caption=caption(ch, group)))
+        meas = [
+            Curve(label=measurement_label(frf, index[id(frf)]), frf=frf, color=c) for frf, c in zip(group, group_colors)
+        ]
+        figures.append(
+            bode_figure(
+                f"{key_prefix}-{ch.output}-{ch.input}", models=curves, measurements=meas, caption=caption(ch, group)
+            )
+        )
     return figures

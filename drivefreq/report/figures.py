@@ -25,15 +25,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from matplotlib import ticker
 from markupsafe import Markup
+from matplotlib import ticker
 
 from .. import quantities
 from ..frf import FRF
 from ._plot import db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
-from .palette import BAND_PATCH
 from ._svg import Layout, render_svg
 from .content import Figure
+from .palette import BAND_PATCH
 
 __all__ = ["Curve", "bode_figure", "measurement_phase_deg", "channel_label", "nice_quantity", "BAND_SIGMA"]
 
@@ -88,8 +88,11 @@ def measurement_phase_deg(frf: FRF, reference: FRF | None = None) -> np.ndarray:
     """
     if reference is None:
         return frf.phase_deg
-    ref = np.interp(np.log(np.maximum(frf.f_hz, 1e-300)), np.log(np.maximum(reference.f_hz, 1e-300)),
-                    np.unwrap(np.angle(reference.h)))
+    ref = np.interp(
+        np.log(np.maximum(frf.f_hz, 1e-300)),
+        np.log(np.maximum(reference.f_hz, 1e-300)),
+        np.unwrap(np.angle(reference.h)),
+    )
     delta = np.unwrap(_wrap_rad(np.angle(frf.h) - ref))
     return np.degrees(ref + delta)
 
@@ -101,8 +104,14 @@ def f_range(frfs: Sequence[FRF]) -> tuple[float, float]:
     return lo, hi
 
 
-def bode_figure(key: str, *, models: Sequence[Curve] = (), measurements: Sequence[Curve] = (), caption: str,
-                title: str | None = None) -> Figure:
+def bode_figure(
+    key: str,
+    *,
+    models: Sequence[Curve] = (),
+    measurements: Sequence[Curve] = (),
+    caption: str,
+    title: str | None = None,
+) -> Figure:
     """Magnitude, phase and (when a measurement has it) coherence vs frequency.
 
     Parameters
@@ -132,13 +141,13 @@ def bode_figure(key: str, *, models: Sequence[Curve] = (), measurements: Sequenc
     reference = models[0].frf if models else None
     f_lo, f_hi = f_range([c.frf for c in curves])
     band_label = "shaded: 95 % confidence band"
-    labels = [c.label for c in curves] + ([band_label] if any(m.frf.uncertainty() is not None
-                                                               for m in measurements) else [])
+    labels = [c.label for c in curves] + (
+        [band_label] if any(m.frf.uncertainty() is not None for m in measurements) else []
+    )
     top = 0.3 + 0.22 * legend_rows(len(labels), max(len(x) for x in labels))
     ratios = (3.0, 2.0, 1.1) if with_coh else (3.0, 2.0)
     height = (6.2 if with_coh else 5.0) + top - 0.35
-    layout = Layout(kind="bode", size_in=(9.0, height), nrows=len(ratios), height_ratios=ratios, sharex=True,
-                    top=top)
+    layout = Layout(kind="bode", size_in=(9.0, height), nrows=len(ratios), height_ratios=ratios, sharex=True, top=top)
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         axes = grid[:, 0]

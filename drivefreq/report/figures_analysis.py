@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from matplotlib import ticker
 from markupsafe import Markup
+from matplotlib import ticker
 
 from ._plot import hz_axis, legend_rows, legend_top, plain_log
 from ._svg import Layout, render_svg
@@ -60,18 +60,24 @@ class ErrorCurve:
 
 def _panels(ax_db: Any, ax_deg: Any, ax_z: Any, le: Any, color: str, *, thin: bool, label: str | None) -> Any:
     """One FRF's errors in the three panels; its lines are dotted in |z| (where each line's test is read)."""
-    style: dict[str, Any] = {"color": color, "linewidth": 0.9, "linestyle": (0, (3, 2))} if thin else \
-        {"color": color, "linewidth": 1.1}
+    style: dict[str, Any] = (
+        {"color": color, "linewidth": 0.9, "linestyle": (0, (3, 2))} if thin else {"color": color, "linewidth": 1.1}
+    )
     ax_db.plot(le.f_hz, le.err_db, **style)
     ax_deg.plot(le.f_hz, le.err_deg, **style)
     marks = {} if thin else {"marker": "o", "markersize": 2.0}
-    line, = ax_z.plot(le.f_hz, np.maximum(le.abs_z, 1e-3), label=label, **style, **marks)
+    (line,) = ax_z.plot(le.f_hz, np.maximum(le.abs_z, 1e-3), label=label, **style, **marks)
     return line
 
 
-def error_figure(key: str, channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
-                 bands: Sequence[tuple[int, Any]], *, caption: str,
-                 after: Sequence[tuple[str, Any, str]] = ()) -> Figure:
+def error_figure(
+    key: str,
+    channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
+    bands: Sequence[tuple[int, Any]],
+    *,
+    caption: str,
+    after: Sequence[tuple[str, Any, str]] = (),
+) -> Figure:
     """Magnitude, phase and normalized errors vs frequency, with the failing bands.
 
     Parameters
@@ -96,8 +102,17 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
     names += list(dict.fromkeys(c.label for _, group in channels for c in group))
     names += [_AFTER_LABEL] if after else []
     top = 0.55 + 0.22 * legend_rows(len(names), max(len(x) for x in names))
-    layout = Layout(kind="errors", size_in=(9.0, top + 0.6 + 3 * 1.75 + 2 * 0.12), nrows=3, ncols=n,
-                    height_ratios=(1.0, 1.0, 1.3), sharex=True, top=top, left=0.9, wgap=0.85)
+    layout = Layout(
+        kind="errors",
+        size_in=(9.0, top + 0.6 + 3 * 1.75 + 2 * 0.12),
+        nrows=3,
+        ncols=n,
+        height_ratios=(1.0, 1.0, 1.3),
+        sharex=True,
+        top=top,
+        left=0.9,
+        wgap=0.85,
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         handles: dict[str, Any] = {}
@@ -107,8 +122,7 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
             for ax in (ax_db, ax_deg):
                 ax.axhline(0.0, color=GUIDE, linewidth=0.8, linestyle=(0, (5, 3)))
             for c in group:
-                handles.setdefault(c.label, _panels(ax_db, ax_deg, ax_z, c.errors, c.color, thin=False,
-                                                    label=c.label))
+                handles.setdefault(c.label, _panels(ax_db, ax_deg, ax_z, c.errors, c.color, thin=False, label=c.label))
             for t, le, color in after:
                 if t == title:
                     handles.setdefault(_AFTER_LABEL, _panels(ax_db, ax_deg, ax_z, le, color, thin=True, label=None))
@@ -124,12 +138,28 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
             for num, band in bands:
                 if band.outputs and output not in band.outputs:
                     continue
-                bracket = ax_db.hlines(1.0, band.f_lo_hz, band.f_hi_hz, colors=DANGER, linewidth=2.5,
-                                       transform=ax_db.get_xaxis_transform(), clip_on=False)
+                bracket = ax_db.hlines(
+                    1.0,
+                    band.f_lo_hz,
+                    band.f_hi_hz,
+                    colors=DANGER,
+                    linewidth=2.5,
+                    transform=ax_db.get_xaxis_transform(),
+                    clip_on=False,
+                )
                 handles.setdefault(_BAND_LABEL, bracket)
-                ax_db.annotate(str(num), xy=(np.sqrt(band.f_lo_hz * band.f_hi_hz), 1.0),
-                               xycoords=("data", "axes fraction"), xytext=(0, 3), textcoords="offset points",
-                               ha="center", va="bottom", fontsize=9, fontweight="bold", color=DANGER)
+                ax_db.annotate(
+                    str(num),
+                    xy=(np.sqrt(band.f_lo_hz * band.f_hi_hz), 1.0),
+                    xycoords=("data", "axes fraction"),
+                    xytext=(0, 3),
+                    textcoords="offset points",
+                    ha="center",
+                    va="bottom",
+                    fontsize=9,
+                    fontweight="bold",
+                    color=DANGER,
+                )
             plain_log(ax_z, "y")
             ymax = max(float(np.nanmax(np.maximum(c.errors.abs_z, 1e-3))) for c in group)
             ax_z.set_ylim(0.05, max(10.0, 2.5 * ymax))
@@ -149,8 +179,9 @@ def error_figure(key: str, channels: Sequence[tuple[str, Sequence[ErrorCurve]]],
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
-def ladder_figure(key: str, steps: Sequence[tuple[str, float, str]], *, threshold: float | None,
-                  caption: str) -> Figure:
+def ladder_figure(
+    key: str, steps: Sequence[tuple[str, float, str]], *, threshold: float | None, caption: str
+) -> Figure:
     """χ² per line at each step of the model ladder (log scale) and the within-noise threshold.
 
     Parameters
@@ -173,15 +204,21 @@ def ladder_figure(key: str, steps: Sequence[tuple[str, float, str]], *, threshol
             ax.plot([xi], [yi], "o", color=color, markersize=7)
             ax.annotate(f"{yi:.3g}", xy=(xi, yi), xytext=(6, 4), textcoords="offset points", fontsize=9)
         if threshold is not None:
-            ax.axhline(threshold, color=GUIDE, linestyle=(0, (5, 3)), linewidth=1.1,
-                       label=f"within noise below {threshold:.3g}")
+            ax.axhline(
+                threshold,
+                color=GUIDE,
+                linestyle=(0, (5, 3)),
+                linewidth=1.1,
+                label=f"within noise below {threshold:.3g}",
+            )
         plain_log(ax, "y")
         lo = min(float(np.nanmin(y)), threshold or np.inf)
         hi = max(float(np.nanmax(y)), threshold or 0.0)
         ax.set_ylim(lo / 1.6, hi * 1.6)
         ax.set_xticks(x)
-        ax.set_xticklabels([label for label, _, _ in steps], rotation=0 if few else 12,
-                           ha="center" if few else "right", fontsize=8.5)
+        ax.set_xticklabels(
+            [label for label, _, _ in steps], rotation=0 if few else 12, ha="center" if few else "right", fontsize=8.5
+        )
         ax.xaxis.set_minor_locator(ticker.NullLocator())
         ax.set_xlim(-0.5, len(steps) - 0.5)
         ax.set_ylabel("χ² per line")

@@ -15,8 +15,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from matplotlib import colormaps
 from markupsafe import Markup
+from matplotlib import colormaps
 
 from ._plot import db, hz_axis, legend_top, limits_from_lines, phase_axis, plain_log, ratio_unit
 from ._svg import Layout, render_svg
@@ -41,8 +41,9 @@ def _amp_label(a: float) -> str:
     return f"a = {a:g} %"
 
 
-def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = None,
-                     reference: tuple[str, Any] | None = None) -> Figure:
+def df_family_figure(
+    key: str, dfmap: Any, *, caption: str, title: str | None = None, reference: tuple[str, Any] | None = None
+) -> Figure:
     """``G(jω; a)`` for every amplitude of a describing-function map.
 
     Parameters
@@ -60,8 +61,9 @@ def df_family_figure(key: str, dfmap: Any, *, caption: str, title: str | None = 
     n_labels = amps.size + (1 if reference else 0)
     top = 0.3 + 0.22 * ((n_labels + 5) // 6)
 
-    layout = Layout(kind="df-family", size_in=(9.0, 5.0 + top - 0.35), nrows=2, height_ratios=(3.0, 2.0),
-                    sharex=True, top=top)
+    layout = Layout(
+        kind="df-family", size_in=(9.0, 5.0 + top - 0.35), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=top
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_mag, ax_ph = grid[:, 0]
@@ -118,8 +120,15 @@ def thd_figure(key: str, dfmap: Any, *, caption: str, threshold_pct: float | Non
         floor = 1e-3
         for i, a in enumerate(amps):
             thd = 100.0 * np.asarray(dfmap.thd[i], float)
-            ax.plot(f, np.where(np.isfinite(thd), np.maximum(thd, floor), np.nan), color=colors[i], linewidth=1.4,
-                    marker="o", markersize=2.5, label=_amp_label(a))
+            ax.plot(
+                f,
+                np.where(np.isfinite(thd), np.maximum(thd, floor), np.nan),
+                color=colors[i],
+                linewidth=1.4,
+                marker="o",
+                markersize=2.5,
+                label=_amp_label(a),
+            )
         plain_log(ax, "y")
         if threshold_pct is not None:
             ax.axhline(threshold_pct, color=DANGER, linestyle=(0, (4, 3)), linewidth=1.0)
@@ -155,8 +164,14 @@ def sidf_figure(key: str, panels: Sequence[tuple[str, Any, np.ndarray]], *, capt
             ax.plot(amps, nval, color=SINE_INPUT, linewidth=1.8, label="sinusoidal input N(A)")
             if hasattr(element, "ridf"):
                 rval = np.abs(np.asarray(element.ridf(amps), complex))
-                ax.plot(amps, rval, color=RANDOM_INPUT, linewidth=1.4, linestyle=(0, FIT_DASHES),
-                        label="random input, A = RMS")
+                ax.plot(
+                    amps,
+                    rval,
+                    color=RANDOM_INPUT,
+                    linewidth=1.4,
+                    linestyle=(0, FIT_DASHES),
+                    label="random input, A = RMS",
+                )
             plain_log(ax, "x")
             ax.set_xlim(float(amps[0]), float(amps[-1]))
             limits_from_lines(ax, margin=0.08)

@@ -26,16 +26,22 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from matplotlib import ticker
 from markupsafe import Markup
+from matplotlib import ticker
 
 from ._plot import db, hz_axis, legend_rows, legend_top, limits_from_lines, phase_axis
 from ._svg import Layout, render_svg
 from .content import Figure
 from .palette import DANGER, GUIDE, loop_color
 
-__all__ = ["open_loop_figure", "nichols_figure", "sensitivity_figure", "margins_text", "sensitivity_text",
-           "GUIDE_MS_DB"]
+__all__ = [
+    "open_loop_figure",
+    "nichols_figure",
+    "sensitivity_figure",
+    "margins_text",
+    "sensitivity_text",
+    "GUIDE_MS_DB",
+]
 
 #: The |S| contour drawn on the Nichols chart, dB (Ms = 2).
 GUIDE_MS_DB = 6.0
@@ -71,10 +77,16 @@ def _num(x: float, digits: int) -> str:
 
 def margins_text(a: Any) -> str:
     """``GM 2.38 dB at 11.1 Hz, PM 16.6° at 10.1 Hz`` (∞ for a margin without a crossing)."""
-    gm = f"GM {_num(a.gain_margin_db, 3)} dB at {_num(a.gain_margin_hz, 3)} Hz" if math.isfinite(a.gain_margin_db) \
+    gm = (
+        f"GM {_num(a.gain_margin_db, 3)} dB at {_num(a.gain_margin_hz, 3)} Hz"
+        if math.isfinite(a.gain_margin_db)
         else "GM ∞"
-    pm = f"PM {_num(a.phase_margin_deg, 3)}° at {_num(a.crossover_hz, 3)} Hz" if math.isfinite(a.phase_margin_deg) \
+    )
+    pm = (
+        f"PM {_num(a.phase_margin_deg, 3)}° at {_num(a.crossover_hz, 3)} Hz"
+        if math.isfinite(a.phase_margin_deg)
         else "PM ∞"
+    )
     return f"{gm}, {pm}"
 
 
@@ -94,8 +106,16 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
     labels = [f"{label}: {margins_text(a)}" for label, a in loops]
     top = _top(labels)
 
-    layout = Layout(kind="open-loop", size_in=(9.0, 5.9 + top), nrows=2, height_ratios=(1.0, 1.0), sharex=True,
-                    top=top, bottom=0.55, hgap=0.15)
+    layout = Layout(
+        kind="open-loop",
+        size_in=(9.0, 5.9 + top),
+        nrows=2,
+        height_ratios=(1.0, 1.0),
+        sharex=True,
+        top=top,
+        bottom=0.55,
+        hgap=0.15,
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_mag, ax_ph = grid[:, 0]
@@ -134,8 +154,9 @@ def open_loop_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str
         ax_ph.set_xlabel("frequency (Hz)")
         legend_top(fig, ax_mag, ncols=2)
 
-    svg = render_svg(draw, key=key, label="open-loop Bode plot with gain and phase margins: " + "; ".join(labels),
-                     layout=layout)
+    svg = render_svg(
+        draw, key=key, label="open-loop Bode plot with gain and phase margins: " + "; ".join(labels), layout=layout
+    )
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
@@ -166,21 +187,34 @@ def nichols_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: str) 
             centre = -180.0 + 360.0 * k
             if x_lo - 60.0 <= centre <= x_hi + 60.0:
                 ax.plot([centre], [0.0], "+", color=_CRITICAL_COLOR, markersize=11, markeredgewidth=1.6)
-                ax.plot(circle_phase + 360.0 * k, db(np.abs(circle)), color=_CRITICAL_COLOR, linewidth=0.8,
-                        linestyle=":", label=label)
+                ax.plot(
+                    circle_phase + 360.0 * k,
+                    db(np.abs(circle)),
+                    color=_CRITICAL_COLOR,
+                    linewidth=0.8,
+                    linestyle=":",
+                    label=label,
+                )
                 label = None
-        gm_bars = [(a.gain_margin_db, (i, _phase_at(a, a.gain_margin_hz))) for i, (_, a) in enumerate(loops)
-                   if math.isfinite(a.gain_margin_db)]
-        pm_bars = [(a.phase_margin_deg, (i, _phase_at(a, a.crossover_hz))) for i, (_, a) in enumerate(loops)
-                   if math.isfinite(a.phase_margin_deg)]
+        gm_bars = [
+            (a.gain_margin_db, (i, _phase_at(a, a.gain_margin_hz)))
+            for i, (_, a) in enumerate(loops)
+            if math.isfinite(a.gain_margin_db)
+        ]
+        pm_bars = [
+            (a.phase_margin_deg, (i, _phase_at(a, a.crossover_hz)))
+            for i, (_, a) in enumerate(loops)
+            if math.isfinite(a.phase_margin_deg)
+        ]
         for gm, (i, phase) in _by_length(gm_bars):
             ax.plot([phase, phase], [-gm, 0.0], color=_color(i), linewidth=3.0, solid_capstyle="butt")
         for pm, (i, phase) in _by_length(pm_bars):
             ax.plot([phase - pm, phase], [0.0, 0.0], color=_color(i), linewidth=3.0, solid_capstyle="butt")
         ax.set_xlim(x_lo, x_hi)
         ax.xaxis.set_major_locator(ticker.MaxNLocator(nbins=8, steps=[1, 1.5, 3, 4.5, 9, 10]))
-        ax.set_title("Nichols chart; +: critical point; bars: gain margin (vertical), phase margin (along 0 dB)",
-                     loc="left")
+        ax.set_title(
+            "Nichols chart; +: critical point; bars: gain margin (vertical), phase margin (along 0 dB)", loc="left"
+        )
         ax.set_xlabel("∠L (°)")
         ax.set_ylabel("|L| (dB)")
         legend_top(fig, ax, ncols=2)
@@ -209,8 +243,7 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
         for i, (_, a) in enumerate(loops):
             w = _window(a, f_lo, f_hi)
             ax.plot(a.f_hz[w], db(np.abs(a.sensitivity[w])), color=_color(i), label=labels[2 * i])
-            ax.plot(a.f_hz[w], db(np.abs(a.complementary[w])), color=_color(i), linestyle="--",
-                    label=labels[2 * i + 1])
+            ax.plot(a.f_hz[w], db(np.abs(a.complementary[w])), color=_color(i), linestyle="--", label=labels[2 * i + 1])
         limits_from_lines(ax)
         y_lo, y_hi = ax.get_ylim()
         ax.set_ylim(max(y_lo, -40.0), y_hi)
@@ -219,13 +252,15 @@ def sensitivity_figure(key: str, loops: Sequence[tuple[str, Any]], *, caption: s
             ax.plot([a.ms_hz], [a.ms_db], "o", color=_color(i), markersize=5.5)
             if math.isfinite(a.bandwidth_hz):
                 ax.plot([a.bandwidth_hz], [-3.0], "s", color=_color(i), markersize=5.5)
-        ax.set_title("sensitivity |S| (solid), complementary |T| (dashed); dot: Ms, square: −3 dB bandwidth",
-                     loc="left")
+        ax.set_title(
+            "sensitivity |S| (solid), complementary |T| (dashed); dot: Ms, square: −3 dB bandwidth", loc="left"
+        )
         ax.set_ylabel("magnitude (dB)")
         hz_axis(ax, f_lo, f_hi)
         ax.set_xlabel("frequency (Hz)")
         legend_top(fig, ax, ncols=2)
 
-    svg = render_svg(draw, key=key, label="sensitivity and complementary sensitivity: " + "; ".join(labels),
-                     layout=layout)
+    svg = render_svg(
+        draw, key=key, label="sensitivity and complementary sensitivity: " + "; ".join(labels), layout=layout
+    )
     return Figure(key=key, caption=caption, svg=Markup(svg))

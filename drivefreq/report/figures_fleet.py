@@ -50,21 +50,46 @@ def fleet_mode_figure(key: str, axis: str, points: Sequence[Any], *, caption: st
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_s, ax_h = grid[0]
-        ax_s.scatter(f[~flagged], z[~flagged], s=14, color=_HEALTHY, alpha=0.75, linewidths=0,
-                     label=f"not flagged ({int((~flagged).sum())})")
+        ax_s.scatter(
+            f[~flagged],
+            z[~flagged],
+            s=14,
+            color=_HEALTHY,
+            alpha=0.75,
+            linewidths=0,
+            label=f"not flagged ({int((~flagged).sum())})",
+        )
         if flagged.any():
-            ax_s.scatter(f[flagged], z[flagged], s=34, color=_FLAGGED, marker="D", linewidths=0,
-                         label=f"flagged ({int(flagged.sum())})")
+            ax_s.scatter(
+                f[flagged],
+                z[flagged],
+                s=34,
+                color=_FLAGGED,
+                marker="D",
+                linewidths=0,
+                label=f"flagged ({int(flagged.sum())})",
+            )
             if flagged.sum() <= _MAX_LABELS:
                 for p in (p for p in points if p.flagged):
-                    ax_s.annotate(p.robot, xy=(p.torsional_f_hz, p.torsional_zeta), xytext=(4, 3),
-                                  textcoords="offset points", fontsize=7.5, color=_FLAGGED)
+                    ax_s.annotate(
+                        p.robot,
+                        xy=(p.torsional_f_hz, p.torsional_zeta),
+                        xytext=(4, 3),
+                        textcoords="offset points",
+                        fontsize=7.5,
+                        color=_FLAGGED,
+                    )
         ax_s.set_xlabel("torsional frequency (Hz)")
         ax_s.set_ylabel("torsional damping ratio ζ")
         ax_s.set_title(f"{axis}: latest torsional mode of each axis", loc="left")
         bins = np.histogram_bin_edges(f, bins=min(30, max(5, int(np.sqrt(f.size)) + 1)))
-        ax_h.hist([f[~flagged], f[flagged]], bins=bins, stacked=True, color=[_HEALTHY, _FLAGGED],
-                  label=["not flagged", "flagged"])
+        ax_h.hist(
+            [f[~flagged], f[flagged]],
+            bins=bins,
+            stacked=True,
+            color=[_HEALTHY, _FLAGGED],
+            label=["not flagged", "flagged"],
+        )
         ax_h.set_xlabel("torsional frequency (Hz)")
         ax_h.set_ylabel("axes")
         ax_h.set_title(f"{axis}: frequencies over the fleet", loc="left")

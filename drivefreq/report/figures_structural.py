@@ -17,8 +17,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from matplotlib import ticker
 from markupsafe import Markup
+from matplotlib import ticker
 
 from .. import quantities
 from ..frf import FRF
@@ -30,8 +30,14 @@ from .palette import FIT_DASHES, GUIDE, MODES, PRESET, PRESET_ALT
 __all__ = ["station_response_figure", "mode_shape_figure", "accelerance_figure"]
 
 
-def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, modes: Sequence[Any] = (),
-                            reference_frequency_hz: float | None = None, caption: str) -> Figure:
+def station_response_figure(
+    key: str,
+    stations: Sequence[tuple[str, FRF]],
+    *,
+    modes: Sequence[Any] = (),
+    reference_frequency_hz: float | None = None,
+    caption: str,
+) -> Figure:
     """Station displacement per base rotation, each normalized to DC gain 1 (paper Fig. 6).
 
     Parameters
@@ -48,8 +54,9 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
     f = stations[0][1].f_hz
     f_lo, f_hi = float(f[0]), float(f[-1])
 
-    layout = Layout(kind="stations", size_in=(9.0, 6.0), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=0.7,
-                    bottom=0.95)
+    layout = Layout(
+        kind="stations", size_in=(9.0, 6.0), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=0.7, bottom=0.95
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_mag, ax_ph = grid[:, 0]
@@ -82,8 +89,9 @@ def station_response_figure(key: str, stations: Sequence[tuple[str, FRF]], *, mo
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
-def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tuple[str, float]],
-                      span: tuple[float, float], caption: str) -> Figure:
+def mode_shape_figure(
+    key: str, modes: Sequence[Any], *, stations: Sequence[tuple[str, float]], span: tuple[float, float], caption: str
+) -> Figure:
     """Undamped mode shapes as lateral displacement along the rigid forearm (paper Fig. 7).
 
     Parameters
@@ -100,8 +108,9 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
     """
     y = np.linspace(span[0], span[1], 200)
 
-    layout = Layout(kind="mode-shapes", size_in=(9.0, 3.6), ncols=len(modes), sharey=True, top=0.35, bottom=0.62,
-                    wgap=0.35)
+    layout = Layout(
+        kind="mode-shapes", size_in=(9.0, 3.6), ncols=len(modes), sharey=True, top=0.35, bottom=0.62, wgap=0.35
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         axes = grid[0]
@@ -117,11 +126,24 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
             for label, yb in stations:
                 d = (ratio + theta * yb) / scale
                 ax.plot([yb], [d], "o", color=color, markersize=5)
-                ax.annotate(label, xy=(yb, d), xytext=(0, 8 if d >= 0 else -14), textcoords="offset points",
-                            ha="center", fontsize=8.5)
+                ax.annotate(
+                    label,
+                    xy=(yb, d),
+                    xytext=(0, 8 if d >= 0 else -14),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=8.5,
+                )
             if theta and span[0] <= -ratio / theta <= span[1]:
-                ax.annotate("node", xy=(-ratio / theta, 0.0), xytext=(0, 12), textcoords="offset points",
-                            ha="center", fontsize=8.5, arrowprops={"arrowstyle": "-", "color": GUIDE})
+                ax.annotate(
+                    "node",
+                    xy=(-ratio / theta, 0.0),
+                    xytext=(0, 12),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=8.5,
+                    arrowprops={"arrowstyle": "-", "color": GUIDE},
+                )
             ax.set_title(f"{m.name}: {m.f_hz:.3g} Hz, ζ {m.zeta:.2g}   (x/(aθ) = {ratio:+.3g})", loc="left")
             ax.set_xlim(span[0] - 0.12, span[1] + 0.12)
             ax.set_ylim(-1.35, 1.35)
@@ -132,14 +154,16 @@ def mode_shape_figure(key: str, modes: Sequence[Any], *, stations: Sequence[tupl
     return Figure(key=key, caption=caption, svg=Markup(svg))
 
 
-def accelerance_figure(key: str, frf: FRF, *, modes: Sequence[Any] = (), caption: str,
-                       title: str = "wrist acceleration per wrist force") -> Figure:
+def accelerance_figure(
+    key: str, frf: FRF, *, modes: Sequence[Any] = (), caption: str, title: str = "wrist acceleration per wrist force"
+) -> Figure:
     """Magnitude and phase of one model FRF with its modes marked (paper Fig. 3)."""
     unit = quantities.frf_unit(frf.output, frf.input)
     f_lo, f_hi = float(frf.f_hz[0]), float(frf.f_hz[-1])
 
-    layout = Layout(kind="accelerance", size_in=(9.0, 5.4), nrows=2, height_ratios=(3.0, 2.0), sharex=True,
-                    top=0.35, bottom=0.95)
+    layout = Layout(
+        kind="accelerance", size_in=(9.0, 5.4), nrows=2, height_ratios=(3.0, 2.0), sharex=True, top=0.35, bottom=0.95
+    )
 
     def draw(fig: Any, grid: np.ndarray) -> None:
         ax_mag, ax_ph = grid[:, 0]

@@ -55,8 +55,9 @@ def render_html(report: Report) -> str:
     if not isinstance(report, Report):
         raise ParameterError(f"report must be a drivefreq.report.Report, got {type(report).__name__}")
     template = _environment().get_template("report.html.j2")
-    return template.render(report=report, sections=report.sections, provenance=report.provenance,
-                           version=report.provenance.version)
+    return template.render(
+        report=report, sections=report.sections, provenance=report.provenance, version=report.provenance.version
+    )
 
 
 def write_html(path: str | Path, text: str, *, inputs: Iterable[str | Path] = ()) -> Path:

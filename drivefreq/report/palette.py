@@ -35,9 +35,25 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["MEASUREMENT", "PRESET", "PRESET_ALT", "RUNGS", "LOOPS", "MODES", "DANGER", "GUIDE", "SINE_INPUT",
-           "RANDOM_INPUT", "BAND_PATCH", "LEVEL_DASHES", "FIT_DASHES", "level_colors", "rung_color", "loop_color",
-           "ROLES"]
+__all__ = [
+    "MEASUREMENT",
+    "PRESET",
+    "PRESET_ALT",
+    "RUNGS",
+    "LOOPS",
+    "MODES",
+    "DANGER",
+    "GUIDE",
+    "SINE_INPUT",
+    "RANDOM_INPUT",
+    "BAND_PATCH",
+    "LEVEL_DASHES",
+    "FIT_DASHES",
+    "level_colors",
+    "rung_color",
+    "loop_color",
+    "ROLES",
+]
 
 MEASUREMENT = ("#d1495b", "#e08e0b", "#a0522d", "#e377c2", "#c9a227", "#f28e2b")
 PRESET = "#1b1f24"
@@ -57,8 +73,13 @@ LEVEL_DASHES = ((5.0, 2.0), (1.5, 1.5), (7.0, 2.0, 1.5, 2.0), (3.0, 3.0))
 
 #: Every role with its colours (for the tests and the docs).
 ROLES: dict[str, tuple[str, ...]] = {
-    "measurement": MEASUREMENT, "preset": (PRESET, PRESET_ALT), "fitted": RUNGS, "loop": LOOPS,
-    "mode": tuple(MODES.values()), "danger": (DANGER,), "guide": (GUIDE,),
+    "measurement": MEASUREMENT,
+    "preset": (PRESET, PRESET_ALT),
+    "fitted": RUNGS,
+    "loop": LOOPS,
+    "mode": tuple(MODES.values()),
+    "danger": (DANGER,),
+    "guide": (GUIDE,),
     "describing": (SINE_INPUT, RANDOM_INPUT),
 }
 

@@ -24,8 +24,16 @@ from .figures import bode_figure, channel_label, nice_quantity
 from .format import fmt, measurement_label
 from .section_analysis import fitted_parameter_rows
 
-__all__ = ["summary_section", "bode_section", "parameters_section", "metadata_tables", "fmt", "measurement_label",
-           "transfer_function_rows", "DEFAULT_F_HZ"]
+__all__ = [
+    "summary_section",
+    "bode_section",
+    "parameters_section",
+    "metadata_tables",
+    "fmt",
+    "measurement_label",
+    "transfer_function_rows",
+    "DEFAULT_F_HZ",
+]
 
 #: Frequencies of model-only plots: 0.5–100 Hz, 600 log-spaced lines (the
 #: paper's models are valid to 50 Hz; a little beyond shows the trend).
@@ -38,14 +46,21 @@ _DRIVE_INPUTS = ("current", "load-torque")
 
 def _channels(model: Any) -> list[tuple[str, str]]:
     """The drive channels of eq. 2 (Wm, Wl per Ic, Tl) that the model has."""
-    return [(out, inp) for inp in _DRIVE_INPUTS if inp in model.inputs
-            for out in _DRIVE_OUTPUTS if out in model.outputs]
+    return [
+        (out, inp) for inp in _DRIVE_INPUTS if inp in model.inputs for out in _DRIVE_OUTPUTS if out in model.outputs
+    ]
 
 
 def _short(name: str) -> str:
     """Paper-style channel symbol: motor-velocity → Wm, current → Ic."""
-    table = {"motor-velocity": "Wm", "load-velocity": "Wl", "current": "Ic", "load-torque": "Tl",
-             "motor-angle": "θm", "load-angle": "θl"}
+    table = {
+        "motor-velocity": "Wm",
+        "load-velocity": "Wl",
+        "current": "Ic",
+        "load-torque": "Tl",
+        "motor-angle": "θm",
+        "load-angle": "θl",
+    }
     return table.get(name, nice_quantity(name))
 
 
@@ -74,8 +89,14 @@ def transfer_function_rows(model: Any) -> list[tuple[str, str, str, str]]:
         text = factor(g).format()
         if delay:
             text += f" · exp(−s·{fmt(delay, 3)} s)"
-        rows.append((f"{_short(out)}/{_short(inp)}  ({nice_quantity(out)} per {nice_quantity(inp)})", text,
-                     fmt(g.dc_gain), quantities.frf_unit(out, inp)))
+        rows.append(
+            (
+                f"{_short(out)}/{_short(inp)}  ({nice_quantity(out)} per {nice_quantity(inp)})",
+                text,
+                fmt(g.dc_gain),
+                quantities.frf_unit(out, inp),
+            )
+        )
     return rows
 
 
@@ -87,9 +108,15 @@ def _mode_rows(mode_sets: Sequence[tuple[str, Sequence[Mode]]]) -> list[tuple[st
     return rows
 
 
-def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
-                    verdict: Mapping[str, str] | None = None, measurements: Sequence[FRF] = (),
-                    omitted: Sequence[tuple[str, str]] = ()) -> Section:
+def summary_section(
+    axis: Any,
+    model: Any,
+    *,
+    mode_sets: Sequence[tuple[str, Sequence[Mode]]] = (),
+    verdict: Mapping[str, str] | None = None,
+    measurements: Sequence[FRF] = (),
+    omitted: Sequence[tuple[str, str]] = (),
+) -> Section:
     """Section 1: what was analysed and the headline result.
 
     Parameters
@@ -116,8 +143,10 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
     if axis is None and model is None:
         facts = [("model", "none: the measured FRFs as they are")]
     elif axis is None:
-        facts = [("model", f"{structure}, its parameters fitted to the measured FRFs"),
-                 ("transfer functions", "of the fitted model")]
+        facts = [
+            ("model", f"{structure}, its parameters fitted to the measured FRFs"),
+            ("transfer functions", "of the fitted model"),
+        ]
     else:
         facts = [
             ("axis", f"{axis.name} — {axis.description}" if axis.description else axis.name),
@@ -125,41 +154,70 @@ def summary_section(axis: Any, model: Any, *, mode_sets: Sequence[tuple[str, Seq
             ("parameters from", axis.source or "—"),
         ]
     if axis is not None and getattr(axis, "current_limit_a", None) is not None:
-        facts.append(("current limit", f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} "
-                                       "N·m at the motor)"))
+        facts.append(
+            (
+                "current limit",
+                f"{fmt(axis.current_limit_a)} A (torque limit {fmt(axis.torque_limit_nm)} N·m at the motor)",
+            )
+        )
     if measurements:
         labels = list(dict.fromkeys(measurement_label(m, i) for i, m in enumerate(measurements)))
         channels = list(dict.fromkeys(channel_label(m) for m in measurements))
         lo = min(float(m.f_hz[0]) for m in measurements)
         hi = max(float(m.f_hz[-1]) for m in measurements)
-        facts.append(("measurement", f"{len(measurements)} FRF(s): {'; '.join(labels)} — {'; '.join(channels)}, "
-                                     f"{fmt(lo, 3)}–{fmt(hi, 3)} Hz"))
-    tf = Table(columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
-               rows=tuple(transfer_function_rows(model)) if model is not None else (),
-               numeric=(False, False, True, False),
-               caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.")
+        facts.append(
+            (
+                "measurement",
+                f"{len(measurements)} FRF(s): {'; '.join(labels)} — {'; '.join(channels)}, "
+                f"{fmt(lo, 3)}–{fmt(hi, 3)} Hz",
+            )
+        )
+    tf = Table(
+        columns=("channel", "factored form K(a)[z,w]  (a, w in rad/s)", "DC gain", "unit"),
+        rows=tuple(transfer_function_rows(model)) if model is not None else (),
+        numeric=(False, False, True, False),
+        caption="K(a)[z,w] = K·(s/a+1)·((s/w)²+2z·s/w+1), Good, Sweet & Strobel 1985, eq. 2.",
+    )
     if not mode_sets and model is not None:
         mode_sets = [(structure, model.modes())]
-    modes = Table(columns=("mode", "model", "f (Hz)", "ζ", "τ (s)"), rows=tuple(_mode_rows(mode_sets)),
-                  numeric=(False, False, True, True, True),
-                  caption="f natural frequency, ζ damping ratio, τ time constant of a real pole.")
+    modes = Table(
+        columns=("mode", "model", "f (Hz)", "ζ", "τ (s)"),
+        rows=tuple(_mode_rows(mode_sets)),
+        numeric=(False, False, True, True, True),
+        caption="f natural frequency, ζ damping ratio, τ time constant of a real pole.",
+    )
     anti = []
     base = getattr(model, "model", model)
     if hasattr(base, "antiresonance"):
         a = base.antiresonance()
         anti.append(f"anti-resonance of Wm/Ic (motor side): {fmt(a.f_hz)} Hz, ζ {fmt(a.zeta, 3)}")
-    lead = ("What was analysed and the headline result: the drive model's transfer functions in the paper's "
-            "notation, its modes and, when a measurement was compared, whether the model explains it.")
-    return Section(id="summary", title="Summary", lead=lead,
-                   context={"facts": facts, "transfer_functions": tf, "modes": modes, "notes": anti,
-                            "verdict": dict(verdict) if verdict else None,
-                            "omitted": [(str(a), str(b)) for a, b in omitted]})
+    lead = (
+        "What was analysed and the headline result: the drive model's transfer functions in the paper's "
+        "notation, its modes and, when a measurement was compared, whether the model explains it."
+    )
+    return Section(
+        id="summary",
+        title="Summary",
+        lead=lead,
+        context={
+            "facts": facts,
+            "transfer_functions": tf,
+            "modes": modes,
+            "notes": anti,
+            "verdict": dict(verdict) if verdict else None,
+            "omitted": [(str(a), str(b)) for a, b in omitted],
+        },
+    )
 
 
-def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] = (), *,
-                 fitted: Sequence[tuple[str, Any, int]] = (),
-                 outputs: Sequence[str] = ("motor-velocity", "load-velocity"),
-                 f_hz: Any = None) -> Section:
+def bode_section(
+    models: Sequence[tuple[str, Any]],
+    measurements: Sequence[FRF] = (),
+    *,
+    fitted: Sequence[tuple[str, Any, int]] = (),
+    outputs: Sequence[str] = ("motor-velocity", "load-velocity"),
+    f_hz: Any = None,
+) -> Section:
     """Section 2: Bode plots of the model(s) against the measurement(s).
 
     Parameters
@@ -186,10 +244,14 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
     if not models and not measurements:
         raise ParameterError("bode_section needs at least one model or measurement")
     if measurements:
+
         def caption(ch: FRF, group: Sequence[FRF]) -> str:
             side = quantities.location(ch.output) or ch.output
-            return (f"{channel_label(ch)}: model and measurement with its 95 % confidence band"
-                    + (" and coherence" if any(f.coherence is not None for f in group) else "") + f" ({side} side).")
+            return (
+                f"{channel_label(ch)}: model and measurement with its 95 % confidence band"
+                + (" and coherence" if any(f.coherence is not None for f in group) else "")
+                + f" ({side} side)."
+            )
 
         figures = channel_figures("bode", measurements, models=models, fitted=fitted, caption=caption)
     else:
@@ -202,15 +264,24 @@ def bode_section(models: Sequence[tuple[str, Any]], measurements: Sequence[FRF] 
             except ParameterError:
                 continue
             key = f"bode-{out}-current"
-            figures.append(bode_figure(key, models=curves, caption=(
-                f"{nice_quantity(out)} per current: model response (no measurement given).")))
+            figures.append(
+                bode_figure(
+                    key,
+                    models=curves,
+                    caption=(f"{nice_quantity(out)} per current: model response (no measurement given)."),
+                )
+            )
         if not figures:
-            raise ParameterError(f"none of the outputs {', '.join(outputs)} is an output of the "
-                                 f"{getattr(base, 'structure', 'given')} model")
-    lead = ("Magnitude and phase of the frequency response, frequency in Hz. "
-            + ("The measurement is drawn with its 95 % confidence band; where coherence is low the band is wide "
-               "and the measurement says little." if measurements else
-               "No measurement was given, so only the model is shown."))
+            raise ParameterError(
+                f"none of the outputs {', '.join(outputs)} is an output of the "
+                f"{getattr(base, 'structure', 'given')} model"
+            )
+    lead = "Magnitude and phase of the frequency response, frequency in Hz. " + (
+        "The measurement is drawn with its 95 % confidence band; where coherence is low the band is wide "
+        "and the measurement says little."
+        if measurements
+        else "No measurement was given, so only the model is shown."
+    )
     return Section(id="bode", title="Bode plots: model and measurement", lead=lead, context={"figures": figures})
 
 
@@ -240,12 +311,15 @@ def metadata_tables(measurements: Sequence[FRF]) -> tuple[Table, Table]:
         values = [e.get(key, "—") for e in entries]
         (common if len(set(values)) == 1 else differing).append((key, values))
     heads = tuple(f"FRF {i + 1}: {channel_label(m)}" for i, m in enumerate(measurements))
-    return (Table(columns=("key", "value (all FRFs)"), rows=tuple((k, v[0]) for k, v in common)),
-            Table(columns=("key", *heads), rows=tuple((k, *v) for k, v in differing)))
+    return (
+        Table(columns=("key", "value (all FRFs)"), rows=tuple((k, v[0]) for k, v in common)),
+        Table(columns=("key", *heads), rows=tuple((k, *v) for k, v in differing)),
+    )
 
 
-def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None, fit_label: str = "",
-                       measurements: Sequence[FRF] = ()) -> Section:
+def parameters_section(
+    model: Any, provenance: Provenance, *, fit: Any = None, fit_label: str = "", measurements: Sequence[FRF] = ()
+) -> Section:
     """Section 7: the parameters and where everything came from.
 
     Parameters
@@ -269,34 +343,60 @@ def parameters_section(model: Any, provenance: Provenance, *, fit: Any = None, f
     if fit is not None:
         base = getattr(model, "model", model)
         preset = base.parameters() if hasattr(base, "parameters") else {}
-        params = Table(columns=("parameter", "fitted value", "std", "unit", "model value", "note"),
-                       rows=tuple(fitted_parameter_rows(fit, preset=preset)),
-                       numeric=(False, True, True, False, True, False),
-                       caption=(f"The model the comparison ends at ({fit_label or fit.structure}); SI units, "
-                                "referred to the motor shaft, "
-                                "frequencies in Hz. std is the standard error (— when the parameter is held or not "
-                                "identifiable). " + (fit.scale_note or "")))
+        params = Table(
+            columns=("parameter", "fitted value", "std", "unit", "model value", "note"),
+            rows=tuple(fitted_parameter_rows(fit, preset=preset)),
+            numeric=(False, True, True, False, True, False),
+            caption=(
+                f"The model the comparison ends at ({fit_label or fit.structure}); SI units, "
+                "referred to the motor shaft, "
+                "frequencies in Hz. std is the standard error (— when the parameter is held or not "
+                "identifiable). " + (fit.scale_note or "")
+            ),
+        )
     elif model is None:
-        params = Table(columns=("parameter", "symbol", "value", "unit"), rows=(), numeric=(False, False, True, False),
-                       caption="No model: the measured FRFs were used as they are.")
+        params = Table(
+            columns=("parameter", "symbol", "value", "unit"),
+            rows=(),
+            numeric=(False, False, True, False),
+            caption="No model: the measured FRFs were used as they are.",
+        )
     else:
-        params = Table(columns=("parameter", "symbol", "value", "unit"), rows=tuple(_model_parameter_rows(model)),
-                       numeric=(False, False, True, False),
-                       caption="SI units, referred to the motor shaft. Nothing was fitted.")
-    inputs = Table(columns=("file", "sha256", "bytes"),
-                   rows=tuple((f.name, f.sha256, str(f.size_bytes)) for f in provenance.inputs),
-                   numeric=(False, False, True))
+        params = Table(
+            columns=("parameter", "symbol", "value", "unit"),
+            rows=tuple(_model_parameter_rows(model)),
+            numeric=(False, False, True, False),
+            caption="SI units, referred to the motor shaft. Nothing was fitted.",
+        )
+    inputs = Table(
+        columns=("file", "sha256", "bytes"),
+        rows=tuple((f.name, f.sha256, str(f.size_bytes)) for f in provenance.inputs),
+        numeric=(False, False, True),
+    )
     if measurements:
         meta, per_frf = metadata_tables(measurements)
     else:
         meta, per_frf = Table(columns=("key", "value"), rows=provenance.metadata), Table(columns=("key",), rows=())
-    facts = [("drivefreq version", provenance.version),
-             ("command", provenance.command or "—"),
-             ("seed", "—" if provenance.seed is None else str(provenance.seed))]
-    lead = ("The numbers behind the report: the parameters (with their standard deviation where they were "
-            "fitted) and the provenance — input files with their sha256, metadata, seed and version — so the "
-            "report can be reproduced.")
-    return Section(id="parameters", title="Parameters and provenance", lead=lead,
-                   context={"parameters": params, "facts": facts, "inputs": inputs, "metadata": meta,
-                            "per_frf": per_frf,
-                            "notes": list(provenance.notes)})
+    facts = [
+        ("drivefreq version", provenance.version),
+        ("command", provenance.command or "—"),
+        ("seed", "—" if provenance.seed is None else str(provenance.seed)),
+    ]
+    lead = (
+        "The numbers behind the report: the parameters (with their standard deviation where they were "
+        "fitted) and the provenance — input files with their sha256, metadata, seed and version — so the "
+        "report can be reproduced."
+    )
+    return Section(
+        id="parameters",
+        title="Parameters and provenance",
+        lead=lead,
+        context={
+            "parameters": params,
+            "facts": facts,
+            "inputs": inputs,
+            "metadata": meta,
+            "per_frf": per_frf,
+            "notes": list(provenance.notes),
+        },
+    )

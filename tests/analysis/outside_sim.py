@@ -49,10 +49,10 @@ class Drive:
     c: float
     Kt: float
     Bl: float = 0.0
-    Tc: float = 0.0          # Coulomb friction torque at the motor, N·m
-    k3: float = 0.0          # cubic spring coefficient, N·m/rad³
-    gap: float = 0.0         # backlash half-width, rad
-    modes: list = field(default_factory=list)    # (f_hz, zeta, strength[, zeta_anti]) pairs in the current path
+    Tc: float = 0.0  # Coulomb friction torque at the motor, N·m
+    k3: float = 0.0  # cubic spring coefficient, N·m/rad³
+    gap: float = 0.0  # backlash half-width, rad
+    modes: list = field(default_factory=list)  # (f_hz, zeta, strength[, zeta_anti]) pairs in the current path
     delay_s: float = 0.0
     v_s: float | None = None  # Coulomb friction's tanh width, rad/s; default 2 h Tc/Jm (RK4 stays stable)
 
@@ -62,12 +62,16 @@ BASE = dict(Jm=0.985e-3, Jl=1.0e-3, Bm=0.0369, k=1.998, c=0.009, Kt=0.985)
 
 
 def _drive_ss(d: Drive, output: str):
-    a = np.array([[-(d.Bm + d.c) / d.Jm, d.c / d.Jm, -d.k / d.Jm],
-                  [d.c / d.Jl, -(d.Bl + d.c) / d.Jl, d.k / d.Jl],
-                  [1.0, -1.0, 0.0]])
+    a = np.array(
+        [
+            [-(d.Bm + d.c) / d.Jm, d.c / d.Jm, -d.k / d.Jm],
+            [d.c / d.Jl, -(d.Bl + d.c) / d.Jl, d.k / d.Jl],
+            [1.0, -1.0, 0.0],
+        ]
+    )
     b = np.array([[d.Kt / d.Jm], [0.0], [0.0]])
     rows = {"motor-velocity": [1.0, 0.0, 0.0], "load-velocity": [0.0, 1.0, 0.0]}
-    c = np.array([rows[output]]) if output in rows else a[1:2].copy()   # load-acceleration
+    c = np.array([rows[output]]) if output in rows else a[1:2].copy()  # load-acceleration
     return a, b, c, np.zeros((1, 1))
 
 
@@ -85,7 +89,7 @@ def linear_system(d: Drive, output: str):
     for f_hz, zeta, strength, *anti in d.modes:
         wr = 2 * math.pi * f_hz
         wa = wr / math.sqrt(1 + strength)
-        za = anti[0] if anti else zeta           # the anti-resonance's damping (default the resonance's)
+        za = anti[0] if anti else zeta  # the anti-resonance's damping (default the resonance's)
         block = signal.tf2ss([1 / wa**2, 2 * za / wa, 1.0], [1 / wr**2, 2 * zeta / wr, 1.0])
         block = tuple(np.atleast_2d(m) for m in block)
         sys = block if sys is None else _series(sys, block)
@@ -116,20 +120,29 @@ def periodic_response(abcd, x: np.ndarray, dt: float) -> np.ndarray:
     c_modal = cd[0] @ vec
     y = np.full(x.size, float(dd[0, 0])) * x
     for lam_i, b_i, c_i in zip(lam, b_modal, c_modal):
-        _, zf = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=[0.0])     # a first pass of the record ...
-        w, _ = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=zf)       # ... then the record from there
+        _, zf = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=[0.0])  # a first pass of the record ...
+        w, _ = signal.lfilter([0.0, b_i], [1.0, -lam_i], x, zi=zf)  # ... then the record from there
         y = y + (c_i * w).real
     return y
 
 
-def simulate_linear(d: Drive, *, output="motor-velocity", fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0,
-                    rms_a=1.0, noise_rel=0.02, seed=0):
+def simulate_linear(
+    d: Drive,
+    *,
+    output="motor-velocity",
+    fs_hz=1000.0,
+    duration_s=60.0,
+    f_max_hz=120.0,
+    rms_a=1.0,
+    noise_rel=0.02,
+    seed=0,
+):
     """(command, output) sampled at fs: lsim on the 8× grid from the periodic steady state, output noise added."""
     rng = np.random.default_rng(seed)
     n = int(round(duration_s * fs_hz))
     fine = band_noise(rng, n * OVERSAMPLE, fs_hz * OVERSAMPLE, f_max_hz, rms_a)
     shift = int(round(d.delay_s * fs_hz * OVERSAMPLE))
-    plant_in = np.roll(fine, shift)                          # the delay, a whole number of fine samples
+    plant_in = np.roll(fine, shift)  # the delay, a whole number of fine samples
     y = periodic_response(linear_system(d, output), plant_in, 1.0 / (fs_hz * OVERSAMPLE))[::OVERSAMPLE]
     y = y + rng.normal(0.0, noise_rel * y.std(), y.size)
     return fine[::OVERSAMPLE], y
@@ -146,8 +159,9 @@ def rk4(d: Drive, cmd: np.ndarray, h: float, state=(0.0, 0.0, 0.0)):
     kind = "backlash" if d.gap > 0 else "stiffening-spring"
     # the friction's slope Tc/(v_s Jm) times h must stay inside RK4's stability region (|hλ| < 2.78): 2 h Tc/Jm
     v_s = d.v_s if d.v_s is not None else max(2 * h * d.Tc / d.Jm, 1e-12)
-    prm = dict(Jm=d.Jm, Jl=d.Jl, Bm=d.Bm, Bl=d.Bl, c=d.c, Kt=d.Kt, k=d.k, kind=kind, k3=d.k3, gap=d.gap,
-               Tc=d.Tc, vs=v_s)
+    prm = dict(
+        Jm=d.Jm, Jl=d.Jl, Bm=d.Bm, Bl=d.Bl, c=d.c, Kt=d.Kt, k=d.k, kind=kind, k3=d.k3, gap=d.gap, Tc=d.Tc, vs=v_s
+    )
     return rk4_drive(prm, list(cmd), h=h, n_steps=(len(cmd) - 1) // 2, state=state)
 
 
@@ -167,8 +181,20 @@ def multisine(rng, n: int, fs_hz: float, f_max_hz: float, rms: float, odd_odd: b
     return x * (rms / x.std())
 
 
-def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=500.0, duration_s=30.0, f_max_hz=50.0,
-                       rms_a=1.0, noise_rel=0.02, seed=0, substeps=8, period_samples=None, odd_odd=False):
+def simulate_nonlinear(
+    d: Drive,
+    *,
+    output="motor-velocity",
+    fs_hz=500.0,
+    duration_s=30.0,
+    f_max_hz=50.0,
+    rms_a=1.0,
+    noise_rel=0.02,
+    seed=0,
+    substeps=8,
+    period_samples=None,
+    odd_odd=False,
+):
     """(command, output) of the nonlinear drive: RK4 at ``substeps`` steps a sample, from the periodic past.
 
     The command is band-limited noise periodic over the record or, with ``period_samples``, a
@@ -182,11 +208,12 @@ def simulate_nonlinear(d: Drive, *, output="motor-velocity", fs_hz=500.0, durati
         fine = band_noise(rng, n * m, fs_hz * m, f_max_hz, rms_a)
     else:
         n = n // period_samples * period_samples
-        fine = np.tile(multisine(rng, period_samples * m, fs_hz * m, f_max_hz, rms_a, odd_odd=odd_odd),
-                       n // period_samples)
-    cmd = np.concatenate([fine, fine, fine[:1]]).tolist()          # two passes, the second one recorded
+        fine = np.tile(
+            multisine(rng, period_samples * m, fs_hz * m, f_max_hz, rms_a, odd_odd=odd_odd), n // period_samples
+        )
+    cmd = np.concatenate([fine, fine, fine[:1]]).tolist()  # two passes, the second one recorded
     wm, al, _ = rk4(d, cmd, 1.0 / (fs_hz * substeps))
-    y = (wm if output == "motor-velocity" else al)[n * substeps::substeps]
+    y = (wm if output == "motor-velocity" else al)[n * substeps :: substeps]
     y = y + rng.normal(0.0, noise_rel * y.std(), y.size)
     return fine[::m], y
 
@@ -198,8 +225,8 @@ def periodic_frf_of(u, y, *, fs_hz, period_samples, f_lo_hz, f_hi_hz, output="mo
     p = u.size // period_samples
     f = np.fft.rfftfreq(period_samples, 1 / fs_hz)
     keep = (f >= f_lo_hz) & (f <= f_hi_hz)
-    uu = np.fft.rfft(u[:p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
-    yy = np.fft.rfft(y[:p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
+    uu = np.fft.rfft(u[: p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
+    yy = np.fft.rfft(y[: p * period_samples].reshape(p, period_samples), axis=1)[:, keep]
     hp = yy / uu
     h = hp.mean(axis=0)
     std = np.sqrt(np.sum(np.abs(hp - h) ** 2, axis=0) / (p - 1) / p)
@@ -225,8 +252,9 @@ def frf_of(u, y, *, fs_hz, nperseg=2048, f_lo_hz=0.5, f_hi_hz=100.0, output="mot
     f, h, coh, n_seg = h1(u, y, fs_hz, nperseg, f_lo_hz, f_hi_hz)
     # Welch (1967): half-overlapped Hann segments (correlation 1/6) are worth n/(1 + 2(1 − 1/n)/36) averages
     n_avg = int(n_seg / (1 + 2 * (1 - 1 / n_seg) * (1 / 6) ** 2))
-    return FRF(f_hz=f, h=h, coherence=coh, n_averages=n_avg, input="current", output=output,
-               metadata=dict(metadata or {}))
+    return FRF(
+        f_hz=f, h=h, coherence=coh, n_averages=n_avg, input="current", output=output, metadata=dict(metadata or {})
+    )
 
 
 @dataclass
@@ -240,7 +268,7 @@ class FourDof:
     """
 
     Jm: float = 0.985e-3
-    J_base: float = 7.421344     # kg·m², base side (the load inertia 1e-3 at the motor, less the forearm's)
+    J_base: float = 7.421344  # kg·m², base side (the load inertia 1e-3 at the motor, less the forearm's)
     M: float = 6.0
     r: float = 0.424
     c_cm: float = 0.5

@@ -41,15 +41,20 @@ def test_the_subset_is_the_campaigns_own():
             assert head["source"] == f"campaign_diagnose.py {truth['id']}"
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13 is not resolved: on this subset top-1 is 0.875 (a stiffening spring "
-                          "read as nothing, a current limit as several effects) and 78 % of |z| <= 2, against the "
-                          "targets 0.95 and 90 %; strict, so the test fails the day the targets are met and this "
-                          "mark must go")
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 13 is not resolved: on this subset top-1 is 0.875 (a stiffening spring "
+    "read as nothing, a current limit as several effects) and 78 % of |z| <= 2, against the "
+    "targets 0.95 and 90 %; strict, so the test fails the day the targets are met and this "
+    "mark must go",
+)
 def test_diagnosis_meets_the_issue_13_targets_on_the_subset(run_cli):
     truths = json.loads((SUBSET / "truth.json").read_text(encoding="utf-8"))
     _, help_text, _ = run_cli("compare", "--help")
     results = [campaign.score_case(truth, _run(run_cli, truth, help_text), SUBSET) for truth in truths.values()]
     summary = campaign.summarize(results)
     missed = {name: value for name, (value, met) in campaign.meets_targets(summary).items() if not met}
-    assert not missed, (f"issue 13 targets missed on the campaign subset: {missed}\n"
-                        f"{campaign.report(results)}\n{campaign.result_line(summary)}")
+    assert not missed, (
+        f"issue 13 targets missed on the campaign subset: {missed}\n"
+        f"{campaign.report(results)}\n{campaign.result_line(summary)}"
+    )

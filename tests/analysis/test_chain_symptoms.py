@@ -53,8 +53,14 @@ def test_the_main_jobs_test_of_wrist_bend_fits_its_own_model_within_noise():
 
 def _zeta(seed, stencil=None):
     axis = df.get_axis("base")
-    test = simulate_test(axis, hidden=[StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], amplitude_pct=20.0,
-                         duration_s=30.0, seed=seed, f_max_hz=50.0)
+    test = simulate_test(
+        axis,
+        hidden=[StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)],
+        amplitude_pct=20.0,
+        duration_s=30.0,
+        seed=seed,
+        f_max_hz=50.0,
+    )
     r = fit(test.frf.between(0.5, 50.0), "two-inertia", effects=["structural-mode:f_hz=14"], stencil=stencil)
     return r.parameters["structural-mode.zeta"]
 

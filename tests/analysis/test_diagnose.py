@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from drivefreq import AXES, ParameterError
-from drivefreq.analysis import diagnose, ladder
+from drivefreq.analysis import diagnose, fit, ladder
 from drivefreq.analysis.diagnosis import diagnose_fit
-from drivefreq.analysis import fit
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 from tests.helpers import noisy_frf
 
@@ -122,8 +121,7 @@ def test_a_candidate_whose_fit_fails_is_skipped_and_named_not_fatal(monkeypatch)
     d = diagnose(synth(BASE, [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], seed=1), "two-inertia")
     assert d.suggestions[0].effect == "structural-mode"
     assert "time-delay" not in [c.effect for c in d.candidates]
-    assert any("candidate time-delay was not ranked: its fit failed" in n and "did not converge" in n
-               for n in d.notes)
+    assert any("candidate time-delay was not ranked: its fit failed" in n and "did not converge" in n for n in d.notes)
 
 
 # ------------------------------------------------ the candidates refitted serially or on threads
@@ -134,7 +132,7 @@ def test_candidates_refitted_one_after_another_give_the_threaded_diagnosis():
     frf = synth(BASE, [StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1)], seed=1)
     threaded = diagnose(frf, "two-inertia", workers=2)
     serial = diagnose(frf, "two-inertia", workers=1)
-    assert len(threaded.candidates) == 3      # the three linear candidates were refitted (on 2 threads)
+    assert len(threaded.candidates) == 3  # the three linear candidates were refitted (on 2 threads)
     assert [c.effect for c in serial.candidates] == [c.effect for c in threaded.candidates]
     for a, b in zip(serial.candidates, threaded.candidates, strict=True):
         assert a.parameters == pytest.approx(b.parameters, rel=1e-12)
@@ -155,13 +153,15 @@ def test_workers_is_threaded_from_the_public_entry_points_down_to_the_refits(mon
         return real(jobs, workers=workers)
 
     monkeypatch.setattr(dg, "_run_each", spy)
-    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9)     # misses a delay: every diagnosis refits candidates
-    calls = [(lambda: diagnose(frf, "two-inertia", workers=1), 1),
-             (lambda: diagnose_fit(fit(frf, "two-inertia"), workers=2), 2),
-             (lambda: ladder(frf, "two-inertia", workers=1, greedy=False), 1),
-             (lambda: compare(frf, "two-inertia", workers=2), 2),
-             (lambda: compare_model([frf], BASE, workers=1), 1),
-             (lambda: diagnose(frf, "two-inertia"), None)]
+    frf = synth(BASE, [TimeDelay(delay_s=2e-3)], seed=9)  # misses a delay: every diagnosis refits candidates
+    calls = [
+        (lambda: diagnose(frf, "two-inertia", workers=1), 1),
+        (lambda: diagnose_fit(fit(frf, "two-inertia"), workers=2), 2),
+        (lambda: ladder(frf, "two-inertia", workers=1, greedy=False), 1),
+        (lambda: compare(frf, "two-inertia", workers=2), 2),
+        (lambda: compare_model([frf], BASE, workers=1), 1),
+        (lambda: diagnose(frf, "two-inertia"), None),
+    ]
     for call, workers in calls:
         seen.clear()
         call()
@@ -181,9 +181,11 @@ def test_bad_workers_are_parameter_errors_before_any_fit(workers, monkeypatch):
     monkeypatch.setattr(ml, "fit", no_fit)
     frf = synth(BASE, seed=2)
     message = rf"^workers={workers!r} must be an integer >= 1".replace(".", r"\.")
-    for call in (lambda: diagnose(frf, "two-inertia", workers=workers),
-                 lambda: ladder(frf, "two-inertia", workers=workers),
-                 lambda: compare(frf, "two-inertia", workers=workers)):
+    for call in (
+        lambda: diagnose(frf, "two-inertia", workers=workers),
+        lambda: ladder(frf, "two-inertia", workers=workers),
+        lambda: compare(frf, "two-inertia", workers=workers),
+    ):
         with pytest.raises(ParameterError, match=message):
             call()
     r = fit(frf, "two-inertia")

@@ -58,8 +58,7 @@ HOLD = {"command_hold": "first-order", "fs_hz": "400"}
 
 
 def _level(pct: float) -> dict[str, str]:
-    return {"amplitude_pct": repr(pct), "current_limit_a": "10", "excitation_f_lo_hz": "0",
-            "excitation_f_hi_hz": "60"}
+    return {"amplitude_pct": repr(pct), "current_limit_a": "10", "excitation_f_lo_hz": "0", "excitation_f_hi_hz": "60"}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -89,8 +88,7 @@ def _data(layout, specs, rng, *, stencil=None):
     base, linear, nonlinear = layout.build(layout.values)
     out = []
     for output, input, meta in specs:
-        template = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), input=input, output=output,
-                       metadata=meta)
+        template = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), input=input, output=output, metadata=meta)
         model = WithEffects(model=base, effects=linear) if linear else base
         h = predict(model, template, nonlinear=nonlinear).h
         h = h * (1 + 0.02 * (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)))
@@ -110,10 +108,10 @@ def _reference_jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
             return problem.residual(v)
 
         h = 1e-4
-        if u[i] - 2 * h * scale < problem.lo[i]:     # at the lower bound (a damping at 0)
+        if u[i] - 2 * h * scale < problem.lo[i]:  # at the lower bound (a damping at 0)
             d1 = (-3 * r(0) + 4 * r(h) - r(2 * h)) / (2 * h)
             d2 = (-3 * r(0) + 4 * r(h / 2) - r(h)) / h
-            cols.append((8 * d2 - d1) / 7 / scale)   # O(h²) one-sided formula, Richardson to O(h³)
+            cols.append((8 * d2 - d1) / 7 / scale)  # O(h²) one-sided formula, Richardson to O(h³)
         else:
             d1 = (r(h) - r(-h)) / (2 * h)
             d2 = (r(h / 2) - r(-h / 2)) / h
@@ -135,12 +133,26 @@ def _check(layout, data):
     assert err[worst] < 1e-6, (layout.free[worst], err[worst])
 
 
-CURRENT = [("motor-velocity", "current", HOLD), ("load-acceleration", "current", {}),
-           ("shaft-twist", "current", {}), ("motor-angle", "current", {})]
-TORQUE = [("motor-velocity", "load-torque", {}), ("load-velocity", "load-torque", {}),
-          ("shaft-twist", "load-torque", {})]
-DRIVE = ("inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
-         "torque_constant")
+CURRENT = [
+    ("motor-velocity", "current", HOLD),
+    ("load-acceleration", "current", {}),
+    ("shaft-twist", "current", {}),
+    ("motor-angle", "current", {}),
+]
+TORQUE = [
+    ("motor-velocity", "load-torque", {}),
+    ("load-velocity", "load-torque", {}),
+    ("shaft-twist", "load-torque", {}),
+]
+DRIVE = (
+    "inertia_motor",
+    "inertia_load",
+    "damping_motor",
+    "damping_load",
+    "stiffness",
+    "shaft_damping",
+    "torque_constant",
+)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -154,7 +166,7 @@ def test_two_inertia_jacobian_equals_central_differences(seed, specs):
 
 def test_a_damping_at_its_bound_gets_its_one_sided_derivative():
     rng = np.random.default_rng(4)
-    layout = make_layout("two-inertia", BASE.parameters(), [], {})   # Bl = 0: on the bound
+    layout = make_layout("two-inertia", BASE.parameters(), [], {})  # Bl = 0: on the bound
     assert layout.values["damping_load"] == 0.0
     _check(layout, _data(layout, CURRENT[:2], rng))
 
@@ -164,23 +176,33 @@ def test_first_order_jacobian_equals_central_differences(seed):
     rng = np.random.default_rng(seed)
     vals = _perturbed(TWIST.parameters(), ("inertia_motor", "damping_motor", "torque_constant"), rng)
     layout = make_layout("first-order", vals, [], {})
-    _check(layout, _data(layout, [("motor-velocity", "current", HOLD), ("load-velocity", "load-torque", {})],
-                         rng))
+    _check(layout, _data(layout, [("motor-velocity", "current", HOLD), ("load-velocity", "load-torque", {})], rng))
 
 
 def _effect_starts(rng):
     return {
-        "structural-mode": (StructuralMode, {"f_hz": rng.uniform(12, 40), "zeta": rng.uniform(0.02, 0.2),
-                                             "strength": rng.uniform(0.05, 0.5)}, "linear"),
+        "structural-mode": (
+            StructuralMode,
+            {"f_hz": rng.uniform(12, 40), "zeta": rng.uniform(0.02, 0.2), "strength": rng.uniform(0.05, 0.5)},
+            "linear",
+        ),
         "time-delay": (TimeDelay, {"delay_s": rng.uniform(2e-4, 3e-3)}, "linear"),
         "current-loop-lag": (CurrentLoopLag, {"fc_hz": rng.uniform(30, 300)}, "linear"),
         "notch": (Notch, {"f0_hz": rng.uniform(20, 200)}, "linear"),
     }
 
 
-@pytest.mark.parametrize("effects", [["structural-mode"], ["time-delay"], ["current-loop-lag"], ["notch"],
-                                     ["structural-mode", "structural-mode", "time-delay", "current-loop-lag"]],
-                         ids=lambda e: "+".join(e))
+@pytest.mark.parametrize(
+    "effects",
+    [
+        ["structural-mode"],
+        ["time-delay"],
+        ["current-loop-lag"],
+        ["notch"],
+        ["structural-mode", "structural-mode", "time-delay", "current-loop-lag"],
+    ],
+    ids=lambda e: "+".join(e),
+)
 @pytest.mark.parametrize("seed", [7, 8])
 def test_linear_effects_jacobian_equals_central_differences(effects, seed):
     rng = np.random.default_rng(seed)
@@ -191,21 +213,32 @@ def test_linear_effects_jacobian_equals_central_differences(effects, seed):
 
 def test_the_estimator_stencil_and_the_hold_follow_in_the_jacobian():
     rng = np.random.default_rng(9)
-    layout = make_layout("two-inertia", {**BASE.parameters(), "damping_load": 1e-3},
-                         [_effect_starts(rng)["structural-mode"]], {})
+    layout = make_layout(
+        "two-inertia", {**BASE.parameters(), "damping_load": 1e-3}, [_effect_starts(rng)["structural-mode"]], {}
+    )
     stencil = EstimatorStencil.hann_h1(F[1] - F[0])
     _check(layout, _data(layout, CURRENT[:1] + TORQUE[:1], rng, stencil=stencil))
 
 
-NONLINEAR = {"coulomb-friction": (CoulombFriction, {"torque_nm": 0.05}),
-             "stiffening-spring": (StiffeningSpring, {"cubic_stiffness": 30.0}),
-             "backlash": (Backlash, {"half_width_rad": 2e-3}),
-             "current-limit": (CurrentLimit, {"limit_a": 3.0})}
+NONLINEAR = {
+    "coulomb-friction": (CoulombFriction, {"torque_nm": 0.05}),
+    "stiffening-spring": (StiffeningSpring, {"cubic_stiffness": 30.0}),
+    "backlash": (Backlash, {"half_width_rad": 2e-3}),
+    "current-limit": (CurrentLimit, {"limit_a": 3.0}),
+}
 
 
-@pytest.mark.parametrize("effects", [["coulomb-friction"], ["stiffening-spring"], ["backlash"], ["current-limit"],
-                                     ["coulomb-friction", "current-limit", "structural-mode"]],
-                         ids=lambda e: "+".join(e))
+@pytest.mark.parametrize(
+    "effects",
+    [
+        ["coulomb-friction"],
+        ["stiffening-spring"],
+        ["backlash"],
+        ["current-limit"],
+        ["coulomb-friction", "current-limit", "structural-mode"],
+    ],
+    ids=lambda e: "+".join(e),
+)
 @pytest.mark.parametrize("seed", [10, 11])
 def test_nonlinear_effects_jacobian_equals_central_differences(effects, seed):
     rng = np.random.default_rng(seed)
@@ -218,8 +251,11 @@ def test_nonlinear_effects_jacobian_equals_central_differences(effects, seed):
         else:
             specs.append(_effect_starts(rng)[e])
     layout = make_layout("two-inertia", vals, specs, {})
-    frfs = [("motor-velocity", "current", _level(5.0)), ("motor-velocity", "current", _level(30.0)),
-            ("load-velocity", "load-torque", {})]
+    frfs = [
+        ("motor-velocity", "current", _level(5.0)),
+        ("motor-velocity", "current", _level(30.0)),
+        ("load-velocity", "load-torque", {}),
+    ]
     _check(layout, _data(layout, frfs, rng))
 
 
@@ -230,10 +266,20 @@ def test_four_dof_jacobian_equals_central_differences(seed):
     vals = {**model.drive.parameters(), **model.forearm.parameters()}
     info = STRUCTURES["four-dof"]
     vals = _perturbed(vals, [n for n in info.fitted if n != "inertia_load"], rng)
-    vals["inertia_load"] *= math.exp(rng.uniform(0.0, 0.3))   # keeps room for the base inertia
+    vals["inertia_load"] *= math.exp(rng.uniform(0.0, 0.3))  # keeps room for the base inertia
     layout = make_layout("four-dof", vals, [], {})
-    _check(layout, _data(layout, [("motor-velocity", "current", {}), ("wrist-acceleration", "current", {}),
-                                  ("base-velocity", "load-torque", {})], rng))
+    _check(
+        layout,
+        _data(
+            layout,
+            [
+                ("motor-velocity", "current", {}),
+                ("wrist-acceleration", "current", {}),
+                ("base-velocity", "load-torque", {}),
+            ],
+            rng,
+        ),
+    )
 
 
 @pytest.mark.parametrize("seed", [14, 15])
@@ -242,22 +288,34 @@ def test_sway_yaw_jacobian_equals_central_differences(seed):
     vals = FOREARM_SWAY_YAW.dimensional(mass=6.0, length_wrist=1.0).parameters()
     vals = _perturbed(vals, STRUCTURES["sway-yaw"].fitted, rng)
     layout = make_layout("sway-yaw", vals, [], {})
-    _check(layout, _data(layout, [("wrist-acceleration", "base-angle", {}), ("yaw-angle", "base-angle", {}),
-                                  ("sway-displacement", "base-angle", {})], rng))
+    _check(
+        layout,
+        _data(
+            layout,
+            [
+                ("wrist-acceleration", "base-angle", {}),
+                ("yaw-angle", "base-angle", {}),
+                ("sway-displacement", "base-angle", {}),
+            ],
+            rng,
+        ),
+    )
 
 
 # ------------------------------------------------------------------ values
 def test_the_compiled_responses_are_the_models_own():
     """The closed forms of the engine against the models' transfer functions (and the effects' factors)."""
-    effects = [StructuralMode(f_hz=17.0, zeta=0.05, strength=0.3), TimeDelay(delay_s=1e-3),
-               CurrentLoopLag(fc_hz=90.0)]
+    effects = [StructuralMode(f_hz=17.0, zeta=0.05, strength=0.3), TimeDelay(delay_s=1e-3), CurrentLoopLag(fc_hz=90.0)]
     specs = [resolve_effect(e) for e in effects]
-    for model, structure, chans in [(UPPER, "two-inertia", CURRENT + TORQUE),
-                                    (TWIST, "first-order", [("motor-velocity", "current", HOLD),
-                                                            ("load-velocity", "load-torque", {})])]:
+    for model, structure, chans in [
+        (UPPER, "two-inertia", CURRENT + TORQUE),
+        (TWIST, "first-order", [("motor-velocity", "current", HOLD), ("load-velocity", "load-torque", {})]),
+    ]:
         layout = make_layout(structure, model.parameters(), specs, {})
-        frfs = [FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), input=i, output=o, metadata=m)
-                for o, i, m in chans]
+        frfs = [
+            FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01), input=i, output=o, metadata=m)
+            for o, i, m in chans
+        ]
         got = Problem(layout, prepare(frfs)).responses(layout.to_internal(layout.values))
         for frf, h in zip(frfs, got):
             want = model.frequency_response(F, output=frf.output, input=frf.input).h
@@ -273,8 +331,9 @@ def test_a_structure_that_cannot_be_built_has_no_responses(monkeypatch):
     def broken(values):
         raise ParameterError("this model cannot be built")
 
-    monkeypatch.setitem(STRUCTURES, "broken", StructureInfo(name="broken", cls=TwoInertiaDrive,
-                                                            fitted=("stiffness",), build=broken))
+    monkeypatch.setitem(
+        STRUCTURES, "broken", StructureInfo(name="broken", cls=TwoInertiaDrive, fitted=("stiffness",), build=broken)
+    )
     layout = make_layout("broken", BASE.parameters(), [], {})
     frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01))
     problem = Problem(layout, prepare([frf]))
@@ -289,7 +348,7 @@ def test_the_covariance_equals_the_finite_difference_one():
     truth = [StructuralMode(f_hz=23.0, zeta=0.04, strength=0.2)]
     frfs = []
     for pct in (10.0, 40.0):
-        h = (BASE.frequency_response(F, output="motor-velocity").h * truth[0].factor(F))
+        h = BASE.frequency_response(F, output="motor-velocity").h * truth[0].factor(F)
         e = (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)) / math.sqrt(2)
         frfs.append(FRF(f_hz=F, h=h + 0.02 * np.abs(h) * e, std=0.02 * np.abs(h), metadata=_level(pct)))
     for effects in (["structural-mode:f_hz=23"], ["structural-mode:f_hz=23", "coulomb-friction"]):
@@ -299,11 +358,10 @@ def test_the_covariance_equals_the_finite_difference_one():
         with reference_engine():
             theirs = uncertainties(r.layout, data, r.values())
         for a, b in zip(ours[1:], theirs[1:]):
-            assert np.array_equal(a, b)           # identifiable, at-bound masks and rank
+            assert np.array_equal(a, b)  # identifiable, at-bound masks and rank
         ok = ~np.isnan(theirs[0])
         # the finite-difference Jacobian (steps 1e-5) is accurate to ~1e-8; the covariance follows
-        np.testing.assert_allclose(ours[0][ok], theirs[0][ok], rtol=1e-5,
-                                   atol=1e-5 * np.max(np.abs(theirs[0][ok])))
+        np.testing.assert_allclose(ours[0][ok], theirs[0][ok], rtol=1e-5, atol=1e-5 * np.max(np.abs(theirs[0][ok])))
 
 
 # ------------------------------------------------------------------ stencil
@@ -325,7 +383,7 @@ def test_a_sharp_resonance_smoothed_by_the_estimator_is_fitted_without_bias_only
     def true(fq):
         return _two_inertia_response(fq, **params)
 
-    h = true(f - df) / 6 + 2 * true(f) / 3 + true(f + df) / 6   # the Hann-windowed H1's expectation
+    h = true(f - df) / 6 + 2 * true(f) / 3 + true(f + df) / 6  # the Hann-windowed H1's expectation
     rng = np.random.default_rng(17)
     std = 0.01 * np.abs(h)
     e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / math.sqrt(2)
@@ -344,16 +402,22 @@ def test_a_sharp_resonance_smoothed_by_the_estimator_is_fitted_without_bias_only
 
 
 def test_a_stencil_must_be_a_stencil():
-    with pytest.raises(ParameterError, match=r"needs as many weights as offsets_hz \(at least one\), got 2 "
-                                             r"offsets and 1 weights"):
+    with pytest.raises(
+        ParameterError,
+        match=r"needs as many weights as offsets_hz \(at least one\), got 2 "
+        r"offsets and 1 weights",
+    ):
         EstimatorStencil(offsets_hz=(-1.0, 1.0), weights=(1.0,))
     with pytest.raises(ParameterError, match=r"the estimator stencil's weights must sum to 1, got 0.9"):
         EstimatorStencil(offsets_hz=(-1.0, 1.0), weights=(0.4, 0.5))
     with pytest.raises(ParameterError, match=r"line_spacing_hz=0.0 must be finite and > 0 Hz"):
         EstimatorStencil.hann_h1(0.0)
     frf = FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.01))
-    with pytest.raises(ParameterError, match=r"stencil must be an EstimatorStencil, None, or one of them for "
-                                             r"each of the 2 FRFs"):
+    with pytest.raises(
+        ParameterError,
+        match=r"stencil must be an EstimatorStencil, None, or one of them for "
+        r"each of the 2 FRFs",
+    ):
         fit([frf, frf], "two-inertia", stencil=[EstimatorStencil.hann_h1(1.0)])
 
 
@@ -395,7 +459,7 @@ def test_the_parallel_diagnosis_equals_the_serial_one():
     parallel = _refit_each(base, specs, 0.25, workers=2)
     for a, b in zip(serial, parallel, strict=True):
         assert a.structure == b.structure
-        assert a.values() == b.values()                                      # the same numbers, bit for bit
+        assert a.values() == b.values()  # the same numbers, bit for bit
         assert a.statistics.chi2 == b.statistics.chi2
 
 
@@ -406,7 +470,7 @@ def test_lines_the_fit_does_not_use_may_hold_anything():
     h[5], std[5], std[9] = 0.0, 1.0, 1e3
     r = fit(FRF(f_hz=F, h=h, std=std), "two-inertia")
     assert r.statistics.n_excluded == 2
-    assert r.statistics.chi2_per_line < 1e-6   # the other lines are the model itself
+    assert r.statistics.chi2_per_line < 1e-6  # the other lines are the model itself
 
 
 def test_where_friction_holds_the_drive_at_rest_the_nonlinear_residual_is_bad():

@@ -1,6 +1,5 @@
 """The remaining error paths of the analysis: each raise with its message."""
 
-
 import numpy as np
 import pytest
 
@@ -43,8 +42,9 @@ def test_nonlinear_effects_need_the_two_inertia_structure():
 
 def test_the_describing_function_iteration_reports_non_convergence():
     with pytest.raises(FitError, match=r"describing-function equivalent did not converge in 1 iterations"):
-        equivalent_models(BASE, (CoulombFriction(torque_nm=0.5),), [ExcitationLevel(rms_a=0.5, band_hz=(0, 50))],
-                          max_iter=1)
+        equivalent_models(
+            BASE, (CoulombFriction(torque_nm=0.5),), [ExcitationLevel(rms_a=0.5, band_hz=(0, 50))], max_iter=1
+        )
 
 
 def _broken(values):
@@ -76,8 +76,11 @@ def test_a_command_hold_must_be_known_and_have_its_sample_rate():
         good.replace(metadata={"command_hold": "zoh", "fs_hz": "1000"})
     with pytest.raises(ParameterError, match=r"fs_hz='fast' is not a number"):
         good.replace(metadata={"command_hold": "first-order", "fs_hz": "fast"})
-    with pytest.raises(ParameterError, match=r"command_hold='first-order' needs fs_hz, the sample rate of the held "
-                                             r"command"):
+    with pytest.raises(
+        ParameterError,
+        match=r"command_hold='first-order' needs fs_hz, the sample rate of the held "
+        r"command",
+    ):
         good.replace(metadata={"command_hold": "first-order"})
 
 

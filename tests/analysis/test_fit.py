@@ -15,9 +15,9 @@ from drivefreq.analysis import fit
 from drivefreq.analysis.fitting import optimize, prepare
 from tests.helpers import noisy_frf
 
-UPPER = AXES["upper-arm"].model       # two-inertia with Bl > 0
+UPPER = AXES["upper-arm"].model  # two-inertia with Bl > 0
 BASE = AXES["base"].model
-TWIST = AXES["wrist-twist"].model     # first-order
+TWIST = AXES["wrist-twist"].model  # first-order
 
 
 def synth(model, f, *, output="motor-velocity", rel=0.03, seed=0, effects=(), metadata=None):
@@ -41,8 +41,9 @@ def test_mean_chi2_equals_the_degrees_of_freedom_and_errors_are_calibrated():
     f = np.linspace(2.0, 30.0, 12)
     chi2, pulls, dof = [], [], []
     for seed in range(30):
-        r = fit(synth(UPPER, f, rel=0.05, seed=100 + seed), "two-inertia",
-                fixed={"torque_constant": UPPER.torque_constant})
+        r = fit(
+            synth(UPPER, f, rel=0.05, seed=100 + seed), "two-inertia", fixed={"torque_constant": UPPER.torque_constant}
+        )
         chi2.append(r.statistics.chi2)
         dof.append(r.statistics.dof)
         assert r.statistics.dof == 2 * 12 - r.n_params
@@ -142,8 +143,11 @@ def test_bad_requests_are_rejected_with_the_rule():
         fit(frf, "two-inertia", effects=["gremlin"])
     with pytest.raises(ParameterError, match=r"effect 'time-delay' has no parameter 'tau'; use delay_s"):
         fit(frf, "two-inertia", effects=["time-delay:tau=1"])
-    with pytest.raises(ParameterError, match=r"effect 'structural-mode': start value f_hz=-3.0 must be finite and "
-                                             r"within the range the fit searches, \[0.001, 1e\+06\] Hz"):
+    with pytest.raises(
+        ParameterError,
+        match=r"effect 'structural-mode': start value f_hz=-3.0 must be finite and "
+        r"within the range the fit searches, \[0.001, 1e\+06\] Hz",
+    ):
         fit(frf, "two-inertia", effects=["structural-mode:f_hz=-3"])
     with pytest.raises(ParameterError, match=r"start value strength=nan must be finite"):
         fit(frf, "two-inertia", effects=["structural-mode:f_hz=14,strength=nan"])
@@ -156,8 +160,11 @@ def test_bad_requests_are_rejected_with_the_rule():
     with pytest.raises(ParameterError, match=r"frfs\[1\] must be an FRF, got str"):
         fit([frf, "frf.csv"], "two-inertia")
     # without std or coherence the noise is estimated from the FRF itself, which needs a few lines
-    with pytest.raises(DataError, match=r"FRF 0: no uncertainty \(neither std nor coherence with n_averages\), "
-                                        r"and the FRF has 5 lines; estimating its noise"):
+    with pytest.raises(
+        DataError,
+        match=r"FRF 0: no uncertainty \(neither std nor coherence with n_averages\), "
+        r"and the FRF has 5 lines; estimating its noise",
+    ):
         fit(frf.replace(std=None).between(float(F[0]), float(F[4])), "two-inertia")
 
 

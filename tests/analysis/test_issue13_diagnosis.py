@@ -8,19 +8,26 @@ the issue: it fails on the main branch the issue was filed against.
 
 from __future__ import annotations
 
-
 import pytest
 
 from drivefreq import AXES, ParameterError
 from drivefreq.analysis import diagnose, ladder
 from drivefreq.jobs import compare
-from tests.analysis.outside_sim import (BASE, Drive, FourDof, frf_of, periodic_frf_of, simulate_four_dof,
-                                        simulate_linear, simulate_nonlinear)
+from tests.analysis.outside_sim import (
+    BASE,
+    Drive,
+    FourDof,
+    frf_of,
+    periodic_frf_of,
+    simulate_four_dof,
+    simulate_linear,
+    simulate_nonlinear,
+)
 
 KT = BASE["Kt"]
 #: The current limit the levels refer to (not written into the files unless a test says so).
 I_LIM = 2.0
-THETA_LIM = KT * I_LIM / BASE["k"]           # the twist of the limit's torque on the linear spring
+THETA_LIM = KT * I_LIM / BASE["k"]  # the twist of the limit's torque on the linear spring
 
 
 def linear_frf(seed=1, nperseg=2048, **drive):
@@ -33,10 +40,20 @@ def level_frfs(pcts, seed=10, **drive):
     d = Drive(**{**BASE, **drive})
     out = []
     for i, p in enumerate(pcts):
-        u, y = simulate_nonlinear(d, fs_hz=500.0, duration_s=30.0, f_max_hz=50.0, rms_a=p / 100 * I_LIM,
-                                  noise_rel=0.02, seed=seed + i)
-        out.append(frf_of(u, y, fs_hz=500.0, nperseg=1024, f_lo_hz=0.5, f_hi_hz=45.0,
-                          metadata={"amplitude_pct": repr(p), "excitation.f_lo_hz": "0", "excitation.f_hi_hz": "50"}))
+        u, y = simulate_nonlinear(
+            d, fs_hz=500.0, duration_s=30.0, f_max_hz=50.0, rms_a=p / 100 * I_LIM, noise_rel=0.02, seed=seed + i
+        )
+        out.append(
+            frf_of(
+                u,
+                y,
+                fs_hz=500.0,
+                nperseg=1024,
+                f_lo_hz=0.5,
+                f_hi_hz=45.0,
+                metadata={"amplitude_pct": repr(p), "excitation.f_lo_hz": "0", "excitation.f_hi_hz": "50"},
+            )
+        )
     return out
 
 
@@ -116,7 +133,7 @@ def test_candidates_that_mean_nothing_are_listed_with_the_reason_not_ranked():
             std = c.stds[name]
             assert std is not None and std < abs(value), (c.effect, name)
             if name in ("f_hz", "fc_hz"):
-                assert value <= 500.0          # below Nyquist of the 1 kHz test
+                assert value <= 500.0  # below Nyquist of the 1 kHz test
             if name == "f_hz":
                 assert lo <= value <= hi
     reasons = {n.effect: n.reason for n in d.not_identifiable}
@@ -138,7 +155,7 @@ def test_the_ladder_finishes_the_job_by_default():
     doc = c.as_dict()
     for name, truth in (("time-delay.delay_s", 1.5e-3), ("structural-mode.f_hz", 30.0)):
         p = doc["parameters"][name]
-        assert abs(p["value"] - truth) < 4 * p["std"]          # the final model's parameters, with their std
+        assert abs(p["value"] - truth) < 4 * p["std"]  # the final model's parameters, with their std
     one = compare([frf], "two-inertia", fixed={"torque_constant": KT}, refine=False)
     assert len(one.ladder.steps) == 1 and one.diagnosis.suggestions
 
@@ -152,9 +169,9 @@ def test_the_four_dof_structure_is_proposed_where_the_axis_has_one():
     assert c.fit.structure == "four-dof" and c.ladder.steps[1].added == "four-dof"
     modes = {m.name: m.f_hz for m in c.fit.base.modes() if m.f_hz}
     for name, f in truth.modes_hz().items():
-        assert modes[name] == pytest.approx(f, rel=0.03), name     # sway and yaw are seen weakly: 3 %
+        assert modes[name] == pytest.approx(f, rel=0.03), name  # sway and yaw are seen weakly: 3 %
     plain = compare([frf], "two-inertia", fixed={"torque_constant": KT})
-    assert not plain.fit.structure.startswith("four-dof")          # no axis: the structure is not tried
+    assert not plain.fit.structure.startswith("four-dof")  # no axis: the structure is not tried
 
 
 # ---------------------------------------------------------------- ambiguities
@@ -168,10 +185,12 @@ def test_backlash_at_two_levels_is_called_ambiguous_with_the_test_that_tells():
 def test_one_level_with_a_misfit_says_another_level_is_needed():
     # a periodic test at one level: the friction's distortion is the same every period, a misfit of the BLA
     d = Drive(**BASE, Tc=0.05 * KT * I_LIM)
-    u, y = simulate_nonlinear(d, fs_hz=500.0, duration_s=40.0, f_max_hz=50.0, rms_a=0.2 * I_LIM, noise_rel=0.02,
-                              seed=3, period_samples=1000)
-    frf = periodic_frf_of(u, y, fs_hz=500.0, period_samples=1000, f_lo_hz=0.5, f_hi_hz=45.0,
-                          metadata={"amplitude_pct": "20"})
+    u, y = simulate_nonlinear(
+        d, fs_hz=500.0, duration_s=40.0, f_max_hz=50.0, rms_a=0.2 * I_LIM, noise_rel=0.02, seed=3, period_samples=1000
+    )
+    frf = periodic_frf_of(
+        u, y, fs_hz=500.0, period_samples=1000, f_lo_hz=0.5, f_hi_hz=45.0, metadata={"amplitude_pct": "20"}
+    )
     c = compare([frf], "two-inertia", fixed={"torque_constant": KT})
     amb = c.as_dict()["ambiguities"]
     assert amb and "coulomb-friction" in amb[0]["effects"] and "another excitation level" in amb[0]["next_test"]

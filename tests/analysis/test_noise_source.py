@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 import drivefreq as df
-from drivefreq import MeasurementChain
-from drivefreq import FRF, DataError
+from drivefreq import FRF, DataError, MeasurementChain
 from drivefreq.analysis import fit
 from drivefreq.measure import Rig, Tachometer, run_test, write_frf
 from drivefreq.models import TimeDelay
@@ -35,8 +34,7 @@ def test_the_source_of_the_noise_is_stated_and_the_weakest_counts(delayed):
     with_std = fit(delayed, "two-inertia", effects=["time-delay"], fixed=fixed).statistics
     coh = fit(delayed.replace(std=None), "two-inertia", effects=["time-delay"], fixed=fixed).statistics
     est = fit(_bare(delayed), "two-inertia", effects=["time-delay"], fixed=fixed)
-    assert (with_std.noise_source, coh.noise_source, est.statistics.noise_source) == ("std", "coherence",
-                                                                                       "estimated")
+    assert (with_std.noise_source, coh.noise_source, est.statistics.noise_source) == ("std", "coherence", "estimated")
     both = fit([delayed, _bare(delayed)], "two-inertia", effects=["time-delay"], fixed=fixed).statistics
     assert both.noise_source == "estimated" and [ln.noise_source for ln in both.lines] == ["std", "estimated"]
     # the delay from the estimated noise: the truth within 3 of its standard errors, and that error close to
@@ -52,9 +50,12 @@ def test_the_source_of_the_noise_is_stated_and_the_weakest_counts(delayed):
 
 def test_an_frf_too_short_for_a_noise_estimate_says_why():
     short = FRF(f_hz=np.arange(1.0, 9.0), h=np.ones(8, complex), metadata={"source": "s.csv"})
-    with pytest.raises(DataError, match=r"FRF 0 \(s.csv\): no uncertainty \(neither std nor coherence with "
-                                        r"n_averages\), and the FRF has 8 lines; estimating its noise from the FRF "
-                                        r"itself needs at least 11"):
+    with pytest.raises(
+        DataError,
+        match=r"FRF 0 \(s.csv\): no uncertainty \(neither std nor coherence with "
+        r"n_averages\), and the FRF has 8 lines; estimating its noise from the FRF "
+        r"itself needs at least 11",
+    ):
         fit(short, "two-inertia")
 
 
@@ -68,7 +69,7 @@ def test_compare_and_bode_take_a_file_of_f_re_im_and_say_the_noise_is_estimated(
     assert code == 0, err
     doc = json.loads(out)
     assert doc["error"]["noise_source"] == "estimated"
-    assert doc["model"] == "two-inertia+time-delay"                    # the ladder (default) added the delay
+    assert doc["model"] == "two-inertia+time-delay"  # the ladder (default) added the delay
     assert doc["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(0.0015, rel=0.05)
     code, out, _ = run_cli("compare", path, "--fix", "torque_constant=0.985")
     assert code == 0 and "noise: the noise is estimated from the FRF itself" in out

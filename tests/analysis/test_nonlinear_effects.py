@@ -14,8 +14,17 @@ import pytest
 
 from drivefreq import AXES, FRF, DataError, FitError, MeasurementChain, ParameterError
 from drivefreq.analysis import diagnose, fit
-from drivefreq.analysis.nonlinear import (Backlash, CoulombFriction, CurrentLimit, ExcitationLevel, StiffeningSpring,
-                                          equivalent_model, equivalent_models, excitation_level, level_excitation)
+from drivefreq.analysis.nonlinear import (
+    Backlash,
+    CoulombFriction,
+    CurrentLimit,
+    ExcitationLevel,
+    StiffeningSpring,
+    equivalent_model,
+    equivalent_models,
+    excitation_level,
+    level_excitation,
+)
 from drivefreq.nonlinear import CubicSpring, Friction, NonlinearDrive, Saturation, equivalent_linear
 
 BASE = AXES["base"].model
@@ -29,7 +38,12 @@ def level(pct):
 
 
 def meta(pct):
-    return {"amplitude_pct": repr(pct), "current_limit_a": repr(LIMIT), "excitation_f_lo_hz": "0", "excitation_f_hi_hz": "50"}
+    return {
+        "amplitude_pct": repr(pct),
+        "current_limit_a": repr(LIMIT),
+        "excitation_f_lo_hz": "0",
+        "excitation_f_hi_hz": "50",
+    }
 
 
 def synth_levels(base, effects, pcts=(5.0, 10.0, 20.0), rel=0.02, seed=0):
@@ -47,12 +61,15 @@ def synth_levels(base, effects, pcts=(5.0, 10.0, 20.0), rel=0.02, seed=0):
 def test_the_equivalent_drive_matches_the_nonlinear_packages_statistical_linearization():
     base = dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor)
     effects = (CoulombFriction(torque_nm=0.12), StiffeningSpring(cubic_stiffness=0.8), CurrentLimit(limit_a=6.0))
-    drive = NonlinearDrive(inertia_motor=base.inertia_motor, inertia_load=base.inertia_load,
-                           torque_constant=base.torque_constant,
-                           spring=CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=0.8),
-                           shaft_damping=base.shaft_damping,
-                           friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=0.12),
-                           limiter=Saturation(limit=6.0))
+    drive = NonlinearDrive(
+        inertia_motor=base.inertia_motor,
+        inertia_load=base.inertia_load,
+        torque_constant=base.torque_constant,
+        spring=CubicSpring(linear_stiffness=base.stiffness, cubic_stiffness=0.8),
+        shaft_damping=base.shaft_damping,
+        friction_motor=Friction(viscous_damping=base.damping_motor, coulomb_torque=0.12),
+        limiter=Saturation(limit=6.0),
+    )
     for pct in (2.0, 10.0, 40.0):
         ours = equivalent_model(base, effects, level(pct), n_points=400)
         theirs = equivalent_linear(drive, pct / 100 * LIMIT, band_hz=BAND, n_points=400, tol=1e-12).model
@@ -78,8 +95,8 @@ def _oracle_equivalent(base, fc, k3, limit, rms, band, n_points):
         # states (twist, ωm, ωl): Jm ω̇m = Kt i - bm ωm - k Δθ - c(ωm - ωl), Jl ω̇l = k Δθ + c(ωm - ωl) - bl ωl
         a = np.array([[0, 1, -1], [-k / jm, -(bm + c) / jm, c / jm], [k / jl, c / jl, -(bl + c) / jl]])
         x = np.linalg.solve(1j * w[:, None, None] * np.eye(3) - a, np.array([0, kt / jm, 0]) + 0j)
-        h = x[:, [1, 0]].T                                                     # (ωm, Δθ) per A
-        return np.sqrt(np.sum(np.abs(h) ** 2, axis=-1) * rms**2 / n_points)     # ∫|H|² S df, S = rms²/(hi-lo)
+        h = x[:, [1, 0]].T  # (ωm, Δθ) per A
+        return np.sqrt(np.sum(np.abs(h) ** 2, axis=-1) * rms**2 / n_points)  # ∫|H|² S df, S = rms²/(hi-lo)
 
     def residual(y):
         sv, sx = np.exp(y)
@@ -95,13 +112,14 @@ def test_the_equivalent_drives_are_the_fixed_point_of_an_independent_statistical
     base = dataclasses.replace(BASE, damping_motor=0.5 * BASE.damping_motor)
     effects = (CoulombFriction(torque_nm=0.12), StiffeningSpring(cubic_stiffness=0.8), CurrentLimit(limit_a=6.0))
     pcts = (2.0, 10.0, 40.0)
-    models = equivalent_models(base, effects, [level(p) for p in pcts])        # all levels in one solve
+    models = equivalent_models(base, effects, [level(p) for p in pcts])  # all levels in one solve
     for pct, ours in zip(pcts, models):
         bm, k, kt = _oracle_equivalent(base, 0.12, 0.8, 6.0, pct / 100 * LIMIT, BAND, 64)
         # same midpoint rule on the same 64 lines; both iterations stop below 1e-9 in log σ, and Newton's
         # last step leaves far less (measured 3e-12 at most); 63 lines instead of 64 would differ by 1e-8–1e-7
-        np.testing.assert_allclose([ours.damping_motor, ours.stiffness, ours.torque_constant], [bm, k, kt],
-                                   rtol=1e-10, err_msg=f"{pct} %")
+        np.testing.assert_allclose(
+            [ours.damping_motor, ours.stiffness, ours.torque_constant], [bm, k, kt], rtol=1e-10, err_msg=f"{pct} %"
+        )
 
 
 def test_prepared_levels_give_the_same_drives_as_levels_given_each_call():
@@ -125,11 +143,11 @@ def test_a_level_where_the_coulomb_friction_holds_the_drive_is_a_fit_error():
 def test_each_effect_moves_its_equivalent_parameter_the_way_its_ridf_says():
     lo, hi = level(5.0), level(40.0)
     eq = [equivalent_model(BASE, (CoulombFriction(torque_nm=0.1),), lv) for lv in (lo, hi)]
-    assert eq[0].damping_motor > eq[1].damping_motor > BASE.damping_motor      # Fc·sqrt(2/π)/σ falls with level
+    assert eq[0].damping_motor > eq[1].damping_motor > BASE.damping_motor  # Fc·sqrt(2/π)/σ falls with level
     eq = [equivalent_model(BASE, (StiffeningSpring(cubic_stiffness=2.0),), lv) for lv in (lo, hi)]
-    assert BASE.stiffness < eq[0].stiffness < eq[1].stiffness                  # k + 3 k3 σ² rises
+    assert BASE.stiffness < eq[0].stiffness < eq[1].stiffness  # k + 3 k3 σ² rises
     eq = [equivalent_model(BASE, (Backlash(half_width_rad=0.02),), lv) for lv in (lo, hi)]
-    assert eq[0].stiffness < eq[1].stiffness < BASE.stiffness                  # the gap softens small motion
+    assert eq[0].stiffness < eq[1].stiffness < BASE.stiffness  # the gap softens small motion
     # the limiter's RIDF has a closed form at the command's (known) RMS: erf(limit/(σ√2))
     from scipy.special import erf
 
@@ -146,7 +164,7 @@ def test_the_level_comes_from_the_chain():
         return FRF(f_hz=F, h=np.ones(F.size), std=np.full(F.size, 0.1), metadata=m)
 
     lv = excitation_level(bare({"excitation_rms_a": "0.7"}))
-    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)   # band defaults to 0 … the top line (50 Hz)
+    assert lv.rms_a == 0.7 and lv.band_hz == (0.0, 50.0)  # band defaults to 0 … the top line (50 Hz)
     with pytest.raises(DataError, match=r"nonlinear effects need the excitation level"):
         excitation_level(bare({"amplitude_pct": "20"}))
     with pytest.raises(ParameterError, match=r"current_limit_a='ten' is not a number"):
@@ -155,8 +173,11 @@ def test_the_level_comes_from_the_chain():
         bare({"amplitude_pct": "20", "current_limit_a": "-1"})
     with pytest.raises(DataError, match=r"the excitation RMS must be > 0 A"):
         excitation_level(bare({"amplitude_pct": "0", "current_limit_a": "10"}))
-    with pytest.raises(ParameterError, match=r"the excitation band excitation.f_lo_hz=60.0 … excitation.f_hi_hz=50.0 "
-                                             r"Hz is empty"):
+    with pytest.raises(
+        ParameterError,
+        match=r"the excitation band excitation.f_lo_hz=60.0 … excitation.f_hi_hz=50.0 "
+        r"Hz is empty",
+    ):
         bare({**meta(20.0), "excitation_f_lo_hz": "60"})
 
 
@@ -173,16 +194,23 @@ def test_backlash_and_stiffening_spring_cannot_be_combined_and_need_two_inertia(
 # the current limit and backlash here, on exact RIDF data.
 CASES = [
     ("current-limit", BASE, CurrentLimit(limit_a=3.0), "limit_a"),
-    ("backlash", dataclasses.replace(BASE, stiffness=1.5 * BASE.stiffness), Backlash(half_width_rad=0.03),
-     "half_width_rad"),
+    (
+        "backlash",
+        dataclasses.replace(BASE, stiffness=1.5 * BASE.stiffness),
+        Backlash(half_width_rad=0.03),
+        "half_width_rad",
+    ),
 ]
 
 
 @pytest.mark.parametrize("name,truth,effect,param", CASES, ids=[c[0] for c in CASES])
 def test_a_hidden_nonlinearity_is_found_from_three_levels(name, truth, effect, param):
     pcts = (5.0, 10.0, 20.0) if name != "current-limit" else (10.0, 20.0, 40.0)
-    d = diagnose(synth_levels(truth, (effect,), pcts=pcts, seed=3), "two-inertia",
-                 fixed={"torque_constant": BASE.torque_constant})
+    d = diagnose(
+        synth_levels(truth, (effect,), pcts=pcts, seed=3),
+        "two-inertia",
+        fixed={"torque_constant": BASE.torque_constant},
+    )
     assert any("excitation level" in b.signature for b in d.bands)
     top = d.suggestions[0]
     assert top.effect == name
@@ -195,8 +223,10 @@ def test_without_the_limit_nonlinear_effects_are_fitted_relative_to_it():
     # the same RIDF data with only amplitude_pct: torque_pct = 100 Tc/(Kt I_lim) comes back, the limit unknown
     tc = 0.1
     frfs = synth_levels(BASE, (CoulombFriction(torque_nm=tc),), seed=4)
-    bare = [f.replace(chain=MeasurementChain(amplitude_pct=f.amplitude_pct,
-                                             excitation_band_hz=f.chain.excitation_band_hz)) for f in frfs]
+    bare = [
+        f.replace(chain=MeasurementChain(amplitude_pct=f.amplitude_pct, excitation_band_hz=f.chain.excitation_band_hz))
+        for f in frfs
+    ]
     d = diagnose(bare, "two-inertia", fixed={"torque_constant": BASE.torque_constant})
     top = d.suggestions[0]
     assert top.effect == "coulomb-friction" and "torque_pct" in top.parameters
@@ -205,6 +235,9 @@ def test_without_the_limit_nonlinear_effects_are_fitted_relative_to_it():
     assert any("relative to it" in n for n in d.notes)
     with pytest.raises(DataError, match=r"nonlinear effects need the excitation level: amplitude_pct"):
         fit([f.replace(chain=None) for f in frfs], "two-inertia", effects=["coulomb-friction"])
-    with pytest.raises(ParameterError, match=r"start value torque_nm cannot be used: the FRFs give amplitude_pct "
-                                             r"but not the current limit"):
+    with pytest.raises(
+        ParameterError,
+        match=r"start value torque_nm cannot be used: the FRFs give amplitude_pct "
+        r"but not the current limit",
+    ):
         fit(bare, "two-inertia", effects=["coulomb-friction:torque_nm=0.1"])

@@ -16,7 +16,6 @@ excitation 0–60 Hz at 10 % RMS of the current limit, FRF 0.5–50 Hz; the
 ``drivefreq measure`` does, so the comparison includes that sinc²(f/fs).
 """
 
-
 import pytest
 
 from drivefreq import AXES
@@ -33,13 +32,20 @@ BENCH = KULEUVEN_MAT
 
 def rig_frf(plant, axis, *, hidden=(), pct=10.0, seed=0, noise=TACH):
     rig = Rig(plant=plant, sensors=(Tachometer(noise_rad_s=noise),), hidden=tuple(hidden))
-    ex = random_noise(fs_hz=FS, n_samples=N, f_hi_hz=60.0, amplitude_pct=pct,
-                      current_limit_a=AXES[axis].current_limit_a, rng=seed)
+    ex = random_noise(
+        fs_hz=FS, n_samples=N, f_hi_hz=60.0, amplitude_pct=pct, current_limit_a=AXES[axis].current_limit_a, rng=seed
+    )
     rec = rig.run(ex, rng=seed + 1)
-    meta = {"amplitude_pct": repr(pct), "current_limit_a": repr(AXES[axis].current_limit_a),
-            "excitation_f_lo_hz": "0", "excitation_f_hi_hz": "60", "command_hold": "first-order"}
-    return welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=NPERSEG, f_lo_hz=0.5,
-                     f_hi_hz=50.0, metadata=meta)
+    meta = {
+        "amplitude_pct": repr(pct),
+        "current_limit_a": repr(AXES[axis].current_limit_a),
+        "excitation_f_lo_hz": "0",
+        "excitation_f_hi_hz": "60",
+        "command_hold": "first-order",
+    }
+    return welch_frf(
+        rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=NPERSEG, f_lo_hz=0.5, f_hi_hz=50.0, metadata=meta
+    )
 
 
 def kt(axis):
@@ -76,15 +82,19 @@ def test_nothing_is_suggested_for_a_rig_measurement_with_nothing_hidden(axis):
 
 def _nonlinear_base(*, coulomb_nm=0.0, viscous=None, k3=0.0):
     lin = AXES["base"].model
-    return NonlinearDrive(inertia_motor=lin.inertia_motor, inertia_load=lin.inertia_load,
-                          torque_constant=lin.torque_constant,
-                          spring=CubicSpring(linear_stiffness=lin.stiffness, cubic_stiffness=k3),
-                          shaft_damping=lin.shaft_damping,
-                          friction_motor=Friction(viscous_damping=lin.damping_motor if viscous is None else viscous,
-                                                  coulomb_torque=coulomb_nm))
+    return NonlinearDrive(
+        inertia_motor=lin.inertia_motor,
+        inertia_load=lin.inertia_load,
+        torque_constant=lin.torque_constant,
+        spring=CubicSpring(linear_stiffness=lin.stiffness, cubic_stiffness=k3),
+        shaft_damping=lin.shaft_damping,
+        friction_motor=Friction(
+            viscous_damping=lin.damping_motor if viscous is None else viscous, coulomb_torque=coulomb_nm
+        ),
+    )
 
 
-LEVELS = (5.0, 10.0, 20.0)   # % RMS of the 10 A limit (chosen: the friction's equivalent damping varies 2×)
+LEVELS = (5.0, 10.0, 20.0)  # % RMS of the 10 A limit (chosen: the friction's equivalent damping varies 2×)
 
 
 def test_hidden_coulomb_friction_is_found_from_three_levels():
@@ -108,6 +118,7 @@ def test_hidden_stiffening_spring_is_found_from_three_levels():
     assert moving
     # the signature locates the moving resonance at the torsional mode (9.6 Hz), not at the band's edge
     import re
+
     near = [float(re.search(r"near ([0-9.]+) Hz", s).group(1)) for s in moving]
     assert all(7.0 <= f <= 14.0 for f in near), moving
     top = d.suggestions[0]
@@ -130,14 +141,15 @@ def test_a_linear_drive_at_three_levels_shows_no_nonlinearity():
 
 def test_the_real_two_mass_bench_misses_a_delay_and_the_error_falls():
     rec = read_recording(BENCH)
-    frf = frf_from_recording(rec, input="iq_refx", output="theta_mx", output_quantity="angle",
-                             period_samples=2500, drop_periods=1).frf
+    frf = frf_from_recording(
+        rec, input="iq_refx", output="theta_mx", output_quantity="angle", period_samples=2500, drop_periods=1
+    ).frf
     d = diagnose(frf, "two-inertia")
     base = d.fit
     # the bare two-inertia model is far from this very precise measurement (std ≈ 0.3–2 % of |h|)
     assert base.statistics.chi2_per_line > 100 and not d.within_noise
     ar, tors = base.base.antiresonance().f_hz, base.base.mode("torsional").f_hz
-    assert 50.0 < ar < 57.0 and 73.0 < tors < 80.0      # the README's "low 50s" and "high 70s"
+    assert 50.0 < ar < 57.0 and 73.0 < tors < 80.0  # the README's "low 50s" and "high 70s"
     top = d.suggestions[0]
     assert top.effect == "time-delay"
     # a digital current loop at 2.5 kHz: a delay of one to a few samples (0.4 ms each)
@@ -153,13 +165,14 @@ def test_lines_outside_the_excitation_band_do_not_spoil_the_diagnosis():
     from drivefreq.measure import Rig, Tachometer, frf_from_recording, random_noise
 
     axis = AXES["base"]
-    exc = random_noise(fs_hz=2000.0, n_samples=2**17, f_hi_hz=200.0, amplitude_pct=20.0,
-                       current_limit_a=axis.current_limit_a, rng=1)
+    exc = random_noise(
+        fs_hz=2000.0, n_samples=2**17, f_hi_hz=200.0, amplitude_pct=20.0, current_limit_a=axis.current_limit_a, rng=1
+    )
     rig = Rig(plant=axis.model, hidden=(TimeDelay(delay_s=0.002),), sensors=(Tachometer(noise_rad_s=0.05),))
     frf = frf_from_recording(rig.run(exc, rng=2), input="i_cmd", output="tach", nperseg=4096).frf
     assert frf.f_hz[-1] == 1000.0 and frf.chain.command_hold == "first-order"
     d = diagnose(frf, "two-inertia", fixed=kt("base"))
-    assert d.fit.statistics.n_excluded > 0.7 * len(frf) * 0.8   # most lines above 200 Hz are left out
+    assert d.fit.statistics.n_excluded > 0.7 * len(frf) * 0.8  # most lines above 200 Hz are left out
     top = d.suggestions[0]
     assert top.effect == "time-delay" and top.parameters["delay_s"] == pytest.approx(0.002, rel=0.02)
     assert top.chi2_after < 1.5

@@ -19,8 +19,12 @@ from tests.analysis.outside_sim import BASE, Drive, frf_of, rk4, simulate_linear
 def closed_form(d: Drive, f_hz: np.ndarray) -> np.ndarray:
     """Current → motor velocity of eq. 2 (motor side) times the modes' factors, written out once more."""
     s = 2j * np.pi * f_hz
-    den = d.Jm * d.Jl * s**3 + (d.Jm * (d.Bl + d.c) + d.Jl * (d.Bm + d.c)) * s**2 \
-        + (d.k * (d.Jm + d.Jl) + d.Bm * d.Bl + d.c * (d.Bm + d.Bl)) * s + d.k * (d.Bm + d.Bl)
+    den = (
+        d.Jm * d.Jl * s**3
+        + (d.Jm * (d.Bl + d.c) + d.Jl * (d.Bm + d.c)) * s**2
+        + (d.k * (d.Jm + d.Jl) + d.Bm * d.Bl + d.c * (d.Bm + d.Bl)) * s
+        + d.k * (d.Bm + d.Bl)
+    )
     h = d.Kt * (d.Jl * s**2 + (d.Bl + d.c) * s + d.k) / den
     for f, z, st in d.modes:
         wr = 2 * math.pi * f
@@ -49,14 +53,14 @@ def test_rk4_without_its_nonlinearity_is_the_linear_drive():
     u, y = simulate_nonlinear(d, fs_hz=500.0, duration_s=30.0, f_max_hz=50.0, noise_rel=0.05, seed=4)
     frf = frf_of(u, y, fs_hz=500.0, nperseg=2048, f_lo_hz=0.5, f_hi_hz=45.0)
     m2, worst = _mean_z2(frf, closed_form(d, frf.f_hz))
-    assert 0.7 < m2 < 1.35 and worst < 5.0     # about 180 lines: as above, a little wider
+    assert 0.7 < m2 < 1.35 and worst < 5.0  # about 180 lines: as above, a little wider
 
 
 @pytest.mark.parametrize("over", [dict(Tc=0.05), dict(k3=200.0), dict(gap=0.01)], ids=["friction", "spring", "gap"])
 def test_rk4_agrees_with_solve_ivp_on_the_nonlinear_equations(over):
     d = Drive(**BASE, **over, v_s=0.02)
     h = 2.5e-4
-    t = np.arange(4001) * (h / 2)                        # half steps of 1 s
+    t = np.arange(4001) * (h / 2)  # half steps of 1 s
     cmd = 0.8 * np.sin(2 * np.pi * 3.0 * t) + 0.4 * np.sin(2 * np.pi * 17.0 * t)
     wm, _, _ = rk4(d, cmd.tolist(), h)
 
@@ -71,8 +75,9 @@ def test_rk4_agrees_with_solve_ivp_on_the_nonlinear_equations(over):
         ts = spring(x) + d.c * (w1 - w2)
         return [(d.Kt * i - d.Bm * w1 - ts - d.Tc * math.tanh(w1 / d.v_s)) / d.Jm, (ts - d.Bl * w2) / d.Jl, w1 - w2]
 
-    ref = integrate.solve_ivp(rhs, (0.0, 1.0), [0.0, 0.0, 0.0], t_eval=t[::2][:-1], rtol=1e-9, atol=1e-12,
-                              max_step=1e-3)
+    ref = integrate.solve_ivp(
+        rhs, (0.0, 1.0), [0.0, 0.0, 0.0], t_eval=t[::2][:-1], rtol=1e-9, atol=1e-12, max_step=1e-3
+    )
     # RK4's global error at ωh ≤ 0.02 is ~(ωh)⁴, far below 1e-4 of the motion; the friction's tanh has the
     # slope Tc/(v_s Jm), h·λ ≈ 0.6 through each reversal, where RK4 errs by ~(hλ)⁵/120 a step: 1e-3
     assert np.max(np.abs(wm - ref.y[0])) < 1e-3 * np.max(np.abs(ref.y[0]))

@@ -19,7 +19,7 @@ def cnoise(rng, n):
 def test_line_errors_follow_their_definitions():
     f = np.array([1.0, 2.0, 3.0])
     h = np.array([1.0 + 0j, 2j, -1.0])
-    std = np.array([0.1, 0.2, 0.25])      # relative 0.1, 0.1, 0.25: all used (limit 0.25)
+    std = np.array([0.1, 0.2, 0.25])  # relative 0.1, 0.1, 0.25: all used (limit 0.25)
     hm = np.array([1.1 + 0j, 2j * np.exp(-1j * np.radians(10)), -1.0])
     ln = line_errors(FRF(f_hz=f, h=h, std=std), hm)
     np.testing.assert_allclose(ln.err_db, [20 * np.log10(1.1), 0.0, 0.0], atol=1e-12)
@@ -62,8 +62,11 @@ def test_chi2_per_line_divides_by_lines_minus_half_the_parameters():
 
 def test_frf_without_any_uncertainty_or_with_a_zero_std_is_rejected():
     f = np.arange(1.0, 4.0)
-    with pytest.raises(DataError, match=r"no uncertainty \(neither std nor coherence with n_averages\), and the FRF "
-                                        r"has 3 lines; estimating its noise from the FRF itself needs at least 11"):
+    with pytest.raises(
+        DataError,
+        match=r"no uncertainty \(neither std nor coherence with n_averages\), and the FRF "
+        r"has 3 lines; estimating its noise from the FRF itself needs at least 11",
+    ):
         usable_lines(FRF(f_hz=f, h=np.ones(3)))
     with pytest.raises(DataError, match=r"line 1 \(f_hz=2\): std=0"):
         usable_lines(FRF(f_hz=f, h=np.ones(3), std=[0.1, 0.0, 0.1]))
@@ -165,7 +168,7 @@ def test_failing_bands_of_frfs_at_several_levels_say_the_gain_changes_with_level
 def test_flagged_ranges_are_sorted_disjoint_and_end_on_real_misses(n, seed, bump):
     rng = np.random.default_rng(seed)
     z = cnoise(rng, n)
-    z[n // 3: n // 3 + max(1, n // 10)] += bump
+    z[n // 3 : n // 3 + max(1, n // 10)] += bump
     ranges = flagged_ranges(z)
     for (_a0, a1), (b0, _b1) in zip(ranges, ranges[1:]):
         assert a1 < b0 - 1
@@ -187,9 +190,20 @@ def test_level_signature_locates_a_moving_resonance_beside_a_low_frequency_gain_
         return -20 * np.log10(np.abs(1 - r**2 + 2j * zeta * r))
 
     extra_20 = 7.0 / (1 + (f / 2.0) ** 2) + peak_db(10.5) - peak_db(9.6)
-    lines = [LineErrors(index=k, output="motor-velocity", input="current", amplitude_pct=a, f_hz=f,
-                        err_db=-extra, err_deg=np.zeros_like(f), z=np.zeros(f.size, complex), n_excluded=0)
-             for k, (a, extra) in enumerate(((5.0, np.zeros_like(f)), (20.0, extra_20)))]
+    lines = [
+        LineErrors(
+            index=k,
+            output="motor-velocity",
+            input="current",
+            amplitude_pct=a,
+            f_hz=f,
+            err_db=-extra,
+            err_deg=np.zeros_like(f),
+            z=np.zeros(f.size, complex),
+            n_excluded=0,
+        )
+        for k, (a, extra) in enumerate(((5.0, np.zeros_like(f)), (20.0, extra_20)))
+    ]
     sig = _level_signature(lines, 0.5, 50.0)
     assert sig.startswith("resonance moves with excitation level near ")
     f_named = float(sig.split("near ", 1)[1].split(" Hz", 1)[0])

@@ -36,12 +36,13 @@ def test_the_four_dof_model_fits_its_own_motor_frf_within_noise():
 
 def test_the_sway_yaw_subsystem_is_fitted_from_base_angle_frfs():
     arm = FOREARM_SWAY_YAW.dimensional(mass=6.0, length_wrist=1.0)
-    truth = dataclasses.replace(arm, stiffness_lateral=1.3 * arm.stiffness_lateral,
-                                damping_torsional=0.8 * arm.damping_torsional)
+    truth = dataclasses.replace(
+        arm, stiffness_lateral=1.3 * arm.stiffness_lateral, damping_torsional=0.8 * arm.damping_torsional
+    )
     frfs = [synth(truth, "yaw-angle", "base-angle", seed=3), synth(truth, "wrist-displacement", "base-angle", seed=4)]
     r = fit(frfs, "sway-yaw")
     assert 0.8 < r.statistics.chi2_per_line < 1.25
-    assert r.scale_note == ""   # no current input: no Kt scale to fix
+    assert r.scale_note == ""  # no current input: no Kt scale to fix
     for name in ("stiffness_lateral", "stiffness_torsional", "damping_torsional", "offset_cm"):
         p = r.parameters[name]
         assert abs(p.value - getattr(truth, name)) < 4 * p.std, name

@@ -97,8 +97,14 @@ def _cpu() -> float:
 def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
     """``(wall s, CPU s, stdout, stderr)`` of *cmd* in a fresh process."""
     c0, t0 = _cpu(), time.time()
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd,
-                          env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)), check=False)
+    proc = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)),
+        check=False,
+    )
     dt, cpu = time.time() - t0, _cpu() - c0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd[:4])} … failed: {proc.stderr.strip()[-2000:]}")
@@ -107,12 +113,18 @@ def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
 
 #: The phases of the table: RESULT key and row label.
 PHASES = {
-    "python_start": "python start", "imports": "imports (drivefreq, jobs, report, matplotlib)",
-    "simulated_test": "simulated test", "fit": "fit", "diagnosis": "diagnosis",
+    "python_start": "python start",
+    "imports": "imports (drivefreq, jobs, report, matplotlib)",
+    "simulated_test": "simulated test",
+    "fit": "fit",
+    "diagnosis": "diagnosis",
     "loop_design": "loop design (in the 2nd process: with its figures)",
     "describing_functions": "describing functions",
-    "figures_1_4": "figures 1-4 and loop design", "figures_5_6": "sections 5-6 (figures, tables)",
-    "html": "html + write", "wait_5_6": "wait for the 2nd process", "wall": "process (wall clock)",
+    "figures_1_4": "figures 1-4 and loop design",
+    "figures_5_6": "sections 5-6 (figures, tables)",
+    "html": "html + write",
+    "wait_5_6": "wait for the 2nd process",
+    "wall": "process (wall clock)",
     "cpu": "CPU time, all processes (user + system)",
 }
 
@@ -126,10 +138,14 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
     figures_1_4 = sum(dt for key, dt, _ in doc["figures"] if not key.startswith(("describing-", "structural-")))
     design_figures = sum(dt for key, dt, _ in doc["figures"] if key.startswith("design-"))
     return {
-        "python_start": doc["python"], "imports": doc["imports"] + st.get("import report modules", 0.0),
-        "simulated_test": st.get("simulated test", 0.0), "fit": doc["fit"], "diagnosis": doc["diagnosis"],
+        "python_start": doc["python"],
+        "imports": doc["imports"] + st.get("import report modules", 0.0),
+        "simulated_test": st.get("simulated test", 0.0),
+        "fit": doc["fit"],
+        "diagnosis": doc["diagnosis"],
         "loop_design": st.get("loop design", 0.0) - design_figures,
-        "describing_functions": st.get("describing functions", 0.0), "figures_1_4": figures_1_4,
+        "describing_functions": st.get("describing functions", 0.0),
+        "figures_1_4": figures_1_4,
         "figures_5_6": st.get("section 5", 0.0) + st.get("section 6", 0.0),
         "html": st.get("html", 0.0) + st.get("write", 0.0),
         "wait_5_6": st.get("of which waiting for the second process", 0.0),
@@ -138,10 +154,18 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
 
 
 #: The CPU phases of the one-process run (this process's threads included): key and row label.
-CPU_PHASES = {"imports": "imports", "simulated test": "simulated test", "fit": "fit", "diagnosis": "diagnosis",
-              "loop design": "loop design (without its figures)", "describing functions": "describing functions",
-              "figures": "figures (all 16)", "html": "html + write", "other": "everything else",
-              "all": "the process"}
+CPU_PHASES = {
+    "imports": "imports",
+    "simulated test": "simulated test",
+    "fit": "fit",
+    "diagnosis": "diagnosis",
+    "loop design": "loop design (without its figures)",
+    "describing functions": "describing functions",
+    "figures": "figures (all 16)",
+    "html": "html + write",
+    "other": "everything else",
+    "all": "the process",
+}
 
 
 def cpu_phases(doc: dict) -> dict[str, float]:
@@ -166,8 +190,9 @@ def main(argv: list[str] | None = None) -> int:
         out = str(Path(tmp) / "report.html")
         ours, ours_cpu, chose, tables, cpu_tables = [], [], [], {"parallel": [], "one process": []}, []
         for _ in range(args.repeat):
-            wall, cpu, _, err = _run([sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out,
-                                      "--verbose"], tmp)
+            wall, cpu, _, err = _run(
+                [sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out, "--verbose"], tmp
+            )
             ours.append(wall)
             ours_cpu.append(cpu)
             chose.append(next((ln.split(":")[0].strip() for ln in err.splitlines() if "cores free" in ln), "?"))
@@ -181,8 +206,10 @@ def main(argv: list[str] | None = None) -> int:
     t_ours = statistics.median(ours)
     med = {label: _median_table(runs) for label, runs in tables.items()}
     t_base = med["one process"]["wall"]
-    print(f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs, "
-          f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB")
+    print(
+        f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs, "
+        f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB"
+    )
     print(f"  {'phase (s)':<46}{'2nd process':>12}{'one process':>12}")
     for key, label in PHASES.items():
         print(f"  {label:<46}{med['parallel'][key]:>12.2f}{med['one process'][key]:>12.2f}")
@@ -194,9 +221,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  {'                               CPU':<46}{'  '.join(f'{x:.2f}' for x in ours_cpu)}")
     print(f"  {'                               chose':<46}{'; '.join(chose)}")
     fields = " ".join(f"{k}_s={v:.2f}" for k, v in med["parallel"].items() if k != "wall")
-    print(f"RESULT bode ours_s={t_ours:.2f} ours_cpu_s={statistics.median(ours_cpu):.2f} baseline_s={t_base:.2f} "
-          f"ratio={t_base / t_ours:.2f} "
-          f"target_s={TARGET_S:g} meets_target={'yes' if t_ours < TARGET_S else 'no'} {fields}")
+    print(
+        f"RESULT bode ours_s={t_ours:.2f} ours_cpu_s={statistics.median(ours_cpu):.2f} baseline_s={t_base:.2f} "
+        f"ratio={t_base / t_ours:.2f} "
+        f"target_s={TARGET_S:g} meets_target={'yes' if t_ours < TARGET_S else 'no'} {fields}"
+    )
     return 0
 
 

@@ -49,8 +49,10 @@ def main() -> None:
     ap.add_argument("--sizes", default="2000,5000,20000,100000,1000000")
     ap.add_argument("--baseline-max", type=int, default=20000)
     args = ap.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"load {os.getloadavg()[0]:.1f}; reduce above {MAX_FIT_LINES} lines into {FIT_BANDS} bands")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"load {os.getloadavg()[0]:.1f}; reduce above {MAX_FIT_LINES} lines into {FIT_BANDS} bands"
+    )
     last = ""
     with tempfile.TemporaryDirectory() as tmp:
         for n in map(int, args.sizes.split(",")):
@@ -68,11 +70,15 @@ def main() -> None:
                 full = Comparison(ladder=ladder(frfs, "two-inertia"))
                 full_s = time.perf_counter() - t0
                 full_chi2 = full.fit.statistics.chi2_per_line
-            print(f"  {n:>8} lines: read {read_s:7.2f} s, compare (ours, read included) {ours_s:7.2f} s "
-                  f"on {ours.fit.statistics.n_lines} lines, χ²/line {ours.fit.statistics.chi2_per_line:.3f}; "
-                  f"every line {full_s:7.2f} s, χ²/line {full_chi2:.3f}")
-            last = (f"RESULT compare-lines lines={n} read_s={read_s:.2f} ours_s={ours_s:.2f} "
-                    f"full_s={full_s:.2f} fitted_lines={ours.fit.statistics.n_lines}")
+            print(
+                f"  {n:>8} lines: read {read_s:7.2f} s, compare (ours, read included) {ours_s:7.2f} s "
+                f"on {ours.fit.statistics.n_lines} lines, χ²/line {ours.fit.statistics.chi2_per_line:.3f}; "
+                f"every line {full_s:7.2f} s, χ²/line {full_chi2:.3f}"
+            )
+            last = (
+                f"RESULT compare-lines lines={n} read_s={read_s:.2f} ours_s={ours_s:.2f} "
+                f"full_s={full_s:.2f} fitted_lines={ours.fit.statistics.n_lines}"
+            )
     print(last)
 
 

@@ -54,8 +54,12 @@ F_MAX_HZ = 500.0
 def truth(f_hz: np.ndarray) -> np.ndarray:
     """Wm/Ic of eq. 2 times the structural mode's anti-resonance/resonance pair."""
     s = 2j * np.pi * f_hz
-    den = JM * JL * s**3 + (JM * (BL + C) + JL * (BM + C)) * s**2 + (K * (JM + JL) + BM * BL + C * (BM + BL)) * s \
+    den = (
+        JM * JL * s**3
+        + (JM * (BL + C) + JL * (BM + C)) * s**2
+        + (K * (JM + JL) + BM * BL + C * (BM + BL)) * s
         + K * (BM + BL)
+    )
     drive = KT * (JL * s**2 + (BL + C) * s + K) / den
     wr = 2 * np.pi * MODE_HZ
     wa = wr / math.sqrt(1 + MODE_STRENGTH)
@@ -71,9 +75,21 @@ def frfs(n_lines: int, seed: int = 0) -> list[FRF]:
     out = []
     for pct in LEVELS_PCT:
         e = (rng.normal(size=f.size) + 1j * rng.normal(size=f.size)) / math.sqrt(2)
-        out.append(FRF(f_hz=f, h=h0 + std * e, std=std, input="current", output="motor-velocity",
-                       metadata={"amplitude_pct": repr(pct), "current_limit_a": repr(LIMIT_A),
-                                 "excitation_f_lo_hz": "0", "excitation_f_hi_hz": repr(F_MAX_HZ)}))
+        out.append(
+            FRF(
+                f_hz=f,
+                h=h0 + std * e,
+                std=std,
+                input="current",
+                output="motor-velocity",
+                metadata={
+                    "amplitude_pct": repr(pct),
+                    "current_limit_a": repr(LIMIT_A),
+                    "excitation_f_lo_hz": "0",
+                    "excitation_f_hi_hz": repr(F_MAX_HZ),
+                },
+            )
+        )
     return out
 
 
@@ -117,8 +133,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="runs of ours per size (the fastest is reported)")
     parser.add_argument("--lines", type=int, nargs="+", default=[8000, 2000])
     args = parser.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
-          f"{platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python "
+        f"{platform.python_version()}"
+    )
     # warm-up of both paths on a small problem: imports and first calls are not the job
     small = frfs(200)
     diagnose(small, "two-inertia")

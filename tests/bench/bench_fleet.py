@@ -85,8 +85,11 @@ def _half(args: tuple[str, int, str]) -> float:
 
     manifest, start, root = args
     store = ResultStore(root)
-    return sum(fleet_item(it, item_key(it, version=__version__)[0], str(store.root), workers=1)["seconds"]
-               for i, it in enumerate(read_manifest(manifest)) if i % WORKERS == start)
+    return sum(
+        fleet_item(it, item_key(it, version=__version__)[0], str(store.root), workers=1)["seconds"]
+        for i, it in enumerate(read_manifest(manifest))
+        if i % WORKERS == start
+    )
 
 
 def _pool(manifest: Path, root: Path) -> tuple[float, float]:
@@ -104,9 +107,9 @@ def _pool(manifest: Path, root: Path) -> tuple[float, float]:
 def main() -> None:
     import psutil
 
+    from drivefreq._version import __version__
     from drivefreq.fleet import ResultStore, item_key, read_manifest
     from drivefreq.jobs import fleet_item, fleet_run, fleet_sim
-    from drivefreq._version import __version__
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--robots", type=int, default=34)
@@ -147,7 +150,7 @@ def main() -> None:
             return time.perf_counter() - t, compute
 
         loads["serial"] = os.getloadavg()[0]
-        serial_s, serial_compute = serial_loop("serial", None)       # the library's defaults
+        serial_s, serial_compute = serial_loop("serial", None)  # the library's defaults
         loads["serial1"] = os.getloadavg()[0]
         serial1_s, serial1_compute = serial_loop("serial1", 1)
         loads["pool"] = os.getloadavg()[0]
@@ -163,33 +166,53 @@ def main() -> None:
         degraded = {k: d for k, d in truth.items() if d != "none"}
         right = sum(causes.get(k) == d for k, d in degraded.items())
         false = sum(k in causes for k, d in truth.items() if d == "none")
-        print(f"ours:   {ours_s:.1f} s on {WORKERS} workers (Σ item seconds on the workers {job.compute_seconds:.1f} s)")
-        print(f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s), the default settings (the "
-              f"candidates on threads); with workers=1: {serial1_s:.1f} s (Σ {serial1_compute:.1f} s), "
-              f"ours {serial1_s / ours_s:.2f}x faster than that")
-        print(f"plain process pool ({WORKERS} spawned processes, half the items each, no Dask): {pool_s:.1f} s "
-              f"(Σ item seconds {pool_compute:.1f} s): what this machine gives any {WORKERS}-process run now")
-        print(f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
-              f"{overhead_vs_serial:.1f} ms against the serial loop")
-        print(f"  of which: the first item started {startup_s:.1f} s after the run began (cluster start, "
-              f"workers importing drivefreq); between an item's end and the next start on a worker: median "
-              f"{statistics.median(gaps_ms):.1f} ms, mean {statistics.mean(gaps_ms):.1f} ms (scheduling, the result's "
-              "atomic write and fsync, the next item's files hashed by the client)")
-        print(f"client memory (RSS, sampled as items complete): peak {peak:.0f} MB; after the first quarter "
-              f"{max(quarter):.0f} MB, growth to the end {peak - max(quarter):+.0f} MB")
-        print(f"drift: {right}/{len(degraded)} degraded axes flagged with their cause, {false}/"
-              f"{len(truth) - len(degraded)} healthy axes flagged; wrong: "
-              + (", ".join(f"{k[0]} {k[1]} {d}→{causes.get(k)}" for k, d in degraded.items()
-                           if causes.get(k) != d) or "none"))
+        print(
+            f"ours:   {ours_s:.1f} s on {WORKERS} workers (Σ item seconds on the workers {job.compute_seconds:.1f} s)"
+        )
+        print(
+            f"serial: {serial_s:.1f} s (Σ item seconds {serial_compute:.1f} s), the default settings (the "
+            f"candidates on threads); with workers=1: {serial1_s:.1f} s (Σ {serial1_compute:.1f} s), "
+            f"ours {serial1_s / ours_s:.2f}x faster than that"
+        )
+        print(
+            f"plain process pool ({WORKERS} spawned processes, half the items each, no Dask): {pool_s:.1f} s "
+            f"(Σ item seconds {pool_compute:.1f} s): what this machine gives any {WORKERS}-process run now"
+        )
+        print(
+            f"overhead per item: {overhead:.1f} ms of worker time outside the items; "
+            f"{overhead_vs_serial:.1f} ms against the serial loop"
+        )
+        print(
+            f"  of which: the first item started {startup_s:.1f} s after the run began (cluster start, "
+            f"workers importing drivefreq); between an item's end and the next start on a worker: median "
+            f"{statistics.median(gaps_ms):.1f} ms, mean {statistics.mean(gaps_ms):.1f} ms (scheduling, the result's "
+            "atomic write and fsync, the next item's files hashed by the client)"
+        )
+        print(
+            f"client memory (RSS, sampled as items complete): peak {peak:.0f} MB; after the first quarter "
+            f"{max(quarter):.0f} MB, growth to the end {peak - max(quarter):+.0f} MB"
+        )
+        print(
+            f"drift: {right}/{len(degraded)} degraded axes flagged with their cause, {false}/"
+            f"{len(truth) - len(degraded)} healthy axes flagged; wrong: "
+            + (
+                ", ".join(f"{k[0]} {k[1]} {d}→{causes.get(k)}" for k, d in degraded.items() if causes.get(k) != d)
+                or "none"
+            )
+        )
         for a in job.drift.flagged:
             if truth[(a.robot, a.axis)] == "none":
                 print(f"  healthy but flagged: {a.line()}")
-        print(f"machine: {platform.python_version()}, {os.cpu_count()} cpus; 1-minute load average {load0[0]:.2f} "
-              f"at the start, {load1[0]:.2f} at the end, at the start of each part: "
-              + ", ".join(f"{k} {v:.2f}" for k, v in loads.items()))
-        print(f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "
-              f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f} mem_growth_mb={peak - max(quarter):.0f} "
-              f"serial1_s={serial1_s:.1f} pool_s={pool_s:.1f} load_start={load0[0]:.2f} load_end={load1[0]:.2f}")
+        print(
+            f"machine: {platform.python_version()}, {os.cpu_count()} cpus; 1-minute load average {load0[0]:.2f} "
+            f"at the start, {load1[0]:.2f} at the end, at the start of each part: "
+            + ", ".join(f"{k} {v:.2f}" for k, v in loads.items())
+        )
+        print(
+            f"RESULT fleet items={n} ours_s={ours_s:.1f} serial_s={serial_s:.1f} ratio={serial_s / ours_s:.2f} "
+            f"overhead_ms_per_item={overhead:.1f} peak_client_mb={peak:.0f} mem_growth_mb={peak - max(quarter):.0f} "
+            f"serial1_s={serial1_s:.1f} pool_s={pool_s:.1f} load_start={load0[0]:.2f} load_end={load1[0]:.2f}"
+        )
     finally:
         shutil.rmtree(root, ignore_errors=True)
 

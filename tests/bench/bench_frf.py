@@ -63,8 +63,14 @@ def ours(n_samples: int = N_SAMPLES, seed: int = 1):
     from drivefreq import measure as m
 
     axis = df.get_axis("base")
-    exc = m.random_noise(fs_hz=FS_HZ, n_samples=n_samples, f_hi_hz=F_MAX_HZ, amplitude_pct=AMPLITUDE_PCT,
-                         current_limit_a=axis.current_limit_a, rng=seed)
+    exc = m.random_noise(
+        fs_hz=FS_HZ,
+        n_samples=n_samples,
+        f_hi_hz=F_MAX_HZ,
+        amplitude_pct=AMPLITUDE_PCT,
+        current_limit_a=axis.current_limit_a,
+        rng=seed,
+    )
     rec = m.Rig(plant=axis.model, sensors=(m.Tachometer(noise_rad_s=TACH_NOISE),)).run(exc, rng=seed + 1)
     return m.welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS_HZ, nperseg=NPERSEG)
 
@@ -114,7 +120,7 @@ def kernels(u: np.ndarray, plant: tuple[np.ndarray, np.ndarray]):
     from scipy.fft import rfft
 
     y = ss.lfilter(*plant, u)
-    return [rfft(np.lib.stride_tricks.sliding_window_view(x, NPERSEG)[::NPERSEG // 2], axis=1) for x in (u, y)]
+    return [rfft(np.lib.stride_tricks.sliding_window_view(x, NPERSEG)[:: NPERSEG // 2], axis=1) for x in (u, y)]
 
 
 def baseline(seed: int = 1):
@@ -148,7 +154,7 @@ def same_job_checks() -> None:
     rng = np.random.default_rng(5)
     n = 20000
     u = _baseline_command(rng, n, axis.current_limit_a)
-    u[0] = 0.0    # forced_response starts at rest with u(0) = u[0]; ours ramps from 0 before t = 0
+    u[0] = 0.0  # forced_response starts at rest with u(0) = u[0]; ours ramps from 0 before t = 0
     a, b, c, d = axis.model.matrices
     y_ref = control.forced_response(control.ss(a, b, c, d)[0, 0], np.arange(n) / FS_HZ, u).outputs
     y = lti.simulate_foh(lti.SingleInputSS(a, b[:, 0], c[:1], d[:1, 0]), u, fs_hz=FS_HZ)[0]
@@ -165,9 +171,11 @@ def same_job_checks() -> None:
     coh_err = float(np.max(np.abs(frf.coherence - (np.abs(pxy) ** 2 / (pxx * pyy))[k])))
     _, coh_plain = ss.coherence(u, y_noisy, fs=FS_HZ, nperseg=NPERSEG)
     coh_err = max(coh_err, float(np.max(np.abs(frf.coherence - coh_plain[k]))))
-    print(f"same job: simulation vs control.forced_response max rel diff {sim_err:.2e}, vs lfilter of the "
-          f"foh-discretized plant {plain_err:.2e}; H1 vs scipy csd/welch max rel diff {h_err:.2e} "
-          f"(0–{F_MAX_HZ:g} Hz); coherence vs pxy/pxx/pyy and scipy.signal.coherence max diff {coh_err:.2e}")
+    print(
+        f"same job: simulation vs control.forced_response max rel diff {sim_err:.2e}, vs lfilter of the "
+        f"foh-discretized plant {plain_err:.2e}; H1 vs scipy csd/welch max rel diff {h_err:.2e} "
+        f"(0–{F_MAX_HZ:g} Hz); coherence vs pxy/pxx/pyy and scipy.signal.coherence max diff {coh_err:.2e}"
+    )
     assert sim_err < 1e-9 and plain_err < 1e-9 and h_err < 1e-9 and coh_err < 1e-9
 
 
@@ -208,8 +216,10 @@ def machine() -> str:
     except OSError:
         pass
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    return (f"{cpu}, {os.cpu_count()} cores, load average {load} (1, 5, 15 min), Python "
-            f"{platform.python_version()}, numpy {np.__version__}")
+    return (
+        f"{cpu}, {os.cpu_count()} cores, load average {load} (1, 5, 15 min), Python "
+        f"{platform.python_version()}, numpy {np.__version__}"
+    )
 
 
 def main() -> None:
@@ -220,7 +230,7 @@ def main() -> None:
     inputs = kernel_inputs()
     jobs = {"plain": plain, "kernels": lambda: kernels(*inputs), "ours": ours}
     for fn in jobs.values():
-        fn()                                 # warm-up (first-call costs)
+        fn()  # warm-up (first-call costs)
     times: dict[str, list[float]] = {"control": [], **{name: [] for name in jobs}}
     for _ in range(ROUNDS):
         times["control"] += timed(baseline, 1)
@@ -231,20 +241,28 @@ def main() -> None:
         print(f"{name + ':':9} {', '.join(f'{x:.4f}' for x in t)} s  (median {med[name]:.4f} s)")
 
     def per_round(name: str) -> list[float]:
-        return [statistics.median(times[name][r * REPEATS:(r + 1) * REPEATS]) for r in range(ROUNDS)]
+        return [statistics.median(times[name][r * REPEATS : (r + 1) * REPEATS]) for r in range(ROUNDS)]
 
     ours_r, plain_r, kern_r = per_round("ours"), per_round("plain"), per_round("kernels")
-    print("per round (the host drifts): plain/ours "
-          + ", ".join(f"{p / o:.2f}" for p, o in zip(plain_r, ours_r))
-          + "; ours/kernels " + ", ".join(f"{o / k:.2f}" for o, k in zip(ours_r, kern_r))
-          + "; control/ours " + ", ".join(f"{c / o:.0f}" for c, o in zip(times["control"], ours_r)))
+    print(
+        "per round (the host drifts): plain/ours "
+        + ", ".join(f"{p / o:.2f}" for p, o in zip(plain_r, ours_r))
+        + "; ours/kernels "
+        + ", ".join(f"{o / k:.2f}" for o, k in zip(ours_r, kern_r))
+        + "; control/ours "
+        + ", ".join(f"{c / o:.0f}" for c, o in zip(times["control"], ours_r))
+    )
     rss_mb, traced_mb = memory()
-    print(f"memory, 2^24-sample job (ours, fresh process): peak RSS {rss_mb:.0f} MB, "
-          f"peak traced allocations {traced_mb:.0f} MB (limit 1536 MB)")
+    print(
+        f"memory, 2^24-sample job (ours, fresh process): peak RSS {rss_mb:.0f} MB, "
+        f"peak traced allocations {traced_mb:.0f} MB (limit 1536 MB)"
+    )
     print(f"machine: {machine()}")
-    print(f"RESULT frf ours_s={med['ours']:.4f} plain_s={med['plain']:.4f} kernels_s={med['kernels']:.4f} "
-          f"control_s={med['control']:.3f} ratio_plain={med['plain'] / med['ours']:.2f} "
-          f"ratio_kernels={med['ours'] / med['kernels']:.2f}")
+    print(
+        f"RESULT frf ours_s={med['ours']:.4f} plain_s={med['plain']:.4f} kernels_s={med['kernels']:.4f} "
+        f"control_s={med['control']:.3f} ratio_plain={med['plain'] / med['ours']:.2f} "
+        f"ratio_kernels={med['ours'] / med['kernels']:.2f}"
+    )
 
 
 if __name__ == "__main__":

@@ -94,26 +94,63 @@ from pathlib import Path
 import numpy as np
 from scipy import linalg, optimize, signal
 
-KINDS = ("none", "structural-mode", "time-delay", "current-loop-lag",
-         "coulomb-friction", "stiffening-spring", "backlash", "current-limit")
+KINDS = (
+    "none",
+    "structural-mode",
+    "time-delay",
+    "current-loop-lag",
+    "coulomb-friction",
+    "stiffening-spring",
+    "backlash",
+    "current-limit",
+)
 LINEAR_KINDS = KINDS[:4]
 NONLINEAR_KINDS = KINDS[4:]
 #: Issue 13's targets: name -> (comparison, bound).
-TARGETS = {"top1": (">=", 0.95), "false_alarm": ("<=", 0.02), "param_in_5pct": (">=", 0.95),
-           "z_median": ("abs<=", 0.5), "z_within2": (">=", 0.90), "chi2_ratio": ("<=", 1.25)}
+TARGETS = {
+    "top1": (">=", 0.95),
+    "false_alarm": ("<=", 0.02),
+    "param_in_5pct": (">=", 0.95),
+    "z_median": ("abs<=", 0.5),
+    "z_within2": (">=", 0.90),
+    "chi2_ratio": ("<=", 1.25),
+}
 #: Oversampling of the band-limited command (command_hold none).
 OVERSAMPLE = 8
 #: The engine's rule for usable lines (README, drivefreq.analysis.stats): σ/|ĥ| at most this.
 MAX_RELATIVE_STD = 0.25
 #: Base parameters compared in z (engine name -> truth key); damping_load is left out (truth on its bound).
-BASE_NAMES = {"inertia_motor": "Jm", "inertia_load": "Jl", "damping_motor": "Bm", "stiffness": "k",
-              "shaft_damping": "c"}
-EFFECT_NAMES = {"structural-mode": ("f_hz", "zeta", "strength"), "time-delay": ("delay_s",),
-                "current-loop-lag": ("fc_hz",)}
+BASE_NAMES = {
+    "inertia_motor": "Jm",
+    "inertia_load": "Jl",
+    "damping_motor": "Bm",
+    "stiffness": "k",
+    "shaft_damping": "c",
+}
+EFFECT_NAMES = {
+    "structural-mode": ("f_hz", "zeta", "strength"),
+    "time-delay": ("delay_s",),
+    "current-loop-lag": ("fc_hz",),
+}
 #: Key parameters of param_in_5pct.
 KEY_PARAM = {"structural-mode": "f_hz", "time-delay": "delay_s", "current-loop-lag": "fc_hz"}
-FS_CHOICES = (250.0, 400.0, 500.0, 800.0, 1000.0, 1250.0, 2000.0, 2500.0, 4000.0, 5000.0, 8000.0, 10000.0,
-              16000.0, 20000.0, 32000.0)
+FS_CHOICES = (
+    250.0,
+    400.0,
+    500.0,
+    800.0,
+    1000.0,
+    1250.0,
+    2000.0,
+    2500.0,
+    4000.0,
+    5000.0,
+    8000.0,
+    10000.0,
+    16000.0,
+    20000.0,
+    32000.0,
+)
 NPERSEG_CHOICES = (1024, 2048, 4096, 8192, 16384)
 #: Lines per file (normal cases; the subset's are fewer, to keep its test short).
 LINES = {"full": (40, 160), "subset": (20, 48)}
@@ -123,8 +160,12 @@ LINES = {"full": (40, 160), "subset": (20, 48)}
 def drive_response(d: dict, s: np.ndarray, output: str) -> np.ndarray:
     """Current → output of the two-inertia drive, paper eq. 2 written out (motor side)."""
     jm, jl, bm, bl, k, c, kt = (d[x] for x in ("Jm", "Jl", "Bm", "Bl", "k", "c", "Kt"))
-    den = jm * jl * s**3 + (jm * (bl + c) + jl * (bm + c)) * s**2 + (k * (jm + jl) + bm * bl + c * (bm + bl)) * s \
+    den = (
+        jm * jl * s**3
+        + (jm * (bl + c) + jl * (bm + c)) * s**2
+        + (k * (jm + jl) + bm * bl + c * (bm + bl)) * s
         + k * (bm + bl)
+    )
     if output == "motor-velocity":
         return kt * (jl * s**2 + (bl + c) * s + k) / den
     if output == "twist":
@@ -178,21 +219,26 @@ def _effects_of(truth: dict) -> list:
     return ([e] if e and e["kind"] in LINEAR_KINDS else []) + list(truth.get("extra_effects", []))
 
 
-def continuous_response(truth: dict, f_hz: np.ndarray, *, effects: list | None = None,
-                        drive: dict | None = None) -> np.ndarray:
+def continuous_response(
+    truth: dict, f_hz: np.ndarray, *, effects: list | None = None, drive: dict | None = None
+) -> np.ndarray:
     """Plant, effects and sensor chain at *f_hz*, continuous time (no hold)."""
     t = truth["test"]
     s = 2j * np.pi * np.asarray(f_hz, float)
     eff = _effects_of(truth) if effects is None else effects
     d = drive or truth["drive"]
     if t["output"] == "load-angle":  # accelerometer and two leaky integrators: a_l Π 1/(s+a), finite at 0 Hz
-        return drive_response(d, s, "load-acceleration") * effect_factor(eff, s) \
+        return (
+            drive_response(d, s, "load-acceleration")
+            * effect_factor(eff, s)
             * chain_factor(t["chain"], s, from_acceleration=True)
+        )
     return drive_response(d, s, t["output"]) * effect_factor(eff, s) * chain_factor(t["chain"], s)
 
 
-def truth_frf(truth: dict, f_hz: np.ndarray, *, exact_hold: bool = True, effects: list | None = None,
-              drive: dict | None = None) -> np.ndarray:
+def truth_frf(
+    truth: dict, f_hz: np.ndarray, *, exact_hold: bool = True, effects: list | None = None, drive: dict | None = None
+) -> np.ndarray:
     """The FRF the test measures at *f_hz*: continuous response and the command hold.
 
     ``none``: the first-order hold of the 8×-oversampled command, ``sinc²(f/(8 fs))``
@@ -300,7 +346,7 @@ def _recurrence(phi: np.ndarray, c: np.ndarray, chunks, x0: np.ndarray, *, keep_
         xi = np.empty((n, size), complex)
         z_next = np.empty(n, complex)
         for i in range(n - 1, -1, -1):
-            f = v[i] + (tmat[i, i + 1:] @ xi[i + 1:] if i < n - 1 else 0.0)
+            f = v[i] + (tmat[i, i + 1 :] @ xi[i + 1 :] if i < n - 1 else 0.0)
             drive = np.empty(size, complex)
             drive[0] = 0.0
             drive[1:] = f[:-1]
@@ -379,8 +425,9 @@ def _spring_function(kind: str, k: float, k3: float, gap: float):
     return lambda x: k * x
 
 
-def rk4_drive(prm: dict, u: list, *, h: float, n_steps: int, zoh_substeps: int = 0,
-              state: tuple = (0.0, 0.0, 0.0)) -> tuple:
+def rk4_drive(
+    prm: dict, u: list, *, h: float, n_steps: int, zoh_substeps: int = 0, state: tuple = (0.0, 0.0, 0.0)
+) -> tuple:
     """Fixed-step RK4 of the drive's equations with the nonlinearity of *prm*.
 
     ``Jm ω̇m = Kt i − Bm ωm − T_s(Δθ) − c(ωm − ωl) − Tc tanh(ωm/v_s)``,
@@ -473,8 +520,8 @@ def h1_estimate(u: np.ndarray, y: np.ndarray, fs_hz: float, nperseg: int) -> dic
 def periodic_estimate(u: np.ndarray, y: np.ndarray, n_period: int, bins: np.ndarray) -> dict:
     """Per-period DFT average at the excited *bins*, std from the spread between periods."""
     p = u.size // n_period
-    uu = np.fft.rfft(u[:p * n_period].reshape(p, n_period), axis=1)[:, bins]
-    yy = np.fft.rfft(y[:p * n_period].reshape(p, n_period), axis=1)[:, bins]
+    uu = np.fft.rfft(u[: p * n_period].reshape(p, n_period), axis=1)[:, bins]
+    yy = np.fft.rfft(y[: p * n_period].reshape(p, n_period), axis=1)[:, bins]
     um = uu.mean(axis=0)
     hp = yy / um
     h = hp.mean(axis=0)
@@ -523,8 +570,17 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
     jred = jm * jl / (jm + jl)
     wt = 2 * np.pi * ft
     fb = ft * _lu(rng, 0.02, 0.3)
-    drive = {"Jm": jm, "Jl": jl, "Bm": 2 * np.pi * fb * (jm + jl), "Bl": 0.0, "k": wt**2 * jred,
-             "c": 2 * zt * wt * jred, "Kt": _lu(rng, 0.05, 2.0), "f_t_hz": ft, "zeta_t": zt}
+    drive = {
+        "Jm": jm,
+        "Jl": jl,
+        "Bm": 2 * np.pi * fb * (jm + jl),
+        "Bl": 0.0,
+        "k": wt**2 * jred,
+        "c": 2 * zt * wt * jred,
+        "Kt": _lu(rng, 0.05, 2.0),
+        "f_t_hz": ft,
+        "zeta_t": zt,
+    }
     ilim = _lu(rng, 1.0, 30.0)
     effect = None
     if kind == "structural-mode":
@@ -533,21 +589,31 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
             ratio = rng.uniform(0.65, 1.35)
         else:
             ratio = _lu(rng, 0.3, 0.65) if rng.uniform() < 0.35 else _lu(rng, 1.35, 5.0)
-        effect = {"kind": kind, "f_hz": ft * ratio, "zeta": _lu(rng, 0.01, 0.1), "strength": _lu(rng, 0.05, 1.0),
-                  "near_torsional": bool(near)}
+        effect = {
+            "kind": kind,
+            "f_hz": ft * ratio,
+            "zeta": _lu(rng, 0.01, 0.1),
+            "strength": _lu(rng, 0.05, 1.0),
+            "near_torsional": bool(near),
+        }
     elif kind == "time-delay":
         effect = {"kind": kind, "delay_s": _lu(rng, 5e-5, 3e-3)}
     elif kind in NONLINEAR_KINDS:
         effect = {"kind": kind}
-    output = force.get("output") or str(rng.choice(["motor-velocity", "motor-velocity", "load-acceleration",
-                                                    "load-angle"]))
+    output = force.get("output") or str(
+        rng.choice(["motor-velocity", "motor-velocity", "load-acceleration", "load-angle"])
+    )
     if "coherence" in force.get("columns", ""):
         force = dict(force, excitation="random")  # only the Welch estimate has a coherence
-    test = {"output": output, "chain": [], "oversample": OVERSAMPLE,
-            "excitation": force.get("excitation") or str(rng.choice(["random", "random", "random", "multisine",
-                                                                     "multisine"])),
-            "hold": force.get("hold") or str(rng.choice(["none", "none", "zero-order"])),
-            "noise_pct": float(rng.uniform(1.0, 5.0))}
+    test = {
+        "output": output,
+        "chain": [],
+        "oversample": OVERSAMPLE,
+        "excitation": force.get("excitation")
+        or str(rng.choice(["random", "random", "random", "multisine", "multisine"])),
+        "hold": force.get("hold") or str(rng.choice(["none", "none", "zero-order"])),
+        "noise_pct": float(rng.uniform(1.0, 5.0)),
+    }
     truth = {"kind": kind, "drive": drive, "current_limit_a": ilim, "effect": effect, "test": test}
     # band: the modes inside with room, the delay's phase visible
     top = max([ft] + ([effect["f_hz"]] if kind == "structural-mode" else []))
@@ -563,28 +629,42 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
     grid = "full" if test["excitation"] == "random" else str(rng.choice(["full", "full", "odd"]))
     thin = 2 if grid == "odd" else 1
     lo_n, hi_n = LINES[mode]
-    pairs = [(fs, n) for fs in FS_CHOICES for n in NPERSEG_CHOICES
-             if fs >= 8 * f_hi and fs / n <= df_max and lo_n <= (f_hi - f_lo) * n / fs / thin <= hi_n]
+    pairs = [
+        (fs, n)
+        for fs in FS_CHOICES
+        for n in NPERSEG_CHOICES
+        if fs >= 8 * f_hi and fs / n <= df_max and lo_n <= (f_hi - f_lo) * n / fs / thin <= hi_n
+    ]
     if not pairs:
         return None
     fs, nper = pairs[int(rng.integers(len(pairs)))]
     df = fs / nper
     test.update(fs_hz=fs, nperseg=nper, grid=grid, f_lo_hz=max(f_lo, 2 * df), f_hi_hz=f_hi)
     if test["excitation"] == "random":
-        test.update(n_segments=int(rng.integers(16, 49 if kind in NONLINEAR_KINDS else 81)),
-                    exc_f_lo_hz=0.0, exc_f_hi_hz=f_hi + 10 * df)
+        test.update(
+            n_segments=int(rng.integers(16, 49 if kind in NONLINEAR_KINDS else 81)),
+            exc_f_lo_hz=0.0,
+            exc_f_hi_hz=f_hi + 10 * df,
+        )
     else:
         test.update(n_periods=int(rng.integers(6, 13 if kind in NONLINEAR_KINDS else 21)))
     # sensor chain
     if output == "load-angle":
         f1 = min(_lu(rng, 0.05, 0.5), test["f_lo_hz"] / 3)
         f2 = f1 if rng.uniform() < 0.5 else min(_lu(rng, 0.05, 0.5), test["f_lo_hz"] / 3)
-        test["chain"] += [{"type": "leaky-integration", "f_hz": round(f1, 4)},
-                          {"type": "leaky-integration", "f_hz": round(f2, 4)}]
+        test["chain"] += [
+            {"type": "leaky-integration", "f_hz": round(f1, 4)},
+            {"type": "leaky-integration", "f_hz": round(f2, 4)},
+        ]
     lowpass = rng.uniform() < {"motor-velocity": 0.4, "load-acceleration": 0.6, "load-angle": 0.3}[output]
     if force.get("lowpass", lowpass):
-        test["chain"].append({"type": "lowpass", "f_hz": round(min(f_hi * _lu(rng, 2.0, 8.0), 0.45 * fs), 3),
-                              "order": int(rng.choice([2, 3, 4]))})
+        test["chain"].append(
+            {
+                "type": "lowpass",
+                "f_hz": round(min(f_hi * _lu(rng, 2.0, 8.0), 0.45 * fs), 3),
+                "order": int(rng.choice([2, 3, 4])),
+            }
+        )
     # levels
     nl = kind in NONLINEAR_KINDS
     n_lv = force.get("levels") or int(rng.choice([1, 2, 3], p=[0.25, 0.35, 0.4] if nl else [0.6, 0.25, 0.15]))
@@ -628,11 +708,16 @@ def draw_case(rng, kind: str, mode: str, nth: int, force: dict) -> dict | None:
             effect["half_width_pct"] = 100 * gap / theta_lim
     test["levels_pct"] = levels
     # the file style
-    cols = (["coherence", "std", "coherence+std", "none"], [0.3, 0.25, 0.2, 0.25]) if test["excitation"] == "random" \
+    cols = (
+        (["coherence", "std", "coherence+std", "none"], [0.3, 0.25, 0.2, 0.25])
+        if test["excitation"] == "random"
         else (["std", "none"], [0.7, 0.3])
-    style = {"columns": force.get("columns") or str(rng.choice(cols[0], p=cols[1])),
-             "metadata": "foreign" if rng.uniform() < 0.3 else "full",
-             "limit_known": bool(rng.uniform() < 0.5)}
+    )
+    style = {
+        "columns": force.get("columns") or str(rng.choice(cols[0], p=cols[1])),
+        "metadata": "foreign" if rng.uniform() < 0.3 else "full",
+        "limit_known": bool(rng.uniform() < 0.5),
+    }
     style["metadata"] = force.get("metadata", style["metadata"])
     if style["metadata"] == "foreign" and (test["chain"] or test["hold"] != "none"):
         style["metadata"] = "full"  # the chain or the hold must be stated: without them the case is not identifiable
@@ -646,17 +731,22 @@ def _expectation(truth: dict) -> dict:
     e = truth["effect"] or {}
     nl = kind in NONLINEAR_KINDS
     n_lv = len(truth["test"]["levels_pct"])
-    exp = {"effects": [] if kind == "none" else [kind],
-           "ambiguity_ok": bool(nl and (n_lv == 1 or kind in ("backlash", "stiffening-spring"))),
-           "key": {}, "nonlinear": {}}
+    exp = {
+        "effects": [] if kind == "none" else [kind],
+        "ambiguity_ok": bool(nl and (n_lv == 1 or kind in ("backlash", "stiffening-spring"))),
+        "key": {},
+        "nonlinear": {},
+    }
     if kind in KEY_PARAM:
         exp["key"] = {f"{kind}.{KEY_PARAM[kind]}": e[KEY_PARAM[kind]]}
     if nl:
         absolute = truth["style"]["metadata"] == "full" and truth["style"]["limit_known"]
-        rel, key, name = {"coulomb-friction": ("torque_pct", "Tc", "torque_nm"),
-                          "stiffening-spring": ("stiffening_pct", "k3", "cubic_stiffness"),
-                          "backlash": ("half_width_pct", "gap", "half_width_rad"),
-                          "current-limit": ("limit_pct", "limit_a", "limit_a")}[kind]
+        rel, key, name = {
+            "coulomb-friction": ("torque_pct", "Tc", "torque_nm"),
+            "stiffening-spring": ("stiffening_pct", "k3", "cubic_stiffness"),
+            "backlash": ("half_width_pct", "gap", "half_width_rad"),
+            "current-limit": ("limit_pct", "limit_a", "limit_a"),
+        }[kind]
         exp["nonlinear"] = {f"{kind}.{name}": e[key]} if absolute else {f"{kind}.{rel}": e[rel]}
     return exp
 
@@ -675,8 +765,11 @@ def _pack(base: dict, effects: list) -> tuple:
         names.append(("base", n))
         x.append(math.log(base[n]))
     for i, e in enumerate(effects):
-        for n in {"structural-mode": ("f_hz", "zeta", "strength"), "time-delay": ("delay_s",),
-                  "current-loop-lag": ("fc_hz",)}[e["kind"]]:
+        for n in {
+            "structural-mode": ("f_hz", "zeta", "strength"),
+            "time-delay": ("delay_s",),
+            "current-loop-lag": ("fc_hz",),
+        }[e["kind"]]:
             names.append((i, n))
             x.append(math.log(e[n]))
     return names, np.array(x)
@@ -698,6 +791,7 @@ def _residual(truth, f, target, sigma, names, base, effects):
         b, eff = _unpack(names, x, base, effects)
         r = (_hypothesis_h(truth, f, b, eff) - target) / sigma
         return np.concatenate([r.real, r.imag])
+
     return fun
 
 
@@ -811,7 +905,7 @@ def linear_checks(truth: dict) -> tuple:
     n = f.size
     info = {"n_lines": int(n)}
     if truth["test"]["excitation"] == "random":
-        info["window_bias"] = window_bias(truth, f1, sigma[:f1.size]) * len(levels)
+        info["window_bias"] = window_bias(truth, f1, sigma[: f1.size]) * len(levels)
     kind = truth["kind"]
     if kind == "none":
         return True, info
@@ -838,8 +932,12 @@ def linear_checks(truth: dict) -> tuple:
         jm_new = jtot - jl_new
         jred = jm_new * jl_new / jtot
         swapped = dict(d, Jm=jm_new, Jl=jl_new, k=ws**2 * jred, c=2 * e["zeta"] * ws * jred)
-        alternatives.append((swapped, [{"kind": "structural-mode", "f_hz": d["f_t_hz"], "zeta": d["zeta_t"],
-                                        "strength": d["Jl"] / d["Jm"]}]))
+        alternatives.append(
+            (
+                swapped,
+                [{"kind": "structural-mode", "f_hz": d["f_t_hz"], "zeta": d["zeta_t"], "strength": d["Jl"] / d["Jm"]}],
+            )
+        )
     worst = min((best_misfit(truth, f, target, sigma, b, eff) for b, eff in alternatives), default=math.inf)
     info["misfit_alternative"] = worst
     return worst >= max(25.0, n / 2), info
@@ -903,12 +1001,28 @@ def simulate_case(truth: dict, rng) -> list:
             est = h1_estimate(u_rec, y, fs, nper)
             f_all = est["f"]
             keep = np.isin(np.round(f_all / (fs / nper)).astype(int), np.round(_lines(truth) / (fs / nper)).astype(int))
-            out.append({"f": f_all[keep], "h": est["h"][keep], "coherence": est["coherence"][keep],
-                        "std": est["std"][keep], "n_avg": est["n_avg"], "level_pct": lv})
+            out.append(
+                {
+                    "f": f_all[keep],
+                    "h": est["h"][keep],
+                    "coherence": est["coherence"][keep],
+                    "std": est["std"][keep],
+                    "n_avg": est["n_avg"],
+                    "level_pct": lv,
+                }
+            )
         else:
             est = periodic_estimate(u_rec, y, n_period, _multisine_bins(truth))
-            out.append({"f": _lines(truth), "h": est["h"], "coherence": None, "std": est["std"],
-                        "n_avg": est["n_avg"], "level_pct": lv})
+            out.append(
+                {
+                    "f": _lines(truth),
+                    "h": est["h"],
+                    "coherence": None,
+                    "std": est["std"],
+                    "n_avg": est["n_avg"],
+                    "level_pct": lv,
+                }
+            )
     return out
 
 
@@ -947,7 +1061,7 @@ def _simulate_rk4(truth: dict, cmd_fine: np.ndarray, n_period: int, n_periods: i
         pre = min(pre, n_period)
     per_fine = cmd_fine.size  # one period of the command at the input rate (m per sample)
     m_in = per_fine // n_period
-    tail = cmd_fine[per_fine - pre * m_in:] if pre % n_period else np.tile(cmd_fine, pre // n_period)
+    tail = cmd_fine[per_fine - pre * m_in :] if pre % n_period else np.tile(cmd_fine, pre // n_period)
     u = np.concatenate([tail, np.tile(cmd_fine, n_periods)])
     steps = (pre + n_periods * n_period) * sub
     if t["hold"] == "none":
@@ -963,13 +1077,22 @@ def _fmt(x: float) -> str:
     return f"{x:.12g}"
 
 
-def write_frf_csv(path: Path, f: np.ndarray, h: np.ndarray, *, output: str, header: dict,
-                  coherence: np.ndarray | None = None, std: np.ndarray | None = None) -> None:
+def write_frf_csv(
+    path: Path,
+    f: np.ndarray,
+    h: np.ndarray,
+    *,
+    output: str,
+    header: dict,
+    coherence: np.ndarray | None = None,
+    std: np.ndarray | None = None,
+) -> None:
     """An FRF CSV v1 file (README "File formats"), written here rather than by drivefreq."""
     lines = ["# format: drivefreq-frf 1", "# input: current", f"# output: {output}"]
     lines += [f"# {k}: {v}" for k, v in header.items()]
-    cols = ["f_hz", "re", "im"] + (["coherence"] if coherence is not None else []) \
-        + (["std"] if std is not None else [])
+    cols = (
+        ["f_hz", "re", "im"] + (["coherence"] if coherence is not None else []) + (["std"] if std is not None else [])
+    )
     lines.append(",".join(cols))
     for i in range(f.size):
         row = [_fmt(f[i]), _fmt(h[i].real), _fmt(h[i].imag)]
@@ -994,8 +1117,13 @@ def read_frf_csv(path: Path) -> dict:
             rows.append([float(v) for v in line.split(",")])
     data = np.array(rows)
     col = {name: data[:, j] for j, name in enumerate(cols)}
-    return {"head": head, "f": col["f_hz"], "h": col["re"] + 1j * col["im"], "coherence": col.get("coherence"),
-            "std": col.get("std")}
+    return {
+        "head": head,
+        "f": col["f_hz"],
+        "h": col["re"] + 1j * col["im"],
+        "coherence": col.get("coherence"),
+        "std": col.get("std"),
+    }
 
 
 def _chain_text(chain: list) -> str:
@@ -1037,15 +1165,22 @@ def write_case(truth: dict, estimates: list, folder: Path) -> list:
         head["source"] = f"campaign_diagnose.py {truth['id']}"
         cols = st["columns"]
         name = f"{truth['id']}_L{j + 1}.csv"
-        write_frf_csv(folder / name, est["f"], est["h"], output=t["output"], header=head,
-                      coherence=est["coherence"] if "coherence" in cols else None,
-                      std=est["std"] if "std" in cols else None)
+        write_frf_csv(
+            folder / name,
+            est["f"],
+            est["h"],
+            output=t["output"],
+            header=head,
+            coherence=est["coherence"] if "coherence" in cols else None,
+            std=est["std"] if "std" in cols else None,
+        )
         files.append(name)
     return files
 
 
-def make_case(seed: int, index: int, kind: str, nth: int, folder: Path, *, mode: str = "full",
-              force: dict | None = None) -> dict:
+def make_case(
+    seed: int, index: int, kind: str, nth: int, folder: Path, *, mode: str = "full", force: dict | None = None
+) -> dict:
     """Draw until identifiable, simulate, write the files and truth.json into *folder*; returns the truth."""
     force = force or {}
     for attempt in range(500):
@@ -1109,8 +1244,7 @@ def ladder_flag(help_text: str) -> list:
 
 def engine_args(truth: dict, folder: Path, help_text: str) -> list:
     files = [str(folder / name) for name in truth["files"]]
-    return ["compare", *files, "--json", "--fix", f"torque_constant={truth['drive']['Kt']!r}",
-            *ladder_flag(help_text)]
+    return ["compare", *files, "--json", "--fix", f"torque_constant={truth['drive']['Kt']!r}", *ladder_flag(help_text)]
 
 
 def _run_cli(args: list, timeout_s: float) -> dict:
@@ -1137,8 +1271,7 @@ def run_engine(truth: dict, folder: Path, timeout_s: float) -> dict:
     answer on copies without that key (``_retry_without_refused_keys``, scored separately)."""
     global _LADDER_FLAG
     if _LADDER_FLAG is None:
-        _LADDER_FLAG = subprocess.run(_engine_command() + ["compare", "--help"], capture_output=True,
-                                      text=True).stdout
+        _LADDER_FLAG = subprocess.run(_engine_command() + ["compare", "--help"], capture_output=True, text=True).stdout
     doc = _run_cli(engine_args(truth, folder, _LADDER_FLAG), timeout_s)
     err = doc.get("_error", "")
     if err.startswith("exit 2") and any(k in err for k in REFUSED_KEYS):
@@ -1175,8 +1308,9 @@ def truth_chi2(truth: dict, folder: Path) -> float | None:
         elif fr["coherence"] is not None and "n_averages" in fr["head"]:
             coh = fr["coherence"]
             with np.errstate(divide="ignore", invalid="ignore"):
-                sig = np.where(coh > 0, np.abs(fr["h"]) * np.sqrt((1 - coh) / (coh * int(fr["head"]["n_averages"]))),
-                               np.inf)
+                sig = np.where(
+                    coh > 0, np.abs(fr["h"]) * np.sqrt((1 - coh) / (coh * int(fr["head"]["n_averages"]))), np.inf
+                )
         else:
             return None
         use = (fr["f"] > 0) & np.isfinite(sig) & (sig > 0) & (sig <= MAX_RELATIVE_STD * np.abs(fr["h"]))
@@ -1190,8 +1324,13 @@ def score_case(truth: dict, doc: dict, folder: Path) -> dict:
     """The per-case verdicts of the campaign (see the module docstring)."""
     kind = truth["kind"]
     exp = truth["expect"]
-    r = {"id": truth["id"], "kind": kind, "levels": len(truth["test"]["levels_pct"]),
-         "seconds": doc.get("_seconds"), "error": doc.get("_error")}
+    r = {
+        "id": truth["id"],
+        "kind": kind,
+        "levels": len(truth["test"]["levels_pct"]),
+        "seconds": doc.get("_seconds"),
+        "error": doc.get("_error"),
+    }
     if r["error"]:
         r.update(found="error", correct=False, false_alarm=kind == "none", within=False)
         return r
@@ -1260,14 +1399,18 @@ def summarize(results: list) -> dict:
     zs = np.array([z for r in results for z in r.get("z", [])])
     ratios = [r["chi2_ratio"] for r in results if r.get("chi2_ratio") is not None]
     nan = float("nan")
-    return {"cases": len(results),
-            "top1": float(np.mean([r["correct"] for r in eff])) if eff else nan,
-            "false_alarm": float(np.mean([r["false_alarm"] for r in none])) if none else nan,
-            "param_in_5pct": float(np.mean([r["param_ok"] for r in keyed])) if keyed else nan,
-            "z_median": float(np.median(zs)) if zs.size else nan,
-            "z_within2": float(np.mean(np.abs(zs) <= 2)) if zs.size else nan,
-            "chi2_ratio": float(np.median(ratios)) if ratios else nan,
-            "n_z": int(zs.size), "n_keyed": len(keyed), "n_ratio": len(ratios)}
+    return {
+        "cases": len(results),
+        "top1": float(np.mean([r["correct"] for r in eff])) if eff else nan,
+        "false_alarm": float(np.mean([r["false_alarm"] for r in none])) if none else nan,
+        "param_in_5pct": float(np.mean([r["param_ok"] for r in keyed])) if keyed else nan,
+        "z_median": float(np.median(zs)) if zs.size else nan,
+        "z_within2": float(np.mean(np.abs(zs) <= 2)) if zs.size else nan,
+        "chi2_ratio": float(np.median(ratios)) if ratios else nan,
+        "n_z": int(zs.size),
+        "n_keyed": len(keyed),
+        "n_ratio": len(ratios),
+    }
 
 
 def meets_targets(summary: dict) -> dict:
@@ -1282,28 +1425,41 @@ def meets_targets(summary: dict) -> dict:
 
 def result_line(summary: dict) -> str:
     keys = ("cases", "top1", "false_alarm", "param_in_5pct", "z_median", "z_within2", "chi2_ratio")
-    return "RESULT campaign " + " ".join(
-        f"{k}={summary[k]}" if k == "cases" else f"{k}={summary[k]:.3g}" for k in keys)
+    return "RESULT campaign " + " ".join(f"{k}={summary[k]}" if k == "cases" else f"{k}={summary[k]:.3g}" for k in keys)
 
 
 def report(results: list) -> str:
     cols = ["none", *KINDS[1:], "ambiguity", "several", "error"]
-    short = {"none": "none", "structural-mode": "struct", "time-delay": "delay", "current-loop-lag": "lag",
-             "coulomb-friction": "fric", "stiffening-spring": "spring", "backlash": "backl",
-             "current-limit": "limit", "ambiguity": "ambig", "several": "sev", "error": "err"}
-    lines = ["confusion matrix (rows: hidden effect; columns: what the final model added; ok: scored correct)",
-             f"{'truth':<18}" + "".join(f"{short[c]:>7}" for c in cols) + f"{'ok':>7}{'n':>5}"]
+    short = {
+        "none": "none",
+        "structural-mode": "struct",
+        "time-delay": "delay",
+        "current-loop-lag": "lag",
+        "coulomb-friction": "fric",
+        "stiffening-spring": "spring",
+        "backlash": "backl",
+        "current-limit": "limit",
+        "ambiguity": "ambig",
+        "several": "sev",
+        "error": "err",
+    }
+    lines = [
+        "confusion matrix (rows: hidden effect; columns: what the final model added; ok: scored correct)",
+        f"{'truth':<18}" + "".join(f"{short[c]:>7}" for c in cols) + f"{'ok':>7}{'n':>5}",
+    ]
     for kind in KINDS:
         rows = [r for r in results if r["kind"] == kind]
         if not rows:
             continue
-        counts = [sum(1 for r in rows if r["found"] == c or (c == "several" and r["found"] not in cols))
-                  for c in cols]
-        lines.append(f"{kind:<18}" + "".join(f"{n:>7}" for n in counts)
-                     + f"{sum(r['correct'] for r in rows):>7}{len(rows):>5}")
+        counts = [sum(1 for r in rows if r["found"] == c or (c == "several" and r["found"] not in cols)) for c in cols]
+        lines.append(
+            f"{kind:<18}" + "".join(f"{n:>7}" for n in counts) + f"{sum(r['correct'] for r in rows):>7}{len(rows):>5}"
+        )
     lines.append("")
-    lines.append(f"{'per kind':<18}{'n':>4}{'correct':>9}{'within':>8}{'f/τ 5%':>8}{'χ² med':>10}{'truth χ²':>10}"
-                 f"{'ratio':>10}{'1 level':>9}{'s/case':>8}")
+    lines.append(
+        f"{'per kind':<18}{'n':>4}{'correct':>9}{'within':>8}{'f/τ 5%':>8}{'χ² med':>10}{'truth χ²':>10}"
+        f"{'ratio':>10}{'1 level':>9}{'s/case':>8}"
+    )
     for kind in KINDS:
         rows = [r for r in results if r["kind"] == kind]
         if not rows:
@@ -1317,10 +1473,13 @@ def report(results: list) -> str:
 
         def med(v):
             return f"{np.median(v):.3g}" if v else "–"
-        lines.append(f"{kind:<18}{len(rows):>4}{np.mean([r['correct'] for r in rows]):>9.2f}"
-                     f"{np.mean([r.get('within', False) for r in rows]):>8.2f}"
-                     f"{(f'{np.mean(keyed):.2f}' if keyed else '–'):>8}{med(chi):>10}{med(tch):>10}{med(rat):>10}"
-                     f"{(f'{np.mean(one):.2f}/{len(one)}' if one else '–'):>9}{med(secs):>8}")
+
+        lines.append(
+            f"{kind:<18}{len(rows):>4}{np.mean([r['correct'] for r in rows]):>9.2f}"
+            f"{np.mean([r.get('within', False) for r in rows]):>8.2f}"
+            f"{(f'{np.mean(keyed):.2f}' if keyed else '–'):>8}{med(chi):>10}{med(tch):>10}{med(rat):>10}"
+            f"{(f'{np.mean(one):.2f}/{len(one)}' if one else '–'):>9}{med(secs):>8}"
+        )
     errors = [r for r in results if r.get("error")]
     if errors:
         lines.append("")
@@ -1369,28 +1528,67 @@ def _work_item(item: tuple) -> dict:
 def self_checks() -> list:
     """The simulators against the closed form (z of the estimates) and RK4's energy; raises on failure."""
     lines = []
-    base = {"Jm": 1.2e-3, "Jl": 2.0e-3, "Bm": 0.03, "Bl": 0.0, "k": 12.0, "c": 0.015, "Kt": 0.8,
-            "f_t_hz": 20.1, "zeta_t": 0.02}
+    base = {
+        "Jm": 1.2e-3,
+        "Jl": 2.0e-3,
+        "Bm": 0.03,
+        "Bl": 0.0,
+        "k": 12.0,
+        "c": 0.015,
+        "Kt": 0.8,
+        "f_t_hz": 20.1,
+        "zeta_t": 0.02,
+    }
     designs = [
-        ("random, band-limited command, structural mode + lag in series, tach low-pass",
-         {"excitation": "random", "hold": "none", "output": "motor-velocity",
-          "chain": [{"type": "lowpass", "f_hz": 180.0, "order": 3}]},
-         [{"kind": "structural-mode", "f_hz": 33.0, "zeta": 0.05, "strength": 0.3},
-          {"kind": "current-loop-lag", "fc_hz": 60.0}]),
-        ("random, zero-order hold, fractional delay, load angle through two leaky integrators",
-         {"excitation": "random", "hold": "zero-order", "output": "load-angle",
-          "chain": [{"type": "leaky-integration", "f_hz": 0.1}, {"type": "leaky-integration", "f_hz": 0.1}]},
-         [{"kind": "time-delay", "delay_s": 0.00137}]),
-        ("multisine, band-limited command with delay, load acceleration, anti-alias low-pass",
-         {"excitation": "multisine", "hold": "none", "output": "load-acceleration",
-          "chain": [{"type": "lowpass", "f_hz": 150.0, "order": 4}]},
-         [{"kind": "time-delay", "delay_s": 0.00042}]),
+        (
+            "random, band-limited command, structural mode + lag in series, tach low-pass",
+            {
+                "excitation": "random",
+                "hold": "none",
+                "output": "motor-velocity",
+                "chain": [{"type": "lowpass", "f_hz": 180.0, "order": 3}],
+            },
+            [
+                {"kind": "structural-mode", "f_hz": 33.0, "zeta": 0.05, "strength": 0.3},
+                {"kind": "current-loop-lag", "fc_hz": 60.0},
+            ],
+        ),
+        (
+            "random, zero-order hold, fractional delay, load angle through two leaky integrators",
+            {
+                "excitation": "random",
+                "hold": "zero-order",
+                "output": "load-angle",
+                "chain": [{"type": "leaky-integration", "f_hz": 0.1}, {"type": "leaky-integration", "f_hz": 0.1}],
+            },
+            [{"kind": "time-delay", "delay_s": 0.00137}],
+        ),
+        (
+            "multisine, band-limited command with delay, load acceleration, anti-alias low-pass",
+            {
+                "excitation": "multisine",
+                "hold": "none",
+                "output": "load-acceleration",
+                "chain": [{"type": "lowpass", "f_hz": 150.0, "order": 4}],
+            },
+            [{"kind": "time-delay", "delay_s": 0.00042}],
+        ),
     ]
     # zero-order hold up to fs/8, where the alias terms of the hold are several % (k = 0 alone: mean |z|² ≈ 20)
-    designs.append(("random, zero-order hold to fs/8, delay, tachometer",
-                    {"excitation": "random", "hold": "zero-order", "output": "motor-velocity", "chain": [],
-                     "f_hi_hz": 125.0, "exc_f_hi_hz": 135.0},
-                    [{"kind": "time-delay", "delay_s": 0.00037}]))
+    designs.append(
+        (
+            "random, zero-order hold to fs/8, delay, tachometer",
+            {
+                "excitation": "random",
+                "hold": "zero-order",
+                "output": "motor-velocity",
+                "chain": [],
+                "f_hi_hz": 125.0,
+                "exc_f_hi_hz": 135.0,
+            },
+            [{"kind": "time-delay", "delay_s": 0.00037}],
+        )
+    )
     rng = np.random.default_rng(12345)
     for label, test, effects in designs:
         truth = _check_truth(base, test, effects[0]["kind"])
@@ -1399,8 +1597,16 @@ def self_checks() -> list:
         est = simulate_case(truth, rng)[0]
         lines.append(_z_check(label, truth, est))
     # RK4 path with the nonlinearity off (k3 = 0), motor velocity through a low-pass
-    truth = _check_truth(base, {"excitation": "random", "hold": "none", "output": "motor-velocity",
-                                "chain": [{"type": "lowpass", "f_hz": 150.0, "order": 2}]}, "stiffening-spring")
+    truth = _check_truth(
+        base,
+        {
+            "excitation": "random",
+            "hold": "none",
+            "output": "motor-velocity",
+            "chain": [{"type": "lowpass", "f_hz": 150.0, "order": 2}],
+        },
+        "stiffening-spring",
+    )
     truth["effect"] = {"kind": "stiffening-spring", "k3": 0.0}
     est = simulate_case(truth, rng)[0]
     lines.append(_z_check("RK4 with the nonlinearity off, band-limited command, tach low-pass", truth, est))
@@ -1412,13 +1618,17 @@ def self_checks() -> list:
 
         def energy(wm_, wl_, x_):
             return 0.5 * base["Jm"] * wm_**2 + 0.5 * base["Jl"] * wl_**2 + 0.5 * base["k"] * x_**2 + 0.25 * k3 * x_**4  # noqa: B023
+
         _, _, end = rk4_drive(prm, [0.0] * 200000, h=h, n_steps=200000, zoh_substeps=1, state=x0)
         drift = abs(energy(*end) / energy(*x0) - 1)
         # RK4 loses (ω h)^6/72 of the energy per step; bound it at the stiffest point of the motion,
         # x_max from ½k x² + ¼k3 x⁴ = E, with ω the free-free frequency there, times 2
         e0 = energy(*x0)
-        x_max = math.sqrt((-base["k"] + math.sqrt(base["k"] ** 2 + 4 * k3 * e0)) / k3) if k3 else \
-            math.sqrt(2 * e0 / base["k"])
+        x_max = (
+            math.sqrt((-base["k"] + math.sqrt(base["k"] ** 2 + 4 * k3 * e0)) / k3)
+            if k3
+            else math.sqrt(2 * e0 / base["k"])
+        )
         stiff = math.sqrt((base["k"] + 3 * k3 * x_max**2) / base["k"])
         bound = 2 * 200000 * (0.05 * stiff) ** 6 / 72
         if not drift <= bound:
@@ -1428,8 +1638,17 @@ def self_checks() -> list:
 
 
 def _check_truth(base: dict, test: dict, kind: str) -> dict:
-    t = dict(test, oversample=OVERSAMPLE, fs_hz=1000.0, nperseg=4096, f_lo_hz=1.0, f_hi_hz=100.0,
-             noise_pct=1.0, levels_pct=[20.0], grid="full")
+    t = dict(
+        test,
+        oversample=OVERSAMPLE,
+        fs_hz=1000.0,
+        nperseg=4096,
+        f_lo_hz=1.0,
+        f_hi_hz=100.0,
+        noise_pct=1.0,
+        levels_pct=[20.0],
+        grid="full",
+    )
     if test["excitation"] == "random":
         t.update(n_segments=120, exc_f_lo_hz=0.0, exc_f_hi_hz=110.0)
     else:
@@ -1490,26 +1709,32 @@ def main(argv: list | None = None) -> int:
         for r in pool.imap_unordered(_work_item, items):
             results.append(r)
             q = r["retry"]
-            print(f"{r['id']} {r['kind']:<18} found {r['found']:<18} {'ok ' if r['correct'] else 'BAD'} "
-                  f"(without refused keys: {q['found']} {'ok' if q['correct'] else 'BAD'}, χ² "
-                  f"{q.get('chi2') if q.get('chi2') is None else round(q['chi2'], 3)}) "
-                  f"[{len(results)}/{len(items)}, {(r.get('seconds') or 0) + (q.get('seconds') or 0):.0f} s]",
-                  flush=True)
+            print(
+                f"{r['id']} {r['kind']:<18} found {r['found']:<18} {'ok ' if r['correct'] else 'BAD'} "
+                f"(without refused keys: {q['found']} {'ok' if q['correct'] else 'BAD'}, χ² "
+                f"{q.get('chi2') if q.get('chi2') is None else round(q['chi2'], 3)}) "
+                f"[{len(results)}/{len(items)}, {(r.get('seconds') or 0) + (q.get('seconds') or 0):.0f} s]",
+                flush=True,
+            )
     results.sort(key=lambda r: r["id"])
     (work / f"results_seed{args.seed}.json").write_text(json.dumps(results, indent=1, default=float), encoding="utf-8")
     retried = [r["retry"] for r in results]
     n_retried = sum(1 for r in results if r.get("error") and "command_hold" in r["error"])
     if n_retried:
-        print(f"--- the engine refused the header key(s) {', '.join(REFUSED_KEYS)} in {n_retried} cases; "
-              "its answers on copies without them:")
+        print(
+            f"--- the engine refused the header key(s) {', '.join(REFUSED_KEYS)} in {n_retried} cases; "
+            "its answers on copies without them:"
+        )
         print(report(retried))
         print(result_line(summarize(retried)).replace("RESULT campaign ", "figures without refused keys: "))
         print("--- as written (a refused file counts as a failed case):")
     summary = summarize(results)
     print(report(results))
-    print(f"z over {summary['n_z']} parameters, param_in_5pct over {summary['n_keyed']} cases, chi2_ratio over "
-          f"{summary['n_ratio']} cases (files without uncertainty columns have no σ to compare on); "
-          f"cases in {work}; {time.perf_counter() - t_start:.0f} s")
+    print(
+        f"z over {summary['n_z']} parameters, param_in_5pct over {summary['n_keyed']} cases, chi2_ratio over "
+        f"{summary['n_ratio']} cases (files without uncertainty columns have no σ to compare on); "
+        f"cases in {work}; {time.perf_counter() - t_start:.0f} s"
+    )
     print(result_line(summary))
     return 0
 
@@ -1517,22 +1742,28 @@ def main(argv: list | None = None) -> int:
 # ============================================================ the subset of the test suite
 #: The subset: (kind, forced design) — every kind, "none" four times, a nonlinear effect at one level.
 _PLAIN = {"output": "motor-velocity", "hold": "none", "lowpass": False, "metadata": "foreign"}
-SUBSET = [("none", dict(_PLAIN, columns="coherence")), ("none", {"hold": "zero-order", "columns": "std"}),
-          ("none", {"output": "load-angle", "columns": "coherence+std"}),
-          ("none", {"excitation": "multisine", "columns": "none"}),
-          ("structural-mode", {"output": "motor-velocity", "columns": "coherence"}),
-          ("structural-mode", {"output": "load-acceleration", "columns": "std"}),
-          ("time-delay", dict(_PLAIN, columns="coherence+std")),
-          ("time-delay", {"hold": "zero-order", "excitation": "multisine", "columns": "std"}),
-          ("current-loop-lag", {"columns": "std"}), ("current-loop-lag", {"columns": "none"}),
-          ("coulomb-friction", {"levels": 3, "columns": "coherence"}), ("coulomb-friction", {"levels": 1}),
-          ("stiffening-spring", {"levels": 3, "columns": "std"}), ("stiffening-spring", {"levels": 2}),
-          ("backlash", {"levels": 3, "columns": "coherence+std"}),
-          ("backlash", {"levels": 1, "excitation": "multisine", "columns": "std"}),
-          ("current-limit", {"levels": 3, "columns": "std"}),
-          ("current-limit", {"levels": 2, "hold": "zero-order", "columns": "none"}),
-          ("structural-mode", {"output": "motor-velocity", "excitation": "multisine", "columns": "std"}),
-          ("time-delay", {"output": "load-acceleration", "columns": "coherence"})]
+SUBSET = [
+    ("none", dict(_PLAIN, columns="coherence")),
+    ("none", {"hold": "zero-order", "columns": "std"}),
+    ("none", {"output": "load-angle", "columns": "coherence+std"}),
+    ("none", {"excitation": "multisine", "columns": "none"}),
+    ("structural-mode", {"output": "motor-velocity", "columns": "coherence"}),
+    ("structural-mode", {"output": "load-acceleration", "columns": "std"}),
+    ("time-delay", dict(_PLAIN, columns="coherence+std")),
+    ("time-delay", {"hold": "zero-order", "excitation": "multisine", "columns": "std"}),
+    ("current-loop-lag", {"columns": "std"}),
+    ("current-loop-lag", {"columns": "none"}),
+    ("coulomb-friction", {"levels": 3, "columns": "coherence"}),
+    ("coulomb-friction", {"levels": 1}),
+    ("stiffening-spring", {"levels": 3, "columns": "std"}),
+    ("stiffening-spring", {"levels": 2}),
+    ("backlash", {"levels": 3, "columns": "coherence+std"}),
+    ("backlash", {"levels": 1, "excitation": "multisine", "columns": "std"}),
+    ("current-limit", {"levels": 3, "columns": "std"}),
+    ("current-limit", {"levels": 2, "hold": "zero-order", "columns": "none"}),
+    ("structural-mode", {"output": "motor-velocity", "excitation": "multisine", "columns": "std"}),
+    ("time-delay", {"output": "load-acceleration", "columns": "coherence"}),
+]
 
 
 def write_subset(folder: Path, seed: int) -> None:
@@ -1547,8 +1778,10 @@ def write_subset(folder: Path, seed: int) -> None:
             for name in truth["files"]:
                 shutil.copy(Path(tmp) / name, folder / name)
         truths[truth["id"]] = truth
-        print(f"subset {truth['id']}: {kind}, {len(truth['files'])} file(s), {truth['checks']['n_lines']} lines",
-              flush=True)
+        print(
+            f"subset {truth['id']}: {kind}, {len(truth['files'])} file(s), {truth['checks']['n_lines']} lines",
+            flush=True,
+        )
     (folder / "truth.json").write_text(json.dumps(truths, indent=1, default=float), encoding="utf-8")
     (folder / "README.md").write_text(_subset_readme(truths, seed), encoding="utf-8")
 
@@ -1563,25 +1796,31 @@ def _subset_readme(truths: dict, seed: int) -> str:
         for key in ("torque_pct", "stiffening_pct", "half_width_pct", "limit_pct"):
             if key in e:
                 hidden += f" {key}={e[key]:.3g}"
-        rows.append(f"| {cid} | {hidden} | {d['f_t_hz']:.3g} Hz, ζ {d['zeta_t']:.3g}, Jl/Jm {d['Jl'] / d['Jm']:.2g} | "
-                    f"{ts['output']}{' (' + _chain_text(ts['chain']) + ')' if ts['chain'] else ''} | "
-                    f"{ts['excitation']}, hold {ts['hold']}, fs {ts['fs_hz']:g} Hz, nperseg {ts['nperseg']} | "
-                    f"{', '.join(f'{x:g}' for x in ts['levels_pct'])} | {t['style']['columns']}, "
-                    f"{t['style']['metadata']} header |")
-    return "\n".join([
-        "# Diagnosis campaign subset (issue 13)",
-        "",
-        "Generated by `tests/bench/campaign_diagnose.py` (not by drivefreq: its own simulator and FRF writer),",
-        f"with `python tests/bench/campaign_diagnose.py --write-subset tests/data/campaign --seed {seed}`.",
-        "The cases are drawn like the campaign's but with fewer lines (20–48 per file) so that",
-        "`tests/analysis/test_campaign_subset.py` runs in about a minute. `truth.json` holds each case's",
-        "truth (drive, hidden effect, test design, file style, expected answer); parameters are SI, motor",
-        "side. Levels are `amplitude_pct` (excitation RMS in % of the current limit `current_limit_a` of",
-        "truth.json, written into the files only where the style says the limit is known).",
-        "",
-        "| case | hidden | drive | output (sensor chain) | test | levels % | columns, header |",
-        "|---|---|---|---|---|---|---|",
-        *rows, ""])
+        rows.append(
+            f"| {cid} | {hidden} | {d['f_t_hz']:.3g} Hz, ζ {d['zeta_t']:.3g}, Jl/Jm {d['Jl'] / d['Jm']:.2g} | "
+            f"{ts['output']}{' (' + _chain_text(ts['chain']) + ')' if ts['chain'] else ''} | "
+            f"{ts['excitation']}, hold {ts['hold']}, fs {ts['fs_hz']:g} Hz, nperseg {ts['nperseg']} | "
+            f"{', '.join(f'{x:g}' for x in ts['levels_pct'])} | {t['style']['columns']}, "
+            f"{t['style']['metadata']} header |"
+        )
+    return "\n".join(
+        [
+            "# Diagnosis campaign subset (issue 13)",
+            "",
+            "Generated by `tests/bench/campaign_diagnose.py` (not by drivefreq: its own simulator and FRF writer),",
+            f"with `python tests/bench/campaign_diagnose.py --write-subset tests/data/campaign --seed {seed}`.",
+            "The cases are drawn like the campaign's but with fewer lines (20–48 per file) so that",
+            "`tests/analysis/test_campaign_subset.py` runs in about a minute. `truth.json` holds each case's",
+            "truth (drive, hidden effect, test design, file style, expected answer); parameters are SI, motor",
+            "side. Levels are `amplitude_pct` (excitation RMS in % of the current limit `current_limit_a` of",
+            "truth.json, written into the files only where the style says the limit is known).",
+            "",
+            "| case | hidden | drive | output (sensor chain) | test | levels % | columns, header |",
+            "|---|---|---|---|---|---|---|",
+            *rows,
+            "",
+        ]
+    )
 
 
 if __name__ == "__main__":

@@ -5,15 +5,12 @@ from __future__ import annotations
 import re
 
 import numpy as np
-
 import pytest
 
-from tests._htmlcheck import parse
 from tests._bode_run import default_run
+from tests._htmlcheck import parse
 
 pytest.importorskip("drivefreq.report")
-
-
 
 
 @pytest.fixture(scope="module")
@@ -23,8 +20,8 @@ def default_runs():
     on a busy machine it is not): the two reports must be byte-identical."""
     first = default_run()
     from drivefreq import get_axis
-    from drivefreq.report import render_html
     from drivefreq.jobs import bode_report
+    from drivefreq.report import render_html
 
     second = render_html(bode_report(get_axis("base"), seed=3, command=first["command"], parallel=True).report)
     return [first, {"text": second}]
@@ -36,8 +33,9 @@ def light(monkeypatch):
     import drivefreq.jobs.bode as job
     import drivefreq.jobs.bode_parts as parts
 
-    monkeypatch.setattr(job, "default_measurement",
-                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
+    monkeypatch.setattr(
+        job, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
+    )
     monkeypatch.setattr(parts, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 
@@ -83,8 +81,9 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     # the command says whether it used a second process, and why
     assert any(re.fullmatch(r"(a second process|one process): \d+\.\d of \d+ cores free", n) for n in names)
     # stages run in a second process overlap the others and are not part of the sum
-    parts = sum(float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n
-                and not n.startswith("of which"))
+    parts = sum(
+        float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n and not n.startswith("of which")
+    )
     total = float(stages[-1][1])
     # the stages cover the command: their sum is the total up to rounding (0.005 s per printed stage)
     assert parts <= total + 0.01 * len(stages)
@@ -126,8 +125,7 @@ def test_a_failed_comparison_still_writes_the_report_and_exits_1(tmp_path, monke
 
 def test_bode_with_an_effect_shows_it_in_the_transfer_function(tmp_path, light, run_cli):
     out_file = tmp_path / "r.html"
-    code, _, err = run_cli("bode", "--axis", "base", "--effect", "time-delay:delay_s=0.002",
-                       "--out", str(out_file))
+    code, _, err = run_cli("bode", "--axis", "base", "--effect", "time-delay:delay_s=0.002", "--out", str(out_file))
     assert code == 0, err
     assert "exp(−s·0.002 s)" in out_file.read_text(encoding="utf-8")
 
@@ -140,17 +138,24 @@ def test_bode_first_order_model_of_a_resonant_axis_is_its_rigid_approximation(tm
     assert "26.7/(18.6)" in out_file.read_text(encoding="utf-8")
 
 
-@pytest.mark.parametrize("args,match", [
-    (("bode",), "Missing option '--axis'"),
-    (("bode", "--axis", "elbow"), "axis='elbow' is not known"),
-    (("bode", "--axis", "base", "--seed", "-1"), "--seed=-1 must be an integer >= 0"),
-    (("bode", "--axis", "base", "--effect", "backlash:gap=1"),
-     "--effect='backlash:gap=1': effect 'backlash' is not a linear effect"),
-    (("bode", "--axis", "base", "--effect", "structural-mode:f_hz=-3"),
-     "--effect='structural-mode:f_hz=-3': f_hz=-3.0 must be finite and > 0 Hz"),
-    (("bode", "--axis", "wrist-twist", "--model", "two-inertia"), "does not fit axis 'wrist-twist'"),
-    (("bode", "--axis", "base", "--out", "/nonexistent-dir/r.html"), "does not exist"),
-])
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (("bode",), "Missing option '--axis'"),
+        (("bode", "--axis", "elbow"), "axis='elbow' is not known"),
+        (("bode", "--axis", "base", "--seed", "-1"), "--seed=-1 must be an integer >= 0"),
+        (
+            ("bode", "--axis", "base", "--effect", "backlash:gap=1"),
+            "--effect='backlash:gap=1': effect 'backlash' is not a linear effect",
+        ),
+        (
+            ("bode", "--axis", "base", "--effect", "structural-mode:f_hz=-3"),
+            "--effect='structural-mode:f_hz=-3': f_hz=-3.0 must be finite and > 0 Hz",
+        ),
+        (("bode", "--axis", "wrist-twist", "--model", "two-inertia"), "does not fit axis 'wrist-twist'"),
+        (("bode", "--axis", "base", "--out", "/nonexistent-dir/r.html"), "does not exist"),
+    ],
+)
 def test_bode_bad_input_is_one_line_with_exit_2(args, match, run_cli):
     code, out, err = run_cli(*args)
     assert code == 2
@@ -170,8 +175,10 @@ def test_bode_out_to_a_directory_is_exit_2_before_any_computation(tmp_path, monk
 
 def test_bode_never_overwrites_its_input_file(tmp_path, run_cli):
     axes = tmp_path / "axes.toml"
-    axes.write_text('[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
-                    'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
+    axes.write_text(
+        '[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
+        "damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n"
+    )
     before = axes.read_text()
     code, _, err = run_cli("bode", "--axis", "spindle", "--axes-file", str(axes), "--out", str(axes))
     assert code == 2 and "refusing to overwrite" in err
@@ -203,8 +210,10 @@ def test_bode_open_hands_the_file_to_the_browser(tmp_path, monkeypatch, light, r
 
 def test_default_name_is_made_safe_for_odd_axis_names(tmp_path, monkeypatch, light, run_cli):
     axes = tmp_path / "axes.toml"
-    axes.write_text('[axes."gantry/x y"]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
-                    'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
+    axes.write_text(
+        '[axes."gantry/x y"]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
+        "damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n"
+    )
     monkeypatch.chdir(tmp_path)
     code, out, err = run_cli("bode", "--axis", "gantry/x y", "--axes-file", str(axes))
     assert code == 0, err
@@ -240,8 +249,11 @@ def frf_file(tmp_path):
     frf = get_axis("base").model.frequency_response(f, output="motor-velocity")
     rng = np.random.default_rng(8)
     std = 0.02 * np.abs(frf.h)
-    frf = frf.replace(h=frf.h + std / np.sqrt(2) * (rng.standard_normal(99) + 1j * rng.standard_normal(99)),
-                      std=std, metadata={"operator": "<script>alert(1)</script>"})
+    frf = frf.replace(
+        h=frf.h + std / np.sqrt(2) * (rng.standard_normal(99) + 1j * rng.standard_normal(99)),
+        std=std,
+        metadata={"operator": "<script>alert(1)</script>"},
+    )
     return measure.write_frf(frf, tmp_path / "bench frf.csv")
 
 

@@ -21,15 +21,21 @@ def frf_file(tmp_path, name, effects=(), seed=0, output="motor-velocity"):
     return str(write_frf(FRF(f_hz=F, h=h + std * e, std=std, output=output), tmp_path / name))
 
 
-
-
 def test_compare_json_has_the_schema_of_the_issue(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)])
     code, out, err = run_cli("compare", path, "--model", "two-inertia", "--json", "--no-ladder")
     assert code == 0, err
     doc = json.loads(out)
-    assert {"model", "parameters", "error", "failing_bands", "suggestions", "ladder", "not_identifiable",
-            "ambiguities"} <= set(doc)
+    assert {
+        "model",
+        "parameters",
+        "error",
+        "failing_bands",
+        "suggestions",
+        "ladder",
+        "not_identifiable",
+        "ambiguities",
+    } <= set(doc)
     assert doc["model"] == "two-inertia"
     for p in doc["parameters"].values():
         assert {"value", "std"} <= set(p)
@@ -47,8 +53,15 @@ def test_compare_json_has_the_schema_of_the_issue(tmp_path, run_cli):
 
 def test_compare_add_and_fix_give_the_refined_model(tmp_path, run_cli):
     path = frf_file(tmp_path, "delay.csv", [TimeDelay(delay_s=2e-3)], seed=1)
-    code, out, err = run_cli("compare", path, "--add", "time-delay:delay_s=0.001",
-                         "--fix", f"torque_constant={BASE.torque_constant}", "--json")
+    code, out, err = run_cli(
+        "compare",
+        path,
+        "--add",
+        "time-delay:delay_s=0.001",
+        "--fix",
+        f"torque_constant={BASE.torque_constant}",
+        "--json",
+    )
     assert code == 0, err
     doc = json.loads(out)
     assert doc["model"] == "two-inertia+time-delay"
@@ -108,39 +121,48 @@ def test_a_bad_file_exits_2_naming_the_file_and_line(tmp_path, run_cli):
     assert "bad.csv" in err and "line 7" in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("args,message", [
-    (["--add", "gremlin"], "effect 'gremlin' is not known"),
-    (["--add", "time-delay:delay_s=soon"], "delay_s='soon' is not a number"),
-    (["--fix", "torque_constant"], "must be NAME=VALUE"),
-    (["--fix", "torque_constant=big"], "'big' is not a number"),
-    (["--fix", "stifness=2"], "fixed parameter 'stifness' is not a parameter"),
-    (["--model", "three-inertia"], "Invalid value for '--model'"),
-    # start values outside the range the fit searches are refused, not silently clipped
-    (["--add", "structural-mode:f_hz=-3"],
-     "effect 'structural-mode': start value f_hz=-3.0 must be finite and within the range the fit searches, "
-     "[0.001, 1e+06] Hz"),
-    (["--add", "structural-mode:f_hz=14,zeta=0.99"], "start value zeta=0.99 must be finite and within"),
-    (["--add", "time-delay:delay_s=-0.001"], "start value delay_s=-0.001 must be finite and within the range the "
-                                               "fit searches, [0, 0.1] s"),
-    (["--add", "current-loop-lag:fc_hz=0"], "start value fc_hz=0.0 must be"),
-    (["--add", "coulomb-friction:torque_nm=-1"], "start value torque_nm=-1.0 must be"),
-])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--add", "gremlin"], "effect 'gremlin' is not known"),
+        (["--add", "time-delay:delay_s=soon"], "delay_s='soon' is not a number"),
+        (["--fix", "torque_constant"], "must be NAME=VALUE"),
+        (["--fix", "torque_constant=big"], "'big' is not a number"),
+        (["--fix", "stifness=2"], "fixed parameter 'stifness' is not a parameter"),
+        (["--model", "three-inertia"], "Invalid value for '--model'"),
+        # start values outside the range the fit searches are refused, not silently clipped
+        (
+            ["--add", "structural-mode:f_hz=-3"],
+            "effect 'structural-mode': start value f_hz=-3.0 must be finite and within the range the fit searches, "
+            "[0.001, 1e+06] Hz",
+        ),
+        (["--add", "structural-mode:f_hz=14,zeta=0.99"], "start value zeta=0.99 must be finite and within"),
+        (
+            ["--add", "time-delay:delay_s=-0.001"],
+            "start value delay_s=-0.001 must be finite and within the range the fit searches, [0, 0.1] s",
+        ),
+        (["--add", "current-loop-lag:fc_hz=0"], "start value fc_hz=0.0 must be"),
+        (["--add", "coulomb-friction:torque_nm=-1"], "start value torque_nm=-1.0 must be"),
+    ],
+)
 def test_bad_options_exit_2_with_one_line(tmp_path, args, message, run_cli):
     path = frf_file(tmp_path, "a.csv")
     code, out, err = run_cli("compare", path, *args)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("hidden,effect,param,value", [
-    ([], None, None, None),
-    (["--hidden", "time-delay:delay_s=0.002"], "time-delay", "delay_s", 0.002),
-    (["--hidden", "structural-mode:f_hz=14,zeta=0.04,strength=0.1"], "structural-mode", "f_hz", 14.0),
-])
+@pytest.mark.parametrize(
+    "hidden,effect,param,value",
+    [
+        ([], None, None, None),
+        (["--hidden", "time-delay:delay_s=0.002"], "time-delay", "delay_s", 0.002),
+        (["--hidden", "structural-mode:f_hz=14,zeta=0.04,strength=0.1"], "structural-mode", "f_hz", 14.0),
+    ],
+)
 def test_measure_then_compare_finds_what_was_hidden(tmp_path, hidden, effect, param, value, run_cli):
     # the whole workflow through files: drivefreq measure (its default 0–200 Hz random test, here 30 s)
     path = str(tmp_path / "m.csv")
-    code, _, err = run_cli("measure", "--axis", "base", *hidden, "--seed", "3", "--duration-s", "30",
-                       "--out", path)
+    code, _, err = run_cli("measure", "--axis", "base", *hidden, "--seed", "3", "--duration-s", "30", "--out", path)
     assert code == 0, err
     code, out, err = run_cli("compare", path, "--fix", f"torque_constant={BASE.torque_constant}", "--json")
     assert code == 0, err
@@ -158,14 +180,39 @@ def test_compare_reads_a_magnitude_phase_csv_and_a_uff_file_end_to_end(tmp_path,
     from drivefreq.measure import format_uff_frf, read_frf, write_magphase
 
     # a drive tool's export: f (Hz), dB, degrees and the coherence, but neither the quantities nor the averages
-    code, _, err = run_cli("measure", "--axis", "base", "--duration-s", "30", "--f-max-hz", "50", "--nperseg", "2048",
-                           "--hidden", "time-delay:delay_s=0.002", "--out", tmp_path / "m.csv")
+    code, _, err = run_cli(
+        "measure",
+        "--axis",
+        "base",
+        "--duration-s",
+        "30",
+        "--f-max-hz",
+        "50",
+        "--nperseg",
+        "2048",
+        "--hidden",
+        "time-delay:delay_s=0.002",
+        "--out",
+        tmp_path / "m.csv",
+    )
     assert code == 0, err
     measured = read_frf(tmp_path / "m.csv").between(0.5, 50.0)
     magphase = write_magphase(measured, tmp_path / "drive-tool.csv")
-    code, out, err = run_cli("compare", magphase, "--input-quantity", "current", "--output-quantity",
-                             "motor-velocity", "--n-averages", measured.n_averages, "--add", "time-delay", "--fix",
-                             f"torque_constant={BASE.torque_constant}", "--json")
+    code, out, err = run_cli(
+        "compare",
+        magphase,
+        "--input-quantity",
+        "current",
+        "--output-quantity",
+        "motor-velocity",
+        "--n-averages",
+        measured.n_averages,
+        "--add",
+        "time-delay",
+        "--fix",
+        f"torque_constant={BASE.torque_constant}",
+        "--json",
+    )
     assert code == 0, err
     doc = json.loads(out)
     assert doc["frfs"][0]["source"] == str(magphase) and doc["frfs"][0]["n_lines"] == len(measured)
@@ -176,12 +223,24 @@ def test_compare_reads_a_magnitude_phase_csv_and_a_uff_file_end_to_end(tmp_path,
     two = tmp_path / "test-system.uff"
     other = read_frf(frf_file(tmp_path, "p.csv", seed=3, output="load-velocity"))
     two.write_bytes(format_uff_frf(other) + format_uff_frf(measured))
-    code, out, err = run_cli("compare", two, "--record", "3", "--add", "time-delay", "--fix",
-                             f"torque_constant={BASE.torque_constant}", "--json")
+    code, out, err = run_cli(
+        "compare",
+        two,
+        "--record",
+        "3",
+        "--add",
+        "time-delay",
+        "--fix",
+        f"torque_constant={BASE.torque_constant}",
+        "--json",
+    )
     assert code == 0, err
     assert json.loads(out)["parameters"]["time-delay.delay_s"]["value"] == pytest.approx(2e-3, rel=0.05)
     # what the files do not say is asked for under the options' names, in one line
-    for args, option in (((magphase,), "--input-quantity"), ((two, "--record", "2"), "--record"),
-                         ((tmp_path / "m.csv", "--n-averages", "5"), "--n-averages")):
+    for args, option in (
+        ((magphase,), "--input-quantity"),
+        ((two, "--record", "2"), "--record"),
+        ((tmp_path / "m.csv", "--n-averages", "5"), "--n-averages"),
+    ):
         code, out, err = run_cli("compare", *args)
         assert code == 2 and out == "" and option in err and len(err.strip().splitlines()) == 1, err

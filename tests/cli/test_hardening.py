@@ -33,8 +33,17 @@ stiffness = 3.0
 shaft_damping = 0.01
 torque_constant = 0.9
 """
-GX = {"model": "two-inertia", "current_limit_a": 5, "inertia_motor": 2.0e-3, "inertia_load": 1.5e-3,
-      "damping_motor": 0.02, "damping_load": 0.0, "stiffness": 3.0, "shaft_damping": 0.01, "torque_constant": 0.9}
+GX = {
+    "model": "two-inertia",
+    "current_limit_a": 5,
+    "inertia_motor": 2.0e-3,
+    "inertia_load": 1.5e-3,
+    "damping_motor": 0.02,
+    "damping_load": 0.0,
+    "stiffness": 3.0,
+    "shaft_damping": 0.01,
+    "torque_constant": 0.9,
+}
 QUICK = ["--duration-s", "2", "--fs-hz", "500", "--nperseg", "256", "--f-max-hz", "50"]
 
 
@@ -66,7 +75,7 @@ def test_case1_measure_never_writes_over_its_axes_file(axes_file, tmp_path, run_
         code, _, err = run_cli("measure", "--axis", "gx", "--axes-file", axes_file, *QUICK, *args)
         assert code == 2 and "is an input file" in err and _one_line(err), err
         assert axes_file.read_bytes() == before
-    assert not (tmp_path / "o.csv").exists()        # checked before either output is written
+    assert not (tmp_path / "o.csv").exists()  # checked before either output is written
 
 
 def _special(kind: str, tmp_path: Path) -> Path:
@@ -82,7 +91,7 @@ def _special(kind: str, tmp_path: Path) -> Path:
     else:
         device = tmp_path / "null"
         try:
-            os.mknod(device, stat.S_IFCHR | 0o666, os.makedev(1, 3))     # a second node of /dev/null
+            os.mknod(device, stat.S_IFCHR | 0o666, os.makedev(1, 3))  # a second node of /dev/null
         except (PermissionError, AttributeError):
             pytest.skip("creating a device node needs root")
         if kind == "device":
@@ -100,10 +109,10 @@ SPECIAL = ["fifo", "socket", "device", "link to a device"]
 def test_case2_outputs_are_never_devices_fifos_or_sockets(kind, command, tmp_path, run_cli):
     target = _special(kind, tmp_path)
     mode = os.stat(target).st_mode
-    args = (["measure", "--axis", "base", *QUICK] if command == "measure" else ["bode", "--axis", "base"])
+    args = ["measure", "--axis", "base", *QUICK] if command == "measure" else ["bode", "--axis", "base"]
     code, _, err = run_cli(*args, "--out", target)
     assert code == 2 and "drivefreq writes regular files only" in err and "--out=" in err and _one_line(err), err
-    assert os.stat(target).st_mode == mode            # still the node it was (the rename did not replace it)
+    assert os.stat(target).st_mode == mode  # still the node it was (the rename did not replace it)
 
 
 def test_case3_both_outputs_of_measure_are_checked_before_either_is_written(tmp_path, run_cli):
@@ -124,8 +133,9 @@ def test_case12_an_output_ending_in_a_slash_is_an_error_not_the_file(tmp_path, r
 
 @pytest.mark.parametrize("where", ["fsync", "replace"])
 @pytest.mark.parametrize("signal_like", [KeyboardInterrupt, SystemExit])
-def test_case17_an_interrupted_write_leaves_the_old_file_and_no_temporary_file(tmp_path, monkeypatch, where,
-                                                                                 signal_like):
+def test_case17_an_interrupted_write_leaves_the_old_file_and_no_temporary_file(
+    tmp_path, monkeypatch, where, signal_like
+):
     # the command line's SIGTERM/SIGHUP handler raises drivefreq.__main__.Interrupted, a BaseException as these
     from drivefreq import _files
     from drivefreq.__main__ import Interrupted
@@ -173,11 +183,14 @@ def _deep_json(depth: int) -> str:
     return '{"axes": {"gx": ' + "[" * depth + "]" * depth + "}}"
 
 
-@pytest.mark.parametrize("name,text", [
-    ("deep.json", _deep_json(100_000)),                       # RecursionError in the decoder
-    ("deep.toml", "x = " + "[" * 5000 + "]" * 5000 + "\n"),   # RecursionError in tomllib
-    ("nested.json", _deep_json(20)),                          # within Python's limits, beyond ours
-])
+@pytest.mark.parametrize(
+    "name,text",
+    [
+        ("deep.json", _deep_json(100_000)),  # RecursionError in the decoder
+        ("deep.toml", "x = " + "[" * 5000 + "]" * 5000 + "\n"),  # RecursionError in tomllib
+        ("nested.json", _deep_json(20)),  # within Python's limits, beyond ours
+    ],
+)
 def test_case4_deeply_nested_axes_files_are_refused(tmp_path, name, text, run_cli):
     path = tmp_path / name
     path.write_text(text)
@@ -199,7 +212,7 @@ def test_case5_a_huge_json_integer_names_file_and_key(tmp_path, key, run_cli):
     code, _, err = run_cli("model", "--axis", "gx", "--axes-file", path, "--json")
     assert code == 2 and f"axes.gx.{key} is an integer beyond ±(2**63 - 1)" in err and str(path) in err, err
     assert _one_line(err)
-    path.write_text('{"axes": {"gx": {"stiffness": ' + "9" * 5000 + "}}}")   # more digits than Python converts
+    path.write_text('{"axes": {"gx": {"stiffness": ' + "9" * 5000 + "}}}")  # more digits than Python converts
     code, _, err = run_cli("axes", "--axes-file", path)
     assert code == 2 and "invalid JSON" in err and _one_line(err), err
 
@@ -211,8 +224,14 @@ def test_case6_a_list_where_the_model_name_goes_is_refused(tmp_path, run_cli):
     assert code == 2 and "axes.gx.model=list ['two-inertia'] is not a model" in err and _one_line(err), err
 
 
-@pytest.mark.parametrize("line,key", [("stiffness = 1e308", "stiffness"), ("inertia_motor = 5e-324", "inertia_motor"),
-                                      ("torque_constant = 1e-13", "torque_constant")])
+@pytest.mark.parametrize(
+    "line,key",
+    [
+        ("stiffness = 1e308", "stiffness"),
+        ("inertia_motor = 5e-324", "inertia_motor"),
+        ("torque_constant = 1e-13", "torque_constant"),
+    ],
+)
 def test_case7_parameters_outside_the_physical_range_are_refused_with_file_and_key(tmp_path, line, key, run_cli):
     path = tmp_path / "axes.toml"
     path.write_text("\n".join(line if ln.startswith(key + " ") else ln for ln in AXES_TOML.splitlines()))
@@ -223,9 +242,17 @@ def test_case7_parameters_outside_the_physical_range_are_refused_with_file_and_k
 
 def test_case7_parameters_each_in_range_but_extreme_together_are_refused(tmp_path, run_cli):
     # each value in range, together a drive whose poles double precision does not separate
-    spec = {"model": "two-inertia", "inertia_motor": 1e12, "inertia_load": 1e12, "damping_motor": 0.0038,
-            "damping_load": 0.0, "stiffness": 1.8e-11, "shaft_damping": 1e-12, "torque_constant": 1e-12,
-            "gear_ratio": 1e-12}
+    spec = {
+        "model": "two-inertia",
+        "inertia_motor": 1e12,
+        "inertia_load": 1e12,
+        "damping_motor": 0.0038,
+        "damping_load": 0.0,
+        "stiffness": 1.8e-11,
+        "shaft_damping": 1e-12,
+        "torque_constant": 1e-12,
+        "gear_ratio": 1e-12,
+    }
     path = tmp_path / "axes.json"
     path.write_text(json.dumps({"axes": {"gx": spec}}))
     code, _, err = run_cli("model", "--axis", "gx", "--axes-file", path, "--json")
@@ -235,15 +262,22 @@ def test_case7_parameters_each_in_range_but_extreme_together_are_refused(tmp_pat
 @pytest.mark.parametrize("option,value", [("--fs-hz", "1e12"), ("--duration-s", "1e9")])
 def test_case8_records_too_long_to_simulate_are_refused_up_front(tmp_path, option, value, run_cli):
     args = {"--fs-hz": "2000", "--duration-s": "60", option: value}
-    code, _, err = run_cli("measure", "--axis", "base", "--out", tmp_path / "o.csv", *[x for kv in args.items()
-                                                                                        for x in kv])
+    code, _, err = run_cli(
+        "measure", "--axis", "base", "--out", tmp_path / "o.csv", *[x for kv in args.items() for x in kv]
+    )
     assert code == 2 and "--fs-hz × --duration-s" in err and "more than the limit of 8388608" in err, err
     assert _one_line(err) and not (tmp_path / "o.csv").exists()
 
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
-@pytest.mark.parametrize("args", [["compare", "/dev/zero"], ["axes", "--axes-file", "/dev/zero"],
-                                  ["frf", "/dev/zero", "--input", "a", "--output", "b", "--out", "{tmp}/o.csv"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["compare", "/dev/zero"],
+        ["axes", "--axes-file", "/dev/zero"],
+        ["frf", "/dev/zero", "--input", "a", "--output", "b", "--out", "{tmp}/o.csv"],
+    ],
+)
 def test_case9_endless_inputs_are_read_up_to_the_cap_and_refused(tmp_path, args, run_cli):
     code, _, err = run_cli(*[a.format(tmp=tmp_path) for a in args])
     assert code == 2 and "/dev/zero: more than" in err and "files may have at most" in err and _one_line(err), err
@@ -256,8 +290,9 @@ def test_case9_a_fifo_without_a_writer_does_not_block(tmp_path):
     fifo = tmp_path / "in.csv"
     os.mkfifo(fifo)
     # a separate process: a reader that blocks would fail the test by the timeout instead of hanging the suite
-    res = subprocess.run([sys.executable, "-m", "drivefreq", "compare", str(fifo)], capture_output=True, text=True,
-                         timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "drivefreq", "compare", str(fifo)], capture_output=True, text=True, timeout=60
+    )
     assert res.returncode == 2 and "empty file" in res.stderr and _one_line(res.stderr), res.stderr
 
 
@@ -283,11 +318,14 @@ def test_case11_an_option_given_twice_is_refused(tmp_path, run_cli):
 
 
 # ------------------------------------------------- unclear or unbounded messages
-@pytest.mark.parametrize("content", [
-    b"# format: drivefreq-frf " + b"1" * 2**20 + b"\n",                     # a 1 MB version
-    b"# format: drivefreq-frf 1\r# input: current\r" + b"1.0,2.0,3.0\r" * 4000,   # CR-only line ends
-    b"# format: drivefreq-frf 1\n# " + b"k" * 2**20 + b": v\n# " + b"k" * 2**20 + b": v\n",  # a 1 MB key, twice
-])
+@pytest.mark.parametrize(
+    "content",
+    [
+        b"# format: drivefreq-frf " + b"1" * 2**20 + b"\n",  # a 1 MB version
+        b"# format: drivefreq-frf 1\r# input: current\r" + b"1.0,2.0,3.0\r" * 4000,  # CR-only line ends
+        b"# format: drivefreq-frf 1\n# " + b"k" * 2**20 + b": v\n# " + b"k" * 2**20 + b": v\n",  # a 1 MB key, twice
+    ],
+)
 def test_case13_messages_quote_at_most_a_few_dozen_characters(tmp_path, content, run_cli):
     path = tmp_path / "f.csv"
     path.write_bytes(content)
@@ -318,13 +356,15 @@ def test_case14_missing_samples_name_file_and_channel(tmp_path, run_cli):
     t = np.arange(4000) / fs
     rng = np.random.default_rng(1)
     u = rng.normal(size=t.size)
-    y = np.convolve(u, [0.5, 0.3, 0.2])[:t.size]
-    y[1000:1500] = np.nan                                              # a burst of 500 dropouts
-    rec = df.Recording(channels={"i_cmd": u, "tach": y}, fs_hz=fs,
-                       quantities={"i_cmd": "current", "tach": "motor-velocity"})
+    y = np.convolve(u, [0.5, 0.3, 0.2])[: t.size]
+    y[1000:1500] = np.nan  # a burst of 500 dropouts
+    rec = df.Recording(
+        channels={"i_cmd": u, "tach": y}, fs_hz=fs, quantities={"i_cmd": "current", "tach": "motor-velocity"}
+    )
     path = df.write_recording(rec, tmp_path / "r.npz")
-    code, _, err = run_cli("frf", path, "--input", "i_cmd", "--output", "tach", "--nperseg", 256,
-                           "--out", tmp_path / "o.csv")
+    code, _, err = run_cli(
+        "frf", path, "--input", "i_cmd", "--output", "tach", "--nperseg", 256, "--out", tmp_path / "o.csv"
+    )
     assert code == 2 and _one_line(err), err
     assert f"{path}: channel 'tach' (the output) has 500 missing samples (NaN), first at sample 1000" in err
 
@@ -349,9 +389,14 @@ def test_case14_frf_values_out_of_the_fits_range_are_named(tmp_path, run_cli):
     assert "start value" not in err and _one_line(err)
 
 
-@pytest.mark.parametrize("value,why", [(np.arange(10.0) + 1j, "complex values"),
-                                       (np.arange(20.0).reshape(2, 10), "2-D, shape 2×10, not a vector"),
-                                       (np.array(["a", "b"]), "text")])
+@pytest.mark.parametrize(
+    "value,why",
+    [
+        (np.arange(10.0) + 1j, "complex values"),
+        (np.arange(20.0).reshape(2, 10), "2-D, shape 2×10, not a vector"),
+        (np.array(["a", "b"]), "text"),
+    ],
+)
 def test_case14_a_variable_that_is_no_channel_says_why(tmp_path, value, why):
     path = tmp_path / "r.npz"
     np.savez(path, fs_hz=100.0, i_cmd=np.arange(10.0), tach=value)
@@ -377,9 +422,11 @@ def test_case14_a_toml_file_with_a_byte_order_mark_is_read(tmp_path, run_cli):
 
 
 def test_every_axes_file_value_is_type_checked(tmp_path):
-    for spec, rule in (({**GX, "description": "two\nlines"}, r"description must be a string of one line"),
-                       ({**GX, "stiffness": [3.0]}, r"axes\.gx\.stiffness=\[3\.0\] must be a number"),
-                       ({**GX, "current_limit_a": "5"}, r"current_limit_a='5' must be a number > 0")):
+    for spec, rule in (
+        ({**GX, "description": "two\nlines"}, r"description must be a string of one line"),
+        ({**GX, "stiffness": [3.0]}, r"axes\.gx\.stiffness=\[3\.0\] must be a number"),
+        ({**GX, "current_limit_a": "5"}, r"current_limit_a='5' must be a number > 0"),
+    ):
         path = tmp_path / "axes.json"
         path.write_text(json.dumps({"axes": {"gx": spec}}))
         with pytest.raises(DataError, match=rule):
@@ -407,7 +454,7 @@ def test_case15_the_console_script_turns_signals_and_early_interrupts_into_their
     from drivefreq.__main__ import Interrupted, main
 
     def during_import(argv):
-        raise KeyboardInterrupt                      # what Ctrl-C raises before the handlers exist
+        raise KeyboardInterrupt  # what Ctrl-C raises before the handlers exist
 
     def terminated(argv):
         raise Interrupted(signal.SIGTERM)
@@ -419,7 +466,7 @@ def test_case15_the_console_script_turns_signals_and_early_interrupts_into_their
     assert main([], run=during_import) == 130 and capsys.readouterr().err == "drivefreq: interrupted\n"
     assert main([], run=terminated) == 143 and capsys.readouterr().err == "drivefreq: terminated\n"
     assert main([], run=hung_up) == 129 and capsys.readouterr().err == "drivefreq: hung up\n"
-    assert signal.getsignal(signal.SIGTERM) is before    # a call with arguments restores the handlers
+    assert signal.getsignal(signal.SIGTERM) is before  # a call with arguments restores the handlers
 
 
 def test_case15_the_handler_raises_once_then_ignores_further_signals():
@@ -431,7 +478,7 @@ def test_case15_the_handler_raises_once_then_ignores_further_signals():
     with pytest.raises(Interrupted) as info:
         handlers(signal.SIGINT, None)
     assert info.value.signum == signal.SIGINT
-    handlers(signal.SIGTERM, None)                  # a second signal while the first unwinds: ignored
+    handlers(signal.SIGTERM, None)  # a second signal while the first unwinds: ignored
     assert handlers.caught == signal.SIGINT
 
 
@@ -445,15 +492,15 @@ def test_case15_a_signal_during_an_import_or_a_held_section_is_raised_when_it_is
     handlers = _Handlers(restore=True)
     with handlers:
         with _interrupts.held():
-            handlers(signal.SIGTERM, None)                  # held: no exception here
+            handlers(signal.SIGTERM, None)  # held: no exception here
             assert handlers.held == signal.SIGTERM and handlers.caught is None
-            signal.setitimer(signal.ITIMER_REAL, 0.0)       # the retry is driven by hand below
-            handlers(signal.SIGALRM, None)                  # still inside: held again
+            signal.setitimer(signal.ITIMER_REAL, 0.0)  # the retry is driven by hand below
+            handlers(signal.SIGALRM, None)  # still inside: held again
             signal.setitimer(signal.ITIMER_REAL, 0.0)
         with pytest.raises(Interrupted) as info:
-            handlers(signal.SIGALRM, None)                  # the retry after the section raises it
+            handlers(signal.SIGALRM, None)  # the retry after the section raises it
         assert info.value.signum == signal.SIGTERM
-        handlers(signal.SIGALRM, None)                      # nothing held any more: a stray alarm is ignored
+        handlers(signal.SIGALRM, None)  # nothing held any more: a stray alarm is ignored
     # an import is recognised from its frames
     from drivefreq.__main__ import _importing
 
@@ -463,8 +510,10 @@ def test_case15_a_signal_during_an_import_or_a_held_section_is_raised_when_it_is
 def test_case15_importing_drivefreq_loads_only_its_version_and_errors():
     import subprocess
 
-    code = ("import sys, drivefreq\n"
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('drivefreq', 'numpy', 'scipy', 'click')))")
+    code = (
+        "import sys, drivefreq\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('drivefreq', 'numpy', 'scipy', 'click')))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "['drivefreq', 'drivefreq._version', 'drivefreq.errors']"
     # the names of the facade are there on first use
@@ -495,9 +544,9 @@ def test_case18_the_inflate_cap_is_per_file_not_per_element(tmp_path, monkeypatc
     from drivefreq.measure import _matcheck
 
     monkeypatch.setattr(_matcheck, "MAX_INFLATED_BYTES", 2**20)
-    one = _zeros_archive(tmp_path, [2**16 + 2**15], suffix)          # 0.75 MiB inflated: read
+    one = _zeros_archive(tmp_path, [2**16 + 2**15], suffix)  # 0.75 MiB inflated: read
     assert len(df.read_recording(one)) == 2**16 + 2**15
-    two = _zeros_archive(tmp_path, [2**16 + 2**15] * 2, suffix)      # 1.5 MiB inflated
+    two = _zeros_archive(tmp_path, [2**16 + 2**15] * 2, suffix)  # 1.5 MiB inflated
     assert two.stat().st_size < 20_000
     with pytest.raises(DataError, match=r"inflate.* 1048576 bytes"):
         df.read_recording(two)
@@ -540,8 +589,8 @@ def test_case20_a_reset_last_sample_of_a_periodic_record_is_one_spike():
     p = 2500
     k = np.arange(p)
     period = sum(np.cos(2 * np.pi * line * k / p + rng.uniform(0, 2 * np.pi)) for line in range(3, 250, 4))
-    x = np.tile(period, 20)                                     # an odd-odd multisine, exactly periodic
-    x[-1] = 0.0                                                 # the acquisition resets the last sample
+    x = np.tile(period, 20)  # an odd-odd multisine, exactly periodic
+    x[-1] = 0.0  # the acquisition resets the last sample
     hits, sigma, method = find_spikes(x, period_samples=p, skip_periods=1)
     assert method == "periodic" and hits.tolist() == [x.size - 1] and sigma == 0.0
 

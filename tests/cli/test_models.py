@@ -7,8 +7,6 @@ import pytest
 from drivefreq import AXES, __version__, parse
 
 
-
-
 def test_axes_lists_every_preset_one_line_each(run_cli):
     code, out, err = run_cli("axes")
     assert code == 0 and err == ""
@@ -39,9 +37,12 @@ def test_model_json_has_the_documented_schema(run_cli):
 def test_model_text_leaves_absent_values_out(run_cli):
     code, out, _ = run_cli("model", "--axis", "base")
     assert code == 0
-    modes = {ln.split()[0]: ln for ln in out.splitlines() if ln.startswith("    ") and ln.split()[0] in
-             ("rigid-body", "torsional")}
-    assert modes["rigid-body"].split()[1:] == ["tau", "0.04868", "s"]       # a real pole: no f, no zeta
+    modes = {
+        ln.split()[0]: ln
+        for ln in out.splitlines()
+        if ln.startswith("    ") and ln.split()[0] in ("rigid-body", "torsional")
+    }
+    assert modes["rigid-body"].split()[1:] == ["tau", "0.04868", "s"]  # a real pole: no f, no zeta
     assert modes["torsional"].split()[1:] == ["f", "9.607", "Hz", "zeta", "0.290"]  # a pair: no tau
     assert "—" not in out.split("modes:")[1]
 
@@ -54,22 +55,27 @@ def test_model_text_output_for_a_first_order_axis(run_cli):
 
 def test_user_axes_file_feeds_axes_and_model(tmp_path, run_cli):
     p = tmp_path / "axes.toml"
-    p.write_text('[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
-                 'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
+    p.write_text(
+        '[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
+        "damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n"
+    )
     code, out, _ = run_cli("axes", "--axes-file", str(p))
     assert code == 0 and out.strip().splitlines()[-1].startswith("spindle")
     code, out, _ = run_cli("model", "--axis", "spindle", "--axes-file", str(p), "--json")
     assert code == 0 and json.loads(out)["transfer_functions"]["wm/ic"]["dc_gain"] == pytest.approx(200.0)
 
 
-@pytest.mark.parametrize("args,match", [
-    (("model", "--axis", "elbow"), "axis='elbow' is not known"),
-    (("model",), "Missing option '--axis'"),
-    (("model", "--axis", "base", "--model", "rigid"), "Invalid value for '--model'"),
-    (("model", "--axis", "wrist-twist", "--model", "two-inertia"), "needs a resonant axis"),
-    (("bogus",), "No such command 'bogus'"),
-    (("axes", "--axes-file", "/nonexistent/axes.toml"), "no such parameter file"),
-])
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (("model", "--axis", "elbow"), "axis='elbow' is not known"),
+        (("model",), "Missing option '--axis'"),
+        (("model", "--axis", "base", "--model", "rigid"), "Invalid value for '--model'"),
+        (("model", "--axis", "wrist-twist", "--model", "two-inertia"), "needs a resonant axis"),
+        (("bogus",), "No such command 'bogus'"),
+        (("axes", "--axes-file", "/nonexistent/axes.toml"), "no such parameter file"),
+    ],
+)
 def test_bad_input_is_one_line_on_stderr_with_exit_2(args, match, run_cli):
     code, out, err = run_cli(*args)
     assert code == 2
@@ -125,8 +131,10 @@ def test_library_parameter_names_become_the_options_as_typed():
     from drivefreq.cli import _typed
 
     names = {"fs_hz": "--fs-hz", "f_hi_hz": "--f-max-hz", "output": "--output", "nperseg": "--nperseg"}
-    assert _typed("f_hi_hz=600.0 must lie below fs_hz/2 (fs_hz=1000)", names) == \
-        "--f-max-hz=600.0 must lie below --fs-hz/2 (--fs-hz=1000)"
+    assert (
+        _typed("f_hi_hz=600.0 must lie below fs_hz/2 (fs_hz=1000)", names)
+        == "--f-max-hz=600.0 must lie below --fs-hz/2 (--fs-hz=1000)"
+    )
     # a plain word is a parameter only as word= or word[...]; dotted and longer names are not touched
     assert _typed("output='x' is not an output; nperseg[0]=3", names) == "--output='x' is not an output; --nperseg[0]=3"
     assert _typed("excitation.f_hi_hz=3 and fs_hz_total=2", names) == "excitation.f_hi_hz=3 and fs_hz_total=2"

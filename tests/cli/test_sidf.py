@@ -11,11 +11,10 @@ import pytest
 from drivefreq.nonlinear import describing_function_map, get_nonlinear_axis
 
 
-
-
 def test_sidf_json_has_the_documented_schema_and_the_library_numbers(run_cli):
-    code, out, err = run_cli("sidf", "--axis", "base", "--json", "--n-freq", "5", "--f-min-hz", "1",
-                             "--f-max-hz", "100")
+    code, out, err = run_cli(
+        "sidf", "--axis", "base", "--json", "--n-freq", "5", "--f-min-hz", "1", "--f-max-hz", "100"
+    )
     assert code == 0 and err == ""
     doc = json.loads(out)
     assert doc["amplitudes_pct"] == [3.0, 10.0, 30.0, 100.0]
@@ -49,14 +48,29 @@ def test_sidf_table_says_when_it_shows_a_subset_of_the_frequencies(run_cli):
 
 
 def test_sidf_simulate_closed_loop_reports_distortion(run_cli):
-    code, out, err = run_cli("sidf", "--axis", "base", "--method", "simulate", "--closed-loop",
-                         "--amplitudes", "10,200", "--f-min-hz", "20", "--f-max-hz", "80", "--n-freq", "3", "--json")
-    assert code == 0 and err == ""                 # no progress bar when stderr is not a terminal
+    code, out, err = run_cli(
+        "sidf",
+        "--axis",
+        "base",
+        "--method",
+        "simulate",
+        "--closed-loop",
+        "--amplitudes",
+        "10,200",
+        "--f-min-hz",
+        "20",
+        "--f-max-hz",
+        "80",
+        "--n-freq",
+        "3",
+        "--json",
+    )
+    assert code == 0 and err == ""  # no progress bar when stderr is not a terminal
     doc = json.loads(out)
     thd = np.asarray(doc["thd"])
     assert thd.shape == (2, 3) and np.all(thd >= 0)
     assert doc["loop"] == "closed" and doc["input"] == "velocity-command"
-    assert doc["mag_db"][1][-1] < doc["mag_db"][0][-1]   # limiter: lower gain at high frequency
+    assert doc["mag_db"][1][-1] < doc["mag_db"][0][-1]  # limiter: lower gain at high frequency
 
 
 def test_sidf_table_output(run_cli):
@@ -66,17 +80,20 @@ def test_sidf_table_output(run_cli):
     assert out.splitlines()[2].split()[0] == "10"
 
 
-@pytest.mark.parametrize("args,match", [
-    (["--amplitudes", "3,abc"], r"'--amplitudes': '3,abc': 'abc' is not a number"),
-    (["--amplitudes", "3,-1"], r"--amplitudes=-1.0 must be > 0 \(percent of the current limit\)"),
-    (["--amplitudes", "3,nan"], r"--amplitudes\[1\]=nan must be finite"),
-    (["--amplitudes", ""], r"'' is not a number"),
-    (["--f-min-hz", "50", "--f-max-hz", "10"], r"--f-min-hz=50 must be less than --f-max-hz=10"),
-    (["--f-min-hz", "0"], r"--f-min-hz=0.0 must be a finite frequency > 0 Hz"),
-    (["--f-max-hz", "nan"], r"--f-max-hz=nan must be a finite frequency > 0 Hz"),
-    (["--n-freq", "1"], r"--n-freq=1 must be an integer >= 2"),
-    (["--method", "exact"], r"Invalid value for '--method'"),
-])
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (["--amplitudes", "3,abc"], r"'--amplitudes': '3,abc': 'abc' is not a number"),
+        (["--amplitudes", "3,-1"], r"--amplitudes=-1.0 must be > 0 \(percent of the current limit\)"),
+        (["--amplitudes", "3,nan"], r"--amplitudes\[1\]=nan must be finite"),
+        (["--amplitudes", ""], r"'' is not a number"),
+        (["--f-min-hz", "50", "--f-max-hz", "10"], r"--f-min-hz=50 must be less than --f-max-hz=10"),
+        (["--f-min-hz", "0"], r"--f-min-hz=0.0 must be a finite frequency > 0 Hz"),
+        (["--f-max-hz", "nan"], r"--f-max-hz=nan must be a finite frequency > 0 Hz"),
+        (["--n-freq", "1"], r"--n-freq=1 must be an integer >= 2"),
+        (["--method", "exact"], r"Invalid value for '--method'"),
+    ],
+)
 def test_sidf_bad_options_are_one_line_errors_with_exit_2(args, match, run_cli):
     code, out, err = run_cli("sidf", "--axis", "base", *args)
     assert code == 2 and out == ""
@@ -84,8 +101,13 @@ def test_sidf_bad_options_are_one_line_errors_with_exit_2(args, match, run_cli):
     assert re.search(match, err)
 
 
-@pytest.mark.parametrize("axis,match", [("wrist-bend", r"axis='wrist-bend' \(an axis preset\) has no nonlinear preset"),
-                                        ("nope", r"axis='nope' \(not a known axis\)")])
+@pytest.mark.parametrize(
+    "axis,match",
+    [
+        ("wrist-bend", r"axis='wrist-bend' \(an axis preset\) has no nonlinear preset"),
+        ("nope", r"axis='nope' \(not a known axis\)"),
+    ],
+)
 def test_sidf_axis_without_a_nonlinear_preset_is_exit_2(axis, match, run_cli):
     code, out, err = run_cli("sidf", "--axis", axis)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
@@ -93,7 +115,11 @@ def test_sidf_axis_without_a_nonlinear_preset_is_exit_2(axis, match, run_cli):
 
 
 def test_sidf_runs_as_a_console_command():
-    proc = subprocess.run([sys.executable, "-m", "drivefreq", "sidf", "--axis", "base", "--n-freq", "3", "--json"],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "drivefreq", "sidf", "--axis", "base", "--n-freq", "3", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["axis"] == "base"

@@ -37,7 +37,8 @@ def test_four_dof_json_follows_the_schema(capsys):
         assert {"name", "f_hz", "zeta", "tau_s", "shape"} <= set(m)
     expected = {m.name: m.f_hz for m in base_four_dof().modes()}
     assert {m["name"]: m["f_hz"] for m in doc["modes"][1:]} == pytest.approx(
-        {k: expected[k] for k in ("torsional", "sway", "yaw")}, rel=1e-12)
+        {k: expected[k] for k in ("torsional", "sway", "yaw")}, rel=1e-12
+    )
     assert doc["modes"][0]["f_hz"] is None and doc["modes"][0]["tau_s"] > 0
 
 
@@ -82,9 +83,12 @@ def test_axes_without_a_structural_preset_exit_2_with_one_line(capsys, axis, mod
 
 def test_user_axis_has_no_structural_preset(capsys, tmp_path):
     path = tmp_path / "axes.toml"
-    path.write_text("[axes.gantry]\nmodel = 'two-inertia'\ninertia_motor = 1e-3\ninertia_load = 1e-3\n"
-                    "damping_motor = 0.02\ndamping_load = 0.0\nstiffness = 2.0\nshaft_damping = 0.01\n"
-                    "torque_constant = 1.0\n", encoding="utf-8")
+    path.write_text(
+        "[axes.gantry]\nmodel = 'two-inertia'\ninertia_motor = 1e-3\ninertia_load = 1e-3\n"
+        "damping_motor = 0.02\ndamping_load = 0.0\nstiffness = 2.0\nshaft_damping = 0.01\n"
+        "torque_constant = 1.0\n",
+        encoding="utf-8",
+    )
     code = main(["model", "--axis", "gantry", "--model", "four-dof", "--axes-file", str(path)])
     _, err = capsys.readouterr()
     assert code == 2 and "axis 'gantry' has no four-DOF/sway-yaw preset" in err

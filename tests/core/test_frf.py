@@ -38,7 +38,7 @@ def test_output_conversions_multiply_by_powers_of_j_omega():
 def test_uncertainty_from_coherence_and_averages_follows_bendat_piersol():
     coh = np.array([0.99, 0.9, 0.5])
     x = frf(coherence=coh, n_averages=50)
-    eps = np.sqrt(1 - coh) / (np.sqrt(coh) * np.sqrt(2 * 50))   # B&P eq. 9.73, magnitude and phase
+    eps = np.sqrt(1 - coh) / (np.sqrt(coh) * np.sqrt(2 * 50))  # B&P eq. 9.73, magnitude and phase
     np.testing.assert_allclose(x.uncertainty(), np.abs(x.h) * np.sqrt(2) * eps, rtol=1e-12)
     assert frf().uncertainty() is None
     assert frf(coherence=coh).uncertainty() is None
@@ -56,7 +56,7 @@ def test_between_selects_lines_and_keeps_columns():
 
 def test_magnitude_and_unwrapped_phase():
     f = np.linspace(1, 100, 400)
-    h = np.exp(-2j * np.pi * f * 0.02)     # 20 ms delay: phase -360° * f * 0.02, unwrapped
+    h = np.exp(-2j * np.pi * f * 0.02)  # 20 ms delay: phase -360° * f * 0.02, unwrapped
     x = FRF(f_hz=f, h=h)
     np.testing.assert_allclose(x.mag_db, 0.0, atol=1e-12)
     np.testing.assert_allclose(x.phase_deg, -360 * f * 0.02, rtol=1e-9)
@@ -78,29 +78,33 @@ def test_amplitude_pct_from_metadata_moves_into_the_chain():
     assert f.amplitude_pct == 20.0 and f.chain.amplitude_pct == 20.0 and dict(f.metadata) == {"source": "x"}
     assert frf().amplitude_pct is None and frf().chain is None
     from drivefreq import ParameterError
+
     with pytest.raises(ParameterError, match=r"amplitude_pct='lots' is not a number"):
         frf(metadata={"amplitude_pct": "lots"})
     with pytest.raises(ParameterError, match=r"amplitude_pct='-3' must be a finite number >= 0"):
         frf(metadata={"amplitude_pct": "-3"})
 
 
-@pytest.mark.parametrize("over,match", [
-    (dict(f_hz=[1.0, 1.0, 2.0]), r"f_hz\[1\]=1.0 is not greater than the previous 1.0"),
-    (dict(f_hz=[-1.0, 1.0, 2.0]), r"f_hz\[0\]=-1.0 must be >= 0 Hz"),
-    (dict(f_hz=[1.0, np.nan, 2.0]), r"f_hz\[1\]=nan must be finite"),
-    (dict(h=[1.0, 2.0]), r"h has shape \(2,\) but f_hz has shape \(3,\)"),
-    (dict(h=[[1.0, 2.0, 3.0]]), r"h must be 1-dimensional"),
-    (dict(coherence=[0.5, 1.2, 0.1]), r"coherence\[1\]=1.2 must lie in \[0, 1\]"),
-    (dict(coherence=[0.5]), r"coherence has shape"),
-    (dict(std=[1.0, -1.0, 0.0]), r"std\[1\]=-1.0 must be >= 0"),
-    (dict(std=[1.0]), r"std has shape"),
-    (dict(n_averages=0), r"n_averages=0 must be an integer >= 1"),
-    (dict(input="voltage"), r"input='voltage' is not a known input quantity"),
-    (dict(output="speed"), r"output='speed' is not a known output quantity"),
-    (dict(metadata=[("a", "b")]), r"metadata must be a mapping"),
-    (dict(metadata={"": "b"}), r"metadata key '' must be a non-empty string"),
-    (dict(f_hz=[]), r"f_hz must not be empty"),
-])
+@pytest.mark.parametrize(
+    "over,match",
+    [
+        (dict(f_hz=[1.0, 1.0, 2.0]), r"f_hz\[1\]=1.0 is not greater than the previous 1.0"),
+        (dict(f_hz=[-1.0, 1.0, 2.0]), r"f_hz\[0\]=-1.0 must be >= 0 Hz"),
+        (dict(f_hz=[1.0, np.nan, 2.0]), r"f_hz\[1\]=nan must be finite"),
+        (dict(h=[1.0, 2.0]), r"h has shape \(2,\) but f_hz has shape \(3,\)"),
+        (dict(h=[[1.0, 2.0, 3.0]]), r"h must be 1-dimensional"),
+        (dict(coherence=[0.5, 1.2, 0.1]), r"coherence\[1\]=1.2 must lie in \[0, 1\]"),
+        (dict(coherence=[0.5]), r"coherence has shape"),
+        (dict(std=[1.0, -1.0, 0.0]), r"std\[1\]=-1.0 must be >= 0"),
+        (dict(std=[1.0]), r"std has shape"),
+        (dict(n_averages=0), r"n_averages=0 must be an integer >= 1"),
+        (dict(input="voltage"), r"input='voltage' is not a known input quantity"),
+        (dict(output="speed"), r"output='speed' is not a known output quantity"),
+        (dict(metadata=[("a", "b")]), r"metadata must be a mapping"),
+        (dict(metadata={"": "b"}), r"metadata key '' must be a non-empty string"),
+        (dict(f_hz=[]), r"f_hz must not be empty"),
+    ],
+)
 def test_invalid_frf_is_rejected(over, match):
     with pytest.raises(ParameterError, match=match):
         frf(**over)

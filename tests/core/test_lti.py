@@ -12,17 +12,27 @@ import numpy as np
 import pytest
 
 import drivefreq as df
-from drivefreq import ParameterError, Rational
-from drivefreq import lti
-from drivefreq.lti import (SingleInputSS, modes_from_poles, output_row, pole_of, poly_from_roots, rational_ss,
-                           series, simulate_foh, ss_response, ss_to_rational, with_derivative)
+from drivefreq import ParameterError, Rational, lti
+from drivefreq.lti import (
+    SingleInputSS,
+    modes_from_poles,
+    output_row,
+    pole_of,
+    poly_from_roots,
+    rational_ss,
+    series,
+    simulate_foh,
+    ss_response,
+    ss_to_rational,
+    with_derivative,
+)
 
 FS = 2000.0
 BASE = df.get_axis("base").model
 
 
 def test_rational_normalizes_and_evaluates():
-    g = Rational([2.0, 4.0], [2.0, 6.0, 8.0])       # (2s+4)/(2s^2+6s+8)
+    g = Rational([2.0, 4.0], [2.0, 6.0, 8.0])  # (2s+4)/(2s^2+6s+8)
     np.testing.assert_allclose(g.den, [1.0, 3.0, 4.0])
     s = np.array([0.5j, 3j])
     np.testing.assert_allclose(g(s), (2 * s + 4) / (2 * s**2 + 6 * s + 8), rtol=1e-15)
@@ -34,7 +44,7 @@ def test_rational_normalizes_and_evaluates():
 def test_dc_gain_of_integrators_and_cancelled_origin_roots():
     assert Rational([1.0], [1.0, 0.0]).dc_gain == np.inf
     assert Rational([-1.0], [1.0, 0.0]).dc_gain == -np.inf
-    assert Rational([3.0, 0.0], [1.0, 2.0, 0.0]).dc_gain == pytest.approx(1.5)   # 3s/(s(s+2))
+    assert Rational([3.0, 0.0], [1.0, 2.0, 0.0]).dc_gain == pytest.approx(1.5)  # 3s/(s(s+2))
 
 
 def test_minreal_cancels_only_coincident_roots():
@@ -133,8 +143,11 @@ def test_output_row_serves_native_outputs_and_their_derivatives():
     assert output_row(outputs, "current", owner="x") == (2, 0)
     assert output_row(outputs, "motor-angle", owner="x") == (0, -1)
     assert output_row(outputs, "load-acceleration", owner="x") == (1, 1)
-    with pytest.raises(ParameterError, match=r"output='yaw-angle' is not an output of the demo plant; use one "
-                                             r"of motor-angle, motor-velocity, motor-acceleration, load-angle"):
+    with pytest.raises(
+        ParameterError,
+        match=r"output='yaw-angle' is not an output of the demo plant; use one "
+        r"of motor-angle, motor-velocity, motor-acceleration, load-angle",
+    ):
         output_row(outputs, "yaw-angle", owner="demo plant")
     with pytest.raises(ParameterError, match="'not-a-quantity' is not a known output quantity"):
         output_row(outputs, "not-a-quantity", owner="demo plant")
@@ -142,8 +155,11 @@ def test_output_row_serves_native_outputs_and_their_derivatives():
 
 def test_hold_factor_is_sinc_squared():
     f = np.array([0.0, 50.0, 1000.0])
-    np.testing.assert_allclose(lti.hold_factor(f, 2000.0), [1.0, (math.sin(math.pi / 40) / (math.pi / 40)) ** 2,
-                                                             (2 / math.pi) ** 2], rtol=1e-14)
+    np.testing.assert_allclose(
+        lti.hold_factor(f, 2000.0),
+        [1.0, (math.sin(math.pi / 40) / (math.pi / 40)) ** 2, (2 / math.pi) ** 2],
+        rtol=1e-14,
+    )
     assert 20 * math.log10(lti.hold_factor([50.0], 2000.0)[0]) == pytest.approx(-0.0179, abs=1e-4)
     with pytest.raises(ParameterError, match="fs_hz=0.0 must be finite and > 0 Hz"):
         lti.hold_factor(f, 0.0)
@@ -152,22 +168,23 @@ def test_hold_factor_is_sinc_squared():
 # ------------------------------------------------------------------ exact sampled-data simulation
 def _channel(model, i_out=0, i_in=0):
     a, b, c, d = model.matrices
-    return SingleInputSS(a, b[:, i_in], c[i_out:i_out + 1], d[i_out:i_out + 1, i_in])
+    return SingleInputSS(a, b[:, i_in], c[i_out : i_out + 1], d[i_out : i_out + 1, i_in])
 
 
 def _command(n, seed=0):
     from drivefreq.measure import random_noise
 
     u = random_noise(fs_hz=FS, n_samples=n, f_hi_hz=300.0, amplitude_a=2.0, rng=seed).values.copy()
-    u[:2] = 0.0   # forced_response starts at rest with u(0)=u[0]; ours ramps from 0 at t=-1/fs
+    u[:2] = 0.0  # forced_response starts at rest with u(0)=u[0]; ours ramps from 0 at t=-1/fs
     return u
 
 
 def _forced(sys_ss, u, fs):
     control = pytest.importorskip("control")
     t = np.arange(u.size) / fs
-    return control.forced_response(control.ss(sys_ss.a, sys_ss.b[:, None], sys_ss.c, sys_ss.d[:, None]), t,
-                                   u).outputs.reshape(sys_ss.n_outputs, -1)
+    return control.forced_response(
+        control.ss(sys_ss.a, sys_ss.b[:, None], sys_ss.c, sys_ss.d[:, None]), t, u
+    ).outputs.reshape(sys_ss.n_outputs, -1)
 
 
 def test_simulation_matches_forced_response_first_order_hold():
@@ -199,7 +216,7 @@ def test_fractional_delay_is_exact_against_a_twice_finer_grid(delay_samples):
     fine[0::2] = u
     fine[1:-1:2] = 0.5 * (u[:-1] + u[1:])
     shift = int(round(2 * delay_samples))
-    fine_delayed = np.r_[np.zeros(shift), fine[:fine.size - shift]]
+    fine_delayed = np.r_[np.zeros(shift), fine[: fine.size - shift]]
     sys_ss = _channel(BASE)
     ref = _forced(sys_ss, fine_delayed, 2 * FS)[0][0::2]
     y = simulate_foh(sys_ss, u, fs_hz=FS, delay_s=delay_samples / FS)[0]
@@ -231,26 +248,27 @@ def test_double_integrator_takes_the_schur_route_and_is_exact():
 
 @pytest.mark.parametrize("route", ["modal", "schur", "static"])
 def test_each_route_gives_the_closed_form_step_response(monkeypatch, route):
-    monkeypatch.setattr(lti, "_CHUNK", 1000)          # the Schur route in 5 chunks: states carried across
+    monkeypatch.setattr(lti, "_CHUNK", 1000)  # the Schur route in 5 chunks: states carried across
     T = 1 / FS
     t = np.arange(5000) / FS
     u = np.ones(5000)
-    if route == "schur":      # a double integrator (repeated poles): the triangular route
+    if route == "schur":  # a double integrator (repeated poles): the triangular route
         sys_ss = SingleInputSS(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([0.0, 1.0]), np.eye(2), np.zeros(2))
         pos, vel = simulate_foh(sys_ss, u, fs_hz=FS)
         # the command ramps from 0 at t = -1/fs to 1 at t = 0 (first-order hold), then stays at 1
         assert np.allclose(vel, t + T / 2, rtol=1e-10, atol=0)
         assert np.allclose(pos, t**2 / 2 + T * t / 2 + T**2 / 6, rtol=1e-10, atol=0)
-    elif route == "modal":    # a leaky integrator 1/(s + 10): the parallel form
+    elif route == "modal":  # a leaky integrator 1/(s + 10): the parallel form
         sys_ss = SingleInputSS(np.array([[-10.0]]), np.array([1.0]), np.array([[1.0], [0.0]]), np.zeros(2))
         y, zero = simulate_foh(sys_ss, u, fs_hz=FS)
         # the ramp from t = -T to 0 is a unit step delayed by T/2 for t >= 0, to first order in T (0.5e-6 s)
-        tail = y[int(FS):]
-        assert np.allclose(tail, (1 - np.exp(-10 * (t[int(FS):] + T / 2))) / 10, rtol=1e-5, atol=0)
+        tail = y[int(FS) :]
+        assert np.allclose(tail, (1 - np.exp(-10 * (t[int(FS) :] + T / 2))) / 10, rtol=1e-5, atol=0)
         assert np.array_equal(zero, np.zeros(5000))
-    else:                     # no states: only the direct term
-        (y,) = simulate_foh(SingleInputSS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.array([2.0])), u,
-                            fs_hz=FS)
+    else:  # no states: only the direct term
+        (y,) = simulate_foh(
+            SingleInputSS(np.zeros((0, 0)), np.zeros(0), np.zeros((1, 0)), np.array([2.0])), u, fs_hz=FS
+        )
         assert np.array_equal(y, 2 * u)
 
 

@@ -24,11 +24,11 @@ def test_integrators_gains_and_groups():
     assert f.s_power == -1 and f.den_real == (5.0,) and f.gain == 10.0
     s = 2j
     assert f(s) == pytest.approx(10 / (s * (s / 5 + 1)))
-    g = parse("2 s^2 (3) / (4 (7))")   # spaces, a group with its own gain
+    g = parse("2 s^2 (3) / (4 (7))")  # spaces, a group with its own gain
     assert g.gain == pytest.approx(0.5) and g.s_power == 2
     assert g(s) == pytest.approx(2 * s**2 * (s / 3 + 1) / (4 * (s / 7 + 1)))
     assert parse("5").rational().dc_gain == 5.0
-    assert parse("(-3)").num_real == (-3.0,)   # right-half-plane zero
+    assert parse("(-3)").num_real == (-3.0,)  # right-half-plane zero
     assert parse("1*[0.5,2]*(1)").num_quad == ((0.5, 2.0),)
 
 
@@ -79,8 +79,9 @@ def _separated(values, rel=0.02):
 
 
 factored_tfs = st.builds(
-    lambda g, p, nr, nq, dr, dq: FactoredTF(gain=g, s_power=p, num_real=tuple(nr), num_quad=tuple(nq),
-                                            den_real=tuple(dr), den_quad=tuple(dq)),
+    lambda g, p, nr, nq, dr, dq: FactoredTF(
+        gain=g, s_power=p, num_real=tuple(nr), num_quad=tuple(nq), den_real=tuple(dr), den_quad=tuple(dq)
+    ),
     st.floats(1e-3, 1e4) | st.floats(-1e4, -1e-3),
     st.integers(-2, 2),
     st.lists(freq, max_size=2),
@@ -118,25 +119,30 @@ def test_factor_of_expanded_polynomials_returns_the_factors(f):
     np.testing.assert_allclose(back.gain, f.gain, rtol=1e-6)
     np.testing.assert_allclose(back.num_real, f.num_real, rtol=1e-6)
     np.testing.assert_allclose(back.den_real, f.den_real, rtol=1e-6)
-    np.testing.assert_allclose(np.array(back.num_quad).reshape(-1, 2), np.array(f.num_quad).reshape(-1, 2),
-                               rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(np.array(back.den_quad).reshape(-1, 2), np.array(f.den_quad).reshape(-1, 2),
-                               rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        np.array(back.num_quad).reshape(-1, 2), np.array(f.num_quad).reshape(-1, 2), rtol=1e-6, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        np.array(back.den_quad).reshape(-1, 2), np.array(f.den_quad).reshape(-1, 2), rtol=1e-6, atol=1e-9
+    )
 
 
-@pytest.mark.parametrize("text,match", [
-    ("", r"is empty"),
-    ("26.7[0.10 44.7]", r"expected ',', found '4' at position 10"),
-    ("26.7[0.10,44.7", r"expected '\]', found end of text at position 14"),
-    ("26.7/", r"expected a denominator after '/'"),
-    ("26.7/(20.7", r"expected '\)', found end of text"),
-    ("26.7 x", r"unexpected 'x' at position 5"),
-    ("(0)", r"a real factor \(0\) is not allowed"),
-    ("[0.1,0]", r"natural frequency w=0.0 must be > 0 rad/s"),
-    ("[0.1,]", r"expected a number, found '\]'"),
-    ("s^", r"expected an integer power after '\^'"),
-    ("1/(0(5))", r"the denominator gain must not be zero"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("", r"is empty"),
+        ("26.7[0.10 44.7]", r"expected ',', found '4' at position 10"),
+        ("26.7[0.10,44.7", r"expected '\]', found end of text at position 14"),
+        ("26.7/", r"expected a denominator after '/'"),
+        ("26.7/(20.7", r"expected '\)', found end of text"),
+        ("26.7 x", r"unexpected 'x' at position 5"),
+        ("(0)", r"a real factor \(0\) is not allowed"),
+        ("[0.1,0]", r"natural frequency w=0.0 must be > 0 rad/s"),
+        ("[0.1,]", r"expected a number, found '\]'"),
+        ("s^", r"expected an integer power after '\^'"),
+        ("1/(0(5))", r"the denominator gain must not be zero"),
+    ],
+)
 def test_bad_text_names_the_position_and_rule(text, match):
     with pytest.raises(ParameterError, match=match):
         parse(text)

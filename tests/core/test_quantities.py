@@ -2,7 +2,8 @@
 
 import pytest
 
-from drivefreq import ParameterError, quantities as q
+from drivefreq import ParameterError
+from drivefreq import quantities as q
 
 
 def test_units_of_inputs_and_outputs():
@@ -25,14 +26,17 @@ def test_derivative_orders_and_relatives():
     assert q.location("load-angle") == "load"
 
 
-@pytest.mark.parametrize("call,match", [
-    (lambda: q.check_input("voltage"), r"input='voltage' is not a known input quantity"),
-    (lambda: q.check_output("motor-speed"), r"output='motor-speed' is not a known output quantity"),
-    (lambda: q.check_output("wrist-angle"), r"not a known output quantity"),
-    (lambda: q.with_order("current", 0), r"has no angle/velocity/acceleration family"),
-    (lambda: q.with_order("motor-angle", 3), r"order=3 must be 0"),
-    (lambda: q.unit("torque-ish"), r"not a known output quantity"),
-])
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: q.check_input("voltage"), r"input='voltage' is not a known input quantity"),
+        (lambda: q.check_output("motor-speed"), r"output='motor-speed' is not a known output quantity"),
+        (lambda: q.check_output("wrist-angle"), r"not a known output quantity"),
+        (lambda: q.with_order("current", 0), r"has no angle/velocity/acceleration family"),
+        (lambda: q.with_order("motor-angle", 3), r"order=3 must be 0"),
+        (lambda: q.unit("torque-ish"), r"not a known output quantity"),
+    ],
+)
 def test_unknown_quantities_are_rejected(call, match):
     with pytest.raises(ParameterError, match=match):
         call()

@@ -72,8 +72,11 @@ def test_controller_is_the_product_of_its_elements_with_the_exact_delay():
 
 def test_to_control_matches_the_response_and_only_approximates_the_delay():
     control = pytest.importorskip("control")
-    c = Controller(pi=VelocityPI(kp=0.1, ti_s=0.1), notches=(Notch(f_hz=20.0, width_hz=10.0, depth_db=-12.0),),
-                   current_loop=CurrentLoopLag(fc_hz=300.0))
+    c = Controller(
+        pi=VelocityPI(kp=0.1, ti_s=0.1),
+        notches=(Notch(f_hz=20.0, width_hz=10.0, depth_db=-12.0),),
+        current_loop=CurrentLoopLag(fc_hz=300.0),
+    )
     tf = c.to_control()
     np.testing.assert_allclose(tf(2j * np.pi * F), c.response(F), rtol=1e-10)
     d = Controller(pi=c.pi, delay=TimeDelay(delay_s=1e-3))
@@ -85,12 +88,15 @@ def test_to_control_matches_the_response_and_only_approximates_the_delay():
     assert len(d.to_control(pade_order=6).den[0][0]) == 1 + 1 + 6  # PI pole and 6 Padé poles
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"kp": 0.0}, r"kp=0.0 must be finite and > 0 A·s/rad"),
-    ({"kp": 1.0, "ti_s": 0.1, "ki": 2.0}, r"give ti_s or ki, not both"),
-    ({"kp": 1.0, "ti_s": -1.0}, r"ti_s=-1.0 must be finite and > 0 s"),
-    ({"kp": 1.0, "ki": -1.0}, r"ki=-1.0 must be finite and >= 0 A/rad"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"kp": 0.0}, r"kp=0.0 must be finite and > 0 A·s/rad"),
+        ({"kp": 1.0, "ti_s": 0.1, "ki": 2.0}, r"give ti_s or ki, not both"),
+        ({"kp": 1.0, "ti_s": -1.0}, r"ti_s=-1.0 must be finite and > 0 s"),
+        ({"kp": 1.0, "ki": -1.0}, r"ki=-1.0 must be finite and >= 0 A/rad"),
+    ],
+)
 def test_bad_pi_is_rejected(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         VelocityPI(**kwargs)
@@ -101,33 +107,42 @@ def test_pi_with_integral_action_has_no_response_at_0_hz():
         VelocityPI(kp=1.0, ti_s=1.0).response([0.0, 1.0])
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"f_hz": 0.0, "width_hz": 1.0, "depth_db": -3.0}, r"f_hz=0.0 must be finite and > 0 Hz"),
-    ({"f_hz": 10.0, "width_hz": -1.0, "depth_db": -3.0}, r"width_hz=-1.0 must be finite and > 0 Hz"),
-    ({"f_hz": 10.0, "width_hz": 1.0, "depth_db": 3.0}, r"depth_db=3.0 must be <= 0 dB"),
-    ({"f_hz": 10.0, "width_hz": 1.0, "depth_db": float("-inf")}, r"depth_db=-inf must be finite dB"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"f_hz": 0.0, "width_hz": 1.0, "depth_db": -3.0}, r"f_hz=0.0 must be finite and > 0 Hz"),
+        ({"f_hz": 10.0, "width_hz": -1.0, "depth_db": -3.0}, r"width_hz=-1.0 must be finite and > 0 Hz"),
+        ({"f_hz": 10.0, "width_hz": 1.0, "depth_db": 3.0}, r"depth_db=3.0 must be <= 0 dB"),
+        ({"f_hz": 10.0, "width_hz": 1.0, "depth_db": float("-inf")}, r"depth_db=-inf must be finite dB"),
+    ],
+)
 def test_bad_notch_is_rejected(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         Notch(**kwargs)
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"zeta_zero": 0.1, "zeta_pole": 0.0}, r"zeta_pole=0.0 must be finite and > 0"),
-    ({"zeta_zero": 0.5, "zeta_pole": 0.2}, r"zeta_zero=0.5 must lie in \(0, 0.2\]"),
-    ({"zeta_zero": 0.0, "zeta_pole": 0.2}, r"zeta_zero=0.0 must lie in \(0, 0.2\]"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"zeta_zero": 0.1, "zeta_pole": 0.0}, r"zeta_pole=0.0 must be finite and > 0"),
+        ({"zeta_zero": 0.5, "zeta_pole": 0.2}, r"zeta_zero=0.5 must lie in \(0, 0.2\]"),
+        ({"zeta_zero": 0.0, "zeta_pole": 0.2}, r"zeta_zero=0.0 must lie in \(0, 0.2\]"),
+    ],
+)
 def test_bad_notch_damping_is_rejected(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         Notch.from_damping(10.0, **kwargs)
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"pi": 0.1}, r"pi must be a VelocityPI, got float"),
-    ({"notches": ("notch",)}, r"notches must be Notch objects, got str"),
-    ({"current_loop": 300.0}, r"current_loop must be a CurrentLoopLag \(fc_hz=...\) or None, got float"),
-    ({"delay": 1e-3}, r"delay must be a TimeDelay \(delay_s=...\) or None, got float"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"pi": 0.1}, r"pi must be a VelocityPI, got float"),
+        ({"notches": ("notch",)}, r"notches must be Notch objects, got str"),
+        ({"current_loop": 300.0}, r"current_loop must be a CurrentLoopLag \(fc_hz=...\) or None, got float"),
+        ({"delay": 1e-3}, r"delay must be a TimeDelay \(delay_s=...\) or None, got float"),
+    ],
+)
 def test_bad_controller_is_rejected(kwargs, match):
     args = {"pi": VelocityPI(kp=1.0), **kwargs}
     with pytest.raises(ParameterError, match=match):

@@ -36,10 +36,16 @@ def _plants(base):
 @pytest.mark.parametrize(("pm", "fc"), [(45.0, 4.0), (60.0, 5.0), (80.0, 3.0)])
 def test_gains_for_a_phase_margin_round_trip_through_python_control(base, name, pm, fc):
     _, plant, output, tf = next(p for p in _plants(base) if p[0] == name)
-    d = gains_for_phase_margin(plant, phase_margin_deg=pm, crossover_hz=fc, output=output,
-                               delay=TimeDelay(delay_s=5e-4), current_loop=CurrentLoopLag(fc_hz=400.0))
+    d = gains_for_phase_margin(
+        plant,
+        phase_margin_deg=pm,
+        crossover_hz=fc,
+        output=output,
+        delay=TimeDelay(delay_s=5e-4),
+        current_loop=CurrentLoopLag(fc_hz=400.0),
+    )
     _gm, pm_ct, _wcg, wcp = control.margin(_ct_loop(d, tf))
-    assert pm_ct == pytest.approx(pm, abs=0.5)          # the tolerance; here exact to ~1e-7
+    assert pm_ct == pytest.approx(pm, abs=0.5)  # the tolerance; here exact to ~1e-7
     assert wcp / (2 * math.pi) == pytest.approx(fc, rel=0.005)
     assert d.analysis.phase_margin_deg == pytest.approx(pm, abs=1e-6)
     assert "phase margin" in d.target and d.pi is d.controller.pi
@@ -48,8 +54,14 @@ def test_gains_for_a_phase_margin_round_trip_through_python_control(base, name, 
 def test_gains_with_the_suggested_notch_reach_the_phase_margin_on_the_load_loop(base):
     tors = base.mode("torsional")
     notch = Notch.from_damping(tors.f_hz, zeta_zero=tors.zeta, zeta_pole=1.0)
-    d = gains_for_phase_margin(base, phase_margin_deg=55.0, crossover_hz=6.0, output="load-velocity", notches=notch,
-                               delay=TimeDelay(delay_s=5e-4))
+    d = gains_for_phase_margin(
+        base,
+        phase_margin_deg=55.0,
+        crossover_hz=6.0,
+        output="load-velocity",
+        notches=notch,
+        delay=TimeDelay(delay_s=5e-4),
+    )
     _gm, pm_ct, _wcg, wcp = control.margin(_ct_loop(d, base.transfer_function("load-velocity", "current")))
     assert pm_ct == pytest.approx(55.0, abs=0.5) and wcp / (2 * math.pi) == pytest.approx(6.0, rel=0.005)
     assert d.controller.notches == (notch,)
@@ -65,8 +77,14 @@ def test_gains_from_a_dense_frf_round_trip_through_python_control(base):
 
 def test_gains_for_a_bandwidth_give_it_with_the_phase_margin(base):
     calls = []
-    d = gains_for_phase_margin(base, phase_margin_deg=60.0, bandwidth_hz=8.0, output="load-velocity",
-                               delay=TimeDelay(delay_s=5e-4), progress=lambda k, n: calls.append((k, n)))
+    d = gains_for_phase_margin(
+        base,
+        phase_margin_deg=60.0,
+        bandwidth_hz=8.0,
+        output="load-velocity",
+        delay=TimeDelay(delay_s=5e-4),
+        progress=lambda k, n: calls.append((k, n)),
+    )
     assert calls == [(k, BANDWIDTH_SEARCH[2]) for k in range(1, BANDWIDTH_SEARCH[2] + 1)]
     loop = _ct_loop(d, base.transfer_function("load-velocity", "current"))
     assert control.margin(loop)[1] == pytest.approx(60.0, abs=0.5)
@@ -88,16 +106,23 @@ def test_gains_for_a_crossover_put_it_there(base):
 
 
 def test_a_phase_margin_that_needs_lead_is_an_error_saying_what_a_pi_reaches(base):
-    with pytest.raises(FitError, match=r"phase margin 60° at 20 Hz cannot be reached with a PI: the plant and "
-                                       r"filters have phase -214.9° there, so the best a PI gives is a phase margin "
-                                       r"of -34.9"):
-        gains_for_phase_margin(base, phase_margin_deg=60.0, crossover_hz=20.0, output="load-velocity",
-                               delay=TimeDelay(delay_s=5e-4))
+    with pytest.raises(
+        FitError,
+        match=r"phase margin 60° at 20 Hz cannot be reached with a PI: the plant and "
+        r"filters have phase -214.9° there, so the best a PI gives is a phase margin "
+        r"of -34.9",
+    ):
+        gains_for_phase_margin(
+            base, phase_margin_deg=60.0, crossover_hz=20.0, output="load-velocity", delay=TimeDelay(delay_s=5e-4)
+        )
 
 
 def test_a_phase_margin_below_what_a_pi_can_lose_is_an_error(base):
-    with pytest.raises(FitError, match=r"would need more than 90° of phase lag from the PI; the least phase margin "
-                                       r"a PI gives there is 88.1°"):
+    with pytest.raises(
+        FitError,
+        match=r"would need more than 90° of phase lag from the PI; the least phase margin "
+        r"a PI gives there is 88.1°",
+    ):
         gains_for_phase_margin(base.rigid(), phase_margin_deg=1.0, crossover_hz=0.1)
 
 
@@ -112,18 +137,26 @@ def test_a_worse_crossover_elsewhere_is_an_error_listing_the_crossings():
     # collocated structural mode (anti-resonance 15 Hz, resonance 20 Hz, ζ 0.02) behind an integrator and a
     # 10 ms delay: the resonance peak crosses 0 dB with a smaller phase margin than the 60° asked at 5 Hz
     wr, wa = 2 * math.pi * 20.0, 2 * math.pi * 15.0
-    plant = Rational(np.polymul([100.0], [1 / wa**2, 0.04 / wa, 1.0]),
-                     np.polymul([1.0, 0.0], [1 / wr**2, 0.04 / wr, 1.0]))
-    with pytest.raises(FitError, match=r"put \|L\| = 1 at 5 Hz, but the loop's worst crossover is elsewhere — it "
-                                       r"crosses 0 dB at 5 Hz \(PM 60°\), 18.52 Hz"):
+    plant = Rational(
+        np.polymul([100.0], [1 / wa**2, 0.04 / wa, 1.0]), np.polymul([1.0, 0.0], [1 / wr**2, 0.04 / wr, 1.0])
+    )
+    with pytest.raises(
+        FitError,
+        match=r"put \|L\| = 1 at 5 Hz, but the loop's worst crossover is elsewhere — it "
+        r"crosses 0 dB at 5 Hz \(PM 60°\), 18.52 Hz",
+    ):
         gains_for_phase_margin(plant, phase_margin_deg=60.0, crossover_hz=5.0, delay=TimeDelay(delay_s=0.01))
 
 
 def test_an_unreachable_bandwidth_is_an_error_naming_the_search(base):
-    with pytest.raises(FitError, match=r"no crossover between 50 and 2000 Hz gives a bandwidth of 1000 Hz with a "
-                                       r"phase margin of 60°"):
-        gains_for_phase_margin(base, phase_margin_deg=60.0, bandwidth_hz=1000.0, output="load-velocity",
-                               delay=TimeDelay(delay_s=5e-4))
+    with pytest.raises(
+        FitError,
+        match=r"no crossover between 50 and 2000 Hz gives a bandwidth of 1000 Hz with a "
+        r"phase margin of 60°",
+    ):
+        gains_for_phase_margin(
+            base, phase_margin_deg=60.0, bandwidth_hz=1000.0, output="load-velocity", delay=TimeDelay(delay_s=5e-4)
+        )
 
 
 def test_bad_gain_requests_are_rejected(base):

@@ -46,17 +46,36 @@ def _cases():
     return [
         ("motor, PI", "motor-velocity", Controller(pi=pi), lambda: ct_pi()),
         ("load, PI", "load-velocity", Controller(pi=pi), lambda: ct_pi()),
-        ("load, PI + notch", "load-velocity", Controller(pi=pi, notches=(notch,)),
-         lambda: ct_pi() * _ct_notch(tors_f, tors_z, 1.0)),
-        ("motor, PI + current loop", "motor-velocity", Controller(pi=pi, current_loop=CurrentLoopLag(fc_hz=150.0)),
-         lambda: ct_pi() * control.tf([1.0], [1 / (2 * math.pi * 150.0), 1.0])),
-        ("motor, PI + delay", "motor-velocity", Controller(pi=pi, delay=TimeDelay(delay_s=5e-4)),
-         lambda: ct_pi() * control.tf(*control.pade(5e-4, ORACLE_PADE))),
-        ("load, PI + delay", "load-velocity", Controller(pi=pi, delay=TimeDelay(delay_s=5e-4)),
-         lambda: ct_pi() * control.tf(*control.pade(5e-4, ORACLE_PADE))),
-        ("load, PI + notch + delay", "load-velocity",
-         Controller(pi=pi, notches=(notch,), delay=TimeDelay(delay_s=5e-4)),
-         lambda: ct_pi() * _ct_notch(tors_f, tors_z, 1.0) * control.tf(*control.pade(5e-4, ORACLE_PADE))),
+        (
+            "load, PI + notch",
+            "load-velocity",
+            Controller(pi=pi, notches=(notch,)),
+            lambda: ct_pi() * _ct_notch(tors_f, tors_z, 1.0),
+        ),
+        (
+            "motor, PI + current loop",
+            "motor-velocity",
+            Controller(pi=pi, current_loop=CurrentLoopLag(fc_hz=150.0)),
+            lambda: ct_pi() * control.tf([1.0], [1 / (2 * math.pi * 150.0), 1.0]),
+        ),
+        (
+            "motor, PI + delay",
+            "motor-velocity",
+            Controller(pi=pi, delay=TimeDelay(delay_s=5e-4)),
+            lambda: ct_pi() * control.tf(*control.pade(5e-4, ORACLE_PADE)),
+        ),
+        (
+            "load, PI + delay",
+            "load-velocity",
+            Controller(pi=pi, delay=TimeDelay(delay_s=5e-4)),
+            lambda: ct_pi() * control.tf(*control.pade(5e-4, ORACLE_PADE)),
+        ),
+        (
+            "load, PI + notch + delay",
+            "load-velocity",
+            Controller(pi=pi, notches=(notch,), delay=TimeDelay(delay_s=5e-4)),
+            lambda: ct_pi() * _ct_notch(tors_f, tors_z, 1.0) * control.tf(*control.pade(5e-4, ORACLE_PADE)),
+        ),
     ]
 
 
@@ -86,15 +105,15 @@ def test_worst_margins_equal_python_controls_on_transfer_functions(base, name, o
         # without delay or lag |L| → 0 with phase -90°: sup |S| = 1 is approached at infinite frequency;
         # python-control's sm is its largest local maximum (here below 1), ours the top of the band, with a warning
         assert 1.0 / sm < ours.ms < 1.0
-        assert ours.warnings == ("peak sensitivity: |S| is largest at the top of the band, 1e+04 Hz; Ms may be "
-                                 "larger outside it",)
+        assert ours.warnings == (
+            "peak sensitivity: |S| is largest at the top of the band, 1e+04 Hz; Ms may be larger outside it",
+        )
 
 
 @pytest.mark.parametrize(("name", "output", "controller", "ct_controller"), CASES, ids=IDS)
 def test_every_crossing_equals_python_controls_in_the_band(base, name, output, controller, ct_controller):
     ours = analyze_loop(base, controller, output=output)
-    gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(_oracle_loop(base, output, ct_controller),
-                                                            returnall=True)
+    gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(_oracle_loop(base, output, ct_controller), returnall=True)
     lo, hi = ours.f_hz[0], (ORACLE_F_MAX_HZ if controller.delay is not None else ours.f_hz[-1])
     keep_p = (wpc / (2 * math.pi) > lo) & (wpc / (2 * math.pi) < hi)
     keep_g = (wgc / (2 * math.pi) > lo) & (wgc / (2 * math.pi) < hi)
@@ -168,8 +187,7 @@ def test_a_fitted_model_with_effects_is_a_plant(base, example_pi):
 
 def test_sparse_lines_give_warnings_where_the_interpolation_is_off(base, example_controller):
     exact = analyze_loop(base, example_controller, output="load-velocity")
-    sparse = analyze_loop(base.frequency_response(np.logspace(-1, 3.3, 44), output="load-velocity"),
-                          example_controller)
+    sparse = analyze_loop(base.frequency_response(np.logspace(-1, 3.3, 44), output="load-velocity"), example_controller)
     text = " | ".join(sparse.warnings)
     assert "gain crossover at" in text and "phase crossover at" in text and "peak sensitivity" in text
     assert "measure with denser lines there" in text
@@ -181,8 +199,9 @@ def test_sparse_lines_give_warnings_where_the_interpolation_is_off(base, example
 
 def test_dense_lines_give_no_warning_and_the_exact_margins(base, example_controller):
     exact = analyze_loop(base, example_controller, output="load-velocity")
-    dense = analyze_loop(base.frequency_response(np.logspace(-1, 3.3, 1721), output="load-velocity"),
-                         example_controller)
+    dense = analyze_loop(
+        base.frequency_response(np.logspace(-1, 3.3, 1721), output="load-velocity"), example_controller
+    )
     assert dense.warnings == ()
     assert dense.gain_margin_db == pytest.approx(exact.gain_margin_db, abs=0.1)
     assert dense.phase_margin_deg == pytest.approx(exact.phase_margin_deg, abs=0.5)
@@ -227,28 +246,53 @@ def test_arrays_of_the_result_are_read_only(base, example_controller):
         a.open_loop[0] = 0.0
 
 
-@pytest.mark.parametrize(("plant", "kwargs", "match"), [
-    (FRF(f_hz=[1.0, 2.0], h=[1.0, 1.0], input="current", output="motor-angle"), {},
-     r"needs an FRF from current to a rotational velocity \(rad/s per A\), got current → motor-angle"),
-    (FRF(f_hz=[1.0], h=[1.0], input="current", output="motor-velocity"), {},
-     r"the FRF has 1 line; the loop analysis needs at least 2"),
-    (FRF(f_hz=[1.0, 2.0], h=[1.0, 1.0], input="current", output="motor-velocity"), {"f_hz": [1.0, 2.0, 3.0]},
-     r"f_hz is for models: a measured FRF is analysed at its own lines"),
-    (Rational([1.0], [1.0, 1.0]), {"f_hz": [1.0, 2.0]},
-     r"f_hz must hold at least 3 strictly increasing frequencies > 0 Hz"),
-    (Rational([1.0], [1.0, 1.0]), {"f_hz": [1.0, 3.0, 2.0]},
-     r"f_hz must hold at least 3 strictly increasing frequencies > 0 Hz"),
-    ("plant", {}, r"plant must be a model with frequency_response\(f_hz, output=, input=\), a Rational or an FRF, "
-                  r"got str"),
-])
+@pytest.mark.parametrize(
+    ("plant", "kwargs", "match"),
+    [
+        (
+            FRF(f_hz=[1.0, 2.0], h=[1.0, 1.0], input="current", output="motor-angle"),
+            {},
+            r"needs an FRF from current to a rotational velocity \(rad/s per A\), got current → motor-angle",
+        ),
+        (
+            FRF(f_hz=[1.0], h=[1.0], input="current", output="motor-velocity"),
+            {},
+            r"the FRF has 1 line; the loop analysis needs at least 2",
+        ),
+        (
+            FRF(f_hz=[1.0, 2.0], h=[1.0, 1.0], input="current", output="motor-velocity"),
+            {"f_hz": [1.0, 2.0, 3.0]},
+            r"f_hz is for models: a measured FRF is analysed at its own lines",
+        ),
+        (
+            Rational([1.0], [1.0, 1.0]),
+            {"f_hz": [1.0, 2.0]},
+            r"f_hz must hold at least 3 strictly increasing frequencies > 0 Hz",
+        ),
+        (
+            Rational([1.0], [1.0, 1.0]),
+            {"f_hz": [1.0, 3.0, 2.0]},
+            r"f_hz must hold at least 3 strictly increasing frequencies > 0 Hz",
+        ),
+        (
+            "plant",
+            {},
+            r"plant must be a model with frequency_response\(f_hz, output=, input=\), a Rational or an FRF, "
+            r"got str",
+        ),
+    ],
+)
 def test_bad_plants_and_grids_are_rejected(example_controller, plant, kwargs, match):
     with pytest.raises(ParameterError, match=match):
         analyze_loop(plant, example_controller, **kwargs)
 
 
 def test_a_python_control_system_is_rejected_with_the_conversion_to_use(example_controller):
-    with pytest.raises(ParameterError, match=r"python-control TransferFunction: convert it with "
-                                             r"drivefreq.Rational.from_control"):
+    with pytest.raises(
+        ParameterError,
+        match=r"python-control TransferFunction: convert it with "
+        r"drivefreq.Rational.from_control",
+    ):
         analyze_loop(control.tf([1.0], [1.0, 1.0]), example_controller)
 
 

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from drivefreq import FRF, Rational
-from drivefreq.design import (NOTCH_RULE, Controller, Notch, TimeDelay, analyze_loop, find_resonance,
-                              suggest_notch)
+from drivefreq.design import NOTCH_RULE, Controller, Notch, TimeDelay, analyze_loop, find_resonance, suggest_notch
 from drivefreq.design.notch import N_NOTCH_CANDIDATES
 from drivefreq.errors import DataError, FitError, ParameterError
 from tests.design.conftest import EXAMPLE_KP, EXAMPLE_TI_S
@@ -22,8 +21,9 @@ ORACLE_PADE = 8
 
 def _ct_margins(base, output, notch, *, delay_s):
     """Worst GM (dB, Hz) and PM (°, Hz) of PI (+ notch) (+ delay) · plant, all built with python-control."""
-    loop = control.tf([EXAMPLE_KP * EXAMPLE_TI_S, EXAMPLE_KP], [EXAMPLE_TI_S, 0.0]) * \
-        base.transfer_function(output, "current")
+    loop = control.tf([EXAMPLE_KP * EXAMPLE_TI_S, EXAMPLE_KP], [EXAMPLE_TI_S, 0.0]) * base.transfer_function(
+        output, "current"
+    )
     if notch is not None:
         w = 2 * math.pi * notch.f_hz
         loop = loop * control.tf([1.0, 2 * notch.zeta_zero * w, w * w], [1.0, 2 * notch.zeta_pole * w, w * w])
@@ -47,7 +47,7 @@ def test_notch_raises_the_load_loop_gain_margin_as_python_control_computes_it(ba
     before = _ct_margins(base, "load-velocity", None, delay_s=delay_s)
     after = _ct_margins(base, "load-velocity", s.notch, delay_s=delay_s)
     for ours, oracle in ((s.before, before), (s.after, after)):
-        assert ours.gain_margin_db == pytest.approx(oracle[0], abs=1e-6)   # exact both ways (see test_loop)
+        assert ours.gain_margin_db == pytest.approx(oracle[0], abs=1e-6)  # exact both ways (see test_loop)
         assert ours.gain_margin_hz == pytest.approx(oracle[1], rel=1e-6)
         assert ours.phase_margin_deg == pytest.approx(oracle[2], abs=1e-6)
         assert ours.crossover_hz == pytest.approx(oracle[3], rel=1e-6)
@@ -88,8 +88,9 @@ def test_suggestion_reports_progress_and_serializes(base, example_controller):
 def _second_order_frf(f_n, zeta, f_hz):
     """Velocity per current whose acceleration |2πf·H| is exactly 1/|1 - r² + 2jζr| (r = f/f_n)."""
     r = f_hz / f_n
-    return FRF(f_hz=f_hz, h=1.0 / ((1 - r * r + 2j * zeta * r) * 2j * np.pi * f_hz), input="current",
-               output="load-velocity")
+    return FRF(
+        f_hz=f_hz, h=1.0 / ((1 - r * r + 2j * zeta * r) * 2j * np.pi * f_hz), input="current", output="load-velocity"
+    )
 
 
 @pytest.mark.parametrize("zeta", [0.02, 0.1, 0.3])
@@ -170,6 +171,9 @@ def test_a_loop_without_phase_crossover_has_nothing_for_a_notch_to_raise(base, e
 
 
 def test_no_notch_within_a_zero_phase_budget_is_an_error_naming_the_best(base, example_controller):
-    with pytest.raises(FitError, match=r"no notch at 9.607 Hz \(ζp 0.29–1\) raises the gain margin of 32.9 dB "
-                                       r"\(at 504.1 Hz\) while losing at most 0° of the 107° phase margin"):
+    with pytest.raises(
+        FitError,
+        match=r"no notch at 9.607 Hz \(ζp 0.29–1\) raises the gain margin of 32.9 dB "
+        r"\(at 504.1 Hz\) while losing at most 0° of the 107° phase margin",
+    ):
         suggest_notch(base, example_controller, output="motor-velocity", max_pm_loss_deg=0.0)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests._htmlcheck import parse
 from drivefreq import get_axis
 from drivefreq.design import analyze_loop, gains_for_phase_margin, suggest_notch
 from drivefreq.errors import ParameterError
+from tests._htmlcheck import parse
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.report import Report, build_report, render_html  # noqa: E402
@@ -21,26 +21,33 @@ STEPS = ["Measure the load-side FRF at 2 % and 5 % of the current limit.", "Try 
 def results(base, example_controller):
     motor = analyze_loop(base, example_controller, output="motor-velocity")
     notch = suggest_notch(base, example_controller, output="load-velocity")
-    sparse = analyze_loop(base.frequency_response(np.logspace(-1, 3.3, 44), output="load-velocity"),
-                          example_controller)
-    gains = gains_for_phase_margin(base, phase_margin_deg=60.0, crossover_hz=5.0, output="motor-velocity",
-                                   delay=example_controller.delay)
+    sparse = analyze_loop(base.frequency_response(np.logspace(-1, 3.3, 44), output="load-velocity"), example_controller)
+    gains = gains_for_phase_margin(
+        base, phase_margin_deg=60.0, crossover_hz=5.0, output="motor-velocity", delay=example_controller.delay
+    )
     return motor, notch, sparse, gains
 
 
 def _with_design(section):
     """A base-axis report with the design section before the parameters (how the job will wire it)."""
     r = build_report(get_axis("base"))
-    return Report(title=r.title, subtitle=r.subtitle, sections=r.sections[:-1] + (section,) + r.sections[-1:],
-                  provenance=r.provenance)
+    return Report(
+        title=r.title,
+        subtitle=r.subtitle,
+        sections=r.sections[:-1] + (section,) + r.sections[-1:],
+        provenance=r.provenance,
+    )
 
 
 @pytest.fixture(scope="module")
 def html_doc(results):
     motor, notch, sparse, gains = results
-    section = design_section([("motor loop", motor), ("load loop", notch.before), ("load loop, 10 lines/decade",
-                                                                                   sparse)],
-                             notch=notch, gains=gains, next_steps=STEPS)
+    section = design_section(
+        [("motor loop", motor), ("load loop", notch.before), ("load loop, 10 lines/decade", sparse)],
+        notch=notch,
+        gains=gains,
+        next_steps=STEPS,
+    )
     return render_html(_with_design(section))
 
 
@@ -54,7 +61,7 @@ def test_design_section_renders_its_three_figures_in_place(html_doc):
 
 def _svg_label(doc, key):
     """The aria-label of the <svg> inside the figure *key*."""
-    tag = doc[doc.index("<svg", doc.index(f'<figure id="{key}">')):]
+    tag = doc[doc.index("<svg", doc.index(f'<figure id="{key}">')) :]
     return tag[: tag.index(">")]
 
 
@@ -73,9 +80,9 @@ def test_the_figures_carry_the_margins_the_analysis_found(html_doc, results):
 def test_the_tables_notch_gains_warnings_and_next_steps_are_in_the_text(html_doc, results):
     _motor, notch, _sparse, gains = results
     text = parse(html_doc).all_text
-    assert "2.38" in text and "19.7" in text                       # GM before and after the notch
-    assert "9.607 Hz, width 19.2 Hz, depth −10.7 dB (ζz 0.29, ζp 1)" in text     # the notch as suggested
-    assert "centre and zeros on the resonance" in text             # its rule
+    assert "2.38" in text and "19.7" in text  # GM before and after the notch
+    assert "9.607 Hz, width 19.2 Hz, depth −10.7 dB (ζz 0.29, ζp 1)" in text  # the notch as suggested
+    assert "centre and zeros on the resonance" in text  # its rule
     assert "phase margin 60° at 5 Hz" in text and gains.pi.describe() in text
     assert "load loop, 10 lines/decade: gain crossover at" in text  # the sparse FRF's warning
     assert STEPS[0] in text

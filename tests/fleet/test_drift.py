@@ -30,8 +30,14 @@ from drivefreq.nonlinear import NonlinearDrive, equivalent_linear
 
 #: Relative scatter of each fitted parameter of one test (8 s at 500 Hz, random excitation; the median
 #: reported standard error of 30 simulated tests of the base and upper-arm presets at 5 %).
-SCATTER = {"inertia_motor": 5e-4, "inertia_load": 0.025, "damping_motor": 0.015, "damping_load": 0.5,
-           "stiffness": 0.013, "shaft_damping": 0.05}
+SCATTER = {
+    "inertia_motor": 5e-4,
+    "inertia_load": 0.025,
+    "damping_motor": 0.015,
+    "damping_load": 0.5,
+    "stiffness": 0.013,
+    "shaft_damping": 0.05,
+}
 LEVELS = (5.0, 15.0)
 PARAMS = tuple(SCATTER)
 
@@ -54,31 +60,47 @@ BASE = {p: 1.0 for p in PARAMS}
 
 def test_a_move_beyond_the_margin_is_flagged_with_its_numbers_and_a_smaller_one_is_not():
     # combined σ = hypot(0.01, 0.01) = 0.01414: 0.06 is 4.24σ (> 4), 0.05 is 3.54σ (< 4)
-    rows = _history([("2025-01-01", BASE), ("2025-03-01", {**BASE, "stiffness": 0.95}),
-                     ("2025-05-01", {**BASE, "stiffness": 0.94})])
+    rows = _history(
+        [("2025-01-01", BASE), ("2025-03-01", {**BASE, "stiffness": 0.95}), ("2025-05-01", {**BASE, "stiffness": 0.94})]
+    )
     d = fleet_drift(rows, units={"stiffness": "N·m/rad"})
     (a,) = d.flagged
     (m,) = a.moves
-    assert (a.robot, a.axis, a.cause, a.date_first, a.date_last) == ("R1", "base", "stiffness-loss", "2025-01-01",
-                                                                     "2025-05-01")
+    assert (a.robot, a.axis, a.cause, a.date_first, a.date_last) == (
+        "R1",
+        "base",
+        "stiffness-loss",
+        "2025-01-01",
+        "2025-05-01",
+    )
     assert (m.parameter, m.against, m.date_reference, m.date, m.reference, m.value) == (
-        "stiffness", "history", "2025-01-01", "2025-05-01", 1.0, 0.94)
+        "stiffness",
+        "history",
+        "2025-01-01",
+        "2025-05-01",
+        1.0,
+        0.94,
+    )
     assert m.sigma == pytest.approx(math.sqrt(2) * 0.01) and m.z == pytest.approx(-0.06 / (math.sqrt(2) * 0.01))
     assert m.change_pct == pytest.approx(-6.0)
     assert m.describe() == "stiffness -6 % (1 → 0.94 N·m/rad, z -4.2) at 5 %"
-    assert a.line() == ("R1 base (2025-05-01): stiffness loss — since 2025-01-01: stiffness -6 % "
-                        "(1 → 0.94 N·m/rad, z -4.2) at 5 %")
+    assert a.line() == (
+        "R1 base (2025-05-01): stiffness loss — since 2025-01-01: stiffness -6 % (1 → 0.94 N·m/rad, z -4.2) at 5 %"
+    )
     assert fleet_drift(rows[:2]).flagged == ()
     assert fleet_drift(rows, margin=5.0).flagged == ()
 
 
 def test_a_fall_of_stiffness_at_the_small_level_only_is_a_clearance_and_at_both_levels_a_loss():
     s = {p: 0.01 for p in PARAMS}
+
     def axis(robot, k_small, k_large):
-        return (_history([("2025-01-01", BASE), ("2025-06-01", {**BASE, "stiffness": k_small})], robot=robot,
-                         level="5", stds=s)
-                + _history([("2025-01-01", BASE), ("2025-06-01", {**BASE, "stiffness": k_large})], robot=robot,
-                           level="15", stds=s))
+        return _history(
+            [("2025-01-01", BASE), ("2025-06-01", {**BASE, "stiffness": k_small})], robot=robot, level="5", stds=s
+        ) + _history(
+            [("2025-01-01", BASE), ("2025-06-01", {**BASE, "stiffness": k_large})], robot=robot, level="15", stds=s
+        )
+
     # relative falls 0.30 and 0.10: their difference 0.20 against σ = hypot(0.01414, 0.01414) = 0.02 is 10σ
     assert fleet_drift(axis("R1", 0.70, 0.90)).causes() == {("R1", "base"): "backlash"}
     # 0.30 and 0.27: 1.5σ < CAUSE_MARGIN
@@ -88,45 +110,58 @@ def test_a_fall_of_stiffness_at_the_small_level_only_is_a_clearance_and_at_both_
     assert fleet_drift(axis("R1", 0.70, 0.90)[:2]).causes() == {("R1", "base"): "stiffness-loss"}
 
 
-@pytest.mark.parametrize("change,cause", [
-    ({"damping_motor": 1.3}, "friction-rise"),
-    ({"inertia_load": 1.2}, "other"),
-    ({"damping_motor": 1.3, "stiffness": 0.5}, "stiffness-loss"),   # the larger |z| names the cause
-    ({"damping_motor": 0.7}, "other"),                                # a damping that fell is no friction rise
-])
+@pytest.mark.parametrize(
+    "change,cause",
+    [
+        ({"damping_motor": 1.3}, "friction-rise"),
+        ({"inertia_load": 1.2}, "other"),
+        ({"damping_motor": 1.3, "stiffness": 0.5}, "stiffness-loss"),  # the larger |z| names the cause
+        ({"damping_motor": 0.7}, "other"),  # a damping that fell is no friction rise
+    ],
+)
 def test_the_cause_is_the_largest_move_of_its_kind(change, cause):
     rows = _history([("2025-01-01", BASE), ("2025-06-01", {**BASE, **change})])
     assert fleet_drift(rows).causes() == {("R1", "base"): cause}
 
 
-@pytest.mark.parametrize("effect,cause", [("structural-mode", "new-effect"), ("backlash", "backlash"),
-                                          ("coulomb-friction", "friction-rise")])
+@pytest.mark.parametrize(
+    "effect,cause", [("structural-mode", "new-effect"), ("backlash", "backlash"), ("coulomb-friction", "friction-rise")]
+)
 def test_a_new_effect_that_earns_its_place_flags_the_axis(effect, cause):
     rows = _history([("2025-01-01", BASE), ("2025-06-01", BASE)])
     rows[1] = {**rows[1], "suggestion": effect}
     (a,) = fleet_drift(rows).flagged
     assert (a.cause, a.new_effect, a.moves) == (cause, effect, ())
     assert a.line().endswith(f"— new: {effect} earns its place")
-    rows[0] = {**rows[0], "suggestion": effect}                       # there from the start: not new
+    rows[0] = {**rows[0], "suggestion": effect}  # there from the start: not new
     assert fleet_drift(rows).flagged == ()
 
 
 def test_an_axis_out_of_the_fleet_is_flagged_against_the_fleet_median_and_spread():
     rng = np.random.default_rng(4)
-    rows = [_row(f"R{i}", "base", "2025-01-01", "5", {"stiffness": 2.0 * (1 + 0.05 * rng.standard_normal())},
-                 {"stiffness": 0.02}) for i in range(20)]
+    rows = [
+        _row(
+            f"R{i}",
+            "base",
+            "2025-01-01",
+            "5",
+            {"stiffness": 2.0 * (1 + 0.05 * rng.standard_normal())},
+            {"stiffness": 0.02},
+        )
+        for i in range(20)
+    ]
     rows.append(_row("R99", "base", "2025-01-01", "5", {"stiffness": 1.2}, {"stiffness": 0.02}))
     d = fleet_drift(rows)
     ks = np.array([r["stiffness"] for r in rows])
     med = float(np.median(ks))
     mad = 1.4826 * float(np.median(np.abs(ks - med)))
     core = ks[np.abs(ks - med) <= 5 * mad]
-    assert core.size == 20                                            # R99 is out of the spread's core
+    assert core.size == 20  # R99 is out of the spread's core
     assert d.references[("base", "5")]["stiffness"] == pytest.approx((med, float(np.std(core, ddof=1)), 20))
     (a,) = d.flagged
     assert (a.robot, a.cause) == ("R99", "fleet-outlier") and a.moves[0].against == "fleet"
     assert "against the fleet: stiffness" in a.line() and "the fleet median" in a.line()
-    assert fleet_drift(rows[-FLEET_MINIMUM + 1:]).references == {}    # too few axes for a reference
+    assert fleet_drift(rows[-FLEET_MINIMUM + 1 :]).references == {}  # too few axes for a reference
 
 
 def test_the_fleet_bound_is_students_prediction_bound_of_the_margins_tail():
@@ -136,8 +171,8 @@ def test_the_fleet_bound_is_students_prediction_bound_of_the_margins_tail():
 
     # a normal tail of 4σ (6.3e-5 two-sided) for a fleet known by n axes: t_{n-1} quantile × sqrt(1 + 1/n)
     assert _fleet_bound(4.0, 34) == pytest.approx(stats.t.isf(stats.norm.sf(4.0), 33) * math.sqrt(1 + 1 / 34))
-    assert 4.6 < _fleet_bound(4.0, 34) < 4.7 and 4.05 < _fleet_bound(4.0, 200) < 4.15   # the docstring's
-    assert _fleet_bound(4.0, 10**6) == pytest.approx(4.0, abs=1e-3)     # a fleet known exactly: the margin
+    assert 4.6 < _fleet_bound(4.0, 34) < 4.7 and 4.05 < _fleet_bound(4.0, 200) < 4.15  # the docstring's
+    assert _fleet_bound(4.0, 10**6) == pytest.approx(4.0, abs=1e-3)  # a fleet known exactly: the margin
 
 
 def test_a_point_just_inside_the_fleet_bound_is_not_flagged_and_just_outside_is():
@@ -158,16 +193,17 @@ def test_a_point_just_inside_the_fleet_bound_is_not_flagged_and_just_outside_is(
 
 
 def test_a_new_effect_must_be_seen_at_every_level_of_the_latest_date():
-    two = (_history([("2025-01-01", BASE), ("2025-06-01", BASE)], level="5")
-           + _history([("2025-01-01", BASE), ("2025-06-01", BASE)], level="15"))
+    two = _history([("2025-01-01", BASE), ("2025-06-01", BASE)], level="5") + _history(
+        [("2025-01-01", BASE), ("2025-06-01", BASE)], level="15"
+    )
     one = [dict(r) for r in two]
-    one[1]["suggestion"] = "structural-mode"                         # at 5 % only
+    one[1]["suggestion"] = "structural-mode"  # at 5 % only
     assert fleet_drift(one).flagged == ()
     both = [dict(r) for r in one]
-    both[3]["suggestion"] = "structural-mode"                        # and at 15 %
+    both[3]["suggestion"] = "structural-mode"  # and at 15 %
     assert fleet_drift(both).causes() == {("R1", "base"): "new-effect"}
     other = [dict(r) for r in one]
-    other[3]["suggestion"] = "time-delay"                            # two different effects: not confirmed
+    other[3]["suggestion"] = "time-delay"  # two different effects: not confirmed
     assert fleet_drift(other).flagged == ()
 
 
@@ -186,8 +222,19 @@ def test_bad_margin_and_cause_are_parameter_errors():
         fleet_drift([], margin=0.0)
     with pytest.raises(ParameterError, match=r"^cause='rust' must be one of"):
         AxisDrift(robot="R1", axis="base", cause="rust", moves=(), new_effect="", date_first="", date_last="")
-    assert Move(parameter="k", against="history", level_pct="", date_reference="", date="", reference=0.0,
-                value=1.0, sigma=1.0).change_pct == math.inf
+    assert (
+        Move(
+            parameter="k",
+            against="history",
+            level_pct="",
+            date_reference="",
+            date="",
+            reference=0.0,
+            value=1.0,
+            sigma=1.0,
+        ).change_pct
+        == math.inf
+    )
 
 
 # ---------------------------------------------------------------- the acceptance figures

@@ -19,12 +19,34 @@ def _rows(n_robots: int, *, degraded: bool = True) -> list[dict]:
             for j, date in enumerate(("2025-01-06", "2025-07-06")):
                 soft = degraded and i == 0 and axis == "base" and j == 1
                 k = k0 * (0.75 if soft else 1 + 0.02 * rng.standard_normal())
-                rows.append({"robot": f"R{i:03d}", "axis": axis, "date": date, "status": "ok", "error": "",
-                             "level_pct": "5", "stiffness": k, "stiffness_std": 0.02 * k0, "damping_motor": 0.03,
-                             "damping_motor_std": 3e-4, "torsional_f_hz": f0 * np.sqrt(k / k0),
-                             "torsional_zeta": 0.3, "chi2_per_line": 1.0, "suggestion": ""})
-    rows.append({"robot": "R999", "axis": "base", "date": "2025-07-07", "status": "error",
-                 "error": "R999.npz: <not> a recording & more", "level_pct": ""})
+                rows.append(
+                    {
+                        "robot": f"R{i:03d}",
+                        "axis": axis,
+                        "date": date,
+                        "status": "ok",
+                        "error": "",
+                        "level_pct": "5",
+                        "stiffness": k,
+                        "stiffness_std": 0.02 * k0,
+                        "damping_motor": 0.03,
+                        "damping_motor_std": 3e-4,
+                        "torsional_f_hz": f0 * np.sqrt(k / k0),
+                        "torsional_zeta": 0.3,
+                        "chi2_per_line": 1.0,
+                        "suggestion": "",
+                    }
+                )
+    rows.append(
+        {
+            "robot": "R999",
+            "axis": "base",
+            "date": "2025-07-07",
+            "status": "error",
+            "error": "R999.npz: <not> a recording & more",
+            "level_pct": "",
+        }
+    )
     return rows
 
 
@@ -33,8 +55,15 @@ def test_the_report_shows_the_flags_the_modes_of_each_axis_type_and_the_table(tm
     drift = fleet_drift(rows, units={"stiffness": "N·m/rad"})
     manifest = tmp_path / "manifest.csv"
     manifest.write_text("robot,axis,date,file\n")
-    path = write_fleet_report(tmp_path / "fleet.html", drift, rows, n_rows=len(rows), units={"stiffness": "N·m/rad"},
-                              command="drivefreq fleet manifest.csv --out x", manifest=manifest)
+    path = write_fleet_report(
+        tmp_path / "fleet.html",
+        drift,
+        rows,
+        n_rows=len(rows),
+        units={"stiffness": "N·m/rad"},
+        command="drivefreq fleet manifest.csv --out x",
+        manifest=manifest,
+    )
     html = path.read_text(encoding="utf-8")
     s = parse(html)
     assert s.sections == ["fleet"] and s.scripts == 0
@@ -42,9 +71,9 @@ def test_the_report_shows_the_flags_the_modes_of_each_axis_type_and_the_table(tm
     assert sorted(s.figures) == ["fleet-modes-1", "fleet-modes-2"] and set(s.figures.values()) == {1}
     (flag,) = drift.flagged
     assert flag.robot == "R000" and flag.cause == "stiffness-loss" and flag.line() in s.all_text
-    assert "R999.npz: <not> a recording & more" in s.all_text          # escaped text, not markup
+    assert "R999.npz: <not> a recording & more" in s.all_text  # escaped text, not markup
     assert "&lt;not&gt;" in html and "<not>" not in html
-    assert html.count("R000 ⚑") == 2                                    # both rows of the flagged axis
+    assert html.count("R000 ⚑") == 2  # both rows of the flagged axis
     assert "all 49 rows" in s.all_text and "drivefreq fleet manifest.csv --out x" in s.all_text
     assert "sha256" in s.all_text
     assert "k (N·m/rad)" in s.all_text

@@ -10,8 +10,7 @@ from scipy import integrate, signal
 
 from drivefreq import AXES
 from drivefreq.errors import ParameterError
-from drivefreq.fleet.simulate import (BACKLASH_TWIST_FRACTION, DEGRADATIONS, SPREAD, STIFFNESS_LOSS, band_rms,
-                                      plan_fleet)
+from drivefreq.fleet.simulate import BACKLASH_TWIST_FRACTION, DEGRADATIONS, SPREAD, STIFFNESS_LOSS, band_rms, plan_fleet
 from drivefreq.models import TwoInertiaDrive
 from drivefreq.nonlinear import Friction, NonlinearDrive, PiecewiseLinearSpring
 
@@ -21,8 +20,15 @@ TWO_INERTIA = [AXES[n] for n in ("base", "upper-arm", "forearm")]
 def test_band_rms_is_the_rms_of_the_response_to_band_limited_white_current():
     # eq. 2 written here: Wm/Ic = Kt (Jl s² + (Bl + c) s + k) / D(s), D the characteristic polynomial
     m = AXES["base"].model
-    jm, jl, bm, bl, k, c, kt = (m.inertia_motor, m.inertia_load, m.damping_motor, m.damping_load, m.stiffness,
-                                m.shaft_damping, m.torque_constant)
+    jm, jl, bm, bl, k, c, kt = (
+        m.inertia_motor,
+        m.inertia_load,
+        m.damping_motor,
+        m.damping_load,
+        m.stiffness,
+        m.shaft_damping,
+        m.torque_constant,
+    )
     den = [jm * jl, jm * (bl + c) + jl * (bm + c), bm * bl + (bm + bl) * c + (jm + jl) * k, (bm + bl) * k]
     num = [kt * jl, kt * (bl + c), kt * k]
 
@@ -38,7 +44,7 @@ def test_band_rms_is_the_rms_of_the_response_to_band_limited_white_current():
 
 def test_the_spread_has_the_stated_relative_sizes_and_leaves_the_gear_ratio():
     plan = plan_fleet([AXES["upper-arm"]], robots=400, degraded=0, seed=5, level_pct=5.0, f_max_hz=100.0)
-    base = AXES["upper-arm"].model                                    # every parameter non-zero
+    base = AXES["upper-arm"].model  # every parameter non-zero
     for name, s in SPREAD.items():
         logs = np.log([getattr(a.model, name) / getattr(base, name) for a in plan])
         # 400 draws: the standard deviation is within 15 % of s (its sampling error is s/√800 ≈ 3.5 %)
@@ -46,7 +52,7 @@ def test_the_spread_has_the_stated_relative_sizes_and_leaves_the_gear_ratio():
     assert {a.model.gear_ratio for a in plan} == {base.gear_ratio}
     assert [a.robot for a in plan[:2]] == ["R001", "R002"]
     zero = plan_fleet([AXES["base"]], robots=3, degraded=0, seed=5, level_pct=5.0, f_max_hz=100.0)
-    assert {a.model.damping_load for a in zero} == {0.0}               # the base axis's Bl = 0 stays 0
+    assert {a.model.damping_load for a in zero} == {0.0}  # the base axis's Bl = 0 stays 0
 
 
 def test_the_degraded_axes_are_drawn_take_each_degradation_in_turn_and_the_seed_fixes_them():
@@ -54,8 +60,9 @@ def test_the_degraded_axes_are_drawn_take_each_degradation_in_turn_and_the_seed_
     kinds = [a.degradation for a in plan if a.degradation != "none"]
     assert kinds == [DEGRADATIONS[i % 3] for i in range(7)]
     again = plan_fleet(TWO_INERTIA, robots=10, degraded=7, seed=1, level_pct=5.0, f_max_hz=100.0)
-    assert [(a.robot, a.axis.name, a.degradation, a.size) for a in plan] == \
-           [(a.robot, a.axis.name, a.degradation, a.size) for a in again]
+    assert [(a.robot, a.axis.name, a.degradation, a.size) for a in plan] == [
+        (a.robot, a.axis.name, a.degradation, a.size) for a in again
+    ]
     other = plan_fleet(TWO_INERTIA, robots=10, degraded=7, seed=2, level_pct=5.0, f_max_hz=100.0)
     assert [a.degradation for a in other] != [a.degradation for a in plan]
 
@@ -83,11 +90,14 @@ def test_the_sizes_give_the_stated_equivalent_changes_at_the_smallest_level():
     assert all(a.plant(0.0) is a.model for a in plan) and isinstance(plan[0].model, TwoInertiaDrive)
 
 
-@pytest.mark.parametrize("options,message", [
-    ({"robots": 0}, r"^robots=0 must be an integer >= 1"),
-    ({"degraded": 4}, r"^degraded=4 is more than the 3 axes of 1 robots × 3 axes"),
-    ({"degraded": -1}, r"^degraded=-1 must be an integer >= 0"),
-])
+@pytest.mark.parametrize(
+    "options,message",
+    [
+        ({"robots": 0}, r"^robots=0 must be an integer >= 1"),
+        ({"degraded": 4}, r"^degraded=4 is more than the 3 axes of 1 robots × 3 axes"),
+        ({"degraded": -1}, r"^degraded=-1 must be an integer >= 0"),
+    ],
+)
 def test_bad_plans_are_parameter_errors(options, message):
     kwargs = {"robots": 1, "degraded": 0, "seed": 0, "level_pct": 5.0, "f_max_hz": 100.0, **options}
     with pytest.raises(ParameterError, match=message):

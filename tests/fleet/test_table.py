@@ -24,7 +24,7 @@ F_HZ = np.linspace(1.0, 100.0, 120)
 def _comparison(effects=(), seed=0):
     model = AXES["base"].model
     frf = noisy_frf(model, F_HZ, rel=0.02, seed=seed, effects=effects, metadata={"amplitude_pct": "5.0"})
-    return compare_model([frf], model, refine=False)   # as the fleet job runs it
+    return compare_model([frf], model, refine=False)  # as the fleet job runs it
 
 
 def test_the_result_columns_are_the_fit_and_its_modes_as_fitted():
@@ -32,16 +32,19 @@ def test_the_result_columns_are_the_fit_and_its_modes_as_fitted():
     cols, units = result_columns(c.fit, c.diagnosis)
     for name, p in c.fit.parameters.items():
         assert cols[name] == p.value and cols[f"{name}_std"] == p.std and units[name] == p.unit
-    assert cols["torque_constant_std"] is None                      # held at the axis's value
+    assert cols["torque_constant_std"] is None  # held at the axis's value
     # the modes of the fitted drive, checked against eq. 2's closed forms of the fitted parameters
     k, jl, c_, bl = (cols[n] for n in ("stiffness", "inertia_load", "shaft_damping", "damping_load"))
     assert cols["antiresonance_f_hz"] == pytest.approx(math.sqrt(k / jl) / (2 * math.pi), rel=1e-12)
     assert cols["antiresonance_zeta"] == pytest.approx((bl + c_) / (2 * math.sqrt(k * jl)), rel=1e-12)
-    tors, = [m for m in c.fit.base.modes() if m.name == "torsional"]
+    (tors,) = [m for m in c.fit.base.modes() if m.name == "torsional"]
     assert (cols["torsional_f_hz"], cols["torsional_zeta"]) == (tors.f_hz, tors.zeta)
     st = c.fit.statistics
-    assert (cols["chi2_per_line"], cols["within_noise"], cols["n_lines"]) == (st.chi2_per_line, st.within_noise,
-                                                                             st.n_lines)
+    assert (cols["chi2_per_line"], cols["within_noise"], cols["n_lines"]) == (
+        st.chi2_per_line,
+        st.within_noise,
+        st.n_lines,
+    )
     assert (cols["level_pct"], cols["n_frfs"], cols["structure"]) == ("5", 1, "two-inertia")
     assert st.within_noise and cols["suggestion"] == "" and cols["suggestion_parameters"] == ""
 
@@ -59,11 +62,36 @@ def test_the_top_suggestion_and_its_parameters_are_in_the_row():
 def _rows():
     c = _comparison()
     cols, units = result_columns(c.fit, c.diagnosis)
-    ok = [{"robot": f"R{i}", "axis": "base", "date": f"2025-01-{i + 1:02d}", "file": f"r{i}.npz", "line": i + 2,
-           "kind": "recording", "key": f"{i:064x}", "status": "ok", "error": "", **cols, "seconds": 0.5 + i,
-           "drivefreq_version": "x", "units": units} for i in range(6)]
-    bad = {"robot": "R9", "axis": "base", "date": "2025-02-01", "file": "bad.npz", "line": 9, "kind": "recording",
-           "key": "f" * 64, "status": "error", "error": "bad.npz: not a recording, \"quoted\"", "units": {}}
+    ok = [
+        {
+            "robot": f"R{i}",
+            "axis": "base",
+            "date": f"2025-01-{i + 1:02d}",
+            "file": f"r{i}.npz",
+            "line": i + 2,
+            "kind": "recording",
+            "key": f"{i:064x}",
+            "status": "ok",
+            "error": "",
+            **cols,
+            "seconds": 0.5 + i,
+            "drivefreq_version": "x",
+            "units": units,
+        }
+        for i in range(6)
+    ]
+    bad = {
+        "robot": "R9",
+        "axis": "base",
+        "date": "2025-02-01",
+        "file": "bad.npz",
+        "line": 9,
+        "kind": "recording",
+        "key": "f" * 64,
+        "status": "error",
+        "error": 'bad.npz: not a recording, "quoted"',
+        "units": {},
+    }
     return ok[:3] + [bad] + ok[3:]
 
 
@@ -78,10 +106,18 @@ def test_parquet_and_csv_hold_the_same_rows_in_the_same_columns_across_batches(t
     n = write_tables(factory, parquet=tmp_path / "t.parquet", csv_path=tmp_path / "t.csv", batch_rows=3)
     assert n == 7 and len(calls) == 2
     table = pq.read_table(tmp_path / "t.parquet")
-    names = ["inertia_motor", "inertia_load", "damping_motor", "damping_load", "stiffness", "shaft_damping",
-             "torque_constant", "gear_ratio"]
+    names = [
+        "inertia_motor",
+        "inertia_load",
+        "damping_motor",
+        "damping_load",
+        "stiffness",
+        "shaft_damping",
+        "torque_constant",
+        "gear_ratio",
+    ]
     assert table.column_names == table_columns(names)
-    assert table.column_names[:len(ID_COLUMNS)] == list(ID_COLUMNS) and "units" not in table.column_names
+    assert table.column_names[: len(ID_COLUMNS)] == list(ID_COLUMNS) and "units" not in table.column_names
     assert json.loads(table.schema.metadata[b"drivefreq.units"])["stiffness"] == "N·m/rad"
     assert table.schema.field("line").type == pa.int64() and table.schema.field("within_noise").type == pa.bool_()
     with open(tmp_path / "t.csv", newline="", encoding="utf-8") as fh:
@@ -92,7 +128,7 @@ def test_parquet_and_csv_hold_the_same_rows_in_the_same_columns_across_batches(t
         cells = dict(zip(lines[0], text))
         assert cells["error"] == row["error"] and parquet_row["error"] == row["error"]
         for name in ("stiffness", "chi2_per_line", "seconds"):
-            if row["status"] == "ok":   # full precision: the CSV text reads back to the same float
+            if row["status"] == "ok":  # full precision: the CSV text reads back to the same float
                 assert float(cells[name]) == row[name] == parquet_row[name]
             else:
                 assert cells[name] == "" and parquet_row[name] is None

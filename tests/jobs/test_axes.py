@@ -26,7 +26,7 @@ def test_first_order_of_a_resonant_axis_is_the_rigid_body_of_eq_4():
     s = 2j * np.pi * f
     expected = m.torque_constant / ((m.inertia_motor + m.inertia_load) * s + m.damping_motor + m.damping_load)
     got = axis_model(BASE, "first-order").frequency_response(f, output="motor-velocity").h
-    np.testing.assert_allclose(got, expected, rtol=1e-12)   # the same rational function: roundoff only
+    np.testing.assert_allclose(got, expected, rtol=1e-12)  # the same rational function: roundoff only
 
 
 def test_four_dof_and_sway_yaw_are_the_base_presets():
@@ -35,8 +35,10 @@ def test_four_dof_and_sway_yaw_are_the_base_presets():
 
 
 def test_a_structure_an_axis_does_not_have_is_an_error_naming_the_parameter():
-    with pytest.raises(ParameterError, match="model='two-inertia' does not fit axis 'wrist-twist', a first-order "
-                                             "axis: it needs a resonant axis") as info:
+    with pytest.raises(
+        ParameterError,
+        match="model='two-inertia' does not fit axis 'wrist-twist', a first-order axis: it needs a resonant axis",
+    ) as info:
         axis_model(df.get_axis("wrist-twist"), "two-inertia")
     assert info.value.parameter == "model"
     with pytest.raises(ParameterError, match="model='three-inertia' must be one of 'two-inertia'"):
@@ -58,8 +60,10 @@ def test_structural_models_and_nonlinear_preset_exist_for_the_base_axis_only():
 
 def test_user_axes_join_the_presets(tmp_path):
     path = tmp_path / "axes.toml"
-    path.write_text('[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
-                    'damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n')
+    path.write_text(
+        '[axes.spindle]\nmodel = "first-order"\ninertia_motor = 1e-4\ninertia_load = 0\n'
+        "damping_motor = 1e-3\ndamping_load = 0\ntorque_constant = 0.2\n"
+    )
     assert resolve_axis("spindle", axes_file=path).model.structure == "first-order"
     lines = axis_lines(path)
     assert [ln.split()[0] for ln in lines] == [*df.AXES, "spindle"]

@@ -35,8 +35,9 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
     rep = build_report(axis, prebuilt=structural)
     assert rep.section("structural") is structural[0]
     summary = rep.section("summary")
-    with pytest.raises(ParameterError, match="prebuilt sections must be 'describing', 'structural' or 'design', "
-                                             "got summary"):
+    with pytest.raises(
+        ParameterError, match="prebuilt sections must be 'describing', 'structural' or 'design', got summary"
+    ):
         build_report(axis, prebuilt=[summary])
 
 
@@ -49,7 +50,7 @@ def test_a_prebuilt_design_section_goes_before_the_parameters():
     assert [s.id for s in rep.sections] == ["summary", "bode", "design", "parameters"]
     assert rep.section("design") is design
     rows = [r[0] for r in design.context["margins"].rows]
-    assert rows == ["motor loop", "load loop", "with the suggested notch"]   # the load loop is the notch's "before"
+    assert rows == ["motor loop", "load loop", "with the suggested notch"]  # the load loop is the notch's "before"
     # on the preset the load loop's notch buys 6.56 - 4.78 = 1.8 dB, less than a notch worth trying (3 dB)
     assert design.context["margins"].rows[2][1] == "6.56" and design.context["next_steps"] == []
 
@@ -65,8 +66,9 @@ def test_bode_report_times_every_stage_without_a_second_process_by_default(monke
     import drivefreq.jobs.bode as job_module
 
     # no simulated test: this is about the stages, not the data
-    monkeypatch.setattr(job_module, "default_measurement",
-                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
+    monkeypatch.setattr(
+        job_module, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
+    )
     timer = StageTimer()
     job = bode_report(get_axis("wrist-twist"), timer=timer)
     names = [t.name for t in timer.times]
@@ -97,7 +99,8 @@ def test_a_script_without_a_main_guard_still_gets_its_report(tmp_path):
         "worker = _Worker(True)\n"
         "sections, omitted, times = worker.submit(side_sections, axis).result()\n"
         "worker.close()\n"
-        "print(sorted(dict(omitted)))\n")
+        "print(sorted(dict(omitted)))\n"
+    )
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-1500:]
     assert proc.stdout.strip().splitlines()[-1] == "['Describing functions', 'Structural modes']"
@@ -119,8 +122,7 @@ def test_long_stages_report_progress_through_the_factory(monkeypatch):
 
     job = bode_report(get_axis("base"), progress=factory)
     assert job.failures == ("comparison: skipped here",)
-    assert set(seen) == {"simulating the test", "fitting and diagnosing", "describing functions",
-                         "drawing the report"}
+    assert set(seen) == {"simulating the test", "fitting and diagnosing", "describing functions", "drawing the report"}
     for label, calls in seen.items():
         assert calls, f"no progress reported for {label!r}"
         done, total = calls[-1]
@@ -131,8 +133,9 @@ def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeyp
     import drivefreq.jobs.bode as job
 
     # no simulated test needed to see the omitted section
-    monkeypatch.setattr(job, "default_measurement",
-                        lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test"))
+    monkeypatch.setattr(
+        job, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
+    )
     rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
@@ -148,7 +151,7 @@ def test_a_different_seed_gives_different_data():
     b = measure_level(axis, level, level_seeds(4)[0])
     again = measure_level(axis, level, level_seeds(3)[0])
     assert all(np.array_equal(x.h, y.h) for x, y in zip(a, again))  # same seed, same data
-    assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))     # another seed, other noise
+    assert not any(np.allclose(x.h, y.h) for x, y in zip(a, b))  # another seed, other noise
 
 
 def _readme_friction() -> str:
@@ -174,12 +177,12 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
 
     job = bode_report(get_axis("base"), seed=0, progress=factory)
     rows = {r[0]: r for r in job.report.section("parameters").context["parameters"].rows}
-    value = rows["coulomb-friction.torque_nm"][1]       # section 7: the model the comparison ends at
+    value = rows["coulomb-friction.torque_nm"][1]  # section 7: the model the comparison ends at
     readme = _readme_friction()
     digits = len(readme.split(".")[1])
     assert digits >= 3, "the README gives the friction to 3 digits, as section 4 prints it"
     # the README's number is section 7's, rounded to the digits it gives
-    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0 ** -digits + 1e-12)
+    assert float(readme) == pytest.approx(float(value), abs=0.5 * 10.0**-digits + 1e-12)
     # section 4: the ladder added the friction (its value at that step; section 7 has the final model's)
     added = job.report.section("missing").context["added"].rows
     assert added[0][0] == "coulomb-friction" and "torque_nm = " in added[0][2]
@@ -187,14 +190,24 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     # and the summary say so, and section 4 names the test that tells them apart
     amb = job.report.section("missing").context["ambiguities"].rows
     assert any(set(r[0].split(", ")) == {"backlash", "stiffening-spring"} and "preload" in r[2] for r in amb)
-    assert "cannot tell backlash from stiffening-spring apart" in \
-        job.report.section("summary").context["verdict"]["suggestion"]
-    assert {"simulating the test", "fitting and diagnosing", "loop design", "describing functions",
-            "drawing the report"} <= seen
+    assert (
+        "cannot tell backlash from stiffening-spring apart"
+        in job.report.section("summary").context["verdict"]["suggestion"]
+    )
+    assert {
+        "simulating the test",
+        "fitting and diagnosing",
+        "loop design",
+        "describing functions",
+        "drawing the report",
+    } <= seen
     # the loop is designed on that same model, its linear part (the friction is nonlinear)
     plant = job.report.section("design").context["plant"]
-    assert plant.startswith("the fitted two-inertia+coulomb-friction") and \
-        plant.endswith("(the loop analysis is linear)") and "its linear part, without the coulomb-friction" in plant
+    assert (
+        plant.startswith("the fitted two-inertia+coulomb-friction")
+        and plant.endswith("(the loop analysis is linear)")
+        and "its linear part, without the coulomb-friction" in plant
+    )
 
 
 def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
@@ -205,18 +218,19 @@ def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
 
     def submit(fn, *args):
         asked.append(args[2])
-        return _Worker(False).submit(fn, *args)   # runs it here: the split, not the process, is under test
+        return _Worker(False).submit(fn, *args)  # runs it here: the split, not the process, is under test
 
     split, note_split = default_measurement(axis, seed=3, submit=submit)
     whole, note = default_measurement(axis, seed=3)
-    assert list(asked[0]) == [1] and note_split == note      # the last of the two levels went "elsewhere"
-    assert [(f.output, f.amplitude_pct) for f in split] == \
-        [(f.output, f.amplitude_pct) for f in whole]
+    assert list(asked[0]) == [1] and note_split == note  # the last of the two levels went "elsewhere"
+    assert [(f.output, f.amplitude_pct) for f in split] == [(f.output, f.amplitude_pct) for f in whole]
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
 
 
-@pytest.mark.parametrize("load,cores,pays", [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False),
-                                             (2.4, 4, True), (2.6, 4, False)])
+@pytest.mark.parametrize(
+    "load,cores,pays",
+    [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False), (2.4, 4, True), (2.6, 4, False)],
+)
 def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, load, cores, pays):
     import os
 
@@ -225,7 +239,7 @@ def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, l
     monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
     ok, why = w.second_process_pays()
-    assert ok is pays                                     # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
+    assert ok is pays  # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
     assert why == f"{'a second process' if pays else 'one process'}: {max(cores - load, 0):.1f} of {cores} cores free"
 
 
@@ -235,26 +249,33 @@ def test_bode_to_file_reads_its_data_files_with_the_quantities_and_record(tmp_pa
     from drivefreq.measure import write_magphase
 
     f = np.linspace(1.0, 50.0, 50)
-    frf = FRF(f_hz=f, h=get_axis("base").model.frequency_response(f, output="motor-velocity").h,
-              std=np.full(50, 0.1))
+    frf = FRF(f_hz=f, h=get_axis("base").model.frequency_response(f, output="motor-velocity").h, std=np.full(50, 0.1))
     path = write_magphase(frf, tmp_path / "drive-tool.csv")
     seen = {}
 
     class Stop(Exception):
         pass
 
-    def fake_report(axis, *, data, **_):           # stop before the (slow) report: the data is what is tested
+    def fake_report(axis, *, data, **_):  # stop before the (slow) report: the data is what is tested
         seen["data"] = data
         raise Stop
 
     monkeypatch.setattr(bode, "bode_report", fake_report)
     with pytest.raises(Stop):
-        bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", data=[path], input_quantity="current",
-                          output_quantity="motor-velocity")
-    np.testing.assert_allclose(seen["data"][0].h, frf.h, rtol=1e-9)   # dB and degrees at full precision
+        bode.bode_to_file(
+            get_axis("base"),
+            out=tmp_path / "r.html",
+            data=[path],
+            input_quantity="current",
+            output_quantity="motor-velocity",
+        )
+    np.testing.assert_allclose(seen["data"][0].h, frf.h, rtol=1e-9)  # dB and degrees at full precision
     assert seen["data"][0].metadata["source"] == str(path)
     for name, value in (("input_quantity", "current"), ("output_quantity", "motor-velocity"), ("record", 1)):
-        with pytest.raises(ParameterError, match=rf"{name}={value!r} says how to read the data files; there is no "
-                                                 r"data file") as info:
+        with pytest.raises(
+            ParameterError,
+            match=rf"{name}={value!r} says how to read the data files; there is no "
+            r"data file",
+        ) as info:
             bode.bode_to_file(get_axis("base"), out=tmp_path / "r.html", **{name: value})
         assert info.value.parameter == name

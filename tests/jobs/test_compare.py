@@ -28,7 +28,7 @@ def test_compare_without_refinement_is_the_bare_ladder_with_its_ranked_suggestio
     c = compare([delayed], "two-inertia", refine=False)
     assert [s.how for s in c.ladder.steps] == ["start"]
     assert c.fit is c.ladder.steps[0].fit and c.diagnosis.suggestions[0].effect == "time-delay"
-    assert c.ladder.first_bands == tuple(c.diagnosis.bands)        # one step: the diagnosis's own bands
+    assert c.ladder.first_bands == tuple(c.diagnosis.bands)  # one step: the diagnosis's own bands
 
 
 def test_compare_refines_by_default_until_within_noise(delayed):
@@ -44,8 +44,9 @@ def test_the_first_bands_of_a_longer_ladder_are_those_of_the_model_under_test(de
     c = compare([delayed], "two-inertia", add=["time-delay"])
     assert [s.how for s in c.ladder.steps] == ["start", "user"] and c.fit.statistics.within_noise
     expected = failing_bands(c.ladder.steps[0].fit.statistics.lines)
-    assert [(b.f_lo_hz, b.f_hi_hz, b.signature) for b in c.ladder.first_bands] == \
-        [(b.f_lo_hz, b.f_hi_hz, b.signature) for b in expected] and expected
+    assert [(b.f_lo_hz, b.f_hi_hz, b.signature) for b in c.ladder.first_bands] == [
+        (b.f_lo_hz, b.f_hi_hz, b.signature) for b in expected
+    ] and expected
 
 
 def test_compare_model_holds_the_scale_the_model_knows_and_adds_its_effects(delayed):

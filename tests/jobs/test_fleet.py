@@ -38,18 +38,29 @@ def cluster():
 
     before = {p.pid for p in psutil.Process().children(recursive=True)}
     # the embedded cluster's settings (one item per worker at a time, 3 allowed failures)
-    with dask.config.set(EMBEDDED_CLUSTER_CONFIG), \
-            LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1, processes=True,
-                         dashboard_address=None, silence_logs=40,
-                         # its HTTP server on a free port: 8787 may be another cluster's (a warning, an error here)
-                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c:
+    with (
+        dask.config.set(EMBEDDED_CLUSTER_CONFIG),
+        LocalCluster(
+            host="127.0.0.1",
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+            # its HTTP server on a free port: 8787 may be another cluster's (a warning, an error here)
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        ) as c,
+    ):
         yield c
     # every worker process the cluster started is gone (no orphaned workers); multiprocessing's resource
     # tracker, started with the first spawned process, is this process's and ends with it
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
-        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and _alive(p)
-                and "multiprocessing.resource_tracker" not in " ".join(p.cmdline())]
+        left = [
+            p
+            for p in psutil.Process().children(recursive=True)
+            if p.pid not in before and _alive(p) and "multiprocessing.resource_tracker" not in " ".join(p.cmdline())
+        ]
         if not left:
             break
         time.sleep(0.2)
@@ -101,8 +112,7 @@ def _kill_a_worker_mid_item(out: Path, killed: list, stop: threading.Event) -> N
         time.sleep(0.02)
 
 
-def test_a_fleet_survives_a_killed_worker_ends_every_item_once_and_a_rerun_recomputes_nothing(cluster, fleet,
-                                                                                              tmp_path):
+def test_a_fleet_survives_a_killed_worker_ends_every_item_once_and_a_rerun_recomputes_nothing(cluster, fleet, tmp_path):
     out = tmp_path / "results"
     killed: list = []
     stop = threading.Event()
@@ -114,7 +124,7 @@ def test_a_fleet_survives_a_killed_worker_ends_every_item_once_and_a_rerun_recom
         stop.set()
         killer.join()
     assert killed, "no worker was killed: the run ended before one was caught mid-item"
-    (pid, key), = killed
+    ((pid, key),) = killed
     items = list(read_manifest(fleet.manifest))
     assert len(items) == 40 and job.n_items == 40 and job.n_computed == 40 and job.n_skipped == 0
     # the table: one row per manifest line, every one analysed, none twice
@@ -157,43 +167,54 @@ def _manifest(path: Path, lines: list[list[str]]) -> Path:
 def test_corrupt_and_missing_files_and_bad_lines_are_error_rows_and_never_stop_the_batch(cluster, fleet, tmp_path):
     good = list(read_manifest(fleet.manifest))[:2]
     corrupt = tmp_path / "corrupt.npz"
-    corrupt.write_bytes(np.random.default_rng(0).bytes(3000))       # not a zip archive
+    corrupt.write_bytes(np.random.default_rng(0).bytes(3000))  # not a zip archive
     truncated = tmp_path / "truncated.npz"
-    truncated.write_bytes(good[0].files[0].read_bytes()[:5000])       # half a recording
+    truncated.write_bytes(good[0].files[0].read_bytes()[:5000])  # half a recording
     text = tmp_path / "not-a-recording.csv"
     text.write_text("hello,world\n1,2\n")
+
     def rec(it):
         return [it.robot, it.axis, it.date, str(it.files[0]), "recording", "i_cmd", "tach", "512"]
 
-    lines = [rec(good[0]), rec(good[1]),
-             ["R9", "base", "2025-02-01", str(corrupt), "recording", "i_cmd", "tach", "512"],
-             ["R9", "base", "2025-02-02", str(truncated), "recording", "i_cmd", "tach", "512"],
-             ["R9", "base", "2025-02-03", str(tmp_path / "missing.npz"), "recording", "i_cmd", "tach", "512"],
-             ["R9", "base", "2025-02-04", str(text), "recording", "i_cmd", "tach", "512"],
-             ["R9", "base", "2025-13-05", str(good[0].files[0]), "recording", "i_cmd", "tach", "512"],
-             ["R9", "no-such-axis", "2025-02-06", str(good[0].files[0]), "recording", "i_cmd", "tach", "512"],
-             ["R9", "base", "2025-02-07", str(good[0].files[0]), "recording", "i_cmd", "no-channel", "512"]]
+    lines = [
+        rec(good[0]),
+        rec(good[1]),
+        ["R9", "base", "2025-02-01", str(corrupt), "recording", "i_cmd", "tach", "512"],
+        ["R9", "base", "2025-02-02", str(truncated), "recording", "i_cmd", "tach", "512"],
+        ["R9", "base", "2025-02-03", str(tmp_path / "missing.npz"), "recording", "i_cmd", "tach", "512"],
+        ["R9", "base", "2025-02-04", str(text), "recording", "i_cmd", "tach", "512"],
+        ["R9", "base", "2025-13-05", str(good[0].files[0]), "recording", "i_cmd", "tach", "512"],
+        ["R9", "no-such-axis", "2025-02-06", str(good[0].files[0]), "recording", "i_cmd", "tach", "512"],
+        ["R9", "base", "2025-02-07", str(good[0].files[0]), "recording", "i_cmd", "no-channel", "512"],
+    ]
     manifest = _manifest(tmp_path / "manifest.csv", lines)
     job = fleet_run(manifest, out=tmp_path / "out", scheduler=cluster.scheduler_address, report=False)
     with open(job.csv, newline="") as fh:
         rows = {int(r["line"]): r for r in csv.DictReader(fh)}
     assert job.n_items == 9 and job.n_errors == 7 and job.report is None
     assert [rows[i]["status"] for i in (2, 3)] == ["ok", "ok"]
-    expected = {4: "corrupt.npz", 5: "truncated.npz", 6: r"missing.npz: no such input file",
-                7: "not-a-recording.csv", 8: r"line 8: date='2025-13-05' is not an ISO 8601 date",
-                9: r"axis='no-such-axis' is not known", 10: r"no-channel"}
+    expected = {
+        4: "corrupt.npz",
+        5: "truncated.npz",
+        6: r"missing.npz: no such input file",
+        7: "not-a-recording.csv",
+        8: r"line 8: date='2025-13-05' is not an ISO 8601 date",
+        9: r"axis='no-such-axis' is not known",
+        10: r"no-channel",
+    }
     for line, text in expected.items():
         assert rows[line]["status"] == "error" and text in rows[line]["error"], (line, rows[line]["error"])
         assert "\n" not in rows[line]["error"] and "Traceback" not in rows[line]["error"]
         assert "internal error" not in rows[line]["error"]
 
     # with redo_errors the error items are analysed again (they fail again, the good ones are not redone)
-    log = (tmp_path / "out" / "log" / "attempts.log")
+    log = tmp_path / "out" / "log" / "attempts.log"
     started = log.read_text().count(" start ")
-    redo = fleet_run(manifest, out=tmp_path / "out", scheduler=cluster.scheduler_address, redo_errors=True,
-                     report=False)
+    redo = fleet_run(
+        manifest, out=tmp_path / "out", scheduler=cluster.scheduler_address, redo_errors=True, report=False
+    )
     assert redo.n_skipped == 2 and redo.n_errors == 7
-    assert log.read_text().count(" start ") - started == 5   # the 5 file errors; the 2 bad lines need no worker
+    assert log.read_text().count(" start ") - started == 5  # the 5 file errors; the 2 bad lines need no worker
 
 
 def test_an_frf_file_item_and_a_line_repeated_are_one_analysis_each(cluster, fleet, tmp_path):
@@ -204,9 +225,7 @@ def test_an_frf_file_item_and_a_line_repeated_are_one_analysis_each(cluster, fle
     result = analyse_item(item, key=item_key(item, version="test")[0], store=store)
     copy = shutil.copy(next((tmp_path / "direct" / "frf").glob("*/*.csv")), tmp_path / "item.frf.csv")
     manifest = tmp_path / "m.csv"
-    manifest.write_text("robot,axis,date,file,kind\n"
-                        f"R1,base,2025-01-01,{copy},frf\n"
-                        f"R2,base,2025-01-01,{copy},frf\n")
+    manifest.write_text(f"robot,axis,date,file,kind\nR1,base,2025-01-01,{copy},frf\nR2,base,2025-01-01,{copy},frf\n")
     job = fleet_run(manifest, out=tmp_path / "out", scheduler=cluster.scheduler_address, report=False)
     with open(job.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -224,11 +243,14 @@ def test_an_unreachable_scheduler_is_a_parameter_error(fleet, tmp_path, monkeypa
         fleet_run(fleet.manifest, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9")
 
 
-@pytest.mark.parametrize("options,message", [
-    ({"workers": 0}, r"^workers=0 must be an integer >= 1"),
-    ({"window": 0}, r"^window=0 must be an integer >= 1"),
-    ({"margin": -1.0}, r"^margin=-1.0 must be"),
-])
+@pytest.mark.parametrize(
+    "options,message",
+    [
+        ({"workers": 0}, r"^workers=0 must be an integer >= 1"),
+        ({"window": 0}, r"^window=0 must be an integer >= 1"),
+        ({"margin": -1.0}, r"^margin=-1.0 must be"),
+    ],
+)
 def test_bad_options_are_parameter_errors_before_any_work(fleet, tmp_path, options, message):
     with pytest.raises(ParameterError, match=message):
         fleet_run(fleet.manifest, out=tmp_path / "out", **options)
@@ -242,15 +264,20 @@ def test_out_must_be_a_folder(fleet, tmp_path):
 
 
 def test_without_dask_the_fleet_says_what_installs_it(fleet, tmp_path, monkeypatch):
-    monkeypatch.setitem(sys.modules, "distributed", None)   # import distributed now raises ImportError
-    with pytest.raises(ParameterError, match=r"needs Dask distributed and pyarrow \(distributed is not installed\); "
-                                             r"install them with: pip install 'drivefreq\[fleet\]'$"):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed now raises ImportError
+    with pytest.raises(
+        ParameterError,
+        match=r"needs Dask distributed and pyarrow \(distributed is not installed\); "
+        r"install them with: pip install 'drivefreq\[fleet\]'$",
+    ):
         fleet_run(fleet.manifest, out=tmp_path / "out")
 
 
 def test_import_drivefreq_loads_neither_dask_nor_pyarrow():
-    code = ("import sys, drivefreq, drivefreq.jobs, drivefreq.fleet\n"
-            "print([m for m in ('dask', 'distributed', 'pyarrow') if m in sys.modules])")
+    code = (
+        "import sys, drivefreq, drivefreq.jobs, drivefreq.fleet\n"
+        "print([m for m in ('dask', 'distributed', 'pyarrow') if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
@@ -298,18 +325,19 @@ def test_an_item_that_kills_every_worker_it_runs_on_is_an_error_row_after_the_al
     allowed = EMBEDDED_CLUSTER_CONFIG["distributed.scheduler.allowed-failures"]
     out = tmp_path / "out"
     # the embedded cluster (no scheduler given), whatever this process's Dask configuration says otherwise
-    with dask.config.set({"distributed.worker.preload": [str(preload)],
-                          "distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set({"distributed.worker.preload": [str(preload)], "distributed.scheduler.allowed-failures": 0}):
         job = fleet_run(manifest, out=out, workers=2, report=False)
     with open(job.csv, newline="") as fh:
         rows = {int(r["line"]): r for r in csv.DictReader(fh)}
     assert job.n_items == 3 and job.n_computed == 3 and job.n_errors == 1
     assert rows[2]["status"] == rows[4]["status"] == "ok"
     assert rows[3]["status"] == "error"
-    assert rows[3]["error"] == (f"the worker analysing this item died on each of its {allowed + 1} attempts (the "
-                                f"cluster's distributed.scheduler.allowed-failures is {allowed}): the analysis "
-                                "kills its process (out of memory, a crash in a library); the workers' logs say "
-                                "more")
+    assert rows[3]["error"] == (
+        f"the worker analysing this item died on each of its {allowed + 1} attempts (the "
+        f"cluster's distributed.scheduler.allowed-failures is {allowed}): the analysis "
+        "kills its process (out of memory, a crash in a library); the workers' logs say "
+        "more"
+    )
     # the poison item was started 1 + allowed-failures times, on as many worker processes, and never ended;
     # the good items ended once each and were started once (a worker's death took only the poison item)
     events = _log(out)

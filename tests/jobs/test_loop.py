@@ -19,8 +19,14 @@ import pytest
 from drivefreq import get_axis
 from drivefreq.design import Controller, TimeDelay, VelocityPI, analyze_loop
 from drivefreq.errors import FitError, ParameterError
-from drivefreq.jobs.loop_design import (DEFAULT_DELAY_S, DEFAULT_PHASE_MARGIN_DEG, controller_from_options,
-                                 default_crossover_hz, filters_from_options, loop_design)
+from drivefreq.jobs.loop_design import (
+    DEFAULT_DELAY_S,
+    DEFAULT_PHASE_MARGIN_DEG,
+    controller_from_options,
+    default_crossover_hz,
+    filters_from_options,
+    loop_design,
+)
 from drivefreq.jobs.next_steps import design_steps, next_steps
 
 BASE = get_axis("base").model
@@ -33,7 +39,8 @@ def test_the_default_crossover_is_half_the_lowest_anti_resonance_or_resonance():
     assert default_crossover_hz(BASE) == pytest.approx(0.5 * BASE.antiresonance().f_hz, rel=1e-12)
     # load side: no anti-resonance, the torsional mode
     assert default_crossover_hz(BASE, output="load-velocity") == pytest.approx(
-        0.5 * BASE.mode("torsional").f_hz, rel=1e-12)
+        0.5 * BASE.mode("torsional").f_hz, rel=1e-12
+    )
 
 
 def test_a_plant_without_a_resonance_needs_a_crossover():
@@ -63,31 +70,39 @@ def test_a_given_controller_is_analysed_as_given_and_the_notch_recovers_the_load
     ref = analyze_loop(BASE, EXAMPLE, output="load-velocity")
     assert d.controller_from == "given" and d.loop.controller is EXAMPLE
     assert d.loop.gain_margin_db == pytest.approx(ref.gain_margin_db, abs=1e-9)
-    assert round(d.loop.gain_margin_db, 1) == 2.4                      # issue 16: GM 2.4 dB …
-    assert d.notch is not None and round(d.notch.after.gain_margin_db, 1) == 19.7   # … → 19.7 dB with the notch
-    assert d.gains is not None and d.gains.controller.delay is EXAMPLE.delay       # gains keep the given filters
+    assert round(d.loop.gain_margin_db, 1) == 2.4  # issue 16: GM 2.4 dB …
+    assert d.notch is not None and round(d.notch.after.gain_margin_db, 1) == 19.7  # … → 19.7 dB with the notch
+    assert d.gains is not None and d.gains.controller.delay is EXAMPLE.delay  # gains keep the given filters
 
 
 def test_options_make_the_controller_and_its_filters():
-    c = controller_from_options(kp=0.05, ti_s=0.1, notch=["f_hz=9.6,width_hz=19.2,depth_db=-10.7"],
-                                current_loop_hz=300.0, delay_s=1e-3)
+    c = controller_from_options(
+        kp=0.05, ti_s=0.1, notch=["f_hz=9.6,width_hz=19.2,depth_db=-10.7"], current_loop_hz=300.0, delay_s=1e-3
+    )
     assert c.pi.kp == 0.05 and c.pi.ti_s == 0.1
     assert [(n.f_hz, n.width_hz, n.depth_db) for n in c.notches] == [(9.6, 19.2, -10.7)]
     assert c.current_loop.fc_hz == 300.0 and c.delay.delay_s == 1e-3
-    assert controller_from_options() is None                          # no kp: the gain design
+    assert controller_from_options() is None  # no kp: the gain design
     assert filters_from_options(delay_s=0).delay is None and filters_from_options().delay.delay_s == DEFAULT_DELAY_S
 
 
-@pytest.mark.parametrize("options,error,match", [
-    ({"ti_s": 0.1}, ParameterError, r"ti_s=0.1 needs kp=… too"),
-    ({"kp": 0.05, "notch": ["f_hz=9.6,depth_db=-3"]}, ParameterError, r"notch='f_hz=9.6,depth_db=-3' must give f_hz, "
-                                                                      r"width_hz and depth_db"),
-    ({"kp": 0.05, "notch": ["f_hz=9.6,width_hz=2,depth_db=-3,q=1"]}, ParameterError, r"; unknown q"),
-    ({"kp": 0.05, "notch": ["f_hz=9.6,width_hz=2,depth_db=3"]}, ParameterError, r"depth_db=3.0 must be <= 0 dB"),
-    ({"kp": 0.05, "notch": ["f_hz=x,width_hz=2,depth_db=-3"]}, ParameterError, r"f_hz='x' is not a number"),
-    ({"kp": -1.0}, ParameterError, r"kp=-1.0 must be finite and > 0"),
-    ({"kp": 0.05, "current_loop_hz": 0.0}, ParameterError, r"fc_hz=0.0 must be"),
-])
+@pytest.mark.parametrize(
+    "options,error,match",
+    [
+        ({"ti_s": 0.1}, ParameterError, r"ti_s=0.1 needs kp=… too"),
+        (
+            {"kp": 0.05, "notch": ["f_hz=9.6,depth_db=-3"]},
+            ParameterError,
+            r"notch='f_hz=9.6,depth_db=-3' must give f_hz, "
+            r"width_hz and depth_db",
+        ),
+        ({"kp": 0.05, "notch": ["f_hz=9.6,width_hz=2,depth_db=-3,q=1"]}, ParameterError, r"; unknown q"),
+        ({"kp": 0.05, "notch": ["f_hz=9.6,width_hz=2,depth_db=3"]}, ParameterError, r"depth_db=3.0 must be <= 0 dB"),
+        ({"kp": 0.05, "notch": ["f_hz=x,width_hz=2,depth_db=-3"]}, ParameterError, r"f_hz='x' is not a number"),
+        ({"kp": -1.0}, ParameterError, r"kp=-1.0 must be finite and > 0"),
+        ({"kp": 0.05, "current_loop_hz": 0.0}, ParameterError, r"fc_hz=0.0 must be"),
+    ],
+)
 def test_bad_options_name_the_rule(options, error, match):
     with pytest.raises(error, match=match):
         controller_from_options(**options)
@@ -111,7 +126,7 @@ def test_a_controller_can_be_analysed_without_a_gain_design():
 
 
 def test_a_notch_that_buys_little_gain_margin_is_not_a_next_step():
-    motor = loop_design(BASE)     # the motor loop's gain margin is set by the delay at 500 Hz, not the resonance
+    motor = loop_design(BASE)  # the motor loop's gain margin is set by the delay at 500 Hz, not the resonance
     assert motor.notch is not None
     assert motor.notch.after.gain_margin_db - motor.notch.before.gain_margin_db < 3.0
     assert not any(s.startswith("Try the suggested notch") for s in design_steps([("motor loop", motor)]))
@@ -124,8 +139,9 @@ def test_progress_is_reported_for_each_part_of_the_design():
 
 
 # ---------------------------------------------------------------- next steps (the rules, on stand-in results)
-def _fit(*, structure="two-inertia", within=False, chi2=19.6, excluded=0, effects=(), outputs=("motor-velocity",),
-         f_top=50.0):
+def _fit(
+    *, structure="two-inertia", within=False, chi2=19.6, excluded=0, effects=(), outputs=("motor-velocity",), f_top=50.0
+):
     frfs = tuple(SimpleNamespace(output=o, f_hz=np.array([1.0, f_top])) for o in outputs)
     stats = SimpleNamespace(within_noise=within, chi2_per_line=chi2, n_excluded=excluded, n_lines=50)
     return SimpleNamespace(structure=structure, statistics=stats, effects=tuple(effects), frfs=frfs)
@@ -143,21 +159,29 @@ def test_next_steps_say_what_to_add_and_which_test_to_run():
     steps = next_steps(_ladder([_suggestion("coulomb-friction")]), ("two-inertia", _fit()))
     assert steps[0].startswith("Add coulomb-friction to the model (coulomb-friction fitted): χ² per line 19.6 → 4.7")
     assert any(s.startswith("Measure at more excitation levels") and "coulomb-friction" in s for s in steps)
-    assert any(s.startswith("Measure the load side as well") for s in steps)      # only the motor was measured
+    assert any(s.startswith("Measure the load side as well") for s in steps)  # only the motor was measured
     assert not any("higher frequency" in s for s in steps)
 
 
 def test_next_steps_of_a_model_within_noise_measured_on_both_sides():
-    fit = _fit(structure="two-inertia+time-delay", within=True, chi2=1.02,
-               effects=[SimpleNamespace(name="time-delay")], outputs=("motor-velocity", "load-angle"), excluded=3)
+    fit = _fit(
+        structure="two-inertia+time-delay",
+        within=True,
+        chi2=1.02,
+        effects=[SimpleNamespace(name="time-delay")],
+        outputs=("motor-velocity", "load-angle"),
+        excluded=3,
+    )
     steps = next_steps(_ladder(), ("two-inertia+time-delay", fit))
-    assert steps[0] == "The two-inertia+time-delay model explains the measurement within its noise (χ² per line " \
-                       "1.02): design on it."
+    assert (
+        steps[0] == "The two-inertia+time-delay model explains the measurement within its noise (χ² per line "
+        "1.02): design on it."
+    )
     assert any(s.startswith("Measure to a higher frequency than 50 Hz") for s in steps)
-    assert any(s.startswith("3 line(s) were below the noise") for s in steps)    # 3 of 53: over 5 %
+    assert any(s.startswith("3 line(s) were below the noise") for s in steps)  # 3 of 53: over 5 %
     assert not any("load side" in s or "excitation levels" in s for s in steps)
     one = next_steps(_ladder(), ("two-inertia", _fit(excluded=1, within=True)))
-    assert not any("below the noise" in s for s in one)                           # 1 of 51: not worth a test
+    assert not any("below the noise" in s for s in one)  # 1 of 51: not worth a test
 
 
 def test_next_steps_name_the_filter_to_try_with_the_margin_it_buys():
@@ -165,14 +189,16 @@ def test_next_steps_name_the_filter_to_try_with_the_margin_it_buys():
     steps = next_steps(_ladder(message="No candidate helps."), ("two-inertia", _fit()), [("load loop", d)])
     assert steps[0].startswith("No candidate helps. Look at the failing bands of section 3")
     notch = [s for s in steps if s.startswith("Try the suggested notch on the load loop")]
-    assert len(notch) == 1 and f"gain margin {d.notch.before.gain_margin_db:.3g} → " \
-                               f"{d.notch.after.gain_margin_db:.3g} dB" in notch[0]
+    assert (
+        len(notch) == 1
+        and f"gain margin {d.notch.before.gain_margin_db:.3g} → {d.notch.after.gain_margin_db:.3g} dB" in notch[0]
+    )
 
 
 def test_the_design_section_draws_each_loop_once():
     from drivefreq.jobs.loop import design_section
 
-    d = loop_design(BASE)                                      # the controller is the gain design
+    d = loop_design(BASE)  # the controller is the gain design
     section = design_section([("motor loop", d)])
     assert [r[0] for r in section.context["margins"].rows] == ["motor loop", "with the suggested notch"]
-    assert section.context["notch"]["table"].rows[0][1] == f"{d.loop.gain_margin_db:.3g}"   # "without" = the loop
+    assert section.context["notch"]["table"].rows[0][1] == f"{d.loop.gain_margin_db:.3g}"  # "without" = the loop

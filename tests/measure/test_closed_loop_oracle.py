@@ -24,24 +24,32 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 
-from drivefreq import DataError, FRF, ParameterError
+from drivefreq import FRF, DataError, ParameterError
 from drivefreq.measure import loop_frfs, three_channel_frf, three_channel_periodic_frf, welch_frf
 
 FS = 2000.0
 H = 1.0 / FS
 #: The base axis of the paper with a load damping > 0 (so that no fitted parameter sits on its bound of 0).
-PLANT = {"inertia_motor": 0.000985, "inertia_load": 0.001, "damping_motor": 0.0369, "damping_load": 0.004,
-         "stiffness": 1.998, "shaft_damping": 0.009, "torque_constant": 0.985}
+PLANT = {
+    "inertia_motor": 0.000985,
+    "inertia_load": 0.001,
+    "damping_motor": 0.0369,
+    "damping_load": 0.004,
+    "stiffness": 1.998,
+    "shaft_damping": 0.009,
+    "torque_constant": 0.985,
+}
 KP, TI = 0.25, 0.05
-NOISE = 0.5          # rad/s RMS, tachometer
-AMPLITUDE = 0.1      # A RMS, excitation at the current command
-N = 60_000           # 30 s
+NOISE = 0.5  # rad/s RMS, tachometer
+AMPLITUDE = 0.1  # A RMS, excitation at the current command
+N = 60_000  # 30 s
 NPERSEG = 4096
-F_MAX = 100.0        # Hz, the band analysed (the excitation reaches 200 Hz)
+F_MAX = 100.0  # Hz, the band analysed (the excitation reaches 200 Hz)
 
 
-def plant_matrices(p: dict[str, float] = PLANT, lag_hz: float | None = None
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def plant_matrices(
+    p: dict[str, float] = PLANT, lag_hz: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. 2 in states (shaft twist θm-θl, ωm, ωl[, motor current]); input the current command.
 
     Outputs ωm and the motor current: with a current-loop lag ``1/(1 + s/(2π lag_hz))`` its state, else
@@ -49,9 +57,7 @@ def plant_matrices(p: dict[str, float] = PLANT, lag_hz: float | None = None
     """
     jm, jl, bm, bl = p["inertia_motor"], p["inertia_load"], p["damping_motor"], p["damping_load"]
     k, c, kt = p["stiffness"], p["shaft_damping"], p["torque_constant"]
-    a = np.array([[0.0, 1.0, -1.0],
-                  [-k / jm, -(bm + c) / jm, c / jm],
-                  [k / jl, c / jl, -(bl + c) / jl]])
+    a = np.array([[0.0, 1.0, -1.0], [-k / jm, -(bm + c) / jm, c / jm], [k / jl, c / jl, -(bl + c) / jl]])
     if lag_hz is None:
         return a, np.array([[0.0], [kt / jm], [0.0]]), np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
     wc = 2 * np.pi * lag_hz
@@ -59,17 +65,34 @@ def plant_matrices(p: dict[str, float] = PLANT, lag_hz: float | None = None
     return a, np.array([[0.0], [0.0], [0.0], [wc]]), np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 
 
-def oracle(r: np.ndarray, n: np.ndarray, *, excite: str = "current", kp: float = KP, ti: float = TI,
-           delay_samples: int = 1, lag_hz: float | None = None, plant: dict[str, float] = PLANT
-           ) -> tuple[np.ndarray, np.ndarray]:
+def oracle(
+    r: np.ndarray,
+    n: np.ndarray,
+    *,
+    excite: str = "current",
+    kp: float = KP,
+    ti: float = TI,
+    delay_samples: int = 1,
+    lag_hz: float | None = None,
+    plant: dict[str, float] = PLANT,
+) -> tuple[np.ndarray, np.ndarray]:
     """(current command, measured velocity) of the digital loop, computed sample by sample."""
-    return oracle_channels(r, n, excite=excite, kp=kp, ti=ti, delay_samples=delay_samples, lag_hz=lag_hz,
-                           plant=plant)[:2]
+    return oracle_channels(r, n, excite=excite, kp=kp, ti=ti, delay_samples=delay_samples, lag_hz=lag_hz, plant=plant)[
+        :2
+    ]
 
 
-def oracle_channels(r: np.ndarray, n: np.ndarray, *, excite: str = "current", kp: float = KP, ti: float = TI,
-                    delay_samples: int = 1, lag_hz: float | None = None, plant: dict[str, float] = PLANT
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def oracle_channels(
+    r: np.ndarray,
+    n: np.ndarray,
+    *,
+    excite: str = "current",
+    kp: float = KP,
+    ti: float = TI,
+    delay_samples: int = 1,
+    lag_hz: float | None = None,
+    plant: dict[str, float] = PLANT,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(current command, measured velocity, motor current) of the digital loop (module docstring).
 
     The command reaches the plant *delay_samples* later; with none, each step solves the loop's
@@ -79,9 +102,9 @@ def oracle_channels(r: np.ndarray, n: np.ndarray, *, excite: str = "current", kp
     ad, bd, cd, dd, _ = sig.cont2discrete((a, b, c[:1], np.zeros((1, 1))), H, method="foh")
     bd, cd, dd = bd[:, 0], cd[0], float(dd[0, 0])
     ki = kp / ti
-    gain = kp + ki * H / 2                                # Tustin PI: c[k] = kp e[k] + ki h (Σ_{j<k} e[j] + e[k]/2)
+    gain = kp + ki * H / 2  # Tustin PI: c[k] = kp e[k] + ki h (Σ_{j<k} e[j] + e[k]/2)
     x, integral = np.zeros(a.shape[0]), 0.0
-    queue = [0.0] * delay_samples                         # commands on their way to the plant
+    queue = [0.0] * delay_samples  # commands on their way to the plant
     u = np.empty(r.size)
     for k in range(r.size):
         r_ref, r_cur = (r[k], 0.0) if excite == "reference" else (0.0, r[k])
@@ -96,8 +119,8 @@ def oracle_channels(r: np.ndarray, n: np.ndarray, *, excite: str = "current", kp
             error = r_ref - (cd @ x + dd * applied) - n[k]
         integral += error
         x = ad @ x + bd * applied
-    delayed = np.r_[np.zeros(delay_samples), u[:r.size - delay_samples]]
-    t = np.arange(r.size + 1) * H                        # the command ramps from 0 at t = -h
+    delayed = np.r_[np.zeros(delay_samples), u[: r.size - delay_samples]]
+    t = np.arange(r.size + 1) * H  # the command ramps from 0 at t = -h
     _, out, _ = sig.lsim(sig.StateSpace(a, b, c, np.zeros((2, 1))), np.r_[0.0, delayed], t)
     current = out[1:, 1] if lag_hz is not None else delayed
     return u, out[1:, 0] + n, current
@@ -152,7 +175,7 @@ def test_three_channel_is_within_its_95_percent_region_while_naive_h1_is_biased_
     # (binomial), so ≥ 93 % fails a right estimator with probability < 1 %
     assert np.mean(np.concatenate(inside)) >= 0.93
     f = g.f_hz
-    near = (f >= 7.0) & (f <= 13.0)          # anti-resonance 7.1 Hz, resonance 9.6 Hz, crossover ≈ 13 Hz
+    near = (f >= 7.0) & (f <= 13.0)  # anti-resonance 7.1 Hz, resonance 9.6 Hz, crossover ≈ 13 Hz
     # the mean of 4 records has the noise σ/2: a bias of more than σ shows as |mean error| > σ, while an
     # unbiased estimate's |mean error| exceeds σ with probability exp(-4) = 1.8 % per line
     bias_1 = np.abs(np.mean(err_1, axis=0))[near] / np.median(std_1, axis=0)[near]
@@ -166,10 +189,11 @@ def test_loop_functions_match_the_closed_forms_of_the_digital_loop(welch_records
     h_ru = welch_frf(r, u, fs_hz=FS, nperseg=NPERSEG, f_hi_hz=F_MAX, input="current", output="current")
     current = loop_frfs(h_ru, excite="current")
     rng = np.random.default_rng(10)
-    r_ref = band_limited_noise(rng, N, 1.0)                  # rad/s RMS at the velocity reference
+    r_ref = band_limited_noise(rng, N, 1.0)  # rad/s RMS at the velocity reference
     _, y_ref = oracle(r_ref, NOISE * rng.standard_normal(N), excite="reference")
-    h_ry = welch_frf(r_ref, y_ref, fs_hz=FS, nperseg=NPERSEG, f_hi_hz=F_MAX, input="velocity-command",
-                     output="motor-velocity")
+    h_ry = welch_frf(
+        r_ref, y_ref, fs_hz=FS, nperseg=NPERSEG, f_hi_hz=F_MAX, input="velocity-command", output="motor-velocity"
+    )
     reference = loop_frfs(h_ry, excite="reference")
     f = h_ru.f_hz
     s = 1.0 / (1.0 + tustin_pi(f) * sampled_plant(f))
@@ -190,19 +214,28 @@ def test_compare_recovers_the_plant_parameters_within_3_sigma():
     period, periods = 4096, 8
     k = np.arange(1, int(200.0 * period / FS) + 1)
     spec = np.zeros(period // 2 + 1, complex)
-    spec[k] = np.exp(2j * np.pi * rng.random(k.size))       # a random-phase multisine, 0.49–200 Hz
+    spec[k] = np.exp(2j * np.pi * rng.random(k.size))  # a random-phase multisine, 0.49–200 Hz
     one = np.fft.irfft(spec, period)
     r = np.tile(one * (0.3 / np.sqrt(np.mean(one**2))), periods)
     u, y = oracle(r, NOISE * rng.standard_normal(r.size))
     # the oracle drives its plant with the command's first-order hold, as drivefreq's rig does: say so
-    res = three_channel_periodic_frf(r, u, y, fs_hz=FS, period_samples=period, drop_periods=1,
-                                     metadata={"command_hold": "first-order", "fs_hz": repr(FS)})
+    res = three_channel_periodic_frf(
+        r,
+        u,
+        y,
+        fs_hz=FS,
+        period_samples=period,
+        drop_periods=1,
+        metadata={"command_hold": "first-order", "fs_hz": repr(FS)},
+    )
     frf = res.frf.between(0.0, F_MAX)
     # 204 lines, 7 periods: the F-distribution region of a right estimate holds ≥ 90 % with probability > 99 %
     assert np.mean(frf.covers(sampled_plant(frf.f_hz))) >= 0.9
     fit = compare([frf], "two-inertia", add=["time-delay"], fixed={"torque_constant": PLANT["torque_constant"]}).fit
-    truth = {**{name: value for name, value in PLANT.items() if name != "torque_constant"},
-             "time-delay.delay_s": H}                   # one sample of computation delay
+    truth = {
+        **{name: value for name, value in PLANT.items() if name != "torque_constant"},
+        "time-delay.delay_s": H,
+    }  # one sample of computation delay
     for name, value in truth.items():
         p = fit.parameters[name]
         assert abs(p.value - value) <= 3 * p.std, (name, p.value, value, p.std)
@@ -223,7 +256,7 @@ def test_three_channel_with_the_input_as_reference_is_welch_h1():
 
     assert h1.chain.stencil() is not None and g.chain.stencil() is None
     np.testing.assert_allclose(g.std, _with_leakage(h1.h, h1.std, "hann"), rtol=1e-9)
-    np.testing.assert_allclose(g.coherence, h1.coherence, rtol=1e-9)     # the equivalent coherence is γ² here
+    np.testing.assert_allclose(g.coherence, h1.coherence, rtol=1e-9)  # the equivalent coherence is γ² here
     assert g.n_averages == h1.n_averages and g.chain.estimator == "three-channel"
 
 
@@ -239,7 +272,7 @@ def test_the_per_period_estimate_is_the_ratio_of_the_reference_cross_spectra():
     sry = np.sum(spectra[0].conj() * spectra[2], axis=0)
     sru = np.sum(spectra[0].conj() * spectra[1], axis=0)
     lines = np.rint(res.frf.f_hz * period / FS).astype(int)
-    assert lines.size == period // 2            # every line of a white periodic reference is excited
+    assert lines.size == period // 2  # every line of a white periodic reference is excited
     np.testing.assert_allclose(res.frf.h, (sry / sru)[lines], rtol=1e-10)
     assert res.frf.chain.estimator == "three-channel" and res.n_periods == periods - 1
 
@@ -247,7 +280,7 @@ def test_the_per_period_estimate_is_the_ratio_of_the_reference_cross_spectra():
 def test_lines_the_reference_does_not_excite_are_not_reported_they_give_the_inverse_controller(welch_records):
     r, u, y = welch_records[1]
     g = three_channel_frf(r, u, y, fs_hz=FS, nperseg=NPERSEG)
-    assert 200.0 <= g.f_hz[-1] <= 200.0 + 4 * FS / NPERSEG        # the band, and the window's leakage
+    assert 200.0 <= g.f_hz[-1] <= 200.0 + 4 * FS / NPERSEG  # the band, and the window's leakage
     assert int(g.metadata["unreported_lines"]) == NPERSEG // 2 - g.f_hz.size
     every = three_channel_frf(r, u, y, fs_hz=FS, nperseg=NPERSEG, f_lo_hz=400.0, min_reference_db=-300.0)
     # there the fed-back noise alone relates u and y: u = -K_d y, so the ratio is -1/K_d
@@ -279,12 +312,18 @@ def test_bad_records_and_options_are_rejected():
 
 def test_loop_functions_need_the_frf_of_their_excitation_point():
     frf = FRF(f_hz=[1.0, 2.0], h=[0.5, 0.6], input="current", output="motor-velocity")
-    with pytest.raises(ParameterError, match=r"for excite='current' the loop functions need the FRF excitation at the "
-                                             r"current command → current command \(current → current\), got "
-                                             r"current → motor-velocity"):
+    with pytest.raises(
+        ParameterError,
+        match=r"for excite='current' the loop functions need the FRF excitation at the "
+        r"current command → current command \(current → current\), got "
+        r"current → motor-velocity",
+    ):
         loop_frfs(frf, excite="current")
-    with pytest.raises(ParameterError, match=r"for excite='reference' the loop functions need the FRF velocity "
-                                             r"reference → fed-back velocity"):
+    with pytest.raises(
+        ParameterError,
+        match=r"for excite='reference' the loop functions need the FRF velocity "
+        r"reference → fed-back velocity",
+    ):
         loop_frfs(frf, excite="reference")
     with pytest.raises(ParameterError, match=r"h_rx must be an FRF, got list"):
         loop_frfs([1.0], excite="current")

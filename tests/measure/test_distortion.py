@@ -15,20 +15,30 @@ from drivefreq.analysis import fit
 from drivefreq.measure import distortion_std, periodic_frf
 from tests.analysis.outside_sim import BASE, Drive, simulate_nonlinear
 
-FS, PERIOD = 500.0, 500          # 1 Hz lines
+FS, PERIOD = 500.0, 500  # 1 Hz lines
 
 
 def _estimate(k3: float, odd_odd: bool = True, seed: int = 2):
     d = Drive(**{**BASE, "k3": k3})
-    u, y = simulate_nonlinear(d, fs_hz=FS, duration_s=24.0, f_max_hz=60.0, rms_a=0.5, noise_rel=0.01,
-                              seed=seed, period_samples=PERIOD, odd_odd=odd_odd)
+    u, y = simulate_nonlinear(
+        d,
+        fs_hz=FS,
+        duration_s=24.0,
+        f_max_hz=60.0,
+        rms_a=0.5,
+        noise_rel=0.01,
+        seed=seed,
+        period_samples=PERIOD,
+        odd_odd=odd_odd,
+    )
     return periodic_frf(u, y, fs_hz=FS, period_samples=PERIOD, drop_periods=2)
 
 
 def test_a_stiffening_spring_shows_as_distortion_and_a_linear_drive_does_not():
     lin, nl = _estimate(0.0).frf, _estimate(6.0).frf
-    ratio = {name: float(np.mean(f.std_distortion ** 2) / np.mean(f.std ** 2)) for name, f in
-             (("linear", lin), ("spring", nl))}
+    ratio = {
+        name: float(np.mean(f.std_distortion**2) / np.mean(f.std**2)) for name, f in (("linear", lin), ("spring", nl))
+    }
     # linear: only noise at the free lines; the estimate's mean is then about 0 ± a fraction of the noise
     assert ratio["linear"] < 0.5, ratio
     # the spring's odd distortion is far above the noise of 22 averaged periods
@@ -55,7 +65,7 @@ def test_a_full_multisine_cannot_tell_and_says_so():
 def test_the_estimate_follows_its_closed_form():
     lines = np.array([1, 5, 9])
     free = np.array([2, 3, 4, 6, 7, 8])
-    level = np.array([9.0, 2.0, 9.0, 9.0, 3.0, 9.0])       # the even lines are ignored for odd excited lines
+    level = np.array([9.0, 2.0, 9.0, 9.0, 3.0, 9.0])  # the even lines are ignored for odd excited lines
     noise = np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0])
     u = np.array([2.0, 2.0, 1.0])
     sd = distortion_std(lines, u, free, level, noise, neighbours=1)
@@ -63,6 +73,6 @@ def test_the_estimate_follows_its_closed_form():
     np.testing.assert_allclose(sd, [np.sqrt(4 - 1) / 2, np.sqrt(4 - 1) / 2, np.sqrt(9 - 1) / 1])
     sd2 = distortion_std(lines, u, free, level, noise, neighbours=2)
     np.testing.assert_allclose(sd2, np.sqrt((3 + 8) / 2) / u)
-    assert distortion_std(lines, u, np.array([2, 4]), np.ones(2), np.zeros(2)) is None   # no odd free line
+    assert distortion_std(lines, u, np.array([2, 4]), np.ones(2), np.zeros(2)) is None  # no odd free line
     with pytest.raises(ParameterError, match="neighbours"):
         distortion_std(lines, u, free, level, noise, neighbours=0)

@@ -9,8 +9,16 @@ import pytest
 
 import drivefreq as df
 from drivefreq import DataError, ParameterError
-from drivefreq.measure import CurrentSensor, Excitation, Recording, Rig, Tachometer, read_recording, write_recording
-from drivefreq.measure import _matcheck
+from drivefreq.measure import (
+    CurrentSensor,
+    Excitation,
+    Recording,
+    Rig,
+    Tachometer,
+    _matcheck,
+    read_recording,
+    write_recording,
+)
 from drivefreq.measure.pipeline import resolve_quantity
 from drivefreq.models.effects import Effect
 
@@ -57,8 +65,9 @@ def test_effects_without_rational_form_are_refused():
 
 
 def test_python_control_systems_need_named_inputs_and_matching_outputs():
-    two_in = control.ss(np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0]]), np.zeros((1, 2)),
-                        outputs=["motor-velocity"])
+    two_in = control.ss(
+        np.array([[-1.0]]), np.array([[1.0, 1.0]]), np.array([[1.0]]), np.zeros((1, 2)), outputs=["motor-velocity"]
+    )
     with pytest.raises(ParameterError, match="name one 'current'"):
         Rig(plant=two_in)
     with pytest.raises(ParameterError, match="plant_outputs names 2 outputs, the system has 1"):
@@ -68,12 +77,18 @@ def test_python_control_systems_need_named_inputs_and_matching_outputs():
 def test_a_plant_current_output_is_the_measured_current():
     # a linear plant that models its own current (here: a first-order current loop)
     a = np.array([[-100.0, 0.0], [1.0, -2.0]])
-    sys_ = control.ss(a, np.array([[100.0], [0.0]]), np.eye(2), np.zeros((2, 1)), inputs=["current"],
-                      outputs=["current", "motor-velocity"])
+    sys_ = control.ss(
+        a,
+        np.array([[100.0], [0.0]]),
+        np.eye(2),
+        np.zeros((2, 1)),
+        inputs=["current"],
+        outputs=["current", "motor-velocity"],
+    )
     exc = Excitation(kind="random", values=np.ones(400), fs_hz=1000.0)
     rec = Rig(plant=sys_, sensors=(CurrentSensor(),)).run(exc, rng=0)
-    np.testing.assert_allclose(rec.channel("i_meas")[-1], 1.0, rtol=1e-9)          # settled
-    assert rec.channel("i_meas")[5] < 0.5                                            # lags the command
+    np.testing.assert_allclose(rec.channel("i_meas")[-1], 1.0, rtol=1e-9)  # settled
+    assert rec.channel("i_meas")[5] < 0.5  # lags the command
 
     class _Limited:
         outputs = ("motor-velocity", "current")
@@ -156,9 +171,17 @@ def test_mat_structure_check_accepts_what_scipy_writes(tmp_path):
     from scipy.io import savemat
 
     for compress in (False, True):
-        savemat(tmp_path / "s.mat", {"a": np.arange(5.0), "c": np.array([1.0, "ab"], dtype=object), "t": "text",
-                                     "s": {"x": 1.0, "y": "z"}, "z": np.array([1 + 2j])},
-                do_compression=compress)
+        savemat(
+            tmp_path / "s.mat",
+            {
+                "a": np.arange(5.0),
+                "c": np.array([1.0, "ab"], dtype=object),
+                "t": "text",
+                "s": {"x": 1.0, "y": "z"},
+                "z": np.array([1 + 2j]),
+            },
+            do_compression=compress,
+        )
         _matcheck.check_mat_v5((tmp_path / "s.mat").read_bytes(), "s.mat")
     # a minimal hand-made file passes as well (the cases above differ from it in one rule each)
     _matcheck.check_mat_v5(_file(_matrix(6, parts=[DOUBLE])), "t.mat")
@@ -176,10 +199,10 @@ def test_mat_structure_check_limits_inflation_and_depth(monkeypatch):
 
 def test_mat_structure_check_details():
     ok = _matrix(6, parts=[DOUBLE])
-    _matcheck.check_mat_v5(_file(ok, b"\0" * 16), "t.mat")                 # zero padding at the end
-    _matcheck.check_mat_v5(_file(_el(14, b"")), "t.mat")                   # an empty matrix element
+    _matcheck.check_mat_v5(_file(ok, b"\0" * 16), "t.mat")  # zero padding at the end
+    _matcheck.check_mat_v5(_file(_el(14, b"")), "t.mat")  # an empty matrix element
     fields = [_el(5, struct.pack("<i", 4)), _el(1, b"ab\0\0"), _matrix(6, parts=[DOUBLE])]
-    _matcheck.check_mat_v5(_file(_matrix(3, parts=[_el(1, b"cls")] + fields)), "t.mat")   # an object
+    _matcheck.check_mat_v5(_file(_matrix(3, parts=[_el(1, b"cls")] + fields)), "t.mat")  # an object
     inner = _el(15, zlib.compress(ok))
     with pytest.raises(DataError, match="compressed element inside a matrix"):
         _matcheck.check_mat_v5(_file(_el(15, zlib.compress(inner))), "t.mat")

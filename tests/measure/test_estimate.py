@@ -5,8 +5,18 @@ import pytest
 
 import drivefreq as df
 from drivefreq import DataError, ParameterError
-from drivefreq.measure import (Rig, Tachometer, equivalent_averages, make_window, multisine, periodic_frf,
-                               random_noise, stepped_sine, stepped_sine_frf, welch_frf)
+from drivefreq.measure import (
+    Rig,
+    Tachometer,
+    equivalent_averages,
+    make_window,
+    multisine,
+    periodic_frf,
+    random_noise,
+    stepped_sine,
+    stepped_sine_frf,
+    welch_frf,
+)
 from drivefreq.measure.estimate import _leakage_kernel
 
 signal = pytest.importorskip("scipy.signal")
@@ -26,14 +36,14 @@ def _filtered(n=1 << 15, seed=0, noise=0.1):
 @pytest.mark.parametrize("window", ["hann", "hamming", "blackman", "boxcar"])
 def test_welch_h1_and_coherence_equal_scipy(detrend, sp, window):
     u, y = _filtered()
-    y = y + 1e-4 * np.arange(y.size)          # a drift, for the detrend modes
+    y = y + 1e-4 * np.arange(y.size)  # a drift, for the detrend modes
     frf = welch_frf(u, y, fs_hz=FS, nperseg=1024, noverlap=300, window=window, detrend=detrend)
     kw = dict(fs=FS, nperseg=1024, noverlap=300, window=window, detrend=sp)
     f, pxy = signal.csd(u, y, **kw)
     _, pxx = signal.welch(u, **kw)
     _, pyy = signal.welch(y, **kw)
     k = np.searchsorted(f, frf.f_hz)
-    np.testing.assert_allclose(frf.h, (pxy / pxx)[k], rtol=1e-10)            # same arithmetic up to rounding
+    np.testing.assert_allclose(frf.h, (pxy / pxx)[k], rtol=1e-10)  # same arithmetic up to rounding
     np.testing.assert_allclose(frf.coherence, (np.abs(pxy) ** 2 / (pxx * pyy))[k], atol=1e-10)
 
 
@@ -42,7 +52,7 @@ def test_welch_of_a_pure_gain_is_exact():
     frf = welch_frf(u, -3.0 * u, fs_hz=FS, nperseg=256)
     np.testing.assert_allclose(frf.h, -3.0, rtol=1e-12)
     np.testing.assert_allclose(frf.coherence, 1.0, rtol=1e-12)
-    assert frf.f_hz[0] == pytest.approx(FS / 256)           # DC dropped with a detrend
+    assert frf.f_hz[0] == pytest.approx(FS / 256)  # DC dropped with a detrend
 
 
 def test_h1_h2_hv_agree_without_noise_and_bracket_it_with_input_noise():
@@ -57,8 +67,8 @@ def test_h1_h2_hv_agree_without_noise_and_bracket_it_with_input_noise():
     yn = y + 1.0 * rng.standard_normal(u.size)
     h = {e: np.median(welch_frf(un, yn, fs_hz=FS, nperseg=512, estimator=e).h.real) for e in ("H1", "H2", "Hv")}
     # Suu = 1 + 0.25, Syy = 4 + 1, Suy = 2 (closed forms; 64 averages: about 2 % scatter)
-    assert h["H1"] == pytest.approx(2.0 / 1.25, rel=0.03)       # biased low by input noise
-    assert h["H2"] == pytest.approx(5.0 / 2.0, rel=0.03)        # biased high by output noise
+    assert h["H1"] == pytest.approx(2.0 / 1.25, rel=0.03)  # biased low by input noise
+    assert h["H2"] == pytest.approx(5.0 / 2.0, rel=0.03)  # biased high by output noise
     assert h["Hv"] == pytest.approx((3.75 + np.sqrt(3.75**2 + 16.0)) / 4.0, rel=0.03)
     assert h["H1"] < 2.0 < h["H2"]
 
@@ -73,7 +83,7 @@ def test_equivalent_averages_closed_forms():
 def test_hann_leakage_kernel_is_one_sixth_two_thirds_one_sixth():
     kernel, c = _leakage_kernel("hann")
     np.testing.assert_allclose(kernel, [1 / 6, 2 / 3, 1 / 6], rtol=1e-12)
-    assert c == pytest.approx(35 / 108, rel=1e-12)            # derived by hand in the docstring's terms
+    assert c == pytest.approx(35 / 108, rel=1e-12)  # derived by hand in the docstring's terms
 
 
 def test_windows_match_scipy():
@@ -86,7 +96,7 @@ def _smoothed(frf, truth_of):
     st = frf.chain.stencil()
     pts = frf.f_hz[:, None] + np.asarray(st.offsets_hz)
     w = np.where(pts > 0, np.asarray(st.weights), 0.0)
-    pts = np.where(pts > 0, pts, frf.f_hz[:, None] / 2)          # (weight 0 there)
+    pts = np.where(pts > 0, pts, frf.f_hz[:, None] / 2)  # (weight 0 there)
     h = np.column_stack([truth_of(col) for col in pts.T])
     return np.sum(w * h, axis=1) / np.sum(w, axis=1)
 
@@ -94,13 +104,15 @@ def _smoothed(frf, truth_of):
 def _coverage(plant, seeds, *, level=0.95, nperseg=4096, smoothed=True):
     covered, lines = 0, 0
     for seed in seeds:
-        exc = random_noise(fs_hz=FS, n_samples=1 << 17, f_hi_hz=200.0, amplitude_pct=20.0, current_limit_a=10.0,
-                           rng=seed)
+        exc = random_noise(
+            fs_hz=FS, n_samples=1 << 17, f_hi_hz=200.0, amplitude_pct=20.0, current_limit_a=10.0, rng=seed
+        )
         rec = Rig(plant=plant, sensors=(Tachometer(noise_rad_s=1.0),)).run(exc, rng=1000 + seed)
-        frf = welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=nperseg, f_lo_hz=1.0,
-                        f_hi_hz=50.0)
+        frf = welch_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, nperseg=nperseg, f_lo_hz=1.0, f_hi_hz=50.0)
+
         def truth_of(f):
             return plant.frequency_response(f, output="motor-velocity").h
+
         truth = _smoothed(frf, truth_of) if smoothed else truth_of(frf.f_hz)
         sel = frf.coherence > 0.9
         covered += int(frf.covers(truth, level=level)[sel].sum())
@@ -135,7 +147,7 @@ def test_the_stencil_of_a_welch_estimate_and_the_leakage_of_h2_come_from_the_win
     assert (h1.chain.fs_hz, h1.chain.estimator, h1.chain.window, h1.chain.nperseg) == (FS, "H1", "hann", 1024)
     # H2 cannot be described by a stencil: its std carries the estimated bias instead (>= the random error)
     h2 = welch_frf(u, y, fs_hz=FS, nperseg=1024, estimator="H2")
-    n_d = float(h2.metadata["n_equivalent"])                   # (6 digits)
+    n_d = float(h2.metadata["n_equivalent"])  # (6 digits)
     random = np.abs(h2.h) * np.sqrt((1 - h2.coherence) / (h2.coherence * n_d))
     assert h2.chain.stencil() is None and np.all(h2.std >= random * (1 - 1e-5)) and np.any(h2.std > random * 1.01)
     # the boxcar has no smoothing
@@ -156,7 +168,7 @@ def test_periodic_estimate_is_exact_without_noise_and_measures_the_noise():
     exc = multisine(fs_hz=FS, period_samples=1000, n_periods=8, f_lo_hz=2.0, f_hi_hz=300.0, amplitude_a=1.0, rng=4)
     u = exc.values
     h_true = signal.freqz([0.2, 0.1], [1.0, -0.7], worN=exc.excited_f_hz, fs=FS)[1]
-    y = signal.lfilter([0.2, 0.1], [1.0, -0.7], np.tile(u[:1000], 9))[1000:]   # steady state
+    y = signal.lfilter([0.2, 0.1], [1.0, -0.7], np.tile(u[:1000], 9))[1000:]  # steady state
     res = periodic_frf(u, y, fs_hz=FS, period_samples=1000, excited_lines=exc.excited_lines)
     np.testing.assert_allclose(res.frf.h, h_true, rtol=1e-10)
     sigma = 0.05
@@ -169,8 +181,9 @@ def test_periodic_estimate_is_exact_without_noise_and_measures_the_noise():
 
 
 def test_periodic_estimator_detects_lines_itself():
-    exc = multisine(fs_hz=FS, period_samples=500, n_periods=4, f_lo_hz=10.0, f_hi_hz=200.0, grid="odd",
-                    amplitude_a=1.0, rng=1)
+    exc = multisine(
+        fs_hz=FS, period_samples=500, n_periods=4, f_lo_hz=10.0, f_hi_hz=200.0, grid="odd", amplitude_a=1.0, rng=1
+    )
     res = periodic_frf(exc.values, 2 * exc.values, fs_hz=FS, period_samples=500)
     np.testing.assert_array_equal(res.frf.f_hz, exc.excited_f_hz)
     np.testing.assert_allclose(res.frf.h, 2.0, rtol=1e-12)
@@ -187,18 +200,26 @@ class _CubicPlant:
 
 
 def test_odd_odd_multisine_reveals_odd_distortion_and_not_even():
-    exc = multisine(fs_hz=FS, period_samples=2000, n_periods=4, f_lo_hz=1.0, f_hi_hz=100.0, grid="odd-odd",
-                    amplitude_a=1.0, rng=2)
+    exc = multisine(
+        fs_hz=FS, period_samples=2000, n_periods=4, f_lo_hz=1.0, f_hi_hz=100.0, grid="odd-odd", amplitude_a=1.0, rng=2
+    )
     rig = Rig(plant=_CubicPlant(), sensors=(Tachometer(noise_rad_s=1e-3),))
     rec = rig.run(exc, rng=0)
-    res = periodic_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, period_samples=2000,
-                       excited_lines=exc.excited_lines)
+    res = periodic_frf(
+        rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, period_samples=2000, excited_lines=exc.excited_lines
+    )
     lv = res.levels_db()
-    assert lv["odd"] > lv["noise"] + 30          # cubic distortion lands on odd lines (3, 7, ...)
-    assert lv["even"] < lv["noise"] + 6          # even lines: noise only
+    assert lv["odd"] > lv["noise"] + 30  # cubic distortion lands on odd lines (3, 7, ...)
+    assert lv["even"] < lv["noise"] + 6  # even lines: noise only
     linear = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=1e-3),)).run(exc, rng=0)
-    lin = periodic_frf(linear.channel("i_cmd"), linear.channel("tach"), fs_hz=FS, period_samples=2000,
-                       drop_periods=1, excited_lines=exc.excited_lines).levels_db()
+    lin = periodic_frf(
+        linear.channel("i_cmd"),
+        linear.channel("tach"),
+        fs_hz=FS,
+        period_samples=2000,
+        drop_periods=1,
+        excited_lines=exc.excited_lines,
+    ).levels_db()
     assert lin["odd"] < lin["noise"] + 6
 
 
@@ -207,7 +228,7 @@ def test_stepped_sine_estimate_matches_the_model():
     rec = Rig(plant=BASE, sensors=(Tachometer(noise_rad_s=0.01),)).run(exc, rng=1)
     frf = stepped_sine_frf(rec.channel("i_cmd"), rec.channel("tach"), exc, fs_hz=FS)
     model = BASE.frequency_response(frf.f_hz, output="motor-velocity").h
-    np.testing.assert_allclose(frf.h, model, rtol=2e-3)       # settled to e^-10; hold factor < 1e-4
+    np.testing.assert_allclose(frf.h, model, rtol=2e-3)  # settled to e^-10; hold factor < 1e-4
     assert np.all(frf.std < 0.01 * np.abs(model))
 
 
@@ -230,10 +251,10 @@ def test_missing_samples_are_rejected_not_filled():
 
 
 @pytest.mark.parametrize("detrend", ["none", "mean", "linear"])
-@pytest.mark.parametrize("where", [0, 37, 74])           # in the first segment, in the middle, in the unused tail
+@pytest.mark.parametrize("where", [0, 37, 74])  # in the first segment, in the middle, in the unused tail
 def test_welch_finds_a_bad_sample_wherever_it_is(detrend, where):
     rng = np.random.default_rng(0)
-    u, y = rng.standard_normal(76), rng.standard_normal(76)     # nperseg 16, step 8: samples 72..75 unused
+    u, y = rng.standard_normal(76), rng.standard_normal(76)  # nperseg 16, step 8: samples 72..75 unused
     y[where] = np.inf
     with pytest.raises(DataError, match=f"y has 1 missing or non-finite samples \\(first at sample {where}\\)"):
         welch_frf(u, y, fs_hz=FS, nperseg=16, detrend=detrend)
@@ -306,7 +327,7 @@ def test_confidence_radius_uses_the_f_quantile():
     frf = df.FRF(**base, n_averages=10)
     expected = np.array([0.1, 0.2]) * np.sqrt(stats.f.ppf(0.95, 2, 18) * 10 / 9)
     np.testing.assert_allclose(frf.confidence_radius(level=0.95), expected, rtol=1e-10)
-    big = df.FRF(**base)           # no n_averages: the large-sample circular Gaussian region
+    big = df.FRF(**base)  # no n_averages: the large-sample circular Gaussian region
     np.testing.assert_allclose(big.confidence_radius(level=0.9), np.array([0.1, 0.2]) * np.sqrt(-np.log(0.1)))
     assert np.all(np.isinf(df.FRF(**base, n_averages=1).confidence_radius()))
     assert df.FRF(f_hz=[1.0], h=[1.0]).confidence_radius() is None

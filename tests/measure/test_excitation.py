@@ -13,20 +13,21 @@ FS = 1000.0
 
 
 def test_random_noise_has_the_requested_rms_and_no_power_outside_the_band():
-    exc = random_noise(fs_hz=FS, n_samples=8192, f_lo_hz=20.0, f_hi_hz=100.0, amplitude_pct=20.0,
-                       current_limit_a=5.0, rng=1)
-    assert exc.rms == pytest.approx(1.0, rel=1e-12)          # 20 % of 5 A
+    exc = random_noise(
+        fs_hz=FS, n_samples=8192, f_lo_hz=20.0, f_hi_hz=100.0, amplitude_pct=20.0, current_limit_a=5.0, rng=1
+    )
+    assert exc.rms == pytest.approx(1.0, rel=1e-12)  # 20 % of 5 A
     spec = np.abs(np.fft.rfft(exc.values)) ** 2
     f = np.fft.rfftfreq(exc.values.size, 1 / FS)
     out = spec[(f < 20.0) | (f > 100.0)].sum() / spec.sum()
-    assert out < 1e-12                                       # float32 spectrum: rounding only
+    assert out < 1e-12  # float32 spectrum: rounding only
     assert exc.metadata["amplitude_pct"] == "20.0"
 
 
 def test_random_noise_is_gaussian():
     x = random_noise(fs_hz=FS, n_samples=1 << 16, f_hi_hz=400.0, amplitude_a=1.0, rng=2).values
     kurtosis = np.mean(x**4) / np.mean(x**2) ** 2
-    assert kurtosis == pytest.approx(3.0, abs=0.1)            # sampling sd of kurtosis ≈ sqrt(24/n) = 0.02
+    assert kurtosis == pytest.approx(3.0, abs=0.1)  # sampling sd of kurtosis ≈ sqrt(24/n) = 0.02
 
 
 def test_equal_seeds_give_equal_signals_and_different_seeds_differ():
@@ -37,11 +38,13 @@ def test_equal_seeds_give_equal_signals_and_different_seeds_differ():
     assert not np.allclose(a, c)
 
 
-@pytest.mark.parametrize("grid,rule", [("full", lambda k: k >= 0), ("odd", lambda k: k % 2 == 1),
-                                       ("odd-odd", lambda k: k % 4 == 1)])
+@pytest.mark.parametrize(
+    "grid,rule", [("full", lambda k: k >= 0), ("odd", lambda k: k % 2 == 1), ("odd-odd", lambda k: k % 4 == 1)]
+)
 def test_multisine_excites_exactly_its_grid(grid, rule):
-    exc = multisine(fs_hz=FS, period_samples=1000, n_periods=3, f_lo_hz=5.0, f_hi_hz=80.0, grid=grid,
-                    amplitude_a=2.0, rng=3)
+    exc = multisine(
+        fs_hz=FS, period_samples=1000, n_periods=3, f_lo_hz=5.0, f_hi_hz=80.0, grid=grid, amplitude_a=2.0, rng=3
+    )
     assert exc.peak == pytest.approx(2.0, rel=1e-12)
     assert exc.n_periods == 3 and len(exc) == 3000
     np.testing.assert_array_equal(exc.values[:1000], exc.values[2000:])
@@ -49,7 +52,7 @@ def test_multisine_excites_exactly_its_grid(grid, rule):
     lines = np.flatnonzero(mag > 1e-9 * mag.max())
     np.testing.assert_array_equal(lines, exc.excited_lines)
     assert np.all(rule(lines)) and lines[0] >= 5 and lines[-1] <= 80
-    np.testing.assert_allclose(mag[lines], mag[lines][0], rtol=1e-9)          # flat amplitude spectrum
+    np.testing.assert_allclose(mag[lines], mag[lines][0], rtol=1e-9)  # flat amplitude spectrum
     np.testing.assert_allclose(exc.excited_f_hz, lines * 1.0)
 
 
@@ -69,14 +72,14 @@ def test_periodic_chirp_sweeps_its_band_and_repeats():
     mag = np.abs(np.fft.rfft(exc.values[:2000]))
     f = np.fft.rfftfreq(2000, 1 / FS)
     inband = mag[(f >= 15) & (f <= 95)]
-    assert inband.min() > 0.3 * inband.max()                  # a linear sweep: flat-ish in band
+    assert inband.min() > 0.3 * inband.max()  # a linear sweep: flat-ish in band
     assert mag[f > 150].max() < 0.05 * inband.max()
 
 
 def test_stepped_sine_lays_out_its_steps():
     exc = stepped_sine([5.0, 20.0], fs_hz=FS, settle_s=0.5, measure_cycles=4, amplitude_a=1.5)
     s0, s1 = exc.steps
-    assert (s0.start, s0.settle_samples, s0.measure_samples) == (0, 500, 800)   # 4 cycles of 5 Hz
+    assert (s0.start, s0.settle_samples, s0.measure_samples) == (0, 500, 800)  # 4 cycles of 5 Hz
     assert (s1.start, s1.settle_samples, s1.measure_samples) == (1300, 500, 200)
     assert len(exc) == 2000 and exc.peak == pytest.approx(1.5, rel=1e-3)
     t = np.arange(s1.settle_samples + s1.measure_samples) / FS
@@ -88,13 +91,14 @@ def test_impact_pulses_are_half_sines_one_per_interval():
     assert exc.segment_samples == 500 and len(exc) == 1500
     x = exc.values.reshape(3, 500)
     np.testing.assert_array_equal(x[0], x[2])
-    assert np.flatnonzero(x[0])[0] == 3 and np.flatnonzero(x[0])[-1] == 11   # starts 2 samples in
+    assert np.flatnonzero(x[0])[0] == 3 and np.flatnonzero(x[0])[-1] == 11  # starts 2 samples in
     assert x[0].max() == pytest.approx(4.0, rel=1e-12)
 
 
 def test_impact_amplitude_spread_varies_the_hits():
-    exc = impact(fs_hz=FS, n_impacts=50, interval_samples=100, width_s=0.004, amplitude_a=1.0,
-                 amplitude_spread=0.1, rng=0)
+    exc = impact(
+        fs_hz=FS, n_impacts=50, interval_samples=100, width_s=0.004, amplitude_a=1.0, amplitude_spread=0.1, rng=0
+    )
     peaks = exc.values.reshape(50, 100).max(axis=1)
     assert 0.05 < np.std(peaks) < 0.15
 
@@ -112,7 +116,7 @@ def test_random_noise_rms_and_band_hold_for_any_design(n, seed, lo, width):
     assert exc.rms == pytest.approx(0.7, rel=1e-9)
     f = np.fft.rfftfreq(n, 1 / FS)
     spec = np.abs(np.fft.rfft(exc.values)) ** 2
-    tol = 1e-9 * FS / n                     # band edges are inclusive up to rounding of k·fs/n
+    tol = 1e-9 * FS / n  # band edges are inclusive up to rounding of k·fs/n
     assert spec[(f < lo - tol) | (f > hi + tol)].sum() <= 1e-10 * spec.sum()
 
 
@@ -131,8 +135,15 @@ def test_amplitude_pct_needs_the_current_limit():
 
 def test_amplitude_pct_is_only_for_current():
     with pytest.raises(ParameterError, match="needs amplitude_a"):
-        impact(fs_hz=FS, n_impacts=2, interval_samples=100, width_s=0.005, amplitude_pct=5.0,
-               current_limit_a=3.0, quantity="wrist-force")
+        impact(
+            fs_hz=FS,
+            n_impacts=2,
+            interval_samples=100,
+            width_s=0.005,
+            amplitude_pct=5.0,
+            current_limit_a=3.0,
+            quantity="wrist-force",
+        )
 
 
 def test_amplitude_a_with_a_limit_records_the_percentage():
@@ -154,8 +165,16 @@ def test_random_phases_need_rng():
 
 def test_empty_multisine_grid_is_rejected():
     with pytest.raises(ParameterError, match="no DFT line of the odd-odd grid"):
-        multisine(fs_hz=FS, period_samples=100, n_periods=1, f_lo_hz=20.0, f_hi_hz=25.0, grid="odd-odd",
-                  amplitude_a=1.0, rng=0)
+        multisine(
+            fs_hz=FS,
+            period_samples=100,
+            n_periods=1,
+            f_lo_hz=20.0,
+            f_hi_hz=25.0,
+            grid="odd-odd",
+            amplitude_a=1.0,
+            rng=0,
+        )
 
 
 def test_rng_must_be_a_generator_or_seed():

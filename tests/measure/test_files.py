@@ -9,8 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drivefreq import FRF, DataError, ParameterError
-from drivefreq.measure import (Recording, format_frf, parse_frf, read_frf, read_recording, write_frf,
-                               write_recording)
+from drivefreq.measure import Recording, format_frf, parse_frf, read_frf, read_recording, write_frf, write_recording
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -41,13 +40,15 @@ def test_the_readme_example_reads(tmp_path):
 
 def test_the_readme_documents_the_format_block_verbatim():
     readme = (ROOT / "docs" / "file-formats.md").read_text(encoding="utf-8")
-    block = ("# format: drivefreq-frf 1\n"
-             "# input: current            (current [A] | torque [N·m] | load-torque | wrist-force [N] | base-angle [rad])\n"
-             "# output: motor-velocity    (motor-|load-|base- × velocity|angle|acceleration; wrist-acceleration; …)\n"
-             "# n_averages: 127           (optional; needed to turn coherence into an uncertainty)\n"
-             "# amplitude_pct: 20         (optional; excitation level in % of the current limit)\n"
-             "f_hz,re,im,coherence\n"
-             "0.9765625,23.85,-8.004,0.992\n")
+    block = (
+        "# format: drivefreq-frf 1\n"
+        "# input: current            (current [A] | torque [N·m] | load-torque | wrist-force [N] | base-angle [rad])\n"
+        "# output: motor-velocity    (motor-|load-|base- × velocity|angle|acceleration; wrist-acceleration; …)\n"
+        "# n_averages: 127           (optional; needed to turn coherence into an uncertainty)\n"
+        "# amplitude_pct: 20         (optional; excitation level in % of the current limit)\n"
+        "f_hz,re,im,coherence\n"
+        "0.9765625,23.85,-8.004,0.992\n"
+    )
     assert block in readme
 
 
@@ -64,12 +65,25 @@ def frfs(draw):
     im_ = draw(st.lists(finite, min_size=n, max_size=n))
     coh = draw(st.none() | st.lists(st.floats(0, 1), min_size=n, max_size=n))
     std = draw(st.none() | st.lists(st.floats(0, 1e300), min_size=n, max_size=n))
-    meta = draw(st.dictionaries(st.from_regex(r"[a-z][a-z0-9_.-]{0,8}", fullmatch=True).filter(
-        lambda k: k not in ("format", "input", "output", "n_averages", "amplitude_pct")),
-        st.from_regex(r"[!-~]([ -~]{0,10}[!-~])?", fullmatch=True), max_size=3))
-    return FRF(f_hz=f, h=np.array(re_) + 1j * np.array(im_), input=draw(st.sampled_from(["current", "wrist-force"])),
-               output=draw(st.sampled_from(["motor-velocity", "load-angle", "wrist-acceleration"])),
-               coherence=coh, std=std, n_averages=draw(st.none() | st.integers(1, 10**6)), metadata=meta)
+    meta = draw(
+        st.dictionaries(
+            st.from_regex(r"[a-z][a-z0-9_.-]{0,8}", fullmatch=True).filter(
+                lambda k: k not in ("format", "input", "output", "n_averages", "amplitude_pct")
+            ),
+            st.from_regex(r"[!-~]([ -~]{0,10}[!-~])?", fullmatch=True),
+            max_size=3,
+        )
+    )
+    return FRF(
+        f_hz=f,
+        h=np.array(re_) + 1j * np.array(im_),
+        input=draw(st.sampled_from(["current", "wrist-force"])),
+        output=draw(st.sampled_from(["motor-velocity", "load-angle", "wrist-acceleration"])),
+        coherence=coh,
+        std=std,
+        n_averages=draw(st.none() | st.integers(1, 10**6)),
+        metadata=meta,
+    )
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -105,13 +119,19 @@ BAD_FILES = [
     (_bad(HEAD + ["# input: torque", "f_hz,re,im", "1,2,3"]), r"line 4: header 'input' appears twice"),
     (_bad(HEAD), r"no column line after the header"),
     (_bad(HEAD + ["", "f_hz,re,im", "1,2,3"]), r"line 4: blank line; the column line must follow"),
-    (_bad(HEAD + ["f_hz,im,re", "1,2,3"]), r"line 4: columns 'f_hz,im,re' are not f_hz,re,im followed by any of coherence, std, std_distortion in that order"),
+    (
+        _bad(HEAD + ["f_hz,im,re", "1,2,3"]),
+        r"line 4: columns 'f_hz,im,re' are not f_hz,re,im followed by any of coherence, std, std_distortion in that order",
+    ),
     (_bad(HEAD[:2] + ["f_hz,re,im", "1,2,3"]), r"missing header line '# output: \.\.\.'"),
     (_bad(HEAD[:1] + ["# input: voltage", HEAD[2], "f_hz,re,im", "1,2,3"]), r"line 2: input='voltage' is not a known"),
     (_bad(HEAD[:2] + ["# output: motor-speed", "f_hz,re,im", "1,2,3"]), r"line 3: output='motor-speed' is not a"),
     (_bad(HEAD + ["# n_averages: 2.5", "f_hz,re,im", "1,2,3"]), r"line 4: n_averages='2.5' must be an integer"),
     (_bad(HEAD + ["# n_averages: 0", "f_hz,re,im", "1,2,3"]), r"line 4: n_averages='0' must be an integer >= 1"),
-    (_bad(HEAD + ["# amplitude_pct: -3", "f_hz,re,im", "1,2,3"]), r"line 4: amplitude_pct='-3' must be a finite number >= 0"),
+    (
+        _bad(HEAD + ["# amplitude_pct: -3", "f_hz,re,im", "1,2,3"]),
+        r"line 4: amplitude_pct='-3' must be a finite number >= 0",
+    ),
     (_bad(HEAD + ["f_hz,re,im"]), r"no data rows after the column line \(line 4\)"),
     (_bad(HEAD + ["f_hz,re,im", "1,2"]), r"line 5: 2 fields, expected 3"),
     (_bad(HEAD + ["f_hz,re,im", "1,abc,3"]), r"line 5: re='abc' is not a number"),
@@ -170,8 +190,13 @@ def _recording():
     rng = np.random.default_rng(0)
     chans = {"i_cmd": rng.standard_normal(50), "tach": rng.standard_normal(50) * 10}
     chans["tach"][7] = np.nan
-    return Recording(channels=chans, fs_hz=2500.0, quantities={"i_cmd": "current", "tach": "motor-velocity"},
-                     metadata={"seed": "3"}, source="test")
+    return Recording(
+        channels=chans,
+        fs_hz=2500.0,
+        quantities={"i_cmd": "current", "tach": "motor-velocity"},
+        metadata={"seed": "3"},
+        source="test",
+    )
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz", ".mat"])
@@ -180,7 +205,7 @@ def test_recordings_round_trip_in_every_format(tmp_path, suffix):
     back = read_recording(write_recording(rec, tmp_path / f"r{suffix}"))
     assert back.names == rec.names and back.fs_hz == rec.fs_hz
     for name in rec.names:
-        np.testing.assert_array_equal(back.channels[name], rec.channels[name])   # NaN dropouts kept
+        np.testing.assert_array_equal(back.channels[name], rec.channels[name])  # NaN dropouts kept
     assert dict(back.quantities) == dict(rec.quantities)
     assert back.metadata["seed"] == "3"
 
@@ -207,25 +232,28 @@ def test_sample_rates_must_agree(tmp_path):
         read_recording(_write(tmp_path, "t_s,a\n0,1\n0.01,2\n0.02,3\n"), fs_hz=50.0)
 
 
-@pytest.mark.parametrize("text,rule", [
-    ("", r"empty file"),
-    ("t_s,a\n0,1\n0.001,2\n0.0035,3\n", r"line 3: t_s=0.001 is 0.429 sample periods off.*not uniformly sampled"),
-    ("t_s,a\n0,1\n,2\n", r"line 3: t_s has missing time stamps"),
-    ("t_s,a\n0,1\n0,2\n", r"t_s must increase"),
-    ("a,a\n1,2\n", r"line 1: channel name 'a' appears twice"),
-    ("a,-b\n1,2\n", r"line 1: channel name '-b' must be non-empty text"),
-    ("a,b\n1,2\n3\n", r"line 3: 1 fields, expected 2"),
-    ("a,b\n1,x\n", r"line 2: b='x' is not a number"),
-    ("a,b\n1,inf\n", r"line 2: b='inf' is not allowed"),
-    ("# fs_hz: -3\na\n1\n2\n", r"line 1: fs_hz='-3' must be > 0"),
-    ("# format: other 1\na\n1\n2\n", r"line 1: format 'other 1' is not supported"),
-    ("# quantity.a: speed\na\n1\n2\n", r"line 1: quantity=.*'speed' is not a known"),
-    ("# quantity.c: current\na\n1\n2\n", r"header 'quantity.c' names no channel"),
-    ("# fs_hz: 10\n", r"line 2: expected a row of channel names"),
-    ("a\n1\n", r"at least 2 data rows"),
-    ("t_s\n0\n1\n", r"no channels besides t_s"),
-    (b"PK\x03\x04\x14\x00", r": a zip archive .*not CSV text; give the file its own suffix \(\.npz or \.mat\)"),
-])
+@pytest.mark.parametrize(
+    "text,rule",
+    [
+        ("", r"empty file"),
+        ("t_s,a\n0,1\n0.001,2\n0.0035,3\n", r"line 3: t_s=0.001 is 0.429 sample periods off.*not uniformly sampled"),
+        ("t_s,a\n0,1\n,2\n", r"line 3: t_s has missing time stamps"),
+        ("t_s,a\n0,1\n0,2\n", r"t_s must increase"),
+        ("a,a\n1,2\n", r"line 1: channel name 'a' appears twice"),
+        ("a,-b\n1,2\n", r"line 1: channel name '-b' must be non-empty text"),
+        ("a,b\n1,2\n3\n", r"line 3: 1 fields, expected 2"),
+        ("a,b\n1,x\n", r"line 2: b='x' is not a number"),
+        ("a,b\n1,inf\n", r"line 2: b='inf' is not allowed"),
+        ("# fs_hz: -3\na\n1\n2\n", r"line 1: fs_hz='-3' must be > 0"),
+        ("# format: other 1\na\n1\n2\n", r"line 1: format 'other 1' is not supported"),
+        ("# quantity.a: speed\na\n1\n2\n", r"line 1: quantity=.*'speed' is not a known"),
+        ("# quantity.c: current\na\n1\n2\n", r"header 'quantity.c' names no channel"),
+        ("# fs_hz: 10\n", r"line 2: expected a row of channel names"),
+        ("a\n1\n", r"at least 2 data rows"),
+        ("t_s\n0\n1\n", r"no channels besides t_s"),
+        (b"PK\x03\x04\x14\x00", r": a zip archive .*not CSV text; give the file its own suffix \(\.npz or \.mat\)"),
+    ],
+)
 def test_csv_recording_errors_name_file_line_and_rule(tmp_path, text, rule):
     path = _write(tmp_path, text)
     with pytest.raises(DataError, match=re.escape(str(path)) + r".*" + rule):
@@ -249,9 +277,9 @@ def test_unknown_suffix_and_broken_binaries_are_data_errors(tmp_path):
     import struct
 
     raw = bytearray(write_recording(_recording(), tmp_path / "ok.mat").read_bytes())
-    dims = 128 + 8 + 16 + 8            # the first matrix's dimensions (after its flags)
-    assert struct.unpack("<ii", raw[dims:dims + 8]) == (1, 1)
-    raw[dims:dims + 4] = struct.pack("<i", 3)
+    dims = 128 + 8 + 16 + 8  # the first matrix's dimensions (after its flags)
+    assert struct.unpack("<ii", raw[dims : dims + 8]) == (1, 1)
+    raw[dims : dims + 4] = struct.pack("<i", 3)
     with pytest.raises(DataError, match="not a readable .mat file"):
         read_recording(_write(tmp_path, bytes(raw), "r.mat"))
 
@@ -306,8 +334,9 @@ def test_recording_rules():
 _SUFFIXES = [".csv", ".npz", ".mat"]
 
 
-@settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                                  HealthCheck.too_slow])
+@settings(
+    max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+)
 @given(data=st.one_of(st.binary(max_size=600), st.text(max_size=600).map(lambda s: s.encode("utf-8", "replace"))))
 def test_readers_raise_only_data_errors_on_arbitrary_bytes(tmp_path, data):
     for reader, name in [(read_frf, "f.csv")] + [(read_recording, "r" + s) for s in _SUFFIXES]:
@@ -319,9 +348,26 @@ def test_readers_raise_only_data_errors_on_arbitrary_bytes(tmp_path, data):
             pass
 
 
-_PIECES = st.sampled_from(["# format: drivefreq-frf 1", "# input: current", "# output: motor-velocity",
-                           "# n_averages: 3", "# fs_hz: 10", "t_s,a,b", "f_hz,re,im", "f_hz,re,im,coherence,std",
-                           "1,2,3", "0,1e-3,2", "2,3,4,0.5,1", "nan,,", "# quantity.a: current", "a,b", "", ","])
+_PIECES = st.sampled_from(
+    [
+        "# format: drivefreq-frf 1",
+        "# input: current",
+        "# output: motor-velocity",
+        "# n_averages: 3",
+        "# fs_hz: 10",
+        "t_s,a,b",
+        "f_hz,re,im",
+        "f_hz,re,im,coherence,std",
+        "1,2,3",
+        "0,1e-3,2",
+        "2,3,4,0.5,1",
+        "nan,,",
+        "# quantity.a: current",
+        "a,b",
+        "",
+        ",",
+    ]
+)
 
 
 @settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -343,7 +389,7 @@ def test_readers_raise_only_data_errors_on_damaged_binaries(tmp_path, cut, flip,
     rec = _recording()
     for suffix in (".npz", ".mat"):
         good = write_recording(rec, tmp_path / f"good{suffix}").read_bytes()
-        bad = bytearray(good[:max(cut, 1)])
+        bad = bytearray(good[: max(cut, 1)])
         if bad:
             bad[flip % len(bad)] = byte
         path = tmp_path / f"bad{suffix}"
@@ -358,9 +404,9 @@ def _first_matrix_data_tag(raw: bytes) -> int:
     """Byte offset of the data part's tag in the first matrix of an uncompressed little-endian MAT file."""
     import struct
 
-    pos = 128 + 8                      # inside the first miMATRIX element
-    for _ in range(3):                 # flags, dimensions, name
-        word, count = struct.unpack("<II", raw[pos:pos + 8])
+    pos = 128 + 8  # inside the first miMATRIX element
+    for _ in range(3):  # flags, dimensions, name
+        word, count = struct.unpack("<II", raw[pos : pos + 8])
         pos += 8 if word >> 16 else 8 + (count + 7) // 8 * 8
     return pos
 
@@ -372,7 +418,7 @@ def test_damaged_mat_tags_are_data_errors_not_crashes(tmp_path, bad_type):
 
     raw = bytearray(write_recording(_recording(), tmp_path / "r.mat").read_bytes())
     pos = _first_matrix_data_tag(bytes(raw))
-    raw[pos:pos + 4] = struct.pack("<I", bad_type)
+    raw[pos : pos + 4] = struct.pack("<I", bad_type)
     (tmp_path / "bad.mat").write_bytes(bytes(raw))
     with pytest.raises(DataError, match=r"bad\.mat.*(unknown data type|needs 1 numeric data part)"):
         read_recording(tmp_path / "bad.mat")
@@ -382,9 +428,9 @@ def test_complex_flag_without_imaginary_part_is_a_data_error(tmp_path):
     import struct
 
     raw = bytearray(write_recording(_recording(), tmp_path / "r.mat").read_bytes())
-    flags = 128 + 8 + 8                # the first matrix's array-flags word
-    word = struct.unpack("<I", raw[flags:flags + 4])[0] | 0x0800
-    raw[flags:flags + 4] = struct.pack("<I", word)
+    flags = 128 + 8 + 8  # the first matrix's array-flags word
+    word = struct.unpack("<I", raw[flags : flags + 4])[0] | 0x0800
+    raw[flags : flags + 4] = struct.pack("<I", word)
     (tmp_path / "bad.mat").write_bytes(bytes(raw))
     with pytest.raises(DataError, match="needs 2 numeric data part"):
         read_recording(tmp_path / "bad.mat")

@@ -13,7 +13,7 @@ def test_to_control_then_from_control_round_trips():
     rng = np.random.default_rng(0)
     f = np.sort(rng.uniform(0, 1e3, 50))
     frf = FRF(f_hz=f, h=rng.normal(size=50) + 1j * rng.normal(size=50), input="torque", output="load-angle")
-    back = FRF.from_control(frf.to_control())           # the quantities travel as the signal names
+    back = FRF.from_control(frf.to_control())  # the quantities travel as the signal names
     assert (back.input, back.output) == ("torque", "load-angle")
     np.testing.assert_array_equal(back.h, frf.h)
     # Hz → rad/s → Hz: (2π f)/(2π) is f to within one rounding of each of the two operations
@@ -39,8 +39,11 @@ def test_mimo_channels_are_selected_by_index():
     frd = control.frd(data, w)
     frf = FRF.from_control(frd, input="current", output="load-velocity", input_index=2, output_index=1)
     np.testing.assert_array_equal(frf.h, data[1, 2, :])
-    with pytest.raises(ParameterError, match=r"input_index=3 must be an integer in \[0, 2\] \(the system has 3 "
-                                             r"inputs\)"):
+    with pytest.raises(
+        ParameterError,
+        match=r"input_index=3 must be an integer in \[0, 2\] \(the system has 3 "
+        r"inputs\)",
+    ):
         FRF.from_control(frd, input="current", output="load-velocity", input_index=3)
     with pytest.raises(ParameterError, match=r"output_index=True must be an integer in \[0, 1\]"):
         FRF.from_control(frd, input="current", output="load-velocity", output_index=True)
@@ -57,8 +60,11 @@ def test_quantities_must_be_given_or_be_the_signal_names():
 
 
 def test_rules_of_the_frf_apply():
-    with pytest.raises(ParameterError, match=r"from_control needs a control\.FrequencyResponseData, got "
-                                             r"TransferFunction \(evaluate other LTI systems with FRF\.from_lti\)"):
+    with pytest.raises(
+        ParameterError,
+        match=r"from_control needs a control\.FrequencyResponseData, got "
+        r"TransferFunction \(evaluate other LTI systems with FRF\.from_lti\)",
+    ):
         FRF.from_control(control.tf([1], [1, 1]), input="current", output="motor-velocity")
     # python-control keeps frequencies in the order given; drivefreq needs them increasing
     with pytest.raises(ParameterError, match=r"f_hz\[1\]=0\.159.* is not greater than the previous 0\.477"):
@@ -78,12 +84,17 @@ names = st.sampled_from(["current", "torque", "motor-velocity", "load-angle", "u
 
 
 @settings(max_examples=200, deadline=None)
-@given(w=st.lists(st.floats(-10, 1e6) | st.sampled_from([np.nan, np.inf]), min_size=1, max_size=8),
-       re_=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=8, max_size=8),
-       inp=names | st.none(), out=names | st.none(), index=st.integers(-2, 2), dt=st.sampled_from([0, 0.01, True]))
+@given(
+    w=st.lists(st.floats(-10, 1e6) | st.sampled_from([np.nan, np.inf]), min_size=1, max_size=8),
+    re_=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=8, max_size=8),
+    inp=names | st.none(),
+    out=names | st.none(),
+    index=st.integers(-2, 2),
+    dt=st.sampled_from([0, 0.01, True]),
+)
 def test_only_drivefreq_errors_escape_from_control(w, re_, inp, out, index, dt):
     try:
-        frd = control.frd(np.array(re_[:len(w)], dtype=complex), np.array(w), dt=dt)
+        frd = control.frd(np.array(re_[: len(w)], dtype=complex), np.array(w), dt=dt)
     except Exception:  # noqa: BLE001 - python-control refuses the system itself: nothing of ours to test
         return
     try:

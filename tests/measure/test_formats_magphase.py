@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drivefreq import FRF, DataError, DrivefreqError, ParameterError
-from drivefreq.measure import (format_magphase, frf_io, parse_magphase, read_frf, write_frf, write_magphase)
+from drivefreq.measure import format_magphase, frf_io, parse_magphase, read_frf, write_frf, write_magphase
 
 Q = {"input_quantity": "current", "output_quantity": "motor-velocity"}
 # rows (f, 20 log10|h|, phase): 1 → 1; 10j; -0.5 (|h| = 1/2 is -6.020599913279624 dB)
@@ -29,15 +29,18 @@ def _csv(header, rows=ROWS_DEG, sep=","):
     return "\n".join([header] + [sep.join(r) for r in rows]) + "\n"
 
 
-@pytest.mark.parametrize("header,sep", [
-    ("f_hz,mag_db,phase_deg", ","),
-    ("Frequency [Hz],Magnitude [dB],Phase [deg]", ","),
-    ("Frequency [Hz];Magnitude [dB];Phase [deg]", ";"),
-    ("freq (Hz)\tgain (dB)\tphase (degrees)", "\t"),
-    ('"Frequency [Hz]","Magnitude [dB]","Phase [°]"', ","),
-    ("FREQUENCY_HZ,AMPLITUDE_DB,PHI_DEG", ","),
-    ("F [hz], amp [db] , arg [degree]", ","),
-])
+@pytest.mark.parametrize(
+    "header,sep",
+    [
+        ("f_hz,mag_db,phase_deg", ","),
+        ("Frequency [Hz],Magnitude [dB],Phase [deg]", ","),
+        ("Frequency [Hz];Magnitude [dB];Phase [deg]", ";"),
+        ("freq (Hz)\tgain (dB)\tphase (degrees)", "\t"),
+        ('"Frequency [Hz]","Magnitude [dB]","Phase [°]"', ","),
+        ("FREQUENCY_HZ,AMPLITUDE_DB,PHI_DEG", ","),
+        ("F [hz], amp [db] , arg [degree]", ","),
+    ],
+)
 def test_accepted_header_spellings_read_the_same_values(tmp_path, header, sep):
     frf = read_frf(_write(tmp_path, _csv(header, sep=sep)), **Q)
     np.testing.assert_array_equal(frf.f_hz, [1.0, 2.0, 3.0])
@@ -46,15 +49,20 @@ def test_accepted_header_spellings_read_the_same_values(tmp_path, header, sep):
 
 
 def test_columns_in_any_order_radians_linear_magnitude_and_coherence(tmp_path):
-    text = _csv("Phase [rad],Coherence [-],Frequency [Hz],Magnitude [rad/s/A]",
-                [(repr(np.pi / 2), "0.5", "1", "2"), ("-3.141592653589793", "1", "2", "0.25")])
+    text = _csv(
+        "Phase [rad],Coherence [-],Frequency [Hz],Magnitude [rad/s/A]",
+        [(repr(np.pi / 2), "0.5", "1", "2"), ("-3.141592653589793", "1", "2", "0.25")],
+    )
     frf = read_frf(_write(tmp_path, text), **Q)
     np.testing.assert_allclose(frf.h, [2j, -0.25], rtol=RTOL, atol=RTOL)
     np.testing.assert_array_equal(frf.coherence, [0.5, 1.0])
     # the linear unit is compared in the writer's spellings: (rad/s)/A, rad/s/A
     assert len(read_frf(_write(tmp_path, _csv("f_hz,mag [(rad/s)/A],phase_deg", [("1", "1", "0")])), **Q)) == 1
-    wrist = read_frf(_write(tmp_path, _csv("f_hz,mag [m/s^2/N],phase_deg,coh", [("1", "3", "0", "0.9")])),
-                     input_quantity="wrist-force", output_quantity="wrist-acceleration")
+    wrist = read_frf(
+        _write(tmp_path, _csv("f_hz,mag [m/s^2/N],phase_deg,coh", [("1", "3", "0", "0.9")])),
+        input_quantity="wrist-force",
+        output_quantity="wrist-acceleration",
+    )
     assert wrist.unit == "m/s²/N" and wrist.h[0] == 3.0
 
 
@@ -64,17 +72,19 @@ def test_write_then_read_round_trip(tmp_path):
     h = rng.normal(size=40) * np.exp(rng.uniform(-5, 5, 40)) + 1j * rng.normal(size=40)
     frf = FRF(f_hz=f, h=h, coherence=rng.uniform(0, 1, 40), input="torque", output="load-angle")
     back = read_frf(write_magphase(frf, tmp_path / "x.csv"), input_quantity="torque", output_quantity="load-angle")
-    np.testing.assert_array_equal(back.f_hz, frf.f_hz)           # repr: exact
+    np.testing.assert_array_equal(back.f_hz, frf.f_hz)  # repr: exact
     np.testing.assert_array_equal(back.coherence, frf.coherence)
     np.testing.assert_allclose(back.h, frf.h, rtol=RTOL)
     assert (tmp_path / "x.csv").read_text().splitlines()[0] == "f_hz,mag_db,phase_deg,coherence"
 
 
 @settings(max_examples=60, deadline=None)
-@given(mag=st.lists(st.floats(1e-200, 1e200), min_size=1, max_size=10),
-       phase=st.lists(st.floats(-np.pi, np.pi), min_size=10, max_size=10))
+@given(
+    mag=st.lists(st.floats(1e-200, 1e200), min_size=1, max_size=10),
+    phase=st.lists(st.floats(-np.pi, np.pi), min_size=10, max_size=10),
+)
 def test_round_trip_keeps_values_to_rounding(mag, phase):
-    h = np.array(mag) * np.exp(1j * np.array(phase[:len(mag)]))
+    h = np.array(mag) * np.exp(1j * np.array(phase[: len(mag)]))
     frf = FRF(f_hz=np.arange(len(mag), dtype=float), h=h)
     back = parse_magphase(format_magphase(frf), **Q)
     # 20 log10 and back: |h| carries ≈ |log(|h|)|·eps ≤ 460·2.2e-16 = 1e-13 relative; the phase a few ulps
@@ -82,8 +92,11 @@ def test_round_trip_keeps_values_to_rounding(mag, phase):
 
 
 def test_parser_names_its_own_layout_for_an_empty_text():
-    with pytest.raises(DataError, match=r"<text>: empty file; a magnitude/phase CSV starts with its column header, "
-                                        r"e\.g\. 'f_hz,mag_db,phase_deg'"):
+    with pytest.raises(
+        DataError,
+        match=r"<text>: empty file; a magnitude/phase CSV starts with its column header, "
+        r"e\.g\. 'f_hz,mag_db,phase_deg'",
+    ):
         parse_magphase("", **Q)
 
 
@@ -104,13 +117,19 @@ def test_the_two_csv_layouts_are_told_apart_by_the_first_line(tmp_path):
     v1 = _write(tmp_path, V1, "v1.csv")
     assert read_frf(v1).h[0] == 2 + 3j
     assert read_frf(v1, **Q).h[0] == 2 + 3j
-    with pytest.raises(ParameterError, match=r"input_quantity='torque' disagrees with .*v1\.csv, whose header states "
-                                             r"input current") as info:
+    with pytest.raises(
+        ParameterError,
+        match=r"input_quantity='torque' disagrees with .*v1\.csv, whose header states "
+        r"input current",
+    ) as info:
         read_frf(v1, input_quantity="torque")
     assert info.value.parameter == "input_quantity"
     mp = _write(tmp_path, _csv("f_hz,mag_db,phase_deg"), "mp.csv")
-    with pytest.raises(ParameterError, match=r"mp\.csv: a magnitude/phase CSV does not say what was measured; give "
-                                             r"input_quantity and output_quantity") as info:
+    with pytest.raises(
+        ParameterError,
+        match=r"mp\.csv: a magnitude/phase CSV does not say what was measured; give "
+        r"input_quantity and output_quantity",
+    ) as info:
         read_frf(mp)
     assert info.value.parameter == "input_quantity"
     with pytest.raises(ParameterError, match=r"output_quantity='speed' is not a known output quantity"):
@@ -134,39 +153,65 @@ BAD = [
     ("", r": empty file; an FRF file starts with '# format: drivefreq-frf 1'"),
     ("\n\n", r": empty file"),
     ("f_hz,mag_db,phase_deg\n", r": no data rows after the column header \(line 1\)"),
-    (_csv("f_hz,re,im"), r" line 1: expected '# format: drivefreq-frf 1' \(FRF CSV version 1\) or a magnitude/phase "
-                         r"header .*; column 're' is no frequency, magnitude, phase or coherence"),
+    (
+        _csv("f_hz,re,im"),
+        r" line 1: expected '# format: drivefreq-frf 1' \(FRF CSV version 1\) or a magnitude/phase "
+        r"header .*; column 're' is no frequency, magnitude, phase or coherence",
+    ),
     ("# exported by DriveTool\n" + _csv("f_hz,mag_db,phase_deg"), r" line 1: expected '# format: drivefreq-frf 1'"),
     (_csv("Frequency,Magnitude [dB],Phase [deg]"), r" line 1: column 'Frequency': the frequency must be in Hz"),
-    (_csv("Frequency [kHz],Magnitude [dB],Phase [deg]"), r" line 1: column 'Frequency \[kHz\]': the frequency must "
-                                                        r"be in Hz"),
+    (
+        _csv("Frequency [kHz],Magnitude [dB],Phase [deg]"),
+        r" line 1: column 'Frequency \[kHz\]': the frequency must "
+        r"be in Hz",
+    ),
     (_csv("f_hz,mag_db,phase"), r" line 1: column 'phase': the phase must state deg or rad"),
     (_csv("f_hz,mag,phase_deg"), r" line 1: column 'mag': the magnitude must state dB or its linear SI unit"),
-    (_csv("f_hz,mag [mm/s/A],phase_deg"), r" line 1: magnitude unit 'mm/s/A' is not rad/s/A, the SI unit of "
-                                          r"motor-velocity per current"),
-    (_csv("f_hz,mag_db,phase_deg,coherence [%]", [("1", "0", "0", "50")]), r" line 1: column 'coherence \[%\]': the "
-                                                                          r"coherence has no unit"),
+    (
+        _csv("f_hz,mag [mm/s/A],phase_deg"),
+        r" line 1: magnitude unit 'mm/s/A' is not rad/s/A, the SI unit of "
+        r"motor-velocity per current",
+    ),
+    (
+        _csv("f_hz,mag_db,phase_deg,coherence [%]", [("1", "0", "0", "50")]),
+        r" line 1: column 'coherence \[%\]': the "
+        r"coherence has no unit",
+    ),
     (_csv("f_hz,mag_db,mag_db,phase_deg"), r" line 1: two magnitude columns; each column appears once"),
     (_csv("f_hz,mag_db", [("1", "0")]), r" line 1: no phase column; the header needs frequency, magnitude and phase"),
     (_csv("f_hz,mag_db,phase_deg,γ²"), r" line 1: expected .*; column 'γ²' is no frequency"),
     (_csv("f_hz,mag_db,phase_deg", [("1", "abc", "0")]), r" line 2: magnitude='abc' is not a number"),
     (_csv("f_hz,mag_db,phase_deg", [("1", "٢٣", "0")]), r" line 2: magnitude='٢٣' is not an ASCII decimal number"),
     (_csv("f_hz;mag_db;phase_deg", [("1", "1,5", "0")], sep=";"), r" line 2: magnitude='1,5' is not a number"),
-    (_csv("f_hz,mag_db,phase_deg", [("1", "nan", "0")]), r" line 2: magnitude='nan' is not allowed; values must be "
-                                                         r"finite"),
+    (
+        _csv("f_hz,mag_db,phase_deg", [("1", "nan", "0")]),
+        r" line 2: magnitude='nan' is not allowed; values must be "
+        r"finite",
+    ),
     (_csv("f_hz,mag_db,phase_deg", [("1", "0", "-inf")]), r" line 2: phase='-inf' is not allowed"),
     (_csv("f_hz,mag_db,phase_deg", [("1", "0", "1e999")]), r" line 2: phase='1e999' overflows"),
-    (_csv("f_hz,mag_db,phase_deg", [("2", "0", "0"), ("2", "0", "0")]), r" line 3: frequency=2\.0 is not greater "
-                                                                         r"than the previous 2\.0"),
+    (
+        _csv("f_hz,mag_db,phase_deg", [("2", "0", "0"), ("2", "0", "0")]),
+        r" line 3: frequency=2\.0 is not greater "
+        r"than the previous 2\.0",
+    ),
     (_csv("f_hz,mag_db,phase_deg", [("-1", "0", "0")]), r" line 2: frequency=-1\.0 must be >= 0"),
-    (_csv("f_hz,mag [rad/s/A],phase_deg", [("1", "-2", "0")]), r" line 2: magnitude=-2\.0 must be >= 0 \(a linear "
-                                                              r"magnitude\)"),
+    (
+        _csv("f_hz,mag [rad/s/A],phase_deg", [("1", "-2", "0")]),
+        r" line 2: magnitude=-2\.0 must be >= 0 \(a linear "
+        r"magnitude\)",
+    ),
     (_csv("f_hz,mag_db,phase_deg,coh", [("1", "0", "0", "1.5")]), r" line 2: coherence=1\.5 must lie in \[0, 1\]"),
-    (_csv("f_hz,mag_db,phase_deg", [("1", "0", "0"), ("", "", ""), ("2", "0", "0")]),
-     r" line 3: frequency='' is not a number"),
+    (
+        _csv("f_hz,mag_db,phase_deg", [("1", "0", "0"), ("", "", ""), ("2", "0", "0")]),
+        r" line 3: frequency='' is not a number",
+    ),
     (_csv("f_hz,mag_db,phase_deg").replace("2,20,90\n", "\n"), r" line 3: blank line inside the data"),
-    (_csv("f_hz,mag_db,phase_deg", [("1", "0")]), r" line 2: 2 fields, expected 3 \(frequency, magnitude, phase; "
-                                                  r"delimiter ','\)"),
+    (
+        _csv("f_hz,mag_db,phase_deg", [("1", "0")]),
+        r" line 2: 2 fields, expected 3 \(frequency, magnitude, phase; "
+        r"delimiter ','\)",
+    ),
     (_csv("f_hz,mag_db,phase_deg", [("1", "7000", "0")]), r" line 2: magnitude 7000\.0 dB overflows"),
     (_csv("f_hz,mag_db,phase_deg", [("1", "x" * 2**20, "0")]), r" line 2: magnitude='x{40}' is not a number"),
     (b"PK\x03\x04\x14\x00\x00\x00", r": a zip archive \(a NumPy \.npz file\?\), not CSV text; an FRF file is"),
@@ -183,8 +228,22 @@ def test_every_broken_rule_names_file_line_and_rule(tmp_path, text, rule):
 
 
 # ---------------------------------------------------------------- fuzzing
-_PIECES = st.sampled_from(["f_hz,mag_db,phase_deg", "Frequency [Hz];Magnitude [dB];Phase [deg];Coherence",
-                           "1,2,3", "1;2;3;0.5", "-1,0,0", "1e999,0,0", "nan", "", "1,2", "٢,1,1", ",,", "#"])
+_PIECES = st.sampled_from(
+    [
+        "f_hz,mag_db,phase_deg",
+        "Frequency [Hz];Magnitude [dB];Phase [deg];Coherence",
+        "1,2,3",
+        "1;2;3;0.5",
+        "-1,0,0",
+        "1e999,0,0",
+        "nan",
+        "",
+        "1,2",
+        "٢,1,1",
+        ",,",
+        "#",
+    ]
+)
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

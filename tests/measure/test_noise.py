@@ -20,8 +20,10 @@ def _noise(rng, n):
 def _inverse_ratio(h, sigma, *, records=40, seed=0, **options):
     """E[σ²/σ̂²] per line over *records* records of ``h`` plus noise of std *sigma* (what χ² rests on)."""
     rng = np.random.default_rng(seed)
-    out = [sigma**2 / estimate_noise(FRF(f_hz=F, h=h + sigma * _noise(rng, F.size)), **options) ** 2
-           for _ in range(records)]
+    out = [
+        sigma**2 / estimate_noise(FRF(f_hz=F, h=h + sigma * _noise(rng, F.size)), **options) ** 2
+        for _ in range(records)
+    ]
     return np.array(out)
 
 
@@ -29,8 +31,10 @@ def _resonance(zeta, f_n=50.1):
     return 1.0 / (1.0 - (F / f_n) ** 2 + 2j * zeta * F / f_n)
 
 
-SMOOTH = {"first-order lag": 1.0 / (1.0 + 1j * F / 40.0),
-          "base axis": df.get_axis("base").model.frequency_response(F, output="motor-velocity").h}
+SMOOTH = {
+    "first-order lag": 1.0 / (1.0 + 1j * F / 40.0),
+    "base axis": df.get_axis("base").model.frequency_response(F, output="motor-velocity").h,
+}
 
 
 @pytest.mark.parametrize("name", list(SMOOTH))
@@ -52,11 +56,11 @@ def test_known_noise_on_a_smooth_frf_is_recovered(name):
 
 @pytest.mark.parametrize("zeta", [0.05, 0.01, 0.001])
 def test_known_noise_on_a_lightly_damped_resonance_is_recovered(zeta):
-    h = _resonance(zeta)          # peak |h| = 1/(2ζ): 10 … 500 times the noise at 1 %
+    h = _resonance(zeta)  # peak |h| = 1/(2ζ): 10 … 500 times the noise at 1 %
     inv = _inverse_ratio(h, 0.01)
     assert 0.97 < inv.mean() < 1.08
     per_line = inv.mean(axis=0)
-    near = np.abs(F - 50.1) < 10          # the resonance and the lines around it
+    near = np.abs(F - 50.1) < 10  # the resonance and the lines around it
     assert np.all(per_line[near] > 0.6) and np.all(per_line[near] < 1.6)
     assert np.all(per_line[5:] > 0.6) and np.all(per_line[5:] < 1.6)
 
@@ -79,8 +83,9 @@ def test_on_welch_estimates_of_the_rig_the_estimate_follows_the_actual_error():
     rig = Rig(plant=axis.model, sensors=(Tachometer(noise_rad_s=0.5),))
     err, est, est_plain = [], [], []
     for seed in range(6):
-        frf = run_test(rig, current_limit_a=10.0, seed=seed, nperseg=2048, fs_hz=1000.0, duration_s=60.0,
-                       f_max_hz=120.0).frf.between(3.0, 100.0)
+        frf = run_test(
+            rig, current_limit_a=10.0, seed=seed, nperseg=2048, fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0
+        ).frf.between(3.0, 100.0)
         st = frf.chain.stencil()
         pts = frf.f_hz[:, None] + np.asarray(st.offsets_hz)
         truth = np.column_stack([rig.response(col, sensor="tach").h * frf.chain.hold_factor(col) for col in pts.T])
@@ -106,8 +111,7 @@ def test_the_correlation_of_neighbouring_welch_lines_is_the_windows_squared():
     # the module's derivation: the H1 errors of two lines m apart correlate as ρ_w(m)² (Hann: 4/9, 1/36)
     from drivefreq.measure.noise import _correlation
 
-    frf = FRF(f_hz=[1.0, 2.0], h=[1, 1], metadata={"estimator": "H1", "window": "hann", "nperseg": "8",
-                                                   "fs_hz": "8"})
+    frf = FRF(f_hz=[1.0, 2.0], h=[1, 1], metadata={"estimator": "H1", "window": "hann", "nperseg": "8", "fs_hz": "8"})
     np.testing.assert_allclose(_correlation(frf, np.array([0, 1, -1, 2, 3])), [1, 4 / 9, 4 / 9, 1 / 36, 0])
     assert np.array_equal(_correlation(frf.replace(chain=None), np.array([0, 1, 2])), [1, 0, 0])
     # measured: the errors of a Welch H1 (Hann, no overlap) of a filtered white noise
@@ -121,14 +125,17 @@ def test_the_correlation_of_neighbouring_welch_lines_is_the_windows_squared():
         errs.append(est.h - signal.freqz([0.2, 0.1], [1, -0.5], worN=est.f_hz, fs=1.0)[1])
     e = np.array(errs)[:, 5:-5]
     rho1 = np.mean(e[:, 1:] * np.conj(e[:, :-1])).real / np.mean(np.abs(e) ** 2)
-    assert rho1 == pytest.approx(4 / 9, abs=0.05)          # 20 × 118 pairs: spread ~0.02
+    assert rho1 == pytest.approx(4 / 9, abs=0.05)  # 20 × 118 pairs: spread ~0.02
 
 
 def test_what_cannot_be_estimated_is_an_error():
     with pytest.raises(ParameterError, match=r"estimate_noise needs an FRF, got list"):
         estimate_noise([1, 2, 3])
-    with pytest.raises(DataError, match=r"the FRF has 10 lines; estimating its noise from the FRF itself needs at "
-                                        r"least 11 \(a local model over 8 of them at every line\)"):
+    with pytest.raises(
+        DataError,
+        match=r"the FRF has 10 lines; estimating its noise from the FRF itself needs at "
+        r"least 11 \(a local model over 8 of them at every line\)",
+    ):
         estimate_noise(FRF(f_hz=F[:10], h=np.ones(10)))
     with pytest.raises(DataError, match=r"the FRF is exactly smooth \(its local model fits every window\)"):
         estimate_noise(FRF(f_hz=F, h=1.0 + 0.01 * F))

@@ -5,7 +5,6 @@ in tests/data/README.md). One more checks, on the recording shipped in
 examples/data, that the estimator still reproduces the file.
 """
 
-
 import numpy as np
 
 from drivefreq.analysis import diagnose
@@ -43,8 +42,14 @@ def test_the_bench_misses_a_delay_of_about_one_and_a_half_samples():
 
 def test_the_estimator_still_reproduces_the_reference_file():
     ref = read_frf(DATA)
-    got = frf_from_recording(read_recording(MAT), input="iq_refx", output="theta_mx",
-                             output_quantity="motor-angle", period_samples=2500, drop_periods=1).frf
+    got = frf_from_recording(
+        read_recording(MAT),
+        input="iq_refx",
+        output="theta_mx",
+        output_quantity="motor-angle",
+        period_samples=2500,
+        drop_periods=1,
+    ).frf
     np.testing.assert_array_equal(got.f_hz, ref.f_hz)
     # the file holds repr-exact values of the same computation: equal to roundoff of a different BLAS path
     np.testing.assert_allclose(got.h, ref.h, rtol=1e-12)

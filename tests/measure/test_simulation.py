@@ -10,8 +10,7 @@ import pytest
 import drivefreq as df
 from drivefreq import ParameterError
 from drivefreq.lti import simulate_foh
-from drivefreq.measure import (Excitation, Rig, hold_factor, multisine, periodic_frf,
-                               random_noise)
+from drivefreq.measure import Excitation, Rig, hold_factor, multisine, periodic_frf, random_noise
 from drivefreq.models import CurrentLoopLag, StructuralMode, TimeDelay, WithEffects
 
 control = pytest.importorskip("control")
@@ -22,24 +21,39 @@ BASE = df.get_axis("base").model
 
 def _command(n, seed=0):
     u = random_noise(fs_hz=FS, n_samples=n, f_hi_hz=300.0, amplitude_a=2.0, rng=seed).values.copy()
-    u[:2] = 0.0   # forced_response starts at rest with u(0)=u[0]; ours ramps from 0 at t=-1/fs
+    u[:2] = 0.0  # forced_response starts at rest with u(0)=u[0]; ours ramps from 0 at t=-1/fs
     return u
 
 
 def _forced(sys_ss, u, fs):
     t = np.arange(u.size) / fs
-    return control.forced_response(control.ss(sys_ss.a, sys_ss.b[:, None], sys_ss.c, sys_ss.d[:, None]), t,
-                                   u).outputs.reshape(sys_ss.n_outputs, -1)
+    return control.forced_response(
+        control.ss(sys_ss.a, sys_ss.b[:, None], sys_ss.c, sys_ss.d[:, None]), t, u
+    ).outputs.reshape(sys_ss.n_outputs, -1)
 
 
 # --------------------------------------------------------------- ZOH check
 def test_noise_free_base_axis_frf_has_no_zoh_delay():
     """Issue 3: within 0.1 dB and 0.5° of the model over 1–50 Hz (a ZOH would add 4.5° at 50 Hz)."""
-    exc = multisine(fs_hz=FS, period_samples=4000, n_periods=3, f_lo_hz=0.5, f_hi_hz=200.0, amplitude_pct=20,
-                    current_limit_a=10.0, rng=11)
+    exc = multisine(
+        fs_hz=FS,
+        period_samples=4000,
+        n_periods=3,
+        f_lo_hz=0.5,
+        f_hi_hz=200.0,
+        amplitude_pct=20,
+        current_limit_a=10.0,
+        rng=11,
+    )
     rec = Rig(plant=BASE).run(exc, rng=0)
-    frf = periodic_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, period_samples=4000, drop_periods=1,
-                       excited_lines=exc.excited_lines).frf.between(1.0, 50.0)
+    frf = periodic_frf(
+        rec.channel("i_cmd"),
+        rec.channel("tach"),
+        fs_hz=FS,
+        period_samples=4000,
+        drop_periods=1,
+        excited_lines=exc.excited_lines,
+    ).frf.between(1.0, 50.0)
     model = BASE.frequency_response(frf.f_hz, output="motor-velocity")
     ratio = frf.h / model.h
     assert np.max(np.abs(20 * np.log10(np.abs(ratio)))) < 0.1
@@ -61,8 +75,17 @@ def test_time_delay_appears_as_linear_phase_in_the_estimate():
     exc = multisine(fs_hz=FS, period_samples=2000, n_periods=3, f_lo_hz=1.0, f_hi_hz=200.0, amplitude_a=2.0, rng=3)
     plain = Rig(plant=BASE).run(exc, rng=0)
     late = Rig(plant=BASE, hidden=(TimeDelay(delay_s=delay),)).run(exc, rng=0)
-    est = [periodic_frf(r.channel("i_cmd"), r.channel("tach"), fs_hz=FS, period_samples=2000, drop_periods=1,
-                        excited_lines=exc.excited_lines).frf for r in (plain, late)]
+    est = [
+        periodic_frf(
+            r.channel("i_cmd"),
+            r.channel("tach"),
+            fs_hz=FS,
+            period_samples=2000,
+            drop_periods=1,
+            excited_lines=exc.excited_lines,
+        ).frf
+        for r in (plain, late)
+    ]
     band = est[0].f_hz <= 50.0
     phase = np.unwrap(np.angle(est[1].h / est[0].h))[band]
     slope = np.polyfit(2 * np.pi * est[0].f_hz[band], phase, 1)[0]
@@ -75,8 +98,14 @@ def test_hidden_structural_mode_is_visible_in_the_estimate():
     exc = multisine(fs_hz=FS, period_samples=4000, n_periods=4, f_lo_hz=1.0, f_hi_hz=100.0, amplitude_a=2.0, rng=5)
     rec = Rig(plant=BASE, hidden=(mode,)).run(exc, rng=0)
     # two periods (4 s) dropped: the mode's transient (time constant 0.38 s) has decayed to 3e-5
-    frf = periodic_frf(rec.channel("i_cmd"), rec.channel("tach"), fs_hz=FS, period_samples=4000, drop_periods=2,
-                       excited_lines=exc.excited_lines).frf
+    frf = periodic_frf(
+        rec.channel("i_cmd"),
+        rec.channel("tach"),
+        fs_hz=FS,
+        period_samples=4000,
+        drop_periods=2,
+        excited_lines=exc.excited_lines,
+    ).frf
     ratio = frf.h / BASE.frequency_response(frf.f_hz, output="motor-velocity").h
     # the ratio to the base model is the mode's factor (times the hold): a dip at 12.8 Hz, a peak at 14 Hz
     np.testing.assert_allclose(ratio, mode.factor(frf.f_hz) * hold_factor(frf.f_hz, FS), rtol=1e-4)

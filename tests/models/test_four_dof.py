@@ -25,8 +25,12 @@ F_HZ = np.geomspace(0.1, 200.0, 301)
 
 def stiffened(model: FourDofDrive, factor: float) -> FourDofDrive:
     fa = model.forearm
-    return dataclasses.replace(model, forearm=dataclasses.replace(
-        fa, stiffness_lateral=fa.stiffness_lateral * factor, stiffness_torsional=fa.stiffness_torsional * factor))
+    return dataclasses.replace(
+        model,
+        forearm=dataclasses.replace(
+            fa, stiffness_lateral=fa.stiffness_lateral * factor, stiffness_torsional=fa.stiffness_torsional * factor
+        ),
+    )
 
 
 # ----------------------------------------------------------- the oracle
@@ -43,17 +47,28 @@ def lagrangian_matrices(model: FourDofDrive):
     jb = d.inertia_load * n**2 - fa.mass * (fa.offset_cm**2 + fa.radius_of_gyration**2)
 
     def kinetic(tm, tb, x, th):
-        return (0.5 * d.inertia_motor * tm**2 + 0.5 * jb * tb**2
-                + 0.5 * fa.mass * (x + fa.offset_cm * th) ** 2 + 0.5 * fa.mass * fa.radius_of_gyration**2 * th**2)
+        return (
+            0.5 * d.inertia_motor * tm**2
+            + 0.5 * jb * tb**2
+            + 0.5 * fa.mass * (x + fa.offset_cm * th) ** 2
+            + 0.5 * fa.mass * fa.radius_of_gyration**2 * th**2
+        )
 
     def potential(tm, tb, x, th):
-        return (0.5 * d.stiffness * (tm - n * tb) ** 2 + 0.5 * fa.stiffness_lateral * x**2
-                + 0.5 * fa.stiffness_torsional * (th - tb) ** 2)
+        return (
+            0.5 * d.stiffness * (tm - n * tb) ** 2
+            + 0.5 * fa.stiffness_lateral * x**2
+            + 0.5 * fa.stiffness_torsional * (th - tb) ** 2
+        )
 
     def dissipation(tm, tb, x, th):
-        return (0.5 * d.damping_motor * tm**2 + 0.5 * n**2 * d.damping_load * tb**2
-                + 0.5 * d.shaft_damping * (tm - n * tb) ** 2 + 0.5 * fa.damping_lateral * x**2
-                + 0.5 * fa.damping_torsional * (th - tb) ** 2)
+        return (
+            0.5 * d.damping_motor * tm**2
+            + 0.5 * n**2 * d.damping_load * tb**2
+            + 0.5 * d.shaft_damping * (tm - n * tb) ** 2
+            + 0.5 * fa.damping_lateral * x**2
+            + 0.5 * fa.damping_torsional * (th - tb) ** 2
+        )
 
     def hessian(fun):
         e = np.eye(4)
@@ -98,8 +113,9 @@ def test_coupling_raises_sway_and_yaw_and_interlaces():
     mass, _, stiff, _ = lagrangian_matrices(MODEL)
     free = np.sqrt(np.clip(np.sort(np.linalg.eigvals(np.linalg.solve(mass, stiff)).real), 0, None))
     keep = [0, 2, 3]
-    fixed = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(mass[np.ix_(keep, keep)],
-                                                              stiff[np.ix_(keep, keep)])).real))
+    fixed = np.sqrt(
+        np.sort(np.linalg.eigvals(np.linalg.solve(mass[np.ix_(keep, keep)], stiff[np.ix_(keep, keep)])).real)
+    )
     assert np.all(free[:-1] <= fixed + 1e-9) and np.all(fixed <= free[1:] + 1e-9)
     # the model's damped modes follow the same order and move the way the paper says (13→14, 37→40 Hz)
     f = {m.name: m.f_hz for m in MODEL.modes()}
@@ -125,9 +141,13 @@ def test_poles_of_modes_are_eigenvalues_of_the_state_matrix():
 @given(st.floats(0.05, 1.5), st.floats(0.3, 3.0), st.floats(0.3, 3.0), st.floats(0.0, 3.0))
 def test_every_parameter_set_has_the_four_named_modes(mu, stiff_x, stiff_z, damp):
     fa = FOREARM_SWAY_YAW.dimensional(mass=10 * mu, length_wrist=1.0)
-    fa = dataclasses.replace(fa, stiffness_lateral=fa.stiffness_lateral * stiff_x,
-                             stiffness_torsional=fa.stiffness_torsional * stiff_z,
-                             damping_lateral=fa.damping_lateral * damp, damping_torsional=fa.damping_torsional * damp)
+    fa = dataclasses.replace(
+        fa,
+        stiffness_lateral=fa.stiffness_lateral * stiff_x,
+        stiffness_torsional=fa.stiffness_torsional * stiff_z,
+        damping_lateral=fa.damping_lateral * damp,
+        damping_torsional=fa.damping_torsional * damp,
+    )
     model = FourDofDrive(drive=MODEL.drive, forearm=fa)
     modes = model.modes()
     assert sorted(m.name for m in modes) == ["rigid-body", "sway", "torsional", "yaw"]
@@ -175,11 +195,13 @@ def test_stiff_forearm_keeps_the_whole_load_inertia():
     model = stiffened(MODEL, 1e6)
     fa = model.forearm
     assert model.base_inertia + fa.mass * (fa.offset_cm**2 + fa.radius_of_gyration**2) == pytest.approx(
-        model.drive.inertia_load * model.drive.gear_ratio**2, rel=1e-14)
+        model.drive.inertia_load * model.drive.gear_ratio**2, rel=1e-14
+    )
     # DC gain of the collocated mobility is Kt/(Bm+Bl) for any forearm (closed form, eq. 2)
     d = model.drive
-    assert MODEL.dc_gain("motor-velocity") == pytest.approx(d.torque_constant / (d.damping_motor + d.damping_load),
-                                                            rel=1e-9)
+    assert MODEL.dc_gain("motor-velocity") == pytest.approx(
+        d.torque_constant / (d.damping_motor + d.damping_load), rel=1e-9
+    )
 
 
 # ------------------------------------------------------- Fig. 3 peaks
@@ -217,14 +239,20 @@ def test_mechanical_matrices_equal_the_lagrangian_ones():
 
 
 def test_every_channel_matches_the_direct_lagrangian_solution():
-    q = solve(MODEL, F_HZ)               # (θm, θ_b, x, θ) per unit input
+    q = solve(MODEL, F_HZ)  # (θm, θ_b, x, θ) per unit input
     n, a = MODEL.drive.gear_ratio, MODEL.forearm.length_wrist
     s = 2j * np.pi * F_HZ
     refs = {
-        "motor-angle": q[0], "motor-velocity": s * q[0],
-        "load-velocity": s * n * q[1], "base-angle": q[1], "base-velocity": s * q[1],
-        "shaft-twist": q[0] - n * q[1], "sway-displacement": q[2], "yaw-angle": q[3],
-        "yaw-velocity": s * q[3], "wrist-displacement": q[2] + a * q[3],
+        "motor-angle": q[0],
+        "motor-velocity": s * q[0],
+        "load-velocity": s * n * q[1],
+        "base-angle": q[1],
+        "base-velocity": s * q[1],
+        "shaft-twist": q[0] - n * q[1],
+        "sway-displacement": q[2],
+        "yaw-angle": q[3],
+        "yaw-velocity": s * q[3],
+        "wrist-displacement": q[2] + a * q[3],
         "wrist-acceleration": s**2 * (q[2] + a * q[3]),
     }
     for j, inp in enumerate(MODEL.inputs):
@@ -246,8 +274,9 @@ def test_forearm_rows_follow_the_sway_yaw_subsystem_exactly():
         base = MODEL.frequency_response(F_HZ, output="base-angle", input=inp).h
         for out in ("yaw-angle", "sway-displacement", "wrist-displacement"):
             ratio = MODEL.frequency_response(F_HZ, output=out, input=inp).h / base
-            np.testing.assert_allclose(ratio, sub.rational(out, "base-angle").response(F_HZ), rtol=1e-8,
-                                       err_msg=f"{out}/{inp}")  # quotient of 7-state solves: roundoff
+            np.testing.assert_allclose(
+                ratio, sub.rational(out, "base-angle").response(F_HZ), rtol=1e-8, err_msg=f"{out}/{inp}"
+            )  # quotient of 7-state solves: roundoff
 
 
 def test_reciprocity_between_wrist_force_and_drive_inputs():
@@ -269,11 +298,18 @@ def test_energy_quadratic_forms_match_the_lagrangian_at_random_states():
     for _ in range(20):
         q, qd = rng.normal(size=4), rng.normal(size=4)
         tm, tb, x, th = qd
-        t = (0.5 * d.inertia_motor * tm**2 + 0.5 * MODEL.base_inertia * tb**2
-             + 0.5 * fa.mass * (x + fa.offset_cm * th) ** 2 + 0.5 * fa.mass * fa.radius_of_gyration**2 * th**2)
+        t = (
+            0.5 * d.inertia_motor * tm**2
+            + 0.5 * MODEL.base_inertia * tb**2
+            + 0.5 * fa.mass * (x + fa.offset_cm * th) ** 2
+            + 0.5 * fa.mass * fa.radius_of_gyration**2 * th**2
+        )
         tm, tb, x, th = q
-        v = 0.5 * d.stiffness * (tm - n * tb) ** 2 + 0.5 * fa.stiffness_lateral * x**2 \
+        v = (
+            0.5 * d.stiffness * (tm - n * tb) ** 2
+            + 0.5 * fa.stiffness_lateral * x**2
             + 0.5 * fa.stiffness_torsional * (th - tb) ** 2
+        )
         assert 0.5 * qd @ mm["mass"] @ qd == pytest.approx(t, rel=1e-12)
         assert 0.5 * q @ mm["stiffness"] @ q == pytest.approx(v, rel=1e-12)
 
@@ -335,14 +371,13 @@ def test_unknown_channels_are_rejected():
         MODEL.frequency_response([1.0], output="station-displacement", input="wrist-force")
 
 
-
 def test_state_space_agrees_with_python_control():
     sys = MODEL.state_space()
     assert list(sys.input_labels) == list(MODEL.inputs) and list(sys.output_labels) == list(MODEL.outputs)
     f = np.array([1.0, 9.0, 14.0, 40.0])
-    resp = sys(2j * np.pi * f)                      # (outputs, inputs, f) from python-control
+    resp = sys(2j * np.pi * f)  # (outputs, inputs, f) from python-control
     np.testing.assert_allclose(resp, MODEL.response(f), rtol=1e-10)  # same matrices, two solvers
     g = MODEL.transfer_function("wrist-acceleration", "wrist-force")
-    np.testing.assert_allclose(g(2j * np.pi * f),
-                               MODEL.frequency_response(f, output="wrist-acceleration", input="wrist-force").h,
-                               rtol=1e-7)           # polynomial form, as in the channel test above
+    np.testing.assert_allclose(
+        g(2j * np.pi * f), MODEL.frequency_response(f, output="wrist-acceleration", input="wrist-force").h, rtol=1e-7
+    )  # polynomial form, as in the channel test above

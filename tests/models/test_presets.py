@@ -70,33 +70,62 @@ def test_toml_and_json_parameter_files_define_axes(tmp_path):
     assert isinstance(axes["spindle"].model, FirstOrderAxis)
     assert get_axis("gantry-x", axes) is g
     j = tmp_path / "axes.json"
-    j.write_text(json.dumps({"axes": {"gx": {"model": "two-inertia", "inertia_motor": 2e-3, "inertia_load": 1.5e-3,
-                                            "damping_motor": 0.02, "damping_load": 0.0, "stiffness": 3.0,
-                                            "shaft_damping": 0.01, "torque_constant": 0.9}}}))
+    j.write_text(
+        json.dumps(
+            {
+                "axes": {
+                    "gx": {
+                        "model": "two-inertia",
+                        "inertia_motor": 2e-3,
+                        "inertia_load": 1.5e-3,
+                        "damping_motor": 0.02,
+                        "damping_load": 0.0,
+                        "stiffness": 3.0,
+                        "shaft_damping": 0.01,
+                        "torque_constant": 0.9,
+                    }
+                }
+            }
+        )
+    )
     gx = load_axes(j)["gx"]
     np.testing.assert_allclose(gx.model.response([1.0, 10.0]), g.model.response([1.0, 10.0]))
 
 
-BASE = dict(model="two-inertia", inertia_motor=2e-3, inertia_load=1.5e-3, damping_motor=0.02, damping_load=0.0,
-            stiffness=3.0, shaft_damping=0.01, torque_constant=0.9)
+BASE = dict(
+    model="two-inertia",
+    inertia_motor=2e-3,
+    inertia_load=1.5e-3,
+    damping_motor=0.02,
+    damping_load=0.0,
+    stiffness=3.0,
+    shaft_damping=0.01,
+    torque_constant=0.9,
+)
 
 
-@pytest.mark.parametrize("doc,match", [
-    ({"axes": {"a": {**BASE, "stifness": 3.0}}}, r"axes.a.stifness is not a parameter of model 'two-inertia'"),
-    ({"axes": {"a": {k: v for k, v in BASE.items() if k != "stiffness"}}}, r"axes.a: missing parameter\(s\) stiffness"),
-    ({"axes": {"a": {**BASE, "stiffness": -1.0}}}, r"axes.a: stiffness=-1.0 must be finite and > 0"),
-    ({"axes": {"a": {**BASE, "stiffness": "stiff"}}}, r"axes.a.stiffness='stiff' must be a number"),
-    ({"axes": {"a": {**BASE, "k": 3.0}}}, r"axes.a.k sets 'stiffness', which is already set"),
-    ({"axes": {"a": {**BASE, "model": "rigid"}}}, r"axes.a.model='rigid' is not a model"),
-    ({"axes": {"a": {k: v for k, v in BASE.items() if k != "model"}}}, r"axes.a.model is missing"),
-    ({"axes": {"a": {**BASE, "current_limit_a": 0}}}, r"axes.a.current_limit_a=0 must be a number > 0"),
-    ({"axes": {"a": {**BASE, "description": 3}}}, r"axes.a.description must be a string"),
-    ({"axes": {"a": 3}}, r"axes.a must be a table of parameters"),
-    ({"axes": {"base": BASE}}, r"axes.base reuses the name of a built-in preset"),
-    ({"axes": {}}, r"'axes' must be a non-empty table"),
-    ({"axis": {}}, r"expected a top-level 'axes' table"),
-    ({"axes": {"a": BASE}, "extra": 1}, r"unknown top-level key 'extra'"),
-])
+@pytest.mark.parametrize(
+    "doc,match",
+    [
+        ({"axes": {"a": {**BASE, "stifness": 3.0}}}, r"axes.a.stifness is not a parameter of model 'two-inertia'"),
+        (
+            {"axes": {"a": {k: v for k, v in BASE.items() if k != "stiffness"}}},
+            r"axes.a: missing parameter\(s\) stiffness",
+        ),
+        ({"axes": {"a": {**BASE, "stiffness": -1.0}}}, r"axes.a: stiffness=-1.0 must be finite and > 0"),
+        ({"axes": {"a": {**BASE, "stiffness": "stiff"}}}, r"axes.a.stiffness='stiff' must be a number"),
+        ({"axes": {"a": {**BASE, "k": 3.0}}}, r"axes.a.k sets 'stiffness', which is already set"),
+        ({"axes": {"a": {**BASE, "model": "rigid"}}}, r"axes.a.model='rigid' is not a model"),
+        ({"axes": {"a": {k: v for k, v in BASE.items() if k != "model"}}}, r"axes.a.model is missing"),
+        ({"axes": {"a": {**BASE, "current_limit_a": 0}}}, r"axes.a.current_limit_a=0 must be a number > 0"),
+        ({"axes": {"a": {**BASE, "description": 3}}}, r"axes.a.description must be a string"),
+        ({"axes": {"a": 3}}, r"axes.a must be a table of parameters"),
+        ({"axes": {"base": BASE}}, r"axes.base reuses the name of a built-in preset"),
+        ({"axes": {}}, r"'axes' must be a non-empty table"),
+        ({"axis": {}}, r"expected a top-level 'axes' table"),
+        ({"axes": {"a": BASE}, "extra": 1}, r"unknown top-level key 'extra'"),
+    ],
+)
 def test_bad_parameter_files_name_the_key(tmp_path, doc, match):
     p = tmp_path / "bad.json"
     p.write_text(json.dumps(doc))

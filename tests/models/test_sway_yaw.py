@@ -31,6 +31,7 @@ def lagrangian_matrices(m, r, c, a, kx, cx, kz, cz):
     model's algebra:  T = ½M(ẋ + cθ̇)² + ½Mr²θ̇²,  V = ½k_x x² + ½k_z(θ − θ_b)²,
     R = ½c_x ẋ² + ½c_z(θ̇ − θ̇_b)².
     """
+
     def kinetic(xd, thd):
         return 0.5 * m * (xd + c * thd) ** 2 + 0.5 * m * r * r * thd**2
 
@@ -63,17 +64,39 @@ def solve_lagrangian(params, f_hz):
 
 
 def physical(model: SwayYaw):
-    return (model.mass, model.radius_of_gyration, model.offset_cm, model.length_wrist,
-            model.stiffness_lateral, model.damping_lateral, model.stiffness_torsional, model.damping_torsional)
+    return (
+        model.mass,
+        model.radius_of_gyration,
+        model.offset_cm,
+        model.length_wrist,
+        model.stiffness_lateral,
+        model.damping_lateral,
+        model.stiffness_torsional,
+        model.damping_torsional,
+    )
 
 
 positive = st.floats(0.2, 5.0)
 dimensional_models = st.builds(
     lambda m, r, c, a, kx, cx, kz, cz: SwayYaw(
-        mass=10 * m, radius_of_gyration=0.3 * r, offset_cm=0.4 * (c - 2.0), length_wrist=a,
-        stiffness_lateral=3e4 * kx, damping_lateral=40 * cx, stiffness_torsional=3e4 * kz,
-        damping_torsional=30 * cz),
-    positive, positive, positive, positive, positive, positive, positive, positive)
+        mass=10 * m,
+        radius_of_gyration=0.3 * r,
+        offset_cm=0.4 * (c - 2.0),
+        length_wrist=a,
+        stiffness_lateral=3e4 * kx,
+        damping_lateral=40 * cx,
+        stiffness_torsional=3e4 * kz,
+        damping_torsional=30 * cz,
+    ),
+    positive,
+    positive,
+    positive,
+    positive,
+    positive,
+    positive,
+    positive,
+    positive,
+)
 
 
 def agrees(a, b, scale, rtol):
@@ -117,9 +140,18 @@ def test_preset_transfer_functions_match_lagrangian_solution():
 @pytest.mark.parametrize("offset", [0.0, 4e-6, -0.3])
 def test_centre_of_mass_at_or_behind_o_matches_lagrangian_solution(offset):
     # c = 0 decouples sway (x ≡ 0); tiny c makes x tiny against θ; c < 0 puts G behind O
-    check_against_lagrangian(SwayYaw(mass=10.0, radius_of_gyration=0.3, offset_cm=offset, length_wrist=1.0,
-                                     stiffness_lateral=3e4, damping_lateral=40.0, stiffness_torsional=3e4,
-                                     damping_torsional=30.0))
+    check_against_lagrangian(
+        SwayYaw(
+            mass=10.0,
+            radius_of_gyration=0.3,
+            offset_cm=offset,
+            length_wrist=1.0,
+            stiffness_lateral=3e4,
+            damping_lateral=40.0,
+            stiffness_torsional=3e4,
+            damping_torsional=30.0,
+        )
+    )
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
@@ -214,9 +246,11 @@ def test_mode_shapes_are_the_sheets_plus_1_61_and_minus_0_585():
 
 
 def test_sway_is_the_mode_with_more_lateral_strain_energy():
-    for model in (FOREARM_SWAY_YAW,
-                  # stiff lateral support: the sway mode is now the upper one
-                  SwayYawNondimensional.from_paper(cbar=0.5, rbar=0.424, B=0.106, K=20.0, A=0.982, omega0=88.0)):
+    for model in (
+        FOREARM_SWAY_YAW,
+        # stiff lateral support: the sway mode is now the upper one
+        SwayYawNondimensional.from_paper(cbar=0.5, rbar=0.424, B=0.106, K=20.0, A=0.982, omega0=88.0),
+    ):
         k = model.lateral_stiffness_ratio
         for mode in model.modes():
             ratio = mode.shape[0]
@@ -252,8 +286,9 @@ def test_overdamped_modes_are_reported_with_zeta_above_one():
 @given(dimensional_models)
 def test_dimensional_to_nondimensional_and_back(model):
     nd = model.nondimensional()
-    assert nd.omega0 == pytest.approx(math.sqrt(model.stiffness_torsional / (model.mass * model.length_wrist**2)),
-                                      rel=1e-12)
+    assert nd.omega0 == pytest.approx(
+        math.sqrt(model.stiffness_torsional / (model.mass * model.length_wrist**2)), rel=1e-12
+    )
     back = nd.dimensional(mass=model.mass, length_wrist=model.length_wrist)
     for name, value in model.parameters().items():
         assert getattr(back, name) == pytest.approx(value, rel=1e-12), name  # roundoff
@@ -261,11 +296,25 @@ def test_dimensional_to_nondimensional_and_back(model):
 
 @settings(max_examples=40, deadline=None, derandomize=True)
 # B is 0 or >= 1e-6: a subnormal B underflows A·B to 0, and A is then lost (float range, not physics)
-@given(st.floats(-1.0, 1.0), st.floats(0.1, 1.0), st.one_of(st.just(0.0), st.floats(1e-6, 1.0)), st.floats(0.1, 10.0),
-       st.floats(0.0, 5.0), st.floats(1.0, 100.0), st.floats(0.1, 100.0), st.floats(0.1, 3.0))
+@given(
+    st.floats(-1.0, 1.0),
+    st.floats(0.1, 1.0),
+    st.one_of(st.just(0.0), st.floats(1e-6, 1.0)),
+    st.floats(0.1, 10.0),
+    st.floats(0.0, 5.0),
+    st.floats(1.0, 100.0),
+    st.floats(0.1, 100.0),
+    st.floats(0.1, 3.0),
+)
 def test_nondimensional_to_dimensional_and_back(cbar, rbar, b, k, a_ratio, f0, mass, length):
-    nd = SwayYawNondimensional(offset_cm_ratio=cbar, radius_of_gyration_ratio=rbar, torsional_damping_number=b,
-                               lateral_stiffness_ratio=k, lateral_damping_ratio=a_ratio, reference_frequency_hz=f0)
+    nd = SwayYawNondimensional(
+        offset_cm_ratio=cbar,
+        radius_of_gyration_ratio=rbar,
+        torsional_damping_number=b,
+        lateral_stiffness_ratio=k,
+        lateral_damping_ratio=a_ratio,
+        reference_frequency_hz=f0,
+    )
     back = nd.dimensional(mass=mass, length_wrist=length).nondimensional()
     for name, value in nd.parameters().items():
         expected = 0.0 if (name == "lateral_damping_ratio" and b == 0.0) else value
@@ -276,28 +325,42 @@ def test_dimensional_and_nondimensional_responses_agree():
     nd = FOREARM_SWAY_YAW
     dim = nd.dimensional(mass=6.0, length_wrist=1.7)
     for out, scale in (("yaw-angle", 1.0), ("sway-displacement", 1.7), ("wrist-displacement", 1.7)):
-        np.testing.assert_allclose(dim.rational(out, "base-angle").response(F_HZ),
-                                   scale * nd.rational(out, "base-angle").response(F_HZ),
-                                   rtol=1e-10)  # the same closed form: roundoff
-        np.testing.assert_allclose(dim.frequency_response(F_HZ, output=out, input="base-angle").h,
-                                   scale * nd.frequency_response(F_HZ, output=out, input="base-angle").h,
-                                   rtol=1e-7)  # two state-space realizations: see check_against_lagrangian
-    np.testing.assert_allclose(dim.station_rational(-0.85).response(F_HZ),
-                               1.7 * nd.station_rational(-0.5).response(F_HZ), rtol=1e-10)
+        np.testing.assert_allclose(
+            dim.rational(out, "base-angle").response(F_HZ),
+            scale * nd.rational(out, "base-angle").response(F_HZ),
+            rtol=1e-10,
+        )  # the same closed form: roundoff
+        np.testing.assert_allclose(
+            dim.frequency_response(F_HZ, output=out, input="base-angle").h,
+            scale * nd.frequency_response(F_HZ, output=out, input="base-angle").h,
+            rtol=1e-7,
+        )  # two state-space realizations: see check_against_lagrangian
+    np.testing.assert_allclose(
+        dim.station_rational(-0.85).response(F_HZ), 1.7 * nd.station_rational(-0.5).response(F_HZ), rtol=1e-10
+    )
     assert dim.natural_frequencies() == pytest.approx({m.name: m.f_hz for m in nd.modes()}, rel=1e-12)
 
 
 def test_from_paper_and_symbols_round_trip():
     sym = FOREARM_SWAY_YAW.symbols()
-    assert sym == pytest.approx({"cbar": 0.5, "rbar": 0.424, "B": 0.106, "K": 1.062, "A": 0.982, "omega0": 88.0},
-                                rel=1e-15)
+    assert sym == pytest.approx(
+        {"cbar": 0.5, "rbar": 0.424, "B": 0.106, "K": 1.062, "A": 0.982, "omega0": 88.0}, rel=1e-15
+    )
     again = SwayYawNondimensional.from_paper(**sym)
     assert again.parameters() == FOREARM_SWAY_YAW.parameters()
 
 
 def test_zero_damping_on_both_supports_has_a_equal_zero():
-    model = SwayYaw(mass=5.0, radius_of_gyration=0.4, offset_cm=0.5, length_wrist=1.0, stiffness_lateral=4e4,
-                    damping_lateral=0.0, stiffness_torsional=4e4, damping_torsional=0.0)
+    model = SwayYaw(
+        mass=5.0,
+        radius_of_gyration=0.4,
+        offset_cm=0.5,
+        length_wrist=1.0,
+        stiffness_lateral=4e4,
+        damping_lateral=0.0,
+        stiffness_torsional=4e4,
+        damping_torsional=0.0,
+    )
     nd = model.nondimensional()
     assert nd.lateral_damping_ratio == 0.0 and nd.torsional_damping_number == 0.0
     assert all(m.zeta == pytest.approx(0.0, abs=1e-9) for m in model.modes())  # undamped: Re p = 0 up to roundoff
@@ -308,18 +371,29 @@ def test_station_response_metadata_and_unit():
     frf = model.station_response([1.0, 2.0], -0.3)
     assert frf.output == "station-displacement" and frf.unit == "m/rad"
     assert frf.metadata["station_m"] == "-0.3"
-    np.testing.assert_allclose(model.station_response(F_HZ, 1.0).h,
-                               model.frequency_response(F_HZ, output="wrist-displacement", input="base-angle").h,
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        model.station_response(F_HZ, 1.0).h,
+        model.frequency_response(F_HZ, output="wrist-displacement", input="base-angle").h,
+        rtol=1e-12,
+    )
 
 
 # ------------------------------------------------------------ (e) errors
-GOOD = dict(mass=6.0, radius_of_gyration=0.4, offset_cm=0.5, length_wrist=1.0, stiffness_lateral=5e4,
-            damping_lateral=50.0, stiffness_torsional=4e4, damping_torsional=50.0)
+GOOD = dict(
+    mass=6.0,
+    radius_of_gyration=0.4,
+    offset_cm=0.5,
+    length_wrist=1.0,
+    stiffness_lateral=5e4,
+    damping_lateral=50.0,
+    stiffness_torsional=4e4,
+    damping_torsional=50.0,
+)
 
 
-@pytest.mark.parametrize("name", ["mass", "radius_of_gyration", "length_wrist", "stiffness_lateral",
-                                  "stiffness_torsional"])
+@pytest.mark.parametrize(
+    "name", ["mass", "radius_of_gyration", "length_wrist", "stiffness_lateral", "stiffness_torsional"]
+)
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan")])
 def test_dimensional_rejects_nonpositive(name, bad):
     with pytest.raises(ParameterError, match=f"{name}=.* must be finite"):
@@ -346,8 +420,14 @@ def test_lateral_damping_without_torsional_damping_has_no_nondimensional_form():
     check_against_lagrangian(model)
 
 
-ND_GOOD = dict(offset_cm_ratio=0.5, radius_of_gyration_ratio=0.424, torsional_damping_number=0.106,
-               lateral_stiffness_ratio=1.062, lateral_damping_ratio=0.982, reference_frequency_hz=14.0)
+ND_GOOD = dict(
+    offset_cm_ratio=0.5,
+    radius_of_gyration_ratio=0.424,
+    torsional_damping_number=0.106,
+    lateral_stiffness_ratio=1.062,
+    lateral_damping_ratio=0.982,
+    reference_frequency_hz=14.0,
+)
 
 
 @pytest.mark.parametrize("name", ["radius_of_gyration_ratio", "lateral_stiffness_ratio", "reference_frequency_hz"])
@@ -372,8 +452,13 @@ def test_from_paper_rejects_bad_omega0():
         SwayYawNondimensional.from_paper(cbar=0.5, rbar=0.4, B=0.1, K=1.0, A=1.0, omega0=-88.0)
 
 
-@pytest.mark.parametrize("kw, match", [({"mass": 0.0, "length_wrist": 1.0}, "mass=0.0 must be finite and > 0 kg"),
-                                       ({"mass": 1.0, "length_wrist": -1.0}, "length_wrist=-1.0 must be .* m")])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"mass": 0.0, "length_wrist": 1.0}, "mass=0.0 must be finite and > 0 kg"),
+        ({"mass": 1.0, "length_wrist": -1.0}, "length_wrist=-1.0 must be .* m"),
+    ],
+)
 def test_dimensional_scale_must_be_positive(kw, match):
     with pytest.raises(ParameterError, match=match):
         FOREARM_SWAY_YAW.dimensional(**kw)
@@ -402,12 +487,14 @@ def test_channels_outside_the_model_are_rejected():
     with pytest.raises(ParameterError, match="input='current' is not an input of the sway-yaw .nondimensional. model"):
         FOREARM_SWAY_YAW.rational("yaw-angle", "current")
     with pytest.raises(ParameterError, match="output='motor-velocity' is not an output of the sway-yaw model"):
-        FOREARM_SWAY_YAW.dimensional(mass=1.0, length_wrist=1.0).frequency_response([1.0], output="motor-velocity",
-                                                                                     input="base-angle")
+        FOREARM_SWAY_YAW.dimensional(mass=1.0, length_wrist=1.0).frequency_response(
+            [1.0], output="motor-velocity", input="base-angle"
+        )
 
 
 def test_modal_helper_rejects_inconsistent_springs():
     # a free body with one spring cannot have two named elastic modes
     with pytest.raises(DrivefreqError, match="internal: 1 elastic modes for 2 springs"):
-        classify_modes(np.eye(2), np.zeros((2, 2)), {"a": (1.0, np.array([1.0, -1.0])),
-                                                     "b": (2.0, np.array([1.0, -1.0]))})
+        classify_modes(
+            np.eye(2), np.zeros((2, 2)), {"a": (1.0, np.array([1.0, -1.0])), "b": (2.0, np.array([1.0, -1.0]))}
+        )

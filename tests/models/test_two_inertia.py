@@ -11,8 +11,15 @@ BASE = AXES["base"].model
 
 
 def make(**over):
-    kw = dict(inertia_motor=2e-3, inertia_load=3e-3, damping_motor=0.02, damping_load=0.005,
-              stiffness=4.0, shaft_damping=0.01, torque_constant=0.8)
+    kw = dict(
+        inertia_motor=2e-3,
+        inertia_load=3e-3,
+        damping_motor=0.02,
+        damping_load=0.005,
+        stiffness=4.0,
+        shaft_damping=0.01,
+        torque_constant=0.8,
+    )
     kw.update(over)
     return TwoInertiaDrive(**kw)
 
@@ -71,8 +78,8 @@ def test_base_axis_reproduces_paper_eq3_factors():
 def test_base_axis_modes_match_paper_text():
     rigid, tors = BASE.modes()
     assert rigid.name == "rigid-body" and tors.name == "torsional"
-    assert rigid.tau_s == pytest.approx(0.048, rel=0.03)      # "approximately 1/20.7 = 48 ms"
-    assert tors.f_hz == pytest.approx(9.6, rel=0.01)          # "60 rad/s = 9.6 Hz"
+    assert rigid.tau_s == pytest.approx(0.048, rel=0.03)  # "approximately 1/20.7 = 48 ms"
+    assert tors.f_hz == pytest.approx(9.6, rel=0.01)  # "60 rad/s = 9.6 Hz"
     assert tors.zeta == pytest.approx(0.29, rel=0.015)
 
 
@@ -141,8 +148,11 @@ def test_rigid_approximation_matches_at_low_frequency():
     d = make()
     r = d.rigid()
     f = np.array([0.01, 0.05])
-    np.testing.assert_allclose(r.frequency_response(f, output="motor-velocity").h,
-                               d.frequency_response(f, output="motor-velocity").h, rtol=2e-3)
+    np.testing.assert_allclose(
+        r.frequency_response(f, output="motor-velocity").h,
+        d.frequency_response(f, output="motor-velocity").h,
+        rtol=2e-3,
+    )
 
 
 positive = st.floats(1e-4, 1e2, allow_nan=False, allow_infinity=False)
@@ -150,25 +160,43 @@ nonneg = st.one_of(st.just(0.0), st.floats(1e-5, 1e1))
 
 
 @settings(max_examples=150, deadline=None)
-@given(jm=positive, jl=positive, bm=nonneg, bl=nonneg, k=positive, c=nonneg, kt=positive,
-       f=st.lists(st.floats(1e-3, 1e4), min_size=1, max_size=20))
+@given(
+    jm=positive,
+    jl=positive,
+    bm=nonneg,
+    bl=nonneg,
+    k=positive,
+    c=nonneg,
+    kt=positive,
+    f=st.lists(st.floats(1e-3, 1e4), min_size=1, max_size=20),
+)
 def test_collocated_mobility_is_passive(jm, jl, bm, bl, k, c, kt, f):
-    d = TwoInertiaDrive(inertia_motor=jm, inertia_load=jl, damping_motor=bm, damping_load=bl,
-                        stiffness=k, shaft_damping=c, torque_constant=kt)
+    d = TwoInertiaDrive(
+        inertia_motor=jm,
+        inertia_load=jl,
+        damping_motor=bm,
+        damping_load=bl,
+        stiffness=k,
+        shaft_damping=c,
+        torque_constant=kt,
+    )
     h = d.rational("motor-velocity", "current").response(np.sort(f))
     # Re Wm/Ic >= 0 up to roundoff relative to |h|
     assert np.all(h.real >= -1e-9 * np.abs(h))
 
 
-@pytest.mark.parametrize("field,value,match", [
-    ("inertia_motor", 0.0, r"inertia_motor=0.0 must be finite and > 0 kg·m²"),
-    ("inertia_load", -1.0, r"inertia_load=-1.0 must be finite and > 0"),
-    ("stiffness", float("nan"), r"stiffness=nan must be finite"),
-    ("damping_motor", -0.1, r"damping_motor=-0.1 must be finite and >= 0 N·m·s/rad"),
-    ("shaft_damping", "a lot", r"shaft_damping='a lot' must be a real number"),
-    ("torque_constant", True, r"torque_constant=True must be a real number"),
-    ("gear_ratio", 0, r"gear_ratio=0.0 must be finite and > 0"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("inertia_motor", 0.0, r"inertia_motor=0.0 must be finite and > 0 kg·m²"),
+        ("inertia_load", -1.0, r"inertia_load=-1.0 must be finite and > 0"),
+        ("stiffness", float("nan"), r"stiffness=nan must be finite"),
+        ("damping_motor", -0.1, r"damping_motor=-0.1 must be finite and >= 0 N·m·s/rad"),
+        ("shaft_damping", "a lot", r"shaft_damping='a lot' must be a real number"),
+        ("torque_constant", True, r"torque_constant=True must be a real number"),
+        ("gear_ratio", 0, r"gear_ratio=0.0 must be finite and > 0"),
+    ],
+)
 def test_invalid_parameters_are_rejected_with_the_rule(field, value, match):
     with pytest.raises(ParameterError, match=match):
         make(**{field: value})

@@ -10,8 +10,15 @@ from scipy.integrate import quad
 from scipy.special import iv, modstruve
 
 from drivefreq import ParameterError
-from drivefreq.nonlinear import (Backlash, CubicSpring, Friction, PiecewiseLinearSpring, Saturation,
-                                 first_harmonic_gain, gaussian_gain)
+from drivefreq.nonlinear import (
+    Backlash,
+    CubicSpring,
+    Friction,
+    PiecewiseLinearSpring,
+    Saturation,
+    first_harmonic_gain,
+    gaussian_gain,
+)
 from drivefreq.nonlinear.elements import _stribeck_j
 
 SAT = Saturation(limit=1.5, slope=2.0)
@@ -22,8 +29,14 @@ PIECEWISE = PiecewiseLinearSpring(inner_stiffness=1.0, outer_stiffness=3.0, brea
 DEADZONE = PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=2.0, breakpoint_twist=0.1)
 BACKLASH = Backlash(half_width=0.3)
 
-MEMORYLESS = {"saturation": (SAT, (1.5, -1.5)), "coulomb": (COULOMB, ()), "tustin": (TUSTIN, ()),
-              "cubic": (CUBIC, ()), "piecewise": (PIECEWISE, (0.2, -0.2)), "deadzone": (DEADZONE, (0.1, -0.1))}
+MEMORYLESS = {
+    "saturation": (SAT, (1.5, -1.5)),
+    "coulomb": (COULOMB, ()),
+    "tustin": (TUSTIN, ()),
+    "cubic": (CUBIC, ()),
+    "piecewise": (PIECEWISE, (0.2, -0.2)),
+    "deadzone": (DEADZONE, (0.1, -0.1)),
+}
 
 # amplitudes/RMS spanning "inside the linear range" to "far beyond the breakpoints"
 LEVELS = [0.05, 0.13, 0.4, 1.0, 1.7, 4.0, 25.0]
@@ -46,7 +59,7 @@ def test_backlash_sidf_with_phase_matches_simulated_play_operator(amplitude):
     expected = first_harmonic_gain(BACKLASH.evaluate, amplitude, settle_periods=1)
     got = complex(BACKLASH.sidf(amplitude))
     assert abs(got - expected) <= 1e-6 * abs(expected)
-    assert got.imag < 0                         # backlash lags
+    assert got.imag < 0  # backlash lags
 
 
 def test_backlash_sidf_is_zero_inside_the_clearance():
@@ -64,9 +77,11 @@ def test_ridf_formula_matches_gaussian_expectation(name, rms):
 
 def _rayleigh_average(element, sigma):
     """∫ N_sidf(A) · A³/(2σ⁴) e^{-A²/2σ²} dA: the narrow-band Gaussian describing function."""
+
     def w(a, part):
         n = complex(element.sidf(a))
         return (n.real if part == 0 else n.imag) * a**3 / (2 * sigma**4) * math.exp(-a * a / (2 * sigma**2))
+
     re = quad(w, 0, 40 * sigma, args=(0,), limit=400, epsabs=0, epsrel=1e-11)[0]
     im = quad(w, 0, 40 * sigma, args=(1,), limit=400, epsabs=0, epsrel=1e-11)[0]
     return complex(re, im)
@@ -97,7 +112,7 @@ def test_backlash_ridf_agrees_with_a_narrow_band_gaussian_monte_carlo():
     band = np.abs(k - f0) < 0.01 * f0
     spec[band] = rng.standard_normal(band.sum()) + 1j * rng.standard_normal(band.sum())
     x = np.fft.irfft(spec, n)
-    quadrature = np.fft.irfft(1j * spec, n)         # leads x by 90°: A cos θ for x = A sin θ
+    quadrature = np.fft.irfft(1j * spec, n)  # leads x by 90°: A cos θ for x = A sin θ
     sigma = 0.45
     x, quadrature = x * sigma / x.std(), quadrature * sigma / x.std()
     y = BACKLASH.evaluate(x)[4096:]
@@ -123,8 +138,11 @@ def test_friction_describing_functions_are_infinite_at_zero_level():
 
 
 def test_elements_know_whether_their_describing_functions_depend_on_the_level():
-    linear = (Friction(viscous_damping=0.3), CubicSpring(linear_stiffness=2.0),
-              PiecewiseLinearSpring(inner_stiffness=2.0, outer_stiffness=2.0, breakpoint_twist=0.1))
+    linear = (
+        Friction(viscous_damping=0.3),
+        CubicSpring(linear_stiffness=2.0),
+        PiecewiseLinearSpring(inner_stiffness=2.0, outer_stiffness=2.0, breakpoint_twist=0.1),
+    )
     for el in linear:
         assert el.is_linear
         np.testing.assert_allclose(el.ridf([1e-3, 1.0, 1e3]), el.ridf(1.0), rtol=1e-14)
@@ -135,8 +153,17 @@ def test_elements_know_whether_their_describing_functions_depend_on_the_level():
 
 def test_stribeck_integral_closed_form_and_quadrature_agree_at_the_switch():
     z = np.array([0.01, 1.999, 2.0, 2.001, 8.0, 30.0, 400.0])
-    quadrature = [quad(lambda t, zz=zz: math.sin(t) * math.exp(-zz * math.sin(t)), 0, math.pi / 2,
-                       epsabs=0, epsrel=1e-13, limit=200)[0] for zz in z]
+    quadrature = [
+        quad(
+            lambda t, zz=zz: math.sin(t) * math.exp(-zz * math.sin(t)),
+            0,
+            math.pi / 2,
+            epsabs=0,
+            epsrel=1e-13,
+            limit=200,
+        )[0]
+        for zz in z
+    ]
     np.testing.assert_allclose(_stribeck_j(z), quadrature, rtol=1e-11)
     closed = 1 - math.pi / 2 * (iv(1, 2.0) - modstruve(1, 2.0))
     np.testing.assert_allclose(_stribeck_j(np.array([2.0 + 1e-12])), closed, rtol=1e-12)
@@ -154,8 +181,14 @@ def test_evaluate_characteristics():
 def test_spring_potentials_integrate_the_torque():
     for spring in (CUBIC, PIECEWISE, DEADZONE):
         for x in (-0.7, 0.15, 1.3):
-            energy = quad(lambda s: float(spring.evaluate(s)), 0, x,  # noqa: B023
-                           epsabs=0, epsrel=1e-12, points=[0.1, 0.2])[0]
+            energy = quad(
+                lambda s: float(spring.evaluate(s)),  # noqa: B023
+                0,
+                x,
+                epsabs=0,
+                epsrel=1e-12,
+                points=[0.1, 0.2],
+            )[0]
             np.testing.assert_allclose(spring.potential(x), energy, rtol=1e-10)
 
 
@@ -183,8 +216,13 @@ def test_coulomb_sidf_is_inversely_proportional_to_amplitude(fc, v1, v2):
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)
-@given(k1=st.floats(1e-3, 1e3), k3=st.floats(0.0, 1e3), ratio=st.floats(1.0, 10.0), xb=st.floats(1e-3, 1.0),
-       amplitude=st.floats(0.0, 100.0))
+@given(
+    k1=st.floats(1e-3, 1e3),
+    k3=st.floats(0.0, 1e3),
+    ratio=st.floats(1.0, 10.0),
+    xb=st.floats(1e-3, 1.0),
+    amplitude=st.floats(0.0, 100.0),
+)
 def test_hardening_spring_sidf_is_at_least_k1(k1, k3, ratio, xb, amplitude):
     cubic = CubicSpring(linear_stiffness=k1, cubic_stiffness=k3)
     pw = PiecewiseLinearSpring(inner_stiffness=k1, outer_stiffness=k1 * ratio, breakpoint_twist=xb)
@@ -198,33 +236,50 @@ def test_saturation_sidf_falls_with_amplitude():
     assert np.all(np.diff(n) < 0) and n[0] == pytest.approx(2.0)
 
 
-@pytest.mark.parametrize("make,match", [
-    (lambda: Saturation(limit=0.0), r"limit=0.0 must be finite and > 0"),
-    (lambda: Saturation(limit=1.0, slope=-1.0), r"slope=-1.0 must be finite and > 0"),
-    (lambda: Friction(coulomb_torque=-0.1), r"coulomb_torque=-0.1 must be finite and >= 0"),
-    (lambda: Friction(viscous_damping=float("nan")), r"viscous_damping=nan must be finite"),
-    (lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.2), r"breakaway_torque=0.2 must be >= coulomb_torque"),
-    (lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.4), r"stribeck_velocity is required"),
-    (lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.4, stribeck_velocity=0.0),
-     r"stribeck_velocity=0.0 must be finite and > 0"),
-    (lambda: Friction(coulomb_torque=0.3, stribeck_velocity=-1.0), r"stribeck_velocity=-1.0 must be finite and > 0"),
-    (lambda: CubicSpring(linear_stiffness=0.0), r"linear_stiffness=0.0 must be finite and > 0"),
-    (lambda: CubicSpring(linear_stiffness=1.0, cubic_stiffness=-1.0), r"cubic_stiffness=-1.0 must be finite and >= 0"),
-    (lambda: PiecewiseLinearSpring(inner_stiffness=-1.0, outer_stiffness=1.0, breakpoint_twist=0.1),
-     r"inner_stiffness=-1.0 must be finite and >= 0"),
-    (lambda: PiecewiseLinearSpring(inner_stiffness=1.0, outer_stiffness=0.0, breakpoint_twist=0.1),
-     r"outer_stiffness=0.0 must be finite and > 0"),
-    (lambda: PiecewiseLinearSpring(inner_stiffness=1.0, outer_stiffness=1.0, breakpoint_twist=0.0),
-     r"breakpoint_twist=0.0 must be finite and > 0"),
-    (lambda: Backlash(half_width=-0.1), r"half_width=-0.1 must be finite and > 0"),
-    (lambda: SAT.sidf(-1.0), r"amplitude=-1.0 must be >= 0"),
-    (lambda: COULOMB.ridf([1.0, np.inf]), r"rms=.* must be finite"),
-    (lambda: CUBIC.sidf("big"), r"amplitude must be a real number"),
-    (lambda: first_harmonic_gain(SAT.evaluate, 0.0), r"amplitude=0.0 must be finite and > 0"),
-    (lambda: first_harmonic_gain(lambda x: x[:-1], 1.0), r"func returned shape"),
-    (lambda: first_harmonic_gain(SAT.evaluate, 1.0, n_samples=4), r"n_samples=4 must be an integer >= 16"),
-    (lambda: gaussian_gain(SAT.evaluate, -1.0), r"rms=-1.0 must be finite and > 0"),
-])
+@pytest.mark.parametrize(
+    "make,match",
+    [
+        (lambda: Saturation(limit=0.0), r"limit=0.0 must be finite and > 0"),
+        (lambda: Saturation(limit=1.0, slope=-1.0), r"slope=-1.0 must be finite and > 0"),
+        (lambda: Friction(coulomb_torque=-0.1), r"coulomb_torque=-0.1 must be finite and >= 0"),
+        (lambda: Friction(viscous_damping=float("nan")), r"viscous_damping=nan must be finite"),
+        (lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.2), r"breakaway_torque=0.2 must be >= coulomb_torque"),
+        (lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.4), r"stribeck_velocity is required"),
+        (
+            lambda: Friction(coulomb_torque=0.3, breakaway_torque=0.4, stribeck_velocity=0.0),
+            r"stribeck_velocity=0.0 must be finite and > 0",
+        ),
+        (
+            lambda: Friction(coulomb_torque=0.3, stribeck_velocity=-1.0),
+            r"stribeck_velocity=-1.0 must be finite and > 0",
+        ),
+        (lambda: CubicSpring(linear_stiffness=0.0), r"linear_stiffness=0.0 must be finite and > 0"),
+        (
+            lambda: CubicSpring(linear_stiffness=1.0, cubic_stiffness=-1.0),
+            r"cubic_stiffness=-1.0 must be finite and >= 0",
+        ),
+        (
+            lambda: PiecewiseLinearSpring(inner_stiffness=-1.0, outer_stiffness=1.0, breakpoint_twist=0.1),
+            r"inner_stiffness=-1.0 must be finite and >= 0",
+        ),
+        (
+            lambda: PiecewiseLinearSpring(inner_stiffness=1.0, outer_stiffness=0.0, breakpoint_twist=0.1),
+            r"outer_stiffness=0.0 must be finite and > 0",
+        ),
+        (
+            lambda: PiecewiseLinearSpring(inner_stiffness=1.0, outer_stiffness=1.0, breakpoint_twist=0.0),
+            r"breakpoint_twist=0.0 must be finite and > 0",
+        ),
+        (lambda: Backlash(half_width=-0.1), r"half_width=-0.1 must be finite and > 0"),
+        (lambda: SAT.sidf(-1.0), r"amplitude=-1.0 must be >= 0"),
+        (lambda: COULOMB.ridf([1.0, np.inf]), r"rms=.* must be finite"),
+        (lambda: CUBIC.sidf("big"), r"amplitude must be a real number"),
+        (lambda: first_harmonic_gain(SAT.evaluate, 0.0), r"amplitude=0.0 must be finite and > 0"),
+        (lambda: first_harmonic_gain(lambda x: x[:-1], 1.0), r"func returned shape"),
+        (lambda: first_harmonic_gain(SAT.evaluate, 1.0, n_samples=4), r"n_samples=4 must be an integer >= 16"),
+        (lambda: gaussian_gain(SAT.evaluate, -1.0), r"rms=-1.0 must be finite and > 0"),
+    ],
+)
 def test_invalid_element_input_is_rejected(make, match):
     with pytest.raises(ParameterError, match=match):
         make()

@@ -7,8 +7,14 @@ import pytest
 from scipy import signal
 
 from drivefreq import AXES, FitError, ParameterError, TwoInertiaDrive
-from drivefreq.nonlinear import (NOMINAL_BAND_HZ, NOMINAL_RMS_PCT, RandomExcitation, equivalent_gains,
-                                 equivalent_linear, get_nonlinear_axis)
+from drivefreq.nonlinear import (
+    NOMINAL_BAND_HZ,
+    NOMINAL_RMS_PCT,
+    RandomExcitation,
+    equivalent_gains,
+    equivalent_linear,
+    get_nonlinear_axis,
+)
 
 AXIS = get_nonlinear_axis("base")
 DRIVE, SERVO = AXIS.drive, AXIS.servo
@@ -99,7 +105,7 @@ def test_random_test_frf_matches_the_ridf_equivalent_linear_drive(random_tests, 
 
 
 def test_servo_random_test_matches_the_closed_loop_equivalent_linear_model():
-    rms = 0.2 * LIMIT / SERVO.proportional_gain           # velocity command whose P demand is 20 % RMS
+    rms = 0.2 * LIMIT / SERVO.proportional_gain  # velocity command whose P demand is 20 % RMS
     r = band_noise(rms, 1 << 15, 21)
     y = SERVO.simulate(np.zeros_like(r), fs_hz=FS, velocity_command=r)["motor-velocity"]
     f, h, coh = h1(r, y)
@@ -125,8 +131,11 @@ def test_all_levels_solved_at_once_equal_each_level_alone(model, input):
     for i, (level, band) in enumerate(zip(rms, bands)):
         one = equivalent_linear(model, level, input=input, band_hz=band, n_points=500)
         # the same Newton iteration per level (the levels only share the numpy calls): equal to rounding
-        np.testing.assert_allclose([batch.gains[k][i] for k in ("limiter", "friction-motor", "spring")],
-                                   [one.limiter_gain, one.model.damping_motor, one.model.stiffness], rtol=1e-12)
+        np.testing.assert_allclose(
+            [batch.gains[k][i] for k in ("limiter", "friction-motor", "spring")],
+            [one.limiter_gain, one.model.damping_motor, one.model.stiffness],
+            rtol=1e-12,
+        )
         np.testing.assert_allclose([batch.rms[k][i] for k in one.rms], list(one.rms.values()), rtol=1e-12)
 
 
@@ -136,7 +145,7 @@ def test_a_start_from_a_nearby_drive_gives_the_same_solution_in_fewer_iterations
     exc = RandomExcitation(excitation_rms=[0.01 * LIMIT, 0.05 * LIMIT, 0.2 * LIMIT], n_points=500)
     near = dataclasses.replace(DRIVE, inertia_load=1.001 * DRIVE.inertia_load)
     cold = equivalent_gains(near, exc)
-    warm = equivalent_gains(near, exc, start=equivalent_gains(DRIVE, exc))      # level 0 stuck in the start too
+    warm = equivalent_gains(near, exc, start=equivalent_gains(DRIVE, exc))  # level 0 stuck in the start too
     assert warm.iterations < cold.iterations and warm.stuck.tolist() == cold.stuck.tolist() == [True, False, False]
     for table in ("gains", "rms"):
         for key, val in getattr(cold, table).items():
@@ -150,9 +159,10 @@ def test_a_stuck_level_is_flagged_without_spoiling_the_others():
     sol = equivalent_gains(DRIVE, RandomExcitation(excitation_rms=[0.01 * LIMIT, 0.2 * LIMIT]))
     assert sol.stuck.tolist() == [True, False] and sol.converged.all()
     assert sol.rms["motor-velocity"][0] == 0 and sol.rms["load-velocity"][0] == 0
-    assert sol.gains["friction-motor"][0] == 1e300                       # the RIDF damping at σ = 0, capped
-    np.testing.assert_allclose(sol.gains["friction-motor"][1], equivalent_linear(DRIVE, 0.2 * LIMIT).model.damping_motor,
-                               rtol=1e-12)
+    assert sol.gains["friction-motor"][0] == 1e300  # the RIDF damping at σ = 0, capped
+    np.testing.assert_allclose(
+        sol.gains["friction-motor"][1], equivalent_linear(DRIVE, 0.2 * LIMIT).model.damping_motor, rtol=1e-12
+    )
     assert not sol.rms["shaft-twist"].flags.writeable
 
 
@@ -165,16 +175,25 @@ def test_random_excitation_lines_are_the_midpoints_of_each_band():
     assert RandomExcitation(excitation_rms=3.0).band_hz.tolist() == [[0.0, 50.0]]
 
 
-@pytest.mark.parametrize("kw,match", [
-    (dict(excitation_rms=[0.5, -1.0]), r"excitation_rms=\[0.5, -1.0\] must be finite and > 0 \(one value per level\)"),
-    (dict(excitation_rms=[]), r"excitation_rms=\[\] must be finite and > 0"),
-    (dict(excitation_rms="a"), r"excitation_rms='a' must be finite and > 0"),
-    (dict(excitation_rms=[1.0, 2.0], band_hz=[(0, 50)] * 3), r"must be a pair \(f_lo, f_hi\) in Hz, or one pair per level"),
-    (dict(excitation_rms=1.0, band_hz=(0.0, np.inf)), r"must satisfy 0 <= f_lo < f_hi < inf"),
-    (dict(excitation_rms=1.0, band_hz=(-1.0, 5.0)), r"must satisfy 0 <= f_lo < f_hi < inf"),
-    (dict(excitation_rms=1.0, input="torque"), r"input='torque' must be one of"),
-    (dict(excitation_rms=1.0, n_points=8), r"n_points=8 must be an integer >= 16"),
-])
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        (
+            dict(excitation_rms=[0.5, -1.0]),
+            r"excitation_rms=\[0.5, -1.0\] must be finite and > 0 \(one value per level\)",
+        ),
+        (dict(excitation_rms=[]), r"excitation_rms=\[\] must be finite and > 0"),
+        (dict(excitation_rms="a"), r"excitation_rms='a' must be finite and > 0"),
+        (
+            dict(excitation_rms=[1.0, 2.0], band_hz=[(0, 50)] * 3),
+            r"must be a pair \(f_lo, f_hi\) in Hz, or one pair per level",
+        ),
+        (dict(excitation_rms=1.0, band_hz=(0.0, np.inf)), r"must satisfy 0 <= f_lo < f_hi < inf"),
+        (dict(excitation_rms=1.0, band_hz=(-1.0, 5.0)), r"must satisfy 0 <= f_lo < f_hi < inf"),
+        (dict(excitation_rms=1.0, input="torque"), r"input='torque' must be one of"),
+        (dict(excitation_rms=1.0, n_points=8), r"n_points=8 must be an integer >= 16"),
+    ],
+)
 def test_invalid_random_excitations_are_rejected(kw, match):
     with pytest.raises(ParameterError, match=match):
         RandomExcitation(**kw)
@@ -191,18 +210,21 @@ def test_equivalent_linear_does_not_converge_in_too_few_iterations():
         equivalent_linear(DRIVE, 0.3 * LIMIT, max_iter=1)
 
 
-@pytest.mark.parametrize("call,match", [
-    (lambda: equivalent_linear(DRIVE, 0.0), r"excitation_rms=0.0 must be finite and > 0"),
-    (lambda: equivalent_linear(DRIVE, 1.0, input="torque"), r"input='torque' must be one of"),
-    (lambda: equivalent_linear(DRIVE, 1.0, band_hz=(10.0, 5.0)), r"band_hz=\(10.0, 5.0\) must satisfy"),
-    (lambda: equivalent_linear(DRIVE, 1.0, band_hz=3.0), r"band_hz=3.0 must be a pair"),
-    (lambda: equivalent_linear(DRIVE, 1.0, n_points=3), r"n_points=3 must be an integer >= 16"),
-    (lambda: equivalent_linear(DRIVE, 1.0, input="velocity-command"), r"needs a VelocityServo"),
-    (lambda: equivalent_linear(SERVO, 1.0).frequency_response([0.0, 1.0]), r"f_hz must be > 0"),
-    (lambda: equivalent_linear(SERVO, 1.0).frequency_response([1.0], output="current"), r"output='current' must"),
-    (lambda: get_nonlinear_axis("wrist-twist"), r"axis='wrist-twist' \(an axis preset\) has no nonlinear preset"),
-    (lambda: get_nonlinear_axis("elbow"), r"axis='elbow' \(not a known axis\) has no nonlinear preset"),
-])
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: equivalent_linear(DRIVE, 0.0), r"excitation_rms=0.0 must be finite and > 0"),
+        (lambda: equivalent_linear(DRIVE, 1.0, input="torque"), r"input='torque' must be one of"),
+        (lambda: equivalent_linear(DRIVE, 1.0, band_hz=(10.0, 5.0)), r"band_hz=\(10.0, 5.0\) must satisfy"),
+        (lambda: equivalent_linear(DRIVE, 1.0, band_hz=3.0), r"band_hz=3.0 must be a pair"),
+        (lambda: equivalent_linear(DRIVE, 1.0, n_points=3), r"n_points=3 must be an integer >= 16"),
+        (lambda: equivalent_linear(DRIVE, 1.0, input="velocity-command"), r"needs a VelocityServo"),
+        (lambda: equivalent_linear(SERVO, 1.0).frequency_response([0.0, 1.0]), r"f_hz must be > 0"),
+        (lambda: equivalent_linear(SERVO, 1.0).frequency_response([1.0], output="current"), r"output='current' must"),
+        (lambda: get_nonlinear_axis("wrist-twist"), r"axis='wrist-twist' \(an axis preset\) has no nonlinear preset"),
+        (lambda: get_nonlinear_axis("elbow"), r"axis='elbow' \(not a known axis\) has no nonlinear preset"),
+    ],
+)
 def test_invalid_equivalent_requests_are_rejected(call, match):
     with pytest.raises((ParameterError, FitError), match=match):
         call()
@@ -212,7 +234,7 @@ def test_preset_numbers_follow_the_documented_choices():
     lin = AXIS.linear
     fm, spring = DRIVE.friction_motor, DRIVE.spring
     np.testing.assert_allclose(fm.viscous_damping, 0.25 * lin.damping_motor, rtol=1e-14)
-    assert 0.01 < fm.coulomb_torque / (LIMIT * lin.torque_constant) < 0.03       # 1-3 % of the torque limit
+    assert 0.01 < fm.coulomb_torque / (LIMIT * lin.torque_constant) < 0.03  # 1-3 % of the torque limit
     x_ref = lin.inertia_load / (lin.inertia_motor + lin.inertia_load) * LIMIT * lin.torque_constant / lin.stiffness
     np.testing.assert_allclose(np.sqrt(spring.sidf(x_ref).real / spring.linear_stiffness), 1.4, rtol=1e-12)
     assert spring.linear_stiffness < lin.stiffness < 1.01 * spring.linear_stiffness

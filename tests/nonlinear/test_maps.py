@@ -5,9 +5,20 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from drivefreq import AXES, ParameterError
-from drivefreq.nonlinear import (CubicSpring, DescribingFunctionMap, DwellSettings, Friction, NonlinearDrive,
-                                 PiecewiseLinearSpring, Saturation, VelocityServo, describing_function_map,
-                                 get_nonlinear_axis, input_amplitudes, solve_balance)
+from drivefreq.nonlinear import (
+    CubicSpring,
+    DescribingFunctionMap,
+    DwellSettings,
+    Friction,
+    NonlinearDrive,
+    PiecewiseLinearSpring,
+    Saturation,
+    VelocityServo,
+    describing_function_map,
+    get_nonlinear_axis,
+    input_amplitudes,
+    solve_balance,
+)
 from drivefreq.nonlinear.dwell import sine_dwell_batch
 
 AXIS = get_nonlinear_axis("base")
@@ -19,15 +30,19 @@ F_GRID = np.logspace(0, 2, 14)
 @pytest.fixture(scope="module")
 def open_maps():
     amps = [3, 10, 30, 100]
-    return (describing_function_map(DRIVE, F_GRID, amps),
-            describing_function_map(DRIVE, F_GRID, amps, method="simulate"))
+    return (
+        describing_function_map(DRIVE, F_GRID, amps),
+        describing_function_map(DRIVE, F_GRID, amps, method="simulate"),
+    )
 
 
 @pytest.fixture(scope="module")
 def closed_maps():
     amps = [10, 30, 100, 200]
-    return (describing_function_map(SERVO, F_GRID, amps),
-            describing_function_map(SERVO, F_GRID, amps, method="simulate"))
+    return (
+        describing_function_map(SERVO, F_GRID, amps),
+        describing_function_map(SERVO, F_GRID, amps, method="simulate"),
+    )
 
 
 def _differences(a, b):
@@ -40,16 +55,21 @@ def test_balance_and_sine_dwell_agree_where_distortion_is_small(which, request):
     assert balance.converged.all()
     ddb, ddeg = _differences(dwell, balance)
     low = dwell.thd < 0.05
-    assert low.sum() >= 20                      # the grid really has such cases
+    assert low.sum() >= 20  # the grid really has such cases
     assert ddb[low].max() < 1.0 and ddeg[low].max() < 5.0
-    assert (~low).any()                         # ... and cases where the hypothesis fails
+    assert (~low).any()  # ... and cases where the hypothesis fails
 
 
 def test_balance_of_a_linear_drive_is_its_frequency_response():
-    d = NonlinearDrive(inertia_motor=LIN.inertia_motor, inertia_load=LIN.inertia_load,
-                       torque_constant=LIN.torque_constant, spring=CubicSpring(linear_stiffness=LIN.stiffness),
-                       shaft_damping=LIN.shaft_damping, friction_motor=Friction(viscous_damping=LIN.damping_motor),
-                       limiter=Saturation(limit=1e6))
+    d = NonlinearDrive(
+        inertia_motor=LIN.inertia_motor,
+        inertia_load=LIN.inertia_load,
+        torque_constant=LIN.torque_constant,
+        spring=CubicSpring(linear_stiffness=LIN.stiffness),
+        shaft_damping=LIN.shaft_damping,
+        friction_motor=Friction(viscous_damping=LIN.damping_motor),
+        limiter=Saturation(limit=1e6),
+    )
     m = describing_function_map(d, F_GRID, [1e-3, 10.0])
     h = LIN.frequency_response(F_GRID, output="motor-velocity").h
     np.testing.assert_allclose(m.g, np.vstack([h, h]), rtol=1e-12)
@@ -61,9 +81,14 @@ def test_balance_of_a_linear_drive_is_its_frequency_response():
 @pytest.mark.parametrize("f_hz", [0.5, 7.0, 40.0])
 def test_balance_sticks_exactly_below_the_coulomb_threshold(f_hz):
     # |(α V + 4Fc/π)| = Kt·U with Re α >= 0 has a moving solution iff Kt·U > 4Fc/π, at any frequency
-    d = NonlinearDrive(inertia_motor=1e-3, inertia_load=1e-3, torque_constant=1.0,
-                       spring=CubicSpring(linear_stiffness=2.0), shaft_damping=1e-3,
-                       friction_motor=Friction(viscous_damping=1e-2, coulomb_torque=0.1))
+    d = NonlinearDrive(
+        inertia_motor=1e-3,
+        inertia_load=1e-3,
+        torque_constant=1.0,
+        spring=CubicSpring(linear_stiffness=2.0),
+        shaft_damping=1e-3,
+        friction_motor=Friction(viscous_damping=1e-2, coulomb_torque=0.1),
+    )
     threshold = 4 * 0.1 / np.pi
     amp = threshold * np.array([0.98, 1.02])
     sol = solve_balance(d, np.full(2, f_hz), amp)
@@ -95,14 +120,17 @@ def test_sine_dwell_agrees_with_an_independent_ode_solver():
         x, wm, wl = y
         tau = sp.linear_stiffness * x + sp.cubic_stiffness * x**3 + DRIVE.shaft_damping * (wm - wl)
         tm = fm.viscous_damping * wm + fm.coulomb_torque * np.tanh(wm / 1e-4)
-        return [wm - wl, (DRIVE.torque_constant * min(max(amp * np.sin(omega * t), -10), 10) - tm - tau)
-                / DRIVE.inertia_motor, tau / DRIVE.inertia_load]
+        return [
+            wm - wl,
+            (DRIVE.torque_constant * min(max(amp * np.sin(omega * t), -10), 10) - tm - tau) / DRIVE.inertia_motor,
+            tau / DRIVE.inertia_load,
+        ]
 
-    t = 0.6 + np.arange(600) / (40 * f)         # 15 periods after 0.6 s, 40 samples per period
+    t = 0.6 + np.arange(600) / (40 * f)  # 15 periods after 0.6 s, 40 samples per period
     sol = solve_ivp(rhs, (0, t[-1]), [0.0, 0.0, 0.0], rtol=1e-9, atol=1e-11, t_eval=t, method="RK45")
     wm = sol.y[1]
     g = 2 / t.size * (np.sum(wm * np.sin(omega * t)) + 1j * np.sum(wm * np.cos(omega * t))) / amp
-    assert abs(g / m.g[0, 0] - 1) < 2e-3       # 0.02 dB, 0.1 deg
+    assert abs(g / m.g[0, 0] - 1) < 2e-3  # 0.02 dB, 0.1 deg
 
 
 def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
@@ -113,9 +141,11 @@ def test_a_sine_dwell_case_alone_equals_the_same_case_inside_a_batch():
     kw = dict(input="current", output="motor-velocity", settings=DwellSettings())
     batch = sine_dwell_batch(DRIVE, f, amp, initial=init, **kw)
     for i in (1, 3):
-        one = sine_dwell_batch(DRIVE, f[i:i + 1], amp[i:i + 1], initial={k: v[i:i + 1] for k, v in init.items()}, **kw)
-        np.testing.assert_allclose(one["h1"], batch["h1"][i:i + 1], rtol=1e-12)
-        np.testing.assert_allclose(one["thd"], batch["thd"][i:i + 1], rtol=1e-9)
+        one = sine_dwell_batch(
+            DRIVE, f[i : i + 1], amp[i : i + 1], initial={k: v[i : i + 1] for k, v in init.items()}, **kw
+        )
+        np.testing.assert_allclose(one["h1"], batch["h1"][i : i + 1], rtol=1e-12)
+        np.testing.assert_allclose(one["thd"], batch["thd"][i : i + 1], rtol=1e-9)
 
 
 def test_sine_dwell_reports_its_progress_about_a_hundred_times():
@@ -153,9 +183,9 @@ def test_dwell_settings_give_whole_periods_of_whole_steps():
 # ------------------------------------------------------------------ the paper's trends
 def test_open_loop_dc_gain_rises_with_amplitude_as_coulomb_damping_fades(open_maps):
     for m in open_maps:
-        low = np.abs(m.g[:, 0])                 # 1 Hz, below the rigid-body corner
+        low = np.abs(m.g[:, 0])  # 1 Hz, below the rigid-body corner
         assert np.all(np.diff(low) > 0)
-        assert low[-1] / low[0] > 2.0           # the paper saw 300 % gain variations
+        assert low[-1] / low[0] > 2.0  # the paper saw 300 % gain variations
     sol = solve_balance(DRIVE, np.full(4, 1.0), input_amplitudes(DRIVE, [3, 10, 30, 100]))
     assert np.all(np.diff(sol.gains["friction-motor"]) < 0)
 
@@ -188,20 +218,25 @@ def test_closed_loop_poles_of_the_equivalent_linear_system_lose_damping(resonanc
     d = DRIVE
     for i, a in enumerate(balance.amplitudes_pct):
         f_res, _ = _resonance(balance, i)
-        sol = solve_balance(SERVO, [f_res], input_amplitudes(SERVO, [a]),
-                            input="velocity-command")
+        sol = solve_balance(SERVO, [f_res], input_amplitudes(SERVO, [a]), input="velocity-command")
         n, bm, bl, k = (float(sol.gains[key][0]) for key in ("limiter", "friction-motor", "friction-load", "spring"))
-        eq = LIN.__class__(inertia_motor=d.inertia_motor, inertia_load=d.inertia_load, damping_motor=bm,
-                           damping_load=bl, stiffness=k, shaft_damping=d.shaft_damping,
-                           torque_constant=d.torque_constant * n)
+        eq = LIN.__class__(
+            inertia_motor=d.inertia_motor,
+            inertia_load=d.inertia_load,
+            damping_motor=bm,
+            damping_load=bl,
+            stiffness=k,
+            shaft_damping=d.shaft_damping,
+            torque_constant=d.torque_constant * n,
+        )
         num, den = eq.rational("motor-velocity", "current").num, eq.rational("motor-velocity", "current").den
         char = np.polyadd(np.polymul([1.0, 0.0], den), np.polymul([SERVO.proportional_gain, SERVO.integral_gain], num))
         poles = np.roots(char)
         pole = poles[np.argmin(np.abs(np.abs(poles) - 2 * np.pi * f_res) + 1e9 * (poles.imag <= 0))]
         zetas.append(-pole.real / abs(pole))
         freqs.append(abs(pole) / (2 * np.pi))
-    assert zetas[0] > zetas[1] > zetas[2]       # "a decrease in damping of the closed-loop poles"
-    assert freqs[0] < freqs[1] < freqs[2]       # "a slight increase in the frequency of these poles"
+    assert zetas[0] > zetas[1] > zetas[2]  # "a decrease in damping of the closed-loop poles"
+    assert freqs[0] < freqs[1] < freqs[2]  # "a slight increase in the frequency of these poles"
 
 
 def test_limiter_lowers_the_closed_loop_gain_at_high_frequency():
@@ -209,8 +244,8 @@ def test_limiter_lowers_the_closed_loop_gain_at_high_frequency():
     for method in ("balance", "simulate"):
         m = describing_function_map(SERVO, f, [30, 100, 200, 300], method=method)
         mag = np.abs(m.g)
-        assert np.all(np.diff(mag[1:], axis=0) < 0)              # beyond the limit: falls with amplitude
-        np.testing.assert_allclose(mag[1], mag[0], rtol=0.02)    # up to it: the loop is linear there
+        assert np.all(np.diff(mag[1:], axis=0) < 0)  # beyond the limit: falls with amplitude
+        np.testing.assert_allclose(mag[1], mag[0], rtol=0.02)  # up to it: the loop is linear there
         assert np.all(mag[3] < 0.7 * mag[1])
 
 
@@ -224,9 +259,15 @@ def test_hardening_spring_raises_the_open_loop_antiresonance(open_maps):
 
 
 def test_clearance_spring_drive_balance_and_dwell_agree_where_distortion_is_small():
-    d = NonlinearDrive(inertia_motor=1e-3, inertia_load=1e-3, torque_constant=1.0, shaft_damping=5e-3,
-                       spring=PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=2.0, breakpoint_twist=0.02),
-                       friction_motor=Friction(viscous_damping=0.03, coulomb_torque=0.05), limiter=Saturation(limit=5))
+    d = NonlinearDrive(
+        inertia_motor=1e-3,
+        inertia_load=1e-3,
+        torque_constant=1.0,
+        shaft_damping=5e-3,
+        spring=PiecewiseLinearSpring(inner_stiffness=0.0, outer_stiffness=2.0, breakpoint_twist=0.02),
+        friction_motor=Friction(viscous_damping=0.03, coulomb_torque=0.05),
+        limiter=Saturation(limit=5),
+    )
     f = np.logspace(0, 1.7, 8)
     balance = describing_function_map(d, f, [20, 60])
     dwell = describing_function_map(d, f, [20, 60], method="simulate")
@@ -251,42 +292,95 @@ def test_map_object_converts_to_frf_and_json(open_maps):
     np.testing.assert_allclose(servo_map.input_amplitude, 0.1 * 10 / 0.03)
 
 
-@pytest.mark.parametrize("call,match", [
-    (lambda: describing_function_map(DRIVE, [0.0, 1.0], [10]), r"f_hz=0.0 must be > 0 Hz"),
-    (lambda: describing_function_map(DRIVE, [1.0], [-10]), r"amplitudes_pct=-10.0 must be > 0"),
-    (lambda: describing_function_map(DRIVE, [1.0], [10], method="fast"), r"method='fast' must be one of"),
-    (lambda: describing_function_map(DRIVE, [1.0], [10], output="current"), r"output='current' must be one of"),
-    (lambda: describing_function_map(DRIVE, [1.0], [10], input="velocity-command"),
-     r"input='velocity-command' needs a VelocityServo"),
-    (lambda: solve_balance(DRIVE, np.ones(1), np.ones(1), input="velocity-command"),
-     r"input='velocity-command' needs a VelocityServo"),
-    (lambda: solve_balance(DRIVE, [1.0, 2.0], [1.0]), r"f_hz has shape \(2,\) but amplitude has \(1,\)"),
-    (lambda: solve_balance(DRIVE, [0.0], [1.0]), r"f_hz must be > 0 Hz and amplitude >= 0"),
-    (lambda: solve_balance(DRIVE, [1.0], [1.0], input="torque"), r"input='torque' must be one of"),
-    (lambda: describing_function_map(DRIVE, [1.0], [10], input="torque"), r"input='torque' must be one of"),
-    (lambda: input_amplitudes(NonlinearDrive(inertia_motor=1, inertia_load=1, torque_constant=1,
-                                             spring=CubicSpring(linear_stiffness=1)), [10]),
-     r"no current limiter"),
-    (lambda: describing_function_map(DRIVE, [0.01], [10], method="simulate", settings=DwellSettings()),
-     r"f_hz=0.01 is too low"),
-    (lambda: DwellSettings(step_s=1e-3, max_step_s=1e-4), r"max_step_s=0.0001 must be >= step_s=0.001"),
-    (lambda: DwellSettings(measure_steps=7), r"measure_steps=7 must be an integer >= 16"),
-    (lambda: DwellSettings(measure_steps=64, min_steps_per_period=64, min_measure_periods=2).plan(np.ones(1)),
-     r"cannot hold min_measure_periods=2"),
-    (lambda: describing_function_map(DRIVE, [1.0], [10]).to_frf(20), r"amplitude_pct=20 is not in the map"),
-    (lambda: DescribingFunctionMap(amplitudes_pct=[1.0], f_hz=[1.0, 2.0], g=np.ones((1, 3)), thd=None,
-                                   method="balance", closed_loop=False, input="current", output="motor-velocity",
-                                   input_amplitude=[1.0], current_limit_a=1.0, converged=np.ones((1, 2))),
-     r"g has shape \(1, 3\); expected"),
-    (lambda: DescribingFunctionMap(amplitudes_pct=[1.0], f_hz=[1.0], g=np.ones((1, 1)), thd=np.ones((2, 1)),
-                                   method="balance", closed_loop=False, input="current", output="motor-velocity",
-                                   input_amplitude=[1.0], current_limit_a=1.0, converged=np.ones((1, 1))),
-     r"thd has shape \(2, 1\)"),
-    (lambda: DescribingFunctionMap(amplitudes_pct=[1.0], f_hz=[1.0], g=np.ones((1, 1)), thd=None,
-                                   method="balance", closed_loop=False, input="current", output="motor-velocity",
-                                   input_amplitude=[1.0], current_limit_a=1.0, converged=np.ones((2, 1))),
-     r"converged has shape \(2, 1\)"),
-])
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: describing_function_map(DRIVE, [0.0, 1.0], [10]), r"f_hz=0.0 must be > 0 Hz"),
+        (lambda: describing_function_map(DRIVE, [1.0], [-10]), r"amplitudes_pct=-10.0 must be > 0"),
+        (lambda: describing_function_map(DRIVE, [1.0], [10], method="fast"), r"method='fast' must be one of"),
+        (lambda: describing_function_map(DRIVE, [1.0], [10], output="current"), r"output='current' must be one of"),
+        (
+            lambda: describing_function_map(DRIVE, [1.0], [10], input="velocity-command"),
+            r"input='velocity-command' needs a VelocityServo",
+        ),
+        (
+            lambda: solve_balance(DRIVE, np.ones(1), np.ones(1), input="velocity-command"),
+            r"input='velocity-command' needs a VelocityServo",
+        ),
+        (lambda: solve_balance(DRIVE, [1.0, 2.0], [1.0]), r"f_hz has shape \(2,\) but amplitude has \(1,\)"),
+        (lambda: solve_balance(DRIVE, [0.0], [1.0]), r"f_hz must be > 0 Hz and amplitude >= 0"),
+        (lambda: solve_balance(DRIVE, [1.0], [1.0], input="torque"), r"input='torque' must be one of"),
+        (lambda: describing_function_map(DRIVE, [1.0], [10], input="torque"), r"input='torque' must be one of"),
+        (
+            lambda: input_amplitudes(
+                NonlinearDrive(
+                    inertia_motor=1, inertia_load=1, torque_constant=1, spring=CubicSpring(linear_stiffness=1)
+                ),
+                [10],
+            ),
+            r"no current limiter",
+        ),
+        (
+            lambda: describing_function_map(DRIVE, [0.01], [10], method="simulate", settings=DwellSettings()),
+            r"f_hz=0.01 is too low",
+        ),
+        (lambda: DwellSettings(step_s=1e-3, max_step_s=1e-4), r"max_step_s=0.0001 must be >= step_s=0.001"),
+        (lambda: DwellSettings(measure_steps=7), r"measure_steps=7 must be an integer >= 16"),
+        (
+            lambda: DwellSettings(measure_steps=64, min_steps_per_period=64, min_measure_periods=2).plan(np.ones(1)),
+            r"cannot hold min_measure_periods=2",
+        ),
+        (lambda: describing_function_map(DRIVE, [1.0], [10]).to_frf(20), r"amplitude_pct=20 is not in the map"),
+        (
+            lambda: DescribingFunctionMap(
+                amplitudes_pct=[1.0],
+                f_hz=[1.0, 2.0],
+                g=np.ones((1, 3)),
+                thd=None,
+                method="balance",
+                closed_loop=False,
+                input="current",
+                output="motor-velocity",
+                input_amplitude=[1.0],
+                current_limit_a=1.0,
+                converged=np.ones((1, 2)),
+            ),
+            r"g has shape \(1, 3\); expected",
+        ),
+        (
+            lambda: DescribingFunctionMap(
+                amplitudes_pct=[1.0],
+                f_hz=[1.0],
+                g=np.ones((1, 1)),
+                thd=np.ones((2, 1)),
+                method="balance",
+                closed_loop=False,
+                input="current",
+                output="motor-velocity",
+                input_amplitude=[1.0],
+                current_limit_a=1.0,
+                converged=np.ones((1, 1)),
+            ),
+            r"thd has shape \(2, 1\)",
+        ),
+        (
+            lambda: DescribingFunctionMap(
+                amplitudes_pct=[1.0],
+                f_hz=[1.0],
+                g=np.ones((1, 1)),
+                thd=None,
+                method="balance",
+                closed_loop=False,
+                input="current",
+                output="motor-velocity",
+                input_amplitude=[1.0],
+                current_limit_a=1.0,
+                converged=np.ones((2, 1)),
+            ),
+            r"converged has shape \(2, 1\)",
+        ),
+    ],
+)
 def test_invalid_map_requests_are_rejected(call, match):
     with pytest.raises(ParameterError, match=match):
         call()

@@ -86,9 +86,9 @@ def test_readme_blocks_run_and_say_what_they_show(tmp_path, capsys):
     # the tour's comments
     assert str(ns["drive"].factored("motor-velocity", "current")) == "26.7[0.101,44.7]/((20.5)[0.29,60.4])"
     top = ns["top"]
-    assert top.effect == "time-delay" and abs(top.parameters["delay_s"] - 0.002) < 1e-4   # "the hidden delay"
+    assert top.effect == "time-delay" and abs(top.parameters["delay_s"] - 0.002) < 1e-4  # "the hidden delay"
     assert not ns["before"].statistics.within_noise and ns["after"].statistics.within_noise
-    assert ns["after"].statistics.chi2_per_line < 1.5 < ns["before"].statistics.chi2_per_line   # "falls to ≈ 1"
+    assert ns["after"].statistics.chi2_per_line < 1.5 < ns["before"].statistics.chi2_per_line  # "falls to ≈ 1"
     # the command-line tour: its last command is a comparison's JSON, as docs/json.md gives it
     doc = json.loads(outputs["compare tour.csv --add time-delay --json"])
     assert doc["model"] == "two-inertia+time-delay" and doc["error"]["within_noise"]
@@ -99,9 +99,9 @@ def test_readme_blocks_run_and_say_what_they_show(tmp_path, capsys):
 def test_docs_blocks_run(path, tmp_path, capsys):
     ns, _ = run_doc(path, tmp_path, capsys)
     if path.name == "user-guide.md":
-        assert ns["arm"].mode_shapes()["sway"] > 1.6                          # "{'sway': 1.61, ...}"
+        assert ns["arm"].mode_shapes()["sway"] > 1.6  # "{'sway': 1.61, ...}"
         top = ns["d"].suggestions[0]
-        assert top.effect == "time-delay" and abs(top.parameters["delay_s"] - 0.002) < 1e-4   # "a hidden 2 ms delay"
+        assert top.effect == "time-delay" and abs(top.parameters["delay_s"] - 0.002) < 1e-4  # "a hidden 2 ms delay"
 
 
 def test_the_block_conventions_are_used():
@@ -115,12 +115,16 @@ def test_ci_runs_the_readme_test_command():
     command = "python -m pip install '.[test]' && python -m pytest -q"
     assert f"```bash\n{command}\n```" in readme
     assert "```bash\npython -m pip install . && drivefreq bode --axis base\n```" in readme
-    ci = [line for line in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
-          if line and not line.startswith("#") and not line.startswith(("set ", "cd "))]
+    ci = [
+        line
+        for line in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+        if line and not line.startswith("#") and not line.startswith(("set ", "cd "))
+    ]
     assert ci == [command]
 
 
 # --- docs/cli.md against the commands -----------------------------------------------------------
+
 
 def cli_sections() -> dict[str, str]:
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
@@ -147,6 +151,7 @@ def test_cli_reference_lists_every_option_of_every_command():
 
 # --- docs/json.md against real outputs ----------------------------------------------------------
 
+
 def schema_keys(command: str) -> set[str]:
     """Top-level keys of the schema block under ``## drivefreq COMMAND --json`` in docs/json.md."""
     text = (ROOT / "docs" / "json.md").read_text(encoding="utf-8")
@@ -166,11 +171,14 @@ def schema_keys(command: str) -> set[str]:
     return keys
 
 
-@pytest.mark.parametrize("args, command", [
-    (["model", "--axis", "base", "--json"], "model"),
-    (["sidf", "--axis", "base", "--n-freq", "4", "--json"], "sidf"),
-    (["loop", "--axis", "base", "--json"], "loop"),
-])
+@pytest.mark.parametrize(
+    "args, command",
+    [
+        (["model", "--axis", "base", "--json"], "model"),
+        (["sidf", "--axis", "base", "--n-freq", "4", "--json"], "sidf"),
+        (["loop", "--axis", "base", "--json"], "loop"),
+    ],
+)
 def test_json_schemas_are_the_commands_outputs(run_cli, args, command):
     code, out, err = run_cli(*args)
     assert code == 0, err
@@ -178,6 +186,7 @@ def test_json_schemas_are_the_commands_outputs(run_cli, args, command):
 
 
 # --- module tables against the tree -------------------------------------------------------------
+
 
 def tree() -> tuple[set[str], set[str]]:
     """Packages and public top-level modules of drivefreq/."""
@@ -200,7 +209,7 @@ def test_architecture_names_every_package_and_only_those():
     text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
     owned = set(re.findall(r"^\*\*(\w+)/\*\*", text, flags=re.M))
     packages, modules = tree()
-    assert owned == packages, (owned ^ packages)
+    assert owned == packages, owned ^ packages
     diagram = FENCE.search(text).group(2)
     for name in re.findall(r"\b([a-z_]+)/", diagram):
         assert name in packages, f"docs/architecture.md's diagram names {name}/"

@@ -19,8 +19,14 @@ EXAMPLES = ROOT / "examples"
 
 def run_example(name: str, *args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONWARNINGS="error", MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True,
-                          timeout=300, cwd=cwd or ROOT, env=env)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd or ROOT,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return proc
 
@@ -28,7 +34,11 @@ def run_example(name: str, *args: str, cwd: Path | None = None) -> subprocess.Co
 def test_velocity_loop_design_shows_the_rigid_model_hides_the_load_side_problem():
     pytest.importorskip("control")
     out = run_example("velocity_loop_design.py").stdout
-    rows = {line[:34].strip(): line[34:].split() for line in out.splitlines() if line.startswith(("motor loop", "load loop"))}
+    rows = {
+        line[:34].strip(): line[34:].split()
+        for line in out.splitlines()
+        if line.startswith(("motor loop", "load loop"))
+    }
     gm_rigid = float(rows["load loop, rigid model"][0])
     gm_real = float(rows["load loop, two-inertia model"][0])
     gm_notch = float(rows["load loop, two-inertia + notch"][0])
@@ -69,8 +79,10 @@ def test_base_axis_bode_example_writes_the_report(tmp_path):
     import re
 
     printed = re.search(r"Coulomb friction ([\d.]+) N·m at the motor", text).group(1)
-    readme = re.search(r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m",
-                       (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8")).group(1)
+    readme = re.search(
+        r"Coulomb\s+friction\s+of\s+the\s+nonlinear\s+drive\s+\(([\d.]+)\s+N·m",
+        (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8"),
+    ).group(1)
     assert printed == readme
 
 
@@ -100,7 +112,12 @@ def test_real_bench_example_runs_on_the_shipped_recording(tmp_path):
 
 def test_real_bench_example_names_a_missing_data_file_and_exits_2(tmp_path):
     missing = tmp_path / "missing.mat"
-    proc = subprocess.run([sys.executable, str(EXAMPLES / "real_bench.py"), "--data", str(missing)],
-                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "real_bench.py"), "--data", str(missing)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.strip() == f"real_bench.py: error: --data {missing}: no such recording file"

@@ -28,9 +28,20 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "drivefreq"
 
 #: rank of each layer; an import must not go to a higher rank
-LAYERS = {"core": 0, "models": 1, "nonlinear": 1, "measure": 1, "analysis": 2, "design": 2, "fleet": 2, "report": 2,
-          "jobs": 3,
-          "cli": 4, "__main__": 5, "(facade)": 6}
+LAYERS = {
+    "core": 0,
+    "models": 1,
+    "nonlinear": 1,
+    "measure": 1,
+    "analysis": 2,
+    "design": 2,
+    "fleet": 2,
+    "report": 2,
+    "jobs": 3,
+    "cli": 4,
+    "__main__": 5,
+    "(facade)": 6,
+}
 #: what cli.py may import: the jobs, the errors, its version string
 CLI_ALLOWED = {"drivefreq.jobs", "drivefreq.errors", "drivefreq._version"}
 
@@ -59,7 +70,7 @@ def _imports(name: str) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = name.split(".") if is_package else name.split(".")[:-1]
-                base = base[:len(base) - node.level + 1]
+                base = base[: len(base) - node.level + 1]
                 prefix = ".".join(base + ([node.module] if node.module else []))
             else:
                 prefix = node.module or ""
@@ -95,7 +106,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
         stack.append(node)
         for nxt in sorted(graph.get(node, ())):
             if state.get(nxt) == 1:
-                return stack[stack.index(nxt):] + [nxt]
+                return stack[stack.index(nxt) :] + [nxt]
             if nxt not in state and (found := visit(nxt)) is not None:
                 return found
         stack.pop()
@@ -110,10 +121,10 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 def test_the_graph_reader_sees_what_the_source_says():
     # known edges of the tree, one of each import form: relative module, relative name, deferred import
-    assert "drivefreq.errors" in GRAPH["drivefreq._validate"]                  # from .errors import ...
-    assert "drivefreq._validate" in GRAPH["drivefreq.measure.pipeline"]        # from .. import _validate as v
-    assert "drivefreq.report" in GRAPH["drivefreq.jobs.bode"]                  # from .. import report (in a function)
-    assert "drivefreq.jobs" in GRAPH["drivefreq.cli"]                          # from . import jobs
+    assert "drivefreq.errors" in GRAPH["drivefreq._validate"]  # from .errors import ...
+    assert "drivefreq._validate" in GRAPH["drivefreq.measure.pipeline"]  # from .. import _validate as v
+    assert "drivefreq.report" in GRAPH["drivefreq.jobs.bode"]  # from .. import report (in a function)
+    assert "drivefreq.jobs" in GRAPH["drivefreq.cli"]  # from . import jobs
     assert {"a", "b"} <= set(_cycle({"a": {"b"}, "b": {"c", "a"}, "c": set()}) or [])
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
 
@@ -142,8 +153,12 @@ def test_imports_never_run_up_the_layers(module):
 
 def test_report_and_the_other_packages_of_its_layer_do_not_import_each_other():
     siblings = {p for p, rank in LAYERS.items() if rank == LAYERS["report"] and p != "report"}
-    bad = sorted(f"{m} → {t}" for m, ts in GRAPH.items() for t in ts
-                 if {_package(m), _package(t)} & {"report"} and {_package(m), _package(t)} & siblings)
+    bad = sorted(
+        f"{m} → {t}"
+        for m, ts in GRAPH.items()
+        for t in ts
+        if {_package(m), _package(t)} & {"report"} and {_package(m), _package(t)} & siblings
+    )
     assert not bad, "; ".join(bad)
 
 
@@ -151,8 +166,19 @@ def test_the_cli_imports_only_the_jobs_the_errors_and_its_version():
     assert GRAPH["drivefreq.cli"] <= CLI_ALLOWED, sorted(GRAPH["drivefreq.cli"] - CLI_ALLOWED)
     tree = ast.parse(MODULES["drivefreq.cli"][0].read_text(encoding="utf-8"))
     outside = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    outside |= {n.module.split(".")[0] for n in ast.walk(tree)
-                if isinstance(n, ast.ImportFrom) and not n.level and n.module}
+    outside |= {
+        n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.level and n.module
+    }
     # besides drivefreq: click and the standard library (no numpy, no plotting: the jobs do the work)
-    assert outside - {"__future__", "click"} <= {"collections", "os", "pathlib", "re", "shlex", "sys", "time",
-                                                 "traceback", "typing", "webbrowser"}, sorted(outside)
+    assert outside - {"__future__", "click"} <= {
+        "collections",
+        "os",
+        "pathlib",
+        "re",
+        "shlex",
+        "sys",
+        "time",
+        "traceback",
+        "typing",
+        "webbrowser",
+    }, sorted(outside)

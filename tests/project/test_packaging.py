@@ -39,7 +39,10 @@ def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("dist")
     proc = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(out), str(src)],
-        capture_output=True, text=True, timeout=300)
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     wheels = list(out.glob("drivefreq-*.whl"))
     assert len(wheels) == 1
@@ -49,8 +52,9 @@ def wheel(tmp_path_factory) -> Path:
 def test_wheel_contains_every_package_and_the_templates(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for pkg in _source_packages():
-        assert f"{pkg.replace('.', '/')}/__init__.py" in names, f"package {pkg} missing from the wheel " \
-                                                                 "(add it to [tool.setuptools] packages)"
+        assert f"{pkg.replace('.', '/')}/__init__.py" in names, (
+            f"package {pkg} missing from the wheel (add it to [tool.setuptools] packages)"
+        )
     assert "drivefreq/py.typed" in names, "drivefreq/py.typed (PEP 561) missing from the wheel"
     templates = [p.name for p in (ROOT / "templates").iterdir() if p.is_file()]
     assert templates
@@ -60,8 +64,12 @@ def test_wheel_contains_every_package_and_the_templates(wheel):
 
 def test_installed_wheel_finds_its_templates(wheel, tmp_path):
     target = tmp_path / "site"
-    proc = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target),
-                           str(wheel)], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     # dependencies (numpy, ...) from this environment's site-packages, without
     # processing .pth files: an editable install of drivefreq cannot interfere
@@ -71,8 +79,13 @@ def test_installed_wheel_finds_its_templates(wheel, tmp_path):
         "import drivefreq, drivefreq._resources as r\n"
         "print(drivefreq.__file__); print(r.templates_dir()); print(len(r.read_template('base.html.j2')))\n"
     )
-    run = subprocess.run([sys.executable, "-S", "-c", code, str(target), *deps], capture_output=True,
-                         text=True, cwd=tmp_path, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-S", "-c", code, str(target), *deps],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     module_file, tdir, size = run.stdout.split()
     assert Path(module_file).is_relative_to(target)

@@ -58,13 +58,13 @@ def violations(source: str, module: str, *, is_package: bool = False) -> list[st
     base = module if is_package else module.rpartition(".")[0]
     found = []
     for node in ast.walk(ast.parse(source)):
-        targets: list[tuple[str, str | None]] = []          # (module imported from, name imported or None)
+        targets: list[tuple[str, str | None]] = []  # (module imported from, name imported or None)
         if isinstance(node, ast.Import):
             targets = [(alias.name, None) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             origin = node.module or ""
             if node.level:
-                up = base.split(".")[:len(base.split(".")) - (node.level - 1)]
+                up = base.split(".")[: len(base.split(".")) - (node.level - 1)]
                 origin = ".".join(up + ([node.module] if node.module else []))
             targets = [(origin, alias.name) for alias in node.names]
         for origin, name in targets:
@@ -76,7 +76,7 @@ def violations(source: str, module: str, *, is_package: bool = False) -> list[st
             parts = modules.split(".")
             for i, part in enumerate(parts):
                 if _private(part) and not _inside(module, ".".join(parts[:i])):
-                    found.append(f"{module}:{node.lineno} imports the private module {'.'.join(parts[:i + 1])}")
+                    found.append(f"{module}:{node.lineno} imports the private module {'.'.join(parts[: i + 1])}")
                     break
             # a private name: private to its module's package
             if name is not None and modules == origin and _private(name) and _package(origin) != here:
@@ -87,29 +87,38 @@ def violations(source: str, module: str, *, is_package: bool = False) -> list[st
 def test_the_walk_finds_private_imports_across_packages():
     # the import lines this rule was written against (issue 15), and what stays allowed
     assert violations("from ..measure.rig import _sinc2\n", "drivefreq.analysis._engine") == [
-        "drivefreq.analysis._engine:1 imports the private name _sinc2 from drivefreq.measure.rig"]
+        "drivefreq.analysis._engine:1 imports the private name _sinc2 from drivefreq.measure.rig"
+    ]
     assert violations("from ..models._base import LinearModel\n", "drivefreq.analysis._engine") == [
-        "drivefreq.analysis._engine:1 imports the private module drivefreq.models._base"]
+        "drivefreq.analysis._engine:1 imports the private module drivefreq.models._base"
+    ]
     assert violations("from ..frf import _frozen_mapping\n", "drivefreq.measure.recording") == [
-        "drivefreq.measure.recording:1 imports the private name _frozen_mapping from drivefreq.frf"]
+        "drivefreq.measure.recording:1 imports the private name _frozen_mapping from drivefreq.frf"
+    ]
     assert violations("import drivefreq.measure._spectra as s\n", "drivefreq.jobs.frf") == [
-        "drivefreq.jobs.frf:1 imports the private module drivefreq.measure._spectra"]
-    assert violations("from . import _spectra\nfrom ._spectra import averaged_spectra\n",
-                      "drivefreq.measure.estimate") == []
+        "drivefreq.jobs.frf:1 imports the private module drivefreq.measure._spectra"
+    ]
+    assert (
+        violations("from . import _spectra\nfrom ._spectra import averaged_spectra\n", "drivefreq.measure.estimate")
+        == []
+    )
     assert violations("from .plants import _Linear\n", "drivefreq.measure.rig") == []
     assert violations("from . import _validate as v\nfrom .frf import FRF\n", "drivefreq.lti") == []
-    assert violations("from .. import _validate as v\nfrom .._files import read_bytes\n",
-                      "drivefreq.measure.recording_io") == []
+    assert (
+        violations("from .. import _validate as v\nfrom .._files import read_bytes\n", "drivefreq.measure.recording_io")
+        == []
+    )
     assert violations("from .._validate import _fmt_unit\n", "drivefreq.measure.rig") == [
-        "drivefreq.measure.rig:1 imports the private name _fmt_unit from drivefreq._validate"]
+        "drivefreq.measure.rig:1 imports the private name _fmt_unit from drivefreq._validate"
+    ]
     assert violations("def f():\n    from ..measure import _spectra\n", "drivefreq.analysis.fitting") == [
-        "drivefreq.analysis.fitting:2 imports the private module drivefreq.measure._spectra"]
+        "drivefreq.analysis.fitting:2 imports the private module drivefreq.measure._spectra"
+    ]
     assert violations("from .._version import __version__\n", "drivefreq.report.build") == []
 
 
 def test_no_module_imports_a_private_name_of_another_package():
     found = []
     for path in sorted(ROOT.rglob("*.py")):
-        found += violations(path.read_text(encoding="utf-8"), _module_name(path),
-                            is_package=path.name == "__init__.py")
+        found += violations(path.read_text(encoding="utf-8"), _module_name(path), is_package=path.name == "__init__.py")
     assert found == []

@@ -22,8 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/status").exists() or sys.platform == "win32",
-                                reason="reads processes from /proc (Linux)")
+pytestmark = pytest.mark.skipif(
+    not Path("/proc/self/status").exists() or sys.platform == "win32", reason="reads processes from /proc (Linux)"
+)
 
 OLD = "<html>the previous report</html>"
 #: How long the group may take to vanish after the command has ended.
@@ -46,7 +47,7 @@ def _group(pgid: int) -> list[str]:
             cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")[:120]
         except OSError:
             continue
-        fields = stat[stat.rindex(")") + 2:].split()     # after "pid (comm) ": state, ppid, pgrp, ...
+        fields = stat[stat.rindex(")") + 2 :].split()  # after "pid (comm) ": state, ppid, pgrp, ...
         if fields[0] != "Z" and int(fields[2]) == pgid:
             out.append(f"{entry.name} {cmd}")
     return out
@@ -102,8 +103,9 @@ def small_frf(tmp_path_factory) -> Path:
     f = np.linspace(1.0, 100.0, 60)
     h = df.get_axis("base").model.frequency_response(f, output="motor-velocity", input="current").h
     path = tmp_path_factory.mktemp("data") / "small.csv"
-    df.write_frf(df.FRF(f_hz=f, h=h * (1 + 0.01j), std=0.03 * np.abs(h), input="current",
-                        output="motor-velocity"), path)
+    df.write_frf(
+        df.FRF(f_hz=f, h=h * (1 + 0.01j), std=0.03 * np.abs(h), input="current", output="motor-velocity"), path
+    )
     return path
 
 
@@ -120,9 +122,14 @@ class _Bode:
         self.cwd = cwd
         # closed in __exit__ (the process writes to them while the test runs)
         self._out, self._err = open(cwd / "out.txt", "w+"), open(cwd / "err.txt", "w+")  # noqa: SIM115
-        self.proc = subprocess.Popen([*_command(), "bode", "--axis", axis, "--data", str(data), "--out", "r.html",
-                                      "--processes", "2"],
-                                     cwd=cwd, stdout=self._out, stderr=self._err, text=True, start_new_session=True)
+        self.proc = subprocess.Popen(
+            [*_command(), "bode", "--axis", axis, "--data", str(data), "--out", "r.html", "--processes", "2"],
+            cwd=cwd,
+            stdout=self._out,
+            stderr=self._err,
+            text=True,
+            start_new_session=True,
+        )
         self.pid = self.proc.pid
 
     def __enter__(self) -> _Bode:
@@ -151,7 +158,7 @@ def test_sigkill_of_bode_leaves_no_child_behind(tmp_path, small_frf):
     with _Bode(tmp_path, small_frf) as bode:
         # the parent, the resource tracker and the worker, which computes the describing functions now
         assert _wait_for(lambda: _worker_busy(bode.pid)), _group(bode.pid)
-        os.kill(bode.pid, signal.SIGKILL)          # no clean-up runs in the parent
+        os.kill(bode.pid, signal.SIGKILL)  # no clean-up runs in the parent
         bode.wait()
         assert _gone(bode.pid) == []
 
@@ -165,10 +172,10 @@ def test_sigterm_of_bode_is_exit_143_with_one_line_and_nothing_left(tmp_path, sm
 
 
 def _one_interrupt(cwd: Path, data: Path, delay: float) -> tuple[float, int, str, str, list[str], list[str]]:
-    with _Bode(cwd, data, axis="wrist-twist") as bode:     # no describing functions: a run of a few seconds
+    with _Bode(cwd, data, axis="wrist-twist") as bode:  # no describing functions: a run of a few seconds
         assert _wait_for(lambda: _caught(bode.pid, signal.SIGTERM) or bode.proc.poll() is not None)
         time.sleep(delay)
-        os.killpg(bode.pid, signal.SIGINT)        # what Ctrl-C in a terminal does: the whole group
+        os.killpg(bode.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole group
         code, err = bode.wait()
         return delay, code, err, (cwd / "r.html").read_text(), bode.left_files(), _gone(bode.pid)
 
@@ -186,7 +193,7 @@ def test_ctrl_c_at_random_moments_is_exit_130_no_traceback_no_temp_file_old_repo
     finished = 0
     for delay, code, err, report, files, left in trials:
         assert files == [] and left == [], (delay, files, left)
-        if code == 0 and report != OLD:         # the run ended before the signal: a whole new report
+        if code == 0 and report != OLD:  # the run ended before the signal: a whole new report
             assert report.rstrip().endswith("</html>"), delay
             finished += 1
             continue
@@ -202,19 +209,35 @@ def test_a_job_that_ends_by_an_exception_ends_its_second_process_at_once():
 
     with pytest.raises(RuntimeError, match="the job failed"), _Worker(True) as worker:
         assert worker.parallel
-        worker.submit(time.sleep, 600)           # a task that would keep it busy for 10 minutes
+        worker.submit(time.sleep, 600)  # a task that would keep it busy for 10 minutes
         assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
         raise RuntimeError("the job failed")
     assert multiprocessing.active_children() == []
 
 
 def test_processes_1_runs_the_job_in_one_process(tmp_path, small_frf):
-    proc = subprocess.run([*_command(), "bode", "--axis", "wrist-twist", "--data", str(small_frf), "--out",
-                           str(tmp_path / "r.html"), "--processes", "1", "--verbose"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            *_command(),
+            "bode",
+            "--axis",
+            "wrist-twist",
+            "--data",
+            str(small_frf),
+            "--out",
+            str(tmp_path / "r.html"),
+            "--processes",
+            "1",
+            "--verbose",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     # stage times of parts run in the second process are marked "(parallel)"; with one process there are none
     assert "(parallel)" not in proc.stderr and "total" in proc.stderr
-    bad = subprocess.run([*_command(), "bode", "--axis", "wrist-twist", "--processes", "3"],
-                         capture_output=True, text=True, timeout=60)
+    bad = subprocess.run(
+        [*_command(), "bode", "--axis", "wrist-twist", "--processes", "3"], capture_output=True, text=True, timeout=60
+    )
     assert bad.returncode == 2 and "--processes" in bad.stderr and "Traceback" not in bad.stderr

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests._htmlcheck import parse
 from drivefreq import get_axis
+from tests._htmlcheck import parse
 
 pytest.importorskip("drivefreq.report")
 from drivefreq import jobs  # noqa: E402
@@ -36,7 +36,7 @@ def hidden():
     """Data with a structural mode at 14 Hz that the two-inertia model lacks, and their comparison."""
     truth = WithEffects(model=get_axis("base").model, effects=(StructuralMode(f_hz=14.0, zeta=0.04, strength=0.1),))
     frf = _noisy(truth, seed=11)
-    return frf, jobs.compare([frf], "two-inertia", refine=False)   # one step: the bands and the suggestion
+    return frf, jobs.compare([frf], "two-inertia", refine=False)  # one step: the bands and the suggestion
 
 
 def test_errors_section_lists_every_failing_band_with_its_signature(hidden):
@@ -86,8 +86,12 @@ def test_comparison_report_has_sections_1_to_4_and_7(hidden):
     doc = render_html(build_report(get_axis("base"), measurements=[frf], ladder=comparison.ladder))
     s = parse(doc)
     assert s.sections == ["summary", "bode", "errors", "missing", "parameters"]
-    assert {"bode-motor-velocity-current", "errors-normalized", "missing-ladder",
-            "missing-steps-motor-velocity-current"} <= set(s.figures)
+    assert {
+        "bode-motor-velocity-current",
+        "errors-normalized",
+        "missing-ladder",
+        "missing-steps-motor-velocity-current",
+    } <= set(s.figures)
     assert all(n == 1 for n in s.figures.values())
 
 

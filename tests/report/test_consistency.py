@@ -36,8 +36,12 @@ def _frf(output: str, level: str, seed: int):
 
 @pytest.fixture(scope="module")
 def compared():
-    frfs = [_frf("motor-velocity", "5", 1), _frf("motor-velocity", "20", 2), _frf("load-angle", "5", 3),
-            _frf("load-angle", "20", 4)]
+    frfs = [
+        _frf("motor-velocity", "5", 1),
+        _frf("motor-velocity", "20", 2),
+        _frf("load-angle", "5", 3),
+        _frf("load-angle", "20", 4),
+    ]
     ladder = jobs.compare(frfs, "two-inertia", refine=False).ladder  # one step: the top suggestion is shown
     assert ladder.diagnosis.suggestions and ladder.diagnosis.suggestions[0].effect == "structural-mode"
     return frfs, ladder
@@ -46,8 +50,9 @@ def compared():
 @pytest.fixture(scope="module")
 def report(compared):
     frfs, ladder = compared
-    return build_report(get_axis("base"), measurements=frfs, ladder=ladder,
-                        failing_lines=jobs.loop.failing_lines(ladder.steps[0].fit))
+    return build_report(
+        get_axis("base"), measurements=frfs, ladder=ladder, failing_lines=jobs.loop.failing_lines(ladder.steps[0].fit)
+    )
 
 
 def _strokes(figure) -> set[str]:
@@ -62,9 +67,9 @@ def test_the_palette_gives_each_colour_one_role():
 def test_measurement_colours_follow_the_level_not_the_position(compared):
     frfs, _ = compared
     by_level = palette.level_colors(frfs)
-    assert by_level[0] == by_level[2] == palette.MEASUREMENT[0]       # 5 %, motor and load
-    assert by_level[1] == by_level[3] == palette.MEASUREMENT[1]       # 20 %
-    assert palette.level_colors(frfs[::-1])[::-1] == by_level          # order does not matter
+    assert by_level[0] == by_level[2] == palette.MEASUREMENT[0]  # 5 %, motor and load
+    assert by_level[1] == by_level[3] == palette.MEASUREMENT[1]  # 20 %
+    assert palette.level_colors(frfs[::-1])[::-1] == by_level  # order does not matter
 
 
 def test_a_level_is_labelled_the_same_way_everywhere(compared, report):
@@ -75,8 +80,15 @@ def test_a_level_is_labelled_the_same_way_everywhere(compared, report):
     assert level_text({"amplitude_pct": "10"}) == "10 % of the current limit" and level_text({}) == ""
     # section 3's legend and its band table speak of the same levels
     rows = report.section("errors").context["bands"].rows
-    assert all(r[3] in ("5 % RMS of the current limit", "20 % RMS of the current limit",
-                        "5 % RMS of the current limit; 20 % RMS of the current limit") for r in rows)
+    assert all(
+        r[3]
+        in (
+            "5 % RMS of the current limit",
+            "20 % RMS of the current limit",
+            "5 % RMS of the current limit; 20 % RMS of the current limit",
+        )
+        for r in rows
+    )
     assert "of limit" not in str(report.section("errors").context)
 
 
@@ -87,9 +99,9 @@ def test_the_final_rung_is_the_top_suggestion_and_section_7_lists_it(compared, r
     assert desc == "two-inertia+structural-mode, the top suggestion"
     params = report.section("parameters").context["parameters"]
     names = [r[0] for r in params.rows]
-    assert "structural-mode.f_hz" in names           # the model the diagnosis ends at, not the bare fit
+    assert "structural-mode.f_hz" in names  # the model the diagnosis ends at, not the bare fit
     f_row = params.rows[names.index("structural-mode.f_hz")]
-    assert float(f_row[1]) == pytest.approx(14.0, abs=0.3)   # the hidden mode, within a few of its σ
+    assert float(f_row[1]) == pytest.approx(14.0, abs=0.3)  # the hidden mode, within a few of its σ
     assert desc in params.caption
 
 
@@ -101,7 +113,7 @@ def test_one_fit_has_one_colour_and_the_preset_is_only_in_section_2(compared, re
     for channel in ("motor-velocity-current", "load-angle-current"):
         sec2, sec4 = _strokes(bode[f"bode-{channel}"]), _strokes(missing[f"missing-steps-{channel}"])
         assert palette.PRESET in sec2 and palette.PRESET not in sec4
-        assert final_colour in sec2 and final_colour in sec4          # the fit section 2 shows is rung 1's
+        assert final_colour in sec2 and final_colour in sec4  # the fit section 2 shows is rung 1's
         assert palette.rung_color(0) in sec4 and palette.rung_color(0) not in sec2
         # every FRF of the channel, both levels, in its level's colour, in both sections
         assert set(palette.MEASUREMENT[:2]) <= sec2 and set(palette.MEASUREMENT[:2]) <= sec4
@@ -131,13 +143,13 @@ def test_the_error_plot_shows_magnitude_phase_and_normalized_errors(compared, dr
     fit = ladder.steps[0].fit
     errors_section(fit, ladder.first_bands)
     grid = drawn()
-    assert grid.shape == (3, 2)                        # dB, °, |z| × motor, load
+    assert grid.shape == (3, 2)  # dB, °, |z| × motor, load
     for col, output in enumerate(("motor-velocity", "load-angle")):
         ax_db, ax_deg, ax_z = grid[:, col]
         les = [le for le in fit.statistics.lines if le.output == output]
         data = [ln for ln in ax_db.get_lines() if len(ln.get_xdata()) > 2]
         assert len(data) == 2
-        for ln, le in zip(data, les):                  # the plotted data are the fit's errors
+        for ln, le in zip(data, les):  # the plotted data are the fit's errors
             np.testing.assert_array_equal(ln.get_ydata(), le.err_db)
         for ln, le in zip([x for x in ax_deg.get_lines() if len(x.get_xdata()) > 2], les):
             np.testing.assert_array_equal(ln.get_ydata(), le.err_deg)
@@ -155,15 +167,27 @@ def test_failing_bands_mark_only_their_span_and_each_frf_its_own_lines(compared,
     grid = drawn()
     for col, output in enumerate(("motor-velocity", "load-angle")):
         ax_db, _, ax_z = grid[:, col]
-        assert not ax_db.patches and not ax_z.patches        # nothing is shaded across the panel
-        spans = sorted(tuple(np.round(seg[:, 0], 9)) for c in ax_db.collections
-                       if c.get_colors().shape[0] and _hex(c) == palette.DANGER for seg in c.get_segments())
+        assert not ax_db.patches and not ax_z.patches  # nothing is shaded across the panel
+        spans = sorted(
+            tuple(np.round(seg[:, 0], 9))
+            for c in ax_db.collections
+            if c.get_colors().shape[0] and _hex(c) == palette.DANGER
+            for seg in c.get_segments()
+        )
         mine = sorted((round(b.f_lo_hz, 9), round(b.f_hi_hz, 9)) for b in bands if output in b.outputs)
         assert spans == mine and mine
-        bars = sorted(tuple(np.round(seg[:, 0], 9)) for c in ax_z.collections if _hex(c) in palette.MEASUREMENT
-                      for seg in c.get_segments())
-        expected = sorted((round(lo, 9), round(hi, 9)) for le in fit.statistics.lines if le.output == output
-                          for lo, hi in failing[le.index])
+        bars = sorted(
+            tuple(np.round(seg[:, 0], 9))
+            for c in ax_z.collections
+            if _hex(c) in palette.MEASUREMENT
+            for seg in c.get_segments()
+        )
+        expected = sorted(
+            (round(lo, 9), round(hi, 9))
+            for le in fit.statistics.lines
+            if le.output == output
+            for lo, hi in failing[le.index]
+        )
         assert bars == expected and expected
 
 

@@ -5,13 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests._htmlcheck import parse, urls_anywhere
 from drivefreq import FRF, get_axis
 from drivefreq.errors import ParameterError
+from tests._htmlcheck import parse, urls_anywhere
 
 report_mod = pytest.importorskip("drivefreq.report")
-from drivefreq.report import (SECTION_IDS, Figure, Provenance, Report, Section, Table,  # noqa: E402
-                              build_report, render_html)
+from drivefreq.report import (  # noqa: E402
+    SECTION_IDS,
+    Figure,
+    Provenance,
+    Report,
+    Section,
+    Table,
+    build_report,
+    render_html,
+)
 
 XSS = "<script>alert(1)</script>"
 
@@ -24,8 +32,9 @@ def _measured(seed: int = 3, *, metadata: dict | None = None) -> FRF:
     rng = np.random.default_rng(seed)
     std = 0.05 * np.abs(m.h)
     noise = std / np.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
-    return m.replace(h=m.h + noise, std=std, coherence=np.full(f.size, 0.97),
-                     metadata=metadata or {"source": "synthetic"})
+    return m.replace(
+        h=m.h + noise, std=std, coherence=np.full(f.size, 0.97), metadata=metadata or {"source": "synthetic"}
+    )
 
 
 @pytest.fixture(scope="module")
@@ -122,8 +131,11 @@ def test_report_rejects_duplicate_figure_keys():
     fig = Figure(key="f", caption="", svg=Markup("<svg></svg>"))
     prov = Provenance(version="0")
     with pytest.raises(ParameterError, match="figure keys repeat: f"):
-        Report(title="t", provenance=prov, sections=(Section(id="bode", title="b", lead="", context={
-            "figures": [fig, fig]}),))
+        Report(
+            title="t",
+            provenance=prov,
+            sections=(Section(id="bode", title="b", lead="", context={"figures": [fig, fig]}),),
+        )
 
 
 def test_figure_and_table_validate_their_content():

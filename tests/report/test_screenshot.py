@@ -23,8 +23,9 @@ def test_default_report_renders_in_headless_chromium(tmp_path):
     assert run["code"] == 0, run["err"]
     # the first 5000 px (summary and Bode plots) are enough to see that it renders; the whole page
     # is for a person to look at (python tests/screenshot_report.py)
-    assert shot.main(["--html", str(run["file"]), "--out-dir", str(tmp_path), "--width", "1200",
-                      "--height", "5000"]) == 0
+    assert (
+        shot.main(["--html", str(run["file"]), "--out-dir", str(tmp_path), "--width", "1200", "--height", "5000"]) == 0
+    )
     img = mpimg.imread(tmp_path / "page.png")[..., :3]
     assert img.shape[1] == 1200
     ink = (img < 0.6).any(axis=2)

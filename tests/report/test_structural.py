@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from tests._htmlcheck import parse
 from drivefreq import get_axis
 from drivefreq.errors import ParameterError
+from tests._htmlcheck import parse
 
 pytest.importorskip("drivefreq.report")
 from drivefreq.models import FOREARM_SWAY_YAW  # noqa: E402
@@ -44,8 +44,12 @@ def test_base_report_has_the_structural_section_and_the_four_dof_modes_in_the_su
     s = parse(doc)
     assert "structural" in s.sections
     assert {"structural-stations", "structural-mode-shapes", "structural-accelerance"} <= set(s.figures)
-    summary_modes = build_report(get_axis("base"), sway_yaw=FOREARM_SWAY_YAW, four_dof=base_four_dof()) \
-        .section("summary").context["modes"].rows
+    summary_modes = (
+        build_report(get_axis("base"), sway_yaw=FOREARM_SWAY_YAW, four_dof=base_four_dof())
+        .section("summary")
+        .context["modes"]
+        .rows
+    )
     assert {r[0] for r in summary_modes} == {"rigid-body", "torsional", "sway", "yaw"}
 
 

@@ -86,7 +86,7 @@ def test_write_html_into_an_unwritable_directory_is_a_clear_error(tmp_path, monk
     def denied(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(os, "open", denied)    # the writer creates its temporary file with os.open
+    monkeypatch.setattr(os, "open", denied)  # the writer creates its temporary file with os.open
     with pytest.raises(ParameterError, match=r"directory .* is not writable \(permission denied\)"):
         write_html(tmp_path / "r.html", "<html>")
 
@@ -160,8 +160,9 @@ def test_svg_does_not_depend_on_the_global_hashsalt():
 
 
 def test_svg_text_is_drawn_as_paths_so_labels_cannot_inject_markup():
-    svg = render_svg(lambda fig, axes: _draw(fig, axes, "<script>alert(1)</script>"), key="k", label="<b>x</b>",
-                     layout=LAYOUT)
+    svg = render_svg(
+        lambda fig, axes: _draw(fig, axes, "<script>alert(1)</script>"), key="k", label="<b>x</b>", layout=LAYOUT
+    )
     assert "<script" not in svg and "alert" not in svg and "<b>" not in svg
     assert 'aria-label="&lt;b&gt;x&lt;/b&gt;"' in svg
 
