@@ -322,9 +322,10 @@ class FRF:
             raise ParameterError(
                 f"no line of this FRF ({self.f_hz[0]:g}–{self.f_hz[-1]:g} Hz) lies in [{lo:g}, {hi:g}] Hz"
             )
-        return self._select(keep)
+        return self.lines(keep)
 
-    def _select(self, keep: np.ndarray) -> FRF:
+    def lines(self, keep: np.ndarray) -> FRF:
+        """The lines where the boolean mask (or index array) *keep* selects, as a new FRF (chain and metadata kept)."""
         return dataclasses.replace(
             self,
             f_hz=self.f_hz[keep],

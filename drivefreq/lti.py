@@ -103,7 +103,7 @@ class Rational:
         object.__setattr__(self, "den", den)
 
     @classmethod
-    def _trusted(cls, num: np.ndarray, den: np.ndarray) -> Rational:
+    def unchecked(cls, num: np.ndarray, den: np.ndarray) -> Rational:
         """Construct from float coefficients that are known finite, with a nonzero leading ``den``.
 
         For the inner loops of the fit (models whose validated parameters

@@ -38,7 +38,7 @@ def velocity_view(frf: FRF) -> FRF | None:
     keep = f > 0
     if not np.any(keep):
         return None
-    return frf._select(keep).to_output(quantities.with_order(frf.output, 1))
+    return frf.lines(keep).to_output(quantities.with_order(frf.output, 1))
 
 
 def _smooth(x: np.ndarray, width: int = 5, *, min_size: int | None = None) -> np.ndarray:

@@ -93,7 +93,7 @@ class LinearModel:
         if n == 0:
             return g
         # g is already a valid Rational: multiplying by s^n keeps it valid (no re-validation in the fit's loop)
-        make = Rational._trusted if g.num[0] != 0.0 else Rational
+        make = Rational.unchecked if g.num[0] != 0.0 else Rational
         if n > 0:
             return make(np.polymul(g.num, np.r_[1.0, np.zeros(n)]), g.den)
         return make(g.num, np.polymul(g.den, np.r_[1.0, np.zeros(-n)]))

@@ -190,7 +190,7 @@ class TwoInertiaDrive(LinearModel):
             num = -np.array([jm, bm])  # Δθ/Tl = -(Jm s + Bm)/D
         if num[0] == 0.0:  # Bl = 0 or c = 0 leaves a zero leading coefficient: the checked path trims it
             return Rational(num, den)
-        return Rational._trusted(num, den)  # validated parameters: finite, Jm·Jl > 0
+        return Rational.unchecked(num, den)  # validated parameters: finite, Jm·Jl > 0
 
     # ---------------------------------------------------------------- modes
     def modes(self) -> tuple[Mode, ...]:

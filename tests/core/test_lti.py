@@ -105,7 +105,7 @@ def test_rational_errors():
         Rational([np.nan], [1.0])
 
 
-def test_trusted_constructor_gives_the_same_object_as_the_checked_one():
+def test_unchecked_constructor_gives_the_same_object_as_the_checked_one():
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
@@ -114,7 +114,7 @@ def test_trusted_constructor_gives_the_same_object_as_the_checked_one():
     @settings(max_examples=100, deadline=None)
     @given(st.lists(coef, min_size=1, max_size=5), st.lists(coef, min_size=1, max_size=5))
     def check(num, den):
-        a, b = Rational(num, den), Rational._trusted(np.array(num), np.array(den))
+        a, b = Rational(num, den), Rational.unchecked(np.array(num), np.array(den))
         np.testing.assert_array_equal(a.num, b.num)
         np.testing.assert_array_equal(a.den, b.den)
         assert not b.num.flags.writeable and not b.den.flags.writeable
