@@ -180,11 +180,26 @@ def _one_interrupt(cwd: Path, data: Path, delay: float) -> tuple[float, int, str
         return delay, code, err, (cwd / "r.html").read_text(), bode.left_files(), _gone(bode.pid)
 
 
+def _timed_run(cwd: Path, data: Path) -> float:
+    """Seconds from the handlers' installation to the end of an uninterrupted run (which must succeed)."""
+    cwd.mkdir()
+    with _Bode(cwd, data, axis="wrist-twist") as bode:
+        assert _wait_for(lambda: _caught(bode.pid, signal.SIGTERM) or bode.proc.poll() is not None)
+        t0 = time.monotonic()
+        code, err = bode.wait()
+        assert code == 0, err[-2000:]
+        return time.monotonic() - t0
+
+
 def test_ctrl_c_at_random_moments_is_exit_130_no_traceback_no_temp_file_old_report_intact(tmp_path, small_frf):
-    # moments from the handlers' installation (a few ms after the start) over the first 3 s: the imports,
-    # the second process starting, reading, the fit; two trials at a time
+    # moments from the handlers' installation (a few ms after the start) over the job's whole run, as long
+    # as it takes on this machine (a run two at a time, timed first): the imports, the second process
+    # starting, reading, the fit, the figures, the write; two trials at a time
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        timed = list(pool.map(lambda d: _timed_run(d, small_frf), [tmp_path / "timed0", tmp_path / "timed1"]))
+    span = 0.85 * min(timed)
     rng = random.Random(18)
-    delays = [rng.uniform(0.0, 3.0) for _ in range(20)]
+    delays = [rng.uniform(0.0, span) for _ in range(20)]
     dirs = [tmp_path / f"t{i}" for i in range(len(delays))]
     for d in dirs:
         d.mkdir()
