@@ -16,7 +16,13 @@ data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosi
 - **Not resolved.** A standard error at least as large as the value (or
   none: a direction of the fit the data do not constrain) means the data do
   not tell the parameter from zero (a delay shorter than the phase noise can
-  resolve, a friction torque lost in the noise).
+  resolve, a friction torque lost in the noise). Where the structure
+  itself leaves a combination of its parameters undetermined (a load-side
+  output with the torque constant held: the inertias and the stiffness), an
+  effect parameter that shares that direction has no standard error either,
+  though the data place it (the fit ends at the same value from any start):
+  that alone does not make the effect "not identifiable"; the other rules
+  still apply.
 
 The band is that of the used lines of all FRFs (the union of their
 ranges).
@@ -95,6 +101,8 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
         if p.fixed:
             continue
         if p.std is None:
+            if _base_undetermined(result):
+                continue  # the structure's own undetermined combination reaches this column (module docstring)
             return f"{n} is not determined by these data ({p.note or 'no standard error'})"
         if p.std >= abs(p.value):
             return (
@@ -102,6 +110,15 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
                 "the data do not tell it from zero"
             )
     return None
+
+
+def _base_undetermined(result: Any) -> bool:
+    """True when a free parameter of the fit's structure itself has no standard error (not identifiable)."""
+    return any(
+        q.std is None and not q.fixed and q.note == "not identifiable from these data"
+        for name, q in result.parameters.items()
+        if name in result.layout.slots[0].names
+    )
 
 
 def _unit(p: Any) -> str:
