@@ -54,6 +54,7 @@ class Drive:
     gap: float = 0.0  # backlash half-width, rad
     modes: list = field(default_factory=list)  # (f_hz, zeta, strength[, zeta_anti]) pairs in the current path
     delay_s: float = 0.0
+    lag_hz: float = 0.0      # current-loop bandwidth of a first-order lag 1/(s/(2π lag_hz) + 1); 0: none
     v_s: float | None = None  # Coulomb friction's tanh width, rad/s; default 2 h Tc/Jm (RK4 stays stable)
 
 
@@ -92,6 +93,9 @@ def linear_system(d: Drive, output: str):
         za = anti[0] if anti else zeta  # the anti-resonance's damping (default the resonance's)
         block = signal.tf2ss([1 / wa**2, 2 * za / wa, 1.0], [1 / wr**2, 2 * zeta / wr, 1.0])
         block = tuple(np.atleast_2d(m) for m in block)
+        sys = block if sys is None else _series(sys, block)
+    if d.lag_hz > 0:
+        block = tuple(np.atleast_2d(m) for m in signal.tf2ss([1.0], [1 / (2 * math.pi * d.lag_hz), 1.0]))
         sys = block if sys is None else _series(sys, block)
     drive = _drive_ss(d, output)
     return drive if sys is None else _series(sys, drive)

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from drivefreq import EstimatorStencil, ParameterError
+from drivefreq import EstimatorStencil, ParameterError, read_frf
 from drivefreq.analysis import fit
 from drivefreq.jobs import compare
 from drivefreq.jobs.comparison import windowed_reading
@@ -26,6 +26,7 @@ from tests.analysis.outside_sim import (
     periodic_response,
     simulate_linear,
 )
+from tests.helpers import TEST_DATA
 
 KT = BASE["Kt"]
 #: the base axis (torsional 10.1 Hz) with a mode above it whose notch is less damped than its peak
@@ -100,3 +101,33 @@ def test_an_exact_file_without_its_estimator_keeps_its_lines():
 def test_files_that_state_their_estimator_are_read_once():
     frf = _welch().replace(metadata={"fs_hz": "1000", "nperseg": "2048", "window": "hann", "estimator": "H1"})
     assert windowed_reading([frf]) is None
+
+
+def test_a_lag_seen_at_the_load_is_found():
+    # load acceleration per current with Kt held: the fit cannot separate every inertia from the stiffness
+    # (no standard error for them), yet the lag's bandwidth is placed
+    d = Drive(**{**BASE, "lag_hz": 25.0})
+    u, y = simulate_linear(
+        d, output="load-acceleration", fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0, noise_rel=0.02, seed=8
+    )
+    frf = frf_of(u, y, fs_hz=1000.0, nperseg=2048, f_lo_hz=1.0, f_hi_hz=100.0, output="load-acceleration")
+    frf = frf.replace(metadata={"fs_hz": "1000", "nperseg": "2048", "window": "hann", "estimator": "H1"})
+    c = compare([frf], "two-inertia", fixed={"torque_constant": KT})
+    assert c.fit.structure == "two-inertia+current-loop-lag", (c.fit.structure, c.ladder.not_identifiable)
+    fc = c.fit.parameters["current-loop-lag.fc_hz"].value
+    assert fc == pytest.approx(25.0, rel=0.05)
+
+
+def test_a_lag_whose_bandwidth_shares_the_structures_open_direction_is_still_found():
+    # tests/data/lag-load-side/lag.csv: case c0173 of tests/bench/campaign_diagnose.py (its own simulator of the
+    # continuous equations; a periodic estimate of load acceleration through a 4th-order low-pass; hidden: a
+    # current-loop lag at 34.79 Hz, torsional 19.8 Hz, ζ 0.011, Kt 0.1227). The bandwidth shares the
+    # undetermined inertia/stiffness direction, so it has no standard error; before the rule of
+    # identifiable._base_undetermined the lag was "not identifiable" and nothing was suggested (χ² 2e5)
+    c = compare(
+        [read_frf(TEST_DATA / "lag-load-side" / "lag.csv")],
+        "two-inertia",
+        fixed={"torque_constant": 0.12271832185847895},
+    )
+    assert c.fit.structure == "two-inertia+current-loop-lag" and c.fit.statistics.within_noise
+    assert c.fit.parameters["current-loop-lag.fc_hz"].value == pytest.approx(34.79, rel=0.01)
