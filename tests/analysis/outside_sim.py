@@ -54,7 +54,7 @@ class Drive:
     gap: float = 0.0  # backlash half-width, rad
     modes: list = field(default_factory=list)  # (f_hz, zeta, strength[, zeta_anti]) pairs in the current path
     delay_s: float = 0.0
-    lag_hz: float = 0.0      # current-loop bandwidth of a first-order lag 1/(s/(2π lag_hz) + 1); 0: none
+    lag_hz: float = 0.0  # current-loop bandwidth of a first-order lag 1/(s/(2π lag_hz) + 1); 0: none
     v_s: float | None = None  # Coulomb friction's tanh width, rad/s; default 2 h Tc/Jm (RK4 stays stable)
 
 
