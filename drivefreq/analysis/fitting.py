@@ -60,7 +60,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..frf import FRF
-from ..models.effects import Effect, EffectInterface, WithEffects
+from ..models.effects import Effect, EffectInterface, StructuralMode, WithEffects
 from . import start as _start
 from ._engine import EstimatorStencil, _Data, _models, _response, optimize, prepare, responses, uncertainties
 from ._params import Layout, make_layout, resolve_effect, structure_info
@@ -458,16 +458,12 @@ def without_effect(result: FitResult, index: int, *, noise_tolerance: float = NO
     )
     data = result.prepared or prepare(result.frfs)
     starts = [dict(layout.values)]
-    gone = slots[index]
-    if gone.effect.name == "structural-mode":
-        # the other reading: the drive takes over the removed mode's pair (its own pair may have gone where
-        # the data do not place it while the mode did its job); the caller's fixed values stay
-        fr = vals[gone.full("f_hz")]
-        fa = fr / math.sqrt(1.0 + vals[gone.full("strength")])
-        for swapped in _start.swap_starts({n: vals[n] for n in base.names}, [(fa, fr, vals[gone.full("zeta")])]):
-            starts.append(
-                {**layout.values, **{n: x for n, x in swapped.items() if n in base.names and n not in kept_fixed}}
-            )
+    # the other reading: the drive takes over the removed mode's pair (its own pair may have gone where the data
+    # do not place it while the mode did its job); the caller's fixed values stay
+    for swapped in _drive_at_mode(result, index):
+        starts.append(
+            {**layout.values, **{n: x for n, x in swapped.items() if n in base.names and n not in kept_fixed}}
+        )
     return finish(
         layout,
         data,
@@ -492,19 +488,11 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
     fitted. None when the fit has no two-inertia base or effect ``index`` is
     not a structural mode (or the drive's pair cannot be read).
     """
-    slots = result.layout.slots
-    if result.layout.structure.name != "two-inertia" or not 0 <= index < len(slots) - 1:
-        return None
-    slot = slots[index + 1]
-    if slot.effect.name != "structural-mode":
-        return None
-    vals = result.values()
-    base = {n: vals[n] for n in slots[0].names}
-    fr = vals[slot.full("f_hz")]
-    fa = fr / math.sqrt(1.0 + vals[slot.full("strength")])
-    swapped = _start.swap_starts(base, [(fa, fr, vals[slot.full("zeta")])])
+    swapped = _drive_at_mode(result, index)
     if not swapped:
         return None
+    slot = result.layout.slots[index + 1]
+    base = result.layout.slots[0].names
     fixed, _ = result.layout.fixed_values()
     start = dict(result.layout.values)
     start.update({n: x for n, x in swapped[0].items() if n in base and n not in fixed})
@@ -515,6 +503,22 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
         start[slot.full("zeta_anti")] = swapped[0]["zeta"]
     data = result.prepared or prepare(result.frfs)
     return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
+
+
+def _drive_at_mode(result: FitResult, index: int) -> list[dict[str, float]]:
+    """Starts of a two-inertia fit's drive at the pair of its structural mode ``index`` (0-based), else ``[]``.
+
+    The mode's fitted pair (``f_hz``, :attr:`~drivefreq.models.effects.StructuralMode.f_anti_hz`, ``zeta``)
+    given to :func:`~drivefreq.analysis.start.swap_starts`, which also starts the mode at the drive's pair.
+    """
+    if result.layout.structure.name != "two-inertia" or not 0 <= index < len(result.effects):
+        return []
+    mode = result.effects[index]
+    if not isinstance(mode, StructuralMode):
+        return []
+    vals = result.values()
+    base = {n: vals[n] for n in result.layout.slots[0].names}
+    return _start.swap_starts(base, [(mode.f_anti_hz, mode.f_hz, mode.zeta)])
 
 
 def _check_start_in_band(cls: type[EffectInterface], given: Mapping[str, float], lines: Sequence[Any]) -> None:

@@ -21,7 +21,6 @@ an effect the user added that the data do not determine is listed in
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -284,12 +283,14 @@ def _drive_takes_the_lowest_pair(
     says so.
     """
     out: list[Ambiguity] = []
+    if current.layout.structure.name != "two-inertia":
+        return current, ()
+    torsional = [m.f_hz for m in current.base.modes() if m.name == "torsional" and m.f_hz is not None]
+    if not torsional:
+        return current, ()
+    f_drive = torsional[0]
     for i, effect in enumerate(current.effects):
-        if getattr(effect, "name", "") != "structural-mode" or current.layout.structure.name != "two-inertia":
-            continue
-        drive = current.base
-        f_drive = _resonance_hz(drive)
-        if f_drive is None or not effect.f_hz < f_drive:
+        if getattr(effect, "name", "") != "structural-mode" or not effect.f_hz < f_drive:
             continue
         try:
             other = swapped_reading(current, i, noise_tolerance=noise_tolerance)
@@ -314,11 +315,3 @@ def _drive_takes_the_lowest_pair(
         )
         return other, tuple(out)
     return current, ()
-
-
-def _resonance_hz(drive: Any) -> float | None:
-    """The two-inertia drive's resonance, Hz (``sqrt(k (1/Jm + 1/Jl))/2π``), or None."""
-    try:
-        return math.sqrt(drive.stiffness * (1 / drive.inertia_motor + 1 / drive.inertia_load)) / (2 * math.pi)
-    except (AttributeError, ZeroDivisionError, ValueError):
-        return None
