@@ -18,6 +18,10 @@ confident wrong answer half of the time. These rules state an
   a linear change of damping, stiffness or gain. When such data are *not*
   within noise and no effect earns its place, the misfit left may be that
   nonlinearity's distortion, and no fit at one level can say which it is.
+  When they *are* within noise, the same holds the other way round: the
+  linear model fitted may be such a nonlinearity's linear approximation, so
+  the data neither show nor exclude one; the result says so (as a caveat,
+  not an alarm) and names the level that would.
 - **At the distortion level** (the periodic tests that measure the
   nonlinear distortion beside the noise): a linear model within noise and
   distortion but not within noise alone leaves a rest that is nonlinear; no
@@ -64,11 +68,20 @@ class Ambiguity:
         Why the data cannot tell them apart (one sentence, with the numbers).
     next_test : str
         The measurement that would.
+    summary : str
+        One sentence for a report's summary; default: "These data cannot
+        tell A from B apart" (:attr:`headline`).
     """
 
     effects: tuple[str, ...]
     reason: str
     next_test: str
+    summary: str = ""
+
+    @property
+    def headline(self) -> str:
+        """The summary sentence (``summary``, or one built from the effects)."""
+        return self.summary or f"These data cannot tell {' from '.join(self.effects)} apart."
 
     def as_dict(self) -> dict[str, object]:
         """The JSON form of ``drivefreq compare --json`` (``ambiguities``)."""
@@ -104,19 +117,46 @@ def nonlinear_tie(first: str, second: str, gap: float, n_levels: int) -> Ambigui
     )
 
 
-def one_level(chi2_per_line: float) -> Ambiguity:
-    """One excitation level and a misfit no effect removes (module docstring)."""
+def _one_level_where(n_levels: int) -> str:
+    if n_levels == 0:
+        return "the current-input FRFs state no excitation level, so no change with the level can be seen"
+    return "all current-input FRFs are at one excitation level"
+
+
+_ANOTHER_LEVEL = "measure again at another excitation level (a third and three times this one): "
+
+
+def one_level(chi2_per_line: float, n_levels: int = 1, *, within_noise: bool = False) -> Ambiguity:
+    """One excitation level: a misfit no effect removes, or a linear model within noise (module docstring)."""
+    where = (
+        "the current-input FRFs state no excitation level, so no change with the level can be seen"
+        if n_levels == 0
+        else "all current-input FRFs are at one excitation level"
+    )
+    if within_noise:
+        reason = (
+            f"{where}: the linear model fits within noise (χ² per line {chi2_per_line:.3g}), but a friction, "
+            "stiffening spring, clearance or current limit would look like a linear drive with other damping, "
+            "stiffness or gain here, so these data neither show nor exclude one"
+        )
+        summary = (
+            "At one excitation level the data neither show nor exclude an amplitude-dependent effect "
+            "(friction, stiffening spring, backlash, current limit); section 4 names the level that would."
+        )
+    else:
+        reason = (
+            f"{where}, and there a nonlinear effect looks like a linear change of damping, stiffness or gain; "
+            f"the misfit left (χ² per line {chi2_per_line:.3g}) may be its distortion"
+        )
+        summary = ""
     return Ambiguity(
         effects=NONLINEAR_NAMES,
-        reason=(
-            f"all current-input FRFs are at one excitation level, where a nonlinear effect looks "
-            f"like a linear change of damping, stiffness or gain; the misfit left (χ² per line "
-            f"{chi2_per_line:.3g}) may be its distortion"
-        ),
+        reason=reason,
         next_test=(
             "measure again at another excitation level (a third and three times this one): "
             + _tells_apart(NONLINEAR_NAMES)
         ),
+        summary=summary,
     )
 
 

@@ -409,13 +409,12 @@ def _ambiguities(
         if close:
             name, gap = min(close, key=lambda c: c[1])
             out.append(_ambiguity.nonlinear_tie(top.effect, name, gap, n_levels(result)))
-    if (
-        n_levels(result) <= 1
-        and _current(result)
-        and result.layout.structure.name == "two-inertia"
-        and not any(s.earns_place for s in tried)
-    ):
-        out.append(_ambiguity.one_level(result.statistics.chi2_per_line))
+    levels = n_levels(result)
+    if levels <= 1 and _current(result) and result.layout.structure.name == "two-inertia":
+        st = result.statistics
+        nonlinear_in = any(getattr(e, "name", "") in _ambiguity.NONLINEAR_NAMES for e in result.effects)
+        if (st.within_noise and not nonlinear_in) or (not st.within_noise and not any(s.earns_place for s in tried)):
+            out.append(_ambiguity.one_level(st.chi2_per_line, levels, within_noise=st.within_noise))
     return out
 
 
@@ -484,6 +483,7 @@ def diagnose_fit(
             criterion=criterion,
             message=f"{result.structure} fits within noise (χ² per line {stats.chi2_per_line:.3g}); nothing is missing",
             notes=(note,) if note else (),
+            ambiguities=tuple(_ambiguities(result, (), (), min_improvement)),
         )
     names = candidate_effects(result) if candidates is None else tuple(candidates)
     specs = [resolve_effect(name) for name in names]

@@ -406,7 +406,7 @@ def verdict(ladder: Any) -> dict[str, str]:
     elif not last.statistics.within_noise:
         parts.append(ladder.diagnosis.message)
     for a in ladder.ambiguities:
-        parts.append(f"These data cannot tell {' from '.join(a.effects)} apart; section 4 names the test that would.")
+        parts.append(a.headline if a.summary else f"{a.headline[:-1]}; section 4 names the test that would.")
     return {"kind": "ok" if ok else "bad", "text": text, "suggestion": " ".join(parts)}
 
 

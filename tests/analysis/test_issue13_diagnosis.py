@@ -197,6 +197,19 @@ def test_one_level_with_a_misfit_says_another_level_is_needed():
     assert added(c) == []
 
 
+def test_one_level_within_noise_says_a_nonlinearity_is_neither_shown_nor_excluded():
+    # Coulomb friction at 5 % of the limit, one random test at 20 %: the best linear approximation is a linear
+    # drive with more damping, so the linear model is within noise and the friction cannot be seen at one level
+    c = compare(level_frfs((20.0,), seed=21, Tc=0.05 * KT * I_LIM), "two-inertia", fixed={"torque_constant": KT})
+    assert c.fit.statistics.within_noise and added(c) == []
+    amb = c.as_dict()["ambiguities"]
+    assert (
+        len(amb) == 1 and "coulomb-friction" in amb[0]["effects"] and "another excitation level" in amb[0]["next_test"]
+    )
+    assert "neither show nor exclude" in amb[0]["reason"]
+
+
 def test_no_ambiguity_without_a_reason():
-    c = compare([linear_frf(seed=4)], "two-inertia", fixed={"torque_constant": KT})
+    # a linear drive at two levels within noise: the levels agree, nothing is left open
+    c = compare(level_frfs((10.0, 60.0), seed=41), "two-inertia", fixed={"torque_constant": KT})
     assert c.fit.statistics.within_noise and c.as_dict()["ambiguities"] == [] and added(c) == []
