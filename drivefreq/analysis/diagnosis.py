@@ -38,6 +38,31 @@ A candidate is *suggested* only if
   instead of adding one. (Which pair is the drive's and which the mode's is
   decided by the data: the refit starts from every assignment of the pairs
   the FRF shows, :mod:`~drivefreq.analysis.start`.)
+- once a nonlinear effect explains the change with level, a structural mode
+  does not sit on the drive's own resonance: its widened pair does not
+  overlap the band over which that resonance moves with the level (each
+  level's equivalent drive, its torsional resonance widened by its
+  half-power bandwidth). A describing function is one gain per level for
+  an element whose gain varies within the level's own amplitude
+  distribution, so the measured resonance is a spread of equivalent ones
+  (broader or skewed against a single second-order peak); a fixed pair on
+  top of it reshapes that resonance — the describing function's
+  approximation — and explains no resonance of the structure. A mode
+  elsewhere, away from the drive's resonance, still counts;
+- once a nonlinear effect is in the model, any further candidate must also
+  earn its place (lower the criterion by ``min_improvement``, with the
+  same ``ĉ`` and parameter count) on the lines off each level's resonance
+  band — for the reason above, the misfit left there is the describing
+  function's — **and** on the levels other than the one it improves most:
+  a nonlinear effect is seen by its change with level and a linear one is
+  the same at every level, so what a further effect explains must show at
+  more than one level; a gain confined to one level is that level's own
+  misfit (Booton's Gaussian linearization is poorest where the
+  nonlinearity is strongest against the excitation, friction at the
+  lowest level) and no property of the drive, which every level measures.
+  The price: a second nonlinear effect that acts at one level only (a
+  current limit reached at the top level alone, beside friction) is not
+  added from these data.
 
 Where the data cannot tell effects apart the diagnosis says so
 (:attr:`Diagnosis.ambiguities`, :mod:`~drivefreq.analysis.ambiguity`).
@@ -55,6 +80,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import numpy as np
+
 from .._validate import positive_int
 from ..errors import FitError, ParameterError
 from ..frf import FRF
@@ -66,7 +93,7 @@ from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
 from .fitting import FitResult, fit, refit
 from .identifiable import NotIdentifiable, effect_reason
-from .nonlinear import NONLINEAR_EFFECTS, excitation_level, level_mode
+from .nonlinear import NONLINEAR_EFFECTS, RelativeEffect, equivalent_models, excitation_level, level_mode
 from .stats import NOISE_TOLERANCE
 
 __all__ = ["Suggestion", "Diagnosis", "diagnose", "diagnose_fit", "candidate_effects", "MIN_IMPROVEMENT", "MIN_FALL"]
@@ -238,12 +265,19 @@ def _level_note(result: FitResult) -> str:
     return ""
 
 
-def delta_criterion(before: FitResult, after: FitResult, criterion: str = "bic") -> float:
-    """The quasi-likelihood criterion change from ``before`` to ``after`` (module docstring)."""
+def delta_criterion(
+    before: FitResult, after: FitResult, criterion: str = "bic", *, chi2: tuple[float, float] | None = None
+) -> float:
+    """The quasi-likelihood criterion change from ``before`` to ``after`` (module docstring).
+
+    ``chi2``: (before, after) χ² on a part of the lines, in place of the whole (``ĉ`` and the
+    parameter count stay the whole fit's).
+    """
     sa = after.statistics
     c_hat = max(1.0, sa.chi2_per_line)
     step = math.log(2.0 * sa.n_lines) if criterion == "bic" else 2.0
-    return (sa.chi2 - before.statistics.chi2) / c_hat + step * (after.n_params - before.n_params)
+    cb, ca = (before.statistics.chi2, sa.chi2) if chi2 is None else chi2
+    return (ca - cb) / c_hat + step * (after.n_params - before.n_params)
 
 
 def _new_slot(before: FitResult, after: FitResult) -> int:
@@ -252,9 +286,7 @@ def _new_slot(before: FitResult, after: FitResult) -> int:
 
 def _adds_resonance(bands: Sequence[FailingBand], params: Mapping[str, float]) -> bool:
     """True if a mode's pair, widened by its half-power bandwidth, overlaps a failing band (module docstring)."""
-    f_res = params["f_hz"]
-    f_anti = f_res / math.sqrt(1.0 + params["strength"])
-    lo, hi = f_anti * (1.0 - 2.0 * params["zeta"]), f_res * (1.0 + 2.0 * params["zeta"])
+    lo, hi = _mode_band(params)
     return any(b.f_lo_hz <= hi and lo <= b.f_hi_hz for b in bands)
 
 
@@ -278,7 +310,97 @@ def _verdict(
             f"sits at {params['f_hz']:.3g} Hz, where the model already matched the data: it "
             "re-parametrizes the drive's own resonance instead of explaining a new one"
         )
+    if effect == "structural-mode" and _on_level_dependent_resonance(before, params):
+        return delta, (
+            f"sits at {params['f_hz']:.3g} Hz, on the drive's own resonance, which moves with the level through "
+            "the nonlinear effect: it reshapes that resonance (the describing function's approximation of it) "
+            "instead of explaining a resonance of the structure"
+        )
+    remark = _further_effect_remark(before, after, criterion, min_improvement)
+    if remark:
+        return delta, remark
     return delta, ""
+
+
+def _mode_band(params: Mapping[str, float]) -> tuple[float, float]:
+    """A structural mode's anti-resonance to resonance, widened by its half-power bandwidth (Hz)."""
+    f_res = params["f_hz"]
+    f_anti = f_res / math.sqrt(1.0 + params["strength"])
+    return f_anti * (1.0 - 2.0 * params["zeta"]), f_res * (1.0 + 2.0 * params["zeta"])
+
+
+def _resonance_bands(before: FitResult) -> dict[int, tuple[float, float]]:
+    """Per current-input FRF (its index) of a fit with a nonlinear effect: the band of its level's resonance.
+
+    The torsional resonance of the level's equivalent drive, widened by its
+    half-power bandwidth (Hz); empty without a nonlinear effect (module docstring).
+    """
+    nonlinear = tuple(e for e in before.effects if not isinstance(e, Effect))
+    index = [i for i, f in enumerate(before.frfs) if f.input == "current"]
+    if not nonlinear or not index:
+        return {}
+    relative = any(isinstance(e, RelativeEffect) for e in nonlinear)
+    levels = [excitation_level(before.frfs[i], relative=relative) for i in index]
+    try:
+        drives = equivalent_models(before.base, nonlinear, levels)
+    except FitError:
+        return {}
+    out = {}
+    for i, d in zip(index, drives):
+        for m in d.modes():
+            if m.name == "torsional" and m.f_hz is not None:
+                out[i] = (m.f_hz * (1.0 - (m.zeta or 0.0)), m.f_hz * (1.0 + (m.zeta or 0.0)))
+    return out
+
+
+def _on_level_dependent_resonance(before: FitResult, params: Mapping[str, float]) -> bool:
+    """True if the mode's widened pair meets the band over which the drive's resonance moves (module docstring)."""
+    bands = _resonance_bands(before)
+    if not bands:
+        return False
+    lo, hi = min(b[0] for b in bands.values()), max(b[1] for b in bands.values())
+    m_lo, m_hi = _mode_band(params)
+    return m_lo <= hi and lo <= m_hi
+
+
+def _further_effect_remark(before: FitResult, after: FitResult, criterion: str, min_improvement: float) -> str:
+    """Why a candidate added to a model with a nonlinear effect does not earn its place, or '' (module docstring).
+
+    It must lower the criterion by ``min_improvement`` on the lines off each
+    level's resonance band, and on the levels other than the one it improves most.
+    """
+    bands = _resonance_bands(before)
+    if not bands or n_levels(before) < 2:
+        return ""
+
+    def chi2(result: FitResult, off_resonance: bool) -> np.ndarray:
+        out = []
+        for ln in result.statistics.lines:
+            band = bands.get(ln.index)
+            keep = np.ones(ln.f_hz.size, bool)
+            if off_resonance and band is not None:
+                keep = (ln.f_hz < band[0]) | (ln.f_hz > band[1])
+            out.append(2.0 * float(np.sum(np.abs(ln.z[keep]) ** 2)))
+        return np.array(out)
+
+    name = criterion.upper()
+    off = delta_criterion(before, after, criterion, chi2=(chi2(before, True).sum(), chi2(after, True).sum()))
+    if off > -min_improvement:
+        return (
+            f"improves the fit on the drive's own resonance only (off it the {name} changes by {off:+.1f}): there "
+            "the remaining misfit is the describing function's approximation of the resonance that the "
+            "nonlinear effect already moves with the level"
+        )
+    cb, ca = chi2(before, False), chi2(after, False)
+    best = int(np.argmin(ca - cb))
+    rest = delta_criterion(before, after, criterion, chi2=(cb.sum() - cb[best], ca.sum() - ca[best]))
+    if rest > -min_improvement:
+        return (
+            f"improves the fit at one excitation level only (at the others the {name} changes by {rest:+.1f}): "
+            "that is the level's own misfit — the describing function's approximation where the nonlinearity "
+            "is strongest against the excitation — not a property of the drive every level measures"
+        )
+    return ""
 
 
 def _effect_suggestion(

@@ -6,7 +6,11 @@ data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosi
 
 - **On a search bound.** The optimum sits where the search stopped, not
   where the data put it: in that direction the data set no limit, and the
-  number is the bound's (a delay of 0, a damping ratio of 0.95).
+  number is the bound's (a delay of 0, a damping ratio of 0.95). So is a
+  value without a standard error within :data:`BOUND_RTOL` of its bound:
+  the search approaches a bound it is pushed against without landing on it
+  (a structural mode's strength of 1.00001e-4 against its bound 1e-4 is the
+  bound's number, not a measured one).
 - **Outside the data's band.** A structural mode whose resonance or
   anti-resonance lies outside the lines measured shows only its tail, which
   any smooth block (a gain, a lag, the drive's own parameters) imitates.
@@ -36,7 +40,12 @@ from typing import Any
 
 from ..frf import FRF
 
-__all__ = ["NotIdentifiable", "effect_reason", "data_band", "nyquist_hz"]
+__all__ = ["NotIdentifiable", "effect_reason", "data_band", "nyquist_hz", "BOUND_RTOL"]
+
+#: Relative distance to a search bound under which a value without a standard error is the bound's (chosen:
+#: no candidate parameter is known to 0.1 % without a standard error to say so, and the search stops well
+#: inside it when pushed against a bound).
+BOUND_RTOL = 1e-3
 
 #: The frequency parameters of the linear effects (Hz); their band rules are in the module docstring.
 _RESONANCES = {"structural-mode": ("f_hz",)}
@@ -75,10 +84,11 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
     slot = result.layout.slots[slot_index]
     name = slot.prefix.split("#")[0]
     params = {n: result.parameters[slot.full(n)] for n in slot.names}
+    bounds = getattr(result.effects[slot_index - 1], "bounds", {})
     for n, p in params.items():
         if p.fixed:
             continue
-        if p.note == "at its fitting bound":
+        if p.note == "at its fitting bound" or _near_bound(p, bounds.get(n)):
             return f"{n} = {p.value:.3g}{_unit(p)} sits on its search bound: the data set no limit there"
     lo, hi = data_band(result)
     for n in _RESONANCES.get(name, ()):
@@ -110,6 +120,13 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
                 "the data do not tell it from zero"
             )
     return None
+
+
+def _near_bound(p: Any, bound: tuple[float, float] | None) -> bool:
+    """True if a fitted value without a standard error is within BOUND_RTOL of its search bound."""
+    if bound is None or p.std is not None:
+        return False
+    return any(abs(p.value - b) <= BOUND_RTOL * max(abs(p.value), abs(b)) for b in bound)
 
 
 def _base_undetermined(result: Any) -> bool:
