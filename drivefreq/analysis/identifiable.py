@@ -26,7 +26,13 @@ data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosi
   effect parameter that shares that direction has no standard error either,
   though the data place it (the fit ends at the same value from any start):
   that alone does not make the effect "not identifiable"; the other rules
-  still apply.
+  still apply. Where that combination is determined only loosely (a free
+  parameter of the structure with a standard error at least its value), an
+  effect parameter's standard error is judged with the structure's
+  parameters held (its conditional standard error): a relative size such as
+  ``stiffening_pct`` is measured against the drive's own stiffness, whose
+  loose direction it then shares without being any less placed by the
+  change with level.
 
 The band is that of the used lines of all FRFs (the union of their
 ranges).
@@ -37,6 +43,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..frf import FRF
 
@@ -114,7 +122,7 @@ def effect_reason(result: Any, slot_index: int) -> str | None:
             if _base_undetermined(result):
                 continue  # the structure's own undetermined combination reaches this column (module docstring)
             return f"{n} is not determined by these data ({p.note or 'no standard error'})"
-        if p.std >= abs(p.value):
+        if p.std >= abs(p.value) and _std_given_base(result, slot.full(n), p.std) >= abs(p.value):
             return (
                 f"{n} = {p.value:.3g} ± {p.std:.2g}{_unit(p)}: the standard error is as large as the value, "
                 "the data do not tell it from zero"
@@ -136,6 +144,29 @@ def _base_undetermined(result: Any) -> bool:
         for name, q in result.parameters.items()
         if name in result.layout.slots[0].names
     )
+
+
+def _std_given_base(result: Any, name: str, std: float) -> float:
+    """The standard error of parameter *name* with the structure's own parameters held, where those are not
+    resolved (a free one with a standard error at least its value); else *std* itself (module docstring)."""
+    base = [
+        n
+        for n in result.layout.slots[0].names
+        if n in result.parameters
+        and not result.parameters[n].fixed
+        and result.parameters[n].std is not None
+        and result.parameters[n].std >= abs(result.parameters[n].value)
+    ]
+    names = list(result.correlation_names)
+    if not base or name not in names:
+        return std
+    held = [names.index(n) for n in result.layout.slots[0].names if n in names]
+    r = np.asarray(result.correlations)
+    i = names.index(name)
+    r_eb = r[i, held]
+    # the share of the parameter's variance its correlation with the structure's parameters explains
+    explained = float(r_eb @ np.linalg.pinv(r[np.ix_(held, held)], rcond=1e-12) @ r_eb)
+    return std * math.sqrt(max(0.0, 1.0 - explained))
 
 
 def _unit(p: Any) -> str:

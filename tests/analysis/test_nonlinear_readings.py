@@ -82,6 +82,26 @@ def test_a_second_effect_does_not_take_the_describing_functions_misfit(name, eff
     assert any(why in s.remark for s in second)
 
 
+@pytest.mark.parametrize(
+    ("name", "effect", "size"),
+    [
+        ("c0238_stiffening-spring", "stiffening-spring", "stiffening-spring.stiffening_pct"),
+        ("c0278_backlash", "backlash", "backlash.half_width_rad"),
+    ],
+)
+def test_an_effect_sharing_the_load_sides_loose_direction_is_still_found(name, effect, size):
+    # three levels of load angle with Kt held: the drive's stiffness and inertias are determined only loosely
+    # (stiffness 40 ± 750 N·m/rad), and a relative spring or a clearance measured against that stiffness shares
+    # the direction (stiffening_pct 4.9 ± 38 %) though the change with level places it (χ² per line 4.3 → 0.96);
+    # before the conditional standard error it was "not identifiable" and nothing was added
+    truth, c = case(name)
+    assert added(c) == [effect]
+    # the size itself shares the loose direction: its reported (marginal) standard error says so, and the
+    # truth lies within two of them (6.3 % against 4.9 ± 37 %; 0.66 mrad against 3.1 ± 13 mrad)
+    p = c.fit.parameters[size]
+    assert p.std is not None and abs(p.value - truth["expect"]["nonlinear"][size]) < 2 * p.std
+
+
 def _mode_factor(f_hz, f_res, zeta, strength):
     """The pair [(s/ωa)² + 2ζ s/ωa + 1]/[(s/ωr)² + 2ζ s/ωr + 1] (written here, not drivefreq's)."""
     s = 2j * np.pi * np.asarray(f_hz)
