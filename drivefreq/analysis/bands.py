@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .start import _smooth as moving_average
-from .stats import ALPHA, NOISE_TOLERANCE, LineErrors, flagged_ranges
+from .stats import ALPHA, NOISE_TOLERANCE, LineErrors
 
 __all__ = ["FailingBand", "failing_bands", "signature"]
 
@@ -190,7 +190,7 @@ def failing_bands(
     """
     raw: dict[tuple[str, str], list[tuple[LineErrors, int, int]]] = {}
     for ln in lines:
-        for i0, i1 in flagged_ranges(ln.z, noise_tolerance=noise_tolerance, alpha=alpha):
+        for i0, i1 in ln.flagged(noise_tolerance=noise_tolerance, alpha=alpha):
             raw.setdefault((ln.input, ln.output), []).append((ln, i0, i1))
     out: list[FailingBand] = []
     for (_, output), items in raw.items():

@@ -24,7 +24,7 @@ import numpy as np
 from .. import quantities
 from ..frf import FRF
 from ..models.effects import EffectInterface
-from .stats import LineErrors, flagged_ranges, usable_lines
+from .stats import LineErrors, usable_lines
 
 __all__: list[str] = []
 
@@ -270,7 +270,7 @@ def residual_pairs(lines: Sequence[LineErrors], *, max_pairs: int = 2) -> list[t
             continue
         db = _smooth(-np.asarray(ln.err_db, float), 3)
         flagged = np.zeros(db.size, bool)
-        for i0, i1 in flagged_ranges(ln.z):
+        for i0, i1 in ln.flagged():
             flagged[max(0, i0 - 2) : i1 + 3] = True
         for i in peaks(db, prominence=1.0):
             if not flagged[i]:

@@ -60,7 +60,14 @@ significant when ``S > (1 + noise_tolerance) · χ²_{1-α/M}(2w)``, where ``M``
 is the number of windows tested (Bonferroni correction, family-wise
 ``α = 0.01`` per FRF), so honest data produce a false band in fewer than 1 %
 of FRFs. The union of significant windows, trimmed to lines with
-``|z| >= 1`` at its ends, gives the bands.
+``|z| >= 1`` at its ends, gives the bands. Where σ is estimated from the
+FRF itself, ``σ̂²`` is an estimate with ``ν`` degrees of freedom of its own
+(:data:`drivefreq.measure.noise.NOISE_DOF`, the pool of residuals it rests
+on, :attr:`LineErrors.noise_dof`), and ``S/2w`` is then F-distributed with
+``(2w, ν)`` degrees of freedom: the window's threshold is
+``(1 + noise_tolerance) · 2w · F_{1-α/M}(2w, ν)``, which is what keeps the
+family-wise α with the estimate's own spread (at ``ν = 38`` a single line
+needs ``|z|²`` 1.4 times the χ² threshold).
 """
 
 from __future__ import annotations
@@ -75,6 +82,7 @@ import numpy as np
 from ..errors import DataError
 from ..frf import FRF
 from ..measure import estimate_noise
+from ..measure.noise import NOISE_DOF
 
 __all__ = [
     "MAX_RELATIVE_STD",
@@ -178,6 +186,10 @@ class LineErrors:
         Where σ comes from (module docstring).
     z_distortion : ndarray of complex or None
         ``(h_m - ĥ)/sqrt(σ² + σ_d²)`` where the FRF carries ``std_distortion``, else None.
+    noise_dof : float
+        Degrees of freedom of each line's ``σ²`` as an estimate: ``inf`` where
+        it is taken as known, :data:`~drivefreq.measure.noise.NOISE_DOF` where
+        it is estimated from the FRF itself (module docstring).
     """
 
     index: int
@@ -191,6 +203,14 @@ class LineErrors:
     n_excluded: int
     noise_source: str = "std"
     z_distortion: np.ndarray | None = None
+    noise_dof: float = math.inf
+
+    def flagged(
+        self, *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA, distortion: bool = False
+    ) -> list[tuple[int, int]]:
+        """:func:`flagged_ranges` of ``z`` (or of ``z_distortion`` where asked and present), with ``noise_dof``."""
+        z = self.z_distortion if distortion and self.z_distortion is not None else self.z
+        return flagged_ranges(z, noise_tolerance=noise_tolerance, alpha=alpha, noise_dof=self.noise_dof)
 
     @property
     def abs_z(self) -> np.ndarray:
@@ -226,6 +246,7 @@ def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
         n_excluded=int(mask.size - mask.sum()),
         noise_source=source,
         z_distortion=arrays[4] if len(arrays) > 4 else None,
+        noise_dof=NOISE_DOF if source == "estimated" else math.inf,
     )
 
 
@@ -290,6 +311,15 @@ class ErrorStatistics:
         }
 
 
+def _window_isf(q: float, dof: int, noise_dof: float) -> float:
+    """Upper quantile of ``2 Σ|z|²`` over a window of ``dof/2`` lines: χ², or ``dof · F(dof, noise_dof)``."""
+    if math.isinf(noise_dof):
+        return chi2_isf(q, dof)
+    from scipy.special import fdtri
+
+    return dof * float(fdtri(dof, noise_dof, 1.0 - q))
+
+
 def chi2_isf(q: float, dof: float) -> float:
     """Upper quantile ``x`` with ``P(χ²_dof > x) = q`` (scipy.special, imported lazily)."""
     from scipy.special import chdtri
@@ -298,12 +328,14 @@ def chi2_isf(q: float, dof: float) -> float:
 
 
 def flagged_ranges(
-    z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA
+    z: np.ndarray, *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA, noise_dof: float = math.inf
 ) -> list[tuple[int, int]]:
     """Index ranges ``[i0, i1]`` (inclusive) where ``z`` is significantly larger than noise.
 
     Running windows of 1, 2, 4, … lines (up to half the lines), smallest
-    first; Bonferroni over all windows (module docstring). Lines already in a
+    first; Bonferroni over all windows; with a finite ``noise_dof`` (σ²
+    estimated with that many degrees of freedom) the F distribution's
+    thresholds (module docstring). Lines already in a
     significant window count with their expectation (``2|z|² = 2``) in the
     larger windows, so one bad line does not make a wide band; each merged
     range is trimmed at both ends to lines with ``|z| >= 1``, and ranges
@@ -323,7 +355,7 @@ def flagged_ranges(
     for w in sizes:
         csum = np.concatenate([[0.0], np.cumsum(work)])
         s = csum[w:] - csum[:-w]
-        thr = (1.0 + noise_tolerance) * chi2_isf(alpha / m, 2 * w)
+        thr = (1.0 + noise_tolerance) * _window_isf(alpha / m, 2 * w, noise_dof)
         for start in np.flatnonzero(s > thr):
             flag[start : start + w] = True
         work[flag] = 2.0
@@ -375,12 +407,12 @@ def error_statistics(
     den = sum(float(np.sum(np.abs(f.h) ** 2)) for f in frfs)
     fit_pct = 100.0 * (1.0 - math.sqrt(num / den)) if den > 0 else float("nan")
     threshold = (1.0 + noise_tolerance) * chi2_isf(alpha, dof) / dof
-    bands = any(flagged_ranges(ln.z, noise_tolerance=noise_tolerance, alpha=alpha) for ln in lines)
+    bands = any(ln.flagged(noise_tolerance=noise_tolerance, alpha=alpha) for ln in lines)
     per_line_d = within_d = None
     if any(ln.z_distortion is not None for ln in lines):
         zd = [ln.z if ln.z_distortion is None else ln.z_distortion for ln in lines]
         per_line_d = float(2.0 * sum(float(np.sum(np.abs(x) ** 2)) for x in zd)) / dof
-        bands_d = any(flagged_ranges(x, noise_tolerance=noise_tolerance, alpha=alpha) for x in zd)
+        bands_d = any(ln.flagged(noise_tolerance=noise_tolerance, alpha=alpha, distortion=True) for ln in lines)
         within_d = bool(per_line_d <= threshold and not bands_d)
     source = min((ln.noise_source for ln in lines), key=NOISE_SOURCES.index)
     return ErrorStatistics(

@@ -86,10 +86,9 @@ def failing_lines(fit: Any) -> dict[int, tuple[tuple[float, float], ...]]:
     comparison uses them) on each FRF's normalized errors; the report's
     section 3 draws them under the bands, which merge them over levels.
     """
-    from ..analysis.stats import flagged_ranges
 
     return {
-        le.index: tuple((float(le.f_hz[i0]), float(le.f_hz[i1])) for i0, i1 in flagged_ranges(le.z))
+        le.index: tuple((float(le.f_hz[i0]), float(le.f_hz[i1])) for i0, i1 in le.flagged())
         for le in fit.statistics.lines
     }
 

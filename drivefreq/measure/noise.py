@@ -49,7 +49,22 @@ not. :func:`estimate_noise` does it in three steps:
    that ``E[σ²/σ̂²] = 1`` and χ² computed with ``σ̂`` is not biased by the
    estimate's own spread. The trend is held within a factor 2 of the
    running median (a straight line extrapolates at the FRF's ends).
-3. A line whose own ``r`` exceeds 6.9 times its pooled ``σ̂²`` keeps its
+3. **Leakage near sharp resonances.** A Welch estimate of a random test
+   leaks where the FRF changes within a line or two: the segments'
+   transients add an error whose variance grows with the FRF's slope,
+   ``E|e|² ≈ σ_n²(f) + β |dh/dk|²`` (``k`` the line index). Measured on an
+   outside simulator's drive with a resonance 1.6 lines wide (16 records):
+   that law holds within the records' spread over the whole band, and the
+   error at the peak is 60 times the floor, over five lines — too narrow
+   for the pool, which left ``E[σ²/σ̂²]`` at 7 there. The slope is the local
+   model's, ``(N/D)'(0) = n₁ - n₀ b₁``; ``β >= 0`` is fitted over all lines
+   by maximum likelihood of the exponential ``r`` with ``σ̂²`` of step 2
+   plus the term, and kept only where a likelihood-ratio test (1 %) asks
+   for it (a smooth FRF, or a periodic estimate without leakage, keeps
+   ``β = 0``). On the same drive ``E[σ²/σ̂²]`` over the peak's ±6 lines goes
+   from 7.2 to 2.6 (the deleted residual itself sees 0.6 of the error at
+   the peak) and over the band from 1.37 to 0.99.
+4. A line whose own ``r`` exceeds 6.9 times its pooled ``σ̂²`` keeps its
    own ``r``: the pooled noise or the local model does not hold there (the
    first lines of a Welch estimate, a feature narrower than a line), and the
    line is weighted as its residual says. The result is the per-line
@@ -82,7 +97,7 @@ from ..chain import window_taps
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 
-__all__ = ["estimate_noise", "NOISE_DEGREES", "NOISE_HALF_WIDTH", "NOISE_POOL"]
+__all__ = ["estimate_noise", "NOISE_DEGREES", "NOISE_HALF_WIDTH", "NOISE_POOL", "NOISE_DOF"]
 
 #: Degrees of the local model's numerator and denominator (chosen: a resonance and an anti-resonance).
 NOISE_DEGREES = (2, 2)
@@ -91,7 +106,12 @@ NOISE_DEGREES = (2, 2)
 NOISE_HALF_WIDTH = 4
 #: Lines on each side of the median pool (chosen: 21 lines, a relative spread of σ² of about 30 %).
 NOISE_POOL = 10
+#: Degrees of freedom of a line's estimated σ² (for the statistics' thresholds): the pool's 2·NOISE_POOL + 1
+#: exponential residuals (2 each) less the log-linear trend's two parameters.
+NOISE_DOF = 2 * (2 * NOISE_POOL + 1) - 4
 _ALPHA = 1e-3
+#: χ² with one degree of freedom exceeded with probability 1 % (the leakage term's likelihood-ratio test).
+_LR_1PCT = 6.635
 
 
 def _correlation(frf: FRF, lags: np.ndarray) -> np.ndarray:
@@ -184,36 +204,71 @@ def estimate_noise(
     pts = np.concatenate([f[:, None], f[j]], axis=1)
     corr = _correlation(frf, np.rint((pts[:, :, None] - pts[:, None, :]) / bin_hz).astype(int))
     x = (f[j] - f[:, None]) / spacing
-    ratio, rss = _deleted(h, j, x, d, den, corr)
+    ratio, rss, slope = _deleted(h, j, x, d, den, corr)
     if den:
         from scipy.special import fdtri
 
         # the local polynomial where the window's data do not ask for the denominator (an F test of the two fits
         # on the neighbours alone, 1 %): a rational model fits noise with its denominator where the FRF is smooth
-        ratio0, rss0 = _deleted(h, j, x, d, 0, corr)
+        ratio0, rss0, slope0 = _deleted(h, j, x, d, 0, corr)
         dof = 2 * (2 * q - d - 1 - den)
         with np.errstate(divide="ignore", invalid="ignore"):
             stat = ((rss0 - rss) / (2 * den)) / (rss / dof)
-        ratio = np.where(stat > fdtri(2 * den, dof, 0.99), ratio, ratio0)
+        rational = stat > fdtri(2 * den, dof, 0.99)
+        ratio = np.where(rational, ratio, ratio0)
+        slope = np.where(rational, slope, slope0)
     if not np.any(ratio > (1e-10 * np.abs(h)) ** 2):  # residuals at the rounding level only
         raise DataError(
             "the FRF is exactly smooth (its local model fits every window): it shows no noise to "
             "estimate; give its std or coherence with n_averages"
         )
-    first = _running_median(ratio, p) / math.log(2.0)
-    keep = (ratio <= -math.log(_ALPHA) * first) & (ratio > 0)
-    second = _log_trend(np.log(np.maximum(f, spacing / 2)), ratio, keep, p)
-    # the trend within a factor of 2 of the pool's median (a straight line extrapolates at the FRF's ends)
-    pooled = np.where(np.isfinite(second), np.clip(second, first / 2, 2 * first), first)
+    log_f = np.log(np.maximum(f, spacing / 2))
+    pooled = _pooled(ratio, log_f, p)
+    leak = np.abs(slope) ** 2
+    pooled = pooled + _leakage(ratio, pooled, leak) * leak
     # a line whose own residual is an outlier keeps it: the pooled noise or the local model does not hold there
     sigma2 = np.where(ratio > -math.log(_ALPHA) * pooled, ratio, pooled)
     return np.sqrt(sigma2)
 
 
+def _pooled(ratio: np.ndarray, log_f: np.ndarray, p: int) -> np.ndarray:
+    """Steps 1–2 of the module docstring: the running median, its outliers left out, the log-linear trend."""
+    first = _running_median(ratio, p) / math.log(2.0)
+    keep = (ratio <= -math.log(_ALPHA) * first) & (ratio > 0)
+    second = _log_trend(log_f, ratio, keep, p)
+    # the trend within a factor of 2 of the pool's median (a straight line extrapolates at the FRF's ends)
+    return np.where(np.isfinite(second), np.clip(second, first / 2, 2 * first), first)
+
+
+def _leakage(ratio: np.ndarray, pooled: np.ndarray, leak: np.ndarray) -> float:
+    """The leakage term's coefficient ``β`` of ``σ² = pooled + β |h'|²`` (module docstring), 0 unless asked for.
+
+    Maximum likelihood of the exponential residuals ``r_k`` (mean ``σ_k²``) over ``β >= 0``; kept only
+    where it beats ``β = 0`` by a likelihood-ratio test at 1 % (``2 ΔL > 6.63``, χ² with one degree of
+    freedom): an FRF without a sharp feature, or a periodic estimate without leakage, keeps the pool alone.
+    """
+    from scipy.optimize import minimize_scalar
+
+    use = (ratio > 0) & (pooled > 0) & (leak > 0)
+    if use.sum() < 3:
+        return 0.0
+    r, s0, g = ratio[use], pooled[use], leak[use]
+
+    def nll(beta: float) -> float:
+        s = s0 + beta * g
+        return float(np.sum(np.log(s) + r / s))
+
+    scale = float(np.median(s0 / g))
+    best = minimize_scalar(lambda u: nll(scale * math.exp(u)), bounds=(-30.0, 15.0), method="bounded")
+    beta = scale * math.exp(best.x)
+    return beta if 2.0 * (nll(0.0) - nll(beta)) > _LR_1PCT else 0.0
+
+
 def _deleted(
     h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per line: ``|e_k|²/v_k`` of the local model ``N/D`` (degrees *d*, *den*) on the lines *j*, and the fit's RSS.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per line: ``|e_k|²/v_k`` of the local model ``N/D`` (degrees *d*, *den*) on the lines *j*, the fit's RSS,
+    and the model's slope at the line, ``(N/D)'(0) = n₁ - n₀ b₁`` per line.
 
     Levy's linear form ``h_j D(x_j) ≈ N(x_j)``, ``D = 1 + b₁x + …``; ``ĥ_k = N(0)``; to first order in the
     noise ``∂ĥ_k/∂h_j = P_{0j} D(x_j)`` (module docstring), so ``v_k = cᴴ R c`` with ``c = (1, -P_0 D)``.
@@ -228,7 +283,8 @@ def _deleted(
     dx = 1.0 + sum(theta[:, d + i, None] * x**i for i in range(1, den + 1))
     c = np.concatenate([np.ones((h.size, 1)), -pinv[:, 0, :] * dx], axis=1)
     var = np.real(np.einsum("ni,nij,nj->n", np.conj(c), corr, c))
-    return np.abs(h - theta[:, 0]) ** 2 / var, rss
+    slope = (theta[:, 1] if d >= 1 else 0.0) - (theta[:, 0] * theta[:, d + 1] if den else 0.0)
+    return np.abs(h - theta[:, 0]) ** 2 / var, rss, np.broadcast_to(slope, h.shape)
 
 
 def _log_trend(x: np.ndarray, ratio: np.ndarray, keep: np.ndarray, half: int) -> np.ndarray:

@@ -5,6 +5,7 @@ On the main of before this change, `drivefreq compare x.csv` and `drivefreq bode
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,3 +78,26 @@ def test_compare_and_bode_take_a_file_of_f_re_im_and_say_the_noise_is_estimated(
     assert code == 0, err
     html = (tmp_path / "r.html").read_text(encoding="utf-8")
     assert "estimated from the FRF itself" in html and "χ² rests on that estimate" in html
+
+
+@pytest.mark.parametrize(
+    ("files", "kt"),
+    [
+        (("c0094_L1.csv", "c0094_L2.csv"), 0.9945366613136123),  # 12.3 Hz, ζ 0.023: 1.8 lines wide, 2 levels
+        (("c0282_L1.csv",), 0.10311525452579046),  # 4.03 Hz, ζ 0.077: 3.2 lines wide, one level
+    ],
+)
+def test_a_linear_drive_without_uncertainty_columns_is_within_noise_at_its_sharp_resonance(files, kt):
+    # tests/data/none-estimated-noise: "none" cases c0094 and c0282 of tests/bench/campaign_diagnose.py (its
+    # own simulator of the continuous equations and its own Welch H1 writer; load acceleration, random
+    # excitation, f_hz,re,im only). Before the leakage term of the noise estimate and the F thresholds of
+    # its bands, both were false alarms: χ² per line 1.88 and 2.05 and a band flagged at the resonance
+    from drivefreq import read_frf
+    from drivefreq.jobs import compare
+
+    data = [read_frf(Path(__file__).parents[1] / "data" / "none-estimated-noise" / name) for name in files]
+    c = compare(data, "two-inertia", fixed={"torque_constant": kt})
+    assert c.fit.statistics.noise_source == "estimated"
+    assert c.fit.statistics.within_noise and c.fit.effects == ()
+    one_level = [a for a in c.ladder.ambiguities if "one excitation level" in a.reason]
+    assert bool(one_level) == (len(files) == 1)

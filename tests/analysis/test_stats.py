@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from drivefreq import FRF, DataError
 from drivefreq.analysis.bands import failing_bands, signature
 from drivefreq.analysis.stats import chi2_isf, error_statistics, flagged_ranges, line_errors, usable_lines
+from drivefreq.measure.noise import NOISE_DOF
 from drivefreq.models.effects import CurrentLoopLag, StructuralMode, TimeDelay
 
 
@@ -210,3 +211,30 @@ def test_level_signature_locates_a_moving_resonance_beside_a_low_frequency_gain_
     assert 9.0 <= f_named <= 11.0, sig
     # 7/(1 + (0.5/2)²) = 6.6 dB at the lowest line
     assert "gain changes with excitation level (+6.6 dB at 20 % against 5 % near 0.5 Hz)" in sig
+
+
+def test_bands_on_an_estimated_noise_keep_their_false_alarm_rate_with_the_f_thresholds():
+    # σ̂² the mean of 21 other lines' exponential residuals (the estimator's pool): |z|² is then F-distributed,
+    # and χ² thresholds (no tolerance) flag honest data in ~11 % of FRFs against α = 1 %; the F thresholds of
+    # noise_dof hold it (measured 0.2 %). 1000 FRFs: the rates are known to ±0.3 % and ±1 %.
+    rng = np.random.default_rng(0)
+    n, trials = 200, 1000
+    with_f = with_chi2 = 0
+    for _ in range(trials):
+        e = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / np.sqrt(2)
+        s2 = np.convolve(rng.exponential(1.0, n + 20), np.ones(21) / 21, mode="valid")
+        z = e / np.sqrt(s2)
+        with_f += bool(flagged_ranges(z, noise_dof=NOISE_DOF, noise_tolerance=0.0))
+        with_chi2 += bool(flagged_ranges(z, noise_tolerance=0.0))
+    assert with_f / trials <= 0.01
+    assert with_chi2 / trials >= 0.05
+
+
+def test_line_errors_of_an_estimated_noise_carry_its_degrees_of_freedom():
+    rng = np.random.default_rng(3)
+    f = np.arange(1, 201) * 0.5
+    h = 1 / (1 + 1j * f / 30) + 0.01 * (rng.standard_normal(200) + 1j * rng.standard_normal(200))
+    le = line_errors(FRF(f_hz=f, h=h), h)
+    assert le.noise_source == "estimated" and le.noise_dof == NOISE_DOF
+    known = line_errors(FRF(f_hz=f, h=h, std=np.full(200, 0.01)), h)
+    assert known.noise_dof == np.inf
