@@ -60,14 +60,17 @@ significant when ``S > (1 + noise_tolerance) · χ²_{1-α/M}(2w)``, where ``M``
 is the number of windows tested (Bonferroni correction, family-wise
 ``α = 0.01`` per FRF), so honest data produce a false band in fewer than 1 %
 of FRFs. The union of significant windows, trimmed to lines with
-``|z| >= 1`` at its ends, gives the bands. Where σ is estimated from the
-FRF itself, ``σ̂²`` is an estimate with ``ν`` degrees of freedom of its own
-(:data:`drivefreq.measure.noise.NOISE_DOF`, the pool of residuals it rests
-on, :attr:`LineErrors.noise_dof`), and ``S/2w`` is then F-distributed with
-``(2w, ν)`` degrees of freedom: the window's threshold is
-``(1 + noise_tolerance) · 2w · F_{1-α/M}(2w, ν)``, which is what keeps the
-family-wise α with the estimate's own spread (at ``ν = 38`` a single line
-needs ``|z|²`` 1.4 times the χ² threshold).
+``|z| >= 1`` at its ends, gives the bands. Where σ is itself an estimate with ``ν`` degrees of
+freedom (:func:`noise_dof`: ``ν = 38`` for the noise estimated from the FRF,
+the pool of residuals it rests on; ``2(n - 1)`` for a std or coherence
+from ``n`` averages or periods), ``S/2w`` is F-distributed with
+``(2w, ν)`` degrees of freedom where the window shares one ``σ̂``, and the
+window's threshold is ``(1 + noise_tolerance) · 2w · F_{1-α/M}(2w, ν)``:
+what keeps the family-wise α with the estimate's own spread (a single line
+needs ``|z|²`` 1.4 times the χ² threshold at ``ν = 38`` and 2.6 times at
+``ν = 14``, eight periods). Where each line has its own ``σ̂`` (averages,
+periods), the sum over a wider window spreads less than that, so the test
+is conservative there.
 """
 
 from __future__ import annotations
@@ -93,6 +96,7 @@ __all__ = [
     "line_errors",
     "error_statistics",
     "flagged_ranges",
+    "noise_dof",
     "NOISE_TOLERANCE",
     "ALPHA",
     "NOISE_SOURCES",
@@ -188,8 +192,7 @@ class LineErrors:
         ``(h_m - ĥ)/sqrt(σ² + σ_d²)`` where the FRF carries ``std_distortion``, else None.
     noise_dof : float
         Degrees of freedom of each line's ``σ²`` as an estimate: ``inf`` where
-        it is taken as known, :data:`~drivefreq.measure.noise.NOISE_DOF` where
-        it is estimated from the FRF itself (module docstring).
+        it is taken as known, else :func:`noise_dof` (module docstring).
     """
 
     index: int
@@ -216,6 +219,20 @@ class LineErrors:
     def abs_z(self) -> np.ndarray:
         """``|z|``: the error in units of the standard uncertainty."""
         return np.abs(self.z)
+
+
+def noise_dof(frf: FRF, source: str) -> float:
+    """Degrees of freedom of a line's σ² as an estimate (module docstring).
+
+    Estimated from the FRF itself: :data:`~drivefreq.measure.noise.NOISE_DOF`;
+    a ``std`` or a coherence beside ``n_averages = n >= 2``: ``2(n - 1)``
+    (the spread of ``n`` complex averages, or periods); otherwise taken as
+    known (``inf``).
+    """
+    if source == "estimated":
+        return float(NOISE_DOF)
+    n = frf.n_averages
+    return 2.0 * (n - 1) if n is not None and n >= 2 else math.inf
 
 
 def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
@@ -246,7 +263,7 @@ def line_errors(frf: FRF, h_model: np.ndarray, *, index: int = 0) -> LineErrors:
         n_excluded=int(mask.size - mask.sum()),
         noise_source=source,
         z_distortion=arrays[4] if len(arrays) > 4 else None,
-        noise_dof=NOISE_DOF if source == "estimated" else math.inf,
+        noise_dof=noise_dof(frf, source),
     )
 
 

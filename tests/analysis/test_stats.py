@@ -238,3 +238,36 @@ def test_line_errors_of_an_estimated_noise_carry_its_degrees_of_freedom():
     assert le.noise_source == "estimated" and le.noise_dof == NOISE_DOF
     known = line_errors(FRF(f_hz=f, h=h, std=np.full(200, 0.01)), h)
     assert known.noise_dof == np.inf
+
+
+def test_a_std_from_eight_periods_counts_with_its_fourteen_degrees_of_freedom():
+    # σ̂² at each line from 8 complex periods (2·7 dof), independent across lines: with χ² thresholds (no
+    # tolerance) honest data make a band in 30 % of FRFs (measured); the F thresholds hold α (0.2 %; conservative for w > 1)
+    rng = np.random.default_rng(1)
+    n, trials, periods = 200, 500, 8
+    with_f = with_chi2 = 0
+    for _ in range(trials):
+        x = (rng.standard_normal((periods, n)) + 1j * rng.standard_normal((periods, n))) / np.sqrt(2)
+        mean = x.mean(0)  # σ² of the mean = 1/periods
+        s2 = np.sum(np.abs(x - mean) ** 2, axis=0) / (periods * (periods - 1))
+        z = mean / np.sqrt(s2)
+        with_f += bool(flagged_ranges(z, noise_dof=2 * (periods - 1), noise_tolerance=0.0))
+        with_chi2 += bool(flagged_ranges(z, noise_tolerance=0.0))
+    assert with_f / trials <= 0.02
+    assert with_chi2 / trials >= 0.1
+    f = np.arange(1, 41) * 1.0
+    frf = FRF(f_hz=f, h=np.ones(40) + 0j, std=np.full(40, 0.01), n_averages=periods)
+    assert line_errors(frf, frf.h).noise_dof == 14
+
+
+def test_the_campaigns_eight_period_files_of_a_linear_drive_are_within_noise():
+    # tests/data/none-eight-periods: campaign case c0198 (its own simulator and writer; see tests/data/README.md)
+    from pathlib import Path
+
+    from drivefreq import read_frf
+    from drivefreq.jobs import compare
+
+    folder = Path(__file__).parents[1] / "data" / "none-eight-periods"
+    c = compare([read_frf(p) for p in sorted(folder.glob("*.csv"))], "two-inertia", fixed={"torque_constant": 0.10113})
+    assert c.fit.statistics.noise_source == "std"
+    assert c.fit.statistics.within_noise and c.fit.effects == () and c.ladder.ambiguities == ()
