@@ -51,18 +51,16 @@ A candidate is *suggested* only if
   elsewhere, away from the drive's resonance, still counts;
 - once a nonlinear effect is in the model, any further candidate must also
   earn its place (lower the criterion by ``min_improvement``, with the
-  same ``ĉ`` and parameter count) on the lines off each level's resonance
-  band — for the reason above, the misfit left there is the describing
-  function's — **and** on the levels other than the one it improves most:
-  a nonlinear effect is seen by its change with level and a linear one is
-  the same at every level, so what a further effect explains must show at
-  more than one level; a gain confined to one level is that level's own
-  misfit (Booton's Gaussian linearization is poorest where the
-  nonlinearity is strongest against the excitation, friction at the
-  lowest level) and no property of the drive, which every level measures.
-  The price: a second nonlinear effect that acts at one level only (a
-  current limit reached at the top level alone, beside friction) is not
-  added from these data.
+  same ``ĉ`` and parameter count) on the levels other than the one it
+  improves most: a nonlinear effect is seen by its change with level and a
+  linear one is the same at every level, so what a further effect explains
+  must show at more than one level; a gain confined to one level is that
+  level's own misfit (Booton's Gaussian linearization is poorest where the
+  nonlinearity is strongest against the excitation, friction at the lowest
+  level) and no property of the drive, which every level measures. The
+  price: a second nonlinear effect that acts at one level only (a current
+  limit reached at the top level alone, beside friction) is not added from
+  these data.
 
 Where the data cannot tell effects apart the diagnosis says so
 (:attr:`Diagnosis.ambiguities`, :mod:`~drivefreq.analysis.ambiguity`).
@@ -366,39 +364,18 @@ def _on_level_dependent_resonance(before: FitResult, params: Mapping[str, float]
 def _further_effect_remark(before: FitResult, after: FitResult, criterion: str, min_improvement: float) -> str:
     """Why a candidate added to a model with a nonlinear effect does not earn its place, or '' (module docstring).
 
-    It must lower the criterion by ``min_improvement`` on the lines off each
-    level's resonance band, and on the levels other than the one it improves most.
+    It must lower the criterion by ``min_improvement`` on the levels other than the one it improves most.
     """
-    bands = _resonance_bands(before)
-    if not bands or n_levels(before) < 2:
+    if all(isinstance(e, Effect) for e in before.effects) or n_levels(before) < 2:
         return ""
-
-    def chi2(result: FitResult, off_resonance: bool) -> np.ndarray:
-        out = []
-        for ln in result.statistics.lines:
-            band = bands.get(ln.index)
-            keep = np.ones(ln.f_hz.size, bool)
-            if off_resonance and band is not None:
-                keep = (ln.f_hz < band[0]) | (ln.f_hz > band[1])
-            out.append(2.0 * float(np.sum(np.abs(ln.z[keep]) ** 2)))
-        return np.array(out)
-
-    name = criterion.upper()
-    off = delta_criterion(before, after, criterion, chi2=(chi2(before, True).sum(), chi2(after, True).sum()))
-    if off > -min_improvement:
-        return (
-            f"improves the fit on the drive's own resonance only (off it the {name} changes by {off:+.1f}): there "
-            "the remaining misfit is the describing function's approximation of the resonance that the "
-            "nonlinear effect already moves with the level"
-        )
-    cb, ca = chi2(before, False), chi2(after, False)
-    best = int(np.argmin(ca - cb))
-    rest = delta_criterion(before, after, criterion, chi2=(cb.sum() - cb[best], ca.sum() - ca[best]))
+    cb, ca = ([2.0 * float(np.sum(np.abs(ln.z) ** 2)) for ln in r.statistics.lines] for r in (before, after))
+    best = int(np.argmin(np.subtract(ca, cb)))
+    rest = delta_criterion(before, after, criterion, chi2=(sum(cb) - cb[best], sum(ca) - ca[best]))
     if rest > -min_improvement:
         return (
-            f"improves the fit at one excitation level only (at the others the {name} changes by {rest:+.1f}): "
-            "that is the level's own misfit — the describing function's approximation where the nonlinearity "
-            "is strongest against the excitation — not a property of the drive every level measures"
+            f"improves the fit at one excitation level only (at the others the {criterion.upper()} changes by "
+            f"{rest:+.1f}): that is the level's own misfit — the describing function's approximation where the "
+            "nonlinearity is strongest against the excitation — not a property of the drive every level measures"
         )
     return ""
 

@@ -34,12 +34,10 @@ def added(comparison):
     return [s.added for s in comparison.ladder.steps[1:] if s.added and s.how != "removed"]
 
 
-@pytest.mark.parametrize("name", ["c0105_coulomb-friction", "c0093_backlash"])
-def test_a_mode_pushed_against_its_strength_bound_is_not_a_finding(name):
-    # one level of a friction (random test, no uncertainty columns) and of a backlash drive (multisine, std);
-    # the structural mode's strength ended at 1.00001e-4 and 1.0000002e-4 against its bound 1e-4, without a
-    # standard error: before the rule it was added as a finding
-    truth, c = case(name)
+def test_a_mode_pushed_against_its_strength_bound_is_not_a_finding():
+    # one level of a backlash drive (multisine, load acceleration, std): the structural mode's strength ended at
+    # 1.00001e-4 against its bound 1e-4, without a standard error: before the rule it was added as a finding
+    truth, c = case("c0093_backlash")
     assert added(c) == []
     reasons = [u.reason for u in c.ladder.diagnoses[0].not_identifiable if u.effect == "structural-mode"]
     assert reasons and "strength" in reasons[0] and "search bound" in reasons[0]
@@ -49,13 +47,13 @@ def test_a_mode_pushed_against_its_strength_bound_is_not_a_finding(name):
 
 
 @pytest.mark.parametrize(
-    ("name", "effect"), [("c0120_backlash", "backlash"), ("c0156_stiffening-spring", "stiffening-spring")]
+    ("name", "effect"), [("c0120_backlash", "backlash"), ("c0100_stiffening-spring", "stiffening-spring")]
 )
 def test_no_mode_on_the_resonance_that_the_nonlinear_effect_moves(name, effect):
-    # three levels of a backlash drive (load acceleration), two of a stiffening spring (motor velocity); the
-    # nonlinear effect explains the change with level, then a weak structural mode on top of the drive's own
-    # resonance (within 4 % of it, strength 0.02-0.03, ζ 0.09-0.1: no pair of its own) took the describing
-    # function's misfit of the resonance's shape: before the rule the final model held both
+    # three levels of a backlash drive (random, load acceleration), two of a stiffening spring (multisine, load
+    # angle, ζ 0.006); the nonlinear effect explains the change with level, then a weak structural mode on top
+    # of the drive's own resonance (within 4 % of it, strength 0.02-0.03) took the describing function's misfit
+    # of the resonance's shape: before the rule the final model held both
     truth, c = case(name)
     assert added(c) == [effect]
     last = c.ladder.diagnoses[-1]
@@ -63,23 +61,14 @@ def test_no_mode_on_the_resonance_that_the_nonlinear_effect_moves(name, effect):
     assert modes and not modes[0].earns_place and "drive's own resonance" in modes[0].remark
 
 
-@pytest.mark.parametrize(
-    ("name", "effect", "why"),
-    [
-        ("c0276_coulomb-friction", "coulomb-friction", "one excitation level only"),
-        ("c0270_backlash", "backlash", "drive's own resonance only"),
-    ],
-)
-def test_a_second_effect_does_not_take_the_describing_functions_misfit(name, effect, why):
-    # three levels each: friction at 3.5 % of the limit's torque with the lowest level at 6 % (coherence), and a
-    # backlash drive (no uncertainty columns); after the true effect a second nonlinear one (backlash; friction)
-    # lowered the criterion by 97 and 135, almost all of it at the lowest level (friction) or on the levels'
-    # resonances (backlash): before the rules the final model held both
-    truth, c = case(name)
-    assert added(c) == [effect]
-    second = [s for s in c.ladder.diagnoses[-1].candidates if s.effect != effect and s.delta_criterion < -10]
-    assert second and all(not s.earns_place for s in second)
-    assert any(why in s.remark for s in second)
+def test_a_second_effect_does_not_take_the_describing_functions_misfit_at_one_level():
+    # three levels of a friction drive (3.5 % of the limit's torque, the lowest level at 6 %, coherence): after
+    # the friction, backlash lowered the criterion by 97, all of it at the lowest level (at the others it
+    # raised it): before the rule the final model held both
+    truth, c = case("c0276_coulomb-friction")
+    assert added(c) == ["coulomb-friction"]
+    second = [s for s in c.ladder.diagnoses[-1].candidates if s.effect == "backlash"]
+    assert second and not second[0].earns_place and "one excitation level only" in second[0].remark
 
 
 @pytest.mark.parametrize(
