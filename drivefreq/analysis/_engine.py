@@ -363,12 +363,16 @@ def _covariance(
     cov = np.full((p, p), np.nan)
     if not np.any(free_cols):
         return cov, ident, at_bound, 0
-    j = jac[:, free_cols]
+    # the columns in relative units (a log coordinate already is one; a linear one per its own size), so that
+    # the rank and the null directions' loadings compare like with like: a damping of 1e-4 N·m·s/rad in raw
+    # units loads a direction by 1e-4 of what it changes relatively, and would pass as determined
+    rel = scale[free_cols]
+    j = jac[:, free_cols] * rel
     _, s, vt = np.linalg.svd(j, full_matrices=False)
     keep = s > _NULL_RTOL * s[0] if s.size and s[0] > 0 else np.zeros(s.size, bool)
     rank = int(keep.sum())
     v_keep, v_null = vt[keep].T, vt[~keep].T
-    c = (v_keep / s[keep] ** 2) @ v_keep.T
+    c = rel[:, None] * ((v_keep / s[keep] ** 2) @ v_keep.T) * rel[None, :]
     ok = np.ones(j.shape[1], bool)
     if v_null.size:
         ok &= np.max(np.abs(v_null), axis=1) < 1e-2

@@ -18,7 +18,8 @@ data", listed with the reason and not ranked (:mod:`~drivefreq.analysis.diagnosi
   not tell the parameter from zero (a delay shorter than the phase noise can
   resolve, a friction torque lost in the noise). Where the structure
   itself leaves a combination of its parameters undetermined (a load-side
-  output with the torque constant held: the inertias and the stiffness), an
+  output with the torque constant held and the load damping free: N/D has
+  five numbers for six base parameters, and all six move along the family), an
   effect parameter that shares that direction has no standard error either,
   though the data place it (the fit ends at the same value from any start):
   that alone does not make the effect "not identifiable"; the other rules

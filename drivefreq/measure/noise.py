@@ -57,13 +57,19 @@ not. :func:`estimate_noise` does it in three steps:
    that law holds within the records' spread over the whole band, and the
    error at the peak is 60 times the floor, over five lines — too narrow
    for the pool, which left ``E[σ²/σ̂²]`` at 7 there. The slope is the local
-   model's, ``(N/D)'(0) = n₁ - n₀ b₁``; ``β >= 0`` is fitted over all lines
+   model's, ``(N/D)'(0) = n₁ - n₀ b₁``, its square taken less its own noise
+   (``σ̂²`` times the slope's noise gain), and only for
+   Welch-type estimates or FRFs that do not state theirs (a periodic or
+   stepped-sine estimate does not leak); ``β >= 0`` is fitted over all lines
    by maximum likelihood of the exponential ``r`` with ``σ̂²`` of step 2
    plus the term, and kept only where a likelihood-ratio test (1 %) asks
    for it (a smooth FRF, or a periodic estimate without leakage, keeps
    ``β = 0``). On the same drive ``E[σ²/σ̂²]`` over the peak's ±6 lines goes
-   from 7.2 to 2.6 (the deleted residual itself sees 0.6 of the error at
-   the peak) and over the band from 1.37 to 0.99.
+   from 7.2 to 2.5 (the deleted residual itself sees 0.6 of the error at
+   the peak) and over the band from 1.37 to 1.00. A noisy FRF's slopes are
+   partly its noise, which the residuals share: on a 23-line periodic
+   estimate at 20–40 % noise, without its chain, ``β`` is taken from them
+   and the noise over-estimated (conservatively) by up to 2.5 times.
 4. A line whose own ``r`` exceeds 6.9 times its pooled ``σ̂²`` keeps its
    own ``r``: the pooled noise or the local model does not hold there (the
    first lines of a Welch estimate, a feature narrower than a line), and the
@@ -204,19 +210,20 @@ def estimate_noise(
     pts = np.concatenate([f[:, None], f[j]], axis=1)
     corr = _correlation(frf, np.rint((pts[:, :, None] - pts[:, None, :]) / bin_hz).astype(int))
     x = (f[j] - f[:, None]) / spacing
-    ratio, rss, slope = _deleted(h, j, x, d, den, corr)
+    ratio, rss, slope, gain = _deleted(h, j, x, d, den, corr)
     if den:
         from scipy.special import fdtri
 
         # the local polynomial where the window's data do not ask for the denominator (an F test of the two fits
         # on the neighbours alone, 1 %): a rational model fits noise with its denominator where the FRF is smooth
-        ratio0, rss0, slope0 = _deleted(h, j, x, d, 0, corr)
+        ratio0, rss0, slope0, gain0 = _deleted(h, j, x, d, 0, corr)
         dof = 2 * (2 * q - d - 1 - den)
         with np.errstate(divide="ignore", invalid="ignore"):
             stat = ((rss0 - rss) / (2 * den)) / (rss / dof)
         rational = stat > fdtri(2 * den, dof, 0.99)
         ratio = np.where(rational, ratio, ratio0)
         slope = np.where(rational, slope, slope0)
+        gain = np.where(rational, gain, gain0)
     if not np.any(ratio > (1e-10 * np.abs(h)) ** 2):  # residuals at the rounding level only
         raise DataError(
             "the FRF is exactly smooth (its local model fits every window): it shows no noise to "
@@ -224,8 +231,9 @@ def estimate_noise(
         )
     log_f = np.log(np.maximum(f, spacing / 2))
     pooled = _pooled(ratio, log_f, p)
-    leak = np.abs(slope) ** 2
-    pooled = pooled + _leakage(ratio, pooled, leak) * leak
+    if chain is None or chain.estimator in ("H1", "H2", "Hv"):  # a periodic or stepped estimate does not leak
+        leak = np.maximum(np.abs(slope) ** 2 - pooled * gain, 0.0)  # the slope's square less its noise
+        pooled = pooled + _leakage(ratio, pooled, leak) * leak
     # a line whose own residual is an outlier keeps it: the pooled noise or the local model does not hold there
     sigma2 = np.where(ratio > -math.log(_ALPHA) * pooled, ratio, pooled)
     return np.sqrt(sigma2)
@@ -266,9 +274,10 @@ def _leakage(ratio: np.ndarray, pooled: np.ndarray, leak: np.ndarray) -> float:
 
 def _deleted(
     h: np.ndarray, j: np.ndarray, x: np.ndarray, d: int, den: int, corr: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per line: ``|e_k|²/v_k`` of the local model ``N/D`` (degrees *d*, *den*) on the lines *j*, the fit's RSS,
-    and the model's slope at the line, ``(N/D)'(0) = n₁ - n₀ b₁`` per line.
+    the model's slope at the line, ``(N/D)'(0) = n₁ - n₀ b₁`` per line, and the slope's noise gain
+    ``Σ |∂slope/∂h_j|²`` (with the lines' correlation): its noise variance is ``σ²`` times it.
 
     Levy's linear form ``h_j D(x_j) ≈ N(x_j)``, ``D = 1 + b₁x + …``; ``ĥ_k = N(0)``; to first order in the
     noise ``∂ĥ_k/∂h_j = P_{0j} D(x_j)`` (module docstring), so ``v_k = cᴴ R c`` with ``c = (1, -P_0 D)``.
@@ -283,8 +292,13 @@ def _deleted(
     dx = 1.0 + sum(theta[:, d + i, None] * x**i for i in range(1, den + 1))
     c = np.concatenate([np.ones((h.size, 1)), -pinv[:, 0, :] * dx], axis=1)
     var = np.real(np.einsum("ni,nij,nj->n", np.conj(c), corr, c))
-    slope = (theta[:, 1] if d >= 1 else 0.0) - (theta[:, 0] * theta[:, d + 1] if den else 0.0)
-    return np.abs(h - theta[:, 0]) ** 2 / var, rss, np.broadcast_to(slope, h.shape)
+    if d < 1:
+        return np.abs(h - theta[:, 0]) ** 2 / var, rss, np.zeros(h.shape), np.zeros(h.shape)
+    b1 = theta[:, d + 1, None] if den else 0.0
+    slope = theta[:, 1] - (theta[:, 0] * theta[:, d + 1] if den else 0.0)
+    g = (pinv[:, 1, :] - b1 * pinv[:, 0, :]) * dx  # ∂slope/∂h_j to first order, as for ĥ_k
+    gain = np.real(np.einsum("ni,nij,nj->n", np.conj(g), corr[:, 1:, 1:], g))
+    return np.abs(h - theta[:, 0]) ** 2 / var, rss, slope, gain
 
 
 def _log_trend(x: np.ndarray, ratio: np.ndarray, keep: np.ndarray, half: int) -> np.ndarray:

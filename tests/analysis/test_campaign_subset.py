@@ -43,10 +43,10 @@ def test_the_subset_is_the_campaigns_own():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 13 is not resolved: on this subset top-1 is 0.81 (a stiffening spring read as nothing, a "
-    "backlash and a current limit as several effects), 88 % of frequencies and delays within 5 % and 74 % of "
-    "|z| <= 2, against the targets 0.95, 95 % and 90 %; strict, so the test fails the day the targets are met "
-    "and this mark must go",
+    reason="issue 13 is not resolved: on this subset top-1 is 0.875 (a stiffening spring read as nothing, a "
+    "current limit as several effects), 88 % of frequencies and delays within 5 % and 85 % of |z| <= 2, "
+    "against the targets 0.95, 95 % and 90 %; strict, so the test fails the day the targets are met and this "
+    "mark must go",
 )
 def test_diagnosis_meets_the_issue_13_targets_on_the_subset(run_cli):
     truths = json.loads((SUBSET / "truth.json").read_text(encoding="utf-8"))

@@ -187,3 +187,46 @@ def test_internal_coordinates_round_trip(jm, jl, bm, k):
     back = layout.from_internal(layout.to_internal(layout.values))
     for name in layout.free:
         assert back[name] == pytest.approx(layout.values[name], rel=1e-12, abs=1e-300)
+
+
+def _load_acceleration_coefficients(jm, jl, bm, bl, k, c, kt):
+    """Current → load acceleration of eq. 2 (motor side), numerator and denominator in s, written out here."""
+    num = [kt * c, kt * k, 0.0]
+    den = [jm * jl, jm * bl + jl * bm + c * (jm + jl), bm * bl + k * (jm + jl) + c * (bm + bl), k * (bm + bl)]
+    return np.array(num), np.array(den)
+
+
+def test_a_load_side_output_with_kt_held_leaves_every_base_parameter_undetermined():
+    # The FRF current → load acceleration is N/D with N = Kt s(cs + k) and D of degree 3: six coefficients up
+    # to a common scale, five numbers, for six parameters (Jm, Jl, Bm, Bl, k, c). Along the family, c and k
+    # scale together: shown here by solving for another member and comparing the two responses. Before the
+    # covariance compared the null direction's loadings in relative units, the dampings (raw units, ~1e-3)
+    # loaded it by ~1e-3 and were reported with a standard error.
+    from scipy.optimize import fsolve
+
+    from tests.analysis.outside_sim import BASE, Drive, frf_of, simulate_linear
+
+    p = dict(jm=BASE["Jm"], jl=BASE["Jl"], bm=BASE["Bm"], bl=0.004, k=BASE["k"], c=BASE["c"], kt=BASE["Kt"])
+    num, den = _load_acceleration_coefficients(**p)
+    mu = 1.1
+
+    def other(x):
+        jm, jl, bm = x
+        n2, d2 = _load_acceleration_coefficients(jm, jl, bm, p["bm"] + p["bl"] - bm, mu * p["k"], mu * p["c"], p["kt"])
+        return (d2[:3] / (mu * den[:3])) - 1.0
+
+    jm2, jl2, bm2 = fsolve(other, [p["jm"], p["jl"], p["bm"]], xtol=1e-14)
+    n2, d2 = _load_acceleration_coefficients(jm2, jl2, bm2, p["bm"] + p["bl"] - bm2, mu * p["k"], mu * p["c"], p["kt"])
+    s = 2j * np.pi * np.linspace(0.5, 100.0, 50)
+    h1 = np.polyval(num, s) / np.polyval(den, s)
+    h2 = np.polyval(n2, s) / np.polyval(d2, s)
+    assert np.max(np.abs(h2 / h1 - 1)) < 1e-9 and not np.isclose(jl2, p["jl"], rtol=1e-3)  # another drive, same FRF
+
+    d = Drive(**{**BASE, "Bl": p["bl"]})
+    u, y = simulate_linear(
+        d, output="load-acceleration", fs_hz=1000.0, duration_s=60.0, f_max_hz=120.0, noise_rel=0.02, seed=8
+    )
+    frf = frf_of(u, y, fs_hz=1000.0, nperseg=2048, f_lo_hz=1.0, f_hi_hz=100.0, output="load-acceleration")
+    r = fit([frf], "two-inertia", fixed={"torque_constant": BASE["Kt"]})
+    for name in ("inertia_motor", "inertia_load", "damping_motor", "stiffness", "shaft_damping"):
+        assert r.parameters[name].std is None, name
