@@ -58,7 +58,14 @@ not. :func:`estimate_noise` does it in three steps:
    error at the peak is 60 times the floor, over five lines — too narrow
    for the pool, which left ``E[σ²/σ̂²]`` at 7 there. The slope is the local
    model's, ``(N/D)'(0) = n₁ - n₀ b₁``, its square taken less its own noise
-   (``σ̂²`` times the slope's noise gain), and only for
+   (``σ̂²`` times the slope's noise gain). Where the chain states a
+   Hann-windowed H1 and the FRF its ``n_averages``, ``β`` is the law's,
+   :data:`LEAKAGE_HANN` ``/ n_averages`` (a property of the estimator, like
+   its smoothing; measured constant within ±6 % over segment lengths,
+   record lengths and resonance widths), and the pool of step 2 is taken
+   again over the noise's share of each residual alone, so the leakage is
+   not counted twice: ``E[σ²/σ̂²]`` at the peak then 1.3–1.6 and over the
+   band 1.02–1.16. Otherwise ``β`` is fitted, only for
    Welch-type estimates or FRFs that do not state theirs (a periodic or
    stepped-sine estimate does not leak); ``β >= 0`` is fitted over all lines
    by maximum likelihood of the exponential ``r`` with ``σ̂²`` of step 2
@@ -103,7 +110,7 @@ from ..chain import window_taps
 from ..errors import DataError, ParameterError
 from ..frf import FRF
 
-__all__ = ["estimate_noise", "NOISE_DEGREES", "NOISE_HALF_WIDTH", "NOISE_POOL", "NOISE_DOF"]
+__all__ = ["estimate_noise", "NOISE_DEGREES", "NOISE_HALF_WIDTH", "NOISE_POOL", "NOISE_DOF", "LEAKAGE_HANN"]
 
 #: Degrees of the local model's numerator and denominator (chosen: a resonance and an anti-resonance).
 NOISE_DEGREES = (2, 2)
@@ -112,6 +119,10 @@ NOISE_DEGREES = (2, 2)
 NOISE_HALF_WIDTH = 4
 #: Lines on each side of the median pool (chosen: 21 lines, a relative spread of σ² of about 30 %).
 NOISE_POOL = 10
+#: The leakage law's coefficient of a Hann-windowed H1 (half overlap): ``E|e|² = σ_n² + κ |dh/dk|² / n_averages``
+#: (measured on an outside simulator's Welch estimates: 0.205–0.233 over segments of 1024–4096 samples, 23–96
+#: averages and resonances 0.8–3 lines wide; a first-order expansion of the window's taps gives 1/3).
+LEAKAGE_HANN = 0.21
 #: Degrees of freedom of a line's estimated σ² (for the statistics' thresholds): the pool's 2·NOISE_POOL + 1
 #: exponential residuals (2 each) less the log-linear trend's two parameters.
 NOISE_DOF = 2 * (2 * NOISE_POOL + 1) - 4
@@ -233,7 +244,13 @@ def estimate_noise(
     pooled = _pooled(ratio, log_f, p)
     if chain is None or chain.estimator in ("H1", "H2", "Hv"):  # a periodic or stepped estimate does not leak
         leak = np.maximum(np.abs(slope) ** 2 - pooled * gain, 0.0)  # the slope's square less its noise
-        pooled = pooled + _leakage(ratio, pooled, leak) * leak
+        if chain is not None and chain.estimator == "H1" and chain.window == "hann" and frf.n_averages:
+            # the law's coefficient for a Hann H1 of n averages: the pool again, of the noise's share alone
+            beta = LEAKAGE_HANN / frf.n_averages
+            pooled = _pooled(ratio * pooled / (pooled + beta * leak), log_f, p)
+        else:
+            beta = _leakage(ratio, pooled, leak)
+        pooled = pooled + beta * leak
     # a line whose own residual is an outlier keeps it: the pooled noise or the local model does not hold there
     sigma2 = np.where(ratio > -math.log(_ALPHA) * pooled, ratio, pooled)
     return np.sqrt(sigma2)

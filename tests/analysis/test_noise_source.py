@@ -85,13 +85,17 @@ def test_compare_and_bode_take_a_file_of_f_re_im_and_say_the_noise_is_estimated(
     [
         (("c0094_L1.csv", "c0094_L2.csv"), 0.9945366613136123),  # 12.3 Hz, ζ 0.023: 1.8 lines wide, 2 levels
         (("c0282_L1.csv",), 0.10311525452579046),  # 4.03 Hz, ζ 0.077: 3.2 lines wide, one level
+        (
+            ("c0164_L1.csv",),
+            0.669606541401452,
+        ),  # 3.38 Hz, ζ 0.026: 1.45 lines wide, one level; needs the law's coefficient
     ],
 )
 def test_a_linear_drive_without_uncertainty_columns_is_within_noise_at_its_sharp_resonance(files, kt):
     # tests/data/none-estimated-noise: "none" cases c0094 and c0282 of tests/bench/campaign_diagnose.py (its
     # own simulator of the continuous equations and its own Welch H1 writer; load acceleration, random
     # excitation, f_hz,re,im only). Before the leakage term of the noise estimate and the F thresholds of
-    # its bands, both were false alarms: χ² per line 1.88 and 2.05 and a band flagged at the resonance
+    # its bands, all three were false alarms: χ² per line 1.88, 2.05 and 1.51, a band flagged at the resonance
     from drivefreq import read_frf
     from drivefreq.jobs import compare
 

@@ -149,22 +149,30 @@ def test_a_resonance_narrower_than_two_lines_adds_the_leakage_term():
     # an outside simulator's drive (lsim of the continuous equations, Welch H1 written there) with a torsional
     # resonance about 1.6 lines wide: the H1 error there is the segments' leakage, ~60 times the floor over five
     # lines, which a pool of 21 lines cannot follow (E[σ²/σ̂²] 7.2 at the peak without the leakage term)
+    from drivefreq import MeasurementChain
     from tests.analysis.outside_sim import BASE, Drive, frf_of, simulate_linear
 
     d = Drive(**{**BASE, "c": 0.00126, "Bm": 0.004})
-    h, sig = [], []
+    chain = MeasurementChain(fs_hz=250.0, estimator="H1", window="hann", nperseg=2048)
+    h, bare, stated = [], [], []
     for seed in range(12):
         u, y = simulate_linear(
             d, output="load-acceleration", fs_hz=250.0, duration_s=200.0, f_max_hz=30.0, noise_rel=0.02, seed=seed
         )
         frf = frf_of(u, y, fs_hz=250.0, nperseg=2048, f_lo_hz=2.0, f_hi_hz=25.0, output="load-acceleration")
         h.append(frf.h)
-        sig.append(estimate_noise(FRF(f_hz=frf.f_hz, h=frf.h, input="current", output="load-acceleration")))
-    h, sig = np.array(h), np.array(sig)
+        plain = FRF(f_hz=frf.f_hz, h=frf.h, input="current", output="load-acceleration")
+        bare.append(estimate_noise(plain))
+        stated.append(estimate_noise(plain.replace(chain=chain, n_averages=frf.n_averages)))
+    h = np.array(h)
     var = np.mean(np.abs(h - h.mean(0)) ** 2, axis=0) * 12 / 11  # the actual error's variance, line by line
-    ratio = var * np.mean(1.0 / sig**2, axis=0)  # E[σ²/σ̂²]: what χ² per line rests on
     peak = int(np.argmax(np.abs(h.mean(0))))
-    # measured 2.6 at the peak's ±6 lines (the deleted residual itself sees 0.6 of the error there) and 0.99
-    # over the band; 12 records give the variance to ±40 % a line, ±12 % over 13 lines
-    assert np.mean(ratio[peak - 6 : peak + 7]) < 3.5
-    assert 0.8 < np.mean(ratio) < 1.2
+    near = slice(peak - 6, peak + 7)
+    # E[σ²/σ̂²] (what χ² per line rests on); 12 records give the variance to ±40 % a line, ±12 % over 13 lines.
+    # Without the chain the law's coefficient is fitted: measured 2.5 at the peak's ±6 lines (the deleted
+    # residual itself sees 0.6 of the error there) and 1.00 over the band; with the Hann H1 and n_averages
+    # stated, the law's own coefficient: 1.3 and 1.05
+    ratio = var * np.mean(1.0 / np.array(bare) ** 2, axis=0)
+    assert np.mean(ratio[near]) < 3.5 and 0.8 < np.mean(ratio) < 1.2
+    ratio = var * np.mean(1.0 / np.array(stated) ** 2, axis=0)
+    assert np.mean(ratio[near]) < 1.8 and 0.85 < np.mean(ratio) < 1.25
