@@ -19,10 +19,12 @@ multiplied by to be compared with the numbers:
   ``none`` (a continuous command: 1), ``first-order`` (the piecewise-linear
   interpolation of the samples, as drivefreq's rig simulates it:
   ``sinc²(f/fs)``, no phase) or ``zero-order`` (a staircase:
-  ``sinc(f/fs) · exp(-jπ f/fs)``). The aliases of the hold are left out:
-  relative to the sampled response of a plant falling as ``1/f`` they are
-  ``(πf/fs)²/3`` for the zero-order hold (0.8 % at fs/20, 5 % at fs/8) and
-  ``≈ (πf/fs)³`` for the first-order one (0.4 % at fs/8);
+  ``sinc(f/fs) · exp(-jπ f/fs)``). Relative to the sampled response of a
+  plant falling as ``1/f`` the hold's aliases are ``(πf/fs)²/3`` for the
+  zero-order hold (0.8 % at fs/20, 5 % at fs/8): the comparison sums them
+  (the model at ``f + k fs``, ``|k| <= 6``, each through this factor;
+  :func:`drivefreq.analysis._engine` ``HOLD_ALIASES``). The first-order
+  hold's, ``≈ (πf/fs)³`` (0.4 % at fs/8), are left out;
 - the sensor chain, element by element: a leaky integration records
   ``s/(s + 2πF)`` times the ideal integral of the sensed signal (the
   accelerometer integrated to velocity or angle with drift removal); a

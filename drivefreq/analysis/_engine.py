@@ -107,6 +107,42 @@ def _stencils(stencil: Any, frfs: Sequence[FRF]) -> list[EstimatorStencil | None
     return [None if s == NO_STENCIL else s for s in out]
 
 
+#: Aliases on each side summed for a zero-order hold (module docstring of :mod:`drivefreq.chain`).
+HOLD_ALIASES = 6
+
+
+def _hold_aliases(frf: FRF) -> np.ndarray:
+    """Offsets ``k·fs`` (``k = ±1 … ±HOLD_ALIASES``) at which a zero-order-held test's model is summed.
+
+    The sampled response of a plant driven through a zero-order hold is the
+    alias sum ``Σ_k ZOH(f + k fs) P(f + k fs)`` (every term through the
+    sensor chain); relative to ``P(f)`` of a plant falling as ``1/f`` the
+    aliases add ``(π f/fs)²/3`` (2 % at fs/11). The sum runs to
+    ``|k| = 6``; the terms beyond fall as ``1/(x + k)²`` (``x = f/fs``: the
+    hold's ``1/(x + k)`` times the plant's), and their sum, ``≈ t_K (x +
+    K)²/|x + K + 1/2|`` on each side (the midpoint rule of the tail's
+    integral), is given to the last term as extra weight
+    (:func:`_alias_weights`); a plant falling faster has aliases smaller by
+    another ``x`` and the extra weight is then a small over-count. A
+    first-order hold's aliases (``≈ (π f/fs)³``) and a continuous command
+    have none.
+    """
+    chain = frf.chain
+    if chain is None or chain.command_hold != "zero-order" or chain.fs_hz is None:
+        return np.zeros(0)
+    k = np.arange(1, HOLD_ALIASES + 1)
+    return np.concatenate([-k[::-1], k]) * float(chain.fs_hz)
+
+
+def _alias_weights(f: np.ndarray, alias_hz: float, aliases: np.ndarray) -> np.ndarray:
+    """Weight of the alias at ``alias_hz`` per line: 1, and the tail beyond it at the outermost (:func:`_hold_aliases`)."""
+    if abs(alias_hz) < np.max(np.abs(aliases)):
+        return np.ones((f.size, 1))
+    fs = np.max(aliases) / HOLD_ALIASES
+    u = f / fs + alias_hz / fs  # x + k
+    return (1.0 + u**2 / np.abs(u + np.sign(alias_hz) / 2))[:, None]
+
+
 def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: EstimatorStencil | None) -> _Data:
     f, h = frf.f_hz[mask], frf.h[mask]
     if stencil is None:
@@ -117,6 +153,10 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
         below = f[:, None] + off <= 0  # points at or below 0 Hz: left out, the others renormalized
         off[below], w[below] = 0.0, 0.0
         w /= w.sum(axis=1, keepdims=True)
+    aliases = _hold_aliases(frf)
+    if aliases.size:  # every stencil point's aliases, with its weight (the estimator smooths the sampled FRF)
+        off = np.concatenate([off] + [off + a for a in aliases], axis=1)
+        w = np.concatenate([w] + [w * _alias_weights(f, a, aliases) for a in aliases], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):  # every_line: lines the residual never uses
         sigma_log = std[mask] / np.abs(h)
     return _Data(

@@ -75,3 +75,32 @@ def test_without_the_windows_smoothing_the_damping_is_biased_high():
     # the control: the same data compared line by line (NO_STENCIL) put ζ above 2σ in most seeds
     high = [(z.value - 0.04) / z.std for z in (_zeta(seed, NO_STENCIL) for seed in range(4))]
     assert sum(d > 2 for d in high) >= 3 and min(high) > 1
+
+
+def test_a_zero_order_held_test_is_compared_with_the_hold_s_aliases(monkeypatch):
+    # The sampled response of the drive behind a zero-order hold, from scipy's exact 'zoh' discretization of
+    # the continuous state equations (tests/analysis/outside_sim.py), evaluated on the unit circle: the alias
+    # sum itself, nothing of drivefreq. Lines to fs/8, 0.3 % noise: the aliases are up to 5 % there.
+    from scipy import signal
+
+    import drivefreq.analysis._engine as engine
+    from drivefreq import FRF, MeasurementChain
+    from tests.analysis.outside_sim import BASE, Drive, linear_system
+
+    fs = 1000.0
+    ad, bd, cd, dd, _ = signal.cont2discrete(linear_system(Drive(**BASE), "motor-velocity"), 1 / fs, method="zoh")
+    f = np.arange(1.0, 125.0, 0.5)
+    z = np.exp(2j * np.pi * f / fs)
+    h = np.array([(cd @ np.linalg.solve(zk * np.eye(3) - ad, bd) + dd)[0, 0] for zk in z])
+    rng = np.random.default_rng(2)
+    std = 0.003 * np.abs(h)
+    h = h + std * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size)) / np.sqrt(2)
+    chain = MeasurementChain(fs_hz=fs, command_hold="zero-order", estimator="periodic")
+    frf = FRF(f_hz=f, h=h, std=std, input="current", output="motor-velocity", chain=chain)
+    r = fit([frf], "two-inertia", fixed={"torque_constant": BASE["Kt"]})
+    assert r.statistics.within_noise
+    for name, truth in (("inertia_motor", BASE["Jm"]), ("stiffness", BASE["k"])):
+        p = r.parameters[name]
+        assert abs(p.value - truth) < 3 * p.std, name
+    monkeypatch.setattr(engine, "HOLD_ALIASES", 0)  # the hold's factor alone: the aliases miss by up to 5 %
+    assert not fit([frf], "two-inertia", fixed={"torque_constant": BASE["Kt"]}).statistics.within_noise
