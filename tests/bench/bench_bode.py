@@ -41,6 +41,9 @@ import time
 from pathlib import Path
 
 TARGET_S = 4.0
+#: The checkout this script belongs to: its children import drivefreq from here (run from a temporary directory,
+#: they would otherwise import whatever copy the interpreter's site-packages hold, which need not be this one).
+REPO = Path(__file__).resolve().parents[2]
 
 _DRIVER = r"""
 import json, os, sys, time
@@ -84,7 +87,7 @@ jobs.bode_to_file(jobs.resolve_axis(sys.argv[1]), out=sys.argv[2], parallel=sys.
 print(json.dumps({"python": t_python, "imports": t_imports, "stages": [(s.name, s.seconds) for s in timer.times],
                   "figures": figures, "fit": wall.get("fit", 0.0), "diagnosis": wall.get("diagnosis", 0.0),
                   "cpu": {"imports": c_imports, **cpu, "all": time.process_time()},
-                  "end": time.time() - float(os.environ["BENCH_T0"])}))
+                  "end": time.time() - float(os.environ["BENCH_T0"]), "package": os.path.dirname(jobs.__path__[0])}))
 """
 
 
@@ -92,6 +95,11 @@ def _cpu() -> float:
     """CPU seconds (user + system) of the finished child processes, the second process of the job included."""
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
+
+
+def _pythonpath() -> list[str]:
+    """:data:`REPO` first on the children's ``PYTHONPATH``, then what the caller had there."""
+    return [str(REPO), *(p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p)]
 
 
 def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
@@ -102,7 +110,7 @@ def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
         capture_output=True,
         text=True,
         cwd=cwd,
-        env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)),
+        env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0), PYTHONPATH=os.pathsep.join(_pythonpath())),
         check=False,
     )
     dt, cpu = time.time() - t0, _cpu() - c0
@@ -188,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
         out = str(Path(tmp) / "report.html")
-        ours, ours_cpu, chose, tables, cpu_tables = [], [], [], {"parallel": [], "one process": []}, []
+        ours, ours_cpu, chose, tables, cpu_tables, package = [], [], [], {"parallel": [], "one process": []}, [], ""
         for _ in range(args.repeat):
             wall, cpu, _, err = _run(
                 [sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out, "--verbose"], tmp
@@ -199,6 +207,7 @@ def main(argv: list[str] | None = None) -> int:
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
                 wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
                 doc = json.loads(text.strip().splitlines()[-1])
+                package = doc["package"]
                 tables[label].append({**phases(doc, wall), "cpu": cpu})
                 if mode == "sequential":
                     cpu_tables.append(cpu_phases(doc))
@@ -208,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     t_base = med["one process"]["wall"]
     print(
         f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs, "
-        f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB"
+        f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB; drivefreq from {package}"
     )
     print(f"  {'phase (s)':<46}{'2nd process':>12}{'one process':>12}")
     for key, label in PHASES.items():
