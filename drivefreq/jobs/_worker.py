@@ -117,6 +117,7 @@ class _Worker:
 
     def __init__(self, enabled: bool) -> None:
         self._pool = None
+        self._futures: list[Any] = []
         if enabled:
             try:
                 import multiprocessing
@@ -156,13 +157,22 @@ class _Worker:
                 future = self._pool.submit(fn, *args)
         except BrokenProcessPool:  # broken by an earlier job: no more jobs there
             return _Done(fn(*args))
+        self._futures.append(future)
         return _Remote(future, fn, args)
 
     def close(self) -> None:
-        """Wait for the submitted jobs and end the process."""
+        """Wait for the submitted jobs, then end the process.
+
+        Once every result is here the process has nothing left to do or to
+        write, so it is ended rather than waited for while its interpreter
+        cleans up (0.3 s with matplotlib loaded, measured on the 2-core
+        machine: on the main job's path, since the job returns after it).
+        """
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+            from concurrent.futures import wait
+
+            wait(self._futures)
+            self.abort()
 
     def abort(self) -> None:
         """End the process now, without waiting for its current job."""

@@ -230,6 +230,26 @@ def test_a_job_that_ends_by_an_exception_ends_its_second_process_at_once():
     assert multiprocessing.active_children() == []
 
 
+def test_closing_waits_for_every_job_then_ends_the_second_process():
+    import multiprocessing
+
+    from drivefreq.jobs._worker import _Worker
+
+    with _Worker(True) as worker:
+        where = worker.submit(os.getpid)
+        worker.submit(time.sleep, 0.5)  # still running when the block is left
+        assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
+        (process,) = multiprocessing.active_children()
+        t0 = time.perf_counter()
+    waited = time.perf_counter() - t0
+    assert where.result() == process.pid != os.getpid()
+    # close() waited for the sleeping job (a lower bound: the job was submitted before t0) ...
+    assert waited >= 0.4
+    # ... and then ended the process rather than waiting for its interpreter's clean-up
+    assert process.exitcode == -signal.SIGTERM
+    assert multiprocessing.active_children() == []
+
+
 def test_processes_1_runs_the_job_in_one_process(tmp_path, small_frf):
     proc = subprocess.run(
         [
