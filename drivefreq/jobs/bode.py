@@ -174,9 +174,9 @@ def bode_report(
         ``False``: fit, diagnose and show the ranked suggestions, the top one
         as the next rung of the ladder.
     parallel : bool or "auto"
-        Run the independent parts in a second process: the last level of
-        the simulated test, sections 5 and 6
-        (:func:`.bode_parts.side_sections`) while this one compares, and the
+        Run the independent parts in a second process: sections 5 and 6
+        (:func:`.bode_parts.side_sections`) while this one simulates the
+        test and compares, and the
         loop design (:func:`.bode_parts.design_part`) while this one draws
         sections 2-4; the report is the same either way, and
         their stage times are reported with "(parallel)". ``"auto"`` (what
@@ -214,40 +214,30 @@ def _bode(
     refine: bool,
     worker: _Worker,
 ) -> BodeJob:
-    from .. import report
-
     omitted: list[tuple[str, str]] = []
     notes: list[str] = []
     failures: list[str] = []
+    in_parallel = worker.parallel
+    # sections 5-6 depend only on the axis: the second process starts on them at once (it is started here,
+    # so its start and imports overlap this one's), while this one simulates the test and compares (the
+    # comparison is the longest stage). The test stays here: both levels take less time than the second
+    # process takes to start.
+    side = worker.submit(side_sections, axis) if in_parallel else None
     with timer.stage("model"):
         model = axis.model if model is None else model
         sway_yaw, four_dof = structural_models(axis)  # cheap; the summary lists their modes
+    with timer.stage("import report modules"):
+        from .. import report
     measurements = list(data)
-    in_parallel = worker.parallel
-    # the second process first measures the last level of the default test (each level has its own seeds,
-    # so the data are those of one process), then builds sections 5-6, which depend only on the axis, while
-    # this one compares (the comparison is the longest stage)
-    side = None
     if not measurements:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-
-            def submit(*job: Any) -> Any:
-                nonlocal side
-                remote = worker.submit(*job)
-                side = worker.submit(side_sections, axis)
-                return remote
-
-            measurements, note = default_measurement(
-                axis, seed=seed, progress=cb, submit=submit if in_parallel else None
-            )
+            measurements, note = default_measurement(axis, seed=seed, progress=cb)
         notes.append(note)
-    if in_parallel and side is None:
-        side = worker.submit(side_sections, axis)
     ladder = None
     if measurements:
         with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
-                ladder = compare_model(measurements, model, refine=refine).ladder
+                ladder = compare_model(measurements, model, refine=refine, workers=1 if in_parallel else None).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
@@ -360,7 +350,7 @@ def bode_to_file(
         The user's axes file the axis came from (an input: never overwritten).
     seed, refine, command, timer, progress, parallel
         As for :func:`bode_report`; the timer also gets the stages
-        ``import report modules``, ``read inputs``, ``html`` and ``write``.
+        ``read inputs``, ``html`` and ``write``.
 
     Returns
     -------
@@ -379,8 +369,6 @@ def bode_to_file(
                 raise ParameterError(
                     f"{name}={given!r} says how to read the data files; there is no data file", parameter=name
                 )
-    with timer.stage("import report modules"):
-        from .. import report
     with timer.stage("read inputs"):
         under_test = bode_model(axis, model, effects)
         path = default_report_name(axis) if out is None else out
@@ -401,6 +389,8 @@ def bode_to_file(
         progress=progress,
         parallel=parallel,
     )
+    from .. import report  # imported by bode_report
+
     with timer.stage("html"):
         text = report.render_html(job.report)
     with timer.stage("write"):
