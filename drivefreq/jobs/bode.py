@@ -237,6 +237,7 @@ def _bode(
     if measurements:
         with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
+                # beside the second process, the candidates' threads (GIL-bound) would only contend with it
                 ladder = compare_model(measurements, model, refine=refine, workers=1 if in_parallel else None).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
