@@ -58,6 +58,7 @@ from typing import Any
 
 import numpy as np
 
+from .._pickle import reduce_through_init
 from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, EffectInterface, StructuralMode, WithEffects
@@ -148,6 +149,14 @@ class FitResult:
     n_starts: int
     layout: Layout = field(repr=False)
     prepared: tuple[_Data, ...] = field(default=(), repr=False)
+
+    __reduce__ = reduce_through_init  # picklable (the main job's second process draws from it)
+
+    def __post_init__(self) -> None:
+        # a copy rebuilt from its fields (unpickled) is read-only again, as fit() makes the original
+        if not isinstance(self.parameters, MappingProxyType):
+            object.__setattr__(self, "parameters", MappingProxyType(dict(self.parameters)))
+        self.correlations.setflags(write=False)
 
     @property
     def n_params(self) -> int:
@@ -648,7 +657,6 @@ def finish(
     sub = cov[np.ix_(idx, idx)] if idx else np.zeros((0, 0))
     d = np.sqrt(np.clip(np.diag(sub), 1e-300, None))
     corr = sub / np.outer(d, d) if idx else sub
-    corr.setflags(write=False)
     notes = [layout.structure.note] if layout.structure.note else []
     model = WithEffects(model=base, effects=linear) if linear else base
     return FitResult(

@@ -34,7 +34,6 @@ report's summary says so and why.
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -53,7 +52,7 @@ from ._progress import bar as _bar
 from ._progress import whole as _whole
 from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
-from .bode_parts import design_part, plant_text, side_sections
+from .bode_parts import design_part, missing_part, plant_text, side_sections
 from .comparison import compare_model, read_frf_files
 from .defaults import default_measurement
 from .loop import failing_lines
@@ -243,26 +242,30 @@ def _bode(
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
     failing, design = None, None
+    remote: list[Any] = [side]  # what the second process builds (submitted exactly when in parallel)
     if ladder is not None:
         from ..report.section_analysis import final_rung
 
         failing = failing_lines(ladder.steps[0].fit)
         desc, fit, _ = final_rung(ladder)
-        # the loop design needs only the fitted model: in the second process it runs while this one draws 2-4
+        # the loop design needs only the fitted model, section 4 the ladder: in the second process they are
+        # built while this one draws sections 2-3
         args = (fit.model, plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
         design = worker.submit(design_part, *args) if in_parallel else _Done(design_part(*args, progress))
+        remote += [design, worker.submit(missing_part, ladder, measurements)] if in_parallel else []
     elif measurements:
         omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
 
-    def collect(pending: Any) -> tuple[list[Any], list[tuple[str, str]]]:
-        """Sections 5-6 (*pending*) and the loop design from the second process, once sections 2-4 are drawn."""
+    def collect() -> tuple[list[Any], list[tuple[str, str]]]:
+        """What the second process built (:data:`remote`), once this one has drawn sections 2-3."""
         t0 = time.perf_counter()
-        sections, more_omitted, times = pending.result()
-        if design is not None:
-            d_sections, d_omitted, d_times = design.result()
-            sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
-        for name, seconds in times:
-            timer.record(f"{name} (parallel)", seconds)
+        sections: list[Any] = []
+        more_omitted: list[tuple[str, str]] = []
+        for part in remote:
+            p_sections, p_omitted, times = part.result()
+            sections, more_omitted = sections + p_sections, more_omitted + p_omitted
+            for name, seconds in times:
+                timer.record(f"{name} (parallel)", seconds)
         timer.record("of which waiting for the second process", time.perf_counter() - t0)
         return sections, more_omitted
 
@@ -286,8 +289,7 @@ def _bode(
             omitted=omitted,
             failing_lines=failing,
             prebuilt=prebuilt,
-            # side: submitted exactly when in parallel
-            more=None if side is None else functools.partial(collect, side),
+            more=collect if in_parallel else None,
             input_files=data_files,
             command=command,
             seed=None if data else seed,

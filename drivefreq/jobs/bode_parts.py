@@ -2,7 +2,8 @@
 
 :func:`side_sections` builds sections 5 and 6 from the axis alone;
 :func:`design_part` the loop-design section from the fitted model (a plain
-model object) and the next steps' text; :func:`loop_section` is that
+model object) and the next steps' text; :func:`missing_part` section 4
+from the comparison's ladder; :func:`loop_section` is that
 section's content: the motor loop with the default gain design, the load
 loop with the same controller, the suggested notch and the next steps.
 :func:`drivefreq.jobs.bode.bode_report` runs them in a second process when
@@ -27,7 +28,7 @@ from .loop import design_section
 from .loop_design import loop_design
 from .next_steps import design_steps
 
-__all__ = ["side_sections", "loop_section", "design_part", "plant_text"]
+__all__ = ["side_sections", "loop_section", "design_part", "missing_part", "plant_text"]
 
 
 def side_sections(
@@ -133,3 +134,19 @@ def design_part(
     except (FitError, ParameterError) as exc:
         sections, omitted = [], [("Loop design", f"no default design for the fitted {desc} model: {exc}")]
     return sections, omitted, [("loop design", time.perf_counter() - t0)]
+
+
+def missing_part(
+    ladder: Any, measurements: Sequence[Any]
+) -> tuple[list[Any], list[tuple[str, str]], list[tuple[str, float]]]:
+    """Section 4, what is missing (:func:`drivefreq.report.section_analysis.missing_section`), as
+    ``(sections, omitted, stage times)``.
+
+    It needs only the ladder and the measurements, so :func:`bode_report`
+    builds it in the second process while this one draws sections 2-3.
+    """
+    from ..report.section_analysis import missing_section
+
+    t0 = time.perf_counter()
+    section = missing_section(ladder, measurements)
+    return [section], [], [("section 4", time.perf_counter() - t0)]

@@ -103,12 +103,13 @@ def build_report(
     omitted : sequence of (section, reason)
         Sections left out and why (listed in the summary).
     prebuilt : sequence of Section
-        Sections ``describing`` or ``structural`` already built (e.g. in
-        another process), used as they are instead of building them from
-        *describing* / *four_dof*; and the ``design`` section (the loop design
-        of a job), placed before the parameters.
+        Sections ``missing`` (with *ladder*), ``describing`` or
+        ``structural`` already built (e.g. in another process), used as they
+        are instead of building them from *ladder* / *describing* /
+        *four_dof*; and the ``design`` section (the loop design of a job),
+        placed before the parameters.
     more : callable, optional
-        Called once, after sections 2–4 are drawn: ``more() -> (sections,
+        Called once, after sections 2–3 are drawn: ``more() -> (sections,
         omitted)``, further prebuilt sections and omissions — so that a job
         can collect what another process built meanwhile.
     input_files : sequence of paths
@@ -126,7 +127,9 @@ def build_report(
     ------
     ParameterError
         If a measurement is not an FRF, only one of *sway_yaw*/*four_dof* is
-        given, or a ladder comes without measurements.
+        given, a ladder comes without measurements, a prebuilt section is
+        not one of those named, or a prebuilt ``missing`` section without a
+        ladder.
     """
     if axis is None and model is None and not measurements:
         raise ParameterError("build_report needs an axis, a model or measurements")
@@ -170,23 +173,28 @@ def build_report(
     label = f"{'fitted ' if axis is None else 'model '}({getattr(model, 'structure', 'model')})"
     sections.append(bode_section([(label, model)] if model is not None else [], measurements, fitted=fitted))
     if ladder is not None and final is not None:
-        from .section_analysis import errors_section, missing_section
+        from .section_analysis import errors_section
         from .section_analysis import verdict as make_verdict
 
         first = ladder.steps[0].fit
         if bands is None:
             bands = ladder.first_bands
         sections.append(errors_section(first, bands, final=(final[1], final[2]), failing=failing_lines))
-        sections.append(missing_section(ladder, measurements))
         verdict = make_verdict(ladder)
     extra, late_omitted = more() if more is not None else ((), ())
     omitted = [*omitted, *late_omitted]
     pre = {s.id: s for s in (*prebuilt, *extra)}
-    unknown = sorted(set(pre) - {"describing", "structural", "design"})
+    unknown = sorted(set(pre) - {"missing", "describing", "structural", "design"})
     if unknown:
         raise ParameterError(
-            f"prebuilt sections must be 'describing', 'structural' or 'design', got {', '.join(unknown)}"
+            f"prebuilt sections must be 'missing', 'describing', 'structural' or 'design', got {', '.join(unknown)}"
         )
+    if "missing" in pre and ladder is None:
+        raise ParameterError("a prebuilt 'missing' section needs the ladder it shows")
+    if ladder is not None:
+        from .section_analysis import missing_section
+
+        sections.append(pre["missing"] if "missing" in pre else missing_section(ladder, measurements))
     if "describing" in pre:
         sections.append(pre["describing"])
     elif describing is not None:

@@ -187,3 +187,23 @@ def test_internal_coordinates_round_trip(jm, jl, bm, k):
     back = layout.from_internal(layout.to_internal(layout.values))
     for name in layout.free:
         assert back[name] == pytest.approx(layout.values[name], rel=1e-12, abs=1e-300)
+
+
+def test_a_fit_result_pickles_to_an_equal_read_only_copy():
+    # the main job's second process draws sections from the comparison's fits: they cross a process boundary
+    import pickle
+
+    r = fit(synth(BASE, F, seed=7), "two-inertia")
+    c = pickle.loads(pickle.dumps(r))
+    assert c.values() == r.values() and c.structure == r.structure and c.effects == r.effects
+    assert [(p.std, p.unit, p.note) for p in c.parameters.values()] == [
+        (p.std, p.unit, p.note) for p in r.parameters.values()
+    ]
+    np.testing.assert_array_equal(c.correlations, r.correlations)
+    assert c.statistics.chi2_per_line == r.statistics.chi2_per_line
+    for k in range(len(r.frfs)):  # the copy predicts what the original does
+        np.testing.assert_array_equal(c.predict(c.frfs[k]).h, r.predict(r.frfs[k]).h)
+    with pytest.raises(TypeError, match="does not support item assignment"):
+        c.parameters["stiffness"] = c.parameters["inertia_motor"]  # type: ignore[index]
+    with pytest.raises(ValueError, match="read-only"):
+        c.correlations[0, 0] = 2.0

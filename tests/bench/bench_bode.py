@@ -128,7 +128,7 @@ PHASES = {
     "diagnosis": "diagnosis",
     "loop_design": "loop design (in the 2nd process: with its figures)",
     "describing_functions": "describing functions",
-    "figures_1_4": "figures 1-4 and loop design",
+    "figures_1_4": "figures 1-4 and loop design (2nd: section 4 too)",
     "figures_5_6": "sections 5-6 (figures, tables)",
     "html": "html + write",
     "wait_5_6": "wait for the 2nd process",
@@ -153,7 +153,7 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
         "diagnosis": doc["diagnosis"],
         "loop_design": st.get("loop design", 0.0) - design_figures,
         "describing_functions": st.get("describing functions", 0.0),
-        "figures_1_4": figures_1_4,
+        "figures_1_4": figures_1_4 + st.get("section 4", 0.0),  # section 4 in the 2nd process: its stage
         "figures_5_6": st.get("section 5", 0.0) + st.get("section 6", 0.0),
         "html": st.get("html", 0.0) + st.get("write", 0.0),
         "wait_5_6": st.get("of which waiting for the second process", 0.0),

@@ -36,9 +36,32 @@ def test_prebuilt_sections_are_used_as_given_and_others_rejected():
     assert rep.section("structural") is structural[0]
     summary = rep.section("summary")
     with pytest.raises(
-        ParameterError, match="prebuilt sections must be 'describing', 'structural' or 'design', got summary"
+        ParameterError,
+        match="prebuilt sections must be 'missing', 'describing', 'structural' or 'design', got summary",
     ):
         build_report(axis, prebuilt=[summary])
+
+
+def test_section_4_built_from_a_pickled_ladder_is_the_one_built_here():
+    # the main job's second process draws section 4 from a copy of the ladder (pickled across): the report must be
+    # byte for byte the one drawn from the original
+    import pickle
+
+    from drivefreq.analysis import ladder
+    from drivefreq.jobs.bode_parts import missing_part
+    from tests.helpers import noisy_frf
+
+    axis = get_axis("base")
+    frfs = [noisy_frf(axis.model, np.linspace(1.0, 40.0, 120), rel=0.03, seed=11)]
+    lad = ladder(frfs, "two-inertia")
+    sections, omitted, times = missing_part(*pickle.loads(pickle.dumps((lad, frfs))))
+    assert [s.id for s in sections] == ["missing"] and omitted == [] and times[0][0] == "section 4"
+    here = build_report(axis, measurements=frfs, ladder=lad)
+    there = build_report(axis, measurements=frfs, ladder=lad, prebuilt=sections)
+    assert [s.id for s in there.sections] == [s.id for s in here.sections]
+    assert render_html(there) == render_html(here)
+    with pytest.raises(ParameterError, match="a prebuilt 'missing' section needs the ladder it shows"):
+        build_report(axis, prebuilt=sections)
 
 
 def test_a_prebuilt_design_section_goes_before_the_parameters():
