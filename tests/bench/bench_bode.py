@@ -18,9 +18,10 @@ a user's imports and the second process's start are paid every time):
   model ladder (``drivefreq.analysis.model_ladder``'s ``fit``/``refit`` and
   ``diagnose_fit``) and every figure of the main process
   (``drivefreq.report._svg.render_svg``); the second process's figures are
-  its ``section 5``/``section 6`` stages;
+  its ``section 4``/``section 5``/``section 6`` and ``loop design`` stages;
 - **baseline**: the same job in one process (no second process for
-  sections 5–6), to see what the second process pays: ``baseline_s``.
+  sections 4–6 and the loop design), to see what the second process pays:
+  ``baseline_s``.
 
 Prints the median of each phase for both job variants, then the last line
 ``RESULT bode ours_s=… baseline_s=… ratio=… target_s=4 …`` with the phases
