@@ -175,9 +175,10 @@ def bode_report(
     parallel : bool or "auto"
         Run the independent parts in a second process: sections 5 and 6
         (:func:`.bode_parts.side_sections`) while this one simulates the
-        test and compares, and the
-        loop design (:func:`.bode_parts.design_part`) while this one draws
-        sections 2-4; the report is the same either way, and
+        test and compares, and the loop design
+        (:func:`.bode_parts.design_part`) and section 4
+        (:func:`.bode_parts.missing_part`) while this one draws sections
+        2-3; the report is the same either way, and
         their stage times are reported with "(parallel)". ``"auto"`` (what
         the command line does): only when a core is free for it
         (``drivefreq.jobs._worker.second_process_pays``; the choice is
