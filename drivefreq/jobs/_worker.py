@@ -171,8 +171,10 @@ class _Worker:
         if self._pool is not None:
             from concurrent.futures import wait
 
-            wait(self._futures)
-            self.abort()
+            try:
+                wait(self._futures)
+            finally:  # interrupted while waiting: the process ends all the same
+                self.abort()
 
     def abort(self) -> None:
         """End the process now, without waiting for its current job."""
