@@ -250,6 +250,29 @@ def test_closing_waits_for_every_job_then_ends_the_second_process():
     assert multiprocessing.active_children() == []
 
 
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs SIGALRM")
+def test_an_interrupt_while_closing_still_ends_the_second_process():
+    import multiprocessing
+
+    from drivefreq.jobs._worker import _Worker
+
+    def interrupt(signum, frame):
+        raise RuntimeError("interrupted while closing")
+
+    worker = _Worker(True)
+    worker.submit(time.sleep, 600)  # close() would wait 10 minutes for it
+    assert _wait_for(lambda: len(multiprocessing.active_children()) == 1)
+    old = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        with pytest.raises(RuntimeError, match="interrupted while closing"):
+            worker.close()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old)
+    assert multiprocessing.active_children() == []
+
+
 def test_processes_1_runs_the_job_in_one_process(tmp_path, small_frf):
     proc = subprocess.run(
         [
