@@ -34,7 +34,6 @@ report's summary says so and why.
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -53,7 +52,7 @@ from ._progress import bar as _bar
 from ._progress import whole as _whole
 from ._worker import _Done, _Worker, second_process_pays
 from .axes import Structure, axis_model, linear_effects, structural_models
-from .bode_parts import design_part, plant_text, side_sections
+from .bode_parts import design_part, missing_part, plant_text, side_sections
 from .comparison import compare_model, read_frf_files
 from .defaults import default_measurement
 from .loop import failing_lines
@@ -174,11 +173,12 @@ def bode_report(
         ``False``: fit, diagnose and show the ranked suggestions, the top one
         as the next rung of the ladder.
     parallel : bool or "auto"
-        Run the independent parts in a second process: the last level of
-        the simulated test, sections 5 and 6
-        (:func:`.bode_parts.side_sections`) while this one compares, and the
-        loop design (:func:`.bode_parts.design_part`) while this one draws
-        sections 2-4; the report is the same either way, and
+        Run the independent parts in a second process: sections 5 and 6
+        (:func:`.bode_parts.side_sections`) while this one simulates the
+        test and compares, and the loop design
+        (:func:`.bode_parts.design_part`) and section 4
+        (:func:`.bode_parts.missing_part`) while this one draws sections
+        2-3; the report is the same either way, and
         their stage times are reported with "(parallel)". ``"auto"`` (what
         the command line does): only when a core is free for it
         (``drivefreq.jobs._worker.second_process_pays``; the choice is
@@ -214,64 +214,59 @@ def _bode(
     refine: bool,
     worker: _Worker,
 ) -> BodeJob:
-    from .. import report
-
     omitted: list[tuple[str, str]] = []
     notes: list[str] = []
     failures: list[str] = []
+    in_parallel = worker.parallel
+    # sections 5-6 depend only on the axis: the second process starts on them at once (it is started here,
+    # so its start and imports overlap this one's), while this one simulates the test and compares (the
+    # comparison is the longest stage). The test stays here: both levels take less time than the second
+    # process takes to start.
+    side = worker.submit(side_sections, axis) if in_parallel else None
     with timer.stage("model"):
         model = axis.model if model is None else model
         sway_yaw, four_dof = structural_models(axis)  # cheap; the summary lists their modes
+    with timer.stage("import report modules"):
+        from .. import report
     measurements = list(data)
-    in_parallel = worker.parallel
-    # the second process first measures the last level of the default test (each level has its own seeds,
-    # so the data are those of one process), then builds sections 5-6, which depend only on the axis, while
-    # this one compares (the comparison is the longest stage)
-    side = None
     if not measurements:
         with timer.stage("simulated test"), _bar(progress, "simulating the test") as cb:
-
-            def submit(*job: Any) -> Any:
-                nonlocal side
-                remote = worker.submit(*job)
-                side = worker.submit(side_sections, axis)
-                return remote
-
-            measurements, note = default_measurement(
-                axis, seed=seed, progress=cb, submit=submit if in_parallel else None
-            )
+            measurements, note = default_measurement(axis, seed=seed, progress=cb)
         notes.append(note)
-    if in_parallel and side is None:
-        side = worker.submit(side_sections, axis)
     ladder = None
     if measurements:
         with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
-                ladder = compare_model(measurements, model, refine=refine).ladder
+                # beside the second process, the candidates' threads (GIL-bound) would only contend with it
+                ladder = compare_model(measurements, model, refine=refine, workers=1 if in_parallel else None).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
     failing, design = None, None
+    remote: list[Any] = [side]  # what the second process builds (submitted exactly when in parallel)
     if ladder is not None:
         from ..report.section_analysis import final_rung
 
         failing = failing_lines(ladder.steps[0].fit)
         desc, fit, _ = final_rung(ladder)
-        # the loop design needs only the fitted model: in the second process it runs while this one draws 2-4
+        # the loop design needs only the fitted model, section 4 the ladder: in the second process they are
+        # built while this one draws sections 2-3
         args = (fit.model, plant_text(desc, fit), next_steps(ladder, (desc, fit)), desc)
         design = worker.submit(design_part, *args) if in_parallel else _Done(design_part(*args, progress))
+        remote += [design, worker.submit(missing_part, ladder, measurements)] if in_parallel else []
     elif measurements:
         omitted.append(("Loop design", "there is no fitted model to design on (the comparison failed)"))
 
-    def collect(pending: Any) -> tuple[list[Any], list[tuple[str, str]]]:
-        """Sections 5-6 (*pending*) and the loop design from the second process, once sections 2-4 are drawn."""
+    def collect() -> tuple[list[Any], list[tuple[str, str]]]:
+        """What the second process built (:data:`remote`), once this one has drawn sections 2-3."""
         t0 = time.perf_counter()
-        sections, more_omitted, times = pending.result()
-        if design is not None:
-            d_sections, d_omitted, d_times = design.result()
-            sections, more_omitted, times = sections + d_sections, more_omitted + d_omitted, times + d_times
-        for name, seconds in times:
-            timer.record(f"{name} (parallel)", seconds)
+        sections: list[Any] = []
+        more_omitted: list[tuple[str, str]] = []
+        for part in remote:
+            p_sections, p_omitted, times = part.result()
+            sections, more_omitted = sections + p_sections, more_omitted + p_omitted
+            for name, seconds in times:
+                timer.record(f"{name} (parallel)", seconds)
         timer.record("of which waiting for the second process", time.perf_counter() - t0)
         return sections, more_omitted
 
@@ -295,8 +290,7 @@ def _bode(
             omitted=omitted,
             failing_lines=failing,
             prebuilt=prebuilt,
-            # side: submitted exactly when in parallel
-            more=None if side is None else functools.partial(collect, side),
+            more=collect if in_parallel else None,
             input_files=data_files,
             command=command,
             seed=None if data else seed,
@@ -360,7 +354,7 @@ def bode_to_file(
         The user's axes file the axis came from (an input: never overwritten).
     seed, refine, command, timer, progress, parallel
         As for :func:`bode_report`; the timer also gets the stages
-        ``import report modules``, ``read inputs``, ``html`` and ``write``.
+        ``read inputs``, ``html`` and ``write``.
 
     Returns
     -------
@@ -379,8 +373,6 @@ def bode_to_file(
                 raise ParameterError(
                     f"{name}={given!r} says how to read the data files; there is no data file", parameter=name
                 )
-    with timer.stage("import report modules"):
-        from .. import report
     with timer.stage("read inputs"):
         under_test = bode_model(axis, model, effects)
         path = default_report_name(axis) if out is None else out
@@ -401,6 +393,8 @@ def bode_to_file(
         progress=progress,
         parallel=parallel,
     )
+    from .. import report  # imported by bode_report
+
     with timer.stage("html"):
         text = report.render_html(job.report)
     with timer.stage("write"):

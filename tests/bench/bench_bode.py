@@ -18,9 +18,10 @@ a user's imports and the second process's start are paid every time):
   model ladder (``drivefreq.analysis.model_ladder``'s ``fit``/``refit`` and
   ``diagnose_fit``) and every figure of the main process
   (``drivefreq.report._svg.render_svg``); the second process's figures are
-  its ``section 5``/``section 6`` stages;
+  its ``section 4``/``section 5``/``section 6`` and ``loop design`` stages;
 - **baseline**: the same job in one process (no second process for
-  sections 5–6), to see what the second process pays: ``baseline_s``.
+  sections 4–6 and the loop design), to see what the second process pays:
+  ``baseline_s``.
 
 Prints the median of each phase for both job variants, then the last line
 ``RESULT bode ours_s=… baseline_s=… ratio=… target_s=4 …`` with the phases
@@ -41,6 +42,9 @@ import time
 from pathlib import Path
 
 TARGET_S = 4.0
+#: The checkout this script belongs to: its children import drivefreq from here (run from a temporary directory,
+#: they would otherwise import whatever copy the interpreter's site-packages hold, which need not be this one).
+REPO = Path(__file__).resolve().parents[2]
 
 _DRIVER = r"""
 import json, os, sys, time
@@ -84,7 +88,7 @@ jobs.bode_to_file(jobs.resolve_axis(sys.argv[1]), out=sys.argv[2], parallel=sys.
 print(json.dumps({"python": t_python, "imports": t_imports, "stages": [(s.name, s.seconds) for s in timer.times],
                   "figures": figures, "fit": wall.get("fit", 0.0), "diagnosis": wall.get("diagnosis", 0.0),
                   "cpu": {"imports": c_imports, **cpu, "all": time.process_time()},
-                  "end": time.time() - float(os.environ["BENCH_T0"])}))
+                  "end": time.time() - float(os.environ["BENCH_T0"]), "package": os.path.dirname(jobs.__path__[0])}))
 """
 
 
@@ -92,6 +96,11 @@ def _cpu() -> float:
     """CPU seconds (user + system) of the finished child processes, the second process of the job included."""
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
+
+
+def _pythonpath() -> list[str]:
+    """:data:`REPO` first on the children's ``PYTHONPATH``, then what the caller had there."""
+    return [str(REPO), *(p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p)]
 
 
 def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
@@ -102,7 +111,7 @@ def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
         capture_output=True,
         text=True,
         cwd=cwd,
-        env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0)),
+        env=dict(os.environ, MPLBACKEND="Agg", BENCH_T0=repr(t0), PYTHONPATH=os.pathsep.join(_pythonpath())),
         check=False,
     )
     dt, cpu = time.time() - t0, _cpu() - c0
@@ -120,7 +129,7 @@ PHASES = {
     "diagnosis": "diagnosis",
     "loop_design": "loop design (in the 2nd process: with its figures)",
     "describing_functions": "describing functions",
-    "figures_1_4": "figures 1-4 and loop design",
+    "figures_1_4": "figures 1-4 and loop design (2nd: section 4 too)",
     "figures_5_6": "sections 5-6 (figures, tables)",
     "html": "html + write",
     "wait_5_6": "wait for the 2nd process",
@@ -145,7 +154,7 @@ def phases(doc: dict, wall: float) -> dict[str, float]:
         "diagnosis": doc["diagnosis"],
         "loop_design": st.get("loop design", 0.0) - design_figures,
         "describing_functions": st.get("describing functions", 0.0),
-        "figures_1_4": figures_1_4,
+        "figures_1_4": figures_1_4 + st.get("section 4", 0.0),  # section 4 in the 2nd process: its stage
         "figures_5_6": st.get("section 5", 0.0) + st.get("section 6", 0.0),
         "html": st.get("html", 0.0) + st.get("write", 0.0),
         "wait_5_6": st.get("of which waiting for the second process", 0.0),
@@ -188,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
         out = str(Path(tmp) / "report.html")
-        ours, ours_cpu, chose, tables, cpu_tables = [], [], [], {"parallel": [], "one process": []}, []
+        ours, ours_cpu, chose, tables, cpu_tables, package = [], [], [], {"parallel": [], "one process": []}, [], ""
         for _ in range(args.repeat):
             wall, cpu, _, err = _run(
                 [sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out, "--verbose"], tmp
@@ -199,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
                 wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
                 doc = json.loads(text.strip().splitlines()[-1])
+                package = doc["package"]
                 tables[label].append({**phases(doc, wall), "cpu": cpu})
                 if mode == "sequential":
                     cpu_tables.append(cpu_phases(doc))
@@ -208,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     t_base = med["one process"]["wall"]
     print(
         f"drivefreq bode --axis {args.axis}: median of {args.repeat} runs, {os.cpu_count()} CPUs, "
-        f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB"
+        f"load average {load:.1f} at the start; report {size / 1e6:.2f} MB; drivefreq from {package}"
     )
     print(f"  {'phase (s)':<46}{'2nd process':>12}{'one process':>12}")
     for key, label in PHASES.items():
