@@ -39,8 +39,9 @@ def test_a_mode_pushed_against_its_strength_bound_is_not_a_finding():
     # 1.00001e-4 against its bound 1e-4, without a standard error: before the rule it was added as a finding
     truth, c = case("c0093_backlash")
     assert added(c) == []
+    # on its bound the strength is the bound's number (without a standard error) or not told from zero (with one)
     reasons = [u.reason for u in c.ladder.diagnoses[0].not_identifiable if u.effect == "structural-mode"]
-    assert reasons and "strength" in reasons[0] and "search bound" in reasons[0]
+    assert reasons and "strength" in reasons[0] and ("search bound" in reasons[0] or "from zero" in reasons[0])
     # what the data do say: one level, a nonlinearity neither shown nor excluded (the lead's ambiguity)
     amb = c.as_dict()["ambiguities"]
     assert amb and truth["kind"] in amb[0]["effects"] and amb[0]["next_test"]
