@@ -280,7 +280,12 @@ def _drive_takes_the_lowest_pair(
     more. Where it is better by that much it is a better minimum the steps
     missed; where both fit within it, the motor-side data cannot say which
     pair is the drive's compliance and which a structure's, and the result
-    says so.
+    says so. On a load-side output (every current-input FRF's) the drive's
+    compliance shows as a resonance without an anti-resonance beside it,
+    and the exchanged reading needs a strong mode (its anti-resonance at
+    the structure's pair, its resonance at the drive's) for the same poles
+    and zeros: there, within the threshold, the reading with the weaker
+    structural mode is kept, and a motor-side measurement is the test.
     """
     out: list[Ambiguity] = []
     if current.layout.structure.name != "two-inertia":
@@ -303,6 +308,21 @@ def _drive_takes_the_lowest_pair(
             continue
         if cost <= -min_improvement:  # a better minimum the steps missed: no question which
             return other, ()
+        if all(f.output.startswith("load") for f in current.frfs if f.input == "current"):
+            weaker = current if effect.strength <= other.effects[i].strength else other
+            out.append(
+                Ambiguity(
+                    effects=("structural-mode",),
+                    reason=(
+                        f"the resonances at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as "
+                        f"the drive's own (criterion {cost:+.1f}): on a load-side output the reading with the "
+                        "weaker structural mode is kept (the drive's compliance shows there as a resonance "
+                        "without an anti-resonance beside it)"
+                    ),
+                    next_test="a motor-side measurement (motor velocity) tells which resonance is the drive's",
+                )
+            )
+            return weaker, tuple(out)
         out.append(
             Ambiguity(
                 effects=("structural-mode",),

@@ -131,3 +131,19 @@ def test_a_lag_whose_bandwidth_shares_the_structures_open_direction_is_still_fou
     )
     assert c.fit.structure == "two-inertia+current-loop-lag" and c.fit.statistics.within_noise
     assert c.fit.parameters["current-loop-lag.fc_hz"].value == pytest.approx(34.79, rel=0.01)
+
+
+def test_on_a_load_side_output_the_weaker_mode_reading_is_kept_and_the_motor_side_named():
+    # tests/data/mode-load-side: case c0035 of tests/bench/campaign_diagnose.py (its own simulator and writer):
+    # load acceleration, a structural mode at 19.14 Hz (strength 0.063) in the current path of a drive whose
+    # torsional resonance is at 59.8 Hz. The drive at 19.1 Hz with a mode of strength 9.3 (anti-resonance at the
+    # structure's, resonance at the drive's) has the same poles and zeros; before, the ladder's reread took
+    # that reading (the drive at the lowest pair, as on the motor side) and reported the mode at 59.6 Hz
+    c = compare(
+        [read_frf(p) for p in sorted((TEST_DATA / "mode-load-side").glob("*.csv"))],
+        "two-inertia",
+        fixed={"torque_constant": 1.2091742830288092},
+    )
+    assert c.fit.structure == "two-inertia+structural-mode" and c.fit.statistics.within_noise
+    assert c.fit.parameters["structural-mode.f_hz"].value == pytest.approx(19.14, rel=0.02)
+    assert any("motor-side" in a.next_test for a in c.ladder.ambiguities)
