@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from tests.bench import campaign_diagnose as campaign
 from tests.helpers import TEST_DATA
 
@@ -41,12 +39,6 @@ def test_the_subset_is_the_campaigns_own():
             assert head["source"] == f"campaign_diagnose.py {truth['id']}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13 is not resolved: on this subset top-1 is 1 (every hidden effect read right or named in an "
-    "ambiguity), but 88 % of frequencies and delays are within 5 % and 85 % of |z| <= 2, against the targets "
-    "95 % and 90 %; strict, so the test fails the day the targets are met and this mark must go",
-)
 def test_diagnosis_meets_the_issue_13_targets_on_the_subset(run_cli):
     truths = json.loads((SUBSET / "truth.json").read_text(encoding="utf-8"))
     _, help_text, _ = run_cli("compare", "--help")
