@@ -111,8 +111,11 @@ def _stencils(stencil: Any, frfs: Sequence[FRF]) -> list[EstimatorStencil | None
 HOLD_ALIASES = 6
 
 
-def _hold_aliases(frf: FRF) -> np.ndarray:
-    """Offsets ``k·fs`` (``k = ±1 … ±HOLD_ALIASES``) at which a zero-order-held test's model is summed.
+def _hold_aliases(frf: FRF, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(offsets k·fs, weights)`` of a zero-order-held test's alias sum at the lines *f*; empty without one.
+
+    ``k = ±1 … ±HOLD_ALIASES``; the weights, one row a line and one column
+    an alias, are 1 but at the outermost, which carry the tail beyond.
 
     The sampled response of a plant driven through a zero-order hold is the
     alias sum ``Σ_k ZOH(f + k fs) P(f + k fs)`` (every term through the
@@ -121,26 +124,22 @@ def _hold_aliases(frf: FRF) -> np.ndarray:
     ``|k| = 6``; the terms beyond fall as ``1/(x + k)²`` (``x = f/fs``: the
     hold's ``1/(x + k)`` times the plant's), and their sum, ``≈ t_K (x +
     K)²/|x + K + 1/2|`` on each side (the midpoint rule of the tail's
-    integral), is given to the last term as extra weight
-    (:func:`_alias_weights`); a plant falling faster has aliases smaller by
+    integral), is given to the last term as extra weight; a plant falling faster has aliases smaller by
     another ``x`` and the extra weight is then a small over-count. A
     first-order hold's aliases (``≈ (π f/fs)³``) and a continuous command
     have none.
     """
     chain = frf.chain
     if chain is None or chain.command_hold != "zero-order" or chain.fs_hz is None:
-        return np.zeros(0)
+        return np.zeros(0), np.zeros((f.size, 0))
+    fs = float(chain.fs_hz)
     k = np.arange(1, HOLD_ALIASES + 1)
-    return np.concatenate([-k[::-1], k]) * float(chain.fs_hz)
-
-
-def _alias_weights(f: np.ndarray, alias_hz: float, aliases: np.ndarray) -> np.ndarray:
-    """Weight of the alias at ``alias_hz`` per line: 1, and the tail beyond it at the outermost (:func:`_hold_aliases`)."""
-    if abs(alias_hz) < np.max(np.abs(aliases)):
-        return np.ones((f.size, 1))
-    fs = np.max(aliases) / HOLD_ALIASES
-    u = f / fs + alias_hz / fs  # x + k
-    return (1.0 + u**2 / np.abs(u + np.sign(alias_hz) / 2))[:, None]
+    k = np.concatenate([-k[::-1], k])
+    weights = np.ones((f.size, k.size))
+    for col, edge in ((0, -HOLD_ALIASES), (-1, HOLD_ALIASES)):
+        u = f / fs + edge  # x + K, at the outermost alias of each side
+        weights[:, col] += u**2 / np.abs(u + np.sign(edge) / 2)
+    return k * fs, weights
 
 
 def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: EstimatorStencil | None) -> _Data:
@@ -153,10 +152,10 @@ def _prepared(frf: FRF, index: int, mask: np.ndarray, std: np.ndarray, stencil: 
         below = f[:, None] + off <= 0  # points at or below 0 Hz: left out, the others renormalized
         off[below], w[below] = 0.0, 0.0
         w /= w.sum(axis=1, keepdims=True)
-    aliases = _hold_aliases(frf)
+    aliases, alias_w = _hold_aliases(frf, f)
     if aliases.size:  # every stencil point's aliases, with its weight (the estimator smooths the sampled FRF)
         off = np.concatenate([off] + [off + a for a in aliases], axis=1)
-        w = np.concatenate([w] + [w * _alias_weights(f, a, aliases) for a in aliases], axis=1)
+        w = np.concatenate([w] + [w * alias_w[:, [i]] for i in range(aliases.size)], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):  # every_line: lines the residual never uses
         sigma_log = std[mask] / np.abs(h)
     return _Data(

@@ -314,10 +314,7 @@ def _verdict(
             "the nonlinear effect: it reshapes that resonance (the describing function's approximation of it) "
             "instead of explaining a resonance of the structure"
         )
-    remark = _further_effect_remark(before, after, criterion, min_improvement)
-    if remark:
-        return delta, remark
-    return delta, ""
+    return delta, _further_effect_remark(before, after, criterion, min_improvement)
 
 
 def _mode_band(params: Mapping[str, float]) -> tuple[float, float]:

@@ -309,29 +309,27 @@ def _drive_takes_the_lowest_pair(
         if cost <= -min_improvement:  # a better minimum the steps missed: no question which
             return other, ()
         if all(f.output.startswith("load") for f in current.frfs if f.input == "current"):
-            weaker = current if effect.strength <= other.effects[i].strength else other
-            out.append(
-                Ambiguity(
-                    effects=("structural-mode",),
-                    reason=(
-                        f"the resonances at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as "
-                        f"the drive's own (criterion {cost:+.1f}): on a load-side output the reading with the "
-                        "weaker structural mode is kept (the drive's compliance shows there as a resonance "
-                        "without an anti-resonance beside it)"
-                    ),
-                    next_test="a motor-side measurement (motor velocity) tells which resonance is the drive's",
-                )
+            kept = current if effect.strength <= other.effects[i].strength else other
+            what, rule = (
+                "resonances",
+                (
+                    "on a load-side output the reading with the weaker structural mode is kept (the drive's "
+                    "compliance shows there as a resonance without an anti-resonance beside it)"
+                ),
             )
-            return weaker, tuple(out)
+            test = "a motor-side measurement (motor velocity) tells which resonance is the drive's"
+        else:
+            kept, what, rule = other, "pairs", "the lower is taken as the drive's compliance"
+            test = "a load-side measurement (load angle or acceleration) tells which pair is the drive's"
         out.append(
             Ambiguity(
                 effects=("structural-mode",),
                 reason=(
-                    f"the pairs at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as the "
-                    f"drive's own (criterion {cost:+.1f}): the lower is taken as the drive's compliance"
+                    f"the {what} at {effect.f_hz:.3g} Hz and {f_drive:.3g} Hz fit as well with either as the "
+                    f"drive's own (criterion {cost:+.1f}): {rule}"
                 ),
-                next_test="a load-side measurement (load angle or acceleration) tells which pair is the drive's",
+                next_test=test,
             )
         )
-        return other, tuple(out)
+        return kept, tuple(out)
     return current, ()

@@ -211,9 +211,14 @@ class LineErrors:
     def flagged(
         self, *, noise_tolerance: float = NOISE_TOLERANCE, alpha: float = ALPHA, distortion: bool = False
     ) -> list[tuple[int, int]]:
-        """:func:`flagged_ranges` of ``z`` (or of ``z_distortion`` where asked and present), with ``noise_dof``."""
-        z = self.z_distortion if distortion and self.z_distortion is not None else self.z
+        """:func:`flagged_ranges` of ``z`` (or of :attr:`z_with_distortion` where asked), with ``noise_dof``."""
+        z = self.z_with_distortion if distortion else self.z
         return flagged_ranges(z, noise_tolerance=noise_tolerance, alpha=alpha, noise_dof=self.noise_dof)
+
+    @property
+    def z_with_distortion(self) -> np.ndarray:
+        """``z_distortion`` where the FRF carries ``std_distortion``, else ``z`` (``σ_d = 0``)."""
+        return self.z if self.z_distortion is None else self.z_distortion
 
     @property
     def abs_z(self) -> np.ndarray:
@@ -427,8 +432,7 @@ def error_statistics(
     bands = any(ln.flagged(noise_tolerance=noise_tolerance, alpha=alpha) for ln in lines)
     per_line_d = within_d = None
     if any(ln.z_distortion is not None for ln in lines):
-        zd = [ln.z if ln.z_distortion is None else ln.z_distortion for ln in lines]
-        per_line_d = float(2.0 * sum(float(np.sum(np.abs(x) ** 2)) for x in zd)) / dof
+        per_line_d = float(2.0 * sum(float(np.sum(np.abs(ln.z_with_distortion) ** 2)) for ln in lines)) / dof
         bands_d = any(ln.flagged(noise_tolerance=noise_tolerance, alpha=alpha, distortion=True) for ln in lines)
         within_d = bool(per_line_d <= threshold and not bands_d)
     source = min((ln.noise_source for ln in lines), key=NOISE_SOURCES.index)

@@ -4,7 +4,7 @@ An FRF exported by a drive tool often holds only ``f_hz, re, im``: no
 ``std``, no coherence. Its noise can still be read off the data, because the
 true FRF is smooth on the scale of a few lines — a ratio of low-degree
 polynomials there, even at a lightly damped resonance — while the noise is
-not. :func:`estimate_noise` does it in three steps:
+not. :func:`estimate_noise` does it in four steps:
 
 1. **The deleted residual of a local model.** At every line ``k`` the
    ``2 half_width`` nearest lines at a distance of two lines or more (the
@@ -127,6 +127,8 @@ LEAKAGE_HANN = 0.21
 #: exponential residuals (2 each) less the log-linear trend's two parameters.
 NOISE_DOF = 2 * (2 * NOISE_POOL + 1) - 4
 _ALPHA = 1e-3
+#: The Welch-type estimators: their lines correlate through the window, and they leak.
+_WELCH = ("H1", "H2", "Hv")
 #: χ² with one degree of freedom exceeded with probability 1 % (the leakage term's likelihood-ratio test).
 _LR_1PCT = 6.635
 
@@ -134,7 +136,7 @@ _LR_1PCT = 6.635
 def _correlation(frf: FRF, lags: np.ndarray) -> np.ndarray:
     """Correlation of the noise of two lines *lags* DFT lines apart (0 where independent; module docstring)."""
     chain = frf.chain
-    if chain is None or chain.estimator not in ("H1", "H2", "Hv") or chain.window is None:
+    if chain is None or chain.estimator not in _WELCH or chain.window is None:
         return (lags == 0).astype(float)
     a = window_taps(chain.window)
     m = a.size - 1
@@ -242,7 +244,7 @@ def estimate_noise(
         )
     log_f = np.log(np.maximum(f, spacing / 2))
     pooled = _pooled(ratio, log_f, p)
-    if chain is None or chain.estimator in ("H1", "H2", "Hv"):  # a periodic or stepped estimate does not leak
+    if chain is None or chain.estimator in _WELCH:  # a periodic or stepped estimate does not leak
         leak = np.maximum(np.abs(slope) ** 2 - pooled * gain, 0.0)  # the slope's square less its noise
         if chain is not None and chain.estimator == "H1" and chain.window == "hann" and frf.n_averages:
             # the law's coefficient for a Hann H1 of n averages: the pool again, of the noise's share alone
@@ -309,13 +311,14 @@ def _deleted(
     dx = 1.0 + sum(theta[:, d + i, None] * x**i for i in range(1, den + 1))
     c = np.concatenate([np.ones((h.size, 1)), -pinv[:, 0, :] * dx], axis=1)
     var = np.real(np.einsum("ni,nij,nj->n", np.conj(c), corr, c))
+    ratio = np.abs(h - theta[:, 0]) ** 2 / var
     if d < 1:
-        return np.abs(h - theta[:, 0]) ** 2 / var, rss, np.zeros(h.shape), np.zeros(h.shape)
-    b1 = theta[:, d + 1, None] if den else 0.0
-    slope = theta[:, 1] - (theta[:, 0] * theta[:, d + 1] if den else 0.0)
-    g = (pinv[:, 1, :] - b1 * pinv[:, 0, :]) * dx  # ∂slope/∂h_j to first order, as for ĥ_k
+        return ratio, rss, np.zeros(h.shape), np.zeros(h.shape)
+    b1 = theta[:, d + 1] if den else np.zeros(h.size)
+    slope = theta[:, 1] - theta[:, 0] * b1
+    g = (pinv[:, 1, :] - b1[:, None] * pinv[:, 0, :]) * dx  # ∂slope/∂h_j to first order, as for ĥ_k
     gain = np.real(np.einsum("ni,nij,nj->n", np.conj(g), corr[:, 1:, 1:], g))
-    return np.abs(h - theta[:, 0]) ** 2 / var, rss, slope, gain
+    return ratio, rss, slope, gain
 
 
 def _log_trend(x: np.ndarray, ratio: np.ndarray, keep: np.ndarray, half: int) -> np.ndarray:
