@@ -130,7 +130,7 @@ def _hold_aliases(frf: FRF, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     have none.
     """
     chain = frf.chain
-    if chain is None or chain.command_hold != "zero-order" or chain.fs_hz is None:
+    if chain is None or chain.command_hold != "zero-order" or chain.fs_hz is None or HOLD_ALIASES < 1:
         return np.zeros(0), np.zeros((f.size, 0))
     fs = float(chain.fs_hz)
     k = np.arange(1, HOLD_ALIASES + 1)
