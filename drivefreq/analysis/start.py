@@ -59,33 +59,58 @@ def _clean(frf: FRF) -> tuple[np.ndarray, np.ndarray]:
     return frf.f_hz[mask], frf.h[mask]
 
 
+def _levels(x: np.ndarray, op: Any) -> list[np.ndarray]:
+    """``op`` (np.maximum or np.minimum) over every run of ``2**l`` samples: ``levels[l][j] = op(x[j : j + 2**l])``."""
+    levels = [x]
+    while 2 ** len(levels) <= x.size:
+        prev, half = levels[-1], 2 ** (len(levels) - 1)
+        levels.append(op(prev[:-half], prev[half:]))
+    return levels
+
+
+def _range_min(lowest: list[np.ndarray], start: np.ndarray, stop: np.ndarray) -> np.ndarray:
+    """``min(x[start:stop])`` for each pair (``stop > start``), from :func:`_levels` of ``np.minimum``."""
+    level = np.floor(np.log2(stop - start)).astype(int)
+    out = np.empty(start.size)
+    for lv in np.unique(level):
+        k = level == lv
+        out[k] = np.minimum(lowest[lv][start[k]], lowest[lv][stop[k] - 2**lv])
+    return out
+
+
 def peaks(x: np.ndarray, *, prominence: float) -> list[int]:
     """Indices of local maxima of ``x`` with at least this topographic prominence, most prominent first.
 
     The prominence of a peak is its height above the higher of the two
     lowest points between it and the nearest higher sample on either side
-    (or the end of the data).
+    (or the end of the data) — scipy.signal's ``peak_prominences`` without
+    its 0.5 s import. A local maximum is higher than the sample before and no
+    lower than the one after. Whole-array: each peak's reach on either side
+    (how far the samples stay at or below it) is found by halving steps over
+    the maxima of runs of ``2**l`` samples, and the lowest sample within it
+    from the minima of such runs.
     """
     x = np.asarray(x, float)
     n = x.size
-    found = []
-    for i in range(1, n - 1):
-        if not (x[i] > x[i - 1] and x[i] >= x[i + 1]):
-            continue
-        left = x[:i][::-1]
-        higher = np.flatnonzero(left > x[i])
-        base_l = float(np.min(left[: higher[0]])) if higher.size else float(np.min(left))
-        right = x[i + 1 :]
-        higher = np.flatnonzero(right > x[i])
-        base_r = (
-            float(np.min(right[: higher[0]]))
-            if higher.size and higher[0] > 0
-            else (float(np.min(right)) if not higher.size else x[i])
-        )
-        prom = x[i] - max(base_l, base_r)
-        if prom >= prominence:
-            found.append((prom, i))
-    return [i for _, i in sorted(found, reverse=True)]
+    i = np.flatnonzero((x[1:-1] > x[:-2]) & (x[1:-1] >= x[2:])) + 1
+    if not i.size:
+        return []
+    highest, lowest = _levels(x, np.maximum), _levels(x, np.minimum)
+    height = x[i]
+    start, stop = i.copy(), i + 1  # x[start:stop] stays at or below the peak; grown by runs of 2**l
+    for lv in range(len(highest) - 1, -1, -1):
+        run, top = 2**lv, highest[lv]
+        left = start - run
+        ok = left >= 0
+        ok[ok] = top[left[ok]] <= height[ok]
+        start[ok] -= run
+        ok = stop + run <= n
+        ok[ok] = top[stop[ok]] <= height[ok]
+        stop[ok] += run
+    base = np.maximum(_range_min(lowest, start, i), _range_min(lowest, i + 1, stop))
+    prom = height - base
+    keep = prom >= prominence
+    return [int(j) for _, j in sorted(zip(prom[keep].tolist(), i[keep].tolist()), reverse=True)]
 
 
 def dips_and_peaks(
