@@ -386,16 +386,24 @@ def uncertainties(
     u = layout.to_internal(values)
     with one_blas_thread():
         jac = _fd_jacobian(problem, u) if using_reference() else problem.jacobian(u)
-        return _covariance(layout, problem, u, jac)
+        cov, ident, at_bound, rank = _covariance(layout, problem, u, jac)
+        if np.any(ident):
+            ident &= ~_moves_along_family(problem, u, jac, _relative_scale(layout, u), cov)
+        return cov, ident, at_bound, rank
+
+
+def _relative_scale(layout: Layout, u: np.ndarray) -> np.ndarray:
+    """Internal units per relative unit of each free parameter: 1 for a log coordinate, else its own size."""
+    return np.array(
+        [1.0 if layout.log[n] else max(abs(u[i]), layout.typ.get(n, 1.0)) for i, n in enumerate(layout.free)]
+    )
 
 
 def _covariance(
     layout: Layout, problem: Problem, u: np.ndarray, jac: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     p = len(layout.free)
-    scale = np.array(
-        [1.0 if layout.log[n] else max(abs(u[i]), layout.typ.get(n, 1.0)) for i, n in enumerate(layout.free)]
-    )
+    scale = _relative_scale(layout, u)
     at_bound = (u - problem.lo <= 1e-7 * scale) | (problem.hi - u <= 1e-7 * scale)
     free_cols = ~at_bound
     ident = np.zeros(p, bool)
@@ -420,3 +428,80 @@ def _covariance(
     sub = np.ix_(idx, idx)
     cov[sub] = c
     return cov, ident, at_bound, rank
+
+
+#: Distances along a flat direction of the fit at which the family is sampled, in relative units (the
+#: parameters' own sizes; a log coordinate's units): from a step where the valley is still straight to one
+#: that reaches members far along a family of equal FRFs (a factor e¹⁰ ≈ 2·10⁴ in an inertia the fit took
+#: towards 0, where the family's other members lie at the truth's 1e-4 kg·m² against the fit's 6e-8).
+_FAMILY_STEPS = (0.05, 0.2, 0.6, 1.5, 3.0, 6.0, 10.0)
+#: Gauss-Newton steps that bring a point stepped along a flat direction back to the valley's floor.
+_FAMILY_PROJECTIONS = 4
+
+
+def _moves_along_family(
+    problem: Problem, u: np.ndarray, jac: np.ndarray, scale: np.ndarray, cov: np.ndarray
+) -> np.ndarray:
+    """Which free parameters move by more than their standard error along the fit's flat directions.
+
+    Where the Jacobian (every free column, those on a bound too) has a null direction, the data leave a
+    family of parameter sets with equal FRFs (a load-side output with the torque constant held: the
+    transfer function has five numbers for six base parameters). The linearized covariance describes the
+    family only at the fit: a parameter that does not move along the null direction *there* gets a
+    standard error, though the family, which is curved, carries it elsewhere further on (the fit may end
+    where the motor inertia turns back along the family, and the truth be a member with a quarter of it);
+    and a parameter held on or near its bound makes the others look determined, though moving it off the
+    bound moves them along the family. So the family is followed from the fit, both ways where the bounds
+    allow, to the distances :data:`_FAMILY_STEPS`: each point is brought back to the valley's floor by
+    Gauss-Newton steps in the other directions and the null direction taken again there, as long as χ²
+    stays within one (Birge-scaled) unit of the fit's. A parameter that moves by more than its standard
+    error on the way is not determined to that standard error (a profile of the criterion along the
+    family, coarsely sampled). Returns a mask over the free parameters.
+    """
+    p = jac.shape[1]
+    v0 = _null_direction(jac * scale)
+    if v0 is None:
+        return np.zeros(p, bool)
+    r0 = problem.residual(u)
+    c0 = float(r0 @ r0)
+    birge = max(1.0, c0 / max(problem.n_rows - p, 1))
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None) * birge)  # NaN where not determined at the fit
+    spread = np.zeros(p)
+    for sign in (1.0, -1.0):
+        x, v, done = u, sign * v0, 0.0
+        for t in _FAMILY_STEPS:
+            step = np.clip(x + (t - done) * v * scale, problem.lo, problem.hi)
+            if np.allclose(step, x):
+                break  # a bound in this direction
+            step, jt = _back_to_floor(problem, step, v, scale)
+            r = problem.residual(step)
+            c = float(r @ r)
+            if not math.isfinite(c) or c - c0 > birge:
+                break
+            spread = np.maximum(spread, np.abs(step - u))
+            w = _null_direction(jt * scale)
+            if w is None:
+                break  # the valley ends here
+            x, v, done = step, (w if w @ v >= 0 else -w), t
+    return np.isfinite(std) & (spread > std)
+
+
+def _null_direction(j: np.ndarray) -> np.ndarray | None:
+    """The direction (unit, relative units) of a Jacobian's smallest singular value if it is null, else None."""
+    _, s, vt = np.linalg.svd(j, full_matrices=False)
+    if not s.size or not s[0] > 0 or s[-1] > _NULL_RTOL * s[0]:
+        return None
+    return vt[-1]
+
+
+def _back_to_floor(problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Newton steps from ``x`` in the directions orthogonal to ``v`` (relative units), within bounds;
+    returns the point and the Jacobian there."""
+    for _ in range(_FAMILY_PROJECTIONS):
+        r, jt = problem.evaluate(x, True)
+        j = jt * scale
+        j -= np.outer(j @ v, v)
+        d = np.linalg.lstsq(j, -r, rcond=1e-10)[0]
+        d -= v * (v @ d)
+        x = np.clip(x + d * scale, problem.lo, problem.hi)
+    return x, problem.evaluate(x, True)[1]

@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import MappingProxyType
 from typing import Any
@@ -512,6 +512,35 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
         start[slot.full("zeta_anti")] = swapped[0]["zeta"]
     data = result.prepared or prepare(result.frfs)
     return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
+
+
+def with_rival_reading(result: FitResult, rival: FitResult) -> FitResult:
+    """A copy of ``result`` whose parameters the equally good ``rival`` reading places elsewhere have no
+    standard error.
+
+    Where two readings of the same data fit within the diagnosis's threshold (the drive's pair and a
+    structural mode's exchanged, :func:`swapped_reading`), a standard error holds only within its reading:
+    a parameter whose value under the rival lies outside its ±2σ is not determined by these data, and its
+    note gives the rival's value. The others keep theirs; the correlations are cut to them.
+    """
+    params = dict(result.parameters)
+    for name, q in result.parameters.items():
+        other = rival.parameters.get(name)
+        if q.std is None or other is None or abs(other.value - q.value) <= 2.0 * q.std:
+            continue
+        params[name] = ParameterEstimate(
+            value=q.value,
+            std=None,
+            unit=q.unit,
+            note=f"two readings fit these data; the other gives {other.value:.4g}",
+        )
+    keep = [i for i, n in enumerate(result.correlation_names) if params[n].std is not None]
+    return replace(
+        result,
+        parameters=MappingProxyType(params),
+        correlation_names=tuple(result.correlation_names[i] for i in keep),
+        correlations=np.array(result.correlations)[np.ix_(keep, keep)],
+    )
 
 
 def _drive_at_mode(result: FitResult, index: int) -> list[dict[str, float]]:

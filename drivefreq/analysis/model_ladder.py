@@ -32,7 +32,7 @@ from ._params import resolve_effect
 from .ambiguity import Ambiguity
 from .bands import FailingBand, failing_bands
 from .diagnosis import MIN_IMPROVEMENT, Diagnosis, _check_workers, delta_criterion, diagnose_fit
-from .fitting import FitResult, fit, refit, swapped_reading, without_effect
+from .fitting import FitResult, fit, refit, swapped_reading, with_rival_reading, without_effect
 from .identifiable import NotIdentifiable, effect_reason
 from .stats import NOISE_TOLERANCE
 
@@ -284,8 +284,13 @@ def _drive_takes_the_lowest_pair(
     compliance shows as a resonance without an anti-resonance beside it,
     and the exchanged reading needs a strong mode (its anti-resonance at
     the structure's pair, its resonance at the drive's) for the same poles
-    and zeros: there, within the threshold, the reading with the weaker
-    structural mode is kept, and a motor-side measurement is the test.
+    and zeros: there every structural mode, above the drive's resonance as
+    well as below, is exchanged with it, the reading with the weaker
+    structural mode is kept within the threshold, and a motor-side
+    measurement is the test. Where the two readings both fit, the
+    parameters they place apart lose their standard errors
+    (:func:`~drivefreq.analysis.fitting.with_rival_reading`): each holds
+    only within its reading.
     """
     out: list[Ambiguity] = []
     if current.layout.structure.name != "two-inertia":
@@ -294,8 +299,9 @@ def _drive_takes_the_lowest_pair(
     if not torsional:
         return current, ()
     f_drive = torsional[0]
+    load_side = all(f.output.startswith("load") for f in current.frfs if f.input == "current")
     for i, effect in enumerate(current.effects):
-        if getattr(effect, "name", "") != "structural-mode" or not effect.f_hz < f_drive:
+        if getattr(effect, "name", "") != "structural-mode" or not (load_side or effect.f_hz < f_drive):
             continue
         try:
             other = swapped_reading(current, i, noise_tolerance=noise_tolerance)
@@ -308,7 +314,7 @@ def _drive_takes_the_lowest_pair(
             continue
         if cost <= -min_improvement:  # a better minimum the steps missed: no question which
             return other, ()
-        if all(f.output.startswith("load") for f in current.frfs if f.input == "current"):
+        if load_side:
             kept = current if effect.strength <= other.effects[i].strength else other
             what, rule = (
                 "resonances",
@@ -331,5 +337,5 @@ def _drive_takes_the_lowest_pair(
                 next_test=test,
             )
         )
-        return kept, tuple(out)
+        return with_rival_reading(kept, other if kept is current else current), tuple(out)
     return current, ()

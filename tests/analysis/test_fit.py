@@ -232,6 +232,54 @@ def test_a_load_side_output_with_kt_held_leaves_every_base_parameter_undetermine
         assert r.parameters[name].std is None, name
 
 
+# Drives with the load damping 0 (on its search bound) whose load-side fits, with Kt held, end at a member of
+# the family of equal FRFs where the linearized covariance alone gave some base parameters a standard error
+# the family does not respect (the truth, another member, 5–10 σ away): the motor inertia a quarter of the
+# load's, and a heavily damped motor at four times the load's inertia, alone and with a structural mode.
+_FAMILY_DRIVES = {
+    "light motor": (dict(Jm=9.945e-05, Jl=2.4513e-04, Bm=2.6439e-03, k=0.5832, c=4.5909e-04, Kt=0.09499), (7.0, 45.0)),
+    "damped motor": (dict(Jm=4.428e-3, Jl=1.9723e-2, Bm=0.4098, k=120.46, c=0.02550, Kt=0.37705), (9.7, 177.0)),
+    "damped motor, a mode": (
+        dict(Jm=4.428e-3, Jl=1.9723e-2, Bm=0.4098, k=120.46, c=0.02550, Kt=0.37705, modes=[(45.7, 0.055, 0.11)]),
+        (9.7, 177.0),
+    ),
+}
+
+
+@pytest.mark.parametrize("drive", list(_FAMILY_DRIVES))
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_base_parameter_is_given_a_standard_error_only_if_the_family_of_equal_frfs_keeps_it(drive, seed):
+    # The FRF current → load acceleration leaves a one-parameter family of drives (test above). The truth
+    # is a member; the fit ends at another. A standard error that the family's other members exceed is no
+    # measurement: every base parameter reported with one must hold the truth within 4 σ (a 1-in-15 000
+    # event for a Gaussian estimate). Before the fit followed the null directions, the shaft damping came
+    # out 4.6 and 5.6 σ from the truth ("light motor") and the load inertia 10 σ ("damped motor", seed 2).
+    # The structural mode's frequency does not move along the family: it keeps its standard error.
+    from tests.analysis.outside_sim import Drive, frf_of, simulate_linear
+
+    p, (f_lo, f_hi) = _FAMILY_DRIVES[drive]
+    d = Drive(**p, Bl=0.0)
+    u, y = simulate_linear(
+        d, output="load-acceleration", fs_hz=1000.0, duration_s=60.0, f_max_hz=1.2 * f_hi, noise_rel=0.02, seed=seed
+    )
+    frf = frf_of(u, y, fs_hz=1000.0, nperseg=2048, f_lo_hz=f_lo, f_hi_hz=f_hi, output="load-acceleration")
+    effects = [f"structural-mode:f_hz={m[0]}" for m in p.get("modes", [])]
+    r = fit([frf], "two-inertia", effects=effects, fixed={"torque_constant": p["Kt"]})
+    truth = {
+        "inertia_motor": p["Jm"],
+        "inertia_load": p["Jl"],
+        "damping_motor": p["Bm"],
+        "stiffness": p["k"],
+        "shaft_damping": p["c"],
+    }
+    for name, want in truth.items():
+        q = r.parameters[name]
+        assert q.std is None or abs(q.value - want) <= 4 * q.std, (name, q.value, want, q.std)
+    if effects:
+        q = r.parameters["structural-mode.f_hz"]
+        assert q.std is not None and abs(q.value - p["modes"][0][0]) <= 4 * q.std
+
+
 def test_a_fit_result_pickles_to_an_equal_read_only_copy():
     # the main job's second process draws sections from the comparison's fits: they cross a process boundary
     import pickle

@@ -147,3 +147,46 @@ def test_on_a_load_side_output_the_weaker_mode_reading_is_kept_and_the_motor_sid
     assert c.fit.structure == "two-inertia+structural-mode" and c.fit.statistics.within_noise
     assert c.fit.parameters["structural-mode.f_hz"].value == pytest.approx(19.14, rel=0.02)
     assert any("motor-side" in a.next_test for a in c.ladder.ambiguities)
+
+
+def test_on_a_load_side_output_a_mode_fitted_above_the_drive_is_reread_too():
+    # tests/data/mode-above-load-side: case c0012 of the campaign (its own simulator and writer): load angle
+    # through two leaky integrators, two levels; a structural mode at 41.05 Hz (strength 0.271) in the current
+    # path of a drive whose torsional resonance is at 120.0 Hz. The ladder ended with the drive at 41 Hz and a
+    # mode of strength 9.1 at 119.9 Hz; the reread exchanged only modes below the drive's resonance, so the
+    # weaker-mode reading was never tried and the mode was reported at 119.9 ± 0.35 Hz (224 σ from the truth)
+    c = compare(
+        [read_frf(p) for p in sorted((TEST_DATA / "mode-above-load-side").glob("*.csv"))],
+        "two-inertia",
+        fixed={"torque_constant": 1.8392312850139356},
+    )
+    assert c.fit.structure == "two-inertia+structural-mode" and c.fit.statistics.within_noise
+    f = c.fit.parameters["structural-mode.f_hz"]
+    assert f.value == pytest.approx(41.05, rel=0.05)
+    assert any("motor-side" in a.next_test for a in c.ladder.ambiguities)
+    # both readings fit: the mode's frequency holds only within its reading, and the note gives the other's;
+    # the notch's damping, which both readings place alike, keeps its standard error
+    assert f.std is None and "the other gives 119.9" in f.note
+    assert c.fit.parameters["structural-mode.zeta_anti"].std is not None
+
+
+def test_where_two_readings_fit_the_parameters_they_place_apart_have_no_standard_error():
+    # tests/data/two-readings-motor-side: case c0295 of the campaign: motor velocity, a periodic estimate
+    # without uncertainty columns (noise estimated from the FRF); a drive at 116.0 Hz (ζ 0.148) with a
+    # structural mode at 88.2 Hz (strength 0.062). Both readings of the two pairs fit within the threshold and
+    # the lower is taken as the drive's: the truth is the other reading. Its parameters were reported with
+    # standard errors of that reading alone (inertia_motor 0.001858 ± 1.1e-6 against the truth's 0.000895:
+    # 857 σ). Each now has none, and its note gives the other reading's value, which is the truth's
+    c = compare(
+        [read_frf(TEST_DATA / "two-readings-motor-side" / "c0295_L1.csv")],
+        "two-inertia",
+        fixed={"torque_constant": 0.27591634923100966},
+    )
+    assert c.fit.structure == "two-inertia+structural-mode"
+    assert any("load-side" in a.next_test for a in c.ladder.ambiguities)
+    truth = {"inertia_motor": 0.000895, "inertia_load": 0.001088, "stiffness": 261.0, "structural-mode.f_hz": 88.25}
+    for name, want in truth.items():
+        q = c.fit.parameters[name]
+        assert q.std is None, name
+        other = float(q.note.rsplit(" ", 1)[-1])
+        assert other == pytest.approx(want, rel=0.05), (name, q.note)
