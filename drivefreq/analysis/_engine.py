@@ -69,6 +69,17 @@ def _response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
     return h * chain_factor(frf, f)
 
 
+def measured_response(model: Any, linear: tuple, frf: FRF, f: np.ndarray) -> np.ndarray:
+    """What the test of ``frf`` records of the model at the lines ``f`` (Hz): the response through the
+    chain, plus the zero-order hold's aliases where the test has one (:func:`_hold_aliases`); the
+    estimator's smoothing (the stencil) is left out, being the estimate's, not the drive's."""
+    h = _response(model, linear, frf, f)
+    offsets, weights = _hold_aliases(frf, f)
+    for i, a in enumerate(offsets):
+        h = h + weights[:, i] * _response(model, linear, frf, f + a)
+    return h
+
+
 #: ``stencil=NO_STENCIL``: compare the model line by line, whatever the FRFs' chains say.
 NO_STENCIL = EstimatorStencil(offsets_hz=(0.0,), weights=(1.0,))
 

@@ -63,7 +63,7 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, EffectInterface, StructuralMode, WithEffects
 from . import start as _start
-from ._engine import EstimatorStencil, _Data, _models, _response, optimize, prepare, responses, uncertainties
+from ._engine import EstimatorStencil, _Data, _models, measured_response, optimize, prepare, responses, uncertainties
 from ._params import Layout, make_layout, resolve_effect, structure_info
 from .start import effect_starts
 from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors
@@ -191,6 +191,10 @@ class FitResult:
 def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     """A model's response at the lines, quantities and excitation level of a measured FRF.
 
+    What the FRF's test records of the model: through its measurement chain
+    (hold, sensors), with a zero-order hold's aliases where the test has one
+    — as the fit compares it — but without the estimator's smoothing.
+
     Parameters
     ----------
     model : LinearModel or WithEffects
@@ -215,7 +219,7 @@ def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     base, linear = (model.model, tuple(model.effects)) if isinstance(model, WithEffects) else (model, ())
     keep = frf.f_hz > 0
     h = np.zeros(frf.f_hz.shape, complex)
-    h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
+    h[keep] = measured_response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
     return FRF(
         f_hz=frf.f_hz,
         h=h,

@@ -91,10 +91,10 @@ def test_a_zero_order_held_test_is_compared_with_the_hold_s_aliases(monkeypatch)
     ad, bd, cd, dd, _ = signal.cont2discrete(linear_system(Drive(**BASE), "motor-velocity"), 1 / fs, method="zoh")
     f = np.arange(1.0, 125.0, 0.5)
     z = np.exp(2j * np.pi * f / fs)
-    h = np.array([(cd @ np.linalg.solve(zk * np.eye(3) - ad, bd) + dd)[0, 0] for zk in z])
+    exact = np.array([(cd @ np.linalg.solve(zk * np.eye(3) - ad, bd) + dd)[0, 0] for zk in z])
     rng = np.random.default_rng(2)
-    std = 0.003 * np.abs(h)
-    h = h + std * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size)) / np.sqrt(2)
+    std = 0.003 * np.abs(exact)
+    h = exact + std * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size)) / np.sqrt(2)
     chain = MeasurementChain(fs_hz=fs, command_hold="zero-order", estimator="periodic")
     frf = FRF(f_hz=f, h=h, std=std, input="current", output="motor-velocity", chain=chain)
     r = fit([frf], "two-inertia", fixed={"torque_constant": BASE["Kt"]})
@@ -102,5 +102,8 @@ def test_a_zero_order_held_test_is_compared_with_the_hold_s_aliases(monkeypatch)
     for name, truth in (("inertia_motor", BASE["Jm"]), ("stiffness", BASE["k"])):
         p = r.parameters[name]
         assert abs(p.value - truth) < 3 * p.std, name
+    # the fit's prediction of the test (the report's curves) carries the aliases too: within 0.3 % of the
+    # exact sampled response (the fitted parameters' own error), where the hold's factor alone misses by 5 %
+    assert np.max(np.abs(r.predict(frf).h / exact - 1)) < 3e-3
     monkeypatch.setattr(engine, "HOLD_ALIASES", 0)  # the hold's factor alone: the aliases miss by up to 5 %
     assert not fit([frf], "two-inertia", fixed={"torque_constant": BASE["Kt"]}).statistics.within_noise
