@@ -20,6 +20,9 @@ def test_reference_frf_reads_with_its_provenance():
     assert (frf.input, frf.output, len(frf)) == ("current", "motor-angle", 240)
     np.testing.assert_array_equal(frf.f_hz, np.arange(11.0, 251.0))
     assert "a15dadc2e756" in frf.metadata["source"]
+    # the file states its estimator (a per-period average: exact lines), so a comparison does not have to
+    # guess between an exact and a Hann-windowed reading; before, it was written without the chain's keys
+    assert (frf.chain.estimator, frf.chain.window, frf.chain.fs_hz) == ("periodic", "boxcar", 2500.0)
     # the data's README: a lightly damped anti-resonance in the low 50s and a resonance in the high 70s;
     # on the velocity (jω·angle) the dip and the peak are local extremes of |h|
     vel = np.abs(frf.to_output("motor-velocity").h)
