@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import MappingProxyType
 from typing import Any
@@ -63,7 +63,7 @@ from ..errors import ParameterError
 from ..frf import FRF
 from ..models.effects import Effect, EffectInterface, StructuralMode, WithEffects
 from . import start as _start
-from ._engine import EstimatorStencil, _Data, _models, _response, optimize, prepare, responses, uncertainties
+from ._engine import EstimatorStencil, _Data, _models, measured_response, optimize, prepare, responses, uncertainties
 from ._params import Layout, make_layout, resolve_effect, structure_info
 from .start import effect_starts
 from .stats import NOISE_TOLERANCE, ErrorStatistics, error_statistics, line_errors
@@ -191,6 +191,10 @@ class FitResult:
 def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     """A model's response at the lines, quantities and excitation level of a measured FRF.
 
+    What the FRF's test records of the model: through its measurement chain
+    (hold, sensors), with a zero-order hold's aliases where the test has one
+    — as the fit compares it — but without the estimator's smoothing.
+
     Parameters
     ----------
     model : LinearModel or WithEffects
@@ -215,7 +219,7 @@ def predict(model: Any, frf: FRF, *, nonlinear: Sequence[Any] = ()) -> FRF:
     base, linear = (model.model, tuple(model.effects)) if isinstance(model, WithEffects) else (model, ())
     keep = frf.f_hz > 0
     h = np.zeros(frf.f_hz.shape, complex)
-    h[keep] = _response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
+    h[keep] = measured_response(_models(base, tuple(nonlinear), [frf])[0], linear, frf, frf.f_hz[keep])
     return FRF(
         f_hz=frf.f_hz,
         h=h,
@@ -512,6 +516,35 @@ def swapped_reading(result: FitResult, index: int, *, noise_tolerance: float = N
         start[slot.full("zeta_anti")] = swapped[0]["zeta"]
     data = result.prepared or prepare(result.frfs)
     return finish(result.layout, data, [start], result.scale_note, noise_tolerance, screen=1, keep=1, polish=200)
+
+
+def with_rival_reading(result: FitResult, rival: FitResult) -> FitResult:
+    """A copy of ``result`` whose parameters the equally good ``rival`` reading places elsewhere have no
+    standard error.
+
+    Where two readings of the same data fit within the diagnosis's threshold (the drive's pair and a
+    structural mode's exchanged, :func:`swapped_reading`), a standard error holds only within its reading:
+    a parameter whose value under the rival lies outside its ±2σ is not determined by these data, and its
+    note gives the rival's value. The others keep theirs; the correlations are cut to them.
+    """
+    params = dict(result.parameters)
+    for name, q in result.parameters.items():
+        other = rival.parameters.get(name)
+        if q.std is None or other is None or abs(other.value - q.value) <= 2.0 * q.std:
+            continue
+        params[name] = ParameterEstimate(
+            value=q.value,
+            std=None,
+            unit=q.unit,
+            note=f"two readings fit these data; the other gives {other.value:.4g}",
+        )
+    keep = [i for i, n in enumerate(result.correlation_names) if params[n].std is not None]
+    return replace(
+        result,
+        parameters=MappingProxyType(params),
+        correlation_names=tuple(result.correlation_names[i] for i in keep),
+        correlations=np.array(result.correlations)[np.ix_(keep, keep)],
+    )
 
 
 def _drive_at_mode(result: FitResult, index: int) -> list[dict[str, float]]:
