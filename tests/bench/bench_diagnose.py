@@ -18,7 +18,8 @@ are tried beside the three linear ones), with 2000 and with 8000 lines each.
   residual (which is itself faster than that engine's, so the ratio is a
   lower bound).
 - printed: both times (wall; the process's CPU time over all its threads;
-  the load average), both diagnoses' suggestions, and the largest
+  the load average), ours once more with the candidates one after another
+  (``workers=1``: what the threads give), both diagnoses' suggestions, and the largest
   difference of any fitted parameter (base fit and every candidate) in units
   of the baseline's σ. Both paths are warmed up on a small problem first.
 
@@ -148,11 +149,13 @@ def main() -> None:
         for _ in range(args.repeat):
             wall, cpu, load, ours = timed(lambda data=data: diagnose(data, "two-inertia"))
             runs.append((wall, cpu, load))
+        serial = timed(lambda data=data: diagnose(data, "two-inertia", workers=1))
         t_base, c_base, l_base, base = timed(lambda data=data: _reference(data))
         diff, where = max_sigma_difference(ours, base)
         same = [s.effect for s in ours.suggestions] == [s.effect for s in base.suggestions]
         print(f"\n{n} lines × 2 FRFs")
         print("  ours:     " + ", ".join(f"{w:.2f} s (cpu {c:.2f} s, load {ld:.1f})" for w, c, ld in runs))
+        print(f"  ours, workers=1: {serial[0]:.2f} s (cpu {serial[1]:.2f} s, load {serial[2]:.1f})")
         print(f"  baseline: {t_base:.2f} s (cpu {c_base:.2f} s, load {l_base:.1f})")
         print(f"  ours:     {ours.message}")
         print(f"            suggestions: {suggestions(ours)}")
