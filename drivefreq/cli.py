@@ -330,7 +330,8 @@ def model_cmd(axis: str, model: jobs.axes.Structure | None, as_json: bool, axes_
     default="auto",
     show_default=True,
     help="Processes for the job: 2 runs independent parts in a second process, 1 runs all here, "
-    "auto uses a second process when a core is free for it (1-minute load average). The report "
+    "auto uses a second process when a core is free for it now (the tasks runnable at this instant; "
+    "the 1-minute load average where the platform does not say). The report "
     "is the same either way.",
 )
 @axes_file_option

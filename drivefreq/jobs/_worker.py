@@ -26,29 +26,69 @@ __all__: list[str] = []
 #: How often the worker checks that its parent is alive, s.
 _WATCH_S = 0.2
 
-#: Cores that must be free (of the 1-minute load average) for a second process to pay: one for this process
-#: and most of one for the other (chosen). Measured on the shared 2-core machine with other work on it (load
-#: 2.4-3.5): a second process made the main job 1.4-2.2x slower, since it takes the core the first process and
-#: the diagnosis's threads would otherwise have (tests/bench/bench_bode.py).
+#: Cores that must be free *now* for a second process to pay: one for this process and most of one for the
+#: other (chosen). Measured on the shared 2-core machine (tests/bench/bench_bode.py): on idle cores a second
+#: process takes the main job from 7.2 s to 4.7 s; with other work on the machine (load 2.4-3.5) it made the
+#: job 1.4-2.2x slower, since it takes the core the first process would otherwise have.
 FREE_CORES_NEEDED = 1.5
 
+#: Where Linux says how many tasks are runnable at this instant: the 4th field of ``/proc/loadavg``,
+#: ``runnable/total`` (the reading thread is one of the runnable).
+_LOADAVG = "/proc/loadavg"
 
-def cores_free() -> tuple[float, int]:
-    """``(cores free, cores)``: the cores this process may run on (its affinity mask, where the platform has
-    one) less the 1-minute load average (0 where the platform has none)."""
+#: Reads of :data:`_LOADAVG` (the median is taken, so that a task woken for an instant is not counted) and the
+#: pause between them, s: about 10 ms in all.
+_SAMPLES, _GAP_S = 3, 0.005
+
+
+def _read_loadavg() -> str:
+    with open(_LOADAVG, encoding="ascii") as f:
+        return f.read()
+
+
+def busy_now() -> int | None:
+    """Tasks of other processes runnable at this instant (Linux), None where the platform does not say.
+
+    The median of :data:`_SAMPLES` reads of the runnable count in
+    :data:`_LOADAVG`, less this reading thread. Unlike the 1-minute load
+    average, it does not count work that has ended: on the 2-core machine
+    the average stays at 0.8-1 for a minute after a main job (a user's
+    previous command, a benchmark's previous run) while both cores are idle.
+    A task that computes is runnable all the time, so each other
+    computation counts (each thread of it).
+    """
+    counts = []
+    for i in range(_SAMPLES):
+        if i:
+            time.sleep(_GAP_S)
+        try:
+            counts.append(int(_read_loadavg().split()[3].split("/")[0]))
+        except (OSError, IndexError, ValueError):  # no such file (not Linux), or not its format
+            return None
+    return max(sorted(counts)[len(counts) // 2] - 1, 0)
+
+
+def cores_free() -> tuple[float, int, str]:
+    """``(cores free, cores, how it was read)``: the cores this process may run on (its affinity mask, where the
+    platform has one) less those busy now (:func:`busy_now`), or, where the platform cannot say, less the
+    1-minute load average (0 where there is none either)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    busy = busy_now()
+    if busy is not None:
+        return float(cores - busy), cores, "now"
     try:
         load = os.getloadavg()[0]
     except (AttributeError, OSError):
         load = 0.0
-    return cores - load, cores
+    return cores - load, cores, "of the 1-minute load average"
 
 
 def second_process_pays() -> tuple[bool, str]:
-    """Whether a second process would have a core of its own (:data:`FREE_CORES_NEEDED`), and why in words."""
-    free, cores = cores_free()
+    """Whether a second process would have a core of its own (:data:`FREE_CORES_NEEDED` of
+    :func:`cores_free`), and why in words."""
+    free, cores, how = cores_free()
     pays = free >= FREE_CORES_NEEDED
-    return pays, f"{'a second process' if pays else 'one process'}: {max(free, 0.0):.1f} of {cores} cores free"
+    return pays, f"{'a second process' if pays else 'one process'}: {max(free, 0.0):.1f} of {cores} cores free {how}"
 
 
 class _Done:

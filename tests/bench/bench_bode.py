@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
             )
             ours.append(wall)
             ours_cpu.append(cpu)
-            chose.append(next((ln.split(":")[0].strip() for ln in err.splitlines() if "cores free" in ln), "?"))
+            chose.append(next((ln.strip().rsplit(None, 2)[0] for ln in err.splitlines() if "cores free" in ln), "?"))
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
                 wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
                 doc = json.loads(text.strip().splitlines()[-1])

@@ -79,7 +79,8 @@ def test_verbose_prints_the_time_of_each_stage(default_runs):
     assert names[-1] == "total" and {"model", "sections", "html", "write"} <= set(names)
     assert {"loop design", "loop design (parallel)"} & set(names)
     # the command says whether it used a second process, and why
-    assert any(re.fullmatch(r"(a second process|one process): \d+\.\d of \d+ cores free", n) for n in names)
+    chose = r"(a second process|one process): \d+\.\d of \d+ cores free (now|of the 1-minute load average)"
+    assert any(re.fullmatch(chose, n) for n in names)
     # stages run in a second process overlap the others and are not part of the sum
     parts = sum(
         float(t) for n, t in stages if n.strip() != "total" and "(parallel)" not in n and not n.startswith("of which")

@@ -250,20 +250,64 @@ def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
 
 
-@pytest.mark.parametrize(
-    "load,cores,pays",
-    [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False), (2.4, 4, True), (2.6, 4, False)],
-)
-def test_a_second_process_is_used_only_when_a_core_is_free_for_it(monkeypatch, load, cores, pays):
+def _machine(monkeypatch, *, cores, runnable=None, load=0.0):
+    """The readings of :mod:`drivefreq.jobs._worker`: *cores* in the affinity mask, the runnable counts of the
+    successive reads of /proc/loadavg (None: no such file) and the 1-minute load average."""
     import os
 
     import drivefreq.jobs._worker as w
 
+    reads = iter(runnable or ())
+
+    def read():
+        if runnable is None:
+            raise FileNotFoundError("/proc/loadavg")
+        return f"{load:.2f} 0.50 0.40 {next(reads)}/312 4242\n"
+
+    monkeypatch.setattr(w, "_read_loadavg", read)
+    monkeypatch.setattr(w.time, "sleep", lambda s: None)
     monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
+    return w
+
+
+@pytest.mark.parametrize(
+    "runnable,cores,pays,free",
+    [
+        ((1, 1, 1), 2, True, 2),  # only the reader runs: both cores free, whatever the load average says
+        ((2, 2, 2), 2, False, 1),  # one other task computes: one core free, not enough (FREE_CORES_NEEDED 1.5)
+        ((1, 4, 1), 2, True, 2),  # a task woken for one read of three: the median does not count it
+        ((2, 1, 2), 2, False, 1),
+        ((6, 5, 6), 2, False, 0),  # a campaign and a test run: no core free (shown as 0, not -4)
+        ((3, 3, 3), 4, True, 2),  # 2 others on 4 cores
+        ((4, 4, 4), 4, False, 1),
+    ],
+)
+def test_a_second_process_is_used_only_when_a_core_is_free_for_it_now(monkeypatch, runnable, cores, pays, free):
+    w = _machine(monkeypatch, cores=cores, runnable=runnable, load=1.9)  # the average of the last minute is ignored
+    ok, why = w.second_process_pays()
+    assert ok is pays
+    assert why == f"{'a second process' if pays else 'one process'}: {free:.1f} of {cores} cores free now"
+
+
+@pytest.mark.parametrize(
+    "load,cores,pays",
+    [(0.2, 2, True), (0.5, 2, True), (0.6, 2, False), (3.5, 2, False), (2.4, 4, True), (2.6, 4, False)],
+)
+def test_without_a_runnable_count_the_rule_falls_back_on_the_load_average(monkeypatch, load, cores, pays):
+    w = _machine(monkeypatch, cores=cores, runnable=None, load=load)
+    assert w.busy_now() is None
     ok, why = w.second_process_pays()
     assert ok is pays  # 1.5 cores free of the 1-minute load: FREE_CORES_NEEDED
-    assert why == f"{'a second process' if pays else 'one process'}: {max(cores - load, 0):.1f} of {cores} cores free"
+    chose = "a second process" if pays else "one process"
+    assert why == f"{chose}: {max(cores - load, 0):.1f} of {cores} cores free of the 1-minute load average"
+
+
+def test_a_runnable_count_not_in_the_expected_format_falls_back_on_the_load_average(monkeypatch):
+    w = _machine(monkeypatch, cores=2, load=0.2)
+    monkeypatch.setattr(w, "_read_loadavg", lambda: "0.20 0.50 0.40\n")  # a platform's file without the 4th field
+    assert w.busy_now() is None
+    assert w.second_process_pays() == (True, "a second process: 1.8 of 2 cores free of the 1-minute load average")
 
 
 def test_bode_to_file_reads_its_data_files_with_the_quantities_and_record(tmp_path, monkeypatch):
