@@ -237,8 +237,10 @@ def _bode(
     if measurements:
         with timer.stage("comparison"), _whole(progress, "fitting and diagnosing"):
             try:
-                # beside the second process, the candidates' threads (GIL-bound) would only contend with it
-                ladder = compare_model(measurements, model, refine=refine, workers=1 if in_parallel else None).ladder
+                # the candidates on one thread: their threads hold the GIL for most of a fit, so on two free
+                # cores they made the comparison slower (3.2 s against 2.0 s, 2026-12-17), and beside a second
+                # process they would contend with it
+                ladder = compare_model(measurements, model, refine=refine, workers=1).ladder
             except FitError as exc:
                 failures.append(f"comparison: {exc}")
                 omitted.append(("Where the model fails; What is missing", f"the comparison failed: {exc}"))
