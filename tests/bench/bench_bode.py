@@ -23,9 +23,12 @@ a user's imports and the second process's start are paid every time):
   sections 4–6 and the loop design), to see what the second process pays:
   ``baseline_s``.
 
-Prints the median of each phase for both job variants, then the last line
-``RESULT bode ours_s=… baseline_s=… ratio=… target_s=4 …`` with the phases
-of the ``ours`` variant.
+Prints the median of each phase for both job variants, the cores that other
+work on the machine kept busy during each run (``/proc/stat``: on a shared
+machine a wall-clock figure means something only beside it), then the last
+line ``RESULT bode ours_s=… baseline_s=… ratio=… target_s=4 …`` with the
+phases of the ``ours`` variant and ``others_max=``, the most of those cores
+in any run.
 """
 
 from __future__ import annotations
@@ -103,9 +106,20 @@ def _pythonpath() -> list[str]:
     return [str(REPO), *(p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p)]
 
 
-def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
-    """``(wall s, CPU s, stdout, stderr)`` of *cmd* in a fresh process."""
-    c0, t0 = _cpu(), time.time()
+def _busy_core_s() -> float:
+    """Busy core-seconds of the whole machine since boot (``/proc/stat``; NaN where there is none)."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            ticks = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return float("nan")
+    return (sum(ticks) - ticks[3] - ticks[4]) / os.sysconf("SC_CLK_TCK")  # all but idle and iowait
+
+
+def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str, float]:
+    """``(wall s, CPU s, stdout, stderr, others)`` of *cmd* in a fresh process; *others* is the cores the rest of
+    the machine kept busy meanwhile, on average (its busy time less the run's CPU, over the run's wall clock)."""
+    c0, t0, b0 = _cpu(), time.time(), _busy_core_s()
     proc = subprocess.run(
         cmd,
         capture_output=True,
@@ -115,9 +129,10 @@ def _run(cmd: list[str], cwd: str) -> tuple[float, float, str, str]:
         check=False,
     )
     dt, cpu = time.time() - t0, _cpu() - c0
+    others = max((_busy_core_s() - b0 - cpu) / dt, 0.0)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd[:4])} … failed: {proc.stderr.strip()[-2000:]}")
-    return dt, cpu, proc.stdout, proc.stderr
+    return dt, cpu, proc.stdout, proc.stderr, others
 
 
 #: The phases of the table: RESULT key and row label.
@@ -198,15 +213,18 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="drivefreq-bench-") as tmp:
         out = str(Path(tmp) / "report.html")
         ours, ours_cpu, chose, tables, cpu_tables, package = [], [], [], {"parallel": [], "one process": []}, [], ""
+        others: dict[str, list[float]] = {"ours": [], "parallel": [], "one process": []}
         for _ in range(args.repeat):
-            wall, cpu, _, err = _run(
+            wall, cpu, _, err, busy = _run(
                 [sys.executable, "-m", "drivefreq", "bode", "--axis", args.axis, "--out", out, "--verbose"], tmp
             )
             ours.append(wall)
             ours_cpu.append(cpu)
+            others["ours"].append(busy)
             chose.append(next((ln.strip().rsplit(None, 2)[0] for ln in err.splitlines() if "cores free" in ln), "?"))
             for mode, label in (("parallel", "parallel"), ("sequential", "one process")):
-                wall, cpu, text, _ = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
+                wall, cpu, text, _, busy = _run([sys.executable, "-c", _DRIVER, args.axis, out, mode], tmp)
+                others[label].append(busy)
                 doc = json.loads(text.strip().splitlines()[-1])
                 package = doc["package"]
                 tables[label].append({**phases(doc, wall), "cpu": cpu})
@@ -230,11 +248,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  {'the command (ours), every run: wall':<46}{'  '.join(f'{x:.2f}' for x in ours)}")
     print(f"  {'                               CPU':<46}{'  '.join(f'{x:.2f}' for x in ours_cpu)}")
     print(f"  {'                               chose':<46}{'; '.join(chose)}")
+    print("  cores other work kept busy during each run (/proc/stat):")
+    for label, values in others.items():
+        print(f"    {label:<44}{'  '.join(f'{x:.2f}' for x in values)}")
     fields = " ".join(f"{k}_s={v:.2f}" for k, v in med["parallel"].items() if k != "wall")
     print(
         f"RESULT bode ours_s={t_ours:.2f} ours_cpu_s={statistics.median(ours_cpu):.2f} baseline_s={t_base:.2f} "
         f"ratio={t_base / t_ours:.2f} "
-        f"target_s={TARGET_S:g} meets_target={'yes' if t_ours < TARGET_S else 'no'} {fields}"
+        f"target_s={TARGET_S:g} meets_target={'yes' if t_ours < TARGET_S else 'no'} {fields} "
+        f"others_max={max(x for values in others.values() for x in values):.2f}"
     )
     return 0
 
