@@ -470,39 +470,44 @@ def _moves_along_family(
     family, coarsely sampled). Returns a mask over the free parameters.
     """
     p = jac.shape[1]
-    v0 = _null_direction(jac * scale)
-    if v0 is None:
-        return np.zeros(p, bool)
+    moved = np.zeros(p, bool)
+    null = _null_directions(jac * scale)
+    if not null.size:
+        return moved
     r0 = problem.residual(u)
     c0 = float(r0 @ r0)
     birge = max(1.0, c0 / max(problem.n_rows - p, 1))
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None) * birge)  # NaN where not determined at the fit
     spread = np.zeros(p)
-    for sign in (1.0, -1.0):
-        x, v, done = u, sign * v0, 0.0
-        for t in _FAMILY_STEPS:
-            step = np.clip(x + (t - done) * v * scale, problem.lo, problem.hi)
-            if np.allclose(step, x):
-                break  # a bound in this direction
-            step, jt = _back_to_floor(problem, step, v, scale)
-            r = problem.residual(step)
-            c = float(r @ r)
-            if not math.isfinite(c) or c - c0 > birge:
-                break
-            spread = np.maximum(spread, np.abs(step - u))
-            w = _null_direction(jt * scale)
-            if w is None:
-                break  # the valley ends here
-            x, v, done = step, (w if w @ v >= 0 else -w), t
-    return np.isfinite(std) & (spread > std)
+    for v0 in null:
+        for sign in (1.0, -1.0):
+            x, v, done = u, sign * v0, 0.0
+            for t in _FAMILY_STEPS:
+                step = np.clip(x + (t - done) * v * scale, problem.lo, problem.hi)
+                if np.allclose(step, x):
+                    break  # a bound in this direction
+                step, jt = _back_to_floor(problem, step, v, scale)
+                r = problem.residual(step)
+                c = float(r @ r)
+                if not math.isfinite(c) or c - c0 > birge:
+                    break
+                spread = np.maximum(spread, np.abs(step - u))
+                here = _null_directions(jt * scale)
+                if not here.size:
+                    break  # the valley ends here
+                w = here[np.argmax(np.abs(here @ v))]  # the same direction, taken again here
+                x, v, done = step, (w if w @ v >= 0 else -w), t
+    moved = np.isfinite(std) & (spread > std)
+    return moved
 
 
-def _null_direction(j: np.ndarray) -> np.ndarray | None:
-    """The direction (unit, relative units) of a Jacobian's smallest singular value if it is null, else None."""
+def _null_directions(j: np.ndarray) -> np.ndarray:
+    """The null directions (rows, unit, relative units) of a Jacobian: singular values below
+    :data:`_NULL_RTOL` of the largest; none (shape (0, p)) where it has full rank."""
     _, s, vt = np.linalg.svd(j, full_matrices=False)
-    if not s.size or not s[0] > 0 or s[-1] > _NULL_RTOL * s[0]:
-        return None
-    return vt[-1]
+    if not s.size or not s[0] > 0:
+        return vt[:0]
+    return vt[s <= _NULL_RTOL * s[0]]
 
 
 def _back_to_floor(problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
