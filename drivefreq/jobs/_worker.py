@@ -28,8 +28,9 @@ _WATCH_S = 0.2
 
 #: Cores that must be free *now* for a second process to pay: one for this process and most of one for the
 #: other (chosen). Measured on the shared 2-core machine (tests/bench/bench_bode.py): on idle cores a second
-#: process takes the main job from 7.2 s to 4.7 s; with other work on the machine (load 2.4-3.5) it made the
-#: job 1.4-2.2x slower, since it takes the core the first process would otherwise have.
+#: process takes the main job from 7.2 s to 5.7 s (2026-12-17, other work 0.02 cores); with other work on the
+#: machine (load 2.4-3.5) it made the job 1.4-2.2x slower, since it takes the core the first process would
+#: otherwise have.
 FREE_CORES_NEEDED = 1.5
 
 #: Where Linux says how many tasks are runnable at this instant: the 4th field of ``/proc/loadavg``,
@@ -52,7 +53,7 @@ def busy_now() -> int | None:
     The median of :data:`_SAMPLES` reads of the runnable count in
     :data:`_LOADAVG`, less this reading thread. Unlike the 1-minute load
     average, it does not count work that has ended: on the 2-core machine
-    the average stays at 0.8-1 for a minute after a main job (a user's
+    the average stays at 0.8-1.6 for a minute after a main job (a user's
     previous command, a benchmark's previous run) while both cores are idle.
     A task that computes is runnable all the time, so each other
     computation counts (each thread of it).
