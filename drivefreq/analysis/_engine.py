@@ -467,18 +467,22 @@ def _moves_along_family(
     Gauss-Newton steps in the other directions and the null direction taken again there, as long as χ²
     stays within one (Birge-scaled) unit of the fit's. A parameter that moves by more than its standard
     error on the way is not determined to that standard error (a profile of the criterion along the
-    family, coarsely sampled). Returns a mask over the free parameters.
+    family, coarsely sampled). A parameter without effect (its own column null: a current limit above
+    every level) is undetermined, and not followed: nothing else moves with it. Returns a mask over the
+    free parameters.
     """
     p = jac.shape[1]
-    moved = np.zeros(p, bool)
-    null = _null_directions(jac * scale)
+    j = jac * scale
+    norms = np.linalg.norm(j, axis=0)
+    dead = norms <= _NULL_RTOL * norms.max() if norms.size and norms.max() > 0 else np.ones(p, bool)
+    null = _null_directions(j, ~dead)
     if not null.size:
-        return moved
+        return dead & np.isfinite(np.diag(cov))
     r0 = problem.residual(u)
     c0 = float(r0 @ r0)
     birge = max(1.0, c0 / max(problem.n_rows - p, 1))
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None) * birge)  # NaN where not determined at the fit
-    spread = np.zeros(p)
+    spread = np.where(dead, np.inf, 0.0)  # a parameter without effect (a current limit above every level)
     for v0 in null:
         for sign in (1.0, -1.0):
             x, v, done = u, sign * v0, 0.0
@@ -492,7 +496,7 @@ def _moves_along_family(
                 if not math.isfinite(c) or c - c0 > birge:
                     break
                 spread = np.maximum(spread, np.abs(step - u))
-                here = _null_directions(jt * scale)
+                here = _null_directions(jt * scale, ~dead)
                 if not here.size:
                     break  # the valley ends here
                 w = here[np.argmax(np.abs(here @ v))]  # the same direction, taken again here
@@ -501,13 +505,16 @@ def _moves_along_family(
     return moved
 
 
-def _null_directions(j: np.ndarray) -> np.ndarray:
-    """The null directions (rows, unit, relative units) of a Jacobian: singular values below
-    :data:`_NULL_RTOL` of the largest; none (shape (0, p)) where it has full rank."""
-    _, s, vt = np.linalg.svd(j, full_matrices=False)
-    if not s.size or not s[0] > 0:
-        return vt[:0]
-    return vt[s <= _NULL_RTOL * s[0]]
+def _null_directions(j: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """The null directions (rows, unit, relative units) of a Jacobian's chosen columns (the others 0 in
+    them): singular values below :data:`_NULL_RTOL` of the largest; none (shape (0, p)) at full rank."""
+    _, s, vt = np.linalg.svd(j[:, columns], full_matrices=False)
+    out = np.zeros((0, j.shape[1]))
+    if s.size and s[0] > 0:
+        rows = vt[s <= _NULL_RTOL * s[0]]
+        out = np.zeros((rows.shape[0], j.shape[1]))
+        out[:, columns] = rows
+    return out
 
 
 def _back_to_floor(problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -241,3 +241,17 @@ def test_without_the_limit_nonlinear_effects_are_fitted_relative_to_it():
         r"but not the current limit",
     ):
         fit(bare, "two-inertia", effects=["coulomb-friction:torque_nm=0.1"])
+
+
+def test_a_current_limit_above_every_level_is_not_determined():
+    # A linear drive measured at 5, 10 and 20 % of the limit, fitted with a current limit started at 20 times
+    # the axis's: erf(limit/(σ_i √2)) is 1 to the last bit at every level, so the limit's column of the
+    # Jacobian is null and the data say nothing of it. The fit's walk along its flat directions
+    # (_engine._moves_along_family) leaves such a column out: the limit is undetermined, and the drive's
+    # parameters, which do not move with it, keep their standard errors.
+    frfs = synth_levels(BASE, ())
+    r = fit(frfs, "two-inertia", effects=[f"current-limit:limit_a={20 * LIMIT}"])
+    q = r.parameters["current-limit.limit_a"]
+    assert q.std is None and q.note == "not identifiable from these data", (q.std, q.note)
+    # the drive's own parameters keep theirs: nothing moves with a parameter that has no effect
+    assert all(r.parameters[n].std is not None for n in ("inertia_motor", "stiffness", "damping_motor"))
