@@ -501,8 +501,7 @@ def _moves_along_family(
                     break  # the valley ends here
                 w = here[np.argmax(np.abs(here @ v))]  # the same direction, taken again here
                 x, v, done = step, (w if w @ v >= 0 else -w), t
-    moved = np.isfinite(std) & (spread > std)
-    return moved
+    return np.isfinite(std) & (spread > std)
 
 
 def _null_directions(j: np.ndarray, columns: np.ndarray) -> np.ndarray:
