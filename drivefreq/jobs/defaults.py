@@ -186,7 +186,6 @@ def default_measurement(
     *,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
-    submit: Callable[..., Any] | None = None,
 ) -> tuple[list[FRF], str]:
     """The embedded default "measurement" of *axis* (:data:`DEFAULT_TEST`) and a note on what it is.
 
@@ -194,19 +193,11 @@ def default_measurement(
     preset (:func:`drivefreq.nonlinear.get_nonlinear_axis`), else its linear
     model. Each level gets its own two seeds (excitation, sensor noise),
     spawned from *seed* (``numpy.random.SeedSequence``), so the result
-    depends only on *seed*.
-
-    *submit*, if given, is called as ``submit(measure_levels, axis, seed,
-    [last level])`` and returns an object whose ``result()`` is that level's
-    FRFs — e.g. measured in another process — while this call measures the
-    others (*progress* runs over those); the result is the same.
+    depends only on *seed* (:func:`measure_levels` measures any subset of
+    the levels alike).
     """
     levels = range(len(DEFAULT_TEST["levels_pct"]))
-    remote = None if submit is None else submit(measure_levels, axis, seed, levels[-1:])
-    frfs = measure_levels(axis, seed, levels if remote is None else levels[:-1], progress=progress)
-    if remote is not None:
-        frfs += remote.result()
-    return measurement_of(axis, seed, frfs)
+    return measurement_of(axis, seed, measure_levels(axis, seed, levels, progress=progress))
 
 
 def default_describing(axis: Axis, *, progress: Callable[[int, int], None] | None = None) -> tuple[Any, Any, str]:

@@ -33,9 +33,7 @@ def light(monkeypatch):
     import drivefreq.jobs.bode as job
     import drivefreq.jobs.bode_parts as parts
 
-    monkeypatch.setattr(
-        job, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
-    )
+    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
     monkeypatch.setattr(parts, "default_describing", lambda axis, progress=None: (None, None, ""))
 
 

@@ -90,7 +90,7 @@ def test_bode_report_times_every_stage_without_a_second_process_by_default(monke
 
     # no simulated test: this is about the stages, not the data
     monkeypatch.setattr(
-        job_module, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
+        job_module, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test")
     )
     timer = StageTimer()
     job = bode_report(get_axis("wrist-twist"), timer=timer)
@@ -156,9 +156,7 @@ def test_an_axis_without_structural_data_says_why_the_section_is_missing(monkeyp
     import drivefreq.jobs.bode as job
 
     # no simulated test needed to see the omitted section
-    monkeypatch.setattr(
-        job, "default_measurement", lambda axis, *, seed, progress=None, submit=None: ([], "no simulated test")
-    )
+    monkeypatch.setattr(job, "default_measurement", lambda axis, *, seed, progress=None: ([], "no simulated test"))
     rep = job.bode_report(get_axis("wrist-twist")).report
     assert "structural" not in [s.id for s in rep.sections]
     omitted = dict(rep.section("summary").context["omitted"])
@@ -233,19 +231,14 @@ def test_the_seed_0_job_has_one_coulomb_friction_in_report_and_readme_and_report
     )
 
 
-def test_the_default_measurement_is_the_same_with_a_level_measured_elsewhere():
-    from drivefreq.jobs.defaults import default_measurement
+def test_the_default_measurement_is_the_same_level_by_level():
+    # measure_levels measures any subset of the levels alike (each level its own seeds): the test of two
+    # levels is that of each level on its own, put together by measurement_of
+    from drivefreq.jobs.defaults import default_measurement, measure_levels, measurement_of
 
     axis = get_axis("base")
-    asked = []
-
-    def submit(fn, *args):
-        asked.append(args[2])
-        return _Worker(False).submit(fn, *args)  # runs it here: the split, not the process, is under test
-
-    split, note_split = default_measurement(axis, seed=3, submit=submit)
-    whole, note = default_measurement(axis, seed=3)
-    assert list(asked[0]) == [1] and note_split == note  # the last of the two levels went "elsewhere"
+    whole, _ = default_measurement(axis, seed=3)
+    split, _ = measurement_of(axis, 3, measure_levels(axis, 3, [1]) + measure_levels(axis, 3, [0]))
     assert [(f.output, f.amplitude_pct) for f in split] == [(f.output, f.amplitude_pct) for f in whole]
     assert all(np.array_equal(a.h, b.h) and np.array_equal(a.coherence, b.coherence) for a, b in zip(split, whole))
 
