@@ -490,8 +490,7 @@ def _moves_along_family(
                 step = np.clip(x + (t - done) * v * scale, problem.lo, problem.hi)
                 if np.allclose(step, x):
                     break  # a bound in this direction
-                step, jt = _back_to_floor(problem, step, v, scale)
-                r = problem.residual(step)
+                step, r, jt = _back_to_floor(problem, step, v, scale)
                 c = float(r @ r)
                 if not math.isfinite(c) or c - c0 > birge:
                     break
@@ -516,9 +515,11 @@ def _null_directions(j: np.ndarray, columns: np.ndarray) -> np.ndarray:
     return out
 
 
-def _back_to_floor(problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _back_to_floor(
+    problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gauss-Newton steps from ``x`` in the directions orthogonal to ``v`` (relative units), within bounds;
-    returns the point and the Jacobian there."""
+    returns the point and the residual and Jacobian there."""
     for _ in range(_FAMILY_PROJECTIONS):
         r, jt = problem.evaluate(x, True)
         j = jt * scale
@@ -526,4 +527,5 @@ def _back_to_floor(problem: Problem, x: np.ndarray, v: np.ndarray, scale: np.nda
         d = np.linalg.lstsq(j, -r, rcond=1e-10)[0]
         d -= v * (v @ d)
         x = np.clip(x + d * scale, problem.lo, problem.hi)
-    return x, problem.evaluate(x, True)[1]
+    r, jt = problem.evaluate(x, True)
+    return x, r, jt
