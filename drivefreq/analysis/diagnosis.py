@@ -365,7 +365,7 @@ def _further_effect_remark(before: FitResult, after: FitResult, criterion: str, 
     """
     if all(isinstance(e, Effect) for e in before.effects) or n_levels(before) < 2:
         return ""
-    cb, ca = ([2.0 * float(np.sum(np.abs(ln.z) ** 2)) for ln in r.statistics.lines] for r in (before, after))
+    cb, ca = ([ln.chi2 for ln in r.statistics.lines] for r in (before, after))
     best = int(np.argmin(np.subtract(ca, cb)))
     rest = delta_criterion(before, after, criterion, chi2=(sum(cb) - cb[best], sum(ca) - ca[best]))
     if rest > -min_improvement:

@@ -225,6 +225,11 @@ class LineErrors:
         """``|z|``: the error in units of the standard uncertainty."""
         return np.abs(self.z)
 
+    @property
+    def chi2(self) -> float:
+        """This FRF's χ², ``2 Σ|z|²`` (unit-variance real and imaginary parts, as :func:`error_statistics`)."""
+        return 2.0 * float(np.sum(np.abs(self.z) ** 2))
+
 
 def noise_dof(frf: FRF, source: str) -> float:
     """Degrees of freedom of a line's σ² as an estimate (module docstring).
